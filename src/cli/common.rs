@@ -1,0 +1,158 @@
+//! Helpers shared by the subcommands: provenance, `name=value` lists, output naming.
+
+use frfkit::io::formats::{InputFile, Provenance};
+use frfkit::io::{OutputSet, json, read_bytes, sha256_hex};
+use frfkit::{Error, Result};
+use serde::Serialize;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+/// What every subcommand needs to know about its invocation.
+pub struct Context {
+    /// Arguments after the program name, for provenance.
+    pub command: Vec<String>,
+    /// Print progress and summaries on stderr.
+    pub verbose: bool,
+}
+
+impl Context {
+    pub fn new(args: &[OsString], verbose: bool) -> Self {
+        Context {
+            command: args
+                .iter()
+                .skip(1)
+                .map(|a| a.to_string_lossy().into_owned())
+                .collect(),
+            verbose,
+        }
+    }
+
+    /// Provenance of a run that read `inputs`.
+    pub fn provenance(&self, inputs: &[&Path]) -> Result<Provenance> {
+        Ok(Provenance {
+            tool: format!("frfkit {}", env!("CARGO_PKG_VERSION")),
+            command: self.command.clone(),
+            inputs: inputs
+                .iter()
+                .map(|p| {
+                    Ok(InputFile {
+                        file: p.display().to_string(),
+                        sha256: sha256_hex(&read_bytes(p)?),
+                    })
+                })
+                .collect::<Result<_>>()?,
+        })
+    }
+
+    /// Print a line on stderr unless quiet.
+    pub fn say(&self, line: impl AsRef<str>) {
+        if self.verbose {
+            eprintln!("{}", line.as_ref());
+        }
+    }
+}
+
+/// Parse `name=value[,name=value...]` for the given channel names, or a bare value for all
+/// channels. Unlisted channels get `default`.
+pub fn assignments(option: &str, text: &str, names: &[String], default: f64) -> Result<Vec<f64>> {
+    let text = text.trim();
+    if let Ok(v) = text.parse::<f64>() {
+        if !v.is_finite() {
+            return Err(Error::usage(format!(
+                "{option}: '{text}' is not a finite number"
+            )));
+        }
+        return Ok(vec![v; names.len()]);
+    }
+    let mut out = vec![default; names.len()];
+    for item in text.split(',') {
+        let (name, value) = item.split_once('=').ok_or_else(|| {
+            Error::usage(format!(
+                "{option}: '{item}' is not NAME=VALUE (channels: {})",
+                names.join(", ")
+            ))
+        })?;
+        let i = names.iter().position(|n| n == name.trim()).ok_or_else(|| {
+            Error::usage(format!(
+                "{option}: no channel '{}' (channels: {})",
+                name.trim(),
+                names.join(", ")
+            ))
+        })?;
+        out[i] = value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                Error::usage(format!(
+                    "{option}: '{}' is not a finite number",
+                    value.trim()
+                ))
+            })?;
+    }
+    Ok(out)
+}
+
+/// Parse a comma-separated list of finite numbers.
+pub fn numbers(option: &str, text: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::usage(format!("{option}: '{}' is not a finite number", s.trim()))
+                })
+        })
+        .collect()
+}
+
+/// Parse `F1:F2` into an increasing pair of frequencies.
+pub fn band(option: &str, text: &str) -> Result<(f64, f64)> {
+    let v: Vec<f64> = text
+        .split(':')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::usage(format!("{option}: '{text}' is not F1:F2")))?;
+    match v[..] {
+        [a, b] if a.is_finite() && b.is_finite() && 0.0 <= a && a < b => Ok((a, b)),
+        _ => Err(Error::usage(format!(
+            "{option}: '{text}' is not F1:F2 with 0 ≤ F1 < F2"
+        ))),
+    }
+}
+
+/// `stem` + `suffix` (e.g. `out/sig` + `.json`).
+pub fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
+    let mut s = stem.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
+/// `path` with its extension (`.csv`, `.csv.gz`, `.json`) replaced by `.svg`.
+pub fn svg_beside(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let base = name.strip_suffix(".gz").unwrap_or(&name);
+    let base = base.rsplit_once('.').map_or(base, |(b, _)| b);
+    path.with_file_name(format!("{base}.svg"))
+}
+
+/// Stage a JSON document.
+pub fn write_json<T: Serialize>(set: &mut OutputSet, path: &Path, value: &T) -> Result<()> {
+    let text = json::to_pretty_string(value)?;
+    set.write_bytes(path, text.as_bytes())
+}
+
+/// Commit the outputs and list them on stderr.
+pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
+    let written = set.commit()?;
+    for p in &written {
+        ctx.say(format!("wrote {}", p.display()));
+    }
+    Ok(written)
+}

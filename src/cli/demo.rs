@@ -1,0 +1,332 @@
+//! `frfkit demo`: every subcommand that exists, on the embedded fixture models, into one
+//! directory. The `second-order/` and `hydraulics/` data it writes are exactly the committed
+//! fixtures (`just fixtures` copies them back; a CLI test checks they agree byte for byte).
+
+use super::common::Context;
+use frfkit::io::OutputSet;
+use frfkit::{Error, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// Run every stage on the embedded fixture data.
+///
+/// Writes, under --out (default ./frfkit-demo):
+///   signals/       one example of every excitation kind, with SVG plots
+///   second-order/  the §3.9.1 simulation example: G(s) = 1/(s² + 5s + 100), fs = 50 Hz,
+///                  Schroeder multisine, open loop, output noise σ = 5e-3
+///   hydraulics/    the 2×2 hydraulic model of eqs. (4.11)–(4.12) under a diagonal PI
+///                  controller, fs = 1 kHz, closed-loop experiments in the directions
+///                  [1 0], [0 1] (identity) and [1 1], [1 −1] (hadamard)
+#[derive(clap::Parser, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Output directory
+    #[arg(short, long, default_value = "frfkit-demo")]
+    pub out: PathBuf,
+}
+
+/// Fixture models, embedded so the demo runs from the binary alone.
+const MODELS: [(&str, &str); 3] = [
+    (
+        "second-order/plant.json",
+        include_str!("../../fixtures/second-order/plant.json"),
+    ),
+    (
+        "hydraulics/plant.json",
+        include_str!("../../fixtures/hydraulics/plant.json"),
+    ),
+    (
+        "hydraulics/controller.json",
+        include_str!("../../fixtures/hydraulics/controller.json"),
+    ),
+];
+
+/// Periods per hydraulic experiment. The experiments start in the periodic steady state
+/// (`--start periodic`), so both periods are usable; kept small so the committed fixtures
+/// stay under 5 MB (each period of the four experiments is ~1.6 MB compressed).
+const HYDRAULIC_PERIODS: &str = "2";
+
+fn steps() -> Vec<(&'static str, Vec<String>)> {
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<String>>();
+    let mut steps = vec![
+        (
+            "Schroeder multisine",
+            s(&[
+                "design-signal",
+                "--fs",
+                "1000",
+                "--period-s",
+                "2",
+                "--lines",
+                "1:40",
+                "-o",
+                "signals/schroeder",
+                "--plot",
+            ]),
+        ),
+        (
+            "random-phase multisine with crest-factor minimisation",
+            s(&[
+                "design-signal",
+                "--fs",
+                "1000",
+                "--period-s",
+                "2",
+                "--lines",
+                "1:40",
+                "--phases",
+                "random",
+                "--seed",
+                "1",
+                "--crest-iterations",
+                "200",
+                "-o",
+                "signals/random-phase-crest",
+                "--plot",
+            ]),
+        ),
+        (
+            "random-odd multisine",
+            s(&[
+                "design-signal",
+                "--fs",
+                "1000",
+                "--period-s",
+                "10",
+                "--lines",
+                "0.1:0.1:15",
+                "--line-set",
+                "random-odd",
+                "--phases",
+                "random",
+                "--seed",
+                "2",
+                "-o",
+                "signals/random-odd",
+                "--plot",
+            ]),
+        ),
+        (
+            "swept sine",
+            s(&[
+                "design-signal",
+                "--kind",
+                "swept-sine",
+                "--fs",
+                "1000",
+                "--period-s",
+                "20",
+                "--band",
+                "0.1:15",
+                "-o",
+                "signals/swept-sine",
+                "--plot",
+            ]),
+        ),
+        (
+            "PRBS",
+            s(&[
+                "design-signal",
+                "--kind",
+                "prbs",
+                "--fs",
+                "1000",
+                "--order",
+                "10",
+                "--clock-samples",
+                "10",
+                "-o",
+                "signals/prbs",
+                "--plot",
+            ]),
+        ),
+        (
+            "PRMS",
+            s(&[
+                "design-signal",
+                "--kind",
+                "prms",
+                "--fs",
+                "1000",
+                "--period-samples",
+                "10000",
+                "--clock-samples",
+                "20",
+                "--seed",
+                "3",
+                "-o",
+                "signals/prms",
+                "--plot",
+            ]),
+        ),
+        (
+            "zippered two-channel multisine",
+            s(&[
+                "design-signal",
+                "--fs",
+                "1000",
+                "--period-s",
+                "10",
+                "--lines",
+                "0.1:0.1:1.5,2:15",
+                "--channels",
+                "2",
+                "--zipper",
+                "-o",
+                "signals/zipper",
+                "--plot",
+            ]),
+        ),
+        (
+            "§3.9.1 multisine",
+            s(&[
+                "design-signal",
+                "--fs",
+                "50",
+                "--period-s",
+                "10",
+                "--periods",
+                "50",
+                "--lines",
+                "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20",
+                "--profile",
+                "gain:2=3",
+                "-o",
+                "second-order/signal",
+                "--plot",
+            ]),
+        ),
+        (
+            "§3.9.1 open-loop simulation",
+            s(&[
+                "simulate",
+                "--plant",
+                "second-order/plant.json",
+                "--reference",
+                "second-order/signal.csv",
+                "--signal",
+                "second-order/signal.json",
+                "--noise",
+                "0.005",
+                "--seed",
+                "1",
+                "-o",
+                "second-order/experiment.csv.gz",
+                "--true-frf",
+                "second-order/true-frf.json",
+                "--plot",
+            ]),
+        ),
+    ];
+    for dirs in ["identity", "hadamard"] {
+        let stem = format!("hydraulics/signal-{dirs}");
+        steps.push((
+            "§4.7 two-channel multisine",
+            s(&[
+                "design-signal",
+                "--fs",
+                "1000",
+                "--period-s",
+                "10",
+                "--periods",
+                HYDRAULIC_PERIODS,
+                "--lines",
+                "0.1:0.1:1.5,2:15",
+                "--profile",
+                "prop-f",
+                "--channels",
+                "2",
+                "--directions",
+                dirs,
+                "--names",
+                "pp_ref,ps_ref",
+                "--offset",
+                "7,15",
+                "--gzip",
+                "-o",
+                &stem,
+                "--plot",
+            ]),
+        ));
+        for d in 1..=2 {
+            let seed = if dirs == "identity" { d } else { d + 2 };
+            let mut args = s(&[
+                "simulate",
+                "--plant",
+                "hydraulics/plant.json",
+                "--controller",
+                "hydraulics/controller.json",
+                "--reference",
+                &format!("{stem}-d{d}.csv.gz"),
+                "--signal",
+                &format!("{stem}.json"),
+                "--op",
+                "pp=7,ps=15",
+                "--noise",
+                "0.01",
+                "--seed",
+                &seed.to_string(),
+                "--start",
+                "periodic",
+                "-o",
+                &format!("hydraulics/closed-loop-{dirs}-d{d}.csv.gz"),
+                "--plot",
+            ]);
+            if seed == 1 {
+                args.extend(s(&["--true-frf", "hydraulics/true-frf.json"]));
+            }
+            steps.push(("§4.7 closed-loop simulation", args));
+        }
+    }
+    steps
+}
+
+pub fn run(a: Args, ctx: &Context) -> Result<()> {
+    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, "create directory", &e))?;
+    let root = a
+        .out
+        .canonicalize()
+        .map_err(|e| Error::io(&a.out, "resolve", &e))?;
+    // Steps use paths relative to the output directory, so every file (provenance included)
+    // is the same wherever the demo runs.
+    std::env::set_current_dir(&root).map_err(|e| Error::io(&root, "enter directory", &e))?;
+    let mut set = OutputSet::new();
+    for (path, text) in MODELS {
+        set.write_bytes(Path::new(path), text.as_bytes())?;
+    }
+    set.commit()?;
+    let steps = steps();
+    let bar = ProgressBar::new(steps.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"),
+    );
+    for (what, args) in &steps {
+        bar.set_message(*what);
+        super::dispatch(args, false).map_err(|e| e.context(format!("demo step '{what}'")))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    ctx.say(format!(
+        "frfkit demo: {} steps done; outputs in {}",
+        steps.len(),
+        root.display()
+    ));
+    for (dir, what) in [
+        (
+            "signals",
+            "one example of every excitation kind (JSON, CSV, SVG)",
+        ),
+        (
+            "second-order",
+            "§3.9.1: G(s) = 1/(s²+5s+100), Schroeder multisine, open-loop experiment, true FRF",
+        ),
+        (
+            "hydraulics",
+            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF",
+        ),
+    ] {
+        ctx.say(format!("  {}/  {what}", root.join(dir).display()));
+    }
+    ctx.say(format!("  plots: {}/*/*.svg", root.display()));
+    Ok(())
+}

@@ -1,0 +1,89 @@
+//! Command-line layer: one module per subcommand, each an `Args` struct (its doc comments are
+//! the `--help` text) and a `run` function. This layer parses, reads files, calls the library
+//! and writes outputs; it does no numerics of its own.
+
+mod common;
+mod demo;
+mod design_signal;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+use frfkit::{Error, ErrorKind};
+use std::ffi::OsString;
+
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  success
+  1  internal error (a bug: please report it)
+  2  usage error: invalid option or option value (off-grid line, bad list, ...)
+  3  invalid input data: a file's content is wrong (missing column, NaN, non-uniform sampling, ...)
+  4  I/O error: a file cannot be read or written
+  5  numerical failure: ill-posed problem (singular matrix, algebraic loop, unstable loop, ...)";
+
+/// Frequency-domain system identification and control design.
+///
+/// Stages chain through files on disk: design-signal writes an excitation (CSV + JSON),
+/// simulate runs a model on it and writes an experiment CSV. Run `frfkit demo` to see
+/// everything on the embedded fixture data.
+#[derive(Parser, Debug)]
+#[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    DesignSignal(design_signal::Args),
+    Simulate(simulate::Args),
+    Demo(demo::Args),
+}
+
+/// Exit code of a library error kind (documented in `--help` and docs/cli.md).
+fn exit_code(e: &Error) -> i32 {
+    match e.kind() {
+        ErrorKind::Usage => 2,
+        ErrorKind::InvalidData => 3,
+        ErrorKind::Io => 4,
+        ErrorKind::Numerical => 5,
+        _ => 1,
+    }
+}
+
+fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
+    match command {
+        Command::DesignSignal(a) => design_signal::run(a, ctx),
+        Command::Simulate(a) => simulate::run(a, ctx),
+        Command::Demo(a) => demo::run(a, ctx),
+    }
+}
+
+/// Run one subcommand given its arguments (without the program name), as the demo does.
+fn dispatch(args: &[String], verbose: bool) -> frfkit::Result<()> {
+    let argv: Vec<OsString> = std::iter::once("frfkit".into())
+        .chain(args.iter().map(OsString::from))
+        .collect();
+    let cli = Cli::try_parse_from(&argv)
+        .map_err(|e| Error::usage(format!("invalid step {args:?}: {}", e.kind())))?;
+    run(cli.command, &common::Context::new(&argv, verbose))
+}
+
+/// Run the command line `args` (program name first); returns the exit code.
+pub fn main(args: Vec<OsString>) -> i32 {
+    let cli = match Cli::try_parse_from(&args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let ctx = common::Context::new(&args, true);
+    match run(cli.command, &ctx) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("frfkit: error: {e}");
+            exit_code(&e)
+        }
+    }
+}

@@ -1,0 +1,278 @@
+//! `frfkit simulate`: run a plant model (optionally in a loop with a controller) on a
+//! reference CSV and write the experiment CSV.
+
+use super::common::{self, Context};
+use clap::ValueEnum;
+use frfkit::frf::Frf;
+use frfkit::io::OutputSet;
+use frfkit::io::csv::{read_experiment, write_experiment};
+use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
+use frfkit::lti::StateSpace;
+use frfkit::plot::bode::{Series, Style, bode_svg};
+use frfkit::plot::time::{Panel, Trace, time_series_svg};
+use frfkit::sim::{self, SimConfig, Start};
+use frfkit::{Error, Result};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StartChoice {
+    /// All states zero: the record starts with a transient
+    Zero,
+    /// Periodic steady state of the reference period (needs --signal): no transient
+    Periodic,
+}
+
+/// Simulate an identification experiment: open loop (u = r) or closed loop (u = C(r − y_meas)).
+///
+/// Continuous models are discretised by zero-order hold at the data rate; discrete models must
+/// have the data's sample time. The reference CSV holds absolute values: plant inputs in open
+/// loop, output set-points in closed loop (one column each, besides `t`). Writes an experiment
+/// CSV with columns t, the reference columns, the plant inputs and the plant outputs (named
+/// from the models); with --true-frf the plant's exact FRF at the signal's lines.
+///
+/// Examples:
+///   frfkit simulate --plant g.json --reference sig.csv --noise 0.005 --seed 1 -o exp.csv
+///   frfkit simulate --plant hyd.json --controller pi.json --reference hyd-d1.csv \
+///       --signal hyd.json --op y1=7,y2=15 --noise y1=0.01,y2=0.01 -o exp-d1.csv --plot
+#[derive(clap::Parser, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Plant model (frfkit/model@1)
+    #[arg(long)]
+    pub plant: PathBuf,
+    /// Controller model (frfkit/model@1) closing the loop u = C(r − y_meas)
+    #[arg(long)]
+    pub controller: Option<PathBuf>,
+    /// Reference CSV (e.g. from design-signal)
+    #[arg(long)]
+    pub reference: PathBuf,
+    /// Sample rate in Hz when the reference has no `t` column
+    #[arg(long)]
+    pub fs: Option<f64>,
+    /// Signal JSON of the reference: its period (for --start periodic) and lines (for --true-frf)
+    #[arg(long)]
+    pub signal: Option<PathBuf>,
+    /// Output measurement noise std per output: NAME=SD[,NAME=SD...] or one SD for all
+    #[arg(long)]
+    pub noise: Option<String>,
+    /// Input measurement noise std per logged input (not fed to the plant)
+    #[arg(long)]
+    pub input_noise: Option<String>,
+    /// Seed of the noise streams
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Operating point: NAME=VALUE for plant inputs and outputs (logged values are op + δ)
+    #[arg(long)]
+    pub op: Option<String>,
+    /// Initial state
+    #[arg(long, value_enum, default_value = "zero")]
+    pub start: StartChoice,
+    /// Experiment CSV to write (.csv or .csv.gz)
+    #[arg(short, long)]
+    pub out: PathBuf,
+    /// Also write the plant's exact FRF (frfkit/frf@1) at the signal's lines (needs --signal)
+    #[arg(long)]
+    pub true_frf: Option<PathBuf>,
+    /// Also write SVGs beside the outputs (time series; Bode of the true FRF)
+    #[arg(long)]
+    pub plot: bool,
+}
+
+fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
+    model.c2d_zoh(dt).map_err(|e| e.context(path.display()))
+}
+
+pub fn run(a: Args, ctx: &Context) -> Result<()> {
+    let plant_c = ModelFile::read(&a.plant)?
+        .to_state_space()
+        .map_err(|e| e.context(a.plant.display()))?;
+    let ctrl_c = a
+        .controller
+        .as_ref()
+        .map(|p| {
+            ModelFile::read(p)?
+                .to_state_space()
+                .map_err(|e| e.context(p.display()))
+        })
+        .transpose()?;
+    let reference = read_experiment(&a.reference, a.fs)?;
+    let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
+    if let (Some(s), Some(path)) = (&signal, &a.signal)
+        && ((s.fs_hz - reference.fs_hz) / s.fs_hz).abs() > 1e-9
+    {
+        return Err(Error::data(format!(
+            "{}: fs_hz = {} Hz but {} is sampled at {} Hz",
+            path.display(),
+            s.fs_hz,
+            a.reference.display(),
+            reference.fs_hz
+        )));
+    }
+    let dt = 1.0 / reference.fs_hz;
+    let plant = discretize(&plant_c, dt, &a.plant)?;
+    let ctrl = match (&ctrl_c, &a.controller) {
+        (Some(c), Some(p)) => Some(discretize(c, dt, p)?),
+        _ => None,
+    };
+    let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
+    let mut cfg = SimConfig::noise_free(nu, ny);
+    cfg.seed = a.seed;
+    if let Some(s) = &a.noise {
+        cfg.output_noise_std = common::assignments("--noise", s, &plant.outputs, 0.0)?;
+    }
+    if let Some(s) = &a.input_noise {
+        cfg.input_noise_std = common::assignments("--input-noise", s, &plant.inputs, 0.0)?;
+    }
+    if let Some(s) = &a.op {
+        let all: Vec<String> = plant.inputs.iter().chain(&plant.outputs).cloned().collect();
+        let v = common::assignments("--op", s, &all, 0.0)?;
+        cfg.u_offset = v[..nu].to_vec();
+        cfg.y_offset = v[nu..].to_vec();
+    }
+    if a.start == StartChoice::Periodic {
+        let s = signal
+            .as_ref()
+            .ok_or_else(|| Error::usage("--start periodic needs --signal (for the period)"))?;
+        cfg.start = Start::Periodic {
+            period: s.samples_per_period,
+        };
+    }
+    let refs: Vec<Vec<f64>> = reference.columns.clone();
+    let out = sim::simulate(&plant, ctrl.as_ref(), &refs, &cfg).map_err(|e| {
+        let what = if ctrl.is_some() {
+            "closed loop"
+        } else {
+            "open loop"
+        };
+        e.context(format!("{} ({what})", a.reference.display()))
+    })?;
+
+    let names: Vec<String> = reference
+        .names
+        .iter()
+        .chain(&plant.inputs)
+        .chain(&plant.outputs)
+        .cloned()
+        .collect();
+    if let Some((_, n)) = names
+        .iter()
+        .enumerate()
+        .find(|(i, n)| names[..*i].contains(n))
+    {
+        return Err(Error::usage(format!(
+            "column name '{n}' would appear twice in the experiment CSV: rename the reference columns or the model's signals"
+        )));
+    }
+    let cols: Vec<&[f64]> = reference
+        .columns
+        .iter()
+        .chain(&out.u)
+        .chain(&out.y)
+        .map(Vec::as_slice)
+        .collect();
+    let mut set = OutputSet::new();
+    write_experiment(
+        &mut set,
+        &a.out,
+        reference.fs_hz,
+        reference.t0,
+        &names,
+        &cols,
+    )?;
+
+    let mut inputs: Vec<&Path> = vec![&a.plant];
+    if let Some(c) = &a.controller {
+        inputs.push(c);
+    }
+    inputs.push(&a.reference);
+    if let Some(s) = &a.signal {
+        inputs.push(s);
+    }
+    let prov = ctx.provenance(&inputs)?;
+    if let Some(path) = &a.true_frf {
+        let s = signal
+            .as_ref()
+            .ok_or_else(|| Error::usage("--true-frf needs --signal (for the lines)"))?;
+        let mut frf = Frf::from_model(&plant, &s.lines.freq_hz)?;
+        for (n, v) in plant
+            .inputs
+            .iter()
+            .zip(&cfg.u_offset)
+            .chain(plant.outputs.iter().zip(&cfg.y_offset))
+        {
+            frf.operating_point.insert(n.clone(), *v);
+        }
+        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov))?;
+        if a.plot {
+            let svg = bode_svg(
+                &format!("True plant FRF ({})", a.plant.display()),
+                &[Series {
+                    label: "plant",
+                    frf: &frf,
+                    style: Style::Markers,
+                }],
+            )?;
+            set.write_bytes(&common::svg_beside(path), svg.as_bytes())?;
+        }
+    }
+    if a.plot {
+        // closed loop: each set-point with its measured output; open loop: each reference
+        // with the logged input it drives; then the remaining signals one panel each
+        let mut panels: Vec<Panel> = Vec::new();
+        let (paired_names, paired) = if ctrl.is_some() {
+            (&plant.outputs, &out.y)
+        } else {
+            (&plant.inputs, &out.u)
+        };
+        for (i, (n, v)) in paired_names.iter().zip(paired).enumerate() {
+            panels.push(Panel {
+                y_desc: n.clone(),
+                traces: vec![
+                    Trace {
+                        label: &reference.names[i],
+                        values: &reference.columns[i],
+                    },
+                    Trace {
+                        label: n,
+                        values: v,
+                    },
+                ],
+            });
+        }
+        let (rest_names, rest) = if ctrl.is_some() {
+            (&plant.inputs, &out.u)
+        } else {
+            (&plant.outputs, &out.y)
+        };
+        for (n, v) in rest_names.iter().zip(rest) {
+            panels.push(Panel {
+                y_desc: n.clone(),
+                traces: vec![Trace {
+                    label: n,
+                    values: v,
+                }],
+            });
+        }
+        let title = format!(
+            "{} simulation of {}",
+            if ctrl.is_some() {
+                "Closed-loop"
+            } else {
+                "Open-loop"
+            },
+            a.plant.display()
+        );
+        let svg = time_series_svg(&title, reference.fs_hz, reference.t0, &panels)?;
+        set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
+    }
+    ctx.say(format!(
+        "{} loop: {} samples at {} Hz, {} input(s), {} output(s)",
+        if ctrl.is_some() { "closed" } else { "open" },
+        reference.len(),
+        reference.fs_hz,
+        nu,
+        ny
+    ));
+    common::commit(ctx, set)?;
+    Ok(())
+}

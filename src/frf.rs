@@ -1,0 +1,156 @@
+//! Frequency response functions: `ny × nu × nf` complex data with optional uncertainty.
+
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::lti::StateSpace;
+use std::collections::BTreeMap;
+
+/// A (measured or modelled) frequency response, indexed `[output][input][frequency]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frf {
+    /// Input names (nu).
+    pub inputs: Vec<String>,
+    /// Output names (ny).
+    pub outputs: Vec<String>,
+    /// Frequencies in Hz, strictly increasing.
+    pub freq_hz: Vec<f64>,
+    /// Response, flat in `[output][input][frequency]` order; see [`Frf::at`].
+    pub response: Vec<C64>,
+    /// Complex standard deviation `σ_G = sqrt(E|Ĝ − G|²)` of the reported estimate, same
+    /// layout as `response`.
+    pub std: Option<Vec<f64>>,
+    /// Coherence in `[0, 1]`, same layout.
+    pub coherence: Option<Vec<f64>>,
+    /// Degrees of freedom of the `std` estimate (e.g. periods − 1).
+    pub dof: Option<f64>,
+    /// Operating point as free key → value pairs.
+    pub operating_point: BTreeMap<String, f64>,
+}
+
+impl Frf {
+    /// Check shapes, finiteness and increasing frequencies.
+    pub fn new(
+        inputs: Vec<String>,
+        outputs: Vec<String>,
+        freq_hz: Vec<f64>,
+        response: Vec<C64>,
+    ) -> Result<Self> {
+        let frf = Frf {
+            inputs,
+            outputs,
+            freq_hz,
+            response,
+            std: None,
+            coherence: None,
+            dof: None,
+            operating_point: BTreeMap::new(),
+        };
+        frf.validate()?;
+        Ok(frf)
+    }
+
+    /// Shape `(ny, nu, nf)`.
+    pub fn shape(&self) -> (usize, usize, usize) {
+        (self.outputs.len(), self.inputs.len(), self.freq_hz.len())
+    }
+
+    fn index(&self, o: usize, i: usize, f: usize) -> usize {
+        let (_, nu, nf) = self.shape();
+        (o * nu + i) * nf + f
+    }
+
+    /// Response from input `i` to output `o` at frequency index `f`.
+    pub fn at(&self, o: usize, i: usize, f: usize) -> C64 {
+        self.response[self.index(o, i, f)]
+    }
+
+    /// The response from input `i` to output `o` over all frequencies.
+    pub fn element(&self, o: usize, i: usize) -> &[C64] {
+        let start = self.index(o, i, 0);
+        &self.response[start..start + self.freq_hz.len()]
+    }
+
+    /// Standard deviation of element `(o, i)`, if present.
+    pub fn element_std(&self, o: usize, i: usize) -> Option<&[f64]> {
+        let start = self.index(o, i, 0);
+        self.std
+            .as_ref()
+            .map(|s| &s[start..start + self.freq_hz.len()])
+    }
+
+    /// Check every invariant of the type.
+    pub fn validate(&self) -> Result<()> {
+        let (ny, nu, nf) = self.shape();
+        let len = ny * nu * nf;
+        if ny == 0 || nu == 0 || nf == 0 {
+            return Err(Error::data(
+                "an FRF needs at least one output, input and frequency",
+            ));
+        }
+        if self.response.len() != len {
+            return Err(Error::data(format!(
+                "response has {} values, expected {ny}×{nu}×{nf}",
+                self.response.len()
+            )));
+        }
+        for (name, v) in [("std", &self.std), ("coherence", &self.coherence)] {
+            if let Some(v) = v {
+                if v.len() != len {
+                    return Err(Error::data(format!(
+                        "{name} has {} values, expected {len}",
+                        v.len()
+                    )));
+                }
+                if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+                    return Err(Error::data(format!(
+                        "{name} must be finite and non-negative"
+                    )));
+                }
+            }
+        }
+        if let Some(f) = self.freq_hz.iter().position(|f| !f.is_finite() || *f < 0.0) {
+            return Err(Error::data(format!(
+                "frequency #{} is not a non-negative number",
+                f + 1
+            )));
+        }
+        if let Some(w) = self.freq_hz.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::data(format!(
+                "frequencies must increase strictly (#{} = {} Hz, #{} = {} Hz)",
+                w + 1,
+                self.freq_hz[w],
+                w + 2,
+                self.freq_hz[w + 1]
+            )));
+        }
+        if self
+            .response
+            .iter()
+            .any(|c| !c.re.is_finite() || !c.im.is_finite())
+        {
+            return Err(Error::data("the response has a non-finite value"));
+        }
+        Ok(())
+    }
+
+    /// The frequency response of a model at `freq_hz`.
+    pub fn from_model(model: &StateSpace, freq_hz: &[f64]) -> Result<Frf> {
+        let (ny, nu) = (model.n_outputs(), model.n_inputs());
+        let g = model.frequency_response(freq_hz)?;
+        let nf = freq_hz.len();
+        let mut response = vec![C64::new(0.0, 0.0); ny * nu * nf];
+        for (f, m) in g.iter().enumerate() {
+            for o in 0..ny {
+                for i in 0..nu {
+                    response[(o * nu + i) * nf + f] = m[(o, i)];
+                }
+            }
+        }
+        Frf::new(
+            model.inputs.clone(),
+            model.outputs.clone(),
+            freq_hz.to_vec(),
+            response,
+        )
+    }
+}

@@ -1,0 +1,821 @@
+//! The versioned file formats — the public contract documented in `docs/formats.md` with
+//! JSON Schemas in `docs/schema/`: `frfkit/signal@1`, `frfkit/frf@1`, `frfkit/model@1`.
+//!
+//! Each format is a serde struct (`*File`) plus conversions to and from the domain types.
+//! Field order is fixed by the struct, maps are `BTreeMap`s, so equal inputs give
+//! byte-identical files.
+
+use super::json;
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::frf::Frf;
+use crate::lti::{Domain, Rational, StateSpace, TransferFunction, default_names};
+use crate::signal::lines::LineSet;
+use crate::signal::{Excitation, Phases, Signal};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Schema tag of the signal format.
+pub const SIGNAL_SCHEMA: &str = "frfkit/signal@1";
+/// Schema tag of the FRF format.
+pub const FRF_SCHEMA: &str = "frfkit/frf@1";
+/// Schema tag of the model format.
+pub const MODEL_SCHEMA: &str = "frfkit/model@1";
+
+/// Where a file came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// `frfkit <version>`.
+    pub tool: String,
+    /// The command line's arguments after the program name.
+    pub command: Vec<String>,
+    /// Input files as named on the command line, with their SHA-256.
+    pub inputs: Vec<InputFile>,
+}
+
+/// One input file of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputFile {
+    /// Path as given.
+    pub file: String,
+    /// Lowercase hex SHA-256 of its bytes.
+    pub sha256: String,
+}
+
+// ---------------------------------------------------------------------------------------------
+// frfkit/signal@1
+
+/// `frfkit/signal@1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalFile {
+    /// Always [`SIGNAL_SCHEMA`].
+    pub schema: String,
+    /// `multisine`, `swept-sine`, `prbs` or `prms`.
+    pub kind: String,
+    /// Sample rate in Hz.
+    pub fs_hz: f64,
+    /// Samples per period `N`.
+    pub samples_per_period: usize,
+    /// Period in seconds, `N/fs`.
+    pub period_s: f64,
+    /// Periods per experiment file.
+    pub periods: usize,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Kind-specific design parameters.
+    pub design: DesignParams,
+    /// Listed lines: excited lines (multisine) or the lines in band (broadband kinds).
+    pub lines: LineList,
+    /// Requested lines left unexcited (odd / random-odd multisines).
+    pub detection_lines: DetectionList,
+    /// Per-channel amplitudes, phases and metrics.
+    pub channels: Vec<ChannelFile>,
+    /// Direction matrix `[channel][experiment]`.
+    pub directions: Vec<Vec<f64>>,
+    /// Condition number of the direction matrix (absent when rank-deficient).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub directions_condition: Option<f64>,
+    /// The experiment files written, one per direction.
+    pub experiments: Vec<ExperimentRef>,
+    /// Origin.
+    pub provenance: Provenance,
+}
+
+/// Kind-specific design parameters; fields that do not apply are absent.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignParams {
+    /// Multisine phases: `schroeder` or `random`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phases: Option<String>,
+    /// Multisine line set: `full`, `odd` or `random-odd`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line_set: Option<String>,
+    /// Random-odd group size.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub group: Option<usize>,
+    /// Amplitude profile.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<String>,
+    /// Crest-factor minimisation iterations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crest_iterations: Option<usize>,
+    /// Zippered line sets (one experiment, interleaved lines per channel).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zipper: Option<bool>,
+    /// Swept sine: start frequency in Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f_start_hz: Option<f64>,
+    /// Swept sine: stop frequency in Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f_stop_hz: Option<f64>,
+    /// PRBS register length.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order: Option<u32>,
+    /// PRBS feedback taps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub taps: Option<Vec<u32>>,
+    /// PRBS / PRMS samples per bit or level.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock_samples: Option<usize>,
+    /// PRMS number of levels (absent: continuous).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub levels: Option<usize>,
+    /// PRBS / PRMS band of the listed lines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band_hz: Option<[f64; 2]>,
+    /// Largest `|r|` over experiments and channels, offsets excluded.
+    pub peak: f64,
+}
+
+/// Lines as harmonic index and frequency.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineList {
+    /// Harmonic indices `k`.
+    pub k: Vec<usize>,
+    /// Frequencies `k·fs/N` in Hz.
+    pub freq_hz: Vec<f64>,
+}
+
+/// Detection lines.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionList {
+    /// Harmonic indices.
+    pub k: Vec<usize>,
+    /// Frequencies in Hz.
+    pub freq_hz: Vec<f64>,
+    /// `odd` or `even` per line.
+    pub kind: Vec<String>,
+}
+
+/// One excitation channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelFile {
+    /// Column name in the experiment CSV.
+    pub name: String,
+    /// Operating-point offset added to the samples.
+    pub offset: f64,
+    /// Cosine amplitude `A_l` per listed line.
+    pub amplitude: Vec<f64>,
+    /// Phase `φ_l` in radians per listed line.
+    pub phase_rad: Vec<f64>,
+    /// Metrics of the base waveform.
+    pub metrics: MetricsFile,
+    /// Crest-factor minimisation outcome.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crest_optimization: Option<CrestFile>,
+}
+
+/// Metrics (see `signal::metrics::Metrics`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct MetricsFile {
+    pub peak: f64,
+    pub rms: f64,
+    pub power_total: f64,
+    pub power_in_band: f64,
+    pub power_ratio: f64,
+    pub crest_factor: f64,
+    pub crest_factor_effective: f64,
+    pub time_factor: f64,
+}
+
+/// Crest-factor minimisation outcome.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrestFile {
+    /// Crest factor before.
+    pub before: f64,
+    /// Crest factor after.
+    pub after: f64,
+    /// Iterations run.
+    pub iterations: usize,
+}
+
+/// One experiment file of the set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentRef {
+    /// File name, relative to the signal JSON's directory.
+    pub file: String,
+    /// Direction vector (one entry per channel).
+    pub direction: Vec<f64>,
+}
+
+fn line_set_name(s: LineSet) -> (&'static str, Option<usize>) {
+    match s {
+        LineSet::Full => ("full", None),
+        LineSet::Odd => ("odd", None),
+        LineSet::RandomOdd { group } => ("random-odd", Some(group)),
+    }
+}
+
+impl SignalFile {
+    /// Describe a designed signal; `profile` is the profile as the user gave it, `files` the
+    /// experiment file names (one per direction).
+    pub fn from_signal(
+        sig: &Signal,
+        profile: Option<String>,
+        files: &[String],
+        provenance: Provenance,
+    ) -> SignalFile {
+        let spec = &sig.spec;
+        let grid = sig.grid();
+        let mut design = DesignParams {
+            peak: spec.peak,
+            ..Default::default()
+        };
+        match &spec.excitation {
+            Excitation::Multisine {
+                line_set,
+                phases,
+                crest_iterations,
+                ..
+            } => {
+                let (ls, group) = line_set_name(*line_set);
+                design.phases = Some(match phases {
+                    Phases::Schroeder => "schroeder".into(),
+                    Phases::Random => "random".into(),
+                });
+                design.line_set = Some(ls.into());
+                design.group = group;
+                design.profile = profile;
+                design.crest_iterations = Some(*crest_iterations);
+                design.zipper = Some(matches!(spec.layout, crate::signal::Layout::Zipper));
+            }
+            Excitation::SweptSine {
+                f_start_hz,
+                f_stop_hz,
+            } => {
+                design.f_start_hz = Some(*f_start_hz);
+                design.f_stop_hz = Some(*f_stop_hz);
+            }
+            Excitation::Prbs {
+                order,
+                clock_samples,
+                band_hz,
+            } => {
+                design.order = Some(*order);
+                design.taps = crate::signal::prbs::taps(*order).map(<[u32]>::to_vec);
+                design.clock_samples = Some(*clock_samples);
+                design.band_hz = band_hz.map(|(a, b)| [a, b]);
+            }
+            Excitation::Prms {
+                clock_samples,
+                levels,
+                band_hz,
+            } => {
+                design.clock_samples = Some(*clock_samples);
+                design.levels = *levels;
+                design.band_hz = band_hz.map(|(a, b)| [a, b]);
+            }
+        }
+        let d = &sig.directions;
+        SignalFile {
+            schema: SIGNAL_SCHEMA.into(),
+            kind: spec.excitation.kind_name().into(),
+            fs_hz: spec.fs_hz,
+            samples_per_period: spec.samples_per_period,
+            period_s: spec.samples_per_period as f64 / spec.fs_hz,
+            periods: spec.periods,
+            seed: spec.seed,
+            design,
+            lines: LineList {
+                k: sig.harmonics.clone(),
+                freq_hz: sig.freq_hz(),
+            },
+            detection_lines: DetectionList {
+                k: sig.detection.iter().map(|l| l.k).collect(),
+                freq_hz: sig.detection.iter().map(|l| grid.freq_hz(l.k)).collect(),
+                kind: sig
+                    .detection
+                    .iter()
+                    .map(|l| {
+                        if l.odd {
+                            "odd".to_string()
+                        } else {
+                            "even".to_string()
+                        }
+                    })
+                    .collect(),
+            },
+            channels: sig
+                .channels
+                .iter()
+                .map(|c| ChannelFile {
+                    name: c.name.clone(),
+                    offset: c.offset,
+                    amplitude: c.amplitude.clone(),
+                    phase_rad: c.phase_rad.clone(),
+                    metrics: MetricsFile {
+                        peak: c.metrics.peak,
+                        rms: c.metrics.rms,
+                        power_total: c.metrics.power_total,
+                        power_in_band: c.metrics.power_in_band,
+                        power_ratio: c.metrics.power_ratio,
+                        crest_factor: c.metrics.crest_factor,
+                        crest_factor_effective: c.metrics.crest_factor_effective,
+                        time_factor: c.metrics.time_factor,
+                    },
+                    crest_optimization: c.crest.map(|r| CrestFile {
+                        before: r.before,
+                        after: r.after,
+                        iterations: r.iterations,
+                    }),
+                })
+                .collect(),
+            directions: (0..d.nrows())
+                .map(|i| d.row(i).iter().copied().collect())
+                .collect(),
+            directions_condition: sig
+                .directions_condition
+                .is_finite()
+                .then_some(sig.directions_condition),
+            experiments: files
+                .iter()
+                .enumerate()
+                .map(|(e, f)| ExperimentRef {
+                    file: f.clone(),
+                    direction: d.column(e).iter().copied().collect(),
+                })
+                .collect(),
+            provenance,
+        }
+    }
+
+    /// Read and check a signal file: lines consistent with `k·fs/N`, array lengths.
+    pub fn read(path: &Path) -> Result<SignalFile> {
+        let s: SignalFile = json::read_with_schema(path, SIGNAL_SCHEMA)?;
+        s.check().map_err(|e| e.context(path.display()))?;
+        Ok(s)
+    }
+
+    fn check(&self) -> Result<()> {
+        if !(self.fs_hz > 0.0 && self.samples_per_period >= 2) {
+            return Err(Error::data(
+                "fs_hz must be positive and samples_per_period ≥ 2",
+            ));
+        }
+        if self.lines.k.len() != self.lines.freq_hz.len() {
+            return Err(Error::data("lines.k and lines.freq_hz differ in length"));
+        }
+        for (&k, &f) in self.lines.k.iter().zip(&self.lines.freq_hz) {
+            let expect = k as f64 * self.fs_hz / self.samples_per_period as f64;
+            if (f - expect).abs() > 1e-9 * expect.max(1.0)
+                || 2 * k >= self.samples_per_period
+                || k == 0
+            {
+                return Err(Error::data(format!(
+                    "line k = {k} at {f} Hz is not k·fs/N below fs/2"
+                )));
+            }
+        }
+        for c in &self.channels {
+            if c.amplitude.len() != self.lines.k.len() || c.phase_rad.len() != self.lines.k.len() {
+                return Err(Error::data(format!(
+                    "channel '{}': one amplitude and phase per line needed",
+                    c.name
+                )));
+            }
+        }
+        if self.directions.len() != self.channels.len() {
+            return Err(Error::data("directions needs one row per channel"));
+        }
+        Ok(())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// frfkit/frf@1
+
+/// `frfkit/frf@1`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrfFile {
+    /// Always [`FRF_SCHEMA`].
+    pub schema: String,
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Frequencies in Hz.
+    pub freq_hz: Vec<f64>,
+    /// Real part `[output][input][frequency]`.
+    pub re: Vec<Vec<Vec<f64>>>,
+    /// Imaginary part, same shape.
+    pub im: Vec<Vec<Vec<f64>>>,
+    /// Complex standard deviation of the estimate, same shape.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<Vec<Vec<Vec<f64>>>>,
+    /// Coherence, same shape.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coherence: Option<Vec<Vec<Vec<f64>>>>,
+    /// Degrees of freedom of `std`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dof: Option<f64>,
+    /// Operating point.
+    #[serde(default)]
+    pub operating_point: BTreeMap<String, f64>,
+    /// Origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+}
+
+fn nest<T: Copy>(flat: &[T], ny: usize, nu: usize, nf: usize) -> Vec<Vec<Vec<T>>> {
+    (0..ny)
+        .map(|o| {
+            (0..nu)
+                .map(|i| flat[(o * nu + i) * nf..(o * nu + i + 1) * nf].to_vec())
+                .collect()
+        })
+        .collect()
+}
+
+fn flatten(what: &str, v: &[Vec<Vec<f64>>], ny: usize, nu: usize, nf: usize) -> Result<Vec<f64>> {
+    if v.len() != ny
+        || v.iter()
+            .any(|r| r.len() != nu || r.iter().any(|c| c.len() != nf))
+    {
+        return Err(Error::data(format!(
+            "'{what}' must have shape [{ny}][{nu}][{nf}] (outputs × inputs × frequencies)"
+        )));
+    }
+    Ok(v.iter().flatten().flatten().copied().collect())
+}
+
+impl FrfFile {
+    /// The file form of an FRF.
+    pub fn from_frf(frf: &Frf, provenance: Provenance) -> FrfFile {
+        let (ny, nu, nf) = frf.shape();
+        let re: Vec<f64> = frf.response.iter().map(|c| c.re).collect();
+        let im: Vec<f64> = frf.response.iter().map(|c| c.im).collect();
+        FrfFile {
+            schema: FRF_SCHEMA.into(),
+            inputs: frf.inputs.clone(),
+            outputs: frf.outputs.clone(),
+            freq_hz: frf.freq_hz.clone(),
+            re: nest(&re, ny, nu, nf),
+            im: nest(&im, ny, nu, nf),
+            std: frf.std.as_ref().map(|s| nest(s, ny, nu, nf)),
+            coherence: frf.coherence.as_ref().map(|s| nest(s, ny, nu, nf)),
+            dof: frf.dof,
+            operating_point: frf.operating_point.clone(),
+            provenance: Some(provenance),
+        }
+    }
+
+    /// The FRF it describes, checked.
+    pub fn to_frf(&self) -> Result<Frf> {
+        let (ny, nu, nf) = (self.outputs.len(), self.inputs.len(), self.freq_hz.len());
+        let re = flatten("re", &self.re, ny, nu, nf)?;
+        let im = flatten("im", &self.im, ny, nu, nf)?;
+        let mut frf = Frf {
+            inputs: self.inputs.clone(),
+            outputs: self.outputs.clone(),
+            freq_hz: self.freq_hz.clone(),
+            response: re.iter().zip(&im).map(|(&r, &i)| C64::new(r, i)).collect(),
+            std: self
+                .std
+                .as_ref()
+                .map(|s| flatten("std", s, ny, nu, nf))
+                .transpose()?,
+            coherence: self
+                .coherence
+                .as_ref()
+                .map(|s| flatten("coherence", s, ny, nu, nf))
+                .transpose()?,
+            dof: self.dof,
+            operating_point: self.operating_point.clone(),
+        };
+        frf.validate()?;
+        frf.operating_point = self.operating_point.clone();
+        Ok(frf)
+    }
+
+    /// Read an FRF file.
+    pub fn read(path: &Path) -> Result<Frf> {
+        let f: FrfFile = json::read_with_schema(path, FRF_SCHEMA)?;
+        f.to_frf().map_err(|e| e.context(path.display()))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// frfkit/model@1
+
+/// `frfkit/model@1`: exactly one of `state_space` and `transfer_function`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelFile {
+    /// Always [`MODEL_SCHEMA`].
+    pub schema: String,
+    /// `continuous` or `discrete`.
+    pub domain: String,
+    /// Sample time in seconds (discrete only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    /// Input names (default `u1..`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<String>>,
+    /// Output names (default `y1..`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<Vec<String>>,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// State-space matrices.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub state_space: Option<StateSpaceFile>,
+    /// Transfer function(s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transfer_function: Option<TransferFunctionFile>,
+    /// Origin.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+}
+
+/// Matrices as arrays of rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct StateSpaceFile {
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+}
+
+/// Numerator and denominator coefficients in descending powers, either one SISO pair or
+/// matrices `[output][input][coefficient]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct TransferFunctionFile {
+    pub num: Coefficients,
+    pub den: Coefficients,
+}
+
+/// SISO coefficients or a matrix of them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Coefficients {
+    /// One polynomial.
+    Siso(Vec<f64>),
+    /// `[output][input][coefficient]`.
+    Matrix(Vec<Vec<Vec<f64>>>),
+}
+
+/// A model as read: either representation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Model {
+    /// State space.
+    StateSpace(StateSpace),
+    /// Transfer-function matrix.
+    TransferFunction(TransferFunction),
+}
+
+impl Model {
+    /// State-space form (transfer functions are realised, see
+    /// [`TransferFunction::to_state_space`]).
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        match self {
+            Model::StateSpace(s) => Ok(s.clone()),
+            Model::TransferFunction(t) => t.to_state_space(),
+        }
+    }
+}
+
+fn matrix(
+    what: &str,
+    rows: &[Vec<f64>],
+    nrows: usize,
+    ncols: Option<usize>,
+) -> Result<DMatrix<f64>> {
+    if rows.len() != nrows {
+        return Err(Error::data(format!(
+            "state_space.{what} has {} rows, expected {nrows}",
+            rows.len()
+        )));
+    }
+    let ncols = ncols.or_else(|| rows.first().map(Vec::len)).unwrap_or(0);
+    if let Some(i) = rows.iter().position(|r| r.len() != ncols) {
+        return Err(Error::data(format!(
+            "state_space.{what}: row {} has {} entries, expected {ncols}",
+            i + 1,
+            rows[i].len()
+        )));
+    }
+    Ok(DMatrix::from_fn(nrows, ncols, |i, j| rows[i][j]))
+}
+
+impl ModelFile {
+    /// The file form of a state-space model.
+    pub fn from_state_space(
+        ss: &StateSpace,
+        description: Option<String>,
+        provenance: Provenance,
+    ) -> ModelFile {
+        let rows = |m: &DMatrix<f64>| {
+            (0..m.nrows())
+                .map(|i| m.row(i).iter().copied().collect())
+                .collect()
+        };
+        ModelFile {
+            schema: MODEL_SCHEMA.into(),
+            domain: match ss.domain {
+                Domain::Continuous => "continuous".into(),
+                Domain::Discrete { .. } => "discrete".into(),
+            },
+            dt: ss.domain.dt(),
+            inputs: Some(ss.inputs.clone()),
+            outputs: Some(ss.outputs.clone()),
+            description,
+            state_space: Some(StateSpaceFile {
+                a: rows(&ss.a),
+                b: rows(&ss.b),
+                c: rows(&ss.c),
+                d: rows(&ss.d),
+            }),
+            transfer_function: None,
+            provenance: Some(provenance),
+        }
+    }
+
+    /// The model it describes, checked.
+    pub fn to_model(&self) -> Result<Model> {
+        let domain = match (self.domain.as_str(), self.dt) {
+            ("continuous", None) => Domain::Continuous,
+            ("continuous", Some(_)) => return Err(Error::data("a continuous model has no 'dt'")),
+            ("discrete", Some(dt)) if dt.is_finite() && dt > 0.0 => Domain::Discrete { dt },
+            ("discrete", _) => {
+                return Err(Error::data(
+                    "a discrete model needs a positive 'dt' in seconds",
+                ));
+            }
+            (d, _) => {
+                return Err(Error::data(format!(
+                    "domain '{d}' is neither continuous nor discrete"
+                )));
+            }
+        };
+        match (&self.state_space, &self.transfer_function) {
+            (Some(ss), None) => {
+                let n = ss.a.len();
+                let d = matrix("d", &ss.d, ss.d.len(), None)?;
+                let (ny, nu) = (d.nrows(), d.ncols());
+                let a = matrix("a", &ss.a, n, Some(n))?;
+                let b = matrix("b", &ss.b, n, Some(nu))?;
+                let c = matrix("c", &ss.c, ny, Some(n))?;
+                let inputs = self
+                    .inputs
+                    .clone()
+                    .unwrap_or_else(|| default_names("u", nu));
+                let outputs = self
+                    .outputs
+                    .clone()
+                    .unwrap_or_else(|| default_names("y", ny));
+                Ok(Model::StateSpace(StateSpace::new(
+                    a, b, c, d, domain, inputs, outputs,
+                )?))
+            }
+            (None, Some(tf)) => {
+                let (num, den) = match (&tf.num, &tf.den) {
+                    (Coefficients::Siso(n), Coefficients::Siso(d)) => {
+                        (vec![vec![n.clone()]], vec![vec![d.clone()]])
+                    }
+                    (Coefficients::Matrix(n), Coefficients::Matrix(d)) => (n.clone(), d.clone()),
+                    _ => {
+                        return Err(Error::data(
+                            "transfer_function num and den must both be SISO lists or both matrices",
+                        ));
+                    }
+                };
+                let ny = num.len();
+                let nu = num.first().map_or(0, Vec::len);
+                if ny == 0
+                    || nu == 0
+                    || den.len() != ny
+                    || num.iter().chain(&den).any(|r| r.len() != nu)
+                {
+                    return Err(Error::data(
+                        "transfer_function num and den must be matrices of the same shape [output][input]",
+                    ));
+                }
+                let elements = (0..ny)
+                    .map(|i| {
+                        (0..nu)
+                            .map(|j| {
+                                Rational::new(num[i][j].clone(), den[i][j].clone()).map_err(|e| {
+                                    if ny * nu > 1 {
+                                        e.context(format!(
+                                            "transfer_function element [{}][{}]",
+                                            i + 1,
+                                            j + 1
+                                        ))
+                                    } else {
+                                        e
+                                    }
+                                })
+                            })
+                            .collect::<Result<Vec<_>>>()
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                let inputs = self
+                    .inputs
+                    .clone()
+                    .unwrap_or_else(|| default_names("u", nu));
+                let outputs = self
+                    .outputs
+                    .clone()
+                    .unwrap_or_else(|| default_names("y", ny));
+                let tf = TransferFunction {
+                    elements,
+                    domain,
+                    inputs,
+                    outputs,
+                };
+                // validates names and dimensions
+                tf.to_state_space()?;
+                Ok(Model::TransferFunction(tf))
+            }
+            _ => Err(Error::data(
+                "a model needs exactly one of 'state_space' and 'transfer_function'",
+            )),
+        }
+    }
+
+    /// Read a model file.
+    pub fn read(path: &Path) -> Result<Model> {
+        let f: ModelFile = json::read_with_schema(path, MODEL_SCHEMA)?;
+        f.to_model().map_err(|e| e.context(path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prov() -> Provenance {
+        Provenance {
+            tool: "frfkit test".into(),
+            command: vec![],
+            inputs: vec![],
+        }
+    }
+
+    #[test]
+    fn frf_round_trips_exactly() {
+        let frf = Frf::new(
+            vec!["u1".into(), "u2".into()],
+            vec!["y1".into()],
+            vec![0.1, 0.2, 1.0 / 3.0],
+            (0..6)
+                .map(|i| C64::new(1.0 / (i as f64 + 0.7), -(i as f64).sqrt()))
+                .collect(),
+        )
+        .unwrap();
+        let text = json::to_pretty_string(&FrfFile::from_frf(&frf, prov())).unwrap();
+        let back: FrfFile = json::parse_with_schema(text.as_bytes(), FRF_SCHEMA).unwrap();
+        assert_eq!(back.to_frf().unwrap(), frf);
+        assert_eq!(frf.at(0, 1, 2), frf.response[5]);
+    }
+
+    #[test]
+    fn model_forms_and_errors() {
+        let tf = r#"{"schema": "frfkit/model@1", "domain": "continuous",
+                     "transfer_function": {"num": [1], "den": [1, 5, 100]}}"#;
+        let f: ModelFile = json::parse_with_schema(tf.as_bytes(), MODEL_SCHEMA).unwrap();
+        let ss = f.to_model().unwrap().to_state_space().unwrap();
+        assert_eq!(ss.n_states(), 2);
+        let file = ModelFile::from_state_space(&ss, None, prov());
+        let text = json::to_pretty_string(&file).unwrap();
+        let back: ModelFile = json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
+        assert_eq!(back.to_model().unwrap(), Model::StateSpace(ss));
+        let bad = r#"{"schema": "frfkit/model@1", "domain": "discrete",
+                      "state_space": {"a": [[1]], "b": [[1, 2]], "c": [[1]], "d": [[0]]}, "dt": 0.001}"#;
+        let f: ModelFile = json::parse_with_schema(bad.as_bytes(), MODEL_SCHEMA).unwrap();
+        assert!(
+            f.to_model()
+                .unwrap_err()
+                .to_string()
+                .contains("state_space.b: row 1 has 2 entries, expected 1")
+        );
+        let nodt = r#"{"schema": "frfkit/model@1", "domain": "discrete",
+                      "state_space": {"a": [], "b": [], "c": [[]], "d": [[2]]}}"#;
+        let f: ModelFile = json::parse_with_schema(nodt.as_bytes(), MODEL_SCHEMA).unwrap();
+        assert!(
+            f.to_model()
+                .unwrap_err()
+                .to_string()
+                .contains("positive 'dt'")
+        );
+    }
+}

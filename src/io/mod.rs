@@ -1,0 +1,163 @@
+//! Files: experiment CSV ([`csv`]), the versioned JSON formats ([`formats`]), exact float
+//! printing ([`json`]), provenance hashes, and atomic output ([`OutputSet`]).
+//!
+//! Every output goes through an [`OutputSet`]: files are first written to temporary names in
+//! their destination directory and renamed into place only when every file of the run has
+//! been written, so a failed run leaves no half-written file and never replaces a good one.
+
+pub mod csv;
+pub mod formats;
+pub mod json;
+
+use crate::error::{Error, Result};
+use sha2::{Digest, Sha256};
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Files staged for one run, renamed into place together by [`OutputSet::commit`].
+/// Dropping an uncommitted set removes its temporary files.
+#[derive(Debug, Default)]
+pub struct OutputSet {
+    staged: Vec<(PathBuf, PathBuf)>,
+}
+
+impl OutputSet {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Write `path` through `fill` into a temporary file next to it. Parent directories are
+    /// created. Staging the same path twice is an error.
+    pub fn write(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        if self.staged.iter().any(|(p, _)| p == path) {
+            return Err(Error::usage(format!(
+                "{}: the run would write this file twice",
+                path.display()
+            )));
+        }
+        let name = path
+            .file_name()
+            .ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", &e))?;
+        let tmp = dir.join(format!(
+            ".{}.frfkit-tmp-{}",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let result = (|| {
+            let file = File::create(&tmp)?;
+            let mut w = BufWriter::with_capacity(1 << 16, file);
+            fill(&mut w)?;
+            let file = w.into_inner().map_err(|e| e.into_error())?;
+            file.sync_all()
+        })();
+        if let Err(e) = result {
+            let _ = fs::remove_file(&tmp);
+            return Err(Error::io(path, "write", &e));
+        }
+        self.staged.push((path.to_path_buf(), tmp));
+        Ok(())
+    }
+
+    /// Write a whole byte buffer.
+    pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<()> {
+        self.write(path, |w| w.write_all(bytes))
+    }
+
+    /// Paths staged so far, in order.
+    pub fn paths(&self) -> Vec<PathBuf> {
+        self.staged.iter().map(|(p, _)| p.clone()).collect()
+    }
+
+    /// Rename every staged file into place; returns the final paths.
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        let staged = std::mem::take(&mut self.staged);
+        let mut done = Vec::with_capacity(staged.len());
+        let mut iter = staged.into_iter();
+        for (path, tmp) in iter.by_ref() {
+            if let Err(e) = fs::rename(&tmp, &path) {
+                let _ = fs::remove_file(&tmp);
+                for (_, t) in iter {
+                    let _ = fs::remove_file(t);
+                }
+                return Err(Error::io(&path, "move into place", &e));
+            }
+            done.push(path);
+        }
+        Ok(done)
+    }
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        for (_, tmp) in &self.staged {
+            let _ = fs::remove_file(tmp);
+        }
+    }
+}
+
+/// Read a whole file, with an error naming it.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    fs::read(path).map_err(|e| Error::io(path, "read", &e))
+}
+
+/// Lowercase hex SHA-256 of a byte buffer.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn staged_files_appear_only_on_commit_and_vanish_on_drop() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.txt");
+        let b = dir.path().join("sub/b.txt");
+        let mut set = OutputSet::new();
+        set.write_bytes(&a, b"one").unwrap();
+        set.write_bytes(&b, b"two").unwrap();
+        assert!(!a.exists() && !b.exists());
+        set.commit().unwrap();
+        assert_eq!(fs::read(&a).unwrap(), b"one");
+        assert_eq!(fs::read(&b).unwrap(), b"two");
+
+        let mut set = OutputSet::new();
+        set.write_bytes(&a, b"replaced").unwrap();
+        let err = set
+            .write(&b, |_| Err(std::io::Error::other("boom")))
+            .unwrap_err();
+        assert!(err.to_string().contains("boom"));
+        drop(set);
+        assert_eq!(
+            fs::read(&a).unwrap(),
+            b"one",
+            "a failed run keeps the good file"
+        );
+        let leftovers: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(leftovers.len(), 2, "{leftovers:?}"); // a.txt and sub/
+    }
+
+    #[test]
+    fn sha256_of_known_vector() {
+        assert_eq!(
+            sha256_hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+}

@@ -1,0 +1,49 @@
+//! Linear time-invariant models: state space ([`StateSpace`]) and transfer-function matrices
+//! ([`TransferFunction`]), each with an explicit [`Domain`]; frequency-response evaluation,
+//! zero-order-hold discretisation and poles.
+//!
+//! As in python-control, the two representations are separate types; a transfer function is
+//! converted to state space ([`TransferFunction::to_state_space`]) for simulation.
+
+mod statespace;
+mod transfer_function;
+
+pub use statespace::StateSpace;
+pub use transfer_function::{Rational, TransferFunction};
+
+use crate::C64;
+
+/// Where a model lives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Domain {
+    /// Continuous time, evaluated at `s = j2πf`.
+    Continuous,
+    /// Discrete time with sample time `dt` seconds, evaluated at `z = e^{j2πf·dt}`.
+    Discrete {
+        /// Sample time in seconds.
+        dt: f64,
+    },
+}
+
+impl Domain {
+    /// The complex point at which a model of this domain is evaluated for frequency `f_hz`.
+    pub fn point(&self, f_hz: f64) -> C64 {
+        let w = std::f64::consts::TAU * f_hz;
+        match *self {
+            Domain::Continuous => C64::new(0.0, w),
+            Domain::Discrete { dt } => C64::from_polar(1.0, w * dt),
+        }
+    }
+    /// Sample time, if discrete.
+    pub fn dt(&self) -> Option<f64> {
+        match *self {
+            Domain::Continuous => None,
+            Domain::Discrete { dt } => Some(dt),
+        }
+    }
+}
+
+/// Default signal names `prefix1..prefixN`.
+pub fn default_names(prefix: &str, n: usize) -> Vec<String> {
+    (1..=n).map(|i| format!("{prefix}{i}")).collect()
+}

@@ -1,0 +1,303 @@
+use super::Domain;
+use crate::C64;
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+
+/// `x⁺ = A x + B u, y = C x + D u`, where `x⁺` is `dx/dt` (continuous) or `x[n+1]` (discrete).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    /// State matrix, n × n.
+    pub a: DMatrix<f64>,
+    /// Input matrix, n × nu.
+    pub b: DMatrix<f64>,
+    /// Output matrix, ny × n.
+    pub c: DMatrix<f64>,
+    /// Feed-through matrix, ny × nu.
+    pub d: DMatrix<f64>,
+    /// Continuous or discrete.
+    pub domain: Domain,
+    /// Input names (nu).
+    pub inputs: Vec<String>,
+    /// Output names (ny).
+    pub outputs: Vec<String>,
+}
+
+impl StateSpace {
+    /// Build and check dimensions, finiteness, the sample time and the names.
+    pub fn new(
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        c: DMatrix<f64>,
+        d: DMatrix<f64>,
+        domain: Domain,
+        inputs: Vec<String>,
+        outputs: Vec<String>,
+    ) -> Result<Self> {
+        let n = a.nrows();
+        let (nu, ny) = (d.ncols(), d.nrows());
+        if a.ncols() != n || b.nrows() != n || c.ncols() != n || b.ncols() != nu || c.nrows() != ny
+        {
+            return Err(Error::data(format!(
+                "inconsistent state-space dimensions: A {}×{}, B {}×{}, C {}×{}, D {}×{}",
+                a.nrows(),
+                a.ncols(),
+                b.nrows(),
+                b.ncols(),
+                c.nrows(),
+                c.ncols(),
+                d.nrows(),
+                d.ncols()
+            )));
+        }
+        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+            if m.iter().any(|v| !v.is_finite()) {
+                return Err(Error::data(format!("matrix {name} has a non-finite entry")));
+            }
+        }
+        if let Domain::Discrete { dt } = domain
+            && !(dt.is_finite() && dt > 0.0)
+        {
+            return Err(Error::data(format!(
+                "sample time dt = {dt} must be positive"
+            )));
+        }
+        check_names("input", &inputs, nu)?;
+        check_names("output", &outputs, ny)?;
+        Ok(StateSpace {
+            a,
+            b,
+            c,
+            d,
+            domain,
+            inputs,
+            outputs,
+        })
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of inputs.
+    pub fn n_inputs(&self) -> usize {
+        self.d.ncols()
+    }
+    /// Number of outputs.
+    pub fn n_outputs(&self) -> usize {
+        self.d.nrows()
+    }
+    /// `true` if `D ≠ 0` (direct feed-through).
+    pub fn has_feedthrough(&self) -> bool {
+        self.d.iter().any(|&v| v != 0.0)
+    }
+
+    /// `G(p) = C (pI − A)⁻¹ B + D` at the complex point `p` (`s` or `z`), by an LU solve.
+    pub fn eval_at(&self, p: C64) -> Result<DMatrix<C64>> {
+        let n = self.n_states();
+        let d = self.d.map(|v| C64::new(v, 0.0));
+        if n == 0 {
+            return Ok(d);
+        }
+        let m = DMatrix::<C64>::identity(n, n) * p - self.a.map(|v| C64::new(v, 0.0));
+        let b = self.b.map(|v| C64::new(v, 0.0));
+        let x = m.lu().solve(&b).ok_or_else(|| {
+            Error::numerical(format!("the model has a pole at the evaluation point {p}"))
+        })?;
+        Ok(self.c.map(|v| C64::new(v, 0.0)) * x + d)
+    }
+
+    /// Frequency response at each frequency (Hz): `s = j2πf` or `z = e^{j2πf·dt}`.
+    pub fn frequency_response(&self, freq_hz: &[f64]) -> Result<Vec<DMatrix<C64>>> {
+        freq_hz
+            .iter()
+            .map(|&f| self.eval_at(self.domain.point(f)))
+            .collect()
+    }
+
+    /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane).
+    pub fn poles(&self) -> Vec<C64> {
+        if self.n_states() == 0 {
+            return Vec::new();
+        }
+        self.a
+            .clone()
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    /// Asymptotically stable: all poles in the open left half-plane (continuous) or strictly
+    /// inside the unit circle (discrete).
+    pub fn is_stable(&self) -> bool {
+        self.poles().iter().all(|p| match self.domain {
+            Domain::Continuous => p.re < 0.0,
+            Domain::Discrete { .. } => p.norm() < 1.0,
+        })
+    }
+
+    /// Zero-order-hold discretisation with sample time `dt`: `Φ = e^{A·dt}`,
+    /// `Γ = ∫₀^dt e^{Aτ}dτ·B`, taken together from the exponential of the augmented matrix
+    /// `[[A, B], [0, 0]]·dt` (Van Loan 1978; Franklin, Powell & Workman, *Digital Control of
+    /// Dynamic Systems*, §6.3). `C` and `D` are unchanged. A discrete model must already have
+    /// sample time `dt` (within 1e-9 relative) and is returned as is.
+    pub fn c2d_zoh(&self, dt: f64) -> Result<StateSpace> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::usage(format!("sample time {dt} must be positive")));
+        }
+        if let Domain::Discrete { dt: own } = self.domain {
+            if ((own - dt) / dt).abs() > 1e-9 {
+                return Err(Error::data(format!(
+                    "discrete model has sample time {own} s but the data need {dt} s"
+                )));
+            }
+            return Ok(self.clone());
+        }
+        let (n, m) = (self.n_states(), self.n_inputs());
+        let mut aug = DMatrix::<f64>::zeros(n + m, n + m);
+        aug.view_mut((0, 0), (n, n)).copy_from(&self.a);
+        aug.view_mut((0, n), (n, m)).copy_from(&self.b);
+        let e = (aug * dt).exp();
+        let phi = e.view((0, 0), (n, n)).into_owned();
+        let gamma = e.view((0, n), (n, m)).into_owned();
+        StateSpace::new(
+            phi,
+            gamma,
+            self.c.clone(),
+            self.d.clone(),
+            Domain::Discrete { dt },
+            self.inputs.clone(),
+            self.outputs.clone(),
+        )
+    }
+}
+
+fn check_names(what: &str, names: &[String], n: usize) -> Result<()> {
+    if names.len() != n {
+        return Err(Error::data(format!(
+            "{} {what} names for {n} {what}s",
+            names.len()
+        )));
+    }
+    for (i, a) in names.iter().enumerate() {
+        if a.is_empty() || a.contains(',') || a.contains('"') {
+            return Err(Error::data(format!(
+                "{what} name '{a}' must be non-empty and free of commas and quotes"
+            )));
+        }
+        if names[..i].contains(a) {
+            return Err(Error::data(format!("{what} name '{a}' appears twice")));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::default_names;
+
+    fn siso(a: &[f64], b: &[f64], c: &[f64], d: f64, domain: Domain) -> StateSpace {
+        let n = a.len().isqrt();
+        StateSpace::new(
+            DMatrix::from_row_slice(n, n, a),
+            DMatrix::from_row_slice(n, 1, b),
+            DMatrix::from_row_slice(1, n, c),
+            DMatrix::from_element(1, 1, d),
+            domain,
+            default_names("u", 1),
+            default_names("y", 1),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn zoh_of_first_order_is_analytic() {
+        // 1/(s + a) ↦ (1 − e^{−aT})/a / (z − e^{−aT})
+        let (a, t) = (3.0, 0.01);
+        let g = siso(&[-a], &[1.0], &[1.0], 0.0, Domain::Continuous);
+        let gd = g.c2d_zoh(t).unwrap();
+        let e = (-a * t).exp();
+        assert!((gd.a[(0, 0)] - e).abs() < 1e-15);
+        assert!((gd.b[(0, 0)] - (1.0 - e) / a).abs() < 1e-15);
+    }
+
+    #[test]
+    fn zoh_step_response_equals_continuous_step_at_samples() {
+        // G(s) = 1/(s² + 5s + 100), eq. (3.46): the ZOH model driven by a unit step reproduces
+        // the continuous step response exactly at the sampling instants.
+        let g = siso(
+            &[0.0, 1.0, -100.0, -5.0],
+            &[0.0, 1.0],
+            &[1.0, 0.0],
+            0.0,
+            Domain::Continuous,
+        );
+        let t = 0.02;
+        let gd = g.c2d_zoh(t).unwrap();
+        let (zeta, wn) = (0.25f64, 10.0f64);
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        let step = |t: f64| {
+            (1.0 - (-zeta * wn * t).exp()
+                * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()))
+                / (wn * wn)
+        };
+        let mut x = nalgebra::DVector::zeros(2);
+        for k in 0..300 {
+            let y = (&gd.c * &x)[0];
+            assert!((y - step(k as f64 * t)).abs() < 1e-14, "k={k}");
+            x = &gd.a * x + &gd.b * 1.0;
+        }
+    }
+
+    #[test]
+    fn frequency_response_and_poles() {
+        let g = siso(
+            &[0.0, 1.0, -100.0, -5.0],
+            &[0.0, 1.0],
+            &[1.0, 0.0],
+            0.0,
+            Domain::Continuous,
+        );
+        for f in [0.1, 1.59, 10.0] {
+            let s = C64::new(0.0, std::f64::consts::TAU * f);
+            let expect = 1.0 / (s * s + 5.0 * s + 100.0);
+            let got = g.eval_at(s).unwrap()[(0, 0)];
+            assert!((got - expect).norm() < 1e-13 * expect.norm());
+        }
+        let mut p = g.poles();
+        p.sort_by(|a, b| a.im.partial_cmp(&b.im).unwrap());
+        assert!((p[0] - C64::new(-2.5, -(93.75f64).sqrt())).norm() < 1e-12);
+        assert!(g.is_stable());
+        let gd = g.c2d_zoh(0.02).unwrap();
+        assert!(gd.is_stable());
+        // discrete poles are e^{pT}
+        for q in gd.poles() {
+            assert!(p.iter().any(|pc| ((pc * 0.02).exp() - q).norm() < 1e-12));
+        }
+    }
+
+    #[test]
+    fn rejects_bad_dimensions_and_names() {
+        let e = StateSpace::new(
+            DMatrix::zeros(2, 2),
+            DMatrix::zeros(2, 1),
+            DMatrix::zeros(1, 3),
+            DMatrix::zeros(1, 1),
+            Domain::Continuous,
+            default_names("u", 1),
+            default_names("y", 1),
+        );
+        assert!(e.unwrap_err().to_string().contains("inconsistent"));
+        let e = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 2),
+            DMatrix::zeros(1, 0),
+            DMatrix::zeros(1, 2),
+            Domain::Continuous,
+            vec!["a".into(), "a".into()],
+            default_names("y", 1),
+        );
+        assert!(e.unwrap_err().to_string().contains("twice"));
+    }
+}

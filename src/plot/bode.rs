@@ -1,0 +1,262 @@
+//! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
+//! columns by input, several FRFs overlaid (measured data as markers, models as lines).
+
+use super::{color, draw_err, padded_range, tick};
+use crate::error::{Error, Result};
+use crate::frf::Frf;
+use plotters::prelude::*;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// Markers at the lines (measurements).
+    Markers,
+    /// A solid line (models on a dense grid).
+    Line,
+}
+
+/// One FRF in a Bode plot.
+#[derive(Debug, Clone, Copy)]
+pub struct Series<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// The data.
+    pub frf: &'a Frf,
+    /// Drawing style.
+    pub style: Style,
+}
+
+/// Phase in degrees, unwrapped along frequency and shifted so the first value lies in
+/// (−180, 180].
+pub fn unwrapped_phase_deg(values: &[crate::C64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(values.len());
+    let mut prev = 0.0;
+    for (i, v) in values.iter().enumerate() {
+        let mut p = v.arg().to_degrees();
+        if i > 0 {
+            while p - prev > 180.0 {
+                p -= 360.0;
+            }
+            while p - prev <= -180.0 {
+                p += 360.0;
+            }
+        }
+        out.push(p);
+        prev = p;
+    }
+    out
+}
+
+/// Draw the Bode grid of all `series` (which must share inputs and outputs) as SVG.
+pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
+    let first = series
+        .first()
+        .ok_or_else(|| Error::usage("nothing to plot"))?
+        .frf;
+    let (ny, nu, _) = first.shape();
+    if series
+        .iter()
+        .any(|s| s.frf.inputs.len() != nu || s.frf.outputs.len() != ny)
+    {
+        return Err(Error::usage(
+            "all FRFs in one Bode plot need the same inputs and outputs",
+        ));
+    }
+    let fmin = series
+        .iter()
+        .flat_map(|s| s.frf.freq_hz.iter().copied())
+        .filter(|f| *f > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let fmax = series
+        .iter()
+        .flat_map(|s| s.frf.freq_hz.iter().copied())
+        .fold(0.0, f64::max);
+    if !(fmin.is_finite() && fmax > 0.0) {
+        return Err(Error::usage("a Bode plot needs positive frequencies"));
+    }
+    let (flo, fhi) = if fmax > fmin {
+        (fmin / 1.25, fmax * 1.25)
+    } else {
+        (fmin / 2.0, fmin * 2.0)
+    };
+    let (cell_w, mag_h, ph_h, top) = (460u32, 230u32, 170u32, 40u32);
+    let size = (cell_w * nu as u32, top + (mag_h + ph_h) * ny as u32);
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let rows = root.split_evenly((ny, 1));
+        for (o, row) in rows.iter().enumerate() {
+            let (mag_row, ph_row) = row.split_vertically(mag_h);
+            let mags = mag_row.split_evenly((1, nu));
+            let phs = ph_row.split_evenly((1, nu));
+            for i in 0..nu {
+                let mag: Vec<Vec<f64>> = series
+                    .iter()
+                    .map(|s| {
+                        s.frf
+                            .element(o, i)
+                            .iter()
+                            .map(|c| 20.0 * c.norm().log10())
+                            .collect()
+                    })
+                    .collect();
+                let ph: Vec<Vec<f64>> = series
+                    .iter()
+                    .map(|s| unwrapped_phase_deg(s.frf.element(o, i)))
+                    .collect();
+                let caption = format!("from {} to {}", first.inputs[i], first.outputs[o]);
+                panel(
+                    &mags[i],
+                    &caption,
+                    "Magnitude [dB]",
+                    None,
+                    (flo, fhi),
+                    series,
+                    &mag,
+                    o == 0 && i == 0 && series.len() > 1,
+                )?;
+                panel(
+                    &phs[i],
+                    "",
+                    "Phase [deg]",
+                    Some("Frequency [Hz]"),
+                    (flo, fhi),
+                    series,
+                    &ph,
+                    false,
+                )?;
+            }
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    y_desc: &str,
+    x_desc: Option<&str>,
+    (flo, fhi): (f64, f64),
+    series: &[Series],
+    values: &[Vec<f64>],
+    legend: bool,
+) -> Result<()> {
+    let (ylo, yhi) = padded_range(values.iter().flatten().copied(), 0.08);
+    let mut b = ChartBuilder::on(area);
+    b.margin(6)
+        .x_label_area_size(if x_desc.is_some() { 34 } else { 20 })
+        .y_label_area_size(58);
+    if !caption.is_empty() {
+        b.caption(caption, ("sans-serif", 15));
+    }
+    let mut chart = b
+        .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
+        .map_err(draw_err)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(y_desc)
+        .y_labels(6)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 12))
+        .light_line_style(RGBColor(240, 240, 240));
+    if let Some(x) = x_desc {
+        mesh.x_desc(x);
+    }
+    mesh.draw().map_err(draw_err)?;
+    for (k, (s, v)) in series.iter().zip(values).enumerate() {
+        let c = color(k);
+        let pts: Vec<(f64, f64)> = s
+            .frf
+            .freq_hz
+            .iter()
+            .copied()
+            .zip(v.iter().copied())
+            .filter(|(f, y)| *f > 0.0 && y.is_finite())
+            .collect();
+        let drawn = match s.style {
+            Style::Line => chart
+                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
+                .map_err(draw_err)?,
+            Style::Markers => chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+                .map_err(draw_err)?,
+        };
+        if legend {
+            let style = s.style;
+            drawn
+                .label(s.label)
+                .legend(move |(x, y)| -> DynElement<'static, _, _> {
+                    match style {
+                        Style::Line => {
+                            PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                                .into_dyn()
+                        }
+                        Style::Markers => Circle::new((x + 9, y), 3, c.filled()).into_dyn(),
+                    }
+                });
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::C64;
+
+    #[test]
+    fn unwrap_removes_jumps() {
+        let v: Vec<C64> = (0..50)
+            .map(|i| C64::from_polar(1.0, -0.2 * i as f64))
+            .collect();
+        let p = unwrapped_phase_deg(&v);
+        for (i, x) in p.iter().enumerate() {
+            assert!((x - (-0.2 * i as f64).to_degrees()).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn draws_a_grid_with_labels() {
+        let frf = Frf::new(
+            vec!["u1".into(), "u2".into()],
+            vec!["y1".into(), "y2".into()],
+            vec![0.1, 1.0, 10.0],
+            (0..12).map(|i| C64::new(1.0 + i as f64, -0.5)).collect(),
+        )
+        .unwrap();
+        let svg = bode_svg(
+            "test",
+            &[
+                Series {
+                    label: "a",
+                    frf: &frf,
+                    style: Style::Markers,
+                },
+                Series {
+                    label: "b",
+                    frf: &frf,
+                    style: Style::Line,
+                },
+            ],
+        )
+        .unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("from u2 to y1") && svg.contains("Phase [deg]")
+        );
+        assert!(svg.matches("<circle").count() >= 12);
+    }
+}

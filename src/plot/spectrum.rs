@@ -1,0 +1,186 @@
+//! An excitation at a glance (like Figures 3.7–3.8): one period in time and its amplitude
+//! spectrum `20·log10(2|U(k)|/√N)` (the cosine amplitude per bin) in dB on a log frequency
+//! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
+//! so leakage or unexcited-bin power would show at once.
+
+use super::{color, draw_err, envelope, padded_range, tick};
+use crate::error::{Error, Result};
+use crate::spectral::dft;
+use plotters::prelude::*;
+
+/// One channel's period and its listed lines.
+#[derive(Debug, Clone, Copy)]
+pub struct Channel<'a> {
+    /// Name for the legend.
+    pub label: &'a str,
+    /// One period of samples.
+    pub period: &'a [f64],
+    /// Harmonic indices of the lines to mark.
+    pub lines: &'a [usize],
+}
+
+/// Floor of the spectrum panel below its highest bin, in dB.
+const FLOOR_DB: f64 = 160.0;
+/// Above this many listed lines, draw markers without stems.
+const MAX_STEMS: usize = 300;
+
+/// Largest value per logarithmically spaced frequency bucket of the given bins.
+fn log_buckets(bins: &[(f64, f64)], lo: f64, hi: f64, buckets: usize) -> Vec<(f64, f64)> {
+    if bins.len() <= buckets {
+        return bins.to_vec();
+    }
+    let mut best: Vec<Option<(f64, f64)>> = vec![None; buckets];
+    let span = (hi / lo).ln();
+    for &(f, v) in bins {
+        let b = (((f / lo).ln() / span) * buckets as f64).clamp(0.0, buckets as f64 - 1.0) as usize;
+        if best[b].is_none_or(|(_, w)| v > w) {
+            best[b] = Some((f, v));
+        }
+    }
+    best.into_iter().flatten().collect()
+}
+
+/// Draw the time trace and spectrum of one period of each channel.
+pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<String> {
+    let n = channels.first().map_or(0, |c| c.period.len());
+    if n < 2 || channels.iter().any(|c| c.period.len() != n) {
+        return Err(Error::usage(
+            "signal plot needs periods of equal length ≥ 2",
+        ));
+    }
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs_hz).collect();
+    let res = fs_hz / n as f64;
+    let root_n = (n as f64).sqrt();
+    let spectra: Vec<Vec<f64>> = channels
+        .iter()
+        .map(|c| {
+            dft(c.period)
+                .iter()
+                .map(|v| 20.0 * (2.0 * v.norm() / root_n).log10())
+                .collect()
+        })
+        .collect();
+    let top = spectra
+        .iter()
+        .flat_map(|s| s.iter().skip(1).copied())
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let floor = top - FLOOR_DB;
+    let kmax_line = channels
+        .iter()
+        .flat_map(|c| c.lines.iter().copied())
+        .max()
+        .unwrap_or(n / 2);
+    let kmax = (4 * kmax_line).clamp(2, n / 2);
+    let (flo, fhi) = (res * 0.8, kmax as f64 * res * 1.1);
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (900, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let (upper, lower) = root.split_vertically(290);
+        // one period in time
+        let traces: Vec<Vec<(f64, f64)>> = channels
+            .iter()
+            .map(|c| envelope(&t, c.period, 900))
+            .collect();
+        let (ylo, yhi) = padded_range(traces.iter().flatten().map(|p| p.1), 0.06);
+        let mut chart = ChartBuilder::on(&upper)
+            .margin(8)
+            .caption("One period", ("sans-serif", 15))
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..t[n - 1], ylo..yhi)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("Time [s]")
+            .y_desc("Amplitude")
+            .y_labels(6)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(draw_err)?;
+        for (j, (c, pts)) in channels.iter().zip(traces).enumerate() {
+            let col = color(j);
+            chart
+                .draw_series(LineSeries::new(pts, col.stroke_width(1)))
+                .map_err(draw_err)?
+                .label(c.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(draw_err)?;
+        // amplitude spectrum
+        let mut chart = ChartBuilder::on(&lower)
+            .margin(8)
+            .caption(
+                "Amplitude spectrum of one period (stems: listed lines; grey: all other bins)",
+                ("sans-serif", 15),
+            )
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d((flo..fhi).log_scale(), (floor - 5.0)..(top + 10.0))
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("Frequency [Hz]")
+            .y_desc("Amplitude [dB]")
+            .y_labels(8)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(draw_err)?;
+        for (j, (c, s)) in channels.iter().zip(&spectra).enumerate() {
+            let col = color(j);
+            let listed: std::collections::HashSet<usize> = c.lines.iter().copied().collect();
+            let others: Vec<(f64, f64)> = (1..=kmax)
+                .filter(|k| !listed.contains(k))
+                .map(|k| (k as f64 * res, s[k].max(floor)))
+                .collect();
+            chart
+                .draw_series(
+                    log_buckets(&others, flo, fhi, 800)
+                        .into_iter()
+                        .map(|p| Circle::new(p, 1, RGBColor(150, 150, 150).filled())),
+                )
+                .map_err(draw_err)?;
+            let pts: Vec<(f64, f64)> = c
+                .lines
+                .iter()
+                .map(|&k| (k as f64 * res, s[k].max(floor)))
+                .collect();
+            if pts.len() <= MAX_STEMS {
+                chart
+                    .draw_series(pts.iter().map(|&(f, v)| {
+                        PathElement::new(
+                            vec![(f, floor - 5.0), (f, v)],
+                            col.mix(0.6).stroke_width(1),
+                        )
+                    }))
+                    .map_err(draw_err)?;
+            }
+            let size = if pts.len() <= MAX_STEMS { 3 } else { 2 };
+            chart
+                .draw_series(
+                    log_buckets(&pts, flo, fhi, 1500)
+                        .into_iter()
+                        .map(|p| Circle::new(p, size, col.filled())),
+                )
+                .map_err(draw_err)?;
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}

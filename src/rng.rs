@@ -1,0 +1,138 @@
+//! Seeded, value-stable random numbers.
+//!
+//! Every random quantity in frfkit (random phases, PRMS levels, simulated noise) is drawn from
+//! a ChaCha8 stream (`rand_chacha`), which is a fixed, portable algorithm: the same seed gives
+//! the same numbers on every platform and every release. Independent quantities use separate
+//! streams of the same seed ([`Stream`]), so adding a noise channel never changes the others.
+//! Gaussian numbers use the Box–Muller transform written here rather than a distribution crate
+//! whose sampling algorithm is allowed to change between versions (which would change fixtures).
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+/// Stream identifiers: one per independent use of a seed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    /// Random multisine phases.
+    Phases,
+    /// Random-odd detection-line selection.
+    LineSelection,
+    /// PRMS levels.
+    Prms,
+    /// Output measurement noise of channel `i`.
+    OutputNoise(u32),
+    /// Input measurement noise of channel `i`.
+    InputNoise(u32),
+}
+
+impl Stream {
+    fn id(self) -> u64 {
+        match self {
+            Stream::Phases => 1,
+            Stream::LineSelection => 2,
+            Stream::Prms => 3,
+            Stream::OutputNoise(i) => (1 << 32) | u64::from(i),
+            Stream::InputNoise(i) => (2 << 32) | u64::from(i),
+        }
+    }
+}
+
+/// A seeded generator for one [`Stream`].
+pub struct SeededRng {
+    inner: ChaCha8Rng,
+    spare_normal: Option<f64>,
+}
+
+impl SeededRng {
+    /// Generator for `stream` of `seed`.
+    pub fn new(seed: u64, stream: Stream) -> Self {
+        let mut inner = ChaCha8Rng::seed_from_u64(seed);
+        inner.set_stream(stream.id());
+        SeededRng {
+            inner,
+            spare_normal: None,
+        }
+    }
+
+    /// Uniform in `[0, 1)` with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.inner.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform integer in `0..n` (n > 0), by rejection so there is no modulo bias.
+    pub fn below(&mut self, n: u64) -> u64 {
+        assert!(n > 0);
+        let zone = u64::MAX - (u64::MAX % n);
+        loop {
+            let x = self.inner.next_u64();
+            if x < zone {
+                return x % n;
+            }
+        }
+    }
+
+    /// Standard normal N(0, 1) by the Box–Muller transform (Box & Muller, 1958).
+    pub fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare_normal.take() {
+            return z;
+        }
+        // 1 - U lies in (0, 1], so the logarithm is finite.
+        let u1 = 1.0 - self.uniform();
+        let u2 = self.uniform();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare_normal = Some(r * s);
+        r * c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_numbers_and_streams_differ() {
+        let a: Vec<f64> = {
+            let mut r = SeededRng::new(7, Stream::Phases);
+            (0..5).map(|_| r.uniform()).collect()
+        };
+        let b: Vec<f64> = {
+            let mut r = SeededRng::new(7, Stream::Phases);
+            (0..5).map(|_| r.uniform()).collect()
+        };
+        let c: Vec<f64> = {
+            let mut r = SeededRng::new(7, Stream::Prms);
+            (0..5).map(|_| r.uniform()).collect()
+        };
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn normal_moments_within_statistical_bounds() {
+        // n = 200_000 draws: the sample mean has sd 1/sqrt(n) = 0.0022, the sample variance
+        // sd sqrt(2/n) = 0.0032 and the fourth moment sd sqrt(96/n) = 0.022; bounds are 5 sd.
+        let n = 200_000;
+        let mut r = SeededRng::new(3, Stream::OutputNoise(0));
+        let x: Vec<f64> = (0..n).map(|_| r.normal()).collect();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let m4 = x.iter().map(|v| v.powi(4)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 5.0 * 0.0023, "mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * 0.0032, "var {var}");
+        assert!((m4 - 3.0).abs() < 5.0 * 0.022, "fourth moment {m4}");
+    }
+
+    #[test]
+    fn below_is_uniform() {
+        let mut r = SeededRng::new(11, Stream::LineSelection);
+        let mut counts = [0usize; 3];
+        for _ in 0..30_000 {
+            counts[r.below(3) as usize] += 1;
+        }
+        // Each count ~ Binomial(30000, 1/3): sd = 81.6; allow 5 sd.
+        for c in counts {
+            assert!((c as f64 - 10_000.0).abs() < 410.0, "{counts:?}");
+        }
+    }
+}

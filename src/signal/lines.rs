@@ -1,0 +1,289 @@
+//! Frequency lines: the MATLAB-like list syntax, the DFT grid they must sit on, and the odd /
+//! random-odd line sets of Pintelon & Schoukens (2012, *System Identification: A Frequency
+//! Domain Approach*, 2nd ed., §2.5 and §4.3) that leave detection lines unexcited.
+
+use crate::error::{Error, Result};
+use crate::rng::{SeededRng, Stream};
+
+/// The DFT grid of a periodic signal: line `k` lies at `k·fs/N` Hz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// Sample rate in Hz.
+    pub fs_hz: f64,
+    /// Samples per period `N`.
+    pub samples_per_period: usize,
+}
+
+impl Grid {
+    /// Frequency resolution `fs/N` in Hz.
+    pub fn resolution_hz(&self) -> f64 {
+        self.fs_hz / self.samples_per_period as f64
+    }
+    /// Frequency of harmonic `k` in Hz, computed as `k·fs/N` (one rounding).
+    pub fn freq_hz(&self, k: usize) -> f64 {
+        k as f64 * self.fs_hz / self.samples_per_period as f64
+    }
+    /// Highest harmonic strictly below Nyquist.
+    pub fn max_harmonic(&self) -> usize {
+        (self.samples_per_period - 1) / 2
+    }
+    /// Harmonic index of `f_hz`, or an error naming the line and the nearest valid lines.
+    /// Lines must satisfy `0 < f < fs/2` and lie on the grid within 1e-6 of a bin.
+    pub fn harmonic(&self, f_hz: f64) -> Result<usize> {
+        let nyq = self.fs_hz / 2.0;
+        if !f_hz.is_finite() || f_hz <= 0.0 {
+            return Err(Error::usage(format!(
+                "line {} Hz: frequency lines must be positive",
+                show(f_hz)
+            )));
+        }
+        let x = f_hz / self.resolution_hz();
+        let k = x.round();
+        if (x - k).abs() > 1e-6 {
+            let lo = x.floor() as usize;
+            let mut near: Vec<String> = [lo, lo + 1]
+                .into_iter()
+                .filter(|&k| k >= 1 && k <= self.max_harmonic())
+                .map(|k| format!("{} Hz", show(self.freq_hz(k))))
+                .collect();
+            if near.is_empty() {
+                near.push("none".into());
+            }
+            return Err(Error::usage(format!(
+                "line {} Hz is not on the frequency grid k·fs/N = k·{} Hz (fs = {} Hz, N = {}); nearest valid lines: {}",
+                show(f_hz),
+                show(self.resolution_hz()),
+                show(self.fs_hz),
+                self.samples_per_period,
+                near.join(", ")
+            )));
+        }
+        let k = k as usize;
+        if 2 * k >= self.samples_per_period {
+            return Err(Error::usage(format!(
+                "line {} Hz is at or above the Nyquist frequency fs/2 = {} Hz",
+                show(f_hz),
+                show(nyq)
+            )));
+        }
+        Ok(k)
+    }
+    /// Harmonic indices of a list of lines, sorted; duplicates are an error.
+    pub fn harmonics(&self, freqs_hz: &[f64]) -> Result<Vec<usize>> {
+        let mut ks = freqs_hz
+            .iter()
+            .map(|&f| self.harmonic(f))
+            .collect::<Result<Vec<_>>>()?;
+        ks.sort_unstable();
+        if let Some(w) = ks.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::usage(format!(
+                "line {} Hz is listed more than once",
+                show(self.freq_hz(w[0]))
+            )));
+        }
+        Ok(ks)
+    }
+}
+
+/// Display a frequency compactly (12 significant digits, trailing zeros removed) so that
+/// `0.1 + 0.2` shows as `0.3` in messages; files always carry the exact value.
+pub fn show(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let s = format!("{:.12e}", x);
+    let v: f64 = s.parse().unwrap_or(x);
+    format!("{v}")
+}
+
+/// Parse a MATLAB-like list of numbers: comma-separated items, each a number `a`, a range
+/// `a:c` (step 1) or `a:b:c` (step `b`, end inclusive within a relative 1e-9), e.g.
+/// `"0.1:0.1:1.5,2:15"`. Values are returned in the order written.
+pub fn parse_list(text: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for item in text.split(',') {
+        let item = item.trim();
+        if item.is_empty() {
+            return Err(Error::usage(format!("empty item in list '{text}'")));
+        }
+        let parts: Vec<f64> = item
+            .split(':')
+            .map(|p| {
+                p.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        Error::usage(format!("'{}' in list '{text}' is not a number", p.trim()))
+                    })
+            })
+            .collect::<Result<_>>()?;
+        let (a, b, c) = match parts[..] {
+            [a] => {
+                out.push(a);
+                continue;
+            }
+            [a, c] => (a, 1.0, c),
+            [a, b, c] => (a, b, c),
+            _ => {
+                return Err(Error::usage(format!(
+                    "'{item}' in list '{text}' is not a, a:c or a:b:c"
+                )));
+            }
+        };
+        if b <= 0.0 {
+            return Err(Error::usage(format!(
+                "range '{item}' needs a positive step"
+            )));
+        }
+        if c < a {
+            return Err(Error::usage(format!(
+                "range '{item}' ends before it starts"
+            )));
+        }
+        let count = ((c - a) / b + 1e-9).floor() as usize + 1;
+        if count > 10_000_000 {
+            return Err(Error::usage(format!("range '{item}' has too many values")));
+        }
+        out.extend((0..count).map(|i| a + i as f64 * b));
+    }
+    Ok(out)
+}
+
+/// Which of the requested lines are excited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineSet {
+    /// Every requested line.
+    Full,
+    /// Only lines with an odd harmonic index; requested even lines become even detection lines.
+    Odd,
+    /// Odd lines, with one line chosen at random in every group of `group` consecutive odd
+    /// lines left out as an odd detection line (random-odd multisine).
+    RandomOdd {
+        /// Group size (≥ 2).
+        group: usize,
+    },
+}
+
+/// A detection line: a requested line deliberately left unexcited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DetectionLine {
+    /// Harmonic index.
+    pub k: usize,
+    /// `true` for an odd harmonic (detects odd nonlinear distortion), `false` for even.
+    pub odd: bool,
+}
+
+/// Split requested harmonics into excited and detection lines according to `set`.
+pub fn apply_line_set(
+    harmonics: &[usize],
+    set: LineSet,
+    seed: u64,
+) -> Result<(Vec<usize>, Vec<DetectionLine>)> {
+    let (odd, even): (Vec<usize>, Vec<usize>) = harmonics.iter().partition(|&&k| k % 2 == 1);
+    let mut detection: Vec<DetectionLine> = Vec::new();
+    let excited = match set {
+        LineSet::Full => harmonics.to_vec(),
+        LineSet::Odd | LineSet::RandomOdd { .. } => {
+            detection.extend(even.iter().map(|&k| DetectionLine { k, odd: false }));
+            match set {
+                LineSet::RandomOdd { group } => {
+                    if group < 2 {
+                        return Err(Error::usage("random-odd needs a group size of at least 2"));
+                    }
+                    let mut rng = SeededRng::new(seed, Stream::LineSelection);
+                    let mut keep = Vec::with_capacity(odd.len());
+                    for chunk in odd.chunks(group) {
+                        if chunk.len() == group {
+                            let drop = rng.below(group as u64) as usize;
+                            for (i, &k) in chunk.iter().enumerate() {
+                                if i == drop {
+                                    detection.push(DetectionLine { k, odd: true });
+                                } else {
+                                    keep.push(k);
+                                }
+                            }
+                        } else {
+                            keep.extend_from_slice(chunk);
+                        }
+                    }
+                    keep
+                }
+                _ => odd,
+            }
+        }
+    };
+    if excited.is_empty() {
+        return Err(Error::usage(
+            "the line set leaves no excited line (odd line sets keep only odd harmonics k of fs/N)",
+        ));
+    }
+    detection.sort_by_key(|d| d.k);
+    Ok((excited, detection))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_matlab_ranges() {
+        let v = parse_list("0.1:0.1:1.5,2:15").unwrap();
+        assert_eq!(v.len(), 15 + 14);
+        assert!((v[14] - 1.5).abs() < 1e-12);
+        assert_eq!(v[15], 2.0);
+        assert_eq!(*v.last().unwrap(), 15.0);
+        assert_eq!(parse_list("3").unwrap(), vec![3.0]);
+        assert!(parse_list("1:0:3").is_err());
+        assert!(parse_list("1,,3").is_err());
+        assert!(parse_list("a:2").is_err());
+        assert!(parse_list("5:1").is_err());
+    }
+
+    #[test]
+    fn grid_accepts_thesis_lines_and_names_nearest_valid() {
+        let g = Grid {
+            fs_hz: 1000.0,
+            samples_per_period: 10_000,
+        };
+        let ks = g
+            .harmonics(&parse_list("0.1:0.1:1.5,2:15").unwrap())
+            .unwrap();
+        assert_eq!(ks[0], 1);
+        assert_eq!(ks[14], 15);
+        assert_eq!(*ks.last().unwrap(), 150);
+        let e = g.harmonic(0.15).unwrap_err().to_string();
+        assert!(e.contains("0.15 Hz") && e.contains("0.1 Hz, 0.2 Hz"), "{e}");
+        let e = g.harmonic(500.0).unwrap_err().to_string();
+        assert!(e.contains("Nyquist"), "{e}");
+        assert!(g.harmonic(0.0).is_err());
+        assert!(
+            g.harmonics(&[1.0, 1.0])
+                .unwrap_err()
+                .to_string()
+                .contains("more than once")
+        );
+    }
+
+    #[test]
+    fn odd_and_random_odd_sets() {
+        let ks: Vec<usize> = (1..=24).collect();
+        let (exc, det) = apply_line_set(&ks, LineSet::Odd, 0).unwrap();
+        assert!(exc.iter().all(|k| k % 2 == 1));
+        assert_eq!(exc.len(), 12);
+        assert_eq!(det.len(), 12);
+        let (exc, det) = apply_line_set(&ks, LineSet::RandomOdd { group: 3 }, 5).unwrap();
+        assert_eq!(exc.len(), 8);
+        let odd_det: Vec<usize> = det.iter().filter(|d| d.odd).map(|d| d.k).collect();
+        assert_eq!(odd_det.len(), 4);
+        // exactly one odd detection line in each group of three consecutive odd harmonics
+        for (g, chunk) in [1usize, 7, 13, 19].iter().enumerate() {
+            let in_group = odd_det
+                .iter()
+                .filter(|&&k| k >= *chunk && k < chunk + 6)
+                .count();
+            assert_eq!(in_group, 1, "group {g}");
+        }
+        assert!(apply_line_set(&[2, 4], LineSet::Odd, 0).is_err());
+    }
+}

@@ -1,0 +1,122 @@
+//! Excitation quality measures of §3.4.4: power (eq. 3.23), crest factor (eq. 3.24), RMS
+//! (eq. 3.25) and time factor (eq. 3.26), after Pintelon & Schoukens (2001, *System
+//! Identification: A Frequency Domain Approach*, ch. 5).
+
+use crate::spectral::dft;
+
+/// Quality measures of one period of one excitation channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// `max |u(n)|` over the period.
+    pub peak: f64,
+    /// `u_RMS = sqrt(1/N Σ u(n)²)`, eq. (3.25).
+    pub rms: f64,
+    /// Total power `P_T = 1/N Σ u(n)² = 1/N Σ_k |U(k)|²` (eq. 3.23 with Parseval).
+    pub power_total: f64,
+    /// Power in the band of interest `P_i`: the lines of interest `F`, both signs of frequency.
+    pub power_in_band: f64,
+    /// `P_i / P_T`.
+    pub power_ratio: f64,
+    /// Plain crest factor `max|u| / u_RMS`.
+    pub crest_factor: f64,
+    /// Crest factor of eq. (3.24), `max|u| / (u_RMS·sqrt(P_i/P_T))`: the peak relative to the
+    /// effective (in-band) RMS `u_RMSe`.
+    pub crest_factor_effective: f64,
+    /// Time factor of eq. (3.26), `max_{k∈F} 0.5·Cr²·u²_RMSe / |U_k|²`, where `|U_k|` is the RMS
+    /// value of the component at line `k` (`|U_k|² = 2|U(k)|²/N` in the scaling of eq. 3.1), so
+    /// that a single sine has `Tf = 1` (Pintelon & Schoukens' normalisation).
+    pub time_factor: f64,
+}
+
+/// `max|u|/u_RMS` of a sequence (0 for an all-zero sequence).
+pub fn crest_factor(u: &[f64]) -> f64 {
+    let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let rms = (u.iter().map(|v| v * v).sum::<f64>() / u.len() as f64).sqrt();
+    if rms > 0.0 { peak / rms } else { 0.0 }
+}
+
+/// Measures of one period `u` with lines of interest `harmonics` (bins of the period's DFT).
+pub fn metrics(u: &[f64], harmonics: &[usize]) -> Metrics {
+    let n = u.len();
+    let nf = n as f64;
+    let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let power_total = u.iter().map(|v| v * v).sum::<f64>() / nf;
+    let rms = power_total.sqrt();
+    let spec = dft(u);
+    // one-sided line k != 0, N/2 carries power 2|U(k)|²/N (both signs of frequency)
+    let line_power = |k: usize| {
+        let p = spec[k].norm_sqr() / nf;
+        if k == 0 || 2 * k == n { p } else { 2.0 * p }
+    };
+    let power_in_band: f64 = harmonics.iter().map(|&k| line_power(k)).sum();
+    let power_ratio = if power_total > 0.0 {
+        power_in_band / power_total
+    } else {
+        0.0
+    };
+    let crest_factor = if rms > 0.0 { peak / rms } else { 0.0 };
+    let rms_effective = (power_in_band).sqrt(); // u_RMS·sqrt(P_i/P_T)
+    let crest_factor_effective = if rms_effective > 0.0 {
+        peak / rms_effective
+    } else {
+        f64::INFINITY
+    };
+    let time_factor = harmonics
+        .iter()
+        .map(|&k| {
+            let uk2 = line_power(k);
+            0.5 * crest_factor_effective.powi(2) * rms_effective.powi(2) / uk2
+        })
+        .fold(0.0f64, f64::max);
+    Metrics {
+        peak,
+        rms,
+        power_total,
+        power_in_band,
+        power_ratio,
+        crest_factor,
+        crest_factor_effective,
+        time_factor,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{SQRT_2, TAU};
+
+    #[test]
+    fn single_sine_has_textbook_values() {
+        // A sine: Cr = √2, all power in band, Tf = 1 (Pintelon & Schoukens' normalisation).
+        let n = 1000;
+        let u: Vec<f64> = (0..n)
+            .map(|i| 2.5 * (TAU * 7.0 * i as f64 / n as f64).cos())
+            .collect();
+        let m = metrics(&u, &[7]);
+        assert!((m.rms - 2.5 / SQRT_2).abs() < 1e-12);
+        assert!((m.crest_factor - SQRT_2).abs() < 1e-12);
+        assert!((m.power_ratio - 1.0).abs() < 1e-12);
+        assert!((m.crest_factor_effective - m.crest_factor).abs() < 1e-9);
+        assert!(
+            (m.time_factor - 1.0).abs() < 1e-12,
+            "Tf = {}",
+            m.time_factor
+        );
+    }
+
+    #[test]
+    fn out_of_band_power_raises_effective_crest() {
+        // Two equal sines, only one of interest: P_i/P_T = 1/2, so Cr_eff = Cr·√2.
+        let n = 1024;
+        let u: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64;
+                (TAU * 5.0 * t).cos() + (TAU * 40.0 * t + 1.0).cos()
+            })
+            .collect();
+        let m = metrics(&u, &[5]);
+        assert!((m.power_ratio - 0.5).abs() < 1e-12);
+        assert!((m.crest_factor_effective / m.crest_factor - SQRT_2).abs() < 1e-12);
+        assert!((m.power_total - 1.0).abs() < 1e-12);
+    }
+}

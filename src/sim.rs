@@ -1,0 +1,522 @@
+//! Time-domain simulation of identification experiments (§3.7, Figures 3.9–3.10).
+//!
+//! Open loop: the reference drives the plant input, `u = r`. Closed loop:
+//! `u = C(r − y_meas)` with `y_meas = y + v` the measured output (the measurement noise `v`
+//! is fed back, as on a rig, §3.7.2). All signals are deviations `δ` around an operating point
+//! `(ū, ȳ)` (§4.3: `y = ȳ + δy`); the absolute values `ū + δu`, `ȳ + δy` are what is logged, and
+//! the reference file holds absolute set-points (`r = ȳ + δr` in closed loop, eq. 4.5).
+//!
+//! Both models must be discrete with the data's sample time (the CLI discretises continuous
+//! models by ZOH first). A loop in which plant and controller both have direct feed-through
+//! is algebraic and rejected.
+
+use crate::error::{Error, Result};
+use crate::lti::{Domain, StateSpace};
+use crate::rng::{SeededRng, Stream};
+use nalgebra::{DMatrix, DVector};
+
+/// Initial state of the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// All states zero: the record begins with the transient a real experiment has.
+    Zero,
+    /// The periodic steady state for a reference of period `N` samples: the record is
+    /// periodic from its first sample (noise aside), so no period must be discarded.
+    Periodic {
+        /// Period of the reference in samples.
+        period: usize,
+    },
+}
+
+/// Noise, offsets and start of a simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Standard deviation of the white Gaussian measurement noise on each plant output.
+    pub output_noise_std: Vec<f64>,
+    /// Standard deviation of the white Gaussian measurement noise on each logged plant input
+    /// (errors-in-variables; it does not reach the plant).
+    pub input_noise_std: Vec<f64>,
+    /// Seed of all noise streams (one independent stream per channel).
+    pub seed: u64,
+    /// Operating point `ū` of the plant inputs.
+    pub u_offset: Vec<f64>,
+    /// Operating point `ȳ` of the plant outputs.
+    pub y_offset: Vec<f64>,
+    /// Initial state.
+    pub start: Start,
+}
+
+impl SimConfig {
+    /// Noise-free, zero offsets, zero initial state for a plant with `nu` inputs, `ny` outputs.
+    pub fn noise_free(nu: usize, ny: usize) -> Self {
+        SimConfig {
+            output_noise_std: vec![0.0; ny],
+            input_noise_std: vec![0.0; nu],
+            seed: 0,
+            u_offset: vec![0.0; nu],
+            y_offset: vec![0.0; ny],
+            start: Start::Zero,
+        }
+    }
+}
+
+/// Logged signals of a simulation, one vector per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOutput {
+    /// Logged plant inputs `ū + δu (+ input noise)`.
+    pub u: Vec<Vec<f64>>,
+    /// Logged (measured) plant outputs `ȳ + δy + v`.
+    pub y: Vec<Vec<f64>>,
+}
+
+/// The loop of a plant and an optional controller, as one discrete system with state
+/// `z = [x_plant; x_controller]` and inputs `w` (reference deviation) and `v` (output noise).
+struct Loop<'a> {
+    p: &'a StateSpace,
+    c: Option<&'a StateSpace>,
+}
+
+impl Loop<'_> {
+    fn n(&self) -> usize {
+        self.p.n_states() + self.c.map_or(0, |c| c.n_states())
+    }
+
+    /// One sample: from state `z`, reference deviation `w` and output noise `v`, return the
+    /// plant input `u` and the true plant output `y`, and advance `z`.
+    fn step(
+        &self,
+        z: &mut DVector<f64>,
+        w: &DVector<f64>,
+        v: &DVector<f64>,
+    ) -> (DVector<f64>, DVector<f64>) {
+        let np = self.p.n_states();
+        let xp = z.rows(0, np).into_owned();
+        let p = self.p;
+        match self.c {
+            None => {
+                let u = w.clone();
+                let y = &p.c * &xp + &p.d * &u;
+                let xp1 = &p.a * &xp + &p.b * &u;
+                z.rows_mut(0, np).copy_from(&xp1);
+                (u, y)
+            }
+            Some(c) => {
+                let xc = z.rows(np, c.n_states()).into_owned();
+                let (u, y, e);
+                if p.has_feedthrough() {
+                    // controller strictly proper (checked): u first, then y
+                    u = &c.c * &xc;
+                    y = &p.c * &xp + &p.d * &u;
+                    e = w - (&y + v);
+                } else {
+                    y = &p.c * &xp;
+                    e = w - (&y + v);
+                    u = &c.c * &xc + &c.d * &e;
+                }
+                let xp1 = &p.a * &xp + &p.b * &u;
+                let xc1 = &c.a * &xc + &c.b * &e;
+                z.rows_mut(0, np).copy_from(&xp1);
+                z.rows_mut(np, c.n_states()).copy_from(&xc1);
+                (u, y)
+            }
+        }
+    }
+
+    /// The loop's state-transition matrix `M` (`z⁺ = M z` for zero inputs), column by column.
+    fn transition(&self, nw: usize, nv: usize) -> DMatrix<f64> {
+        let n = self.n();
+        let (w0, v0) = (DVector::zeros(nw), DVector::zeros(nv));
+        let mut m = DMatrix::zeros(n, n);
+        for j in 0..n {
+            let mut z = DVector::zeros(n);
+            z[j] = 1.0;
+            self.step(&mut z, &w0, &v0);
+            m.set_column(j, &z);
+        }
+        m
+    }
+}
+
+/// Simulate `plant` in open loop (`controller = None`, one reference per plant input) or in
+/// closed loop (one reference per plant output). `reference[ch][n]` holds absolute values.
+pub fn simulate(
+    plant: &StateSpace,
+    controller: Option<&StateSpace>,
+    reference: &[Vec<f64>],
+    cfg: &SimConfig,
+) -> Result<SimOutput> {
+    let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
+    let Domain::Discrete { dt } = plant.domain else {
+        return Err(Error::usage(
+            "simulate needs a discrete plant (discretise it first)",
+        ));
+    };
+    if let Some(c) = controller {
+        let Domain::Discrete { dt: dc } = c.domain else {
+            return Err(Error::usage(
+                "simulate needs a discrete controller (discretise it first)",
+            ));
+        };
+        if ((dc - dt) / dt).abs() > 1e-9 {
+            return Err(Error::usage(format!(
+                "plant sample time {dt} s and controller sample time {dc} s differ"
+            )));
+        }
+        if c.n_inputs() != ny || c.n_outputs() != nu {
+            return Err(Error::data(format!(
+                "the controller maps {} inputs to {} outputs, but the plant has {ny} outputs and {nu} inputs",
+                c.n_inputs(),
+                c.n_outputs()
+            )));
+        }
+        if plant.has_feedthrough() && c.has_feedthrough() {
+            return Err(Error::numerical(
+                "algebraic loop: plant and controller both have direct feed-through (D ≠ 0); one of them must be strictly proper",
+            ));
+        }
+    }
+    let nw = if controller.is_some() { ny } else { nu };
+    if reference.len() != nw {
+        return Err(Error::data(format!(
+            "{} reference channels given but the {} loop needs {nw} (one per plant {})",
+            reference.len(),
+            if controller.is_some() {
+                "closed"
+            } else {
+                "open"
+            },
+            if controller.is_some() {
+                "output"
+            } else {
+                "input"
+            }
+        )));
+    }
+    let len = reference.first().map_or(0, |r| r.len());
+    for (name, v, want) in [
+        ("output noise", &cfg.output_noise_std, ny),
+        ("input noise", &cfg.input_noise_std, nu),
+        ("input offset", &cfg.u_offset, nu),
+        ("output offset", &cfg.y_offset, ny),
+    ] {
+        if v.len() != want {
+            return Err(Error::usage(format!(
+                "{name}: {} values for {want} channels",
+                v.len()
+            )));
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Error::usage(format!("{name} must be finite")));
+        }
+    }
+    if cfg
+        .output_noise_std
+        .iter()
+        .chain(&cfg.input_noise_std)
+        .any(|&s| s < 0.0)
+    {
+        return Err(Error::usage(
+            "noise standard deviations must be non-negative",
+        ));
+    }
+    let lp = Loop {
+        p: plant,
+        c: controller,
+    };
+    let m = lp.transition(nw, ny);
+    let poles: Vec<_> = if m.nrows() > 0 {
+        m.clone().complex_eigenvalues().iter().copied().collect()
+    } else {
+        vec![]
+    };
+    if let Some(p) = poles.iter().find(|p| p.norm() > 1.0 + 1e-12) {
+        return Err(Error::numerical(format!(
+            "the {} is unstable: pole z = {:.6}{:+.6}j (|z| = {:.6})",
+            if controller.is_some() {
+                "closed loop"
+            } else {
+                "plant"
+            },
+            p.re,
+            p.im,
+            p.norm()
+        )));
+    }
+    // Deviation of the reference from the operating point it is expressed around.
+    let offset = if controller.is_some() {
+        &cfg.y_offset
+    } else {
+        &cfg.u_offset
+    };
+    let w_at = |n: usize| DVector::from_fn(nw, |i, _| reference[i][n] - offset[i]);
+
+    let mut z = DVector::zeros(lp.n());
+    if let Start::Periodic { period } = cfg.start {
+        if period == 0 || period > len {
+            return Err(Error::usage(format!(
+                "a periodic start needs a period of 1..={len} samples, not {period}"
+            )));
+        }
+        for (i, r) in reference.iter().enumerate() {
+            let scale = r
+                .iter()
+                .fold(0.0f64, |a, v| a.max(v.abs()))
+                .max(f64::MIN_POSITIVE);
+            if let Some(n) = (period..len).find(|&n| (r[n] - r[n - period]).abs() > 1e-9 * scale) {
+                return Err(Error::data(format!(
+                    "reference channel {} is not periodic with {period} samples: sample {} differs from sample {}",
+                    i + 1,
+                    n + 1,
+                    n - period + 1
+                )));
+            }
+        }
+        // z0 = M^N z0 + z_N(0)  ⇒  z0 = (I − M^N)⁻¹ z_N(0), with z_N(0) the state after one
+        // noise-free period from rest.
+        let v0 = DVector::zeros(ny);
+        let mut zn = DVector::zeros(lp.n());
+        for n in 0..period {
+            lp.step(&mut zn, &w_at(n), &v0);
+        }
+        let mn = matrix_power(&m, period);
+        let lhs = DMatrix::identity(lp.n(), lp.n()) - mn;
+        z = lhs.lu().solve(&zn).ok_or_else(|| {
+            Error::numerical(
+                "no periodic steady state: the loop has a pole at an N-th root of unity",
+            )
+        })?;
+    }
+
+    let mut out_noise: Vec<SeededRng> = (0..ny)
+        .map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32)))
+        .collect();
+    let mut in_noise: Vec<SeededRng> = (0..nu)
+        .map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32)))
+        .collect();
+    let mut u_log = vec![Vec::with_capacity(len); nu];
+    let mut y_log = vec![Vec::with_capacity(len); ny];
+    let mut v = DVector::zeros(ny);
+    for n in 0..len {
+        for (i, rng) in out_noise.iter_mut().enumerate() {
+            let s = cfg.output_noise_std[i];
+            v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
+        }
+        let (u, y) = lp.step(&mut z, &w_at(n), &v);
+        for i in 0..nu {
+            let s = cfg.input_noise_std[i];
+            let nz = if s > 0.0 {
+                s * in_noise[i].normal()
+            } else {
+                0.0
+            };
+            u_log[i].push(cfg.u_offset[i] + u[i] + nz);
+        }
+        for i in 0..ny {
+            y_log[i].push(cfg.y_offset[i] + y[i] + v[i]);
+        }
+    }
+    if u_log.iter().chain(&y_log).flatten().any(|x| !x.is_finite()) {
+        return Err(Error::numerical(
+            "the simulation diverged (non-finite values)",
+        ));
+    }
+    Ok(SimOutput { u: u_log, y: y_log })
+}
+
+/// `m^k` by repeated squaring.
+fn matrix_power(m: &DMatrix<f64>, mut k: usize) -> DMatrix<f64> {
+    let mut result = DMatrix::identity(m.nrows(), m.ncols());
+    let mut base = m.clone();
+    while k > 0 {
+        if k & 1 == 1 {
+            result = &result * &base;
+        }
+        base = &base * &base;
+        k >>= 1;
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::C64;
+    use crate::lti::{Rational, TransferFunction, default_names};
+    use crate::signal::multisine::{schroeder_phases, synthesize};
+    use crate::spectral::dft_bins;
+
+    /// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.
+    fn second_order() -> StateSpace {
+        TransferFunction {
+            elements: vec![vec![
+                Rational::new(vec![1.0], vec![1.0, 5.0, 100.0]).unwrap(),
+            ]],
+            domain: Domain::Continuous,
+            inputs: default_names("u", 1),
+            outputs: default_names("y", 1),
+        }
+        .to_state_space()
+        .unwrap()
+        .c2d_zoh(0.02)
+        .unwrap()
+    }
+
+    /// The hydraulic nominal model, eqs. (4.11)–(4.12), fs = 1 kHz.
+    fn hydraulics() -> StateSpace {
+        StateSpace::new(
+            DMatrix::from_row_slice(2, 2, &[0.9952, 0.003555, -0.00202, 0.9812]),
+            DMatrix::from_row_slice(2, 2, &[-1.496, -0.7479, -0.6432, 0.5984]),
+            DMatrix::from_row_slice(2, 2, &[-0.9056, -0.223, -1.406, 0.8485]),
+            DMatrix::zeros(2, 2),
+            Domain::Discrete { dt: 0.001 },
+            default_names("u", 2),
+            default_names("y", 2),
+        )
+        .unwrap()
+    }
+
+    /// Diagonal PI `(P s + I)/s` per channel, ZOH at 1 kHz.
+    fn pi_controller(p: f64, i: f64) -> StateSpace {
+        let pi = Rational::new(vec![p, i], vec![1.0, 0.0]).unwrap();
+        let zero = Rational::new(vec![0.0], vec![1.0]).unwrap();
+        TransferFunction {
+            elements: vec![vec![pi.clone(), zero.clone()], vec![zero, pi]],
+            domain: Domain::Continuous,
+            inputs: default_names("e", 2),
+            outputs: default_names("u", 2),
+        }
+        .to_state_space()
+        .unwrap()
+        .c2d_zoh(0.001)
+        .unwrap()
+    }
+
+    fn max_rel_err(a: &[C64], b: &[C64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).norm() / y.norm())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn open_loop_noise_free_output_over_input_is_g_at_every_line() {
+        let g = second_order();
+        let n = 500; // 10 s at 50 Hz
+        let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100, 200];
+        let amp = vec![1.0; ks.len()];
+        let one = synthesize(n, &ks, &amp, &schroeder_phases(ks.len()));
+        let r: Vec<f64> = (0..4 * n).map(|i| one[i % n]).collect();
+        let out = simulate(&g, None, &[r], &SimConfig::noise_free(1, 1)).unwrap();
+        // last period, after the transient (poles e^{−2.5 t}: 30 s ≫ 8 s for 1e−9)
+        let last = 3 * n..4 * n;
+        let uf = dft_bins(&out.u[0][last.clone()], &ks);
+        let yf = dft_bins(&out.y[0][last], &ks);
+        let est: Vec<C64> = yf.iter().zip(&uf).map(|(y, u)| y / u).collect();
+        let truth: Vec<C64> = ks
+            .iter()
+            .map(|&k| {
+                g.eval_at(g.domain.point(k as f64 * 50.0 / n as f64))
+                    .unwrap()[(0, 0)]
+            })
+            .collect();
+        assert!(
+            max_rel_err(&est, &truth) < 1e-9,
+            "{}",
+            max_rel_err(&est, &truth)
+        );
+    }
+
+    #[test]
+    fn closed_loop_noise_free_recovers_g_and_t_from_the_first_sample_with_periodic_start() {
+        let g = hydraulics();
+        let c = pi_controller(1e-3, 0.1);
+        let n = 10_000;
+        let ks: Vec<usize> = (1..=15).chain((20..=150).step_by(10)).collect();
+        let amp: Vec<f64> = ks.iter().map(|&k| k as f64).collect();
+        let one = synthesize(n, &ks, &amp, &schroeder_phases(ks.len()));
+        let scale = 1.0 / one.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let s: Vec<f64> = one.iter().map(|v| v * scale).collect();
+        let mut cfg = SimConfig::noise_free(2, 2);
+        cfg.y_offset = vec![7.0, 15.0];
+        cfg.u_offset = vec![0.3, 0.5];
+        cfg.start = Start::Periodic { period: n };
+        // two experiments with directions [1 0] and [0 1]
+        let mut yk = Vec::new();
+        let mut uk = Vec::new();
+        let mut rk = Vec::new();
+        for e in 0..2 {
+            let refs: Vec<Vec<f64>> = (0..2)
+                .map(|ch| {
+                    (0..2 * n)
+                        .map(|i| cfg.y_offset[ch] + if ch == e { s[i % n] } else { 0.0 })
+                        .collect()
+                })
+                .collect();
+            let out = simulate(&g, Some(&c), &refs, &cfg).unwrap();
+            // periodic from the start: the first period equals the second to rounding
+            for ch in 0..2 {
+                for i in 0..n {
+                    assert!(
+                        (out.y[ch][i] - out.y[ch][i + n]).abs() < 1e-9,
+                        "y{ch} not periodic at {i}"
+                    );
+                }
+            }
+            // first period only
+            let take = |x: &Vec<f64>| dft_bins(&x[..n], &ks);
+            yk.push([take(&out.y[0]), take(&out.y[1])]);
+            uk.push([take(&out.u[0]), take(&out.u[1])]);
+            rk.push([take(&refs[0]), take(&refs[1])]);
+        }
+        let mut worst_g: f64 = 0.0;
+        let mut worst_t: f64 = 0.0;
+        for (l, &k) in ks.iter().enumerate() {
+            let f = k as f64 * 1000.0 / n as f64;
+            let ymat = DMatrix::from_fn(2, 2, |i, e| yk[e][i][l]);
+            let umat = DMatrix::from_fn(2, 2, |i, e| uk[e][i][l]);
+            let rmat = DMatrix::from_fn(2, 2, |i, e| rk[e][i][l]);
+            let gest = &ymat * umat.try_inverse().unwrap();
+            let test = &ymat * rmat.try_inverse().unwrap();
+            let gt = g.eval_at(g.domain.point(f)).unwrap();
+            let ct = c.eval_at(c.domain.point(f)).unwrap();
+            let gc = &gt * &ct;
+            let tt = &gc
+                * (DMatrix::<C64>::identity(2, 2) + &gc)
+                    .try_inverse()
+                    .unwrap();
+            worst_g = worst_g.max((&gest - &gt).norm() / gt.norm());
+            worst_t = worst_t.max((&test - &tt).norm() / tt.norm());
+        }
+        assert!(worst_g < 1e-9, "G: {worst_g}");
+        assert!(worst_t < 1e-9, "T: {worst_t}");
+    }
+
+    #[test]
+    fn noise_has_requested_level_and_is_seeded() {
+        let g = second_order();
+        let r = vec![vec![0.0; 50_000]];
+        let mut cfg = SimConfig::noise_free(1, 1);
+        cfg.output_noise_std = vec![5e-3];
+        cfg.seed = 9;
+        let a = simulate(&g, None, &r, &cfg).unwrap();
+        let b = simulate(&g, None, &r, &cfg).unwrap();
+        assert_eq!(a, b);
+        let var = a.y[0].iter().map(|v| v * v).sum::<f64>() / 50_000.0;
+        // sample variance of 50 000 N(0, σ²): relative sd sqrt(2/n) = 0.63 %, bound 5 sd
+        assert!((var / 25e-6 - 1.0).abs() < 0.032, "{var}");
+    }
+
+    #[test]
+    fn rejects_algebraic_loop_and_instability() {
+        let g = hydraulics();
+        let mut gd = g.clone();
+        gd.d[(0, 0)] = 1.0;
+        let c = pi_controller(1e-3, 0.1); // P ≠ 0: direct feed-through
+        let r = vec![vec![0.0; 10]; 2];
+        let e = simulate(&gd, Some(&c), &r, &SimConfig::noise_free(2, 2)).unwrap_err();
+        assert!(e.to_string().contains("algebraic loop"), "{e}");
+        let hot = pi_controller(-0.5, -50.0); // wrong sign, large gain
+        let e = simulate(&g, Some(&hot), &r, &SimConfig::noise_free(2, 2)).unwrap_err();
+        assert!(e.to_string().contains("unstable"), "{e}");
+    }
+}

@@ -1,0 +1,143 @@
+//! Discrete Fourier transforms with the thesis' scaling.
+//!
+//! `U(k) = 1/√N · Σ_{n=0}^{N-1} u(n) e^{-j2πnk/N}` — eq. (3.1); inverse eq. (3.2) with the
+//! same `1/√N`. The fast transforms use `realfft` (RustFFT underneath); [`dft_naive`] is the
+//! slow, obviously-correct oracle the tests compare them against (RustFFT keeps one too).
+
+use crate::C64;
+use realfft::RealFftPlanner;
+
+/// One-sided DFT of a real sequence, bins `0..=N/2`, scaled by `1/√N` (eq. 3.1).
+pub fn dft(x: &[f64]) -> Vec<C64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(n);
+    let mut input = x.to_vec();
+    let mut out = fft.make_output_vec();
+    fft.process(&mut input, &mut out)
+        .expect("buffer sizes come from the planner");
+    let scale = 1.0 / (n as f64).sqrt();
+    out.iter_mut().for_each(|v| *v *= scale);
+    out
+}
+
+/// DFT of `x` at selected bins only, eq. (3.1): cheaper than [`dft`] when few bins are
+/// needed from a long record (O(N·bins)). Phase is reduced exactly as `(n·k) mod N`.
+pub fn dft_bins(x: &[f64], bins: &[usize]) -> Vec<C64> {
+    let n = x.len();
+    let scale = 1.0 / (n as f64).sqrt();
+    bins.iter()
+        .map(|&k| {
+            let mut acc = C64::new(0.0, 0.0);
+            let mut idx = 0usize; // (n·k) mod N, updated incrementally
+            let step = k % n.max(1);
+            for &v in x {
+                let ang = -std::f64::consts::TAU * idx as f64 / n as f64;
+                acc += C64::from_polar(v, ang);
+                idx += step;
+                if idx >= n {
+                    idx -= n;
+                }
+            }
+            acc * scale
+        })
+        .collect()
+}
+
+/// Slow reference DFT, all bins `0..N`, eq. (3.1) summed term by term.
+pub fn dft_naive(x: &[f64]) -> Vec<C64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let s: C64 = x
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| {
+                    let ang = -std::f64::consts::TAU * ((i * k) % n) as f64 / n as f64;
+                    C64::from_polar(v, ang)
+                })
+                .sum();
+            s / (n as f64).sqrt()
+        })
+        .collect()
+}
+
+/// Inverse of [`dft`]: real sequence of length `n` from the one-sided spectrum
+/// (`n/2 + 1` bins), eq. (3.2). Imaginary parts of the DC and Nyquist bins are ignored.
+pub fn idft(spectrum: &[C64], n: usize) -> Vec<f64> {
+    assert_eq!(spectrum.len(), n / 2 + 1, "one-sided spectrum length");
+    let mut planner = RealFftPlanner::<f64>::new();
+    let ifft = planner.plan_fft_inverse(n);
+    let mut input = spectrum.to_vec();
+    input[0].im = 0.0;
+    if n.is_multiple_of(2) {
+        input[n / 2].im = 0.0;
+    }
+    let mut out = ifft.make_output_vec();
+    ifft.process(&mut input, &mut out)
+        .expect("buffer sizes come from the planner");
+    let scale = 1.0 / (n as f64).sqrt();
+    out.iter_mut().for_each(|v| *v *= scale);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_signal(n: usize) -> Vec<f64> {
+        (0..n)
+            .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0 + (i as f64 * 0.37).sin())
+            .collect()
+    }
+
+    #[test]
+    fn fast_dft_matches_naive_oracle() {
+        for n in [1usize, 2, 7, 16, 100, 243] {
+            let x = test_signal(n);
+            let fast = dft(&x);
+            let slow = dft_naive(&x);
+            let scale = x.iter().map(|v| v.abs()).sum::<f64>();
+            for k in 0..=n / 2 {
+                assert!((fast[k] - slow[k]).norm() < 1e-13 * scale, "n={n} k={k}");
+            }
+            let bins: Vec<usize> = (0..=n / 2).collect();
+            let sel = dft_bins(&x, &bins);
+            for k in 0..=n / 2 {
+                assert!(
+                    (sel[k] - slow[k]).norm() < 1e-13 * scale,
+                    "bins n={n} k={k}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn parseval_and_inverse() {
+        let n = 64;
+        let x = test_signal(n);
+        let full = dft_naive(&x);
+        let e_time: f64 = x.iter().map(|v| v * v).sum();
+        let e_freq: f64 = full.iter().map(|v| v.norm_sqr()).sum();
+        assert!((e_time - e_freq).abs() < 1e-12 * e_time);
+        let back = idft(&dft(&x), n);
+        for (a, b) in x.iter().zip(&back) {
+            assert!((a - b).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn cosine_has_documented_coefficient() {
+        // A cos(2πkn/N + φ) ↦ U(k) = √N·A/2·e^{jφ}
+        let (n, k, a, phi) = (50usize, 3usize, 1.7, 0.4);
+        let x: Vec<f64> = (0..n)
+            .map(|i| a * (std::f64::consts::TAU * (k * i) as f64 / n as f64 + phi).cos())
+            .collect();
+        let u = dft(&x);
+        let expect = C64::from_polar((n as f64).sqrt() * a / 2.0, phi);
+        assert!((u[k] - expect).norm() < 1e-13);
+    }
+}

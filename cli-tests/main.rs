@@ -1,1 +1,10 @@
+//! End-to-end tests: run the real `frfkit` binary on real files in a temporary directory and
+//! check the files it writes (or, for bad input, the one-line error, the exit code and that
+//! no output appeared). One module per subcommand, named after it.
 
+mod support;
+
+mod demo;
+mod design_signal;
+mod formats;
+mod simulate;

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// Output directory
-    #[arg(short, long, default_value = "frfkit-demo")]
+    #[arg(short, long, value_name = "DIR", default_value = "frfkit-demo")]
     pub out: PathBuf,
 }
 

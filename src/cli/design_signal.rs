@@ -45,10 +45,10 @@ pub enum LineSetChoice {
 
 /// Design an excitation signal: Schroeder / random-phase multisine, swept sine, PRBS or PRMS.
 ///
-/// Writes OUT.json (frfkit/signal@1: lines, amplitudes, phases, directions, metrics), one CSV
-/// per experiment (OUT.csv, or OUT-d1.csv ... OUT-dE.csv for E directions) with a time column
-/// `t` and one column per channel (offsets added), and with --plot OUT.svg. Metrics go to
-/// stderr too.
+/// Writes STEM.json (frfkit/signal@1: lines, amplitudes, phases, directions, metrics), one CSV
+/// per experiment (STEM.csv, or STEM-d1.csv ... STEM-dE.csv for E directions) with a time
+/// column `t` and one column per channel (offsets added), and with --plot STEM.svg. Metrics go
+/// to stderr too.
 ///
 /// Examples:
 ///   frfkit design-signal --fs 50 --period-s 10 --periods 50 \
@@ -62,19 +62,19 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "multisine")]
     pub kind: Kind,
     /// Sample rate in Hz
-    #[arg(long)]
+    #[arg(value_name = "HZ", long)]
     pub fs: f64,
     /// Samples per period N (PRBS: defaults to clock-samples·(2^order − 1))
-    #[arg(long, conflicts_with = "period_s")]
+    #[arg(value_name = "N", long, conflicts_with = "period_s")]
     pub period_samples: Option<usize>,
     /// Period in seconds (N = period·fs must be a whole number)
-    #[arg(long)]
+    #[arg(value_name = "SECONDS", long)]
     pub period_s: Option<f64>,
     /// Periods per experiment file
-    #[arg(long, default_value_t = 1)]
+    #[arg(value_name = "P", long, default_value_t = 1)]
     pub periods: usize,
     /// Multisine lines in Hz, MATLAB-like: "0.1:0.1:1.5,2:15" (each on the grid k·fs/N)
-    #[arg(long)]
+    #[arg(value_name = "LIST", long)]
     pub lines: Option<String>,
     /// Multisine phases
     #[arg(long, value_enum, default_value = "schroeder")]
@@ -83,52 +83,57 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "full")]
     pub line_set: LineSetChoice,
     /// Group size of a random-odd line set
-    #[arg(long, default_value_t = 3)]
+    #[arg(value_name = "G", long, default_value_t = 3)]
     pub group: usize,
     /// Amplitude profile: flat, prop-f (∝ f) or gain:F=X[,F=X...] (×X above F Hz)
-    #[arg(long, default_value = "flat", conflicts_with = "profile_csv")]
+    #[arg(
+        value_name = "PROFILE",
+        long,
+        default_value = "flat",
+        conflicts_with = "profile_csv"
+    )]
     pub profile: String,
     /// Amplitude profile table: CSV with columns freq_hz and amplitude (linear interpolation)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub profile_csv: Option<PathBuf>,
     /// Crest-factor minimisation iterations for multisines (0 = off)
-    #[arg(long, default_value_t = 0)]
+    #[arg(value_name = "N", long, default_value_t = 0)]
     pub crest_iterations: usize,
     /// Band F1:F2 in Hz: the sweep range (swept sine), or the listed lines (PRBS, PRMS)
-    #[arg(long)]
+    #[arg(value_name = "F1:F2", long)]
     pub band: Option<String>,
     /// PRBS register length n (period 2^n − 1 bits)
-    #[arg(long, default_value_t = 10)]
+    #[arg(value_name = "n", long, default_value_t = 10)]
     pub order: u32,
     /// PRBS / PRMS samples per bit or held level (clock period Tc = clock-samples/fs)
-    #[arg(long, default_value_t = 1)]
+    #[arg(value_name = "M", long, default_value_t = 1)]
     pub clock_samples: usize,
     /// PRMS number of discrete levels (default: continuous uniform levels)
-    #[arg(long)]
+    #[arg(value_name = "L", long)]
     pub levels: Option<usize>,
     /// Largest |r| over all experiments and channels, offsets excluded
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(value_name = "A", long, default_value_t = 1.0)]
     pub peak: f64,
     /// Number of channels (inputs of the experiment set)
-    #[arg(long, default_value_t = 1)]
+    #[arg(value_name = "n", long, default_value_t = 1)]
     pub channels: usize,
     /// Direction matrix: identity, hadamard, or rows "1,1;1,-1" (columns are experiments)
-    #[arg(long, default_value = "identity")]
+    #[arg(value_name = "DIRS", long, default_value = "identity")]
     pub directions: String,
     /// One experiment whose channels excite interleaved line sets (multisines only)
     #[arg(long, conflicts_with = "directions")]
     pub zipper: bool,
     /// Channel names (default r1,r2,...)
-    #[arg(long)]
+    #[arg(value_name = "NAMES", long)]
     pub names: Option<String>,
     /// Operating-point offsets per channel, added to the written samples (eq. 4.5)
-    #[arg(long)]
+    #[arg(value_name = "VALUES", long)]
     pub offset: Option<String>,
     /// Seed of every random choice
-    #[arg(long, default_value_t = 0)]
+    #[arg(value_name = "SEED", long, default_value_t = 0)]
     pub seed: u64,
     /// Output stem: writes STEM.json, STEM.csv or STEM-dE.csv, STEM.svg
-    #[arg(short, long)]
+    #[arg(value_name = "STEM", short, long)]
     pub out: PathBuf,
     /// Write the experiment CSVs gzip-compressed (.csv.gz)
     #[arg(long)]

@@ -38,40 +38,40 @@ pub enum StartChoice {
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// Plant model (frfkit/model@1)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub plant: PathBuf,
     /// Controller model (frfkit/model@1) closing the loop u = C(r − y_meas)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub controller: Option<PathBuf>,
     /// Reference CSV (e.g. from design-signal)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub reference: PathBuf,
     /// Sample rate in Hz when the reference has no `t` column
-    #[arg(long)]
+    #[arg(value_name = "HZ", long)]
     pub fs: Option<f64>,
     /// Signal JSON of the reference: its period (for --start periodic) and lines (for --true-frf)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub signal: Option<PathBuf>,
     /// Output measurement noise std per output: NAME=SD[,NAME=SD...] or one SD for all
-    #[arg(long)]
+    #[arg(value_name = "SPEC", long)]
     pub noise: Option<String>,
     /// Input measurement noise std per logged input (not fed to the plant)
-    #[arg(long)]
+    #[arg(value_name = "SPEC", long)]
     pub input_noise: Option<String>,
     /// Seed of the noise streams
-    #[arg(long, default_value_t = 0)]
+    #[arg(value_name = "SEED", long, default_value_t = 0)]
     pub seed: u64,
     /// Operating point: NAME=VALUE for plant inputs and outputs (logged values are op + δ)
-    #[arg(long)]
+    #[arg(value_name = "SPEC", long)]
     pub op: Option<String>,
     /// Initial state
     #[arg(long, value_enum, default_value = "zero")]
     pub start: StartChoice,
     /// Experiment CSV to write (.csv or .csv.gz)
-    #[arg(short, long)]
+    #[arg(value_name = "FILE", short, long)]
     pub out: PathBuf,
     /// Also write the plant's exact FRF (frfkit/frf@1) at the signal's lines (needs --signal)
-    #[arg(long)]
+    #[arg(value_name = "FILE", long)]
     pub true_frf: Option<PathBuf>,
     /// Also write SVGs beside the outputs (time series; Bode of the true FRF)
     #[arg(long)]

@@ -171,7 +171,15 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
                         dt
                     )));
                 }
-                let fs_t = 1.0 / dt;
+                // the rate implied by t, freed of the rounding in the printed times: snapped to
+                // 10 significant digits when that is within 1e-9 relative (50.00000000000001 -> 50)
+                let raw = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+                let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
+                let fs_t = if ((snapped - raw) / raw).abs() < 1e-9 {
+                    snapped
+                } else {
+                    raw
+                };
                 if let Some(fs) = fs_hz
                     && ((fs - fs_t) / fs).abs() > 1e-6
                 {

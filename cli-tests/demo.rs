@@ -1,0 +1,86 @@
+//! `frfkit demo` runs on the embedded fixture data, and its data outputs are the committed
+//! fixtures, byte for byte (the CI regression check on fixtures; regenerate with `just fixtures`).
+
+use crate::support::{Test, repo};
+use std::fs;
+
+#[test]
+fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
+    let mut t = Test::new();
+    t.args(&["demo", "--out", "d"]);
+    let done = t.success();
+    let err = done.stderr();
+    assert!(
+        err.contains("outputs in") && err.contains("second-order") && err.contains("hydraulics"),
+        "{err}"
+    );
+    for svg in [
+        "signals/schroeder.svg",
+        "signals/prbs.svg",
+        "second-order/experiment.svg",
+        "second-order/true-frf.svg",
+        "hydraulics/closed-loop-hadamard-d2.svg",
+    ] {
+        assert!(t.path("d").join(svg).exists(), "{svg}");
+    }
+    let mut compared = 0;
+    for dir in ["second-order", "hydraulics"] {
+        for entry in fs::read_dir(repo().join("fixtures").join(dir)).unwrap() {
+            let p = entry.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let fresh = fs::read(t.path("d").join(dir).join(&name))
+                .unwrap_or_else(|_| panic!("demo did not write {dir}/{name}"));
+            assert!(
+                fresh == fs::read(&p).unwrap(),
+                "fixtures/{dir}/{name} differs from what the demo writes: run `just fixtures`"
+            );
+            compared += 1;
+        }
+    }
+    assert!(compared >= 12, "only {compared} fixture files compared");
+}
+
+#[test]
+fn help_lists_only_subcommands_that_exist() {
+    let mut t = Test::new();
+    t.args(&["--help"]);
+    let d = t.success();
+    let out = String::from_utf8_lossy(&d.out.stdout).into_owned();
+    for c in ["design-signal", "simulate", "demo", "Exit codes"] {
+        assert!(out.contains(c), "{out}");
+    }
+    for not_yet in ["estimate-frf", "loopshape", "decouple"] {
+        assert!(!out.contains(not_yet), "stub subcommand {not_yet} listed");
+    }
+}
+
+#[test]
+fn docs_cli_md_covers_every_option_of_every_subcommand() {
+    let doc = fs::read_to_string(repo().join("docs/cli.md")).unwrap();
+    for sub in ["design-signal", "simulate", "demo"] {
+        assert!(
+            doc.contains(&format!("## `frfkit {sub}`")),
+            "docs/cli.md lacks a section for {sub}"
+        );
+        let mut t = Test::new();
+        let d = t.args(&[sub, "--help"]).success();
+        let help = String::from_utf8_lossy(&d.out.stdout).into_owned();
+        for flag in help
+            .split_whitespace()
+            .filter(|w| w.starts_with("--") && w.len() > 2)
+        {
+            let flag = flag
+                .trim_end_matches([',', '.', ')'])
+                .split(['=', '<', ')'])
+                .next()
+                .unwrap();
+            if flag == "--help" || flag == "--version" {
+                continue;
+            }
+            assert!(
+                doc.contains(&format!("`{flag}")),
+                "docs/cli.md does not document {sub} {flag}"
+            );
+        }
+    }
+}

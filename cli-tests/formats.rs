@@ -1,0 +1,165 @@
+//! Every file frfkit writes (and every fixture) validates against its JSON Schema in
+//! `docs/schema/`, so the documented contract and the code cannot drift apart.
+
+use crate::support::{Test, repo};
+use serde_json::Value;
+
+fn schema(name: &str) -> jsonschema::Validator {
+    let text = std::fs::read_to_string(repo().join("docs/schema").join(name)).expect("schema file");
+    let v: Value = serde_json::from_str(&text).expect("schema is JSON");
+    jsonschema::validator_for(&v).expect("schema compiles")
+}
+
+#[track_caller]
+fn valid(schema: &jsonschema::Validator, doc: &Value, what: &str) {
+    let errors: Vec<String> = schema
+        .iter_errors(doc)
+        .map(|e| format!("{} at {}", e, e.instance_path))
+        .collect();
+    assert!(errors.is_empty(), "{what}: {errors:#?}");
+}
+
+#[test]
+fn outputs_and_fixtures_match_their_schemas() {
+    let signal = schema("signal@1.json");
+    let frf = schema("frf@1.json");
+    let model = schema("model@1.json");
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    for args in [
+        vec![
+            "design-signal",
+            "--fs",
+            "50",
+            "--period-s",
+            "10",
+            "--periods",
+            "2",
+            "--lines",
+            "0.1:0.1:2",
+            "--line-set",
+            "random-odd",
+            "--crest-iterations",
+            "5",
+            "-o",
+            "a",
+        ],
+        vec![
+            "design-signal",
+            "--kind",
+            "prbs",
+            "--fs",
+            "50",
+            "--order",
+            "6",
+            "--band",
+            "0:10",
+            "-o",
+            "b",
+        ],
+        vec![
+            "design-signal",
+            "--kind",
+            "swept-sine",
+            "--fs",
+            "50",
+            "--period-s",
+            "10",
+            "--band",
+            "0.2:10",
+            "-o",
+            "c",
+        ],
+        vec![
+            "design-signal",
+            "--kind",
+            "prms",
+            "--fs",
+            "50",
+            "--period-samples",
+            "500",
+            "--clock-samples",
+            "5",
+            "-o",
+            "d",
+        ],
+        vec![
+            "design-signal",
+            "--fs",
+            "50",
+            "--period-s",
+            "10",
+            "--lines",
+            "0.1:0.1:2",
+            "--channels",
+            "2",
+            "--zipper",
+            "-o",
+            "e",
+        ],
+    ] {
+        let stem = args[args.len() - 1];
+        let d = t.args(&args).success();
+        valid(&signal, &d.json(&format!("{stem}.json")), stem);
+    }
+    let d = t
+        .args(&[
+            "simulate",
+            "--plant",
+            "g.json",
+            "--reference",
+            "a.csv",
+            "--signal",
+            "a.json",
+            "-o",
+            "x.csv",
+            "--true-frf",
+            "g-true.json",
+        ])
+        .success();
+    valid(&frf, &d.json("g-true.json"), "true FRF");
+    for rel in [
+        "second-order/plant.json",
+        "hydraulics/plant.json",
+        "hydraulics/controller.json",
+    ] {
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
+        )
+        .unwrap();
+        valid(&model, &v, rel);
+    }
+    for rel in [
+        "second-order/signal.json",
+        "hydraulics/signal-identity.json",
+        "hydraulics/signal-hadamard.json",
+    ] {
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
+        )
+        .unwrap();
+        valid(&signal, &v, rel);
+    }
+    for rel in ["second-order/true-frf.json", "hydraulics/true-frf.json"] {
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
+        )
+        .unwrap();
+        valid(&frf, &v, rel);
+    }
+}
+
+#[test]
+fn schemas_reject_what_the_reader_rejects() {
+    let frf = schema("frf@1.json");
+    let bad: Value = serde_json::json!({"schema": "frfkit/frf@1", "inputs": ["u"], "outputs": ["y"], "freq_hz": [1.0], "re": [[[1.0]]]});
+    assert!(!frf.is_valid(&bad), "missing 'im'");
+    let model = schema("model@1.json");
+    let both: Value = serde_json::json!({"schema": "frfkit/model@1", "domain": "continuous",
+        "state_space": {"a": [], "b": [], "c": [[]], "d": [[1.0]]},
+        "transfer_function": {"num": [1.0], "den": [1.0]}});
+    assert!(
+        !model.is_valid(&both),
+        "state_space and transfer_function together"
+    );
+}

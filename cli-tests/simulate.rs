@@ -1,0 +1,518 @@
+//! `frfkit simulate` end to end, checked against analytic frequency responses.
+
+use crate::support::{Csv, Test, dft_bin, nums};
+use frfkit::C64;
+use nalgebra::{Matrix2, Vector2};
+
+const HYD_LINES: &str = "0.1:0.1:1.5,2:15";
+
+/// ZOH discretisation of G(s) = 1/(s² + 5s + 100) at T, in closed form:
+/// G(z) = A + B(z−1)/(z−e^{p1 T}) + C(z−1)/(z−e^{p2 T}) from the partial fractions of G(s)/s.
+fn second_order_zoh(f_hz: f64, t: f64) -> C64 {
+    let p1 = C64::new(-2.5, 93.75f64.sqrt());
+    let p2 = p1.conj();
+    let (a, b, c) = (
+        1.0 / (p1 * p2),
+        1.0 / (p1 * (p1 - p2)),
+        1.0 / (p2 * (p2 - p1)),
+    );
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * t);
+    a + b * (z - 1.0) / (z - (p1 * t).exp()) + c * (z - 1.0) / (z - (p2 * t).exp())
+}
+
+/// The hydraulic model of eqs. (4.11)–(4.12) at f: C (zI − A)⁻¹ B, written out for 2×2.
+fn hydraulic_g(f_hz: f64) -> Matrix2<C64> {
+    let a = Matrix2::new(0.9952, 0.003555, -0.00202, 0.9812).map(|v| C64::new(v, 0.0));
+    let b = Matrix2::new(-1.496, -0.7479, -0.6432, 0.5984).map(|v| C64::new(v, 0.0));
+    let c = Matrix2::new(-0.9056, -0.223, -1.406, 0.8485).map(|v| C64::new(v, 0.0));
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
+    let m = Matrix2::identity() * z - a;
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    let inv = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
+    c * inv * b
+}
+
+/// The fixture PI (P s + I)/s, P = 0.001, I = 0.1, by ZOH: P + I·T/(z − 1).
+fn pi_zoh(f_hz: f64) -> C64 {
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
+    0.001 + 0.1 * 1e-3 / (z - 1.0)
+}
+
+fn inv2(m: &Matrix2<C64>) -> Matrix2<C64> {
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det
+}
+
+fn lines(j: &serde_json::Value) -> (Vec<usize>, Vec<f64>) {
+    let k = j["lines"]["k"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap() as usize)
+        .collect();
+    (k, nums(&j["lines"]["freq_hz"]))
+}
+
+/// A directory with the second-order plant and the §3.9.1 multisine (4 periods) designed.
+fn second_order_setup() -> Test {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json").args(&[
+        "design-signal",
+        "--fs",
+        "50",
+        "--period-s",
+        "10",
+        "--periods",
+        "4",
+        "--lines",
+        "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20",
+        "--profile",
+        "gain:2=3",
+        "-o",
+        "sig",
+    ]);
+    t.success();
+    t
+}
+
+#[test]
+fn open_loop_noise_free_y_over_u_is_the_zoh_plant_within_1e_9() {
+    let mut t = second_order_setup();
+    let d = t
+        .args(&[
+            "simulate",
+            "--plant",
+            "g.json",
+            "--reference",
+            "sig.csv",
+            "--signal",
+            "sig.json",
+            "-o",
+            "exp.csv",
+            "--true-frf",
+            "g-true.json",
+        ])
+        .success();
+    let csv = d.csv("exp.csv");
+    assert_eq!(csv.header, ["t", "r1", "u", "y"]);
+    let (ks, f) = lines(&d.json("sig.json"));
+    // the last of 4 periods, after the transient (e^{−2.5 t} < 1e−13 after 12 s)
+    let u = &csv.col("u")[1500..2000];
+    let y = &csv.col("y")[1500..2000];
+    let truth = d.json("g-true.json");
+    for (i, (&k, &fk)) in ks.iter().zip(&f).enumerate() {
+        let g = dft_bin(y, k) / dft_bin(u, k);
+        let exact = second_order_zoh(fk, 0.02);
+        assert!(
+            (g - exact).norm() < 1e-9 * exact.norm(),
+            "line {fk} Hz: {g} vs {exact}"
+        );
+        let written = C64::new(
+            truth["re"][0][0][i].as_f64().unwrap(),
+            truth["im"][0][0][i].as_f64().unwrap(),
+        );
+        assert!(
+            (written - exact).norm() < 1e-12 * exact.norm(),
+            "true FRF file at {fk} Hz"
+        );
+    }
+}
+
+#[test]
+fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/plant.json", "plant.json")
+        .fixture("hydraulics/controller.json", "pi.json")
+        .args(&[
+            "design-signal",
+            "--fs",
+            "1000",
+            "--period-s",
+            "10",
+            "--periods",
+            "2",
+            "--lines",
+            HYD_LINES,
+            "--profile",
+            "prop-f",
+            "--channels",
+            "2",
+            "--names",
+            "pp_ref,ps_ref",
+            "--offset",
+            "7,15",
+            "-o",
+            "sig",
+        ]);
+    t.success();
+    let mut exps: Vec<Csv> = Vec::new();
+    for e in 1..=2 {
+        let d = t
+            .args(&[
+                "simulate",
+                "--plant",
+                "plant.json",
+                "--controller",
+                "pi.json",
+                "--reference",
+                &format!("sig-d{e}.csv"),
+                "--signal",
+                "sig.json",
+                "--op",
+                "pp=7,ps=15",
+                "--start",
+                "periodic",
+                "-o",
+                &format!("exp{e}.csv"),
+            ])
+            .success();
+        exps.push(d.csv(&format!("exp{e}.csv")));
+    }
+    assert_eq!(
+        exps[0].header,
+        ["t", "pp_ref", "ps_ref", "up", "us", "pp", "ps"]
+    );
+    let (ks, f) = lines(
+        &serde_json::from_str(&std::fs::read_to_string(t.path("sig.json")).unwrap()).unwrap(),
+    );
+    let spectra = |col: &str, k: usize| -> Vec<C64> {
+        exps.iter()
+            .map(|c| dft_bin(&c.col(col)[..10_000], k))
+            .collect()
+    };
+    for (&k, &fk) in ks.iter().zip(&f) {
+        let [y1, y2, u1, u2, r1, r2] =
+            ["pp", "ps", "up", "us", "pp_ref", "ps_ref"].map(|c| spectra(c, k));
+        let ym = Matrix2::new(y1[0], y1[1], y2[0], y2[1]);
+        let um = Matrix2::new(u1[0], u1[1], u2[0], u2[1]);
+        let rm = Matrix2::new(r1[0], r1[1], r2[0], r2[1]);
+        let g_hat = ym * inv2(&um);
+        let t_hat = ym * inv2(&rm);
+        let g = hydraulic_g(fk);
+        let gc = g * Matrix2::from_diagonal(&Vector2::new(pi_zoh(fk), pi_zoh(fk)));
+        let t_true = gc * inv2(&(Matrix2::identity() + gc));
+        assert!((g_hat - g).norm() < 1e-9 * g.norm(), "G at {fk} Hz");
+        assert!(
+            (t_hat - t_true).norm() < 1e-9 * t_true.norm(),
+            "T at {fk} Hz"
+        );
+    }
+    // periodic steady state around the operating point: the outputs average to it exactly
+    for (col, op) in [("pp", 7.0), ("ps", 15.0)] {
+        let mean = exps[0].col(col)[..10_000].iter().sum::<f64>() / 10_000.0;
+        assert!((mean - op).abs() < 1e-10, "{col} mean {mean}");
+    }
+}
+
+#[test]
+fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
+    let mut t = second_order_setup();
+    let base = ["simulate", "--plant", "g.json", "--reference", "sig.csv"];
+    let clean = t
+        .args(&base)
+        .args(&["-o", "clean.csv"])
+        .success()
+        .csv("clean.csv");
+    let noisy = t
+        .args(&base)
+        .args(&[
+            "--noise",
+            "y=0.01",
+            "--input-noise",
+            "0.002",
+            "--seed",
+            "5",
+            "-o",
+            "noisy.csv",
+        ])
+        .success()
+        .csv("noisy.csv");
+    let again = t
+        .args(&base)
+        .args(&[
+            "--noise",
+            "y=0.01",
+            "--input-noise",
+            "0.002",
+            "--seed",
+            "5",
+            "-o",
+            "again.csv",
+        ])
+        .success();
+    assert_eq!(
+        again.bytes("again.csv"),
+        std::fs::read(t.path("noisy.csv")).unwrap(),
+        "seeded: byte-identical"
+    );
+    let n = 2000.0;
+    for (col, sd) in [("y", 0.01), ("u", 0.002)] {
+        let e: Vec<f64> = noisy
+            .col(col)
+            .iter()
+            .zip(clean.col(col))
+            .map(|(a, b)| a - b)
+            .collect();
+        let mean = e.iter().sum::<f64>() / n;
+        let var = e.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let lag1 = e.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (n - 1.0) / var;
+        // sample sd has relative sd 1/sqrt(2n) = 1.6 %; mean sd/sqrt(n); lag-1 corr 1/sqrt(n)
+        assert!(
+            (var.sqrt() / sd - 1.0).abs() < 5.0 * 0.016,
+            "{col}: sd {}",
+            var.sqrt()
+        );
+        assert!(mean.abs() < 5.0 * sd / n.sqrt(), "{col}: mean {mean}");
+        assert!(
+            lag1.abs() < 5.0 / n.sqrt(),
+            "{col}: lag-1 correlation {lag1}"
+        );
+    }
+    // input noise is measurement noise on the log: the plant output is the clean one + output noise only
+    let plain = t
+        .args(&base)
+        .args(&["--noise", "y=0.01", "--seed", "5", "-o", "plain.csv"])
+        .success()
+        .csv("plain.csv");
+    assert_eq!(plain.col("y"), noisy.col("y"));
+}
+
+#[test]
+fn writes_plots_and_gzip_output() {
+    let mut t = second_order_setup();
+    let d = t
+        .args(&[
+            "simulate",
+            "--plant",
+            "g.json",
+            "--reference",
+            "sig.csv",
+            "--signal",
+            "sig.json",
+            "-o",
+            "exp.csv.gz",
+            "--true-frf",
+            "g.json.out",
+            "--plot",
+        ])
+        .success();
+    let csv = d.csv("exp.csv.gz");
+    assert_eq!(csv.col("y").len(), 2000);
+    for f in ["exp.svg", "g.json.svg"] {
+        let svg = String::from_utf8(d.bytes(f)).unwrap();
+        assert!(svg.starts_with("<svg"), "{f}");
+    }
+}
+
+// ---- bad input ---------------------------------------------------------------------------
+
+#[test]
+fn algebraic_loop_is_rejected() {
+    let plant = r#"{"schema": "frfkit/model@1", "domain": "discrete", "dt": 0.001,
+        "state_space": {"a": [[0.5]], "b": [[1]], "c": [[1]], "d": [[0.2]]}}"#;
+    let ctrl = r#"{"schema": "frfkit/model@1", "domain": "continuous", "transfer_function": {"num": [2, 1], "den": [1, 0]}}"#;
+    Test::new()
+        .write("p.json", plant)
+        .write("c.json", ctrl)
+        .write("r.csv", "t,r\n0,1\n0.001,1\n0.002,1\n")
+        .args(&[
+            "simulate",
+            "--plant",
+            "p.json",
+            "--controller",
+            "c.json",
+            "--reference",
+            "r.csv",
+            "-o",
+            "e.csv",
+        ])
+        .fails(
+            5,
+            &["algebraic loop", "both have direct feed-through"],
+            &["e.csv"],
+        );
+}
+
+#[test]
+fn unstable_closed_loop_is_rejected() {
+    let ctrl = r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["ep", "es"], "outputs": ["up", "us"],
+        "transfer_function": {"num": [[[-0.5, -50]], [[0]]], "den": [[[1, 0]], [[1]]]}}"#;
+    let ctrl = ctrl
+        .replace(
+            "[[[-0.5, -50]], [[0]]]",
+            "[[[-0.5, -50], [0]], [[0], [-0.5, -50]]]",
+        )
+        .replace("[[[1, 0]], [[1]]]", "[[[1, 0], [1]], [[1], [1, 0]]]");
+    Test::new()
+        .fixture("hydraulics/plant.json", "p.json")
+        .write("c.json", ctrl)
+        .write("r.csv", "t,a,b\n0,0,0\n0.001,1,1\n0.002,1,1\n")
+        .args(&[
+            "simulate",
+            "--plant",
+            "p.json",
+            "--controller",
+            "c.json",
+            "--reference",
+            "r.csv",
+            "-o",
+            "e.csv",
+        ])
+        .fails(
+            5,
+            &["r.csv (closed loop): the closed loop is unstable"],
+            &["e.csv"],
+        );
+}
+
+#[test]
+fn reference_problems_name_file_line_and_column() {
+    let cases: [(&str, &str, &[&str]); 5] = [
+        (
+            "t,r1\n0,1\n0.02,NaN\n",
+            "",
+            &["r.csv: line 3, column 'r1': NaN is not a finite number"],
+        ),
+        (
+            "t,r1\n0,1\n0.02,1\n0.05,1\n0.06,1\n",
+            "",
+            &["r.csv: line 4, column 't': sampling is not uniform"],
+        ),
+        (
+            "t,r1\n0,1\n0.02,1\n0.04\n",
+            "",
+            &["r.csv: line 4 has 1 fields but the header has 2 (truncated file?)"],
+        ),
+        (
+            "r1\n1\n2\n",
+            "",
+            &["r.csv: no 't' column; give the sample rate with --fs"],
+        ),
+        (
+            "t,r1,r2\n0,1,1\n0.02,1,1\n",
+            "",
+            &["2 reference channels given but the open loop needs 1"],
+        ),
+    ];
+    for (csv, _, needles) in cases {
+        Test::new()
+            .fixture("second-order/plant.json", "g.json")
+            .write("r.csv", csv)
+            .args(&[
+                "simulate",
+                "--plant",
+                "g.json",
+                "--reference",
+                "r.csv",
+                "-o",
+                "e.csv",
+            ])
+            .fails(3, needles, &["e.csv"]);
+    }
+}
+
+#[test]
+fn model_problems_are_reported_with_the_file() {
+    let mut t = Test::new();
+    t.write("trunc.json", r#"{"schema": "frfkit/model@1", "domain": "continuous", "transfer_function": {"num": [1], "den": [1, 5"#)
+        .write("frf.json", r#"{"schema": "frfkit/frf@1"}"#)
+        .fixture("hydraulics/plant.json", "hyd.json")
+        .write("r.csv", "t,a\n0,1\n0.02,1\n");
+    t.args(&[
+        "simulate",
+        "--plant",
+        "trunc.json",
+        "--reference",
+        "r.csv",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(
+        3,
+        &["trunc.json: invalid JSON: EOF while parsing"],
+        &["e.csv"],
+    );
+    t.args(&[
+        "simulate",
+        "--plant",
+        "frf.json",
+        "--reference",
+        "r.csv",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(
+        3,
+        &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"],
+        &["e.csv"],
+    );
+    t.args(&[
+        "simulate",
+        "--plant",
+        "hyd.json",
+        "--reference",
+        "r.csv",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(
+        3,
+        &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"],
+        &["e.csv"],
+    );
+    t.args(&[
+        "simulate",
+        "--plant",
+        "missing.json",
+        "--reference",
+        "r.csv",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(4, &["missing.json: cannot read"], &["e.csv"]);
+}
+
+#[test]
+fn option_problems_are_usage_errors() {
+    let mut t = second_order_setup();
+    t.args(&[
+        "simulate",
+        "--plant",
+        "g.json",
+        "--reference",
+        "sig.csv",
+        "--noise",
+        "z=0.1",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(2, &["--noise: no channel 'z' (channels: y)"], &["e.csv"]);
+    t.args(&[
+        "simulate",
+        "--plant",
+        "g.json",
+        "--reference",
+        "sig.csv",
+        "--start",
+        "periodic",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
+    t.args(&[
+        "simulate",
+        "--plant",
+        "g.json",
+        "--reference",
+        "sig.csv",
+        "--fs",
+        "40",
+        "-o",
+        "e.csv",
+    ]);
+    t.fails(
+        3,
+        &["sig.csv: column 't' gives a sample rate of 50 Hz but --fs is 40 Hz"],
+        &["e.csv"],
+    );
+}

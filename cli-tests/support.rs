@@ -1,0 +1,214 @@
+//! A small fluent runner in the style of just's `tests/test.rs`: a temporary directory per
+//! test, files written into it, the binary run inside it, and assertions on the outcome.
+
+use frfkit::C64;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+use std::rc::Rc;
+
+/// Repository root (fixtures live there).
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A test case: a working directory and a command line.
+pub struct Test {
+    tmp: Rc<tempfile::TempDir>,
+    args: Vec<String>,
+}
+
+/// The outcome of a run; it keeps the working directory alive.
+pub struct Done {
+    pub out: Output,
+    pub dir: PathBuf,
+    _tmp: Rc<tempfile::TempDir>,
+}
+
+impl Test {
+    pub fn new() -> Self {
+        Test {
+            tmp: Rc::new(tempfile::tempdir().expect("temp dir")),
+            args: Vec::new(),
+        }
+    }
+
+    /// Put a file into the working directory.
+    pub fn write(&mut self, name: &str, content: impl AsRef<[u8]>) -> &mut Self {
+        let p = self.path(name);
+        if let Some(d) = p.parent() {
+            fs::create_dir_all(d).unwrap();
+        }
+        fs::write(p, content).unwrap();
+        self
+    }
+
+    /// Copy a fixture (path relative to `fixtures/`) into the working directory.
+    pub fn fixture(&mut self, rel: &str, name: &str) -> &mut Self {
+        let bytes = fs::read(repo().join("fixtures").join(rel)).expect("fixture exists");
+        self.write(name, bytes)
+    }
+
+    pub fn args(&mut self, args: &[&str]) -> &mut Self {
+        self.args.extend(args.iter().map(|s| s.to_string()));
+        self
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.tmp.path().join(name)
+    }
+
+    /// Run the binary with the arguments so far (they are then cleared).
+    pub fn run(&mut self) -> Done {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"))
+            .args(&self.args)
+            .current_dir(self.tmp.path())
+            .output()
+            .expect("binary runs");
+        self.args.clear();
+        Done {
+            out,
+            dir: self.tmp.path().to_path_buf(),
+            _tmp: Rc::clone(&self.tmp),
+        }
+    }
+
+    /// Run and require success.
+    #[track_caller]
+    pub fn success(&mut self) -> Done {
+        let d = self.run();
+        assert!(
+            d.out.status.success(),
+            "expected success, got {:?}\nstderr:\n{}",
+            d.out.status,
+            d.stderr()
+        );
+        d
+    }
+
+    /// Run and require failure with `code`, a one-line error containing every `needle`, and
+    /// that none of `must_not_exist` was created.
+    #[track_caller]
+    pub fn fails(&mut self, code: i32, needles: &[&str], must_not_exist: &[&str]) -> Done {
+        let before = listing(self.tmp.path());
+        let d = self.run();
+        let err = d.stderr();
+        assert_eq!(d.out.status.code(), Some(code), "exit code; stderr:\n{err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "one-line error expected:\n{err}"
+        );
+        assert!(err.starts_with("frfkit: error: "), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "stderr lacks {n:?}:\n{err}");
+        }
+        for f in must_not_exist {
+            assert!(!self.path(f).exists(), "{f} was created by a failed run");
+        }
+        assert_eq!(
+            before,
+            listing(self.tmp.path()),
+            "a failed run changed the directory"
+        );
+        d
+    }
+}
+
+fn listing(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let bytes = fs::read(&p).unwrap();
+                out.push((p, bytes));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+impl Done {
+    pub fn stderr(&self) -> String {
+        String::from_utf8_lossy(&self.out.stderr).into_owned()
+    }
+    pub fn json(&self, name: &str) -> serde_json::Value {
+        let text =
+            fs::read_to_string(self.dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        serde_json::from_str(&text).unwrap()
+    }
+    pub fn csv(&self, name: &str) -> Csv {
+        Csv::read(&self.dir.join(name))
+    }
+    pub fn bytes(&self, name: &str) -> Vec<u8> {
+        fs::read(self.dir.join(name)).unwrap()
+    }
+}
+
+/// A CSV read independently of the library: header and columns of f64.
+pub struct Csv {
+    pub header: Vec<String>,
+    pub cols: Vec<Vec<f64>>,
+}
+
+impl Csv {
+    pub fn read(path: &Path) -> Csv {
+        let raw = fs::read(path).unwrap();
+        let text = if path.extension().is_some_and(|e| e == "gz") {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&raw[..]), &mut s)
+                .unwrap();
+            s
+        } else {
+            String::from_utf8(raw).unwrap()
+        };
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let mut cols = vec![Vec::new(); header.len()];
+        for l in lines {
+            for (i, f) in l.split(',').enumerate() {
+                cols[i].push(f.parse::<f64>().unwrap());
+            }
+        }
+        Csv { header, cols }
+    }
+    pub fn col(&self, name: &str) -> &[f64] {
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        &self.cols[i]
+    }
+}
+
+/// Numbers of a JSON array.
+pub fn nums(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("array")
+        .iter()
+        .map(|x| x.as_f64().expect("number"))
+        .collect()
+}
+
+/// The DFT bin `k` of `x` with the thesis' 1/√N scaling, by direct summation (test oracle,
+/// independent of the library's FFT).
+pub fn dft_bin(x: &[f64], k: usize) -> C64 {
+    let n = x.len();
+    let s: C64 = x
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| C64::from_polar(v, -std::f64::consts::TAU * ((i * k) % n) as f64 / n as f64))
+        .sum();
+    s / (n as f64).sqrt()
+}

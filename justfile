@@ -1,0 +1,29 @@
+set shell := ["bash", "-cu"]
+
+# frfkit recipes. Nothing in the README depends on `just`; these are shortcuts.
+
+# Run the whole test suite (what CI runs after fmt and clippy)
+test:
+    cargo test --release
+
+# Formatting and lints, as CI checks them
+lint:
+    cargo fmt --check
+    cargo clippy --all-targets --release -- -D warnings
+
+# Run every stage on the embedded fixture data into ./frfkit-demo
+demo:
+    cargo run --release -- demo
+
+# Regenerate the committed fixtures from the demo (deterministic; CI checks they agree)
+fixtures:
+    rm -rf target/fixtures-demo
+    cargo run --release -- demo --out target/fixtures-demo
+    cp target/fixtures-demo/second-order/{plant.json,signal.json,experiment.csv.gz,true-frf.json} fixtures/second-order/
+    cp target/fixtures-demo/hydraulics/{plant.json,controller.json,signal-identity.json,signal-hadamard.json,true-frf.json} fixtures/hydraulics/
+    cp target/fixtures-demo/hydraulics/closed-loop-*.csv.gz fixtures/hydraulics/
+    du -ch fixtures | tail -1
+
+# Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods)
+bench:
+    cargo bench --bench throughput

@@ -79,15 +79,8 @@ fn experiment(dir: &Path) -> (std::path::PathBuf, f64) {
     cfg.y_offset = vec![7.0, 15.0];
     let out = simulate(&plant(), Some(&controller()), &refs, &cfg).unwrap();
     let path = dir.join("exp.csv");
-    let names: Vec<String> = ["pp_ref", "ps_ref", "up", "us", "pp", "ps"]
-        .map(String::from)
-        .to_vec();
-    let cols: Vec<&[f64]> = refs
-        .iter()
-        .chain(&out.u)
-        .chain(&out.y)
-        .map(Vec::as_slice)
-        .collect();
+    let names: Vec<String> = ["pp_ref", "ps_ref", "up", "us", "pp", "ps"].map(String::from).to_vec();
+    let cols: Vec<&[f64]> = refs.iter().chain(&out.u).chain(&out.y).map(Vec::as_slice).collect();
     let t = Instant::now();
     let mut set = OutputSet::new();
     write_experiment(&mut set, &path, FS, 0.0, &names, &cols).unwrap();
@@ -103,11 +96,7 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             let sig = design(&spec()).unwrap();
             let e: Vec<Vec<f64>> = (0..2).flat_map(|e| sig.experiment(e)).collect();
             assert_eq!(e[0].len(), SAMPLES);
-            (
-                "2 experiments × 2 channels × 1e6 samples designed".into(),
-                4.0 * SAMPLES as f64,
-                0.0,
-            )
+            ("2 experiments × 2 channels × 1e6 samples designed".into(), 4.0 * SAMPLES as f64, 0.0)
         }
         "simulate" => {
             let sig = design(&spec()).unwrap();
@@ -117,21 +106,12 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             cfg.start = Start::Periodic { period: N };
             let out = simulate(&plant(), Some(&controller()), &refs, &cfg).unwrap();
             assert_eq!(out.y[0].len(), SAMPLES);
-            (
-                "2×2 closed loop, 1e6 samples (seeded noise, periodic start)".into(),
-                SAMPLES as f64,
-                0.0,
-            )
+            ("2×2 closed loop, 1e6 samples (seeded noise, periodic start)".into(), SAMPLES as f64, 0.0)
         }
         "csv-write" => {
             let (p, secs) = experiment(dir);
             let bytes = std::fs::metadata(&p).unwrap().len() as f64;
-            return (
-                "write 1e6 rows × 7 columns (t + 6 signals)".into(),
-                SAMPLES as f64,
-                bytes,
-                secs,
-            );
+            return ("write 1e6 rows × 7 columns (t + 6 signals)".into(), SAMPLES as f64, bytes, secs);
         }
         "csv-read" => {
             let p = dir.join("exp.csv");
@@ -150,11 +130,7 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
                 }
             }
             assert!(acc > 0.0);
-            (
-                "DFT of 100 periods × 6 channels (N = 10 000)".into(),
-                6.0 * SAMPLES as f64,
-                0.0,
-            )
+            ("DFT of 100 periods × 6 channels (N = 10 000)".into(), 6.0 * SAMPLES as f64, 0.0)
         }
         _ => panic!("unknown case {name}"),
     };
@@ -164,16 +140,8 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
 fn peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .map(|l| l.to_string())
-        })
-        .and_then(|l| {
-            l.split_whitespace()
-                .nth(1)
-                .and_then(|v| v.parse::<f64>().ok())
-        })
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).map(|l| l.to_string()))
+        .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
         .map_or(f64::NAN, |kib| kib / 1024.0)
 }
 
@@ -183,11 +151,7 @@ fn main() {
         let name = &args[pos + 1];
         let dir = Path::new(&args[pos + 2]);
         let (what, units, bytes, s) = case(name, dir);
-        let mb = if bytes > 0.0 {
-            format!(", {:.0} MB/s", bytes / s / 1e6)
-        } else {
-            String::new()
-        };
+        let mb = if bytes > 0.0 { format!(", {:.0} MB/s", bytes / s / 1e6) } else { String::new() };
         println!(
             "{name:<14} {s:>7.3} s  {:>7.1} Msamples/s{mb:<12}  peak RSS {:>7.1} MiB  ({what})",
             units / s / 1e6,
@@ -199,13 +163,7 @@ fn main() {
     let dir = tempfile::tempdir().unwrap();
     println!("frfkit throughput: 1000 s at 1 kHz (100 periods of N = 10 000), 2 inputs, 2 outputs");
     let me = std::env::current_exe().unwrap();
-    for name in [
-        "design-signal",
-        "simulate",
-        "dft-periods",
-        "csv-write",
-        "csv-read",
-    ] {
+    for name in ["design-signal", "simulate", "dft-periods", "csv-write", "csv-read"] {
         let status = std::process::Command::new(&me)
             .args(["--case", name, dir.path().to_str().unwrap()])
             .status()

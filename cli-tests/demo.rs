@@ -58,29 +58,16 @@ fn help_lists_only_subcommands_that_exist() {
 fn docs_cli_md_covers_every_option_of_every_subcommand() {
     let doc = fs::read_to_string(repo().join("docs/cli.md")).unwrap();
     for sub in ["design-signal", "simulate", "demo"] {
-        assert!(
-            doc.contains(&format!("## `frfkit {sub}`")),
-            "docs/cli.md lacks a section for {sub}"
-        );
+        assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");
         let mut t = Test::new();
         let d = t.args(&[sub, "--help"]).success();
         let help = String::from_utf8_lossy(&d.out.stdout).into_owned();
-        for flag in help
-            .split_whitespace()
-            .filter(|w| w.starts_with("--") && w.len() > 2)
-        {
-            let flag = flag
-                .trim_end_matches([',', '.', ')'])
-                .split(['=', '<', ')'])
-                .next()
-                .unwrap();
+        for flag in help.split_whitespace().filter(|w| w.starts_with("--") && w.len() > 2) {
+            let flag = flag.trim_end_matches([',', '.', ')']).split(['=', '<', ')']).next().unwrap();
             if flag == "--help" || flag == "--version" {
                 continue;
             }
-            assert!(
-                doc.contains(&format!("`{flag}")),
-                "docs/cli.md does not document {sub} {flag}"
-            );
+            assert!(doc.contains(&format!("`{flag}")), "docs/cli.md does not document {sub} {flag}");
         }
     }
 }

@@ -30,21 +30,12 @@ fn schroeder_multisine_csv_has_exactly_the_requested_spectrum() {
     let j = d.json("sig.json");
     assert_eq!(j["schema"], "frfkit/signal@1");
     assert_eq!(j["samples_per_period"], 500);
-    let ks: Vec<usize> = j["lines"]["k"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap() as usize)
-        .collect();
-    let expect_k = [
-        1, 2, 3, 4, 5, 7, 9, 11, 13, 15, 17, 19, 25, 30, 40, 50, 60, 70, 80, 90, 100, 140, 200,
-    ];
+    let ks: Vec<usize> =
+        j["lines"]["k"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    let expect_k = [1, 2, 3, 4, 5, 7, 9, 11, 13, 15, 17, 19, 25, 30, 40, 50, 60, 70, 80, 90, 100, 140, 200];
     assert_eq!(ks, expect_k);
     let freq = nums(&j["lines"]["freq_hz"]);
-    assert_eq!(
-        freq[2], 0.3,
-        "grid frequencies are k·fs/N, not the accumulated range value"
-    );
+    assert_eq!(freq[2], 0.3, "grid frequencies are k·fs/N, not the accumulated range value");
     let csv = d.csv("sig.csv");
     assert_eq!(csv.header, ["t", "r1"]);
     let r = csv.col("r1");
@@ -57,36 +48,29 @@ fn schroeder_multisine_csv_has_exactly_the_requested_spectrum() {
     let top = spec.iter().map(|v| v.norm()).fold(0.0, f64::max);
     let amp = nums(&j["channels"][0]["amplitude"]);
     let phase = nums(&j["channels"][0]["phase_rad"]);
-    let f = ks.len() as f64;
     for (k, v) in spec.iter().enumerate() {
         match ks.iter().position(|&kk| kk == k) {
             Some(i) => {
                 // requested relative amplitude (×3 above 2 Hz) and Schroeder phase
                 let rel = if freq[i] > 2.0 { 3.0 } else { 1.0 };
-                assert!(
-                    (amp[i] / amp[0] - rel).abs() < 1e-12,
-                    "line {k}: amplitude ratio"
-                );
+                assert!((amp[i] / amp[0] - rel).abs() < 1e-12, "line {k}: amplitude ratio");
                 assert!(
                     (2.0 * v.norm() / (500f64).sqrt() - amp[i]).abs() < 1e-12 * amp[i],
                     "line {k}: amplitude"
                 );
-                let m = (i + 1) as f64;
-                let schroeder = -m * (m - 1.0) * PI / f;
+                // Schroeder's phases for this power spectrum: φ_m = −2π Σ_{l<m} (m − l)·p_l,
+                // p_l = A_l²/ΣA² (eq. 3.28 when all amplitudes are equal)
+                let total: f64 = amp.iter().map(|a| a * a).sum();
+                let schroeder =
+                    -2.0 * PI * (0..i).map(|l| (i - l) as f64 * amp[l] * amp[l] / total).sum::<f64>();
                 let dphi = (v.arg() - schroeder).rem_euclid(2.0 * PI);
                 assert!(dphi.min(2.0 * PI - dphi) < 1e-9, "line {k}: phase");
                 assert!(
-                    (v.arg() - phase[i])
-                        .rem_euclid(2.0 * PI)
-                        .min((phase[i] - v.arg()).rem_euclid(2.0 * PI))
+                    (v.arg() - phase[i]).rem_euclid(2.0 * PI).min((phase[i] - v.arg()).rem_euclid(2.0 * PI))
                         < 1e-9
                 );
             }
-            None => assert!(
-                v.norm() < 1e-10 * top,
-                "bin {k}: {} of peak",
-                v.norm() / top
-            ),
+            None => assert!(v.norm() < 1e-10 * top, "bin {k}: {} of peak", v.norm() / top),
         }
     }
     // metrics in the JSON agree with the CSV
@@ -94,72 +78,41 @@ fn schroeder_multisine_csv_has_exactly_the_requested_spectrum() {
     let rms = (period.iter().map(|v| v * v).sum::<f64>() / 500.0).sqrt();
     assert!((m["rms"].as_f64().unwrap() - rms).abs() < 1e-12);
     assert!((m["crest_factor"].as_f64().unwrap() - peak / rms).abs() < 1e-12);
-    assert!(
-        (m["power_ratio"].as_f64().unwrap() - 1.0).abs() < 1e-12,
-        "a multisine has all power in band"
-    );
+    assert!((m["power_ratio"].as_f64().unwrap() - 1.0).abs() < 1e-12, "a multisine has all power in band");
     assert!(d.stderr().contains("crest factor"), "metrics on stderr");
 }
 
 #[test]
 fn flat_schroeder_crest_is_below_random_phase_and_minimisation_lowers_it() {
     let crest = |extra: &[&str]| {
-        let mut args = vec![
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "2",
-            "--lines",
-            "1:60",
-            "-o",
-            "s",
-        ];
+        let mut args = vec!["design-signal", "--fs", "1000", "--period-s", "2", "--lines", "1:60", "-o", "s"];
         args.extend_from_slice(extra);
         let d = Test::new().args(&args).success();
         let j = d.json("s.json");
-        (
-            j["channels"][0]["metrics"]["crest_factor"]
-                .as_f64()
-                .unwrap(),
-            j,
-        )
+        (j["channels"][0]["metrics"]["crest_factor"].as_f64().unwrap(), j)
     };
-    let (schroeder, _) = crest(&[]);
-    let random: f64 = (0..8)
-        .map(|s| crest(&["--phases", "random", "--seed", &s.to_string()]).0)
-        .sum::<f64>()
-        / 8.0;
+    let (schroeder, flat) = crest(&[]);
+    // equal amplitudes: exactly eq. (3.28), φ_k = −k(k−1)π/F
+    let phase = nums(&flat["channels"][0]["phase_rad"]);
+    for (i, p) in phase.iter().enumerate() {
+        let k = (i + 1) as f64;
+        let d = (p + k * (k - 1.0) * PI / 60.0).rem_euclid(2.0 * PI);
+        assert!(d.min(2.0 * PI - d) < 1e-9, "line {k}: phase {p}");
+    }
+    let random: f64 =
+        (0..8).map(|s| crest(&["--phases", "random", "--seed", &s.to_string()]).0).sum::<f64>() / 8.0;
     let (opt, j) = crest(&["--crest-iterations", "150"]);
-    assert!(
-        schroeder < 1.8 && random > 2.5,
-        "Schroeder {schroeder}, random {random}"
-    );
+    assert!(schroeder < 1.8 && random > 2.5, "Schroeder {schroeder}, random {random}");
     let rep = &j["channels"][0]["crest_optimization"];
     assert!((rep["before"].as_f64().unwrap() - schroeder).abs() < 1e-12);
     assert!((rep["after"].as_f64().unwrap() - opt).abs() < 1e-12);
-    assert!(
-        opt < schroeder - 0.05,
-        "minimised {opt} vs Schroeder {schroeder}"
-    );
+    assert!(opt < schroeder - 0.05, "minimised {opt} vs Schroeder {schroeder}");
 }
 
 #[test]
 fn prbs_has_maximal_period_and_two_valued_autocorrelation() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--kind",
-            "prbs",
-            "--fs",
-            "100",
-            "--order",
-            "7",
-            "--peak",
-            "0.5",
-            "-o",
-            "p",
-        ])
+        .args(&["design-signal", "--kind", "prbs", "--fs", "100", "--order", "7", "--peak", "0.5", "-o", "p"])
         .success();
     let j = d.json("p.json");
     assert_eq!(j["samples_per_period"], 127);
@@ -201,11 +154,7 @@ fn swept_sine_spectrum_lies_in_its_band() {
     let band: f64 = power[8..=160].iter().sum();
     assert!(band / total > 0.99, "in band {}", band / total);
     let far: f64 = power[320..].iter().sum();
-    assert!(
-        far / total < 1e-6,
-        "beyond twice the top frequency {}",
-        far / total
-    );
+    assert!(far / total < 1e-6, "beyond twice the top frequency {}", far / total);
 }
 
 #[test]
@@ -233,10 +182,7 @@ fn prms_holds_bounded_levels() {
         .success();
     let u = d.csv("p.csv").col("r1").to_vec();
     assert!(u.chunks(5).all(|c| c.iter().all(|&v| v == c[0])));
-    assert!(
-        u.iter().all(|v| [-2.0, -1.0, 0.0, 1.0, 2.0].contains(v)),
-        "five levels scaled to ±2"
-    );
+    assert!(u.iter().all(|v| [-2.0, -1.0, 0.0, 1.0, 2.0].contains(v)), "five levels scaled to ±2");
     assert_eq!(u.iter().fold(0.0f64, |m, v| m.max(v.abs())), 2.0);
 }
 
@@ -266,19 +212,13 @@ fn hadamard_directions_write_one_experiment_per_direction_with_offsets() {
         ])
         .success();
     let j = d.json("h.json");
-    assert_eq!(
-        j["directions"],
-        serde_json::json!([[1.0, 1.0], [1.0, -1.0]])
-    );
+    assert_eq!(j["directions"], serde_json::json!([[1.0, 1.0], [1.0, -1.0]]));
     assert_eq!(j["experiments"][1]["file"], "h-d2.csv");
     assert!((j["directions_condition"].as_f64().unwrap() - 1.0).abs() < 1e-12);
     let amp = nums(&j["channels"][0]["amplitude"]);
     let f = nums(&j["lines"]["freq_hz"]);
     for i in 0..amp.len() {
-        assert!(
-            (amp[i] / amp[0] - f[i] / f[0]).abs() < 1e-9,
-            "amplitude ∝ f"
-        );
+        assert!((amp[i] / amp[0] - f[i] / f[0]).abs() < 1e-9, "amplitude ∝ f");
     }
     let e1 = d.csv("h-d1.csv");
     let e2 = d.csv("h-d2.csv");
@@ -313,10 +253,7 @@ fn zippered_channels_excite_interleaved_line_sets() {
     let a1 = nums(&j["channels"][0]["amplitude"]);
     let a2 = nums(&j["channels"][1]["amplitude"]);
     for i in 0..a1.len() {
-        assert!(
-            (a1[i] > 0.0) != (a2[i] > 0.0),
-            "line {i} belongs to exactly one channel"
-        );
+        assert!((a1[i] > 0.0) != (a2[i] > 0.0), "line {i} belongs to exactly one channel");
         assert_eq!(a1[i] > 0.0, i % 2 == 0);
     }
     let csv = d.csv("z.csv");
@@ -354,28 +291,16 @@ fn random_odd_lists_detection_lines() {
         ])
         .success();
     let j = d.json("o.json");
-    let exc: Vec<u64> = j["lines"]["k"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect();
-    let kinds: Vec<&str> = j["detection_lines"]["kind"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
+    let exc: Vec<u64> = j["lines"]["k"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    let kinds: Vec<&str> =
+        j["detection_lines"]["kind"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
     assert!(exc.iter().all(|k| k % 2 == 1));
     assert_eq!(exc.len(), 10, "15 odd lines, one of every 3 left out");
     assert_eq!(kinds.iter().filter(|k| **k == "odd").count(), 5);
     assert_eq!(kinds.iter().filter(|k| **k == "even").count(), 15);
     let x = d.csv("o.csv").col("r1").to_vec();
     for k in j["detection_lines"]["k"].as_array().unwrap() {
-        assert!(
-            dft_bin(&x, k.as_u64().unwrap() as usize).norm() < 1e-10,
-            "detection line {k} is excited"
-        );
+        assert!(dft_bin(&x, k.as_u64().unwrap() as usize).norm() < 1e-10, "detection line {k} is excited");
     }
 }
 
@@ -423,10 +348,7 @@ fn same_inputs_and_seed_give_byte_identical_files() {
             "x",
         ])
         .success();
-    assert_ne!(
-        a.json("x.json")["channels"][0]["phase_rad"],
-        c.json("x.json")["channels"][0]["phase_rad"]
-    );
+    assert_ne!(a.json("x.json")["channels"][0]["phase_rad"], c.json("x.json")["channels"][0]["phase_rad"]);
 }
 
 #[test]
@@ -454,23 +376,10 @@ fn plot_is_an_svg_with_labelled_axes() {
 #[test]
 fn off_grid_line_names_the_line_and_nearest_valid_ones() {
     Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "10",
-            "--lines",
-            "0.1,0.15",
-            "-o",
-            "s",
-        ])
+        .args(&["design-signal", "--fs", "1000", "--period-s", "10", "--lines", "0.1,0.15", "-o", "s"])
         .fails(
             2,
-            &[
-                "line 0.15 Hz is not on the frequency grid",
-                "nearest valid lines: 0.1 Hz, 0.2 Hz",
-            ],
+            &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
             &["s.json", "s.csv"],
         );
 }
@@ -478,71 +387,23 @@ fn off_grid_line_names_the_line_and_nearest_valid_ones() {
 #[test]
 fn line_at_or_above_nyquist_is_rejected() {
     Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "50",
-            "--period-s",
-            "10",
-            "--lines",
-            "1,25",
-            "-o",
-            "s",
-        ])
-        .fails(
-            2,
-            &["25 Hz is at or above the Nyquist frequency fs/2 = 25 Hz"],
-            &["s.json", "s.csv"],
-        );
+        .args(&["design-signal", "--fs", "50", "--period-s", "10", "--lines", "1,25", "-o", "s"])
+        .fails(2, &["25 Hz is at or above the Nyquist frequency fs/2 = 25 Hz"], &["s.json", "s.csv"]);
 }
 
 #[test]
 fn non_integer_samples_per_period_is_rejected() {
     Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "0.0125",
-            "--lines",
-            "80",
-            "-o",
-            "s",
-        ])
-        .fails(
-            2,
-            &["--period-s 0.0125", "12.5 samples, not a whole number"],
-            &["s.json"],
-        );
+        .args(&["design-signal", "--fs", "1000", "--period-s", "0.0125", "--lines", "80", "-o", "s"])
+        .fails(2, &["--period-s 0.0125", "12.5 samples, not a whole number"], &["s.json"]);
 }
 
 #[test]
 fn bad_list_and_duplicate_lines_are_rejected() {
     let mut t = Test::new();
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:x",
-        "-o",
-        "s",
-    ]);
+    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:x", "-o", "s"]);
     t.fails(2, &["'x' in list '1:x' is not a number"], &["s.json"]);
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:3,2",
-        "-o",
-        "s",
-    ]);
+    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:3,2", "-o", "s"]);
     t.fails(2, &["line 2 Hz is listed more than once"], &["s.json"]);
 }
 
@@ -562,11 +423,7 @@ fn prbs_period_mismatch_and_unknown_profile() {
         "-o",
         "s",
     ]);
-    t.fails(
-        2,
-        &["a PRBS of order 5 with 1 samples per bit has a period of 31 samples, not 40"],
-        &["s.json"],
-    );
+    t.fails(2, &["a PRBS of order 5 with 1 samples per bit has a period of 31 samples, not 40"], &["s.json"]);
     t.args(&[
         "design-signal",
         "--fs",
@@ -632,31 +489,11 @@ fn profile_table_drives_amplitudes() {
 #[test]
 fn a_failed_run_keeps_the_previous_good_output() {
     let mut t = Test::new();
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:5",
-        "-o",
-        "s",
-    ]);
+    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5", "-o", "s"]);
     let good = t.success();
     let json = good.bytes("s.json");
     let csv = good.bytes("s.csv");
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:5,0.5",
-        "-o",
-        "s",
-    ]);
+    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5,0.5", "-o", "s"]);
     t.fails(2, &["0.5 Hz is not on the frequency grid"], &[]);
     assert_eq!(std::fs::read(t.path("s.json")).unwrap(), json);
     assert_eq!(std::fs::read(t.path("s.csv")).unwrap(), csv);
@@ -666,6 +503,14 @@ fn a_failed_run_keeps_the_previous_good_output() {
 fn unwritable_output_is_an_io_error() {
     Test::new()
         .write("blocker", "a file, not a directory")
+        .args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5", "-o", "blocker/s"])
+        .fails(4, &["blocker", "cannot create directory"], &[]);
+}
+
+#[test]
+fn profile_table_without_amplitude_column_names_the_columns() {
+    let mut t = Test::new();
+    t.write("prof.csv", "freq_hz,gain\n0,1\n10,2\n")
         .args(&[
             "design-signal",
             "--fs",
@@ -673,9 +518,69 @@ fn unwritable_output_is_an_io_error() {
             "--period-s",
             "1",
             "--lines",
-            "1:5",
+            "1:9",
+            "--profile-csv",
+            "prof.csv",
             "-o",
-            "blocker/s",
+            "s",
         ])
-        .fails(4, &["blocker", "cannot create directory"], &[]);
+        .fails(3, &["prof.csv: no column 'amplitude' (columns: freq_hz, gain)"], &["s.json", "s.csv"]);
+}
+
+#[test]
+fn direction_matrix_and_sweep_band_problems() {
+    let mut t = Test::new();
+    t.args(&[
+        "design-signal",
+        "--fs",
+        "100",
+        "--period-s",
+        "1",
+        "--lines",
+        "1:9",
+        "--channels",
+        "3",
+        "--directions",
+        "1,1;1,-1",
+        "-o",
+        "s",
+    ])
+    .fails(2, &["--directions '1,1;1,-1' has 2 rows but --channels is 3"], &["s.json"]);
+    t.args(&[
+        "design-signal",
+        "--fs",
+        "100",
+        "--period-s",
+        "1",
+        "--lines",
+        "1:9",
+        "--channels",
+        "3",
+        "--directions",
+        "hadamard",
+        "-o",
+        "s",
+    ])
+    .fails(2, &["hadamard directions need a power-of-two channel count, not 3"], &["s.json"]);
+    t.args(&[
+        "design-signal",
+        "--kind",
+        "swept-sine",
+        "--fs",
+        "100",
+        "--period-s",
+        "4",
+        "--band",
+        "0.7:10",
+        "-o",
+        "s",
+    ])
+    .fails(
+        2,
+        &[
+            "swept-sine start frequency must be k·f0 with f0 = 2·fs/N = 0.5 Hz",
+            "nearest valid lines: 0.5 Hz, 1 Hz",
+        ],
+        &["s.json"],
+    );
 }

@@ -12,10 +12,8 @@ fn schema(name: &str) -> jsonschema::Validator {
 
 #[track_caller]
 fn valid(schema: &jsonschema::Validator, doc: &Value, what: &str) {
-    let errors: Vec<String> = schema
-        .iter_errors(doc)
-        .map(|e| format!("{} at {}", e, e.instance_path))
-        .collect();
+    let errors: Vec<String> =
+        schema.iter_errors(doc).map(|e| format!("{} at {}", e, e.instance_path)).collect();
     assert!(errors.is_empty(), "{what}: {errors:#?}");
 }
 
@@ -44,19 +42,7 @@ fn outputs_and_fixtures_match_their_schemas() {
             "-o",
             "a",
         ],
-        vec![
-            "design-signal",
-            "--kind",
-            "prbs",
-            "--fs",
-            "50",
-            "--order",
-            "6",
-            "--band",
-            "0:10",
-            "-o",
-            "b",
-        ],
+        vec!["design-signal", "--kind", "prbs", "--fs", "50", "--order", "6", "--band", "0:10", "-o", "b"],
         vec![
             "design-signal",
             "--kind",
@@ -118,33 +104,24 @@ fn outputs_and_fixtures_match_their_schemas() {
         ])
         .success();
     valid(&frf, &d.json("g-true.json"), "true FRF");
-    for rel in [
-        "second-order/plant.json",
-        "hydraulics/plant.json",
-        "hydraulics/controller.json",
-    ] {
-        let v: Value = serde_json::from_str(
-            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
-        )
-        .unwrap();
+    for rel in ["second-order/plant.json", "hydraulics/plant.json", "hydraulics/controller.json"] {
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
+                .unwrap();
         valid(&model, &v, rel);
     }
-    for rel in [
-        "second-order/signal.json",
-        "hydraulics/signal-identity.json",
-        "hydraulics/signal-hadamard.json",
-    ] {
-        let v: Value = serde_json::from_str(
-            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
-        )
-        .unwrap();
+    for rel in
+        ["second-order/signal.json", "hydraulics/signal-identity.json", "hydraulics/signal-hadamard.json"]
+    {
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
+                .unwrap();
         valid(&signal, &v, rel);
     }
     for rel in ["second-order/true-frf.json", "hydraulics/true-frf.json"] {
-        let v: Value = serde_json::from_str(
-            &std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap(),
-        )
-        .unwrap();
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
+                .unwrap();
         valid(&frf, &v, rel);
     }
 }
@@ -158,8 +135,5 @@ fn schemas_reject_what_the_reader_rejects() {
     let both: Value = serde_json::json!({"schema": "frfkit/model@1", "domain": "continuous",
         "state_space": {"a": [], "b": [], "c": [[]], "d": [[1.0]]},
         "transfer_function": {"num": [1.0], "den": [1.0]}});
-    assert!(
-        !model.is_valid(&both),
-        "state_space and transfer_function together"
-    );
+    assert!(!model.is_valid(&both), "state_space and transfer_function together");
 }

@@ -11,11 +11,7 @@ const HYD_LINES: &str = "0.1:0.1:1.5,2:15";
 fn second_order_zoh(f_hz: f64, t: f64) -> C64 {
     let p1 = C64::new(-2.5, 93.75f64.sqrt());
     let p2 = p1.conj();
-    let (a, b, c) = (
-        1.0 / (p1 * p2),
-        1.0 / (p1 * (p1 - p2)),
-        1.0 / (p2 * (p2 - p1)),
-    );
+    let (a, b, c) = (1.0 / (p1 * p2), 1.0 / (p1 * (p1 - p2)), 1.0 / (p2 * (p2 - p1)));
     let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * t);
     a + b * (z - 1.0) / (z - (p1 * t).exp()) + c * (z - 1.0) / (z - (p2 * t).exp())
 }
@@ -44,12 +40,7 @@ fn inv2(m: &Matrix2<C64>) -> Matrix2<C64> {
 }
 
 fn lines(j: &serde_json::Value) -> (Vec<usize>, Vec<f64>) {
-    let k = j["lines"]["k"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap() as usize)
-        .collect();
+    let k = j["lines"]["k"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
     (k, nums(&j["lines"]["freq_hz"]))
 }
 
@@ -103,18 +94,10 @@ fn open_loop_noise_free_y_over_u_is_the_zoh_plant_within_1e_9() {
     for (i, (&k, &fk)) in ks.iter().zip(&f).enumerate() {
         let g = dft_bin(y, k) / dft_bin(u, k);
         let exact = second_order_zoh(fk, 0.02);
-        assert!(
-            (g - exact).norm() < 1e-9 * exact.norm(),
-            "line {fk} Hz: {g} vs {exact}"
-        );
-        let written = C64::new(
-            truth["re"][0][0][i].as_f64().unwrap(),
-            truth["im"][0][0][i].as_f64().unwrap(),
-        );
-        assert!(
-            (written - exact).norm() < 1e-12 * exact.norm(),
-            "true FRF file at {fk} Hz"
-        );
+        assert!((g - exact).norm() < 1e-9 * exact.norm(), "line {fk} Hz: {g} vs {exact}");
+        let written =
+            C64::new(truth["re"][0][0][i].as_f64().unwrap(), truth["im"][0][0][i].as_f64().unwrap());
+        assert!((written - exact).norm() < 1e-12 * exact.norm(), "true FRF file at {fk} Hz");
     }
 }
 
@@ -143,63 +126,59 @@ fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
             "7,15",
             "-o",
             "sig",
-        ]);
-    t.success();
-    let mut exps: Vec<Csv> = Vec::new();
-    for e in 1..=2 {
-        let d = t
-            .args(&[
-                "simulate",
-                "--plant",
-                "plant.json",
-                "--controller",
-                "pi.json",
-                "--reference",
-                &format!("sig-d{e}.csv"),
-                "--signal",
-                "sig.json",
-                "--op",
-                "pp=7,ps=15",
-                "--start",
-                "periodic",
-                "-o",
-                &format!("exp{e}.csv"),
-            ])
-            .success();
-        exps.push(d.csv(&format!("exp{e}.csv")));
-    }
-    assert_eq!(
-        exps[0].header,
-        ["t", "pp_ref", "ps_ref", "up", "us", "pp", "ps"]
-    );
-    let (ks, f) = lines(
-        &serde_json::from_str(&std::fs::read_to_string(t.path("sig.json")).unwrap()).unwrap(),
-    );
-    let spectra = |col: &str, k: usize| -> Vec<C64> {
-        exps.iter()
-            .map(|c| dft_bin(&c.col(col)[..10_000], k))
+        ])
+        .success();
+    let run = |t: &mut Test, start: &str| -> Vec<Csv> {
+        (1..=2)
+            .map(|e| {
+                let out = format!("exp{e}-{start}.csv");
+                let reference = format!("sig-d{e}.csv");
+                let d = t
+                    .args(&[
+                        "simulate",
+                        "--plant",
+                        "plant.json",
+                        "--controller",
+                        "pi.json",
+                        "--reference",
+                        &reference,
+                    ])
+                    .args(&["--signal", "sig.json", "--op", "pp=7,ps=15", "--start", start, "-o", &out])
+                    .success();
+                d.csv(&out)
+            })
             .collect()
     };
-    for (&k, &fk) in ks.iter().zip(&f) {
-        let [y1, y2, u1, u2, r1, r2] =
-            ["pp", "ps", "up", "us", "pp_ref", "ps_ref"].map(|c| spectra(c, k));
-        let ym = Matrix2::new(y1[0], y1[1], y2[0], y2[1]);
-        let um = Matrix2::new(u1[0], u1[1], u2[0], u2[1]);
-        let rm = Matrix2::new(r1[0], r1[1], r2[0], r2[1]);
-        let g_hat = ym * inv2(&um);
-        let t_hat = ym * inv2(&rm);
-        let g = hydraulic_g(fk);
-        let gc = g * Matrix2::from_diagonal(&Vector2::new(pi_zoh(fk), pi_zoh(fk)));
-        let t_true = gc * inv2(&(Matrix2::identity() + gc));
-        assert!((g_hat - g).norm() < 1e-9 * g.norm(), "G at {fk} Hz");
-        assert!(
-            (t_hat - t_true).norm() < 1e-9 * t_true.norm(),
-            "T at {fk} Hz"
-        );
+    let periodic = run(&mut t, "periodic");
+    let from_rest = run(&mut t, "zero");
+    assert_eq!(periodic[0].header, ["t", "pp_ref", "ps_ref", "up", "us", "pp", "ps"]);
+    let sig: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.path("sig.json")).unwrap()).unwrap();
+    let (ks, f) = lines(&sig);
+    // periodic start: the first period; from rest: the second, after the transient
+    // (slowest closed-loop pole |z| = 0.9962, so e^{-10 s / 0.27 s} ≈ 1e-16 remains)
+    for (exps, period) in [(&periodic, 0..10_000), (&from_rest, 10_000..20_000)] {
+        let spectra = |col: &str, k: usize| -> Vec<C64> {
+            exps.iter().map(|c| dft_bin(&c.col(col)[period.clone()], k)).collect()
+        };
+        for (&k, &fk) in ks.iter().zip(&f) {
+            let [y1, y2, u1, u2, r1, r2] =
+                ["pp", "ps", "up", "us", "pp_ref", "ps_ref"].map(|c| spectra(c, k));
+            let ym = Matrix2::new(y1[0], y1[1], y2[0], y2[1]);
+            let um = Matrix2::new(u1[0], u1[1], u2[0], u2[1]);
+            let rm = Matrix2::new(r1[0], r1[1], r2[0], r2[1]);
+            let g_hat = ym * inv2(&um);
+            let t_hat = ym * inv2(&rm);
+            let g = hydraulic_g(fk);
+            let gc = g * Matrix2::from_diagonal(&Vector2::new(pi_zoh(fk), pi_zoh(fk)));
+            let t_true = gc * inv2(&(Matrix2::identity() + gc));
+            assert!((g_hat - g).norm() < 1e-9 * g.norm(), "G at {fk} Hz ({period:?})");
+            assert!((t_hat - t_true).norm() < 1e-9 * t_true.norm(), "T at {fk} Hz ({period:?})");
+        }
     }
     // periodic steady state around the operating point: the outputs average to it exactly
     for (col, op) in [("pp", 7.0), ("ps", 15.0)] {
-        let mean = exps[0].col(col)[..10_000].iter().sum::<f64>() / 10_000.0;
+        let mean = periodic[0].col(col)[..10_000].iter().sum::<f64>() / 10_000.0;
         assert!((mean - op).abs() < 1e-10, "{col} mean {mean}");
     }
 }
@@ -208,37 +187,15 @@ fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
 fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
     let mut t = second_order_setup();
     let base = ["simulate", "--plant", "g.json", "--reference", "sig.csv"];
-    let clean = t
-        .args(&base)
-        .args(&["-o", "clean.csv"])
-        .success()
-        .csv("clean.csv");
+    let clean = t.args(&base).args(&["-o", "clean.csv"]).success().csv("clean.csv");
     let noisy = t
         .args(&base)
-        .args(&[
-            "--noise",
-            "y=0.01",
-            "--input-noise",
-            "0.002",
-            "--seed",
-            "5",
-            "-o",
-            "noisy.csv",
-        ])
+        .args(&["--noise", "y=0.01", "--input-noise", "0.002", "--seed", "5", "-o", "noisy.csv"])
         .success()
         .csv("noisy.csv");
     let again = t
         .args(&base)
-        .args(&[
-            "--noise",
-            "y=0.01",
-            "--input-noise",
-            "0.002",
-            "--seed",
-            "5",
-            "-o",
-            "again.csv",
-        ])
+        .args(&["--noise", "y=0.01", "--input-noise", "0.002", "--seed", "5", "-o", "again.csv"])
         .success();
     assert_eq!(
         again.bytes("again.csv"),
@@ -247,26 +204,14 @@ fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
     );
     let n = 2000.0;
     for (col, sd) in [("y", 0.01), ("u", 0.002)] {
-        let e: Vec<f64> = noisy
-            .col(col)
-            .iter()
-            .zip(clean.col(col))
-            .map(|(a, b)| a - b)
-            .collect();
+        let e: Vec<f64> = noisy.col(col).iter().zip(clean.col(col)).map(|(a, b)| a - b).collect();
         let mean = e.iter().sum::<f64>() / n;
         let var = e.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
         let lag1 = e.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (n - 1.0) / var;
         // sample sd has relative sd 1/sqrt(2n) = 1.6 %; mean sd/sqrt(n); lag-1 corr 1/sqrt(n)
-        assert!(
-            (var.sqrt() / sd - 1.0).abs() < 5.0 * 0.016,
-            "{col}: sd {}",
-            var.sqrt()
-        );
+        assert!((var.sqrt() / sd - 1.0).abs() < 5.0 * 0.016, "{col}: sd {}", var.sqrt());
         assert!(mean.abs() < 5.0 * sd / n.sqrt(), "{col}: mean {mean}");
-        assert!(
-            lag1.abs() < 5.0 / n.sqrt(),
-            "{col}: lag-1 correlation {lag1}"
-        );
+        assert!(lag1.abs() < 5.0 / n.sqrt(), "{col}: lag-1 correlation {lag1}");
     }
     // input noise is measurement noise on the log: the plant output is the clean one + output noise only
     let plain = t
@@ -326,11 +271,7 @@ fn algebraic_loop_is_rejected() {
             "-o",
             "e.csv",
         ])
-        .fails(
-            5,
-            &["algebraic loop", "both have direct feed-through"],
-            &["e.csv"],
-        );
+        .fails(5, &["algebraic loop", "both have direct feed-through"], &["e.csv"]);
 }
 
 #[test]
@@ -338,10 +279,7 @@ fn unstable_closed_loop_is_rejected() {
     let ctrl = r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["ep", "es"], "outputs": ["up", "us"],
         "transfer_function": {"num": [[[-0.5, -50]], [[0]]], "den": [[[1, 0]], [[1]]]}}"#;
     let ctrl = ctrl
-        .replace(
-            "[[[-0.5, -50]], [[0]]]",
-            "[[[-0.5, -50], [0]], [[0], [-0.5, -50]]]",
-        )
+        .replace("[[[-0.5, -50]], [[0]]]", "[[[-0.5, -50], [0]], [[0], [-0.5, -50]]]")
         .replace("[[[1, 0]], [[1]]]", "[[[1, 0], [1]], [[1], [1, 0]]]");
     Test::new()
         .fixture("hydraulics/plant.json", "p.json")
@@ -358,55 +296,27 @@ fn unstable_closed_loop_is_rejected() {
             "-o",
             "e.csv",
         ])
-        .fails(
-            5,
-            &["r.csv (closed loop): the closed loop is unstable"],
-            &["e.csv"],
-        );
+        .fails(5, &["r.csv (closed loop): the closed loop is unstable"], &["e.csv"]);
 }
 
 #[test]
 fn reference_problems_name_file_line_and_column() {
     let cases: [(&str, &str, &[&str]); 5] = [
-        (
-            "t,r1\n0,1\n0.02,NaN\n",
-            "",
-            &["r.csv: line 3, column 'r1': NaN is not a finite number"],
-        ),
-        (
-            "t,r1\n0,1\n0.02,1\n0.05,1\n0.06,1\n",
-            "",
-            &["r.csv: line 4, column 't': sampling is not uniform"],
-        ),
+        ("t,r1\n0,1\n0.02,NaN\n", "", &["r.csv: line 3, column 'r1': NaN is not a finite number"]),
+        ("t,r1\n0,1\n0.02,1\n0.05,1\n0.06,1\n", "", &["r.csv: line 4, column 't': sampling is not uniform"]),
         (
             "t,r1\n0,1\n0.02,1\n0.04\n",
             "",
             &["r.csv: line 4 has 1 fields but the header has 2 (truncated file?)"],
         ),
-        (
-            "r1\n1\n2\n",
-            "",
-            &["r.csv: no 't' column; give the sample rate with --fs"],
-        ),
-        (
-            "t,r1,r2\n0,1,1\n0.02,1,1\n",
-            "",
-            &["2 reference channels given but the open loop needs 1"],
-        ),
+        ("r1\n1\n2\n", "", &["r.csv: no 't' column; give the sample rate with --fs"]),
+        ("t,r1,r2\n0,1,1\n0.02,1,1\n", "", &["2 reference channels given but the open loop needs 1"]),
     ];
     for (csv, _, needles) in cases {
         Test::new()
             .fixture("second-order/plant.json", "g.json")
             .write("r.csv", csv)
-            .args(&[
-                "simulate",
-                "--plant",
-                "g.json",
-                "--reference",
-                "r.csv",
-                "-o",
-                "e.csv",
-            ])
+            .args(&["simulate", "--plant", "g.json", "--reference", "r.csv", "-o", "e.csv"])
             .fails(3, needles, &["e.csv"]);
     }
 }
@@ -418,74 +328,20 @@ fn model_problems_are_reported_with_the_file() {
         .write("frf.json", r#"{"schema": "frfkit/frf@1"}"#)
         .fixture("hydraulics/plant.json", "hyd.json")
         .write("r.csv", "t,a\n0,1\n0.02,1\n");
-    t.args(&[
-        "simulate",
-        "--plant",
-        "trunc.json",
-        "--reference",
-        "r.csv",
-        "-o",
-        "e.csv",
-    ]);
-    t.fails(
-        3,
-        &["trunc.json: invalid JSON: EOF while parsing"],
-        &["e.csv"],
-    );
-    t.args(&[
-        "simulate",
-        "--plant",
-        "frf.json",
-        "--reference",
-        "r.csv",
-        "-o",
-        "e.csv",
-    ]);
-    t.fails(
-        3,
-        &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"],
-        &["e.csv"],
-    );
-    t.args(&[
-        "simulate",
-        "--plant",
-        "hyd.json",
-        "--reference",
-        "r.csv",
-        "-o",
-        "e.csv",
-    ]);
-    t.fails(
-        3,
-        &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"],
-        &["e.csv"],
-    );
-    t.args(&[
-        "simulate",
-        "--plant",
-        "missing.json",
-        "--reference",
-        "r.csv",
-        "-o",
-        "e.csv",
-    ]);
+    t.args(&["simulate", "--plant", "trunc.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.fails(3, &["trunc.json: invalid JSON: EOF while parsing"], &["e.csv"]);
+    t.args(&["simulate", "--plant", "frf.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.fails(3, &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"], &["e.csv"]);
+    t.args(&["simulate", "--plant", "hyd.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.fails(3, &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"], &["e.csv"]);
+    t.args(&["simulate", "--plant", "missing.json", "--reference", "r.csv", "-o", "e.csv"]);
     t.fails(4, &["missing.json: cannot read"], &["e.csv"]);
 }
 
 #[test]
 fn option_problems_are_usage_errors() {
     let mut t = second_order_setup();
-    t.args(&[
-        "simulate",
-        "--plant",
-        "g.json",
-        "--reference",
-        "sig.csv",
-        "--noise",
-        "z=0.1",
-        "-o",
-        "e.csv",
-    ]);
+    t.args(&["simulate", "--plant", "g.json", "--reference", "sig.csv", "--noise", "z=0.1", "-o", "e.csv"]);
     t.fails(2, &["--noise: no channel 'z' (channels: y)"], &["e.csv"]);
     t.args(&[
         "simulate",
@@ -499,20 +355,6 @@ fn option_problems_are_usage_errors() {
         "e.csv",
     ]);
     t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
-    t.args(&[
-        "simulate",
-        "--plant",
-        "g.json",
-        "--reference",
-        "sig.csv",
-        "--fs",
-        "40",
-        "-o",
-        "e.csv",
-    ]);
-    t.fails(
-        3,
-        &["sig.csv: column 't' gives a sample rate of 50 Hz but --fs is 40 Hz"],
-        &["e.csv"],
-    );
+    t.args(&["simulate", "--plant", "g.json", "--reference", "sig.csv", "--fs", "40", "-o", "e.csv"]);
+    t.fails(3, &["sig.csv: column 't' gives a sample rate of 50 Hz but --fs is 40 Hz"], &["e.csv"]);
 }

@@ -27,10 +27,7 @@ pub struct Done {
 
 impl Test {
     pub fn new() -> Self {
-        Test {
-            tmp: Rc::new(tempfile::tempdir().expect("temp dir")),
-            args: Vec::new(),
-        }
+        Test { tmp: Rc::new(tempfile::tempdir().expect("temp dir")), args: Vec::new() }
     }
 
     /// Put a file into the working directory.
@@ -66,23 +63,14 @@ impl Test {
             .output()
             .expect("binary runs");
         self.args.clear();
-        Done {
-            out,
-            dir: self.tmp.path().to_path_buf(),
-            _tmp: Rc::clone(&self.tmp),
-        }
+        Done { out, dir: self.tmp.path().to_path_buf(), _tmp: Rc::clone(&self.tmp) }
     }
 
     /// Run and require success.
     #[track_caller]
     pub fn success(&mut self) -> Done {
         let d = self.run();
-        assert!(
-            d.out.status.success(),
-            "expected success, got {:?}\nstderr:\n{}",
-            d.out.status,
-            d.stderr()
-        );
+        assert!(d.out.status.success(), "expected success, got {:?}\nstderr:\n{}", d.out.status, d.stderr());
         d
     }
 
@@ -94,11 +82,7 @@ impl Test {
         let d = self.run();
         let err = d.stderr();
         assert_eq!(d.out.status.code(), Some(code), "exit code; stderr:\n{err}");
-        assert_eq!(
-            err.trim_end().lines().count(),
-            1,
-            "one-line error expected:\n{err}"
-        );
+        assert_eq!(err.trim_end().lines().count(), 1, "one-line error expected:\n{err}");
         assert!(err.starts_with("frfkit: error: "), "{err}");
         for n in needles {
             assert!(err.contains(n), "stderr lacks {n:?}:\n{err}");
@@ -106,11 +90,7 @@ impl Test {
         for f in must_not_exist {
             assert!(!self.path(f).exists(), "{f} was created by a failed run");
         }
-        assert_eq!(
-            before,
-            listing(self.tmp.path()),
-            "a failed run changed the directory"
-        );
+        assert_eq!(before, listing(self.tmp.path()), "a failed run changed the directory");
         d
     }
 }
@@ -138,8 +118,7 @@ impl Done {
         String::from_utf8_lossy(&self.out.stderr).into_owned()
     }
     pub fn json(&self, name: &str) -> serde_json::Value {
-        let text =
-            fs::read_to_string(self.dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let text = fs::read_to_string(self.dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         serde_json::from_str(&text).unwrap()
     }
     pub fn csv(&self, name: &str) -> Csv {
@@ -161,19 +140,13 @@ impl Csv {
         let raw = fs::read(path).unwrap();
         let text = if path.extension().is_some_and(|e| e == "gz") {
             let mut s = String::new();
-            std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&raw[..]), &mut s)
-                .unwrap();
+            std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&raw[..]), &mut s).unwrap();
             s
         } else {
             String::from_utf8(raw).unwrap()
         };
         let mut lines = text.lines();
-        let header: Vec<String> = lines
-            .next()
-            .unwrap()
-            .split(',')
-            .map(str::to_string)
-            .collect();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_string).collect();
         let mut cols = vec![Vec::new(); header.len()];
         for l in lines {
             for (i, f) in l.split(',').enumerate() {
@@ -194,11 +167,7 @@ impl Csv {
 
 /// Numbers of a JSON array.
 pub fn nums(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .expect("array")
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
+    v.as_array().expect("array").iter().map(|x| x.as_f64().expect("number")).collect()
 }
 
 /// The DFT bin `k` of `x` with the thesis' 1/√N scaling, by direct summation (test oracle,

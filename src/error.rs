@@ -32,10 +32,7 @@ impl Error {
     /// An error of `kind` with a one-line `message`.
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
         let message: String = message.into();
-        debug_assert!(
-            !message.contains('\n'),
-            "error messages are one line: {message}"
-        );
+        debug_assert!(!message.contains('\n'), "error messages are one line: {message}");
         Error { kind, message }
     }
     /// Invalid argument or option value.
@@ -52,10 +49,7 @@ impl Error {
     }
     /// Operating-system failure while accessing `path`.
     pub fn io(path: &Path, action: &str, err: &std::io::Error) -> Self {
-        Self::new(
-            ErrorKind::Io,
-            format!("{}: cannot {action}: {err}", path.display()),
-        )
+        Self::new(ErrorKind::Io, format!("{}: cannot {action}: {err}", path.display()))
     }
     /// The kind of this error.
     pub fn kind(&self) -> ErrorKind {
@@ -67,10 +61,7 @@ impl Error {
     }
     /// Prefix the message with a context such as a file name (`"fixtures/a.json: ..."`).
     pub fn context(self, prefix: impl fmt::Display) -> Self {
-        Error {
-            kind: self.kind,
-            message: format!("{prefix}: {}", self.message),
-        }
+        Error { kind: self.kind, message: format!("{prefix}: {}", self.message) }
     }
 }
 

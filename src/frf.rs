@@ -73,9 +73,7 @@ impl Frf {
     /// Standard deviation of element `(o, i)`, if present.
     pub fn element_std(&self, o: usize, i: usize) -> Option<&[f64]> {
         let start = self.index(o, i, 0);
-        self.std
-            .as_ref()
-            .map(|s| &s[start..start + self.freq_hz.len()])
+        self.std.as_ref().map(|s| &s[start..start + self.freq_hz.len()])
     }
 
     /// Check every invariant of the type.
@@ -83,9 +81,7 @@ impl Frf {
         let (ny, nu, nf) = self.shape();
         let len = ny * nu * nf;
         if ny == 0 || nu == 0 || nf == 0 {
-            return Err(Error::data(
-                "an FRF needs at least one output, input and frequency",
-            ));
+            return Err(Error::data("an FRF needs at least one output, input and frequency"));
         }
         if self.response.len() != len {
             return Err(Error::data(format!(
@@ -96,23 +92,15 @@ impl Frf {
         for (name, v) in [("std", &self.std), ("coherence", &self.coherence)] {
             if let Some(v) = v {
                 if v.len() != len {
-                    return Err(Error::data(format!(
-                        "{name} has {} values, expected {len}",
-                        v.len()
-                    )));
+                    return Err(Error::data(format!("{name} has {} values, expected {len}", v.len())));
                 }
                 if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                    return Err(Error::data(format!(
-                        "{name} must be finite and non-negative"
-                    )));
+                    return Err(Error::data(format!("{name} must be finite and non-negative")));
                 }
             }
         }
         if let Some(f) = self.freq_hz.iter().position(|f| !f.is_finite() || *f < 0.0) {
-            return Err(Error::data(format!(
-                "frequency #{} is not a non-negative number",
-                f + 1
-            )));
+            return Err(Error::data(format!("frequency #{} is not a non-negative number", f + 1)));
         }
         if let Some(w) = self.freq_hz.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::data(format!(
@@ -123,11 +111,7 @@ impl Frf {
                 self.freq_hz[w + 1]
             )));
         }
-        if self
-            .response
-            .iter()
-            .any(|c| !c.re.is_finite() || !c.im.is_finite())
-        {
+        if self.response.iter().any(|c| !c.re.is_finite() || !c.im.is_finite()) {
             return Err(Error::data("the response has a non-finite value"));
         }
         Ok(())
@@ -146,11 +130,6 @@ impl Frf {
                 }
             }
         }
-        Frf::new(
-            model.inputs.clone(),
-            model.outputs.clone(),
-            freq_hz.to_vec(),
-            response,
-        )
+        Frf::new(model.inputs.clone(), model.outputs.clone(), freq_hz.to_vec(), response)
     }
 }

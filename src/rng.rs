@@ -48,10 +48,7 @@ impl SeededRng {
     pub fn new(seed: u64, stream: Stream) -> Self {
         let mut inner = ChaCha8Rng::seed_from_u64(seed);
         inner.set_stream(stream.id());
-        SeededRng {
-            inner,
-            spare_normal: None,
-        }
+        SeededRng { inner, spare_normal: None }
     }
 
     /// Uniform in `[0, 1)` with 53 random bits.

@@ -83,12 +83,7 @@ impl Loop<'_> {
 
     /// One sample: from state `z`, reference deviation `w` and output noise `v`, return the
     /// plant input `u` and the true plant output `y`, and advance `z`.
-    fn step(
-        &self,
-        z: &mut DVector<f64>,
-        w: &DVector<f64>,
-        v: &DVector<f64>,
-    ) -> (DVector<f64>, DVector<f64>) {
+    fn step(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
         let np = self.p.n_states();
         let xp = z.rows(0, np).into_owned();
         let p = self.p;
@@ -147,15 +142,11 @@ pub fn simulate(
 ) -> Result<SimOutput> {
     let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
     let Domain::Discrete { dt } = plant.domain else {
-        return Err(Error::usage(
-            "simulate needs a discrete plant (discretise it first)",
-        ));
+        return Err(Error::usage("simulate needs a discrete plant (discretise it first)"));
     };
     if let Some(c) = controller {
         let Domain::Discrete { dt: dc } = c.domain else {
-            return Err(Error::usage(
-                "simulate needs a discrete controller (discretise it first)",
-            ));
+            return Err(Error::usage("simulate needs a discrete controller (discretise it first)"));
         };
         if ((dc - dt) / dt).abs() > 1e-9 {
             return Err(Error::usage(format!(
@@ -180,16 +171,8 @@ pub fn simulate(
         return Err(Error::data(format!(
             "{} reference channels given but the {} loop needs {nw} (one per plant {})",
             reference.len(),
-            if controller.is_some() {
-                "closed"
-            } else {
-                "open"
-            },
-            if controller.is_some() {
-                "output"
-            } else {
-                "input"
-            }
+            if controller.is_some() { "closed" } else { "open" },
+            if controller.is_some() { "output" } else { "input" }
         )));
     }
     let len = reference.first().map_or(0, |r| r.len());
@@ -200,54 +183,30 @@ pub fn simulate(
         ("output offset", &cfg.y_offset, ny),
     ] {
         if v.len() != want {
-            return Err(Error::usage(format!(
-                "{name}: {} values for {want} channels",
-                v.len()
-            )));
+            return Err(Error::usage(format!("{name}: {} values for {want} channels", v.len())));
         }
         if v.iter().any(|x| !x.is_finite()) {
             return Err(Error::usage(format!("{name} must be finite")));
         }
     }
-    if cfg
-        .output_noise_std
-        .iter()
-        .chain(&cfg.input_noise_std)
-        .any(|&s| s < 0.0)
-    {
-        return Err(Error::usage(
-            "noise standard deviations must be non-negative",
-        ));
+    if cfg.output_noise_std.iter().chain(&cfg.input_noise_std).any(|&s| s < 0.0) {
+        return Err(Error::usage("noise standard deviations must be non-negative"));
     }
-    let lp = Loop {
-        p: plant,
-        c: controller,
-    };
+    let lp = Loop { p: plant, c: controller };
     let m = lp.transition(nw, ny);
-    let poles: Vec<_> = if m.nrows() > 0 {
-        m.clone().complex_eigenvalues().iter().copied().collect()
-    } else {
-        vec![]
-    };
+    let poles: Vec<_> =
+        if m.nrows() > 0 { m.clone().complex_eigenvalues().iter().copied().collect() } else { vec![] };
     if let Some(p) = poles.iter().find(|p| p.norm() > 1.0 + 1e-12) {
         return Err(Error::numerical(format!(
             "the {} is unstable: pole z = {:.6}{:+.6}j (|z| = {:.6})",
-            if controller.is_some() {
-                "closed loop"
-            } else {
-                "plant"
-            },
+            if controller.is_some() { "closed loop" } else { "plant" },
             p.re,
             p.im,
             p.norm()
         )));
     }
     // Deviation of the reference from the operating point it is expressed around.
-    let offset = if controller.is_some() {
-        &cfg.y_offset
-    } else {
-        &cfg.u_offset
-    };
+    let offset = if controller.is_some() { &cfg.y_offset } else { &cfg.u_offset };
     let w_at = |n: usize| DVector::from_fn(nw, |i, _| reference[i][n] - offset[i]);
 
     let mut z = DVector::zeros(lp.n());
@@ -258,10 +217,7 @@ pub fn simulate(
             )));
         }
         for (i, r) in reference.iter().enumerate() {
-            let scale = r
-                .iter()
-                .fold(0.0f64, |a, v| a.max(v.abs()))
-                .max(f64::MIN_POSITIVE);
+            let scale = r.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
             if let Some(n) = (period..len).find(|&n| (r[n] - r[n - period]).abs() > 1e-9 * scale) {
                 return Err(Error::data(format!(
                     "reference channel {} is not periodic with {period} samples: sample {} differs from sample {}",
@@ -281,18 +237,14 @@ pub fn simulate(
         let mn = matrix_power(&m, period);
         let lhs = DMatrix::identity(lp.n(), lp.n()) - mn;
         z = lhs.lu().solve(&zn).ok_or_else(|| {
-            Error::numerical(
-                "no periodic steady state: the loop has a pole at an N-th root of unity",
-            )
+            Error::numerical("no periodic steady state: the loop has a pole at an N-th root of unity")
         })?;
     }
 
-    let mut out_noise: Vec<SeededRng> = (0..ny)
-        .map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32)))
-        .collect();
-    let mut in_noise: Vec<SeededRng> = (0..nu)
-        .map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32)))
-        .collect();
+    let mut out_noise: Vec<SeededRng> =
+        (0..ny).map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32))).collect();
+    let mut in_noise: Vec<SeededRng> =
+        (0..nu).map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32))).collect();
     let mut u_log = vec![Vec::with_capacity(len); nu];
     let mut y_log = vec![Vec::with_capacity(len); ny];
     let mut v = DVector::zeros(ny);
@@ -304,11 +256,7 @@ pub fn simulate(
         let (u, y) = lp.step(&mut z, &w_at(n), &v);
         for i in 0..nu {
             let s = cfg.input_noise_std[i];
-            let nz = if s > 0.0 {
-                s * in_noise[i].normal()
-            } else {
-                0.0
-            };
+            let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };
             u_log[i].push(cfg.u_offset[i] + u[i] + nz);
         }
         for i in 0..ny {
@@ -316,9 +264,7 @@ pub fn simulate(
         }
     }
     if u_log.iter().chain(&y_log).flatten().any(|x| !x.is_finite()) {
-        return Err(Error::numerical(
-            "the simulation diverged (non-finite values)",
-        ));
+        return Err(Error::numerical("the simulation diverged (non-finite values)"));
     }
     Ok(SimOutput { u: u_log, y: y_log })
 }
@@ -348,9 +294,7 @@ mod tests {
     /// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.
     fn second_order() -> StateSpace {
         TransferFunction {
-            elements: vec![vec![
-                Rational::new(vec![1.0], vec![1.0, 5.0, 100.0]).unwrap(),
-            ]],
+            elements: vec![vec![Rational::new(vec![1.0], vec![1.0, 5.0, 100.0]).unwrap()]],
             domain: Domain::Continuous,
             inputs: default_names("u", 1),
             outputs: default_names("y", 1),
@@ -392,10 +336,7 @@ mod tests {
     }
 
     fn max_rel_err(a: &[C64], b: &[C64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).norm() / y.norm())
-            .fold(0.0, f64::max)
+        a.iter().zip(b).map(|(x, y)| (x - y).norm() / y.norm()).fold(0.0, f64::max)
     }
 
     #[test]
@@ -414,16 +355,9 @@ mod tests {
         let est: Vec<C64> = yf.iter().zip(&uf).map(|(y, u)| y / u).collect();
         let truth: Vec<C64> = ks
             .iter()
-            .map(|&k| {
-                g.eval_at(g.domain.point(k as f64 * 50.0 / n as f64))
-                    .unwrap()[(0, 0)]
-            })
+            .map(|&k| g.eval_at(g.domain.point(k as f64 * 50.0 / n as f64)).unwrap()[(0, 0)])
             .collect();
-        assert!(
-            max_rel_err(&est, &truth) < 1e-9,
-            "{}",
-            max_rel_err(&est, &truth)
-        );
+        assert!(max_rel_err(&est, &truth) < 1e-9, "{}", max_rel_err(&est, &truth));
     }
 
     #[test]
@@ -447,19 +381,14 @@ mod tests {
         for e in 0..2 {
             let refs: Vec<Vec<f64>> = (0..2)
                 .map(|ch| {
-                    (0..2 * n)
-                        .map(|i| cfg.y_offset[ch] + if ch == e { s[i % n] } else { 0.0 })
-                        .collect()
+                    (0..2 * n).map(|i| cfg.y_offset[ch] + if ch == e { s[i % n] } else { 0.0 }).collect()
                 })
                 .collect();
             let out = simulate(&g, Some(&c), &refs, &cfg).unwrap();
             // periodic from the start: the first period equals the second to rounding
             for ch in 0..2 {
                 for i in 0..n {
-                    assert!(
-                        (out.y[ch][i] - out.y[ch][i + n]).abs() < 1e-9,
-                        "y{ch} not periodic at {i}"
-                    );
+                    assert!((out.y[ch][i] - out.y[ch][i + n]).abs() < 1e-9, "y{ch} not periodic at {i}");
                 }
             }
             // first period only
@@ -480,10 +409,7 @@ mod tests {
             let gt = g.eval_at(g.domain.point(f)).unwrap();
             let ct = c.eval_at(c.domain.point(f)).unwrap();
             let gc = &gt * &ct;
-            let tt = &gc
-                * (DMatrix::<C64>::identity(2, 2) + &gc)
-                    .try_inverse()
-                    .unwrap();
+            let tt = &gc * (DMatrix::<C64>::identity(2, 2) + &gc).try_inverse().unwrap();
             worst_g = worst_g.max((&gest - &gt).norm() / gt.norm());
             worst_t = worst_t.max((&test - &tt).norm() / tt.norm());
         }
@@ -504,6 +430,34 @@ mod tests {
         let var = a.y[0].iter().map(|v| v * v).sum::<f64>() / 50_000.0;
         // sample variance of 50 000 N(0, σ²): relative sd sqrt(2/n) = 0.63 %, bound 5 sd
         assert!((var / 25e-6 - 1.0).abs() < 0.032, "{var}");
+    }
+
+    #[test]
+    fn periodic_start_needs_a_periodic_reference_and_no_pole_on_the_unit_circle() {
+        let g = second_order();
+        let mut cfg = SimConfig::noise_free(1, 1);
+        cfg.start = Start::Periodic { period: 4 };
+        let r = vec![vec![0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.5, -1.0]];
+        let e = simulate(&g, None, &r, &cfg).unwrap_err();
+        assert!(e.to_string().contains("not periodic with 4 samples: sample 7 differs from sample 3"), "{e}");
+        // a summing integrator x+ = x + u has a pole at z = 1: no periodic steady state
+        let integ = StateSpace::new(
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::zeros(1, 1),
+            Domain::Discrete { dt: 0.02 },
+            default_names("u", 1),
+            default_names("y", 1),
+        )
+        .unwrap();
+        let r = vec![vec![1.0, -1.0, 1.0, -1.0]];
+        cfg.start = Start::Periodic { period: 2 };
+        let e = simulate(&integ, None, &r, &cfg).unwrap_err();
+        assert!(e.to_string().contains("no periodic steady state"), "{e}");
+        // from rest the marginally stable integrator simulates fine
+        cfg.start = Start::Zero;
+        assert_eq!(simulate(&integ, None, &r, &cfg).unwrap().y[0], vec![0.0, 1.0, 0.0, 1.0]);
     }
 
     #[test]

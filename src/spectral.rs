@@ -17,8 +17,7 @@ pub fn dft(x: &[f64]) -> Vec<C64> {
     let fft = planner.plan_fft_forward(n);
     let mut input = x.to_vec();
     let mut out = fft.make_output_vec();
-    fft.process(&mut input, &mut out)
-        .expect("buffer sizes come from the planner");
+    fft.process(&mut input, &mut out).expect("buffer sizes come from the planner");
     let scale = 1.0 / (n as f64).sqrt();
     out.iter_mut().for_each(|v| *v *= scale);
     out
@@ -77,8 +76,7 @@ pub fn idft(spectrum: &[C64], n: usize) -> Vec<f64> {
         input[n / 2].im = 0.0;
     }
     let mut out = ifft.make_output_vec();
-    ifft.process(&mut input, &mut out)
-        .expect("buffer sizes come from the planner");
+    ifft.process(&mut input, &mut out).expect("buffer sizes come from the planner");
     let scale = 1.0 / (n as f64).sqrt();
     out.iter_mut().for_each(|v| *v *= scale);
     out
@@ -89,9 +87,7 @@ mod tests {
     use super::*;
 
     fn test_signal(n: usize) -> Vec<f64> {
-        (0..n)
-            .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0 + (i as f64 * 0.37).sin())
-            .collect()
+        (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0 + (i as f64 * 0.37).sin()).collect()
     }
 
     #[test]
@@ -107,10 +103,7 @@ mod tests {
             let bins: Vec<usize> = (0..=n / 2).collect();
             let sel = dft_bins(&x, &bins);
             for k in 0..=n / 2 {
-                assert!(
-                    (sel[k] - slow[k]).norm() < 1e-13 * scale,
-                    "bins n={n} k={k}"
-                );
+                assert!((sel[k] - slow[k]).norm() < 1e-13 * scale, "bins n={n} k={k}");
             }
         }
     }
@@ -133,9 +126,8 @@ mod tests {
     fn cosine_has_documented_coefficient() {
         // A cos(2πkn/N + φ) ↦ U(k) = √N·A/2·e^{jφ}
         let (n, k, a, phi) = (50usize, 3usize, 1.7, 0.4);
-        let x: Vec<f64> = (0..n)
-            .map(|i| a * (std::f64::consts::TAU * (k * i) as f64 / n as f64 + phi).cos())
-            .collect();
+        let x: Vec<f64> =
+            (0..n).map(|i| a * (std::f64::consts::TAU * (k * i) as f64 / n as f64 + phi).cos()).collect();
         let u = dft(&x);
         let expect = C64::from_polar((n as f64).sqrt() * a / 2.0, phi);
         assert!((u[k] - expect).norm() < 1e-13);

@@ -17,14 +17,7 @@ pub struct Context {
 
 impl Context {
     pub fn new(args: &[OsString], verbose: bool) -> Self {
-        Context {
-            command: args
-                .iter()
-                .skip(1)
-                .map(|a| a.to_string_lossy().into_owned())
-                .collect(),
-            verbose,
-        }
+        Context { command: args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect(), verbose }
     }
 
     /// Provenance of a run that read `inputs`.
@@ -34,12 +27,7 @@ impl Context {
             command: self.command.clone(),
             inputs: inputs
                 .iter()
-                .map(|p| {
-                    Ok(InputFile {
-                        file: p.display().to_string(),
-                        sha256: sha256_hex(&read_bytes(p)?),
-                    })
-                })
+                .map(|p| Ok(InputFile { file: p.display().to_string(), sha256: sha256_hex(&read_bytes(p)?) }))
                 .collect::<Result<_>>()?,
         })
     }
@@ -58,37 +46,21 @@ pub fn assignments(option: &str, text: &str, names: &[String], default: f64) -> 
     let text = text.trim();
     if let Ok(v) = text.parse::<f64>() {
         if !v.is_finite() {
-            return Err(Error::usage(format!(
-                "{option}: '{text}' is not a finite number"
-            )));
+            return Err(Error::usage(format!("{option}: '{text}' is not a finite number")));
         }
         return Ok(vec![v; names.len()]);
     }
     let mut out = vec![default; names.len()];
     for item in text.split(',') {
         let (name, value) = item.split_once('=').ok_or_else(|| {
-            Error::usage(format!(
-                "{option}: '{item}' is not NAME=VALUE (channels: {})",
-                names.join(", ")
-            ))
+            Error::usage(format!("{option}: '{item}' is not NAME=VALUE (channels: {})", names.join(", ")))
         })?;
         let i = names.iter().position(|n| n == name.trim()).ok_or_else(|| {
-            Error::usage(format!(
-                "{option}: no channel '{}' (channels: {})",
-                name.trim(),
-                names.join(", ")
-            ))
+            Error::usage(format!("{option}: no channel '{}' (channels: {})", name.trim(), names.join(", ")))
         })?;
-        out[i] = value
-            .trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| {
-                Error::usage(format!(
-                    "{option}: '{}' is not a finite number",
-                    value.trim()
-                ))
+        out[i] =
+            value.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
+                Error::usage(format!("{option}: '{}' is not a finite number", value.trim()))
             })?;
     }
     Ok(out)
@@ -102,9 +74,7 @@ pub fn numbers(option: &str, text: &str) -> Result<Vec<f64>> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    Error::usage(format!("{option}: '{}' is not a finite number", s.trim()))
-                })
+                .ok_or_else(|| Error::usage(format!("{option}: '{}' is not a finite number", s.trim())))
         })
         .collect()
 }
@@ -118,9 +88,7 @@ pub fn band(option: &str, text: &str) -> Result<(f64, f64)> {
         .map_err(|_| Error::usage(format!("{option}: '{text}' is not F1:F2")))?;
     match v[..] {
         [a, b] if a.is_finite() && b.is_finite() && 0.0 <= a && a < b => Ok((a, b)),
-        _ => Err(Error::usage(format!(
-            "{option}: '{text}' is not F1:F2 with 0 ≤ F1 < F2"
-        ))),
+        _ => Err(Error::usage(format!("{option}: '{text}' is not F1:F2 with 0 ≤ F1 < F2"))),
     }
 }
 
@@ -133,10 +101,7 @@ pub fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
 
 /// `path` with its extension (`.csv`, `.csv.gz`, `.json`) replaced by `.svg`.
 pub fn svg_beside(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let base = name.strip_suffix(".gz").unwrap_or(&name);
     let base = base.rsplit_once('.').map_or(base, |(b, _)| b);
     path.with_file_name(format!("{base}.svg"))

@@ -27,18 +27,9 @@ pub struct Args {
 
 /// Fixture models, embedded so the demo runs from the binary alone.
 const MODELS: [(&str, &str); 3] = [
-    (
-        "second-order/plant.json",
-        include_str!("../../fixtures/second-order/plant.json"),
-    ),
-    (
-        "hydraulics/plant.json",
-        include_str!("../../fixtures/hydraulics/plant.json"),
-    ),
-    (
-        "hydraulics/controller.json",
-        include_str!("../../fixtures/hydraulics/controller.json"),
-    ),
+    ("second-order/plant.json", include_str!("../../fixtures/second-order/plant.json")),
+    ("hydraulics/plant.json", include_str!("../../fixtures/hydraulics/plant.json")),
+    ("hydraulics/controller.json", include_str!("../../fixtures/hydraulics/controller.json")),
 ];
 
 /// Periods per hydraulic experiment. The experiments start in the periodic steady state
@@ -283,10 +274,7 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
 
 pub fn run(a: Args, ctx: &Context) -> Result<()> {
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, "create directory", &e))?;
-    let root = a
-        .out
-        .canonicalize()
-        .map_err(|e| Error::io(&a.out, "resolve", &e))?;
+    let root = a.out.canonicalize().map_err(|e| Error::io(&a.out, "resolve", &e))?;
     // Steps use paths relative to the output directory, so every file (provenance included)
     // is the same wherever the demo runs.
     std::env::set_current_dir(&root).map_err(|e| Error::io(&root, "enter directory", &e))?;
@@ -297,29 +285,17 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     set.commit()?;
     let steps = steps();
     let bar = ProgressBar::new(steps.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"),
-    );
+    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"));
     for (what, args) in &steps {
         bar.set_message(*what);
         super::dispatch(args, false).map_err(|e| e.context(format!("demo step '{what}'")))?;
         bar.inc(1);
     }
     bar.finish_and_clear();
-    ctx.say(format!(
-        "frfkit demo: {} steps done; outputs in {}",
-        steps.len(),
-        root.display()
-    ));
+    ctx.say(format!("frfkit demo: {} steps done; outputs in {}", steps.len(), root.display()));
     for (dir, what) in [
-        (
-            "signals",
-            "one example of every excitation kind (JSON, CSV, SVG)",
-        ),
-        (
-            "second-order",
-            "§3.9.1: G(s) = 1/(s²+5s+100), Schroeder multisine, open-loop experiment, true FRF",
-        ),
+        ("signals", "one example of every excitation kind (JSON, CSV, SVG)"),
+        ("second-order", "§3.9.1: G(s) = 1/(s²+5s+100), Schroeder multisine, open-loop experiment, true FRF"),
         (
             "hydraulics",
             "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF",

@@ -86,12 +86,7 @@ pub struct Args {
     #[arg(value_name = "G", long, default_value_t = 3)]
     pub group: usize,
     /// Amplitude profile: flat, prop-f (∝ f) or gain:F=X[,F=X...] (×X above F Hz)
-    #[arg(
-        value_name = "PROFILE",
-        long,
-        default_value = "flat",
-        conflicts_with = "profile_csv"
-    )]
+    #[arg(value_name = "PROFILE", long, default_value = "flat", conflicts_with = "profile_csv")]
     pub profile: String,
     /// Amplitude profile table: CSV with columns freq_hz and amplitude (linear interpolation)
     #[arg(value_name = "FILE", long)]
@@ -159,13 +154,8 @@ fn samples_per_period(a: &Args) -> Result<usize> {
     }
     match a.kind {
         Kind::Prbs if a.order <= 24 => Ok(a.clock_samples * ((1usize << a.order) - 1)),
-        Kind::Prbs => Err(Error::usage(format!(
-            "PRBS order must lie in 2..=24, not {}",
-            a.order
-        ))),
-        _ => Err(Error::usage(
-            "give the period with --period-samples or --period-s",
-        )),
+        Kind::Prbs => Err(Error::usage(format!("PRBS order must lie in 2..=24, not {}", a.order))),
+        _ => Err(Error::usage("give the period with --period-samples or --period-s")),
     }
 }
 
@@ -174,15 +164,11 @@ fn directions(text: &str, n: usize) -> Result<DMatrix<f64>> {
         "identity" => Ok(DMatrix::identity(n, n)),
         "hadamard" => signal::hadamard(n),
         _ => {
-            let rows: Vec<Vec<f64>> = text
-                .split(';')
-                .map(|r| common::numbers("--directions", r))
-                .collect::<Result<_>>()?;
+            let rows: Vec<Vec<f64>> =
+                text.split(';').map(|r| common::numbers("--directions", r)).collect::<Result<_>>()?;
             let ncol = rows[0].len();
             if rows.iter().any(|r| r.len() != ncol) {
-                return Err(Error::usage(format!(
-                    "--directions '{text}': rows of unequal length"
-                )));
+                return Err(Error::usage(format!("--directions '{text}': rows of unequal length")));
             }
             if rows.len() != n {
                 return Err(Error::usage(format!(
@@ -234,33 +220,21 @@ fn spec(a: &Args) -> Result<(SignalSpec, String)> {
         None => (1..=nch).map(|i| format!("r{i}")).collect(),
     };
     if names.len() != nch {
-        return Err(Error::usage(format!(
-            "--names lists {} names for {nch} channels",
-            names.len()
-        )));
+        return Err(Error::usage(format!("--names lists {} names for {nch} channels", names.len())));
     }
     let offsets = match &a.offset {
         Some(s) => common::numbers("--offset", s)?,
         None => vec![0.0; nch],
     };
     if offsets.len() != nch {
-        return Err(Error::usage(format!(
-            "--offset lists {} values for {nch} channels",
-            offsets.len()
-        )));
+        return Err(Error::usage(format!("--offset lists {} values for {nch} channels", offsets.len())));
     }
     let (prof, prof_text) = profile(a)?;
-    let band = a
-        .band
-        .as_deref()
-        .map(|b| common::band("--band", b))
-        .transpose()?;
+    let band = a.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
     let excitation = match a.kind {
         Kind::Multisine => Excitation::Multisine {
             lines_hz: lines::parse_list(
-                a.lines
-                    .as_deref()
-                    .ok_or_else(|| Error::usage("a multisine needs --lines"))?,
+                a.lines.as_deref().ok_or_else(|| Error::usage("a multisine needs --lines"))?,
             )?,
             line_set: match a.line_set {
                 LineSetChoice::Full => LineSet::Full,
@@ -277,32 +251,15 @@ fn spec(a: &Args) -> Result<(SignalSpec, String)> {
         Kind::SweptSine => {
             let (f_start_hz, f_stop_hz) =
                 band.ok_or_else(|| Error::usage("a swept sine needs --band F1:F2"))?;
-            Excitation::SweptSine {
-                f_start_hz,
-                f_stop_hz,
-            }
+            Excitation::SweptSine { f_start_hz, f_stop_hz }
         }
-        Kind::Prbs => Excitation::Prbs {
-            order: a.order,
-            clock_samples: a.clock_samples,
-            band_hz: band,
-        },
-        Kind::Prms => Excitation::Prms {
-            clock_samples: a.clock_samples,
-            levels: a.levels,
-            band_hz: band,
-        },
+        Kind::Prbs => Excitation::Prbs { order: a.order, clock_samples: a.clock_samples, band_hz: band },
+        Kind::Prms => Excitation::Prms { clock_samples: a.clock_samples, levels: a.levels, band_hz: band },
     };
     if a.kind != Kind::Multisine && a.lines.is_some() {
-        return Err(Error::usage(
-            "--lines applies to multisines; use --band for the other kinds",
-        ));
+        return Err(Error::usage("--lines applies to multisines; use --band for the other kinds"));
     }
-    let layout = if a.zipper {
-        Layout::Zipper
-    } else {
-        Layout::Directions(directions(&a.directions, nch)?)
-    };
+    let layout = if a.zipper { Layout::Zipper } else { Layout::Directions(directions(&a.directions, nch)?) };
     Ok((
         SignalSpec {
             excitation,
@@ -338,11 +295,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         .collect();
     let files: Vec<String> = csv_paths
         .iter()
-        .map(|p| {
-            p.file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        })
+        .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
         .collect();
     let inputs: Vec<&std::path::Path> = a.profile_csv.iter().map(|p| p.as_path()).collect();
     let file = SignalFile::from_signal(
@@ -414,10 +367,7 @@ fn report(ctx: &Context, sig: &signal::Signal) {
         sig.n_experiments()
     ));
     if !sig.detection.is_empty() {
-        ctx.say(format!(
-            "detection lines (unexcited): {}",
-            sig.detection.len()
-        ));
+        ctx.say(format!("detection lines (unexcited): {}", sig.detection.len()));
     }
     for c in &sig.channels {
         let m = &c.metrics;

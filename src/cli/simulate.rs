@@ -83,17 +83,11 @@ fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
 }
 
 pub fn run(a: Args, ctx: &Context) -> Result<()> {
-    let plant_c = ModelFile::read(&a.plant)?
-        .to_state_space()
-        .map_err(|e| e.context(a.plant.display()))?;
+    let plant_c = ModelFile::read(&a.plant)?.to_state_space().map_err(|e| e.context(a.plant.display()))?;
     let ctrl_c = a
         .controller
         .as_ref()
-        .map(|p| {
-            ModelFile::read(p)?
-                .to_state_space()
-                .map_err(|e| e.context(p.display()))
-        })
+        .map(|p| ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display())))
         .transpose()?;
     let reference = read_experiment(&a.reference, a.fs)?;
     let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
@@ -133,52 +127,24 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let s = signal
             .as_ref()
             .ok_or_else(|| Error::usage("--start periodic needs --signal (for the period)"))?;
-        cfg.start = Start::Periodic {
-            period: s.samples_per_period,
-        };
+        cfg.start = Start::Periodic { period: s.samples_per_period };
     }
     let refs: Vec<Vec<f64>> = reference.columns.clone();
     let out = sim::simulate(&plant, ctrl.as_ref(), &refs, &cfg).map_err(|e| {
-        let what = if ctrl.is_some() {
-            "closed loop"
-        } else {
-            "open loop"
-        };
+        let what = if ctrl.is_some() { "closed loop" } else { "open loop" };
         e.context(format!("{} ({what})", a.reference.display()))
     })?;
 
-    let names: Vec<String> = reference
-        .names
-        .iter()
-        .chain(&plant.inputs)
-        .chain(&plant.outputs)
-        .cloned()
-        .collect();
-    if let Some((_, n)) = names
-        .iter()
-        .enumerate()
-        .find(|(i, n)| names[..*i].contains(n))
-    {
+    let names: Vec<String> =
+        reference.names.iter().chain(&plant.inputs).chain(&plant.outputs).cloned().collect();
+    if let Some((_, n)) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)) {
         return Err(Error::usage(format!(
             "column name '{n}' would appear twice in the experiment CSV: rename the reference columns or the model's signals"
         )));
     }
-    let cols: Vec<&[f64]> = reference
-        .columns
-        .iter()
-        .chain(&out.u)
-        .chain(&out.y)
-        .map(Vec::as_slice)
-        .collect();
+    let cols: Vec<&[f64]> = reference.columns.iter().chain(&out.u).chain(&out.y).map(Vec::as_slice).collect();
     let mut set = OutputSet::new();
-    write_experiment(
-        &mut set,
-        &a.out,
-        reference.fs_hz,
-        reference.t0,
-        &names,
-        &cols,
-    )?;
+    write_experiment(&mut set, &a.out, reference.fs_hz, reference.t0, &names, &cols)?;
 
     let mut inputs: Vec<&Path> = vec![&a.plant];
     if let Some(c) = &a.controller {
@@ -190,27 +156,16 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     }
     let prov = ctx.provenance(&inputs)?;
     if let Some(path) = &a.true_frf {
-        let s = signal
-            .as_ref()
-            .ok_or_else(|| Error::usage("--true-frf needs --signal (for the lines)"))?;
+        let s = signal.as_ref().ok_or_else(|| Error::usage("--true-frf needs --signal (for the lines)"))?;
         let mut frf = Frf::from_model(&plant, &s.lines.freq_hz)?;
-        for (n, v) in plant
-            .inputs
-            .iter()
-            .zip(&cfg.u_offset)
-            .chain(plant.outputs.iter().zip(&cfg.y_offset))
-        {
+        for (n, v) in plant.inputs.iter().zip(&cfg.u_offset).chain(plant.outputs.iter().zip(&cfg.y_offset)) {
             frf.operating_point.insert(n.clone(), *v);
         }
         common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov))?;
         if a.plot {
             let svg = bode_svg(
                 &format!("True plant FRF ({})", a.plant.display()),
-                &[Series {
-                    label: "plant",
-                    frf: &frf,
-                    style: Style::Markers,
-                }],
+                &[Series { label: "plant", frf: &frf, style: Style::Markers }],
             )?;
             set.write_bytes(&common::svg_beside(path), svg.as_bytes())?;
         }
@@ -219,47 +174,25 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         // closed loop: each set-point with its measured output; open loop: each reference
         // with the logged input it drives; then the remaining signals one panel each
         let mut panels: Vec<Panel> = Vec::new();
-        let (paired_names, paired) = if ctrl.is_some() {
-            (&plant.outputs, &out.y)
-        } else {
-            (&plant.inputs, &out.u)
-        };
+        let (paired_names, paired) =
+            if ctrl.is_some() { (&plant.outputs, &out.y) } else { (&plant.inputs, &out.u) };
         for (i, (n, v)) in paired_names.iter().zip(paired).enumerate() {
             panels.push(Panel {
                 y_desc: n.clone(),
                 traces: vec![
-                    Trace {
-                        label: &reference.names[i],
-                        values: &reference.columns[i],
-                    },
-                    Trace {
-                        label: n,
-                        values: v,
-                    },
+                    Trace { label: &reference.names[i], values: &reference.columns[i] },
+                    Trace { label: n, values: v },
                 ],
             });
         }
-        let (rest_names, rest) = if ctrl.is_some() {
-            (&plant.inputs, &out.u)
-        } else {
-            (&plant.outputs, &out.y)
-        };
+        let (rest_names, rest) =
+            if ctrl.is_some() { (&plant.inputs, &out.u) } else { (&plant.outputs, &out.y) };
         for (n, v) in rest_names.iter().zip(rest) {
-            panels.push(Panel {
-                y_desc: n.clone(),
-                traces: vec![Trace {
-                    label: n,
-                    values: v,
-                }],
-            });
+            panels.push(Panel { y_desc: n.clone(), traces: vec![Trace { label: n, values: v }] });
         }
         let title = format!(
             "{} simulation of {}",
-            if ctrl.is_some() {
-                "Closed-loop"
-            } else {
-                "Open-loop"
-            },
+            if ctrl.is_some() { "Closed-loop" } else { "Open-loop" },
             a.plant.display()
         );
         let svg = time_series_svg(&title, reference.fs_hz, reference.t0, &panels)?;

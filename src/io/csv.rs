@@ -44,17 +44,13 @@ impl Experiment {
     }
     /// The samples of column `name`, or an error naming the file and the columns it has.
     pub fn column(&self, name: &str) -> Result<&[f64]> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| self.columns[i].as_slice())
-            .ok_or_else(|| {
-                Error::data(format!(
-                    "{}: no column '{name}' (columns: {})",
-                    self.path.display(),
-                    self.names.join(", ")
-                ))
-            })
+        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice()).ok_or_else(|| {
+            Error::data(format!(
+                "{}: no column '{name}' (columns: {})",
+                self.path.display(),
+                self.names.join(", ")
+            ))
+        })
     }
 }
 
@@ -77,28 +73,17 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
         .flexible(true)
         .trim(csv::Trim::All)
         .from_reader(open(path)?);
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(|e| csv_error(&file, e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    let header: Vec<String> =
+        rdr.headers().map_err(|e| csv_error(&file, e))?.iter().map(str::to_string).collect();
     if header.is_empty() || header.iter().all(|h| h.is_empty()) {
-        return Err(Error::data(format!(
-            "{file}: empty file, expected a header row"
-        )));
+        return Err(Error::data(format!("{file}: empty file, expected a header row")));
     }
     for (i, h) in header.iter().enumerate() {
         if h.is_empty() {
-            return Err(Error::data(format!(
-                "{file}: line 1: column {} has an empty name",
-                i + 1
-            )));
+            return Err(Error::data(format!("{file}: line 1: column {} has an empty name", i + 1)));
         }
         if header[..i].contains(h) {
-            return Err(Error::data(format!(
-                "{file}: line 1: column '{h}' appears twice"
-            )));
+            return Err(Error::data(format!("{file}: line 1: column '{h}' appears twice")));
         }
     }
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
@@ -136,9 +121,7 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
         }
     }
     if cols[0].is_empty() {
-        return Err(Error::data(format!(
-            "{file}: no data rows after the header"
-        )));
+        return Err(Error::data(format!("{file}: no data rows after the header")));
     }
     let time = header.iter().position(|h| h == TIME);
     let (fs, t0) = match time {
@@ -146,9 +129,7 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
             let t = &cols[ti];
             if t.len() < 2 {
                 let fs = fs_hz.ok_or_else(|| {
-                    Error::data(format!(
-                        "{file}: one sample cannot give a sample rate; pass --fs"
-                    ))
+                    Error::data(format!("{file}: one sample cannot give a sample rate; pass --fs"))
                 })?;
                 (fs, t[0])
             } else {
@@ -160,9 +141,7 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
                         t[t.len() - 1]
                     )));
                 }
-                if let Some(i) =
-                    (0..t.len()).find(|&i| (t[i] - (t[0] + i as f64 * dt)).abs() > 1e-6 * dt)
-                {
+                if let Some(i) = (0..t.len()).find(|&i| (t[i] - (t[0] + i as f64 * dt)).abs() > 1e-6 * dt) {
                     return Err(Error::data(format!(
                         "{file}: line {}, column '{TIME}': sampling is not uniform (t = {} s, expected {} s for a uniform interval of {} s)",
                         i + 2,
@@ -175,11 +154,7 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
                 // 10 significant digits when that is within 1e-9 relative (50.00000000000001 -> 50)
                 let raw = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
                 let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
-                let fs_t = if ((snapped - raw) / raw).abs() < 1e-9 {
-                    snapped
-                } else {
-                    raw
-                };
+                let fs_t = if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw };
                 if let Some(fs) = fs_hz
                     && ((fs - fs_t) / fs).abs() > 1e-6
                 {
@@ -192,17 +167,13 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
         }
         None => {
             let fs = fs_hz.ok_or_else(|| {
-                Error::data(format!(
-                    "{file}: no '{TIME}' column; give the sample rate with --fs"
-                ))
+                Error::data(format!("{file}: no '{TIME}' column; give the sample rate with --fs"))
             })?;
             (fs, 0.0)
         }
     };
     if !(fs.is_finite() && fs > 0.0) {
-        return Err(Error::usage(format!(
-            "sample rate {fs} Hz must be positive"
-        )));
+        return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
     }
     let mut names = Vec::with_capacity(header.len());
     let mut columns = Vec::with_capacity(header.len());
@@ -213,24 +184,13 @@ pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
         }
     }
     if names.is_empty() {
-        return Err(Error::data(format!(
-            "{file}: no signal columns besides '{TIME}'"
-        )));
+        return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
     }
-    Ok(Experiment {
-        path: path.to_path_buf(),
-        fs_hz: fs,
-        t0,
-        names,
-        columns,
-    })
+    Ok(Experiment { path: path.to_path_buf(), fs_hz: fs, t0, names, columns })
 }
 
 fn csv_error(file: &str, e: csv::Error) -> Error {
-    let line = e
-        .position()
-        .map(|p| format!("line {}: ", p.line()))
-        .unwrap_or_default();
+    let line = e.position().map(|p| format!("line {}: ", p.line())).unwrap_or_default();
     match e.kind() {
         csv::ErrorKind::Io(err) => Error::data(format!("{file}: {line}cannot read: {err}")),
         csv::ErrorKind::Utf8 { .. } => Error::data(format!("{file}: {line}not valid UTF-8 text")),
@@ -249,26 +209,14 @@ pub fn write_experiment(
 ) -> Result<()> {
     assert_eq!(names.len(), columns.len());
     let len = columns.first().map_or(0, |c| c.len());
-    assert!(
-        columns.iter().all(|c| c.len() == len),
-        "columns of equal length"
-    );
-    if let Some(bad) = names
-        .iter()
-        .find(|n| n.contains(',') || n.contains('"') || n.as_str() == TIME)
-    {
+    assert!(columns.iter().all(|c| c.len() == len), "columns of equal length");
+    if let Some(bad) = names.iter().find(|n| n.contains(',') || n.contains('"') || n.as_str() == TIME) {
         return Err(Error::usage(format!(
             "column name '{bad}' is not allowed (no commas or quotes, and 't' is the time column)"
         )));
     }
-    if let Some(v) = columns
-        .iter()
-        .flat_map(|c| c.iter())
-        .find(|v| !v.is_finite())
-    {
-        return Err(Error::numerical(format!(
-            "refusing to write the non-finite sample {v}"
-        )));
+    if let Some(v) = columns.iter().flat_map(|c| c.iter()).find(|v| !v.is_finite()) {
+        return Err(Error::numerical(format!("refusing to write the non-finite sample {v}")));
     }
     let gz = path.extension().is_some_and(|e| e == "gz");
     set.write(path, |w| {
@@ -298,11 +246,7 @@ fn write_rows(
     writeln!(w)?;
     for i in 0..len {
         // i/fs in one division keeps decimal-looking times short (e.g. 12.345)
-        let t = if t0 == 0.0 {
-            i as f64 / fs_hz
-        } else {
-            t0 + i as f64 / fs_hz
-        };
+        let t = if t0 == 0.0 { i as f64 / fs_hz } else { t0 + i as f64 / fs_hz };
         write!(w, "{t}")?;
         for c in columns {
             write!(w, ",{}", c[i])?;
@@ -326,24 +270,12 @@ mod tests {
     #[test]
     fn round_trips_exact_bits_plain_and_gzip() {
         let dir = tempfile::tempdir().unwrap();
-        let a: Vec<f64> = (0..1000)
-            .map(|i| (i as f64 * 0.731).sin() * 1e-3 + 1.0 / 3.0)
-            .collect();
-        let b: Vec<f64> = (0..1000)
-            .map(|i| (i as f64).exp2().recip() - 7e-300)
-            .collect();
+        let a: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.731).sin() * 1e-3 + 1.0 / 3.0).collect();
+        let b: Vec<f64> = (0..1000).map(|i| (i as f64).exp2().recip() - 7e-300).collect();
         for name in ["x.csv", "x.csv.gz"] {
             let p = dir.path().join(name);
             let mut set = OutputSet::new();
-            write_experiment(
-                &mut set,
-                &p,
-                1000.0,
-                0.0,
-                &["a".into(), "b".into()],
-                &[&a, &b],
-            )
-            .unwrap();
+            write_experiment(&mut set, &p, 1000.0, 0.0, &["a".into(), "b".into()], &[&a, &b]).unwrap();
             set.commit().unwrap();
             let e = read_experiment(&p, None).unwrap();
             assert_eq!(e.fs_hz, 1000.0);
@@ -357,34 +289,14 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let dir = d.path();
         let cases = [
-            (
-                "nan.csv",
-                "t,u\n0,1\n0.1,NaN\n",
-                "line 3, column 'u': NaN is not a finite number",
-            ),
-            (
-                "word.csv",
-                "t,u\n0,1\n0.1,abc\n",
-                "line 3, column 'u': 'abc' is not a number",
-            ),
-            (
-                "trunc.csv",
-                "t,u,y\n0,1,2\n0.1,1\n",
-                "line 3 has 2 fields but the header has 3",
-            ),
-            (
-                "jitter.csv",
-                "t,u\n0,1\n0.1,1\n0.25,1\n0.3,1\n",
-                "line 4, column 't': sampling is not uniform",
-            ),
+            ("nan.csv", "t,u\n0,1\n0.1,NaN\n", "line 3, column 'u': NaN is not a finite number"),
+            ("word.csv", "t,u\n0,1\n0.1,abc\n", "line 3, column 'u': 'abc' is not a number"),
+            ("trunc.csv", "t,u,y\n0,1,2\n0.1,1\n", "line 3 has 2 fields but the header has 3"),
+            ("jitter.csv", "t,u\n0,1\n0.1,1\n0.25,1\n0.3,1\n", "line 4, column 't': sampling is not uniform"),
             ("empty.csv", "", "empty file"),
             ("header.csv", "t,u\n", "no data rows"),
             ("dup.csv", "t,u,u\n0,1,1\n", "column 'u' appears twice"),
-            (
-                "notime.csv",
-                "u\n1\n2\n",
-                "no 't' column; give the sample rate with --fs",
-            ),
+            ("notime.csv", "u\n1\n2\n", "no 't' column; give the sample rate with --fs"),
         ];
         for (name, text, expect) in cases {
             let p = write(dir, name, text);
@@ -396,12 +308,7 @@ mod tests {
         assert!(e.contains("but --fs is 50 Hz"), "{e}");
         let e = read_experiment(&p, None).unwrap();
         assert!((e.fs_hz - 1000.0).abs() < 1e-9);
-        assert!(
-            e.column("y")
-                .unwrap_err()
-                .to_string()
-                .contains("no column 'y' (columns: u)")
-        );
+        assert!(e.column("y").unwrap_err().to_string().contains("no column 'y' (columns: u)"));
         let p = write(dir, "nt.csv", "u\n1\n2\n");
         assert_eq!(read_experiment(&p, Some(10.0)).unwrap().fs_hz, 10.0);
     }

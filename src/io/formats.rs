@@ -230,17 +230,9 @@ impl SignalFile {
     ) -> SignalFile {
         let spec = &sig.spec;
         let grid = sig.grid();
-        let mut design = DesignParams {
-            peak: spec.peak,
-            ..Default::default()
-        };
+        let mut design = DesignParams { peak: spec.peak, ..Default::default() };
         match &spec.excitation {
-            Excitation::Multisine {
-                line_set,
-                phases,
-                crest_iterations,
-                ..
-            } => {
+            Excitation::Multisine { line_set, phases, crest_iterations, .. } => {
                 let (ls, group) = line_set_name(*line_set);
                 design.phases = Some(match phases {
                     Phases::Schroeder => "schroeder".into(),
@@ -252,28 +244,17 @@ impl SignalFile {
                 design.crest_iterations = Some(*crest_iterations);
                 design.zipper = Some(matches!(spec.layout, crate::signal::Layout::Zipper));
             }
-            Excitation::SweptSine {
-                f_start_hz,
-                f_stop_hz,
-            } => {
+            Excitation::SweptSine { f_start_hz, f_stop_hz } => {
                 design.f_start_hz = Some(*f_start_hz);
                 design.f_stop_hz = Some(*f_stop_hz);
             }
-            Excitation::Prbs {
-                order,
-                clock_samples,
-                band_hz,
-            } => {
+            Excitation::Prbs { order, clock_samples, band_hz } => {
                 design.order = Some(*order);
                 design.taps = crate::signal::prbs::taps(*order).map(<[u32]>::to_vec);
                 design.clock_samples = Some(*clock_samples);
                 design.band_hz = band_hz.map(|(a, b)| [a, b]);
             }
-            Excitation::Prms {
-                clock_samples,
-                levels,
-                band_hz,
-            } => {
+            Excitation::Prms { clock_samples, levels, band_hz } => {
                 design.clock_samples = Some(*clock_samples);
                 design.levels = *levels;
                 design.band_hz = band_hz.map(|(a, b)| [a, b]);
@@ -289,23 +270,14 @@ impl SignalFile {
             periods: spec.periods,
             seed: spec.seed,
             design,
-            lines: LineList {
-                k: sig.harmonics.clone(),
-                freq_hz: sig.freq_hz(),
-            },
+            lines: LineList { k: sig.harmonics.clone(), freq_hz: sig.freq_hz() },
             detection_lines: DetectionList {
                 k: sig.detection.iter().map(|l| l.k).collect(),
                 freq_hz: sig.detection.iter().map(|l| grid.freq_hz(l.k)).collect(),
                 kind: sig
                     .detection
                     .iter()
-                    .map(|l| {
-                        if l.odd {
-                            "odd".to_string()
-                        } else {
-                            "even".to_string()
-                        }
-                    })
+                    .map(|l| if l.odd { "odd".to_string() } else { "even".to_string() })
                     .collect(),
             },
             channels: sig
@@ -333,13 +305,8 @@ impl SignalFile {
                     }),
                 })
                 .collect(),
-            directions: (0..d.nrows())
-                .map(|i| d.row(i).iter().copied().collect())
-                .collect(),
-            directions_condition: sig
-                .directions_condition
-                .is_finite()
-                .then_some(sig.directions_condition),
+            directions: (0..d.nrows()).map(|i| d.row(i).iter().copied().collect()).collect(),
+            directions_condition: sig.directions_condition.is_finite().then_some(sig.directions_condition),
             experiments: files
                 .iter()
                 .enumerate()
@@ -361,22 +328,15 @@ impl SignalFile {
 
     fn check(&self) -> Result<()> {
         if !(self.fs_hz > 0.0 && self.samples_per_period >= 2) {
-            return Err(Error::data(
-                "fs_hz must be positive and samples_per_period ≥ 2",
-            ));
+            return Err(Error::data("fs_hz must be positive and samples_per_period ≥ 2"));
         }
         if self.lines.k.len() != self.lines.freq_hz.len() {
             return Err(Error::data("lines.k and lines.freq_hz differ in length"));
         }
         for (&k, &f) in self.lines.k.iter().zip(&self.lines.freq_hz) {
             let expect = k as f64 * self.fs_hz / self.samples_per_period as f64;
-            if (f - expect).abs() > 1e-9 * expect.max(1.0)
-                || 2 * k >= self.samples_per_period
-                || k == 0
-            {
-                return Err(Error::data(format!(
-                    "line k = {k} at {f} Hz is not k·fs/N below fs/2"
-                )));
+            if (f - expect).abs() > 1e-9 * expect.max(1.0) || 2 * k >= self.samples_per_period || k == 0 {
+                return Err(Error::data(format!("line k = {k} at {f} Hz is not k·fs/N below fs/2")));
             }
         }
         for c in &self.channels {
@@ -432,19 +392,12 @@ pub struct FrfFile {
 
 fn nest<T: Copy>(flat: &[T], ny: usize, nu: usize, nf: usize) -> Vec<Vec<Vec<T>>> {
     (0..ny)
-        .map(|o| {
-            (0..nu)
-                .map(|i| flat[(o * nu + i) * nf..(o * nu + i + 1) * nf].to_vec())
-                .collect()
-        })
+        .map(|o| (0..nu).map(|i| flat[(o * nu + i) * nf..(o * nu + i + 1) * nf].to_vec()).collect())
         .collect()
 }
 
 fn flatten(what: &str, v: &[Vec<Vec<f64>>], ny: usize, nu: usize, nf: usize) -> Result<Vec<f64>> {
-    if v.len() != ny
-        || v.iter()
-            .any(|r| r.len() != nu || r.iter().any(|c| c.len() != nf))
-    {
+    if v.len() != ny || v.iter().any(|r| r.len() != nu || r.iter().any(|c| c.len() != nf)) {
         return Err(Error::data(format!(
             "'{what}' must have shape [{ny}][{nu}][{nf}] (outputs × inputs × frequencies)"
         )));
@@ -483,16 +436,8 @@ impl FrfFile {
             outputs: self.outputs.clone(),
             freq_hz: self.freq_hz.clone(),
             response: re.iter().zip(&im).map(|(&r, &i)| C64::new(r, i)).collect(),
-            std: self
-                .std
-                .as_ref()
-                .map(|s| flatten("std", s, ny, nu, nf))
-                .transpose()?,
-            coherence: self
-                .coherence
-                .as_ref()
-                .map(|s| flatten("coherence", s, ny, nu, nf))
-                .transpose()?,
+            std: self.std.as_ref().map(|s| flatten("std", s, ny, nu, nf)).transpose()?,
+            coherence: self.coherence.as_ref().map(|s| flatten("coherence", s, ny, nu, nf)).transpose()?,
             dof: self.dof,
             operating_point: self.operating_point.clone(),
         };
@@ -593,17 +538,9 @@ impl Model {
     }
 }
 
-fn matrix(
-    what: &str,
-    rows: &[Vec<f64>],
-    nrows: usize,
-    ncols: Option<usize>,
-) -> Result<DMatrix<f64>> {
+fn matrix(what: &str, rows: &[Vec<f64>], nrows: usize, ncols: Option<usize>) -> Result<DMatrix<f64>> {
     if rows.len() != nrows {
-        return Err(Error::data(format!(
-            "state_space.{what} has {} rows, expected {nrows}",
-            rows.len()
-        )));
+        return Err(Error::data(format!("state_space.{what} has {} rows, expected {nrows}", rows.len())));
     }
     let ncols = ncols.or_else(|| rows.first().map(Vec::len)).unwrap_or(0);
     if let Some(i) = rows.iter().position(|r| r.len() != ncols) {
@@ -623,11 +560,7 @@ impl ModelFile {
         description: Option<String>,
         provenance: Provenance,
     ) -> ModelFile {
-        let rows = |m: &DMatrix<f64>| {
-            (0..m.nrows())
-                .map(|i| m.row(i).iter().copied().collect())
-                .collect()
-        };
+        let rows = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
         ModelFile {
             schema: MODEL_SCHEMA.into(),
             domain: match ss.domain {
@@ -656,14 +589,10 @@ impl ModelFile {
             ("continuous", Some(_)) => return Err(Error::data("a continuous model has no 'dt'")),
             ("discrete", Some(dt)) if dt.is_finite() && dt > 0.0 => Domain::Discrete { dt },
             ("discrete", _) => {
-                return Err(Error::data(
-                    "a discrete model needs a positive 'dt' in seconds",
-                ));
+                return Err(Error::data("a discrete model needs a positive 'dt' in seconds"));
             }
             (d, _) => {
-                return Err(Error::data(format!(
-                    "domain '{d}' is neither continuous nor discrete"
-                )));
+                return Err(Error::data(format!("domain '{d}' is neither continuous nor discrete")));
             }
         };
         match (&self.state_space, &self.transfer_function) {
@@ -674,17 +603,9 @@ impl ModelFile {
                 let a = matrix("a", &ss.a, n, Some(n))?;
                 let b = matrix("b", &ss.b, n, Some(nu))?;
                 let c = matrix("c", &ss.c, ny, Some(n))?;
-                let inputs = self
-                    .inputs
-                    .clone()
-                    .unwrap_or_else(|| default_names("u", nu));
-                let outputs = self
-                    .outputs
-                    .clone()
-                    .unwrap_or_else(|| default_names("y", ny));
-                Ok(Model::StateSpace(StateSpace::new(
-                    a, b, c, d, domain, inputs, outputs,
-                )?))
+                let inputs = self.inputs.clone().unwrap_or_else(|| default_names("u", nu));
+                let outputs = self.outputs.clone().unwrap_or_else(|| default_names("y", ny));
+                Ok(Model::StateSpace(StateSpace::new(a, b, c, d, domain, inputs, outputs)?))
             }
             (None, Some(tf)) => {
                 let (num, den) = match (&tf.num, &tf.den) {
@@ -700,11 +621,7 @@ impl ModelFile {
                 };
                 let ny = num.len();
                 let nu = num.first().map_or(0, Vec::len);
-                if ny == 0
-                    || nu == 0
-                    || den.len() != ny
-                    || num.iter().chain(&den).any(|r| r.len() != nu)
-                {
+                if ny == 0 || nu == 0 || den.len() != ny || num.iter().chain(&den).any(|r| r.len() != nu) {
                     return Err(Error::data(
                         "transfer_function num and den must be matrices of the same shape [output][input]",
                     ));
@@ -715,11 +632,7 @@ impl ModelFile {
                             .map(|j| {
                                 Rational::new(num[i][j].clone(), den[i][j].clone()).map_err(|e| {
                                     if ny * nu > 1 {
-                                        e.context(format!(
-                                            "transfer_function element [{}][{}]",
-                                            i + 1,
-                                            j + 1
-                                        ))
+                                        e.context(format!("transfer_function element [{}][{}]", i + 1, j + 1))
                                     } else {
                                         e
                                     }
@@ -728,27 +641,14 @@ impl ModelFile {
                             .collect::<Result<Vec<_>>>()
                     })
                     .collect::<Result<Vec<_>>>()?;
-                let inputs = self
-                    .inputs
-                    .clone()
-                    .unwrap_or_else(|| default_names("u", nu));
-                let outputs = self
-                    .outputs
-                    .clone()
-                    .unwrap_or_else(|| default_names("y", ny));
-                let tf = TransferFunction {
-                    elements,
-                    domain,
-                    inputs,
-                    outputs,
-                };
+                let inputs = self.inputs.clone().unwrap_or_else(|| default_names("u", nu));
+                let outputs = self.outputs.clone().unwrap_or_else(|| default_names("y", ny));
+                let tf = TransferFunction { elements, domain, inputs, outputs };
                 // validates names and dimensions
                 tf.to_state_space()?;
                 Ok(Model::TransferFunction(tf))
             }
-            _ => Err(Error::data(
-                "a model needs exactly one of 'state_space' and 'transfer_function'",
-            )),
+            _ => Err(Error::data("a model needs exactly one of 'state_space' and 'transfer_function'")),
         }
     }
 
@@ -764,11 +664,7 @@ mod tests {
     use super::*;
 
     fn prov() -> Provenance {
-        Provenance {
-            tool: "frfkit test".into(),
-            command: vec![],
-            inputs: vec![],
-        }
+        Provenance { tool: "frfkit test".into(), command: vec![], inputs: vec![] }
     }
 
     #[test]
@@ -777,9 +673,7 @@ mod tests {
             vec!["u1".into(), "u2".into()],
             vec!["y1".into()],
             vec![0.1, 0.2, 1.0 / 3.0],
-            (0..6)
-                .map(|i| C64::new(1.0 / (i as f64 + 0.7), -(i as f64).sqrt()))
-                .collect(),
+            (0..6).map(|i| C64::new(1.0 / (i as f64 + 0.7), -(i as f64).sqrt())).collect(),
         )
         .unwrap();
         let text = json::to_pretty_string(&FrfFile::from_frf(&frf, prov())).unwrap();
@@ -803,19 +697,11 @@ mod tests {
                       "state_space": {"a": [[1]], "b": [[1, 2]], "c": [[1]], "d": [[0]]}, "dt": 0.001}"#;
         let f: ModelFile = json::parse_with_schema(bad.as_bytes(), MODEL_SCHEMA).unwrap();
         assert!(
-            f.to_model()
-                .unwrap_err()
-                .to_string()
-                .contains("state_space.b: row 1 has 2 entries, expected 1")
+            f.to_model().unwrap_err().to_string().contains("state_space.b: row 1 has 2 entries, expected 1")
         );
         let nodt = r#"{"schema": "frfkit/model@1", "domain": "discrete",
                       "state_space": {"a": [], "b": [], "c": [[]], "d": [[2]]}}"#;
         let f: ModelFile = json::parse_with_schema(nodt.as_bytes(), MODEL_SCHEMA).unwrap();
-        assert!(
-            f.to_model()
-                .unwrap_err()
-                .to_string()
-                .contains("positive 'dt'")
-        );
+        assert!(f.to_model().unwrap_err().to_string().contains("positive 'dt'"));
     }
 }

@@ -13,12 +13,9 @@ use std::path::Path;
 /// Serialize `value` to frfkit's JSON layout: objects one key per line, arrays of scalars
 /// wrapped at about 100 columns, arrays of arrays one element per line. Ends with a newline.
 pub fn to_pretty_string<T: Serialize>(value: &T) -> Result<String> {
-    let v = serde_json::to_value(value)
-        .map_err(|e| Error::numerical(format!("cannot serialize: {e}")))?;
+    let v = serde_json::to_value(value).map_err(|e| Error::numerical(format!("cannot serialize: {e}")))?;
     if has_null(&v) {
-        return Err(Error::numerical(
-            "refusing to write a non-finite number (NaN or infinity) to JSON",
-        ));
+        return Err(Error::numerical("refusing to write a non-finite number (NaN or infinity) to JSON"));
     }
     let mut out = String::new();
     write_value(&mut out, &v, 0);
@@ -107,9 +104,7 @@ pub fn parse_with_schema<T: DeserializeOwned>(bytes: &[u8], schema: &str) -> Res
             return Err(Error::data(format!("expected schema {schema}, found {s}")));
         }
         None => {
-            return Err(Error::data(format!(
-                "not a {schema} file: no \"schema\" field"
-            )));
+            return Err(Error::data(format!("not a {schema} file: no \"schema\" field")));
         }
     }
     serde_json::from_slice(bytes).map_err(|e| Error::data(format!("invalid {schema}: {e}")))
@@ -123,20 +118,11 @@ mod tests {
     fn floats_round_trip_and_layout_is_stable() {
         let xs = vec![0.1, 1.0 / 3.0, 1e-300, -2.5e17, 5e-324, 0.30000000000000004];
         let s =
-            to_pretty_string(&serde_json::json!({"x": xs, "m": [[1.0, 2.0], [3.0, 4.0]], "e": []}))
-                .unwrap();
+            to_pretty_string(&serde_json::json!({"x": xs, "m": [[1.0, 2.0], [3.0, 4.0]], "e": []})).unwrap();
         let back: Value = serde_json::from_str(&s).unwrap();
-        let got: Vec<f64> = back["x"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let got: Vec<f64> = back["x"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
         assert_eq!(got, xs);
-        assert!(
-            s.contains("\"m\": [\n    [1.0, 2.0],\n    [3.0, 4.0]\n  ]"),
-            "{s}"
-        );
+        assert!(s.contains("\"m\": [\n    [1.0, 2.0],\n    [3.0, 4.0]\n  ]"), "{s}");
         assert!(to_pretty_string(&serde_json::json!({"x": f64::NAN})).is_err());
         assert!(to_pretty_string(&vec![f64::INFINITY]).is_err());
     }
@@ -145,14 +131,9 @@ mod tests {
     fn schema_is_checked() {
         let ok: Result<Value> = parse_with_schema(br#"{"schema": "frfkit/frf@1"}"#, "frfkit/frf@1");
         assert!(ok.is_ok());
-        let e = parse_with_schema::<Value>(br#"{"schema": "frfkit/frf@1"}"#, "frfkit/model@1")
-            .unwrap_err();
-        assert!(
-            e.to_string()
-                .contains("expected schema frfkit/model@1, found frfkit/frf@1")
-        );
-        let e =
-            parse_with_schema::<Value>(br#"{"schema": "frfkit/fr"#, "frfkit/frf@1").unwrap_err();
+        let e = parse_with_schema::<Value>(br#"{"schema": "frfkit/frf@1"}"#, "frfkit/model@1").unwrap_err();
+        assert!(e.to_string().contains("expected schema frfkit/model@1, found frfkit/frf@1"));
+        let e = parse_with_schema::<Value>(br#"{"schema": "frfkit/fr"#, "frfkit/frf@1").unwrap_err();
         assert!(e.to_string().contains("invalid JSON: EOF"), "{e}");
     }
 }

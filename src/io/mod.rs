@@ -36,24 +36,13 @@ impl OutputSet {
         fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<()> {
         if self.staged.iter().any(|(p, _)| p == path) {
-            return Err(Error::usage(format!(
-                "{}: the run would write this file twice",
-                path.display()
-            )));
+            return Err(Error::usage(format!("{}: the run would write this file twice", path.display())));
         }
-        let name = path
-            .file_name()
-            .ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
+        let name =
+            path.file_name().ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", &e))?;
-        let tmp = dir.join(format!(
-            ".{}.frfkit-tmp-{}",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
+        let tmp = dir.join(format!(".{}.frfkit-tmp-{}", name.to_string_lossy(), std::process::id()));
         let result = (|| {
             let file = File::create(&tmp)?;
             let mut w = BufWriter::with_capacity(1 << 16, file);
@@ -136,28 +125,16 @@ mod tests {
 
         let mut set = OutputSet::new();
         set.write_bytes(&a, b"replaced").unwrap();
-        let err = set
-            .write(&b, |_| Err(std::io::Error::other("boom")))
-            .unwrap_err();
+        let err = set.write(&b, |_| Err(std::io::Error::other("boom"))).unwrap_err();
         assert!(err.to_string().contains("boom"));
         drop(set);
-        assert_eq!(
-            fs::read(&a).unwrap(),
-            b"one",
-            "a failed run keeps the good file"
-        );
-        let leftovers: Vec<_> = fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        assert_eq!(fs::read(&a).unwrap(), b"one", "a failed run keeps the good file");
+        let leftovers: Vec<_> = fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(leftovers.len(), 2, "{leftovers:?}"); // a.txt and sub/
     }
 
     #[test]
     fn sha256_of_known_vector() {
-        assert_eq!(
-            sha256_hex(b"abc"),
-            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
-        );
+        assert_eq!(sha256_hex(b"abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
     }
 }

@@ -35,8 +35,7 @@ impl StateSpace {
     ) -> Result<Self> {
         let n = a.nrows();
         let (nu, ny) = (d.ncols(), d.nrows());
-        if a.ncols() != n || b.nrows() != n || c.ncols() != n || b.ncols() != nu || c.nrows() != ny
-        {
+        if a.ncols() != n || b.nrows() != n || c.ncols() != n || b.ncols() != nu || c.nrows() != ny {
             return Err(Error::data(format!(
                 "inconsistent state-space dimensions: A {}×{}, B {}×{}, C {}×{}, D {}×{}",
                 a.nrows(),
@@ -57,21 +56,11 @@ impl StateSpace {
         if let Domain::Discrete { dt } = domain
             && !(dt.is_finite() && dt > 0.0)
         {
-            return Err(Error::data(format!(
-                "sample time dt = {dt} must be positive"
-            )));
+            return Err(Error::data(format!("sample time dt = {dt} must be positive")));
         }
         check_names("input", &inputs, nu)?;
         check_names("output", &outputs, ny)?;
-        Ok(StateSpace {
-            a,
-            b,
-            c,
-            d,
-            domain,
-            inputs,
-            outputs,
-        })
+        Ok(StateSpace { a, b, c, d, domain, inputs, outputs })
     }
 
     /// Number of states.
@@ -100,18 +89,16 @@ impl StateSpace {
         }
         let m = DMatrix::<C64>::identity(n, n) * p - self.a.map(|v| C64::new(v, 0.0));
         let b = self.b.map(|v| C64::new(v, 0.0));
-        let x = m.lu().solve(&b).ok_or_else(|| {
-            Error::numerical(format!("the model has a pole at the evaluation point {p}"))
-        })?;
+        let x = m
+            .lu()
+            .solve(&b)
+            .ok_or_else(|| Error::numerical(format!("the model has a pole at the evaluation point {p}")))?;
         Ok(self.c.map(|v| C64::new(v, 0.0)) * x + d)
     }
 
     /// Frequency response at each frequency (Hz): `s = j2πf` or `z = e^{j2πf·dt}`.
     pub fn frequency_response(&self, freq_hz: &[f64]) -> Result<Vec<DMatrix<C64>>> {
-        freq_hz
-            .iter()
-            .map(|&f| self.eval_at(self.domain.point(f)))
-            .collect()
+        freq_hz.iter().map(|&f| self.eval_at(self.domain.point(f))).collect()
     }
 
     /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane).
@@ -119,12 +106,7 @@ impl StateSpace {
         if self.n_states() == 0 {
             return Vec::new();
         }
-        self.a
-            .clone()
-            .complex_eigenvalues()
-            .iter()
-            .copied()
-            .collect()
+        self.a.clone().complex_eigenvalues().iter().copied().collect()
     }
 
     /// Asymptotically stable: all poles in the open left half-plane (continuous) or strictly
@@ -174,10 +156,7 @@ impl StateSpace {
 
 fn check_names(what: &str, names: &[String], n: usize) -> Result<()> {
     if names.len() != n {
-        return Err(Error::data(format!(
-            "{} {what} names for {n} {what}s",
-            names.len()
-        )));
+        return Err(Error::data(format!("{} {what} names for {n} {what}s", names.len())));
     }
     for (i, a) in names.iter().enumerate() {
         if a.is_empty() || a.contains(',') || a.contains('"') {
@@ -226,13 +205,7 @@ mod tests {
     fn zoh_step_response_equals_continuous_step_at_samples() {
         // G(s) = 1/(s² + 5s + 100), eq. (3.46): the ZOH model driven by a unit step reproduces
         // the continuous step response exactly at the sampling instants.
-        let g = siso(
-            &[0.0, 1.0, -100.0, -5.0],
-            &[0.0, 1.0],
-            &[1.0, 0.0],
-            0.0,
-            Domain::Continuous,
-        );
+        let g = siso(&[0.0, 1.0, -100.0, -5.0], &[0.0, 1.0], &[1.0, 0.0], 0.0, Domain::Continuous);
         let t = 0.02;
         let gd = g.c2d_zoh(t).unwrap();
         let (zeta, wn) = (0.25f64, 10.0f64);
@@ -252,13 +225,7 @@ mod tests {
 
     #[test]
     fn frequency_response_and_poles() {
-        let g = siso(
-            &[0.0, 1.0, -100.0, -5.0],
-            &[0.0, 1.0],
-            &[1.0, 0.0],
-            0.0,
-            Domain::Continuous,
-        );
+        let g = siso(&[0.0, 1.0, -100.0, -5.0], &[0.0, 1.0], &[1.0, 0.0], 0.0, Domain::Continuous);
         for f in [0.1, 1.59, 10.0] {
             let s = C64::new(0.0, std::f64::consts::TAU * f);
             let expect = 1.0 / (s * s + 5.0 * s + 100.0);

@@ -39,10 +39,7 @@ impl Rational {
                 d.len() - 1
             )));
         }
-        Ok(Rational {
-            num: n.to_vec(),
-            den: d.to_vec(),
-        })
+        Ok(Rational { num: n.to_vec(), den: d.to_vec() })
     }
     /// Value at the complex point `p`, by Horner's rule.
     pub fn eval_at(&self, p: C64) -> C64 {
@@ -95,10 +92,7 @@ pub struct TransferFunction {
 impl TransferFunction {
     /// Number of outputs and inputs.
     pub fn shape(&self) -> (usize, usize) {
-        (
-            self.elements.len(),
-            self.elements.first().map_or(0, |r| r.len()),
-        )
+        (self.elements.len(), self.elements.first().map_or(0, |r| r.len()))
     }
     /// Value at the complex point `p`.
     pub fn eval_at(&self, p: C64) -> DMatrix<C64> {
@@ -111,16 +105,9 @@ impl TransferFunction {
     pub fn to_state_space(&self) -> Result<StateSpace> {
         let (ny, nu) = self.shape();
         if ny == 0 || nu == 0 || self.elements.iter().any(|r| r.len() != nu) {
-            return Err(Error::data(
-                "transfer-function matrix rows must all have the same length",
-            ));
+            return Err(Error::data("transfer-function matrix rows must all have the same length"));
         }
-        let n: usize = self
-            .elements
-            .iter()
-            .flatten()
-            .map(|r| r.den.len() - 1)
-            .sum();
+        let n: usize = self.elements.iter().flatten().map(|r| r.den.len() - 1).sum();
         let mut a = DMatrix::zeros(n, n);
         let mut b = DMatrix::zeros(n, nu);
         let mut c = DMatrix::zeros(ny, n);
@@ -137,15 +124,7 @@ impl TransferFunction {
                 at += k;
             }
         }
-        StateSpace::new(
-            a,
-            b,
-            c,
-            d,
-            self.domain,
-            self.inputs.clone(),
-            self.outputs.clone(),
-        )
+        StateSpace::new(a, b, c, d, self.domain, self.inputs.clone(), self.outputs.clone())
     }
 }
 
@@ -164,10 +143,7 @@ mod tests {
             Rational::new(vec![0.01, 0.2], vec![1.0, 0.0]).unwrap(),
         ];
         let tf = TransferFunction {
-            elements: vec![
-                vec![el[0].clone(), el[1].clone()],
-                vec![el[2].clone(), el[3].clone()],
-            ],
+            elements: vec![vec![el[0].clone(), el[1].clone()], vec![el[2].clone(), el[3].clone()]],
             domain: Domain::Continuous,
             inputs: default_names("u", 2),
             outputs: default_names("y", 2),
@@ -179,10 +155,7 @@ mod tests {
             let a = tf.eval_at(p);
             let b = ss.eval_at(p).unwrap();
             for (x, y) in a.iter().zip(b.iter()) {
-                assert!(
-                    (x - y).norm() < 1e-12 * x.norm().max(1.0),
-                    "f={f}: {x} vs {y}"
-                );
+                assert!((x - y).norm() < 1e-12 * x.norm().max(1.0), "f={f}: {x} vs {y}");
             }
         }
     }
@@ -190,10 +163,7 @@ mod tests {
     #[test]
     fn rejects_improper_and_zero_denominator() {
         assert!(
-            Rational::new(vec![1.0, 0.0, 0.0], vec![1.0, 1.0])
-                .unwrap_err()
-                .to_string()
-                .contains("improper")
+            Rational::new(vec![1.0, 0.0, 0.0], vec![1.0, 1.0]).unwrap_err().to_string().contains("improper")
         );
         assert!(Rational::new(vec![1.0], vec![0.0, 0.0]).is_err());
         assert!(Rational::new(vec![f64::NAN], vec![1.0]).is_err());

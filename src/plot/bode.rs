@@ -49,36 +49,21 @@ pub fn unwrapped_phase_deg(values: &[crate::C64]) -> Vec<f64> {
 
 /// Draw the Bode grid of all `series` (which must share inputs and outputs) as SVG.
 pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
-    let first = series
-        .first()
-        .ok_or_else(|| Error::usage("nothing to plot"))?
-        .frf;
+    let first = series.first().ok_or_else(|| Error::usage("nothing to plot"))?.frf;
     let (ny, nu, _) = first.shape();
-    if series
-        .iter()
-        .any(|s| s.frf.inputs.len() != nu || s.frf.outputs.len() != ny)
-    {
-        return Err(Error::usage(
-            "all FRFs in one Bode plot need the same inputs and outputs",
-        ));
+    if series.iter().any(|s| s.frf.inputs.len() != nu || s.frf.outputs.len() != ny) {
+        return Err(Error::usage("all FRFs in one Bode plot need the same inputs and outputs"));
     }
     let fmin = series
         .iter()
         .flat_map(|s| s.frf.freq_hz.iter().copied())
         .filter(|f| *f > 0.0)
         .fold(f64::INFINITY, f64::min);
-    let fmax = series
-        .iter()
-        .flat_map(|s| s.frf.freq_hz.iter().copied())
-        .fold(0.0, f64::max);
+    let fmax = series.iter().flat_map(|s| s.frf.freq_hz.iter().copied()).fold(0.0, f64::max);
     if !(fmin.is_finite() && fmax > 0.0) {
         return Err(Error::usage("a Bode plot needs positive frequencies"));
     }
-    let (flo, fhi) = if fmax > fmin {
-        (fmin / 1.25, fmax * 1.25)
-    } else {
-        (fmin / 2.0, fmin * 2.0)
-    };
+    let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
     let (cell_w, mag_h, ph_h, top) = (460u32, 230u32, 170u32, 40u32);
     let size = (cell_w * nu as u32, top + (mag_h + ph_h) * ny as u32);
     let mut buf = String::new();
@@ -94,18 +79,10 @@ pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
             for i in 0..nu {
                 let mag: Vec<Vec<f64>> = series
                     .iter()
-                    .map(|s| {
-                        s.frf
-                            .element(o, i)
-                            .iter()
-                            .map(|c| 20.0 * c.norm().log10())
-                            .collect()
-                    })
+                    .map(|s| s.frf.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
                     .collect();
-                let ph: Vec<Vec<f64>> = series
-                    .iter()
-                    .map(|s| unwrapped_phase_deg(s.frf.element(o, i)))
-                    .collect();
+                let ph: Vec<Vec<f64>> =
+                    series.iter().map(|s| unwrapped_phase_deg(s.frf.element(o, i))).collect();
                 let caption = format!("from {} to {}", first.inputs[i], first.outputs[o]);
                 panel(
                     &mags[i],
@@ -117,16 +94,7 @@ pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
                     &mag,
                     o == 0 && i == 0 && series.len() > 1,
                 )?;
-                panel(
-                    &phs[i],
-                    "",
-                    "Phase [deg]",
-                    Some("Frequency [Hz]"),
-                    (flo, fhi),
-                    series,
-                    &ph,
-                    false,
-                )?;
+                panel(&phs[i], "", "Phase [deg]", Some("Frequency [Hz]"), (flo, fhi), series, &ph, false)?;
             }
         }
         root.present().map_err(draw_err)?;
@@ -147,15 +115,11 @@ fn panel<DB: DrawingBackend>(
 ) -> Result<()> {
     let (ylo, yhi) = padded_range(values.iter().flatten().copied(), 0.08);
     let mut b = ChartBuilder::on(area);
-    b.margin(6)
-        .x_label_area_size(if x_desc.is_some() { 34 } else { 20 })
-        .y_label_area_size(58);
+    b.margin(6).x_label_area_size(if x_desc.is_some() { 34 } else { 20 }).y_label_area_size(58);
     if !caption.is_empty() {
         b.caption(caption, ("sans-serif", 15));
     }
-    let mut chart = b
-        .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
-        .map_err(draw_err)?;
+    let mut chart = b.build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi).map_err(draw_err)?;
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_desc)
         .y_labels(6)
@@ -178,26 +142,19 @@ fn panel<DB: DrawingBackend>(
             .filter(|(f, y)| *f > 0.0 && y.is_finite())
             .collect();
         let drawn = match s.style {
-            Style::Line => chart
-                .draw_series(LineSeries::new(pts, c.stroke_width(2)))
-                .map_err(draw_err)?,
-            Style::Markers => chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
-                .map_err(draw_err)?,
+            Style::Line => chart.draw_series(LineSeries::new(pts, c.stroke_width(2))).map_err(draw_err)?,
+            Style::Markers => {
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled()))).map_err(draw_err)?
+            }
         };
         if legend {
             let style = s.style;
-            drawn
-                .label(s.label)
-                .legend(move |(x, y)| -> DynElement<'static, _, _> {
-                    match style {
-                        Style::Line => {
-                            PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                                .into_dyn()
-                        }
-                        Style::Markers => Circle::new((x + 9, y), 3, c.filled()).into_dyn(),
-                    }
-                });
+            drawn.label(s.label).legend(move |(x, y)| -> DynElement<'static, _, _> {
+                match style {
+                    Style::Line => PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)).into_dyn(),
+                    Style::Markers => Circle::new((x + 9, y), 3, c.filled()).into_dyn(),
+                }
+            });
         }
     }
     if legend {
@@ -220,9 +177,7 @@ mod tests {
 
     #[test]
     fn unwrap_removes_jumps() {
-        let v: Vec<C64> = (0..50)
-            .map(|i| C64::from_polar(1.0, -0.2 * i as f64))
-            .collect();
+        let v: Vec<C64> = (0..50).map(|i| C64::from_polar(1.0, -0.2 * i as f64)).collect();
         let p = unwrapped_phase_deg(&v);
         for (i, x) in p.iter().enumerate() {
             assert!((x - (-0.2 * i as f64).to_degrees()).abs() < 1e-9);
@@ -241,22 +196,12 @@ mod tests {
         let svg = bode_svg(
             "test",
             &[
-                Series {
-                    label: "a",
-                    frf: &frf,
-                    style: Style::Markers,
-                },
-                Series {
-                    label: "b",
-                    frf: &frf,
-                    style: Style::Line,
-                },
+                Series { label: "a", frf: &frf, style: Style::Markers },
+                Series { label: "b", frf: &frf, style: Style::Line },
             ],
         )
         .unwrap();
-        assert!(
-            svg.starts_with("<svg") && svg.contains("from u2 to y1") && svg.contains("Phase [deg]")
-        );
+        assert!(svg.starts_with("<svg") && svg.contains("from u2 to y1") && svg.contains("Phase [deg]"));
         assert!(svg.matches("<circle").count() >= 12);
     }
 }

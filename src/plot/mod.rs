@@ -68,10 +68,7 @@ pub(crate) fn envelope(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> 
     }
     let mut out = Vec::with_capacity(2 * buckets + 2);
     for b in 0..buckets {
-        let (s, e) = (
-            b * n / buckets,
-            ((b + 1) * n / buckets).max(b * n / buckets + 1),
-        );
+        let (s, e) = (b * n / buckets, ((b + 1) * n / buckets).max(b * n / buckets + 1));
         let (mut imin, mut imax) = (s, s);
         for i in s..e {
             if y[i] < y[imin] {
@@ -81,11 +78,7 @@ pub(crate) fn envelope(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> 
                 imax = i;
             }
         }
-        let (a, b2) = if imin <= imax {
-            (imin, imax)
-        } else {
-            (imax, imin)
-        };
+        let (a, b2) = if imin <= imax { (imin, imax) } else { (imax, imin) };
         out.push((x[a], y[a]));
         if b2 != a {
             out.push((x[b2], y[b2]));

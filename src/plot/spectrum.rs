@@ -44,21 +44,14 @@ fn log_buckets(bins: &[(f64, f64)], lo: f64, hi: f64, buckets: usize) -> Vec<(f6
 pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<String> {
     let n = channels.first().map_or(0, |c| c.period.len());
     if n < 2 || channels.iter().any(|c| c.period.len() != n) {
-        return Err(Error::usage(
-            "signal plot needs periods of equal length ≥ 2",
-        ));
+        return Err(Error::usage("signal plot needs periods of equal length ≥ 2"));
     }
     let t: Vec<f64> = (0..n).map(|i| i as f64 / fs_hz).collect();
     let res = fs_hz / n as f64;
     let root_n = (n as f64).sqrt();
     let spectra: Vec<Vec<f64>> = channels
         .iter()
-        .map(|c| {
-            dft(c.period)
-                .iter()
-                .map(|v| 20.0 * (2.0 * v.norm() / root_n).log10())
-                .collect()
-        })
+        .map(|c| dft(c.period).iter().map(|v| 20.0 * (2.0 * v.norm() / root_n).log10()).collect())
         .collect();
     let top = spectra
         .iter()
@@ -66,11 +59,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
         .filter(|v| v.is_finite())
         .fold(f64::NEG_INFINITY, f64::max);
     let floor = top - FLOOR_DB;
-    let kmax_line = channels
-        .iter()
-        .flat_map(|c| c.lines.iter().copied())
-        .max()
-        .unwrap_or(n / 2);
+    let kmax_line = channels.iter().flat_map(|c| c.lines.iter().copied()).max().unwrap_or(n / 2);
     let kmax = (4 * kmax_line).clamp(2, n / 2);
     let (flo, fhi) = (res * 0.8, kmax as f64 * res * 1.1);
     let mut buf = String::new();
@@ -80,10 +69,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
         let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
         let (upper, lower) = root.split_vertically(290);
         // one period in time
-        let traces: Vec<Vec<(f64, f64)>> = channels
-            .iter()
-            .map(|c| envelope(&t, c.period, 900))
-            .collect();
+        let traces: Vec<Vec<(f64, f64)>> = channels.iter().map(|c| envelope(&t, c.period, 900)).collect();
         let (ylo, yhi) = padded_range(traces.iter().flatten().map(|p| p.1), 0.06);
         let mut chart = ChartBuilder::on(&upper)
             .margin(8)
@@ -109,9 +95,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
                 .draw_series(LineSeries::new(pts, col.stroke_width(1)))
                 .map_err(draw_err)?
                 .label(c.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                });
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         }
         chart
             .configure_series_labels()
@@ -156,27 +140,18 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
                         .map(|p| Circle::new(p, 1, RGBColor(150, 150, 150).filled())),
                 )
                 .map_err(draw_err)?;
-            let pts: Vec<(f64, f64)> = c
-                .lines
-                .iter()
-                .map(|&k| (k as f64 * res, s[k].max(floor)))
-                .collect();
+            let pts: Vec<(f64, f64)> = c.lines.iter().map(|&k| (k as f64 * res, s[k].max(floor))).collect();
             if pts.len() <= MAX_STEMS {
                 chart
                     .draw_series(pts.iter().map(|&(f, v)| {
-                        PathElement::new(
-                            vec![(f, floor - 5.0), (f, v)],
-                            col.mix(0.6).stroke_width(1),
-                        )
+                        PathElement::new(vec![(f, floor - 5.0), (f, v)], col.mix(0.6).stroke_width(1))
                     }))
                     .map_err(draw_err)?;
             }
             let size = if pts.len() <= MAX_STEMS { 3 } else { 2 };
             chart
                 .draw_series(
-                    log_buckets(&pts, flo, fhi, 1500)
-                        .into_iter()
-                        .map(|p| Circle::new(p, size, col.filled())),
+                    log_buckets(&pts, flo, fhi, 1500).into_iter().map(|p| Circle::new(p, size, col.filled())),
                 )
                 .map_err(draw_err)?;
         }

@@ -27,11 +27,7 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
     if panels.is_empty() {
         return Err(Error::usage("nothing to plot"));
     }
-    let n = panels
-        .iter()
-        .flat_map(|p| p.traces.iter().map(|t| t.values.len()))
-        .max()
-        .unwrap_or(0);
+    let n = panels.iter().flat_map(|p| p.traces.iter().map(|t| t.values.len())).max().unwrap_or(0);
     if n == 0 {
         return Err(Error::usage("nothing to plot"));
     }
@@ -40,18 +36,13 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
     let h = if panels.len() > 3 { 150u32 } else { 190 };
     let mut buf = String::new();
     {
-        let root = SVGBackend::with_string(&mut buf, (900, 40 + h * panels.len() as u32))
-            .into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (900, 40 + h * panels.len() as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
         let areas = root.split_evenly((panels.len(), 1));
         for (k, (area, p)) in areas.iter().zip(panels).enumerate() {
             let last = k + 1 == panels.len();
-            let data: Vec<Vec<(f64, f64)>> = p
-                .traces
-                .iter()
-                .map(|tr| envelope(&t, tr.values, 900))
-                .collect();
+            let data: Vec<Vec<(f64, f64)>> = p.traces.iter().map(|tr| envelope(&t, tr.values, 900)).collect();
             let (ylo, yhi) = padded_range(data.iter().flatten().map(|q| q.1), 0.06);
             let mut chart = ChartBuilder::on(area)
                 .margin(6)
@@ -76,9 +67,7 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
                     .draw_series(LineSeries::new(pts, c.stroke_width(1)))
                     .map_err(draw_err)?
                     .label(tr.label)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             }
             chart
                 .configure_series_labels()

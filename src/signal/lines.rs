@@ -32,10 +32,7 @@ impl Grid {
     pub fn harmonic(&self, f_hz: f64) -> Result<usize> {
         let nyq = self.fs_hz / 2.0;
         if !f_hz.is_finite() || f_hz <= 0.0 {
-            return Err(Error::usage(format!(
-                "line {} Hz: frequency lines must be positive",
-                show(f_hz)
-            )));
+            return Err(Error::usage(format!("line {} Hz: frequency lines must be positive", show(f_hz))));
         }
         let x = f_hz / self.resolution_hz();
         let k = x.round();
@@ -70,10 +67,7 @@ impl Grid {
     }
     /// Harmonic indices of a list of lines, sorted; duplicates are an error.
     pub fn harmonics(&self, freqs_hz: &[f64]) -> Result<Vec<usize>> {
-        let mut ks = freqs_hz
-            .iter()
-            .map(|&f| self.harmonic(f))
-            .collect::<Result<Vec<_>>>()?;
+        let mut ks = freqs_hz.iter().map(|&f| self.harmonic(f)).collect::<Result<Vec<_>>>()?;
         ks.sort_unstable();
         if let Some(w) = ks.windows(2).find(|w| w[0] == w[1]) {
             return Err(Error::usage(format!(
@@ -106,18 +100,14 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>> {
         if item.is_empty() {
             return Err(Error::usage(format!("empty item in list '{text}'")));
         }
-        let parts: Vec<f64> = item
-            .split(':')
-            .map(|p| {
-                p.trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
+        let parts: Vec<f64> =
+            item.split(':')
+                .map(|p| {
+                    p.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
                         Error::usage(format!("'{}' in list '{text}' is not a number", p.trim()))
                     })
-            })
-            .collect::<Result<_>>()?;
+                })
+                .collect::<Result<_>>()?;
         let (a, b, c) = match parts[..] {
             [a] => {
                 out.push(a);
@@ -126,20 +116,14 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>> {
             [a, c] => (a, 1.0, c),
             [a, b, c] => (a, b, c),
             _ => {
-                return Err(Error::usage(format!(
-                    "'{item}' in list '{text}' is not a, a:c or a:b:c"
-                )));
+                return Err(Error::usage(format!("'{item}' in list '{text}' is not a, a:c or a:b:c")));
             }
         };
         if b <= 0.0 {
-            return Err(Error::usage(format!(
-                "range '{item}' needs a positive step"
-            )));
+            return Err(Error::usage(format!("range '{item}' needs a positive step")));
         }
         if c < a {
-            return Err(Error::usage(format!(
-                "range '{item}' ends before it starts"
-            )));
+            return Err(Error::usage(format!("range '{item}' ends before it starts")));
         }
         let count = ((c - a) / b + 1e-9).floor() as usize + 1;
         if count > 10_000_000 {
@@ -242,13 +226,8 @@ mod tests {
 
     #[test]
     fn grid_accepts_thesis_lines_and_names_nearest_valid() {
-        let g = Grid {
-            fs_hz: 1000.0,
-            samples_per_period: 10_000,
-        };
-        let ks = g
-            .harmonics(&parse_list("0.1:0.1:1.5,2:15").unwrap())
-            .unwrap();
+        let g = Grid { fs_hz: 1000.0, samples_per_period: 10_000 };
+        let ks = g.harmonics(&parse_list("0.1:0.1:1.5,2:15").unwrap()).unwrap();
         assert_eq!(ks[0], 1);
         assert_eq!(ks[14], 15);
         assert_eq!(*ks.last().unwrap(), 150);
@@ -257,12 +236,7 @@ mod tests {
         let e = g.harmonic(500.0).unwrap_err().to_string();
         assert!(e.contains("Nyquist"), "{e}");
         assert!(g.harmonic(0.0).is_err());
-        assert!(
-            g.harmonics(&[1.0, 1.0])
-                .unwrap_err()
-                .to_string()
-                .contains("more than once")
-        );
+        assert!(g.harmonics(&[1.0, 1.0]).unwrap_err().to_string().contains("more than once"));
     }
 
     #[test]
@@ -278,10 +252,7 @@ mod tests {
         assert_eq!(odd_det.len(), 4);
         // exactly one odd detection line in each group of three consecutive odd harmonics
         for (g, chunk) in [1usize, 7, 13, 19].iter().enumerate() {
-            let in_group = odd_det
-                .iter()
-                .filter(|&&k| k >= *chunk && k < chunk + 6)
-                .count();
+            let in_group = odd_det.iter().filter(|&&k| k >= *chunk && k < chunk + 6).count();
             assert_eq!(in_group, 1, "group {g}");
         }
         assert!(apply_line_set(&[2, 4], LineSet::Odd, 0).is_err());

@@ -5,7 +5,7 @@
 use crate::spectral::dft;
 
 /// Quality measures of one period of one excitation channel.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
     /// `max |u(n)|` over the period.
     pub peak: f64,
@@ -49,18 +49,10 @@ pub fn metrics(u: &[f64], harmonics: &[usize]) -> Metrics {
         if k == 0 || 2 * k == n { p } else { 2.0 * p }
     };
     let power_in_band: f64 = harmonics.iter().map(|&k| line_power(k)).sum();
-    let power_ratio = if power_total > 0.0 {
-        power_in_band / power_total
-    } else {
-        0.0
-    };
+    let power_ratio = if power_total > 0.0 { power_in_band / power_total } else { 0.0 };
     let crest_factor = if rms > 0.0 { peak / rms } else { 0.0 };
     let rms_effective = (power_in_band).sqrt(); // u_RMS·sqrt(P_i/P_T)
-    let crest_factor_effective = if rms_effective > 0.0 {
-        peak / rms_effective
-    } else {
-        f64::INFINITY
-    };
+    let crest_factor_effective = if rms_effective > 0.0 { peak / rms_effective } else { f64::INFINITY };
     let time_factor = harmonics
         .iter()
         .map(|&k| {
@@ -89,19 +81,13 @@ mod tests {
     fn single_sine_has_textbook_values() {
         // A sine: Cr = √2, all power in band, Tf = 1 (Pintelon & Schoukens' normalisation).
         let n = 1000;
-        let u: Vec<f64> = (0..n)
-            .map(|i| 2.5 * (TAU * 7.0 * i as f64 / n as f64).cos())
-            .collect();
+        let u: Vec<f64> = (0..n).map(|i| 2.5 * (TAU * 7.0 * i as f64 / n as f64).cos()).collect();
         let m = metrics(&u, &[7]);
         assert!((m.rms - 2.5 / SQRT_2).abs() < 1e-12);
         assert!((m.crest_factor - SQRT_2).abs() < 1e-12);
         assert!((m.power_ratio - 1.0).abs() < 1e-12);
         assert!((m.crest_factor_effective - m.crest_factor).abs() < 1e-9);
-        assert!(
-            (m.time_factor - 1.0).abs() < 1e-12,
-            "Tf = {}",
-            m.time_factor
-        );
+        assert!((m.time_factor - 1.0).abs() < 1e-12, "Tf = {}", m.time_factor);
     }
 
     #[test]

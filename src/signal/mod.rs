@@ -26,7 +26,8 @@ use profile::Profile;
 /// Phases of a multisine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phases {
-    /// Schroeder phases, eq. (3.28).
+    /// Schroeder phases: eq. (3.28) for equal amplitudes, Schroeder's power-weighted
+    /// generalisation for shaped amplitude profiles (see `multisine::schroeder_phases_for`).
     Schroeder,
     /// Independent uniform phases from the seed.
     Random,
@@ -163,10 +164,7 @@ pub struct Signal {
 impl Signal {
     /// The DFT grid of one period.
     pub fn grid(&self) -> Grid {
-        Grid {
-            fs_hz: self.spec.fs_hz,
-            samples_per_period: self.spec.samples_per_period,
-        }
+        Grid { fs_hz: self.spec.fs_hz, samples_per_period: self.spec.samples_per_period }
     }
     /// Listed line frequencies in Hz.
     pub fn freq_hz(&self) -> Vec<f64> {
@@ -185,9 +183,7 @@ impl Signal {
             .enumerate()
             .map(|(c, ch)| {
                 let d = self.directions[(c, e)];
-                (0..len)
-                    .map(|i| ch.offset + d * ch.waveform[i % ch.waveform.len()])
-                    .collect()
+                (0..len).map(|i| ch.offset + d * ch.waveform[i % ch.waveform.len()]).collect()
             })
             .collect()
     }
@@ -196,9 +192,7 @@ impl Signal {
 /// Sylvester–Hadamard matrix of order `n` (a power of two), entries ±1.
 pub fn hadamard(n: usize) -> Result<DMatrix<f64>> {
     if n == 0 || !n.is_power_of_two() {
-        return Err(Error::usage(format!(
-            "hadamard directions need a power-of-two channel count, not {n}"
-        )));
+        return Err(Error::usage(format!("hadamard directions need a power-of-two channel count, not {n}")));
     }
     let mut h = DMatrix::from_element(1, 1, 1.0);
     while h.nrows() < n {
@@ -232,10 +226,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
         return Err(Error::usage("at least one period is needed"));
     }
     if nch == 0 || spec.offsets.len() != nch {
-        return Err(Error::usage(format!(
-            "{nch} channel names but {} offsets",
-            spec.offsets.len()
-        )));
+        return Err(Error::usage(format!("{nch} channel names but {} offsets", spec.offsets.len())));
     }
     if !(spec.peak.is_finite() && spec.peak > 0.0) {
         return Err(Error::usage("the peak amplitude must be positive"));
@@ -250,9 +241,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
                 )));
             }
             if d.iter().any(|v| !v.is_finite()) || d.ncols() == 0 {
-                return Err(Error::usage(
-                    "the direction matrix must be finite and non-empty",
-                ));
+                return Err(Error::usage("the direction matrix must be finite and non-empty"));
             }
             d.clone()
         }
@@ -267,29 +256,16 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
     let smax = sv.max();
     let smin = sv.min();
     let rank = sv.iter().filter(|&&s| s > 1e-12 * smax).count();
-    let directions_condition = if rank < nch || smin == 0.0 {
-        f64::INFINITY
-    } else {
-        smax / smin
-    };
+    let directions_condition = if rank < nch || smin == 0.0 { f64::INFINITY } else { smax / smin };
     if matches!(spec.layout, Layout::Directions(_)) && rank < nch {
         warnings.push(format!(
             "the direction matrix has rank {rank} < {nch} channels: these experiments cannot identify every input column"
         ));
     }
-    let grid = Grid {
-        fs_hz: spec.fs_hz,
-        samples_per_period: n,
-    };
+    let grid = Grid { fs_hz: spec.fs_hz, samples_per_period: n };
 
     let (harmonics, detection, mut channels) = match &spec.excitation {
-        Excitation::Multisine {
-            lines_hz,
-            line_set,
-            phases,
-            profile,
-            crest_iterations,
-        } => {
+        Excitation::Multisine { lines_hz, line_set, phases, profile, crest_iterations } => {
             let requested = grid.harmonics(lines_hz)?;
             let (excited, detection) = lines::apply_line_set(&requested, *line_set, spec.seed)?;
             let freqs: Vec<f64> = excited.iter().map(|&k| grid.freq_hz(k)).collect();
@@ -313,7 +289,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
                     let ks: Vec<usize> = mine.iter().map(|&i| excited[i]).collect();
                     let amp: Vec<f64> = mine.iter().map(|&i| rel[i]).collect();
                     let mut ph: Vec<f64> = match phases {
-                        Phases::Schroeder => multisine::schroeder_phases(ks.len()),
+                        Phases::Schroeder => multisine::schroeder_phases_for(&amp),
                         Phases::Random => mine.iter().map(|&i| random[i]).collect(),
                     };
                     let crest = (*crest_iterations > 0).then(|| {
@@ -334,7 +310,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
                         amplitude,
                         phase_rad,
                         waveform,
-                        metrics: metrics::metrics(&[0.0], &[]),
+                        metrics: Metrics::default(), // computed after scaling
                         crest,
                     })
                 })
@@ -351,7 +327,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
                     amplitude: Vec::new(),
                     phase_rad: Vec::new(),
                     waveform: waveform.clone(),
-                    metrics: metrics::metrics(&[0.0], &[]),
+                    metrics: Metrics::default(), // computed after scaling
                     crest: None,
                 })
                 .collect();
@@ -376,20 +352,13 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
         if ch.amplitude.is_empty() {
             // broadband kinds: describe the waveform at the listed lines from its DFT
             let spec_c = dft(&ch.waveform);
-            ch.amplitude = harmonics
-                .iter()
-                .map(|&k| 2.0 * spec_c[k].norm() / root_n)
-                .collect();
+            ch.amplitude = harmonics.iter().map(|&k| 2.0 * spec_c[k].norm() / root_n).collect();
             ch.phase_rad = harmonics.iter().map(|&k| spec_c[k].arg()).collect();
         } else {
             ch.amplitude.iter_mut().for_each(|a| *a *= scale);
         }
-        let own: Vec<usize> = harmonics
-            .iter()
-            .zip(&ch.amplitude)
-            .filter(|(_, a)| **a > 0.0)
-            .map(|(k, _)| *k)
-            .collect();
+        let own: Vec<usize> =
+            harmonics.iter().zip(&ch.amplitude).filter(|(_, a)| **a > 0.0).map(|(k, _)| *k).collect();
         ch.metrics = metrics::metrics(&ch.waveform, &own);
     }
 
@@ -411,20 +380,14 @@ type Band = Option<(f64, f64)>;
 fn broadband_waveform(exc: &Excitation, grid: &Grid, seed: u64) -> Result<(Vec<f64>, Band)> {
     let n = grid.samples_per_period;
     match *exc {
-        Excitation::SweptSine {
-            f_start_hz,
-            f_stop_hz,
-        } => {
+        Excitation::SweptSine { f_start_hz, f_stop_hz } => {
             if !n.is_multiple_of(2) {
                 return Err(Error::usage(
                     "a swept sine needs an even number of samples per period (up and down halves)",
                 ));
             }
             // f0 = 1/T0 with T0 = N/(2 fs): the up-sweep covers half the period
-            let half = Grid {
-                fs_hz: grid.fs_hz,
-                samples_per_period: n / 2,
-            };
+            let half = Grid { fs_hz: grid.fs_hz, samples_per_period: n / 2 };
             let k_of = |f: f64, what: &str| {
                 half.harmonic(f).map_err(|e| {
                     Error::usage(format!(
@@ -440,21 +403,13 @@ fn broadband_waveform(exc: &Excitation, grid: &Grid, seed: u64) -> Result<(Vec<f
                 return Err(Error::usage("the swept sine must sweep up: stop > start"));
             }
             if 2.0 * f_stop_hz >= grid.fs_hz {
-                return Err(Error::usage(
-                    "the swept sine's stop frequency must lie below fs/2",
-                ));
+                return Err(Error::usage("the swept sine's stop frequency must lie below fs/2"));
             }
             Ok((sweep::swept_sine(n, k1, k2), Some((f_start_hz, f_stop_hz))))
         }
-        Excitation::Prbs {
-            order,
-            clock_samples,
-            band_hz,
-        } => {
+        Excitation::Prbs { order, clock_samples, band_hz } => {
             if prbs::taps(order).is_none() || order > 24 {
-                return Err(Error::usage(format!(
-                    "PRBS order must lie in 2..=24, not {order}"
-                )));
+                return Err(Error::usage(format!("PRBS order must lie in 2..=24, not {order}")));
             }
             let expect = clock_samples * ((1usize << order) - 1);
             if clock_samples == 0 || expect != n {
@@ -464,11 +419,7 @@ fn broadband_waveform(exc: &Excitation, grid: &Grid, seed: u64) -> Result<(Vec<f
             }
             Ok((prbs::prbs(order, clock_samples), band_hz))
         }
-        Excitation::Prms {
-            clock_samples,
-            levels,
-            band_hz,
-        } => {
+        Excitation::Prms { clock_samples, levels, band_hz } => {
             if clock_samples == 0 || !n.is_multiple_of(clock_samples) {
                 return Err(Error::usage(format!(
                     "the PRMS period ({n} samples) must be a multiple of the hold length ({clock_samples} samples)"

@@ -23,12 +23,32 @@ pub fn schroeder_phases(f: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Schroeder's phases for an arbitrary amplitude spectrum (Schroeder 1970, "Synthesis of
+/// low-peak-factor signals and binary sequences with low autocorrelation", IEEE Trans. Inf.
+/// Theory 16(1), eq. 11): `φ_k = −2π Σ_{l<k} (k − l)·p_l` with the relative powers
+/// `p_l = A_l²/Σ A²`. For equal amplitudes `p_l = 1/F` and the sum is `k(k−1)/2`, so this is
+/// exactly eq. (3.28); for shaped spectra (e.g. amplitude ∝ f) it keeps the crest factor low
+/// where eq. (3.28) does not.
+pub fn schroeder_phases_for(amplitude: &[f64]) -> Vec<f64> {
+    let total: f64 = amplitude.iter().map(|a| a * a).sum();
+    if amplitude.iter().all(|&a| a == amplitude[0]) || total == 0.0 {
+        return schroeder_phases(amplitude.len());
+    }
+    // φ_k = −2π Σ_{l<k} (k − l) p_l, accumulated as φ_{k+1} − φ_k = −2π Σ_{l≤k} p_l
+    let mut out = Vec::with_capacity(amplitude.len());
+    let (mut phi, mut cum) = (0.0f64, 0.0f64);
+    for a in amplitude {
+        out.push(wrap(phi));
+        cum += a * a / total;
+        phi = (phi - std::f64::consts::TAU * cum) % std::f64::consts::TAU;
+    }
+    out
+}
+
 /// Independent uniform phases in `[0, 2π)`, seeded (random-phase multisine).
 pub fn random_phases(f: usize, seed: u64) -> Vec<f64> {
     let mut rng = SeededRng::new(seed, Stream::Phases);
-    (0..f)
-        .map(|_| wrap(std::f64::consts::TAU * rng.uniform()))
-        .collect()
+    (0..f).map(|_| wrap(std::f64::consts::TAU * rng.uniform())).collect()
 }
 
 /// Wrap an angle into `(−π, π]`.
@@ -111,14 +131,7 @@ pub fn minimize_crest(
             }
         }
     }
-    (
-        best.1,
-        CrestReport {
-            before,
-            after: best.0,
-            iterations,
-        },
-    )
+    (best.1, CrestReport { before, after: best.0, iterations })
 }
 
 #[cfg(test)]
@@ -152,12 +165,35 @@ mod tests {
     }
 
     #[test]
+    fn weighted_schroeder_reduces_to_eq_3_28_and_helps_shaped_spectra() {
+        let flat = schroeder_phases_for(&[2.0; 7]);
+        for (a, b) in flat.iter().zip(schroeder_phases(7)) {
+            assert!(wrap(a - b).abs() < 1e-12);
+        }
+        // the general formula equals its closed form for unequal powers too
+        let amp = [1.0, 2.0, 3.0, 4.0];
+        let total: f64 = amp.iter().map(|a| a * a).sum();
+        let p = schroeder_phases_for(&amp);
+        for k in 0..4 {
+            let direct: f64 = -std::f64::consts::TAU
+                * (0..k).map(|l| (k - l) as f64 * amp[l] * amp[l] / total).sum::<f64>();
+            assert!(wrap(p[k] - direct).abs() < 1e-12, "k={k}");
+        }
+        // amplitude ∝ f on 60 consecutive lines: lower crest than the flat formula's phases
+        let n = 4096;
+        let ks: Vec<usize> = (1..=60).collect();
+        let a: Vec<f64> = ks.iter().map(|&k| k as f64).collect();
+        let cf_flat = crest_factor(&synthesize(n, &ks, &a, &schroeder_phases(60)));
+        let cf_weighted = crest_factor(&synthesize(n, &ks, &a, &schroeder_phases_for(&a)));
+        assert!(cf_weighted < cf_flat - 0.2, "{cf_weighted} vs {cf_flat}");
+    }
+
+    #[test]
     fn schroeder_multisine_has_energy_only_at_requested_lines() {
         // §3.9.1 multisine on the 50 Hz grid with a 10 s period, amplitude x3 above 2 Hz.
         let n = 500;
-        let ks: Vec<usize> = vec![
-            1, 2, 3, 4, 5, 7, 9, 11, 13, 15, 17, 19, 25, 30, 40, 50, 60, 70, 80, 90, 100, 140, 200,
-        ];
+        let ks: Vec<usize> =
+            vec![1, 2, 3, 4, 5, 7, 9, 11, 13, 15, 17, 19, 25, 30, 40, 50, 60, 70, 80, 90, 100, 140, 200];
         let a: Vec<f64> = ks.iter().map(|&k| if k > 20 { 3.0 } else { 1.0 }).collect();
         let p = schroeder_phases(ks.len());
         let u = synthesize(n, &ks, &a, &p);
@@ -184,10 +220,9 @@ mod tests {
         let a = vec![1.0; ks.len()];
         let cf_s = crest_factor(&synthesize(n, &ks, &a, &schroeder_phases(ks.len())));
         // random phases: average over 20 realisations
-        let cf_r: f64 = (0..20)
-            .map(|s| crest_factor(&synthesize(n, &ks, &a, &random_phases(ks.len(), s))))
-            .sum::<f64>()
-            / 20.0;
+        let cf_r: f64 =
+            (0..20).map(|s| crest_factor(&synthesize(n, &ks, &a, &random_phases(ks.len(), s)))).sum::<f64>()
+                / 20.0;
         assert!(cf_s < 1.8, "Schroeder crest {cf_s}");
         assert!(cf_r > 2.5, "random-phase crest {cf_r}");
         let (p, rep) = minimize_crest(n, &ks, &a, &schroeder_phases(ks.len()), 200);

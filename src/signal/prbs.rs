@@ -43,11 +43,7 @@ pub fn taps(order: u32) -> Option<&'static [u32]> {
         &[31, 28],
         &[32, 22, 2, 1],
     ];
-    if (2..=32).contains(&order) {
-        Some(TAPS[(order - 2) as usize])
-    } else {
-        None
-    }
+    if (2..=32).contains(&order) { Some(TAPS[(order - 2) as usize]) } else { None }
 }
 
 /// The `2^n − 1` bits of one period of the m-sequence of order `n` (register starts all ones).
@@ -141,11 +137,7 @@ mod tests {
             let ord = (1u64 << n) - 1;
             assert_eq!(powmod(ord, p, n), 1, "order {n}: x^(2^n-1) != 1");
             for q in prime_factors(ord) {
-                assert_ne!(
-                    powmod(ord / q, p, n),
-                    1,
-                    "order {n}: not primitive (factor {q})"
-                );
+                assert_ne!(powmod(ord / q, p, n), 1, "order {n}: not primitive (factor {q})");
             }
         }
     }
@@ -160,10 +152,7 @@ mod tests {
             // the period is exactly 2^n − 1: no shorter period divides it
             for d in 1..len {
                 if len.is_multiple_of(d) {
-                    assert!(
-                        (0..len).any(|i| s[i] != s[(i + d) % len]),
-                        "order {n}: period {d}"
-                    );
+                    assert!((0..len).any(|i| s[i] != s[(i + d) % len]), "order {n}: period {d}");
                 }
             }
         }

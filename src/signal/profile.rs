@@ -30,26 +30,27 @@ impl Profile {
                         "unknown amplitude profile '{text}' (expected flat, prop-f or gain:F=X[,F=X...])"
                     )));
                 };
-                let pairs = spec
-                    .split(',')
-                    .map(|p| {
-                        let (f, x) = p.split_once('=').ok_or_else(|| {
-                            Error::usage(format!("profile item '{p}' is not F=X"))
-                        })?;
-                        let f: f64 = f.trim().parse().map_err(|_| {
-                            Error::usage(format!("profile frequency '{f}' is not a number"))
-                        })?;
-                        let x: f64 = x.trim().parse().map_err(|_| {
-                            Error::usage(format!("profile factor '{x}' is not a number"))
-                        })?;
-                        if !(f.is_finite() && x.is_finite() && x > 0.0) {
-                            return Err(Error::usage(format!(
-                                "profile item '{p}' needs a finite frequency and a positive factor"
-                            )));
-                        }
-                        Ok((f, x))
-                    })
-                    .collect::<Result<Vec<_>>>()?;
+                let pairs =
+                    spec.split(',')
+                        .map(|p| {
+                            let (f, x) = p
+                                .split_once('=')
+                                .ok_or_else(|| Error::usage(format!("profile item '{p}' is not F=X")))?;
+                            let f: f64 = f.trim().parse().map_err(|_| {
+                                Error::usage(format!("profile frequency '{f}' is not a number"))
+                            })?;
+                            let x: f64 = x
+                                .trim()
+                                .parse()
+                                .map_err(|_| Error::usage(format!("profile factor '{x}' is not a number")))?;
+                            if !(f.is_finite() && x.is_finite() && x > 0.0) {
+                                return Err(Error::usage(format!(
+                                    "profile item '{p}' needs a finite frequency and a positive factor"
+                                )));
+                            }
+                            Ok((f, x))
+                        })
+                        .collect::<Result<Vec<_>>>()?;
                 Ok(Profile::Gain(pairs))
             }
         }
@@ -62,13 +63,7 @@ impl Profile {
             Profile::PropF => Ok(freqs_hz.to_vec()),
             Profile::Gain(pairs) => Ok(freqs_hz
                 .iter()
-                .map(|&f| {
-                    pairs
-                        .iter()
-                        .filter(|(fb, _)| f > *fb)
-                        .map(|(_, x)| x)
-                        .product()
-                })
+                .map(|&f| pairs.iter().filter(|(fb, _)| f > *fb).map(|(_, x)| x).product())
                 .collect()),
             Profile::Table(points) => freqs_hz.iter().map(|&f| interpolate(points, f)).collect(),
         }
@@ -101,10 +96,7 @@ mod tests {
     #[test]
     fn profiles() {
         let f = [1.0, 2.0, 2.5, 10.0];
-        assert_eq!(
-            Profile::parse("gain:2=3").unwrap().amplitudes(&f).unwrap(),
-            vec![1.0, 1.0, 3.0, 3.0]
-        );
+        assert_eq!(Profile::parse("gain:2=3").unwrap().amplitudes(&f).unwrap(), vec![1.0, 1.0, 3.0, 3.0]);
         assert_eq!(Profile::PropF.amplitudes(&f).unwrap(), f.to_vec());
         let t = Profile::Table(vec![(0.0, 1.0), (4.0, 3.0), (10.0, 3.0)]);
         assert_eq!(t.amplitudes(&f).unwrap(), vec![1.5, 2.0, 2.25, 3.0]);

@@ -18,9 +18,7 @@ pub fn swept_sine(n: usize, k1: usize, k2: usize) -> Vec<f64> {
         let phase = std::f64::consts::PI * ((k2 - k1) as f64 * x * x + 2.0 * k1 as f64 * x);
         phase.sin()
     };
-    (0..n)
-        .map(|i| if i < half { up(i) } else { -up(n - i) })
-        .collect()
+    (0..n).map(|i| if i < half { up(i) } else { -up(n - i) }).collect()
 }
 
 #[cfg(test)]
@@ -51,11 +49,7 @@ mod tests {
         // bins of the 2T0 period are f0/2 apart: the band is bins 2k1..=2k2
         let total: f64 = spec.iter().skip(1).map(|v| v.norm_sqr()).sum();
         let in_band: f64 = spec[2 * k1..=2 * k2].iter().map(|v| v.norm_sqr()).sum();
-        assert!(
-            in_band / total > 0.99,
-            "in-band fraction {}",
-            in_band / total
-        );
+        assert!(in_band / total > 0.99, "in-band fraction {}", in_band / total);
         // and there is essentially nothing far outside (beyond 2x the top frequency)
         let far: f64 = spec[4 * k2..].iter().map(|v| v.norm_sqr()).sum();
         assert!(far / total < 1e-6, "far out of band {}", far / total);

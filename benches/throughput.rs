@@ -7,7 +7,9 @@
 
 use frfkit::io::OutputSet;
 use frfkit::io::csv::{read_experiment, write_experiment};
-use frfkit::lti::{Domain, Rational, StateSpace, TransferFunction, default_names};
+use frfkit::io::formats::{MODEL_SCHEMA, ModelFile};
+use frfkit::io::json::parse_with_schema;
+use frfkit::lti::StateSpace;
 use frfkit::signal::lines::{LineSet, parse_list};
 use frfkit::signal::profile::Profile;
 use frfkit::signal::{Excitation, Layout, Phases, SignalSpec, design};
@@ -42,32 +44,19 @@ fn spec() -> SignalSpec {
     }
 }
 
-fn plant() -> StateSpace {
-    StateSpace::new(
-        DMatrix::from_row_slice(2, 2, &[0.9952, 0.003555, -0.00202, 0.9812]),
-        DMatrix::from_row_slice(2, 2, &[-1.496, -0.7479, -0.6432, 0.5984]),
-        DMatrix::from_row_slice(2, 2, &[-0.9056, -0.223, -1.406, 0.8485]),
-        DMatrix::zeros(2, 2),
-        Domain::Discrete { dt: 1e-3 },
-        default_names("u", 2),
-        default_names("y", 2),
-    )
-    .unwrap()
+fn fixture(text: &str) -> StateSpace {
+    let f: ModelFile = parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
+    f.to_model().unwrap().to_state_space().unwrap()
 }
 
+/// The hydraulic nominal model of eqs. (4.11)–(4.12), from the committed fixture.
+fn plant() -> StateSpace {
+    fixture(include_str!("../fixtures/hydraulics/plant.json"))
+}
+
+/// The fixture's diagonal PI controller, ZOH at 1 kHz.
 fn controller() -> StateSpace {
-    let pi = Rational::new(vec![1e-3, 0.1], vec![1.0, 0.0]).unwrap();
-    let zero = Rational::new(vec![0.0], vec![1.0]).unwrap();
-    TransferFunction {
-        elements: vec![vec![pi.clone(), zero.clone()], vec![zero, pi]],
-        domain: Domain::Continuous,
-        inputs: default_names("e", 2),
-        outputs: default_names("u", 2),
-    }
-    .to_state_space()
-    .unwrap()
-    .c2d_zoh(1e-3)
-    .unwrap()
+    fixture(include_str!("../fixtures/hydraulics/controller.json")).c2d_zoh(1e-3).unwrap()
 }
 
 /// Simulate a closed-loop experiment and write it; returns the path and the write time.

@@ -7,7 +7,7 @@ use std::fs;
 #[test]
 fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
     let mut t = Test::new();
-    t.args(&["demo", "--out", "d"]);
+    t.cmd("demo --out d");
     let done = t.success();
     let err = done.stderr();
     assert!(
@@ -43,7 +43,7 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
 #[test]
 fn help_lists_only_subcommands_that_exist() {
     let mut t = Test::new();
-    t.args(&["--help"]);
+    t.cmd("--help");
     let d = t.success();
     let out = String::from_utf8_lossy(&d.out.stdout).into_owned();
     for c in ["design-signal", "simulate", "demo", "Exit codes"] {

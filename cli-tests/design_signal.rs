@@ -9,23 +9,7 @@ const SECOND_ORDER_LINES: &str = "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20";
 fn schroeder_multisine_csv_has_exactly_the_requested_spectrum() {
     // §3.9.1: fs = 50 Hz, 10 s period, amplitude ×3 above 2 Hz.
     let mut t = Test::new();
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "50",
-        "--period-s",
-        "10",
-        "--periods",
-        "2",
-        "--lines",
-        SECOND_ORDER_LINES,
-        "--profile",
-        "gain:2=3",
-        "--peak",
-        "2.5",
-        "-o",
-        "sig",
-    ]);
+    t.cmd(&format!("design-signal --fs 50 --period-s 10 --periods 2 --lines {SECOND_ORDER_LINES} --profile gain:2=3 --peak 2.5 -o sig"));
     let d = t.success();
     let j = d.json("sig.json");
     assert_eq!(j["schema"], "frfkit/signal@1");
@@ -111,9 +95,7 @@ fn flat_schroeder_crest_is_below_random_phase_and_minimisation_lowers_it() {
 
 #[test]
 fn prbs_has_maximal_period_and_two_valued_autocorrelation() {
-    let d = Test::new()
-        .args(&["design-signal", "--kind", "prbs", "--fs", "100", "--order", "7", "--peak", "0.5", "-o", "p"])
-        .success();
+    let d = Test::new().cmd("design-signal --kind prbs --fs 100 --order 7 --peak 0.5 -o p").success();
     let j = d.json("p.json");
     assert_eq!(j["samples_per_period"], 127);
     assert_eq!(j["design"]["taps"], serde_json::json!([7, 6]));
@@ -131,21 +113,8 @@ fn prbs_has_maximal_period_and_two_valued_autocorrelation() {
 
 #[test]
 fn swept_sine_spectrum_lies_in_its_band() {
-    let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--kind",
-            "swept-sine",
-            "--fs",
-            "200",
-            "--period-s",
-            "8",
-            "--band",
-            "1:20",
-            "-o",
-            "s",
-        ])
-        .success();
+    let d =
+        Test::new().cmd("design-signal --kind swept-sine --fs 200 --period-s 8 --band 1:20 -o s").success();
     let u = d.csv("s.csv").col("r1").to_vec();
     assert_eq!(u.len(), 1600);
     // bins are fs/N = 0.125 Hz apart: the band 1..20 Hz is bins 8..=160
@@ -160,25 +129,7 @@ fn swept_sine_spectrum_lies_in_its_band() {
 #[test]
 fn prms_holds_bounded_levels() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--kind",
-            "prms",
-            "--fs",
-            "100",
-            "--period-samples",
-            "1000",
-            "--clock-samples",
-            "5",
-            "--levels",
-            "5",
-            "--seed",
-            "4",
-            "--peak",
-            "2",
-            "-o",
-            "p",
-        ])
+        .cmd("design-signal --kind prms --fs 100 --period-samples 1000 --clock-samples 5 --levels 5 --seed 4 --peak 2 -o p")
         .success();
     let u = d.csv("p.csv").col("r1").to_vec();
     assert!(u.chunks(5).all(|c| c.iter().all(|&v| v == c[0])));
@@ -189,27 +140,7 @@ fn prms_holds_bounded_levels() {
 #[test]
 fn hadamard_directions_write_one_experiment_per_direction_with_offsets() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "10",
-            "--lines",
-            "0.1:0.1:1.5,2:15",
-            "--profile",
-            "prop-f",
-            "--channels",
-            "2",
-            "--directions",
-            "hadamard",
-            "--names",
-            "pp_ref,ps_ref",
-            "--offset",
-            "7,15",
-            "-o",
-            "h",
-        ])
+        .cmd("design-signal --fs 1000 --period-s 10 --lines 0.1:0.1:1.5,2:15 --profile prop-f --channels 2 --directions hadamard --names pp_ref,ps_ref --offset 7,15 -o h")
         .success();
     let j = d.json("h.json");
     assert_eq!(j["directions"], serde_json::json!([[1.0, 1.0], [1.0, -1.0]]));
@@ -233,20 +164,7 @@ fn hadamard_directions_write_one_experiment_per_direction_with_offsets() {
 #[test]
 fn zippered_channels_excite_interleaved_line_sets() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "100",
-            "--period-s",
-            "10",
-            "--lines",
-            "0.1:0.1:2",
-            "--channels",
-            "2",
-            "--zipper",
-            "-o",
-            "z",
-        ])
+        .cmd("design-signal --fs 100 --period-s 10 --lines 0.1:0.1:2 --channels 2 --zipper -o z")
         .success();
     let j = d.json("z.json");
     assert_eq!(j["experiments"].as_array().unwrap().len(), 1);
@@ -272,23 +190,7 @@ fn zippered_channels_excite_interleaved_line_sets() {
 #[test]
 fn random_odd_lists_detection_lines() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "100",
-            "--period-s",
-            "10",
-            "--lines",
-            "0.1:0.1:3",
-            "--line-set",
-            "random-odd",
-            "--phases",
-            "random",
-            "--seed",
-            "3",
-            "-o",
-            "o",
-        ])
+        .cmd("design-signal --fs 100 --period-s 10 --lines 0.1:0.1:3 --line-set random-odd --phases random --seed 3 -o o")
         .success();
     let j = d.json("o.json");
     let exc: Vec<u64> = j["lines"]["k"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
@@ -332,21 +234,7 @@ fn same_inputs_and_seed_give_byte_identical_files() {
         assert_eq!(a.bytes(f), b.bytes(f), "{f} differs between runs");
     }
     let c = Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "1",
-            "--lines",
-            "1:100",
-            "--phases",
-            "random",
-            "--seed",
-            "43",
-            "-o",
-            "x",
-        ])
+        .cmd("design-signal --fs 1000 --period-s 1 --lines 1:100 --phases random --seed 43 -o x")
         .success();
     assert_ne!(a.json("x.json")["channels"][0]["phase_rad"], c.json("x.json")["channels"][0]["phase_rad"]);
 }
@@ -354,18 +242,7 @@ fn same_inputs_and_seed_give_byte_identical_files() {
 #[test]
 fn plot_is_an_svg_with_labelled_axes() {
     let d = Test::new()
-        .args(&[
-            "design-signal",
-            "--fs",
-            "50",
-            "--period-s",
-            "10",
-            "--lines",
-            SECOND_ORDER_LINES,
-            "-o",
-            "s",
-            "--plot",
-        ])
+        .cmd(&format!("design-signal --fs 50 --period-s 10 --lines {SECOND_ORDER_LINES} -o s --plot"))
         .success();
     let svg = String::from_utf8(d.bytes("s.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("Frequency [Hz]") && svg.contains("Time [s]"));
@@ -375,68 +252,46 @@ fn plot_is_an_svg_with_labelled_axes() {
 
 #[test]
 fn off_grid_line_names_the_line_and_nearest_valid_ones() {
-    Test::new()
-        .args(&["design-signal", "--fs", "1000", "--period-s", "10", "--lines", "0.1,0.15", "-o", "s"])
-        .fails(
-            2,
-            &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
-            &["s.json", "s.csv"],
-        );
+    Test::new().cmd("design-signal --fs 1000 --period-s 10 --lines 0.1,0.15 -o s").fails(
+        2,
+        &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
+        &["s.json", "s.csv"],
+    );
 }
 
 #[test]
 fn line_at_or_above_nyquist_is_rejected() {
-    Test::new()
-        .args(&["design-signal", "--fs", "50", "--period-s", "10", "--lines", "1,25", "-o", "s"])
-        .fails(2, &["25 Hz is at or above the Nyquist frequency fs/2 = 25 Hz"], &["s.json", "s.csv"]);
+    Test::new().cmd("design-signal --fs 50 --period-s 10 --lines 1,25 -o s").fails(
+        2,
+        &["25 Hz is at or above the Nyquist frequency fs/2 = 25 Hz"],
+        &["s.json", "s.csv"],
+    );
 }
 
 #[test]
 fn non_integer_samples_per_period_is_rejected() {
-    Test::new()
-        .args(&["design-signal", "--fs", "1000", "--period-s", "0.0125", "--lines", "80", "-o", "s"])
-        .fails(2, &["--period-s 0.0125", "12.5 samples, not a whole number"], &["s.json"]);
+    Test::new().cmd("design-signal --fs 1000 --period-s 0.0125 --lines 80 -o s").fails(
+        2,
+        &["--period-s 0.0125", "12.5 samples, not a whole number"],
+        &["s.json"],
+    );
 }
 
 #[test]
 fn bad_list_and_duplicate_lines_are_rejected() {
     let mut t = Test::new();
-    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:x", "-o", "s"]);
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:x -o s");
     t.fails(2, &["'x' in list '1:x' is not a number"], &["s.json"]);
-    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:3,2", "-o", "s"]);
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:3,2 -o s");
     t.fails(2, &["line 2 Hz is listed more than once"], &["s.json"]);
 }
 
 #[test]
 fn prbs_period_mismatch_and_unknown_profile() {
     let mut t = Test::new();
-    t.args(&[
-        "design-signal",
-        "--kind",
-        "prbs",
-        "--fs",
-        "100",
-        "--order",
-        "5",
-        "--period-samples",
-        "40",
-        "-o",
-        "s",
-    ]);
+    t.cmd("design-signal --kind prbs --fs 100 --order 5 --period-samples 40 -o s");
     t.fails(2, &["a PRBS of order 5 with 1 samples per bit has a period of 31 samples, not 40"], &["s.json"]);
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:3",
-        "--profile",
-        "ramp",
-        "-o",
-        "s",
-    ]);
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:3 --profile ramp -o s");
     t.fails(2, &["unknown amplitude profile 'ramp'"], &["s.json"]);
 }
 
@@ -444,19 +299,7 @@ fn prbs_period_mismatch_and_unknown_profile() {
 fn profile_table_with_nan_names_file_line_and_column() {
     Test::new()
         .write("prof.csv", "freq_hz,amplitude\n0,1\n5,NaN\n10,2\n")
-        .args(&[
-            "design-signal",
-            "--fs",
-            "100",
-            "--period-s",
-            "1",
-            "--lines",
-            "1:9",
-            "--profile-csv",
-            "prof.csv",
-            "-o",
-            "s",
-        ])
+        .cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --profile-csv prof.csv -o s")
         .fails(
             3,
             &["prof.csv: line 3, column 'amplitude': NaN is not a finite number"],
@@ -468,19 +311,7 @@ fn profile_table_with_nan_names_file_line_and_column() {
 fn profile_table_drives_amplitudes() {
     let d = Test::new()
         .write("prof.csv", "freq_hz,amplitude\n0,1\n10,3\n")
-        .args(&[
-            "design-signal",
-            "--fs",
-            "100",
-            "--period-s",
-            "1",
-            "--lines",
-            "1,5,10",
-            "--profile-csv",
-            "prof.csv",
-            "-o",
-            "s",
-        ])
+        .cmd("design-signal --fs 100 --period-s 1 --lines 1,5,10 --profile-csv prof.csv -o s")
         .success();
     let a = nums(&d.json("s.json")["channels"][0]["amplitude"]);
     assert!((a[1] / a[0] - 2.0 / 1.2).abs() < 1e-12 && (a[2] / a[0] - 3.0 / 1.2).abs() < 1e-12);
@@ -489,11 +320,11 @@ fn profile_table_drives_amplitudes() {
 #[test]
 fn a_failed_run_keeps_the_previous_good_output() {
     let mut t = Test::new();
-    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5", "-o", "s"]);
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:5 -o s");
     let good = t.success();
     let json = good.bytes("s.json");
     let csv = good.bytes("s.csv");
-    t.args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5,0.5", "-o", "s"]);
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:5,0.5 -o s");
     t.fails(2, &["0.5 Hz is not on the frequency grid"], &[]);
     assert_eq!(std::fs::read(t.path("s.json")).unwrap(), json);
     assert_eq!(std::fs::read(t.path("s.csv")).unwrap(), csv);
@@ -503,7 +334,7 @@ fn a_failed_run_keeps_the_previous_good_output() {
 fn unwritable_output_is_an_io_error() {
     Test::new()
         .write("blocker", "a file, not a directory")
-        .args(&["design-signal", "--fs", "100", "--period-s", "1", "--lines", "1:5", "-o", "blocker/s"])
+        .cmd("design-signal --fs 100 --period-s 1 --lines 1:5 -o blocker/s")
         .fails(4, &["blocker", "cannot create directory"], &[]);
 }
 
@@ -511,71 +342,24 @@ fn unwritable_output_is_an_io_error() {
 fn profile_table_without_amplitude_column_names_the_columns() {
     let mut t = Test::new();
     t.write("prof.csv", "freq_hz,gain\n0,1\n10,2\n")
-        .args(&[
-            "design-signal",
-            "--fs",
-            "100",
-            "--period-s",
-            "1",
-            "--lines",
-            "1:9",
-            "--profile-csv",
-            "prof.csv",
-            "-o",
-            "s",
-        ])
+        .cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --profile-csv prof.csv -o s")
         .fails(3, &["prof.csv: no column 'amplitude' (columns: freq_hz, gain)"], &["s.json", "s.csv"]);
 }
 
 #[test]
 fn direction_matrix_and_sweep_band_problems() {
     let mut t = Test::new();
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:9",
-        "--channels",
-        "3",
-        "--directions",
-        "1,1;1,-1",
-        "-o",
-        "s",
-    ])
-    .fails(2, &["--directions '1,1;1,-1' has 2 rows but --channels is 3"], &["s.json"]);
-    t.args(&[
-        "design-signal",
-        "--fs",
-        "100",
-        "--period-s",
-        "1",
-        "--lines",
-        "1:9",
-        "--channels",
-        "3",
-        "--directions",
-        "hadamard",
-        "-o",
-        "s",
-    ])
-    .fails(2, &["hadamard directions need a power-of-two channel count, not 3"], &["s.json"]);
-    t.args(&[
-        "design-signal",
-        "--kind",
-        "swept-sine",
-        "--fs",
-        "100",
-        "--period-s",
-        "4",
-        "--band",
-        "0.7:10",
-        "-o",
-        "s",
-    ])
-    .fails(
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --channels 3 --directions 1,1;1,-1 -o s").fails(
+        2,
+        &["--directions '1,1;1,-1' has 2 rows but --channels is 3"],
+        &["s.json"],
+    );
+    t.cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --channels 3 --directions hadamard -o s").fails(
+        2,
+        &["hadamard directions need a power-of-two channel count, not 3"],
+        &["s.json"],
+    );
+    t.cmd("design-signal --kind swept-sine --fs 100 --period-s 4 --band 0.7:10 -o s").fails(
         2,
         &[
             "swept-sine start frequency must be k·f0 with f0 = 2·fs/N = 0.5 Hz",

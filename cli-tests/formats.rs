@@ -89,19 +89,7 @@ fn outputs_and_fixtures_match_their_schemas() {
         valid(&signal, &d.json(&format!("{stem}.json")), stem);
     }
     let d = t
-        .args(&[
-            "simulate",
-            "--plant",
-            "g.json",
-            "--reference",
-            "a.csv",
-            "--signal",
-            "a.json",
-            "-o",
-            "x.csv",
-            "--true-frf",
-            "g-true.json",
-        ])
+        .cmd("simulate --plant g.json --reference a.csv --signal a.json -o x.csv --true-frf g-true.json")
         .success();
     valid(&frf, &d.json("g-true.json"), "true FRF");
     for rel in ["second-order/plant.json", "hydraulics/plant.json", "hydraulics/controller.json"] {

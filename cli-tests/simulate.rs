@@ -47,21 +47,7 @@ fn lines(j: &serde_json::Value) -> (Vec<usize>, Vec<f64>) {
 /// A directory with the second-order plant and the §3.9.1 multisine (4 periods) designed.
 fn second_order_setup() -> Test {
     let mut t = Test::new();
-    t.fixture("second-order/plant.json", "g.json").args(&[
-        "design-signal",
-        "--fs",
-        "50",
-        "--period-s",
-        "10",
-        "--periods",
-        "4",
-        "--lines",
-        "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20",
-        "--profile",
-        "gain:2=3",
-        "-o",
-        "sig",
-    ]);
+    t.fixture("second-order/plant.json", "g.json").cmd("design-signal --fs 50 --period-s 10 --periods 4 --lines 0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20 --profile gain:2=3 -o sig");
     t.success();
     t
 }
@@ -70,19 +56,9 @@ fn second_order_setup() -> Test {
 fn open_loop_noise_free_y_over_u_is_the_zoh_plant_within_1e_9() {
     let mut t = second_order_setup();
     let d = t
-        .args(&[
-            "simulate",
-            "--plant",
-            "g.json",
-            "--reference",
-            "sig.csv",
-            "--signal",
-            "sig.json",
-            "-o",
-            "exp.csv",
-            "--true-frf",
-            "g-true.json",
-        ])
+        .cmd(
+            "simulate --plant g.json --reference sig.csv --signal sig.json -o exp.csv --true-frf g-true.json",
+        )
         .success();
     let csv = d.csv("exp.csv");
     assert_eq!(csv.header, ["t", "r1", "u", "y"]);
@@ -106,27 +82,7 @@ fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
     let mut t = Test::new();
     t.fixture("hydraulics/plant.json", "plant.json")
         .fixture("hydraulics/controller.json", "pi.json")
-        .args(&[
-            "design-signal",
-            "--fs",
-            "1000",
-            "--period-s",
-            "10",
-            "--periods",
-            "2",
-            "--lines",
-            HYD_LINES,
-            "--profile",
-            "prop-f",
-            "--channels",
-            "2",
-            "--names",
-            "pp_ref,ps_ref",
-            "--offset",
-            "7,15",
-            "-o",
-            "sig",
-        ])
+        .cmd(&format!("design-signal --fs 1000 --period-s 10 --periods 2 --lines {HYD_LINES} --profile prop-f --channels 2 --names pp_ref,ps_ref --offset 7,15 -o sig"))
         .success();
     let run = |t: &mut Test, start: &str| -> Vec<Csv> {
         (1..=2)
@@ -134,16 +90,8 @@ fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
                 let out = format!("exp{e}-{start}.csv");
                 let reference = format!("sig-d{e}.csv");
                 let d = t
-                    .args(&[
-                        "simulate",
-                        "--plant",
-                        "plant.json",
-                        "--controller",
-                        "pi.json",
-                        "--reference",
-                        &reference,
-                    ])
-                    .args(&["--signal", "sig.json", "--op", "pp=7,ps=15", "--start", start, "-o", &out])
+                    .cmd(&format!("simulate --plant plant.json --controller pi.json --reference {reference}"))
+                    .cmd(&format!("--signal sig.json --op pp=7,ps=15 --start {start} -o {out}"))
                     .success();
                 d.csv(&out)
             })
@@ -187,16 +135,13 @@ fn closed_loop_noise_free_recovers_g_and_t_within_1e_9() {
 fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
     let mut t = second_order_setup();
     let base = ["simulate", "--plant", "g.json", "--reference", "sig.csv"];
-    let clean = t.args(&base).args(&["-o", "clean.csv"]).success().csv("clean.csv");
+    let clean = t.args(&base).cmd("-o clean.csv").success().csv("clean.csv");
     let noisy = t
         .args(&base)
-        .args(&["--noise", "y=0.01", "--input-noise", "0.002", "--seed", "5", "-o", "noisy.csv"])
+        .cmd("--noise y=0.01 --input-noise 0.002 --seed 5 -o noisy.csv")
         .success()
         .csv("noisy.csv");
-    let again = t
-        .args(&base)
-        .args(&["--noise", "y=0.01", "--input-noise", "0.002", "--seed", "5", "-o", "again.csv"])
-        .success();
+    let again = t.args(&base).cmd("--noise y=0.01 --input-noise 0.002 --seed 5 -o again.csv").success();
     assert_eq!(
         again.bytes("again.csv"),
         std::fs::read(t.path("noisy.csv")).unwrap(),
@@ -214,11 +159,7 @@ fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
         assert!(lag1.abs() < 5.0 / n.sqrt(), "{col}: lag-1 correlation {lag1}");
     }
     // input noise is measurement noise on the log: the plant output is the clean one + output noise only
-    let plain = t
-        .args(&base)
-        .args(&["--noise", "y=0.01", "--seed", "5", "-o", "plain.csv"])
-        .success()
-        .csv("plain.csv");
+    let plain = t.args(&base).cmd("--noise y=0.01 --seed 5 -o plain.csv").success().csv("plain.csv");
     assert_eq!(plain.col("y"), noisy.col("y"));
 }
 
@@ -226,20 +167,7 @@ fn noise_has_the_requested_level_and_input_noise_does_not_reach_the_plant() {
 fn writes_plots_and_gzip_output() {
     let mut t = second_order_setup();
     let d = t
-        .args(&[
-            "simulate",
-            "--plant",
-            "g.json",
-            "--reference",
-            "sig.csv",
-            "--signal",
-            "sig.json",
-            "-o",
-            "exp.csv.gz",
-            "--true-frf",
-            "g.json.out",
-            "--plot",
-        ])
+        .cmd("simulate --plant g.json --reference sig.csv --signal sig.json -o exp.csv.gz --true-frf g.json.out --plot")
         .success();
     let csv = d.csv("exp.csv.gz");
     assert_eq!(csv.col("y").len(), 2000);
@@ -260,17 +188,7 @@ fn algebraic_loop_is_rejected() {
         .write("p.json", plant)
         .write("c.json", ctrl)
         .write("r.csv", "t,r\n0,1\n0.001,1\n0.002,1\n")
-        .args(&[
-            "simulate",
-            "--plant",
-            "p.json",
-            "--controller",
-            "c.json",
-            "--reference",
-            "r.csv",
-            "-o",
-            "e.csv",
-        ])
+        .cmd("simulate --plant p.json --controller c.json --reference r.csv -o e.csv")
         .fails(5, &["algebraic loop", "both have direct feed-through"], &["e.csv"]);
 }
 
@@ -285,17 +203,7 @@ fn unstable_closed_loop_is_rejected() {
         .fixture("hydraulics/plant.json", "p.json")
         .write("c.json", ctrl)
         .write("r.csv", "t,a,b\n0,0,0\n0.001,1,1\n0.002,1,1\n")
-        .args(&[
-            "simulate",
-            "--plant",
-            "p.json",
-            "--controller",
-            "c.json",
-            "--reference",
-            "r.csv",
-            "-o",
-            "e.csv",
-        ])
+        .cmd("simulate --plant p.json --controller c.json --reference r.csv -o e.csv")
         .fails(5, &["r.csv (closed loop): the closed loop is unstable"], &["e.csv"]);
 }
 
@@ -316,7 +224,7 @@ fn reference_problems_name_file_line_and_column() {
         Test::new()
             .fixture("second-order/plant.json", "g.json")
             .write("r.csv", csv)
-            .args(&["simulate", "--plant", "g.json", "--reference", "r.csv", "-o", "e.csv"])
+            .cmd("simulate --plant g.json --reference r.csv -o e.csv")
             .fails(3, needles, &["e.csv"]);
     }
 }
@@ -328,33 +236,23 @@ fn model_problems_are_reported_with_the_file() {
         .write("frf.json", r#"{"schema": "frfkit/frf@1"}"#)
         .fixture("hydraulics/plant.json", "hyd.json")
         .write("r.csv", "t,a\n0,1\n0.02,1\n");
-    t.args(&["simulate", "--plant", "trunc.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.cmd("simulate --plant trunc.json --reference r.csv -o e.csv");
     t.fails(3, &["trunc.json: invalid JSON: EOF while parsing"], &["e.csv"]);
-    t.args(&["simulate", "--plant", "frf.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.cmd("simulate --plant frf.json --reference r.csv -o e.csv");
     t.fails(3, &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"], &["e.csv"]);
-    t.args(&["simulate", "--plant", "hyd.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.cmd("simulate --plant hyd.json --reference r.csv -o e.csv");
     t.fails(3, &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"], &["e.csv"]);
-    t.args(&["simulate", "--plant", "missing.json", "--reference", "r.csv", "-o", "e.csv"]);
+    t.cmd("simulate --plant missing.json --reference r.csv -o e.csv");
     t.fails(4, &["missing.json: cannot read"], &["e.csv"]);
 }
 
 #[test]
 fn option_problems_are_usage_errors() {
     let mut t = second_order_setup();
-    t.args(&["simulate", "--plant", "g.json", "--reference", "sig.csv", "--noise", "z=0.1", "-o", "e.csv"]);
+    t.cmd("simulate --plant g.json --reference sig.csv --noise z=0.1 -o e.csv");
     t.fails(2, &["--noise: no channel 'z' (channels: y)"], &["e.csv"]);
-    t.args(&[
-        "simulate",
-        "--plant",
-        "g.json",
-        "--reference",
-        "sig.csv",
-        "--start",
-        "periodic",
-        "-o",
-        "e.csv",
-    ]);
+    t.cmd("simulate --plant g.json --reference sig.csv --start periodic -o e.csv");
     t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
-    t.args(&["simulate", "--plant", "g.json", "--reference", "sig.csv", "--fs", "40", "-o", "e.csv"]);
+    t.cmd("simulate --plant g.json --reference sig.csv --fs 40 -o e.csv");
     t.fails(3, &["sig.csv: column 't' gives a sample rate of 50 Hz but --fs is 40 Hz"], &["e.csv"]);
 }

@@ -46,6 +46,12 @@ impl Test {
         self.write(name, bytes)
     }
 
+    /// Append a command line given as one string, split at whitespace (no quoting).
+    pub fn cmd(&mut self, line: &str) -> &mut Self {
+        self.args.extend(line.split_whitespace().map(str::to_string));
+        self
+    }
+
     pub fn args(&mut self, args: &[&str]) -> &mut Self {
         self.args.extend(args.iter().map(|s| s.to_string()));
         self

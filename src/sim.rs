@@ -305,18 +305,21 @@ mod tests {
         .unwrap()
     }
 
+    /// A committed fixture model, parsed as the CLI would.
+    fn fixture(text: &str) -> StateSpace {
+        use crate::io::formats::{MODEL_SCHEMA, ModelFile};
+        let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
+        f.to_model().unwrap().to_state_space().unwrap()
+    }
+
     /// The hydraulic nominal model, eqs. (4.11)–(4.12), fs = 1 kHz.
     fn hydraulics() -> StateSpace {
-        StateSpace::new(
-            DMatrix::from_row_slice(2, 2, &[0.9952, 0.003555, -0.00202, 0.9812]),
-            DMatrix::from_row_slice(2, 2, &[-1.496, -0.7479, -0.6432, 0.5984]),
-            DMatrix::from_row_slice(2, 2, &[-0.9056, -0.223, -1.406, 0.8485]),
-            DMatrix::zeros(2, 2),
-            Domain::Discrete { dt: 0.001 },
-            default_names("u", 2),
-            default_names("y", 2),
-        )
-        .unwrap()
+        fixture(include_str!("../fixtures/hydraulics/plant.json"))
+    }
+
+    /// The fixture's diagonal PI `(P s + I)/s`, ZOH at 1 kHz.
+    fn fixture_pi() -> StateSpace {
+        fixture(include_str!("../fixtures/hydraulics/controller.json")).c2d_zoh(0.001).unwrap()
     }
 
     /// Diagonal PI `(P s + I)/s` per channel, ZOH at 1 kHz.
@@ -363,7 +366,7 @@ mod tests {
     #[test]
     fn closed_loop_noise_free_recovers_g_and_t_from_the_first_sample_with_periodic_start() {
         let g = hydraulics();
-        let c = pi_controller(1e-3, 0.1);
+        let c = fixture_pi();
         let n = 10_000;
         let ks: Vec<usize> = (1..=15).chain((20..=150).step_by(10)).collect();
         let amp: Vec<f64> = ks.iter().map(|&k| k as f64).collect();
@@ -465,7 +468,7 @@ mod tests {
         let g = hydraulics();
         let mut gd = g.clone();
         gd.d[(0, 0)] = 1.0;
-        let c = pi_controller(1e-3, 0.1); // P ≠ 0: direct feed-through
+        let c = fixture_pi(); // P ≠ 0: direct feed-through
         let r = vec![vec![0.0; 10]; 2];
         let e = simulate(&gd, Some(&c), &r, &SimConfig::noise_free(2, 2)).unwrap_err();
         assert!(e.to_string().contains("algebraic loop"), "{e}");

@@ -37,239 +37,84 @@ const MODELS: [(&str, &str); 3] = [
 /// stay under 5 MB (each period of the four experiments is ~1.6 MB compressed).
 const HYDRAULIC_PERIODS: &str = "2";
 
+/// The demo's steps: a description and a command line (split at whitespace; no value here
+/// contains a space).
 fn steps() -> Vec<(&'static str, Vec<String>)> {
-    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<String>>();
-    let mut steps = vec![
-        (
-            "Schroeder multisine",
-            s(&[
-                "design-signal",
-                "--fs",
-                "1000",
-                "--period-s",
-                "2",
-                "--lines",
-                "1:40",
-                "-o",
-                "signals/schroeder",
-                "--plot",
-            ]),
-        ),
+    let mut steps: Vec<(&'static str, String)> = vec![
+        ("Schroeder multisine", "design-signal --fs 1000 --period-s 2 --lines 1:40 -o signals/schroeder --plot".into()),
         (
             "random-phase multisine with crest-factor minimisation",
-            s(&[
-                "design-signal",
-                "--fs",
-                "1000",
-                "--period-s",
-                "2",
-                "--lines",
-                "1:40",
-                "--phases",
-                "random",
-                "--seed",
-                "1",
-                "--crest-iterations",
-                "200",
-                "-o",
-                "signals/random-phase-crest",
-                "--plot",
-            ]),
+            "design-signal --fs 1000 --period-s 2 --lines 1:40 --phases random --seed 1 --crest-iterations 200 \
+             -o signals/random-phase-crest --plot"
+                .into(),
         ),
         (
             "random-odd multisine",
-            s(&[
-                "design-signal",
-                "--fs",
-                "1000",
-                "--period-s",
-                "10",
-                "--lines",
-                "0.1:0.1:15",
-                "--line-set",
-                "random-odd",
-                "--phases",
-                "random",
-                "--seed",
-                "2",
-                "-o",
-                "signals/random-odd",
-                "--plot",
-            ]),
+            "design-signal --fs 1000 --period-s 10 --lines 0.1:0.1:15 --line-set random-odd --phases random --seed 2 \
+             -o signals/random-odd --plot"
+                .into(),
         ),
         (
             "swept sine",
-            s(&[
-                "design-signal",
-                "--kind",
-                "swept-sine",
-                "--fs",
-                "1000",
-                "--period-s",
-                "20",
-                "--band",
-                "0.1:15",
-                "-o",
-                "signals/swept-sine",
-                "--plot",
-            ]),
+            "design-signal --kind swept-sine --fs 1000 --period-s 20 --band 0.1:15 -o signals/swept-sine --plot".into(),
         ),
         (
             "PRBS",
-            s(&[
-                "design-signal",
-                "--kind",
-                "prbs",
-                "--fs",
-                "1000",
-                "--order",
-                "10",
-                "--clock-samples",
-                "10",
-                "-o",
-                "signals/prbs",
-                "--plot",
-            ]),
+            "design-signal --kind prbs --fs 1000 --order 10 --clock-samples 10 -o signals/prbs --plot".into(),
         ),
         (
             "PRMS",
-            s(&[
-                "design-signal",
-                "--kind",
-                "prms",
-                "--fs",
-                "1000",
-                "--period-samples",
-                "10000",
-                "--clock-samples",
-                "20",
-                "--seed",
-                "3",
-                "-o",
-                "signals/prms",
-                "--plot",
-            ]),
+            "design-signal --kind prms --fs 1000 --period-samples 10000 --clock-samples 20 --seed 3 \
+             -o signals/prms --plot"
+                .into(),
         ),
         (
             "zippered two-channel multisine",
-            s(&[
-                "design-signal",
-                "--fs",
-                "1000",
-                "--period-s",
-                "10",
-                "--lines",
-                "0.1:0.1:1.5,2:15",
-                "--channels",
-                "2",
-                "--zipper",
-                "-o",
-                "signals/zipper",
-                "--plot",
-            ]),
+            "design-signal --fs 1000 --period-s 10 --lines 0.1:0.1:1.5,2:15 --channels 2 --zipper \
+             -o signals/zipper --plot"
+                .into(),
         ),
         (
             "§3.9.1 multisine",
-            s(&[
-                "design-signal",
-                "--fs",
-                "50",
-                "--period-s",
-                "10",
-                "--periods",
-                "50",
-                "--lines",
-                "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20",
-                "--profile",
-                "gain:2=3",
-                "-o",
-                "second-order/signal",
-                "--plot",
-            ]),
+            "design-signal --fs 50 --period-s 10 --periods 50 --lines 0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20 \
+             --profile gain:2=3 -o second-order/signal --plot"
+                .into(),
         ),
         (
             "§3.9.1 open-loop simulation",
-            s(&[
-                "simulate",
-                "--plant",
-                "second-order/plant.json",
-                "--reference",
-                "second-order/signal.csv",
-                "--signal",
-                "second-order/signal.json",
-                "--noise",
-                "0.005",
-                "--seed",
-                "1",
-                "-o",
-                "second-order/experiment.csv.gz",
-                "--true-frf",
-                "second-order/true-frf.json",
-                "--plot",
-            ]),
+            "simulate --plant second-order/plant.json --reference second-order/signal.csv \
+             --signal second-order/signal.json --noise 0.005 --seed 1 -o second-order/experiment.csv.gz \
+             --true-frf second-order/true-frf.json --plot"
+                .into(),
         ),
     ];
     for dirs in ["identity", "hadamard"] {
         let stem = format!("hydraulics/signal-{dirs}");
         steps.push((
             "§4.7 two-channel multisine",
-            s(&[
-                "design-signal",
-                "--fs",
-                "1000",
-                "--period-s",
-                "10",
-                "--periods",
-                HYDRAULIC_PERIODS,
-                "--lines",
-                "0.1:0.1:1.5,2:15",
-                "--profile",
-                "prop-f",
-                "--channels",
-                "2",
-                "--directions",
-                dirs,
-                "--names",
-                "pp_ref,ps_ref",
-                "--offset",
-                "7,15",
-                "--gzip",
-                "-o",
-                &stem,
-                "--plot",
-            ]),
+            format!(
+                "design-signal --fs 1000 --period-s 10 --periods {HYDRAULIC_PERIODS} --lines 0.1:0.1:1.5,2:15 \
+                 --profile prop-f --channels 2 --directions {dirs} --names pp_ref,ps_ref --offset 7,15 --gzip \
+                 -o {stem} --plot"
+            ),
         ));
         for d in 1..=2 {
             let seed = if dirs == "identity" { d } else { d + 2 };
-            let mut args = s(&[
-                "simulate",
-                "--plant",
-                "hydraulics/plant.json",
-                "--controller",
-                "hydraulics/controller.json",
-                "--reference",
-                &format!("{stem}-d{d}.csv.gz"),
-                "--signal",
-                &format!("{stem}.json"),
-                "--op",
-                "pp=7,ps=15",
-                "--noise",
-                "0.01",
-                "--seed",
-                &seed.to_string(),
-                "--start",
-                "periodic",
-                "-o",
-                &format!("hydraulics/closed-loop-{dirs}-d{d}.csv.gz"),
-                "--plot",
-            ]);
-            if seed == 1 {
-                args.extend(s(&["--true-frf", "hydraulics/true-frf.json"]));
-            }
-            steps.push(("§4.7 closed-loop simulation", args));
+            let truth = if seed == 1 { " --true-frf hydraulics/true-frf.json" } else { "" };
+            steps.push((
+                "§4.7 closed-loop simulation",
+                format!(
+                    "simulate --plant hydraulics/plant.json --controller hydraulics/controller.json \
+                     --reference {stem}-d{d}.csv.gz --signal {stem}.json --op pp=7,ps=15 --noise 0.01 \
+                     --seed {seed} --start periodic -o hydraulics/closed-loop-{dirs}-d{d}.csv.gz --plot{truth}"
+                ),
+            ));
         }
     }
     steps
+        .into_iter()
+        .map(|(what, line)| (what, line.split_whitespace().map(str::to_string).collect()))
+        .collect()
 }
 
 pub fn run(a: Args, ctx: &Context) -> Result<()> {

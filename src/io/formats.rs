@@ -11,6 +11,8 @@ use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::lti::{Domain, Rational, StateSpace, TransferFunction, default_names};
 use crate::signal::lines::LineSet;
+use crate::signal::metrics::Metrics;
+use crate::signal::multisine::CrestReport;
 use crate::signal::{Excitation, Phases, Signal};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -168,37 +170,10 @@ pub struct ChannelFile {
     /// Phase `φ_l` in radians per listed line.
     pub phase_rad: Vec<f64>,
     /// Metrics of the base waveform.
-    pub metrics: MetricsFile,
+    pub metrics: Metrics,
     /// Crest-factor minimisation outcome.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub crest_optimization: Option<CrestFile>,
-}
-
-/// Metrics (see `signal::metrics::Metrics`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct MetricsFile {
-    pub peak: f64,
-    pub rms: f64,
-    pub power_total: f64,
-    pub power_in_band: f64,
-    pub power_ratio: f64,
-    pub crest_factor: f64,
-    pub crest_factor_effective: f64,
-    pub time_factor: f64,
-}
-
-/// Crest-factor minimisation outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CrestFile {
-    /// Crest factor before.
-    pub before: f64,
-    /// Crest factor after.
-    pub after: f64,
-    /// Iterations run.
-    pub iterations: usize,
+    pub crest_optimization: Option<CrestReport>,
 }
 
 /// One experiment file of the set.
@@ -288,21 +263,8 @@ impl SignalFile {
                     offset: c.offset,
                     amplitude: c.amplitude.clone(),
                     phase_rad: c.phase_rad.clone(),
-                    metrics: MetricsFile {
-                        peak: c.metrics.peak,
-                        rms: c.metrics.rms,
-                        power_total: c.metrics.power_total,
-                        power_in_band: c.metrics.power_in_band,
-                        power_ratio: c.metrics.power_ratio,
-                        crest_factor: c.metrics.crest_factor,
-                        crest_factor_effective: c.metrics.crest_factor_effective,
-                        time_factor: c.metrics.time_factor,
-                    },
-                    crest_optimization: c.crest.map(|r| CrestFile {
-                        before: r.before,
-                        after: r.after,
-                        iterations: r.iterations,
-                    }),
+                    metrics: c.metrics,
+                    crest_optimization: c.crest,
                 })
                 .collect(),
             directions: (0..d.nrows()).map(|i| d.row(i).iter().copied().collect()).collect(),

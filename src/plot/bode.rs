@@ -1,7 +1,7 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
-use super::{color, draw_err, padded_range, tick};
+use super::{color, draw_err, draw_legend, padded_range, tick};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
@@ -158,14 +158,7 @@ fn panel<DB: DrawingBackend>(
         }
     }
     if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(draw_err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
     }
     Ok(())
 }

@@ -10,7 +10,10 @@ pub mod bode;
 pub mod spectrum;
 pub mod time;
 
-use crate::error::{Error, ErrorKind};
+use crate::error::{Error, ErrorKind, Result};
+use plotters::chart::{ChartContext, SeriesLabelPosition};
+use plotters::coord::CoordTranslate;
+use plotters::prelude::{Color, DrawingBackend, WHITE};
 use plotters::style::RGBColor;
 
 /// Series colours (colour-blind friendly, Okabe & Ito 2008).
@@ -32,6 +35,21 @@ pub fn color(i: usize) -> RGBColor {
 
 pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> Error {
     Error::new(ErrorKind::Io, format!("cannot draw plot: {e}"))
+}
+
+/// Draw the legend of the labelled series of `chart` in the house style.
+pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(draw_err)
 }
 
 /// Tick label without a trailing `.0` and without float noise (`0.30000000000000004` → `0.3`).

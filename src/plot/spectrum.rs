@@ -3,7 +3,7 @@
 //! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
 //! so leakage or unexcited-bin power would show at once.
 
-use super::{color, draw_err, envelope, padded_range, tick};
+use super::{color, draw_err, draw_legend, envelope, padded_range, tick};
 use crate::error::{Error, Result};
 use crate::spectral::dft;
 use plotters::prelude::*;
@@ -97,13 +97,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
                 .label(c.label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(draw_err)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         // amplitude spectrum
         let mut chart = ChartBuilder::on(&lower)
             .margin(8)

@@ -1,6 +1,6 @@
 //! Stacked time-series panels sharing the time axis.
 
-use super::{color, draw_err, envelope, padded_range, tick};
+use super::{color, draw_err, draw_legend, envelope, padded_range, tick};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -69,14 +69,7 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
                     .label(tr.label)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(draw_err)?;
+            draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         root.present().map_err(draw_err)?;
     }

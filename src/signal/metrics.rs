@@ -3,9 +3,12 @@
 //! Identification: A Frequency Domain Approach*, ch. 5).
 
 use crate::spectral::dft;
+use serde::{Deserialize, Serialize};
 
-/// Quality measures of one period of one excitation channel.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// Quality measures of one period of one excitation channel (also the `metrics` object of
+/// `frfkit/signal@1`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Metrics {
     /// `max |u(n)|` over the period.
     pub peak: f64,

@@ -72,8 +72,9 @@ pub fn synthesize(n: usize, harmonics: &[usize], amplitude: &[f64], phase: &[f64
     idft(&spec, n)
 }
 
-/// Outcome of crest-factor minimisation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Outcome of crest-factor minimisation (the `crest_optimization` object of `frfkit/signal@1`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CrestReport {
     /// Crest factor `max|u|/u_RMS` of the starting phases.
     pub before: f64,
@@ -174,10 +175,10 @@ mod tests {
         let amp = [1.0, 2.0, 3.0, 4.0];
         let total: f64 = amp.iter().map(|a| a * a).sum();
         let p = schroeder_phases_for(&amp);
-        for k in 0..4 {
+        for (k, pk) in p.iter().enumerate() {
             let direct: f64 = -std::f64::consts::TAU
                 * (0..k).map(|l| (k - l) as f64 * amp[l] * amp[l] / total).sum::<f64>();
-            assert!(wrap(p[k] - direct).abs() < 1e-12, "k={k}");
+            assert!(wrap(pk - direct).abs() < 1e-12, "k={k}");
         }
         // amplitude ∝ f on 60 consecutive lines: lower crest than the flat formula's phases
         let n = 4096;

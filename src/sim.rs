@@ -464,6 +464,42 @@ mod tests {
     }
 
     #[test]
+    fn plant_feedthrough_with_strictly_proper_controller_matches_hand_recursion() {
+        // y = 2u (static plant), u = x_c with x_c[n+1] = x_c[n] + 0.1·e[n], e = r − (y + v)
+        let plant = StateSpace::new(
+            DMatrix::zeros(0, 0),
+            DMatrix::zeros(0, 1),
+            DMatrix::zeros(1, 0),
+            DMatrix::from_element(1, 1, 2.0),
+            Domain::Discrete { dt: 0.01 },
+            default_names("u", 1),
+            default_names("y", 1),
+        )
+        .unwrap();
+        let ctrl = StateSpace::new(
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, 0.1),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::zeros(1, 1),
+            Domain::Discrete { dt: 0.01 },
+            default_names("e", 1),
+            default_names("u", 1),
+        )
+        .unwrap();
+        let r: Vec<f64> = (0..50).map(|i| (i as f64 * 0.3).sin() + 1.0).collect();
+        let out =
+            simulate(&plant, Some(&ctrl), std::slice::from_ref(&r), &SimConfig::noise_free(1, 1)).unwrap();
+        let mut xc = 0.0;
+        for (n, rn) in r.iter().enumerate() {
+            let u = xc;
+            let y = 2.0 * u;
+            assert_eq!(out.u[0][n], u);
+            assert_eq!(out.y[0][n], y);
+            xc += 0.1 * (rn - y);
+        }
+    }
+
+    #[test]
     fn rejects_algebraic_loop_and_instability() {
         let g = hydraulics();
         let mut gd = g.clone();

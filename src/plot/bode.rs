@@ -1,7 +1,7 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
-use super::{color, draw_err, draw_legend, padded_range, tick};
+use super::{color, draw_err, draw_legend, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
@@ -120,11 +120,12 @@ fn panel<DB: DrawingBackend>(
         b.caption(caption, ("sans-serif", 15));
     }
     let mut chart = b.build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi).map_err(draw_err)?;
+    let ytick = tick_in((ylo, yhi));
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_desc)
         .y_labels(6)
         .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .y_label_formatter(&ytick)
         .label_style(("sans-serif", 12))
         .light_line_style(RGBColor(240, 240, 240));
     if let Some(x) = x_desc {

@@ -58,6 +58,13 @@ pub(crate) fn tick(v: &f64) -> String {
     if r == 0.0 { "0".into() } else { format!("{r}") }
 }
 
+/// Tick labeller for an axis spanning `(lo, hi)`: like [`tick`], and a tick within 1e-9 of
+/// the span from zero (e.g. `-3.5e-18`, rounding in the tick positions) reads `0`.
+pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
+    let eps = 1e-9 * (hi - lo).abs();
+    move |v: &f64| if v.abs() <= eps { "0".into() } else { tick(v) }
+}
+
 /// A padded `(lo, hi)` range covering `values` (finite ones), never empty.
 pub(crate) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -3,7 +3,7 @@
 //! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
 //! so leakage or unexcited-bin power would show at once.
 
-use super::{color, draw_err, draw_legend, envelope, padded_range, tick};
+use super::{color, draw_err, draw_legend, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::spectral::dft;
 use plotters::prelude::*;
@@ -78,13 +78,14 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..t[n - 1], ylo..yhi)
             .map_err(draw_err)?;
+        let ytick = tick_in((ylo, yhi));
         chart
             .configure_mesh()
             .x_desc("Time [s]")
             .y_desc("Amplitude")
             .y_labels(6)
             .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .y_label_formatter(&ytick)
             .label_style(("sans-serif", 12))
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
@@ -109,13 +110,14 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .y_label_area_size(60)
             .build_cartesian_2d((flo..fhi).log_scale(), (floor - 5.0)..(top + 10.0))
             .map_err(draw_err)?;
+        let dbtick = tick_in((floor - 5.0, top + 10.0));
         chart
             .configure_mesh()
             .x_desc("Frequency [Hz]")
             .y_desc("Amplitude [dB]")
             .y_labels(8)
             .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .y_label_formatter(&dbtick)
             .label_style(("sans-serif", 12))
             .light_line_style(RGBColor(240, 240, 240))
             .draw()

@@ -1,6 +1,6 @@
 //! Stacked time-series panels sharing the time axis.
 
-use super::{color, draw_err, draw_legend, envelope, padded_range, tick};
+use super::{color, draw_err, draw_legend, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -50,11 +50,12 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
                 .y_label_area_size(64)
                 .build_cartesian_2d(tlo..thi, ylo..yhi)
                 .map_err(draw_err)?;
+            let ytick = tick_in((ylo, yhi));
             let mut mesh = chart.configure_mesh();
             mesh.y_desc(p.y_desc.as_str())
                 .y_labels(5)
                 .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
+                .y_label_formatter(&ytick)
                 .label_style(("sans-serif", 12))
                 .light_line_style(RGBColor(240, 240, 240));
             if last {

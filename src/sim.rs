@@ -464,6 +464,24 @@ mod tests {
     }
 
     #[test]
+    fn fixture_pi_stabilises_the_hydraulic_model() {
+        // The closed-loop transition matrix built column by column from the loop's own step
+        // equals the block matrix [[A − B·Dc·C, B·Cc], [−Bc·C, Ac]] of the loop equations; its
+        // spectral radius was cross-checked with numpy.linalg.eigvals: 0.99622969569.
+        let (g, c) = (hydraulics(), fixture_pi());
+        let lp = Loop { p: &g, c: Some(&c) };
+        let m = lp.transition(2, 2);
+        let mut block = DMatrix::zeros(4, 4);
+        block.view_mut((0, 0), (2, 2)).copy_from(&(&g.a - &g.b * &c.d * &g.c));
+        block.view_mut((0, 2), (2, 2)).copy_from(&(&g.b * &c.c));
+        block.view_mut((2, 0), (2, 2)).copy_from(&(-&c.b * &g.c));
+        block.view_mut((2, 2), (2, 2)).copy_from(&c.a);
+        assert!((&m - &block).norm() < 1e-15);
+        let radius = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        assert!((radius - 0.99622969569).abs() < 1e-10, "{radius}");
+    }
+
+    #[test]
     fn plant_feedthrough_with_strictly_proper_controller_matches_hand_recursion() {
         // y = 2u (static plant), u = x_c with x_c[n+1] = x_c[n] + 0.1·e[n], e = r − (y + v)
         let plant = StateSpace::new(

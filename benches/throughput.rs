@@ -6,7 +6,8 @@
 //! never asserted: machines here are noisy.
 
 use frfkit::io::OutputSet;
-use frfkit::io::csv::{read_experiment, write_experiment};
+use frfkit::io::csv::write_experiment;
+use frfkit::io::experiment::read_experiment;
 use frfkit::io::formats::{MODEL_SCHEMA, ModelFile};
 use frfkit::io::json::parse_with_schema;
 use frfkit::lti::StateSpace;

@@ -3,7 +3,8 @@
 use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::io::OutputSet;
-use frfkit::io::csv::{read_experiment, write_experiment};
+use frfkit::io::csv::write_experiment;
+use frfkit::io::experiment::read_table;
 use frfkit::io::formats::SignalFile;
 use frfkit::plot::spectrum::{Channel, signal_svg};
 use frfkit::signal::lines::{self, LineSet, show};
@@ -184,7 +185,7 @@ fn directions(text: &str, n: usize) -> Result<DMatrix<f64>> {
 fn profile(a: &Args) -> Result<(Profile, String)> {
     match &a.profile_csv {
         Some(path) => {
-            let table = read_experiment(path, Some(1.0))?;
+            let table = read_table(path)?;
             let f = table.column("freq_hz")?;
             let amp = table.column("amplitude")?;
             if let Some(i) = (1..f.len()).find(|&i| f[i] <= f[i - 1]) {

@@ -1,13 +1,16 @@
 //! Experiment CSV: a header row, one column per signal, an optional time column `t` in
 //! seconds. Files ending in `.gz` are read and written gzip-compressed.
 //!
-//! The sample rate comes from `t` (which must be uniform within 1e-6 of a sample interval) or
-//! from the caller (`--fs`); when both exist they must agree within 1e-6 relative. Every
-//! problem is reported as one line naming the file, the line number (the header is line 1)
-//! and the column. Samples are written in Rust's shortest round-trip form (`{}`), so reading a
+//! Reading streams row by row ([`CsvSource`], an [`ExperimentSource`]): memory does not grow
+//! with the file, and only the columns a command needs are parsed. The sample rate comes from
+//! `t` (uniform within 1e-6 of a sample interval: `|t_i − t_0 − i·dt| ≤ 1e-6·dt`) or from the
+//! caller (`--fs`); when both exist they must agree within 1e-6 relative. Every problem is
+//! reported as one line naming the file, the line number (the header is line 1) and the
+//! column. Samples are written in Rust's shortest round-trip form (`{}`), so reading a
 //! written file returns the same bits.
 
 use super::OutputSet;
+use super::experiment::{ExperimentSource, Timing};
 use crate::error::{Error, Result};
 use flate2::Compression;
 use flate2::read::MultiGzDecoder;
@@ -18,175 +21,182 @@ use std::path::{Path, PathBuf};
 /// Name of the optional time column.
 pub const TIME: &str = "t";
 
-/// The signals of one experiment, column by column.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Experiment {
-    /// The file it was read from (for messages).
-    pub path: PathBuf,
-    /// Sample rate in Hz.
-    pub fs_hz: f64,
-    /// Time of the first sample in seconds (0 without a `t` column).
-    pub t0: f64,
-    /// Signal names (every column but `t`), in file order.
-    pub names: Vec<String>,
-    /// Samples, `columns[i]` belonging to `names[i]`.
-    pub columns: Vec<Vec<f64>>,
+/// A CSV experiment file opened for streaming.
+pub struct CsvSource {
+    path: PathBuf,
+    file: String,
+    reader: csv::Reader<Box<dyn Read>>,
+    header: Vec<String>,
+    /// Field index of `t`, if it is a time column.
+    time: Option<usize>,
+    /// Signal names and their field indices.
+    names: Vec<String>,
+    fields: Vec<usize>,
 }
 
-impl Experiment {
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.columns.first().map_or(0, |c| c.len())
-    }
-    /// `true` without samples.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// The samples of column `name`, or an error naming the file and the columns it has.
-    pub fn column(&self, name: &str) -> Result<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice()).ok_or_else(|| {
-            Error::data(format!(
-                "{}: no column '{name}' (columns: {})",
-                self.path.display(),
-                self.names.join(", ")
-            ))
-        })
+impl CsvSource {
+    /// Open `path` and read its header. With `time_column`, a column named `t` is the time
+    /// axis; otherwise every column is a signal.
+    pub fn open(path: &Path, time_column: bool) -> Result<CsvSource> {
+        let file = path.display().to_string();
+        let raw = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
+        let buffered = std::io::BufReader::with_capacity(1 << 16, raw);
+        let input: Box<dyn Read> = if path.extension().is_some_and(|e| e == "gz") {
+            Box::new(MultiGzDecoder::new(buffered))
+        } else {
+            Box::new(buffered)
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .buffer_capacity(1 << 16)
+            .from_reader(input);
+        let header: Vec<String> =
+            reader.headers().map_err(|e| csv_error(&file, e))?.iter().map(str::to_string).collect();
+        if header.is_empty() || header.iter().all(|h| h.is_empty()) {
+            return Err(Error::data(format!("{file}: empty file, expected a header row")));
+        }
+        for (i, h) in header.iter().enumerate() {
+            if h.is_empty() {
+                return Err(Error::data(format!("{file}: line 1: column {} has an empty name", i + 1)));
+            }
+            if header[..i].contains(h) {
+                return Err(Error::data(format!("{file}: line 1: column '{h}' appears twice")));
+            }
+        }
+        let time = if time_column { header.iter().position(|h| h == TIME) } else { None };
+        let (names, fields): (Vec<String>, Vec<usize>) =
+            header.iter().enumerate().filter(|(i, _)| Some(*i) != time).map(|(i, h)| (h.clone(), i)).unzip();
+        if names.is_empty() {
+            return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
+        }
+        Ok(CsvSource { path: path.to_path_buf(), file, reader, header, time, names, fields })
     }
 }
 
-fn open(path: &Path) -> Result<Box<dyn Read>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
-    let reader = std::io::BufReader::with_capacity(1 << 16, file);
-    Ok(if path.extension().is_some_and(|e| e == "gz") {
-        Box::new(MultiGzDecoder::new(reader))
-    } else {
-        Box::new(reader)
-    })
+fn number(file: &str, line: u64, column: &str, field: &[u8]) -> Result<f64> {
+    let text = std::str::from_utf8(field).unwrap_or("");
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => {
+            Err(Error::data(format!("{file}: line {line}, column '{column}': {text} is not a finite number")))
+        }
+        Err(_) => Err(Error::data(format!(
+            "{file}: line {line}, column '{column}': '{}' is not a number",
+            String::from_utf8_lossy(field)
+        ))),
+    }
 }
 
-/// Read an experiment CSV. `fs_hz` is the sample rate given by the user, required when the
-/// file has no `t` column (or a single row).
-pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
-    let file = path.display().to_string();
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(open(path)?);
-    let header: Vec<String> =
-        rdr.headers().map_err(|e| csv_error(&file, e))?.iter().map(str::to_string).collect();
-    if header.is_empty() || header.iter().all(|h| h.is_empty()) {
-        return Err(Error::data(format!("{file}: empty file, expected a header row")));
+/// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
+/// relative (so `t` printed in decimal gives `fs = 50`, not `50.00000000000001`).
+fn snap_rate(raw: f64) -> f64 {
+    let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
+    if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
+}
+
+impl ExperimentSource for CsvSource {
+    fn path(&self) -> &Path {
+        &self.path
     }
-    for (i, h) in header.iter().enumerate() {
-        if h.is_empty() {
-            return Err(Error::data(format!("{file}: line 1: column {} has an empty name", i + 1)));
-        }
-        if header[..i].contains(h) {
-            return Err(Error::data(format!("{file}: line 1: column '{h}' appears twice")));
-        }
+
+    fn names(&self) -> &[String] {
+        &self.names
     }
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
-    let mut record = csv::ByteRecord::new();
-    loop {
-        match rdr.read_byte_record(&mut record) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => return Err(csv_error(&file, e)),
+
+    fn stream(
+        &mut self,
+        columns: &[usize],
+        fs_hz: Option<f64>,
+        sink: &mut dyn FnMut(&[f64]) -> Result<()>,
+    ) -> Result<Timing> {
+        let file = self.file.as_str();
+        if let Some(fs) = fs_hz {
+            if !(fs.is_finite() && fs > 0.0) {
+                return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
+            }
         }
-        let line = record.position().map_or(0, |p| p.line());
-        if record.len() != header.len() {
-            return Err(Error::data(format!(
-                "{file}: line {line} has {} fields but the header has {} (truncated file?)",
-                record.len(),
-                header.len()
-            )));
-        }
-        for (i, field) in record.iter().enumerate() {
-            let text = std::str::from_utf8(field).unwrap_or("");
-            let v: f64 = text.parse().map_err(|_| {
-                Error::data(format!(
-                    "{file}: line {line}, column '{}': '{}' is not a number",
-                    header[i],
-                    String::from_utf8_lossy(field)
-                ))
-            })?;
-            if !v.is_finite() {
+        let wanted: Vec<(usize, &str)> =
+            columns.iter().map(|&c| (self.fields[c], self.names[c].as_str())).collect();
+        let mut row = vec![0.0; columns.len()];
+        let mut record = csv::ByteRecord::new();
+        let (mut rows, mut t0, mut t_last, mut dt) = (0usize, 0.0f64, 0.0f64, 0.0f64);
+        loop {
+            match self.reader.read_byte_record(&mut record) {
+                Ok(false) => break,
+                Ok(true) => {}
+                Err(e) => return Err(csv_error(file, e)),
+            }
+            let line = record.position().map_or(0, |p| p.line());
+            if record.len() != self.header.len() {
                 return Err(Error::data(format!(
-                    "{file}: line {line}, column '{}': {text} is not a finite number",
-                    header[i]
+                    "{file}: line {line} has {} fields but the header has {} (truncated file?)",
+                    record.len(),
+                    self.header.len()
                 )));
             }
-            cols[i].push(v);
-        }
-    }
-    if cols[0].is_empty() {
-        return Err(Error::data(format!("{file}: no data rows after the header")));
-    }
-    let time = header.iter().position(|h| h == TIME);
-    let (fs, t0) = match time {
-        Some(ti) => {
-            let t = &cols[ti];
-            if t.len() < 2 {
-                let fs = fs_hz.ok_or_else(|| {
-                    Error::data(format!("{file}: one sample cannot give a sample rate; pass --fs"))
-                })?;
-                (fs, t[0])
-            } else {
-                let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-                if dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                    return Err(Error::data(format!(
-                        "{file}: column '{TIME}' does not increase (first {} s, last {} s)",
-                        t[0],
-                        t[t.len() - 1]
-                    )));
+            if let Some(ti) = self.time {
+                let t = number(file, line, TIME, &record[ti])?;
+                match rows {
+                    0 => t0 = t,
+                    1 => {
+                        dt = t - t0;
+                        if dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                            return Err(Error::data(format!(
+                                "{file}: line {line}, column '{TIME}': time does not increase ({t0} s, then {t} s)"
+                            )));
+                        }
+                    }
+                    i => {
+                        let expect = t0 + i as f64 * dt;
+                        if (t - expect).abs() > 1e-6 * dt {
+                            return Err(Error::data(format!(
+                                "{file}: line {line}, column '{TIME}': sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {dt} s)"
+                            )));
+                        }
+                        if i.is_power_of_two() {
+                            // refine the interval from the longest span seen so far
+                            dt = (t - t0) / i as f64;
+                        }
+                    }
                 }
-                if let Some(i) = (0..t.len()).find(|&i| (t[i] - (t[0] + i as f64 * dt)).abs() > 1e-6 * dt) {
-                    return Err(Error::data(format!(
-                        "{file}: line {}, column '{TIME}': sampling is not uniform (t = {} s, expected {} s for a uniform interval of {} s)",
-                        i + 2,
-                        t[i],
-                        t[0] + i as f64 * dt,
-                        dt
-                    )));
-                }
-                // the rate implied by t, freed of the rounding in the printed times: snapped to
-                // 10 significant digits when that is within 1e-9 relative (50.00000000000001 -> 50)
-                let raw = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
-                let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
-                let fs_t = if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw };
-                if let Some(fs) = fs_hz
-                    && ((fs - fs_t) / fs).abs() > 1e-6
-                {
-                    return Err(Error::data(format!(
-                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but --fs is {fs} Hz"
-                    )));
-                }
-                (fs_hz.unwrap_or(fs_t), t[0])
+                t_last = t;
             }
+            for (slot, &(field, name)) in row.iter_mut().zip(&wanted) {
+                *slot = number(file, line, name, &record[field])?;
+            }
+            sink(&row)?;
+            rows += 1;
         }
-        None => {
-            let fs = fs_hz.ok_or_else(|| {
-                Error::data(format!("{file}: no '{TIME}' column; give the sample rate with --fs"))
-            })?;
-            (fs, 0.0)
+        if rows == 0 {
+            return Err(Error::data(format!("{file}: no data rows after the header")));
         }
-    };
-    if !(fs.is_finite() && fs > 0.0) {
-        return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
+        let fs = match (self.time, fs_hz) {
+            (Some(_), given) if rows >= 2 => {
+                let fs_t = snap_rate((rows - 1) as f64 / (t_last - t0));
+                if let Some(fs) = given {
+                    if ((fs - fs_t) / fs).abs() > 1e-6 {
+                        return Err(Error::data(format!(
+                            "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but --fs is {fs} Hz"
+                        )));
+                    }
+                }
+                given.unwrap_or(fs_t)
+            }
+            (Some(_), Some(fs)) => fs,
+            (Some(_), None) => {
+                return Err(Error::data(format!("{file}: one sample cannot give a sample rate; pass --fs")));
+            }
+            (None, Some(fs)) => fs,
+            (None, None) => {
+                return Err(Error::data(format!(
+                    "{file}: no '{TIME}' column; give the sample rate with --fs"
+                )));
+            }
+        };
+        Ok(Timing { rows, fs_hz: fs, t0 })
     }
-    let mut names = Vec::with_capacity(header.len());
-    let mut columns = Vec::with_capacity(header.len());
-    for (i, (h, c)) in header.into_iter().zip(cols).enumerate() {
-        if Some(i) != time {
-            names.push(h);
-            columns.push(c);
-        }
-    }
-    if names.is_empty() {
-        return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
-    }
-    Ok(Experiment { path: path.to_path_buf(), fs_hz: fs, t0, names, columns })
 }
 
 fn csv_error(file: &str, e: csv::Error) -> Error {
@@ -259,6 +269,7 @@ fn write_rows(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::experiment::{read_experiment, read_table};
     use std::fs;
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -285,6 +296,21 @@ mod tests {
     }
 
     #[test]
+    fn long_records_with_a_late_start_pass_the_uniformity_check() {
+        // 2e5 samples at 1 kHz starting at t = 12345.678 s: the interval is refined as the
+        // record streams, so rounding in the first difference does not accumulate.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("late.csv");
+        let x = vec![0.5; 200_000];
+        let mut set = OutputSet::new();
+        write_experiment(&mut set, &p, 1000.0, 12345.678, &["x".into()], &[&x]).unwrap();
+        set.commit().unwrap();
+        let e = read_experiment(&p, None).unwrap();
+        assert_eq!(e.fs_hz, 1000.0);
+        assert_eq!(e.t0, 12345.678);
+    }
+
+    #[test]
     fn errors_name_file_line_and_column() {
         let d = tempfile::tempdir().unwrap();
         let dir = d.path();
@@ -293,6 +319,7 @@ mod tests {
             ("word.csv", "t,u\n0,1\n0.1,abc\n", "line 3, column 'u': 'abc' is not a number"),
             ("trunc.csv", "t,u,y\n0,1,2\n0.1,1\n", "line 3 has 2 fields but the header has 3"),
             ("jitter.csv", "t,u\n0,1\n0.1,1\n0.25,1\n0.3,1\n", "line 4, column 't': sampling is not uniform"),
+            ("back.csv", "t,u\n0,1\n0,1\n", "line 3, column 't': time does not increase"),
             ("empty.csv", "", "empty file"),
             ("header.csv", "t,u\n", "no data rows"),
             ("dup.csv", "t,u,u\n0,1,1\n", "column 'u' appears twice"),
@@ -307,9 +334,11 @@ mod tests {
         let e = read_experiment(&p, Some(50.0)).unwrap_err().to_string();
         assert!(e.contains("but --fs is 50 Hz"), "{e}");
         let e = read_experiment(&p, None).unwrap();
-        assert!((e.fs_hz - 1000.0).abs() < 1e-9);
+        assert_eq!(e.fs_hz, 1000.0);
         assert!(e.column("y").unwrap_err().to_string().contains("no column 'y' (columns: u)"));
         let p = write(dir, "nt.csv", "u\n1\n2\n");
         assert_eq!(read_experiment(&p, Some(10.0)).unwrap().fs_hz, 10.0);
+        let p = write(dir, "table.csv", "t,gain\n0,1\n5,3\n20,2\n");
+        assert_eq!(read_table(&p).unwrap().column("t").unwrap(), [0.0, 5.0, 20.0]);
     }
 }

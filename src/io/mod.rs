@@ -6,6 +6,7 @@
 //! been written, so a failed run leaves no half-written file and never replaces a good one.
 
 pub mod csv;
+pub mod experiment;
 pub mod formats;
 pub mod json;
 
@@ -68,7 +69,10 @@ impl OutputSet {
         self.staged.iter().map(|(p, _)| p.clone()).collect()
     }
 
-    /// Rename every staged file into place; returns the final paths.
+    /// Rename every staged file into place; returns the final paths. Each rename is atomic;
+    /// the set as a whole is not: should the operating system fail a rename midway (full
+    /// disk, permissions changed during the run), files renamed before it stay replaced and
+    /// the rest are removed, and the error names the file.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let staged = std::mem::take(&mut self.staged);
         let mut done = Vec::with_capacity(staged.len());

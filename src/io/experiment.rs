@@ -1,0 +1,119 @@
+//! Experiment data behind one interface: an [`ExperimentSource`] streams rows of named signal
+//! columns and reports the sample rate, whatever the file format. CSV (plain or gzip) is
+//! implemented in [`super::csv`]; further formats (MCAP) plug in at [`open_experiment`]
+//! without touching the estimators, which consume rows through the trait only.
+
+use super::csv::CsvSource;
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Sampling of a streamed record, known once the last row has been read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Rows streamed.
+    pub rows: usize,
+    /// Sample rate in Hz (from the time column, or as given).
+    pub fs_hz: f64,
+    /// Time of the first sample in seconds (0 without a time column).
+    pub t0: f64,
+}
+
+/// A file of uniformly sampled signals, read row by row.
+pub trait ExperimentSource {
+    /// The file (for messages).
+    fn path(&self) -> &Path;
+    /// Signal names (every column but the time column), in file order.
+    fn names(&self) -> &[String];
+    /// Stream every row: `sink` receives the values of the signal columns `columns` (indices
+    /// into [`ExperimentSource::names`]), in that order. Only those columns (and the time
+    /// column) are parsed and checked. `fs_hz` is the sample rate given by the user: required
+    /// without a time column, checked against it otherwise.
+    fn stream(
+        &mut self,
+        columns: &[usize],
+        fs_hz: Option<f64>,
+        sink: &mut dyn FnMut(&[f64]) -> Result<()>,
+    ) -> Result<Timing>;
+
+    /// Index of column `name`, or an error naming the file and the columns it has.
+    fn column_index(&self, name: &str) -> Result<usize> {
+        self.names().iter().position(|n| n == name).ok_or_else(|| {
+            Error::data(format!(
+                "{}: no column '{name}' (columns: {})",
+                self.path().display(),
+                self.names().join(", ")
+            ))
+        })
+    }
+}
+
+/// Open an experiment file by its extension: `.csv` or `.csv.gz`.
+pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
+    let name = path.to_string_lossy();
+    if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
+        Ok(Box::new(CsvSource::open(path, true)?))
+    } else {
+        Err(Error::usage(format!("{}: unknown experiment format (expected .csv or .csv.gz)", path.display())))
+    }
+}
+
+/// The signals of one experiment held in memory, column by column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// The file it was read from (for messages).
+    pub path: PathBuf,
+    /// Sample rate in Hz.
+    pub fs_hz: f64,
+    /// Time of the first sample in seconds (0 without a time column).
+    pub t0: f64,
+    /// Signal names (every column but `t`), in file order.
+    pub names: Vec<String>,
+    /// Samples, `columns[i]` belonging to `names[i]`.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl Experiment {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+    /// `true` without samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The samples of column `name`, or an error naming the file and the columns it has.
+    pub fn column(&self, name: &str) -> Result<&[f64]> {
+        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice()).ok_or_else(|| {
+            Error::data(format!(
+                "{}: no column '{name}' (columns: {})",
+                self.path.display(),
+                self.names.join(", ")
+            ))
+        })
+    }
+}
+
+/// Collect every column of a source into memory.
+pub fn collect(mut src: Box<dyn ExperimentSource>, fs_hz: Option<f64>) -> Result<Experiment> {
+    let names = src.names().to_vec();
+    let all: Vec<usize> = (0..names.len()).collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let timing = src.stream(&all, fs_hz, &mut |row| {
+        for (c, v) in columns.iter_mut().zip(row) {
+            c.push(*v);
+        }
+        Ok(())
+    })?;
+    Ok(Experiment { path: src.path().to_path_buf(), fs_hz: timing.fs_hz, t0: timing.t0, names, columns })
+}
+
+/// Read a whole experiment file into memory. `fs_hz` is the user's sample rate, required
+/// without a time column.
+pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
+    collect(open_experiment(path)?, fs_hz)
+}
+
+/// Read a CSV table of numbers with no time semantics (every column is data, `t` included).
+pub fn read_table(path: &Path) -> Result<Experiment> {
+    collect(Box::new(CsvSource::open(path, false)?), Some(1.0))
+}

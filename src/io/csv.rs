@@ -112,10 +112,10 @@ impl ExperimentSource for CsvSource {
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
         let file = self.file.as_str();
-        if let Some(fs) = fs_hz {
-            if !(fs.is_finite() && fs > 0.0) {
-                return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
-            }
+        if let Some(fs) = fs_hz
+            && !(fs.is_finite() && fs > 0.0)
+        {
+            return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
         }
         let wanted: Vec<(usize, &str)> =
             columns.iter().map(|&c| (self.fields[c], self.names[c].as_str())).collect();
@@ -175,12 +175,12 @@ impl ExperimentSource for CsvSource {
         let fs = match (self.time, fs_hz) {
             (Some(_), given) if rows >= 2 => {
                 let fs_t = snap_rate((rows - 1) as f64 / (t_last - t0));
-                if let Some(fs) = given {
-                    if ((fs - fs_t) / fs).abs() > 1e-6 {
-                        return Err(Error::data(format!(
-                            "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but --fs is {fs} Hz"
-                        )));
-                    }
+                if let Some(fs) = given
+                    && ((fs - fs_t) / fs).abs() > 1e-6
+                {
+                    return Err(Error::data(format!(
+                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but --fs is {fs} Hz"
+                    )));
                 }
                 given.unwrap_or(fs_t)
             }

@@ -133,3 +133,61 @@ mod tests {
         assert!((u[k] - expect).norm() < 1e-13);
     }
 }
+
+/// Repeated DFTs (eq. 3.1) of periods of `N` samples at fixed bins, reusing one FFT plan and
+/// its buffers — the inner loop of periodic FRF estimation.
+pub struct PeriodDft {
+    fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    input: Vec<f64>,
+    output: Vec<C64>,
+    scratch: Vec<C64>,
+    bins: Vec<usize>,
+    scale: f64,
+}
+
+impl PeriodDft {
+    /// Plan for periods of `n` samples and the bins `bins` (each `< n/2 + 1`).
+    pub fn new(n: usize, bins: &[usize]) -> Self {
+        assert!(bins.iter().all(|&k| k <= n / 2), "bins within the one-sided spectrum");
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        PeriodDft {
+            input: fft.make_input_vec(),
+            output: fft.make_output_vec(),
+            scratch: fft.make_scratch_vec(),
+            fft,
+            bins: bins.to_vec(),
+            scale: 1.0 / (n as f64).sqrt(),
+        }
+    }
+
+    /// Append the DFT of one period `x` at the bins to `out`.
+    pub fn transform(&mut self, x: &[f64], out: &mut Vec<C64>) {
+        self.input.copy_from_slice(x);
+        self.fft
+            .process_with_scratch(&mut self.input, &mut self.output, &mut self.scratch)
+            .expect("buffer sizes come from the planner");
+        out.extend(self.bins.iter().map(|&k| self.output[k] * self.scale));
+    }
+}
+
+#[cfg(test)]
+mod period_tests {
+    use super::*;
+
+    #[test]
+    fn period_dft_matches_naive_dft_at_its_bins() {
+        let n = 120;
+        let x: Vec<f64> = (0..2 * n).map(|i| ((i * 37) % 11) as f64 - (i as f64 * 0.2).cos()).collect();
+        let bins = [1usize, 7, 33, 60];
+        let mut pd = PeriodDft::new(n, &bins);
+        let mut out = Vec::new();
+        pd.transform(&x[..n], &mut out);
+        pd.transform(&x[n..], &mut out);
+        for (p, chunk) in out.chunks(bins.len()).enumerate() {
+            let full = dft_naive(&x[p * n..(p + 1) * n]);
+            for (v, &k) in chunk.iter().zip(&bins) {
+                assert!((v - full[k]).norm() < 1e-12, "period {p} bin {k}");
+            }
+        }
+    }
+}

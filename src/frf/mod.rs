@@ -1,4 +1,8 @@
-//! Frequency response functions: `ny × nu × nf` complex data with optional uncertainty.
+//! Frequency response functions: `ny × nu × nf` complex data with optional uncertainty, and
+//! their nonparametric estimation ([`periodic`]) with confidence regions ([`confidence`]).
+
+pub mod confidence;
+pub mod periodic;
 
 use crate::C64;
 use crate::error::{Error, Result};

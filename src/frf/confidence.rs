@@ -1,0 +1,82 @@
+//! Confidence regions for complex FRF estimates.
+//!
+//! The thesis (§3.8.3) builds intervals with Student's t and df = M − 1 on one real quantity.
+//! An FRF estimate is complex and, with periodic excitation and DFT averaging, circular
+//! complex normal to a good approximation (§3.8.2: Pintelon et al. 2003 make the same
+//! assumption), so the natural region is a disc. With `Ĝ − G ~ CN(0, σ²)`,
+//! `|Ĝ − G|²/σ² ~ χ²₂/2`; with `σ̂²` estimated from `ν` complex degrees of freedom,
+//! `ν·σ̂²/σ² ~ χ²_{2ν}/2`, independent of it. Hence `|Ĝ − G|²/σ̂² ~ F(2, 2ν)` — the complex
+//! (circular) form of Hotelling's T² (Pintelon & Schoukens 2012, *System Identification: A
+//! Frequency Domain Approach*, 2nd ed., ch. 2; Hotelling 1931) — and the p-region is the disc
+//! of radius `σ̂·sqrt(F⁻¹_{2,2ν}(p))` around `Ĝ`. Using Student's t per real part would both
+//! square the region and ignore that two components share the variance estimate.
+
+/// p-quantile of the F distribution with (2, d2) degrees of freedom, in closed form: its CDF is
+/// `1 − (1 + 2x/d2)^(−d2/2)`, so `x_p = (d2/2)·((1 − p)^(−2/d2) − 1)`.
+pub fn f2_quantile(p: f64, d2: f64) -> f64 {
+    assert!((0.0..1.0).contains(&p) && d2 > 0.0);
+    0.5 * d2 * ((1.0 - p).powf(-2.0 / d2) - 1.0)
+}
+
+/// Radius factor `sqrt(F⁻¹_{2,2ν}(p))` of the p-disc of a circular complex estimate whose
+/// standard deviation was estimated with `ν` complex degrees of freedom. As `ν → ∞` it tends to
+/// `sqrt(−ln(1 − p))` (1.731 for p = 0.95).
+pub fn radius_factor(p: f64, nu: f64) -> f64 {
+    f2_quantile(p, 2.0 * nu).sqrt()
+}
+
+/// Welch–Satterthwaite effective degrees of freedom of `Σ c_e` where each term `c_e` is a
+/// variance estimate with `ν_e` degrees of freedom: `(Σ c_e)² / Σ (c_e²/ν_e)` (Satterthwaite
+/// 1946). Terms that are zero do not count; all zero gives the smallest `ν_e`.
+pub fn satterthwaite(terms: &[(f64, f64)]) -> f64 {
+    let total: f64 = terms.iter().map(|t| t.0).sum();
+    let denom: f64 = terms.iter().filter(|t| t.0 > 0.0).map(|t| t.0 * t.0 / t.1).sum();
+    if denom > 0.0 { total * total / denom } else { terms.iter().map(|t| t.1).fold(f64::INFINITY, f64::min) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{SeededRng, Stream};
+
+    #[test]
+    fn f2_quantile_inverts_its_cdf_and_has_the_chi2_limit() {
+        for d2 in [1.0, 2.0, 6.0, 40.0] {
+            for p in [0.5, 0.9, 0.95, 0.99] {
+                let x = f2_quantile(p, d2);
+                let cdf = 1.0 - (1.0 + 2.0 * x / d2).powf(-d2 / 2.0);
+                assert!((cdf - p).abs() < 1e-12);
+            }
+        }
+        // published table value: F(0.95; 2, 10) = 4.1028 (e.g. NIST/SEMATECH F table)
+        assert!((f2_quantile(0.95, 10.0) - 4.1028).abs() < 1e-4);
+        assert!((radius_factor(0.95, 1e9) - (-(0.05f64).ln()).sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn disc_covers_the_truth_at_the_nominal_rate_by_monte_carlo() {
+        // ν + 1 complex normal samples per trial; the mean's disc from the sample variance
+        let mut rng = SeededRng::new(17, Stream::OutputNoise(0));
+        for m in [2usize, 3, 8] {
+            let nu = (m - 1) as f64;
+            let k = radius_factor(0.95, nu);
+            let trials = 20_000;
+            let mut hit = 0;
+            for _ in 0..trials {
+                let z: Vec<(f64, f64)> = (0..m).map(|_| (rng.normal(), rng.normal())).collect();
+                let mean = (
+                    z.iter().map(|v| v.0).sum::<f64>() / m as f64,
+                    z.iter().map(|v| v.1).sum::<f64>() / m as f64,
+                );
+                let var = z.iter().map(|v| (v.0 - mean.0).powi(2) + (v.1 - mean.1).powi(2)).sum::<f64>() / nu;
+                let sd_mean = (var / m as f64).sqrt();
+                if (mean.0 * mean.0 + mean.1 * mean.1).sqrt() <= k * sd_mean {
+                    hit += 1;
+                }
+            }
+            let rate = hit as f64 / trials as f64;
+            // binomial sd at p = 0.95 over 20 000 trials: 0.0015; allow 4 sd
+            assert!((rate - 0.95).abs() < 0.006, "m = {m}: coverage {rate}");
+        }
+    }
+}

@@ -1,0 +1,1012 @@
+//! Nonparametric FRF estimation from periodic excitation (thesis §3.5–3.7, §4.6–4.7).
+//!
+//! Each experiment is cut into periods of `N` samples; the first `transient` periods are
+//! discarded and every remaining period is transformed (eq. 3.1) at the excited lines
+//! ([`PeriodCollector`]). Per line, the period spectra give the sample means (eq. 3.8) of the
+//! outputs `y`, plant inputs `u` and references `r`, and sample covariances (eq. 3.9).
+//! Stacking the means of the `E` experiments as columns, `Ȳ` (ny × E), `Ū` (nu × E),
+//! `R̄` (nr × E):
+//!
+//! * direct (open loop, §3.7.1): `G = Ȳ·Ū⁺`;
+//! * indirect (closed loop, eqs. 3.37–3.38): `T = Ȳ·R̄⁺`, `CS = Ū·R̄⁺`, `G = T·CS⁻¹`;
+//! * known controller (eq. 3.39): `G = T·(I − T)⁻¹·C⁻¹`;
+//! * element-wise direct (§4.6): `G_ij = Ȳ_ij / Ū_jj` from the experiment exciting input `j` —
+//!   what the thesis first used; in closed loop it is biased by the interaction (eqs. 4.9–4.10).
+//!
+//! `X⁺ = Xᴴ(X·Xᴴ)⁻¹` is the pseudo-inverse (the plain inverse when E equals the excitation
+//! dimension). With E = nu, direct and indirect give the same `G` (`Ȳ R̄⁻¹ (Ū R̄⁻¹)⁻¹ = Ȳ Ū⁻¹`);
+//! they differ for E > nu and in which signals must be measured.
+//!
+//! **Uncertainty.** Each estimate is `M = Ȳ·B` for some `B` (E × n) built from noise-free or
+//! averaged quantities, and to first order its error is `δM = A·δW·B`, where column `e` of `δW`
+//! is the error of the mean of the residual `w = y − G·u` (or `y − T·r`, `u − CS·r`) in
+//! experiment `e`. The residual's sample covariance over the `P_e` periods, `S_e`, estimates
+//! `P_e·Cov(δw̄_e)`, and experiments are independent, so
+//! `Var(δM_ij) = Σ_e |B_ej|²·(A S_e Aᴴ)_ii / P_e` — first-order (linearised) covariance
+//! propagation through the matrix inverse (Pintelon & Schoukens 2012, ch. 2 and ch. 7;
+//! Guillaume, Pintelon & Schoukens 1996 for multisine MIMO FRFs). The residual form carries the
+//! input–output noise correlation of closed-loop data automatically. Degrees of freedom of each
+//! element's variance follow Welch–Satterthwaite over the experiments.
+//!
+//! **Noise covariance of the means**, two estimators ([`NoiseEstimate`]):
+//!
+//! * `Periods` — the sample covariance over the `P` periods divided by `P` (eqs. 3.8–3.9,
+//!   the thesis' method), `P − 1` degrees of freedom. Exact for white measurement noise; but
+//!   noise that passes through dynamics (any feedback loop, coloured disturbances) leaks into
+//!   each period's DFT through the period-boundary transient `K(x_p − x_{p+1})`. That term
+//!   telescopes in the mean but not in the spread over periods, so this estimate grows too
+//!   large by up to a factor that increases with `P` at lines where the loop suppresses the
+//!   noise (measured: ×1.8 in standard deviation at 0.1 Hz on the hydraulic loop, P = 16).
+//! * `Bins(D)` (default) — the full-record DFT at the non-excited bins `kP ± d`, `d = 1..D`,
+//!   next to each line `k` (the record of `P` periods has `P − 1` empty bins between two
+//!   lines): there the periodic signal is exactly zero and the noise has, for a smooth noise
+//!   spectrum, the covariance of the mean at the line; the only transient is the one of the
+//!   whole record. `2D` complex degrees of freedom. This is the noise estimate of the robust
+//!   local-polynomial method for periodic data (Pintelon, Vandersteen, Schoukens & Rolain 2011,
+//!   MSSP 25(8)) without the polynomial. It is computed while streaming: per channel and
+//!   offset `d`, `a_d(n) = Σ_p e^{−j2πdp/P}·x_p(n)` is accumulated, and one complex FFT of
+//!   `a_d(n)·e^{−j2πdn/(PN)}` at the end gives both bins `kP ± d` for every line.
+
+use super::confidence::{radius_factor, satterthwaite};
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::spectral::PeriodDft;
+use nalgebra::DMatrix;
+
+/// Per-period spectra of one experiment at the lines, `[channel][period][line]`, and
+/// optionally the full-record noise bins next to each line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodSpectra {
+    /// Number of channels.
+    pub channels: usize,
+    /// Number of periods kept.
+    pub periods: usize,
+    /// Number of lines.
+    pub lines: usize,
+    data: Vec<C64>,
+    /// Noise bins per line: `2D` values `[channel][line][bin]` (bins `kP+1..kP+D`, then
+    /// `kP−1..kP−D`), scaled like the period mean.
+    noise: Option<(usize, Vec<C64>)>,
+}
+
+impl PeriodSpectra {
+    /// Build from `[channel][period][line]` data (no noise bins).
+    pub fn new(channels: usize, periods: usize, lines: usize, data: Vec<C64>) -> Self {
+        assert_eq!(data.len(), channels * periods * lines);
+        PeriodSpectra { channels, periods, lines, data, noise: None }
+    }
+    /// Number of full-record noise bins per line (`2D`, 0 without).
+    pub fn noise_bins(&self) -> usize {
+        self.noise.as_ref().map_or(0, |n| n.0)
+    }
+    /// Full-record noise bin `j` of `channel` next to `line`.
+    pub fn noise_bin(&self, channel: usize, line: usize, j: usize) -> C64 {
+        let (m, v) = self.noise.as_ref().expect("noise bins collected");
+        v[(channel * self.lines + line) * m + j]
+    }
+    /// Spectrum of `channel` in `period` at `line`.
+    pub fn get(&self, channel: usize, period: usize, line: usize) -> C64 {
+        self.data[(channel * self.periods + period) * self.lines + line]
+    }
+    /// Sample mean over periods, eq. (3.8).
+    pub fn mean(&self, channel: usize, line: usize) -> C64 {
+        (0..self.periods).map(|p| self.get(channel, p, line)).sum::<C64>() / self.periods as f64
+    }
+}
+
+/// Cuts a stream of rows into periods and transforms each kept period at the lines.
+pub struct PeriodCollector {
+    n: usize,
+    skip: usize,
+    bins: Vec<usize>,
+    dft: PeriodDft,
+    buf: Vec<Vec<f64>>,
+    fill: usize,
+    seen: usize,
+    /// `[channel][kept period][line]`, grown per period
+    out: Vec<Vec<C64>>,
+    /// Noise-bin accumulators `a_d(n)`, `[d−1][channel][n]`, and the kept-period count `P`.
+    noise: Option<(Vec<Vec<Vec<C64>>>, usize)>,
+    /// `e^{−j2πdp/P}` for the current kept period, per `d`.
+    phase: Vec<C64>,
+}
+
+impl PeriodCollector {
+    /// Periods of `n` samples, DFT bins `bins`, `channels` values per row, the first
+    /// `transient` periods discarded. With `noise = Some((D, P))`, also collect the
+    /// full-record noise bins `kP ± 1..D` of the `P` kept periods (P must be the number of
+    /// periods that will be kept, `D < P`).
+    pub fn new(
+        n: usize,
+        bins: &[usize],
+        channels: usize,
+        transient: usize,
+        noise: Option<(usize, usize)>,
+    ) -> Self {
+        let noise = noise
+            .filter(|&(d, p)| d > 0 && d < p)
+            .map(|(d, p)| (vec![vec![vec![C64::new(0.0, 0.0); n]; channels]; d], p));
+        let d = noise.as_ref().map_or(0, |x| x.0.len());
+        PeriodCollector {
+            n,
+            skip: transient,
+            bins: bins.to_vec(),
+            dft: PeriodDft::new(n, bins),
+            buf: vec![vec![0.0; n]; channels],
+            fill: 0,
+            seen: 0,
+            out: vec![Vec::new(); channels],
+            noise,
+            phase: vec![C64::new(1.0, 0.0); d],
+        }
+    }
+
+    /// Add one row (one value per channel).
+    pub fn push(&mut self, row: &[f64]) {
+        if self.seen >= self.skip {
+            for (b, &v) in self.buf.iter_mut().zip(row) {
+                b[self.fill] = v;
+            }
+            if let Some((acc, _)) = self.noise.as_mut() {
+                for (acc_d, &ph) in acc.iter_mut().zip(&self.phase) {
+                    for (a, &v) in acc_d.iter_mut().zip(row) {
+                        a[self.fill] += ph * v;
+                    }
+                }
+            }
+        }
+        self.fill += 1;
+        if self.fill == self.n {
+            if self.seen >= self.skip {
+                for (b, o) in self.buf.iter().zip(self.out.iter_mut()) {
+                    self.dft.transform(b, o);
+                }
+                if let Some((_, p)) = self.noise {
+                    let kept = (self.seen + 1 - self.skip) as f64;
+                    for (d, ph) in self.phase.iter_mut().enumerate() {
+                        *ph = C64::from_polar(1.0, -std::f64::consts::TAU * (d + 1) as f64 * kept / p as f64);
+                    }
+                }
+            }
+            self.seen += 1;
+            self.fill = 0;
+        }
+    }
+
+    /// Finish: the record must hold a whole number of periods and at least `transient + 2`
+    /// of them (two kept periods are the minimum for a variance).
+    pub fn finish(self) -> Result<PeriodSpectra> {
+        let rows = self.seen * self.n + self.fill;
+        if self.fill != 0 {
+            return Err(Error::data(format!(
+                "{rows} samples are not a whole number of periods of {} samples ({} periods and {} samples); trim the record or check --period-samples",
+                self.n, self.seen, self.fill
+            )));
+        }
+        if self.seen < self.skip + 2 {
+            return Err(Error::data(format!(
+                "{} period(s) of {} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                self.seen, self.n, self.skip
+            )));
+        }
+        let periods = self.seen - self.skip;
+        let channels = self.out.len();
+        let lines = self.bins.len();
+        let noise = match self.noise {
+            Some((acc, p)) => {
+                if p != periods {
+                    return Err(Error::data(format!(
+                        "expected {p} periods after the transient, read {periods}"
+                    )));
+                }
+                Some(noise_bins(acc, self.n, p, &self.bins, channels))
+            }
+            None => None,
+        };
+        let data = self.out.into_iter().flatten().collect();
+        let mut spec = PeriodSpectra::new(channels, periods, lines, data);
+        spec.noise = noise;
+        Ok(spec)
+    }
+}
+
+/// Full-record bins `kP ± d` from the accumulators `a_d(n)`: `Z_{+d}(k) = F_d[k]/(P√N)` and
+/// `Z_{−d}(k) = conj(F_d[N − k])/(P√N)` with `F_d` the FFT of `a_d(n)·e^{−j2πdn/(PN)}` (the
+/// second because `a_{−d} = conj(a_d)` for real signals).
+fn noise_bins(
+    acc: Vec<Vec<Vec<C64>>>,
+    n: usize,
+    p: usize,
+    bins: &[usize],
+    channels: usize,
+) -> (usize, Vec<C64>) {
+    let d_max = acc.len();
+    let m = 2 * d_max;
+    let fft = rustfft::FftPlanner::<f64>::new().plan_fft_forward(n);
+    let scale = 1.0 / (p as f64 * (n as f64).sqrt());
+    let mut out = vec![C64::new(0.0, 0.0); channels * bins.len() * m];
+    for (d0, acc_d) in acc.into_iter().enumerate() {
+        let d = (d0 + 1) as f64;
+        for (ch, mut a) in acc_d.into_iter().enumerate() {
+            for (i, v) in a.iter_mut().enumerate() {
+                *v *= C64::from_polar(1.0, -std::f64::consts::TAU * d * i as f64 / (p * n) as f64);
+            }
+            fft.process(&mut a);
+            for (l, &k) in bins.iter().enumerate() {
+                let base = (ch * bins.len() + l) * m;
+                out[base + d0] = a[k] * scale;
+                out[base + d_max + d0] = a[(n - k) % n].conj() * scale;
+            }
+        }
+    }
+    (m, out)
+}
+
+/// The signals of one experiment's spectra: channels `0..ny` are outputs, then `nu` plant
+/// inputs, then `nr` references.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Channels {
+    /// Plant outputs.
+    pub ny: usize,
+    /// Plant inputs (0 when not measured).
+    pub nu: usize,
+    /// References (0 when not measured).
+    pub nr: usize,
+}
+
+/// Estimator.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// `G = Ȳ·Ū⁺` (open loop).
+    Direct,
+    /// `G_ij = Ȳ_ij / Ū_jj` from experiment `j` (§4.6; biased in closed loop, eqs. 4.9–4.10).
+    DirectElementwise,
+    /// `T = Ȳ·R̄⁺`, `CS = Ū·R̄⁺`, `G = T·CS⁻¹` (eqs. 3.37–3.38).
+    Indirect,
+    /// `G = T·(I − T)⁻¹·C⁻¹` with the controller's response `C` at each line (eq. 3.39).
+    Controller(Vec<DMatrix<C64>>),
+}
+
+/// How the noise covariance of the period means is estimated (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseEstimate {
+    /// Sample covariance over periods (eq. 3.9), `P − 1` degrees of freedom.
+    Periods,
+    /// Full-record non-excited bins `kP ± 1..D` (collected by the [`PeriodCollector`]).
+    Bins,
+}
+
+/// Estimator settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Noise covariance estimator.
+    pub noise: NoiseEstimate,
+    /// Confidence level of the regions (e.g. 0.95).
+    pub confidence: f64,
+    /// Largest acceptable condition number of the excitation matrix at a line.
+    pub max_condition: f64,
+    /// Drop singular lines with a warning instead of failing.
+    pub drop_singular: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options { noise: NoiseEstimate::Bins, confidence: 0.95, max_condition: 1e8, drop_singular: false }
+    }
+}
+
+/// An estimated response with its uncertainty, per kept line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimated {
+    /// Response matrices.
+    pub value: Vec<DMatrix<C64>>,
+    /// Complex standard deviation `sqrt(E|δM_ij|²)` per element.
+    pub std: Vec<DMatrix<f64>>,
+    /// Effective degrees of freedom of each element's variance.
+    pub dof: Vec<DMatrix<f64>>,
+    /// Radius of the `confidence` disc per element.
+    pub radius: Vec<DMatrix<f64>>,
+}
+
+/// Result of [`estimate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Indices (into the lines given) of the lines kept.
+    pub kept: Vec<usize>,
+    /// The plant.
+    pub g: Estimated,
+    /// Complementary sensitivity `T` (indirect and controller methods).
+    pub t: Option<Estimated>,
+    /// Control sensitivity `CS` (indirect method).
+    pub cs: Option<Estimated>,
+    /// Periodic coherence `|ȳ_i|² / mean_p |y_i,p|²` of output `i` in experiment `j`, as element
+    /// `(i, j)` (when there is one experiment per input).
+    pub coherence: Option<Vec<DMatrix<f64>>>,
+    /// Condition number of the excitation matrix at each kept line.
+    pub condition: Vec<f64>,
+    /// Smallest number of periods minus one over the experiments.
+    pub dof: f64,
+    /// Lines dropped as singular, with the reason.
+    pub dropped: Vec<(usize, String)>,
+}
+
+fn pinv(x: &DMatrix<C64>) -> Option<DMatrix<C64>> {
+    if x.nrows() == x.ncols() {
+        x.clone().try_inverse()
+    } else {
+        let xh = x.adjoint();
+        (x * &xh).try_inverse().map(|inv| xh * inv)
+    }
+}
+
+fn condition(x: &DMatrix<C64>) -> (f64, f64) {
+    let sv = x.clone().svd(false, false).singular_values;
+    let (smax, smin) = (sv.max(), sv.min());
+    (if smin > 0.0 { smax / smin } else { f64::INFINITY }, smax)
+}
+
+/// Matrix of the means of channels `range` over the experiments at `line`.
+fn means(exps: &[PeriodSpectra], first: usize, count: usize, line: usize) -> DMatrix<C64> {
+    DMatrix::from_fn(count, exps.len(), |i, e| exps[e].mean(first + i, line))
+}
+
+/// Covariance of the mean of the residual `w = v − M·x` in one experiment and its degrees of
+/// freedom; `v` are the channels `v0..v0+nv`, `x` the channels `x0..x0+M.ncols()`.
+struct MeanCov {
+    cov: DMatrix<C64>,
+    dof: f64,
+}
+
+fn residual_cov(
+    exp: &PeriodSpectra,
+    line: usize,
+    v0: usize,
+    nv: usize,
+    m: &DMatrix<C64>,
+    x0: usize,
+    how: NoiseEstimate,
+) -> MeanCov {
+    let nx = m.ncols();
+    let residual = |get: &dyn Fn(usize) -> C64, x_get: &dyn Fn(usize) -> C64| -> nalgebra::DVector<C64> {
+        let v = nalgebra::DVector::from_fn(nv, |i, _| get(v0 + i));
+        let x = nalgebra::DVector::from_fn(nx, |i, _| x_get(x0 + i));
+        v - m * x
+    };
+    let outer =
+        |w: &[nalgebra::DVector<C64>]| w.iter().fold(DMatrix::zeros(nv, nv), |s, d| s + d * d.adjoint());
+    match how {
+        NoiseEstimate::Periods => {
+            let p = exp.periods;
+            let w: Vec<_> =
+                (0..p).map(|k| residual(&|c| exp.get(c, k, line), &|c| exp.get(c, k, line))).collect();
+            let mean = w.iter().fold(nalgebra::DVector::zeros(nv), |a, b| a + b) / C64::new(p as f64, 0.0);
+            let dev: Vec<_> = w.iter().map(|wk| wk - &mean).collect();
+            // eq. (3.9) for the spread, divided by P for the covariance of the mean
+            MeanCov { cov: outer(&dev) / C64::new(((p - 1) * p) as f64, 0.0), dof: (p - 1) as f64 }
+        }
+        NoiseEstimate::Bins => {
+            let m2 = exp.noise_bins();
+            let w: Vec<_> = (0..m2)
+                .map(|j| residual(&|c| exp.noise_bin(c, line, j), &|c| exp.noise_bin(c, line, j)))
+                .collect();
+            MeanCov { cov: outer(&w) / C64::new(m2 as f64, 0.0), dof: m2 as f64 }
+        }
+    }
+}
+
+/// `Var(δM_ij) = Σ_e |B_ej|²·(A C_e Aᴴ)_ii` with `C_e` the covariance of experiment `e`'s
+/// mean residual, Satterthwaite dof, and the p-disc radius.
+fn propagate(
+    a: Option<&DMatrix<C64>>,
+    covs: &[MeanCov],
+    b: &DMatrix<C64>,
+    p: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let ace: Vec<DMatrix<C64>> = covs
+        .iter()
+        .map(|c| match a {
+            Some(a) => a * &c.cov * a.adjoint(),
+            None => c.cov.clone(),
+        })
+        .collect();
+    let (rows, cols) = (ace[0].nrows(), b.ncols());
+    let mut std = DMatrix::zeros(rows, cols);
+    let mut dof = DMatrix::zeros(rows, cols);
+    let mut radius = DMatrix::zeros(rows, cols);
+    for i in 0..rows {
+        for j in 0..cols {
+            let terms: Vec<(f64, f64)> = covs
+                .iter()
+                .enumerate()
+                .map(|(e, c)| (b[(e, j)].norm_sqr() * ace[e][(i, i)].re.max(0.0), c.dof))
+                .collect();
+            let var: f64 = terms.iter().map(|t| t.0).sum();
+            let nu = satterthwaite(&terms);
+            std[(i, j)] = var.sqrt();
+            dof[(i, j)] = nu;
+            radius[(i, j)] = var.sqrt() * radius_factor(p, nu);
+        }
+    }
+    (std, dof, radius)
+}
+
+fn push(
+    est: &mut Estimated,
+    value: DMatrix<C64>,
+    (std, dof, radius): (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>),
+) {
+    est.value.push(value);
+    est.std.push(std);
+    est.dof.push(dof);
+    est.radius.push(radius);
+}
+
+fn empty() -> Estimated {
+    Estimated { value: Vec::new(), std: Vec::new(), dof: Vec::new(), radius: Vec::new() }
+}
+
+/// Estimate the FRF from the period spectra of `exps` (all with the same [`Channels`] and
+/// lines). `line_names[l]` names line `l` in messages (e.g. `"2.5 Hz"`).
+pub fn estimate(
+    exps: &[PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    line_names: &[String],
+    opts: &Options,
+) -> Result<Estimate> {
+    let ne = exps.len();
+    let lines = line_names.len();
+    if ne == 0 {
+        return Err(Error::usage("no experiment given"));
+    }
+    if exps.iter().any(|e| e.channels != ch.ny + ch.nu + ch.nr || e.lines != lines) {
+        return Err(Error::usage("every experiment needs the same channels and lines"));
+    }
+    if opts.noise == NoiseEstimate::Bins && exps.iter().any(|e| e.noise_bins() == 0) {
+        return Err(Error::usage(
+            "the noise-bin estimate needs the bins collected (PeriodCollector with noise bins, P ≥ 2)",
+        ));
+    }
+    let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
+    let (u0, r0) = (ny, ny + nu);
+    let need = |ok: bool, what: &str| if ok { Ok(()) } else { Err(Error::usage(what.to_string())) };
+    let (excitation, xdim, what) = match method {
+        Method::Direct => {
+            need(nu > 0, "the direct method needs the plant inputs (--inputs)")?;
+            (u0, nu, "plant input")
+        }
+        Method::DirectElementwise => {
+            need(nu > 0, "the element-wise direct method needs the plant inputs (--inputs)")?;
+            need(
+                ne == nu,
+                &format!("the element-wise direct method needs one experiment per input ({nu}), not {ne}"),
+            )?;
+            (u0, nu, "plant input")
+        }
+        Method::Indirect => {
+            need(
+                nu > 0 && nr > 0,
+                "the indirect method needs the references and the plant inputs (--references, --inputs)",
+            )?;
+            need(
+                ny == nu && nr == ny,
+                &format!(
+                    "the indirect method needs a square loop: {ny} outputs, {nu} inputs, {nr} references"
+                ),
+            )?;
+            (r0, nr, "reference")
+        }
+        Method::Controller(c) => {
+            need(nr > 0, "the controller method needs the references (--references)")?;
+            need(
+                nr == ny && c.len() == lines,
+                "the controller method needs one reference per output and the controller at every line",
+            )?;
+            need(
+                c.iter().all(|m| m.nrows() == m.ncols() && m.nrows() == ny),
+                "the controller must be square (ny × ny) for eq. (3.39)",
+            )?;
+            (r0, nr, "reference")
+        }
+    };
+    if ne < xdim {
+        return Err(Error::usage(format!(
+            "{ne} experiment(s) cannot identify {xdim} {what} direction(s): give one experiment per direction"
+        )));
+    }
+    let p = opts.confidence;
+    let scale = (0..lines).map(|l| condition(&means(exps, excitation, xdim, l)).1).fold(0.0, f64::max);
+    let mut out = Estimate {
+        kept: Vec::new(),
+        g: empty(),
+        t: matches!(method, Method::Indirect | Method::Controller(_)).then(empty),
+        cs: matches!(method, Method::Indirect).then(empty),
+        coherence: (ne == xdim).then(Vec::new),
+        condition: Vec::new(),
+        dof: exps.iter().map(|e| (e.periods - 1) as f64).fold(f64::INFINITY, f64::min),
+        dropped: Vec::new(),
+    };
+    for l in 0..lines {
+        let x = means(exps, excitation, xdim, l);
+        let (kappa, smax) = match method {
+            Method::DirectElementwise => {
+                let d = DMatrix::from_fn(nu, nu, |i, j| if i == j { x[(i, j)] } else { C64::new(0.0, 0.0) });
+                condition(&d)
+            }
+            _ => condition(&x),
+        };
+        let singular = if smax <= 1e-12 * scale {
+            Some(format!(
+                "line {}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
+                line_names[l],
+                smax / scale
+            ))
+        } else if kappa > opts.max_condition {
+            Some(format!(
+                "line {}: the {what} excitation matrix is singular (condition number {kappa:.3e} > {:.1e}, --max-condition)",
+                line_names[l], opts.max_condition
+            ))
+        } else {
+            None
+        };
+        if let Some(reason) = singular {
+            if opts.drop_singular {
+                out.dropped.push((l, reason));
+                continue;
+            }
+            return Err(Error::numerical(reason));
+        }
+        let ybar = means(exps, 0, ny, l);
+        let xp = pinv(&x).ok_or_else(|| {
+            Error::numerical(format!("line {}: cannot invert the {what} excitation", line_names[l]))
+        })?;
+        let cov = |v0: usize, nv: usize, m: &DMatrix<C64>, x0: usize| -> Vec<MeanCov> {
+            exps.iter().map(|e| residual_cov(e, l, v0, nv, m, x0, opts.noise)).collect()
+        };
+        match method {
+            Method::Direct => {
+                let g = &ybar * &xp;
+                let s = cov(0, ny, &g, u0);
+                let prop = propagate(None, &s, &xp, p);
+                push(&mut out.g, g, prop);
+            }
+            Method::DirectElementwise => {
+                let g = DMatrix::from_fn(ny, nu, |i, j| ybar[(i, j)] / x[(j, j)]);
+                let mut std = DMatrix::zeros(ny, nu);
+                let mut dof = DMatrix::zeros(ny, nu);
+                let mut radius = DMatrix::zeros(ny, nu);
+                for j in 0..nu {
+                    let e = &exps[j];
+                    let m = DMatrix::from_fn(ny, 1, |i, _| g[(i, j)]);
+                    // residual y_i − G_ij u_j, channel x = u_j alone
+                    let s = residual_cov(e, l, 0, ny, &m, u0 + j, opts.noise);
+                    for i in 0..ny {
+                        let var = s.cov[(i, i)].re.max(0.0) / x[(j, j)].norm_sqr();
+                        let nu_e = s.dof;
+                        std[(i, j)] = var.sqrt();
+                        dof[(i, j)] = nu_e;
+                        radius[(i, j)] = var.sqrt() * radius_factor(p, nu_e);
+                    }
+                }
+                push(&mut out.g, g, (std, dof, radius));
+            }
+            Method::Indirect => {
+                let ubar = means(exps, u0, nu, l);
+                let t = &ybar * &xp;
+                let cs = &ubar * &xp;
+                let (kcs, _) = condition(&cs);
+                if kcs > opts.max_condition {
+                    let reason = format!(
+                        "line {}: CS is singular (condition number {kcs:.3e}), G = T·CS⁻¹ undefined",
+                        line_names[l]
+                    );
+                    if opts.drop_singular {
+                        out.dropped.push((l, reason));
+                        continue;
+                    }
+                    return Err(Error::numerical(reason));
+                }
+                let cs_inv = cs
+                    .clone()
+                    .try_inverse()
+                    .ok_or_else(|| Error::numerical(format!("line {}: CS is singular", line_names[l])))?;
+                let g = &t * &cs_inv;
+                let pt = propagate(None, &cov(0, ny, &t, r0), &xp, p);
+                let pcs = propagate(None, &cov(u0, nu, &cs, r0), &xp, p);
+                let pg = propagate(None, &cov(0, ny, &g, u0), &(&xp * &cs_inv), p);
+                push(out.t.as_mut().expect("indirect has T"), t, pt);
+                push(out.cs.as_mut().expect("indirect has CS"), cs, pcs);
+                push(&mut out.g, g, pg);
+            }
+            Method::Controller(c) => {
+                let t = &ybar * &xp;
+                let eye = DMatrix::<C64>::identity(ny, ny);
+                let imt_inv = (&eye - &t)
+                    .try_inverse()
+                    .ok_or_else(|| Error::numerical(format!("line {}: I − T is singular", line_names[l])))?;
+                let c_inv = c[l].clone().try_inverse().ok_or_else(|| {
+                    Error::numerical(format!("line {}: the controller is singular", line_names[l]))
+                })?;
+                let g = &t * &imt_inv * &c_inv;
+                let s = cov(0, ny, &t, r0);
+                let pt = propagate(None, &s, &xp, p);
+                // δG = (I − T)⁻¹ δT (I − T)⁻¹ C⁻¹ with δT = δW R̄⁺
+                let pg = propagate(Some(&imt_inv), &s, &(&xp * &imt_inv * &c_inv), p);
+                push(out.t.as_mut().expect("controller method has T"), t, pt);
+                push(&mut out.g, g, pg);
+            }
+        }
+        if let Some(coh) = out.coherence.as_mut() {
+            coh.push(DMatrix::from_fn(ny, ne, |i, e| {
+                let m = exps[e].mean(i, l).norm_sqr();
+                let power = (0..exps[e].periods).map(|k| exps[e].get(i, k, l).norm_sqr()).sum::<f64>()
+                    / exps[e].periods as f64;
+                if power > 0.0 { (m / power).min(1.0) } else { 0.0 }
+            }));
+        }
+        out.condition.push(kappa);
+        out.kept.push(l);
+    }
+    if out.kept.is_empty() {
+        return Err(Error::numerical("every line is singular: nothing to estimate"));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::formats::{MODEL_SCHEMA, ModelFile};
+    use crate::lti::StateSpace;
+    use crate::signal::multisine::{schroeder_phases_for, synthesize};
+    use crate::sim::{SimConfig, Start, simulate};
+
+    fn fixture(text: &str) -> StateSpace {
+        let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
+        f.to_model().unwrap().to_state_space().unwrap()
+    }
+    fn second_order() -> StateSpace {
+        fixture(include_str!("../../fixtures/second-order/plant.json")).c2d_zoh(0.02).unwrap()
+    }
+    fn hydraulics() -> (StateSpace, StateSpace) {
+        let g = fixture(include_str!("../../fixtures/hydraulics/plant.json"));
+        let c = fixture(include_str!("../../fixtures/hydraulics/controller.json")).c2d_zoh(1e-3).unwrap();
+        (g, c)
+    }
+
+    /// One period of a Schroeder multisine at harmonics `ks`, unit peak.
+    fn multisine(n: usize, ks: &[usize]) -> Vec<f64> {
+        let a = vec![1.0; ks.len()];
+        let x = synthesize(n, ks, &a, &schroeder_phases_for(&a));
+        let peak = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        x.iter().map(|v| v / peak).collect()
+    }
+
+    /// Run rows (channels given as columns) through a collector, with 3 noise bins a side
+    /// (fewer when there are few periods).
+    fn collect(cols: &[&[f64]], n: usize, ks: &[usize], transient: usize) -> PeriodSpectra {
+        let kept = cols[0].len() / n - transient;
+        let mut c = PeriodCollector::new(n, ks, cols.len(), transient, Some((3.min(kept - 1), kept)));
+        let mut row = vec![0.0; cols.len()];
+        for i in 0..cols[0].len() {
+            for (r, col) in row.iter_mut().zip(cols) {
+                *r = col[i];
+            }
+            c.push(&row);
+        }
+        c.finish().unwrap()
+    }
+
+    fn names(ks: &[usize], res: f64) -> Vec<String> {
+        ks.iter().map(|&k| format!("{} Hz", k as f64 * res)).collect()
+    }
+
+    /// SISO open loop, §3.9.1 plant: returns the spectra (y, u) of one noisy experiment.
+    fn siso_experiment(seed: u64, noise_y: f64, noise_u: f64, periods: usize) -> (PeriodSpectra, Vec<usize>) {
+        let g = second_order();
+        let n = 500;
+        let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100, 200];
+        let s = multisine(n, &ks);
+        let r: Vec<f64> = (0..(periods + 1) * n).map(|i| s[i % n]).collect();
+        let mut cfg = SimConfig::noise_free(1, 1);
+        cfg.output_noise_std = vec![noise_y];
+        cfg.input_noise_std = vec![noise_u];
+        cfg.seed = seed;
+        let out = simulate(&g, None, &[r], &cfg).unwrap();
+        (collect(&[&out.y[0], &out.u[0]], n, &ks, 1), ks)
+    }
+
+    /// 2×2 hydraulic closed loop, identity directions, periodic start: spectra (y, u, r).
+    /// The period is the thesis' 10 s: much longer than the loop's slowest time constant
+    /// (0.26 s), so the leakage of the noise-driven response per period stays small.
+    fn closed_loop_experiments(seed: u64, noise: f64, periods: usize) -> (Vec<PeriodSpectra>, Vec<usize>) {
+        let (g, c) = hydraulics();
+        let n = 10_000;
+        let ks: Vec<usize> = (1..=15).chain((20..=150).step_by(10)).collect();
+        let s = multisine(n, &ks);
+        let mut cfg = SimConfig::noise_free(2, 2);
+        cfg.output_noise_std = vec![noise, noise];
+        cfg.start = Start::Periodic { period: n };
+        let exps = (0..2)
+            .map(|e| {
+                cfg.seed = seed * 2 + e as u64;
+                let refs: Vec<Vec<f64>> = (0..2)
+                    .map(|ch| (0..periods * n).map(|i| if ch == e { s[i % n] } else { 0.0 }).collect())
+                    .collect();
+                let out = simulate(&g, Some(&c), &refs, &cfg).unwrap();
+                collect(&[&out.y[0], &out.y[1], &out.u[0], &out.u[1], &refs[0], &refs[1]], n, &ks, 0)
+            })
+            .collect();
+        (exps, ks)
+    }
+
+    fn g_true_siso(ks: &[usize]) -> Vec<C64> {
+        let g = second_order();
+        ks.iter().map(|&k| g.eval_at(g.domain.point(k as f64 * 0.1)).unwrap()[(0, 0)]).collect()
+    }
+
+    type Responses = Vec<DMatrix<C64>>;
+    /// One Monte-Carlo run: estimates, reported std and disc radius per line.
+    type Run = (Vec<DMatrix<C64>>, Vec<DMatrix<f64>>, Vec<DMatrix<f64>>);
+
+    fn hyd_true(ks: &[usize]) -> (Responses, Responses, Responses) {
+        let (g, c) = hydraulics();
+        let mut gs = Vec::new();
+        let mut ts = Vec::new();
+        let mut cs = Vec::new();
+        for &k in ks {
+            let f = k as f64 * 0.1;
+            let gm = g.eval_at(g.domain.point(f)).unwrap();
+            let cm = c.eval_at(c.domain.point(f)).unwrap();
+            let gc = &gm * &cm;
+            let s_inv = (DMatrix::<C64>::identity(2, 2) + &gc).try_inverse().unwrap();
+            ts.push(&gc * &s_inv);
+            cs.push(&cm * &s_inv);
+            gs.push(gm);
+            let _ = &cs;
+        }
+        (gs, ts, cs)
+    }
+
+    fn rel(a: &DMatrix<C64>, b: &DMatrix<C64>) -> f64 {
+        (a - b).norm() / b.norm()
+    }
+
+    #[test]
+    fn noise_free_siso_and_closed_loop_estimates_are_exact() {
+        let (spec, ks) = siso_experiment(0, 0.0, 0.0, 3);
+        let est = estimate(
+            &[spec],
+            Channels { ny: 1, nu: 1, nr: 0 },
+            &Method::Direct,
+            &names(&ks, 0.1),
+            &Options::default(),
+        )
+        .unwrap();
+        for (g, t) in est.g.value.iter().zip(g_true_siso(&ks)) {
+            assert!((g[(0, 0)] - t).norm() < 1e-9 * t.norm());
+        }
+        let (exps, ks) = closed_loop_experiments(0, 0.0, 2);
+        let (gt, tt, cst) = hyd_true(&ks);
+        let ch = Channels { ny: 2, nu: 2, nr: 2 };
+        let nm = names(&ks, 0.1);
+        let ind = estimate(&exps, ch, &Method::Indirect, &nm, &Options::default()).unwrap();
+        let dir = estimate(&exps, ch, &Method::Direct, &nm, &Options::default()).unwrap();
+        let (_, c) = hydraulics();
+        let cl: Vec<DMatrix<C64>> =
+            ks.iter().map(|&k| c.eval_at(c.domain.point(k as f64 * 0.1)).unwrap()).collect();
+        let ctl = estimate(&exps, ch, &Method::Controller(cl), &nm, &Options::default()).unwrap();
+        for l in 0..ks.len() {
+            assert!(rel(&ind.g.value[l], &gt[l]) < 1e-9, "indirect G line {l}");
+            assert!(rel(&dir.g.value[l], &gt[l]) < 1e-9, "direct G line {l}");
+            assert!(rel(&ctl.g.value[l], &gt[l]) < 1e-9, "controller G line {l}");
+            assert!(rel(&ind.t.as_ref().unwrap().value[l], &tt[l]) < 1e-9, "T line {l}");
+            assert!(rel(&ind.cs.as_ref().unwrap().value[l], &cst[l]) < 1e-9, "CS line {l}");
+            // noise-free: the reported std is zero to rounding
+            assert!(ind.g.std[l].max() < 1e-9 * gt[l].norm());
+        }
+    }
+
+    #[test]
+    fn elementwise_direct_method_is_biased_in_closed_loop() {
+        // eqs. (4.9)–(4.10): y1/u1 = G11 + G12·u2/u1, and u2 ≠ 0 when only r1 is excited
+        let (exps, ks) = closed_loop_experiments(0, 0.0, 2);
+        let (gt, _, _) = hyd_true(&ks);
+        let est = estimate(
+            &exps,
+            Channels { ny: 2, nu: 2, nr: 2 },
+            &Method::DirectElementwise,
+            &names(&ks, 0.1),
+            &Options::default(),
+        )
+        .unwrap();
+        let worst = (0..ks.len()).map(|l| rel(&est.g.value[l], &gt[l])).fold(0.0, f64::max);
+        assert!(worst > 0.01, "element-wise direct error only {worst}");
+    }
+
+    /// Monte-Carlo check of the reported std and of the coverage of the p = 0.95 discs.
+    fn monte_carlo(runs: &[Run], truth: &[DMatrix<C64>]) -> (f64, f64) {
+        let (mut hits, mut cases) = (0usize, 0usize);
+        let mut worst_ratio: f64 = 0.0;
+        let (rows, cols) = truth[0].shape();
+        for (l, truth_l) in truth.iter().enumerate() {
+            for i in 0..rows {
+                for j in 0..cols {
+                    let mse = runs.iter().map(|r| (r.0[l][(i, j)] - truth_l[(i, j)]).norm_sqr()).sum::<f64>()
+                        / runs.len() as f64;
+                    let reported =
+                        runs.iter().map(|r| r.1[l][(i, j)].powi(2)).sum::<f64>() / runs.len() as f64;
+                    worst_ratio = worst_ratio.max((reported.sqrt() / mse.sqrt() - 1.0).abs());
+                    for r in runs {
+                        cases += 1;
+                        if (r.0[l][(i, j)] - truth_l[(i, j)]).norm() <= r.2[l][(i, j)] {
+                            hits += 1;
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "Monte Carlo: worst |reported std / spread − 1| = {worst_ratio:.3}, coverage {:.4} over {cases} cases",
+            hits as f64 / cases as f64
+        );
+        (worst_ratio, hits as f64 / cases as f64)
+    }
+
+    #[test]
+    fn siso_std_and_confidence_match_monte_carlo() {
+        let mut runs = Vec::new();
+        let mut ks = Vec::new();
+        for seed in 0..200 {
+            let (spec, k) = siso_experiment(seed + 1, 2e-4, 5e-3, 6);
+            let est = estimate(
+                &[spec],
+                Channels { ny: 1, nu: 1, nr: 0 },
+                &Method::Direct,
+                &names(&k, 0.1),
+                &Options::default(),
+            )
+            .unwrap();
+            runs.push((est.g.value, est.g.std, est.g.radius));
+            ks = k;
+        }
+        let truth: Vec<DMatrix<C64>> =
+            g_true_siso(&ks).into_iter().map(|v| DMatrix::from_element(1, 1, v)).collect();
+        let (ratio, coverage) = monte_carlo(&runs, &truth);
+        assert!(ratio < 0.15, "reported std off by {:.1} % from the Monte-Carlo spread", 100.0 * ratio);
+        assert!((0.92..=0.98).contains(&coverage), "coverage {coverage}");
+    }
+
+    #[test]
+    fn closed_loop_std_and_confidence_match_monte_carlo() {
+        let mut runs_g = Vec::new();
+        let mut runs_t = Vec::new();
+        let mut ks = Vec::new();
+        for seed in 0..200 {
+            let (exps, k) = closed_loop_experiments(seed + 1, 0.02, 4);
+            let est = estimate(
+                &exps,
+                Channels { ny: 2, nu: 2, nr: 2 },
+                &Method::Indirect,
+                &names(&k, 0.1),
+                &Options::default(),
+            )
+            .unwrap();
+            let t = est.t.unwrap();
+            runs_g.push((est.g.value, est.g.std, est.g.radius));
+            runs_t.push((t.value, t.std, t.radius));
+            ks = k;
+        }
+        let (gt, tt, _) = hyd_true(&ks);
+        let (ratio, coverage) = monte_carlo(&runs_g, &gt);
+        assert!(ratio < 0.15, "G: reported std off by {:.1} %", 100.0 * ratio);
+        assert!((0.92..=0.98).contains(&coverage), "G coverage {coverage}");
+        let (ratio, coverage) = monte_carlo(&runs_t, &tt);
+        assert!(ratio < 0.15, "T: reported std off by {:.1} %", 100.0 * ratio);
+        assert!((0.92..=0.98).contains(&coverage), "T coverage {coverage}");
+    }
+
+    #[test]
+    fn noise_bins_equal_the_full_record_dft_between_the_lines() {
+        // oracle: the naive DFT of the whole kept record (P·N samples) at bins kP ± d
+        let (n, p, skip) = (40usize, 5usize, 1usize);
+        let x: Vec<f64> = (0..(p + skip) * n)
+            .map(|i| ((i * 7919) % 97) as f64 / 48.0 - 1.0 + (i as f64 * 0.13).sin())
+            .collect();
+        let ks = [1usize, 3, 7, 19];
+        let mut c = PeriodCollector::new(n, &ks, 1, skip, Some((2, p)));
+        for v in &x {
+            c.push(&[*v]);
+        }
+        let spec = c.finish().unwrap();
+        let kept = &x[skip * n..];
+        let full = crate::spectral::dft_naive(kept);
+        let scale = 1.0 / (p as f64).sqrt(); // full-record DFT (1/√(PN)) → scale of the period mean
+        for (l, &k) in ks.iter().enumerate() {
+            for (j, d) in [1i64, 2, -1, -2].iter().enumerate() {
+                let bin = (k as i64 * p as i64 + d) as usize;
+                let expect = full[bin] * scale;
+                assert!((spec.noise_bin(0, l, j) - expect).norm() < 1e-12, "k={k} d={d}");
+            }
+            // and the mean at the line is the full-record bin kP
+            assert!((spec.mean(0, l) - full[k * p] * scale).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn period_spread_overestimates_loop_noise_that_noise_bins_get_right() {
+        // closed loop, 16 periods: at the lowest line the loop filters the fed-back noise, and
+        // the period-boundary transients inflate the spread over periods (see module docs)
+        let (mut periods, mut bins) = (Vec::new(), Vec::new());
+        let mut ks = Vec::new();
+        for seed in 0..60 {
+            let (exps, k) = closed_loop_experiments(seed + 1, 0.02, 16);
+            let ch = Channels { ny: 2, nu: 2, nr: 2 };
+            for (how, runs) in [(NoiseEstimate::Periods, &mut periods), (NoiseEstimate::Bins, &mut bins)] {
+                let opts = Options { noise: how, ..Options::default() };
+                let t = estimate(&exps, ch, &Method::Indirect, &names(&k, 0.1), &opts).unwrap().t.unwrap();
+                runs.push((t.value, t.std, t.radius));
+            }
+            ks = k;
+        }
+        let (_, tt, _) = hyd_true(&ks);
+        let first = |runs: &Vec<Run>| {
+            let mse = runs.iter().map(|r| (r.0[0][(0, 0)] - tt[0][(0, 0)]).norm_sqr()).sum::<f64>()
+                / runs.len() as f64;
+            let rep = runs.iter().map(|r| r.1[0][(0, 0)].powi(2)).sum::<f64>() / runs.len() as f64;
+            (rep / mse).sqrt()
+        };
+        let (rp, rb) = (first(&periods), first(&bins));
+        assert!(rp > 1.4, "period spread should overestimate at 0.1 Hz: ratio {rp}");
+        assert!((rb - 1.0).abs() < 0.25, "noise bins: ratio {rb}");
+    }
+
+    #[test]
+    fn record_length_and_period_count_are_checked() {
+        let mut c = PeriodCollector::new(10, &[1], 1, 1, None);
+        for _ in 0..25 {
+            c.push(&[1.0]);
+        }
+        let e = c.finish().unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "25 samples are not a whole number of periods of 10 samples (2 periods and 5 samples)"
+            ),
+            "{e}"
+        );
+        let mut c = PeriodCollector::new(10, &[1], 1, 1, None);
+        for _ in 0..20 {
+            c.push(&[1.0]);
+        }
+        let e = c.finish().unwrap_err().to_string();
+        assert!(e.contains("1 transient period(s) are discarded and at least 2 must remain"), "{e}");
+    }
+
+    #[test]
+    fn singular_lines_are_named_or_dropped() {
+        let (spec, ks) = siso_experiment(0, 1e-3, 0.0, 3);
+        // an unexcited bin among the lines: 4 is not in the multisine
+        let mut with_hole = ks.clone();
+        with_hole.insert(3, 4);
+        let (g, n) = (second_order(), 500);
+        let s = multisine(n, &ks);
+        let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+        let out = simulate(&g, None, &[r], &SimConfig::noise_free(1, 1)).unwrap();
+        let spec2 = collect(&[&out.y[0], &out.u[0]], n, &with_hole, 1);
+        let nm = names(&with_hole, 0.1);
+        let e = estimate(
+            &[spec2.clone()],
+            Channels { ny: 1, nu: 1, nr: 0 },
+            &Method::Direct,
+            &nm,
+            &Options::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("line 0.4 Hz: no plant input excitation"), "{e}");
+        let opts = Options { drop_singular: true, ..Options::default() };
+        let est = estimate(&[spec2], Channels { ny: 1, nu: 1, nr: 0 }, &Method::Direct, &nm, &opts).unwrap();
+        assert_eq!(est.dropped.len(), 1);
+        assert_eq!(est.kept.len(), ks.len());
+        let _ = spec;
+    }
+}

@@ -995,7 +995,7 @@ mod tests {
         let spec2 = collect(&[&out.y[0], &out.u[0]], n, &with_hole, 1);
         let nm = names(&with_hole, 0.1);
         let e = estimate(
-            &[spec2.clone()],
+            std::slice::from_ref(&spec2),
             Channels { ny: 1, nu: 1, nr: 0 },
             &Method::Direct,
             &nm,

@@ -46,24 +46,27 @@ fn help_lists_only_subcommands_that_exist() {
     t.cmd("--help");
     let d = t.success();
     let out = String::from_utf8_lossy(&d.out.stdout).into_owned();
-    for c in ["design-signal", "simulate", "demo", "Exit codes"] {
+    for c in ["design-signal", "simulate", "estimate-frf", "demo", "Exit codes"] {
         assert!(out.contains(c), "{out}");
     }
-    for not_yet in ["estimate-frf", "loopshape", "decouple"] {
-        assert!(!out.contains(not_yet), "stub subcommand {not_yet} listed");
+    for not_yet in ["fit", "loopshape", "decouple", "uncertainty"] {
+        assert!(!out.contains(&format!("\n  {not_yet} ")), "stub subcommand {not_yet} listed");
     }
 }
 
 #[test]
 fn docs_cli_md_covers_every_option_of_every_subcommand() {
     let doc = fs::read_to_string(repo().join("docs/cli.md")).unwrap();
-    for sub in ["design-signal", "simulate", "demo"] {
+    for sub in ["design-signal", "simulate", "estimate-frf", "demo"] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");
         let mut t = Test::new();
         let d = t.args(&[sub, "--help"]).success();
         let help = String::from_utf8_lossy(&d.out.stdout).into_owned();
         for flag in help.split_whitespace().filter(|w| w.starts_with("--") && w.len() > 2) {
-            let flag = flag.trim_end_matches([',', '.', ')']).split(['=', '<', ')']).next().unwrap();
+            let end = flag[2..]
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
+                .map_or(flag.len(), |i| i + 2);
+            let flag = flag[..end].trim_end_matches('-');
             if flag == "--help" || flag == "--version" {
                 continue;
             }

@@ -92,6 +92,10 @@ fn outputs_and_fixtures_match_their_schemas() {
         .cmd("simulate --plant g.json --reference a.csv --signal a.json -o x.csv --true-frf g-true.json")
         .success();
     valid(&frf, &d.json("g-true.json"), "true FRF");
+    let d = t
+        .cmd("estimate-frf x.csv --signal a.json --inputs u --outputs y --transient-periods 0 --op speed=3 -o est.json")
+        .success();
+    valid(&frf, &d.json("est.json"), "estimated FRF");
     for rel in ["second-order/plant.json", "hydraulics/plant.json", "hydraulics/controller.json"] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())

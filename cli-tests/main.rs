@@ -6,5 +6,6 @@ mod support;
 
 mod demo;
 mod design_signal;
+mod estimate_frf;
 mod formats;
 mod simulate;

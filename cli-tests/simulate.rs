@@ -1,43 +1,10 @@
 //! `frfkit simulate` end to end, checked against analytic frequency responses.
 
-use crate::support::{Csv, Test, dft_bin, nums};
+use crate::support::{Csv, Test, dft_bin, hydraulic_g, inv2, nums, pi_zoh, second_order_zoh};
 use frfkit::C64;
 use nalgebra::{Matrix2, Vector2};
 
 const HYD_LINES: &str = "0.1:0.1:1.5,2:15";
-
-/// ZOH discretisation of G(s) = 1/(s² + 5s + 100) at T, in closed form:
-/// G(z) = A + B(z−1)/(z−e^{p1 T}) + C(z−1)/(z−e^{p2 T}) from the partial fractions of G(s)/s.
-fn second_order_zoh(f_hz: f64, t: f64) -> C64 {
-    let p1 = C64::new(-2.5, 93.75f64.sqrt());
-    let p2 = p1.conj();
-    let (a, b, c) = (1.0 / (p1 * p2), 1.0 / (p1 * (p1 - p2)), 1.0 / (p2 * (p2 - p1)));
-    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * t);
-    a + b * (z - 1.0) / (z - (p1 * t).exp()) + c * (z - 1.0) / (z - (p2 * t).exp())
-}
-
-/// The hydraulic model of eqs. (4.11)–(4.12) at f: C (zI − A)⁻¹ B, written out for 2×2.
-fn hydraulic_g(f_hz: f64) -> Matrix2<C64> {
-    let a = Matrix2::new(0.9952, 0.003555, -0.00202, 0.9812).map(|v| C64::new(v, 0.0));
-    let b = Matrix2::new(-1.496, -0.7479, -0.6432, 0.5984).map(|v| C64::new(v, 0.0));
-    let c = Matrix2::new(-0.9056, -0.223, -1.406, 0.8485).map(|v| C64::new(v, 0.0));
-    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
-    let m = Matrix2::identity() * z - a;
-    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    let inv = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
-    c * inv * b
-}
-
-/// The fixture PI (P s + I)/s, P = 0.001, I = 0.1, by ZOH: P + I·T/(z − 1).
-fn pi_zoh(f_hz: f64) -> C64 {
-    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
-    0.001 + 0.1 * 1e-3 / (z - 1.0)
-}
-
-fn inv2(m: &Matrix2<C64>) -> Matrix2<C64> {
-    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det
-}
 
 fn lines(j: &serde_json::Value) -> (Vec<usize>, Vec<f64>) {
     let k = j["lines"]["k"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
@@ -254,5 +221,5 @@ fn option_problems_are_usage_errors() {
     t.cmd("simulate --plant g.json --reference sig.csv --start periodic -o e.csv");
     t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
     t.cmd("simulate --plant g.json --reference sig.csv --fs 40 -o e.csv");
-    t.fails(3, &["sig.csv: column 't' gives a sample rate of 50 Hz but --fs is 40 Hz"], &["e.csv"]);
+    t.fails(3, &["sig.csv: column 't' gives a sample rate of 50 Hz but 40 Hz is expected"], &["e.csv"]);
 }

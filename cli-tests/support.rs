@@ -2,6 +2,7 @@
 //! test, files written into it, the binary run inside it, and assertions on the outcome.
 
 use frfkit::C64;
+use nalgebra::Matrix2;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -186,4 +187,39 @@ pub fn dft_bin(x: &[f64], k: usize) -> C64 {
         .map(|(i, &v)| C64::from_polar(v, -std::f64::consts::TAU * ((i * k) % n) as f64 / n as f64))
         .sum();
     s / (n as f64).sqrt()
+}
+
+// ---- analytic truths shared by the simulate and estimate-frf tests ----------------------
+
+/// ZOH discretisation of G(s) = 1/(s² + 5s + 100) at T, in closed form:
+/// G(z) = A + B(z−1)/(z−e^{p1 T}) + C(z−1)/(z−e^{p2 T}) from the partial fractions of G(s)/s.
+pub fn second_order_zoh(f_hz: f64, t: f64) -> C64 {
+    let p1 = C64::new(-2.5, 93.75f64.sqrt());
+    let p2 = p1.conj();
+    let (a, b, c) = (1.0 / (p1 * p2), 1.0 / (p1 * (p1 - p2)), 1.0 / (p2 * (p2 - p1)));
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * t);
+    a + b * (z - 1.0) / (z - (p1 * t).exp()) + c * (z - 1.0) / (z - (p2 * t).exp())
+}
+
+/// The hydraulic model of eqs. (4.11)–(4.12) at f: C (zI − A)⁻¹ B, written out for 2×2.
+pub fn hydraulic_g(f_hz: f64) -> Matrix2<C64> {
+    let a = Matrix2::new(0.9952, 0.003555, -0.00202, 0.9812).map(|v| C64::new(v, 0.0));
+    let b = Matrix2::new(-1.496, -0.7479, -0.6432, 0.5984).map(|v| C64::new(v, 0.0));
+    let c = Matrix2::new(-0.9056, -0.223, -1.406, 0.8485).map(|v| C64::new(v, 0.0));
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
+    let m = Matrix2::identity() * z - a;
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    let inv = Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det;
+    c * inv * b
+}
+
+/// The fixture PI (P s + I)/s, P = 0.001, I = 0.1, by ZOH: P + I·T/(z − 1).
+pub fn pi_zoh(f_hz: f64) -> C64 {
+    let z = C64::from_polar(1.0, std::f64::consts::TAU * f_hz * 1e-3);
+    0.001 + 0.1 * 1e-3 / (z - 1.0)
+}
+
+pub fn inv2(m: &Matrix2<C64>) -> Matrix2<C64> {
+    let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+    Matrix2::new(m[(1, 1)], -m[(0, 1)], -m[(1, 0)], m[(0, 0)]) / det
 }

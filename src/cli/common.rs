@@ -11,13 +11,20 @@ use std::path::{Path, PathBuf};
 pub struct Context {
     /// Arguments after the program name, for provenance.
     pub command: Vec<String>,
-    /// Print progress and summaries on stderr.
+    /// Print summaries on stderr.
     pub verbose: bool,
+    /// Summary lines and warnings, printed when the run succeeds: a failed run prints its one
+    /// error line and nothing else.
+    messages: std::cell::RefCell<Vec<String>>,
 }
 
 impl Context {
     pub fn new(args: &[OsString], verbose: bool) -> Self {
-        Context { command: args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect(), verbose }
+        Context {
+            command: args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect(),
+            verbose,
+            messages: std::cell::RefCell::new(Vec::new()),
+        }
     }
 
     /// Provenance of a run that read `inputs`.
@@ -32,10 +39,17 @@ impl Context {
         })
     }
 
-    /// Print a line on stderr unless quiet.
+    /// Queue a summary line or warning for stderr (printed by [`Context::flush`] on success).
     pub fn say(&self, line: impl AsRef<str>) {
         if self.verbose {
-            eprintln!("{}", line.as_ref());
+            self.messages.borrow_mut().push(line.as_ref().to_string());
+        }
+    }
+
+    /// Print the queued lines.
+    pub fn flush(&self) {
+        for m in self.messages.borrow_mut().drain(..) {
+            eprintln!("{m}");
         }
     }
 }

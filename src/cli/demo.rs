@@ -13,10 +13,11 @@ use std::path::{Path, PathBuf};
 /// Writes, under --out (default ./frfkit-demo):
 ///   signals/       one example of every excitation kind, with SVG plots
 ///   second-order/  the §3.9.1 simulation example: G(s) = 1/(s² + 5s + 100), fs = 50 Hz,
-///                  Schroeder multisine, open loop, output noise σ = 5e-3
+///                  Schroeder multisine, open loop, output noise σ = 5e-3, FRF estimate
 ///   hydraulics/    the 2×2 hydraulic model of eqs. (4.11)–(4.12) under a diagonal PI
 ///                  controller, fs = 1 kHz, closed-loop experiments in the directions
-///                  [1 0], [0 1] (identity) and [1 1], [1 −1] (hadamard)
+///                  [1 0], [0 1] (identity) and [1 1], [1 −1] (hadamard); indirect estimate
+///                  of G, T, CS from all four, and the biased element-wise direct estimate
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -87,6 +88,13 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
              --true-frf second-order/true-frf.json --plot"
                 .into(),
         ),
+        (
+            "§3.9.1 FRF estimate",
+            "estimate-frf second-order/experiment.csv.gz --signal second-order/signal.json --inputs u --outputs y \
+             --method direct -o second-order/estimated-frf.json --plot second-order/estimated-frf.svg \
+             --overlay second-order/true-frf.json"
+                .into(),
+        ),
     ];
     for dirs in ["identity", "hadamard"] {
         let stem = format!("hydraulics/signal-{dirs}");
@@ -111,6 +119,25 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             ));
         }
     }
+    let all = "hydraulics/closed-loop-identity-d1.csv.gz hydraulics/closed-loop-identity-d2.csv.gz \
+               hydraulics/closed-loop-hadamard-d1.csv.gz hydraulics/closed-loop-hadamard-d2.csv.gz";
+    steps.push((
+        "§4.7 closed-loop FRF estimate (indirect, 4 directions)",
+        format!(
+            "estimate-frf {all} --signal hydraulics/signal-identity.json --inputs up,us --outputs pp,ps \
+             --transient-periods 0 --op pp=7,ps=15 -o hydraulics/estimated-frf.json \
+             --t-out hydraulics/estimated-t.json --cs-out hydraulics/estimated-cs.json \
+             --plot hydraulics/estimated-frf.svg --overlay hydraulics/true-frf.json"
+        ),
+    ));
+    steps.push((
+        "§4.6 element-wise direct estimate (biased in closed loop)",
+        "estimate-frf hydraulics/closed-loop-identity-d1.csv.gz hydraulics/closed-loop-identity-d2.csv.gz \
+         --signal hydraulics/signal-identity.json --inputs up,us --outputs pp,ps --transient-periods 0 \
+         --method direct-elementwise -o hydraulics/elementwise-direct-frf.json \
+         --plot hydraulics/elementwise-direct-frf.svg --overlay hydraulics/true-frf.json"
+            .into(),
+    ));
     steps
         .into_iter()
         .map(|(what, line)| (what, line.split_whitespace().map(str::to_string).collect()))
@@ -140,10 +167,13 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     ctx.say(format!("frfkit demo: {} steps done; outputs in {}", steps.len(), root.display()));
     for (dir, what) in [
         ("signals", "one example of every excitation kind (JSON, CSV, SVG)"),
-        ("second-order", "§3.9.1: G(s) = 1/(s²+5s+100), Schroeder multisine, open-loop experiment, true FRF"),
+        (
+            "second-order",
+            "§3.9.1: G(s) = 1/(s²+5s+100), Schroeder multisine, open-loop experiment, true and estimated FRF",
+        ),
         (
             "hydraulics",
-            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF",
+            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates",
         ),
     ] {
         ctx.say(format!("  {}/  {what}", root.join(dir).display()));

@@ -5,6 +5,7 @@
 mod common;
 mod demo;
 mod design_signal;
+mod estimate_frf;
 mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -23,8 +24,9 @@ Exit codes:
 /// Frequency-domain system identification and control design.
 ///
 /// Stages chain through files on disk: design-signal writes an excitation (CSV + JSON),
-/// simulate runs a model on it and writes an experiment CSV. Run `frfkit demo` to see
-/// everything on the embedded fixture data.
+/// simulate runs a model on it and writes an experiment CSV, estimate-frf turns experiments
+/// into an FRF with confidence regions. Run `frfkit demo` to see everything on the embedded
+/// fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
 struct Cli {
@@ -36,6 +38,7 @@ struct Cli {
 enum Command {
     DesignSignal(design_signal::Args),
     Simulate(simulate::Args),
+    EstimateFrf(estimate_frf::Args),
     Demo(demo::Args),
 }
 
@@ -54,6 +57,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
     match command {
         Command::DesignSignal(a) => design_signal::run(a, ctx),
         Command::Simulate(a) => simulate::run(a, ctx),
+        Command::EstimateFrf(a) => estimate_frf::run(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }
@@ -79,7 +83,10 @@ pub fn main(args: Vec<OsString>) -> i32 {
     };
     let ctx = common::Context::new(&args, true);
     match run(cli.command, &ctx) {
-        Ok(()) => 0,
+        Ok(()) => {
+            ctx.flush();
+            0
+        }
         Err(e) => {
             eprintln!("frfkit: error: {e}");
             exit_code(&e)

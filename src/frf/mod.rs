@@ -9,6 +9,15 @@ use crate::error::{Error, Result};
 use crate::lti::StateSpace;
 use std::collections::BTreeMap;
 
+/// Circular confidence regions around each estimate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Confidence {
+    /// Confidence level in (0, 1).
+    pub p: f64,
+    /// Disc radius per element and frequency, `[output][input][frequency]` flat.
+    pub radius: Vec<f64>,
+}
+
 /// A (measured or modelled) frequency response, indexed `[output][input][frequency]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
@@ -25,8 +34,10 @@ pub struct Frf {
     pub std: Option<Vec<f64>>,
     /// Coherence in `[0, 1]`, same layout.
     pub coherence: Option<Vec<f64>>,
-    /// Degrees of freedom of the `std` estimate (e.g. periods − 1).
+    /// Degrees of freedom of the noise estimate behind `std` (per experiment).
     pub dof: Option<f64>,
+    /// Confidence discs: level `p` and radius per element, same layout as `response`.
+    pub confidence: Option<Confidence>,
     /// Operating point as free key → value pairs.
     pub operating_point: BTreeMap<String, f64>,
 }
@@ -47,6 +58,7 @@ impl Frf {
             std: None,
             coherence: None,
             dof: None,
+            confidence: None,
             operating_point: BTreeMap::new(),
         };
         frf.validate()?;
@@ -93,7 +105,14 @@ impl Frf {
                 self.response.len()
             )));
         }
-        for (name, v) in [("std", &self.std), ("coherence", &self.coherence)] {
+        if let Some(c) = self.confidence.as_ref().filter(|c| !(c.p > 0.0 && c.p < 1.0)) {
+            return Err(Error::data(format!("confidence level {} must lie in (0, 1)", c.p)));
+        }
+        for (name, v) in [
+            ("std", &self.std),
+            ("coherence", &self.coherence),
+            ("confidence.radius", &self.confidence.as_ref().map(|c| c.radius.clone())),
+        ] {
             if let Some(v) = v {
                 if v.len() != len {
                     return Err(Error::data(format!("{name} has {} values, expected {len}", v.len())));
@@ -121,19 +140,36 @@ impl Frf {
         Ok(())
     }
 
+    /// Build from one `ny × nu` matrix per frequency.
+    pub fn from_matrices(
+        inputs: Vec<String>,
+        outputs: Vec<String>,
+        freq_hz: Vec<f64>,
+        values: &[nalgebra::DMatrix<C64>],
+    ) -> Result<Frf> {
+        let response = flatten_matrices(values, outputs.len(), inputs.len());
+        Frf::new(inputs, outputs, freq_hz, response)
+    }
+
     /// The frequency response of a model at `freq_hz`.
     pub fn from_model(model: &StateSpace, freq_hz: &[f64]) -> Result<Frf> {
-        let (ny, nu) = (model.n_outputs(), model.n_inputs());
         let g = model.frequency_response(freq_hz)?;
-        let nf = freq_hz.len();
-        let mut response = vec![C64::new(0.0, 0.0); ny * nu * nf];
-        for (f, m) in g.iter().enumerate() {
-            for o in 0..ny {
-                for i in 0..nu {
-                    response[(o * nu + i) * nf + f] = m[(o, i)];
-                }
-            }
-        }
-        Frf::new(model.inputs.clone(), model.outputs.clone(), freq_hz.to_vec(), response)
+        Frf::from_matrices(model.inputs.clone(), model.outputs.clone(), freq_hz.to_vec(), &g)
     }
+}
+
+/// Flatten one `ny × nu` matrix per frequency into the `[output][input][frequency]` layout.
+pub fn flatten_matrices<T: nalgebra::Scalar + Copy>(
+    values: &[nalgebra::DMatrix<T>],
+    ny: usize,
+    nu: usize,
+) -> Vec<T> {
+    let nf = values.len();
+    let mut out = Vec::with_capacity(ny * nu * nf);
+    for o in 0..ny {
+        for i in 0..nu {
+            out.extend(values.iter().map(|m| m[(o, i)]));
+        }
+    }
+    out
 }

@@ -328,6 +328,14 @@ pub struct Estimate {
     pub dof: f64,
     /// Lines dropped as singular, with the reason.
     pub dropped: Vec<(usize, String)>,
+    /// With plant inputs and references measured: whether the data are closed loop, i.e.
+    /// `CS = Ū·R̄⁺` varies over the lines (beyond 1e-6 relative); in open loop `u` is a fixed
+    /// multiple of `r`.
+    pub closed_loop: Option<bool>,
+    /// Element-wise direct method: the largest cross input `|Ū_ij| / |Ū_jj|` (i ≠ j) over the
+    /// lines — the interaction the method ignores (eqs. 4.9–4.10); 0 in a true open-loop
+    /// experiment with one input excited at a time.
+    pub cross_input_ratio: Option<f64>,
 }
 
 fn pinv(x: &DMatrix<C64>) -> Option<DMatrix<C64>> {
@@ -525,6 +533,8 @@ pub fn estimate(
         condition: Vec::new(),
         dof: exps.iter().map(|e| (e.periods - 1) as f64).fold(f64::INFINITY, f64::min),
         dropped: Vec::new(),
+        closed_loop: None,
+        cross_input_ratio: None,
     };
     for l in 0..lines {
         let x = means(exps, excitation, xdim, l);
@@ -649,6 +659,27 @@ pub fn estimate(
     }
     if out.kept.is_empty() {
         return Err(Error::numerical("every line is singular: nothing to estimate"));
+    }
+    if nu > 0 && nr > 0 && ne >= nr {
+        let cs: Vec<DMatrix<C64>> = out
+            .kept
+            .iter()
+            .filter_map(|&l| pinv(&means(exps, r0, nr, l)).map(|rp| means(exps, u0, nu, l) * rp))
+            .collect();
+        let varies = cs.iter().any(|m| (m - &cs[0]).norm() > 1e-6 * cs[0].norm());
+        out.closed_loop = Some(varies);
+    }
+    if matches!(method, Method::DirectElementwise) {
+        let mut worst: f64 = 0.0;
+        for &l in &out.kept {
+            let x = means(exps, u0, nu, l);
+            for j in 0..nu {
+                for i in (0..nu).filter(|&i| i != j) {
+                    worst = worst.max(x[(i, j)].norm() / x[(j, j)].norm());
+                }
+            }
+        }
+        out.cross_input_ratio = Some(worst);
     }
     Ok(out)
 }

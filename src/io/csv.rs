@@ -101,6 +101,41 @@ impl ExperimentSource for CsvSource {
         &self.path
     }
 
+    fn count_rows(&mut self) -> Result<usize> {
+        // non-empty lines after the header, counted on a second handle (the csv reader skips
+        // empty lines too)
+        let raw = std::fs::File::open(&self.path).map_err(|e| Error::io(&self.path, "open", &e))?;
+        let mut input: Box<dyn Read> = if self.path.extension().is_some_and(|e| e == "gz") {
+            Box::new(MultiGzDecoder::new(std::io::BufReader::with_capacity(1 << 16, raw)))
+        } else {
+            Box::new(raw)
+        };
+        let mut buf = vec![0u8; 1 << 20];
+        let (mut lines, mut last, mut prev_nl) = (0usize, b'\n', true);
+        loop {
+            let n =
+                input.read(&mut buf).map_err(|e| Error::data(format!("{}: cannot read: {e}", self.file)))?;
+            if n == 0 {
+                break;
+            }
+            for &b in &buf[..n] {
+                if b == b'\n' {
+                    if !prev_nl {
+                        lines += 1;
+                    }
+                    prev_nl = true;
+                } else if b != b'\r' {
+                    prev_nl = false;
+                }
+                last = b;
+            }
+        }
+        if !prev_nl && last != b'\n' {
+            lines += 1; // final line without a newline
+        }
+        Ok(lines.saturating_sub(1))
+    }
+
     fn names(&self) -> &[String] {
         &self.names
     }
@@ -179,7 +214,7 @@ impl ExperimentSource for CsvSource {
                     && ((fs - fs_t) / fs).abs() > 1e-6
                 {
                     return Err(Error::data(format!(
-                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but --fs is {fs} Hz"
+                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (--fs or the signal file)"
                     )));
                 }
                 given.unwrap_or(fs_t)
@@ -332,12 +367,20 @@ mod tests {
         }
         let p = write(dir, "ok.csv", "t,u\n0,1\n0.001,2\n");
         let e = read_experiment(&p, Some(50.0)).unwrap_err().to_string();
-        assert!(e.contains("but --fs is 50 Hz"), "{e}");
+        assert!(e.contains("but 50 Hz is expected"), "{e}");
         let e = read_experiment(&p, None).unwrap();
         assert_eq!(e.fs_hz, 1000.0);
         assert!(e.column("y").unwrap_err().to_string().contains("no column 'y' (columns: u)"));
         let p = write(dir, "nt.csv", "u\n1\n2\n");
         assert_eq!(read_experiment(&p, Some(10.0)).unwrap().fs_hz, 10.0);
+        let p = write(dir, "count.csv", "t,u\r\n0,1\r\n\r\n0.1,2\r\n0.2,3");
+        let mut src = CsvSource::open(&p, true).unwrap();
+        assert_eq!(src.count_rows().unwrap(), 3);
+        assert_eq!(
+            read_experiment(&p, None).unwrap().len(),
+            3,
+            "empty lines are no rows for the reader either"
+        );
         let p = write(dir, "table.csv", "t,gain\n0,1\n5,3\n20,2\n");
         assert_eq!(read_table(&p).unwrap().column("t").unwrap(), [0.0, 5.0, 20.0]);
     }

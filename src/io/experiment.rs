@@ -35,6 +35,10 @@ pub trait ExperimentSource {
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing>;
 
+    /// Number of data rows, by a quick scan that does not parse numbers (needed up front by
+    /// estimators that weight periods by their position in the record).
+    fn count_rows(&mut self) -> Result<usize>;
+
     /// Index of column `name`, or an error naming the file and the columns it has.
     fn column_index(&self, name: &str) -> Result<usize> {
         self.names().iter().position(|n| n == name).ok_or_else(|| {

@@ -341,15 +341,28 @@ pub struct FrfFile {
     /// Coherence, same shape.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coherence: Option<Vec<Vec<Vec<f64>>>>,
-    /// Degrees of freedom of `std`.
+    /// Degrees of freedom of the noise estimate behind `std`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dof: Option<f64>,
+    /// Confidence discs around the response.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<ConfidenceFile>,
     /// Operating point.
     #[serde(default)]
     pub operating_point: BTreeMap<String, f64>,
     /// Origin.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
+}
+
+/// Confidence discs: level and radius `[output][input][frequency]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfidenceFile {
+    /// Confidence level in (0, 1).
+    pub p: f64,
+    /// Disc radius around each response value.
+    pub radius: Vec<Vec<Vec<f64>>>,
 }
 
 fn nest<T: Copy>(flat: &[T], ny: usize, nu: usize, nf: usize) -> Vec<Vec<Vec<T>>> {
@@ -383,6 +396,10 @@ impl FrfFile {
             std: frf.std.as_ref().map(|s| nest(s, ny, nu, nf)),
             coherence: frf.coherence.as_ref().map(|s| nest(s, ny, nu, nf)),
             dof: frf.dof,
+            confidence: frf
+                .confidence
+                .as_ref()
+                .map(|c| ConfidenceFile { p: c.p, radius: nest(&c.radius, ny, nu, nf) }),
             operating_point: frf.operating_point.clone(),
             provenance: Some(provenance),
         }
@@ -401,6 +418,16 @@ impl FrfFile {
             std: self.std.as_ref().map(|s| flatten("std", s, ny, nu, nf)).transpose()?,
             coherence: self.coherence.as_ref().map(|s| flatten("coherence", s, ny, nu, nf)).transpose()?,
             dof: self.dof,
+            confidence: self
+                .confidence
+                .as_ref()
+                .map(|c| {
+                    Ok::<_, Error>(crate::frf::Confidence {
+                        p: c.p,
+                        radius: flatten("confidence.radius", &c.radius, ny, nu, nf)?,
+                    })
+                })
+                .transpose()?,
             operating_point: self.operating_point.clone(),
         };
         frf.validate()?;

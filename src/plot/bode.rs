@@ -6,6 +6,9 @@ use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
 
+/// Error bars `(low, high)`, one per frequency.
+type Bars = Vec<(f64, f64)>;
+
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Style {
@@ -83,6 +86,41 @@ pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
                     .collect();
                 let ph: Vec<Vec<f64>> =
                     series.iter().map(|s| unwrapped_phase_deg(s.frf.element(o, i))).collect();
+                // confidence discs as error bars: |G| ± r in dB (the lower end at most 40 dB
+                // below), phase ± asin(r/|G|)
+                let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
+                for (k, s) in series.iter().enumerate() {
+                    let Some(conf) = &s.frf.confidence else {
+                        mag_bars.push(None);
+                        ph_bars.push(None);
+                        continue;
+                    };
+                    let nf = s.frf.freq_hz.len();
+                    let start = (o * s.frf.inputs.len() + i) * nf;
+                    let radius = &conf.radius[start..start + nf];
+                    let g = s.frf.element(o, i);
+                    mag_bars.push(Some(
+                        g.iter()
+                            .zip(radius)
+                            .map(|(v, r)| {
+                                let m = v.norm();
+                                let lo = 20.0 * (m - r).max(m * 0.01).log10();
+                                (lo, 20.0 * (m + r).log10())
+                            })
+                            .collect::<Vec<_>>(),
+                    ));
+                    ph_bars.push(Some(
+                        g.iter()
+                            .zip(radius)
+                            .zip(&ph[k])
+                            .map(|((v, r), p)| {
+                                let d = (r / v.norm()).min(1.0).asin().to_degrees();
+                                let d = if r >= &v.norm() { 180.0 } else { d };
+                                (p - d, p + d)
+                            })
+                            .collect::<Vec<_>>(),
+                    ));
+                }
                 let caption = format!("from {} to {}", first.inputs[i], first.outputs[o]);
                 panel(
                     &mags[i],
@@ -91,10 +129,20 @@ pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
                     None,
                     (flo, fhi),
                     series,
-                    &mag,
+                    (&mag, &mag_bars),
                     o == 0 && i == 0 && series.len() > 1,
                 )?;
-                panel(&phs[i], "", "Phase [deg]", Some("Frequency [Hz]"), (flo, fhi), series, &ph, false)?;
+                let legend = false;
+                panel(
+                    &phs[i],
+                    "",
+                    "Phase [deg]",
+                    Some("Frequency [Hz]"),
+                    (flo, fhi),
+                    series,
+                    (&ph, &ph_bars),
+                    legend,
+                )?;
             }
         }
         root.present().map_err(draw_err)?;
@@ -110,10 +158,11 @@ fn panel<DB: DrawingBackend>(
     x_desc: Option<&str>,
     (flo, fhi): (f64, f64),
     series: &[Series],
-    values: &[Vec<f64>],
+    (values, bars): (&[Vec<f64>], &[Option<Bars>]),
     legend: bool,
 ) -> Result<()> {
-    let (ylo, yhi) = padded_range(values.iter().flatten().copied(), 0.08);
+    let bar_ends = bars.iter().flatten().flatten().flat_map(|&(a, b)| [a, b]);
+    let (ylo, yhi) = padded_range(values.iter().flatten().copied().chain(bar_ends), 0.08);
     let mut b = ChartBuilder::on(area);
     b.margin(6).x_label_area_size(if x_desc.is_some() { 34 } else { 20 }).y_label_area_size(58);
     if !caption.is_empty() {
@@ -134,6 +183,13 @@ fn panel<DB: DrawingBackend>(
     mesh.draw().map_err(draw_err)?;
     for (k, (s, v)) in series.iter().zip(values).enumerate() {
         let c = color(k);
+        if let Some(b) = &bars[k] {
+            chart
+                .draw_series(s.frf.freq_hz.iter().zip(b).filter(|(f, _)| **f > 0.0).map(|(&f, &(lo, hi))| {
+                    PathElement::new(vec![(f, lo), (f, hi)], c.mix(0.45).stroke_width(2))
+                }))
+                .map_err(draw_err)?;
+        }
         let pts: Vec<(f64, f64)> = s
             .frf
             .freq_hz

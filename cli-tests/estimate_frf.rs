@@ -1,0 +1,262 @@
+//! `frfkit estimate-frf` end to end: noise-free recovery against analytic responses, the
+//! closed-loop bias of the element-wise direct method, outputs, and every bad input.
+
+use crate::support::{Test, hydraulic_g, inv2, nums, pi_zoh, second_order_zoh};
+use frfkit::C64;
+use nalgebra::{Matrix2, Vector2};
+use serde_json::Value;
+
+const SO_LINES: &str = "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20";
+const HYD_LINES: &str = "0.1:0.1:1.5,2:15";
+
+/// Element `(o, i)` of an FRF file as complex numbers.
+fn element(j: &Value, o: usize, i: usize) -> Vec<C64> {
+    nums(&j["re"][o][i]).into_iter().zip(nums(&j["im"][o][i])).map(|(r, m)| C64::new(r, m)).collect()
+}
+
+fn open_loop_setup(periods: usize, noise: &str) -> Test {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd(&format!("design-signal --fs 50 --period-s 10 --periods {periods} --lines {SO_LINES} -o sig"))
+        .success();
+    t.cmd(&format!("simulate --plant g.json --reference sig.csv --signal sig.json {noise} -o exp.csv --true-frf true.json"))
+        .success();
+    t
+}
+
+#[test]
+fn open_loop_siso_noise_free_equals_the_zoh_plant_within_1e_9() {
+    let mut t = open_loop_setup(4, "");
+    let d = t
+        .cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method direct -o est.json")
+        .success();
+    assert!(!d.stderr().contains("warning"), "open-loop data: no closed-loop warning: {}", d.stderr());
+    let est = d.json("est.json");
+    assert_eq!(est["schema"], "frfkit/frf@1");
+    assert_eq!(est["inputs"], serde_json::json!(["u"]));
+    let f = nums(&est["freq_hz"]);
+    assert_eq!(f.len(), 23);
+    for (g, &fk) in element(&est, 0, 0).iter().zip(&f) {
+        let exact = second_order_zoh(fk, 0.02);
+        assert!((g - exact).norm() < 1e-9 * exact.norm(), "{fk} Hz: {g} vs {exact}");
+    }
+    let std = nums(&est["std"][0][0]);
+    assert!(std.iter().all(|s| *s < 1e-12), "noise-free std {std:?}");
+}
+
+#[test]
+fn closed_loop_2x2_indirect_noise_free_recovers_g_t_and_cs_within_1e_9() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/plant.json", "plant.json").fixture("hydraulics/controller.json", "pi.json");
+    t.cmd(&format!(
+        "design-signal --fs 1000 --period-s 10 --periods 3 --lines {HYD_LINES} --profile prop-f --channels 2 \
+         --names pp_ref,ps_ref --offset 7,15 -o sig"
+    ))
+    .success();
+    for e in 1..=2 {
+        t.cmd(&format!(
+            "simulate --plant plant.json --controller pi.json --reference sig-d{e}.csv --op pp=7,ps=15 -o cl{e}.csv"
+        ))
+        .success();
+    }
+    // zero initial state: the first period holds the transient and is discarded (default)
+    let d = t
+        .cmd("estimate-frf cl1.csv cl2.csv --signal sig.json --inputs up,us --outputs pp,ps -o g.json --t-out t.json --cs-out cs.json")
+        .success();
+    let (g, tt, cs) = (d.json("g.json"), d.json("t.json"), d.json("cs.json"));
+    assert_eq!(tt["inputs"], serde_json::json!(["pp_ref", "ps_ref"]), "references taken from the signal");
+    assert_eq!(cs["outputs"], serde_json::json!(["up", "us"]));
+    let f = nums(&g["freq_hz"]);
+    for (l, &fk) in f.iter().enumerate() {
+        let get = |j: &Value| {
+            Matrix2::new(element(j, 0, 0)[l], element(j, 0, 1)[l], element(j, 1, 0)[l], element(j, 1, 1)[l])
+        };
+        let g_true = hydraulic_g(fk);
+        let c = Matrix2::from_diagonal(&Vector2::new(pi_zoh(fk), pi_zoh(fk)));
+        let s = inv2(&(Matrix2::identity() + g_true * c));
+        let (t_true, cs_true) = (g_true * c * s, c * s);
+        assert!((get(&g) - g_true).norm() < 1e-9 * g_true.norm(), "G at {fk} Hz");
+        assert!((get(&tt) - t_true).norm() < 1e-9 * t_true.norm(), "T at {fk} Hz");
+        assert!((get(&cs) - cs_true).norm() < 1e-9 * cs_true.norm(), "CS at {fk} Hz");
+    }
+}
+
+#[test]
+fn elementwise_direct_method_is_biased_on_the_hydraulic_fixture() {
+    let mut t = Test::new();
+    for f in [
+        "closed-loop-identity-d1.csv.gz",
+        "closed-loop-identity-d2.csv.gz",
+        "signal-identity.json",
+        "true-frf.json",
+    ] {
+        t.fixture(&format!("hydraulics/{f}"), f);
+    }
+    let base = "estimate-frf closed-loop-identity-d1.csv.gz closed-loop-identity-d2.csv.gz --signal signal-identity.json \
+                --inputs up,us --outputs pp,ps --transient-periods 0";
+    let ew = t.cmd(&format!("{base} --method direct-elementwise -o ew.json")).success();
+    assert!(
+        ew.stderr().contains("biased by the interaction (thesis eqs. 4.9–4.10)"),
+        "warning: {}",
+        ew.stderr()
+    );
+    let dir = t.cmd(&format!("{base} --method direct -o dir.json")).success();
+    assert!(
+        dir.stderr().contains("warning: closed-loop data (CS varies over frequency)"),
+        "{}",
+        dir.stderr()
+    );
+    let ind = t.cmd(&format!("{base} --method indirect -o ind.json")).success();
+    assert!(!ind.stderr().contains("warning"), "{}", ind.stderr());
+    let truth = ind.json("true-frf.json");
+    let (ew, ind) = (ew.json("ew.json"), ind.json("ind.json"));
+    let (mut worst_ew, mut worst_ind, mut outside) = (0.0f64, 0.0f64, 0);
+    for o in 0..2 {
+        for i in 0..2 {
+            let radius = nums(&ew["confidence"]["radius"][o][i]);
+            for ((e, n), (g, r)) in element(&ew, o, i)
+                .iter()
+                .zip(element(&ind, o, i))
+                .zip(element(&truth, o, i).iter().zip(&radius))
+            {
+                worst_ew = worst_ew.max((e - g).norm() / g.norm());
+                worst_ind = worst_ind.max((n - g).norm() / g.norm());
+                if (e - g).norm() > *r {
+                    outside += 1;
+                }
+            }
+        }
+    }
+    assert!(worst_ew > 0.01, "element-wise direct error {worst_ew}");
+    assert!(worst_ind < worst_ew / 3.0, "indirect {worst_ind} vs element-wise {worst_ew}");
+    assert!(outside >= 10, "the bias is not noise: only {outside} lines outside the 95 % discs");
+}
+
+#[test]
+fn noisy_estimate_carries_std_confidence_coherence_and_operating_point() {
+    let mut t = open_loop_setup(6, "--noise 0.002 --seed 3");
+    let cmd = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --op speed=1250,ratio=0.97 --confidence 0.9 -o est.json --plot est.svg";
+    let d = t.cmd(cmd).success();
+    let est = d.json("est.json");
+    assert_eq!(est["confidence"]["p"], 0.9);
+    assert_eq!(est["dof"], 6.0, "3 noise bins on each side");
+    assert_eq!(est["operating_point"], serde_json::json!({"ratio": 0.97, "speed": 1250.0}));
+    let (std, radius, coh) =
+        (nums(&est["std"][0][0]), nums(&est["confidence"]["radius"][0][0]), nums(&est["coherence"][0][0]));
+    assert!(std.iter().zip(&radius).all(|(s, r)| *s > 0.0 && r > s), "radius > std > 0");
+    // coherence = |ȳ|² / mean |y_p|² over the 5 periods after the transient, from the CSV
+    let y = d.csv("exp.csv").col("y").to_vec();
+    let ks: Vec<usize> = nums(&est["freq_hz"]).iter().map(|f| (f * 10.0).round() as usize).collect();
+    for (c, &k) in coh.iter().zip(&ks) {
+        let per: Vec<C64> = (1..6).map(|p| crate::support::dft_bin(&y[p * 500..(p + 1) * 500], k)).collect();
+        let mean = per.iter().sum::<C64>() / 5.0;
+        let power = per.iter().map(|v| v.norm_sqr()).sum::<f64>() / 5.0;
+        assert!((c - mean.norm_sqr() / power).abs() < 1e-9, "coherence at bin {k}");
+    }
+    assert!(coh[0] > 0.9 && coh[22] < 0.5, "coherence high at low, low at high frequency: {coh:?}");
+    let again = t.cmd(cmd).success();
+    assert_eq!(again.bytes("est.json"), d.bytes("est.json"), "deterministic");
+    let svg = String::from_utf8(d.bytes("est.svg")).unwrap();
+    assert!(svg.contains("from u to y") && svg.contains("90 % confidence"));
+}
+
+#[test]
+fn exclusions_drop_lines() {
+    let mut t = open_loop_setup(3, "");
+    let d = t
+        .cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --exclude-hz 0.3,14 --exclude-harmonics 2.5:3 -o est.json")
+        .success();
+    let f = nums(&d.json("est.json")["freq_hz"]);
+    for gone in [0.3, 14.0, 2.5, 5.0, 7.5] {
+        assert!(!f.contains(&gone), "{gone} Hz not dropped");
+    }
+    assert_eq!(f.len(), 23 - 4, "7.5 Hz is not a line; 0.3, 14, 2.5, 5 are");
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --exclude-hz 0.6 -o est2.json")
+        .fails(2, &["--exclude-hz: 0.6 Hz is not an excited line"], &["est2.json"]);
+}
+
+#[test]
+fn without_signal_json_the_excitation_comes_from_flags() {
+    let mut t = open_loop_setup(3, "");
+    let d = t
+        .cmd(&format!("estimate-frf exp.csv --fs 50 --period-samples 500 --lines {SO_LINES} --inputs u --outputs y -o est.json"))
+        .success();
+    assert_eq!(nums(&d.json("est.json")["freq_hz"]).len(), 23);
+    t.cmd(
+        "estimate-frf exp.csv --fs 50 --period-samples 500 --lines 0.1,0.15 --inputs u --outputs y -o e.json",
+    )
+    .fails(
+        2,
+        &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
+        &["e.json"],
+    );
+}
+
+// ---- bad input -----------------------------------------------------------------------------
+
+#[test]
+fn missing_column_names_the_file_and_the_columns() {
+    let mut t = open_loop_setup(3, "");
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs yy -o e.json").fails(
+        3,
+        &["exp.csv: no column 'yy' (columns: r1, u, y)"],
+        &["e.json"],
+    );
+}
+
+#[test]
+fn nan_row_names_file_line_and_column() {
+    let mut t = open_loop_setup(3, "");
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let fields: Vec<&str> = lines[700].split(',').collect();
+    lines[700] = format!("{},{},{},NaN", fields[0], fields[1], fields[2]);
+    t.write("bad.csv", lines.join("\n") + "\n");
+    t.cmd("estimate-frf bad.csv --signal sig.json --inputs u --outputs y -o e.json").fails(
+        3,
+        &["bad.csv: line 701, column 'y': NaN is not a finite number"],
+        &["e.json"],
+    );
+}
+
+#[test]
+fn too_few_periods_and_partial_periods_are_rejected() {
+    let mut t = open_loop_setup(2, "");
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o e.json")
+        .fails(3, &["exp.csv: 2 period(s) of 500 samples, but 1 transient period(s) are discarded and at least 2 must remain"], &["e.json"]);
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let cut: Vec<&str> = text.lines().take(1 + 730).collect();
+    t.write("cut.csv", cut.join("\n") + "\n");
+    t.cmd("estimate-frf cut.csv --signal sig.json --inputs u --outputs y --transient-periods 0 -o e.json")
+        .fails(3, &["cut.csv: 730 rows are not a whole number of periods of 500 samples (1 periods and 230 samples)"], &["e.json"]);
+    t.cmd("estimate-frf cut.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-estimate periods -o e.json")
+        .fails(3, &["cut.csv: 730 samples are not a whole number of periods"], &["e.json"]);
+}
+
+#[test]
+fn singular_excitation_names_the_line() {
+    let mut t = open_loop_setup(3, "");
+    // 0.6 Hz lies on the grid but is not excited
+    let lines = "0.1:0.1:0.6";
+    t.cmd(&format!(
+        "estimate-frf exp.csv --fs 50 --period-samples 500 --lines {lines} --inputs u --outputs y -o e.json"
+    ))
+    .fails(5, &["line 0.6 Hz: no plant input excitation"], &["e.json"]);
+    let d = t
+        .cmd(&format!("estimate-frf exp.csv --fs 50 --period-samples 500 --lines {lines} --inputs u --outputs y --drop-singular -o e.json"))
+        .success();
+    assert!(d.stderr().contains("warning: dropped line 0.6 Hz"));
+    assert_eq!(nums(&d.json("e.json")["freq_hz"]).len(), 5);
+}
+
+#[test]
+fn method_needs_its_signals() {
+    let mut t = open_loop_setup(3, "");
+    t.cmd("estimate-frf exp.csv --signal sig.json --outputs y --method direct -o e.json").fails(
+        2,
+        &["this method needs the plant input columns (--inputs)"],
+        &["e.json"],
+    );
+    t.cmd("estimate-frf exp.csv --signal sig.json --outputs y --inputs u --method controller -o e.json")
+        .fails(2, &["--method controller needs --controller"], &["e.json"]);
+}

@@ -1,0 +1,509 @@
+//! `frfkit estimate-frf`: nonparametric FRF from periodic-excitation experiments.
+
+use super::common::{self, Context};
+use clap::ValueEnum;
+use frfkit::frf::periodic::{self, Channels, Estimated, Method, NoiseEstimate, Options, PeriodCollector};
+use frfkit::frf::{Confidence, Frf, flatten_matrices};
+use frfkit::io::OutputSet;
+use frfkit::io::experiment::{ExperimentSource, open_experiment};
+use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
+use frfkit::plot::bode::{Series, Style, bode_svg};
+use frfkit::signal::lines::{self, Grid, show};
+use frfkit::{Error, Result};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodChoice {
+    /// indirect when references are available, else direct
+    Auto,
+    /// G = Ȳ·Ū⁺ from measured plant inputs and outputs (open loop)
+    Direct,
+    /// T = Ȳ·R̄⁺, CS = Ū·R̄⁺, G = T·CS⁻¹ (closed loop, eqs. 3.37–3.38)
+    Indirect,
+    /// G_ij = Ȳ_ij/Ū_jj from the experiment exciting input j (§4.6; biased in closed loop)
+    DirectElementwise,
+    /// G = T·(I − T)⁻¹·C⁻¹ with a known controller (--controller, eq. 3.39)
+    Controller,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum NoiseChoice {
+    /// full-record non-excited bins next to each line (robust to transients of fed-back noise)
+    Bins,
+    /// sample covariance over periods (eq. 3.9; overestimates noise that passed through a loop)
+    Periods,
+}
+
+/// Estimate the FRF from periodic-excitation experiments (one file per excitation direction).
+///
+/// Each file is cut into periods of N samples; the first --transient-periods are dropped, every
+/// other period is transformed at the excited lines and averaged. G, its complex standard
+/// deviation and p-confidence discs are written to OUT (frfkit/frf@1); T and CS too with
+/// --t-out / --cs-out. Lines, period and sample rate come from --signal (the design-signal
+/// JSON) or from --fs, --period-samples and --lines.
+///
+/// Examples:
+///   frfkit estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o g.json --plot g.svg
+///   frfkit estimate-frf cl-d1.csv.gz cl-d2.csv.gz --signal sig.json --inputs up,us \
+///       --outputs pp,ps --references pp_ref,ps_ref --transient-periods 0 -o g.json --t-out t.json
+#[derive(clap::Parser, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Experiment files (.csv, .csv.gz), one per excitation direction
+    #[arg(value_name = "EXPERIMENT", required = true)]
+    pub experiments: Vec<PathBuf>,
+    /// Signal JSON of the excitation (lines, period, sample rate)
+    #[arg(long, value_name = "FILE")]
+    pub signal: Option<PathBuf>,
+    /// Sample rate in Hz (without --signal, or when the files have no `t`)
+    #[arg(long, value_name = "HZ")]
+    pub fs: Option<f64>,
+    /// Samples per period (without --signal)
+    #[arg(long, value_name = "N")]
+    pub period_samples: Option<usize>,
+    /// Excited lines in Hz, MATLAB-like (without --signal)
+    #[arg(long, value_name = "LIST")]
+    pub lines: Option<String>,
+    /// Plant output columns
+    #[arg(long, value_name = "NAMES")]
+    pub outputs: String,
+    /// Plant input columns
+    #[arg(long, value_name = "NAMES")]
+    pub inputs: Option<String>,
+    /// Reference columns (default with --signal: its channel names, if the files have them)
+    #[arg(long, value_name = "NAMES")]
+    pub references: Option<String>,
+    /// Estimator
+    #[arg(long, value_enum, default_value = "auto")]
+    pub method: MethodChoice,
+    /// Controller model for --method controller (frfkit/model@1, inputs = errors)
+    #[arg(long, value_name = "FILE")]
+    pub controller: Option<PathBuf>,
+    /// Periods discarded at the start of every file
+    #[arg(long, value_name = "P", default_value_t = 1)]
+    pub transient_periods: usize,
+    /// Noise covariance estimate
+    #[arg(long, value_enum, default_value = "bins")]
+    pub noise_estimate: NoiseChoice,
+    /// Non-excited bins used on each side of a line by --noise-estimate bins
+    #[arg(long, value_name = "D", default_value_t = 3)]
+    pub noise_bins: usize,
+    /// Lines to drop, in Hz (MATLAB-like list; each must be an excited line)
+    #[arg(long, value_name = "LIST")]
+    pub exclude_hz: Option<String>,
+    /// Drop lines within half a bin of the harmonics of F0 (e.g. shaft speed): F0[:n]
+    #[arg(long, value_name = "F0[:n]")]
+    pub exclude_harmonics: Option<String>,
+    /// Largest condition number of the excitation matrix at a line
+    #[arg(long, value_name = "K", default_value_t = 1e8)]
+    pub max_condition: f64,
+    /// Drop singular lines with a warning instead of failing
+    #[arg(long)]
+    pub drop_singular: bool,
+    /// Confidence level of the discs
+    #[arg(long, value_name = "P", default_value_t = 0.95)]
+    pub confidence: f64,
+    /// Operating point copied into the FRF: KEY=VALUE[,KEY=VALUE...]
+    #[arg(long, value_name = "SPEC")]
+    pub op: Option<String>,
+    /// FRF JSON of the plant G
+    #[arg(short, long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Also write T (complementary sensitivity) as FRF JSON
+    #[arg(long, value_name = "FILE")]
+    pub t_out: Option<PathBuf>,
+    /// Also write CS (control sensitivity) as FRF JSON
+    #[arg(long, value_name = "FILE")]
+    pub cs_out: Option<PathBuf>,
+    /// Bode plot of G with its confidence discs as bars (SVG)
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// FRF files to overlay on the plot (same inputs and outputs)
+    #[arg(long, value_name = "FILE")]
+    pub overlay: Vec<PathBuf>,
+}
+
+fn names(text: &str) -> Vec<String> {
+    text.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+}
+
+/// Period, lines and sample rate of the excitation.
+struct Excitation {
+    grid: Grid,
+    harmonics: Vec<usize>,
+    default_refs: Vec<String>,
+}
+
+fn excitation(a: &Args) -> Result<Excitation> {
+    match &a.signal {
+        Some(path) => {
+            if a.period_samples.is_some() || a.lines.is_some() {
+                return Err(Error::usage("give either --signal or --period-samples/--lines, not both"));
+            }
+            let s = SignalFile::read(path)?;
+            if let Some(fs) = a.fs
+                && ((fs - s.fs_hz) / s.fs_hz).abs() > 1e-9
+            {
+                return Err(Error::usage(format!(
+                    "--fs {fs} Hz contradicts {} (fs_hz = {} Hz)",
+                    path.display(),
+                    s.fs_hz
+                )));
+            }
+            Ok(Excitation {
+                grid: Grid { fs_hz: s.fs_hz, samples_per_period: s.samples_per_period },
+                harmonics: s.lines.k.clone(),
+                default_refs: s.channels.iter().map(|c| c.name.clone()).collect(),
+            })
+        }
+        None => {
+            let (Some(fs), Some(n), Some(list)) = (a.fs, a.period_samples, &a.lines) else {
+                return Err(Error::usage("give --signal, or all of --fs, --period-samples and --lines"));
+            };
+            if n < 2 {
+                return Err(Error::usage("--period-samples must be at least 2"));
+            }
+            let grid = Grid { fs_hz: fs, samples_per_period: n };
+            let harmonics = grid.harmonics(&lines::parse_list(list)?)?;
+            Ok(Excitation { grid, harmonics, default_refs: Vec::new() })
+        }
+    }
+}
+
+/// Harmonics left after --exclude-hz and --exclude-harmonics, and what was dropped.
+fn exclusions(a: &Args, grid: &Grid, harmonics: &[usize]) -> Result<(Vec<usize>, Vec<usize>)> {
+    let mut drop: Vec<usize> = Vec::new();
+    if let Some(list) = &a.exclude_hz {
+        for f in lines::parse_list(list)? {
+            let k = grid.harmonic(f).map_err(|e| e.context("--exclude-hz"))?;
+            if !harmonics.contains(&k) {
+                return Err(Error::usage(format!("--exclude-hz: {} Hz is not an excited line", show(f))));
+            }
+            drop.push(k);
+        }
+    }
+    if let Some(spec) = &a.exclude_harmonics {
+        let (f0, n) = match spec.split_once(':') {
+            Some((f, n)) => (f, Some(n)),
+            None => (spec.as_str(), None),
+        };
+        let f0: f64 =
+            f0.trim().parse().ok().filter(|v: &f64| v.is_finite() && *v > 0.0).ok_or_else(|| {
+                Error::usage(format!("--exclude-harmonics: '{spec}' is not F0[:n] with F0 > 0"))
+            })?;
+        let n: Option<usize> = n
+            .map(|n| {
+                n.trim()
+                    .parse()
+                    .map_err(|_| Error::usage(format!("--exclude-harmonics: '{n}' is not a count")))
+            })
+            .transpose()?;
+        let half = 0.5 * grid.resolution_hz();
+        for &k in harmonics {
+            let f = grid.freq_hz(k);
+            let m = (f / f0).round();
+            if m >= 1.0 && n.is_none_or(|n| m <= n as f64) && (f - m * f0).abs() <= half {
+                drop.push(k);
+            }
+        }
+    }
+    let kept: Vec<usize> = harmonics.iter().copied().filter(|k| !drop.contains(k)).collect();
+    if kept.is_empty() {
+        return Err(Error::usage("every line is excluded"));
+    }
+    drop.sort_unstable();
+    drop.dedup();
+    Ok((kept, drop))
+}
+
+/// Stream one experiment into period spectra of the selected columns.
+fn collect(
+    path: &Path,
+    columns: &[String],
+    ex: &Excitation,
+    ks: &[usize],
+    a: &Args,
+) -> Result<(frfkit::frf::periodic::PeriodSpectra, f64)> {
+    let mut src: Box<dyn ExperimentSource> = open_experiment(path)?;
+    let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
+    let n = ex.grid.samples_per_period;
+    let noise = match a.noise_estimate {
+        NoiseChoice::Bins => {
+            let rows = src.count_rows()?;
+            if rows % n != 0 {
+                return Err(Error::data(format!(
+                    "{}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
+                    path.display(),
+                    rows / n,
+                    rows % n
+                )));
+            }
+            let kept = (rows / n).saturating_sub(a.transient_periods);
+            if kept < 2 {
+                return Err(Error::data(format!(
+                    "{}: {} period(s) of {n} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                    path.display(),
+                    rows / n,
+                    a.transient_periods
+                )));
+            }
+            Some((a.noise_bins.min(kept - 1), kept))
+        }
+        NoiseChoice::Periods => None,
+    };
+    let mut collector = PeriodCollector::new(n, ks, idx.len(), a.transient_periods, noise);
+    let timing = src.stream(&idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
+        collector.push(row);
+        Ok(())
+    })?;
+    if ((timing.fs_hz - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-6 {
+        return Err(Error::data(format!(
+            "{}: sampled at {} Hz but the excitation is at {} Hz",
+            path.display(),
+            timing.fs_hz,
+            ex.grid.fs_hz
+        )));
+    }
+    let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
+    Ok((spectra, timing.fs_hz))
+}
+
+fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], p: f64) -> Result<Frf> {
+    let (ny, nu) = (outputs.len(), inputs.len());
+    let mut frf = Frf::from_matrices(inputs.to_vec(), outputs.to_vec(), freq.to_vec(), &est.value)?;
+    frf.std = Some(flatten_matrices(&est.std, ny, nu));
+    frf.confidence = Some(Confidence { p, radius: flatten_matrices(&est.radius, ny, nu) });
+    frf.validate()?;
+    Ok(frf)
+}
+
+pub fn run(a: Args, ctx: &Context) -> Result<()> {
+    if !(a.confidence > 0.0 && a.confidence < 1.0) {
+        return Err(Error::usage(format!("--confidence {} must lie in (0, 1)", a.confidence)));
+    }
+    if !(a.max_condition.is_finite() && a.max_condition >= 1.0) {
+        return Err(Error::usage("--max-condition must be at least 1"));
+    }
+    if a.noise_bins == 0 {
+        return Err(Error::usage("--noise-bins must be at least 1"));
+    }
+    let ex = excitation(&a)?;
+    let (ks, dropped_by_user) = exclusions(&a, &ex.grid, &ex.harmonics)?;
+    for k in &dropped_by_user {
+        ctx.say(format!("excluded line {} Hz", show(ex.grid.freq_hz(*k))));
+    }
+    let outputs = names(&a.outputs);
+    let inputs = a.inputs.as_deref().map(names).unwrap_or_default();
+    let references = match &a.references {
+        Some(r) => names(r),
+        None => {
+            // the signal's channels are the references when every file has those columns
+            let all_have = !ex.default_refs.is_empty()
+                && a.experiments.iter().all(|p| {
+                    open_experiment(p)
+                        .map(|s| ex.default_refs.iter().all(|r| s.names().contains(r)))
+                        .unwrap_or(false)
+                });
+            if all_have { ex.default_refs.clone() } else { Vec::new() }
+        }
+    };
+    if outputs.is_empty() {
+        return Err(Error::usage("--outputs lists no column"));
+    }
+    let method = match a.method {
+        MethodChoice::Auto if !references.is_empty() && !inputs.is_empty() => MethodChoice::Indirect,
+        MethodChoice::Auto => MethodChoice::Direct,
+        m => m,
+    };
+    let freq: Vec<f64> = ks.iter().map(|&k| ex.grid.freq_hz(k)).collect();
+    let line_names: Vec<String> = freq.iter().map(|f| format!("{} Hz", show(*f))).collect();
+    let controller = match method {
+        MethodChoice::Controller => {
+            let path = a
+                .controller
+                .as_ref()
+                .ok_or_else(|| Error::usage("--method controller needs --controller"))?;
+            let c = ModelFile::read(path)?.to_state_space().map_err(|e| e.context(path.display()))?;
+            let c = c.c2d_zoh(1.0 / ex.grid.fs_hz).map_err(|e| e.context(path.display()))?;
+            Some(c.frequency_response(&freq).map_err(|e| e.context(path.display()))?)
+        }
+        _ => {
+            if a.controller.is_some() {
+                return Err(Error::usage("--controller applies to --method controller only"));
+            }
+            None
+        }
+    };
+    let lib_method = match method {
+        MethodChoice::Direct => Method::Direct,
+        MethodChoice::Indirect => Method::Indirect,
+        MethodChoice::DirectElementwise => Method::DirectElementwise,
+        MethodChoice::Controller => Method::Controller(controller.expect("loaded above")),
+        MethodChoice::Auto => unreachable!("resolved above"),
+    };
+    let use_inputs = !matches!(method, MethodChoice::Controller);
+    // references are read whenever available: the direct methods use them to tell closed-loop
+    // data (and warn), the indirect ones to estimate
+    let use_refs = !references.is_empty();
+    if matches!(method, MethodChoice::Indirect | MethodChoice::Controller) && references.is_empty() {
+        return Err(Error::usage("this method needs the reference columns (--references)"));
+    }
+    if use_inputs && inputs.is_empty() {
+        return Err(Error::usage("this method needs the plant input columns (--inputs)"));
+    }
+    let mut columns = outputs.clone();
+    if use_inputs {
+        columns.extend(inputs.iter().cloned());
+    }
+    if use_refs {
+        columns.extend(references.iter().cloned());
+    }
+    let mut exps = Vec::new();
+    for path in &a.experiments {
+        let (spectra, _) = collect(path, &columns, &ex, &ks, &a)?;
+        ctx.say(format!(
+            "{}: {} period(s) of {} samples after {} transient period(s)",
+            path.display(),
+            spectra.periods,
+            ex.grid.samples_per_period,
+            a.transient_periods
+        ));
+        exps.push(spectra);
+    }
+    let ch = Channels {
+        ny: outputs.len(),
+        nu: if use_inputs { inputs.len() } else { 0 },
+        nr: if use_refs { references.len() } else { 0 },
+    };
+    let opts = Options {
+        noise: match a.noise_estimate {
+            NoiseChoice::Bins => NoiseEstimate::Bins,
+            NoiseChoice::Periods => NoiseEstimate::Periods,
+        },
+        confidence: a.confidence,
+        max_condition: a.max_condition,
+        drop_singular: a.drop_singular,
+    };
+    let est = periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?;
+    for (_, why) in &est.dropped {
+        ctx.say(format!("frfkit: warning: dropped {why}"));
+    }
+    if method == MethodChoice::Direct && est.closed_loop == Some(true) {
+        ctx.say(
+            "frfkit: warning: closed-loop data (CS varies over frequency): the direct method treats the measured input as noise-free although it carries fed-back noise, which biases it at low SNR; the indirect method uses the references",
+        );
+    }
+    if let Some(r) = est.cross_input_ratio.filter(|r| *r > 1e-6) {
+        ctx.say(format!(
+            "frfkit: warning: the element-wise direct method ignores the cross inputs, here up to {:.1} % of the excited input: the estimate is biased by the interaction (thesis eqs. 4.9–4.10)",
+            100.0 * r
+        ));
+    }
+    let freq_kept: Vec<f64> = est.kept.iter().map(|&l| freq[l]).collect();
+    let op: Vec<(String, f64)> = match &a.op {
+        Some(spec) => spec
+            .split(',')
+            .map(|kv| {
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or_else(|| Error::usage(format!("--op: '{kv}' is not KEY=VALUE")))?;
+                let v: f64 = v
+                    .trim()
+                    .parse()
+                    .ok()
+                    .filter(|v: &f64| v.is_finite())
+                    .ok_or_else(|| Error::usage(format!("--op: '{v}' is not a number")))?;
+                Ok((k.trim().to_string(), v))
+            })
+            .collect::<Result<_>>()?,
+        None => Vec::new(),
+    };
+    let noise_dof = exps
+        .iter()
+        .map(|e| match opts.noise {
+            NoiseEstimate::Bins => e.noise_bins() as f64,
+            NoiseEstimate::Periods => (e.periods - 1) as f64,
+        })
+        .fold(f64::INFINITY, f64::min);
+    let finish = |mut frf: Frf| {
+        frf.dof = Some(noise_dof);
+        frf.operating_point.extend(op.iter().cloned());
+        frf
+    };
+    let g_inputs = if use_inputs { inputs.clone() } else { frfkit::lti::default_names("u", outputs.len()) };
+    let mut g = finish(to_frf(&est.g, &g_inputs, &outputs, &freq_kept, a.confidence)?);
+    if let Some(coh) = &est.coherence
+        && g.inputs.len() == coh[0].ncols()
+    {
+        g.coherence = Some(flatten_matrices(coh, outputs.len(), g.inputs.len()));
+    }
+    let mut inputs_used: Vec<&Path> = a.experiments.iter().map(PathBuf::as_path).collect();
+    if let Some(s) = &a.signal {
+        inputs_used.push(s);
+    }
+    if let Some(c) = &a.controller {
+        inputs_used.push(c);
+    }
+    let prov = ctx.provenance(&inputs_used)?;
+    let mut set = OutputSet::new();
+    common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov.clone()))?;
+    if let Some(path) = &a.t_out {
+        let t =
+            est.t.as_ref().ok_or_else(|| Error::usage("--t-out needs the indirect or controller method"))?;
+        let frf = finish(to_frf(t, &references, &outputs, &freq_kept, a.confidence)?);
+        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
+    }
+    if let Some(path) = &a.cs_out {
+        let cs = est.cs.as_ref().ok_or_else(|| Error::usage("--cs-out needs the indirect method"))?;
+        let frf = finish(to_frf(cs, &references, &inputs, &freq_kept, a.confidence)?);
+        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
+    }
+    if let Some(path) = &a.plot {
+        let overlays: Vec<(String, Frf)> = a
+            .overlay
+            .iter()
+            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
+            .collect::<Result<_>>()?;
+        let label = a.out.display().to_string();
+        let mut series = vec![Series { label: &label, frf: &g, style: Style::Markers }];
+        for (name, f) in &overlays {
+            series.push(Series { label: name, frf: f, style: Style::Line });
+        }
+        let title = format!(
+            "FRF estimate ({} method), {:.0} % confidence",
+            method_name(method),
+            100.0 * a.confidence
+        );
+        let svg = bode_svg(&title, &series)?;
+        set.write_bytes(path, svg.as_bytes())?;
+    }
+    let worst = est
+        .g
+        .std
+        .iter()
+        .zip(&est.g.value)
+        .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max);
+    ctx.say(format!(
+        "{} method: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
+        method_name(method),
+        freq_kept.len(),
+        show(freq_kept[0]),
+        show(*freq_kept.last().expect("at least one line")),
+        exps.len(),
+        worst,
+        est.condition.iter().cloned().fold(0.0, f64::max)
+    ));
+    common::commit(ctx, set)?;
+    Ok(())
+}
+
+fn method_name(m: MethodChoice) -> &'static str {
+    match m {
+        MethodChoice::Auto => "auto",
+        MethodChoice::Direct => "direct",
+        MethodChoice::Indirect => "indirect",
+        MethodChoice::DirectElementwise => "element-wise direct",
+        MethodChoice::Controller => "known-controller",
+    }
+}

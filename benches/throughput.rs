@@ -122,10 +122,149 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             assert!(acc > 0.0);
             ("DFT of 100 periods × 6 channels (N = 10 000)".into(), 6.0 * SAMPLES as f64, 0.0)
         }
+        "prepare-e2e" => {
+            let bytes = write_thesis_csv(dir) as f64;
+            ("simulate + write the 9-digit thesis-sized CSV".into(), SAMPLES as f64, bytes)
+        }
+        "estimate-frf" => {
+            let p = dir.join("thesis.csv");
+            let bytes = std::fs::metadata(&p).unwrap().len() as f64;
+            let runs: Vec<f64> = (0..3).map(|_| run_timed(estimate_cmd(dir))).collect();
+            let best = runs.iter().cloned().fold(f64::INFINITY, f64::min);
+            let rss = children_peak_rss_mib();
+            println!(
+                "estimate-frf   {best:>7.3} s  end to end (best of 3: {:?}), {:.0} MB/s, peak RSS {rss:.1} MiB (frfkit process)",
+                runs.iter().map(|r| (r * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+                bytes / best / 1e6
+            );
+            std::fs::write(dir.join("frfkit-seconds"), format!("{best}")).unwrap();
+            return ("parse 1e6 rows × (t + 6) → FRF JSON".into(), SAMPLES as f64, bytes, best);
+        }
+        "pandas" => {
+            let script = PANDAS_SCRIPT.replace("{DIR}", dir.to_str().unwrap());
+            let t = Instant::now();
+            let out = std::process::Command::new("python3").args(["-c", &script]).output();
+            let total = t.elapsed().as_secs_f64();
+            match out {
+                Ok(o) if o.status.success() => {
+                    let inner: f64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap_or(f64::NAN);
+                    let ours: f64 = std::fs::read_to_string(dir.join("frfkit-seconds"))
+                        .ok()
+                        .and_then(|s| s.parse().ok())
+                        .unwrap_or(f64::NAN);
+                    println!(
+                        "pandas+numpy   {inner:>7.3} s  read_csv + per-period rfft + G (after imports; {total:.3} s with interpreter start), peak RSS {:.1} MiB; frfkit is {:.1}× faster ({:.1}× counting python start-up)",
+                        children_peak_rss_mib(),
+                        inner / ours,
+                        total / ours
+                    );
+                }
+                _ => println!(
+                    "pandas+numpy   not run: python3 with pandas and numpy is needed (just bench installs them)"
+                ),
+            }
+            return ("pandas comparison".into(), SAMPLES as f64, 0.0, total);
+        }
         _ => panic!("unknown case {name}"),
     };
     (what, units, bytes, t.elapsed().as_secs_f64())
 }
+
+/// `%.9g`: 9 significant digits, no trailing zeros (what a logger writing 9 digits produces).
+fn g9(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let e = v.abs().log10().floor() as i32;
+    if !(-5..9).contains(&e) {
+        return format!("{v:.8e}");
+    }
+    let s = format!("{:.*}", (8 - e).max(0) as usize, v);
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// The issue's reference file: 1000 s at 1 kHz of the closed-loop hydraulic experiment in
+/// direction [1 0] (noise 0.01 bar), t + 6 signals with 9 significant digits.
+fn write_thesis_csv(dir: &Path) -> u64 {
+    use std::io::Write;
+    let sig = design(&spec()).unwrap();
+    let refs = sig.experiment(0);
+    let mut cfg = SimConfig::noise_free(2, 2);
+    cfg.output_noise_std = vec![0.01, 0.01];
+    cfg.y_offset = vec![7.0, 15.0];
+    cfg.seed = 1;
+    let out = simulate(&plant(), Some(&controller()), &refs, &cfg).unwrap();
+    let path = dir.join("thesis.csv");
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+    writeln!(w, "t,pp_ref,ps_ref,up,us,pp,ps").unwrap();
+    for i in 0..SAMPLES {
+        let row = [refs[0][i], refs[1][i], out.u[0][i], out.u[1][i], out.y[0][i], out.y[1][i]];
+        write!(w, "{}", g9(i as f64 / FS)).unwrap();
+        for v in row {
+            write!(w, ",{}", g9(v)).unwrap();
+        }
+        writeln!(w).unwrap();
+    }
+    w.flush().unwrap();
+    std::fs::metadata(&path).unwrap().len()
+}
+
+fn estimate_cmd(dir: &Path) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"));
+    c.current_dir(dir).args([
+        "estimate-frf",
+        "thesis.csv",
+        "--fs",
+        "1000",
+        "--period-samples",
+        "10000",
+        "--lines",
+        "0.1:0.1:1.5,2:15",
+        "--inputs",
+        "up",
+        "--outputs",
+        "pp,ps,us",
+        "--references",
+        "pp_ref,ps_ref",
+        "--method",
+        "direct",
+        "-o",
+        "thesis-frf.json",
+    ]);
+    c
+}
+
+fn run_timed(mut cmd: std::process::Command) -> f64 {
+    let t = Instant::now();
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    t.elapsed().as_secs_f64()
+}
+
+/// Peak resident set of the largest finished child process (getrusage(RUSAGE_CHILDREN)).
+fn children_peak_rss_mib() -> f64 {
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: getrusage writes into the zeroed struct we own
+    let rc = unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut ru) };
+    if rc == 0 { ru.ru_maxrss as f64 / 1024.0 } else { f64::NAN }
+}
+
+/// The same estimate with pandas and numpy: read every column, drop the first period, rfft
+/// each period, average at the lines, G = Y/U per output, write JSON. Prints its own time.
+const PANDAS_SCRIPT: &str = r#"
+import time, json
+import numpy as np, pandas as pd
+t0 = time.perf_counter()
+df = pd.read_csv("{DIR}/thesis.csv")
+n, k = 10000, np.r_[1:16, 20:151:10]
+def spec(col):
+    x = df[col].to_numpy()[n:].reshape(-1, n)
+    return (np.fft.rfft(x, axis=1)[:, k] / np.sqrt(n)).mean(axis=0)
+u = spec("up")
+g = {c: spec(c) / u for c in ["pp", "ps", "us"]}
+json.dump({c: [v.real.tolist(), v.imag.tolist()] for c, v in g.items()}, open("{DIR}/pandas-frf.json", "w"))
+print(time.perf_counter() - t0)
+"#;
 
 fn peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -153,7 +292,16 @@ fn main() {
     let dir = tempfile::tempdir().unwrap();
     println!("frfkit throughput: 1000 s at 1 kHz (100 periods of N = 10 000), 2 inputs, 2 outputs");
     let me = std::env::current_exe().unwrap();
-    for name in ["design-signal", "simulate", "dft-periods", "csv-write", "csv-read"] {
+    for name in [
+        "design-signal",
+        "simulate",
+        "dft-periods",
+        "csv-write",
+        "csv-read",
+        "prepare-e2e",
+        "estimate-frf",
+        "pandas",
+    ] {
         let status = std::process::Command::new(&me)
             .args(["--case", name, dir.path().to_str().unwrap()])
             .status()

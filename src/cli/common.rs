@@ -1,7 +1,7 @@
 //! Helpers shared by the subcommands: provenance, `name=value` lists, output naming.
 
 use frfkit::io::formats::{InputFile, Provenance};
-use frfkit::io::{OutputSet, json, read_bytes, sha256_hex};
+use frfkit::io::{OutputSet, json, sha256_file};
 use frfkit::{Error, Result};
 use serde::Serialize;
 use std::ffi::OsString;
@@ -29,12 +29,24 @@ impl Context {
 
     /// Provenance of a run that read `inputs`.
     pub fn provenance(&self, inputs: &[&Path]) -> Result<Provenance> {
+        let hashed: Vec<(&Path, Option<String>)> = inputs.iter().map(|p| (*p, None)).collect();
+        self.provenance_hashed(&hashed)
+    }
+
+    /// Provenance with some hashes already known (computed while the file was parsed).
+    pub fn provenance_hashed(&self, inputs: &[(&Path, Option<String>)]) -> Result<Provenance> {
         Ok(Provenance {
             tool: format!("frfkit {}", env!("CARGO_PKG_VERSION")),
             command: self.command.clone(),
             inputs: inputs
                 .iter()
-                .map(|p| Ok(InputFile { file: p.display().to_string(), sha256: sha256_hex(&read_bytes(p)?) }))
+                .map(|(p, h)| {
+                    let sha256 = match h {
+                        Some(h) => h.clone(),
+                        None => sha256_file(p)?,
+                    };
+                    Ok(InputFile { file: p.display().to_string(), sha256 })
+                })
                 .collect::<Result<_>>()?,
         })
     }

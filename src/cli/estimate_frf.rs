@@ -223,35 +223,37 @@ fn collect(
     ex: &Excitation,
     ks: &[usize],
     a: &Args,
-) -> Result<(frfkit::frf::periodic::PeriodSpectra, f64)> {
+) -> Result<(frfkit::frf::periodic::PeriodSpectra, String)> {
     let mut src: Box<dyn ExperimentSource> = open_experiment(path)?;
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let n = ex.grid.samples_per_period;
-    let noise = match a.noise_estimate {
-        NoiseChoice::Bins => {
-            let rows = src.count_rows()?;
-            if rows % n != 0 {
-                return Err(Error::data(format!(
-                    "{}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
-                    path.display(),
-                    rows / n,
-                    rows % n
-                )));
-            }
-            let kept = (rows / n).saturating_sub(a.transient_periods);
-            if kept < 2 {
-                return Err(Error::data(format!(
-                    "{}: {} period(s) of {n} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
-                    path.display(),
-                    rows / n,
-                    a.transient_periods
-                )));
-            }
-            Some((a.noise_bins.min(kept - 1), kept))
-        }
-        NoiseChoice::Periods => None,
+    let noise_bins = match a.noise_estimate {
+        NoiseChoice::Bins => a.noise_bins,
+        NoiseChoice::Periods => 0,
     };
-    let mut collector = PeriodCollector::new(n, ks, idx.len(), a.transient_periods, noise);
+    let mut collector = PeriodCollector::new(n, ks, idx.len(), a.transient_periods, noise_bins);
+    if noise_bins > 0 {
+        // the noise bins weight each period by its position in the record: count first
+        let rows = src.count_rows(Some(a.fs.unwrap_or(ex.grid.fs_hz)))?;
+        if rows % n != 0 {
+            return Err(Error::data(format!(
+                "{}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
+                path.display(),
+                rows / n,
+                rows % n
+            )));
+        }
+        let kept = (rows / n).saturating_sub(a.transient_periods);
+        if kept < 2 {
+            return Err(Error::data(format!(
+                "{}: {} period(s) of {n} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                path.display(),
+                rows / n,
+                a.transient_periods
+            )));
+        }
+        collector.set_kept_periods(kept);
+    }
     let timing = src.stream(&idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
         collector.push(row);
         Ok(())
@@ -265,7 +267,7 @@ fn collect(
         )));
     }
     let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
-    Ok((spectra, timing.fs_hz))
+    Ok((spectra, src.sha256_hex()?))
 }
 
 fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], p: f64) -> Result<Frf> {
@@ -359,8 +361,10 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         columns.extend(references.iter().cloned());
     }
     let mut exps = Vec::new();
+    let mut hashes = Vec::new();
     for path in &a.experiments {
-        let (spectra, _) = collect(path, &columns, &ex, &ks, &a)?;
+        let (spectra, hash) = collect(path, &columns, &ex, &ks, &a)?;
+        hashes.push(hash);
         ctx.say(format!(
             "{}: {} period(s) of {} samples after {} transient period(s)",
             path.display(),
@@ -437,14 +441,15 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     {
         g.coherence = Some(flatten_matrices(coh, outputs.len(), g.inputs.len()));
     }
-    let mut inputs_used: Vec<&Path> = a.experiments.iter().map(PathBuf::as_path).collect();
+    let mut inputs_used: Vec<(&Path, Option<String>)> =
+        a.experiments.iter().map(PathBuf::as_path).zip(hashes.into_iter().map(Some)).collect();
     if let Some(s) = &a.signal {
-        inputs_used.push(s);
+        inputs_used.push((s, None));
     }
     if let Some(c) = &a.controller {
-        inputs_used.push(c);
+        inputs_used.push((c, None));
     }
-    let prov = ctx.provenance(&inputs_used)?;
+    let prov = ctx.provenance_hashed(&inputs_used)?;
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov.clone()))?;
     if let Some(path) = &a.t_out {

@@ -105,28 +105,19 @@ pub struct PeriodCollector {
     seen: usize,
     /// `[channel][kept period][line]`, grown per period
     out: Vec<Vec<C64>>,
-    /// Noise-bin accumulators `a_d(n)`, `[d−1][channel][n]`, and the kept-period count `P`.
-    noise: Option<(Vec<Vec<Vec<C64>>>, usize)>,
-    /// `e^{−j2πdp/P}` for the current kept period, per `d`.
-    phase: Vec<C64>,
+    /// Noise-bin accumulators `a_d(n)`, `[d−1][channel][n]` (empty without noise bins).
+    acc: Vec<Vec<Vec<C64>>>,
+    /// Number of kept periods `P`, needed from the second kept period on.
+    kept_periods: Option<usize>,
 }
 
 impl PeriodCollector {
     /// Periods of `n` samples, DFT bins `bins`, `channels` values per row, the first
-    /// `transient` periods discarded. With `noise = Some((D, P))`, also collect the
-    /// full-record noise bins `kP ± 1..D` of the `P` kept periods (P must be the number of
-    /// periods that will be kept, `D < P`).
-    pub fn new(
-        n: usize,
-        bins: &[usize],
-        channels: usize,
-        transient: usize,
-        noise: Option<(usize, usize)>,
-    ) -> Self {
-        let noise = noise
-            .filter(|&(d, p)| d > 0 && d < p)
-            .map(|(d, p)| (vec![vec![vec![C64::new(0.0, 0.0); n]; channels]; d], p));
-        let d = noise.as_ref().map_or(0, |x| x.0.len());
+    /// `transient` periods discarded. With `noise_bins = D > 0`, also collect the
+    /// full-record noise bins `kP ± 1..D` (at most `P − 1` are used); this needs the number
+    /// of kept periods `P` ([`PeriodCollector::set_kept_periods`]) before the second kept
+    /// period completes ([`PeriodCollector::wants_kept_periods`] says when).
+    pub fn new(n: usize, bins: &[usize], channels: usize, transient: usize, noise_bins: usize) -> Self {
         PeriodCollector {
             n,
             skip: transient,
@@ -136,9 +127,22 @@ impl PeriodCollector {
             fill: 0,
             seen: 0,
             out: vec![Vec::new(); channels],
-            noise,
-            phase: vec![C64::new(1.0, 0.0); d],
+            acc: vec![vec![vec![C64::new(0.0, 0.0); n]; channels]; noise_bins],
+            kept_periods: None,
         }
+    }
+
+    /// Tell the collector how many periods will be kept (`rows/N − transient`).
+    pub fn set_kept_periods(&mut self, p: usize) {
+        self.kept_periods = Some(p);
+    }
+
+    /// `true` when the next row completes a kept period that needs `P` and `P` is unknown.
+    pub fn wants_kept_periods(&self) -> bool {
+        !self.acc.is_empty()
+            && self.kept_periods.is_none()
+            && self.fill + 1 == self.n
+            && self.seen > self.skip
     }
 
     /// Add one row (one value per channel).
@@ -147,13 +151,6 @@ impl PeriodCollector {
             for (b, &v) in self.buf.iter_mut().zip(row) {
                 b[self.fill] = v;
             }
-            if let Some((acc, _)) = self.noise.as_mut() {
-                for (acc_d, &ph) in acc.iter_mut().zip(&self.phase) {
-                    for (a, &v) in acc_d.iter_mut().zip(row) {
-                        a[self.fill] += ph * v;
-                    }
-                }
-            }
         }
         self.fill += 1;
         if self.fill == self.n {
@@ -161,10 +158,22 @@ impl PeriodCollector {
                 for (b, o) in self.buf.iter().zip(self.out.iter_mut()) {
                     self.dft.transform(b, o);
                 }
-                if let Some((_, p)) = self.noise {
-                    let kept = (self.seen + 1 - self.skip) as f64;
-                    for (d, ph) in self.phase.iter_mut().enumerate() {
-                        *ph = C64::from_polar(1.0, -std::f64::consts::TAU * (d + 1) as f64 * kept / p as f64);
+                let kept = self.seen - self.skip;
+                for (d0, acc_d) in self.acc.iter_mut().enumerate() {
+                    // a_d(n) += e^{−j2πdp/P}·x_p(n); the first kept period has phase 1
+                    let ph = if kept == 0 {
+                        C64::new(1.0, 0.0)
+                    } else {
+                        let p = self.kept_periods.expect("set_kept_periods before the second kept period");
+                        C64::from_polar(
+                            1.0,
+                            -std::f64::consts::TAU * (d0 + 1) as f64 * kept as f64 / p as f64,
+                        )
+                    };
+                    for (a, b) in acc_d.iter_mut().zip(&self.buf) {
+                        for (ai, &bi) in a.iter_mut().zip(b) {
+                            *ai += ph * bi;
+                        }
                     }
                 }
             }
@@ -192,16 +201,18 @@ impl PeriodCollector {
         let periods = self.seen - self.skip;
         let channels = self.out.len();
         let lines = self.bins.len();
-        let noise = match self.noise {
-            Some((acc, p)) => {
-                if p != periods {
-                    return Err(Error::data(format!(
-                        "expected {p} periods after the transient, read {periods}"
-                    )));
-                }
-                Some(noise_bins(acc, self.n, p, &self.bins, channels))
+        let noise = if self.acc.is_empty() {
+            None
+        } else {
+            if self.kept_periods.is_some_and(|p| p != periods) {
+                return Err(Error::data(format!(
+                    "expected {} periods after the transient, read {periods}",
+                    self.kept_periods.unwrap_or(0)
+                )));
             }
-            None => None,
+            let mut acc = self.acc;
+            acc.truncate(periods - 1); // bins kP ± d need d < P
+            Some(noise_bins(acc, self.n, periods, &self.bins, channels))
         };
         let data = self.out.into_iter().flatten().collect();
         let mut spec = PeriodSpectra::new(channels, periods, lines, data);
@@ -717,7 +728,8 @@ mod tests {
     /// (fewer when there are few periods).
     fn collect(cols: &[&[f64]], n: usize, ks: &[usize], transient: usize) -> PeriodSpectra {
         let kept = cols[0].len() / n - transient;
-        let mut c = PeriodCollector::new(n, ks, cols.len(), transient, Some((3.min(kept - 1), kept)));
+        let mut c = PeriodCollector::new(n, ks, cols.len(), transient, 3);
+        c.set_kept_periods(kept);
         let mut row = vec![0.0; cols.len()];
         for i in 0..cols[0].len() {
             for (r, col) in row.iter_mut().zip(cols) {
@@ -945,7 +957,8 @@ mod tests {
             .map(|i| ((i * 7919) % 97) as f64 / 48.0 - 1.0 + (i as f64 * 0.13).sin())
             .collect();
         let ks = [1usize, 3, 7, 19];
-        let mut c = PeriodCollector::new(n, &ks, 1, skip, Some((2, p)));
+        let mut c = PeriodCollector::new(n, &ks, 1, skip, 2);
+        c.set_kept_periods(p);
         for v in &x {
             c.push(&[*v]);
         }
@@ -994,7 +1007,7 @@ mod tests {
 
     #[test]
     fn record_length_and_period_count_are_checked() {
-        let mut c = PeriodCollector::new(10, &[1], 1, 1, None);
+        let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
         for _ in 0..25 {
             c.push(&[1.0]);
         }
@@ -1005,7 +1018,7 @@ mod tests {
             ),
             "{e}"
         );
-        let mut c = PeriodCollector::new(10, &[1], 1, 1, None);
+        let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
         for _ in 0..20 {
             c.push(&[1.0]);
         }

@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use flate2::Compression;
 use flate2::read::MultiGzDecoder;
 use flate2::write::GzEncoder;
+use sha2::{Digest, Sha256};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -22,10 +23,19 @@ use std::path::{Path, PathBuf};
 pub const TIME: &str = "t";
 
 /// A CSV experiment file opened for streaming.
+///
+/// The header goes through the `csv` crate (quoting rules); data rows, which are numbers,
+/// through a dedicated reader: lines split with `memchr`, fields trimmed of blanks and
+/// optional double quotes, numbers by [`parse_number`]. On the thesis-sized benchmark file it
+/// is about twice as fast as `csv` records with trimming, with the same exact results.
 pub struct CsvSource {
     path: PathBuf,
     file: String,
-    reader: csv::Reader<Box<dyn Read>>,
+    input: Box<dyn Read + Send>,
+    /// SHA-256 of the raw file bytes, updated as they are read.
+    hasher: std::sync::Arc<std::sync::Mutex<Sha256>>,
+    /// Bytes read past the header that belong to the data.
+    pending: Vec<u8>,
     header: Vec<String>,
     /// Field index of `t`, if it is a time column.
     time: Option<usize>,
@@ -34,26 +44,98 @@ pub struct CsvSource {
     fields: Vec<usize>,
 }
 
+/// A reader that feeds every byte it passes on to a SHA-256 hasher (the provenance hash of
+/// an input is computed while it is parsed, not in a second pass).
+struct Hashing<R> {
+    inner: R,
+    hasher: std::sync::Arc<std::sync::Mutex<Sha256>>,
+}
+
+impl<R: Read> Read for Hashing<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.hasher.lock().expect("hasher lock").update(&buf[..n]);
+        Ok(n)
+    }
+}
+
+fn open_input(
+    path: &Path,
+    hasher: Option<std::sync::Arc<std::sync::Mutex<Sha256>>>,
+) -> Result<Box<dyn Read + Send>> {
+    let raw = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
+    let raw: Box<dyn Read + Send> = match hasher {
+        Some(hasher) => Box::new(Hashing { inner: raw, hasher }),
+        None => Box::new(raw),
+    };
+    Ok(if path.extension().is_some_and(|e| e == "gz") {
+        Box::new(MultiGzDecoder::new(std::io::BufReader::with_capacity(1 << 16, raw)))
+    } else {
+        raw
+    })
+}
+
 impl CsvSource {
+    /// Rows implied by the first and last time stamps of a plain (uncompressed) file:
+    /// `round((t_last − t_0)·fs) + 1`, read from the buffered first data line and the file's
+    /// last 4 KiB. `None` when that is not possible (no time column, gzip, unparsable lines).
+    fn rows_from_time(&self, fs: f64) -> Option<usize> {
+        use std::io::{Seek, SeekFrom};
+        let ti = self.time?;
+        if self.path.extension().is_some_and(|e| e == "gz") || !(fs.is_finite() && fs > 0.0) {
+            return None;
+        }
+        let t_of = |line: &[u8]| -> Option<f64> {
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            let field = line.split(|&b| b == b',').nth(ti)?;
+            parse_number(clean(field)).filter(|v| v.is_finite())
+        };
+        let first = self.pending.split(|&b| b == b'\n').find(|l| !l.trim_ascii().is_empty())?;
+        memchr::memchr(b'\n', &self.pending)?; // the first data line must be complete in the buffer
+        let t0 = t_of(first)?;
+        let mut f = std::fs::File::open(&self.path).ok()?;
+        let size = f.seek(SeekFrom::End(0)).ok()?;
+        let back = size.min(4096);
+        f.seek(SeekFrom::End(-(back as i64))).ok()?;
+        let mut tail = vec![0u8; back as usize];
+        f.read_exact(&mut tail).ok()?;
+        let mut lines = tail.split(|&b| b == b'\n').filter(|l| !l.trim_ascii().is_empty());
+        let last = lines.next_back()?;
+        if lines.next_back().is_none() && back == size {
+            return None; // a file of one line
+        }
+        let t1 = t_of(last)?;
+        let rows = (t1 - t0) * fs;
+        (rows >= 0.0 && (rows - rows.round()).abs() < 1e-3).then(|| rows.round() as usize + 1)
+    }
+
     /// Open `path` and read its header. With `time_column`, a column named `t` is the time
     /// axis; otherwise every column is a signal.
     pub fn open(path: &Path, time_column: bool) -> Result<CsvSource> {
         let file = path.display().to_string();
-        let raw = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
-        let buffered = std::io::BufReader::with_capacity(1 << 16, raw);
-        let input: Box<dyn Read> = if path.extension().is_some_and(|e| e == "gz") {
-            Box::new(MultiGzDecoder::new(buffered))
-        } else {
-            Box::new(buffered)
+        let hasher = std::sync::Arc::new(std::sync::Mutex::new(Sha256::new()));
+        let mut input = open_input(path, Some(std::sync::Arc::clone(&hasher)))?;
+        // read up to the end of the first line
+        let mut pending = Vec::with_capacity(1 << 16);
+        let mut chunk = vec![0u8; 1 << 16];
+        let header_end = loop {
+            if let Some(i) = memchr::memchr(b'\n', &pending) {
+                break Some(i);
+            }
+            let n = input.read(&mut chunk).map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
+            if n == 0 {
+                break None;
+            }
+            pending.extend_from_slice(&chunk[..n]);
         };
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .buffer_capacity(1 << 16)
-            .from_reader(input);
-        let header: Vec<String> =
-            reader.headers().map_err(|e| csv_error(&file, e))?.iter().map(str::to_string).collect();
+        let line_len = header_end.unwrap_or(pending.len());
+        let header_line = pending[..line_len].to_vec();
+        pending.drain(..header_end.map_or(line_len, |i| i + 1));
+        let mut reader =
+            csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(&header_line[..]);
+        let mut record = csv::StringRecord::new();
+        let got = reader.read_record(&mut record).map_err(|e| csv_error(&file, e))?;
+        let header: Vec<String> = if got { record.iter().map(str::to_string).collect() } else { Vec::new() };
         if header.is_empty() || header.iter().all(|h| h.is_empty()) {
             return Err(Error::data(format!("{file}: empty file, expected a header row")));
         }
@@ -71,20 +153,132 @@ impl CsvSource {
         if names.is_empty() {
             return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
         }
-        Ok(CsvSource { path: path.to_path_buf(), file, reader, header, time, names, fields })
+        Ok(CsvSource { path: path.to_path_buf(), file, input, hasher, pending, header, time, names, fields })
     }
 }
 
-fn number(file: &str, line: u64, column: &str, field: &[u8]) -> Result<f64> {
-    let text = std::str::from_utf8(field).unwrap_or("");
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => {
-            Err(Error::data(format!("{file}: line {line}, column '{column}': {text} is not a finite number")))
+/// Parse a decimal number exactly: `[+-]digits[.digits][(e|E)[+-]digits]`. With at most 19
+/// significant digits forming a mantissa `m < 2^53` and a decimal exponent `|e| ≤ 22`, the
+/// result `m·10^e` (or `m/10^−e`) is one correctly rounded operation on exact operands
+/// (Clinger 1990, "How to read floating point numbers accurately", the fast path); anything
+/// else (17-digit mantissas, `inf`, `nan`, other syntax) goes to `str::parse`, which is also
+/// correctly rounded. Either way the result is the nearest double, so shortest round-trip
+/// files read back bit-exactly.
+pub fn parse_number(field: &[u8]) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17,
+        1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let fallback = || std::str::from_utf8(field).ok()?.parse::<f64>().ok();
+    let len = field.len();
+    let mut i = 0;
+    let neg = match field.first() {
+        Some(b'-') => {
+            i = 1;
+            true
         }
-        Err(_) => Err(Error::data(format!(
+        Some(b'+') => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    // digits accumulate with wrapping arithmetic; more than 19 of them go to the fallback
+    let mut m: u64 = 0;
+    let int_start = i;
+    digit_run(field, &mut i, &mut m);
+    let int_digits = i - int_start;
+    let mut frac_digits = 0;
+    if i < len && field[i] == b'.' {
+        i += 1;
+        let frac_start = i;
+        digit_run(field, &mut i, &mut m);
+        frac_digits = i - frac_start;
+    }
+    let digits = int_digits + frac_digits;
+    if digits == 0 || digits > 19 {
+        return fallback();
+    }
+    let mut exp10 = -(frac_digits as i32);
+    if i < len && (field[i] | 0x20) == b'e' {
+        i += 1;
+        let eneg = match field.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while i < len && field[i].is_ascii_digit() && i - start < 6 {
+            e = e * 10 + i32::from(field[i] - b'0');
+            i += 1;
+        }
+        if i == start {
+            return fallback();
+        }
+        exp10 += if eneg { -e } else { e };
+    }
+    if i != len || m >= (1u64 << 53) || exp10.unsigned_abs() > 22 {
+        return fallback();
+    }
+    let v = m as f64;
+    let v = if exp10 >= 0 { v * POW10[exp10 as usize] } else { v / POW10[(-exp10) as usize] };
+    Some(if neg { -v } else { v })
+}
+
+/// Append the run of decimal digits at `field[*i..]` to `m` (wrapping; callers bound the
+/// count), eight at a time where possible (Lemire, "Quickly parsing eight digits", 2018).
+#[inline]
+fn digit_run(field: &[u8], i: &mut usize, m: &mut u64) {
+    while *i + 8 <= field.len() {
+        let v = u64::from_le_bytes(field[*i..*i + 8].try_into().expect("8 bytes"));
+        // all eight bytes are ASCII digits
+        let digits = ((v & 0xF0F0_F0F0_F0F0_F0F0)
+            | (((v.wrapping_add(0x0606_0606_0606_0606)) & 0xF0F0_F0F0_F0F0_F0F0) >> 4))
+            == 0x3333_3333_3333_3333;
+        if !digits {
+            break;
+        }
+        let mut x = v - 0x3030_3030_3030_3030;
+        x = x.wrapping_mul(10) + (x >> 8);
+        let eight = (((x & 0x0000_00FF_0000_00FF).wrapping_mul(100 + (1_000_000 << 32)))
+            .wrapping_add(((x >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32))))
+            >> 32;
+        *m = m.wrapping_mul(100_000_000).wrapping_add(eight);
+        *i += 8;
+    }
+    while *i < field.len() && field[*i].is_ascii_digit() {
+        *m = m.wrapping_mul(10).wrapping_add(u64::from(field[*i] - b'0'));
+        *i += 1;
+    }
+}
+
+/// Trim blanks and one pair of surrounding double quotes.
+fn clean(field: &[u8]) -> &[u8] {
+    let mut f = field.trim_ascii();
+    if f.len() >= 2 && f[0] == b'"' && f[f.len() - 1] == b'"' {
+        f = f[1..f.len() - 1].trim_ascii();
+    }
+    f
+}
+
+fn number(file: &str, line: u64, column: &str, field: &[u8]) -> Result<f64> {
+    let f = clean(field);
+    match parse_number(f) {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(_) => Err(Error::data(format!(
+            "{file}: line {line}, column '{column}': {} is not a finite number",
+            String::from_utf8_lossy(f)
+        ))),
+        None => Err(Error::data(format!(
             "{file}: line {line}, column '{column}': '{}' is not a number",
-            String::from_utf8_lossy(field)
+            String::from_utf8_lossy(f)
         ))),
     }
 }
@@ -96,41 +290,83 @@ fn snap_rate(raw: f64) -> f64 {
     if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
 }
 
+/// Uniform-sampling check of the time column, as rows stream past.
+struct Clock {
+    rows: usize,
+    t0: f64,
+    last: f64,
+    dt: f64,
+}
+
+impl Clock {
+    fn tick(&mut self, file: &str, line: u64, t: f64) -> Result<()> {
+        match self.rows {
+            0 => self.t0 = t,
+            1 => {
+                self.dt = t - self.t0;
+                if self.dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return Err(Error::data(format!(
+                        "{file}: line {line}, column '{TIME}': time does not increase ({} s, then {t} s)",
+                        self.t0
+                    )));
+                }
+            }
+            i => {
+                let expect = self.t0 + i as f64 * self.dt;
+                if (t - expect).abs() > 1e-6 * self.dt {
+                    return Err(Error::data(format!(
+                        "{file}: line {line}, column '{TIME}': sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s)",
+                        self.dt
+                    )));
+                }
+                if i.is_power_of_two() {
+                    // refine the interval from the longest span seen so far
+                    self.dt = (t - self.t0) / i as f64;
+                }
+            }
+        }
+        self.last = t;
+        Ok(())
+    }
+}
+
 impl ExperimentSource for CsvSource {
     fn path(&self) -> &Path {
         &self.path
     }
 
-    fn count_rows(&mut self) -> Result<usize> {
-        // non-empty lines after the header, counted on a second handle (the csv reader skips
-        // empty lines too)
-        let raw = std::fs::File::open(&self.path).map_err(|e| Error::io(&self.path, "open", &e))?;
-        let mut input: Box<dyn Read> = if self.path.extension().is_some_and(|e| e == "gz") {
-            Box::new(MultiGzDecoder::new(std::io::BufReader::with_capacity(1 << 16, raw)))
-        } else {
-            Box::new(raw)
-        };
+    fn count_rows(&mut self, fs_hz: Option<f64>) -> Result<usize> {
+        if let Some(rows) = fs_hz.and_then(|fs| self.rows_from_time(fs)) {
+            return Ok(rows);
+        }
+        // non-empty lines after the header, on a second handle
+        let mut input = open_input(&self.path, None)?;
         let mut buf = vec![0u8; 1 << 20];
-        let (mut lines, mut last, mut prev_nl) = (0usize, b'\n', true);
+        let (mut lines, mut offset, mut line_start) = (0usize, 0usize, 0usize);
+        let mut blank_so_far = true; // the current line holds only blanks and '\r' so far
         loop {
             let n =
                 input.read(&mut buf).map_err(|e| Error::data(format!("{}: cannot read: {e}", self.file)))?;
             if n == 0 {
                 break;
             }
-            for &b in &buf[..n] {
-                if b == b'\n' {
-                    if !prev_nl {
-                        lines += 1;
-                    }
-                    prev_nl = true;
-                } else if b != b'\r' {
-                    prev_nl = false;
+            let chunk = &buf[..n];
+            let mut from = 0;
+            for i in memchr::memchr_iter(b'\n', chunk) {
+                let blank =
+                    blank_so_far && chunk[from..i].iter().all(|&b| b == b'\r' || b == b' ' || b == b'\t');
+                if !blank {
+                    lines += 1;
                 }
-                last = b;
+                from = i + 1;
+                blank_so_far = true;
+                line_start = offset + from;
             }
+            blank_so_far =
+                blank_so_far && chunk[from..].iter().all(|&b| b == b'\r' || b == b' ' || b == b'\t');
+            offset += n;
         }
-        if !prev_nl && last != b'\n' {
+        if offset > line_start && !blank_so_far {
             lines += 1; // final line without a newline
         }
         Ok(lines.saturating_sub(1))
@@ -140,76 +376,135 @@ impl ExperimentSource for CsvSource {
         &self.names
     }
 
+    fn sha256_hex(&mut self) -> Result<String> {
+        // finish reading whatever the stream left (nothing after a full stream)
+        let mut rest = Vec::new();
+        self.input
+            .read_to_end(&mut rest)
+            .map_err(|e| Error::data(format!("{}: cannot read: {e}", self.file)))?;
+        let digest = self.hasher.lock().expect("hasher lock").clone().finalize();
+        Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+    }
+
     fn stream(
         &mut self,
         columns: &[usize],
         fs_hz: Option<f64>,
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
-        let file = self.file.as_str();
         if let Some(fs) = fs_hz
             && !(fs.is_finite() && fs > 0.0)
         {
             return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
         }
-        let wanted: Vec<(usize, &str)> =
-            columns.iter().map(|&c| (self.fields[c], self.names[c].as_str())).collect();
-        let mut row = vec![0.0; columns.len()];
-        let mut record = csv::ByteRecord::new();
-        let (mut rows, mut t0, mut t_last, mut dt) = (0usize, 0.0f64, 0.0f64, 0.0f64);
-        loop {
-            match self.reader.read_byte_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_error(file, e)),
-            }
-            let line = record.position().map_or(0, |p| p.line());
-            if record.len() != self.header.len() {
-                return Err(Error::data(format!(
-                    "{file}: line {line} has {} fields but the header has {} (truncated file?)",
-                    record.len(),
-                    self.header.len()
-                )));
-            }
-            if let Some(ti) = self.time {
-                let t = number(file, line, TIME, &record[ti])?;
-                match rows {
-                    0 => t0 = t,
-                    1 => {
-                        dt = t - t0;
-                        if dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                            return Err(Error::data(format!(
-                                "{file}: line {line}, column '{TIME}': time does not increase ({t0} s, then {t} s)"
-                            )));
+        let layout = Layout {
+            file: self.file.clone(),
+            nfields: self.header.len(),
+            time: self.time,
+            wanted: columns.iter().map(|&c| (self.fields[c], self.names[c].clone())).collect(),
+        };
+        let ncols = columns.len();
+        let mut clock = Clock { rows: 0, t0: 0.0, last: 0.0, dt: 0.0 };
+        let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 4);
+        let pending = std::mem::take(&mut self.pending);
+        let input = &mut self.input;
+        let file = layout.file.as_str();
+        // reader → workers (parse chunks of whole lines) → this thread (in order: clock, sink)
+        std::thread::scope(|scope| -> Result<()> {
+            let (chunk_tx, chunk_rx) = std::sync::mpsc::sync_channel::<(usize, u64, Vec<u8>)>(2 * workers);
+            let chunk_rx = std::sync::Arc::new(std::sync::Mutex::new(chunk_rx));
+            let (done_tx, done_rx) = std::sync::mpsc::sync_channel::<(usize, Result<Parsed>)>(2 * workers);
+            let reader = scope.spawn(move || -> Result<()> {
+                let mut carry = pending;
+                let mut line: u64 = 1; // the header
+                let mut index = 0;
+                let mut eof = false;
+                while !eof {
+                    let mut chunk = vec![0u8; CHUNK];
+                    let mut filled = 0;
+                    while filled < CHUNK {
+                        let n = input
+                            .read(&mut chunk[filled..])
+                            .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
+                        if n == 0 {
+                            eof = true;
+                            break;
+                        }
+                        filled += n;
+                    }
+                    chunk.truncate(filled);
+                    let mut data = std::mem::take(&mut carry);
+                    data.extend_from_slice(&chunk);
+                    let cut =
+                        if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
+                    carry = data.split_off(cut);
+                    if data.is_empty() {
+                        continue;
+                    }
+                    let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
+                    if chunk_tx.send((index, line + 1, data)).is_err() {
+                        return Ok(()); // the consumer stopped (an error downstream)
+                    }
+                    index += 1;
+                    line += lines_here;
+                }
+                Ok(())
+            });
+            let mut pool = Vec::new();
+            for _ in 0..workers {
+                let rx = std::sync::Arc::clone(&chunk_rx);
+                let tx = done_tx.clone();
+                let layout = &layout;
+                pool.push(scope.spawn(move || {
+                    loop {
+                        let job = rx.lock().expect("no worker panics while holding the lock").recv();
+                        let Ok((index, first_line, data)) = job else { break };
+                        if tx.send((index, parse_chunk(layout, first_line, &data))).is_err() {
+                            break;
                         }
                     }
-                    i => {
-                        let expect = t0 + i as f64 * dt;
-                        if (t - expect).abs() > 1e-6 * dt {
-                            return Err(Error::data(format!(
-                                "{file}: line {line}, column '{TIME}': sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {dt} s)"
-                            )));
+                }));
+            }
+            drop(done_tx);
+            let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
+                std::collections::BTreeMap::new();
+            let mut next = 0;
+            let mut outcome = Ok(());
+            'consume: for (index, parsed) in done_rx.iter() {
+                waiting.insert(index, parsed);
+                while let Some(parsed) = waiting.remove(&next) {
+                    next += 1;
+                    let step = parsed.and_then(|p| {
+                        for r in 0..p.lines.len() {
+                            if layout.time.is_some() {
+                                clock.tick(file, p.lines[r], p.times[r])?;
+                            }
+                            clock.rows += 1;
+                            sink(&p.values[r * ncols..(r + 1) * ncols])?;
                         }
-                        if i.is_power_of_two() {
-                            // refine the interval from the longest span seen so far
-                            dt = (t - t0) / i as f64;
-                        }
+                        Ok(())
+                    });
+                    if let Err(e) = step {
+                        outcome = Err(e);
+                        break 'consume;
                     }
                 }
-                t_last = t;
             }
-            for (slot, &(field, name)) in row.iter_mut().zip(&wanted) {
-                *slot = number(file, line, name, &record[field])?;
+            drop(done_rx); // unblocks workers and reader if we stopped early
+            for w in pool {
+                let _ = w.join();
             }
-            sink(&row)?;
-            rows += 1;
-        }
+            let read =
+                reader.join().unwrap_or_else(|_| Err(Error::data(format!("{file}: reader thread failed"))));
+            outcome.and(read)
+        })?;
+        let rows = clock.rows;
         if rows == 0 {
             return Err(Error::data(format!("{file}: no data rows after the header")));
         }
         let fs = match (self.time, fs_hz) {
             (Some(_), given) if rows >= 2 => {
-                let fs_t = snap_rate((rows - 1) as f64 / (t_last - t0));
+                let fs_t = snap_rate((rows - 1) as f64 / (clock.last - clock.t0));
                 if let Some(fs) = given
                     && ((fs - fs_t) / fs).abs() > 1e-6
                 {
@@ -230,8 +525,61 @@ impl ExperimentSource for CsvSource {
                 )));
             }
         };
-        Ok(Timing { rows, fs_hz: fs, t0 })
+        Ok(Timing { rows, fs_hz: fs, t0: clock.t0 })
     }
+}
+
+/// Bytes of input a worker parses at a time.
+const CHUNK: usize = 1 << 20;
+
+/// What the workers need to know about the file.
+struct Layout {
+    file: String,
+    nfields: usize,
+    time: Option<usize>,
+    wanted: Vec<(usize, String)>,
+}
+
+/// The parsed rows of one chunk.
+struct Parsed {
+    /// Line number of each row.
+    lines: Vec<u64>,
+    /// Time of each row (empty without a time column).
+    times: Vec<f64>,
+    /// Requested values, row-major.
+    values: Vec<f64>,
+}
+
+/// Parse a chunk of whole lines starting at line `first_line`.
+fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> {
+    let file = layout.file.as_str();
+    let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
+    let mut ends = Vec::with_capacity(layout.nfields);
+    for (this, line) in (first_line..).zip(data.split(|&b| b == b'\n')) {
+        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        if line.trim_ascii().is_empty() {
+            continue;
+        }
+        ends.clear();
+        ends.extend(memchr::memchr_iter(b',', line));
+        ends.push(line.len());
+        if ends.len() != layout.nfields {
+            return Err(Error::data(format!(
+                "{file}: line {this} has {} fields but the header has {} (truncated file?)",
+                ends.len(),
+                layout.nfields
+            )));
+        }
+        let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
+        if let Some(ti) = layout.time {
+            out.times.push(number(file, this, TIME, field(ti))?);
+        }
+        for (f, name) in &layout.wanted {
+            out.values.push(number(file, this, name, field(*f))?);
+        }
+        out.lines.push(this);
+    }
+    Ok(out)
 }
 
 fn csv_error(file: &str, e: csv::Error) -> Error {
@@ -305,6 +653,81 @@ fn write_rows(
 mod tests {
     use super::*;
     use crate::io::experiment::{read_experiment, read_table};
+
+    #[test]
+    fn parse_number_is_correctly_rounded_on_both_paths() {
+        let cases = [
+            "0",
+            "-0",
+            "1",
+            "-7.5",
+            "0.1",
+            "7.00345584",
+            "-0.000123456789",
+            "1e-7",
+            "2.5E+3",
+            "+3.25",
+            "123456789012345678",
+            "0.30000000000000004",
+            "1.7976931348623157e308",
+            "5e-324",
+            "9007199254740993",
+            "12345.6789e-3",
+            "1e22",
+            "1e23",
+            "00012.50",
+        ];
+        for c in cases {
+            let std: f64 = c.parse().unwrap();
+            let ours = parse_number(c.as_bytes()).unwrap();
+            assert_eq!(ours.to_bits(), std.to_bits(), "{c}");
+        }
+        // shortest round-trip strings of pseudo-random doubles
+        let mut x = 0.123456789f64;
+        for i in 0..20_000 {
+            x = (x * 3.987654321 + 0.1).fract() * 10f64.powi((i % 40) - 20);
+            for v in [x, -x, (x * 1e9).round() / 1e9] {
+                let s = format!("{v}");
+                assert_eq!(parse_number(s.as_bytes()).unwrap().to_bits(), v.to_bits(), "{s}");
+            }
+        }
+        for bad in ["", "-", ".", "1e", "1.2.3", "abc", "1,5"] {
+            assert_eq!(parse_number(bad.as_bytes()), bad.parse::<f64>().ok(), "{bad:?}");
+        }
+        assert!(parse_number(b"inf").unwrap().is_infinite() && parse_number(b"NaN").unwrap().is_nan());
+    }
+
+    #[test]
+    fn hash_while_streaming_equals_the_file_hash() {
+        let d = tempfile::tempdir().unwrap();
+        let x: Vec<f64> = (0..300_000).map(|i| (i as f64 * 0.01).sin()).collect();
+        for name in ["h.csv", "h.csv.gz"] {
+            let p = d.path().join(name);
+            let mut set = OutputSet::new();
+            write_experiment(&mut set, &p, 100.0, 0.0, &["x".into()], &[&x]).unwrap();
+            set.commit().unwrap();
+            let mut src = CsvSource::open(&p, true).unwrap();
+            let mut n = 0;
+            src.stream(&[0], None, &mut |_| {
+                n += 1;
+                Ok(())
+            })
+            .unwrap();
+            assert_eq!(n, 300_000);
+            assert_eq!(src.sha256_hex().unwrap(), crate::io::sha256_file(&p).unwrap(), "{name}");
+        }
+    }
+
+    #[test]
+    fn quoted_and_padded_fields_and_crlf() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("q.csv");
+        fs::write(&p, "\"t\", u ,y\r\n0, \"1.5\" ,2\r\n0.5,3,4\r\n").unwrap();
+        let e = read_experiment(&p, None).unwrap();
+        assert_eq!(e.names, ["u", "y"]);
+        assert_eq!(e.column("u").unwrap(), [1.5, 3.0]);
+        assert_eq!(e.fs_hz, 2.0);
+    }
     use std::fs;
 
     fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
@@ -375,7 +798,8 @@ mod tests {
         assert_eq!(read_experiment(&p, Some(10.0)).unwrap().fs_hz, 10.0);
         let p = write(dir, "count.csv", "t,u\r\n0,1\r\n\r\n0.1,2\r\n0.2,3");
         let mut src = CsvSource::open(&p, true).unwrap();
-        assert_eq!(src.count_rows().unwrap(), 3);
+        assert_eq!(src.count_rows(None).unwrap(), 3);
+        assert_eq!(src.count_rows(Some(10.0)).unwrap(), 3, "from the time stamps");
         assert_eq!(
             read_experiment(&p, None).unwrap().len(),
             3,

@@ -36,8 +36,14 @@ pub trait ExperimentSource {
     ) -> Result<Timing>;
 
     /// Number of data rows, by a quick scan that does not parse numbers (needed up front by
-    /// estimators that weight periods by their position in the record).
-    fn count_rows(&mut self) -> Result<usize>;
+    /// estimators that weight periods by their position in the record). With the sample rate
+    /// `fs_hz` and a time column, a source may compute it from the first and last time stamps
+    /// instead (`stream` later checks the sampling is uniform, which makes that exact).
+    fn count_rows(&mut self, fs_hz: Option<f64>) -> Result<usize>;
+
+    /// Lowercase hex SHA-256 of the file's bytes, computed as they were read (the rest of the
+    /// file is read first if a stream stopped early).
+    fn sha256_hex(&mut self) -> Result<String>;
 
     /// Index of column `name`, or an error naming the file and the columns it has.
     fn column_index(&self, name: &str) -> Result<usize> {

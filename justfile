@@ -24,6 +24,8 @@ fixtures:
     cp target/fixtures-demo/hydraulics/closed-loop-*.csv.gz fixtures/hydraulics/
     du -ch fixtures | tail -1
 
-# Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods)
+# Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods),
+# with the pandas + numpy equivalent of estimate-frf timed in the same run
 bench:
+    python3 -c "import pandas, numpy" 2>/dev/null || python3 -m pip install --quiet pandas numpy || true
     cargo bench --bench throughput

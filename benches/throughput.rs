@@ -138,7 +138,7 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
                 bytes / best / 1e6
             );
             std::fs::write(dir.join("frfkit-seconds"), format!("{best}")).unwrap();
-            return ("parse 1e6 rows × (t + 6) → FRF JSON".into(), SAMPLES as f64, bytes, best);
+            return (String::new(), SAMPLES as f64, bytes, best);
         }
         "pandas" => {
             let script = PANDAS_SCRIPT.replace("{DIR}", dir.to_str().unwrap());
@@ -163,7 +163,7 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
                     "pandas+numpy   not run: python3 with pandas and numpy is needed (just bench installs them)"
                 ),
             }
-            return ("pandas comparison".into(), SAMPLES as f64, 0.0, total);
+            return (String::new(), SAMPLES as f64, 0.0, total);
         }
         _ => panic!("unknown case {name}"),
     };
@@ -197,8 +197,8 @@ fn write_thesis_csv(dir: &Path) -> u64 {
     let path = dir.join("thesis.csv");
     let mut w = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
     writeln!(w, "t,pp_ref,ps_ref,up,us,pp,ps").unwrap();
-    for i in 0..SAMPLES {
-        let row = [refs[0][i], refs[1][i], out.u[0][i], out.u[1][i], out.y[0][i], out.y[1][i]];
+    for (i, r0) in refs[0].iter().enumerate() {
+        let row = [*r0, refs[1][i], out.u[0][i], out.u[1][i], out.y[0][i], out.y[1][i]];
         write!(w, "{}", g9(i as f64 / FS)).unwrap();
         for v in row {
             write!(w, ",{}", g9(v)).unwrap();
@@ -280,6 +280,9 @@ fn main() {
         let name = &args[pos + 1];
         let dir = Path::new(&args[pos + 2]);
         let (what, units, bytes, s) = case(name, dir);
+        if what.is_empty() {
+            return; // the case printed its own line
+        }
         let mb = if bytes > 0.0 { format!(", {:.0} MB/s", bytes / s / 1e6) } else { String::new() };
         println!(
             "{name:<14} {s:>7.3} s  {:>7.1} Msamples/s{mb:<12}  peak RSS {:>7.1} MiB  ({what})",

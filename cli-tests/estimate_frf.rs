@@ -260,3 +260,85 @@ fn method_needs_its_signals() {
     t.cmd("estimate-frf exp.csv --signal sig.json --outputs y --inputs u --method controller -o e.json")
         .fails(2, &["--method controller needs --controller"], &["e.json"]);
 }
+
+#[test]
+fn report_shows_odd_distortion_at_odd_detection_lines_only_for_a_cubic_plant() {
+    // random-odd multisine: odd detection lines pick up odd-order distortion (a cubic), even
+    // detection lines only even-order distortion, which a cubic does not produce
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 9 --lines 0.1:0.1:10 --line-set random-odd --phases random --seed 4 --peak 10 -o sig")
+        .success();
+    let sig = t.cmd("design-signal --fs 50 --period-s 10 --periods 9 --lines 0.1:0.1:10 --line-set random-odd --phases random --seed 4 --peak 10 -o sig2").success().json("sig2.json");
+    let kinds: Vec<String> = sig["detection_lines"]["kind"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|k| k.as_str().unwrap().to_string())
+        .collect();
+    let ratio = |t: &mut Test, cubic: &str, name: &str| -> (f64, f64) {
+        t.cmd(&format!(
+            "simulate --plant g.json --reference sig.csv --noise 0.0001 --seed 2 {cubic} -o {name}.csv"
+        ))
+        .success();
+        let d = t.cmd(&format!("estimate-frf {name}.csv --signal sig.json --inputs u --outputs y --method direct --report {name}.json -o {name}-g.json")).success();
+        let rep = d.json(&format!("{name}.json"));
+        let y = &rep["experiments"][0]["channels"][0];
+        assert_eq!(y["name"], "y");
+        let (lvl, noise) = (nums(&y["detection_level"]), nums(&y["detection_noise"]));
+        let median = |odd: bool| {
+            let mut r: Vec<f64> = lvl
+                .iter()
+                .zip(&noise)
+                .zip(&kinds)
+                .filter(|(_, k)| (k.as_str() == "odd") == odd)
+                .map(|((l, n), _)| l / n)
+                .collect();
+            r.sort_by(f64::total_cmp);
+            r[r.len() / 2]
+        };
+        (median(true), median(false))
+    };
+    let (lin_odd, lin_even) = ratio(&mut t, "", "lin");
+    let (nl_odd, nl_even) = ratio(&mut t, "--output-cubic 10", "nl");
+    eprintln!(
+        "detection/noise medians: linear odd {lin_odd:.2} even {lin_even:.2}; cubic odd {nl_odd:.1} even {nl_even:.2}"
+    );
+    assert!(
+        lin_odd < 4.0 && lin_even < 4.0,
+        "linear plant: detection lines at the noise floor ({lin_odd}, {lin_even})"
+    );
+    assert!(nl_odd > 10.0, "cubic plant: odd detection lines well above the noise ({nl_odd})");
+    assert!(nl_even < 4.0, "cubic plant: even detection lines stay at the noise floor ({nl_even})");
+}
+
+#[test]
+fn convergence_and_normality_outputs() {
+    let mut t = open_loop_setup(12, "--noise 0.002 --seed 9");
+    let d = t
+        .cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --report rep.json --normality --convergence conv -o est.json")
+        .success();
+    let conv = d.json("conv.json");
+    assert_eq!(conv["schema"], "frfkit/convergence@1");
+    let e = nums(&conv["series"][0]["e_r"]);
+    assert_eq!(e.len(), 11);
+    assert!(e[10] < 1e-12 && e[0] > e[5] && e[5] > e[10], "e_R decreases to 0: {e:?}");
+    assert!(String::from_utf8(d.bytes("conv.svg")).unwrap().contains("Number of periods"));
+    let rep = d.json("rep.json");
+    let norm = &rep["normality"];
+    assert_eq!(norm["tested"], 23);
+    assert!(norm["rejected"].as_u64().unwrap() <= 6, "Gaussian noise: few rejections ({})", norm["rejected"]);
+    assert!(d.stderr().contains("normality (Lilliefors"));
+    // SNR of eq. (3.7) from the report equals |mean|/sd of the per-period DFTs in the CSV
+    let y = d.csv("exp.csv").col("y").to_vec();
+    let snr = nums(&rep["experiments"][0]["channels"][0]["snr"]);
+    let per: Vec<C64> = (1..12).map(|p| crate::support::dft_bin(&y[p * 500..(p + 1) * 500], 1)).collect();
+    let mean = per.iter().sum::<C64>() / 11.0;
+    let sd = (per.iter().map(|v| (v - mean).norm_sqr()).sum::<f64>() / 10.0).sqrt();
+    assert!((snr[0] - mean.norm() / sd).abs() < 1e-9 * snr[0]);
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --normality -o x.json").fails(
+        2,
+        &["--normality writes its results into --report FILE"],
+        &["x.json"],
+    );
+}

@@ -96,6 +96,11 @@ fn outputs_and_fixtures_match_their_schemas() {
         .cmd("estimate-frf x.csv --signal a.json --inputs u --outputs y --transient-periods 0 --op speed=3 -o est.json")
         .success();
     valid(&frf, &d.json("est.json"), "estimated FRF");
+    let d = t
+        .cmd("estimate-frf x.csv --signal a.json --inputs u --outputs y --transient-periods 0 --report rep.json --convergence conv -o est2.json")
+        .success();
+    valid(&schema("estimate-report@1.json"), &d.json("rep.json"), "report");
+    valid(&schema("convergence@1.json"), &d.json("conv.json"), "convergence");
     for rel in ["second-order/plant.json", "hydraulics/plant.json", "hydraulics/controller.json"] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())

@@ -44,6 +44,10 @@ pub struct SimConfig {
     pub y_offset: Vec<f64>,
     /// Initial state.
     pub start: Start,
+    /// Static output nonlinearity `δy ← δy + c_i·δy³` per plant output (0 = linear), applied
+    /// to the plant's output deviation before the measurement noise — a simple nonlinear
+    /// plant for distortion and best-linear-approximation studies (it sits inside the loop).
+    pub output_cubic: Vec<f64>,
 }
 
 impl SimConfig {
@@ -56,6 +60,7 @@ impl SimConfig {
             u_offset: vec![0.0; nu],
             y_offset: vec![0.0; ny],
             start: Start::Zero,
+            output_cubic: vec![0.0; ny],
         }
     }
 }
@@ -74,6 +79,8 @@ pub struct SimOutput {
 struct Loop<'a> {
     p: &'a StateSpace,
     c: Option<&'a StateSpace>,
+    /// Output nonlinearity coefficients (empty = linear).
+    cubic: &'a [f64],
 }
 
 impl Loop<'_> {
@@ -87,10 +94,16 @@ impl Loop<'_> {
         let np = self.p.n_states();
         let xp = z.rows(0, np).into_owned();
         let p = self.p;
+        let bend = |mut y: DVector<f64>| {
+            for (yi, c) in y.iter_mut().zip(self.cubic) {
+                *yi += c * *yi * *yi * *yi;
+            }
+            y
+        };
         match self.c {
             None => {
                 let u = w.clone();
-                let y = &p.c * &xp + &p.d * &u;
+                let y = bend(&p.c * &xp + &p.d * &u);
                 let xp1 = &p.a * &xp + &p.b * &u;
                 z.rows_mut(0, np).copy_from(&xp1);
                 (u, y)
@@ -101,10 +114,10 @@ impl Loop<'_> {
                 if p.has_feedthrough() {
                     // controller strictly proper (checked): u first, then y
                     u = &c.c * &xc;
-                    y = &p.c * &xp + &p.d * &u;
+                    y = bend(&p.c * &xp + &p.d * &u);
                     e = w - (&y + v);
                 } else {
-                    y = &p.c * &xp;
+                    y = bend(&p.c * &xp);
                     e = w - (&y + v);
                     u = &c.c * &xc + &c.d * &e;
                 }
@@ -117,15 +130,17 @@ impl Loop<'_> {
         }
     }
 
-    /// The loop's state-transition matrix `M` (`z⁺ = M z` for zero inputs), column by column.
+    /// The linear loop's state-transition matrix `M` (`z⁺ = M z` for zero inputs; the
+    /// nonlinearity has zero slope at the operating point), column by column.
     fn transition(&self, nw: usize, nv: usize) -> DMatrix<f64> {
+        let linear = Loop { p: self.p, c: self.c, cubic: &[] };
         let n = self.n();
         let (w0, v0) = (DVector::zeros(nw), DVector::zeros(nv));
         let mut m = DMatrix::zeros(n, n);
         for j in 0..n {
             let mut z = DVector::zeros(n);
             z[j] = 1.0;
-            self.step(&mut z, &w0, &v0);
+            linear.step(&mut z, &w0, &v0);
             m.set_column(j, &z);
         }
         m
@@ -181,6 +196,7 @@ pub fn simulate(
         ("input noise", &cfg.input_noise_std, nu),
         ("input offset", &cfg.u_offset, nu),
         ("output offset", &cfg.y_offset, ny),
+        ("output nonlinearity", &cfg.output_cubic, ny),
     ] {
         if v.len() != want {
             return Err(Error::usage(format!("{name}: {} values for {want} channels", v.len())));
@@ -192,7 +208,13 @@ pub fn simulate(
     if cfg.output_noise_std.iter().chain(&cfg.input_noise_std).any(|&s| s < 0.0) {
         return Err(Error::usage("noise standard deviations must be non-negative"));
     }
-    let lp = Loop { p: plant, c: controller };
+    let nonlinear = cfg.output_cubic.iter().any(|&c| c != 0.0);
+    if nonlinear && matches!(cfg.start, Start::Periodic { .. }) {
+        return Err(Error::usage(
+            "a periodic start is computed for linear loops only: drop the output nonlinearity or start from rest",
+        ));
+    }
+    let lp = Loop { p: plant, c: controller, cubic: if nonlinear { &cfg.output_cubic } else { &[] } };
     let m = lp.transition(nw, ny);
     let poles: Vec<_> =
         if m.nrows() > 0 { m.clone().complex_eigenvalues().iter().copied().collect() } else { vec![] };
@@ -469,7 +491,7 @@ mod tests {
         // equals the block matrix [[A − B·Dc·C, B·Cc], [−Bc·C, Ac]] of the loop equations; its
         // spectral radius was cross-checked with numpy.linalg.eigvals: 0.99622969569.
         let (g, c) = (hydraulics(), fixture_pi());
-        let lp = Loop { p: &g, c: Some(&c) };
+        let lp = Loop { p: &g, c: Some(&c), cubic: &[] };
         let m = lp.transition(2, 2);
         let mut block = DMatrix::zeros(4, 4);
         block.view_mut((0, 0), (2, 2)).copy_from(&(&g.a - &g.b * &c.d * &g.c));

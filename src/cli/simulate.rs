@@ -68,6 +68,9 @@ pub struct Args {
     /// Initial state
     #[arg(long, value_enum, default_value = "zero")]
     pub start: StartChoice,
+    /// Static output nonlinearity δy + c·δy³ per output: NAME=C[,NAME=C...] or one C for all
+    #[arg(long, value_name = "SPEC")]
+    pub output_cubic: Option<String>,
     /// Experiment CSV to write (.csv or .csv.gz)
     #[arg(value_name = "FILE", short, long)]
     pub out: PathBuf,
@@ -123,6 +126,9 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let v = common::assignments("--op", s, &all, 0.0)?;
         cfg.u_offset = v[..nu].to_vec();
         cfg.y_offset = v[nu..].to_vec();
+    }
+    if let Some(spec) = &a.output_cubic {
+        cfg.output_cubic = common::assignments("--output-cubic", spec, &plant.outputs, 0.0)?;
     }
     if a.start == StartChoice::Periodic {
         let s = signal

@@ -3,6 +3,7 @@
 
 pub mod confidence;
 pub mod periodic;
+pub mod quality;
 
 use crate::C64;
 use crate::error::{Error, Result};

@@ -349,6 +349,46 @@ pub struct Estimate {
     pub cross_input_ratio: Option<f64>,
 }
 
+/// Per-period estimates at `line`: the method applied to period `p` of every experiment alone
+/// (all experiments need the same number of periods) — the samples a normality test of the
+/// FRF measurement looks at (§3.8.3).
+pub fn per_period(
+    exps: &[PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    line: usize,
+) -> Result<Vec<DMatrix<C64>>> {
+    let p = exps.first().map_or(0, |e| e.periods);
+    if exps.iter().any(|e| e.periods != p) {
+        return Err(Error::usage("per-period estimates need the same number of periods in every experiment"));
+    }
+    let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
+    let (u0, r0) = (ny, ny + nu);
+    let ne = exps.len();
+    let at = |first: usize, count: usize, k: usize| {
+        DMatrix::from_fn(count, ne, |i, e| exps[e].get(first + i, k, line))
+    };
+    (0..p)
+        .map(|k| {
+            let y = at(0, ny, k);
+            let fail = || Error::numerical(format!("period {}: singular excitation", k + 1));
+            Ok(match method {
+                Method::Direct | Method::Indirect => &y * pinv(&at(u0, nu, k)).ok_or_else(fail)?,
+                Method::DirectElementwise => {
+                    let u = at(u0, nu, k);
+                    DMatrix::from_fn(ny, nu, |i, j| y[(i, j)] / u[(j, j)])
+                }
+                Method::Controller(c) => {
+                    let t = &y * pinv(&at(r0, nr, k)).ok_or_else(fail)?;
+                    let imt = (DMatrix::<C64>::identity(ny, ny) - &t).try_inverse().ok_or_else(fail)?;
+                    let ci = c[line].clone().try_inverse().ok_or_else(fail)?;
+                    t * imt * ci
+                }
+            })
+        })
+        .collect()
+}
+
 fn pinv(x: &DMatrix<C64>) -> Option<DMatrix<C64>> {
     if x.nrows() == x.ncols() {
         x.clone().try_inverse()

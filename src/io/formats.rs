@@ -694,3 +694,131 @@ mod tests {
         assert!(f.to_model().unwrap_err().to_string().contains("positive 'dt'"));
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// frfkit/estimate-report@1 and frfkit/convergence@1
+
+/// Schema tag of the estimation report.
+pub const REPORT_SCHEMA: &str = "frfkit/estimate-report@1";
+/// Schema tag of the convergence file.
+pub const CONVERGENCE_SCHEMA: &str = "frfkit/convergence@1";
+
+/// Largest SNR written: a noise-free line (σ = 0) reads as this value.
+pub const SNR_CAP: f64 = 1e15;
+
+/// `frfkit/estimate-report@1`: what the measurement looked like, per experiment and signal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportFile {
+    /// Always [`REPORT_SCHEMA`].
+    pub schema: String,
+    /// Sample rate in Hz.
+    pub fs_hz: f64,
+    /// Samples per period.
+    pub samples_per_period: usize,
+    /// The estimated lines in Hz.
+    pub lines_hz: Vec<f64>,
+    /// One entry per experiment file.
+    pub experiments: Vec<ReportExperiment>,
+    /// Normality of the per-period estimates (with `--normality`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normality: Option<NormalityReport>,
+    /// Origin.
+    pub provenance: Provenance,
+}
+
+/// One experiment of a report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportExperiment {
+    /// The file.
+    pub file: String,
+    /// Periods used.
+    pub periods: usize,
+    /// Periods discarded at the start.
+    pub transient_periods: usize,
+    /// Per signal, at the lines: amplitude, spread and SNR (eqs. 3.7–3.9).
+    pub channels: Vec<ReportChannel>,
+    /// Frequencies of the non-excited bins up to the highest line.
+    pub non_excited_hz: Vec<f64>,
+    /// Frequencies of the detection lines of an odd / random-odd design.
+    pub detection_hz: Vec<f64>,
+}
+
+/// One signal of one experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportChannel {
+    /// Column name.
+    pub name: String,
+    /// `output`, `input` or `reference`.
+    pub role: String,
+    /// Cosine amplitude of the period mean `2|X̄|/√N` per line.
+    pub amplitude: Vec<f64>,
+    /// Sample standard deviation over periods (eq. 3.9), same scale.
+    pub std: Vec<f64>,
+    /// `|X̄|/σ_X` per line (eq. 3.7), capped at [`SNR_CAP`].
+    pub snr: Vec<f64>,
+    /// RMS over periods of the amplitude at each non-excited bin (noise, leakage, distortion).
+    pub non_excited_level: Vec<f64>,
+    /// Amplitude of the period mean at each detection line.
+    pub detection_level: Vec<f64>,
+    /// Standard deviation of that mean from the spread over periods (the noise floor there).
+    pub detection_noise: Vec<f64>,
+}
+
+/// Lilliefors (and, with many periods, Jarque–Bera) tests of the per-period estimates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalityReport {
+    /// Significance level.
+    pub alpha: f64,
+    /// Per line: `[output][input]` p-values of the real and imaginary parts.
+    pub lines: Vec<NormalityLine>,
+    /// Number of (line, element) cases where either part is rejected.
+    pub rejected: usize,
+    /// Number of (line, element) cases tested.
+    pub tested: usize,
+}
+
+/// Normality at one line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalityLine {
+    /// Line frequency in Hz.
+    pub freq_hz: f64,
+    /// Lilliefors p-values of the real parts, `[output][input]`.
+    pub lilliefors_re: Vec<Vec<f64>>,
+    /// Lilliefors p-values of the imaginary parts.
+    pub lilliefors_im: Vec<Vec<f64>>,
+    /// Jarque–Bera p-values of the real parts (30 periods or more).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jarque_bera_re: Option<Vec<Vec<f64>>>,
+    /// Jarque–Bera p-values of the imaginary parts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jarque_bera_im: Option<Vec<Vec<f64>>>,
+}
+
+/// `frfkit/convergence@1`: `e_R(m)` of eq. (4.4) per experiment and signal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvergenceFile {
+    /// Always [`CONVERGENCE_SCHEMA`].
+    pub schema: String,
+    /// One series per experiment and output.
+    pub series: Vec<ConvergenceSeries>,
+    /// Origin.
+    pub provenance: Provenance,
+}
+
+/// One `e_R(m)` curve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvergenceSeries {
+    /// Experiment file.
+    pub file: String,
+    /// Signal.
+    pub channel: String,
+    /// `e_R(m)` for `m = 1..P`.
+    pub e_r: Vec<f64>,
+}

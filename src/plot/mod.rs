@@ -9,6 +9,7 @@
 pub mod bode;
 pub mod spectrum;
 pub mod time;
+pub mod xy;
 
 use crate::error::{Error, ErrorKind, Result};
 use plotters::chart::{ChartContext, SeriesLabelPosition};

@@ -1,5 +1,7 @@
 //! `frfkit estimate-frf`: nonparametric FRF from periodic-excitation experiments.
 
+mod report;
+
 use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::frf::periodic::{self, Channels, Estimated, Method, NoiseEstimate, Options, PeriodCollector};
@@ -121,6 +123,16 @@ pub struct Args {
     /// FRF files to overlay on the plot (same inputs and outputs)
     #[arg(long, value_name = "FILE")]
     pub overlay: Vec<PathBuf>,
+    /// Measurement report (frfkit/estimate-report@1): SNR per line (eq. 3.7), levels at the
+    /// non-excited and detection lines, and with --normality the normality tests
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Test the per-period estimates for normality (Lilliefors; Jarque–Bera from 30 periods)
+    #[arg(long)]
+    pub normality: bool,
+    /// Convergence e_R(m) of eq. (4.4) for m = 1..P: writes STEM.json and STEM.svg
+    #[arg(long, value_name = "STEM")]
+    pub convergence: Option<PathBuf>,
 }
 
 fn names(text: &str) -> Vec<String> {
@@ -132,6 +144,8 @@ struct Excitation {
     grid: Grid,
     harmonics: Vec<usize>,
     default_refs: Vec<String>,
+    /// Detection lines of an odd / random-odd design.
+    detection: Vec<usize>,
 }
 
 fn excitation(a: &Args) -> Result<Excitation> {
@@ -154,6 +168,7 @@ fn excitation(a: &Args) -> Result<Excitation> {
                 grid: Grid { fs_hz: s.fs_hz, samples_per_period: s.samples_per_period },
                 harmonics: s.lines.k.clone(),
                 default_refs: s.channels.iter().map(|c| c.name.clone()).collect(),
+                detection: s.detection_lines.k.clone(),
             })
         }
         None => {
@@ -165,7 +180,7 @@ fn excitation(a: &Args) -> Result<Excitation> {
             }
             let grid = Grid { fs_hz: fs, samples_per_period: n };
             let harmonics = grid.harmonics(&lines::parse_list(list)?)?;
-            Ok(Excitation { grid, harmonics, default_refs: Vec::new() })
+            Ok(Excitation { grid, harmonics, default_refs: Vec::new(), detection: Vec::new() })
         }
     }
 }
@@ -222,8 +237,9 @@ fn collect(
     columns: &[String],
     ex: &Excitation,
     ks: &[usize],
+    extra: &[usize],
     a: &Args,
-) -> Result<(frfkit::frf::periodic::PeriodSpectra, String)> {
+) -> Result<report::Collected> {
     let mut src: Box<dyn ExperimentSource> = open_experiment(path)?;
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let n = ex.grid.samples_per_period;
@@ -254,8 +270,13 @@ fn collect(
         }
         collector.set_kept_periods(kept);
     }
+    let mut extra_collector =
+        (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), a.transient_periods, 0));
     let timing = src.stream(&idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
         collector.push(row);
+        if let Some(x) = extra_collector.as_mut() {
+            x.push(row);
+        }
         Ok(())
     })?;
     if ((timing.fs_hz - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-6 {
@@ -267,7 +288,8 @@ fn collect(
         )));
     }
     let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
-    Ok((spectra, src.sha256_hex()?))
+    let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(path.display()))?;
+    Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
 }
 
 fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], p: f64) -> Result<Frf> {
@@ -360,11 +382,25 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     if use_refs {
         columns.extend(references.iter().cloned());
     }
+    if a.normality && a.report.is_none() {
+        return Err(Error::usage("--normality writes its results into --report FILE"));
+    }
+    // bins the report looks at besides the lines: non-excited bins up to the highest line and
+    // the detection lines of an odd / random-odd design
+    let extra: Vec<usize> = if a.report.is_some() {
+        let top = ex.harmonics.iter().chain(&ex.detection).copied().max().unwrap_or(0);
+        (1..=top).filter(|k| !ex.harmonics.contains(k)).collect()
+    } else {
+        Vec::new()
+    };
     let mut exps = Vec::new();
     let mut hashes = Vec::new();
+    let mut extras = Vec::new();
     for path in &a.experiments {
-        let (spectra, hash) = collect(path, &columns, &ex, &ks, &a)?;
-        hashes.push(hash);
+        let got = collect(path, &columns, &ex, &ks, &extra, &a)?;
+        hashes.push(got.sha256);
+        extras.push(got.extra);
+        let spectra = got.spectra;
         ctx.say(format!(
             "{}: {} period(s) of {} samples after {} transient period(s)",
             path.display(),
@@ -481,6 +517,31 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         );
         let svg = bode_svg(&title, &series)?;
         set.write_bytes(path, svg.as_bytes())?;
+    }
+    let roles: Vec<(String, &'static str)> = outputs
+        .iter()
+        .map(|n| (n.clone(), "output"))
+        .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), "input")))
+        .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), "reference")))
+        .collect();
+    if let Some(path) = &a.report {
+        let normality = if a.normality {
+            let nr = report::normality(&exps, ch, &lib_method, &est.kept, &freq, 0.05)?;
+            ctx.say(format!(
+                "normality (Lilliefors, α = 0.05): rejected in {} of {} (line, element) cases",
+                nr.rejected, nr.tested
+            ));
+            Some(nr)
+        } else {
+            None
+        };
+        let rep = report::report(&a, &ex, &freq, &exps, &extras, &extra, &roles, normality, prov.clone());
+        common::write_json(&mut set, path, &rep)?;
+    }
+    if let Some(stem) = &a.convergence {
+        let (file, svg) = report::convergence(&a, &exps, &roles, prov.clone())?;
+        common::write_json(&mut set, &common::with_suffix(stem, ".json"), &file)?;
+        set.write_bytes(&common::with_suffix(stem, ".svg"), svg.as_bytes())?;
     }
     let worst = est
         .g

@@ -1,0 +1,187 @@
+//! The measurement report, normality tests and convergence curves of `estimate-frf`.
+
+use super::{Args, Excitation};
+use frfkit::frf::periodic::{self, Channels, Method, PeriodSpectra};
+use frfkit::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats};
+use frfkit::io::formats::{
+    CONVERGENCE_SCHEMA, ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, Provenance,
+    REPORT_SCHEMA, ReportChannel, ReportExperiment, ReportFile, SNR_CAP,
+};
+use frfkit::plot::xy::{Curve, line_svg};
+use frfkit::{Error, Result};
+
+/// What one experiment file gave.
+pub(super) struct Collected {
+    /// Period spectra at the lines (with noise bins).
+    pub spectra: PeriodSpectra,
+    /// Period spectra at the report's extra bins.
+    pub extra: Option<PeriodSpectra>,
+    /// SHA-256 of the file.
+    pub sha256: String,
+}
+
+/// The report: per experiment and signal, amplitude, spread and SNR at the lines, and the
+/// levels at the non-excited and detection bins.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn report(
+    a: &Args,
+    ex: &Excitation,
+    freq: &[f64],
+    exps: &[PeriodSpectra],
+    extras: &[Option<PeriodSpectra>],
+    extra_bins: &[usize],
+    roles: &[(String, &'static str)],
+    normality: Option<NormalityReport>,
+    provenance: Provenance,
+) -> ReportFile {
+    let n = ex.grid.samples_per_period;
+    let scale = 2.0 / (n as f64).sqrt();
+    let is_detection: Vec<bool> = extra_bins.iter().map(|k| ex.detection.contains(k)).collect();
+    let hz = |pick: bool| -> Vec<f64> {
+        extra_bins
+            .iter()
+            .zip(&is_detection)
+            .filter(|(_, d)| **d == pick)
+            .map(|(k, _)| ex.grid.freq_hz(*k))
+            .collect()
+    };
+    let experiments = a
+        .experiments
+        .iter()
+        .zip(exps)
+        .zip(extras)
+        .map(|((path, spec), extra)| {
+            let channels = roles
+                .iter()
+                .enumerate()
+                .map(|(c, (name, role))| {
+                    let st = line_stats(spec, c, n);
+                    let (mut non, mut det, mut det_noise) = (Vec::new(), Vec::new(), Vec::new());
+                    if let Some(x) = extra {
+                        for (j, d) in is_detection.iter().enumerate() {
+                            let p = x.periods as f64;
+                            let power = (0..x.periods).map(|k| x.get(c, k, j).norm_sqr()).sum::<f64>() / p;
+                            if *d {
+                                let mean = x.mean(c, j);
+                                let spread =
+                                    (0..x.periods).map(|k| (x.get(c, k, j) - mean).norm_sqr()).sum::<f64>()
+                                        / (p - 1.0);
+                                det.push(scale * mean.norm());
+                                det_noise.push(scale * (spread / p).sqrt());
+                            } else {
+                                non.push(scale * power.sqrt());
+                            }
+                        }
+                    }
+                    ReportChannel {
+                        name: name.clone(),
+                        role: (*role).to_string(),
+                        amplitude: st.amplitude,
+                        std: st.std,
+                        snr: st.snr.into_iter().map(|v| v.min(SNR_CAP)).collect(),
+                        non_excited_level: non,
+                        detection_level: det,
+                        detection_noise: det_noise,
+                    }
+                })
+                .collect();
+            ReportExperiment {
+                file: path.display().to_string(),
+                periods: spec.periods,
+                transient_periods: a.transient_periods,
+                channels,
+                non_excited_hz: hz(false),
+                detection_hz: hz(true),
+            }
+        })
+        .collect();
+    ReportFile {
+        schema: REPORT_SCHEMA.into(),
+        fs_hz: ex.grid.fs_hz,
+        samples_per_period: n,
+        lines_hz: freq.to_vec(),
+        experiments,
+        normality,
+        provenance,
+    }
+}
+
+/// Lilliefors (and from 30 periods Jarque–Bera) tests of the real and imaginary parts of the
+/// per-period estimates at each kept line (§3.8.3).
+pub(super) fn normality(
+    exps: &[PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    kept: &[usize],
+    freq: &[f64],
+    alpha: f64,
+) -> Result<NormalityReport> {
+    let p = exps[0].periods;
+    if p < 5 {
+        return Err(Error::usage(format!("--normality needs at least 5 periods per experiment, not {p}")));
+    }
+    let (mut rejected, mut tested) = (0, 0);
+    let mut lines = Vec::new();
+    for &l in kept {
+        let g = periodic::per_period(exps, ch, method, l)?;
+        let (rows, cols) = g[0].shape();
+        let part = |f: &dyn Fn(frfkit::C64) -> f64, test: fn(&[f64]) -> (f64, f64)| -> Vec<Vec<f64>> {
+            (0..rows)
+                .map(|i| {
+                    (0..cols).map(|j| test(&g.iter().map(|m| f(m[(i, j)])).collect::<Vec<_>>()).1).collect()
+                })
+                .collect()
+        };
+        let re = part(&|c| c.re, lilliefors);
+        let im = part(&|c| c.im, lilliefors);
+        for i in 0..rows {
+            for j in 0..cols {
+                tested += 1;
+                if re[i][j] < alpha || im[i][j] < alpha {
+                    rejected += 1;
+                }
+            }
+        }
+        let many = p >= 30;
+        lines.push(NormalityLine {
+            freq_hz: freq[l],
+            lilliefors_re: re,
+            lilliefors_im: im,
+            jarque_bera_re: many.then(|| part(&|c| c.re, jarque_bera)),
+            jarque_bera_im: many.then(|| part(&|c| c.im, jarque_bera)),
+        });
+    }
+    Ok(NormalityReport { alpha, lines, rejected, tested })
+}
+
+/// `e_R(m)` of every output of every experiment, as JSON and as a plot like Figure 4.3.
+pub(super) fn convergence(
+    a: &Args,
+    exps: &[PeriodSpectra],
+    roles: &[(String, &'static str)],
+    provenance: Provenance,
+) -> Result<(ConvergenceFile, String)> {
+    let mut series = Vec::new();
+    for (path, spec) in a.experiments.iter().zip(exps) {
+        for (c, (name, role)) in roles.iter().enumerate() {
+            if *role == "output" {
+                series.push(ConvergenceSeries {
+                    file: path.display().to_string(),
+                    channel: name.clone(),
+                    e_r: e_r(spec, c),
+                });
+            }
+        }
+    }
+    let labels: Vec<String> = series.iter().map(|s| format!("{} ({})", s.channel, s.file)).collect();
+    let ms: Vec<Vec<f64>> = series.iter().map(|s| (1..=s.e_r.len()).map(|m| m as f64).collect()).collect();
+    let curves: Vec<Curve> =
+        series.iter().zip(&labels).zip(&ms).map(|((s, l), m)| Curve { label: l, x: m, y: &s.e_r }).collect();
+    let svg = line_svg(
+        "Convergence of the averaged output spectra, eq. (4.4)",
+        "Number of periods m",
+        "e_R(m)",
+        &curves,
+    )?;
+    Ok((ConvergenceFile { schema: CONVERGENCE_SCHEMA.into(), series, provenance }, svg))
+}

@@ -1,0 +1,180 @@
+//! Quality of periodic measurements: signal-to-noise ratio per line (eqs. 3.7–3.9), the
+//! convergence of the averaged spectra with the number of periods (eq. 4.4), levels at
+//! non-excited and detection lines, and normality tests of per-period estimates (§3.8.3).
+
+use super::periodic::PeriodSpectra;
+use crate::C64;
+
+/// Per line of one channel: the mean spectrum as a cosine amplitude `2|X̄|/√N`, the sample
+/// standard deviation over periods (eq. 3.9) on the same scale, and `SNR = |X̄|/σ_X`
+/// (eq. 3.7, with the sample mean of eq. 3.8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineStats {
+    /// `2|X̄(k)|/√N` per line.
+    pub amplitude: Vec<f64>,
+    /// `2σ_X(k)/√N` per line.
+    pub std: Vec<f64>,
+    /// `|X̄(k)|/σ_X(k)` per line (infinite without noise).
+    pub snr: Vec<f64>,
+}
+
+/// [`LineStats`] of `channel` over the periods of `spec` (`n` samples per period).
+pub fn line_stats(spec: &PeriodSpectra, channel: usize, n: usize) -> LineStats {
+    let scale = 2.0 / (n as f64).sqrt();
+    let p = spec.periods;
+    let mut out = LineStats { amplitude: Vec::new(), std: Vec::new(), snr: Vec::new() };
+    for l in 0..spec.lines {
+        let mean = spec.mean(channel, l);
+        let var = (0..p).map(|k| (spec.get(channel, k, l) - mean).norm_sqr()).sum::<f64>() / (p - 1) as f64;
+        let sd = var.sqrt();
+        out.amplitude.push(scale * mean.norm());
+        out.std.push(scale * sd);
+        out.snr.push(if sd > 0.0 { mean.norm() / sd } else { f64::INFINITY });
+    }
+    out
+}
+
+/// `e_R(m) = Σ_i |X_best(ω_i) − X_m(ω_i)| / |X_best(ω_i)|` for `m = 1..P` (eq. 4.4): the
+/// summed relative error of the mean of the first `m` periods against the mean of all `P`.
+pub fn convergence(spec: &PeriodSpectra, channel: usize) -> Vec<f64> {
+    let p = spec.periods;
+    let best: Vec<C64> = (0..spec.lines).map(|l| spec.mean(channel, l)).collect();
+    let mut sums = vec![C64::new(0.0, 0.0); spec.lines];
+    (1..=p)
+        .map(|m| {
+            for (l, s) in sums.iter_mut().enumerate() {
+                *s += spec.get(channel, m - 1, l);
+            }
+            sums.iter().zip(&best).map(|(s, b)| (s / m as f64 - b).norm() / b.norm()).sum()
+        })
+        .collect()
+}
+
+/// Lilliefors' test of normality (Lilliefors 1967; the Kolmogorov–Smirnov distance to the
+/// normal distribution with the sample's own mean and standard deviation). Returns the
+/// statistic `D = max(D⁺, D⁻)` and its p-value by the analytic approximation of Dallal &
+/// Wilkinson (1986, *The American Statistician* 40(4)), which is accurate below 0.1 — the
+/// region that decides a test at α = 0.05; larger values are capped at 1. `n ≥ 5`.
+pub fn lilliefors(x: &[f64]) -> (f64, f64) {
+    let n = x.len();
+    assert!(n >= 5, "Lilliefors' test needs at least 5 samples");
+    let nf = n as f64;
+    let mean = x.iter().sum::<f64>() / nf;
+    let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (nf - 1.0)).sqrt();
+    let mut z: Vec<f64> = x.iter().map(|v| (v - mean) / sd).collect();
+    z.sort_by(f64::total_cmp);
+    let mut d: f64 = 0.0;
+    for (i, zi) in z.iter().enumerate() {
+        let p = 0.5 * libm::erfc(-zi / std::f64::consts::SQRT_2);
+        d = d.max((i + 1) as f64 / nf - p).max(p - i as f64 / nf);
+    }
+    // Dallal–Wilkinson: for n > 100 the statistic is rescaled to n = 100
+    let (dk, nk) = if n <= 100 { (d, nf) } else { (d * (nf / 100.0).powf(0.49), 100.0) };
+    let p = (-7.01256 * dk * dk * (nk + 2.78019) + 2.99587 * dk * (nk + 2.78019).sqrt() - 0.122119
+        + 0.974598 / nk.sqrt()
+        + 1.67997 / nk)
+        .exp();
+    (d, p.min(1.0))
+}
+
+/// Jarque–Bera test (Jarque & Bera 1980): `JB = n/6·(S² + (K − 3)²/4)` from the sample
+/// skewness `S` and kurtosis `K`, asymptotically χ²(2), so `p = e^{−JB/2}`. Meant for large
+/// samples (the thesis uses it only when many periods are available).
+pub fn jarque_bera(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let m2 = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    let m3 = x.iter().map(|v| (v - mean).powi(3)).sum::<f64>() / n;
+    let m4 = x.iter().map(|v| (v - mean).powi(4)).sum::<f64>() / n;
+    let s = m3 / m2.powf(1.5);
+    let k = m4 / (m2 * m2);
+    let jb = n / 6.0 * (s * s + (k - 3.0).powi(2) / 4.0);
+    (jb, (-jb / 2.0).exp())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{SeededRng, Stream};
+
+    #[test]
+    fn lilliefors_rejects_at_the_nominal_rate_on_gaussian_data_and_often_on_uniform_data() {
+        let mut rng = SeededRng::new(5, Stream::OutputNoise(3));
+        let trials = 2000;
+        for n in [20usize, 50, 99, 200] {
+            let (mut gauss, mut unif) = (0, 0);
+            for _ in 0..trials {
+                let g: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+                let u: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+                gauss += (lilliefors(&g).1 < 0.05) as usize;
+                unif += (lilliefors(&u).1 < 0.05) as usize;
+            }
+            let (rg, ru) = (gauss as f64 / trials as f64, unif as f64 / trials as f64);
+            // binomial sd at 0.05 over 2000 trials: 0.005; allow 3.5 sd around the nominal rate
+            assert!((rg - 0.05).abs() < 0.018, "n = {n}: Gaussian rejection rate {rg}");
+            // published power against the uniform distribution at α = 0.05 (Lilliefors 1967;
+            // Razali & Wah 2011): ≈ 0.1 at n = 20, ≈ 0.25 at n = 50, ≈ 0.5 at n = 100
+            let floor = match n {
+                20 => 0.07,
+                50 => 0.15,
+                99 => 0.35,
+                _ => 0.75,
+            };
+            assert!(ru > floor && ru > 1.5 * rg, "n = {n}: uniform rejection rate {ru}");
+        }
+    }
+
+    #[test]
+    fn lilliefors_statistic_of_a_known_sample() {
+        // D of a fixed sample, checked by hand against the definition (max |F_n − Φ|) with
+        // Φ from erfc: the values below come from that direct evaluation, not from this code
+        let x = [-1.2, -0.4, 0.1, 0.3, 0.9, 1.7];
+        let (d, p) = lilliefors(&x);
+        let mean = x.iter().sum::<f64>() / 6.0;
+        let sd = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 5.0).sqrt();
+        let phi = |v: f64| 0.5 * libm::erfc(-(v - mean) / sd / std::f64::consts::SQRT_2);
+        let direct = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| ((i + 1) as f64 / 6.0 - phi(v)).max(phi(v) - i as f64 / 6.0))
+            .fold(0.0, f64::max);
+        assert!((d - direct).abs() < 1e-15);
+        assert!(p > 0.1, "a near-normal sample is not rejected: p = {p}");
+    }
+
+    #[test]
+    fn jarque_bera_has_its_chi2_rate_on_large_gaussian_samples() {
+        let mut rng = SeededRng::new(8, Stream::OutputNoise(4));
+        let (trials, n) = (2000, 500);
+        let rejected = (0..trials)
+            .filter(|_| {
+                let g: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+                jarque_bera(&g).1 < 0.05
+            })
+            .count();
+        let rate = rejected as f64 / trials as f64;
+        assert!((0.025..0.075).contains(&rate), "{rate}");
+        let u: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+        assert!(jarque_bera(&u).1 < 1e-4, "uniform kurtosis 1.8 is far from 3");
+    }
+
+    #[test]
+    fn snr_and_convergence_of_a_noisy_constant_spectrum() {
+        // one channel, one line: X_p = 3 + noise; the SNR is |mean|/sd and e_R(P) = 0
+        let mut rng = SeededRng::new(2, Stream::OutputNoise(5));
+        let p = 40;
+        let data: Vec<C64> = (0..p).map(|_| C64::new(3.0 + 0.1 * rng.normal(), 0.1 * rng.normal())).collect();
+        let spec = PeriodSpectra::new(1, p, 1, data.clone());
+        let st = line_stats(&spec, 0, 100);
+        let mean = data.iter().sum::<C64>() / p as f64;
+        let sd = (data.iter().map(|v| (v - mean).norm_sqr()).sum::<f64>() / (p - 1) as f64).sqrt();
+        assert!((st.snr[0] - mean.norm() / sd).abs() < 1e-12);
+        assert!((st.amplitude[0] - 0.2 * mean.norm()).abs() < 1e-12);
+        let e = convergence(&spec, 0);
+        assert_eq!(e.len(), p);
+        assert!(e[p - 1].abs() < 1e-12, "e_R(P) = {}", e[p - 1]);
+        let early = e[..10].iter().sum::<f64>() / 10.0;
+        let late = e[p - 11..p - 1].iter().sum::<f64>() / 10.0;
+        assert!(early > 2.0 * late, "e_R decreases with m: {early} vs {late}");
+    }
+}

@@ -1,0 +1,62 @@
+//! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
+
+use super::{color, draw_err, draw_legend, padded_range, tick, tick_in};
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+
+/// One curve.
+#[derive(Debug, Clone, Copy)]
+pub struct Curve<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// Points.
+    pub x: &'a [f64],
+    /// Values.
+    pub y: &'a [f64],
+}
+
+/// Draw `curves` on linear axes.
+pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<String> {
+    if curves.iter().all(|c| c.x.is_empty()) {
+        return Err(Error::usage("nothing to plot"));
+    }
+    let (xlo, xhi) = padded_range(curves.iter().flat_map(|c| c.x.iter().copied()), 0.02);
+    let (ylo, yhi) = padded_range(curves.iter().flat_map(|c| c.y.iter().copied()), 0.06);
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (760, 440)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(64)
+            .build_cartesian_2d(xlo..xhi, ylo..yhi)
+            .map_err(draw_err)?;
+        let ytick = tick_in((ylo, yhi));
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&tick)
+            .y_label_formatter(&ytick)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(draw_err)?;
+        for (k, c) in curves.iter().enumerate() {
+            let col = color(k);
+            chart
+                .draw_series(LineSeries::new(
+                    c.x.iter().copied().zip(c.y.iter().copied()),
+                    col.stroke_width(2),
+                ))
+                .map_err(draw_err)?
+                .label(c.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+        }
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}

@@ -342,3 +342,45 @@ fn convergence_and_normality_outputs() {
         &["x.json"],
     );
 }
+
+#[test]
+fn h1_on_random_excitation_of_the_second_order_plant() {
+    // white (uniform) random excitation: a PRMS held one sample, one 1000 s "period"
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd("design-signal --kind prms --fs 50 --period-samples 50000 --clock-samples 1 --seed 5 -o noise")
+        .success();
+    for (name, noise) in [("clean", ""), ("noisy", "--noise 0.003 --seed 8")] {
+        t.cmd(&format!("simulate --plant g.json --reference noise.csv {noise} -o {name}.csv")).success();
+    }
+    let cmd = |name: &str| {
+        format!(
+            "estimate-frf {name}.csv --method h1 --inputs u --outputs y --segment-samples 1000 --band 0.1:20 -o {name}-g.json"
+        )
+    };
+    let clean = t.cmd(&cmd("clean")).success().json("clean-g.json");
+    let coh = nums(&clean["coherence"][0][0]);
+    assert!(
+        coh.iter().all(|c| *c > 0.99),
+        "noise-free coherence {:?}",
+        coh.iter().cloned().fold(1.0, f64::min)
+    );
+    let noisy = t.cmd(&cmd("noisy")).success();
+    let est = noisy.json("noisy-g.json");
+    let f = nums(&est["freq_hz"]);
+    assert_eq!(f.len(), 399, "0.1 .. 20 Hz at fs/L = 0.05 Hz");
+    let radius = nums(&est["confidence"]["radius"][0][0]);
+    let inside = element(&est, 0, 0)
+        .iter()
+        .zip(&f)
+        .zip(&radius)
+        .filter(|((g, fk), r)| (**g - second_order_zoh(**fk, 0.02)).norm() <= **r)
+        .count();
+    let coverage = inside as f64 / f.len() as f64;
+    assert!((0.88..=0.995).contains(&coverage), "95 % discs cover {coverage} of the bins");
+    assert!(noisy.stderr().contains("equivalent averages"));
+    t.cmd("estimate-frf clean.csv --method h1 --inputs u --outputs y --segment-samples 1000 --window kaiser -o x.json")
+        .fails(2, &["unknown window 'kaiser'"], &["x.json"]);
+    t.cmd("estimate-frf clean.csv --method h1 --inputs u --outputs y --segment-samples 60000 -o x.json")
+        .fails(3, &["clean.csv: the record holds 0 segment(s) of 60000 samples"], &["x.json"]);
+}

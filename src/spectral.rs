@@ -191,3 +191,98 @@ mod period_tests {
         }
     }
 }
+
+/// Spectral windows of §3.3.2, in their periodic (DFT-even) form `w(n)`, `n = 0..L−1`, as
+/// used for spectral estimation (Harris 1978, "On the use of windows for harmonic analysis
+/// with the discrete Fourier transform", Proc. IEEE 66(1)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Window {
+    /// `w = 1` (eq. 3.11).
+    Rectangular,
+    /// `0.5 − 0.5 cos(2πn/L)`.
+    Hann,
+    /// `0.54 − 0.46 cos(2πn/L)`.
+    Hamming,
+    /// `0.42 − 0.5 cos(2πn/L) + 0.08 cos(4πn/L)`.
+    Blackman,
+    /// Triangle `1 − |2n/L − 1|`.
+    Bartlett,
+    /// Tukey (tapered cosine) with taper fraction `α ∈ [0, 1]`: flat in the middle, Hann
+    /// tapers over `αL/2` samples at each end (α = 0 rectangular, α = 1 Hann).
+    Tukey(f64),
+}
+
+impl Window {
+    /// Parse `rect`, `hann`, `hamming`, `blackman`, `bartlett` or `tukey:α`.
+    pub fn parse(text: &str) -> crate::Result<Window> {
+        Ok(match text {
+            "rect" | "rectangular" => Window::Rectangular,
+            "hann" | "hanning" => Window::Hann,
+            "hamming" => Window::Hamming,
+            "blackman" => Window::Blackman,
+            "bartlett" => Window::Bartlett,
+            _ => match text.strip_prefix("tukey:").map(|a| a.parse::<f64>()) {
+                Some(Ok(a)) if (0.0..=1.0).contains(&a) => Window::Tukey(a),
+                _ => {
+                    return Err(crate::Error::usage(format!(
+                        "unknown window '{text}' (rect, hann, hamming, blackman, bartlett, tukey:α with 0 ≤ α ≤ 1)"
+                    )));
+                }
+            },
+        })
+    }
+
+    /// The `l` window samples.
+    pub fn samples(&self, l: usize) -> Vec<f64> {
+        use std::f64::consts::TAU;
+        let lf = l as f64;
+        (0..l)
+            .map(|n| {
+                let x = n as f64 / lf;
+                match *self {
+                    Window::Rectangular => 1.0,
+                    Window::Hann => 0.5 - 0.5 * (TAU * x).cos(),
+                    Window::Hamming => 0.54 - 0.46 * (TAU * x).cos(),
+                    Window::Blackman => 0.42 - 0.5 * (TAU * x).cos() + 0.08 * (2.0 * TAU * x).cos(),
+                    Window::Bartlett => 1.0 - (2.0 * x - 1.0).abs(),
+                    Window::Tukey(a) => {
+                        let edge = a / 2.0;
+                        if a == 0.0 || (edge..=1.0 - edge).contains(&x) {
+                            1.0
+                        } else if x < edge {
+                            0.5 - 0.5 * (std::f64::consts::PI * x / edge).cos()
+                        } else {
+                            0.5 - 0.5 * (std::f64::consts::PI * (1.0 - x) / edge).cos()
+                        }
+                    }
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod window_tests {
+    use super::*;
+
+    #[test]
+    fn windows_have_their_textbook_shapes() {
+        let l = 64;
+        let hann = Window::Hann.samples(l);
+        assert_eq!(hann[0], 0.0);
+        assert!((hann[32] - 1.0).abs() < 1e-15);
+        // coherent gain (mean) of the periodic windows: 0.5, 0.54, 0.42, 0.5
+        for (w, gain) in
+            [(Window::Hann, 0.5), (Window::Hamming, 0.54), (Window::Blackman, 0.42), (Window::Bartlett, 0.5)]
+        {
+            let mean = w.samples(l).iter().sum::<f64>() / l as f64;
+            assert!((mean - gain).abs() < 1e-12, "{w:?}: {mean}");
+        }
+        assert_eq!(Window::Tukey(0.0).samples(8), vec![1.0; 8]);
+        let t1 = Window::Tukey(1.0).samples(l);
+        for (a, b) in t1.iter().zip(&hann) {
+            assert!((a - b).abs() < 1e-12, "tukey(1) = hann");
+        }
+        assert!(Window::parse("tukey:2").is_err() && Window::parse("kaiser").is_err());
+    }
+}

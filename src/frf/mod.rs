@@ -4,6 +4,7 @@
 pub mod confidence;
 pub mod periodic;
 pub mod quality;
+pub mod welch;
 
 use crate::C64;
 use crate::error::{Error, Result};

@@ -1,5 +1,6 @@
 //! `frfkit estimate-frf`: nonparametric FRF from periodic-excitation experiments.
 
+mod h1;
 mod report;
 
 use super::common::{self, Context};
@@ -26,6 +27,10 @@ pub enum MethodChoice {
     DirectElementwise,
     /// G = T·(I − T)⁻¹·C⁻¹ with a known controller (--controller, eq. 3.39)
     Controller,
+    /// random excitation: G = S_yu·S_uu⁻¹ from averaged cross-spectra (eq. 3.22, Welch)
+    H1,
+    /// random excitation in closed loop: G = S_yr·S_ur⁻¹ (references as excitation)
+    H1Indirect,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -133,9 +138,24 @@ pub struct Args {
     /// Convergence e_R(m) of eq. (4.4) for m = 1..P: writes STEM.json and STEM.svg
     #[arg(long, value_name = "STEM")]
     pub convergence: Option<PathBuf>,
+    /// H1: samples per segment (the frequency resolution is fs/L)
+    #[arg(long, value_name = "L")]
+    pub segment_samples: Option<usize>,
+    /// H1: overlap of consecutive segments, a fraction in [0, 1)
+    #[arg(long, value_name = "F", default_value_t = 0.5)]
+    pub overlap: f64,
+    /// H1: window: rect, hann, hamming, blackman, bartlett or tukey:α (§3.3.2)
+    #[arg(long, value_name = "W", default_value = "hann")]
+    pub window: String,
+    /// H1: Daniell smoothing over 2M+1 neighbouring bins
+    #[arg(long, value_name = "M", default_value_t = 0)]
+    pub daniell: usize,
+    /// H1: frequency band F1:F2 of the estimate in Hz (default: every bin below fs/2)
+    #[arg(long, value_name = "F1:F2")]
+    pub band: Option<String>,
 }
 
-fn names(text: &str) -> Vec<String> {
+pub(super) fn names(text: &str) -> Vec<String> {
     text.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
 }
 
@@ -292,7 +312,13 @@ fn collect(
     Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
 }
 
-fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], p: f64) -> Result<Frf> {
+pub(super) fn to_frf(
+    est: &Estimated,
+    inputs: &[String],
+    outputs: &[String],
+    freq: &[f64],
+    p: f64,
+) -> Result<Frf> {
     let (ny, nu) = (outputs.len(), inputs.len());
     let mut frf = Frf::from_matrices(inputs.to_vec(), outputs.to_vec(), freq.to_vec(), &est.value)?;
     frf.std = Some(flatten_matrices(&est.std, ny, nu));
@@ -310,6 +336,14 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     }
     if a.noise_bins == 0 {
         return Err(Error::usage("--noise-bins must be at least 1"));
+    }
+    if matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect) {
+        return h1::run(&a, ctx);
+    }
+    if a.segment_samples.is_some() || a.band.is_some() || a.daniell > 0 {
+        return Err(Error::usage(
+            "--segment-samples, --band and --daniell apply to --method h1 / h1-indirect",
+        ));
     }
     let ex = excitation(&a)?;
     let (ks, dropped_by_user) = exclusions(&a, &ex.grid, &ex.harmonics)?;
@@ -363,7 +397,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         MethodChoice::Indirect => Method::Indirect,
         MethodChoice::DirectElementwise => Method::DirectElementwise,
         MethodChoice::Controller => Method::Controller(controller.expect("loaded above")),
-        MethodChoice::Auto => unreachable!("resolved above"),
+        MethodChoice::Auto | MethodChoice::H1 | MethodChoice::H1Indirect => unreachable!("resolved above"),
     };
     let use_inputs = !matches!(method, MethodChoice::Controller);
     // references are read whenever available: the direct methods use them to tell closed-loop
@@ -564,12 +598,14 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     Ok(())
 }
 
-fn method_name(m: MethodChoice) -> &'static str {
+pub(super) fn method_name(m: MethodChoice) -> &'static str {
     match m {
         MethodChoice::Auto => "auto",
         MethodChoice::Direct => "direct",
         MethodChoice::Indirect => "indirect",
         MethodChoice::DirectElementwise => "element-wise direct",
         MethodChoice::Controller => "known-controller",
+        MethodChoice::H1 => "H1",
+        MethodChoice::H1Indirect => "indirect H1",
     }
 }

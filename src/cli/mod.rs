@@ -38,7 +38,7 @@ struct Cli {
 enum Command {
     DesignSignal(design_signal::Args),
     Simulate(simulate::Args),
-    EstimateFrf(estimate_frf::Args),
+    EstimateFrf(Box<estimate_frf::Args>),
     Demo(demo::Args),
 }
 
@@ -57,7 +57,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
     match command {
         Command::DesignSignal(a) => design_signal::run(a, ctx),
         Command::Simulate(a) => simulate::run(a, ctx),
-        Command::EstimateFrf(a) => estimate_frf::run(a, ctx),
+        Command::EstimateFrf(a) => estimate_frf::run(*a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }

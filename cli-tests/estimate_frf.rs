@@ -384,3 +384,69 @@ fn h1_on_random_excitation_of_the_second_order_plant() {
     t.cmd("estimate-frf clean.csv --method h1 --inputs u --outputs y --segment-samples 60000 -o x.json")
         .fails(3, &["clean.csv: the record holds 0 segment(s) of 60000 samples"], &["x.json"]);
 }
+
+#[test]
+fn a_record_from_rest_biases_the_plain_average_but_not_lpm_or_transient_removal() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd("design-signal --fs 50 --period-s 10 --periods 3 --lines 0.1:0.1:8 --phases random --seed 2 -o sig")
+        .success();
+    t.cmd("simulate --plant g.json --reference sig.csv -o rest.csv").success();
+    let base = "estimate-frf rest.csv --signal sig.json --inputs u --outputs y";
+    let worst = |j: &Value| {
+        let f = nums(&j["freq_hz"]);
+        element(j, 0, 0)
+            .iter()
+            .zip(&f)
+            .map(|(g, fk)| (g - second_order_zoh(*fk, 0.02)).norm() / second_order_zoh(*fk, 0.02).norm())
+            .fold(0.0, f64::max)
+    };
+    let plain = worst(
+        &t.cmd(&format!("{base} --transient-periods 0 --method direct -o plain.json"))
+            .success()
+            .json("plain.json"),
+    );
+    let removed = worst(
+        &t.cmd(&format!("{base} --transient-periods 0 --method direct --transient-degree 2 -o removed.json"))
+            .success()
+            .json("removed.json"),
+    );
+    let d = t.cmd(&format!("{base} --method lpm -o lpm.json")).success();
+    let lpm = worst(&d.json("lpm.json"));
+    assert!(plain > 1e-3, "the transient biases the plain average: {plain}");
+    assert!(removed < plain / 30.0, "transient removal: {removed} vs {plain}");
+    assert!(lpm < plain / 30.0, "LPM: {lpm} vs {plain}");
+    assert!(d.stderr().contains("3 period(s) of 500 samples after 0 transient period(s)"), "{}", d.stderr());
+}
+
+#[test]
+fn lpm_on_random_excitation_without_a_signal_file() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd("design-signal --kind prms --fs 50 --period-samples 20000 --clock-samples 1 --seed 6 -o noise")
+        .success();
+    t.cmd("simulate --plant g.json --reference noise.csv -o rand.csv").success();
+    let d = t.cmd("estimate-frf rand.csv --method lpm --inputs u --outputs y --band 0.1:10 --lpm-out side.json -o g-lpm.json").success();
+    assert!(d.stderr().contains("local polynomial method: degree 2"));
+    let side = d.json("side.json");
+    assert_eq!(side["schema"], "frfkit/lpm@1");
+    assert!(
+        nums(&side["noise_std"][0]).iter().all(|s| *s < 1e-6),
+        "noise-free record: only the polynomial misfit remains"
+    );
+    let j = d.json("g-lpm.json");
+    let f = nums(&j["freq_hz"]);
+    assert_eq!(f.len(), 3961, "every bin of the 400 s record from 0.1 to 10 Hz (0.0025 Hz apart)");
+    let mean: f64 = element(&j, 0, 0)
+        .iter()
+        .zip(&f)
+        .map(|(g, fk)| (g - second_order_zoh(*fk, 0.02)).norm() / second_order_zoh(*fk, 0.02).norm())
+        .sum::<f64>()
+        / f.len() as f64;
+    assert!(mean < 1e-3, "LPM mean relative error on a leaky random record {mean}");
+    t.cmd("estimate-frf rand.csv --method lpm --inputs u --outputs y --lpm-half-width 2 -o x.json").fails(
+        2,
+        &["the LPM window of 5 bins does not exceed the 6 parameters"],
+        &["x.json"],
+    );
+}

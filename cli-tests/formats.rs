@@ -101,6 +101,11 @@ fn outputs_and_fixtures_match_their_schemas() {
         .success();
     valid(&schema("estimate-report@1.json"), &d.json("rep.json"), "report");
     valid(&schema("convergence@1.json"), &d.json("conv.json"), "convergence");
+    let d = t
+        .cmd("estimate-frf x.csv --method lpm --inputs u --outputs y --band 0.5:5 --lpm-out lpm.json -o est3.json")
+        .success();
+    valid(&schema("lpm@1.json"), &d.json("lpm.json"), "lpm side output");
+    valid(&frf, &d.json("est3.json"), "LPM FRF");
     for rel in ["second-order/plant.json", "hydraulics/plant.json", "hydraulics/controller.json"] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())

@@ -67,13 +67,17 @@ pub struct PeriodSpectra {
     /// Noise bins per line: `2D` values `[channel][line][bin]` (bins `kP+1..kP+D`, then
     /// `kP−1..kP−D`), scaled like the period mean.
     noise: Option<(usize, Vec<C64>)>,
+    /// Degrees of freedom of the noise bins (`2D`, less after a transient fit) and the factor
+    /// by which their covariance is inflated (1, or `1 + h` after a transient fit).
+    noise_dof: f64,
+    noise_scale: f64,
 }
 
 impl PeriodSpectra {
     /// Build from `[channel][period][line]` data (no noise bins).
     pub fn new(channels: usize, periods: usize, lines: usize, data: Vec<C64>) -> Self {
         assert_eq!(data.len(), channels * periods * lines);
-        PeriodSpectra { channels, periods, lines, data, noise: None }
+        PeriodSpectra { channels, periods, lines, data, noise: None, noise_dof: 0.0, noise_scale: 1.0 }
     }
     /// Number of full-record noise bins per line (`2D`, 0 without).
     pub fn noise_bins(&self) -> usize {
@@ -91,6 +95,61 @@ impl PeriodSpectra {
     /// Sample mean over periods, eq. (3.8).
     pub fn mean(&self, channel: usize, line: usize) -> C64 {
         (0..self.periods).map(|p| self.get(channel, p, line)).sum::<C64>() / self.periods as f64
+    }
+
+    /// Remove the transient (leakage) term from every line: fit a polynomial of `degree` in the
+    /// bin offset `r` to the full-record noise bins `kP ± 1..D` of each channel, evaluate it at
+    /// `r = 0` and subtract it from the line (the periodic-data form of the local polynomial
+    /// method, Pintelon, Vandersteen, Schoukens & Rolain 2011, MSSP 25(8)). The fit's
+    /// residuals become the noise bins, with `2D − degree − 1` degrees of freedom, and the
+    /// noise covariance is inflated by `1 + h`, `h = e₀ᵀ(AᵀA)⁻¹e₀` the variance the subtracted
+    /// estimate adds (`A` the Vandermonde matrix of the offsets). With the transient removed,
+    /// records that start from rest can be used without discarding periods.
+    pub fn with_transient_removed(&self, degree: usize) -> Result<PeriodSpectra> {
+        let Some((m, bins)) = &self.noise else {
+            return Err(Error::usage("transient removal needs the full-record noise bins"));
+        };
+        let d = m / 2;
+        let np = degree + 1;
+        if *m <= np {
+            return Err(Error::usage(format!(
+                "a transient polynomial of degree {degree} needs more than {np} noise bins per line; {m} were collected (raise --noise-bins or lower the degree)"
+            )));
+        }
+        let offsets: Vec<f64> = (1..=d).map(|r| r as f64).chain((1..=d).map(|r| -(r as f64))).collect();
+        let a = DMatrix::<f64>::from_fn(*m, np, |i, s| offsets[i].powi(s as i32));
+        let ata_inv = (a.transpose() * &a)
+            .try_inverse()
+            .ok_or_else(|| Error::numerical("transient fit is singular"))?;
+        let h = ata_inv[(0, 0)];
+        let proj = &a * &ata_inv * a.transpose(); // hat matrix
+        let mut data = self.data.clone();
+        let mut resid = bins.clone();
+        for ch in 0..self.channels {
+            for l in 0..self.lines {
+                let base = (ch * self.lines + l) * m;
+                let z: Vec<C64> = bins[base..base + m].to_vec();
+                // t0 = e0ᵀ (AᵀA)⁻¹ Aᵀ z
+                let t0: C64 =
+                    (0..*m).map(|i| (0..np).map(|s| ata_inv[(0, s)] * a[(i, s)]).sum::<f64>() * z[i]).sum();
+                for p in 0..self.periods {
+                    data[(ch * self.periods + p) * self.lines + l] -= t0;
+                }
+                for i in 0..*m {
+                    let fit: C64 = (0..*m).map(|j| proj[(i, j)] * z[j]).sum();
+                    resid[base + i] = z[i] - fit;
+                }
+            }
+        }
+        Ok(PeriodSpectra {
+            channels: self.channels,
+            periods: self.periods,
+            lines: self.lines,
+            data,
+            noise: Some((*m, resid)),
+            noise_dof: (*m - np) as f64,
+            noise_scale: 1.0 + h,
+        })
     }
 }
 
@@ -216,6 +275,7 @@ impl PeriodCollector {
         };
         let data = self.out.into_iter().flatten().collect();
         let mut spec = PeriodSpectra::new(channels, periods, lines, data);
+        spec.noise_dof = noise.as_ref().map_or(0.0, |n| n.0 as f64);
         spec.noise = noise;
         Ok(spec)
     }
@@ -448,7 +508,7 @@ fn residual_cov(
             let w: Vec<_> = (0..m2)
                 .map(|j| residual(&|c| exp.noise_bin(c, line, j), &|c| exp.noise_bin(c, line, j)))
                 .collect();
-            MeanCov { cov: outer(&w) / C64::new(m2 as f64, 0.0), dof: m2 as f64 }
+            MeanCov { cov: outer(&w) * C64::new(exp.noise_scale / exp.noise_dof, 0.0), dof: exp.noise_dof }
         }
     }
 }
@@ -1043,6 +1103,50 @@ mod tests {
         let (rp, rb) = (first(&periods), first(&bins));
         assert!(rp > 1.4, "period spread should overestimate at 0.1 Hz: ratio {rp}");
         assert!((rb - 1.0).abs() < 0.25, "noise bins: ratio {rb}");
+    }
+
+    #[test]
+    fn transient_removal_recovers_g_from_a_record_that_starts_from_rest() {
+        // 4 periods of 10 s from rest, nothing discarded: the transient of the first period
+        // biases the plain average; the polynomial fit over the noise bins removes it
+        let g = second_order();
+        let n = 500;
+        let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100];
+        let s = multisine(n, &ks);
+        let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+        let out = simulate(&g, None, &[r], &SimConfig::noise_free(1, 1)).unwrap();
+        let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 0);
+        let truth = g_true_siso(&ks);
+        let ch = Channels { ny: 1, nu: 1, nr: 0 };
+        let nm = names(&ks, 0.1);
+        let plain =
+            estimate(std::slice::from_ref(&spec), ch, &Method::Direct, &nm, &Options::default()).unwrap();
+        let fixed = spec.with_transient_removed(2).unwrap();
+        let corrected = estimate(&[fixed], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+        let err = |e: &Estimate| {
+            e.g.value.iter().zip(&truth).map(|(g, t)| (g[(0, 0)] - t).norm() / t.norm()).fold(0.0, f64::max)
+        };
+        let (ep, ec) = (err(&plain), err(&corrected));
+        assert!(ep > 1e-3, "plain average biased by the transient: {ep}");
+        assert!(ec < ep / 50.0, "transient removed: {ec} vs {ep}");
+        assert!(spec.with_transient_removed(5).is_err(), "degree 5 needs more than 6 bins");
+        eprintln!("transient from rest: plain max error {ep:.2e}, transient removed {ec:.2e}");
+        // noisy, 200 seeds: the reported std (inflated by 1 + h, 3 dof) covers the errors
+        let mut runs = Vec::new();
+        for seed in 0..200 {
+            let mut cfg = SimConfig::noise_free(1, 1);
+            cfg.output_noise_std = vec![2e-4];
+            cfg.seed = seed + 1;
+            let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+            let out = simulate(&g, None, &[r], &cfg).unwrap();
+            let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 0).with_transient_removed(2).unwrap();
+            let est = estimate(&[spec], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+            runs.push((est.g.value, est.g.std, est.g.radius));
+        }
+        let truth_m: Vec<DMatrix<C64>> = truth.iter().map(|v| DMatrix::from_element(1, 1, *v)).collect();
+        let (ratio, coverage) = monte_carlo(&runs, &truth_m);
+        assert!(ratio < 0.2, "std off by {ratio}");
+        assert!((0.92..=0.98).contains(&coverage), "coverage {coverage}");
     }
 
     #[test]

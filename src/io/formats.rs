@@ -822,3 +822,33 @@ pub struct ConvergenceSeries {
     /// `e_R(m)` for `m = 1..P`.
     pub e_r: Vec<f64>,
 }
+
+/// Schema tag of the LPM side output.
+pub const LPM_SCHEMA: &str = "frfkit/lpm@1";
+
+/// `frfkit/lpm@1`: the transient term and output noise level the local polynomial method
+/// separated from the FRF, per output and bin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LpmFile {
+    /// Always [`LPM_SCHEMA`].
+    pub schema: String,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Frequencies in Hz.
+    pub freq_hz: Vec<f64>,
+    /// Transient term `T(k)` (scaled like the DFT of eq. 3.1), real part `[output][frequency]`.
+    pub transient_re: Vec<Vec<f64>>,
+    /// Imaginary part.
+    pub transient_im: Vec<Vec<f64>>,
+    /// Standard deviation of the output noise per bin, `sqrt(C_v,ii)`, same scale.
+    pub noise_std: Vec<Vec<f64>>,
+    /// Polynomial degree.
+    pub degree: usize,
+    /// Half-width of the local window.
+    pub half_width: usize,
+    /// Noise degrees of freedom per window.
+    pub dof: f64,
+    /// Origin.
+    pub provenance: Provenance,
+}

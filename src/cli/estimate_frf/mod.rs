@@ -1,6 +1,7 @@
 //! `frfkit estimate-frf`: nonparametric FRF from periodic-excitation experiments.
 
 mod h1;
+mod lpm;
 mod report;
 
 use super::common::{self, Context};
@@ -31,6 +32,9 @@ pub enum MethodChoice {
     H1,
     /// random excitation in closed loop: G = S_yr·S_ur⁻¹ (references as excitation)
     H1Indirect,
+    /// local polynomial method: on random records a full LPM; with periodic excitation the
+    /// transient is removed at every line from the neighbouring bins (keeps the transient period)
+    Lpm,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -86,8 +90,11 @@ pub struct Args {
     /// Controller model for --method controller (frfkit/model@1, inputs = errors)
     #[arg(long, value_name = "FILE")]
     pub controller: Option<PathBuf>,
-    /// Periods discarded at the start of every file
-    #[arg(long, value_name = "P", default_value_t = 1)]
+    /// Periods discarded at the start of every file (default 1; 0 with --method lpm)
+    #[arg(long = "transient-periods", value_name = "P")]
+    pub transient_periods_arg: Option<usize>,
+    /// The periods actually discarded (resolved from --transient-periods and the method)
+    #[arg(skip)]
     pub transient_periods: usize,
     /// Noise covariance estimate
     #[arg(long, value_enum, default_value = "bins")]
@@ -150,9 +157,22 @@ pub struct Args {
     /// H1: Daniell smoothing over 2M+1 neighbouring bins
     #[arg(long, value_name = "M", default_value_t = 0)]
     pub daniell: usize,
-    /// H1: frequency band F1:F2 of the estimate in Hz (default: every bin below fs/2)
+    /// H1 / LPM: frequency band F1:F2 of the estimate in Hz (default: every bin below fs/2)
     #[arg(long, value_name = "F1:F2")]
     pub band: Option<String>,
+    /// Periodic methods: remove the transient at every line by a polynomial of this degree fitted
+    /// to the full-record noise bins (needs --noise-estimate bins and more than degree + 1 bins)
+    #[arg(long, value_name = "D")]
+    pub transient_degree: Option<usize>,
+    /// LPM: polynomial degree
+    #[arg(long, value_name = "D", default_value_t = 2)]
+    pub lpm_degree: usize,
+    /// LPM: half-width R of the local window (2R+1 bins; default leaves enough noise dof)
+    #[arg(long, value_name = "R")]
+    pub lpm_half_width: Option<usize>,
+    /// LPM: also write the transient term and the output noise level per bin (frfkit/lpm@1)
+    #[arg(long, value_name = "FILE")]
+    pub lpm_out: Option<PathBuf>,
 }
 
 pub(super) fn names(text: &str) -> Vec<String> {
@@ -327,7 +347,24 @@ pub(super) fn to_frf(
     Ok(frf)
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    let periodic_lpm = a.method == MethodChoice::Lpm && (a.signal.is_some() || a.lines.is_some());
+    a.transient_periods =
+        a.transient_periods_arg.unwrap_or(if a.method == MethodChoice::Lpm { 0 } else { 1 });
+    if periodic_lpm {
+        // periodic excitation: LPM means removing the transient at each line (Pintelon et al.
+        // 2011) inside the periodic estimator, with the LPM degree
+        if a.noise_estimate != NoiseChoice::Bins {
+            return Err(Error::usage("--method lpm with periodic excitation uses --noise-estimate bins"));
+        }
+        if a.lpm_out.is_some() || a.lpm_half_width.is_some() {
+            return Err(Error::usage(
+                "--lpm-out and --lpm-half-width apply to the LPM on random records (without --signal / --lines)",
+            ));
+        }
+        a.transient_degree = Some(a.transient_degree.unwrap_or(a.lpm_degree));
+        a.method = MethodChoice::Auto;
+    }
     if !(a.confidence > 0.0 && a.confidence < 1.0) {
         return Err(Error::usage(format!("--confidence {} must lie in (0, 1)", a.confidence)));
     }
@@ -339,6 +376,12 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     }
     if matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect) {
         return h1::run(&a, ctx);
+    }
+    if a.method == MethodChoice::Lpm {
+        return lpm::run(&a, ctx);
+    }
+    if a.lpm_out.is_some() || a.lpm_half_width.is_some() {
+        return Err(Error::usage("--lpm-out and --lpm-half-width apply to --method lpm"));
     }
     if a.segment_samples.is_some() || a.band.is_some() || a.daniell > 0 {
         return Err(Error::usage(
@@ -397,7 +440,9 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         MethodChoice::Indirect => Method::Indirect,
         MethodChoice::DirectElementwise => Method::DirectElementwise,
         MethodChoice::Controller => Method::Controller(controller.expect("loaded above")),
-        MethodChoice::Auto | MethodChoice::H1 | MethodChoice::H1Indirect => unreachable!("resolved above"),
+        MethodChoice::Auto | MethodChoice::H1 | MethodChoice::H1Indirect | MethodChoice::Lpm => {
+            unreachable!("resolved above")
+        }
     };
     let use_inputs = !matches!(method, MethodChoice::Controller);
     // references are read whenever available: the direct methods use them to tell closed-loop
@@ -443,6 +488,16 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             a.transient_periods
         ));
         exps.push(spectra);
+    }
+    if let Some(deg) = a.transient_degree {
+        if a.noise_estimate != NoiseChoice::Bins {
+            return Err(Error::usage("--transient-degree needs --noise-estimate bins"));
+        }
+        exps = exps
+            .iter()
+            .zip(&a.experiments)
+            .map(|(e, p)| e.with_transient_removed(deg).map_err(|err| err.context(p.display())))
+            .collect::<Result<_>>()?;
     }
     let ch = Channels {
         ny: outputs.len(),
@@ -607,5 +662,6 @@ pub(super) fn method_name(m: MethodChoice) -> &'static str {
         MethodChoice::Controller => "known-controller",
         MethodChoice::H1 => "H1",
         MethodChoice::H1Indirect => "indirect H1",
+        MethodChoice::Lpm => "local polynomial",
     }
 }

@@ -450,3 +450,42 @@ fn lpm_on_random_excitation_without_a_signal_file() {
         &["x.json"],
     );
 }
+
+#[test]
+fn robust_method_reports_nonlinear_distortion_for_a_cubic_plant_only() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    let m = 6;
+    for r in 0..m {
+        t.cmd(&format!("design-signal --fs 50 --period-s 10 --periods 5 --lines 0.1:0.1:5 --phases random --seed {r} --peak 20 -o sig{r}")).success();
+    }
+    let split = |t: &mut Test, cubic: &str, tag: &str| -> (f64, f64) {
+        let mut files = Vec::new();
+        for r in 0..m {
+            let f = format!("{tag}{r}.csv");
+            t.cmd(&format!(
+                "simulate --plant g.json --reference sig{r}.csv --noise 0.0001 --seed {r} {cubic} -o {f}"
+            ))
+            .success();
+            files.push(f);
+        }
+        let d = t
+            .cmd(&format!("estimate-frf {} --signal sig0.json --inputs u --outputs y --method direct --realisations {m} --report {tag}-rep.json -o {tag}-bla.json", files.join(" ")))
+            .success();
+        assert!(d.stderr().contains("robust method: 6 realisations"), "{}", d.stderr());
+        let rep = d.json(&format!("{tag}-rep.json"));
+        let (nl, noise) =
+            (nums(&rep["robust"]["nonlinear_std"][0][0]), nums(&rep["robust"]["noise_std"][0][0]));
+        let mut ratio: Vec<f64> = nl.iter().zip(&noise).map(|(a, b)| a / b).collect();
+        ratio.sort_by(f64::total_cmp);
+        let bla = d.json(&format!("{tag}-bla.json"));
+        assert_eq!(bla["confidence"]["p"], 0.95);
+        (ratio[ratio.len() / 2], ratio[ratio.len() * 9 / 10])
+    };
+    let (lin_median, lin_p90) = split(&mut t, "", "lin");
+    let (nl_median, _) = split(&mut t, "--output-cubic 2", "cub");
+    assert!(lin_median < 0.5 && lin_p90 < 1.5, "linear plant: distortion ≈ 0 ({lin_median}, {lin_p90})");
+    assert!(nl_median > 3.0, "cubic plant: distortion clearly above the noise ({nl_median})");
+    t.cmd("estimate-frf lin0.csv lin1.csv lin2.csv --signal sig0.json --inputs u --outputs y --realisations 2 -o x.json")
+        .fails(2, &["3 files cannot form 2 realisations"], &["x.json"]);
+}

@@ -1150,6 +1150,55 @@ mod tests {
     }
 
     #[test]
+    fn robust_method_separates_nonlinear_distortion_from_noise() {
+        use crate::signal::multisine::random_phases;
+        let g = second_order();
+        let n = 500;
+        let ks: Vec<usize> = (1..=60).collect(); // 0.1 .. 6 Hz, every bin
+        let nm = names(&ks, 0.1);
+        let ch = Channels { ny: 1, nu: 1, nr: 0 };
+        let run = |cubic: f64| -> Robust {
+            let parts: Vec<Estimate> = (0..8u64)
+                .map(|m| {
+                    let a = vec![1.0; ks.len()];
+                    let x = synthesize(n, &ks, &a, &random_phases(ks.len(), 100 + m));
+                    let peak = x.iter().fold(0.0f64, |q, v| q.max(v.abs()));
+                    let r: Vec<f64> = (0..5 * n).map(|i| 20.0 * x[i % n] / peak).collect();
+                    let mut cfg = SimConfig::noise_free(1, 1);
+                    cfg.output_noise_std = vec![1e-4];
+                    cfg.output_cubic = vec![cubic];
+                    cfg.seed = m;
+                    let out = simulate(&g, None, &[r], &cfg).unwrap();
+                    let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 1);
+                    estimate(&[spec], ch, &Method::Direct, &nm, &Options::default()).unwrap()
+                })
+                .collect();
+            robust(&parts, 0.95).unwrap()
+        };
+        let ratios = |r: &Robust| -> Vec<f64> {
+            r.nonlinear_std.iter().zip(&r.noise_std).map(|(a, b)| a[(0, 0)] / b[(0, 0)]).collect()
+        };
+        // linear plant: the spread over realisations is noise only, so total/noise variance
+        // averages 1 (each line's ratio is F-distributed with 14 and 48 dof: the mean of 60
+        // lines has sd ≈ 0.06)
+        let lin = run(0.0);
+        let var_ratio: f64 =
+            lin.bla.std.iter().zip(&lin.noise_std).map(|(t, n)| (t[(0, 0)] / n[(0, 0)]).powi(2)).sum::<f64>()
+                / ks.len() as f64;
+        assert!((0.8..1.25).contains(&var_ratio), "linear plant: total/noise variance {var_ratio}");
+        let linear = ratios(&lin);
+        let above = linear.iter().filter(|x| **x > 1.0).count() as f64 / linear.len() as f64;
+        let mut cubic = ratios(&run(2.0));
+        cubic.sort_by(f64::total_cmp);
+        let median = cubic[cubic.len() / 2];
+        assert!(median > 3.0, "cubic plant: nonlinear std / noise std median {median}");
+        eprintln!(
+            "robust method: linear plant total/noise variance {var_ratio:.2}, NL>noise at {:.0} % of lines; cubic median NL/noise {median:.1}",
+            100.0 * above
+        );
+    }
+
+    #[test]
     fn record_length_and_period_count_are_checked() {
         let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
         for _ in 0..25 {
@@ -1197,4 +1246,57 @@ mod tests {
         assert_eq!(est.kept.len(), ks.len());
         let _ = spec;
     }
+}
+
+/// The robust method for the best linear approximation (Pintelon & Schoukens 2012, §4.3 and
+/// ch. 3 on nonlinear systems): `M` random-phase realisations, each estimated from its
+/// periods. The BLA is the mean over realisations; the spread over realisations estimates the
+/// total variance (noise + stochastic nonlinear distortion), the realisations' own noise
+/// estimates the noise variance, and their difference the nonlinear-distortion variance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robust {
+    /// BLA with the total standard deviation (`M − 1` dof) and confidence discs.
+    pub bla: Estimated,
+    /// Standard deviation of the BLA due to noise alone, `sqrt(Σ_m σ²_m) / M`.
+    pub noise_std: Vec<DMatrix<f64>>,
+    /// Standard deviation of the BLA due to the stochastic nonlinear distortions,
+    /// `sqrt(max(σ²_total − σ²_noise, 0))`.
+    pub nonlinear_std: Vec<DMatrix<f64>>,
+}
+
+/// Combine the estimates of `M ≥ 2` realisations (same lines kept in each).
+pub fn robust(parts: &[Estimate], p: f64) -> Result<Robust> {
+    let m = parts.len();
+    if m < 2 {
+        return Err(Error::usage("the robust method needs at least 2 realisations"));
+    }
+    if parts.iter().any(|e| e.kept != parts[0].kept) {
+        return Err(Error::numerical(
+            "the realisations kept different lines (a singular line in one of them)",
+        ));
+    }
+    let lines = parts[0].kept.len();
+    let (rows, cols) = parts[0].g.value[0].shape();
+    let mf = m as f64;
+    let mut out = Robust { bla: empty(), noise_std: Vec::new(), nonlinear_std: Vec::new() };
+    for l in 0..lines {
+        let mean = parts.iter().fold(DMatrix::<C64>::zeros(rows, cols), |a, e| a + &e.g.value[l])
+            / C64::new(mf, 0.0);
+        let mut total = DMatrix::zeros(rows, cols);
+        let mut noise = DMatrix::zeros(rows, cols);
+        for e in parts {
+            for i in 0..rows {
+                for j in 0..cols {
+                    total[(i, j)] += (e.g.value[l][(i, j)] - mean[(i, j)]).norm_sqr() / (mf * (mf - 1.0));
+                    noise[(i, j)] += e.g.std[l][(i, j)].powi(2) / (mf * mf);
+                }
+            }
+        }
+        let std = total.map(|v: f64| v.sqrt());
+        let radius = std.map(|s| s * radius_factor(p, mf - 1.0));
+        out.nonlinear_std.push(total.zip_map(&noise, |t: f64, n: f64| (t - n).max(0.0).sqrt()));
+        out.noise_std.push(noise.map(|v: f64| v.sqrt()));
+        push(&mut out.bla, mean, (std, DMatrix::from_element(rows, cols, mf - 1.0), radius));
+    }
+    Ok(out)
 }

@@ -723,8 +723,26 @@ pub struct ReportFile {
     /// Normality of the per-period estimates (with `--normality`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normality: Option<NormalityReport>,
+    /// Noise versus nonlinear distortion of the best linear approximation (with
+    /// `--realisations M`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustReport>,
     /// Origin.
     pub provenance: Provenance,
+}
+
+/// The robust method's split of the BLA's variance, `[output][input][frequency]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustReport {
+    /// Number of random-phase realisations.
+    pub realisations: usize,
+    /// The estimated lines in Hz.
+    pub freq_hz: Vec<f64>,
+    /// Standard deviation of the BLA due to noise.
+    pub noise_std: Vec<Vec<Vec<f64>>>,
+    /// Standard deviation of the BLA due to stochastic nonlinear distortions.
+    pub nonlinear_std: Vec<Vec<Vec<f64>>>,
 }
 
 /// One experiment of a report.

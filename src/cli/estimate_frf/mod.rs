@@ -164,6 +164,11 @@ pub struct Args {
     /// to the full-record noise bins (needs --noise-estimate bins and more than degree + 1 bins)
     #[arg(long, value_name = "D")]
     pub transient_degree: Option<usize>,
+    /// Robust method: the files form M consecutive groups, one random-phase realisation each
+    /// (every group one experiment per direction); G is their mean (the best linear
+    /// approximation) and the report separates noise from nonlinear-distortion variance
+    #[arg(long, value_name = "M", default_value_t = 1)]
+    pub realisations: usize,
     /// LPM: polynomial degree
     #[arg(long, value_name = "D", default_value_t = 2)]
     pub lpm_degree: usize,
@@ -330,6 +335,12 @@ fn collect(
     let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
     let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(path.display()))?;
     Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
+}
+
+/// `[output][input][frequency]` nesting of one matrix per frequency.
+fn nest_matrices(m: &[nalgebra::DMatrix<f64>]) -> Vec<Vec<Vec<f64>>> {
+    let (rows, cols) = m[0].shape();
+    (0..rows).map(|i| (0..cols).map(|j| m.iter().map(|x| x[(i, j)]).collect()).collect()).collect()
 }
 
 pub(super) fn to_frf(
@@ -513,7 +524,32 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         max_condition: a.max_condition,
         drop_singular: a.drop_singular,
     };
-    let est = periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?;
+    let robust = if a.realisations > 1 {
+        let m = a.realisations;
+        if exps.len() % m != 0 {
+            return Err(Error::usage(format!(
+                "{} files cannot form {m} realisations of equally many experiments",
+                exps.len()
+            )));
+        }
+        if a.t_out.is_some() || a.cs_out.is_some() {
+            return Err(Error::usage("--t-out and --cs-out are not written by the robust method"));
+        }
+        let per = exps.len() / m;
+        let parts = exps
+            .chunks(per)
+            .map(|group| periodic::estimate(group, ch, &lib_method, &line_names, &opts))
+            .collect::<Result<Vec<_>>>()?;
+        Some((periodic::robust(&parts, a.confidence)?, parts.into_iter().next().expect("two or more")))
+    } else {
+        None
+    };
+    let est = match &robust {
+        Some((r, first)) => {
+            periodic::Estimate { g: r.bla.clone(), t: None, cs: None, coherence: None, ..first.clone() }
+        }
+        None => periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?,
+    };
     for (_, why) in &est.dropped {
         ctx.say(format!("frfkit: warning: dropped {why}"));
     }
@@ -613,6 +649,22 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), "input")))
         .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), "reference")))
         .collect();
+    if let Some((r, _)) = &robust {
+        let ratio: Vec<f64> = r
+            .nonlinear_std
+            .iter()
+            .zip(&r.noise_std)
+            .flat_map(|(nl, n)| nl.iter().zip(n.iter()).map(|(a, b)| a / b).collect::<Vec<_>>())
+            .collect();
+        let mut sorted = ratio.clone();
+        sorted.sort_by(f64::total_cmp);
+        ctx.say(format!(
+            "robust method: {} realisations; nonlinear-distortion std / noise std of the BLA: median {:.2}, max {:.2}",
+            a.realisations,
+            sorted[sorted.len() / 2],
+            sorted[sorted.len() - 1]
+        ));
+    }
     if let Some(path) = &a.report {
         let normality = if a.normality {
             let nr = report::normality(&exps, ch, &lib_method, &est.kept, &freq, 0.05)?;
@@ -624,7 +676,13 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         } else {
             None
         };
-        let rep = report::report(&a, &ex, &freq, &exps, &extras, &extra, &roles, normality, prov.clone());
+        let mut rep = report::report(&a, &ex, &freq, &exps, &extras, &extra, &roles, normality, prov.clone());
+        rep.robust = robust.as_ref().map(|(r, _)| frfkit::io::formats::RobustReport {
+            realisations: a.realisations,
+            freq_hz: freq_kept.clone(),
+            noise_std: nest_matrices(&r.noise_std),
+            nonlinear_std: nest_matrices(&r.nonlinear_std),
+        });
         common::write_json(&mut set, path, &rep)?;
     }
     if let Some(stem) = &a.convergence {

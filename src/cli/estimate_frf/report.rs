@@ -102,6 +102,7 @@ pub(super) fn report(
         lines_hz: freq.to_vec(),
         experiments,
         normality,
+        robust: None,
         provenance,
     }
 }

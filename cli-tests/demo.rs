@@ -74,3 +74,18 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         }
     }
 }
+
+#[test]
+fn argument_errors_are_one_line_with_exit_code_2() {
+    let mut t = Test::new();
+    t.cmd("design-signal --period-s 1 --lines 1 -o s").fails(
+        2,
+        &["the following required arguments were not provided: --fs <HZ>", "(see --help)"],
+        &["s.json"],
+    );
+    t.cmd("estimate-frf x.csv --outputs y --method nope -o g.json").fails(
+        2,
+        &["invalid value 'nope' for '--method"],
+        &["g.json"],
+    );
+}

@@ -489,3 +489,21 @@ fn robust_method_reports_nonlinear_distortion_for_a_cubic_plant_only() {
     t.cmd("estimate-frf lin0.csv lin1.csv lin2.csv --signal sig0.json --inputs u --outputs y --realisations 2 -o x.json")
         .fails(2, &["3 files cannot form 2 realisations"], &["x.json"]);
 }
+
+#[test]
+fn exact_confidence_widens_the_discs_at_low_input_snr() {
+    let mut t = open_loop_setup(9, "--noise 0.0005 --input-noise 0.5 --seed 4");
+    let base = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method direct";
+    let f = t.cmd(&format!("{base} -o f.json")).success().json("f.json");
+    let e = t.cmd(&format!("{base} --confidence-method exact -o e.json")).success().json("e.json");
+    let (rf, re) = (nums(&f["confidence"]["radius"][0][0]), nums(&e["confidence"]["radius"][0][0]));
+    assert_eq!(nums(&f["re"][0][0]), nums(&e["re"][0][0]), "same estimate");
+    let ratios: Vec<f64> = re.iter().zip(&rf).map(|(a, b)| a / b).collect();
+    assert!(ratios.iter().all(|r| r.is_finite() && *r > 0.3), "{ratios:?}");
+    assert!(
+        ratios.iter().any(|r| (r - 1.0).abs() > 0.05),
+        "the exact discs differ from the Gaussian ones: {ratios:?}"
+    );
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method indirect --confidence-method exact -o x.json")
+        .fails(2, &["--confidence-method exact applies to one SISO experiment with the direct method"], &["x.json"]);
+}

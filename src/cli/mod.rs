@@ -76,9 +76,21 @@ pub fn main(args: Vec<OsString>) -> i32 {
     let cli = match Cli::try_parse_from(&args) {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
+            if !e.use_stderr() {
+                let _ = e.print(); // --help, --version
+                return 0;
+            }
+            // one line, like every other error: clap's message up to its usage block, joined
+            let text = e.render().to_string();
+            let message: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+                .map(str::trim)
+                .collect();
+            let joined = message.join(" ");
+            let joined = joined.strip_prefix("error: ").unwrap_or(&joined);
+            eprintln!("frfkit: error: {joined} (see --help)");
+            return 2;
         }
     };
     let ctx = common::Context::new(&args, true);

@@ -2,6 +2,7 @@
 //! their nonparametric estimation ([`periodic`]) with confidence regions ([`confidence`]).
 
 pub mod confidence;
+pub mod exact;
 pub mod lpm;
 pub mod periodic;
 pub mod quality;

@@ -513,6 +513,19 @@ fn residual_cov(
     }
 }
 
+/// Covariance of the period means of channels `first..first+count` of one experiment at
+/// `line`, by the chosen noise estimate, and its degrees of freedom.
+pub fn mean_covariance(
+    exp: &PeriodSpectra,
+    line: usize,
+    first: usize,
+    count: usize,
+    how: NoiseEstimate,
+) -> (DMatrix<C64>, f64) {
+    let c = residual_cov(exp, line, first, count, &DMatrix::zeros(count, 0), 0, how);
+    (c.cov, c.dof)
+}
+
 /// `Var(δM_ij) = Σ_e |B_ej|²·(A C_e Aᴴ)_ii` with `C_e` the covariance of experiment `e`'s
 /// mean residual, Satterthwaite dof, and the p-disc radius.
 fn propagate(

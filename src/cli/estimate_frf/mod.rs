@@ -38,6 +38,14 @@ pub enum MethodChoice {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ConfidenceChoice {
+    /// |Ĝ − G|²/σ̂² ~ F(2, 2ν): circular complex Gaussian estimate
+    F,
+    /// exact pdf of (1 + y)/(1 + u), appendix C.3 (SISO)
+    Exact,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum NoiseChoice {
     /// full-record non-excited bins next to each line (robust to transients of fed-back noise)
     Bins,
@@ -117,6 +125,10 @@ pub struct Args {
     /// Confidence level of the discs
     #[arg(long, value_name = "P", default_value_t = 0.95)]
     pub confidence: f64,
+    /// Disc radius: f (circular Gaussian, F(2, 2ν) with the estimated std) or exact (the pdf of
+    /// Pintelon et al. 2003, appendix C.3, valid at low input SNR; SISO periodic data)
+    #[arg(long, value_enum, default_value = "f")]
+    pub confidence_method: ConfidenceChoice,
     /// Operating point copied into the FRF: KEY=VALUE[,KEY=VALUE...]
     #[arg(long, value_name = "SPEC")]
     pub op: Option<String>,
@@ -337,6 +349,39 @@ fn collect(
     Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
 }
 
+/// Replace the discs by the exact ones of appendix C.3 (SISO, one experiment): per line the
+/// relative noise levels `σ_y = sqrt(C_YY)/|Ȳ|`, `σ_u = sqrt(C_UU)/|Ū|` and the correlation
+/// `ρ = C_YU/(Ȳ conj(Ū) σ_y σ_u)` of the means, then `R = r·|Ĝ|` with `g(r) = p`.
+fn exact_radii(
+    mut est: periodic::Estimate,
+    exps: &[frfkit::frf::periodic::PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    how: NoiseEstimate,
+    p: f64,
+    robust: bool,
+) -> Result<periodic::Estimate> {
+    if ch.ny != 1 || ch.nu != 1 || exps.len() != 1 || robust || !matches!(method, Method::Direct) {
+        return Err(Error::usage(
+            "--confidence-method exact applies to one SISO experiment with the direct method (the pdf of appendix C.3 is for Y/U)",
+        ));
+    }
+    for (idx, &l) in est.kept.iter().enumerate() {
+        let (c, _) = periodic::mean_covariance(&exps[0], l, 0, 2, how);
+        let (y, u) = (exps[0].mean(0, l), exps[0].mean(1, l));
+        let (cyy, cuu) = (c[(0, 0)].re.max(0.0), c[(1, 1)].re.max(0.0));
+        if cuu == 0.0 {
+            continue; // a noise-free input: the F disc already is exact (Gaussian output noise)
+        }
+        let (sy, su) = (cyy.sqrt() / y.norm(), cuu.sqrt() / u.norm());
+        let rho = if cyy > 0.0 { c[(0, 1)] / (y * u.conj() * sy * su) } else { frfkit::C64::new(0.0, 0.0) };
+        let noise = frfkit::frf::exact::RelativeNoise { sigma_y: sy, sigma_u: su, rho };
+        let r = frfkit::frf::exact::radius(&noise, p)?;
+        est.g.radius[idx][(0, 0)] = r * est.g.value[idx][(0, 0)].norm();
+    }
+    Ok(est)
+}
+
 /// `[output][input][frequency]` nesting of one matrix per frequency.
 fn nest_matrices(m: &[nalgebra::DMatrix<f64>]) -> Vec<Vec<Vec<f64>>> {
     let (rows, cols) = m[0].shape();
@@ -549,6 +594,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
             periodic::Estimate { g: r.bla.clone(), t: None, cs: None, coherence: None, ..first.clone() }
         }
         None => periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?,
+    };
+    let est = if a.confidence_method == ConfidenceChoice::Exact {
+        exact_radii(est, &exps, ch, &lib_method, opts.noise, a.confidence, robust.is_some())?
+    } else {
+        est
     };
     for (_, why) in &est.dropped {
         ctx.say(format!("frfkit: warning: dropped {why}"));

@@ -135,7 +135,7 @@ fn elementwise_direct_method_is_biased_on_the_hydraulic_fixture() {
 #[test]
 fn noisy_estimate_carries_std_confidence_coherence_and_operating_point() {
     let mut t = open_loop_setup(6, "--noise 0.002 --seed 3");
-    let cmd = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --op speed=1250,ratio=0.97 --confidence 0.9 -o est.json --plot est.svg";
+    let cmd = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --op speed=1250,ratio=0.97 --confidence 0.9 -o est.json --plot est.svg --plot-coherence coh.svg";
     let d = t.cmd(cmd).success();
     let est = d.json("est.json");
     assert_eq!(est["confidence"]["p"], 0.9);
@@ -158,6 +158,8 @@ fn noisy_estimate_carries_std_confidence_coherence_and_operating_point() {
     assert_eq!(again.bytes("est.json"), d.bytes("est.json"), "deterministic");
     let svg = String::from_utf8(d.bytes("est.svg")).unwrap();
     assert!(svg.contains("from u to y") && svg.contains("90 % confidence"));
+    let coh_svg = String::from_utf8(d.bytes("coh.svg")).unwrap();
+    assert!(coh_svg.contains("Coherence [-]") && coh_svg.matches("<circle").count() >= 23);
 }
 
 #[test]
@@ -506,4 +508,34 @@ fn exact_confidence_widens_the_discs_at_low_input_snr() {
     );
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method indirect --confidence-method exact -o x.json")
         .fails(2, &["--confidence-method exact applies to one SISO experiment with the direct method"], &["x.json"]);
+}
+
+#[test]
+fn zippered_open_loop_experiment_gives_every_column_at_its_own_lines() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/plant.json", "plant.json");
+    t.cmd("design-signal --fs 1000 --period-s 10 --periods 3 --lines 0.1:0.1:3 --channels 2 --zipper -o zip")
+        .success();
+    t.cmd("simulate --plant plant.json --reference zip.csv --signal zip.json --start periodic -o zexp.csv")
+        .success();
+    let d = t
+        .cmd("estimate-frf zexp.csv --signal zip.json --zipper --inputs up,us --outputs pp,ps --method direct --transient-periods 0 -o zg.json")
+        .success();
+    assert!(d.stderr().contains("zipper: 15 groups of 2 interleaved lines"), "{}", d.stderr());
+    let g = d.json("zg.json");
+    let f = nums(&g["freq_hz"]);
+    assert_eq!(f.len(), 15);
+    for (gi, fk) in f.iter().enumerate() {
+        // group gi holds lines 2gi+1 (input 1, odd index) and 2gi+2 (input 2) of 0.1 Hz
+        let own = [fk - 0.05, fk + 0.05];
+        for o in 0..2 {
+            for (i, f_own) in own.iter().enumerate() {
+                let exact = hydraulic_g(*f_own)[(o, i)];
+                let got = element(&g, o, i)[gi];
+                assert!((got - exact).norm() < 1e-9 * exact.norm(), "group {gi} element ({o},{i})");
+            }
+        }
+    }
+    t.cmd("estimate-frf zexp.csv --signal zip.json --zipper --inputs up,us --outputs pp,ps --report r.json -o x.json")
+        .fails(2, &["--zipper works with the direct, indirect and element-wise methods"], &["x.json", "r.json"]);
 }

@@ -92,7 +92,8 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             "§3.9.1 FRF estimate",
             "estimate-frf second-order/experiment.csv.gz --signal second-order/signal.json --inputs u --outputs y \
              --method direct -o second-order/estimated-frf.json --plot second-order/estimated-frf.svg \
-             --overlay second-order/true-frf.json"
+             --overlay second-order/true-frf.json --plot-coherence second-order/coherence.svg \
+             --report second-order/report.json --normality --convergence second-order/convergence"
                 .into(),
         ),
     ];

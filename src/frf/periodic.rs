@@ -1313,3 +1313,43 @@ pub fn robust(parts: &[Estimate], p: f64) -> Result<Robust> {
     }
     Ok(out)
 }
+
+/// Zippered excitation (one experiment whose `n` inputs excite interleaved line sets): turn
+/// one experiment's spectra into `n` virtual experiments over groups of lines. Group `g`
+/// takes one line per input, `groups[g][e]` the line excited by input `e`, and virtual
+/// experiment `e` holds the data of that line — so the usual multi-experiment estimators see
+/// an excitation matrix with one dominant direction per column. Column `e` of the estimate at
+/// group `g` is then measured at the frequency of line `groups[g][e]`: exact in open loop,
+/// and an approximation where the estimator mixes columns (`G = T·CS⁻¹` in closed loop) as far
+/// as the response changes between neighbouring lines.
+pub fn zipper_regroup(spec: &PeriodSpectra, groups: &[Vec<usize>]) -> Result<Vec<PeriodSpectra>> {
+    let n = groups.first().map_or(0, Vec::len);
+    if n == 0 || groups.iter().any(|g| g.len() != n || g.iter().any(|&l| l >= spec.lines)) {
+        return Err(Error::usage("zipper groups need one valid line per input"));
+    }
+    Ok((0..n)
+        .map(|e| {
+            let lines = groups.len();
+            let mut data = Vec::with_capacity(spec.channels * spec.periods * lines);
+            for ch in 0..spec.channels {
+                for p in 0..spec.periods {
+                    data.extend(groups.iter().map(|g| spec.get(ch, p, g[e])));
+                }
+            }
+            let mut out = PeriodSpectra::new(spec.channels, spec.periods, lines, data);
+            if let Some((m, bins)) = &spec.noise {
+                let mut nb = Vec::with_capacity(spec.channels * lines * m);
+                for ch in 0..spec.channels {
+                    for g in groups {
+                        let base = (ch * spec.lines + g[e]) * m;
+                        nb.extend_from_slice(&bins[base..base + m]);
+                    }
+                }
+                out.noise = Some((*m, nb));
+                out.noise_dof = spec.noise_dof;
+                out.noise_scale = spec.noise_scale;
+            }
+            out
+        })
+        .collect())
+}

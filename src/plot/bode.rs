@@ -220,6 +220,65 @@ fn panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Coherence per element (like Figure 4.2): an ny × nu grid of panels, coherence in [0, 1]
+/// against log frequency, markers at the lines.
+pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
+    let coh = frf.coherence.as_ref().ok_or_else(|| Error::usage("the FRF carries no coherence"))?;
+    let (ny, nu, nf) = frf.shape();
+    let fmin = frf.freq_hz.iter().copied().filter(|f| *f > 0.0).fold(f64::INFINITY, f64::min);
+    let fmax = frf.freq_hz.iter().copied().fold(0.0, f64::max);
+    if !fmin.is_finite() {
+        return Err(Error::usage("a coherence plot needs positive frequencies"));
+    }
+    let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
+    let mut buf = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut buf, (460 * nu as u32, 40 + 230 * ny as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let cells = root.split_evenly((ny, nu));
+        for o in 0..ny {
+            for i in 0..nu {
+                let mut chart = ChartBuilder::on(&cells[o * nu + i])
+                    .margin(6)
+                    .caption(format!("from {} to {}", frf.inputs[i], frf.outputs[o]), ("sans-serif", 15))
+                    .x_label_area_size(34)
+                    .y_label_area_size(50)
+                    .build_cartesian_2d((flo..fhi).log_scale(), 0.0..1.05)
+                    .map_err(draw_err)?;
+                chart
+                    .configure_mesh()
+                    .x_desc("Frequency [Hz]")
+                    .y_desc("Coherence [-]")
+                    .x_label_formatter(&tick)
+                    .y_label_formatter(&tick)
+                    .label_style(("sans-serif", 12))
+                    .light_line_style(RGBColor(240, 240, 240))
+                    .draw()
+                    .map_err(draw_err)?;
+                let start = (o * nu + i) * nf;
+                let pts: Vec<(f64, f64)> = frf
+                    .freq_hz
+                    .iter()
+                    .copied()
+                    .zip(coh[start..start + nf].iter().copied())
+                    .filter(|(f, _)| *f > 0.0)
+                    .collect();
+                let c = color(0);
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), c.mix(0.4).stroke_width(1)))
+                    .map_err(draw_err)?;
+                chart
+                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
+                    .map_err(draw_err)?;
+            }
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

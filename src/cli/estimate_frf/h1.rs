@@ -94,6 +94,10 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
     let prov = ctx.provenance_hashed(&[(path.as_path(), Some(src.sha256_hex()?))])?;
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov))?;
+    if let Some(path) = &a.plot_coherence {
+        let title = format!("Coherence ({} method)", method_name(a.method));
+        set.write_bytes(path, frfkit::plot::bode::coherence_svg(&title, &g)?.as_bytes())?;
+    }
     if let Some(plot) = &a.plot {
         let overlays: Vec<(String, frfkit::frf::Frf)> = a
             .overlay

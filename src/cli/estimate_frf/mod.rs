@@ -144,6 +144,9 @@ pub struct Args {
     /// Bode plot of G with its confidence discs as bars (SVG)
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Coherence plot of the estimate (like Figure 4.2), SVG
+    #[arg(long, value_name = "FILE")]
+    pub plot_coherence: Option<PathBuf>,
     /// FRF files to overlay on the plot (same inputs and outputs)
     #[arg(long, value_name = "FILE")]
     pub overlay: Vec<PathBuf>,
@@ -176,6 +179,10 @@ pub struct Args {
     /// to the full-record noise bins (needs --noise-estimate bins and more than degree + 1 bins)
     #[arg(long, value_name = "D")]
     pub transient_degree: Option<usize>,
+    /// One zippered experiment (design-signal --zipper): the inputs excite interleaved lines;
+    /// groups of one line per input are estimated together (column j at its own line)
+    #[arg(long)]
+    pub zipper: bool,
     /// Robust method: the files form M consecutive groups, one random-phase realisation each
     /// (every group one experiment per direction); G is their mean (the best linear
     /// approximation) and the report separates noise from nonlinear-distortion variance
@@ -347,6 +354,30 @@ fn collect(
     let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
     let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(path.display()))?;
     Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
+}
+
+/// The input (channel) that excites each line of a zippered design, from the signal JSON's
+/// per-channel amplitudes.
+fn zipper_owners(a: &Args, ks: &[usize]) -> Result<Vec<usize>> {
+    let path = a
+        .signal
+        .as_ref()
+        .ok_or_else(|| Error::usage("--zipper needs the --signal of the zippered design"))?;
+    let s = SignalFile::read(path)?;
+    if s.design.zipper != Some(true) {
+        return Err(Error::usage(format!(
+            "{}: not a zippered design (design-signal --zipper)",
+            path.display()
+        )));
+    }
+    ks.iter()
+        .map(|k| {
+            let l = s.lines.k.iter().position(|x| x == k).expect("lines come from this signal");
+            s.channels.iter().position(|c| c.amplitude[l] > 0.0).ok_or_else(|| {
+                Error::data(format!("{}: line k = {k} is excited by no channel", path.display()))
+            })
+        })
+        .collect()
 }
 
 /// Replace the discs by the exact ones of appendix C.3 (SISO, one experiment): per line the
@@ -545,6 +576,42 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         ));
         exps.push(spectra);
     }
+    // zippered excitation: regroup the lines of the one experiment into virtual experiments
+    let mut freq = freq;
+    let mut line_names = line_names;
+    if a.zipper {
+        if matches!(method, MethodChoice::Controller)
+            || a.report.is_some()
+            || a.realisations > 1
+            || a.convergence.is_some()
+            || a.confidence_method == ConfidenceChoice::Exact
+        {
+            return Err(Error::usage(
+                "--zipper works with the direct, indirect and element-wise methods, without --report, --convergence, --realisations or exact discs",
+            ));
+        }
+        let owners = zipper_owners(&a, &ks)?;
+        if exps.len() != 1 {
+            return Err(Error::usage("--zipper takes one experiment file"));
+        }
+        let n_in = owners.iter().copied().max().map_or(0, |m| m + 1);
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut current: Vec<Option<usize>> = vec![None; n_in];
+        for (l, &o) in owners.iter().enumerate() {
+            current[o] = Some(l);
+            if current.iter().all(Option::is_some) {
+                groups.push(current.iter().map(|c| c.expect("all set")).collect());
+                current = vec![None; n_in];
+            }
+        }
+        if groups.is_empty() {
+            return Err(Error::usage("--zipper: no group holds a line of every input"));
+        }
+        exps = periodic::zipper_regroup(&exps[0], &groups)?;
+        freq = groups.iter().map(|g| g.iter().map(|&l| freq[l]).sum::<f64>() / g.len() as f64).collect();
+        line_names = freq.iter().map(|f| format!("{} Hz (zipper group)", show(*f))).collect();
+        ctx.say(format!("zipper: {} groups of {n_in} interleaved lines", groups.len()));
+    }
     if let Some(deg) = a.transient_degree {
         if a.noise_estimate != NoiseChoice::Bins {
             return Err(Error::usage("--transient-degree needs --noise-estimate bins"));
@@ -673,6 +740,10 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         let cs = est.cs.as_ref().ok_or_else(|| Error::usage("--cs-out needs the indirect method"))?;
         let frf = finish(to_frf(cs, &references, &inputs, &freq_kept, a.confidence)?);
         common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
+    }
+    if let Some(path) = &a.plot_coherence {
+        let title = format!("Coherence ({} method)", method_name(method));
+        set.write_bytes(path, frfkit::plot::bode::coherence_svg(&title, &g)?.as_bytes())?;
     }
     if let Some(path) = &a.plot {
         let overlays: Vec<(String, Frf)> = a

@@ -539,3 +539,22 @@ fn zippered_open_loop_experiment_gives_every_column_at_its_own_lines() {
     t.cmd("estimate-frf zexp.csv --signal zip.json --zipper --inputs up,us --outputs pp,ps --report r.json -o x.json")
         .fails(2, &["--zipper works with the direct, indirect and element-wise methods"], &["x.json", "r.json"]);
 }
+
+#[test]
+fn convergence_decreases_on_the_noisy_fixtures() {
+    let mut t = Test::new();
+    t.fixture("second-order/experiment.csv.gz", "exp.csv.gz").fixture("second-order/signal.json", "sig.json");
+    let d = t.cmd("estimate-frf exp.csv.gz --signal sig.json --inputs u --outputs y --method direct --convergence conv -o g.json").success();
+    let e = nums(&d.json("conv.json")["series"][0]["e_r"]);
+    assert_eq!(e.len(), 49);
+    let (early, late) = (e[..5].iter().sum::<f64>() / 5.0, e[40..45].iter().sum::<f64>() / 5.0);
+    assert!(early > 4.0 * late && e[48] < 1e-12, "e_R(m) falls with m: {early} → {late}");
+    for f in ["closed-loop-identity-d1.csv.gz", "closed-loop-identity-d2.csv.gz", "signal-identity.json"] {
+        t.fixture(&format!("hydraulics/{f}"), f);
+    }
+    let d = t
+        .cmd("estimate-frf closed-loop-identity-d1.csv.gz closed-loop-identity-d2.csv.gz --signal signal-identity.json --inputs up,us --outputs pp,ps --transient-periods 0 --convergence hconv -o h.json")
+        .success();
+    let series = d.json("hconv.json")["series"].as_array().unwrap().len();
+    assert_eq!(series, 4, "two outputs of two experiments");
+}

@@ -35,6 +35,8 @@ pub mod rng;
 pub mod signal;
 pub mod sim;
 pub mod spectral;
+#[cfg(test)]
+mod testutil;
 
 pub use error::{Error, ErrorKind, Result};
 

@@ -312,37 +312,7 @@ mod tests {
     use crate::lti::{Rational, TransferFunction, default_names};
     use crate::signal::multisine::{schroeder_phases, synthesize};
     use crate::spectral::dft_bins;
-
-    /// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.
-    fn second_order() -> StateSpace {
-        TransferFunction {
-            elements: vec![vec![Rational::new(vec![1.0], vec![1.0, 5.0, 100.0]).unwrap()]],
-            domain: Domain::Continuous,
-            inputs: default_names("u", 1),
-            outputs: default_names("y", 1),
-        }
-        .to_state_space()
-        .unwrap()
-        .c2d_zoh(0.02)
-        .unwrap()
-    }
-
-    /// A committed fixture model, parsed as the CLI would.
-    fn fixture(text: &str) -> StateSpace {
-        use crate::io::formats::{MODEL_SCHEMA, ModelFile};
-        let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
-        f.to_model().unwrap().to_state_space().unwrap()
-    }
-
-    /// The hydraulic nominal model, eqs. (4.11)–(4.12), fs = 1 kHz.
-    fn hydraulics() -> StateSpace {
-        fixture(include_str!("../fixtures/hydraulics/plant.json"))
-    }
-
-    /// The fixture's diagonal PI `(P s + I)/s`, ZOH at 1 kHz.
-    fn fixture_pi() -> StateSpace {
-        fixture(include_str!("../fixtures/hydraulics/controller.json")).c2d_zoh(0.001).unwrap()
-    }
+    use crate::testutil::{hydraulic_pi as fixture_pi, hydraulics, second_order};
 
     /// Diagonal PI `(P s + I)/s` per channel, ZOH at 1 kHz.
     fn pi_controller(p: f64, i: f64) -> StateSpace {

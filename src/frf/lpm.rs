@@ -122,19 +122,10 @@ pub fn lpm(y: &[Vec<C64>], u: &[Vec<C64>], at: &[usize], opts: LpmOptions, p: f6
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::formats::{MODEL_SCHEMA, ModelFile};
     use crate::rng::{SeededRng, Stream};
     use crate::sim::{SimConfig, simulate};
     use crate::spectral::dft;
-
-    fn plant() -> crate::lti::StateSpace {
-        let f: ModelFile = crate::io::json::parse_with_schema(
-            include_str!("../../fixtures/second-order/plant.json").as_bytes(),
-            MODEL_SCHEMA,
-        )
-        .unwrap();
-        f.to_model().unwrap().to_state_space().unwrap().c2d_zoh(0.02).unwrap()
-    }
+    use crate::testutil::second_order as plant;
 
     /// Random (non-periodic) excitation from rest: returns (Y, U, bins, truth).
     fn record(noise: f64, seed: u64) -> (Vec<C64>, Vec<C64>, Vec<usize>, Vec<C64>) {

@@ -811,22 +811,13 @@ pub fn estimate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::formats::{MODEL_SCHEMA, ModelFile};
     use crate::lti::StateSpace;
     use crate::signal::multisine::{schroeder_phases_for, synthesize};
     use crate::sim::{SimConfig, Start, simulate};
+    use crate::testutil::second_order;
 
-    fn fixture(text: &str) -> StateSpace {
-        let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
-        f.to_model().unwrap().to_state_space().unwrap()
-    }
-    fn second_order() -> StateSpace {
-        fixture(include_str!("../../fixtures/second-order/plant.json")).c2d_zoh(0.02).unwrap()
-    }
     fn hydraulics() -> (StateSpace, StateSpace) {
-        let g = fixture(include_str!("../../fixtures/hydraulics/plant.json"));
-        let c = fixture(include_str!("../../fixtures/hydraulics/controller.json")).c2d_zoh(1e-3).unwrap();
-        (g, c)
+        (crate::testutil::hydraulics(), crate::testutil::hydraulic_pi())
     }
 
     /// One period of a Schroeder multisine at harmonics `ks`, unit peak.

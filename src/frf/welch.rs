@@ -225,18 +225,9 @@ pub fn h1(cs: &CrossSpectra, ny: usize, nu: usize, nr: usize, p: f64) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::formats::{MODEL_SCHEMA, ModelFile};
     use crate::rng::{SeededRng, Stream};
     use crate::sim::{SimConfig, simulate};
-
-    fn plant() -> crate::lti::StateSpace {
-        let f: ModelFile = crate::io::json::parse_with_schema(
-            include_str!("../../fixtures/second-order/plant.json").as_bytes(),
-            MODEL_SCHEMA,
-        )
-        .unwrap();
-        f.to_model().unwrap().to_state_space().unwrap().c2d_zoh(0.02).unwrap()
-    }
+    use crate::testutil::second_order as plant;
 
     fn run(noise: f64, seed: u64) -> (H1, Vec<C64>, Vec<usize>) {
         let g = plant();

@@ -1,13 +1,12 @@
 //! `estimate-frf --method h1 | h1-indirect`: random excitation, Welch-averaged cross-spectra.
 
-use super::{Args, MethodChoice, method_name, names, to_frf};
+use super::{Args, MethodChoice, method_name, names, operating_point, to_frf, write_plots};
 use crate::cli::common::{self, Context};
 use frfkit::frf::flatten_matrices;
 use frfkit::frf::welch::{WelchCollector, h1};
 use frfkit::io::OutputSet;
 use frfkit::io::experiment::open_experiment;
 use frfkit::io::formats::FrfFile;
-use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::signal::lines::show;
 use frfkit::spectral::Window;
 use frfkit::{Error, Result};
@@ -78,44 +77,11 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
     if !indirect {
         g.coherence = Some(flatten_matrices(&est.coherence, outputs.len(), inputs.len()));
     }
-    if let Some(op) = &a.op {
-        for kv in op.split(',') {
-            let (k, v) =
-                kv.split_once('=').ok_or_else(|| Error::usage(format!("--op: '{kv}' is not KEY=VALUE")))?;
-            let v: f64 = v
-                .trim()
-                .parse()
-                .ok()
-                .filter(|v: &f64| v.is_finite())
-                .ok_or_else(|| Error::usage(format!("--op: '{v}' is not a number")))?;
-            g.operating_point.insert(k.trim().to_string(), v);
-        }
-    }
+    g.operating_point.extend(operating_point(a)?);
     let prov = ctx.provenance_hashed(&[(path.as_path(), Some(src.sha256_hex()?))])?;
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov))?;
-    if let Some(path) = &a.plot_coherence {
-        let title = format!("Coherence ({} method)", method_name(a.method));
-        set.write_bytes(path, frfkit::plot::bode::coherence_svg(&title, &g)?.as_bytes())?;
-    }
-    if let Some(plot) = &a.plot {
-        let overlays: Vec<(String, frfkit::frf::Frf)> = a
-            .overlay
-            .iter()
-            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
-            .collect::<Result<_>>()?;
-        let label = a.out.display().to_string();
-        let mut series = vec![Series { label: &label, frf: &g, style: Style::Markers }];
-        for (name, f) in &overlays {
-            series.push(Series { label: name, frf: f, style: Style::Line });
-        }
-        let title = format!(
-            "FRF estimate ({} method), {:.0} % confidence",
-            method_name(a.method),
-            100.0 * a.confidence
-        );
-        set.write_bytes(plot, bode_svg(&title, &series)?.as_bytes())?;
-    }
+    write_plots(a, &mut set, &g, a.method)?;
     let worst_mc = est.multiple_coherence.iter().flatten().cloned().fold(1.0, f64::min);
     ctx.say(format!(
         "{} method: {} segments of {l} samples ({} window, {:.0} % overlap, {:.1} equivalent averages), {} bins from {} to {} Hz; lowest multiple coherence {:.3}",

@@ -1,12 +1,11 @@
 //! `estimate-frf --method lpm`: the local polynomial method on the whole record.
 
-use super::{Args, excitation, method_name, names, to_frf};
+use super::{Args, excitation, names, operating_point, to_frf, write_plots};
 use crate::cli::common::{self, Context};
 use frfkit::frf::lpm::{LpmOptions, lpm};
 use frfkit::io::OutputSet;
 use frfkit::io::experiment::{collect, open_experiment};
 use frfkit::io::formats::{FrfFile, LPM_SCHEMA, LpmFile};
-use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::signal::lines::show;
 use frfkit::spectral::dft;
 use frfkit::{Error, Result};
@@ -69,6 +68,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
     let est = lpm(ys, us, &bins, opts, a.confidence).map_err(|e| e.context(path.display()))?;
     let mut g = to_frf(&est.g, &inputs, &outputs, &freq, a.confidence)?;
     g.dof = Some(est.g.dof[0][(0, 0)]);
+    g.operating_point.extend(operating_point(a)?);
     let prov = ctx.provenance_hashed(&[(path.as_path(), Some(sha))])?;
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov.clone()))?;
@@ -93,24 +93,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
         };
         common::write_json(&mut set, p, &file)?;
     }
-    if let Some(plot) = &a.plot {
-        let overlays: Vec<(String, frfkit::frf::Frf)> = a
-            .overlay
-            .iter()
-            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
-            .collect::<Result<_>>()?;
-        let label = a.out.display().to_string();
-        let mut series = vec![Series { label: &label, frf: &g, style: Style::Markers }];
-        for (name, f) in &overlays {
-            series.push(Series { label: name, frf: f, style: Style::Line });
-        }
-        let title = format!(
-            "FRF estimate ({} method), {:.0} % confidence",
-            method_name(a.method),
-            100.0 * a.confidence
-        );
-        set.write_bytes(plot, bode_svg(&title, &series)?.as_bytes())?;
-    }
+    write_plots(a, &mut set, &g, a.method)?;
     ctx.say(format!(
         "local polynomial method: degree {}, {} bins per window, {} noise dof; {} bins from {} to {} Hz",
         opts.degree,

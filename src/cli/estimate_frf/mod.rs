@@ -413,6 +413,51 @@ fn exact_radii(
     Ok(est)
 }
 
+/// Stage the Bode plot (with overlays) and the coherence plot of the estimate `g`, as asked.
+fn write_plots(a: &Args, set: &mut OutputSet, g: &Frf, method: MethodChoice) -> Result<()> {
+    if let Some(path) = &a.plot_coherence {
+        let title = format!("Coherence ({} method)", method_name(method));
+        set.write_bytes(path, frfkit::plot::bode::coherence_svg(&title, g)?.as_bytes())?;
+    }
+    if let Some(path) = &a.plot {
+        let overlays: Vec<(String, Frf)> = a
+            .overlay
+            .iter()
+            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
+            .collect::<Result<_>>()?;
+        let label = a.out.display().to_string();
+        let mut series = vec![Series { label: &label, frf: g, style: Style::Markers }];
+        for (name, f) in &overlays {
+            series.push(Series { label: name, frf: f, style: Style::Line });
+        }
+        let title = format!(
+            "FRF estimate ({} method), {:.0} % confidence",
+            method_name(method),
+            100.0 * a.confidence
+        );
+        set.write_bytes(path, bode_svg(&title, &series)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// `--op KEY=VALUE,...` as pairs.
+fn operating_point(a: &Args) -> Result<Vec<(String, f64)>> {
+    let Some(spec) = &a.op else { return Ok(Vec::new()) };
+    spec.split(',')
+        .map(|kv| {
+            let (k, v) =
+                kv.split_once('=').ok_or_else(|| Error::usage(format!("--op: '{kv}' is not KEY=VALUE")))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| Error::usage(format!("--op: '{v}' is not a number")))?;
+            Ok((k.trim().to_string(), v))
+        })
+        .collect()
+}
+
 /// `[output][input][frequency]` nesting of one matrix per frequency.
 fn nest_matrices(m: &[nalgebra::DMatrix<f64>]) -> Vec<Vec<Vec<f64>>> {
     let (rows, cols) = m[0].shape();
@@ -682,24 +727,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         ));
     }
     let freq_kept: Vec<f64> = est.kept.iter().map(|&l| freq[l]).collect();
-    let op: Vec<(String, f64)> = match &a.op {
-        Some(spec) => spec
-            .split(',')
-            .map(|kv| {
-                let (k, v) = kv
-                    .split_once('=')
-                    .ok_or_else(|| Error::usage(format!("--op: '{kv}' is not KEY=VALUE")))?;
-                let v: f64 = v
-                    .trim()
-                    .parse()
-                    .ok()
-                    .filter(|v: &f64| v.is_finite())
-                    .ok_or_else(|| Error::usage(format!("--op: '{v}' is not a number")))?;
-                Ok((k.trim().to_string(), v))
-            })
-            .collect::<Result<_>>()?,
-        None => Vec::new(),
-    };
+    let op = operating_point(&a)?;
     let noise_dof = exps
         .iter()
         .map(|e| match opts.noise {
@@ -741,29 +769,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         let frf = finish(to_frf(cs, &references, &inputs, &freq_kept, a.confidence)?);
         common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
     }
-    if let Some(path) = &a.plot_coherence {
-        let title = format!("Coherence ({} method)", method_name(method));
-        set.write_bytes(path, frfkit::plot::bode::coherence_svg(&title, &g)?.as_bytes())?;
-    }
-    if let Some(path) = &a.plot {
-        let overlays: Vec<(String, Frf)> = a
-            .overlay
-            .iter()
-            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
-            .collect::<Result<_>>()?;
-        let label = a.out.display().to_string();
-        let mut series = vec![Series { label: &label, frf: &g, style: Style::Markers }];
-        for (name, f) in &overlays {
-            series.push(Series { label: name, frf: f, style: Style::Line });
-        }
-        let title = format!(
-            "FRF estimate ({} method), {:.0} % confidence",
-            method_name(method),
-            100.0 * a.confidence
-        );
-        let svg = bode_svg(&title, &series)?;
-        set.write_bytes(path, svg.as_bytes())?;
-    }
+    write_plots(&a, &mut set, &g, method)?;
     let roles: Vec<(String, &'static str)> = outputs
         .iter()
         .map(|n| (n.clone(), "output"))

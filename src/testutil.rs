@@ -1,0 +1,25 @@
+//! Fixture models for the unit tests, parsed exactly as the CLI parses the committed files.
+
+use crate::io::formats::{MODEL_SCHEMA, ModelFile};
+use crate::lti::StateSpace;
+
+/// A model file's text as a state-space model.
+pub fn fixture(text: &str) -> StateSpace {
+    let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
+    f.to_model().unwrap().to_state_space().unwrap()
+}
+
+/// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.
+pub fn second_order() -> StateSpace {
+    fixture(include_str!("../fixtures/second-order/plant.json")).c2d_zoh(0.02).unwrap()
+}
+
+/// The hydraulic nominal model, eqs. (4.11)–(4.12), fs = 1 kHz.
+pub fn hydraulics() -> StateSpace {
+    fixture(include_str!("../fixtures/hydraulics/plant.json"))
+}
+
+/// The fixture's diagonal PI `(P s + I)/s`, ZOH at 1 kHz.
+pub fn hydraulic_pi() -> StateSpace {
+    fixture(include_str!("../fixtures/hydraulics/controller.json")).c2d_zoh(0.001).unwrap()
+}

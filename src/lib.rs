@@ -27,8 +27,10 @@
 //! (`shared/seed/000_2dd10872ac37ea24.txt`); other sources are cited where they are used.
 
 pub mod error;
+pub mod fit;
 pub mod frf;
 pub mod io;
+pub mod linalg;
 pub mod lti;
 pub mod plot;
 pub mod rng;

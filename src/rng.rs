@@ -23,6 +23,8 @@ pub enum Stream {
     OutputNoise(u32),
     /// Input measurement noise of channel `i`.
     InputNoise(u32),
+    /// Test fixtures and Monte-Carlo studies (random models, repeated runs).
+    Study(u32),
 }
 
 impl Stream {
@@ -33,6 +35,7 @@ impl Stream {
             Stream::Prms => 3,
             Stream::OutputNoise(i) => (1 << 32) | u64::from(i),
             Stream::InputNoise(i) => (2 << 32) | u64::from(i),
+            Stream::Study(i) => (3 << 32) | u64::from(i),
         }
     }
 }

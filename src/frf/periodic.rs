@@ -459,8 +459,8 @@ fn pinv(x: &DMatrix<C64>) -> Option<DMatrix<C64>> {
 }
 
 fn condition(x: &DMatrix<C64>) -> (f64, f64) {
-    let sv = x.clone().svd(false, false).singular_values;
-    let (smax, smin) = (sv.max(), sv.min());
+    let sv = crate::linalg::svd_complex(x).map(|d| d.s).unwrap_or_default();
+    let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
     (if smin > 0.0 { smax / smin } else { f64::INFINITY }, smax)
 }
 

@@ -5,6 +5,7 @@
 //! As in python-control, the two representations are separate types; a transfer function is
 //! converted to state space ([`TransferFunction::to_state_space`]) for simulation.
 
+pub mod poly;
 mod statespace;
 mod transfer_function;
 

@@ -1,0 +1,413 @@
+//! The partial-fraction basis of the rational fit, its linear least-squares problems and the
+//! pole bookkeeping shared by the Sanathanan–Koerner and Levenberg–Marquardt stages.
+//!
+//! A real model of order `n` with relative degree `ρ` is written, for every element `e`, as
+//!
+//! ```text
+//! H_e(p) = Σ_k c_ek φ_k(p) + d_e          (d_e only when ρ = 0)
+//! ```
+//!
+//! with one basis function `φ = 1/(p − q)` per real pole and two per complex pair
+//! `q = α + jβ` (β > 0): `φ₁ = 1/(p − q) + 1/(p − q̄)`, `φ₂ = j/(p − q) − j/(p − q̄)`, so that
+//! `c₁φ₁ + c₂φ₂ = r/(p − q) + r̄/(p − q̄)` with residue `r = c₁ + jc₂` (Gustavsen & Semlyen,
+//! "Rational approximation of frequency domain responses by vector fitting", IEEE Trans.
+//! Power Delivery 14(3), 1999, appendix). Expanding at `p → ∞`,
+//! `H_e(p) = d_e + Σ_m (Σ_k r_k q_k^m) p^{−m−1}`, so a relative degree `ρ ≥ 2` is the linear
+//! constraint `Σ_k r_k q_k^m = 0` for `m = 0 … ρ−2` on the coefficients.
+
+use crate::C64;
+use crate::linalg::svd_real;
+use crate::lti::Domain;
+use nalgebra::{DMatrix, DVector};
+
+/// The poles of a real model: real poles and one representative (Im > 0) of every complex
+/// pair. Columns of the basis follow this order: real poles, then pairs (two columns each).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoleSet {
+    /// Real poles.
+    pub real: Vec<f64>,
+    /// Complex poles with positive imaginary part; their conjugates are implied.
+    pub pairs: Vec<C64>,
+}
+
+impl PoleSet {
+    /// Number of poles counted with conjugates (the model order).
+    pub fn order(&self) -> usize {
+        self.real.len() + 2 * self.pairs.len()
+    }
+
+    /// Every pole, conjugates included (real poles first, then `q, q̄` per pair).
+    pub fn all(&self) -> Vec<C64> {
+        let mut v: Vec<C64> = self.real.iter().map(|&q| C64::new(q, 0.0)).collect();
+        for &q in &self.pairs {
+            v.push(q);
+            v.push(q.conj());
+        }
+        v
+    }
+
+    /// The basis functions at `p`, in column order.
+    pub fn basis(&self, p: C64, out: &mut Vec<C64>) {
+        out.clear();
+        for &q in &self.real {
+            out.push(1.0 / (p - q));
+        }
+        let j = C64::new(0.0, 1.0);
+        for &q in &self.pairs {
+            let (a, b) = (1.0 / (p - q), 1.0 / (p - q.conj()));
+            out.push(a + b);
+            out.push(j * (a - b));
+        }
+    }
+
+    /// Sort eigenvalues of a real matrix into real poles and pairs. An eigenvalue is real when
+    /// its imaginary part is below `1e-12·|λ|`; the conjugate partner of every pair is dropped.
+    pub fn from_eigenvalues(eigs: &[C64]) -> PoleSet {
+        let mut real = Vec::new();
+        let mut pairs = Vec::new();
+        for &l in eigs {
+            if l.im.abs() <= 1e-12 * l.norm() {
+                real.push(l.re);
+            } else if l.im > 0.0 {
+                pairs.push(l);
+            }
+        }
+        let mut s = PoleSet { real, pairs };
+        s.sort();
+        s
+    }
+
+    /// A canonical order (by magnitude, then angle), so that results do not depend on the
+    /// order an eigenvalue routine happens to return.
+    pub fn sort(&mut self) {
+        self.real.sort_by(|a, b| a.abs().total_cmp(&b.abs()).then(a.total_cmp(b)));
+        self.pairs.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+    }
+
+    /// Reflect unstable poles into the stable region: `q ↦ −q̄` (continuous, Re q > 0) or
+    /// `q ↦ 1/q̄` (discrete, |q| > 1) — the magnitude of the response at the boundary is
+    /// unchanged by the reflection (Gustavsen & Semlyen 1999, §IV). Returns how many moved.
+    pub fn stabilize(&mut self, domain: Domain) -> usize {
+        let mut moved = 0;
+        let mut fix = |q: C64| -> C64 {
+            match domain {
+                Domain::Continuous if q.re > 0.0 => {
+                    moved += 1;
+                    C64::new(-q.re, q.im)
+                }
+                Domain::Discrete { .. } if q.norm() > 1.0 => {
+                    moved += 1;
+                    1.0 / q.conj()
+                }
+                _ => q,
+            }
+        };
+        for q in &mut self.real {
+            *q = fix(C64::new(*q, 0.0)).re;
+        }
+        for q in &mut self.pairs {
+            *q = fix(*q);
+        }
+        self.sort();
+        moved
+    }
+
+    /// `(A, b)` with `Σ_k c̃_k φ_k(p) = c̃ᵀ(pI − A)⁻¹b`: `A` block diagonal with `q` for a real
+    /// pole and `[[α, β], [−β, α]]` for a pair, `b` = 1 resp. `[2, 0]`. The zeros of
+    /// `σ(p) = 1 + c̃ᵀ(pI − A)⁻¹b` are the eigenvalues of `A − b c̃ᵀ` (Gustavsen & Semlyen 1999,
+    /// eq. A.8).
+    pub fn sigma_realisation(&self) -> (DMatrix<f64>, DVector<f64>) {
+        let n = self.order();
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DVector::zeros(n);
+        let mut k = 0;
+        for &q in &self.real {
+            a[(k, k)] = q;
+            b[k] = 1.0;
+            k += 1;
+        }
+        for &q in &self.pairs {
+            a[(k, k)] = q.re;
+            a[(k, k + 1)] = q.im;
+            a[(k + 1, k)] = -q.im;
+            a[(k + 1, k + 1)] = q.re;
+            b[k] = 2.0;
+            k += 2;
+        }
+        (a, b)
+    }
+
+    /// Residues `r` (one per real pole, then one per pair for the pole with Im > 0) from the
+    /// basis coefficients.
+    pub fn residues(&self, coef: &[f64]) -> Vec<C64> {
+        let nr = self.real.len();
+        let mut r: Vec<C64> = coef[..nr].iter().map(|&c| C64::new(c, 0.0)).collect();
+        for k in 0..self.pairs.len() {
+            r.push(C64::new(coef[nr + 2 * k], coef[nr + 2 * k + 1]));
+        }
+        r
+    }
+
+    /// Rows `m = 0 … ρ−2` of the moment constraints `Σ_k r_k q_k^m = 0` on the coefficients
+    /// (relative degree `ρ ≥ 2`); empty for `ρ ≤ 1`.
+    pub fn moment_constraints(&self, rho: usize) -> DMatrix<f64> {
+        let rows = rho.saturating_sub(1);
+        let n = self.order();
+        let mut g = DMatrix::zeros(rows, n);
+        for m in 0..rows {
+            let mut k = 0;
+            for &q in &self.real {
+                g[(m, k)] = q.powi(m as i32);
+                k += 1;
+            }
+            for &q in &self.pairs {
+                let qm = q.powi(m as i32);
+                g[(m, k)] = 2.0 * qm.re;
+                g[(m, k + 1)] = -2.0 * qm.im;
+                k += 2;
+            }
+        }
+        g
+    }
+}
+
+/// One element's data for the linear problems: evaluation points, values and weights.
+#[derive(Debug, Clone, Copy)]
+pub struct ElementData<'a> {
+    /// Points `p_l` (scaled `s/ω₀` or `z`).
+    pub points: &'a [C64],
+    /// Measured values `H(p_l)`.
+    pub values: &'a [C64],
+    /// Weights `w_l ≥ 0` of the complex error.
+    pub weights: &'a [f64],
+}
+
+/// The weighted linear least-squares fit of one element with the poles fixed.
+#[derive(Debug, Clone)]
+pub struct LinearFit {
+    /// Basis coefficients (order `n`), then `d` (zero unless `ρ = 0`).
+    pub coef: Vec<f64>,
+    /// Weighted residual `w·(H − Ĥ)` as `[Re …, Im …]`.
+    pub residual: Vec<f64>,
+    /// 2-norm condition number of the column-scaled least-squares matrix.
+    pub condition: f64,
+}
+
+/// Least squares `min ‖A x − b‖₂`: columns scaled to unit norm, Householder QR, then the SVD
+/// of `R` with a relative rank tolerance `1e-13`, so that a rank-deficient basis (coincident
+/// poles) still gives the minimum-norm solution. Returns `x` and the condition number of the
+/// scaled matrix (Golub & Van Loan, *Matrix Computations*, 4th ed., §5.3 and §5.5).
+pub fn lstsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
+    let n = a.ncols();
+    if n == 0 {
+        return (DVector::zeros(0), 1.0);
+    }
+    let scale: Vec<f64> = (0..n)
+        .map(|j| {
+            let s = a.column(j).norm();
+            if s > 0.0 { s } else { 1.0 }
+        })
+        .collect();
+    for (j, s) in scale.iter().enumerate() {
+        a.column_mut(j).unscale_mut(*s);
+    }
+    let qr = a.qr();
+    let qtb = qr.q().tr_mul(b);
+    let svd = svd_real(&qr.r()).expect("finite least-squares matrix");
+    let smax = svd.s[0];
+    let smin = *svd.s.last().expect("n > 0");
+    let tol = 1e-13 * smax;
+    let utb = svd.u.tr_mul(&qtb);
+    let mut y = DVector::zeros(n);
+    for (k, &s) in svd.s.iter().enumerate() {
+        if s > tol {
+            y += svd.vt.row(k).transpose() * (utb[k] / s);
+        }
+    }
+    for (j, s) in scale.iter().enumerate() {
+        y[j] /= s;
+    }
+    let cond = if smin > 0.0 { smax / smin } else { f64::INFINITY };
+    (y, cond)
+}
+
+/// An orthonormal basis of the null space of `g` (columns), from its full SVD; the identity
+/// when `g` has no rows.
+pub fn null_space(g: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = g.ncols();
+    if g.nrows() == 0 {
+        return DMatrix::identity(n, n);
+    }
+    let svd = svd_real(g).expect("finite constraint matrix");
+    let smax = svd.s.first().copied().unwrap_or(0.0);
+    let rank = svd.s.iter().filter(|&&s| s > 1e-13 * smax).count();
+    let cols: Vec<DVector<f64>> = (rank..n).map(|k| svd.vt.row(k).transpose()).collect();
+    if cols.is_empty() {
+        return DMatrix::zeros(n, 0);
+    }
+    DMatrix::from_columns(&cols)
+}
+
+/// Real-stacked weighted basis matrix `[Re(wΦ); Im(wΦ)]` (2L × n, plus a constant column
+/// when `with_d`) and right-hand side `[Re(wH); Im(wH)]`.
+fn weighted_system(poles: &PoleSet, data: ElementData, with_d: bool) -> (DMatrix<f64>, DVector<f64>) {
+    let l = data.points.len();
+    let n = poles.order();
+    let m = n + usize::from(with_d);
+    let mut a = DMatrix::zeros(2 * l, m);
+    let mut b = DVector::zeros(2 * l);
+    let mut phi = Vec::with_capacity(n);
+    for (i, ((&p, &h), &w)) in data.points.iter().zip(data.values).zip(data.weights).enumerate() {
+        poles.basis(p, &mut phi);
+        for (k, v) in phi.iter().enumerate() {
+            a[(i, k)] = w * v.re;
+            a[(l + i, k)] = w * v.im;
+        }
+        if with_d {
+            a[(i, n)] = w;
+        }
+        b[i] = w * h.re;
+        b[l + i] = w * h.im;
+    }
+    (a, b)
+}
+
+/// The residue step: with the poles fixed, the weighted least-squares coefficients of one
+/// element under the relative-degree constraints (solved in the constraints' null space).
+pub fn fit_element(poles: &PoleSet, rho: usize, data: ElementData) -> LinearFit {
+    let n = poles.order();
+    let with_d = rho == 0;
+    let (a, b) = weighted_system(poles, data, with_d);
+    let z = if rho >= 2 { null_space(&poles.moment_constraints(rho)) } else { DMatrix::identity(n, n) };
+    let az = if with_d { a } else { &a * &z };
+    let (y, condition) = lstsq(az.clone(), &b);
+    let residual: Vec<f64> = (&b - &az * &y).iter().copied().collect();
+    let mut coef =
+        if with_d { y.iter().copied().collect::<Vec<f64>>() } else { (&z * &y).iter().copied().collect() };
+    if !with_d {
+        coef.push(0.0);
+    }
+    LinearFit { coef, residual, condition }
+}
+
+/// One Sanathanan–Koerner step in the partial-fraction basis (the pole identification of
+/// vector fitting): solve `w(Σ c_ek φ_k + d_e − H_e Σ c̃_k φ_k) ≈ w H_e` for all elements at
+/// once, the per-element unknowns eliminated by a QR factorisation of each element's block
+/// (Deschrijver, Mrozowski, Dhaene & De Zutter, "Macromodeling of multiport systems using a
+/// fast implementation of the vector fitting method", IEEE MWCL 18(6), 2008), and return the
+/// zeros of `σ = 1 + Σ c̃_k φ_k` (the next poles), `max_l |σ(p_l) − 1|` (the convergence
+/// measure) and the condition number of the stacked system.
+pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (PoleSet, f64, f64) {
+    let n = poles.order();
+    let me = n + usize::from(with_d);
+    let mut rows: Vec<DMatrix<f64>> = Vec::new();
+    let mut rhs: Vec<f64> = Vec::new();
+    for data in elements {
+        let (a, b) = weighted_system(poles, *data, with_d);
+        let l = data.points.len();
+        let mut full = DMatrix::zeros(2 * l, me + n);
+        full.view_mut((0, 0), (2 * l, me)).copy_from(&a);
+        // −H·Φ·w in real form: (h_r + j h_i)(φ_r + j φ_i) w, the weight already in a
+        for i in 0..l {
+            let h = data.values[i];
+            for k in 0..n {
+                let (pr, pi) = (a[(i, k)], a[(l + i, k)]);
+                full[(i, me + k)] = -(h.re * pr - h.im * pi);
+                full[(l + i, me + k)] = -(h.re * pi + h.im * pr);
+            }
+        }
+        let qr = full.qr();
+        let qtb = qr.q().tr_mul(&b);
+        let r = qr.r();
+        let k = r.nrows().min(me + n);
+        if k > me {
+            rows.push(r.view((me, me), (k - me, n)).into_owned());
+            rhs.extend(qtb.rows(me, k - me).iter());
+        }
+    }
+    let total: usize = rows.iter().map(|m| m.nrows()).sum();
+    let mut a = DMatrix::zeros(total, n);
+    let mut at = 0;
+    for m in &rows {
+        a.view_mut((at, 0), (m.nrows(), n)).copy_from(m);
+        at += m.nrows();
+    }
+    let (ct, cond) = lstsq(a, &DVector::from_vec(rhs));
+    let (sa, sb) = poles.sigma_realisation();
+    let next = PoleSet::from_eigenvalues(
+        &(sa - sb * ct.transpose()).complex_eigenvalues().iter().copied().collect::<Vec<_>>(),
+    );
+    let mut dev: f64 = 0.0;
+    let mut phi = Vec::with_capacity(n);
+    for data in elements.iter().take(1) {
+        for &p in data.points {
+            poles.basis(p, &mut phi);
+            let s: C64 = phi.iter().zip(ct.iter()).map(|(f, c)| f * c).sum();
+            dev = dev.max(s.norm());
+        }
+    }
+    (next, dev, cond)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pair_basis_is_residue_form() {
+        let poles = PoleSet { real: vec![-3.0], pairs: vec![C64::new(-0.5, 2.0)] };
+        let p = C64::new(0.1, 1.3);
+        let mut phi = Vec::new();
+        poles.basis(p, &mut phi);
+        let (c1, c2) = (0.7, -0.4);
+        let r = C64::new(c1, c2);
+        let q = poles.pairs[0];
+        let direct = r / (p - q) + r.conj() / (p - q.conj());
+        assert!((c1 * phi[1] + c2 * phi[2] - direct).norm() < 1e-14);
+        assert_eq!(poles.residues(&[1.0, c1, c2])[1], r);
+        // σ zeros: eig(A − b c̃ᵀ) are the roots of 1 + c̃ᵀ(pI − A)⁻¹ b
+        let ct = DVector::from_vec(vec![0.3, -0.2, 0.5]);
+        let (a, b) = poles.sigma_realisation();
+        let z = (a - &b * ct.transpose()).complex_eigenvalues();
+        for zk in z.iter() {
+            poles.basis(*zk, &mut phi);
+            let s: C64 = 1.0 + phi.iter().zip(ct.iter()).map(|(f, c)| f * c).sum::<C64>();
+            assert!(s.norm() < 1e-12, "σ({zk}) = {s}");
+        }
+    }
+
+    #[test]
+    fn moment_constraints_give_relative_degree() {
+        // with Σ r q^0 = 0 the sum Σ r/(p − q) decays as p^-2
+        let poles = PoleSet { real: vec![-1.0, -4.0], pairs: vec![C64::new(-1.0, 3.0)] };
+        let z = null_space(&poles.moment_constraints(2));
+        assert_eq!(z.ncols(), 3);
+        let coef: Vec<f64> = (&z * DVector::from_vec(vec![1.0, -2.0, 0.5])).iter().copied().collect();
+        let mut phi = Vec::new();
+        for big in [1e3, 1e5] {
+            let p = C64::new(0.0, big);
+            poles.basis(p, &mut phi);
+            let h: C64 = phi.iter().zip(&coef).map(|(f, c)| f * c).sum();
+            assert!(h.norm() * big * big < 100.0, "{}", h.norm() * big * big);
+        }
+    }
+
+    #[test]
+    fn stabilize_reflects() {
+        let mut c = PoleSet { real: vec![2.0, -1.0], pairs: vec![C64::new(0.5, 3.0)] };
+        assert_eq!(c.stabilize(Domain::Continuous), 2);
+        assert!(c.real.iter().all(|&q| q < 0.0) && c.pairs[0].re == -0.5);
+        let mut d = PoleSet { real: vec![2.0], pairs: vec![C64::new(0.0, 0.5)] };
+        assert_eq!(d.stabilize(Domain::Discrete { dt: 1.0 }), 1);
+        assert_eq!(d.real[0], 0.5);
+    }
+
+    #[test]
+    fn lstsq_handles_rank_deficiency() {
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
+        let b = DVector::from_vec(vec![2.0, 4.0, 6.0]);
+        let (x, cond) = lstsq(a, &b);
+        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
+        assert!(cond > 1e12);
+    }
+}

@@ -1,0 +1,315 @@
+//! Kung's approximate realisation (Kung 1978; thesis §3.4.1–3.4.2): a discrete state-space
+//! model from a measured impulse response (Markov parameters) or step response, MIMO.
+//!
+//! With `q` outputs and `p` inputs, `g(n) ∈ R^{q×p}` is the response to a unit pulse on each
+//! input at `n = 0` (eq. 3.14: `g(0) = D`, `g(n) = C A^{n−1} B`), `s(n) = Σ_{k≤n} g(k)` the
+//! response to a unit step.
+//!
+//! 1. Block Hankel matrix `H = [g(i+j−1)]`, `i = 1…n_r`, `j = 1…n_c` (eq. 3.16); for a step
+//!    response the modified Hankel matrix `R = [s(i+j−1) − s(i−1)]` (eq. 3.20), which factors
+//!    as `O·W` with `W_j = (I + A + … + A^{j−1})B`, so no differencing of the noisy data is
+//!    needed.
+//! 2. SVD `H = U Σ Vᵀ`.
+//! 3. Order `r`: fixed, all `σ_i > ε`, or (default) the largest gap `σ_i/σ_{i+1}`.
+//! 4. `H₁ = U_r Σ_r^{½}` (observability), `H₂ = Σ_r^{½} V_rᵀ` (controllability), eqs. 3.17–3.18;
+//!    `C` = first `q` rows of `H₁`, `B` = first `p` columns of `H₂`.
+//! 5. `A = Σ_r^{−½} U_rᵀ H← V_r Σ_r^{−½}` with `H←` the Hankel matrix shifted one block column
+//!    (for a step: `R↑`, `R` shifted one block row up).
+//! 6. `D = g(0)` (impulse) or `s(0)` (step).
+
+use crate::error::{Error, Result};
+use crate::lti::{Domain, StateSpace};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// What the data are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Response {
+    /// Unit-pulse responses `g(n)` (Markov parameters).
+    Impulse,
+    /// Unit-step responses `s(n)`.
+    Step,
+}
+
+impl Response {
+    /// Name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Response::Impulse => "impulse",
+            Response::Step => "step",
+        }
+    }
+}
+
+/// How the order is chosen from the singular values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OrderRule {
+    /// A given order.
+    Fixed(usize),
+    /// Every singular value above the threshold.
+    Threshold(f64),
+    /// The largest ratio `σ_i/σ_{i+1}`.
+    Gap,
+}
+
+/// Diagnostics of a realisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RealizationReport {
+    /// `kung`.
+    pub method: String,
+    /// `impulse` or `step`.
+    pub response: String,
+    /// Block rows `n_r` and columns `n_c` of the Hankel matrix.
+    pub hankel_block_rows: usize,
+    /// Block columns.
+    pub hankel_block_cols: usize,
+    /// Samples per response used.
+    pub samples: usize,
+    /// Runs averaged per input.
+    pub runs: Vec<usize>,
+    /// Singular values of the Hankel matrix, largest first.
+    pub singular_values: Vec<f64>,
+    /// How the order was chosen: `fixed`, `threshold` or `gap`.
+    pub order_rule: String,
+    /// The threshold, for `threshold`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    /// Chosen order.
+    pub order: usize,
+}
+
+/// A realised model and its diagnostics.
+#[derive(Debug, Clone)]
+pub struct Realization {
+    /// The discrete model.
+    pub model: StateSpace,
+    /// Singular values (largest first) and the choice made.
+    pub report: RealizationReport,
+}
+
+/// Sample-wise mean of repeated runs (all of the same length) — the M-run averaging of §3.9.1.
+pub fn average(runs: &[Vec<DMatrix<f64>>]) -> Result<Vec<DMatrix<f64>>> {
+    let first = runs.first().ok_or_else(|| Error::usage("no runs to average"))?;
+    if runs.iter().any(|r| r.len() != first.len()) {
+        return Err(Error::data("runs to average must have the same number of samples"));
+    }
+    let m = runs.len() as f64;
+    Ok((0..first.len())
+        .map(|n| {
+            runs.iter().map(|r| &r[n]).fold(DMatrix::zeros(first[n].nrows(), first[n].ncols()), |a, b| a + b)
+                / m
+        })
+        .collect())
+}
+
+/// Realise a discrete model with sample time `dt` from `data[n]` (`q × p`, `n = 0…N−1`).
+#[allow(clippy::too_many_arguments)]
+pub fn realize(
+    response: Response,
+    data: &[DMatrix<f64>],
+    dt: f64,
+    rows: usize,
+    cols: usize,
+    rule: OrderRule,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+) -> Result<Realization> {
+    let nsamp = data.len();
+    let (q, p) =
+        data.first().map(|g| (g.nrows(), g.ncols())).ok_or_else(|| Error::data("no response samples"))?;
+    if data.iter().any(|g| g.nrows() != q || g.ncols() != p) {
+        return Err(Error::data("every response sample must be a q × p matrix of the same size"));
+    }
+    if data.iter().any(|g| g.iter().any(|v| !v.is_finite())) {
+        return Err(Error::data("the response has a non-finite value"));
+    }
+    if rows == 0 || cols == 0 {
+        return Err(Error::usage("the Hankel matrix needs at least one block row and column"));
+    }
+    if rows + cols + 1 > nsamp {
+        return Err(Error::usage(format!(
+            "a Hankel matrix of {rows} block rows and {cols} block columns needs {} samples, the record has {nsamp}",
+            rows + cols + 1
+        )));
+    }
+    // eq. (3.16) / (3.20) and their shifted versions
+    let block = |i: usize, j: usize, shift: usize| -> DMatrix<f64> {
+        match response {
+            Response::Impulse => data[i + j + 1 + shift].clone(),
+            Response::Step => &data[i + j + 1 + shift] - &data[i + shift],
+        }
+    };
+    let build = |shift: usize| {
+        let mut h = DMatrix::zeros(q * rows, p * cols);
+        for i in 0..rows {
+            for j in 0..cols {
+                h.view_mut((i * q, j * p), (q, p)).copy_from(&block(i, j, shift));
+            }
+        }
+        h
+    };
+    let h = build(0);
+    let shifted = build(1);
+    let svd = crate::linalg::svd_real(&h)?;
+    let sv = svd.s.clone();
+    let max_order = sv.len();
+    let (order, rule_name, threshold) = match rule {
+        OrderRule::Fixed(r) => (r, "fixed", None),
+        OrderRule::Threshold(eps) => (sv.iter().filter(|&&s| s > eps).count(), "threshold", Some(eps)),
+        OrderRule::Gap => {
+            // singular values below the rounding level count as that level, so the tail of an
+            // exact low-order response does not produce spurious gaps
+            let floor = f64::EPSILON * (q * rows).max(p * cols) as f64 * sv[0];
+            let mut best = (0, 0.0);
+            for i in 0..max_order.saturating_sub(1) {
+                let ratio = sv[i].max(floor) / sv[i + 1].max(floor);
+                if ratio > best.1 {
+                    best = (i + 1, ratio);
+                }
+            }
+            (best.0.max(1), "gap", None)
+        }
+    };
+    if order == 0 {
+        return Err(Error::numerical("no singular value lies above the threshold: order 0"));
+    }
+    if order > max_order || sv[order - 1] <= 0.0 {
+        return Err(Error::usage(format!(
+            "order {order} exceeds the rank the {}×{} Hankel matrix supports (singular values above 0: {}); \
+             enlarge the Hankel matrix or lower the order",
+            q * rows,
+            p * cols,
+            sv.iter().filter(|&&s| s > 0.0).count()
+        )));
+    }
+    let sqrt_s: Vec<f64> = sv[..order].iter().map(|s| s.sqrt()).collect();
+    let ur = svd.u.columns(0, order).into_owned();
+    let vr = svd.vt.rows(0, order).transpose();
+    let h1 = DMatrix::from_fn(q * rows, order, |i, j| ur[(i, j)] * sqrt_s[j]); // eq. (3.17)
+    let h2 = DMatrix::from_fn(order, p * cols, |i, j| vr[(j, i)] * sqrt_s[i]); // eq. (3.18)
+    let c = h1.rows(0, q).into_owned();
+    let b = h2.columns(0, p).into_owned();
+    let mut a = ur.tr_mul(&shifted) * &vr;
+    for i in 0..order {
+        for j in 0..order {
+            a[(i, j)] /= sqrt_s[i] * sqrt_s[j];
+        }
+    }
+    let d = data[0].clone();
+    let model = StateSpace::new(a, b, c, d, Domain::Discrete { dt }, inputs, outputs)?;
+    Ok(Realization {
+        model,
+        report: RealizationReport {
+            method: "kung".into(),
+            response: response.name().into(),
+            hankel_block_rows: rows,
+            hankel_block_cols: cols,
+            samples: nsamp,
+            runs: Vec::new(),
+            singular_values: sv,
+            order_rule: rule_name.into(),
+            threshold,
+            order,
+        },
+    })
+}
+
+/// Markov parameters `g(0) = D`, `g(n) = C A^{n−1} B` of a discrete model, `n < count`.
+pub fn markov_parameters(m: &StateSpace, count: usize) -> Vec<DMatrix<f64>> {
+    let mut out = Vec::with_capacity(count);
+    if count == 0 {
+        return out;
+    }
+    out.push(m.d.clone());
+    let mut ak_b = m.b.clone();
+    for _ in 1..count {
+        out.push(&m.c * &ak_b);
+        ak_b = &m.a * ak_b;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::default_names;
+    use crate::rng::{SeededRng, Stream};
+
+    /// A random stable 4th-order 2×2 discrete system (poles of modulus ≤ 0.9, seeded).
+    fn random_system(seed: u64) -> StateSpace {
+        let mut rng = SeededRng::new(seed, Stream::Study(0));
+        let mut r = || 2.0 * rng.uniform() - 1.0;
+        // real block form: one pair ρe^{±jθ} and two real poles
+        let (rho, th) = (0.85f64, 0.7f64);
+        let mut a = DMatrix::zeros(4, 4);
+        a[(0, 0)] = rho * th.cos();
+        a[(0, 1)] = rho * th.sin();
+        a[(1, 0)] = -rho * th.sin();
+        a[(1, 1)] = rho * th.cos();
+        a[(2, 2)] = 0.6;
+        a[(3, 3)] = -0.4;
+        // a random similarity keeps the poles and hides the structure
+        let t = DMatrix::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.0 } + r());
+        let ti = t.clone().try_inverse().unwrap();
+        let a = &t * a * &ti;
+        let b = &t * DMatrix::from_fn(4, 2, |_, _| r());
+        let c = DMatrix::from_fn(2, 4, |_, _| r()) * &ti;
+        let d = DMatrix::from_fn(2, 2, |_, _| r());
+        StateSpace::new(
+            a,
+            b,
+            c,
+            d,
+            Domain::Discrete { dt: 0.01 },
+            default_names("u", 2),
+            default_names("y", 2),
+        )
+        .unwrap()
+    }
+
+    fn steps(g: &[DMatrix<f64>]) -> Vec<DMatrix<f64>> {
+        let mut acc = DMatrix::zeros(g[0].nrows(), g[0].ncols());
+        g.iter()
+            .map(|x| {
+                acc += x;
+                acc.clone()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn impulse_and_step_realisations_reproduce_the_markov_parameters() {
+        let sys = random_system(3);
+        let g = markov_parameters(&sys, 80);
+        let s = steps(&g);
+        for (resp, data, tol) in [(Response::Impulse, &g, 1e-9), (Response::Step, &s, 1e-8)] {
+            for rule in [OrderRule::Gap, OrderRule::Threshold(1e-8)] {
+                let r = realize(resp, data, 0.01, 12, 12, rule, default_names("u", 2), default_names("y", 2))
+                    .unwrap();
+                assert_eq!(r.report.order, 4, "{resp:?} {rule:?}: {:?}", r.report.singular_values);
+                let back = markov_parameters(&r.model, 80);
+                for (k, (a, b)) in back.iter().zip(&g).enumerate() {
+                    assert!((a - b).amax() < tol, "{resp:?} g({k}): {}", (a - b).amax());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ill_posed_requests_are_refused() {
+        let sys = random_system(4);
+        let g = markov_parameters(&sys, 20);
+        let names = || (default_names("u", 2), default_names("y", 2));
+        let (i, o) = names();
+        let e = realize(Response::Impulse, &g, 0.01, 10, 10, OrderRule::Gap, i, o).unwrap_err();
+        assert!(e.to_string().contains("needs 21 samples"), "{e}");
+        let (i, o) = names();
+        let e = realize(Response::Impulse, &g, 0.01, 2, 2, OrderRule::Fixed(6), i, o).unwrap_err();
+        assert!(e.to_string().contains("exceeds the rank"), "{e}");
+        let mut bad = g.clone();
+        bad[3][(1, 0)] = f64::NAN;
+        let (i, o) = names();
+        assert!(realize(Response::Impulse, &bad, 0.01, 5, 5, OrderRule::Gap, i, o).is_err());
+    }
+}

@@ -1,0 +1,711 @@
+//! Parametric models from data: rational fits of FRFs ([`fit_frf`]) and Kung's approximate
+//! realisation from impulse or step responses ([`kung`]).
+//!
+//! # Rational fit of an FRF (§3.1, §3.9.1, §4.7)
+//!
+//! All elements of an `ny × nu` FRF share one denominator of degree `n` (common poles, one `A`);
+//! every element has its own numerator of degree `n − ρ` (relative degree `ρ`). The fit
+//! minimises the weighted complex error
+//!
+//! ```text
+//! V = Σ_e Σ_l |w_el · (H_e(f_l) − Ĥ_e(f_l))|²,   w = 1/σ (ML-like) or 1/|H| (relative error)
+//! ```
+//!
+//! in three stages (Pintelon & Schoukens, *System Identification: A Frequency Domain
+//! Approach*, 2nd ed. 2012, §9.8–9.11):
+//!
+//! 1. **Levy's linearisation** `min Σ |w (N_e − H_e D)|²` — carried out, as the first
+//!    iteration of stage 2, in a partial-fraction basis over starting poles spread over the
+//!    band, instead of the ill-conditioned monomial basis;
+//! 2. **Sanathanan–Koerner iterations**: the linearised problem re-weighted by the previous
+//!    denominator, `min Σ |w (N_e − H_e D)/D_prev|²`. In the partial-fraction basis of the
+//!    previous poles this is the pole identification of *vector fitting* (Gustavsen & Semlyen
+//!    1999), whose equivalence to SK is shown by Hendrickx & Dhaene, IEEE Trans. Power Delivery
+//!    21(1), 2006. Unstable poles are reflected after every iteration when stability is forced;
+//! 3. **Levenberg–Marquardt** on the true weighted cost `V`, with the residues projected out
+//!    (variable projection, [`lm`]).
+//!
+//! **Conditioning.** Continuous models are fitted in the scaled variable `s/ω₀`
+//! (`ω₀ = 2π·f_max`), discrete models in `z` on the unit circle; the basis `1/(p − q)` over
+//! poles inside the band has columns of comparable size, every least-squares matrix is
+//! column-scaled and solved by QR, and the 2-norm condition numbers of the scaled matrices are
+//! reported ([`FitReport::condition_sk`], [`FitReport::condition_residues`]).
+//!
+//! **Realisation.** The fitted model `Σ_k R_k/(p − q_k) + D` is realised by Gilbert's method:
+//! every pole contributes `rank R_k` states, from the SVD of its residue matrix (Kailath,
+//! *Linear Systems*, 1980, §6.1), which is minimal for distinct poles. Singular values below
+//! `rank_tol·σ₁` are dropped (a model-reduction choice reported in the file).
+
+pub mod basis;
+pub mod kung;
+pub mod lm;
+
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::frf::Frf;
+use crate::lti::{Domain, Rational, StateSpace, poly};
+use basis::{ElementData, PoleSet, fit_element, sk_step};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+use std::f64::consts::TAU;
+
+/// Zeros farther than this multiple of the frequency scale (continuous: `ω₀` in rad/s;
+/// discrete: 1) are numerically at infinity — a vanishing leading numerator coefficient —
+/// and are not reported.
+pub const ZERO_AT_INFINITY: f64 = 1e6;
+
+/// How the complex error of each line is weighted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Weighting {
+    /// `1/σ` when the FRF carries `std`, else relative.
+    Auto,
+    /// `1/σ` (maximum-likelihood-like for Gaussian noise on the FRF).
+    Std,
+    /// `1/|H|` (relative error; equal weight for every decade of magnitude).
+    Relative,
+    /// 1 (absolute error).
+    Uniform,
+}
+
+impl Weighting {
+    /// Name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Weighting::Auto => "auto",
+            Weighting::Std => "std",
+            Weighting::Relative => "relative",
+            Weighting::Uniform => "uniform",
+        }
+    }
+}
+
+/// Options of [`fit_frf`].
+#[derive(Debug, Clone)]
+pub struct FitOptions {
+    /// Degree `n` of the common denominator.
+    pub order: usize,
+    /// Continuous, or discrete with the sample time.
+    pub domain: Domain,
+    /// Relative degree `ρ = n − deg(numerator)`; 0 allows a feed-through `D`.
+    pub relative_degree: usize,
+    /// Keep every pole stable (reflect in SK, constrained parametrisation in LM).
+    pub stable: bool,
+    /// Line weighting.
+    pub weighting: Weighting,
+    /// Extra weight factors `(f_lo, f_hi, factor)` for lines in `[f_lo, f_hi]` Hz (0 drops them).
+    pub band_weights: Vec<(f64, f64, f64)>,
+    /// Maximum SK iterations.
+    pub sk_iterations: usize,
+    /// Maximum accepted LM steps (0: no refinement).
+    pub lm_iterations: usize,
+    /// Relative singular-value threshold of the residue matrices in the realisation.
+    pub rank_tol: f64,
+}
+
+impl FitOptions {
+    /// Defaults for an order and a domain: strictly proper (`ρ = 1`), stable, auto weighting,
+    /// 50 SK iterations, 200 LM steps, rank tolerance 1e-8.
+    pub fn new(order: usize, domain: Domain) -> Self {
+        FitOptions {
+            order,
+            domain,
+            relative_degree: 1,
+            stable: true,
+            weighting: Weighting::Auto,
+            band_weights: Vec::new(),
+            sk_iterations: 50,
+            lm_iterations: 200,
+            rank_tol: 1e-8,
+        }
+    }
+}
+
+/// A pole as reported: value, and the natural frequency and damping of the equivalent
+/// continuous pole (`s = ln(z)/dt` for discrete models).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoleInfo {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+    /// Natural frequency `|s|/2π` in Hz.
+    pub f_hz: f64,
+    /// Damping ratio `−Re(s)/|s|`.
+    pub zeta: f64,
+}
+
+/// A complex number in a file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Complex {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+}
+
+/// How well one element is fitted, over the fitted lines.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementFit {
+    /// Output name.
+    pub output: String,
+    /// Input name.
+    pub input: String,
+    /// RMS of `|Ĥ − H|/|H|`.
+    pub rms_rel: f64,
+    /// Maximum of `|Ĥ − H|/|H|`.
+    pub max_rel: f64,
+    /// RMS of the magnitude error `20·log10|Ĥ/H|` in dB.
+    pub rms_db: f64,
+    /// Largest absolute magnitude error in dB.
+    pub max_db: f64,
+    /// RMS of the phase error `arg(Ĥ/H)` in degrees.
+    pub rms_deg: f64,
+    /// Largest absolute phase error in degrees.
+    pub max_deg: f64,
+    /// Finite zeros of this element (roots of its numerator; continuous: s-plane, discrete:
+    /// z-plane); zeros beyond [`ZERO_AT_INFINITY`] are omitted.
+    pub zeros: Vec<Complex>,
+}
+
+/// Significance of one mode (real pole or complex pair): the F-test of the model without it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeTest {
+    /// Natural frequency of the mode in Hz.
+    pub f_hz: f64,
+    /// Damping ratio.
+    pub zeta: f64,
+    /// `F = (ΔV/κ)/(V/ν)`: cost increase per removed parameter over the residual variance.
+    pub f_statistic: f64,
+    /// `P(F(κ, ν) ≥ F)`: large values mean the mode is not supported by the data.
+    pub p_value: f64,
+    /// Singular values of the mode's residue matrix (their count above the rank tolerance is
+    /// the number of states the mode contributes, twice that for a pair).
+    pub residue_singular_values: Vec<f64>,
+}
+
+/// Everything `fit` reports next to the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitReport {
+    /// `"sk+lm"`: Levy → Sanathanan–Koerner (partial-fraction basis) → Levenberg–Marquardt.
+    pub method: String,
+    /// Degree of the common denominator.
+    pub order: usize,
+    /// Relative degree of every element.
+    pub relative_degree: usize,
+    /// Number of states of the realisation.
+    pub states: usize,
+    /// Weighting used: `std`, `relative` or `uniform`.
+    pub weighting: String,
+    /// Whether the poles were kept stable.
+    pub stable: bool,
+    /// Lines fitted (weight > 0).
+    pub lines: usize,
+    /// Fitted frequency range in Hz.
+    pub freq_range_hz: [f64; 2],
+    /// Frequency scale `ω₀` in rad/s (continuous fits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_scale_rad_s: Option<f64>,
+    /// SK iterations run, and whether `max|σ − 1| < 1e-10` was reached.
+    pub sk_iterations: usize,
+    /// SK converged.
+    pub sk_converged: bool,
+    /// Accepted LM steps.
+    pub lm_iterations: usize,
+    /// Weighted cost `V` after SK.
+    pub cost_sk: f64,
+    /// Weighted cost `V` of the final model.
+    pub cost: f64,
+    /// Real degrees of freedom `ν = 2·lines·elements − parameters`.
+    pub dof: usize,
+    /// `2V/ν`: about 1 when `std` weighting is used and the model explains the data up to
+    /// the noise; much larger means model error.
+    pub normalised_cost: f64,
+    /// Largest condition number of the (column-scaled) SK least-squares systems.
+    pub condition_sk: f64,
+    /// Largest condition number of the residue least-squares systems of the final poles.
+    pub condition_residues: f64,
+    /// Poles of the model.
+    pub poles: Vec<PoleInfo>,
+    /// Significance of every mode.
+    pub modes: Vec<ModeTest>,
+    /// Per-element fit quality and zeros, `[output][input]` order.
+    pub elements: Vec<ElementFit>,
+    /// Warnings (also printed by the CLI).
+    pub warnings: Vec<String>,
+}
+
+/// A fitted model.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// Minimal (Gilbert) state-space realisation.
+    pub model: StateSpace,
+    /// The transfer function for a SISO fit.
+    pub transfer_function: Option<Rational>,
+    /// Diagnostics.
+    pub report: FitReport,
+}
+
+/// Natural frequency (Hz) and damping of a pole in `domain`.
+pub fn pole_info(q: C64, domain: Domain) -> PoleInfo {
+    let s = match domain {
+        Domain::Continuous => q,
+        Domain::Discrete { dt } => q.ln() / dt,
+    };
+    let wn = s.norm();
+    PoleInfo { re: q.re, im: q.im, f_hz: wn / TAU, zeta: if wn > 0.0 { -s.re / wn } else { 1.0 } }
+}
+
+/// Relative, dB and degree errors of a model response against data.
+pub fn element_errors(model: &[C64], data: &[C64]) -> (f64, f64, f64, f64, f64, f64) {
+    let (mut sr, mut mr, mut sd, mut md, mut sp, mut mp) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (m, d) in model.iter().zip(data) {
+        let ratio = m / d;
+        let rel = (m - d).norm() / d.norm();
+        let db = 20.0 * ratio.norm().log10();
+        let deg = ratio.arg().to_degrees();
+        sr += rel * rel;
+        sd += db * db;
+        sp += deg * deg;
+        mr = mr.max(rel);
+        md = md.max(db.abs());
+        mp = mp.max(deg.abs());
+    }
+    let n = model.len().max(1) as f64;
+    ((sr / n).sqrt(), mr, (sd / n).sqrt(), md, (sp / n).sqrt(), mp)
+}
+
+/// Starting poles: complex pairs with damping 1 % at natural frequencies log-spaced over the
+/// band, and one real pole at the band's geometric centre when `n` is odd (Gustavsen &
+/// Semlyen 1999, §III); for discrete models the same s-plane poles mapped by `z = e^{s·dt}`.
+fn starting_poles(n: usize, w_lo: f64, w_hi: f64, domain: Domain, scale: f64) -> PoleSet {
+    let np = n / 2;
+    let w_lo = w_lo.max(w_hi * 1e-6);
+    let s_poles: Vec<C64> = (0..np)
+        .map(|k| {
+            let w = if np == 1 {
+                (w_lo * w_hi).sqrt()
+            } else {
+                w_lo * (w_hi / w_lo).powf(k as f64 / (np - 1) as f64)
+            };
+            C64::new(-w / 100.0, w)
+        })
+        .collect();
+    let real_s = (n % 2 == 1).then(|| -(w_lo * w_hi).sqrt());
+    match domain {
+        Domain::Continuous => PoleSet {
+            real: real_s.map(|q| q / scale).into_iter().collect(),
+            pairs: s_poles.iter().map(|q| q / scale).collect(),
+        },
+        Domain::Discrete { dt } => PoleSet {
+            real: real_s.map(|q| (q * dt).exp()).into_iter().collect(),
+            pairs: s_poles.iter().map(|q| (q * dt).exp()).collect(),
+        },
+    }
+}
+
+/// Fit a common-denominator rational model to every element of `frf`.
+pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
+    let (ny, nu, nf) = frf.shape();
+    let n = opts.order;
+    let rho = opts.relative_degree;
+    if n == 0 {
+        return Err(Error::usage("the order must be at least 1"));
+    }
+    if rho > n {
+        return Err(Error::usage(format!("relative degree {rho} exceeds the order {n}")));
+    }
+    if !(opts.rank_tol >= 0.0 && opts.rank_tol < 1.0) {
+        return Err(Error::usage(format!("rank tolerance {} must lie in [0, 1)", opts.rank_tol)));
+    }
+    let weighting = match opts.weighting {
+        Weighting::Auto if frf.std.is_some() => Weighting::Std,
+        Weighting::Auto => Weighting::Relative,
+        Weighting::Std if frf.std.is_none() => {
+            return Err(Error::usage("--weighting std needs an FRF with 'std'"));
+        }
+        w => w,
+    };
+    if let Domain::Discrete { dt } = opts.domain
+        && let Some(f) = frf.freq_hz.iter().find(|&&f| f * dt > 0.5 + 1e-12)
+    {
+        return Err(Error::usage(format!(
+            "line {f} Hz lies above the Nyquist frequency {} Hz of the discrete model",
+            0.5 / dt
+        )));
+    }
+    // line weights from the bands; lines with weight 0 are not fitted
+    let band_factor: Vec<f64> = frf
+        .freq_hz
+        .iter()
+        .map(|&f| {
+            opts.band_weights.iter().filter(|(lo, hi, _)| f >= *lo && f <= *hi).map(|b| b.2).product::<f64>()
+        })
+        .collect();
+    if opts.band_weights.iter().any(|b| !(b.2 >= 0.0 && b.2.is_finite())) {
+        return Err(Error::usage("band weight factors must be finite and non-negative"));
+    }
+    let used: Vec<usize> = (0..nf).filter(|&l| band_factor[l] > 0.0).collect();
+    let nl = used.len();
+    let freq: Vec<f64> = used.iter().map(|&l| frf.freq_hz[l]).collect();
+    let per_element = n + usize::from(rho == 0);
+    if 2 * nl < per_element + n {
+        return Err(Error::usage(format!(
+            "order {n} needs at least {} lines, the fit has {nl}",
+            (per_element + n).div_ceil(2)
+        )));
+    }
+    let (w_lo, w_hi) = (TAU * freq[0], TAU * freq[nl - 1]);
+    let scale = match opts.domain {
+        Domain::Continuous => w_hi,
+        Domain::Discrete { .. } => 1.0,
+    };
+    let points: Vec<C64> = freq
+        .iter()
+        .map(|&f| match opts.domain {
+            Domain::Continuous => C64::new(0.0, TAU * f / scale),
+            d => d.point(f),
+        })
+        .collect();
+    let mut values: Vec<Vec<C64>> = Vec::with_capacity(ny * nu);
+    let mut weights: Vec<Vec<f64>> = Vec::with_capacity(ny * nu);
+    for o in 0..ny {
+        for i in 0..nu {
+            let h: Vec<C64> = used.iter().map(|&l| frf.at(o, i, l)).collect();
+            let std = frf.element_std(o, i);
+            let mut w = Vec::with_capacity(nl);
+            for (k, &l) in used.iter().enumerate() {
+                let base = match weighting {
+                    Weighting::Std => {
+                        let s = std.expect("checked")[l];
+                        if s.is_nan() || s <= 0.0 {
+                            return Err(Error::data(format!(
+                                "std of {}/{} is 0 at {} Hz: cannot weight by 1/std (use --weighting relative)",
+                                frf.outputs[o], frf.inputs[i], frf.freq_hz[l]
+                            )));
+                        }
+                        1.0 / s
+                    }
+                    Weighting::Relative => {
+                        if h[k].norm() == 0.0 {
+                            return Err(Error::data(format!(
+                                "{}/{} is 0 at {} Hz: cannot weight by the relative error (use --weighting uniform)",
+                                frf.outputs[o], frf.inputs[i], frf.freq_hz[l]
+                            )));
+                        }
+                        1.0 / h[k].norm()
+                    }
+                    _ => 1.0,
+                };
+                w.push(base * band_factor[l]);
+            }
+            values.push(h);
+            weights.push(w);
+        }
+    }
+    let elements: Vec<ElementData> = values
+        .iter()
+        .zip(&weights)
+        .map(|(v, w)| ElementData { points: &points, values: v, weights: w })
+        .collect();
+
+    // stages 1–2: Levy (first pass) and SK iterations in the partial-fraction basis
+    let mut warnings = Vec::new();
+    let mut poles = starting_poles(n, w_lo, w_hi, opts.domain, scale);
+    let mut condition_sk: f64 = 0.0;
+    let mut sk_iterations = 0;
+    let mut sk_converged = false;
+    let mut reflected = 0;
+    for _ in 0..opts.sk_iterations.max(1) {
+        let (mut next, dev, cond) = sk_step(&poles, rho == 0, &elements);
+        condition_sk = condition_sk.max(cond);
+        sk_iterations += 1;
+        if next.order() != n {
+            return Err(Error::numerical(format!(
+                "SK iteration {sk_iterations} lost poles ({} of {n}); the data do not support order {n}",
+                next.order()
+            )));
+        }
+        reflected = if opts.stable { next.stabilize(opts.domain) } else { 0 };
+        poles = next;
+        if dev < 1e-10 {
+            sk_converged = true;
+            break;
+        }
+    }
+    if !sk_converged {
+        warnings.push(format!(
+            "SK iterations did not converge in {sk_iterations} steps; the LM refinement starts from the last poles"
+        ));
+    }
+    if reflected > 0 {
+        warnings.push(format!(
+            "{reflected} unstable pole(s) were reflected into the stable region in the last SK iteration"
+        ));
+    }
+    let cost_of = |p: &PoleSet| -> f64 {
+        elements.iter().map(|e| fit_element(p, rho, *e).residual.iter().map(|r| r * r).sum::<f64>()).sum()
+    };
+    let cost_sk = cost_of(&poles);
+
+    // stage 3: Levenberg–Marquardt on the variable-projection cost
+    let par = lm::Parametrisation {
+        discrete: matches!(opts.domain, Domain::Discrete { .. }),
+        stable: opts.stable,
+        n_real: poles.real.len(),
+    };
+    let refined = lm::refine(&par, &par.to_theta(&poles), rho, &elements, opts.lm_iterations);
+    if refined.cost <= cost_sk {
+        poles = par.poles(&refined.theta);
+    }
+    poles.sort();
+    let fits: Vec<basis::LinearFit> = elements.iter().map(|e| fit_element(&poles, rho, *e)).collect();
+    let cost: f64 = fits.iter().map(|f| f.residual.iter().map(|r| r * r).sum::<f64>()).sum();
+    let condition_residues = fits.iter().map(|f| f.condition).fold(0.0, f64::max);
+    if condition_residues > 1e12 {
+        warnings.push(format!(
+            "the residue least-squares problem is ill-conditioned (condition {condition_residues:.1e}): \
+             poles nearly coincide; lower the order"
+        ));
+    }
+    let n_linear = n - rho.saturating_sub(1) + usize::from(rho == 0);
+    let n_params = n + ny * nu * n_linear;
+    let dof = (2 * nl * ny * nu).saturating_sub(n_params);
+    let normalised_cost = if dof > 0 { 2.0 * cost / dof as f64 } else { f64::NAN };
+
+    // unscaled poles and residue matrices, one per real pole and per pair
+    let n_modes = poles.real.len() + poles.pairs.len();
+    let mode_pole: Vec<C64> = poles
+        .real
+        .iter()
+        .map(|&q| C64::new(q, 0.0))
+        .chain(poles.pairs.iter().copied())
+        .map(|q| if matches!(opts.domain, Domain::Continuous) { q * scale } else { q })
+        .collect();
+    let residue_scale = if matches!(opts.domain, Domain::Continuous) { scale } else { 1.0 };
+    let residues: Vec<DMatrix<C64>> = (0..n_modes)
+        .map(|k| DMatrix::from_fn(ny, nu, |o, i| poles.residues(&fits[o * nu + i].coef)[k] * residue_scale))
+        .collect();
+    let d = DMatrix::from_fn(ny, nu, |o, i| fits[o * nu + i].coef[n]);
+
+    // mode significance: the F-test of the model with one mode removed
+    let fdist_dof = dof.max(1) as f64;
+    let mut modes = Vec::with_capacity(n_modes);
+    for k in 0..n_modes {
+        let is_pair = k >= poles.real.len();
+        let mut reduced = poles.clone();
+        if is_pair {
+            reduced.pairs.remove(k - poles.real.len());
+        } else {
+            reduced.real.remove(k);
+        }
+        let removed_order = if is_pair { 2 } else { 1 };
+        let sv = singular_values(&residues[k])?;
+        let info = pole_info(mode_pole[k], opts.domain);
+        let (f_statistic, p_value) = if reduced.order() < rho || reduced.order() == 0 && rho > 0 {
+            (f64::INFINITY, 0.0)
+        } else {
+            let reduced_cost = cost_of(&reduced);
+            let kappa = (removed_order + ny * nu * removed_order) as f64;
+            let f = ((reduced_cost - cost).max(0.0) / kappa) / (cost.max(f64::MIN_POSITIVE) / fdist_dof);
+            let p = FisherSnedecor::new(kappa, fdist_dof).map(|d| d.sf(f)).unwrap_or(f64::NAN);
+            (f, p)
+        };
+        if p_value > 0.01 {
+            warnings.push(format!(
+                "the mode at {:.4} Hz (ζ = {:.3}) is not significant (F = {:.3}, p = {:.2}): the order is probably too high",
+                info.f_hz, info.zeta, f_statistic, p_value
+            ));
+        }
+        modes.push(ModeTest {
+            f_hz: info.f_hz,
+            zeta: info.zeta,
+            f_statistic,
+            p_value,
+            residue_singular_values: sv,
+        });
+    }
+
+    let model = gilbert(&mode_pole, &residues, &d, opts.rank_tol, opts.domain, frf)?;
+    let transfer_function =
+        (ny == 1 && nu == 1).then(|| siso_rational(&mode_pole, &residues, d[(0, 0)], n, rho));
+
+    // per-element errors of the realised model over the fitted lines, and zeros
+    let response = model.frequency_response(&freq)?;
+    let mut element_fits = Vec::with_capacity(ny * nu);
+    for o in 0..ny {
+        for i in 0..nu {
+            let m: Vec<C64> = response.iter().map(|g| g[(o, i)]).collect();
+            let (rms_rel, max_rel, rms_db, max_db, rms_deg, max_deg) =
+                element_errors(&m, &values[o * nu + i]);
+            let num = numerator(&mode_pole, &residues, d[(o, i)], o, i, n, rho);
+            let zeros = poly::roots(&num)
+                .into_iter()
+                .filter(|z| z.norm() <= ZERO_AT_INFINITY * scale)
+                .map(|z| Complex { re: z.re, im: z.im })
+                .collect();
+            element_fits.push(ElementFit {
+                output: frf.outputs[o].clone(),
+                input: frf.inputs[i].clone(),
+                rms_rel,
+                max_rel,
+                rms_db,
+                max_db,
+                rms_deg,
+                max_deg,
+                zeros,
+            });
+        }
+    }
+    let all_poles: Vec<C64> =
+        mode_pole.iter().flat_map(|&q| if q.im > 0.0 { vec![q, q.conj()] } else { vec![q] }).collect();
+    let report = FitReport {
+        method: "sk+lm".into(),
+        order: n,
+        relative_degree: rho,
+        states: model.n_states(),
+        weighting: weighting.name().into(),
+        stable: opts.stable,
+        lines: nl,
+        freq_range_hz: [freq[0], freq[nl - 1]],
+        frequency_scale_rad_s: matches!(opts.domain, Domain::Continuous).then_some(scale),
+        sk_iterations,
+        sk_converged,
+        lm_iterations: refined.iterations,
+        cost_sk,
+        cost,
+        dof,
+        normalised_cost,
+        condition_sk,
+        condition_residues,
+        poles: all_poles.iter().map(|&q| pole_info(q, opts.domain)).collect(),
+        modes,
+        elements: element_fits,
+        warnings,
+    };
+    Ok(Fit { model, transfer_function, report })
+}
+
+/// `U_r, σ_r, V_rᴴ` of the singular values above `tol·σ₁` (largest first) of a residue matrix.
+fn truncated_svd(m: &DMatrix<C64>, tol: f64) -> Result<(DMatrix<C64>, Vec<f64>, DMatrix<C64>)> {
+    let svd = crate::linalg::svd_complex(m)?;
+    let smax = svd.s.first().copied().unwrap_or(0.0);
+    let k = svd.s.iter().filter(|&&s| s > 0.0 && s > tol * smax).count();
+    Ok((svd.u.columns(0, k).into_owned(), svd.s[..k].to_vec(), svd.vt.rows(0, k).into_owned()))
+}
+
+fn singular_values(m: &DMatrix<C64>) -> Result<Vec<f64>> {
+    Ok(crate::linalg::svd_complex(m)?.s)
+}
+
+/// Gilbert's realisation of `Σ_k R_k/(p − q_k) + D` (pairs: `R/(p − q) + R̄/(p − q̄)`): with
+/// `R = U Σ Vᴴ` truncated to the singular values above `tol·σ₁`, a real pole contributes
+/// `ẋ = q x + Σ^{½}Vᵀu`, `y = UΣ^{½}x`; a pair the real form of the complex states,
+/// `A = [[αI, −βI], [βI, αI]]`, `B = [Re B_c; Im B_c]`, `C = [2 Re C_c, −2 Im C_c]` with
+/// `B_c = Σ^{½}Vᴴ`, `C_c = UΣ^{½}`.
+fn gilbert(
+    poles: &[C64],
+    residues: &[DMatrix<C64>],
+    d: &DMatrix<f64>,
+    tol: f64,
+    domain: Domain,
+    frf: &Frf,
+) -> Result<StateSpace> {
+    let (ny, nu) = (d.nrows(), d.ncols());
+    let mut blocks: Vec<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> = Vec::new();
+    for (q, r) in poles.iter().zip(residues) {
+        if q.im == 0.0 {
+            // a real pole has a real residue matrix: real SVD factors
+            let svd = crate::linalg::svd_real(&r.map(|v| v.re))?;
+            let smax = svd.s.first().copied().unwrap_or(0.0);
+            let kr = svd.s.iter().filter(|&&s| s > 0.0 && s > tol * smax).count();
+            if kr == 0 {
+                continue;
+            }
+            let c = DMatrix::from_fn(ny, kr, |o, j| svd.u[(o, j)] * svd.s[j].sqrt());
+            let b = DMatrix::from_fn(kr, nu, |j, i| svd.vt[(j, i)] * svd.s[j].sqrt());
+            blocks.push((DMatrix::from_diagonal_element(kr, kr, q.re), b, c));
+        } else {
+            let (u, s, vt) = truncated_svd(r, tol)?;
+            let kr = s.len();
+            if kr == 0 {
+                continue;
+            }
+            let cc = DMatrix::from_fn(ny, kr, |o, j| u[(o, j)] * s[j].sqrt());
+            let bc = DMatrix::from_fn(kr, nu, |j, i| vt[(j, i)] * s[j].sqrt());
+            let mut a = DMatrix::zeros(2 * kr, 2 * kr);
+            for j in 0..kr {
+                a[(j, j)] = q.re;
+                a[(kr + j, kr + j)] = q.re;
+                a[(j, kr + j)] = -q.im;
+                a[(kr + j, j)] = q.im;
+            }
+            let mut b = DMatrix::zeros(2 * kr, nu);
+            b.view_mut((0, 0), (kr, nu)).copy_from(&bc.map(|v| v.re));
+            b.view_mut((kr, 0), (kr, nu)).copy_from(&bc.map(|v| v.im));
+            let mut c = DMatrix::zeros(ny, 2 * kr);
+            c.view_mut((0, 0), (ny, kr)).copy_from(&cc.map(|v| 2.0 * v.re));
+            c.view_mut((0, kr), (ny, kr)).copy_from(&cc.map(|v| -2.0 * v.im));
+            blocks.push((a, b, c));
+        }
+    }
+    let ns: usize = blocks.iter().map(|b| b.0.nrows()).sum();
+    let mut a = DMatrix::zeros(ns, ns);
+    let mut b = DMatrix::zeros(ns, nu);
+    let mut c = DMatrix::zeros(ny, ns);
+    let mut at = 0;
+    for (ak, bk, ck) in &blocks {
+        let k = ak.nrows();
+        a.view_mut((at, at), (k, k)).copy_from(ak);
+        b.view_mut((at, 0), (k, nu)).copy_from(bk);
+        c.view_mut((0, at), (ny, k)).copy_from(ck);
+        at += k;
+    }
+    StateSpace::new(a, b, c, d.clone(), domain, frf.inputs.clone(), frf.outputs.clone())
+}
+
+/// Numerator of element `(o, i)`: `Σ_k r_k Π_{l≠k}(p − q_l) + d·Π(p − q_l)` over all poles
+/// (conjugates included), real coefficients of degree `n − ρ` (higher ones are zero by the
+/// constraints and dropped).
+fn numerator(
+    poles: &[C64],
+    residues: &[DMatrix<C64>],
+    d: f64,
+    o: usize,
+    i: usize,
+    n: usize,
+    rho: usize,
+) -> Vec<f64> {
+    let mut terms: Vec<(C64, C64)> = Vec::new(); // (pole, residue)
+    for (q, r) in poles.iter().zip(residues) {
+        terms.push((*q, r[(o, i)]));
+        if q.im > 0.0 {
+            terms.push((q.conj(), r[(o, i)].conj()));
+        }
+    }
+    let all: Vec<C64> = terms.iter().map(|t| t.0).collect();
+    let mut num = poly::from_roots(&all).into_iter().map(|c| c * d).collect::<Vec<_>>();
+    for (k, (_, r)) in terms.iter().enumerate() {
+        let others: Vec<C64> = all.iter().enumerate().filter(|(l, _)| *l != k).map(|(_, q)| *q).collect();
+        let part: Vec<C64> = poly::from_roots(&others).into_iter().map(|c| c * r).collect();
+        num = poly::add(&num, &part);
+    }
+    let keep = n - rho + 1;
+    num[num.len() - keep..].iter().map(|c| c.re).collect()
+}
+
+fn siso_rational(poles: &[C64], residues: &[DMatrix<C64>], d: f64, n: usize, rho: usize) -> Rational {
+    let all: Vec<C64> =
+        poles.iter().flat_map(|&q| if q.im > 0.0 { vec![q, q.conj()] } else { vec![q] }).collect();
+    let den: Vec<f64> = poly::from_roots(&all).iter().map(|c| c.re).collect();
+    let num = numerator(poles, residues, d, 0, 0, n, rho);
+    Rational { num, den }
+}
+
+#[cfg(test)]
+mod tests;

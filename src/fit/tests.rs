@@ -1,0 +1,91 @@
+use super::*;
+use crate::lti::default_names;
+
+fn siso_frf(freq: &[f64], h: impl Fn(C64) -> C64, domain: Domain) -> Frf {
+    let resp: Vec<C64> = freq.iter().map(|&f| h(domain.point(f))).collect();
+    Frf::new(default_names("u", 1), default_names("y", 1), freq.to_vec(), resp).unwrap()
+}
+
+/// The §3.9.1 line set.
+fn lines_391() -> Vec<f64> {
+    crate::signal::lines::parse_list("0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20,30,40").unwrap()
+}
+
+#[test]
+fn noise_free_second_order_is_recovered() {
+    // G(s) = 1/(s² + 5s + 100), eq. (3.46)
+    let frf = siso_frf(&lines_391(), |s| 1.0 / (s * s + 5.0 * s + 100.0), Domain::Continuous);
+    let fit = fit_frf(&frf, &FitOptions::new(2, Domain::Continuous)).unwrap();
+    let truth = C64::new(-2.5, 93.75f64.sqrt());
+    let p = fit.model.poles();
+    assert_eq!(p.len(), 2);
+    for q in &p {
+        let t = if q.im > 0.0 { truth } else { truth.conj() };
+        assert!((q - t).norm() < 1e-6 * t.norm(), "{q} vs {t}");
+    }
+    let tf = fit.transfer_function.unwrap();
+    assert!((tf.den[2] / tf.den[0] - 100.0).abs() < 1e-6, "{tf:?}");
+    assert!(fit.report.warnings.is_empty(), "{:?}", fit.report.warnings);
+    println!("{:#?}", fit.report);
+}
+
+fn model_frf(m: &StateSpace, freq: &[f64]) -> Frf {
+    Frf::from_model(m, freq).unwrap()
+}
+
+#[test]
+fn hydraulic_mimo_model_is_recovered_with_two_states() {
+    // eqs. (4.11)–(4.12) on the §4.7 grid extended to 200 Hz
+    let truth = crate::testutil::hydraulics();
+    let freq = crate::signal::lines::parse_list("0.1:0.1:1.5,2:15,20:10:200").unwrap();
+    let frf = model_frf(&truth, &freq);
+    let dt = 0.001;
+    let fit = fit_frf(&frf, &FitOptions::new(2, Domain::Discrete { dt })).unwrap();
+    assert_eq!(fit.model.n_states(), 2, "{:#?}", fit.report);
+    let mut got: Vec<f64> = fit.model.poles().iter().map(|p| p.re).collect();
+    let mut want: Vec<f64> = truth.poles().iter().map(|p| p.re).collect();
+    got.sort_by(f64::total_cmp);
+    want.sort_by(f64::total_cmp);
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() < 1e-6 * w.abs(), "{g} vs {w}");
+    }
+    assert!((want[0] - 0.98173).abs() < 1e-5 && (want[1] - 0.99467).abs() < 1e-5, "{want:?}");
+    let back = model_frf(&fit.model, &freq);
+    for (a, b) in back.response.iter().zip(&frf.response) {
+        assert!((a - b).norm() < 1e-6 * b.norm(), "{a} vs {b}");
+    }
+    assert!(fit.report.warnings.is_empty(), "{:?}", fit.report.warnings);
+}
+
+#[test]
+fn order_eight_over_four_decades_keeps_precision() {
+    // four lightly damped modes between 0.5 and 300 Hz, 2000 log-spaced lines 0.1–500 Hz
+    let modes = [(0.5, 0.05), (7.0, 0.02), (60.0, 0.1), (300.0, 0.03)];
+    let h = |s: C64| -> C64 {
+        modes
+            .iter()
+            .enumerate()
+            .map(|(k, &(f, z)): (usize, &(f64, f64))| {
+                let w = TAU * f;
+                (k as f64 + 1.0) * w * w / (s * s + 2.0 * z * w * s + w * w)
+            })
+            .sum()
+    };
+    let freq: Vec<f64> = (0..2000).map(|k| 0.1 * 5000f64.powf(k as f64 / 1999.0)).collect();
+    let frf = siso_frf(&freq, h, Domain::Continuous);
+    let mut opts = FitOptions::new(8, Domain::Continuous);
+    opts.relative_degree = 1;
+    let t0 = std::time::Instant::now();
+    let fit = fit_frf(&frf, &opts).unwrap();
+    let elapsed = t0.elapsed();
+    for &(f, z) in &modes {
+        let w = TAU * f;
+        let q = C64::new(-z * w, w * (1.0 - z * z).sqrt());
+        let best = fit.model.poles().iter().map(|p| (p - q).norm() / q.norm()).fold(f64::INFINITY, f64::min);
+        assert!(best < 1e-8, "mode {f} Hz: {best:e}");
+    }
+    let e = &fit.report.elements[0];
+    assert!(e.max_rel < 1e-8, "{e:?}");
+    assert!(fit.report.condition_residues < 1e6, "{}", fit.report.condition_residues);
+    eprintln!("order-8 fit on 2000 lines: {elapsed:?}, {:?}", fit.report);
+}

@@ -1,0 +1,106 @@
+//! Dense linear algebra that nalgebra does not do reliably: the singular value decomposition.
+//!
+//! nalgebra 0.35's SVD returns wrong singular vectors for some rank-deficient inputs (its 2×2
+//! kernel divides by a vanishing singular value; nalgebra issue #1172), which matters exactly
+//! where frfkit relies on it: rank decisions of residue and Hankel matrices, null spaces and
+//! pseudo-inverses. These functions convert to faer (Sarah El Kazdadi, a pure-Rust dense
+//! linear-algebra library whose SVD follows LAPACK's divide-and-conquer `gesdd`), decompose,
+//! and convert back.
+
+use crate::C64;
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+
+/// `A = U·diag(s)·Vᴴ` with `U` (m × m), `s` (min(m, n), non-increasing), `Vᴴ` (n × n).
+#[derive(Debug, Clone)]
+pub struct Svd<T: nalgebra::Scalar> {
+    /// Left singular vectors (columns).
+    pub u: DMatrix<T>,
+    /// Singular values, largest first.
+    pub s: Vec<f64>,
+    /// Right singular vectors, conjugate-transposed (rows).
+    pub vt: DMatrix<T>,
+}
+
+macro_rules! svd_impl {
+    ($name:ident, $t:ty, $conj:expr) => {
+        /// Full singular value decomposition; an error only if the iteration fails to converge
+        /// (non-finite input).
+        pub fn $name(a: &DMatrix<$t>) -> Result<Svd<$t>> {
+            let (m, n) = (a.nrows(), a.ncols());
+            if a.iter().any(|v| !finite(v)) {
+                return Err(Error::numerical("SVD of a matrix with a non-finite entry"));
+            }
+            if m == 0 || n == 0 {
+                return Ok(Svd { u: DMatrix::identity(m, m), s: Vec::new(), vt: DMatrix::identity(n, n) });
+            }
+            let f = faer::Mat::<$t>::from_fn(m, n, |i, j| a[(i, j)]);
+            let svd = f.svd().map_err(|e| Error::numerical(format!("SVD did not converge: {e:?}")))?;
+            let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
+            let k = m.min(n);
+            let mut order: Vec<usize> = (0..k).collect();
+            let sv = |i: usize| -> f64 { num_complex::ComplexFloat::abs(s[i]) };
+            order.sort_by(|&x, &y| sv(y).total_cmp(&sv(x)));
+            // reorder the first k columns of U and V with the values; the rest span the
+            // orthogonal complements and keep their place
+            let ucol = |j: usize| if j < k { order[j] } else { j };
+            let conj: fn($t) -> $t = $conj;
+            Ok(Svd {
+                u: DMatrix::from_fn(m, m, |i, j| u[(i, ucol(j))]),
+                s: order.iter().map(|&i| sv(i)).collect(),
+                vt: DMatrix::from_fn(n, n, |i, j| conj(v[(j, ucol(i))])),
+            })
+        }
+    };
+}
+
+fn finite<T: num_complex::ComplexFloat>(v: &T) -> bool {
+    v.is_finite()
+}
+
+svd_impl!(svd_real, f64, |x| x);
+svd_impl!(svd_complex, C64, |x: C64| x.conj());
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cmax(m: &DMatrix<C64>) -> f64 {
+        m.iter().map(|v| v.norm()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn rank_one_two_by_two_is_exact() {
+        // the matrix on which nalgebra 0.35 returns a wrong U (see the module doc)
+        let r = DMatrix::from_column_slice(
+            2,
+            2,
+            &[-0.014511195010133544, -1.1018043178259795, 0.008132299365096823, 0.6174682752214952],
+        );
+        let d = svd_real(&r).unwrap();
+        let u1 = d.u.column(0);
+        let back = u1 * d.s[0] * d.vt.row(0);
+        assert!((back - &r).amax() < 1e-14, "{:?}", d.s);
+        assert!(d.s[1] < 1e-14);
+    }
+
+    #[test]
+    fn all_ones_and_complex_reconstruct() {
+        // nalgebra issue #1172: an all-ones 3 × 5 matrix has σ₁ = √15 and rank one
+        let ones = DMatrix::from_element(3, 5, 1.0);
+        let d = svd_real(&ones).unwrap();
+        assert!((d.s[0] - 15f64.sqrt()).abs() < 1e-14 && d.s[1] < 1e-14);
+        let c = DMatrix::from_fn(3, 2, |i, j| C64::new(i as f64 - j as f64, (i * j) as f64 + 0.5));
+        let d = svd_complex(&c).unwrap();
+        let mut sig = DMatrix::<C64>::zeros(3, 2);
+        for k in 0..2 {
+            sig[(k, k)] = C64::new(d.s[k], 0.0);
+        }
+        let back = &d.u * sig * &d.vt;
+        assert!(cmax(&(back - &c)) < 1e-14);
+        assert!(d.s[0] >= d.s[1]);
+        // unitary factors
+        assert!(cmax(&(d.u.adjoint() * &d.u - DMatrix::identity(3, 3))) < 1e-14);
+        assert!(cmax(&(&d.vt * d.vt.adjoint() - DMatrix::identity(2, 2))) < 1e-14);
+    }
+}

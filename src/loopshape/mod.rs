@@ -4,4 +4,5 @@
 
 pub mod controller;
 pub mod margins;
+pub mod mimo;
 pub mod slc;

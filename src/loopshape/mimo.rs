@@ -1,0 +1,400 @@
+//! The full MIMO loop on measured FRFs: the controller `K = T_u · diag(C_1 … C_n) · T_y`
+//! (thesis §5.2: pre-compensator, diagonal SISO controllers, post-compensator), the closed-loop
+//! matrices per line and stability by the generalised Nyquist criterion.
+//!
+//! With `u = K e`, `e = r − y`, `y = G u` and `L = G K` (loop broken at the plant output):
+//! `S = (I + L)⁻¹` (r → e), `T = L S` (r → y), `K S` (r → u) and `S G` (input disturbance → y)
+//! (Skogestad & Postlethwaite 2005, §3.2).
+//!
+//! **Generalised Nyquist** (Skogestad & Postlethwaite 2005, Theorem 4.9; Maciejowski 1989,
+//! §2.8): the closed loop has `Z = P − N` poles in the right half plane, where `P` is the number
+//! of open-loop unstable poles of `L` (not counting those on the axis) and `N` the number of
+//! anticlockwise encirclements of the origin by `det(I + L)` along the Nyquist contour, indented
+//! to the right around `m` poles at `s = 0` (`z = 1`). Only `0 < f_min … f_max` is measured; with
+//! `φ` the phase of `det(I + L)` unwrapped along the lines, the contour's phase change is
+//! `2·(φ(∞) − φ(0⁺)) − m·π` (the lower half mirrors the upper one for a real system; the
+//! indentation turns `c/sᵐ` by `−mπ`), so `N = (φ(∞) − φ(0⁺))/π − m/2`. The ends are where
+//! `det(I + L)` is real: `φ(0⁺) ≡ −m·π/2 (mod π)` and `φ(∞)` (or `φ` at the Nyquist frequency of
+//! a sampled loop) `≡ 0 (mod π)`; each is taken as the allowed value nearest the measured end
+//! phase, with a warning when the measured phase is far from it (the data do not reach the ends)
+//! or when the phase jumps by more than 60° between lines (too coarse to count encirclements).
+
+use super::controller::{Controller, Evaluation};
+use crate::C64;
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// `K = T_u · diag(C_1 … C_n) · T_y`; a loop without a controller is open (`C_i = 0`).
+#[derive(Debug, Clone)]
+pub struct MimoController {
+    /// Per loop: the controller and how it is evaluated, or `None` (open).
+    pub loops: Vec<Option<(Controller, Evaluation)>>,
+    /// Pre-compensator, `nu × n`.
+    pub tu: DMatrix<f64>,
+    /// Post-compensator, `n × ny`.
+    pub ty: DMatrix<f64>,
+}
+
+impl MimoController {
+    /// Check the shapes: `tu` is `nu × n`, `ty` is `n × ny`, `n = loops.len()`.
+    pub fn new(
+        loops: Vec<Option<(Controller, Evaluation)>>,
+        tu: DMatrix<f64>,
+        ty: DMatrix<f64>,
+    ) -> Result<Self> {
+        let n = loops.len();
+        if tu.ncols() != n || ty.nrows() != n {
+            return Err(Error::usage(format!(
+                "controller structure: T_u is {}×{} and T_y {}×{} for {n} loops",
+                tu.nrows(),
+                tu.ncols(),
+                ty.nrows(),
+                ty.ncols()
+            )));
+        }
+        Ok(MimoController { loops, tu, ty })
+    }
+
+    /// `diag(C_i)` at `f_hz`.
+    pub fn diagonal_at(&self, f_hz: f64) -> Result<Vec<C64>> {
+        self.loops
+            .iter()
+            .map(|l| match l {
+                Some((c, ev)) => ev.at(c, f_hz),
+                None => Ok(C64::new(0.0, 0.0)),
+            })
+            .collect()
+    }
+
+    /// `K(f)`, `nu × ny`.
+    pub fn at(&self, f_hz: f64) -> Result<DMatrix<C64>> {
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.diagonal_at(f_hz)?));
+        Ok(self.tu.map(|v| C64::new(v, 0.0)) * d * self.ty.map(|v| C64::new(v, 0.0)))
+    }
+
+    /// Poles at `s = 0` summed over the loops' controllers (trailing zero coefficients of the
+    /// denominators): the `m` of `det(I + L) ~ c/sᵐ` when `G(0)`, `T_u` and `T_y` are regular.
+    pub fn integrators(&self) -> usize {
+        self.loops
+            .iter()
+            .flatten()
+            .map(|(c, _)| c.tf.den.iter().rev().take_while(|&&v| v == 0.0).count())
+            .sum()
+    }
+}
+
+/// The closed-loop matrices at one line.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// `S = (I + G K)⁻¹`.
+    pub s: DMatrix<C64>,
+    /// `T = G K S`.
+    pub t: DMatrix<C64>,
+    /// `K S`.
+    pub ks: DMatrix<C64>,
+    /// `S G`.
+    pub sg: DMatrix<C64>,
+    /// `det(I + G K)`.
+    pub det: C64,
+}
+
+/// The closed loop of `g` (`ny × nu`) and `k` (`nu × ny`) at one line.
+pub fn closed_loop(g: &DMatrix<C64>, k: &DMatrix<C64>) -> Result<ClosedLoop> {
+    let ny = g.nrows();
+    let l = g * k;
+    let m = DMatrix::<C64>::identity(ny, ny) + &l;
+    let det = m.clone().lu().determinant();
+    let s = m
+        .try_inverse()
+        .ok_or_else(|| Error::numerical("I + G K is singular: a closed-loop pole on the axis"))?;
+    let t = &l * &s;
+    let ks = k * &s;
+    let sg = &s * g;
+    Ok(ClosedLoop { s, t, ks, sg, det })
+}
+
+/// What the generalised Nyquist criterion says.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NyquistVerdict {
+    /// `P`: open-loop poles in the right half plane (given).
+    pub open_loop_unstable: usize,
+    /// `m`: open-loop poles at `s = 0` (indented).
+    pub integrators: usize,
+    /// `N`: anticlockwise encirclements of the origin by `det(I + L)`.
+    pub encirclements: i64,
+    /// `Z = P − N`: closed-loop poles in the right half plane.
+    pub closed_loop_unstable: i64,
+    /// `Z == 0`.
+    pub stable: bool,
+    /// `min |det(I + L)|` over the lines (how close the locus comes to the origin).
+    pub min_abs_det: f64,
+    /// Frequency of that minimum.
+    pub min_abs_det_f_hz: f64,
+    /// Coarse grid, ends not reached, a near pass of the origin.
+    pub warnings: Vec<String>,
+}
+
+/// Largest phase step of `det(I + L)` between adjacent lines before the count is called unreliable.
+pub const MAX_PHASE_STEP_DEG: f64 = 60.0;
+/// Largest distance of a measured end phase from the value where `det(I + L)` is real.
+pub const MAX_END_GAP_DEG: f64 = 30.0;
+
+/// The generalised Nyquist verdict from `det(I + L)` at increasing positive `freq_hz` (module doc).
+pub fn generalized_nyquist(
+    freq_hz: &[f64],
+    det: &[C64],
+    integrators: usize,
+    open_loop_unstable: usize,
+) -> Result<NyquistVerdict> {
+    if freq_hz.len() < 2 || det.len() != freq_hz.len() {
+        return Err(Error::usage("the Nyquist count needs det(I + L) at two or more lines"));
+    }
+    if freq_hz.iter().any(|f| f.is_nan() || *f <= 0.0) {
+        return Err(Error::usage("the Nyquist count needs positive frequencies"));
+    }
+    let mut warnings = Vec::new();
+    let ph = crate::plot::bode::unwrapped_phase_deg(det);
+    for k in 1..ph.len() {
+        let step = (ph[k] - ph[k - 1]).abs();
+        if step > MAX_PHASE_STEP_DEG {
+            warnings.push(format!(
+                "the phase of det(I + L) turns by {step:.0}° between {} Hz and {} Hz: the grid is too coarse to count encirclements reliably",
+                freq_hz[k - 1],
+                freq_hz[k]
+            ));
+        }
+    }
+    let m = integrators as f64;
+    // φ(0⁺) ∈ {−m·180/2 + k·180}, φ(end) ∈ {k·180}: nearest to the measured ends
+    let lo = ph[0];
+    let k0 = ((lo + m * 90.0) / 180.0).round();
+    let phi0 = k0 * 180.0 - m * 90.0;
+    let hi = *ph.last().expect("two lines");
+    let k1 = (hi / 180.0).round();
+    let phi1 = k1 * 180.0;
+    if (lo - phi0).abs() > MAX_END_GAP_DEG {
+        warnings.push(format!(
+            "at the lowest line ({} Hz) det(I + L) has phase {lo:.0}°, {:.0}° from its low-frequency limit (m = {integrators} integrators): the data may not reach low enough",
+            freq_hz[0],
+            (lo - phi0).abs()
+        ));
+    }
+    if (hi - phi1).abs() > MAX_END_GAP_DEG {
+        warnings.push(format!(
+            "at the highest line ({} Hz) det(I + L) has phase {hi:.0}°, {:.0}° from real: encirclements above the band cannot be excluded",
+            freq_hz[freq_hz.len() - 1],
+            (hi - phi1).abs()
+        ));
+    }
+    // N = (φ(∞) − φ(0⁺))/π − m/2 = k1 − k0 (the m/2 is inside φ0)
+    let n_enc = (k1 - k0) as i64;
+    let z = open_loop_unstable as i64 - n_enc;
+    let (kmin, dmin) =
+        det.iter().map(|d| d.norm()).enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two lines");
+    if dmin < 0.05 {
+        warnings.push(format!(
+            "det(I + L) passes within {dmin:.3} of the origin at {} Hz: the verdict is marginal",
+            freq_hz[kmin]
+        ));
+    }
+    Ok(NyquistVerdict {
+        open_loop_unstable,
+        integrators,
+        encirclements: n_enc,
+        closed_loop_unstable: z,
+        stable: z == 0,
+        min_abs_det: dmin,
+        min_abs_det_f_hz: freq_hz[kmin],
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frf::log_grid;
+    use crate::lti::{Domain, StateSpace, default_names};
+    use crate::rng::{SeededRng, Stream};
+
+    /// Closed-loop state matrix of plant `p` with `u = K e`, `e = −y`, `K` the block-diagonal
+    /// controller realisations between `T_u` and `T_y` (all strictly proper plants: D_p = 0).
+    fn closed_loop_a(
+        p: &StateSpace,
+        ctrl: &[StateSpace],
+        tu: &DMatrix<f64>,
+        ty: &DMatrix<f64>,
+    ) -> DMatrix<f64> {
+        let nk: usize = ctrl.iter().map(|c| c.n_states()).sum();
+        let n = p.n_states();
+        let nl = ctrl.len();
+        let (mut ak, mut bk, mut ck, mut dk) =
+            (DMatrix::zeros(nk, nk), DMatrix::zeros(nk, nl), DMatrix::zeros(nl, nk), DMatrix::zeros(nl, nl));
+        let mut o = 0;
+        for (i, c) in ctrl.iter().enumerate() {
+            let m = c.n_states();
+            ak.view_mut((o, o), (m, m)).copy_from(&c.a);
+            bk.view_mut((o, i), (m, 1)).copy_from(&c.b);
+            ck.view_mut((i, o), (1, m)).copy_from(&c.c);
+            dk[(i, i)] = c.d[(0, 0)];
+            o += m;
+        }
+        // K: x_k' = A_k x_k + B_k T_y e, u = T_u (C_k x_k + D_k T_y e), e = −C x
+        let bke = &bk * ty;
+        let cku = tu * &ck;
+        let dke = tu * &dk * ty;
+        let mut a = DMatrix::zeros(n + nk, n + nk);
+        a.view_mut((0, 0), (n, n)).copy_from(&(&p.a - &p.b * &dke * &p.c));
+        a.view_mut((0, n), (n, nk)).copy_from(&(&p.b * &cku));
+        a.view_mut((n, 0), (nk, n)).copy_from(&(-&bke * &p.c));
+        a.view_mut((n, n), (nk, nk)).copy_from(&ak);
+        a
+    }
+
+    fn rhp(a: &DMatrix<f64>) -> i64 {
+        let p = StateSpace::new(
+            a.clone(),
+            DMatrix::zeros(a.nrows(), 1),
+            DMatrix::zeros(1, a.nrows()),
+            DMatrix::zeros(1, 1),
+            Domain::Continuous,
+            default_names("u", 1),
+            default_names("y", 1),
+        )
+        .unwrap();
+        p.poles().iter().filter(|z| z.re > 0.0).count() as i64
+    }
+
+    fn verdict(p: &StateSpace, mc: &MimoController, freq: &[f64], unstable: usize) -> NyquistVerdict {
+        let g = p.frequency_response(freq).unwrap();
+        let det: Vec<C64> =
+            g.iter().zip(freq).map(|(g, &f)| closed_loop(g, &mc.at(f).unwrap()).unwrap().det).collect();
+        generalized_nyquist(freq, &det, mc.integrators(), unstable).unwrap()
+    }
+
+    /// A random 2×2 plant of order 4 with poles `poles`.
+    fn plant(poles: &[f64], r: &mut SeededRng) -> StateSpace {
+        let n = poles.len();
+        let mut a = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(poles));
+        // couple the modes a little (upper triangular: the poles stay)
+        for i in 0..n {
+            for j in i + 1..n {
+                a[(i, j)] = 0.3 * r.normal();
+            }
+        }
+        let b = DMatrix::from_fn(n, 2, |_, _| r.normal());
+        let c = DMatrix::from_fn(2, n, |_, _| r.normal());
+        StateSpace::new(
+            a,
+            b,
+            c,
+            DMatrix::zeros(2, 2),
+            Domain::Continuous,
+            default_names("u", 2),
+            default_names("y", 2),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn generalized_nyquist_agrees_with_closed_loop_poles() {
+        let mut r = SeededRng::new(8, Stream::Study(61));
+        let freq = log_grid(1e-3, 1e4, 3000).unwrap();
+        let (mut stable_seen, mut unstable_seen) = (0, 0);
+        for case in 0..40 {
+            // stable plants (P = 0) and plants with one or two unstable poles
+            let unstable = case % 3;
+            let mut poles = vec![-1.0, -3.0, -7.0, -12.0];
+            for p in poles.iter_mut().take(unstable) {
+                *p = -*p * 0.5;
+            }
+            let p = plant(&poles, &mut r);
+            let tu = DMatrix::from_fn(2, 2, |i, j| if i == j { 1.0 } else { 0.3 * r.normal() });
+            let ty = DMatrix::identity(2, 2);
+            // PI with roll-off in every other case (integrators, m = 2), static gains otherwise
+            let gain = [
+                (r.normal() * 2.0).exp() * r.normal().signum(),
+                (r.normal() * 2.0).exp() * r.normal().signum(),
+            ];
+            let exprs: Vec<String> = gain
+                .iter()
+                .map(|g| {
+                    if case % 2 == 0 { format!("{g} * pi(0.1) * lp1(30)") } else { format!("{g} * lp1(50)") }
+                })
+                .collect();
+            let ctrls: Vec<Controller> = exprs.iter().map(|e| Controller::parse(e).unwrap()).collect();
+            let ss: Vec<StateSpace> = ctrls.iter().map(|c| c.state_space().unwrap()).collect();
+            let z = rhp(&closed_loop_a(&p, &ss, &tu, &ty));
+            let mc = MimoController::new(
+                ctrls.into_iter().map(|c| Some((c, Evaluation::Continuous))).collect(),
+                tu.clone(),
+                ty.clone(),
+            )
+            .unwrap();
+            assert_eq!(mc.integrators(), if case % 2 == 0 { 2 } else { 0 });
+            let v = verdict(&p, &mc, &freq, unstable);
+            if v.warnings.iter().any(|w| w.contains("coarse") || w.contains("marginal")) {
+                continue;
+            }
+            assert_eq!(v.closed_loop_unstable, z, "case {case}: {v:?}, exprs {exprs:?}");
+            if z == 0 {
+                stable_seen += 1;
+            } else {
+                unstable_seen += 1;
+            }
+        }
+        assert!(stable_seen >= 5 && unstable_seen >= 5, "{stable_seen} stable, {unstable_seen} unstable");
+    }
+
+    #[test]
+    fn an_unstable_plant_is_stabilised_only_by_enough_gain() {
+        // G = 1/(s − 1) with K = k/(s/100 + 1): closed loop s² + 99 s + 100(k − 1) → stable iff k > 1
+        let p = crate::testutil::scalar(1.0, 1.0, 1.0, 0.0, Domain::Continuous);
+        let freq = log_grid(1e-3, 1e4, 2000).unwrap();
+        for (k, stable) in [(2.0, true), (0.5, false), (30.0, true)] {
+            let c = Controller::parse(&format!("{k} * lp1({})", 100.0 / std::f64::consts::TAU)).unwrap();
+            let ss = c.state_space().unwrap();
+            let z = rhp(&closed_loop_a(&p, &[ss], &DMatrix::identity(1, 1), &DMatrix::identity(1, 1)));
+            assert_eq!(z == 0, stable);
+            let mc = MimoController::new(
+                vec![Some((c, Evaluation::Continuous))],
+                DMatrix::identity(1, 1),
+                DMatrix::identity(1, 1),
+            )
+            .unwrap();
+            let v = verdict(&p, &mc, &freq, 1);
+            assert_eq!((v.stable, v.closed_loop_unstable), (stable, z), "k = {k}: {v:?}");
+            assert_eq!(v.encirclements, if stable { 1 } else { 0 });
+        }
+    }
+
+    #[test]
+    fn a_coarse_grid_is_flagged() {
+        let mut r = SeededRng::new(9, Stream::Study(61));
+        let p = plant(&[-1.0, -3.0, -7.0, -12.0], &mut r);
+        let c = Controller::parse("20 * lp2(1, 0.05)").unwrap();
+        let mc = MimoController::new(
+            vec![Some((c.clone(), Evaluation::Continuous)), Some((c, Evaluation::Continuous))],
+            DMatrix::identity(2, 2),
+            DMatrix::identity(2, 2),
+        )
+        .unwrap();
+        let v = verdict(&p, &mc, &log_grid(0.01, 100.0, 12).unwrap(), 0);
+        assert!(v.warnings.iter().any(|w| w.contains("too coarse")), "{v:?}");
+    }
+
+    #[test]
+    fn closed_loop_matrices_satisfy_their_identities() {
+        let mut r = SeededRng::new(10, Stream::Study(61));
+        let g = DMatrix::from_fn(2, 3, |_, _| C64::new(r.normal(), r.normal()));
+        let k = DMatrix::from_fn(3, 2, |_, _| C64::new(r.normal(), r.normal()));
+        let cl = closed_loop(&g, &k).unwrap();
+        let i2 = DMatrix::<C64>::identity(2, 2);
+        assert!((&cl.s + &cl.t - &i2).norm() < 1e-12);
+        // S G = G S_I with S_I = (I + K G)⁻¹
+        let si = (DMatrix::<C64>::identity(3, 3) + &k * &g).try_inverse().unwrap();
+        assert!((&cl.sg - &g * si).norm() < 1e-12);
+        assert!((cl.det - (i2 + &g * &k).determinant()).norm() < 1e-12);
+    }
+}

@@ -27,6 +27,8 @@ pub enum Stream {
     Study(u32),
     /// Random starting points of multi-start optimisations.
     Multistart,
+    /// Samples of an FRF's confidence region (margin intervals).
+    FrfSampling,
 }
 
 impl Stream {
@@ -39,6 +41,7 @@ impl Stream {
             Stream::InputNoise(i) => (2 << 32) | u64::from(i),
             Stream::Study(i) => (3 << 32) | u64::from(i),
             Stream::Multistart => 4,
+            Stream::FrfSampling => 5,
         }
     }
 }

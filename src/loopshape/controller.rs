@@ -196,6 +196,11 @@ impl Controller {
         Ok(Controller { expr: expr.trim().to_string(), tf, delay_s: delay })
     }
 
+    /// The controller times `k` (written as the factor `k * …`).
+    pub fn scaled(&self, k: f64) -> Result<Controller> {
+        Controller::parse(&format!("{k} * {}", self.expr))
+    }
+
     /// `C(s)` at a continuous point.
     pub fn eval_continuous(&self, s: C64) -> C64 {
         self.tf.eval_at(s) * (-s * self.delay_s).exp()

@@ -82,7 +82,7 @@ pub struct Margins {
     /// `min PM/ω_c` in seconds (absent without a gain crossover).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub delay_margin_s: Option<f64>,
-    /// The balanced disk margin (skew 0) over the lines.
+    /// The disk margin over the lines (skew 0, balanced, unless asked otherwise).
     pub disk: DiskMargin,
     /// Crossings near the band's ends, between widely spaced lines, ...
     pub warnings: Vec<String>,
@@ -218,8 +218,18 @@ fn root(x: &[f64], y: &[f64], k: usize, target: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// Margins of the loop gain `l` sampled at increasing, positive `freq_hz`.
+/// Margins of the loop gain `l` sampled at increasing, positive `freq_hz`, with the balanced
+/// disk margin.
 pub fn margins(freq_hz: &[f64], l: &[C64]) -> Result<Margins> {
+    margins_with_skew(freq_hz, l, 0.0)
+}
+
+/// [`margins`] with a disk margin of skew `skew` (σ ∈ [−1, 1] is usual: σ = 1 gives the disk
+/// `1/‖S‖∞`, σ = −1 the one of `1/‖T‖∞`).
+pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margins> {
+    if !skew.is_finite() {
+        return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
+    }
     let n = freq_hz.len();
     if n < 2 || l.len() != n {
         return Err(Error::usage("margins need the loop gain at two or more lines"));
@@ -306,7 +316,7 @@ pub fn margins(freq_hz: &[f64], l: &[C64]) -> Result<Margins> {
         .map(|g| g.phase_margin_deg.to_radians() / (std::f64::consts::TAU * g.f_hz))
         .reduce(f64::min)
         .or(if gc.iter().any(|g| g.phase_margin_deg <= 0.0) { Some(0.0) } else { None });
-    let disk = disk_margin(freq_hz, l, 0.0);
+    let disk = disk_margin(freq_hz, l, skew);
     Ok(Margins {
         disk,
         gain_crossings: gc,
@@ -447,6 +457,32 @@ mod tests {
         // σ = 0 relations: g_l·g_u = 1, φ = 2·atan(α/2)
         assert!((gu * m.disk.gain_lower - 1.0).abs() < 1e-12);
         assert!((m.disk.phase_deg - 2.0 * (m.disk.alpha / 2.0).atan().to_degrees()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn skewed_disk_margins_touch_the_critical_point() {
+        // the critical f* = −1/L(jω) at the peak frequency must lie on the disk boundary:
+        // |δ(f*)| = α with δ(f) = (f − 1)/((1 − σ)/2 + f(1 + σ)/2), the inverse of D(α, σ)
+        let l = |s: C64| 10.0 / (s * (s + 1.0) * (s + 5.0));
+        let (f, v) = sample(l, 0.01 / TAU, 100.0 / TAU, 4000);
+        for sigma in [-0.5, 0.5, 1.0] {
+            let d = margins_with_skew(&f, &v, sigma).unwrap().disk;
+            let fs = -1.0 / l(C64::new(0.0, TAU * d.f_hz));
+            let delta = (fs - 1.0) / ((1.0 - sigma) / 2.0 + fs * (1.0 + sigma) / 2.0);
+            assert!(
+                (delta.norm() - d.alpha).abs() < 1e-4 * d.alpha,
+                "σ = {sigma}: |δ| {} vs α {}",
+                delta.norm(),
+                d.alpha
+            );
+            assert_eq!(d.skew, sigma);
+        }
+        // σ = 1: α = 1/‖S‖∞ and the gain range [1/(1 + α), 1/(1 − α)]
+        let m = margins_with_skew(&f, &v, 1.0).unwrap();
+        assert!((m.disk.alpha - m.modulus_margin).abs() < 1e-12);
+        assert!((m.disk.gain_lower - 1.0 / (1.0 + m.disk.alpha)).abs() < 1e-12);
+        assert!((m.disk.gain_upper.unwrap() - 1.0 / (1.0 - m.disk.alpha)).abs() < 1e-12);
+        assert!(margins_with_skew(&f, &v, f64::NAN).is_err());
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! the equivalent plant of sequential loop closing ([`slc`], eq. 5.13).
 
 pub mod controller;
+pub mod design;
 pub mod margins;
 pub mod mimo;
 pub mod slc;

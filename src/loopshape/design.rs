@@ -1,0 +1,528 @@
+//! A loop-shaping design on measured FRFs: the controller structure `T_u · diag(C_i) · T_y`, the
+//! loops' closing order, and every analysis of it — SISO margins per loop (sequential loop
+//! closing, eq. 5.13), loop-at-a-time margins of the MIMO loop, margin intervals from the FRF
+//! std, and the full closed loop with its generalised Nyquist verdict.
+//!
+//! Each loop `i` sees the decoupled plant `G_d = T_y G T_u` (eq. 5.8): `L_i = (G_d)_ii C_i`, or,
+//! with loops closed before it, `L_i = G_eq C_i` with `G_eq` from [`super::slc`].
+
+use super::controller::{Controller, Evaluation};
+use super::margins::{self, Margins, WorstCase};
+use super::mimo::{self, MimoController, NyquistVerdict};
+use super::slc;
+use crate::C64;
+use crate::decouple::mu::sigma_max;
+use crate::error::{Error, Result};
+use crate::frf::Frf;
+use crate::lti::Method;
+use crate::rng::{SeededRng, Stream};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// The structure and controllers of a design.
+#[derive(Debug, Clone)]
+pub struct Design {
+    /// Per loop (0-based): its controller, or `None` (open).
+    pub loops: Vec<Option<Controller>>,
+    /// Pre-compensator `T_u`, `nu × n`.
+    pub tu: DMatrix<f64>,
+    /// Post-compensator `T_y`, `n × ny`.
+    pub ty: DMatrix<f64>,
+    /// Loop sample time and discretisation; `None`: continuous evaluation.
+    pub discrete: Option<(f64, Method)>,
+    /// Sequential closing order (0-based loop indices).
+    pub close: Vec<usize>,
+    /// Skew of the disk margins.
+    pub skew: f64,
+}
+
+/// The margins of one loop over all FRFs.
+#[derive(Debug, Clone)]
+pub struct LoopAnalysis {
+    /// Loop (0-based).
+    pub index: usize,
+    /// Loops closed while this one is shaped (0-based).
+    pub closed_before: Vec<usize>,
+    /// Per FRF: the positive lines and `L` there.
+    pub gains: Vec<(Vec<f64>, Vec<C64>)>,
+    /// Per FRF: the margins.
+    pub margins: Vec<Margins>,
+    /// Worst case over the FRFs.
+    pub worst: WorstCase,
+}
+
+/// A two-sided interval `[lo, hi]`.
+pub type Interval = [f64; 2];
+
+/// Margin intervals from samples of an FRF's confidence region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginIntervals {
+    /// Two-sided level, e.g. 0.95.
+    pub level: f64,
+    /// Number of sampled FRFs.
+    pub samples: usize,
+    /// Smallest phase margin (over the samples with a gain crossover).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase_margin_deg: Option<Interval>,
+    /// Samples without a gain crossover in the band.
+    pub without_gain_crossover: usize,
+    /// Smallest upper gain margin in dB (over the samples with one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_margin_db: Option<Interval>,
+    /// Samples without an upper gain margin in the band.
+    pub without_gain_margin: usize,
+    /// `‖S‖∞` in dB.
+    pub ms_db: Interval,
+    /// `‖T‖∞` in dB.
+    pub mt_db: Interval,
+    /// Disk margin `α`.
+    pub disk_alpha: Interval,
+}
+
+/// The full closed loop on one FRF.
+#[derive(Debug, Clone)]
+pub struct ClosedLoopAnalysis {
+    /// The positive lines.
+    pub freq_hz: Vec<f64>,
+    /// `T(f)` per line (`ny × ny`).
+    pub t: Vec<DMatrix<C64>>,
+    /// `det(I + L)` per line.
+    pub det: Vec<C64>,
+    /// Peaks of `σ̄(S)`, `σ̄(T)`, `σ̄(KS)`, `σ̄(SG)`.
+    pub peaks: ClosedLoopPeaks,
+    /// Peak `|T_ij|` per element (`[output][reference]`).
+    pub t_elements: Vec<Vec<margins::Peak>>,
+    /// The generalised Nyquist verdict.
+    pub nyquist: NyquistVerdict,
+}
+
+/// Peak singular values of the closed-loop matrices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClosedLoopPeaks {
+    /// `max σ̄(S)`.
+    pub s: margins::Peak,
+    /// `max σ̄(T)`.
+    pub t: margins::Peak,
+    /// `max σ̄(K S)`.
+    pub ks: margins::Peak,
+    /// `max σ̄(S G)`.
+    pub sg: margins::Peak,
+}
+
+fn peak_of(freq: &[f64], v: &[f64]) -> margins::Peak {
+    let (k, &x) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("lines");
+    margins::Peak { value: x, db: 20.0 * x.log10(), f_hz: freq[k] }
+}
+
+/// Percentile of sorted `v` at `q ∈ [0, 1]` (linear between order statistics).
+fn percentile(v: &[f64], q: f64) -> f64 {
+    let pos = q * (v.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos - pos.floor());
+    if i + 1 < v.len() { v[i] + frac * (v[i + 1] - v[i]) } else { v[i] }
+}
+
+/// The basic ("reflected") bootstrap interval `[2θ̂ − q_{1−a}, 2θ̂ − q_a]` of the estimate `est`
+/// from the sampled values `v` (Davison & Hinkley 1997, eq. 5.6): unlike the plain percentile
+/// interval it removes the first-order bias of peak statistics such as `‖S‖∞`, whose samples
+/// around a noisy estimate are pushed up once more by the noise. The percentile interval when
+/// the estimate itself has no value.
+fn interval(mut v: Vec<f64>, est: Option<f64>, level: f64) -> Option<Interval> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let a = (1.0 - level) / 2.0;
+    let (lo, hi) = (percentile(&v, a), percentile(&v, 1.0 - a));
+    Some(match est {
+        Some(e) => [2.0 * e - hi, 2.0 * e - lo],
+        None => [lo, hi],
+    })
+}
+
+impl Design {
+    /// Check the structure: `tu` is `nu × n`, `ty` is `n × ny`, the closing order names loops
+    /// with controllers, once each.
+    pub fn new(
+        loops: Vec<Option<Controller>>,
+        tu: DMatrix<f64>,
+        ty: DMatrix<f64>,
+        discrete: Option<(f64, Method)>,
+        close: Vec<usize>,
+        skew: f64,
+    ) -> Result<Design> {
+        let n = loops.len();
+        if tu.ncols() != n || ty.nrows() != n {
+            return Err(Error::usage(format!(
+                "T_u is {}×{} and T_y {}×{}, but there are {n} loops",
+                tu.nrows(),
+                tu.ncols(),
+                ty.nrows(),
+                ty.ncols()
+            )));
+        }
+        for (k, &c) in close.iter().enumerate() {
+            if close[..k].contains(&c) {
+                return Err(Error::usage(format!("--close {} is given twice", c + 1)));
+            }
+            if loops.get(c).is_none_or(Option::is_none) {
+                return Err(Error::usage(format!("--close {}: loop {} has no controller", c + 1, c + 1)));
+            }
+        }
+        if !skew.is_finite() {
+            return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
+        }
+        Ok(Design { loops, tu, ty, discrete, close, skew })
+    }
+
+    /// The loops in analysis order: the closing order, then the other loops with controllers.
+    pub fn order(&self) -> Vec<usize> {
+        let mut o = self.close.clone();
+        o.extend((0..self.loops.len()).filter(|i| self.loops[*i].is_some() && !self.close.contains(i)));
+        o
+    }
+
+    /// The loops closed while loop `i` is shaped: those before it in the closing order, or all
+    /// of the closing order for a loop not in it.
+    pub fn closed_before(&self, i: usize) -> Vec<usize> {
+        match self.close.iter().position(|&c| c == i) {
+            Some(p) => self.close[..p].to_vec(),
+            None => self.close.clone(),
+        }
+    }
+
+    /// The controller with its evaluation (discretised when asked).
+    pub fn controller(&self) -> Result<MimoController> {
+        let loops = self
+            .loops
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match c {
+                Some(c) => Evaluation::new(c, self.discrete)
+                    .map(|e| Some((c.clone(), e)))
+                    .map_err(|e| e.context(format!("loop {}", i + 1))),
+                None => Ok(None),
+            })
+            .collect::<Result<_>>()?;
+        MimoController::new(loops, self.tu.clone(), self.ty.clone())
+    }
+
+    /// Check that `frf` fits the structure and its lines lie below the loop's Nyquist frequency.
+    pub fn check(&self, frf: &Frf) -> Result<()> {
+        let (ny, nu, _) = frf.shape();
+        if self.tu.nrows() != nu || self.ty.ncols() != ny {
+            return Err(Error::data(format!(
+                "the FRF is {ny}×{nu}, the controller structure needs {}×{}",
+                self.ty.ncols(),
+                self.tu.nrows()
+            )));
+        }
+        if let Some((dt, _)) = self.discrete
+            && let Some(bad) = frf.freq_hz.iter().find(|&&f| f * dt > 0.5)
+        {
+            return Err(Error::usage(format!(
+                "line {bad} Hz lies above the Nyquist frequency of the loop rate"
+            )));
+        }
+        Ok(())
+    }
+
+    /// `G_d = T_y G T_u` at line `l` of `frf`.
+    pub fn decoupled(&self, frf: &Frf, l: usize) -> DMatrix<C64> {
+        let (ny, nu, _) = frf.shape();
+        let g = DMatrix::from_fn(ny, nu, |o, j| frf.at(o, j, l));
+        self.ty.map(|v| C64::new(v, 0.0)) * g * self.tu.map(|v| C64::new(v, 0.0))
+    }
+
+    /// Loop `i`'s gain on `frf` with the loops `closed` closed: `(lines, L)` at the positive lines.
+    pub fn loop_gain(
+        &self,
+        frf: &Frf,
+        mc: &MimoController,
+        i: usize,
+        closed: &[usize],
+    ) -> Result<(Vec<f64>, Vec<C64>)> {
+        let (c, ev) =
+            mc.loops[i].as_ref().ok_or_else(|| Error::usage(format!("loop {} has no controller", i + 1)))?;
+        let mut f = Vec::new();
+        let mut v = Vec::new();
+        for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
+            let fl = frf.freq_hz[l];
+            let gd = self.decoupled(frf, l);
+            let g = if closed.is_empty() {
+                gd[(i, i)]
+            } else {
+                let d = mc.diagonal_at(fl)?;
+                let cc: Vec<C64> = closed.iter().map(|&k| d[k]).collect();
+                slc::equivalent_plant(&gd, &[i], closed, &cc).map_err(|e| e.context(format!("{fl} Hz")))?
+                    [(0, 0)]
+            };
+            f.push(fl);
+            v.push(g * ev.at(c, fl)?);
+        }
+        Ok((f, v))
+    }
+
+    /// Margins of every loop in [`Design::order`], each with its [`Design::closed_before`].
+    pub fn analyse_loops(&self, frfs: &[Frf]) -> Result<Vec<LoopAnalysis>> {
+        let mc = self.controller()?;
+        let mut out = Vec::new();
+        for i in self.order() {
+            let closed = self.closed_before(i);
+            out.push(self.analyse_loop(frfs, &mc, i, closed)?);
+        }
+        Ok(out)
+    }
+
+    fn analyse_loop(
+        &self,
+        frfs: &[Frf],
+        mc: &MimoController,
+        i: usize,
+        closed: Vec<usize>,
+    ) -> Result<LoopAnalysis> {
+        let mut gains = Vec::new();
+        let mut per = Vec::new();
+        for (k, frf) in frfs.iter().enumerate() {
+            self.check(frf).map_err(|e| e.context(format!("FRF {}", k + 1)))?;
+            let (f, l) = self.loop_gain(frf, mc, i, &closed)?;
+            per.push(
+                margins::margins_with_skew(&f, &l, self.skew)
+                    .map_err(|e| e.context(format!("FRF {} loop {}", k + 1, i + 1)))?,
+            );
+            gains.push((f, l));
+        }
+        let worst = margins::worst_case(&per)?;
+        Ok(LoopAnalysis { index: i, closed_before: closed, gains, margins: per, worst })
+    }
+
+    /// Loop-at-a-time margins of the MIMO loop: each loop broken with every other loop that has a
+    /// controller closed (Skogestad & Postlethwaite 2005, §9.1; the disk version is Seiler et al.
+    /// 2020's loop-at-a-time disk margin).
+    pub fn loop_at_a_time(&self, frfs: &[Frf]) -> Result<Vec<LoopAnalysis>> {
+        let mc = self.controller()?;
+        let with: Vec<usize> = (0..self.loops.len()).filter(|i| self.loops[*i].is_some()).collect();
+        with.iter()
+            .map(|&i| {
+                let others: Vec<usize> = with.iter().copied().filter(|&k| k != i).collect();
+                self.analyse_loop(frfs, &mc, i, others)
+            })
+            .collect()
+    }
+
+    /// Intervals of loop `i`'s margins on `frf` (closed loops as in [`Design::closed_before`]) from
+    /// `samples` draws `G + σ_G·w` of the FRF, `w` circular complex normal with `E|w|² = 1` per
+    /// element and line (the std's definition), at two-sided `level`, as basic bootstrap
+    /// intervals around the margins of the FRF itself. `None` without std.
+    pub fn intervals(
+        &self,
+        frf: &Frf,
+        i: usize,
+        samples: usize,
+        level: f64,
+        seed: u64,
+    ) -> Result<Option<MarginIntervals>> {
+        let Some(std) = &frf.std else { return Ok(None) };
+        if samples < 2 || !(level > 0.0 && level < 1.0) {
+            return Err(Error::usage("margin intervals need ≥ 2 samples and a level in (0, 1)"));
+        }
+        let mc = self.controller()?;
+        let closed = self.closed_before(i);
+        let (f0, l0) = self.loop_gain(frf, &mc, i, &closed)?;
+        let m0 = margins::margins_with_skew(&f0, &l0, self.skew)?;
+        let mut rng = SeededRng::new(seed, Stream::FrfSampling);
+        let (mut pm, mut gm, mut ms, mut mt, mut alpha) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut draw = frf.clone();
+        draw.std = None;
+        draw.confidence = None;
+        for _ in 0..samples {
+            for (v, (g, s)) in draw.response.iter_mut().zip(frf.response.iter().zip(std)) {
+                let h = std::f64::consts::FRAC_1_SQRT_2 * s;
+                *v = g + C64::new(h * rng.normal(), h * rng.normal());
+            }
+            let (f, l) = self.loop_gain(&draw, &mc, i, &closed)?;
+            let m = margins::margins_with_skew(&f, &l, self.skew)?;
+            if let Some(p) = m.phase_margin {
+                pm.push(p.phase_margin_deg);
+            }
+            if let Some(g) = m.gain_margin {
+                gm.push(g.gain_margin_db);
+            }
+            ms.push(m.ms.db);
+            mt.push(m.mt.db);
+            alpha.push(m.disk.alpha);
+        }
+        let (npm, ngm) = (samples - pm.len(), samples - gm.len());
+        Ok(Some(MarginIntervals {
+            level,
+            samples,
+            phase_margin_deg: interval(pm, m0.phase_margin.map(|p| p.phase_margin_deg), level),
+            without_gain_crossover: npm,
+            gain_margin_db: interval(gm, m0.gain_margin.map(|g| g.gain_margin_db), level),
+            without_gain_margin: ngm,
+            ms_db: interval(ms, Some(m0.ms.db), level).expect("samples"),
+            mt_db: interval(mt, Some(m0.mt.db), level).expect("samples"),
+            disk_alpha: interval(alpha, Some(m0.disk.alpha), level).expect("samples"),
+        }))
+    }
+
+    /// The full closed loop on `frf` with every loop closed: `S`, `T`, `KS`, `SG` peaks, `|T_ij|`
+    /// peaks and the generalised Nyquist verdict with `plant_integrators` poles at the origin
+    /// besides the controllers' and `open_loop_unstable` right-half-plane poles.
+    pub fn closed_loop(
+        &self,
+        frf: &Frf,
+        plant_integrators: usize,
+        open_loop_unstable: usize,
+    ) -> Result<ClosedLoopAnalysis> {
+        self.check(frf)?;
+        let mc = self.controller()?;
+        let (ny, nu, _) = frf.shape();
+        let (mut freq, mut t, mut det) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut s_v, mut t_v, mut ks_v, mut sg_v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
+            let f = frf.freq_hz[l];
+            let g = DMatrix::from_fn(ny, nu, |o, j| frf.at(o, j, l));
+            let cl = mimo::closed_loop(&g, &mc.at(f)?).map_err(|e| e.context(format!("{f} Hz")))?;
+            s_v.push(sigma_max(&cl.s));
+            t_v.push(sigma_max(&cl.t));
+            ks_v.push(sigma_max(&cl.ks));
+            sg_v.push(sigma_max(&cl.sg));
+            freq.push(f);
+            det.push(cl.det);
+            t.push(cl.t);
+        }
+        let nyquist =
+            mimo::generalized_nyquist(&freq, &det, mc.integrators() + plant_integrators, open_loop_unstable)?;
+        let t_elements = (0..ny)
+            .map(|o| {
+                (0..ny)
+                    .map(|r| peak_of(&freq, &t.iter().map(|m| m[(o, r)].norm()).collect::<Vec<_>>()))
+                    .collect()
+            })
+            .collect();
+        let peaks = ClosedLoopPeaks {
+            s: peak_of(&freq, &s_v),
+            t: peak_of(&freq, &t_v),
+            ks: peak_of(&freq, &ks_v),
+            sg: peak_of(&freq, &sg_v),
+        };
+        Ok(ClosedLoopAnalysis { freq_hz: freq, t, det, peaks, t_elements, nyquist })
+    }
+
+    /// The design with loop `i`'s controller multiplied by `gains[i]` (loops without a
+    /// controller ignore their factor).
+    pub fn scaled(&self, gains: &[f64]) -> Result<Design> {
+        let loops = self
+            .loops
+            .iter()
+            .zip(gains)
+            .map(|(c, &k)| c.as_ref().map(|c| c.scaled(k)).transpose())
+            .collect::<Result<_>>()?;
+        Ok(Design { loops, ..self.clone() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frf::log_grid;
+    use std::f64::consts::TAU;
+
+    fn siso(freq: &[f64], g: impl Fn(C64) -> C64, std: Option<f64>) -> Frf {
+        let resp: Vec<C64> = freq.iter().map(|&f| g(C64::new(0.0, TAU * f))).collect();
+        let mut frf = Frf::new(vec!["u".into()], vec!["y".into()], freq.to_vec(), resp).unwrap();
+        frf.std = std.map(|s| frf.response.iter().map(|v| s * v.norm()).collect());
+        frf
+    }
+
+    fn one_loop(expr: &str) -> Design {
+        Design::new(
+            vec![Some(Controller::parse(expr).unwrap())],
+            DMatrix::identity(1, 1),
+            DMatrix::identity(1, 1),
+            None,
+            vec![],
+            0.0,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn margin_intervals_cover_the_true_margins() {
+        // G = 10/((s + 1)(s + 5)), C = 1/s: the true margins are those of the noise-free FRF;
+        // estimates G + 3 %·|G| noise, each with its sampled 90 % interval: the true phase margin
+        // and ‖S‖∞ must be covered in about 90 % of the runs
+        let freq = log_grid(0.01, 10.0, 150).unwrap();
+        let g = |s: C64| 10.0 / ((s + 1.0) * (s + 5.0));
+        let d = one_loop("int");
+        let truth = d.analyse_loops(&[siso(&freq, g, None)]).unwrap().remove(0).margins.remove(0);
+        let pm0 = truth.phase_margin.unwrap().phase_margin_deg;
+        let ms0 = truth.ms.db;
+        let mut rng = SeededRng::new(3, Stream::Study(62));
+        let runs = 200;
+        let (mut cover_pm, mut cover_ms) = (0, 0);
+        for run in 0..runs {
+            let mut est = siso(&freq, g, Some(0.03));
+            let std = est.std.clone().unwrap();
+            for (v, s) in est.response.iter_mut().zip(&std) {
+                *v += C64::new(rng.normal(), rng.normal()) * (s * std::f64::consts::FRAC_1_SQRT_2);
+            }
+            let iv = d.intervals(&est, 0, 200, 0.9, run).unwrap().unwrap();
+            let p = iv.phase_margin_deg.unwrap();
+            cover_pm += usize::from(p[0] <= pm0 && pm0 <= p[1]);
+            cover_ms += usize::from(iv.ms_db[0] <= ms0 && ms0 <= iv.ms_db[1]);
+            assert!(iv.without_gain_crossover == 0);
+        }
+        let (cp, cm) = (cover_pm as f64 / runs as f64, cover_ms as f64 / runs as f64);
+        // binomial sd at p = 0.9, n = 200 is 0.021: accept ±3 sd
+        assert!((cp - 0.9).abs() < 0.065, "phase-margin coverage {cp}");
+        assert!((cm - 0.9).abs() < 0.065, "‖S‖∞ coverage {cm}");
+        assert!(d.intervals(&siso(&freq, g, None), 0, 10, 0.9, 0).unwrap().is_none());
+    }
+
+    #[test]
+    fn loop_at_a_time_equals_slc_of_the_last_loop() {
+        // 2×2: loop 2 closed first, loop 1 shaped on G_eq; loop 1's loop-at-a-time margins
+        // (loop 2 closed) are the same numbers, loop 2's differ (loop 1 closed now)
+        let freq = log_grid(0.01, 10.0, 200).unwrap();
+        let g: Vec<DMatrix<C64>> = freq
+            .iter()
+            .map(|&f| {
+                let s = C64::new(0.0, TAU * f);
+                DMatrix::from_row_slice(
+                    2,
+                    2,
+                    &[2.0 / (s + 1.0), 0.5 / (s + 2.0), 0.3 / (s + 3.0), 1.0 / (s + 0.5)],
+                )
+            })
+            .collect();
+        let frf =
+            Frf::from_matrices(vec!["a".into(), "b".into()], vec!["x".into(), "y".into()], freq.clone(), &g)
+                .unwrap();
+        let d = Design::new(
+            vec![
+                Some(Controller::parse("3 * pi(0.2)").unwrap()),
+                Some(Controller::parse("2 * pi(0.1)").unwrap()),
+            ],
+            DMatrix::identity(2, 2),
+            DMatrix::identity(2, 2),
+            None,
+            vec![1],
+            0.0,
+        )
+        .unwrap();
+        let slc = d.analyse_loops(std::slice::from_ref(&frf)).unwrap();
+        assert_eq!((slc[0].index, slc[1].index), (1, 0));
+        assert_eq!(slc[1].closed_before, vec![1]);
+        let lat = d.loop_at_a_time(std::slice::from_ref(&frf)).unwrap();
+        assert_eq!(lat[0].margins[0], slc[1].margins[0]);
+        assert_ne!(lat[1].margins[0], slc[0].margins[0]);
+        // and the full closed loop is stable with S + T = I at every line
+        let cl = d.closed_loop(&frf, 0, 0).unwrap();
+        assert!(cl.nyquist.stable, "{:?}", cl.nyquist);
+        assert!(cl.t.iter().all(|t| t.iter().all(|v| v.re.is_finite())));
+    }
+}

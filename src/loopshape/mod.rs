@@ -4,6 +4,8 @@
 
 pub mod controller;
 pub mod design;
+pub mod export;
 pub mod margins;
 pub mod mimo;
 pub mod slc;
+pub mod time;

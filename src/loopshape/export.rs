@@ -1,0 +1,390 @@
+//! The discrete controller for a real-time target: `u = T_u · diag(C_i(z)) · T_y · e`, each
+//! `C_i` discretised (ZOH, FOH or Tustin, [`crate::lti::StateSpace::c2d`]) and written as
+//!
+//! * a state-space model (the delay `z^{−k}` as a shift register of `k` states after the rational
+//!   part), which [`DiscreteController::state_space`] assembles into one MIMO model, and
+//! * second-order sections `(b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)` in cascade, run in
+//!   transposed direct form II by the generated C code (Oppenheim & Schafer 2010, §6.5; section
+//!   pairing after MATLAB's `zp2sos`: zero pairs go to the nearest pole pair, poles nearest the
+//!   unit circle first).
+//!
+//! The sections come from the poles `eig(A)` and the zeros of the numerator
+//! `det(zI − A + BC) − det(zI − A) + D·det(zI − A)` (since `det(zI − A + BC) = det(zI − A)·(1 +
+//! C(zI − A)⁻¹B)`). Repeated poles (e.g. a double integrator) make `eig` inexact (error ∝
+//! `ε^{1/k}`); the state-space form stays exact.
+
+use super::design::Design;
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::lti::{Domain, Method, StateSpace, default_names, poly};
+use nalgebra::DMatrix;
+
+/// One discretised loop.
+#[derive(Debug, Clone)]
+pub struct DiscreteLoop {
+    /// Loop (0-based).
+    pub index: usize,
+    /// The expression it came from.
+    pub expr: String,
+    /// SISO discrete model including the delay.
+    pub model: StateSpace,
+    /// Delay in samples.
+    pub delay_samples: usize,
+    /// Sections `[b0, b1, b2, 1, a1, a2]` whose product (times nothing else) is `C_i(z)`.
+    pub sections: Vec<[f64; 6]>,
+}
+
+/// The discretised MIMO controller.
+#[derive(Debug, Clone)]
+pub struct DiscreteController {
+    /// Sample time in seconds.
+    pub dt: f64,
+    /// Discretisation.
+    pub method: Method,
+    /// Per loop: the discretised controller (`None`: open, `C_i = 0`).
+    pub loops: Vec<Option<DiscreteLoop>>,
+    /// `T_u`, `nu × n`.
+    pub tu: DMatrix<f64>,
+    /// `T_y`, `n × ny`.
+    pub ty: DMatrix<f64>,
+}
+
+/// Polynomial coefficients (descending) with the given roots, real parts.
+fn real_poly(roots: &[C64]) -> Vec<f64> {
+    poly::from_roots(roots).iter().map(|c| c.re).collect()
+}
+
+/// Split roots into factors of degree 2 (conjugate pairs, or two reals) and at most one of
+/// degree 1; every factor as its roots.
+fn factors(mut roots: Vec<C64>) -> Vec<Vec<C64>> {
+    let scale = roots.iter().map(|r| r.norm()).fold(1.0, f64::max);
+    let tol = 1e-9 * scale;
+    let (mut complex, mut real): (Vec<C64>, Vec<C64>) = roots.drain(..).partition(|r| r.im.abs() > tol);
+    let mut out = Vec::new();
+    complex.retain(|r| r.im > 0.0);
+    for c in complex {
+        out.push(vec![c, c.conj()]);
+    }
+    real.sort_by(|a, b| b.re.abs().total_cmp(&a.re.abs()));
+    for pair in real.chunks(2) {
+        out.push(pair.iter().map(|r| C64::new(r.re, 0.0)).collect());
+    }
+    out
+}
+
+/// The coefficients `[c0, c1, c2]` of `Π(1 − r z⁻¹)` over a factor, padded to three.
+fn quad(f: &[C64]) -> [f64; 3] {
+    match f {
+        [] => [1.0, 0.0, 0.0],
+        [r] => [1.0, -r.re, 0.0],
+        [a, b] => [1.0, -(a + b).re, (a * b).re],
+        _ => unreachable!("factors have degree ≤ 2"),
+    }
+}
+
+/// Second-order sections of `k·Π(z − zeros)/Π(z − poles)` (`zeros.len() ≤ poles.len()`).
+pub fn sections(gain: f64, zeros: Vec<C64>, poles: Vec<C64>) -> Result<Vec<[f64; 6]>> {
+    if zeros.len() > poles.len() {
+        return Err(Error::numerical("more zeros than poles: the controller is improper"));
+    }
+    let mut pf = factors(poles);
+    // poles nearest the unit circle first
+    pf.sort_by(|a, b| {
+        let m = |f: &Vec<C64>| f.iter().map(|r| r.norm()).fold(0.0, f64::max);
+        m(b).total_cmp(&m(a))
+    });
+    let mut assigned: Vec<Vec<C64>> = vec![Vec::new(); pf.len()];
+    let dist = |z: &[C64], p: &[C64]| {
+        z.iter().map(|a| p.iter().map(|b| (a - b).norm()).fold(f64::MAX, f64::min)).fold(0.0, f64::max)
+    };
+    let mut zf = factors(zeros);
+    // zero pairs first (they need a section of degree 2), then single zeros
+    zf.sort_by_key(|f| std::cmp::Reverse(f.len()));
+    for z in zf {
+        let best = (0..pf.len())
+            .filter(|&k| assigned[k].len() + z.len() <= pf[k].len())
+            .min_by(|&a, &b| dist(&z, &pf[a]).total_cmp(&dist(&z, &pf[b])));
+        match best {
+            Some(k) => assigned[k].extend(z),
+            None => {
+                // a pair that fits nowhere whole: split it (only reals can be)
+                if z.iter().any(|r| r.im != 0.0) {
+                    return Err(Error::numerical("cannot pair the controller's zeros into sections"));
+                }
+                for r in z {
+                    let k = (0..pf.len())
+                        .filter(|&k| assigned[k].len() < pf[k].len())
+                        .min_by(|&a, &b| dist(&[r], &pf[a]).total_cmp(&dist(&[r], &pf[b])))
+                        .ok_or_else(|| Error::numerical("cannot pair the controller's zeros"))?;
+                    assigned[k].push(r);
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for (k, (p, z)) in pf.iter().zip(&assigned).enumerate() {
+        let a = quad(p);
+        // (z − q)… over z^deg(p): shift the numerator right by the missing zeros
+        let q = quad(z);
+        let shift = p.len() - z.len();
+        let mut b = [0.0; 3];
+        b[shift..].copy_from_slice(&q[..3 - shift]);
+        if k == 0 {
+            b.iter_mut().for_each(|v| *v *= gain);
+        }
+        out.push([b[0], b[1], b[2], 1.0, a[1], a[2]]);
+    }
+    if out.is_empty() {
+        out.push([gain, 0.0, 0.0, 1.0, 0.0, 0.0]);
+    }
+    Ok(out)
+}
+
+/// Value of cascaded sections at `z`.
+pub fn sections_at(s: &[[f64; 6]], z: C64) -> C64 {
+    let zi = 1.0 / z;
+    s.iter().fold(C64::new(1.0, 0.0), |acc, c| {
+        acc * (c[0] + zi * (c[1] + zi * c[2])) / (c[3] + zi * (c[4] + zi * c[5]))
+    })
+}
+
+/// Zeros, poles and gain of a SISO model (module doc).
+fn zpk(m: &StateSpace) -> (Vec<C64>, Vec<C64>, f64) {
+    let d = m.d[(0, 0)];
+    if m.n_states() == 0 {
+        return (Vec::new(), Vec::new(), d);
+    }
+    let poles = m.poles();
+    let den = real_poly(&poles);
+    let abc = &m.a - &m.b * &m.c;
+    let closed = real_poly(&abc.complex_eigenvalues().iter().copied().collect::<Vec<_>>());
+    let mut num: Vec<f64> = closed.iter().zip(&den).map(|(c, a)| c - a + d * a).collect();
+    // drop leading coefficients that are rounding residue of exactly cancelling terms
+    let scale = num.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    while num.len() > 1 && num[0].abs() <= 1e-13 * scale {
+        num.remove(0);
+    }
+    let gain = num[0];
+    (poly::roots(&num), poles, gain)
+}
+
+impl DiscreteController {
+    /// Discretise every loop of `design` at `dt` by `method` (delays must be whole samples).
+    pub fn new(design: &Design, dt: f64, method: Method) -> Result<DiscreteController> {
+        let loops = design
+            .loops
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let Some(c) = c else { return Ok(None) };
+                let k = c.delay_s / dt;
+                if (k - k.round()).abs() > 1e-9 * k.max(1.0) {
+                    return Err(Error::usage(format!(
+                        "loop {}: a delay of {} s is not a whole number of samples of {dt} s",
+                        i + 1,
+                        c.delay_s
+                    )));
+                }
+                let delay = k.round() as usize;
+                let rational = c.state_space()?.c2d(dt, method)?;
+                let (zeros, poles, gain) = zpk(&rational);
+                let mut poles = poles;
+                let mut sec = sections(gain, zeros, std::mem::take(&mut poles))?;
+                // z^{−k}: sections with both poles at the origin
+                for chunk in 0..delay.div_ceil(2) {
+                    let two = delay - 2 * chunk >= 2;
+                    sec.push(if two {
+                        [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]
+                    } else {
+                        [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]
+                    });
+                }
+                Ok(Some(DiscreteLoop {
+                    index: i,
+                    expr: c.expr.clone(),
+                    model: with_delay(&rational, delay)?,
+                    delay_samples: delay,
+                    sections: sec,
+                }))
+            })
+            .collect::<Result<_>>()?;
+        Ok(DiscreteController { dt, method, loops, tu: design.tu.clone(), ty: design.ty.clone() })
+    }
+
+    /// The MIMO model `e → u`: `T_u · blockdiag(C_i) · T_y`.
+    pub fn state_space(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<StateSpace> {
+        let n = self.loops.len();
+        let nk: usize = self.loops.iter().flatten().map(|l| l.model.n_states()).sum();
+        let (mut a, mut b, mut c, mut d) =
+            (DMatrix::zeros(nk, nk), DMatrix::zeros(nk, n), DMatrix::zeros(n, nk), DMatrix::zeros(n, n));
+        let mut o = 0;
+        for l in self.loops.iter().flatten() {
+            let (m, i) = (l.model.n_states(), l.index);
+            a.view_mut((o, o), (m, m)).copy_from(&l.model.a);
+            b.view_mut((o, i), (m, 1)).copy_from(&l.model.b);
+            c.view_mut((i, o), (1, m)).copy_from(&l.model.c);
+            d[(i, i)] = l.model.d[(0, 0)];
+            o += m;
+        }
+        StateSpace::new(
+            a,
+            b * &self.ty,
+            &self.tu * c,
+            &self.tu * d * &self.ty,
+            Domain::Discrete { dt: self.dt },
+            inputs,
+            outputs,
+        )
+    }
+
+    /// A dependency-free C99 implementation `(header, source)` with functions `NAME_reset` and
+    /// `NAME_step(state, e, u)` (module doc); coefficients with 17 significant digits.
+    pub fn c_source(&self, name: &str) -> Result<(String, String)> {
+        if name.is_empty()
+            || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || name.starts_with(|c: char| c.is_ascii_digit())
+        {
+            return Err(Error::usage(format!("'{name}' is not a C identifier")));
+        }
+        let (nu, n) = (self.tu.nrows(), self.loops.len());
+        let ny = self.ty.ncols();
+        let nsec: usize = self.loops.iter().flatten().map(|l| l.sections.len()).sum::<usize>().max(1);
+        let up = name.to_ascii_uppercase();
+        let g = |v: f64| format!("{v:.16e}");
+        let header = format!(
+            "/* {name}.h: discrete controller generated by frfkit {ver}.\n * u = T_u * diag(C_i(z)) * T_y * e, sample time {dt} s ({method}).\n */\n#ifndef {up}_H\n#define {up}_H\n\n#define {up}_NY {ny} /* controller inputs e (plant outputs) */\n#define {up}_NU {nu} /* controller outputs u (plant inputs) */\n#define {up}_NSEC {nsec}\n#define {up}_DT {dtv}\n\ntypedef struct {{\n    double w[{up}_NSEC][2];\n}} {name}_state;\n\nvoid {name}_reset({name}_state *s);\nvoid {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU]);\n\n#endif\n",
+            ver = env!("CARGO_PKG_VERSION"),
+            dt = self.dt,
+            method = self.method.name(),
+            dtv = g(self.dt),
+        );
+        let mut src = format!(
+            "/* {name}.c: generated by frfkit {}; do not edit. */\n#include \"{name}.h\"\n\n",
+            env!("CARGO_PKG_VERSION")
+        );
+        let rows = |m: &DMatrix<f64>| -> String {
+            (0..m.nrows())
+                .map(|i| {
+                    format!("    {{{}}}", (0..m.ncols()).map(|j| g(m[(i, j)])).collect::<Vec<_>>().join(", "))
+                })
+                .collect::<Vec<_>>()
+                .join(",\n")
+        };
+        src += &format!("static const double TY[{n}][{up}_NY] = {{\n{}\n}};\n", rows(&self.ty));
+        src += &format!("static const double TU[{up}_NU][{n}] = {{\n{}\n}};\n", rows(&self.tu));
+        let mut secs = Vec::new();
+        let mut first = Vec::new();
+        let mut count = Vec::new();
+        for l in &self.loops {
+            first.push(secs.len());
+            count.push(l.as_ref().map_or(0, |l| l.sections.len()));
+            if let Some(l) = l {
+                secs.extend(l.sections.iter().copied());
+            }
+        }
+        if secs.is_empty() {
+            secs.push([0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        }
+        src += &format!(
+            "/* sections b0, b1, b2, a0 (= 1), a1, a2 */\nstatic const double SOS[{up}_NSEC][6] = {{\n{}\n}};\n",
+            secs.iter()
+                .map(|s| format!("    {{{}}}", s.iter().map(|v| g(*v)).collect::<Vec<_>>().join(", ")))
+                .collect::<Vec<_>>()
+                .join(",\n")
+        );
+        let list = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+        src += &format!(
+            "static const int FIRST[{n}] = {{{}}};\nstatic const int COUNT[{n}] = {{{}}};\n\n",
+            list(&first),
+            list(&count)
+        );
+        src += &format!(
+            "void {name}_reset({name}_state *s)\n{{\n    int k;\n    for (k = 0; k < {up}_NSEC; ++k) {{\n        s->w[k][0] = 0.0;\n        s->w[k][1] = 0.0;\n    }}\n}}\n\n"
+        );
+        src += &format!(
+            "void {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU])\n{{\n    double c[{n}];\n    int i, j, k;\n    for (i = 0; i < {n}; ++i) {{\n        double x = 0.0;\n        for (j = 0; j < {up}_NY; ++j) {{\n            x += TY[i][j] * e[j];\n        }}\n        if (COUNT[i] == 0) {{\n            x = 0.0; /* open loop */\n        }}\n        for (k = FIRST[i]; k < FIRST[i] + COUNT[i]; ++k) {{\n            const double *q = SOS[k];\n            double y = q[0] * x + s->w[k][0];\n            s->w[k][0] = q[1] * x - q[4] * y + s->w[k][1];\n            s->w[k][1] = q[2] * x - q[5] * y;\n            x = y;\n        }}\n        c[i] = x;\n    }}\n    for (j = 0; j < {up}_NU; ++j) {{\n        double v = 0.0;\n        for (i = 0; i < {n}; ++i) {{\n            v += TU[j][i] * c[i];\n        }}\n        u[j] = v;\n    }}\n}}\n"
+        );
+        Ok((header, src))
+    }
+}
+
+/// `model` followed by `k` unit delays (a shift register on its output).
+fn with_delay(model: &StateSpace, k: usize) -> Result<StateSpace> {
+    if k == 0 {
+        return Ok(model.clone());
+    }
+    let n = model.n_states();
+    let mut a = DMatrix::zeros(n + k, n + k);
+    let mut b = DMatrix::zeros(n + k, 1);
+    let mut c = DMatrix::zeros(1, n + k);
+    a.view_mut((0, 0), (n, n)).copy_from(&model.a);
+    b.view_mut((0, 0), (n, 1)).copy_from(&model.b);
+    // d1⁺ = C x + D e, d_{j+1}⁺ = d_j, u = d_k
+    a.view_mut((n, 0), (1, n)).copy_from(&model.c);
+    b[(n, 0)] = model.d[(0, 0)];
+    for j in 1..k {
+        a[(n + j, n + j - 1)] = 1.0;
+    }
+    c[(0, n + k - 1)] = 1.0;
+    StateSpace::new(a, b, c, DMatrix::zeros(1, 1), model.domain, default_names("e", 1), default_names("u", 1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loopshape::controller::{Controller, Evaluation};
+    use std::f64::consts::TAU;
+
+    fn design(exprs: &[&str]) -> Design {
+        let n = exprs.len();
+        Design::new(
+            exprs.iter().map(|e| (!e.is_empty()).then(|| Controller::parse(e).unwrap())).collect(),
+            DMatrix::identity(n, n),
+            DMatrix::identity(n, n),
+            None,
+            vec![],
+            0.0,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn sections_reproduce_the_discretised_controller() {
+        let exprs = [
+            "1.15e6 * pole(20) * pole(40) * pi(0.25)",
+            "3 * notch(50, 0.05, 0.7) * lp2(120, 0.4) * pi(2) * delay(0.003)",
+            "2 * lead(1, 10) * lp1(30)",
+            "tf(1, 0, 4e4; 1, 30, 1e4, 0)",
+        ];
+        for method in [Method::Foh, Method::Zoh, Method::Tustin { prewarp_hz: Some(50.0) }] {
+            for e in exprs {
+                let d = design(&[e]);
+                let dc = DiscreteController::new(&d, 1e-3, method).unwrap();
+                let l = dc.loops[0].as_ref().unwrap();
+                let c = d.loops[0].as_ref().unwrap();
+                let ev = Evaluation::new(c, Some((1e-3, method))).unwrap();
+                let lines = [0.05, 1.0, 13.0, 90.0, 333.0, 499.0];
+                // relative to the largest value: Tustin's double zeros at z = −1 come out of the
+                // root finder to ~1e-8 (a double root), which only matters where |C| is tiny
+                let scale = lines.iter().map(|&f| ev.at(c, f).unwrap().norm()).fold(0.0, f64::max);
+                for f in lines {
+                    let z = C64::from_polar(1.0, TAU * f * 1e-3);
+                    let want = ev.at(c, f).unwrap();
+                    let sos = sections_at(&l.sections, z);
+                    let ss = l.model.eval_at(z).unwrap()[(0, 0)];
+                    assert!((sos - want).norm() < 1e-10 * scale, "{e} {method:?} {f} Hz: {sos} vs {want}");
+                    assert!((ss - want).norm() < 1e-11 * scale, "{e} {method:?} {f} Hz (ss)");
+                }
+                assert!(l.sections.iter().all(|s| s[3] == 1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn c_identifiers_are_checked() {
+        let dc = DiscreteController::new(&design(&["2 * pi(1)"]), 1e-3, Method::Foh).unwrap();
+        assert!(dc.c_source("9x").is_err() && dc.c_source("a-b").is_err());
+        let (h, c) = dc.c_source("ctrl").unwrap();
+        assert!(h.contains("void ctrl_step(ctrl_state *s") && c.contains("#include \"ctrl.h\""));
+    }
+}

@@ -1,0 +1,386 @@
+//! Time domain on a nominal model (thesis §5.2.5, Figure 5.6, eq. 5.15): the closed loop
+//! `r → y` of a discrete plant and a discrete controller, its step-response matrix with rise
+//! time, overshoot and interaction per element, and the gain tuning of eq. (5.15).
+//!
+//! With `e = r − y`, `u = C_k x_k + D_k e` and `y = C_p x_p + D_p u`, the loop equation
+//! `u = N(C_k x_k + D_k r − D_k C_p x_p)` with `N = (I + D_k D_p)⁻¹` gives one state-space model
+//! in `[x_p; x_k]`.
+
+use super::design::Design;
+use super::export::DiscreteController;
+use crate::decouple::optim::nelder_mead;
+use crate::error::{Error, Result};
+use crate::lti::{Domain, Method, StateSpace};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// The closed loop `r → y` of `plant` (`ny × nu`) and `ctrl` (`nu × ny`), both discrete with the
+/// same sample time.
+pub fn closed_loop(plant: &StateSpace, ctrl: &StateSpace) -> Result<StateSpace> {
+    let (Domain::Discrete { dt }, Domain::Discrete { dt: dk }) = (plant.domain, ctrl.domain) else {
+        return Err(Error::usage("the closed loop needs a discrete plant and controller"));
+    };
+    if ((dt - dk) / dt).abs() > 1e-9 {
+        return Err(Error::usage(format!(
+            "plant sample time {dt} s and controller sample time {dk} s differ"
+        )));
+    }
+    let (ny, nu) = (plant.n_outputs(), plant.n_inputs());
+    if ctrl.n_inputs() != ny || ctrl.n_outputs() != nu {
+        return Err(Error::data(format!(
+            "the controller maps {} signals to {}, the plant has {ny} outputs and {nu} inputs",
+            ctrl.n_inputs(),
+            ctrl.n_outputs()
+        )));
+    }
+    let (np, nk) = (plant.n_states(), ctrl.n_states());
+    let n = (DMatrix::<f64>::identity(nu, nu) + &ctrl.d * &plant.d)
+        .try_inverse()
+        .ok_or_else(|| Error::numerical("I + D_k D_p is singular: the algebraic loop has no solution"))?;
+    // u = Ux·[x_p; x_k] + Ur·r
+    let mut ux = DMatrix::zeros(nu, np + nk);
+    ux.view_mut((0, 0), (nu, np)).copy_from(&(-&n * &ctrl.d * &plant.c));
+    ux.view_mut((0, np), (nu, nk)).copy_from(&(&n * &ctrl.c));
+    let ur = &n * &ctrl.d;
+    // y = Yx x + Yr r
+    let mut yx = DMatrix::zeros(ny, np + nk);
+    yx.view_mut((0, 0), (ny, np)).copy_from(&plant.c);
+    let yx = yx + &plant.d * &ux;
+    let yr = &plant.d * &ur;
+    let mut a = DMatrix::zeros(np + nk, np + nk);
+    let mut b = DMatrix::zeros(np + nk, ny);
+    // x_p⁺ = A_p x_p + B_p u
+    let mut top = &plant.b * &ux;
+    top.view_mut((0, 0), (np, np)).add_assign(&plant.a);
+    a.view_mut((0, 0), (np, np + nk)).copy_from(&top);
+    b.view_mut((0, 0), (np, ny)).copy_from(&(&plant.b * &ur));
+    // x_k⁺ = A_k x_k + B_k (r − y)
+    let mut bot = -&ctrl.b * &yx;
+    bot.view_mut((0, np), (nk, nk)).add_assign(&ctrl.a);
+    a.view_mut((np, 0), (nk, np + nk)).copy_from(&bot);
+    b.view_mut((np, 0), (nk, ny)).copy_from(&(&ctrl.b * (DMatrix::identity(ny, ny) - &yr)));
+    StateSpace::new(
+        a,
+        b,
+        yx,
+        yr,
+        plant.domain,
+        plant.outputs.iter().map(|o| format!("r_{o}")).collect(),
+        plant.outputs.clone(),
+    )
+}
+
+trait AddAssignView {
+    fn add_assign(&mut self, m: &DMatrix<f64>);
+}
+
+impl AddAssignView for nalgebra::DMatrixViewMut<'_, f64> {
+    fn add_assign(&mut self, m: &DMatrix<f64>) {
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                self[(i, j)] += m[(i, j)];
+            }
+        }
+    }
+}
+
+/// Step-response figures of one element `y_i` for a unit step on `r_j`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepMetrics {
+    /// Value at the end of the horizon.
+    pub final_value: f64,
+    /// Largest `|y|` and when.
+    pub peak: f64,
+    /// Time of the peak in s.
+    pub peak_time_s: f64,
+    /// Diagonal: 10 % → 90 % of the final value, in s (absent if not reached).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rise_time_s: Option<f64>,
+    /// Diagonal: `(max y − y_final)/y_final` in %.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overshoot_pct: Option<f64>,
+    /// Diagonal: last time outside ±2 % of the final value, in s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling_time_s: Option<f64>,
+    /// `‖e‖₂ = (Σ e² T)^½` with `e = δ_ij − y` (eq. 5.15's 2-norm).
+    pub error_2norm: f64,
+    /// `‖e‖∞ = max |δ_ij − y|`.
+    pub error_inf: f64,
+}
+
+/// The closed-loop step-response matrix.
+#[derive(Debug, Clone)]
+pub struct StepMatrix {
+    /// Sample time in s.
+    pub dt: f64,
+    /// `y[i][j][k]`: output `i` at sample `k` for a unit step on reference `j`.
+    pub y: Vec<Vec<Vec<f64>>>,
+    /// Figures per element `[i][j]`.
+    pub metrics: Vec<Vec<StepMetrics>>,
+}
+
+fn metrics(y: &[f64], dt: f64, diagonal: bool) -> StepMetrics {
+    let target = if diagonal { 1.0 } else { 0.0 };
+    let final_value = *y.last().expect("samples");
+    let (kp, peak) =
+        y.iter().map(|v| v.abs()).enumerate().fold((0, 0.0), |a, (k, v)| if v > a.1 { (k, v) } else { a });
+    let e2 = (y.iter().map(|v| (target - v).powi(2)).sum::<f64>() * dt).sqrt();
+    let einf = y.iter().map(|v| (target - v).abs()).fold(0.0, f64::max);
+    let (mut rise, mut over, mut settle) = (None, None, None);
+    if diagonal && final_value.abs() > 0.0 {
+        let cross = |level: f64| y.iter().position(|v| v / final_value >= level);
+        if let (Some(a), Some(b)) = (cross(0.1), cross(0.9)) {
+            // linear interpolation between samples for both crossings
+            let at = |k: usize, level: f64| {
+                if k == 0 {
+                    0.0
+                } else {
+                    let (y0, y1) = (y[k - 1] / final_value, y[k] / final_value);
+                    ((k - 1) as f64 + (level - y0) / (y1 - y0)) * dt
+                }
+            };
+            rise = Some(at(b, 0.9) - at(a, 0.1));
+        }
+        let max = y.iter().copied().fold(f64::MIN, f64::max) / final_value;
+        over = Some(((max - 1.0) * 100.0).max(0.0));
+        settle = Some(
+            y.iter().rposition(|v| (v / final_value - 1.0).abs() > 0.02).map_or(0.0, |k| (k + 1) as f64 * dt),
+        );
+    }
+    StepMetrics {
+        final_value,
+        peak,
+        peak_time_s: kp as f64 * dt,
+        rise_time_s: rise,
+        overshoot_pct: over,
+        settling_time_s: settle,
+        error_2norm: e2,
+        error_inf: einf,
+    }
+}
+
+/// The step-response matrix of the closed loop `cl` over `samples` samples.
+pub fn step_matrix(cl: &StateSpace, samples: usize) -> Result<StepMatrix> {
+    let Domain::Discrete { dt } = cl.domain else {
+        return Err(Error::usage("the step-response matrix needs a discrete closed loop"));
+    };
+    if samples < 2 {
+        return Err(Error::usage("the step response needs two or more samples"));
+    }
+    let s = cl.step_response(samples);
+    let (ny, nr) = (cl.n_outputs(), cl.n_inputs());
+    let y: Vec<Vec<Vec<f64>>> =
+        (0..ny).map(|i| (0..nr).map(|j| s.iter().map(|m| m[(i, j)]).collect()).collect()).collect();
+    let metrics = (0..ny).map(|i| (0..nr).map(|j| metrics(&y[i][j], dt, i == j)).collect()).collect();
+    Ok(StepMatrix { dt, y, metrics })
+}
+
+/// Eq. (5.15) generalised to `n × n`: `Σ_ij w_ij·‖e_ij‖`, the 2-norm on the diagonal (speed and
+/// overshoot together) and the ∞-norm off it (the worst interaction); `w` row-major, `n²` long.
+pub fn tuning_cost(m: &StepMatrix, w: &[f64]) -> f64 {
+    let n = m.metrics.len();
+    let mut j = 0.0;
+    for (i, row) in m.metrics.iter().enumerate() {
+        for (k, e) in row.iter().enumerate() {
+            j += w[i * n + k] * if i == k { e.error_2norm } else { e.error_inf };
+        }
+    }
+    j
+}
+
+/// The discrete plant for the time domain: `model` itself if discrete (its sample time must
+/// equal `dt` when given), else its ZOH discretisation at `dt`.
+pub fn discrete_plant(model: &StateSpace, dt: Option<f64>) -> Result<StateSpace> {
+    match (model.domain, dt) {
+        (Domain::Discrete { dt: m }, Some(d)) if ((m - d) / m).abs() > 1e-9 => Err(Error::usage(format!(
+            "the model is sampled at {} Hz but the loop rate is {} Hz",
+            1.0 / m,
+            1.0 / d
+        ))),
+        (Domain::Discrete { .. }, _) => Ok(model.clone()),
+        (Domain::Continuous, Some(d)) => model.c2d_zoh(d),
+        (Domain::Continuous, None) => {
+            Err(Error::usage("a continuous model needs a loop rate (--fs) for the time domain"))
+        }
+    }
+}
+
+/// The closed loop of `design` (controllers discretised by `method`) on the discrete `plant`.
+pub fn design_loop(design: &Design, plant: &StateSpace, method: Method) -> Result<StateSpace> {
+    let Domain::Discrete { dt } = plant.domain else {
+        return Err(Error::usage("the plant must be discrete"));
+    };
+    let dc = DiscreteController::new(design, dt, method)?;
+    let k = dc.state_space(plant.outputs.iter().map(|o| format!("e_{o}")).collect(), plant.inputs.clone())?;
+    closed_loop(plant, &k)
+}
+
+/// Result of [`tune_gains`].
+#[derive(Debug, Clone)]
+pub struct Tuned {
+    /// Factor per loop on its controller (1 for loops without one).
+    pub gains: Vec<f64>,
+    /// Cost at the start (all factors 1).
+    pub cost_start: f64,
+    /// Cost at the optimum (eq. 5.15, without the constraint penalty).
+    pub cost: f64,
+    /// Cost evaluations used.
+    pub evaluations: usize,
+}
+
+/// Minimise eq. (5.15) over the loops' gain factors (Nelder–Mead in `ln k`, the controller
+/// structure fixed as in the thesis), with an unstable closed loop at infinite cost and
+/// `penalty(design)` (≥ 0, e.g. margin violations on the FRFs) added in units of the start cost.
+pub fn tune_gains(
+    design: &Design,
+    plant: &StateSpace,
+    method: Method,
+    weights: &[f64],
+    samples: usize,
+    penalty: &dyn Fn(&Design) -> Result<f64>,
+) -> Result<Tuned> {
+    let n = design.loops.len();
+    if weights.len() != n * n || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+        return Err(Error::usage(format!(
+            "--tune-gains needs {} non-negative weights (row-major over the {n}×{n} step matrix)",
+            n * n
+        )));
+    }
+    let free: Vec<usize> = (0..n).filter(|i| design.loops[*i].is_some()).collect();
+    let cost_of = |x: &[f64]| -> Result<(f64, f64)> {
+        let mut g = vec![1.0; n];
+        for (k, &i) in free.iter().enumerate() {
+            g[i] = x[k].exp();
+        }
+        let d = design.scaled(&g)?;
+        let cl = design_loop(&d, plant, method)?;
+        if cl.poles().iter().any(|p| p.norm() >= 1.0) {
+            return Ok((f64::INFINITY, f64::INFINITY));
+        }
+        let j = tuning_cost(&step_matrix(&cl, samples)?, weights);
+        Ok((j, penalty(&d)?))
+    };
+    let x0 = vec![0.0; free.len()];
+    let (j0, _) = cost_of(&x0)?;
+    if !j0.is_finite() {
+        return Err(Error::numerical(
+            "the closed loop of the given controllers is unstable on the model: nothing to tune from",
+        ));
+    }
+    let mut failure = None;
+    let best = nelder_mead(
+        |x| match cost_of(x) {
+            Ok((j, p)) => j + j0 * p,
+            Err(e) => {
+                failure.get_or_insert(e);
+                f64::INFINITY
+            }
+        },
+        &x0,
+        0.5,
+        (1e-6, 1e-4),
+        400,
+    );
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let mut gains = vec![1.0; n];
+    for (k, &i) in free.iter().enumerate() {
+        gains[i] = best.x[k].exp();
+    }
+    let (cost, _) = cost_of(&best.x)?;
+    Ok(Tuned { gains, cost_start: j0, cost, evaluations: best.evaluations })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loopshape::controller::Controller;
+    use crate::testutil::scalar;
+
+    #[test]
+    fn first_order_loop_steps_like_its_closed_form() {
+        // plant y⁺ = a y + b u, controller u = k e: closed loop y⁺ = (a − bk) y + bk r, step
+        // y[n] = bk(1 − pⁿ)/(1 − p) with p = a − bk
+        let dt = 0.01;
+        let (a, b, k) = (0.95, 0.1, 2.0);
+        let plant = scalar(a, b, 1.0, 0.0, Domain::Discrete { dt });
+        let ctrl = scalar(0.0, 0.0, 0.0, k, Domain::Discrete { dt });
+        let cl = closed_loop(&plant, &ctrl).unwrap();
+        let m = step_matrix(&cl, 400).unwrap();
+        let p = a - b * k;
+        for (n, y) in m.y[0][0].iter().enumerate() {
+            let want = b * k * (1.0 - p.powi(n as i32)) / (1.0 - p);
+            assert!((y - want).abs() < 1e-13, "sample {n}");
+        }
+        let fin = b * k / (1.0 - p);
+        let e = &m.metrics[0][0];
+        assert!((e.final_value - fin).abs() < 1e-9);
+        assert_eq!(e.overshoot_pct, Some(0.0));
+        // 10 → 90 %: pⁿ = 0.9 and 0.1, rise = ln 9/|ln p| samples (± one sample's interpolation)
+        let rise = 9f64.ln() / p.ln().abs() * dt;
+        assert!((e.rise_time_s.unwrap() - rise).abs() < 0.1 * dt, "{e:?} vs {rise}");
+    }
+
+    #[test]
+    fn step_matrix_matches_the_closed_loop_simulator() {
+        // the hydraulic plant with the fixture's PI: every column of the step matrix against
+        // crate::sim's sample-by-sample loop (a separate implementation)
+        let plant = crate::testutil::hydraulics();
+        let ctrl = crate::testutil::hydraulic_pi();
+        let m = step_matrix(&closed_loop(&plant, &ctrl).unwrap(), 600).unwrap();
+        for j in 0..2 {
+            let r: Vec<Vec<f64>> = (0..2).map(|k| vec![if k == j { 1.0 } else { 0.0 }; 600]).collect();
+            let out = crate::sim::simulate(&plant, Some(&ctrl), &r, &crate::sim::SimConfig::noise_free(2, 2))
+                .unwrap();
+            for i in 0..2 {
+                let scale = out.y[i].iter().map(|v| v.abs()).fold(1e-300, f64::max);
+                for (a, b) in m.y[i][j].iter().zip(&out.y[i]) {
+                    assert!((a - b).abs() < 1e-12 * scale, "y{i} r{j}: {a} vs {b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn controller_feedthrough_with_plant_feedthrough_solves_the_loop() {
+        // static plant y = d_p u and controller u = k e: y = d_p k/(1 + d_p k) r
+        let dt = 0.01;
+        let plant = scalar(0.5, 0.0, 0.0, 2.0, Domain::Discrete { dt });
+        let ctrl = scalar(0.0, 0.0, 0.0, 3.0, Domain::Discrete { dt });
+        let m = step_matrix(&closed_loop(&plant, &ctrl).unwrap(), 3).unwrap();
+        assert!((m.y[0][0][0] - 6.0 / 7.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn tuning_finds_the_analytic_optimum_gain() {
+        // y⁺ = a y + b u with u = k·e: for a ≤ 1, ‖1 − y‖₂ (over a long horizon) is smallest
+        // at dead-beat, p = a − bk = 0 → k = a/b (the response is 1 from sample 1 on; the
+        // steady-state error of P control makes it exact only for a = 1)
+        let dt = 0.01;
+        let (a, b) = (1.0, 0.2);
+        let plant = scalar(a, b, 1.0, 0.0, Domain::Discrete { dt });
+        let design = Design::new(
+            vec![Some(Controller::parse("2").unwrap())],
+            DMatrix::identity(1, 1),
+            DMatrix::identity(1, 1),
+            None,
+            vec![],
+            0.0,
+        )
+        .unwrap();
+        let t = tune_gains(&design, &plant, Method::Zoh, &[1.0], 200, &|_| Ok(0.0)).unwrap();
+        let k = 2.0 * t.gains[0];
+        assert!((k - a / b).abs() < 1e-3 * a / b, "k = {k}");
+        assert!(t.cost < t.cost_start);
+        // a penalty that forbids k > 3 moves the optimum to the boundary
+        let t = tune_gains(&design, &plant, Method::Zoh, &[1.0], 200, &|d| {
+            let k = d.loops[0].as_ref().unwrap().tf.num[0];
+            Ok(100.0 * (k - 3.0).max(0.0))
+        })
+        .unwrap();
+        assert!((2.0 * t.gains[0] - 3.0).abs() < 0.05, "{}", 2.0 * t.gains[0]);
+        assert!(tune_gains(&design, &plant, Method::Zoh, &[1.0, 2.0], 200, &|_| Ok(0.0)).is_err());
+    }
+}

@@ -145,7 +145,266 @@ fn sequential_loop_closing_uses_the_equivalent_plant() {
     assert!((x - y).abs() > 1e-3 * x, "{x} vs {y}");
     t.cmd("loopshape est.json --loop 1=int --close 2 -o x.json").fails(
         2,
-        &["--close 2: loop 2 has no --loop controller"],
+        &["--close 2: loop 2 has no controller"],
         &["x.json"],
     );
+}
+
+/// The hydraulic SLC design of eqs. (5.12)/(5.14) on the decoupled estimate, saved as a
+/// controller file.
+fn slc_design(t: &mut Test, extra: &[&str]) -> crate::support::Done {
+    t.fixture("hydraulics/estimated-frf.json", "est.json");
+    t.fixture("hydraulics/decoupling.json", "dec.json");
+    t.args(&[
+        "loopshape",
+        "est.json",
+        "--decoupling",
+        "dec.json",
+        "--fs",
+        "1000",
+        "--close",
+        "2",
+        "--loop",
+        "2=6e3 * pole(20) * pole(40) * pi(0.63)",
+        "--loop",
+        "1=5e3 * pole(20) * pole(40) * pi(0.63) * delay(0.002)",
+        "--save-controller",
+        "k.json",
+        "-o",
+        "slc.json",
+    ])
+    .args(extra)
+    .success()
+}
+
+#[test]
+fn exported_c_controller_matches_the_state_space_simulation() {
+    let mut t = Test::new();
+    slc_design(&mut t, &[]);
+    valid(&schema("controller@1.json"), &t.run().json("k.json"), "controller file");
+    for method in ["foh", "zoh", "tustin"] {
+        let d = t.args(&["loopshape", "export", "k.json", "--discretize", method, "-o", "kd.json"]).success();
+        let kd = d.json("kd.json");
+        valid(&schema("discrete-controller@1.json"), &kd, "discrete controller");
+        assert!(d.path_exists("kd.c") && d.path_exists("kd.h"));
+        // the C code on a unit step of each error input, 3000 samples
+        let steps = 3000;
+        t.write(
+            "main.c",
+            format!(
+                r#"#include <stdio.h>
+#include "kd.h"
+int main(void) {{
+    kd_state s;
+    double e[KD_NY], u[KD_NU];
+    int j, k, i;
+    for (j = 0; j < KD_NY; ++j) {{
+        kd_reset(&s);
+        for (k = 0; k < {steps}; ++k) {{
+            for (i = 0; i < KD_NY; ++i) e[i] = (i == j) ? 1.0 : 0.0;
+            kd_step(&s, e, u);
+            for (i = 0; i < KD_NU; ++i) printf("%.17g%c", u[i], i + 1 < KD_NU ? ' ' : '\n');
+        }}
+    }}
+    return 0;
+}}
+"#
+            ),
+        );
+        let dir = t.path(".");
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let out = std::process::Command::new(&cc)
+            .current_dir(&dir)
+            .args([
+                "-std=c99",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "main.c",
+                "kd.c",
+                "-o",
+                "run",
+            ])
+            .output()
+            .unwrap_or_else(|e| panic!("a C compiler ({cc}) is needed for this test: {e}"));
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let run = std::process::Command::new(dir.join("run")).output().unwrap();
+        let text = String::from_utf8(run.stdout).unwrap();
+        let c_out: Vec<Vec<f64>> =
+            text.lines().map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect()).collect();
+        // the library's model of the same controller, simulated from the JSON state space
+        let m = |k: &str| -> Vec<Vec<f64>> {
+            kd["state_space"][k].as_array().unwrap().iter().map(crate::support::nums).collect()
+        };
+        let (a, b, c, dd) = (m("a"), m("b"), m("c"), m("d"));
+        let (n, ny, nu) = (a.len(), dd[0].len(), dd.len());
+        for j in 0..ny {
+            let mut x = vec![0.0; n];
+            let mut scale: f64 = 0.0;
+            let mut worst: f64 = 0.0;
+            for k in 0..steps {
+                let e: Vec<f64> = (0..ny).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
+                for i in 0..nu {
+                    let u = (0..n).map(|s| c[i][s] * x[s]).sum::<f64>()
+                        + (0..ny).map(|s| dd[i][s] * e[s]).sum::<f64>();
+                    scale = scale.max(u.abs());
+                    worst = worst.max((u - c_out[j * steps + k][i]).abs());
+                }
+                x = (0..n)
+                    .map(|r| {
+                        (0..n).map(|s| a[r][s] * x[s]).sum::<f64>()
+                            + (0..ny).map(|s| b[r][s] * e[s]).sum::<f64>()
+                    })
+                    .collect();
+            }
+            assert!(
+                worst < 1e-9 * scale,
+                "{method}, input {j}: C vs state space {worst:e} (scale {scale:e})"
+            );
+        }
+        // 17 significant digits in the source
+        let src = String::from_utf8(t.run().bytes("kd.c")).unwrap();
+        let coeffs: Vec<&str> = src
+            .split(|c: char| c.is_whitespace() || c == ',' || c == '{' || c == '}' || c == ';')
+            .filter(|w| {
+                w.contains('.') && w.contains('e') && w.starts_with(|c: char| c == '-' || c.is_ascii_digit())
+            })
+            .collect();
+        assert!(coeffs.len() > 10, "{coeffs:?}");
+        for w in coeffs {
+            let mantissa = w.trim_start_matches('-').split('e').next().unwrap();
+            assert_eq!(mantissa.len(), 18, "17 significant digits: {w}");
+        }
+    }
+    t.cmd("loopshape export k.json -o bad.json --name 9x").fails(
+        2,
+        &["not a C identifier"],
+        &["bad.json", "bad.c"],
+    );
+}
+
+#[test]
+fn controller_files_round_trip_and_are_checked() {
+    let mut t = Test::new();
+    let a = slc_design(&mut t, &[]).json("slc.json");
+    let b = t.cmd("loopshape est.json --controller k.json -o again.json").success().json("again.json");
+    assert_eq!(a["loops"], b["loops"], "the controller file reproduces the design");
+    let mut k: serde_json::Value = t.run().json("k.json");
+    k["loops"][0]["num"][0] = serde_json::json!(1.0);
+    t.write("edited.json", serde_json::to_string(&k).unwrap());
+    t.cmd("loopshape est.json --controller edited.json -o e.json").fails(
+        3,
+        &["edited.json", "are not those of expr"],
+        &["e.json"],
+    );
+    t.cmd("loopshape est.json --controller k.json --loop 1=int -o e.json").fails(
+        2,
+        &["cannot be used with"],
+        &["e.json"],
+    );
+}
+
+#[test]
+fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
+    // the hydraulic plant (discrete, 1 kHz) on a dense grid up to Nyquist; the eq. 5.12 structure
+    // at the design gain is stable, at 200× the gain unstable — checked against the eigenvalues of
+    // the closed loop built from the same model
+    let mut t = Test::new();
+    t.fixture("hydraulics/plant.json", "plant.json");
+    t.cmd("model bode plant.json --fmin 0.01 --fmax 499.9 --points 3000 -o g.json").success();
+    for (gain, stable) in [(1.0, true), (200.0, false)] {
+        let k2 = format!("2={} * pole(20) * pole(40) * pi(0.63)", 6e3 * gain);
+        let k1 = format!("1={} * pole(20) * pole(40) * pi(0.63)", 5e3 * gain);
+        let d = t
+            .args(&[
+                "loopshape",
+                "g.json",
+                "--fs",
+                "1000",
+                "--loop",
+                &k1,
+                "--loop",
+                &k2,
+                "--model",
+                "plant.json",
+            ])
+            .args(&["-o", "l.json", "--plot", "--save-controller", "k.json"])
+            .success();
+        let l = d.json("l.json");
+        valid(&schema("loopshape@1.json"), &l, "MIMO loopshape");
+        let v = &l["closed_loop"][0]["nyquist"];
+        assert_eq!(v["stable"], stable, "{v}");
+        assert_eq!(v["integrators"], 2);
+        // closed-loop poles from the model and the same discretised controllers
+        let cf: frfkit::io::formats::ControllerFile = serde_json::from_value(t.run().json("k.json")).unwrap();
+        let design = cf.to_design().unwrap();
+        let plant =
+            frfkit::io::formats::ModelFile::read(&t.path("plant.json")).unwrap().to_state_space().unwrap();
+        let cl = frfkit::loopshape::time::design_loop(&design, &plant, frfkit::lti::Method::Foh).unwrap();
+        let rhp = cl.poles().iter().filter(|p| p.norm() > 1.0).count() as i64;
+        assert_eq!(v["closed_loop_unstable"].as_i64().unwrap(), rhp, "{v}");
+        assert_eq!(rhp == 0, stable);
+        for svg in ["l-t.svg", "l-det.svg", "l-step.svg"] {
+            assert!(d.path_exists(svg), "{svg}");
+        }
+        if !stable {
+            assert!(d.stderr().contains("UNSTABLE") && d.stderr().contains("diverge"), "{}", d.stderr());
+        }
+    }
+}
+
+#[test]
+fn step_matrix_and_gain_tuning_on_the_model() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/fitted-model.json", "m.json");
+    let d = slc_design(
+        &mut t,
+        &[
+            "--model",
+            "m.json",
+            "--step-gains",
+            "1=0.5,3",
+            "--tune-gains",
+            "1,1,1,1",
+            "--min-pm",
+            "60",
+            "--intervals",
+            "50",
+            "--plot",
+        ],
+    );
+    let l = d.json("slc.json");
+    valid(&schema("loopshape@1.json"), &l, "loopshape with time domain");
+    let td = &l["time_domain"];
+    let m = &td["metrics"];
+    for i in 0..2 {
+        assert!(
+            (m[i][i]["final_value"].as_f64().unwrap() - 1.0).abs() < 1e-3,
+            "integral action: {}",
+            m[i][i]
+        );
+        assert!(m[i][i]["rise_time_s"].as_f64().unwrap() > 0.0);
+    }
+    // the CSV holds the design and both gain variants plus the tuned loop: 1 + 4·4 columns
+    let csv = d.csv(td["csv"].as_str().unwrap());
+    assert_eq!(csv.col("time").len(), td["samples"].as_u64().unwrap() as usize);
+    assert!(csv.col("C1 ×3: y2<-r1").iter().any(|v| v.abs() > 0.0));
+    let tu = &l["tuning"];
+    assert!(tu["cost"].as_f64().unwrap() < tu["cost_start"].as_f64().unwrap());
+    // the constraint holds on every loop at the optimum (to the optimiser's tolerance)
+    for lp in tu["loops"].as_array().unwrap() {
+        let pm = lp["worst"]["phase_margin"]["value"]["phase_margin_deg"].as_f64().unwrap();
+        assert!(pm > 59.5, "{pm}");
+    }
+    let iv = &l["loops"][0]["intervals"][0];
+    let p = crate::support::nums(&iv["phase_margin_deg"]);
+    let pm = l["loops"][0]["worst"]["phase_margin"]["value"]["phase_margin_deg"].as_f64().unwrap();
+    assert!(p[0] < pm && pm < p[1], "{p:?} around {pm}");
+    assert!(d.stderr().contains("gain tuning (eq. 5.15") && d.stderr().contains("peak interaction"));
+    // the saved controller is the tuned one
+    let k = t.run().json("k.json");
+    assert!(k["loops"][0]["expr"].as_str().unwrap().contains(" * 5e3"), "{}", k["loops"][0]["expr"]);
+    t.cmd("loopshape est.json --loop 1=int --tune-gains 1,1 -o x.json").fails(2, &["--model"], &["x.json"]);
 }

@@ -113,7 +113,8 @@ pub struct ClosedLoopPeaks {
 
 fn peak_of(freq: &[f64], v: &[f64]) -> margins::Peak {
     let (k, &x) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("lines");
-    margins::Peak { value: x, db: 20.0 * x.log10(), f_hz: freq[k] }
+    // an element that is exactly zero (a triangular plant) gets the floor of −6000 dB
+    margins::Peak { value: x, db: 20.0 * x.max(1e-300).log10(), f_hz: freq[k] }
 }
 
 /// Percentile of sorted `v` at `q ∈ [0, 1]` (linear between order statistics).

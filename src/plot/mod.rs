@@ -66,10 +66,11 @@ pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
     move |v: &f64| if v.abs() <= eps { "0".into() } else { tick(v) }
 }
 
-/// A padded `(lo, hi)` range covering `values` (finite ones), never empty.
+/// A padded `(lo, hi)` range covering `values` (finite ones, clamped to ±1e100 so that a
+/// diverging response still gives a finite span), never empty.
 pub(crate) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in values.filter(|v| v.is_finite()) {
+    for v in values.filter(|v| v.is_finite()).map(|v| v.clamp(-1e100, 1e100)) {
         lo = lo.min(v);
         hi = hi.max(v);
     }

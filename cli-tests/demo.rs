@@ -79,6 +79,7 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "model step",
         "decouple",
         "loopshape",
+        "loopshape export",
         "demo",
     ] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");

@@ -132,11 +132,17 @@ fn outputs_and_fixtures_match_their_schemas() {
     )
     .unwrap();
     valid(&schema("decoupling@1.json"), &v, "hydraulics/decoupling.json");
-    let v: Value = serde_json::from_str(
-        &std::fs::read_to_string(repo().join("fixtures/hydraulics/loopshape.json")).unwrap(),
-    )
-    .unwrap();
-    valid(&schema("loopshape@1.json"), &v, "hydraulics/loopshape.json");
+    for (rel, name) in [
+        ("hydraulics/loopshape.json", "loopshape@1.json"),
+        ("hydraulics/loopshape-tuned.json", "loopshape@1.json"),
+        ("hydraulics/controller-slc.json", "controller@1.json"),
+        ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
+    ] {
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
+                .unwrap();
+        valid(&schema(name), &v, rel);
+    }
     for rel in ["second-order/true-frf.json", "hydraulics/true-frf.json"] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())

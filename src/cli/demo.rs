@@ -204,11 +204,24 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
                 .into(),
         ),
         (
-            "§5.2.5 sequential loop closing on G·T_u: loop 2 first, then loop 1 on eq. 5.13 (PI, FOH at 1 kHz)",
+            "§5.2.5 SLC with the structure of eqs. 5.12/5.14 (FOH at 1 kHz): loop 2 first, loop 1 on eq. 5.13; \
+             margins with 95 % intervals, MIMO closed loop, step matrix on the fitted model with C11 ×0.5 and ×3 (Figure 5.6)",
             "loopshape hydraulics/estimated-frf.json --decoupling hydraulics/decoupling.json --fs 1000 --close 2 \
-             --loop 1=0.1*pi(15.915494309189533)*lp1(100) --loop 2=0.1*pi(15.915494309189533)*lp1(100) \
-             -o hydraulics/loopshape.json --plot"
+             --loop 2=6e3*pole(20)*pole(40)*pi(0.63) --loop 1=5e3*pole(20)*pole(40)*pi(0.63) \
+             --intervals 200 --model hydraulics/fitted-model.json --step-gains 1=0.5,3 \
+             --save-controller hydraulics/controller-slc.json -o hydraulics/loopshape.json --plot"
                 .into(),
+        ),
+        (
+            "§5.2.5 gain tuning by eq. 5.15 (weights 1,1,1,1) with PM ≥ 60° on every FRF",
+            "loopshape hydraulics/estimated-frf.json --controller hydraulics/controller-slc.json \
+             --model hydraulics/fitted-model.json --tune-gains 1,1,1,1 --min-pm 60 \
+             -o hydraulics/loopshape-tuned.json --plot"
+                .into(),
+        ),
+        (
+            "§4.5 the SLC controller for the real-time target: discrete state space, second-order sections, C source",
+            "loopshape export hydraulics/controller-slc.json -o hydraulics/controller-slc-1khz.json".into(),
         ),
     ]);
     steps
@@ -256,7 +269,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         ),
         (
             "hydraulics",
-            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates, fitted model, decoupling, loop margins",
+            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates, fitted model, decoupling, SLC design (margins, closed loop, step matrix, tuning) and its exported discrete controller",
         ),
     ] {
         ctx.say(format!("  {}/  {what}", root.join(dir).display()));

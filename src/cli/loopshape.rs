@@ -876,10 +876,8 @@ fn export(a: ExportArgs, ctx: &Context) -> Result<()> {
             if s.starts_with(|c: char| c.is_ascii_digit()) { format!("c_{s}") } else { s }
         }
     };
-    let (h, c) = dc.c_source(&name)?;
     let (hp, cp) = (common::with_suffix(&stem, ".h"), common::with_suffix(&stem, ".c"));
-    // the C source includes "NAME.h": name the header after the identifier
-    let hp = hp.with_file_name(format!("{name}.h"));
+    let (h, c) = dc.c_source(&name, &common::file_name(&hp))?;
     let mut set = OutputSet::new();
     set.write_bytes(&hp, h.as_bytes())?;
     set.write_bytes(&cp, c.as_bytes())?;

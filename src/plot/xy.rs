@@ -34,11 +34,12 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
             .build_cartesian_2d(xlo..xhi, ylo..yhi)
             .map_err(draw_err)?;
         let ytick = tick_in((ylo, yhi));
+        let xtick = tick_in((xlo, xhi));
         chart
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
-            .x_label_formatter(&tick)
+            .x_label_formatter(&xtick)
             .y_label_formatter(&ytick)
             .label_style(("sans-serif", 12))
             .light_line_style(RGBColor(240, 240, 240))

@@ -15,7 +15,9 @@ use frfkit::io::csv::write_experiment;
 use frfkit::io::experiment::read_experiment;
 use frfkit::io::formats::{MODEL_SCHEMA, ModelFile};
 use frfkit::io::json::parse_with_schema;
-use frfkit::lti::{Domain, StateSpace, default_names};
+use frfkit::loopshape::controller::Controller;
+use frfkit::loopshape::design::Design;
+use frfkit::lti::{Domain, Method, StateSpace, default_names};
 use frfkit::rng::{SeededRng, Stream};
 use frfkit::signal::lines::{LineSet, parse_list};
 use frfkit::signal::profile::Profile;
@@ -258,6 +260,68 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             );
             return (String::new(), 2000.0, 0.0, secs);
         }
+        "loopshape" => {
+            // 15 operating points (the hydraulic plant with its gains scaled 0.6…1.4) on 2000
+            // lines up to 499 Hz, the eq. 5.12/5.14 SLC design at 1 kHz (FOH): SISO margins,
+            // loop-at-a-time, MIMO closed loop with the Nyquist count, 200-sample intervals on
+            // one FRF, and eq. 5.15 tuning on the model with 3000-sample step matrices
+            let freq = frfkit::frf::log_grid(0.01, 499.0, 2000).unwrap();
+            let g = plant().frequency_response(&freq).unwrap();
+            let frfs: Vec<Frf> = (0..15)
+                .map(|m| {
+                    let k = 0.6 + 0.8 * m as f64 / 14.0;
+                    let scaled: Vec<DMatrix<C64>> = g.iter().map(|x| x * C64::new(k, 0.0)).collect();
+                    let mut f = Frf::from_matrices(
+                        vec!["up".into(), "us".into()],
+                        vec!["pp".into(), "ps".into()],
+                        freq.clone(),
+                        &scaled,
+                    )
+                    .unwrap();
+                    f.std = Some(f.response.iter().map(|v| 0.01 * v.norm()).collect());
+                    f
+                })
+                .collect();
+            let c = |k: f64| Controller::parse(&format!("{k} * pole(20) * pole(40) * pi(0.63)")).unwrap();
+            let design = Design::new(
+                vec![Some(c(5e3)), Some(c(6e3))],
+                DMatrix::identity(2, 2),
+                DMatrix::identity(2, 2),
+                Some((1e-3, Method::Foh)),
+                vec![1],
+                0.0,
+            )
+            .unwrap();
+            let t = Instant::now();
+            let loops = design.analyse_loops(&frfs).unwrap();
+            let lat = design.loop_at_a_time(&frfs).unwrap();
+            let margins_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let stable = frfs.iter().filter(|f| design.closed_loop(f, 0, 0).unwrap().nyquist.stable).count();
+            let closed_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let iv = design.intervals(&frfs[7], 1, 200, 0.95, 1).unwrap().unwrap();
+            let iv_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let tuned =
+                frfkit::loopshape::time::tune_gains(&design, &plant(), Method::Foh, &[1.0; 4], 3000, &|_| {
+                    Ok(0.0)
+                })
+                .unwrap();
+            let tune_secs = t.elapsed().as_secs_f64();
+            println!(
+                "loopshape      {:>7.3} s  peak RSS {:>7.1} MiB  (15 FRFs × 2000 lines, 2×2 SLC: margins of {} loops + loop-at-a-time {} {margins_secs:.3} s, \
+                 closed loop + Nyquist ({stable}/15 stable) {closed_secs:.3} s, 200-sample intervals on one FRF {iv_secs:.3} s \
+                 (PM {:?}), eq. 5.15 tuning {tune_secs:.3} s in {} evaluations of 3000-sample step matrices)",
+                margins_secs + closed_secs + iv_secs + tune_secs,
+                peak_rss_mib(),
+                loops.len(),
+                lat.len(),
+                iv.phase_margin_deg,
+                tuned.evaluations
+            );
+            return (String::new(), 0.0, 0.0, 0.0);
+        }
         "decouple" => {
             // 15 operating points × 40 lines of a 2×2 plant P·diag(g1, g2)·Q with first-order g's
             // whose gains and corners vary, plus 1 % noise: all five methods, optimal with 8 starts
@@ -487,6 +551,7 @@ fn main() {
         "fit-mimo-4",
         "realize",
         "decouple",
+        "loopshape",
     ] {
         let status = std::process::Command::new(&me)
             .args(["--case", name, dir.path().to_str().unwrap()])

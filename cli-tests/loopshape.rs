@@ -330,8 +330,20 @@ fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
                 "--model",
                 "plant.json",
             ])
-            .args(&["-o", "l.json", "--plot", "--save-controller", "k.json"])
+            .args(&["-o", "l.json", "--plot", "--save-controller", "k.json", "--closed-loop-frfs"])
             .success();
+        // the closed-loop FRFs: S + T = I at every line, and the |T_ij| peaks are those reported
+        let s = frfkit::io::formats::FrfFile::read(&t.path("l-cl/g-S.json")).unwrap();
+        let tt = frfkit::io::formats::FrfFile::read(&t.path("l-cl/g-T.json")).unwrap();
+        for (k, (a, b)) in s.response.iter().zip(&tt.response).enumerate() {
+            let diag = (k / s.freq_hz.len()).is_multiple_of(3); // [o][i][f] with 2×2: elements 0 and 3
+            let want = if diag { 1.0 } else { 0.0 };
+            assert!((a + b - frfkit::C64::new(want, 0.0)).norm() < 1e-9, "line {k}");
+        }
+        assert_eq!(tt.inputs, vec!["r_pp", "r_ps"]);
+        for name in ["g-KS.json", "g-SG.json"] {
+            assert!(t.path("l-cl").join(name).exists());
+        }
         let l = d.json("l.json");
         valid(&schema("loopshape@1.json"), &l, "MIMO loopshape");
         let v = &l["closed_loop"][0]["nyquist"];

@@ -147,6 +147,9 @@ pub struct AnalyseArgs {
     /// Tuning constraint: worst-case ‖S‖∞ over all FRFs at most this, in dB
     #[arg(long, value_name = "DB", requires = "tune_gains")]
     pub max_ms: Option<f64>,
+    /// Also write the closed-loop FRFs per input FRF: OUT-cl/NAME-{S,T,KS,SG}.json (frfkit/frf@1)
+    #[arg(long)]
+    pub closed_loop_frfs: bool,
     /// Write the design as a controller file (frfkit/controller@1; the tuned one with --tune-gains)
     #[arg(long, value_name = "FILE")]
     pub save_controller: Option<PathBuf>,
@@ -477,6 +480,24 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
             plot_loop(&stem, i, &plant, &labels, &an.gains, &mut set)?;
         }
         plot_closed_loop(&stem, &labels, &closed, &frfs[0].outputs, &mut set)?;
+    }
+    if a.closed_loop_frfs {
+        let dir = common::with_suffix(&stem, "-cl");
+        let (ins, outs) = (&frfs[0].inputs, &frfs[0].outputs);
+        let r: Vec<String> = outs.iter().map(|o| format!("r_{o}")).collect();
+        let e: Vec<String> = outs.iter().map(|o| format!("e_{o}")).collect();
+        let du: Vec<String> = ins.iter().map(|u| format!("d_{u}")).collect();
+        for ((c, p), f) in closed.iter().zip(&a.frfs).zip(&frfs) {
+            let name = common::file_name(&common::json_stem(p));
+            for (tag, m, i, o) in
+                [("S", &c.s, &r, &e), ("T", &c.t, &r, outs), ("KS", &c.ks, &r, ins), ("SG", &c.sg, &du, outs)]
+            {
+                let mut g = Frf::from_matrices(i.clone(), o.clone(), c.freq_hz.clone(), m)?;
+                g.operating_point = f.operating_point.clone();
+                let file = FrfFile::from_frf(&g, ctx.provenance(&[p.as_path()])?);
+                common::write_json(&mut set, &dir.join(format!("{name}-{tag}.json")), &file)?;
+            }
+        }
     }
     if let Some(p) = &a.save_controller {
         let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();

@@ -87,6 +87,12 @@ pub struct ClosedLoopAnalysis {
     pub freq_hz: Vec<f64>,
     /// `T(f)` per line (`ny × ny`).
     pub t: Vec<DMatrix<C64>>,
+    /// `S(f)` per line (`ny × ny`).
+    pub s: Vec<DMatrix<C64>>,
+    /// `K S` per line (`nu × ny`).
+    pub ks: Vec<DMatrix<C64>>,
+    /// `S G` per line (`ny × nu`).
+    pub sg: Vec<DMatrix<C64>>,
     /// `det(I + L)` per line.
     pub det: Vec<C64>,
     /// Peaks of `σ̄(S)`, `σ̄(T)`, `σ̄(KS)`, `σ̄(SG)`.
@@ -382,6 +388,7 @@ impl Design {
         let mc = self.controller()?;
         let (ny, nu, _) = frf.shape();
         let (mut freq, mut t, mut det) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut s_m, mut ks_m, mut sg_m) = (Vec::new(), Vec::new(), Vec::new());
         let (mut s_v, mut t_v, mut ks_v, mut sg_v) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
             let f = frf.freq_hz[l];
@@ -394,6 +401,9 @@ impl Design {
             freq.push(f);
             det.push(cl.det);
             t.push(cl.t);
+            s_m.push(cl.s);
+            ks_m.push(cl.ks);
+            sg_m.push(cl.sg);
         }
         let nyquist =
             mimo::generalized_nyquist(&freq, &det, mc.integrators() + plant_integrators, open_loop_unstable)?;
@@ -410,7 +420,17 @@ impl Design {
             ks: peak_of(&freq, &ks_v),
             sg: peak_of(&freq, &sg_v),
         };
-        Ok(ClosedLoopAnalysis { freq_hz: freq, t, det, peaks, t_elements, nyquist })
+        Ok(ClosedLoopAnalysis {
+            freq_hz: freq,
+            t,
+            s: s_m,
+            ks: ks_m,
+            sg: sg_m,
+            det,
+            peaks,
+            t_elements,
+            nyquist,
+        })
     }
 
     /// The design with loop `i`'s controller multiplied by `gains[i]` (loops without a

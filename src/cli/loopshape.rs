@@ -65,8 +65,9 @@ fn method(choice: DiscretizeChoice, prewarp: Option<f64>) -> Result<Method> {
 ///
 /// Examples:
 ///   frfkit loopshape g.frf.json --loop 1="2 * pi(0.5) * lp1(20)" -o loops.json --plot
-///   frfkit loopshape rs*.frf.json --decoupling dec.json --fs 1000 --close 2 \
-///       --loop 2="1.15e6 * pole(20) * pole(40) * pi(0.25)" --loop 1="1e6 * pole(20) * pole(40) * pi(0.25)" \
+///   frfkit loopshape rs*.frf.json --decoupling dec.json --fs 1000 --close 2 --then 1 \
+///       --loop 2="1.15e6 * pole(20) * pole(40) * pi(0.25)" \
+///       --loop 1="1e6 * pole(20) * pole(40) * pi(0.25)" \
 ///       --model nominal.json --step-gains 1=0.5,3 --save-controller k.json -o loops.json --plot
 ///   frfkit loopshape export k.json --fs 1000 -o k-discrete.json
 #[derive(clap::Parser, Debug)]
@@ -95,9 +96,10 @@ pub struct AnalyseArgs {
     /// Controller file (frfkit/controller@1, e.g. from --save-controller) instead of --loop/--decoupling/--close
     #[arg(long, value_name = "FILE", conflicts_with_all = ["loops", "decoupling", "close"])]
     pub controller: Option<PathBuf>,
-    /// Sequential loop closing (§5.2.5): close this loop first (repeatable, in order); every later
-    /// loop is analysed on the equivalent plant with the loops closed before it (eq. 5.13)
-    #[arg(long, value_name = "I")]
+    /// Sequential loop closing (§5.2.5): close this loop first (repeatable, in order, also as
+    /// `--close 2 --then 1`); every later loop is analysed on the equivalent plant with the loops
+    /// closed before it (eq. 5.13)
+    #[arg(long, value_name = "I", visible_alias = "then")]
     pub close: Vec<usize>,
     /// Decoupling file (from decouple): its T_u and T_y surround the diagonal controller
     #[arg(long, value_name = "FILE")]

@@ -41,6 +41,7 @@ pub mod sim;
 pub mod spectral;
 #[cfg(test)]
 mod testutil;
+pub mod uncertainty;
 
 pub use error::{Error, ErrorKind, Result};
 

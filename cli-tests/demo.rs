@@ -54,14 +54,15 @@ fn help_lists_only_subcommands_that_exist() {
         "realize",
         "model",
         "decouple",
+        "loopshape",
+        "uncertainty",
         "demo",
         "Exit codes",
     ] {
         assert!(out.contains(c), "{out}");
     }
-    for not_yet in ["uncertainty", "variator-fit"] {
-        assert!(!out.contains(&format!("\n  {not_yet} ")), "stub subcommand {not_yet} listed");
-    }
+    let not_yet = "variator-fit";
+    assert!(!out.contains(&format!("\n  {not_yet} ")), "stub subcommand {not_yet} listed");
 }
 
 #[test]
@@ -80,6 +81,8 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "decouple",
         "loopshape",
         "loopshape export",
+        "uncertainty",
+        "uncertainty check",
         "demo",
     ] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");

@@ -14,3 +14,4 @@ mod loopshape;
 mod model;
 mod realize;
 mod simulate;
+mod uncertainty;

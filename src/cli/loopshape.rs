@@ -149,6 +149,9 @@ pub struct AnalyseArgs {
     /// Tuning constraint: worst-case ‖S‖∞ over all FRFs at most this, in dB
     #[arg(long, value_name = "DB", requires = "tune_gains")]
     pub max_ms: Option<f64>,
+    /// Uncertainty model (frfkit/uncertainty@1, from `frfkit uncertainty`): add its robust-stability test
+    #[arg(long, value_name = "FILE")]
+    pub uncertainty: Option<PathBuf>,
     /// Also write the closed-loop FRFs per input FRF: OUT-cl/NAME-{S,T,KS,SG}.json (frfkit/frf@1)
     #[arg(long)]
     pub closed_loop_frfs: bool,
@@ -512,10 +515,36 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
         );
         common::write_json(&mut set, p, &cf)?;
     }
+    let robust = match &a.uncertainty {
+        Some(p) => {
+            let u = frfkit::io::formats::UncertaintyFile::read(p)?;
+            if u.inputs != frfs[0].inputs || u.outputs != frfs[0].outputs {
+                return Err(Error::data(format!(
+                    "{}: the uncertainty model is for {:?} → {:?}, the FRFs {:?} → {:?}",
+                    p.display(),
+                    u.inputs,
+                    u.outputs,
+                    frfs[0].inputs,
+                    frfs[0].outputs
+                )));
+            }
+            if let Some((dt, _)) = design.discrete
+                && let Some(bad) = u.freq_hz.iter().find(|&&f| f * dt > 0.5)
+            {
+                return Err(Error::usage(format!(
+                    "{}: line {bad} Hz lies above the Nyquist frequency of --fs",
+                    p.display()
+                )));
+            }
+            Some(frfkit::uncertainty::check(&u, &design.controller()?, &p.display().to_string())?)
+        }
+        None => None,
+    };
     let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
     inputs.extend(a.decoupling.as_deref());
     inputs.extend(a.controller.as_deref());
     inputs.extend(a.model.as_deref());
+    inputs.extend(a.uncertainty.as_deref());
     let file = LoopshapeFile {
         schema: LOOPSHAPE_SCHEMA.into(),
         frfs: a.frfs.iter().map(|p| p.display().to_string()).collect(),
@@ -532,6 +561,7 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
         closed_loop: closed_results,
         time_domain,
         tuning,
+        robust,
         provenance: ctx.provenance(&inputs)?,
     };
     common::write_json(&mut set, &out, &file)?;
@@ -654,6 +684,9 @@ fn report(ctx: &Context, f: &LoopshapeFile, labels: &[String]) {
     if let Some(t) = &f.time_domain {
         ctx.say(format!("step responses on {} at {} Hz ({}):", t.model, t.fs_hz, t.method));
         say_steps(ctx, &t.metrics);
+    }
+    if let Some(r) = &f.robust {
+        super::uncertainty::say_check(ctx, r);
     }
     if let Some(t) = &f.tuning {
         ctx.say(format!(

@@ -12,6 +12,7 @@ mod loopshape;
 mod model;
 mod realize;
 mod simulate;
+mod uncertainty;
 
 use clap::{Parser, Subcommand};
 use frfkit::{Error, ErrorKind};
@@ -31,8 +32,10 @@ Exit codes:
 /// Stages chain through files on disk: design-signal writes an excitation (CSV + JSON),
 /// simulate runs a model on it and writes an experiment CSV, estimate-frf turns experiments
 /// into an FRF with confidence regions, fit turns an FRF into a parametric model, realize
-/// turns impulse or step experiments into one, and model evaluates, discretises and steps
-/// models. Run `frfkit demo` to see everything on the embedded fixture data.
+/// turns impulse or step experiments into one, model evaluates, discretises and steps
+/// models, decouple finds static compensators, loopshape designs and analyses controllers on
+/// measured FRFs (and exports them), and uncertainty builds uncertainty models and checks
+/// robust stability. Run `frfkit demo` to see everything on the embedded fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
 struct Cli {
@@ -50,6 +53,7 @@ enum Command {
     Model(model::Args),
     Decouple(decouple::Args),
     Loopshape(loopshape::Args),
+    Uncertainty(uncertainty::Args),
     Demo(demo::Args),
 }
 
@@ -74,6 +78,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
         Command::Model(a) => model::run(a, ctx),
         Command::Decouple(a) => decouple::run(a, ctx),
         Command::Loopshape(a) => loopshape::run(a, ctx),
+        Command::Uncertainty(a) => uncertainty::run(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }

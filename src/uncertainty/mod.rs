@@ -272,6 +272,38 @@ pub fn robust_peak(
     Ok(RobustPeak { peak: best.0, f_hz: best.1, margin: 1.0 / best.0, robustly_stable: best.0 < 1.0 })
 }
 
+/// Robust stability of `controller` against the uncertainty model `u` (read from `name`): the
+/// structure's test with the radius at the lines, the static bound and the rational weight as
+/// the weight, on the nominal at every line.
+pub fn check(
+    u: &crate::io::formats::UncertaintyFile,
+    controller: &crate::loopshape::mimo::MimoController,
+    name: &str,
+) -> Result<crate::io::formats::RobustCheck> {
+    let nominal = u.nominal_matrices()?;
+    let (ny, nu) = (u.outputs.len(), u.inputs.len());
+    if controller.tu.nrows() != nu || controller.ty.ncols() != ny {
+        return Err(Error::data(format!(
+            "the controller is {}×{}, the uncertainty model's plant {ny}×{nu}",
+            controller.tu.nrows(),
+            controller.ty.ncols()
+        )));
+    }
+    let k: Vec<DMatrix<C64>> = u.freq_hz.iter().map(|&f| controller.at(f)).collect::<Result<_>>()?;
+    let r = u.bounded_radius();
+    let stat = vec![u.static_bound; r.len()];
+    let w: Vec<f64> = u.freq_hz.iter().map(|&f| u.weight.weight.at(f).norm()).collect();
+    let peak = |w: &[f64]| robust_peak(u.structure, &u.freq_hz, &nominal, &k, w);
+    Ok(crate::io::formats::RobustCheck {
+        uncertainty: name.to_string(),
+        structure: u.structure,
+        test: u.structure.test_name().to_string(),
+        lines: peak(r)?,
+        static_bound: peak(&stat)?,
+        weight: peak(&w)?,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -322,6 +322,55 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             );
             return (String::new(), 0.0, 0.0, 0.0);
         }
+        "uncertainty" => {
+            // 15 operating points of the hydraulic plant (gains 0.6…1.4, 1 % std) × 2000 lines:
+            // additive radii around the centre nominal (2×2 minimal enclosing circles per line),
+            // output-multiplicative radii with the noise correction, an order-3 certified weight
+            let freq = frfkit::frf::log_grid(0.01, 499.0, 2000).unwrap();
+            let g = plant().frequency_response(&freq).unwrap();
+            let set: Vec<Frf> = (0..15)
+                .map(|m| {
+                    let k = 0.6 + 0.8 * m as f64 / 14.0;
+                    noisy_frf(
+                        &freq,
+                        2,
+                        2,
+                        |f, o, i| g[freq.iter().position(|x| *x == f).unwrap()][(o, i)] * k,
+                        0.01,
+                    )
+                })
+                .collect();
+            let t = Instant::now();
+            let center = frfkit::uncertainty::center_nominal(&set);
+            let add =
+                frfkit::uncertainty::radii(frfkit::uncertainty::Structure::Additive, &center, &set, None)
+                    .unwrap();
+            let add_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let mult = frfkit::uncertainty::radii(
+                frfkit::uncertainty::Structure::OutputMultiplicative,
+                &g,
+                &set,
+                Some(0.95),
+            )
+            .unwrap();
+            let mult_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let r = mult.corrected.as_ref().unwrap().0.clone();
+            let w = frfkit::uncertainty::weight::overbound(&freq, &r, 3).unwrap();
+            let w_secs = t.elapsed().as_secs_f64();
+            println!(
+                "uncertainty    {:>7.3} s  peak RSS {:>7.1} MiB  (15 FRFs × 2000 lines, 2×2: centre nominal + additive radii {add_secs:.3} s \
+                 (max {:.3e}), output-multiplicative with noise correction {mult_secs:.3} s, order-3 certified weight {w_secs:.3} s \
+                 ({:.2} dB mean excess, {} points))",
+                add_secs + mult_secs + w_secs,
+                peak_rss_mib(),
+                add.radius.iter().copied().fold(0.0, f64::max),
+                w.mean_excess_db,
+                w.certified_points
+            );
+            return (String::new(), 0.0, 0.0, 0.0);
+        }
         "decouple" => {
             // 15 operating points × 40 lines of a 2×2 plant P·diag(g1, g2)·Q with first-order g's
             // whose gains and corners vary, plus 1 % noise: all five methods, optimal with 8 starts
@@ -552,6 +601,7 @@ fn main() {
         "realize",
         "decouple",
         "loopshape",
+        "uncertainty",
     ] {
         let status = std::process::Command::new(&me)
             .args(["--case", name, dir.path().to_str().unwrap()])

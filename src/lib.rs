@@ -42,6 +42,7 @@ pub mod spectral;
 #[cfg(test)]
 mod testutil;
 pub mod uncertainty;
+pub mod variator;
 
 pub use error::{Error, ErrorKind, Result};
 

@@ -1,0 +1,197 @@
+//! Linearised transient variator models around an equilibrium (thesis §6.3.3, appendix E).
+//!
+//! **CMM** (Carbone, Mangialardi & Mantriota 2005; eq. 6.1): `ṙ_s = σ ω_p (ln(F_p/F_s) − ln κ(r_s))`.
+//! At `(r̄_s, F̄_p, F̄_s)` with `F̄_p/F̄_s = κ(r̄_s)`: `A = −σ ω_p ∂ln κ/∂r_s` (eq. 6.6),
+//! `B_s = −σ ω_p/F̄_s` (eq. 6.7), `B_p = σ ω_p/F̄_p`.
+//!
+//! **Shafai** (Shafai et al. 1995; eq. E.1 without the mass term): `c_r ẋ_p = F_p − κ(r_s) F_s`.
+//! With no slip (`r_s = r_g`) `ẋ_p = (∂x_p/∂r_s) ṙ_s`, `∂x_p/∂r_s = 2 tan β ∂R_p/∂r_g`, so
+//! `A = −F̄_s κ ∂ln κ/∂r_s / (c_r ∂x_p/∂r_s)`, `B_p = 1/(c_r ∂x_p/∂r_s)`, `B_s = −κ/(c_r ∂x_p/∂r_s)`.
+//!
+//! Both have the state `δr_s`, inputs `[δF_p, δF_s]` and outputs `[δx_s, δr_s]` with
+//! `δx_s = 2 tan β (∂R_s/∂r_s) δr_s` (eqs. 6.2–6.3; `∂R_s/∂r_s` from the rigid-belt geometry, no
+//! slip). [`pressure_inputs`] turns them into models from `[δp_p, δp_s]` through eqs. (2.4)–(2.5),
+//! where the spring and the centrifugal term of `F_s` feed back the ratio:
+//! `δF_s = A_s δp_s + (2 f_c,s N̄_s N̄_p − C_spring ∂R_s/∂r_s) δr_s` at constant primary speed.
+
+use super::{Params, geometry};
+use crate::error::{Error, Result};
+use crate::lti::{Domain, StateSpace};
+use nalgebra::DMatrix;
+
+/// An equilibrium of the variator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OperatingPoint {
+    /// Speed ratio `r̄_s` (= geometric ratio, no slip).
+    pub rs: f64,
+    /// Secondary clamping force `F̄_s` [N].
+    pub fs_n: f64,
+    /// Primary angular velocity `ω_p` [rad/s].
+    pub omega_p: f64,
+    /// `ln κ(r̄_s)`: the equilibrium thrust ratio, `F̄_p = κ F̄_s`.
+    pub ln_kappa: f64,
+    /// `∂ln κ/∂r_s` at `r̄_s`.
+    pub dln_kappa: f64,
+}
+
+impl OperatingPoint {
+    fn check(&self) -> Result<()> {
+        if !(self.rs > 0.0 && self.fs_n > 0.0 && self.omega_p > 0.0) {
+            return Err(Error::data(format!(
+                "operating point rs = {}, Fs = {} N, ωp = {} rad/s: all must be positive",
+                self.rs, self.fs_n, self.omega_p
+            )));
+        }
+        if !(self.ln_kappa.is_finite() && self.dln_kappa.is_finite()) {
+            return Err(Error::data("the κ curve gives a non-finite value at the operating point"));
+        }
+        Ok(())
+    }
+    /// `F̄_p = κ F̄_s`.
+    pub fn fp_n(&self) -> f64 {
+        self.ln_kappa.exp() * self.fs_n
+    }
+}
+
+fn model(p: &Params, a: f64, bp: f64, bs: f64, rs: f64) -> Result<StateSpace> {
+    let dxs = 2.0 * p.wedge_half_angle_rad.tan() * geometry::drs_drg(p, rs)?;
+    StateSpace::new(
+        DMatrix::from_element(1, 1, a),
+        DMatrix::from_row_slice(1, 2, &[bp, bs]),
+        DMatrix::from_column_slice(2, 1, &[dxs, 1.0]),
+        DMatrix::zeros(2, 2),
+        Domain::Continuous,
+        vec!["dFp".into(), "dFs".into()],
+        vec!["dxs".into(), "drs".into()],
+    )
+}
+
+/// The linearised CMM model with `σ_CMM = sigma` (module doc).
+pub fn cmm(p: &Params, op: &OperatingPoint, sigma: f64) -> Result<StateSpace> {
+    op.check()?;
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return Err(Error::usage(format!("σ_CMM = {sigma} must be positive")));
+    }
+    let k = sigma * op.omega_p;
+    model(p, -k * op.dln_kappa, k / op.fp_n(), -k / op.fs_n, op.rs)
+}
+
+/// The linearised Shafai model with damping `cr` [N·s/m] (module doc).
+pub fn shafai(p: &Params, op: &OperatingPoint, cr: f64) -> Result<StateSpace> {
+    op.check()?;
+    if !(cr.is_finite() && cr > 0.0) {
+        return Err(Error::usage(format!("Shafai damping c_r = {cr} must be positive")));
+    }
+    let (_, rs_m) = geometry::radii(p, op.rs)?;
+    let drp = rs_m + op.rs * geometry::drs_drg(p, op.rs)?;
+    let dxp = 2.0 * p.wedge_half_angle_rad.tan() * drp;
+    let kappa = op.ln_kappa.exp();
+    let c = cr * dxp;
+    model(p, -op.fs_n * kappa * op.dln_kappa / c, 1.0 / c, -kappa / c, op.rs)
+}
+
+/// The model from pressures `[δp_p, δp_s]` [Pa] at primary speed `np_rpm` (module doc).
+pub fn pressure_inputs(p: &Params, force_model: &StateSpace, rs: f64, np_rpm: f64) -> Result<StateSpace> {
+    let (bp, bs) = (force_model.b[(0, 0)], force_model.b[(0, 1)]);
+    let ns = rs * np_rpm;
+    let drs = geometry::drs_drg(p, rs)?;
+    let feedback = 2.0 * p.centrifugal_secondary * ns * np_rpm - p.spring_constant_n_per_m * drs;
+    let mut m = force_model.clone();
+    m.a[(0, 0)] += bs * feedback;
+    m.b[(0, 0)] = bp * p.area_primary_m2;
+    m.b[(0, 1)] = bs * p.area_secondary_m2;
+    m.inputs = vec!["dpp".into(), "dps".into()];
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variator::example;
+
+    /// ln κ(r_s) = 0.3 tanh(25 ln r_s) + 0.3 ln r_s: nearly symmetric about r_s = 1 and about
+    /// eight times steeper there than away from it (Figure 6.3).
+    fn ln_kappa(rs: f64) -> f64 {
+        0.3 * (25.0 * rs.ln()).tanh() + 0.3 * rs.ln()
+    }
+    fn dln_kappa(rs: f64) -> f64 {
+        let t = (25.0 * rs.ln()).tanh();
+        (0.3 * 25.0 * (1.0 - t * t) + 0.3) / rs
+    }
+
+    fn op(rs: f64) -> OperatingPoint {
+        OperatingPoint {
+            rs,
+            fs_n: 12_000.0,
+            omega_p: 2000.0 / 60.0 * std::f64::consts::TAU,
+            ln_kappa: ln_kappa(rs),
+            dln_kappa: dln_kappa(rs),
+        }
+    }
+
+    #[test]
+    fn cmm_linearisation_is_the_jacobian_of_eq_6_1() {
+        let p = example();
+        let sigma = 0.002;
+        for rs in [0.5, 0.9, 1.0, 1.1, 1.5, 1.9] {
+            let o = op(rs);
+            let m = cmm(&p, &o, sigma).unwrap();
+            let f = |r: f64, fp: f64, fs: f64| sigma * o.omega_p * ((fp / fs).ln() - ln_kappa(r));
+            let (fp, fs) = (o.fp_n(), o.fs_n);
+            assert!(f(rs, fp, fs).abs() < 1e-12, "an equilibrium");
+            let h = 1e-6;
+            let da = (f(rs + h, fp, fs) - f(rs - h, fp, fs)) / (2.0 * h);
+            let dbp = (f(rs, fp * (1.0 + h), fs) - f(rs, fp * (1.0 - h), fs)) / (2.0 * h * fp);
+            let dbs = (f(rs, fp, fs * (1.0 + h)) - f(rs, fp, fs * (1.0 - h))) / (2.0 * h * fs);
+            assert!((m.a[(0, 0)] - da).abs() < 1e-6 * da.abs(), "A at {rs}");
+            assert!((m.b[(0, 0)] - dbp).abs() < 1e-6 * dbp.abs(), "B_p at {rs}");
+            assert!((m.b[(0, 1)] - dbs).abs() < 1e-6 * dbs.abs(), "B_s at {rs}");
+            // δx_s = 2 tan β ∂R_s/∂r_s δr_s
+            let hh = 1e-6;
+            let xs = |r: f64| geometry::sheave_position(&p, geometry::radii(&p, r).unwrap().1);
+            let dxs = (xs(rs + hh) - xs(rs - hh)) / (2.0 * hh);
+            assert!((m.c[(0, 0)] - dxs).abs() < 1e-6 * dxs.abs());
+        }
+        // Figure 6.4: with σ = 0.002 the pole is near 0.5 Hz at r_s = 1 and a decade lower away
+        let pole = |rs: f64| -cmm(&p, &op(rs), sigma).unwrap().a[(0, 0)] / std::f64::consts::TAU;
+        assert!((0.3..0.8).contains(&pole(1.0)), "{}", pole(1.0));
+        assert!(pole(1.0) > 5.0 * pole(0.5) && pole(1.0) > 5.0 * pole(1.9));
+        assert!(cmm(&p, &op(1.0), -1.0).is_err());
+    }
+
+    #[test]
+    fn shafai_linearisation_is_the_jacobian_of_eq_e_1() {
+        let p = example();
+        let cr = 1.85e6;
+        for rs in [0.5, 1.0, 1.5] {
+            let o = op(rs);
+            let m = shafai(&p, &o, cr).unwrap();
+            // ṙ_s = (F_p − κ F_s)/(c_r ∂x_p/∂r_s), ∂x_p/∂r_s by differences of the geometry
+            let xp = |r: f64| 2.0 * p.wedge_half_angle_rad.tan() * geometry::radii(&p, r).unwrap().0;
+            let h = 1e-6;
+            let dxp = (xp(rs + h) - xp(rs - h)) / (2.0 * h);
+            let f = |r: f64, fp: f64, fs: f64| (fp - ln_kappa(r).exp() * fs) / (cr * dxp);
+            let (fp, fs) = (o.fp_n(), o.fs_n);
+            let da = (f(rs + h, fp, fs) - f(rs - h, fp, fs)) / (2.0 * h);
+            assert!((m.a[(0, 0)] - da).abs() < 1e-5 * da.abs(), "A at {rs}: {} vs {da}", m.a[(0, 0)]);
+            assert!((m.b[(0, 0)] - 1.0 / (cr * dxp)).abs() < 1e-5 * m.b[(0, 0)].abs());
+        }
+    }
+
+    #[test]
+    fn pressure_inputs_add_the_spring_and_centrifugal_feedback() {
+        let p = example();
+        let o = op(1.2);
+        let m = cmm(&p, &o, 0.002).unwrap();
+        let np = 2000.0;
+        let mp = pressure_inputs(&p, &m, o.rs, np).unwrap();
+        assert_eq!(mp.inputs, vec!["dpp", "dps"]);
+        assert!((mp.b[(0, 0)] - m.b[(0, 0)] * p.area_primary_m2).abs() < 1e-18);
+        // the feedback through F_s(δr_s): d/dr_s of F_s(p_s, r_s·N_p, R_s(r_s)) by differences
+        let fs = |r: f64| p.secondary_force(0.0, r * np, geometry::radii(&p, r).unwrap().1);
+        let h = 1e-6;
+        let dfs = (fs(o.rs + h) - fs(o.rs - h)) / (2.0 * h);
+        let want = m.a[(0, 0)] + m.b[(0, 1)] * dfs;
+        assert!((mp.a[(0, 0)] - want).abs() < 1e-6 * want.abs(), "{} vs {want}", mp.a[(0, 0)]);
+    }
+}

@@ -6,6 +6,7 @@
 //! which are in rpm as in eqs. (2.4)–(2.5) (`f_c` in N/rpm²).
 
 pub mod geometry;
+pub mod kappa;
 pub mod transient;
 
 use crate::error::{Error, Result};

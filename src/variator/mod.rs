@@ -5,8 +5,10 @@
 //! All quantities are SI (m, Pa, N, rad/s) except the pulley speeds in the centrifugal terms,
 //! which are in rpm as in eqs. (2.4)–(2.5) (`f_c` in N/rpm²).
 
+pub mod fit;
 pub mod geometry;
 pub mod kappa;
+pub mod simulate;
 pub mod transient;
 
 use crate::error::{Error, Result};

@@ -5,6 +5,7 @@
 //! All quantities are SI (m, Pa, N, rad/s) except the pulley speeds in the centrifugal terms,
 //! which are in rpm as in eqs. (2.4)–(2.5) (`f_c` in N/rpm²).
 
+pub mod equilibrium;
 pub mod fit;
 pub mod geometry;
 pub mod kappa;

@@ -1,0 +1,190 @@
+//! Equilibrium experiments (thesis §6.3.2): the primary pressure is stepped at constant secondary
+//! pressure; after each step the ratio settles. Each steady segment, averaged, gives one point
+//! `(r_s, κ = F_p/F_s)` of the thrust-ratio curve.
+//!
+//! Segments: a new one starts where the primary pressure leaves the running mean of the current
+//! one by more than `step_tol` (relative); the first `settle` samples of every segment (the ratio
+//! transient) are dropped, and a segment is kept only if `settle + min_len` samples long and its
+//! ratio drifts by less than `drift_tol` (relative) between the two halves of the kept part.
+
+use super::{Params, geometry};
+use crate::error::{Error, Result};
+
+/// One averaged steady segment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// First and one-past-last sample averaged.
+    pub range: (usize, usize),
+    /// Mean pressures [Pa] and speeds [rpm].
+    pub pp: f64,
+    /// Secondary pressure.
+    pub ps: f64,
+    /// Primary speed.
+    pub np: f64,
+    /// Secondary speed.
+    pub ns: f64,
+    /// `r_s = N_s/N_p`.
+    pub rs: f64,
+    /// Clamping forces (eqs. 2.4–2.5, `R_s` from the geometry at `r_g = r_s`).
+    pub fp: f64,
+    /// Secondary force.
+    pub fs: f64,
+    /// `κ = F_p/F_s`.
+    pub kappa: f64,
+}
+
+/// Detection settings (module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// Relative pressure change that starts a new segment.
+    pub step_tol: f64,
+    /// Samples dropped at the start of each segment.
+    pub settle: usize,
+    /// Samples needed after them.
+    pub min_len: usize,
+    /// Largest relative ratio drift between the halves of a kept segment.
+    pub drift_tol: f64,
+}
+
+/// The steady segments of an equilibrium record (`pp`, `ps` in Pa, `np`, `ns` in rpm).
+pub fn segments(
+    p: &Params,
+    pp: &[f64],
+    ps: &[f64],
+    np: &[f64],
+    ns: &[f64],
+    d: &Detection,
+) -> Result<Vec<Segment>> {
+    let n = pp.len();
+    if ps.len() != n || np.len() != n || ns.len() != n {
+        return Err(Error::data("the equilibrium columns have different lengths"));
+    }
+    for (name, v) in [("pp", pp), ("ps", ps), ("Np", np), ("Ns", ns)] {
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::data(format!("column '{name}', row {}: not a finite number", k + 1)));
+        }
+    }
+    if let Some(k) = np.iter().position(|x| *x <= 0.0) {
+        return Err(Error::data(format!("column 'Np', row {}: the primary speed must be positive", k + 1)));
+    }
+    let mut bounds = vec![0];
+    let (mut sum, mut cnt) = (0.0, 0usize);
+    for (k, &x) in pp.iter().enumerate() {
+        if cnt > 0 {
+            let mean = sum / cnt as f64;
+            if (x - mean).abs() > d.step_tol * mean.abs().max(1.0) {
+                bounds.push(k);
+                sum = 0.0;
+                cnt = 0;
+            }
+        }
+        sum += x;
+        cnt += 1;
+    }
+    bounds.push(n);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let mut out = Vec::new();
+    for w in bounds.windows(2) {
+        let (a, b) = (w[0] + d.settle, w[1]);
+        if b < a + d.min_len {
+            continue;
+        }
+        let r: Vec<f64> = (a..b).map(|k| ns[k] / np[k]).collect();
+        let half = r.len() / 2;
+        let (r1, r2) = (mean(&r[..half]), mean(&r[half..]));
+        if ((r2 - r1) / r1).abs() > d.drift_tol {
+            continue;
+        }
+        let (mpp, mps, mnp, mns) = (mean(&pp[a..b]), mean(&ps[a..b]), mean(&np[a..b]), mean(&ns[a..b]));
+        let rs = mns / mnp;
+        let (_, rsm) =
+            geometry::radii(p, rs).map_err(|e| e.context(format!("segment at rows {}–{}", a + 1, b)))?;
+        let fp = p.primary_force(mpp, mnp);
+        let fs = p.secondary_force(mps, mns, rsm);
+        if !(fp > 0.0 && fs > 0.0) {
+            return Err(Error::data(format!(
+                "segment at rows {}–{}: non-positive clamping force (F_p = {fp} N, F_s = {fs} N)",
+                a + 1,
+                b
+            )));
+        }
+        out.push(Segment { range: (a, b), pp: mpp, ps: mps, np: mnp, ns: mns, rs, fp, fs, kappa: fp / fs });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{SeededRng, Stream};
+    use crate::variator::example;
+    use crate::variator::kappa::KappaCurve;
+    use crate::variator::simulate::{Cmm, SigmaCurve};
+
+    fn ln_kappa(r: f64) -> f64 {
+        0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
+    }
+    fn dln_kappa(r: f64) -> f64 {
+        let t = (5.0 * r.ln()).tanh();
+        (1.5 * (1.0 - t * t) + 0.2) / r
+    }
+
+    #[test]
+    fn stepped_primary_pressure_recovers_the_thrust_ratio_curve() {
+        // the nonlinear CMM variator with a known κ(r_s), the primary pressure stepped through the
+        // equilibria of 120 ratios at p_s = 7 bar; speeds logged with 0.02 % noise
+        let p = example();
+        let table: Vec<f64> = (0..=600).map(|k| 0.4 + 1.7 * k as f64 / 600.0).collect();
+        let truth =
+            KappaCurve::fit(&table, &table.iter().map(|&r| ln_kappa(r).exp()).collect::<Vec<_>>(), 0.02)
+                .unwrap();
+        let sigma = SigmaCurve { rs: vec![0.5, 1.9], sigma: vec![0.003, 0.003] };
+        let cmm = Cmm { params: &p, kappa: &truth, sigma: &sigma, np_rpm: 2000.0 };
+        let ratios: Vec<f64> = (0..120).map(|k| 0.5 + 1.4 * k as f64 / 119.0).collect();
+        let (dt, hold) = (0.01, 1500); // 15 s per step
+        let ps0 = 7e5;
+        let pp: Vec<f64> = ratios
+            .iter()
+            .flat_map(|&r| std::iter::repeat_n(cmm.equilibrium_pp(r, ps0).unwrap(), hold))
+            .collect();
+        let ps = vec![ps0; pp.len()];
+        let (rs, _) = cmm.simulate(ratios[0], &pp, &ps, dt, 2).unwrap();
+        let mut g = SeededRng::new(2, Stream::Study(82));
+        let np: Vec<f64> = rs.iter().map(|_| 2000.0 * (1.0 + 2e-4 * g.normal())).collect();
+        let ns: Vec<f64> = rs.iter().zip(&np).map(|(r, n)| r * n * (1.0 + 2e-4 * g.normal())).collect();
+        let det = Detection { step_tol: 1e-4, settle: 1000, min_len: 300, drift_tol: 1e-3 };
+        let seg = segments(&p, &pp, &ps, &np, &ns, &det).unwrap();
+        assert!(seg.len() >= 110, "{} segments", seg.len());
+        for s in &seg {
+            assert!(
+                (s.kappa.ln() - ln_kappa(s.rs)).abs() < 2e-3,
+                "r_s = {}: ln κ {} vs {}",
+                s.rs,
+                s.kappa.ln(),
+                ln_kappa(s.rs)
+            );
+        }
+        let c = KappaCurve::fit(
+            &seg.iter().map(|s| s.rs).collect::<Vec<_>>(),
+            &seg.iter().map(|s| s.kappa).collect::<Vec<_>>(),
+            0.2,
+        )
+        .unwrap();
+        for (k, &x) in c.rs.iter().enumerate() {
+            if (0.7..=1.7).contains(&x) {
+                let want = dln_kappa(x);
+                assert!(
+                    (c.dln_kappa[k] - want).abs() < 0.05 * want,
+                    "r_s = {x}: {} vs {want}",
+                    c.dln_kappa[k]
+                );
+            }
+        }
+        // bad input names the column and row
+        let mut bad = np.clone();
+        bad[7] = f64::NAN;
+        assert!(
+            segments(&p, &pp, &ps, &bad, &ns, &det).unwrap_err().to_string().contains("column 'Np', row 8")
+        );
+    }
+}

@@ -137,6 +137,7 @@ fn outputs_and_fixtures_match_their_schemas() {
         ("hydraulics/loopshape-tuned.json", "loopshape@1.json"),
         ("hydraulics/controller-slc.json", "controller@1.json"),
         ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
+        ("variator/params.json", "variator-params@1.json"),
     ] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())

@@ -1617,3 +1617,32 @@ pub struct RobustCheckFile {
     /// Origin.
     pub provenance: Provenance,
 }
+
+// ---------------------------------------------------------------------------------------------
+// frfkit/variator-params@1
+
+/// Schema tag of the variator parameter file.
+pub const VARIATOR_PARAMS_SCHEMA: &str = "frfkit/variator-params@1";
+
+/// `frfkit/variator-params@1`: the physical parameters of a pushbelt variator (SI units; speeds
+/// in the centrifugal coefficients in rpm, as in eqs. 2.4–2.5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariatorParamsFile {
+    /// Always [`VARIATOR_PARAMS_SCHEMA`].
+    pub schema: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The parameters.
+    pub params: crate::variator::Params,
+}
+
+impl VariatorParamsFile {
+    /// Read and validate.
+    pub fn read(path: &Path) -> Result<crate::variator::Params> {
+        let f: VariatorParamsFile = json::read_with_schema(path, VARIATOR_PARAMS_SCHEMA)?;
+        f.params.validate().map_err(|e| e.context(path.display()))?;
+        Ok(f.params)
+    }
+}

@@ -182,3 +182,28 @@ mod tests {
         assert!(bad.validate().unwrap_err().to_string().contains("shorter"));
     }
 }
+
+#[cfg(test)]
+mod file_tests {
+    use crate::io::formats::VariatorParamsFile;
+
+    #[test]
+    fn the_fixture_parameter_file_reads_and_bad_files_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let fixture = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/variator/params.json");
+        let p = VariatorParamsFile::read(std::path::Path::new(fixture)).unwrap();
+        assert_eq!(p, super::example());
+        let text = std::fs::read_to_string(fixture).unwrap();
+        for (edit, needle) in [
+            (text.replace("\"belt_length_m\": 0.7,", ""), "belt_length_m"),
+            (text.replace("\"rs_min_m\": 0.03", "\"rs_min_m\": 0.09"), "rs_min_m must be below"),
+            (text.replace("0.19198621771937624", "2.0"), "wedge_half_angle_rad"),
+            (text.replace("\"area_primary_m2\": 0.0147", "\"area_primary_m2\": -1"), "area_primary_m2"),
+        ] {
+            let path = dir.path().join("p.json");
+            std::fs::write(&path, edit).unwrap();
+            let e = VariatorParamsFile::read(&path).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("p.json"), "{e}");
+        }
+    }
+}

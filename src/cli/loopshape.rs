@@ -44,9 +44,11 @@ fn method(choice: DiscretizeChoice, prewarp: Option<f64>) -> Result<Method> {
     }
 }
 
-/// Shape controllers on measured FRFs: margins per loop and worst case over all FRFs, sequential
-/// loop closing, the full MIMO closed loop, step responses on a model, gain tuning — or export
-/// a discrete controller (`frfkit loopshape export`).
+/// Design controllers on measured FRFs: margins, SLC, MIMO closed loop, steps, tuning, export.
+///
+/// Margins per loop and worst case over all FRFs, sequential loop closing, the full MIMO closed
+/// loop, step responses on a model and gain tuning — or export a discrete controller
+/// (`frfkit loopshape export`).
 ///
 /// Each --loop I=EXPR puts the controller EXPR on loop I (1-based) of the decoupled plant
 /// G_d = T_y·G·T_u (T_u, T_y from --decoupling, else I): L_I = (G_d)_II·C_I at the measured

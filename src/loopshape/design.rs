@@ -250,23 +250,41 @@ impl Design {
         i: usize,
         closed: &[usize],
     ) -> Result<(Vec<f64>, Vec<C64>)> {
-        let (c, ev) =
-            mc.loops[i].as_ref().ok_or_else(|| Error::usage(format!("loop {} has no controller", i + 1)))?;
+        let d = self.diagonals(frf, mc)?;
+        self.loop_gain_with(frf, &d, i, closed)
+    }
+
+    /// `diag(C_i)` at the positive lines of `frf`, `[line][loop]` — evaluated once and shared by
+    /// every loop gain on those lines (and every sampled FRF of [`Design::intervals`]).
+    fn diagonals(&self, frf: &Frf, mc: &MimoController) -> Result<Vec<Vec<C64>>> {
+        frf.freq_hz.iter().filter(|&&f| f > 0.0).map(|&f| mc.diagonal_at(f)).collect()
+    }
+
+    /// [`Design::loop_gain`] with the controllers' values `d` from [`Design::diagonals`].
+    fn loop_gain_with(
+        &self,
+        frf: &Frf,
+        d: &[Vec<C64>],
+        i: usize,
+        closed: &[usize],
+    ) -> Result<(Vec<f64>, Vec<C64>)> {
+        if self.loops.get(i).is_none_or(Option::is_none) {
+            return Err(Error::usage(format!("loop {} has no controller", i + 1)));
+        }
         let mut f = Vec::new();
         let mut v = Vec::new();
-        for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
+        for (l, dl) in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0).zip(d) {
             let fl = frf.freq_hz[l];
             let gd = self.decoupled(frf, l);
             let g = if closed.is_empty() {
                 gd[(i, i)]
             } else {
-                let d = mc.diagonal_at(fl)?;
-                let cc: Vec<C64> = closed.iter().map(|&k| d[k]).collect();
+                let cc: Vec<C64> = closed.iter().map(|&k| dl[k]).collect();
                 slc::equivalent_plant(&gd, &[i], closed, &cc).map_err(|e| e.context(format!("{fl} Hz")))?
                     [(0, 0)]
             };
             f.push(fl);
-            v.push(g * ev.at(c, fl)?);
+            v.push(g * dl[i]);
         }
         Ok((f, v))
     }
@@ -336,7 +354,8 @@ impl Design {
         }
         let mc = self.controller()?;
         let closed = self.closed_before(i);
-        let (f0, l0) = self.loop_gain(frf, &mc, i, &closed)?;
+        let d = self.diagonals(frf, &mc)?;
+        let (f0, l0) = self.loop_gain_with(frf, &d, i, &closed)?;
         let m0 = margins::margins_with_skew(&f0, &l0, self.skew)?;
         let mut rng = SeededRng::new(seed, Stream::FrfSampling);
         let (mut pm, mut gm, mut ms, mut mt, mut alpha) =
@@ -349,7 +368,7 @@ impl Design {
                 let h = std::f64::consts::FRAC_1_SQRT_2 * s;
                 *v = g + C64::new(h * rng.normal(), h * rng.normal());
             }
-            let (f, l) = self.loop_gain(&draw, &mc, i, &closed)?;
+            let (f, l) = self.loop_gain_with(&draw, &d, i, &closed)?;
             let m = margins::margins_with_skew(&f, &l, self.skew)?;
             if let Some(p) = m.phase_margin {
                 pm.push(p.phase_margin_deg);

@@ -51,12 +51,14 @@ pub fn closed_loop(plant: &StateSpace, ctrl: &StateSpace) -> Result<StateSpace> 
     let mut b = DMatrix::zeros(np + nk, ny);
     // x_p⁺ = A_p x_p + B_p u
     let mut top = &plant.b * &ux;
-    top.view_mut((0, 0), (np, np)).add_assign(&plant.a);
+    let mut v = top.view_mut((0, 0), (np, np));
+    v += &plant.a;
     a.view_mut((0, 0), (np, np + nk)).copy_from(&top);
     b.view_mut((0, 0), (np, ny)).copy_from(&(&plant.b * &ur));
     // x_k⁺ = A_k x_k + B_k (r − y)
     let mut bot = -&ctrl.b * &yx;
-    bot.view_mut((0, np), (nk, nk)).add_assign(&ctrl.a);
+    let mut v = bot.view_mut((0, np), (nk, nk));
+    v += &ctrl.a;
     a.view_mut((np, 0), (nk, np + nk)).copy_from(&bot);
     b.view_mut((np, 0), (nk, ny)).copy_from(&(&ctrl.b * (DMatrix::identity(ny, ny) - &yr)));
     StateSpace::new(
@@ -68,20 +70,6 @@ pub fn closed_loop(plant: &StateSpace, ctrl: &StateSpace) -> Result<StateSpace> 
         plant.outputs.iter().map(|o| format!("r_{o}")).collect(),
         plant.outputs.clone(),
     )
-}
-
-trait AddAssignView {
-    fn add_assign(&mut self, m: &DMatrix<f64>);
-}
-
-impl AddAssignView for nalgebra::DMatrixViewMut<'_, f64> {
-    fn add_assign(&mut self, m: &DMatrix<f64>) {
-        for j in 0..m.ncols() {
-            for i in 0..m.nrows() {
-                self[(i, j)] += m[(i, j)];
-            }
-        }
-    }
 }
 
 /// Step-response figures of one element `y_i` for a unit step on `r_j`.

@@ -129,17 +129,17 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     }
 }
 
-/// A nominal file (FRF or model) on the lines of `like`.
-fn read_nominal(p: &Path, like: &Frf) -> Result<Frf> {
+/// A nominal file (FRF or model) on the lines of `like`, and which kind it was (`frf`, `model`).
+fn read_nominal(p: &Path, like: &Frf) -> Result<(Frf, &'static str)> {
     let text = frfkit::io::read_bytes(p)?;
     let v: serde_json::Value =
         serde_json::from_slice(&text).map_err(|e| Error::data(format!("{}: not JSON ({e})", p.display())))?;
-    let nominal = match v.get("schema").and_then(|s| s.as_str()) {
+    let (nominal, kind) = match v.get("schema").and_then(|s| s.as_str()) {
         Some(s) if s.starts_with("frfkit/model@") => {
             let m = ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display()))?;
-            Frf::from_model(&m, &like.freq_hz).map_err(|e| e.context(p.display()))?
+            (Frf::from_model(&m, &like.freq_hz).map_err(|e| e.context(p.display()))?, "model")
         }
-        _ => FrfFile::read(p)?,
+        _ => (FrfFile::read(p)?, "frf"),
     };
     if nominal.inputs != like.inputs || nominal.outputs != like.outputs {
         return Err(Error::data(format!(
@@ -151,8 +151,8 @@ fn read_nominal(p: &Path, like: &Frf) -> Result<Frf> {
             like.outputs
         )));
     }
-    uncertainty::check_set(&[like.clone(), nominal.clone()], &["the set".into(), p.display().to_string()])?;
-    Ok(nominal)
+    uncertainty::check_set(&[like, &nominal], &["the set".into(), p.display().to_string()])?;
+    Ok((nominal, kind))
 }
 
 fn matrices(f: &Frf) -> Vec<DMatrix<C64>> {
@@ -169,7 +169,7 @@ fn build(a: BuildArgs, ctx: &Context) -> Result<()> {
     let nominal_arg = a.nominal.clone().ok_or_else(|| Error::usage("uncertainty needs --nominal"))?;
     let set: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;
     let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
-    uncertainty::check_set(&set, &names)?;
+    uncertainty::check_set(&set.iter().collect::<Vec<_>>(), &names)?;
     let structure = a.structure.structure();
     let center = nominal_arg == "center";
     if a.given.is_some() && !center {
@@ -180,14 +180,7 @@ fn build(a: BuildArgs, ctx: &Context) -> Result<()> {
     let (nominal, source) = if center {
         (uncertainty::center_nominal(&set), NominalSource { kind: "center".into(), file: None })
     } else {
-        let p = PathBuf::from(&nominal_arg);
-        let n = read_nominal(&p, &set[0])?;
-        let kind =
-            if frfkit::io::read_bytes(&p).map(|b| String::from_utf8_lossy(&b).contains("frfkit/model@"))? {
-                "model"
-            } else {
-                "frf"
-            };
+        let (n, kind) = read_nominal(Path::new(&nominal_arg), &set[0])?;
         (matrices(&n), NominalSource { kind: kind.into(), file: Some(nominal_arg.clone()) })
     };
     if center && structure != Structure::Additive {
@@ -216,7 +209,7 @@ fn build(a: BuildArgs, ctx: &Context) -> Result<()> {
     let fit = weight::overbound(freq, &bounded, a.order)?;
     let given_nominal = match &a.given {
         Some(g) => {
-            let n = read_nominal(g, &set[0])?;
+            let (n, _) = read_nominal(g, &set[0])?;
             let r = uncertainty::radii(structure, &matrices(&n), &set, a.noise_p)?;
             let rg = r.corrected.map_or(r.radius.clone(), |c| c.0);
             let sg = rg.iter().copied().fold(0.0, f64::max);

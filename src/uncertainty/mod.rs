@@ -119,7 +119,7 @@ pub struct Radii {
 }
 
 /// Check that every FRF of `set` has the channels and lines of `set[0]`.
-pub fn check_set(set: &[Frf], names: &[String]) -> Result<()> {
+pub fn check_set(set: &[&Frf], names: &[String]) -> Result<()> {
     let first =
         set.first().ok_or_else(|| Error::usage("the uncertainty needs at least one FRF of the set"))?;
     for (f, n) in set.iter().zip(names) {

@@ -506,14 +506,19 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
             }
         }
     }
+    // every input of the run: the analysis and a saved (possibly tuned) controller depend on them
+    let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
+    inputs.extend(a.decoupling.as_deref());
+    inputs.extend(a.controller.as_deref());
+    inputs.extend(a.model.as_deref());
+    inputs.extend(a.uncertainty.as_deref());
+    let provenance = ctx.provenance(&inputs)?;
     if let Some(p) = &a.save_controller {
-        let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
-        inputs.extend(a.decoupling.as_deref());
         let cf = ControllerFile::from_design(
             &saved,
             frfs[0].inputs.clone(),
             frfs[0].outputs.clone(),
-            ctx.provenance(&inputs)?,
+            provenance.clone(),
         );
         common::write_json(&mut set, p, &cf)?;
     }
@@ -542,11 +547,6 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
         }
         None => None,
     };
-    let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
-    inputs.extend(a.decoupling.as_deref());
-    inputs.extend(a.controller.as_deref());
-    inputs.extend(a.model.as_deref());
-    inputs.extend(a.uncertainty.as_deref());
     let file = LoopshapeFile {
         schema: LOOPSHAPE_SCHEMA.into(),
         frfs: a.frfs.iter().map(|p| p.display().to_string()).collect(),
@@ -564,7 +564,7 @@ fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
         time_domain,
         tuning,
         robust,
-        provenance: ctx.provenance(&inputs)?,
+        provenance,
     };
     common::write_json(&mut set, &out, &file)?;
     report(ctx, &file, &labels);

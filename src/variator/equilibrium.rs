@@ -121,23 +121,14 @@ mod tests {
     use crate::variator::kappa::KappaCurve;
     use crate::variator::simulate::{Cmm, SigmaCurve};
 
-    fn ln_kappa(r: f64) -> f64 {
-        0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
-    }
-    fn dln_kappa(r: f64) -> f64 {
-        let t = (5.0 * r.ln()).tanh();
-        (1.5 * (1.0 - t * t) + 0.2) / r
-    }
+    use crate::variator::test_curve::{self, dln_kappa, ln_kappa};
 
     #[test]
     fn stepped_primary_pressure_recovers_the_thrust_ratio_curve() {
         // the nonlinear CMM variator with a known κ(r_s), the primary pressure stepped through the
         // equilibria of 120 ratios at p_s = 7 bar; speeds logged with 0.02 % noise
         let p = example();
-        let table: Vec<f64> = (0..=600).map(|k| 0.4 + 1.7 * k as f64 / 600.0).collect();
-        let truth =
-            KappaCurve::fit(&table, &table.iter().map(|&r| ln_kappa(r).exp()).collect::<Vec<_>>(), 0.02)
-                .unwrap();
+        let truth = test_curve::table();
         let sigma = SigmaCurve { rs: vec![0.5, 1.9], sigma: vec![0.003, 0.003] };
         let cmm = Cmm { params: &p, kappa: &truth, sigma: &sigma, np_rpm: 2000.0 };
         let ratios: Vec<f64> = (0..120).map(|k| 0.5 + 1.4 * k as f64 / 119.0).collect();

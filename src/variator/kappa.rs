@@ -98,13 +98,7 @@ mod tests {
     use super::*;
     use crate::rng::{SeededRng, Stream};
 
-    fn ln_kappa(r: f64) -> f64 {
-        0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
-    }
-    fn dln_kappa(r: f64) -> f64 {
-        let t = (5.0 * r.ln()).tanh();
-        (1.5 * (1.0 - t * t) + 0.2) / r
-    }
+    use crate::variator::test_curve::{dln_kappa, ln_kappa};
 
     #[test]
     fn noisy_steps_do_not_explode_the_derivative() {

@@ -142,6 +142,25 @@ pub(crate) fn example() -> Params {
     }
 }
 
+/// The thrust-ratio curve the tests simulate with: `ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s`, steepest
+/// at `r_s = 1` (Figure 6.3's shape), its analytic slope, and a dense noise-free table of it.
+#[cfg(test)]
+pub(crate) mod test_curve {
+    pub fn ln_kappa(r: f64) -> f64 {
+        0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
+    }
+    pub fn dln_kappa(r: f64) -> f64 {
+        let t = (5.0 * r.ln()).tanh();
+        (1.5 * (1.0 - t * t) + 0.2) / r
+    }
+    /// 601 points on [0.4, 2.1]: the simulator's chords match the smoothed slope closely.
+    pub fn table() -> super::kappa::KappaCurve {
+        let rs: Vec<f64> = (0..=600).map(|k| 0.4 + 1.7 * k as f64 / 600.0).collect();
+        let k: Vec<f64> = rs.iter().map(|&r| ln_kappa(r).exp()).collect();
+        super::kappa::KappaCurve::fit(&rs, &k, 0.02).unwrap()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

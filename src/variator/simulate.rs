@@ -116,17 +116,6 @@ mod tests {
     use crate::variator::transient::{self, OperatingPoint};
     use std::f64::consts::{PI, TAU};
 
-    fn ln_kappa(r: f64) -> f64 {
-        0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
-    }
-
-    fn kappa_table() -> KappaCurve {
-        // a dense noise-free table: the simulator's chords match the smoothed slope closely
-        let rs: Vec<f64> = (0..=600).map(|k| 0.4 + 1.7 * k as f64 / 600.0).collect();
-        let k: Vec<f64> = rs.iter().map(|&r| ln_kappa(r).exp()).collect();
-        KappaCurve::fit(&rs, &k, 0.02).unwrap()
-    }
-
     struct Run {
         lines: Vec<usize>,
         h: Vec<C64>,
@@ -194,7 +183,7 @@ mod tests {
     #[test]
     fn small_signal_response_is_the_linearised_model_and_sigma_is_recovered() {
         let p = example();
-        let kappa = kappa_table();
+        let kappa = crate::variator::test_curve::table();
         let sigma = SigmaCurve { rs: vec![0.5, 1.0, 1.9], sigma: vec![0.0015, 0.003, 0.002] };
         let cmm = Cmm { params: &p, kappa: &kappa, sigma: &sigma, np_rpm: 2000.0 };
         for rs0 in [0.5, 1.0, 1.5] {

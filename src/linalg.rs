@@ -11,6 +11,16 @@ use crate::C64;
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
+/// A matrix as rows (how files store matrices).
+pub fn to_rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+}
+
+/// A matrix from rows of equal length (unchecked: validate file input first).
+pub fn from_rows(r: &[Vec<f64>]) -> DMatrix<f64> {
+    DMatrix::from_fn(r.len(), r.first().map_or(0, Vec::len), |i, j| r[i][j])
+}
+
 /// `A = U·diag(s)·Vᴴ` with `U` (m × m), `s` (min(m, n), non-increasing), `Vᴴ` (n × n).
 #[derive(Debug, Clone)]
 pub struct Svd<T: nalgebra::Scalar> {

@@ -16,6 +16,8 @@ pub mod optim;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
+pub use crate::linalg::from_rows;
+use crate::linalg::to_rows as rows;
 use crate::rng::{SeededRng, Stream};
 use align::Compensators;
 use nalgebra::{DMatrix, Matrix2};
@@ -498,15 +500,6 @@ pub struct MethodResult {
     /// `[σ(T_y)/σ̄(T_y), σ̄(T_y)/σ(T_y)]`: eq. (5.11) bounds `σ̄(S)` between these multiples of
     /// `σ̄(S_d)`.
     pub s_bound_factors: [f64; 2],
-}
-
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
-}
-
-/// Back from rows.
-pub fn from_rows(r: &[Vec<f64>]) -> DMatrix<f64> {
-    DMatrix::from_fn(r.len(), r.first().map_or(0, Vec::len), |i, j| r[i][j])
 }
 
 /// `[σ(T)/σ̄(T), σ̄(T)/σ(T)]` (eq. 5.11).

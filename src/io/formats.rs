@@ -9,6 +9,7 @@ use super::json;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
+use crate::linalg::to_rows as rows_of;
 use crate::lti::{Domain, Method, Rational, StateSpace, TransferFunction, default_names};
 use crate::signal::lines::LineSet;
 use crate::signal::metrics::Metrics;
@@ -495,6 +496,13 @@ pub struct StateSpaceFile {
     pub d: Vec<Vec<f64>>,
 }
 
+impl StateSpaceFile {
+    /// The matrices of `ss` as rows.
+    pub fn of(ss: &StateSpace) -> StateSpaceFile {
+        StateSpaceFile { a: rows_of(&ss.a), b: rows_of(&ss.b), c: rows_of(&ss.c), d: rows_of(&ss.d) }
+    }
+}
+
 /// Numerator and denominator coefficients in descending powers, either one SISO pair or
 /// matrices `[output][input][coefficient]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -595,7 +603,6 @@ impl ModelFile {
         description: Option<String>,
         provenance: Provenance,
     ) -> ModelFile {
-        let rows = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
         ModelFile {
             schema: MODEL_SCHEMA.into(),
             domain: match ss.domain {
@@ -606,12 +613,7 @@ impl ModelFile {
             inputs: Some(ss.inputs.clone()),
             outputs: Some(ss.outputs.clone()),
             description,
-            state_space: Some(StateSpaceFile {
-                a: rows(&ss.a),
-                b: rows(&ss.b),
-                c: rows(&ss.c),
-                d: rows(&ss.d),
-            }),
+            state_space: Some(StateSpaceFile::of(ss)),
             transfer_function: None,
             fit: None,
             realization: None,
@@ -1266,10 +1268,6 @@ pub struct ControllerFile {
     pub provenance: Option<Provenance>,
 }
 
-fn rows_of(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
-}
-
 fn matrix_of(name: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     let cols = r.first().map_or(0, Vec::len);
     if r.is_empty() || cols == 0 || r.iter().any(|row| row.len() != cols) {
@@ -1278,7 +1276,7 @@ fn matrix_of(name: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     if r.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::data(format!("{name} has a non-finite entry")));
     }
-    Ok(DMatrix::from_fn(r.len(), cols, |i, j| r[i][j]))
+    Ok(crate::linalg::from_rows(r))
 }
 
 impl ControllerFile {
@@ -1425,12 +1423,6 @@ impl DiscreteControllerFile {
         c_files: Vec<String>,
         provenance: Provenance,
     ) -> Result<DiscreteControllerFile> {
-        let ssf = |m: &StateSpace| StateSpaceFile {
-            a: rows_of(&m.a),
-            b: rows_of(&m.b),
-            c: rows_of(&m.c),
-            d: rows_of(&m.d),
-        };
         let whole = dc.state_space(inputs.clone(), outputs.clone())?;
         Ok(DiscreteControllerFile {
             schema: DISCRETE_CONTROLLER_SCHEMA.into(),
@@ -1449,10 +1441,10 @@ impl DiscreteControllerFile {
                     expr: l.expr.clone(),
                     delay_samples: l.delay_samples,
                     sections: l.sections.clone(),
-                    state_space: ssf(&l.model),
+                    state_space: StateSpaceFile::of(&l.model),
                 })
                 .collect(),
-            state_space: ssf(&whole),
+            state_space: StateSpaceFile::of(&whole),
             c_files,
             provenance,
         })

@@ -116,10 +116,9 @@ pub fn segments(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::{SeededRng, Stream};
     use crate::variator::example;
     use crate::variator::kappa::KappaCurve;
-    use crate::variator::simulate::{Cmm, SigmaCurve};
+    use crate::variator::simulate::{Cmm, SigmaCurve, stepped_primary_pressure};
 
     use crate::variator::test_curve::{self, dln_kappa, ln_kappa};
 
@@ -134,15 +133,16 @@ mod tests {
         let ratios: Vec<f64> = (0..120).map(|k| 0.5 + 1.4 * k as f64 / 119.0).collect();
         let (dt, hold) = (0.01, 1500); // 15 s per step
         let ps0 = 7e5;
-        let pp: Vec<f64> = ratios
-            .iter()
-            .flat_map(|&r| std::iter::repeat_n(cmm.equilibrium_pp(r, ps0).unwrap(), hold))
-            .collect();
+        let pp = stepped_primary_pressure(&cmm, &ratios, ps0, hold).unwrap();
         let ps = vec![ps0; pp.len()];
-        let (rs, _) = cmm.simulate(ratios[0], &pp, &ps, dt, 2).unwrap();
-        let mut g = SeededRng::new(2, Stream::Study(82));
-        let np: Vec<f64> = rs.iter().map(|_| 2000.0 * (1.0 + 2e-4 * g.normal())).collect();
-        let ns: Vec<f64> = rs.iter().zip(&np).map(|(r, n)| r * n * (1.0 + 2e-4 * g.normal())).collect();
+        let mut rec = cmm.record(ratios[0], &pp, &ps, dt, 2).unwrap();
+        // the thrust-ratio points are exact on the noise-free record's settled samples
+        let k = hold - 1;
+        let (_, rsm) = geometry::radii(&p, rec.rs[k]).unwrap();
+        assert!((rec.fs[k] - p.secondary_force(ps0, rec.ns[k], rsm)).abs() < 1e-9);
+        assert!(((rec.fp[k] / rec.fs[k]).ln() - ln_kappa(rec.rs[k])).abs() < 1e-6);
+        rec.add_noise(&[0.0, 0.0, 0.4, 0.3, 0.0, 0.0, 0.0, 0.0], 2);
+        let (np, ns) = (rec.np, rec.ns);
         let det = Detection { step_tol: 1e-4, settle: 1000, min_len: 300, drift_tol: 1e-3 };
         let seg = segments(&p, &pp, &ps, &np, &ns, &det).unwrap();
         assert!(seg.len() >= 110, "{} segments", seg.len());

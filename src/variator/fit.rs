@@ -82,3 +82,322 @@ pub fn fit_parameter(
     let (c, rms) = cost(model, x.exp(), h, std)?;
     Ok(ParamFit { value: x.exp(), cost: c, rms_log_error: rms })
 }
+
+// ---------------------------------------------------------------------------------------------
+// Operating points measured by `estimate-frf` (§6.4): σ_CMM per point, Shafai's c_r jointly.
+
+use super::Params;
+use super::kappa::KappaCurve;
+use super::transient::{self, OperatingPoint};
+use crate::frf::Frf;
+use crate::lti::StateSpace;
+
+/// The transient model whose parameter is fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// CMM, eq. (6.1): `σ_CMM` (dimensionless).
+    Cmm,
+    /// Shafai, eq. (E.1): `c_r` [N·s/m].
+    Shafai,
+}
+
+/// The linearised model of `kind` with parameter `theta` at `op`: inputs `[δF_p, δF_s]`,
+/// outputs `[δx_s, δr_s]`.
+pub fn model(p: &Params, op: &OperatingPoint, kind: Kind, theta: f64) -> Result<StateSpace> {
+    match kind {
+        Kind::Cmm => transient::cmm(p, op, theta),
+        Kind::Shafai => transient::shafai(p, op, theta),
+    }
+}
+
+/// The signal names of a variator FRF: which input is `F_p`, `F_s`, which output `x_s`, `r_s`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Naming {
+    /// Primary force input.
+    pub fp: String,
+    /// Secondary force input.
+    pub fs: String,
+    /// Sheave position output.
+    pub xs: String,
+    /// Speed ratio output.
+    pub rs: String,
+}
+
+impl Default for Naming {
+    fn default() -> Self {
+        Naming { fp: "Fp".into(), fs: "Fs".into(), xs: "xs".into(), rs: "rs".into() }
+    }
+}
+
+/// An FRF at one operating point, arranged as the model: `h[o][i]` for outputs `[x_s, r_s]`
+/// and inputs `[F_p, F_s]`, with its std when present.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointData {
+    /// The operating point (from the FRF's `operating_point` and the κ curve).
+    pub op: OperatingPoint,
+    /// Lines [Hz].
+    pub freq_hz: Vec<f64>,
+    /// Response per model element.
+    pub h: [[Vec<C64>; 2]; 2],
+    /// Std per model element.
+    pub std: Option<[[Vec<f64>; 2]; 2]>,
+}
+
+/// Read the operating point recorded in `frf` (keys `rs`, `Fs` [N] and `Np` [rpm] or `wp`
+/// [rad/s]; e.g. `estimate-frf --op-mean rs,Fs,Np`) and arrange its elements (struct doc).
+pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve) -> Result<PointData> {
+    let get = |k: &str| frf.operating_point.get(k).copied();
+    let have = || frf.operating_point.keys().cloned().collect::<Vec<_>>().join(", ");
+    let missing = |what: &str| {
+        Error::data(format!(
+            "the FRF's operating point has no {what} (it has: {}); record it with estimate-frf --op or --op-mean",
+            if frf.operating_point.is_empty() { "nothing".to_string() } else { have() }
+        ))
+    };
+    let rs = get("rs").ok_or_else(|| missing("'rs'"))?;
+    let fs = get("Fs").ok_or_else(|| missing("'Fs' [N]"))?;
+    let omega_p = match (get("wp"), get("Np")) {
+        (Some(w), _) => w,
+        (None, Some(n)) => n / 60.0 * std::f64::consts::TAU,
+        (None, None) => return Err(missing("primary speed ('Np' [rpm] or 'wp' [rad/s])")),
+    };
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(Error::data(format!("operating point Fs = {fs} N: the clamping force must be positive")));
+    }
+    if let Some(fp) = get("Fp").filter(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(Error::data(format!("operating point Fp = {fp} N: the clamping force must be positive")));
+    }
+    let (ln_kappa, dln_kappa) = kappa.at(rs)?;
+    let op = OperatingPoint { rs, fs_n: fs, omega_p, ln_kappa, dln_kappa };
+    let find = |list: &[String], n: &str, what: &str| {
+        list.iter()
+            .position(|x| x == n)
+            .ok_or_else(|| Error::data(format!("the FRF has no {what} '{n}' (it has: {})", list.join(", "))))
+    };
+    let ins = [find(&frf.inputs, &names.fp, "input")?, find(&frf.inputs, &names.fs, "input")?];
+    let outs = [find(&frf.outputs, &names.xs, "output")?, find(&frf.outputs, &names.rs, "output")?];
+    let h = outs.map(|o| ins.map(|i| frf.element(o, i).to_vec()));
+    let std = frf
+        .std
+        .as_ref()
+        .map(|_| outs.map(|o| ins.map(|i| frf.element_std(o, i).expect("std present").to_vec())));
+    Ok(PointData { op, freq_hz: frf.freq_hz.clone(), h, std })
+}
+
+/// One model element `(output, input)` of `m` at the lines.
+fn element_response(m: &StateSpace, freq_hz: &[f64], (o, i): (usize, usize)) -> Result<Vec<C64>> {
+    freq_hz.iter().map(|&f| Ok(m.eval_at(m.domain.point(f))?[(o, i)])).collect()
+}
+
+/// The error of a prediction against one measured element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementError {
+    /// RMS over the lines of `|ln(H_model/H)|` (magnitude and phase together).
+    pub rms_log_error: f64,
+    /// RMS of the magnitude error [dB].
+    pub mag_db_rms: f64,
+    /// RMS of the phase error [deg].
+    pub phase_deg_rms: f64,
+}
+
+fn element_error(model: &[C64], h: &[C64]) -> ElementError {
+    let n = h.len() as f64;
+    let (mut c, mut m, mut ph) = (0.0, 0.0, 0.0);
+    for (a, b) in model.iter().zip(h) {
+        let e = (a / b).ln();
+        c += e.norm_sqr();
+        m += e.re * e.re;
+        ph += e.im * e.im;
+    }
+    ElementError {
+        rms_log_error: (c / n).sqrt(),
+        mag_db_rms: 20.0 / std::f64::consts::LN_10 * (m / n).sqrt(),
+        phase_deg_rms: (ph / n).sqrt().to_degrees(),
+    }
+}
+
+/// The fit at one operating point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointFit {
+    /// The parameter (σ_CMM or c_r).
+    pub value: f64,
+    /// The model's pole [Hz] (`−A/2π`).
+    pub pole_hz: f64,
+    /// Error of every element `[o][i]` (outputs `[x_s, r_s]`, inputs `[F_p, F_s]`); the fitted
+    /// one included.
+    pub errors: [[ElementError; 2]; 2],
+}
+
+fn evaluate(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<PointFit> {
+    let m = model(p, &d.op, kind, theta)?;
+    let mut errors = [[ElementError { rms_log_error: 0.0, mag_db_rms: 0.0, phase_deg_rms: 0.0 }; 2]; 2];
+    for (o, row) in errors.iter_mut().enumerate() {
+        for (i, e) in row.iter_mut().enumerate() {
+            *e = element_error(&element_response(&m, &d.freq_hz, (o, i))?, &d.h[o][i]);
+        }
+    }
+    Ok(PointFit { value: theta, pole_hz: -m.a[(0, 0)] / std::f64::consts::TAU, errors })
+}
+
+/// Fit the parameter of `kind` on element `el = (output, input)` of each point separately
+/// (σ_CMM(r_s, F_s) of Figure 6.7), bounded to `bounds`.
+pub fn fit_points(
+    p: &Params,
+    points: &[PointData],
+    kind: Kind,
+    el: (usize, usize),
+    bounds: (f64, f64),
+) -> Result<Vec<PointFit>> {
+    points
+        .iter()
+        .map(|d| {
+            let f = fit_parameter(
+                &|t| element_response(&model(p, &d.op, kind, t)?, &d.freq_hz, el),
+                &d.h[el.0][el.1],
+                d.std.as_ref().map(|s| s[el.0][el.1].as_slice()),
+                bounds,
+            )
+            .map_err(|e| e.context(format!("operating point r_s = {}", d.op.rs)))?;
+            evaluate(p, d, kind, f.value)
+        })
+        .collect()
+}
+
+/// Fit one parameter of `kind` common to every point (Shafai's single `c_r`, appendix E): the
+/// summed cost of element `el` over the points. Returns the value and its errors per point.
+pub fn fit_joint(
+    p: &Params,
+    points: &[PointData],
+    kind: Kind,
+    el: (usize, usize),
+    bounds: (f64, f64),
+) -> Result<(f64, Vec<PointFit>)> {
+    if points.is_empty() {
+        return Err(Error::usage("no operating point to fit"));
+    }
+    let h: Vec<C64> = points.iter().flat_map(|d| d.h[el.0][el.1].iter().copied()).collect();
+    let std: Option<Vec<f64>> = points
+        .iter()
+        .map(|d| d.std.as_ref().map(|s| s[el.0][el.1].clone()))
+        .collect::<Option<Vec<_>>>()
+        .map(|v| v.concat());
+    let all = |t: f64| -> Result<Vec<C64>> {
+        let mut out = Vec::with_capacity(h.len());
+        for d in points {
+            out.extend(element_response(&model(p, &d.op, kind, t)?, &d.freq_hz, el)?);
+        }
+        Ok(out)
+    };
+    let f = fit_parameter(&all, &h, std.as_deref(), bounds)?;
+    let per = points.iter().map(|d| evaluate(p, d, kind, f.value)).collect::<Result<_>>()?;
+    Ok((f.value, per))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variator::simulate::{Cmm, SigmaCurve};
+    use crate::variator::{example, geometry, test_curve};
+
+    /// σ_CMM(r_s) of the demo: flat at low ratios, rising to 0.013 at r_s = 1.9.
+    pub(crate) fn sigma_truth() -> SigmaCurve {
+        SigmaCurve {
+            rs: vec![0.5, 0.9, 1.0, 1.1, 1.5, 1.9],
+            sigma: vec![0.004, 0.0036, 0.004, 0.0047, 0.009, 0.013],
+        }
+    }
+
+    /// The exact linearised-model FRF (inputs Fp, Fs; outputs xs, rs) at the demo's operating
+    /// points: p_p = 20 bar, N_p = 2000 rpm up to r_s = 1 and lower above.
+    fn frfs(kind: Kind, value: &dyn Fn(f64) -> f64) -> Vec<Frf> {
+        let p = example();
+        let kappa = test_curve::table();
+        let freq: Vec<f64> = (1..=40).map(|k| 0.05 * k as f64).collect();
+        [(0.5, 2000.0), (0.9, 2000.0), (1.0, 2000.0), (1.1, 1800.0), (1.5, 1350.0), (1.9, 1050.0)]
+            .iter()
+            .map(|&(rs, np)| {
+                let sigma = sigma_truth();
+                let cmm = Cmm { params: &p, kappa: &kappa, sigma: &sigma, np_rpm: np };
+                let ps = cmm.equilibrium_ps(rs, 20e5).unwrap();
+                let fs = p.secondary_force(ps, rs * np, geometry::radii(&p, rs).unwrap().1);
+                let (lk, dlk) = kappa.at(rs).unwrap();
+                let op = OperatingPoint {
+                    rs,
+                    fs_n: fs,
+                    omega_p: np / 60.0 * std::f64::consts::TAU,
+                    ln_kappa: lk,
+                    dln_kappa: dlk,
+                };
+                let mut m = model(&p, &op, kind, value(rs)).unwrap();
+                m.inputs = vec!["Fp".into(), "Fs".into()];
+                m.outputs = vec!["xs".into(), "rs".into()];
+                let mut f = Frf::from_model(&m, &freq).unwrap();
+                f.operating_point =
+                    [("rs", rs), ("Fs", fs), ("Np", np)].map(|(k, v)| (k.to_string(), v)).into();
+                f
+            })
+            .collect()
+    }
+
+    fn points(frfs: &[Frf]) -> Vec<PointData> {
+        let kappa = test_curve::table();
+        frfs.iter().map(|f| point_data(f, &Naming::default(), &kappa).unwrap()).collect()
+    }
+
+    #[test]
+    fn sigma_per_point_is_exact_on_the_model_and_shafai_needs_one_cr() {
+        let p = example();
+        let truth = sigma_truth();
+        let pts = points(&frfs(Kind::Cmm, &|rs| truth.at(rs)));
+        let fs_xs = (0, 1);
+        let cmm = fit_points(&p, &pts, Kind::Cmm, fs_xs, (1e-4, 1e-1)).unwrap();
+        for (f, d) in cmm.iter().zip(&pts) {
+            assert!((f.value / truth.at(d.op.rs) - 1.0).abs() < 1e-7, "{f:?}");
+            for e in f.errors.iter().flatten() {
+                assert!(e.rms_log_error < 1e-7, "{e:?}");
+            }
+        }
+        // the pole moves up near r_s = 1 (Figures 6.4, 6.6)
+        let pole: Vec<f64> = cmm.iter().map(|f| f.pole_hz).collect();
+        assert!(pole[2] > 3.0 * pole[0] && pole[2] > 3.0 * pole[5], "{pole:?}");
+        // the linearised Shafai model is CMM with σ = F_p/(c_r ω_p ∂x_p/∂r_s): per point it
+        // fits exactly...
+        let sh = fit_points(&p, &pts, Kind::Shafai, fs_xs, (1e4, 1e9)).unwrap();
+        for f in &sh {
+            assert!(f.errors[0][1].rms_log_error < 1e-6, "{f:?}");
+        }
+        // ...but one c_r for all points cannot: here worst at the lowest ratio, where σ_CMM
+        // stays flat while the Shafai-equivalent σ keeps falling
+        let (cr, joint) = fit_joint(&p, &pts, Kind::Shafai, fs_xs, (1e4, 1e9)).unwrap();
+        let lo = sh.iter().map(|f| f.value).fold(f64::INFINITY, f64::min);
+        let hi = sh.iter().map(|f| f.value).fold(0.0, f64::max);
+        assert!(cr > lo && cr < hi, "{cr} in [{lo}, {hi}]");
+        let err: Vec<f64> = joint.iter().map(|f| f.errors[0][1].rms_log_error).collect();
+        assert!(err.iter().all(|e| *e > 1e-3), "{err:?}");
+        assert!(err[0] == err.iter().copied().fold(0.0, f64::max), "{err:?}");
+        assert!(err[0] > 2.0 * err[2], "{err:?}");
+    }
+
+    #[test]
+    fn bad_operating_points_are_refused() {
+        let kappa = test_curve::table();
+        let base = frfs(Kind::Cmm, &|_| 0.004).remove(2);
+        let names = Naming::default();
+        let with = |k: &str, v: Option<f64>| {
+            let mut f = base.clone();
+            match v {
+                Some(v) => f.operating_point.insert(k.into(), v),
+                None => f.operating_point.remove(k),
+            };
+            point_data(&f, &names, &kappa).unwrap_err().to_string()
+        };
+        assert!(with("rs", None).contains("no 'rs'"));
+        assert!(with("Np", None).contains("primary speed"));
+        assert!(with("rs", Some(2.5)).contains("outside the κ curve"));
+        assert!(with("Fs", Some(-3.0)).contains("must be positive"));
+        assert!(with("Fp", Some(0.0)).contains("must be positive"));
+        let other = Naming { fs: "F_sec".into(), ..Naming::default() };
+        let e = point_data(&base, &other, &kappa).unwrap_err().to_string();
+        assert!(e.contains("no input 'F_sec'") && e.contains("Fp, Fs"), "{e}");
+    }
+}

@@ -23,8 +23,9 @@ pub struct KappaCurve {
     pub ln_kappa: Vec<f64>,
     /// Smoothed `∂ln κ/∂r_s` there.
     pub dln_kappa: Vec<f64>,
-    /// Half-width `h` of the local regression.
-    pub half_width: f64,
+    /// Half-width `h` of the local regression; `None` for an exact (unsmoothed) table.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_width: Option<f64>,
 }
 
 impl KappaCurve {
@@ -76,7 +77,7 @@ impl KappaCurve {
             v.push(c[0]);
             d.push(c[1]);
         }
-        Ok(KappaCurve { rs: x, ln_kappa: v, dln_kappa: d, half_width: h })
+        Ok(KappaCurve { rs: x, ln_kappa: v, dln_kappa: d, half_width: Some(h) })
     }
 
     /// `(ln κ, ∂ln κ/∂r_s)` at `rs`, linear between the points; an error outside them.

@@ -142,22 +142,40 @@ pub(crate) fn example() -> Params {
     }
 }
 
-/// The thrust-ratio curve the tests simulate with: `ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s`, steepest
-/// at `r_s = 1` (Figure 6.3's shape), its analytic slope, and a dense noise-free table of it.
-#[cfg(test)]
-pub(crate) mod test_curve {
+/// The synthetic thrust-ratio curve of the demo and the tests (not measured data):
+/// `ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s`, steepest at `r_s = 1` as in Figure 6.3, with its
+/// analytic slope `∂ln κ/∂r_s = (1.5 (1 − tanh²(5 ln r_s)) + 0.2)/r_s`.
+pub mod reference_curve {
+    use super::kappa::KappaCurve;
+
+    /// `ln κ(r_s)`.
     pub fn ln_kappa(r: f64) -> f64 {
         0.3 * (5.0 * r.ln()).tanh() + 0.2 * r.ln()
     }
+    /// `∂ln κ/∂r_s`.
     pub fn dln_kappa(r: f64) -> f64 {
         let t = (5.0 * r.ln()).tanh();
         (1.5 * (1.0 - t * t) + 0.2) / r
     }
-    /// 601 points on [0.4, 2.1]: the simulator's chords match the smoothed slope closely.
+    /// The exact curve tabulated at `n ≥ 2` equally spaced ratios on `[lo, hi]` (no smoothing).
+    pub fn table(lo: f64, hi: f64, n: usize) -> KappaCurve {
+        let n = n.max(2);
+        let rs: Vec<f64> = (0..n).map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64).collect();
+        KappaCurve {
+            ln_kappa: rs.iter().map(|&r| ln_kappa(r)).collect(),
+            dln_kappa: rs.iter().map(|&r| dln_kappa(r)).collect(),
+            rs,
+            half_width: None,
+        }
+    }
+}
+
+/// The tests' shorthand for [`reference_curve`]: 601 points on [0.4, 2.1].
+#[cfg(test)]
+pub(crate) mod test_curve {
+    pub use super::reference_curve::{dln_kappa, ln_kappa};
     pub fn table() -> super::kappa::KappaCurve {
-        let rs: Vec<f64> = (0..=600).map(|k| 0.4 + 1.7 * k as f64 / 600.0).collect();
-        let k: Vec<f64> = rs.iter().map(|&r| ln_kappa(r).exp()).collect();
-        super::kappa::KappaCurve::fit(&rs, &k, 0.02).unwrap()
+        super::reference_curve::table(0.4, 2.1, 601)
     }
 }
 

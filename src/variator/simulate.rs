@@ -10,6 +10,7 @@
 use super::kappa::KappaCurve;
 use super::{Params, geometry};
 use crate::error::{Error, Result};
+use crate::rng::{SeededRng, Stream};
 
 /// `σ_CMM(r_s)` as a table, linear between points and constant beyond them.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +74,95 @@ impl Cmm<'_> {
         Ok((fp - self.params.centrifugal_primary * self.np_rpm * self.np_rpm) / self.params.area_primary_m2)
     }
 
+    /// The secondary pressure that holds `r_s` at primary pressure `pp` (an equilibrium).
+    pub fn equilibrium_ps(&self, rs: f64, pp: f64) -> Result<f64> {
+        let (_, rsm) = geometry::radii(self.params, rs)?;
+        let (lk, _) = self.kappa.at(rs)?;
+        let fs = self.params.primary_force(pp, self.np_rpm) / lk.exp();
+        let rest = self.params.secondary_force(0.0, rs * self.np_rpm, rsm);
+        Ok((fs - rest) / self.params.area_secondary_m2)
+    }
+
+    /// Simulate like [`Cmm::simulate`] and log what a rig logs: pressures, speeds (no slip:
+    /// `N_s = r_s N_p`), the clamping forces of eqs. (2.4)–(2.5) and the outputs.
+    pub fn record(&self, rs0: f64, pp: &[f64], ps: &[f64], dt: f64, substeps: usize) -> Result<Record> {
+        let (rs, xs) = self.simulate(rs0, pp, ps, dt, substeps)?;
+        let np = vec![self.np_rpm; rs.len()];
+        let ns: Vec<f64> = rs.iter().map(|r| r * self.np_rpm).collect();
+        let fp: Vec<f64> = pp.iter().map(|&p| self.params.primary_force(p, self.np_rpm)).collect();
+        let fs = ps
+            .iter()
+            .zip(&rs)
+            .zip(&ns)
+            .map(|((&p, &r), &n)| Ok(self.params.secondary_force(p, n, geometry::radii(self.params, r)?.1)))
+            .collect::<Result<Vec<f64>>>()?;
+        Ok(Record { pp: pp.to_vec(), ps: ps.to_vec(), np, ns, fp, fs, xs, rs })
+    }
+
+    /// The start `r_s(0)` of the periodic steady state under pressures repeating with the
+    /// period of `pp`, `ps` (one period each): the fixed point of the period map
+    /// `r ↦ r_s(T; r)` by secant steps from `guess` (the map is a contraction for a stable
+    /// operating point, slope `e^{AT}`). An error if it does not settle to `1e-13` in 50 steps.
+    pub fn periodic_start(
+        &self,
+        guess: f64,
+        pp: &[f64],
+        ps: &[f64],
+        dt: f64,
+        substeps: usize,
+    ) -> Result<f64> {
+        let g = |r: f64| -> Result<f64> { Ok(self.run(r, pp, ps, dt, substeps, None)? - r) };
+        let (mut x0, mut x1) = (guess, guess * (1.0 + 1e-4));
+        let (mut g0, mut g1) = (g(x0)?, g(x1)?);
+        for _ in 0..50 {
+            if g1.abs() <= 1e-13 * x1.abs() {
+                return Ok(x1);
+            }
+            let x2 = if g1 != g0 { x1 - g1 * (x1 - x0) / (g1 - g0) } else { x1 + g1 };
+            (x0, g0) = (x1, g1);
+            x1 = x2;
+            g1 = g(x1)?;
+        }
+        Err(Error::numerical(format!(
+            "no periodic steady state near r_s = {guess}: the period map did not settle (is the operating point stable?)"
+        )))
+    }
+
+    /// RK4 from `r` over the samples, logging `(r_s, x_s)` per sample into `log` when given:
+    /// the state after the last sample.
+    fn run(
+        &self,
+        mut r: f64,
+        pp: &[f64],
+        ps: &[f64],
+        dt: f64,
+        substeps: usize,
+        mut log: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
+    ) -> Result<f64> {
+        if pp.len() != ps.len() || dt.is_nan() || dt <= 0.0 || substeps == 0 {
+            return Err(Error::usage(
+                "the variator simulation needs equal pressure records, dt > 0 and substeps ≥ 1",
+            ));
+        }
+        let h = dt / substeps as f64;
+        for (k, (&a, &b)) in pp.iter().zip(ps).enumerate() {
+            if let Some((rs_out, xs_out)) = log.as_mut() {
+                let (_, rsm) =
+                    geometry::radii(self.params, r).map_err(|e| e.context(format!("sample {k}")))?;
+                rs_out.push(r);
+                xs_out.push(geometry::sheave_position(self.params, rsm));
+            }
+            for _ in 0..substeps {
+                let k1 = self.rate(r, a, b)?;
+                let k2 = self.rate(r + 0.5 * h * k1, a, b)?;
+                let k3 = self.rate(r + 0.5 * h * k2, a, b)?;
+                let k4 = self.rate(r + h * k3, a, b)?;
+                r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            }
+        }
+        Ok(r)
+    }
+
     /// Simulate from `rs0` with pressures `pp`, `ps` per sample of `dt`: `(r_s, x_s)` per sample.
     pub fn simulate(
         &self,
@@ -82,35 +172,87 @@ impl Cmm<'_> {
         dt: f64,
         substeps: usize,
     ) -> Result<(Vec<f64>, Vec<f64>)> {
-        if pp.len() != ps.len() || dt.is_nan() || dt <= 0.0 || substeps == 0 {
-            return Err(Error::usage(
-                "the variator simulation needs equal pressure records, dt > 0 and substeps ≥ 1",
-            ));
-        }
-        let h = dt / substeps as f64;
-        let mut r = rs0;
         let (mut rs_out, mut xs_out) = (Vec::with_capacity(pp.len()), Vec::with_capacity(pp.len()));
-        for (k, (&a, &b)) in pp.iter().zip(ps).enumerate() {
-            let (_, rsm) = geometry::radii(self.params, r).map_err(|e| e.context(format!("sample {k}")))?;
-            rs_out.push(r);
-            xs_out.push(geometry::sheave_position(self.params, rsm));
-            for _ in 0..substeps {
-                let k1 = self.rate(r, a, b)?;
-                let k2 = self.rate(r + 0.5 * h * k1, a, b)?;
-                let k3 = self.rate(r + 0.5 * h * k2, a, b)?;
-                let k4 = self.rate(r + h * k3, a, b)?;
-                r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-            }
-        }
+        self.run(rs0, pp, ps, dt, substeps, Some((&mut rs_out, &mut xs_out)))?;
         Ok((rs_out, xs_out))
     }
+}
+
+/// A simulated record, sample by sample: pressures [Pa], speeds [rpm], forces [N], `x_s` [m],
+/// `r_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Primary pressure.
+    pub pp: Vec<f64>,
+    /// Secondary pressure.
+    pub ps: Vec<f64>,
+    /// Primary speed.
+    pub np: Vec<f64>,
+    /// Secondary speed.
+    pub ns: Vec<f64>,
+    /// Primary clamping force, eq. (2.4).
+    pub fp: Vec<f64>,
+    /// Secondary clamping force, eq. (2.5).
+    pub fs: Vec<f64>,
+    /// Secondary sheave position.
+    pub xs: Vec<f64>,
+    /// Speed ratio.
+    pub rs: Vec<f64>,
+}
+
+impl Record {
+    /// The column names, in the order of [`Record::columns`].
+    pub const NAMES: [&'static str; 8] = ["pp", "ps", "Np", "Ns", "Fp", "Fs", "xs", "rs"];
+
+    /// The columns, named by [`Record::NAMES`].
+    pub fn columns(&self) -> [&[f64]; 8] {
+        [&self.pp, &self.ps, &self.np, &self.ns, &self.fp, &self.fs, &self.xs, &self.rs]
+    }
+
+    /// Add white Gaussian measurement noise of std `sd[i]` to column `Record::NAMES[i]` (the
+    /// forces stay those of the true pressures and radius), from the output-noise stream `i` of
+    /// `seed`. A noisy `r_s` is logged through `N_s = r_s N_p`, so `N_s` follows it.
+    pub fn add_noise(&mut self, sd: &[f64; 8], seed: u64) {
+        let cols: [&mut Vec<f64>; 8] = [
+            &mut self.pp,
+            &mut self.ps,
+            &mut self.np,
+            &mut self.ns,
+            &mut self.fp,
+            &mut self.fs,
+            &mut self.xs,
+            &mut self.rs,
+        ];
+        for (i, (c, &s)) in cols.into_iter().zip(sd).enumerate() {
+            if s > 0.0 {
+                let mut g = SeededRng::new(seed, Stream::OutputNoise(i as u32));
+                for v in c.iter_mut() {
+                    *v += s * g.normal();
+                }
+            }
+        }
+        if sd[7] > 0.0 {
+            for ((ns, np), r) in self.ns.iter_mut().zip(&self.np).zip(&self.rs) {
+                *ns = r * np;
+            }
+        }
+    }
+}
+
+/// An equilibrium experiment (§6.3.2): the primary pressure stepped at constant secondary
+/// pressure `ps` through the equilibria of `ratios`, each held `hold` samples: `p_p` per sample.
+pub fn stepped_primary_pressure(cmm: &Cmm, ratios: &[f64], ps: f64, hold: usize) -> Result<Vec<f64>> {
+    let mut pp = Vec::with_capacity(ratios.len() * hold);
+    for &r in ratios {
+        pp.extend(std::iter::repeat_n(cmm.equilibrium_pp(r, ps)?, hold));
+    }
+    Ok(pp)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::C64;
-    use crate::rng::{SeededRng, Stream};
     use crate::variator::example;
     use crate::variator::fit::fit_parameter;
     use crate::variator::transient::{self, OperatingPoint};
@@ -178,6 +320,30 @@ mod tests {
             .iter()
             .map(|&k| Ok(m.eval_at(m.domain.point(k as f64 / (r.n as f64 * r.dt)))?[(0, 0)]))
             .collect()
+    }
+
+    #[test]
+    fn equilibrium_pressures_are_inverse_to_each_other() {
+        let p = example();
+        let kappa = crate::variator::test_curve::table();
+        let sigma = SigmaCurve { rs: vec![1.0], sigma: vec![0.003] };
+        let cmm = Cmm { params: &p, kappa: &kappa, sigma: &sigma, np_rpm: 2500.0 };
+        for rs in [0.5, 0.95, 1.7] {
+            let ps = cmm.equilibrium_ps(rs, 9e5).unwrap();
+            assert!((cmm.equilibrium_pp(rs, ps).unwrap() - 9e5).abs() < 1e-6, "{rs}");
+            assert!(cmm.rate(rs, 9e5, ps).unwrap().abs() < 1e-12);
+            // the periodic start repeats itself period after period
+            let n = 500;
+            let pp: Vec<f64> =
+                (0..n).map(|k| 9e5 * (1.0 + 0.03 * (TAU * k as f64 / n as f64).sin())).collect();
+            let ps = vec![ps; n];
+            let r0 = cmm.periodic_start(rs, &pp, &ps, 0.01, 2).unwrap();
+            let two: Vec<f64> = pp.iter().chain(&pp).copied().collect();
+            let (r, _) = cmm.simulate(r0, &two, &[ps.clone(), ps.clone()].concat(), 0.01, 2).unwrap();
+            let worst = (0..n).map(|k| (r[k + n] - r[k]).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-12, "r_s = {rs}: periodic to {worst}");
+            assert!((r0 - rs).abs() > 1e-4, "the excitation moves the start away from the equilibrium");
+        }
     }
 
     #[test]

@@ -22,6 +22,7 @@ fixtures:
     cp target/fixtures-demo/second-order/{plant.json,signal.json,experiment.csv.gz,true-frf.json,estimated-frf.json,fitted-model.json,realized-model.json} fixtures/second-order/
     cp target/fixtures-demo/hydraulics/{plant.json,controller.json,signal-identity.json,signal-hadamard.json,true-frf.json,estimated-frf.json,fitted-model.json,decoupling.json,loopshape.json,loopshape-tuned.json,controller-slc.json,controller-slc-1khz.json,controller-slc-1khz.c,controller-slc-1khz.h} fixtures/hydraulics/
     cp target/fixtures-demo/hydraulics/closed-loop-*.csv.gz fixtures/hydraulics/
+    cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/
     du -ch fixtures | tail -1
 
 # Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods),

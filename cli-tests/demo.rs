@@ -20,11 +20,13 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
         "second-order/experiment.svg",
         "second-order/true-frf.svg",
         "hydraulics/closed-loop-hadamard-d2.svg",
+        "variator/variator-kappa.svg",
+        "variator/variator-rs1.00.svg",
     ] {
         assert!(t.path("d").join(svg).exists(), "{svg}");
     }
     let mut compared = 0;
-    for dir in ["second-order", "hydraulics"] {
+    for dir in ["second-order", "hydraulics", "variator"] {
         for entry in fs::read_dir(repo().join("fixtures").join(dir)).unwrap() {
             let p = entry.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
@@ -37,7 +39,7 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
             compared += 1;
         }
     }
-    assert!(compared >= 12, "only {compared} fixture files compared");
+    assert!(compared >= 22, "only {compared} fixture files compared");
 }
 
 #[test]
@@ -56,13 +58,12 @@ fn help_lists_only_subcommands_that_exist() {
         "decouple",
         "loopshape",
         "uncertainty",
+        "variator-fit",
         "demo",
         "Exit codes",
     ] {
         assert!(out.contains(c), "{out}");
     }
-    let not_yet = "variator-fit";
-    assert!(!out.contains(&format!("\n  {not_yet} ")), "stub subcommand {not_yet} listed");
 }
 
 #[test]
@@ -83,6 +84,7 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "loopshape export",
         "uncertainty",
         "uncertainty check",
+        "variator-fit",
         "demo",
     ] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");

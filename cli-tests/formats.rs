@@ -138,13 +138,16 @@ fn outputs_and_fixtures_match_their_schemas() {
         ("hydraulics/controller-slc.json", "controller@1.json"),
         ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
         ("variator/params.json", "variator-params@1.json"),
+        ("variator/kappa-true.json", "kappa@1.json"),
+        ("variator/variator.json", "variator@1.json"),
+        ("variator/signal.json", "signal@1.json"),
     ] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
                 .unwrap();
         valid(&schema(name), &v, rel);
     }
-    for rel in ["second-order/true-frf.json", "hydraulics/true-frf.json"] {
+    for rel in ["second-order/true-frf.json", "hydraulics/true-frf.json", "variator/frf-rs1.0.json"] {
         let v: Value =
             serde_json::from_str(&std::fs::read_to_string(repo().join("fixtures").join(rel)).unwrap())
                 .unwrap();

@@ -15,3 +15,4 @@ mod model;
 mod realize;
 mod simulate;
 mod uncertainty;
+mod variator;

@@ -5,6 +5,8 @@
 use super::common::Context;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
+use frfkit::io::formats::{KAPPA_SCHEMA, KappaFile};
+use frfkit::variator::reference_curve;
 use frfkit::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -24,6 +26,10 @@ use std::path::{Path, PathBuf};
 ///                  order-2 MIMO fit of G, its step responses and continuous equivalent,
 ///                  static decoupling by the five methods of §5.2 with the decoupled FRF,
 ///                  margins of both loops closed through the pre-compensator
+///   variator/      the §6.3–6.4 pushbelt variator: a nonlinear CMM simulation with a synthetic
+///                  κ(r_s) and σ_CMM(r_s), an equilibrium record (100 steps), pressure
+///                  multisine experiments at r_s = 0.5, 0.9, 1.0, 1.1, 1.5, 1.9, their FRFs
+///                  from the forces, and variator-fit (κ curve, σ_CMM table, Shafai c_r)
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -33,11 +39,20 @@ pub struct Args {
 }
 
 /// Fixture models, embedded so the demo runs from the binary alone.
-const MODELS: [(&str, &str); 3] = [
+const MODELS: [(&str, &str); 4] = [
     ("second-order/plant.json", include_str!("../../fixtures/second-order/plant.json")),
     ("hydraulics/plant.json", include_str!("../../fixtures/hydraulics/plant.json")),
     ("hydraulics/controller.json", include_str!("../../fixtures/hydraulics/controller.json")),
+    ("variator/params.json", include_str!("../../fixtures/variator/params.json")),
 ];
+
+/// The variator operating points: speed ratio and primary speed [rpm] (lower at high ratios, as
+/// on the thesis' rig, to bound the secondary speed), all at p_p = 20 bar.
+const VARIATOR_POINTS: [(&str, &str); 6] =
+    [("0.5", "2000"), ("0.9", "2000"), ("1.0", "2000"), ("1.1", "1800"), ("1.5", "1350"), ("1.9", "1050")];
+
+/// σ_CMM(r_s) of the simulated variator: flat at low ratios, rising towards high ratios.
+const VARIATOR_SIGMA: &str = "0.5=0.004,0.9=0.0036,1.0=0.004,1.1=0.0047,1.5=0.009,1.9=0.013";
 
 /// Periods per hydraulic experiment. The experiments start in the periodic steady state
 /// (`--start periodic`), so both periods are usable; kept small so the committed fixtures
@@ -224,6 +239,50 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             "loopshape export hydraulics/controller-slc.json -o hydraulics/controller-slc-1khz.json".into(),
         ),
     ]);
+    steps.push((
+        "§6.3.2 equilibrium experiment: p_p stepped through 100 equilibria at p_s = 20 bar, speeds logged with noise",
+        format!(
+            "simulate --variator variator/params.json --kappa variator/kappa-true.json --sigma {VARIATOR_SIGMA} \
+             --np 2000 --ps 20e5 --equilibrium 0.45:2:100 --hold-s 15 --fs 20 --noise Np=0.4,Ns=0.3 --seed 7 \
+             -o variator/equilibrium.csv.gz --plot"
+        ),
+    ));
+    steps.push((
+        "§6.4 two-channel pressure multisine (0.05 Hz base, 20 s period, δp peak 0.5 bar)",
+        "design-signal --fs 100 --period-s 20 --periods 4 --lines 0.05:0.05:1,1.2:0.2:3 --channels 2 \
+         --directions identity --names dpp,dps --peak 5e4 -o variator/signal"
+            .into(),
+    ));
+    for (rs, np) in VARIATOR_POINTS {
+        for d in 1..=2 {
+            steps.push((
+                "§6.4 variator experiment (nonlinear CMM, periodic start)",
+                format!(
+                    "simulate --variator variator/params.json --kappa variator/kappa-true.json --sigma {VARIATOR_SIGMA} \
+                     --np {np} --rs {rs} --pp 20e5 --reference variator/signal-d{d}.csv --signal variator/signal.json \
+                     --start periodic --noise xs=2e-6,rs=1e-4 --seed {d} -o variator/experiment-rs{rs}-d{d}.csv"
+                ),
+            ));
+        }
+        steps.push((
+            "§6.4 variator FRF from the forces to x_s and r_s, with its operating point",
+            format!(
+                "estimate-frf variator/experiment-rs{rs}-d1.csv variator/experiment-rs{rs}-d2.csv \
+                 --signal variator/signal.json --inputs Fp,Fs --outputs xs,rs --transient-periods 0 \
+                 --op-mean rs,Fs,Fp,Np -o variator/frf-rs{rs}.json"
+            ),
+        ));
+    }
+    let frfs: Vec<String> =
+        VARIATOR_POINTS.iter().map(|(rs, _)| format!("variator/frf-rs{rs}.json")).collect();
+    steps.push((
+        "§6.3–6.4, appendix E: κ curve from the equilibrium record, σ_CMM per point, one Shafai c_r",
+        format!(
+            "variator-fit {} --params variator/params.json --equilibrium variator/equilibrium.csv.gz \
+             -o variator/variator.json --plot",
+            frfs.join(" ")
+        ),
+    ));
     steps
         .into_iter()
         .map(|(what, line)| (what, line.split_whitespace().map(str::to_string).collect()))
@@ -250,6 +309,18 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         &["r".into()],
         &[&step],
     )?;
+    // the synthetic thrust-ratio curve the variator is simulated with (exact table)
+    let truth = KappaFile {
+        schema: KAPPA_SCHEMA.into(),
+        description: Some(
+            "Synthetic thrust-ratio curve of the demo (not measured): ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s, exact table"
+                .into(),
+        ),
+        curve: reference_curve::table(0.4, 2.1, 341),
+        points: Vec::new(),
+        provenance: None,
+    };
+    super::common::write_json(&mut set, Path::new("variator/kappa-true.json"), &truth)?;
     set.commit()?;
     let steps = steps();
     let bar = ProgressBar::new(steps.len() as u64);
@@ -270,6 +341,10 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         (
             "hydraulics",
             "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates, fitted model, decoupling, SLC design (margins, closed loop, step matrix, tuning) and its exported discrete controller",
+        ),
+        (
+            "variator",
+            "§6.3–6.4: nonlinear CMM variator, equilibrium record and κ curve, FRFs at six ratios, σ_CMM per point and one Shafai c_r",
         ),
     ] {
         ctx.say(format!("  {}/  {what}", root.join(dir).display()));

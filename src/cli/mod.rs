@@ -12,7 +12,9 @@ mod loopshape;
 mod model;
 mod realize;
 mod simulate;
+mod simulate_variator;
 mod uncertainty;
+mod variator_fit;
 
 use clap::{Parser, Subcommand};
 use frfkit::{Error, ErrorKind};
@@ -34,8 +36,8 @@ Exit codes:
 /// into an FRF with confidence regions, fit turns an FRF into a parametric model, realize
 /// turns impulse or step experiments into one, model evaluates, discretises and steps
 /// models, decouple finds static compensators, loopshape designs and analyses controllers on
-/// measured FRFs (and exports them), and uncertainty builds uncertainty models and checks
-/// robust stability. Run `frfkit demo` to see everything on the embedded fixture data.
+/// measured FRFs (and exports them), uncertainty builds uncertainty models and checks robust
+/// stability, and variator-fit fits the CMM and Shafai pushbelt-variator models. Run `frfkit demo` to see everything on the embedded fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
 struct Cli {
@@ -54,6 +56,7 @@ enum Command {
     Decouple(decouple::Args),
     Loopshape(loopshape::Args),
     Uncertainty(uncertainty::Args),
+    VariatorFit(variator_fit::Args),
     Demo(demo::Args),
 }
 
@@ -79,6 +82,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
         Command::Decouple(a) => decouple::run(a, ctx),
         Command::Loopshape(a) => loopshape::run(a, ctx),
         Command::Uncertainty(a) => uncertainty::run(a, ctx),
+        Command::VariatorFit(a) => variator_fit::run(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }

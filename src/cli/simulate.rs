@@ -31,22 +31,32 @@ pub enum StartChoice {
 /// CSV with columns t, the reference columns, the plant inputs and the plant outputs (named
 /// from the models); with --true-frf the plant's exact FRF at the signal's lines.
 ///
+/// With --variator instead of --plant: the nonlinear CMM variator (eq. 6.1 with eqs. 2.4–2.5)
+/// driven by pressure deviations (reference columns dpp, dps [Pa]) around the equilibrium at
+/// --rs, or an equilibrium experiment (--equilibrium). Writes t, the reference columns,
+/// pp, ps [Pa], Np, Ns [rpm], Fp, Fs [N], xs [m], rs.
+///
 /// Examples:
 ///   frfkit simulate --plant g.json --reference sig.csv --noise 0.005 --seed 1 -o exp.csv
 ///   frfkit simulate --plant hyd.json --controller pi.json --reference hyd-d1.csv \
 ///       --signal hyd.json --op y1=7,y2=15 --noise y1=0.01,y2=0.01 -o exp-d1.csv --plot
+///   frfkit simulate --variator params.json --kappa kappa.json --sigma 0.5=0.004,1.9=0.013 \
+///       --np 2000 --rs 1.0 --pp 20e5 --reference var-d1.csv --signal var.json \
+///       --start periodic --noise xs=2e-6,rs=1e-4 -o var-rs1.0-d1.csv
+///   frfkit simulate --variator params.json --kappa kappa.json --sigma 0.004 --np 2000 \
+///       --ps 10e5 --equilibrium 0.45:2:100 --hold-s 15 --fs 20 --noise Np=0.4,Ns=0.3 -o eq.csv
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// Plant model (frfkit/model@1)
-    #[arg(value_name = "FILE", long)]
-    pub plant: PathBuf,
+    #[arg(value_name = "FILE", long, required_unless_present = "variator", conflicts_with = "variator")]
+    pub plant: Option<PathBuf>,
     /// Controller model (frfkit/model@1) closing the loop u = C(r − y_meas)
     #[arg(value_name = "FILE", long)]
     pub controller: Option<PathBuf>,
     /// Reference CSV (e.g. from design-signal)
-    #[arg(value_name = "FILE", long)]
-    pub reference: PathBuf,
+    #[arg(value_name = "FILE", long, required_unless_present = "equilibrium")]
+    pub reference: Option<PathBuf>,
     /// Sample rate in Hz when the reference has no `t` column
     #[arg(value_name = "HZ", long)]
     pub fs: Option<f64>,
@@ -80,6 +90,43 @@ pub struct Args {
     /// Also write SVGs beside the outputs (time series; Bode of the true FRF)
     #[arg(long)]
     pub plot: bool,
+    /// Variator parameters (frfkit/variator-params@1): simulate the CMM variator instead of --plant
+    #[arg(value_name = "FILE", long, help_heading = "Variator")]
+    pub variator: Option<PathBuf>,
+    /// Thrust-ratio curve κ(r_s) of the simulated variator (frfkit/kappa@1 or frfkit/variator@1)
+    #[arg(value_name = "FILE", long, requires = "variator", help_heading = "Variator")]
+    pub kappa: Option<PathBuf>,
+    /// σ_CMM(r_s): R=SIGMA[,R=SIGMA...] (linear between ratios, constant beyond) or one SIGMA
+    #[arg(value_name = "SPEC", long, requires = "variator", help_heading = "Variator")]
+    pub sigma: Option<String>,
+    /// Primary speed N_p [rpm] (constant)
+    #[arg(value_name = "RPM", long, requires = "variator", help_heading = "Variator")]
+    pub np: Option<f64>,
+    /// Speed ratio of the operating point (the equilibrium the pressure deviations act around)
+    #[arg(value_name = "R", long, requires = "variator", help_heading = "Variator")]
+    pub rs: Option<f64>,
+    /// Primary pressure of the operating point [Pa] (the secondary one is solved for)
+    #[arg(value_name = "PA", long, requires = "variator", conflicts_with = "ps", help_heading = "Variator")]
+    pub pp: Option<f64>,
+    /// Secondary pressure of the operating point or of the equilibrium experiment [Pa]
+    #[arg(value_name = "PA", long, requires = "variator", help_heading = "Variator")]
+    pub ps: Option<f64>,
+    /// Equilibrium experiment: step the primary pressure through the equilibria of ratios
+    /// R1:R2:N at constant --ps, each held --hold-s
+    #[arg(
+        value_name = "R1:R2:N",
+        long,
+        requires = "variator",
+        conflicts_with = "reference",
+        help_heading = "Variator"
+    )]
+    pub equilibrium: Option<String>,
+    /// Seconds each equilibrium step is held
+    #[arg(value_name = "S", long, default_value_t = 15.0, help_heading = "Variator")]
+    pub hold_s: f64,
+    /// RK4 steps per sample
+    #[arg(value_name = "N", long, default_value_t = 4, help_heading = "Variator")]
+    pub substeps: usize,
 }
 
 fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
@@ -87,13 +134,20 @@ fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
 }
 
 pub fn run(a: Args, ctx: &Context) -> Result<()> {
-    let plant_c = ModelFile::read(&a.plant)?.to_state_space().map_err(|e| e.context(a.plant.display()))?;
+    if a.variator.is_some() {
+        return super::simulate_variator::run(a, ctx);
+    }
+    let (Some(plant_path), Some(reference_path)) = (a.plant.clone(), a.reference.clone()) else {
+        return Err(Error::usage("simulate needs --plant and --reference (or --variator)"));
+    };
+    let plant_c =
+        ModelFile::read(&plant_path)?.to_state_space().map_err(|e| e.context(plant_path.display()))?;
     let ctrl_c = a
         .controller
         .as_ref()
         .map(|p| ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display())))
         .transpose()?;
-    let reference = read_experiment(&a.reference, a.fs)?;
+    let reference = read_experiment(&reference_path, a.fs)?;
     let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
     if let (Some(s), Some(path)) = (&signal, &a.signal)
         && ((s.fs_hz - reference.fs_hz) / s.fs_hz).abs() > 1e-9
@@ -102,12 +156,12 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             "{}: fs_hz = {} Hz but {} is sampled at {} Hz",
             path.display(),
             s.fs_hz,
-            a.reference.display(),
+            reference_path.display(),
             reference.fs_hz
         )));
     }
     let dt = 1.0 / reference.fs_hz;
-    let plant = discretize(&plant_c, dt, &a.plant)?;
+    let plant = discretize(&plant_c, dt, &plant_path)?;
     let ctrl = match (&ctrl_c, &a.controller) {
         (Some(c), Some(p)) => Some(discretize(c, dt, p)?),
         _ => None,
@@ -139,7 +193,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let refs: Vec<Vec<f64>> = reference.columns.clone();
     let out = sim::simulate(&plant, ctrl.as_ref(), &refs, &cfg).map_err(|e| {
         let what = if ctrl.is_some() { "closed loop" } else { "open loop" };
-        e.context(format!("{} ({what})", a.reference.display()))
+        e.context(format!("{} ({what})", reference_path.display()))
     })?;
 
     let names: Vec<String> =
@@ -153,11 +207,11 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let mut set = OutputSet::new();
     write_experiment(&mut set, &a.out, reference.fs_hz, reference.t0, &names, &cols)?;
 
-    let mut inputs: Vec<&Path> = vec![&a.plant];
+    let mut inputs: Vec<&Path> = vec![&plant_path];
     if let Some(c) = &a.controller {
         inputs.push(c);
     }
-    inputs.push(&a.reference);
+    inputs.push(&reference_path);
     if let Some(s) = &a.signal {
         inputs.push(s);
     }
@@ -171,7 +225,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov))?;
         if a.plot {
             let svg = bode_svg(
-                &format!("True plant FRF ({})", a.plant.display()),
+                &format!("True plant FRF ({})", plant_path.display()),
                 &[Series { label: "plant", frf: &frf, style: Style::Markers }],
             )?;
             set.write_bytes(&common::svg_beside(path), svg.as_bytes())?;
@@ -200,7 +254,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let title = format!(
             "{} simulation of {}",
             if ctrl.is_some() { "Closed-loop" } else { "Open-loop" },
-            a.plant.display()
+            plant_path.display()
         );
         let svg = time_series_svg(&title, reference.fs_hz, reference.t0, &panels)?;
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;

@@ -131,3 +131,95 @@ pub fn semilogx_panels_svg(
     }
     Ok(buf)
 }
+
+/// One panel of [`panels_svg`]: caption, axis descriptions, curves drawn as lines and point
+/// sets drawn as markers.
+#[derive(Debug, Clone)]
+pub struct XyPanel<'a> {
+    /// Caption above the panel.
+    pub caption: String,
+    /// x-axis description.
+    pub x_desc: String,
+    /// y-axis description.
+    pub y_desc: String,
+    /// Curves (lines).
+    pub lines: Vec<Curve<'a>>,
+    /// Point sets (markers).
+    pub points: Vec<Curve<'a>>,
+}
+
+/// Panels on linear axes side by side, `cols` per row (e.g. ln κ and ∂ln κ/∂r_s of
+/// Figure 6.3, σ_CMM against r_s and F_s of Figure 6.7). Point sets and lines are coloured by their
+/// order in each list, so the first point set and the first line (e.g. data and its fit) share
+/// a colour.
+pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String> {
+    if panels.is_empty() || panels.iter().all(|p| p.lines.iter().chain(&p.points).all(|c| c.x.is_empty())) {
+        return Err(Error::usage("nothing to plot"));
+    }
+    let cols = cols.clamp(1, panels.len());
+    let rows = panels.len().div_ceil(cols);
+    let (w, h) = (480u32, 340u32);
+    let mut buf = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut buf, (w * cols as u32, 40 + h * rows as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let areas = root.split_evenly((rows, cols));
+        for (k, p) in panels.iter().enumerate() {
+            let all = || p.lines.iter().chain(&p.points);
+            let (xlo, xhi) = padded_range(all().flat_map(|c| c.x.iter().copied()), 0.04);
+            let (ylo, yhi) = padded_range(all().flat_map(|c| c.y.iter().copied()), 0.08);
+            let mut chart = ChartBuilder::on(&areas[k])
+                .margin(10)
+                .caption(&p.caption, ("sans-serif", 14))
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(xlo..xhi, ylo..yhi)
+                .map_err(draw_err)?;
+            let (xt, yt) = (tick_in((xlo, xhi)), tick_in((ylo, yhi)));
+            chart
+                .configure_mesh()
+                .x_desc(p.x_desc.as_str())
+                .y_desc(p.y_desc.as_str())
+                .x_label_formatter(&xt)
+                .y_label_formatter(&yt)
+                .label_style(("sans-serif", 12))
+                .light_line_style(RGBColor(240, 240, 240))
+                .draw()
+                .map_err(draw_err)?;
+            for (j, c) in p.points.iter().enumerate() {
+                let col = color(j);
+                chart
+                    .draw_series(
+                        c.x.iter()
+                            .zip(c.y)
+                            .filter(|(x, y)| x.is_finite() && y.is_finite())
+                            .map(|(&x, &y)| Circle::new((x, y), 3, col.filled())),
+                    )
+                    .map_err(draw_err)?
+                    .label(c.label)
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, col.filled()));
+            }
+            for (j, c) in p.lines.iter().enumerate() {
+                let col = color(j);
+                let pts: Vec<(f64, f64)> =
+                    c.x.iter()
+                        .copied()
+                        .zip(c.y.iter().copied())
+                        .filter(|(x, y)| x.is_finite() && y.is_finite())
+                        .collect();
+                chart
+                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                    .map_err(draw_err)?
+                    .label(c.label)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+            }
+            if p.lines.len() + p.points.len() > 1 {
+                draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+            }
+        }
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}

@@ -125,14 +125,14 @@ mod tests {
     #[test]
     fn stepped_primary_pressure_recovers_the_thrust_ratio_curve() {
         // the nonlinear CMM variator with a known κ(r_s), the primary pressure stepped through the
-        // equilibria of 120 ratios at p_s = 7 bar; speeds logged with 0.02 % noise
+        // equilibria of 120 ratios at p_s = 20 bar; speeds logged with 0.02 % noise
         let p = example();
         let truth = test_curve::table();
         let sigma = SigmaCurve { rs: vec![0.5, 1.9], sigma: vec![0.003, 0.003] };
         let cmm = Cmm { params: &p, kappa: &truth, sigma: &sigma, np_rpm: 2000.0 };
         let ratios: Vec<f64> = (0..120).map(|k| 0.5 + 1.4 * k as f64 / 119.0).collect();
         let (dt, hold) = (0.01, 1500); // 15 s per step
-        let ps0 = 7e5;
+        let ps0 = 20e5;
         let pp = stepped_primary_pressure(&cmm, &ratios, ps0, hold).unwrap();
         let ps = vec![ps0; pp.len()];
         let mut rec = cmm.record(ratios[0], &pp, &ps, dt, 2).unwrap();

@@ -4,8 +4,11 @@
 //! `ṙ_s = σ(r_s) ω_p (ln(F_p/F_s) − ln κ(r_s))` with `F_p = A_p p_p + f_c,p N_p²` and
 //! `F_s = A_s p_s + f_c,s (r_s N_p)² + C_spring (R_s,max − R_s(r_s)) + F_spring,0` at constant primary
 //! speed `N_p` (no slip: `R_s` from the geometry at `r_g = r_s`), integrated by classical RK4 with
-//! `substeps` steps per sample and the pressures held over each sample (ZOH, as a sampled rig
-//! applies them). Outputs per sample: `r_s` and `x_s = 2 tan β (R_s − R_s,min)`.
+//! `substeps` steps per sample and the pressures interpolated linearly between samples (the
+//! rig's pressures are continuous signals; a zero-order hold would add a half-sample delay
+//! the continuous models of §6.3.3 do not have — the sampled system is then the FOH
+//! discretisation of the linearised model). Outputs per sample: `r_s` and
+//! `x_s = 2 tan β (R_s − R_s,min)`.
 
 use super::kappa::KappaCurve;
 use super::{Params, geometry};
@@ -34,6 +37,17 @@ impl SigmaCurve {
         let k = self.rs.partition_point(|&r| r <= rs);
         let t = (rs - self.rs[k - 1]) / (self.rs[k] - self.rs[k - 1]);
         self.sigma[k - 1] + t * (self.sigma[k] - self.sigma[k - 1])
+    }
+}
+
+/// A solved equilibrium pressure, refused when negative (a hydraulic cylinder cannot pull).
+fn non_negative(side: &str, p: f64, rs: f64) -> Result<f64> {
+    if p >= 0.0 {
+        Ok(p)
+    } else {
+        Err(Error::data(format!(
+            "no equilibrium at r_s = {rs}: the {side} pressure would be {p:.0} Pa (the centrifugal and spring forces alone exceed the force needed); change the other pressure or the speed"
+        )))
     }
 }
 
@@ -71,7 +85,9 @@ impl Cmm<'_> {
         let fs = self.params.secondary_force(ps, rs * self.np_rpm, rsm);
         let (lk, _) = self.kappa.at(rs)?;
         let fp = lk.exp() * fs;
-        Ok((fp - self.params.centrifugal_primary * self.np_rpm * self.np_rpm) / self.params.area_primary_m2)
+        let pp =
+            (fp - self.params.centrifugal_primary * self.np_rpm * self.np_rpm) / self.params.area_primary_m2;
+        non_negative("primary", pp, rs)
     }
 
     /// The secondary pressure that holds `r_s` at primary pressure `pp` (an equilibrium).
@@ -80,7 +96,7 @@ impl Cmm<'_> {
         let (lk, _) = self.kappa.at(rs)?;
         let fs = self.params.primary_force(pp, self.np_rpm) / lk.exp();
         let rest = self.params.secondary_force(0.0, rs * self.np_rpm, rsm);
-        Ok((fs - rest) / self.params.area_secondary_m2)
+        non_negative("secondary", (fs - rest) / self.params.area_secondary_m2, rs)
     }
 
     /// Simulate like [`Cmm::simulate`] and log what a rig logs: pressures, speeds (no slip:
@@ -111,7 +127,7 @@ impl Cmm<'_> {
         dt: f64,
         substeps: usize,
     ) -> Result<f64> {
-        let g = |r: f64| -> Result<f64> { Ok(self.run(r, pp, ps, dt, substeps, None)? - r) };
+        let g = |r: f64| -> Result<f64> { Ok(self.run(r, (pp, ps), (dt, substeps), true, None)? - r) };
         let (mut x0, mut x1) = (guess, guess * (1.0 + 1e-4));
         let (mut g0, mut g1) = (g(x0)?, g(x1)?);
         for _ in 0..50 {
@@ -129,35 +145,47 @@ impl Cmm<'_> {
     }
 
     /// RK4 from `r` over the samples, logging `(r_s, x_s)` per sample into `log` when given:
-    /// the state after the last sample.
+    /// the state after the last sample. The pressures are interpolated linearly between samples
+    /// (a rig's pressures are continuous signals); after the last sample they move towards the
+    /// first one when `wrap` (one period of a periodic record), else they are held.
     fn run(
         &self,
         mut r: f64,
-        pp: &[f64],
-        ps: &[f64],
-        dt: f64,
-        substeps: usize,
+        (pp, ps): (&[f64], &[f64]),
+        (dt, substeps): (f64, usize),
+        wrap: bool,
         mut log: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
     ) -> Result<f64> {
-        if pp.len() != ps.len() || dt.is_nan() || dt <= 0.0 || substeps == 0 {
+        if pp.len() != ps.len() || pp.is_empty() || dt.is_nan() || dt <= 0.0 || substeps == 0 {
             return Err(Error::usage(
-                "the variator simulation needs equal pressure records, dt > 0 and substeps ≥ 1",
+                "the variator simulation needs equal, non-empty pressure records, dt > 0 and substeps ≥ 1",
             ));
         }
-        let h = dt / substeps as f64;
-        for (k, (&a, &b)) in pp.iter().zip(ps).enumerate() {
+        let n = pp.len();
+        let h = 1.0 / substeps as f64;
+        for k in 0..n {
             if let Some((rs_out, xs_out)) = log.as_mut() {
                 let (_, rsm) =
                     geometry::radii(self.params, r).map_err(|e| e.context(format!("sample {k}")))?;
                 rs_out.push(r);
                 xs_out.push(geometry::sheave_position(self.params, rsm));
             }
-            for _ in 0..substeps {
-                let k1 = self.rate(r, a, b)?;
-                let k2 = self.rate(r + 0.5 * h * k1, a, b)?;
-                let k3 = self.rate(r + 0.5 * h * k2, a, b)?;
-                let k4 = self.rate(r + h * k3, a, b)?;
-                r += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            let next = if k + 1 < n {
+                k + 1
+            } else if wrap {
+                0
+            } else {
+                k
+            };
+            let (a0, da, b0, db) = (pp[k], pp[next] - pp[k], ps[k], ps[next] - ps[k]);
+            let f = |r: f64, tau: f64| self.rate(r, a0 + tau * da, b0 + tau * db);
+            for j in 0..substeps {
+                let t = j as f64 * h;
+                let k1 = f(r, t)?;
+                let k2 = f(r + 0.5 * h * dt * k1, t + 0.5 * h)?;
+                let k3 = f(r + 0.5 * h * dt * k2, t + 0.5 * h)?;
+                let k4 = f(r + h * dt * k3, t + h)?;
+                r += h * dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             }
         }
         Ok(r)
@@ -173,7 +201,7 @@ impl Cmm<'_> {
         substeps: usize,
     ) -> Result<(Vec<f64>, Vec<f64>)> {
         let (mut rs_out, mut xs_out) = (Vec::with_capacity(pp.len()), Vec::with_capacity(pp.len()));
-        self.run(rs0, pp, ps, dt, substeps, Some((&mut rs_out, &mut xs_out)))?;
+        self.run(rs0, (pp, ps), (dt, substeps), false, Some((&mut rs_out, &mut xs_out)))?;
         Ok((rs_out, xs_out))
     }
 }
@@ -269,7 +297,7 @@ mod tests {
     /// Multisine on p_p around the equilibrium at `rs0`: the FRF p_p → x_s from the last period.
     fn run(cmm: &Cmm, rs0: f64, rel_amp: f64, noise: f64) -> Run {
         let (dt, n, periods) = (0.01, 2000, 4);
-        let ps0 = 7e5;
+        let ps0 = 20e5;
         let pp0 = cmm.equilibrium_pp(rs0, ps0).unwrap();
         let lines: Vec<usize> = (1..=40).collect();
         let kk = lines.len() as f64;
@@ -312,10 +340,11 @@ mod tests {
         Run { lines, h: y.iter().zip(&u).map(|(a, b)| a / b).collect(), op, dt, n }
     }
 
-    /// The linearised CMM model p_p → x_s (ZOH at dt) at the lines.
+    /// The linearised CMM model p_p → x_s (FOH at dt: linear pressures between samples) at the lines.
     fn model(cmm: &Cmm, r: &Run, sigma: f64) -> Result<Vec<C64>> {
         let m = transient::cmm(cmm.params, &r.op, sigma)?;
-        let m = transient::pressure_inputs(cmm.params, &m, r.op.rs, cmm.np_rpm)?.c2d_zoh(r.dt)?;
+        let m = transient::pressure_inputs(cmm.params, &m, r.op.rs, cmm.np_rpm)?
+            .c2d(r.dt, crate::lti::Method::Foh)?;
         r.lines
             .iter()
             .map(|&k| Ok(m.eval_at(m.domain.point(k as f64 / (r.n as f64 * r.dt)))?[(0, 0)]))
@@ -327,15 +356,15 @@ mod tests {
         let p = example();
         let kappa = crate::variator::test_curve::table();
         let sigma = SigmaCurve { rs: vec![1.0], sigma: vec![0.003] };
-        let cmm = Cmm { params: &p, kappa: &kappa, sigma: &sigma, np_rpm: 2500.0 };
+        let cmm = Cmm { params: &p, kappa: &kappa, sigma: &sigma, np_rpm: 1500.0 };
         for rs in [0.5, 0.95, 1.7] {
-            let ps = cmm.equilibrium_ps(rs, 9e5).unwrap();
-            assert!((cmm.equilibrium_pp(rs, ps).unwrap() - 9e5).abs() < 1e-6, "{rs}");
-            assert!(cmm.rate(rs, 9e5, ps).unwrap().abs() < 1e-12);
+            let ps = cmm.equilibrium_ps(rs, 20e5).unwrap();
+            assert!((cmm.equilibrium_pp(rs, ps).unwrap() - 20e5).abs() < 1e-6, "{rs}");
+            assert!(cmm.rate(rs, 20e5, ps).unwrap().abs() < 1e-12);
             // the periodic start repeats itself period after period
             let n = 500;
             let pp: Vec<f64> =
-                (0..n).map(|k| 9e5 * (1.0 + 0.03 * (TAU * k as f64 / n as f64).sin())).collect();
+                (0..n).map(|k| 20e5 * (1.0 + 0.03 * (TAU * k as f64 / n as f64).sin())).collect();
             let ps = vec![ps; n];
             let r0 = cmm.periodic_start(rs, &pp, &ps, 0.01, 2).unwrap();
             let two: Vec<f64> = pp.iter().chain(&pp).copied().collect();
@@ -344,6 +373,9 @@ mod tests {
             assert!(worst < 1e-12, "r_s = {rs}: periodic to {worst}");
             assert!((r0 - rs).abs() > 1e-4, "the excitation moves the start away from the equilibrium");
         }
+        // a pressure that would have to be negative is refused
+        let e = cmm.equilibrium_ps(1.9, 1e5).unwrap_err().to_string();
+        assert!(e.contains("secondary pressure would be"), "{e}");
     }
 
     #[test]

@@ -132,6 +132,10 @@ pub struct Args {
     /// Operating point copied into the FRF: KEY=VALUE[,KEY=VALUE...]
     #[arg(long, value_name = "SPEC")]
     pub op: Option<String>,
+    /// Operating point from the data: the mean of each named column over the periods used
+    /// (all files), e.g. `rs,Fs,Fp,Np` for variator-fit
+    #[arg(long, value_name = "NAMES")]
+    pub op_mean: Option<String>,
     /// FRF JSON of the plant G
     #[arg(short, long, value_name = "FILE")]
     pub out: PathBuf,
@@ -336,11 +340,26 @@ fn collect(
     }
     let mut extra_collector =
         (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), a.transient_periods, 0));
-    let timing = src.stream(&idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
-        collector.push(row);
+    // the operating-point columns ride along after the estimator's columns
+    let op_names = a.op_mean.as_deref().map(names).unwrap_or_default();
+    let mut all_idx = idx.clone();
+    for c in &op_names {
+        all_idx.push(src.column_index(c)?);
+    }
+    let skip_rows = a.transient_periods * n;
+    let (mut row_no, mut op_sums) = (0usize, vec![0.0; op_names.len()]);
+    let timing = src.stream(&all_idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
+        let (signals, op_values) = row.split_at(idx.len());
+        collector.push(signals);
         if let Some(x) = extra_collector.as_mut() {
-            x.push(row);
+            x.push(signals);
         }
+        if row_no >= skip_rows {
+            for (s, v) in op_sums.iter_mut().zip(op_values) {
+                *s += v;
+            }
+        }
+        row_no += 1;
         Ok(())
     })?;
     if ((timing.fs_hz - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-6 {
@@ -353,7 +372,9 @@ fn collect(
     }
     let spectra = collector.finish().map_err(|e| e.context(path.display()))?;
     let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(path.display()))?;
-    Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()? })
+    let used = row_no.saturating_sub(skip_rows).max(1) as f64;
+    let op_means = op_names.into_iter().zip(op_sums).map(|(k, s)| (k, s / used, used)).collect();
+    Ok(report::Collected { spectra, extra, sha256: src.sha256_hex()?, op_means })
 }
 
 /// The input (channel) that excites each line of a zippered design, from the signal JSON's
@@ -506,6 +527,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     if a.noise_bins == 0 {
         return Err(Error::usage("--noise-bins must be at least 1"));
     }
+    if a.op_mean.is_some()
+        && matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect | MethodChoice::Lpm)
+    {
+        return Err(Error::usage("--op-mean applies to the periodic methods; give --op KEY=VALUE instead"));
+    }
     if matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect) {
         return h1::run(&a, ctx);
     }
@@ -607,9 +633,18 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     let mut exps = Vec::new();
     let mut hashes = Vec::new();
     let mut extras = Vec::new();
+    let mut op_means: Vec<(String, f64, f64)> = Vec::new();
     for path in &a.experiments {
         let got = collect(path, &columns, &ex, &ks, &extra, &a)?;
         hashes.push(got.sha256);
+        if op_means.is_empty() {
+            op_means = got.op_means;
+        } else {
+            for (acc, (_, m, w)) in op_means.iter_mut().zip(got.op_means) {
+                acc.1 = (acc.1 * acc.2 + m * w) / (acc.2 + w);
+                acc.2 += w;
+            }
+        }
         extras.push(got.extra);
         let spectra = got.spectra;
         ctx.say(format!(
@@ -727,7 +762,15 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         ));
     }
     let freq_kept: Vec<f64> = est.kept.iter().map(|&l| freq[l]).collect();
-    let op = operating_point(&a)?;
+    let mut op = operating_point(&a)?;
+    for (k, m, _) in op_means {
+        if op.iter().any(|(o, _)| *o == k) {
+            return Err(Error::usage(format!(
+                "operating-point key '{k}' is given by both --op and --op-mean"
+            )));
+        }
+        op.push((k, m));
+    }
     let noise_dof = exps
         .iter()
         .map(|e| match opts.noise {

@@ -18,6 +18,8 @@ pub(super) struct Collected {
     pub extra: Option<PeriodSpectra>,
     /// SHA-256 of the file.
     pub sha256: String,
+    /// `--op-mean` columns: name, mean over the used rows, number of rows.
+    pub op_means: Vec<(String, f64, f64)>,
 }
 
 /// The report: per experiment and signal, amplitude, spread and SNR at the lines, and the

@@ -120,6 +120,24 @@ fn one_operating_point_through_the_chain_and_bad_operating_points() {
     }
     // the κ curve can be read back from the variator file
     t.cmd("variator-fit g.json --params params.json --kappa v.json --element Fs:rs -o v2.json").success();
+    // FRFs from the pressures (Figure 6.11), the operating point's F_s from p_s by eq. 2.5, and
+    // a Shafai model with its mass term
+    t.cmd(
+        "estimate-frf e-d1.csv e-d2.csv --signal sig.json --inputs pp,ps --outputs xs,rs --transient-periods 0 \
+         --op-mean rs,ps,Np -o gp.json",
+    )
+    .success();
+    let d = t
+        .cmd("variator-fit gp.json --params params.json --kappa kappa.json --pressure-inputs --element ps:xs --shafai-mass 5 -o vp.json")
+        .success();
+    let vp = d.json("vp.json");
+    assert_eq!(vp["inputs"], "pressures");
+    assert_eq!(f(&vp["shafai"]["mass_kg"]), 5.0);
+    let sp = f(&vp["cmm"]["points"][0]["value"]);
+    assert!((sp / 0.004 - 1.0).abs() < 0.03, "σ from pressures {sp}");
+    let fs_force = f(&v["cmm"]["points"][0]["fs_n"]);
+    let fs_press = f(&vp["cmm"]["points"][0]["fs_n"]);
+    assert!((fs_press / fs_force - 1.0).abs() < 1e-6, "F_s from p_s {fs_press} vs mean F_s {fs_force}");
 
     // an FRF without its operating point
     t.cmd("estimate-frf e-d1.csv e-d2.csv --signal sig.json --inputs Fp,Fs --outputs xs,rs --transient-periods 0 -o bare.json")

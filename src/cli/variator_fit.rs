@@ -14,7 +14,7 @@ use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::xy::{Curve, XyPanel, panels_svg};
 use frfkit::variator::Params;
 use frfkit::variator::equilibrium::{self, Detection};
-use frfkit::variator::fit::{self, Kind, Naming, PointData, PointFit};
+use frfkit::variator::fit::{self, Inputs, Kind, Naming, PointData, PointFit};
 use frfkit::variator::kappa::KappaCurve;
 use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -71,12 +71,21 @@ pub struct Args {
     /// Half-width in r_s of the local cubic regression of ln κ
     #[arg(long, value_name = "H", default_value_t = 0.2)]
     pub half_width: f64,
-    /// FRF signal names: Fp=NAME,Fs=NAME,xs=NAME,rs=NAME (defaults: the keys)
+    /// The FRFs' inputs are the pressures p_p, p_s [Pa] (Figure 6.11) instead of the forces;
+    /// the models then include eqs. 2.4–2.5 with the spring and centrifugal feedback
+    #[arg(long)]
+    pub pressure_inputs: bool,
+    /// FRF signal names: Fp=NAME,Fs=NAME,xs=NAME,rs=NAME (pp=,ps= with --pressure-inputs;
+    /// defaults: the keys)
     #[arg(long, value_name = "SPEC")]
     pub names: Option<String>,
-    /// Element the parameters are fitted on, INPUT:OUTPUT of the model (Fp|Fs):(xs|rs)
+    /// Element the parameters are fitted on, INPUT:OUTPUT of the model (Fp|Fs):(xs|rs), or
+    /// (pp|ps):(xs|rs) with --pressure-inputs
     #[arg(long, value_name = "IN:OUT", default_value = "Fs:xs")]
     pub element: String,
+    /// Moving-pulley mass m_r [kg] of the Shafai model (0: the mass term dropped, appendix E)
+    #[arg(long, value_name = "KG", default_value_t = 0.0)]
+    pub shafai_mass: f64,
     /// Bounds of σ_CMM
     #[arg(long, value_name = "LO:HI", default_value = "1e-5:1")]
     pub sigma_bounds: String,
@@ -160,11 +169,15 @@ fn bounds(option: &str, text: &str) -> Result<(f64, f64)> {
     Ok((lo, hi))
 }
 
-/// Model element `(output, input)` from `IN:OUT`.
+/// Model element `(output, input)` from `IN:OUT` (`pp`/`ps` stand for `Fp`/`Fs`).
 fn element(spec: &str) -> Result<(usize, usize)> {
-    let bad = || Error::usage(format!("--element '{spec}': expected Fp:xs, Fs:xs, Fp:rs or Fs:rs"));
+    let bad = || {
+        Error::usage(format!(
+            "--element '{spec}': expected Fp:xs, Fs:xs, Fp:rs or Fs:rs (pp, ps for pressures)"
+        ))
+    };
     let (i, o) = spec.split_once(':').ok_or_else(bad)?;
-    let i = ["Fp", "Fs"].iter().position(|x| *x == i).ok_or_else(bad)?;
+    let i = [["Fp", "pp"], ["Fs", "ps"]].iter().position(|x| x.contains(&i)).ok_or_else(bad)?;
     let o = ["xs", "rs"].iter().position(|x| *x == o).ok_or_else(bad)?;
     Ok((o, i))
 }
@@ -214,7 +227,7 @@ fn as_frf(d: &PointData, names: &Naming) -> Result<Frf> {
 }
 
 fn model_frf(p: &Params, d: &PointData, kind: Kind, theta: f64, freq: &[f64], names: &Naming) -> Result<Frf> {
-    let mut m = fit::model(p, &d.op, kind, theta)?;
+    let mut m = fit::point_model(p, d, kind, theta)?;
     m.inputs = vec![names.fp.clone(), names.fs.clone()];
     m.outputs = vec![names.xs.clone(), names.rs.clone()];
     Frf::from_model(&m, freq)
@@ -247,20 +260,33 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         }
         _ => return Err(Error::usage("give one of --equilibrium and --kappa")),
     };
-    let n = renames("--names", a.names.as_deref(), &["Fp", "Fs", "xs", "rs"])?;
-    let names = Naming { fp: n[0].clone(), fs: n[1].clone(), xs: n[2].clone(), rs: n[3].clone() };
+    let (inputs_kind, keys) = if a.pressure_inputs {
+        (Inputs::Pressures, ["pp", "ps", "xs", "rs"])
+    } else {
+        (Inputs::Forces, ["Fp", "Fs", "xs", "rs"])
+    };
+    let n = renames("--names", a.names.as_deref(), &keys)?;
+    let names = Naming {
+        inputs: inputs_kind,
+        fp: n[0].clone(),
+        fs: n[1].clone(),
+        xs: n[2].clone(),
+        rs: n[3].clone(),
+    };
     let el = element(&a.element)?;
+    let shafai_kind = Kind::Shafai { mass_kg: a.shafai_mass };
     let sigma_bounds = bounds("--sigma-bounds", &a.sigma_bounds)?;
     let cr_bounds = bounds("--cr-bounds", &a.cr_bounds)?;
     let mut points = Vec::new();
     for p in &a.frfs {
         let frf = FrfFile::read(p)?;
-        points.push(fit::point_data(&frf, &names, &kappa.curve).map_err(|e| e.context(p.display()))?);
+        points
+            .push(fit::point_data(&frf, &names, &kappa.curve, &params).map_err(|e| e.context(p.display()))?);
         inputs.push(p);
     }
     let cmm = fit::fit_points(&params, &points, Kind::Cmm, el, sigma_bounds)?;
-    let local = fit::fit_points(&params, &points, Kind::Shafai, el, cr_bounds)?;
-    let (cr, shafai) = fit::fit_joint(&params, &points, Kind::Shafai, el, cr_bounds)?;
+    let local = fit::fit_points(&params, &points, shafai_kind, el, cr_bounds)?;
+    let (cr, shafai) = fit::fit_joint(&params, &points, shafai_kind, el, cr_bounds)?;
     for (f, d) in cmm.iter().zip(&points) {
         let rel = |b: f64| (f.value / b - 1.0).abs() < 1e-3;
         if rel(sigma_bounds.0) || rel(sigma_bounds.1) {
@@ -284,6 +310,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         schema: VARIATOR_SCHEMA.into(),
         params: params.clone(),
         kappa,
+        inputs: if a.pressure_inputs { "pressures" } else { "forces" }.into(),
         fitted_element: [[&names.fp, &names.fs][el.1].clone(), [&names.xs, &names.rs][el.0].clone()],
         cmm: CmmResult {
             points: a
@@ -298,6 +325,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         },
         shafai: ShafaiResult {
             cr,
+            mass_kg: a.shafai_mass,
             points: a
                 .frfs
                 .iter()
@@ -455,7 +483,7 @@ fn write_plots(
     for ((d, f), m) in points.iter().zip(cmm).zip(&measured) {
         let freq = dense(&d.freq_hz, 1.0);
         let c = model_frf(params, d, Kind::Cmm, f.value, &freq, names)?;
-        let s = model_frf(params, d, Kind::Shafai, cr, &freq, names)?;
+        let s = model_frf(params, d, Kind::Shafai { mass_kg: a.shafai_mass }, cr, &freq, names)?;
         let (lc, ls) = (format!("CMM, σ = {:.4e}", f.value), format!("Shafai, c_r = {cr:.3e}"));
         let svg = bode_svg(
             &format!("Variator at r_s = {:.3}: measured and predicted (Figures 6.6, 6.8–6.10, E.1)", d.op.rs),

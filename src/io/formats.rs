@@ -1810,6 +1810,8 @@ pub struct CmmResult {
 pub struct ShafaiResult {
     /// The single damping constant of every operating point [N·s/m].
     pub cr: f64,
+    /// The moving-pulley mass used [kg] (0: the mass term dropped).
+    pub mass_kg: f64,
     /// Its errors per operating point (`value` = `cr`).
     pub points: Vec<VariatorPoint>,
     /// The damping each point alone would take: `[r_s, c_r]`.
@@ -1828,6 +1830,8 @@ pub struct VariatorFile {
     pub params: crate::variator::Params,
     /// The thrust-ratio curve used (fitted here or read).
     pub kappa: KappaFile,
+    /// What the FRFs' inputs are: `forces` or `pressures`.
+    pub inputs: String,
     /// Element the parameters were fitted on: `[input, output]` names.
     pub fitted_element: [String; 2],
     /// CMM.

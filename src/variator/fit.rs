@@ -93,12 +93,25 @@ use crate::frf::Frf;
 use crate::lti::StateSpace;
 
 /// The transient model whose parameter is fitted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Kind {
     /// CMM, eq. (6.1): `σ_CMM` (dimensionless).
     Cmm,
-    /// Shafai, eq. (E.1): `c_r` [N·s/m].
-    Shafai,
+    /// Shafai, eq. (E.1): `c_r` [N·s/m], with a known moving-pulley mass (0: the term dropped,
+    /// as in appendix E).
+    Shafai {
+        /// `m_r` [kg].
+        mass_kg: f64,
+    },
+}
+
+/// What the FRFs' inputs are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Inputs {
+    /// Clamping forces `F_p`, `F_s` [N] (Figures 6.6–6.10).
+    Forces,
+    /// Pressures `p_p`, `p_s` [Pa] (Figure 6.11): the force model through eqs. (2.4)–(2.5).
+    Pressures,
 }
 
 /// The linearised model of `kind` with parameter `theta` at `op`: inputs `[δF_p, δF_s]`,
@@ -106,16 +119,29 @@ pub enum Kind {
 pub fn model(p: &Params, op: &OperatingPoint, kind: Kind, theta: f64) -> Result<StateSpace> {
     match kind {
         Kind::Cmm => transient::cmm(p, op, theta),
-        Kind::Shafai => transient::shafai(p, op, theta),
+        Kind::Shafai { mass_kg } => transient::shafai_with_mass(p, op, theta, mass_kg),
     }
 }
 
-/// The signal names of a variator FRF: which input is `F_p`, `F_s`, which output `x_s`, `r_s`.
+/// The model of `kind` at a point, with the point's inputs (forces, or pressures through
+/// [`transient::pressure_inputs`]).
+pub fn point_model(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<StateSpace> {
+    let m = model(p, &d.op, kind, theta)?;
+    match d.inputs {
+        Inputs::Forces => Ok(m),
+        Inputs::Pressures => transient::pressure_inputs(p, &m, d.op.rs, d.np_rpm),
+    }
+}
+
+/// The signal names of a variator FRF: which input is `F_p`, `F_s` (or `p_p`, `p_s`), which
+/// output `x_s`, `r_s`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Naming {
-    /// Primary force input.
+    /// What the inputs are.
+    pub inputs: Inputs,
+    /// Primary input (force or pressure).
     pub fp: String,
-    /// Secondary force input.
+    /// Secondary input.
     pub fs: String,
     /// Sheave position output.
     pub xs: String,
@@ -125,7 +151,14 @@ pub struct Naming {
 
 impl Default for Naming {
     fn default() -> Self {
-        Naming { fp: "Fp".into(), fs: "Fs".into(), xs: "xs".into(), rs: "rs".into() }
+        Naming { inputs: Inputs::Forces, fp: "Fp".into(), fs: "Fs".into(), xs: "xs".into(), rs: "rs".into() }
+    }
+}
+
+impl Naming {
+    /// Pressure inputs named `pp`, `ps`.
+    pub fn pressures() -> Naming {
+        Naming { inputs: Inputs::Pressures, fp: "pp".into(), fs: "ps".into(), ..Naming::default() }
     }
 }
 
@@ -135,6 +168,10 @@ impl Default for Naming {
 pub struct PointData {
     /// The operating point (from the FRF's `operating_point` and the κ curve).
     pub op: OperatingPoint,
+    /// Primary speed [rpm].
+    pub np_rpm: f64,
+    /// What the inputs are.
+    pub inputs: Inputs,
     /// Lines [Hz].
     pub freq_hz: Vec<f64>,
     /// Response per model element.
@@ -143,9 +180,10 @@ pub struct PointData {
     pub std: Option<[[Vec<f64>; 2]; 2]>,
 }
 
-/// Read the operating point recorded in `frf` (keys `rs`, `Fs` [N] and `Np` [rpm] or `wp`
-/// [rad/s]; e.g. `estimate-frf --op-mean rs,Fs,Np`) and arrange its elements (struct doc).
-pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve) -> Result<PointData> {
+/// Read the operating point recorded in `frf` (keys `rs`, `Fs` [N] — or `ps` [Pa], turned into
+/// `F_s` by eq. 2.5 — and `Np` [rpm] or `wp` [rad/s]; e.g. `estimate-frf --op-mean rs,Fs,Np`) and
+/// arrange its elements (struct doc).
+pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve, p: &Params) -> Result<PointData> {
     let get = |k: &str| frf.operating_point.get(k).copied();
     let have = || frf.operating_point.keys().cloned().collect::<Vec<_>>().join(", ");
     let missing = |what: &str| {
@@ -155,11 +193,16 @@ pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve) -> Result<Point
         ))
     };
     let rs = get("rs").ok_or_else(|| missing("'rs'"))?;
-    let fs = get("Fs").ok_or_else(|| missing("'Fs' [N]"))?;
     let omega_p = match (get("wp"), get("Np")) {
         (Some(w), _) => w,
         (None, Some(n)) => n / 60.0 * std::f64::consts::TAU,
         (None, None) => return Err(missing("primary speed ('Np' [rpm] or 'wp' [rad/s])")),
+    };
+    let np_rpm = omega_p * 60.0 / std::f64::consts::TAU;
+    let fs = match (get("Fs"), get("ps")) {
+        (Some(f), _) => f,
+        (None, Some(ps)) if rs > 0.0 => p.secondary_force(ps, rs * np_rpm, super::geometry::radii(p, rs)?.1),
+        _ => return Err(missing("secondary clamping force ('Fs' [N] or 'ps' [Pa])")),
     };
     if !(fs.is_finite() && fs > 0.0) {
         return Err(Error::data(format!("operating point Fs = {fs} N: the clamping force must be positive")));
@@ -181,7 +224,7 @@ pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve) -> Result<Point
         .std
         .as_ref()
         .map(|_| outs.map(|o| ins.map(|i| frf.element_std(o, i).expect("std present").to_vec())));
-    Ok(PointData { op, freq_hz: frf.freq_hz.clone(), h, std })
+    Ok(PointData { op, np_rpm, inputs: names.inputs, freq_hz: frf.freq_hz.clone(), h, std })
 }
 
 /// One model element `(output, input)` of `m` at the lines.
@@ -221,22 +264,35 @@ fn element_error(model: &[C64], h: &[C64]) -> ElementError {
 pub struct PointFit {
     /// The parameter (σ_CMM or c_r).
     pub value: f64,
-    /// The model's pole [Hz] (`−A/2π`).
+    /// The model's (slowest) pole [Hz].
     pub pole_hz: f64,
     /// Error of every element `[o][i]` (outputs `[x_s, r_s]`, inputs `[F_p, F_s]`); the fitted
     /// one included.
     pub errors: [[ElementError; 2]; 2],
 }
 
+/// The slowest pole of `m` [Hz]: `min |λ(A)|/2π` (1 or 2 states).
+fn slowest_pole_hz(m: &StateSpace) -> f64 {
+    let a = &m.a;
+    let lambda = if a.nrows() == 1 {
+        a[(0, 0)].abs()
+    } else {
+        let (tr, det) = (a[(0, 0)] + a[(1, 1)], a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)]);
+        let disc = C64::new(tr * tr - 4.0 * det, 0.0).sqrt();
+        ((tr + disc) / 2.0).norm().min(((tr - disc) / 2.0).norm())
+    };
+    lambda / std::f64::consts::TAU
+}
+
 fn evaluate(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<PointFit> {
-    let m = model(p, &d.op, kind, theta)?;
+    let m = point_model(p, d, kind, theta)?;
     let mut errors = [[ElementError { rms_log_error: 0.0, mag_db_rms: 0.0, phase_deg_rms: 0.0 }; 2]; 2];
     for (o, row) in errors.iter_mut().enumerate() {
         for (i, e) in row.iter_mut().enumerate() {
             *e = element_error(&element_response(&m, &d.freq_hz, (o, i))?, &d.h[o][i]);
         }
     }
-    Ok(PointFit { value: theta, pole_hz: -m.a[(0, 0)] / std::f64::consts::TAU, errors })
+    Ok(PointFit { value: theta, pole_hz: slowest_pole_hz(&m), errors })
 }
 
 /// Fit the parameter of `kind` on element `el = (output, input)` of each point separately
@@ -252,7 +308,7 @@ pub fn fit_points(
         .iter()
         .map(|d| {
             let f = fit_parameter(
-                &|t| element_response(&model(p, &d.op, kind, t)?, &d.freq_hz, el),
+                &|t| element_response(&point_model(p, d, kind, t)?, &d.freq_hz, el),
                 &d.h[el.0][el.1],
                 d.std.as_ref().map(|s| s[el.0][el.1].as_slice()),
                 bounds,
@@ -284,7 +340,7 @@ pub fn fit_joint(
     let all = |t: f64| -> Result<Vec<C64>> {
         let mut out = Vec::with_capacity(h.len());
         for d in points {
-            out.extend(element_response(&model(p, &d.op, kind, t)?, &d.freq_hz, el)?);
+            out.extend(element_response(&point_model(p, d, kind, t)?, &d.freq_hz, el)?);
         }
         Ok(out)
     };
@@ -341,7 +397,7 @@ mod tests {
 
     fn points(frfs: &[Frf]) -> Vec<PointData> {
         let kappa = test_curve::table();
-        frfs.iter().map(|f| point_data(f, &Naming::default(), &kappa).unwrap()).collect()
+        frfs.iter().map(|f| point_data(f, &Naming::default(), &kappa, &example()).unwrap()).collect()
     }
 
     #[test]
@@ -362,13 +418,13 @@ mod tests {
         assert!(pole[2] > 3.0 * pole[0] && pole[2] > 3.0 * pole[5], "{pole:?}");
         // the linearised Shafai model is CMM with σ = F_p/(c_r ω_p ∂x_p/∂r_s): per point it
         // fits exactly...
-        let sh = fit_points(&p, &pts, Kind::Shafai, fs_xs, (1e4, 1e9)).unwrap();
+        let sh = fit_points(&p, &pts, Kind::Shafai { mass_kg: 0.0 }, fs_xs, (1e4, 1e9)).unwrap();
         for f in &sh {
             assert!(f.errors[0][1].rms_log_error < 1e-6, "{f:?}");
         }
         // ...but one c_r for all points cannot: here worst at the lowest ratio, where σ_CMM
         // stays flat while the Shafai-equivalent σ keeps falling
-        let (cr, joint) = fit_joint(&p, &pts, Kind::Shafai, fs_xs, (1e4, 1e9)).unwrap();
+        let (cr, joint) = fit_joint(&p, &pts, Kind::Shafai { mass_kg: 0.0 }, fs_xs, (1e4, 1e9)).unwrap();
         let lo = sh.iter().map(|f| f.value).fold(f64::INFINITY, f64::min);
         let hi = sh.iter().map(|f| f.value).fold(0.0, f64::max);
         assert!(cr > lo && cr < hi, "{cr} in [{lo}, {hi}]");
@@ -389,7 +445,7 @@ mod tests {
                 Some(v) => f.operating_point.insert(k.into(), v),
                 None => f.operating_point.remove(k),
             };
-            point_data(&f, &names, &kappa).unwrap_err().to_string()
+            point_data(&f, &names, &kappa, &example()).unwrap_err().to_string()
         };
         assert!(with("rs", None).contains("no 'rs'"));
         assert!(with("Np", None).contains("primary speed"));
@@ -397,7 +453,7 @@ mod tests {
         assert!(with("Fs", Some(-3.0)).contains("must be positive"));
         assert!(with("Fp", Some(0.0)).contains("must be positive"));
         let other = Naming { fs: "F_sec".into(), ..Naming::default() };
-        let e = point_data(&base, &other, &kappa).unwrap_err().to_string();
+        let e = point_data(&base, &other, &kappa, &example()).unwrap_err().to_string();
         assert!(e.contains("no input 'F_sec'") && e.contains("Fp, Fs"), "{e}");
     }
 }

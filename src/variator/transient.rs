@@ -90,16 +90,49 @@ pub fn shafai(p: &Params, op: &OperatingPoint, cr: f64) -> Result<StateSpace> {
     model(p, -op.fs_n * kappa * op.dln_kappa / c, 1.0 / c, -kappa / c, op.rs)
 }
 
+/// The linearised Shafai model with the moving-pulley mass `mr` [kg] kept (eq. E.1 in full):
+/// `m_r ẍ_p + c_r ẋ_p = F_p − κ F_s` with `ẋ_p = x_p' ṙ_s`, `ẍ_p = x_p' r̈_s + x_p'' ṙ_s²` (the
+/// last term vanishes at an equilibrium), so with states `[δr_s, δṙ_s]`:
+/// `m_r x_p' δr̈_s + c_r x_p' δṙ_s + F̄_s κ ∂ln κ/∂r_s δr_s = δF_p − κ δF_s`. `mr = 0` gives
+/// [`shafai`].
+pub fn shafai_with_mass(p: &Params, op: &OperatingPoint, cr: f64, mr: f64) -> Result<StateSpace> {
+    if !(mr.is_finite() && mr >= 0.0) {
+        return Err(Error::usage(format!("Shafai mass m_r = {mr} must be non-negative")));
+    }
+    if mr == 0.0 {
+        return shafai(p, op, cr);
+    }
+    op.check()?;
+    if !(cr.is_finite() && cr > 0.0) {
+        return Err(Error::usage(format!("Shafai damping c_r = {cr} must be positive")));
+    }
+    let (_, rs_m) = geometry::radii(p, op.rs)?;
+    let dxp = 2.0 * p.wedge_half_angle_rad.tan() * (rs_m + op.rs * geometry::drs_drg(p, op.rs)?);
+    let dxs = 2.0 * p.wedge_half_angle_rad.tan() * geometry::drs_drg(p, op.rs)?;
+    let kappa = op.ln_kappa.exp();
+    let m = mr * dxp;
+    StateSpace::new(
+        DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -op.fs_n * kappa * op.dln_kappa / m, -cr / mr]),
+        DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0 / m, -kappa / m]),
+        DMatrix::from_row_slice(2, 2, &[dxs, 0.0, 1.0, 0.0]),
+        DMatrix::zeros(2, 2),
+        Domain::Continuous,
+        vec!["dFp".into(), "dFs".into()],
+        vec!["dxs".into(), "drs".into()],
+    )
+}
+
 /// The model from pressures `[δp_p, δp_s]` [Pa] at primary speed `np_rpm` (module doc).
 pub fn pressure_inputs(p: &Params, force_model: &StateSpace, rs: f64, np_rpm: f64) -> Result<StateSpace> {
-    let (bp, bs) = (force_model.b[(0, 0)], force_model.b[(0, 1)]);
+    // δF = [A_p δp_p, A_s δp_s + feedback·δr_s] and δr_s = C[1]·x: B·δF adds B[:,1]·feedback·C[1]
     let ns = rs * np_rpm;
     let drs = geometry::drs_drg(p, rs)?;
     let feedback = 2.0 * p.centrifugal_secondary * ns * np_rpm - p.spring_constant_n_per_m * drs;
     let mut m = force_model.clone();
-    m.a[(0, 0)] += bs * feedback;
-    m.b[(0, 0)] = bp * p.area_primary_m2;
-    m.b[(0, 1)] = bs * p.area_secondary_m2;
+    let (bs, crow) = (force_model.b.column(1).clone_owned(), force_model.c.row(1).clone_owned());
+    m.a += bs * crow * feedback;
+    m.b.column_mut(0).scale_mut(p.area_primary_m2);
+    m.b.column_mut(1).scale_mut(p.area_secondary_m2);
     m.inputs = vec!["dpp".into(), "dps".into()];
     Ok(m)
 }
@@ -176,6 +209,35 @@ mod tests {
             assert!((m.a[(0, 0)] - da).abs() < 1e-5 * da.abs(), "A at {rs}: {} vs {da}", m.a[(0, 0)]);
             assert!((m.b[(0, 0)] - 1.0 / (cr * dxp)).abs() < 1e-5 * m.b[(0, 0)].abs());
         }
+    }
+
+    #[test]
+    fn shafai_mass_term_solves_the_second_order_equation_and_vanishes_with_the_mass() {
+        let p = example();
+        let (cr, mr) = (1.85e6, 8.0);
+        for rs in [0.6, 1.0, 1.6] {
+            let o = op(rs);
+            let m = shafai_with_mass(&p, &o, cr, mr).unwrap();
+            let xp = |r: f64| 2.0 * p.wedge_half_angle_rad.tan() * geometry::radii(&p, r).unwrap().0;
+            let h = 1e-6;
+            let dxp = (xp(rs + h) - xp(rs - h)) / (2.0 * h);
+            let kappa = ln_kappa(rs).exp();
+            for f in [0.01, 0.3, 5.0, 80.0] {
+                let s = crate::C64::new(0.0, std::f64::consts::TAU * f);
+                let g = m.eval_at(s).unwrap();
+                // (m x_p' s² + c x_p' s + F_s κ ∂lnκ) δr_s = δF_p − κ δF_s
+                let char = s * s * mr * dxp + s * cr * dxp + o.fs_n * kappa * dln_kappa(rs);
+                assert!((g[(1, 0)] * char - 1.0).norm() < 1e-5, "r_s = {rs}, {f} Hz");
+                assert!((g[(1, 1)] * char + kappa).norm() < 1e-5 * kappa);
+            }
+            // a vanishing mass gives the first-order model
+            let light = shafai_with_mass(&p, &o, cr, 1e-6).unwrap();
+            let first = shafai(&p, &o, cr).unwrap();
+            let s = crate::C64::new(0.0, std::f64::consts::TAU * 0.5);
+            let (a, b) = (light.eval_at(s).unwrap(), first.eval_at(s).unwrap());
+            assert!(((a[(0, 1)] - b[(0, 1)]) / b[(0, 1)]).norm() < 1e-6);
+        }
+        assert!(shafai_with_mass(&p, &op(1.0), cr, -1.0).is_err());
     }
 
     #[test]

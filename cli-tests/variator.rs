@@ -210,8 +210,28 @@ fn equilibrium_records_give_the_kappa_curve_or_a_clear_error() {
     let p = &v["kappa"]["points"][10];
     let k = f(&p["kappa"]);
     assert!((k - f(&p["fp"]) / f(&p["fs"])).abs() < 1e-12 * k);
-    // the columns under other names
+    // the rig's own step counter and the measured sheave position give the same steps and
+    // (x_s is noise-free here; averaged x_s against the radius of the averaged ratio) the same
+    // forces to 1e-5
     let text = std::fs::read_to_string(t.path("eq.csv")).unwrap();
+    let counted: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i == 0 { format!("{l},step\n") } else { format!("{l},{}\n", (i - 1) / 120) })
+        .collect();
+    t.write("eq-steps.csv", counted);
+    let d = t
+        .cmd("variator-fit g.json --params params.json --equilibrium eq-steps.csv --step-column step --columns xs=xs -o v3.json")
+        .success();
+    let v3 = d.json("v3.json");
+    assert_eq!(v3["kappa"]["points"].as_array().unwrap().len(), 40);
+    for (a, b) in
+        v["kappa"]["points"].as_array().unwrap().iter().zip(v3["kappa"]["points"].as_array().unwrap())
+    {
+        assert_eq!(a["rows"], b["rows"]);
+        assert!((f(&a["fs"]) / f(&b["fs"]) - 1.0).abs() < 1e-5, "{} vs {}", a["fs"], b["fs"]);
+    }
+    // the columns under other names
     let renamed = text.replacen("t,pp,ps,Np,Ns", "t,p1,p2,N1,N2", 1);
     t.write("eq2.csv", &renamed);
     t.cmd("variator-fit g.json --params params.json --equilibrium eq2.csv -o v2.json").fails(

@@ -12,10 +12,10 @@ use frfkit::io::formats::{
 };
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::xy::{Curve, XyPanel, panels_svg};
-use frfkit::variator::Params;
 use frfkit::variator::equilibrium::{self, Detection};
 use frfkit::variator::fit::{self, Inputs, Kind, Naming, PointData, PointFit};
 use frfkit::variator::kappa::KappaCurve;
+use frfkit::variator::{Params, geometry};
 use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -50,9 +50,14 @@ pub struct Args {
     /// κ curve instead: frfkit/kappa@1 or frfkit/variator@1
     #[arg(long, value_name = "FILE")]
     pub kappa: Option<PathBuf>,
-    /// Columns of the equilibrium record: pp=NAME,ps=NAME,Np=NAME,Ns=NAME (defaults: the keys)
+    /// Columns of the equilibrium record: pp=NAME,ps=NAME,Np=NAME,Ns=NAME (defaults: the keys);
+    /// add Rs=NAME [m] or xs=NAME [m] to use the measured secondary radius instead of the geometry
     #[arg(long, value_name = "SPEC")]
     pub columns: Option<String>,
+    /// Take the steps from this column of the equilibrium record (a step counter: a step is a
+    /// run of equal values) instead of detecting them
+    #[arg(long, value_name = "NAME")]
+    pub step_column: Option<String>,
     /// Sample rate of the equilibrium record when it has no `t` column
     #[arg(long, value_name = "HZ")]
     pub fs: Option<f64>,
@@ -118,7 +123,16 @@ fn renames(option: &str, spec: Option<&str>, keys: &[&str]) -> Result<Vec<String
 }
 
 fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params) -> Result<KappaFile> {
-    let cols = renames("--columns", a.columns.as_deref(), &["pp", "ps", "Np", "Ns"])?;
+    let keys = ["pp", "ps", "Np", "Ns", "Rs", "xs"];
+    let cols = renames("--columns", a.columns.as_deref(), &keys)?;
+    let given = |k: usize| {
+        a.columns
+            .as_deref()
+            .is_some_and(|c| c.split(',').any(|p| p.trim().starts_with(&format!("{}=", keys[k]))))
+    };
+    if given(4) && given(5) {
+        return Err(Error::usage("--columns: give Rs= or xs=, not both"));
+    }
     let e = read_experiment(path, a.fs)?;
     let get = |i: usize| e.column(&cols[i]);
     let det = Detection {
@@ -127,10 +141,26 @@ fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params) -> Result<Kapp
         min_len: ((a.min_s * e.fs_hz).round() as usize).max(2),
         drift_tol: a.drift_tol,
     };
-    let seg = equilibrium::segments(params, get(0)?, get(1)?, get(2)?, get(3)?, &det).map_err(|err| {
+    let rs_m: Option<Vec<f64>> = if given(4) {
+        Some(get(4)?.to_vec())
+    } else if given(5) {
+        Some(get(5)?.iter().map(|&x| geometry::radius_from_sheave(params, x)).collect())
+    } else {
+        None
+    };
+    let bounds = a
+        .step_column
+        .as_ref()
+        .map(|c| Ok::<_, Error>(equilibrium::labelled_steps(e.column(c)?)))
+        .transpose()?;
+    let rec =
+        equilibrium::Record { pp: get(0)?, ps: get(1)?, np: get(2)?, ns: get(3)?, rs_m: rs_m.as_deref() };
+    let seg = equilibrium::averaged(params, &rec, bounds.as_deref(), &det).map_err(|err| {
         // the library names columns by their roles; name the file's columns too
         let mut msg = err.to_string();
-        for (role, name) in ["pp", "ps", "Np", "Ns"].iter().zip(&cols) {
+        let shown = |k: usize| if k == 4 && given(5) { &cols[5] } else { &cols[k] };
+        for (k, role) in keys.iter().enumerate() {
+            let name = shown(k);
             if role != name {
                 msg = msg.replace(&format!("column '{role}'"), &format!("column '{name}'"));
             }

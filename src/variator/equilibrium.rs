@@ -46,7 +46,62 @@ pub struct Detection {
     pub drift_tol: f64,
 }
 
-/// The steady segments of an equilibrium record (`pp`, `ps` in Pa, `np`, `ns` in rpm).
+/// An equilibrium record: pressures [Pa], speeds [rpm], optionally the measured secondary
+/// running radius [m] (else `R_s` comes from the geometry at `r_g = r_s`, no slip).
+#[derive(Debug, Clone, Copy)]
+pub struct Record<'a> {
+    /// Primary pressure.
+    pub pp: &'a [f64],
+    /// Secondary pressure.
+    pub ps: &'a [f64],
+    /// Primary speed.
+    pub np: &'a [f64],
+    /// Secondary speed.
+    pub ns: &'a [f64],
+    /// Measured `R_s` (e.g. from `x_s` by eq. 6.3).
+    pub rs_m: Option<&'a [f64]>,
+}
+
+impl Record<'_> {
+    fn check(&self) -> Result<usize> {
+        let n = self.pp.len();
+        let mut cols = vec![("pp", self.pp), ("ps", self.ps), ("Np", self.np), ("Ns", self.ns)];
+        if let Some(r) = self.rs_m {
+            cols.push(("Rs", r));
+        }
+        if cols.iter().any(|(_, c)| c.len() != n) {
+            return Err(Error::data("the equilibrium columns have different lengths"));
+        }
+        for (name, v) in cols {
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(Error::data(format!("column '{name}', row {}: not a finite number", k + 1)));
+            }
+        }
+        if let Some(k) = self.np.iter().position(|x| *x <= 0.0) {
+            return Err(Error::data(format!(
+                "column 'Np', row {}: the primary speed must be positive",
+                k + 1
+            )));
+        }
+        Ok(n)
+    }
+}
+
+/// The step boundaries given by a label column (a rig's step counter): a step is a run of rows
+/// with the same label.
+pub fn labelled_steps(labels: &[f64]) -> Vec<usize> {
+    let mut bounds = vec![0];
+    for k in 1..labels.len() {
+        if labels[k] != labels[k - 1] {
+            bounds.push(k);
+        }
+    }
+    bounds.push(labels.len());
+    bounds
+}
+
+/// The steady segments of an equilibrium record (`pp`, `ps` in Pa, `np`, `ns` in rpm), the steps
+/// detected from the primary pressure (module doc).
 pub fn segments(
     p: &Params,
     pp: &[f64],
@@ -55,18 +110,33 @@ pub fn segments(
     ns: &[f64],
     d: &Detection,
 ) -> Result<Vec<Segment>> {
-    let n = pp.len();
-    if ps.len() != n || np.len() != n || ns.len() != n {
-        return Err(Error::data("the equilibrium columns have different lengths"));
+    averaged(p, &Record { pp, ps, np, ns, rs_m: None }, None, d)
+}
+
+/// The steady segments of `rec`: steps from `bounds` (start rows and the end, e.g.
+/// [`labelled_steps`]) when given, else detected from the primary pressure; every step then
+/// settled, checked for drift and averaged as in [`segments`].
+pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detection) -> Result<Vec<Segment>> {
+    let n = rec.check()?;
+    let Record { pp, ps, np, ns, rs_m } = *rec;
+    if let Some(b) = bounds
+        && (b.first() != Some(&0) || b.last() != Some(&n) || b.windows(2).any(|w| w[1] <= w[0]))
+    {
+        return Err(Error::usage("step boundaries must start at row 0, increase and end at the last row"));
     }
-    for (name, v) in [("pp", pp), ("ps", ps), ("Np", np), ("Ns", ns)] {
-        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
-            return Err(Error::data(format!("column '{name}', row {}: not a finite number", k + 1)));
+    let detected;
+    let bounds = match bounds {
+        Some(b) => b,
+        None => {
+            detected = detect(pp, d);
+            &detected
         }
-    }
-    if let Some(k) = np.iter().position(|x| *x <= 0.0) {
-        return Err(Error::data(format!("column 'Np', row {}: the primary speed must be positive", k + 1)));
-    }
+    };
+    average_steps(p, (pp, ps, np, ns, rs_m), bounds, d)
+}
+
+/// Step starts from the primary pressure (module doc).
+fn detect(pp: &[f64], d: &Detection) -> Vec<usize> {
     let mut bounds = vec![0];
     let (mut sum, mut cnt) = (0.0, 0usize);
     for (k, &x) in pp.iter().enumerate() {
@@ -81,7 +151,17 @@ pub fn segments(
         sum += x;
         cnt += 1;
     }
-    bounds.push(n);
+    bounds.push(pp.len());
+    bounds
+}
+
+/// Settle, drift-check and average every step.
+fn average_steps(
+    p: &Params,
+    (pp, ps, np, ns, rs_m): (&[f64], &[f64], &[f64], &[f64], Option<&[f64]>),
+    bounds: &[usize],
+    d: &Detection,
+) -> Result<Vec<Segment>> {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let mut out = Vec::new();
     for w in bounds.windows(2) {
@@ -97,8 +177,12 @@ pub fn segments(
         }
         let (mpp, mps, mnp, mns) = (mean(&pp[a..b]), mean(&ps[a..b]), mean(&np[a..b]), mean(&ns[a..b]));
         let rs = mns / mnp;
-        let (_, rsm) =
-            geometry::radii(p, rs).map_err(|e| e.context(format!("segment at rows {}–{}", a + 1, b)))?;
+        let rsm = match rs_m {
+            Some(r) => mean(&r[a..b]),
+            None => {
+                geometry::radii(p, rs).map_err(|e| e.context(format!("segment at rows {}–{}", a + 1, b)))?.1
+            }
+        };
         let fp = p.primary_force(mpp, mnp);
         let fs = p.secondary_force(mps, mns, rsm);
         if !(fp > 0.0 && fs > 0.0) {
@@ -142,7 +226,7 @@ mod tests {
         assert!((rec.fs[k] - p.secondary_force(ps0, rec.ns[k], rsm)).abs() < 1e-9);
         assert!(((rec.fp[k] / rec.fs[k]).ln() - ln_kappa(rec.rs[k])).abs() < 1e-6);
         rec.add_noise(&[0.0, 0.0, 0.4, 0.3, 0.0, 0.0, 0.0, 0.0], 2);
-        let (np, ns) = (rec.np, rec.ns);
+        let (np, ns) = (rec.np.clone(), rec.ns.clone());
         let det = Detection { step_tol: 1e-4, settle: 1000, min_len: 300, drift_tol: 1e-3 };
         let seg = segments(&p, &pp, &ps, &np, &ns, &det).unwrap();
         assert!(seg.len() >= 110, "{} segments", seg.len());
@@ -171,6 +255,20 @@ mod tests {
                 );
             }
         }
+        // the rig's own step labels give the same steps; a measured R_s (here from the logged
+        // x_s) replaces the geometry's
+        let labels: Vec<f64> = (0..pp.len()).map(|k| (k / hold) as f64).collect();
+        let bounds = labelled_steps(&labels);
+        assert_eq!(bounds.len(), ratios.len() + 1);
+        let rs_m: Vec<f64> = rec.xs.iter().map(|&x| geometry::radius_from_sheave(&p, x)).collect();
+        let rec2 = Record { pp: &pp, ps: &ps, np: &np, ns: &ns, rs_m: Some(&rs_m) };
+        let seg2 = averaged(&p, &rec2, Some(&bounds), &det).unwrap();
+        assert_eq!(seg2.len(), seg.len());
+        for (a, b) in seg.iter().zip(&seg2) {
+            assert_eq!(a.range, b.range);
+            assert!((a.fs - b.fs).abs() < 1e-6 * a.fs, "{} vs {}", a.fs, b.fs);
+        }
+        assert!(averaged(&p, &rec2, Some(&[0, 5]), &det).unwrap_err().to_string().contains("boundaries"));
         // bad input names the column and row
         let mut bad = np.clone();
         bad[7] = f64::NAN;

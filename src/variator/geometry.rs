@@ -115,6 +115,11 @@ pub fn sheave_position(p: &Params, rs: f64) -> f64 {
     2.0 * p.wedge_half_angle_rad.tan() * (rs - p.rs_min_m)
 }
 
+/// The inverse of [`sheave_position`]: `R_s = R_s,min + x_s/(2 tan β)`.
+pub fn radius_from_sheave(p: &Params, xs: f64) -> f64 {
+    p.rs_min_m + xs / (2.0 * p.wedge_half_angle_rad.tan())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -118,7 +118,6 @@ pub fn segments(
 /// settled, checked for drift and averaged as in [`segments`].
 pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detection) -> Result<Vec<Segment>> {
     let n = rec.check()?;
-    let Record { pp, ps, np, ns, rs_m } = *rec;
     if let Some(b) = bounds
         && (b.first() != Some(&0) || b.last() != Some(&n) || b.windows(2).any(|w| w[1] <= w[0]))
     {
@@ -128,11 +127,11 @@ pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detectio
     let bounds = match bounds {
         Some(b) => b,
         None => {
-            detected = detect(pp, d);
+            detected = detect(rec.pp, d);
             &detected
         }
     };
-    average_steps(p, (pp, ps, np, ns, rs_m), bounds, d)
+    average_steps(p, rec, bounds, d)
 }
 
 /// Step starts from the primary pressure (module doc).
@@ -156,12 +155,8 @@ fn detect(pp: &[f64], d: &Detection) -> Vec<usize> {
 }
 
 /// Settle, drift-check and average every step.
-fn average_steps(
-    p: &Params,
-    (pp, ps, np, ns, rs_m): (&[f64], &[f64], &[f64], &[f64], Option<&[f64]>),
-    bounds: &[usize],
-    d: &Detection,
-) -> Result<Vec<Segment>> {
+fn average_steps(p: &Params, rec: &Record, bounds: &[usize], d: &Detection) -> Result<Vec<Segment>> {
+    let Record { pp, ps, np, ns, rs_m } = *rec;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let mut out = Vec::new();
     for w in bounds.windows(2) {

@@ -371,6 +371,79 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             );
             return (String::new(), 0.0, 0.0, 0.0);
         }
+        "variator" => {
+            // the nonlinear CMM variator for 1000 s at 1 kHz (10⁶ samples, RK4 × 4 substeps, the
+            // thesis-size record) driven by a 30-line multisine on p_p; then σ_CMM at six
+            // operating points and one Shafai c_r on 30-line 2×2 FRFs
+            use frfkit::variator::fit::{Kind, Naming, fit_joint, fit_points, point_data};
+            use frfkit::variator::simulate::{Cmm, SigmaCurve};
+            use frfkit::variator::{reference_curve, transient::OperatingPoint};
+            let params: frfkit::variator::Params = serde_json::from_value(
+                serde_json::from_str::<serde_json::Value>(include_str!("../fixtures/variator/params.json"))
+                    .unwrap()["params"]
+                    .clone(),
+            )
+            .unwrap();
+            let kappa = reference_curve::table(0.4, 2.1, 341);
+            let sigma = SigmaCurve { rs: vec![0.5, 1.9], sigma: vec![0.004, 0.013] };
+            let cmm = Cmm { params: &params, kappa: &kappa, sigma: &sigma, np_rpm: 2000.0 };
+            let n = 1_000_000;
+            let pp0 = 20e5;
+            let pp: Vec<f64> = (0..n)
+                .map(|k| {
+                    let t = k as f64 / 1000.0;
+                    pp0 + (1..=30)
+                        .map(|l| 2e3 * (std::f64::consts::TAU * 0.05 * l as f64 * t + l as f64).cos())
+                        .sum::<f64>()
+                })
+                .collect();
+            let ps = vec![cmm.equilibrium_ps(1.0, pp0).unwrap(); n];
+            let t = Instant::now();
+            let rec = cmm.record(1.0, &pp, &ps, 1e-3, 4).unwrap();
+            let sim_secs = t.elapsed().as_secs_f64();
+            let freq: Vec<f64> = (1..=30).map(|k| 0.1 * k as f64).collect();
+            let frfs: Vec<Frf> = [0.5, 0.9, 1.0, 1.1, 1.5, 1.9]
+                .iter()
+                .map(|&rs| {
+                    let (lk, dlk) = kappa.at(rs).unwrap();
+                    let op =
+                        OperatingPoint { rs, fs_n: 30_000.0, omega_p: 209.4, ln_kappa: lk, dln_kappa: dlk };
+                    let m = frfkit::variator::transient::cmm(&params, &op, sigma.at(rs)).unwrap();
+                    let g = m.frequency_response(&freq).unwrap();
+                    let mut f = noisy_frf(
+                        &freq,
+                        2,
+                        2,
+                        |f, o, i| g[freq.iter().position(|x| *x == f).unwrap()][(o, i)],
+                        0.02,
+                    );
+                    f.inputs = vec!["Fp".into(), "Fs".into()];
+                    f.outputs = vec!["xs".into(), "rs".into()];
+                    f.operating_point =
+                        [("rs", rs), ("Fs", 30_000.0), ("wp", 209.4)].map(|(k, v)| (k.to_string(), v)).into();
+                    f
+                })
+                .collect();
+            let t = Instant::now();
+            let pts: Vec<_> =
+                frfs.iter().map(|f| point_data(f, &Naming::default(), &kappa, &params).unwrap()).collect();
+            let fits = fit_points(&params, &pts, Kind::Cmm, (0, 1), (1e-5, 1.0)).unwrap();
+            let (cr, _) =
+                fit_joint(&params, &pts, Kind::Shafai { mass_kg: 0.0 }, (0, 1), (1e3, 1e10)).unwrap();
+            let fit_secs = t.elapsed().as_secs_f64();
+            println!(
+                "variator       {:>7.3} s  peak RSS {:>7.1} MiB  (nonlinear CMM, 10⁶ samples at 1 kHz with RK4 × 4: {sim_secs:.3} s = {:.1} Msamples/s, \
+                 r_s {:.4}…{:.4}; σ_CMM at 6 points + one Shafai c_r on 30-line 2×2 FRFs {fit_secs:.3} s (σ {:.4e}…{:.4e}, c_r {cr:.3e}))",
+                sim_secs + fit_secs,
+                peak_rss_mib(),
+                n as f64 / sim_secs / 1e6,
+                rec.rs.iter().copied().fold(f64::INFINITY, f64::min),
+                rec.rs.iter().copied().fold(0.0, f64::max),
+                fits[0].value,
+                fits[5].value,
+            );
+            return (String::new(), 0.0, 0.0, 0.0);
+        }
         "decouple" => {
             // 15 operating points × 40 lines of a 2×2 plant P·diag(g1, g2)·Q with first-order g's
             // whose gains and corners vary, plus 1 % noise: all five methods, optimal with 8 starts
@@ -602,6 +675,7 @@ fn main() {
         "decouple",
         "loopshape",
         "uncertainty",
+        "variator",
     ] {
         let status = std::process::Command::new(&me)
             .args(["--case", name, dir.path().to_str().unwrap()])

@@ -25,6 +25,13 @@ fixtures:
     cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/
     du -ch fixtures | tail -1
 
+# Regenerate the demo and compare every committed JSON fixture with it (frfkit compare, exact)
+regress:
+    cargo build --release
+    rm -rf target/regress
+    ./target/release/frfkit demo --out target/regress
+    for f in fixtures/*/*.json; do rel="${f#fixtures/}"; ./target/release/frfkit compare "$f" "target/regress/$rel" --rtol 0 --show 5 || exit 1; done
+
 # Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods),
 # with the pandas + numpy equivalent of estimate-frf timed in the same run
 bench:

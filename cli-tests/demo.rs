@@ -59,6 +59,7 @@ fn help_lists_only_subcommands_that_exist() {
         "loopshape",
         "uncertainty",
         "variator-fit",
+        "compare",
         "demo",
         "Exit codes",
     ] {
@@ -85,6 +86,7 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "uncertainty",
         "uncertainty check",
         "variator-fit",
+        "compare",
         "demo",
     ] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");

@@ -4,6 +4,7 @@
 
 mod support;
 
+mod compare;
 mod decouple;
 mod demo;
 mod design_signal;

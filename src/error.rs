@@ -16,6 +16,8 @@ pub enum ErrorKind {
     Io,
     /// The problem is numerically ill-posed (singular matrix, algebraic loop, divergence).
     Numerical,
+    /// Two results differ beyond their tolerances (`compare`).
+    Mismatch,
 }
 
 /// A library error: a kind and a one-line message.
@@ -42,6 +44,10 @@ impl Error {
     /// Invalid content of an input file.
     pub fn data(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::InvalidData, message)
+    }
+    /// Results that differ beyond their tolerances.
+    pub fn mismatch(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Mismatch, message)
     }
     /// Numerically ill-posed problem.
     pub fn numerical(message: impl Into<String>) -> Self {

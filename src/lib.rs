@@ -26,6 +26,7 @@
 //! Equation numbers `(3.28)` etc. refer to the MSc thesis that defines the workflow
 //! (`shared/seed/000_2dd10872ac37ea24.txt`); other sources are cited where they are used.
 
+pub mod compare;
 pub mod decouple;
 pub mod error;
 pub mod fit;

@@ -3,6 +3,7 @@
 //! and writes outputs; it does no numerics of its own.
 
 mod common;
+mod compare;
 mod decouple;
 mod demo;
 mod design_signal;
@@ -23,11 +24,12 @@ use std::ffi::OsString;
 const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  internal error (a bug: please report it)
+  1  compare: the files differ beyond the tolerances
   2  usage error: invalid option or option value (off-grid line, bad list, ...)
   3  invalid input data: a file's content is wrong (missing column, NaN, non-uniform sampling, ...)
   4  I/O error: a file cannot be read or written
-  5  numerical failure: ill-posed problem (singular matrix, algebraic loop, unstable loop, ...)";
+  5  numerical failure: ill-posed problem (singular matrix, algebraic loop, unstable loop, ...)
+ 70  internal error (a bug: please report it)";
 
 /// Frequency-domain system identification and control design.
 ///
@@ -37,7 +39,8 @@ Exit codes:
 /// turns impulse or step experiments into one, model evaluates, discretises and steps
 /// models, decouple finds static compensators, loopshape designs and analyses controllers on
 /// measured FRFs (and exports them), uncertainty builds uncertainty models and checks robust
-/// stability, and variator-fit fits the CMM and Shafai pushbelt-variator models. Run `frfkit demo` to see everything on the embedded fixture data.
+/// stability, variator-fit fits the CMM and Shafai pushbelt-variator models, and compare
+/// checks two result files against each other with tolerances (CI regression). Run `frfkit demo` to see everything on the embedded fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
 struct Cli {
@@ -57,6 +60,7 @@ enum Command {
     Loopshape(loopshape::Args),
     Uncertainty(uncertainty::Args),
     VariatorFit(variator_fit::Args),
+    Compare(compare::Args),
     Demo(demo::Args),
 }
 
@@ -67,7 +71,8 @@ fn exit_code(e: &Error) -> i32 {
         ErrorKind::InvalidData => 3,
         ErrorKind::Io => 4,
         ErrorKind::Numerical => 5,
-        _ => 1,
+        ErrorKind::Mismatch => 1,
+        _ => 70,
     }
 }
 
@@ -83,6 +88,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
         Command::Loopshape(a) => loopshape::run(a, ctx),
         Command::Uncertainty(a) => uncertainty::run(a, ctx),
         Command::VariatorFit(a) => variator_fit::run(a, ctx),
+        Command::Compare(a) => compare::run(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }

@@ -32,6 +32,10 @@ regress:
     ./target/release/frfkit demo --out target/regress
     for f in fixtures/*/*.json; do rel="${f#fixtures/}"; ./target/release/frfkit compare "$f" "target/regress/$rel" --rtol 0 --show 5 || exit 1; done
 
+# Man pages (frfkit.1 and one per subcommand) into target/man
+man:
+    cargo run --release -- man --out target/man
+
 # Throughput and peak-memory benchmarks on thesis-sized data (1000 s at 1 kHz, 100 periods),
 # with the pandas + numpy equivalent of estimate-frf timed in the same run
 bench:

@@ -1,5 +1,5 @@
-//! `frfkit compare`: identical files agree, a 1 % perturbation is found and reported, the
-//! tolerances let it pass, and files of different kinds are refused.
+//! `frfkit compare` (identical files agree, a 1 % perturbation is found and reported, the
+//! tolerances let it pass, files of different kinds are refused), `completions` and `man`.
 
 use crate::support::Test;
 
@@ -42,4 +42,28 @@ fn identical_files_agree_and_a_one_percent_change_is_reported() {
     t.cmd("compare a.json m.json").fails(3, &["different schemas", "frfkit/frf@1", "frfkit/model@1"], &[]);
     t.cmd("compare a.json b.json --rtol=-1").fails(2, &["--rtol"], &[]);
     t.cmd("compare a.json b.json --mag-db 0.1").fails(2, &["--phase-deg"], &[]);
+}
+
+#[test]
+fn completions_and_man_pages_cover_every_subcommand() {
+    let mut t = Test::new();
+    let d = t.cmd("completions bash").success();
+    let out = String::from_utf8_lossy(&d.out.stdout).into_owned();
+    assert!(
+        out.contains("_frfkit()") && out.contains("variator-fit") && out.contains("--op-mean"),
+        "{}",
+        &out[..200]
+    );
+    t.cmd("completions fish").success();
+    t.cmd("completions tcsh").fails(2, &["tcsh"], &[]);
+    let d = t.cmd("man --out pages").success();
+    for page in ["frfkit.1", "frfkit-estimate-frf.1", "frfkit-loopshape-export.1", "frfkit-variator-fit.1"] {
+        let text = String::from_utf8(d.bytes(&format!("pages/{page}"))).unwrap();
+        assert!(text.contains(".TH"), "{page}");
+    }
+    let top = String::from_utf8(d.bytes("pages/frfkit.1")).unwrap();
+    assert!(
+        top.contains("compare") && top.contains("Exit codes"),
+        "the top page lists the subcommands and exit codes"
+    );
 }

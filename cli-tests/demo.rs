@@ -87,6 +87,8 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "uncertainty check",
         "variator-fit",
         "compare",
+        "completions",
+        "man",
         "demo",
     ] {
         assert!(doc.contains(&format!("## `frfkit {sub}`")), "docs/cli.md lacks a section for {sub}");

@@ -4,6 +4,7 @@
 
 mod common;
 mod compare;
+mod completions;
 mod decouple;
 mod demo;
 mod design_signal;
@@ -61,6 +62,8 @@ enum Command {
     Uncertainty(uncertainty::Args),
     VariatorFit(variator_fit::Args),
     Compare(compare::Args),
+    Completions(completions::CompletionsArgs),
+    Man(completions::ManArgs),
     Demo(demo::Args),
 }
 
@@ -89,6 +92,8 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
         Command::Uncertainty(a) => uncertainty::run(a, ctx),
         Command::VariatorFit(a) => variator_fit::run(a, ctx),
         Command::Compare(a) => compare::run(a, ctx),
+        Command::Completions(a) => completions::completions(a, ctx),
+        Command::Man(a) => completions::man(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
     }
 }

@@ -13,6 +13,7 @@ mod fit;
 mod formats;
 mod loopshape;
 mod model;
+mod pipes;
 mod realize;
 mod simulate;
 mod uncertainty;

@@ -127,6 +127,9 @@ pub fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
 
 /// `path` with its extension (`.csv`, `.csv.gz`, `.json`) replaced by `.svg`.
 pub fn svg_beside(path: &Path) -> PathBuf {
+    if frfkit::io::is_stdio(path) {
+        return PathBuf::from("stdout.svg");
+    }
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let base = name.strip_suffix(".gz").unwrap_or(&name);
     let base = base.rsplit_once('.').map_or(base, |(b, _)| b);
@@ -143,7 +146,11 @@ pub fn write_json<T: Serialize>(set: &mut OutputSet, path: &Path, value: &T) -> 
 pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
     let written = set.commit()?;
     for p in &written {
-        ctx.say(format!("wrote {}", p.display()));
+        if frfkit::io::is_stdio(p) {
+            ctx.say("wrote standard output");
+        } else {
+            ctx.say(format!("wrote {}", p.display()));
+        }
     }
     Ok(written)
 }
@@ -155,6 +162,9 @@ pub fn file_name(path: &Path) -> String {
 
 /// `path` without a trailing `.json` (the stem side outputs are named after).
 pub fn json_stem(path: &Path) -> PathBuf {
+    if frfkit::io::is_stdio(path) {
+        return PathBuf::from("stdout");
+    }
     let name = file_name(path);
     path.with_file_name(name.strip_suffix(".json").unwrap_or(&name))
 }

@@ -4,6 +4,10 @@
 //! Every output goes through an [`OutputSet`]: files are first written to temporary names in
 //! their destination directory and renamed into place only when every file of the run has
 //! been written, so a failed run leaves no half-written file and never replaces a good one.
+//!
+//! The path `-` is standard input for [`read_bytes`] (read once, then served from memory) and
+//! standard output for an [`OutputSet`] (held in memory and written after every file of the
+//! run is in place), so JSON stages can be piped.
 
 pub mod csv;
 pub mod experiment;
@@ -21,6 +25,12 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Default)]
 pub struct OutputSet {
     staged: Vec<(PathBuf, PathBuf)>,
+    stdout: Option<Vec<u8>>,
+}
+
+/// `true` for the path `-` (standard input or output).
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
 
 impl OutputSet {
@@ -36,8 +46,14 @@ impl OutputSet {
         path: &Path,
         fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<()> {
-        if self.staged.iter().any(|(p, _)| p == path) {
+        if self.staged.iter().any(|(p, _)| p == path) || (is_stdio(path) && self.stdout.is_some()) {
             return Err(Error::usage(format!("{}: the run would write this file twice", path.display())));
+        }
+        if is_stdio(path) {
+            let mut buf = Vec::new();
+            fill(&mut buf).map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
+            self.stdout = Some(buf);
+            return Ok(());
         }
         let name =
             path.file_name().ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
@@ -64,9 +80,13 @@ impl OutputSet {
         self.write(path, |w| w.write_all(bytes))
     }
 
-    /// Paths staged so far, in order.
+    /// Paths staged so far, in order (`-` last when standard output is written).
     pub fn paths(&self) -> Vec<PathBuf> {
-        self.staged.iter().map(|(p, _)| p.clone()).collect()
+        let mut out: Vec<PathBuf> = self.staged.iter().map(|(p, _)| p.clone()).collect();
+        if self.stdout.is_some() {
+            out.push(PathBuf::from("-"));
+        }
+        out
     }
 
     /// Rename every staged file into place; returns the final paths. Each rename is atomic;
@@ -87,6 +107,13 @@ impl OutputSet {
             }
             done.push(path);
         }
+        if let Some(bytes) = self.stdout.take() {
+            let mut out = std::io::stdout().lock();
+            out.write_all(&bytes)
+                .and_then(|()| out.flush())
+                .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
+            done.push(PathBuf::from("-"));
+        }
         Ok(done)
     }
 }
@@ -99,14 +126,34 @@ impl Drop for OutputSet {
     }
 }
 
-/// Read a whole file, with an error naming it.
+/// Standard input, read once.
+fn stdin_bytes() -> Result<Vec<u8>> {
+    use std::io::Read;
+    static STDIN: std::sync::OnceLock<std::result::Result<Vec<u8>, String>> = std::sync::OnceLock::new();
+    STDIN
+        .get_or_init(|| {
+            let mut buf = Vec::new();
+            std::io::stdin().lock().read_to_end(&mut buf).map(|_| buf).map_err(|e| e.to_string())
+        })
+        .clone()
+        .map_err(|e| Error::io(Path::new("<stdin>"), "read", &std::io::Error::other(e)))
+}
+
+/// Read a whole file (`-`: standard input), with an error naming it.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    if is_stdio(path) {
+        return stdin_bytes();
+    }
     fs::read(path).map_err(|e| Error::io(path, "read", &e))
 }
 
-/// Lowercase hex SHA-256 of a file, read in 1 MiB blocks (constant memory).
+/// Lowercase hex SHA-256 of a file (`-`: of standard input), read in 1 MiB blocks (constant
+/// memory).
 pub fn sha256_file(path: &Path) -> Result<String> {
     use std::io::Read;
+    if is_stdio(path) {
+        return Ok(sha256_hex(&stdin_bytes()?));
+    }
     let mut f = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
     let mut hasher = Sha256::new();
     let mut buf = vec![0u8; 1 << 20];

@@ -1,0 +1,49 @@
+//! Stages piped through standard input and output (`-`): the same results as through files.
+
+use crate::support::Test;
+
+#[test]
+fn three_stages_pipe_through_stdin_and_stdout() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "plant.json");
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 4 --lines 0.1:0.1:5 -o sig").success();
+    t.cmd(
+        "simulate --plant plant.json --reference sig.csv --signal sig.json --noise 0.005 --seed 1 -o exp.csv",
+    )
+    .success();
+    // through files
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o g.json").success();
+    t.cmd("fit g.json --order 2 --domain discrete --fs 50 -o m.json").success();
+    t.cmd("model bode m.json --lines-of g.json -o b.json").success();
+    // through a pipe: estimate-frf → fit → model bode
+    let bin = env!("CARGO_BIN_EXE_frfkit");
+    let out = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "set -o pipefail; '{bin}' estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o - \
+             | '{bin}' fit - --order 2 --domain discrete --fs 50 -o - \
+             | '{bin}' model bode - --lines-of g.json -o -"
+        ))
+        .current_dir(t.path(""))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    t.write("piped.json", &out.stdout);
+    // the piped result is the file result; only the provenance (inputs named `-`) differs
+    t.cmd("compare b.json piped.json --rtol 0").success();
+    let piped: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(piped["provenance"]["inputs"][0]["file"], "-");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("wrote standard output"), "{stderr}");
+    // nothing but the JSON on stdout, and a bad document on stdin is one clear error
+    let bad = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(format!("echo '{{\"schema\": \"frfkit/model@1\"}}' | '{bin}' fit - --order 2 -o x.json"))
+        .current_dir(t.path(""))
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("-: expected schema frfkit/frf@1"), "{err}");
+    assert!(!t.path("x.json").exists());
+}

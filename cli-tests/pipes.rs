@@ -47,3 +47,32 @@ fn three_stages_pipe_through_stdin_and_stdout() {
     assert!(err.contains("-: expected schema frfkit/frf@1"), "{err}");
     assert!(!t.path("x.json").exists());
 }
+
+#[test]
+fn strict_turns_warnings_into_failures_and_quiet_silences_summaries() {
+    let mut t = Test::new();
+    for f in ["closed-loop-identity-d1.csv.gz", "closed-loop-identity-d2.csv.gz", "signal-identity.json"] {
+        t.fixture(&format!("hydraulics/{f}"), f);
+    }
+    let direct = "estimate-frf closed-loop-identity-d1.csv.gz closed-loop-identity-d2.csv.gz --signal signal-identity.json \
+                  --inputs up,us --outputs pp,ps --method direct --transient-periods 0";
+    // the direct method on closed-loop data warns (biased) ...
+    let d = t.cmd(direct).args(&["-o", "g.json"]).success();
+    assert!(d.stderr().contains("frfkit: warning: closed-loop data"), "{}", d.stderr());
+    // ... which --strict turns into exit 1 with nothing written
+    t.cmd(direct).args(&["-o", "g2.json", "--strict"]).fails(
+        1,
+        &["--strict: 1 warning(s)", "closed-loop data"],
+        &["g2.json"],
+    );
+    t.cmd("--strict").cmd(direct).args(&["-o", "g2.json"]).fails(1, &["--strict"], &["g2.json"]);
+    // the unbiased indirect method passes; --quiet leaves stderr empty
+    let d = t
+        .cmd(
+            "estimate-frf closed-loop-identity-d1.csv.gz closed-loop-identity-d2.csv.gz --signal signal-identity.json \
+             --inputs up,us --outputs pp,ps --transient-periods 0 -o g3.json --strict --quiet",
+        )
+        .success();
+    assert!(d.stderr().is_empty(), "{}", d.stderr());
+    assert!(d.path_exists("g3.json"));
+}

@@ -18,6 +18,8 @@ pub enum ErrorKind {
     Numerical,
     /// Two results differ beyond their tolerances (`compare`).
     Mismatch,
+    /// A warning under `--strict` (the CLI's CI mode).
+    Strict,
 }
 
 /// A library error: a kind and a one-line message.

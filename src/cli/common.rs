@@ -13,6 +13,10 @@ pub struct Context {
     pub command: Vec<String>,
     /// Print summaries on stderr.
     pub verbose: bool,
+    /// `--strict`: a warning fails the run before any output is written.
+    pub strict: bool,
+    /// Warnings said so far (counted with or without `verbose`), the first one kept.
+    warnings: std::cell::RefCell<(usize, Option<String>)>,
     /// Summary lines and warnings, printed when the run succeeds: a failed run prints its one
     /// error line and nothing else.
     messages: std::cell::RefCell<Vec<String>>,
@@ -23,6 +27,8 @@ impl Context {
         Context {
             command: args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect(),
             verbose,
+            strict: false,
+            warnings: std::cell::RefCell::new((0, None)),
             messages: std::cell::RefCell::new(Vec::new()),
         }
     }
@@ -52,7 +58,14 @@ impl Context {
     }
 
     /// Queue a summary line or warning for stderr (printed by [`Context::flush`] on success).
+    /// Lines starting `warning:` or `frfkit: warning:` are counted as warnings (`--strict`).
     pub fn say(&self, line: impl AsRef<str>) {
+        let l = line.as_ref().trim_start();
+        if let Some(w) = l.strip_prefix("frfkit: warning: ").or_else(|| l.strip_prefix("warning: ")) {
+            let mut ws = self.warnings.borrow_mut();
+            ws.0 += 1;
+            ws.1.get_or_insert_with(|| w.to_string());
+        }
         if self.verbose {
             self.messages.borrow_mut().push(line.as_ref().to_string());
         }
@@ -144,6 +157,17 @@ pub fn write_json<T: Serialize>(set: &mut OutputSet, path: &Path, value: &T) -> 
 
 /// Commit the outputs and list them on stderr.
 pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
+    let (count, first) = ctx.warnings.borrow().clone();
+    if ctx.strict && count > 0 {
+        drop(set); // nothing is written
+        return Err(Error::new(
+            frfkit::error::ErrorKind::Strict,
+            format!(
+                "--strict: {count} warning(s), nothing written; the first: {}",
+                first.unwrap_or_default()
+            ),
+        ));
+    }
     let written = set.commit()?;
     for p in &written {
         if frfkit::io::is_stdio(p) {

@@ -25,7 +25,7 @@ use std::ffi::OsString;
 const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  compare: the files differ beyond the tolerances
+  1  a check failed: compare found a difference, or --strict a warning
   2  usage error: invalid option or option value (off-grid line, bad list, ...)
   3  invalid input data: a file's content is wrong (missing column, NaN, non-uniform sampling, ...)
   4  I/O error: a file cannot be read or written
@@ -47,6 +47,13 @@ Exit codes:
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Print nothing on stderr but errors (no summaries, warnings or "wrote" lines)
+    #[arg(long, short = 'q', global = true)]
+    quiet: bool,
+    /// Fail (exit 1, nothing written) on any warning — a biased method, a coarse grid, a
+    /// fit at a bound, ...: the CI mode
+    #[arg(long, global = true)]
+    strict: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -74,7 +81,7 @@ fn exit_code(e: &Error) -> i32 {
         ErrorKind::InvalidData => 3,
         ErrorKind::Io => 4,
         ErrorKind::Numerical => 5,
-        ErrorKind::Mismatch => 1,
+        ErrorKind::Mismatch | ErrorKind::Strict => 1,
         _ => 70,
     }
 }
@@ -129,7 +136,8 @@ pub fn main(args: Vec<OsString>) -> i32 {
             return 2;
         }
     };
-    let ctx = common::Context::new(&args, true);
+    let mut ctx = common::Context::new(&args, !cli.quiet);
+    ctx.strict = cli.strict;
     match run(cli.command, &ctx) {
         Ok(()) => {
             ctx.flush();

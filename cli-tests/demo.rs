@@ -25,6 +25,32 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
     ] {
         assert!(t.path("d").join(svg).exists(), "{svg}");
     }
+    // index.html shows every plot and the key numbers
+    let index = fs::read_to_string(t.path("d").join("index.html")).unwrap();
+    let mut svgs = 0;
+    for dir in ["signals", "second-order", "hydraulics", "variator"] {
+        for entry in fs::read_dir(t.path("d").join(dir)).unwrap() {
+            let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+            if name.ends_with(".svg") {
+                assert!(
+                    index.contains(&format!("<img src=\"{dir}/{name}\"")),
+                    "index.html lacks {dir}/{name}"
+                );
+                svgs += 1;
+            }
+        }
+    }
+    assert!(svgs >= 50, "{svgs} plots");
+    assert!(!index.contains("</code> — </figcaption>"), "a plot without a caption");
+    for key in [
+        "SLC margins",
+        "after the eq. 5.15 gain tuning",
+        "Decoupling ranking",
+        "σ_CMM",
+        "Shafai: one c<sub>r</sub>",
+    ] {
+        assert!(index.contains(key), "index.html lacks {key}");
+    }
     let mut compared = 0;
     for dir in ["second-order", "hydraulics", "variator"] {
         for entry in fs::read_dir(repo().join("fixtures").join(dir)).unwrap() {

@@ -3,6 +3,7 @@
 //! fixtures (`just fixtures` copies them back; a CLI test checks they agree byte for byte).
 
 use super::common::Context;
+use super::demo_index;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::formats::{KAPPA_SCHEMA, KappaFile};
@@ -30,6 +31,8 @@ use std::path::{Path, PathBuf};
 ///                  κ(r_s) and σ_CMM(r_s), an equilibrium record (100 steps), pressure
 ///                  multisine experiments at r_s = 0.5, 0.9, 1.0, 1.1, 1.5, 1.9, their FRFs
 ///                  from the forces, and variator-fit (κ curve, σ_CMM table, Shafai c_r)
+///   index.html     every plot with its caption and the key numbers (margins, µ ranking,
+///                  σ_CMM table)
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -325,12 +328,20 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let steps = steps();
     let bar = ProgressBar::new(steps.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"));
+    let mut captions: Vec<(PathBuf, String)> = Vec::new();
     for (what, args) in &steps {
         bar.set_message(*what);
+        let before = demo_index::svgs(Path::new("."));
         super::dispatch(args, false).map_err(|e| e.context(format!("demo step '{what}'")))?;
+        for p in demo_index::svgs(Path::new(".")).into_iter().filter(|p| !before.contains(p)) {
+            captions.push((p, what.to_string()));
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
+    let mut set = OutputSet::new();
+    set.write_bytes(Path::new("index.html"), demo_index::page(Path::new("."), &captions).as_bytes())?;
+    set.commit()?;
     ctx.say(format!("frfkit demo: {} steps done; outputs in {}", steps.len(), root.display()));
     for (dir, what) in [
         ("signals", "one example of every excitation kind (JSON, CSV, SVG)"),
@@ -349,6 +360,10 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     ] {
         ctx.say(format!("  {}/  {what}", root.join(dir).display()));
     }
-    ctx.say(format!("  plots: {}/*/*.svg", root.display()));
+    ctx.say(format!(
+        "  plots: {}/*/*.svg, all of them with the key numbers in {}",
+        root.display(),
+        root.join("index.html").display()
+    ));
     Ok(())
 }

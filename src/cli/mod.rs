@@ -7,6 +7,7 @@ mod compare;
 mod completions;
 mod decouple;
 mod demo;
+mod demo_index;
 mod design_signal;
 mod estimate_frf;
 mod fit;

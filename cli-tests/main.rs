@@ -12,6 +12,7 @@ mod estimate_frf;
 mod fit;
 mod formats;
 mod loopshape;
+mod mcap;
 mod model;
 mod pipes;
 mod realize;

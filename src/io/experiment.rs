@@ -57,13 +57,18 @@ pub trait ExperimentSource {
     }
 }
 
-/// Open an experiment file by its extension: `.csv` or `.csv.gz`.
+/// Open an experiment file by its extension: `.csv`, `.csv.gz` or `.mcap`.
 pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
     let name = path.to_string_lossy();
     if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
         Ok(Box::new(CsvSource::open(path, true)?))
+    } else if name.ends_with(".mcap") {
+        Ok(Box::new(super::mcap::McapSource::open(path)?))
     } else {
-        Err(Error::usage(format!("{}: unknown experiment format (expected .csv or .csv.gz)", path.display())))
+        Err(Error::usage(format!(
+            "{}: unknown experiment format (expected .csv, .csv.gz or .mcap)",
+            path.display()
+        )))
     }
 }
 

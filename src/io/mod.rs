@@ -13,6 +13,7 @@ pub mod csv;
 pub mod experiment;
 pub mod formats;
 pub mod json;
+pub mod mcap;
 
 use crate::error::{Error, Result};
 use sha2::{Digest, Sha256};

@@ -68,7 +68,7 @@ pub enum NoiseChoice {
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// Experiment files (.csv, .csv.gz), one per excitation direction
+    /// Experiment files (.csv, .csv.gz, .mcap), one per excitation direction
     #[arg(value_name = "EXPERIMENT", required = true)]
     pub experiments: Vec<PathBuf>,
     /// Signal JSON of the excitation (lines, period, sample rate)

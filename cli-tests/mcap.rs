@@ -1,0 +1,127 @@
+//! MCAP experiment logs: the same FRF as from the equivalent CSV, and the errors for files that
+//! cannot be read as a uniformly sampled record.
+
+use crate::support::{Csv, Test};
+use std::collections::BTreeMap;
+
+/// How to damage the log.
+#[derive(Clone, Copy, PartialEq)]
+enum Damage {
+    None,
+    Drop,
+    Duplicate,
+    Jitter,
+    Protobuf,
+    Offset,
+}
+
+/// Write the CSV experiment `csv` (columns t, u, y) as an MCAP log: topic `rig` with {"u": …}
+/// and topic `sensors` with {"y": {"value": …}, "unit": "bar"}, chunked and compressed.
+fn write_mcap(csv: &Csv, path: &std::path::Path, compression: Option<mcap::Compression>, damage: Damage) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w =
+        mcap::WriteOptions::new().compression(compression).chunk_size(Some(64 * 1024)).create(file).unwrap();
+    let enc = if damage == Damage::Protobuf { "protobuf" } else { "json" };
+    let rig = w.add_channel(0, "rig", "json", &BTreeMap::new()).unwrap();
+    let sensors = w.add_channel(0, "sensors", enc, &BTreeMap::new()).unwrap();
+    let (t, u, y) = (csv.col("t"), csv.col("u"), csv.col("y"));
+    let ns = |k: usize| (t[k] * 1e9).round() as u64;
+    for k in 0..t.len() {
+        if damage == Damage::Drop && k == 100 {
+            continue;
+        }
+        let mut time = ns(k);
+        if damage == Damage::Jitter && k == 50 {
+            time += 3_000_000; // 3 ms of a 20 ms period
+        }
+        let copies = if damage == Damage::Duplicate && k == 70 { 2 } else { 1 };
+        for _ in 0..copies {
+            let h = |id: u16| mcap::records::MessageHeader {
+                channel_id: id,
+                sequence: k as u32,
+                log_time: time,
+                publish_time: time,
+            };
+            w.write_to_known_channel(&h(rig), format!("{{\"u\": {}}}", u[k]).as_bytes()).unwrap();
+            let ts = if damage == Damage::Offset { time + 5_000_000 } else { time };
+            let hs = mcap::records::MessageHeader { log_time: ts, publish_time: ts, ..h(sensors) };
+            w.write_to_known_channel(
+                &hs,
+                format!("{{\"unit\": \"bar\", \"y\": {{\"value\": {}}}}}", y[k]).as_bytes(),
+            )
+            .unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+fn strip_provenance(v: &mut serde_json::Value) {
+    v.as_object_mut().unwrap().remove("provenance");
+}
+
+#[test]
+fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "plant.json");
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 4 --lines 0.1:0.1:5 -o sig").success();
+    let d = t
+        .cmd("simulate --plant plant.json --reference sig.csv --signal sig.json --noise 0.005 --seed 1 -o exp.csv")
+        .success();
+    let csv = d.csv("exp.csv");
+    // the CSV with the MCAP's column names, so that the two FRF files can be byte-compared
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let (head, body) = text.split_once('\n').unwrap();
+    assert_eq!(head, "t,r1,u,y");
+    t.write("named.csv", format!("t,ref,rig.u,sensors.y.value\n{body}"));
+    t.cmd("estimate-frf named.csv --signal sig.json --inputs rig.u --outputs sensors.y.value -o a.json")
+        .success();
+    for (name, c) in [
+        ("zstd.mcap", Some(mcap::Compression::Zstd)),
+        ("lz4.mcap", Some(mcap::Compression::Lz4)),
+        ("plain.mcap", None),
+    ] {
+        write_mcap(&csv, &t.path(name), c, Damage::None);
+        let d = t
+            .cmd(&format!(
+                "estimate-frf {name} --signal sig.json --inputs rig.u --outputs sensors.y.value -o b.json"
+            ))
+            .success();
+        let (mut a, mut b) = (d.json("a.json"), d.json("b.json"));
+        assert_eq!(b["provenance"]["inputs"][0]["file"], name);
+        strip_provenance(&mut a);
+        strip_provenance(&mut b);
+        assert_eq!(
+            frfkit::io::json::to_pretty_string(&a).unwrap(),
+            frfkit::io::json::to_pretty_string(&b).unwrap(),
+            "{name}: FRF differs from the CSV's"
+        );
+    }
+    // errors: a missing field, damaged timing, another encoding, misaligned channels, truncation
+    t.cmd("estimate-frf zstd.mcap --signal sig.json --inputs rig.u --outputs sensors.y -o x.json").fails(
+        3,
+        &["zstd.mcap", "no column 'sensors.y'", "sensors.y.value"],
+        &["x.json"],
+    );
+    for (damage, needle) in [
+        (Damage::Drop, "1 sample(s) dropped"),
+        (Damage::Duplicate, "a duplicated sample"),
+        (Damage::Jitter, "non-uniform timing"),
+        (Damage::Protobuf, "channel 'sensors' has message encoding 'protobuf'"),
+        (Damage::Offset, "not aligned within 1 % of the sample period"),
+    ] {
+        write_mcap(&csv, &t.path("bad.mcap"), Some(mcap::Compression::Zstd), damage);
+        t.cmd("estimate-frf bad.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+            .fails(3, &["bad.mcap", needle], &["x.json"]);
+    }
+    let bytes = std::fs::read(t.path("plain.mcap")).unwrap();
+    t.write("cut.mcap", &bytes[..bytes.len() / 2]);
+    t.cmd("estimate-frf cut.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+        .fails(
+            3,
+            &["cut.mcap", "truncated or corrupt MCAP after", "good message(s) (last: log time"],
+            &["x.json"],
+        );
+    t.write("junk.mcap", b"not an mcap file at all");
+    t.cmd("estimate-frf junk.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+        .fails(3, &["junk.mcap"], &["x.json"]);
+}

@@ -23,6 +23,8 @@ fixtures:
     cp target/fixtures-demo/hydraulics/{plant.json,controller.json,signal-identity.json,signal-hadamard.json,true-frf.json,estimated-frf.json,fitted-model.json,decoupling.json,loopshape.json,loopshape-tuned.json,controller-slc.json,controller-slc-1khz.json,controller-slc-1khz.c,controller-slc-1khz.h} fixtures/hydraulics/
     cp target/fixtures-demo/hydraulics/closed-loop-*.csv.gz fixtures/hydraulics/
     cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/
+    python3 -c "import mcap, zstandard, lz4" 2>/dev/null || python3 -m pip install --quiet mcap zstandard lz4
+    python3 fixtures/mcap/write_fixture.py
     du -ch fixtures | tail -1
 
 # Regenerate the demo and compare every committed JSON fixture with it (frfkit compare, exact)

@@ -125,3 +125,40 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     t.cmd("estimate-frf junk.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(3, &["junk.mcap"], &["x.json"]);
 }
+
+#[test]
+fn logs_from_the_official_python_writer_read_like_the_csv() {
+    // fixtures/mcap/write_fixture.py (the `mcap` Python package) wrote the first 2000 rows of
+    // the §3.9.1 experiment with zstd and lz4 chunks
+    use std::io::Read;
+    let mut t = Test::new();
+    t.fixture("second-order/signal.json", "sig.json");
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(
+        std::fs::File::open(crate::support::repo().join("fixtures/second-order/experiment.csv.gz")).unwrap(),
+    )
+    .read_to_string(&mut text)
+    .unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "t,r1,u,y");
+    let body = lines[1..=2000].join("\n");
+    t.write("exp.csv", format!("t,reference.r1,plant.u,plant.y\n{body}\n"));
+    let d = t
+        .cmd("estimate-frf exp.csv --signal sig.json --inputs plant.u --outputs plant.y --method direct -o a.json")
+        .success();
+    let mut a = d.json("a.json");
+    strip_provenance(&mut a);
+    for name in ["second-order-zstd.mcap", "second-order-lz4.mcap"] {
+        t.fixture(&format!("mcap/{name}"), name);
+        let d = t
+            .cmd(&format!("estimate-frf {name} --signal sig.json --inputs plant.u --outputs plant.y --method direct -o b.json"))
+            .success();
+        let mut b = d.json("b.json");
+        strip_provenance(&mut b);
+        assert_eq!(
+            frfkit::io::json::to_pretty_string(&a).unwrap(),
+            frfkit::io::json::to_pretty_string(&b).unwrap(),
+            "{name}"
+        );
+    }
+}

@@ -86,6 +86,7 @@ fn help_lists_only_subcommands_that_exist() {
         "uncertainty",
         "variator-fit",
         "compare",
+        "batch",
         "demo",
         "Exit codes",
     ] {
@@ -113,6 +114,7 @@ fn docs_cli_md_covers_every_option_of_every_subcommand() {
         "uncertainty check",
         "variator-fit",
         "compare",
+        "batch",
         "completions",
         "man",
         "demo",

@@ -4,6 +4,7 @@
 
 mod support;
 
+mod batch;
 mod compare;
 mod decouple;
 mod demo;

@@ -71,6 +71,11 @@ impl Context {
         }
     }
 
+    /// The queued lines, removed (a batch job's messages, printed by the batch).
+    pub fn take_messages(&self) -> Vec<String> {
+        self.messages.borrow_mut().drain(..).collect()
+    }
+
     /// Print the queued lines.
     pub fn flush(&self) {
         for m in self.messages.borrow_mut().drain(..) {

@@ -2,6 +2,7 @@
 //! the `--help` text) and a `run` function. This layer parses, reads files, calls the library
 //! and writes outputs; it does no numerics of its own.
 
+mod batch;
 mod common;
 mod compare;
 mod completions;
@@ -41,8 +42,9 @@ Exit codes:
 /// turns impulse or step experiments into one, model evaluates, discretises and steps
 /// models, decouple finds static compensators, loopshape designs and analyses controllers on
 /// measured FRFs (and exports them), uncertainty builds uncertainty models and checks robust
-/// stability, variator-fit fits the CMM and Shafai pushbelt-variator models, and compare
-/// checks two result files against each other with tolerances (CI regression). Run `frfkit demo` to see everything on the embedded fixture data.
+/// stability, variator-fit fits the CMM and Shafai pushbelt-variator models, compare checks
+/// two result files against each other with tolerances (CI regression), and batch runs a
+/// stage over many files in parallel. Run `frfkit demo` to see everything on the embedded fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
 struct Cli {
@@ -70,6 +72,7 @@ enum Command {
     Uncertainty(uncertainty::Args),
     VariatorFit(variator_fit::Args),
     Compare(compare::Args),
+    Batch(batch::Args),
     Completions(completions::CompletionsArgs),
     Man(completions::ManArgs),
     Demo(demo::Args),
@@ -100,6 +103,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
         Command::Uncertainty(a) => uncertainty::run(a, ctx),
         Command::VariatorFit(a) => variator_fit::run(a, ctx),
         Command::Compare(a) => compare::run(a, ctx),
+        Command::Batch(a) => batch::run(a, ctx),
         Command::Completions(a) => completions::completions(a, ctx),
         Command::Man(a) => completions::man(a, ctx),
         Command::Demo(a) => demo::run(a, ctx),
@@ -113,6 +117,28 @@ fn dispatch(args: &[String], verbose: bool) -> frfkit::Result<()> {
     let cli = Cli::try_parse_from(&argv)
         .map_err(|e| Error::usage(format!("invalid step {args:?}: {}", e.kind())))?;
     run(cli.command, &common::Context::new(&argv, verbose))
+}
+
+/// Run one subcommand given its arguments (without the program name) and return its result
+/// with the messages it would have printed (for `batch`).
+fn dispatch_collect(args: &[String], verbose: bool, strict: bool) -> (frfkit::Result<()>, Vec<String>) {
+    let argv: Vec<OsString> =
+        std::iter::once("frfkit".into()).chain(args.iter().map(OsString::from)).collect();
+    let cli = match Cli::try_parse_from(&argv) {
+        Ok(c) => c,
+        Err(e) => {
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("").trim().trim_start_matches("error: ").to_string();
+            return (
+                Err(Error::usage(format!("{first} (see frfkit {} --help)", args.first().map_or("", |s| s)))),
+                Vec::new(),
+            );
+        }
+    };
+    let mut ctx = common::Context::new(&argv, verbose && !cli.quiet);
+    ctx.strict = strict || cli.strict;
+    let r = run(cli.command, &ctx);
+    (r, ctx.take_messages())
 }
 
 /// Run the command line `args` (program name first); returns the exit code.

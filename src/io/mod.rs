@@ -60,7 +60,10 @@ impl OutputSet {
             path.file_name().ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
         let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", &e))?;
-        let tmp = dir.join(format!(".{}.frfkit-tmp-{}", name.to_string_lossy(), std::process::id()));
+        // unique per process and per staged file (batch jobs run in threads)
+        static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let serial = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = dir.join(format!(".{}.frfkit-tmp-{}-{serial}", name.to_string_lossy(), std::process::id()));
         let result = (|| {
             let file = File::create(&tmp)?;
             let mut w = BufWriter::with_capacity(1 << 16, file);

@@ -1,0 +1,93 @@
+//! `frfkit batch`: one subcommand over many independent files, `--jobs N` at a time (rayon).
+//! Every job is a complete run with its own atomic outputs; the summaries are printed per job in
+//! the order of the files, so the output does not depend on `--jobs`.
+
+use super::common::Context;
+use frfkit::{Error, Result};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Run a subcommand once per file, in parallel.
+///
+/// The command after `--` is a template: `{}` is the file, `{stem}` the file without its
+/// extension (.csv, .csv.gz, .mcap, .json), `{name}` the file name without it and `{dir}` its
+/// directory. Jobs are independent: each writes its own outputs atomically; a failed job does
+/// not stop the others. Messages are printed per job in file order; when a job fails, the run
+/// prints one error line naming the first failing job (in file order), exits with its code, and
+/// the jobs that succeeded keep their outputs.
+///
+/// Examples:
+///   frfkit batch --jobs 4 runs/*.csv -- estimate-frf {} --signal sig.json --inputs u \
+///       --outputs y -o {stem}.frf.json
+///   frfkit batch runs/*.frf.json -- fit {} --order 2 -o {dir}/{name}.model.json
+#[derive(clap::Parser, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// Input files, one job each
+    #[arg(value_name = "FILE", required = true)]
+    pub files: Vec<PathBuf>,
+    /// Jobs at a time (default: the number of CPUs)
+    #[arg(long, short = 'j', value_name = "N")]
+    pub jobs: Option<usize>,
+    /// The subcommand template, after `--`
+    #[arg(last = true, required = true, value_name = "COMMAND")]
+    pub command: Vec<String>,
+}
+
+/// `{}`, `{stem}`, `{name}`, `{dir}` of `file`.
+fn fill(template: &[String], file: &Path) -> Vec<String> {
+    let full = file.display().to_string();
+    let stem = [".csv.gz", ".csv", ".mcap", ".json", ".txt"]
+        .iter()
+        .find_map(|e| full.strip_suffix(e))
+        .unwrap_or(&full)
+        .to_string();
+    let name = Path::new(&stem).file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    let dir = file.parent().map(|p| p.display().to_string()).filter(|d| !d.is_empty()).unwrap_or(".".into());
+    template
+        .iter()
+        .map(|a| {
+            a.replace("{stem}", &stem).replace("{name}", &name).replace("{dir}", &dir).replace("{}", &full)
+        })
+        .collect()
+}
+
+pub fn run(a: Args, ctx: &Context) -> Result<()> {
+    let sub = a.command.first().map(String::as_str).unwrap_or("");
+    if matches!(sub, "batch" | "demo") {
+        return Err(Error::usage(format!("batch cannot run '{sub}'")));
+    }
+    if a.files.iter().any(|f| frfkit::io::is_stdio(f)) || a.command.iter().any(|c| c == "-") {
+        return Err(Error::usage("batch jobs cannot read standard input or write standard output"));
+    }
+    let jobs: Vec<Vec<String>> = a.files.iter().map(|f| fill(&a.command, f)).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
+    let (verbose, strict) = (ctx.verbose, ctx.strict);
+    let results: Vec<(Result<()>, Vec<String>)> =
+        pool.install(|| jobs.par_iter().map(|args| super::dispatch_collect(args, verbose, strict)).collect());
+    let mut first_error = None;
+    let mut failed = 0;
+    for ((file, (result, messages)), args) in a.files.iter().zip(results).zip(&jobs) {
+        for m in messages {
+            ctx.say(format!("{}: {m}", file.display()));
+        }
+        if let Err(e) = result {
+            failed += 1;
+            first_error.get_or_insert((e, args.join(" ")));
+        }
+    }
+    match first_error {
+        None => {
+            ctx.say(format!("batch: {} job(s) done", a.files.len()));
+            Ok(())
+        }
+        // like every failed run: one error line (the jobs that succeeded have written their files)
+        Some((e, line)) => Err(e.context(format!(
+            "batch: {failed} of {} job(s) failed, the others wrote their outputs; the first: '{line}'",
+            a.files.len()
+        ))),
+    }
+}

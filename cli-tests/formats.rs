@@ -139,6 +139,8 @@ fn outputs_and_fixtures_match_their_schemas() {
         ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
         ("variator/params.json", "variator-params@1.json"),
         ("variator/kappa-true.json", "kappa@1.json"),
+        ("hydraulics/uncertainty.json", "uncertainty@1.json"),
+        ("hydraulics/robust-check.json", "robust-check@1.json"),
         ("variator/variator.json", "variator@1.json"),
         ("variator/signal.json", "signal@1.json"),
     ] {

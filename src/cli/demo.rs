@@ -200,6 +200,16 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
          --plot hydraulics/elementwise-direct-frf.svg --overlay hydraulics/true-frf.json"
             .into(),
     ));
+    for dirs in ["identity", "hadamard"] {
+        steps.push((
+            "§4.7 repeated measurement: the estimate from one pair of directions",
+            format!(
+                "estimate-frf hydraulics/closed-loop-{dirs}-d1.csv.gz hydraulics/closed-loop-{dirs}-d2.csv.gz \
+                 --signal hydraulics/signal-{dirs}.json --inputs up,us --outputs pp,ps --transient-periods 0 \
+                 --op pp=7,ps=15 -o hydraulics/estimated-frf-{dirs}.json"
+            ),
+        ));
+    }
     steps.extend([
         (
             "§4.7 parametric MIMO fit (discrete, order 2, rank-1 residues: 2 states)",
@@ -240,6 +250,20 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
         (
             "§4.5 the SLC controller for the real-time target: discrete state space, second-order sections, C source",
             "loopshape export hydraulics/controller-slc.json -o hydraulics/controller-slc-1khz.json".into(),
+        ),
+        (
+            "§3.8.1, §4.7: output-multiplicative uncertainty of the fitted model against the repeated measurements \
+             (their noise included), static and order-2 rational bounds (Figures 3.12, 4.15)",
+            "uncertainty hydraulics/estimated-frf-identity.json hydraulics/estimated-frf-hadamard.json \
+             --nominal hydraulics/fitted-model.json --structure output-multiplicative --order 2 \
+             -o hydraulics/uncertainty.json --plot"
+                .into(),
+        ),
+        (
+            "robust stability of the SLC design against that uncertainty (‖w T‖∞ < 1)",
+            "uncertainty check hydraulics/uncertainty.json --controller hydraulics/controller-slc.json \
+             -o hydraulics/robust-check.json"
+                .into(),
         ),
     ]);
     steps.push((

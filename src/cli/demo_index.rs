@@ -1,5 +1,5 @@
 //! The demo's `index.html`: every plot with a one-line caption (the step that drew it) and the
-//! key numbers read back from the results (margins, µ ranking, σ_CMM table).
+//! key numbers read back from the results (margins, µ ranking, γ and robust stability, σ_CMM table).
 
 use serde_json::Value;
 use std::fmt::Write;
@@ -86,6 +86,36 @@ fn ranking(root: &Path, rel: &str, out: &mut String) {
     out.push_str("</table>\n");
 }
 
+fn uncertainty(root: &Path, out: &mut String) {
+    let (Some(u), Some(r)) =
+        (read(root, "hydraulics/uncertainty.json"), read(root, "hydraulics/robust-check.json"))
+    else {
+        return;
+    };
+    let _ = writeln!(
+        out,
+        "<h3>Uncertainty and robust stability: <code>hydraulics/uncertainty.json</code>, <code>robust-check.json</code></h3>\n<p>{} uncertainty of the fitted model against the repeated measurements: static bound γ = {} (Figure 4.15), order-{} rational weight.</p>\n<table><tr><th>weight</th><th>peak of {}</th><th>at [Hz]</th><th>margin</th><th>robustly stable</th></tr>",
+        esc(u["structure"].as_str().unwrap_or("")),
+        num(u.get("static_bound"), 4),
+        u.pointer("/weight/order").map_or("–".into(), |v| v.to_string()),
+        esc(r.pointer("/check/test").and_then(Value::as_str).unwrap_or("")),
+    );
+    for (what, key) in
+        [("radius at the lines", "lines"), ("static bound γ", "static_bound"), ("rational weight", "weight")]
+    {
+        let p = &r["check"][key];
+        let _ = writeln!(
+            out,
+            "<tr><td>{what}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            num(p.get("peak"), 4),
+            num(p.get("f_hz"), 2),
+            num(p.get("margin"), 2),
+            p["robustly_stable"]
+        );
+    }
+    out.push_str("</table>\n");
+}
+
 fn variator(root: &Path, rel: &str, out: &mut String) {
     let Some(v) = read(root, rel) else { return };
     let _ = writeln!(
@@ -136,6 +166,7 @@ pub fn page(root: &Path, captions: &[(PathBuf, String)]) -> String {
         &mut out,
     );
     ranking(root, "hydraulics/decoupling.json", &mut out);
+    uncertainty(root, &mut out);
     variator(root, "variator/variator.json", &mut out);
     out.push_str("<h2>Plots</h2>\n");
     let mut section = String::new();

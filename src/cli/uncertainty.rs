@@ -435,10 +435,10 @@ pub fn say_check(ctx: &Context, c: &frfkit::io::formats::RobustCheck) {
         [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]
     {
         ctx.say(format!(
-            "  {what:<20} peak {:.4} @ {:.3} Hz, margin {:.3} — {}",
+            "  {what:<20} peak {:.4} @ {:.3} Hz, margin {} — {}",
             p.peak,
             p.f_hz,
-            p.margin,
+            p.margin.map_or("unbounded (zero weight)".to_string(), |m| format!("{m:.3}")),
             if p.robustly_stable { "robustly stable" } else { "NOT robustly stable" }
         ));
     }

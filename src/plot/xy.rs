@@ -82,8 +82,9 @@ pub fn semilogx_panels_svg(
     let (w, h) = (460u32, 280u32);
     let mut buf = String::new();
     {
-        let root =
-            SVGBackend::with_string(&mut buf, (w * cols as u32, 40 + h * rows as u32)).into_drawing_area();
+        // wide enough for the title (≈ 9.5 px per character at 18 px)
+        let width = (w * cols as u32).max(title.chars().count() as u32 * 19 / 2 + 40);
+        let root = SVGBackend::with_string(&mut buf, (width, 40 + h * rows as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
         let areas = root.split_evenly((rows, cols));
@@ -161,8 +162,9 @@ pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String
     let (w, h) = (480u32, 340u32);
     let mut buf = String::new();
     {
-        let root =
-            SVGBackend::with_string(&mut buf, (w * cols as u32, 40 + h * rows as u32)).into_drawing_area();
+        // wide enough for the title (≈ 9.5 px per character at 18 px)
+        let width = (w * cols as u32).max(title.chars().count() as u32 * 19 / 2 + 40);
+        let root = SVGBackend::with_string(&mut buf, (width, 40 + h * rows as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
         let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
         let areas = root.split_evenly((rows, cols));

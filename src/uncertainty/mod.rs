@@ -230,8 +230,10 @@ pub struct RobustPeak {
     pub peak: f64,
     /// Where.
     pub f_hz: f64,
-    /// `1/peak`: the factor by which the uncertainty may grow before stability can be lost.
-    pub margin: f64,
+    /// `1/peak`: the factor by which the uncertainty may grow before stability can be lost;
+    /// absent when the peak is 0 (a zero weight: no uncertainty to grow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
     /// `peak < 1`.
     pub robustly_stable: bool,
 }
@@ -269,7 +271,8 @@ pub fn robust_peak(
             best = (v, freq[l]);
         }
     }
-    Ok(RobustPeak { peak: best.0, f_hz: best.1, margin: 1.0 / best.0, robustly_stable: best.0 < 1.0 })
+    let margin = (best.0 > 0.0).then(|| 1.0 / best.0);
+    Ok(RobustPeak { peak: best.0, f_hz: best.1, margin, robustly_stable: best.0 < 1.0 })
 }
 
 /// Robust stability of `controller` against the uncertainty model `u` (read from `name`): the
@@ -405,7 +408,7 @@ mod tests {
         let m =
             robust_peak(Structure::OutputMultiplicative, &freq, &nominal, &kk, &vec![a; freq.len()]).unwrap();
         assert!((m.peak - want).abs() < 1e-6 * want && m.robustly_stable, "{m:?}");
-        assert!((m.margin - 1.0 / want).abs() < 1e-6 / want);
+        assert!((m.margin.unwrap() - 1.0 / want).abs() < 1e-6 / want);
         let wa: Vec<f64> = freq.iter().map(|&f| a / C64::new(1.0, TAU * f).norm()).collect();
         let m = robust_peak(Structure::Additive, &freq, &nominal, &kk, &wa).unwrap();
         assert!((m.peak - want).abs() < 1e-6 * want, "{m:?}");
@@ -416,5 +419,15 @@ mod tests {
         let w_top = TAU * 100.0;
         let want_s = a * (C64::new(1.0, w_top) / C64::new(1.0 + k, w_top)).norm();
         assert!((m.peak - want_s).abs() < 1e-9 * want_s);
+    }
+
+    #[test]
+    fn a_zero_weight_has_no_margin_to_report() {
+        let g = vec![DMatrix::from_element(1, 1, C64::new(0.5, -0.2))];
+        let k = vec![DMatrix::from_element(1, 1, C64::new(2.0, 0.0))];
+        let p = robust_peak(Structure::OutputMultiplicative, &[1.0], &g, &k, &[0.0]).unwrap();
+        assert_eq!(p.peak, 0.0);
+        assert!(p.margin.is_none() && p.robustly_stable);
+        assert!(!serde_json::to_string(&p).unwrap().contains("margin"));
     }
 }

@@ -1,7 +1,7 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
-use super::{color, draw_err, draw_legend, padded_range, tick, tick_in};
+use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
@@ -202,10 +202,11 @@ fn panel<DB: DrawingBackend>(
     }
     let mut chart = b.build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi).map_err(draw_err)?;
     let ytick = tick_in((ylo, yhi));
+    let xtick = log_tick_in((flo, fhi));
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_desc)
         .y_labels(6)
-        .x_label_formatter(&tick)
+        .x_label_formatter(&xtick)
         .y_label_formatter(&ytick)
         .label_style(("sans-serif", 12))
         .light_line_style(RGBColor(240, 240, 240));
@@ -279,11 +280,12 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
                     .y_label_area_size(50)
                     .build_cartesian_2d((flo..fhi).log_scale(), 0.0..1.05)
                     .map_err(draw_err)?;
+                let xtick = log_tick_in((flo, fhi));
                 chart
                     .configure_mesh()
                     .x_desc("Frequency [Hz]")
                     .y_desc("Coherence [-]")
-                    .x_label_formatter(&tick)
+                    .x_label_formatter(&xtick)
                     .y_label_formatter(&tick)
                     .label_style(("sans-serif", 12))
                     .light_line_style(RGBColor(240, 240, 240))

@@ -66,6 +66,20 @@ pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
     move |v: &f64| if v.abs() <= eps { "0".into() } else { tick(v) }
 }
 
+/// Tick labeller for a log axis spanning `(lo, hi)`: over more than a factor 3 only the
+/// mantissas 1, 2 and 5 are labelled (plotters puts a tick at every 0.1, 0.2, … 0.9, whose labels
+/// run into each other near the top of each decade); the grid lines stay.
+pub(crate) fn log_tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
+    let sparse = hi > 3.0 * lo;
+    move |v: &f64| {
+        if !sparse || *v <= 0.0 {
+            return tick(v);
+        }
+        let m = v / 10f64.powf(v.log10().floor());
+        if [1.0, 2.0, 5.0, 10.0].iter().any(|k| (m - k).abs() < 1e-6 * k) { tick(v) } else { String::new() }
+    }
+}
+
 /// A padded `(lo, hi)` range covering `values` (finite ones, clamped to ±1e100 so that a
 /// diverging response still gives a finite span), never empty.
 pub(crate) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
@@ -128,5 +142,20 @@ mod tests {
         assert!(e.len() <= 200);
         assert!(e.contains(&(1234.0, 5.0)) && e.contains(&(8000.0, -3.0)));
         assert!(e.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::log_tick_in;
+
+    #[test]
+    fn log_axes_label_one_two_five_per_decade() {
+        let wide = log_tick_in((0.05, 30.0));
+        let labelled: Vec<String> =
+            [0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.0, 2.0, 4.0, 5.0, 20.0].iter().map(&wide).collect();
+        assert_eq!(labelled, ["0.1", "0.2", "", "0.5", "", "", "1", "2", "", "5", "20"]);
+        let narrow = log_tick_in((0.4, 1.0));
+        assert_eq!(narrow(&0.7), "0.7");
     }
 }

@@ -1,6 +1,6 @@
 //! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
 
-use super::{color, draw_err, draw_legend, padded_range, tick, tick_in};
+use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -99,11 +99,12 @@ pub fn semilogx_panels_svg(
                 .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
                 .map_err(draw_err)?;
             let ytick = tick_in((ylo, yhi));
+            let xtick = log_tick_in((xlo, xhi));
             chart
                 .configure_mesh()
                 .x_desc("Frequency [Hz]")
                 .y_desc(y_desc)
-                .x_label_formatter(&tick)
+                .x_label_formatter(&xtick)
                 .y_label_formatter(&ytick)
                 .label_style(("sans-serif", 12))
                 .light_line_style(RGBColor(240, 240, 240))

@@ -112,11 +112,7 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
 
 /// Run one subcommand given its arguments (without the program name), as the demo does.
 fn dispatch(args: &[String], verbose: bool) -> frfkit::Result<()> {
-    let argv: Vec<OsString> =
-        std::iter::once("frfkit".into()).chain(args.iter().map(OsString::from)).collect();
-    let cli = Cli::try_parse_from(&argv)
-        .map_err(|e| Error::usage(format!("invalid step {args:?}: {}", e.kind())))?;
-    run(cli.command, &common::Context::new(&argv, verbose))
+    dispatch_collect(args, verbose, false).0
 }
 
 /// Run one subcommand given its arguments (without the program name) and return its result

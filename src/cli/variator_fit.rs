@@ -264,10 +264,8 @@ fn model_frf(p: &Params, d: &PointData, kind: Kind, theta: f64, freq: &[f64], na
 }
 
 /// A log grid 4× denser than the data's lines from `below`× the lowest line to the highest.
-fn dense(freq: &[f64], below: f64) -> Vec<f64> {
-    let (lo, hi) = (freq[0] * below, freq[freq.len() - 1]);
-    let n = (4 * freq.len()).max(50);
-    (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect()
+fn dense(freq: &[f64], below: f64) -> Result<Vec<f64>> {
+    frfkit::frf::log_grid(freq[0] * below, freq[freq.len() - 1], (4 * freq.len()).max(50))
 }
 
 pub fn run(a: Args, ctx: &Context) -> Result<()> {
@@ -480,7 +478,7 @@ fn write_plots(
     set.write_bytes(&common::with_suffix(&stem, "-sigma.svg"), sigma_svg.as_bytes())?;
 
     // Figure 6.4: the fitted CMM predictions of the fitted element at every point
-    let freq = dense(&points[0].freq_hz, 0.1);
+    let freq = dense(&points[0].freq_hz, 0.1)?;
     let labels: Vec<String> = points
         .iter()
         .zip(cmm)
@@ -511,7 +509,7 @@ fn write_plots(
     )?;
     // Figures 6.6, 6.8–6.10 and E.1: measured against both predictions, per point
     for ((d, f), m) in points.iter().zip(cmm).zip(&measured) {
-        let freq = dense(&d.freq_hz, 1.0);
+        let freq = dense(&d.freq_hz, 1.0)?;
         let c = model_frf(params, d, Kind::Cmm, f.value, &freq, names)?;
         let s = model_frf(params, d, Kind::Shafai { mass_kg: a.shafai_mass }, cr, &freq, names)?;
         let (lc, ls) = (format!("CMM, σ = {:.4e}", f.value), format!("Shafai, c_r = {cr:.3e}"));

@@ -12,7 +12,7 @@ use frfkit::fit::{FitOptions, fit_frf};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
-use frfkit::io::experiment::read_experiment;
+use frfkit::io::experiment::{ExperimentSource, read_experiment};
 use frfkit::io::formats::{MODEL_SCHEMA, ModelFile};
 use frfkit::io::json::parse_with_schema;
 use frfkit::loopshape::controller::Controller;
@@ -118,6 +118,32 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             let e = read_experiment(&p, None).unwrap();
             assert_eq!(e.len(), SAMPLES);
             ("read 1e6 rows × 7 columns".into(), SAMPLES as f64, bytes)
+        }
+        "mcap-write" => {
+            // the csv-write experiment as three JSON channels, zstd chunks: indexed (with a
+            // summary) and streamed (without one)
+            let e = read_experiment(&dir.join("exp.csv"), None).unwrap();
+            let mut bytes = 0.0;
+            for (name, summary) in [("exp.mcap", true), ("exp-nosummary.mcap", false)] {
+                bytes += write_mcap(&e, &dir.join(name), summary) as f64;
+            }
+            ("write 2 MCAP logs of 1e6 × 3 channels × 2 fields (zstd)".into(), 2.0 * SAMPLES as f64, bytes)
+        }
+        "mcap-indexed" | "mcap-streamed" => {
+            let file = if name == "mcap-indexed" { "exp.mcap" } else { "exp-nosummary.mcap" };
+            let p = dir.join(file);
+            let bytes = std::fs::metadata(&p).unwrap().len() as f64;
+            let mut src = frfkit::io::mcap::McapSource::open(&p).unwrap();
+            let cols: Vec<usize> = ["valves.up", "sensors.pp"].map(|c| src.column_index(c).unwrap()).to_vec();
+            let mut acc = 0.0f64;
+            let timing = src
+                .stream(&cols, None, &mut |r| {
+                    acc += r[0];
+                    Ok(())
+                })
+                .unwrap();
+            assert!(timing.rows == SAMPLES && acc.is_finite());
+            (format!("{file}: 2 of 6 columns (2 of 3 channels) of 1e6 rows"), SAMPLES as f64, bytes)
         }
         "dft-periods" => {
             let sig = design(&spec()).unwrap();
@@ -599,6 +625,41 @@ fn estimate_cmd(dir: &Path) -> std::process::Command {
     c
 }
 
+/// Write experiment `e` (pp_ref, ps_ref, up, us, pp, ps) as topics rig, valves, sensors.
+fn write_mcap(e: &frfkit::io::experiment::Experiment, path: &Path, summary: bool) -> u64 {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .emit_summary_records(summary)
+        .emit_chunk_indexes(summary)
+        .emit_statistics(summary)
+        .emit_summary_offsets(summary)
+        .create(file)
+        .unwrap();
+    let topics = [("rig", ["pp_ref", "ps_ref"]), ("valves", ["up", "us"]), ("sensors", ["pp", "ps"])];
+    let ids: Vec<u16> = topics
+        .iter()
+        .map(|(t, _)| w.add_channel(0, t, "json", &std::collections::BTreeMap::new()).unwrap())
+        .collect();
+    let cols: Vec<[&[f64]; 2]> = topics.iter().map(|(_, f)| f.map(|c| e.column(c).unwrap())).collect();
+    for k in 0..e.len() {
+        let t = (k as u64) * 1_000_000;
+        for ((id, (_, f)), c) in ids.iter().zip(&topics).zip(&cols) {
+            let h = mcap::records::MessageHeader {
+                channel_id: *id,
+                sequence: k as u32,
+                log_time: t,
+                publish_time: t,
+            };
+            let msg = format!("{{\"{}\": {}, \"{}\": {}}}", f[0], c[0][k], f[1], c[1][k]);
+            w.write_to_known_channel(&h, msg.as_bytes()).unwrap();
+        }
+    }
+    w.finish().unwrap();
+    drop(w);
+    std::fs::metadata(path).unwrap().len()
+}
+
 fn run_timed(mut cmd: std::process::Command) -> f64 {
     let t = Instant::now();
     let out = cmd.output().unwrap();
@@ -666,6 +727,9 @@ fn main() {
         "dft-periods",
         "csv-write",
         "csv-read",
+        "mcap-write",
+        "mcap-indexed",
+        "mcap-streamed",
         "prepare-e2e",
         "estimate-frf",
         "pandas",

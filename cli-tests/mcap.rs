@@ -13,17 +13,38 @@ enum Damage {
     Jitter,
     Protobuf,
     Offset,
+    /// No summary section (as an unfinished recording): read by streaming.
+    NoSummary,
+    /// Extra channels a run does not read: a protobuf camera and a 10× slower status topic.
+    Extra,
+    /// Log times of arrival (jittered) and the sample time in a field `stamp` (seconds) of
+    /// `rig` and `{sec, nanosec}` of `sensors`.
+    Stamped,
 }
 
 /// Write the CSV experiment `csv` (columns t, u, y) as an MCAP log: topic `rig` with {"u": …}
 /// and topic `sensors` with {"y": {"value": …}, "unit": "bar"}, chunked and compressed.
 fn write_mcap(csv: &Csv, path: &std::path::Path, compression: Option<mcap::Compression>, damage: Damage) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut w =
-        mcap::WriteOptions::new().compression(compression).chunk_size(Some(64 * 1024)).create(file).unwrap();
+    let no_summary = damage == Damage::NoSummary;
+    let mut w = mcap::WriteOptions::new()
+        .compression(compression)
+        .chunk_size(Some(64 * 1024))
+        .emit_summary_records(!no_summary)
+        .emit_chunk_indexes(!no_summary)
+        .emit_statistics(!no_summary)
+        .emit_summary_offsets(!no_summary)
+        .create(file)
+        .unwrap();
     let enc = if damage == Damage::Protobuf { "protobuf" } else { "json" };
     let rig = w.add_channel(0, "rig", "json", &BTreeMap::new()).unwrap();
     let sensors = w.add_channel(0, "sensors", enc, &BTreeMap::new()).unwrap();
+    let (camera, status) = if damage == Damage::Extra {
+        let camera = w.add_channel(0, "camera", "protobuf", &BTreeMap::new()).unwrap();
+        (Some(camera), Some(w.add_channel(0, "status", "json", &BTreeMap::new()).unwrap()))
+    } else {
+        (None, None)
+    };
     let (t, u, y) = (csv.col("t"), csv.col("u"), csv.col("y"));
     let ns = |k: usize| (t[k] * 1e9).round() as u64;
     for k in 0..t.len() {
@@ -42,6 +63,23 @@ fn write_mcap(csv: &Csv, path: &std::path::Path, compression: Option<mcap::Compr
                 log_time: time,
                 publish_time: time,
             };
+            if damage == Damage::Stamped {
+                // arrival times: late by 0…7 ms, which the log time would call irregular
+                let late = |id: u16| {
+                    let t = time + (k as u64 * 7_919 + id as u64 * 3_001) % 7_000_000;
+                    mcap::records::MessageHeader { log_time: t, publish_time: t, ..h(id) }
+                };
+                let rig_msg = format!("{{\"stamp\": {}, \"u\": {}}}", t[k], u[k]);
+                w.write_to_known_channel(&late(rig), rig_msg.as_bytes()).unwrap();
+                let sensors_msg = format!(
+                    "{{\"stamp\": {{\"sec\": {}, \"nanosec\": {}}}, \"y\": {{\"value\": {}}}}}",
+                    time / 1_000_000_000,
+                    time % 1_000_000_000,
+                    y[k]
+                );
+                w.write_to_known_channel(&late(sensors), sensors_msg.as_bytes()).unwrap();
+                continue;
+            }
             w.write_to_known_channel(&h(rig), format!("{{\"u\": {}}}", u[k]).as_bytes()).unwrap();
             let ts = if damage == Damage::Offset { time + 5_000_000 } else { time };
             let hs = mcap::records::MessageHeader { log_time: ts, publish_time: ts, ..h(sensors) };
@@ -50,6 +88,13 @@ fn write_mcap(csv: &Csv, path: &std::path::Path, compression: Option<mcap::Compr
                 format!("{{\"unit\": \"bar\", \"y\": {{\"value\": {}}}}}", y[k]).as_bytes(),
             )
             .unwrap();
+            if let (Some(camera), Some(status)) = (camera, status) {
+                w.write_to_known_channel(&h(camera), &[0x08, 0x96, 0x01]).unwrap();
+                if k % 10 == 0 {
+                    w.write_to_known_channel(&h(status), format!("{{\"temp\": {}}}", 40 + k % 3).as_bytes())
+                        .unwrap();
+                }
+            }
         }
     }
     w.finish().unwrap();
@@ -75,15 +120,18 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     t.write("named.csv", format!("t,ref,rig.u,sensors.y.value\n{body}"));
     t.cmd("estimate-frf named.csv --signal sig.json --inputs rig.u --outputs sensors.y.value -o a.json")
         .success();
-    for (name, c) in [
-        ("zstd.mcap", Some(mcap::Compression::Zstd)),
-        ("lz4.mcap", Some(mcap::Compression::Lz4)),
-        ("plain.mcap", None),
+    for (name, c, layout, extra) in [
+        ("zstd.mcap", Some(mcap::Compression::Zstd), Damage::None, ""),
+        ("lz4.mcap", Some(mcap::Compression::Lz4), Damage::None, ""),
+        ("plain.mcap", None, Damage::None, ""),
+        ("streamed.mcap", Some(mcap::Compression::Zstd), Damage::NoSummary, ""),
+        ("extra.mcap", Some(mcap::Compression::Lz4), Damage::Extra, ""),
+        ("stamped.mcap", Some(mcap::Compression::Zstd), Damage::Stamped, " --mcap-time stamp"),
     ] {
-        write_mcap(&csv, &t.path(name), c, Damage::None);
+        write_mcap(&csv, &t.path(name), c, layout);
         let d = t
             .cmd(&format!(
-                "estimate-frf {name} --signal sig.json --inputs rig.u --outputs sensors.y.value -o b.json"
+                "estimate-frf {name} --signal sig.json --inputs rig.u --outputs sensors.y.value -o b.json{extra}"
             ))
             .success();
         let (mut a, mut b) = (d.json("a.json"), d.json("b.json"));
@@ -113,14 +161,45 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
         t.cmd("estimate-frf bad.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
             .fails(3, &["bad.mcap", needle], &["x.json"]);
     }
+    // the stamped log by its arrival times, and without a stamp field
+    t.cmd("estimate-frf stamped.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+        .fails(3, &["stamped.mcap", "channel 'rig'", "non-uniform timing"], &["x.json"]);
+    t.cmd("estimate-frf zstd.mcap --mcap-time stamp --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+        .fails(3, &["zstd.mcap", "channel 'rig', message 1: no time field 'stamp'"], &["x.json"]);
+    // a column of the skipped camera channel is named as such
+    t.cmd("estimate-frf extra.mcap --signal sig.json --inputs rig.u --outputs camera.y -o x.json").fails(
+        3,
+        &[
+            "extra.mcap",
+            "no column 'camera.y'",
+            "status.temp",
+            "channel 'camera' has message encoding 'protobuf'",
+        ],
+        &["x.json"],
+    );
+    // the 10x slower status channel is checked when it is read with the others
+    t.cmd("estimate-frf extra.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value,status.temp -o x.json")
+        .fails(3, &["extra.mcap", "channel 'status'", "does not share the clock of 'rig'"], &["x.json"]);
     let bytes = std::fs::read(t.path("plain.mcap")).unwrap();
-    t.write("cut.mcap", &bytes[..bytes.len() / 2]);
-    t.cmd("estimate-frf cut.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
+    let cut = bytes.len() / 2;
+    t.write("cut.mcap", &bytes[..cut]);
+    let err = t
+        .cmd("estimate-frf cut.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(
             3,
-            &["cut.mcap", "truncated or corrupt MCAP after", "good message(s) (last: log time"],
+            &[
+                "cut.mcap",
+                "truncated or corrupt MCAP after",
+                "good message(s) (last: log time",
+                "last complete record ends at byte",
+            ],
             &["x.json"],
-        );
+        )
+        .stderr();
+    // the reported offset is a record boundary before the cut
+    let offset: usize =
+        err.split("ends at byte ").nth(1).unwrap().split(')').next().unwrap().parse().unwrap();
+    assert!(offset > 8 && offset <= cut, "offset {offset} of a file cut at {cut}");
     t.write("junk.mcap", b"not an mcap file at all");
     t.cmd("estimate-frf junk.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(3, &["junk.mcap"], &["x.json"]);

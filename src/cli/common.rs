@@ -15,6 +15,8 @@ pub struct Context {
     pub verbose: bool,
     /// `--strict`: a warning fails the run before any output is written.
     pub strict: bool,
+    /// How experiment files are read (`--mcap-time`).
+    pub read: frfkit::io::experiment::ReadOptions,
     /// Warnings said so far (counted with or without `verbose`), the first one kept.
     warnings: std::cell::RefCell<(usize, Option<String>)>,
     /// Summary lines and warnings, printed when the run succeeds: a failed run prints its one
@@ -28,6 +30,7 @@ impl Context {
             command: args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect(),
             verbose,
             strict: false,
+            read: Default::default(),
             warnings: std::cell::RefCell::new((0, None)),
             messages: std::cell::RefCell::new(Vec::new()),
         }

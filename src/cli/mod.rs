@@ -57,6 +57,10 @@ struct Cli {
     /// fit at a bound, ...: the CI mode
     #[arg(long, global = true)]
     strict: bool,
+    /// MCAP experiment logs: take time stamps from this field of every message (seconds, or
+    /// {sec, nanosec}) instead of the log time, e.g. `stamp` or `header.stamp`
+    #[arg(long, global = true, value_name = "FIELD")]
+    mcap_time: Option<String>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -133,6 +137,7 @@ fn dispatch_collect(args: &[String], verbose: bool, strict: bool) -> (frfkit::Re
     };
     let mut ctx = common::Context::new(&argv, verbose && !cli.quiet);
     ctx.strict = strict || cli.strict;
+    ctx.read.mcap_time = cli.mcap_time;
     let r = run(cli.command, &ctx);
     (r, ctx.take_messages())
 }
@@ -161,6 +166,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
     };
     let mut ctx = common::Context::new(&args, !cli.quiet);
     ctx.strict = cli.strict;
+    ctx.read.mcap_time = cli.mcap_time;
     match run(cli.command, &ctx) {
         Ok(()) => {
             ctx.flush();

@@ -4,7 +4,7 @@ use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::fit::kung::{self, OrderRule, Response, ResponseRecord};
 use frfkit::io::OutputSet;
-use frfkit::io::experiment::read_experiment;
+use frfkit::io::experiment::{ReadOptions, read_experiment_with};
 use frfkit::io::formats::ModelFile;
 use frfkit::plot::xy::{Curve, line_svg};
 use frfkit::{Error, Result};
@@ -84,8 +84,14 @@ fn names(text: &str) -> Vec<String> {
 }
 
 /// One experiment file reduced to its unit response.
-fn read_one(path: &Path, a: &Args, inputs: &[String], outputs: &[String]) -> Result<(ResponseRecord, f64)> {
-    let exp = read_experiment(path, a.fs)?;
+fn read_one(
+    path: &Path,
+    a: &Args,
+    inputs: &[String],
+    outputs: &[String],
+    read: &ReadOptions,
+) -> Result<(ResponseRecord, f64)> {
+    let exp = read_experiment_with(path, a.fs, read)?;
     let u: Vec<(&str, &[f64])> =
         inputs.iter().map(|n| Ok((n.as_str(), exp.column(n)?))).collect::<Result<_>>()?;
     let y: Vec<(&str, &[f64])> =
@@ -106,7 +112,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     }
     let mut records = Vec::with_capacity(a.experiments.len());
     for path in &a.experiments {
-        records.push((path, read_one(path, &a, &inputs, &outputs)?));
+        records.push((path, read_one(path, &a, &inputs, &outputs, &ctx.read)?));
     }
     let (first_path, (first, fs)) = (&records[0].0, &records[0].1);
     for (path, (r, f)) in &records[1..] {

@@ -6,7 +6,7 @@ use clap::ValueEnum;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
-use frfkit::io::experiment::read_experiment;
+use frfkit::io::experiment::read_experiment_with;
 use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
 use frfkit::lti::StateSpace;
 use frfkit::plot::bode::{Series, Style, bode_svg};
@@ -147,7 +147,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         .as_ref()
         .map(|p| ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display())))
         .transpose()?;
-    let reference = read_experiment(&reference_path, a.fs)?;
+    let reference = read_experiment_with(&reference_path, a.fs, &ctx.read)?;
     let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
     if let (Some(s), Some(path)) = (&signal, &a.signal)
         && ((s.fs_hz - reference.fs_hz) / s.fs_hz).abs() > 1e-9

@@ -5,7 +5,7 @@ use super::common::{self, Context};
 use super::simulate::{Args, StartChoice};
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
-use frfkit::io::experiment::read_experiment;
+use frfkit::io::experiment::read_experiment_with;
 use frfkit::io::formats::{KappaFile, SignalFile, VariatorParamsFile};
 use frfkit::plot::time::{Panel, Trace, time_series_svg};
 use frfkit::variator::simulate::{Cmm, Record, SigmaCurve, stepped_primary_pressure};
@@ -82,7 +82,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     } else {
         let ref_path =
             a.reference.clone().ok_or_else(|| Error::usage("simulate --variator needs --reference"))?;
-        let reference = read_experiment(&ref_path, a.fs)?;
+        let reference = read_experiment_with(&ref_path, a.fs, &ctx.read)?;
         let rs0 = need(a.rs, "--rs R (the operating point)")?;
         let (pp0, ps0) = match (a.pp, a.ps) {
             (Some(pp), None) => (pp, cmm.equilibrium_ps(rs0, pp)?),

@@ -5,7 +5,7 @@
 use super::common::{self, Context};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
-use frfkit::io::experiment::read_experiment;
+use frfkit::io::experiment::{ReadOptions, read_experiment_with};
 use frfkit::io::formats::{
     CmmResult, ElementErrorEntry, EquilibriumPoint, FrfFile, KAPPA_SCHEMA, KappaFile, ShafaiResult,
     VARIATOR_SCHEMA, VariatorFile, VariatorParamsFile, VariatorPoint,
@@ -122,7 +122,7 @@ fn renames(option: &str, spec: Option<&str>, keys: &[&str]) -> Result<Vec<String
     Ok(out)
 }
 
-fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params) -> Result<KappaFile> {
+fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params, read: &ReadOptions) -> Result<KappaFile> {
     let keys = ["pp", "ps", "Np", "Ns", "Rs", "xs"];
     let cols = renames("--columns", a.columns.as_deref(), &keys)?;
     let given = |k: usize| {
@@ -133,7 +133,7 @@ fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params) -> Result<Kapp
     if given(4) && given(5) {
         return Err(Error::usage("--columns: give Rs= or xs=, not both"));
     }
-    let e = read_experiment(path, a.fs)?;
+    let e = read_experiment_with(path, a.fs, read)?;
     let get = |i: usize| e.column(&cols[i]);
     let det = Detection {
         step_tol: a.step_tol,
@@ -274,7 +274,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let mut kappa = match (&a.equilibrium, &a.kappa) {
         (Some(p), None) => {
             inputs.push(p);
-            kappa_from_equilibrium(&a, p, &params)?
+            kappa_from_equilibrium(&a, p, &params, &ctx.read)?
         }
         (None, Some(p)) => {
             inputs.push(p);

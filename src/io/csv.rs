@@ -335,7 +335,7 @@ impl ExperimentSource for CsvSource {
         &self.path
     }
 
-    fn count_rows(&mut self, fs_hz: Option<f64>) -> Result<usize> {
+    fn count_rows(&mut self, _columns: &[usize], fs_hz: Option<f64>) -> Result<usize> {
         if let Some(rows) = fs_hz.and_then(|fs| self.rows_from_time(fs)) {
             return Ok(rows);
         }
@@ -798,8 +798,8 @@ mod tests {
         assert_eq!(read_experiment(&p, Some(10.0)).unwrap().fs_hz, 10.0);
         let p = write(dir, "count.csv", "t,u\r\n0,1\r\n\r\n0.1,2\r\n0.2,3");
         let mut src = CsvSource::open(&p, true).unwrap();
-        assert_eq!(src.count_rows(None).unwrap(), 3);
-        assert_eq!(src.count_rows(Some(10.0)).unwrap(), 3, "from the time stamps");
+        assert_eq!(src.count_rows(&[], None).unwrap(), 3);
+        assert_eq!(src.count_rows(&[], Some(10.0)).unwrap(), 3, "from the time stamps");
         assert_eq!(
             read_experiment(&p, None).unwrap().len(),
             3,

@@ -39,7 +39,8 @@ pub trait ExperimentSource {
     /// estimators that weight periods by their position in the record). With the sample rate
     /// `fs_hz` and a time column, a source may compute it from the first and last time stamps
     /// instead (`stream` later checks the sampling is uniform, which makes that exact).
-    fn count_rows(&mut self, fs_hz: Option<f64>) -> Result<usize>;
+    /// `columns` are those a later `stream` will read (a log's channels may differ in length).
+    fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize>;
 
     /// Lowercase hex SHA-256 of the file's bytes, computed as they were read (the rest of the
     /// file is read first if a stream stopped early).
@@ -57,13 +58,25 @@ pub trait ExperimentSource {
     }
 }
 
+/// How experiment files are read, beyond what the file says.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReadOptions {
+    /// MCAP: time stamps from this message field instead of the log time (see [`super::mcap`]).
+    pub mcap_time: Option<String>,
+}
+
 /// Open an experiment file by its extension: `.csv`, `.csv.gz` or `.mcap`.
 pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
+    open_experiment_with(path, &ReadOptions::default())
+}
+
+/// [`open_experiment`] with options.
+pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dyn ExperimentSource>> {
     let name = path.to_string_lossy();
     if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
         Ok(Box::new(CsvSource::open(path, true)?))
     } else if name.ends_with(".mcap") {
-        Ok(Box::new(super::mcap::McapSource::open(path)?))
+        Ok(Box::new(super::mcap::McapSource::open_with(path, options.mcap_time.as_deref())?))
     } else {
         Err(Error::usage(format!(
             "{}: unknown experiment format (expected .csv, .csv.gz or .mcap)",
@@ -125,7 +138,12 @@ pub fn collect(mut src: Box<dyn ExperimentSource>, fs_hz: Option<f64>) -> Result
 /// Read a whole experiment file into memory. `fs_hz` is the user's sample rate, required
 /// without a time column.
 pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
-    collect(open_experiment(path)?, fs_hz)
+    read_experiment_with(path, fs_hz, &ReadOptions::default())
+}
+
+/// [`read_experiment`] with options.
+pub fn read_experiment_with(path: &Path, fs_hz: Option<f64>, options: &ReadOptions) -> Result<Experiment> {
+    collect(open_experiment_with(path, options)?, fs_hz)
 }
 
 /// Read a CSV table of numbers with no time semantics (every column is data, `t` included).

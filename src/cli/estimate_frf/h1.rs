@@ -5,7 +5,7 @@ use crate::cli::common::{self, Context};
 use frfkit::frf::flatten_matrices;
 use frfkit::frf::welch::{WelchCollector, h1};
 use frfkit::io::OutputSet;
-use frfkit::io::experiment::open_experiment;
+use frfkit::io::experiment::open_experiment_with;
 use frfkit::io::formats::FrfFile;
 use frfkit::signal::lines::show;
 use frfkit::spectral::Window;
@@ -39,7 +39,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
         columns.extend(references.iter().cloned());
     }
     let path = &a.experiments[0];
-    let mut src = open_experiment(path)?;
+    let mut src = open_experiment_with(path, &ctx.read)?;
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let all_bins: Vec<usize> = (1..l.div_ceil(2)).collect();
     let mut collector = WelchCollector::new(l, a.overlap, window, &all_bins, idx.len())?;

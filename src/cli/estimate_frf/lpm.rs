@@ -4,7 +4,7 @@ use super::{Args, excitation, names, operating_point, to_frf, write_plots};
 use crate::cli::common::{self, Context};
 use frfkit::frf::lpm::{LpmOptions, lpm};
 use frfkit::io::OutputSet;
-use frfkit::io::experiment::{collect, open_experiment};
+use frfkit::io::experiment::{collect, open_experiment_with};
 use frfkit::io::formats::{FrfFile, LPM_SCHEMA, LpmFile};
 use frfkit::signal::lines::show;
 use frfkit::spectral::dft;
@@ -22,7 +22,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
         return Err(Error::usage("the LPM needs --outputs and --inputs"));
     }
     let path = &a.experiments[0];
-    let src = open_experiment(path)?;
+    let src = open_experiment_with(path, &ctx.read)?;
     let columns: Vec<String> = outputs.iter().chain(&inputs).cloned().collect();
     for c in &columns {
         src.column_index(c)?;

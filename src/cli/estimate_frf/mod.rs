@@ -9,7 +9,7 @@ use clap::ValueEnum;
 use frfkit::frf::periodic::{self, Channels, Estimated, Method, NoiseEstimate, Options, PeriodCollector};
 use frfkit::frf::{Confidence, Frf, flatten_matrices};
 use frfkit::io::OutputSet;
-use frfkit::io::experiment::{ExperimentSource, open_experiment};
+use frfkit::io::experiment::{ExperimentSource, ReadOptions, open_experiment_with};
 use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::signal::lines::{self, Grid, show};
@@ -307,8 +307,9 @@ fn collect(
     ks: &[usize],
     extra: &[usize],
     a: &Args,
+    read: &ReadOptions,
 ) -> Result<report::Collected> {
-    let mut src: Box<dyn ExperimentSource> = open_experiment(path)?;
+    let mut src: Box<dyn ExperimentSource> = open_experiment_with(path, read)?;
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let n = ex.grid.samples_per_period;
     let noise_bins = match a.noise_estimate {
@@ -318,7 +319,7 @@ fn collect(
     let mut collector = PeriodCollector::new(n, ks, idx.len(), a.transient_periods, noise_bins);
     if noise_bins > 0 {
         // the noise bins weight each period by its position in the record: count first
-        let rows = src.count_rows(Some(a.fs.unwrap_or(ex.grid.fs_hz)))?;
+        let rows = src.count_rows(&idx, Some(a.fs.unwrap_or(ex.grid.fs_hz)))?;
         if rows % n != 0 {
             return Err(Error::data(format!(
                 "{}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
@@ -559,7 +560,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
             // the signal's channels are the references when every file has those columns
             let all_have = !ex.default_refs.is_empty()
                 && a.experiments.iter().all(|p| {
-                    open_experiment(p)
+                    open_experiment_with(p, &ctx.read)
                         .map(|s| ex.default_refs.iter().all(|r| s.names().contains(r)))
                         .unwrap_or(false)
                 });
@@ -635,7 +636,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     let mut extras = Vec::new();
     let mut op_means: Vec<(String, f64, f64)> = Vec::new();
     for path in &a.experiments {
-        let got = collect(path, &columns, &ex, &ks, &extra, &a)?;
+        let got = collect(path, &columns, &ex, &ks, &extra, &a, &ctx.read)?;
         hashes.push(got.sha256);
         if op_means.is_empty() {
             op_means = got.op_means;

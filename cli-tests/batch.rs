@@ -41,7 +41,7 @@ fn jobs_in_parallel_write_what_jobs_in_sequence_write() {
     let d = t
         .cmd("batch --jobs 2 runs/e1.csv runs/bad.csv -- estimate-frf {} --signal sig.json --inputs u --outputs y -o {stem}.g.json")
         .run();
-    assert_eq!(d.out.status.code(), Some(3));
+    assert_eq!(d.out.status.code(), Some(1));
     let err = d.stderr();
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(

@@ -39,7 +39,7 @@ fn identical_files_agree_and_a_one_percent_change_is_reported() {
     t.write("m3.json", serde_json::to_string(&m3).unwrap());
     t.cmd("compare m.json m3.json --rtol 1").fails(1, &["worst at fit"], &[]);
     // different kinds of file, bad tolerances
-    t.cmd("compare a.json m.json").fails(3, &["different schemas", "frfkit/frf@1", "frfkit/model@1"], &[]);
+    t.cmd("compare a.json m.json").fails(1, &["different schemas", "frfkit/frf@1", "frfkit/model@1"], &[]);
     t.cmd("compare a.json b.json --rtol=-1").fails(2, &["--rtol"], &[]);
     t.cmd("compare a.json b.json --mag-db 0.1").fails(2, &["--phase-deg"], &[]);
 }

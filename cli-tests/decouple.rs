@@ -104,7 +104,7 @@ fn hydraulic_fixtures_are_ranked_and_compared_with_the_controller() {
         assert!((wi - want).abs() < 1e-12, "{fi} Hz: {wi} vs {want}");
     }
     t.write("bad-w.csv", "f,w\n1,1\n0.5,2\n");
-    t.cmd("decouple est.json --weight bad-w.csv -o x.json").fails(3, &["bad-w.csv", "row 2"], &["x.json"]);
+    t.cmd("decouple est.json --weight bad-w.csv -o x.json").fails(1, &["bad-w.csv", "row 2"], &["x.json"]);
     // align-eig at a chosen line
     let d = t.cmd("decouple est.json true.json --method align-eig --at-hz 5 -o eig.json").success();
     let r = &d.json("eig.json")["ranking"];
@@ -118,22 +118,22 @@ fn bad_plants_are_refused() {
     t.fixture("hydraulics/estimated-frf.json", "est.json");
     t.fixture("second-order/estimated-frf.json", "siso.json");
     t.fixture("hydraulics/plant.json", "hyd.json");
-    t.cmd("decouple siso.json -o d.json").fails(3, &["siso.json", "square plant"], &["d.json"]);
+    t.cmd("decouple siso.json -o d.json").fails(1, &["siso.json", "square plant"], &["d.json"]);
     t.cmd("model bode hyd.json --lines 1:5 -o other.json").success();
     t.cmd("decouple est.json other.json -o d.json").fails(
-        3,
+        1,
         &["other.json: its lines differ from est.json's"],
         &["d.json"],
     );
     let renamed = std::fs::read_to_string(t.path("est.json")).unwrap().replacen("\"up\"", "\"ux\"", 1);
     t.write("renamed.json", renamed);
-    t.cmd("decouple est.json renamed.json -o d.json").fails(3, &["renamed.json: channels"], &["d.json"]);
+    t.cmd("decouple est.json renamed.json -o d.json").fails(1, &["renamed.json: channels"], &["d.json"]);
     t.write(
         "zero.json",
         r#"{"schema": "frfkit/frf@1", "inputs": ["a", "b"], "outputs": ["x", "y"], "freq_hz": [1, 2],
             "re": [[[1, 0], [0.5, 0.5]], [[0.2, 0.1], [1, 1]]], "im": [[[0, 0], [0, 0]], [[0, 0], [0, 0]]]}"#,
     );
-    t.cmd("decouple zero.json -o d.json").fails(5, &["zero.json", "G(1, 1) is zero at 2 Hz"], &["d.json"]);
+    t.cmd("decouple zero.json -o d.json").fails(1, &["zero.json", "G(1, 1) is zero at 2 Hz"], &["d.json"]);
     t.cmd("decouple est.json --at-hz 0.15 -o d.json").fails(2, &["--at-hz 0.15", "nearest"], &["d.json"]);
     t.cmd("decouple est.json --method svd --ty identity -o d.json").fails(
         2,

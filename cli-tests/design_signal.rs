@@ -301,7 +301,7 @@ fn profile_table_with_nan_names_file_line_and_column() {
         .write("prof.csv", "freq_hz,amplitude\n0,1\n5,NaN\n10,2\n")
         .cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --profile-csv prof.csv -o s")
         .fails(
-            3,
+            1,
             &["prof.csv: line 3, column 'amplitude': NaN is not a finite number"],
             &["s.json", "s.csv"],
         );
@@ -335,7 +335,7 @@ fn unwritable_output_is_an_io_error() {
     Test::new()
         .write("blocker", "a file, not a directory")
         .cmd("design-signal --fs 100 --period-s 1 --lines 1:5 -o blocker/s")
-        .fails(4, &["blocker", "cannot create directory"], &[]);
+        .fails(1, &["blocker", "cannot create directory"], &[]);
 }
 
 #[test]
@@ -343,7 +343,7 @@ fn profile_table_without_amplitude_column_names_the_columns() {
     let mut t = Test::new();
     t.write("prof.csv", "freq_hz,gain\n0,1\n10,2\n")
         .cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --profile-csv prof.csv -o s")
-        .fails(3, &["prof.csv: no column 'amplitude' (columns: freq_hz, gain)"], &["s.json", "s.csv"]);
+        .fails(1, &["prof.csv: no column 'amplitude' (columns: freq_hz, gain)"], &["s.json", "s.csv"]);
 }
 
 #[test]

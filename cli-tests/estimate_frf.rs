@@ -200,7 +200,7 @@ fn without_signal_json_the_excitation_comes_from_flags() {
 fn missing_column_names_the_file_and_the_columns() {
     let mut t = open_loop_setup(3, "");
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs yy -o e.json").fails(
-        3,
+        1,
         &["exp.csv: no column 'yy' (columns: r1, u, y)"],
         &["e.json"],
     );
@@ -215,7 +215,7 @@ fn nan_row_names_file_line_and_column() {
     lines[700] = format!("{},{},{},NaN", fields[0], fields[1], fields[2]);
     t.write("bad.csv", lines.join("\n") + "\n");
     t.cmd("estimate-frf bad.csv --signal sig.json --inputs u --outputs y -o e.json").fails(
-        3,
+        1,
         &["bad.csv: line 701, column 'y': NaN is not a finite number"],
         &["e.json"],
     );
@@ -225,14 +225,14 @@ fn nan_row_names_file_line_and_column() {
 fn too_few_periods_and_partial_periods_are_rejected() {
     let mut t = open_loop_setup(2, "");
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o e.json")
-        .fails(3, &["exp.csv: 2 period(s) of 500 samples, but 1 transient period(s) are discarded and at least 2 must remain"], &["e.json"]);
+        .fails(1, &["exp.csv: 2 period(s) of 500 samples, but 1 transient period(s) are discarded and at least 2 must remain"], &["e.json"]);
     let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
     let cut: Vec<&str> = text.lines().take(1 + 730).collect();
     t.write("cut.csv", cut.join("\n") + "\n");
     t.cmd("estimate-frf cut.csv --signal sig.json --inputs u --outputs y --transient-periods 0 -o e.json")
-        .fails(3, &["cut.csv: 730 rows are not a whole number of periods of 500 samples (1 periods and 230 samples)"], &["e.json"]);
+        .fails(1, &["cut.csv: 730 rows are not a whole number of periods of 500 samples (1 periods and 230 samples)"], &["e.json"]);
     t.cmd("estimate-frf cut.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-estimate periods -o e.json")
-        .fails(3, &["cut.csv: 730 samples are not a whole number of periods"], &["e.json"]);
+        .fails(1, &["cut.csv: 730 samples are not a whole number of periods"], &["e.json"]);
 }
 
 #[test]
@@ -243,7 +243,7 @@ fn singular_excitation_names_the_line() {
     t.cmd(&format!(
         "estimate-frf exp.csv --fs 50 --period-samples 500 --lines {lines} --inputs u --outputs y -o e.json"
     ))
-    .fails(5, &["line 0.6 Hz: no plant input excitation"], &["e.json"]);
+    .fails(1, &["line 0.6 Hz: no plant input excitation"], &["e.json"]);
     let d = t
         .cmd(&format!("estimate-frf exp.csv --fs 50 --period-samples 500 --lines {lines} --inputs u --outputs y --drop-singular -o e.json"))
         .success();
@@ -384,7 +384,7 @@ fn h1_on_random_excitation_of_the_second_order_plant() {
     t.cmd("estimate-frf clean.csv --method h1 --inputs u --outputs y --segment-samples 1000 --window kaiser -o x.json")
         .fails(2, &["unknown window 'kaiser'"], &["x.json"]);
     t.cmd("estimate-frf clean.csv --method h1 --inputs u --outputs y --segment-samples 60000 -o x.json")
-        .fails(3, &["clean.csv: the record holds 0 segment(s) of 60000 samples"], &["x.json"]);
+        .fails(1, &["clean.csv: the record holds 0 segment(s) of 60000 samples"], &["x.json"]);
 }
 
 #[test]

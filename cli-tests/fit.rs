@@ -135,14 +135,14 @@ fn ill_posed_fits_are_refused_and_write_nothing() {
     );
     t.write("bad.json", br#"{"schema": "frfkit/frf@1", "inputs": ["u"], "outputs": ["y"], "freq_hz": [1, 2], "re": [[[1]]], "im": [[[0, 0]]]}"#);
     t.cmd("fit bad.json --order 1 -o m.json").fails(
-        3,
+        1,
         &["bad.json", "'re' must have shape [1][1][2]"],
         &["m.json"],
     );
     let text = std::fs::read_to_string(t.path("est.json")).unwrap();
     t.write("truncated.json", &text[..text.len() / 2]);
     t.cmd("fit truncated.json --order 2 -o m.json").fails(
-        3,
+        1,
         &["truncated.json", "invalid JSON"],
         &["m.json"],
     );

@@ -295,7 +295,7 @@ fn controller_files_round_trip_and_are_checked() {
     k["loops"][0]["num"][0] = serde_json::json!(1.0);
     t.write("edited.json", serde_json::to_string(&k).unwrap());
     t.cmd("loopshape est.json --controller edited.json -o e.json").fails(
-        3,
+        1,
         &["edited.json", "are not those of expr"],
         &["e.json"],
     );

@@ -146,7 +146,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     }
     // errors: a missing field, damaged timing, another encoding, misaligned channels, truncation
     t.cmd("estimate-frf zstd.mcap --signal sig.json --inputs rig.u --outputs sensors.y -o x.json").fails(
-        3,
+        1,
         &["zstd.mcap", "no column 'sensors.y'", "sensors.y.value"],
         &["x.json"],
     );
@@ -159,16 +159,16 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     ] {
         write_mcap(&csv, &t.path("bad.mcap"), Some(mcap::Compression::Zstd), damage);
         t.cmd("estimate-frf bad.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
-            .fails(3, &["bad.mcap", needle], &["x.json"]);
+            .fails(1, &["bad.mcap", needle], &["x.json"]);
     }
     // the stamped log by its arrival times, and without a stamp field
     t.cmd("estimate-frf stamped.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
-        .fails(3, &["stamped.mcap", "channel 'rig'", "non-uniform timing"], &["x.json"]);
+        .fails(1, &["stamped.mcap", "channel 'rig'", "non-uniform timing"], &["x.json"]);
     t.cmd("estimate-frf zstd.mcap --mcap-time stamp --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
-        .fails(3, &["zstd.mcap", "channel 'rig', message 1: no time field 'stamp'"], &["x.json"]);
+        .fails(1, &["zstd.mcap", "channel 'rig', message 1: no time field 'stamp'"], &["x.json"]);
     // a column of the skipped camera channel is named as such
     t.cmd("estimate-frf extra.mcap --signal sig.json --inputs rig.u --outputs camera.y -o x.json").fails(
-        3,
+        1,
         &[
             "extra.mcap",
             "no column 'camera.y'",
@@ -179,14 +179,14 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     );
     // the 10x slower status channel is checked when it is read with the others
     t.cmd("estimate-frf extra.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value,status.temp -o x.json")
-        .fails(3, &["extra.mcap", "channel 'status'", "does not share the clock of 'rig'"], &["x.json"]);
+        .fails(1, &["extra.mcap", "channel 'status'", "does not share the clock of 'rig'"], &["x.json"]);
     let bytes = std::fs::read(t.path("plain.mcap")).unwrap();
     let cut = bytes.len() / 2;
     t.write("cut.mcap", &bytes[..cut]);
     let err = t
         .cmd("estimate-frf cut.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(
-            3,
+            1,
             &[
                 "cut.mcap",
                 "truncated or corrupt MCAP after",
@@ -202,7 +202,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     assert!(offset > 8 && offset <= cut, "offset {offset} of a file cut at {cut}");
     t.write("junk.mcap", b"not an mcap file at all");
     t.cmd("estimate-frf junk.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
-        .fails(3, &["junk.mcap"], &["x.json"]);
+        .fails(1, &["junk.mcap"], &["x.json"]);
 }
 
 #[test]

@@ -42,7 +42,7 @@ fn three_stages_pipe_through_stdin_and_stdout() {
         .current_dir(t.path(""))
         .output()
         .unwrap();
-    assert_eq!(bad.status.code(), Some(3));
+    assert_eq!(bad.status.code(), Some(1));
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("-: expected schema frfkit/frf@1"), "{err}");
     assert!(!t.path("x.json").exists());

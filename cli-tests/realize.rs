@@ -105,25 +105,25 @@ fn ill_posed_realisations_are_refused() {
         &["m.json"],
     );
     t.cmd("realize e.csv --inputs up --outputs pp,pz -o m.json").fails(
-        3,
+        1,
         &["e.csv", "no column 'pz'"],
         &["m.json"],
     );
     t.write("both.csv", "t,u1,u2,y\n0,1,1,0\n0.001,0,0,1\n0.002,0,0,0.5\n0.003,0,0,0.25\n");
     t.cmd("realize both.csv --inputs u1,u2 --outputs y -o m.json").fails(
-        3,
+        1,
         &["both.csv", "more than one input is excited (u1, u2)"],
         &["m.json"],
     );
     t.write("ramp.csv", "t,u,y\n0,1,0\n0.001,2,1\n0.002,3,0.5\n0.003,4,0.25\n");
     t.cmd("realize ramp.csv --inputs u --outputs y -o m.json").fails(
-        3,
+        1,
         &["ramp.csv", "column 'u' is not an impulse or a step"],
         &["m.json"],
     );
     t.write("nan.csv", "t,u,y\n0,1,0\n0.001,0,NaN\n0.002,0,0.5\n");
     t.cmd("realize nan.csv --inputs u --outputs y -o m.json").fails(
-        3,
+        1,
         &["nan.csv", "line 3", "'y'"],
         &["m.json"],
     );

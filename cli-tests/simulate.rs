@@ -156,7 +156,7 @@ fn algebraic_loop_is_rejected() {
         .write("c.json", ctrl)
         .write("r.csv", "t,r\n0,1\n0.001,1\n0.002,1\n")
         .cmd("simulate --plant p.json --controller c.json --reference r.csv -o e.csv")
-        .fails(5, &["algebraic loop", "both have direct feed-through"], &["e.csv"]);
+        .fails(1, &["algebraic loop", "both have direct feed-through"], &["e.csv"]);
 }
 
 #[test]
@@ -171,7 +171,7 @@ fn unstable_closed_loop_is_rejected() {
         .write("c.json", ctrl)
         .write("r.csv", "t,a,b\n0,0,0\n0.001,1,1\n0.002,1,1\n")
         .cmd("simulate --plant p.json --controller c.json --reference r.csv -o e.csv")
-        .fails(5, &["r.csv (closed loop): the closed loop is unstable"], &["e.csv"]);
+        .fails(1, &["r.csv (closed loop): the closed loop is unstable"], &["e.csv"]);
 }
 
 #[test]
@@ -192,7 +192,7 @@ fn reference_problems_name_file_line_and_column() {
             .fixture("second-order/plant.json", "g.json")
             .write("r.csv", csv)
             .cmd("simulate --plant g.json --reference r.csv -o e.csv")
-            .fails(3, needles, &["e.csv"]);
+            .fails(1, needles, &["e.csv"]);
     }
 }
 
@@ -204,13 +204,13 @@ fn model_problems_are_reported_with_the_file() {
         .fixture("hydraulics/plant.json", "hyd.json")
         .write("r.csv", "t,a\n0,1\n0.02,1\n");
     t.cmd("simulate --plant trunc.json --reference r.csv -o e.csv");
-    t.fails(3, &["trunc.json: invalid JSON: EOF while parsing"], &["e.csv"]);
+    t.fails(1, &["trunc.json: invalid JSON: EOF while parsing"], &["e.csv"]);
     t.cmd("simulate --plant frf.json --reference r.csv -o e.csv");
-    t.fails(3, &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"], &["e.csv"]);
+    t.fails(1, &["frf.json: expected schema frfkit/model@1, found frfkit/frf@1"], &["e.csv"]);
     t.cmd("simulate --plant hyd.json --reference r.csv -o e.csv");
-    t.fails(3, &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"], &["e.csv"]);
+    t.fails(1, &["hyd.json: discrete model has sample time 0.001 s but the data need 0.02 s"], &["e.csv"]);
     t.cmd("simulate --plant missing.json --reference r.csv -o e.csv");
-    t.fails(4, &["missing.json: cannot read"], &["e.csv"]);
+    t.fails(1, &["missing.json: cannot read"], &["e.csv"]);
 }
 
 #[test]
@@ -221,5 +221,5 @@ fn option_problems_are_usage_errors() {
     t.cmd("simulate --plant g.json --reference sig.csv --start periodic -o e.csv");
     t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
     t.cmd("simulate --plant g.json --reference sig.csv --fs 40 -o e.csv");
-    t.fails(3, &["sig.csv: column 't' gives a sample rate of 50 Hz but 40 Hz is expected"], &["e.csv"]);
+    t.fails(1, &["sig.csv: column 't' gives a sample rate of 50 Hz but 40 Hz is expected"], &["e.csv"]);
 }

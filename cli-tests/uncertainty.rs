@@ -117,7 +117,7 @@ fn sets_that_do_not_fit_together_are_refused() {
     // other lines
     t.cmd("model bode plant0.json --fmin 0.1 --fmax 10 --points 20 -o other.json").success();
     t.args(&["uncertainty", &g[0], "other.json", "--nominal", "center", "-o", "x.json"]).fails(
-        3,
+        1,
         &["other.json", "lines differ"],
         &["x.json"],
     );
@@ -128,7 +128,7 @@ fn sets_that_do_not_fit_together_are_refused() {
     );
     t.cmd("model bode siso.json --fmin 0.1 --fmax 10 --points 20 -o siso.frf.json").success();
     t.args(&["uncertainty", &g[0], "siso.frf.json", "--nominal", "center", "-o", "x.json"]).fails(
-        3,
+        1,
         &["siso.frf.json", "channels"],
         &["x.json"],
     );

@@ -143,7 +143,7 @@ fn one_operating_point_through_the_chain_and_bad_operating_points() {
     t.cmd("estimate-frf e-d1.csv e-d2.csv --signal sig.json --inputs Fp,Fs --outputs xs,rs --transient-periods 0 -o bare.json")
         .success();
     t.cmd("variator-fit bare.json --params params.json --kappa kappa.json -o x.json").fails(
-        3,
+        1,
         &["bare.json", "no 'rs'"],
         &["x.json"],
     );
@@ -154,14 +154,14 @@ fn one_operating_point_through_the_chain_and_bad_operating_points() {
         h["operating_point"][key] = serde_json::json!(value);
         t.write("h.json", serde_json::to_string(&h).unwrap());
         t.cmd("variator-fit h.json --params params.json --kappa kappa.json -o x.json").fails(
-            3,
+            1,
             &["h.json", needle],
             &["x.json"],
         );
     }
     // inputs named otherwise
     t.cmd("variator-fit g.json --params params.json --kappa kappa.json --names Fs=F2 -o x.json").fails(
-        3,
+        1,
         &["g.json", "no input 'F2'"],
         &["x.json"],
     );
@@ -172,19 +172,19 @@ fn one_operating_point_through_the_chain_and_bad_operating_points() {
     );
     // --op-mean of a column that is not there
     t.cmd("estimate-frf e-d1.csv e-d2.csv --signal sig.json --inputs Fp,Fs --outputs xs,rs --op-mean rs,Tq -o x.json")
-        .fails(3, &["e-d1.csv", "no column 'Tq'"], &["x.json"]);
+        .fails(1, &["e-d1.csv", "no column 'Tq'"], &["x.json"]);
     // an operating point that needs a negative pressure
     t.cmd(
         "simulate --variator params.json --kappa kappa.json --sigma 0.004 --np 2000 --rs 1.9 --pp 1e5 \
          --reference sig-d1.csv -o x.csv",
     )
-    .fails(3, &["secondary pressure would be"], &["x.csv"]);
+    .fails(1, &["secondary pressure would be"], &["x.csv"]);
     // a κ table whose ratios do not increase
     let mut k: Value = d.json("kappa.json");
     k["curve"]["rs"][3] = serde_json::json!(0.1);
     t.write("k.json", serde_json::to_string(&k).unwrap());
     t.cmd("variator-fit g.json --params params.json --kappa k.json -o x.json").fails(
-        3,
+        1,
         &["k.json", "point 4", "increasing"],
         &["x.json"],
     );
@@ -235,7 +235,7 @@ fn equilibrium_records_give_the_kappa_curve_or_a_clear_error() {
     let renamed = text.replacen("t,pp,ps,Np,Ns", "t,p1,p2,N1,N2", 1);
     t.write("eq2.csv", &renamed);
     t.cmd("variator-fit g.json --params params.json --equilibrium eq2.csv -o v2.json").fails(
-        3,
+        1,
         &["eq2.csv", "no column 'pp'"],
         &["v2.json"],
     );
@@ -268,25 +268,25 @@ fn equilibrium_records_give_the_kappa_curve_or_a_clear_error() {
         .collect();
     t.write("bad.csv", drop_ns);
     t.cmd("variator-fit g.json --params params.json --equilibrium bad.csv -o x.json").fails(
-        3,
+        1,
         &["bad.csv", "no column 'Ns'"],
         &["x.json"],
     );
     t.write("bad.csv", edit(7, np, "0"));
     t.cmd("variator-fit g.json --params params.json --equilibrium bad.csv -o x.json").fails(
-        3,
+        1,
         &["bad.csv", "column 'Np', row 7", "positive"],
         &["x.json"],
     );
     t.write("bad.csv", edit(9, np, "nan"));
     t.cmd("variator-fit g.json --params params.json --equilibrium bad.csv -o x.json").fails(
-        3,
+        1,
         &["bad.csv", "Np"],
         &["x.json"],
     );
     // too few steady steps
     t.cmd("variator-fit g.json --params params.json --equilibrium eq.csv --settle-s 11.9 -o x.json").fails(
-        3,
+        1,
         &["eq.csv", "steady step"],
         &["x.json"],
     );

@@ -27,11 +27,10 @@ use std::ffi::OsString;
 const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  a check failed: compare found a difference, or --strict a warning
-  2  usage error: invalid option or option value (off-grid line, bad list, ...)
-  3  invalid input data: a file's content is wrong (missing column, NaN, non-uniform sampling, ...)
-  4  I/O error: a file cannot be read or written
-  5  numerical failure: ill-posed problem (singular matrix, algebraic loop, unstable loop, ...)
+  1  failure: invalid input data (missing column, NaN, non-uniform sampling, truncated file, ...),
+     a file that cannot be read or written, a numerical failure (singular excitation, algebraic
+     or unstable loop, ...), compare found a difference, or --strict a warning
+  2  usage error: invalid option or option value (off-grid line, bad list, unknown channel, ...)
  70  internal error (a bug: please report it)";
 
 /// Frequency-domain system identification and control design.
@@ -86,9 +85,7 @@ enum Command {
 fn exit_code(e: &Error) -> i32 {
     match e.kind() {
         ErrorKind::Usage => 2,
-        ErrorKind::InvalidData => 3,
-        ErrorKind::Io => 4,
-        ErrorKind::Numerical => 5,
+        ErrorKind::InvalidData | ErrorKind::Io | ErrorKind::Numerical => 1,
         ErrorKind::Mismatch | ErrorKind::Strict => 1,
         _ => 70,
     }

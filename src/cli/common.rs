@@ -17,6 +17,11 @@ pub struct Context {
     pub strict: bool,
     /// How experiment files are read (`--mcap-time`).
     pub read: frfkit::io::experiment::ReadOptions,
+    /// `--json`: a run summary goes to stdout (see [`Context::summary_json`]).
+    pub json: bool,
+    /// What the run summary reports: every line said, the warnings, the files written and
+    /// the key values a subcommand recorded.
+    record: std::cell::RefCell<Record>,
     /// Warnings said so far (counted with or without `verbose`), the first one kept.
     warnings: std::cell::RefCell<(usize, Option<String>)>,
     /// Summary lines and warnings, printed when the run succeeds: a failed run prints its one
@@ -31,6 +36,8 @@ impl Context {
             verbose,
             strict: false,
             read: Default::default(),
+            json: false,
+            record: Default::default(),
             warnings: std::cell::RefCell::new((0, None)),
             messages: std::cell::RefCell::new(Vec::new()),
         }
@@ -64,14 +71,64 @@ impl Context {
     /// Lines starting `warning:` or `frfkit: warning:` are counted as warnings (`--strict`).
     pub fn say(&self, line: impl AsRef<str>) {
         let l = line.as_ref().trim_start();
+        let mut record = self.record.borrow_mut();
         if let Some(w) = l.strip_prefix("frfkit: warning: ").or_else(|| l.strip_prefix("warning: ")) {
             let mut ws = self.warnings.borrow_mut();
             ws.0 += 1;
             ws.1.get_or_insert_with(|| w.to_string());
+            record.warnings.push(w.to_string());
+        } else if !l.starts_with("wrote ") {
+            record.messages.push(l.to_string());
         }
         if self.verbose {
             self.messages.borrow_mut().push(line.as_ref().to_string());
         }
+    }
+
+    /// Record a key result for the `--json` summary (`values.NAME`), e.g. a margin or a count.
+    pub fn value(&self, name: &str, value: impl Into<serde_json::Value>) {
+        self.record.borrow_mut().values.insert(name.to_string(), value.into());
+    }
+
+    /// Print a report line on stdout (`compare`); with `--json` it goes into the summary's
+    /// `report` instead, so that stdout holds one JSON document.
+    pub fn report(&self, line: impl AsRef<str>) {
+        if self.json {
+            self.record.borrow_mut().report.push(line.as_ref().to_string());
+        } else {
+            println!("{}", line.as_ref());
+        }
+    }
+
+    /// The `frfkit/run@1` summary of this run (`--json`): `result` is what the subcommand
+    /// returned, `exit` its exit code.
+    pub fn summary_json(&self, result: &Result<()>, exit: i32) -> String {
+        let r = self.record.borrow();
+        let error = result.as_ref().err().map(|e| RunError {
+            kind: match e.kind() {
+                frfkit::ErrorKind::Usage => "usage",
+                frfkit::ErrorKind::InvalidData => "data",
+                frfkit::ErrorKind::Io => "io",
+                frfkit::ErrorKind::Numerical => "numerical",
+                frfkit::ErrorKind::Mismatch => "mismatch",
+                frfkit::ErrorKind::Strict => "strict",
+                _ => "internal",
+            },
+            message: e.to_string(),
+        });
+        let summary = RunSummary {
+            schema: "frfkit/run@1",
+            command: &self.command,
+            ok: result.is_ok(),
+            exit,
+            error,
+            outputs: r.outputs.iter().map(|p| p.display().to_string()).collect(),
+            warnings: &r.warnings,
+            messages: &r.messages,
+            report: &r.report,
+            values: &r.values,
+        };
+        json::to_pretty_string(&summary).unwrap_or_default()
     }
 
     /// The queued lines, removed (a batch job's messages, printed by the batch).
@@ -85,6 +142,39 @@ impl Context {
             eprintln!("{m}");
         }
     }
+}
+
+/// The `frfkit/run@1` document (docs/formats.md).
+#[derive(Serialize)]
+struct RunSummary<'a> {
+    schema: &'static str,
+    command: &'a [String],
+    ok: bool,
+    exit: i32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<RunError>,
+    outputs: Vec<String>,
+    warnings: &'a [String],
+    messages: &'a [String],
+    #[serde(skip_serializing_if = "<[String]>::is_empty")]
+    report: &'a [String],
+    values: &'a std::collections::BTreeMap<String, serde_json::Value>,
+}
+
+#[derive(Serialize)]
+struct RunError {
+    kind: &'static str,
+    message: String,
+}
+
+/// What a `--json` run summary holds beyond the command and its result.
+#[derive(Default)]
+struct Record {
+    messages: Vec<String>,
+    warnings: Vec<String>,
+    report: Vec<String>,
+    outputs: Vec<PathBuf>,
+    values: std::collections::BTreeMap<String, serde_json::Value>,
 }
 
 /// Parse `name=value[,name=value...]` for the given channel names, or a bare value for all
@@ -176,7 +266,13 @@ pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
             ),
         ));
     }
+    if ctx.json && set.paths().iter().any(|p| frfkit::io::is_stdio(p)) {
+        return Err(Error::usage(
+            "--json prints the run summary on standard output: write the outputs to files, not '-'",
+        ));
+    }
     let written = set.commit()?;
+    ctx.record.borrow_mut().outputs.extend(written.iter().cloned());
     for p in &written {
         if frfkit::io::is_stdio(p) {
             ctx.say("wrote standard output");

@@ -53,31 +53,37 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let t = Tolerances { rtol: a.rtol, atol: a.atol, mag_db: a.mag_db, phase_deg: a.phase_deg };
     let r =
         compare(&va, &vb, &t).map_err(|e| e.context(format!("{} vs {}", a.a.display(), a.b.display())))?;
+    ctx.value("compared", r.compared);
+    ctx.value("differences", r.differences.len());
+    // infinite when the documents differ in structure: absent then
+    if r.worst_ratio.is_finite() {
+        ctx.value("worst_ratio", r.worst_ratio);
+    }
     if r.differences.is_empty() {
-        println!(
+        ctx.report(format!(
             "{} and {} agree: {} values, worst {:.3} of the tolerance",
             a.a.display(),
             a.b.display(),
             r.compared,
             r.worst_ratio
-        );
+        ));
         ctx.flush();
         return Ok(());
     }
-    println!(
+    ctx.report(format!(
         "{} and {} differ: {} of {} values beyond the tolerance; the worst:",
         a.a.display(),
         a.b.display(),
         r.differences.len(),
         r.compared
-    );
+    ));
     for d in r.differences.iter().take(a.show) {
         let by = if d.excess.is_finite() {
             format!("{:.3}× the tolerance", d.excess)
         } else {
             "structure".into()
         };
-        println!("  {}: {} vs {} ({by})", d.path, d.a, d.b);
+        ctx.report(format!("  {}: {} vs {} ({by})", d.path, d.a, d.b));
     }
     let worst = &r.differences[0];
     Err(Error::mismatch(format!(

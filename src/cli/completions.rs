@@ -33,6 +33,9 @@ pub struct ManArgs {
 }
 
 pub fn completions(a: CompletionsArgs, ctx: &Context) -> Result<()> {
+    if ctx.json {
+        return Err(Error::usage("completions prints its script on standard output: no --json"));
+    }
     let mut cmd = super::Cli::command();
     let mut out = Vec::new();
     clap_complete::generate(a.shell, &mut cmd, "frfkit", &mut out);

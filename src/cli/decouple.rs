@@ -287,6 +287,10 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     for f in &failed {
         ctx.say(format!("warning: {f}"));
     }
+    for r in &ranking {
+        ctx.value(&format!("criterion.{}", r.method), r.criterion);
+    }
+    ctx.value("written", chosen.name());
     ctx.say(format!("  T_u = {:?}, T_y = {:?}", best.tu, best.ty));
     common::commit(ctx, set_out)?;
     Ok(())

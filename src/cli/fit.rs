@@ -266,7 +266,13 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let svg = fit_plot(&title, &frf, &fitted.model)?;
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
-    for line in summary(&fitted.report) {
+    let r = &fitted.report;
+    ctx.value("order", r.order);
+    ctx.value("states", r.states);
+    ctx.value("stable", r.stable);
+    ctx.value("cost", r.cost);
+    ctx.value("normalised_cost", r.normalised_cost);
+    for line in summary(r) {
         ctx.say(line);
     }
     common::commit(ctx, set)?;

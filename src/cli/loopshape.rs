@@ -743,6 +743,15 @@ fn say_table(ctx: &Context, r: &LoopResult, labels: &[String], prefix: &str) {
         r.per_frf.len()
     ));
     let w = &r.worst;
+    let key = format!("{}loop{}", prefix.replace(' ', "_"), r.index);
+    if let Some(g) = &w.gain_margin {
+        ctx.value(&format!("{key}.gm_db"), g.value.gain_margin_db);
+    }
+    if let Some(p) = &w.phase_margin {
+        ctx.value(&format!("{key}.pm_deg"), p.value.phase_margin_deg);
+    }
+    ctx.value(&format!("{key}.ms_db"), w.ms.value.db);
+    ctx.value(&format!("{key}.mt_db"), w.mt.value.db);
     match &w.gain_margin {
         Some(g) => ctx.say(format!(
             "  GM      {:>8.2} dB  @ {:>8.3} Hz  ({})",

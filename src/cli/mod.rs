@@ -60,6 +60,10 @@ struct Cli {
     /// {sec, nanosec}) instead of the log time, e.g. `stamp` or `header.stamp`
     #[arg(long, global = true, value_name = "FIELD")]
     mcap_time: Option<String>,
+    /// Print a JSON summary of the run on stdout (frfkit/run@1: ok, exit code, error kind and
+    /// message, files written, warnings, key values) — for scripts; outputs must be files
+    #[arg(long, global = true)]
+    json: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -158,20 +162,31 @@ pub fn main(args: Vec<OsString>) -> i32 {
             let joined = message.join(" ");
             let joined = joined.strip_prefix("error: ").unwrap_or(&joined);
             eprintln!("frfkit: error: {joined} (see --help)");
+            if args.iter().any(|a| a == "--json") {
+                let ctx = common::Context::new(&args, false);
+                let e = Error::usage(format!("{joined} (see --help)"));
+                print!("{}", ctx.summary_json(&Err(e), 2));
+            }
             return 2;
         }
     };
     let mut ctx = common::Context::new(&args, !cli.quiet);
     ctx.strict = cli.strict;
     ctx.read.mcap_time = cli.mcap_time;
-    match run(cli.command, &ctx) {
+    ctx.json = cli.json;
+    let result = run(cli.command, &ctx);
+    let code = match &result {
         Ok(()) => {
             ctx.flush();
             0
         }
         Err(e) => {
             eprintln!("frfkit: error: {e}");
-            exit_code(&e)
+            exit_code(e)
         }
+    };
+    if ctx.json {
+        print!("{}", ctx.summary_json(&result, code));
     }
+    code
 }

@@ -434,6 +434,13 @@ pub fn say_check(ctx: &Context, c: &frfkit::io::formats::RobustCheck) {
     for (what, p) in
         [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]
     {
+        let key = what.replace(' ', "_");
+        ctx.value(&format!("{key}.peak"), p.peak);
+        ctx.value(&format!("{key}.f_hz"), p.f_hz);
+        if let Some(m) = p.margin {
+            ctx.value(&format!("{key}.margin"), m);
+        }
+        ctx.value(&format!("{key}.robustly_stable"), p.robustly_stable);
         ctx.say(format!(
             "  {what:<20} peak {:.4} @ {:.3} Hz, margin {} — {}",
             p.peak,

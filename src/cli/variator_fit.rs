@@ -378,6 +378,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             .filter(|&e| e != el)
             .map(|(o, i)| f.errors[o][i].rms_log_error)
             .fold(0.0, f64::max);
+        ctx.value(&format!("sigma_cmm.rs={}", d.op.rs), f.value);
         ctx.say(format!(
             "{:>6.3} {:>9.0} {:>10.4e} {:>9.4} {:>10.3e} {:>10.3e} {:>10.3e}",
             d.op.rs,
@@ -389,6 +390,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             fitted(s)
         ));
     }
+    ctx.value("shafai.cr", cr);
+    ctx.value("shafai.worst_rs", worst);
     ctx.say(format!("Shafai: one c_r = {cr:.4e} N·s/m for all points; worst fit at r_s = {worst:.3}"));
     if a.plot {
         write_plots(&a, &params, &file, &points, &cmm, cr, &names, &mut set)?;

@@ -868,6 +868,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         .zip(&est.g.value)
         .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
         .fold(0.0, f64::max);
+    ctx.value("method", method_name(method));
+    ctx.value("lines", freq_kept.len());
+    ctx.value("experiments", exps.len());
+    ctx.value("max_relative_std", worst);
+    ctx.value("max_condition", est.condition.iter().cloned().fold(0.0, f64::max));
     ctx.say(format!(
         "{} method: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
         method_name(method),

@@ -33,6 +33,21 @@ fn jobs_in_parallel_write_what_jobs_in_sequence_write() {
         assert!(d.path_exists(&format!("runs/e{k}.svg")));
     }
     assert_eq!(d.stderr(), err, "the messages come in file order whatever the jobs");
+    assert!(!err.contains('█'), "no progress bar when stderr is not a terminal:\n{err}");
+    // on a terminal (a pty from script(1)) the bar is drawn on stderr
+    let bin = env!("CARGO_BIN_EXE_frfkit");
+    let tty = std::process::Command::new("script")
+        .args(["-qec", &format!("'{bin}' batch -j 2 {files} {template}"), "/dev/null"])
+        .current_dir(t.path(""))
+        .output()
+        .expect("script(1) from util-linux");
+    let shown = String::from_utf8_lossy(&tty.stdout);
+    assert!(tty.status.success() && shown.contains("4/4 jobs"), "{shown}");
+    // --json lists every job's outputs
+    let d = t.cmd(&format!("--json batch -j 2 {files} {template}")).success();
+    let v: serde_json::Value = serde_json::from_slice(&d.out.stdout).unwrap();
+    assert_eq!(v["outputs"].as_array().unwrap().len(), 8, "{v}");
+    assert_eq!(v["outputs"][2], "runs/e2.frf.json");
     // each job is its own run: its provenance names its own file
     let v = d.json("runs/e2.frf.json");
     assert_eq!(v["provenance"]["inputs"][0]["file"], "runs/e2.csv");

@@ -65,16 +65,26 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         .num_threads(a.jobs.unwrap_or(0))
         .build()
         .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
-    let (verbose, strict) = (ctx.verbose, ctx.strict);
-    let results: Vec<(Result<()>, Vec<String>)> =
-        pool.install(|| jobs.par_iter().map(|args| super::dispatch_collect(args, verbose, strict)).collect());
+    let parent = super::Inherited { verbose: ctx.verbose, strict: ctx.strict, read: ctx.read.clone() };
+    let bar = ctx.progress(jobs.len() as u64, "jobs");
+    let results: Vec<super::Outcome> = pool.install(|| {
+        jobs.par_iter()
+            .map(|args| {
+                let r = super::dispatch_collect(args, &parent);
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
     let mut first_error = None;
     let mut failed = 0;
-    for ((file, (result, messages)), args) in a.files.iter().zip(results).zip(&jobs) {
-        for m in messages {
+    for ((file, job), args) in a.files.iter().zip(results).zip(&jobs) {
+        for m in job.messages {
             ctx.say(format!("{}: {m}", file.display()));
         }
-        if let Err(e) = result {
+        ctx.add_outputs(job.outputs);
+        if let Err(e) = job.result {
             failed += 1;
             first_error.get_or_insert((e, args.join(" ")));
         }

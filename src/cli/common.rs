@@ -85,6 +85,20 @@ impl Context {
         }
     }
 
+    /// A progress bar on stderr for long work (`len` steps of `unit`): drawn only when stderr
+    /// is a terminal (indicatif hides it otherwise) and neither `--quiet` nor `--json` is given.
+    pub fn progress(&self, len: u64, unit: &str) -> indicatif::ProgressBar {
+        if !self.verbose || self.json {
+            return indicatif::ProgressBar::hidden();
+        }
+        let bar = indicatif::ProgressBar::new(len);
+        let template = format!("{{bar:30}} {{pos}}/{{len}} {unit} {{msg}} [{{elapsed}}, {{eta}} left]");
+        if let Ok(style) = indicatif::ProgressStyle::with_template(&template) {
+            bar.set_style(style);
+        }
+        bar
+    }
+
     /// Record a key result for the `--json` summary (`values.NAME`), e.g. a margin or a count.
     pub fn value(&self, name: &str, value: impl Into<serde_json::Value>) {
         self.record.borrow_mut().values.insert(name.to_string(), value.into());
@@ -129,6 +143,16 @@ impl Context {
             values: &r.values,
         };
         json::to_pretty_string(&summary).unwrap_or_default()
+    }
+
+    /// The files written so far.
+    pub fn outputs(&self) -> Vec<PathBuf> {
+        self.record.borrow().outputs.clone()
+    }
+
+    /// Count files written by a job of this run (`batch`) as written by it.
+    pub fn add_outputs(&self, paths: Vec<PathBuf>) {
+        self.record.borrow_mut().outputs.extend(paths);
     }
 
     /// The queued lines, removed (a batch job's messages, printed by the batch).

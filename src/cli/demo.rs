@@ -9,7 +9,6 @@ use frfkit::io::csv::write_experiment;
 use frfkit::io::formats::{KAPPA_SCHEMA, KappaFile};
 use frfkit::variator::reference_curve;
 use frfkit::{Error, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 /// Run every stage on the embedded fixture data.
@@ -350,8 +349,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     super::common::write_json(&mut set, Path::new("variator/kappa-true.json"), &truth)?;
     set.commit()?;
     let steps = steps();
-    let bar = ProgressBar::new(steps.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("valid template"));
+    let bar = ctx.progress(steps.len() as u64, "steps");
     let mut captions: Vec<(PathBuf, String)> = Vec::new();
     for (what, args) in &steps {
         bar.set_message(*what);

@@ -117,12 +117,30 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
 
 /// Run one subcommand given its arguments (without the program name), as the demo does.
 fn dispatch(args: &[String], verbose: bool) -> frfkit::Result<()> {
-    dispatch_collect(args, verbose, false).0
+    dispatch_collect(args, &Inherited { verbose, ..Default::default() }).result
+}
+
+/// What a job run by `batch` (or a demo step) takes from the run that started it.
+#[derive(Debug, Clone, Default)]
+struct Inherited {
+    verbose: bool,
+    strict: bool,
+    read: frfkit::io::experiment::ReadOptions,
+}
+
+/// What a job run by [`dispatch_collect`] did.
+struct Outcome {
+    result: frfkit::Result<()>,
+    /// The lines it would have printed.
+    messages: Vec<String>,
+    /// The files it wrote.
+    outputs: Vec<std::path::PathBuf>,
 }
 
 /// Run one subcommand given its arguments (without the program name) and return its result
-/// with the messages it would have printed (for `batch`).
-fn dispatch_collect(args: &[String], verbose: bool, strict: bool) -> (frfkit::Result<()>, Vec<String>) {
+/// with the messages it would have printed and the files it wrote (for `batch`). The job's own
+/// global options add to those it inherits.
+fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     let argv: Vec<OsString> =
         std::iter::once("frfkit".into()).chain(args.iter().map(OsString::from)).collect();
     let cli = match Cli::try_parse_from(&argv) {
@@ -130,17 +148,21 @@ fn dispatch_collect(args: &[String], verbose: bool, strict: bool) -> (frfkit::Re
         Err(e) => {
             let text = e.render().to_string();
             let first = text.lines().next().unwrap_or("").trim().trim_start_matches("error: ").to_string();
-            return (
-                Err(Error::usage(format!("{first} (see frfkit {} --help)", args.first().map_or("", |s| s)))),
-                Vec::new(),
-            );
+            return Outcome {
+                result: Err(Error::usage(format!(
+                    "{first} (see frfkit {} --help)",
+                    args.first().map_or("", |s| s)
+                ))),
+                messages: Vec::new(),
+                outputs: Vec::new(),
+            };
         }
     };
-    let mut ctx = common::Context::new(&argv, verbose && !cli.quiet);
-    ctx.strict = strict || cli.strict;
-    ctx.read.mcap_time = cli.mcap_time;
-    let r = run(cli.command, &ctx);
-    (r, ctx.take_messages())
+    let mut ctx = common::Context::new(&argv, parent.verbose && !cli.quiet);
+    ctx.strict = parent.strict || cli.strict;
+    ctx.read.mcap_time = cli.mcap_time.or_else(|| parent.read.mcap_time.clone());
+    let result = run(cli.command, &ctx);
+    Outcome { result, messages: ctx.take_messages(), outputs: ctx.outputs() }
 }
 
 /// Run the command line `args` (program name first); returns the exit code.

@@ -76,7 +76,11 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let r = ratios(spec)?;
         let pp = stepped_primary_pressure(&cmm, &r, ps0, hold)?;
         let ps = vec![ps0; pp.len()];
-        let rec = cmm.record(r[0], &pp, &ps, 1.0 / fs_hz, a.substeps)?;
+        let bar = ctx.progress(pp.len() as u64, "samples");
+        let rec = cmm.record_with_progress(r[0], &pp, &ps, (1.0 / fs_hz, a.substeps), &|k| {
+            bar.set_position(k as u64)
+        })?;
+        bar.finish_and_clear();
         ctx.say(format!("equilibrium experiment: {} steps of {} samples at p_s = {ps0} Pa", r.len(), hold));
         (fs_hz, 0.0, Vec::new(), Vec::new(), rec)
     } else {
@@ -128,7 +132,11 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
                 cmm.periodic_start(rs0, &pp[..m], &ps[..m], dt, a.substeps)?
             }
         };
-        let rec = cmm.record(start, &pp, &ps, dt, a.substeps).map_err(|e| e.context(ref_path.display()))?;
+        let bar = ctx.progress(pp.len() as u64, "samples");
+        let rec = cmm
+            .record_with_progress(start, &pp, &ps, (dt, a.substeps), &|k| bar.set_position(k as u64))
+            .map_err(|e| e.context(ref_path.display()))?;
+        bar.finish_and_clear();
         let fs_n = rec.fp[0] / kappa.at(rs0)?.0.exp();
         ctx.say(format!(
             "variator at r_s = {rs0}: p_p = {pp0} Pa, p_s = {ps0} Pa, F_s ≈ {fs_n:.0} N, N_p = {np} rpm"

@@ -51,6 +51,12 @@ fn non_negative(side: &str, p: f64, rs: f64) -> Result<f64> {
     }
 }
 
+/// A progress callback: samples done so far.
+pub type Progress<'a> = dyn Fn(usize) + 'a;
+
+/// How often (in samples) a long simulation reports its progress.
+pub const PROGRESS_EVERY: usize = 8192;
+
 /// The simulated variator.
 pub struct Cmm<'a> {
     /// Parameters.
@@ -102,7 +108,21 @@ impl Cmm<'_> {
     /// Simulate like [`Cmm::simulate`] and log what a rig logs: pressures, speeds (no slip:
     /// `N_s = r_s N_p`), the clamping forces of eqs. (2.4)–(2.5) and the outputs.
     pub fn record(&self, rs0: f64, pp: &[f64], ps: &[f64], dt: f64, substeps: usize) -> Result<Record> {
-        let (rs, xs) = self.simulate(rs0, pp, ps, dt, substeps)?;
+        self.record_with_progress(rs0, pp, ps, (dt, substeps), &|_| {})
+    }
+
+    /// [`Cmm::record`], calling `progress(samples done)` every [`PROGRESS_EVERY`] samples
+    /// (the command line draws a bar with it).
+    pub fn record_with_progress(
+        &self,
+        rs0: f64,
+        pp: &[f64],
+        ps: &[f64],
+        (dt, substeps): (f64, usize),
+        progress: &Progress<'_>,
+    ) -> Result<Record> {
+        let (mut rs, mut xs) = (Vec::with_capacity(pp.len()), Vec::with_capacity(pp.len()));
+        self.run(rs0, (pp, ps), (dt, substeps), false, Some((&mut rs, &mut xs)), progress)?;
         let np = vec![self.np_rpm; rs.len()];
         let ns: Vec<f64> = rs.iter().map(|r| r * self.np_rpm).collect();
         let fp: Vec<f64> = pp.iter().map(|&p| self.params.primary_force(p, self.np_rpm)).collect();
@@ -127,7 +147,8 @@ impl Cmm<'_> {
         dt: f64,
         substeps: usize,
     ) -> Result<f64> {
-        let g = |r: f64| -> Result<f64> { Ok(self.run(r, (pp, ps), (dt, substeps), true, None)? - r) };
+        let g =
+            |r: f64| -> Result<f64> { Ok(self.run(r, (pp, ps), (dt, substeps), true, None, &|_| {})? - r) };
         let (mut x0, mut x1) = (guess, guess * (1.0 + 1e-4));
         let (mut g0, mut g1) = (g(x0)?, g(x1)?);
         for _ in 0..50 {
@@ -155,6 +176,7 @@ impl Cmm<'_> {
         (dt, substeps): (f64, usize),
         wrap: bool,
         mut log: Option<(&mut Vec<f64>, &mut Vec<f64>)>,
+        progress: &Progress<'_>,
     ) -> Result<f64> {
         if pp.len() != ps.len() || pp.is_empty() || dt.is_nan() || dt <= 0.0 || substeps == 0 {
             return Err(Error::usage(
@@ -164,6 +186,9 @@ impl Cmm<'_> {
         let n = pp.len();
         let h = 1.0 / substeps as f64;
         for k in 0..n {
+            if k % PROGRESS_EVERY == 0 && k > 0 {
+                progress(k);
+            }
             if let Some((rs_out, xs_out)) = log.as_mut() {
                 let (_, rsm) =
                     geometry::radii(self.params, r).map_err(|e| e.context(format!("sample {k}")))?;
@@ -201,7 +226,7 @@ impl Cmm<'_> {
         substeps: usize,
     ) -> Result<(Vec<f64>, Vec<f64>)> {
         let (mut rs_out, mut xs_out) = (Vec::with_capacity(pp.len()), Vec::with_capacity(pp.len()));
-        self.run(rs0, (pp, ps), (dt, substeps), false, Some((&mut rs_out, &mut xs_out)))?;
+        self.run(rs0, (pp, ps), (dt, substeps), false, Some((&mut rs_out, &mut xs_out)), &|_| {})?;
         Ok((rs_out, xs_out))
     }
 }

@@ -635,8 +635,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     let mut hashes = Vec::new();
     let mut extras = Vec::new();
     let mut op_means: Vec<(String, f64, f64)> = Vec::new();
+    let bar = ctx.progress(a.experiments.len() as u64, "files");
     for path in &a.experiments {
+        bar.set_message(common::file_name(path));
         let got = collect(path, &columns, &ex, &ks, &extra, &a, &ctx.read)?;
+        bar.inc(1);
         hashes.push(got.sha256);
         if op_means.is_empty() {
             op_means = got.op_means;
@@ -657,6 +660,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         ));
         exps.push(spectra);
     }
+    bar.finish_and_clear();
     // zippered excitation: regroup the lines of the one experiment into virtual experiments
     let mut freq = freq;
     let mut line_names = line_names;

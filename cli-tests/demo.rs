@@ -3,6 +3,7 @@
 
 use crate::support::{Test, repo};
 use std::fs;
+use std::path::PathBuf;
 
 #[test]
 fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
@@ -52,20 +53,51 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
         assert!(index.contains(key), "index.html lacks {key}");
     }
     let mut compared = 0;
-    for dir in ["second-order", "hydraulics", "variator"] {
-        for entry in fs::read_dir(repo().join("fixtures").join(dir)).unwrap() {
+    let fixtures = repo().join("fixtures");
+    let mut stack: Vec<PathBuf> =
+        ["second-order", "hydraulics", "variator"].map(|d| fixtures.join(d)).to_vec();
+    while let Some(dir) = stack.pop() {
+        for entry in fs::read_dir(&dir).unwrap() {
             let p = entry.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            let fresh = fs::read(t.path("d").join(dir).join(&name))
-                .unwrap_or_else(|_| panic!("demo did not write {dir}/{name}"));
+            if p.is_dir() {
+                stack.push(p);
+                continue;
+            }
+            let rel = p.strip_prefix(&fixtures).unwrap().to_path_buf();
+            let fresh = fs::read(t.path("d").join(&rel))
+                .unwrap_or_else(|_| panic!("demo did not write {}", rel.display()));
             assert!(
                 fresh == fs::read(&p).unwrap(),
-                "fixtures/{dir}/{name} differs from what the demo writes: run `just fixtures`"
+                "fixtures/{} differs from what the demo writes: run `just fixtures`",
+                rel.display()
             );
             compared += 1;
         }
     }
-    assert!(compared >= 22, "only {compared} fixture files compared");
+    assert!(compared >= 30, "only {compared} fixture files compared");
+    // §4.7 at three ratios: the plants at 0.60 and 2.10 are the nominal one with a static
+    // output-multiplicative perturbation (I + D), so the radius of the fitted nominal against all
+    // six estimates is σ̄ of the larger D (2.10) up to noise and fit error, and no line's radius
+    // may fall below it by more than the noise
+    let sigma_max = |d: [[f64; 2]; 2]| {
+        let f2: f64 = d.iter().flatten().map(|x| x * x).sum();
+        let det = d[0][0] * d[1][1] - d[0][1] * d[1][0];
+        ((f2 + (f2 * f2 - 4.0 * det * det).sqrt()) / 2.0).sqrt()
+    };
+    let truth = sigma_max([[0.25, -0.10], [0.08, -0.20]]).max(sigma_max([[-0.15, 0.05], [0.03, 0.10]]));
+    let u: serde_json::Value =
+        serde_json::from_slice(&fs::read(t.path("d").join("hydraulics/uncertainty.json")).unwrap()).unwrap();
+    let mut radius = crate::support::nums(&u["radius"]);
+    assert!(radius.iter().all(|&r| r > 0.9 * truth), "radius {radius:?} below σ̄(D) = {truth}");
+    radius.sort_by(f64::total_cmp);
+    let median = radius[radius.len() / 2];
+    assert!((median / truth - 1.0).abs() < 0.1, "median radius {median} vs σ̄(D) = {truth}");
+    let worst = crate::support::nums(&u["worst_frf"]);
+    let at_high = worst.iter().filter(|&&k| k == 4.0 || k == 5.0).count();
+    assert!(
+        at_high * 10 >= worst.len() * 8,
+        "the r_s = 2.10 estimates are the worst at most lines: {worst:?}"
+    );
 }
 
 #[test]

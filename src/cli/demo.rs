@@ -25,7 +25,11 @@ use std::path::{Path, PathBuf};
 ///                  of G, T, CS from all four, the biased element-wise direct estimate, an
 ///                  order-2 MIMO fit of G, its step responses and continuous equivalent,
 ///                  static decoupling by the five methods of §5.2 with the decoupled FRF,
-///                  margins of both loops closed through the pre-compensator
+///                  margins of both loops closed through the pre-compensator; the same
+///                  experiment set at the ratios r_s = 0.60 and 2.10 (hydraulics/r0.60/,
+///                  r2.10/: synthetic plants, the nominal one with a known static
+///                  output-multiplicative perturbation), the uncertainty of the nominal model
+///                  across the three ratios and the robust check of the SLC design
 ///   variator/      the §6.3–6.4 pushbelt variator: a nonlinear CMM simulation with a synthetic
 ///                  κ(r_s) and σ_CMM(r_s), an equilibrium record (100 steps), pressure
 ///                  multisine experiments at r_s = 0.5, 0.9, 1.0, 1.1, 1.5, 1.9, their FRFs
@@ -41,9 +45,11 @@ pub struct Args {
 }
 
 /// Fixture models, embedded so the demo runs from the binary alone.
-const MODELS: [(&str, &str); 4] = [
+const MODELS: [(&str, &str); 6] = [
     ("second-order/plant.json", include_str!("../../fixtures/second-order/plant.json")),
     ("hydraulics/plant.json", include_str!("../../fixtures/hydraulics/plant.json")),
+    ("hydraulics/plant-r0.60.json", include_str!("../../fixtures/hydraulics/plant-r0.60.json")),
+    ("hydraulics/plant-r2.10.json", include_str!("../../fixtures/hydraulics/plant-r2.10.json")),
     ("hydraulics/controller.json", include_str!("../../fixtures/hydraulics/controller.json")),
     ("variator/params.json", include_str!("../../fixtures/variator/params.json")),
 ];
@@ -209,6 +215,44 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             ),
         ));
     }
+    // §4.7: the same experiment set at the two other ratios of the thesis (synthetic plants:
+    // the nominal one with a known output-multiplicative perturbation, fixtures/README.md)
+    for (k, ratio) in ["0.60", "2.10"].into_iter().enumerate() {
+        for (j, dirs) in ["identity", "hadamard"].into_iter().enumerate() {
+            for d in 1..=2 {
+                let seed = 11 + 10 * k + 2 * j + d;
+                let truth = if j == 0 && d == 1 {
+                    format!(" --true-frf hydraulics/r{ratio}/true-frf.json")
+                } else {
+                    String::new()
+                };
+                steps.push((
+                    "§4.7 closed-loop simulation at another ratio",
+                    format!(
+                        "simulate --plant hydraulics/plant-r{ratio}.json --controller hydraulics/controller.json \
+                         --reference hydraulics/signal-{dirs}-d{d}.csv.gz --signal hydraulics/signal-{dirs}.json \
+                         --op pp=7,ps=15 --noise 0.01 --seed {seed} --start periodic \
+                         -o hydraulics/r{ratio}/closed-loop-{dirs}-d{d}.csv.gz{truth}"
+                    ),
+                ));
+            }
+            let plot = if j == 0 {
+                format!(
+                    " --plot hydraulics/r{ratio}/estimated-frf-identity.svg --overlay hydraulics/r{ratio}/true-frf.json"
+                )
+            } else {
+                String::new()
+            };
+            steps.push((
+                "§4.7 estimate at another ratio (one pair of directions)",
+                format!(
+                    "estimate-frf hydraulics/r{ratio}/closed-loop-{dirs}-d1.csv.gz hydraulics/r{ratio}/closed-loop-{dirs}-d2.csv.gz \
+                     --signal hydraulics/signal-{dirs}.json --inputs up,us --outputs pp,ps --transient-periods 0 \
+                     --op pp=7,ps=15 -o hydraulics/r{ratio}/estimated-frf-{dirs}.json{plot}"
+                ),
+            ));
+        }
+    }
     steps.extend([
         (
             "§4.7 parametric MIMO fit (discrete, order 2, rank-1 residues: 2 states)",
@@ -251,9 +295,12 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             "loopshape export hydraulics/controller-slc.json -o hydraulics/controller-slc-1khz.json".into(),
         ),
         (
-            "§3.8.1, §4.7: output-multiplicative uncertainty of the fitted model against the repeated measurements \
-             (their noise included), static and order-2 rational bounds (Figures 3.12, 4.15)",
+            "§3.8.1, §4.7: output-multiplicative uncertainty of the model fitted at r_s = 1.22 against the \
+             measurements at the three ratios 0.60, 1.22, 2.10 (two direction pairs each, their noise included), \
+             static and order-2 rational bounds (Figures 3.12, 4.15)",
             "uncertainty hydraulics/estimated-frf-identity.json hydraulics/estimated-frf-hadamard.json \
+             hydraulics/r0.60/estimated-frf-identity.json hydraulics/r0.60/estimated-frf-hadamard.json \
+             hydraulics/r2.10/estimated-frf-identity.json hydraulics/r2.10/estimated-frf-hadamard.json \
              --nominal hydraulics/fitted-model.json --structure output-multiplicative --order 2 \
              -o hydraulics/uncertainty.json --plot"
                 .into(),

@@ -94,7 +94,7 @@ fn uncertainty(root: &Path, out: &mut String) {
     };
     let _ = writeln!(
         out,
-        "<h3>Uncertainty and robust stability: <code>hydraulics/uncertainty.json</code>, <code>robust-check.json</code></h3>\n<p>{} uncertainty of the fitted model against the repeated measurements: static bound γ = {} (Figure 4.15), order-{} rational weight.</p>\n<table><tr><th>weight</th><th>peak of {}</th><th>at [Hz]</th><th>margin</th><th>robustly stable</th></tr>",
+        "<h3>Uncertainty and robust stability: <code>hydraulics/uncertainty.json</code>, <code>robust-check.json</code></h3>\n<p>{} uncertainty of the model fitted at r<sub>s</sub> = 1.22 against the estimates at the three ratios 0.60, 1.22, 2.10: static bound γ = {} (Figure 4.15), order-{} rational weight.</p>\n<table><tr><th>weight</th><th>peak of {}</th><th>at [Hz]</th><th>margin</th><th>robustly stable</th></tr>",
         esc(u["structure"].as_str().unwrap_or("")),
         num(u.get("static_bound"), 4),
         u.pointer("/weight/order").map_or("–".into(), |v| v.to_string()),

@@ -43,6 +43,19 @@ fn jobs_in_parallel_write_what_jobs_in_sequence_write() {
         .expect("script(1) from util-linux");
     let shown = String::from_utf8_lossy(&tty.stdout);
     assert!(tty.status.success() && shown.contains("4/4 jobs"), "{shown}");
+    // a pattern that the shell did not expand is expanded by frfkit (sorted), for every stage
+    let d = t.cmd(&format!("batch -j 2 runs/e?.csv {template}")).success();
+    assert_eq!(d.stderr(), err, "the pattern gives the same jobs in the same order");
+    let d =
+        t.cmd("estimate-frf runs/e[12].csv --signal sig.json --inputs u --outputs y -o both.json").success();
+    let v = d.json("both.json");
+    assert_eq!(v["provenance"]["inputs"][0]["file"], "runs/e1.csv");
+    assert_eq!(v["provenance"]["inputs"][1]["file"], "runs/e2.csv");
+    t.cmd("estimate-frf runs/x*.csv --signal sig.json --inputs u --outputs y -o none.json").fails(
+        1,
+        &["'runs/x*.csv': no file matches"],
+        &["none.json"],
+    );
     // --json lists every job's outputs
     let d = t.cmd(&format!("--json batch -j 2 {files} {template}")).success();
     let v: serde_json::Value = serde_json::from_slice(&d.out.stdout).unwrap();

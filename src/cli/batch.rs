@@ -52,7 +52,8 @@ fn fill(template: &[String], file: &Path) -> Vec<String> {
         .collect()
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    a.files = super::common::expand_inputs(&a.files)?;
     let sub = a.command.first().map(String::as_str).unwrap_or("");
     if matches!(sub, "batch" | "demo") {
         return Err(Error::usage(format!("batch cannot run '{sub}'")));

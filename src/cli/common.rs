@@ -201,6 +201,31 @@ struct Record {
     values: std::collections::BTreeMap<String, serde_json::Value>,
 }
 
+/// Expand glob patterns among input file arguments (quoted patterns in scripts, shells that do
+/// not expand them): an argument with `*`, `?` or `[` that is not an existing file is replaced by
+/// the files it matches, in sorted order; a pattern that matches nothing is an error naming it.
+/// Other arguments are kept as they are (`-` included).
+pub fn expand_inputs(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::with_capacity(args.len());
+    for a in args {
+        let text = a.to_string_lossy();
+        if !text.contains(['*', '?', '[']) || a.exists() {
+            out.push(a.clone());
+            continue;
+        }
+        let paths =
+            glob::glob(&text).map_err(|e| Error::usage(format!("'{text}': not a valid pattern: {e}")))?;
+        let mut found: Vec<PathBuf> =
+            paths.map(|p| p.map_err(|e| Error::io(e.path(), "read", e.error()))).collect::<Result<_>>()?;
+        if found.is_empty() {
+            return Err(Error::data(format!("'{text}': no file matches")));
+        }
+        found.sort();
+        out.extend(found);
+    }
+    Ok(out)
+}
+
 /// Parse `name=value[,name=value...]` for the given channel names, or a bare value for all
 /// channels. Unlisted channels get `default`.
 pub fn assignments(option: &str, text: &str, names: &[String], default: f64) -> Result<Vec<f64>> {

@@ -168,7 +168,8 @@ fn controller_at(path: &Path, n: usize, freq: &[f64]) -> Result<Vec<DMatrix<C64>
     c.frequency_response(freq).map_err(|e| e.context(path.display()))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    a.frfs = common::expand_inputs(&a.frfs)?;
     let chosen = method(&a)?;
     if !(a.one_way_weight >= 0.0 && a.one_way_weight.is_finite()) {
         return Err(Error::usage("--one-way-weight must be a non-negative number"));

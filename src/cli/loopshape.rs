@@ -313,7 +313,8 @@ fn to_results(d: &Design, an: &[LoopAnalysis]) -> Vec<LoopResult> {
         .collect()
 }
 
-fn analyse(a: AnalyseArgs, ctx: &Context) -> Result<()> {
+fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
+    a.frfs = common::expand_inputs(&a.frfs)?;
     // required by clap unless a subcommand is given
     let out = a.out.clone().ok_or_else(|| Error::usage("loopshape needs -o FILE"))?;
     let frfs: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;

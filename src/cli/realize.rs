@@ -105,7 +105,8 @@ fn read_one(
     Ok((rec, exp.fs_hz))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    a.experiments = common::expand_inputs(&a.experiments)?;
     let (inputs, outputs) = (names(&a.inputs), names(&a.outputs));
     if inputs.is_empty() || outputs.is_empty() {
         return Err(Error::usage("--inputs and --outputs need at least one column each"));

@@ -164,7 +164,8 @@ fn nested(m: &[DMatrix<C64>], part: impl Fn(C64) -> f64) -> Vec<Vec<Vec<f64>>> {
     (0..ny).map(|o| (0..nu).map(|i| m.iter().map(|x| part(x[(o, i)])).collect()).collect()).collect()
 }
 
-fn build(a: BuildArgs, ctx: &Context) -> Result<()> {
+fn build(mut a: BuildArgs, ctx: &Context) -> Result<()> {
+    a.frfs = common::expand_inputs(&a.frfs)?;
     let out = a.out.clone().ok_or_else(|| Error::usage("uncertainty needs -o FILE"))?;
     let nominal_arg = a.nominal.clone().ok_or_else(|| Error::usage("uncertainty needs --nominal"))?;
     let set: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;

@@ -268,7 +268,8 @@ fn dense(freq: &[f64], below: f64) -> Result<Vec<f64>> {
     frfkit::frf::log_grid(freq[0] * below, freq[freq.len() - 1], (4 * freq.len()).max(50))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    a.frfs = common::expand_inputs(&a.frfs)?;
     let params = VariatorParamsFile::read(&a.params)?;
     let mut inputs: Vec<&Path> = vec![&a.params];
     let mut kappa = match (&a.equilibrium, &a.kappa) {

@@ -502,6 +502,7 @@ pub(super) fn to_frf(
 }
 
 pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+    a.experiments = common::expand_inputs(&a.experiments)?;
     let periodic_lpm = a.method == MethodChoice::Lpm && (a.signal.is_some() || a.lines.is_some());
     a.transient_periods =
         a.transient_periods_arg.unwrap_or(if a.method == MethodChoice::Lpm { 0 } else { 1 });

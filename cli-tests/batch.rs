@@ -56,6 +56,13 @@ fn jobs_in_parallel_write_what_jobs_in_sequence_write() {
         &["'runs/x*.csv': no file matches"],
         &["none.json"],
     );
+    // compare jobs: their reports come with the job's messages, in file order
+    let d = t.cmd("batch -j 2 runs/e1.frf.json runs/e2.frf.json -- compare {} runs/e1.frf.json").fails(
+        1,
+        &["batch: 1 of 2 job(s) failed", "runs/e2.frf.json and runs/e1.frf.json differ"],
+        &[],
+    );
+    assert!(d.out.stdout.is_empty(), "{}", String::from_utf8_lossy(&d.out.stdout));
     // --json lists every job's outputs
     let d = t.cmd(&format!("--json batch -j 2 {files} {template}")).success();
     let v: serde_json::Value = serde_json::from_slice(&d.out.stdout).unwrap();

@@ -75,6 +75,15 @@ fn strict_turns_warnings_into_failures_and_quiet_silences_summaries() {
         .success();
     assert!(d.stderr().is_empty(), "{}", d.stderr());
     assert!(d.path_exists("g3.json"));
+    // a crossover beyond the data (not extrapolated): a warning, a failure under --strict
+    let ls = "loopshape g3.json --fs 1000 --loop 1=1e5*pi(0.63) --loop 2=1e5*pi(0.63)";
+    let d = t.cmd(ls).args(&["-o", "ls.json"]).success();
+    assert!(d.stderr().contains("a gain crossover above the data is not seen"), "{}", d.stderr());
+    t.cmd(ls).args(&["-o", "ls2.json", "--strict"]).fails(
+        1,
+        &["--strict: 2 warning(s)", "loop 1 on g3.json", "above the data"],
+        &["ls2.json"],
+    );
 }
 
 #[test]

@@ -19,6 +19,9 @@ pub struct Context {
     pub read: frfkit::io::experiment::ReadOptions,
     /// `--json`: a run summary goes to stdout (see [`Context::summary_json`]).
     pub json: bool,
+    /// A job of `batch`: report lines join the job's messages (printed in file order), since
+    /// jobs running in parallel cannot share stdout.
+    pub job: bool,
     /// What the run summary reports: every line said, the warnings, the files written and
     /// the key values a subcommand recorded.
     record: std::cell::RefCell<Record>,
@@ -37,6 +40,7 @@ impl Context {
             strict: false,
             read: Default::default(),
             json: false,
+            job: false,
             record: Default::default(),
             warnings: std::cell::RefCell::new((0, None)),
             messages: std::cell::RefCell::new(Vec::new()),
@@ -109,6 +113,8 @@ impl Context {
     pub fn report(&self, line: impl AsRef<str>) {
         if self.json {
             self.record.borrow_mut().report.push(line.as_ref().to_string());
+        } else if self.job {
+            self.say(line);
         } else {
             println!("{}", line.as_ref());
         }
@@ -160,8 +166,12 @@ impl Context {
         self.messages.borrow_mut().drain(..).collect()
     }
 
-    /// Print the queued lines.
+    /// Print the queued lines (a batch job's stay queued for the batch, which prints them in
+    /// file order).
     pub fn flush(&self) {
+        if self.job {
+            return;
+        }
         for m in self.messages.borrow_mut().drain(..) {
             eprintln!("{m}");
         }

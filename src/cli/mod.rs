@@ -160,6 +160,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     };
     let mut ctx = common::Context::new(&argv, parent.verbose && !cli.quiet);
     ctx.strict = parent.strict || cli.strict;
+    ctx.job = true;
     ctx.read.mcap_time = cli.mcap_time.or_else(|| parent.read.mcap_time.clone());
     let result = run(cli.command, &ctx);
     Outcome { result, messages: ctx.take_messages(), outputs: ctx.outputs() }

@@ -43,6 +43,7 @@ fn jobs_in_parallel_write_what_jobs_in_sequence_write() {
         .expect("script(1) from util-linux");
     let shown = String::from_utf8_lossy(&tty.stdout);
     assert!(tty.status.success() && shown.contains("4/4 jobs"), "{shown}");
+    assert!(!shown.contains("files"), "the jobs draw no bars of their own: {shown}");
     // a pattern that the shell did not expand is expanded by frfkit (sorted), for every stage
     let d = t.cmd(&format!("batch -j 2 runs/e?.csv {template}")).success();
     assert_eq!(d.stderr(), err, "the pattern gives the same jobs in the same order");

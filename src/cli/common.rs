@@ -90,9 +90,10 @@ impl Context {
     }
 
     /// A progress bar on stderr for long work (`len` steps of `unit`): drawn only when stderr
-    /// is a terminal (indicatif hides it otherwise) and neither `--quiet` nor `--json` is given.
+    /// is a terminal (indicatif hides it otherwise) and neither `--quiet` nor `--json` is given;
+    /// never in a batch job or demo step (the batch or demo draws its own).
     pub fn progress(&self, len: u64, unit: &str) -> indicatif::ProgressBar {
-        if !self.verbose || self.json {
+        if !self.verbose || self.json || self.job {
             return indicatif::ProgressBar::hidden();
         }
         let bar = indicatif::ProgressBar::new(len);

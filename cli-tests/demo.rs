@@ -8,8 +8,14 @@ use std::path::PathBuf;
 #[test]
 fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
     let mut t = Test::new();
-    t.cmd("demo --out d");
+    t.cmd("demo --out d --json");
     let done = t.success();
+    // --json lists every file the demo wrote (its steps' outputs too), ending with index.html
+    let run: serde_json::Value = serde_json::from_slice(&done.out.stdout).unwrap();
+    let outputs = run["outputs"].as_array().unwrap();
+    assert!(outputs.len() > 150, "{} outputs", outputs.len());
+    assert!(outputs.last().unwrap().as_str().unwrap().ends_with("d/index.html"), "{outputs:?}");
+    assert!(outputs.iter().all(|p| std::path::Path::new(p.as_str().unwrap()).exists()));
     let err = done.stderr();
     assert!(
         err.contains("outputs in") && err.contains("second-order") && err.contains("hydraulics"),

@@ -394,14 +394,17 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         provenance: None,
     };
     super::common::write_json(&mut set, Path::new("variator/kappa-true.json"), &truth)?;
-    set.commit()?;
+    let written = set.commit()?;
+    ctx.add_outputs(written.iter().map(|p| root.join(p)).collect());
     let steps = steps();
     let bar = ctx.progress(steps.len() as u64, "steps");
     let mut captions: Vec<(PathBuf, String)> = Vec::new();
     for (what, args) in &steps {
         bar.set_message(*what);
         let before = demo_index::svgs(Path::new("."));
-        super::dispatch(args, false).map_err(|e| e.context(format!("demo step '{what}'")))?;
+        let step = super::dispatch(args, false);
+        step.result.map_err(|e| e.context(format!("demo step '{what}'")))?;
+        ctx.add_outputs(step.outputs.iter().map(|p| root.join(p)).collect());
         for p in demo_index::svgs(Path::new(".")).into_iter().filter(|p| !before.contains(p)) {
             captions.push((p, what.to_string()));
         }
@@ -410,7 +413,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     bar.finish_and_clear();
     let mut set = OutputSet::new();
     set.write_bytes(Path::new("index.html"), demo_index::page(Path::new("."), &captions).as_bytes())?;
-    set.commit()?;
+    let written = set.commit()?;
+    ctx.add_outputs(written.iter().map(|p| root.join(p)).collect());
     ctx.say(format!("frfkit demo: {} steps done; outputs in {}", steps.len(), root.display()));
     for (dir, what) in [
         ("signals", "one example of every excitation kind (JSON, CSV, SVG)"),

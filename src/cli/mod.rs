@@ -116,8 +116,8 @@ fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
 }
 
 /// Run one subcommand given its arguments (without the program name), as the demo does.
-fn dispatch(args: &[String], verbose: bool) -> frfkit::Result<()> {
-    dispatch_collect(args, &Inherited { verbose, ..Default::default() }).result
+fn dispatch(args: &[String], verbose: bool) -> Outcome {
+    dispatch_collect(args, &Inherited { verbose, ..Default::default() })
 }
 
 /// What a job run by `batch` (or a demo step) takes from the run that started it.

@@ -67,7 +67,6 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             r.compared,
             r.worst_ratio
         ));
-        ctx.flush();
         return Ok(());
     }
     ctx.report(format!(

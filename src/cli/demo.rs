@@ -401,13 +401,13 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     let mut captions: Vec<(PathBuf, String)> = Vec::new();
     for (what, args) in &steps {
         bar.set_message(*what);
-        let before = demo_index::svgs(Path::new("."));
         let step = super::dispatch(args, false);
         step.result.map_err(|e| e.context(format!("demo step '{what}'")))?;
-        ctx.add_outputs(step.outputs.iter().map(|p| root.join(p)).collect());
-        for p in demo_index::svgs(Path::new(".")).into_iter().filter(|p| !before.contains(p)) {
-            captions.push((p, what.to_string()));
+        // the plots a step wrote get its description (the first step wins for a plot drawn twice)
+        for p in step.outputs.iter().filter(|p| p.extension().is_some_and(|x| x == "svg")) {
+            captions.push((p.clone(), what.to_string()));
         }
+        ctx.add_outputs(step.outputs.iter().map(|p| root.join(p)).collect());
         bar.inc(1);
     }
     bar.finish_and_clear();

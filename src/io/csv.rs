@@ -383,7 +383,7 @@ impl ExperimentSource for CsvSource {
             .read_to_end(&mut rest)
             .map_err(|e| Error::data(format!("{}: cannot read: {e}", self.file)))?;
         let digest = self.hasher.lock().expect("hasher lock").clone().finalize();
-        Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+        Ok(super::hex(&digest))
     }
 
     fn stream(

@@ -48,14 +48,16 @@ pub trait ExperimentSource {
 
     /// Index of column `name`, or an error naming the file and the columns it has.
     fn column_index(&self, name: &str) -> Result<usize> {
-        self.names().iter().position(|n| n == name).ok_or_else(|| {
-            Error::data(format!(
-                "{}: no column '{name}' (columns: {})",
-                self.path().display(),
-                self.names().join(", ")
-            ))
-        })
+        self.names()
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| no_column(self.path(), name, self.names(), ""))
     }
+}
+
+/// The error for a column `name` that `path` lacks, listing the columns it has (and `note`).
+pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -> Error {
+    Error::data(format!("{}: no column '{name}' (columns: {}){note}", path.display(), names.join(", ")))
 }
 
 /// How experiment files are read, beyond what the file says.
@@ -111,13 +113,11 @@ impl Experiment {
     }
     /// The samples of column `name`, or an error naming the file and the columns it has.
     pub fn column(&self, name: &str) -> Result<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice()).ok_or_else(|| {
-            Error::data(format!(
-                "{}: no column '{name}' (columns: {})",
-                self.path.display(),
-                self.names.join(", ")
-            ))
-        })
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+            .ok_or_else(|| no_column(&self.path, name, &self.names, ""))
     }
 }
 

@@ -48,9 +48,13 @@ pub struct McapSource {
     owner: Vec<usize>,
     /// Channels skipped for their encoding: (topic, encoding).
     skipped: Vec<(String, String)>,
-    access: Access,
-    /// Samples read by `count_rows` for the next `stream`: (channels, samples).
-    cache: Option<(Vec<usize>, Vec<Samples>)>,
+    /// The summary of an indexed file (`None`: the file was streamed at open).
+    summary: Option<Box<mcap::Summary>>,
+    /// Each channel's samples once read: all of them at open for a streamed file, on demand
+    /// through the index otherwise.
+    samples: Vec<Option<Samples>>,
+    /// The last set of channels checked for a common clock, and its period in ns.
+    clock: Option<(Vec<usize>, f64)>,
     sha256: Option<String>,
     /// Chunks decompressed by indexed reads (a test looks).
     chunks_read: std::cell::Cell<usize>,
@@ -65,16 +69,7 @@ struct ChannelInfo {
     paths: Vec<Vec<String>>,
 }
 
-/// How samples are obtained.
-enum Access {
-    /// Indexed reads through the summary; channels are loaded when a run asks for them.
-    Indexed(Box<mcap::Summary>),
-    /// Streamed once at open: every JSON channel's samples (same order as `channels`).
-    Loaded(Vec<Samples>),
-}
-
 /// One channel's samples.
-#[derive(Clone)]
 struct Samples {
     /// Time stamps in ns (log time or the time field).
     times: Vec<i64>,
@@ -228,8 +223,9 @@ impl McapSource {
             names: Vec::new(),
             owner: Vec::new(),
             skipped: Vec::new(),
-            access: Access::Loaded(Vec::new()),
-            cache: None,
+            summary: None,
+            samples: Vec::new(),
+            clock: None,
             sha256: None,
             chunks_read: Default::default(),
         };
@@ -238,11 +234,7 @@ impl McapSource {
             None => src.open_streamed(file)?,
         }
         if src.channels.is_empty() {
-            let skipped: Vec<String> = src
-                .skipped
-                .iter()
-                .map(|(t, e)| format!("channel '{t}' has message encoding '{e}'"))
-                .collect();
+            let skipped = src.skipped();
             return Err(Error::data(if skipped.is_empty() {
                 format!("{p}: no channel with numeric fields")
             } else {
@@ -254,6 +246,11 @@ impl McapSource {
             src.owner.extend(std::iter::repeat_n(k, c.fields.len()));
         }
         Ok(src)
+    }
+
+    /// The channels skipped for their encoding, each as "channel 'T' has message encoding 'E'".
+    fn skipped(&self) -> Vec<String> {
+        self.skipped.iter().map(|(t, e)| format!("channel '{t}' has message encoding '{e}'")).collect()
     }
 
     fn decoder(&self) -> Decoder<'_> {
@@ -285,7 +282,8 @@ impl McapSource {
                 self.channels.push(info);
             }
         }
-        self.access = Access::Indexed(Box::new(summary));
+        self.samples = self.channels.iter().map(|_| None).collect();
+        self.summary = Some(Box::new(summary));
         Ok(())
     }
 
@@ -333,42 +331,58 @@ impl McapSource {
         self.sha256 = Some(hashing.finish_hex()?);
         loaded.retain(|(_, info, _)| !info.fields.is_empty());
         loaded.sort_by_key(|(id, _, _)| *id);
-        let mut samples = Vec::new();
         for (_, info, s) in loaded {
             self.channels.push(info);
-            samples.push(s);
+            self.samples.push(Some(s));
         }
-        self.access = Access::Loaded(samples);
         Ok(())
     }
 
-    /// The samples of channels `wanted` (indices into `channels`, ascending), read through the
-    /// index when there is one.
-    fn samples(&self, wanted: &[usize]) -> Result<Vec<Samples>> {
-        match &self.access {
-            Access::Loaded(all) => Ok(wanted.iter().map(|&k| all[k].clone()).collect()),
-            Access::Indexed(summary) => {
-                let mut file = File::open(&self.path).map_err(|e| Error::io(&self.path, "read", &e))?;
-                let mut out: Vec<Samples> = wanted
-                    .iter()
-                    .map(|&k| Samples {
-                        times: Vec::new(),
-                        values: vec![Vec::new(); self.channels[k].fields.len()],
-                    })
-                    .collect();
-                let chans: Vec<Arc<mcap::Channel<'static>>> =
-                    wanted.iter().map(|&k| summary.channels[&self.channels[k].id].clone()).collect();
-                let decoder = self.decoder();
-                indexed_messages(self, &mut file, summary, &chans, &mut |id, data, log_time| {
-                    let j =
-                        wanted.iter().position(|&k| self.channels[k].id == id).expect("filtered by channel");
-                    let info = &self.channels[wanted[j]];
-                    decoder.push(info, &mut out[j], data, log_time)?;
-                    Ok(true)
-                })?;
-                Ok(out)
+    /// Make sure the channels holding `columns` are read (through the index for those not read
+    /// yet) and share one clock; returns those channels (ascending) and the period in ns. The
+    /// check runs once per set of channels (`count_rows` then `stream` read and check once).
+    fn prepare(&mut self, columns: &[usize]) -> Result<(Vec<usize>, f64)> {
+        let wanted = self.channels_of(columns);
+        let missing: Vec<usize> = wanted.iter().copied().filter(|&k| self.samples[k].is_none()).collect();
+        if !missing.is_empty() {
+            for (k, s) in missing.iter().zip(self.read_indexed(&missing)?) {
+                self.samples[*k] = Some(s);
             }
         }
+        if let Some((w, dt)) = &self.clock
+            && *w == wanted
+        {
+            return Ok((wanted, *dt));
+        }
+        let dt = self.common_clock(&wanted)?;
+        self.clock = Some((wanted.clone(), dt));
+        Ok((wanted, dt))
+    }
+
+    /// The samples of channels `wanted` (indices into `channels`), read through the index.
+    fn read_indexed(&self, wanted: &[usize]) -> Result<Vec<Samples>> {
+        let Some(summary) = &self.summary else {
+            unreachable!("a streamed file holds every channel's samples from the start")
+        };
+        let mut file = File::open(&self.path).map_err(|e| Error::io(&self.path, "read", &e))?;
+        let mut out: Vec<Samples> = wanted
+            .iter()
+            .map(|&k| Samples { times: Vec::new(), values: vec![Vec::new(); self.channels[k].fields.len()] })
+            .collect();
+        let chans: Vec<Arc<mcap::Channel<'static>>> =
+            wanted.iter().map(|&k| summary.channels[&self.channels[k].id].clone()).collect();
+        let decoder = self.decoder();
+        indexed_messages(self, &mut file, summary, &chans, &mut |id, data, log_time| {
+            let j = wanted.iter().position(|&k| self.channels[k].id == id).expect("filtered by channel");
+            decoder.push(&self.channels[wanted[j]], &mut out[j], data, log_time)?;
+            Ok(true)
+        })?;
+        Ok(out)
+    }
+
+    /// The samples of channel `k` (read by [`McapSource::prepare`]).
+    fn channel_samples(&self, k: usize) -> &Samples {
+        self.samples[k].as_ref().expect("prepared")
     }
 
     /// The channels (ascending) holding `columns`; the first channel for none.
@@ -417,12 +431,13 @@ impl McapSource {
         Ok((t[t.len() - 1] as i128 - t[0] as i128) as f64 / (t.len() - 1) as f64)
     }
 
-    /// Check that the channels `wanted` with samples `s` share one clock; its period in ns.
-    fn common_clock(&self, wanted: &[usize], s: &[Samples]) -> Result<f64> {
+    /// Check that the channels `wanted` (read) share one clock; its period in ns.
+    fn common_clock(&self, wanted: &[usize]) -> Result<f64> {
         let p = self.path.display();
-        let (k0, first) = (wanted[0], &s[0]);
+        let (k0, first) = (wanted[0], self.channel_samples(wanted[0]));
         let dt = self.period(k0, first)?;
-        for (&k, c) in wanted.iter().zip(s).skip(1) {
+        for &k in &wanted[1..] {
+            let c = self.channel_samples(k);
             let d = self.period(k, c)?;
             if ((d - dt) / dt).abs() > 1e-6 || c.times.len() != first.times.len() {
                 return Err(Error::data(format!(
@@ -498,19 +513,11 @@ impl ExperimentSource for McapSource {
     fn column_index(&self, name: &str) -> Result<usize> {
         self.names.iter().position(|n| n == name).ok_or_else(|| {
             let skipped: String = self
-                .skipped
+                .skipped()
                 .iter()
-                .map(|(t, e)| {
-                    format!(
-                        "; channel '{t}' has message encoding '{e}' (not read: frfkit reads json channels)"
-                    )
-                })
+                .map(|s| format!("; {s} (not read: frfkit reads json channels)"))
                 .collect();
-            Error::data(format!(
-                "{}: no column '{name}' (columns: {}){skipped}",
-                self.path.display(),
-                self.names.join(", ")
-            ))
+            super::experiment::no_column(&self.path, name, &self.names, &skipped)
         })
     }
     fn stream(
@@ -519,12 +526,7 @@ impl ExperimentSource for McapSource {
         fs_hz: Option<f64>,
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
-        let wanted = self.channels_of(columns);
-        let samples = match self.cache.take() {
-            Some((w, s)) if w == wanted => s,
-            _ => self.samples(&wanted)?,
-        };
-        let dt = self.common_clock(&wanted, &samples)?;
+        let (wanted, dt) = self.prepare(columns)?;
         let fs = 1e9 / dt;
         if let Some(f) = fs_hz
             && ((f - fs) / f).abs() > 1e-6
@@ -544,6 +546,7 @@ impl ExperimentSource for McapSource {
                 (j, f)
             })
             .collect();
+        let samples: Vec<&Samples> = wanted.iter().map(|&k| self.channel_samples(k)).collect();
         let rows = samples[0].times.len();
         let mut row = vec![0.0; columns.len()];
         for k in 0..rows {
@@ -555,17 +558,10 @@ impl ExperimentSource for McapSource {
         Ok(Timing { rows, fs_hz: fs, t0: samples[0].times[0] as f64 * 1e-9 })
     }
     fn count_rows(&mut self, columns: &[usize], _fs_hz: Option<f64>) -> Result<usize> {
-        // read and check now (a dropped sample is named as such, not as a row count), and keep
-        // the samples for `stream`
-        let wanted = self.channels_of(columns);
-        let samples = match self.cache.take() {
-            Some((w, s)) if w == wanted => s,
-            _ => self.samples(&wanted)?,
-        };
-        self.common_clock(&wanted, &samples)?;
-        let rows = samples[0].times.len();
-        self.cache = Some((wanted, samples));
-        Ok(rows)
+        // read and check now (a dropped sample is named as such, not as a row count); `stream`
+        // then reuses both
+        let (wanted, _) = self.prepare(columns)?;
+        Ok(self.channel_samples(wanted[0]).times.len())
     }
     fn sha256_hex(&mut self) -> Result<String> {
         if self.sha256.is_none() {
@@ -631,8 +627,8 @@ mod tests {
         write(&streamed, 500, false);
         let mut i = McapSource::open(&indexed).unwrap();
         let mut s = McapSource::open(&streamed).unwrap();
-        assert!(matches!(i.access, Access::Indexed(_)));
-        assert!(matches!(s.access, Access::Loaded(_)));
+        assert!(i.summary.is_some() && i.samples.iter().all(Option::is_none), "indexed: read on demand");
+        assert!(s.summary.is_none() && s.samples.iter().all(Option::is_some), "streamed: read at open");
         assert_eq!(i.names(), ["a.nested.y", "a.x", "b.z"], "fields sorted by name");
         assert_eq!(i.names(), s.names());
         let (ri, ti) = rows(&mut i, &["b.z", "a.nested.y"]);

@@ -168,7 +168,7 @@ pub fn sha256_file(path: &Path) -> Result<String> {
         }
         hasher.update(&buf[..n]);
     }
-    Ok(hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
+    Ok(hex(&hasher.finalize()))
 }
 
 /// A reader that hashes (SHA-256) every byte it passes on: the provenance hash of a file that
@@ -186,7 +186,7 @@ impl<R: std::io::Read> HashingReader<R> {
     /// Read what is left and return the lowercase hex hash of every byte.
     pub fn finish_hex(mut self) -> Result<String> {
         std::io::copy(&mut self, &mut std::io::sink()).map_err(|e| Error::data(format!("read: {e}")))?;
-        Ok(self.hasher.finalize().iter().map(|b| format!("{b:02x}")).collect())
+        Ok(hex(&self.hasher.finalize()))
     }
 }
 
@@ -200,7 +200,11 @@ impl<R: std::io::Read> std::io::Read for HashingReader<R> {
 
 /// Lowercase hex SHA-256 of a byte buffer.
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    let digest = Sha256::digest(bytes);
+    hex(&Sha256::digest(bytes))
+}
+
+/// Lowercase hex of a digest.
+fn hex(digest: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 

@@ -50,6 +50,20 @@ fn ratios(spec: &str) -> Result<Vec<f64>> {
     Ok((0..n).map(|k| r1 + (r2 - r1) * k as f64 / (n - 1) as f64).collect())
 }
 
+/// Simulate and log the record, with a progress bar over the samples.
+fn record(
+    ctx: &Context,
+    cmm: &Cmm,
+    rs0: f64,
+    (pp, ps): (&[f64], &[f64]),
+    step: (f64, usize),
+) -> Result<Record> {
+    let bar = ctx.progress(pp.len() as u64, "samples");
+    let rec = cmm.record_with_progress(rs0, pp, ps, step, &|k| bar.set_position(k as u64));
+    bar.finish_and_clear();
+    rec
+}
+
 fn need<T: Copy>(v: Option<T>, what: &str) -> Result<T> {
     v.ok_or_else(|| Error::usage(format!("simulate --variator needs {what}")))
 }
@@ -76,11 +90,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let r = ratios(spec)?;
         let pp = stepped_primary_pressure(&cmm, &r, ps0, hold)?;
         let ps = vec![ps0; pp.len()];
-        let bar = ctx.progress(pp.len() as u64, "samples");
-        let rec = cmm.record_with_progress(r[0], &pp, &ps, (1.0 / fs_hz, a.substeps), &|k| {
-            bar.set_position(k as u64)
-        })?;
-        bar.finish_and_clear();
+        let rec = record(ctx, &cmm, r[0], (&pp, &ps), (1.0 / fs_hz, a.substeps))?;
         ctx.say(format!("equilibrium experiment: {} steps of {} samples at p_s = {ps0} Pa", r.len(), hold));
         (fs_hz, 0.0, Vec::new(), Vec::new(), rec)
     } else {
@@ -132,11 +142,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
                 cmm.periodic_start(rs0, &pp[..m], &ps[..m], dt, a.substeps)?
             }
         };
-        let bar = ctx.progress(pp.len() as u64, "samples");
-        let rec = cmm
-            .record_with_progress(start, &pp, &ps, (dt, a.substeps), &|k| bar.set_position(k as u64))
+        let rec = record(ctx, &cmm, start, (&pp, &ps), (dt, a.substeps))
             .map_err(|e| e.context(ref_path.display()))?;
-        bar.finish_and_clear();
         let fs_n = rec.fp[0] / kappa.at(rs0)?.0.exp();
         ctx.say(format!(
             "variator at r_s = {rs0}: p_p = {pp0} Pa, p_s = {ps0} Pa, F_s ≈ {fs_n:.0} N, N_p = {np} rpm"

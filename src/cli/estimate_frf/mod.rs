@@ -877,7 +877,8 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     ctx.value("lines", freq_kept.len());
     ctx.value("experiments", exps.len());
     ctx.value("max_relative_std", worst);
-    ctx.value("max_condition", est.condition.iter().cloned().fold(0.0, f64::max));
+    let max_condition = est.condition.iter().cloned().fold(0.0, f64::max);
+    ctx.value("max_condition", max_condition);
     ctx.say(format!(
         "{} method: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
         method_name(method),
@@ -886,7 +887,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         show(*freq_kept.last().expect("at least one line")),
         exps.len(),
         worst,
-        est.condition.iter().cloned().fold(0.0, f64::max)
+        max_condition
     ));
     common::commit(ctx, set)?;
     Ok(())

@@ -88,11 +88,7 @@ impl Compensators {
 /// largest `|W_ii|` product over the assignment — the decoupled loop `i` stays nearest to the
 /// plant's channel `i`.
 fn eigenvectors(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
-    let n = g.nrows();
-    let f = faer::Mat::<C64>::from_fn(n, n, |i, j| g[(i, j)]);
-    let e = f.eigen().map_err(|e| Error::numerical(format!("eigendecomposition failed: {e:?}")))?;
-    let u = e.U();
-    let w = DMatrix::from_fn(n, n, |i, j| u[(i, j)]);
+    let (_, w) = crate::numerics::linalg::eigen_complex(g)?;
     Ok(best_assignment(&w))
 }
 
@@ -143,7 +139,7 @@ pub fn align_eig(g: &DMatrix<C64>) -> Result<Compensators> {
 /// `svd`: `G = U Σ Vᴴ`, `T_y = ALIGN(U) ≈ Uᴴ`, `T_u = ALIGN(V̄)ᵀ ≈ V` (Skogestad &
 /// Postlethwaite 2005, §3.3.4 and §10.6).
 pub fn svd(g: &DMatrix<C64>) -> Result<Compensators> {
-    let d = crate::linalg::svd_complex(g)?;
+    let d = crate::numerics::linalg::svd_complex(g)?;
     let v_conj = d.vt.transpose(); // (Vᴴ)ᵀ = V̄
     Compensators { ty: align(&d.u)?, tu: align(&v_conj)?.transpose() }.normalised()
 }

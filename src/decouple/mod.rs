@@ -11,13 +11,12 @@
 
 pub mod align;
 pub mod mu;
-pub mod optim;
 
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
-pub use crate::linalg::from_rows;
-use crate::linalg::to_rows as rows;
+pub use crate::numerics::linalg::from_rows;
+use crate::numerics::linalg::to_rows as rows;
 use crate::rng::{SeededRng, Stream};
 use align::Compensators;
 use nalgebra::{DMatrix, Matrix2};
@@ -58,7 +57,7 @@ pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
 
 /// `σ̄(G)/σ(G)`.
 pub fn condition(g: &DMatrix<C64>) -> Result<f64> {
-    let s = crate::linalg::svd_complex(g)?.s;
+    let s = crate::numerics::linalg::svd_complex(g)?.s;
     Ok(s[0] / s[s.len() - 1])
 }
 
@@ -401,7 +400,8 @@ pub fn optimal(
         for _cycle in 0..6 {
             let before = fx;
             for step in [0.3, 0.03, 0.003] {
-                let r = optim::nelder_mead(objective, &x, step, (1e-12, 1e-12), 3000 * params);
+                let r =
+                    crate::numerics::optim::nelder_mead(objective, &x, step, (1e-12, 1e-12), 3000 * params);
                 evaluations += r.evaluations;
                 if r.f <= fx {
                     fx = r.f;
@@ -504,7 +504,7 @@ pub struct MethodResult {
 
 /// `[σ(T)/σ̄(T), σ̄(T)/σ(T)]` (eq. 5.11).
 pub fn s_bound_factors(ty: &DMatrix<f64>) -> Result<[f64; 2]> {
-    let s = crate::linalg::svd_real(ty)?.s;
+    let s = crate::numerics::linalg::svd_real(ty)?.s;
     let (hi, lo) = (s[0], s[s.len() - 1]);
     if lo <= 0.0 {
         return Err(Error::numerical("T_y is singular"));

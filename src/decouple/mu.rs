@@ -12,8 +12,9 @@
 //! * 2 × 2 with zero diagonal (every interaction matrix E of eq. 5.5 is): `µ = √|m₁₂ m₂₁|`
 //!   exactly, since `det(I − MΔ) = 1 − m₁₂m₂₁δ₁δ₂`.
 
-use super::optim::nelder_mead;
 use crate::C64;
+use crate::numerics::linalg::{sigma_max, spectral_radius};
+use crate::numerics::optim::nelder_mead;
 use crate::rng::{SeededRng, Stream};
 use nalgebra::DMatrix;
 
@@ -24,55 +25,6 @@ pub struct MuBounds {
     pub lower: f64,
     /// `inf σ̄(D M D⁻¹)` found.
     pub upper: f64,
-}
-
-/// Largest singular value.
-pub fn sigma_max(m: &DMatrix<C64>) -> f64 {
-    if m.is_empty() {
-        return 0.0;
-    }
-    if m.nrows() == 2 && m.ncols() == 2 {
-        // closed form: σ̄² = (‖M‖²_F + √(‖M‖⁴_F − 4|det M|²))/2
-        let f2: f64 = m.iter().map(|v| v.norm_sqr()).sum();
-        let det = (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]).norm_sqr();
-        return ((f2 + (f2 * f2 - 4.0 * det).max(0.0).sqrt()) / 2.0).sqrt();
-    }
-    if m.nrows() == 3 && m.ncols() == 3 {
-        return largest_eigenvalue_hermitian3(&(m.adjoint() * m)).max(0.0).sqrt();
-    }
-    crate::linalg::svd_complex(m).map(|s| s.s[0]).unwrap_or(f64::NAN)
-}
-
-/// Largest eigenvalue of a 3 × 3 Hermitian matrix by the trigonometric solution of its
-/// characteristic cubic (Smith, CACM 4 (1961) 168): with `q = tr A/3`, `p² = ‖A − qI‖²_F/6`,
-/// `B = (A − qI)/p`, `λ_max = q + 2p·cos(acos(det B/2)/3)`.
-fn largest_eigenvalue_hermitian3(a: &DMatrix<C64>) -> f64 {
-    let q = (a[(0, 0)].re + a[(1, 1)].re + a[(2, 2)].re) / 3.0;
-    let off = a[(0, 1)].norm_sqr() + a[(0, 2)].norm_sqr() + a[(1, 2)].norm_sqr();
-    let p2 = (a[(0, 0)].re - q).powi(2) + (a[(1, 1)].re - q).powi(2) + (a[(2, 2)].re - q).powi(2) + 2.0 * off;
-    let p = (p2 / 6.0).sqrt();
-    if p == 0.0 {
-        return q;
-    }
-    let b = (a - DMatrix::<C64>::identity(3, 3) * C64::new(q, 0.0)) / C64::new(p, 0.0);
-    let det = b[(0, 0)] * (b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)])
-        - b[(0, 1)] * (b[(1, 0)] * b[(2, 2)] - b[(1, 2)] * b[(2, 0)])
-        + b[(0, 2)] * (b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)]);
-    let r = (det.re / 2.0).clamp(-1.0, 1.0);
-    q + 2.0 * p * (r.acos() / 3.0).cos()
-}
-
-/// Spectral radius.
-pub fn spectral_radius(m: &DMatrix<C64>) -> f64 {
-    if m.nrows() == 2 {
-        // roots of λ² − tr·λ + det
-        let tr = m[(0, 0)] + m[(1, 1)];
-        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-        let disc = (tr * tr - 4.0 * det).sqrt();
-        return ((tr + disc) / 2.0).norm().max(((tr - disc) / 2.0).norm());
-    }
-    let f = faer::Mat::<C64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
-    f.eigenvalues().map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max)).unwrap_or(f64::NAN)
 }
 
 /// `√|m₁₂ m₂₁|`: µ of a 2 × 2 matrix with zero diagonal, exactly.
@@ -228,17 +180,6 @@ mod tests {
     fn random(n: usize, seed: u64) -> DMatrix<C64> {
         let mut r = SeededRng::new(seed, Stream::Study(40));
         DMatrix::from_fn(n, n, |_, _| C64::new(r.normal(), r.normal()))
-    }
-
-    #[test]
-    fn closed_form_largest_singular_values_match_the_svd() {
-        for n in [2, 3] {
-            for seed in 0..50 {
-                let m = random(n, 500 + seed);
-                let want = crate::linalg::svd_complex(&m).unwrap().s[0];
-                assert!((sigma_max(&m) - want).abs() < 1e-12 * want, "n = {n}, seed {seed}");
-            }
-        }
     }
 
     #[test]

@@ -178,7 +178,7 @@ fn decoupled_frf_and_sensitivities_follow_their_definitions() {
         let back = tyc.clone().try_inverse().unwrap() * &sd * &tyc;
         assert!((&back - &s).iter().map(|v| v.norm()).fold(0.0, f64::max) < 1e-13);
         let f = s_bound_factors(&t.ty).unwrap();
-        let (ss, ssd) = (mu::sigma_max(&s), mu::sigma_max(&sd));
+        let (ss, ssd) = (crate::numerics::linalg::sigma_max(&s), crate::numerics::linalg::sigma_max(&sd));
         assert!(ss >= ssd * f[0] * (1.0 - 1e-12) && ss <= ssd * f[1] * (1.0 + 1e-12), "{ss} vs {ssd} {f:?}");
     }
 }

@@ -16,8 +16,8 @@
 //! constraint `Σ_k r_k q_k^m = 0` for `m = 0 … ρ−2` on the coefficients.
 
 use crate::C64;
-use crate::linalg::svd_real;
 use crate::lti::Domain;
+use crate::numerics::linalg::svd_real;
 use nalgebra::{DMatrix, DVector};
 
 /// The poles of a real model: real poles and one representative (Im > 0) of every complex

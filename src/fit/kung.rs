@@ -255,7 +255,7 @@ pub fn realize(
     };
     let h = build(0);
     let shifted = build(1);
-    let svd = crate::linalg::svd_real(&h)?;
+    let svd = crate::numerics::linalg::svd_real(&h)?;
     let sv = svd.s.clone();
     let max_order = sv.len();
     let (order, rule_name, threshold) = match rule {

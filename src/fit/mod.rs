@@ -744,14 +744,14 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
 
 /// `U_r, σ_r, V_rᴴ` of the singular values above `tol·σ₁` (largest first) of a residue matrix.
 fn truncated_svd(m: &DMatrix<C64>, tol: f64) -> Result<(DMatrix<C64>, Vec<f64>, DMatrix<C64>)> {
-    let svd = crate::linalg::svd_complex(m)?;
+    let svd = crate::numerics::linalg::svd_complex(m)?;
     let smax = svd.s.first().copied().unwrap_or(0.0);
     let k = svd.s.iter().filter(|&&s| s > 0.0 && s > tol * smax).count();
     Ok((svd.u.columns(0, k).into_owned(), svd.s[..k].to_vec(), svd.vt.rows(0, k).into_owned()))
 }
 
 fn singular_values(m: &DMatrix<C64>) -> Result<Vec<f64>> {
-    Ok(crate::linalg::svd_complex(m)?.s)
+    Ok(crate::numerics::linalg::svd_complex(m)?.s)
 }
 
 /// Gilbert's realisation of `Σ_k R_k/(p − q_k) + D` (pairs: `R/(p − q) + R̄/(p − q̄)`): with
@@ -772,7 +772,7 @@ fn gilbert(
     for (q, r) in poles.iter().zip(residues) {
         if q.im == 0.0 {
             // a real pole has a real residue matrix: real SVD factors
-            let svd = crate::linalg::svd_real(&r.map(|v| v.re))?;
+            let svd = crate::numerics::linalg::svd_real(&r.map(|v| v.re))?;
             let smax = svd.s.first().copied().unwrap_or(0.0);
             let kr = svd.s.iter().filter(|&&s| s > 0.0 && s > tol * smax).count();
             if kr == 0 {

@@ -459,7 +459,7 @@ fn pinv(x: &DMatrix<C64>) -> Option<DMatrix<C64>> {
 }
 
 fn condition(x: &DMatrix<C64>) -> (f64, f64) {
-    let sv = crate::linalg::svd_complex(x).map(|d| d.s).unwrap_or_default();
+    let sv = crate::numerics::linalg::svd_complex(x).map(|d| d.s).unwrap_or_default();
     let (smax, smin) = (sv.first().copied().unwrap_or(0.0), sv.last().copied().unwrap_or(0.0));
     (if smin > 0.0 { smax / smin } else { f64::INFINITY }, smax)
 }

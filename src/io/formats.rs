@@ -9,8 +9,8 @@ use super::json;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
-use crate::linalg::to_rows as rows_of;
 use crate::lti::{Domain, Method, Rational, StateSpace, TransferFunction, default_names};
+use crate::numerics::linalg::to_rows as rows_of;
 use crate::signal::lines::LineSet;
 use crate::signal::metrics::Metrics;
 use crate::signal::multisine::CrestReport;
@@ -1276,7 +1276,7 @@ fn matrix_of(name: &str, r: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     if r.iter().flatten().any(|v| !v.is_finite()) {
         return Err(Error::data(format!("{name} has a non-finite entry")));
     }
-    Ok(crate::linalg::from_rows(r))
+    Ok(crate::numerics::linalg::from_rows(r))
 }
 
 impl ControllerFile {

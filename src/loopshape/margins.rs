@@ -139,7 +139,7 @@ pub fn disk_margin(freq_hz: &[f64], l: &[C64], sigma: f64) -> DiskMargin {
 pub const WIDE_SPACING: f64 = 1.5;
 
 fn unwrap_deg(l: &[C64]) -> Vec<f64> {
-    crate::plot::bode::unwrapped_phase_deg(l)
+    crate::numerics::phase::unwrapped_phase_deg(l)
 }
 
 fn db(v: f64) -> f64 {

@@ -155,7 +155,7 @@ pub fn generalized_nyquist(
         return Err(Error::usage("the Nyquist count needs positive frequencies"));
     }
     let mut warnings = Vec::new();
-    let ph = crate::plot::bode::unwrapped_phase_deg(det);
+    let ph = crate::numerics::phase::unwrapped_phase_deg(det);
     for k in 1..ph.len() {
         let step = (ph[k] - ph[k - 1]).abs();
         if step > MAX_PHASE_STEP_DEG {

@@ -8,9 +8,9 @@
 
 use super::design::Design;
 use super::export::DiscreteController;
-use crate::decouple::optim::nelder_mead;
 use crate::error::{Error, Result};
 use crate::lti::{Domain, Method, StateSpace};
+use crate::numerics::optim::nelder_mead;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 

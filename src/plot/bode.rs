@@ -29,27 +29,6 @@ pub struct Series<'a> {
     pub style: Style,
 }
 
-/// Phase in degrees, unwrapped along frequency and shifted so the first value lies in
-/// (−180, 180].
-pub fn unwrapped_phase_deg(values: &[crate::C64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(values.len());
-    let mut prev = 0.0;
-    for (i, v) in values.iter().enumerate() {
-        let mut p = v.arg().to_degrees();
-        if i > 0 {
-            while p - prev > 180.0 {
-                p -= 360.0;
-            }
-            while p - prev <= -180.0 {
-                p += 360.0;
-            }
-        }
-        out.push(p);
-        prev = p;
-    }
-    out
-}
-
 /// Draw the Bode grid of all `series` (which must share inputs and outputs) as SVG.
 pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
     bode_grid(title, series, &[])
@@ -100,8 +79,10 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
                     .iter()
                     .map(|s| s.frf.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
                     .collect();
-                let ph: Vec<Vec<f64>> =
-                    series.iter().map(|s| unwrapped_phase_deg(s.frf.element(o, i))).collect();
+                let ph: Vec<Vec<f64>> = series
+                    .iter()
+                    .map(|s| crate::numerics::phase::unwrapped_phase_deg(s.frf.element(o, i)))
+                    .collect();
                 // confidence discs as error bars: |G| ± r in dB (the lower end at most 40 dB
                 // below), phase ± asin(r/|G|)
                 let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
@@ -321,7 +302,7 @@ mod tests {
     #[test]
     fn unwrap_removes_jumps() {
         let v: Vec<C64> = (0..50).map(|i| C64::from_polar(1.0, -0.2 * i as f64)).collect();
-        let p = unwrapped_phase_deg(&v);
+        let p = crate::numerics::phase::unwrapped_phase_deg(&v);
         for (i, x) in p.iter().enumerate() {
             assert!((x - (-0.2 * i as f64).to_degrees()).abs() < 1e-9);
         }

@@ -252,9 +252,9 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
             DMatrix::from_element(nch, 1, 1.0)
         }
     };
-    let sv = directions.singular_values();
-    let smax = sv.max();
-    let smin = sv.min();
+    let sv = crate::numerics::linalg::svd_real(&directions)?.s;
+    let smax = sv.iter().copied().fold(0.0, f64::max);
+    let smin = if sv.len() < nch { 0.0 } else { sv.iter().copied().fold(f64::INFINITY, f64::min) };
     let rank = sv.iter().filter(|&&s| s > 1e-12 * smax).count();
     let directions_condition = if rank < nch || smin == 0.0 { f64::INFINITY } else { smax / smin };
     if matches!(spec.layout, Layout::Directions(_)) && rank < nch {

@@ -26,9 +26,9 @@ pub mod circle;
 pub mod weight;
 
 use crate::C64;
-use crate::decouple::mu::sigma_max;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
+use crate::numerics::linalg::sigma_max;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 

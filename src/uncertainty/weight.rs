@@ -11,9 +11,9 @@
 //! the gain raised until `|w|` bounds it there too.
 
 use crate::C64;
-use crate::decouple::optim::nelder_mead;
 use crate::error::{Error, Result};
 use crate::lti::Rational;
+use crate::numerics::optim::nelder_mead;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 

@@ -70,9 +70,7 @@ impl KappaCurve {
                 a[(row, 3)] = w * t * t * t;
                 b[row] = w * y[j];
             }
-            let c = a
-                .svd(true, true)
-                .solve(&b, 1e-12)
+            let c = crate::numerics::linalg::lstsq_full_rank(&a, &b, 1e-12)
                 .map_err(|_| Error::numerical(format!("the local fit at r_s = {x0} is singular")))?;
             v.push(c[0]);
             d.push(c[1]);

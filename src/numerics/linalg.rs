@@ -1,4 +1,6 @@
-//! Dense linear algebra that nalgebra does not do reliably: the singular value decomposition.
+//! Dense linear algebra: the decompositions frfkit relies on, in one place — the singular value
+//! decomposition and what is built on it (largest singular value, least squares), and the
+//! complex eigendecomposition.
 //!
 //! nalgebra 0.35's SVD returns wrong singular vectors for some rank-deficient inputs (its 2×2
 //! kernel divides by a vanishing singular value; nalgebra issue #1172), which matters exactly
@@ -71,6 +73,83 @@ fn finite<T: num_complex::ComplexFloat>(v: &T) -> bool {
 svd_impl!(svd_real, f64, |x| x);
 svd_impl!(svd_complex, C64, |x: C64| x.conj());
 
+/// Least squares `min ‖A x − b‖₂` for a well-conditioned `A` of full column rank (local
+/// regressions): nalgebra's Golub–Kahan SVD solve, singular values at or below `tol` counted as
+/// zero. Rank decisions and nearly rank-deficient problems use [`svd_real`] instead (see the
+/// module doc for why).
+///
+/// # Errors
+/// A numerical error when the solve fails (every singular value at or below `tol`).
+pub fn lstsq_full_rank(
+    a: &DMatrix<f64>,
+    b: &nalgebra::DVector<f64>,
+    tol: f64,
+) -> Result<nalgebra::DVector<f64>> {
+    a.clone().svd(true, true).solve(b, tol).map_err(|e| Error::numerical(format!("least squares: {e}")))
+}
+
+/// Eigenvalues and eigenvectors (columns, unit 2-norm) of a square complex matrix (faer's
+/// Schur-based eigendecomposition).
+///
+/// # Errors
+/// A numerical error when the iteration does not converge.
+pub fn eigen_complex(g: &DMatrix<C64>) -> Result<(Vec<C64>, DMatrix<C64>)> {
+    let n = g.nrows();
+    let f = faer::Mat::<C64>::from_fn(n, n, |i, j| g[(i, j)]);
+    let e = f.eigen().map_err(|e| Error::numerical(format!("eigendecomposition failed: {e:?}")))?;
+    let (u, s) = (e.U(), e.S().column_vector());
+    Ok(((0..n).map(|i| s[i]).collect(), DMatrix::from_fn(n, n, |i, j| u[(i, j)])))
+}
+
+/// Largest singular value.
+pub fn sigma_max(m: &DMatrix<C64>) -> f64 {
+    if m.is_empty() {
+        return 0.0;
+    }
+    if m.nrows() == 2 && m.ncols() == 2 {
+        // closed form: σ̄² = (‖M‖²_F + √(‖M‖⁴_F − 4|det M|²))/2
+        let f2: f64 = m.iter().map(|v| v.norm_sqr()).sum();
+        let det = (m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)]).norm_sqr();
+        return ((f2 + (f2 * f2 - 4.0 * det).max(0.0).sqrt()) / 2.0).sqrt();
+    }
+    if m.nrows() == 3 && m.ncols() == 3 {
+        return largest_eigenvalue_hermitian3(&(m.adjoint() * m)).max(0.0).sqrt();
+    }
+    svd_complex(m).map(|s| s.s[0]).unwrap_or(f64::NAN)
+}
+
+/// Largest eigenvalue of a 3 × 3 Hermitian matrix by the trigonometric solution of its
+/// characteristic cubic (Smith, CACM 4 (1961) 168): with `q = tr A/3`, `p² = ‖A − qI‖²_F/6`,
+/// `B = (A − qI)/p`, `λ_max = q + 2p·cos(acos(det B/2)/3)`.
+fn largest_eigenvalue_hermitian3(a: &DMatrix<C64>) -> f64 {
+    let q = (a[(0, 0)].re + a[(1, 1)].re + a[(2, 2)].re) / 3.0;
+    let off = a[(0, 1)].norm_sqr() + a[(0, 2)].norm_sqr() + a[(1, 2)].norm_sqr();
+    let p2 = (a[(0, 0)].re - q).powi(2) + (a[(1, 1)].re - q).powi(2) + (a[(2, 2)].re - q).powi(2) + 2.0 * off;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return q;
+    }
+    let b = (a - DMatrix::<C64>::identity(3, 3) * C64::new(q, 0.0)) / C64::new(p, 0.0);
+    let det = b[(0, 0)] * (b[(1, 1)] * b[(2, 2)] - b[(1, 2)] * b[(2, 1)])
+        - b[(0, 1)] * (b[(1, 0)] * b[(2, 2)] - b[(1, 2)] * b[(2, 0)])
+        + b[(0, 2)] * (b[(1, 0)] * b[(2, 1)] - b[(1, 1)] * b[(2, 0)]);
+    let r = (det.re / 2.0).clamp(-1.0, 1.0);
+    q + 2.0 * p * (r.acos() / 3.0).cos()
+}
+
+/// Spectral radius.
+pub fn spectral_radius(m: &DMatrix<C64>) -> f64 {
+    if m.nrows() == 2 {
+        // roots of λ² − tr·λ + det
+        let tr = m[(0, 0)] + m[(1, 1)];
+        let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
+        let disc = (tr * tr - 4.0 * det).sqrt();
+        return ((tr + disc) / 2.0).norm().max(((tr - disc) / 2.0).norm());
+    }
+    let f = faer::Mat::<C64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
+    f.eigenvalues().map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max)).unwrap_or(f64::NAN)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,5 +191,17 @@ mod tests {
         // unitary factors
         assert!(cmax(&(d.u.adjoint() * &d.u - DMatrix::identity(3, 3))) < 1e-14);
         assert!(cmax(&(&d.vt * d.vt.adjoint() - DMatrix::identity(2, 2))) < 1e-14);
+    }
+
+    #[test]
+    fn closed_form_largest_singular_values_match_the_svd() {
+        for n in [2, 3] {
+            for seed in 0..50 {
+                let mut r = crate::rng::SeededRng::new(500 + seed, crate::rng::Stream::Study(40));
+                let m = DMatrix::from_fn(n, n, |_, _| C64::new(r.normal(), r.normal()));
+                let want = svd_complex(&m).unwrap().s[0];
+                assert!((sigma_max(&m) - want).abs() < 1e-12 * want, "n = {n}, seed {seed}");
+            }
+        }
     }
 }

@@ -1,0 +1,8 @@
+//! The numerics layer below every domain module: dense linear algebra ([`linalg`]: SVD, σ̄,
+//! least squares, eigendecomposition), derivative-free minimisation ([`optim`]: Nelder–Mead)
+//! and phase unwrapping ([`phase`]). Domain modules share these helpers through here, never
+//! through each other.
+
+pub mod linalg;
+pub mod optim;
+pub mod phase;

@@ -145,7 +145,7 @@ fn sequential_loop_closing_uses_the_equivalent_plant() {
     assert!((x - y).abs() > 1e-3 * x, "{x} vs {y}");
     t.cmd("loopshape est.json --loop 1=int --close 2 -o x.json").fails(
         2,
-        &["--close 2: loop 2 has no controller"],
+        &["closing order: loop 2 has no controller (--close)"],
         &["x.json"],
     );
 }

@@ -184,7 +184,7 @@ fn reference_problems_name_file_line_and_column() {
             "",
             &["r.csv: line 4 has 1 fields but the header has 2 (truncated file?)"],
         ),
-        ("r1\n1\n2\n", "", &["r.csv: no 't' column; give the sample rate with --fs"]),
+        ("r1\n1\n2\n", "", &["r.csv: no 't' column; give the sample rate (--fs)"]),
         ("t,r1,r2\n0,1,1\n0.02,1,1\n", "", &["2 reference channels given but the open loop needs 1"]),
     ];
     for (csv, _, needles) in cases {

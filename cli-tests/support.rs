@@ -17,6 +17,7 @@ pub fn repo() -> PathBuf {
 pub struct Test {
     tmp: Rc<tempfile::TempDir>,
     args: Vec<String>,
+    env: Vec<(String, String)>,
 }
 
 /// The outcome of a run; it keeps the working directory alive.
@@ -28,7 +29,7 @@ pub struct Done {
 
 impl Test {
     pub fn new() -> Self {
-        Test { tmp: Rc::new(tempfile::tempdir().expect("temp dir")), args: Vec::new() }
+        Test { tmp: Rc::new(tempfile::tempdir().expect("temp dir")), args: Vec::new(), env: Vec::new() }
     }
 
     /// Put a file into the working directory.
@@ -53,6 +54,12 @@ impl Test {
         self
     }
 
+    /// Set an environment variable for every later run of this test.
+    pub fn env(&mut self, key: &str, value: &str) -> &mut Self {
+        self.env.push((key.to_string(), value.to_string()));
+        self
+    }
+
     pub fn args(&mut self, args: &[&str]) -> &mut Self {
         self.args.extend(args.iter().map(|s| s.to_string()));
         self
@@ -66,6 +73,8 @@ impl Test {
     pub fn run(&mut self) -> Done {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"))
             .args(&self.args)
+            .envs(self.env.iter().map(|(k, v)| (k, v)))
+            .env_remove("RUST_BACKTRACE")
             .current_dir(self.tmp.path())
             .output()
             .expect("binary runs");

@@ -195,7 +195,7 @@ pub fn compare(a: &Value, b: &Value, t: &Tolerances) -> Result<Report> {
         }
     }
     if t.mag_db.is_some() != t.phase_deg.is_some() {
-        return Err(Error::usage("--mag-db and --phase-deg go together"));
+        return Err(Error::usage("the magnitude and phase tolerances go together").with_field("mag_db"));
     }
     let (sa, sb) = (a.get("schema").and_then(Value::as_str), b.get("schema").and_then(Value::as_str));
     match (sa, sb) {

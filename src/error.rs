@@ -1,14 +1,20 @@
-//! Typed errors. Every error renders as one line that names what was wrong and where
-//! (file, line, column) so the CLI can print it as is; [`ErrorKind`] decides the exit code.
+//! Typed errors. Every error renders as one line that names what was wrong and where (file,
+//! line, column, value), in the vocabulary of the data and of the library's request types — never
+//! of a command line. An error about one request parameter names that parameter's field
+//! ([`Error::field`], e.g. `"noise_bins"`), so a front end can point at its own option for it.
+//! [`ErrorKind`] says what kind of failure it is; an operating-system error keeps its cause
+//! ([`std::error::Error::source`]).
 
 use std::fmt;
 use std::path::Path;
+use std::sync::Arc;
 
 /// What went wrong, at the level a caller can act on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ErrorKind {
-    /// An argument or option value is invalid (off-grid line, bad list syntax, ...).
+    /// A request parameter is invalid or inconsistent with the others (off-grid line, bad list
+    /// syntax, a method without the signals it needs, ...).
     Usage,
     /// An input file's content is invalid (missing column, NaN, non-uniform sampling, ...).
     InvalidData,
@@ -16,17 +22,28 @@ pub enum ErrorKind {
     Io,
     /// The problem is numerically ill-posed (singular matrix, algebraic loop, divergence).
     Numerical,
-    /// Two results differ beyond their tolerances (`compare`).
-    Mismatch,
-    /// A warning under `--strict` (the CLI's CI mode).
-    Strict,
 }
 
-/// A library error: a kind and a one-line message.
-#[derive(Debug, Clone, PartialEq, Eq)]
+impl ErrorKind {
+    /// Short name (`usage`, `data`, `io`, `numerical`), as in run summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            ErrorKind::Usage => "usage",
+            ErrorKind::InvalidData => "data",
+            ErrorKind::Io => "io",
+            ErrorKind::Numerical => "numerical",
+        }
+    }
+}
+
+/// A library error: a kind, a one-line message, optionally the request field it is about and
+/// the operating-system error behind it.
+#[derive(Debug, Clone)]
 pub struct Error {
     kind: ErrorKind,
     message: String,
+    field: Option<&'static str>,
+    source: Option<Arc<std::io::Error>>,
 }
 
 /// Result alias used across the crate.
@@ -37,9 +54,9 @@ impl Error {
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
         let message: String = message.into();
         debug_assert!(!message.contains('\n'), "error messages are one line: {message}");
-        Error { kind, message }
+        Error { kind, message, field: None, source: None }
     }
-    /// Invalid argument or option value.
+    /// Invalid request parameter.
     pub fn usage(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Usage, message)
     }
@@ -47,17 +64,21 @@ impl Error {
     pub fn data(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::InvalidData, message)
     }
-    /// Results that differ beyond their tolerances.
-    pub fn mismatch(message: impl Into<String>) -> Self {
-        Self::new(ErrorKind::Mismatch, message)
-    }
     /// Numerically ill-posed problem.
     pub fn numerical(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::Numerical, message)
     }
-    /// Operating-system failure while accessing `path`.
+    /// Operating-system failure while accessing `path`; the error is kept as the source.
     pub fn io(path: &Path, action: &str, err: &std::io::Error) -> Self {
-        Self::new(ErrorKind::Io, format!("{}: cannot {action}: {err}", path.display()))
+        let mut e = Self::new(ErrorKind::Io, format!("{}: cannot {action}: {err}", path.display()));
+        e.source = Some(Arc::new(std::io::Error::new(err.kind(), err.to_string())));
+        e
+    }
+    /// The same error, about the request field `field` (its name in the request type, e.g.
+    /// `"noise_bins"`).
+    pub fn with_field(mut self, field: &'static str) -> Self {
+        self.field = Some(field);
+        self
     }
     /// The kind of this error.
     pub fn kind(&self) -> ErrorKind {
@@ -67,9 +88,24 @@ impl Error {
     pub fn message(&self) -> &str {
         &self.message
     }
+    /// The request field the error is about, if it is about one.
+    pub fn field(&self) -> Option<&'static str> {
+        self.field
+    }
+    /// The operating-system error kind behind an [`ErrorKind::Io`] error.
+    pub fn io_kind(&self) -> Option<std::io::ErrorKind> {
+        self.source.as_ref().map(|s| s.kind())
+    }
     /// Prefix the message with a context such as a file name (`"fixtures/a.json: ..."`).
     pub fn context(self, prefix: impl fmt::Display) -> Self {
-        Error { kind: self.kind, message: format!("{prefix}: {}", self.message) }
+        Error { message: format!("{prefix}: {}", self.message), ..self }
+    }
+}
+
+impl PartialEq for Error {
+    /// Errors are equal when kind, message and field are (the source is a detail of the cause).
+    fn eq(&self, other: &Self) -> bool {
+        self.kind == other.kind && self.message == other.message && self.field == other.field
     }
 }
 
@@ -79,4 +115,25 @@ impl fmt::Display for Error {
     }
 }
 
-impl std::error::Error for Error {}
+impl std::error::Error for Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source.as_deref().map(|e| e as &(dyn std::error::Error + 'static))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn io_errors_keep_their_cause_and_context_keeps_everything() {
+        let cause = std::io::Error::new(std::io::ErrorKind::BrokenPipe, "pipe closed");
+        let e = Error::io(Path::new("out.json"), "write", &cause).with_field("out").context("run");
+        assert_eq!(e.to_string(), "run: out.json: cannot write: pipe closed");
+        assert_eq!(e.io_kind(), Some(std::io::ErrorKind::BrokenPipe));
+        assert_eq!(e.field(), Some("out"));
+        let source = std::error::Error::source(&e).expect("a source");
+        assert_eq!(source.to_string(), "pipe closed");
+        assert!(std::error::Error::source(&Error::data("x")).is_none());
+    }
+}

@@ -3,7 +3,7 @@
 //! the order of the files, so the output does not depend on `--jobs`.
 
 use super::common::Context;
-use frfkit::{Error, Result};
+use frfkit::Error;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -52,14 +52,14 @@ fn fill(template: &[String], file: &Path) -> Vec<String> {
         .collect()
 }
 
-pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.files = super::common::expand_inputs(&a.files)?;
     let sub = a.command.first().map(String::as_str).unwrap_or("");
     if matches!(sub, "batch" | "demo") {
-        return Err(Error::usage(format!("batch cannot run '{sub}'")));
+        return Err(Error::usage(format!("batch cannot run '{sub}'")).into());
     }
     if a.files.iter().any(|f| frfkit::io::is_stdio(f)) || a.command.iter().any(|c| c == "-") {
-        return Err(Error::usage("batch jobs cannot read standard input or write standard output"));
+        return Err(Error::usage("batch jobs cannot read standard input or write standard output").into());
     }
     let jobs: Vec<Vec<String>> = a.files.iter().map(|f| fill(&a.command, f)).collect();
     let pool = rayon::ThreadPoolBuilder::new()

@@ -1,5 +1,6 @@
 //! Helpers shared by the subcommands: provenance, `name=value` lists, output naming.
 
+use super::error::{CliResult, Failure};
 use frfkit::io::formats::{InputFile, Provenance};
 use frfkit::io::{OutputSet, json, sha256_file};
 use frfkit::{Error, Result};
@@ -30,6 +31,8 @@ pub struct Context {
     /// Summary lines and warnings, printed when the run succeeds: a failed run prints its one
     /// error line and nothing else.
     messages: std::cell::RefCell<Vec<String>>,
+    /// Report lines for standard output (`compare`), printed by [`Context::print_report`].
+    report_lines: std::cell::RefCell<Vec<String>>,
 }
 
 impl Context {
@@ -44,6 +47,7 @@ impl Context {
             record: Default::default(),
             warnings: std::cell::RefCell::new((0, None)),
             messages: std::cell::RefCell::new(Vec::new()),
+            report_lines: std::cell::RefCell::new(Vec::new()),
         }
     }
 
@@ -117,26 +121,15 @@ impl Context {
         } else if self.job {
             self.say(line);
         } else {
-            println!("{}", line.as_ref());
+            self.report_lines.borrow_mut().push(line.as_ref().to_string());
         }
     }
 
     /// The `frfkit/run@1` summary of this run (`--json`): `result` is what the subcommand
     /// returned, `exit` its exit code.
-    pub fn summary_json(&self, result: &Result<()>, exit: i32) -> String {
+    pub fn summary_json(&self, result: &CliResult<()>, exit: i32) -> String {
         let r = self.record.borrow();
-        let error = result.as_ref().err().map(|e| RunError {
-            kind: match e.kind() {
-                frfkit::ErrorKind::Usage => "usage",
-                frfkit::ErrorKind::InvalidData => "data",
-                frfkit::ErrorKind::Io => "io",
-                frfkit::ErrorKind::Numerical => "numerical",
-                frfkit::ErrorKind::Mismatch => "mismatch",
-                frfkit::ErrorKind::Strict => "strict",
-                _ => "internal",
-            },
-            message: e.to_string(),
-        });
+        let error = result.as_ref().err().map(|e| RunError { kind: e.kind_name(), message: e.to_string() });
         let summary = RunSummary {
             schema: "frfkit/run@1",
             command: &self.command,
@@ -150,6 +143,15 @@ impl Context {
             values: &r.values,
         };
         json::to_pretty_string(&summary).unwrap_or_default()
+    }
+
+    /// Print the report lines queued by [`Context::report`] on standard output.
+    pub fn print_report(&self) -> Result<()> {
+        let lines: Vec<String> = self.report_lines.borrow_mut().drain(..).collect();
+        if lines.is_empty() {
+            return Ok(());
+        }
+        print_stdout(&(lines.join("\n") + "\n"))
     }
 
     /// The files written so far.
@@ -313,23 +315,22 @@ pub fn write_json<T: Serialize>(set: &mut OutputSet, path: &Path, value: &T) -> 
     set.write_bytes(path, text.as_bytes())
 }
 
-/// Commit the outputs and list them on stderr.
-pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
+/// Commit the outputs and list them on stderr. Under `--strict` a warning said so far fails the
+/// run instead, and nothing is written.
+pub fn commit(ctx: &Context, set: OutputSet) -> CliResult<Vec<PathBuf>> {
     let (count, first) = ctx.warnings.borrow().clone();
     if ctx.strict && count > 0 {
         drop(set); // nothing is written
-        return Err(Error::new(
-            frfkit::error::ErrorKind::Strict,
-            format!(
-                "--strict: {count} warning(s), nothing written; the first: {}",
-                first.unwrap_or_default()
-            ),
-        ));
+        return Err(Failure::Strict(format!(
+            "--strict: {count} warning(s), nothing written; the first: {}",
+            first.unwrap_or_default()
+        )));
     }
     if ctx.json && set.paths().iter().any(|p| frfkit::io::is_stdio(p)) {
         return Err(Error::usage(
             "--json prints the run summary on standard output: write the outputs to files, not '-'",
-        ));
+        )
+        .into());
     }
     let written = set.commit()?;
     ctx.record.borrow_mut().outputs.extend(written.iter().cloned());
@@ -341,6 +342,16 @@ pub fn commit(ctx: &Context, set: OutputSet) -> Result<Vec<PathBuf>> {
         }
     }
     Ok(written)
+}
+
+/// Write `text` on standard output and flush (an error naming `<stdout>` keeps the cause, so a
+/// closed pipe is told apart).
+pub fn print_stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))
 }
 
 /// The file name of `path` (for plot titles, which have room for little more).

@@ -48,7 +48,7 @@ fn read(path: &Path) -> Result<serde_json::Value> {
     serde_json::from_slice(&bytes).map_err(|e| Error::data(format!("{}: invalid JSON: {e}", path.display())))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let (va, vb) = (read(&a.a)?, read(&a.b)?);
     let t = Tolerances { rtol: a.rtol, atol: a.atol, mag_db: a.mag_db, phase_deg: a.phase_deg };
     let r =
@@ -67,6 +67,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             r.compared,
             r.worst_ratio
         ));
+        ctx.print_report()?;
         return Ok(());
     }
     ctx.report(format!(
@@ -85,7 +86,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         ctx.report(format!("  {}: {} vs {} ({by})", d.path, d.a, d.b));
     }
     let worst = &r.differences[0];
-    Err(Error::mismatch(format!(
+    ctx.print_report()?;
+    Err(crate::cli::error::Failure::Mismatch(format!(
         "{} and {} differ in {} value(s), worst at {}",
         a.a.display(),
         a.b.display(),

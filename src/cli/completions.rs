@@ -32,16 +32,16 @@ pub struct ManArgs {
     pub out: PathBuf,
 }
 
-pub fn completions(a: CompletionsArgs, ctx: &Context) -> Result<()> {
+pub fn completions(a: CompletionsArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     if ctx.json {
-        return Err(Error::usage("completions prints its script on standard output: no --json"));
+        return Err(Error::usage("completions prints its script on standard output: no --json").into());
     }
     let mut cmd = super::Cli::command();
     let mut out = Vec::new();
     clap_complete::generate(a.shell, &mut cmd, "frfkit", &mut out);
     ctx.flush();
-    use std::io::Write;
-    std::io::stdout().write_all(&out).map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))
+    super::common::print_stdout(&String::from_utf8_lossy(&out))?;
+    Ok(())
 }
 
 fn render(cmd: &clap::Command) -> Result<Vec<u8>> {
@@ -52,7 +52,7 @@ fn render(cmd: &clap::Command) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
-pub fn man(a: ManArgs, ctx: &Context) -> Result<()> {
+pub fn man(a: ManArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let cmd = super::Cli::command();
     let mut set = OutputSet::new();
     set.write_bytes(&a.out.join("frfkit.1"), &render(&cmd)?)?;

@@ -168,11 +168,11 @@ fn controller_at(path: &Path, n: usize, freq: &[f64]) -> Result<Vec<DMatrix<C64>
     c.frequency_response(freq).map_err(|e| e.context(path.display()))
 }
 
-pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let chosen = method(&a)?;
     if !(a.one_way_weight >= 0.0 && a.one_way_weight.is_finite()) {
-        return Err(Error::usage("--one-way-weight must be a non-negative number"));
+        return Err(Error::usage("--one-way-weight must be a non-negative number").into());
     }
     let frfs: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;
     let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
@@ -202,7 +202,8 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
             return Err(Error::usage(format!(
                 "two input FRFs are named {name}: their decoupled FRFs would collide in {}",
                 dir.display()
-            )));
+            ))
+            .into());
         }
         let d = decouple::decoupled_frf(frf, &t)?;
         let out_path = dir.join(&name);

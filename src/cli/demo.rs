@@ -4,11 +4,11 @@
 
 use super::common::Context;
 use super::demo_index;
+use frfkit::Error;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::formats::{KAPPA_SCHEMA, KappaFile};
 use frfkit::variator::reference_curve;
-use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
 /// Run every stage on the embedded fixture data.
@@ -362,7 +362,7 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
         .collect()
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, "create directory", &e))?;
     let root = a.out.canonicalize().map_err(|e| Error::io(&a.out, "resolve", &e))?;
     // Steps use paths relative to the output directory, so every file (provenance included)

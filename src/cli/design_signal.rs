@@ -277,7 +277,7 @@ fn spec(a: &Args) -> Result<(SignalSpec, String)> {
     ))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let (spec, profile_text) = spec(&a)?;
     let sig = signal::design(&spec)?;
     for w in &sig.warnings {

@@ -239,7 +239,7 @@ fn fit_plot(title: &str, frf: &Frf, model: &StateSpace) -> Result<String> {
     )
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let mut frf = FrfFile::read(&a.frf)?;
     if let Some(list) = &a.lines {
         let wanted = frfkit::signal::lines::parse_list(list).map_err(|e| e.context("--lines"))?;

@@ -202,7 +202,7 @@ pub struct ExportArgs {
     pub out: PathBuf,
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     match a.command {
         Some(LoopshapeCommand::Export(e)) => export(e, ctx),
         None => analyse(a.analyse, ctx),
@@ -313,7 +313,7 @@ fn to_results(d: &Design, an: &[LoopAnalysis]) -> Vec<LoopResult> {
         .collect()
 }
 
-fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
+fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     // required by clap unless a subcommand is given
     let out = a.out.clone().ok_or_else(|| Error::usage("loopshape needs -o FILE"))?;
@@ -328,7 +328,8 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
                 a.frfs[0].display(),
                 frfs[0].inputs,
                 frfs[0].outputs
-            )));
+            ))
+            .into());
         }
     }
     let design = build_design(&a, &frfs[0], ctx)?;
@@ -390,7 +391,8 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
                 model.outputs,
                 frfs[0].inputs,
                 frfs[0].outputs
-            )));
+            ))
+            .into());
         }
         let plant = time::discrete_plant(&model, design.discrete.map(|(dt, _)| dt))
             .map_err(|e| e.context(mp.display()))?;
@@ -399,7 +401,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
         let cl = time::design_loop(&design, &plant, m)?;
         let samples = match a.step_time {
             Some(t) if t > 0.0 && t.is_finite() => (t / dt).round().max(2.0) as usize,
-            Some(t) => return Err(Error::usage(format!("--step-time {t} must be positive"))),
+            Some(t) => return Err(Error::usage(format!("--step-time {t} must be positive")).into()),
             None => ((cl.response_horizon().min(30.0)) / dt).round().max(2.0) as usize,
         };
         let growth = cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
@@ -534,7 +536,8 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
                     u.outputs,
                     frfs[0].inputs,
                     frfs[0].outputs
-                )));
+                ))
+                .into());
             }
             if let Some((dt, _)) = design.discrete
                 && let Some(bad) = u.freq_hz.iter().find(|&&f| f * dt > 0.5)
@@ -542,7 +545,8 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> Result<()> {
                 return Err(Error::usage(format!(
                     "{}: line {bad} Hz lies above the Nyquist frequency of --fs",
                     p.display()
-                )));
+                ))
+                .into());
             }
             Some(frfkit::uncertainty::check(&u, &design.controller()?, &p.display().to_string())?)
         }
@@ -915,7 +919,7 @@ fn plot_closed_loop(
     Ok(())
 }
 
-fn export(a: ExportArgs, ctx: &Context) -> Result<()> {
+fn export(a: ExportArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let f = ControllerFile::read(&a.controller)?;
     let design = f.to_design().map_err(|e| e.context(a.controller.display()))?;
     let (file_dt, file_m) = match design.discrete {
@@ -924,7 +928,7 @@ fn export(a: ExportArgs, ctx: &Context) -> Result<()> {
     };
     let dt = match a.fs {
         Some(fs) if fs > 0.0 && fs.is_finite() => 1.0 / fs,
-        Some(fs) => return Err(Error::usage(format!("--fs {fs} must be a positive loop rate"))),
+        Some(fs) => return Err(Error::usage(format!("--fs {fs} must be a positive loop rate")).into()),
         None => file_dt.ok_or_else(|| {
             Error::usage(format!("{}: no discretisation in the file; give --fs", a.controller.display()))
         })?,

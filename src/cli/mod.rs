@@ -10,6 +10,7 @@ mod decouple;
 mod demo;
 mod demo_index;
 mod design_signal;
+mod error;
 mod estimate_frf;
 mod fit;
 mod loopshape;
@@ -20,8 +21,9 @@ mod simulate_variator;
 mod uncertainty;
 mod variator_fit;
 
-use clap::{Parser, Subcommand};
-use frfkit::{Error, ErrorKind};
+use clap::{CommandFactory, Parser, Subcommand};
+use error::{CliResult, Failure};
+use frfkit::Error;
 use std::ffi::OsString;
 
 const EXIT_CODES: &str = "\
@@ -85,17 +87,7 @@ enum Command {
     Demo(demo::Args),
 }
 
-/// Exit code of a library error kind (documented in `--help` and docs/cli.md).
-fn exit_code(e: &Error) -> i32 {
-    match e.kind() {
-        ErrorKind::Usage => 2,
-        ErrorKind::InvalidData | ErrorKind::Io | ErrorKind::Numerical => 1,
-        ErrorKind::Mismatch | ErrorKind::Strict => 1,
-        _ => 70,
-    }
-}
-
-fn run(command: Command, ctx: &common::Context) -> frfkit::Result<()> {
+fn run(command: Command, ctx: &common::Context) -> CliResult<()> {
     match command {
         Command::DesignSignal(a) => design_signal::run(a, ctx),
         Command::Simulate(a) => simulate::run(a, ctx),
@@ -130,7 +122,7 @@ struct Inherited {
 
 /// What a job run by [`dispatch_collect`] did.
 struct Outcome {
-    result: frfkit::Result<()>,
+    result: CliResult<()>,
     /// The lines it would have printed.
     messages: Vec<String>,
     /// The files it wrote.
@@ -152,7 +144,8 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
                 result: Err(Error::usage(format!(
                     "{first} (see frfkit {} --help)",
                     args.first().map_or("", |s| s)
-                ))),
+                ))
+                .into()),
                 messages: Vec::new(),
                 outputs: Vec::new(),
             };
@@ -162,12 +155,38 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.strict = parent.strict || cli.strict;
     ctx.job = true;
     ctx.read.mcap_time = cli.mcap_time.or_else(|| parent.read.mcap_time.clone());
-    let result = run(cli.command, &ctx);
+    let result = error::catch(|| {
+        error::panic_if_asked(args);
+        run(cli.command, &ctx)
+    })
+    .map_err(|e| with_flag_hint(e, &argv));
     Outcome { result, messages: ctx.take_messages(), outputs: ctx.outputs() }
+}
+
+/// A library error about a request field gets the option that sets it on this command line,
+/// e.g. `… (--noise-bins)`, found among the options of the subcommand `args` names.
+fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
+    let Failure::Lib(e) = &f else { return f };
+    let Some(field) = e.field() else { return f };
+    let mut cmd = Cli::command();
+    for a in args.iter().skip(1) {
+        let a = a.to_string_lossy();
+        match cmd.find_subcommand(a.as_ref()) {
+            Some(sub) => cmd = sub.clone(),
+            None if !a.starts_with('-') => break,
+            None => {}
+        }
+    }
+    let flag = cmd.get_arguments().find(|arg| arg.get_id() == field).and_then(|arg| arg.get_long());
+    match flag {
+        Some(long) => Failure::Lib(Error::new(e.kind(), format!("{e} (--{long})")).with_field(field)),
+        None => f,
+    }
 }
 
 /// Run the command line `args` (program name first); returns the exit code.
 pub fn main(args: Vec<OsString>) -> i32 {
+    error::install_panic_hook();
     let cli = match Cli::try_parse_from(&args) {
         Ok(c) => c,
         Err(e) => {
@@ -188,7 +207,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
             if args.iter().any(|a| a == "--json") {
                 let ctx = common::Context::new(&args, false);
                 let e = Error::usage(format!("{joined} (see --help)"));
-                print!("{}", ctx.summary_json(&Err(e), 2));
+                let _ = common::print_stdout(&ctx.summary_json(&Err(e.into()), 2));
             }
             return 2;
         }
@@ -197,19 +216,25 @@ pub fn main(args: Vec<OsString>) -> i32 {
     ctx.strict = cli.strict;
     ctx.read.mcap_time = cli.mcap_time;
     ctx.json = cli.json;
-    let result = run(cli.command, &ctx);
+    let words: Vec<String> = args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect();
+    let result = error::catch(|| {
+        error::panic_if_asked(&words);
+        run(cli.command, &ctx)
+    })
+    .map_err(|e| with_flag_hint(e, &args));
     let code = match &result {
         Ok(()) => {
             ctx.flush();
             0
         }
+        Err(e) if e.is_closed_stdout() => return 0,
         Err(e) => {
             eprintln!("frfkit: error: {e}");
-            exit_code(e)
+            e.exit_code()
         }
     };
-    if ctx.json {
-        print!("{}", ctx.summary_json(&result, code));
+    if ctx.json && common::print_stdout(&ctx.summary_json(&result, code)).is_err() {
+        return code; // stdout closed: nothing more to say
     }
     code
 }

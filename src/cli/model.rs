@@ -156,7 +156,7 @@ pub struct StepArgs {
     pub plot: bool,
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     match a.command {
         ModelCommand::Bode(a) => bode(a, ctx),
         ModelCommand::Discretize(a) => discretize(a, ctx),
@@ -173,7 +173,7 @@ fn positive(option: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(Error::usage(format!("{option} {v} must be positive"))) }
 }
 
-fn bode(a: BodeArgs, ctx: &Context) -> Result<()> {
+fn bode(a: BodeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let model = read_model(&a.model)?;
     let mut inputs: Vec<&Path> = vec![&a.model];
     let freq = match (&a.lines, &a.lines_of, a.fmin, a.fmax) {
@@ -189,7 +189,9 @@ fn bode(a: BodeArgs, ctx: &Context) -> Result<()> {
         (None, None, Some(lo), Some(hi)) => {
             log_grid(lo, hi, a.points).map_err(|e| e.context("--fmin/--fmax"))?
         }
-        _ => return Err(Error::usage("give the frequencies: --lines, --lines-of or --fmin and --fmax")),
+        _ => {
+            return Err(Error::usage("give the frequencies: --lines, --lines-of or --fmin and --fmax").into());
+        }
     };
     if let Domain::Discrete { dt } = model.domain
         && let Some(f) = freq.iter().find(|&&f| f * dt > 0.5 * (1.0 + 1e-12))
@@ -198,7 +200,8 @@ fn bode(a: BodeArgs, ctx: &Context) -> Result<()> {
             "{f} Hz lies above the Nyquist frequency {} Hz of {}",
             0.5 / dt,
             a.model.display()
-        )));
+        ))
+        .into());
     }
     let frf = Frf::from_model(&model, &freq).map_err(|e| e.context(a.model.display()))?;
     let mut set = OutputSet::new();
@@ -220,7 +223,7 @@ fn write_model(
     model: &StateSpace,
     description: String,
     input: &Path,
-) -> Result<()> {
+) -> crate::cli::error::CliResult<()> {
     let file = ModelFile::from_state_space(model, Some(description), ctx.provenance(&[input])?);
     let mut set = OutputSet::new();
     common::write_json(&mut set, out, &file)?;
@@ -228,10 +231,10 @@ fn write_model(
     Ok(())
 }
 
-fn discretize(a: DiscretizeArgs, ctx: &Context) -> Result<()> {
+fn discretize(a: DiscretizeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let model = read_model(&a.model)?;
     if a.prewarp.is_some() && a.method != C2dChoice::Tustin {
-        return Err(Error::usage("--prewarp is for --method tustin"));
+        return Err(Error::usage("--prewarp is for --method tustin").into());
     }
     let dt = 1.0 / positive("--fs", a.fs)?;
     let method = match a.method {
@@ -246,7 +249,7 @@ fn discretize(a: DiscretizeArgs, ctx: &Context) -> Result<()> {
     write_model(ctx, &a.out, &d, description, &a.model)
 }
 
-fn d2c(a: D2cArgs, ctx: &Context) -> Result<()> {
+fn d2c(a: D2cArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let model = read_model(&a.model)?;
     let method = match a.method {
         D2cChoice::Zoh => Method::Zoh,
@@ -260,7 +263,7 @@ fn d2c(a: D2cArgs, ctx: &Context) -> Result<()> {
 /// Most samples a step response may have.
 const MAX_STEP_SAMPLES: usize = 10_000_000;
 
-fn step(a: StepArgs, ctx: &Context) -> Result<()> {
+fn step(a: StepArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let model = read_model(&a.model)?;
     let t_end = match a.t_end {
         Some(t) => positive("--t-end", t)?,
@@ -270,7 +273,8 @@ fn step(a: StepArgs, ctx: &Context) -> Result<()> {
         (Domain::Discrete { .. }, Some(_)) => {
             return Err(Error::usage(
                 "--fs is for continuous models (a discrete model steps at its own rate)",
-            ));
+            )
+            .into());
         }
         (Domain::Discrete { dt }, None) => (model.clone(), 1.0 / dt),
         (Domain::Continuous, fs) => {
@@ -285,7 +289,8 @@ fn step(a: StepArgs, ctx: &Context) -> Result<()> {
     if count > MAX_STEP_SAMPLES {
         return Err(Error::usage(format!(
             "{count} samples ({t_end} s at {fs} Hz) exceed the limit of {MAX_STEP_SAMPLES}: shorten --t-end"
-        )));
+        ))
+        .into());
     }
     let s = discrete.step_response(count);
     let (ny, nu) = (model.n_outputs(), model.n_inputs());

@@ -105,11 +105,11 @@ fn read_one(
     Ok((rec, exp.fs_hz))
 }
 
-pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.experiments = common::expand_inputs(&a.experiments)?;
     let (inputs, outputs) = (names(&a.inputs), names(&a.outputs));
     if inputs.is_empty() || outputs.is_empty() {
-        return Err(Error::usage("--inputs and --outputs need at least one column each"));
+        return Err(Error::usage("--inputs and --outputs need at least one column each").into());
     }
     let mut records = Vec::with_capacity(a.experiments.len());
     for path in &a.experiments {
@@ -124,14 +124,16 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
                 r.response.name(),
                 first_path.display(),
                 first.response.name()
-            )));
+            ))
+            .into());
         }
         if ((f - fs) / fs).abs() > 1e-9 {
             return Err(Error::data(format!(
                 "{}: sampled at {f} Hz, but {} at {fs} Hz",
                 path.display(),
                 first_path.display()
-            )));
+            ))
+            .into());
         }
     }
     // common length, then the M-run average per input
@@ -143,7 +145,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         per_input[r.input].push(run);
     }
     if let Some(i) = per_input.iter().position(Vec::is_empty) {
-        return Err(Error::usage(format!("no experiment excites input '{}'", inputs[i])));
+        return Err(Error::usage(format!("no experiment excites input '{}'", inputs[i])).into());
     }
     let averaged: Vec<Vec<DMatrix<f64>>> =
         per_input.iter().map(|runs| kung::average(runs)).collect::<Result<_>>()?;
@@ -156,7 +158,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     let rule = match (a.order, a.threshold) {
         (Some(n), _) => OrderRule::Fixed(n),
         (None, Some(eps)) if eps > 0.0 && eps.is_finite() => OrderRule::Threshold(eps),
-        (None, Some(eps)) => return Err(Error::usage(format!("--threshold {eps} must be positive"))),
+        (None, Some(eps)) => return Err(Error::usage(format!("--threshold {eps} must be positive")).into()),
         (None, None) => OrderRule::Gap,
     };
     let mut real =

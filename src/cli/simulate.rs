@@ -133,12 +133,12 @@ fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
     model.c2d_zoh(dt).map_err(|e| e.context(path.display()))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     if a.variator.is_some() {
         return super::simulate_variator::run(a, ctx);
     }
     let (Some(plant_path), Some(reference_path)) = (a.plant.clone(), a.reference.clone()) else {
-        return Err(Error::usage("simulate needs --plant and --reference (or --variator)"));
+        return Err(Error::usage("simulate needs --plant and --reference (or --variator)").into());
     };
     let plant_c =
         ModelFile::read(&plant_path)?.to_state_space().map_err(|e| e.context(plant_path.display()))?;
@@ -158,7 +158,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             s.fs_hz,
             reference_path.display(),
             reference.fs_hz
-        )));
+        ))
+        .into());
     }
     let dt = 1.0 / reference.fs_hz;
     let plant = discretize(&plant_c, dt, &plant_path)?;
@@ -201,7 +202,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
     if let Some((_, n)) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)) {
         return Err(Error::usage(format!(
             "column name '{n}' would appear twice in the experiment CSV: rename the reference columns or the model's signals"
-        )));
+        )).into());
     }
     let cols: Vec<&[f64]> = reference.columns.iter().chain(&out.u).chain(&out.y).map(Vec::as_slice).collect();
     let mut set = OutputSet::new();

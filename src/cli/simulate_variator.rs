@@ -68,7 +68,7 @@ fn need<T: Copy>(v: Option<T>, what: &str) -> Result<T> {
     v.ok_or_else(|| Error::usage(format!("simulate --variator needs {what}")))
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let params_path = a.variator.clone().expect("variator mode");
     let params = VariatorParamsFile::read(&params_path)?;
     let kappa_path = a.kappa.clone().ok_or_else(|| Error::usage("simulate --variator needs --kappa FILE"))?;
@@ -77,7 +77,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         sigma_curve(a.sigma.as_deref().ok_or_else(|| Error::usage("simulate --variator needs --sigma"))?)?;
     let np = need(a.np, "--np RPM")?;
     if !(np.is_finite() && np > 0.0) {
-        return Err(Error::usage(format!("--np {np}: the primary speed must be positive")));
+        return Err(Error::usage(format!("--np {np}: the primary speed must be positive")).into());
     }
     let cmm = Cmm { params: &params, kappa: &kappa, sigma: &sigma, np_rpm: np };
     let (fs_hz, t0, ref_names, ref_cols, mut rec) = if let Some(spec) = &a.equilibrium {
@@ -85,7 +85,7 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
         let ps0 = need(a.ps, "--ps PA (the constant secondary pressure)")?;
         let hold = (a.hold_s * fs_hz).round() as usize;
         if hold < 2 {
-            return Err(Error::usage("--hold-s × --fs must give two or more samples per step"));
+            return Err(Error::usage("--hold-s × --fs must give two or more samples per step").into());
         }
         let r = ratios(spec)?;
         let pp = stepped_primary_pressure(&cmm, &r, ps0, hold)?;
@@ -104,7 +104,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
             _ => {
                 return Err(Error::usage(
                     "simulate --variator needs one of --pp and --ps (the other is solved for)",
-                ));
+                )
+                .into());
             }
         };
         let n = reference.len();
@@ -117,7 +118,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
                     return Err(Error::usage(format!(
                         "{}: reference column '{other}' is neither dpp nor dps (pressure deviations in Pa)",
                         ref_path.display()
-                    )));
+                    ))
+                    .into());
                 }
             };
             for (p, d) in target.iter_mut().zip(col) {
@@ -137,7 +139,8 @@ pub fn run(a: Args, ctx: &Context) -> Result<()> {
                     return Err(Error::data(format!(
                         "{}: {n} samples, shorter than one period of {m}",
                         ref_path.display()
-                    )));
+                    ))
+                    .into());
                 }
                 cmm.periodic_start(rs0, &pp[..m], &ps[..m], dt, a.substeps)?
             }

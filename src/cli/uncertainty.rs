@@ -122,7 +122,7 @@ pub struct CheckArgs {
     pub out: Option<PathBuf>,
 }
 
-pub fn run(a: Args, ctx: &Context) -> Result<()> {
+pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     match a.command {
         Some(UncertaintyCommand::Check(c)) => check(c, ctx),
         None => build(a.build, ctx),
@@ -164,7 +164,7 @@ fn nested(m: &[DMatrix<C64>], part: impl Fn(C64) -> f64) -> Vec<Vec<Vec<f64>>> {
     (0..ny).map(|o| (0..nu).map(|i| m.iter().map(|x| part(x[(o, i)])).collect()).collect()).collect()
 }
 
-fn build(mut a: BuildArgs, ctx: &Context) -> Result<()> {
+fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let out = a.out.clone().ok_or_else(|| Error::usage("uncertainty needs -o FILE"))?;
     let nominal_arg = a.nominal.clone().ok_or_else(|| Error::usage("uncertainty needs --nominal"))?;
@@ -176,7 +176,8 @@ fn build(mut a: BuildArgs, ctx: &Context) -> Result<()> {
     if a.given.is_some() && !center {
         return Err(Error::usage(
             "--given is for --nominal center (it names the nominal to compare against)",
-        ));
+        )
+        .into());
     }
     let (nominal, source) = if center {
         (uncertainty::center_nominal(&set), NominalSource { kind: "center".into(), file: None })
@@ -204,7 +205,8 @@ fn build(mut a: BuildArgs, ctx: &Context) -> Result<()> {
     if freq.iter().any(|f| *f <= 0.0) {
         return Err(Error::data(
             "the set has a 0 Hz line: the rational bound needs positive lines (select lines first)",
-        ));
+        )
+        .into());
     }
     let static_bound = bounded.iter().copied().fold(0.0, f64::max);
     let fit = weight::overbound(freq, &bounded, a.order)?;
@@ -390,7 +392,7 @@ fn plot(
     Ok(())
 }
 
-fn check(a: CheckArgs, ctx: &Context) -> Result<()> {
+fn check(a: CheckArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let u = UncertaintyFile::read(&a.uncertainty)?;
     let cf = ControllerFile::read(&a.controller)?;
     if cf.inputs != u.inputs || cf.outputs != u.outputs {
@@ -401,7 +403,8 @@ fn check(a: CheckArgs, ctx: &Context) -> Result<()> {
             cf.inputs,
             u.outputs,
             u.inputs
-        )));
+        ))
+        .into());
     }
     let design = cf.to_design().map_err(|e| e.context(a.controller.display()))?;
     if let Some((dt, _)) = design.discrete
@@ -410,7 +413,8 @@ fn check(a: CheckArgs, ctx: &Context) -> Result<()> {
         return Err(Error::usage(format!(
             "{}: line {bad} Hz lies above the controller's Nyquist frequency",
             a.uncertainty.display()
-        )));
+        ))
+        .into());
     }
     let mc = design.controller()?;
     let c = uncertainty::check(&u, &mc, &a.uncertainty.display().to_string())?;

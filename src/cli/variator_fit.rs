@@ -268,7 +268,7 @@ fn dense(freq: &[f64], below: f64) -> Result<Vec<f64>> {
     frfkit::frf::log_grid(freq[0] * below, freq[freq.len() - 1], (4 * freq.len()).max(50))
 }
 
-pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let params = VariatorParamsFile::read(&a.params)?;
     let mut inputs: Vec<&Path> = vec![&a.params];
@@ -287,7 +287,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
                 provenance: None,
             }
         }
-        _ => return Err(Error::usage("give one of --equilibrium and --kappa")),
+        _ => return Err(Error::usage("give one of --equilibrium and --kappa").into()),
     };
     let (inputs_kind, keys) = if a.pressure_inputs {
         (Inputs::Pressures, ["pp", "ps", "xs", "rs"])

@@ -367,7 +367,7 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
         Weighting::Auto if frf.std.is_some() => Weighting::Std,
         Weighting::Auto => Weighting::Relative,
         Weighting::Std if frf.std.is_none() => {
-            return Err(Error::usage("--weighting std needs an FRF with 'std'"));
+            return Err(Error::usage("std weighting needs an FRF with 'std'").with_field("weighting"));
         }
         w => w,
     };
@@ -442,9 +442,10 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
                         let s = std.expect("checked")[l];
                         if s.is_nan() || s <= 0.0 {
                             return Err(Error::data(format!(
-                                "std of {}/{} is 0 at {} Hz: cannot weight by 1/std (use --weighting relative)",
+                                "std of {}/{} is 0 at {} Hz: cannot weight by 1/std (weight relatively instead)",
                                 frf.outputs[o], frf.inputs[i], frf.freq_hz[l]
-                            )));
+                            ))
+                            .with_field("weighting"));
                         }
                         1.0 / s
                     }

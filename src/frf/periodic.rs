@@ -113,8 +113,9 @@ impl PeriodSpectra {
         let np = degree + 1;
         if *m <= np {
             return Err(Error::usage(format!(
-                "a transient polynomial of degree {degree} needs more than {np} noise bins per line; {m} were collected (raise --noise-bins or lower the degree)"
-            )));
+                "a transient polynomial of degree {degree} needs more than {np} noise bins per line; {m} were collected (raise the noise bins or lower the degree)"
+            ))
+            .with_field("noise_bins"));
         }
         let offsets: Vec<f64> = (1..=d).map(|r| r as f64).chain((1..=d).map(|r| -(r as f64))).collect();
         let a = DMatrix::<f64>::from_fn(*m, np, |i, s| offsets[i].powi(s as i32));
@@ -247,9 +248,10 @@ impl PeriodCollector {
         let rows = self.seen * self.n + self.fill;
         if self.fill != 0 {
             return Err(Error::data(format!(
-                "{rows} samples are not a whole number of periods of {} samples ({} periods and {} samples); trim the record or check --period-samples",
+                "{rows} samples are not a whole number of periods of {} samples ({} periods and {} samples); trim the record or check the period",
                 self.n, self.seen, self.fill
-            )));
+            ))
+            .with_field("period_samples"));
         }
         if self.seen < self.skip + 2 {
             return Err(Error::data(format!(
@@ -602,13 +604,15 @@ pub fn estimate(
     let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
     let (u0, r0) = (ny, ny + nu);
     let need = |ok: bool, what: &str| if ok { Ok(()) } else { Err(Error::usage(what.to_string())) };
+    let need_field =
+        |ok: bool, what: &str, field: &'static str| need(ok, what).map_err(|e| e.with_field(field));
     let (excitation, xdim, what) = match method {
         Method::Direct => {
-            need(nu > 0, "the direct method needs the plant inputs (--inputs)")?;
+            need_field(nu > 0, "the direct method needs the plant inputs", "inputs")?;
             (u0, nu, "plant input")
         }
         Method::DirectElementwise => {
-            need(nu > 0, "the element-wise direct method needs the plant inputs (--inputs)")?;
+            need_field(nu > 0, "the element-wise direct method needs the plant inputs", "inputs")?;
             need(
                 ne == nu,
                 &format!("the element-wise direct method needs one experiment per input ({nu}), not {ne}"),
@@ -616,10 +620,8 @@ pub fn estimate(
             (u0, nu, "plant input")
         }
         Method::Indirect => {
-            need(
-                nu > 0 && nr > 0,
-                "the indirect method needs the references and the plant inputs (--references, --inputs)",
-            )?;
+            need_field(nu > 0, "the indirect method needs the plant inputs", "inputs")?;
+            need_field(nr > 0, "the indirect method needs the references", "references")?;
             need(
                 ny == nu && nr == ny,
                 &format!(
@@ -629,7 +631,7 @@ pub fn estimate(
             (r0, nr, "reference")
         }
         Method::Controller(c) => {
-            need(nr > 0, "the controller method needs the references (--references)")?;
+            need_field(nr > 0, "the controller method needs the references", "references")?;
             need(
                 nr == ny && c.len() == lines,
                 "the controller method needs one reference per output and the controller at every line",
@@ -670,25 +672,32 @@ pub fn estimate(
             _ => condition(&x),
         };
         let singular = if smax <= 1e-12 * scale {
-            Some(format!(
-                "line {}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
-                line_names[l],
-                smax / scale
+            Some((
+                format!(
+                    "line {}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
+                    line_names[l],
+                    smax / scale
+                ),
+                None,
             ))
         } else if kappa > opts.max_condition {
-            Some(format!(
-                "line {}: the {what} excitation matrix is singular (condition number {kappa:.3e} > {:.1e}, --max-condition)",
-                line_names[l], opts.max_condition
+            Some((
+                format!(
+                    "line {}: the {what} excitation matrix is singular (condition number {kappa:.3e} > the largest allowed, {:.1e})",
+                    line_names[l], opts.max_condition
+                ),
+                Some("max_condition"),
             ))
         } else {
             None
         };
-        if let Some(reason) = singular {
+        if let Some((reason, field)) = singular {
             if opts.drop_singular {
                 out.dropped.push((l, reason));
                 continue;
             }
-            return Err(Error::numerical(reason));
+            let e = Error::numerical(reason);
+            return Err(field.map_or(e.clone(), |f| e.with_field(f)));
         }
         let ybar = means(exps, 0, ny, l);
         let xp = pinv(&x).ok_or_else(|| {

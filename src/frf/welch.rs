@@ -111,9 +111,10 @@ impl WelchCollector {
         let k = self.segments;
         if k < 2 {
             return Err(Error::data(format!(
-                "the record holds {k} segment(s) of {} samples: at least 2 are needed (shorten --segment-samples)",
+                "the record holds {k} segment(s) of {} samples: at least 2 are needed (shorten the segments)",
                 self.l
-            )));
+            ))
+            .with_field("segment_samples"));
         }
         // Welch (1967): equivalent averages of overlapping segments
         let w2: f64 = self.window.iter().map(|w| w * w).sum();

@@ -509,20 +509,22 @@ impl ExperimentSource for CsvSource {
                     && ((fs - fs_t) / fs).abs() > 1e-6
                 {
                     return Err(Error::data(format!(
-                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (--fs or the signal file)"
-                    )));
+                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (the given sample rate, or the signal's)"
+                    ))
+                    .with_field("fs"));
                 }
                 given.unwrap_or(fs_t)
             }
             (Some(_), Some(fs)) => fs,
             (Some(_), None) => {
-                return Err(Error::data(format!("{file}: one sample cannot give a sample rate; pass --fs")));
+                return Err(Error::data(format!("{file}: one sample cannot give a sample rate; give it"))
+                    .with_field("fs"));
             }
             (None, Some(fs)) => fs,
             (None, None) => {
-                return Err(Error::data(format!(
-                    "{file}: no '{TIME}' column; give the sample rate with --fs"
-                )));
+                return Err(
+                    Error::data(format!("{file}: no '{TIME}' column; give the sample rate")).with_field("fs")
+                );
             }
         };
         Ok(Timing { rows, fs_hz: fs, t0: clock.t0 })
@@ -781,7 +783,7 @@ mod tests {
             ("empty.csv", "", "empty file"),
             ("header.csv", "t,u\n", "no data rows"),
             ("dup.csv", "t,u,u\n0,1,1\n", "column 'u' appears twice"),
-            ("notime.csv", "u\n1\n2\n", "no 't' column; give the sample rate with --fs"),
+            ("notime.csv", "u\n1\n2\n", "no 't' column; give the sample rate"),
         ];
         for (name, text, expect) in cases {
             let p = write(dir, name, text);

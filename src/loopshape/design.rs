@@ -171,10 +171,13 @@ impl Design {
         }
         for (k, &c) in close.iter().enumerate() {
             if close[..k].contains(&c) {
-                return Err(Error::usage(format!("--close {} is given twice", c + 1)));
+                return Err(
+                    Error::usage(format!("loop {} is twice in the closing order", c + 1)).with_field("close")
+                );
             }
             if loops.get(c).is_none_or(Option::is_none) {
-                return Err(Error::usage(format!("--close {}: loop {} has no controller", c + 1, c + 1)));
+                return Err(Error::usage(format!("closing order: loop {} has no controller", c + 1))
+                    .with_field("close"));
             }
         }
         if !skew.is_finite() {

@@ -189,7 +189,7 @@ pub fn discrete_plant(model: &StateSpace, dt: Option<f64>) -> Result<StateSpace>
         (Domain::Discrete { .. }, _) => Ok(model.clone()),
         (Domain::Continuous, Some(d)) => model.c2d_zoh(d),
         (Domain::Continuous, None) => {
-            Err(Error::usage("a continuous model needs a loop rate (--fs) for the time domain"))
+            Err(Error::usage("a continuous model needs a loop rate for the time domain").with_field("fs"))
         }
     }
 }
@@ -231,9 +231,10 @@ pub fn tune_gains(
     let n = design.loops.len();
     if weights.len() != n * n || weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
         return Err(Error::usage(format!(
-            "--tune-gains needs {} non-negative weights (row-major over the {n}×{n} step matrix)",
+            "gain tuning needs {} non-negative weights (row-major over the {n}×{n} step matrix)",
             n * n
-        )));
+        ))
+        .with_field("tune_gains"));
     }
     let free: Vec<usize> = (0..n).filter(|i| design.loops[*i].is_some()).collect();
     let cost_of = |x: &[f64]| -> Result<(f64, f64)> {

@@ -188,7 +188,7 @@ pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve, p: &Params) -> 
     let have = || frf.operating_point.keys().cloned().collect::<Vec<_>>().join(", ");
     let missing = |what: &str| {
         Error::data(format!(
-            "the FRF's operating point has no {what} (it has: {}); record it with estimate-frf --op or --op-mean",
+            "the FRF's operating point has no {what} (it has: {}); record it in the operating point when the FRF is estimated",
             if frf.operating_point.is_empty() { "nothing".to_string() } else { have() }
         ))
     };

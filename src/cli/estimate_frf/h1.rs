@@ -11,28 +11,30 @@ use frfkit::signal::lines::show;
 use frfkit::spectral::Window;
 use frfkit::{Error, Result};
 
-pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
+pub(super) fn run(a: &Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let l = a.segment_samples.ok_or_else(|| Error::usage("--method h1 needs --segment-samples"))?;
     if a.experiments.len() != 1 {
         return Err(Error::usage(
             "H1 estimates from one experiment in which every excitation is independent random noise",
-        ));
+        )
+        .into());
     }
     if a.signal.is_some() || a.lines.is_some() || a.period_samples.is_some() {
         return Err(Error::usage(
             "H1 works on random excitation: --signal, --lines and --period-samples do not apply",
-        ));
+        )
+        .into());
     }
     let window = Window::parse(&a.window)?;
     let outputs = names(&a.outputs);
     let inputs = a.inputs.as_deref().map(names).unwrap_or_default();
     let references = a.references.as_deref().map(names).unwrap_or_default();
     if outputs.is_empty() || inputs.is_empty() {
-        return Err(Error::usage("H1 needs --outputs and --inputs"));
+        return Err(Error::usage("H1 needs --outputs and --inputs").into());
     }
     let indirect = a.method == MethodChoice::H1Indirect;
     if indirect && references.is_empty() {
-        return Err(Error::usage("--method h1-indirect needs --references"));
+        return Err(Error::usage("--method h1-indirect needs --references").into());
     }
     let mut columns: Vec<String> = outputs.iter().chain(&inputs).cloned().collect();
     if indirect {
@@ -64,7 +66,9 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
         .map(|(i, _)| i)
         .collect();
     if keep.is_empty() {
-        return Err(Error::usage(format!("no bin of fs/L = {} Hz lies in the band", show(fs / l as f64))));
+        return Err(
+            Error::usage(format!("no bin of fs/L = {} Hz lies in the band", show(fs / l as f64))).into()
+        );
     }
     let mut selected = cs.clone();
     selected.s = keep.iter().map(|&i| cs.s[i].clone()).collect();

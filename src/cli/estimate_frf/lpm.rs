@@ -10,16 +10,17 @@ use frfkit::signal::lines::show;
 use frfkit::spectral::dft;
 use frfkit::{Error, Result};
 
-pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
+pub(super) fn run(a: &Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     if a.experiments.len() != 1 {
         return Err(Error::usage(
             "the LPM estimates from one record in which the inputs are excited together",
-        ));
+        )
+        .into());
     }
     let outputs = names(&a.outputs);
     let inputs = a.inputs.as_deref().map(names).unwrap_or_default();
     if outputs.is_empty() || inputs.is_empty() {
-        return Err(Error::usage("the LPM needs --outputs and --inputs"));
+        return Err(Error::usage("the LPM needs --outputs and --inputs").into());
     }
     let path = &a.experiments[0];
     let src = open_experiment_with(path, &ctx.read)?;
@@ -43,7 +44,8 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
             return Err(Error::data(format!(
                 "{}: {n} rows are not a whole number of periods of {per} samples",
                 path.display()
-            )));
+            ))
+            .into());
         }
         let p = n / per;
         ex.harmonics.iter().map(|&k| (k * p, ex.grid.freq_hz(k))).unzip()
@@ -58,7 +60,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> Result<()> {
             .unzip()
     };
     if bins.is_empty() {
-        return Err(Error::usage("no bin of the record lies in the band"));
+        return Err(Error::usage("no bin of the record lies in the band").into());
     }
     let opts = match a.lpm_half_width {
         Some(r) => LpmOptions { degree: a.lpm_degree, half_width: r },

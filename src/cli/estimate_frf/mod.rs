@@ -501,7 +501,7 @@ pub(super) fn to_frf(
     Ok(frf)
 }
 
-pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
+pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.experiments = common::expand_inputs(&a.experiments)?;
     let periodic_lpm = a.method == MethodChoice::Lpm && (a.signal.is_some() || a.lines.is_some());
     a.transient_periods =
@@ -510,29 +510,33 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         // periodic excitation: LPM means removing the transient at each line (Pintelon et al.
         // 2011) inside the periodic estimator, with the LPM degree
         if a.noise_estimate != NoiseChoice::Bins {
-            return Err(Error::usage("--method lpm with periodic excitation uses --noise-estimate bins"));
+            return Err(
+                Error::usage("--method lpm with periodic excitation uses --noise-estimate bins").into()
+            );
         }
         if a.lpm_out.is_some() || a.lpm_half_width.is_some() {
             return Err(Error::usage(
                 "--lpm-out and --lpm-half-width apply to the LPM on random records (without --signal / --lines)",
-            ));
+            ).into());
         }
         a.transient_degree = Some(a.transient_degree.unwrap_or(a.lpm_degree));
         a.method = MethodChoice::Auto;
     }
     if !(a.confidence > 0.0 && a.confidence < 1.0) {
-        return Err(Error::usage(format!("--confidence {} must lie in (0, 1)", a.confidence)));
+        return Err(Error::usage(format!("--confidence {} must lie in (0, 1)", a.confidence)).into());
     }
     if !(a.max_condition.is_finite() && a.max_condition >= 1.0) {
-        return Err(Error::usage("--max-condition must be at least 1"));
+        return Err(Error::usage("--max-condition must be at least 1").into());
     }
     if a.noise_bins == 0 {
-        return Err(Error::usage("--noise-bins must be at least 1"));
+        return Err(Error::usage("--noise-bins must be at least 1").into());
     }
     if a.op_mean.is_some()
         && matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect | MethodChoice::Lpm)
     {
-        return Err(Error::usage("--op-mean applies to the periodic methods; give --op KEY=VALUE instead"));
+        return Err(
+            Error::usage("--op-mean applies to the periodic methods; give --op KEY=VALUE instead").into()
+        );
     }
     if matches!(a.method, MethodChoice::H1 | MethodChoice::H1Indirect) {
         return h1::run(&a, ctx);
@@ -541,12 +545,13 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         return lpm::run(&a, ctx);
     }
     if a.lpm_out.is_some() || a.lpm_half_width.is_some() {
-        return Err(Error::usage("--lpm-out and --lpm-half-width apply to --method lpm"));
+        return Err(Error::usage("--lpm-out and --lpm-half-width apply to --method lpm").into());
     }
     if a.segment_samples.is_some() || a.band.is_some() || a.daniell > 0 {
         return Err(Error::usage(
             "--segment-samples, --band and --daniell apply to --method h1 / h1-indirect",
-        ));
+        )
+        .into());
     }
     let ex = excitation(&a)?;
     let (ks, dropped_by_user) = exclusions(&a, &ex.grid, &ex.harmonics)?;
@@ -569,7 +574,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         }
     };
     if outputs.is_empty() {
-        return Err(Error::usage("--outputs lists no column"));
+        return Err(Error::usage("--outputs lists no column").into());
     }
     let method = match a.method {
         MethodChoice::Auto if !references.is_empty() && !inputs.is_empty() => MethodChoice::Indirect,
@@ -590,7 +595,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         }
         _ => {
             if a.controller.is_some() {
-                return Err(Error::usage("--controller applies to --method controller only"));
+                return Err(Error::usage("--controller applies to --method controller only").into());
             }
             None
         }
@@ -609,10 +614,10 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     // data (and warn), the indirect ones to estimate
     let use_refs = !references.is_empty();
     if matches!(method, MethodChoice::Indirect | MethodChoice::Controller) && references.is_empty() {
-        return Err(Error::usage("this method needs the reference columns (--references)"));
+        return Err(Error::usage("this method needs the reference columns (--references)").into());
     }
     if use_inputs && inputs.is_empty() {
-        return Err(Error::usage("this method needs the plant input columns (--inputs)"));
+        return Err(Error::usage("this method needs the plant input columns (--inputs)").into());
     }
     let mut columns = outputs.clone();
     if use_inputs {
@@ -622,7 +627,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         columns.extend(references.iter().cloned());
     }
     if a.normality && a.report.is_none() {
-        return Err(Error::usage("--normality writes its results into --report FILE"));
+        return Err(Error::usage("--normality writes its results into --report FILE").into());
     }
     // bins the report looks at besides the lines: non-excited bins up to the highest line and
     // the detection lines of an odd / random-odd design
@@ -674,11 +679,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         {
             return Err(Error::usage(
                 "--zipper works with the direct, indirect and element-wise methods, without --report, --convergence, --realisations or exact discs",
-            ));
+            ).into());
         }
         let owners = zipper_owners(&a, &ks)?;
         if exps.len() != 1 {
-            return Err(Error::usage("--zipper takes one experiment file"));
+            return Err(Error::usage("--zipper takes one experiment file").into());
         }
         let n_in = owners.iter().copied().max().map_or(0, |m| m + 1);
         let mut groups: Vec<Vec<usize>> = Vec::new();
@@ -691,7 +696,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
             }
         }
         if groups.is_empty() {
-            return Err(Error::usage("--zipper: no group holds a line of every input"));
+            return Err(Error::usage("--zipper: no group holds a line of every input").into());
         }
         exps = periodic::zipper_regroup(&exps[0], &groups)?;
         freq = groups.iter().map(|g| g.iter().map(|&l| freq[l]).sum::<f64>() / g.len() as f64).collect();
@@ -700,7 +705,7 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
     }
     if let Some(deg) = a.transient_degree {
         if a.noise_estimate != NoiseChoice::Bins {
-            return Err(Error::usage("--transient-degree needs --noise-estimate bins"));
+            return Err(Error::usage("--transient-degree needs --noise-estimate bins").into());
         }
         exps = exps
             .iter()
@@ -728,10 +733,11 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
             return Err(Error::usage(format!(
                 "{} files cannot form {m} realisations of equally many experiments",
                 exps.len()
-            )));
+            ))
+            .into());
         }
         if a.t_out.is_some() || a.cs_out.is_some() {
-            return Err(Error::usage("--t-out and --cs-out are not written by the robust method"));
+            return Err(Error::usage("--t-out and --cs-out are not written by the robust method").into());
         }
         let per = exps.len() / m;
         let parts = exps
@@ -773,7 +779,8 @@ pub fn run(mut a: Args, ctx: &Context) -> Result<()> {
         if op.iter().any(|(o, _)| *o == k) {
             return Err(Error::usage(format!(
                 "operating-point key '{k}' is given by both --op and --op-mean"
-            )));
+            ))
+            .into());
         }
         op.push((k, m));
     }

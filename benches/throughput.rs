@@ -6,16 +6,16 @@
 //! never asserted: machines here are noisy.
 
 use frfkit::C64;
+use frfkit::control::controller::Controller;
 use frfkit::decouple::{AlignMethod, DecoupleOptions, OptimalOptions, PlantSet, compare, optimal, select};
 use frfkit::fit::kung::{OrderRule, Response, realize};
 use frfkit::fit::{FitOptions, fit_frf};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ExperimentSource, read_experiment};
-use frfkit::io::formats::{MODEL_SCHEMA, ModelFile};
-use frfkit::io::json::parse_with_schema;
-use frfkit::loopshape::controller::Controller;
+use frfkit::io::model_file::ModelFile;
 use frfkit::loopshape::design::Design;
 use frfkit::lti::{Domain, Method, StateSpace, default_names};
 use frfkit::rng::{SeededRng, Stream};
@@ -55,8 +55,8 @@ fn spec() -> SignalSpec {
 }
 
 fn fixture(text: &str) -> StateSpace {
-    let f: ModelFile = parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
-    f.to_model().unwrap().to_state_space().unwrap()
+    let f = Envelope::<ModelFile>::parse(text.as_bytes()).unwrap().body;
+    frfkit::lti::Model::from_file(&f).unwrap().to_state_space().unwrap()
 }
 
 /// The hydraulic nominal model of eqs. (4.11)–(4.12), from the committed fixture.

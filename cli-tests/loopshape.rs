@@ -333,8 +333,8 @@ fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
             .args(&["-o", "l.json", "--plot", "--save-controller", "k.json", "--closed-loop-frfs"])
             .success();
         // the closed-loop FRFs: S + T = I at every line, and the |T_ij| peaks are those reported
-        let s = frfkit::io::formats::FrfFile::read(&t.path("l-cl/g-S.json")).unwrap();
-        let tt = frfkit::io::formats::FrfFile::read(&t.path("l-cl/g-T.json")).unwrap();
+        let s = frfkit::frf::Frf::read(&t.path("l-cl/g-S.json")).unwrap();
+        let tt = frfkit::frf::Frf::read(&t.path("l-cl/g-T.json")).unwrap();
         for (k, (a, b)) in s.response.iter().zip(&tt.response).enumerate() {
             let diag = (k / s.freq_hz.len()).is_multiple_of(3); // [o][i][f] with 2×2: elements 0 and 3
             let want = if diag { 1.0 } else { 0.0 };
@@ -350,10 +350,9 @@ fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
         assert_eq!(v["stable"], stable, "{v}");
         assert_eq!(v["integrators"], 2);
         // closed-loop poles from the model and the same discretised controllers
-        let cf: frfkit::io::formats::ControllerFile = serde_json::from_value(t.run().json("k.json")).unwrap();
+        let cf = frfkit::loopshape::file::ControllerFile::read(&t.path("k.json")).unwrap();
         let design = cf.to_design().unwrap();
-        let plant =
-            frfkit::io::formats::ModelFile::read(&t.path("plant.json")).unwrap().to_state_space().unwrap();
+        let plant = frfkit::lti::StateSpace::read(&t.path("plant.json")).unwrap();
         let cl = frfkit::loopshape::time::design_loop(&design, &plant, frfkit::lti::Method::Foh).unwrap();
         let rhp = cl.poles().iter().filter(|p| p.norm() > 1.0).count() as i64;
         assert_eq!(v["closed_loop_unstable"].as_i64().unwrap(), rhp, "{v}");

@@ -206,7 +206,7 @@ pub fn compare(a: &Value, b: &Value, t: &Tolerances) -> Result<Report> {
         _ => return Err(Error::data("not a frfkit file: no \"schema\" field")),
     }
     let mut r = Report::default();
-    let frf = sa == Some(crate::io::formats::FRF_SCHEMA);
+    let frf = sa == Some(crate::io::frf_file::FRF_SCHEMA);
     match (frf, response(a), response(b)) {
         (true, Some(ga), Some(gb)) if shape(&ga) == shape(&gb) => {
             for (o, (ra, rb)) in ga.iter().zip(&gb).enumerate() {

@@ -27,6 +27,7 @@
 //! (`shared/seed/000_2dd10872ac37ea24.txt`); other sources are cited where they are used.
 
 pub mod compare;
+pub mod control;
 pub mod decouple;
 pub mod error;
 pub mod fit;

@@ -1,12 +1,19 @@
 //! Fixture models for the unit tests, parsed exactly as the CLI parses the committed files.
 
-use crate::io::formats::{MODEL_SCHEMA, ModelFile};
+use crate::io::envelope::Envelope;
+use crate::io::model_file::ModelFile;
 use crate::lti::StateSpace;
 
 /// A model file's text as a state-space model.
 pub fn fixture(text: &str) -> StateSpace {
-    let f: ModelFile = crate::io::json::parse_with_schema(text.as_bytes(), MODEL_SCHEMA).unwrap();
-    f.to_model().unwrap().to_state_space().unwrap()
+    let f = Envelope::<ModelFile>::parse(text.as_bytes()).unwrap().body;
+    crate::lti::Model::from_file(&f).unwrap().to_state_space().unwrap()
+}
+
+/// An FRF file's text as an FRF.
+pub fn frf_fixture(text: &str) -> crate::frf::Frf {
+    let f = Envelope::<crate::io::frf_file::FrfFile>::parse(text.as_bytes()).unwrap().body;
+    crate::frf::Frf::from_file(&f).unwrap()
 }
 
 /// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.

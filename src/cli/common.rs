@@ -1,7 +1,7 @@
 //! Helpers shared by the subcommands: provenance, `name=value` lists, output naming.
 
 use super::error::{CliResult, Failure};
-use frfkit::io::formats::{InputFile, Provenance};
+use frfkit::io::envelope::{InputFile, Provenance};
 use frfkit::io::{OutputSet, json, sha256_file};
 use frfkit::{Error, Result};
 use serde::Serialize;
@@ -59,10 +59,9 @@ impl Context {
 
     /// Provenance with some hashes already known (computed while the file was parsed).
     pub fn provenance_hashed(&self, inputs: &[(&Path, Option<String>)]) -> Result<Provenance> {
-        Ok(Provenance {
-            tool: format!("frfkit {}", env!("CARGO_PKG_VERSION")),
-            command: self.command.clone(),
-            inputs: inputs
+        Ok(Provenance::new(
+            self.command.clone(),
+            inputs
                 .iter()
                 .map(|(p, h)| {
                     let sha256 = match h {
@@ -72,7 +71,7 @@ impl Context {
                     Ok(InputFile { file: p.display().to_string(), sha256 })
                 })
                 .collect::<Result<_>>()?,
-        })
+        ))
     }
 
     /// Queue a summary line or warning for stderr (printed by [`Context::flush`] on success).

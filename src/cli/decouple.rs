@@ -3,13 +3,12 @@
 use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::decouple::align::Compensators;
+use frfkit::decouple::file::{DecouplingFile, DecouplingFrf, SensitivityComparison};
 use frfkit::decouple::{self, DecoupleOptions, Method, PlantSet};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::read_table;
-use frfkit::io::formats::{
-    DECOUPLING_SCHEMA, DecouplingFile, DecouplingFrf, FrfFile, ModelFile, SensitivityComparison,
-};
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::xy::{Curve, semilogx_panels_svg};
 use frfkit::{C64, Error, Result};
@@ -156,7 +155,7 @@ fn decoupled_dir(a: &Args) -> PathBuf {
 
 /// The controller's response at the lines, checked to be n × n.
 fn controller_at(path: &Path, n: usize, freq: &[f64]) -> Result<Vec<DMatrix<C64>>> {
-    let c = ModelFile::read(path)?.to_state_space().map_err(|e| e.context(path.display()))?;
+    let c = frfkit::lti::StateSpace::read(path)?;
     if c.n_inputs() != n || c.n_outputs() != n {
         return Err(Error::data(format!(
             "{}: the controller is {}×{}, the plant {n}×{n}",
@@ -174,7 +173,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     if !(a.one_way_weight >= 0.0 && a.one_way_weight.is_finite()) {
         return Err(Error::usage("--one-way-weight must be a non-negative number").into());
     }
-    let frfs: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;
+    let frfs: Vec<Frf> = a.frfs.iter().map(|p| frfkit::frf::Frf::read(p)).collect::<Result<_>>()?;
     let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
     let set = PlantSet::new(&frfs, &names)?;
     let opts = DecoupleOptions {
@@ -185,7 +184,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         seed: a.seed,
     };
     let (ranking, failed) = decouple::compare(&set, &opts)?;
-    let best = ranking.iter().find(|r| r.method == chosen.name()).ok_or_else(|| {
+    let best = ranking.iter().find(|r| r.method == chosen).ok_or_else(|| {
         let why = failed.iter().find(|f| f.starts_with(chosen.name())).cloned().unwrap_or_default();
         Error::numerical(format!("method {} failed: {why}", chosen.name()))
     })?;
@@ -207,7 +206,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         }
         let d = decouple::decoupled_frf(frf, &t)?;
         let out_path = dir.join(&name);
-        common::write_json(&mut set_out, &out_path, &FrfFile::from_frf(&d, ctx.provenance(&[path])?))?;
+        common::write_json(&mut set_out, &out_path, &d.to_envelope(ctx.provenance(&[path])?))?;
         let ms = decouple::measures(&set, m, &t).map_err(|e| e.context(path.display()))?;
         let nest = |part: fn(&C64) -> f64| -> Vec<Vec<Vec<f64>>> {
             (0..set.n)
@@ -246,8 +245,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         inputs.push(c);
     }
     let file = DecouplingFile {
-        schema: DECOUPLING_SCHEMA.into(),
-        method: chosen.name().into(),
+        method: chosen,
         inputs: frfs[0].inputs.clone(),
         outputs: frfs[0].outputs.clone(),
         tu: best.tu.clone(),
@@ -258,9 +256,8 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         failed: failed.clone(),
         frfs: per_frf,
         sensitivity,
-        provenance: ctx.provenance(&inputs)?,
     };
-    common::write_json(&mut set_out, &a.out, &file)?;
+    common::write_json(&mut set_out, &a.out, &Envelope::new(file.clone(), Some(ctx.provenance(&inputs)?)))?;
     if a.plot {
         plots(&a, &set, &file, &decoupled, &mut set_out)?;
     }
@@ -283,7 +280,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
             r.sup_mu,
             r.sup_one_way,
             r.s_bound_factors[0],
-            if r.method == chosen.name() { "  ← written" } else { "" }
+            if r.method == chosen { "  ← written" } else { "" }
         ));
     }
     for f in &failed {

@@ -7,7 +7,8 @@ use super::demo_index;
 use frfkit::Error;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
-use frfkit::io::formats::{KAPPA_SCHEMA, KappaFile};
+use frfkit::io::envelope::Envelope;
+use frfkit::variator::file::KappaFile;
 use frfkit::variator::reference_curve;
 use std::path::{Path, PathBuf};
 
@@ -384,16 +385,14 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     )?;
     // the synthetic thrust-ratio curve the variator is simulated with (exact table)
     let truth = KappaFile {
-        schema: KAPPA_SCHEMA.into(),
         description: Some(
             "Synthetic thrust-ratio curve of the demo (not measured): ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s, exact table"
                 .into(),
         ),
         curve: reference_curve::table(0.4, 2.1, 341),
         points: Vec::new(),
-        provenance: None,
     };
-    super::common::write_json(&mut set, Path::new("variator/kappa-true.json"), &truth)?;
+    super::common::write_json(&mut set, Path::new("variator/kappa-true.json"), &Envelope::new(truth, None))?;
     let written = set.commit()?;
     ctx.add_outputs(written.iter().map(|p| root.join(p)).collect());
     let steps = steps();

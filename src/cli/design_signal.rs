@@ -4,8 +4,8 @@ use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::read_table;
-use frfkit::io::formats::SignalFile;
 use frfkit::plot::spectrum::{Channel, signal_svg};
 use frfkit::signal::lines::{self, LineSet, show};
 use frfkit::signal::profile::Profile;
@@ -299,11 +299,9 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
         .collect();
     let inputs: Vec<&std::path::Path> = a.profile_csv.iter().map(|p| p.as_path()).collect();
-    let file = SignalFile::from_signal(
-        &sig,
-        matches!(spec.excitation, Excitation::Multisine { .. }).then_some(profile_text),
-        &files,
-        ctx.provenance(&inputs)?,
+    let file = Envelope::new(
+        sig.to_file(matches!(spec.excitation, Excitation::Multisine { .. }).then_some(profile_text), &files),
+        Some(ctx.provenance(&inputs)?),
     );
 
     let mut set = OutputSet::new();

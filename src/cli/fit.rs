@@ -5,7 +5,7 @@ use clap::ValueEnum;
 use frfkit::fit::{self, FitOptions, FitReport, Weighting};
 use frfkit::frf::{Frf, log_grid};
 use frfkit::io::OutputSet;
-use frfkit::io::formats::{FrfFile, ModelFile};
+use frfkit::io::envelope::Envelope;
 use frfkit::lti::{Domain, StateSpace};
 use frfkit::plot::bode::{Series, Style, bode_with_residual_svg};
 use frfkit::{C64, Error, Result};
@@ -240,7 +240,7 @@ fn fit_plot(title: &str, frf: &Frf, model: &StateSpace) -> Result<String> {
 }
 
 pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let mut frf = FrfFile::read(&a.frf)?;
+    let mut frf = frfkit::frf::Frf::read(&a.frf)?;
     if let Some(list) = &a.lines {
         let wanted = frfkit::signal::lines::parse_list(list).map_err(|e| e.context("--lines"))?;
         frf = frf.select_lines(&wanted).map_err(|e| e.context(format!("--lines ({})", a.frf.display())))?;
@@ -254,11 +254,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         if matches!(opts.domain, Domain::Continuous) { "continuous" } else { "discrete" },
         a.frf.display()
     );
-    let mut file = ModelFile::from_state_space(&fitted.model, Some(description), prov);
-    if let Some(tf) = &fitted.transfer_function {
-        file = file.with_transfer_function(tf);
-    }
-    file.fit = Some(fitted.report.clone());
+    let file = Envelope::new(fitted.to_file(Some(description)), Some(prov));
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &file)?;
     if a.plot {

@@ -3,17 +3,18 @@
 
 use super::common::{self, Context};
 use clap::{Subcommand, ValueEnum};
+use frfkit::control::controller::Controller;
 use frfkit::decouple;
+use frfkit::decouple::file::DecouplingFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
-use frfkit::io::formats::{
-    ClosedLoopResult, ControllerFile, DecouplingFile, DiscreteControllerFile, FrfFile, LOOPSHAPE_SCHEMA,
-    LoopResult, LoopshapeFile, ModelFile, TimeDomainResult, TuningResult,
-};
-use frfkit::io::json;
-use frfkit::loopshape::controller::Controller;
+use frfkit::io::envelope::Envelope;
 use frfkit::loopshape::design::{ClosedLoopAnalysis, Design, LoopAnalysis};
 use frfkit::loopshape::export::DiscreteController;
+use frfkit::loopshape::file::{
+    ClosedLoopResult, ControllerFile, DiscreteControllerFile, EvaluationKind, LoopResult, LoopshapeFile,
+    TimeDomainResult, TuningResult,
+};
 use frfkit::loopshape::time::{self, StepMatrix};
 use frfkit::lti::{Domain, Method};
 use frfkit::plot::bode::{Series, Style, bode_svg};
@@ -253,7 +254,7 @@ fn build_design(a: &AnalyseArgs, frf: &Frf, ctx: &Context) -> Result<Design> {
     let (ny, nu, _) = frf.shape();
     let (tu, ty) = match &a.decoupling {
         Some(p) => {
-            let d: DecouplingFile = json::read_with_schema(p, frfkit::io::formats::DECOUPLING_SCHEMA)?;
+            let d = Envelope::<DecouplingFile>::read(p)?.body;
             let (tu, ty) = (decouple::from_rows(&d.tu), decouple::from_rows(&d.ty));
             if d.inputs != frf.inputs || d.outputs != frf.outputs || tu.nrows() != nu || ty.ncols() != ny {
                 return Err(Error::data(format!(
@@ -317,7 +318,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
     a.frfs = common::expand_inputs(&a.frfs)?;
     // required by clap unless a subcommand is given
     let out = a.out.clone().ok_or_else(|| Error::usage("loopshape needs -o FILE"))?;
-    let frfs: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;
+    let frfs: Vec<Frf> = a.frfs.iter().map(|p| frfkit::frf::Frf::read(p)).collect::<Result<_>>()?;
     for (f, p) in frfs.iter().zip(&a.frfs).skip(1) {
         if f.inputs != frfs[0].inputs || f.outputs != frfs[0].outputs {
             return Err(Error::data(format!(
@@ -382,7 +383,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
     let mut tuning = None;
     let mut saved = design.clone();
     if let Some(mp) = &a.model {
-        let model = ModelFile::read(mp)?.to_state_space().map_err(|e| e.context(mp.display()))?;
+        let model = frfkit::lti::StateSpace::read(mp)?;
         if model.inputs != frfs[0].inputs || model.outputs != frfs[0].outputs {
             return Err(Error::data(format!(
                 "{}: the model maps {:?} → {:?}, the FRFs {:?} → {:?}",
@@ -471,7 +472,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
         time_domain = Some(TimeDomainResult {
             model: mp.display().to_string(),
             fs_hz: 1.0 / dt,
-            method: m.name().into(),
+            method: m.kind(),
             samples,
             csv: common::file_name(&csv),
             metrics: nominal.metrics.clone(),
@@ -504,7 +505,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
             {
                 let mut g = Frf::from_matrices(i.clone(), o.clone(), c.freq_hz.clone(), m)?;
                 g.operating_point = f.operating_point.clone();
-                let file = FrfFile::from_frf(&g, ctx.provenance(&[p.as_path()])?);
+                let file = g.to_envelope(ctx.provenance(&[p.as_path()])?);
                 common::write_json(&mut set, &dir.join(format!("{name}-{tag}.json")), &file)?;
             }
         }
@@ -517,17 +518,12 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
     inputs.extend(a.uncertainty.as_deref());
     let provenance = ctx.provenance(&inputs)?;
     if let Some(p) = &a.save_controller {
-        let cf = ControllerFile::from_design(
-            &saved,
-            frfs[0].inputs.clone(),
-            frfs[0].outputs.clone(),
-            provenance.clone(),
-        );
-        common::write_json(&mut set, p, &cf)?;
+        let cf = ControllerFile::from_design(&saved, frfs[0].inputs.clone(), frfs[0].outputs.clone());
+        common::write_json(&mut set, p, &Envelope::new(cf, Some(provenance.clone())))?;
     }
     let robust = match &a.uncertainty {
         Some(p) => {
-            let u = frfkit::io::formats::UncertaintyFile::read(p)?;
+            let u = frfkit::uncertainty::file::UncertaintyFile::read(p)?;
             if u.inputs != frfs[0].inputs || u.outputs != frfs[0].outputs {
                 return Err(Error::data(format!(
                     "{}: the uncertainty model is for {:?} → {:?}, the FRFs {:?} → {:?}",
@@ -553,14 +549,10 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
         None => None,
     };
     let file = LoopshapeFile {
-        schema: LOOPSHAPE_SCHEMA.into(),
         frfs: a.frfs.iter().map(|p| p.display().to_string()).collect(),
         decoupling: a.decoupling.as_ref().map(|p| p.display().to_string()),
         controller: a.controller.as_ref().map(|p| p.display().to_string()),
-        evaluation: match design.discrete {
-            None => "continuous".into(),
-            Some((_, m)) => m.name().into(),
-        },
+        evaluation: EvaluationKind::of(design.discrete),
         fs_hz: design.discrete.map(|(dt, _)| 1.0 / dt),
         skew: design.skew,
         loops,
@@ -569,9 +561,8 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
         time_domain,
         tuning,
         robust,
-        provenance,
     };
-    common::write_json(&mut set, &out, &file)?;
+    common::write_json(&mut set, &out, &Envelope::new(file.clone(), Some(provenance)))?;
     report(ctx, &file, &labels);
     common::commit(ctx, set)?;
     Ok(())
@@ -958,9 +949,12 @@ fn export(a: ExportArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
         f.outputs.iter().map(|o| format!("e_{o}")).collect(),
         f.inputs.clone(),
         vec![common::file_name(&cp), common::file_name(&hp)],
-        ctx.provenance(&[&a.controller])?,
     )?;
-    common::write_json(&mut set, &a.out, &file)?;
+    common::write_json(
+        &mut set,
+        &a.out,
+        &Envelope::new(file.clone(), Some(ctx.provenance(&[&a.controller])?)),
+    )?;
     ctx.say(format!(
         "{}: {} loop(s) at {} Hz ({}), {} section(s), {} states",
         common::file_name(&a.out),

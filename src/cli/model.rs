@@ -6,7 +6,7 @@ use clap::{Subcommand, ValueEnum};
 use frfkit::frf::{Frf, log_grid};
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
-use frfkit::io::formats::{FrfFile, ModelFile};
+use frfkit::io::envelope::Envelope;
 use frfkit::lti::{Domain, Method, StateSpace};
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::time::{Panel, Trace, time_grid_svg};
@@ -166,7 +166,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
 }
 
 fn read_model(path: &Path) -> Result<StateSpace> {
-    ModelFile::read(path)?.to_state_space().map_err(|e| e.context(path.display()))
+    frfkit::lti::StateSpace::read(path)
 }
 
 fn positive(option: &str, v: f64) -> Result<f64> {
@@ -184,7 +184,7 @@ fn bode(a: BodeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
         }
         (None, Some(path), _, _) => {
             inputs.push(path);
-            FrfFile::read(path)?.freq_hz
+            frfkit::frf::Frf::read(path)?.freq_hz
         }
         (None, None, Some(lo), Some(hi)) => {
             log_grid(lo, hi, a.points).map_err(|e| e.context("--fmin/--fmax"))?
@@ -205,7 +205,7 @@ fn bode(a: BodeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
     let frf = Frf::from_model(&model, &freq).map_err(|e| e.context(a.model.display()))?;
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &FrfFile::from_frf(&frf, ctx.provenance(&inputs)?))?;
+    common::write_json(&mut set, &a.out, &frf.to_envelope(ctx.provenance(&inputs)?))?;
     if a.plot {
         let svg = bode_svg(
             &format!("Frequency response of {}", common::file_name(&a.model)),
@@ -224,7 +224,7 @@ fn write_model(
     description: String,
     input: &Path,
 ) -> crate::cli::error::CliResult<()> {
-    let file = ModelFile::from_state_space(model, Some(description), ctx.provenance(&[input])?);
+    let file = Envelope::new(model.to_file(Some(description)), Some(ctx.provenance(&[input])?));
     let mut set = OutputSet::new();
     common::write_json(&mut set, out, &file)?;
     common::commit(ctx, set)?;

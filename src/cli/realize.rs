@@ -4,8 +4,8 @@ use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::fit::kung::{self, OrderRule, Response, ResponseRecord};
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ReadOptions, read_experiment_with};
-use frfkit::io::formats::ModelFile;
 use frfkit::plot::xy::{Curve, line_svg};
 use frfkit::{Error, Result};
 use nalgebra::DMatrix;
@@ -182,8 +182,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let description =
         format!("Kung realisation (order {}) of {} {} response(s)", rep.order, records.len(), rep.response);
     let inputs_read: Vec<&Path> = a.experiments.iter().map(PathBuf::as_path).collect();
-    let mut file = ModelFile::from_state_space(&real.model, Some(description), ctx.provenance(&inputs_read)?);
-    file.realization = Some(real.report.clone());
+    let file = Envelope::new(real.to_file(Some(description)), Some(ctx.provenance(&inputs_read)?));
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &file)?;
     if a.plot {

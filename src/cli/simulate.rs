@@ -7,7 +7,7 @@ use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::experiment::read_experiment_with;
-use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
+use frfkit::io::signal_file::SignalFile;
 use frfkit::lti::StateSpace;
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::time::{Panel, Trace, time_series_svg};
@@ -140,13 +140,8 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let (Some(plant_path), Some(reference_path)) = (a.plant.clone(), a.reference.clone()) else {
         return Err(Error::usage("simulate needs --plant and --reference (or --variator)").into());
     };
-    let plant_c =
-        ModelFile::read(&plant_path)?.to_state_space().map_err(|e| e.context(plant_path.display()))?;
-    let ctrl_c = a
-        .controller
-        .as_ref()
-        .map(|p| ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display())))
-        .transpose()?;
+    let plant_c = frfkit::lti::StateSpace::read(&plant_path)?;
+    let ctrl_c = a.controller.as_ref().map(|p| frfkit::lti::StateSpace::read(p)).transpose()?;
     let reference = read_experiment_with(&reference_path, a.fs, &ctx.read)?;
     let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
     if let (Some(s), Some(path)) = (&signal, &a.signal)
@@ -223,7 +218,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         for (n, v) in plant.inputs.iter().zip(&cfg.u_offset).chain(plant.outputs.iter().zip(&cfg.y_offset)) {
             frf.operating_point.insert(n.clone(), *v);
         }
-        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov))?;
+        common::write_json(&mut set, path, &frf.to_envelope(prov))?;
         if a.plot {
             let svg = bode_svg(
                 &format!("True plant FRF ({})", plant_path.display()),

@@ -6,8 +6,9 @@ use super::simulate::{Args, StartChoice};
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::experiment::read_experiment_with;
-use frfkit::io::formats::{KappaFile, SignalFile, VariatorParamsFile};
+use frfkit::io::signal_file::SignalFile;
 use frfkit::plot::time::{Panel, Trace, time_series_svg};
+use frfkit::variator::file::{KappaFile, VariatorParamsFile};
 use frfkit::variator::simulate::{Cmm, Record, SigmaCurve, stepped_primary_pressure};
 use frfkit::{Error, Result};
 

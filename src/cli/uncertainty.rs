@@ -5,11 +5,12 @@ use super::common::{self, Context};
 use clap::{Subcommand, ValueEnum};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
-use frfkit::io::formats::{
-    ControllerFile, FrfFile, GivenNominal, ModelFile, NoiseCorrection, NominalSource, ROBUST_CHECK_SCHEMA,
-    RobustCheckFile, UNCERTAINTY_SCHEMA, UncertaintyFile,
-};
+use frfkit::io::envelope::Envelope;
+use frfkit::loopshape::file::ControllerFile;
 use frfkit::plot::xy::{Curve, line_svg, semilogx_panels_svg};
+use frfkit::uncertainty::file::{
+    BoundOn, GivenNominal, NoiseCorrection, NominalKind, NominalSource, RobustCheckFile, UncertaintyFile,
+};
 use frfkit::uncertainty::{self, Structure, weight};
 use frfkit::{C64, Error, Result};
 use nalgebra::DMatrix;
@@ -130,16 +131,16 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
 }
 
 /// A nominal file (FRF or model) on the lines of `like`, and which kind it was (`frf`, `model`).
-fn read_nominal(p: &Path, like: &Frf) -> Result<(Frf, &'static str)> {
+fn read_nominal(p: &Path, like: &Frf) -> Result<(Frf, NominalKind)> {
     let text = frfkit::io::read_bytes(p)?;
     let v: serde_json::Value =
         serde_json::from_slice(&text).map_err(|e| Error::data(format!("{}: not JSON ({e})", p.display())))?;
     let (nominal, kind) = match v.get("schema").and_then(|s| s.as_str()) {
         Some(s) if s.starts_with("frfkit/model@") => {
-            let m = ModelFile::read(p)?.to_state_space().map_err(|e| e.context(p.display()))?;
-            (Frf::from_model(&m, &like.freq_hz).map_err(|e| e.context(p.display()))?, "model")
+            let m = frfkit::lti::StateSpace::read(p)?;
+            (Frf::from_model(&m, &like.freq_hz).map_err(|e| e.context(p.display()))?, NominalKind::Model)
         }
-        _ => (FrfFile::read(p)?, "frf"),
+        _ => (frfkit::frf::Frf::read(p)?, NominalKind::Frf),
     };
     if nominal.inputs != like.inputs || nominal.outputs != like.outputs {
         return Err(Error::data(format!(
@@ -168,7 +169,7 @@ fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let out = a.out.clone().ok_or_else(|| Error::usage("uncertainty needs -o FILE"))?;
     let nominal_arg = a.nominal.clone().ok_or_else(|| Error::usage("uncertainty needs --nominal"))?;
-    let set: Vec<Frf> = a.frfs.iter().map(|p| FrfFile::read(p)).collect::<Result<_>>()?;
+    let set: Vec<Frf> = a.frfs.iter().map(|p| frfkit::frf::Frf::read(p)).collect::<Result<_>>()?;
     let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
     uncertainty::check_set(&set.iter().collect::<Vec<_>>(), &names)?;
     let structure = a.structure.structure();
@@ -180,10 +181,10 @@ fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
         .into());
     }
     let (nominal, source) = if center {
-        (uncertainty::center_nominal(&set), NominalSource { kind: "center".into(), file: None })
+        (uncertainty::center_nominal(&set), NominalSource { kind: NominalKind::Center, file: None })
     } else {
         let (n, kind) = read_nominal(Path::new(&nominal_arg), &set[0])?;
-        (matrices(&n), NominalSource { kind: kind.into(), file: Some(nominal_arg.clone()) })
+        (matrices(&n), NominalSource { kind, file: Some(nominal_arg.clone()) })
     };
     if center && structure != Structure::Additive {
         ctx.say("note: the centre nominal minimises additive radii; for a multiplicative structure it is a heuristic");
@@ -198,8 +199,8 @@ fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
         elementwise_radius: e.clone(),
     });
     let (bound_on, bounded) = match &noise {
-        Some(n) => ("noise-corrected", n.radius.clone()),
-        None => ("raw", rad.radius.clone()),
+        Some(n) => (BoundOn::NoiseCorrected, n.radius.clone()),
+        None => (BoundOn::Raw, rad.radius.clone()),
     };
     let freq = &set[0].freq_hz;
     if freq.iter().any(|f| *f <= 0.0) {
@@ -236,7 +237,6 @@ fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
     inputs.extend(a.given.as_deref());
     let file = UncertaintyFile {
-        schema: UNCERTAINTY_SCHEMA.into(),
         structure,
         inputs: set[0].inputs.clone(),
         outputs: set[0].outputs.clone(),
@@ -250,13 +250,12 @@ fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
         elementwise_radius: rad.elementwise.clone(),
         noise,
         given_nominal,
-        bound_on: bound_on.into(),
+        bound_on,
         static_bound,
         weight: fit,
-        provenance: ctx.provenance(&inputs)?,
     };
     let mut set_out = OutputSet::new();
-    common::write_json(&mut set_out, &out, &file)?;
+    common::write_json(&mut set_out, &out, &Envelope::new(file.clone(), Some(ctx.provenance(&inputs)?)))?;
     if a.plot {
         plot(&a, &out, &file, &set, &nominal, &mut set_out)?;
     }
@@ -272,7 +271,7 @@ fn report(ctx: &Context, f: &UncertaintyFile) {
         "{} uncertainty of {} FRF(s) around the {} nominal: largest radius {rmax:.4e} at {} Hz ({})",
         f.structure.name(),
         f.set.len(),
-        f.nominal.kind,
+        f.nominal.kind.name(),
         f.freq_hz[kmax],
         common::file_name(Path::new(&f.set[f.worst_frf[kmax]]))
     ));
@@ -420,21 +419,17 @@ fn check(a: CheckArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let c = uncertainty::check(&u, &mc, &a.uncertainty.display().to_string())?;
     say_check(ctx, &c);
     if let Some(out) = &a.out {
-        let file = RobustCheckFile {
-            schema: ROBUST_CHECK_SCHEMA.into(),
-            controller: a.controller.display().to_string(),
-            check: c,
-            provenance: ctx.provenance(&[&a.uncertainty, &a.controller])?,
-        };
+        let file = RobustCheckFile { controller: a.controller.display().to_string(), check: c };
+        let prov = ctx.provenance(&[&a.uncertainty, &a.controller])?;
         let mut set = OutputSet::new();
-        common::write_json(&mut set, out, &file)?;
+        common::write_json(&mut set, out, &Envelope::new(file, Some(prov)))?;
         common::commit(ctx, set)?;
     }
     Ok(())
 }
 
 /// Print a robust-stability check (also used by `loopshape --uncertainty`).
-pub fn say_check(ctx: &Context, c: &frfkit::io::formats::RobustCheck) {
+pub fn say_check(ctx: &Context, c: &frfkit::uncertainty::file::RobustCheck) {
     ctx.say(format!("robust stability ({} uncertainty, {} < 1):", c.structure.name(), c.test));
     for (what, p) in
         [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]

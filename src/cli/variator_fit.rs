@@ -5,14 +5,15 @@
 use super::common::{self, Context};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ReadOptions, read_experiment_with};
-use frfkit::io::formats::{
-    CmmResult, ElementErrorEntry, EquilibriumPoint, FrfFile, KAPPA_SCHEMA, KappaFile, ShafaiResult,
-    VARIATOR_SCHEMA, VariatorFile, VariatorParamsFile, VariatorPoint,
-};
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::plot::xy::{Curve, XyPanel, panels_svg};
 use frfkit::variator::equilibrium::{self, Detection};
+use frfkit::variator::file::{
+    CmmResult, ElementErrorEntry, EquilibriumPoint, KappaFile, ShafaiResult, VariatorFile,
+    VariatorParamsFile, VariatorPoint,
+};
 use frfkit::variator::fit::{self, Inputs, Kind, Naming, PointData, PointFit};
 use frfkit::variator::kappa::KappaCurve;
 use frfkit::variator::{Params, geometry};
@@ -178,7 +179,6 @@ fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params, read: &ReadOpt
     let kappa: Vec<f64> = seg.iter().map(|s| s.kappa).collect();
     let curve = KappaCurve::fit(&rs, &kappa, a.half_width).map_err(|err| err.context(path.display()))?;
     Ok(KappaFile {
-        schema: KAPPA_SCHEMA.into(),
         description: Some(format!(
             "{} steady steps of {}; ln κ and its slope by local cubic regression, half-width {}",
             seg.len(),
@@ -187,7 +187,6 @@ fn kappa_from_equilibrium(a: &Args, path: &Path, params: &Params, read: &ReadOpt
         )),
         curve,
         points: seg.iter().map(EquilibriumPoint::of).collect(),
-        provenance: None,
     })
 }
 
@@ -272,7 +271,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let params = VariatorParamsFile::read(&a.params)?;
     let mut inputs: Vec<&Path> = vec![&a.params];
-    let mut kappa = match (&a.equilibrium, &a.kappa) {
+    let kappa = match (&a.equilibrium, &a.kappa) {
         (Some(p), None) => {
             inputs.push(p);
             kappa_from_equilibrium(&a, p, &params, &ctx.read)?
@@ -280,11 +279,9 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         (None, Some(p)) => {
             inputs.push(p);
             KappaFile {
-                schema: KAPPA_SCHEMA.into(),
                 description: Some(format!("read from {}", common::file_name(p))),
                 curve: KappaFile::read_curve(p)?,
                 points: Vec::new(),
-                provenance: None,
             }
         }
         _ => return Err(Error::usage("give one of --equilibrium and --kappa").into()),
@@ -308,7 +305,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let cr_bounds = bounds("--cr-bounds", &a.cr_bounds)?;
     let mut points = Vec::new();
     for p in &a.frfs {
-        let frf = FrfFile::read(p)?;
+        let frf = frfkit::frf::Frf::read(p)?;
         points
             .push(fit::point_data(&frf, &names, &kappa.curve, &params).map_err(|e| e.context(p.display()))?);
         inputs.push(p);
@@ -334,12 +331,10 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let mut by_fs: Vec<[f64; 2]> = points.iter().zip(&cmm).map(|(d, f)| [d.op.fs_n, f.value]).collect();
     by_fs.sort_by(|x, y| x[0].total_cmp(&y[0]));
     let prov = ctx.provenance(&inputs)?;
-    kappa.provenance = None;
     let file = VariatorFile {
-        schema: VARIATOR_SCHEMA.into(),
         params: params.clone(),
-        kappa,
-        inputs: if a.pressure_inputs { "pressures" } else { "forces" }.into(),
+        kappa: Envelope::new(kappa, None),
+        inputs: inputs_kind,
         fitted_element: [[&names.fp, &names.fs][el.1].clone(), [&names.xs, &names.rs][el.0].clone()],
         cmm: CmmResult {
             points: a
@@ -365,10 +360,9 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
             cr_per_point: points.iter().zip(&local).map(|(d, f)| [d.op.rs, f.value]).collect(),
             worst_rs: worst,
         },
-        provenance: prov,
     };
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &file)?;
+    common::write_json(&mut set, &a.out, &Envelope::new(file.clone(), Some(prov)))?;
     ctx.say(format!(
         "{:>6} {:>9} {:>10} {:>9} {:>10} {:>10} {:>10}",
         "r_s", "F_s [N]", "σ_CMM", "pole [Hz]", "err fit", "err other", "Shafai"
@@ -413,9 +407,9 @@ fn write_plots(
     set: &mut OutputSet,
 ) -> Result<()> {
     let stem = common::json_stem(&a.out);
-    let c = &file.kappa.curve;
+    let c = &file.kappa.body.curve;
     let ln_rs: Vec<f64> = c.rs.iter().map(|r| r.ln()).collect();
-    let pts = &file.kappa.points;
+    let pts = &file.kappa.body.points;
     let (p_lnrs, p_lnk): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (p.rs.ln(), p.kappa.ln())).unzip();
     let (p_rs_mid, p_diff): (Vec<f64>, Vec<f64>) = pts
         .windows(2)

@@ -10,6 +10,7 @@
 //!   `G`), and [`optimal`] (eq. 5.6).
 
 pub mod align;
+pub mod file;
 pub mod mu;
 
 use crate::C64;
@@ -429,7 +430,8 @@ pub fn optimal(
 }
 
 /// The decoupling methods of §5.2.1–5.2.3.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// Eq. (5.6) with pre- and post-compensator.
     Optimal,
@@ -460,6 +462,12 @@ impl Method {
     }
 }
 
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
 /// Options of [`compare`].
 #[derive(Debug, Clone)]
 pub struct DecoupleOptions {
@@ -479,8 +487,8 @@ pub struct DecoupleOptions {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MethodResult {
-    /// Method name.
-    pub method: String,
+    /// The method.
+    pub method: Method,
     /// Eq. (5.9): `‖max_m µ(E_m(ω))·W(ω)‖₂` over the lines.
     pub criterion: f64,
     /// `sup_{m, ω} µ·W`.
@@ -524,7 +532,7 @@ fn result(
         return Err(Error::numerical("a decoupled diagonal element vanishes at a line"));
     }
     Ok(MethodResult {
-        method: method.name().into(),
+        method,
         criterion: criterion(&mu, weight),
         sup_mu: sup_weighted(&mu, weight),
         sup_one_way: set.one_way(t).iter().flatten().copied().fold(0.0, f64::max),
@@ -583,7 +591,9 @@ pub fn compare(set: &PlantSet, opts: &DecoupleOptions) -> Result<(Vec<MethodResu
     if out.is_empty() {
         return Err(last.expect("a method failed"));
     }
-    out.sort_by(|a, b| a.criterion.total_cmp(&b.criterion).then_with(|| a.method.cmp(&b.method)));
+    out.sort_by(|a, b| {
+        a.criterion.total_cmp(&b.criterion).then_with(|| a.method.name().cmp(b.method.name()))
+    });
     Ok((out, failed))
 }
 

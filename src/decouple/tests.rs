@@ -130,7 +130,7 @@ fn ranking_puts_optimal_first_on_a_mixed_diagonal_plant() {
     let (table, failed) = compare(&set, &opts).unwrap();
     assert!(failed.is_empty(), "{failed:?}");
     assert_eq!(table.len(), 5);
-    assert_eq!(table[0].method, "optimal");
+    assert_eq!(table[0].method, Method::Optimal);
     assert!(table[0].criterion < 1e-6, "{table:?}");
     assert!(table.windows(2).all(|w| w[0].criterion <= w[1].criterion));
     for r in &table {
@@ -248,12 +248,12 @@ fn three_by_three_plants_are_decoupled_too() {
     };
     let (table, failed) = compare(&set, &opts).unwrap();
     assert!(failed.is_empty(), "{failed:?}");
-    let sup = |m: &str| table.iter().find(|r| r.method == m).unwrap().sup_mu;
+    let sup = |m: &str| table.iter().find(|r| r.method.name() == m).unwrap().sup_mu;
     let worst = sup("optimal");
     eprintln!("3×3: sup µ {before:.3e} undecoupled, {worst:.3e} optimal; {table:#?}");
     assert!(worst <= sup("align-eig") && worst <= sup("svd") && worst <= sup("align-direct"));
     assert!(worst < 0.05 * before, "{worst} vs {before}");
-    let best = table.iter().find(|r| r.method == "optimal").unwrap();
+    let best = table.iter().find(|r| r.method == Method::Optimal).unwrap();
     let r = OptimalResult {
         t: Compensators { tu: from_rows(&best.tu), ty: from_rows(&best.ty) },
         objective: worst,

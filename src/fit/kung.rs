@@ -88,6 +88,15 @@ pub struct Realization {
     pub report: RealizationReport,
 }
 
+impl Realization {
+    /// The model file: the discrete state space and the report.
+    pub fn to_file(&self, description: Option<String>) -> crate::io::model_file::ModelFile {
+        let mut file = self.model.to_file(description);
+        file.realization = serde_json::to_value(&self.report).ok();
+        file
+    }
+}
+
 /// One impulse or step experiment reduced to a unit response: which input was excited, how,
 /// and `(y(n₀ + n) − ȳ)/A` per output.
 #[derive(Debug, Clone, PartialEq)]

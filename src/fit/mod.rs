@@ -271,6 +271,16 @@ pub struct Fit {
     pub report: FitReport,
 }
 
+impl Fit {
+    /// The model file: the state space, the SISO transfer function and the report.
+    pub fn to_file(&self, description: Option<String>) -> crate::io::model_file::ModelFile {
+        let mut file = self.model.to_file(description);
+        file.transfer_function = self.transfer_function.as_ref().map(Rational::to_file);
+        file.fit = serde_json::to_value(&self.report).ok();
+        file
+    }
+}
+
 /// Natural frequency (Hz) and damping of a pole in `domain`.
 pub fn pole_info(q: C64, domain: Domain) -> PoleInfo {
     let s = match domain {

@@ -92,12 +92,7 @@ fn order_eight_over_four_decades_keeps_precision() {
 
 /// The estimated FRF of the §3.9.1 fixture (σ = 5e-3 output noise, 500 s, fs = 50 Hz).
 fn fixture_estimate() -> Frf {
-    let f: crate::io::formats::FrfFile = crate::io::json::parse_with_schema(
-        include_str!("../../fixtures/second-order/estimated-frf.json").as_bytes(),
-        crate::io::formats::FRF_SCHEMA,
-    )
-    .unwrap();
-    f.to_frf().unwrap()
+    crate::testutil::frf_fixture(include_str!("../../fixtures/second-order/estimated-frf.json"))
 }
 
 fn g391(s: C64) -> C64 {
@@ -238,12 +233,7 @@ fn noisy_mimo_estimate_suggests_and_gives_the_minimal_realisation() {
     // the §4.7 closed-loop estimate of the 2-state plant: noise keeps both order-2 residue
     // matrices at rank 2 (4 states); the warning names the tolerance that gives 2 states, and
     // with it the eigenvalues of eq. (4.11) come back within 1e-4
-    let f: crate::io::formats::FrfFile = crate::io::json::parse_with_schema(
-        include_str!("../../fixtures/hydraulics/estimated-frf.json").as_bytes(),
-        crate::io::formats::FRF_SCHEMA,
-    )
-    .unwrap();
-    let est = f.to_frf().unwrap();
+    let est = crate::testutil::frf_fixture(include_str!("../../fixtures/hydraulics/estimated-frf.json"));
     let mut opts = FitOptions::new(2, Domain::Discrete { dt: 1e-3 });
     let full = fit_frf(&est, &opts).unwrap();
     assert_eq!(full.model.n_states(), 4);

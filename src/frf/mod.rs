@@ -3,9 +3,11 @@
 
 pub mod confidence;
 pub mod exact;
+mod file;
 pub mod lpm;
 pub mod periodic;
 pub mod quality;
+pub mod report;
 pub mod welch;
 
 use crate::C64;

@@ -1,4 +1,4 @@
-//! JSON reading with schema checks, and a printer that keeps arrays of numbers on few lines.
+//! The JSON printer of every frfkit file: sorted keys, arrays of numbers on few lines.
 //!
 //! Numbers are printed by `serde_json` (the `ryu` shortest round-trip algorithm), so a value
 //! read back is bit-identical. Non-finite numbers cannot be represented in JSON and are
@@ -6,9 +6,7 @@
 
 use crate::error::{Error, Result};
 use serde::Serialize;
-use serde::de::DeserializeOwned;
 use serde_json::Value;
-use std::path::Path;
 
 /// Serialize `value` to frfkit's JSON layout: objects one key per line, arrays of scalars
 /// wrapped at about 100 columns, arrays of arrays one element per line. Ends with a newline.
@@ -88,28 +86,6 @@ fn write_value(out: &mut String, v: &Value, indent: usize) {
     }
 }
 
-/// Read a frfkit JSON file whose `schema` field must equal `schema`.
-pub fn read_with_schema<T: DeserializeOwned>(path: &Path, schema: &str) -> Result<T> {
-    let bytes = super::read_bytes(path)?;
-    parse_with_schema(&bytes, schema).map_err(|e| e.context(path.display()))
-}
-
-/// Parse bytes as a frfkit JSON document of the given schema.
-pub fn parse_with_schema<T: DeserializeOwned>(bytes: &[u8], schema: &str) -> Result<T> {
-    let value: Value =
-        serde_json::from_slice(bytes).map_err(|e| Error::data(format!("invalid JSON: {e}")))?;
-    match value.get("schema").and_then(Value::as_str) {
-        Some(s) if s == schema => {}
-        Some(s) => {
-            return Err(Error::data(format!("expected schema {schema}, found {s}")));
-        }
-        None => {
-            return Err(Error::data(format!("not a {schema} file: no \"schema\" field")));
-        }
-    }
-    serde_json::from_slice(bytes).map_err(|e| Error::data(format!("invalid {schema}: {e}")))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -125,15 +101,5 @@ mod tests {
         assert!(s.contains("\"m\": [\n    [1.0, 2.0],\n    [3.0, 4.0]\n  ]"), "{s}");
         assert!(to_pretty_string(&serde_json::json!({"x": f64::NAN})).is_err());
         assert!(to_pretty_string(&vec![f64::INFINITY]).is_err());
-    }
-
-    #[test]
-    fn schema_is_checked() {
-        let ok: Result<Value> = parse_with_schema(br#"{"schema": "frfkit/frf@1"}"#, "frfkit/frf@1");
-        assert!(ok.is_ok());
-        let e = parse_with_schema::<Value>(br#"{"schema": "frfkit/frf@1"}"#, "frfkit/model@1").unwrap_err();
-        assert!(e.to_string().contains("expected schema frfkit/model@1, found frfkit/frf@1"));
-        let e = parse_with_schema::<Value>(br#"{"schema": "frfkit/fr"#, "frfkit/frf@1").unwrap_err();
-        assert!(e.to_string().contains("invalid JSON: EOF"), "{e}");
     }
 }

@@ -1,5 +1,10 @@
-//! Files: experiment CSV ([`csv`]), the versioned JSON formats ([`formats`]), exact float
-//! printing ([`json`]), provenance hashes, and atomic output ([`OutputSet`]).
+//! Files, at the bottom of the crate (this module imports no domain module): experiment data
+//! ([`experiment`] over [`csv`] and [`mcap`]), the envelope of every versioned JSON format
+//! ([`envelope`]: schema tag and provenance), the interchange formats `frfkit/signal@1`,
+//! `frfkit/frf@1` and `frfkit/model@1` ([`signal_file`], [`frf_file`], [`model_file`]) with the
+//! one conversion of response-shaped arrays ([`layout`]), exact float printing ([`json`]),
+//! provenance hashes, and atomic output ([`OutputSet`]). Each stage's own result format lives
+//! beside its domain module.
 //!
 //! Every output goes through an [`OutputSet`]: files are first written to temporary names in
 //! their destination directory and renamed into place only when every file of the run has
@@ -10,10 +15,14 @@
 //! run is in place), so JSON stages can be piped.
 
 pub mod csv;
+pub mod envelope;
 pub mod experiment;
-pub mod formats;
+pub mod frf_file;
 pub mod json;
+pub mod layout;
 pub mod mcap;
+pub mod model_file;
+pub mod signal_file;
 
 use crate::error::{Error, Result};
 use sha2::{Digest, Sha256};

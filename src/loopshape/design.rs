@@ -6,11 +6,12 @@
 //! Each loop `i` sees the decoupled plant `G_d = T_y G T_u` (eq. 5.8): `L_i = (G_d)_ii C_i`, or,
 //! with loops closed before it, `L_i = G_eq C_i` with `G_eq` from [`super::slc`].
 
-use super::controller::{Controller, Evaluation};
 use super::margins::{self, Margins, WorstCase};
-use super::mimo::{self, MimoController, NyquistVerdict};
+use super::mimo::{self, NyquistVerdict};
 use super::slc;
 use crate::C64;
+use crate::control::MimoController;
+use crate::control::{Controller, Evaluation};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::lti::Method;

@@ -333,7 +333,7 @@ fn with_delay(model: &StateSpace, k: usize) -> Result<StateSpace> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loopshape::controller::{Controller, Evaluation};
+    use crate::control::controller::{Controller, Evaluation};
     use std::f64::consts::TAU;
 
     fn design(exprs: &[&str]) -> Design {

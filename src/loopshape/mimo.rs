@@ -1,6 +1,6 @@
-//! The full MIMO loop on measured FRFs: the controller `K = T_u · diag(C_1 … C_n) · T_y`
-//! (thesis §5.2: pre-compensator, diagonal SISO controllers, post-compensator), the closed-loop
-//! matrices per line and stability by the generalised Nyquist criterion.
+//! The full MIMO loop on measured FRFs with the controller `K = T_u · diag(C_1 … C_n) · T_y`
+//! ([`crate::control::MimoController`]): the closed-loop matrices per line and stability by the
+//! generalised Nyquist criterion.
 //!
 //! With `u = K e`, `e = r − y`, `y = G u` and `L = G K` (loop broken at the plant output):
 //! `S = (I + L)⁻¹` (r → e), `T = L S` (r → y), `K S` (r → u) and `S G` (input disturbance → y)
@@ -19,70 +19,10 @@
 //! phase, with a warning when the measured phase is far from it (the data do not reach the ends)
 //! or when the phase jumps by more than 60° between lines (too coarse to count encirclements).
 
-use super::controller::{Controller, Evaluation};
 use crate::C64;
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
-
-/// `K = T_u · diag(C_1 … C_n) · T_y`; a loop without a controller is open (`C_i = 0`).
-#[derive(Debug, Clone)]
-pub struct MimoController {
-    /// Per loop: the controller and how it is evaluated, or `None` (open).
-    pub loops: Vec<Option<(Controller, Evaluation)>>,
-    /// Pre-compensator, `nu × n`.
-    pub tu: DMatrix<f64>,
-    /// Post-compensator, `n × ny`.
-    pub ty: DMatrix<f64>,
-}
-
-impl MimoController {
-    /// Check the shapes: `tu` is `nu × n`, `ty` is `n × ny`, `n = loops.len()`.
-    pub fn new(
-        loops: Vec<Option<(Controller, Evaluation)>>,
-        tu: DMatrix<f64>,
-        ty: DMatrix<f64>,
-    ) -> Result<Self> {
-        let n = loops.len();
-        if tu.ncols() != n || ty.nrows() != n {
-            return Err(Error::usage(format!(
-                "controller structure: T_u is {}×{} and T_y {}×{} for {n} loops",
-                tu.nrows(),
-                tu.ncols(),
-                ty.nrows(),
-                ty.ncols()
-            )));
-        }
-        Ok(MimoController { loops, tu, ty })
-    }
-
-    /// `diag(C_i)` at `f_hz`.
-    pub fn diagonal_at(&self, f_hz: f64) -> Result<Vec<C64>> {
-        self.loops
-            .iter()
-            .map(|l| match l {
-                Some((c, ev)) => ev.at(c, f_hz),
-                None => Ok(C64::new(0.0, 0.0)),
-            })
-            .collect()
-    }
-
-    /// `K(f)`, `nu × ny`.
-    pub fn at(&self, f_hz: f64) -> Result<DMatrix<C64>> {
-        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.diagonal_at(f_hz)?));
-        Ok(self.tu.map(|v| C64::new(v, 0.0)) * d * self.ty.map(|v| C64::new(v, 0.0)))
-    }
-
-    /// Poles at `s = 0` summed over the loops' controllers (trailing zero coefficients of the
-    /// denominators): the `m` of `det(I + L) ~ c/sᵐ` when `G(0)`, `T_u` and `T_y` are regular.
-    pub fn integrators(&self) -> usize {
-        self.loops
-            .iter()
-            .flatten()
-            .map(|(c, _)| c.tf.den.iter().rev().take_while(|&&v| v == 0.0).count())
-            .sum()
-    }
-}
 
 /// The closed-loop matrices at one line.
 #[derive(Debug, Clone)]
@@ -214,6 +154,7 @@ pub fn generalized_nyquist(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::{Controller, Evaluation, MimoController};
     use crate::frf::log_grid;
     use crate::lti::{Domain, StateSpace, default_names};
     use crate::rng::{SeededRng, Stream};

@@ -1,10 +1,10 @@
 //! Loop shaping on measured FRFs (thesis §4.2, §4.5, §5.2.5): controllers built from blocks
-//! ([`controller`]), the stability margins of a loop known at measured lines ([`margins`]), and
+//! ([`crate::control`]), the stability margins of a loop known at measured lines ([`margins`]), and
 //! the equivalent plant of sequential loop closing ([`slc`], eq. 5.13).
 
-pub mod controller;
 pub mod design;
 pub mod export;
+pub mod file;
 pub mod margins;
 pub mod mimo;
 pub mod slc;

@@ -285,7 +285,7 @@ pub fn tune_gains(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::loopshape::controller::Controller;
+    use crate::control::controller::Controller;
     use crate::testutil::scalar;
 
     #[test]

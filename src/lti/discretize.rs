@@ -25,13 +25,66 @@ pub enum Method {
     },
 }
 
+/// The kind of a [`Method`] without its parameters, as files name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MethodKind {
+    /// Zero-order hold.
+    Zoh,
+    /// First-order hold.
+    Foh,
+    /// Bilinear transform.
+    Tustin,
+}
+
+impl MethodKind {
+    /// Name in files and messages (`zoh`, `foh`, `tustin`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MethodKind::Zoh => "zoh",
+            MethodKind::Foh => "foh",
+            MethodKind::Tustin => "tustin",
+        }
+    }
+}
+
+impl std::fmt::Display for MethodKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
 impl Method {
-    /// Name used on the command line.
+    /// Name in files and messages (`zoh`, `foh`, `tustin`).
     pub fn name(&self) -> &'static str {
         match self {
             Method::Zoh => "zoh",
             Method::Foh => "foh",
             Method::Tustin { .. } => "tustin",
+        }
+    }
+
+    /// The kind without parameters.
+    pub fn kind(&self) -> MethodKind {
+        match self {
+            Method::Zoh => MethodKind::Zoh,
+            Method::Foh => MethodKind::Foh,
+            Method::Tustin { .. } => MethodKind::Tustin,
+        }
+    }
+
+    /// The method of `kind`, with the Tustin prewarp frequency.
+    ///
+    /// # Errors
+    /// A prewarp frequency for a hold equivalent.
+    pub fn of_kind(kind: MethodKind, prewarp_hz: Option<f64>) -> Result<Method> {
+        match kind {
+            MethodKind::Zoh | MethodKind::Foh if prewarp_hz.is_some() => {
+                Err(Error::usage("a prewarp frequency is for the tustin method").with_field("prewarp"))
+            }
+            MethodKind::Zoh => Ok(Method::Zoh),
+            MethodKind::Foh => Ok(Method::Foh),
+            MethodKind::Tustin => Ok(Method::Tustin { prewarp_hz }),
         }
     }
 }

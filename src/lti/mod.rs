@@ -6,11 +6,13 @@
 //! converted to state space ([`TransferFunction::to_state_space`]) for simulation.
 
 mod discretize;
+mod file;
 pub mod poly;
 mod statespace;
 mod transfer_function;
 
-pub use discretize::{Method, logm};
+pub use discretize::{Method, MethodKind, logm};
+pub use file::Model;
 pub use statespace::StateSpace;
 pub use transfer_function::{Rational, TransferFunction};
 

@@ -2,34 +2,8 @@
 //! (eq. 3.25) and time factor (eq. 3.26), after Pintelon & Schoukens (2001, *System
 //! Identification: A Frequency Domain Approach*, ch. 5).
 
+pub use crate::io::signal_file::Metrics;
 use crate::spectral::dft;
-use serde::{Deserialize, Serialize};
-
-/// Quality measures of one period of one excitation channel (also the `metrics` object of
-/// `frfkit/signal@1`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Metrics {
-    /// `max |u(n)|` over the period.
-    pub peak: f64,
-    /// `u_RMS = sqrt(1/N Σ u(n)²)`, eq. (3.25).
-    pub rms: f64,
-    /// Total power `P_T = 1/N Σ u(n)² = 1/N Σ_k |U(k)|²` (eq. 3.23 with Parseval).
-    pub power_total: f64,
-    /// Power in the band of interest `P_i`: the lines of interest `F`, both signs of frequency.
-    pub power_in_band: f64,
-    /// `P_i / P_T`.
-    pub power_ratio: f64,
-    /// Plain crest factor `max|u| / u_RMS`.
-    pub crest_factor: f64,
-    /// Crest factor of eq. (3.24), `max|u| / (u_RMS·sqrt(P_i/P_T))`: the peak relative to the
-    /// effective (in-band) RMS `u_RMSe`.
-    pub crest_factor_effective: f64,
-    /// Time factor of eq. (3.26), `max_{k∈F} 0.5·Cr²·u²_RMSe / |U_k|²`, where `|U_k|` is the RMS
-    /// value of the component at line `k` (`|U_k|² = 2|U(k)|²/N` in the scaling of eq. 3.1), so
-    /// that a single sine has `Tf = 1` (Pintelon & Schoukens' normalisation).
-    pub time_factor: f64,
-}
 
 /// `max|u|/u_RMS` of a sequence (0 for an all-zero sequence).
 pub fn crest_factor(u: &[f64]) -> f64 {

@@ -7,6 +7,7 @@
 //! experiment set and the quality metrics of [`metrics`]. [`Signal::experiment`] expands one
 //! experiment to its full length with operating-point offsets added.
 
+mod file;
 pub mod lines;
 pub mod metrics;
 pub mod multisine;

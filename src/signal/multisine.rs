@@ -7,6 +7,7 @@
 
 use super::metrics::crest_factor;
 use crate::C64;
+pub use crate::io::signal_file::CrestReport;
 use crate::rng::{SeededRng, Stream};
 use crate::spectral::{dft, idft};
 use std::f64::consts::PI;
@@ -70,18 +71,6 @@ pub fn synthesize(n: usize, harmonics: &[usize], amplitude: &[f64], phase: &[f64
         spec[k] = C64::from_polar(root_n * a / 2.0, p);
     }
     idft(&spec, n)
-}
-
-/// Outcome of crest-factor minimisation (the `crest_optimization` object of `frfkit/signal@1`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CrestReport {
-    /// Crest factor `max|u|/u_RMS` of the starting phases.
-    pub before: f64,
-    /// Crest factor after minimisation.
-    pub after: f64,
-    /// Iterations run.
-    pub iterations: usize,
 }
 
 /// Minimise the crest factor `max|u|/u_RMS` of a multisine by changing only its phases, with

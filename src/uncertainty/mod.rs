@@ -23,6 +23,7 @@
 //! (1 for additive, `σ̄(G_n⁻¹)` or `σ̄(G_p⁻¹)` for the multiplicative forms).
 
 pub mod circle;
+pub mod file;
 pub mod weight;
 
 use crate::C64;
@@ -279,10 +280,10 @@ pub fn robust_peak(
 /// structure's test with the radius at the lines, the static bound and the rational weight as
 /// the weight, on the nominal at every line.
 pub fn check(
-    u: &crate::io::formats::UncertaintyFile,
-    controller: &crate::loopshape::mimo::MimoController,
+    u: &file::UncertaintyFile,
+    controller: &crate::control::MimoController,
     name: &str,
-) -> Result<crate::io::formats::RobustCheck> {
+) -> Result<file::RobustCheck> {
     let nominal = u.nominal_matrices()?;
     let (ny, nu) = (u.outputs.len(), u.inputs.len());
     if controller.tu.nrows() != nu || controller.ty.ncols() != ny {
@@ -297,7 +298,7 @@ pub fn check(
     let stat = vec![u.static_bound; r.len()];
     let w: Vec<f64> = u.freq_hz.iter().map(|&f| u.weight.weight.at(f).norm()).collect();
     let peak = |w: &[f64]| robust_peak(u.structure, &u.freq_hz, &nominal, &k, w);
-    Ok(crate::io::formats::RobustCheck {
+    Ok(file::RobustCheck {
         uncertainty: name.to_string(),
         structure: u.structure,
         test: u.structure.test_name().to_string(),

@@ -106,7 +106,8 @@ pub enum Kind {
 }
 
 /// What the FRFs' inputs are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Inputs {
     /// Clamping forces `F_p`, `F_s` [N] (Figures 6.6–6.10).
     Forces,

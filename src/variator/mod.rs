@@ -6,6 +6,7 @@
 //! which are in rpm as in eqs. (2.4)–(2.5) (`f_c` in N/rpm²).
 
 pub mod equilibrium;
+pub mod file;
 pub mod fit;
 pub mod geometry;
 pub mod kappa;
@@ -222,7 +223,7 @@ mod tests {
 
 #[cfg(test)]
 mod file_tests {
-    use crate::io::formats::VariatorParamsFile;
+    use super::file::VariatorParamsFile;
 
     #[test]
     fn the_fixture_parameter_file_reads_and_bad_files_are_refused() {

@@ -6,7 +6,6 @@ use frfkit::frf::flatten_matrices;
 use frfkit::frf::welch::{WelchCollector, h1};
 use frfkit::io::OutputSet;
 use frfkit::io::experiment::open_experiment_with;
-use frfkit::io::formats::FrfFile;
 use frfkit::signal::lines::show;
 use frfkit::spectral::Window;
 use frfkit::{Error, Result};
@@ -84,7 +83,7 @@ pub(super) fn run(a: &Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     g.operating_point.extend(operating_point(a)?);
     let prov = ctx.provenance_hashed(&[(path.as_path(), Some(src.sha256_hex()?))])?;
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov))?;
+    common::write_json(&mut set, &a.out, &g.to_envelope(prov))?;
     write_plots(a, &mut set, &g, a.method)?;
     let worst_mc = est.multiple_coherence.iter().flatten().cloned().fold(1.0, f64::min);
     ctx.say(format!(

@@ -3,9 +3,10 @@
 use super::{Args, excitation, names, operating_point, to_frf, write_plots};
 use crate::cli::common::{self, Context};
 use frfkit::frf::lpm::{LpmOptions, lpm};
+use frfkit::frf::report::LpmFile;
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{collect, open_experiment_with};
-use frfkit::io::formats::{FrfFile, LPM_SCHEMA, LpmFile};
 use frfkit::signal::lines::show;
 use frfkit::spectral::dft;
 use frfkit::{Error, Result};
@@ -73,10 +74,9 @@ pub(super) fn run(a: &Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     g.operating_point.extend(operating_point(a)?);
     let prov = ctx.provenance_hashed(&[(path.as_path(), Some(sha))])?;
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov.clone()))?;
+    common::write_json(&mut set, &a.out, &g.to_envelope(prov.clone()))?;
     if let Some(p) = &a.lpm_out {
         let file = LpmFile {
-            schema: LPM_SCHEMA.into(),
             outputs: outputs.clone(),
             freq_hz: freq.clone(),
             transient_re: (0..outputs.len())
@@ -91,9 +91,8 @@ pub(super) fn run(a: &Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
             degree: opts.degree,
             half_width: opts.half_width,
             dof: est.g.dof[0][(0, 0)],
-            provenance: prov,
         };
-        common::write_json(&mut set, p, &file)?;
+        common::write_json(&mut set, p, &Envelope::new(file, Some(prov)))?;
     }
     write_plots(a, &mut set, &g, a.method)?;
     ctx.say(format!(

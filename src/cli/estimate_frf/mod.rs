@@ -7,10 +7,12 @@ mod report;
 use super::common::{self, Context};
 use clap::ValueEnum;
 use frfkit::frf::periodic::{self, Channels, Estimated, Method, NoiseEstimate, Options, PeriodCollector};
+use frfkit::frf::report::Role;
 use frfkit::frf::{Confidence, Frf, flatten_matrices};
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ExperimentSource, ReadOptions, open_experiment_with};
-use frfkit::io::formats::{FrfFile, ModelFile, SignalFile};
+use frfkit::io::signal_file::SignalFile;
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use frfkit::signal::lines::{self, Grid, show};
 use frfkit::{Error, Result};
@@ -445,7 +447,7 @@ fn write_plots(a: &Args, set: &mut OutputSet, g: &Frf, method: MethodChoice) -> 
         let overlays: Vec<(String, Frf)> = a
             .overlay
             .iter()
-            .map(|p| Ok((p.display().to_string(), FrfFile::read(p)?)))
+            .map(|p| Ok((p.display().to_string(), frfkit::frf::Frf::read(p)?)))
             .collect::<Result<_>>()?;
         let label = a.out.display().to_string();
         let mut series = vec![Series { label: &label, frf: g, style: Style::Markers }];
@@ -589,7 +591,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
                 .controller
                 .as_ref()
                 .ok_or_else(|| Error::usage("--method controller needs --controller"))?;
-            let c = ModelFile::read(path)?.to_state_space().map_err(|e| e.context(path.display()))?;
+            let c = frfkit::lti::StateSpace::read(path)?;
             let c = c.c2d_zoh(1.0 / ex.grid.fs_hz).map_err(|e| e.context(path.display()))?;
             Some(c.frequency_response(&freq).map_err(|e| e.context(path.display()))?)
         }
@@ -813,24 +815,24 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
     let prov = ctx.provenance_hashed(&inputs_used)?;
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &FrfFile::from_frf(&g, prov.clone()))?;
+    common::write_json(&mut set, &a.out, &g.to_envelope(prov.clone()))?;
     if let Some(path) = &a.t_out {
         let t =
             est.t.as_ref().ok_or_else(|| Error::usage("--t-out needs the indirect or controller method"))?;
         let frf = finish(to_frf(t, &references, &outputs, &freq_kept, a.confidence)?);
-        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
+        common::write_json(&mut set, path, &frf.to_envelope(prov.clone()))?;
     }
     if let Some(path) = &a.cs_out {
         let cs = est.cs.as_ref().ok_or_else(|| Error::usage("--cs-out needs the indirect method"))?;
         let frf = finish(to_frf(cs, &references, &inputs, &freq_kept, a.confidence)?);
-        common::write_json(&mut set, path, &FrfFile::from_frf(&frf, prov.clone()))?;
+        common::write_json(&mut set, path, &frf.to_envelope(prov.clone()))?;
     }
     write_plots(&a, &mut set, &g, method)?;
-    let roles: Vec<(String, &'static str)> = outputs
+    let roles: Vec<(String, Role)> = outputs
         .iter()
-        .map(|n| (n.clone(), "output"))
-        .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), "input")))
-        .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), "reference")))
+        .map(|n| (n.clone(), Role::Output))
+        .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), Role::Input)))
+        .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), Role::Reference)))
         .collect();
     if let Some((r, _)) = &robust {
         let ratio: Vec<f64> = r
@@ -859,18 +861,22 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         } else {
             None
         };
-        let mut rep = report::report(&a, &ex, &freq, &exps, &extras, &extra, &roles, normality, prov.clone());
-        rep.robust = robust.as_ref().map(|(r, _)| frfkit::io::formats::RobustReport {
+        let mut rep = report::report(&a, &ex, &freq, &exps, &extras, &extra, &roles, normality);
+        rep.robust = robust.as_ref().map(|(r, _)| frfkit::frf::report::RobustReport {
             realisations: a.realisations,
             freq_hz: freq_kept.clone(),
             noise_std: nest_matrices(&r.noise_std),
             nonlinear_std: nest_matrices(&r.nonlinear_std),
         });
-        common::write_json(&mut set, path, &rep)?;
+        common::write_json(&mut set, path, &Envelope::new(rep, Some(prov.clone())))?;
     }
     if let Some(stem) = &a.convergence {
-        let (file, svg) = report::convergence(&a, &exps, &roles, prov.clone())?;
-        common::write_json(&mut set, &common::with_suffix(stem, ".json"), &file)?;
+        let (file, svg) = report::convergence(&a, &exps, &roles)?;
+        common::write_json(
+            &mut set,
+            &common::with_suffix(stem, ".json"),
+            &Envelope::new(file, Some(prov.clone())),
+        )?;
         set.write_bytes(&common::with_suffix(stem, ".svg"), svg.as_bytes())?;
     }
     let worst = est

@@ -3,9 +3,9 @@
 use super::{Args, Excitation};
 use frfkit::frf::periodic::{self, Channels, Method, PeriodSpectra};
 use frfkit::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats};
-use frfkit::io::formats::{
-    CONVERGENCE_SCHEMA, ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, Provenance,
-    REPORT_SCHEMA, ReportChannel, ReportExperiment, ReportFile, SNR_CAP,
+use frfkit::frf::report::{
+    ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, ReportChannel, ReportExperiment,
+    ReportFile, Role, SNR_CAP,
 };
 use frfkit::plot::xy::{Curve, line_svg};
 use frfkit::{Error, Result};
@@ -32,9 +32,8 @@ pub(super) fn report(
     exps: &[PeriodSpectra],
     extras: &[Option<PeriodSpectra>],
     extra_bins: &[usize],
-    roles: &[(String, &'static str)],
+    roles: &[(String, Role)],
     normality: Option<NormalityReport>,
-    provenance: Provenance,
 ) -> ReportFile {
     let n = ex.grid.samples_per_period;
     let scale = 2.0 / (n as f64).sqrt();
@@ -77,7 +76,7 @@ pub(super) fn report(
                     }
                     ReportChannel {
                         name: name.clone(),
-                        role: (*role).to_string(),
+                        role: *role,
                         amplitude: st.amplitude,
                         std: st.std,
                         snr: st.snr.into_iter().map(|v| v.min(SNR_CAP)).collect(),
@@ -98,14 +97,12 @@ pub(super) fn report(
         })
         .collect();
     ReportFile {
-        schema: REPORT_SCHEMA.into(),
         fs_hz: ex.grid.fs_hz,
         samples_per_period: n,
         lines_hz: freq.to_vec(),
         experiments,
         normality,
         robust: None,
-        provenance,
     }
 }
 
@@ -161,13 +158,12 @@ pub(super) fn normality(
 pub(super) fn convergence(
     a: &Args,
     exps: &[PeriodSpectra],
-    roles: &[(String, &'static str)],
-    provenance: Provenance,
+    roles: &[(String, Role)],
 ) -> Result<(ConvergenceFile, String)> {
     let mut series = Vec::new();
     for (path, spec) in a.experiments.iter().zip(exps) {
         for (c, (name, role)) in roles.iter().enumerate() {
-            if *role == "output" {
+            if *role == Role::Output {
                 series.push(ConvergenceSeries {
                     file: path.display().to_string(),
                     channel: name.clone(),
@@ -186,5 +182,5 @@ pub(super) fn convergence(
         "e_R(m)",
         &curves,
     )?;
-    Ok((ConvergenceFile { schema: CONVERGENCE_SCHEMA.into(), series, provenance }, svg))
+    Ok((ConvergenceFile { series }, svg))
 }

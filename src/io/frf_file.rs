@@ -1,0 +1,55 @@
+//! `frfkit/frf@1`: a frequency response with optional std, coherence and confidence discs —
+//! the interchange format every stage reads and writes FRFs in. The body is plain data here;
+//! `frf::Frf` converts to and from it (`Frf::to_file`, `Frf::from_file`).
+
+use super::envelope::Body;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Schema tag of the FRF format.
+pub const FRF_SCHEMA: &str = "frfkit/frf@1";
+
+/// The body of `frfkit/frf@1`. Response-shaped arrays are `[output][input][frequency]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrfFile {
+    /// Input names.
+    pub inputs: Vec<String>,
+    /// Output names.
+    pub outputs: Vec<String>,
+    /// Frequencies in Hz.
+    pub freq_hz: Vec<f64>,
+    /// Real part `[output][input][frequency]`.
+    pub re: Vec<Vec<Vec<f64>>>,
+    /// Imaginary part, same shape.
+    pub im: Vec<Vec<Vec<f64>>>,
+    /// Complex standard deviation of the estimate, same shape.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<Vec<Vec<Vec<f64>>>>,
+    /// Coherence, same shape.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coherence: Option<Vec<Vec<Vec<f64>>>>,
+    /// Degrees of freedom of the noise estimate behind `std`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dof: Option<f64>,
+    /// Confidence discs around the response.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confidence: Option<ConfidenceFile>,
+    /// Operating point.
+    #[serde(default)]
+    pub operating_point: BTreeMap<String, f64>,
+}
+
+impl Body for FrfFile {
+    const SCHEMA: &'static str = FRF_SCHEMA;
+}
+
+/// Confidence discs: level and radius `[output][input][frequency]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfidenceFile {
+    /// Confidence level in (0, 1).
+    pub p: f64,
+    /// Disc radius around each response value.
+    pub radius: Vec<Vec<Vec<f64>>>,
+}

@@ -1,0 +1,268 @@
+//! Models in and out of their interchange format `frfkit/model@1` ([`crate::io::model_file`]).
+
+use super::{Domain, Rational, StateSpace, TransferFunction, default_names};
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::io::envelope::Envelope;
+use crate::io::model_file::{Coefficients, ModelDomain, ModelFile, StateSpaceFile, TransferFunctionFile};
+use crate::numerics::linalg::to_rows;
+use nalgebra::DMatrix;
+use std::path::Path;
+
+/// A model as read: either representation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Model {
+    /// State space.
+    StateSpace(StateSpace),
+    /// Transfer-function matrix.
+    TransferFunction(TransferFunction),
+}
+
+impl Model {
+    /// State-space form (transfer functions are realised, see
+    /// [`TransferFunction::to_state_space`]).
+    ///
+    /// # Errors
+    /// When a transfer function cannot be realised.
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        match self {
+            Model::StateSpace(s) => Ok(s.clone()),
+            Model::TransferFunction(t) => t.to_state_space(),
+        }
+    }
+
+    /// The model a file describes, checked: domain and `dt`, matrix shapes, and — when both
+    /// representations are given — that they agree.
+    ///
+    /// # Errors
+    /// Invalid data naming the field at fault.
+    pub fn from_file(f: &ModelFile) -> Result<Model> {
+        let domain = match (f.domain, f.dt) {
+            (ModelDomain::Continuous, None) => Domain::Continuous,
+            (ModelDomain::Continuous, Some(_)) => return Err(Error::data("a continuous model has no 'dt'")),
+            (ModelDomain::Discrete, Some(dt)) if dt.is_finite() && dt > 0.0 => Domain::Discrete { dt },
+            (ModelDomain::Discrete, _) => {
+                return Err(Error::data("a discrete model needs a positive 'dt' in seconds"));
+            }
+        };
+        let tf = f.transfer_function.as_ref().map(|tf| transfer_function(f, tf, domain)).transpose()?;
+        match (&f.state_space, tf) {
+            (Some(ss), tf) => {
+                let n = ss.a.len();
+                let d = matrix("d", &ss.d, ss.d.len(), None)?;
+                let (ny, nu) = (d.nrows(), d.ncols());
+                let a = matrix("a", &ss.a, n, Some(n))?;
+                let b = matrix("b", &ss.b, n, Some(nu))?;
+                let c = matrix("c", &ss.c, ny, Some(n))?;
+                let inputs = f.inputs.clone().unwrap_or_else(|| default_names("u", nu));
+                let outputs = f.outputs.clone().unwrap_or_else(|| default_names("y", ny));
+                let ss = StateSpace::new(a, b, c, d, domain, inputs, outputs)?;
+                if let Some(tf) = tf {
+                    check_agree(&ss, &tf)?;
+                }
+                Ok(Model::StateSpace(ss))
+            }
+            (None, Some(tf)) => Ok(Model::TransferFunction(tf)),
+            (None, None) => Err(Error::data("a model needs 'state_space' or 'transfer_function'")),
+        }
+    }
+
+    /// Read a model file (`-`: standard input); errors name the file.
+    ///
+    /// # Errors
+    /// When the file cannot be read, is not `frfkit/model@1` or describes no valid model.
+    pub fn read(path: &Path) -> Result<Model> {
+        let f = Envelope::<ModelFile>::read(path)?;
+        Model::from_file(&f.body).map_err(|e| e.context(path.display()))
+    }
+}
+
+impl StateSpace {
+    /// Read a model file as state space (transfer functions realised); errors name the file.
+    ///
+    /// # Errors
+    /// As [`Model::read`], and when the transfer function cannot be realised.
+    pub fn read(path: &Path) -> Result<StateSpace> {
+        Model::read(path)?.to_state_space().map_err(|e| e.context(path.display()))
+    }
+
+    /// The matrices as rows.
+    pub fn matrices_file(&self) -> StateSpaceFile {
+        StateSpaceFile { a: to_rows(&self.a), b: to_rows(&self.b), c: to_rows(&self.c), d: to_rows(&self.d) }
+    }
+
+    /// The file form of the model, with an optional description.
+    pub fn to_file(&self, description: Option<String>) -> ModelFile {
+        ModelFile {
+            domain: match self.domain {
+                Domain::Continuous => ModelDomain::Continuous,
+                Domain::Discrete { .. } => ModelDomain::Discrete,
+            },
+            dt: self.domain.dt(),
+            inputs: Some(self.inputs.clone()),
+            outputs: Some(self.outputs.clone()),
+            description,
+            state_space: Some(self.matrices_file()),
+            transfer_function: None,
+            fit: None,
+            realization: None,
+        }
+    }
+}
+
+impl Rational {
+    /// The SISO transfer function `num/den` in file form.
+    pub fn to_file(&self) -> TransferFunctionFile {
+        TransferFunctionFile {
+            num: Coefficients::Siso(self.num.clone()),
+            den: Coefficients::Siso(self.den.clone()),
+        }
+    }
+}
+
+/// A state space and a transfer function given for the same model must agree: compared at six
+/// points off the stability boundary (`|p| = ω`, angles 15°–165° for s; `|z| = 1.5`) within
+/// 1e-6 relative (ample for coefficient round-off, far below any edit).
+fn check_agree(ss: &StateSpace, tf: &TransferFunction) -> Result<()> {
+    let (ny, nu) = tf.shape();
+    if ny != ss.n_outputs() || nu != ss.n_inputs() {
+        return Err(Error::data(format!(
+            "transfer_function is {ny}×{nu} but state_space is {}×{}",
+            ss.n_outputs(),
+            ss.n_inputs()
+        )));
+    }
+    let poles = ss.poles();
+    let radius = match ss.domain {
+        Domain::Continuous => poles.iter().map(|p| p.norm()).fold(1.0, f64::max),
+        Domain::Discrete { .. } => 1.5,
+    };
+    for k in 0..6 {
+        let angle = (15.0 + 30.0 * k as f64).to_radians();
+        let p = C64::from_polar(radius, angle);
+        let a = ss.eval_at(p).ok();
+        let b = tf.eval_at(p);
+        if let Some(a) = a {
+            for (x, y) in a.iter().zip(b.iter()) {
+                if !(x.re.is_finite() && x.im.is_finite() && y.re.is_finite() && y.im.is_finite()) {
+                    continue;
+                }
+                if (x - y).norm() > 1e-6 * x.norm().max(y.norm()).max(1e-300) {
+                    return Err(Error::data(format!(
+                        "transfer_function and state_space describe different models (at p = {p:.3}: {y:.6e} vs {x:.6e})"
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn matrix(what: &str, rows: &[Vec<f64>], nrows: usize, ncols: Option<usize>) -> Result<DMatrix<f64>> {
+    if rows.len() != nrows {
+        return Err(Error::data(format!("state_space.{what} has {} rows, expected {nrows}", rows.len())));
+    }
+    let ncols = ncols.or_else(|| rows.first().map(Vec::len)).unwrap_or(0);
+    if let Some(i) = rows.iter().position(|r| r.len() != ncols) {
+        return Err(Error::data(format!(
+            "state_space.{what}: row {} has {} entries, expected {ncols}",
+            i + 1,
+            rows[i].len()
+        )));
+    }
+    Ok(DMatrix::from_fn(nrows, ncols, |i, j| rows[i][j]))
+}
+
+fn transfer_function(f: &ModelFile, tf: &TransferFunctionFile, domain: Domain) -> Result<TransferFunction> {
+    let (num, den) = match (&tf.num, &tf.den) {
+        (Coefficients::Siso(n), Coefficients::Siso(d)) => (vec![vec![n.clone()]], vec![vec![d.clone()]]),
+        (Coefficients::Matrix(n), Coefficients::Matrix(d)) => (n.clone(), d.clone()),
+        _ => {
+            return Err(Error::data(
+                "transfer_function num and den must both be SISO lists or both matrices",
+            ));
+        }
+    };
+    let ny = num.len();
+    let nu = num.first().map_or(0, Vec::len);
+    if ny == 0 || nu == 0 || den.len() != ny || num.iter().chain(&den).any(|r| r.len() != nu) {
+        return Err(Error::data(
+            "transfer_function num and den must be matrices of the same shape [output][input]",
+        ));
+    }
+    let elements = (0..ny)
+        .map(|i| {
+            (0..nu)
+                .map(|j| {
+                    Rational::new(num[i][j].clone(), den[i][j].clone()).map_err(|e| {
+                        if ny * nu > 1 {
+                            e.context(format!("transfer_function element [{}][{}]", i + 1, j + 1))
+                        } else {
+                            e
+                        }
+                    })
+                })
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let inputs = f.inputs.clone().unwrap_or_else(|| default_names("u", nu));
+    let outputs = f.outputs.clone().unwrap_or_else(|| default_names("y", ny));
+    let tf = TransferFunction { elements, domain, inputs, outputs };
+    // validates names and dimensions
+    tf.to_state_space()?;
+    Ok(tf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Model> {
+        Model::from_file(&Envelope::<ModelFile>::parse(text.as_bytes())?.body)
+    }
+
+    #[test]
+    fn model_forms_and_errors() {
+        let tf = r#"{"schema": "frfkit/model@1", "domain": "continuous",
+                     "transfer_function": {"num": [1], "den": [1, 5, 100]}}"#;
+        let ss = parse(tf).unwrap().to_state_space().unwrap();
+        assert_eq!(ss.n_states(), 2);
+        let text = Envelope::new(ss.to_file(None), None).to_json().unwrap();
+        assert_eq!(parse(&text).unwrap(), Model::StateSpace(ss));
+        let bad = r#"{"schema": "frfkit/model@1", "domain": "discrete",
+                      "state_space": {"a": [[1]], "b": [[1, 2]], "c": [[1]], "d": [[0]]}, "dt": 0.001}"#;
+        assert!(
+            parse(bad).unwrap_err().to_string().contains("state_space.b: row 1 has 2 entries, expected 1")
+        );
+        let nodt = r#"{"schema": "frfkit/model@1", "domain": "discrete",
+                      "state_space": {"a": [], "b": [], "c": [[]], "d": [[2]]}}"#;
+        assert!(parse(nodt).unwrap_err().to_string().contains("positive 'dt'"));
+        let other = r#"{"schema": "frfkit/model@1", "domain": "sampled", "state_space": {"a": [], "b": [], "c": [[]], "d": [[2]]}}"#;
+        let e = parse(other).unwrap_err().to_string();
+        assert!(e.contains("unknown variant `sampled`, expected `continuous` or `discrete`"), "{e}");
+    }
+
+    #[test]
+    fn both_representations_must_agree() {
+        let tf = Rational::new(vec![1.0], vec![1.0, 5.0, 100.0]).unwrap();
+        let ss = TransferFunction {
+            elements: vec![vec![tf.clone()]],
+            domain: Domain::Continuous,
+            inputs: vec!["u".into()],
+            outputs: vec!["y".into()],
+        }
+        .to_state_space()
+        .unwrap();
+        let mut file = ss.to_file(None);
+        file.transfer_function = Some(tf.to_file());
+        let text = Envelope::new(file.clone(), None).to_json().unwrap();
+        assert_eq!(parse(&text).unwrap(), Model::StateSpace(ss.clone()));
+        // a transfer function edited by 1e-4 no longer describes the state space
+        file.transfer_function = Some(Rational::new(vec![1.0], vec![1.0, 5.0, 100.01]).unwrap().to_file());
+        let err = Model::from_file(&file).unwrap_err().to_string();
+        assert!(err.contains("describe different models"), "{err}");
+        let none = r#"{"schema": "frfkit/model@1", "domain": "continuous"}"#;
+        let err = parse(none).unwrap_err().to_string();
+        assert!(err.contains("needs 'state_space' or 'transfer_function'"), "{err}");
+    }
+}

@@ -41,6 +41,7 @@ pub mod rng;
 pub mod signal;
 pub mod sim;
 pub mod spectral;
+pub mod stage;
 #[cfg(test)]
 mod testutil;
 pub mod uncertainty;

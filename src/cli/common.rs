@@ -92,6 +92,16 @@ impl Context {
         }
     }
 
+    /// Queue a stage's notes: summary lines as they are, warnings as `frfkit: warning: …`.
+    pub fn notes(&self, notes: &frfkit::stage::Notes) {
+        for n in &notes.0 {
+            match n {
+                frfkit::stage::Note::Info(s) => self.say(s),
+                frfkit::stage::Note::Warning(s) => self.say(format!("frfkit: warning: {s}")),
+            }
+        }
+    }
+
     /// A progress bar on stderr for long work (`len` steps of `unit`): drawn only when stderr
     /// is a terminal (indicatif hides it otherwise) and neither `--quiet` nor `--json` is given;
     /// never in a batch job or demo step (the batch or demo draws its own).
@@ -264,17 +274,18 @@ pub fn assignments(option: &str, text: &str, names: &[String], default: f64) -> 
     Ok(out)
 }
 
+/// Parse one finite number.
+pub fn number(option: &str, text: &str) -> Result<f64> {
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| Error::usage(format!("{option}: '{}' is not a finite number", text.trim())))
+}
+
 /// Parse a comma-separated list of finite numbers.
 pub fn numbers(option: &str, text: &str) -> Result<Vec<f64>> {
-    text.split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| Error::usage(format!("{option}: '{}' is not a finite number", s.trim())))
-        })
-        .collect()
+    text.split(',').map(|s| number(option, s)).collect()
 }
 
 /// Parse `F1:F2` into an increasing pair of frequencies.

@@ -39,12 +39,14 @@
 pub mod basis;
 pub mod kung;
 pub mod lm;
+mod stage;
 
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::lti::{Domain, Rational, StateSpace, poly};
 use basis::{ElementData, PoleSet, fit_element, sk_step};
+pub use stage::{FitOutput, FitRequest, fit, summary};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
@@ -59,7 +61,8 @@ pub const ZERO_AT_INFINITY: f64 = 1e6;
 pub const RELATIVE_FLOOR: f64 = 1e-6;
 
 /// How the complex error of each line is weighted.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Weighting {
     /// `1/σ` when the FRF carries `std`, else relative.
     Auto,
@@ -203,20 +206,28 @@ pub struct ModeTest {
     pub residue_singular_values: Vec<f64>,
 }
 
+/// How a model was fitted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FitMethod {
+    /// Levy's linearisation, Sanathanan–Koerner iterations, Levenberg–Marquardt.
+    #[serde(rename = "sk+lm")]
+    SkLm,
+}
+
 /// Everything `fit` reports next to the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FitReport {
-    /// `"sk+lm"`: Levy → Sanathanan–Koerner (partial-fraction basis) → Levenberg–Marquardt.
-    pub method: String,
+    /// The method: Levy → Sanathanan–Koerner (partial-fraction basis) → Levenberg–Marquardt.
+    pub method: FitMethod,
     /// Degree of the common denominator.
     pub order: usize,
     /// Relative degree of every element.
     pub relative_degree: usize,
     /// Number of states of the realisation.
     pub states: usize,
-    /// Weighting used: `std`, `relative` or `uniform`.
-    pub weighting: String,
+    /// Weighting used: `std`, `relative` or `uniform` (never `auto`: it is resolved).
+    pub weighting: Weighting,
     /// Whether the poles were kept stable.
     pub stable: bool,
     /// Lines fitted (weight > 0).
@@ -652,7 +663,7 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
         if opts.stable && s_re > -1e-9 * w_hi {
             warnings.push(format!(
                 "the mode at {:.4} Hz sits on the stability boundary (the stability constraint is active): \
-                 the data ask for an integrator or an unstable pole (try --allow-unstable), or the order is too high",
+                 the data ask for an integrator or an unstable pole (allow unstable poles), or the order is too high",
                 info.f_hz
             ));
         }
@@ -688,7 +699,7 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
             .sum();
         warnings.push(format!(
             "the realisation has {} states, but residue matrices are nearly of lower rank (σ_i/σ_1 ≤ {largest_small:.1e}): \
-             --rank-tol {tol:e} gives {states} states",
+             a rank tolerance of {tol:e} gives {states} states",
             model.n_states()
         ));
     }
@@ -725,11 +736,11 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
     let all_poles: Vec<C64> =
         mode_pole.iter().flat_map(|&q| if q.im > 0.0 { vec![q, q.conj()] } else { vec![q] }).collect();
     let report = FitReport {
-        method: "sk+lm".into(),
+        method: FitMethod::SkLm,
         order: n,
         relative_degree: rho,
         states: model.n_states(),
-        weighting: weighting.name().into(),
+        weighting,
         stable: opts.stable,
         lines: nl,
         freq_range_hz: [freq[0], freq[nl - 1]],

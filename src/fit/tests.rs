@@ -238,7 +238,7 @@ fn noisy_mimo_estimate_suggests_and_gives_the_minimal_realisation() {
     let full = fit_frf(&est, &opts).unwrap();
     assert_eq!(full.model.n_states(), 4);
     let w = full.report.warnings.iter().find(|w| w.contains("nearly of lower rank")).expect("rank warning");
-    assert!(w.contains("--rank-tol 1e-2 gives 2 states"), "{w}");
+    assert!(w.contains("a rank tolerance of 1e-2 gives 2 states"), "{w}");
     opts.rank_tol = 1e-2;
     let minimal = fit_frf(&est, &opts).unwrap();
     assert_eq!(minimal.model.n_states(), 2);

@@ -1,0 +1,187 @@
+//! `fit` as one library call: [`fit`] takes a [`FitRequest`] and an FRF and returns the fitted
+//! model with its diagnostics, the lines it was fitted on, its summary and its figure.
+
+use super::{Fit, FitOptions, FitReport, fit_frf, residual};
+use crate::C64;
+use crate::error::Result;
+use crate::frf::{Frf, log_grid};
+use crate::io::model_file::ModelFile;
+use crate::lti::Domain;
+use crate::plot::bode::{Series, Style, bode_with_residual_svg};
+use crate::stage::Notes;
+use std::path::Path;
+
+/// What to fit.
+#[derive(Debug, Clone)]
+pub struct FitRequest {
+    /// The numerical options (order, domain, relative degree, weighting, ...).
+    pub options: FitOptions,
+    /// Fit only these lines of the FRF (Hz, each matched within 1e-9 relative).
+    pub lines: Option<Vec<f64>>,
+    /// Fit only the lines in `[lo, hi]` Hz.
+    pub band: Option<(f64, f64)>,
+    /// Draw the figure (Bode of data and model, and `|H − Ĥ|` against σ).
+    pub plot: bool,
+    /// The FRF's name (its file, as given), for the description and the figure's title.
+    pub source: String,
+}
+
+impl FitRequest {
+    /// Fit with `options`, every line, no figure.
+    pub fn new(options: FitOptions, source: impl Into<String>) -> Self {
+        FitRequest { options, lines: None, band: None, plot: false, source: source.into() }
+    }
+}
+
+/// What [`fit`] found.
+#[derive(Debug, Clone)]
+pub struct FitOutput {
+    /// The model and its diagnostics.
+    pub fit: Fit,
+    /// The FRF at the lines it was fitted on.
+    pub data: Frf,
+    /// `order-N continuous|discrete fit of SOURCE`.
+    pub description: String,
+    /// Bode of data and model with the residual panel, when asked for.
+    pub figure: Option<String>,
+}
+
+impl FitOutput {
+    /// The model file (state space, SISO transfer function, diagnostics, description).
+    pub fn to_file(&self) -> ModelFile {
+        self.fit.to_file(Some(self.description.clone()))
+    }
+
+    /// The summary: the fit's figures of merit, every mode, every element, then the warnings.
+    pub fn notes(&self) -> Notes {
+        summary(&self.fit.report)
+    }
+}
+
+/// Fit a rational model with one common denominator to every element of `frf` (module doc of
+/// [`super`]; the numerics are [`fit_frf`]).
+///
+/// # Errors
+/// A line that is not one of the FRF's, an empty band, and everything [`fit_frf`] refuses.
+pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
+    let data = match &req.lines {
+        Some(wanted) => frf.select_lines(wanted).map_err(|e| e.context(&req.source).with_field("lines"))?,
+        None => frf.clone(),
+    };
+    let mut opts = req.options.clone();
+    if let Some((lo, hi)) = req.band {
+        // everything outside [lo, hi] weighs 0 (the edges widened by 1e-12 relative, so a line at
+        // an edge typed as printed stays in)
+        opts.band_weights.extend([(0.0, lo * (1.0 - 1e-12), 0.0), (hi * (1.0 + 1e-12), f64::INFINITY, 0.0)]);
+    }
+    let fitted = fit_frf(&data, &opts).map_err(|e| e.context(&req.source))?;
+    let description = format!(
+        "order-{} {} fit of {}",
+        opts.order,
+        if matches!(opts.domain, Domain::Continuous) { "continuous" } else { "discrete" },
+        req.source
+    );
+    let figure = if req.plot {
+        let name = Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
+        Some(figure(&format!("Order-{} fit of {name}", opts.order), &data, &fitted)?)
+    } else {
+        None
+    };
+    Ok(FitOutput { fit: fitted, data, description, figure })
+}
+
+/// Bode overlay of the data (markers) and the model on a dense log grid (line), with a residual
+/// panel: `|H − Ĥ|` at the lines (markers) against the data's σ (line, when present).
+fn figure(title: &str, frf: &Frf, fitted: &Fit) -> Result<String> {
+    let model = &fitted.model;
+    let fmax = frf.freq_hz.last().copied().unwrap_or(1.0);
+    let fmin = frf.freq_hz.iter().copied().find(|&f| f > 0.0).unwrap_or(fmax / 1e3);
+    let hi = match model.domain {
+        Domain::Discrete { dt } => (fmax * 1.25).min(0.5 / dt),
+        Domain::Continuous => fmax * 1.25,
+    };
+    let lo = fmin / 1.25;
+    let grid = if hi > lo { log_grid(lo, hi, 600)? } else { frf.freq_hz.clone() };
+    let dense = Frf::from_model(model, &grid)?;
+    let r = residual(frf, model)?;
+    let sigma = r
+        .std
+        .as_ref()
+        .map(|s| {
+            let values = s.iter().map(|&v| C64::new(v, 0.0)).collect();
+            Frf::new(r.inputs.clone(), r.outputs.clone(), r.freq_hz.clone(), values)
+        })
+        .transpose()?;
+    let mut residual = vec![Series { label: "|H − Ĥ|", frf: &r, style: Style::Markers }];
+    if let Some(s) = &sigma {
+        residual.push(Series { label: "σ of H", frf: s, style: Style::Line });
+    }
+    bode_with_residual_svg(
+        title,
+        &[
+            Series { label: "data", frf, style: Style::Markers },
+            Series { label: "model", frf: &dense, style: Style::Line },
+        ],
+        &residual,
+    )
+}
+
+/// The summary of a fit: cost and iterations, every mode with its uncertainty, F-test and
+/// residue rank, every element's errors and zeros, then the warnings.
+pub fn summary(r: &FitReport) -> Notes {
+    let mut out = Notes::new();
+    out.info(format!(
+        "fit: order {}, {} states, {} lines {}–{} Hz, {} weighting: 2V/ν = {:.4} (ν = {}{}), SK {} iterations{}, LM {} steps",
+        r.order,
+        r.states,
+        r.lines,
+        r.freq_range_hz[0],
+        r.freq_range_hz[1],
+        r.weighting.name(),
+        r.normalised_cost,
+        r.dof,
+        r.expected_normalised_cost.map_or(String::new(), |e| format!("; ≈ {e:.3} for a model without error")),
+        r.sk_iterations,
+        if r.sk_converged { "" } else { " (not converged)" },
+        r.lm_iterations
+    ));
+    for m in &r.modes {
+        let std = match (m.f_hz_std, m.zeta_std) {
+            (Some(a), Some(b)) if b > 0.0 => format!(" (± {a:.3e} Hz, ± {b:.3e})"),
+            (Some(a), _) => format!(" (± {a:.3e} Hz)"),
+            _ => String::new(),
+        };
+        let test = match m.p_value {
+            Some(p) => format!(", F-test p = {p:.2e}"),
+            None => String::new(),
+        };
+        // MIMO: how far the residue matrix is from lower rank (its states = rank, ×2 for a pair)
+        let sv = &m.residue_singular_values;
+        let rank = match sv.first() {
+            Some(&s1) if sv.len() > 1 && s1 > 0.0 => {
+                let ratios: Vec<String> = sv[1..].iter().map(|s| format!("{:.2e}", s / s1)).collect();
+                format!(", residue σ_i/σ_1 = {}", ratios.join(", "))
+            }
+            _ => String::new(),
+        };
+        out.info(format!("  mode {:.6} Hz, ζ = {:.5}{std}{test}{rank}", m.f_hz, m.zeta));
+    }
+    for e in &r.elements {
+        // conjugate zeros are listed once, as re ± im·j
+        let zeros: Vec<String> = e
+            .zeros
+            .iter()
+            .filter(|z| z.im >= 0.0)
+            .map(|z| if z.im > 0.0 { format!("{:.5e} ± {:.5e}j", z.re, z.im) } else { format!("{:.5e}", z.re) })
+            .collect();
+        let zeros = if zeros.is_empty() { String::new() } else { format!("; zeros {}", zeros.join(", ")) };
+        out.info(format!(
+            "  {} ← {}: rms error {:.3e} ({:.3} dB, {:.3}°), max {:.3e} ({:.3} dB, {:.3}°){zeros}",
+            e.output, e.input, e.rms_rel, e.rms_db, e.rms_deg, e.max_rel, e.max_db, e.max_deg
+        ));
+    }
+    for w in &r.warnings {
+        out.warn(w.clone());
+    }
+    out
+}

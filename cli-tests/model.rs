@@ -99,5 +99,9 @@ fn step_response_is_exact_at_the_samples() {
     let tau = -1e-3 / 0.99467f64.ln();
     assert!((c.col("t").last().unwrap() - 8.0 * tau).abs() < 2e-3, "{}", c.col("t").last().unwrap());
     assert!(d.path_exists("hs.svg"));
-    t.cmd("model step hyd.json --fs 100 -o x.csv").fails(2, &["--fs is for continuous models"], &["x.csv"]);
+    t.cmd("model step hyd.json --fs 100 -o x.csv").fails(
+        2,
+        &["a sample rate is for continuous models", "(--fs)"],
+        &["x.csv"],
+    );
 }

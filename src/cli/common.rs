@@ -274,6 +274,11 @@ pub fn assignments(option: &str, text: &str, names: &[String], default: f64) -> 
     Ok(out)
 }
 
+/// Comma-separated column names, blanks trimmed, empty names dropped.
+pub fn names(text: &str) -> Vec<String> {
+    text.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect()
+}
+
 /// Parse one finite number.
 pub fn number(option: &str, text: &str) -> Result<f64> {
     text.trim()

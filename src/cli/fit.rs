@@ -108,7 +108,9 @@ impl Args {
             (DomainChoice::Continuous, Some(_)) => {
                 return Err(Error::usage("--fs is for discrete models (add --domain discrete)"));
             }
-            (DomainChoice::Discrete, Some(fs)) if fs > 0.0 && fs.is_finite() => Domain::Discrete { dt: 1.0 / fs },
+            (DomainChoice::Discrete, Some(fs)) if fs > 0.0 && fs.is_finite() => {
+                Domain::Discrete { dt: 1.0 / fs }
+            }
             (DomainChoice::Discrete, Some(fs)) => {
                 return Err(Error::usage(format!("--fs {fs} must be a positive sample rate")));
             }
@@ -136,7 +138,11 @@ impl Args {
         o.sk_iterations = self.sk_iterations;
         o.lm_iterations = self.lm_iterations;
         let mut req = FitRequest::new(o, self.frf.display().to_string());
-        req.lines = self.lines.as_deref().map(|l| lines::parse_list(l).map_err(|e| e.context("--lines"))).transpose()?;
+        req.lines = self
+            .lines
+            .as_deref()
+            .map(|l| lines::parse_list(l).map_err(|e| e.context("--lines")))
+            .transpose()?;
         req.band = self.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
         req.plot = self.plot;
         Ok(req)

@@ -2,14 +2,14 @@
 //! response), all through `frfkit::lti`.
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use clap::{Subcommand, ValueEnum};
-use frfkit::frf::{Frf, log_grid};
+use frfkit::frf::{self, BodeRequest, Frequencies, Frf};
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::envelope::Envelope;
-use frfkit::lti::{Domain, Method, StateSpace};
-use frfkit::plot::bode::{Series, Style, bode_svg};
-use frfkit::plot::time::{Panel, Trace, time_grid_svg};
+use frfkit::lti::{Method, MethodKind, StateSpace};
+use frfkit::sim::{self, StepRequest};
 use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -156,7 +156,7 @@ pub struct StepArgs {
     pub plot: bool,
 }
 
-pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     match a.command {
         ModelCommand::Bode(a) => bode(a, ctx),
         ModelCommand::Discretize(a) => discretize(a, ctx),
@@ -165,52 +165,31 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
 }
 
-fn read_model(path: &Path) -> Result<StateSpace> {
-    frfkit::lti::StateSpace::read(path)
-}
-
 fn positive(option: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(Error::usage(format!("{option} {v} must be positive"))) }
 }
 
-fn bode(a: BodeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let model = read_model(&a.model)?;
+fn bode(a: BodeArgs, ctx: &Context) -> CliResult<()> {
+    let model = StateSpace::read(&a.model)?;
     let mut inputs: Vec<&Path> = vec![&a.model];
-    let freq = match (&a.lines, &a.lines_of, a.fmin, a.fmax) {
+    let frequencies = match (&a.lines, &a.lines_of, a.fmin, a.fmax) {
         (Some(list), _, _, _) => {
-            let mut f = frfkit::signal::lines::parse_list(list).map_err(|e| e.context("--lines"))?;
-            f.sort_by(f64::total_cmp);
-            f
+            Frequencies::Lines(frfkit::signal::lines::parse_list(list).map_err(|e| e.context("--lines"))?)
         }
         (None, Some(path), _, _) => {
             inputs.push(path);
-            frfkit::frf::Frf::read(path)?.freq_hz
+            Frequencies::Lines(Frf::read(path)?.freq_hz)
         }
-        (None, None, Some(lo), Some(hi)) => {
-            log_grid(lo, hi, a.points).map_err(|e| e.context("--fmin/--fmax"))?
-        }
+        (None, None, Some(lo), Some(hi)) => Frequencies::Log { lo, hi, points: a.points },
         _ => {
             return Err(Error::usage("give the frequencies: --lines, --lines-of or --fmin and --fmax").into());
         }
     };
-    if let Domain::Discrete { dt } = model.domain
-        && let Some(f) = freq.iter().find(|&&f| f * dt > 0.5 * (1.0 + 1e-12))
-    {
-        return Err(Error::usage(format!(
-            "{f} Hz lies above the Nyquist frequency {} Hz of {}",
-            0.5 / dt,
-            a.model.display()
-        ))
-        .into());
-    }
-    let frf = Frf::from_model(&model, &freq).map_err(|e| e.context(a.model.display()))?;
+    let req = BodeRequest { frequencies, plot: a.plot, source: a.model.display().to_string() };
+    let out = frf::bode(&req, &model)?;
     let mut set = OutputSet::new();
-    common::write_json(&mut set, &a.out, &frf.to_envelope(ctx.provenance(&inputs)?))?;
-    if a.plot {
-        let svg = bode_svg(
-            &format!("Frequency response of {}", common::file_name(&a.model)),
-            &[Series { label: "model", frf: &frf, style: Style::Line }],
-        )?;
+    common::write_json(&mut set, &a.out, &out.frf.to_envelope(ctx.provenance(&inputs)?))?;
+    if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
     common::commit(ctx, set)?;
@@ -223,7 +202,7 @@ fn write_model(
     model: &StateSpace,
     description: String,
     input: &Path,
-) -> crate::cli::error::CliResult<()> {
+) -> CliResult<()> {
     let file = Envelope::new(model.to_file(Some(description)), Some(ctx.provenance(&[input])?));
     let mut set = OutputSet::new();
     common::write_json(&mut set, out, &file)?;
@@ -231,17 +210,18 @@ fn write_model(
     Ok(())
 }
 
-fn discretize(a: DiscretizeArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let model = read_model(&a.model)?;
+fn discretize(a: DiscretizeArgs, ctx: &Context) -> CliResult<()> {
+    let model = StateSpace::read(&a.model)?;
     if a.prewarp.is_some() && a.method != C2dChoice::Tustin {
         return Err(Error::usage("--prewarp is for --method tustin").into());
     }
     let dt = 1.0 / positive("--fs", a.fs)?;
-    let method = match a.method {
-        C2dChoice::Zoh => Method::Zoh,
-        C2dChoice::Foh => Method::Foh,
-        C2dChoice::Tustin => Method::Tustin { prewarp_hz: a.prewarp },
+    let kind = match a.method {
+        C2dChoice::Zoh => MethodKind::Zoh,
+        C2dChoice::Foh => MethodKind::Foh,
+        C2dChoice::Tustin => MethodKind::Tustin,
     };
+    let method = Method::of_kind(kind, a.prewarp)?;
     let d = model.c2d(dt, method).map_err(|e| e.context(a.model.display()))?;
     let prewarp = a.prewarp.map_or(String::new(), |f| format!(" prewarped at {f} Hz"));
     let description =
@@ -249,8 +229,8 @@ fn discretize(a: DiscretizeArgs, ctx: &Context) -> crate::cli::error::CliResult<
     write_model(ctx, &a.out, &d, description, &a.model)
 }
 
-fn d2c(a: D2cArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let model = read_model(&a.model)?;
+fn d2c(a: D2cArgs, ctx: &Context) -> CliResult<()> {
+    let model = StateSpace::read(&a.model)?;
     let method = match a.method {
         D2cChoice::Zoh => Method::Zoh,
         D2cChoice::Tustin => Method::Tustin { prewarp_hz: None },
@@ -260,72 +240,15 @@ fn d2c(a: D2cArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     write_model(ctx, &a.out, &c, description, &a.model)
 }
 
-/// Most samples a step response may have.
-const MAX_STEP_SAMPLES: usize = 10_000_000;
-
-fn step(a: StepArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let model = read_model(&a.model)?;
-    let t_end = match a.t_end {
-        Some(t) => positive("--t-end", t)?,
-        None => model.response_horizon(),
-    };
-    let (discrete, fs) = match (model.domain, a.fs) {
-        (Domain::Discrete { .. }, Some(_)) => {
-            return Err(Error::usage(
-                "--fs is for continuous models (a discrete model steps at its own rate)",
-            )
-            .into());
-        }
-        (Domain::Discrete { dt }, None) => (model.clone(), 1.0 / dt),
-        (Domain::Continuous, fs) => {
-            let fs = match fs {
-                Some(f) => positive("--fs", f)?,
-                None => 1000.0 / t_end,
-            };
-            (model.c2d(1.0 / fs, Method::Zoh).map_err(|e| e.context(a.model.display()))?, fs)
-        }
-    };
-    let count = (t_end * fs).round() as usize + 1;
-    if count > MAX_STEP_SAMPLES {
-        return Err(Error::usage(format!(
-            "{count} samples ({t_end} s at {fs} Hz) exceed the limit of {MAX_STEP_SAMPLES}: shorten --t-end"
-        ))
-        .into());
-    }
-    let s = discrete.step_response(count);
-    let (ny, nu) = (model.n_outputs(), model.n_inputs());
-    let mut names = Vec::with_capacity(ny * nu);
-    let mut cols: Vec<Vec<f64>> = Vec::with_capacity(ny * nu);
-    for o in 0..ny {
-        for i in 0..nu {
-            names.push(format!("{}/{}", model.outputs[o], model.inputs[i]));
-            cols.push(s.iter().map(|m| m[(o, i)]).collect());
-        }
-    }
+fn step(a: StepArgs, ctx: &Context) -> CliResult<()> {
+    let model = StateSpace::read(&a.model)?;
+    let req =
+        StepRequest { t_end: a.t_end, fs_hz: a.fs, plot: a.plot, source: a.model.display().to_string() };
+    let out = sim::step(&req, &model)?;
     let mut set = OutputSet::new();
-    let refs: Vec<&[f64]> = cols.iter().map(Vec::as_slice).collect();
-    write_experiment(&mut set, &a.out, fs, 0.0, &names, &refs)?;
-    if a.plot {
-        let panels: Vec<(String, Panel)> = (0..ny * nu)
-            .map(|k| {
-                let (o, i) = (k / nu, k % nu);
-                let caption = format!("from {} to {}", model.inputs[i], model.outputs[o]);
-                (
-                    caption,
-                    Panel {
-                        y_desc: model.outputs[o].clone(),
-                        traces: vec![Trace { label: &names[k], values: &cols[k] }],
-                    },
-                )
-            })
-            .collect();
-        let svg = time_grid_svg(
-            &format!("Step response of {}", common::file_name(&a.model)),
-            fs,
-            0.0,
-            (ny, nu),
-            &panels,
-        )?;
+    let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
+    write_experiment(&mut set, &a.out, out.fs_hz, 0.0, &out.names, &cols)?;
+    if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
     common::commit(ctx, set)?;

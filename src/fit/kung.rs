@@ -23,7 +23,8 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 /// What the data are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Response {
     /// Unit-pulse responses `g(n)` (Markov parameters).
     Impulse,
@@ -52,14 +53,50 @@ pub enum OrderRule {
     Gap,
 }
 
+impl std::fmt::Display for Response {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// How the order was chosen, as files name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OrderRuleKind {
+    /// A given order.
+    Fixed,
+    /// Every singular value above a threshold.
+    Threshold,
+    /// The largest gap.
+    Gap,
+}
+
+impl std::fmt::Display for OrderRuleKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(match self {
+            OrderRuleKind::Fixed => "fixed",
+            OrderRuleKind::Threshold => "threshold",
+            OrderRuleKind::Gap => "gap",
+        })
+    }
+}
+
+/// The realisation algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RealizationMethod {
+    /// Kung (1978).
+    Kung,
+}
+
 /// Diagnostics of a realisation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RealizationReport {
-    /// `kung`.
-    pub method: String,
-    /// `impulse` or `step`.
-    pub response: String,
+    /// The algorithm.
+    pub method: RealizationMethod,
+    /// Impulse or step responses.
+    pub response: Response,
     /// Block rows `n_r` and columns `n_c` of the Hankel matrix.
     pub hankel_block_rows: usize,
     /// Block columns.
@@ -70,8 +107,8 @@ pub struct RealizationReport {
     pub runs: Vec<usize>,
     /// Singular values of the Hankel matrix, largest first.
     pub singular_values: Vec<f64>,
-    /// How the order was chosen: `fixed`, `threshold` or `gap`.
-    pub order_rule: String,
+    /// How the order was chosen.
+    pub order_rule: OrderRuleKind,
     /// The threshold, for `threshold`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threshold: Option<f64>,
@@ -268,8 +305,10 @@ pub fn realize(
     let sv = svd.s.clone();
     let max_order = sv.len();
     let (order, rule_name, threshold) = match rule {
-        OrderRule::Fixed(r) => (r, "fixed", None),
-        OrderRule::Threshold(eps) => (sv.iter().filter(|&&s| s > eps).count(), "threshold", Some(eps)),
+        OrderRule::Fixed(r) => (r, OrderRuleKind::Fixed, None),
+        OrderRule::Threshold(eps) => {
+            (sv.iter().filter(|&&s| s > eps).count(), OrderRuleKind::Threshold, Some(eps))
+        }
         OrderRule::Gap => {
             // singular values below the rounding level count as that level, so the tail of an
             // exact low-order response does not produce spurious gaps
@@ -283,7 +322,7 @@ pub fn realize(
                     best = (i + 1, ratio);
                 }
             }
-            (best.0.max(1), "gap", None)
+            (best.0.max(1), OrderRuleKind::Gap, None)
         }
     };
     if order == 0 {
@@ -316,14 +355,14 @@ pub fn realize(
     Ok(Realization {
         model,
         report: RealizationReport {
-            method: "kung".into(),
-            response: response.name().into(),
+            method: RealizationMethod::Kung,
+            response,
             hankel_block_rows: rows,
             hankel_block_cols: cols,
             samples: nsamp,
             runs: Vec::new(),
             singular_values: sv,
-            order_rule: rule_name.into(),
+            order_rule: rule_name,
             threshold,
             order,
         },

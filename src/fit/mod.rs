@@ -39,6 +39,7 @@
 pub mod basis;
 pub mod kung;
 pub mod lm;
+mod realization;
 mod stage;
 
 use crate::C64;
@@ -46,9 +47,10 @@ use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::lti::{Domain, Rational, StateSpace, poly};
 use basis::{ElementData, PoleSet, fit_element, sk_step};
-pub use stage::{FitOutput, FitRequest, fit, summary};
 use nalgebra::DMatrix;
+pub use realization::{RealizationOutput, RealizationRequest, realization};
 use serde::{Deserialize, Serialize};
+pub use stage::{FitOutput, FitRequest, fit, summary};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 use std::f64::consts::TAU;
 

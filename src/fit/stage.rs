@@ -82,7 +82,8 @@ pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
         req.source
     );
     let figure = if req.plot {
-        let name = Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
+        let name =
+            Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
         Some(figure(&format!("Order-{} fit of {name}", opts.order), &data, &fitted)?)
     } else {
         None
@@ -168,12 +169,18 @@ pub fn summary(r: &FitReport) -> Notes {
     }
     for e in &r.elements {
         // conjugate zeros are listed once, as re ± im·j
-        let zeros: Vec<String> = e
-            .zeros
-            .iter()
-            .filter(|z| z.im >= 0.0)
-            .map(|z| if z.im > 0.0 { format!("{:.5e} ± {:.5e}j", z.re, z.im) } else { format!("{:.5e}", z.re) })
-            .collect();
+        let zeros: Vec<String> =
+            e.zeros
+                .iter()
+                .filter(|z| z.im >= 0.0)
+                .map(|z| {
+                    if z.im > 0.0 {
+                        format!("{:.5e} ± {:.5e}j", z.re, z.im)
+                    } else {
+                        format!("{:.5e}", z.re)
+                    }
+                })
+                .collect();
         let zeros = if zeros.is_empty() { String::new() } else { format!("; zeros {}", zeros.join(", ")) };
         out.info(format!(
             "  {} ← {}: rms error {:.3e} ({:.3} dB, {:.3}°), max {:.3e} ({:.3} dB, {:.3}°){zeros}",

@@ -5,6 +5,7 @@ pub mod confidence;
 pub mod exact;
 mod file;
 pub mod lpm;
+mod model;
 pub mod periodic;
 pub mod quality;
 pub mod report;
@@ -13,6 +14,7 @@ pub mod welch;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;
+pub use model::{BodeOutput, BodeRequest, Frequencies, bode};
 use std::collections::BTreeMap;
 
 /// Circular confidence regions around each estimate.

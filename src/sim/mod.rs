@@ -10,6 +10,10 @@
 //! models by ZOH first). A loop in which plant and controller both have direct feed-through
 //! is algebraic and rejected.
 
+mod step;
+
+pub use step::{MAX_STEP_SAMPLES, StepOutput, StepRequest, step};
+
 use crate::error::{Error, Result};
 use crate::lti::{Domain, StateSpace};
 use crate::rng::{SeededRng, Stream};

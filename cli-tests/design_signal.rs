@@ -272,7 +272,7 @@ fn line_at_or_above_nyquist_is_rejected() {
 fn non_integer_samples_per_period_is_rejected() {
     Test::new().cmd("design-signal --fs 1000 --period-s 0.0125 --lines 80 -o s").fails(
         2,
-        &["--period-s 0.0125", "12.5 samples, not a whole number"],
+        &["a period of 0.0125 s at 1000 Hz", "12.5 samples, not a whole number", "(--period-s)"],
         &["s.json"],
     );
 }

@@ -1,15 +1,14 @@
 //! `frfkit design-signal`: write an excitation (CSV per experiment + signal JSON + SVG).
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use clap::ValueEnum;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::envelope::Envelope;
-use frfkit::io::experiment::read_table;
-use frfkit::plot::spectrum::{Channel, signal_svg};
-use frfkit::signal::lines::{self, LineSet, show};
+use frfkit::signal::lines::{self, LineSet};
 use frfkit::signal::profile::Profile;
-use frfkit::signal::{self, Excitation, Layout, Phases, SignalSpec};
+use frfkit::signal::{self, Excitation, Layout, Period, Phases, SignalSpec};
 use frfkit::{Error, Result};
 use nalgebra::DMatrix;
 use std::path::PathBuf;
@@ -139,27 +138,6 @@ pub struct Args {
     pub plot: bool,
 }
 
-fn samples_per_period(a: &Args) -> Result<usize> {
-    if let Some(n) = a.period_samples {
-        return Ok(n);
-    }
-    if let Some(t) = a.period_s {
-        let n = t * a.fs;
-        if !(n.is_finite() && n >= 1.0) || (n - n.round()).abs() > 1e-9 * n.max(1.0) {
-            return Err(Error::usage(format!(
-                "--period-s {t} at --fs {} gives {n} samples, not a whole number",
-                show(a.fs)
-            )));
-        }
-        return Ok(n.round() as usize);
-    }
-    match a.kind {
-        Kind::Prbs if a.order <= 24 => Ok(a.clock_samples * ((1usize << a.order) - 1)),
-        Kind::Prbs => Err(Error::usage(format!("PRBS order must lie in 2..=24, not {}", a.order))),
-        _ => Err(Error::usage("give the period with --period-samples or --period-s")),
-    }
-}
-
 fn directions(text: &str, n: usize) -> Result<DMatrix<f64>> {
     match text {
         "identity" => Ok(DMatrix::identity(n, n)),
@@ -182,128 +160,101 @@ fn directions(text: &str, n: usize) -> Result<DMatrix<f64>> {
     }
 }
 
-fn profile(a: &Args) -> Result<(Profile, String)> {
-    match &a.profile_csv {
-        Some(path) => {
-            let table = read_table(path)?;
-            let f = table.column("freq_hz")?;
-            let amp = table.column("amplitude")?;
-            if let Some(i) = (1..f.len()).find(|&i| f[i] <= f[i - 1]) {
-                return Err(Error::data(format!(
-                    "{}: line {}, column 'freq_hz': frequencies must increase",
-                    path.display(),
-                    i + 2
-                )));
-            }
-            if let Some(i) = amp.iter().position(|&v| v <= 0.0) {
-                return Err(Error::data(format!(
-                    "{}: line {}, column 'amplitude': amplitudes must be positive",
-                    path.display(),
-                    i + 2
-                )));
-            }
-            let points = f.iter().copied().zip(amp.iter().copied()).collect();
-            Ok((Profile::Table(points), format!("table:{}", path.display())))
+impl Args {
+    /// The library request, and the amplitude profile as the user gave it (for the file).
+    fn request(&self) -> Result<(SignalSpec, String)> {
+        let nch = self.channels;
+        if nch == 0 {
+            return Err(Error::usage("--channels must be at least 1"));
         }
-        None => Ok((Profile::parse(&a.profile)?, a.profile.clone())),
-    }
-}
-
-/// Build the library request from the arguments.
-fn spec(a: &Args) -> Result<(SignalSpec, String)> {
-    let n = samples_per_period(a)?;
-    let nch = a.channels;
-    if nch == 0 {
-        return Err(Error::usage("--channels must be at least 1"));
-    }
-    let names: Vec<String> = match &a.names {
-        Some(s) => s.split(',').map(|x| x.trim().to_string()).collect(),
-        None => (1..=nch).map(|i| format!("r{i}")).collect(),
-    };
-    if names.len() != nch {
-        return Err(Error::usage(format!("--names lists {} names for {nch} channels", names.len())));
-    }
-    let offsets = match &a.offset {
-        Some(s) => common::numbers("--offset", s)?,
-        None => vec![0.0; nch],
-    };
-    if offsets.len() != nch {
-        return Err(Error::usage(format!("--offset lists {} values for {nch} channels", offsets.len())));
-    }
-    let (prof, prof_text) = profile(a)?;
-    let band = a.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
-    let excitation = match a.kind {
-        Kind::Multisine => Excitation::Multisine {
-            lines_hz: lines::parse_list(
-                a.lines.as_deref().ok_or_else(|| Error::usage("a multisine needs --lines"))?,
-            )?,
-            line_set: match a.line_set {
-                LineSetChoice::Full => LineSet::Full,
-                LineSetChoice::Odd => LineSet::Odd,
-                LineSetChoice::RandomOdd => LineSet::RandomOdd { group: a.group },
-            },
-            phases: match a.phases {
-                PhaseChoice::Schroeder => Phases::Schroeder,
-                PhaseChoice::Random => Phases::Random,
-            },
-            profile: prof,
-            crest_iterations: a.crest_iterations,
-        },
-        Kind::SweptSine => {
-            let (f_start_hz, f_stop_hz) =
-                band.ok_or_else(|| Error::usage("a swept sine needs --band F1:F2"))?;
-            Excitation::SweptSine { f_start_hz, f_stop_hz }
+        let names: Vec<String> = match &self.names {
+            Some(s) => s.split(',').map(|x| x.trim().to_string()).collect(),
+            None => (1..=nch).map(|i| format!("r{i}")).collect(),
+        };
+        if names.len() != nch {
+            return Err(Error::usage(format!("--names lists {} names for {nch} channels", names.len())));
         }
-        Kind::Prbs => Excitation::Prbs { order: a.order, clock_samples: a.clock_samples, band_hz: band },
-        Kind::Prms => Excitation::Prms { clock_samples: a.clock_samples, levels: a.levels, band_hz: band },
-    };
-    if a.kind != Kind::Multisine && a.lines.is_some() {
-        return Err(Error::usage("--lines applies to multisines; use --band for the other kinds"));
-    }
-    let layout = if a.zipper { Layout::Zipper } else { Layout::Directions(directions(&a.directions, nch)?) };
-    Ok((
-        SignalSpec {
+        let offsets = match &self.offset {
+            Some(s) => common::numbers("--offset", s)?,
+            None => vec![0.0; nch],
+        };
+        if offsets.len() != nch {
+            return Err(Error::usage(format!("--offset lists {} values for {nch} channels", offsets.len())));
+        }
+        let (profile, profile_text) = match &self.profile_csv {
+            Some(path) => (Profile::read_table(path)?, format!("table:{}", path.display())),
+            None => (Profile::parse(&self.profile)?, self.profile.clone()),
+        };
+        let band = self.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
+        let excitation = match self.kind {
+            Kind::Multisine => Excitation::Multisine {
+                lines_hz: lines::parse_list(
+                    self.lines.as_deref().ok_or_else(|| Error::usage("a multisine needs --lines"))?,
+                )?,
+                line_set: match self.line_set {
+                    LineSetChoice::Full => LineSet::Full,
+                    LineSetChoice::Odd => LineSet::Odd,
+                    LineSetChoice::RandomOdd => LineSet::RandomOdd { group: self.group },
+                },
+                phases: match self.phases {
+                    PhaseChoice::Schroeder => Phases::Schroeder,
+                    PhaseChoice::Random => Phases::Random,
+                },
+                profile,
+                crest_iterations: self.crest_iterations,
+            },
+            Kind::SweptSine => {
+                let (f_start_hz, f_stop_hz) =
+                    band.ok_or_else(|| Error::usage("a swept sine needs --band F1:F2"))?;
+                Excitation::SweptSine { f_start_hz, f_stop_hz }
+            }
+            Kind::Prbs => {
+                Excitation::Prbs { order: self.order, clock_samples: self.clock_samples, band_hz: band }
+            }
+            Kind::Prms => {
+                Excitation::Prms { clock_samples: self.clock_samples, levels: self.levels, band_hz: band }
+            }
+        };
+        if self.kind != Kind::Multisine && self.lines.is_some() {
+            return Err(Error::usage("--lines applies to multisines; use --band for the other kinds"));
+        }
+        let period = match (self.period_samples, self.period_s) {
+            (Some(n), _) => Some(Period::Samples(n)),
+            (None, Some(t)) => Some(Period::Seconds(t)),
+            (None, None) => None,
+        };
+        let layout =
+            if self.zipper { Layout::Zipper } else { Layout::Directions(directions(&self.directions, nch)?) };
+        let spec = SignalSpec {
+            samples_per_period: signal::period_samples(period, self.fs, &excitation)?,
             excitation,
-            fs_hz: a.fs,
-            samples_per_period: n,
-            periods: a.periods,
+            fs_hz: self.fs,
+            periods: self.periods,
             names,
             offsets,
             layout,
-            peak: a.peak,
-            seed: a.seed,
-        },
-        prof_text,
-    ))
+            peak: self.peak,
+            seed: self.seed,
+        };
+        Ok((spec, profile_text))
+    }
 }
 
-pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let (spec, profile_text) = spec(&a)?;
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
+    let (spec, profile_text) = a.request()?;
     let sig = signal::design(&spec)?;
-    for w in &sig.warnings {
-        ctx.say(format!("frfkit: warning: {w}"));
-    }
     let ne = sig.n_experiments();
     let ext = if a.gzip { ".csv.gz" } else { ".csv" };
     let csv_paths: Vec<PathBuf> = (0..ne)
         .map(|e| {
-            if ne == 1 {
-                common::with_suffix(&a.out, ext)
-            } else {
-                common::with_suffix(&a.out, &format!("-d{}{ext}", e + 1))
-            }
+            let suffix = if ne == 1 { ext.to_string() } else { format!("-d{}{ext}", e + 1) };
+            common::with_suffix(&a.out, &suffix)
         })
         .collect();
-    let files: Vec<String> = csv_paths
-        .iter()
-        .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default())
-        .collect();
+    let files: Vec<String> = csv_paths.iter().map(|p| common::file_name(p)).collect();
+    let profile = matches!(spec.excitation, Excitation::Multisine { .. }).then_some(profile_text);
     let inputs: Vec<&std::path::Path> = a.profile_csv.iter().map(|p| p.as_path()).collect();
-    let file = Envelope::new(
-        sig.to_file(matches!(spec.excitation, Excitation::Multisine { .. }).then_some(profile_text), &files),
-        Some(ctx.provenance(&inputs)?),
-    );
-
+    let file = Envelope::new(sig.to_file(profile, &files), Some(ctx.provenance(&inputs)?));
     let mut set = OutputSet::new();
     let names: Vec<String> = sig.channels.iter().map(|c| c.name.clone()).collect();
     for (e, path) in csv_paths.iter().enumerate() {
@@ -313,78 +264,9 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
     common::write_json(&mut set, &common::with_suffix(&a.out, ".json"), &file)?;
     if a.plot {
-        // one trace per distinct base waveform (direction designs share one)
-        let mut picked: Vec<(&signal::ChannelDesign, Vec<usize>)> = Vec::new();
-        for c in &sig.channels {
-            if !picked.iter().any(|(k, _)| k.waveform == c.waveform) {
-                let own = sig
-                    .harmonics
-                    .iter()
-                    .zip(&c.amplitude)
-                    .filter(|(_, a)| **a > 0.0)
-                    .map(|(k, _)| *k)
-                    .collect();
-                picked.push((c, own));
-            }
-        }
-        let shared = picked.len() == 1 && sig.channels.len() > 1;
-        let chans: Vec<Channel> = picked
-            .iter()
-            .map(|(c, l)| Channel {
-                label: if shared { "base signal s(t)" } else { &c.name },
-                period: &c.waveform,
-                lines: l,
-            })
-            .collect();
-        let title = format!(
-            "{} · fs = {} Hz · N = {} · {} lines",
-            spec.excitation.kind_name(),
-            show(spec.fs_hz),
-            spec.samples_per_period,
-            sig.harmonics.len()
-        );
-        let svg = signal_svg(&title, spec.fs_hz, &chans)?;
-        set.write_bytes(&common::with_suffix(&a.out, ".svg"), svg.as_bytes())?;
+        set.write_bytes(&common::with_suffix(&a.out, ".svg"), sig.figure()?.as_bytes())?;
     }
-    report(ctx, &sig);
+    ctx.notes(&sig.notes());
     common::commit(ctx, set)?;
     Ok(())
-}
-
-fn report(ctx: &Context, sig: &signal::Signal) {
-    let g = sig.grid();
-    ctx.say(format!(
-        "{}: fs = {} Hz, N = {} samples ({} s), {} period(s), {} line(s) from {} to {} Hz, {} experiment(s)",
-        sig.spec.excitation.kind_name(),
-        show(g.fs_hz),
-        g.samples_per_period,
-        show(g.samples_per_period as f64 / g.fs_hz),
-        sig.spec.periods,
-        sig.harmonics.len(),
-        show(g.freq_hz(sig.harmonics[0])),
-        show(g.freq_hz(*sig.harmonics.last().expect("at least one line"))),
-        sig.n_experiments()
-    ));
-    if !sig.detection.is_empty() {
-        ctx.say(format!("detection lines (unexcited): {}", sig.detection.len()));
-    }
-    for c in &sig.channels {
-        let m = &c.metrics;
-        ctx.say(format!(
-            "{}: peak {:.4}, rms {:.4}, crest factor {:.3} (in-band Cr, eq. 3.24: {:.3}), time factor {:.3}, in-band power {:.2} %",
-            c.name,
-            m.peak,
-            m.rms,
-            m.crest_factor,
-            m.crest_factor_effective,
-            m.time_factor,
-            100.0 * m.power_ratio
-        ));
-        if let Some(r) = c.crest {
-            ctx.say(format!(
-                "{}: crest-factor minimisation: {:.3} -> {:.3} in {} iterations",
-                c.name, r.before, r.after, r.iterations
-            ));
-        }
-    }
 }

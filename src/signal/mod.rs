@@ -14,6 +14,7 @@ pub mod multisine;
 pub mod prbs;
 pub mod prms;
 pub mod profile;
+mod stage;
 pub mod sweep;
 
 use crate::error::{Error, Result};
@@ -23,6 +24,7 @@ use metrics::Metrics;
 use multisine::CrestReport;
 use nalgebra::DMatrix;
 use profile::Profile;
+pub use stage::{Period, period_samples};
 
 /// Phases of a multisine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -219,7 +219,7 @@ fn option_problems_are_usage_errors() {
     t.cmd("simulate --plant g.json --reference sig.csv --noise z=0.1 -o e.csv");
     t.fails(2, &["--noise: no channel 'z' (channels: y)"], &["e.csv"]);
     t.cmd("simulate --plant g.json --reference sig.csv --start periodic -o e.csv");
-    t.fails(2, &["--start periodic needs --signal"], &["e.csv"]);
+    t.fails(2, &["a periodic start needs the signal", "(--signal)"], &["e.csv"]);
     t.cmd("simulate --plant g.json --reference sig.csv --fs 40 -o e.csv");
     t.fails(1, &["sig.csv: column 't' gives a sample rate of 50 Hz but 40 Hz is expected"], &["e.csv"]);
 }

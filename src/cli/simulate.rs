@@ -2,16 +2,14 @@
 //! reference CSV and write the experiment CSV.
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use clap::ValueEnum;
-use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::experiment::read_experiment_with;
 use frfkit::io::signal_file::SignalFile;
 use frfkit::lti::StateSpace;
-use frfkit::plot::bode::{Series, Style, bode_svg};
-use frfkit::plot::time::{Panel, Trace, time_series_svg};
-use frfkit::sim::{self, SimConfig, Start};
+use frfkit::sim::{self, SignalInfo, SimConfig, SimRequest, StartAt};
 use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -129,140 +127,84 @@ pub struct Args {
     pub substeps: usize,
 }
 
-fn discretize(model: &StateSpace, dt: f64, path: &Path) -> Result<StateSpace> {
-    model.c2d_zoh(dt).map_err(|e| e.context(path.display()))
+impl Args {
+    /// The stage request, the per-channel values resolved against the plant's names.
+    fn request(&self, plant: &StateSpace, signal: Option<SignalInfo>) -> Result<SimRequest> {
+        let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
+        let mut config = SimConfig::noise_free(nu, ny);
+        config.seed = self.seed;
+        if let Some(s) = &self.noise {
+            config.output_noise_std = common::assignments("--noise", s, &plant.outputs, 0.0)?;
+        }
+        if let Some(s) = &self.input_noise {
+            config.input_noise_std = common::assignments("--input-noise", s, &plant.inputs, 0.0)?;
+        }
+        if let Some(s) = &self.op {
+            let all: Vec<String> = plant.inputs.iter().chain(&plant.outputs).cloned().collect();
+            let v = common::assignments("--op", s, &all, 0.0)?;
+            config.u_offset = v[..nu].to_vec();
+            config.y_offset = v[nu..].to_vec();
+        }
+        if let Some(spec) = &self.output_cubic {
+            config.output_cubic = common::assignments("--output-cubic", spec, &plant.outputs, 0.0)?;
+        }
+        let shown = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+        Ok(SimRequest {
+            config,
+            start: match self.start {
+                StartChoice::Zero => StartAt::Zero,
+                StartChoice::Periodic => StartAt::Periodic,
+            },
+            signal,
+            true_frf: self.true_frf.is_some(),
+            plot: self.plot,
+            plant_source: shown(&self.plant),
+            controller_source: shown(&self.controller),
+            reference_source: shown(&self.reference),
+        })
+    }
 }
 
-pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
+/// The parts of a signal file a simulation uses.
+pub fn signal_info(path: &Path) -> Result<SignalInfo> {
+    let s = SignalFile::read(path)?;
+    Ok(SignalInfo {
+        fs_hz: s.fs_hz,
+        samples_per_period: s.samples_per_period,
+        lines_hz: s.lines.freq_hz,
+        source: path.display().to_string(),
+    })
+}
+
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     if a.variator.is_some() {
         return super::simulate_variator::run(a, ctx);
     }
-    let (Some(plant_path), Some(reference_path)) = (a.plant.clone(), a.reference.clone()) else {
+    let (Some(plant_path), Some(reference_path)) = (&a.plant, &a.reference) else {
         return Err(Error::usage("simulate needs --plant and --reference (or --variator)").into());
     };
-    let plant_c = frfkit::lti::StateSpace::read(&plant_path)?;
-    let ctrl_c = a.controller.as_ref().map(|p| frfkit::lti::StateSpace::read(p)).transpose()?;
-    let reference = read_experiment_with(&reference_path, a.fs, &ctx.read)?;
-    let signal = a.signal.as_ref().map(|p| SignalFile::read(p)).transpose()?;
-    if let (Some(s), Some(path)) = (&signal, &a.signal)
-        && ((s.fs_hz - reference.fs_hz) / s.fs_hz).abs() > 1e-9
-    {
-        return Err(Error::data(format!(
-            "{}: fs_hz = {} Hz but {} is sampled at {} Hz",
-            path.display(),
-            s.fs_hz,
-            reference_path.display(),
-            reference.fs_hz
-        ))
-        .into());
-    }
-    let dt = 1.0 / reference.fs_hz;
-    let plant = discretize(&plant_c, dt, &plant_path)?;
-    let ctrl = match (&ctrl_c, &a.controller) {
-        (Some(c), Some(p)) => Some(discretize(c, dt, p)?),
-        _ => None,
-    };
-    let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
-    let mut cfg = SimConfig::noise_free(nu, ny);
-    cfg.seed = a.seed;
-    if let Some(s) = &a.noise {
-        cfg.output_noise_std = common::assignments("--noise", s, &plant.outputs, 0.0)?;
-    }
-    if let Some(s) = &a.input_noise {
-        cfg.input_noise_std = common::assignments("--input-noise", s, &plant.inputs, 0.0)?;
-    }
-    if let Some(s) = &a.op {
-        let all: Vec<String> = plant.inputs.iter().chain(&plant.outputs).cloned().collect();
-        let v = common::assignments("--op", s, &all, 0.0)?;
-        cfg.u_offset = v[..nu].to_vec();
-        cfg.y_offset = v[nu..].to_vec();
-    }
-    if let Some(spec) = &a.output_cubic {
-        cfg.output_cubic = common::assignments("--output-cubic", spec, &plant.outputs, 0.0)?;
-    }
-    if a.start == StartChoice::Periodic {
-        let s = signal
-            .as_ref()
-            .ok_or_else(|| Error::usage("--start periodic needs --signal (for the period)"))?;
-        cfg.start = Start::Periodic { period: s.samples_per_period };
-    }
-    let refs: Vec<Vec<f64>> = reference.columns.clone();
-    let out = sim::simulate(&plant, ctrl.as_ref(), &refs, &cfg).map_err(|e| {
-        let what = if ctrl.is_some() { "closed loop" } else { "open loop" };
-        e.context(format!("{} ({what})", reference_path.display()))
-    })?;
-
-    let names: Vec<String> =
-        reference.names.iter().chain(&plant.inputs).chain(&plant.outputs).cloned().collect();
-    if let Some((_, n)) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)) {
-        return Err(Error::usage(format!(
-            "column name '{n}' would appear twice in the experiment CSV: rename the reference columns or the model's signals"
-        )).into());
-    }
-    let cols: Vec<&[f64]> = reference.columns.iter().chain(&out.u).chain(&out.y).map(Vec::as_slice).collect();
+    let plant = StateSpace::read(plant_path)?;
+    let controller = a.controller.as_deref().map(StateSpace::read).transpose()?;
+    let reference = read_experiment_with(reference_path, a.fs, &ctx.read)?;
+    let signal = a.signal.as_deref().map(signal_info).transpose()?;
+    let out = sim::run(&a.request(&plant, signal)?, &plant, controller.as_ref(), &reference)?;
     let mut set = OutputSet::new();
-    write_experiment(&mut set, &a.out, reference.fs_hz, reference.t0, &names, &cols)?;
-
-    let mut inputs: Vec<&Path> = vec![&plant_path];
-    if let Some(c) = &a.controller {
-        inputs.push(c);
-    }
-    inputs.push(&reference_path);
-    if let Some(s) = &a.signal {
-        inputs.push(s);
-    }
-    let prov = ctx.provenance(&inputs)?;
-    if let Some(path) = &a.true_frf {
-        let s = signal.as_ref().ok_or_else(|| Error::usage("--true-frf needs --signal (for the lines)"))?;
-        let mut frf = Frf::from_model(&plant, &s.lines.freq_hz)?;
-        for (n, v) in plant.inputs.iter().zip(&cfg.u_offset).chain(plant.outputs.iter().zip(&cfg.y_offset)) {
-            frf.operating_point.insert(n.clone(), *v);
-        }
-        common::write_json(&mut set, path, &frf.to_envelope(prov))?;
-        if a.plot {
-            let svg = bode_svg(
-                &format!("True plant FRF ({})", plant_path.display()),
-                &[Series { label: "plant", frf: &frf, style: Style::Markers }],
-            )?;
+    let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
+    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols)?;
+    let mut inputs: Vec<&Path> = vec![plant_path];
+    inputs.extend(a.controller.as_deref());
+    inputs.push(reference_path);
+    inputs.extend(a.signal.as_deref());
+    if let (Some(path), Some(frf)) = (&a.true_frf, &out.true_frf) {
+        common::write_json(&mut set, path, &frf.to_envelope(ctx.provenance(&inputs)?))?;
+        if let Some(svg) = &out.true_frf_figure {
             set.write_bytes(&common::svg_beside(path), svg.as_bytes())?;
         }
     }
-    if a.plot {
-        // closed loop: each set-point with its measured output; open loop: each reference
-        // with the logged input it drives; then the remaining signals one panel each
-        let mut panels: Vec<Panel> = Vec::new();
-        let (paired_names, paired) =
-            if ctrl.is_some() { (&plant.outputs, &out.y) } else { (&plant.inputs, &out.u) };
-        for (i, (n, v)) in paired_names.iter().zip(paired).enumerate() {
-            panels.push(Panel {
-                y_desc: n.clone(),
-                traces: vec![
-                    Trace { label: &reference.names[i], values: &reference.columns[i] },
-                    Trace { label: n, values: v },
-                ],
-            });
-        }
-        let (rest_names, rest) =
-            if ctrl.is_some() { (&plant.inputs, &out.u) } else { (&plant.outputs, &out.y) };
-        for (n, v) in rest_names.iter().zip(rest) {
-            panels.push(Panel { y_desc: n.clone(), traces: vec![Trace { label: n, values: v }] });
-        }
-        let title = format!(
-            "{} simulation of {}",
-            if ctrl.is_some() { "Closed-loop" } else { "Open-loop" },
-            plant_path.display()
-        );
-        let svg = time_series_svg(&title, reference.fs_hz, reference.t0, &panels)?;
+    if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
-    ctx.say(format!(
-        "{} loop: {} samples at {} Hz, {} input(s), {} output(s)",
-        if ctrl.is_some() { "closed" } else { "open" },
-        reference.len(),
-        reference.fs_hz,
-        nu,
-        ny
-    ));
+    ctx.notes(&out.notes);
     common::commit(ctx, set)?;
     Ok(())
 }

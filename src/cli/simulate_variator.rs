@@ -2,14 +2,15 @@
 //! pressure deviations around an operating point, or an equilibrium experiment.
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use super::simulate::{Args, StartChoice};
 use frfkit::io::OutputSet;
 use frfkit::io::csv::write_experiment;
 use frfkit::io::experiment::read_experiment_with;
 use frfkit::io::signal_file::SignalFile;
-use frfkit::plot::time::{Panel, Trace, time_series_svg};
 use frfkit::variator::file::{KappaFile, VariatorParamsFile};
-use frfkit::variator::simulate::{Cmm, Record, SigmaCurve, stepped_primary_pressure};
+use frfkit::variator::simulate::{Record, SigmaCurve};
+use frfkit::variator::{self, GivenPressure, VariatorExperiment, VariatorSimRequest};
 use frfkit::{Error, Result};
 
 /// `--sigma`: `R=SIGMA,...` (increasing ratios) or one value.
@@ -51,129 +52,88 @@ fn ratios(spec: &str) -> Result<Vec<f64>> {
     Ok((0..n).map(|k| r1 + (r2 - r1) * k as f64 / (n - 1) as f64).collect())
 }
 
-/// Simulate and log the record, with a progress bar over the samples.
-fn record(
-    ctx: &Context,
-    cmm: &Cmm,
-    rs0: f64,
-    (pp, ps): (&[f64], &[f64]),
-    step: (f64, usize),
-) -> Result<Record> {
-    let bar = ctx.progress(pp.len() as u64, "samples");
-    let rec = cmm.record_with_progress(rs0, pp, ps, step, &|k| bar.set_position(k as u64));
-    bar.finish_and_clear();
-    rec
-}
-
 fn need<T: Copy>(v: Option<T>, what: &str) -> Result<T> {
     v.ok_or_else(|| Error::usage(format!("simulate --variator needs {what}")))
 }
 
-pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
+/// The experiment the flags describe.
+fn experiment(a: &Args) -> Result<VariatorExperiment> {
+    if let Some(spec) = &a.equilibrium {
+        return Ok(VariatorExperiment::Equilibrium {
+            fs_hz: need(a.fs, "--fs HZ for an equilibrium experiment")?,
+            ps_pa: need(a.ps, "--ps PA (the constant secondary pressure)")?,
+            ratios: ratios(spec)?,
+            hold_s: a.hold_s,
+        });
+    }
+    let rs = need(a.rs, "--rs R (the operating point)")?;
+    let pressure = match (a.pp, a.ps) {
+        (Some(pp), None) => GivenPressure::Primary(pp),
+        (None, Some(ps)) => GivenPressure::Secondary(ps),
+        _ => {
+            return Err(Error::usage(
+                "simulate --variator needs one of --pp and --ps (the other is solved for)",
+            ));
+        }
+    };
+    let periodic_period = match a.start {
+        StartChoice::Zero => None,
+        StartChoice::Periodic => {
+            let sig = a
+                .signal
+                .as_ref()
+                .ok_or_else(|| Error::usage("--start periodic needs --signal (for the period)"))?;
+            Some(SignalFile::read(sig)?.samples_per_period)
+        }
+    };
+    Ok(VariatorExperiment::OperatingPoint { rs, pressure, periodic_period })
+}
+
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     let params_path = a.variator.clone().expect("variator mode");
     let params = VariatorParamsFile::read(&params_path)?;
     let kappa_path = a.kappa.clone().ok_or_else(|| Error::usage("simulate --variator needs --kappa FILE"))?;
     let kappa = KappaFile::read_curve(&kappa_path)?;
     let sigma =
         sigma_curve(a.sigma.as_deref().ok_or_else(|| Error::usage("simulate --variator needs --sigma"))?)?;
-    let np = need(a.np, "--np RPM")?;
-    if !(np.is_finite() && np > 0.0) {
-        return Err(Error::usage(format!("--np {np}: the primary speed must be positive")).into());
-    }
-    let cmm = Cmm { params: &params, kappa: &kappa, sigma: &sigma, np_rpm: np };
-    let (fs_hz, t0, ref_names, ref_cols, mut rec) = if let Some(spec) = &a.equilibrium {
-        let fs_hz = need(a.fs, "--fs HZ for an equilibrium experiment")?;
-        let ps0 = need(a.ps, "--ps PA (the constant secondary pressure)")?;
-        let hold = (a.hold_s * fs_hz).round() as usize;
-        if hold < 2 {
-            return Err(Error::usage("--hold-s × --fs must give two or more samples per step").into());
+    let np_rpm = need(a.np, "--np RPM")?;
+    let experiment = experiment(&a)?;
+    let reference = match (&experiment, &a.reference) {
+        (VariatorExperiment::OperatingPoint { .. }, None) => {
+            return Err(Error::usage("simulate --variator needs --reference").into());
         }
-        let r = ratios(spec)?;
-        let pp = stepped_primary_pressure(&cmm, &r, ps0, hold)?;
-        let ps = vec![ps0; pp.len()];
-        let rec = record(ctx, &cmm, r[0], (&pp, &ps), (1.0 / fs_hz, a.substeps))?;
-        ctx.say(format!("equilibrium experiment: {} steps of {} samples at p_s = {ps0} Pa", r.len(), hold));
-        (fs_hz, 0.0, Vec::new(), Vec::new(), rec)
-    } else {
-        let ref_path =
-            a.reference.clone().ok_or_else(|| Error::usage("simulate --variator needs --reference"))?;
-        let reference = read_experiment_with(&ref_path, a.fs, &ctx.read)?;
-        let rs0 = need(a.rs, "--rs R (the operating point)")?;
-        let (pp0, ps0) = match (a.pp, a.ps) {
-            (Some(pp), None) => (pp, cmm.equilibrium_ps(rs0, pp)?),
-            (None, Some(ps)) => (cmm.equilibrium_pp(rs0, ps)?, ps),
-            _ => {
-                return Err(Error::usage(
-                    "simulate --variator needs one of --pp and --ps (the other is solved for)",
-                )
-                .into());
-            }
-        };
-        let n = reference.len();
-        let (mut pp, mut ps) = (vec![pp0; n], vec![ps0; n]);
-        for (name, col) in reference.names.iter().zip(&reference.columns) {
-            let target = match name.as_str() {
-                "dpp" => &mut pp,
-                "dps" => &mut ps,
-                other => {
-                    return Err(Error::usage(format!(
-                        "{}: reference column '{other}' is neither dpp nor dps (pressure deviations in Pa)",
-                        ref_path.display()
-                    ))
-                    .into());
-                }
-            };
-            for (p, d) in target.iter_mut().zip(col) {
-                *p += d;
-            }
+        (VariatorExperiment::OperatingPoint { .. }, Some(p)) => {
+            Some(read_experiment_with(p, a.fs, &ctx.read)?)
         }
-        let dt = 1.0 / reference.fs_hz;
-        let start = match a.start {
-            StartChoice::Zero => rs0,
-            StartChoice::Periodic => {
-                let sig = a
-                    .signal
-                    .as_ref()
-                    .ok_or_else(|| Error::usage("--start periodic needs --signal (for the period)"))?;
-                let m = SignalFile::read(sig)?.samples_per_period;
-                if m > n {
-                    return Err(Error::data(format!(
-                        "{}: {n} samples, shorter than one period of {m}",
-                        ref_path.display()
-                    ))
-                    .into());
-                }
-                cmm.periodic_start(rs0, &pp[..m], &ps[..m], dt, a.substeps)?
-            }
-        };
-        let rec = record(ctx, &cmm, start, (&pp, &ps), (dt, a.substeps))
-            .map_err(|e| e.context(ref_path.display()))?;
-        let fs_n = rec.fp[0] / kappa.at(rs0)?.0.exp();
-        ctx.say(format!(
-            "variator at r_s = {rs0}: p_p = {pp0} Pa, p_s = {ps0} Pa, F_s ≈ {fs_n:.0} N, N_p = {np} rpm"
-        ));
-        (reference.fs_hz, reference.t0, reference.names.clone(), reference.columns.clone(), rec)
+        (VariatorExperiment::Equilibrium { .. }, _) => None,
     };
-    if let Some(spec) = &a.noise {
-        let names: Vec<String> = Record::NAMES.iter().map(|s| s.to_string()).collect();
-        let sd = common::assignments("--noise", spec, &names, 0.0)?;
-        rec.add_noise(&sd.try_into().expect("one per column"), a.seed);
-    }
-    let names: Vec<String> =
-        ref_names.iter().cloned().chain(Record::NAMES.iter().map(|s| s.to_string())).collect();
-    let cols: Vec<&[f64]> = ref_cols.iter().map(Vec::as_slice).chain(rec.columns()).collect();
+    let names: Vec<String> = Record::NAMES.iter().map(|s| s.to_string()).collect();
+    let noise = match &a.noise {
+        Some(spec) => common::assignments("--noise", spec, &names, 0.0)?.try_into().expect("one per column"),
+        None => [0.0; 8],
+    };
+    let req = VariatorSimRequest {
+        experiment,
+        np_rpm,
+        substeps: a.substeps,
+        noise,
+        seed: a.seed,
+        plot: a.plot,
+        params_source: params_path.display().to_string(),
+        reference_source: a.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+    };
+    let bar = ctx.progress(0, "samples");
+    let out = variator::simulate_experiment(&req, &params, &kappa, &sigma, reference.as_ref(), &|p| {
+        bar.set_length(p.total);
+        bar.set_position(p.done);
+    });
+    bar.finish_and_clear();
+    let out = out?;
+    ctx.notes(&out.notes);
     let mut set = OutputSet::new();
-    write_experiment(&mut set, &a.out, fs_hz, t0, &names, &cols)?;
-    if a.plot {
-        let panels: Vec<Panel> = [(0, "pp [Pa]"), (1, "ps [Pa]"), (6, "xs [m]"), (7, "rs [-]")]
-            .iter()
-            .map(|&(i, desc)| Panel {
-                y_desc: desc.to_string(),
-                traces: vec![Trace { label: Record::NAMES[i], values: rec.columns()[i] }],
-            })
-            .collect();
-        let title = format!("CMM variator simulation ({})", params_path.display());
-        let svg = time_series_svg(&title, fs_hz, t0, &panels)?;
+    let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
+    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols)?;
+    if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
     common::commit(ctx, set)?;

@@ -10,8 +10,10 @@
 //! models by ZOH first). A loop in which plant and controller both have direct feed-through
 //! is algebraic and rejected.
 
+mod stage;
 mod step;
 
+pub use stage::{SignalInfo, SimReport, SimRequest, StartAt, run};
 pub use step::{MAX_STEP_SAMPLES, StepOutput, StepRequest, step};
 
 use crate::error::{Error, Result};

@@ -6,12 +6,17 @@
 //! which are in rpm as in eqs. (2.4)–(2.5) (`f_c` in N/rpm²).
 
 pub mod equilibrium;
+mod experiment;
 pub mod file;
 pub mod fit;
 pub mod geometry;
 pub mod kappa;
 pub mod simulate;
 pub mod transient;
+
+pub use experiment::{
+    GivenPressure, VariatorExperiment, VariatorSimReport, VariatorSimRequest, simulate_experiment,
+};
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};

@@ -125,7 +125,7 @@ fn monte_carlo_noisy_fits_are_within_two_percent_and_consistent() {
         let mut frf = Frf::new(est.inputs.clone(), est.outputs.clone(), est.freq_hz.clone(), resp).unwrap();
         frf.std = Some(std.clone());
         let fit = fit_frf(&frf, &FitOptions::new(2, Domain::Continuous)).unwrap();
-        assert_eq!(fit.report.weighting, "std");
+        assert_eq!(fit.report.weighting, Weighting::Std);
         let q = fit.model.poles().into_iter().find(|p| p.im > 0.0).expect("a complex pair");
         let e = (q - truth).norm() / truth.norm();
         worst = worst.max(e);

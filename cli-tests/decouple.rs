@@ -134,7 +134,11 @@ fn bad_plants_are_refused() {
             "re": [[[1, 0], [0.5, 0.5]], [[0.2, 0.1], [1, 1]]], "im": [[[0, 0], [0, 0]], [[0, 0], [0, 0]]]}"#,
     );
     t.cmd("decouple zero.json -o d.json").fails(1, &["zero.json", "G(1, 1) is zero at 2 Hz"], &["d.json"]);
-    t.cmd("decouple est.json --at-hz 0.15 -o d.json").fails(2, &["--at-hz 0.15", "nearest"], &["d.json"]);
+    t.cmd("decouple est.json --at-hz 0.15 -o d.json").fails(
+        2,
+        &["0.15 Hz is not one of", "nearest", "(--at-hz)"],
+        &["d.json"],
+    );
     t.cmd("decouple est.json --method svd --ty identity -o d.json").fails(
         2,
         &["--ty identity is for --method optimal"],

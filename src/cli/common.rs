@@ -369,6 +369,33 @@ pub fn print_stdout(text: &str) -> Result<()> {
         .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))
 }
 
+/// `dir/NAME` for the file name of every input: one output per input in one directory, refused
+/// when two inputs share a name (`what` says what the outputs are).
+pub fn unique_names_in(dir: &Path, inputs: &[PathBuf], what: &str) -> Result<Vec<PathBuf>> {
+    let mut seen = std::collections::BTreeSet::new();
+    inputs
+        .iter()
+        .map(|p| {
+            let name = file_name(p);
+            if !seen.insert(name.clone()) {
+                return Err(Error::usage(format!(
+                    "two input FRFs are named {name}: their {what} would collide in {}",
+                    dir.display()
+                )));
+            }
+            Ok(dir.join(name))
+        })
+        .collect()
+}
+
+/// Stage a stage's figures beside `stem` (`stem` + each figure's suffix).
+pub fn write_figures(set: &mut OutputSet, stem: &Path, figures: &[frfkit::stage::Figure]) -> Result<()> {
+    for f in figures {
+        set.write_bytes(&with_suffix(stem, &f.suffix), f.svg.as_bytes())?;
+    }
+    Ok(())
+}
+
 /// The file name of `path` (for plot titles, which have room for little more).
 pub fn file_name(path: &Path) -> String {
     path.file_name().map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned())

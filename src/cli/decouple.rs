@@ -1,18 +1,15 @@
 //! `frfkit decouple`: static decoupling of measured square MIMO FRFs (thesis §5.2).
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use clap::ValueEnum;
-use frfkit::decouple::align::Compensators;
-use frfkit::decouple::file::{DecouplingFile, DecouplingFrf, SensitivityComparison};
-use frfkit::decouple::{self, DecoupleOptions, Method, PlantSet};
+use frfkit::decouple::{self, CandidateLines, ComparisonController, DecoupleRequest, Method};
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::read_table;
-use frfkit::plot::bode::{Series, Style, bode_svg};
-use frfkit::plot::xy::{Curve, semilogx_panels_svg};
-use frfkit::{C64, Error, Result};
-use nalgebra::DMatrix;
+use frfkit::lti::StateSpace;
+use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -99,45 +96,47 @@ pub struct Args {
     pub plot: bool,
 }
 
-fn method(a: &Args) -> Result<Method> {
-    Ok(match (a.method, a.ty) {
-        (MethodChoice::Optimal, TyChoice::Free) => Method::Optimal,
-        (MethodChoice::Optimal, TyChoice::Identity) => Method::OptimalPre,
-        (m, TyChoice::Identity) => {
-            return Err(Error::usage(format!(
-                "--ty identity is for --method optimal ({} fixes T_y itself)",
-                m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string())
-            )));
-        }
-        (MethodChoice::AlignEig, _) => Method::AlignEig,
-        (MethodChoice::Svd, _) => Method::Svd,
-        (MethodChoice::AlignDirect, _) => Method::AlignDirect,
-    })
+impl Args {
+    /// The stage request; `decoupled_names` are where the decoupled FRFs go.
+    fn request(&self, decoupled_names: Vec<String>) -> Result<DecoupleRequest> {
+        let method = match (self.method, self.ty) {
+            (MethodChoice::Optimal, TyChoice::Free) => Method::Optimal,
+            (MethodChoice::Optimal, TyChoice::Identity) => Method::OptimalPre,
+            (m, TyChoice::Identity) => {
+                return Err(Error::usage(format!(
+                    "--ty identity is for --method optimal ({} fixes T_y itself)",
+                    m.to_possible_value().map_or("?".into(), |v| v.get_name().to_string())
+                )));
+            }
+            (MethodChoice::AlignEig, _) => Method::AlignEig,
+            (MethodChoice::Svd, _) => Method::Svd,
+            (MethodChoice::AlignDirect, _) => Method::AlignDirect,
+        };
+        let lines = match (self.at_hz, &self.band) {
+            (Some(f), _) => CandidateLines::At(f),
+            (None, Some(b)) => {
+                let (lo, hi) = common::band("--band", b)?;
+                CandidateLines::Band(lo, hi)
+            }
+            (None, None) => CandidateLines::All,
+        };
+        let weight = self.weight.as_deref().map(weight_table).transpose()?;
+        Ok(DecoupleRequest {
+            method,
+            lines,
+            weight,
+            one_way_weight: self.one_way_weight,
+            starts: self.starts,
+            seed: self.seed,
+            names: self.frfs.iter().map(|p| p.display().to_string()).collect(),
+            decoupled_names,
+            plot: self.plot,
+        })
+    }
 }
 
-fn candidate_lines(a: &Args, freq: &[f64]) -> Result<Vec<usize>> {
-    if let Some(f) = a.at_hz {
-        return frfkit::frf::line_index(freq, f).map(|l| vec![l]).ok_or_else(|| {
-            let near = freq.iter().copied().min_by(|x, y| (x - f).abs().total_cmp(&(y - f).abs()));
-            Error::usage(format!(
-                "--at-hz {f}: not one of the FRFs' lines (nearest: {} Hz)",
-                near.unwrap_or(f64::NAN)
-            ))
-        });
-    }
-    if let Some(b) = &a.band {
-        let (lo, hi) = common::band("--band", b)?;
-        let lines: Vec<usize> = (0..freq.len()).filter(|&l| freq[l] >= lo && freq[l] <= hi).collect();
-        if lines.is_empty() {
-            return Err(Error::usage(format!("--band {b}: no line of the FRFs lies in it")));
-        }
-        return Ok(lines);
-    }
-    Ok((0..freq.len()).collect())
-}
-
-fn weight(a: &Args, freq: &[f64]) -> Result<Vec<f64>> {
-    let Some(path) = &a.weight else { return Ok(vec![1.0; freq.len()]) };
+/// `W(ω)` from a CSV with two columns, frequency in Hz and weight.
+fn weight_table(path: &Path) -> Result<(Vec<(f64, f64)>, String)> {
     let t = read_table(path)?;
     if t.columns.len() < 2 {
         return Err(Error::data(format!(
@@ -145,200 +144,35 @@ fn weight(a: &Args, freq: &[f64]) -> Result<Vec<f64>> {
             path.display()
         )));
     }
-    let table: Vec<(f64, f64)> = t.columns[0].iter().copied().zip(t.columns[1].iter().copied()).collect();
-    decouple::weight_from_table(&table, freq).map_err(|e| e.context(path.display()))
+    let table = t.columns[0].iter().copied().zip(t.columns[1].iter().copied()).collect();
+    Ok((table, path.display().to_string()))
 }
 
-fn decoupled_dir(a: &Args) -> PathBuf {
-    a.decoupled_dir.clone().unwrap_or_else(|| common::with_suffix(&common::json_stem(&a.out), "-frfs"))
-}
-
-/// The controller's response at the lines, checked to be n × n.
-fn controller_at(path: &Path, n: usize, freq: &[f64]) -> Result<Vec<DMatrix<C64>>> {
-    let c = frfkit::lti::StateSpace::read(path)?;
-    if c.n_inputs() != n || c.n_outputs() != n {
-        return Err(Error::data(format!(
-            "{}: the controller is {}×{}, the plant {n}×{n}",
-            path.display(),
-            c.n_outputs(),
-            c.n_inputs()
-        )));
-    }
-    c.frequency_response(freq).map_err(|e| e.context(path.display()))
-}
-
-pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
+pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
-    let chosen = method(&a)?;
-    if !(a.one_way_weight >= 0.0 && a.one_way_weight.is_finite()) {
-        return Err(Error::usage("--one-way-weight must be a non-negative number").into());
+    let dir =
+        a.decoupled_dir.clone().unwrap_or_else(|| common::with_suffix(&common::json_stem(&a.out), "-frfs"));
+    let out_paths = common::unique_names_in(&dir, &a.frfs, "decoupled FRFs")?;
+    let req = a.request(out_paths.iter().map(|p| p.display().to_string()).collect())?;
+    let frfs: Vec<Frf> = a.frfs.iter().map(|p| Frf::read(p)).collect::<Result<_>>()?;
+    let controller = a.controller.as_deref().map(StateSpace::read).transpose()?;
+    let source = a.controller.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    let comparison = controller.as_ref().map(|model| ComparisonController { model, source: &source });
+    let rep = decouple::decouple(&req, &frfs, comparison)?;
+    let mut set = OutputSet::new();
+    for ((d, path), out) in rep.decoupled.iter().zip(&a.frfs).zip(&out_paths) {
+        common::write_json(&mut set, out, &d.to_envelope(ctx.provenance(&[path])?))?;
     }
-    let frfs: Vec<Frf> = a.frfs.iter().map(|p| frfkit::frf::Frf::read(p)).collect::<Result<_>>()?;
-    let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
-    let set = PlantSet::new(&frfs, &names)?;
-    let opts = DecoupleOptions {
-        lines: candidate_lines(&a, &set.freq_hz)?,
-        weight: weight(&a, &set.freq_hz)?,
-        one_way_weight: a.one_way_weight,
-        random_starts: a.starts,
-        seed: a.seed,
-    };
-    let (ranking, failed) = decouple::compare(&set, &opts)?;
-    let best = ranking.iter().find(|r| r.method == chosen).ok_or_else(|| {
-        let why = failed.iter().find(|f| f.starts_with(chosen.name())).cloned().unwrap_or_default();
-        Error::numerical(format!("method {} failed: {why}", chosen.name()))
-    })?;
-    let t = Compensators { tu: decouple::from_rows(&best.tu), ty: decouple::from_rows(&best.ty) };
-
-    let dir = decoupled_dir(&a);
-    let mut set_out = OutputSet::new();
-    let mut per_frf = Vec::with_capacity(frfs.len());
-    let mut decoupled = Vec::with_capacity(frfs.len());
-    let mut seen = std::collections::BTreeSet::new();
-    for (m, (frf, path)) in frfs.iter().zip(&a.frfs).enumerate() {
-        let name = common::file_name(path);
-        if !seen.insert(name.clone()) {
-            return Err(Error::usage(format!(
-                "two input FRFs are named {name}: their decoupled FRFs would collide in {}",
-                dir.display()
-            ))
-            .into());
-        }
-        let d = decouple::decoupled_frf(frf, &t)?;
-        let out_path = dir.join(&name);
-        common::write_json(&mut set_out, &out_path, &d.to_envelope(ctx.provenance(&[path])?))?;
-        let ms = decouple::measures(&set, m, &t).map_err(|e| e.context(path.display()))?;
-        let nest = |part: fn(&C64) -> f64| -> Vec<Vec<Vec<f64>>> {
-            (0..set.n)
-                .map(|i| (0..set.n).map(|j| ms.rga.iter().map(|r| part(&r[(i, j)])).collect()).collect())
-                .collect()
-        };
-        per_frf.push(DecouplingFrf {
-            file: path.display().to_string(),
-            decoupled: out_path.display().to_string(),
-            mu_before: ms.mu_before.clone(),
-            mu_after: ms.mu_after.clone(),
-            mu_after_lower: ms.mu_after_lower.clone(),
-            one_way_before: ms.one_way_before.clone(),
-            one_way_after: ms.one_way_after.clone(),
-            condition: ms.condition.clone(),
-            rga_re: nest(|c| c.re),
-            rga_im: nest(|c| c.im),
-        });
-        decoupled.push(d);
-    }
-    let sensitivity = match &a.controller {
-        Some(p) => {
-            let c = controller_at(p, set.n, &set.freq_hz)?;
-            let errors = (0..frfs.len())
-                .map(|m| decouple::s11_relative_error(&set, m, &c, &t).map_err(|e| e.context(&names[m])))
-                .collect::<Result<Vec<_>>>()?;
-            Some(SensitivityComparison { controller: p.display().to_string(), s11_relative_error: errors })
-        }
-        None => None,
-    };
     let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
-    if let Some(w) = &a.weight {
-        inputs.push(w);
-    }
-    if let Some(c) = &a.controller {
-        inputs.push(c);
-    }
-    let file = DecouplingFile {
-        method: chosen,
-        inputs: frfs[0].inputs.clone(),
-        outputs: frfs[0].outputs.clone(),
-        tu: best.tu.clone(),
-        ty: best.ty.clone(),
-        freq_hz: set.freq_hz.clone(),
-        weight: opts.weight.clone(),
-        ranking: ranking.clone(),
-        failed: failed.clone(),
-        frfs: per_frf,
-        sensitivity,
-    };
-    common::write_json(&mut set_out, &a.out, &Envelope::new(file.clone(), Some(ctx.provenance(&inputs)?)))?;
-    if a.plot {
-        plots(&a, &set, &file, &decoupled, &mut set_out)?;
-    }
-    ctx.say(format!(
-        "decouple: {} FRFs, {}×{}, {} lines; eq. (5.9) criterion per method (best first):",
-        frfs.len(),
-        set.n,
-        set.n,
-        set.freq_hz.len()
-    ));
-    for r in &ranking {
-        let at = match (r.at_frf, r.at_hz) {
-            (Some(m), Some(f)) => format!(", from {} at {f} Hz", common::file_name(&a.frfs[m])),
-            _ => String::new(),
-        };
-        ctx.say(format!(
-            "  {:<13} {:.4e}  (sup µ {:.3e}, sup one-way {:.3e}, σ(T_y)/σ̄(T_y) = {:.3}{at}){}",
-            r.method,
-            r.criterion,
-            r.sup_mu,
-            r.sup_one_way,
-            r.s_bound_factors[0],
-            if r.method == chosen { "  ← written" } else { "" }
-        ));
-    }
-    for f in &failed {
-        ctx.say(format!("warning: {f}"));
-    }
-    for r in &ranking {
+    inputs.extend(a.weight.as_deref());
+    inputs.extend(a.controller.as_deref());
+    common::write_json(&mut set, &a.out, &Envelope::new(rep.file.clone(), Some(ctx.provenance(&inputs)?)))?;
+    common::write_figures(&mut set, &common::json_stem(&a.out), &rep.figures)?;
+    ctx.notes(&rep.notes);
+    for r in &rep.file.ranking {
         ctx.value(&format!("criterion.{}", r.method), r.criterion);
     }
-    ctx.value("written", chosen.name());
-    ctx.say(format!("  T_u = {:?}, T_y = {:?}", best.tu, best.ty));
-    common::commit(ctx, set_out)?;
-    Ok(())
-}
-
-fn plots(
-    a: &Args,
-    set: &PlantSet,
-    file: &DecouplingFile,
-    decoupled: &[Frf],
-    out: &mut OutputSet,
-) -> Result<()> {
-    let stem = common::json_stem(&a.out);
-    let labels: Vec<String> = a.frfs.iter().map(|p| common::file_name(p)).collect();
-    // µ(E(ω)) per FRF for each method (Figure 5.2 a–e), the plant without decoupling first
-    let mut mus: Vec<(String, Vec<Vec<f64>>)> =
-        vec![("no decoupling".into(), file.frfs.iter().map(|f| f.mu_before.clone()).collect())];
-    for r in &file.ranking {
-        let t = Compensators { tu: decouple::from_rows(&r.tu), ty: decouple::from_rows(&r.ty) };
-        mus.push((format!("{} (criterion {:.3e})", r.method, r.criterion), set.mu(&t)));
-    }
-    let panels: Vec<(String, Vec<Curve>)> = mus
-        .iter()
-        .map(|(caption, per)| {
-            let curves =
-                per.iter().zip(&labels).map(|(y, l)| Curve { label: l, x: &set.freq_hz, y }).collect();
-            (caption.clone(), curves)
-        })
-        .collect();
-    let svg = semilogx_panels_svg("µ-interaction µ(E(ω)) per method", "µ(E)", &panels, 2)?;
-    out.write_bytes(&common::with_suffix(&stem, "-mu.svg"), svg.as_bytes())?;
-    let series: Vec<Series> =
-        decoupled.iter().zip(&labels).map(|(d, l)| Series { label: l, frf: d, style: Style::Line }).collect();
-    let svg = bode_svg(&format!("Decoupled plants ({})", file.method), &series)?;
-    out.write_bytes(&common::with_suffix(&stem, "-decoupled.svg"), svg.as_bytes())?;
-    if let Some(s) = &file.sensitivity {
-        let curves: Vec<Curve> = s
-            .s11_relative_error
-            .iter()
-            .zip(&labels)
-            .map(|(y, l)| Curve { label: l, x: &set.freq_hz, y })
-            .collect();
-        let svg = semilogx_panels_svg(
-            "Relative error of |S_d(1,1)| against |S(1,1)|",
-            "| |S_d(1,1)| − |S(1,1)| | / |S(1,1)|",
-            &[(format!("controller {}", common::file_name(Path::new(&s.controller))), curves)],
-            1,
-        )?;
-        out.write_bytes(&common::with_suffix(&stem, "-sensitivity.svg"), svg.as_bytes())?;
-    }
+    ctx.value("written", rep.file.method.name());
+    common::commit(ctx, set)?;
     Ok(())
 }

@@ -12,6 +12,7 @@
 pub mod align;
 pub mod file;
 pub mod mu;
+mod stage;
 
 use crate::C64;
 use crate::error::{Error, Result};
@@ -21,6 +22,7 @@ use crate::numerics::linalg::to_rows as rows;
 use crate::rng::{SeededRng, Stream};
 use align::Compensators;
 use nalgebra::{DMatrix, Matrix2};
+pub use stage::{CandidateLines, ComparisonController, DecoupleReport, DecoupleRequest, decouple};
 
 /// `E = (G − Ĝ) Ĝ⁻¹` with `Ĝ = diag(G)` (eq. 5.5): `E_ij = G_ij / G_jj` off the diagonal, 0 on it.
 pub fn interaction_matrix(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {

@@ -16,7 +16,7 @@ use frfkit::io::csv::write_experiment;
 use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ExperimentSource, read_experiment};
 use frfkit::io::model_file::ModelFile;
-use frfkit::loopshape::design::Design;
+use frfkit::control::Design;
 use frfkit::lti::{Domain, Method, StateSpace, default_names};
 use frfkit::rng::{SeededRng, Stream};
 use frfkit::signal::lines::{LineSet, parse_list};

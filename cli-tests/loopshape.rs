@@ -350,7 +350,7 @@ fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
         assert_eq!(v["stable"], stable, "{v}");
         assert_eq!(v["integrators"], 2);
         // closed-loop poles from the model and the same discretised controllers
-        let cf = frfkit::loopshape::file::ControllerFile::read(&t.path("k.json")).unwrap();
+        let cf = frfkit::control::ControllerFile::read(&t.path("k.json")).unwrap();
         let design = cf.to_design().unwrap();
         let plant = frfkit::lti::StateSpace::read(&t.path("plant.json")).unwrap();
         let cl = frfkit::loopshape::time::design_loop(&design, &plant, frfkit::lti::Method::Foh).unwrap();

@@ -4,16 +4,17 @@
 use super::common::{self, Context};
 use clap::{Subcommand, ValueEnum};
 use frfkit::control::controller::Controller;
+use frfkit::control::{ControllerFile, Design};
 use frfkit::decouple;
 use frfkit::decouple::file::DecouplingFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
-use frfkit::loopshape::design::{ClosedLoopAnalysis, Design, LoopAnalysis};
+use frfkit::loopshape::design::{ClosedLoopAnalysis, LoopAnalysis};
 use frfkit::loopshape::export::DiscreteController;
 use frfkit::loopshape::file::{
-    ClosedLoopResult, ControllerFile, DiscreteControllerFile, EvaluationKind, LoopResult, LoopshapeFile,
-    TimeDomainResult, TuningResult,
+    ClosedLoopResult, DiscreteControllerFile, EvaluationKind, LoopResult, LoopshapeFile, TimeDomainResult,
+    TuningResult,
 };
 use frfkit::loopshape::time::{self, StepMatrix};
 use frfkit::lti::{Domain, Method};

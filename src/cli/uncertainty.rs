@@ -3,10 +3,10 @@
 
 use super::common::{self, Context};
 use clap::{Subcommand, ValueEnum};
+use frfkit::control::ControllerFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
-use frfkit::loopshape::file::ControllerFile;
 use frfkit::plot::xy::{Curve, line_svg, semilogx_panels_svg};
 use frfkit::uncertainty::file::{
     BoundOn, GivenNominal, NoiseCorrection, NominalKind, NominalSource, RobustCheckFile, UncertaintyFile,

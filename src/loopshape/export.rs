@@ -13,8 +13,8 @@
 //! C(zI − A)⁻¹B)`). Repeated poles (e.g. a double integrator) make `eig` inexact (error ∝
 //! `ε^{1/k}`); the state-space form stays exact.
 
-use super::design::Design;
 use crate::C64;
+use crate::control::Design;
 use crate::error::{Error, Result};
 use crate::lti::{Domain, Method, StateSpace, default_names, poly};
 use nalgebra::DMatrix;

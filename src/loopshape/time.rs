@@ -6,8 +6,8 @@
 //! `u = N(C_k x_k + D_k r − D_k C_p x_p)` with `N = (I + D_k D_p)⁻¹` gives one state-space model
 //! in `[x_p; x_k]`.
 
-use super::design::Design;
 use super::export::DiscreteController;
+use crate::control::Design;
 use crate::error::{Error, Result};
 use crate::lti::{Domain, Method, StateSpace};
 use crate::numerics::optim::nelder_mead;

@@ -6,6 +6,7 @@
 //! never asserted: machines here are noisy.
 
 use frfkit::C64;
+use frfkit::control::Design;
 use frfkit::control::controller::Controller;
 use frfkit::decouple::{AlignMethod, DecoupleOptions, OptimalOptions, PlantSet, compare, optimal, select};
 use frfkit::fit::kung::{OrderRule, Response, realize};
@@ -16,7 +17,6 @@ use frfkit::io::csv::write_experiment;
 use frfkit::io::envelope::Envelope;
 use frfkit::io::experiment::{ExperimentSource, read_experiment};
 use frfkit::io::model_file::ModelFile;
-use frfkit::control::Design;
 use frfkit::lti::{Domain, Method, StateSpace, default_names};
 use frfkit::rng::{SeededRng, Stream};
 use frfkit::signal::lines::{LineSet, parse_list};

@@ -524,7 +524,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
     }
     let robust = match &a.uncertainty {
         Some(p) => {
-            let u = frfkit::uncertainty::file::UncertaintyFile::read(p)?;
+            let u = frfkit::uncertainty::file::Model::read(p)?;
             if u.inputs != frfs[0].inputs || u.outputs != frfs[0].outputs {
                 return Err(Error::data(format!(
                     "{}: the uncertainty model is for {:?} → {:?}, the FRFs {:?} → {:?}",
@@ -545,7 +545,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> crate::cli::error::CliResult<()
                 ))
                 .into());
             }
-            Some(frfkit::uncertainty::check(&u, &design.controller()?, &p.display().to_string())?)
+            Some(frfkit::uncertainty::robust_check(&u, &design.controller()?, &p.display().to_string())?)
         }
         None => None,
     };

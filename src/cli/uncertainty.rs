@@ -2,18 +2,16 @@
 //! §4.7, appendix C.2), and `frfkit uncertainty check`: robust stability of a controller.
 
 use super::common::{self, Context};
+use super::error::CliResult;
 use clap::{Subcommand, ValueEnum};
 use frfkit::control::ControllerFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
-use frfkit::io::envelope::Envelope;
-use frfkit::plot::xy::{Curve, line_svg, semilogx_panels_svg};
-use frfkit::uncertainty::file::{
-    BoundOn, GivenNominal, NoiseCorrection, NominalKind, NominalSource, RobustCheckFile, UncertaintyFile,
-};
-use frfkit::uncertainty::{self, Structure, weight};
-use frfkit::{C64, Error, Result};
-use nalgebra::DMatrix;
+use frfkit::io::envelope::{Envelope, schema_of};
+use frfkit::lti::StateSpace;
+use frfkit::uncertainty::file::{RobustCheck, RobustCheckFile};
+use frfkit::uncertainty::{self, BuildRequest, CheckedController, Model, Nominal, Structure};
+use frfkit::{Error, Result};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -123,303 +121,76 @@ pub struct CheckArgs {
     pub out: Option<PathBuf>,
 }
 
-pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     match a.command {
         Some(UncertaintyCommand::Check(c)) => check(c, ctx),
         None => build(a.build, ctx),
     }
 }
 
-/// A nominal file (FRF or model) on the lines of `like`, and which kind it was (`frf`, `model`).
-fn read_nominal(p: &Path, like: &Frf) -> Result<(Frf, NominalKind)> {
-    let text = frfkit::io::read_bytes(p)?;
-    let v: serde_json::Value =
-        serde_json::from_slice(&text).map_err(|e| Error::data(format!("{}: not JSON ({e})", p.display())))?;
-    let (nominal, kind) = match v.get("schema").and_then(|s| s.as_str()) {
-        Some(s) if s.starts_with("frfkit/model@") => {
-            let m = frfkit::lti::StateSpace::read(p)?;
-            (Frf::from_model(&m, &like.freq_hz).map_err(|e| e.context(p.display()))?, NominalKind::Model)
+/// A nominal file: an FRF, or a model (evaluated at the set's lines by the stage).
+fn read_nominal(p: &Path) -> Result<Nominal> {
+    let bytes = frfkit::io::read_bytes(p)?;
+    let name = p.display().to_string();
+    Ok(match schema_of(&bytes) {
+        Some(s) if s.starts_with("frfkit/model@") => Nominal::Model(StateSpace::read(p)?, name),
+        _ => Nominal::Frf(Frf::read(p)?, name),
+    })
+}
+
+impl BuildArgs {
+    fn request(&self) -> Result<BuildRequest> {
+        let nominal = match self.nominal.as_deref() {
+            Some("center") => Nominal::Center,
+            Some(p) => read_nominal(Path::new(p))?,
+            None => return Err(Error::usage("uncertainty needs --nominal")),
+        };
+        if self.given.is_some() && !matches!(nominal, Nominal::Center) {
+            return Err(Error::usage(
+                "--given is for --nominal center (it names the nominal to compare against)",
+            ));
         }
-        _ => (frfkit::frf::Frf::read(p)?, NominalKind::Frf),
-    };
-    if nominal.inputs != like.inputs || nominal.outputs != like.outputs {
-        return Err(Error::data(format!(
-            "{}: the nominal maps {:?} → {:?}, the set {:?} → {:?}",
-            p.display(),
-            nominal.inputs,
-            nominal.outputs,
-            like.inputs,
-            like.outputs
-        )));
+        Ok(BuildRequest {
+            structure: self.structure.structure(),
+            nominal,
+            given: self.given.as_deref().map(read_nominal).transpose()?,
+            noise_p: self.noise_p,
+            order: self.order,
+            discs: self.discs.as_deref().map(|s| common::numbers("--discs", s)).transpose()?,
+            names: self.frfs.iter().map(|p| p.display().to_string()).collect(),
+            plot: self.plot,
+        })
     }
-    uncertainty::check_set(&[like, &nominal], &["the set".into(), p.display().to_string()])?;
-    Ok((nominal, kind))
 }
 
-fn matrices(f: &Frf) -> Vec<DMatrix<C64>> {
-    (0..f.freq_hz.len()).map(|l| uncertainty::at_line(f, l)).collect()
-}
-
-fn nested(m: &[DMatrix<C64>], part: impl Fn(C64) -> f64) -> Vec<Vec<Vec<f64>>> {
-    let (ny, nu) = (m[0].nrows(), m[0].ncols());
-    (0..ny).map(|o| (0..nu).map(|i| m.iter().map(|x| part(x[(o, i)])).collect()).collect()).collect()
-}
-
-fn build(mut a: BuildArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
+fn build(mut a: BuildArgs, ctx: &Context) -> CliResult<()> {
     a.frfs = common::expand_inputs(&a.frfs)?;
     let out = a.out.clone().ok_or_else(|| Error::usage("uncertainty needs -o FILE"))?;
-    let nominal_arg = a.nominal.clone().ok_or_else(|| Error::usage("uncertainty needs --nominal"))?;
-    let set: Vec<Frf> = a.frfs.iter().map(|p| frfkit::frf::Frf::read(p)).collect::<Result<_>>()?;
-    let names: Vec<String> = a.frfs.iter().map(|p| p.display().to_string()).collect();
-    uncertainty::check_set(&set.iter().collect::<Vec<_>>(), &names)?;
-    let structure = a.structure.structure();
-    let center = nominal_arg == "center";
-    if a.given.is_some() && !center {
-        return Err(Error::usage(
-            "--given is for --nominal center (it names the nominal to compare against)",
-        )
-        .into());
-    }
-    let (nominal, source) = if center {
-        (uncertainty::center_nominal(&set), NominalSource { kind: NominalKind::Center, file: None })
-    } else {
-        let (n, kind) = read_nominal(Path::new(&nominal_arg), &set[0])?;
-        (matrices(&n), NominalSource { kind, file: Some(nominal_arg.clone()) })
-    };
-    if center && structure != Structure::Additive {
-        ctx.say("note: the centre nominal minimises additive radii; for a multiplicative structure it is a heuristic");
-    }
-    let rad = uncertainty::radii(structure, &nominal, &set, a.noise_p)?;
-    if a.noise_p.is_some() && rad.corrected.is_none() {
-        ctx.say("warning: --noise-p: no FRF of the set carries std; the radius is not corrected");
-    }
-    let noise = rad.corrected.as_ref().map(|(r, e)| NoiseCorrection {
-        p: a.noise_p.expect("corrected only with p"),
-        radius: r.clone(),
-        elementwise_radius: e.clone(),
-    });
-    let (bound_on, bounded) = match &noise {
-        Some(n) => (BoundOn::NoiseCorrected, n.radius.clone()),
-        None => (BoundOn::Raw, rad.radius.clone()),
-    };
-    let freq = &set[0].freq_hz;
-    if freq.iter().any(|f| *f <= 0.0) {
-        return Err(Error::data(
-            "the set has a 0 Hz line: the rational bound needs positive lines (select lines first)",
-        )
-        .into());
-    }
-    let static_bound = bounded.iter().copied().fold(0.0, f64::max);
-    let fit = weight::overbound(freq, &bounded, a.order)?;
-    let given_nominal = match &a.given {
-        Some(g) => {
-            let (n, _) = read_nominal(g, &set[0])?;
-            let r = uncertainty::radii(structure, &matrices(&n), &set, a.noise_p)?;
-            let rg = r.corrected.map_or(r.radius.clone(), |c| c.0);
-            let sg = rg.iter().copied().fold(0.0, f64::max);
-            let ratios: Vec<f64> =
-                bounded.iter().zip(&rg).filter(|(_, g)| **g > 0.0).map(|(c, g)| c / g).collect();
-            let mean = if ratios.is_empty() { 1.0 } else { ratios.iter().sum::<f64>() / ratios.len() as f64 };
-            Some(GivenNominal {
-                file: g.display().to_string(),
-                radius: r.radius,
-                static_bound: sg,
-                static_reduction_pct: if sg > 0.0 { 100.0 * (1.0 - static_bound / sg) } else { 0.0 },
-                mean_reduction_pct: 100.0 * (1.0 - mean),
-            })
-        }
-        None => None,
-    };
+    let set: Vec<Frf> = a.frfs.iter().map(|p| Frf::read(p)).collect::<Result<_>>()?;
+    let rep = uncertainty::build(&a.request()?, &set)?;
     let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
-    let np = PathBuf::from(&nominal_arg);
-    if !center {
-        inputs.push(&np);
-    }
+    let nominal = a.nominal.as_deref().filter(|n| *n != "center").map(Path::new);
+    inputs.extend(nominal);
     inputs.extend(a.given.as_deref());
-    let file = UncertaintyFile {
-        structure,
-        inputs: set[0].inputs.clone(),
-        outputs: set[0].outputs.clone(),
-        freq_hz: freq.clone(),
-        nominal: source,
-        nominal_re: nested(&nominal, |c| c.re),
-        nominal_im: nested(&nominal, |c| c.im),
-        set: names,
-        radius: rad.radius.clone(),
-        worst_frf: rad.worst.clone(),
-        elementwise_radius: rad.elementwise.clone(),
-        noise,
-        given_nominal,
-        bound_on,
-        static_bound,
-        weight: fit,
-    };
-    let mut set_out = OutputSet::new();
-    common::write_json(&mut set_out, &out, &Envelope::new(file.clone(), Some(ctx.provenance(&inputs)?)))?;
-    if a.plot {
-        plot(&a, &out, &file, &set, &nominal, &mut set_out)?;
-    }
-    report(ctx, &file);
-    common::commit(ctx, set_out)?;
+    let mut files = OutputSet::new();
+    common::write_json(&mut files, &out, &Envelope::new(rep.model.clone(), Some(ctx.provenance(&inputs)?)))?;
+    common::write_figures(&mut files, &common::json_stem(&out), &rep.figures)?;
+    ctx.notes(&rep.notes);
+    common::commit(ctx, files)?;
     Ok(())
 }
 
-fn report(ctx: &Context, f: &UncertaintyFile) {
-    let (kmax, rmax) =
-        f.radius.iter().enumerate().fold((0, 0.0), |a, (k, &r)| if r > a.1 { (k, r) } else { a });
-    ctx.say(format!(
-        "{} uncertainty of {} FRF(s) around the {} nominal: largest radius {rmax:.4e} at {} Hz ({})",
-        f.structure.name(),
-        f.set.len(),
-        f.nominal.kind.name(),
-        f.freq_hz[kmax],
-        common::file_name(Path::new(&f.set[f.worst_frf[kmax]]))
-    ));
-    if let Some(n) = &f.noise {
-        let m = n.radius.iter().copied().fold(0.0, f64::max);
-        ctx.say(format!("  without what noise explains (p = {}): largest radius {m:.4e}", n.p));
-    }
-    if let Some(g) = &f.given_nominal {
-        ctx.say(format!(
-            "  versus the given nominal {}: static bound {:.4e} → {:.4e} ({:.1} % less conservative; {:.1} % on average over the lines)",
-            g.file, g.static_bound, f.static_bound, g.static_reduction_pct, g.mean_reduction_pct
-        ));
-    }
-    let w = &f.weight;
-    ctx.say(format!(
-        "  static bound γ = {:.4e}; rational weight of order {}: gain {:.4e}, zeros {:?} Hz, poles {:?} Hz, mean excess {:.2} dB (certified on {} points)",
-        f.static_bound, w.order, w.weight.gain, w.weight.zeros_hz, w.weight.poles_hz, w.mean_excess_db, w.certified_points
-    ));
-}
-
-fn plot(
-    a: &BuildArgs,
-    out: &Path,
-    f: &UncertaintyFile,
-    set: &[Frf],
-    nominal: &[DMatrix<C64>],
-    outs: &mut OutputSet,
-) -> Result<()> {
-    let stem = common::json_stem(out);
-    let freq = &f.freq_hz;
-    let db = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| 20.0 * x.max(1e-300).log10()).collect() };
-    let dense = weight::dense_radius(freq, f.bounded_radius());
-    let df: Vec<f64> = dense.iter().map(|p| p.0).collect();
-    let wv: Vec<f64> = df.iter().map(|&x| f.weight.weight.at(x).norm()).collect();
-    let (raw, stat, wdb) = (db(&f.radius), db(&vec![f.static_bound; freq.len()]), db(&wv));
-    let mut curves = vec![Curve { label: "radius", x: freq, y: &raw }];
-    let corrected = f.noise.as_ref().map(|n| db(&n.radius));
-    if let Some(c) = &corrected {
-        curves.push(Curve { label: "radius without noise", x: freq, y: c });
-    }
-    let given = f.given_nominal.as_ref().map(|g| db(&g.radius));
-    if let Some(g) = &given {
-        curves.push(Curve { label: "radius (given nominal)", x: freq, y: g });
-    }
-    curves.push(Curve { label: "static bound γ", x: freq, y: &stat });
-    let wl = format!("|w| (order {})", f.weight.order);
-    curves.push(Curve { label: &wl, x: &df, y: &wdb });
-    let svg = semilogx_panels_svg(
-        &format!("{} uncertainty: radius and bounds (Figure 4.15)", f.structure.name()),
-        "Magnitude [dB]",
-        &[("σ̄ radius per line".into(), curves)],
-        1,
-    )?;
-    outs.write_bytes(&common::with_suffix(&stem, "-radius.svg"), svg.as_bytes())?;
-    // Nyquist with discs (element-wise additive radii around the nominal element)
-    let lines: Vec<usize> = match &a.discs {
-        Some(s) => common::numbers("--discs", s)?
-            .iter()
-            .map(|&hz| {
-                frfkit::frf::line_index(freq, hz)
-                    .ok_or_else(|| Error::usage(format!("--discs: {hz} Hz is not a line of the set")))
-            })
-            .collect::<Result<_>>()?,
-        None => (0..5).map(|k| k * (freq.len() - 1) / 4).collect(),
-    };
-    let (ny, nu, _) = set[0].shape();
-    for o in 0..ny {
-        for i in 0..nu {
-            let re: Vec<Vec<f64>> =
-                set.iter().map(|s| s.element(o, i).iter().map(|v| v.re).collect()).collect();
-            let im: Vec<Vec<f64>> =
-                set.iter().map(|s| s.element(o, i).iter().map(|v| v.im).collect()).collect();
-            let nre: Vec<f64> = nominal.iter().map(|m| m[(o, i)].re).collect();
-            let nim: Vec<f64> = nominal.iter().map(|m| m[(o, i)].im).collect();
-            let labels: Vec<String> = f.set.iter().map(|p| common::file_name(Path::new(p))).collect();
-            let mut cs: Vec<Curve> =
-                re.iter().zip(&im).zip(&labels).map(|((x, y), l)| Curve { label: l, x, y }).collect();
-            cs.push(Curve { label: "nominal", x: &nre, y: &nim });
-            // the element's radius: the additive element-wise one (the σ̄ one bounds it)
-            let discs: Vec<(String, Vec<f64>, Vec<f64>)> = lines
-                .iter()
-                .map(|&l| {
-                    let r = if f.structure == Structure::Additive {
-                        f.elementwise_radius[o][i][l]
-                    } else {
-                        // multiplicative: the plant-side radius |G_n|·r (SISO exact, MIMO indicative)
-                        f.elementwise_radius[o][i][l] * nominal[l][(o, i)].norm()
-                    };
-                    let c = nominal[l][(o, i)];
-                    let x = (0..=60)
-                        .map(|k| c.re + r * (std::f64::consts::TAU * k as f64 / 60.0).cos())
-                        .collect();
-                    let y = (0..=60)
-                        .map(|k| c.im + r * (std::f64::consts::TAU * k as f64 / 60.0).sin())
-                        .collect();
-                    (format!("disc @ {} Hz", freq[l]), x, y)
-                })
-                .collect();
-            for (l, x, y) in &discs {
-                cs.push(Curve { label: l, x, y });
-            }
-            let svg = line_svg(
-                &format!(
-                    "Nyquist of {} ← {} with uncertainty discs (Figure 3.12)",
-                    f.outputs[o], f.inputs[i]
-                ),
-                "Re",
-                "Im",
-                &cs,
-            )?;
-            outs.write_bytes(
-                &common::with_suffix(&stem, &format!("-nyquist-y{}-u{}.svg", o + 1, i + 1)),
-                svg.as_bytes(),
-            )?;
-        }
-    }
-    Ok(())
-}
-
-fn check(a: CheckArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
-    let u = UncertaintyFile::read(&a.uncertainty)?;
+fn check(a: CheckArgs, ctx: &Context) -> CliResult<()> {
+    let model = Model::read(&a.uncertainty)?;
     let cf = ControllerFile::read(&a.controller)?;
-    if cf.inputs != u.inputs || cf.outputs != u.outputs {
-        return Err(Error::data(format!(
-            "{}: the controller is for {:?} → {:?}, the uncertainty model for {:?} → {:?}",
-            a.controller.display(),
-            cf.outputs,
-            cf.inputs,
-            u.outputs,
-            u.inputs
-        ))
-        .into());
-    }
     let design = cf.to_design().map_err(|e| e.context(a.controller.display()))?;
-    if let Some((dt, _)) = design.discrete
-        && let Some(bad) = u.freq_hz.iter().find(|&&f| f * dt > 0.5)
-    {
-        return Err(Error::usage(format!(
-            "{}: line {bad} Hz lies above the controller's Nyquist frequency",
-            a.uncertainty.display()
-        ))
-        .into());
-    }
-    let mc = design.controller()?;
-    let c = uncertainty::check(&u, &mc, &a.uncertainty.display().to_string())?;
+    let source = a.controller.display().to_string();
+    let controller =
+        CheckedController { design: &design, inputs: &cf.inputs, outputs: &cf.outputs, source: &source };
+    let c = uncertainty::check(&model, &a.uncertainty.display().to_string(), controller)?;
     say_check(ctx, &c);
     if let Some(out) = &a.out {
-        let file = RobustCheckFile { controller: a.controller.display().to_string(), check: c };
+        let file = RobustCheckFile { controller: source.clone(), check: c };
         let prov = ctx.provenance(&[&a.uncertainty, &a.controller])?;
         let mut set = OutputSet::new();
         common::write_json(&mut set, out, &Envelope::new(file, Some(prov)))?;
@@ -428,9 +199,9 @@ fn check(a: CheckArgs, ctx: &Context) -> crate::cli::error::CliResult<()> {
     Ok(())
 }
 
-/// Print a robust-stability check (also used by `loopshape --uncertainty`).
-pub fn say_check(ctx: &Context, c: &frfkit::uncertainty::file::RobustCheck) {
-    ctx.say(format!("robust stability ({} uncertainty, {} < 1):", c.structure.name(), c.test));
+/// Print a robust-stability check and record its numbers (also used by `loopshape --uncertainty`).
+pub fn say_check(ctx: &Context, c: &RobustCheck) {
+    ctx.notes(&c.notes());
     for (what, p) in
         [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]
     {
@@ -441,12 +212,5 @@ pub fn say_check(ctx: &Context, c: &frfkit::uncertainty::file::RobustCheck) {
             ctx.value(&format!("{key}.margin"), m);
         }
         ctx.value(&format!("{key}.robustly_stable"), p.robustly_stable);
-        ctx.say(format!(
-            "  {what:<20} peak {:.4} @ {:.3} Hz, margin {} — {}",
-            p.peak,
-            p.f_hz,
-            p.margin.map_or("unbounded (zero weight)".to_string(), |m| format!("{m:.3}")),
-            if p.robustly_stable { "robustly stable" } else { "NOT robustly stable" }
-        ));
     }
 }

@@ -88,7 +88,7 @@ pub struct GivenNominal {
 /// The body of `frfkit/uncertainty@1`: a nominal, the covering radii of a set of FRFs and their bounds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct UncertaintyFile {
+pub struct Model {
     /// Perturbation structure.
     pub structure: super::Structure,
     /// Plant input names.
@@ -125,7 +125,7 @@ pub struct UncertaintyFile {
     pub weight: super::weight::WeightFit,
 }
 
-impl UncertaintyFile {
+impl Model {
     /// The nominal response per line.
     pub fn nominal_matrices(&self) -> Result<Vec<DMatrix<C64>>> {
         let (ny, nu, nf) = (self.outputs.len(), self.inputs.len(), self.freq_hz.len());
@@ -153,8 +153,8 @@ impl UncertaintyFile {
     }
 
     /// Read and check.
-    pub fn read(path: &Path) -> Result<UncertaintyFile> {
-        let f = Envelope::<UncertaintyFile>::read(path)?.body;
+    pub fn read(path: &Path) -> Result<Model> {
+        let f = Envelope::<Model>::read(path)?.body;
         f.nominal_matrices().map_err(|e| e.context(path.display()))?;
         Ok(f)
     }
@@ -188,7 +188,7 @@ pub struct RobustCheckFile {
     pub check: RobustCheck,
 }
 
-impl Body for UncertaintyFile {
+impl Body for Model {
     const SCHEMA: &'static str = UNCERTAINTY_SCHEMA;
 }
 

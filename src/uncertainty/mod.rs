@@ -24,7 +24,11 @@
 
 pub mod circle;
 pub mod file;
+mod stage;
 pub mod weight;
+
+pub use file::Model;
+pub use stage::{BuildReport, BuildRequest, CheckedController, Nominal, build, check};
 
 use crate::C64;
 use crate::error::{Error, Result};
@@ -279,8 +283,11 @@ pub fn robust_peak(
 /// Robust stability of `controller` against the uncertainty model `u` (read from `name`): the
 /// structure's test with the radius at the lines, the static bound and the rational weight as
 /// the weight, on the nominal at every line.
-pub fn check(
-    u: &file::UncertaintyFile,
+///
+/// # Errors
+/// A controller of the wrong size, or a closed loop that cannot be evaluated at a line.
+pub fn robust_check(
+    u: &file::Model,
     controller: &crate::control::MimoController,
     name: &str,
 ) -> Result<file::RobustCheck> {

@@ -12,10 +12,15 @@ pub mod fit;
 pub mod geometry;
 pub mod kappa;
 pub mod simulate;
+mod stage;
 pub mod transient;
 
 pub use experiment::{
     GivenPressure, VariatorExperiment, VariatorSimReport, VariatorSimRequest, simulate_experiment,
+};
+pub use stage::{
+    EquilibriumRequest, RadiusSource, VariatorFitReport, VariatorFitRequest, fit as fit_models,
+    kappa_from_equilibrium,
 };
 
 use crate::error::{Error, Result};

@@ -199,9 +199,14 @@ fn check(a: CheckArgs, ctx: &Context) -> CliResult<()> {
     Ok(())
 }
 
-/// Print a robust-stability check and record its numbers (also used by `loopshape --uncertainty`).
-pub fn say_check(ctx: &Context, c: &RobustCheck) {
+/// Print a robust-stability check and record its numbers.
+fn say_check(ctx: &Context, c: &RobustCheck) {
     ctx.notes(&c.notes());
+    record_check(ctx, c);
+}
+
+/// Record a robust-stability check's numbers for `--json` (also for `loopshape --uncertainty`).
+pub fn record_check(ctx: &Context, c: &RobustCheck) {
     for (what, p) in
         [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]
     {

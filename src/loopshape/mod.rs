@@ -8,4 +8,10 @@ pub mod file;
 pub mod margins;
 pub mod mimo;
 pub mod slc;
+mod stage;
 pub mod time;
+
+pub use stage::{
+    AnalyseReport, AnalyseRequest, ExportReport, ExportRequest, IntervalRequest, TimeDomainRequest,
+    TuningRequest, analyse, export,
+};

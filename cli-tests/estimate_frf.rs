@@ -174,7 +174,7 @@ fn exclusions_drop_lines() {
     }
     assert_eq!(f.len(), 23 - 4, "7.5 Hz is not a line; 0.3, 14, 2.5, 5 are");
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --exclude-hz 0.6 -o est2.json")
-        .fails(2, &["--exclude-hz: 0.6 Hz is not an excited line"], &["est2.json"]);
+        .fails(2, &["0.6 Hz is not an excited line (--exclude-hz)"], &["est2.json"]);
 }
 
 #[test]
@@ -507,7 +507,7 @@ fn exact_confidence_widens_the_discs_at_low_input_snr() {
         "the exact discs differ from the Gaussian ones: {ratios:?}"
     );
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method indirect --confidence-method exact -o x.json")
-        .fails(2, &["--confidence-method exact applies to one SISO experiment with the direct method"], &["x.json"]);
+        .fails(2, &["exact discs apply to one SISO experiment with the direct method", "(--confidence-method)"], &["x.json"]);
 }
 
 #[test]
@@ -537,7 +537,7 @@ fn zippered_open_loop_experiment_gives_every_column_at_its_own_lines() {
         }
     }
     t.cmd("estimate-frf zexp.csv --signal zip.json --zipper --inputs up,us --outputs pp,ps --report r.json -o x.json")
-        .fails(2, &["--zipper works with the direct, indirect and element-wise methods"], &["x.json", "r.json"]);
+        .fails(2, &["zippered excitation works with the direct, indirect and element-wise methods", "(--zipper)"], &["x.json", "r.json"]);
 }
 
 #[test]

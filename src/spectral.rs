@@ -232,6 +232,18 @@ impl Window {
         })
     }
 
+    /// The name [`Window::parse`] reads (`rect`, `hann`, …, `tukey:α`).
+    pub fn name(&self) -> String {
+        match self {
+            Window::Rectangular => "rect".into(),
+            Window::Hann => "hann".into(),
+            Window::Hamming => "hamming".into(),
+            Window::Blackman => "blackman".into(),
+            Window::Bartlett => "bartlett".into(),
+            Window::Tukey(a) => format!("tukey:{a}"),
+        }
+    }
+
     /// The `l` window samples.
     pub fn samples(&self, l: usize) -> Vec<f64> {
         use std::f64::consts::TAU;

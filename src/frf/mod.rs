@@ -2,6 +2,7 @@
 //! their nonparametric estimation ([`periodic`]) with confidence regions ([`confidence`]).
 
 pub mod confidence;
+mod estimate;
 pub mod exact;
 mod file;
 pub mod lpm;
@@ -14,6 +15,10 @@ pub mod welch;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;
+pub use estimate::{
+    EstimateReport, EstimateRequest, Estimator, Excitation, H1Request, LpmRequest, PeriodicMethod,
+    PeriodicRequest, PlotRequest, estimate,
+};
 pub use model::{BodeOutput, BodeRequest, Frequencies, bode};
 use std::collections::BTreeMap;
 

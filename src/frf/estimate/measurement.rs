@@ -1,14 +1,16 @@
-//! The measurement report, normality tests and convergence curves of `estimate-frf`.
+//! The measurement report (eqs. 3.7–3.9), the normality tests (§3.8.3) and the convergence
+//! curves (eq. 4.4) of a periodic estimate.
 
-use super::{Args, Excitation};
-use frfkit::frf::periodic::{self, Channels, Method, PeriodSpectra};
-use frfkit::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats};
-use frfkit::frf::report::{
+use super::PeriodicRequest;
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::frf::periodic::{self, Channels, Method, PeriodSpectra};
+use crate::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats};
+use crate::frf::report::{
     ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, ReportChannel, ReportExperiment,
     ReportFile, Role, SNR_CAP,
 };
-use frfkit::plot::xy::{Curve, line_svg};
-use frfkit::{Error, Result};
+use crate::plot::xy::{Curve, line_svg};
 
 /// What one experiment file gave.
 pub(super) struct Collected {
@@ -18,7 +20,7 @@ pub(super) struct Collected {
     pub extra: Option<PeriodSpectra>,
     /// SHA-256 of the file.
     pub sha256: String,
-    /// `--op-mean` columns: name, mean over the used rows, number of rows.
+    /// Operating-point columns: name, mean over the used rows, number of rows.
     pub op_means: Vec<(String, f64, f64)>,
 }
 
@@ -26,8 +28,8 @@ pub(super) struct Collected {
 /// levels at the non-excited and detection bins.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn report(
-    a: &Args,
-    ex: &Excitation,
+    p: &PeriodicRequest,
+    names: &[String],
     freq: &[f64],
     exps: &[PeriodSpectra],
     extras: &[Option<PeriodSpectra>],
@@ -35,6 +37,7 @@ pub(super) fn report(
     roles: &[(String, Role)],
     normality: Option<NormalityReport>,
 ) -> ReportFile {
+    let ex = &p.excitation;
     let n = ex.grid.samples_per_period;
     let scale = 2.0 / (n as f64).sqrt();
     let is_detection: Vec<bool> = extra_bins.iter().map(|k| ex.detection.contains(k)).collect();
@@ -46,8 +49,7 @@ pub(super) fn report(
             .map(|(k, _)| ex.grid.freq_hz(*k))
             .collect()
     };
-    let experiments = a
-        .experiments
+    let experiments = names
         .iter()
         .zip(exps)
         .zip(extras)
@@ -87,9 +89,9 @@ pub(super) fn report(
                 })
                 .collect();
             ReportExperiment {
-                file: path.display().to_string(),
+                file: path.clone(),
                 periods: spec.periods,
-                transient_periods: a.transient_periods,
+                transient_periods: p.transient_periods,
                 channels,
                 non_excited_hz: hz(false),
                 detection_hz: hz(true),
@@ -118,14 +120,17 @@ pub(super) fn normality(
 ) -> Result<NormalityReport> {
     let p = exps[0].periods;
     if p < 5 {
-        return Err(Error::usage(format!("--normality needs at least 5 periods per experiment, not {p}")));
+        return Err(Error::usage(format!(
+            "the normality tests need at least 5 periods per experiment, not {p}"
+        ))
+        .with_field("normality"));
     }
     let (mut rejected, mut tested) = (0, 0);
     let mut lines = Vec::new();
     for &l in kept {
         let g = periodic::per_period(exps, ch, method, l)?;
         let (rows, cols) = g[0].shape();
-        let part = |f: &dyn Fn(frfkit::C64) -> f64, test: fn(&[f64]) -> (f64, f64)| -> Vec<Vec<f64>> {
+        let part = |f: &dyn Fn(C64) -> f64, test: fn(&[f64]) -> (f64, f64)| -> Vec<Vec<f64>> {
             (0..rows)
                 .map(|i| {
                     (0..cols).map(|j| test(&g.iter().map(|m| f(m[(i, j)])).collect::<Vec<_>>()).1).collect()
@@ -156,16 +161,16 @@ pub(super) fn normality(
 
 /// `e_R(m)` of every output of every experiment, as JSON and as a plot like Figure 4.3.
 pub(super) fn convergence(
-    a: &Args,
+    names: &[String],
     exps: &[PeriodSpectra],
     roles: &[(String, Role)],
 ) -> Result<(ConvergenceFile, String)> {
     let mut series = Vec::new();
-    for (path, spec) in a.experiments.iter().zip(exps) {
+    for (path, spec) in names.iter().zip(exps) {
         for (c, (name, role)) in roles.iter().enumerate() {
             if *role == Role::Output {
                 series.push(ConvergenceSeries {
-                    file: path.display().to_string(),
+                    file: path.clone(),
                     channel: name.clone(),
                     e_r: e_r(spec, c),
                 });

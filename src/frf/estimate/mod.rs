@@ -1,0 +1,304 @@
+//! `estimate-frf` as one library call: [`estimate`] streams experiment records through the
+//! chosen estimator — periodic (direct, indirect, element-wise, known controller, robust,
+//! zippered, with transient removal), Welch H1 on random excitation, or the local polynomial
+//! method — and returns the FRF of the plant (and of `T`, `CS`), the measurement report, the
+//! convergence curves, the LPM side output, the plots and the summary.
+//!
+//! Sources are [`ExperimentSource`]s (CSV, gzip'd CSV or MCAP files, opened by the caller), read
+//! once each, in constant memory for the periodic and H1 estimators.
+
+mod measurement;
+mod periodic;
+mod random;
+
+use super::periodic::{Estimated, NoiseEstimate};
+use super::report::{ConvergenceFile, LpmFile, ReportFile};
+use super::{Confidence, Frf, flatten_matrices};
+use crate::error::{Error, Result};
+use crate::io::experiment::ExperimentSource;
+use crate::io::signal_file::SignalFile;
+use crate::lti::StateSpace;
+use crate::plot::bode::{Series, Style, bode_svg, coherence_svg};
+use crate::signal::lines::Grid;
+use crate::spectral::Window;
+use crate::stage::{Notes, Progress};
+
+/// Period, lines and channels of a periodic excitation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Excitation {
+    /// Sample rate and samples per period.
+    pub grid: Grid,
+    /// Harmonic indices of the excited lines.
+    pub harmonics: Vec<usize>,
+    /// The design's channel names (the references, when the records have them).
+    pub channels: Vec<String>,
+    /// Detection lines of an odd or random-odd design.
+    pub detection: Vec<usize>,
+    /// A zippered design: per listed line, the channel that excites it.
+    pub zipper_owners: Option<Vec<Option<usize>>>,
+    /// Where it came from (a signal file), for messages.
+    pub source: String,
+}
+
+impl Excitation {
+    /// The excitation a signal file describes.
+    pub fn from_signal_file(s: &SignalFile, source: impl Into<String>) -> Excitation {
+        let owners = (s.design.zipper == Some(true)).then(|| {
+            (0..s.lines.k.len()).map(|l| s.channels.iter().position(|c| c.amplitude[l] > 0.0)).collect()
+        });
+        Excitation {
+            grid: Grid { fs_hz: s.fs_hz, samples_per_period: s.samples_per_period },
+            harmonics: s.lines.k.clone(),
+            channels: s.channels.iter().map(|c| c.name.clone()).collect(),
+            detection: s.detection_lines.k.clone(),
+            zipper_owners: owners,
+            source: source.into(),
+        }
+    }
+
+    /// An excitation at `lines_hz` (each on the grid `k·fs/N`) with period `n` at `fs_hz`.
+    ///
+    /// # Errors
+    /// A period of fewer than 2 samples, a line off the grid.
+    pub fn from_lines(fs_hz: f64, n: usize, lines_hz: &[f64]) -> Result<Excitation> {
+        if n < 2 {
+            return Err(Error::usage("a period needs at least 2 samples").with_field("period_samples"));
+        }
+        let grid = Grid { fs_hz, samples_per_period: n };
+        let harmonics = grid.harmonics(lines_hz)?;
+        Ok(Excitation {
+            grid,
+            harmonics,
+            channels: Vec::new(),
+            detection: Vec::new(),
+            zipper_owners: None,
+            source: String::new(),
+        })
+    }
+}
+
+/// The periodic estimators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PeriodicMethod {
+    /// Indirect when references are available, else direct.
+    Auto,
+    /// `G = Ȳ·Ū⁺` from measured plant inputs and outputs (open loop).
+    Direct,
+    /// `T = Ȳ·R̄⁺`, `CS = Ū·R̄⁺`, `G = T·CS⁻¹` (closed loop, eqs. 3.37–3.38).
+    Indirect,
+    /// `G_ij = Ȳ_ij/Ū_jj` from the experiment exciting input `j` (§4.6; biased in closed loop).
+    DirectElementwise,
+    /// `G = T·(I − T)⁻¹·C⁻¹` with a known controller (eq. 3.39).
+    Controller,
+}
+
+/// A periodic estimate (§3.6–3.8, §4.6–4.7).
+#[derive(Debug, Clone)]
+pub struct PeriodicRequest {
+    /// Lines, period and sample rate.
+    pub excitation: Excitation,
+    /// The estimator.
+    pub method: PeriodicMethod,
+    /// The controller of [`PeriodicMethod::Controller`] (inputs = errors) and its name; it is
+    /// discretised by zero-order hold at the data rate.
+    pub controller: Option<(StateSpace, String)>,
+    /// Periods discarded at the start of every record.
+    pub transient_periods: usize,
+    /// Noise covariance estimate.
+    pub noise: NoiseEstimate,
+    /// Non-excited bins on each side of a line for [`NoiseEstimate::Bins`].
+    pub noise_bins: usize,
+    /// Lines to drop, in Hz (each an excited line).
+    pub exclude_hz: Vec<f64>,
+    /// Drop lines within half a bin of the harmonics of `f0` (up to the `n`-th).
+    pub exclude_harmonics: Option<(f64, Option<usize>)>,
+    /// Largest condition number of the excitation matrix at a line.
+    pub max_condition: f64,
+    /// Drop singular lines with a warning instead of failing.
+    pub drop_singular: bool,
+    /// Disc radii by the exact pdf of appendix C.3 (SISO, one record, direct method).
+    pub exact_discs: bool,
+    /// Remove the transient at every line by a polynomial of this degree (needs noise bins).
+    pub transient_degree: Option<usize>,
+    /// One zippered experiment: groups of one line per input are estimated together.
+    pub zipper: bool,
+    /// Robust method: the records form this many consecutive groups, one realisation each.
+    pub realisations: usize,
+    /// The measurement report (SNR per line, levels at non-excited and detection lines).
+    pub report: bool,
+    /// Normality tests in the report.
+    pub normality: bool,
+    /// The convergence curves `e_R(m)` of eq. (4.4).
+    pub convergence: bool,
+    /// Operating point from the data: the mean of these columns over the periods used.
+    pub op_mean: Vec<String>,
+}
+
+/// Welch H1 on random excitation (eq. 3.22).
+#[derive(Debug, Clone, PartialEq)]
+pub struct H1Request {
+    /// `G = S_yr·S_ur⁻¹` with the references as excitation (closed loop).
+    pub indirect: bool,
+    /// Samples per segment (resolution `fs/L`).
+    pub segment_samples: usize,
+    /// Overlap of consecutive segments in `[0, 1)`.
+    pub overlap: f64,
+    /// The window (§3.3.2).
+    pub window: Window,
+    /// Daniell smoothing over `2M + 1` bins.
+    pub daniell: usize,
+    /// Band of the estimate in Hz (default: every bin below fs/2).
+    pub band: Option<(f64, f64)>,
+}
+
+/// The local polynomial method on one random record (Pintelon et al. 2010).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LpmRequest {
+    /// Polynomial degree.
+    pub degree: usize,
+    /// Half-width `R` of the local window (default: enough noise degrees of freedom).
+    pub half_width: Option<usize>,
+    /// Band of the estimate in Hz (default: every bin below fs/2).
+    pub band: Option<(f64, f64)>,
+    /// Also return the transient and the noise level per bin (`frfkit/lpm@1`).
+    pub side_output: bool,
+}
+
+/// The estimator and its options.
+#[derive(Debug, Clone)]
+pub enum Estimator {
+    /// Periodic excitation.
+    Periodic(PeriodicRequest),
+    /// Random excitation, Welch-averaged cross-spectra.
+    H1(H1Request),
+    /// Random excitation, local polynomial method.
+    Lpm(LpmRequest),
+}
+
+/// The Bode plot of the estimate.
+#[derive(Debug, Clone)]
+pub struct PlotRequest {
+    /// The estimate's label (its output file).
+    pub label: String,
+    /// FRFs to overlay (same channels), with their labels.
+    pub overlays: Vec<(String, Frf)>,
+}
+
+/// What to estimate.
+#[derive(Debug, Clone)]
+pub struct EstimateRequest {
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Plant output columns.
+    pub outputs: Vec<String>,
+    /// Plant input columns.
+    pub inputs: Vec<String>,
+    /// Reference columns (`None`: a periodic design's channels, when every record has them).
+    pub references: Option<Vec<String>>,
+    /// Sample rate in Hz, for records without a time column (checked against one).
+    pub fs_hz: Option<f64>,
+    /// Confidence level of the discs.
+    pub confidence: f64,
+    /// Operating point copied into the FRFs.
+    pub op: Vec<(String, f64)>,
+    /// Also return `T`.
+    pub t: bool,
+    /// Also return `CS`.
+    pub cs: bool,
+    /// Draw the Bode plot with its confidence discs.
+    pub plot: Option<PlotRequest>,
+    /// Draw the coherence.
+    pub plot_coherence: bool,
+}
+
+/// What [`estimate`] found.
+#[derive(Debug, Clone)]
+pub struct EstimateReport {
+    /// The plant.
+    pub g: Frf,
+    /// The complementary sensitivity, when asked for.
+    pub t: Option<Frf>,
+    /// The control sensitivity, when asked for.
+    pub cs: Option<Frf>,
+    /// The measurement report (`frfkit/estimate-report@1`).
+    pub report: Option<ReportFile>,
+    /// The convergence curves and their plot (Figure 4.3).
+    pub convergence: Option<(ConvergenceFile, String)>,
+    /// The LPM's transient and noise (`frfkit/lpm@1`).
+    pub lpm: Option<LpmFile>,
+    /// The Bode plot.
+    pub plot: Option<String>,
+    /// The coherence plot (Figure 4.2).
+    pub coherence_plot: Option<String>,
+    /// SHA-256 of every record, hashed as it was read.
+    pub sha256: Vec<String>,
+    /// The estimator as named in messages (`direct`, `indirect`, `H1`, ...).
+    pub method: &'static str,
+    /// Lines of the estimate.
+    pub lines: usize,
+    /// Records used.
+    pub experiments: usize,
+    /// Largest `σ/|G|` over lines and elements.
+    pub max_relative_std: Option<f64>,
+    /// Largest condition number of the excitation matrix.
+    pub max_condition: Option<f64>,
+    /// The summary, with warnings.
+    pub notes: Notes,
+}
+
+/// Estimate the FRF from `sources` (one per excitation direction, or one record) as `req` says
+/// (module doc); `progress` hears of every record read.
+///
+/// # Errors
+/// A request whose parts do not fit (the method's signals missing, options of another method),
+/// missing columns, records that are not whole periods or sampled at another rate, singular
+/// excitation, and everything the estimators refuse; errors name the record.
+pub fn estimate(
+    req: &EstimateRequest,
+    sources: &mut [Box<dyn ExperimentSource>],
+    progress: &Progress<'_>,
+) -> Result<EstimateReport> {
+    if !(req.confidence > 0.0 && req.confidence < 1.0) {
+        return Err(Error::usage(format!("the confidence level {} must lie in (0, 1)", req.confidence))
+            .with_field("confidence"));
+    }
+    if req.outputs.is_empty() {
+        return Err(Error::usage("no output column").with_field("outputs"));
+    }
+    if sources.is_empty() {
+        return Err(Error::usage("no experiment to estimate from"));
+    }
+    match &req.estimator {
+        Estimator::Periodic(p) => periodic::estimate(req, p, sources, progress),
+        Estimator::H1(h) => random::h1(req, h, sources),
+        Estimator::Lpm(l) => random::lpm(req, l, sources),
+    }
+}
+
+/// The FRF of an estimate with its std and discs.
+fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], p: f64) -> Result<Frf> {
+    let (ny, nu) = (outputs.len(), inputs.len());
+    let mut frf = Frf::from_matrices(inputs.to_vec(), outputs.to_vec(), freq.to_vec(), &est.value)?;
+    frf.std = Some(flatten_matrices(&est.std, ny, nu));
+    frf.confidence = Some(Confidence { p, radius: flatten_matrices(&est.radius, ny, nu) });
+    frf.validate()?;
+    Ok(frf)
+}
+
+/// The plots of an estimate `g` by `method`.
+fn plots(req: &EstimateRequest, g: &Frf, method: &str) -> Result<(Option<String>, Option<String>)> {
+    let coherence =
+        req.plot_coherence.then(|| coherence_svg(&format!("Coherence ({method} method)"), g)).transpose()?;
+    let bode = match &req.plot {
+        Some(p) => {
+            let mut series = vec![Series { label: &p.label, frf: g, style: Style::Markers }];
+            for (name, f) in &p.overlays {
+                series.push(Series { label: name, frf: f, style: Style::Line });
+            }
+            let title = format!("FRF estimate ({method} method), {:.0} % confidence", 100.0 * req.confidence);
+            Some(bode_svg(&title, &series)?)
+        }
+        None => None,
+    };
+    Ok((bode, coherence))
+}

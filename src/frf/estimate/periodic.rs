@@ -1,0 +1,544 @@
+//! The periodic pipeline of [`super::estimate`]: records streamed into period spectra at the
+//! lines, zippered line groups, transient removal, the periodic estimators, the robust method,
+//! the exact discs of appendix C.3, the operating point, the measurement report.
+
+use super::measurement::{self, Collected};
+use super::{EstimateReport, EstimateRequest, Excitation, PeriodicMethod, PeriodicRequest, plots, to_frf};
+use crate::C64;
+use crate::error::{Error, Result};
+use crate::frf::exact::{RelativeNoise, radius};
+use crate::frf::periodic::{self, Channels, Method, NoiseEstimate, Options, PeriodCollector, PeriodSpectra};
+use crate::frf::report::{RobustReport, Role};
+use crate::frf::{Frf, flatten_matrices};
+use crate::io::experiment::ExperimentSource;
+use crate::io::layout::nest;
+use crate::signal::lines::show;
+use crate::stage::{Notes, Progress, ProgressStep};
+use nalgebra::DMatrix;
+
+/// The estimator as named in messages.
+pub(super) fn method_name(m: PeriodicMethod) -> &'static str {
+    match m {
+        PeriodicMethod::Auto => "auto",
+        PeriodicMethod::Direct => "direct",
+        PeriodicMethod::Indirect => "indirect",
+        PeriodicMethod::DirectElementwise => "element-wise direct",
+        PeriodicMethod::Controller => "known-controller",
+    }
+}
+
+/// Harmonics left after the exclusions, and those dropped.
+fn exclusions(p: &PeriodicRequest) -> Result<(Vec<usize>, Vec<usize>)> {
+    let (grid, harmonics) = (&p.excitation.grid, &p.excitation.harmonics);
+    let mut drop: Vec<usize> = Vec::new();
+    for &f in &p.exclude_hz {
+        let k = grid.harmonic(f).map_err(|e| e.with_field("exclude_hz"))?;
+        if !harmonics.contains(&k) {
+            return Err(
+                Error::usage(format!("{} Hz is not an excited line", show(f))).with_field("exclude_hz")
+            );
+        }
+        drop.push(k);
+    }
+    if let Some((f0, n)) = p.exclude_harmonics {
+        if !(f0.is_finite() && f0 > 0.0) {
+            return Err(Error::usage(format!("the base frequency {f0} must be positive"))
+                .with_field("exclude_harmonics"));
+        }
+        let half = 0.5 * grid.resolution_hz();
+        for &k in harmonics {
+            let f = grid.freq_hz(k);
+            let m = (f / f0).round();
+            if m >= 1.0 && n.is_none_or(|n| m <= n as f64) && (f - m * f0).abs() <= half {
+                drop.push(k);
+            }
+        }
+    }
+    let kept: Vec<usize> = harmonics.iter().copied().filter(|k| !drop.contains(k)).collect();
+    if kept.is_empty() {
+        return Err(Error::usage("every line is excluded"));
+    }
+    drop.sort_unstable();
+    drop.dedup();
+    Ok((kept, drop))
+}
+
+/// Stream one record into period spectra of `columns` at the lines `ks` (and the report's
+/// `extra` bins).
+fn collect(
+    src: &mut dyn ExperimentSource,
+    columns: &[String],
+    ex: &Excitation,
+    ks: &[usize],
+    extra: &[usize],
+    p: &PeriodicRequest,
+    fs: Option<f64>,
+) -> Result<Collected> {
+    let name = src.path().display().to_string();
+    let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
+    let n = ex.grid.samples_per_period;
+    let noise_bins = match p.noise {
+        NoiseEstimate::Bins => p.noise_bins,
+        NoiseEstimate::Periods => 0,
+    };
+    let mut collector = PeriodCollector::new(n, ks, idx.len(), p.transient_periods, noise_bins);
+    if noise_bins > 0 {
+        // the noise bins weight each period by its position in the record: count first
+        let rows = src.count_rows(&idx, Some(fs.unwrap_or(ex.grid.fs_hz)))?;
+        if rows % n != 0 {
+            return Err(Error::data(format!(
+                "{name}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
+                rows / n,
+                rows % n
+            )));
+        }
+        let kept = (rows / n).saturating_sub(p.transient_periods);
+        if kept < 2 {
+            return Err(Error::data(format!(
+                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                rows / n,
+                p.transient_periods
+            )));
+        }
+        collector.set_kept_periods(kept);
+    }
+    let mut extra_collector =
+        (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), p.transient_periods, 0));
+    // the operating-point columns ride along after the estimator's columns
+    let mut all_idx = idx.clone();
+    for c in &p.op_mean {
+        all_idx.push(src.column_index(c)?);
+    }
+    let skip_rows = p.transient_periods * n;
+    let (mut row_no, mut op_sums) = (0usize, vec![0.0; p.op_mean.len()]);
+    let timing = src.stream(&all_idx, Some(fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
+        let (signals, op_values) = row.split_at(idx.len());
+        collector.push(signals);
+        if let Some(x) = extra_collector.as_mut() {
+            x.push(signals);
+        }
+        if row_no >= skip_rows {
+            for (s, v) in op_sums.iter_mut().zip(op_values) {
+                *s += v;
+            }
+        }
+        row_no += 1;
+        Ok(())
+    })?;
+    if ((timing.fs_hz - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-6 {
+        return Err(Error::data(format!(
+            "{name}: sampled at {} Hz but the excitation is at {} Hz",
+            timing.fs_hz, ex.grid.fs_hz
+        )));
+    }
+    let spectra = collector.finish().map_err(|e| e.context(&name))?;
+    let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(&name))?;
+    let used = row_no.saturating_sub(skip_rows).max(1) as f64;
+    let op_means = p.op_mean.iter().cloned().zip(op_sums).map(|(k, s)| (k, s / used, used)).collect();
+    Ok(Collected { spectra, extra, sha256: src.sha256_hex()?, op_means })
+}
+
+/// Groups of one line per input of a zippered design (each group a virtual experiment).
+fn zipper_groups(ex: &Excitation, ks: &[usize]) -> Result<(usize, Vec<Vec<usize>>)> {
+    let owners_of = ex
+        .zipper_owners
+        .as_ref()
+        .ok_or_else(|| Error::usage(format!("{}: not a zippered design", ex.source)).with_field("zipper"))?;
+    let owners: Vec<usize> = ks
+        .iter()
+        .map(|k| {
+            let l = ex.harmonics.iter().position(|x| x == k).expect("lines come from this signal");
+            owners_of[l]
+                .ok_or_else(|| Error::data(format!("{}: line k = {k} is excited by no channel", ex.source)))
+        })
+        .collect::<Result<_>>()?;
+    let n_in = owners.iter().copied().max().map_or(0, |m| m + 1);
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut current: Vec<Option<usize>> = vec![None; n_in];
+    for (l, &o) in owners.iter().enumerate() {
+        current[o] = Some(l);
+        if current.iter().all(Option::is_some) {
+            groups.push(current.iter().map(|c| c.expect("all set")).collect());
+            current = vec![None; n_in];
+        }
+    }
+    if groups.is_empty() {
+        return Err(
+            Error::usage("zippered excitation: no group holds a line of every input").with_field("zipper")
+        );
+    }
+    Ok((n_in, groups))
+}
+
+/// Replace the discs by the exact ones of appendix C.3 (SISO, one experiment): per line the
+/// relative noise levels `σ_y = sqrt(C_YY)/|Ȳ|`, `σ_u = sqrt(C_UU)/|Ū|` and the correlation
+/// `ρ = C_YU/(Ȳ conj(Ū) σ_y σ_u)` of the means, then `R = r·|Ĝ|` with `g(r) = p`.
+fn exact_radii(
+    mut est: periodic::Estimate,
+    exps: &[PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    how: NoiseEstimate,
+    p: f64,
+    robust: bool,
+) -> Result<periodic::Estimate> {
+    if ch.ny != 1 || ch.nu != 1 || exps.len() != 1 || robust || !matches!(method, Method::Direct) {
+        return Err(Error::usage(
+            "exact discs apply to one SISO experiment with the direct method (the pdf of appendix C.3 is for Y/U)",
+        )
+        .with_field("confidence_method"));
+    }
+    for (idx, &l) in est.kept.iter().enumerate() {
+        let (c, _) = periodic::mean_covariance(&exps[0], l, 0, 2, how);
+        let (y, u) = (exps[0].mean(0, l), exps[0].mean(1, l));
+        let (cyy, cuu) = (c[(0, 0)].re.max(0.0), c[(1, 1)].re.max(0.0));
+        if cuu == 0.0 {
+            continue; // a noise-free input: the F disc already is exact (Gaussian output noise)
+        }
+        let (sy, su) = (cyy.sqrt() / y.norm(), cuu.sqrt() / u.norm());
+        let rho = if cyy > 0.0 { c[(0, 1)] / (y * u.conj() * sy * su) } else { C64::new(0.0, 0.0) };
+        let r = radius(&RelativeNoise { sigma_y: sy, sigma_u: su, rho }, p)?;
+        est.g.radius[idx][(0, 0)] = r * est.g.value[idx][(0, 0)].norm();
+    }
+    Ok(est)
+}
+
+/// `[output][input][frequency]` nesting of one matrix per frequency.
+fn nest_matrices(m: &[DMatrix<f64>]) -> Vec<Vec<Vec<f64>>> {
+    let (rows, cols) = m[0].shape();
+    nest(&flatten_matrices(m, rows, cols), rows, cols, m.len())
+}
+
+pub(super) fn estimate(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    sources: &mut [Box<dyn ExperimentSource>],
+    progress: &Progress<'_>,
+) -> Result<EstimateReport> {
+    if !(p.max_condition.is_finite() && p.max_condition >= 1.0) {
+        return Err(
+            Error::usage("the largest condition number must be at least 1").with_field("max_condition")
+        );
+    }
+    if p.noise_bins == 0 {
+        return Err(Error::usage("at least one noise bin is needed").with_field("noise_bins"));
+    }
+    if p.normality && !p.report {
+        return Err(Error::usage("the normality tests are part of the report").with_field("normality"));
+    }
+    let ex = &p.excitation;
+    let mut notes = Notes::new();
+    let (ks, dropped_by_user) = exclusions(p)?;
+    for k in &dropped_by_user {
+        notes.info(format!("excluded line {} Hz", show(ex.grid.freq_hz(*k))));
+    }
+    let (outputs, inputs) = (&req.outputs, &req.inputs);
+    let references = match &req.references {
+        Some(r) => r.clone(),
+        None => {
+            // the signal's channels are the references when every record has those columns
+            let all_have = !ex.channels.is_empty()
+                && sources.iter().all(|s| ex.channels.iter().all(|r| s.names().contains(r)));
+            if all_have { ex.channels.clone() } else { Vec::new() }
+        }
+    };
+    let method = match p.method {
+        PeriodicMethod::Auto if !references.is_empty() && !inputs.is_empty() => PeriodicMethod::Indirect,
+        PeriodicMethod::Auto => PeriodicMethod::Direct,
+        m => m,
+    };
+    let mut freq: Vec<f64> = ks.iter().map(|&k| ex.grid.freq_hz(k)).collect();
+    let mut line_names: Vec<String> = freq.iter().map(|f| format!("{} Hz", show(*f))).collect();
+    let lib_method = match method {
+        PeriodicMethod::Controller => {
+            let (c, name) = p.controller.as_ref().ok_or_else(|| {
+                Error::usage("the known-controller method needs the controller").with_field("controller")
+            })?;
+            let c = c.c2d_zoh(1.0 / ex.grid.fs_hz).map_err(|e| e.context(name))?;
+            Method::Controller(c.frequency_response(&freq).map_err(|e| e.context(name))?)
+        }
+        _ => {
+            if p.controller.is_some() {
+                return Err(Error::usage("a controller applies to the known-controller method only")
+                    .with_field("controller"));
+            }
+            match method {
+                PeriodicMethod::Direct => Method::Direct,
+                PeriodicMethod::Indirect => Method::Indirect,
+                _ => Method::DirectElementwise,
+            }
+        }
+    };
+    let use_inputs = method != PeriodicMethod::Controller;
+    // references are read whenever available: the direct methods use them to tell closed-loop
+    // data (and warn), the indirect ones to estimate
+    let use_refs = !references.is_empty();
+    if matches!(method, PeriodicMethod::Indirect | PeriodicMethod::Controller) && references.is_empty() {
+        return Err(Error::usage("this method needs the reference columns").with_field("references"));
+    }
+    if use_inputs && inputs.is_empty() {
+        return Err(Error::usage("this method needs the plant input columns").with_field("inputs"));
+    }
+    let mut columns = outputs.clone();
+    if use_inputs {
+        columns.extend(inputs.iter().cloned());
+    }
+    if use_refs {
+        columns.extend(references.iter().cloned());
+    }
+    // bins the report looks at besides the lines: non-excited bins up to the highest line and
+    // the detection lines of an odd / random-odd design
+    let extra: Vec<usize> = if p.report {
+        let top = ex.harmonics.iter().chain(&ex.detection).copied().max().unwrap_or(0);
+        (1..=top).filter(|k| !ex.harmonics.contains(k)).collect()
+    } else {
+        Vec::new()
+    };
+    if p.zipper
+        && (method == PeriodicMethod::Controller
+            || p.report
+            || p.realisations > 1
+            || p.convergence
+            || p.exact_discs)
+    {
+        return Err(Error::usage(
+            "zippered excitation works with the direct, indirect and element-wise methods, without the report, convergence, realisations or exact discs",
+        )
+        .with_field("zipper"));
+    }
+    if p.zipper && sources.len() != 1 {
+        return Err(Error::usage("a zippered excitation is one experiment").with_field("zipper"));
+    }
+    let (mut exps, mut hashes, mut extras, mut op_means) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let names: Vec<String> = sources.iter().map(|s| s.path().display().to_string()).collect();
+    let total = sources.len() as u64;
+    for (k, src) in sources.iter_mut().enumerate() {
+        progress(ProgressStep { done: k as u64, total, item: &names[k] });
+        let got = collect(src.as_mut(), &columns, ex, &ks, &extra, p, req.fs_hz)?;
+        hashes.push(got.sha256);
+        if op_means.is_empty() {
+            op_means = got.op_means;
+        } else {
+            for (acc, (_, m, w)) in op_means.iter_mut().zip(got.op_means) {
+                acc.1 = (acc.1 * acc.2 + m * w) / (acc.2 + w);
+                acc.2 += w;
+            }
+        }
+        extras.push(got.extra);
+        let spectra = got.spectra;
+        notes.info(format!(
+            "{}: {} period(s) of {} samples after {} transient period(s)",
+            names[k], spectra.periods, ex.grid.samples_per_period, p.transient_periods
+        ));
+        exps.push(spectra);
+    }
+    progress(ProgressStep { done: total, total, item: "" });
+    // zippered excitation: regroup the lines of the one experiment into virtual experiments
+    if p.zipper {
+        let (n_in, groups) = zipper_groups(ex, &ks)?;
+        exps = periodic::zipper_regroup(&exps[0], &groups)?;
+        freq = groups.iter().map(|g| g.iter().map(|&l| freq[l]).sum::<f64>() / g.len() as f64).collect();
+        line_names = freq.iter().map(|f| format!("{} Hz (zipper group)", show(*f))).collect();
+        notes.info(format!("zipper: {} groups of {n_in} interleaved lines", groups.len()));
+    }
+    if let Some(deg) = p.transient_degree {
+        if p.noise != NoiseEstimate::Bins {
+            return Err(Error::usage("transient removal needs the noise bins").with_field("transient_degree"));
+        }
+        exps = exps
+            .iter()
+            .zip(&names)
+            .map(|(e, n)| e.with_transient_removed(deg).map_err(|err| err.context(n)))
+            .collect::<Result<_>>()?;
+    }
+    let ch = Channels {
+        ny: outputs.len(),
+        nu: if use_inputs { inputs.len() } else { 0 },
+        nr: if use_refs { references.len() } else { 0 },
+    };
+    let opts = Options {
+        noise: p.noise,
+        confidence: req.confidence,
+        max_condition: p.max_condition,
+        drop_singular: p.drop_singular,
+    };
+    let robust = if p.realisations > 1 {
+        let m = p.realisations;
+        if exps.len() % m != 0 {
+            return Err(Error::usage(format!(
+                "{} files cannot form {m} realisations of equally many experiments",
+                exps.len()
+            ))
+            .with_field("realisations"));
+        }
+        if req.t || req.cs {
+            return Err(
+                Error::usage("T and CS are not estimated by the robust method").with_field("realisations")
+            );
+        }
+        let per = exps.len() / m;
+        let parts = exps
+            .chunks(per)
+            .map(|group| periodic::estimate(group, ch, &lib_method, &line_names, &opts))
+            .collect::<Result<Vec<_>>>()?;
+        Some((periodic::robust(&parts, req.confidence)?, parts.into_iter().next().expect("two or more")))
+    } else if p.realisations == 0 {
+        return Err(Error::usage("at least one realisation").with_field("realisations"));
+    } else {
+        None
+    };
+    let est = match &robust {
+        Some((r, first)) => {
+            periodic::Estimate { g: r.bla.clone(), t: None, cs: None, coherence: None, ..first.clone() }
+        }
+        None => periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?,
+    };
+    let est = if p.exact_discs {
+        exact_radii(est, &exps, ch, &lib_method, opts.noise, req.confidence, robust.is_some())?
+    } else {
+        est
+    };
+    for (_, why) in &est.dropped {
+        notes.warn(format!("dropped {why}"));
+    }
+    if method == PeriodicMethod::Direct && est.closed_loop == Some(true) {
+        notes.warn(
+            "closed-loop data (CS varies over frequency): the direct method treats the measured input as noise-free although it carries fed-back noise, which biases it at low SNR; the indirect method uses the references",
+        );
+    }
+    if let Some(r) = est.cross_input_ratio.filter(|r| *r > 1e-6) {
+        notes.warn(format!(
+            "the element-wise direct method ignores the cross inputs, here up to {:.1} % of the excited input: the estimate is biased by the interaction (thesis eqs. 4.9–4.10)",
+            100.0 * r
+        ));
+    }
+    let freq_kept: Vec<f64> = est.kept.iter().map(|&l| freq[l]).collect();
+    let mut op = req.op.clone();
+    for (k, m, _) in op_means {
+        if op.iter().any(|(o, _)| *o == k) {
+            return Err(Error::usage(format!(
+                "operating-point key '{k}' is given both as a value and as a mean"
+            ))
+            .with_field("op_mean"));
+        }
+        op.push((k, m));
+    }
+    let noise_dof = exps
+        .iter()
+        .map(|e| match opts.noise {
+            NoiseEstimate::Bins => e.noise_bins() as f64,
+            NoiseEstimate::Periods => (e.periods - 1) as f64,
+        })
+        .fold(f64::INFINITY, f64::min);
+    let finish = |mut frf: Frf| {
+        frf.dof = Some(noise_dof);
+        frf.operating_point.extend(op.iter().cloned());
+        frf
+    };
+    let g_inputs = if use_inputs { inputs.clone() } else { crate::lti::default_names("u", outputs.len()) };
+    let mut g = finish(to_frf(&est.g, &g_inputs, outputs, &freq_kept, req.confidence)?);
+    if let Some(coh) = &est.coherence
+        && g.inputs.len() == coh[0].ncols()
+    {
+        g.coherence = Some(flatten_matrices(coh, outputs.len(), g.inputs.len()));
+    }
+    let t = if req.t {
+        let t = est
+            .t
+            .as_ref()
+            .ok_or_else(|| Error::usage("T needs the indirect or controller method").with_field("t_out"))?;
+        Some(finish(to_frf(t, &references, outputs, &freq_kept, req.confidence)?))
+    } else {
+        None
+    };
+    let cs = if req.cs {
+        let cs = est
+            .cs
+            .as_ref()
+            .ok_or_else(|| Error::usage("CS needs the indirect method").with_field("cs_out"))?;
+        Some(finish(to_frf(cs, &references, inputs, &freq_kept, req.confidence)?))
+    } else {
+        None
+    };
+    let name = method_name(method);
+    let (plot, coherence_plot) = plots(req, &g, name)?;
+    let roles: Vec<(String, Role)> = outputs
+        .iter()
+        .map(|n| (n.clone(), Role::Output))
+        .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), Role::Input)))
+        .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), Role::Reference)))
+        .collect();
+    if let Some((r, _)) = &robust {
+        let ratio: Vec<f64> = r
+            .nonlinear_std
+            .iter()
+            .zip(&r.noise_std)
+            .flat_map(|(nl, n)| nl.iter().zip(n.iter()).map(|(a, b)| a / b).collect::<Vec<_>>())
+            .collect();
+        let mut sorted = ratio.clone();
+        sorted.sort_by(f64::total_cmp);
+        notes.info(format!(
+            "robust method: {} realisations; nonlinear-distortion std / noise std of the BLA: median {:.2}, max {:.2}",
+            p.realisations,
+            sorted[sorted.len() / 2],
+            sorted[sorted.len() - 1]
+        ));
+    }
+    let report = if p.report {
+        let normality = if p.normality {
+            let nr = measurement::normality(&exps, ch, &lib_method, &est.kept, &freq, 0.05)?;
+            notes.info(format!(
+                "normality (Lilliefors, α = 0.05): rejected in {} of {} (line, element) cases",
+                nr.rejected, nr.tested
+            ));
+            Some(nr)
+        } else {
+            None
+        };
+        let mut rep = measurement::report(p, &names, &freq, &exps, &extras, &extra, &roles, normality);
+        rep.robust = robust.as_ref().map(|(r, _)| RobustReport {
+            realisations: p.realisations,
+            freq_hz: freq_kept.clone(),
+            noise_std: nest_matrices(&r.noise_std),
+            nonlinear_std: nest_matrices(&r.nonlinear_std),
+        });
+        Some(rep)
+    } else {
+        None
+    };
+    let convergence = p.convergence.then(|| measurement::convergence(&names, &exps, &roles)).transpose()?;
+    let worst = est
+        .g
+        .std
+        .iter()
+        .zip(&est.g.value)
+        .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max);
+    let max_condition = est.condition.iter().cloned().fold(0.0, f64::max);
+    notes.info(format!(
+        "{name} method: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
+        freq_kept.len(),
+        show(freq_kept[0]),
+        show(*freq_kept.last().expect("at least one line")),
+        exps.len(),
+        worst,
+        max_condition
+    ));
+    Ok(EstimateReport {
+        g,
+        t,
+        cs,
+        report,
+        convergence,
+        lpm: None,
+        plot,
+        coherence_plot,
+        sha256: hashes,
+        method: name,
+        lines: freq_kept.len(),
+        experiments: exps.len(),
+        max_relative_std: Some(worst),
+        max_condition: Some(max_condition),
+        notes,
+    })
+}

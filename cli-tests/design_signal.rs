@@ -351,7 +351,7 @@ fn direction_matrix_and_sweep_band_problems() {
     let mut t = Test::new();
     t.cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --channels 3 --directions 1,1;1,-1 -o s").fails(
         2,
-        &["--directions '1,1;1,-1' has 2 rows but --channels is 3"],
+        &["the direction matrix has 2 rows but there are 3 channels (--directions)"],
         &["s.json"],
     );
     t.cmd("design-signal --fs 100 --period-s 1 --lines 1:9 --channels 3 --directions hadamard -o s").fails(

@@ -80,12 +80,12 @@ fn bad_loops_are_refused() {
     t.cmd("loopshape est.json --loop 3=int -o l.json").fails(2, &["loop index must be 1..2"], &["l.json"]);
     t.cmd("loopshape est.json --loop 1=polee(3) -o l.json").fails(
         2,
-        &["--loop 1", "unknown block 'polee'"],
+        &["loop 1: unknown block 'polee'", "(--loop)"],
         &["l.json"],
     );
     t.cmd("loopshape est.json --loop 1=int --loop 1=int -o l.json").fails(
         2,
-        &["--loop 1 is given twice"],
+        &["loop 1 is given twice (--loop)"],
         &["l.json"],
     );
     t.cmd("loopshape est.json --loop 1=delay(0.0015) --fs 1000 -o l.json").fails(

@@ -8,9 +8,8 @@ use frfkit::io::csv::write_experiment;
 use frfkit::io::envelope::Envelope;
 use frfkit::signal::lines::{self, LineSet};
 use frfkit::signal::profile::Profile;
-use frfkit::signal::{self, Excitation, Layout, Period, Phases, SignalSpec};
+use frfkit::signal::{self, Directions, Excitation, Layout, Period, Phases, SignalSpec};
 use frfkit::{Error, Result};
-use nalgebra::DMatrix;
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -138,26 +137,14 @@ pub struct Args {
     pub plot: bool,
 }
 
-fn directions(text: &str, n: usize) -> Result<DMatrix<f64>> {
-    match text {
-        "identity" => Ok(DMatrix::identity(n, n)),
-        "hadamard" => signal::hadamard(n),
-        _ => {
-            let rows: Vec<Vec<f64>> =
-                text.split(';').map(|r| common::numbers("--directions", r)).collect::<Result<_>>()?;
-            let ncol = rows[0].len();
-            if rows.iter().any(|r| r.len() != ncol) {
-                return Err(Error::usage(format!("--directions '{text}': rows of unequal length")));
-            }
-            if rows.len() != n {
-                return Err(Error::usage(format!(
-                    "--directions '{text}' has {} rows but --channels is {n}",
-                    rows.len()
-                )));
-            }
-            Ok(DMatrix::from_fn(n, ncol, |i, j| rows[i][j]))
-        }
-    }
+fn directions(text: &str) -> Result<Directions> {
+    Ok(match text {
+        "identity" => Directions::Identity,
+        "hadamard" => Directions::Hadamard,
+        _ => Directions::Rows(
+            text.split(';').map(|r| common::numbers("--directions", r)).collect::<Result<_>>()?,
+        ),
+    })
 }
 
 impl Args {
@@ -223,8 +210,11 @@ impl Args {
             (None, Some(t)) => Some(Period::Seconds(t)),
             (None, None) => None,
         };
-        let layout =
-            if self.zipper { Layout::Zipper } else { Layout::Directions(directions(&self.directions, nch)?) };
+        let layout = if self.zipper {
+            Layout::Zipper
+        } else {
+            Layout::Directions(directions(&self.directions)?.matrix(nch)?)
+        };
         let spec = SignalSpec {
             samples_per_period: signal::period_samples(period, self.fs, &excitation)?,
             excitation,

@@ -212,15 +212,6 @@ impl Args {
                     return Err(Error::usage("give either --signal or --period-samples/--lines, not both"));
                 }
                 let s = SignalFile::read(path)?;
-                if let Some(fs) = self.fs
-                    && ((fs - s.fs_hz) / s.fs_hz).abs() > 1e-9
-                {
-                    return Err(Error::usage(format!(
-                        "--fs {fs} Hz contradicts {} (fs_hz = {} Hz)",
-                        path.display(),
-                        s.fs_hz
-                    )));
-                }
                 Ok(Excitation::from_signal_file(&s, path.display().to_string()))
             }
             None => {
@@ -330,7 +321,7 @@ impl Args {
         if self.normality && self.report.is_none() {
             return Err(Error::usage("--normality writes its results into --report FILE"));
         }
-        Ok(Estimator::Periodic(PeriodicRequest {
+        Ok(Estimator::Periodic(Box::new(PeriodicRequest {
             excitation: self.excitation()?,
             method: match self.method {
                 MethodChoice::Direct => PeriodicMethod::Direct,
@@ -362,7 +353,7 @@ impl Args {
             normality: self.normality,
             convergence: self.convergence.is_some(),
             op_mean: self.op_mean.as_deref().map(common::names).unwrap_or_default(),
-        }))
+        })))
     }
 
     /// The stage request.

@@ -4,22 +4,20 @@
 use super::common::{self, Context};
 use super::error::CliResult;
 use clap::{Subcommand, ValueEnum};
-use frfkit::control::controller::Controller;
 use frfkit::control::{ControllerFile, Design};
-use frfkit::decouple;
 use frfkit::decouple::file::DecouplingFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
 use frfkit::loopshape::file::LoopshapeFile;
 use frfkit::loopshape::{
-    self, AnalyseRequest, ExportRequest, IntervalRequest, TimeDomainRequest, TuningRequest,
+    self, AnalyseRequest, Decoupling, DesignRequest, ExportRequest, IntervalRequest, TimeDomainRequest,
+    TuningRequest,
 };
 use frfkit::lti::{Method, StateSpace};
 use frfkit::stage::Notes;
 use frfkit::uncertainty;
 use frfkit::{Error, Result};
-use nalgebra::DMatrix;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -208,15 +206,15 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     }
 }
 
-fn parse_loop(spec: &str, n: usize) -> Result<(usize, Controller)> {
+fn parse_loop(spec: &str) -> Result<(usize, String)> {
     let (i, expr) = spec
         .split_once('=')
         .ok_or_else(|| Error::usage(format!("--loop '{spec}': expected I=EXPR, e.g. 1=\"2 * pi(0.5)\"")))?;
-    let i: usize = i.trim().parse().ok().filter(|&i| i >= 1 && i <= n).ok_or_else(|| {
-        Error::usage(format!("--loop '{spec}': the loop index must be 1..{n} (the plant has {n} loops)"))
-    })?;
-    let c = Controller::parse(expr).map_err(|e| e.context(format!("--loop {i}")))?;
-    Ok((i, c))
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| Error::usage(format!("--loop '{spec}': the loop index must be a number")))?;
+    Ok((i, expr.to_string()))
 }
 
 fn discretization(fs: Option<f64>, m: Method) -> Result<Option<(f64, Method)>> {
@@ -227,7 +225,7 @@ fn discretization(fs: Option<f64>, m: Method) -> Result<Option<(f64, Method)>> {
     }
 }
 
-/// The design from the command line or the controller file.
+/// The design from the controller file, or from --loop, --decoupling and --close.
 fn build_design(a: &AnalyseArgs, frf: &Frf) -> Result<(Design, Notes)> {
     let m = method(a.discretize, a.prewarp)?;
     if let Some(p) = &a.controller {
@@ -249,55 +247,28 @@ fn build_design(a: &AnalyseArgs, frf: &Frf) -> Result<(Design, Notes)> {
         d.skew = a.skew;
         return Ok((d, Notes::new()));
     }
-    let (ny, nu, _) = frf.shape();
-    let (tu, ty) = match &a.decoupling {
-        Some(p) => {
+    let decoupling = a
+        .decoupling
+        .as_ref()
+        .map(|p| {
             let d = Envelope::<DecouplingFile>::read(p)?.body;
-            let (tu, ty) = (decouple::from_rows(&d.tu), decouple::from_rows(&d.ty));
-            if d.inputs != frf.inputs || d.outputs != frf.outputs || tu.nrows() != nu || ty.ncols() != ny {
-                return Err(Error::data(format!(
-                    "{}: the decoupling is for inputs {:?} and outputs {:?}, the FRFs have {:?} and {:?}",
-                    p.display(),
-                    d.inputs,
-                    d.outputs,
-                    frf.inputs,
-                    frf.outputs
-                )));
-            }
-            (tu, ty)
-        }
-        None => {
-            if ny != nu {
-                return Err(Error::data("a non-square plant needs --decoupling to define its loops"));
-            }
-            (DMatrix::identity(nu, nu), DMatrix::identity(ny, ny))
-        }
-    };
-    let n = tu.ncols();
-    let mut loops: Vec<Option<Controller>> = vec![None; n];
-    for spec in &a.loops {
-        let (i, c) = parse_loop(spec, n)?;
-        if loops[i - 1].is_some() {
-            return Err(Error::usage(format!("--loop {i} is given twice")));
-        }
-        loops[i - 1] = Some(c);
-    }
-    let close = a
-        .close
-        .iter()
-        .map(|&c| {
-            if c >= 1 && c <= n {
-                Ok(c - 1)
-            } else {
-                Err(Error::usage(format!("--close {c}: the loops are 1..{n}")))
-            }
+            Ok::<_, Error>(Decoupling {
+                tu: d.tu,
+                ty: d.ty,
+                inputs: d.inputs,
+                outputs: d.outputs,
+                source: p.display().to_string(),
+            })
         })
-        .collect::<Result<_>>()?;
-    let mut notes = Notes::new();
-    if loops.iter().any(Option::is_none) && n > 1 {
-        notes.info("note: loops without --loop are open (C = 0) in the closed-loop analysis");
-    }
-    Ok((Design::new(loops, tu, ty, discretization(a.fs, m)?, close, a.skew)?, notes))
+        .transpose()?;
+    let req = DesignRequest {
+        loops: a.loops.iter().map(|s| parse_loop(s)).collect::<Result<_>>()?,
+        decoupling,
+        close: a.close.clone(),
+        discrete: discretization(a.fs, m)?,
+        skew: a.skew,
+    };
+    loopshape::design(&req, frf)
 }
 
 impl AnalyseArgs {

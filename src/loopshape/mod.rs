@@ -12,6 +12,6 @@ mod stage;
 pub mod time;
 
 pub use stage::{
-    AnalyseReport, AnalyseRequest, ExportReport, ExportRequest, IntervalRequest, TimeDomainRequest,
-    TuningRequest, analyse, export,
+    AnalyseReport, AnalyseRequest, Decoupling, DesignRequest, ExportReport, ExportRequest, IntervalRequest,
+    TimeDomainRequest, TuningRequest, analyse, design, export,
 };

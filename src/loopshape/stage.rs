@@ -24,6 +24,100 @@ use crate::stage::{Figure, Notes};
 use crate::uncertainty::{self, CheckedController};
 use std::path::Path;
 
+/// A design from loops and an optional decoupling, as the user writes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignRequest {
+    /// Per loop (1-based index) its controller expression.
+    pub loops: Vec<(usize, String)>,
+    /// The compensators `T_u`, `T_y` (rows) of a decoupling, the plant channels it is for, and
+    /// its name; without one, `T_u = T_y = I` (a square plant).
+    pub decoupling: Option<Decoupling>,
+    /// Sequential closing order (1-based loops).
+    pub close: Vec<usize>,
+    /// Loop sample time and discretisation (`None`: continuous).
+    pub discrete: Option<(f64, Method)>,
+    /// Skew of the disk margins.
+    pub skew: f64,
+}
+
+/// Static compensators around the diagonal controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decoupling {
+    /// `T_u` rows, `nu × n`.
+    pub tu: Vec<Vec<f64>>,
+    /// `T_y` rows, `n × ny`.
+    pub ty: Vec<Vec<f64>>,
+    /// The plant inputs and outputs it is for.
+    pub inputs: Vec<String>,
+    /// Outputs.
+    pub outputs: Vec<String>,
+    /// Its name (file).
+    pub source: String,
+}
+
+/// The design `req` describes for plants like `frf`, and a note when some loops stay open.
+///
+/// # Errors
+/// A decoupling for other channels, a non-square plant without one, a loop index outside the
+/// structure or given twice, a bad controller expression, a bad closing order.
+pub fn design(req: &DesignRequest, frf: &Frf) -> Result<(Design, Notes)> {
+    let (ny, nu, _) = frf.shape();
+    let (tu, ty) = match &req.decoupling {
+        Some(d) => {
+            let (tu, ty) =
+                (crate::numerics::linalg::from_rows(&d.tu), crate::numerics::linalg::from_rows(&d.ty));
+            if d.inputs != frf.inputs || d.outputs != frf.outputs || tu.nrows() != nu || ty.ncols() != ny {
+                return Err(Error::data(format!(
+                    "{}: the decoupling is for inputs {:?} and outputs {:?}, the FRFs have {:?} and {:?}",
+                    d.source, d.inputs, d.outputs, frf.inputs, frf.outputs
+                )));
+            }
+            (tu, ty)
+        }
+        None => {
+            if ny != nu {
+                return Err(Error::data("a non-square plant needs a decoupling to define its loops")
+                    .with_field("decoupling"));
+            }
+            (nalgebra::DMatrix::identity(nu, nu), nalgebra::DMatrix::identity(ny, ny))
+        }
+    };
+    let n = tu.ncols();
+    let mut loops: Vec<Option<crate::control::Controller>> = vec![None; n];
+    for (i, expr) in &req.loops {
+        let i = *i;
+        if !(1..=n).contains(&i) {
+            return Err(Error::usage(format!(
+                "loop {i}: the loop index must be 1..{n} (the plant has {n} loops)"
+            ))
+            .with_field("loops"));
+        }
+        if loops[i - 1].is_some() {
+            return Err(Error::usage(format!("loop {i} is given twice")).with_field("loops"));
+        }
+        loops[i - 1] = Some(
+            crate::control::Controller::parse(expr)
+                .map_err(|e| e.context(format!("loop {i}")).with_field("loops"))?,
+        );
+    }
+    let close = req
+        .close
+        .iter()
+        .map(|&c| {
+            if (1..=n).contains(&c) {
+                Ok(c - 1)
+            } else {
+                Err(Error::usage(format!("closing order: loop {c} is not one of 1..{n}")).with_field("close"))
+            }
+        })
+        .collect::<Result<_>>()?;
+    let mut notes = Notes::new();
+    if loops.iter().any(Option::is_none) && n > 1 {
+        notes.info("note: loops without a controller are open (C = 0) in the closed-loop analysis");
+    }
+    Ok((Design::new(loops, tu, ty, req.discrete, close, req.skew)?, notes))
+}
+
 /// Margin intervals from the FRFs' std.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntervalRequest {

@@ -91,6 +91,46 @@ impl Excitation {
     }
 }
 
+/// A direction matrix as the user names it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Directions {
+    /// One experiment per channel.
+    Identity,
+    /// The Sylvester–Hadamard matrix (a power-of-two channel count).
+    Hadamard,
+    /// Rows (one per channel), columns the experiments.
+    Rows(Vec<Vec<f64>>),
+}
+
+impl Directions {
+    /// The matrix for `n` channels.
+    ///
+    /// # Errors
+    /// Rows of unequal length or not one per channel; a Hadamard matrix of a channel count that
+    /// is not a power of two.
+    pub fn matrix(&self, n: usize) -> Result<DMatrix<f64>> {
+        match self {
+            Directions::Identity => Ok(DMatrix::identity(n, n)),
+            Directions::Hadamard => hadamard(n),
+            Directions::Rows(rows) => {
+                let ncol = rows.first().map_or(0, Vec::len);
+                if ncol == 0 || rows.iter().any(|r| r.len() != ncol) {
+                    return Err(Error::usage("direction rows must be non-empty and of equal length")
+                        .with_field("directions"));
+                }
+                if rows.len() != n {
+                    return Err(Error::usage(format!(
+                        "the direction matrix has {} rows but there are {n} channels",
+                        rows.len()
+                    ))
+                    .with_field("directions"));
+                }
+                Ok(DMatrix::from_fn(n, ncol, |i, j| rows[i][j]))
+            }
+        }
+    }
+}
+
 /// How the channels of a MIMO excitation are combined into experiments.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Layout {

@@ -168,7 +168,7 @@ pub struct LpmRequest {
 #[derive(Debug, Clone)]
 pub enum Estimator {
     /// Periodic excitation.
-    Periodic(PeriodicRequest),
+    Periodic(Box<PeriodicRequest>),
     /// Random excitation, Welch-averaged cross-spectra.
     H1(H1Request),
     /// Random excitation, local polynomial method.

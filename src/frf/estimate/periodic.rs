@@ -227,6 +227,15 @@ pub(super) fn estimate(
         return Err(Error::usage("the normality tests are part of the report").with_field("normality"));
     }
     let ex = &p.excitation;
+    if let Some(fs) = req.fs_hz
+        && ((fs - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-9
+    {
+        return Err(Error::usage(format!(
+            "a sample rate of {fs} Hz contradicts {} (fs_hz = {} Hz)",
+            ex.source, ex.grid.fs_hz
+        ))
+        .with_field("fs"));
+    }
     let mut notes = Notes::new();
     let (ks, dropped_by_user) = exclusions(p)?;
     for k in &dropped_by_user {

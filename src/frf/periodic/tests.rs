@@ -1,0 +1,438 @@
+//! Tests of the periodic estimators against exact FRFs of simulated systems.
+
+use super::*;
+use crate::lti::StateSpace;
+use crate::signal::multisine::{schroeder_phases_for, synthesize};
+use crate::sim::{SimConfig, Start, simulate};
+use crate::testutil::second_order;
+
+fn hydraulics() -> (StateSpace, StateSpace) {
+    (crate::testutil::hydraulics(), crate::testutil::hydraulic_pi())
+}
+
+/// One period of a Schroeder multisine at harmonics `ks`, unit peak.
+fn multisine(n: usize, ks: &[usize]) -> Vec<f64> {
+    let a = vec![1.0; ks.len()];
+    let x = synthesize(n, ks, &a, &schroeder_phases_for(&a));
+    let peak = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    x.iter().map(|v| v / peak).collect()
+}
+
+/// Run rows (channels given as columns) through a collector, with 3 noise bins a side
+/// (fewer when there are few periods).
+fn collect(cols: &[&[f64]], n: usize, ks: &[usize], transient: usize) -> PeriodSpectra {
+    let kept = cols[0].len() / n - transient;
+    let mut c = PeriodCollector::new(n, ks, cols.len(), transient, 3);
+    c.set_kept_periods(kept);
+    let mut row = vec![0.0; cols.len()];
+    for i in 0..cols[0].len() {
+        for (r, col) in row.iter_mut().zip(cols) {
+            *r = col[i];
+        }
+        c.push(&row);
+    }
+    c.finish().unwrap()
+}
+
+fn names(ks: &[usize], res: f64) -> Vec<String> {
+    ks.iter().map(|&k| format!("{} Hz", k as f64 * res)).collect()
+}
+
+/// SISO open loop, §3.9.1 plant: returns the spectra (y, u) of one noisy experiment.
+fn siso_experiment(seed: u64, noise_y: f64, noise_u: f64, periods: usize) -> (PeriodSpectra, Vec<usize>) {
+    let g = second_order();
+    let n = 500;
+    let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100, 200];
+    let s = multisine(n, &ks);
+    let r: Vec<f64> = (0..(periods + 1) * n).map(|i| s[i % n]).collect();
+    let mut cfg = SimConfig::noise_free(1, 1);
+    cfg.output_noise_std = vec![noise_y];
+    cfg.input_noise_std = vec![noise_u];
+    cfg.seed = seed;
+    let out = simulate(&g, None, &[r], &cfg).unwrap();
+    (collect(&[&out.y[0], &out.u[0]], n, &ks, 1), ks)
+}
+
+/// 2×2 hydraulic closed loop, identity directions, periodic start: spectra (y, u, r).
+/// The period is the thesis' 10 s: much longer than the loop's slowest time constant
+/// (0.26 s), so the leakage of the noise-driven response per period stays small.
+fn closed_loop_experiments(seed: u64, noise: f64, periods: usize) -> (Vec<PeriodSpectra>, Vec<usize>) {
+    let (g, c) = hydraulics();
+    let n = 10_000;
+    let ks: Vec<usize> = (1..=15).chain((20..=150).step_by(10)).collect();
+    let s = multisine(n, &ks);
+    let mut cfg = SimConfig::noise_free(2, 2);
+    cfg.output_noise_std = vec![noise, noise];
+    cfg.start = Start::Periodic { period: n };
+    let exps = (0..2)
+        .map(|e| {
+            cfg.seed = seed * 2 + e as u64;
+            let refs: Vec<Vec<f64>> = (0..2)
+                .map(|ch| (0..periods * n).map(|i| if ch == e { s[i % n] } else { 0.0 }).collect())
+                .collect();
+            let out = simulate(&g, Some(&c), &refs, &cfg).unwrap();
+            collect(&[&out.y[0], &out.y[1], &out.u[0], &out.u[1], &refs[0], &refs[1]], n, &ks, 0)
+        })
+        .collect();
+    (exps, ks)
+}
+
+fn g_true_siso(ks: &[usize]) -> Vec<C64> {
+    let g = second_order();
+    ks.iter().map(|&k| g.eval_at(g.domain.point(k as f64 * 0.1)).unwrap()[(0, 0)]).collect()
+}
+
+type Responses = Vec<DMatrix<C64>>;
+/// One Monte-Carlo run: estimates, reported std and disc radius per line.
+type Run = (Vec<DMatrix<C64>>, Vec<DMatrix<f64>>, Vec<DMatrix<f64>>);
+
+fn hyd_true(ks: &[usize]) -> (Responses, Responses, Responses) {
+    let (g, c) = hydraulics();
+    let mut gs = Vec::new();
+    let mut ts = Vec::new();
+    let mut cs = Vec::new();
+    for &k in ks {
+        let f = k as f64 * 0.1;
+        let gm = g.eval_at(g.domain.point(f)).unwrap();
+        let cm = c.eval_at(c.domain.point(f)).unwrap();
+        let gc = &gm * &cm;
+        let s_inv = (DMatrix::<C64>::identity(2, 2) + &gc).try_inverse().unwrap();
+        ts.push(&gc * &s_inv);
+        cs.push(&cm * &s_inv);
+        gs.push(gm);
+        let _ = &cs;
+    }
+    (gs, ts, cs)
+}
+
+fn rel(a: &DMatrix<C64>, b: &DMatrix<C64>) -> f64 {
+    (a - b).norm() / b.norm()
+}
+
+#[test]
+fn noise_free_siso_and_closed_loop_estimates_are_exact() {
+    let (spec, ks) = siso_experiment(0, 0.0, 0.0, 3);
+    let est = estimate(
+        &[spec],
+        Channels { ny: 1, nu: 1, nr: 0 },
+        &Method::Direct,
+        &names(&ks, 0.1),
+        &Options::default(),
+    )
+    .unwrap();
+    for (g, t) in est.g.value.iter().zip(g_true_siso(&ks)) {
+        assert!((g[(0, 0)] - t).norm() < 1e-9 * t.norm());
+    }
+    let (exps, ks) = closed_loop_experiments(0, 0.0, 2);
+    let (gt, tt, cst) = hyd_true(&ks);
+    let ch = Channels { ny: 2, nu: 2, nr: 2 };
+    let nm = names(&ks, 0.1);
+    let ind = estimate(&exps, ch, &Method::Indirect, &nm, &Options::default()).unwrap();
+    let dir = estimate(&exps, ch, &Method::Direct, &nm, &Options::default()).unwrap();
+    let (_, c) = hydraulics();
+    let cl: Vec<DMatrix<C64>> =
+        ks.iter().map(|&k| c.eval_at(c.domain.point(k as f64 * 0.1)).unwrap()).collect();
+    let ctl = estimate(&exps, ch, &Method::Controller(cl), &nm, &Options::default()).unwrap();
+    for l in 0..ks.len() {
+        assert!(rel(&ind.g.value[l], &gt[l]) < 1e-9, "indirect G line {l}");
+        assert!(rel(&dir.g.value[l], &gt[l]) < 1e-9, "direct G line {l}");
+        assert!(rel(&ctl.g.value[l], &gt[l]) < 1e-9, "controller G line {l}");
+        assert!(rel(&ind.t.as_ref().unwrap().value[l], &tt[l]) < 1e-9, "T line {l}");
+        assert!(rel(&ind.cs.as_ref().unwrap().value[l], &cst[l]) < 1e-9, "CS line {l}");
+        // noise-free: the reported std is zero to rounding
+        assert!(ind.g.std[l].max() < 1e-9 * gt[l].norm());
+    }
+}
+
+#[test]
+fn elementwise_direct_method_is_biased_in_closed_loop() {
+    // eqs. (4.9)–(4.10): y1/u1 = G11 + G12·u2/u1, and u2 ≠ 0 when only r1 is excited
+    let (exps, ks) = closed_loop_experiments(0, 0.0, 2);
+    let (gt, _, _) = hyd_true(&ks);
+    let est = estimate(
+        &exps,
+        Channels { ny: 2, nu: 2, nr: 2 },
+        &Method::DirectElementwise,
+        &names(&ks, 0.1),
+        &Options::default(),
+    )
+    .unwrap();
+    let worst = (0..ks.len()).map(|l| rel(&est.g.value[l], &gt[l])).fold(0.0, f64::max);
+    assert!(worst > 0.01, "element-wise direct error only {worst}");
+}
+
+/// Monte-Carlo check of the reported std and of the coverage of the p = 0.95 discs.
+fn monte_carlo(runs: &[Run], truth: &[DMatrix<C64>]) -> (f64, f64) {
+    let (mut hits, mut cases) = (0usize, 0usize);
+    let mut worst_ratio: f64 = 0.0;
+    let (rows, cols) = truth[0].shape();
+    for (l, truth_l) in truth.iter().enumerate() {
+        for i in 0..rows {
+            for j in 0..cols {
+                let mse = runs.iter().map(|r| (r.0[l][(i, j)] - truth_l[(i, j)]).norm_sqr()).sum::<f64>()
+                    / runs.len() as f64;
+                let reported = runs.iter().map(|r| r.1[l][(i, j)].powi(2)).sum::<f64>() / runs.len() as f64;
+                worst_ratio = worst_ratio.max((reported.sqrt() / mse.sqrt() - 1.0).abs());
+                for r in runs {
+                    cases += 1;
+                    if (r.0[l][(i, j)] - truth_l[(i, j)]).norm() <= r.2[l][(i, j)] {
+                        hits += 1;
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "Monte Carlo: worst |reported std / spread − 1| = {worst_ratio:.3}, coverage {:.4} over {cases} cases",
+        hits as f64 / cases as f64
+    );
+    (worst_ratio, hits as f64 / cases as f64)
+}
+
+#[test]
+fn siso_std_and_confidence_match_monte_carlo() {
+    let mut runs = Vec::new();
+    let mut ks = Vec::new();
+    for seed in 0..200 {
+        let (spec, k) = siso_experiment(seed + 1, 2e-4, 5e-3, 6);
+        let est = estimate(
+            &[spec],
+            Channels { ny: 1, nu: 1, nr: 0 },
+            &Method::Direct,
+            &names(&k, 0.1),
+            &Options::default(),
+        )
+        .unwrap();
+        runs.push((est.g.value, est.g.std, est.g.radius));
+        ks = k;
+    }
+    let truth: Vec<DMatrix<C64>> =
+        g_true_siso(&ks).into_iter().map(|v| DMatrix::from_element(1, 1, v)).collect();
+    let (ratio, coverage) = monte_carlo(&runs, &truth);
+    assert!(ratio < 0.15, "reported std off by {:.1} % from the Monte-Carlo spread", 100.0 * ratio);
+    assert!((0.92..=0.98).contains(&coverage), "coverage {coverage}");
+}
+
+#[test]
+fn closed_loop_std_and_confidence_match_monte_carlo() {
+    let mut runs_g = Vec::new();
+    let mut runs_t = Vec::new();
+    let mut ks = Vec::new();
+    for seed in 0..200 {
+        let (exps, k) = closed_loop_experiments(seed + 1, 0.02, 4);
+        let est = estimate(
+            &exps,
+            Channels { ny: 2, nu: 2, nr: 2 },
+            &Method::Indirect,
+            &names(&k, 0.1),
+            &Options::default(),
+        )
+        .unwrap();
+        let t = est.t.unwrap();
+        runs_g.push((est.g.value, est.g.std, est.g.radius));
+        runs_t.push((t.value, t.std, t.radius));
+        ks = k;
+    }
+    let (gt, tt, _) = hyd_true(&ks);
+    let (ratio, coverage) = monte_carlo(&runs_g, &gt);
+    assert!(ratio < 0.15, "G: reported std off by {:.1} %", 100.0 * ratio);
+    assert!((0.92..=0.98).contains(&coverage), "G coverage {coverage}");
+    let (ratio, coverage) = monte_carlo(&runs_t, &tt);
+    assert!(ratio < 0.15, "T: reported std off by {:.1} %", 100.0 * ratio);
+    assert!((0.92..=0.98).contains(&coverage), "T coverage {coverage}");
+}
+
+#[test]
+fn noise_bins_equal_the_full_record_dft_between_the_lines() {
+    // oracle: the naive DFT of the whole kept record (P·N samples) at bins kP ± d
+    let (n, p, skip) = (40usize, 5usize, 1usize);
+    let x: Vec<f64> = (0..(p + skip) * n)
+        .map(|i| ((i * 7919) % 97) as f64 / 48.0 - 1.0 + (i as f64 * 0.13).sin())
+        .collect();
+    let ks = [1usize, 3, 7, 19];
+    let mut c = PeriodCollector::new(n, &ks, 1, skip, 2);
+    c.set_kept_periods(p);
+    for v in &x {
+        c.push(&[*v]);
+    }
+    let spec = c.finish().unwrap();
+    let kept = &x[skip * n..];
+    let full = crate::spectral::dft_naive(kept);
+    let scale = 1.0 / (p as f64).sqrt(); // full-record DFT (1/√(PN)) → scale of the period mean
+    for (l, &k) in ks.iter().enumerate() {
+        for (j, d) in [1i64, 2, -1, -2].iter().enumerate() {
+            let bin = (k as i64 * p as i64 + d) as usize;
+            let expect = full[bin] * scale;
+            assert!((spec.noise_bin(0, l, j) - expect).norm() < 1e-12, "k={k} d={d}");
+        }
+        // and the mean at the line is the full-record bin kP
+        assert!((spec.mean(0, l) - full[k * p] * scale).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn period_spread_overestimates_loop_noise_that_noise_bins_get_right() {
+    // closed loop, 16 periods: at the lowest line the loop filters the fed-back noise, and
+    // the period-boundary transients inflate the spread over periods (see module docs)
+    let (mut periods, mut bins) = (Vec::new(), Vec::new());
+    let mut ks = Vec::new();
+    for seed in 0..60 {
+        let (exps, k) = closed_loop_experiments(seed + 1, 0.02, 16);
+        let ch = Channels { ny: 2, nu: 2, nr: 2 };
+        for (how, runs) in [(NoiseEstimate::Periods, &mut periods), (NoiseEstimate::Bins, &mut bins)] {
+            let opts = Options { noise: how, ..Options::default() };
+            let t = estimate(&exps, ch, &Method::Indirect, &names(&k, 0.1), &opts).unwrap().t.unwrap();
+            runs.push((t.value, t.std, t.radius));
+        }
+        ks = k;
+    }
+    let (_, tt, _) = hyd_true(&ks);
+    let first = |runs: &Vec<Run>| {
+        let mse =
+            runs.iter().map(|r| (r.0[0][(0, 0)] - tt[0][(0, 0)]).norm_sqr()).sum::<f64>() / runs.len() as f64;
+        let rep = runs.iter().map(|r| r.1[0][(0, 0)].powi(2)).sum::<f64>() / runs.len() as f64;
+        (rep / mse).sqrt()
+    };
+    let (rp, rb) = (first(&periods), first(&bins));
+    assert!(rp > 1.4, "period spread should overestimate at 0.1 Hz: ratio {rp}");
+    assert!((rb - 1.0).abs() < 0.25, "noise bins: ratio {rb}");
+}
+
+#[test]
+fn transient_removal_recovers_g_from_a_record_that_starts_from_rest() {
+    // 4 periods of 10 s from rest, nothing discarded: the transient of the first period
+    // biases the plain average; the polynomial fit over the noise bins removes it
+    let g = second_order();
+    let n = 500;
+    let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100];
+    let s = multisine(n, &ks);
+    let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+    let out = simulate(&g, None, &[r], &SimConfig::noise_free(1, 1)).unwrap();
+    let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 0);
+    let truth = g_true_siso(&ks);
+    let ch = Channels { ny: 1, nu: 1, nr: 0 };
+    let nm = names(&ks, 0.1);
+    let plain = estimate(std::slice::from_ref(&spec), ch, &Method::Direct, &nm, &Options::default()).unwrap();
+    let fixed = spec.with_transient_removed(2).unwrap();
+    let corrected = estimate(&[fixed], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+    let err = |e: &Estimate| {
+        e.g.value.iter().zip(&truth).map(|(g, t)| (g[(0, 0)] - t).norm() / t.norm()).fold(0.0, f64::max)
+    };
+    let (ep, ec) = (err(&plain), err(&corrected));
+    assert!(ep > 1e-3, "plain average biased by the transient: {ep}");
+    assert!(ec < ep / 50.0, "transient removed: {ec} vs {ep}");
+    assert!(spec.with_transient_removed(5).is_err(), "degree 5 needs more than 6 bins");
+    eprintln!("transient from rest: plain max error {ep:.2e}, transient removed {ec:.2e}");
+    // noisy, 200 seeds: the reported std (inflated by 1 + h, 3 dof) covers the errors
+    let mut runs = Vec::new();
+    for seed in 0..200 {
+        let mut cfg = SimConfig::noise_free(1, 1);
+        cfg.output_noise_std = vec![2e-4];
+        cfg.seed = seed + 1;
+        let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+        let out = simulate(&g, None, &[r], &cfg).unwrap();
+        let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 0).with_transient_removed(2).unwrap();
+        let est = estimate(&[spec], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+        runs.push((est.g.value, est.g.std, est.g.radius));
+    }
+    let truth_m: Vec<DMatrix<C64>> = truth.iter().map(|v| DMatrix::from_element(1, 1, *v)).collect();
+    let (ratio, coverage) = monte_carlo(&runs, &truth_m);
+    assert!(ratio < 0.2, "std off by {ratio}");
+    assert!((0.92..=0.98).contains(&coverage), "coverage {coverage}");
+}
+
+#[test]
+fn robust_method_separates_nonlinear_distortion_from_noise() {
+    use crate::signal::multisine::random_phases;
+    let g = second_order();
+    let n = 500;
+    let ks: Vec<usize> = (1..=60).collect(); // 0.1 .. 6 Hz, every bin
+    let nm = names(&ks, 0.1);
+    let ch = Channels { ny: 1, nu: 1, nr: 0 };
+    let run = |cubic: f64| -> Robust {
+        let parts: Vec<Estimate> = (0..8u64)
+            .map(|m| {
+                let a = vec![1.0; ks.len()];
+                let x = synthesize(n, &ks, &a, &random_phases(ks.len(), 100 + m));
+                let peak = x.iter().fold(0.0f64, |q, v| q.max(v.abs()));
+                let r: Vec<f64> = (0..5 * n).map(|i| 20.0 * x[i % n] / peak).collect();
+                let mut cfg = SimConfig::noise_free(1, 1);
+                cfg.output_noise_std = vec![1e-4];
+                cfg.output_cubic = vec![cubic];
+                cfg.seed = m;
+                let out = simulate(&g, None, &[r], &cfg).unwrap();
+                let spec = collect(&[&out.y[0], &out.u[0]], n, &ks, 1);
+                estimate(&[spec], ch, &Method::Direct, &nm, &Options::default()).unwrap()
+            })
+            .collect();
+        robust(&parts, 0.95).unwrap()
+    };
+    let ratios = |r: &Robust| -> Vec<f64> {
+        r.nonlinear_std.iter().zip(&r.noise_std).map(|(a, b)| a[(0, 0)] / b[(0, 0)]).collect()
+    };
+    // linear plant: the spread over realisations is noise only, so total/noise variance
+    // averages 1 (each line's ratio is F-distributed with 14 and 48 dof: the mean of 60
+    // lines has sd ≈ 0.06)
+    let lin = run(0.0);
+    let var_ratio: f64 =
+        lin.bla.std.iter().zip(&lin.noise_std).map(|(t, n)| (t[(0, 0)] / n[(0, 0)]).powi(2)).sum::<f64>()
+            / ks.len() as f64;
+    assert!((0.8..1.25).contains(&var_ratio), "linear plant: total/noise variance {var_ratio}");
+    let linear = ratios(&lin);
+    let above = linear.iter().filter(|x| **x > 1.0).count() as f64 / linear.len() as f64;
+    let mut cubic = ratios(&run(2.0));
+    cubic.sort_by(f64::total_cmp);
+    let median = cubic[cubic.len() / 2];
+    assert!(median > 3.0, "cubic plant: nonlinear std / noise std median {median}");
+    eprintln!(
+        "robust method: linear plant total/noise variance {var_ratio:.2}, NL>noise at {:.0} % of lines; cubic median NL/noise {median:.1}",
+        100.0 * above
+    );
+}
+
+#[test]
+fn record_length_and_period_count_are_checked() {
+    let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
+    for _ in 0..25 {
+        c.push(&[1.0]);
+    }
+    let e = c.finish().unwrap_err().to_string();
+    assert!(
+        e.contains("25 samples are not a whole number of periods of 10 samples (2 periods and 5 samples)"),
+        "{e}"
+    );
+    let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
+    for _ in 0..20 {
+        c.push(&[1.0]);
+    }
+    let e = c.finish().unwrap_err().to_string();
+    assert!(e.contains("1 transient period(s) are discarded and at least 2 must remain"), "{e}");
+}
+
+#[test]
+fn singular_lines_are_named_or_dropped() {
+    let (spec, ks) = siso_experiment(0, 1e-3, 0.0, 3);
+    // an unexcited bin among the lines: 4 is not in the multisine
+    let mut with_hole = ks.clone();
+    with_hole.insert(3, 4);
+    let (g, n) = (second_order(), 500);
+    let s = multisine(n, &ks);
+    let r: Vec<f64> = (0..4 * n).map(|i| s[i % n]).collect();
+    let out = simulate(&g, None, &[r], &SimConfig::noise_free(1, 1)).unwrap();
+    let spec2 = collect(&[&out.y[0], &out.u[0]], n, &with_hole, 1);
+    let nm = names(&with_hole, 0.1);
+    let e = estimate(
+        std::slice::from_ref(&spec2),
+        Channels { ny: 1, nu: 1, nr: 0 },
+        &Method::Direct,
+        &nm,
+        &Options::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("line 0.4 Hz: no plant input excitation"), "{e}");
+    let opts = Options { drop_singular: true, ..Options::default() };
+    let est = estimate(&[spec2], Channels { ny: 1, nu: 1, nr: 0 }, &Method::Direct, &nm, &opts).unwrap();
+    assert_eq!(est.dropped.len(), 1);
+    assert_eq!(est.kept.len(), ks.len());
+    let _ = spec;
+}

@@ -13,10 +13,13 @@
 //! C(zI − A)⁻¹B)`). Repeated poles (e.g. a double integrator) make `eig` inexact (error ∝
 //! `ε^{1/k}`); the state-space form stays exact.
 
+use super::file::DiscreteControllerFile;
 use crate::C64;
+use crate::control::ControllerFile;
 use crate::control::Design;
 use crate::error::{Error, Result};
 use crate::lti::{Domain, Method, StateSpace, default_names, poly};
+use crate::stage::Notes;
 use nalgebra::DMatrix;
 
 /// One discretised loop.
@@ -328,6 +331,68 @@ fn with_delay(model: &StateSpace, k: usize) -> Result<StateSpace> {
     }
     c[(0, n + k - 1)] = 1.0;
     StateSpace::new(a, b, c, DMatrix::zeros(1, 1), model.domain, default_names("e", 1), default_names("u", 1))
+}
+
+/// What to export.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportRequest {
+    /// Loop sample time [s] and discretisation.
+    pub dt: f64,
+    /// The discretisation.
+    pub method: Method,
+    /// C identifier prefix.
+    pub c_name: String,
+    /// The C header's file name (the source includes it).
+    pub header_file: String,
+    /// The C files' names, recorded in the document.
+    pub c_files: Vec<String>,
+}
+
+/// The exported controller.
+#[derive(Debug, Clone)]
+pub struct ExportReport {
+    /// The body of `frfkit/discrete-controller@1`.
+    pub file: DiscreteControllerFile,
+    /// The C header.
+    pub header: String,
+    /// The C source.
+    pub source: String,
+    /// The summary.
+    pub notes: Notes,
+}
+
+/// The discrete controller of `controller` (a `frfkit/controller@1` file, `name` for messages)
+/// for a real-time target: per loop the discrete state space and second-order sections, the
+/// whole MIMO controller as one state space, and a dependency-free C99 implementation.
+///
+/// # Errors
+/// A loop rate that is not positive, a controller that cannot be discretised (a delay that is
+/// not a whole number of samples, ...).
+pub fn export(req: &ExportRequest, controller: &ControllerFile, name: &str) -> Result<ExportReport> {
+    if !(req.dt > 0.0 && req.dt.is_finite()) {
+        return Err(
+            Error::usage(format!("the loop rate {} Hz must be positive", 1.0 / req.dt)).with_field("fs")
+        );
+    }
+    let design = controller.to_design().map_err(|e| e.context(name))?;
+    let dc = DiscreteController::new(&design, req.dt, req.method).map_err(|e| e.context(name))?;
+    let (header, source) = dc.c_source(&req.c_name, &req.header_file)?;
+    let file = DiscreteControllerFile::new(
+        &dc,
+        controller.outputs.iter().map(|o| format!("e_{o}")).collect(),
+        controller.inputs.clone(),
+        req.c_files.clone(),
+    )?;
+    let mut notes = Notes::new();
+    notes.info(format!(
+        "{} loop(s) at {} Hz ({}), {} section(s), {} states",
+        file.loops.len(),
+        1.0 / req.dt,
+        req.method.name(),
+        file.loops.iter().map(|l| l.sections.len()).sum::<usize>(),
+        file.state_space.a.len()
+    ));
+    Ok(ExportReport { file, header, source, notes })
 }
 
 #[cfg(test)]

@@ -4,14 +4,17 @@
 
 pub mod design;
 pub mod export;
+mod figures;
 pub mod file;
 pub mod margins;
 pub mod mimo;
 pub mod slc;
 mod stage;
+mod summary;
 pub mod time;
 
+pub use export::{ExportReport, ExportRequest, export};
 pub use stage::{
-    AnalyseReport, AnalyseRequest, Decoupling, DesignRequest, ExportReport, ExportRequest, IntervalRequest,
-    TimeDomainRequest, TuningRequest, analyse, design, export,
+    AnalyseReport, AnalyseRequest, Decoupling, DesignRequest, IntervalRequest, TimeDomainRequest,
+    TuningRequest, analyse, design,
 };

@@ -223,6 +223,54 @@ pub fn refine(
     Refined { theta: t, cost_start, cost, iterations }
 }
 
+/// What stage 3 gave: the refined poles with their parametrisation, and the residue fits.
+pub(super) struct Polished {
+    /// The parametrisation of the poles.
+    pub par: Parametrisation,
+    /// The parameters at the optimum.
+    pub theta: Vec<f64>,
+    /// The poles (in the order of `theta`).
+    pub poles: PoleSet,
+    /// The residue fit of every element.
+    pub fits: Vec<super::basis::LinearFit>,
+    /// The weighted cost `V`.
+    pub cost: f64,
+    /// Largest condition number of the residue least-squares systems.
+    pub condition_residues: f64,
+    /// Accepted LM steps.
+    pub iterations: usize,
+}
+
+/// Stage 3 of the fit: Levenberg–Marquardt on the variable-projection cost from the SK poles,
+/// kept only when it lowers the cost.
+pub(super) fn polish(
+    problem: &super::init::Problem,
+    elements: &[ElementData],
+    sk: &super::init::Sk,
+    warnings: &mut Vec<String>,
+) -> Polished {
+    let (opts, rho) = (problem.opts, problem.rho);
+    let par = Parametrisation {
+        discrete: matches!(opts.domain, crate::lti::Domain::Discrete { .. }),
+        stable: opts.stable,
+        n_real: sk.poles.real.len(),
+    };
+    let refined = refine(&par, &par.to_theta(&sk.poles), rho, elements, opts.lm_iterations);
+    let theta = if refined.cost <= sk.cost { refined.theta.clone() } else { par.to_theta(&sk.poles) };
+    // the pole order stays that of θ (sorted after SK), so modes and parameters correspond
+    let poles = par.poles(&theta);
+    let fits: Vec<super::basis::LinearFit> = elements.iter().map(|e| fit_element(&poles, rho, *e)).collect();
+    let cost: f64 = fits.iter().map(|f| f.residual.iter().map(|r| r * r).sum::<f64>()).sum();
+    let condition_residues = fits.iter().map(|f| f.condition).fold(0.0, f64::max);
+    if condition_residues > 1e12 {
+        warnings.push(format!(
+            "the residue least-squares problem is ill-conditioned (condition {condition_residues:.1e}): \
+             poles nearly coincide; lower the order"
+        ));
+    }
+    Polished { par, theta, poles, fits, cost, condition_residues, iterations: refined.iterations }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

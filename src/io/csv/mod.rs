@@ -9,12 +9,19 @@
 //! column. Samples are written in Rust's shortest round-trip form (`{}`), so reading a
 //! written file returns the same bits.
 
+mod chunks;
+mod number;
+
+pub use number::parse_number;
+
 use super::OutputSet;
 use super::experiment::{ExperimentSource, Timing};
 use crate::error::{Error, Result};
+use chunks::{Layout, stream_chunks};
 use flate2::Compression;
 use flate2::read::MultiGzDecoder;
 use flate2::write::GzEncoder;
+use number::clean;
 use sha2::{Digest, Sha256};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -157,132 +164,6 @@ impl CsvSource {
     }
 }
 
-/// Parse a decimal number exactly: `[+-]digits[.digits][(e|E)[+-]digits]`. With at most 19
-/// significant digits forming a mantissa `m < 2^53` and a decimal exponent `|e| ≤ 22`, the
-/// result `m·10^e` (or `m/10^−e`) is one correctly rounded operation on exact operands
-/// (Clinger 1990, "How to read floating point numbers accurately", the fast path); anything
-/// else (17-digit mantissas, `inf`, `nan`, other syntax) goes to `str::parse`, which is also
-/// correctly rounded. Either way the result is the nearest double, so shortest round-trip
-/// files read back bit-exactly.
-pub fn parse_number(field: &[u8]) -> Option<f64> {
-    const POW10: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17,
-        1e18, 1e19, 1e20, 1e21, 1e22,
-    ];
-    let fallback = || std::str::from_utf8(field).ok()?.parse::<f64>().ok();
-    let len = field.len();
-    let mut i = 0;
-    let neg = match field.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
-    // digits accumulate with wrapping arithmetic; more than 19 of them go to the fallback
-    let mut m: u64 = 0;
-    let int_start = i;
-    digit_run(field, &mut i, &mut m);
-    let int_digits = i - int_start;
-    let mut frac_digits = 0;
-    if i < len && field[i] == b'.' {
-        i += 1;
-        let frac_start = i;
-        digit_run(field, &mut i, &mut m);
-        frac_digits = i - frac_start;
-    }
-    let digits = int_digits + frac_digits;
-    if digits == 0 || digits > 19 {
-        return fallback();
-    }
-    let mut exp10 = -(frac_digits as i32);
-    if i < len && (field[i] | 0x20) == b'e' {
-        i += 1;
-        let eneg = match field.get(i) {
-            Some(b'-') => {
-                i += 1;
-                true
-            }
-            Some(b'+') => {
-                i += 1;
-                false
-            }
-            _ => false,
-        };
-        let start = i;
-        let mut e: i32 = 0;
-        while i < len && field[i].is_ascii_digit() && i - start < 6 {
-            e = e * 10 + i32::from(field[i] - b'0');
-            i += 1;
-        }
-        if i == start {
-            return fallback();
-        }
-        exp10 += if eneg { -e } else { e };
-    }
-    if i != len || m >= (1u64 << 53) || exp10.unsigned_abs() > 22 {
-        return fallback();
-    }
-    let v = m as f64;
-    let v = if exp10 >= 0 { v * POW10[exp10 as usize] } else { v / POW10[(-exp10) as usize] };
-    Some(if neg { -v } else { v })
-}
-
-/// Append the run of decimal digits at `field[*i..]` to `m` (wrapping; callers bound the
-/// count), eight at a time where possible (Lemire, "Quickly parsing eight digits", 2018).
-#[inline]
-fn digit_run(field: &[u8], i: &mut usize, m: &mut u64) {
-    while *i + 8 <= field.len() {
-        let v = u64::from_le_bytes(field[*i..*i + 8].try_into().expect("8 bytes"));
-        // all eight bytes are ASCII digits
-        let digits = ((v & 0xF0F0_F0F0_F0F0_F0F0)
-            | (((v.wrapping_add(0x0606_0606_0606_0606)) & 0xF0F0_F0F0_F0F0_F0F0) >> 4))
-            == 0x3333_3333_3333_3333;
-        if !digits {
-            break;
-        }
-        let mut x = v - 0x3030_3030_3030_3030;
-        x = x.wrapping_mul(10) + (x >> 8);
-        let eight = (((x & 0x0000_00FF_0000_00FF).wrapping_mul(100 + (1_000_000 << 32)))
-            .wrapping_add(((x >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32))))
-            >> 32;
-        *m = m.wrapping_mul(100_000_000).wrapping_add(eight);
-        *i += 8;
-    }
-    while *i < field.len() && field[*i].is_ascii_digit() {
-        *m = m.wrapping_mul(10).wrapping_add(u64::from(field[*i] - b'0'));
-        *i += 1;
-    }
-}
-
-/// Trim blanks and one pair of surrounding double quotes.
-fn clean(field: &[u8]) -> &[u8] {
-    let mut f = field.trim_ascii();
-    if f.len() >= 2 && f[0] == b'"' && f[f.len() - 1] == b'"' {
-        f = f[1..f.len() - 1].trim_ascii();
-    }
-    f
-}
-
-fn number(file: &str, line: u64, column: &str, field: &[u8]) -> Result<f64> {
-    let f = clean(field);
-    match parse_number(f) {
-        Some(v) if v.is_finite() => Ok(v),
-        Some(_) => Err(Error::data(format!(
-            "{file}: line {line}, column '{column}': {} is not a finite number",
-            String::from_utf8_lossy(f)
-        ))),
-        None => Err(Error::data(format!(
-            "{file}: line {line}, column '{column}': '{}' is not a number",
-            String::from_utf8_lossy(f)
-        ))),
-    }
-}
-
 /// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
 /// relative (so `t` printed in decimal gives `fs = 50`, not `50.00000000000001`).
 fn snap_rate(raw: f64) -> f64 {
@@ -405,98 +286,17 @@ impl ExperimentSource for CsvSource {
         };
         let ncols = columns.len();
         let mut clock = Clock { rows: 0, t0: 0.0, last: 0.0, dt: 0.0 };
-        let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 4);
         let pending = std::mem::take(&mut self.pending);
-        let input = &mut self.input;
         let file = layout.file.as_str();
-        // reader → workers (parse chunks of whole lines) → this thread (in order: clock, sink)
-        std::thread::scope(|scope| -> Result<()> {
-            let (chunk_tx, chunk_rx) = std::sync::mpsc::sync_channel::<(usize, u64, Vec<u8>)>(2 * workers);
-            let chunk_rx = std::sync::Arc::new(std::sync::Mutex::new(chunk_rx));
-            let (done_tx, done_rx) = std::sync::mpsc::sync_channel::<(usize, Result<Parsed>)>(2 * workers);
-            let reader = scope.spawn(move || -> Result<()> {
-                let mut carry = pending;
-                let mut line: u64 = 1; // the header
-                let mut index = 0;
-                let mut eof = false;
-                while !eof {
-                    let mut chunk = vec![0u8; CHUNK];
-                    let mut filled = 0;
-                    while filled < CHUNK {
-                        let n = input
-                            .read(&mut chunk[filled..])
-                            .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
-                        if n == 0 {
-                            eof = true;
-                            break;
-                        }
-                        filled += n;
-                    }
-                    chunk.truncate(filled);
-                    let mut data = std::mem::take(&mut carry);
-                    data.extend_from_slice(&chunk);
-                    let cut =
-                        if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
-                    carry = data.split_off(cut);
-                    if data.is_empty() {
-                        continue;
-                    }
-                    let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
-                    if chunk_tx.send((index, line + 1, data)).is_err() {
-                        return Ok(()); // the consumer stopped (an error downstream)
-                    }
-                    index += 1;
-                    line += lines_here;
+        stream_chunks(self.input.as_mut(), pending, &layout, &mut |p| {
+            for r in 0..p.lines.len() {
+                if layout.time.is_some() {
+                    clock.tick(file, p.lines[r], p.times[r])?;
                 }
-                Ok(())
-            });
-            let mut pool = Vec::new();
-            for _ in 0..workers {
-                let rx = std::sync::Arc::clone(&chunk_rx);
-                let tx = done_tx.clone();
-                let layout = &layout;
-                pool.push(scope.spawn(move || {
-                    loop {
-                        let job = rx.lock().expect("no worker panics while holding the lock").recv();
-                        let Ok((index, first_line, data)) = job else { break };
-                        if tx.send((index, parse_chunk(layout, first_line, &data))).is_err() {
-                            break;
-                        }
-                    }
-                }));
+                clock.rows += 1;
+                sink(&p.values[r * ncols..(r + 1) * ncols])?;
             }
-            drop(done_tx);
-            let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
-                std::collections::BTreeMap::new();
-            let mut next = 0;
-            let mut outcome = Ok(());
-            'consume: for (index, parsed) in done_rx.iter() {
-                waiting.insert(index, parsed);
-                while let Some(parsed) = waiting.remove(&next) {
-                    next += 1;
-                    let step = parsed.and_then(|p| {
-                        for r in 0..p.lines.len() {
-                            if layout.time.is_some() {
-                                clock.tick(file, p.lines[r], p.times[r])?;
-                            }
-                            clock.rows += 1;
-                            sink(&p.values[r * ncols..(r + 1) * ncols])?;
-                        }
-                        Ok(())
-                    });
-                    if let Err(e) = step {
-                        outcome = Err(e);
-                        break 'consume;
-                    }
-                }
-            }
-            drop(done_rx); // unblocks workers and reader if we stopped early
-            for w in pool {
-                let _ = w.join();
-            }
-            let read =
-                reader.join().unwrap_or_else(|_| Err(Error::data(format!("{file}: reader thread failed"))));
-            outcome.and(read)
+            Ok(())
         })?;
         let rows = clock.rows;
         if rows == 0 {
@@ -529,59 +329,6 @@ impl ExperimentSource for CsvSource {
         };
         Ok(Timing { rows, fs_hz: fs, t0: clock.t0 })
     }
-}
-
-/// Bytes of input a worker parses at a time.
-const CHUNK: usize = 1 << 20;
-
-/// What the workers need to know about the file.
-struct Layout {
-    file: String,
-    nfields: usize,
-    time: Option<usize>,
-    wanted: Vec<(usize, String)>,
-}
-
-/// The parsed rows of one chunk.
-struct Parsed {
-    /// Line number of each row.
-    lines: Vec<u64>,
-    /// Time of each row (empty without a time column).
-    times: Vec<f64>,
-    /// Requested values, row-major.
-    values: Vec<f64>,
-}
-
-/// Parse a chunk of whole lines starting at line `first_line`.
-fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> {
-    let file = layout.file.as_str();
-    let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
-    let mut ends = Vec::with_capacity(layout.nfields);
-    for (this, line) in (first_line..).zip(data.split(|&b| b == b'\n')) {
-        let line = line.strip_suffix(b"\r").unwrap_or(line);
-        if line.trim_ascii().is_empty() {
-            continue;
-        }
-        ends.clear();
-        ends.extend(memchr::memchr_iter(b',', line));
-        ends.push(line.len());
-        if ends.len() != layout.nfields {
-            return Err(Error::data(format!(
-                "{file}: line {this} has {} fields but the header has {} (truncated file?)",
-                ends.len(),
-                layout.nfields
-            )));
-        }
-        let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
-        if let Some(ti) = layout.time {
-            out.times.push(number(file, this, TIME, field(ti))?);
-        }
-        for (f, name) in &layout.wanted {
-            out.values.push(number(file, this, name, field(*f))?);
-        }
-        out.lines.push(this);
-    }
-    Ok(out)
 }
 
 fn csv_error(file: &str, e: csv::Error) -> Error {

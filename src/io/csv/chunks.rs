@@ -1,0 +1,156 @@
+//! The data rows of an experiment CSV: read in chunks of whole lines, parsed in parallel, handed
+//! on in file order ([`stream_chunks`]).
+
+use super::TIME;
+use super::number::number;
+use crate::error::{Error, Result};
+use std::io::Read;
+
+/// Bytes of input a parse job takes at a time.
+const CHUNK: usize = 1 << 20;
+
+/// What the workers need to know about the file.
+pub(super) struct Layout {
+    pub file: String,
+    pub nfields: usize,
+    pub time: Option<usize>,
+    pub wanted: Vec<(usize, String)>,
+}
+
+/// The parsed rows of one chunk.
+pub(super) struct Parsed {
+    /// Line number of each row.
+    pub lines: Vec<u64>,
+    /// Time of each row (empty without a time column).
+    pub times: Vec<f64>,
+    /// Requested values, row-major.
+    pub values: Vec<f64>,
+}
+
+/// Parse a chunk of whole lines starting at line `first_line`.
+fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> {
+    let file = layout.file.as_str();
+    let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
+    let mut ends = Vec::with_capacity(layout.nfields);
+    for (this, line) in (first_line..).zip(data.split(|&b| b == b'\n')) {
+        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        if line.trim_ascii().is_empty() {
+            continue;
+        }
+        ends.clear();
+        ends.extend(memchr::memchr_iter(b',', line));
+        ends.push(line.len());
+        if ends.len() != layout.nfields {
+            return Err(Error::data(format!(
+                "{file}: line {this} has {} fields but the header has {} (truncated file?)",
+                ends.len(),
+                layout.nfields
+            )));
+        }
+        let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
+        if let Some(ti) = layout.time {
+            out.times.push(number(file, this, TIME, field(ti))?);
+        }
+        for (f, name) in &layout.wanted {
+            out.values.push(number(file, this, name, field(*f))?);
+        }
+        out.lines.push(this);
+    }
+    Ok(out)
+}
+
+/// Stream the data of `input` (after `pending`, the bytes read past the header) through
+/// `sink`, one parsed chunk at a time in file order. A sink error stops the reading.
+///
+/// A pipeline of threads: one reads chunks of whole lines, up to four parse them, and the
+/// calling thread hands the parsed rows to `sink` in file order while the next chunks are read
+/// and parsed; channels of twice the worker count bound the memory. (Not rayon: the sink is
+/// the caller's, not `Send`, and must run beside the parsing; a fork–join batch measured 1.4×
+/// slower on a 10⁶-row file, and blocking a pool worker on a result could deadlock a
+/// one-thread pool.)
+pub(super) fn stream_chunks(
+    input: &mut (dyn Read + Send),
+    pending: Vec<u8>,
+    layout: &Layout,
+    sink: &mut dyn FnMut(&Parsed) -> Result<()>,
+) -> Result<()> {
+    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 4);
+    let file = layout.file.as_str();
+    // reader → workers (parse chunks of whole lines) → this thread (in order: the sink)
+    std::thread::scope(|scope| -> Result<()> {
+        let (chunk_tx, chunk_rx) = std::sync::mpsc::sync_channel::<(usize, u64, Vec<u8>)>(2 * workers);
+        let chunk_rx = std::sync::Arc::new(std::sync::Mutex::new(chunk_rx));
+        let (done_tx, done_rx) = std::sync::mpsc::sync_channel::<(usize, Result<Parsed>)>(2 * workers);
+        let reader = scope.spawn(move || -> Result<()> {
+            let mut carry = pending;
+            let mut line: u64 = 1; // the header
+            let mut index = 0;
+            let mut eof = false;
+            while !eof {
+                let mut chunk = vec![0u8; CHUNK];
+                let mut filled = 0;
+                while filled < CHUNK {
+                    let n = input
+                        .read(&mut chunk[filled..])
+                        .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
+                    if n == 0 {
+                        eof = true;
+                        break;
+                    }
+                    filled += n;
+                }
+                chunk.truncate(filled);
+                let mut data = std::mem::take(&mut carry);
+                data.extend_from_slice(&chunk);
+                let cut = if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
+                carry = data.split_off(cut);
+                if data.is_empty() {
+                    continue;
+                }
+                let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
+                if chunk_tx.send((index, line + 1, data)).is_err() {
+                    return Ok(()); // the consumer stopped (an error downstream)
+                }
+                index += 1;
+                line += lines_here;
+            }
+            Ok(())
+        });
+        let mut pool = Vec::new();
+        for _ in 0..workers {
+            let rx = std::sync::Arc::clone(&chunk_rx);
+            let tx = done_tx.clone();
+            pool.push(scope.spawn(move || {
+                loop {
+                    let job = rx.lock().expect("no worker panics while holding the lock").recv();
+                    let Ok((index, first_line, data)) = job else { break };
+                    if tx.send((index, parse_chunk(layout, first_line, &data))).is_err() {
+                        break;
+                    }
+                }
+            }));
+        }
+        drop(done_tx);
+        let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
+            std::collections::BTreeMap::new();
+        let mut next = 0;
+        let mut outcome = Ok(());
+        'consume: for (index, parsed) in done_rx.iter() {
+            waiting.insert(index, parsed);
+            while let Some(parsed) = waiting.remove(&next) {
+                next += 1;
+                if let Err(e) = parsed.and_then(|p| sink(&p)) {
+                    outcome = Err(e);
+                    break 'consume;
+                }
+            }
+        }
+        drop(done_rx); // unblocks workers and reader if we stopped early
+        for w in pool {
+            let _ = w.join();
+        }
+        let read =
+            reader.join().unwrap_or_else(|_| Err(Error::data(format!("{file}: reader thread failed"))));
+        outcome.and(read)
+    })
+}

@@ -135,24 +135,6 @@ pub fn slip(rs: f64, rg: f64) -> f64 {
     1.0 - rs / rg
 }
 
-#[cfg(test)]
-pub(crate) fn example() -> Params {
-    // a passenger-car sized variator (orders of magnitude of the thesis' test rig)
-    Params {
-        center_distance_m: 0.155,
-        belt_length_m: 0.7,
-        wedge_half_angle_rad: 11f64.to_radians(),
-        area_primary_m2: 0.0147,
-        area_secondary_m2: 0.0083,
-        centrifugal_primary: 0.0025,
-        centrifugal_secondary: 0.0026,
-        spring_constant_n_per_m: 13_000.0,
-        spring_preload_n: 1_700.0,
-        rs_max_m: 0.085,
-        rs_min_m: 0.03,
-    }
-}
-
 /// The synthetic thrust-ratio curve of the demo and the tests (not measured data):
 /// `ln κ = 0.3 tanh(5 ln r_s) + 0.2 ln r_s`, steepest at `r_s = 1` as in Figure 6.3, with its
 /// analytic slope `∂ln κ/∂r_s = (1.5 (1 − tanh²(5 ln r_s)) + 0.2)/r_s`.
@@ -178,6 +160,24 @@ pub mod reference_curve {
             rs,
             half_width: None,
         }
+    }
+}
+
+#[cfg(test)]
+pub(crate) fn example() -> Params {
+    // a passenger-car sized variator (orders of magnitude of the thesis' test rig)
+    Params {
+        center_distance_m: 0.155,
+        belt_length_m: 0.7,
+        wedge_half_angle_rad: 11f64.to_radians(),
+        area_primary_m2: 0.0147,
+        area_secondary_m2: 0.0083,
+        centrifugal_primary: 0.0025,
+        centrifugal_secondary: 0.0026,
+        spring_constant_n_per_m: 13_000.0,
+        spring_preload_n: 1_700.0,
+        rs_max_m: 0.085,
+        rs_min_m: 0.03,
     }
 }
 

@@ -20,9 +20,9 @@ pub struct Tolerances {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// Magnitude tolerance of FRF responses [dB] (with `phase_deg`).
+    /// Magnitude tolerance of FRF responses \[dB\] (with `phase_deg`).
     pub mag_db: Option<f64>,
-    /// Phase tolerance of FRF responses [deg] (with `mag_db`).
+    /// Phase tolerance of FRF responses \[deg\] (with `mag_db`).
     pub phase_deg: Option<f64>,
 }
 
@@ -188,6 +188,10 @@ fn response(v: &Value) -> Option<Vec<Vec<Vec<C64>>>> {
 }
 
 /// Compare two frfkit documents (module doc). Their `schema` fields must be equal.
+///
+/// # Errors
+/// Negative or non-finite tolerances, a magnitude tolerance without a phase one (or the reverse),
+/// documents of different schemas or without one.
 pub fn compare(a: &Value, b: &Value, t: &Tolerances) -> Result<Report> {
     for (name, x) in [("rtol", t.rtol), ("atol", t.atol)] {
         if !(x.is_finite() && x >= 0.0) {

@@ -66,6 +66,9 @@ impl SeededRng {
     }
 
     /// Uniform integer in `0..n` (n > 0), by rejection so there is no modulo bias.
+    ///
+    /// # Panics
+    /// If `n` is 0.
     pub fn below(&mut self, n: u64) -> u64 {
         assert!(n > 0);
         let zone = u64::MAX - (u64::MAX % n);

@@ -8,6 +8,9 @@ use crate::C64;
 use realfft::RealFftPlanner;
 
 /// One-sided DFT of a real sequence, bins `0..=N/2`, scaled by `1/√N` (eq. 3.1).
+///
+/// # Panics
+/// Never: the buffers come from the FFT planner.
 pub fn dft(x: &[f64]) -> Vec<C64> {
     let n = x.len();
     if n == 0 {
@@ -66,6 +69,9 @@ pub fn dft_naive(x: &[f64]) -> Vec<C64> {
 
 /// Inverse of [`dft`]: real sequence of length `n` from the one-sided spectrum
 /// (`n/2 + 1` bins), eq. (3.2). Imaginary parts of the DC and Nyquist bins are ignored.
+///
+/// # Panics
+/// If `spectrum` holds fewer than `n/2 + 1` bins.
 pub fn idft(spectrum: &[C64], n: usize) -> Vec<f64> {
     assert_eq!(spectrum.len(), n / 2 + 1, "one-sided spectrum length");
     let mut planner = RealFftPlanner::<f64>::new();
@@ -95,6 +101,9 @@ pub struct PeriodDft {
 
 impl PeriodDft {
     /// Plan for periods of `n` samples and the bins `bins` (each `< n/2 + 1`).
+    ///
+    /// # Panics
+    /// If a bin lies above `n/2`.
     pub fn new(n: usize, bins: &[usize]) -> Self {
         assert!(bins.iter().all(|&k| k <= n / 2), "bins within the one-sided spectrum");
         let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
@@ -109,6 +118,9 @@ impl PeriodDft {
     }
 
     /// Append the DFT of one period `x` at the bins to `out`.
+    ///
+    /// # Panics
+    /// If `x` is not `n` samples long.
     pub fn transform(&mut self, x: &[f64], out: &mut Vec<C64>) {
         self.input.copy_from_slice(x);
         self.fft
@@ -140,6 +152,9 @@ pub enum Window {
 
 impl Window {
     /// Parse `rect`, `hann`, `hamming`, `blackman`, `bartlett` or `tukey:α`.
+    ///
+    /// # Errors
+    /// An unknown window name, or a Tukey taper outside [0, 1].
     pub fn parse(text: &str) -> crate::Result<Window> {
         Ok(match text {
             "rect" | "rectangular" => Window::Rectangular,

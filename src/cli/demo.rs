@@ -55,7 +55,7 @@ const MODELS: [(&str, &str); 6] = [
     ("variator/params.json", include_str!("../../fixtures/variator/params.json")),
 ];
 
-/// The variator operating points: speed ratio and primary speed [rpm] (lower at high ratios, as
+/// The variator operating points: speed ratio and primary speed \[rpm\] (lower at high ratios, as
 /// on the thesis' rig, to bound the secondary speed), all at p_p = 20 bar.
 const VARIATOR_POINTS: [(&str, &str); 6] =
     [("0.5", "2000"), ("0.9", "2000"), ("1.0", "2000"), ("1.1", "1800"), ("1.5", "1350"), ("1.9", "1050")];

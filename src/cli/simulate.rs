@@ -30,9 +30,9 @@ pub enum StartChoice {
 /// from the models); with --true-frf the plant's exact FRF at the signal's lines.
 ///
 /// With --variator instead of --plant: the nonlinear CMM variator (eq. 6.1 with eqs. 2.4–2.5)
-/// driven by pressure deviations (reference columns dpp, dps [Pa]) around the equilibrium at
+/// driven by pressure deviations (reference columns dpp, dps \[Pa\]) around the equilibrium at
 /// --rs, or an equilibrium experiment (--equilibrium). Writes t, the reference columns,
-/// pp, ps [Pa], Np, Ns [rpm], Fp, Fs [N], xs [m], rs.
+/// pp, ps \[Pa\], Np, Ns \[rpm\], Fp, Fs \[N\], xs \[m\], rs.
 ///
 /// Examples:
 ///   frfkit simulate --plant g.json --reference sig.csv --noise 0.005 --seed 1 -o exp.csv
@@ -97,16 +97,16 @@ pub struct Args {
     /// σ_CMM(r_s): R=SIGMA[,R=SIGMA...] (linear between ratios, constant beyond) or one SIGMA
     #[arg(value_name = "SPEC", long, requires = "variator", help_heading = "Variator")]
     pub sigma: Option<String>,
-    /// Primary speed N_p [rpm] (constant)
+    /// Primary speed N_p \[rpm\] (constant)
     #[arg(value_name = "RPM", long, requires = "variator", help_heading = "Variator")]
     pub np: Option<f64>,
     /// Speed ratio of the operating point (the equilibrium the pressure deviations act around)
     #[arg(value_name = "R", long, requires = "variator", help_heading = "Variator")]
     pub rs: Option<f64>,
-    /// Primary pressure of the operating point [Pa] (the secondary one is solved for)
+    /// Primary pressure of the operating point \[Pa\] (the secondary one is solved for)
     #[arg(value_name = "PA", long, requires = "variator", conflicts_with = "ps", help_heading = "Variator")]
     pub pp: Option<f64>,
-    /// Secondary pressure of the operating point or of the equilibrium experiment [Pa]
+    /// Secondary pressure of the operating point or of the equilibrium experiment \[Pa\]
     #[arg(value_name = "PA", long, requires = "variator", help_heading = "Variator")]
     pub ps: Option<f64>,
     /// Equilibrium experiment: step the primary pressure through the equilibria of ratios

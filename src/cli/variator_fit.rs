@@ -18,11 +18,11 @@ use std::path::{Path, PathBuf};
 /// Shafai damping c_r for all of them.
 ///
 /// The thrust-ratio curve comes from --equilibrium (a record of stepped primary pressure at
-/// constant secondary pressure, columns pp, ps [Pa], Np, Ns [rpm]: steady segments are
+/// constant secondary pressure, columns pp, ps \[Pa\], Np, Ns \[rpm\]: steady segments are
 /// detected and averaged, κ = F_p/F_s by eqs. 2.4–2.5, then ln κ and ∂ln κ/∂r_s by a local
 /// cubic regression of half-width --half-width) or from --kappa (a frfkit/kappa@1 file or an
-/// earlier frfkit/variator@1). Each FRF (inputs Fp, Fs [N]; outputs xs [m], rs) must carry its
-/// operating point: rs, Fs [N] and Np [rpm] or wp [rad/s] (estimate-frf --op-mean rs,Fs,Np).
+/// earlier frfkit/variator@1). Each FRF (inputs Fp, Fs \[N\]; outputs xs \[m\], rs) must carry its
+/// operating point: rs, Fs \[N\] and Np \[rpm\] or wp \[rad/s\] (estimate-frf --op-mean rs,Fs,Np).
 /// σ_CMM (eq. 6.1, linearised by eqs. 6.6–6.7) is fitted per point on --element by a bounded
 /// 1-D minimisation of the complex log error (weighted by the FRF std), then validated on the
 /// other three elements; Shafai's c_r (eq. E.1) is fitted once for all points.
@@ -46,7 +46,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub kappa: Option<PathBuf>,
     /// Columns of the equilibrium record: pp=NAME,ps=NAME,Np=NAME,Ns=NAME (defaults: the keys);
-    /// add Rs=NAME [m] or xs=NAME [m] to use the measured secondary radius instead of the geometry
+    /// add Rs=NAME \[m\] or xs=NAME \[m\] to use the measured secondary radius instead of the geometry
     #[arg(long, value_name = "SPEC")]
     pub columns: Option<String>,
     /// Take the steps from this column of the equilibrium record (a step counter: a step is a
@@ -71,7 +71,7 @@ pub struct Args {
     /// Half-width in r_s of the local cubic regression of ln κ
     #[arg(long, value_name = "H", default_value_t = 0.2)]
     pub half_width: f64,
-    /// The FRFs' inputs are the pressures p_p, p_s [Pa] (Figure 6.11) instead of the forces;
+    /// The FRFs' inputs are the pressures p_p, p_s \[Pa\] (Figure 6.11) instead of the forces;
     /// the models then include eqs. 2.4–2.5 with the spring and centrifugal feedback
     #[arg(long)]
     pub pressure_inputs: bool,
@@ -83,13 +83,13 @@ pub struct Args {
     /// (pp|ps):(xs|rs) with --pressure-inputs
     #[arg(long, value_name = "IN:OUT", default_value = "Fs:xs")]
     pub element: String,
-    /// Moving-pulley mass m_r [kg] of the Shafai model (0: the mass term dropped, appendix E)
+    /// Moving-pulley mass m_r \[kg\] of the Shafai model (0: the mass term dropped, appendix E)
     #[arg(long, value_name = "KG", default_value_t = 0.0)]
     pub shafai_mass: f64,
     /// Bounds of σ_CMM
     #[arg(long, value_name = "LO:HI", default_value = "1e-5:1")]
     pub sigma_bounds: String,
-    /// Bounds of Shafai's c_r [N·s/m]
+    /// Bounds of Shafai's c_r \[N·s/m\]
     #[arg(long, value_name = "LO:HI", default_value = "1e3:1e10")]
     pub cr_bounds: String,
     /// Output (frfkit/variator@1)

@@ -184,6 +184,10 @@ fn factors(expr: &str) -> Result<Vec<&str>> {
 
 impl Controller {
     /// Parse a product of blocks (module doc).
+    ///
+    /// # Errors
+    /// Invalid syntax, an unknown block, a block with the wrong number of arguments or a
+    /// non-positive frequency.
     pub fn parse(expr: &str) -> Result<Controller> {
         let (mut num, mut den, mut delay) = (vec![1.0], vec![1.0], 0.0);
         for f in factors(expr)? {
@@ -197,6 +201,9 @@ impl Controller {
     }
 
     /// The controller times `k` (written as the factor `k * …`).
+    ///
+    /// # Errors
+    /// A non-finite factor.
     pub fn scaled(&self, k: f64) -> Result<Controller> {
         Controller::parse(&format!("{k} * {}", self.expr))
     }
@@ -207,6 +214,9 @@ impl Controller {
     }
 
     /// The rational part as a continuous state-space model (no delay).
+    ///
+    /// # Errors
+    /// A delay (it has no finite state space) or an improper rational part.
     pub fn state_space(&self) -> Result<StateSpace> {
         TransferFunction {
             elements: vec![vec![self.tf.clone()]],
@@ -235,6 +245,10 @@ pub enum Evaluation {
 
 impl Evaluation {
     /// Prepare the evaluation of `c`.
+    ///
+    /// # Errors
+    /// A controller that cannot be discretised with the method (an improper part, a delay that is
+    /// not a whole number of samples).
     pub fn new(c: &Controller, discrete: Option<(f64, Method)>) -> Result<Evaluation> {
         let Some((dt, method)) = discrete else { return Ok(Evaluation::Continuous) };
         let k = c.delay_s / dt;
@@ -249,6 +263,10 @@ impl Evaluation {
     }
 
     /// The controller's response at `f_hz`.
+    ///
+    /// # Errors
+    /// A continuous controller with a pole on the imaginary axis at `f_hz` (other than an
+    /// integrator's at 0), or a discrete one at `z = e^{jωT}`.
     pub fn at(&self, c: &Controller, f_hz: f64) -> Result<C64> {
         match self {
             Evaluation::Continuous => Ok(c.eval_continuous(C64::new(0.0, TAU * f_hz))),

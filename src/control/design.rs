@@ -30,6 +30,10 @@ pub struct Design {
 impl Design {
     /// Check the structure: `tu` is `nu × n`, `ty` is `n × ny`, the closing order names loops
     /// with controllers, once each.
+    ///
+    /// # Errors
+    /// Compensators that do not fit the number of loops, a closing order naming a loop twice or a
+    /// loop without a controller, a non-finite skew.
     pub fn new(
         loops: Vec<Option<Controller>>,
         tu: DMatrix<f64>,
@@ -82,6 +86,9 @@ impl Design {
     }
 
     /// The controller with its evaluation (discretised when asked).
+    ///
+    /// # Errors
+    /// A loop controller that cannot be evaluated as asked (see [`Evaluation::new`]).
     pub fn controller(&self) -> Result<MimoController> {
         let loops = self
             .loops
@@ -98,6 +105,9 @@ impl Design {
     }
 
     /// Check that `frf` fits the structure and its lines lie below the loop's Nyquist frequency.
+    ///
+    /// # Errors
+    /// An FRF of other dimensions than the structure, or a line above the loop's Nyquist frequency.
     pub fn check(&self, frf: &Frf) -> Result<()> {
         let (ny, nu, _) = frf.shape();
         if self.tu.nrows() != nu || self.ty.ncols() != ny {
@@ -126,6 +136,9 @@ impl Design {
 
     /// The design with loop `i`'s controller multiplied by `gains[i]` (loops without a
     /// controller ignore their factor).
+    ///
+    /// # Errors
+    /// A non-finite factor.
     pub fn scaled(&self, gains: &[f64]) -> Result<Design> {
         let loops = self
             .loops

@@ -55,6 +55,9 @@ impl DiscretizationSpec {
         }
     }
     /// `(dt, method)`.
+    ///
+    /// # Errors
+    /// A non-positive rate, or a prewarp frequency for a hold equivalent.
     pub fn to_method(&self) -> Result<(f64, Method)> {
         if !(self.fs_hz.is_finite() && self.fs_hz > 0.0) {
             return Err(Error::data(format!("fs_hz {} must be positive", self.fs_hz)));
@@ -127,6 +130,12 @@ impl ControllerFile {
 
     /// The design it describes (disk skew 0), checked: shapes, loop indices, and that `num`,
     /// `den`, `delay_s` are those of `expr`.
+    ///
+    /// # Errors
+    /// Compensator rows that are empty, of unequal length or non-finite, a shape that does not fit
+    /// the channels, a loop index outside the structure or given twice, an expression that does not
+    /// parse or whose coefficients differ from `num`/`den`/`delay_s`, a bad discretisation or
+    /// closing order.
     pub fn to_design(&self) -> Result<super::Design> {
         use crate::control::Controller;
         let tu = matrix_of("tu", &self.tu)?;
@@ -175,6 +184,10 @@ impl ControllerFile {
     }
 
     /// Read and check a controller file.
+    ///
+    /// # Errors
+    /// A file that cannot be read, is not `frfkit/controller@1` or describes no valid design
+    /// ([`ControllerFile::to_design`]).
     pub fn read(path: &Path) -> Result<ControllerFile> {
         let f = Envelope::<ControllerFile>::read(path)?.body;
         f.to_design().map_err(|e| e.context(path.display()))?;

@@ -20,6 +20,9 @@ pub struct MimoController {
 
 impl MimoController {
     /// Check the shapes: `tu` is `nu × n`, `ty` is `n × ny`, `n = loops.len()`.
+    ///
+    /// # Errors
+    /// `tu` or `ty` not of the sizes the loops need.
     pub fn new(
         loops: Vec<Option<(Controller, Evaluation)>>,
         tu: DMatrix<f64>,
@@ -39,6 +42,9 @@ impl MimoController {
     }
 
     /// `diag(C_i)` at `f_hz`.
+    ///
+    /// # Errors
+    /// A loop controller that cannot be evaluated at `f_hz`.
     pub fn diagonal_at(&self, f_hz: f64) -> Result<Vec<C64>> {
         self.loops
             .iter()
@@ -50,6 +56,9 @@ impl MimoController {
     }
 
     /// `K(f)`, `nu × ny`.
+    ///
+    /// # Errors
+    /// A loop controller that cannot be evaluated at `f_hz`.
     pub fn at(&self, f_hz: f64) -> Result<DMatrix<C64>> {
         let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.diagonal_at(f_hz)?));
         Ok(self.tu.map(|v| C64::new(v, 0.0)) * d * self.ty.map(|v| C64::new(v, 0.0)))

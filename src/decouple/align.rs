@@ -22,6 +22,9 @@ use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
 /// ALIGN: the real `K` with `K Z ≈ diag(e^{jθᵢ})` (module doc).
+///
+/// # Errors
+/// A non-square matrix, or one whose aligned real approximation is singular.
 pub fn align(z: &DMatrix<C64>) -> Result<DMatrix<f64>> {
     let n = z.nrows();
     if z.ncols() != n || n == 0 {
@@ -62,6 +65,9 @@ impl Compensators {
     /// Rows of `T_y` and columns of `T_u` scaled to unit 2-norm with a non-negative diagonal
     /// entry: µ of the interaction matrix is invariant under these diagonal scalings
     /// (`E → D E D⁻¹`), unlike scalings of the rows of `T_u` (module `optimal`).
+    ///
+    /// # Errors
+    /// A compensator with a zero row or column.
     pub fn normalised(mut self) -> Result<Self> {
         let n = self.tu.nrows();
         for i in 0..n {
@@ -130,6 +136,10 @@ fn inverse(m: &DMatrix<C64>, what: &str) -> Result<DMatrix<C64>> {
 
 /// `align-eig`: `T_y = ALIGN(W)`, `T_u = ALIGN((W⁻¹)ᵀ)ᵀ` for `G = W Λ W⁻¹` (eqs. 5.1–5.4 with
 /// the sides as in the module doc).
+///
+/// # Errors
+/// A matrix whose eigendecomposition fails or whose eigenvectors are dependent, or an ALIGN problem
+/// that is singular.
 pub fn align_eig(g: &DMatrix<C64>) -> Result<Compensators> {
     let w = eigenvectors(g)?;
     let winv = inverse(&w, "the eigenvector matrix (G is not diagonalisable)")?;
@@ -138,6 +148,9 @@ pub fn align_eig(g: &DMatrix<C64>) -> Result<Compensators> {
 
 /// `svd`: `G = U Σ Vᴴ`, `T_y = ALIGN(U) ≈ Uᴴ`, `T_u = ALIGN(V̄)ᵀ ≈ V` (Skogestad &
 /// Postlethwaite 2005, §3.3.4 and §10.6).
+///
+/// # Errors
+/// A matrix whose SVD fails, or an ALIGN problem that is singular.
 pub fn svd(g: &DMatrix<C64>) -> Result<Compensators> {
     let d = crate::numerics::linalg::svd_complex(g)?;
     let v_conj = d.vt.transpose(); // (Vᴴ)ᵀ = V̄
@@ -145,6 +158,9 @@ pub fn svd(g: &DMatrix<C64>) -> Result<Compensators> {
 }
 
 /// `align-direct`: `T_y = I`, `T_u = ALIGN(Gᵀ)ᵀ ≈ G⁻¹` up to the diagonal (§5.2.2).
+///
+/// # Errors
+/// A non-square or singular matrix.
 pub fn align_direct(g: &DMatrix<C64>) -> Result<Compensators> {
     let n = g.nrows();
     Compensators { ty: DMatrix::identity(n, n), tu: align(&g.transpose())?.transpose() }.normalised()

@@ -25,6 +25,9 @@ use nalgebra::{DMatrix, Matrix2};
 pub use stage::{CandidateLines, ComparisonController, DecoupleReport, DecoupleRequest, decouple};
 
 /// `E = (G − Ĝ) Ĝ⁻¹` with `Ĝ = diag(G)` (eq. 5.5): `E_ij = G_ij / G_jj` off the diagonal, 0 on it.
+///
+/// # Errors
+/// A zero diagonal element.
 pub fn interaction_matrix(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
     let n = g.nrows();
     if let Some(j) = (0..n).find(|&j| g[(j, j)].norm() == 0.0) {
@@ -53,12 +56,18 @@ pub fn one_way(e: &DMatrix<C64>) -> f64 {
 }
 
 /// Relative gain array `G ∘ (G⁻¹)ᵀ`.
+///
+/// # Errors
+/// A singular `G`.
 pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
     let inv = g.clone().try_inverse().ok_or_else(|| Error::numerical("G is singular: no RGA"))?;
     Ok(g.component_mul(&inv.transpose()))
 }
 
 /// `σ̄(G)/σ(G)`.
+///
+/// # Errors
+/// A matrix whose SVD fails (a non-finite entry).
 pub fn condition(g: &DMatrix<C64>) -> Result<f64> {
     let s = crate::numerics::linalg::svd_complex(g)?.s;
     Ok(s[0] / s[s.len() - 1])
@@ -104,6 +113,10 @@ fn interaction_2x2_powers(g: &Matrix2<C64>, tu: &Matrix2<f64>, ty: &Matrix2<f64>
 impl PlantSet {
     /// Check that every FRF is square with the channels and lines of the first; `names[m]`
     /// labels FRF m in errors.
+    ///
+    /// # Errors
+    /// No FRF, a non-square plant or one smaller than 2×2, FRFs of other channels or lines than the
+    /// first, a diagonal element that is zero at a line.
     pub fn new(frfs: &[Frf], names: &[String]) -> Result<PlantSet> {
         let first = frfs.first().ok_or_else(|| Error::usage("no FRF to decouple"))?;
         let (ny, nu, nf) = first.shape();
@@ -209,6 +222,9 @@ pub enum AlignMethod {
 
 impl AlignMethod {
     /// Compensators from `G(jω₀)`.
+    ///
+    /// # Errors
+    /// As the chosen method ([`align::align_eig`], [`align::svd`], [`align::align_direct`]).
     pub fn compute(self, g: &DMatrix<C64>) -> Result<Compensators> {
         match self {
             AlignMethod::Eig => align::align_eig(g),
@@ -232,6 +248,9 @@ pub struct Selected {
 /// Eq. (5.9), steps 1–5: candidates at every (FRF, line) in `lines`, scored by the 2-norm over
 /// the lines of the worst µ across FRFs; the best is returned. Candidates that cannot be
 /// computed (singular eigenvector matrix, ...) are skipped; none left is an error.
+///
+/// # Errors
+/// No line given, or no candidate that can be computed (the last method error).
 pub fn select(set: &PlantSet, method: AlignMethod, lines: &[usize], weight: &[f64]) -> Result<Selected> {
     let mut best: Option<Selected> = None;
     let mut last_err = None;
@@ -312,6 +331,13 @@ pub struct OptimalResult {
 /// solutions, plus seeded random ones), keeping the best. For n > 2 the objective uses µ's
 /// upper bound at Osborne's balancing ([`mu::mu_upper_balanced`]) rather than the minimised
 /// bound, which would put an optimisation inside every evaluation.
+///
+/// # Errors
+/// No start for which every decoupled diagonal element stays non-zero, or compensators that cannot
+/// be normalised.
+///
+/// # Panics
+/// Never for a set built by [`PlantSet::new`]: the starts always include the identity.
 pub fn optimal(
     set: &PlantSet,
     weight: &[f64],
@@ -513,6 +539,9 @@ pub struct MethodResult {
 }
 
 /// `[σ(T)/σ̄(T), σ̄(T)/σ(T)]` (eq. 5.11).
+///
+/// # Errors
+/// A singular `T_y`.
 pub fn s_bound_factors(ty: &DMatrix<f64>) -> Result<[f64; 2]> {
     let s = crate::numerics::linalg::svd_real(ty)?.s;
     let (hi, lo) = (s[0], s[s.len() - 1]);
@@ -551,6 +580,12 @@ fn result(
 /// every candidate line). The ALIGN methods choose their candidate by eq. (5.9) over
 /// `opts.lines` and all FRFs; the optimal ones start from those solutions, the identity and
 /// seeded random points. An error only when every method fails.
+///
+/// # Errors
+/// A weight vector not of one weight per line, or every method failing (the last error).
+///
+/// # Panics
+/// Never: an empty result means a method failed and left its error.
 pub fn compare(set: &PlantSet, opts: &DecoupleOptions) -> Result<(Vec<MethodResult>, Vec<String>)> {
     if opts.weight.len() != set.freq_hz.len() {
         return Err(Error::usage("one weight per line is needed"));
@@ -602,6 +637,9 @@ pub fn compare(set: &PlantSet, opts: &DecoupleOptions) -> Result<(Vec<MethodResu
 /// `G_d = T_y G T_u` as an FRF (inputs `<input>_T`, outputs `<output>_T`). The std is propagated
 /// to first order treating the elements' errors as independent:
 /// `σ²(G_d,kl) = Σ_ij T_y,ki² σ²_ij T_u,jl²`; coherence and confidence discs are dropped.
+///
+/// # Errors
+/// Compensators of the wrong size, or a decoupled FRF that breaks an FRF invariant.
 pub fn decoupled_frf(frf: &Frf, t: &Compensators) -> Result<Frf> {
     let (n, _, nf) = frf.shape();
     let mats: Vec<DMatrix<C64>> =
@@ -635,6 +673,9 @@ pub fn decoupled_frf(frf: &Frf, t: &Compensators) -> Result<Frf> {
 }
 
 /// Eqs. (5.7)–(5.8) at one line: `S_d = (I + T_y G T_u C)⁻¹` and `S = (I + G T_u C T_y)⁻¹`.
+///
+/// # Errors
+/// A singular `I + G_d C` or `I + G T_u C T_y` (a closed-loop pole on the axis).
 pub fn sensitivities(
     g: &DMatrix<C64>,
     c: &DMatrix<C64>,
@@ -654,6 +695,12 @@ pub fn sensitivities(
 
 /// `W(ω)` at `freq_hz` from a table `(f, w)` (increasing f): linear in log f between the
 /// points, constant beyond them.
+///
+/// # Errors
+/// An empty table, a non-positive frequency or a negative weight, frequencies that do not increase.
+///
+/// # Panics
+/// Never: an inner frequency always has a table interval above it.
 pub fn weight_from_table(table: &[(f64, f64)], freq_hz: &[f64]) -> Result<Vec<f64>> {
     if table.is_empty() {
         return Err(Error::data("the weight table is empty"));
@@ -707,6 +754,9 @@ pub struct Measures {
 }
 
 /// [`Measures`] of FRF `m` of the set under `t`.
+///
+/// # Errors
+/// A line where the condition number or the RGA cannot be computed (a singular `G`).
 pub fn measures(set: &PlantSet, m: usize, t: &Compensators) -> Result<Measures> {
     let none = Compensators { tu: DMatrix::identity(set.n, set.n), ty: DMatrix::identity(set.n, set.n) };
     let (mut lower, mut cond, mut rgas) = (Vec::new(), Vec::new(), Vec::new());
@@ -732,6 +782,9 @@ pub fn measures(set: &PlantSet, m: usize, t: &Compensators) -> Result<Measures> 
 
 /// `| |S_d(1,1)| − |S(1,1)| | / |S(1,1)|` at every line of FRF `m`, with the controller's
 /// response `c[l]` at the lines (Figure 5.4).
+///
+/// # Errors
+/// A singular closed loop at a line (see [`sensitivities`]).
 pub fn s11_relative_error(
     set: &PlantSet,
     m: usize,

@@ -197,6 +197,9 @@ pub struct LinearFit {
 /// of `R` with a relative rank tolerance `1e-13`, so that a rank-deficient basis (coincident
 /// poles) still gives the minimum-norm solution. Returns `x` and the condition number of the
 /// scaled matrix (Golub & Van Loan, *Matrix Computations*, 4th ed., §5.3 and §5.5).
+///
+/// # Panics
+/// If `a` has a non-finite entry or no column (the callers check both).
 pub fn lstsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
     let n = a.ncols();
     if n == 0 {
@@ -233,6 +236,9 @@ pub fn lstsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
 
 /// An orthonormal basis of the null space of `g` (columns), from its full SVD; the identity
 /// when `g` has no rows.
+///
+/// # Panics
+/// If `g` has a non-finite entry.
 pub fn null_space(g: &DMatrix<f64>) -> DMatrix<f64> {
     let n = g.ncols();
     if g.nrows() == 0 {

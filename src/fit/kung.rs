@@ -156,6 +156,10 @@ pub const EXCITATION_TOL: f64 = 1e-9;
 /// none, the baseline is 0 and the excitation starts at sample 0). Exactly one input may
 /// move: as a single pulse at sample `pretrigger` (impulse) or a constant from there on
 /// (step), within [`EXCITATION_TOL`] of its amplitude; `want` forces the kind.
+///
+/// # Errors
+/// Too few samples after the pre-trigger, a non-finite sample, no or several excited inputs, an
+/// excitation that does not start at the pre-trigger or is neither the wanted pulse nor step.
 pub fn extract_response(
     inputs: &[(&str, &[f64])],
     outputs: &[(&str, &[f64])],
@@ -239,6 +243,9 @@ pub fn extract_response(
 }
 
 /// Sample-wise mean of repeated runs (all of the same length) — the M-run averaging of §3.9.1.
+///
+/// # Errors
+/// No runs, or runs of different lengths.
 pub fn average(runs: &[Vec<DMatrix<f64>>]) -> Result<Vec<DMatrix<f64>>> {
     let first = runs.first().ok_or_else(|| Error::usage("no runs to average"))?;
     if runs.iter().any(|r| r.len() != first.len()) {
@@ -254,6 +261,10 @@ pub fn average(runs: &[Vec<DMatrix<f64>>]) -> Result<Vec<DMatrix<f64>>> {
 }
 
 /// Realise a discrete model with sample time `dt` from `data[n]` (`q × p`, `n = 0…N−1`).
+///
+/// # Errors
+/// No or inconsistent samples, a non-finite value, a Hankel matrix larger than the record or
+/// without rows, a Hankel SVD that fails, an order of 0 or above the rank.
 #[allow(clippy::too_many_arguments)]
 pub fn realize(
     response: Response,

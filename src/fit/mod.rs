@@ -330,6 +330,9 @@ pub fn element_errors(model: &[C64], data: &[C64]) -> (f64, f64, f64, f64, f64, 
 
 /// The residual `H − Ĥ` of `model` at the lines of `frf` (with the data's `std`, so that the
 /// two can be compared), e.g. for plotting.
+///
+/// # Errors
+/// A model that cannot be evaluated at the lines or maps other channels.
 pub fn residual(frf: &Frf, model: &StateSpace) -> Result<Frf> {
     let m = Frf::from_model(model, &frf.freq_hz)?;
     if m.shape() != frf.shape() {
@@ -346,9 +349,10 @@ pub fn residual(frf: &Frf, model: &StateSpace) -> Result<Frf> {
 }
 
 /// Fit a common-denominator rational model to every element of `frf` (module doc): the
-/// problem set up and Levy/SK from the starting poles ([`init`]), the poles refined by
-/// Levenberg–Marquardt ([`lm`]), realised by Gilbert's method ([`realise`]) and reported with
-/// their uncertainty and significance ([`report`]).
+/// problem set up and Levy/SK from the starting poles, the poles refined by
+/// Levenberg–Marquardt ([`lm`]), realised by Gilbert's method and reported with their
+/// uncertainty and significance (in the private stages `init`, `lm::polish`, `realise`,
+/// `report`).
 ///
 /// # Errors
 /// An order or relative degree the lines cannot support, a line above the Nyquist frequency of

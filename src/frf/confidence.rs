@@ -13,6 +13,9 @@
 
 /// p-quantile of the F distribution with (2, d2) degrees of freedom, in closed form: its CDF is
 /// `1 − (1 + 2x/d2)^(−d2/2)`, so `x_p = (d2/2)·((1 − p)^(−2/d2) − 1)`.
+///
+/// # Panics
+/// If `p` lies outside `[0, 1)` or `d2` is not positive.
 pub fn f2_quantile(p: f64, d2: f64) -> f64 {
     assert!((0.0..1.0).contains(&p) && d2 > 0.0);
     0.5 * d2 * ((1.0 - p).powf(-2.0 / d2) - 1.0)

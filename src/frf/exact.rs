@@ -84,6 +84,10 @@ pub fn coverage(n: &RelativeNoise, r: f64) -> f64 {
 }
 
 /// The radius `r` with `P(|z − 1| ≤ r) = p`, by Newton–Raphson (eqs. C.18–C.21).
+///
+/// # Errors
+/// Relative noise levels that are not finite and positive, a correlation outside the unit disc, a
+/// level `p` outside (0, 1).
 pub fn radius(n: &RelativeNoise, p: f64) -> Result<f64> {
     if !(n.sigma_y >= 0.0 && n.sigma_u > 0.0 && n.rho.norm() <= 1.0 + 1e-12) {
         return Err(Error::numerical("exact confidence: the relative noise levels are not valid"));

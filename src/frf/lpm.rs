@@ -51,6 +51,10 @@ pub struct Lpm {
 
 /// LPM at the bins `at` (indices into the spectra) from full-record spectra `y[out][bin]`,
 /// `u[in][bin]`.
+///
+/// # Errors
+/// A window that leaves no noise degrees of freedom, a bin whose window leaves the record, or a
+/// singular local regression (no excitation).
 pub fn lpm(y: &[Vec<C64>], u: &[Vec<C64>], at: &[usize], opts: LpmOptions, p: f64) -> Result<Lpm> {
     let (ny, nu) = (y.len(), u.len());
     let nb = y[0].len();

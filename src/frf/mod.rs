@@ -57,6 +57,9 @@ pub struct Frf {
 
 impl Frf {
     /// Check shapes, finiteness and increasing frequencies.
+    ///
+    /// # Errors
+    /// An FRF that breaks an invariant ([`Frf::validate`]).
     pub fn new(
         inputs: Vec<String>,
         outputs: Vec<String>,
@@ -106,6 +109,11 @@ impl Frf {
     }
 
     /// Check every invariant of the type.
+    ///
+    /// # Errors
+    /// No output, input or frequency; arrays that do not match the shape; a confidence level
+    /// outside (0, 1); negative or non-finite std, coherence or radii; frequencies that are
+    /// negative, non-finite or not increasing; a non-finite response.
     pub fn validate(&self) -> Result<()> {
         let (ny, nu, nf) = self.shape();
         let len = ny * nu * nf;
@@ -154,6 +162,9 @@ impl Frf {
     }
 
     /// Build from one `ny × nu` matrix per frequency.
+    ///
+    /// # Errors
+    /// Matrices not of the names' shape, or an FRF that breaks an invariant ([`Frf::validate`]).
     pub fn from_matrices(
         inputs: Vec<String>,
         outputs: Vec<String>,
@@ -165,6 +176,9 @@ impl Frf {
     }
 
     /// The frequency response of a model at `freq_hz`.
+    ///
+    /// # Errors
+    /// A model with a pole at one of the frequencies, or frequencies that are not increasing.
     pub fn from_model(model: &StateSpace, freq_hz: &[f64]) -> Result<Frf> {
         let g = model.frequency_response(freq_hz)?;
         Frf::from_matrices(model.inputs.clone(), model.outputs.clone(), freq_hz.to_vec(), &g)
@@ -180,6 +194,9 @@ pub fn line_index(freq_hz: &[f64], f: f64) -> Option<usize> {
 impl Frf {
     /// The FRF at a subset of its lines, each of `freq_hz` matched within 1e-9 relative (std,
     /// coherence and confidence follow); a frequency that is not one of its lines is an error.
+    ///
+    /// # Errors
+    /// A frequency that is not one of the FRF's lines.
     pub fn select_lines(&self, freq_hz: &[f64]) -> Result<Frf> {
         let mut idx: Vec<usize> = freq_hz
             .iter()
@@ -214,6 +231,9 @@ impl Frf {
 
 /// `points` frequencies log-spaced from `f_lo` to `f_hi` (both > 0) inclusive, for drawing
 /// models; the ends are exact.
+///
+/// # Errors
+/// Non-positive or non-finite ends, `f_lo ≥ f_hi`, or fewer than 2 points.
 pub fn log_grid(f_lo: f64, f_hi: f64, points: usize) -> Result<Vec<f64>> {
     if !(f_lo > 0.0 && f_hi > f_lo && f_hi.is_finite()) || points < 2 {
         return Err(Error::usage(format!(

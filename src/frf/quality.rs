@@ -55,6 +55,9 @@ pub fn convergence(spec: &PeriodSpectra, channel: usize) -> Vec<f64> {
 /// statistic `D = max(D⁺, D⁻)` and its p-value by the analytic approximation of Dallal &
 /// Wilkinson (1986, *The American Statistician* 40(4)), which is accurate below 0.1 — the
 /// region that decides a test at α = 0.05; larger values are capped at 1. `n ≥ 5`.
+///
+/// # Panics
+/// With fewer than 5 samples.
 pub fn lilliefors(x: &[f64]) -> (f64, f64) {
     let n = x.len();
     assert!(n >= 5, "Lilliefors' test needs at least 5 samples");

@@ -53,6 +53,10 @@ pub struct CrossSpectra {
 impl WelchCollector {
     /// Segments of `l` samples overlapping by the fraction `overlap ∈ [0, 1)`, window
     /// `window`, cross-spectra of `channels` signals at the DFT bins `bins` of a segment.
+    ///
+    /// # Errors
+    /// A segment of fewer than 4 samples, an overlap outside [0, 1), a bin outside the one-sided
+    /// spectrum.
     pub fn new(l: usize, overlap: f64, window: Window, bins: &[usize], channels: usize) -> Result<Self> {
         if l < 4 {
             return Err(Error::usage("a segment needs at least 4 samples"));
@@ -78,6 +82,9 @@ impl WelchCollector {
     }
 
     /// Add one row (one value per channel).
+    ///
+    /// # Panics
+    /// If `row` has fewer values than channels.
     pub fn push(&mut self, row: &[f64]) {
         for (b, &v) in self.buf.iter_mut().zip(row) {
             b.push(v);
@@ -107,6 +114,9 @@ impl WelchCollector {
     }
 
     /// Average, smooth over `2·daniell + 1` bins and return the cross-spectra.
+    ///
+    /// # Errors
+    /// A record of fewer than 2 segments.
     pub fn finish(self, daniell: usize) -> Result<CrossSpectra> {
         let k = self.segments;
         if k < 2 {
@@ -160,6 +170,9 @@ pub struct H1 {
 
 /// H1 estimate from cross-spectra of channels `[y (ny), u (nu), r (nr)]`. With `nr = 0` the
 /// direct `G = S_yu S_uu⁻¹`; with references (nr = nu = ny) the indirect `G = S_yr S_ur⁻¹`.
+///
+/// # Errors
+/// A singular excitation cross-spectrum at a bin (no excitation there).
 pub fn h1(cs: &CrossSpectra, ny: usize, nu: usize, nr: usize, p: f64) -> Result<H1> {
     let nx = if nr > 0 { nr } else { nu };
     let x0 = if nr > 0 { ny + nu } else { ny };

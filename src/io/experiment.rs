@@ -28,6 +28,11 @@ pub trait ExperimentSource {
     /// into [`ExperimentSource::names`]), in that order. Only those columns (and the time
     /// column) are parsed and checked. `fs_hz` is the sample rate given by the user: required
     /// without a time column, checked against it otherwise.
+    ///
+    /// # Errors
+    /// A field that is not a number, a row of the wrong length, a non-uniform or mismatched sample
+    /// rate, a truncated or unreadable file, or an error of `sink`; every error names the file,
+    /// line and column.
     fn stream(
         &mut self,
         columns: &[usize],
@@ -40,13 +45,22 @@ pub trait ExperimentSource {
     /// `fs_hz` and a time column, a source may compute it from the first and last time stamps
     /// instead (`stream` later checks the sampling is uniform, which makes that exact).
     /// `columns` are those a later `stream` will read (a log's channels may differ in length).
+    ///
+    /// # Errors
+    /// A file that cannot be read to the end.
     fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize>;
 
     /// Lowercase hex SHA-256 of the file's bytes, computed as they were read (the rest of the
     /// file is read first if a stream stopped early).
+    ///
+    /// # Errors
+    /// A file that cannot be read to the end.
     fn sha256_hex(&mut self) -> Result<String>;
 
     /// Index of column `name`, or an error naming the file and the columns it has.
+    ///
+    /// # Errors
+    /// A column the file does not have (the error lists those it has).
     fn column_index(&self, name: &str) -> Result<usize> {
         self.names()
             .iter()
@@ -68,11 +82,17 @@ pub struct ReadOptions {
 }
 
 /// Open an experiment file by its extension: `.csv`, `.csv.gz` or `.mcap`.
+///
+/// # Errors
+/// An unknown extension, or a file that cannot be opened or whose header is invalid.
 pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
     open_experiment_with(path, &ReadOptions::default())
 }
 
 /// [`open_experiment`] with options.
+///
+/// # Errors
+/// An unknown extension, or a file that cannot be opened or whose header is invalid.
 pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dyn ExperimentSource>> {
     let name = path.to_string_lossy();
     if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
@@ -112,6 +132,9 @@ impl Experiment {
         self.len() == 0
     }
     /// The samples of column `name`, or an error naming the file and the columns it has.
+    ///
+    /// # Errors
+    /// A column the experiment does not have (the error lists those it has).
     pub fn column(&self, name: &str) -> Result<&[f64]> {
         self.names
             .iter()
@@ -122,6 +145,9 @@ impl Experiment {
 }
 
 /// Collect every column of a source into memory.
+///
+/// # Errors
+/// Whatever the source's [`ExperimentSource::stream`] refuses.
 pub fn collect(mut src: Box<dyn ExperimentSource>, fs_hz: Option<f64>) -> Result<Experiment> {
     let names = src.names().to_vec();
     let all: Vec<usize> = (0..names.len()).collect();
@@ -137,16 +163,25 @@ pub fn collect(mut src: Box<dyn ExperimentSource>, fs_hz: Option<f64>) -> Result
 
 /// Read a whole experiment file into memory. `fs_hz` is the user's sample rate, required
 /// without a time column.
+///
+/// # Errors
+/// As [`open_experiment`] and [`ExperimentSource::stream`].
 pub fn read_experiment(path: &Path, fs_hz: Option<f64>) -> Result<Experiment> {
     read_experiment_with(path, fs_hz, &ReadOptions::default())
 }
 
 /// [`read_experiment`] with options.
+///
+/// # Errors
+/// As [`open_experiment_with`] and [`ExperimentSource::stream`].
 pub fn read_experiment_with(path: &Path, fs_hz: Option<f64>, options: &ReadOptions) -> Result<Experiment> {
     collect(open_experiment_with(path, options)?, fs_hz)
 }
 
 /// Read a CSV table of numbers with no time semantics (every column is data, `t` included).
+///
+/// # Errors
+/// A file that cannot be read or parsed as numbers.
 pub fn read_table(path: &Path) -> Result<Experiment> {
     collect(Box::new(CsvSource::open(path, false)?), Some(1.0))
 }

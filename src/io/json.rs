@@ -10,6 +10,9 @@ use serde_json::Value;
 
 /// Serialize `value` to frfkit's JSON layout: objects one key per line, arrays of scalars
 /// wrapped at about 100 columns, arrays of arrays one element per line. Ends with a newline.
+///
+/// # Errors
+/// A value that cannot be serialized, or a non-finite number.
 pub fn to_pretty_string<T: Serialize>(value: &T) -> Result<String> {
     let v = serde_json::to_value(value).map_err(|e| Error::numerical(format!("cannot serialize: {e}")))?;
     if has_null(&v) {

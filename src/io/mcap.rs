@@ -208,11 +208,17 @@ fn last_good_offset(path: &Path) -> u64 {
 
 impl McapSource {
     /// Open `path`, timed by the log time (module doc).
+    ///
+    /// # Errors
+    /// A file that cannot be opened, is not MCAP, is truncated or damaged, or has no JSON channel.
     pub fn open(path: &Path) -> Result<McapSource> {
         McapSource::open_with(path, None)
     }
 
     /// Open `path`, timed by the log time or by the message field `time_field` (module doc).
+    ///
+    /// # Errors
+    /// As [`McapSource::open`].
     pub fn open_with(path: &Path, time_field: Option<&str>) -> Result<McapSource> {
         let p = path.display();
         let mut file = File::open(path).map_err(|e| Error::io(path, "read", &e))?;

@@ -51,6 +51,10 @@ impl OutputSet {
 
     /// Write `path` through `fill` into a temporary file next to it. Parent directories are
     /// created. Staging the same path twice is an error.
+    ///
+    /// # Errors
+    /// A path staged twice or without a file name, a directory that cannot be created, an error of
+    /// `fill` or of the file system.
     pub fn write(
         &mut self,
         path: &Path,
@@ -89,6 +93,9 @@ impl OutputSet {
     }
 
     /// Write a whole byte buffer.
+    ///
+    /// # Errors
+    /// As [`OutputSet::write`].
     pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<()> {
         self.write(path, |w| w.write_all(bytes))
     }
@@ -106,6 +113,9 @@ impl OutputSet {
     /// the set as a whole is not: should the operating system fail a rename midway (full
     /// disk, permissions changed during the run), files renamed before it stay replaced and
     /// the rest are removed, and the error names the file.
+    ///
+    /// # Errors
+    /// A rename that fails (the error names the file), or standard output that cannot be written.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
         let staged = std::mem::take(&mut self.staged);
         let mut done = Vec::with_capacity(staged.len());
@@ -153,6 +163,9 @@ fn stdin_bytes() -> Result<Vec<u8>> {
 }
 
 /// Read a whole file (`-`: standard input), with an error naming it.
+///
+/// # Errors
+/// A file (or standard input) that cannot be read.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     if is_stdio(path) {
         return stdin_bytes();
@@ -162,6 +175,9 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
 
 /// Lowercase hex SHA-256 of a file (`-`: of standard input), read in 1 MiB blocks (constant
 /// memory).
+///
+/// # Errors
+/// A file (or standard input) that cannot be read.
 pub fn sha256_file(path: &Path) -> Result<String> {
     use std::io::Read;
     if is_stdio(path) {
@@ -193,6 +209,9 @@ impl<R: std::io::Read> HashingReader<R> {
         HashingReader { inner, hasher: Sha256::new() }
     }
     /// Read what is left and return the lowercase hex hash of every byte.
+    ///
+    /// # Errors
+    /// A read that fails.
     pub fn finish_hex(mut self) -> Result<String> {
         std::io::copy(&mut self, &mut std::io::sink()).map_err(|e| Error::data(format!("read: {e}")))?;
         Ok(hex(&self.hasher.finalize()))

@@ -132,6 +132,10 @@ fn interval(mut v: Vec<f64>, est: Option<f64>, level: f64) -> Option<Interval> {
 
 impl Design {
     /// Loop `i`'s gain on `frf` with the loops `closed` closed: `(lines, L)` at the positive lines.
+    ///
+    /// # Errors
+    /// A loop without a controller, a controller that cannot be evaluated, or a singular equivalent
+    /// plant at a line.
     pub fn loop_gain(
         &self,
         frf: &Frf,
@@ -179,6 +183,10 @@ impl Design {
     }
 
     /// Margins of every loop in [`Design::order`], each with its [`Design::closed_before`].
+    ///
+    /// # Errors
+    /// An FRF that does not fit the structure, or margins that cannot be computed (see
+    /// [`margins::margins_with_skew`]).
     pub fn analyse_loops(&self, frfs: &[Frf]) -> Result<Vec<LoopAnalysis>> {
         let mc = self.controller()?;
         let mut out = Vec::new();
@@ -214,6 +222,9 @@ impl Design {
     /// Loop-at-a-time margins of the MIMO loop: each loop broken with every other loop that has a
     /// controller closed (Skogestad & Postlethwaite 2005, §9.1; the disk version is Seiler et al.
     /// 2020's loop-at-a-time disk margin).
+    ///
+    /// # Errors
+    /// As [`Design::analyse_loops`].
     pub fn loop_at_a_time(&self, frfs: &[Frf]) -> Result<Vec<LoopAnalysis>> {
         let mc = self.controller()?;
         let with: Vec<usize> = (0..self.loops.len()).filter(|i| self.loops[*i].is_some()).collect();
@@ -229,6 +240,12 @@ impl Design {
     /// `samples` draws `G + σ_G·w` of the FRF, `w` circular complex normal with `E|w|² = 1` per
     /// element and line (the std's definition), at two-sided `level`, as basic bootstrap
     /// intervals around the margins of the FRF itself. `None` without std.
+    ///
+    /// # Errors
+    /// Fewer than 2 samples, a level outside (0, 1), and what the loop gain and margins refuse.
+    ///
+    /// # Panics
+    /// Never: `samples ≥ 2` draws always give the intervals of `‖S‖∞`, `‖T‖∞` and `α`.
     pub fn intervals(
         &self,
         frf: &Frf,
@@ -286,6 +303,10 @@ impl Design {
     /// The full closed loop on `frf` with every loop closed: `S`, `T`, `KS`, `SG` peaks, `|T_ij|`
     /// peaks and the generalised Nyquist verdict with `plant_integrators` poles at the origin
     /// besides the controllers' and `open_loop_unstable` right-half-plane poles.
+    ///
+    /// # Errors
+    /// An FRF that does not fit the structure, a singular closed loop at a line, or too few lines
+    /// for the Nyquist count.
     pub fn closed_loop(
         &self,
         frf: &Frf,

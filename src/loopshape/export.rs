@@ -86,6 +86,10 @@ fn quad(f: &[C64]) -> [f64; 3] {
 }
 
 /// Second-order sections of `k·Π(z − zeros)/Π(z − poles)` (`zeros.len() ≤ poles.len()`).
+///
+/// # Errors
+/// More zeros than poles (an improper controller), or zeros or poles that cannot be paired into
+/// real sections.
 pub fn sections(gain: f64, zeros: Vec<C64>, poles: Vec<C64>) -> Result<Vec<[f64; 6]>> {
     if zeros.len() > poles.len() {
         return Err(Error::numerical("more zeros than poles: the controller is improper"));
@@ -173,6 +177,10 @@ fn zpk(m: &StateSpace) -> (Vec<C64>, Vec<C64>, f64) {
 
 impl DiscreteController {
     /// Discretise every loop of `design` at `dt` by `method` (delays must be whole samples).
+    ///
+    /// # Errors
+    /// A non-positive sample time, or a controller that cannot be discretised or split into
+    /// sections.
     pub fn new(design: &Design, dt: f64, method: Method) -> Result<DiscreteController> {
         let loops = design
             .loops
@@ -215,6 +223,9 @@ impl DiscreteController {
     }
 
     /// The MIMO model `e → u`: `T_u · blockdiag(C_i) · T_y`.
+    ///
+    /// # Errors
+    /// Names that do not fit the controller's channels.
     pub fn state_space(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<StateSpace> {
         let n = self.loops.len();
         let nk: usize = self.loops.iter().flatten().map(|l| l.model.n_states()).sum();
@@ -243,6 +254,9 @@ impl DiscreteController {
     /// A dependency-free C99 implementation `(header, source)` with functions `NAME_reset` and
     /// `NAME_step(state, e, u)` (module doc); coefficients with 17 significant digits. The source
     /// includes the header as `header_file`.
+    ///
+    /// # Errors
+    /// A name that is not a C identifier.
     pub fn c_source(&self, name: &str, header_file: &str) -> Result<(String, String)> {
         if name.is_empty()
             || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
@@ -336,7 +350,7 @@ fn with_delay(model: &StateSpace, k: usize) -> Result<StateSpace> {
 /// What to export.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExportRequest {
-    /// Loop sample time [s] and discretisation.
+    /// Loop sample time \[s\] and discretisation.
     pub dt: f64,
     /// The discretisation.
     pub method: Method,

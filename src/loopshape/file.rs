@@ -208,6 +208,10 @@ pub struct DiscreteControllerFile {
 
 impl DiscreteControllerFile {
     /// The file form of `dc`.
+    ///
+    /// # Errors
+    /// A whole-controller state space that cannot be formed (see
+    /// [`super::export::DiscreteController::state_space`]).
     pub fn new(
         dc: &super::export::DiscreteController,
         inputs: Vec<String>,

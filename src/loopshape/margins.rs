@@ -220,12 +220,18 @@ fn root(x: &[f64], y: &[f64], k: usize, target: f64) -> f64 {
 
 /// Margins of the loop gain `l` sampled at increasing, positive `freq_hz`, with the balanced
 /// disk margin.
+///
+/// # Errors
+/// As [`margins_with_skew`].
 pub fn margins(freq_hz: &[f64], l: &[C64]) -> Result<Margins> {
     margins_with_skew(freq_hz, l, 0.0)
 }
 
 /// [`margins`] with a disk margin of skew `skew` (σ ∈ [−1, 1] is usual: σ = 1 gives the disk
 /// `1/‖S‖∞`, σ = −1 the one of `1/‖T‖∞`).
+///
+/// # Errors
+/// A non-finite skew, fewer than 2 lines, a non-positive frequency, or lines of unequal count.
 pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margins> {
     if !skew.is_finite() {
         return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
@@ -359,6 +365,12 @@ pub struct WorstCase {
 }
 
 /// The worst case of `per` (one [`Margins`] per FRF, at least one).
+///
+/// # Errors
+/// No margins to combine.
+///
+/// # Panics
+/// Never: an empty input is an error before.
 pub fn worst_case(per: &[Margins]) -> Result<WorstCase> {
     if per.is_empty() {
         return Err(Error::usage("no margins to combine"));

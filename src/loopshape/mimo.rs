@@ -40,6 +40,9 @@ pub struct ClosedLoop {
 }
 
 /// The closed loop of `g` (`ny × nu`) and `k` (`nu × ny`) at one line.
+///
+/// # Errors
+/// A singular `I + G K` (a closed-loop pole on the axis).
 pub fn closed_loop(g: &DMatrix<C64>, k: &DMatrix<C64>) -> Result<ClosedLoop> {
     let ny = g.nrows();
     let l = g * k;
@@ -82,6 +85,12 @@ pub const MAX_PHASE_STEP_DEG: f64 = 60.0;
 pub const MAX_END_GAP_DEG: f64 = 30.0;
 
 /// The generalised Nyquist verdict from `det(I + L)` at increasing positive `freq_hz` (module doc).
+///
+/// # Errors
+/// Fewer than 2 lines, or non-positive frequencies.
+///
+/// # Panics
+/// If `det` has fewer values than `freq_hz`.
 pub fn generalized_nyquist(
     freq_hz: &[f64],
     det: &[C64],

@@ -13,6 +13,10 @@ use nalgebra::DMatrix;
 
 /// `G_eq` from the open loops `open` to themselves with the loops `closed` closed by the
 /// controller values `c` (one per closed loop, same order), at one frequency.
+///
+/// # Errors
+/// Loop indices or controller counts that do not fit the plant, a loop both open and closed, or a
+/// singular closed part.
 pub fn equivalent_plant(
     g: &DMatrix<C64>,
     open: &[usize],

@@ -35,6 +35,14 @@ pub struct DesignRequest {
     pub skew: f64,
 }
 
+impl DesignRequest {
+    /// A continuous design of these loops (1-based index, controller expression), without
+    /// decoupling, closed together, balanced disk margins.
+    pub fn new(loops: Vec<(usize, String)>) -> Self {
+        DesignRequest { loops, decoupling: None, close: Vec::new(), discrete: None, skew: 0.0 }
+    }
+}
+
 /// Static compensators around the diagonal controller.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decoupling {
@@ -129,9 +137,9 @@ pub struct IntervalRequest {
 pub struct TuningRequest {
     /// `n²` weights, row-major over the step matrix.
     pub weights: Vec<f64>,
-    /// Constraint: worst-case phase margin over all FRFs at least this [°].
+    /// Constraint: worst-case phase margin over all FRFs at least this \[°\].
     pub min_pm_deg: Option<f64>,
-    /// Constraint: worst-case `‖S‖∞` over all FRFs at most this [dB].
+    /// Constraint: worst-case `‖S‖∞` over all FRFs at most this \[dB\].
     pub max_ms_db: Option<f64>,
 }
 
@@ -142,7 +150,7 @@ pub struct TimeDomainRequest {
     pub source: String,
     /// Discretisation of a continuous design's controllers.
     pub method: Method,
-    /// Length of the step responses [s] (default: the closed loop's settling horizon, ≤ 30 s).
+    /// Length of the step responses \[s\] (default: the closed loop's settling horizon, ≤ 30 s).
     pub step_time: Option<f64>,
     /// Overlay the steps with loop `i`'s (1-based) gain scaled by each factor (Figure 5.6).
     pub step_gains: Option<(usize, Vec<f64>)>,
@@ -173,6 +181,24 @@ pub struct AnalyseRequest {
     pub closed_loop_frfs: bool,
     /// Draw the figures.
     pub plot: bool,
+}
+
+impl AnalyseRequest {
+    /// Margins of the design on the FRFs named so: a stable plant without integrators, no
+    /// intervals, no time domain, no closed-loop FRFs, no figures.
+    pub fn new(frf_names: Vec<String>) -> Self {
+        AnalyseRequest {
+            frf_names,
+            decoupling: None,
+            controller: None,
+            intervals: None,
+            open_loop_unstable: 0,
+            plant_integrators: 0,
+            time_domain: None,
+            closed_loop_frfs: false,
+            plot: false,
+        }
+    }
 }
 
 /// What [`analyse`] found.

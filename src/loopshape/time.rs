@@ -16,6 +16,10 @@ use serde::{Deserialize, Serialize};
 
 /// The closed loop `r → y` of `plant` (`ny × nu`) and `ctrl` (`nu × ny`), both discrete with the
 /// same sample time.
+///
+/// # Errors
+/// A continuous plant or controller, sample times that differ, channels that do not fit, an
+/// algebraic loop without solution.
 pub fn closed_loop(plant: &StateSpace, ctrl: &StateSpace) -> Result<StateSpace> {
     let (Domain::Discrete { dt }, Domain::Discrete { dt: dk }) = (plant.domain, ctrl.domain) else {
         return Err(Error::usage("the closed loop needs a discrete plant and controller"));
@@ -149,6 +153,9 @@ fn metrics(y: &[f64], dt: f64, diagonal: bool) -> StepMetrics {
 }
 
 /// The step-response matrix of the closed loop `cl` over `samples` samples.
+///
+/// # Errors
+/// A continuous closed loop, or fewer than 2 samples.
 pub fn step_matrix(cl: &StateSpace, samples: usize) -> Result<StepMatrix> {
     let Domain::Discrete { dt } = cl.domain else {
         return Err(Error::usage("the step-response matrix needs a discrete closed loop"));
@@ -179,6 +186,9 @@ pub fn tuning_cost(m: &StepMatrix, w: &[f64]) -> f64 {
 
 /// The discrete plant for the time domain: `model` itself if discrete (its sample time must
 /// equal `dt` when given), else its ZOH discretisation at `dt`.
+///
+/// # Errors
+/// A model whose sample time differs from the loop's, or a continuous one without a loop rate.
 pub fn discrete_plant(model: &StateSpace, dt: Option<f64>) -> Result<StateSpace> {
     match (model.domain, dt) {
         (Domain::Discrete { dt: m }, Some(d)) if ((m - d) / m).abs() > 1e-9 => Err(Error::usage(format!(
@@ -195,6 +205,9 @@ pub fn discrete_plant(model: &StateSpace, dt: Option<f64>) -> Result<StateSpace>
 }
 
 /// The closed loop of `design` (controllers discretised by `method`) on the discrete `plant`.
+///
+/// # Errors
+/// A continuous plant, a controller that cannot be discretised, or an algebraic loop.
 pub fn design_loop(design: &Design, plant: &StateSpace, method: Method) -> Result<StateSpace> {
     let Domain::Discrete { dt } = plant.domain else {
         return Err(Error::usage("the plant must be discrete"));
@@ -220,6 +233,9 @@ pub struct Tuned {
 /// Minimise eq. (5.15) over the loops' gain factors (Nelder–Mead in `ln k`, the controller
 /// structure fixed as in the thesis), with an unstable closed loop at infinite cost and
 /// `penalty(design)` (≥ 0, e.g. margin violations on the FRFs) added in units of the start cost.
+///
+/// # Errors
+/// Not `n²` finite non-negative weights, and what the closed loops and `penalty` refuse.
 pub fn tune_gains(
     design: &Design,
     plant: &StateSpace,

@@ -121,6 +121,10 @@ impl StateSpace {
     ///   `A_d = Φ`, `B_d = Γ₁ + (Φ − I)Γ₂`, `C_d = C`, `D_d = D + CΓ₂` (FPW §6.3.2).
     /// * Tustin: with `α = 1/k` and `M = (I − αA)⁻¹`: `A_d = M(I + αA)`, `B_d = √(2α)·MB`,
     ///   `C_d = √(2α)·CM`, `D_d = D + α·CMB`, so that `G_d(z) = G(k(z − 1)/(z + 1))` (FPW §6.3.3).
+    ///
+    /// # Errors
+    /// A discrete model, a non-positive sample time, a bad prewarp frequency, or a matrix
+    /// exponential that fails.
     pub fn c2d(&self, dt: f64, method: Method) -> Result<StateSpace> {
         check_dt(dt)?;
         if let Domain::Discrete { .. } = self.domain {
@@ -170,6 +174,10 @@ impl StateSpace {
     /// * Tustin: the inverse of [`StateSpace::c2d`]'s formulas; with `N = (A_d + I)⁻¹` (so
     ///   that `M = (A_d + I)/2`): `A = k(A_d − I)N`, `B = 2NB_d/√(2α)`, `C = 2C_dN/√(2α)`,
     ///   `D = D_d − C_dNB_d`. Refused when `A_d + I` is singular (a pole at `z = −1`).
+    ///
+    /// # Errors
+    /// A continuous model, a method other than zoh and tustin, a pole at `z = −1` (tustin), or a
+    /// matrix logarithm that does not converge (zoh: poles on the negative real axis).
     pub fn d2c(&self, method: Method) -> Result<StateSpace> {
         let Domain::Discrete { dt } = self.domain else {
             return Err(Error::usage("the model is already continuous"));
@@ -275,6 +283,9 @@ impl StateSpace {
 /// Principal matrix logarithm by inverse scaling and squaring: take Denman–Beavers square
 /// roots until `‖X − I‖₁ ≤ 0.1`, then `log X = 2·atanh(Z) = 2(Z + Z³/3 + Z⁵/5 + …)` with
 /// `Z = (X − I)(X + I)⁻¹`, and multiply by `2^s` (Higham 2008, §11.5 and eq. 11.17).
+///
+/// # Errors
+/// A square root iteration that meets a singular matrix, or no convergence.
 pub fn logm(x: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     let n = x.nrows();
     let id = DMatrix::<f64>::identity(n, n);

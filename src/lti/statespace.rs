@@ -24,6 +24,10 @@ pub struct StateSpace {
 
 impl StateSpace {
     /// Build and check dimensions, finiteness, the sample time and the names.
+    ///
+    /// # Errors
+    /// Matrices of inconsistent sizes or with non-finite entries, names that do not fit them, a
+    /// non-positive sample time.
     pub fn new(
         a: DMatrix<f64>,
         b: DMatrix<f64>,
@@ -81,6 +85,9 @@ impl StateSpace {
     }
 
     /// `G(p) = C (pI − A)⁻¹ B + D` at the complex point `p` (`s` or `z`), by an LU solve.
+    ///
+    /// # Errors
+    /// A pole at `p` (singular `pI − A`).
     pub fn eval_at(&self, p: C64) -> Result<DMatrix<C64>> {
         let n = self.n_states();
         let d = self.d.map(|v| C64::new(v, 0.0));
@@ -97,6 +104,9 @@ impl StateSpace {
     }
 
     /// Frequency response at each frequency (Hz): `s = j2πf` or `z = e^{j2πf·dt}`.
+    ///
+    /// # Errors
+    /// A pole at one of the frequencies.
     pub fn frequency_response(&self, freq_hz: &[f64]) -> Result<Vec<DMatrix<C64>>> {
         freq_hz.iter().map(|&f| self.eval_at(self.domain.point(f))).collect()
     }
@@ -123,6 +133,9 @@ impl StateSpace {
     /// `[[A, B], [0, 0]]·dt` (Van Loan 1978; Franklin, Powell & Workman, *Digital Control of
     /// Dynamic Systems*, §6.3). `C` and `D` are unchanged. A discrete model must already have
     /// sample time `dt` (within 1e-9 relative) and is returned as is.
+    ///
+    /// # Errors
+    /// A non-positive sample time, or a discrete model.
     pub fn c2d_zoh(&self, dt: f64) -> Result<StateSpace> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(Error::usage(format!("sample time {dt} must be positive")));

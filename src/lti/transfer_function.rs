@@ -24,6 +24,9 @@ fn horner(c: &[f64], p: C64) -> C64 {
 
 impl Rational {
     /// Check finiteness and properness (`deg num ≤ deg den`, denominator not zero).
+    ///
+    /// # Errors
+    /// Non-finite coefficients or a zero denominator.
     pub fn new(num: Vec<f64>, den: Vec<f64>) -> Result<Self> {
         if num.iter().chain(&den).any(|v| !v.is_finite()) {
             return Err(Error::data("transfer-function coefficients must be finite"));
@@ -102,6 +105,9 @@ impl TransferFunction {
     /// State-space realisation: every element realised in controllable canonical form and
     /// the realisations stacked block-diagonally (element `(i, j)` driven by input `j`, feeding
     /// output `i`). Exact, but not minimal for MIMO matrices whose elements share poles.
+    ///
+    /// # Errors
+    /// Rows of unequal length, names that do not fit, an improper element.
     pub fn to_state_space(&self) -> Result<StateSpace> {
         let (ny, nu) = self.shape();
         if ny == 0 || nu == 0 || self.elements.iter().any(|r| r.len() != nu) {

@@ -38,6 +38,9 @@ macro_rules! svd_impl {
     ($name:ident, $t:ty, $conj:expr) => {
         /// Full singular value decomposition; an error only if the iteration fails to converge
         /// (non-finite input).
+        ///
+        /// # Errors
+        /// A non-finite entry, or an SVD that does not converge.
         pub fn $name(a: &DMatrix<$t>) -> Result<Svd<$t>> {
             let (m, n) = (a.nrows(), a.ncols());
             if a.iter().any(|v| !finite(v)) {

@@ -30,12 +30,18 @@ pub struct Series<'a> {
 }
 
 /// Draw the Bode grid of all `series` (which must share inputs and outputs) as SVG.
+///
+/// # Errors
+/// No series, series of other channels than the first, or a drawing backend error.
 pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
     bode_grid(title, series, &[])
 }
 
 /// The Bode grid with a third panel per element: the magnitudes of `residual` (e.g. `|H − Ĥ|`
 /// with the data's σ, so that a fit shows whether its error is at the noise level).
+///
+/// # Errors
+/// No residual, and what [`bode_svg`] refuses.
 pub fn bode_with_residual_svg(title: &str, series: &[Series], residual: &[Series]) -> Result<String> {
     if residual.is_empty() {
         return Err(Error::usage("no residual to plot"));
@@ -236,6 +242,9 @@ fn panel<DB: DrawingBackend>(
 
 /// Coherence per element (like Figure 4.2): an ny × nu grid of panels, coherence in [0, 1]
 /// against log frequency, markers at the lines.
+///
+/// # Errors
+/// An FRF without coherence, or without positive frequencies.
 pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
     let coh = frf.coherence.as_ref().ok_or_else(|| Error::usage("the FRF carries no coherence"))?;
     let (ny, nu, nf) = frf.shape();

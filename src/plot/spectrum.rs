@@ -41,6 +41,9 @@ fn log_buckets(bins: &[(f64, f64)], lo: f64, hi: f64, buckets: usize) -> Vec<(f6
 }
 
 /// Draw the time trace and spectrum of one period of each channel.
+///
+/// # Errors
+/// Periods of unequal length or shorter than 2, or a drawing backend error.
 pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<String> {
     let n = channels.first().map_or(0, |c| c.period.len());
     if n < 2 || channels.iter().any(|c| c.period.len() != n) {

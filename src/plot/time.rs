@@ -23,6 +23,9 @@ pub struct Panel<'a> {
 }
 
 /// Draw `panels` stacked vertically against time `t0 + n/fs` seconds.
+///
+/// # Errors
+/// A drawing backend error.
 pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Result<String> {
     let t = time_axis(fs_hz, t0, panels)?;
     let h = if panels.len() > 3 { 150u32 } else { 190 };
@@ -43,6 +46,9 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
 /// Draw `panels` (row-major, `rows × cols`, each with a caption) in a grid against time
 /// `t0 + n/fs` seconds — e.g. the step responses of a MIMO model, from input j (column) to
 /// output i (row).
+///
+/// # Errors
+/// A grid that does not match the panels, or a drawing backend error.
 pub fn time_grid_svg(
     title: &str,
     fs_hz: f64,

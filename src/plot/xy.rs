@@ -16,6 +16,9 @@ pub struct Curve<'a> {
 }
 
 /// Draw `curves` on linear axes.
+///
+/// # Errors
+/// No curve with points, or a drawing backend error.
 pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Result<String> {
     if curves.iter().all(|c| c.x.is_empty()) {
         return Err(Error::usage("nothing to plot"));
@@ -65,6 +68,9 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
 /// Panels of curves against log frequency (x > 0), `cols` per row, each with a caption; the
 /// legend (curve labels) is drawn in the first panel only — e.g. µ(E(ω)) per operating point
 /// for each decoupling method (Figure 5.2).
+///
+/// # Errors
+/// No curve with points, or a drawing backend error.
 pub fn semilogx_panels_svg(
     title: &str,
     y_desc: &str,
@@ -154,6 +160,9 @@ pub struct XyPanel<'a> {
 /// Figure 6.3, σ_CMM against r_s and F_s of Figure 6.7). Point sets and lines are coloured by their
 /// order in each list, so the first point set and the first line (e.g. data and its fit) share
 /// a colour.
+///
+/// # Errors
+/// No panel, or a drawing backend error.
 pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String> {
     if panels.is_empty() || panels.iter().all(|p| p.lines.iter().chain(&p.points).all(|c| c.x.is_empty())) {
         return Err(Error::usage("nothing to plot"));

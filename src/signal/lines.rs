@@ -29,6 +29,10 @@ impl Grid {
     }
     /// Harmonic index of `f_hz`, or an error naming the line and the nearest valid lines.
     /// Lines must satisfy `0 < f < fs/2` and lie on the grid within 1e-6 of a bin.
+    ///
+    /// # Errors
+    /// A non-positive or non-finite frequency, one off the grid `k·fs/N` (the error names the
+    /// nearest valid lines), or one at or above fs/2.
     pub fn harmonic(&self, f_hz: f64) -> Result<usize> {
         let nyq = self.fs_hz / 2.0;
         if !f_hz.is_finite() || f_hz <= 0.0 {
@@ -66,6 +70,9 @@ impl Grid {
         Ok(k)
     }
     /// Harmonic indices of a list of lines, sorted; duplicates are an error.
+    ///
+    /// # Errors
+    /// As [`Grid::harmonic`] for any frequency, and a frequency given twice.
     pub fn harmonics(&self, freqs_hz: &[f64]) -> Result<Vec<usize>> {
         let mut ks = freqs_hz.iter().map(|&f| self.harmonic(f)).collect::<Result<Vec<_>>>()?;
         ks.sort_unstable();
@@ -93,6 +100,10 @@ pub fn show(x: f64) -> String {
 /// Parse a MATLAB-like list of numbers: comma-separated items, each a number `a`, a range
 /// `a:c` (step 1) or `a:b:c` (step `b`, end inclusive within a relative 1e-9), e.g.
 /// `"0.1:0.1:1.5,2:15"`. Values are returned in the order written.
+///
+/// # Errors
+/// An empty item, a value that is not a number, a range that is not `a:c` or `a:b:c` or has a
+/// non-positive step, too many values.
 pub fn parse_list(text: &str) -> Result<Vec<f64>> {
     let mut out = Vec::new();
     for item in text.split(',') {
@@ -159,6 +170,9 @@ pub struct DetectionLine {
 }
 
 /// Split requested harmonics into excited and detection lines according to `set`.
+///
+/// # Errors
+/// A random-odd group size below 2.
 pub fn apply_line_set(
     harmonics: &[usize],
     set: LineSet,

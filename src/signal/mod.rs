@@ -233,6 +233,9 @@ impl Signal {
 }
 
 /// Sylvester–Hadamard matrix of order `n` (a power of two), entries ±1.
+///
+/// # Errors
+/// A channel count that is not a power of two.
 pub fn hadamard(n: usize) -> Result<DMatrix<f64>> {
     if n == 0 || !n.is_power_of_two() {
         return Err(Error::usage(format!("hadamard directions need a power-of-two channel count, not {n}")));
@@ -256,6 +259,11 @@ pub fn hadamard(n: usize) -> Result<DMatrix<f64>> {
 }
 
 /// Design the excitation described by `spec`.
+///
+/// # Errors
+/// A non-positive rate or peak, a period of fewer than 2 samples, no period, names and offsets of
+/// different counts, a direction matrix that does not fit, lines off the grid, a kind whose
+/// parameters are invalid.
 pub fn design(spec: &SignalSpec) -> Result<Signal> {
     let n = spec.samples_per_period;
     let nch = spec.names.len();

@@ -47,6 +47,9 @@ pub fn taps(order: u32) -> Option<&'static [u32]> {
 }
 
 /// The `2^n − 1` bits of one period of the m-sequence of order `n` (register starts all ones).
+///
+/// # Panics
+/// For an order outside 2..=32 (no tap table).
 pub fn m_sequence(order: u32) -> Vec<bool> {
     let taps = taps(order).expect("order in 2..=32");
     // taps [n, a, b, ...] stand for x^n + x^a + x^b + ... + 1, i.e. the recurrence

@@ -7,6 +7,9 @@ use crate::rng::{SeededRng, Stream};
 /// One period of `n` samples (`n` a multiple of `clock_samples`). With `levels = None` every
 /// held value is uniform in `[−1, 1]`; with `Some(L)` (L ≥ 2) it is one of `L` equally spaced
 /// levels `−1 + 2i/(L−1)`, chosen uniformly.
+///
+/// # Panics
+/// If `clock_samples` is 0 or does not divide `n`.
 pub fn prms(n: usize, clock_samples: usize, levels: Option<usize>, seed: u64) -> Vec<f64> {
     assert!(clock_samples > 0 && n.is_multiple_of(clock_samples));
     let mut rng = SeededRng::new(seed, Stream::Prms);

@@ -20,6 +20,10 @@ pub enum Profile {
 
 impl Profile {
     /// Parse `flat`, `prop-f` or `gain:F=X[,F=X...]` (a table comes from a CSV file instead).
+    ///
+    /// # Errors
+    /// An unknown profile name, or a `gain:` item that is not `F=X` with a finite frequency and
+    /// positive factor.
     pub fn parse(text: &str) -> Result<Profile> {
         match text {
             "flat" => Ok(Profile::Flat),
@@ -57,6 +61,9 @@ impl Profile {
     }
 
     /// Relative amplitudes at the given line frequencies.
+    ///
+    /// # Errors
+    /// A frequency outside the range of a table profile.
     pub fn amplitudes(&self, freqs_hz: &[f64]) -> Result<Vec<f64>> {
         match self {
             Profile::Flat => Ok(vec![1.0; freqs_hz.len()]),

@@ -85,6 +85,9 @@ impl Profile {
 impl Signal {
     /// The summary: kind, sample rate, period, lines, experiments; every channel's metrics and
     /// crest-factor minimisation; then the warnings.
+    ///
+    /// # Panics
+    /// Never for a designed signal: it has at least one line.
     pub fn notes(&self) -> Notes {
         let mut n = Notes::new();
         let g = self.grid();

@@ -10,6 +10,9 @@
 /// One period (`n` samples, `n` even, `T0 = n/(2·fs)`) of the up-and-down sweep from `k1·f0`
 /// to `k2·f0`, unit amplitude. Time is `t = i/fs`; the phase is evaluated as
 /// `π·((k2−k1)·x² + 2·k1·x)` with `x = t/T0 = 2i/n` so that no large argument is formed.
+///
+/// # Panics
+/// If `n` is odd or `k2 ≤ k1`.
 pub fn swept_sine(n: usize, k1: usize, k2: usize) -> Vec<f64> {
     assert!(n.is_multiple_of(2) && k2 > k1);
     let half = n / 2;

@@ -155,6 +155,11 @@ impl Loop<'_> {
 
 /// Simulate `plant` in open loop (`controller = None`, one reference per plant input) or in
 /// closed loop (one reference per plant output). `reference[ch][n]` holds absolute values.
+///
+/// # Errors
+/// A continuous plant or controller, sample times that differ, channels that do not fit, an
+/// algebraic loop, reference or configuration arrays of the wrong size or non-finite, a periodic
+/// start of an unstable loop.
 pub fn simulate(
     plant: &StateSpace,
     controller: Option<&StateSpace>,

@@ -46,6 +46,9 @@ fn three(a: C64, b: C64, c: C64) -> Option<Circle> {
 /// Deterministic: the points are processed in the given order (Welzl's expected-linear bound
 /// needs a random order; for the tens of FRFs per line here the quadratic worst case is
 /// irrelevant).
+///
+/// # Panics
+/// Never: the indices stay within `points`.
 pub fn minimal_enclosing_circle(points: &[C64]) -> Circle {
     let Some(&first) = points.first() else { return Circle { center: C64::new(0.0, 0.0), radius: 0.0 } };
     let mut c = Circle { center: first, radius: 0.0 };

@@ -127,6 +127,9 @@ pub struct Model {
 
 impl Model {
     /// The nominal response per line.
+    ///
+    /// # Errors
+    /// A nominal or radius that does not match the channels and lines.
     pub fn nominal_matrices(&self) -> Result<Vec<DMatrix<C64>>> {
         let (ny, nu, nf) = (self.outputs.len(), self.inputs.len(), self.freq_hz.len());
         let ok = |m: &Vec<Vec<Vec<f64>>>| {
@@ -153,6 +156,10 @@ impl Model {
     }
 
     /// Read and check.
+    ///
+    /// # Errors
+    /// A file that cannot be read, is not `frfkit/uncertainty@1`, or whose arrays do not match
+    /// ([`Model::nominal_matrices`]).
     pub fn read(path: &Path) -> Result<Model> {
         let f = Envelope::<Model>::read(path)?.body;
         f.nominal_matrices().map_err(|e| e.context(path.display()))?;

@@ -81,6 +81,10 @@ fn inverse(m: &DMatrix<C64>, what: &str) -> Result<DMatrix<C64>> {
 }
 
 /// `E` of one plant at one line, and the gain `s` from a plant error to `E` (module doc).
+///
+/// # Errors
+/// A non-square plant for a multiplicative structure, or a singular nominal (or measured plant,
+/// inverse structure).
 pub fn perturbation(
     structure: Structure,
     gn: &DMatrix<C64>,
@@ -124,6 +128,9 @@ pub struct Radii {
 }
 
 /// Check that every FRF of `set` has the channels and lines of `set[0]`.
+///
+/// # Errors
+/// No FRF, or FRFs of other channels or lines than the first.
 pub fn check_set(set: &[&Frf], names: &[String]) -> Result<()> {
     let first =
         set.first().ok_or_else(|| Error::usage("the uncertainty needs at least one FRF of the set"))?;
@@ -151,6 +158,13 @@ pub fn at_line(frf: &Frf, l: usize) -> DMatrix<C64> {
 
 /// Radii of `set` around `nominal` (one matrix per line of the set), with the noise correction
 /// at confidence `noise_p` for FRFs that carry std.
+///
+/// # Errors
+/// A nominal of another line count, a noise level outside (0, 1), and what [`perturbation`]
+/// refuses.
+///
+/// # Panics
+/// If `set` is empty (checked by [`check_set`] before).
 pub fn radii(
     structure: Structure,
     nominal: &[DMatrix<C64>],
@@ -245,6 +259,9 @@ pub struct RobustPeak {
 
 /// `max w·σ̄(M)` over the lines for the structure's `M` (module doc) with controller values
 /// `k[l]` (`nu × ny`) and weight magnitudes `w[l]`.
+///
+/// # Errors
+/// A singular closed loop at a line, or a non-square plant for a multiplicative structure.
 pub fn robust_peak(
     structure: Structure,
     freq: &[f64],

@@ -92,6 +92,9 @@ fn nominal_matrices(n: &Nominal, set: &[Frf]) -> Result<(Vec<DMatrix<C64>>, Nomi
 /// FRFs of different channels or lines, a nominal that does not match them, a 0 Hz line, a
 /// given nominal without the centre one, a noise level outside (0, 1), a disc line that is not
 /// one of the set's, and what the bound fit refuses.
+///
+/// # Panics
+/// Never: a corrected radius exists only with a noise level.
 pub fn build(req: &BuildRequest, set: &[Frf]) -> Result<BuildReport> {
     check_set(&set.iter().collect::<Vec<_>>(), &req.names)?;
     let center = matches!(req.nominal, Nominal::Center);

@@ -39,6 +39,9 @@ impl Weight {
     }
 
     /// `w(s)` as a rational function in s (descending powers).
+    ///
+    /// # Errors
+    /// Zeros or poles that do not form a valid transfer function.
     pub fn rational(&self) -> Result<Rational> {
         let poly = |corners: &[f64]| {
             corners.iter().fold(vec![1.0], |acc, &c| {
@@ -99,6 +102,10 @@ pub fn dense_radius(freq: &[f64], r: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// The tightest weight of `order` pole–zero pairs bounding `radius` at `freq` (module doc).
+///
+/// # Errors
+/// Not one radius per line, non-positive lines or non-finite or negative radii, an order above 6,
+/// or an overbound that cannot be certified.
 pub fn overbound(freq: &[f64], radius: &[f64], order: usize) -> Result<WeightFit> {
     if freq.len() != radius.len() || freq.is_empty() {
         return Err(Error::usage("the overbound needs one radius per line"));

@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 pub struct Segment {
     /// First and one-past-last sample averaged.
     pub range: (usize, usize),
-    /// Mean pressures [Pa] and speeds [rpm].
+    /// Mean pressures \[Pa\] and speeds \[rpm\].
     pub pp: f64,
     /// Secondary pressure.
     pub ps: f64,
@@ -46,8 +46,8 @@ pub struct Detection {
     pub drift_tol: f64,
 }
 
-/// An equilibrium record: pressures [Pa], speeds [rpm], optionally the measured secondary
-/// running radius [m] (else `R_s` comes from the geometry at `r_g = r_s`, no slip).
+/// An equilibrium record: pressures \[Pa\], speeds \[rpm\], optionally the measured secondary
+/// running radius \[m\] (else `R_s` comes from the geometry at `r_g = r_s`, no slip).
 #[derive(Debug, Clone, Copy)]
 pub struct Record<'a> {
     /// Primary pressure.
@@ -102,6 +102,9 @@ pub fn labelled_steps(labels: &[f64]) -> Vec<usize> {
 
 /// The steady segments of an equilibrium record (`pp`, `ps` in Pa, `np`, `ns` in rpm), the steps
 /// detected from the primary pressure (module doc).
+///
+/// # Errors
+/// Columns of unequal length, or a non-finite value.
 pub fn segments(
     p: &Params,
     pp: &[f64],
@@ -116,6 +119,10 @@ pub fn segments(
 /// The steady segments of `rec`: steps from `bounds` (start rows and the end, e.g.
 /// [`labelled_steps`]) when given, else detected from the primary pressure; every step then
 /// settled, checked for drift and averaged as in [`segments`].
+///
+/// # Errors
+/// Step boundaries that do not start at 0, increase and end at the last row; columns of unequal
+/// length; a non-finite value; forces that cannot be computed.
 pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detection) -> Result<Vec<Segment>> {
     let n = rec.check()?;
     if let Some(b) = bounds

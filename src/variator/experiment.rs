@@ -13,9 +13,9 @@ use crate::stage::{Notes, Progress, ProgressStep};
 /// Which pressure of the operating point is given (the other is solved for the equilibrium).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GivenPressure {
-    /// The primary pressure `p_p` [Pa].
+    /// The primary pressure `p_p` \[Pa\].
     Primary(f64),
-    /// The secondary pressure `p_s` [Pa].
+    /// The secondary pressure `p_s` \[Pa\].
     Secondary(f64),
 }
 
@@ -27,14 +27,14 @@ pub enum VariatorExperiment {
     Equilibrium {
         /// Sample rate in Hz.
         fs_hz: f64,
-        /// Secondary pressure [Pa].
+        /// Secondary pressure \[Pa\].
         ps_pa: f64,
         /// Speed ratios of the steps.
         ratios: Vec<f64>,
         /// Seconds per step.
         hold_s: f64,
     },
-    /// Pressure deviations (the reference's columns `dpp`, `dps` [Pa]) around the equilibrium at
+    /// Pressure deviations (the reference's columns `dpp`, `dps` \[Pa\]) around the equilibrium at
     /// `rs`.
     OperatingPoint {
         /// Speed ratio of the operating point.
@@ -51,7 +51,7 @@ pub enum VariatorExperiment {
 pub struct VariatorSimRequest {
     /// The experiment.
     pub experiment: VariatorExperiment,
-    /// Primary speed [rpm] (constant).
+    /// Primary speed \[rpm\] (constant).
     pub np_rpm: f64,
     /// RK4 steps per sample.
     pub substeps: usize,

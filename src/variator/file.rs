@@ -24,6 +24,10 @@ pub struct VariatorParamsFile {
 
 impl VariatorParamsFile {
     /// Read and validate.
+    ///
+    /// # Errors
+    /// A file that cannot be read, is not `frfkit/variator-params@1`, or holds invalid parameters
+    /// ([`super::Params::validate`]).
     pub fn read(path: &Path) -> Result<super::Params> {
         let f = Envelope::<VariatorParamsFile>::read(path)?.body;
         f.params.validate().map_err(|e| e.context(path.display()))?;
@@ -42,19 +46,19 @@ pub const VARIATOR_SCHEMA: &str = "frfkit/variator@1";
 pub struct EquilibriumPoint {
     /// First and last data row averaged (1-based, inclusive).
     pub rows: [usize; 2],
-    /// Mean primary pressure [Pa].
+    /// Mean primary pressure \[Pa\].
     pub pp: f64,
-    /// Mean secondary pressure [Pa].
+    /// Mean secondary pressure \[Pa\].
     pub ps: f64,
-    /// Mean primary speed [rpm].
+    /// Mean primary speed \[rpm\].
     pub np: f64,
-    /// Mean secondary speed [rpm].
+    /// Mean secondary speed \[rpm\].
     pub ns: f64,
     /// `r_s = N_s/N_p`.
     pub rs: f64,
-    /// `F_p` [N], eq. (2.4).
+    /// `F_p` \[N\], eq. (2.4).
     pub fp: f64,
-    /// `F_s` [N], eq. (2.5).
+    /// `F_s` \[N\], eq. (2.5).
     pub fs: f64,
     /// `κ = F_p/F_s`.
     pub kappa: f64,
@@ -94,6 +98,10 @@ pub struct KappaFile {
 
 impl KappaFile {
     /// Check the curve: two or more increasing ratios, finite values, equal lengths.
+    ///
+    /// # Errors
+    /// Fewer than two points, arrays of unequal length, non-positive or non-increasing ratios,
+    /// non-finite values.
     pub fn validate(&self) -> Result<()> {
         let c = &self.curve;
         let n = c.rs.len();
@@ -115,6 +123,10 @@ impl KappaFile {
     }
 
     /// Read a curve from a `frfkit/kappa@1` file or the `kappa` of a `frfkit/variator@1` file.
+    ///
+    /// # Errors
+    /// A file that cannot be read, is neither `frfkit/kappa@1` nor `frfkit/variator@1`, or holds an
+    /// invalid curve ([`KappaFile::validate`]).
     pub fn read_curve(path: &Path) -> Result<super::kappa::KappaCurve> {
         let bytes = crate::io::read_bytes(path)?;
         let f: KappaFile = if schema_of(&bytes).as_deref() == Some(VARIATOR_SCHEMA) {
@@ -140,9 +152,9 @@ pub struct ElementErrorEntry {
     pub fitted: bool,
     /// RMS of `|ln(H_model/H)|` over the lines.
     pub rms_log_error: f64,
-    /// RMS magnitude error [dB].
+    /// RMS magnitude error \[dB\].
     pub mag_db_rms: f64,
-    /// RMS phase error [deg].
+    /// RMS phase error \[deg\].
     pub phase_deg_rms: f64,
 }
 
@@ -154,19 +166,19 @@ pub struct VariatorPoint {
     pub file: String,
     /// Speed ratio.
     pub rs: f64,
-    /// Secondary clamping force [N].
+    /// Secondary clamping force \[N\].
     pub fs_n: f64,
-    /// Primary clamping force `κ(r_s) F_s` [N].
+    /// Primary clamping force `κ(r_s) F_s` \[N\].
     pub fp_n: f64,
-    /// Primary angular velocity [rad/s].
+    /// Primary angular velocity \[rad/s\].
     pub omega_p: f64,
     /// `ln κ` and `∂ln κ/∂r_s` from the curve.
     pub ln_kappa: f64,
     /// Slope.
     pub dln_kappa: f64,
-    /// σ_CMM (CMM) or c_r [N·s/m] (Shafai).
+    /// σ_CMM (CMM) or c_r \[N·s/m\] (Shafai).
     pub value: f64,
-    /// The model's pole [Hz].
+    /// The model's pole \[Hz\].
     pub pole_hz: f64,
     /// Error of every element.
     pub errors: Vec<ElementErrorEntry>,
@@ -188,9 +200,9 @@ pub struct CmmResult {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShafaiResult {
-    /// The single damping constant of every operating point [N·s/m].
+    /// The single damping constant of every operating point \[N·s/m\].
     pub cr: f64,
-    /// The moving-pulley mass used [kg] (0: the mass term dropped).
+    /// The moving-pulley mass used \[kg\] (0: the mass term dropped).
     pub mass_kg: f64,
     /// Its errors per operating point (`value` = `cr`).
     pub points: Vec<VariatorPoint>,

@@ -18,6 +18,9 @@ pub struct ParamFit {
 }
 
 /// The complex log error of `model(θ)` against `h` (std optional) (module doc).
+///
+/// # Errors
+/// A model that cannot be formed at the parameter, or an FRF element that is zero at a line.
 pub fn cost(
     model: &dyn Fn(f64) -> Result<Vec<C64>>,
     theta: f64,
@@ -37,6 +40,13 @@ pub fn cost(
 }
 
 /// Fit `θ ∈ [lo, hi]` (log scale) minimising [`cost`].
+///
+/// # Errors
+/// Bounds that are not positive and increasing, an element that is not finite and non-zero at every
+/// line, or a cost that cannot be evaluated.
+///
+/// # Panics
+/// Never: the search grid is not empty.
 pub fn fit_parameter(
     model: &dyn Fn(f64) -> Result<Vec<C64>>,
     h: &[C64],
@@ -97,10 +107,10 @@ use crate::lti::StateSpace;
 pub enum Kind {
     /// CMM, eq. (6.1): `σ_CMM` (dimensionless).
     Cmm,
-    /// Shafai, eq. (E.1): `c_r` [N·s/m], with a known moving-pulley mass (0: the term dropped,
+    /// Shafai, eq. (E.1): `c_r` \[N·s/m\], with a known moving-pulley mass (0: the term dropped,
     /// as in appendix E).
     Shafai {
-        /// `m_r` [kg].
+        /// `m_r` \[kg\].
         mass_kg: f64,
     },
 }
@@ -109,14 +119,17 @@ pub enum Kind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Inputs {
-    /// Clamping forces `F_p`, `F_s` [N] (Figures 6.6–6.10).
+    /// Clamping forces `F_p`, `F_s` \[N\] (Figures 6.6–6.10).
     Forces,
-    /// Pressures `p_p`, `p_s` [Pa] (Figure 6.11): the force model through eqs. (2.4)–(2.5).
+    /// Pressures `p_p`, `p_s` \[Pa\] (Figure 6.11): the force model through eqs. (2.4)–(2.5).
     Pressures,
 }
 
 /// The linearised model of `kind` with parameter `theta` at `op`: inputs `[δF_p, δF_s]`,
 /// outputs `[δx_s, δr_s]`.
+///
+/// # Errors
+/// A non-positive parameter, or an operating point the model cannot be linearised at.
 pub fn model(p: &Params, op: &OperatingPoint, kind: Kind, theta: f64) -> Result<StateSpace> {
     match kind {
         Kind::Cmm => transient::cmm(p, op, theta),
@@ -126,6 +139,9 @@ pub fn model(p: &Params, op: &OperatingPoint, kind: Kind, theta: f64) -> Result<
 
 /// The model of `kind` at a point, with the point's inputs (forces, or pressures through
 /// [`transient::pressure_inputs`]).
+///
+/// # Errors
+/// As [`model`], and the pressure-input model's.
 pub fn point_model(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<StateSpace> {
     let m = model(p, &d.op, kind, theta)?;
     match d.inputs {
@@ -169,11 +185,11 @@ impl Naming {
 pub struct PointData {
     /// The operating point (from the FRF's `operating_point` and the κ curve).
     pub op: OperatingPoint,
-    /// Primary speed [rpm].
+    /// Primary speed \[rpm\].
     pub np_rpm: f64,
     /// What the inputs are.
     pub inputs: Inputs,
-    /// Lines [Hz].
+    /// Lines \[Hz\].
     pub freq_hz: Vec<f64>,
     /// Response per model element.
     pub h: [[Vec<C64>; 2]; 2],
@@ -181,9 +197,16 @@ pub struct PointData {
     pub std: Option<[[Vec<f64>; 2]; 2]>,
 }
 
-/// Read the operating point recorded in `frf` (keys `rs`, `Fs` [N] — or `ps` [Pa], turned into
-/// `F_s` by eq. 2.5 — and `Np` [rpm] or `wp` [rad/s]; e.g. `estimate-frf --op-mean rs,Fs,Np`) and
+/// Read the operating point recorded in `frf` (keys `rs`, `Fs` \[N\] — or `ps` \[Pa\], turned into
+/// `F_s` by eq. 2.5 — and `Np` \[rpm\] or `wp` \[rad/s\]; e.g. `estimate-frf --op-mean rs,Fs,Np`) and
 /// arrange its elements (struct doc).
+///
+/// # Errors
+/// An FRF without the operating-point keys or the named signals, non-positive clamping forces, a
+/// ratio outside the κ curve.
+///
+/// # Panics
+/// Never: the std is read only when the FRF carries it.
 pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve, p: &Params) -> Result<PointData> {
     let get = |k: &str| frf.operating_point.get(k).copied();
     let have = || frf.operating_point.keys().cloned().collect::<Vec<_>>().join(", ");
@@ -238,9 +261,9 @@ fn element_response(m: &StateSpace, freq_hz: &[f64], (o, i): (usize, usize)) -> 
 pub struct ElementError {
     /// RMS over the lines of `|ln(H_model/H)|` (magnitude and phase together).
     pub rms_log_error: f64,
-    /// RMS of the magnitude error [dB].
+    /// RMS of the magnitude error \[dB\].
     pub mag_db_rms: f64,
-    /// RMS of the phase error [deg].
+    /// RMS of the phase error \[deg\].
     pub phase_deg_rms: f64,
 }
 
@@ -265,14 +288,14 @@ fn element_error(model: &[C64], h: &[C64]) -> ElementError {
 pub struct PointFit {
     /// The parameter (σ_CMM or c_r).
     pub value: f64,
-    /// The model's (slowest) pole [Hz].
+    /// The model's (slowest) pole \[Hz\].
     pub pole_hz: f64,
     /// Error of every element `[o][i]` (outputs `[x_s, r_s]`, inputs `[F_p, F_s]`); the fitted
     /// one included.
     pub errors: [[ElementError; 2]; 2],
 }
 
-/// The slowest pole of `m` [Hz]: `min |λ(A)|/2π` (1 or 2 states).
+/// The slowest pole of `m` \[Hz\]: `min |λ(A)|/2π` (1 or 2 states).
 fn slowest_pole_hz(m: &StateSpace) -> f64 {
     let a = &m.a;
     let lambda = if a.nrows() == 1 {
@@ -298,6 +321,9 @@ fn evaluate(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<PointFi
 
 /// Fit the parameter of `kind` on element `el = (output, input)` of each point separately
 /// (σ_CMM(r_s, F_s) of Figure 6.7), bounded to `bounds`.
+///
+/// # Errors
+/// As [`fit_parameter`] for any operating point.
 pub fn fit_points(
     p: &Params,
     points: &[PointData],
@@ -322,6 +348,9 @@ pub fn fit_points(
 
 /// Fit one parameter of `kind` common to every point (Shafai's single `c_r`, appendix E): the
 /// summed cost of element `el` over the points. Returns the value and its errors per point.
+///
+/// # Errors
+/// No operating point, and what [`fit_parameter`] refuses.
 pub fn fit_joint(
     p: &Params,
     points: &[PointData],

@@ -53,6 +53,12 @@ fn solve(g: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64) -> f64 {
 }
 
 /// The running radii `(R_p, R_s)` of geometric ratio `rg = R_p/R_s` for the belt of `p`.
+///
+/// # Errors
+/// A non-positive ratio, or one the belt cannot reach with the parameters' radii.
+///
+/// # Panics
+/// Never: the bisection keeps its bracket inside the belt's reach.
 pub fn radii(p: &Params, rg: f64) -> Result<(f64, f64)> {
     if !(rg.is_finite() && rg > 0.0) {
         return Err(Error::data(format!("geometric ratio {rg} must be positive")));
@@ -84,6 +90,12 @@ pub fn radii(p: &Params, rg: f64) -> Result<(f64, f64)> {
 }
 
 /// The primary radius and the geometric ratio `(R_p, r_g)` for a secondary radius `rs`.
+///
+/// # Errors
+/// A non-positive radius, or one the belt cannot reach.
+///
+/// # Panics
+/// Never: the bisection keeps its bracket inside the belt's reach.
 pub fn from_secondary(p: &Params, rs: f64) -> Result<(f64, f64)> {
     let (a, l0) = (p.center_distance_m, p.belt_length_m);
     if !(rs.is_finite() && rs > 0.0) {
@@ -103,6 +115,9 @@ pub fn from_secondary(p: &Params, rs: f64) -> Result<(f64, f64)> {
 
 /// `∂R_s/∂r_g` at ratio `rg` (implicit differentiation of `L(r_g R_s, R_s) = L₀`):
 /// `−R_s (π + 2φ)/(r_g (π + 2φ) + π − 2φ)`.
+///
+/// # Errors
+/// A ratio without a belt geometry (see [`radii`]).
 pub fn drs_drg(p: &Params, rg: f64) -> Result<f64> {
     let (rp, rs) = radii(p, rg)?;
     let f = phi(p.center_distance_m, rp, rs);

@@ -30,6 +30,10 @@ pub struct KappaCurve {
 
 impl KappaCurve {
     /// Fit from equilibrium points `(r_s, κ)` (any order; κ > 0) with half-width `h` in `r_s`.
+    ///
+    /// # Errors
+    /// Fewer than three points, arrays of unequal length, non-positive ratios, a non-positive
+    /// half-width, a local fit that is singular (too few points near a ratio).
     pub fn fit(rs: &[f64], kappa: &[f64], h: f64) -> Result<KappaCurve> {
         if rs.len() != kappa.len() || rs.len() < 3 {
             return Err(Error::data("the κ curve needs three or more equilibrium points"));
@@ -79,6 +83,9 @@ impl KappaCurve {
     }
 
     /// `(ln κ, ∂ln κ/∂r_s)` at `rs`, linear between the points; an error outside them.
+    ///
+    /// # Errors
+    /// A ratio outside the curve's range.
     pub fn at(&self, rs: f64) -> Result<(f64, f64)> {
         let (lo, hi) = (self.rs[0], self.rs[self.rs.len() - 1]);
         if !(rs >= lo && rs <= hi) {

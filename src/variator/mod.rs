@@ -30,32 +30,36 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
-    /// Centre distance of the pulleys `a` [m].
+    /// Centre distance of the pulleys `a` \[m\].
     pub center_distance_m: f64,
-    /// Belt length `L` (no elongation) [m].
+    /// Belt length `L` (no elongation) \[m\].
     pub belt_length_m: f64,
-    /// Pulley half-wedge angle `β` [rad].
+    /// Pulley half-wedge angle `β` \[rad\].
     pub wedge_half_angle_rad: f64,
-    /// Primary piston area `A_p` [m²].
+    /// Primary piston area `A_p` \[m²\].
     pub area_primary_m2: f64,
-    /// Secondary piston area `A_s` [m²].
+    /// Secondary piston area `A_s` \[m²\].
     pub area_secondary_m2: f64,
     /// Primary centrifugal coefficient `f_c,p` [N/rpm²].
     pub centrifugal_primary: f64,
     /// Secondary centrifugal coefficient `f_c,s` [N/rpm²].
     pub centrifugal_secondary: f64,
-    /// Spring constant `C_spring` [N/m].
+    /// Spring constant `C_spring` \[N/m\].
     pub spring_constant_n_per_m: f64,
-    /// Spring preload in the lowest ratio `F_spring,0` [N].
+    /// Spring preload in the lowest ratio `F_spring,0` \[N\].
     pub spring_preload_n: f64,
-    /// Largest secondary running radius `R_s,max` [m] (lowest ratio).
+    /// Largest secondary running radius `R_s,max` \[m\] (lowest ratio).
     pub rs_max_m: f64,
-    /// Smallest secondary running radius `R_s,min` [m] (`x_s = 0` there).
+    /// Smallest secondary running radius `R_s,min` \[m\] (`x_s = 0` there).
     pub rs_min_m: f64,
 }
 
 impl Params {
     /// Check signs and that the geometry closes.
+    ///
+    /// # Errors
+    /// A parameter that is not positive (or non-negative where zero is allowed), a wedge angle
+    /// outside (0, π/2), radii not ordered.
     pub fn validate(&self) -> Result<()> {
         let pos = [
             ("center_distance_m", self.center_distance_m),

@@ -70,7 +70,10 @@ pub struct Cmm<'a> {
 }
 
 impl Cmm<'_> {
-    /// `ṙ_s` at `r_s` for pressures `(p_p, p_s)` [Pa].
+    /// `ṙ_s` at `r_s` for pressures `(p_p, p_s)` \[Pa\].
+    ///
+    /// # Errors
+    /// A ratio outside the geometry or the κ curve, or non-positive clamping forces.
     pub fn rate(&self, rs: f64, pp: f64, ps: f64) -> Result<f64> {
         let (_, rsm) = geometry::radii(self.params, rs)?;
         let fp = self.params.primary_force(pp, self.np_rpm);
@@ -86,6 +89,9 @@ impl Cmm<'_> {
     }
 
     /// The primary pressure that holds `r_s` at secondary pressure `ps` (an equilibrium).
+    ///
+    /// # Errors
+    /// A ratio outside the geometry or the κ curve, or a negative solved pressure.
     pub fn equilibrium_pp(&self, rs: f64, ps: f64) -> Result<f64> {
         let (_, rsm) = geometry::radii(self.params, rs)?;
         let fs = self.params.secondary_force(ps, rs * self.np_rpm, rsm);
@@ -97,6 +103,9 @@ impl Cmm<'_> {
     }
 
     /// The secondary pressure that holds `r_s` at primary pressure `pp` (an equilibrium).
+    ///
+    /// # Errors
+    /// A ratio outside the geometry or the κ curve, or a negative solved pressure.
     pub fn equilibrium_ps(&self, rs: f64, pp: f64) -> Result<f64> {
         let (_, rsm) = geometry::radii(self.params, rs)?;
         let (lk, _) = self.kappa.at(rs)?;
@@ -107,12 +116,18 @@ impl Cmm<'_> {
 
     /// Simulate like [`Cmm::simulate`] and log what a rig logs: pressures, speeds (no slip:
     /// `N_s = r_s N_p`), the clamping forces of eqs. (2.4)–(2.5) and the outputs.
+    ///
+    /// # Errors
+    /// As [`Cmm::rate`] anywhere along the record.
     pub fn record(&self, rs0: f64, pp: &[f64], ps: &[f64], dt: f64, substeps: usize) -> Result<Record> {
         self.record_with_progress(rs0, pp, ps, (dt, substeps), &|_| {})
     }
 
     /// [`Cmm::record`], calling `progress(samples done)` every [`PROGRESS_EVERY`] samples
     /// (the command line draws a bar with it).
+    ///
+    /// # Errors
+    /// As [`Cmm::rate`] anywhere along the record.
     pub fn record_with_progress(
         &self,
         rs0: f64,
@@ -139,6 +154,9 @@ impl Cmm<'_> {
     /// period of `pp`, `ps` (one period each): the fixed point of the period map
     /// `r ↦ r_s(T; r)` by secant steps from `guess` (the map is a contraction for a stable
     /// operating point, slope `e^{AT}`). An error if it does not settle to `1e-13` in 50 steps.
+    ///
+    /// # Errors
+    /// As [`Cmm::rate`], or a fixed point that does not settle in 50 steps.
     pub fn periodic_start(
         &self,
         guess: f64,
@@ -217,6 +235,9 @@ impl Cmm<'_> {
     }
 
     /// Simulate from `rs0` with pressures `pp`, `ps` per sample of `dt`: `(r_s, x_s)` per sample.
+    ///
+    /// # Errors
+    /// As [`Cmm::rate`] anywhere along the record, or pressures of unequal length.
     pub fn simulate(
         &self,
         rs0: f64,
@@ -231,7 +252,7 @@ impl Cmm<'_> {
     }
 }
 
-/// A simulated record, sample by sample: pressures [Pa], speeds [rpm], forces [N], `x_s` [m],
+/// A simulated record, sample by sample: pressures \[Pa\], speeds \[rpm\], forces \[N\], `x_s` \[m\],
 /// `r_s`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Record {
@@ -294,6 +315,9 @@ impl Record {
 
 /// An equilibrium experiment (§6.3.2): the primary pressure stepped at constant secondary
 /// pressure `ps` through the equilibria of `ratios`, each held `hold` samples: `p_p` per sample.
+///
+/// # Errors
+/// A ratio without an equilibrium (see [`Cmm::equilibrium_pp`]).
 pub fn stepped_primary_pressure(cmm: &Cmm, ratios: &[f64], ps: f64, hold: usize) -> Result<Vec<f64>> {
     let mut pp = Vec::with_capacity(ratios.len() * hold);
     for &r in ratios {

@@ -24,16 +24,16 @@ use std::path::Path;
 pub enum RadiusSource {
     /// The geometry at the speed ratio (no slip).
     Geometry,
-    /// A measured radius column `R_s` [m].
+    /// A measured radius column `R_s` \[m\].
     Radius(String),
-    /// A measured sheave-position column `x_s` [m].
+    /// A measured sheave-position column `x_s` \[m\].
     Sheave(String),
 }
 
 /// How to read an equilibrium record.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EquilibriumRequest {
-    /// Columns of `p_p`, `p_s` [Pa], `N_p`, `N_s` [rpm].
+    /// Columns of `p_p`, `p_s` \[Pa\], `N_p`, `N_s` \[rpm\].
     pub columns: [String; 4],
     /// The secondary radius.
     pub radius: RadiusSource,
@@ -130,11 +130,11 @@ pub struct VariatorFitRequest {
     pub names: Naming,
     /// The model element `(output, input)` the parameters are fitted on.
     pub element: (usize, usize),
-    /// Moving-pulley mass of the Shafai model [kg] (0: the mass term dropped).
+    /// Moving-pulley mass of the Shafai model \[kg\] (0: the mass term dropped).
     pub shafai_mass: f64,
     /// Bounds of σ_CMM.
     pub sigma_bounds: (f64, f64),
-    /// Bounds of Shafai's c_r [N·s/m].
+    /// Bounds of Shafai's c_r \[N·s/m\].
     pub cr_bounds: (f64, f64),
     /// Names of the FRFs (their files).
     pub sources: Vec<String>,
@@ -142,7 +142,7 @@ pub struct VariatorFitRequest {
     pub plot: bool,
 }
 
-/// What [`fit`] found.
+/// What [`fit()`] found.
 #[derive(Debug, Clone)]
 pub struct VariatorFitReport {
     /// The body of `frfkit/variator@1`.
@@ -160,6 +160,9 @@ pub struct VariatorFitReport {
 /// # Errors
 /// An FRF without its operating point or with other signals, bounds that are not positive and
 /// increasing, and what the 1-D minimisations refuse.
+///
+/// # Panics
+/// Never: an empty set of points is an error before.
 pub fn fit(
     req: &VariatorFitRequest,
     params: &Params,

@@ -24,9 +24,9 @@ use nalgebra::DMatrix;
 pub struct OperatingPoint {
     /// Speed ratio `r̄_s` (= geometric ratio, no slip).
     pub rs: f64,
-    /// Secondary clamping force `F̄_s` [N].
+    /// Secondary clamping force `F̄_s` \[N\].
     pub fs_n: f64,
-    /// Primary angular velocity `ω_p` [rad/s].
+    /// Primary angular velocity `ω_p` \[rad/s\].
     pub omega_p: f64,
     /// `ln κ(r̄_s)`: the equilibrium thrust ratio, `F̄_p = κ F̄_s`.
     pub ln_kappa: f64,
@@ -67,6 +67,9 @@ fn model(p: &Params, a: f64, bp: f64, bs: f64, rs: f64) -> Result<StateSpace> {
 }
 
 /// The linearised CMM model with `σ_CMM = sigma` (module doc).
+///
+/// # Errors
+/// A non-positive σ_CMM, or an operating point without a belt geometry.
 pub fn cmm(p: &Params, op: &OperatingPoint, sigma: f64) -> Result<StateSpace> {
     op.check()?;
     if !(sigma.is_finite() && sigma > 0.0) {
@@ -76,7 +79,10 @@ pub fn cmm(p: &Params, op: &OperatingPoint, sigma: f64) -> Result<StateSpace> {
     model(p, -k * op.dln_kappa, k / op.fp_n(), -k / op.fs_n, op.rs)
 }
 
-/// The linearised Shafai model with damping `cr` [N·s/m] (module doc).
+/// The linearised Shafai model with damping `cr` \[N·s/m\] (module doc).
+///
+/// # Errors
+/// A non-positive damping, or an operating point without a belt geometry.
 pub fn shafai(p: &Params, op: &OperatingPoint, cr: f64) -> Result<StateSpace> {
     op.check()?;
     if !(cr.is_finite() && cr > 0.0) {
@@ -90,11 +96,14 @@ pub fn shafai(p: &Params, op: &OperatingPoint, cr: f64) -> Result<StateSpace> {
     model(p, -op.fs_n * kappa * op.dln_kappa / c, 1.0 / c, -kappa / c, op.rs)
 }
 
-/// The linearised Shafai model with the moving-pulley mass `mr` [kg] kept (eq. E.1 in full):
+/// The linearised Shafai model with the moving-pulley mass `mr` \[kg\] kept (eq. E.1 in full):
 /// `m_r ẍ_p + c_r ẋ_p = F_p − κ F_s` with `ẋ_p = x_p' ṙ_s`, `ẍ_p = x_p' r̈_s + x_p'' ṙ_s²` (the
 /// last term vanishes at an equilibrium), so with states `[δr_s, δṙ_s]`:
 /// `m_r x_p' δr̈_s + c_r x_p' δṙ_s + F̄_s κ ∂ln κ/∂r_s δr_s = δF_p − κ δF_s`. `mr = 0` gives
 /// [`shafai`].
+///
+/// # Errors
+/// A negative mass or a non-positive damping, or an operating point without a belt geometry.
 pub fn shafai_with_mass(p: &Params, op: &OperatingPoint, cr: f64, mr: f64) -> Result<StateSpace> {
     if !(mr.is_finite() && mr >= 0.0) {
         return Err(Error::usage(format!("Shafai mass m_r = {mr} must be non-negative")));
@@ -122,7 +131,10 @@ pub fn shafai_with_mass(p: &Params, op: &OperatingPoint, cr: f64, mr: f64) -> Re
     )
 }
 
-/// The model from pressures `[δp_p, δp_s]` [Pa] at primary speed `np_rpm` (module doc).
+/// The model from pressures `[δp_p, δp_s]` \[Pa\] at primary speed `np_rpm` (module doc).
+///
+/// # Errors
+/// A force model of the wrong shape, or a ratio without a belt geometry.
 pub fn pressure_inputs(p: &Params, force_model: &StateSpace, rs: f64, np_rpm: f64) -> Result<StateSpace> {
     // δF = [A_p δp_p, A_s δp_s + feedback·δr_s] and δr_s = C[1]·x: B·δF adds B[:,1]·feedback·C[1]
     let ns = rs * np_rpm;

@@ -134,6 +134,34 @@ pub struct PeriodicRequest {
     pub op_mean: Vec<String>,
 }
 
+impl PeriodicRequest {
+    /// The defaults of `frfkit estimate-frf`: [`PeriodicMethod::Auto`], one transient period
+    /// dropped, the noise from 3 non-excited bins on each side of a line, lines refused above
+    /// condition number 1e8, nothing excluded, no report.
+    pub fn new(excitation: Excitation) -> Self {
+        PeriodicRequest {
+            excitation,
+            method: PeriodicMethod::Auto,
+            controller: None,
+            transient_periods: 1,
+            noise: NoiseEstimate::Bins,
+            noise_bins: 3,
+            exclude_hz: Vec::new(),
+            exclude_harmonics: None,
+            max_condition: 1e8,
+            drop_singular: false,
+            exact_discs: false,
+            transient_degree: None,
+            zipper: false,
+            realisations: 1,
+            report: false,
+            normality: false,
+            convergence: false,
+            op_mean: Vec::new(),
+        }
+    }
+}
+
 /// Welch H1 on random excitation (eq. 3.22).
 #[derive(Debug, Clone, PartialEq)]
 pub struct H1Request {
@@ -209,6 +237,26 @@ pub struct EstimateRequest {
     pub plot: Option<PlotRequest>,
     /// Draw the coherence.
     pub plot_coherence: bool,
+}
+
+impl EstimateRequest {
+    /// Estimate with `estimator` from these columns: references from a periodic design, the
+    /// sample rate from the records' time column, 95 % discs, only `G`, no figures.
+    pub fn new(estimator: Estimator, outputs: Vec<String>, inputs: Vec<String>) -> Self {
+        EstimateRequest {
+            estimator,
+            outputs,
+            inputs,
+            references: None,
+            fs_hz: None,
+            confidence: 0.95,
+            op: Vec::new(),
+            t: false,
+            cs: false,
+            plot: None,
+            plot_coherence: false,
+        }
+    }
 }
 
 /// What [`estimate`] found.

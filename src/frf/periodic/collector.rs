@@ -58,6 +58,10 @@ impl PeriodCollector {
     }
 
     /// Add one row (one value per channel).
+    ///
+    /// # Panics
+    /// When noise bins are collected and the kept periods were not set
+    /// ([`PeriodCollector::set_kept_periods`]) before the second kept period.
     pub fn push(&mut self, row: &[f64]) {
         if self.seen >= self.skip {
             for (b, &v) in self.buf.iter_mut().zip(row) {
@@ -96,6 +100,10 @@ impl PeriodCollector {
 
     /// Finish: the record must hold a whole number of periods and at least `transient + 2`
     /// of them (two kept periods are the minimum for a variance).
+    ///
+    /// # Errors
+    /// A record that is not a whole number of periods, or that keeps fewer than 2 periods after the
+    /// transient.
     pub fn finish(self) -> Result<PeriodSpectra> {
         let rows = self.seen * self.n + self.fill;
         if self.fill != 0 {

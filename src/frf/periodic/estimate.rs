@@ -9,6 +9,9 @@ use nalgebra::DMatrix;
 /// Per-period estimates at `line`: the method applied to period `p` of every experiment alone
 /// (all experiments need the same number of periods) — the samples a normality test of the
 /// FRF measurement looks at (§3.8.3).
+///
+/// # Errors
+/// Experiments of different period counts, or a period whose excitation is singular.
 pub fn per_period(
     exps: &[PeriodSpectra],
     ch: Channels,
@@ -176,6 +179,14 @@ pub(super) fn empty() -> Estimated {
 
 /// Estimate the FRF from the period spectra of `exps` (all with the same [`Channels`] and
 /// lines). `line_names[l]` names line `l` in messages (e.g. `"2.5 Hz"`).
+///
+/// # Errors
+/// No experiment, experiments of other channels or lines, a method without the signals it needs or
+/// with the wrong experiment count, a singular excitation (unless dropped), a singular `CS`, `I −
+/// T` or controller, or every line dropped.
+///
+/// # Panics
+/// If `line_names` has fewer names than lines.
 pub fn estimate(
     exps: &[PeriodSpectra],
     ch: Channels,

@@ -83,6 +83,9 @@ pub struct PeriodSpectra {
 
 impl PeriodSpectra {
     /// Build from `[channel][period][line]` data (no noise bins).
+    ///
+    /// # Panics
+    /// If `data` does not hold `channels·periods·lines` values.
     pub fn new(channels: usize, periods: usize, lines: usize, data: Vec<C64>) -> Self {
         assert_eq!(data.len(), channels * periods * lines);
         PeriodSpectra { channels, periods, lines, data, noise: None, noise_dof: 0.0, noise_scale: 1.0 }
@@ -92,6 +95,9 @@ impl PeriodSpectra {
         self.noise.as_ref().map_or(0, |n| n.0)
     }
     /// Full-record noise bin `j` of `channel` next to `line`.
+    ///
+    /// # Panics
+    /// If the spectra carry no noise bins, or `j` is out of range.
     pub fn noise_bin(&self, channel: usize, line: usize, j: usize) -> C64 {
         let (m, v) = self.noise.as_ref().expect("noise bins collected");
         v[(channel * self.lines + line) * m + j]
@@ -113,6 +119,9 @@ impl PeriodSpectra {
     /// noise covariance is inflated by `1 + h`, `h = e₀ᵀ(AᵀA)⁻¹e₀` the variance the subtracted
     /// estimate adds (`A` the Vandermonde matrix of the offsets). With the transient removed,
     /// records that start from rest can be used without discarding periods.
+    ///
+    /// # Errors
+    /// Spectra without noise bins, or too few of them for the degree.
     pub fn with_transient_removed(&self, degree: usize) -> Result<PeriodSpectra> {
         let Some((m, bins)) = &self.noise else {
             return Err(Error::usage("transient removal needs the full-record noise bins"));

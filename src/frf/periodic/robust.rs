@@ -25,6 +25,9 @@ pub struct Robust {
 }
 
 /// Combine the estimates of `M ≥ 2` realisations (same lines kept in each).
+///
+/// # Errors
+/// Fewer than 2 realisations, or realisations of other lines or shapes.
 pub fn robust(parts: &[Estimate], p: f64) -> Result<Robust> {
     let m = parts.len();
     if m < 2 {
@@ -69,6 +72,9 @@ pub fn robust(parts: &[Estimate], p: f64) -> Result<Robust> {
 /// group `g` is then measured at the frequency of line `groups[g][e]`: exact in open loop,
 /// and an approximation where the estimator mixes columns (`G = T·CS⁻¹` in closed loop) as far
 /// as the response changes between neighbouring lines.
+///
+/// # Errors
+/// A group that does not hold one valid line per input.
 pub fn zipper_regroup(spec: &PeriodSpectra, groups: &[Vec<usize>]) -> Result<Vec<PeriodSpectra>> {
     let n = groups.first().map_or(0, Vec::len);
     if n == 0 || groups.iter().any(|g| g.len() != n || g.iter().any(|&l| l >= spec.lines)) {

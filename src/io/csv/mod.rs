@@ -118,6 +118,10 @@ impl CsvSource {
 
     /// Open `path` and read its header. With `time_column`, a column named `t` is the time
     /// axis; otherwise every column is a signal.
+    ///
+    /// # Errors
+    /// A file that cannot be opened or read, an empty file, a header with an empty or repeated
+    /// column name, or only a time column.
     pub fn open(path: &Path, time_column: bool) -> Result<CsvSource> {
         let file = path.display().to_string();
         let hasher = std::sync::Arc::new(std::sync::Mutex::new(Sha256::new()));
@@ -341,6 +345,12 @@ fn csv_error(file: &str, e: csv::Error) -> Error {
 }
 
 /// Stage an experiment CSV with a `t` column (`t0 + n/fs`) followed by `columns`.
+///
+/// # Errors
+/// A non-finite sample, or a file that cannot be staged.
+///
+/// # Panics
+/// If the columns differ in length or do not match the names.
 pub fn write_experiment(
     set: &mut OutputSet,
     path: &Path,

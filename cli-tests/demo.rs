@@ -1,12 +1,14 @@
-//! `frfkit demo` runs on the embedded fixture data, and its data outputs are the committed
-//! fixtures, byte for byte (the CI regression check on fixtures; regenerate with `just fixtures`).
+//! `frfkit demo` runs on the embedded fixture data, its data outputs are the committed fixtures
+//! within 1e-9 relative (the CI regression check on fixtures; regenerate with `just fixtures`),
+//! and two runs write identical bytes.
 
 use crate::support::{Test, repo};
+use frfkit::compare::{Tolerances, compare};
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[test]
-fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
+fn demo_writes_everything_reproduces_the_fixtures_and_is_byte_identical_between_runs() {
     let mut t = Test::new();
     t.cmd("demo --out d --json");
     let done = t.success();
@@ -58,29 +60,30 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
     ] {
         assert!(index.contains(key), "index.html lacks {key}");
     }
-    let mut compared = 0;
+    // the committed fixtures, within 1e-9 relative (see `rtol_of`): the regression check holds
+    // on another machine (another libm), while the byte comparison of two runs below is the
+    // determinism test
     let fixtures = repo().join("fixtures");
-    let mut stack: Vec<PathBuf> =
-        ["second-order", "hydraulics", "variator"].map(|d| fixtures.join(d)).to_vec();
-    while let Some(dir) = stack.pop() {
-        for entry in fs::read_dir(&dir).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            let rel = p.strip_prefix(&fixtures).unwrap().to_path_buf();
-            let fresh = fs::read(t.path("d").join(&rel))
-                .unwrap_or_else(|_| panic!("demo did not write {}", rel.display()));
-            assert!(
-                fresh == fs::read(&p).unwrap(),
-                "fixtures/{} differs from what the demo writes: run `just fixtures`",
-                rel.display()
-            );
-            compared += 1;
+    let mut compared = 0;
+    for p in files_under(&["second-order", "hydraulics", "variator"].map(|d| fixtures.join(d))) {
+        let rel = p.strip_prefix(&fixtures).unwrap().to_path_buf();
+        let fresh = t.path("d").join(&rel);
+        assert!(fresh.exists(), "demo did not write {}", rel.display());
+        if let Err(e) = agree(&p, &fresh) {
+            panic!("fixtures/{}: {e}; if the change is intended, run `just fixtures`", rel.display());
         }
+        compared += 1;
     }
     assert!(compared >= 30, "only {compared} fixture files compared");
+    // same inputs, same bytes: a second run writes every file identically
+    t.cmd("demo --out d2 -q").success();
+    let first = files_under(&[t.path("d")]);
+    let second = files_under(&[t.path("d2")]);
+    assert_eq!(first.len(), second.len());
+    for (a, b) in first.iter().zip(&second) {
+        assert_eq!(a.strip_prefix(t.path("d")).unwrap(), b.strip_prefix(t.path("d2")).unwrap());
+        assert!(fs::read(a).unwrap() == fs::read(b).unwrap(), "{} differs between two runs", a.display());
+    }
     // §4.7 at three ratios: the plants at 0.60 and 2.10 are the nominal one with a static
     // output-multiplicative perturbation (I + D), so the radius of the fitted nominal against all
     // six estimates is σ̄ of the larger D (2.10) up to noise and fit error, and no line's radius
@@ -104,6 +107,138 @@ fn demo_writes_everything_and_reproduces_the_fixtures_exactly() {
         at_high * 10 >= worst.len() * 8,
         "the r_s = 2.10 estimates are the worst at most lines: {worst:?}"
     );
+}
+
+/// Every file below `roots`, sorted.
+fn files_under(roots: &[PathBuf]) -> Vec<PathBuf> {
+    let mut stack = roots.to_vec();
+    let mut files = Vec::new();
+    while let Some(dir) = stack.pop() {
+        for entry in fs::read_dir(&dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() { stack.push(p) } else { files.push(p) }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// Relative tolerance of the fixture comparison, and the absolute floor for values that are
+/// zero up to rounding.
+const RTOL: f64 = 1e-9;
+const ATOL: f64 = 1e-12;
+
+/// The relative tolerance of one fixture. Measured: drawing the demo's noise with another
+/// libm (the pure-Rust `libm` crate instead of glibc: 10 % of the normals change in the last
+/// bit) moves every output by less than 1e-10 relative, except the uncertainty model (1e-9: its
+/// weight is a fit to the radii) and the optimal decoupling (1e-4: Nelder–Mead stops on a
+/// criterion that is flat to 1e-6 at its minimum). Those two get ten times their measured
+/// spread.
+fn rtol_of(rel: &Path) -> f64 {
+    match rel.file_name().and_then(|n| n.to_str()) {
+        Some("decoupling.json") => 1e-3,
+        Some("uncertainty.json") => 1e-8,
+        _ => RTOL,
+    }
+}
+
+/// `fixture` and `fresh` agree: JSON documents through `frfkit compare`'s rules, text (CSV,
+/// gzip-compressed or not, and the generated C) token by token with numbers within tolerance.
+fn agree(fixture: &Path, fresh: &Path) -> Result<(), String> {
+    let name = fixture.to_string_lossy();
+    let rtol = rtol_of(fixture);
+    if name.ends_with(".json") {
+        let read = |p: &Path| serde_json::from_slice::<serde_json::Value>(&fs::read(p).unwrap()).unwrap();
+        let tol = Tolerances { rtol, atol: ATOL, mag_db: None, phase_deg: None };
+        let report = compare(&read(fixture), &read(fresh), &tol).map_err(|e| e.to_string())?;
+        return match report.differences.first() {
+            None if report.compared > 0 => Ok(()),
+            None => Err("no number compared".into()),
+            Some(d) => Err(format!(
+                "{} differences, worst at {}: {} vs {}",
+                report.differences.len(),
+                d.path,
+                d.a,
+                d.b
+            )),
+        };
+    }
+    let text = |p: &Path| {
+        let raw = fs::read(p).unwrap();
+        if name.ends_with(".gz") {
+            let mut s = String::new();
+            std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(&raw[..]), &mut s).unwrap();
+            s
+        } else {
+            String::from_utf8(raw).unwrap()
+        }
+    };
+    let (a, b) = (text(fixture), text(fresh));
+    let (ta, tb) = (tokens(&a), tokens(&b));
+    if ta.len() != tb.len() {
+        return Err(format!("{} tokens vs {}", ta.len(), tb.len()));
+    }
+    let mut numbers = 0;
+    for (x, y) in ta.iter().zip(&tb) {
+        match (x.parse::<f64>(), y.parse::<f64>()) {
+            (Ok(u), Ok(v)) => {
+                numbers += 1;
+                if (u - v).abs() > ATOL + rtol * u.abs().max(v.abs()) {
+                    return Err(format!("{x} vs {y}"));
+                }
+            }
+            _ if x == y => {}
+            _ => return Err(format!("'{x}' vs '{y}'")),
+        }
+    }
+    if numbers == 0 { Err("no number compared".into()) } else { Ok(()) }
+}
+
+/// Runs of characters that can make up a number or a name, and every other character alone.
+fn tokens(s: &str) -> Vec<&str> {
+    let word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '+' | '-' | '_');
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, c) in s.char_indices() {
+        match (word(c), start) {
+            (true, None) => start = Some(i),
+            (false, Some(st)) => {
+                out.push(&s[st..i]);
+                start = None;
+            }
+            _ => {}
+        }
+        if !word(c) && !c.is_whitespace() {
+            out.push(&s[i..i + c.len_utf8()]);
+        }
+    }
+    if let Some(st) = start {
+        out.push(&s[st..]);
+    }
+    out
+}
+
+#[test]
+fn the_fixture_comparison_finds_a_relative_change_of_1e_8_and_passes_1e_16() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixture = repo().join("fixtures/hydraulics/controller-slc-1khz.c");
+    let changed = dir.path().join("controller-slc-1khz.c");
+    let text = fs::read_to_string(&fixture).unwrap();
+    assert!(agree(&fixture, &fixture).is_ok());
+    fs::write(&changed, text.replacen("5.5988969327105054e-1", "5.5988969627105054e-1", 1)).unwrap();
+    let e = agree(&fixture, &changed).unwrap_err();
+    assert!(e.contains("5.5988969327105054e-1 vs 5.5988969627105054e-1"), "{e}");
+    fs::write(&changed, text.replacen("5.5988969327105054e-1", "5.5988969327105055e-1", 1)).unwrap();
+    assert!(agree(&fixture, &changed).is_ok(), "a change in the 17th digit is within tolerance");
+    fs::write(&changed, text.replacen("reset", "rest", 1)).unwrap();
+    assert!(agree(&fixture, &changed).is_err());
+    let json = repo().join("fixtures/second-order/fitted-model.json");
+    let doc = fs::read_to_string(&json).unwrap();
+    let changed = dir.path().join("fitted-model.json");
+    let cost = "\"cost\": 29.051376053893687";
+    assert!(doc.contains(cost));
+    fs::write(&changed, doc.replacen(cost, "\"cost\": 29.051376353893687", 1)).unwrap();
+    assert!(agree(&json, &changed).unwrap_err().contains("cost"));
 }
 
 #[test]

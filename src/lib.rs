@@ -23,8 +23,43 @@
 //!   same bits and fixtures can be compared exactly.
 //! * **Randomness** is always seeded and value-stable: ChaCha8 streams (see [`rng`]).
 //!
-//! Equation numbers `(3.28)` etc. refer to the MSc thesis that defines the workflow
-//! (`shared/seed/000_2dd10872ac37ea24.txt`); other sources are cited where they are used.
+//! ## Library API: one call per stage
+//!
+//! Every subcommand is one library call: a request struct in, a report out, in the stage's
+//! domain module, with the stage's file format beside it (`<module>/file.rs`). The CLI only
+//! maps flags to the request, reads the inputs, calls, and writes the report's files.
+//!
+//! | subcommand | call | request → report |
+//! | --- | --- | --- |
+//! | `design-signal` | [`signal::design`] | [`signal::SignalSpec`] → [`signal::Signal`] (`frfkit/signal@1`) |
+//! | `simulate` | [`sim::run`] | [`sim::SimRequest`] + plant + reference → [`sim::SimReport`] |
+//! | `simulate --variator` | [`variator::simulate_experiment`] | [`variator::VariatorSimRequest`] → [`variator::VariatorSimReport`] |
+//! | `estimate-frf` | [`frf::estimate`] | [`frf::EstimateRequest`] + experiment sources → [`frf::EstimateReport`] (`frfkit/frf@1`) |
+//! | `fit` | [`fit::fit`] | [`fit::FitRequest`] + [`frf::Frf`] → [`fit::FitOutput`] (`frfkit/model@1`) |
+//! | `realize` | [`fit::realization`] | [`fit::RealizationRequest`] + step or impulse record → [`fit::RealizationOutput`] (`frfkit/model@1`) |
+//! | `model bode` / `model step` | [`frf::bode`] / [`sim::step`] | [`frf::BodeRequest`] / [`sim::StepRequest`] + [`lti::StateSpace`] |
+//! | `decouple` | [`decouple::decouple`] | [`decouple::DecoupleRequest`] + FRFs → [`decouple::DecoupleReport`] (`frfkit/decoupling@1`) |
+//! | `loopshape` | [`loopshape::design()`] then [`loopshape::analyse`] | [`loopshape::DesignRequest`] → [`control::Design`]; [`loopshape::AnalyseRequest`] + FRFs → [`loopshape::AnalyseReport`] (`frfkit/loopshape@1`) |
+//! | `loopshape export` | [`loopshape::export()`] | [`loopshape::ExportRequest`] + [`control::file::ControllerFile`] → [`loopshape::ExportReport`] |
+//! | `uncertainty` | [`uncertainty::build`] / [`uncertainty::check`] | [`uncertainty::BuildRequest`] + FRFs → [`uncertainty::BuildReport`] (`frfkit/uncertainty@1`) |
+//! | `variator-fit` | [`variator::kappa_from_equilibrium`], [`variator::fit_models`] | [`variator::VariatorFitRequest`] + FRFs → [`variator::VariatorFitReport`] |
+//! | `compare` | [`compare::compare`] | two documents + [`compare::Tolerances`] → [`compare::Report`] |
+//!
+//! Reports carry their summary as [`stage::Notes`] (information and warnings, never printed
+//! here) and their SVG figures as strings; long stages report progress through a
+//! [`stage::Progress`] callback. Errors are [`Error`] with an [`ErrorKind`] and, where one
+//! applies, the request field at fault ([`Error::field`]). [`io`] sits at the bottom: the
+//! envelope, the file formats, CSV/MCAP readers and atomic output; it imports no domain module.
+//! The example `examples/workflow.rs` runs estimate → fit → loopshape in one process.
+//!
+//! Equation numbers `(3.28)` etc. refer to the MSc thesis that defines the workflow: J. Elfring,
+//! *System Identification and Multivariable Control of a Hydraulically Actuated Pushbelt CVT*,
+//! MSc thesis, Eindhoven University of Technology, Department of Mechanical Engineering,
+//! Control Systems Technology group, report DCT 2009.078, August 2009 (in this repository's
+//! workspace as `shared/seed/000_2dd10872ac37ea24.txt`). Other sources are cited where they are
+//! used.
+
+#![warn(missing_docs, clippy::missing_errors_doc, clippy::missing_panics_doc)]
 
 pub mod compare;
 pub mod control;

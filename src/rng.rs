@@ -6,6 +6,10 @@
 //! streams of the same seed ([`Stream`]), so adding a noise channel never changes the others.
 //! Gaussian numbers use the Box–Muller transform written here rather than a distribution crate
 //! whose sampling algorithm is allowed to change between versions (which would change fixtures).
+//! The uniforms and integers are bit-identical on every platform; the normals go through the
+//! platform's `ln` and `sin_cos`, whose last bit can differ between C libraries (glibc and the
+//! pure-Rust `libm` crate disagree on about 10 % of draws). The tests pin literal draws of both, so
+//! such a platform shows up as a failing test rather than as silently different fixtures.
 
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -115,6 +119,28 @@ mod tests {
         };
         assert_eq!(a, b);
         assert_ne!(a, c);
+    }
+
+    /// Literal draws, the same on every platform and release (a change here changes every
+    /// fixture with noise or random phases). The normals are the Box–Muller pair of the first
+    /// two uniforms of their stream: Python's `math` gives the same two numbers from
+    /// u1 = 1 − 0.5781348819643628, u2 = 0.696022549976112.
+    #[test]
+    fn pinned_draws() {
+        let mut r = SeededRng::new(1, Stream::Phases);
+        let u: Vec<f64> = (0..3).map(|_| r.uniform()).collect();
+        assert_eq!(u, [0.8519121608441852, 0.050913366002028115, 0.5587525496308465]);
+        let mut r = SeededRng::new(2, Stream::LineSelection);
+        let b: Vec<u64> = (0..4).map(|_| r.below(1000)).collect();
+        assert_eq!(b, [791, 538, 319, 652]);
+        let mut r = SeededRng::new(3, Stream::OutputNoise(0));
+        let u: Vec<f64> = (0..2).map(|_| r.uniform()).collect();
+        assert_eq!(u, [0.5781348819643628, 0.696022549976112]);
+        let mut r = SeededRng::new(3, Stream::OutputNoise(0));
+        let n: Vec<f64> = (0..4).map(|_| r.normal()).collect();
+        assert_eq!(n, [-0.4370914949626583, -1.2389876141922225, 1.5518897807434164, -1.0179724891647686]);
+        let mut r = SeededRng::new(u64::MAX, Stream::Study(7));
+        assert_eq!([r.normal(), r.normal()], [-0.7409920959941054, 0.6208691184373663]);
     }
 
     #[test]

@@ -51,6 +51,13 @@ Exit codes:
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    run: RunFlags,
+}
+
+/// The options every subcommand takes (global: before or after the subcommand).
+#[derive(clap::Args, Debug)]
+struct RunFlags {
     /// Print nothing on stderr but errors (no summaries, warnings or "wrote" lines)
     #[arg(long, short = 'q', global = true)]
     quiet: bool,
@@ -151,10 +158,10 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
             };
         }
     };
-    let mut ctx = common::Context::new(&argv, parent.verbose && !cli.quiet);
-    ctx.strict = parent.strict || cli.strict;
+    let mut ctx = common::Context::new(&argv, parent.verbose && !cli.run.quiet);
+    ctx.strict = parent.strict || cli.run.strict;
     ctx.job = true;
-    ctx.read.mcap_time = cli.mcap_time.or_else(|| parent.read.mcap_time.clone());
+    ctx.read.mcap_time = cli.run.mcap_time.or_else(|| parent.read.mcap_time.clone());
     let result = error::catch(|| {
         error::panic_if_asked(args);
         run(cli.command, &ctx)
@@ -212,10 +219,10 @@ pub fn main(args: Vec<OsString>) -> i32 {
             return 2;
         }
     };
-    let mut ctx = common::Context::new(&args, !cli.quiet);
-    ctx.strict = cli.strict;
-    ctx.read.mcap_time = cli.mcap_time;
-    ctx.json = cli.json;
+    let mut ctx = common::Context::new(&args, !cli.run.quiet);
+    ctx.strict = cli.run.strict;
+    ctx.read.mcap_time = cli.run.mcap_time;
+    ctx.json = cli.run.json;
     let words: Vec<String> = args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect();
     let result = error::catch(|| {
         error::panic_if_asked(&words);

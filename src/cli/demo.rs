@@ -74,6 +74,18 @@ const STEP_SAMPLES: usize = 500;
 /// The demo's steps: a description and a command line (split at whitespace; no value here
 /// contains a space).
 fn steps() -> Vec<(&'static str, Vec<String>)> {
+    let mut steps = signal_and_second_order_steps();
+    steps.extend(hydraulic_steps());
+    steps.extend(hydraulic_design_steps());
+    steps.extend(variator_steps());
+    steps
+        .into_iter()
+        .map(|(what, line)| (what, line.split_whitespace().map(str::to_string).collect()))
+        .collect()
+}
+
+/// Chapter 3: the signal designs and the §3.9.1 second-order example.
+fn signal_and_second_order_steps() -> Vec<(&'static str, String)> {
     let mut steps: Vec<(&'static str, String)> = vec![
         ("Schroeder multisine", "design-signal --fs 1000 --period-s 2 --lines 1:40 -o signals/schroeder --plot".into()),
         (
@@ -164,6 +176,12 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
                 .into(),
         ),
     ]);
+    steps
+}
+
+/// Chapter 4: the hydraulic actuation system's experiments and FRF estimates.
+fn hydraulic_steps() -> Vec<(&'static str, String)> {
+    let mut steps: Vec<(&'static str, String)> = Vec::new();
     for dirs in ["identity", "hadamard"] {
         let stem = format!("hydraulics/signal-{dirs}");
         steps.push((
@@ -254,7 +272,12 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
             ));
         }
     }
-    steps.extend([
+    steps
+}
+
+/// Chapters 4–5 on the estimated hydraulic FRFs: fit, decoupling, SLC design, uncertainty.
+fn hydraulic_design_steps() -> Vec<(&'static str, String)> {
+    vec![
         (
             "§4.7 parametric MIMO fit (discrete, order 2, rank-1 residues: 2 states)",
             "fit hydraulics/estimated-frf.json --order 2 --domain discrete --fs 1000 --rank-tol 1e-2 \
@@ -312,7 +335,12 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
              -o hydraulics/robust-check.json"
                 .into(),
         ),
-    ]);
+    ]
+}
+
+/// Chapter 6 and appendix E: the variator experiments and models.
+fn variator_steps() -> Vec<(&'static str, String)> {
+    let mut steps: Vec<(&'static str, String)> = Vec::new();
     steps.push((
         "§6.3.2 equilibrium experiment: p_p stepped through 100 equilibria at p_s = 20 bar, speeds logged with noise",
         format!(
@@ -358,9 +386,6 @@ fn steps() -> Vec<(&'static str, Vec<String>)> {
         ),
     ));
     steps
-        .into_iter()
-        .map(|(what, line)| (what, line.split_whitespace().map(str::to_string).collect()))
-        .collect()
 }
 
 pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {

@@ -284,6 +284,11 @@ impl Args {
             }
             _ => {}
         }
+        Ok(Estimator::Periodic(Box::new(self.periodic()?)))
+    }
+
+    /// The periodic estimator's request: the flag checks that apply to it, then the mapping.
+    fn periodic(&self) -> Result<PeriodicRequest> {
         let lpm = self.method == MethodChoice::Lpm;
         if lpm {
             // periodic excitation: the LPM removes the transient at each line (Pintelon et al.
@@ -321,7 +326,7 @@ impl Args {
         if self.normality && self.report.is_none() {
             return Err(Error::usage("--normality writes its results into --report FILE"));
         }
-        Ok(Estimator::Periodic(Box::new(PeriodicRequest {
+        Ok(PeriodicRequest {
             excitation: self.excitation()?,
             method: match self.method {
                 MethodChoice::Direct => PeriodicMethod::Direct,
@@ -353,7 +358,7 @@ impl Args {
             normality: self.normality,
             convergence: self.convergence.is_some(),
             op_mean: self.op_mean.as_deref().map(common::names).unwrap_or_default(),
-        })))
+        })
     }
 
     /// The stage request.

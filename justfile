@@ -44,3 +44,9 @@ man:
 bench:
     python3 -c "import pandas, numpy" 2>/dev/null || python3 -m pip install --quiet pandas numpy || true
     cargo bench --bench throughput
+
+# Margins from sparse lines: frfkit against python-control's stability_margins on the same lines
+bench-margins:
+    python3 -c "import control, scipy" 2>/dev/null || python3 -m pip install --quiet control scipy
+    cargo run --release --example margin_accuracy -- target/margin-cases.json
+    python3 benches/margins_peer.py target/margin-cases.json

@@ -44,17 +44,20 @@ pub struct MarginIntervals {
     pub level: f64,
     /// Number of sampled FRFs.
     pub samples: usize,
-    /// Smallest phase margin (over the samples with a gain crossover).
+    /// The phase margin nearest to instability (over the samples with a gain crossover; absent
+    /// when fewer than half the samples have one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phase_margin_deg: Option<Interval>,
     /// Samples without a gain crossover in the band.
     pub without_gain_crossover: usize,
-    /// Smallest upper gain margin in dB (over the samples with one).
+    /// Smallest upper gain margin in dB (over the samples with one; absent when fewer than half
+    /// the samples have one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gain_margin_db: Option<Interval>,
     /// Samples without an upper gain margin in the band.
     pub without_gain_margin: usize,
-    /// `‖S‖∞` in dB.
+    /// `‖S‖∞` in dB; never below what the lines prove: the largest over the lines of the
+    /// smallest `|S|` each takes over the samples.
     pub ms_db: Interval,
     /// `‖T‖∞` in dB.
     pub mt_db: Interval,
@@ -116,18 +119,28 @@ fn percentile(v: &[f64], q: f64) -> f64 {
 /// from the sampled values `v` (Davison & Hinkley 1997, eq. 5.6): unlike the plain percentile
 /// interval it removes the first-order bias of peak statistics such as `‖S‖∞`, whose samples
 /// around a noisy estimate are pushed up once more by the noise. The percentile interval when
-/// the estimate itself has no value.
-fn interval(mut v: Vec<f64>, est: Option<f64>, level: f64) -> Option<Interval> {
+/// the estimate itself has no value. Widened to contain the estimate, and cut to `[floor, ceil]`
+/// (bounds the lines themselves prove, see [`Design::intervals`]).
+fn interval(mut v: Vec<f64>, est: Option<f64>, level: f64, floor: f64, ceil: f64) -> Option<Interval> {
     if v.is_empty() {
         return None;
     }
     v.sort_by(f64::total_cmp);
     let a = (1.0 - level) / 2.0;
     let (lo, hi) = (percentile(&v, a), percentile(&v, 1.0 - a));
-    Some(match est {
-        Some(e) => [2.0 * e - hi, 2.0 * e - lo],
+    let [lo, hi] = match est {
+        Some(e) => [(2.0 * e - hi).min(e), (2.0 * e - lo).max(e)],
         None => [lo, hi],
-    })
+    };
+    Some([lo.max(floor).min(ceil), hi.min(ceil).max(floor)])
+}
+
+/// The largest over the lines of the smallest value each line takes over the draws,
+/// `per_line[line][draw]`: the peak over the band is at least the value at every line, so it lies
+/// below this only if some line's true value lies below all of its draws (for the lines near the
+/// peak, each about as likely as a 2.8σ deviation with 200 draws).
+fn proven_floor(per_line: &[Vec<f64>]) -> f64 {
+    per_line.iter().map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)).fold(f64::NEG_INFINITY, f64::max)
 }
 
 impl Design {
@@ -266,6 +279,8 @@ impl Design {
         let mut rng = SeededRng::new(seed, Stream::FrfSampling);
         let (mut pm, mut gm, mut ms, mut mt, mut alpha) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        // |S|, |T| and the disk function per line and draw: what the lines prove about the peaks
+        let mut at_lines = vec![vec![Vec::with_capacity(samples); f0.len()]; 3];
         let mut draw = frf.clone();
         draw.std = None;
         draw.confidence = None;
@@ -285,22 +300,37 @@ impl Design {
             ms.push(m.ms.db);
             mt.push(m.mt.db);
             alpha.push(m.disk.alpha);
+            for (k, v) in l.iter().enumerate() {
+                at_lines[0][k].push(1.0 / (1.0 + v).norm());
+                at_lines[1][k].push((v / (1.0 + v)).norm());
+                at_lines[2][k].push((1.0 / (1.0 + v) + (self.skew - 1.0) / 2.0).norm());
+            }
         }
+        let floor_db = |v: &[Vec<f64>]| 20.0 * proven_floor(v).log10();
+        let (ms_floor, mt_floor) =
+            (floor_db(&at_lines[0]).min(m0.ms.db), floor_db(&at_lines[1]).min(m0.mt.db));
+        let alpha_ceil = 1.0 / proven_floor(&at_lines[2]);
         let (npm, ngm) = (samples - pm.len(), samples - gm.len());
+        // a crossing seen in fewer than half the draws gets no interval: the counts say why
+        let most = |v: Vec<f64>| if 2 * v.len() >= samples { Some(v) } else { None };
+        let free = (f64::NEG_INFINITY, f64::INFINITY);
         Ok(Some(MarginIntervals {
             level,
             samples,
-            phase_margin_deg: interval(pm, m0.phase_margin.map(|p| p.phase_margin_deg), level),
+            phase_margin_deg: most(pm).and_then(|v| {
+                interval(v, m0.phase_margin.map(|p| p.phase_margin_deg), level, free.0, free.1)
+            }),
             without_gain_crossover: npm,
-            gain_margin_db: interval(gm, m0.gain_margin.map(|g| g.gain_margin_db), level),
+            gain_margin_db: most(gm)
+                .and_then(|v| interval(v, m0.gain_margin.map(|g| g.gain_margin_db), level, free.0, free.1)),
             without_gain_margin: ngm,
-            ms_db: interval(ms, Some(m0.ms.db), level).expect("samples"),
-            mt_db: interval(mt, Some(m0.mt.db), level).expect("samples"),
-            disk_alpha: interval(alpha, Some(m0.disk.alpha), level).expect("samples"),
+            ms_db: interval(ms, Some(m0.ms.db), level, ms_floor, f64::INFINITY).expect("samples"),
+            mt_db: interval(mt, Some(m0.mt.db), level, mt_floor, f64::INFINITY).expect("samples"),
+            disk_alpha: interval(alpha, Some(m0.disk.alpha), level, 0.0, alpha_ceil.max(m0.disk.alpha))
+                .expect("samples"),
         }))
     }
 
-    /// The full closed loop on `frf` with every loop closed: `S`, `T`, `KS`, `SG` peaks, `|T_ij|`
     /// peaks and the generalised Nyquist verdict with `plant_integrators` poles at the origin
     /// besides the controllers' and `open_loop_unstable` right-half-plane poles.
     ///
@@ -400,6 +430,10 @@ mod tests {
         let truth = d.analyse_loops(&[siso(&freq, g, None)]).unwrap().remove(0).margins.remove(0);
         let pm0 = truth.phase_margin.unwrap().phase_margin_deg;
         let ms0 = truth.ms.db;
+        let top = *freq.last().unwrap();
+        let l_top =
+            g(C64::new(0.0, std::f64::consts::TAU * top)) / C64::new(0.0, std::f64::consts::TAU * top);
+        let ms_top = -20.0 * (1.0 + l_top).norm().log10();
         let mut rng = SeededRng::new(3, Stream::Study(62));
         let runs = 200;
         let (mut cover_pm, mut cover_ms) = (0, 0);
@@ -414,11 +448,22 @@ mod tests {
             cover_pm += usize::from(p[0] <= pm0 && pm0 <= p[1]);
             cover_ms += usize::from(iv.ms_db[0] <= ms0 && ms0 <= iv.ms_db[1]);
             assert!(iv.without_gain_crossover == 0);
+            // every interval holds its estimate, and ‖S‖∞'s never goes below what the top line
+            // proves: there |L| ≈ 0.02, so |S| ≈ 0 dB within a few σ of the 3 % noise
+            let m = d.analyse_loops(std::slice::from_ref(&est)).unwrap().remove(0).margins.remove(0);
+            let pme = m.phase_margin.unwrap().phase_margin_deg;
+            assert!(p[0] <= pme && pme <= p[1], "{p:?} vs {pme}");
+            assert!(iv.ms_db[0] <= m.ms.db && m.ms.db <= iv.ms_db[1], "{:?} vs {}", iv.ms_db, m.ms.db);
+            assert!(
+                iv.ms_db[0] >= ms_top - 0.3,
+                "‖S‖∞ interval {:?} below the top line's |S| {ms_top} dB",
+                iv.ms_db
+            );
         }
         let (cp, cm) = (cover_pm as f64 / runs as f64, cover_ms as f64 / runs as f64);
-        // binomial sd at p = 0.9, n = 200 is 0.021: accept ±3 sd
-        assert!((cp - 0.9).abs() < 0.065, "phase-margin coverage {cp}");
-        assert!((cm - 0.9).abs() < 0.065, "‖S‖∞ coverage {cm}");
+        // nominal 90 %; binomial sd at p = 0.9, n = 200 is 0.021: at least 85 %, at most ~3 sd above
+        assert!((0.85..0.965).contains(&cp), "phase-margin coverage {cp}");
+        assert!((0.85..0.965).contains(&cm), "‖S‖∞ coverage {cm}");
         assert!(d.intervals(&siso(&freq, g, None), 0, 10, 0.9, 0).unwrap().is_none());
     }
 

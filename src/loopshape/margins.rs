@@ -1,23 +1,31 @@
 //! Classical stability margins of a SISO loop gain `L` known only at measured lines
 //! (Skogestad & Postlethwaite 2005, §2.4; thesis Tables 4.1 and 5.1).
 //!
-//! Crossings are located between adjacent lines, never beyond the measured band:
-//! * gain crossover (`|L| = 1`): the root of `ln|L|` as a function of `ln f` between the two
-//!   lines, the phase (unwrapped along the lines) evaluated there;
-//! * phase crossover (`∠L = −180° + k·360°`): the root of the unwrapped phase, `ln|L|`
-//!   evaluated there.
+//! Between lines the loop gain is the local rational interpolant of [`super::interp`] (exact for
+//! strictly proper loops of degree ≤ 4 through the four lines around an interval); crossings are
+//! searched on [`super::interp::SUBPOINTS`] sub-points of each interval where one can lie (a sign
+//! change at the lines, or a line that is a local extremum) and refined by bisection, never beyond
+//! the measured band:
+//! * gain crossover: `|L| = 1`; the phase there is continued from the line's unwrapped phase;
+//! * phase crossover: `∠L = −180° + k·360°`.
 //!
-//! Both use the quadratic through the two lines and the nearer neighbour (Lagrange
-//! interpolation in `ln f`; linear with only two lines), the root found by bisection inside the
-//! interval — third-order accurate in the line spacing.
+//! Every crossing carries a **grid-error estimate**: the difference between the margin of the
+//! primary interpolant and that of the alternate one (three lines). A crossing between lines
+//! further apart than [`WIDE_SPACING`], or with a grid error above [`GRID_ERROR_DEG`] /
+//! [`GRID_ERROR_DB`], gets a warning.
 //!
-//! The phase margin is `180° + ∠L` at a gain crossover, wrapped into (−180°, 180°]; the gain
-//! margins are `1/|L|` at the phase crossovers — above 1 (upper margins: the gain may grow
-//! that much) or below 1 (lower margins of a conditionally stable loop: the gain may shrink that
-//! much). `‖S‖∞ = max |1/(1 + L)|` and `‖T‖∞ = max |L/(1 + L)|` over the lines, refined by a
-//! parabola through the largest value and its neighbours in `ln f`; the modulus margin is
-//! `1/‖S‖∞`, the delay margin `min PM/ω_c` over the crossovers.
+//! The phase margin of a crossover is `180° + ∠L` wrapped into (−180°, 180°]: its magnitude is the
+//! phase distance of `L` from −180°. The loop's **phase margin** is the crossover nearest to
+//! instability — smallest `|PM|` — and its **gain margins** the phase crossovers nearest to 0 dB
+//! from above (`1/|L| > 1`: the gain may grow that much) and from below (`< 1`, a conditionally
+//! stable loop: the gain may shrink that much). `‖S‖∞ = max |1/(1 + L)|` and
+//! `‖T‖∞ = max |L/(1 + L)|` over the lines and the interpolant around every local maximum; the
+//! modulus margin is `1/‖S‖∞`, the delay margin `min PM/ω_c` over the crossovers with `PM > 0`.
+//! The disk margin's peak is taken over the same points and the crossings, so it never exceeds the
+//! classical margins it bounds (at a gain crossover `|S − ½| = ½|tan(∠L/2)|`, which caps the disk's
+//! phase at `|PM|`; likewise for the gains).
 
+use super::interp::{Lines, Local, Order, SUBPOINTS};
 use crate::C64;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -28,8 +36,11 @@ use serde::{Deserialize, Serialize};
 pub struct GainCrossing {
     /// Frequency in Hz.
     pub f_hz: f64,
-    /// Phase margin in degrees.
+    /// Phase margin in degrees, in (−180°, 180°].
     pub phase_margin_deg: f64,
+    /// Grid-error estimate of the phase margin in degrees (module doc).
+    #[serde(default)]
+    pub grid_error_deg: f64,
 }
 
 /// A phase crossover.
@@ -42,6 +53,9 @@ pub struct PhaseCrossing {
     pub gain_margin: f64,
     /// The same in dB.
     pub gain_margin_db: f64,
+    /// Grid-error estimate of the gain margin in dB (module doc).
+    #[serde(default)]
+    pub grid_error_db: f64,
 }
 
 /// A peak and where it is.
@@ -64,7 +78,8 @@ pub struct Margins {
     pub gain_crossings: Vec<GainCrossing>,
     /// Every phase crossover in the band.
     pub phase_crossings: Vec<PhaseCrossing>,
-    /// The smallest phase margin (absent without a gain crossover in the band).
+    /// The phase margin nearest to instability, smallest `|PM|` (absent without a gain crossover
+    /// in the band).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phase_margin: Option<GainCrossing>,
     /// The smallest upper gain margin (> 1).
@@ -86,6 +101,51 @@ pub struct Margins {
     pub disk: DiskMargin,
     /// Crossings near the band's ends, between widely spaced lines, ...
     pub warnings: Vec<String>,
+}
+
+impl Margins {
+    /// The gain margin nearest to 0 dB on either side (upper or lower).
+    pub fn nearest_gain_margin(&self) -> Option<&PhaseCrossing> {
+        [self.gain_margin.as_ref(), self.lower_gain_margin.as_ref()]
+            .into_iter()
+            .flatten()
+            .min_by(|a, b| a.gain_margin_db.abs().total_cmp(&b.gain_margin_db.abs()))
+    }
+
+    /// The bounds the disk margin must respect: its phase at most every crossover's `|PM|`, its
+    /// gain range inside the classical gain margins. `Err` names the first contradiction (an
+    /// internal error; checked by the tests on every loop).
+    ///
+    /// # Errors
+    /// A disk that exceeds a classical margin.
+    pub fn check_disk_bound(&self) -> std::result::Result<(), String> {
+        const SLACK: f64 = 1e-9;
+        if self.disk.skew != 0.0 {
+            return Ok(());
+        }
+        for g in &self.gain_crossings {
+            if self.disk.phase_deg > g.phase_margin_deg.abs() * (1.0 + SLACK) + SLACK {
+                return Err(format!(
+                    "disk-margin phase ±{}° exceeds the phase margin {}° at {} Hz",
+                    self.disk.phase_deg, g.phase_margin_deg, g.f_hz
+                ));
+            }
+        }
+        for p in &self.phase_crossings {
+            let inside = if p.gain_margin > 1.0 {
+                self.disk.gain_upper.is_some_and(|u| u <= p.gain_margin * (1.0 + SLACK))
+            } else {
+                self.disk.gain_lower >= p.gain_margin * (1.0 - SLACK)
+            };
+            if !inside {
+                return Err(format!(
+                    "the disk's gain range [{}, {:?}] reaches past the gain margin {} at {} Hz",
+                    self.disk.gain_lower, self.disk.gain_upper, p.gain_margin, p.f_hz
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A disk margin (Seiler, Packard & Gahinet, IEEE Control Systems 40(3), 2020, §"Disk margins"):
@@ -111,10 +171,22 @@ pub struct DiskMargin {
     pub phase_deg: f64,
 }
 
-/// The disk margin of skew `sigma` from `L` at the lines.
+/// `|S + (σ − 1)/2|` of loop gain `l`: the disk margin's peak function.
+fn disk_fn(l: C64, sigma: f64) -> f64 {
+    (1.0 / (1.0 + l) + (sigma - 1.0) / 2.0).norm()
+}
+
+/// The disk margin of skew `sigma` from `L` at the lines (no interpolation; [`margins`] refines it).
+///
+/// # Panics
+/// If `l` is empty or `freq_hz` shorter than `l`.
 pub fn disk_margin(freq_hz: &[f64], l: &[C64], sigma: f64) -> DiskMargin {
-    let v: Vec<f64> = l.iter().map(|x| (1.0 / (1.0 + x) + (sigma - 1.0) / 2.0).norm()).collect();
-    let p = peak(freq_hz, &v);
+    let v: Vec<f64> = l.iter().map(|&x| disk_fn(x, sigma)).collect();
+    let (k, &m) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("non-empty");
+    disk_from_peak(Peak { value: m, db: db(m), f_hz: freq_hz[k] }, sigma)
+}
+
+fn disk_from_peak(p: Peak, sigma: f64) -> DiskMargin {
     let alpha = if p.value > 0.0 { 1.0 / p.value } else { f64::MAX };
     // the real-axis ends of the disk: δ = ∓α
     let end = |d: f64| (1.0 + d * (1.0 - sigma) / 2.0) / (1.0 - d * (1.0 + sigma) / 2.0);
@@ -137,85 +209,160 @@ pub fn disk_margin(freq_hz: &[f64], l: &[C64], sigma: f64) -> DiskMargin {
 
 /// Ratio of adjacent lines above which a crossing located between them gets a warning.
 pub const WIDE_SPACING: f64 = 1.5;
-
-fn unwrap_deg(l: &[C64]) -> Vec<f64> {
-    crate::numerics::phase::unwrapped_phase_deg(l)
-}
+/// Phase-margin grid error (degrees) above which a crossing gets a warning.
+pub const GRID_ERROR_DEG: f64 = 1.0;
+/// Gain-margin grid error (dB) above which a crossing gets a warning.
+pub const GRID_ERROR_DB: f64 = 0.1;
+/// Largest relative difference between the primary and alternate rational interpolants inside an
+/// interval for them to be used (module doc); beyond it the quadratic is.
+pub const AGREEMENT: f64 = 0.01;
+/// A line that is a local extremum of `ln|L|` within this of 0 (10 dB) is searched for a hidden
+/// pair of gain crossovers in its intervals.
+const HIDDEN_LN_GAIN: f64 = std::f64::consts::LN_10 / 2.0;
+/// Likewise a local extremum of the phase within this of −180° (mod 360°), in radians (30°).
+const HIDDEN_PHASE: f64 = std::f64::consts::PI / 6.0;
 
 fn db(v: f64) -> f64 {
     20.0 * v.log10()
 }
 
-/// Peak of `values` over `freq` with a parabolic refinement in `ln f` around the largest sample.
-fn peak(freq: &[f64], values: &[f64]) -> Peak {
-    let (k, &v) = values.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("non-empty");
-    let (mut best, mut at) = (v, freq[k]);
-    if k > 0 && k + 1 < values.len() && freq[k - 1] > 0.0 {
-        let (x0, x1, x2) = (freq[k - 1].ln(), freq[k].ln(), freq[k + 1].ln());
-        let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
-        // vertex of the parabola through the three points
-        let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
-        let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
-        let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+/// Wrap a phase margin in degrees into (−180°, 180°].
+fn wrap_deg(pm: f64) -> f64 {
+    let w = pm - 360.0 * ((pm + 180.0) / 360.0).ceil() + 360.0;
+    if w <= -180.0 { w + 360.0 } else { w }
+}
+
+/// One interval's interpolant on its sub-points: `ln f`, `L`, and the phase continued from the
+/// line's unwrapped phase.
+struct Sub {
+    x: Vec<f64>,
+    l: Vec<C64>,
+    phase: Vec<f64>,
+    local: Local,
+}
+
+impl Sub {
+    fn new(lines: &Lines<'_>, k: usize, order: Order) -> Sub {
+        let (local, x, l) = lines.local(k, order);
+        let mut phase: Vec<f64> = Vec::with_capacity(SUBPOINTS + 1);
+        phase.push(lines.phase[k]);
+        for j in 1..SUBPOINTS {
+            phase.push(phase[j - 1] + (l[j] / l[j - 1]).arg());
+        }
+        // the ends are the lines themselves, so neighbouring intervals agree there
+        phase.push(lines.phase[k + 1]);
+        Sub { x, l, phase, local }
+    }
+
+    /// The interpolant at `x = ln f` inside sub-interval `j`, with its continued phase.
+    fn at(&self, j: usize, x: f64) -> (C64, f64) {
+        let v = self.local.eval(x.exp());
+        (v, self.phase[j] + (v / self.l[j]).arg())
+    }
+
+    /// Roots of `g(value, phase) − target` over the sub-points: `(x, L, phase)` at each.
+    fn roots(&self, g: impl Fn(C64, f64) -> f64) -> Vec<(f64, C64, f64)> {
+        let mut out = Vec::new();
+        for j in 0..SUBPOINTS {
+            let (ga, gb) = (g(self.l[j], self.phase[j]), g(self.l[j + 1], self.phase[j + 1]));
+            if (ga >= 0.0) == (gb >= 0.0) {
+                continue;
+            }
+            // Illinois regula falsi: bracketing, superlinear
+            let (mut a, mut b, mut fa, mut fb) = (self.x[j], self.x[j + 1], ga, gb);
+            let mut side = 0;
+            let mut x = 0.5 * (a + b);
+            for _ in 0..100 {
+                let prev = x;
+                x = if fa != fb { (a * fb - b * fa) / (fb - fa) } else { 0.5 * (a + b) };
+                if !(x > a && x < b) {
+                    x = 0.5 * (a + b);
+                }
+                let (v, ph) = self.at(j, x);
+                let fx = g(v, ph);
+                if fx == 0.0
+                    || (b - a) <= 1e-15 * b.abs().max(1.0)
+                    || (x - prev).abs() <= 1e-15 * x.abs().max(1.0)
+                {
+                    break;
+                }
+                if (fx >= 0.0) == (fa >= 0.0) {
+                    a = x;
+                    fa = fx;
+                    if side == -1 {
+                        fb *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    b = x;
+                    fb = fx;
+                    if side == 1 {
+                        fa *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            let (v, ph) = self.at(j, x);
+            // a sign change across the interval's end where the interpolant's continued phase and
+            // the lines' unwrapped phase differ by a turn is a jump, not a root
+            if g(v, ph).abs() <= 1e-6 * (ga.abs() + gb.abs()).max(1e-12) + 1e-9 {
+                out.push((x, v, ph));
+            }
+        }
+        out
+    }
+
+    /// The largest `h(L)` over the sub-points, refined by a parabola through the best three.
+    fn peak(&self, h: impl Fn(C64) -> f64) -> (f64, f64) {
+        let v: Vec<f64> = self.l.iter().map(|&l| h(l)).collect();
+        let (j, &best) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("sub-points");
+        if j == 0 || j == SUBPOINTS {
+            return (best, self.x[j]);
+        }
+        let (x0, x1, x2) = (self.x[j - 1], self.x[j], self.x[j + 1]);
+        let (y0, y1, y2) = (v[j - 1], v[j], v[j + 1]);
+        let den = (x0 - x1) * (x0 - x2) * (x1 - x2);
+        let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
+        let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
         if a < 0.0 {
             let xv = -b / (2.0 * a);
             if xv > x0 && xv < x2 {
-                let c = y0 - a * x0 * x0 - b * x0;
-                let yv = a * xv * xv + b * xv + c;
-                if yv >= best {
-                    best = yv;
-                    at = xv.exp();
+                let yv = h(self.local.eval(xv.exp()));
+                if yv > best {
+                    return (yv, xv);
                 }
             }
         }
-    }
-    Peak { value: best, db: db(best), f_hz: at }
-}
-
-/// The three line indices used around the interval `[k, k + 1]`.
-fn triple(n: usize, k: usize, x: &[f64], at: f64) -> Option<[usize; 3]> {
-    if n < 3 {
-        return None;
-    }
-    let left = k > 0 && (k + 2 >= n || (at - x[k - 1]).abs() <= (x[k + 2] - at).abs());
-    Some(if left { [k - 1, k, k + 1] } else { [k, k + 1, k + 2] })
-}
-
-/// `y` at `at` by the quadratic through the lines of [`triple`] (linear with two lines).
-fn interp(x: &[f64], y: &[f64], k: usize, at: f64) -> f64 {
-    match triple(x.len(), k, x, at) {
-        Some([i, j, l]) => {
-            let (xi, xj, xl) = (x[i], x[j], x[l]);
-            y[i] * (at - xj) * (at - xl) / ((xi - xj) * (xi - xl))
-                + y[j] * (at - xi) * (at - xl) / ((xj - xi) * (xj - xl))
-                + y[l] * (at - xi) * (at - xj) / ((xl - xi) * (xl - xj))
-        }
-        None => y[k] + (at - x[k]) / (x[k + 1] - x[k]) * (y[k + 1] - y[k]),
+        (best, x1)
     }
 }
 
-/// The `x` in `[x_k, x_{k+1}]` where the interpolant of `y` equals `target` (bisection; the
-/// data bracket the target).
-fn root(x: &[f64], y: &[f64], k: usize, target: f64) -> f64 {
-    let (mut a, mut b) = (x[k], x[k + 1]);
-    let lin = if y[k + 1] == y[k] { a } else { a + (target - y[k]) / (y[k + 1] - y[k]) * (b - a) };
-    let g = |v: f64| interp(x, y, k, v) - target;
-    let (ga, gb) = (g(a), g(b));
-    if ga == 0.0 {
-        return a;
+/// The largest of `values` at `freq` refined by the parabola in `ln f` through it and its two
+/// neighbours: `(f, value)`.
+fn parabola_peak(freq: &[f64], values: &[f64]) -> (f64, f64) {
+    let (k, &v) = values.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("non-empty");
+    if k == 0 || k + 1 == values.len() {
+        return (freq[k], v);
     }
-    if (ga > 0.0) == (gb > 0.0) {
-        return lin; // the quadratic does not bracket (should not happen): keep the linear root
-    }
-    for _ in 0..100 {
-        let m = 0.5 * (a + b);
-        if (g(m) > 0.0) == (ga > 0.0) {
-            a = m;
-        } else {
-            b = m;
+    let (x0, x1, x2) = (freq[k - 1].ln(), freq[k].ln(), freq[k + 1].ln());
+    let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    let xv = -b / (2.0 * a);
+    if a < 0.0 && xv > x0 && xv < x2 {
+        let c = y0 - a * x0 * x0 - b * x0;
+        let yv = a * xv * xv + b * xv + c;
+        if yv > v {
+            return (xv.exp(), yv);
         }
     }
-    0.5 * (a + b)
+    (freq[k], v)
+}
+
+/// The root of the alternate interpolant nearest to `x`: its `(x, L, phase)`.
+fn nearest(roots: Vec<(f64, C64, f64)>, x: f64) -> Option<(f64, C64, f64)> {
+    roots.into_iter().min_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()))
 }
 
 /// Margins of the loop gain `l` sampled at increasing, positive `freq_hz`, with the balanced
@@ -227,11 +374,31 @@ pub fn margins(freq_hz: &[f64], l: &[C64]) -> Result<Margins> {
     margins_with_skew(freq_hz, l, 0.0)
 }
 
+/// Whether line `k` is a local extremum of `v` (a crossing pair may hide next to it).
+fn extremum(v: &[f64], k: usize) -> bool {
+    k > 0
+        && k + 1 < v.len()
+        && ((v[k] >= v[k - 1] && v[k] >= v[k + 1]) || (v[k] <= v[k - 1] && v[k] <= v[k + 1]))
+}
+
+/// The phase crossover targets `−π + 2πm` within `[lo, hi]`.
+fn phase_targets(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
+    use std::f64::consts::PI;
+    let m0 = ((lo + PI) / (2.0 * PI)).floor() as i64;
+    let m1 = ((hi + PI) / (2.0 * PI)).ceil() as i64;
+    (m0..=m1).map(|m| -PI + 2.0 * PI * m as f64).filter(move |t| *t >= lo && *t <= hi)
+}
+
 /// [`margins`] with a disk margin of skew `skew` (σ ∈ [−1, 1] is usual: σ = 1 gives the disk
 /// `1/‖S‖∞`, σ = −1 the one of `1/‖T‖∞`).
 ///
 /// # Errors
-/// A non-finite skew, fewer than 2 lines, a non-positive frequency, or lines of unequal count.
+/// A non-finite skew, fewer than 2 lines, a non-positive or non-increasing frequency, or lines of
+/// unequal count.
+///
+/// # Panics
+/// Only in this crate's unit tests, on an internal inconsistency (a disk margin beyond the
+/// classical margins); elsewhere that is a warning.
 pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margins> {
     if !skew.is_finite() {
         return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
@@ -240,68 +407,159 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
     if n < 2 || l.len() != n {
         return Err(Error::usage("margins need the loop gain at two or more lines"));
     }
-    if freq_hz.iter().any(|f| f.is_nan() || *f <= 0.0) {
+    if freq_hz.iter().any(|f| !f.is_finite() || *f <= 0.0) {
         return Err(Error::usage("margins need positive frequencies (drop the DC line)"));
     }
-    let x: Vec<f64> = freq_hz.iter().map(|f| f.ln()).collect();
-    let mag: Vec<f64> = l.iter().map(|v| v.norm().max(1e-300).ln()).collect();
-    let ph = unwrap_deg(l);
+    if freq_hz.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::usage("margins need increasing frequencies"));
+    }
+    if l.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical("the loop gain is not finite at every line"));
+    }
+    let lines = Lines::new(freq_hz, l);
     let mut warnings = Vec::new();
     let spacing_note = |k: usize, what: &str, warnings: &mut Vec<String>| {
         if freq_hz[k + 1] / freq_hz[k] > WIDE_SPACING {
             warnings.push(format!(
-                "the {what} between {} Hz and {} Hz lies between widely spaced lines: interpolated",
+                "the {what} between {} Hz and {} Hz lies between widely spaced lines (more than {WIDE_SPACING}× apart): interpolated",
                 freq_hz[k],
                 freq_hz[k + 1]
             ));
         }
     };
-    let mut gc = Vec::new();
+    let (mut gc, mut pc) = (Vec::new(), Vec::new());
+    // the points the peaks (‖S‖∞, ‖T‖∞, disk) are taken over besides the lines
+    let mut extra: Vec<(f64, C64)> = Vec::new();
+    let s_lines: Vec<f64> = l.iter().map(|v| 1.0 / (1.0 + v).norm()).collect();
+    let t_lines: Vec<f64> = l.iter().map(|v| (v / (1.0 + v)).norm()).collect();
+    let d_lines: Vec<f64> = l.iter().map(|&v| disk_fn(v, skew)).collect();
+    let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    let (s_top, t_top, d_top) = (top(&s_lines), top(&t_lines), top(&d_lines));
     for k in 0..n - 1 {
-        let (a, b) = (mag[k], mag[k + 1]);
-        if (a >= 0.0) != (b >= 0.0) || a == 0.0 {
-            let xc = root(&x, &mag, k, 0.0);
-            let phase = interp(&x, &ph, k, xc);
-            let mut pm = 180.0 + phase;
-            pm -= 360.0 * ((pm + 180.0) / 360.0).ceil() - 360.0;
-            if pm <= -180.0 {
-                pm += 360.0;
+        let (a, b) = (lines.lnmag[k], lines.lnmag[k + 1]);
+        let (pa, pb) = (lines.phase[k], lines.phase[k + 1]);
+        // a line that is a local extremum of v and satisfies `near` may hide a pair of crossings
+        // (or a peak) in an adjacent interval
+        let hides = |v: &[f64], near: &dyn Fn(f64) -> bool| {
+            [k, k + 1].into_iter().any(|i| extremum(v, i) && near(v[i]))
+        };
+        let gain_here = (a >= 0.0) != (b >= 0.0) || hides(&lines.lnmag, &|m| m.abs() < HIDDEN_LN_GAIN);
+        let phase_here = phase_targets(pa.min(pb), pa.max(pb)).next().is_some()
+            || hides(&lines.phase, &|p| phase_targets(p - HIDDEN_PHASE, p + HIDDEN_PHASE).next().is_some());
+        let peak_here = hides(&s_lines, &|v| v > 0.5 * s_top)
+            || hides(&t_lines, &|v| v > 0.5 * t_top)
+            || hides(&d_lines, &|v| v > 0.5 * d_top);
+        if !(gain_here || phase_here || peak_here) {
+            continue;
+        }
+        // the rational interpolants where the lines agree with a low-order rational function
+        // locally (primary and alternate within AGREEMENT); elsewhere (noisy lines, where exact
+        // interpolation swings between them) the smooth quadratic, checked against the primary
+        let (prim, alt) = {
+            let p = Sub::new(&lines, k, Order::Primary);
+            let a = Sub::new(&lines, k, Order::Alternate);
+            let scale = l[k].norm().max(l[k + 1].norm());
+            let apart = p.l.iter().zip(&a.l).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+            if apart <= AGREEMENT * scale { (p, a) } else { (Sub::new(&lines, k, Order::Quadratic), p) }
+        };
+        let alt = || &alt;
+        let turn = (prim.phase[SUBPOINTS - 1] + (prim.l[SUBPOINTS] / prim.l[SUBPOINTS - 1]).arg() - pb).abs();
+        if turn > std::f64::consts::FRAC_PI_2 {
+            warnings.push(format!(
+                "between {} Hz and {} Hz the interpolated phase turns {:.0}° otherwise than the lines: the grid is too coarse there",
+                freq_hz[k],
+                freq_hz[k + 1],
+                turn.to_degrees()
+            ));
+        }
+        if gain_here {
+            let g = |v: C64, _: f64| 0.5 * v.norm_sqr().max(1e-300).ln();
+            let roots = prim.roots(g);
+            let alt_roots = if roots.is_empty() { Vec::new() } else { alt().roots(g) };
+            for (x, v, ph) in roots {
+                let pm = wrap_deg(180.0 + ph.to_degrees());
+                let err = match nearest(alt_roots.clone(), x) {
+                    Some((_, _, pha)) => wrap_deg(180.0 + pha.to_degrees() - pm).abs(),
+                    None => (pb - pa).abs().to_degrees(),
+                };
+                gc.push(GainCrossing { f_hz: x.exp(), phase_margin_deg: pm, grid_error_deg: err });
+                extra.push((x.exp(), v));
+                spacing_note(k, "gain crossover", &mut warnings);
+                if err > GRID_ERROR_DEG {
+                    warnings.push(format!(
+                        "the phase margin at {:.4} Hz is uncertain by ~{err:.2}° from the line spacing alone",
+                        x.exp()
+                    ));
+                }
             }
-            gc.push(GainCrossing { f_hz: xc.exp(), phase_margin_deg: pm });
-            spacing_note(k, "gain crossover", &mut warnings);
+        }
+        if phase_here {
+            let lo = prim.phase.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = prim.phase.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            for target in phase_targets(lo, hi) {
+                let g = |_: C64, ph: f64| ph - target;
+                let roots = prim.roots(g);
+                let alt_roots = if roots.is_empty() { Vec::new() } else { alt().roots(g) };
+                for (x, v, _) in roots {
+                    let lm = v.norm();
+                    let gm_db = -db(lm);
+                    let err = match nearest(alt_roots.clone(), x) {
+                        Some((_, va, _)) => (-db(va.norm()) - gm_db).abs(),
+                        None => (a - b).abs() * 20.0 / std::f64::consts::LN_10,
+                    };
+                    pc.push(PhaseCrossing {
+                        f_hz: x.exp(),
+                        gain_margin: 1.0 / lm,
+                        gain_margin_db: gm_db,
+                        grid_error_db: err,
+                    });
+                    extra.push((x.exp(), v));
+                    spacing_note(k, "phase crossover", &mut warnings);
+                    if err > GRID_ERROR_DB {
+                        warnings.push(format!(
+                            "the gain margin at {:.4} Hz is uncertain by ~{err:.3} dB from the line spacing alone",
+                            x.exp()
+                        ));
+                    }
+                }
+            }
+        }
+        if peak_here {
+            for h in [
+                &(|v: C64| 1.0 / (1.0 + v).norm()) as &dyn Fn(C64) -> f64,
+                &|v: C64| (v / (1.0 + v)).norm(),
+                &|v: C64| disk_fn(v, skew),
+            ] {
+                // a peak between lines counts only where both interpolants see it alike (within
+                // a tenth of its rise above the lines): on noisy lines the interpolants swing
+                // between them, each its own way; there the parabola in ln f through the lines
+                // (below) stands
+                let (vp, xp) = prim.peak(h);
+                let (va, xa) = alt().peak(h);
+                let rise = vp.max(va) - h(l[k]).max(h(l[k + 1]));
+                if rise > 0.0 && (vp - va).abs() <= 0.1 * rise {
+                    let (x, local) = if vp <= va { (xp, &prim.local) } else { (xa, &alt().local) };
+                    extra.push((x.exp(), local.eval(x.exp())));
+                }
+            }
         }
     }
-    let mut pc = Vec::new();
-    for k in 0..n - 1 {
-        let (a, b) = (ph[k], ph[k + 1]);
-        let (lo, hi) = (a.min(b), a.max(b));
-        // every −180 + 360 m in [lo, hi)
-        let m0 = ((lo + 180.0) / 360.0).ceil() as i64;
-        let mut m = m0;
-        while -180.0 + 360.0 * m as f64 <= hi && b != a {
-            let target = -180.0 + 360.0 * m as f64;
-            if target < hi || (target == hi && hi == b) {
-                let xc = root(&x, &ph, k, target);
-                let lm = interp(&x, &mag, k, xc).exp();
-                pc.push(PhaseCrossing { f_hz: xc.exp(), gain_margin: 1.0 / lm, gain_margin_db: -db(lm) });
-                spacing_note(k, "phase crossover", &mut warnings);
-            }
-            m += 1;
-        }
-    }
-    if mag[0] < 0.0 {
+    gc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
+    pc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
+    if lines.lnmag[0] < 0.0 {
         warnings.push(format!(
             "|L| < 1 at the lowest line ({} Hz): a gain crossover below the data is not seen (outside data)",
             freq_hz[0]
         ));
     }
-    if mag[n - 1] > 0.0 {
+    if lines.lnmag[n - 1] > 0.0 {
         warnings.push(format!(
             "|L| > 1 at the highest line ({} Hz): a gain crossover above the data is not seen (outside data)",
             freq_hz[n - 1]
         ));
     }
-    let phase_margin = gc.iter().min_by(|a, b| a.phase_margin_deg.total_cmp(&b.phase_margin_deg)).cloned();
+    let phase_margin =
+        gc.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs())).cloned();
     let gain_margin = pc
         .iter()
         .filter(|p| p.gain_margin > 1.0)
@@ -312,18 +570,30 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         .filter(|p| p.gain_margin < 1.0)
         .max_by(|a, b| a.gain_margin.total_cmp(&b.gain_margin))
         .cloned();
-    let s: Vec<f64> = l.iter().map(|v| 1.0 / (1.0 + v).norm()).collect();
-    let t: Vec<f64> = l.iter().map(|v| (v / (1.0 + v)).norm()).collect();
-    let ms = peak(freq_hz, &s);
-    let mt = peak(freq_hz, &t);
+    let peak_over = |h: &dyn Fn(C64) -> f64| {
+        let at_lines: Vec<f64> = l.iter().map(|&v| h(v)).collect();
+        let parabola = parabola_peak(freq_hz, &at_lines);
+        let between = extra.iter().map(|&(f, v)| (f, h(v)));
+        let (f, v) = freq_hz
+            .iter()
+            .copied()
+            .zip(at_lines.iter().copied())
+            .chain(between)
+            .chain(std::iter::once(parabola))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("lines");
+        Peak { value: v, db: db(v), f_hz: f }
+    };
+    let ms = peak_over(&|v| 1.0 / (1.0 + v).norm());
+    let mt = peak_over(&|v| (v / (1.0 + v)).norm());
+    let disk = disk_from_peak(peak_over(&|v| disk_fn(v, skew)), skew);
     let delay_margin_s = gc
         .iter()
         .filter(|g| g.phase_margin_deg > 0.0)
         .map(|g| g.phase_margin_deg.to_radians() / (std::f64::consts::TAU * g.f_hz))
         .reduce(f64::min)
         .or(if gc.iter().any(|g| g.phase_margin_deg <= 0.0) { Some(0.0) } else { None });
-    let disk = disk_margin(freq_hz, l, skew);
-    Ok(Margins {
+    let m = Margins {
         disk,
         gain_crossings: gc,
         phase_crossings: pc,
@@ -335,7 +605,17 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         modulus_margin: 1.0 / ms.value,
         delay_margin_s,
         warnings,
-    })
+    };
+    if let Err(e) = m.check_disk_bound() {
+        // the disk's peak includes every crossing, so this cannot happen (module doc)
+        if cfg!(test) {
+            panic!("internal error: {e}");
+        }
+        let mut m = m;
+        m.warnings.push(format!("internal inconsistency (please report): {e}"));
+        return Ok(m);
+    }
+    Ok(m)
 }
 
 /// A worst value and the index of the FRF where it occurs.
@@ -352,7 +632,7 @@ pub struct Worst<T> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorstCase {
-    /// Smallest phase margin.
+    /// The phase margin nearest to instability (smallest `|PM|`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub phase_margin: Option<Worst<GainCrossing>>,
     /// Smallest upper gain margin.
@@ -379,7 +659,7 @@ pub fn worst_case(per: &[Margins]) -> Result<WorstCase> {
         .iter()
         .enumerate()
         .filter_map(|(i, m)| m.phase_margin.clone().map(|v| Worst { frf: i, value: v }))
-        .min_by(|a, b| a.value.phase_margin_deg.total_cmp(&b.value.phase_margin_deg));
+        .min_by(|a, b| a.value.phase_margin_deg.abs().total_cmp(&b.value.phase_margin_deg.abs()));
     let gm = per
         .iter()
         .enumerate()
@@ -517,6 +797,31 @@ mod tests {
         let up = m.gain_margin.clone().expect("an upper gain margin");
         assert!(low.gain_margin < 1.0 && up.gain_margin > 1.0 && low.f_hz < up.f_hz, "{m:?}");
         assert_eq!(m.phase_crossings.len(), 2, "{:?}", m.phase_crossings);
+    }
+
+    #[test]
+    fn the_worst_phase_margin_is_the_crossover_nearest_to_minus_180() {
+        // an integrator crossing over near 0.08 Hz, then a lightly damped resonance at 5 rad/s
+        // lifting |L| above 1 twice more: on its falling flank ∠L ≈ −270° (PM ≈ −90° when wrapped,
+        // 90° from −180°), on its rising flank ∠L ≈ −95°
+        let l = |s: C64| 0.5 / s / (s * s / 25.0 + 0.02 * s / 5.0 + 1.0) / (s / 40.0 + 1.0);
+        let (f, v) = sample(l, 0.01, 5.0, 300);
+        let m = margins(&f, &v).unwrap();
+        assert_eq!(m.gain_crossings.len(), 3, "{:?}", m.gain_crossings);
+        let nearest = m.gain_crossings.iter().map(|g| g.phase_margin_deg.abs()).fold(f64::INFINITY, f64::min);
+        let pm = m.phase_margin.clone().unwrap();
+        assert_eq!(pm.phase_margin_deg.abs(), nearest);
+        // the smallest signed margin is another crossover: the old rule would have reported it
+        let signed = m.gain_crossings.iter().map(|g| g.phase_margin_deg).fold(f64::INFINITY, f64::min);
+        assert!(signed < pm.phase_margin_deg, "{:?}", m.gain_crossings);
+        assert!(m.check_disk_bound().is_ok());
+        assert!(m.disk.phase_deg <= nearest);
+        // over several FRFs the worst case is chosen the same way
+        let w =
+            worst_case(&[m.clone(), margins(&f, &v.iter().map(|x| x * 0.5).collect::<Vec<_>>()).unwrap()])
+                .unwrap();
+        let p = w.phase_margin.unwrap();
+        assert!(p.value.phase_margin_deg.abs() <= nearest);
     }
 
     #[test]

@@ -6,6 +6,7 @@ pub mod design;
 pub mod export;
 mod figures;
 pub mod file;
+pub mod interp;
 pub mod margins;
 pub mod mimo;
 pub mod slc;

@@ -7,8 +7,9 @@ use crate::C64;
 use crate::error::Result;
 use crate::frf::Frf;
 use crate::plot::bode::{Series, Style, bode_svg};
+use crate::plot::nyquist::{Locus, nyquist_svg};
 use crate::plot::time::{Panel, Trace, time_grid_svg};
-use crate::plot::xy::{Curve, line_svg, semilogx_panels_svg};
+use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::Figure;
 
 pub(super) fn step_svg(variants: &[(String, StepMatrix)], dt: f64, outputs: &[String]) -> Result<String> {
@@ -43,8 +44,9 @@ pub(super) fn loop_figures(
     let series: Vec<Series> =
         frfs.iter().zip(labels).map(|(f, l)| Series { label: l, frf: f, style: Style::Line }).collect();
     let bode = bode_svg(&format!("Loop {i}: L = {plant}·C{i}"), &series)?;
-    let values: Vec<Vec<C64>> = gains.iter().map(|(_, l)| l.clone()).collect();
-    let nyquist = nyquist_svg(&format!("Nyquist of L{i} (|Re|, |Im| ≤ 5)"), "L", &values, labels, -1.0)?;
+    let loci: Vec<Locus> =
+        gains.iter().zip(labels).map(|((_, l), label)| Locus { label, values: l }).collect();
+    let nyquist = nyquist_svg(&format!("Nyquist of L{i}"), "L", &loci, -1.0, &[])?;
     let s_db: Vec<Vec<f64>> =
         gains.iter().map(|(_, l)| l.iter().map(|v| -20.0 * (1.0 + v).norm().log10()).collect()).collect();
     let t_db: Vec<Vec<f64>> = gains
@@ -66,28 +68,6 @@ pub(super) fn loop_figures(
         Figure::new(format!("-loop{i}-nyquist.svg"), nyquist),
         Figure::new(format!("-loop{i}-st.svg"), st),
     ])
-}
-
-/// Nyquist diagram of `values` with the unit circle around the origin and a cross at `(point, 0)`.
-fn nyquist_svg(
-    title: &str,
-    what: &str,
-    values: &[Vec<C64>],
-    labels: &[String],
-    point: f64,
-) -> Result<String> {
-    let circle_x: Vec<f64> = (0..=200).map(|k| (std::f64::consts::TAU * k as f64 / 200.0).cos()).collect();
-    let circle_y: Vec<f64> = (0..=200).map(|k| (std::f64::consts::TAU * k as f64 / 200.0).sin()).collect();
-    let inside = |v: &&C64| v.re.abs() <= 5.0 && v.im.abs() <= 5.0;
-    let re: Vec<Vec<f64>> = values.iter().map(|l| l.iter().filter(inside).map(|v| v.re).collect()).collect();
-    let im: Vec<Vec<f64>> = values.iter().map(|l| l.iter().filter(inside).map(|v| v.im).collect()).collect();
-    let (cx, cy) = (vec![point - 0.1, point + 0.1, point, point, point], vec![0.0, 0.0, 0.0, 0.1, -0.1]);
-    let mut cs: Vec<Curve> =
-        re.iter().zip(&im).zip(labels).map(|((x, y), l)| Curve { label: l, x, y }).collect();
-    cs.push(Curve { label: "unit circle", x: &circle_x, y: &circle_y });
-    let mark = format!("{point}");
-    cs.push(Curve { label: &mark, x: &cx, y: &cy });
-    line_svg(title, &format!("Re {what}"), &format!("Im {what}"), &cs)
 }
 
 pub(super) fn closed_loop_figures(
@@ -117,8 +97,10 @@ pub(super) fn closed_loop_figures(
         &panels,
         ny,
     )?;
-    let dets: Vec<Vec<C64>> = closed.iter().map(|c| c.det.clone()).collect();
-    let det =
-        nyquist_svg("Generalised Nyquist: det(I + L) (|Re|, |Im| ≤ 5)", "det(I + L)", &dets, labels, 0.0)?;
+    let loci: Vec<Locus> =
+        closed.iter().zip(labels).map(|(c, label)| Locus { label, values: &c.det }).collect();
+    let notes: Vec<String> =
+        closed.iter().zip(labels).map(|(c, l)| format!("{l}: {}", c.nyquist.headline())).collect();
+    let det = nyquist_svg("Generalised Nyquist: det(I + L) around 0", "det(I + L)", &loci, 0.0, &notes)?;
     Ok(vec![Figure::new("-t.svg", t), Figure::new("-det.svg", det)])
 }

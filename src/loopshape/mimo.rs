@@ -69,14 +69,54 @@ pub struct NyquistVerdict {
     pub encirclements: i64,
     /// `Z = P − N`: closed-loop poles in the right half plane.
     pub closed_loop_unstable: i64,
-    /// `Z == 0`.
+    /// `Z == 0` and the verdict is conclusive.
     pub stable: bool,
+    /// The verdict: stable, unstable, or inconclusive (with [`NyquistVerdict::reason`]).
+    #[serde(default)]
+    pub verdict: Verdict,
+    /// Why the verdict is inconclusive (absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// `min |det(I + L)|` over the lines (how close the locus comes to the origin).
     pub min_abs_det: f64,
     /// Frequency of that minimum.
     pub min_abs_det_f_hz: f64,
     /// Coarse grid, ends not reached, a near pass of the origin.
     pub warnings: Vec<String>,
+}
+
+/// What the Nyquist count says about the closed loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    /// `Z = 0` from data that reach both ends and a grid fine enough to count.
+    #[default]
+    Stable,
+    /// `Z > 0` from such data.
+    Unstable,
+    /// The count cannot be trusted: a negative `Z` (the data contradict `P` or `m`), ends not
+    /// reached, or a grid too coarse to count encirclements.
+    Inconclusive,
+}
+
+impl NyquistVerdict {
+    /// One line: the verdict with `N`, `P`, `m` and `Z`.
+    pub fn headline(&self) -> String {
+        let counts = format!(
+            "N = {}, P = {}, m = {}, Z = {}",
+            self.encirclements, self.open_loop_unstable, self.integrators, self.closed_loop_unstable
+        );
+        match self.verdict {
+            Verdict::Stable => format!("stable ({counts})"),
+            Verdict::Unstable => {
+                format!("UNSTABLE, {} closed-loop pole(s) in the RHP ({counts})", self.closed_loop_unstable)
+            }
+            Verdict::Inconclusive => format!(
+                "inconclusive: {} ({counts})",
+                self.reason.as_deref().unwrap_or("the count cannot be trusted")
+            ),
+        }
+    }
 }
 
 /// Largest phase step of `det(I + L)` between adjacent lines before the count is called unreliable.
@@ -104,10 +144,14 @@ pub fn generalized_nyquist(
         return Err(Error::usage("the Nyquist count needs positive frequencies"));
     }
     let mut warnings = Vec::new();
+    let mut reasons: Vec<&str> = Vec::new();
     let ph = crate::numerics::phase::unwrapped_phase_deg(det);
     for k in 1..ph.len() {
         let step = (ph[k] - ph[k - 1]).abs();
         if step > MAX_PHASE_STEP_DEG {
+            if !reasons.contains(&"the grid is too coarse to count encirclements") {
+                reasons.push("the grid is too coarse to count encirclements");
+            }
             warnings.push(format!(
                 "the phase of det(I + L) turns by {step:.0}° between {} Hz and {} Hz: the grid is too coarse to count encirclements reliably",
                 freq_hz[k - 1],
@@ -124,6 +168,7 @@ pub fn generalized_nyquist(
     let k1 = (hi / 180.0).round();
     let phi1 = k1 * 180.0;
     if (lo - phi0).abs() > MAX_END_GAP_DEG {
+        reasons.push("the data do not reach low enough");
         warnings.push(format!(
             "at the lowest line ({} Hz) det(I + L) has phase {lo:.0}°, {:.0}° from its low-frequency limit (m = {integrators} integrators): the data may not reach low enough",
             freq_hz[0],
@@ -131,6 +176,7 @@ pub fn generalized_nyquist(
         ));
     }
     if (hi - phi1).abs() > MAX_END_GAP_DEG {
+        reasons.push("the data do not reach high enough");
         warnings.push(format!(
             "at the highest line ({} Hz) det(I + L) has phase {hi:.0}°, {:.0}° from real: encirclements above the band cannot be excluded",
             freq_hz[freq_hz.len() - 1],
@@ -140,6 +186,12 @@ pub fn generalized_nyquist(
     // N = (φ(∞) − φ(0⁺))/π − m/2 = k1 − k0 (the m/2 is inside φ0)
     let n_enc = (k1 - k0) as i64;
     let z = open_loop_unstable as i64 - n_enc;
+    if z < 0 {
+        reasons.insert(0, "Z < 0: the data contradict the open-loop RHP poles P or the integrators m given");
+        warnings.push(format!(
+            "Z = P − N = {z} < 0 is impossible: the data contradict P = {open_loop_unstable} or m = {integrators} (e.g. plant integrators not declared)"
+        ));
+    }
     let (kmin, dmin) =
         det.iter().map(|d| d.norm()).enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two lines");
     if dmin < 0.05 {
@@ -153,7 +205,13 @@ pub fn generalized_nyquist(
         integrators,
         encirclements: n_enc,
         closed_loop_unstable: z,
-        stable: z == 0,
+        stable: z == 0 && reasons.is_empty(),
+        verdict: match (reasons.is_empty(), z) {
+            (false, _) => Verdict::Inconclusive,
+            (true, 0) => Verdict::Stable,
+            (true, _) => Verdict::Unstable,
+        },
+        reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
         min_abs_det: dmin,
         min_abs_det_f_hz: freq_hz[kmin],
         warnings,
@@ -332,6 +390,42 @@ mod tests {
         .unwrap();
         let v = verdict(&p, &mc, &log_grid(0.01, 100.0, 12).unwrap(), 0);
         assert!(v.warnings.iter().any(|w| w.contains("too coarse")), "{v:?}");
+        assert_eq!(v.verdict, Verdict::Inconclusive);
+        assert!(
+            !v.stable && v.headline().starts_with("inconclusive: the grid is too coarse"),
+            "{}",
+            v.headline()
+        );
+    }
+
+    #[test]
+    fn undeclared_plant_integrators_make_the_verdict_inconclusive_not_unstable() {
+        // L = 30(s + 0.5)²/(s³(s/20 + 1)(s/50 + 1)): three integrators, closed loop stable
+        // (Routh on s⁵/1000 + … : checked by the count with m = 3). Declared with fewer
+        // integrators the count gives Z < 0, which no loop has: inconclusive, with the reason.
+        let f = log_grid(1e-4, 1e3, 3000).unwrap();
+        let det: Vec<C64> = f
+            .iter()
+            .map(|&f| {
+                let s = C64::new(0.0, std::f64::consts::TAU * f);
+                1.0 + 30.0 * (s + 0.5) * (s + 0.5) / (s * s * s * (s / 20.0 + 1.0) * (s / 50.0 + 1.0))
+            })
+            .collect();
+        let right = generalized_nyquist(&f, &det, 3, 0).unwrap();
+        assert_eq!(right.verdict, Verdict::Stable, "{right:?}");
+        let mut negative = 0;
+        for m in 0..3 {
+            let v = generalized_nyquist(&f, &det, m, 0).unwrap();
+            if v.closed_loop_unstable < 0 {
+                negative += 1;
+                assert_eq!(v.verdict, Verdict::Inconclusive, "{v:?}");
+                assert!(v.headline().contains("Z < 0") && !v.stable, "{}", v.headline());
+                assert!(v.warnings.iter().any(|w| w.contains("impossible")), "{:?}", v.warnings);
+            } else {
+                assert_ne!(v.verdict, Verdict::Stable, "m = {m}: {v:?}");
+            }
+        }
+        assert!(negative > 0, "some undeclared count must give Z < 0");
     }
 
     #[test]

@@ -27,7 +27,7 @@ impl LoopshapeFile {
                     .map_or("—".into(), |g| format!("{:.2} dB", g.value.gain_margin_db));
                 let disk = r.per_frf.iter().map(|m| m.disk.alpha).fold(f64::INFINITY, f64::min);
                 n.info(format!(
-                    "  loop {}: PM {pm}, GM {gm}, ‖S‖∞ {:.2} dB, disk α {disk:.3} (worst over FRFs)",
+                    "  loop {}: PM {pm}, GM {gm}, ‖S‖∞ {:.2} dB (between lines), disk α {disk:.3} (worst over FRFs)",
                     r.index, w.ms.value.db
                 ));
             }
@@ -35,14 +35,13 @@ impl LoopshapeFile {
         n.info("closed loop K = T_u·diag(C_i)·T_y, generalised Nyquist on det(I + L):");
         for (c, l) in self.closed_loop.iter().zip(labels) {
             let v = &c.nyquist;
-            let verdict = if v.stable {
-                "stable".to_string()
-            } else {
-                format!("UNSTABLE ({} closed-loop pole(s) in the RHP)", v.closed_loop_unstable)
-            };
             n.info(format!(
-                "  {l}: {verdict}; N = {}, P = {}, m = {}; σ̄(S) {:.2} dB @ {:.3} Hz, σ̄(T) {:.2} dB @ {:.3} Hz",
-                v.encirclements, v.open_loop_unstable, v.integrators, c.peaks.s.db, c.peaks.s.f_hz, c.peaks.t.db, c.peaks.t.f_hz
+                "  {l}: {}; σ̄(S) {:.2} dB @ {:.3} Hz, σ̄(T) {:.2} dB @ {:.3} Hz (at the lines)",
+                v.headline(),
+                c.peaks.s.db,
+                c.peaks.s.f_hz,
+                c.peaks.t.db,
+                c.peaks.t.f_hz
             ));
             for w in &v.warnings {
                 n.warn(format!("{l}: {w}"));

@@ -72,7 +72,6 @@ pub struct NyquistVerdict {
     /// `Z == 0` and the verdict is conclusive.
     pub stable: bool,
     /// The verdict: stable, unstable, or inconclusive (with [`NyquistVerdict::reason`]).
-    #[serde(default)]
     pub verdict: Verdict,
     /// Why the verdict is inconclusive (absent otherwise).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -86,11 +85,10 @@ pub struct NyquistVerdict {
 }
 
 /// What the Nyquist count says about the closed loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Verdict {
     /// `Z = 0` from data that reach both ends and a grid fine enough to count.
-    #[default]
     Stable,
     /// `Z > 0` from such data.
     Unstable,

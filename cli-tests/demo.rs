@@ -39,8 +39,12 @@ fn demo_writes_everything_reproduces_the_fixtures_and_is_byte_identical_between_
     let mut svgs = 0;
     for dir in ["signals", "second-order", "hydraulics", "variator"] {
         for entry in fs::read_dir(t.path("d").join(dir)).unwrap() {
-            let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+            let entry = entry.unwrap();
+            let name = entry.file_name().to_string_lossy().into_owned();
             if name.ends_with(".svg") {
+                // plots are for people: small enough to open (issue 17: under 1 MB each)
+                let size = entry.metadata().unwrap().len();
+                assert!(size < 1_000_000, "{dir}/{name} is {size} bytes");
                 assert!(
                     index.contains(&format!("<img src=\"{dir}/{name}\"")),
                     "index.html lacks {dir}/{name}"

@@ -160,7 +160,7 @@ pub struct AnalyseArgs {
     /// Analysis to write (frfkit/loopshape@1)
     #[arg(short, long, value_name = "FILE", required = true)]
     pub out: Option<PathBuf>,
-    /// Also write OUT-loopI.svg (Bode of L), OUT-loopI-nyquist.svg, OUT-loopI-st.svg (|S|, |T|),
+    /// Also write OUT-loopI.svg (Bode of L with its margins marked), OUT-loopI-nyquist.svg, OUT-loopI-st.svg (|S|, |T|),
     /// OUT-t.svg (|T_ij| grid), OUT-det.svg (det(I + L)) and with --model OUT-step.svg
     #[arg(long)]
     pub plot: bool,

@@ -2,11 +2,11 @@
 //! Nyquist plots of `L` and `|S|`, `|T|`, the `|T_ij|` grid (Figure 5.11) and `det(I + L)`.
 
 use super::design::ClosedLoopAnalysis;
+use super::margins::Margins;
 use super::time::StepMatrix;
 use crate::C64;
 use crate::error::Result;
-use crate::frf::Frf;
-use crate::plot::bode::{Series, Style, bode_svg};
+use crate::plot::loop_bode::{LoopCurve, loop_bode_svg};
 use crate::plot::nyquist::{Locus, nyquist_svg};
 use crate::plot::time::{Panel, Trace, time_grid_svg};
 use crate::plot::xy::{Curve, semilogx_panels_svg};
@@ -36,14 +36,30 @@ pub(super) fn loop_figures(
     plant: &str,
     labels: &[String],
     gains: &[(Vec<f64>, Vec<C64>)],
+    margins: &[Margins],
 ) -> Result<Vec<Figure>> {
-    let frfs: Vec<Frf> = gains
+    let curves_l: Vec<LoopCurve> = gains
         .iter()
-        .map(|(f, l)| Frf::new(vec!["e".into()], vec![format!("L{i}")], f.clone(), l.clone()))
-        .collect::<Result<_>>()?;
-    let series: Vec<Series> =
-        frfs.iter().zip(labels).map(|(f, l)| Series { label: l, frf: f, style: Style::Line }).collect();
-    let bode = bode_svg(&format!("Loop {i}: L = {plant}·C{i}"), &series)?;
+        .zip(labels)
+        .zip(margins)
+        .map(|(((f, l), label), m)| {
+            let pos = |c: Option<f64>, all: &[f64]| c.and_then(|v| all.iter().position(|x| *x == v));
+            let gfs: Vec<f64> = m.gain_crossings.iter().map(|g| g.f_hz).collect();
+            let pfs: Vec<f64> = m.phase_crossings.iter().map(|p| p.f_hz).collect();
+            LoopCurve {
+                label,
+                freq_hz: f,
+                l,
+                gain_crossings: m.gain_crossings.iter().map(|g| (g.f_hz, g.phase_margin_deg)).collect(),
+                phase_crossings: m.phase_crossings.iter().map(|p| (p.f_hz, p.gain_margin_db)).collect(),
+                critical: (
+                    pos(m.phase_margin.as_ref().map(|p| p.f_hz), &gfs),
+                    pos(m.nearest_gain_margin().map(|p| p.f_hz), &pfs),
+                ),
+            }
+        })
+        .collect();
+    let bode = loop_bode_svg(&format!("Loop {i}: L = {plant}·C{i}, with its margins"), &curves_l)?;
     let loci: Vec<Locus> =
         gains.iter().zip(labels).map(|((_, l), label)| Locus { label, values: l }).collect();
     let nyquist = nyquist_svg(&format!("Nyquist of L{i}"), "L", &loci, -1.0, &[])?;

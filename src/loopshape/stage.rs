@@ -326,7 +326,7 @@ pub fn analyse(
                     (true, true) => format!("(T_y·G·T_u)_{i}{i}"),
                     (true, false) => format!("G_{i}{i}"),
                 };
-            figures.extend(loop_figures(i, &plant, &labels, &an.gains)?);
+            figures.extend(loop_figures(i, &plant, &labels, &an.gains, &an.margins)?);
         }
         figures.extend(closed_loop_figures(&labels, &closed, &first.outputs)?);
     }

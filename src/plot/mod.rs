@@ -7,6 +7,7 @@
 //! * [`spectrum`] — one period of an excitation and its amplitude spectrum in dB.
 
 pub mod bode;
+pub mod loop_bode;
 pub mod nyquist;
 pub mod spectrum;
 pub mod time;

@@ -1,0 +1,197 @@
+//! The Bode plot of a loop gain with its margins marked, as MATLAB's `margin` draws it: the 0 dB
+//! and −180° lines, at every gain crossover a vertical line and the phase-margin bar from −180° to
+//! the phase, at every phase crossover the gain-margin bar from `|L|` to 0 dB, the critical
+//! margins labelled.
+
+use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick_in};
+use crate::C64;
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+
+/// One loop gain at its lines.
+#[derive(Debug, Clone)]
+pub struct LoopCurve<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// Lines in Hz (positive, increasing).
+    pub freq_hz: &'a [f64],
+    /// `L` there.
+    pub l: &'a [C64],
+    /// Gain crossovers `(f Hz, PM°)`.
+    pub gain_crossings: Vec<(f64, f64)>,
+    /// Phase crossovers `(f Hz, GM dB)`.
+    pub phase_crossings: Vec<(f64, f64)>,
+    /// Which gain / phase crossover is the critical one (labelled).
+    pub critical: (Option<usize>, Option<usize>),
+}
+
+/// Magnitude and phase of `loops` with their margins marked (module doc); labels for the first
+/// loop's critical margins.
+///
+/// # Errors
+/// No loop with positive lines, or a drawing backend error.
+pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
+    let f_all = loops.iter().flat_map(|c| c.freq_hz.iter().copied()).filter(|f| *f > 0.0);
+    let (fmin, fmax) = f_all.fold((f64::INFINITY, 0.0f64), |(a, b), f| (a.min(f), b.max(f)));
+    if !fmin.is_finite() {
+        return Err(Error::usage("a loop Bode plot needs positive frequencies"));
+    }
+    let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
+    let mags: Vec<Vec<f64>> =
+        loops.iter().map(|c| c.l.iter().map(|v| 20.0 * v.norm().max(1e-300).log10()).collect()).collect();
+    let phs: Vec<Vec<f64>> = loops.iter().map(|c| crate::numerics::phase::unwrapped_phase_deg(c.l)).collect();
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (820, 640)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let (top, bottom) = root.split_vertically(320);
+        // magnitude
+        let (ylo, yhi) = padded_range(mags.iter().flatten().copied().chain([0.0]), 0.08);
+        let mut mag = ChartBuilder::on(&top)
+            .margin(8)
+            .x_label_area_size(22)
+            .y_label_area_size(60)
+            .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
+            .map_err(draw_err)?;
+        let (xt, yt) = (log_tick_in((flo, fhi)), tick_in((ylo, yhi)));
+        mag.configure_mesh()
+            .y_desc("|L| [dB]")
+            .x_label_formatter(&xt)
+            .y_label_formatter(&yt)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(draw_err)?;
+        let grey = RGBColor(120, 120, 120);
+        mag.draw_series(LineSeries::new(vec![(flo, 0.0), (fhi, 0.0)], grey.stroke_width(1)))
+            .map_err(draw_err)?;
+        // phase
+        let lines180 = |lo: f64, hi: f64| -> Vec<f64> {
+            let k0 = ((lo + 180.0) / 360.0).floor() as i64;
+            let k1 = ((hi + 180.0) / 360.0).ceil() as i64;
+            (k0..=k1).map(|k| -180.0 + 360.0 * k as f64).filter(|v| *v >= lo && *v <= hi).collect()
+        };
+        let (plo, phi) = padded_range(phs.iter().flatten().copied().chain([-180.0]), 0.08);
+        let mut ph = ChartBuilder::on(&bottom)
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(60)
+            .build_cartesian_2d((flo..fhi).log_scale(), plo..phi)
+            .map_err(draw_err)?;
+        let pt = tick_in((plo, phi));
+        ph.configure_mesh()
+            .y_desc("∠L [deg]")
+            .x_desc("Frequency [Hz]")
+            .x_label_formatter(&xt)
+            .y_label_formatter(&pt)
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(240, 240, 240))
+            .draw()
+            .map_err(draw_err)?;
+        for v in lines180(plo, phi) {
+            ph.draw_series(LineSeries::new(vec![(flo, v), (fhi, v)], grey.stroke_width(1)))
+                .map_err(draw_err)?;
+        }
+        for (k, c) in loops.iter().enumerate() {
+            let col = color(k);
+            let pts = |v: &[f64]| -> Vec<(f64, f64)> {
+                c.freq_hz
+                    .iter()
+                    .copied()
+                    .zip(v.iter().copied())
+                    .filter(|(f, y)| *f > 0.0 && y.is_finite())
+                    .collect()
+            };
+            mag.draw_series(LineSeries::new(pts(&mags[k]), col.stroke_width(2)))
+                .map_err(draw_err)?
+                .label(c.label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+            ph.draw_series(LineSeries::new(pts(&phs[k]), col.stroke_width(2))).map_err(draw_err)?;
+            let font = ("sans-serif", 12).into_font().color(&col);
+            for (j, &(f, pm)) in c.gain_crossings.iter().enumerate() {
+                // the phase at the crossover on the plotted branch: the −180° line nearest to it
+                // plus the margin
+                let p = phase_at(c.freq_hz, &phs[k], f);
+                let base = p - pm;
+                mag.draw_series(LineSeries::new(vec![(f, ylo), (f, yhi)], col.mix(0.35).stroke_width(1)))
+                    .map_err(draw_err)?;
+                ph.draw_series(LineSeries::new(vec![(f, base), (f, p)], col.stroke_width(3)))
+                    .map_err(draw_err)?;
+                if k == 0 && c.critical.0 == Some(j) {
+                    ph.draw_series(std::iter::once(Text::new(
+                        format!("PM {pm:.1}° @ {}", hz(f)),
+                        (f * 1.08, 0.5 * (base + p)),
+                        font.clone(),
+                    )))
+                    .map_err(draw_err)?;
+                }
+            }
+            for (j, &(f, gm)) in c.phase_crossings.iter().enumerate() {
+                ph.draw_series(LineSeries::new(vec![(f, plo), (f, phi)], col.mix(0.35).stroke_width(1)))
+                    .map_err(draw_err)?;
+                mag.draw_series(LineSeries::new(vec![(f, -gm), (f, 0.0)], col.stroke_width(3)))
+                    .map_err(draw_err)?;
+                if k == 0 && c.critical.1 == Some(j) {
+                    mag.draw_series(std::iter::once(Text::new(
+                        format!("GM {gm:.2} dB @ {}", hz(f)),
+                        (f * 1.08, -0.5 * gm),
+                        font.clone(),
+                    )))
+                    .map_err(draw_err)?;
+                }
+            }
+        }
+        draw_legend(&mut mag, SeriesLabelPosition::UpperRight)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(buf)
+}
+
+fn hz(f: f64) -> String {
+    format!("{f:.3} Hz")
+}
+
+/// The plotted (unwrapped) phase at `f`, linear in `ln f` between the lines around it.
+fn phase_at(freq: &[f64], ph: &[f64], f: f64) -> f64 {
+    let k = freq.partition_point(|&x| x < f).clamp(1, freq.len().max(2) - 1);
+    if freq.len() < 2 {
+        return ph[0];
+    }
+    let (a, b) = (freq[k - 1], freq[k]);
+    let t = ((f / a).ln() / (b / a).ln()).clamp(0.0, 1.0);
+    ph[k - 1] + t * (ph[k] - ph[k - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::loopshape::margins::margins;
+    use std::f64::consts::TAU;
+
+    #[test]
+    fn the_critical_margins_are_labelled_with_their_values() {
+        // L = 10/(s(s + 1)(s + 5)): GM = 3 (9.54 dB) at √5 rad/s, one gain crossover
+        let f: Vec<f64> = (0..200).map(|i| 10f64.powf(-2.5 + 3.0 * i as f64 / 199.0)).collect();
+        let l: Vec<C64> = f
+            .iter()
+            .map(|&f| {
+                let s = C64::new(0.0, TAU * f);
+                10.0 / (s * (s + 1.0) * (s + 5.0))
+            })
+            .collect();
+        let m = margins(&f, &l).unwrap();
+        let curve = LoopCurve {
+            label: "L",
+            freq_hz: &f,
+            l: &l,
+            gain_crossings: m.gain_crossings.iter().map(|g| (g.f_hz, g.phase_margin_deg)).collect(),
+            phase_crossings: m.phase_crossings.iter().map(|p| (p.f_hz, p.gain_margin_db)).collect(),
+            critical: (Some(0), Some(0)),
+        };
+        let svg = loop_bode_svg("t", &[curve]).unwrap();
+        let pm = m.phase_margin.unwrap();
+        assert!(svg.contains(&format!("PM {:.1}° @ {:.3} Hz", pm.phase_margin_deg, pm.f_hz)), "PM label");
+        assert!(svg.contains(&format!("GM 9.54 dB @ {:.3} Hz", 5f64.sqrt() / TAU)), "GM label");
+    }
+}

@@ -25,7 +25,7 @@
 //! classical margins it bounds (at a gain crossover `|S − ½| = ½|tan(∠L/2)|`, which caps the disk's
 //! phase at `|PM|`; likewise for the gains).
 
-use super::interp::{Lines, Local, Order, SUBPOINTS};
+use super::interp::{Lines, Order, SUBPOINTS, Sub};
 use crate::C64;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -230,111 +230,6 @@ fn db(v: f64) -> f64 {
 fn wrap_deg(pm: f64) -> f64 {
     let w = pm - 360.0 * ((pm + 180.0) / 360.0).ceil() + 360.0;
     if w <= -180.0 { w + 360.0 } else { w }
-}
-
-/// One interval's interpolant on its sub-points: `ln f`, `L`, and the phase continued from the
-/// line's unwrapped phase.
-struct Sub {
-    x: Vec<f64>,
-    l: Vec<C64>,
-    phase: Vec<f64>,
-    local: Local,
-}
-
-impl Sub {
-    fn new(lines: &Lines<'_>, k: usize, order: Order) -> Sub {
-        let (local, x, l) = lines.local(k, order);
-        let mut phase: Vec<f64> = Vec::with_capacity(SUBPOINTS + 1);
-        phase.push(lines.phase[k]);
-        for j in 1..SUBPOINTS {
-            phase.push(phase[j - 1] + (l[j] / l[j - 1]).arg());
-        }
-        // the ends are the lines themselves, so neighbouring intervals agree there
-        phase.push(lines.phase[k + 1]);
-        Sub { x, l, phase, local }
-    }
-
-    /// The interpolant at `x = ln f` inside sub-interval `j`, with its continued phase.
-    fn at(&self, j: usize, x: f64) -> (C64, f64) {
-        let v = self.local.eval(x.exp());
-        (v, self.phase[j] + (v / self.l[j]).arg())
-    }
-
-    /// Roots of `g(value, phase) − target` over the sub-points: `(x, L, phase)` at each.
-    fn roots(&self, g: impl Fn(C64, f64) -> f64) -> Vec<(f64, C64, f64)> {
-        let mut out = Vec::new();
-        for j in 0..SUBPOINTS {
-            let (ga, gb) = (g(self.l[j], self.phase[j]), g(self.l[j + 1], self.phase[j + 1]));
-            if (ga >= 0.0) == (gb >= 0.0) {
-                continue;
-            }
-            // Illinois regula falsi: bracketing, superlinear
-            let (mut a, mut b, mut fa, mut fb) = (self.x[j], self.x[j + 1], ga, gb);
-            let mut side = 0;
-            let mut x = 0.5 * (a + b);
-            for _ in 0..100 {
-                let prev = x;
-                x = if fa != fb { (a * fb - b * fa) / (fb - fa) } else { 0.5 * (a + b) };
-                if !(x > a && x < b) {
-                    x = 0.5 * (a + b);
-                }
-                let (v, ph) = self.at(j, x);
-                let fx = g(v, ph);
-                if fx == 0.0
-                    || (b - a) <= 1e-15 * b.abs().max(1.0)
-                    || (x - prev).abs() <= 1e-15 * x.abs().max(1.0)
-                {
-                    break;
-                }
-                if (fx >= 0.0) == (fa >= 0.0) {
-                    a = x;
-                    fa = fx;
-                    if side == -1 {
-                        fb *= 0.5;
-                    }
-                    side = -1;
-                } else {
-                    b = x;
-                    fb = fx;
-                    if side == 1 {
-                        fa *= 0.5;
-                    }
-                    side = 1;
-                }
-            }
-            let (v, ph) = self.at(j, x);
-            // a sign change across the interval's end where the interpolant's continued phase and
-            // the lines' unwrapped phase differ by a turn is a jump, not a root
-            if g(v, ph).abs() <= 1e-6 * (ga.abs() + gb.abs()).max(1e-12) + 1e-9 {
-                out.push((x, v, ph));
-            }
-        }
-        out
-    }
-
-    /// The largest `h(L)` over the sub-points, refined by a parabola through the best three.
-    fn peak(&self, h: impl Fn(C64) -> f64) -> (f64, f64) {
-        let v: Vec<f64> = self.l.iter().map(|&l| h(l)).collect();
-        let (j, &best) = v.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("sub-points");
-        if j == 0 || j == SUBPOINTS {
-            return (best, self.x[j]);
-        }
-        let (x0, x1, x2) = (self.x[j - 1], self.x[j], self.x[j + 1]);
-        let (y0, y1, y2) = (v[j - 1], v[j], v[j + 1]);
-        let den = (x0 - x1) * (x0 - x2) * (x1 - x2);
-        let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
-        let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
-        if a < 0.0 {
-            let xv = -b / (2.0 * a);
-            if xv > x0 && xv < x2 {
-                let yv = h(self.local.eval(xv.exp()));
-                if yv > best {
-                    return (yv, xv);
-                }
-            }
-        }
-        (best, x1)
-    }
 }
 
 /// The largest of `values` at `freq` refined by the parabola in `ln f` through it and its two

@@ -135,6 +135,12 @@ fn interval(mut v: Vec<f64>, est: Option<f64>, level: f64, floor: f64, ceil: f64
     Some([lo.max(floor).min(ceil), hi.min(ceil).max(floor)])
 }
 
+/// `iv` widened on both sides by the grid-error estimate `e` of the margin (the noise interval
+/// does not see the interpolation error between lines).
+fn widen(iv: Interval, e: f64) -> Interval {
+    [iv[0] - e, iv[1] + e]
+}
+
 /// The largest over the lines of the smallest value each line takes over the draws,
 /// `per_line[line][draw]`: the peak over the band is at least the value at every line, so it lies
 /// below this only if some line's true value lies below all of its draws (for the lines near the
@@ -317,12 +323,17 @@ impl Design {
         Ok(Some(MarginIntervals {
             level,
             samples,
-            phase_margin_deg: most(pm).and_then(|v| {
-                interval(v, m0.phase_margin.map(|p| p.phase_margin_deg), level, free.0, free.1)
-            }),
+            phase_margin_deg: most(pm)
+                .and_then(|v| {
+                    interval(v, m0.phase_margin.as_ref().map(|p| p.phase_margin_deg), level, free.0, free.1)
+                })
+                .map(|iv| widen(iv, m0.phase_margin.as_ref().map_or(0.0, |p| p.grid_error_deg))),
             without_gain_crossover: npm,
             gain_margin_db: most(gm)
-                .and_then(|v| interval(v, m0.gain_margin.map(|g| g.gain_margin_db), level, free.0, free.1)),
+                .and_then(|v| {
+                    interval(v, m0.gain_margin.as_ref().map(|g| g.gain_margin_db), level, free.0, free.1)
+                })
+                .map(|iv| widen(iv, m0.gain_margin.as_ref().map_or(0.0, |g| g.grid_error_db))),
             without_gain_margin: ngm,
             ms_db: interval(ms, Some(m0.ms.db), level, ms_floor, f64::INFINITY).expect("samples"),
             mt_db: interval(mt, Some(m0.mt.db), level, mt_floor, f64::INFINITY).expect("samples"),

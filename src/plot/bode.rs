@@ -85,10 +85,12 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
                     .iter()
                     .map(|s| s.frf.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
                     .collect();
-                let ph: Vec<Vec<f64>> = series
+                let mut ph: Vec<Vec<f64>> = series
                     .iter()
                     .map(|s| crate::numerics::phase::unwrapped_phase_deg(s.frf.element(o, i)))
                     .collect();
+                let freqs: Vec<&[f64]> = series.iter().map(|s| s.frf.freq_hz.as_slice()).collect();
+                align_branches(&freqs, &mut ph);
                 // confidence discs as error bars: |G| ± r in dB (the lower end at most 40 dB
                 // below), phase ± asin(r/|G|)
                 let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
@@ -167,6 +169,29 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
         root.present().map_err(draw_err)?;
     }
     Ok(buf)
+}
+
+/// Shift every phase curve after the first by a multiple of 360° onto the first one's branch
+/// (compared at the first curve's line nearest to the curve's own first line), so that a model
+/// drawn over its data is not 360° away from them.
+fn align_branches(freqs: &[&[f64]], ph: &mut [Vec<f64>]) {
+    let Some((f0, rest)) = freqs.split_first() else { return };
+    let Some(p0) = ph.first().cloned() else { return };
+    if p0.is_empty() {
+        return;
+    }
+    for (f, p) in rest.iter().zip(ph.iter_mut().skip(1)) {
+        let (Some(&fa), Some(&pa)) = (f.first(), p.first()) else { continue };
+        let near = f0
+            .iter()
+            .enumerate()
+            .min_by(|a, b| (a.1 - fa).abs().total_cmp(&(b.1 - fa).abs()))
+            .map_or(0, |(k, _)| k);
+        let shift = 360.0 * ((p0[near] - pa) / 360.0).round();
+        if shift != 0.0 {
+            p.iter_mut().for_each(|v| *v += shift);
+        }
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -306,6 +331,20 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_model_curve_is_drawn_on_its_datas_phase_branch() {
+        // the data start at low frequency near −90°, the model curve starts where its own phase
+        // wrapped into (−180°, 180°] is +90° (true −270°): shifted by −360° onto the data's branch
+        let data_f = [0.1, 1.0, 10.0];
+        let data = vec![-95.0, -180.0, -262.0];
+        let model_f = [9.0, 20.0];
+        let model = vec![98.0, 95.0];
+        let mut ph = vec![data, model];
+        align_branches(&[&data_f, &model_f], &mut ph);
+        assert_eq!(ph[1], vec![-262.0, -265.0]);
+        assert_eq!(ph[0], vec![-95.0, -180.0, -262.0]);
+    }
     use crate::C64;
 
     #[test]

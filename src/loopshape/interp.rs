@@ -337,22 +337,27 @@ impl Sub {
         if j == 0 || j == SUBPOINTS {
             return (best, self.x[j]);
         }
-        let (x0, x1, x2) = (self.x[j - 1], self.x[j], self.x[j + 1]);
-        let (y0, y1, y2) = (v[j - 1], v[j], v[j + 1]);
-        let den = (x0 - x1) * (x0 - x2) * (x1 - x2);
-        let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
-        let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
-        if a < 0.0 {
-            let xv = -b / (2.0 * a);
-            if xv > x0 && xv < x2 {
-                let yv = h(self.local.eval(xv.exp()));
-                if yv > best {
-                    return (yv, xv);
-                }
+        if let Some((xv, _)) =
+            parabola_vertex([self.x[j - 1], self.x[j], self.x[j + 1]], [v[j - 1], v[j], v[j + 1]])
+        {
+            let yv = h(self.local.eval(xv.exp()));
+            if yv > best {
+                return (yv, xv);
             }
         }
-        (best, x1)
+        (best, self.x[j])
     }
+}
+
+/// The vertex `(x, y)` of the parabola through three points when it is a maximum strictly
+/// between the outer two.
+pub(crate) fn parabola_vertex([x0, x1, x2]: [f64; 3], [y0, y1, y2]: [f64; 3]) -> Option<(f64, f64)> {
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    let xv = -b / (2.0 * a);
+    let c = y0 - a * x0 * x0 - b * x0;
+    (a < 0.0 && xv > x0 && xv < x2).then_some((xv, a * xv * xv + b * xv + c))
 }
 
 #[cfg(test)]

@@ -25,7 +25,7 @@
 //! classical margins it bounds (at a gain crossover `|S − ½| = ½|tan(∠L/2)|`, which caps the disk's
 //! phase at `|PM|`; likewise for the gains).
 
-use super::interp::{Lines, Order, SUBPOINTS, Sub};
+use super::interp::{Lines, Order, SUBPOINTS, Sub, parabola_vertex};
 use crate::C64;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -239,20 +239,23 @@ fn parabola_peak(freq: &[f64], values: &[f64]) -> (f64, f64) {
     if k == 0 || k + 1 == values.len() {
         return (freq[k], v);
     }
-    let (x0, x1, x2) = (freq[k - 1].ln(), freq[k].ln(), freq[k + 1].ln());
-    let (y0, y1, y2) = (values[k - 1], values[k], values[k + 1]);
-    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
-    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
-    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
-    let xv = -b / (2.0 * a);
-    if a < 0.0 && xv > x0 && xv < x2 {
-        let c = y0 - a * x0 * x0 - b * x0;
-        let yv = a * xv * xv + b * xv + c;
-        if yv > v {
-            return (xv.exp(), yv);
-        }
+    match parabola_vertex(
+        [freq[k - 1].ln(), freq[k].ln(), freq[k + 1].ln()],
+        [values[k - 1], values[k], values[k + 1]],
+    ) {
+        Some((xv, yv)) if yv > v => (xv.exp(), yv),
+        _ => (freq[k], v),
     }
-    (freq[k], v)
+}
+
+/// `|S| = |1/(1 + L)|`.
+fn s_mag(l: C64) -> f64 {
+    1.0 / (1.0 + l).norm()
+}
+
+/// `|T| = |L/(1 + L)|`.
+fn t_mag(l: C64) -> f64 {
+    (l / (1.0 + l)).norm()
 }
 
 /// The root of the alternate interpolant nearest to `x`: its `(x, L, phase)`.
@@ -325,8 +328,8 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
     let (mut gc, mut pc) = (Vec::new(), Vec::new());
     // the points the peaks (‖S‖∞, ‖T‖∞, disk) are taken over besides the lines
     let mut extra: Vec<(f64, C64)> = Vec::new();
-    let s_lines: Vec<f64> = l.iter().map(|v| 1.0 / (1.0 + v).norm()).collect();
-    let t_lines: Vec<f64> = l.iter().map(|v| (v / (1.0 + v)).norm()).collect();
+    let s_lines: Vec<f64> = l.iter().map(|&v| s_mag(v)).collect();
+    let t_lines: Vec<f64> = l.iter().map(|&v| t_mag(v)).collect();
     let d_lines: Vec<f64> = l.iter().map(|&v| disk_fn(v, skew)).collect();
     let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
     let (s_top, t_top, d_top) = (top(&s_lines), top(&t_lines), top(&d_lines));
@@ -357,7 +360,6 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             let apart = p.l.iter().zip(&a.l).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
             if apart <= AGREEMENT * scale { (p, a) } else { (Sub::new(&lines, k, Order::Quadratic), p) }
         };
-        let alt = || &alt;
         let turn = (prim.phase[SUBPOINTS - 1] + (prim.l[SUBPOINTS] / prim.l[SUBPOINTS - 1]).arg() - pb).abs();
         if turn > std::f64::consts::FRAC_PI_2 {
             warnings.push(format!(
@@ -370,7 +372,7 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         if gain_here {
             let g = |v: C64, _: f64| 0.5 * v.norm_sqr().max(1e-300).ln();
             let roots = prim.roots(g);
-            let alt_roots = if roots.is_empty() { Vec::new() } else { alt().roots(g) };
+            let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g) };
             for (x, v, ph) in roots {
                 let pm = wrap_deg(180.0 + ph.to_degrees());
                 let err = match nearest(alt_roots.clone(), x) {
@@ -394,7 +396,7 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             for target in phase_targets(lo, hi) {
                 let g = |_: C64, ph: f64| ph - target;
                 let roots = prim.roots(g);
-                let alt_roots = if roots.is_empty() { Vec::new() } else { alt().roots(g) };
+                let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g) };
                 for (x, v, _) in roots {
                     let lm = v.norm();
                     let gm_db = -db(lm);
@@ -420,20 +422,16 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             }
         }
         if peak_here {
-            for h in [
-                &(|v: C64| 1.0 / (1.0 + v).norm()) as &dyn Fn(C64) -> f64,
-                &|v: C64| (v / (1.0 + v)).norm(),
-                &|v: C64| disk_fn(v, skew),
-            ] {
+            for h in [&s_mag as &dyn Fn(C64) -> f64, &t_mag, &|v: C64| disk_fn(v, skew)] {
                 // a peak between lines counts only where both interpolants see it alike (within
                 // a tenth of its rise above the lines): on noisy lines the interpolants swing
                 // between them, each its own way; there the parabola in ln f through the lines
                 // (below) stands
                 let (vp, xp) = prim.peak(h);
-                let (va, xa) = alt().peak(h);
+                let (va, xa) = alt.peak(h);
                 let rise = vp.max(va) - h(l[k]).max(h(l[k + 1]));
                 if rise > 0.0 && (vp - va).abs() <= 0.1 * rise {
-                    let (x, local) = if vp <= va { (xp, &prim.local) } else { (xa, &alt().local) };
+                    let (x, local) = if vp <= va { (xp, &prim.local) } else { (xa, &alt.local) };
                     extra.push((x.exp(), local.eval(x.exp())));
                 }
             }
@@ -465,9 +463,10 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         .filter(|p| p.gain_margin < 1.0)
         .max_by(|a, b| a.gain_margin.total_cmp(&b.gain_margin))
         .cloned();
-    let peak_over = |h: &dyn Fn(C64) -> f64| {
-        let at_lines: Vec<f64> = l.iter().map(|&v| h(v)).collect();
-        let parabola = parabola_peak(freq_hz, &at_lines);
+    // the peak over the lines (their values computed above), the parabola through the largest
+    // line, and the points between lines
+    let peak_over = |at_lines: &[f64], h: &dyn Fn(C64) -> f64| {
+        let parabola = parabola_peak(freq_hz, at_lines);
         let between = extra.iter().map(|&(f, v)| (f, h(v)));
         let (f, v) = freq_hz
             .iter()
@@ -479,9 +478,9 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             .expect("lines");
         Peak { value: v, db: db(v), f_hz: f }
     };
-    let ms = peak_over(&|v| 1.0 / (1.0 + v).norm());
-    let mt = peak_over(&|v| (v / (1.0 + v)).norm());
-    let disk = disk_from_peak(peak_over(&|v| disk_fn(v, skew)), skew);
+    let ms = peak_over(&s_lines, &s_mag);
+    let mt = peak_over(&t_lines, &t_mag);
+    let disk = disk_from_peak(peak_over(&d_lines, &|v| disk_fn(v, skew)), skew);
     let delay_margin_s = gc
         .iter()
         .filter(|g| g.phase_margin_deg > 0.0)

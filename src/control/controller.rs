@@ -183,6 +183,11 @@ fn factors(expr: &str) -> Result<Vec<&str>> {
 }
 
 impl Controller {
+    /// Poles at `s = 0` (trailing zero coefficients of the denominator).
+    pub fn integrators(&self) -> usize {
+        self.tf.den.iter().rev().take_while(|&&v| v == 0.0).count()
+    }
+
     /// Parse a product of blocks (module doc).
     ///
     /// # Errors

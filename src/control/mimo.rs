@@ -67,10 +67,6 @@ impl MimoController {
     /// Poles at `s = 0` summed over the loops' controllers (trailing zero coefficients of the
     /// denominators): the `m` of `det(I + L) ~ c/sᵐ` when `G(0)`, `T_u` and `T_y` are regular.
     pub fn integrators(&self) -> usize {
-        self.loops
-            .iter()
-            .flatten()
-            .map(|(c, _)| c.tf.den.iter().rev().take_while(|&&v| v == 0.0).count())
-            .sum()
+        self.loops.iter().flatten().map(|(c, _)| c.integrators()).sum()
     }
 }

@@ -12,12 +12,12 @@ use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::{Frf, line_index};
 use crate::io::layout::nest;
+use crate::io::names::{distinct_labels, file_name};
 use crate::lti::StateSpace;
 use crate::plot::bode::{Series, Style, bode_svg};
 use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::{Figure, Notes};
 use nalgebra::DMatrix;
-use std::path::Path;
 
 /// Where the ALIGN candidates are computed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,10 +202,6 @@ fn controller_at(c: ComparisonController, n: usize, freq: &[f64]) -> Result<Vec<
     c.model.frequency_response(freq).map_err(|e| e.context(c.source))
 }
 
-fn file_name(path: &str) -> String {
-    Path::new(path).file_name().map_or(path.to_string(), |n| n.to_string_lossy().into_owned())
-}
-
 fn notes(req: &DecoupleRequest, file: &DecouplingFile, best: &MethodResult) -> Notes {
     let mut n = Notes::new();
     let size = file.inputs.len();
@@ -242,7 +238,7 @@ fn figures(
     file: &DecouplingFile,
     decoupled: &[Frf],
 ) -> Result<Vec<Figure>> {
-    let labels: Vec<String> = req.names.iter().map(|p| file_name(p)).collect();
+    let labels: Vec<String> = distinct_labels(&req.names);
     let mut out = Vec::new();
     // µ(E(ω)) per FRF for each method (Figure 5.2 a–e), the plant without decoupling first
     let mut mus: Vec<(String, Vec<Vec<f64>>)> =

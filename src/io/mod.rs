@@ -3,7 +3,7 @@
 //! ([`envelope`]: schema tag and provenance), the interchange formats `frfkit/signal@1`,
 //! `frfkit/frf@1` and `frfkit/model@1` ([`signal_file`], [`frf_file`], [`model_file`]) with the
 //! one conversion of response-shaped arrays ([`layout`]), exact float printing ([`json`]),
-//! provenance hashes, and atomic output ([`OutputSet`]). Each stage's own result format lives
+//! provenance hashes, short labels for input files ([`names`]), and atomic output ([`OutputSet`]). Each stage's own result format lives
 //! beside its domain module.
 //!
 //! Every output goes through an [`OutputSet`]: files are first written to temporary names in
@@ -22,6 +22,7 @@ pub mod json;
 pub mod layout;
 pub mod mcap;
 pub mod model_file;
+pub mod names;
 pub mod signal_file;
 
 use crate::error::{Error, Result};

@@ -342,6 +342,63 @@ impl Design {
         }))
     }
 
+    /// The SISO Nyquist verdict of every analysed loop (`analyses`, as [`Design::analyse_loops`]
+    /// returns them) on every FRF: `Z = P − N` for `1 + L_i`, with `m_i` the integrators of
+    /// loop `i`'s controller. `P_i` follows the sequential loop-closing argument (Maciejowski
+    /// 1989, §4.2; Skogestad & Postlethwaite 2005, §10.6): the first loop closed sees the plant's
+    /// `open_loop_unstable` poles, a later loop the `Z` of the system with the loops closed before
+    /// it. `None` where that cannot be known from the data: a MIMO plant with unstable poles or
+    /// integrators (which element holds them is unknown), or loops closed before with no
+    /// conclusive verdict — `det(I + L)` answers for the whole loop then.
+    ///
+    /// # Errors
+    /// Fewer than two lines in a loop gain.
+    pub fn loop_verdicts(
+        &self,
+        analyses: &[LoopAnalysis],
+        plant_integrators: usize,
+        open_loop_unstable: usize,
+    ) -> Result<Vec<Vec<Option<NyquistVerdict>>>> {
+        let siso = self.loops.len() == 1;
+        let mut out: Vec<Vec<Option<NyquistVerdict>>> = Vec::new();
+        for an in analyses {
+            let own = self.loops[an.index].as_ref().map_or(0, |c| c.integrators());
+            let m = match (siso, plant_integrators) {
+                (true, p) => Some(own + p),
+                (false, 0) => Some(own),
+                (false, _) => None,
+            };
+            let mut before = an.closed_before.clone();
+            before.sort_unstable();
+            let mut per = Vec::new();
+            for (k, (f, l)) in an.gains.iter().enumerate() {
+                let p: Option<usize> = if before.is_empty() {
+                    (siso || open_loop_unstable == 0).then_some(open_loop_unstable)
+                } else {
+                    // the analysed loop whose closing gives exactly the loops closed before this one
+                    analyses.iter().zip(&out).find_map(|(a, v)| {
+                        let mut set = a.closed_before.clone();
+                        set.push(a.index);
+                        set.sort_unstable();
+                        (set == before).then(|| v[k].as_ref()).flatten().and_then(|v: &NyquistVerdict| {
+                            (v.verdict != mimo::Verdict::Inconclusive)
+                                .then(|| v.closed_loop_unstable.max(0) as usize)
+                        })
+                    })
+                };
+                per.push(match (m, p) {
+                    (Some(m), Some(p)) => {
+                        let one_plus: Vec<C64> = l.iter().map(|v| 1.0 + v).collect();
+                        Some(mimo::generalized_nyquist(f, &one_plus, m, p)?)
+                    }
+                    _ => None,
+                });
+            }
+            out.push(per);
+        }
+        Ok(out)
+    }
+
     /// peaks and the generalised Nyquist verdict with `plant_integrators` poles at the origin
     /// besides the controllers' and `open_loop_unstable` right-half-plane poles.
     ///
@@ -519,5 +576,64 @@ mod tests {
         let cl = d.closed_loop(&frf, 0, 0).unwrap();
         assert!(cl.nyquist.stable, "{:?}", cl.nyquist);
         assert!(cl.t.iter().all(|t| t.iter().all(|v| v.re.is_finite())));
+    }
+
+    #[test]
+    fn per_loop_verdicts_follow_the_closed_loop_poles() {
+        // SISO: 1 + k/(s + 1)³ has two RHP roots once k > 8 (Routh)
+        let freq = log_grid(1e-3, 1e3, 3000).unwrap();
+        for (k, z) in [(2.0, 0), (20.0, 2), (7.5, 0), (9.0, 2)] {
+            let d = one_loop(&format!("{k}"));
+            let frf = siso(&freq, |s| 1.0 / ((s + 1.0) * (s + 1.0) * (s + 1.0)), None);
+            let an = d.analyse_loops(std::slice::from_ref(&frf)).unwrap();
+            let v = d.loop_verdicts(&an, 0, 0).unwrap();
+            let v = v[0][0].as_ref().unwrap();
+            assert_eq!(v.closed_loop_unstable, z, "k = {k}: {v:?}");
+        }
+        // 2×2 SLC: the last loop's Z is the whole closed loop's, as det(I + L) counts it
+        let freq = log_grid(1e-3, 1e3, 3000).unwrap();
+        let g: Vec<DMatrix<C64>> = freq
+            .iter()
+            .map(|&f| {
+                let s = C64::new(0.0, TAU * f);
+                let lag = 1.0 / ((s / 20.0 + 1.0) * (s / 20.0 + 1.0));
+                DMatrix::from_row_slice(
+                    2,
+                    2,
+                    &[2.0 * lag / (s + 1.0), 0.5 / (s + 2.0), 0.3 / (s + 3.0), lag / (s + 0.5)],
+                )
+            })
+            .collect();
+        let frf =
+            Frf::from_matrices(vec!["a".into(), "b".into()], vec!["x".into(), "y".into()], freq.clone(), &g)
+                .unwrap();
+        let mut unstable = 0;
+        for gain in [1.0, 40.0, 400.0] {
+            let d = Design::new(
+                vec![
+                    Some(Controller::parse(&format!("{gain} * pi(0.2)")).unwrap()),
+                    Some(Controller::parse("2 * pi(0.1)").unwrap()),
+                ],
+                DMatrix::identity(2, 2),
+                DMatrix::identity(2, 2),
+                None,
+                vec![1, 0],
+                0.0,
+            )
+            .unwrap();
+            let an = d.analyse_loops(std::slice::from_ref(&frf)).unwrap();
+            let v = d.loop_verdicts(&an, 0, 0).unwrap();
+            let last = v[1][0].as_ref().expect("P known: the plant is stable");
+            let cl = d.closed_loop(&frf, 0, 0).unwrap();
+            assert_eq!(
+                last.closed_loop_unstable, cl.nyquist.closed_loop_unstable,
+                "gain {gain}: {last:?} vs {:?}",
+                cl.nyquist
+            );
+            unstable += usize::from(cl.nyquist.closed_loop_unstable > 0);
+            // with an unstable plant the MIMO loops' P is unknown
+            assert!(d.loop_verdicts(&an, 0, 1).unwrap()[0][0].is_none());
+        }
+        assert!(unstable >= 1, "no unstable case tested");
     }
 }

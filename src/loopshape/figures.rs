@@ -1,10 +1,8 @@
 //! The figures of a loop-shaping analysis: the step matrix (Figure 5.6), per loop the Bode and
 //! Nyquist plots of `L` and `|S|`, `|T|`, the `|T_ij|` grid (Figure 5.11) and `det(I + L)`.
 
-use super::design::ClosedLoopAnalysis;
-use super::margins::Margins;
+use super::design::{ClosedLoopAnalysis, LoopAnalysis};
 use super::time::StepMatrix;
-use crate::C64;
 use crate::error::Result;
 use crate::plot::loop_bode::{LoopCurve, loop_bode_svg};
 use crate::plot::nyquist::{Locus, nyquist_svg};
@@ -35,9 +33,10 @@ pub(super) fn loop_figures(
     i: usize,
     plant: &str,
     labels: &[String],
-    gains: &[(Vec<f64>, Vec<C64>)],
-    margins: &[Margins],
+    analysis: &LoopAnalysis,
+    notes: &[String],
 ) -> Result<Vec<Figure>> {
+    let (gains, margins) = (&analysis.gains, &analysis.margins);
     let curves_l: Vec<LoopCurve> = gains
         .iter()
         .zip(labels)
@@ -62,7 +61,8 @@ pub(super) fn loop_figures(
     let bode = loop_bode_svg(&format!("Loop {i}: L = {plant}·C{i}, with its margins"), &curves_l)?;
     let loci: Vec<Locus> =
         gains.iter().zip(labels).map(|((_, l), label)| Locus { label, values: l }).collect();
-    let nyquist = nyquist_svg(&format!("Nyquist of L{i}"), "L", &loci, -1.0, &[])?;
+    let nyquist =
+        nyquist_svg(&format!("Nyquist of L{i} (loop {i} alone, Z = P − N)"), "L", &loci, -1.0, notes)?;
     let s_db: Vec<Vec<f64>> =
         gains.iter().map(|(_, l)| l.iter().map(|v| -20.0 * (1.0 + v).norm().log10()).collect()).collect();
     let t_db: Vec<Vec<f64>> = gains

@@ -14,10 +14,10 @@ use super::time::{self, StepMatrix};
 use crate::control::Design;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
+use crate::io::names::{distinct_labels, file_name};
 use crate::lti::{Domain, Method, StateSpace};
 use crate::stage::{Figure, Notes};
 use crate::uncertainty::{self, CheckedController};
-use std::path::Path;
 
 /// A design from loops and an optional decoupling, as the user writes it.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,10 +219,6 @@ pub struct AnalyseReport {
     pub notes: Notes,
 }
 
-fn file_name(path: &str) -> String {
-    Path::new(path).file_name().map_or(path.to_string(), |n| n.to_string_lossy().into_owned())
-}
-
 fn to_results(d: &Design, an: &[LoopAnalysis]) -> Vec<LoopResult> {
     an.iter()
         .map(|l| LoopResult {
@@ -264,7 +260,7 @@ pub fn analyse(
     for (f, p) in frfs.iter().zip(names) {
         design.check(f).map_err(|e| e.context(p))?;
     }
-    let labels: Vec<String> = names.iter().map(|p| file_name(p)).collect();
+    let labels: Vec<String> = distinct_labels(names);
     let mut notes = Notes::new();
     let analyses = design.analyse_loops(frfs)?;
     let mut loops = to_results(design, &analyses);
@@ -318,7 +314,8 @@ pub fn analyse(
         }
     }
     if req.plot {
-        for (an, r) in analyses.iter().zip(&loops) {
+        let verdicts = design.loop_verdicts(&analyses, req.plant_integrators, req.open_loop_unstable)?;
+        for ((an, r), v) in analyses.iter().zip(&loops).zip(&verdicts) {
             let i = r.index;
             let plant =
                 match (an.closed_before.is_empty(), req.decoupling.is_some() || req.controller.is_some()) {
@@ -326,7 +323,15 @@ pub fn analyse(
                     (true, true) => format!("(T_y·G·T_u)_{i}{i}"),
                     (true, false) => format!("G_{i}{i}"),
                 };
-            figures.extend(loop_figures(i, &plant, &labels, &an.gains, &an.margins)?);
+            let notes: Vec<String> = labels
+                .iter()
+                .zip(v)
+                .map(|(l, v)| match v {
+                    Some(v) => format!("{l}: {}", v.headline()),
+                    None => format!("{l}: P of this loop unknown (MIMO plant with RHP poles or integrators): see det(I + L)"),
+                })
+                .collect();
+            figures.extend(loop_figures(i, &plant, &labels, an, &notes)?);
         }
         figures.extend(closed_loop_figures(&labels, &closed, &first.outputs)?);
     }

@@ -1,7 +1,8 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
-use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick, tick_in};
+use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::{color, draw_err, log_tick_in, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
@@ -29,27 +30,41 @@ pub struct Series<'a> {
     pub style: Style,
 }
 
+/// Series with more points than this are drawn as a line (their confidence as a shaded band)
+/// rather than as markers: thousands of markers (an LPM or H1 estimate) hide each other and
+/// make huge files.
+pub const DENSE: usize = 200;
+
 /// Draw the Bode grid of all `series` (which must share inputs and outputs) as SVG.
 ///
 /// # Errors
 /// No series, series of other channels than the first, or a drawing backend error.
 pub fn bode_svg(title: &str, series: &[Series]) -> Result<String> {
-    bode_grid(title, series, &[])
+    bode_grid(title, series, &[], &[])
 }
 
 /// The Bode grid with a third panel per element: the magnitudes of `residual` (e.g. `|H − Ĥ|`
-/// with the data's σ, so that a fit shows whether its error is at the noise level).
+/// with the data's σ, so that a fit shows whether its error is at the noise level), and the
+/// frequency intervals `unfitted` (Hz) shaded in every panel.
 ///
 /// # Errors
 /// No residual, and what [`bode_svg`] refuses.
-pub fn bode_with_residual_svg(title: &str, series: &[Series], residual: &[Series]) -> Result<String> {
+pub fn bode_with_residual_svg(
+    title: &str,
+    series: &[Series],
+    residual: &[Series],
+    unfitted: &[(f64, f64)],
+) -> Result<String> {
     if residual.is_empty() {
         return Err(Error::usage("no residual to plot"));
     }
-    bode_grid(title, series, residual)
+    bode_grid(title, series, residual, unfitted)
 }
 
-fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<String> {
+/// Shading of the frequencies a fit did not use.
+const UNFITTED: RGBColor = RGBColor(120, 120, 120);
+
+fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f64, f64)]) -> Result<String> {
     let first = series.first().ok_or_else(|| Error::usage("nothing to plot"))?.frf;
     let (ny, nu, _) = first.shape();
     if series.iter().chain(residual).any(|s| s.frf.inputs.len() != nu || s.frf.outputs.len() != ny) {
@@ -65,15 +80,19 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
         return Err(Error::usage("a Bode plot needs positive frequencies"));
     }
     let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
-    let (cell_w, mag_h, ph_h, top) = (460u32, 230u32, 170u32, 40u32);
-    let res_h = if residual.is_empty() { 0 } else { 170u32 };
-    let size = (cell_w * nu as u32, top + (mag_h + ph_h + res_h) * ny as u32);
+    let (cell_w, mag_h, ph_h) = (600u32, 270u32, 200u32);
+    let res_h = if residual.is_empty() { 0 } else { 190u32 };
+    let head = title_height(title, cell_w * nu as u32, 20);
+    let size = (cell_w * nu as u32, head + (mag_h + ph_h + res_h) * ny as u32);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
         let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let root = titled(&root, title, 20)?;
         let rows = root.split_evenly((ny, 1));
+        let shade: Vec<(f64, f64)> =
+            unfitted.iter().map(|&(a, b)| (a.max(flo), b.min(fhi))).filter(|(a, b)| a < b).collect();
         for (o, row) in rows.iter().enumerate() {
             let (mag_row, rest) = row.split_vertically(mag_h);
             let (ph_row, res_row) = rest.split_vertically(ph_h);
@@ -91,58 +110,24 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
                     .collect();
                 let freqs: Vec<&[f64]> = series.iter().map(|s| s.frf.freq_hz.as_slice()).collect();
                 align_branches(&freqs, &mut ph);
-                // confidence discs as error bars: |G| ± r in dB (the lower end at most 40 dB
-                // below), phase ± asin(r/|G|)
-                let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
-                for (k, s) in series.iter().enumerate() {
-                    let Some(conf) = &s.frf.confidence else {
-                        mag_bars.push(None);
-                        ph_bars.push(None);
-                        continue;
-                    };
-                    let nf = s.frf.freq_hz.len();
-                    let start = (o * s.frf.inputs.len() + i) * nf;
-                    let radius = &conf.radius[start..start + nf];
-                    let g = s.frf.element(o, i);
-                    mag_bars.push(Some(
-                        g.iter()
-                            .zip(radius)
-                            .map(|(v, r)| {
-                                let m = v.norm();
-                                let lo = 20.0 * (m - r).max(m * 0.01).log10();
-                                (lo, 20.0 * (m + r).log10())
-                            })
-                            .collect::<Vec<_>>(),
-                    ));
-                    ph_bars.push(Some(
-                        g.iter()
-                            .zip(radius)
-                            .zip(&ph[k])
-                            .map(|((v, r), p)| {
-                                let d = (r / v.norm()).min(1.0).asin().to_degrees();
-                                let d = if r >= &v.norm() { 180.0 } else { d };
-                                (p - d, p + d)
-                            })
-                            .collect::<Vec<_>>(),
-                    ));
-                }
+                let (mag_bars, ph_bars) = confidence_bars(series, o, i, &ph);
+                let first_panel = o == 0 && i == 0;
                 let caption = format!("from {} to {}", first.inputs[i], first.outputs[o]);
+                let common = Common { flo, fhi, shade: &shade };
                 panel(
+                    &mut layers,
                     &mags[i],
-                    &caption,
-                    "Magnitude [dB]",
-                    None,
-                    (flo, fhi),
+                    (&caption, "Magnitude [dB]", None),
+                    &common,
                     series,
                     (&mag, &mag_bars),
-                    o == 0 && i == 0 && series.len() > 1,
+                    first_panel && (series.len() > 1 || !shade.is_empty()),
                 )?;
                 panel(
+                    &mut layers,
                     &phs[i],
-                    "",
-                    "Phase [deg]",
-                    Some("Frequency [Hz]"),
-                    (flo, fhi),
+                    ("", "Phase [deg]", Some("Frequency [Hz]")),
+                    &common,
                     series,
                     (&ph, &ph_bars),
                     false,
@@ -154,21 +139,62 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series]) -> Result<Stri
                         .collect();
                     let none: Vec<Option<Bars>> = vec![None; residual.len()];
                     panel(
+                        &mut layers,
                         &ress[i],
-                        "",
-                        "Residual [dB]",
-                        Some("Frequency [Hz]"),
-                        (flo, fhi),
+                        ("", "Residual [dB]", Some("Frequency [Hz]")),
+                        &common,
                         residual,
                         (&res, &none),
-                        o == 0 && i == 0,
+                        first_panel,
                     )?;
                 }
             }
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
+}
+
+/// Confidence discs as error bars, per series (None without confidence): `|G| ± r` in dB (the
+/// lower end at most 40 dB below) and phase `± asin(r/|G|)` (±180° once the disc holds 0).
+fn confidence_bars(
+    series: &[Series],
+    o: usize,
+    i: usize,
+    ph: &[Vec<f64>],
+) -> (Vec<Option<Bars>>, Vec<Option<Bars>>) {
+    let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
+    for (k, s) in series.iter().enumerate() {
+        let Some(conf) = &s.frf.confidence else {
+            mag_bars.push(None);
+            ph_bars.push(None);
+            continue;
+        };
+        let nf = s.frf.freq_hz.len();
+        let start = (o * s.frf.inputs.len() + i) * nf;
+        let radius = &conf.radius[start..start + nf];
+        let g = s.frf.element(o, i);
+        mag_bars.push(Some(
+            g.iter()
+                .zip(radius)
+                .map(|(v, r)| {
+                    let m = v.norm();
+                    (20.0 * (m - r).max(m * 0.01).log10(), 20.0 * (m + r).log10())
+                })
+                .collect(),
+        ));
+        ph_bars.push(Some(
+            g.iter()
+                .zip(radius)
+                .zip(&ph[k])
+                .map(|((v, r), p)| {
+                    let d = if *r >= v.norm() { 180.0 } else { (r / v.norm()).asin().to_degrees() };
+                    (p - d, p + d)
+                })
+                .collect(),
+        ));
+    }
+    (mag_bars, ph_bars)
 }
 
 /// Shift every phase curve after the first by a multiple of 360° onto the first one's branch
@@ -194,17 +220,29 @@ fn align_branches(freqs: &[&[f64]], ph: &mut [Vec<f64>]) {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What every panel of one grid shares.
+struct Common<'a> {
+    flo: f64,
+    fhi: f64,
+    /// Frequency intervals shaded as not fitted.
+    shade: &'a [(f64, f64)],
+}
+
+/// Marker radius for a series of `n` points: 3 px up to 60, 2 px up to [`DENSE`].
+fn marker_radius(n: usize) -> f64 {
+    if n <= 60 { 3.0 } else { 2.0 }
+}
+
 fn panel<DB: DrawingBackend>(
+    layers: &mut Layers,
     area: &DrawingArea<DB, plotters::coord::Shift>,
-    caption: &str,
-    y_desc: &str,
-    x_desc: Option<&str>,
-    (flo, fhi): (f64, f64),
+    (caption, y_desc, x_desc): (&str, &str, Option<&str>),
+    common: &Common,
     series: &[Series],
     (values, bars): (&[Vec<f64>], &[Option<Bars>]),
     legend: bool,
 ) -> Result<()> {
+    let (flo, fhi) = (common.flo, common.fhi);
     let bar_ends = bars.iter().flatten().flatten().flat_map(|&(a, b)| [a, b]);
     let (ylo, yhi) = padded_range(values.iter().flatten().copied().chain(bar_ends), 0.08);
     let mut b = ChartBuilder::on(area);
@@ -226,42 +264,48 @@ fn panel<DB: DrawingBackend>(
         mesh.x_desc(x);
     }
     mesh.draw().map_err(draw_err)?;
+    let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(ylo, yhi))?;
+    for &(a, b) in common.shade {
+        layer.shade_x(a, b, UNFITTED, 0.14);
+    }
+    let mut entries = Vec::new();
     for (k, (s, v)) in series.iter().zip(values).enumerate() {
         let c = color(k);
+        let f = &s.frf.freq_hz;
+        let n = f.iter().filter(|f| **f > 0.0).count();
+        let dense = n > DENSE;
         if let Some(b) = &bars[k] {
-            chart
-                .draw_series(s.frf.freq_hz.iter().zip(b).filter(|(f, _)| **f > 0.0).map(|(&f, &(lo, hi))| {
-                    PathElement::new(vec![(f, lo), (f, hi)], c.mix(0.45).stroke_width(2))
-                }))
-                .map_err(draw_err)?;
+            if dense {
+                let (lo, hi): (Vec<f64>, Vec<f64>) = b.iter().copied().unzip();
+                layer.band(f, &lo, &hi, c, 0.22);
+            } else {
+                layer.bars(f.iter().zip(b).map(|(&f, &(lo, hi))| (f, lo, hi)), c, 2.0);
+            }
         }
-        let pts: Vec<(f64, f64)> = s
-            .frf
-            .freq_hz
-            .iter()
-            .copied()
-            .zip(v.iter().copied())
-            .filter(|(f, y)| *f > 0.0 && y.is_finite())
-            .collect();
-        let drawn = match s.style {
-            Style::Line => chart.draw_series(LineSeries::new(pts, c.stroke_width(2))).map_err(draw_err)?,
-            Style::Markers => {
-                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled()))).map_err(draw_err)?
+        let pts = f.iter().copied().zip(v.iter().copied());
+        let swatch = match (s.style, dense) {
+            (Style::Line, _) => {
+                layer.line(pts, c, 2.0, 1.0, "");
+                Swatch::Line(c, 2.0)
+            }
+            (Style::Markers, true) => {
+                layer.line(pts, c, 1.2, 1.0, "");
+                Swatch::Line(c, 1.2)
+            }
+            (Style::Markers, false) => {
+                layer.markers(pts, marker_radius(n), c);
+                Swatch::Marker(c)
             }
         };
-        if legend {
-            let style = s.style;
-            drawn.label(s.label).legend(move |(x, y)| -> DynElement<'static, _, _> {
-                match style {
-                    Style::Line => PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)).into_dyn(),
-                    Style::Markers => Circle::new((x + 9, y), 3, c.filled()).into_dyn(),
-                }
-            });
-        }
+        entries.push((s.label.to_string(), swatch));
     }
     if legend {
-        draw_legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
+        if !common.shade.is_empty() {
+            entries.push(("not fitted".into(), Swatch::Patch(UNFITTED, 0.3)));
+        }
+        layer.legend(&entries);
     }
+    layers.close(layer);
     Ok(())
 }
 
@@ -280,11 +324,13 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
     }
     let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
+        let head = title_height(title, 600 * nu as u32, 20);
         let root =
-            SVGBackend::with_string(&mut buf, (460 * nu as u32, 40 + 230 * ny as u32)).into_drawing_area();
+            SVGBackend::with_string(&mut buf, (600 * nu as u32, head + 270 * ny as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let root = titled(&root, title, 20)?;
         let cells = root.split_evenly((ny, nu));
         for o in 0..ny {
             for i in 0..nu {
@@ -306,26 +352,23 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
                     .light_line_style(RGBColor(240, 240, 240))
                     .draw()
                     .map_err(draw_err)?;
+                let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(0.0, 1.05))?;
                 let start = (o * nu + i) * nf;
-                let pts: Vec<(f64, f64)> = frf
-                    .freq_hz
-                    .iter()
-                    .copied()
-                    .zip(coh[start..start + nf].iter().copied())
-                    .filter(|(f, _)| *f > 0.0)
-                    .collect();
+                let pts = || frf.freq_hz.iter().copied().zip(coh[start..start + nf].iter().copied());
                 let c = color(0);
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), c.mix(0.4).stroke_width(1)))
-                    .map_err(draw_err)?;
-                chart
-                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, c.filled())))
-                    .map_err(draw_err)?;
+                let n = frf.freq_hz.iter().filter(|f| **f > 0.0).count();
+                if n > DENSE {
+                    layer.line(pts(), c, 1.2, 1.0, "");
+                } else {
+                    layer.line(pts(), c, 1.0, 0.4, "");
+                    layer.markers(pts(), marker_radius(n), c);
+                }
+                layers.close(layer);
             }
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 #[cfg(test)]
@@ -375,5 +418,41 @@ mod tests {
         .unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("from u2 to y1") && svg.contains("Phase [deg]"));
         assert!(svg.matches("<circle").count() >= 12);
+    }
+}
+
+#[cfg(test)]
+mod dense_tests {
+    use super::*;
+    use crate::C64;
+
+    #[test]
+    fn a_dense_estimate_is_drawn_as_a_bounded_line_with_a_band() {
+        // 20 000 bins with confidence: no marker per bin, a line and a band, a small file
+        let nf = 20_000;
+        let f: Vec<f64> = (1..=nf).map(|k| k as f64 * 0.01).collect();
+        let g: Vec<C64> = f
+            .iter()
+            .map(|&f| C64::new(1.0, 0.0) / C64::new(1.0, f) * (1.0 + 0.1 * (f * 7.0).sin()))
+            .collect();
+        let mut frf = Frf::new(vec!["u".into()], vec!["y".into()], f, g).unwrap();
+        frf.confidence = Some(crate::frf::Confidence { p: 0.95, radius: vec![0.05; nf] });
+        let svg = bode_svg("dense", &[Series { label: "h1", frf: &frf, style: Style::Markers }]).unwrap();
+        assert!(!svg.contains("<circle"), "dense data drawn as markers");
+        assert!(svg.contains("<polygon") && svg.contains("<polyline"));
+        assert!(svg.len() < 250_000, "{} bytes", svg.len());
+    }
+
+    #[test]
+    fn long_titles_are_wrapped_not_clipped() {
+        let frf = Frf::new(vec!["u".into()], vec!["y".into()], vec![1.0, 2.0], vec![C64::new(1.0, 0.0); 2])
+            .unwrap();
+        let title = "a very long title ".repeat(8);
+        let svg = bode_svg(title.trim(), &[Series { label: "a", frf: &frf, style: Style::Markers }]).unwrap();
+        // every word is in the document, on three lines of at most 51 characters (≈ 580 px)
+        assert_eq!(svg.matches("title").count(), 8);
+        let lines: Vec<&str> = svg.split("</text>").filter(|t| t.contains("title")).collect();
+        assert_eq!(lines.len(), 3, "{lines:?}");
+        assert!(lines.iter().all(|l| l.rsplit('>').next().unwrap().trim().chars().count() <= 51));
     }
 }

@@ -3,7 +3,8 @@
 //! the phase, at every phase crossover the gain-margin bar from `|L|` to 0 dB, the critical
 //! margins labelled.
 
-use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick_in};
+use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::{color, draw_err, log_tick_in, padded_range, tick_in};
 use crate::C64;
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -41,10 +42,12 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
         loops.iter().map(|c| c.l.iter().map(|v| 20.0 * v.norm().max(1e-300).log10()).collect()).collect();
     let phs: Vec<Vec<f64>> = loops.iter().map(|c| crate::numerics::phase::unwrapped_phase_deg(c.l)).collect();
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (820, 640)).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut buf, (820, 610 + title_height(title, 820, 18))).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let root = titled(&root, title, 18)?;
         let (top, bottom) = root.split_vertically(320);
         // magnitude
         let (ylo, yhi) = padded_range(mags.iter().flatten().copied().chain([0.0]), 0.08);
@@ -64,8 +67,8 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             .draw()
             .map_err(draw_err)?;
         let grey = RGBColor(120, 120, 120);
-        mag.draw_series(LineSeries::new(vec![(flo, 0.0), (fhi, 0.0)], grey.stroke_width(1)))
-            .map_err(draw_err)?;
+        let mut lm = layers.open(&mut mag, Axis::Log(flo, fhi), Axis::Lin(ylo, yhi))?;
+        lm.line([(flo, 0.0), (fhi, 0.0)], grey, 1.0, 0.9, "");
         // phase
         let lines180 = |lo: f64, hi: f64| -> Vec<f64> {
             let k0 = ((lo + 180.0) / 360.0).floor() as i64;
@@ -89,63 +92,46 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(draw_err)?;
+        let mut lp = layers.open(&mut ph, Axis::Log(flo, fhi), Axis::Lin(plo, phi))?;
         for v in lines180(plo, phi) {
-            ph.draw_series(LineSeries::new(vec![(flo, v), (fhi, v)], grey.stroke_width(1)))
-                .map_err(draw_err)?;
+            lp.line([(flo, v), (fhi, v)], grey, 1.0, 0.9, "");
         }
+        let mut entries = Vec::new();
         for (k, c) in loops.iter().enumerate() {
             let col = color(k);
-            let pts = |v: &[f64]| -> Vec<(f64, f64)> {
-                c.freq_hz
-                    .iter()
-                    .copied()
-                    .zip(v.iter().copied())
-                    .filter(|(f, y)| *f > 0.0 && y.is_finite())
-                    .collect()
-            };
-            mag.draw_series(LineSeries::new(pts(&mags[k]), col.stroke_width(2)))
-                .map_err(draw_err)?
-                .label(c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
-            ph.draw_series(LineSeries::new(pts(&phs[k]), col.stroke_width(2))).map_err(draw_err)?;
-            let font = ("sans-serif", 12).into_font().color(&col);
+            let pts = |v: &[f64]| c.freq_hz.iter().copied().zip(v.iter().copied()).collect::<Vec<_>>();
+            lm.line(pts(&mags[k]), col, 2.0, 1.0, "");
+            lp.line(pts(&phs[k]), col, 2.0, 1.0, "");
+            entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
             for (j, &(f, pm)) in c.gain_crossings.iter().enumerate() {
                 // the phase at the crossover on the plotted branch: the −180° line nearest to it
                 // plus the margin
                 let p = phase_at(c.freq_hz, &phs[k], f);
                 let base = p - pm;
-                mag.draw_series(LineSeries::new(vec![(f, ylo), (f, yhi)], col.mix(0.35).stroke_width(1)))
-                    .map_err(draw_err)?;
-                ph.draw_series(LineSeries::new(vec![(f, base), (f, p)], col.stroke_width(3)))
-                    .map_err(draw_err)?;
+                lm.line([(f, ylo), (f, yhi)], col, 1.0, 0.35, "4 3");
+                lp.line([(f, base), (f, p)], col, 3.0, 1.0, "");
                 if k == 0 && c.critical.0 == Some(j) {
-                    ph.draw_series(std::iter::once(Text::new(
-                        format!("PM {pm:.1}° @ {}", hz(f)),
-                        (f * 1.08, 0.5 * (base + p)),
-                        font.clone(),
-                    )))
-                    .map_err(draw_err)?;
+                    let label = format!("PM {pm:.1}° @ {}", hz(f));
+                    lp.text((f, 0.5 * (base + p)), (6.0, 4.0), &label, 11.0, col, "start");
                 }
             }
             for (j, &(f, gm)) in c.phase_crossings.iter().enumerate() {
-                ph.draw_series(LineSeries::new(vec![(f, plo), (f, phi)], col.mix(0.35).stroke_width(1)))
-                    .map_err(draw_err)?;
-                mag.draw_series(LineSeries::new(vec![(f, -gm), (f, 0.0)], col.stroke_width(3)))
-                    .map_err(draw_err)?;
+                lp.line([(f, plo), (f, phi)], col, 1.0, 0.35, "4 3");
+                lm.line([(f, -gm), (f, 0.0)], col, 3.0, 1.0, "");
                 if k == 0 && c.critical.1 == Some(j) {
-                    mag.draw_series(std::iter::once(Text::new(
-                        format!("GM {gm:.2} dB @ {}", hz(f)),
-                        (f * 1.08, -0.5 * gm),
-                        font.clone(),
-                    )))
-                    .map_err(draw_err)?;
+                    let label = format!("GM {gm:.2} dB @ {}", hz(f));
+                    lm.text((f, -0.5 * gm), (6.0, 4.0), &label, 11.0, col, "start");
                 }
             }
         }
-        draw_legend(&mut mag, SeriesLabelPosition::UpperRight)?;
+        if loops.len() > 1 {
+            lm.legend(&entries);
+        }
+        layers.close(lm);
+        layers.close(lp);
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 fn hz(f: f64) -> String {

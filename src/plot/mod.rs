@@ -5,18 +5,25 @@
 //! * [`bode`] — ny × nu grids of magnitude and phase panels, log frequency, overlays + legend.
 //! * [`time`] — stacked time-series panels, decimated to a min/max envelope for long records.
 //! * [`spectrum`] — one period of an excitation and its amplitude spectrum in dB.
+//! * [`nyquist`] — Nyquist diagrams (radius-compressed, never clipped) and uncertainty discs.
+//! * [`loop_bode`] — a loop gain's Bode plot with its margins marked.
+//! * [`xy`] — line and marker panels on linear or log-x axes.
+//!
+//! plotters draws axes, mesh and tick labels; curves, markers, bands, labels and legends go
+//! through `layer`, which writes them with sub-pixel coordinates, decimated to the pixel grid
+//! (bounded file size however dense the data), clipped to the plotting area, with each legend in
+//! the corner of its panel that covers the fewest drawn points, and titles wrapped to the
+//! canvas width.
 
 pub mod bode;
+pub(crate) mod layer;
 pub mod loop_bode;
 pub mod nyquist;
 pub mod spectrum;
 pub mod time;
 pub mod xy;
 
-use crate::error::{Error, ErrorKind, Result};
-use plotters::chart::{ChartContext, SeriesLabelPosition};
-use plotters::coord::CoordTranslate;
-use plotters::prelude::{Color, DrawingBackend, WHITE};
+use crate::error::{Error, ErrorKind};
 use plotters::style::RGBColor;
 
 /// Series colours (colour-blind friendly, Okabe & Ito 2008).
@@ -38,21 +45,6 @@ pub fn color(i: usize) -> RGBColor {
 
 pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> Error {
     Error::new(ErrorKind::Io, format!("cannot draw plot: {e}"))
-}
-
-/// Draw the legend of the labelled series of `chart` in the house style.
-pub(crate) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    position: SeriesLabelPosition,
-) -> Result<()> {
-    chart
-        .configure_series_labels()
-        .position(position)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(draw_err)
 }
 
 /// Tick label without a trailing `.0` and without float noise (`0.30000000000000004` → `0.3`).

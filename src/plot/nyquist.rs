@@ -10,7 +10,8 @@
 //! conjugate) thin and light; the axes have equal scales; the critical point is marked, and the
 //! caller's notes (the verdict: N, P, Z) are written on the plot.
 
-use super::{color, draw_err, draw_legend};
+use super::layer::{Axis, Layer, Layers, Swatch, title_height, titled};
+use super::{color, draw_err};
 use crate::C64;
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -38,143 +39,229 @@ pub fn compress(z: C64) -> C64 {
     if r == 0.0 || !r.is_finite() { z } else { z * (compress_radius(r) / r) }
 }
 
+/// A disc in the complex plane (an uncertainty region at one line), labelled by its line.
+#[derive(Debug, Clone)]
+pub struct Disc {
+    /// Centre.
+    pub center: C64,
+    /// Radius.
+    pub radius: f64,
+    /// Label written beside it (e.g. `0.1 Hz`).
+    pub label: String,
+}
+
+/// How a complex-plane figure is drawn.
+#[derive(Debug, Clone, Copy)]
+struct Plane<'a> {
+    /// The quantity (`L`, `det(I + L)`, `G`), in the axis descriptions.
+    what: &'a str,
+    /// The critical point on the real axis, marked.
+    point: Option<f64>,
+    /// Radius compression beyond 1 (module doc) and the mirror image (negative frequencies).
+    nyquist: bool,
+    /// Written in the top-left corner.
+    notes: &'a [String],
+    /// Discs drawn around points of the loci.
+    discs: &'a [Disc],
+    /// Index of the locus drawn emphasised (the nominal one), if any.
+    emphasis: Option<usize>,
+}
+
+/// Colour of uncertainty discs.
+pub const DISC: RGBColor = RGBColor(150, 30, 30);
+
 /// The Nyquist diagram of `loci` with the critical point `(point, 0)` marked (`−1` for a loop
 /// gain, `0` for `det(I + L)`) and `notes` written in the top-left corner.
 ///
 /// # Errors
 /// No locus with points, a non-finite value, or a drawing backend error.
 pub fn nyquist_svg(title: &str, what: &str, loci: &[Locus], point: f64, notes: &[String]) -> Result<String> {
+    let plane = Plane { what, point: Some(point), nyquist: true, notes, discs: &[], emphasis: None };
+    plane_svg(title, loci, &plane)
+}
+
+/// The Nyquist curves of `loci` on linear, equally scaled axes (no compression: a plant, not a
+/// loop gain) with `discs` drawn to scale and labelled (Figure 3.12); the locus `nominal` is
+/// drawn emphasised.
+///
+/// # Errors
+/// As [`nyquist_svg`], and a disc with a non-finite centre or radius.
+pub fn disc_nyquist_svg(
+    title: &str,
+    what: &str,
+    loci: &[Locus],
+    nominal: usize,
+    discs: &[Disc],
+) -> Result<String> {
+    if discs.iter().any(|d| !(d.center.is_finite() && d.radius.is_finite())) {
+        return Err(Error::numerical("an uncertainty disc is not finite"));
+    }
+    let plane = Plane { what, point: None, nyquist: false, notes: &[], discs, emphasis: Some(nominal) };
+    plane_svg(title, loci, &plane)
+}
+
+/// The points of the circle `|z − c| = r`, `n` segments.
+fn circle_points(c: C64, r: f64, n: usize) -> Vec<(f64, f64)> {
+    (0..=n)
+        .map(|k| std::f64::consts::TAU * k as f64 / n as f64)
+        .map(|t| (c.re + r * t.cos(), c.im + r * t.sin()))
+        .collect()
+}
+
+fn plane_svg(title: &str, loci: &[Locus], plane: &Plane) -> Result<String> {
     if loci.iter().all(|l| l.values.is_empty()) {
         return Err(Error::usage("nothing to plot"));
     }
     if loci.iter().any(|l| l.values.iter().any(|v| !v.is_finite())) {
         return Err(Error::numerical("a Nyquist locus has a non-finite value"));
     }
+    let map = |z: C64| if plane.nyquist { compress(z) } else { z };
     let drawn: Vec<Vec<(f64, f64)>> =
-        loci.iter().map(|l| l.values.iter().map(|&v| compress(v)).map(|z| (z.re, z.im)).collect()).collect();
-    let reach =
-        drawn.iter().flatten().map(|(x, y)| x.hypot(*y)).fold(1.0f64, f64::max).max(point.abs() + 0.5);
-    let lim = 1.08 * reach;
+        loci.iter().map(|l| l.values.iter().map(|&v| map(v)).map(|z| (z.re, z.im)).collect()).collect();
+    let point = plane.point.unwrap_or(0.0);
+    // the box: centred on the origin for a Nyquist plot (the unit circle and −1 in view),
+    // around the data (and discs) otherwise
+    let disc_pts = plane.discs.iter().flat_map(|d| circle_points(d.center, d.radius, 8));
+    let all: Vec<(f64, f64)> = drawn.iter().flatten().copied().chain(disc_pts).collect();
+    let (cx, cy, half) = if plane.nyquist {
+        let reach = all.iter().map(|(x, y)| x.hypot(*y)).fold(1.0f64, f64::max).max(point.abs() + 0.5);
+        (0.0, 0.0, 1.08 * reach)
+    } else {
+        let (xl, xh) = super::padded_range(all.iter().map(|p| p.0), 0.05);
+        let (yl, yh) = super::padded_range(all.iter().map(|p| p.1), 0.05);
+        (0.5 * (xl + xh), 0.5 * (yl + yh), 0.5 * (xh - xl).max(yh - yl))
+    };
+    let (width, height) = (760u32, 760u32 + title_height(title, 760, 17));
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (720, 760)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut buf, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 17)).map_err(draw_err)?;
+        let root = titled(&root, title, 17)?;
         // equal scales: the ranges in proportion to the plotting area's pixels
-        let (margin, label_area) = (12u32, 30u32);
+        let (margin, label_area) = (12u32, if plane.nyquist { 30u32 } else { 52u32 });
         let (w, h) = root.dim_in_pixel();
         let (pw, ph) = ((w - 2 * margin - label_area) as f64, (h - 2 * margin - label_area) as f64);
-        let (xl, yl) = (lim * pw / pw.min(ph), lim * ph / pw.min(ph));
+        let (xl, yl) = (half * pw / pw.min(ph), half * ph / pw.min(ph));
+        let (x0, x1, y0, y1) = (cx - xl, cx + xl, cy - yl, cy + yl);
         let mut chart = ChartBuilder::on(&root)
             .margin(margin)
             .x_label_area_size(label_area)
             .y_label_area_size(label_area)
-            .build_cartesian_2d(-xl..xl, -yl..yl)
+            .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_labels(0)
-            .y_labels(0)
-            .x_desc(format!("Re {what}   (radius r > 1 drawn at 1 + ln r)"))
-            .y_desc(format!("Im {what}"))
-            .label_style(("sans-serif", 11))
-            .draw()
-            .map_err(draw_err)?;
-        // axes through the origin, ticks at true values 0.5, 1, 10, 100, … placed where the
-        // compression puts them
+        let what = plane.what;
+        let (xt, yt) = (super::tick_in((x0, x1)), super::tick_in((y0, y1)));
+        let mut mesh = chart.configure_mesh();
+        if plane.nyquist {
+            mesh.disable_mesh()
+                .x_labels(0)
+                .y_labels(0)
+                .x_desc(format!("Re {what}   (radius r > 1 drawn at 1 + ln r)"));
+        } else {
+            mesh.x_desc(format!("Re {what}"))
+                .x_label_formatter(&xt)
+                .y_label_formatter(&yt)
+                .light_line_style(RGBColor(240, 240, 240));
+        }
+        mesh.y_desc(format!("Im {what}")).label_style(("sans-serif", 11)).draw().map_err(draw_err)?;
+        let mut layer = layers.open(&mut chart, Axis::Lin(x0, x1), Axis::Lin(y0, y1))?;
         let axis = RGBColor(170, 170, 170);
-        chart
-            .draw_series(LineSeries::new(vec![(-xl, 0.0), (xl, 0.0)], axis.stroke_width(1)))
-            .map_err(draw_err)?;
-        chart
-            .draw_series(LineSeries::new(vec![(0.0, -yl), (0.0, yl)], axis.stroke_width(1)))
-            .map_err(draw_err)?;
-        let mut ticks = vec![0.5, 1.0];
-        while compress_radius(10.0 * ticks[ticks.len() - 1]) < lim {
-            let next = 10.0 * ticks[ticks.len() - 1];
-            ticks.push(next);
+        layer.line([(x0, 0.0), (x1, 0.0)], axis, 1.0, 0.9, "");
+        layer.line([(0.0, y0), (0.0, y1)], axis, 1.0, 0.9, "");
+        if plane.nyquist {
+            compressed_ticks(&mut layer, half);
         }
-        let font = ("sans-serif", 10).into_font().color(&RGBColor(90, 90, 90));
-        for &t in &ticks {
-            let p = compress_radius(t);
-            for sign in [-1.0, 1.0] {
-                let label = if sign < 0.0 { format!("−{}", super::tick(&t)) } else { super::tick(&t) };
-                let d = lim / 80.0;
-                chart
-                    .draw_series(LineSeries::new(vec![(sign * p, -d), (sign * p, d)], axis.stroke_width(1)))
-                    .map_err(draw_err)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        label.clone(),
-                        (sign * p, -2.5 * d),
-                        font.clone(),
-                    )))
-                    .map_err(draw_err)?;
-                chart
-                    .draw_series(LineSeries::new(vec![(-d, sign * p), (d, sign * p)], axis.stroke_width(1)))
-                    .map_err(draw_err)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("{label}j"),
-                        (1.5 * d, sign * p),
-                        font.clone(),
-                    )))
-                    .map_err(draw_err)?;
-            }
+        let mut entries = Vec::new();
+        for d in plane.discs {
+            let ring: Vec<(f64, f64)> = circle_points(d.center, d.radius, 96);
+            let (xs, ys): (Vec<f64>, Vec<f64>) = ring.iter().copied().unzip();
+            layer.polygon(&xs, &ys, DISC, 0.08);
+            layer.line(ring, DISC, 1.2, 0.9, "");
+            layer.markers([(d.center.re, d.center.im)], 2.0, DISC);
+            layer.text(
+                (d.center.re + d.radius * 0.72, d.center.im + d.radius * 0.72),
+                (3.0, -3.0),
+                &d.label,
+                11.0,
+                DISC,
+                "start",
+            );
         }
-        let circle = |r: f64| -> Vec<(f64, f64)> {
-            let rho = compress_radius(r);
-            (0..=240)
-                .map(|k| std::f64::consts::TAU * k as f64 / 240.0)
-                .map(|t| (rho * t.cos(), rho * t.sin()))
-                .collect()
-        };
-        let grey = RGBColor(150, 150, 150);
-        chart.draw_series(LineSeries::new(circle(1.0), grey.stroke_width(1))).map_err(draw_err)?;
-        let mut r = 10.0;
-        while compress_radius(r) < lim {
-            chart
-                .draw_series(LineSeries::new(circle(r), RGBColor(215, 215, 215).stroke_width(1)))
-                .map_err(draw_err)?;
-            r *= 10.0;
+        if !plane.discs.is_empty() {
+            entries.push((format!("uncertainty discs ({})", plane.discs.len()), Swatch::Patch(DISC, 0.3)));
         }
         for (k, (l, pts)) in loci.iter().zip(&drawn).enumerate() {
-            let col = color(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2)))
-                .map_err(draw_err)?
-                .label(l.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
-            let mirror: Vec<(f64, f64)> = pts.iter().rev().map(|&(x, y)| (x, -y)).collect();
-            chart.draw_series(LineSeries::new(mirror, col.mix(0.35).stroke_width(1))).map_err(draw_err)?;
-            for (at, dir) in arrows(pts, 4) {
-                chart.draw_series(std::iter::once(arrow(at, dir, lim / 40.0, col))).map_err(draw_err)?;
+            let emph = plane.emphasis == Some(k);
+            let col = if emph { RGBColor(0, 0, 0) } else { color(k) };
+            let width = match plane.emphasis {
+                Some(_) if emph => 2.6,
+                Some(_) => 1.3,
+                None => 2.0,
+            };
+            layer.line(pts.iter().copied(), col, width, 1.0, "");
+            entries.push((l.label.to_string(), Swatch::Line(col, width)));
+            if plane.nyquist {
+                let mirror: Vec<(f64, f64)> = pts.iter().rev().map(|&(x, y)| (x, -y)).collect();
+                layer.line(mirror, col, 1.0, 0.35, "");
+            }
+            if plane.emphasis.is_none() || emph {
+                for (at, dir) in arrows(pts, 4) {
+                    arrow(&mut layer, at, dir, half / 40.0, col);
+                }
             }
         }
-        chart
-            .draw_series(std::iter::once(Circle::new((point, 0.0), 4, MARKER.filled())))
-            .map_err(draw_err)?;
-        chart
-            .draw_series(std::iter::once(Text::new(
-                if point < 0.0 { format!("−{}", -point) } else { format!("{point}") },
-                (point + lim / 60.0, -lim / 25.0),
-                ("sans-serif", 12).into_font().color(&MARKER),
-            )))
-            .map_err(draw_err)?;
-        for (i, n) in notes.iter().enumerate() {
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    n.clone(),
-                    (-xl * 0.97, yl * (0.95 - 0.05 * i as f64)),
-                    ("sans-serif", 13).into_font(),
-                )))
-                .map_err(draw_err)?;
+        if let Some(p) = plane.point {
+            layer.markers([(p, 0.0)], 4.0, MARKER);
+            let label =
+                if p < 0.0 { format!("critical point −{}", -p) } else { format!("critical point {p}") };
+            entries.push((label, Swatch::Marker(MARKER)));
         }
-        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
+        let (left, top, _, _) = layer.frame().rect();
+        for (i, n) in plane.notes.iter().enumerate() {
+            layer.pixel_text(
+                (left + 10.0, top + 20.0 + 17.0 * i as f64),
+                n,
+                13.0,
+                RGBColor(0, 0, 0),
+                "start",
+            );
+        }
+        layer.legend(&entries);
+        layers.close(layer);
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
+}
+
+/// Axis ticks at the true values 0.5, 1, 10, 100, … where the compression puts them, and the
+/// unit circle and the circles `|z| = 10, 100, …`.
+fn compressed_ticks(layer: &mut Layer, lim: f64) {
+    let axis = RGBColor(170, 170, 170);
+    let mut ticks = vec![0.5, 1.0];
+    while compress_radius(10.0 * ticks[ticks.len() - 1]) < lim {
+        let next = 10.0 * ticks[ticks.len() - 1];
+        ticks.push(next);
+    }
+    let grey = RGBColor(90, 90, 90);
+    let d = lim / 80.0;
+    for &t in &ticks {
+        let p = compress_radius(t);
+        for sign in [-1.0, 1.0] {
+            let label = if sign < 0.0 { format!("−{}", super::tick(&t)) } else { super::tick(&t) };
+            layer.line([(sign * p, -d), (sign * p, d)], axis, 1.0, 0.9, "");
+            layer.text((sign * p, 0.0), (0.0, 16.0), &label, 10.0, grey, "middle");
+            layer.line([(-d, sign * p), (d, sign * p)], axis, 1.0, 0.9, "");
+            layer.text((0.0, sign * p), (6.0, 4.0), &format!("{label}j"), 10.0, grey, "start");
+        }
+    }
+    let ring = |r: f64| circle_points(C64::new(0.0, 0.0), compress_radius(r), 240);
+    layer.line(ring(1.0), RGBColor(150, 150, 150), 1.0, 0.9, "");
+    let mut r = 10.0;
+    while compress_radius(r) < lim {
+        layer.line(ring(r), RGBColor(215, 215, 215), 1.0, 0.9, "");
+        r *= 10.0;
+    }
 }
 
 /// `count` points spread by arc length along `pts` with the direction of travel there.
@@ -207,12 +294,13 @@ fn arrows(pts: &[(f64, f64)], count: usize) -> Vec<((f64, f64), (f64, f64))> {
 }
 
 /// A filled arrowhead at `at` pointing along the unit vector `dir`, of length `size`.
-fn arrow(at: (f64, f64), dir: (f64, f64), size: f64, col: RGBColor) -> Polygon<(f64, f64)> {
+fn arrow(layer: &mut Layer, at: (f64, f64), dir: (f64, f64), size: f64, col: RGBColor) {
     let (dx, dy) = dir;
     let tip = (at.0 + size * dx, at.1 + size * dy);
     let back = (at.0 - size * dx, at.1 - size * dy);
     let (nx, ny) = (-dy * size * 0.6, dx * size * 0.6);
-    Polygon::new(vec![tip, (back.0 + nx, back.1 + ny), (back.0 - nx, back.1 - ny)], col.filled())
+    let (a, b) = ((back.0 + nx, back.1 + ny), (back.0 - nx, back.1 - ny));
+    layer.polygon(&[tip.0, a.0, b.0], &[tip.1, a.1, b.1], col, 1.0);
 }
 
 #[cfg(test)]
@@ -220,11 +308,11 @@ mod tests {
     use super::*;
     use std::f64::consts::TAU;
 
-    /// The `points="…"` of every `<polyline>` with stroke `hex`, in document order, in pixels.
-    fn polylines(svg: &str, hex: &str) -> Vec<Vec<(f64, f64)>> {
+    /// The `points="…"` of every `<polyline>` with stroke `rgb`, in document order, in pixels.
+    fn polylines(svg: &str, rgb: &str) -> Vec<Vec<(f64, f64)>> {
         svg.split("<polyline")
             .skip(1)
-            .filter(|p| p.split('>').next().unwrap_or("").contains(&format!("stroke=\"{hex}\"")))
+            .filter(|p| p.split('>').next().unwrap_or("").contains(&format!("stroke=\"{rgb}\"")))
             .map(|p| {
                 let pts = p.split("points=\"").nth(1).unwrap().split('"').next().unwrap();
                 pts.split_whitespace()
@@ -275,14 +363,15 @@ mod tests {
         assert_eq!(verdict.encirclements, -2);
         let notes = vec![format!("N = {}", verdict.encirclements)];
         let svg = nyquist_svg("test", "L", &[Locus { label: "L", values: &l }], -1.0, &notes).unwrap();
-        let hex = format!("#{:02X}{:02X}{:02X}", color(0).0, color(0).1, color(0).2);
-        // the locus and its mirror (the legend's sample line has two points)
-        let lines: Vec<_> = polylines(&svg, &hex).into_iter().filter(|l| l.len() > 2).collect();
+        let rgb = format!("rgb({},{},{})", color(0).0, color(0).1, color(0).2);
+        let lines = polylines(&svg, &rgb);
         assert_eq!(lines.len(), 2, "the locus and its mirror");
-        assert_eq!(lines[0].len(), 2000, "every point is drawn");
+        // every point is drawn (decimated to the pixel grid only)
+        assert!(lines[0].len() > 300, "{} points drawn", lines[0].len());
         // the critical point's marker
+        let red = format!("<g fill=\"rgb({},{},{})\">", MARKER.0, MARKER.1, MARKER.2);
         let marker = svg
-            .split("<circle")
+            .split(&red)
             .nth(1)
             .map(|c| {
                 let num = |k: &str| -> f64 {

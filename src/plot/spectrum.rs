@@ -3,7 +3,8 @@
 //! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
 //! so leakage or unexcited-bin power would show at once.
 
-use super::{color, draw_err, draw_legend, envelope, padded_range, tick, tick_in};
+use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::{color, draw_err, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::spectral::dft;
 use plotters::prelude::*;
@@ -66,10 +67,12 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
     let kmax = (4 * kmax_line).clamp(2, n / 2);
     let (flo, fhi) = (res * 0.8, kmax as f64 * res * 1.1);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (900, 640)).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut buf, (900, 600 + title_height(title, 900, 20))).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let root = titled(&root, title, 20)?;
         let (upper, lower) = root.split_vertically(290);
         // one period in time
         let traces: Vec<Vec<(f64, f64)>> = channels.iter().map(|c| envelope(&t, c.period, 900)).collect();
@@ -93,15 +96,17 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(draw_err)?;
+        let mut layer = layers.open(&mut chart, Axis::Lin(0.0, t[n - 1]), Axis::Lin(ylo, yhi))?;
+        let mut entries = Vec::new();
         for (j, (c, pts)) in channels.iter().zip(traces).enumerate() {
             let col = color(j);
-            chart
-                .draw_series(LineSeries::new(pts, col.stroke_width(1)))
-                .map_err(draw_err)?
-                .label(c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+            layer.line(pts, col, 1.0, 1.0, "");
+            entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
         }
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        if entries.len() > 1 {
+            layer.legend(&entries);
+        }
+        layers.close(layer);
         // amplitude spectrum
         let mut chart = ChartBuilder::on(&lower)
             .margin(8)
@@ -125,6 +130,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(draw_err)?;
+        let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(floor - 5.0, top + 10.0))?;
         for (j, (c, s)) in channels.iter().zip(&spectra).enumerate() {
             let col = color(j);
             let listed: std::collections::HashSet<usize> = c.lines.iter().copied().collect();
@@ -132,29 +138,16 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
                 .filter(|k| !listed.contains(k))
                 .map(|k| (k as f64 * res, s[k].max(floor)))
                 .collect();
-            chart
-                .draw_series(
-                    log_buckets(&others, flo, fhi, 800)
-                        .into_iter()
-                        .map(|p| Circle::new(p, 1, RGBColor(150, 150, 150).filled())),
-                )
-                .map_err(draw_err)?;
+            layer.markers(log_buckets(&others, flo, fhi, 800), 1.0, RGBColor(150, 150, 150));
             let pts: Vec<(f64, f64)> = c.lines.iter().map(|&k| (k as f64 * res, s[k].max(floor))).collect();
             if pts.len() <= MAX_STEMS {
-                chart
-                    .draw_series(pts.iter().map(|&(f, v)| {
-                        PathElement::new(vec![(f, floor - 5.0), (f, v)], col.mix(0.6).stroke_width(1))
-                    }))
-                    .map_err(draw_err)?;
+                layer.bars(pts.iter().map(|&(f, v)| (f, floor - 5.0, v)), col, 1.0);
             }
-            let size = if pts.len() <= MAX_STEMS { 3 } else { 2 };
-            chart
-                .draw_series(
-                    log_buckets(&pts, flo, fhi, 1500).into_iter().map(|p| Circle::new(p, size, col.filled())),
-                )
-                .map_err(draw_err)?;
+            let size = if pts.len() <= MAX_STEMS { 3.0 } else { 2.0 };
+            layer.markers(log_buckets(&pts, flo, fhi, 1500), size, col);
         }
+        layers.close(layer);
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }

@@ -1,6 +1,7 @@
 //! Stacked time-series panels sharing the time axis.
 
-use super::{color, draw_err, draw_legend, envelope, padded_range, tick, tick_in};
+use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::{color, draw_err, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -30,17 +31,20 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
     let t = time_axis(fs_hz, t0, panels)?;
     let h = if panels.len() > 3 { 150u32 } else { 190 };
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (900, 40 + h * panels.len() as u32)).into_drawing_area();
+        let head = title_height(title, 900, 20);
+        let root =
+            SVGBackend::with_string(&mut buf, (900, head + h * panels.len() as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let root = titled(&root, title, 20)?;
         let areas = root.split_evenly((panels.len(), 1));
         for (k, (area, p)) in areas.iter().zip(panels).enumerate() {
-            draw_panel(area, p, &t, None, k + 1 == panels.len(), 900)?;
+            draw_panel(&mut layers, area, p, &t, (None, k + 1 == panels.len()), 900)?;
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 /// Draw `panels` (row-major, `rows × cols`, each with a caption) in a grid against time
@@ -61,20 +65,22 @@ pub fn time_grid_svg(
     }
     let only: Vec<Panel> = panels.iter().map(|(_, p)| p.clone()).collect();
     let t = time_axis(fs_hz, t0, &only)?;
-    let (w, h) = (460u32, 250u32);
+    let (w, h) = (520u32, 270u32);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
+        let head = title_height(title, w * cols as u32, 20);
         let root =
-            SVGBackend::with_string(&mut buf, (w * cols as u32, 40 + h * rows as u32)).into_drawing_area();
+            SVGBackend::with_string(&mut buf, (w * cols as u32, head + h * rows as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 20)).map_err(draw_err)?;
+        let root = titled(&root, title, 20)?;
         let areas = root.split_evenly((rows, cols));
         for (area, (caption, p)) in areas.iter().zip(panels) {
-            draw_panel(area, p, &t, Some(caption), true, w as usize)?;
+            draw_panel(&mut layers, area, p, &t, (Some(caption), true), w as usize)?;
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 fn time_axis(fs_hz: f64, t0: f64, panels: &[Panel]) -> Result<Vec<f64>> {
@@ -86,11 +92,11 @@ fn time_axis(fs_hz: f64, t0: f64, panels: &[Panel]) -> Result<Vec<f64>> {
 }
 
 fn draw_panel<DB: DrawingBackend>(
+    layers: &mut Layers,
     area: &DrawingArea<DB, plotters::coord::Shift>,
     p: &Panel,
     t: &[f64],
-    caption: Option<&str>,
-    time_label: bool,
+    (caption, time_label): (Option<&str>, bool),
     width: usize,
 ) -> Result<()> {
     let n = t.len();
@@ -115,17 +121,17 @@ fn draw_panel<DB: DrawingBackend>(
         mesh.x_desc("Time [s]");
     }
     mesh.draw().map_err(draw_err)?;
+    let mut layer = layers.open(&mut chart, Axis::Lin(tlo, thi), Axis::Lin(ylo, yhi))?;
+    let mut entries = Vec::new();
     for (j, (tr, pts)) in p.traces.iter().zip(data).enumerate() {
         let c = color(j);
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(1)))
-            .map_err(draw_err)?
-            .label(tr.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        layer.line(pts, c, 1.2, 1.0, "");
+        entries.push((tr.label.to_string(), Swatch::Line(c, 2.0)));
     }
     // a captioned panel with one trace says everything in its caption
-    if caption.is_some() && p.traces.len() == 1 {
-        return Ok(());
+    if !(caption.is_some() && p.traces.len() == 1) {
+        layer.legend(&entries);
     }
-    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+    layers.close(layer);
+    Ok(())
 }

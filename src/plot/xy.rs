@@ -1,6 +1,7 @@
 //! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
 
-use super::{color, draw_err, draw_legend, log_tick_in, padded_range, tick_in};
+use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::{color, draw_err, log_tick_in, padded_range, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -26,10 +27,12 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
     let (xlo, xhi) = padded_range(curves.iter().flat_map(|c| c.x.iter().copied()), 0.02);
     let (ylo, yhi) = padded_range(curves.iter().flat_map(|c| c.y.iter().copied()), 0.06);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (760, 440)).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut buf, (760, 400 + title_height(title, 760, 18))).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let root = titled(&root, title, 18)?;
         let mut chart = ChartBuilder::on(&root)
             .margin(10)
             .x_label_area_size(36)
@@ -48,21 +51,20 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(draw_err)?;
+        let mut layer = layers.open(&mut chart, Axis::Lin(xlo, xhi), Axis::Lin(ylo, yhi))?;
+        let mut entries = Vec::new();
         for (k, c) in curves.iter().enumerate() {
             let col = color(k);
-            chart
-                .draw_series(LineSeries::new(
-                    c.x.iter().copied().zip(c.y.iter().copied()),
-                    col.stroke_width(2),
-                ))
-                .map_err(draw_err)?
-                .label(c.label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+            layer.line(c.x.iter().copied().zip(c.y.iter().copied()), col, 2.0, 1.0, "");
+            entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
         }
-        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        if curves.len() > 1 {
+            layer.legend(&entries);
+        }
+        layers.close(layer);
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 /// Panels of curves against log frequency (x > 0), `cols` per row, each with a caption; the
@@ -85,14 +87,16 @@ pub fn semilogx_panels_svg(
     let (xlo, xhi) = if xhi > xlo { (xlo / 1.2, xhi * 1.2) } else { (xlo / 2.0, xlo * 2.0) };
     let cols = cols.clamp(1, panels.len());
     let rows = panels.len().div_ceil(cols);
-    let (w, h) = (460u32, 280u32);
+    let (w, h) = (560u32, 320u32);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        // wide enough for the title (≈ 9.5 px per character at 18 px)
-        let width = (w * cols as u32).max(title.chars().count() as u32 * 19 / 2 + 40);
-        let root = SVGBackend::with_string(&mut buf, (width, 40 + h * rows as u32)).into_drawing_area();
+        let width = w * cols as u32;
+        let root =
+            SVGBackend::with_string(&mut buf, (width, title_height(title, width, 18) + h * rows as u32))
+                .into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let root = titled(&root, title, 18)?;
         let areas = root.split_evenly((rows, cols));
         for (k, (caption, curves)) in panels.iter().enumerate() {
             let values = curves.iter().flat_map(|c| c.y.iter().copied());
@@ -116,28 +120,21 @@ pub fn semilogx_panels_svg(
                 .light_line_style(RGBColor(240, 240, 240))
                 .draw()
                 .map_err(draw_err)?;
+            let mut layer = layers.open(&mut chart, Axis::Log(xlo, xhi), Axis::Lin(ylo, yhi))?;
+            let mut entries = Vec::new();
             for (j, c) in curves.iter().enumerate() {
                 let col = color(j);
-                let pts: Vec<(f64, f64)> =
-                    c.x.iter()
-                        .copied()
-                        .zip(c.y.iter().copied())
-                        .filter(|(x, y)| *x > 0.0 && y.is_finite())
-                        .collect();
-                let drawn = chart.draw_series(LineSeries::new(pts, col.stroke_width(2))).map_err(draw_err)?;
-                if k == 0 {
-                    drawn.label(c.label).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                    });
-                }
+                layer.line(c.x.iter().copied().zip(c.y.iter().copied()), col, 2.0, 1.0, "");
+                entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
             }
             if k == 0 && curves.len() > 1 {
-                draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+                layer.legend(&entries);
             }
+            layers.close(layer);
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }
 
 /// One panel of [`panels_svg`]: caption, axis descriptions, curves drawn as lines and point
@@ -169,14 +166,16 @@ pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String
     }
     let cols = cols.clamp(1, panels.len());
     let rows = panels.len().div_ceil(cols);
-    let (w, h) = (480u32, 340u32);
+    let (w, h) = (560u32, 380u32);
     let mut buf = String::new();
+    let mut layers = Layers::default();
     {
-        // wide enough for the title (≈ 9.5 px per character at 18 px)
-        let width = (w * cols as u32).max(title.chars().count() as u32 * 19 / 2 + 40);
-        let root = SVGBackend::with_string(&mut buf, (width, 40 + h * rows as u32)).into_drawing_area();
+        let width = w * cols as u32;
+        let root =
+            SVGBackend::with_string(&mut buf, (width, title_height(title, width, 18) + h * rows as u32))
+                .into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let root = root.titled(title, ("sans-serif", 18)).map_err(draw_err)?;
+        let root = titled(&root, title, 18)?;
         let areas = root.split_evenly((rows, cols));
         for (k, p) in panels.iter().enumerate() {
             let all = || p.lines.iter().chain(&p.points);
@@ -200,38 +199,25 @@ pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String
                 .light_line_style(RGBColor(240, 240, 240))
                 .draw()
                 .map_err(draw_err)?;
+            let mut layer = layers.open(&mut chart, Axis::Lin(xlo, xhi), Axis::Lin(ylo, yhi))?;
+            let mut entries = Vec::new();
             for (j, c) in p.points.iter().enumerate() {
                 let col = color(j);
-                chart
-                    .draw_series(
-                        c.x.iter()
-                            .zip(c.y)
-                            .filter(|(x, y)| x.is_finite() && y.is_finite())
-                            .map(|(&x, &y)| Circle::new((x, y), 3, col.filled())),
-                    )
-                    .map_err(draw_err)?
-                    .label(c.label)
-                    .legend(move |(x, y)| Circle::new((x + 9, y), 3, col.filled()));
+                let r = if c.x.len() > 60 { 2.0 } else { 3.0 };
+                layer.markers(c.x.iter().copied().zip(c.y.iter().copied()), r, col);
+                entries.push((c.label.to_string(), Swatch::Marker(col)));
             }
             for (j, c) in p.lines.iter().enumerate() {
                 let col = color(j);
-                let pts: Vec<(f64, f64)> =
-                    c.x.iter()
-                        .copied()
-                        .zip(c.y.iter().copied())
-                        .filter(|(x, y)| x.is_finite() && y.is_finite())
-                        .collect();
-                chart
-                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
-                    .map_err(draw_err)?
-                    .label(c.label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+                layer.line(c.x.iter().copied().zip(c.y.iter().copied()), col, 2.0, 1.0, "");
+                entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
             }
-            if p.lines.len() + p.points.len() > 1 {
-                draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+            if entries.len() > 1 {
+                layer.legend(&entries);
             }
+            layers.close(layer);
         }
         root.present().map_err(draw_err)?;
     }
-    Ok(buf)
+    layers.splice(buf)
 }

@@ -9,11 +9,12 @@ use crate::control::Design;
 use crate::error::{Error, Result};
 use crate::frf::{Frf, line_index};
 use crate::io::layout::nest;
+use crate::io::names::{distinct_labels, file_name};
 use crate::lti::StateSpace;
-use crate::plot::xy::{Curve, line_svg, semilogx_panels_svg};
+use crate::plot::nyquist::{Disc, Locus, disc_nyquist_svg};
+use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::{Figure, Notes};
 use nalgebra::DMatrix;
-use std::path::Path;
 
 /// A nominal plant.
 #[derive(Debug, Clone)]
@@ -57,10 +58,6 @@ pub struct BuildReport {
     pub figures: Vec<Figure>,
     /// The summary.
     pub notes: Notes,
-}
-
-fn file_name(path: &str) -> String {
-    Path::new(path).file_name().map_or(path.to_string(), |n| n.to_string_lossy().into_owned())
 }
 
 /// The nominal's response per line of `like`, its kind and name; checked to have the set's
@@ -247,20 +244,16 @@ fn figures(req: &BuildRequest, f: &Model, set: &[Frf], nominal: &[DMatrix<C64>])
         None => (0..5).map(|k| k * (freq.len() - 1) / 4).collect(),
     };
     let (ny, nu, _) = set[0].shape();
-    let labels: Vec<String> = f.set.iter().map(|p| file_name(p)).collect();
+    let labels: Vec<String> = distinct_labels(&f.set);
     for o in 0..ny {
         for i in 0..nu {
-            let re: Vec<Vec<f64>> =
-                set.iter().map(|s| s.element(o, i).iter().map(|v| v.re).collect()).collect();
-            let im: Vec<Vec<f64>> =
-                set.iter().map(|s| s.element(o, i).iter().map(|v| v.im).collect()).collect();
-            let nre: Vec<f64> = nominal.iter().map(|m| m[(o, i)].re).collect();
-            let nim: Vec<f64> = nominal.iter().map(|m| m[(o, i)].im).collect();
-            let mut cs: Vec<Curve> =
-                re.iter().zip(&im).zip(&labels).map(|((x, y), l)| Curve { label: l, x, y }).collect();
-            cs.push(Curve { label: "nominal", x: &nre, y: &nim });
+            let members: Vec<Vec<C64>> = set.iter().map(|s| s.element(o, i).to_vec()).collect();
+            let nominal_l: Vec<C64> = nominal.iter().map(|m| m[(o, i)]).collect();
+            let mut loci: Vec<Locus> =
+                members.iter().zip(&labels).map(|(v, l)| Locus { label: l, values: v }).collect();
+            loci.push(Locus { label: "nominal", values: &nominal_l });
             // the element's radius: the additive element-wise one (the σ̄ one bounds it)
-            let discs: Vec<(String, Vec<f64>, Vec<f64>)> = lines
+            let discs: Vec<Disc> = lines
                 .iter()
                 .map(|&l| {
                     let r = if f.structure == Structure::Additive {
@@ -269,27 +262,18 @@ fn figures(req: &BuildRequest, f: &Model, set: &[Frf], nominal: &[DMatrix<C64>])
                         // multiplicative: the plant-side radius |G_n|·r (SISO exact, MIMO indicative)
                         f.elementwise_radius[o][i][l] * nominal[l][(o, i)].norm()
                     };
-                    let c = nominal[l][(o, i)];
-                    let x = (0..=60)
-                        .map(|k| c.re + r * (std::f64::consts::TAU * k as f64 / 60.0).cos())
-                        .collect();
-                    let y = (0..=60)
-                        .map(|k| c.im + r * (std::f64::consts::TAU * k as f64 / 60.0).sin())
-                        .collect();
-                    (format!("disc @ {} Hz", freq[l]), x, y)
+                    Disc { center: nominal[l][(o, i)], radius: r, label: format!("{} Hz", freq[l]) }
                 })
                 .collect();
-            for (l, x, y) in &discs {
-                cs.push(Curve { label: l, x, y });
-            }
-            let svg = line_svg(
+            let svg = disc_nyquist_svg(
                 &format!(
                     "Nyquist of {} ← {} with uncertainty discs (Figure 3.12)",
                     f.outputs[o], f.inputs[i]
                 ),
-                "Re",
-                "Im",
-                &cs,
+                "G",
+                &loci,
+                loci.len() - 1,
+                &discs,
             )?;
             out.push(Figure::new(format!("-nyquist-y{}-u{}.svg", o + 1, i + 1), svg));
         }

@@ -1,0 +1,48 @@
+//! Short names of input files for labels (legends, notes).
+
+use std::path::Path;
+
+/// The file name of `path` (the whole `path` if it has none, e.g. `-`).
+pub fn file_name(path: &str) -> String {
+    Path::new(path).file_name().map_or(path.to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// One label per path: its file name, or where file names collide (one folder per operating
+/// point holding the same file names), the shortest trailing part of the path that tells them
+/// apart (`r0.60/estimated-frf.json`); identical paths keep the whole path.
+pub fn distinct_labels(paths: &[String]) -> Vec<String> {
+    let parts: Vec<Vec<String>> = paths
+        .iter()
+        .map(|p| Path::new(p).components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect())
+        .collect();
+    let tail = |k: usize, n: usize| -> String {
+        let p = &parts[k];
+        if p.is_empty() { paths[k].clone() } else { p[p.len().saturating_sub(n)..].join("/") }
+    };
+    (0..paths.len())
+        .map(|k| {
+            let most = parts[k].len().max(1);
+            (1..=most)
+                .find(|&n| (0..paths.len()).all(|j| j == k || tail(j, n) != tail(k, n)))
+                .map_or_else(|| paths[k].clone(), |n| tail(k, n))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colliding_file_names_get_their_folders() {
+        let p = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(distinct_labels(&p(&["a/x.json", "b/y.json"])), ["x.json", "y.json"]);
+        assert_eq!(
+            distinct_labels(&p(&["runs/r0.60/g.json", "runs/r2.10/g.json", "h.json"])),
+            ["r0.60/g.json", "r2.10/g.json", "h.json"]
+        );
+        assert_eq!(distinct_labels(&p(&["a/c/g.json", "b/c/g.json"])), ["a/c/g.json", "b/c/g.json"]);
+        assert_eq!(file_name("dir/f.json"), "f.json");
+        assert_eq!(file_name("-"), "-");
+    }
+}

@@ -130,6 +130,9 @@ pub(super) fn stream_chunks(
                 }
             }));
         }
+        // only the workers hold the chunk receiver: once they stop (the consumer stopped early),
+        // the reader's send fails instead of blocking on a full channel for ever
+        drop(chunk_rx);
         drop(done_tx);
         let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
             std::collections::BTreeMap::new();

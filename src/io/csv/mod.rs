@@ -478,6 +478,26 @@ mod tests {
     }
 
     #[test]
+    fn an_error_early_in_a_long_file_returns_instead_of_hanging() {
+        // a bad value on line 3 of a ~40 MB file: the consumer stops at the first chunk while the
+        // reader still has dozens of chunks to send (this deadlocked when the chunk receiver
+        // outlived the workers); a watchdog turns a hang into a failure
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("bad.csv");
+        let mut text = String::from("t,u\n0,1\n0.001,NaN\n");
+        for i in 2..2_000_000 {
+            text.push_str(&format!("{},{}\n", i as f64 / 1000.0, (i as f64).sin()));
+        }
+        fs::write(&p, text).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(read_experiment(&p, None).map(|_| ()).map_err(|e| e.to_string()));
+        });
+        let got = rx.recv_timeout(std::time::Duration::from_secs(60)).expect("the reader hung");
+        assert!(got.unwrap_err().contains("line 3, column 'u': NaN"));
+    }
+
+    #[test]
     fn quoted_and_padded_fields_and_crlf() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("q.csv");

@@ -449,10 +449,10 @@ mod dense_tests {
             .unwrap();
         let title = "a very long title ".repeat(8);
         let svg = bode_svg(title.trim(), &[Series { label: "a", frf: &frf, style: Style::Markers }]).unwrap();
-        // every word is in the document, on three lines of at most 51 characters (≈ 580 px)
+        // every word is in the document, on three lines of at most 55 characters (≈ 580 px)
         assert_eq!(svg.matches("title").count(), 8);
         let lines: Vec<&str> = svg.split("</text>").filter(|t| t.contains("title")).collect();
         assert_eq!(lines.len(), 3, "{lines:?}");
-        assert!(lines.iter().all(|l| l.rsplit('>').next().unwrap().trim().chars().count() <= 51));
+        assert!(lines.iter().all(|l| l.rsplit('>').next().unwrap().trim().chars().count() <= 55));
     }
 }

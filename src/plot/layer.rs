@@ -499,7 +499,7 @@ impl Layers {
 
 /// The lines `title` takes at font size `size` on a canvas `width` px wide.
 fn title_lines(title: &str, width: u32, size: u32) -> Vec<String> {
-    wrap(title, ((f64::from(width) - 20.0) / (0.56 * f64::from(size))).max(10.0) as usize)
+    wrap(title, ((f64::from(width) - 20.0) / (0.52 * f64::from(size))).max(10.0) as usize)
 }
 
 /// The height in pixels [`titled`] takes for `title` on a canvas `width` px wide.

@@ -19,7 +19,7 @@ use frfkit::io::experiment::{ExperimentSource, read_experiment};
 use frfkit::io::model_file::ModelFile;
 use frfkit::lti::{Domain, Method, StateSpace, default_names};
 use frfkit::rng::{SeededRng, Stream};
-use frfkit::signal::lines::{LineSet, parse_list};
+use frfkit::signal::lines::{LineSet, Lines, parse_list};
 use frfkit::signal::profile::Profile;
 use frfkit::signal::{Excitation, Layout, Phases, SignalSpec, design};
 use frfkit::sim::{SimConfig, Start, simulate};
@@ -37,7 +37,7 @@ const SAMPLES: usize = N * PERIODS;
 fn spec() -> SignalSpec {
     SignalSpec {
         excitation: Excitation::Multisine {
-            lines_hz: parse_list("0.1:0.1:1.5,2:15").unwrap(),
+            lines: Lines::Hz(parse_list("0.1:0.1:1.5,2:15").unwrap()),
             line_set: LineSet::Full,
             phases: Phases::Schroeder,
             profile: Profile::PropF,

@@ -254,7 +254,11 @@ fn plot_is_an_svg_with_labelled_axes() {
 fn off_grid_line_names_the_line_and_nearest_valid_ones() {
     Test::new().cmd("design-signal --fs 1000 --period-s 10 --lines 0.1,0.15 -o s").fails(
         2,
-        &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
+        &[
+            "line 0.15 Hz is not on the frequency grid",
+            "nearest valid lines: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
+            "given by bin: 'bins:1,2'",
+        ],
         &["s.json", "s.csv"],
     );
 }
@@ -363,7 +367,7 @@ fn direction_matrix_and_sweep_band_problems() {
         2,
         &[
             "swept-sine start frequency must be k·f0 with f0 = 2·fs/N = 0.5 Hz",
-            "nearest valid lines: 0.5 Hz, 1 Hz",
+            "nearest valid lines: bin 1 = 0.5 Hz, bin 2 = 1 Hz",
         ],
         &["s.json"],
     );

@@ -184,12 +184,32 @@ fn without_signal_json_the_excitation_comes_from_flags() {
         .cmd(&format!("estimate-frf exp.csv --fs 50 --period-samples 500 --lines {SO_LINES} --inputs u --outputs y -o est.json"))
         .success();
     assert_eq!(nums(&d.json("est.json")["freq_hz"]).len(), 23);
+    // the same lines by DFT bin index (fs/N = 0.1 Hz): the same FRF, bit for bit
+    let bins = "bins:1:5,7:2:19,25,30:10:100,140,200";
+    let b = t
+        .cmd(&format!("estimate-frf exp.csv --fs 50 --period-samples 500 --lines {bins} --inputs u --outputs y -o bins.json"))
+        .success();
+    for key in ["freq_hz", "response", "std"] {
+        assert_eq!(b.json("bins.json")[key], d.json("est.json")[key], "{key}");
+    }
+    t.cmd(
+        "estimate-frf exp.csv --fs 50 --period-samples 500 --lines bins:0,3 --inputs u --outputs y -o e.json",
+    )
+    .fails(2, &["bin 0 is outside 1…249"], &["e.json"]);
+    t.cmd(
+        "estimate-frf exp.csv --fs 50 --period-samples 500 --lines bins:2.5 --inputs u --outputs y -o e.json",
+    )
+    .fails(2, &["bin 2.5 in 'bins:2.5' is not a whole number"], &["e.json"]);
     t.cmd(
         "estimate-frf exp.csv --fs 50 --period-samples 500 --lines 0.1,0.15 --inputs u --outputs y -o e.json",
     )
     .fails(
         2,
-        &["line 0.15 Hz is not on the frequency grid", "nearest valid lines: 0.1 Hz, 0.2 Hz"],
+        &[
+            "line 0.15 Hz is not on the frequency grid",
+            "nearest valid lines: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
+            "given by bin: 'bins:1,2'",
+        ],
         &["e.json"],
     );
 }

@@ -72,7 +72,8 @@ pub struct Args {
     /// Periods per experiment file
     #[arg(value_name = "P", long, default_value_t = 1)]
     pub periods: usize,
-    /// Multisine lines in Hz, MATLAB-like: "0.1:0.1:1.5,2:15" (each on the grid k·fs/N)
+    /// Multisine lines in Hz, MATLAB-like: "0.1:0.1:1.5,2:15" (each on the grid k·fs/N), or by
+    /// DFT bin: "bins:1:2:199"
     #[arg(value_name = "LIST", long)]
     pub lines: Option<String>,
     /// Multisine phases
@@ -175,7 +176,7 @@ impl Args {
         let band = self.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
         let excitation = match self.kind {
             Kind::Multisine => Excitation::Multisine {
-                lines_hz: lines::parse_list(
+                lines: lines::Lines::parse(
                     self.lines.as_deref().ok_or_else(|| Error::usage("a multisine needs --lines"))?,
                 )?,
                 line_set: match self.line_set {

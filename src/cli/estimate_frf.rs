@@ -82,7 +82,7 @@ pub struct Args {
     /// Samples per period (without --signal)
     #[arg(long, value_name = "N")]
     pub period_samples: Option<usize>,
-    /// Excited lines in Hz, MATLAB-like (without --signal)
+    /// Excited lines in Hz, MATLAB-like, or by DFT bin ("bins:1:2:199") (without --signal)
     #[arg(long, value_name = "LIST")]
     pub lines: Option<String>,
     /// Plant output columns
@@ -218,7 +218,7 @@ impl Args {
                 let (Some(fs), Some(n), Some(list)) = (self.fs, self.period_samples, &self.lines) else {
                     return Err(Error::usage("give --signal, or all of --fs, --period-samples and --lines"));
                 };
-                Excitation::from_lines(fs, n, &lines::parse_list(list)?)
+                Excitation::from_lines(fs, n, &lines::Lines::parse(list)?)
             }
         }
     }

@@ -42,21 +42,26 @@ impl Grid {
         let k = x.round();
         if (x - k).abs() > 1e-6 {
             let lo = x.floor() as usize;
-            let mut near: Vec<String> = [lo, lo + 1]
-                .into_iter()
-                .filter(|&k| k >= 1 && k <= self.max_harmonic())
-                .map(|k| format!("{} Hz", show(self.freq_hz(k))))
-                .collect();
-            if near.is_empty() {
-                near.push("none".into());
-            }
+            let valid: Vec<usize> =
+                [lo, lo + 1].into_iter().filter(|&k| k >= 1 && k <= self.max_harmonic()).collect();
+            // every value printed in its shortest round-trip form, so that two different values
+            // never print alike
+            let near: Vec<String> =
+                valid.iter().map(|&k| format!("bin {k} = {} Hz", self.freq_hz(k))).collect();
+            let near = if near.is_empty() { "none".to_string() } else { near.join(", ") };
+            let bins: Vec<String> = valid.iter().map(|k| k.to_string()).collect();
+            let at = format!("{x:.6}").trim_end_matches('0').trim_end_matches('.').to_string();
             return Err(Error::usage(format!(
-                "line {} Hz is not on the frequency grid k·fs/N = k·{} Hz (fs = {} Hz, N = {}); nearest valid lines: {}",
-                show(f_hz),
-                show(self.resolution_hz()),
-                show(self.fs_hz),
+                "line {f_hz} Hz is not on the frequency grid k·fs/N = k·{} Hz (fs = {} Hz, N = {}): it falls at \
+                 bin {at}; nearest valid lines: {near}{}",
+                self.resolution_hz(),
+                self.fs_hz,
                 self.samples_per_period,
-                near.join(", ")
+                if bins.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (lines can also be given by bin: 'bins:{}')", bins.join(","))
+                }
             )));
         }
         let k = k as usize;
@@ -145,6 +150,65 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>> {
     Ok(out)
 }
 
+/// Requested lines: in Hz (each on the grid `k·fs/N`) or by DFT bin index `k` (exact whatever
+/// the sample rate's digits).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Lines {
+    /// Frequencies in Hz.
+    Hz(Vec<f64>),
+    /// Bin indices `k` (line `k·fs/N`).
+    Bins(Vec<usize>),
+}
+
+impl Lines {
+    /// Parse a line list: `bins:LIST` (bin indices, e.g. `bins:1:2:199` for the odd bins up to
+    /// 199) or `LIST` in Hz, `LIST` in the syntax of [`parse_list`].
+    ///
+    /// # Errors
+    /// What [`parse_list`] refuses, and a bin that is not a whole non-negative number.
+    pub fn parse(text: &str) -> Result<Lines> {
+        let Some(rest) = text.trim().strip_prefix("bins:") else { return Ok(Lines::Hz(parse_list(text)?)) };
+        let values = parse_list(rest)?;
+        let bins = values
+            .iter()
+            .map(|&v| {
+                if v >= 0.0 && v.fract() == 0.0 && v < 1e15 {
+                    Ok(v as usize)
+                } else {
+                    Err(Error::usage(format!("bin {v} in '{text}' is not a whole number ≥ 0")))
+                }
+            })
+            .collect::<Result<_>>()?;
+        Ok(Lines::Bins(bins))
+    }
+
+    /// Harmonic indices on `grid`, sorted; duplicates are an error.
+    ///
+    /// # Errors
+    /// As [`Grid::harmonics`] for lines in Hz; a bin of 0 or at or above `N/2`, or a bin given
+    /// twice.
+    pub fn harmonics(&self, grid: &Grid) -> Result<Vec<usize>> {
+        match self {
+            Lines::Hz(hz) => grid.harmonics(hz),
+            Lines::Bins(bins) => {
+                let mut ks = bins.clone();
+                ks.sort_unstable();
+                if let Some(&k) = ks.iter().find(|&&k| k == 0 || 2 * k >= grid.samples_per_period) {
+                    return Err(Error::usage(format!(
+                        "bin {k} is outside 1…{} (below the Nyquist frequency of N = {} samples)",
+                        grid.max_harmonic(),
+                        grid.samples_per_period
+                    )));
+                }
+                if let Some(w) = ks.windows(2).find(|w| w[0] == w[1]) {
+                    return Err(Error::usage(format!("bin {} is listed more than once", w[0])));
+                }
+                Ok(ks)
+            }
+        }
+    }
+}
+
 /// Which of the requested lines are excited.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LineSet {
@@ -223,6 +287,32 @@ pub fn apply_line_set(
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn lines_by_bin_equal_lines_by_hz_and_errors_tell_values_apart() {
+        // fs = 610.35 Hz, N = 1024: lines typed in Hz need many digits, bins do not
+        let g = Grid { fs_hz: 610.35, samples_per_period: 1024 };
+        let by_bin = Lines::parse("bins:1:2:11").unwrap();
+        let hz: Vec<f64> = [1, 3, 5, 7, 9, 11].iter().map(|&k| g.freq_hz(k)).collect();
+        assert_eq!(by_bin.harmonics(&g).unwrap(), Lines::Hz(hz).harmonics(&g).unwrap());
+        assert_eq!(by_bin.harmonics(&g).unwrap(), [1, 3, 5, 7, 9, 11]);
+        assert!(
+            Lines::parse("bins:3,3")
+                .unwrap()
+                .harmonics(&g)
+                .unwrap_err()
+                .to_string()
+                .contains("bin 3 is listed")
+        );
+        assert!(Lines::parse("bins:512").unwrap().harmonics(&g).is_err());
+        // an off-grid value close to a valid one: both printed so they differ
+        let near = g.freq_hz(5) * (1.0 + 1e-5);
+        let e = g.harmonic(near).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("line {near} Hz")) && e.contains(&format!("bin 5 = {} Hz", g.freq_hz(5))),
+            "{e}"
+        );
+        assert!(e.contains("'bins:5,6'") || e.contains("'bins:4,5'"), "{e}");
+    }
 
     #[test]
     fn parses_matlab_ranges() {

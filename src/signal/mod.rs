@@ -42,7 +42,7 @@ pub enum Excitation {
     /// Sum of cosines at chosen lines, eq. (3.28).
     Multisine {
         /// Requested lines in Hz (each must lie on the grid `k·fs/N`).
-        lines_hz: Vec<f64>,
+        lines: lines::Lines,
         /// Which requested lines are excited.
         line_set: LineSet,
         /// Phase choice.
@@ -316,8 +316,8 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
     let grid = Grid { fs_hz: spec.fs_hz, samples_per_period: n };
 
     let (harmonics, detection, mut channels) = match &spec.excitation {
-        Excitation::Multisine { lines_hz, line_set, phases, profile, crest_iterations } => {
-            let requested = grid.harmonics(lines_hz)?;
+        Excitation::Multisine { lines, line_set, phases, profile, crest_iterations } => {
+            let requested = lines.harmonics(&grid)?;
             let (excited, detection) = lines::apply_line_set(&requested, *line_set, spec.seed)?;
             let freqs: Vec<f64> = excited.iter().map(|&k| grid.freq_hz(k)).collect();
             let rel = profile.amplitudes(&freqs)?;

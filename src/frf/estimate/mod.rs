@@ -19,7 +19,7 @@ use crate::io::experiment::ExperimentSource;
 use crate::io::signal_file::SignalFile;
 use crate::lti::StateSpace;
 use crate::plot::bode::{Series, Style, bode_svg, coherence_svg};
-use crate::signal::lines::Grid;
+use crate::signal::lines::{Grid, Lines};
 use crate::spectral::Window;
 use crate::stage::{Notes, Progress};
 
@@ -56,16 +56,16 @@ impl Excitation {
         }
     }
 
-    /// An excitation at `lines_hz` (each on the grid `k·fs/N`) with period `n` at `fs_hz`.
+    /// An excitation at `lines` (in Hz each on the grid `k·fs/N`, or by bin) with period `n` at `fs_hz`.
     ///
     /// # Errors
     /// A period of fewer than 2 samples, a line off the grid.
-    pub fn from_lines(fs_hz: f64, n: usize, lines_hz: &[f64]) -> Result<Excitation> {
+    pub fn from_lines(fs_hz: f64, n: usize, lines: &Lines) -> Result<Excitation> {
         if n < 2 {
             return Err(Error::usage("a period needs at least 2 samples").with_field("period_samples"));
         }
         let grid = Grid { fs_hz, samples_per_period: n };
-        let harmonics = grid.harmonics(lines_hz)?;
+        let harmonics = lines.harmonics(&grid)?;
         Ok(Excitation {
             grid,
             harmonics,

@@ -145,3 +145,43 @@ fn bad_plants_are_refused() {
         &["d.json"],
     );
 }
+
+#[test]
+fn operating_point_folders_with_the_same_file_names_go_through_by_glob() {
+    // the demo's layout: one folder per variator ratio, the same file names in each
+    let mut t = Test::new();
+    t.fixture("hydraulics/estimated-frf-identity.json", "hydraulics/estimated-frf-identity.json");
+    for r in ["0.60", "2.10"] {
+        t.fixture(
+            &format!("hydraulics/r{r}/estimated-frf-identity.json"),
+            &format!("hydraulics/r{r}/estimated-frf-identity.json"),
+        );
+    }
+    t.fixture("hydraulics/controller-slc.json", "slc.json");
+    let frfs = "hydraulics/estimated-frf-identity.json hydraulics/r*/estimated-frf-identity.json";
+    let d = t.cmd(&format!("decouple {frfs} --method align-eig -o dec.json")).success();
+    for name in
+        ["hydraulics-estimated-frf-identity", "r0.60-estimated-frf-identity", "r2.10-estimated-frf-identity"]
+    {
+        assert!(d.path_exists(&format!("dec-frfs/{name}.json")), "{name}");
+    }
+    let d = t
+        .cmd(&format!("loopshape {frfs} --controller slc.json --closed-loop-frfs -o ls.json --plot"))
+        .success();
+    for name in
+        ["hydraulics-estimated-frf-identity", "r0.60-estimated-frf-identity", "r2.10-estimated-frf-identity"]
+    {
+        for tag in ["S", "T", "KS", "SG"] {
+            assert!(d.path_exists(&format!("ls-cl/{name}-{tag}.json")), "{name}-{tag}");
+        }
+    }
+    // the plots' legends tell the operating points apart
+    let svg = std::fs::read_to_string(d.dir.join("ls-loop1.svg")).unwrap();
+    assert!(
+        svg.contains("r0.60/estimated-frf-identity.json")
+            && svg.contains("r2.10/estimated-frf-identity.json")
+    );
+    // the same file given twice is still refused: nothing tells the two apart
+    t.cmd("decouple hydraulics/estimated-frf-identity.json hydraulics/estimated-frf-identity.json -o twice.json")
+        .fails(2, &["would collide"], &["twice.json"]);
+}

@@ -369,17 +369,21 @@ pub fn print_stdout(text: &str) -> Result<()> {
         .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))
 }
 
-/// `dir/NAME` for the file name of every input: one output per input in one directory, refused
-/// when two inputs share a name (`what` says what the outputs are).
+/// `dir/NAME` for every input: its file name, or where inputs share a file name (one folder
+/// per operating point) the trailing path parts that tell them apart joined by `-`
+/// (`r0.60/estimated-frf.json` → `r0.60-estimated-frf.json`); refused only for inputs no path
+/// part tells apart (`what` says what the outputs are).
 pub fn unique_names_in(dir: &Path, inputs: &[PathBuf], what: &str) -> Result<Vec<PathBuf>> {
+    let paths: Vec<String> = inputs.iter().map(|p| p.display().to_string()).collect();
+    let labels = frfkit::io::names::distinct_labels(&paths);
     let mut seen = std::collections::BTreeSet::new();
-    inputs
+    labels
         .iter()
-        .map(|p| {
-            let name = file_name(p);
+        .map(|l| {
+            let name = l.replace(['/', '\\'], "-");
             if !seen.insert(name.clone()) {
                 return Err(Error::usage(format!(
-                    "two input FRFs are named {name}: their {what} would collide in {}",
+                    "two input FRFs are both {l}: their {what} would collide in {}",
                     dir.display()
                 )));
             }

@@ -354,8 +354,13 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> CliResult<()> {
     }
     common::write_figures(&mut set, &stem, &rep.figures)?;
     let dir = common::with_suffix(&stem, "-cl");
-    for (per, p) in rep.closed_loop_frfs.iter().zip(&a.frfs) {
-        let name = common::file_name(&common::json_stem(p));
+    let names = if rep.closed_loop_frfs.is_empty() {
+        Vec::new()
+    } else {
+        common::unique_names_in(&dir, &a.frfs, "closed-loop FRFs")?
+    };
+    for ((per, p), n) in rep.closed_loop_frfs.iter().zip(&a.frfs).zip(&names) {
+        let name = common::file_name(&common::json_stem(n));
         for (tag, g) in per {
             let path = dir.join(format!("{name}-{tag}.json"));
             common::write_json(&mut set, &path, &g.to_envelope(ctx.provenance(&[p.as_path()])?))?;

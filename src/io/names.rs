@@ -9,11 +9,18 @@ pub fn file_name(path: &str) -> String {
 
 /// One label per path: its file name, or where file names collide (one folder per operating
 /// point holding the same file names), the shortest trailing part of the path that tells them
-/// apart (`r0.60/estimated-frf.json`); identical paths keep the whole path.
+/// apart (`r0.60/estimated-frf.json`; `.`, `..` and the root are not parts); paths that no
+/// trailing part tells apart keep the whole path.
 pub fn distinct_labels(paths: &[String]) -> Vec<String> {
     let parts: Vec<Vec<String>> = paths
         .iter()
-        .map(|p| Path::new(p).components().map(|c| c.as_os_str().to_string_lossy().into_owned()).collect())
+        .map(|p| {
+            Path::new(p)
+                .components()
+                .filter(|c| matches!(c, std::path::Component::Normal(_)))
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect()
+        })
         .collect();
     let tail = |k: usize, n: usize| -> String {
         let p = &parts[k];

@@ -192,6 +192,26 @@ fn without_signal_json_the_excitation_comes_from_flags() {
     for key in ["freq_hz", "response", "std"] {
         assert_eq!(b.json("bins.json")[key], d.json("est.json")[key], "{key}");
     }
+    // the sample rate from the file's time column
+    let n = t
+        .cmd(&format!(
+            "estimate-frf exp.csv --period-samples 500 --lines {SO_LINES} --inputs u --outputs y -o nofs.json"
+        ))
+        .success();
+    for key in ["freq_hz", "response", "std"] {
+        assert_eq!(n.json("nofs.json")[key], d.json("est.json")[key], "{key}");
+    }
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let no_t: String = text.lines().map(|l| l.split_once(',').unwrap().1.to_string() + "\n").collect();
+    t.write("no-t.csv", no_t);
+    t.cmd(&format!(
+        "estimate-frf no-t.csv --period-samples 500 --lines {SO_LINES} --inputs u --outputs y -o e.json"
+    ))
+    .fails(
+        2,
+        &["no-t.csv: no time column to take the sample rate from; give it", "(--fs)"],
+        &["e.json"],
+    );
     t.cmd(
         "estimate-frf exp.csv --fs 50 --period-samples 500 --lines bins:0,3 --inputs u --outputs y -o e.json",
     )
@@ -577,4 +597,46 @@ fn convergence_decreases_on_the_noisy_fixtures() {
         .success();
     let series = d.json("hconv.json")["series"].as_array().unwrap().len();
     assert_eq!(series, 4, "two outputs of two experiments");
+}
+
+#[test]
+fn csv_dialects_give_the_same_frf_and_errors_name_the_flag() {
+    let mut t = open_loop_setup(3, "");
+    let d = t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o est.json").success();
+    let want = d.json("est.json");
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    // semicolons, decimal commas and a trailing separator, as a European spreadsheet writes
+    t.write(
+        "eu.csv",
+        format!(
+            "{};\n{}",
+            header.replace(',', ";"),
+            rows.replace(',', ";").replace('.', ",").replace('\n', ";\n")
+        ),
+    );
+    // no header at all
+    t.write("bare.csv", rows);
+    let cols = header.trim();
+    for (file, flags) in [
+        ("eu.csv", "--csv-separator ; --decimal-comma".to_string()),
+        ("bare.csv", format!("--no-header --csv-columns {cols}")),
+    ] {
+        let d = t
+            .cmd(&format!("estimate-frf {file} --signal sig.json --inputs u --outputs y {flags} -o got.json"))
+            .success();
+        for key in ["freq_hz", "response", "std"] {
+            assert_eq!(d.json("got.json")[key], want[key], "{file}: {key}");
+        }
+    }
+    t.cmd("estimate-frf eu.csv --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["eu.csv", "(--csv-separator)"],
+        &["x.json"],
+    );
+    t.cmd("estimate-frf bare.csv --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["bare.csv", "a file without a header?", "(--csv-columns)"],
+        &["x.json"],
+    );
 }

@@ -10,7 +10,7 @@ use frfkit::frf::{
 };
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
-use frfkit::io::experiment::{ExperimentSource, open_experiment_with};
+use frfkit::io::experiment::{ExperimentSource, ReadOptions, open_experiment_with, sample_rate_from_time};
 use frfkit::io::signal_file::SignalFile;
 use frfkit::lti::StateSpace;
 use frfkit::signal::lines;
@@ -205,7 +205,7 @@ pub struct Args {
 impl Args {
     /// The excitation of the periodic methods: from --signal or from --fs, --period-samples and
     /// --lines.
-    fn excitation(&self) -> Result<Excitation> {
+    fn excitation(&self, read: &ReadOptions) -> Result<Excitation> {
         match &self.signal {
             Some(path) => {
                 if self.period_samples.is_some() || self.lines.is_some() {
@@ -215,8 +215,15 @@ impl Args {
                 Ok(Excitation::from_signal_file(&s, path.display().to_string()))
             }
             None => {
-                let (Some(fs), Some(n), Some(list)) = (self.fs, self.period_samples, &self.lines) else {
-                    return Err(Error::usage("give --signal, or all of --fs, --period-samples and --lines"));
+                let (Some(n), Some(list)) = (self.period_samples, &self.lines) else {
+                    return Err(Error::usage(
+                        "give --signal, or --period-samples and --lines (and --fs without a time column)",
+                    ));
+                };
+                let fs = match (self.fs, self.experiments.first()) {
+                    (Some(fs), _) => fs,
+                    (None, Some(first)) => sample_rate_from_time(first, read)?,
+                    (None, None) => return Err(Error::usage("no experiment file")),
                 };
                 Excitation::from_lines(fs, n, &lines::Lines::parse(list)?)
             }
@@ -245,7 +252,7 @@ impl Args {
     }
 
     /// The estimator the flags choose, with its options; flags of another estimator are refused.
-    fn estimator(&self) -> Result<Estimator> {
+    fn estimator(&self, read: &ReadOptions) -> Result<Estimator> {
         let periodic_data = self.signal.is_some() || self.lines.is_some();
         let random = matches!(self.method, MethodChoice::H1 | MethodChoice::H1Indirect)
             || (self.method == MethodChoice::Lpm && !periodic_data);
@@ -284,11 +291,11 @@ impl Args {
             }
             _ => {}
         }
-        Ok(Estimator::Periodic(Box::new(self.periodic()?)))
+        Ok(Estimator::Periodic(Box::new(self.periodic(read)?)))
     }
 
     /// The periodic estimator's request: the flag checks that apply to it, then the mapping.
-    fn periodic(&self) -> Result<PeriodicRequest> {
+    fn periodic(&self, read: &ReadOptions) -> Result<PeriodicRequest> {
         let lpm = self.method == MethodChoice::Lpm;
         if lpm {
             // periodic excitation: the LPM removes the transient at each line (Pintelon et al.
@@ -327,7 +334,7 @@ impl Args {
             return Err(Error::usage("--normality writes its results into --report FILE"));
         }
         Ok(PeriodicRequest {
-            excitation: self.excitation()?,
+            excitation: self.excitation(read)?,
             method: match self.method {
                 MethodChoice::Direct => PeriodicMethod::Direct,
                 MethodChoice::Indirect => PeriodicMethod::Indirect,
@@ -362,7 +369,7 @@ impl Args {
     }
 
     /// The stage request.
-    fn request(&self) -> Result<EstimateRequest> {
+    fn request(&self, read: &ReadOptions) -> Result<EstimateRequest> {
         let plot = self
             .plot
             .as_ref()
@@ -376,7 +383,7 @@ impl Args {
             })
             .transpose()?;
         Ok(EstimateRequest {
-            estimator: self.estimator()?,
+            estimator: self.estimator(read)?,
             outputs: common::names(&self.outputs),
             inputs: self.inputs.as_deref().map(common::names).unwrap_or_default(),
             references: self.references.as_deref().map(common::names),
@@ -411,7 +418,7 @@ fn operating_point(a: &Args) -> Result<Vec<(String, f64)>> {
 
 pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
     a.experiments = common::expand_inputs(&a.experiments)?;
-    let req = a.request()?;
+    let req = a.request(&ctx.read)?;
     let mut sources: Vec<Box<dyn ExperimentSource>> =
         a.experiments.iter().map(|p| open_experiment_with(p, &ctx.read)).collect::<Result<_>>()?;
     let bar = ctx.progress(sources.len() as u64, "files");

@@ -69,6 +69,18 @@ struct RunFlags {
     /// {sec, nanosec}) instead of the log time, e.g. `stamp` or `header.stamp`
     #[arg(long, global = true, value_name = "FIELD")]
     mcap_time: Option<String>,
+    /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
+    #[arg(long, global = true, value_name = "CHAR")]
+    csv_separator: Option<String>,
+    /// CSV experiment files: numbers written with a decimal comma (`1,5`; needs --csv-separator)
+    #[arg(long, global = true)]
+    decimal_comma: bool,
+    /// CSV experiment files have no header line (give the names with --csv-columns)
+    #[arg(long, global = true, requires = "csv_columns")]
+    no_header: bool,
+    /// Column names of header-less CSV files, in order, e.g. `t,u,y` (with --no-header)
+    #[arg(long, global = true, value_name = "NAMES", requires = "no_header")]
+    csv_columns: Option<String>,
     /// Print a JSON summary of the run on stdout (frfkit/run@1: ok, exit code, error kind and
     /// message, files written, warnings, key values) — for scripts; outputs must be files
     #[arg(long, global = true)]
@@ -161,7 +173,12 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     let mut ctx = common::Context::new(&argv, parent.verbose && !cli.run.quiet);
     ctx.strict = parent.strict || cli.run.strict;
     ctx.job = true;
-    ctx.read.mcap_time = cli.run.mcap_time.or_else(|| parent.read.mcap_time.clone());
+    ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
+    ctx.read.csv = match csv_dialect(&cli.run) {
+        Ok(Some(d)) => d,
+        Ok(None) => parent.read.csv.clone(),
+        Err(e) => return Outcome { result: Err(Failure::Lib(e)), messages: Vec::new(), outputs: Vec::new() },
+    };
     let result = error::catch(|| {
         error::panic_if_asked(args);
         run(cli.command, &ctx)
@@ -172,6 +189,23 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
 
 /// A library error about a request field gets the option that sets it on this command line,
 /// e.g. `… (--noise-bins)`, found among the options of the subcommand `args` names.
+/// The CSV dialect of the run's flags (`None`: none given).
+fn csv_dialect(run: &RunFlags) -> frfkit::Result<Option<frfkit::io::csv::CsvDialect>> {
+    if run.csv_separator.is_none() && !run.decimal_comma && run.csv_columns.is_none() {
+        return Ok(None);
+    }
+    let separator = match run.csv_separator.as_deref() {
+        None => b',',
+        Some("tab" | "\\t" | "\t") => b'\t',
+        Some(s) if s.len() == 1 => s.as_bytes()[0],
+        Some(s) => {
+            return Err(Error::usage(format!("--csv-separator: '{s}' is not one character (or 'tab')")));
+        }
+    };
+    let columns = run.csv_columns.as_deref().map(|c| c.split(',').map(|n| n.trim().to_string()).collect());
+    Ok(Some(frfkit::io::csv::CsvDialect { separator, decimal_comma: run.decimal_comma, columns }))
+}
+
 fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
     let Failure::Lib(e) = &f else { return f };
     let Some(field) = e.field() else { return f };
@@ -184,7 +218,13 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
             None => {}
         }
     }
-    let flag = cmd.get_arguments().find(|arg| arg.get_id() == field).and_then(|arg| arg.get_long());
+    let root = Cli::command();
+    // the subcommand's own flags, then the global ones (declared on the root)
+    let flag = cmd
+        .get_arguments()
+        .chain(root.get_arguments())
+        .find(|arg| arg.get_id() == field)
+        .and_then(|arg| arg.get_long());
     match flag {
         Some(long) => Failure::Lib(Error::new(e.kind(), format!("{e} (--{long})")).with_field(field)),
         None => f,
@@ -221,11 +261,16 @@ pub fn main(args: Vec<OsString>) -> i32 {
     };
     let mut ctx = common::Context::new(&args, !cli.run.quiet);
     ctx.strict = cli.run.strict;
-    ctx.read.mcap_time = cli.run.mcap_time;
+    ctx.read.mcap_time = cli.run.mcap_time.clone();
+    let dialect = csv_dialect(&cli.run);
+    if let Ok(Some(d)) = &dialect {
+        ctx.read.csv = d.clone();
+    }
     ctx.json = cli.run.json;
     let words: Vec<String> = args.iter().skip(1).map(|a| a.to_string_lossy().into_owned()).collect();
     let result = error::catch(|| {
         error::panic_if_asked(&words);
+        dialect.clone().map_err(Failure::Lib)?;
         run(cli.command, &ctx)
     })
     .map_err(|e| with_flag_hint(e, &args));

@@ -50,6 +50,14 @@ pub trait ExperimentSource {
     /// A file that cannot be read to the end.
     fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize>;
 
+    /// The sample rate the first time stamps give (`1/(t₁ − t₀)`, snapped to 10 significant
+    /// digits where that is within 1e-9), without reading the record; `None` where the source
+    /// cannot tell (no time column, fewer than two rows in reach). [`ExperimentSource::stream`]
+    /// later checks the whole record against it (uniform sampling, the same rate within 1e-6).
+    fn sample_rate_hint(&mut self) -> Option<f64> {
+        None
+    }
+
     /// Lowercase hex SHA-256 of the file's bytes, computed as they were read (the rest of the
     /// file is read first if a stream stopped early).
     ///
@@ -79,6 +87,8 @@ pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -
 pub struct ReadOptions {
     /// MCAP: time stamps from this message field instead of the log time (see [`super::mcap`]).
     pub mcap_time: Option<String>,
+    /// CSV: separator, decimal comma, column names of a header-less file.
+    pub csv: super::csv::CsvDialect,
 }
 
 /// Open an experiment file by its extension: `.csv`, `.csv.gz` or `.mcap`.
@@ -96,7 +106,7 @@ pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
 pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dyn ExperimentSource>> {
     let name = path.to_string_lossy();
     if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
-        Ok(Box::new(CsvSource::open(path, true)?))
+        Ok(Box::new(CsvSource::open_with(path, true, &options.csv)?))
     } else if name.ends_with(".mcap") {
         Ok(Box::new(super::mcap::McapSource::open_with(path, options.mcap_time.as_deref())?))
     } else {
@@ -105,6 +115,19 @@ pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dy
             path.display()
         )))
     }
+}
+
+/// The sample rate from the time column of the experiment file `path` (see
+/// [`ExperimentSource::sample_rate_hint`]).
+///
+/// # Errors
+/// A file that cannot be opened, or one whose first time stamps do not give a rate (no time
+/// column, one row).
+pub fn sample_rate_from_time(path: &Path, options: &ReadOptions) -> Result<f64> {
+    open_experiment_with(path, options)?.sample_rate_hint().ok_or_else(|| {
+        Error::usage(format!("{}: no time column to take the sample rate from; give it", path.display()))
+            .with_field("fs")
+    })
 }
 
 /// The signals of one experiment held in memory, column by column.

@@ -336,7 +336,7 @@ mod tests {
         assert_eq!(ks[14], 15);
         assert_eq!(*ks.last().unwrap(), 150);
         let e = g.harmonic(0.15).unwrap_err().to_string();
-        assert!(e.contains("0.15 Hz") && e.contains("0.1 Hz, 0.2 Hz"), "{e}");
+        assert!(e.contains("0.15 Hz") && e.contains("bin 1 = 0.1 Hz, bin 2 = 0.2 Hz"), "{e}");
         let e = g.harmonic(500.0).unwrap_err().to_string();
         assert!(e.contains("Nyquist"), "{e}");
         assert!(g.harmonic(0.0).is_err());

@@ -13,6 +13,8 @@ const CHUNK: usize = 1 << 20;
 pub(super) struct Layout {
     pub file: String,
     pub nfields: usize,
+    pub separator: u8,
+    pub decimal_comma: bool,
     pub time: Option<usize>,
     pub wanted: Vec<(usize, String)>,
 }
@@ -38,21 +40,36 @@ fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> 
             continue;
         }
         ends.clear();
-        ends.extend(memchr::memchr_iter(b',', line));
+        ends.extend(memchr::memchr_iter(layout.separator, line));
         ends.push(line.len());
-        if ends.len() != layout.nfields {
-            return Err(Error::data(format!(
-                "{file}: line {this} has {} fields but the header has {} (truncated file?)",
-                ends.len(),
-                layout.nfields
-            )));
+        // a separator ending the line (or several) leaves empty fields: not columns
+        while ends.len() > layout.nfields
+            && line[ends[ends.len() - 2] + 1..ends[ends.len() - 1]].trim_ascii().is_empty()
+        {
+            ends.pop();
         }
         let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
+        if ends.len() != layout.nfields {
+            let other = [b',', b';', b'\t'].into_iter().find(|&b| b != layout.separator && line.contains(&b));
+            let hint = match other {
+                Some(b) if ends.len() == 1 => format!(
+                    " (fields separated by '{}'? say so)",
+                    if b == b'\t' { "\\t".to_string() } else { (b as char).to_string() }
+                ),
+                _ => " (truncated file?)".to_string(),
+            };
+            let e = Error::data(format!(
+                "{file}: line {this} has {} fields but the header has {}{hint}",
+                ends.len(),
+                layout.nfields
+            ));
+            return Err(if other.is_some() && ends.len() == 1 { e.with_field("csv_separator") } else { e });
+        }
         if let Some(ti) = layout.time {
-            out.times.push(number(file, this, TIME, field(ti))?);
+            out.times.push(number(file, this, TIME, field(ti), layout.decimal_comma)?);
         }
         for (f, name) in &layout.wanted {
-            out.values.push(number(file, this, name, field(*f))?);
+            out.values.push(number(file, this, name, field(*f), layout.decimal_comma)?);
         }
         out.lines.push(this);
     }

@@ -29,6 +29,24 @@ use std::path::{Path, PathBuf};
 /// Name of the optional time column.
 pub const TIME: &str = "t";
 
+/// How a CSV file is written, beyond what its first line says.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CsvDialect {
+    /// Field separator (`,` by default; `;` and tab are common in locales with a decimal comma).
+    pub separator: u8,
+    /// Numbers use a decimal comma (`1,5`): needs a separator other than `,`.
+    pub decimal_comma: bool,
+    /// The file has no header line: these are its column names, in order (`t` among them
+    /// is the time axis as usual).
+    pub columns: Option<Vec<String>>,
+}
+
+impl Default for CsvDialect {
+    fn default() -> Self {
+        CsvDialect { separator: b',', decimal_comma: false, columns: None }
+    }
+}
+
 /// A CSV experiment file opened for streaming.
 ///
 /// The header goes through the `csv` crate (quoting rules); data rows, which are numbers,
@@ -49,6 +67,7 @@ pub struct CsvSource {
     /// Signal names and their field indices.
     names: Vec<String>,
     fields: Vec<usize>,
+    dialect: CsvDialect,
 }
 
 /// A reader that feeds every byte it passes on to a SHA-256 hasher (the provenance hash of
@@ -92,10 +111,11 @@ impl CsvSource {
         if self.path.extension().is_some_and(|e| e == "gz") || !(fs.is_finite() && fs > 0.0) {
             return None;
         }
+        let (sep, comma) = (self.dialect.separator, self.dialect.decimal_comma);
         let t_of = |line: &[u8]| -> Option<f64> {
             let line = line.strip_suffix(b"\r").unwrap_or(line);
-            let field = line.split(|&b| b == b',').nth(ti)?;
-            parse_number(clean(field)).filter(|v| v.is_finite())
+            let field = line.split(|&b| b == sep).nth(ti)?;
+            number::parse_field(clean(field), comma).filter(|v| v.is_finite())
         };
         let first = self.pending.split(|&b| b == b'\n').find(|l| !l.trim_ascii().is_empty())?;
         memchr::memchr(b'\n', &self.pending)?; // the first data line must be complete in the buffer
@@ -123,7 +143,26 @@ impl CsvSource {
     /// A file that cannot be opened or read, an empty file, a header with an empty or repeated
     /// column name, or only a time column.
     pub fn open(path: &Path, time_column: bool) -> Result<CsvSource> {
+        Self::open_with(path, time_column, &CsvDialect::default())
+    }
+
+    /// [`CsvSource::open`] for a file written in `dialect`. Empty fields after the last column
+    /// (a separator ending every line) are ignored, in the header as in the rows.
+    ///
+    /// # Errors
+    /// As [`CsvSource::open`], and a decimal comma with `,` as the separator, or a separator
+    /// that is a digit, a sign, a point, a quote or a line break.
+    pub fn open_with(path: &Path, time_column: bool, dialect: &CsvDialect) -> Result<CsvSource> {
         let file = path.display().to_string();
+        let sep = dialect.separator;
+        if sep.is_ascii_digit() || b"+-.eE\"\r\n".contains(&sep) || !sep.is_ascii() {
+            return Err(Error::usage(format!("'{}' cannot separate CSV fields", sep as char))
+                .with_field("csv_separator"));
+        }
+        if dialect.decimal_comma && sep == b',' {
+            return Err(Error::usage("a decimal comma needs another field separator (e.g. ';')")
+                .with_field("decimal_comma"));
+        }
         let hasher = std::sync::Arc::new(std::sync::Mutex::new(Sha256::new()));
         let mut input = open_input(path, Some(std::sync::Arc::clone(&hasher)))?;
         // read up to the end of the first line
@@ -141,21 +180,54 @@ impl CsvSource {
         };
         let line_len = header_end.unwrap_or(pending.len());
         let header_line = pending[..line_len].to_vec();
-        pending.drain(..header_end.map_or(line_len, |i| i + 1));
-        let mut reader =
-            csv::ReaderBuilder::new().has_headers(false).trim(csv::Trim::All).from_reader(&header_line[..]);
-        let mut record = csv::StringRecord::new();
-        let got = reader.read_record(&mut record).map_err(|e| csv_error(&file, e))?;
-        let header: Vec<String> = if got { record.iter().map(str::to_string).collect() } else { Vec::new() };
+        let mut header: Vec<String> = match &dialect.columns {
+            Some(names) => {
+                if pending.iter().all(u8::is_ascii_whitespace) {
+                    return Err(Error::data(format!("{file}: empty file")));
+                }
+                names.iter().map(|n| n.trim().to_string()).collect()
+            }
+            None => {
+                pending.drain(..header_end.map_or(line_len, |i| i + 1));
+                let mut reader = csv::ReaderBuilder::new()
+                    .has_headers(false)
+                    .delimiter(sep)
+                    .trim(csv::Trim::All)
+                    .from_reader(&header_line[..]);
+                let mut record = csv::StringRecord::new();
+                let got = reader.read_record(&mut record).map_err(|e| csv_error(&file, e))?;
+                if got { record.iter().map(str::to_string).collect() } else { Vec::new() }
+            }
+        };
         if header.is_empty() || header.iter().all(|h| h.is_empty()) {
             return Err(Error::data(format!("{file}: empty file, expected a header row")));
         }
+        // a separator ending the line leaves empty names at the end: not columns
+        while header.last().is_some_and(String::is_empty) {
+            header.pop();
+        }
+        let line1 = if dialect.columns.is_some() { "the given column names" } else { "line 1" };
+        let numbers = dialect.columns.is_none()
+            && header.iter().all(|h| number::parse_field(h.as_bytes(), dialect.decimal_comma).is_some());
+        let hint = |e: Error| {
+            if numbers {
+                Error::data(format!(
+                    "{e}; the first line is numbers: a file without a header? give its column names"
+                ))
+                .with_field("csv_columns")
+            } else {
+                e
+            }
+        };
         for (i, h) in header.iter().enumerate() {
             if h.is_empty() {
-                return Err(Error::data(format!("{file}: line 1: column {} has an empty name", i + 1)));
+                return Err(hint(Error::data(format!(
+                    "{file}: {line1}: column {} has an empty name",
+                    i + 1
+                ))));
             }
             if header[..i].contains(h) {
-                return Err(Error::data(format!("{file}: line 1: column '{h}' appears twice")));
+                return Err(hint(Error::data(format!("{file}: {line1}: column '{h}' appears twice"))));
             }
         }
         let time = if time_column { header.iter().position(|h| h == TIME) } else { None };
@@ -164,7 +236,27 @@ impl CsvSource {
         if names.is_empty() {
             return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
         }
-        Ok(CsvSource { path: path.to_path_buf(), file, input, hasher, pending, header, time, names, fields })
+        Ok(CsvSource {
+            path: path.to_path_buf(),
+            file,
+            input,
+            hasher,
+            pending,
+            header,
+            time,
+            names,
+            fields,
+            dialect: dialect.clone(),
+        })
+    }
+
+    /// Whether the header looks like a data row (every name a number): a header-less file.
+    fn header_is_numbers(&self) -> bool {
+        self.dialect.columns.is_none()
+            && self
+                .header
+                .iter()
+                .all(|h| number::parse_field(h.as_bytes(), self.dialect.decimal_comma).is_some())
     }
 }
 
@@ -254,11 +346,51 @@ impl ExperimentSource for CsvSource {
         if offset > line_start && !blank_so_far {
             lines += 1; // final line without a newline
         }
-        Ok(lines.saturating_sub(1))
+        Ok(if self.dialect.columns.is_some() { lines } else { lines.saturating_sub(1) })
     }
 
     fn names(&self) -> &[String] {
         &self.names
+    }
+
+    fn sample_rate_hint(&mut self) -> Option<f64> {
+        let ti = self.time?;
+        let (sep, comma) = (self.dialect.separator, self.dialect.decimal_comma);
+        let t_of = |line: &[u8]| -> Option<f64> {
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            number::parse_field(clean(line.split(|&b| b == sep).nth(ti)?), comma).filter(|v| v.is_finite())
+        };
+        // the two first complete data lines in the buffered start of the file
+        let end = self.pending.iter().rposition(|&b| b == b'\n')?;
+        let mut lines = self.pending[..end].split(|&b| b == b'\n').filter(|l| !l.trim_ascii().is_empty());
+        let (t0, t1) = (t_of(lines.next()?)?, t_of(lines.next()?)?);
+        let fs = snap_rate(1.0 / (t1 - t0));
+        (fs.is_finite() && fs > 0.0).then_some(fs)
+    }
+
+    fn column_index(&self, name: &str) -> Result<usize> {
+        self.names.iter().position(|n| n == name).ok_or_else(|| {
+            let one = self.header.len() == 1 && self.header[0].contains([';', '\t']);
+            if one {
+                super::experiment::no_column(
+                    &self.path,
+                    name,
+                    &self.names,
+                    "; fields separated by ';' or a tab? say so",
+                )
+                .with_field("csv_separator")
+            } else if self.header_is_numbers() {
+                super::experiment::no_column(
+                    &self.path,
+                    name,
+                    &self.names,
+                    "; the first line is numbers: a file without a header? give its column names",
+                )
+                .with_field("csv_columns")
+            } else {
+                super::experiment::no_column(&self.path, name, &self.names, "")
+            }
+        })
     }
 
     fn sha256_hex(&mut self) -> Result<String> {
@@ -285,6 +417,8 @@ impl ExperimentSource for CsvSource {
         let layout = Layout {
             file: self.file.clone(),
             nfields: self.header.len(),
+            separator: self.dialect.separator,
+            decimal_comma: self.dialect.decimal_comma,
             time: self.time,
             wanted: columns.iter().map(|&c| (self.fields[c], self.names[c].clone())).collect(),
         };
@@ -495,6 +629,66 @@ mod tests {
         });
         let got = rx.recv_timeout(std::time::Duration::from_secs(60)).expect("the reader hung");
         assert!(got.unwrap_err().contains("line 3, column 'u': NaN"));
+    }
+
+    #[test]
+    fn header_less_trailing_separator_semicolon_and_decimal_comma_files_read_alike() {
+        use crate::io::experiment::{ReadOptions, read_experiment_with};
+        let d = tempfile::tempdir().unwrap();
+        let u = [1.5, -0.25, 3.0, 1e-7];
+        let y = [2.0, 0.125, -4.5, 6.02e23];
+        let rows = |sep: &str, comma: bool, trailing: &str| -> String {
+            (0..4)
+                .map(|i| {
+                    let f = |v: f64| if comma { format!("{v}").replace('.', ",") } else { format!("{v}") };
+                    format!("{}{sep}{}{sep}{}{trailing}\n", f(i as f64 * 0.5), f(u[i]), f(y[i]))
+                })
+                .collect()
+        };
+        let plain = write(d.path(), "plain.csv", &format!("t,u,y\n{}", rows(",", false, "")));
+        let want = read_experiment(&plain, None).unwrap();
+        assert_eq!((want.column("u").unwrap(), want.fs_hz), (u.as_slice(), 2.0));
+        let dialect = |sep: u8, comma: bool, columns: Option<&[&str]>| ReadOptions {
+            csv: CsvDialect {
+                separator: sep,
+                decimal_comma: comma,
+                columns: columns.map(|c| c.iter().map(|s| s.to_string()).collect()),
+            },
+            ..ReadOptions::default()
+        };
+        let cases = [
+            ("trailing.csv", format!("t,u,y,\n{}", rows(",", false, ",")), ReadOptions::default()),
+            ("rows-only-trailing.csv", format!("t,u,y\n{}", rows(",", false, ",")), ReadOptions::default()),
+            ("headerless.csv", rows(",", false, ""), dialect(b',', false, Some(&["t", "u", "y"]))),
+            ("semicolon.csv", format!("t;u;y\n{}", rows(";", true, "")), dialect(b';', true, None)),
+            ("tab.csv", format!("t\tu\ty\n{}", rows("\t", false, "")), dialect(b'\t', false, None)),
+            ("all.csv", rows(";", true, ";"), dialect(b';', true, Some(&["t", "u", "y"]))),
+        ];
+        for (name, text, opts) in cases {
+            let p = write(d.path(), name, &text);
+            let got = read_experiment_with(&p, None, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(got.names, want.names, "{name}");
+            assert_eq!(
+                (got.column("u").unwrap(), got.column("y").unwrap()),
+                (u.as_slice(), y.as_slice()),
+                "{name}"
+            );
+            assert_eq!((got.fs_hz, got.t0), (2.0, 0.0), "{name}");
+        }
+        // the errors say what would fix them
+        let semi = write(d.path(), "semi.csv", &format!("t;u;y\n{}", rows(";", false, "")));
+        let e = read_experiment(&semi, None).unwrap_err();
+        assert!(e.to_string().contains("separated by ';'") && e.field() == Some("csv_separator"), "{e}");
+        let headerless = write(d.path(), "nohead.csv", &rows(",", false, ""));
+        let e = crate::io::experiment::open_experiment(&headerless).unwrap().column_index("y").unwrap_err();
+        assert!(
+            e.to_string().contains("a file without a header?") && e.field() == Some("csv_columns"),
+            "{e}"
+        );
+        let comma = write(d.path(), "comma.csv", &format!("t;u;y\n{}", rows(";", true, "")));
+        let e = read_experiment_with(&comma, None, &dialect(b';', false, None)).unwrap_err();
+        assert!(e.to_string().contains("a decimal comma?") && e.field() == Some("decimal_comma"), "{e}");
+        assert!(read_experiment_with(&comma, None, &dialect(b',', true, None)).is_err());
     }
 
     #[test]

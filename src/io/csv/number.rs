@@ -114,17 +114,52 @@ pub(super) fn clean(field: &[u8]) -> &[u8] {
     f
 }
 
-pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8]) -> Result<f64> {
+/// [`parse_number`] of a field written with a decimal comma (`1,5`) when `decimal_comma`: the
+/// comma read as the point (in a stack buffer for fields of up to 64 bytes).
+pub(super) fn parse_field(field: &[u8], decimal_comma: bool) -> Option<f64> {
+    if !decimal_comma || !field.contains(&b',') {
+        return parse_number(field);
+    }
+    let mut stack = [0u8; 64];
+    let mut heap = Vec::new();
+    let buf: &mut [u8] = if field.len() <= stack.len() {
+        &mut stack[..field.len()]
+    } else {
+        heap.resize(field.len(), 0);
+        &mut heap
+    };
+    for (d, &b) in buf.iter_mut().zip(field) {
+        *d = if b == b',' { b'.' } else { b };
+    }
+    parse_number(buf)
+}
+
+/// The number in `field` (blanks and one pair of quotes trimmed), or the error naming the
+/// file, line and column.
+pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_comma: bool) -> Result<f64> {
     let f = clean(field);
-    match parse_number(f) {
+    match parse_field(f, decimal_comma) {
         Some(v) if v.is_finite() => Ok(v),
         Some(_) => Err(Error::data(format!(
             "{file}: line {line}, column '{column}': {} is not a finite number",
             String::from_utf8_lossy(f)
         ))),
-        None => Err(Error::data(format!(
-            "{file}: line {line}, column '{column}': '{}' is not a number",
-            String::from_utf8_lossy(f)
-        ))),
+        None => {
+            let (hint, field) = if f.contains(&b';') || f.contains(&b'\t') {
+                (" (fields separated by ';' or a tab? say so)", Some("csv_separator"))
+            } else if !decimal_comma && f.contains(&b',') {
+                (" (a decimal comma? say so)", Some("decimal_comma"))
+            } else {
+                ("", None)
+            };
+            let e = Error::data(format!(
+                "{file}: line {line}, column '{column}': '{}' is not a number{hint}",
+                String::from_utf8_lossy(f)
+            ));
+            Err(match field {
+                Some(k) => e.with_field(k),
+                None => e,
+            })
+        }
     }
 }

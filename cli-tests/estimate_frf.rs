@@ -448,11 +448,24 @@ fn a_record_from_rest_biases_the_plain_average_but_not_lpm_or_transient_removal(
             .success()
             .json("plain.json"),
     );
-    let removed = worst(
-        &t.cmd(&format!("{base} --transient-periods 0 --method direct --transient-degree 2 -o removed.json"))
-            .success()
-            .json("removed.json"),
-    );
+    let removed_json = t
+        .cmd(&format!(
+            "{base} --transient-periods 0 --method direct --transient-degree 2 --noise-bins 2 -o removed.json"
+        ))
+        .success()
+        .json("removed.json");
+    let removed = worst(&removed_json);
+    // the file's dof is the one the std and discs use: 2D − (degree + 1) = 4 − 3 = 1, and the
+    // disc radius is std·sqrt(F⁻¹(p; 2, 2ν)) = std·sqrt(ν((1 − p)^(−1/ν) − 1))
+    let nu = removed_json["dof"].as_f64().unwrap();
+    assert_eq!(nu, 1.0);
+    let p = removed_json["confidence"]["p"].as_f64().unwrap();
+    let factor = (nu * ((1.0 - p).powf(-1.0 / nu) - 1.0)).sqrt();
+    for (r, s) in
+        nums(&removed_json["confidence"]["radius"][0][0]).iter().zip(nums(&removed_json["std"][0][0]))
+    {
+        assert!((r / s - factor).abs() < 1e-9 * factor, "radius/std {} vs {factor}", r / s);
+    }
     let d = t.cmd(&format!("{base} --method lpm -o lpm.json")).success();
     let lpm = worst(&d.json("lpm.json"));
     assert!(plain > 1e-3, "the transient biases the plain average: {plain}");

@@ -435,7 +435,7 @@ pub(super) fn estimate(
     let noise_dof = exps
         .iter()
         .map(|e| match opts.noise {
-            NoiseEstimate::Bins => e.noise_bins() as f64,
+            NoiseEstimate::Bins => e.noise_dof(),
             NoiseEstimate::Periods => (e.periods - 1) as f64,
         })
         .fold(f64::INFINITY, f64::min);

@@ -94,6 +94,11 @@ impl PeriodSpectra {
     pub fn noise_bins(&self) -> usize {
         self.noise.as_ref().map_or(0, |n| n.0)
     }
+    /// Degrees of freedom of the noise-bin covariance (`2D`, or `2D − degree − 1` after a
+    /// transient fit; 0 without noise bins).
+    pub fn noise_dof(&self) -> f64 {
+        self.noise_dof
+    }
     /// Full-record noise bin `j` of `channel` next to `line`.
     ///
     /// # Panics

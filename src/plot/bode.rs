@@ -1,7 +1,7 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
-use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_tick_in, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
@@ -82,14 +82,10 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
     let (flo, fhi) = if fmax > fmin { (fmin / 1.25, fmax * 1.25) } else { (fmin / 2.0, fmin * 2.0) };
     let (cell_w, mag_h, ph_h) = (600u32, 270u32, 200u32);
     let res_h = if residual.is_empty() { 0 } else { 190u32 };
-    let head = title_height(title, cell_w * nu as u32, 20);
-    let size = (cell_w * nu as u32, head + (mag_h + ph_h + res_h) * ny as u32);
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 20)?;
+        let root = canvas(&mut buf, cell_w * nu as u32, (mag_h + ph_h + res_h) * ny as u32, title, 20)?;
         let rows = root.split_evenly((ny, 1));
         let shade: Vec<(f64, f64)> =
             unfitted.iter().map(|&(a, b)| (a.max(flo), b.min(fhi))).filter(|(a, b)| a < b).collect();
@@ -326,11 +322,7 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let head = title_height(title, 600 * nu as u32, 20);
-        let root =
-            SVGBackend::with_string(&mut buf, (600 * nu as u32, head + 270 * ny as u32)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 20)?;
+        let root = canvas(&mut buf, 600 * nu as u32, 270 * ny as u32, title, 20)?;
         let cells = root.split_evenly((ny, nu));
         for o in 0..ny {
             for i in 0..nu {

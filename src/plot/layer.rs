@@ -507,6 +507,24 @@ pub(crate) fn title_height(title: &str, width: u32, size: u32) -> u32 {
     (12.0 + f64::from(size) * 1.25 * title_lines(title, width, size).len() as f64).ceil() as u32
 }
 
+/// A white SVG canvas `width` px wide writing into `buf`: `title` wrapped at the top
+/// ([`titled`]) and `body` px below it, which is the area returned.
+///
+/// # Errors
+/// A drawing backend error.
+pub(crate) fn canvas<'a>(
+    buf: &'a mut String,
+    width: u32,
+    body: u32,
+    title: &str,
+    size: u32,
+) -> Result<DrawingArea<SVGBackend<'a>, plotters::coord::Shift>> {
+    let root =
+        SVGBackend::with_string(buf, (width, body + title_height(title, width, size))).into_drawing_area();
+    root.fill(&WHITE).map_err(draw_err)?;
+    titled(&root, title, size)
+}
+
 /// Draw `title` centred at the top of `area`, wrapped to its width, and return the area below.
 ///
 /// # Errors

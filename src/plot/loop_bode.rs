@@ -3,7 +3,7 @@
 //! the phase, at every phase crossover the gain-margin bar from `|L|` to 0 dB, the critical
 //! margins labelled.
 
-use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_tick_in, padded_range, tick_in};
 use crate::C64;
 use crate::error::{Error, Result};
@@ -44,10 +44,7 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let root =
-            SVGBackend::with_string(&mut buf, (820, 610 + title_height(title, 820, 18))).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 18)?;
+        let root = canvas(&mut buf, 820, 610, title, 18)?;
         let (top, bottom) = root.split_vertically(320);
         // magnitude
         let (ylo, yhi) = padded_range(mags.iter().flatten().copied().chain([0.0]), 0.08);

@@ -10,7 +10,7 @@
 //! conjugate) thin and light; the axes have equal scales; the critical point is marked, and the
 //! caller's notes (the verdict: N, P, Z) are written on the plot.
 
-use super::layer::{Axis, Layer, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layer, Layers, Swatch, canvas};
 use super::{color, draw_err};
 use crate::C64;
 use crate::error::{Error, Result};
@@ -131,13 +131,10 @@ fn plane_svg(title: &str, loci: &[Locus], plane: &Plane) -> Result<String> {
         let (yl, yh) = super::padded_range(all.iter().map(|p| p.1), 0.05);
         (0.5 * (xl + xh), 0.5 * (yl + yh), 0.5 * (xh - xl).max(yh - yl))
     };
-    let (width, height) = (760u32, 760u32 + title_height(title, 760, 17));
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let root = SVGBackend::with_string(&mut buf, (width, height)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 17)?;
+        let root = canvas(&mut buf, 760, 760, title, 17)?;
         // equal scales: the ranges in proportion to the plotting area's pixels
         let (margin, label_area) = (12u32, if plane.nyquist { 30u32 } else { 52u32 });
         let (w, h) = root.dim_in_pixel();

@@ -3,7 +3,7 @@
 //! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
 //! so leakage or unexcited-bin power would show at once.
 
-use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::spectral::dft;
@@ -69,10 +69,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let root =
-            SVGBackend::with_string(&mut buf, (900, 600 + title_height(title, 900, 20))).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 20)?;
+        let root = canvas(&mut buf, 900, 600, title, 20)?;
         let (upper, lower) = root.split_vertically(290);
         // one period in time
         let traces: Vec<Vec<(f64, f64)>> = channels.iter().map(|c| envelope(&t, c.period, 900)).collect();

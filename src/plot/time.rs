@@ -1,6 +1,6 @@
 //! Stacked time-series panels sharing the time axis.
 
-use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -33,11 +33,7 @@ pub fn time_series_svg(title: &str, fs_hz: f64, t0: f64, panels: &[Panel]) -> Re
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let head = title_height(title, 900, 20);
-        let root =
-            SVGBackend::with_string(&mut buf, (900, head + h * panels.len() as u32)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 20)?;
+        let root = canvas(&mut buf, 900, h * panels.len() as u32, title, 20)?;
         let areas = root.split_evenly((panels.len(), 1));
         for (k, (area, p)) in areas.iter().zip(panels).enumerate() {
             draw_panel(&mut layers, area, p, &t, (None, k + 1 == panels.len()), 900)?;
@@ -69,11 +65,7 @@ pub fn time_grid_svg(
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let head = title_height(title, w * cols as u32, 20);
-        let root =
-            SVGBackend::with_string(&mut buf, (w * cols as u32, head + h * rows as u32)).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 20)?;
+        let root = canvas(&mut buf, w * cols as u32, h * rows as u32, title, 20)?;
         let areas = root.split_evenly((rows, cols));
         for (area, (caption, p)) in areas.iter().zip(panels) {
             draw_panel(&mut layers, area, p, &t, (Some(caption), true), w as usize)?;

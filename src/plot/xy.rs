@@ -1,6 +1,6 @@
 //! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
 
-use super::layer::{Axis, Layers, Swatch, title_height, titled};
+use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_tick_in, padded_range, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -29,10 +29,7 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let root =
-            SVGBackend::with_string(&mut buf, (760, 400 + title_height(title, 760, 18))).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 18)?;
+        let root = canvas(&mut buf, 760, 400, title, 18)?;
         let mut chart = ChartBuilder::on(&root)
             .margin(10)
             .x_label_area_size(36)
@@ -91,12 +88,7 @@ pub fn semilogx_panels_svg(
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let width = w * cols as u32;
-        let root =
-            SVGBackend::with_string(&mut buf, (width, title_height(title, width, 18) + h * rows as u32))
-                .into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 18)?;
+        let root = canvas(&mut buf, w * cols as u32, h * rows as u32, title, 18)?;
         let areas = root.split_evenly((rows, cols));
         for (k, (caption, curves)) in panels.iter().enumerate() {
             let values = curves.iter().flat_map(|c| c.y.iter().copied());
@@ -170,12 +162,7 @@ pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String
     let mut buf = String::new();
     let mut layers = Layers::default();
     {
-        let width = w * cols as u32;
-        let root =
-            SVGBackend::with_string(&mut buf, (width, title_height(title, width, 18) + h * rows as u32))
-                .into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let root = titled(&root, title, 18)?;
+        let root = canvas(&mut buf, w * cols as u32, h * rows as u32, title, 18)?;
         let areas = root.split_evenly((rows, cols));
         for (k, p) in panels.iter().enumerate() {
             let all = || p.lines.iter().chain(&p.points);

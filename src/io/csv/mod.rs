@@ -107,16 +107,11 @@ impl CsvSource {
     /// last 4 KiB. `None` when that is not possible (no time column, gzip, unparsable lines).
     fn rows_from_time(&self, fs: f64) -> Option<usize> {
         use std::io::{Seek, SeekFrom};
-        let ti = self.time?;
+        self.time?;
         if self.path.extension().is_some_and(|e| e == "gz") || !(fs.is_finite() && fs > 0.0) {
             return None;
         }
-        let (sep, comma) = (self.dialect.separator, self.dialect.decimal_comma);
-        let t_of = |line: &[u8]| -> Option<f64> {
-            let line = line.strip_suffix(b"\r").unwrap_or(line);
-            let field = line.split(|&b| b == sep).nth(ti)?;
-            number::parse_field(clean(field), comma).filter(|v| v.is_finite())
-        };
+        let t_of = |line: &[u8]| self.time_of(line);
         let first = self.pending.split(|&b| b == b'\n').find(|l| !l.trim_ascii().is_empty())?;
         memchr::memchr(b'\n', &self.pending)?; // the first data line must be complete in the buffer
         let t0 = t_of(first)?;
@@ -207,8 +202,7 @@ impl CsvSource {
             header.pop();
         }
         let line1 = if dialect.columns.is_some() { "the given column names" } else { "line 1" };
-        let numbers = dialect.columns.is_none()
-            && header.iter().all(|h| number::parse_field(h.as_bytes(), dialect.decimal_comma).is_some());
+        let numbers = numeric_header(&header, dialect);
         let hint = |e: Error| {
             if numbers {
                 Error::data(format!(
@@ -252,12 +246,21 @@ impl CsvSource {
 
     /// Whether the header looks like a data row (every name a number): a header-less file.
     fn header_is_numbers(&self) -> bool {
-        self.dialect.columns.is_none()
-            && self
-                .header
-                .iter()
-                .all(|h| number::parse_field(h.as_bytes(), self.dialect.decimal_comma).is_some())
+        numeric_header(&self.header, &self.dialect)
     }
+
+    /// The time stamp in a data line (`None` without a time column or for an unparsable one).
+    fn time_of(&self, line: &[u8]) -> Option<f64> {
+        let line = line.strip_suffix(b"\r").unwrap_or(line);
+        let field = line.split(|&b| b == self.dialect.separator).nth(self.time?)?;
+        number::parse_field(clean(field), self.dialect.decimal_comma).filter(|v| v.is_finite())
+    }
+}
+
+/// Whether a header read from the file's first line is all numbers (a header-less file).
+fn numeric_header(header: &[String], dialect: &CsvDialect) -> bool {
+    dialect.columns.is_none()
+        && header.iter().all(|h| number::parse_field(h.as_bytes(), dialect.decimal_comma).is_some())
 }
 
 /// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
@@ -354,12 +357,7 @@ impl ExperimentSource for CsvSource {
     }
 
     fn sample_rate_hint(&mut self) -> Option<f64> {
-        let ti = self.time?;
-        let (sep, comma) = (self.dialect.separator, self.dialect.decimal_comma);
-        let t_of = |line: &[u8]| -> Option<f64> {
-            let line = line.strip_suffix(b"\r").unwrap_or(line);
-            number::parse_field(clean(line.split(|&b| b == sep).nth(ti)?), comma).filter(|v| v.is_finite())
-        };
+        let t_of = |line: &[u8]| self.time_of(line);
         // the two first complete data lines in the buffered start of the file
         let end = self.pending.iter().rposition(|&b| b == b'\n')?;
         let mut lines = self.pending[..end].split(|&b| b == b'\n').filter(|l| !l.trim_ascii().is_empty());

@@ -263,9 +263,12 @@ fn nan_row_names_file_line_and_column() {
 
 #[test]
 fn too_few_periods_and_partial_periods_are_rejected() {
-    let mut t = open_loop_setup(2, "");
+    let mut t = open_loop_setup(1, "");
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o e.json")
-        .fails(1, &["exp.csv: 2 period(s) of 500 samples, but 1 transient period(s) are discarded and at least 2 must remain"], &["e.json"]);
+        .fails(1, &["exp.csv: 1 period(s) of 500 samples, but 1 transient period(s) are discarded and none remains; with one period per record give --transient-periods 0"], &["e.json"]);
+    t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-estimate periods -o e.json")
+        .fails(1, &["exp.csv: 1 period of 500 samples after 0 transient period(s): the spread over periods needs at least 2"], &["e.json"]);
+    let mut t = open_loop_setup(2, "");
     let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
     let cut: Vec<&str> = text.lines().take(1 + 730).collect();
     t.write("cut.csv", cut.join("\n") + "\n");
@@ -472,6 +475,57 @@ fn a_record_from_rest_biases_the_plain_average_but_not_lpm_or_transient_removal(
     assert!(removed < plain / 30.0, "transient removal: {removed} vs {plain}");
     assert!(lpm < plain / 30.0, "LPM: {lpm} vs {plain}");
     assert!(d.stderr().contains("3 period(s) of 500 samples after 0 transient period(s)"), "{}", d.stderr());
+    // the steady-state check: the first period of a record from rest leaks into the
+    // non-excited bins; with it discarded the later periods agree
+    let warned = t.cmd(&format!("{base} --transient-periods 0 --method direct -o plain.json")).success();
+    assert!(warned.stderr().contains("not in steady state at its start"), "{}", warned.stderr());
+    let settled = t.cmd(&format!("{base} --method direct -o settled.json")).success();
+    assert!(!settled.stderr().contains("steady state at its start"), "{}", settled.stderr());
+    assert!(settled.stderr().contains("relative to the later periods'"), "{}", settled.stderr());
+}
+
+#[test]
+fn one_period_records_estimate_with_noise_from_the_even_bins() {
+    // one steady period of an odd multisine (odd bins excited, even ones empty), as a rig
+    // logs it: the estimate needs no second period, its noise comes from the even bins
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd("design-signal --fs 50 --period-s 10 --periods 1 --lines bins:1:2:99 -o sig")
+        .success();
+    t.cmd("simulate --plant g.json --reference sig.csv --signal sig.json --start periodic --noise 0.002 --seed 3 -o one.csv")
+        .success();
+    let d = t
+        .cmd("estimate-frf one.csv --signal sig.json --inputs u --outputs y --transient-periods 0 -o g1.json")
+        .success();
+    let j = d.json("g1.json");
+    assert_eq!(j["dof"].as_f64(), Some(6.0), "2·D = 6 even bins per line");
+    let f = nums(&j["freq_hz"]);
+    assert_eq!(f.len(), 50);
+    let std = nums(&j["std"][0][0]);
+    let mut z2 = 0.0;
+    for ((g, fk), s) in element(&j, 0, 0).iter().zip(&f).zip(&std) {
+        let exact = second_order_zoh(*fk, 0.02);
+        z2 += (g - exact).norm_sqr() / (s * s);
+    }
+    // |e|²/σ̂² averages ν/(ν − 1) = 1.2 over the 50 lines (sd ≈ 0.25)
+    let mean = z2 / f.len() as f64;
+    assert!((0.5..2.2).contains(&mean), "mean |e|²/σ̂² {mean}");
+    assert!(d.stderr().contains("one period — a smooth (transient) component"), "{}", d.stderr());
+    assert!(!d.stderr().contains("warning"), "{}", d.stderr());
+    // the same lines given as a user-chosen noise set give the same FRF
+    let g2 = t
+        .cmd("estimate-frf one.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-lines bins:2:2:100 -o g2.json")
+        .success()
+        .json("g2.json");
+    assert_eq!(g2["re"], j["re"]);
+    t.cmd("estimate-frf one.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-lines bins:3 -o g3.json")
+        .fails(2, &["--noise-lines", "bin 3) is an excited line"], &["g3.json"]);
+    // a record from rest is flagged
+    t.cmd("simulate --plant g.json --reference sig.csv --signal sig.json --noise 1e-5 -o rest.csv").success();
+    let d = t
+        .cmd("estimate-frf rest.csv --signal sig.json --inputs u --outputs y --transient-periods 0 -o r.json")
+        .success();
+    assert!(d.stderr().contains("the record is not in steady state"), "{}", d.stderr());
 }
 
 #[test]

@@ -106,9 +106,14 @@ pub struct Args {
     /// Noise covariance estimate
     #[arg(long, value_enum, default_value = "bins")]
     pub noise_estimate: NoiseChoice,
-    /// Non-excited bins used on each side of a line by --noise-estimate bins
+    /// Non-excited bins used on each side of a line by --noise-estimate bins (with one period
+    /// per record: the 2·D nearest non-excited bins)
     #[arg(long, value_name = "D", default_value_t = 3)]
     pub noise_bins: usize,
+    /// One period per record: the non-excited lines the noise comes from (Hz, or bins:LIST;
+    /// default every non-excited bin, only the even ones of an odd design)
+    #[arg(long, value_name = "LIST")]
+    pub noise_lines: Option<String>,
     /// Lines to drop, in Hz (MATLAB-like list; each must be an excited line)
     #[arg(long, value_name = "LIST")]
     pub exclude_hz: Option<String>,
@@ -333,8 +338,16 @@ impl Args {
         if self.normality && self.report.is_none() {
             return Err(Error::usage("--normality writes its results into --report FILE"));
         }
+        let excitation = self.excitation(read)?;
+        let noise_lines = self
+            .noise_lines
+            .as_deref()
+            .map(|t| lines::Lines::parse(t)?.harmonics(&excitation.grid))
+            .transpose()
+            .map_err(|e| e.context("--noise-lines"))?;
         Ok(PeriodicRequest {
-            excitation: self.excitation(read)?,
+            excitation,
+            noise_lines,
             method: match self.method {
                 MethodChoice::Direct => PeriodicMethod::Direct,
                 MethodChoice::Indirect => PeriodicMethod::Indirect,

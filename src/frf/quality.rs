@@ -6,7 +6,7 @@ use super::periodic::PeriodSpectra;
 use crate::C64;
 
 /// Per line of one channel: the mean spectrum as a cosine amplitude `2|X̄|/√N`, the sample
-/// standard deviation over periods (eq. 3.9) on the same scale, and `SNR = |X̄|/σ_X`
+/// standard deviation over periods (eq. 3.9; from the noise bins for one period) on the same scale, and `SNR = |X̄|/σ_X`
 /// (eq. 3.7, with the sample mean of eq. 3.8).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineStats {
@@ -25,13 +25,27 @@ pub fn line_stats(spec: &PeriodSpectra, channel: usize, n: usize) -> LineStats {
     let mut out = LineStats { amplitude: Vec::new(), std: Vec::new(), snr: Vec::new() };
     for l in 0..spec.lines {
         let mean = spec.mean(channel, l);
-        let var = (0..p).map(|k| (spec.get(channel, k, l) - mean).norm_sqr()).sum::<f64>() / (p - 1) as f64;
+        let var = if p >= 2 {
+            (0..p).map(|k| (spec.get(channel, k, l) - mean).norm_sqr()).sum::<f64>() / (p - 1) as f64
+        } else {
+            one_period_variance(spec, channel, l)
+        };
         let sd = var.sqrt();
         out.amplitude.push(scale * mean.norm());
         out.std.push(scale * sd);
         out.snr.push(if sd > 0.0 { mean.norm() / sd } else { f64::INFINITY });
     }
     out
+}
+
+/// Variance of one period's DFT at `line` from its noise bins (one-period records), 0 without.
+pub fn one_period_variance(spec: &PeriodSpectra, channel: usize, line: usize) -> f64 {
+    let m = spec.noise_bins();
+    if m == 0 {
+        return 0.0;
+    }
+    let sum: f64 = (0..m).map(|j| spec.noise_bin(channel, line, j).norm_sqr()).sum();
+    sum * spec.noise_scale(line) / spec.noise_dof()
 }
 
 /// `e_R(m) = Σ_i |X_best(ω_i) − X_m(ω_i)| / |X_best(ω_i)|` for `m = 1..P` (eq. 4.4): the

@@ -5,7 +5,7 @@ use super::PeriodicRequest;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::periodic::{self, Channels, Method, PeriodSpectra};
-use crate::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats};
+use crate::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats, one_period_variance};
 use crate::frf::report::{
     ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, ReportChannel, ReportExperiment,
     ReportFile, Role, SNR_CAP,
@@ -22,6 +22,8 @@ pub(super) struct Collected {
     pub sha256: String,
     /// Operating-point columns: name, mean over the used rows, number of rows.
     pub op_means: Vec<(String, f64, f64)>,
+    /// Steady-state check (None when there is nothing to compare).
+    pub transient: Option<super::periodic::TransientCheck>,
 }
 
 /// The report: per experiment and signal, amplitude, spread and SNR at the lines, and the
@@ -66,11 +68,19 @@ pub(super) fn report(
                             let power = (0..x.periods).map(|k| x.get(c, k, j).norm_sqr()).sum::<f64>() / p;
                             if *d {
                                 let mean = x.mean(c, j);
-                                let spread =
+                                let var_mean = if x.periods >= 2 {
                                     (0..x.periods).map(|k| (x.get(c, k, j) - mean).norm_sqr()).sum::<f64>()
-                                        / (p - 1.0);
+                                        / ((p - 1.0) * p)
+                                } else {
+                                    // one period: the noise of the nearest line, from its noise bins
+                                    let f = ex.grid.freq_hz(extra_bins[j]);
+                                    let near = (0..freq.len())
+                                        .min_by(|&a, &b| (freq[a] - f).abs().total_cmp(&(freq[b] - f).abs()))
+                                        .unwrap_or(0);
+                                    one_period_variance(spec, c, near)
+                                };
                                 det.push(scale * mean.norm());
-                                det_noise.push(scale * (spread / p).sqrt());
+                                det_noise.push(scale * var_mean.sqrt());
                             } else {
                                 non.push(scale * power.sqrt());
                             }

@@ -106,8 +106,12 @@ pub struct PeriodicRequest {
     pub transient_periods: usize,
     /// Noise covariance estimate.
     pub noise: NoiseEstimate,
-    /// Non-excited bins on each side of a line for [`NoiseEstimate::Bins`].
+    /// Non-excited bins on each side of a line for [`NoiseEstimate::Bins`] (`2·noise_bins`
+    /// non-excited bins nearest to each line for a one-period record).
     pub noise_bins: usize,
+    /// One-period records: the non-excited DFT bins (harmonic indices) the noise comes from;
+    /// `None` takes every non-excited bin (only the even ones of an odd design).
+    pub noise_lines: Option<Vec<usize>>,
     /// Lines to drop, in Hz (each an excited line).
     pub exclude_hz: Vec<f64>,
     /// Drop lines within half a bin of the harmonics of `f0` (up to the `n`-th).
@@ -146,6 +150,7 @@ impl PeriodicRequest {
             transient_periods: 1,
             noise: NoiseEstimate::Bins,
             noise_bins: 3,
+            noise_lines: None,
             exclude_hz: Vec::new(),
             exclude_harmonics: None,
             max_condition: 1e8,

@@ -63,6 +63,143 @@ fn exclusions(p: &PeriodicRequest) -> Result<(Vec<usize>, Vec<usize>)> {
     Ok((kept, drop))
 }
 
+/// Non-excited bins of the period DFT next to the lines: where a one-period record's noise
+/// comes from, and where the transient check looks. Bins `1..N/2` (DC and Nyquist left out)
+/// that no channel excites — only the even ones when every excited line is odd, since the odd
+/// non-excited bins of an odd design carry the odd nonlinear distortion (Pintelon & Schoukens
+/// 2012, §4.3) — or the user's set; for each line its `per_line` nearest, merged.
+///
+/// # Errors
+/// A user-chosen bin that is excited or out of range.
+fn noise_candidates(
+    ex: &Excitation,
+    ks: &[usize],
+    per_line: usize,
+    user: Option<&[usize]>,
+) -> Result<Vec<usize>> {
+    let n = ex.grid.samples_per_period;
+    let top = (n - 1) / 2;
+    let pool: Vec<usize> = match user {
+        Some(list) => {
+            for &k in list {
+                if ex.harmonics.contains(&k) || k == 0 || k > top {
+                    return Err(Error::usage(format!(
+                        "noise line {} Hz (bin {k}) is {}",
+                        show(ex.grid.freq_hz(k)),
+                        if k == 0 || k > top { "DC, Nyquist or beyond" } else { "an excited line" }
+                    ))
+                    .with_field("noise_lines"));
+                }
+            }
+            let mut v = list.to_vec();
+            v.sort_unstable();
+            v.dedup();
+            v
+        }
+        None => {
+            let odd = ex.harmonics.iter().all(|k| k % 2 == 1);
+            (1..=top).filter(|k| !ex.harmonics.contains(k) && !(odd && k % 2 == 1)).collect()
+        }
+    };
+    let mut out: Vec<usize> = Vec::new();
+    for &k in ks {
+        let mut near = pool.clone();
+        near.sort_by_key(|&j| (j.abs_diff(k), j));
+        out.extend(near.into_iter().take(per_line));
+    }
+    out.sort_unstable();
+    out.dedup();
+    Ok(out)
+}
+
+/// The transient check of one record (module doc of [`crate::frf::periodic`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct TransientCheck {
+    /// Two or more periods: the first kept period's power at the non-excited bins over the
+    /// later periods' mean (1 in steady state). One period: the pooled F of a smooth
+    /// (transient) component in the noise bins (1 in steady state).
+    pub ratio: f64,
+    /// The ratio that noise alone exceeds with probability ≈ 0.001.
+    pub critical: f64,
+    /// The transient's power per non-excited bin over the mean power at the lines, in dB.
+    pub relative_db: f64,
+    /// Which of the two checks.
+    pub one_period: bool,
+    /// The channel with the largest ratio.
+    pub channel: usize,
+}
+
+impl TransientCheck {
+    /// Level in dB: the ratio (two or more periods) or the transient's energy over the noise
+    /// (one period).
+    pub fn level_db(&self) -> f64 {
+        if self.one_period { 10.0 * (self.ratio - 1.0).max(1e-12).log10() } else { 10.0 * self.ratio.log10() }
+    }
+    /// Clearly not in steady state: beyond the noise's 0.1 % point, 3 dB, and a leakage
+    /// above −100 dB of the lines' power (below that no estimate is biased beyond 1e-5).
+    pub fn failed(&self) -> bool {
+        self.ratio > self.critical && self.ratio > 2.0 && self.relative_db > -100.0
+    }
+}
+
+/// `exp(3.09·sd)` of a log-F with `d1`, `d2` complex degrees of freedom (`var ln F ≈ 1/d1 +
+/// 1/d2`): the 0.1 % upper point of noise alone, to the normal approximation of ln F.
+fn critical_ratio(d1: f64, d2: f64) -> f64 {
+    (3.09 * (1.0 / d1 + 1.0 / d2).sqrt()).exp()
+}
+
+/// The transient check over the channels (see [`TransientCheck`]).
+fn transient_check(lines: &PeriodSpectra, aux: &PeriodSpectra) -> Option<TransientCheck> {
+    let mut worst: Option<TransientCheck> = None;
+    let db = |x: f64| 10.0 * x.max(1e-300).log10();
+    for ch in 0..lines.channels {
+        let line_power = (0..lines.lines)
+            .map(|l| {
+                (0..lines.periods).map(|k| lines.get(ch, k, l).norm_sqr()).sum::<f64>() / lines.periods as f64
+            })
+            .sum::<f64>()
+            / lines.lines.max(1) as f64;
+        if line_power <= 0.0 {
+            continue;
+        }
+        let c = if lines.periods == 1 {
+            let (f, d1, d2, noise) = lines.smooth_leakage(ch)?;
+            TransientCheck {
+                ratio: f,
+                critical: critical_ratio(d1, d2),
+                relative_db: db((f - 1.0) * noise / line_power),
+                one_period: true,
+                channel: ch,
+            }
+        } else {
+            if aux.lines == 0 {
+                return None;
+            }
+            let p = aux.periods;
+            let rest: Vec<f64> = (0..aux.lines)
+                .map(|j| (1..p).map(|k| aux.get(ch, k, j).norm_sqr()).sum::<f64>() / (p - 1) as f64)
+                .collect();
+            let first: f64 = (0..aux.lines).map(|j| aux.get(ch, 0, j).norm_sqr()).sum();
+            let total: f64 = rest.iter().sum();
+            if total <= 0.0 {
+                continue;
+            }
+            let m_eff = total * total / rest.iter().map(|v| v * v).sum::<f64>();
+            TransientCheck {
+                ratio: first / total,
+                critical: critical_ratio(m_eff, m_eff * (p - 1) as f64),
+                relative_db: db((first - total) / aux.lines as f64 / line_power),
+                one_period: false,
+                channel: ch,
+            }
+        };
+        if worst.is_none_or(|w| c.ratio / c.critical > w.ratio / w.critical) {
+            worst = Some(c);
+        }
+    }
+    worst
+}
+
 /// Stream one record into period spectra of `columns` at the lines `ks` (and the report's
 /// `extra` bins).
 fn collect(
@@ -81,7 +218,11 @@ fn collect(
         NoiseEstimate::Bins => p.noise_bins,
         NoiseEstimate::Periods => 0,
     };
-    let mut collector = PeriodCollector::new(n, ks, idx.len(), p.transient_periods, noise_bins);
+    // the lines, then the non-excited bins next to them (one-period noise, transient check)
+    let aux_bins = noise_candidates(ex, ks, 2 * p.noise_bins, p.noise_lines.as_deref())?;
+    let all_bins: Vec<usize> = ks.iter().chain(&aux_bins).copied().collect();
+    let mut collector = PeriodCollector::new(n, &all_bins, idx.len(), p.transient_periods, noise_bins);
+    let hint = "; with one period per record give --transient-periods 0 (the noise then comes from the non-excited bins)";
     if noise_bins > 0 {
         // the noise bins weight each period by its position in the record: count first
         let rows = src.count_rows(&idx, Some(fs.unwrap_or(ex.grid.fs_hz)))?;
@@ -93,12 +234,14 @@ fn collect(
             )));
         }
         let kept = (rows / n).saturating_sub(p.transient_periods);
-        if kept < 2 {
+        if kept < 1 {
             return Err(Error::data(format!(
-                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
                 rows / n,
-                p.transient_periods
-            )));
+                p.transient_periods,
+                if rows / n == 1 { hint } else { "" }
+            ))
+            .with_field("transient_periods"));
         }
         collector.set_kept_periods(kept);
     }
@@ -131,11 +274,27 @@ fn collect(
             timing.fs_hz, ex.grid.fs_hz
         )));
     }
-    let spectra = collector.finish().map_err(|e| e.context(&name))?;
+    let all = collector.finish().map_err(|e| e.context(&name))?;
+    let nk = ks.len();
+    let aux = all.select(&(nk..all.lines).collect::<Vec<_>>());
+    let mut spectra = all.select(&(0..nk).collect::<Vec<_>>());
+    if spectra.periods == 1 {
+        if p.noise == NoiseEstimate::Periods {
+            return Err(Error::data(format!(
+                "{name}: 1 period of {n} samples after {} transient period(s): the spread over periods needs at least 2 (--noise-estimate bins takes the noise from the non-excited bins)",
+                p.transient_periods
+            ))
+            .with_field("noise"));
+        }
+        spectra = spectra
+            .with_neighbour_noise(ks, &aux, &aux_bins, 2 * p.noise_bins)
+            .map_err(|e| e.context(&name))?;
+    }
+    let transient = transient_check(&spectra, &aux);
     let extra = extra_collector.map(|x| x.finish()).transpose().map_err(|e| e.context(&name))?;
     let used = row_no.saturating_sub(skip_rows).max(1) as f64;
     let op_means = p.op_mean.iter().cloned().zip(op_sums).map(|(k, s)| (k, s / used, used)).collect();
-    Ok(Collected { spectra, extra, sha256: src.sha256_hex()?, op_means })
+    Ok(Collected { spectra, extra, sha256: src.sha256_hex()?, op_means, transient })
 }
 
 /// Groups of one line per input of a zippered design (each group a virtual experiment).
@@ -334,6 +493,37 @@ pub(super) fn estimate(
             }
         }
         extras.push(got.extra);
+        if let Some(t) = got.transient {
+            let what = &columns[t.channel];
+            if t.one_period {
+                let msg = format!(
+                    "{}: one period — a smooth (transient) component in the non-excited bins next to the lines of '{what}' at {:.1} dB relative to the noise, {:.0} dB relative to the lines (F = {:.2}, noise alone stays below {:.2})",
+                    names[k],
+                    t.level_db(),
+                    t.relative_db,
+                    t.ratio,
+                    t.critical
+                );
+                if t.failed() {
+                    notes.warn(format!("{msg}: the record is not in steady state; remove the transient (--transient-degree 1) or measure more periods"));
+                } else {
+                    notes.info(msg);
+                }
+            } else {
+                let msg = format!(
+                    "{}: the first kept period's level at the non-excited bins of '{what}' is {:+.1} dB relative to the later periods' (steady state: 0 dB; noise alone stays below {:+.1} dB), its excess {:.0} dB relative to the lines",
+                    names[k],
+                    t.level_db(),
+                    10.0 * t.critical.log10(),
+                    t.relative_db
+                );
+                if t.failed() {
+                    notes.warn(format!("{msg}: the record is not in steady state at its start; discard more transient periods (--transient-periods) or remove the transient (--transient-degree 1)"));
+                } else {
+                    notes.info(msg);
+                }
+            }
+        }
         let spectra = got.spectra;
         notes.info(format!(
             "{}: {} period(s) of {} samples after {} transient period(s)",

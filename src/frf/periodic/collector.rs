@@ -98,11 +98,11 @@ impl PeriodCollector {
         }
     }
 
-    /// Finish: the record must hold a whole number of periods and at least `transient + 2`
-    /// of them (two kept periods are the minimum for a variance).
+    /// Finish: the record must hold a whole number of periods and at least `transient + 1`
+    /// of them (one kept period needs its noise from non-excited bins).
     ///
     /// # Errors
-    /// A record that is not a whole number of periods, or that keeps fewer than 2 periods after the
+    /// A record that is not a whole number of periods, or that keeps no period after the
     /// transient.
     pub fn finish(self) -> Result<PeriodSpectra> {
         let rows = self.seen * self.n + self.fill;
@@ -113,9 +113,9 @@ impl PeriodCollector {
             ))
             .with_field("period_samples"));
         }
-        if self.seen < self.skip + 2 {
+        if self.seen < self.skip + 1 {
             return Err(Error::data(format!(
-                "{} period(s) of {} samples, but {} transient period(s) are discarded and at least 2 must remain to estimate the noise",
+                "{} period(s) of {} samples, but {} transient period(s) are discarded and none remains",
                 self.seen, self.n, self.skip
             )));
         }
@@ -136,10 +136,11 @@ impl PeriodCollector {
             Some(noise_bins(acc, self.n, periods, &self.bins, channels))
         };
         let data = self.out.into_iter().flatten().collect();
-        let mut spec = PeriodSpectra::new(channels, periods, lines, data);
-        spec.noise_dof = noise.as_ref().map_or(0.0, |n| n.0 as f64);
-        spec.noise = noise;
-        Ok(spec)
+        let spec = PeriodSpectra::new(channels, periods, lines, data);
+        Ok(match noise {
+            Some((m, values)) if m > 0 => spec.with_record_noise(m, values),
+            _ => spec,
+        })
     }
 }
 

@@ -108,7 +108,10 @@ fn residual_cov(
             let w: Vec<_> = (0..m2)
                 .map(|j| residual(&|c| exp.noise_bin(c, line, j), &|c| exp.noise_bin(c, line, j)))
                 .collect();
-            MeanCov { cov: outer(&w) * C64::new(exp.noise_scale / exp.noise_dof, 0.0), dof: exp.noise_dof }
+            MeanCov {
+                cov: outer(&w) * C64::new(exp.noise_scale(line) / exp.noise_dof(), 0.0),
+                dof: exp.noise_dof(),
+            }
         }
     }
 }

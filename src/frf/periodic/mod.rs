@@ -61,8 +61,25 @@ use crate::C64;
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 
+/// Noise bins of every channel and line: `m` values per (channel, line) at known offsets
+/// from the line (in bins of the full-record DFT), with their degrees of freedom and the
+/// factor by which their covariance is inflated (per line).
+#[derive(Debug, Clone, PartialEq)]
+struct NoiseBins {
+    m: usize,
+    /// `[channel][line][bin]`, scaled like the period mean.
+    values: Vec<C64>,
+    /// `[line][bin]`: offset of each bin from its line, in full-record bins.
+    offsets: Vec<f64>,
+    /// Per line: `1`, or `1 + h` after a transient fit.
+    scale: Vec<f64>,
+    /// `m`, or `m − degree − 1` after a transient fit.
+    dof: f64,
+}
+
 /// Per-period spectra of one experiment at the lines, `[channel][period][line]`, and
-/// optionally the full-record noise bins next to each line.
+/// optionally the noise bins next to each line: the full-record non-excited bins `kP ± d`
+/// (two or more periods), or the nearest non-excited bins of the period DFT (one period).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PeriodSpectra {
     /// Number of channels.
@@ -72,13 +89,7 @@ pub struct PeriodSpectra {
     /// Number of lines.
     pub lines: usize,
     data: Vec<C64>,
-    /// Noise bins per line: `2D` values `[channel][line][bin]` (bins `kP+1..kP+D`, then
-    /// `kP−1..kP−D`), scaled like the period mean.
-    noise: Option<(usize, Vec<C64>)>,
-    /// Degrees of freedom of the noise bins (`2D`, less after a transient fit) and the factor
-    /// by which their covariance is inflated (1, or `1 + h` after a transient fit).
-    noise_dof: f64,
-    noise_scale: f64,
+    noise: Option<NoiseBins>,
 }
 
 impl PeriodSpectra {
@@ -88,24 +99,103 @@ impl PeriodSpectra {
     /// If `data` does not hold `channels·periods·lines` values.
     pub fn new(channels: usize, periods: usize, lines: usize, data: Vec<C64>) -> Self {
         assert_eq!(data.len(), channels * periods * lines);
-        PeriodSpectra { channels, periods, lines, data, noise: None, noise_dof: 0.0, noise_scale: 1.0 }
+        PeriodSpectra { channels, periods, lines, data, noise: None }
     }
-    /// Number of full-record noise bins per line (`2D`, 0 without).
+
+    /// Attach full-record noise bins `[channel][line][bin]`, `m = 2D` per line at the offsets
+    /// `+1..+D, −1..−D`.
+    fn with_record_noise(mut self, m: usize, values: Vec<C64>) -> Self {
+        let d = m / 2;
+        let one: Vec<f64> = (1..=d).map(|r| r as f64).chain((1..=d).map(|r| -(r as f64))).collect();
+        let offsets = (0..self.lines).flat_map(|_| one.iter().copied()).collect();
+        self.noise = Some(NoiseBins { m, values, offsets, scale: vec![1.0; self.lines], dof: m as f64 });
+        self
+    }
+
+    /// One-period spectra with the noise taken from non-excited bins of the same period DFT:
+    /// `self` holds one period at the lines (DFT bins `line_bins`), `aux` one period at the
+    /// non-excited bins `aux_bins`; each line gets the `m` bins of `aux_bins` nearest to it
+    /// (ties to the lower bin). For a smooth noise spectrum the noise DFT at those bins has the
+    /// covariance of the noise at the line and there the periodic signal is zero (a linear
+    /// system does not respond at unexcited lines), so they estimate the line's noise with
+    /// `m` complex degrees of freedom — the one-period form of the noise estimate of Pintelon,
+    /// Vandersteen, Schoukens & Rolain (2011, MSSP 25(8)) and of Pintelon & Schoukens (2012,
+    /// §7.2.3: noise from the non-excited lines of an odd multisine). Even non-excited bins of
+    /// an odd design also carry even nonlinear distortion, which is then counted as noise.
+    ///
+    /// # Errors
+    /// Spectra of more than one period, mismatched channels or bins, or fewer than `m`
+    /// non-excited bins.
+    pub fn with_neighbour_noise(
+        mut self,
+        line_bins: &[usize],
+        aux: &PeriodSpectra,
+        aux_bins: &[usize],
+        m: usize,
+    ) -> Result<PeriodSpectra> {
+        if self.periods != 1 || aux.periods != 1 || aux.channels != self.channels {
+            return Err(Error::usage("neighbour noise bins are for one-period spectra"));
+        }
+        if line_bins.len() != self.lines || aux_bins.len() != aux.lines {
+            return Err(Error::usage("one DFT bin per line and per non-excited bin is needed"));
+        }
+        if m == 0 || aux_bins.len() < m {
+            return Err(Error::data(format!(
+                "one period per record: the noise comes from the non-excited bins, but the design leaves {} of them and {m} are needed per line (excite fewer lines, or lower the noise bins)",
+                aux_bins.len()
+            ))
+            .with_field("noise_bins"));
+        }
+        let mut values = vec![C64::new(0.0, 0.0); self.channels * self.lines * m];
+        let mut offsets = Vec::with_capacity(self.lines * m);
+        for (l, &k) in line_bins.iter().enumerate() {
+            let mut near: Vec<usize> = (0..aux_bins.len()).collect();
+            near.sort_by_key(|&j| (aux_bins[j].abs_diff(k), aux_bins[j]));
+            near.truncate(m);
+            near.sort_unstable();
+            for (i, &j) in near.iter().enumerate() {
+                offsets.push(aux_bins[j] as f64 - k as f64);
+                for ch in 0..self.channels {
+                    values[(ch * self.lines + l) * m + i] = aux.get(ch, 0, j);
+                }
+            }
+        }
+        self.noise = Some(NoiseBins { m, values, offsets, scale: vec![1.0; self.lines], dof: m as f64 });
+        Ok(self)
+    }
+
+    /// Number of noise bins per line (`2D`, 0 without).
     pub fn noise_bins(&self) -> usize {
-        self.noise.as_ref().map_or(0, |n| n.0)
+        self.noise.as_ref().map_or(0, |n| n.m)
     }
-    /// Degrees of freedom of the noise-bin covariance (`2D`, or `2D − degree − 1` after a
-    /// transient fit; 0 without noise bins).
+    /// Degrees of freedom of the noise-bin covariance (the number of bins, or that less
+    /// `degree + 1` after a transient fit; 0 without noise bins).
     pub fn noise_dof(&self) -> f64 {
-        self.noise_dof
+        self.noise.as_ref().map_or(0.0, |n| n.dof)
     }
-    /// Full-record noise bin `j` of `channel` next to `line`.
+    /// Factor by which the noise bins' covariance is inflated at `line` (1, or `1 + h` after a
+    /// transient fit).
+    ///
+    /// # Panics
+    /// If the spectra carry no noise bins.
+    pub fn noise_scale(&self, line: usize) -> f64 {
+        self.noise.as_ref().expect("noise bins collected").scale[line]
+    }
+    /// Noise bin `j` of `channel` next to `line`.
     ///
     /// # Panics
     /// If the spectra carry no noise bins, or `j` is out of range.
     pub fn noise_bin(&self, channel: usize, line: usize, j: usize) -> C64 {
-        let (m, v) = self.noise.as_ref().expect("noise bins collected");
-        v[(channel * self.lines + line) * m + j]
+        let n = self.noise.as_ref().expect("noise bins collected");
+        n.values[(channel * self.lines + line) * n.m + j]
+    }
+    /// Offset of noise bin `j` from `line`, in bins of the full-record DFT.
+    ///
+    /// # Panics
+    /// If the spectra carry no noise bins, or `j` is out of range.
+    pub fn noise_offset(&self, line: usize, j: usize) -> f64 {
+        let n = self.noise.as_ref().expect("noise bins collected");
+        n.offsets[line * n.m + j]
     }
     /// Spectrum of `channel` in `period` at `line`.
     pub fn get(&self, channel: usize, period: usize, line: usize) -> C64 {
@@ -115,53 +205,79 @@ impl PeriodSpectra {
     pub fn mean(&self, channel: usize, line: usize) -> C64 {
         (0..self.periods).map(|p| self.get(channel, p, line)).sum::<C64>() / self.periods as f64
     }
+    /// The spectra of the lines `pick` (indices, in that order), noise bins included.
+    ///
+    /// # Panics
+    /// If an index is out of range.
+    pub fn select(&self, pick: &[usize]) -> PeriodSpectra {
+        let lines = pick.len();
+        let mut data = Vec::with_capacity(self.channels * self.periods * lines);
+        for ch in 0..self.channels {
+            for p in 0..self.periods {
+                data.extend(pick.iter().map(|&l| self.get(ch, p, l)));
+            }
+        }
+        let noise = self.noise.as_ref().map(|n| {
+            let mut values = Vec::with_capacity(self.channels * lines * n.m);
+            for ch in 0..self.channels {
+                for &l in pick {
+                    let base = (ch * self.lines + l) * n.m;
+                    values.extend_from_slice(&n.values[base..base + n.m]);
+                }
+            }
+            NoiseBins {
+                m: n.m,
+                values,
+                offsets: pick
+                    .iter()
+                    .flat_map(|&l| n.offsets[l * n.m..(l + 1) * n.m].iter().copied())
+                    .collect(),
+                scale: pick.iter().map(|&l| n.scale[l]).collect(),
+                dof: n.dof,
+            }
+        });
+        PeriodSpectra { channels: self.channels, periods: self.periods, lines, data, noise }
+    }
 
     /// Remove the transient (leakage) term from every line: fit a polynomial of `degree` in the
-    /// bin offset `r` to the full-record noise bins `kP ± 1..D` of each channel, evaluate it at
-    /// `r = 0` and subtract it from the line (the periodic-data form of the local polynomial
-    /// method, Pintelon, Vandersteen, Schoukens & Rolain 2011, MSSP 25(8)). The fit's
-    /// residuals become the noise bins, with `2D − degree − 1` degrees of freedom, and the
-    /// noise covariance is inflated by `1 + h`, `h = e₀ᵀ(AᵀA)⁻¹e₀` the variance the subtracted
-    /// estimate adds (`A` the Vandermonde matrix of the offsets). With the transient removed,
-    /// records that start from rest can be used without discarding periods.
+    /// bin offset `r` to the noise bins of each channel (full-record bins `kP ± 1..D`, or the
+    /// non-excited neighbours of a one-period record), evaluate it at `r = 0` and subtract it
+    /// from the line (the periodic-data form of the local polynomial method, Pintelon,
+    /// Vandersteen, Schoukens & Rolain 2011, MSSP 25(8)). The fit's residuals become the noise
+    /// bins, with `m − degree − 1` degrees of freedom, and the noise covariance at the line is
+    /// inflated by `1 + h`, `h = e₀ᵀ(AᵀA)⁻¹e₀` the variance the subtracted estimate adds (`A`
+    /// the Vandermonde matrix of the line's offsets). With the transient removed, records that
+    /// start from rest can be used without discarding periods.
     ///
     /// # Errors
     /// Spectra without noise bins, or too few of them for the degree.
     pub fn with_transient_removed(&self, degree: usize) -> Result<PeriodSpectra> {
-        let Some((m, bins)) = &self.noise else {
-            return Err(Error::usage("transient removal needs the full-record noise bins"));
+        let Some(noise) = &self.noise else {
+            return Err(Error::usage("transient removal needs the noise bins"));
         };
-        let d = m / 2;
+        let m = noise.m;
         let np = degree + 1;
-        if *m <= np {
+        if m <= np {
             return Err(Error::usage(format!(
                 "a transient polynomial of degree {degree} needs more than {np} noise bins per line; {m} were collected (raise the noise bins or lower the degree)"
             ))
             .with_field("noise_bins"));
         }
-        let offsets: Vec<f64> = (1..=d).map(|r| r as f64).chain((1..=d).map(|r| -(r as f64))).collect();
-        let a = DMatrix::<f64>::from_fn(*m, np, |i, s| offsets[i].powi(s as i32));
-        let ata_inv = (a.transpose() * &a)
-            .try_inverse()
-            .ok_or_else(|| Error::numerical("transient fit is singular"))?;
-        let h = ata_inv[(0, 0)];
-        let proj = &a * &ata_inv * a.transpose(); // hat matrix
         let mut data = self.data.clone();
-        let mut resid = bins.clone();
-        for ch in 0..self.channels {
-            for l in 0..self.lines {
+        let mut resid = noise.values.clone();
+        let mut scale = noise.scale.clone();
+        for l in 0..self.lines {
+            let fit = PolyFit::new(&noise.offsets[l * m..(l + 1) * m], degree)?;
+            scale[l] *= 1.0 + fit.h;
+            for ch in 0..self.channels {
                 let base = (ch * self.lines + l) * m;
-                let z: Vec<C64> = bins[base..base + m].to_vec();
-                // t0 = e0ᵀ (AᵀA)⁻¹ Aᵀ z
-                let t0: C64 =
-                    (0..*m).map(|i| (0..np).map(|s| ata_inv[(0, s)] * a[(i, s)]).sum::<f64>() * z[i]).sum();
+                let z = &noise.values[base..base + m];
+                let t0 = fit.at_zero(z);
                 for p in 0..self.periods {
                     data[(ch * self.periods + p) * self.lines + l] -= t0;
                 }
-                for i in 0..*m {
-                    let fit: C64 = (0..*m).map(|j| proj[(i, j)] * z[j]).sum();
-                    resid[base + i] = z[i] - fit;
-                }
+                let r = fit.residual(z);
+                resid[base..base + m].copy_from_slice(&r);
             }
         }
         Ok(PeriodSpectra {
@@ -169,10 +285,72 @@ impl PeriodSpectra {
             periods: self.periods,
             lines: self.lines,
             data,
-            noise: Some((*m, resid)),
-            noise_dof: (*m - np) as f64,
-            noise_scale: 1.0 + h,
+            noise: Some(NoiseBins {
+                m,
+                values: resid,
+                offsets: noise.offsets.clone(),
+                scale,
+                dof: noise.dof - np as f64,
+            }),
         })
+    }
+
+    /// Transient check of a one-period record: per line and channel `ch`, a polynomial of
+    /// degree 1 in the offset is fitted to the noise bins; a transient (leakage) term is smooth
+    /// in frequency and shows up as explained energy, noise does not. Returns
+    /// `F = (E/q)/(R/(m − q))` pooled over the lines (E the explained, R the residual energy,
+    /// `q = 2` parameters per line) and its degrees of freedom `(qL, (m − q)L)` in complex
+    /// units; under steady state `F ≈ 1` (F-distributed), and `F − 1` estimates the transient's
+    /// energy at the bins relative to the noise; also the noise power per bin `R/(m − q)L`.
+    /// `None` with fewer than 3 noise bins.
+    pub fn smooth_leakage(&self, ch: usize) -> Option<(f64, f64, f64, f64)> {
+        let noise = self.noise.as_ref()?;
+        let m = noise.m;
+        let q = 2;
+        if m <= q {
+            return None;
+        }
+        let (mut e, mut r) = (0.0, 0.0);
+        for l in 0..self.lines {
+            let fit = PolyFit::new(&noise.offsets[l * m..(l + 1) * m], q - 1).ok()?;
+            let base = (ch * self.lines + l) * m;
+            let z = &noise.values[base..base + m];
+            let res = fit.residual(z);
+            let total: f64 = z.iter().map(|v| v.norm_sqr()).sum();
+            let rr: f64 = res.iter().map(|v| v.norm_sqr()).sum();
+            e += total - rr;
+            r += rr;
+        }
+        let (d1, d2) = ((q * self.lines) as f64, ((m - q) * self.lines) as f64);
+        (r > 0.0).then(|| ((e / d1) / (r / d2), d1, d2, r / d2))
+    }
+}
+
+/// Least-squares polynomial in the bin offset through `m` complex values.
+struct PolyFit {
+    /// `(AᵀA)⁻¹Aᵀ` row 0: the weights that give the value at offset 0.
+    w0: Vec<f64>,
+    /// Hat matrix `A(AᵀA)⁻¹Aᵀ`.
+    hat: DMatrix<f64>,
+    /// `e₀ᵀ(AᵀA)⁻¹e₀`.
+    h: f64,
+}
+
+impl PolyFit {
+    fn new(offsets: &[f64], degree: usize) -> Result<PolyFit> {
+        let (m, np) = (offsets.len(), degree + 1);
+        let a = DMatrix::<f64>::from_fn(m, np, |i, s| offsets[i].powi(s as i32));
+        let ata_inv = (a.transpose() * &a)
+            .try_inverse()
+            .ok_or_else(|| Error::numerical("transient fit is singular"))?;
+        let w = &ata_inv * a.transpose();
+        Ok(PolyFit { w0: w.row(0).iter().copied().collect(), hat: &a * w, h: ata_inv[(0, 0)] })
+    }
+    fn at_zero(&self, z: &[C64]) -> C64 {
+        self.w0.iter().zip(z).map(|(w, v)| v * *w).sum()
+    }
+    fn residual(&self, z: &[C64]) -> Vec<C64> {
+        (0..z.len()).map(|i| z[i] - (0..z.len()).map(|j| z[j] * self.hat[(i, j)]).sum::<C64>()).collect()
     }
 }
 

@@ -80,29 +80,5 @@ pub fn zipper_regroup(spec: &PeriodSpectra, groups: &[Vec<usize>]) -> Result<Vec
     if n == 0 || groups.iter().any(|g| g.len() != n || g.iter().any(|&l| l >= spec.lines)) {
         return Err(Error::usage("zipper groups need one valid line per input"));
     }
-    Ok((0..n)
-        .map(|e| {
-            let lines = groups.len();
-            let mut data = Vec::with_capacity(spec.channels * spec.periods * lines);
-            for ch in 0..spec.channels {
-                for p in 0..spec.periods {
-                    data.extend(groups.iter().map(|g| spec.get(ch, p, g[e])));
-                }
-            }
-            let mut out = PeriodSpectra::new(spec.channels, spec.periods, lines, data);
-            if let Some((m, bins)) = &spec.noise {
-                let mut nb = Vec::with_capacity(spec.channels * lines * m);
-                for ch in 0..spec.channels {
-                    for g in groups {
-                        let base = (ch * spec.lines + g[e]) * m;
-                        nb.extend_from_slice(&bins[base..base + m]);
-                    }
-                }
-                out.noise = Some((*m, nb));
-                out.noise_dof = spec.noise_dof;
-                out.noise_scale = spec.noise_scale;
-            }
-            out
-        })
-        .collect())
+    Ok((0..n).map(|e| spec.select(&groups.iter().map(|g| g[e]).collect::<Vec<_>>())).collect())
 }

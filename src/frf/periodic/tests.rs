@@ -402,11 +402,11 @@ fn record_length_and_period_count_are_checked() {
         "{e}"
     );
     let mut c = PeriodCollector::new(10, &[1], 1, 1, 0);
-    for _ in 0..20 {
+    for _ in 0..10 {
         c.push(&[1.0]);
     }
     let e = c.finish().unwrap_err().to_string();
-    assert!(e.contains("1 transient period(s) are discarded and at least 2 must remain"), "{e}");
+    assert!(e.contains("1 transient period(s) are discarded and none remains"), "{e}");
 }
 
 #[test]
@@ -435,4 +435,168 @@ fn singular_lines_are_named_or_dropped() {
     assert_eq!(est.dropped.len(), 1);
     assert_eq!(est.kept.len(), ks.len());
     let _ = spec;
+}
+
+/// One period of `(y, u)` at the odd lines `ks`, with the noise from the even bins next to
+/// them (what `estimate-frf` does for a one-period record).
+fn one_period(y: &[f64], u: &[f64], n: usize, ks: &[usize], d: usize) -> PeriodSpectra {
+    let top = (n - 1) / 2;
+    let even: Vec<usize> = (1..=top).filter(|k| k % 2 == 0).collect();
+    let bins: Vec<usize> = ks.iter().chain(&even).copied().collect();
+    let mut c = PeriodCollector::new(n, &bins, 2, 0, 0);
+    for (a, b) in y.iter().zip(u) {
+        c.push(&[*a, *b]);
+    }
+    let all = c.finish().unwrap();
+    let lines = all.select(&(0..ks.len()).collect::<Vec<_>>());
+    let aux = all.select(&(ks.len()..bins.len()).collect::<Vec<_>>());
+    lines.with_neighbour_noise(ks, &aux, &even, 2 * d).unwrap()
+}
+
+/// Periodic steady state of the §3.9.1 plant driven by `r` (one period of `n` samples).
+fn steady_period(r: &[f64], noise_y: f64, noise_u: f64, cubic: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut cfg = SimConfig::noise_free(1, 1);
+    cfg.output_noise_std = vec![noise_y];
+    cfg.input_noise_std = vec![noise_u];
+    cfg.output_cubic = vec![cubic];
+    cfg.seed = seed;
+    let n = r.len();
+    if cubic == 0.0 {
+        cfg.start = Start::Periodic { period: n };
+        let out = simulate(&second_order(), None, &[r.to_vec()], &cfg).unwrap();
+        return (out.y[0].clone(), out.u[0].clone());
+    }
+    // the periodic start is for linear loops: settle for 8 periods (the slowest pole decays
+    // by e^{-40} in them), keep the last
+    let long: Vec<f64> = (0..9 * n).map(|i| r[i % n]).collect();
+    let out = simulate(&second_order(), None, &[long], &cfg).unwrap();
+    (out.y[0][8 * n..].to_vec(), out.u[0][8 * n..].to_vec())
+}
+
+#[test]
+fn one_period_std_and_discs_have_their_nominal_coverage() {
+    // 400 one-period records of an odd multisine in steady state, noise on input and output:
+    // the noise from the 6 even bins next to each line (6 complex dof) must give std and
+    // 95 % discs that cover the true G at their nominal rates
+    let n = 500;
+    let ks: Vec<usize> = (1..=99).step_by(2).collect();
+    let r = multisine(n, &ks);
+    let truth = g_true_siso(&ks);
+    let ch = Channels { ny: 1, nu: 1, nr: 0 };
+    let nm = names(&ks, 0.1);
+    let (mut in_disc, mut in_std, mut total, mut z2) = (0usize, 0usize, 0usize, 0.0);
+    for seed in 0..400u64 {
+        let (y, u) = steady_period(&r, 2e-3, 5e-4, 0.0, seed);
+        let spec = one_period(&y, &u, n, &ks, 3);
+        assert_eq!(spec.noise_dof(), 6.0);
+        let est = estimate(&[spec], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+        for (l, g) in truth.iter().enumerate() {
+            let e = (est.g.value[l][(0, 0)] - g).norm();
+            let sd = est.g.std[l][(0, 0)];
+            in_disc += (e <= est.g.radius[l][(0, 0)]) as usize;
+            in_std += (e <= sd) as usize;
+            total += 1;
+            z2 += e * e / (sd * sd);
+        }
+    }
+    let disc = in_disc as f64 / total as f64;
+    let std = in_std as f64 / total as f64;
+    // |e|²/σ̂² ~ F(2, 2ν): P(|e| ≤ σ̂) = 1 − (1 + 1/ν)^(−ν) = 0.6034 for ν = 6
+    let nominal_std = 1.0 - (1.0 + 1.0 / 6.0f64).powf(-6.0);
+    eprintln!(
+        "one period: disc coverage {disc:.4} (0.95), std coverage {std:.4} ({nominal_std:.4}), mean |e|²/σ̂² {:.3} (ν/(ν−1) = 1.2)",
+        z2 / total as f64
+    );
+    assert!((disc - 0.95).abs() < 0.03 * 0.95, "95 % disc coverage {disc}");
+    assert!((std - nominal_std).abs() < 0.03 * nominal_std, "std coverage {std} vs {nominal_std}");
+}
+
+#[test]
+fn one_period_smooth_leakage_flags_a_record_from_rest_and_not_a_steady_one() {
+    let n = 500;
+    let ks: Vec<usize> = (1..=99).step_by(2).collect();
+    let r = multisine(n, &ks);
+    let mut false_alarms = 0;
+    for seed in 0..50u64 {
+        let (y, u) = steady_period(&r, 2e-3, 0.0, 0.0, seed);
+        let (f, d1, d2, _) = one_period(&y, &u, n, &ks, 3).smooth_leakage(0).unwrap();
+        // the pooled F has mean d2/(d2 − 1) ≈ 1 under steady state
+        false_alarms += (f > (3.09 * (1.0 / d1 + 1.0 / d2).sqrt()).exp()) as usize;
+    }
+    assert!(false_alarms <= 2, "{false_alarms} of 50 steady records flagged");
+    // the same period simulated from rest: the transient leaks into the even bins
+    let mut cfg = SimConfig::noise_free(1, 1);
+    cfg.output_noise_std = vec![1e-5];
+    let out = simulate(&second_order(), None, &[r.clone()], &cfg).unwrap();
+    let (f, _, _, _) = one_period(&out.y[0], &out.u[0], n, &ks, 3).smooth_leakage(0).unwrap();
+    assert!(f > 10.0, "from rest: F = {f}");
+    // and the degree-1 transient fit then recovers G better than leaving it
+    let truth = g_true_siso(&ks);
+    let ch = Channels { ny: 1, nu: 1, nr: 0 };
+    let nm = names(&ks, 0.1);
+    let spec = one_period(&out.y[0], &out.u[0], n, &ks, 3);
+    let raw = estimate(&[spec.clone()], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+    let fixed =
+        estimate(&[spec.with_transient_removed(1).unwrap()], ch, &Method::Direct, &nm, &Options::default())
+            .unwrap();
+    let err = |e: &Estimate| {
+        truth
+            .iter()
+            .enumerate()
+            .map(|(l, g)| (e.g.value[l][(0, 0)] - g).norm() / g.norm())
+            .fold(0.0, f64::max)
+    };
+    assert!(err(&fixed) < 0.2 * err(&raw), "transient fit: {} vs {}", err(&fixed), err(&raw));
+}
+
+#[test]
+fn robust_method_on_one_period_realisations_separates_noise_and_nonlinear_variance() {
+    // M = 10 random-phase odd multisines, one steady period each, through the plant with a
+    // static cubic on the output (odd: its distortion falls on odd bins only, so the even
+    // noise bins see noise alone)
+    use crate::signal::multisine::random_phases;
+    let n = 500;
+    let ks: Vec<usize> = (1..=99).step_by(2).collect();
+    let nm = names(&ks, 0.1);
+    let ch = Channels { ny: 1, nu: 1, nr: 0 };
+    let m = 10u64;
+    let run = |cubic: f64, noise: f64, seed: u64| -> Robust {
+        let parts: Vec<Estimate> = (0..m)
+            .map(|k| {
+                let a = vec![1.0; ks.len()];
+                let x = synthesize(n, &ks, &a, &random_phases(ks.len(), 1000 * seed + k));
+                let peak = x.iter().fold(0.0f64, |q, v| q.max(v.abs()));
+                let r: Vec<f64> = x.iter().map(|v| 20.0 * v / peak).collect();
+                let (y, u) = steady_period(&r, noise, 0.0, cubic, 7 * seed + k);
+                estimate(&[one_period(&y, &u, n, &ks, 3)], ch, &Method::Direct, &nm, &Options::default())
+                    .unwrap()
+            })
+            .collect();
+        robust(&parts, 0.95).unwrap()
+    };
+    let mean_sq = |v: &[DMatrix<f64>]| v.iter().map(|s| s[(0, 0)].powi(2)).sum::<f64>() / v.len() as f64;
+    // noise only: total variance ≈ noise variance (60 lines, each F(18, 120)-like)
+    let lin = run(0.0, 2e-4, 1);
+    let ratio = mean_sq(&lin.bla.std) / mean_sq(&lin.noise_std);
+    assert!((0.8..1.25).contains(&ratio), "noise only: total/noise variance {ratio}");
+    // cubic, no noise: the spread over realisations is the nonlinear variance alone
+    let nl_truth = mean_sq(&run(2.0, 0.0, 2).bla.std);
+    let cubic = run(2.0, 2e-4, 2);
+    let nl = mean_sq(&cubic.nonlinear_std);
+    let noise = mean_sq(&cubic.noise_std);
+    eprintln!(
+        "one-period robust: noise-only total/noise {ratio:.3}; cubic NL var {nl:.3e} (noise-free spread {nl_truth:.3e}), noise var {noise:.3e} (noise-only run {:.3e})",
+        mean_sq(&lin.noise_std)
+    );
+    assert!(nl > 10.0 * noise, "cubic: nonlinear {nl:.3e} vs noise {noise:.3e}");
+    assert!(
+        (nl / nl_truth - 1.0).abs() < 0.25,
+        "nonlinear variance {nl:.3e} vs noise-free spread {nl_truth:.3e}"
+    );
+    // the noise estimate is not inflated by the odd distortion
+    let noise_lin = mean_sq(&lin.noise_std);
+    assert!(
+        (noise / noise_lin - 1.0).abs() < 0.25,
+        "noise variance with cubic {noise:.3e} vs without {noise_lin:.3e}"
+    );
 }

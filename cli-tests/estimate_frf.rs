@@ -326,7 +326,7 @@ fn report_shows_odd_distortion_at_odd_detection_lines_only_for_a_cubic_plant() {
             "simulate --plant g.json --reference sig.csv --noise 0.0001 --seed 2 {cubic} -o {name}.csv"
         ))
         .success();
-        let d = t.cmd(&format!("estimate-frf {name}.csv --signal sig.json --inputs u --outputs y --method direct --report {name}.json -o {name}-g.json")).success();
+        let d = t.cmd(&format!("estimate-frf {name}.csv --signal sig.json --inputs u --outputs y --method direct --report {name}.json --distortion-threshold -60 -o {name}-g.json")).success();
         let rep = d.json(&format!("{name}.json"));
         let y = &rep["experiments"][0]["channels"][0];
         assert_eq!(y["name"], "y");
@@ -346,6 +346,34 @@ fn report_shows_odd_distortion_at_odd_detection_lines_only_for_a_cubic_plant() {
     };
     let (lin_odd, lin_even) = ratio(&mut t, "", "lin");
     let (nl_odd, nl_even) = ratio(&mut t, "--output-cubic 10", "nl");
+    // the summary: linear plant linear; the cubic one odd, found above the excited band too
+    let schema = crate::formats::schema("estimate-report@1.json");
+    crate::formats::valid(&schema, &t.json("nl.json"), "report with a distortion summary");
+    let lin = &t.json("lin.json")["experiments"][0];
+    assert_eq!(lin["distortion"][0]["verdict"], "linear", "{}", lin["distortion"][0]["reason"]);
+    assert_eq!(lin["transient"]["steady"], true);
+    let nl = &t.json("nl.json")["experiments"][0]["distortion"][0];
+    assert_eq!(nl["verdict"], "odd-dominates", "{}", nl["reason"]);
+    assert!(nl.get("even_db").is_none(), "a cubic makes no even distortion: {nl}");
+    let bands = nl["bands"].as_array().unwrap();
+    let above = bands.last().unwrap();
+    assert_eq!(above["above_band"], true);
+    // 3 × the top line 9.9 Hz, capped below Nyquist (25 Hz)
+    assert!((above["f_hi_hz"].as_f64().unwrap() - 24.9).abs() < 1e-9, "{above}");
+    let top = &bands[bands.len() - 2];
+    let (odd, noise) = (top["odd_level"].as_f64().unwrap(), top["noise_level"].as_f64().unwrap());
+    assert!(odd > 10.0 * noise, "odd detection lines in the top band: odd {odd} vs noise {noise}");
+    let even = top["even_level"].as_f64().unwrap();
+    assert!(even < 2.0 * noise, "no even distortion: {even} vs noise {noise}");
+    // with a threshold above the odd level it is linear enough; the plot carries the verdict
+    let odd_db = nl["odd_db"].as_f64().unwrap();
+    t.cmd(&format!("estimate-frf nl.csv --signal sig.json --inputs u --outputs y --method direct --report nl2.json --distortion-threshold {} --distortion-plot d.svg -o nl2-g.json", odd_db + 5.0))
+        .success();
+    assert_eq!(t.json("nl2.json")["experiments"][0]["distortion"][0]["verdict"], "linear-enough");
+    let svg = String::from_utf8(t.bytes("d.svg")).unwrap();
+    assert!(svg.contains("linear enough") && svg.contains("odd non-excited"), "distortion plot");
+    t.cmd("estimate-frf nl.csv --signal sig.json --inputs u --outputs y --distortion-plot d.svg -o x.json")
+        .fails(2, &["--distortion-plot is drawn from the report"], &["x.json"]);
     eprintln!(
         "detection/noise medians: linear odd {lin_odd:.2} even {lin_even:.2}; cubic odd {nl_odd:.1} even {nl_even:.2}"
     );
@@ -706,4 +734,47 @@ fn csv_dialects_give_the_same_frf_and_errors_name_the_flag() {
         &["bare.csv", "a file without a header?", "(--csv-columns)"],
         &["x.json"],
     );
+}
+
+#[test]
+fn one_period_distortion_summary_finds_the_harmonics_above_the_band() {
+    // one steady period of a random-odd multisine up to 2 Hz through a cubic output: the odd
+    // harmonics land between 2 and 6 Hz; with one period odd is tested against the even bins
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 5 --lines 0.1:0.1:2 --line-set random-odd --phases random --seed 4 --peak 10 -o sig")
+        .success();
+    for (name, cubic) in [("lin", ""), ("nl", "--output-cubic 10")] {
+        // settled: 5 periods from rest (the periodic start is for linear loops), the last kept
+        t.cmd(&format!(
+            "simulate --plant g.json --reference sig.csv --noise 1e-5 --seed 1 {cubic} -o {name}-all.csv"
+        ))
+        .success();
+        let text = std::fs::read_to_string(t.path(&format!("{name}-all.csv"))).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let kept: Vec<&str> =
+            std::iter::once(lines[0]).chain(lines[lines.len() - 500..].iter().copied()).collect();
+        t.write(&format!("{name}.csv"), kept.join("\n") + "\n");
+    }
+    let run = |t: &mut Test, name: &str| -> Value {
+        t.cmd(&format!("estimate-frf {name}.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --report {name}-r.json -o {name}-g.json"))
+            .success()
+            .json(&format!("{name}-r.json"))
+    };
+    let lin = run(&mut t, "lin");
+    let d = &lin["experiments"][0]["distortion"][0];
+    assert_eq!(d["verdict"], "linear", "{}", d["reason"]);
+    assert!(d["reason"].as_str().unwrap().contains("even distortion is not separable"), "{d}");
+    assert_eq!(lin["experiments"][0]["periods"], 1);
+    assert_eq!(lin["experiments"][0]["transient"]["check"], "one-period");
+    let nl = run(&mut t, "nl");
+    let schema = crate::formats::schema("estimate-report@1.json");
+    crate::formats::valid(&schema, &lin, "one-period report");
+    crate::formats::valid(&schema, &nl, "one-period report with distortion");
+    let d = &nl["experiments"][0]["distortion"][0];
+    assert_eq!(d["verdict"], "odd-dominates", "{}", d["reason"]);
+    let above = d["bands"].as_array().unwrap().last().unwrap().clone();
+    assert_eq!(above["above_band"], true);
+    let (odd, even) = (above["odd_level"].as_f64().unwrap(), above["even_level"].as_f64().unwrap());
+    assert!(odd > 30.0 * even, "harmonics above the band: odd {odd} vs even {even}");
 }

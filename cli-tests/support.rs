@@ -69,6 +69,17 @@ impl Test {
         self.tmp.path().join(name)
     }
 
+    /// A JSON file of the test directory.
+    pub fn json(&self, name: &str) -> serde_json::Value {
+        let text = fs::read_to_string(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        serde_json::from_str(&text).unwrap()
+    }
+
+    /// A file of the test directory.
+    pub fn bytes(&self, name: &str) -> Vec<u8> {
+        fs::read(self.path(name)).unwrap()
+    }
+
     /// Run the binary with the arguments so far (they are then cleared).
     pub fn run(&mut self) -> Done {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"))

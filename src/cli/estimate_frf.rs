@@ -165,6 +165,18 @@ pub struct Args {
     /// Test the per-period estimates for normality (Lilliefors; Jarque–Bera from 30 periods)
     #[arg(long)]
     pub normality: bool,
+    /// The report's non-excited bins reach up to H times the highest excited line (where an
+    /// odd design's distortion harmonics land)
+    #[arg(long, value_name = "H", default_value_t = 3)]
+    pub detect_harmonic: usize,
+    /// Odd designs: detected distortion this far (dB) or more below the output at the excited
+    /// lines is "linear enough"
+    #[arg(long, value_name = "DB", default_value_t = -40.0, allow_hyphen_values = true)]
+    pub distortion_threshold: f64,
+    /// Nonlinear-distortion plot (SVG) of an odd or random-odd design: output at the excited,
+    /// odd and even bins and the noise level, with the verdict (needs --report)
+    #[arg(long, value_name = "FILE")]
+    pub distortion_plot: Option<PathBuf>,
     /// Convergence e_R(m) of eq. (4.4) for m = 1..P: writes STEM.json and STEM.svg
     #[arg(long, value_name = "STEM")]
     pub convergence: Option<PathBuf>,
@@ -338,6 +350,9 @@ impl Args {
         if self.normality && self.report.is_none() {
             return Err(Error::usage("--normality writes its results into --report FILE"));
         }
+        if self.distortion_plot.is_some() && self.report.is_none() {
+            return Err(Error::usage("--distortion-plot is drawn from the report: give --report FILE too"));
+        }
         let excitation = self.excitation(read)?;
         let noise_lines = self
             .noise_lines
@@ -376,6 +391,9 @@ impl Args {
             realisations: self.realisations,
             report: self.report.is_some(),
             normality: self.normality,
+            detect_harmonic: self.detect_harmonic,
+            distortion_threshold_db: self.distortion_threshold,
+            distortion_plot: self.distortion_plot.is_some(),
             convergence: self.convergence.is_some(),
             op_mean: self.op_mean.as_deref().map(common::names).unwrap_or_default(),
         })
@@ -454,6 +472,9 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
         if let (Some(path), Some(frf)) = (path, frf) {
             common::write_json(&mut set, path, &frf.to_envelope(prov.clone()))?;
         }
+    }
+    if let (Some(p), Some(svg)) = (&a.distortion_plot, &rep.distortion_plot) {
+        set.write_bytes(p, svg.as_bytes())?;
     }
     if let (Some(p), Some(svg)) = (&a.plot_coherence, &rep.coherence_plot) {
         set.write_bytes(p, svg.as_bytes())?;

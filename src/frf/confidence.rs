@@ -28,6 +28,14 @@ pub fn radius_factor(p: f64, nu: f64) -> f64 {
     f2_quantile(p, 2.0 * nu).sqrt()
 }
 
+/// Upper 0.1 % point of an F ratio with `d1`, `d2` complex degrees of freedom (`2·d1`, `2·d2`
+/// real), to the normal approximation of `ln F` (`Var ln F ≈ 2/(2d1) + 2/(2d2)`):
+/// `exp(3.09·sqrt(1/d1 + 1/d2))`. A pooled power ratio of noise alone stays below it with
+/// probability ≈ 0.999 — the test of a level against its noise floor.
+pub fn log_f_critical(d1: f64, d2: f64) -> f64 {
+    (3.09 * (1.0 / d1 + 1.0 / d2).sqrt()).exp()
+}
+
 /// Welch–Satterthwaite effective degrees of freedom of `Σ c_e` where each term `c_e` is a
 /// variance estimate with `ν_e` degrees of freedom: `(Σ c_e)² / Σ (c_e²/ν_e)` (Satterthwaite
 /// 1946). Terms that are zero do not count; all zero gives the smallest `ν_e`.

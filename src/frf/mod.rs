@@ -2,6 +2,7 @@
 //! their nonparametric estimation ([`periodic`]) with confidence regions ([`confidence`]).
 
 pub mod confidence;
+pub mod distortion;
 mod estimate;
 pub mod exact;
 mod file;

@@ -76,6 +76,105 @@ pub struct ReportExperiment {
     pub non_excited_hz: Vec<f64>,
     /// Frequencies of the detection lines of an odd / random-odd design.
     pub detection_hz: Vec<f64>,
+    /// Steady-state check of the record (when there was something to compare).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transient: Option<TransientReport>,
+    /// Nonlinear-distortion summary per output (odd and random-odd designs).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub distortion: Vec<DistortionReport>,
+}
+
+/// Which steady-state check was made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransientKind {
+    /// First kept period against the later ones at the non-excited bins.
+    FirstPeriod,
+    /// One period: a smooth component fitted to the noise bins.
+    OnePeriod,
+}
+
+/// The steady-state check of one record: the worst channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransientReport {
+    /// Which check.
+    pub check: TransientKind,
+    /// The channel with the largest level relative to its critical value.
+    pub channel: String,
+    /// First period over later ones (dB), or the smooth component over the noise (dB).
+    pub level_db: f64,
+    /// The level noise alone exceeds with probability ≈ 0.001, in dB.
+    pub critical_db: f64,
+    /// The transient's power per non-excited bin over the lines' mean power, in dB.
+    pub relative_db: f64,
+    /// `false` when the record is clearly not in steady state (the warning).
+    pub steady: bool,
+}
+
+/// Verdict of a distortion summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistortionVerdict {
+    /// No significant distortion.
+    Linear,
+    /// Distortion detected below the threshold.
+    LinearEnough,
+    /// Odd-order distortion dominates.
+    OddDominates,
+    /// Even-order distortion dominates.
+    EvenDominates,
+}
+
+/// The nonlinear-distortion summary of one output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistortionReport {
+    /// Column name.
+    pub channel: String,
+    /// The verdict.
+    pub verdict: DistortionVerdict,
+    /// Excess odd power over the output at the excited lines, dB (absent: not significant).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub odd_db: Option<f64>,
+    /// Excess even power over the output at the excited lines, dB (absent: not significant,
+    /// or not separable with one period).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub even_db: Option<f64>,
+    /// The threshold of "linear enough", dB.
+    pub threshold_db: f64,
+    /// Why.
+    pub reason: String,
+    /// Levels per band.
+    pub bands: Vec<DistortionBand>,
+}
+
+/// Levels in one band: RMS cosine amplitudes (absent where the band has no such bin).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistortionBand {
+    /// Lowest frequency, Hz.
+    pub f_lo_hz: f64,
+    /// Highest frequency, Hz.
+    pub f_hi_hz: f64,
+    /// Above the excited band (where the harmonics land).
+    pub above_band: bool,
+    /// At the excited lines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excited_level: Option<f64>,
+    /// At the odd non-excited bins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub odd_level: Option<f64>,
+    /// At the even bins.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub even_level: Option<f64>,
+    /// Noise level of the period mean (two or more periods).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_level: Option<f64>,
+    /// Number of odd non-excited bins.
+    pub odd_bins: usize,
+    /// Number of even bins.
+    pub even_bins: usize,
 }
 
 /// One signal of one experiment.

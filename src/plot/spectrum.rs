@@ -148,3 +148,100 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
     }
     layers.splice(buf)
 }
+
+/// One panel of [`distortion_svg`]: points `(Hz, cosine amplitude)` per kind of bin.
+#[derive(Debug, Clone, Default)]
+pub struct DistortionPanel {
+    /// Caption (the channel and its verdict).
+    pub caption: String,
+    /// The excited lines.
+    pub excited: Vec<(f64, f64)>,
+    /// Odd non-excited bins.
+    pub odd: Vec<(f64, f64)>,
+    /// Even bins.
+    pub even: Vec<(f64, f64)>,
+    /// Noise level of the period mean per non-excited bin (two or more periods).
+    pub noise: Vec<(f64, f64)>,
+    /// Where the excited band ends (Hz): the bins beyond are shaded.
+    pub band_top_hz: f64,
+}
+
+/// The nonlinear-distortion picture of an odd design (Pintelon & Schoukens 2012, Fig. 4.6
+/// style): output amplitude in dB at the excited lines, the odd and the even non-excited bins,
+/// and the noise level, on a log frequency axis; the region above the excited band (where the
+/// harmonics land) shaded. One panel per channel, stacked.
+///
+/// # Errors
+/// No panel with points, or a drawing backend error.
+pub fn distortion_svg(title: &str, panels: &[DistortionPanel]) -> Result<String> {
+    let all = || panels.iter().flat_map(|p| p.excited.iter().chain(&p.odd).chain(&p.even).chain(&p.noise));
+    let fs: Vec<f64> = all().map(|p| p.0).filter(|f| *f > 0.0).collect();
+    if panels.is_empty() || fs.is_empty() {
+        return Err(Error::usage("nothing to plot"));
+    }
+    let (flo, fhi) = fs.iter().fold((f64::INFINITY, 0.0f64), |(a, b), f| (a.min(*f), b.max(*f)));
+    let (flo, fhi) = (flo / 1.15, fhi * 1.15);
+    let db = |a: f64| 20.0 * a.max(1e-300).log10();
+    let h = 330u32;
+    let mut buf = String::new();
+    let mut layers = Layers::default();
+    {
+        let root = canvas(&mut buf, 900, h * panels.len() as u32, title, 18)?;
+        let areas = root.split_evenly((panels.len(), 1));
+        for (area, p) in areas.iter().zip(panels) {
+            let pts = || p.excited.iter().chain(&p.odd).chain(&p.even).chain(&p.noise);
+            let top = pts().map(|v| db(v.1)).fold(f64::NEG_INFINITY, f64::max);
+            let low = pts().map(|v| db(v.1)).filter(|v| *v > top - 200.0).fold(f64::INFINITY, f64::min);
+            let (ylo, yhi) = (low.max(top - 200.0) - 5.0, top + 8.0);
+            let mut chart = ChartBuilder::on(area)
+                .margin(8)
+                .caption(&p.caption, ("sans-serif", 14))
+                .x_label_area_size(34)
+                .y_label_area_size(60)
+                .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
+                .map_err(draw_err)?;
+            let dbtick = tick_in((ylo, yhi));
+            chart
+                .configure_mesh()
+                .x_desc("Frequency [Hz]")
+                .y_desc("Amplitude [dB]")
+                .y_labels(8)
+                .x_label_formatter(&tick)
+                .y_label_formatter(&dbtick)
+                .label_style(("sans-serif", 12))
+                .light_line_style(RGBColor(240, 240, 240))
+                .draw()
+                .map_err(draw_err)?;
+            let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(ylo, yhi))?;
+            if p.band_top_hz < fhi {
+                layer.shade_x(p.band_top_hz, fhi, RGBColor(120, 120, 120), 0.08);
+            }
+            let clip = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
+                v.iter().map(|&(f, a)| (f, db(a).max(ylo))).collect()
+            };
+            let grey = RGBColor(150, 150, 150);
+            let red = RGBColor(214, 39, 40);
+            let blue = RGBColor(31, 119, 180);
+            let mut noise = clip(&p.noise);
+            noise.sort_by(|a, b| a.0.total_cmp(&b.0));
+            layer.line(noise, grey, 1.5, 1.0, "");
+            layer.markers(clip(&p.even), 2.0, blue);
+            layer.markers(clip(&p.odd), 2.5, red);
+            layer.markers(clip(&p.excited), 2.5, RGBColor(0, 0, 0));
+            let mut entries = vec![
+                ("excited lines".to_string(), Swatch::Marker(RGBColor(0, 0, 0))),
+                ("odd non-excited".to_string(), Swatch::Marker(red)),
+                ("even".to_string(), Swatch::Marker(blue)),
+            ];
+            if !p.noise.is_empty() {
+                entries.push(("noise (std of the mean)".to_string(), Swatch::Line(grey, 1.5)));
+            }
+            entries
+                .push(("above the excited band".to_string(), Swatch::Patch(RGBColor(120, 120, 120), 0.15)));
+            layer.legend(&entries);
+            layers.close(layer);
+        }
+        root.present().map_err(draw_err)?;
+    }
+    layers.splice(buf)
+}

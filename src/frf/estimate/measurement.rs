@@ -2,14 +2,18 @@
 //! curves (eq. 4.4) of a periodic estimate.
 
 use super::PeriodicRequest;
+use super::periodic::TransientCheck;
 use crate::C64;
 use crate::error::{Error, Result};
+use crate::frf::distortion::{Bin, BinKind, Verdict, summarise};
 use crate::frf::periodic::{self, Channels, Method, PeriodSpectra};
 use crate::frf::quality::{convergence as e_r, jarque_bera, lilliefors, line_stats, one_period_variance};
 use crate::frf::report::{
-    ConvergenceFile, ConvergenceSeries, NormalityLine, NormalityReport, ReportChannel, ReportExperiment,
-    ReportFile, Role, SNR_CAP,
+    ConvergenceFile, ConvergenceSeries, DistortionBand, DistortionReport, DistortionVerdict, NormalityLine,
+    NormalityReport, ReportChannel, ReportExperiment, ReportFile, Role, SNR_CAP, TransientKind,
+    TransientReport,
 };
+use crate::plot::spectrum::DistortionPanel;
 use crate::plot::xy::{Curve, line_svg};
 
 /// What one experiment file gave.
@@ -32,13 +36,14 @@ pub(super) struct Collected {
 pub(super) fn report(
     p: &PeriodicRequest,
     names: &[String],
-    freq: &[f64],
+    (ks, freq): (&[usize], &[f64]),
     exps: &[PeriodSpectra],
-    extras: &[Option<PeriodSpectra>],
-    extra_bins: &[usize],
+    (extras, extra_bins): (&[Option<PeriodSpectra>], &[usize]),
     roles: &[(String, Role)],
+    transients: &[Option<TransientCheck>],
     normality: Option<NormalityReport>,
-) -> ReportFile {
+) -> (ReportFile, Vec<DistortionPanel>) {
+    let mut panels = Vec::new();
     let ex = &p.excitation;
     let n = ex.grid.samples_per_period;
     let scale = 2.0 / (n as f64).sqrt();
@@ -55,7 +60,31 @@ pub(super) fn report(
         .iter()
         .zip(exps)
         .zip(extras)
-        .map(|((path, spec), extra)| {
+        .zip(transients)
+        .map(|(((path, spec), extra), transient)| {
+            let distortion: Vec<DistortionReport> = match extra {
+                Some(x) if ex.harmonics.iter().all(|k| k % 2 == 1) => roles
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, (_, role))| *role == Role::Output)
+                    .map(|(c, (name, _))| {
+                        let (rep, panel) = distortion(p, (name, c), (ks, spec), (x, extra_bins));
+                        panels.push(DistortionPanel {
+                            caption: format!(
+                                "{path}: {name} — {}{}",
+                                verdict_text(rep.verdict),
+                                [("odd", rep.odd_db), ("even", rep.even_db)]
+                                    .iter()
+                                    .filter_map(|(w, v)| v.map(|v| format!(", {w} {v:.1} dB")))
+                                    .collect::<String>()
+                            ),
+                            ..panel
+                        });
+                        rep
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            };
             let channels = roles
                 .iter()
                 .enumerate()
@@ -105,17 +134,121 @@ pub(super) fn report(
                 channels,
                 non_excited_hz: hz(false),
                 detection_hz: hz(true),
+                transient: transient.map(|t| TransientReport {
+                    check: if t.one_period { TransientKind::OnePeriod } else { TransientKind::FirstPeriod },
+                    channel: roles[t.channel].0.clone(),
+                    level_db: t.level_db(),
+                    critical_db: 10.0
+                        * if t.one_period { (t.critical - 1.0).max(1e-30) } else { t.critical }.log10(),
+                    relative_db: t.relative_db.max(-300.0),
+                    steady: !t.failed(),
+                }),
+                distortion,
             }
         })
         .collect();
-    ReportFile {
+    let file = ReportFile {
         fs_hz: ex.grid.fs_hz,
         samples_per_period: n,
         lines_hz: freq.to_vec(),
         experiments,
         normality,
         robust: None,
+    };
+    (file, panels)
+}
+
+/// The verdict in words.
+pub(super) fn verdict_text(v: DistortionVerdict) -> &'static str {
+    match v {
+        DistortionVerdict::Linear => "linear (no distortion above the noise)",
+        DistortionVerdict::LinearEnough => "linear enough (distortion below the threshold)",
+        DistortionVerdict::OddDominates => "odd distortion dominates",
+        DistortionVerdict::EvenDominates => "even distortion dominates",
     }
+}
+
+/// The distortion summary of channel `c` (module doc of [`crate::frf::distortion`]): the
+/// excited lines from the line spectra, the non-excited bins (odd / even by their index) from
+/// the report's extra bins, noise variances of the means from the spread over periods.
+fn distortion(
+    p: &PeriodicRequest,
+    (name, c): (&str, usize),
+    (ks, spec): (&[usize], &PeriodSpectra),
+    (x, extra_bins): (&PeriodSpectra, &[usize]),
+) -> (DistortionReport, DistortionPanel) {
+    let ex = &p.excitation;
+    let scale2 = 4.0 / ex.grid.samples_per_period as f64;
+    let var_mean = |s: &PeriodSpectra, j: usize| -> Option<f64> {
+        (s.periods >= 2).then(|| {
+            let m = s.mean(c, j);
+            (0..s.periods).map(|k| (s.get(c, k, j) - m).norm_sqr()).sum::<f64>()
+                / ((s.periods - 1) * s.periods) as f64
+                * scale2
+        })
+    };
+    let mut bins: Vec<Bin> = ks
+        .iter()
+        .enumerate()
+        .map(|(l, &k)| Bin {
+            k,
+            kind: BinKind::Excited,
+            power: scale2 * spec.mean(c, l).norm_sqr(),
+            noise: var_mean(spec, l),
+        })
+        .collect();
+    bins.extend(extra_bins.iter().enumerate().map(|(j, &k)| Bin {
+        k,
+        kind: if k % 2 == 1 { BinKind::Odd } else { BinKind::Even },
+        power: scale2 * x.mean(c, j).norm_sqr(),
+        noise: var_mean(x, j),
+    }));
+    let s = summarise(&bins, (spec.periods.max(2) - 1) as f64, p.distortion_threshold_db);
+    let hz = |k: usize| ex.grid.freq_hz(k);
+    let pick = |kind: BinKind| -> Vec<(f64, f64)> {
+        bins.iter().filter(|b| b.kind == kind).map(|b| (hz(b.k), b.power.sqrt())).collect()
+    };
+    let panel = DistortionPanel {
+        caption: String::new(),
+        excited: pick(BinKind::Excited),
+        odd: pick(BinKind::Odd),
+        even: pick(BinKind::Even),
+        noise: bins
+            .iter()
+            .filter(|b| b.kind != BinKind::Excited)
+            .filter_map(|b| b.noise.map(|v| (hz(b.k), v.sqrt())))
+            .collect(),
+        band_top_hz: hz(*ks.iter().max().unwrap_or(&1)) * 1.0001,
+    };
+    let rep = DistortionReport {
+        channel: name.to_string(),
+        verdict: match s.verdict {
+            Verdict::Linear => DistortionVerdict::Linear,
+            Verdict::LinearEnough => DistortionVerdict::LinearEnough,
+            Verdict::OddDominates => DistortionVerdict::OddDominates,
+            Verdict::EvenDominates => DistortionVerdict::EvenDominates,
+        },
+        odd_db: s.odd_db,
+        even_db: s.even_db,
+        threshold_db: p.distortion_threshold_db,
+        reason: s.reason,
+        bands: s
+            .bands
+            .iter()
+            .map(|b| DistortionBand {
+                f_lo_hz: hz(b.k_lo),
+                f_hi_hz: hz(b.k_hi),
+                above_band: b.above,
+                excited_level: b.excited,
+                odd_level: b.odd,
+                even_level: b.even,
+                noise_level: b.noise,
+                odd_bins: b.odd_bins,
+                even_bins: b.even_bins,
+            })
+            .collect(),
+    };
+    (rep, panel)
 }
 
 /// Lilliefors (and from 30 periods Jarque–Bera) tests of the real and imaginary parts of the

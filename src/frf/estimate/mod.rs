@@ -128,8 +128,17 @@ pub struct PeriodicRequest {
     pub zipper: bool,
     /// Robust method: the records form this many consecutive groups, one realisation each.
     pub realisations: usize,
-    /// The measurement report (SNR per line, levels at non-excited and detection lines).
+    /// The measurement report (SNR per line, levels at non-excited and detection lines, the
+    /// steady-state check and, for odd designs, the nonlinear-distortion summary).
     pub report: bool,
+    /// The report's non-excited bins reach up to this multiple of the highest excited line
+    /// (where the harmonics of an odd design's distortion land); at least 1.
+    pub detect_harmonic: usize,
+    /// Detected distortion whose excess lies below this level relative to the output at the
+    /// excited lines (dB) is "linear enough".
+    pub distortion_threshold_db: f64,
+    /// Draw the distortion summary (needs the report).
+    pub distortion_plot: bool,
     /// Normality tests in the report.
     pub normality: bool,
     /// The convergence curves `e_R(m)` of eq. (4.4).
@@ -151,6 +160,9 @@ impl PeriodicRequest {
             noise: NoiseEstimate::Bins,
             noise_bins: 3,
             noise_lines: None,
+            detect_harmonic: 3,
+            distortion_threshold_db: -40.0,
+            distortion_plot: false,
             exclude_hz: Vec::new(),
             exclude_harmonics: None,
             max_condition: 1e8,
@@ -283,6 +295,8 @@ pub struct EstimateReport {
     pub plot: Option<String>,
     /// The coherence plot (Figure 4.2).
     pub coherence_plot: Option<String>,
+    /// The nonlinear-distortion plot of an odd design.
+    pub distortion_plot: Option<String>,
     /// SHA-256 of every record, hashed as it was read.
     pub sha256: Vec<String>,
     /// The estimator as named in messages (`direct`, `indirect`, `H1`, ...).

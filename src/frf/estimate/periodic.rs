@@ -6,6 +6,7 @@ use super::measurement::{self, Collected};
 use super::{EstimateReport, EstimateRequest, Excitation, PeriodicMethod, PeriodicRequest, plots, to_frf};
 use crate::C64;
 use crate::error::{Error, Result};
+use crate::frf::confidence::log_f_critical;
 use crate::frf::exact::{RelativeNoise, radius};
 use crate::frf::periodic::{self, Channels, Method, NoiseEstimate, Options, PeriodCollector, PeriodSpectra};
 use crate::frf::report::{RobustReport, Role};
@@ -98,7 +99,7 @@ fn noise_candidates(
         }
         None => {
             let odd = ex.harmonics.iter().all(|k| k % 2 == 1);
-            (1..=top).filter(|k| !ex.harmonics.contains(k) && !(odd && k % 2 == 1)).collect()
+            (1..=top).filter(|k| !(ex.harmonics.contains(k) || (odd && k % 2 == 1))).collect()
         }
     };
     let mut out: Vec<usize> = Vec::new();
@@ -142,12 +143,6 @@ impl TransientCheck {
     }
 }
 
-/// `exp(3.09·sd)` of a log-F with `d1`, `d2` complex degrees of freedom (`var ln F ≈ 1/d1 +
-/// 1/d2`): the 0.1 % upper point of noise alone, to the normal approximation of ln F.
-fn critical_ratio(d1: f64, d2: f64) -> f64 {
-    (3.09 * (1.0 / d1 + 1.0 / d2).sqrt()).exp()
-}
-
 /// The transient check over the channels (see [`TransientCheck`]).
 fn transient_check(lines: &PeriodSpectra, aux: &PeriodSpectra) -> Option<TransientCheck> {
     let mut worst: Option<TransientCheck> = None;
@@ -166,7 +161,7 @@ fn transient_check(lines: &PeriodSpectra, aux: &PeriodSpectra) -> Option<Transie
             let (f, d1, d2, noise) = lines.smooth_leakage(ch)?;
             TransientCheck {
                 ratio: f,
-                critical: critical_ratio(d1, d2),
+                critical: log_f_critical(d1, d2),
                 relative_db: db((f - 1.0) * noise / line_power),
                 one_period: true,
                 channel: ch,
@@ -187,7 +182,7 @@ fn transient_check(lines: &PeriodSpectra, aux: &PeriodSpectra) -> Option<Transie
             let m_eff = total * total / rest.iter().map(|v| v * v).sum::<f64>();
             TransientCheck {
                 ratio: first / total,
-                critical: critical_ratio(m_eff, m_eff * (p - 1) as f64),
+                critical: log_f_critical(m_eff, m_eff * (p - 1) as f64),
                 relative_db: db((first - total) / aux.lines as f64 / line_power),
                 one_period: false,
                 channel: ch,
@@ -456,8 +451,25 @@ pub(super) fn estimate(
     }
     // bins the report looks at besides the lines: non-excited bins up to the highest line and
     // the detection lines of an odd / random-odd design
+    if p.detect_harmonic == 0 || p.detect_harmonic > 1000 {
+        return Err(Error::usage(format!("the detection harmonic {} must lie in 1…1000", p.detect_harmonic))
+            .with_field("detect_harmonic"));
+    }
+    if !p.distortion_threshold_db.is_finite() {
+        return Err(
+            Error::usage("the distortion threshold must be finite").with_field("distortion_threshold_db")
+        );
+    }
+    if p.distortion_plot && !p.report {
+        return Err(
+            Error::usage("the distortion plot is drawn from the report").with_field("distortion_plot")
+        );
+    }
     let extra: Vec<usize> = if p.report {
+        let n = ex.grid.samples_per_period;
+        let k_max = ex.harmonics.iter().copied().max().unwrap_or(0);
         let top = ex.harmonics.iter().chain(&ex.detection).copied().max().unwrap_or(0);
+        let top = top.max((p.detect_harmonic * k_max).min((n - 1) / 2));
         (1..=top).filter(|k| !ex.harmonics.contains(k)).collect()
     } else {
         Vec::new()
@@ -478,6 +490,7 @@ pub(super) fn estimate(
         return Err(Error::usage("a zippered excitation is one experiment").with_field("zipper"));
     }
     let (mut exps, mut hashes, mut extras, mut op_means) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut transients = Vec::new();
     let names: Vec<String> = sources.iter().map(|s| s.path().display().to_string()).collect();
     let total = sources.len() as u64;
     for (k, src) in sources.iter_mut().enumerate() {
@@ -493,6 +506,7 @@ pub(super) fn estimate(
             }
         }
         extras.push(got.extra);
+        transients.push(got.transient);
         if let Some(t) = got.transient {
             let what = &columns[t.channel];
             if t.one_period {
@@ -683,6 +697,7 @@ pub(super) fn estimate(
             sorted[sorted.len() - 1]
         ));
     }
+    let mut distortion_plot = None;
     let report = if p.report {
         let normality = if p.normality {
             let nr = measurement::normality(&exps, ch, &lib_method, &est.kept, &freq, 0.05)?;
@@ -694,7 +709,39 @@ pub(super) fn estimate(
         } else {
             None
         };
-        let mut rep = measurement::report(p, &names, &freq, &exps, &extras, &extra, &roles, normality);
+        let (mut rep, panels) = measurement::report(
+            p,
+            &names,
+            (&ks, &freq),
+            &exps,
+            (&extras, &extra),
+            &roles,
+            &transients,
+            normality,
+        );
+        for e in &rep.experiments {
+            for d in &e.distortion {
+                notes.info(format!(
+                    "{}: '{}' {} — {}",
+                    e.file,
+                    d.channel,
+                    measurement::verdict_text(d.verdict),
+                    d.reason
+                ));
+            }
+        }
+        if p.distortion_plot {
+            if panels.is_empty() {
+                return Err(Error::usage(
+                    "the distortion plot needs an odd or random-odd design (every excited line odd) and outputs",
+                )
+                .with_field("distortion_plot"));
+            }
+            distortion_plot = Some(crate::plot::spectrum::distortion_svg(
+                "Nonlinear distortion: output at the excited, odd and even bins",
+                &panels,
+            )?);
+        }
         rep.robust = robust.as_ref().map(|(r, _)| RobustReport {
             realisations: p.realisations,
             freq_hz: freq_kept.clone(),
@@ -732,6 +779,7 @@ pub(super) fn estimate(
         lpm: None,
         plot,
         coherence_plot,
+        distortion_plot,
         sha256: hashes,
         method: name,
         lines: freq_kept.len(),

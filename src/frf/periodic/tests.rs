@@ -527,7 +527,7 @@ fn one_period_smooth_leakage_flags_a_record_from_rest_and_not_a_steady_one() {
     // the same period simulated from rest: the transient leaks into the even bins
     let mut cfg = SimConfig::noise_free(1, 1);
     cfg.output_noise_std = vec![1e-5];
-    let out = simulate(&second_order(), None, &[r.clone()], &cfg).unwrap();
+    let out = simulate(&second_order(), None, std::slice::from_ref(&r), &cfg).unwrap();
     let (f, _, _, _) = one_period(&out.y[0], &out.u[0], n, &ks, 3).smooth_leakage(0).unwrap();
     assert!(f > 10.0, "from rest: F = {f}");
     // and the degree-1 transient fit then recovers G better than leaving it
@@ -535,7 +535,7 @@ fn one_period_smooth_leakage_flags_a_record_from_rest_and_not_a_steady_one() {
     let ch = Channels { ny: 1, nu: 1, nr: 0 };
     let nm = names(&ks, 0.1);
     let spec = one_period(&out.y[0], &out.u[0], n, &ks, 3);
-    let raw = estimate(&[spec.clone()], ch, &Method::Direct, &nm, &Options::default()).unwrap();
+    let raw = estimate(std::slice::from_ref(&spec), ch, &Method::Direct, &nm, &Options::default()).unwrap();
     let fixed =
         estimate(&[spec.with_transient_removed(1).unwrap()], ch, &Method::Direct, &nm, &Options::default())
             .unwrap();

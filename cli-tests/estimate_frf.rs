@@ -778,3 +778,95 @@ fn one_period_distortion_summary_finds_the_harmonics_above_the_band() {
     let (odd, even) = (above["odd_level"].as_f64().unwrap(), above["even_level"].as_f64().unwrap());
     assert!(odd > 30.0 * even, "harmonics above the band: odd {odd} vs even {even}");
 }
+
+/// The weak-input mask of an FRF file, per input.
+fn weak_mask(j: &Value) -> Vec<Vec<bool>> {
+    j["input_level"]["weak"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_array().unwrap().iter().map(|b| b.as_bool().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn weak_input_mask_flags_exactly_the_bins_without_input_power() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    // H1: a multisine on 0.1 … 5 Hz whose period is the segment, so the Hann window spreads a
+    // line only to its two neighbours: bins 1 … 51 carry input power, 52 … 249 none
+    t.cmd(
+        "design-signal --fs 50 --period-s 10 --periods 20 --lines 0.1:0.1:5 --phases random --seed 3 -o bl",
+    )
+    .success();
+    t.cmd("simulate --plant g.json --reference bl.csv --noise 0.001 --seed 2 -o bl.csv").success();
+    let d = t
+        .cmd("estimate-frf bl.csv --inputs u --outputs y --method h1 --segment-samples 500 -o h1.json")
+        .success();
+    let h1 = d.json("h1.json");
+    let f = nums(&h1["freq_hz"]);
+    let weak = &weak_mask(&h1)[0];
+    for (fk, w) in f.iter().zip(weak) {
+        let bin = (fk * 10.0).round() as usize;
+        assert_eq!(*w, bin >= 52, "H1 bin {bin}: weak = {w}");
+    }
+    assert!(d.stderr().contains("198 of 249 (input, line) pairs have too weak an input"), "{}", d.stderr());
+    crate::formats::valid(&crate::formats::schema("frf@1.json"), &h1, "FRF with an input level");
+    // fit skips them (and fits the rest: the plant is second order), unless asked
+    let d = t.cmd("fit h1.json --order 2 -o m.json").success();
+    assert!(d.stderr().contains("198 line(s) not fitted"), "{}", d.stderr());
+    t.cmd("fit h1.json --order 2 --include-weak -o m2.json").success();
+    // LPM on a record whose input spectrum is flat up to bin 120 and exactly zero above: a bin
+    // is weak exactly when its window (±5 bins) holds no input power
+    let n = 2000usize;
+    let mut spec = vec![C64::new(0.0, 0.0); n];
+    for k in 1..=120usize {
+        let ph = 2.399963 * (k * k) as f64; // any phases
+        spec[k] = C64::from_polar(1.0, ph);
+        spec[n - k] = spec[k].conj();
+    }
+    let u: Vec<f64> = (0..n)
+        .map(|i| {
+            spec.iter()
+                .enumerate()
+                .map(|(k, z)| {
+                    (z * C64::from_polar(1.0, std::f64::consts::TAU * (k * i) as f64 / n as f64)).re
+                })
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    let mut csv = String::from("t,u,y\n");
+    for (i, v) in u.iter().enumerate() {
+        let y = if i > 0 { 0.5 * v + 0.3 * u[i - 1] } else { 0.5 * v };
+        csv.push_str(&format!("{},{v},{y}\n", i as f64 * 0.01));
+    }
+    t.write("lpm.csv", csv);
+    let lpm = t
+        .cmd("estimate-frf lpm.csv --inputs u --outputs y --method lpm --lpm-half-width 5 -o lpm.json")
+        .success()
+        .json("lpm.json");
+    let f = nums(&lpm["freq_hz"]);
+    for (fk, w) in f.iter().zip(&weak_mask(&lpm)[0]) {
+        let bin = (fk * n as f64 * 0.01).round() as usize;
+        assert_eq!(*w, bin > 125, "LPM bin {bin}: weak = {w}");
+    }
+    // periodic: 2.5 Hz left out of the design but asked for; with input noise its SNR is at
+    // the noise level, every excited line's far above the 10 dB default
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 9 --lines 0.1:0.1:2.4,2.6:0.1:5 -o gap").success();
+    t.cmd(
+        "simulate --plant g.json --reference gap.csv --noise 0.001 --input-noise 0.001 --seed 5 -o gap.csv",
+    )
+    .success();
+    let d = t
+        .cmd("estimate-frf gap.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --method direct -o p.json")
+        .success();
+    let p = d.json("p.json");
+    assert_eq!(p["input_level"]["basis"], "snr");
+    for (fk, w) in nums(&p["freq_hz"]).iter().zip(&weak_mask(&p)[0]) {
+        assert_eq!(*w, (fk - 2.5).abs() < 1e-9, "{fk} Hz: weak = {w}");
+    }
+    assert!(d.stderr().contains("1 of 50 (input, line) pairs"), "{}", d.stderr());
+    t.cmd("estimate-frf gap.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --weak-input 1e9 -o x.json")
+        .fails(2, &["weak-input threshold must lie in", "(--weak-input)"], &["x.json"]);
+}

@@ -173,6 +173,11 @@ pub struct Args {
     /// lines is "linear enough"
     #[arg(long, value_name = "DB", default_value_t = -40.0, allow_hyphen_values = true)]
     pub distortion_threshold: f64,
+    /// Weak-input threshold in dB: H1/LPM, power below the input's strongest bin (default −40);
+    /// periodic, the input's SNR at the line (default 10). Weak lines are marked, drawn grey and
+    /// skipped by fit
+    #[arg(long, value_name = "DB", allow_hyphen_values = true)]
+    pub weak_input: Option<f64>,
     /// Nonlinear-distortion plot (SVG) of an odd or random-odd design: output at the excited,
     /// odd and even bins and the noise level, with the verdict (needs --report)
     #[arg(long, value_name = "FILE")]
@@ -425,6 +430,7 @@ impl Args {
             cs: self.cs_out.is_some(),
             plot,
             plot_coherence: self.plot_coherence.is_some(),
+            weak_input_db: self.weak_input,
         })
     }
 }

@@ -98,6 +98,9 @@ pub struct Args {
     /// Also write the plot beside OUT (.svg): Bode of data and model, and |H − Ĥ| against σ
     #[arg(long)]
     pub plot: bool,
+    /// Also fit the lines the estimate marks as weak-input (weak_input in the FRF)
+    #[arg(long)]
+    pub include_weak: bool,
 }
 
 impl Args {
@@ -145,6 +148,7 @@ impl Args {
             .transpose()?;
         req.band = self.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
         req.plot = self.plot;
+        req.include_weak = self.include_weak;
         Ok(req)
     }
 }

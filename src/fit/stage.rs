@@ -22,6 +22,8 @@ pub struct FitRequest {
     pub band: Option<(f64, f64)>,
     /// Draw the figure (Bode of data and model, and `|H − Ĥ|` against σ).
     pub plot: bool,
+    /// Fit the lines the estimate marked as weak-input too (default: weight 0).
+    pub include_weak: bool,
     /// The FRF's name (its file, as given), for the description and the figure's title.
     pub source: String,
 }
@@ -29,7 +31,14 @@ pub struct FitRequest {
 impl FitRequest {
     /// Fit with `options`, every line, no figure.
     pub fn new(options: FitOptions, source: impl Into<String>) -> Self {
-        FitRequest { options, lines: None, band: None, plot: false, source: source.into() }
+        FitRequest {
+            options,
+            lines: None,
+            band: None,
+            plot: false,
+            include_weak: false,
+            source: source.into(),
+        }
     }
 }
 
@@ -44,6 +53,8 @@ pub struct FitOutput {
     pub description: String,
     /// Bode of data and model with the residual panel, when asked for.
     pub figure: Option<String>,
+    /// Lines left out because the estimate marked them weak-input.
+    pub skipped_weak: usize,
 }
 
 impl FitOutput {
@@ -54,7 +65,14 @@ impl FitOutput {
 
     /// The summary: the fit's figures of merit, every mode, every element, then the warnings.
     pub fn notes(&self) -> Notes {
-        summary(&self.fit.report)
+        let mut n = summary(&self.fit.report);
+        if self.skipped_weak > 0 {
+            n.info(format!(
+                "{} line(s) not fitted: the estimate marks their input as too weak (weak_input; --include-weak fits them)",
+                self.skipped_weak
+            ));
+        }
+        n
     }
 }
 
@@ -74,6 +92,16 @@ pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
         // an edge typed as printed stays in)
         opts.band_weights.extend([(0.0, lo * (1.0 - 1e-12), 0.0), (hi * (1.0 + 1e-12), f64::INFINITY, 0.0)]);
     }
+    // lines where any input is too weak weigh 0 (a tight interval around each)
+    let mut skipped_weak = 0;
+    if !req.include_weak {
+        for (l, &f) in data.freq_hz.iter().enumerate() {
+            if (0..data.inputs.len()).any(|i| data.weak(i, l)) {
+                opts.band_weights.push((f * (1.0 - 1e-12), f * (1.0 + 1e-12), 0.0));
+                skipped_weak += 1;
+            }
+        }
+    }
     let fitted = fit_frf(&data, &opts).map_err(|e| e.context(&req.source))?;
     let description = format!(
         "order-{} {} fit of {}",
@@ -88,7 +116,7 @@ pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
     } else {
         None
     };
-    Ok(FitOutput { fit: fitted, data, description, figure })
+    Ok(FitOutput { fit: fitted, data, description, figure, skipped_weak })
 }
 
 /// Bode overlay of the data (markers) and the model on a dense log grid (line), with a residual

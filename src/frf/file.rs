@@ -1,10 +1,10 @@
 //! [`Frf`] in and out of its interchange format `frfkit/frf@1` ([`crate::io::frf_file`]).
 
-use super::{Confidence, Frf};
+use super::{Confidence, Frf, InputLevel, LevelBasis};
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::io::envelope::{Envelope, Provenance};
-use crate::io::frf_file::{ConfidenceFile, FrfFile};
+use crate::io::frf_file::{ConfidenceFile, FrfFile, InputLevelFile};
 use crate::io::layout::{flatten, nest};
 use std::path::Path;
 
@@ -27,6 +27,15 @@ impl Frf {
                 .confidence
                 .as_ref()
                 .map(|c| ConfidenceFile { p: c.p, radius: nest(&c.radius, ny, nu, nf) }),
+            input_level: self.input_level.as_ref().map(|l| InputLevelFile {
+                basis: match l.basis {
+                    LevelBasis::Strongest => "strongest".into(),
+                    LevelBasis::Snr => "snr".into(),
+                },
+                threshold_db: l.threshold_db,
+                level_db: l.level_db.chunks(nf).map(<[f64]>::to_vec).collect(),
+                weak: l.weak.chunks(nf).map(<[bool]>::to_vec).collect(),
+            }),
             operating_point: self.operating_point.clone(),
         }
     }
@@ -63,6 +72,7 @@ impl Frf {
                     })
                 })
                 .transpose()?,
+            input_level: f.input_level.as_ref().map(|l| input_level(l, nu, nf)).transpose()?,
             operating_point: f.operating_point.clone(),
         };
         frf.validate()?;
@@ -77,6 +87,28 @@ impl Frf {
         let f = Envelope::<FrfFile>::read(path)?;
         Frf::from_file(&f.body).map_err(|e| e.context(path.display()))
     }
+}
+
+/// The input level of a file, checked for shape.
+fn input_level(l: &InputLevelFile, nu: usize, nf: usize) -> Result<InputLevel> {
+    let basis = match l.basis.as_str() {
+        "strongest" => LevelBasis::Strongest,
+        "snr" => LevelBasis::Snr,
+        other => {
+            return Err(Error::data(format!("input_level.basis '{other}' is neither 'strongest' nor 'snr'")));
+        }
+    };
+    let ok_levels = l.level_db.len() == nu && l.level_db.iter().all(|r| r.len() == nf);
+    let ok_mask = l.weak.len() == nu && l.weak.iter().all(|r| r.len() == nf);
+    if !(ok_levels && ok_mask) {
+        return Err(Error::data(format!("input_level must be {nu} inputs × {nf} frequencies")));
+    }
+    Ok(InputLevel {
+        basis,
+        level_db: l.level_db.concat(),
+        threshold_db: l.threshold_db,
+        weak: l.weak.concat(),
+    })
 }
 
 #[cfg(test)]
@@ -95,9 +127,13 @@ mod tests {
         frf.std = Some((0..6).map(|i| 0.1 * i as f64).collect());
         frf.confidence = Some(Confidence { p: 0.95, radius: (0..6).map(|i| 0.3 * i as f64).collect() });
         frf.operating_point.insert("rs".into(), 1.25);
+        frf.input_level = Some(InputLevel::relative(&[vec![1.0, 1e-3, 1e-9], vec![2.0, 0.0, 1.0]], -40.0));
         let text = frf.to_envelope(Provenance::new(vec![], vec![])).to_json().unwrap();
         let back = Envelope::<FrfFile>::parse(text.as_bytes()).unwrap();
-        assert_eq!(Frf::from_file(&back.body).unwrap(), frf);
+        let read = Frf::from_file(&back.body).unwrap();
+        assert_eq!(read, frf);
+        assert_eq!(read.input_level.as_ref().unwrap().weak, vec![false, false, true, false, true, false]);
+        assert_eq!(read.input_level.unwrap().level_db[1], -30.0);
         assert_eq!(frf.at(0, 1, 2), frf.response[5]);
     }
 }

@@ -32,6 +32,75 @@ pub struct Confidence {
     pub radius: Vec<f64>,
 }
 
+/// How strongly each input was excited at each line, and the mask of lines where it was too
+/// weak for its column of the estimate to be trusted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputLevel {
+    /// What `level_db` measures.
+    pub basis: LevelBasis,
+    /// Level per input and frequency, `[input][frequency]` flat, dB (clamped to ±300).
+    pub level_db: Vec<f64>,
+    /// A line is weak for an input when its level lies below this, dB.
+    pub threshold_db: f64,
+    /// Weak lines, `[input][frequency]` flat (also: no excitation at all).
+    pub weak: Vec<bool>,
+}
+
+/// The reference of an [`InputLevel`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LevelBasis {
+    /// Power relative to the input's strongest bin (random excitation: H1, LPM).
+    Strongest,
+    /// Signal-to-noise ratio of the input's period mean (periodic excitation).
+    Snr,
+}
+
+impl InputLevel {
+    /// Levels from per-input powers `power[input][frequency]` relative to each input's largest
+    /// (random excitation), weak below `threshold_db`.
+    pub fn relative(power: &[Vec<f64>], threshold_db: f64) -> InputLevel {
+        let mut level_db = Vec::new();
+        for p in power {
+            let top = p.iter().copied().fold(0.0, f64::max);
+            level_db.extend(p.iter().map(|&v| clamp_db(if top > 0.0 { v / top } else { 0.0 })));
+        }
+        let weak = level_db.iter().map(|&l| l < threshold_db).collect();
+        InputLevel { basis: LevelBasis::Strongest, level_db, threshold_db, weak }
+    }
+
+    /// Levels as SNR `power/noise` per input and frequency (periodic excitation), weak below
+    /// `threshold_db` or where the power is below `1e-12` of the input's strongest line (no
+    /// excitation, whatever the noise).
+    pub fn snr(power: &[Vec<f64>], noise: &[Vec<f64>], threshold_db: f64) -> InputLevel {
+        let (mut level_db, mut weak) = (Vec::new(), Vec::new());
+        for (p, n) in power.iter().zip(noise) {
+            let top = p.iter().copied().fold(0.0, f64::max);
+            for (&v, &w) in p.iter().zip(n) {
+                let l = if w > 0.0 {
+                    clamp_db(v / w)
+                } else if v > 0.0 {
+                    300.0
+                } else {
+                    -300.0
+                };
+                level_db.push(l);
+                weak.push(l < threshold_db || v <= 1e-12 * top);
+            }
+        }
+        InputLevel { basis: LevelBasis::Snr, level_db, threshold_db, weak }
+    }
+
+    /// Number of weak (input, line) pairs.
+    pub fn weak_count(&self) -> usize {
+        self.weak.iter().filter(|w| **w).count()
+    }
+}
+
+/// `10·log10(x)` clamped to ±300 dB (0 gives −300).
+fn clamp_db(x: f64) -> f64 {
+    if x > 0.0 { (10.0 * x.log10()).clamp(-300.0, 300.0) } else { -300.0 }
+}
+
 /// A (measured or modelled) frequency response, indexed `[output][input][frequency]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
@@ -52,6 +121,8 @@ pub struct Frf {
     pub dof: Option<f64>,
     /// Confidence discs: level `p` and radius per element, same layout as `response`.
     pub confidence: Option<Confidence>,
+    /// Excitation level per input and line, with the weak-input mask (estimates only).
+    pub input_level: Option<InputLevel>,
     /// Operating point as free key → value pairs.
     pub operating_point: BTreeMap<String, f64>,
 }
@@ -76,6 +147,7 @@ impl Frf {
             coherence: None,
             dof: None,
             confidence: None,
+            input_level: None,
             operating_point: BTreeMap::new(),
         };
         frf.validate()?;
@@ -101,6 +173,11 @@ impl Frf {
     pub fn element(&self, o: usize, i: usize) -> &[C64] {
         let start = self.index(o, i, 0);
         &self.response[start..start + self.freq_hz.len()]
+    }
+
+    /// Whether line `f` is weak for input `i` (false without an input level).
+    pub fn weak(&self, i: usize, f: usize) -> bool {
+        self.input_level.as_ref().is_some_and(|l| l.weak[i * self.freq_hz.len() + f])
     }
 
     /// Standard deviation of element `(o, i)`, if present.
@@ -142,6 +219,18 @@ impl Frf {
                 if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
                     return Err(Error::data(format!("{name} must be finite and non-negative")));
                 }
+            }
+        }
+        if let Some(l) = &self.input_level {
+            if l.level_db.len() != nu * nf || l.weak.len() != nu * nf {
+                return Err(Error::data(format!(
+                    "input_level has {} levels and {} mask values, expected {nu}×{nf}",
+                    l.level_db.len(),
+                    l.weak.len()
+                )));
+            }
+            if l.level_db.iter().any(|x| !x.is_finite()) || !l.threshold_db.is_finite() {
+                return Err(Error::data("input_level must be finite"));
             }
         }
         if let Some(f) = self.freq_hz.iter().position(|f| !f.is_finite() || *f < 0.0) {
@@ -225,6 +314,17 @@ impl Frf {
         out.coherence = self.coherence.as_deref().map(pick);
         out.dof = self.dof;
         out.confidence = self.confidence.as_ref().map(|c| Confidence { p: c.p, radius: pick(&c.radius) });
+        out.input_level = self.input_level.as_ref().map(|l| {
+            let per_input = |v: &[f64]| -> Vec<f64> {
+                (0..nu).flat_map(|i| idx.iter().map(move |&k| v[i * nf + k])).collect()
+            };
+            InputLevel {
+                basis: l.basis,
+                level_db: per_input(&l.level_db),
+                threshold_db: l.threshold_db,
+                weak: (0..nu).flat_map(|i| idx.iter().map(move |&k| l.weak[i * nf + k])).collect(),
+            }
+        });
         out.operating_point = self.operating_point.clone();
         Ok(out)
     }

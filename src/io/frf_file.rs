@@ -35,6 +35,9 @@ pub struct FrfFile {
     /// Confidence discs around the response.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub confidence: Option<ConfidenceFile>,
+    /// Excitation level per input and line with the weak-input mask.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_level: Option<InputLevelFile>,
     /// Operating point.
     #[serde(default)]
     pub operating_point: BTreeMap<String, f64>,
@@ -42,6 +45,22 @@ pub struct FrfFile {
 
 impl Body for FrfFile {
     const SCHEMA: &'static str = FRF_SCHEMA;
+}
+
+/// Excitation level per input and line: `basis` (`strongest`: power relative to the input's
+/// strongest bin; `snr`: the input's signal-to-noise ratio), `level_db` and `weak`
+/// `[input][frequency]`, and the `threshold_db` below which a line is weak.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputLevelFile {
+    /// `strongest` or `snr`.
+    pub basis: String,
+    /// Threshold in dB.
+    pub threshold_db: f64,
+    /// Level in dB, `[input][frequency]`.
+    pub level_db: Vec<Vec<f64>>,
+    /// Weak lines, `[input][frequency]`.
+    pub weak: Vec<Vec<bool>>,
 }
 
 /// Confidence discs: level and radius `[output][input][frequency]`.

@@ -87,6 +87,7 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
     {
         let root = canvas(&mut buf, cell_w * nu as u32, (mag_h + ph_h + res_h) * ny as u32, title, 20)?;
         let rows = root.split_evenly((ny, 1));
+        let has_weak = series.iter().any(|s| s.frf.input_level.as_ref().is_some_and(|l| l.weak_count() > 0));
         let shade: Vec<(f64, f64)> =
             unfitted.iter().map(|&(a, b)| (a.max(flo), b.min(fhi))).filter(|(a, b)| a < b).collect();
         for (o, row) in rows.iter().enumerate() {
@@ -109,7 +110,7 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
                 let (mag_bars, ph_bars) = confidence_bars(series, o, i, &ph);
                 let first_panel = o == 0 && i == 0;
                 let caption = format!("from {} to {}", first.inputs[i], first.outputs[o]);
-                let common = Common { flo, fhi, shade: &shade };
+                let common = Common { flo, fhi, shade: &shade, column: i };
                 panel(
                     &mut layers,
                     &mags[i],
@@ -117,7 +118,7 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
                     &common,
                     series,
                     (&mag, &mag_bars),
-                    first_panel && (series.len() > 1 || !shade.is_empty()),
+                    first_panel && (series.len() > 1 || !shade.is_empty() || has_weak),
                 )?;
                 panel(
                     &mut layers,
@@ -222,6 +223,25 @@ struct Common<'a> {
     fhi: f64,
     /// Frequency intervals shaded as not fitted.
     shade: &'a [(f64, f64)],
+    /// The input (column) of the element drawn: its weak-input lines are drawn grey.
+    column: usize,
+}
+
+/// Colour of lines whose input is too weak.
+const WEAK: RGBColor = RGBColor(185, 185, 185);
+
+/// Maximal runs of equal values of `mask`, each as the index range and its value; a run after
+/// the first starts one point early so consecutive runs join.
+fn runs(mask: &[bool]) -> Vec<(std::ops::Range<usize>, bool)> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=mask.len() {
+        if i == mask.len() || mask[i] != mask[start] {
+            out.push((start.saturating_sub(usize::from(start > 0))..i, mask[start]));
+            start = i;
+        }
+    }
+    out
 }
 
 /// Marker radius for a series of `n` points: 3 px up to 60, 2 px up to [`DENSE`].
@@ -239,8 +259,19 @@ fn panel<DB: DrawingBackend>(
     legend: bool,
 ) -> Result<()> {
     let (flo, fhi) = (common.flo, common.fhi);
-    let bar_ends = bars.iter().flatten().flatten().flat_map(|&(a, b)| [a, b]);
-    let (ylo, yhi) = padded_range(values.iter().flatten().copied().chain(bar_ends), 0.08);
+    // the axis range follows the lines with enough input (weak ones may be wild), unless all are weak
+    let strong = |k: usize, l: usize| !series[k].frf.weak(common.column, l);
+    let any_strong = (0..series.len()).any(|k| (0..values[k].len()).any(|l| strong(k, l)));
+    let keep = |k: usize, l: usize| !any_strong || strong(k, l);
+    let kept_values = values
+        .iter()
+        .enumerate()
+        .flat_map(|(k, v)| v.iter().enumerate().filter(move |(l, _)| keep(k, *l)).map(|(_, x)| *x));
+    let bar_ends =
+        bars.iter().enumerate().filter_map(|(k, b)| b.as_ref().map(|b| (k, b))).flat_map(|(k, b)| {
+            b.iter().enumerate().filter(move |(l, _)| keep(k, *l)).flat_map(|(_, &(a, b))| [a, b])
+        });
+    let (ylo, yhi) = padded_range(kept_values.chain(bar_ends), 0.08);
     let mut b = ChartBuilder::on(area);
     b.margin(6).x_label_area_size(if x_desc.is_some() { 34 } else { 20 }).y_label_area_size(58);
     if !caption.is_empty() {
@@ -265,6 +296,7 @@ fn panel<DB: DrawingBackend>(
         layer.shade_x(a, b, UNFITTED, 0.14);
     }
     let mut entries = Vec::new();
+    let mut any_weak = false;
     for (k, (s, v)) in series.iter().zip(values).enumerate() {
         let c = color(k);
         let f = &s.frf.freq_hz;
@@ -278,22 +310,40 @@ fn panel<DB: DrawingBackend>(
                 layer.bars(f.iter().zip(b).map(|(&f, &(lo, hi))| (f, lo, hi)), c, 2.0);
             }
         }
-        let pts = f.iter().copied().zip(v.iter().copied());
+        let weak: Vec<bool> = (0..f.len()).map(|l| s.frf.weak(common.column, l)).collect();
+        any_weak |= weak.iter().any(|w| *w);
+        let pts = |keep: bool| -> Vec<(f64, f64)> {
+            f.iter()
+                .copied()
+                .zip(v.iter().copied())
+                .zip(&weak)
+                .filter(|(_, w)| **w != keep)
+                .map(|(p, _)| p)
+                .collect()
+        };
         let swatch = match (s.style, dense) {
             (Style::Line, _) => {
-                layer.line(pts, c, 2.0, 1.0, "");
+                layer.line(f.iter().copied().zip(v.iter().copied()), c, 2.0, 1.0, "");
                 Swatch::Line(c, 2.0)
             }
             (Style::Markers, true) => {
-                layer.line(pts, c, 1.2, 1.0, "");
+                // runs of strong lines in colour, weak runs in grey, each run its own polyline
+                for (run, is_weak) in runs(&weak) {
+                    let seg = f[run.clone()].iter().copied().zip(v[run].iter().copied());
+                    layer.line(seg, if is_weak { WEAK } else { c }, 1.2, 1.0, "");
+                }
                 Swatch::Line(c, 1.2)
             }
             (Style::Markers, false) => {
-                layer.markers(pts, marker_radius(n), c);
+                layer.markers(pts(true), marker_radius(n), WEAK);
+                layer.markers(pts(false), marker_radius(n), c);
                 Swatch::Marker(c)
             }
         };
         entries.push((s.label.to_string(), swatch));
+    }
+    if any_weak {
+        entries.push(("weak input (grey)".into(), Swatch::Marker(WEAK)));
     }
     if legend {
         if !common.shade.is_empty() {

@@ -13,7 +13,7 @@ mod random;
 
 use super::periodic::{Estimated, NoiseEstimate};
 use super::report::{ConvergenceFile, LpmFile, ReportFile};
-use super::{Confidence, Frf, flatten_matrices};
+use super::{Confidence, Frf, InputLevel, flatten_matrices};
 use crate::error::{Error, Result};
 use crate::io::experiment::ExperimentSource;
 use crate::io::signal_file::SignalFile;
@@ -254,6 +254,9 @@ pub struct EstimateRequest {
     pub plot: Option<PlotRequest>,
     /// Draw the coherence.
     pub plot_coherence: bool,
+    /// Weak-input threshold in dB: H1 and LPM, power below the input's strongest bin (default
+    /// −40); periodic, the input's SNR at the line (default 10). `None`: the default.
+    pub weak_input_db: Option<f64>,
 }
 
 impl EstimateRequest {
@@ -272,6 +275,7 @@ impl EstimateRequest {
             cs: false,
             plot: None,
             plot_coherence: false,
+            weak_input_db: None,
         }
     }
 }
@@ -332,6 +336,9 @@ pub fn estimate(
     if req.outputs.is_empty() {
         return Err(Error::usage("no output column").with_field("outputs"));
     }
+    if req.weak_input_db.is_some_and(|v| !(-300.0..=300.0).contains(&v)) {
+        return Err(Error::usage("the weak-input threshold must lie in −300…300 dB").with_field("weak_input"));
+    }
     if sources.is_empty() {
         return Err(Error::usage("no experiment to estimate from"));
     }
@@ -350,6 +357,38 @@ fn to_frf(est: &Estimated, inputs: &[String], outputs: &[String], freq: &[f64], 
     frf.confidence = Some(Confidence { p, radius: flatten_matrices(&est.radius, ny, nu) });
     frf.validate()?;
     Ok(frf)
+}
+
+/// Default weak-input thresholds (see [`EstimateRequest::weak_input_db`]).
+pub(super) const WEAK_RELATIVE_DB: f64 = -40.0;
+pub(super) const WEAK_SNR_DB: f64 = 10.0;
+
+/// Attach the input level to `g` and note how many lines are weak.
+pub(super) fn mark_weak(g: &mut Frf, level: InputLevel, notes: &mut Notes) {
+    let n = level.weak_count();
+    if n > 0 {
+        let nf = g.freq_hz.len();
+        let per: Vec<String> = g
+            .inputs
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                format!("{name}: {}", level.weak[i * nf..(i + 1) * nf].iter().filter(|w| **w).count())
+            })
+            .collect();
+        let what = match level.basis {
+            crate::frf::LevelBasis::Strongest => {
+                format!("{} dB below the input's strongest bin", -level.threshold_db)
+            }
+            crate::frf::LevelBasis::Snr => format!("input SNR below {} dB", level.threshold_db),
+        };
+        notes.warn(format!(
+            "{n} of {} (input, line) pairs have too weak an input ({what}; {}): marked in weak_input, drawn grey, skipped by fit (--weak-input sets the threshold)",
+            g.inputs.len() * nf,
+            per.join(", ")
+        ));
+    }
+    g.input_level = Some(level);
 }
 
 /// The plots of an estimate `g` by `method`.

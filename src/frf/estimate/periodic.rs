@@ -3,9 +3,13 @@
 //! the exact discs of appendix C.3, the operating point, the measurement report.
 
 use super::measurement::{self, Collected};
-use super::{EstimateReport, EstimateRequest, Excitation, PeriodicMethod, PeriodicRequest, plots, to_frf};
+use super::{
+    EstimateReport, EstimateRequest, Excitation, PeriodicMethod, PeriodicRequest, WEAK_SNR_DB, mark_weak,
+    plots, to_frf,
+};
 use crate::C64;
 use crate::error::{Error, Result};
+use crate::frf::InputLevel;
 use crate::frf::confidence::log_f_critical;
 use crate::frf::exact::{RelativeNoise, radius};
 use crate::frf::periodic::{self, Channels, Method, NoiseEstimate, Options, PeriodCollector, PeriodSpectra};
@@ -457,7 +461,7 @@ pub(super) fn estimate(
     }
     if !p.distortion_threshold_db.is_finite() {
         return Err(
-            Error::usage("the distortion threshold must be finite").with_field("distortion_threshold_db")
+            Error::usage("the distortion threshold must be finite").with_field("distortion_threshold")
         );
     }
     if p.distortion_plot && !p.report {
@@ -673,6 +677,31 @@ pub(super) fn estimate(
     } else {
         None
     };
+    // the excitation's SNR at each kept line: the plant inputs, or the references (controller
+    // method), summed over the experiments
+    let (x0, nx) = if use_inputs { (ch.ny, ch.nu) } else { (ch.ny + ch.nu, ch.nr) };
+    let (mut power, mut noise) = (vec![Vec::new(); nx], vec![Vec::new(); nx]);
+    for &l in &est.kept {
+        for j in 0..nx {
+            let (mut pw, mut nv) = (0.0, 0.0);
+            for e in &exps {
+                pw += e.mean(x0 + j, l).norm_sqr();
+                let cov_ok = opts.noise == NoiseEstimate::Periods && e.periods >= 2 || e.noise_bins() > 0;
+                if cov_ok {
+                    nv += periodic::mean_covariance(e, l, x0 + j, 1, opts.noise).0[(0, 0)].re.max(0.0);
+                }
+            }
+            power[j].push(pw);
+            noise[j].push(nv);
+        }
+    }
+    if g.inputs.len() == nx {
+        mark_weak(
+            &mut g,
+            InputLevel::snr(&power, &noise, req.weak_input_db.unwrap_or(WEAK_SNR_DB)),
+            &mut notes,
+        );
+    }
     let name = method_name(method);
     let (plot, coherence_plot) = plots(req, &g, name)?;
     let roles: Vec<(String, Role)> = outputs

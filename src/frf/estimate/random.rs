@@ -1,9 +1,12 @@
 //! The estimators for random excitation of [`super::estimate`]: Welch H1 on averaged
 //! cross-spectra (eq. 3.22) and the local polynomial method on the whole record.
 
-use super::{EstimateReport, EstimateRequest, H1Request, LpmRequest, plots, to_frf};
+use super::{
+    EstimateReport, EstimateRequest, H1Request, LpmRequest, WEAK_RELATIVE_DB, mark_weak, plots, to_frf,
+};
 use crate::C64;
 use crate::error::{Error, Result};
+use crate::frf::InputLevel;
 use crate::frf::flatten_matrices;
 use crate::frf::lpm::{LpmOptions, lpm as local_polynomial};
 use crate::frf::report::LpmFile;
@@ -89,10 +92,20 @@ pub(super) fn h1(
         g.coherence = Some(flatten_matrices(&est.coherence, outputs.len(), inputs.len()));
     }
     g.operating_point.extend(req.op.iter().cloned());
+    let mut notes = Notes::new();
+    // the excitation's auto-power per bin (the inputs, or the references of the indirect form)
+    let (x0, nx) =
+        if h.indirect { (outputs.len() + inputs.len(), nr) } else { (outputs.len(), inputs.len()) };
+    let power: Vec<Vec<f64>> =
+        (0..nx).map(|j| selected.s.iter().map(|m| m[(x0 + j, x0 + j)].re.max(0.0)).collect()).collect();
+    mark_weak(
+        &mut g,
+        InputLevel::relative(&power, req.weak_input_db.unwrap_or(WEAK_RELATIVE_DB)),
+        &mut notes,
+    );
     let method = if h.indirect { "indirect H1" } else { "H1" };
     let (plot, coherence_plot) = plots(req, &g, method)?;
     let worst_mc = est.multiple_coherence.iter().flatten().cloned().fold(1.0, f64::min);
-    let mut notes = Notes::new();
     notes.info(format!(
         "{method} method: {} segments of {l} samples ({} window, {:.0} % overlap, {:.1} equivalent averages), {} bins from {} to {} Hz; lowest multiple coherence {:.3}",
         cs.segments,
@@ -179,9 +192,27 @@ pub(super) fn lpm(
         half_width: opts.half_width,
         dof,
     });
+    // each input's power over the local window (the data the local regression rests on)
+    let mut notes = Notes::new();
+    let w = opts.half_width;
+    let power: Vec<Vec<f64>> = us
+        .iter()
+        .map(|u| {
+            bins.iter()
+                .map(|&k| {
+                    let (a, b) = (k.saturating_sub(w).max(1), (k + w).min(u.len() - 1));
+                    (a..=b).map(|j| u[j].norm_sqr()).sum::<f64>() / (b + 1 - a) as f64
+                })
+                .collect()
+        })
+        .collect();
+    mark_weak(
+        &mut g,
+        InputLevel::relative(&power, req.weak_input_db.unwrap_or(WEAK_RELATIVE_DB)),
+        &mut notes,
+    );
     let method = "local polynomial";
     let (plot, coherence_plot) = plots(req, &g, method)?;
-    let mut notes = Notes::new();
     notes.info(format!(
         "local polynomial method: degree {}, {} bins per window, {} noise dof; {} bins from {} to {} Hz",
         opts.degree,

@@ -68,9 +68,10 @@ pub struct Args {
     /// Largest relative ratio drift between the halves of a kept step
     #[arg(long, value_name = "REL", default_value_t = 1e-3)]
     pub drift_tol: f64,
-    /// Half-width in r_s of the local cubic regression of ln κ
-    #[arg(long, value_name = "H", default_value_t = 0.2)]
-    pub half_width: f64,
+    /// Half-width in r_s of the local cubic regression of ln κ (default: chosen at every point
+    /// by local cross-validation)
+    #[arg(long, value_name = "H")]
+    pub half_width: Option<f64>,
     /// The FRFs' inputs are the pressures p_p, p_s \[Pa\] (Figure 6.11) instead of the forces;
     /// the models then include eqs. 2.4–2.5 with the spring and centrifugal feedback
     #[arg(long)]
@@ -188,7 +189,10 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
         (Some(p), None) => {
             inputs.push(p);
             let record = read_experiment_with(p, a.fs, &ctx.read)?;
-            variator::kappa_from_equilibrium(&a.equilibrium_request(p)?, &record, &params)?
+            let (kappa, notes) =
+                variator::kappa_from_equilibrium(&a.equilibrium_request(p)?, &record, &params)?;
+            ctx.notes(&notes);
+            kappa
         }
         (None, Some(p)) => {
             inputs.push(p);

@@ -2,10 +2,13 @@
 //! pressure; after each step the ratio settles. Each steady segment, averaged, gives one point
 //! `(r_s, κ = F_p/F_s)` of the thrust-ratio curve.
 //!
-//! Segments: a new one starts where the primary pressure leaves the running mean of the current
-//! one by more than `step_tol` (relative); the first `settle` samples of every segment (the ratio
-//! transient) are dropped, and a segment is kept only if `settle + min_len` samples long and its
-//! ratio drifts by less than `drift_tol` (relative) between the two halves of the kept part.
+//! Segments: a new one starts where the primary pressure (the mean of the next 16 samples)
+//! leaves the running mean of the current one by more than `step_tol` (relative) or six
+//! standard deviations of the pressure noise — measured from the record itself, robustly from
+//! its first differences — whichever is larger; the first `settle` samples of every segment
+//! (the ratio transient) are dropped, and a segment is kept only if `settle + min_len` samples
+//! long and its ratio drifts between the two halves of the kept part by less than `drift_tol`
+//! (relative) beyond four standard deviations of the ratio noise.
 
 use super::{Params, geometry};
 use crate::error::{Error, Result};
@@ -124,6 +127,32 @@ pub fn segments(
 /// Step boundaries that do not start at 0, increase and end at the last row; columns of unequal
 /// length; a non-finite value; forces that cannot be computed.
 pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detection) -> Result<Vec<Segment>> {
+    averaged_with_rejections(p, rec, bounds, d).map(|(s, _)| s)
+}
+
+/// What the step detection left out, and why.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Rejections {
+    /// Candidate steps (at least 32 samples) shorter than `settle + min_len`.
+    pub short: usize,
+    /// Steps whose ratio drifted beyond `drift_tol` plus its noise.
+    pub drifting: usize,
+    /// The largest relative drift among those.
+    pub worst_drift: f64,
+    /// The pressure noise the detector measured (standard deviation, Pa).
+    pub pressure_noise: f64,
+}
+
+/// [`averaged`], also reporting what was rejected.
+///
+/// # Errors
+/// As [`averaged`].
+pub fn averaged_with_rejections(
+    p: &Params,
+    rec: &Record,
+    bounds: Option<&[usize]>,
+    d: &Detection,
+) -> Result<(Vec<Segment>, Rejections)> {
     let n = rec.check()?;
     if let Some(b) = bounds
         && (b.first() != Some(&0) || b.last() != Some(&n) || b.windows(2).any(|w| w[1] <= w[0]))
@@ -138,43 +167,91 @@ pub fn averaged(p: &Params, rec: &Record, bounds: Option<&[usize]>, d: &Detectio
             &detected
         }
     };
-    average_steps(p, rec, bounds, d)
+    let (seg, mut rej) = average_steps(p, rec, bounds, d)?;
+    rej.pressure_noise = noise_sd(rec.pp);
+    Ok((seg, rej))
 }
 
-/// Step starts from the primary pressure (module doc).
+/// Robust standard deviation of white noise on `x` from its first differences:
+/// `1.4826·median|Δx|/√2` (the median ignores the few differences that are steps).
+pub fn noise_sd(x: &[f64]) -> f64 {
+    if x.len() < 3 {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = x.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    let mid = d.len() / 2;
+    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+    1.4826 * *m / std::f64::consts::SQRT_2
+}
+
+/// Samples of the look-ahead window of the step detector.
+const WINDOW: usize = 16;
+
+/// Step starts from the primary pressure (module doc): a new step starts where the mean of
+/// the next [`WINDOW`] samples leaves the running mean of the current step by more than
+/// `max(step_tol·|mean|, 6σ·sqrt(1/W + 1/n))` — `σ` the pressure noise ([`noise_sd`]), `n` the
+/// samples so far — so the tolerance follows the sensor noise instead of splitting a noisy
+/// step into pieces.
 fn detect(pp: &[f64], d: &Detection) -> Vec<usize> {
+    let sigma = noise_sd(pp);
+    let mut prefix = vec![0.0; pp.len() + 1];
+    for (k, &x) in pp.iter().enumerate() {
+        prefix[k + 1] = prefix[k] + x;
+    }
     let mut bounds = vec![0];
     let (mut sum, mut cnt) = (0.0, 0usize);
-    for (k, &x) in pp.iter().enumerate() {
+    let mut k = 0;
+    while k < pp.len() {
         if cnt > 0 {
             let mean = sum / cnt as f64;
-            if (x - mean).abs() > d.step_tol * mean.abs().max(1.0) {
-                bounds.push(k);
+            let end = (k + WINDOW).min(pp.len());
+            let ahead = (prefix[end] - prefix[k]) / (end - k) as f64;
+            let rel = d.step_tol * mean.abs().max(1.0);
+            let tol = rel.max(6.0 * sigma * (1.0 / (end - k) as f64 + 1.0 / cnt as f64).sqrt());
+            if (ahead - mean).abs() > tol {
+                // the step is in the window: it starts at the first sample clearly off the
+                // running mean (or at the window's start when no single sample is)
+                let single = rel.max(4.0 * sigma);
+                let at = (k..end).find(|&j| (pp[j] - mean).abs() > single).unwrap_or(k);
+                bounds.push(at);
                 sum = 0.0;
                 cnt = 0;
+                k = at;
             }
         }
-        sum += x;
+        sum += pp[k];
         cnt += 1;
+        k += 1;
     }
     bounds.push(pp.len());
     bounds
 }
 
 /// Settle, drift-check and average every step.
-fn average_steps(p: &Params, rec: &Record, bounds: &[usize], d: &Detection) -> Result<Vec<Segment>> {
+fn average_steps(
+    p: &Params,
+    rec: &Record,
+    bounds: &[usize],
+    d: &Detection,
+) -> Result<(Vec<Segment>, Rejections)> {
     let Record { pp, ps, np, ns, rs_m } = *rec;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let mut out = Vec::new();
+    let mut rej = Rejections::default();
     for w in bounds.windows(2) {
         let (a, b) = (w[0] + d.settle, w[1]);
         if b < a + d.min_len {
+            rej.short += usize::from(w[1] - w[0] >= 2 * WINDOW);
             continue;
         }
         let r: Vec<f64> = (a..b).map(|k| ns[k] / np[k]).collect();
         let half = r.len() / 2;
         let (r1, r2) = (mean(&r[..half]), mean(&r[half..]));
-        if ((r2 - r1) / r1).abs() > d.drift_tol {
+        // a drift counts beyond what the ratio's noise explains (4 σ of the halves' difference)
+        let noise = 4.0 * noise_sd(&r) * (1.0 / half as f64 + 1.0 / (r.len() - half) as f64).sqrt();
+        if (r2 - r1).abs() - noise > d.drift_tol * r1.abs() {
+            rej.drifting += 1;
+            rej.worst_drift = rej.worst_drift.max(((r2 - r1) / r1).abs());
             continue;
         }
         let (mpp, mps, mnp, mns) = (mean(&pp[a..b]), mean(&ps[a..b]), mean(&np[a..b]), mean(&ns[a..b]));
@@ -196,7 +273,7 @@ fn average_steps(p: &Params, rec: &Record, bounds: &[usize], d: &Detection) -> R
         }
         out.push(Segment { range: (a, b), pp: mpp, ps: mps, np: mnp, ns: mns, rs, fp, fs, kappa: fp / fs });
     }
-    Ok(out)
+    Ok((out, rej))
 }
 
 #[cfg(test)]
@@ -277,5 +354,57 @@ mod tests {
         assert!(
             segments(&p, &pp, &ps, &bad, &ns, &det).unwrap_err().to_string().contains("column 'Np', row 8")
         );
+    }
+
+    #[test]
+    fn noisy_pressures_still_give_the_steps_and_a_slope_within_5_percent() {
+        // 200 Pa on both pressures (10⁻⁴ of p_s: the old fixed tolerance split every step), the
+        // κ of the reference curve (a tanh bend at r_s = 1: the slope goes 0.5 → 1.7 → 0.4),
+        // 10 noise seeds, default settings: every step found, the adaptive curve's slope
+        // within 5 % wherever its window is two-sided, and its own std covering the error
+        let p = example();
+        let truth = test_curve::table();
+        let sigma = SigmaCurve { rs: vec![0.5, 1.9], sigma: vec![0.003, 0.003] };
+        let cmm = Cmm { params: &p, kappa: &truth, sigma: &sigma, np_rpm: 2000.0 };
+        let ratios: Vec<f64> = (0..120).map(|k| 0.5 + 1.4 * k as f64 / 119.0).collect();
+        let (dt, hold) = (0.01, 1500);
+        let ps0 = 20e5;
+        let pp = stepped_primary_pressure(&cmm, &ratios, ps0, hold).unwrap();
+        let ps = vec![ps0; pp.len()];
+        let clean = cmm.record(ratios[0], &pp, &ps, dt, 2).unwrap();
+        let det = Detection { step_tol: 1e-4, settle: 1000, min_len: 300, drift_tol: 1e-3 };
+        let (mut worst, mut covered, mut checked) = (0.0f64, 0usize, 0usize);
+        for seed in 0..10u64 {
+            let mut rec = clean.clone();
+            rec.add_noise(&[200.0, 200.0, 0.4, 0.3, 0.0, 0.0, 0.0, 0.0], 10 + seed);
+            let r = Record { pp: &rec.pp, ps: &rec.ps, np: &rec.np, ns: &rec.ns, rs_m: None };
+            let (seg, rej) = averaged_with_rejections(&p, &r, None, &det).unwrap();
+            assert!(seg.len() >= 118, "seed {seed}: {} steps ({rej:?})", seg.len());
+            assert!((rej.pressure_noise / 200.0 - 1.0).abs() < 0.05, "noise {}", rej.pressure_noise);
+            let rs: Vec<f64> = seg.iter().map(|s| s.rs).collect();
+            let kappa: Vec<f64> = seg.iter().map(|s| s.kappa).collect();
+            let (c, info) = KappaCurve::fit_adaptive(&rs, &kappa).unwrap();
+            let std = c.dln_kappa_std.as_ref().unwrap();
+            for (k, &x) in c.rs.iter().enumerate() {
+                if info.one_sided[k] {
+                    continue;
+                }
+                let want = dln_kappa(x);
+                let err = (c.dln_kappa[k] - want).abs();
+                worst = worst.max(err / want);
+                assert!(err < 0.05 * want, "seed {seed}, r_s = {x}: {} vs {want}", c.dln_kappa[k]);
+                covered += usize::from(err <= 3.0 * std[k]);
+                checked += 1;
+            }
+            let ends = info.one_sided.iter().filter(|o| **o).count();
+            assert!(ends <= 12, "seed {seed}: {ends} one-sided points");
+        }
+        eprintln!(
+            "adaptive κ: worst slope error {:.2} %, |error| ≤ 3 std at {covered} of {checked}",
+            100.0 * worst
+        );
+        // the reported std is a noise std (the bias of a local cubic is not in it): it still
+        // covers nearly every error at 3 σ
+        assert!(covered as f64 >= 0.9 * checked as f64, "{covered} of {checked}");
     }
 }

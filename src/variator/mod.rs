@@ -163,6 +163,8 @@ pub mod reference_curve {
             dln_kappa: rs.iter().map(|&r| dln_kappa(r)).collect(),
             rs,
             half_width: None,
+            bandwidth: None,
+            dln_kappa_std: None,
         }
     }
 }

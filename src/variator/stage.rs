@@ -47,8 +47,9 @@ pub struct EquilibriumRequest {
     pub step_tol: f64,
     /// Largest relative ratio drift between the halves of a kept step.
     pub drift_tol: f64,
-    /// Half-width in `r_s` of the local cubic regression of `ln κ`.
-    pub half_width: f64,
+    /// Half-width in `r_s` of the local cubic regression of `ln κ`; `None`: chosen at every
+    /// point by local cross-validation ([`KappaCurve::fit_adaptive`]).
+    pub half_width: Option<f64>,
     /// The record's name (file), for messages and the description.
     pub source: String,
 }
@@ -63,7 +64,7 @@ pub fn kappa_from_equilibrium(
     req: &EquilibriumRequest,
     e: &Experiment,
     params: &Params,
-) -> Result<KappaFile> {
+) -> Result<(KappaFile, Notes)> {
     let get = |name: &str| e.column(name);
     let det = Detection {
         step_tol: req.step_tol,
@@ -83,23 +84,24 @@ pub fn kappa_from_equilibrium(
     let [pp, ps, np, ns] = &req.columns;
     let rec =
         equilibrium::Record { pp: get(pp)?, ps: get(ps)?, np: get(np)?, ns: get(ns)?, rs_m: rs_m.as_deref() };
-    let seg = equilibrium::averaged(params, &rec, bounds.as_deref(), &det).map_err(|err| {
-        // the numerics name columns by their roles; name the file's columns
-        let mut msg = err.to_string();
-        let radius = match &req.radius {
-            RadiusSource::Radius(c) | RadiusSource::Sheave(c) => c.as_str(),
-            RadiusSource::Geometry => "Rs",
-        };
-        for (role, name) in ["pp", "ps", "Np", "Ns", "Rs"]
-            .iter()
-            .zip([pp, ps, np, ns].map(String::as_str).into_iter().chain([radius]))
-        {
-            if role != &name {
-                msg = msg.replace(&format!("column '{role}'"), &format!("column '{name}'"));
+    let (seg, rej) =
+        equilibrium::averaged_with_rejections(params, &rec, bounds.as_deref(), &det).map_err(|err| {
+            // the numerics name columns by their roles; name the file's columns
+            let mut msg = err.to_string();
+            let radius = match &req.radius {
+                RadiusSource::Radius(c) | RadiusSource::Sheave(c) => c.as_str(),
+                RadiusSource::Geometry => "Rs",
+            };
+            for (role, name) in ["pp", "ps", "Np", "Ns", "Rs"]
+                .iter()
+                .zip([pp, ps, np, ns].map(String::as_str).into_iter().chain([radius]))
+            {
+                if role != &name {
+                    msg = msg.replace(&format!("column '{role}'"), &format!("column '{name}'"));
+                }
             }
-        }
-        Error::data(format!("{}: {msg}", req.source))
-    })?;
+            Error::data(format!("{}: {msg}", req.source))
+        })?;
     if seg.len() < 6 {
         return Err(Error::data(format!(
             "{}: only {} steady step(s) found (need 6 or more): check the settling time, the minimum step length and the step and drift tolerances",
@@ -110,17 +112,63 @@ pub fn kappa_from_equilibrium(
     }
     let rs: Vec<f64> = seg.iter().map(|s| s.rs).collect();
     let kappa: Vec<f64> = seg.iter().map(|s| s.kappa).collect();
-    let curve = KappaCurve::fit(&rs, &kappa, req.half_width).map_err(|err| err.context(&req.source))?;
+    let mut notes = Notes::new();
+    notes.info(format!(
+        "{}: {} steady step(s); rejected {} too short (< settle + minimum length) and {} drifting (worst ratio drift {:.2e}); pressure noise {:.3} Pa (the step detector's tolerance follows it)",
+        req.source,
+        seg.len(),
+        rej.short,
+        rej.drifting,
+        rej.worst_drift,
+        rej.pressure_noise
+    ));
     let name = Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
-    Ok(KappaFile {
-        description: Some(format!(
-            "{} steady steps of {name}; ln κ and its slope by local cubic regression, half-width {}",
-            seg.len(),
-            req.half_width
-        )),
-        curve,
-        points: seg.iter().map(EquilibriumPoint::of).collect(),
-    })
+    let (curve, how) = match req.half_width {
+        Some(h) => (
+            KappaCurve::fit(&rs, &kappa, h).map_err(|err| err.context(&req.source))?,
+            format!("half-width {h}"),
+        ),
+        None => {
+            let (curve, info) =
+                KappaCurve::fit_adaptive(&rs, &kappa).map_err(|err| err.context(&req.source))?;
+            let ends: Vec<f64> =
+                curve.rs.iter().zip(&info.one_sided).filter(|(_, o)| **o).map(|(r, _)| *r).collect();
+            if !ends.is_empty() {
+                let std = curve.dln_kappa_std.as_deref().unwrap_or(&[]);
+                let worst = curve
+                    .rs
+                    .iter()
+                    .zip(std)
+                    .zip(&info.one_sided)
+                    .filter(|(_, o)| **o)
+                    .map(|((_, s), _)| *s)
+                    .fold(0.0, f64::max);
+                let lo: Vec<f64> =
+                    ends.iter().copied().filter(|r| *r < curve.rs[curve.rs.len() / 2]).collect();
+                let hi: Vec<f64> =
+                    ends.iter().copied().filter(|r| *r >= curve.rs[curve.rs.len() / 2]).collect();
+                notes.warn(format!(
+                    "{}: ∂ln κ/∂r_s at the curve's ends rests on one-sided windows ({}{}{}; slope std up to {worst:.3}): operating points there get the least certain CMM pole",
+                    req.source,
+                    lo.last().map_or(String::new(), |r| format!("r_s ≤ {r:.3}")),
+                    if !lo.is_empty() && !hi.is_empty() { ", " } else { "" },
+                    hi.first().map_or(String::new(), |r| format!("r_s ≥ {r:.3}"))
+                ));
+            }
+            (curve, format!("bandwidth by local cross-validation (ln κ noise {:.2e})", info.noise))
+        }
+    };
+    Ok((
+        KappaFile {
+            description: Some(format!(
+                "{} steady steps of {name}; ln κ and its slope by local cubic regression, {how}",
+                seg.len()
+            )),
+            curve,
+            points: seg.iter().map(EquilibriumPoint::of).collect(),
+        },
+        notes,
+    ))
 }
 
 /// What to fit.

@@ -162,7 +162,7 @@ fn one_operating_point_through_the_chain_and_bad_operating_points() {
     // inputs named otherwise
     t.cmd("variator-fit g.json --params params.json --kappa kappa.json --names Fs=F2 -o x.json").fails(
         1,
-        &["g.json", "no input 'F2'"],
+        &["g.json", "no element F2 → xs, the one fitted (--element)"],
         &["x.json"],
     );
     t.cmd("variator-fit g.json --params params.json --kappa kappa.json --element Fs:ns -o x.json").fails(

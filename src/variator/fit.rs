@@ -191,10 +191,34 @@ pub struct PointData {
     pub inputs: Inputs,
     /// Lines \[Hz\].
     pub freq_hz: Vec<f64>,
-    /// Response per model element.
-    pub h: [[Vec<C64>; 2]; 2],
-    /// Std per model element.
-    pub std: Option<[[Vec<f64>; 2]; 2]>,
+    /// Response per model element (None where the FRF lacks the element's input or output).
+    pub h: [[Option<Vec<C64>>; 2]; 2],
+    /// Std per model element, when the FRF has std.
+    pub std: [[Option<Vec<f64>>; 2]; 2],
+}
+
+impl PointData {
+    /// Model outputs `[x_s, r_s]` and inputs `[F_p, F_s]` the FRF has.
+    pub fn present(&self) -> (Vec<usize>, Vec<usize>) {
+        let outs = (0..2).filter(|&o| (0..2).any(|i| self.h[o][i].is_some())).collect();
+        let ins = (0..2).filter(|&i| (0..2).any(|o| self.h[o][i].is_some())).collect();
+        (outs, ins)
+    }
+
+    /// The measured element `el`, or an error naming what the FRF lacks.
+    ///
+    /// # Errors
+    /// The FRF has not the element's input or output.
+    pub fn element(&self, el: (usize, usize), names: &Naming) -> Result<&[C64]> {
+        self.h[el.0][el.1].as_deref().ok_or_else(|| {
+            Error::data(format!(
+                "the FRF at r_s = {} has no element {} → {}, the one fitted (--element)",
+                self.op.rs,
+                [&names.fp, &names.fs][el.1],
+                [&names.xs, &names.rs][el.0]
+            ))
+        })
+    }
 }
 
 /// Read the operating point recorded in `frf` (keys `rs`, `Fs` \[N\] — or `ps` \[Pa\], turned into
@@ -236,18 +260,22 @@ pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve, p: &Params) -> 
     }
     let (ln_kappa, dln_kappa) = kappa.at(rs)?;
     let op = OperatingPoint { rs, fs_n: fs, omega_p, ln_kappa, dln_kappa };
-    let find = |list: &[String], n: &str, what: &str| {
-        list.iter()
-            .position(|x| x == n)
-            .ok_or_else(|| Error::data(format!("the FRF has no {what} '{n}' (it has: {})", list.join(", "))))
-    };
-    let ins = [find(&frf.inputs, &names.fp, "input")?, find(&frf.inputs, &names.fs, "input")?];
-    let outs = [find(&frf.outputs, &names.xs, "output")?, find(&frf.outputs, &names.rs, "output")?];
-    let h = outs.map(|o| ins.map(|i| frf.element(o, i).to_vec()));
-    let std = frf
-        .std
-        .as_ref()
-        .map(|_| outs.map(|o| ins.map(|i| frf.element_std(o, i).expect("std present").to_vec())));
+    let find = |list: &[String], n: &str| list.iter().position(|x| x == n);
+    let ins = [find(&frf.inputs, &names.fp), find(&frf.inputs, &names.fs)];
+    let outs = [find(&frf.outputs, &names.xs), find(&frf.outputs, &names.rs)];
+    if ins.iter().all(Option::is_none) || outs.iter().all(Option::is_none) {
+        return Err(Error::data(format!(
+            "the FRF has none of the inputs '{}', '{}' or none of the outputs '{}', '{}' (it has inputs {} and outputs {}; --names renames them)",
+            names.fp,
+            names.fs,
+            names.xs,
+            names.rs,
+            frf.inputs.join(", "),
+            frf.outputs.join(", ")
+        )));
+    }
+    let h = outs.map(|o| ins.map(|i| Some(frf.element(o?, i?).to_vec())));
+    let std = outs.map(|o| ins.map(|i| frf.element_std(o?, i?).map(<[f64]>::to_vec)));
     Ok(PointData { op, np_rpm, inputs: names.inputs, freq_hz: frf.freq_hz.clone(), h, std })
 }
 
@@ -290,9 +318,9 @@ pub struct PointFit {
     pub value: f64,
     /// The model's (slowest) pole \[Hz\].
     pub pole_hz: f64,
-    /// Error of every element `[o][i]` (outputs `[x_s, r_s]`, inputs `[F_p, F_s]`); the fitted
-    /// one included.
-    pub errors: [[ElementError; 2]; 2],
+    /// Error of every measured element `[o][i]` (outputs `[x_s, r_s]`, inputs `[F_p, F_s]`);
+    /// the fitted one included, None where the FRF lacks the element.
+    pub errors: [[Option<ElementError>; 2]; 2],
 }
 
 /// The slowest pole of `m` \[Hz\]: `min |λ(A)|/2π` (1 or 2 states).
@@ -310,10 +338,12 @@ fn slowest_pole_hz(m: &StateSpace) -> f64 {
 
 fn evaluate(p: &Params, d: &PointData, kind: Kind, theta: f64) -> Result<PointFit> {
     let m = point_model(p, d, kind, theta)?;
-    let mut errors = [[ElementError { rms_log_error: 0.0, mag_db_rms: 0.0, phase_deg_rms: 0.0 }; 2]; 2];
+    let mut errors = [[None; 2]; 2];
     for (o, row) in errors.iter_mut().enumerate() {
         for (i, e) in row.iter_mut().enumerate() {
-            *e = element_error(&element_response(&m, &d.freq_hz, (o, i))?, &d.h[o][i]);
+            if let Some(h) = &d.h[o][i] {
+                *e = Some(element_error(&element_response(&m, &d.freq_hz, (o, i))?, h));
+            }
         }
     }
     Ok(PointFit { value: theta, pole_hz: slowest_pole_hz(&m), errors })
@@ -336,8 +366,8 @@ pub fn fit_points(
         .map(|d| {
             let f = fit_parameter(
                 &|t| element_response(&point_model(p, d, kind, t)?, &d.freq_hz, el),
-                &d.h[el.0][el.1],
-                d.std.as_ref().map(|s| s[el.0][el.1].as_slice()),
+                d.element(el, &Naming::default())?,
+                d.std[el.0][el.1].as_deref(),
                 bounds,
             )
             .map_err(|e| e.context(format!("operating point r_s = {}", d.op.rs)))?;
@@ -361,12 +391,13 @@ pub fn fit_joint(
     if points.is_empty() {
         return Err(Error::usage("no operating point to fit"));
     }
-    let h: Vec<C64> = points.iter().flat_map(|d| d.h[el.0][el.1].iter().copied()).collect();
-    let std: Option<Vec<f64>> = points
+    let h: Vec<C64> = points
         .iter()
-        .map(|d| d.std.as_ref().map(|s| s[el.0][el.1].clone()))
-        .collect::<Option<Vec<_>>>()
-        .map(|v| v.concat());
+        .map(|d| d.element(el, &Naming::default()).map(<[C64]>::to_vec))
+        .collect::<Result<Vec<_>>>()?
+        .concat();
+    let std: Option<Vec<f64>> =
+        points.iter().map(|d| d.std[el.0][el.1].clone()).collect::<Option<Vec<_>>>().map(|v| v.concat());
     let all = |t: f64| -> Result<Vec<C64>> {
         let mut out = Vec::with_capacity(h.len());
         for d in points {
@@ -440,9 +471,32 @@ mod tests {
         for (f, d) in cmm.iter().zip(&pts) {
             assert!((f.value / truth.at(d.op.rs) - 1.0).abs() < 1e-7, "{f:?}");
             for e in f.errors.iter().flatten() {
-                assert!(e.rms_log_error < 1e-7, "{e:?}");
+                assert!(e.unwrap().rms_log_error < 1e-7, "{e:?}");
             }
         }
+        // an FRF of the fitted element alone (F_s → x_s) gives the same σ; the other elements
+        // are then simply not validated
+        let alone: Vec<Frf> = frfs(Kind::Cmm, &|rs| truth.at(rs))
+            .into_iter()
+            .map(|f| {
+                let mut g = Frf::new(
+                    vec!["Fs".into()],
+                    vec!["xs".into()],
+                    f.freq_hz.clone(),
+                    f.element(0, 1).to_vec(),
+                )
+                .unwrap();
+                g.operating_point = f.operating_point.clone();
+                g
+            })
+            .collect();
+        let single = fit_points(&p, &points(&alone), Kind::Cmm, fs_xs, (1e-4, 1e-1)).unwrap();
+        for (a, b) in single.iter().zip(&cmm) {
+            assert!((a.value / b.value - 1.0).abs() < 1e-12, "{} vs {}", a.value, b.value);
+            assert!(a.errors[0][1].is_some() && a.errors[1][0].is_none() && a.errors[0][0].is_none());
+        }
+        let wrong = fit_points(&p, &points(&alone), Kind::Cmm, (1, 0), (1e-4, 1e-1)).unwrap_err().to_string();
+        assert!(wrong.contains("no element Fp → rs"), "{wrong}");
         // the pole moves up near r_s = 1 (Figures 6.4, 6.6)
         let pole: Vec<f64> = cmm.iter().map(|f| f.pole_hz).collect();
         assert!(pole[2] > 3.0 * pole[0] && pole[2] > 3.0 * pole[5], "{pole:?}");
@@ -450,7 +504,7 @@ mod tests {
         // fits exactly...
         let sh = fit_points(&p, &pts, Kind::Shafai { mass_kg: 0.0 }, fs_xs, (1e4, 1e9)).unwrap();
         for f in &sh {
-            assert!(f.errors[0][1].rms_log_error < 1e-6, "{f:?}");
+            assert!(f.errors[0][1].unwrap().rms_log_error < 1e-6, "{f:?}");
         }
         // ...but one c_r for all points cannot: here worst at the lowest ratio, where σ_CMM
         // stays flat while the Shafai-equivalent σ keeps falling
@@ -458,7 +512,7 @@ mod tests {
         let lo = sh.iter().map(|f| f.value).fold(f64::INFINITY, f64::min);
         let hi = sh.iter().map(|f| f.value).fold(0.0, f64::max);
         assert!(cr > lo && cr < hi, "{cr} in [{lo}, {hi}]");
-        let err: Vec<f64> = joint.iter().map(|f| f.errors[0][1].rms_log_error).collect();
+        let err: Vec<f64> = joint.iter().map(|f| f.errors[0][1].unwrap().rms_log_error).collect();
         assert!(err.iter().all(|e| *e > 1e-3), "{err:?}");
         assert!(err[0] == err.iter().copied().fold(0.0, f64::max), "{err:?}");
         assert!(err[0] > 2.0 * err[2], "{err:?}");
@@ -482,8 +536,14 @@ mod tests {
         assert!(with("rs", Some(2.5)).contains("outside the κ curve"));
         assert!(with("Fs", Some(-3.0)).contains("must be positive"));
         assert!(with("Fp", Some(0.0)).contains("must be positive"));
+        // a missing input leaves its elements out; the fitted one must be there
         let other = Naming { fs: "F_sec".into(), ..Naming::default() };
-        let e = point_data(&base, &other, &kappa, &example()).unwrap_err().to_string();
-        assert!(e.contains("no input 'F_sec'") && e.contains("Fp, Fs"), "{e}");
+        let d = point_data(&base, &other, &kappa, &example()).unwrap();
+        assert!(d.h[0][1].is_none() && d.h[0][0].is_some());
+        let e = d.element((0, 1), &other).unwrap_err().to_string();
+        assert!(e.contains("no element F_sec → xs"), "{e}");
+        let none = Naming { fp: "a".into(), fs: "b".into(), ..Naming::default() };
+        let e = point_data(&base, &none, &kappa, &example()).unwrap_err().to_string();
+        assert!(e.contains("none of the inputs 'a', 'b'") && e.contains("inputs Fp, Fs"), "{e}");
     }
 }

@@ -235,6 +235,10 @@ pub fn fit(
     if points.is_empty() {
         return Err(Error::usage("no FRF to fit"));
     }
+    // only the fitted element is required; the others validate where the FRFs have them
+    for (d, src) in points.iter().zip(&req.sources) {
+        d.element(el, names).map_err(|e| e.context(src))?;
+    }
     let shafai_kind = Kind::Shafai { mass_kg: req.shafai_mass };
     let cmm = fit::fit_points(params, &points, Kind::Cmm, el, req.sigma_bounds)?;
     let local = fit::fit_points(params, &points, shafai_kind, el, req.cr_bounds)?;
@@ -246,7 +250,7 @@ pub fn fit(
             notes.warn(format!("σ_CMM at r_s = {} lies at a bound of its search interval", d.op.rs));
         }
     }
-    let fitted = |f: &PointFit| f.errors[el.0][el.1].rms_log_error;
+    let fitted = |f: &PointFit| f.errors[el.0][el.1].map_or(f64::NAN, |e| e.rms_log_error);
     let worst = shafai
         .iter()
         .zip(&points)
@@ -282,7 +286,7 @@ pub fn fit(
         let other = (0..2)
             .flat_map(|o| (0..2).map(move |i| (o, i)))
             .filter(|&e| e != el)
-            .map(|(o, i)| f.errors[o][i].rms_log_error)
+            .filter_map(|(o, i)| f.errors[o][i].map(|e| e.rms_log_error))
             .fold(0.0, f64::max);
         notes.info(format!(
             "{:>6.3} {:>9.0} {:>10.4e} {:>9.4} {:>10.3e} {:>10.3e} {:>10.3e}",
@@ -305,7 +309,7 @@ fn entry(file: &str, d: &PointData, f: &PointFit, names: &Naming, el: (usize, us
     let mut errors = Vec::new();
     for (i, input) in ins.iter().enumerate() {
         for (o, output) in outs.iter().enumerate() {
-            let e = f.errors[o][i];
+            let Some(e) = f.errors[o][i] else { continue };
             errors.push(ElementErrorEntry {
                 input: (*input).clone(),
                 output: (*output).clone(),
@@ -330,25 +334,59 @@ fn entry(file: &str, d: &PointData, f: &PointFit, names: &Naming, el: (usize, us
     }
 }
 
-/// The measured FRF in model order (inputs Fp, Fs; outputs xs, rs), named like the data.
-fn as_frf(d: &PointData, names: &Naming) -> Result<Frf> {
-    let response = (0..2).flat_map(|o| (0..2).flat_map(move |i| d.h[o][i].clone())).collect();
+/// The elements of `points` every one of them has: model outputs and inputs.
+fn common_elements(points: &[PointData]) -> (Vec<usize>, Vec<usize>) {
+    let (mut outs, mut ins) = points.first().map(PointData::present).unwrap_or_default();
+    for d in points {
+        let (o, i) = d.present();
+        outs.retain(|x| o.contains(x));
+        ins.retain(|x| i.contains(x));
+    }
+    (outs, ins)
+}
+
+/// The measured FRF in model order (inputs Fp, Fs; outputs xs, rs) over the model outputs and
+/// inputs `(outs, ins)`, named like the data.
+fn as_frf(d: &PointData, names: &Naming, (outs, ins): (&[usize], &[usize])) -> Result<Frf> {
+    let pick = |o: usize, i: usize| d.h[o][i].clone().expect("a present element");
+    let response = outs.iter().flat_map(|&o| ins.iter().flat_map(move |&i| pick(o, i))).collect();
     let mut f = Frf::new(
-        vec![names.fp.clone(), names.fs.clone()],
-        vec![names.xs.clone(), names.rs.clone()],
+        ins.iter().map(|&i| [&names.fp, &names.fs][i].clone()).collect(),
+        outs.iter().map(|&o| [&names.xs, &names.rs][o].clone()).collect(),
         d.freq_hz.clone(),
         response,
     )?;
-    f.std = d.std.as_ref().map(|s| (0..2).flat_map(|o| (0..2).flat_map(move |i| s[o][i].clone())).collect());
+    let all_std = outs.iter().all(|&o| ins.iter().all(|&i| d.std[o][i].is_some()));
+    f.std = all_std.then(|| {
+        outs.iter()
+            .flat_map(|&o| ins.iter().flat_map(move |&i| d.std[o][i].clone().expect("checked")))
+            .collect()
+    });
     Ok(f)
 }
 
-/// A model's response on `freq`, named like the data.
-fn model_frf(p: &Params, d: &PointData, kind: Kind, theta: f64, freq: &[f64], names: &Naming) -> Result<Frf> {
-    let mut m = fit::point_model(p, d, kind, theta)?;
-    m.inputs = vec![names.fp.clone(), names.fs.clone()];
-    m.outputs = vec![names.xs.clone(), names.rs.clone()];
-    Frf::from_model(&m, freq)
+/// A model's response on `freq` over the model outputs and inputs `(outs, ins)`, named like the
+/// data.
+fn model_frf(
+    p: &Params,
+    d: &PointData,
+    (kind, theta): (Kind, f64),
+    freq: &[f64],
+    names: &Naming,
+    (outs, ins): (&[usize], &[usize]),
+) -> Result<Frf> {
+    let m = fit::point_model(p, d, kind, theta)?;
+    let g = m.frequency_response(freq)?;
+    let sub: Vec<nalgebra::DMatrix<crate::C64>> = g
+        .iter()
+        .map(|x| nalgebra::DMatrix::from_fn(outs.len(), ins.len(), |r, c| x[(outs[r], ins[c])]))
+        .collect();
+    Frf::from_matrices(
+        ins.iter().map(|&i| [&names.fp, &names.fs][i].clone()).collect(),
+        outs.iter().map(|&o| [&names.xs, &names.rs][o].clone()).collect(),
+        freq.to_vec(),
+        &sub,
+    )
 }
 
 /// A log grid 4× denser than the data's lines from `below`× the lowest line to the highest.
@@ -442,7 +480,7 @@ fn figures(
     let preds: Vec<Frf> = points
         .iter()
         .zip(cmm)
-        .map(|(d, f)| model_frf(params, d, Kind::Cmm, f.value, &freq, names))
+        .map(|(d, f)| model_frf(params, d, (Kind::Cmm, f.value), &freq, names, (&[0, 1], &[0, 1])))
         .collect::<Result<_>>()?;
     let series: Vec<Series> =
         preds.iter().zip(&labels).map(|(f, l)| Series { label: l, frf: f, style: Style::Line }).collect();
@@ -450,8 +488,9 @@ fn figures(
         "-poles.svg",
         bode_svg("Linearised CMM models with the fitted σ_CMM (cf. Figure 6.4)", &series)?,
     ));
-    // Figure 6.11: every measured FRF
-    let measured: Vec<Frf> = points.iter().map(|d| as_frf(d, names)).collect::<Result<_>>()?;
+    // Figure 6.11: every measured FRF (the elements all of them have)
+    let (outs, ins) = common_elements(points);
+    let measured: Vec<Frf> = points.iter().map(|d| as_frf(d, names, (&outs, &ins))).collect::<Result<_>>()?;
     let op_labels: Vec<String> = points.iter().map(|d| format!("r_s = {:.3}", d.op.rs)).collect();
     let series: Vec<Series> = measured
         .iter()
@@ -463,10 +502,13 @@ fn figures(
         bode_svg("Measured variator FRFs at every operating point (cf. Figure 6.11)", &series)?,
     ));
     // Figures 6.6, 6.8–6.10 and E.1: measured against both predictions, per point
-    for ((d, f), m) in points.iter().zip(cmm).zip(&measured) {
+    for (d, f) in points.iter().zip(cmm) {
         let freq = dense(&d.freq_hz, 1.0)?;
-        let c = model_frf(params, d, Kind::Cmm, f.value, &freq, names)?;
-        let s = model_frf(params, d, Kind::Shafai { mass_kg: req.shafai_mass }, cr, &freq, names)?;
+        let (outs, ins) = d.present();
+        let sub = (outs.as_slice(), ins.as_slice());
+        let m = &as_frf(d, names, sub)?;
+        let c = model_frf(params, d, (Kind::Cmm, f.value), &freq, names, sub)?;
+        let s = model_frf(params, d, (Kind::Shafai { mass_kg: req.shafai_mass }, cr), &freq, names, sub)?;
         let (lc, ls) = (format!("CMM, σ = {:.4e}", f.value), format!("Shafai, c_r = {cr:.3e}"));
         let svg = bode_svg(
             &format!("Variator at r_s = {:.3}: measured and predicted (Figures 6.6, 6.8–6.10, E.1)", d.op.rs),

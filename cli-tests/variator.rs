@@ -210,6 +210,27 @@ fn equilibrium_records_give_the_kappa_curve_or_a_clear_error() {
     let p = &v["kappa"]["points"][10];
     let k = f(&p["kappa"]);
     assert!((k - f(&p["fp"]) / f(&p["fs"])).abs() < 1e-12 * k);
+    // the same record with 200 Pa on both pressures, default flags: every step still found
+    // (the detector's tolerance follows the measured noise), the curve with a slope std
+    t.cmd(
+        "simulate --variator params.json --kappa kappa.json --sigma 0.004 --np 2000 --ps 20e5 \
+         --equilibrium 0.6:1.6:40 --hold-s 12 --fs 10 --noise Np=0.4,Ns=0.3,pp=200,ps=200 --seed 3 -o eqn.csv",
+    )
+    .success();
+    let d = t.cmd("variator-fit g.json --params params.json --equilibrium eqn.csv -o vn.json").success();
+    let vn = d.json("vn.json");
+    assert_eq!(vn["kappa"]["points"].as_array().unwrap().len(), 40, "{}", d.stderr());
+    assert!(d.stderr().contains("40 steady step(s); rejected 0 too short"), "{}", d.stderr());
+    let std = vn["kappa"]["curve"]["dln_kappa_std"].as_array().unwrap();
+    assert_eq!(std.len(), 40);
+    for (a, b) in v["kappa"]["curve"]["dln_kappa"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(vn["kappa"]["curve"]["dln_kappa"].as_array().unwrap())
+    {
+        assert!((f(a) - f(b)).abs() < 0.05 * f(a).abs().max(0.1), "slope with noise {b} vs without {a}");
+    }
     // the rig's own step counter and the measured sheave position give the same steps and
     // (x_s is noise-free here; averaged x_s against the radius of the averaged ratio) the same
     // forces to 1e-5

@@ -514,26 +514,37 @@ pub(super) fn estimate(
         if let Some(t) = got.transient {
             let what = &columns[t.channel];
             if t.one_period {
-                let msg = format!(
-                    "{}: one period — a smooth (transient) component in the non-excited bins next to the lines of '{what}' at {:.1} dB relative to the noise, {:.0} dB relative to the lines (F = {:.2}, noise alone stays below {:.2})",
-                    names[k],
-                    t.level_db(),
-                    t.relative_db,
-                    t.ratio,
-                    t.critical
-                );
+                let msg = if t.ratio > 1.0 {
+                    format!(
+                        "{}: one period — a smooth (transient) component in the non-excited bins next to the lines of '{what}' at {:.1} dB relative to the noise, {:.0} dB relative to the lines (F = {:.2}, noise alone stays below {:.2})",
+                        names[k],
+                        t.level_db(),
+                        t.relative_db,
+                        t.ratio,
+                        t.critical
+                    )
+                } else {
+                    format!(
+                        "{}: one period — no smooth (transient) component above the noise in the non-excited bins next to the lines of '{what}' (F = {:.2} ≤ 1)",
+                        names[k], t.ratio
+                    )
+                };
                 if t.failed() {
                     notes.warn(format!("{msg}: the record is not in steady state; remove the transient (--transient-degree 1) or measure more periods"));
                 } else {
                     notes.info(msg);
                 }
             } else {
+                let excess = if t.ratio > 1.0 {
+                    format!("its excess {:.0} dB relative to the lines", t.relative_db)
+                } else {
+                    "no excess".to_string()
+                };
                 let msg = format!(
-                    "{}: the first kept period's level at the non-excited bins of '{what}' is {:+.1} dB relative to the later periods' (steady state: 0 dB; noise alone stays below {:+.1} dB), its excess {:.0} dB relative to the lines",
+                    "{}: the first kept period's level at the non-excited bins of '{what}' is {:+.1} dB relative to the later periods' (steady state: 0 dB; noise alone stays below {:+.1} dB), {excess}",
                     names[k],
                     t.level_db(),
                     10.0 * t.critical.log10(),
-                    t.relative_db
                 );
                 if t.failed() {
                     notes.warn(format!("{msg}: the record is not in steady state at its start; discard more transient periods (--transient-periods) or remove the transient (--transient-degree 1)"));

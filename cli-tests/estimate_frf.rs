@@ -538,7 +538,11 @@ fn one_period_records_estimate_with_noise_from_the_even_bins() {
     // |e|²/σ̂² averages ν/(ν − 1) = 1.2 over the 50 lines (sd ≈ 0.25)
     let mean = z2 / f.len() as f64;
     assert!((0.5..2.2).contains(&mean), "mean |e|²/σ̂² {mean}");
-    assert!(d.stderr().contains("one period — ") && d.stderr().contains("transient) component"), "{}", d.stderr());
+    assert!(
+        d.stderr().contains("one period — ") && d.stderr().contains("transient) component"),
+        "{}",
+        d.stderr()
+    );
     assert!(!d.stderr().contains("warning"), "{}", d.stderr());
     // the same lines given as a user-chosen noise set give the same FRF
     let g2 = t

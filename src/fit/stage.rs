@@ -132,13 +132,18 @@ fn figure(title: &str, frf: &Frf, fitted: &Fit, opts: &FitOptions) -> Result<Str
     let lo = fmin / 1.25;
     let grid = if hi > lo { log_grid(lo, hi, 600)? } else { frf.freq_hz.clone() };
     let dense = Frf::from_model(model, &grid)?;
-    let r = residual(frf, model)?;
+    let mut r = residual(frf, model)?;
+    // weak-input lines are drawn grey and kept out of the residual panel's range too
+    r.input_level = frf.input_level.clone();
     let sigma = r
         .std
         .as_ref()
         .map(|s| {
             let values = s.iter().map(|&v| C64::new(v, 0.0)).collect();
-            Frf::new(r.inputs.clone(), r.outputs.clone(), r.freq_hz.clone(), values)
+            Frf::new(r.inputs.clone(), r.outputs.clone(), r.freq_hz.clone(), values).map(|mut f| {
+                f.input_level = frf.input_level.clone();
+                f
+            })
         })
         .transpose()?;
     let mut residual = vec![Series { label: "|H − Ĥ|", frf: &r, style: Style::Markers }];

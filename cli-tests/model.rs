@@ -105,3 +105,42 @@ fn step_response_is_exact_at_the_samples() {
         &["x.csv"],
     );
 }
+
+#[test]
+fn models_whose_eigenvalues_stalled_the_old_qr_iteration_finish_at_once() {
+    // 1/(s⁴ + 1), 1/(s²⁰ + 1) and a discrete signed 4-cycle: `model step`, `model d2c` and
+    // `simulate` looped forever on them (nalgebra's unlimited QR iteration); every run now ends
+    // within seconds with a result or a one-line error
+    let mut t = Test::new();
+    let tf = |den: Vec<f64>| {
+        serde_json::json!({"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"],
+            "transfer_function": {"num": [1.0], "den": den}})
+        .to_string()
+    };
+    let mut s20 = vec![1.0];
+    s20.extend(std::iter::repeat_n(0.0, 19));
+    s20.push(1.0);
+    t.write("s4.json", tf(vec![1.0, 0.0, 0.0, 0.0, 1.0])).write("s20.json", tf(s20)).write(
+        "cycle.json",
+        r#"{"schema": "frfkit/model@1", "domain": "discrete", "dt": 0.01, "inputs": ["w"], "outputs": ["v"],
+            "state_space": {"a": [[0,0,0,-1],[1,0,0,0],[0,1,0,0],[0,0,1,0]], "b": [[1],[0],[0],[0]], "c": [[0,0,0,1]], "d": [[0]]}}"#,
+    );
+    let reference: String = std::iter::once("t,r\n".to_string())
+        .chain((0..200).map(|i| format!("{},1\n", i as f64 * 0.01)))
+        .collect();
+    t.write("r.csv", reference);
+    for m in ["s4", "s20"] {
+        let start = std::time::Instant::now();
+        t.cmd(&format!("model step {m}.json -o {m}-step.csv")).success();
+        t.cmd(&format!("model discretize {m}.json --fs 100 -o {m}-d.json")).success();
+        t.cmd(&format!("model d2c {m}-d.json -o {m}-c.json")).success();
+        t.cmd(&format!("simulate --plant {m}.json --reference r.csv -o {m}-sim.csv")).fails(
+            1,
+            &["unstable"],
+            &[&format!("{m}-sim.csv")],
+        );
+        assert!(start.elapsed().as_secs() < 60, "{m}: {:?}", start.elapsed());
+    }
+    t.cmd("model step cycle.json -o cycle.csv").success();
+    t.cmd("model d2c cycle.json -o cycle-c.json").success();
+}

@@ -340,9 +340,13 @@ pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (Pole
     }
     let (ct, cond) = lstsq(a, &DVector::from_vec(rhs));
     let (sa, sb) = poles.sigma_realisation();
-    let next = PoleSet::from_eigenvalues(
-        &(sa - sb * ct.transpose()).complex_eigenvalues().iter().copied().collect::<Vec<_>>(),
-    );
+    let Ok(relocated) =
+        crate::numerics::linalg::eigenvalues(&(sa - sb * ct.transpose()), "the pole relocation")
+    else {
+        // no convergence (never seen): keep the poles, report the step as not converged
+        return (poles.clone(), f64::NAN, cond);
+    };
+    let next = PoleSet::from_eigenvalues(&relocated);
     let mut dev: f64 = 0.0;
     let mut phi = Vec::with_capacity(n);
     for data in elements.iter().take(1) {
@@ -374,7 +378,7 @@ mod tests {
         // σ zeros: eig(A − b c̃ᵀ) are the roots of 1 + c̃ᵀ(pI − A)⁻¹ b
         let ct = DVector::from_vec(vec![0.3, -0.2, 0.5]);
         let (a, b) = poles.sigma_realisation();
-        let z = (a - &b * ct.transpose()).complex_eigenvalues();
+        let z = crate::numerics::linalg::eigenvalues(&(a - &b * ct.transpose()), "test").unwrap();
         for zk in z.iter() {
             poles.basis(*zk, &mut phi);
             let s: C64 = 1.0 + phi.iter().zip(ct.iter()).map(|(f, c)| f * c).sum::<C64>();

@@ -164,7 +164,10 @@ fn zpk(m: &StateSpace) -> (Vec<C64>, Vec<C64>, f64) {
     let poles = m.poles();
     let den = real_poly(&poles);
     let abc = &m.a - &m.b * &m.c;
-    let closed = real_poly(&abc.complex_eigenvalues().iter().copied().collect::<Vec<_>>());
+    let closed = real_poly(
+        &crate::numerics::linalg::eigenvalues(&abc, "the controller's A − BC")
+            .unwrap_or_else(|_| vec![C64::new(f64::NAN, f64::NAN); abc.nrows()]),
+    );
     let mut num: Vec<f64> = closed.iter().zip(&den).map(|(c, a)| c - a + d * a).collect();
     // drop leading coefficients that are rounding residue of exactly cancelling terms
     let scale = num.iter().map(|v| v.abs()).fold(0.0, f64::max);

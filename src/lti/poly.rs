@@ -47,7 +47,10 @@ pub fn roots(c: &[f64]) -> Vec<C64> {
     for i in 1..n {
         m[(i, i - 1)] = 1.0;
     }
-    m.complex_eigenvalues().iter().copied().collect()
+    // a companion matrix of finite coefficients: the limited iteration converges in practice;
+    // a failure leaves NaN roots rather than spinning
+    crate::numerics::linalg::eigenvalues(&m, "polynomial roots")
+        .unwrap_or_else(|_| vec![C64::new(f64::NAN, f64::NAN); n])
 }
 
 /// Value at `p` by Horner's rule.

@@ -111,12 +111,20 @@ impl StateSpace {
         freq_hz.iter().map(|&f| self.eval_at(self.domain.point(f))).collect()
     }
 
-    /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane).
+    /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane); NaN where the
+    /// eigenvalue iteration does not converge (see
+    /// [`StateSpace::try_poles`] for the error).
     pub fn poles(&self) -> Vec<C64> {
-        if self.n_states() == 0 {
-            return Vec::new();
-        }
-        self.a.clone().complex_eigenvalues().iter().copied().collect()
+        self.try_poles().unwrap_or_else(|_| vec![C64::new(f64::NAN, f64::NAN); self.n_states()])
+    }
+
+    /// Eigenvalues of `A`, or the error of an iteration that did not converge
+    /// ([`crate::numerics::linalg::eigenvalues`]).
+    ///
+    /// # Errors
+    /// A non-finite `A`, or no convergence.
+    pub fn try_poles(&self) -> Result<Vec<C64>> {
+        crate::numerics::linalg::eigenvalues(&self.a, "the state matrix A")
     }
 
     /// Asymptotically stable: all poles in the open left half-plane (continuous) or strictly

@@ -140,6 +140,36 @@ fn largest_eigenvalue_hermitian3(a: &DMatrix<C64>) -> f64 {
     q + 2.0 * p * (r.acos() / 3.0).cos()
 }
 
+/// Eigenvalues of a real square matrix: nalgebra's real Schur decomposition (Francis
+/// double-shift QR after Hessenberg reduction; Golub & Van Loan, *Matrix Computations*, 4th ed.,
+/// §7.5) with an iteration limit of `100·n` sweeps, and, where that does not converge, faer's
+/// (which adds exceptional shifts). nalgebra alone has no limit and never returns on matrices
+/// such as the companion of `s⁴ + 1`; this path is tested on the companions of `sᵏ ± 1`,
+/// permutations and defective blocks. The order is the decomposition's (deterministic).
+///
+/// # Errors
+/// A matrix that is not square or holds a non-finite entry, or neither iteration converges
+/// (named with `what`).
+pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
+    if m.nrows() != m.ncols() {
+        return Err(Error::numerical(format!("{what}: eigenvalues of a {}×{} matrix", m.nrows(), m.ncols())));
+    }
+    if m.nrows() == 0 {
+        return Ok(Vec::new());
+    }
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical(format!("{what}: the matrix has a non-finite entry")));
+    }
+    if let Some(schur) = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10)) {
+        return Ok(schur.complex_eigenvalues().iter().copied().collect());
+    }
+    let f = faer::Mat::<f64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
+    let ev = f.eigenvalues().map_err(|e| {
+        Error::numerical(format!("{what}: the eigenvalue iteration did not converge ({e:?})"))
+    })?;
+    Ok(ev.iter().map(|z| C64::new(z.re, z.im)).collect())
+}
+
 /// Spectral radius.
 pub fn spectral_radius(m: &DMatrix<C64>) -> f64 {
     if m.nrows() == 2 {
@@ -156,6 +186,50 @@ pub fn spectral_radius(m: &DMatrix<C64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn eigenvalues_converge_on_companions_permutations_and_defective_blocks() {
+        // companions of s^k ± 1: roots on the unit circle, the matrices that made the unlimited
+        // QR iteration spin forever
+        for k in [2usize, 3, 4, 5, 8, 20, 60] {
+            for sign in [1.0, -1.0] {
+                let mut m = DMatrix::<f64>::zeros(k, k);
+                for i in 1..k {
+                    m[(i, i - 1)] = 1.0;
+                }
+                m[(0, k - 1)] = -sign;
+                let t = std::time::Instant::now();
+                let ev = eigenvalues(&m, "companion").unwrap();
+                assert!(t.elapsed().as_secs() < 5);
+                assert_eq!(ev.len(), k);
+                for z in &ev {
+                    // z^k = −sign
+                    let zk = z.powu(k as u32);
+                    assert!((zk + sign).norm() < 1e-10 * k as f64, "k = {k}: {z} gives z^k = {zk}");
+                }
+            }
+        }
+        // a signed cyclic permutation (discrete 4-cycle): eigenvalues e^{jπ(2m+1)/4}
+        let mut p = DMatrix::<f64>::zeros(4, 4);
+        p[(1, 0)] = 1.0;
+        p[(2, 1)] = 1.0;
+        p[(3, 2)] = 1.0;
+        p[(0, 3)] = -1.0;
+        for z in eigenvalues(&p, "cycle").unwrap() {
+            assert!((z.norm() - 1.0).abs() < 1e-12 && (z.powu(4) + 1.0).norm() < 1e-12, "{z}");
+        }
+        // a defective Jordan block: a triple eigenvalue 2 (perturbation ~ eps^(1/3))
+        let j = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 0.0, 2.0, 1.0, 0.0, 0.0, 2.0]);
+        for z in eigenvalues(&j, "jordan").unwrap() {
+            assert!((z - 2.0).norm() < 1e-4, "{z}");
+        }
+        assert!(
+            eigenvalues(&DMatrix::from_element(2, 2, f64::NAN), "bad")
+                .unwrap_err()
+                .to_string()
+                .contains("bad")
+        );
+    }
 
     fn cmax(m: &DMatrix<C64>) -> f64 {
         m.iter().map(|v| v.norm()).fold(0.0, f64::max)

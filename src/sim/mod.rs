@@ -227,8 +227,7 @@ pub fn simulate(
     }
     let lp = Loop { p: plant, c: controller, cubic: if nonlinear { &cfg.output_cubic } else { &[] } };
     let m = lp.transition(nw, ny);
-    let poles: Vec<_> =
-        if m.nrows() > 0 { m.clone().complex_eigenvalues().iter().copied().collect() } else { vec![] };
+    let poles = crate::numerics::linalg::eigenvalues(&m, "the loop's transition matrix")?;
     if let Some(p) = poles.iter().find(|p| p.norm() > 1.0 + 1e-12) {
         return Err(Error::numerical(format!(
             "the {} is unstable: pole z = {:.6}{:+.6}j (|z| = {:.6})",
@@ -471,7 +470,11 @@ mod tests {
         block.view_mut((2, 0), (2, 2)).copy_from(&(-&c.b * &g.c));
         block.view_mut((2, 2), (2, 2)).copy_from(&c.a);
         assert!((&m - &block).norm() < 1e-15);
-        let radius = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+        let radius = crate::numerics::linalg::eigenvalues(&m, "test")
+            .unwrap()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max);
         assert!((radius - 0.99622969569).abs() < 1e-10, "{radius}");
     }
 

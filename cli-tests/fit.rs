@@ -161,3 +161,47 @@ fn same_input_gives_byte_identical_models() {
     let b = t.cmd("fit est.json --order 2 --domain discrete --fs 1000 -o a.json").success().bytes("a.json");
     assert_eq!(a, b);
 }
+
+#[test]
+fn values_frequencies_and_weights_out_of_range_are_refused_not_a_panic() {
+    // a value of 1e308, a frequency of 1e300 Hz, a std of 1e-200 and a weight of 1e300 made
+    // the least-squares matrix overflow (exit 70, "internal error"); now a one-line data or
+    // usage error names the line, and the documented edge (|H| = 1e50 with std 1e-50) fits
+    let mut t = Test::new();
+    t.fixture("second-order/estimated-frf.json", "e.json");
+    let base: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.path("e.json")).unwrap()).unwrap();
+    let edit = |t: &mut Test, name: &str, f: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = base.clone();
+        f(&mut v);
+        t.write(name, v.to_string());
+    };
+    edit(&mut t, "big.json", &|v| v["re"][0][0][3] = serde_json::json!(1e308));
+    edit(&mut t, "far.json", &|v| {
+        let n = v["freq_hz"].as_array().unwrap().len();
+        v["freq_hz"][n - 1] = serde_json::json!(1e300);
+    });
+    edit(&mut t, "tiny.json", &|v| v["std"][0][0][3] = serde_json::json!(1e-200));
+    edit(&mut t, "edge.json", &|v| {
+        v["re"][0][0][3] = serde_json::json!(1e50);
+        v["std"][0][0][3] = serde_json::json!(1e-50);
+    });
+    t.cmd("fit big.json --order 2 -o x.json").fails(
+        1,
+        &["big.json: u → y at 0.4 Hz: |H| = 1e308", "rescale the signals"],
+        &["x.json"],
+    );
+    t.cmd("fit far.json --order 2 -o x.json").fails(1, &["far.json: line 23 lies at 1e300 Hz"], &["x.json"]);
+    t.cmd("fit tiny.json --order 2 -o x.json").fails(
+        1,
+        &["tiny.json", "or its std lies outside"],
+        &["x.json"],
+    );
+    t.cmd("fit e.json --order 2 --weight 0:1=1e300 -o x.json").fails(
+        2,
+        &["weight factor 1e300", "(--weight)"],
+        &["x.json"],
+    );
+    t.cmd("fit edge.json --order 2 -o x.json").success();
+    t.cmd("fit edge.json --order 2 --weighting uniform --weight 0:1=1e50 -o x2.json").success();
+}

@@ -205,6 +205,17 @@ pub fn lstsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
     if n == 0 {
         return (DVector::zeros(0), 1.0);
     }
+    // scale A and b together by a power of two (exact) so the largest entry is near 1: the
+    // column norms below cannot overflow whatever the magnitudes, and x is unchanged
+    let top = a.iter().chain(b.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let b = if top > 0.0 && top.is_finite() {
+        let k = 2f64.powi(-(top.log2().round() as i32));
+        a *= k;
+        b * k
+    } else {
+        b.clone()
+    };
+    let b = &b;
     let scale: Vec<f64> = (0..n)
         .map(|j| {
             let s = a.column(j).norm();

@@ -86,6 +86,7 @@ pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
         Some(wanted) => frf.select_lines(wanted).map_err(|e| e.context(&req.source).with_field("lines"))?,
         None => frf.clone(),
     };
+    check_ranges(&data, &req.options.band_weights).map_err(|e| e.context(&req.source))?;
     let mut opts = req.options.clone();
     if let Some((lo, hi)) = req.band {
         // everything outside [lo, hi] weighs 0 (the edges widened by 1e-12 relative, so a line at
@@ -117,6 +118,57 @@ pub fn fit(req: &FitRequest, frf: &Frf) -> Result<FitOutput> {
         None
     };
     Ok(FitOutput { fit: fitted, data, description, figure, skipped_weak })
+}
+
+/// Largest magnitude of an FRF value, std or weight factor the fit takes: beyond it the
+/// least-squares matrix (values times weights times basis functions, squared in the
+/// Sanathanan–Koerner iterations) overflows: measured, |H|·w up to 1e100 fits, 1e120 does not.
+pub const MAX_MAGNITUDE: f64 = 1e50;
+/// Highest frequency the fit takes, Hz.
+pub const MAX_FREQUENCY_HZ: f64 = 1e12;
+
+/// The documented ranges of the fit's inputs: every response value at most [`MAX_MAGNITUDE`] in
+/// magnitude, every non-zero std within `1/MAX_MAGNITUDE … MAX_MAGNITUDE`, every frequency at most [`MAX_FREQUENCY_HZ`], every weight
+/// factor at most [`MAX_MAGNITUDE`].
+///
+/// # Errors
+/// The first value out of range, named by line and element.
+pub fn check_ranges(frf: &Frf, band_weights: &[(f64, f64, f64)]) -> Result<()> {
+    let (ny, nu, nf) = frf.shape();
+    if let Some(l) = frf.freq_hz.iter().position(|f| *f > MAX_FREQUENCY_HZ) {
+        return Err(crate::error::Error::data(format!(
+            "line {} lies at {:e} Hz, above the {MAX_FREQUENCY_HZ:e} Hz the fit takes",
+            l + 1,
+            frf.freq_hz[l]
+        )));
+    }
+    for o in 0..ny {
+        for i in 0..nu {
+            let h = frf.element(o, i);
+            let s = frf.element_std(o, i);
+            for l in 0..nf {
+                let big = h[l].norm() > MAX_MAGNITUDE
+                    || s.is_some_and(|s| s[l] > MAX_MAGNITUDE || (s[l] > 0.0 && s[l] < 1.0 / MAX_MAGNITUDE));
+                if big {
+                    return Err(crate::error::Error::data(format!(
+                        "{} → {} at {} Hz: |H| = {:e} or its std lies outside the 1e-50…{MAX_MAGNITUDE:e} the fit takes; rescale the signals",
+                        frf.inputs[i],
+                        frf.outputs[o],
+                        frf.freq_hz[l],
+                        h[l].norm()
+                    )));
+                }
+            }
+        }
+    }
+    if let Some(w) = band_weights.iter().find(|w| w.2 > MAX_MAGNITUDE) {
+        return Err(crate::error::Error::usage(format!(
+            "weight factor {:e} on {}:{} Hz exceeds {MAX_MAGNITUDE:e}",
+            w.2, w.0, w.1
+        ))
+        .with_field("weight"));
+    }
+    Ok(())
 }
 
 /// Bode overlay of the data (markers) and the model on a dense log grid (line), with a residual

@@ -159,16 +159,17 @@ pub fn averaged_with_rejections(
     {
         return Err(Error::usage("step boundaries must start at row 0, increase and end at the last row"));
     }
+    let sigma = noise_sd(rec.pp);
     let detected;
     let bounds = match bounds {
         Some(b) => b,
         None => {
-            detected = detect(rec.pp, d);
+            detected = detect(rec.pp, d, sigma);
             &detected
         }
     };
     let (seg, mut rej) = average_steps(p, rec, bounds, d)?;
-    rej.pressure_noise = noise_sd(rec.pp);
+    rej.pressure_noise = sigma;
     Ok((seg, rej))
 }
 
@@ -189,11 +190,10 @@ const WINDOW: usize = 16;
 
 /// Step starts from the primary pressure (module doc): a new step starts where the mean of
 /// the next [`WINDOW`] samples leaves the running mean of the current step by more than
-/// `max(step_tol·|mean|, 6σ·sqrt(1/W + 1/n))` — `σ` the pressure noise ([`noise_sd`]), `n` the
+/// `max(step_tol·|mean|, 6σ·sqrt(1/W + 1/n))` — `sigma` the pressure noise ([`noise_sd`]), `n` the
 /// samples so far — so the tolerance follows the sensor noise instead of splitting a noisy
 /// step into pieces.
-fn detect(pp: &[f64], d: &Detection) -> Vec<usize> {
-    let sigma = noise_sd(pp);
+fn detect(pp: &[f64], d: &Detection, sigma: f64) -> Vec<usize> {
     let mut prefix = vec![0.0; pp.len() + 1];
     for (k, &x) in pp.iter().enumerate() {
         prefix[k + 1] = prefix[k] + x;

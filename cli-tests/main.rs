@@ -12,6 +12,7 @@ mod design_signal;
 mod estimate_frf;
 mod fit;
 mod formats;
+mod hostile;
 mod internal;
 mod loopshape;
 mod mcap;

@@ -200,6 +200,41 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     let offset: usize =
         err.split("ends at byte ").nth(1).unwrap().split(')').next().unwrap().parse().unwrap();
     assert!(offset > 8 && offset <= cut, "offset {offset} of a file cut at {cut}");
+    // one changed digit of a sample (in a kept period) in an uncompressed chunk: refused by its CRC, naming the
+    // chunk's offset and channels; read as it is only when asked (the FRF then differs)
+    let mut bytes = std::fs::read(t.path("plain.mcap")).unwrap();
+    let field = bytes.windows(5).enumerate().filter(|(_, w)| w == b"\"u\": ").nth(1200).unwrap().0;
+    let at = field + bytes[field..].iter().position(|&b| b == b'.').unwrap() + 2;
+    assert!(bytes[at].is_ascii_digit());
+    // the top-level record holding byte `at`: walk the records from after the magic
+    let mut chunk = 8;
+    loop {
+        let len = u64::from_le_bytes(bytes[chunk + 1..chunk + 9].try_into().unwrap()) as usize;
+        if chunk + 9 + len > at {
+            break;
+        }
+        chunk += 9 + len;
+    }
+    assert_eq!(bytes[chunk], 0x06, "a chunk");
+    bytes[at] = if bytes[at] == b'9' { b'1' } else { b'9' };
+    t.write("edited.mcap", &bytes);
+    t.write("x.json", "previous");
+    let cmd = "estimate-frf edited.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json";
+    t.cmd(cmd).fails(
+        1,
+        &[
+            "edited.mcap: corrupt MCAP chunk at byte",
+            &format!("at byte {chunk} (channel 'rig'"),
+            "Chunk CRC failed",
+        ],
+        &[],
+    );
+    assert_eq!(t.bytes("x.json"), b"previous");
+    t.cmd(&format!("{cmd} --mcap-no-crc")).success();
+    t.cmd("estimate-frf plain.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o clean.json")
+        .success();
+    t.cmd("compare x.json clean.json --rtol 1e-12").fails(1, &["x.json"], &[]);
+    std::fs::remove_file(t.path("x.json")).unwrap();
     t.write("junk.mcap", b"not an mcap file at all");
     t.cmd("estimate-frf junk.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(1, &["junk.mcap"], &["x.json"]);

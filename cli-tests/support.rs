@@ -18,7 +18,12 @@ pub struct Test {
     tmp: Rc<tempfile::TempDir>,
     args: Vec<String>,
     env: Vec<(String, String)>,
+    /// Address-space cap of the next runs in MiB (`ulimit -v`), if any.
+    memory_mb: Option<u64>,
 }
+
+/// The longest a run may take before the test fails as a hang.
+const HANG: std::time::Duration = std::time::Duration::from_secs(300);
 
 /// The outcome of a run; it keeps the working directory alive.
 pub struct Done {
@@ -29,7 +34,12 @@ pub struct Done {
 
 impl Test {
     pub fn new() -> Self {
-        Test { tmp: Rc::new(tempfile::tempdir().expect("temp dir")), args: Vec::new(), env: Vec::new() }
+        Test {
+            tmp: Rc::new(tempfile::tempdir().expect("temp dir")),
+            args: Vec::new(),
+            env: Vec::new(),
+            memory_mb: None,
+        }
     }
 
     /// Put a file into the working directory.
@@ -80,15 +90,36 @@ impl Test {
         fs::read(self.path(name)).unwrap()
     }
 
-    /// Run the binary with the arguments so far (they are then cleared).
+    /// Cap the address space of later runs at `mb` MiB (a reader that allocates what a
+    /// hostile length claims then fails instead of passing).
+    pub fn memory_limit_mb(&mut self, mb: u64) -> &mut Self {
+        self.memory_mb = Some(mb);
+        self
+    }
+
+    /// Run the binary with the arguments so far (they are then cleared); a run that takes
+    /// longer than [`HANG`] is killed and fails the test.
     pub fn run(&mut self) -> Done {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"))
+        let bin = env!("CARGO_BIN_EXE_frfkit");
+        let mut cmd = match self.memory_mb {
+            None => std::process::Command::new(bin),
+            Some(mb) => {
+                let mut c = std::process::Command::new("sh");
+                c.args(["-c", "ulimit -v $0 && exec \"$@\"", &(mb * 1024).to_string(), bin]);
+                c
+            }
+        };
+        let child = cmd
             .args(&self.args)
             .envs(self.env.iter().map(|(k, v)| (k, v)))
             .env_remove("RUST_BACKTRACE")
             .current_dir(self.tmp.path())
-            .output()
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
             .expect("binary runs");
+        let out = wait_bounded(child, &self.args);
         self.args.clear();
         Done { out, dir: self.tmp.path().to_path_buf(), _tmp: Rc::clone(&self.tmp) }
     }
@@ -119,6 +150,22 @@ impl Test {
         }
         assert_eq!(before, listing(self.tmp.path()), "a failed run changed the directory");
         d
+    }
+}
+
+/// The output of `child`, killed (and the test failed) after [`HANG`].
+fn wait_bounded(child: std::process::Child, args: &[String]) -> Output {
+    let id = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(HANG) {
+        Ok(out) => out.expect("binary runs"),
+        Err(_) => {
+            let _ = std::process::Command::new("kill").args(["-9", &id.to_string()]).status();
+            panic!("frfkit {} did not finish within {HANG:?}", args.join(" "));
+        }
     }
 }
 

@@ -69,6 +69,10 @@ struct RunFlags {
     /// {sec, nanosec}) instead of the log time, e.g. `stamp` or `header.stamp`
     #[arg(long, global = true, value_name = "FIELD")]
     mcap_time: Option<String>,
+    /// MCAP experiment logs: do not check the CRCs of chunks and of the data and summary
+    /// sections (to read what is left of a log known to be damaged; checked by default)
+    #[arg(long, global = true)]
+    mcap_no_crc: bool,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
     #[arg(long, global = true, value_name = "CHAR")]
     csv_separator: Option<String>,
@@ -174,6 +178,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.strict = parent.strict || cli.run.strict;
     ctx.job = true;
     ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
+    ctx.read.mcap_skip_crc = parent.read.mcap_skip_crc || cli.run.mcap_no_crc;
     ctx.read.csv = match csv_dialect(&cli.run) {
         Ok(Some(d)) => d,
         Ok(None) => parent.read.csv.clone(),
@@ -262,6 +267,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
     let mut ctx = common::Context::new(&args, !cli.run.quiet);
     ctx.strict = cli.run.strict;
     ctx.read.mcap_time = cli.run.mcap_time.clone();
+    ctx.read.mcap_skip_crc = cli.run.mcap_no_crc;
     let dialect = csv_dialect(&cli.run);
     if let Ok(Some(d)) = &dialect {
         ctx.read.csv = d.clone();

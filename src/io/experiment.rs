@@ -87,6 +87,8 @@ pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -
 pub struct ReadOptions {
     /// MCAP: time stamps from this message field instead of the log time (see [`super::mcap`]).
     pub mcap_time: Option<String>,
+    /// MCAP: CRCs not checked (see [`super::mcap::McapOptions`]).
+    pub mcap_skip_crc: bool,
     /// CSV: separator, decimal comma, column names of a header-less file.
     pub csv: super::csv::CsvDialect,
 }
@@ -108,7 +110,13 @@ pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dy
     if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
         Ok(Box::new(CsvSource::open_with(path, true, &options.csv)?))
     } else if name.ends_with(".mcap") {
-        Ok(Box::new(super::mcap::McapSource::open_with(path, options.mcap_time.as_deref())?))
+        Ok(Box::new(super::mcap::McapSource::open_with_options(
+            path,
+            &super::mcap::McapOptions {
+                time_field: options.mcap_time.clone(),
+                skip_crc: options.mcap_skip_crc,
+            },
+        )?))
     } else {
         Err(Error::usage(format!(
             "{}: unknown experiment format (expected .csv, .csv.gz or .mcap)",

@@ -21,26 +21,51 @@
 //!
 //! **Reading.** When the file has a summary with chunk indexes (what the official writers
 //! produce), reads are indexed: the summary lists the channels, the first message of each
-//! gives its fields, and a run decompresses only the chunks that hold the channels it reads.
+//! gives its fields, and a run decodes only the chunks that hold the channels it reads.
 //! Without one (an unfinished recording, a writer without summary), the file is streamed once
 //! — memory scales with a chunk plus the numeric columns, not the file. Chunks may be
-//! uncompressed, zstd or lz4. A truncated or corrupt file is refused naming the last good
-//! message and the byte offset where the last complete record ends.
+//! uncompressed, zstd or lz4.
+//!
+//! **Integrity.** Every file is first checked in one pass, which also gives its SHA-256: the
+//! magic at both ends, every record length within the file size (a chunk's records within
+//! the larger of the file size and [`DECOMPRESSED_RECORD_LIMIT`], so no length a file claims
+//! is allocated beyond what the input justifies), the CRC of every chunk and of the data and
+//! summary sections where the writer stored one (a CRC of 0 means none). A damaged chunk is
+//! refused naming its byte offset and the channels it holds; a truncated or corrupt file
+//! naming the offset where its last complete record ends (and, streamed, the last good
+//! message). `--mcap-no-crc` ([`McapOptions::skip_crc`]) skips the CRCs only, to read what is
+//! left of a log known to be damaged.
 
 use super::experiment::{ExperimentSource, Timing};
 use crate::error::{Error, Result};
-use mcap::sans_io::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, SummaryReadEvent, SummaryReader};
+use mcap::records::{Record, op};
+use mcap::sans_io::{
+    LinearReadEvent, LinearReader, LinearReaderOptions, SummaryReadEvent, SummaryReader, SummaryReaderOptions,
+};
 use serde_json::Value;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+
+/// How an MCAP log is read, beyond what the file says.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct McapOptions {
+    /// Time stamps from this message field instead of the log time.
+    pub time_field: Option<String>,
+    /// Do not check the CRCs of chunks, data and summary sections (for a file known to be
+    /// damaged whose data a user still wants; off by default).
+    pub skip_crc: bool,
+}
 
 /// An MCAP log: its channels, and their samples once read.
 pub struct McapSource {
     path: PathBuf,
     time_field: Option<String>,
+    /// Chunk, data- and summary-section CRCs not checked (the user asked).
+    skip_crc: bool,
+    /// File size in bytes (bounds every length the file claims).
+    size: u64,
     /// JSON channels with messages, by channel id.
     channels: Vec<ChannelInfo>,
     /// Every column, in channel order, and the channel (index into `channels`) it belongs to.
@@ -171,9 +196,144 @@ impl Decoder<'_> {
     }
 }
 
+/// What a record length may claim before it is taken as corrupt: the file size for a record
+/// of the file, and at least [`DECOMPRESSED_RECORD_LIMIT`] for one decompressed from a chunk.
+fn record_limit(file_size: u64, decompressed: bool) -> usize {
+    let floor = if decompressed { DECOMPRESSED_RECORD_LIMIT } else { 0 };
+    usize::try_from(file_size.max(floor)).unwrap_or(usize::MAX)
+}
+
+/// The largest record frfkit decompresses from a chunk when the file is smaller: 64 MiB.
+pub const DECOMPRESSED_RECORD_LIMIT: u64 = 64 << 20;
+
+/// The reader's error in words for the file's user.
+fn describe(e: &mcap::McapError) -> String {
+    use mcap::McapError as E;
+    match e {
+        E::RecordTooLarge { opcode, len } => {
+            format!("a record (opcode 0x{opcode:02x}) claims {len} bytes, more than the file can hold")
+        }
+        E::ChunkTooLarge(len) => format!("a chunk claims {len} bytes, more than the file can hold"),
+        E::BadMagic => "not an MCAP file (the magic bytes at its start or end are wrong)".to_string(),
+        E::UnexpectedEof => "the file ends in the middle of a record".to_string(),
+        e => e.to_string(),
+    }
+}
+
+/// Why a pass over the file stopped.
+enum Fail {
+    /// The file is not valid MCAP (the reader's error and the offset where the last complete
+    /// record ends).
+    Mcap(mcap::McapError, u64),
+    /// A record was refused by the caller.
+    Other(Error),
+}
+
+/// Receives a record of the file: (byte offset, opcode, body).
+type OnRecord<'a> = dyn FnMut(u64, u8, &[u8]) -> std::result::Result<(), Fail> + 'a;
+
+/// Receives a record of a chunk: (opcode, body).
+type OnChunkRecord<'a> = dyn FnMut(u8, &[u8]) -> std::result::Result<(), Fail> + 'a;
+
+impl From<Error> for Fail {
+    fn from(e: Error) -> Fail {
+        Fail::Other(e)
+    }
+}
+
+/// Drive a sans-io reader over `input`, passing each record (opcode, body) to `on` with the
+/// byte offset of the record (counted from `first`).
+fn drive(
+    reader: &mut LinearReader,
+    input: &mut dyn Read,
+    first: u64,
+    on: &mut OnRecord<'_>,
+) -> std::result::Result<(), Fail> {
+    let mut offset = first;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(LinearReadEvent::ReadRequest(n)) => {
+                let got = loop {
+                    match input.read(reader.insert(n)) {
+                        Ok(got) => break got,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                        Err(e) => return Err(Fail::Mcap(mcap::McapError::Io(e), offset)),
+                    }
+                };
+                reader.notify_read(got);
+            }
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                let at = offset;
+                offset += 9 + data.len() as u64;
+                on(at, opcode, data)?;
+            }
+            Err(e) => return Err(Fail::Mcap(e, offset)),
+        }
+    }
+    Ok(())
+}
+
+/// One pass over the file's records (chunks not decompressed): the magic at both ends, every
+/// record length within the file size, and unless `skip_crc` the data- and summary-section
+/// CRCs (where the writer stored them); `on` gets each record (offset, opcode, body). Returns
+/// the file's SHA-256.
+fn scan(path: &Path, skip_crc: bool, on: &mut OnRecord<'_>) -> std::result::Result<String, Fail> {
+    let file = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
+    let size = file.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
+    let options = LinearReaderOptions::default()
+        .with_emit_chunks(true)
+        .with_validate_data_section_crc(!skip_crc)
+        .with_validate_summary_section_crc(!skip_crc)
+        .with_record_length_limit(record_limit(size, false));
+    let mut reader = LinearReader::new_with_options(options);
+    let mut input = super::HashingReader::new(BufReader::with_capacity(1 << 16, file));
+    drive(&mut reader, &mut input, 8, on)?;
+    Ok(input.finish_hex()?)
+}
+
+/// The records inside the chunk whose body is `body`, decompressed, its CRC checked unless
+/// `skip_crc` (or the writer stored none); `on` gets (opcode, body) of each. A record may
+/// claim at most `limit` bytes.
+fn chunk_records(
+    body: &[u8],
+    limit: usize,
+    skip_crc: bool,
+    on: &mut OnChunkRecord<'_>,
+) -> std::result::Result<(), Fail> {
+    let crc = match mcap::read::parse_record(op::CHUNK, body) {
+        Ok(Record::Chunk { header, .. }) => header.uncompressed_crc,
+        Ok(_) => 0,
+        Err(e) => return Err(Fail::Mcap(e, 0)),
+    };
+    let options = LinearReaderOptions::default()
+        .with_skip_start_magic(true)
+        .with_skip_end_magic(true)
+        .with_validate_chunk_crcs(!skip_crc && crc != 0)
+        .with_record_length_limit(limit);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut prefix = [0u8; 9];
+    prefix[0] = op::CHUNK;
+    prefix[1..].copy_from_slice(&(body.len() as u64).to_le_bytes());
+    let mut input = (&prefix[..]).chain(body);
+    drive(&mut reader, &mut input, 0, &mut |_, opcode, data| on(opcode, data))
+}
+
+/// The message record `body`: (channel id, log time, data).
+fn message_of(body: &[u8]) -> std::result::Result<(u16, u64, std::borrow::Cow<'_, [u8]>), Fail> {
+    match mcap::read::parse_record(op::MESSAGE, body) {
+        Ok(Record::Message { header, data }) => Ok((header.channel_id, header.log_time, data)),
+        Ok(_) => unreachable!("parsed as a message"),
+        Err(e) => Err(Fail::Mcap(e, 0)),
+    }
+}
+
 /// The summary section, if the file has one with chunk indexes (else `None`: stream it).
 fn read_summary(file: &mut File) -> Option<mcap::Summary> {
-    let mut reader = SummaryReader::new();
+    let size = file.metadata().ok()?.len();
+    let options = SummaryReaderOptions::default()
+        .with_file_size(size)
+        .with_record_length_limit(record_limit(size, false));
+    let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.ok()? {
             SummaryReadEvent::SeekRequest(pos) => reader.notify_seeked(file.seek(pos).ok()?),
@@ -184,26 +344,6 @@ fn read_summary(file: &mut File) -> Option<mcap::Summary> {
         }
     }
     reader.finish().filter(|s| !s.chunk_indexes.is_empty())
-}
-
-/// Offset where the last complete top-level record of a damaged file ends (for the message).
-fn last_good_offset(path: &Path) -> u64 {
-    let Ok(file) = File::open(path) else { return 0 };
-    let mut file = BufReader::new(file);
-    let options = mcap::sans_io::LinearReaderOptions::default().with_emit_chunks(true);
-    let mut reader = mcap::sans_io::LinearReader::new_with_options(options);
-    let mut offset = 8; // the magic
-    while let Some(event) = reader.next_event() {
-        match event {
-            Ok(mcap::sans_io::LinearReadEvent::ReadRequest(n)) => {
-                let got = file.read(reader.insert(n)).unwrap_or(0);
-                reader.notify_read(got);
-            }
-            Ok(mcap::sans_io::LinearReadEvent::Record { data, .. }) => offset += 9 + data.len() as u64,
-            Err(_) => break,
-        }
-    }
-    offset
 }
 
 impl McapSource {
@@ -220,11 +360,25 @@ impl McapSource {
     /// # Errors
     /// As [`McapSource::open`].
     pub fn open_with(path: &Path, time_field: Option<&str>) -> Result<McapSource> {
+        McapSource::open_with_options(
+            path,
+            &McapOptions { time_field: time_field.map(str::to_string), ..McapOptions::default() },
+        )
+    }
+
+    /// Open `path` with `options` (module doc).
+    ///
+    /// # Errors
+    /// As [`McapSource::open`].
+    pub fn open_with_options(path: &Path, options: &McapOptions) -> Result<McapSource> {
         let p = path.display();
         let mut file = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
+        let size = file.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
         let mut src = McapSource {
             path: path.to_path_buf(),
-            time_field: time_field.map(str::to_string),
+            time_field: options.time_field.clone(),
+            skip_crc: options.skip_crc,
+            size,
             channels: Vec::new(),
             names: Vec::new(),
             owner: Vec::new(),
@@ -236,8 +390,32 @@ impl McapSource {
             chunks_read: Default::default(),
         };
         match read_summary(&mut file) {
-            Some(summary) => src.open_indexed(file, summary)?,
-            None => src.open_streamed(file)?,
+            Some(summary) => {
+                // the whole file checked (magic, lengths, every chunk's CRC, the data and
+                // summary CRCs) and hashed in one pass; later only the chunks a run needs are
+                // decoded
+                let (limit, skip_crc) = (record_limit(size, true), src.skip_crc);
+                let topic = |id: &u16| {
+                    summary.channels.get(id).map_or_else(|| format!("id {id}"), |c| c.topic.clone())
+                };
+                let sha = scan(path, skip_crc, &mut |offset, opcode, body| {
+                    if opcode != op::CHUNK || skip_crc {
+                        return Ok(());
+                    }
+                    let mut seen = BTreeSet::new();
+                    chunk_records(body, limit, false, &mut |opcode, body| {
+                        if opcode == op::MESSAGE {
+                            seen.insert(message_of(body)?.0);
+                        }
+                        Ok(())
+                    })
+                    .map_err(|f| chunk_error(path, offset, f, seen.iter().map(topic).collect()))
+                })
+                .map_err(|f| src.failed(f, ""))?;
+                src.sha256 = Some(sha);
+                src.open_indexed(file, summary)?;
+            }
+            None => src.open_streamed()?,
         }
         if src.channels.is_empty() {
             let skipped = src.skipped();
@@ -252,6 +430,19 @@ impl McapSource {
             src.owner.extend(std::iter::repeat_n(k, c.fields.len()));
         }
         Ok(src)
+    }
+
+    /// The error for a pass that stopped: a file that is not MCAP is named with the offset
+    /// where its last complete record ends (and `progress`, what was read before).
+    fn failed(&self, f: Fail, progress: &str) -> Error {
+        match f {
+            Fail::Other(e) => e,
+            Fail::Mcap(e, offset) => Error::data(format!(
+                "{}: truncated or corrupt MCAP{progress}: {} (last complete record ends at byte {offset})",
+                self.path.display(),
+                describe(&e)
+            )),
+        }
     }
 
     /// The channels skipped for their encoding, each as "channel 'T' has message encoding 'E'".
@@ -274,16 +465,10 @@ impl McapSource {
                 continue;
             }
             let mut first = None;
-            indexed_messages(
-                self,
-                &mut file,
-                &summary,
-                std::slice::from_ref(ch),
-                &mut |_, data, log_time| {
-                    first = Some(self.decoder().channel(id, &ch.topic, data, log_time)?);
-                    Ok(false)
-                },
-            )?;
+            indexed_messages(self, &mut file, &summary, &BTreeSet::from([id]), &mut |_, data, log_time| {
+                first = Some(self.decoder().channel(id, &ch.topic, data, log_time)?);
+                Ok(false)
+            })?;
             if let Some(info) = first.filter(|c| !c.fields.is_empty()) {
                 self.channels.push(info);
             }
@@ -294,47 +479,32 @@ impl McapSource {
     }
 
     /// Stream the whole file once, keeping every JSON channel's samples.
-    fn open_streamed(&mut self, mut file: File) -> Result<()> {
-        let p = self.path.display().to_string();
-        file.rewind().map_err(|e| Error::io(&self.path, "read", &e))?;
-        let mut hashing = super::HashingReader::new(BufReader::new(file));
-        let mut loaded: Vec<(u16, ChannelInfo, Samples)> = Vec::new();
-        let (mut count, mut last_time) = (0usize, None::<u64>);
-        {
-            let mut reader = mcap::io::MessageReader::new(&mut hashing);
-            let decoder = Decoder { path: &self.path, time_field: self.time_field.as_deref() };
-            for m in &mut reader {
-                let m = m.map_err(|e| {
-                    let last = last_time.map_or("none".to_string(), |t| format!("log time {t} ns"));
-                    let offset = last_good_offset(&self.path);
-                    Error::data(format!(
-                        "{p}: truncated or corrupt MCAP after {count} good message(s) (last: {last}; last complete record ends at byte {offset}): {e}"
-                    ))
-                })?;
-                count += 1;
-                last_time = Some(m.log_time);
-                let ch = &m.channel;
-                if ch.message_encoding != "json" {
-                    if !self.skipped.iter().any(|(t, _)| *t == ch.topic) {
-                        self.skipped.push((ch.topic.clone(), ch.message_encoding.clone()));
-                    }
-                    continue;
-                }
-                let k = match loaded.iter().position(|(id, _, _)| *id == ch.id) {
-                    Some(k) => k,
-                    None => {
-                        let info = decoder.channel(ch.id, &ch.topic, &m.data, m.log_time)?;
-                        let samples =
-                            Samples { times: Vec::new(), values: vec![Vec::new(); info.fields.len()] };
-                        loaded.push((ch.id, info, samples));
-                        loaded.len() - 1
-                    }
-                };
-                let (_, info, samples) = &mut loaded[k];
-                decoder.push(info, samples, &m.data, m.log_time)?;
+    fn open_streamed(&mut self) -> Result<()> {
+        let mut stream = Stream {
+            decoder: Decoder { path: &self.path, time_field: self.time_field.as_deref() },
+            known: BTreeMap::new(),
+            loaded: Vec::new(),
+            skipped: Vec::new(),
+            count: 0,
+            last_time: None,
+        };
+        let (path, limit, skip_crc) = (&self.path, record_limit(self.size, true), self.skip_crc);
+        let result = scan(path, skip_crc, &mut |offset, opcode, body| {
+            if opcode != op::CHUNK {
+                return stream.record(opcode, body, &mut BTreeSet::new());
             }
-        }
-        self.sha256 = Some(hashing.finish_hex()?);
+            let mut seen = BTreeSet::new();
+            chunk_records(body, limit, skip_crc, &mut |opcode, body| stream.record(opcode, body, &mut seen))
+                .map_err(|f| chunk_error(path, offset, f, seen.iter().map(|id| stream.topic(*id)).collect()))
+        });
+        let progress = format!(
+            " after {} good message(s) (last: {})",
+            stream.count,
+            stream.last_time.map_or("none".to_string(), |t| format!("log time {t} ns"))
+        );
+        let Stream { mut loaded, skipped, .. } = stream;
+        self.sha256 = Some(result.map_err(|f| self.failed(f, &progress))?);
+        self.skipped = skipped;
         loaded.retain(|(_, info, _)| !info.fields.is_empty());
         loaded.sort_by_key(|(id, _, _)| *id);
         for (_, info, s) in loaded {
@@ -375,10 +545,9 @@ impl McapSource {
             .iter()
             .map(|&k| Samples { times: Vec::new(), values: vec![Vec::new(); self.channels[k].fields.len()] })
             .collect();
-        let chans: Vec<Arc<mcap::Channel<'static>>> =
-            wanted.iter().map(|&k| summary.channels[&self.channels[k].id].clone()).collect();
+        let ids: BTreeSet<u16> = wanted.iter().map(|&k| self.channels[k].id).collect();
         let decoder = self.decoder();
-        indexed_messages(self, &mut file, summary, &chans, &mut |id, data, log_time| {
+        indexed_messages(self, &mut file, summary, &ids, &mut |id, data, log_time| {
             let j = wanted.iter().position(|&k| self.channels[k].id == id).expect("filtered by channel");
             decoder.push(&self.channels[wanted[j]], &mut out[j], data, log_time)?;
             Ok(true)
@@ -473,40 +642,155 @@ impl McapSource {
 /// Receives (channel id, message data, log time); returns `false` to stop.
 type Visit<'a> = dyn FnMut(u16, &[u8], u64) -> Result<bool> + 'a;
 
-/// Visit the messages of `channels` in file order through the summary's chunk index; `visit`
-/// gets (channel id, data, log time) and returns `false` to stop.
+/// The error for a chunk at byte `offset` that cannot be read, naming the channels it holds.
+fn chunk_error(path: &Path, offset: u64, f: Fail, topics: Vec<String>) -> Fail {
+    match f {
+        Fail::Other(e) => Fail::Other(e),
+        Fail::Mcap(e, _) => {
+            let held = if topics.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " (channel {})",
+                    topics.iter().map(|t| format!("'{t}'")).collect::<Vec<_>>().join(", ")
+                )
+            };
+            Fail::Other(Error::data(format!(
+                "{}: corrupt MCAP chunk at byte {offset}{held}: {}",
+                path.display(),
+                describe(&e)
+            )))
+        }
+    }
+}
+
+/// Visit the messages of channels `ids` in file order through the summary's chunk index: each
+/// chunk that may hold one of them is read, checked (length, CRC) and decompressed whole;
+/// `visit` gets (channel id, data, log time) and returns `false` to stop after that chunk.
 fn indexed_messages(
     src: &McapSource,
     file: &mut File,
     summary: &mcap::Summary,
-    channels: &[Arc<mcap::Channel<'static>>],
+    ids: &BTreeSet<u16>,
     visit: &mut Visit<'_>,
 ) -> Result<()> {
     let (path, p) = (&src.path, src.path.display());
-    let corrupt = |e: &dyn std::fmt::Display| Error::data(format!("{p}: corrupt MCAP (indexed read): {e}"));
-    let topics: BTreeSet<String> = channels.iter().map(|c| c.topic.clone()).collect();
-    let ids: BTreeSet<u16> = channels.iter().map(|c| c.id).collect();
-    let options = IndexedReaderOptions::new().with_order(mcap::sans_io::indexed_reader::ReadOrder::File);
-    let options = IndexedReaderOptions { include_topics: Some(topics), ..options };
-    let mut reader = IndexedReader::new_with_options(summary, options).map_err(|e| corrupt(&e))?;
+    let mut chunks: Vec<&mcap::records::ChunkIndex> = summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| {
+            c.message_index_offsets.is_empty() || c.message_index_offsets.keys().any(|id| ids.contains(id))
+        })
+        .collect();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    let limit = record_limit(src.size, true);
+    let topic = |id: &u16| summary.channels.get(id).map_or_else(|| format!("id {id}"), |c| c.topic.clone());
     let mut buf = Vec::new();
-    while let Some(event) = reader.next_event() {
-        match event.map_err(|e| corrupt(&e))? {
-            IndexedReadEvent::ReadChunkRequest { offset, length } => {
-                buf.resize(length, 0);
-                file.seek(std::io::SeekFrom::Start(offset)).map_err(|e| Error::io(path, "read", &e))?;
-                file.read_exact(&mut buf).map_err(|e| corrupt(&format!("chunk at byte {offset}: {e}")))?;
-                reader.insert_chunk_record_data(offset, &buf).map_err(|e| corrupt(&e))?;
-                src.chunks_read.set(src.chunks_read.get() + 1);
-            }
-            IndexedReadEvent::Message { header, data } => {
-                if ids.contains(&header.channel_id) && !visit(header.channel_id, data, header.log_time)? {
-                    return Ok(());
+    for c in chunks {
+        let (start, len) = (c.chunk_start_offset, c.chunk_length);
+        let inside = start.checked_add(len).is_some_and(|end| end <= src.size);
+        if len < 9 || !inside {
+            return Err(Error::data(format!(
+                "{p}: corrupt MCAP: the chunk index points to {len} bytes at byte {start}, outside the file ({} bytes)",
+                src.size
+            )));
+        }
+        buf.resize(len as usize, 0);
+        file.seek(std::io::SeekFrom::Start(start)).map_err(|e| Error::io(path, "read", &e))?;
+        file.read_exact(&mut buf).map_err(|e| Error::io(path, "read", &e))?;
+        if buf[0] != op::CHUNK || u64::from_le_bytes(buf[1..9].try_into().expect("8 bytes")) != len - 9 {
+            return Err(Error::data(format!(
+                "{p}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes"
+            )));
+        }
+        src.chunks_read.set(src.chunks_read.get() + 1);
+        let (mut more, mut seen) = (true, BTreeSet::new());
+        chunk_records(&buf[9..], limit, src.skip_crc, &mut |opcode, body| {
+            if opcode == op::MESSAGE {
+                let (id, log_time, data) = message_of(body)?;
+                seen.insert(id);
+                if more && ids.contains(&id) {
+                    more = visit(id, &data, log_time)?;
                 }
             }
+            Ok(())
+        })
+        .map_err(|f| {
+            let held: BTreeSet<u16> =
+                c.message_index_offsets.keys().copied().chain(seen.iter().copied()).collect();
+            chunk_error(path, start, f, held.iter().map(topic).collect())
+        })
+        .map_err(|f| src.failed(f, ""))?;
+        if !more {
+            return Ok(());
         }
     }
     Ok(())
+}
+
+/// The state of a streamed read: channels as their records come, and the samples of the
+/// JSON ones.
+struct Stream<'a> {
+    decoder: Decoder<'a>,
+    /// Channel id → (topic, message encoding).
+    known: BTreeMap<u16, (String, String)>,
+    loaded: Vec<(u16, ChannelInfo, Samples)>,
+    skipped: Vec<(String, String)>,
+    count: usize,
+    last_time: Option<u64>,
+}
+
+impl Stream<'_> {
+    fn topic(&self, id: u16) -> String {
+        self.known.get(&id).map_or_else(|| format!("id {id}"), |(t, _)| t.clone())
+    }
+
+    /// One record of the file or of a chunk; `seen` collects the channels of messages.
+    fn record(&mut self, opcode: u8, body: &[u8], seen: &mut BTreeSet<u16>) -> std::result::Result<(), Fail> {
+        match opcode {
+            op::CHANNEL => match mcap::read::parse_record(op::CHANNEL, body) {
+                Ok(Record::Channel(c)) => {
+                    self.known.insert(c.id, (c.topic, c.message_encoding));
+                    Ok(())
+                }
+                Ok(_) => unreachable!("parsed as a channel"),
+                Err(e) => Err(Fail::Mcap(e, 0)),
+            },
+            op::MESSAGE => {
+                let (id, log_time, data) = message_of(body)?;
+                seen.insert(id);
+                let Some((topic, encoding)) = self.known.get(&id) else {
+                    return Err(Fail::Other(Error::data(format!(
+                        "{}: corrupt MCAP: message {} refers to channel id {id}, which no channel record defines before it",
+                        self.decoder.path.display(),
+                        self.count + 1
+                    ))));
+                };
+                self.count += 1;
+                self.last_time = Some(log_time);
+                if encoding != "json" {
+                    if !self.skipped.iter().any(|(t, _)| t == topic) {
+                        self.skipped.push((topic.clone(), encoding.clone()));
+                    }
+                    return Ok(());
+                }
+                let k = match self.loaded.iter().position(|(c, _, _)| *c == id) {
+                    Some(k) => k,
+                    None => {
+                        let info = self.decoder.channel(id, topic, &data, log_time)?;
+                        let samples =
+                            Samples { times: Vec::new(), values: vec![Vec::new(); info.fields.len()] };
+                        self.loaded.push((id, info, samples));
+                        self.loaded.len() - 1
+                    }
+                };
+                let (_, info, samples) = &mut self.loaded[k];
+                self.decoder.push(info, samples, &data, log_time)?;
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
 }
 
 impl ExperimentSource for McapSource {
@@ -691,5 +975,169 @@ mod tests {
         assert_eq!(field_time(&v, "r"), Some(2_000_000_007));
         assert_eq!(field_time(&v, "h"), None);
         assert_eq!(field_time(&v, "missing"), None);
+    }
+
+    /// A small log (50 samples, chunks of 512 bytes) with and without summary, compressed as given.
+    fn small(path: &Path, compression: Option<mcap::Compression>, summary: bool) -> Vec<u8> {
+        let file = std::io::BufWriter::new(File::create(path).unwrap());
+        let mut w = mcap::WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(512))
+            .emit_summary_records(summary)
+            .emit_chunk_indexes(summary)
+            .emit_statistics(summary)
+            .emit_summary_offsets(summary)
+            .create(file)
+            .unwrap();
+        let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
+        for k in 0..50u64 {
+            let h = mcap::records::MessageHeader {
+                channel_id: a,
+                sequence: 0,
+                log_time: k * 1000,
+                publish_time: 0,
+            };
+            w.write_to_known_channel(&h, format!("{{\"x\": {}}}", 1000 + k).as_bytes()).unwrap();
+        }
+        w.finish().unwrap();
+        std::fs::read(path).unwrap()
+    }
+
+    /// Open `path` and read every column; the error text, or `None` when it reads.
+    fn read_all(path: &Path, options: &McapOptions) -> Option<String> {
+        let run = || -> Result<Vec<f64>> {
+            let mut src = McapSource::open_with_options(path, options)?;
+            let cols: Vec<usize> = (0..src.names().len()).collect();
+            let mut out = Vec::new();
+            src.stream(&cols, None, &mut |r| {
+                out.extend_from_slice(r);
+                Ok(())
+            })?;
+            src.sha256_hex()?;
+            Ok(out)
+        };
+        run().err().map(|e| e.to_string())
+    }
+
+    #[test]
+    fn lengths_beyond_the_file_are_refused_before_anything_is_allocated() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.mcap");
+        for len in [u64::MAX, 1 << 40, 1 << 31, 1000] {
+            let mut bytes = b"\x89MCAP0\r\n".to_vec();
+            bytes.push(op::HEADER);
+            bytes.extend_from_slice(&len.to_le_bytes());
+            std::fs::write(&path, &bytes).unwrap();
+            let err = read_all(&path, &McapOptions::default()).expect("refused");
+            assert!(
+                err.contains("x.mcap: truncated or corrupt MCAP")
+                    && err.contains("more than the file can hold"),
+                "{err}"
+            );
+        }
+        // a chunk length beyond the file in a file without summary (streamed)
+        let mut bytes = small(&path, None, false);
+        let at = bytes.iter().position(|&b| b == op::CHUNK).unwrap();
+        bytes[at + 1..at + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let err = read_all(&path, &McapOptions::default()).expect("refused");
+        assert!(err.contains("more than the file can hold"), "{err}");
+    }
+
+    #[test]
+    fn one_changed_byte_in_a_chunk_is_refused_naming_the_chunk_and_its_channel() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.mcap");
+        for summary in [true, false] {
+            let mut bytes = small(&path, None, summary);
+            // "x": 1020 -> "x": 1029, inside an uncompressed chunk
+            let at = bytes.windows(4).position(|w| w == b"1020").unwrap() + 3;
+            bytes[at] = b'9';
+            std::fs::write(&path, &bytes).unwrap();
+            let err = read_all(&path, &McapOptions::default()).expect("refused");
+            let chunk = bytes[..at].iter().rposition(|&b| b == op::CHUNK).unwrap();
+            let want = format!("c.mcap: corrupt MCAP chunk at byte {chunk} (channel 'a'): Chunk CRC failed");
+            assert!(err.contains(&want), "summary {summary}: {err}\nwanted {want}");
+            // asked not to check, the changed value is read
+            assert_eq!(read_all(&path, &McapOptions { skip_crc: true, ..Default::default() }), None);
+            let mut src =
+                McapSource::open_with_options(&path, &McapOptions { skip_crc: true, ..Default::default() })
+                    .unwrap();
+            let (r, _) = rows(&mut src, &["a.x"]);
+            assert_eq!(r[20][0], 1029.0);
+        }
+        // a compressed chunk: a changed byte fails decompression or the CRC, named likewise
+        for compression in [mcap::Compression::Zstd, mcap::Compression::Lz4] {
+            let clean = small(&path, Some(compression), true);
+            let chunk = clean.iter().position(|&b| b == op::CHUNK).unwrap();
+            let len = u64::from_le_bytes(clean[chunk + 1..chunk + 9].try_into().unwrap()) as usize;
+            let mut refused = 0;
+            for k in (chunk + 60..chunk + 9 + len).step_by(7) {
+                let mut bytes = clean.clone();
+                bytes[k] ^= 0x10;
+                std::fs::write(&path, &bytes).unwrap();
+                if let Some(err) = read_all(&path, &McapOptions::default()) {
+                    assert!(err.contains(&format!("c.mcap: corrupt MCAP chunk at byte {chunk}")), "{err}");
+                    refused += 1;
+                }
+            }
+            assert_eq!(refused, (chunk + 60..chunk + 9 + len).step_by(7).count(), "{compression:?}");
+        }
+    }
+
+    #[test]
+    fn a_wrong_magic_and_chunk_indexes_outside_the_file_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.mcap");
+        let clean = small(&path, Some(mcap::Compression::Zstd), true);
+        for at in [1, clean.len() - 2] {
+            let mut bytes = clean.clone();
+            bytes[at] ^= 1;
+            std::fs::write(&path, &bytes).unwrap();
+            let err = read_all(&path, &McapOptions::default()).expect("refused");
+            assert!(err.contains("not an MCAP file (the magic bytes"), "{err}");
+        }
+    }
+
+    #[test]
+    fn mutated_logs_are_read_or_refused_never_a_panic() {
+        // 2 × 3 base files, 150 mutants each: byte flips, random bytes, truncations and
+        // planted lengths; every one either reads or gives an error naming the file
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.mcap");
+        let mut rng = crate::rng::SeededRng::new(19, crate::rng::Stream::Study(19));
+        let (mut read, mut refused) = (0, 0);
+        for summary in [true, false] {
+            for compression in [None, Some(mcap::Compression::Zstd), Some(mcap::Compression::Lz4)] {
+                let clean = small(&path, compression, summary);
+                for m in 0..150 {
+                    let mut bytes = clean.clone();
+                    let at = rng.below(bytes.len() as u64) as usize;
+                    match m % 4 {
+                        0 => bytes[at] ^= 1 << rng.below(8),
+                        1 => bytes[at] = rng.below(256) as u8,
+                        2 => bytes.truncate(at),
+                        _ => {
+                            let len = [u64::MAX, 1 << 40, 1 << 31, rng.below(1 << 20)][rng.below(4) as usize];
+                            let end = (at + 8).min(bytes.len());
+                            bytes[at..end].copy_from_slice(&len.to_le_bytes()[..end - at]);
+                        }
+                    }
+                    std::fs::write(&path, &bytes).unwrap();
+                    let outcome = std::panic::catch_unwind(|| read_all(&path, &McapOptions::default()));
+                    match outcome
+                        .unwrap_or_else(|_| panic!("panic on mutant {m} ({summary}, {compression:?})"))
+                    {
+                        None => read += 1,
+                        Some(err) => {
+                            assert!(err.starts_with("f.mcap") || err.contains("f.mcap:"), "{err}");
+                            assert!(!err.contains('\n'), "one line: {err}");
+                            refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(refused > 800, "{read} read, {refused} refused");
     }
 }

@@ -68,6 +68,7 @@ pub mod error;
 pub mod fit;
 pub mod frf;
 pub mod io;
+pub mod limits;
 pub mod loopshape;
 pub mod lti;
 pub mod numerics;

@@ -26,9 +26,9 @@ pub struct Args {
     /// Input files, one job each
     #[arg(value_name = "FILE", required = true)]
     pub files: Vec<PathBuf>,
-    /// Jobs at a time (default: the number of CPUs)
-    #[arg(long, short = 'j', value_name = "N")]
-    pub jobs: Option<usize>,
+    /// Jobs at a time, 1 to 256 (default: the number of CPUs)
+    #[arg(long, short = 'j', value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
+    pub jobs: Option<u16>,
     /// The subcommand template, after `--`
     #[arg(last = true, required = true, value_name = "COMMAND")]
     pub command: Vec<String>,
@@ -63,7 +63,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     }
     let jobs: Vec<Vec<String>> = a.files.iter().map(|f| fill(&a.command, f)).collect();
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.jobs.unwrap_or(0))
+        .num_threads(a.jobs.map_or(0, usize::from))
         .build()
         .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
     let parent = super::Inherited { verbose: ctx.verbose, strict: ctx.strict, read: ctx.read.clone() };

@@ -116,7 +116,7 @@ impl WelchCollector {
     /// Average, smooth over `2·daniell + 1` bins and return the cross-spectra.
     ///
     /// # Errors
-    /// A record of fewer than 2 segments.
+    /// A record of fewer than 2 segments; a Daniell window wider than the spectrum.
     pub fn finish(self, daniell: usize) -> Result<CrossSpectra> {
         let k = self.segments;
         if k < 2 {
@@ -125,6 +125,15 @@ impl WelchCollector {
                 self.l
             ))
             .with_field("segment_samples"));
+        }
+        let width = daniell.checked_mul(2).and_then(|w| w.checked_add(1)).unwrap_or(usize::MAX);
+        if width > self.acc.len() {
+            return Err(Error::usage(format!(
+                "a Daniell window of 2·{daniell} + 1 bins is wider than the {} bins of the spectrum (at most {})",
+                self.acc.len(),
+                self.acc.len().saturating_sub(1) / 2
+            ))
+            .with_field("daniell"));
         }
         // Welch (1967): equivalent averages of overlapping segments
         let w2: f64 = self.window.iter().map(|w| w * w).sum();

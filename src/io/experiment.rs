@@ -79,7 +79,12 @@ pub trait ExperimentSource {
 
 /// The error for a column `name` that `path` lacks, listing the columns it has (and `note`).
 pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -> Error {
-    Error::data(format!("{}: no column '{name}' (columns: {}){note}", path.display(), names.join(", ")))
+    Error::data(format!(
+        "{}: no column '{}' (columns: {}){note}",
+        path.display(),
+        super::names::clip(name),
+        super::names::clip_list(names)
+    ))
 }
 
 /// How experiment files are read, beyond what the file says.

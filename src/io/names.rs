@@ -1,4 +1,5 @@
-//! Short names of input files for labels (legends, notes).
+//! Short names of input files for labels (legends, notes), and input text clipped for error
+//! lines.
 
 use std::path::Path;
 
@@ -34,6 +35,30 @@ pub fn distinct_labels(paths: &[String]) -> Vec<String> {
                 .map_or_else(|| paths[k].clone(), |n| tail(k, n))
         })
         .collect()
+}
+
+/// The most characters of input text an error line quotes.
+pub const QUOTED_CHARS: usize = 48;
+
+/// Input text for an error line: `text` itself when short, else its first [`QUOTED_CHARS`]
+/// characters and how long it is (`'1.0e3xxxx…' (20971520 bytes)`), so a 20 MB field does not
+/// become a 20 MB error line.
+pub fn clip(text: &str) -> String {
+    match text.char_indices().nth(QUOTED_CHARS) {
+        None => text.to_string(),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
+    }
+}
+
+/// A list of names for an error line: all of them when there are few, else the first 16 and
+/// how many more (each name clipped).
+pub fn clip_list(names: &[String]) -> String {
+    const SHOWN: usize = 16;
+    let head: Vec<String> = names.iter().take(SHOWN).map(|n| clip(n)).collect();
+    match names.len().saturating_sub(SHOWN) {
+        0 => head.join(", "),
+        more => format!("{}, … ({more} more)", head.join(", ")),
+    }
 }
 
 #[cfg(test)]

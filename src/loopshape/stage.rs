@@ -413,6 +413,14 @@ fn time_domain_analysis(
         }
         None => ((cl.response_horizon().min(30.0)) / dt).round().max(2.0) as usize,
     };
+    if samples > crate::sim::MAX_STEP_SAMPLES {
+        return Err(Error::usage(format!(
+            "a step response of {} s at dt = {dt} s is {samples} samples, beyond the limit of {}: shorten it",
+            td.step_time.unwrap_or(0.0),
+            crate::sim::MAX_STEP_SAMPLES
+        ))
+        .with_field("step_time"));
+    }
     let growth = cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
     let samples = if growth >= 1.0 {
         notes.warn(format!(

@@ -276,6 +276,13 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
     if spec.periods == 0 {
         return Err(Error::usage("at least one period is needed"));
     }
+    crate::limits::check_samples("a period", n, "period_samples")?;
+    crate::limits::product_samples(
+        &format!("a record of {} periods", spec.periods),
+        n,
+        spec.periods,
+        "periods",
+    )?;
     if nch == 0 || spec.offsets.len() != nch {
         return Err(Error::usage(format!("{nch} channel names but {} offsets", spec.offsets.len())));
     }

@@ -213,6 +213,7 @@ fn collect(
     let name = src.path().display().to_string();
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let n = ex.grid.samples_per_period;
+    crate::limits::check_samples("a period", n, "period_samples")?;
     let noise_bins = match p.noise {
         NoiseEstimate::Bins => p.noise_bins,
         NoiseEstimate::Periods => 0,

@@ -66,6 +66,7 @@ pub(super) fn h1(
     let name = src.path().display().to_string();
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     let l = h.segment_samples;
+    crate::limits::check_samples("a segment", l, "segment_samples")?;
     let all_bins: Vec<usize> = (1..l.div_ceil(2)).collect();
     let mut collector = WelchCollector::new(l, h.overlap, h.window, &all_bins, idx.len())?;
     let timing = src.stream(&idx, req.fs_hz, &mut |row| {

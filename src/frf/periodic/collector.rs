@@ -17,18 +17,24 @@ pub struct PeriodCollector {
     seen: usize,
     /// `[channel][kept period][line]`, grown per period
     out: Vec<Vec<C64>>,
-    /// Noise-bin accumulators `a_d(n)`, `[d−1][channel][n]` (empty without noise bins).
+    /// Noise bins `D` asked for.
+    noise_bins: usize,
+    /// Noise-bin accumulators `a_d(n)`, `[d−1][channel][n]`: `min(D, P − 1)` of them, made
+    /// when `P` is set (empty without noise bins).
     acc: Vec<Vec<Vec<C64>>>,
     /// Number of kept periods `P`, needed from the second kept period on.
     kept_periods: Option<usize>,
+    /// Sum of squares of each channel's kept samples.
+    squares: Vec<f64>,
 }
 
 impl PeriodCollector {
     /// Periods of `n` samples, DFT bins `bins`, `channels` values per row, the first
     /// `transient` periods discarded. With `noise_bins = D > 0`, also collect the
-    /// full-record noise bins `kP ± 1..D` (at most `P − 1` are used); this needs the number
-    /// of kept periods `P` ([`PeriodCollector::set_kept_periods`]) before the second kept
-    /// period completes ([`PeriodCollector::wants_kept_periods`] says when).
+    /// full-record noise bins `kP ± 1..D` (at most `P − 1` are used, and only those are
+    /// allocated: memory `16·min(D, P − 1)·channels·n` bytes, at most 16 bytes per sample of the
+    /// record); this needs the number of kept periods `P`
+    /// ([`PeriodCollector::set_kept_periods`]) before the first kept period completes.
     pub fn new(n: usize, bins: &[usize], channels: usize, transient: usize, noise_bins: usize) -> Self {
         PeriodCollector {
             n,
@@ -39,38 +45,47 @@ impl PeriodCollector {
             fill: 0,
             seen: 0,
             out: vec![Vec::new(); channels],
-            acc: vec![vec![vec![C64::new(0.0, 0.0); n]; channels]; noise_bins],
+            noise_bins,
+            acc: Vec::new(),
             kept_periods: None,
+            squares: vec![0.0; channels],
         }
     }
 
     /// Tell the collector how many periods will be kept (`rows/N − transient`).
     pub fn set_kept_periods(&mut self, p: usize) {
         self.kept_periods = Some(p);
+        let d = self.noise_bins.min(p.saturating_sub(1));
+        self.acc = vec![vec![vec![C64::new(0.0, 0.0); self.n]; self.buf.len()]; d];
     }
 
     /// `true` when the next row completes a kept period that needs `P` and `P` is unknown.
     pub fn wants_kept_periods(&self) -> bool {
-        !self.acc.is_empty()
+        self.noise_bins > 0
             && self.kept_periods.is_none()
             && self.fill + 1 == self.n
-            && self.seen > self.skip
+            && self.seen >= self.skip
     }
 
     /// Add one row (one value per channel).
     ///
     /// # Panics
     /// When noise bins are collected and the kept periods were not set
-    /// ([`PeriodCollector::set_kept_periods`]) before the second kept period.
+    /// ([`PeriodCollector::set_kept_periods`]) before the first kept period completes.
     pub fn push(&mut self, row: &[f64]) {
         if self.seen >= self.skip {
-            for (b, &v) in self.buf.iter_mut().zip(row) {
+            for ((b, &v), s) in self.buf.iter_mut().zip(row).zip(self.squares.iter_mut()) {
                 b[self.fill] = v;
+                *s += v * v;
             }
         }
         self.fill += 1;
         if self.fill == self.n {
             if self.seen >= self.skip {
+                assert!(
+                    self.noise_bins == 0 || self.kept_periods.is_some(),
+                    "set_kept_periods before the first kept period"
+                );
                 for (b, o) in self.buf.iter().zip(self.out.iter_mut()) {
                     self.dft.transform(b, o);
                 }
@@ -80,7 +95,7 @@ impl PeriodCollector {
                     let ph = if kept == 0 {
                         C64::new(1.0, 0.0)
                     } else {
-                        let p = self.kept_periods.expect("set_kept_periods before the second kept period");
+                        let p = self.kept_periods.expect("set_kept_periods before the first kept period");
                         C64::from_polar(
                             1.0,
                             -std::f64::consts::TAU * (d0 + 1) as f64 * kept as f64 / p as f64,
@@ -122,7 +137,7 @@ impl PeriodCollector {
         let periods = self.seen - self.skip;
         let channels = self.out.len();
         let lines = self.bins.len();
-        let noise = if self.acc.is_empty() {
+        let noise = if self.noise_bins == 0 {
             None
         } else {
             if self.kept_periods.is_some_and(|p| p != periods) {
@@ -136,7 +151,9 @@ impl PeriodCollector {
             Some(noise_bins(acc, self.n, periods, &self.bins, channels))
         };
         let data = self.out.into_iter().flatten().collect();
-        let spec = PeriodSpectra::new(channels, periods, lines, data);
+        let kept_samples = (periods * self.n) as f64;
+        let ms = self.squares.iter().map(|s| s / kept_samples).collect();
+        let spec = PeriodSpectra::new(channels, periods, lines, data).with_mean_square(ms);
         Ok(match noise {
             Some((m, values)) if m > 0 => spec.with_record_noise(m, values),
             _ => spec,

@@ -259,6 +259,14 @@ pub fn estimate(
     }
     let p = opts.confidence;
     let scale = (0..lines).map(|l| condition(&means(exps, excitation, xdim, l)).1).fold(0.0, f64::max);
+    // the absolute floor: an excitation line 120 dB below the excitation's mean power per bin
+    // is numerically zero (an excited line of a multisine of F lines in N bins lies N/(2F) ≥ 1
+    // above it; a line the design leaves out lies at rounding level, ~1e-30)
+    let mean_power = exps
+        .iter()
+        .flat_map(|e| (excitation..excitation + xdim).filter_map(|c| e.mean_square(c)))
+        .fold(0.0, f64::max);
+    let floor = (1e-12 * mean_power).sqrt();
     let mut out = Estimate {
         kept: Vec::new(),
         g: empty(),
@@ -286,6 +294,15 @@ pub fn estimate(
                     "line {}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
                     line_names[l],
                     smax / scale
+                ),
+                None,
+            ))
+        } else if smax < floor {
+            Some((
+                format!(
+                    "line {}: no {what} excitation (|X| = {smax:.3e}, {:.0} dB below the excitation's mean power per bin: a line the signal does not excite?)",
+                    line_names[l],
+                    -20.0 * (smax / mean_power.sqrt()).log10()
                 ),
                 None,
             ))

@@ -90,6 +90,9 @@ pub struct PeriodSpectra {
     pub lines: usize,
     data: Vec<C64>,
     noise: Option<NoiseBins>,
+    /// Each channel's mean square over the kept samples (= its mean power per DFT bin, eq.
+    /// (3.1) scaling and Parseval), when the collector measured it.
+    mean_square: Option<Vec<f64>>,
 }
 
 impl PeriodSpectra {
@@ -99,7 +102,7 @@ impl PeriodSpectra {
     /// If `data` does not hold `channels·periods·lines` values.
     pub fn new(channels: usize, periods: usize, lines: usize, data: Vec<C64>) -> Self {
         assert_eq!(data.len(), channels * periods * lines);
-        PeriodSpectra { channels, periods, lines, data, noise: None }
+        PeriodSpectra { channels, periods, lines, data, noise: None, mean_square: None }
     }
 
     /// Attach full-record noise bins `[channel][line][bin]`, `m = 2D` per line at the offsets
@@ -201,6 +204,22 @@ impl PeriodSpectra {
     pub fn get(&self, channel: usize, period: usize, line: usize) -> C64 {
         self.data[(channel * self.periods + period) * self.lines + line]
     }
+    /// Attach each channel's mean square over the kept samples (its mean power per bin).
+    ///
+    /// # Panics
+    /// If `ms` does not hold one value per channel.
+    #[must_use]
+    pub fn with_mean_square(mut self, ms: Vec<f64>) -> Self {
+        assert_eq!(ms.len(), self.channels);
+        self.mean_square = Some(ms);
+        self
+    }
+
+    /// Channel `ch`'s mean square over the kept samples, if measured.
+    pub fn mean_square(&self, ch: usize) -> Option<f64> {
+        self.mean_square.as_ref().map(|m| m[ch])
+    }
+
     /// Sample mean over periods, eq. (3.8).
     pub fn mean(&self, channel: usize, line: usize) -> C64 {
         (0..self.periods).map(|p| self.get(channel, p, line)).sum::<C64>() / self.periods as f64
@@ -236,7 +255,14 @@ impl PeriodSpectra {
                 dof: n.dof,
             }
         });
-        PeriodSpectra { channels: self.channels, periods: self.periods, lines, data, noise }
+        PeriodSpectra {
+            channels: self.channels,
+            periods: self.periods,
+            lines,
+            data,
+            noise,
+            mean_square: self.mean_square.clone(),
+        }
     }
 
     /// Remove the transient (leakage) term from every line: fit a polynomial of `degree` in the
@@ -292,6 +318,7 @@ impl PeriodSpectra {
                 scale,
                 dof: noise.dof - np as f64,
             }),
+            mean_square: self.mean_square.clone(),
         })
     }
 

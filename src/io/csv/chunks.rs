@@ -121,10 +121,13 @@ pub(super) fn stream_chunks(
                 data.extend_from_slice(&chunk);
                 let cut = if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
                 carry = data.split_off(cut);
+                let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
+                if carry.len() > super::MAX_LINE_BYTES {
+                    return Err(super::long_line(file, line + lines_here + 1));
+                }
                 if data.is_empty() {
                     continue;
                 }
-                let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
                 if chunk_tx.send((index, line + 1, data)).is_err() {
                     return Ok(()); // the consumer stopped (an error downstream)
                 }

@@ -24,6 +24,22 @@ use flate2::write::GzEncoder;
 use number::clean;
 use sha2::{Digest, Sha256};
 use std::io::{Read, Write};
+
+/// The longest line (header or data) an experiment CSV may have: 1 MiB — some 40 000 columns.
+/// A longer one (a file without line breaks, a binary file) is refused when it is met, not
+/// read whole.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// How much of a file's end is read to find its last time stamp.
+const TAIL_BYTES: u64 = 1 << 16;
+
+/// The error for a line longer than [`MAX_LINE_BYTES`].
+fn long_line(file: &str, line: u64) -> Error {
+    Error::data(format!(
+        "{file}: line {line} is longer than {} MiB without a line break (not a CSV file, or a corrupt one?)",
+        MAX_LINE_BYTES >> 20
+    ))
+}
 use std::path::{Path, PathBuf};
 
 /// Name of the optional time column.
@@ -104,7 +120,7 @@ fn open_input(
 impl CsvSource {
     /// Rows implied by the first and last time stamps of a plain (uncompressed) file:
     /// `round((t_last − t_0)·fs) + 1`, read from the buffered first data line and the file's
-    /// last 4 KiB. `None` when that is not possible (no time column, gzip, unparsable lines).
+    /// last [`TAIL_BYTES`] (when the last line lies whole in them). `None` when that is not possible (no time column, gzip, unparsable lines).
     fn rows_from_time(&self, fs: f64) -> Option<usize> {
         use std::io::{Seek, SeekFrom};
         self.time?;
@@ -117,15 +133,15 @@ impl CsvSource {
         let t0 = t_of(first)?;
         let mut f = std::fs::File::open(&self.path).ok()?;
         let size = f.seek(SeekFrom::End(0)).ok()?;
-        let back = size.min(4096);
+        let back = size.min(TAIL_BYTES);
         f.seek(SeekFrom::End(-(back as i64))).ok()?;
         let mut tail = vec![0u8; back as usize];
         f.read_exact(&mut tail).ok()?;
-        let mut lines = tail.split(|&b| b == b'\n').filter(|l| !l.trim_ascii().is_empty());
-        let last = lines.next_back()?;
-        if lines.next_back().is_none() && back == size {
-            return None; // a file of one line
-        }
+        // the last non-blank line, whole: a line break must come before it within the tail
+        // (else the tail starts inside it, and the rows are counted instead)
+        let end = tail.iter().rposition(|b| !b.is_ascii_whitespace())?;
+        let start = memchr::memrchr(b'\n', &tail[..end])? + 1;
+        let last = &tail[start..=end];
         let t1 = t_of(last)?;
         let rows = (t1 - t0) * fs;
         (rows >= 0.0 && (rows - rows.round()).abs() < 1e-3).then(|| rows.round() as usize + 1)
@@ -164,15 +180,22 @@ impl CsvSource {
         let mut pending = Vec::with_capacity(1 << 16);
         let mut chunk = vec![0u8; 1 << 16];
         let header_end = loop {
-            if let Some(i) = memchr::memchr(b'\n', &pending) {
-                break Some(i);
-            }
             let n = input.read(&mut chunk).map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
             if n == 0 {
                 break None;
             }
+            let from = pending.len();
             pending.extend_from_slice(&chunk[..n]);
+            if let Some(i) = memchr::memchr(b'\n', &pending[from..]) {
+                break Some(from + i);
+            }
+            if pending.len() > MAX_LINE_BYTES {
+                return Err(long_line(&file, 1));
+            }
         };
+        if header_end.unwrap_or(pending.len()) > MAX_LINE_BYTES {
+            return Err(long_line(&file, 1));
+        }
         let line_len = header_end.unwrap_or(pending.len());
         let header_line = pending[..line_len].to_vec();
         let mut header: Vec<String> = match &dialect.columns {
@@ -213,6 +236,7 @@ impl CsvSource {
                 e
             }
         };
+        let mut seen = std::collections::HashSet::with_capacity(header.len());
         for (i, h) in header.iter().enumerate() {
             if h.is_empty() {
                 return Err(hint(Error::data(format!(
@@ -220,8 +244,11 @@ impl CsvSource {
                     i + 1
                 ))));
             }
-            if header[..i].contains(h) {
-                return Err(hint(Error::data(format!("{file}: {line1}: column '{h}' appears twice"))));
+            if !seen.insert(h.as_str()) {
+                return Err(hint(Error::data(format!(
+                    "{file}: {line1}: column '{}' appears twice",
+                    super::names::clip(h)
+                ))));
             }
         }
         let time = if time_column { header.iter().position(|h| h == TIME) } else { None };
@@ -778,5 +805,68 @@ mod tests {
         );
         let p = write(dir, "table.csv", "t,gain\n0,1\n5,3\n20,2\n");
         assert_eq!(read_table(&p).unwrap().column("t").unwrap(), [0.0, 5.0, 20.0]);
+    }
+
+    /// The error text of opening and reading every column of `p`.
+    fn read_error(p: &Path) -> String {
+        read_experiment(p, None).err().map(|e| e.to_string()).expect("refused")
+    }
+
+    #[test]
+    fn lines_beyond_the_limit_are_refused_when_met_and_quoted_values_are_clipped() {
+        let dir = tempfile::tempdir().unwrap();
+        // a header without a line break: refused after 1 MiB, not read whole
+        let p = write(dir.path(), "h.csv", &"a".repeat(8 << 20));
+        let e = read_error(&p);
+        assert!(e.contains("h.csv: line 1 is longer than 1 MiB without a line break"), "{e}");
+        assert!(e.len() < 200, "{e}");
+        // a data line without one, after good rows
+        let p = write(dir.path(), "d.csv", &format!("t,u\n0,1\n1,{}\n", "7".repeat(3 << 20)));
+        let e = read_error(&p);
+        assert!(e.contains("d.csv: line 3 is longer than 1 MiB"), "{e}");
+        // a long bad field inside the limit is quoted clipped
+        let p = write(dir.path(), "f.csv", &format!("t,u\n0,1\n1,{}\n", "x".repeat(500_000)));
+        let e = read_error(&p);
+        assert!(e.contains("f.csv: line 3, column 'u': 'xxxx") && e.contains("… (500000 bytes)"), "{e}");
+        assert!(e.len() < 200, "{e}");
+    }
+
+    #[test]
+    fn wide_headers_are_checked_in_linear_time_and_listed_short() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut names: Vec<String> = (0..65_536).map(|k| format!("c{k}")).collect();
+        names.push("c17".into());
+        let p = write(dir.path(), "w.csv", &format!("{}\n", names.join(",")));
+        let e = read_error(&p);
+        assert!(e.contains("w.csv: line 1: column 'c17' appears twice"), "{e}");
+        names.pop();
+        let p = write(
+            dir.path(),
+            "w.csv",
+            &format!("t,{}\n0,{}\n", names.join(","), vec!["1"; names.len()].join(",")),
+        );
+        let src = CsvSource::open(&p, true).unwrap();
+        let e = src.column_index("nope").unwrap_err().to_string();
+        assert!(e.contains("no column 'nope' (columns: c0, c1,") && e.contains("… (65520 more)"), "{e}");
+        assert!(e.len() < 300, "{e}");
+    }
+
+    #[test]
+    fn rows_are_counted_right_when_the_last_line_is_longer_than_the_tail_read() {
+        // 5000 columns of 18-digit numbers: lines of ~90 kB; 5 rows at 10 Hz
+        let dir = tempfile::tempdir().unwrap();
+        let cols: Vec<String> = (0..5000).map(|k| format!("c{k}")).collect();
+        let mut text = format!("t,{}\n", cols.join(","));
+        for r in 0..5 {
+            let v = vec![format!("{}", 1.0 / 3.0 + r as f64); 5000];
+            text += &format!("{},{}\n", r as f64 / 10.0, v.join(","));
+        }
+        let p = write(dir.path(), "long.csv", &text);
+        let mut src = CsvSource::open(&p, true).unwrap();
+        assert_eq!(src.count_rows(&[0], Some(10.0)).unwrap(), 5);
+        assert_eq!(src.rows_from_time(10.0), None, "the tail read does not hold the whole last line");
+        let short = write(dir.path(), "short.csv", "t,u\n0,1\n0.1,2\n0.2,3\n\n");
+        let src = CsvSource::open(&short, true).unwrap();
+        assert_eq!(src.rows_from_time(10.0), Some(3));
     }
 }

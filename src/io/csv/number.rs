@@ -142,7 +142,7 @@ pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_
         Some(v) if v.is_finite() => Ok(v),
         Some(_) => Err(Error::data(format!(
             "{file}: line {line}, column '{column}': {} is not a finite number",
-            String::from_utf8_lossy(f)
+            crate::io::names::clip(&String::from_utf8_lossy(f))
         ))),
         None => {
             let (hint, field) = if f.contains(&b';') || f.contains(&b'\t') {
@@ -154,7 +154,7 @@ pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_
             };
             let e = Error::data(format!(
                 "{file}: line {line}, column '{column}': '{}' is not a number{hint}",
-                String::from_utf8_lossy(f)
+                crate::io::names::clip(&String::from_utf8_lossy(f))
             ));
             Err(match field {
                 Some(k) => e.with_field(k),

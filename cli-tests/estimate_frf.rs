@@ -803,9 +803,9 @@ fn weak_input_mask_flags_exactly_the_bins_without_input_power() {
         "design-signal --fs 50 --period-s 10 --periods 20 --lines 0.1:0.1:5 --phases random --seed 3 -o bl",
     )
     .success();
-    t.cmd("simulate --plant g.json --reference bl.csv --noise 0.001 --seed 2 -o bl.csv").success();
+    t.cmd("simulate --plant g.json --reference bl.csv --noise 0.001 --seed 2 -o blx.csv").success();
     let d = t
-        .cmd("estimate-frf bl.csv --inputs u --outputs y --method h1 --segment-samples 500 -o h1.json")
+        .cmd("estimate-frf blx.csv --inputs u --outputs y --method h1 --segment-samples 500 -o h1.json")
         .success();
     let h1 = d.json("h1.json");
     let f = nums(&h1["freq_hz"]);
@@ -859,11 +859,11 @@ fn weak_input_mask_flags_exactly_the_bins_without_input_power() {
     // the noise level, every excited line's far above the 10 dB default
     t.cmd("design-signal --fs 50 --period-s 10 --periods 9 --lines 0.1:0.1:2.4,2.6:0.1:5 -o gap").success();
     t.cmd(
-        "simulate --plant g.json --reference gap.csv --noise 0.001 --input-noise 0.001 --seed 5 -o gap.csv",
+        "simulate --plant g.json --reference gap.csv --noise 0.001 --input-noise 0.001 --seed 5 -o gapx.csv",
     )
     .success();
     let d = t
-        .cmd("estimate-frf gap.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --method direct -o p.json")
+        .cmd("estimate-frf gapx.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --method direct -o p.json")
         .success();
     let p = d.json("p.json");
     assert_eq!(p["input_level"]["basis"], "snr");
@@ -871,6 +871,6 @@ fn weak_input_mask_flags_exactly_the_bins_without_input_power() {
         assert_eq!(*w, (fk - 2.5).abs() < 1e-9, "{fk} Hz: weak = {w}");
     }
     assert!(d.stderr().contains("1 of 50 (input, line) pairs"), "{}", d.stderr());
-    t.cmd("estimate-frf gap.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --weak-input 1e9 -o x.json")
+    t.cmd("estimate-frf gapx.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --weak-input 1e9 -o x.json")
         .fails(2, &["weak-input threshold must lie in", "(--weak-input)"], &["x.json"]);
 }

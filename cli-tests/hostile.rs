@@ -112,3 +112,150 @@ fn unbounded_numbers_are_usage_errors_before_any_work() {
     t.cmd("estimate-frf exp.csv --fs 50 --period-samples 500 --lines bins:60,70 --inputs u --outputs y --references r1 -o x.json")
         .fails(1, &["line 6 Hz: no reference excitation", "dB below the excitation's mean power per bin"], &["x.json"]);
 }
+
+#[test]
+fn an_output_set_is_all_or_nothing_and_never_replaces_an_input() {
+    let mut t = Test::new();
+    experiment(&mut t);
+    let est = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y";
+    t.write("out.json", "previous").write("sub/keep", "x");
+    // a report path that is a directory: refused before out.json is replaced
+    t.cmd(&format!("{est} -o out.json --report sub")).fails(2, &["sub: is a directory"], &[]);
+    // the same file under two names
+    t.cmd(&format!("{est} -o out.json --report ./out.json")).fails(2, &["would write this file twice"], &[]);
+    assert_eq!(t.bytes("out.json"), b"previous");
+    // an output that is an input of the run
+    let exp = t.bytes("exp.csv");
+    t.cmd(&format!("{est} -o exp.csv")).fails(2, &["exp.csv: is also an input of this run"], &[]);
+    t.cmd(&format!("{est} -o sig.json")).fails(2, &["sig.json: is also an input of this run"], &[]);
+    t.write("p.csv", "freq_hz,amplitude\n0.5,1\n20,0.1\n");
+    t.cmd("design-signal --fs 50 --period-s 10 --lines 1:5 --profile-csv p.csv -o p").fails(
+        2,
+        &["p.csv: is also an input of this run"],
+        &[],
+    );
+    assert_eq!(t.bytes("exp.csv"), exp);
+    // a symlink as the output is written through: its target replaced, the link kept
+    std::os::unix::fs::symlink("out.json", t.path("link.json")).unwrap();
+    t.cmd(&format!("{est} -o link.json")).success();
+    assert!(t.json("out.json")["schema"] == "frfkit/frf@1");
+    assert!(std::fs::symlink_metadata(t.path("link.json")).unwrap().file_type().is_symlink());
+    // batch jobs that would write one file: refused before any job runs
+    std::fs::copy(t.path("exp.csv"), t.path("exp2.csv")).unwrap();
+    t.cmd("batch exp.csv exp2.csv -- estimate-frf {} --signal sig.json --inputs u --outputs y -o same.json")
+        .fails(
+            2,
+            &["batch: the jobs of exp.csv and exp2.csv would both write same.json", "{name}"],
+            &["same.json"],
+        );
+}
+
+#[test]
+fn standard_output_closed_is_an_error_not_a_success() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/estimated-frf.json", "est.json");
+    let bin = env!("CARGO_BIN_EXE_frfkit");
+    let out = std::process::Command::new("sh")
+        .args(["-c", "exec \"$0\" fit est.json --order 2 -o - >&-", bin])
+        .current_dir(t.path(""))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("<stdout>") && !err.contains("wrote standard output"), "{err}");
+}
+
+#[test]
+fn sigterm_leaves_no_temporary_file_and_the_previous_output_intact() {
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "plant.json");
+    t.cmd("design-signal --fs 1000 --period-s 100 --periods 40 --lines 1:100 -o long").success();
+    t.write("sim.csv.gz", "previous");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_frfkit"))
+        .args([
+            "simulate",
+            "--plant",
+            "plant.json",
+            "--reference",
+            "long.csv",
+            "--noise",
+            "0.01",
+            "-o",
+            "sim.csv.gz",
+        ])
+        .current_dir(t.path(""))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let temporary = |dir: &std::path::Path| {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .any(|e| e.unwrap().file_name().to_string_lossy().contains(".frfkit-tmp-"))
+    };
+    let start = std::time::Instant::now();
+    while !temporary(&t.path("")) {
+        assert!(start.elapsed().as_secs() < 120, "no temporary file appeared");
+        assert!(child.try_wait().unwrap().is_none(), "simulate ended before it was interrupted");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(128 + 15), "{status:?}");
+    assert!(!temporary(&t.path("")), "a temporary file was left");
+    assert_eq!(t.bytes("sim.csv.gz"), b"previous");
+}
+
+/// Reads `fixture` as JSON, applies `f` and writes the result as `name`.
+fn edited(t: &mut Test, fixture: &str, name: &str, f: &dyn Fn(&mut serde_json::Value)) {
+    let text = std::fs::read_to_string(crate::support::repo().join("fixtures").join(fixture)).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    f(&mut v);
+    t.write(name, v.to_string());
+}
+
+#[test]
+fn file_fields_out_of_range_are_data_errors_naming_the_file() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/estimated-frf.json", "est.json");
+    t.fixture("hydraulics/controller-slc.json", "k.json");
+    t.fixture("hydraulics/uncertainty.json", "unc.json");
+    t.write("x.json", "previous output");
+    // an FRF with dof −3 or a coherence of 2
+    edited(&mut t, "second-order/estimated-frf.json", "dof.json", &|v| v["dof"] = serde_json::json!(-3.0));
+    edited(&mut t, "second-order/estimated-frf.json", "coh.json", &|v| {
+        v["coherence"][0][0][3] = serde_json::json!(2.0)
+    });
+    t.cmd("fit dof.json --order 2 -o x.json").fails(1, &["dof.json", "dof must be a positive", "-3"], &[]);
+    t.cmd("fit coh.json --order 2 -o x.json").fails(1, &["coh.json", "coherence", "2"], &[]);
+    // a negative uncertainty radius
+    edited(&mut t, "hydraulics/uncertainty.json", "neg.json", &|v| {
+        v["elementwise_radius"][0][0][0] = serde_json::json!(-0.1)
+    });
+    t.cmd("uncertainty check unc.json --controller k.json -o rs.json").success();
+    t.cmd("uncertainty check neg.json --controller k.json -o x.json").fails(
+        1,
+        &["neg.json", "elementwise_radius must be finite and non-negative, found -0.1"],
+        &[],
+    );
+    // an empty transfer-function numerator
+    edited(&mut t, "second-order/plant.json", "empty.json", &|v| {
+        v["transfer_function"]["num"] = serde_json::json!([])
+    });
+    t.cmd("model bode empty.json --fmin 1 --fmax 10 -o x.json").fails(
+        1,
+        &["empty.json", "numerator has no coefficient"],
+        &[],
+    );
+    // a bad expression inside a controller file is the file's fault: exit 1, not 2
+    edited(&mut t, "hydraulics/controller-slc.json", "badk.json", &|v| {
+        v["loops"][0]["expr"] = serde_json::json!("5e3*pole(")
+    });
+    t.cmd("loopshape est.json --controller badk.json -o x.json").fails(1, &["badk.json", "loop 1"], &[]);
+    // a duplicate key, refused by every reader, compare included
+    let text = std::fs::read_to_string(t.path("est.json")).unwrap();
+    t.write("dup.json", text.replacen("{", "{\"dof\": 1, \"dof\": 2,", 1));
+    t.cmd("compare dup.json est.json").fails(1, &["dup.json", "duplicate"], &[]);
+    t.cmd("fit dup.json --order 2 -o x.json").fails(1, &["dup.json", "duplicate"], &[]);
+    assert_eq!(t.bytes("x.json"), b"previous output");
+}

@@ -80,6 +80,16 @@ impl Error {
         self.field = Some(field);
         self
     }
+    /// The error as one about a file's content: a usage error (from a parser shared with the
+    /// options, e.g. a controller expression) becomes invalid data, without the option field.
+    #[must_use]
+    pub fn in_file(mut self) -> Self {
+        if self.kind == ErrorKind::Usage {
+            self.kind = ErrorKind::InvalidData;
+            self.field = None;
+        }
+        self
+    }
     /// The kind of this error.
     pub fn kind(&self) -> ErrorKind {
         self.kind

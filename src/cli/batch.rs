@@ -52,6 +52,61 @@ fn fill(template: &[String], file: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Flags whose value is a file a subcommand writes (`--plot FILE` only for `estimate-frf`;
+/// elsewhere `--plot` is a switch and outputs derive from `-o`).
+const OUTPUT_FLAGS: [&str; 8] = [
+    "-o",
+    "--out",
+    "--report",
+    "--cs-out",
+    "--t-out",
+    "--plot-coherence",
+    "--distortion-plot",
+    "--save-controller",
+];
+
+/// The files job `args` writes by name (`-o`, `--report`, ... with their values), lexically
+/// normalised (`./x.json` = `x.json`).
+fn named_outputs(args: &[String]) -> Vec<PathBuf> {
+    let plot_is_file = args.first().is_some_and(|s| s == "estimate-frf");
+    let is_output = |f: &str| OUTPUT_FLAGS.contains(&f) || (plot_is_file && f == "--plot");
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < args.len() {
+        let a = &args[k];
+        if let Some((_, value)) = a.split_once('=').filter(|(f, _)| is_output(f)) {
+            out.push(value.to_string());
+        } else if is_output(a) && k + 1 < args.len() && !args[k + 1].starts_with('-') {
+            out.push(args[k + 1].clone());
+            k += 1;
+        }
+        k += 1;
+    }
+    out.iter()
+        .map(|p| Path::new(p).components().filter(|c| !matches!(c, std::path::Component::CurDir)).collect())
+        .collect()
+}
+
+/// Two jobs that would write the same file (the template's output lacks a placeholder) are
+/// refused before any job runs.
+fn check_collisions(files: &[PathBuf], jobs: &[Vec<String>]) -> frfkit::Result<()> {
+    let mut seen: std::collections::BTreeMap<PathBuf, usize> = std::collections::BTreeMap::new();
+    for (j, args) in jobs.iter().enumerate() {
+        for out in named_outputs(args) {
+            if let Some(&i) = seen.get(&out).filter(|&&i| i != j) {
+                return Err(Error::usage(format!(
+                    "batch: the jobs of {} and {} would both write {}: put {{name}} (or {{stem}}, {{dir}}) in the output's name",
+                    files[i].display(),
+                    files[j].display(),
+                    out.display()
+                )));
+            }
+            seen.insert(out, j);
+        }
+    }
+    Ok(())
+}
+
 pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     a.files = super::common::expand_inputs(&a.files)?;
     let sub = a.command.first().map(String::as_str).unwrap_or("");
@@ -62,6 +117,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         return Err(Error::usage("batch jobs cannot read standard input or write standard output").into());
     }
     let jobs: Vec<Vec<String>> = a.files.iter().map(|f| fill(&a.command, f)).collect();
+    check_collisions(&a.files, &jobs)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.map_or(0, usize::from))
         .build()

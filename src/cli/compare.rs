@@ -45,7 +45,8 @@ pub struct Args {
 
 fn read(path: &Path) -> Result<serde_json::Value> {
     let bytes = frfkit::io::read_bytes(path)?;
-    serde_json::from_slice(&bytes).map_err(|e| Error::data(format!("{}: invalid JSON: {e}", path.display())))
+    frfkit::io::json::parse_strict(&bytes)
+        .map_err(|e| Error::data(format!("{}: invalid JSON: {e}", path.display())))
 }
 
 pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {

@@ -111,6 +111,7 @@ enum Command {
 }
 
 fn run(command: Command, ctx: &common::Context) -> CliResult<()> {
+    frfkit::io::begin_run(); // outputs may not replace what this run reads
     match command {
         Command::DesignSignal(a) => design_signal::run(a, ctx),
         Command::Simulate(a) => simulate::run(a, ctx),
@@ -236,9 +237,24 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
     }
 }
 
+/// On SIGINT, SIGTERM or SIGHUP: remove the temporary and backup files of every output set
+/// (the files in place stay as they were: a commit in progress finishes or restores first),
+/// then exit with 128 + the signal number, as a shell reports it.
+fn remove_temporaries_on_interrupt() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            frfkit::io::abandon_outputs();
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
 /// Run the command line `args` (program name first); returns the exit code.
 pub fn main(args: Vec<OsString>) -> i32 {
     error::install_panic_hook();
+    remove_temporaries_on_interrupt();
     let cli = match Cli::try_parse_from(&args) {
         Ok(c) => c,
         Err(e) => {

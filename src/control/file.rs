@@ -160,7 +160,8 @@ impl ControllerFile {
             if loops[l.index - 1].is_some() {
                 return Err(Error::data(format!("loop {} is given twice", l.index)));
             }
-            let c = Controller::parse(&l.expr).map_err(|e| e.context(format!("loop {}", l.index)))?;
+            let c =
+                Controller::parse(&l.expr).map_err(|e| e.in_file().context(format!("loop {}", l.index)))?;
             let close = |a: &[f64], b: &[f64]| {
                 let scale = b.iter().map(|v| v.abs()).fold(0.0, f64::max);
                 a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * scale)

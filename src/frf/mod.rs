@@ -221,6 +221,18 @@ impl Frf {
                 }
             }
         }
+        if let Some(k) = self.coherence.as_ref().and_then(|c| c.iter().position(|&x| x > 1.0 + 1e-9)) {
+            return Err(Error::data(format!(
+                "coherence must lie in [0, 1], found {} (value #{})",
+                self.coherence.as_ref().map_or(0.0, |c| c[k]),
+                k + 1
+            )));
+        }
+        if let Some(d) = self.dof.filter(|d| !(d.is_finite() && *d > 0.0)) {
+            return Err(Error::data(format!(
+                "dof must be a positive number of degrees of freedom, found {d}"
+            )));
+        }
         if let Some(l) = &self.input_level {
             if l.level_db.len() != nu * nf || l.weak.len() != nu * nf {
                 return Err(Error::data(format!(

@@ -372,6 +372,7 @@ impl McapSource {
     /// As [`McapSource::open`].
     pub fn open_with_options(path: &Path, options: &McapOptions) -> Result<McapSource> {
         let p = path.display();
+        super::note_input(path);
         let mut file = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
         let size = file.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
         let mut src = McapSource {

@@ -23,132 +23,16 @@ pub mod layout;
 pub mod mcap;
 pub mod model_file;
 pub mod names;
+pub mod output;
 pub mod signal_file;
+
+pub use output::{OutputSet, abandon_outputs, begin_run, is_stdio, note_input};
 
 use crate::error::{Error, Result};
 use sha2::{Digest, Sha256};
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
 
-/// Files staged for one run, renamed into place together by [`OutputSet::commit`].
-/// Dropping an uncommitted set removes its temporary files.
-#[derive(Debug, Default)]
-pub struct OutputSet {
-    staged: Vec<(PathBuf, PathBuf)>,
-    stdout: Option<Vec<u8>>,
-}
-
-/// `true` for the path `-` (standard input or output).
-pub fn is_stdio(path: &Path) -> bool {
-    path.as_os_str() == "-"
-}
-
-impl OutputSet {
-    /// An empty set.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// Write `path` through `fill` into a temporary file next to it. Parent directories are
-    /// created. Staging the same path twice is an error.
-    ///
-    /// # Errors
-    /// A path staged twice or without a file name, a directory that cannot be created, an error of
-    /// `fill` or of the file system.
-    pub fn write(
-        &mut self,
-        path: &Path,
-        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-    ) -> Result<()> {
-        if self.staged.iter().any(|(p, _)| p == path) || (is_stdio(path) && self.stdout.is_some()) {
-            return Err(Error::usage(format!("{}: the run would write this file twice", path.display())));
-        }
-        if is_stdio(path) {
-            let mut buf = Vec::new();
-            fill(&mut buf).map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
-            self.stdout = Some(buf);
-            return Ok(());
-        }
-        let name =
-            path.file_name().ok_or_else(|| Error::usage(format!("{}: not a file name", path.display())))?;
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", &e))?;
-        // unique per process and per staged file (batch jobs run in threads)
-        static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        let serial = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = dir.join(format!(".{}.frfkit-tmp-{}-{serial}", name.to_string_lossy(), std::process::id()));
-        let result = (|| {
-            let file = File::create(&tmp)?;
-            let mut w = BufWriter::with_capacity(1 << 16, file);
-            fill(&mut w)?;
-            let file = w.into_inner().map_err(|e| e.into_error())?;
-            file.sync_all()
-        })();
-        if let Err(e) = result {
-            let _ = fs::remove_file(&tmp);
-            return Err(Error::io(path, "write", &e));
-        }
-        self.staged.push((path.to_path_buf(), tmp));
-        Ok(())
-    }
-
-    /// Write a whole byte buffer.
-    ///
-    /// # Errors
-    /// As [`OutputSet::write`].
-    pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<()> {
-        self.write(path, |w| w.write_all(bytes))
-    }
-
-    /// Paths staged so far, in order (`-` last when standard output is written).
-    pub fn paths(&self) -> Vec<PathBuf> {
-        let mut out: Vec<PathBuf> = self.staged.iter().map(|(p, _)| p.clone()).collect();
-        if self.stdout.is_some() {
-            out.push(PathBuf::from("-"));
-        }
-        out
-    }
-
-    /// Rename every staged file into place; returns the final paths. Each rename is atomic;
-    /// the set as a whole is not: should the operating system fail a rename midway (full
-    /// disk, permissions changed during the run), files renamed before it stay replaced and
-    /// the rest are removed, and the error names the file.
-    ///
-    /// # Errors
-    /// A rename that fails (the error names the file), or standard output that cannot be written.
-    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
-        let staged = std::mem::take(&mut self.staged);
-        let mut done = Vec::with_capacity(staged.len());
-        let mut iter = staged.into_iter();
-        for (path, tmp) in iter.by_ref() {
-            if let Err(e) = fs::rename(&tmp, &path) {
-                let _ = fs::remove_file(&tmp);
-                for (_, t) in iter {
-                    let _ = fs::remove_file(t);
-                }
-                return Err(Error::io(&path, "move into place", &e));
-            }
-            done.push(path);
-        }
-        if let Some(bytes) = self.stdout.take() {
-            let mut out = std::io::stdout().lock();
-            out.write_all(&bytes)
-                .and_then(|()| out.flush())
-                .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
-            done.push(PathBuf::from("-"));
-        }
-        Ok(done)
-    }
-}
-
-impl Drop for OutputSet {
-    fn drop(&mut self) {
-        for (_, tmp) in &self.staged {
-            let _ = fs::remove_file(tmp);
-        }
-    }
-}
+use std::path::Path;
 
 /// Standard input, read once.
 fn stdin_bytes() -> Result<Vec<u8>> {
@@ -171,6 +55,7 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     if is_stdio(path) {
         return stdin_bytes();
     }
+    note_input(path);
     fs::read(path).map_err(|e| Error::io(path, "read", &e))
 }
 

@@ -194,7 +194,15 @@ fn transfer_function(f: &ModelFile, tf: &TransferFunctionFile, domain: Domain) -
         .map(|i| {
             (0..nu)
                 .map(|j| {
-                    Rational::new(num[i][j].clone(), den[i][j].clone()).map_err(|e| {
+                    let empty = if num[i][j].is_empty() { Some("numerator") } else { None };
+                    let empty = empty.or(den[i][j].is_empty().then_some("denominator"));
+                    let checked = match empty {
+                        Some(what) => Err(Error::data(format!(
+                            "transfer-function {what} has no coefficient (a zero transfer function is num [0])"
+                        ))),
+                        None => Rational::new(num[i][j].clone(), den[i][j].clone()),
+                    };
+                    checked.map_err(|e| {
                         if ny * nu > 1 {
                             e.context(format!("transfer_function element [{}][{}]", i + 1, j + 1))
                         } else {

@@ -155,6 +155,34 @@ impl Model {
         }
     }
 
+    /// Every radius and bound finite and non-negative, one radius per line.
+    fn check_radii(&self) -> Result<()> {
+        let nf = self.freq_hz.len();
+        let mut lists: Vec<(&str, &[f64])> = vec![("radius", &self.radius)];
+        let flat = |e: &super::ElementRadii| e.iter().flatten().flatten().copied().collect::<Vec<f64>>();
+        let element = flat(&self.elementwise_radius);
+        lists.push(("elementwise_radius", &element));
+        let noise = self.noise.as_ref().map(|n| (n.radius.clone(), flat(&n.elementwise_radius)));
+        if let Some((r, e)) = &noise {
+            lists.push(("noise.radius", r));
+            lists.push(("noise.elementwise_radius", e));
+        }
+        if let Some(g) = &self.given_nominal {
+            lists.push(("given_nominal.radius", &g.radius));
+        }
+        let bound = [self.static_bound];
+        lists.push(("static_bound", &bound));
+        for (name, v) in lists {
+            if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                return Err(Error::data(format!("{name} must be finite and non-negative, found {x}")));
+            }
+        }
+        if self.radius.len() != nf {
+            return Err(Error::data(format!("radius has {} values for {nf} lines", self.radius.len())));
+        }
+        Ok(())
+    }
+
     /// Read and check.
     ///
     /// # Errors
@@ -163,6 +191,7 @@ impl Model {
     pub fn read(path: &Path) -> Result<Model> {
         let f = Envelope::<Model>::read(path)?.body;
         f.nominal_matrices().map_err(|e| e.context(path.display()))?;
+        f.check_radii().map_err(|e| e.context(path.display()))?;
         Ok(f)
     }
 }

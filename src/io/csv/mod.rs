@@ -105,6 +105,7 @@ fn open_input(
     path: &Path,
     hasher: Option<std::sync::Arc<std::sync::Mutex<Sha256>>>,
 ) -> Result<Box<dyn Read + Send>> {
+    super::note_input(path);
     let raw = std::fs::File::open(path).map_err(|e| Error::io(path, "open", &e))?;
     let raw: Box<dyn Read + Send> = match hasher {
         Some(hasher) => Box::new(Hashing { inner: raw, hasher }),

@@ -1,0 +1,432 @@
+//! Atomic output sets: every file of a run is written to a temporary name beside its
+//! destination and moved into place only when the whole set is written; a failure at any
+//! point leaves every previous file as it was.
+//!
+//! **Targets** are checked when staged, before anything is replaced: an existing directory, a
+//! path staged twice (after resolving `.`/`..` and symlinks: `-o x.json --report ./x.json`), a
+//! file this run reads ([`begin_run`], [`note_input`]: `estimate-frf exp.csv -o exp.csv`) are
+//! refused. A symlink given as a target is written *through*: its target file is replaced and
+//! the link stays (a dangling link is refused).
+//!
+//! **Commit** first hard-links every file about to be replaced to a backup name, then renames
+//! the staged files into place; should a rename fail midway (full disk, permissions changed
+//! during the run), the files already moved are restored from their backups (or removed when
+//! they were new) and the error names the file. Backups are removed after success.
+//!
+//! **Interrupted runs.** Temporary and backup names are `.NAME.frfkit-tmp-PID-SERIAL` and
+//! `.NAME.frfkit-bak-PID-SERIAL`. Every live one is registered; [`abandon_outputs`] (called by
+//! the CLI on SIGINT, SIGTERM and SIGHUP) removes them. After SIGKILL or a power loss the next
+//! run writing into the same directory removes those of processes that no longer exist.
+
+use crate::error::{Error, Result};
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+thread_local! {
+    /// The files the current run read (canonical paths).
+    static INPUTS: RefCell<BTreeSet<PathBuf>> = const { RefCell::new(BTreeSet::new()) };
+}
+
+/// Temporary and backup files that exist now, of every set in the process.
+static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// Directories already cleaned of stale temporary files.
+static CLEANED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// Start a run on this thread: forget the inputs of the previous one.
+pub fn begin_run() {
+    INPUTS.with(|i| i.borrow_mut().clear());
+}
+
+/// Note that the current run reads `path` (an output may not replace it).
+pub fn note_input(path: &Path) {
+    if let Ok(p) = fs::canonicalize(path) {
+        INPUTS.with(|i| i.borrow_mut().insert(p));
+    }
+}
+
+/// Remove every temporary and backup file of the process (on an interrupt; the files in
+/// place are untouched). Returns how many were removed.
+pub fn abandon_outputs() -> usize {
+    let mut live = LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let n = live.len();
+    for p in live.iter() {
+        let _ = fs::remove_file(p);
+    }
+    live.clear();
+    n
+}
+
+fn live() -> std::sync::MutexGuard<'static, BTreeSet<PathBuf>> {
+    LIVE.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// `true` for the path `-` (standard input or output).
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// One staged file.
+#[derive(Debug)]
+struct Staged {
+    /// As the user gave it.
+    path: PathBuf,
+    /// Where it goes: canonical directory, symlinks resolved.
+    dest: PathBuf,
+    tmp: PathBuf,
+}
+
+/// Files staged for one run, moved into place together by [`OutputSet::commit`] (module
+/// doc). Dropping an uncommitted set removes its temporary files.
+#[derive(Debug, Default)]
+pub struct OutputSet {
+    staged: Vec<Staged>,
+    stdout: Option<Vec<u8>>,
+}
+
+/// A unique name beside `dest`: `.NAME.frfkit-KIND-PID-SERIAL`.
+fn sibling(dest: &Path, kind: &str) -> PathBuf {
+    static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let serial = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    dest.with_file_name(format!(".{name}.frfkit-{kind}-{}-{serial}", std::process::id()))
+}
+
+/// Remove temporary and backup files of dead processes from `dir` (once per directory and
+/// process; only where `/proc` tells which processes live).
+fn clean_stale(dir: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    if !CLEANED.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(dir.to_path_buf()) {
+        return;
+    }
+    let Ok(entries) = fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.split(".frfkit-tmp-").nth(1).or_else(|| name.split(".frfkit-bak-").nth(1))
+        else {
+            continue;
+        };
+        if !name.starts_with('.') {
+            continue;
+        }
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else { continue };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Where a file written to `path` goes: the canonical directory and the name, the target of
+/// a symlink (written through).
+fn destination(path: &Path) -> Result<PathBuf> {
+    let p = path.display();
+    let meta = fs::symlink_metadata(path);
+    let resolved = match &meta {
+        Ok(m) if m.file_type().is_symlink() => fs::canonicalize(path).map_err(|_| {
+            Error::data(format!("{p}: a symlink to a file that does not exist: give the output another name"))
+        })?,
+        _ => path.to_path_buf(),
+    };
+    if resolved.is_dir() {
+        return Err(Error::usage(format!("{p}: is a directory, not a file name")));
+    }
+    let name = resolved
+        .file_name()
+        .filter(|n| *n != ".." && *n != ".")
+        .ok_or_else(|| Error::usage(format!("{p}: not a file name")))?
+        .to_os_string();
+    let dir = resolved.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    fs::create_dir_all(dir).map_err(|e| Error::io(dir, "create directory", &e))?;
+    let dir = fs::canonicalize(dir).map_err(|e| Error::io(dir, "resolve", &e))?;
+    Ok(dir.join(name))
+}
+
+impl OutputSet {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Write `path` through `fill` into a temporary file beside its destination (module doc:
+    /// the target checks). Parent directories are created.
+    ///
+    /// # Errors
+    /// A target that is a directory, not a file name, a dangling symlink, already staged
+    /// (after resolving the path) or an input of this run; a directory that cannot be created;
+    /// an error of `fill` or of the file system.
+    pub fn write(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        if is_stdio(path) {
+            if self.stdout.is_some() {
+                return Err(Error::usage("the run would write standard output twice"));
+            }
+            let mut buf = Vec::new();
+            fill(&mut buf).map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
+            self.stdout = Some(buf);
+            return Ok(());
+        }
+        let dest = destination(path)?;
+        if let Some(s) = self.staged.iter().find(|s| s.dest == dest) {
+            let also = if s.path == path { String::new() } else { format!(" (as {})", s.path.display()) };
+            return Err(Error::usage(format!(
+                "{}: the run would write this file twice{also}",
+                path.display()
+            )));
+        }
+        if INPUTS.with(|i| i.borrow().contains(&dest)) {
+            return Err(Error::usage(format!(
+                "{}: is also an input of this run: write the output to another file",
+                path.display()
+            )));
+        }
+        if let Some(dir) = dest.parent() {
+            clean_stale(dir);
+        }
+        let tmp = sibling(&dest, "tmp");
+        live().insert(tmp.clone());
+        let result = (|| {
+            let file = File::create(&tmp)?;
+            let mut w = BufWriter::with_capacity(1 << 16, file);
+            fill(&mut w)?;
+            let file = w.into_inner().map_err(|e| e.into_error())?;
+            file.sync_all()
+        })();
+        if let Err(e) = result {
+            let _ = fs::remove_file(&tmp);
+            live().remove(&tmp);
+            return Err(Error::io(path, "write", &e));
+        }
+        self.staged.push(Staged { path: path.to_path_buf(), dest, tmp });
+        Ok(())
+    }
+
+    /// Write a whole byte buffer.
+    ///
+    /// # Errors
+    /// As [`OutputSet::write`].
+    pub fn write_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<()> {
+        self.write(path, |w| w.write_all(bytes))
+    }
+
+    /// Paths staged so far, in order (`-` last when standard output is written).
+    pub fn paths(&self) -> Vec<PathBuf> {
+        let mut out: Vec<PathBuf> = self.staged.iter().map(|s| s.path.clone()).collect();
+        if self.stdout.is_some() {
+            out.push(PathBuf::from("-"));
+        }
+        out
+    }
+
+    /// Move every staged file into place, all or nothing (module doc); then write standard
+    /// output. Returns the paths as given.
+    ///
+    /// # Errors
+    /// A backup or rename that fails (the error names the file; every previous file is then
+    /// as before), or standard output that cannot be written (closed, a broken pipe).
+    pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        let staged = std::mem::take(&mut self.staged);
+        // standard output first checked open: a closed descriptor is an error, not silence
+        let stdout = match self.stdout.take() {
+            Some(bytes) => Some((open_stdout()?, bytes)),
+            None => None,
+        };
+        let mut guard = live(); // an interrupt waits until the set is in place or restored
+        let mut backups: Vec<Option<PathBuf>> = Vec::with_capacity(staged.len());
+        let mut failure = None;
+        for s in &staged {
+            if failure.is_some() {
+                break;
+            }
+            if fs::symlink_metadata(&s.dest).is_ok() {
+                let bak = sibling(&s.dest, "bak");
+                guard.insert(bak.clone());
+                match fs::hard_link(&s.dest, &bak).or_else(|_| fs::copy(&s.dest, &bak).map(|_| ())) {
+                    Ok(()) => backups.push(Some(bak)),
+                    Err(e) => failure = Some(Error::io(&s.path, "back up", &e)),
+                }
+            } else {
+                backups.push(None);
+            }
+        }
+        let mut moved = 0;
+        if failure.is_none() {
+            for s in &staged {
+                if let Err(e) = fs::rename(&s.tmp, &s.dest) {
+                    failure = Some(Error::io(&s.path, "move into place", &e));
+                    break;
+                }
+                moved += 1;
+            }
+        }
+        if failure.is_some() {
+            for (s, bak) in staged.iter().zip(&backups).take(moved) {
+                let _ = match bak {
+                    Some(b) => fs::rename(b, &s.dest),
+                    None => fs::remove_file(&s.dest),
+                };
+            }
+        }
+        for s in &staged {
+            let _ = fs::remove_file(&s.tmp);
+            guard.remove(&s.tmp);
+        }
+        for b in backups.iter().flatten() {
+            let _ = fs::remove_file(b);
+            guard.remove(b);
+        }
+        drop(guard);
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let mut done: Vec<PathBuf> = staged.into_iter().map(|s| s.path).collect();
+        if let Some((mut out, bytes)) = stdout {
+            out.write_all(&bytes)
+                .and_then(|()| out.flush())
+                .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
+            done.push(PathBuf::from("-"));
+        }
+        Ok(done)
+    }
+}
+
+/// Standard output as a file of its own descriptor (a duplicate): fails when it is closed,
+/// where Rust's `stdout()` would silently drop what is written.
+fn open_stdout() -> Result<File> {
+    use std::os::fd::AsFd;
+    if stdout_was_closed() {
+        return Err(Error::io(
+            Path::new("<stdout>"),
+            "write",
+            &std::io::Error::other("standard output is closed"),
+        ));
+    }
+    let fd = std::io::stdout()
+        .as_fd()
+        .try_clone_to_owned()
+        .map_err(|e| Error::io(Path::new("<stdout>"), "write", &e))?;
+    Ok(File::from(fd))
+}
+
+/// Whether standard output was closed when the process started: Rust's runtime then opens
+/// `/dev/null` read-write in its place (a shell's `> /dev/null` opens it write-only), so
+/// that is taken as closed (Linux: `/proc/self/fd/1` and its flags; elsewhere `false`).
+fn stdout_was_closed() -> bool {
+    let Ok(link) = fs::read_link("/proc/self/fd/1") else { return false };
+    if link != Path::new("/dev/null") {
+        return false;
+    }
+    let Ok(info) = fs::read_to_string("/proc/self/fdinfo/1") else { return false };
+    info.lines()
+        .find_map(|l| l.strip_prefix("flags:"))
+        .and_then(|f| u32::from_str_radix(f.trim(), 8).ok())
+        .is_some_and(|f| f & 0o3 == 0o2)
+}
+
+impl Drop for OutputSet {
+    fn drop(&mut self) {
+        let mut guard = live();
+        for s in &self.staged {
+            let _ = fs::remove_file(&s.tmp);
+            guard.remove(&s.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn targets_are_checked_when_staged_before_anything_is_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, sub) = (dir.path().join("a.json"), dir.path().join("sub"));
+        fs::write(&a, "old").unwrap();
+        fs::create_dir(&sub).unwrap();
+        let mut set = OutputSet::new();
+        set.write_bytes(&a, b"new").unwrap();
+        let e = set.write_bytes(&sub, b"x").unwrap_err().to_string();
+        assert!(e.contains("is a directory"), "{e}");
+        let dotted = sub.join("..").join("a.json");
+        let e = set.write_bytes(&dotted, b"x").unwrap_err().to_string();
+        assert!(e.contains("would write this file twice (as "), "{e}");
+        drop(set);
+        assert_eq!(fs::read(&a).unwrap(), b"old");
+        assert_eq!(names(dir.path()), ["a.json", "sub"], "no temporary left");
+        // an input of this run
+        begin_run();
+        note_input(&a);
+        let e = OutputSet::new().write_bytes(&a, b"x").unwrap_err().to_string();
+        assert!(e.contains("is also an input of this run"), "{e}");
+        begin_run();
+        assert!(OutputSet::new().write_bytes(&a, b"x").is_ok(), "a new run has other inputs");
+    }
+
+    #[test]
+    fn a_symlink_is_written_through_and_a_dangling_one_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (target, link) = (dir.path().join("real.json"), dir.path().join("link.json"));
+        fs::write(&target, "old").unwrap();
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let mut set = OutputSet::new();
+        set.write_bytes(&link, b"new").unwrap();
+        set.commit().unwrap();
+        assert_eq!(fs::read(&target).unwrap(), b"new");
+        assert!(fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link stays");
+        let dangling = dir.path().join("dangling.json");
+        std::os::unix::fs::symlink(dir.path().join("nowhere/x.json"), &dangling).unwrap();
+        let e = OutputSet::new().write_bytes(&dangling, b"x").unwrap_err().to_string();
+        assert!(e.contains("a symlink to a file that does not exist"), "{e}");
+    }
+
+    #[test]
+    fn a_rename_failing_midway_restores_every_previous_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b, c) = (dir.path().join("a.json"), dir.path().join("b.json"), dir.path().join("c.json"));
+        fs::write(&a, "old a").unwrap();
+        let mut set = OutputSet::new();
+        set.write_bytes(&a, b"new a").unwrap();
+        set.write_bytes(&b, b"new b").unwrap();
+        set.write_bytes(&c, b"new c").unwrap();
+        // the staged c.json vanishes (as on a disk error): its rename fails after a and b moved
+        fs::remove_file(&set.staged[2].tmp).unwrap();
+        let e = set.commit().unwrap_err().to_string();
+        assert!(e.contains("c.json") && e.contains("move into place"), "{e}");
+        assert_eq!(fs::read(&a).unwrap(), b"old a", "a restored from its backup");
+        assert!(!b.exists(), "b was new: removed again");
+        assert_eq!(names(dir.path()), ["a.json"], "no temporary or backup left");
+        assert!(live().iter().all(|p| !p.starts_with(dir.path())));
+    }
+
+    #[test]
+    fn temporaries_of_dead_processes_are_removed_by_the_next_writer() {
+        let dir = tempfile::tempdir().unwrap();
+        // pid 1 lives; 4194303 + 1 is above Linux's largest pid
+        let (alive, dead) = (".x.json.frfkit-tmp-1-0", ".x.json.frfkit-bak-4194304-7");
+        fs::write(dir.path().join(alive), "a").unwrap();
+        fs::write(dir.path().join(dead), "d").unwrap();
+        let mut set = OutputSet::new();
+        set.write_bytes(&dir.path().join("y.json"), b"y").unwrap();
+        set.commit().unwrap();
+        assert_eq!(names(dir.path()), [alive, "y.json"]);
+        // (abandon_outputs is tested through the binary: here it would remove the staged
+        // files of tests running beside this one)
+    }
+}

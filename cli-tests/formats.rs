@@ -172,4 +172,20 @@ fn schemas_reject_what_the_reader_rejects() {
     let mut unknown = both.clone();
     unknown["fit"] = serde_json::json!({"method": "sk+lm"});
     assert!(!model.is_valid(&unknown), "an incomplete fit block");
+    // fields out of range (issue 19): the schemas refuse what the readers refuse
+    let good: Value = serde_json::json!({"schema": "frfkit/frf@1", "inputs": ["u"], "outputs": ["y"],
+        "freq_hz": [1.0], "re": [[[1.0]]], "im": [[[0.0]]], "coherence": [[[0.5]]], "dof": 4.0});
+    assert!(frf.is_valid(&good), "a valid FRF");
+    for (field, v) in [
+        ("dof", serde_json::json!(-3.0)),
+        ("dof", serde_json::json!(0.0)),
+        ("coherence", serde_json::json!([[[2.0]]])),
+    ] {
+        let mut b = good.clone();
+        b[field] = v.clone();
+        assert!(!frf.is_valid(&b), "{field} = {v}");
+    }
+    let empty: Value = serde_json::json!({"schema": "frfkit/model@1", "domain": "continuous",
+        "transfer_function": {"num": [], "den": [1.0]}});
+    assert!(!model.is_valid(&empty), "an empty numerator");
 }

@@ -50,6 +50,17 @@ fn csv_lines_without_breaks_and_huge_fields_are_refused_short_in_bounded_memory(
     let d = est(&mut t, "h.csv");
     assert_eq!(d.out.status.code(), Some(1), "{}", d.stderr());
     assert!(d.stderr().contains("h.csv: line 1 is longer than 1 MiB without a line break"), "{}", d.stderr());
+    // the same header line gzip'd (64 KB on disk): met after 1 MiB of inflating, not read whole
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    std::io::Write::write_all(&mut gz, "t".repeat(64 << 20).as_bytes()).unwrap();
+    t.write("h.csv.gz", gz.finish().unwrap());
+    let d = est(&mut t, "h.csv.gz");
+    assert_eq!(d.out.status.code(), Some(1), "{}", d.stderr());
+    assert!(
+        d.stderr().contains("h.csv.gz: line 1 is longer than 1 MiB without a line break"),
+        "{}",
+        d.stderr()
+    );
     let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     lines[10] = format!("0.18,1,{},2", "9".repeat(20 << 20));
@@ -236,6 +247,15 @@ fn file_fields_out_of_range_are_data_errors_naming_the_file() {
     t.cmd("uncertainty check neg.json --controller k.json -o x.json").fails(
         1,
         &["neg.json", "elementwise_radius must be finite and non-negative, found -0.1"],
+        &[],
+    );
+    // an unstable weight pole
+    edited(&mut t, "hydraulics/uncertainty.json", "unstable.json", &|v| {
+        v["weight"]["weight"]["poles_hz"][0] = serde_json::json!(-5.0)
+    });
+    t.cmd("uncertainty check unstable.json --controller k.json -o x.json").fails(
+        1,
+        &["unstable.json", "weight.poles_hz must be positive", "-5"],
         &[],
     );
     // an empty transfer-function numerator

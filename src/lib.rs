@@ -67,6 +67,8 @@ pub mod decouple;
 pub mod error;
 pub mod fit;
 pub mod frf;
+#[doc(hidden)]
+pub mod fuzz;
 pub mod io;
 pub mod limits;
 pub mod loopshape;

@@ -43,3 +43,48 @@ pub fn scalar(a: f64, b: f64, c: f64, d: f64, domain: crate::lti::Domain) -> Sta
     let m = |v: f64| DMatrix::from_element(1, 1, v);
     StateSpace::new(m(a), m(b), m(c), m(d), domain, default_names("u", 1), default_names("y", 1)).unwrap()
 }
+
+/// The unit tests' allocator: the system's, with a cap on a single allocation that a test can
+/// set ([`cap_allocations`]); a request above it fails, which aborts the test binary with
+/// "memory allocation of N bytes failed" — a reader that allocates what a hostile length
+/// claims cannot pass a test that caps it.
+struct CappedAlloc;
+
+static CAP: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(usize::MAX);
+
+// SAFETY: defers to the system allocator; a refused request returns null, as allowed.
+unsafe impl std::alloc::GlobalAlloc for CappedAlloc {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        if layout.size() > CAP.load(std::sync::atomic::Ordering::Relaxed) {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: forwarded unchanged
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: forwarded unchanged
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        if new_size > CAP.load(std::sync::atomic::Ordering::Relaxed) {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: forwarded unchanged
+        unsafe { std::alloc::System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: CappedAlloc = CappedAlloc;
+
+/// Cap every single allocation of the test binary at `bytes` until the guard is dropped.
+pub fn cap_allocations(bytes: usize) -> impl Drop {
+    struct Reset;
+    impl Drop for Reset {
+        fn drop(&mut self) {
+            CAP.store(usize::MAX, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    CAP.store(bytes, std::sync::atomic::Ordering::Relaxed);
+    Reset
+}

@@ -137,3 +137,50 @@ mod tests {
         assert_eq!(frf.at(0, 1, 2), frf.response[5]);
     }
 }
+
+/// Property test (proptest): any FRF written as `frf@1` reads back equal, bit for bit.
+#[cfg(test)]
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn finite() -> impl Strategy<Value = f64> {
+        any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn frf_files_round_trip_bit_for_bit(
+            ny in 1usize..3,
+            nu in 1usize..3,
+            seed in proptest::collection::vec(finite(), 1..40),
+            with_std in any::<bool>(),
+        ) {
+            let nf = seed.len();
+            let freq: Vec<f64> = (0..nf).map(|k| (k as f64 + 1.0) * seed[0].abs().clamp(1e-6, 1e6)).collect();
+            let freq: Vec<f64> = freq.iter().enumerate().map(|(k, f)| if k > 0 && *f <= freq[k - 1] { freq[k - 1] * 2.0 } else { *f }).collect();
+            prop_assume!(freq.iter().all(|f| f.is_finite()));
+            let h: Vec<C64> = (0..ny * nu * nf)
+                .map(|i| C64::new(seed[i % nf], seed[(i * 7 + 3) % nf]))
+                .collect();
+            let mut frf = Frf::new(
+                (0..nu).map(|i| format!("u{i}")).collect(),
+                (0..ny).map(|i| format!("y{i}")).collect(),
+                freq,
+                h,
+            )
+            .unwrap();
+            if with_std {
+                frf.std = Some((0..ny * nu * nf).map(|i| seed[i % nf].abs()).collect());
+            }
+            let text = frf.to_envelope(Provenance::new(vec![], vec![])).to_json().unwrap();
+            let back = Frf::from_file(&Envelope::<FrfFile>::parse(text.as_bytes()).unwrap().body).unwrap();
+            let bits = |f: &Frf| f.response.iter().flat_map(|c| [c.re.to_bits(), c.im.to_bits()]).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&back), bits(&frf));
+            prop_assert_eq!(back.freq_hz.iter().map(|f| f.to_bits()).collect::<Vec<_>>(), frf.freq_hz.iter().map(|f| f.to_bits()).collect::<Vec<_>>());
+            prop_assert_eq!(back, frf);
+        }
+    }
+}

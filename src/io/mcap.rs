@@ -45,7 +45,7 @@ use mcap::sans_io::{
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
-use std::io::{BufReader, Read, Seek};
+use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// How an MCAP log is read, beyond what the file says.
@@ -216,6 +216,7 @@ fn describe(e: &mcap::McapError) -> String {
         E::ChunkTooLarge(len) => format!("a chunk claims {len} bytes, more than the file can hold"),
         E::BadMagic => "not an MCAP file (the magic bytes at its start or end are wrong)".to_string(),
         E::UnexpectedEof => "the file ends in the middle of a record".to_string(),
+        E::Io(io) if io.kind() == std::io::ErrorKind::InvalidData => io.to_string(),
         e => e.to_string(),
     }
 }
@@ -241,6 +242,144 @@ impl From<Error> for Fail {
     }
 }
 
+/// The fields of a record body up to its last string, for [`oversized_string`].
+#[derive(Clone, Copy)]
+enum Field {
+    /// Fixed-size fields of this many bytes.
+    Fixed(usize),
+    /// A string: u32 length, then its bytes.
+    Str,
+    /// A map or array of fixed-size entries: u32 byte length, then the entries.
+    Skip32,
+    /// A map of strings to strings: u32 byte length, then (string, string) entries.
+    StrMap,
+}
+
+/// The layout of the record types that hold strings, up to the last string (MCAP spec,
+/// <https://mcap.dev/spec>); others hold none.
+fn string_layout(opcode: u8) -> &'static [Field] {
+    use Field::{Fixed, Skip32, Str, StrMap};
+    match opcode {
+        op::HEADER => &[Str, Str],
+        op::SCHEMA => &[Fixed(2), Str, Str],
+        op::CHANNEL => &[Fixed(4), Str, Str, StrMap],
+        op::CHUNK => &[Fixed(28), Str],
+        op::CHUNK_INDEX => &[Fixed(32), Skip32, Fixed(8), Str],
+        op::ATTACHMENT => &[Fixed(16), Str, Str],
+        op::ATTACHMENT_INDEX => &[Fixed(40), Str, Str],
+        op::METADATA => &[Str, StrMap],
+        op::METADATA_INDEX => &[Fixed(16), Str],
+        _ => &[],
+    }
+}
+
+/// A string of record `body` whose length runs past the end of the record, described. The
+/// mcap crate allocates a string's claimed length before reading it (up to 4 GiB for a u32),
+/// so every record is checked here before the crate parses it. A body too short for its
+/// fixed fields is left to the crate, which refuses it without allocating.
+fn oversized_string(opcode: u8, body: &[u8]) -> Option<String> {
+    let u32_at = |at: usize| body.get(at..at + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap()) as usize);
+    let mut at = 0usize;
+    let string = |at: &mut usize, end: usize| -> std::result::Result<(), Option<String>> {
+        let len = u32_at(*at).ok_or(None)?;
+        *at += 4;
+        if len > end.saturating_sub(*at) {
+            return Err(Some(format!(
+                "a string in a record (opcode 0x{opcode:02x}) claims {len} bytes, more than the record's {} left",
+                end.saturating_sub(*at)
+            )));
+        }
+        *at += len;
+        Ok(())
+    };
+    for f in string_layout(opcode) {
+        let step = match *f {
+            Field::Fixed(n) => {
+                at += n;
+                Ok(())
+            }
+            Field::Str => string(&mut at, body.len()),
+            Field::Skip32 => u32_at(at).map_or(Err(None), |len| {
+                at = at.saturating_add(4).saturating_add(len);
+                Ok(())
+            }),
+            Field::StrMap => u32_at(at).map_or(Err(None), |len| {
+                at += 4;
+                let end = at.saturating_add(len).min(body.len());
+                let mut r = Ok(());
+                while r.is_ok() && at < end {
+                    r = string(&mut at, body.len()).and_then(|()| string(&mut at, body.len()));
+                }
+                r
+            }),
+        };
+        match step {
+            Ok(()) => {}
+            Err(why) => return why,
+        }
+    }
+    None
+}
+
+/// `Fail` for a record whose string runs past its end, at `offset`.
+fn string_fail(why: String, offset: u64) -> Fail {
+    Fail::Mcap(mcap::McapError::Io(std::io::Error::new(std::io::ErrorKind::InvalidData, why)), offset)
+}
+
+/// Whether the records of the summary section (from the footer's `summary_start` to the
+/// footer) hold only strings that fit their records: the mcap crate's summary reader parses
+/// them before the scan pass has seen them. `false` sends the file to the streamed reader,
+/// whose scan refuses the record with its offset.
+fn summary_strings_fit(file: &mut File, size: u64) -> bool {
+    const FOOTER: u64 = 37; // opcode, length, summary start, summary offset start, CRC; magic
+    let mut tail = [0u8; 29];
+    if size < 8 + FOOTER
+        || file.seek(SeekFrom::Start(size - FOOTER)).is_err()
+        || file.read_exact(&mut tail).is_err()
+        || tail[0] != op::FOOTER
+    {
+        return true;
+    }
+    let start = u64::from_le_bytes(tail[9..17].try_into().unwrap());
+    if start < 8 || start >= size - FOOTER {
+        return true;
+    }
+    let mut left = size - FOOTER - start;
+    let mut r = BufReader::new(&mut *file);
+    if r.seek(SeekFrom::Start(start)).is_err() {
+        return true;
+    }
+    let mut head = [0u8; 9];
+    while left >= 9 {
+        if r.read_exact(&mut head).is_err() {
+            return true;
+        }
+        left -= 9;
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap());
+        if len > left {
+            return true; // the summary reader refuses the length itself
+        }
+        if string_layout(head[0]).is_empty() {
+            if r.seek_relative(len as i64).is_err() {
+                return true;
+            }
+        } else {
+            if len > 64 << 20 {
+                return false;
+            }
+            let mut body = vec![0u8; len as usize];
+            if r.read_exact(&mut body).is_err() {
+                return true;
+            }
+            if oversized_string(head[0], &body).is_some() {
+                return false;
+            }
+        }
+        left -= len;
+    }
+    true
+}
+
 /// Drive a sans-io reader over `input`, passing each record (opcode, body) to `on` with the
 /// byte offset of the record (counted from `first`).
 fn drive(
@@ -264,6 +403,9 @@ fn drive(
             }
             Ok(LinearReadEvent::Record { opcode, data }) => {
                 let at = offset;
+                if let Some(why) = oversized_string(opcode, data) {
+                    return Err(string_fail(why, at));
+                }
                 offset += 9 + data.len() as u64;
                 on(at, opcode, data)?;
             }
@@ -300,6 +442,10 @@ fn chunk_records(
     skip_crc: bool,
     on: &mut OnChunkRecord<'_>,
 ) -> std::result::Result<(), Fail> {
+    // a chunk reached through an index was not necessarily a record of the scan
+    if let Some(why) = oversized_string(op::CHUNK, body) {
+        return Err(string_fail(why, 0));
+    }
     let crc = match mcap::read::parse_record(op::CHUNK, body) {
         Ok(Record::Chunk { header, .. }) => header.uncompressed_crc,
         Ok(_) => 0,
@@ -330,6 +476,9 @@ fn message_of(body: &[u8]) -> std::result::Result<(u16, u64, std::borrow::Cow<'_
 /// The summary section, if the file has one with chunk indexes (else `None`: stream it).
 fn read_summary(file: &mut File) -> Option<mcap::Summary> {
     let size = file.metadata().ok()?.len();
+    if !summary_strings_fit(file, size) {
+        return None;
+    }
     let options = SummaryReaderOptions::default()
         .with_file_size(size)
         .with_record_length_limit(record_limit(size, false));
@@ -1018,6 +1167,40 @@ mod tests {
             Ok(out)
         };
         run().err().map(|e| e.to_string())
+    }
+
+    #[test]
+    fn strings_longer_than_their_record_are_refused_before_the_crate_allocates_them() {
+        // found by the fuzzer: a chunk's compression string claiming 4 GiB was allocated
+        // whole by the mcap crate before it found the record too short; the same for a
+        // channel record of the summary, which the summary reader parses first
+        let _cap = crate::testutil::cap_allocations(1 << 30);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.mcap");
+        let clean = small(&path, Some(mcap::Compression::Zstd), true);
+        // the top-level records: (offset, opcode)
+        let mut records = Vec::new();
+        let mut at = 8;
+        while at + 9 <= clean.len() - 8 {
+            let len = u64::from_le_bytes(clean[at + 1..at + 9].try_into().unwrap()) as usize;
+            records.push((at, clean[at]));
+            at += 9 + len;
+        }
+        let first = |opcode: u8, from_end: bool| {
+            let mut it = records.iter().filter(|r| r.1 == opcode);
+            if from_end { it.next_back() } else { it.next() }.unwrap().0
+        };
+        for (opcode, string_at, from_end) in [(op::CHUNK, 28, false), (op::CHANNEL, 4, true)] {
+            let mut bytes = clean.clone();
+            let at = first(opcode, from_end) + 9 + string_at;
+            bytes[at..at + 4].copy_from_slice(&0xffff_fff0u32.to_le_bytes());
+            std::fs::write(&path, &bytes).unwrap();
+            for skip_crc in [false, true] {
+                let err = read_all(&path, &McapOptions { skip_crc, ..Default::default() }).expect("refused");
+                assert!(err.starts_with("s.mcap") || err.contains("s.mcap:"), "{err}");
+                assert!(err.contains("claims 4294967280 bytes, more than the record's"), "{err}");
+            }
+        }
     }
 
     #[test]

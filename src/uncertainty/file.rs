@@ -180,6 +180,21 @@ impl Model {
         if self.radius.len() != nf {
             return Err(Error::data(format!("radius has {} values for {nf} lines", self.radius.len())));
         }
+        // the weight is a stable, minimum-phase overbound: corners in the open left half plane
+        let w = &self.weight.weight;
+        if !(w.gain.is_finite() && w.gain >= 0.0) {
+            return Err(Error::data(format!(
+                "weight.gain must be finite and non-negative, found {}",
+                w.gain
+            )));
+        }
+        for (name, corners) in [("weight.poles_hz", &w.poles_hz), ("weight.zeros_hz", &w.zeros_hz)] {
+            if let Some(f) = corners.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+                return Err(Error::data(format!(
+                    "{name} must be positive corner frequencies (a stable, minimum-phase weight), found {f}"
+                )));
+            }
+        }
         Ok(())
     }
 

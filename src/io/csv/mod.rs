@@ -871,3 +871,79 @@ mod tests {
         assert_eq!(src.rows_from_time(10.0), Some(3));
     }
 }
+
+/// Property tests (proptest): what the readers promise for any values, not just chosen ones.
+#[cfg(test)]
+mod properties {
+    use super::number::{parse_field, parse_number};
+    use super::*;
+    use crate::io::experiment::read_experiment;
+    use proptest::prelude::*;
+
+    /// Every finite f64, by bit pattern (subnormals, −0, the extremes included).
+    fn finite() -> impl Strategy<Value = f64> {
+        any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite())
+    }
+
+    /// A number's bits as written by `{}` and read back.
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// The fast number parser agrees bit for bit with `str::parse` on every shortest
+        /// round-trip, exponent and fixed-digit form of every finite f64.
+        #[test]
+        fn number_parser_is_exact_on_every_form(v in finite(), digits in 1usize..25) {
+            for text in [format!("{v}"), format!("{v:e}"), format!("{v:E}"), format!("{v:.digits$e}"), format!("{v:.digits$}")] {
+                let want: f64 = text.parse().unwrap();
+                let got = parse_number(text.as_bytes());
+                prop_assert_eq!(got.map(f64::to_bits), Some(want.to_bits()), "{}", text);
+                // the European form reads the same
+                let comma = text.replace('.', ",");
+                prop_assert_eq!(parse_field(comma.as_bytes(), true).map(f64::to_bits), Some(want.to_bits()), "{}", comma);
+            }
+        }
+
+        /// Arbitrary text never panics the parser, and what it accepts `str::parse` accepts
+        /// with the same value (the parser is no more permissive than Rust's).
+        #[test]
+        fn number_parser_accepts_nothing_rust_rejects(text in "[-+0-9.eE_ infa]{0,30}") {
+            if let Some(v) = parse_number(text.trim().as_bytes()) {
+                let want: f64 = text.trim().parse().unwrap();
+                prop_assert_eq!(v.to_bits(), want.to_bits());
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// Any finite columns written as an experiment (plain or gzip) read back bit for bit,
+        /// with the rate and the row count the writer used.
+        #[test]
+        fn experiments_round_trip_bit_for_bit(
+            a in proptest::collection::vec(finite(), 2..300),
+            seed in any::<u64>(),
+            fs in prop_oneof![Just(1000.0), Just(610.35), Just(48000.0), Just(0.5)],
+            gz in any::<bool>(),
+        ) {
+            let b: Vec<f64> = a.iter().map(|x| f64::from_bits(x.to_bits() ^ seed) ).map(|x| if x.is_finite() { x } else { 0.0 }).collect();
+            let dir = tempfile::tempdir().unwrap();
+            let p = dir.path().join(if gz { "p.csv.gz" } else { "p.csv" });
+            let mut set = OutputSet::new();
+            write_experiment(&mut set, &p, fs, 0.0, &["a".into(), "b".into()], &[&a, &b]).unwrap();
+            set.commit().unwrap();
+            let e = read_experiment(&p, None).unwrap();
+            prop_assert!(same_bits(e.column("a").unwrap(), &a));
+            prop_assert!(same_bits(e.column("b").unwrap(), &b));
+            if a.len() > 1 {
+                prop_assert!((e.fs_hz - fs).abs() <= 1e-9 * fs, "{} vs {}", e.fs_hz, fs);
+            }
+            let mut src = CsvSource::open(&p, true).unwrap();
+            prop_assert_eq!(src.count_rows(&[0, 1], Some(fs)).unwrap(), a.len());
+        }
+    }
+}

@@ -97,6 +97,9 @@ fn unbounded_numbers_are_usage_errors_before_any_work() {
         ("batch -j 0 exp.csv -- estimate-frf {} --signal sig.json --inputs u --outputs y -o {name}.x.json".into(), "--jobs"),
         ("batch -j 100000 exp.csv -- estimate-frf {} --signal sig.json --inputs u --outputs y -o {name}.x.json".into(), "--jobs"),
         ("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --realisations 0 -o x.json".into(), "--realisations"),
+        // counts beyond usize: refused, not wrapped to nothing (found by fuzzing)
+        ("model step plant.json --t-end 1e300 --fs 1e10 -o x.json".into(), "--t-end"),
+        ("design-signal --fs 50 --period-s 10 --lines 1:15e77 -o s2".into(), "--lines"),
     ];
     for (line, flag) in &cases {
         t.memory_limit_mb(1024).cmd(line).fails(2, &[flag], &["x.json", "s2.json"]);
@@ -278,4 +281,15 @@ fn file_fields_out_of_range_are_data_errors_naming_the_file() {
     t.cmd("compare dup.json est.json").fails(1, &["dup.json", "duplicate"], &[]);
     t.cmd("fit dup.json --order 2 -o x.json").fails(1, &["dup.json", "duplicate"], &[]);
     assert_eq!(t.bytes("x.json"), b"previous output");
+}
+
+#[test]
+fn a_newline_inside_an_option_value_stays_one_error_line() {
+    // found by fuzzing the expression parsers: the value was echoed with its newline
+    let mut t = Test::new();
+    t.args(&["design-signal", "--fs", "50", "--period-s", "10", "--lines", "1,\n2x", "-o", "s"]).fails(
+        2,
+        &["\\n2x", "(--lines)"],
+        &["s.json"],
+    );
 }

@@ -50,11 +50,11 @@ pub struct Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
-    /// An error of `kind` with a one-line `message`.
+    /// An error of `kind` with `message`, made one line: control characters a message quotes
+    /// from the input (a newline inside an option value or a file field) are shown escaped
+    /// (`\n`, `\u{1b}`).
     pub fn new(kind: ErrorKind, message: impl Into<String>) -> Self {
-        let message: String = message.into();
-        debug_assert!(!message.contains('\n'), "error messages are one line: {message}");
-        Error { kind, message, field: None, source: None }
+        Error { kind, message: one_line(message.into()), field: None, source: None }
     }
     /// Invalid request parameter.
     pub fn usage(message: impl Into<String>) -> Self {
@@ -108,8 +108,18 @@ impl Error {
     }
     /// Prefix the message with a context such as a file name (`"fixtures/a.json: ..."`).
     pub fn context(self, prefix: impl fmt::Display) -> Self {
-        Error { message: format!("{prefix}: {}", self.message), ..self }
+        Error { message: one_line(format!("{prefix}: {}", self.message)), ..self }
     }
+}
+
+/// `text` with every control character escaped (`\n`, `\t`, `\u{7f}`).
+fn one_line(text: String) -> String {
+    if !text.chars().any(char::is_control) {
+        return text;
+    }
+    text.chars()
+        .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
+        .collect()
 }
 
 impl PartialEq for Error {
@@ -145,5 +155,15 @@ mod tests {
         let source = std::error::Error::source(&e).expect("a source");
         assert_eq!(source.to_string(), "pipe closed");
         assert!(std::error::Error::source(&Error::data("x")).is_none());
+    }
+
+    #[test]
+    fn messages_are_one_line_whatever_they_quote() {
+        // found by the fuzzer: a newline inside `--lines` or a controller expression was
+        // echoed into the error line
+        let e = Error::usage("'tf(1\n;1' is not a number\r\u{1b}[31m").context("a\nb.json");
+        assert_eq!(e.to_string(), "a\\nb.json: 'tf(1\\n;1' is not a number\\r\\u{1b}[31m");
+        assert!(!e.to_string().contains(['\n', '\r', '\u{1b}']));
+        assert_eq!(Error::data("plain – ünicode ok").to_string(), "plain – ünicode ok");
     }
 }

@@ -256,29 +256,9 @@ mod tests {
 
     /// A 50-message MCAP log of one JSON channel `a` with a nested field, written to `path`.
     fn small_mcap(path: &Path, compression: Option<mcap::Compression>, summary: bool) -> Vec<u8> {
-        let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-        let mut w = mcap::WriteOptions::new()
-            .compression(compression)
-            .chunk_size(Some(512))
-            .emit_summary_records(summary)
-            .emit_chunk_indexes(summary)
-            .emit_statistics(summary)
-            .emit_summary_offsets(summary)
-            .create(file)
-            .unwrap();
-        let a = w.add_channel(0, "a", "json", &std::collections::BTreeMap::new()).unwrap();
-        for k in 0..50u64 {
-            let h = mcap::records::MessageHeader {
-                channel_id: a,
-                sequence: 0,
-                log_time: k * 1000,
-                publish_time: 0,
-            };
-            let msg = format!("{{\"x\": {}, \"p\": {{\"q\": {}}}}}", 1000 + k, k as f64 * 0.5);
-            w.write_to_known_channel(&h, msg.as_bytes()).unwrap();
-        }
-        w.finish().unwrap();
-        std::fs::read(path).unwrap()
+        crate::testutil::small_mcap(path, compression, summary, &|k| {
+            format!("{{\"x\": {}, \"p\": {{\"q\": {}}}}}", 1000 + k, k as f64 * 0.5)
+        })
     }
 
     use std::path::Path;

@@ -88,3 +88,31 @@ pub fn cap_allocations(bytes: usize) -> impl Drop {
     CAP.store(bytes, std::sync::atomic::Ordering::Relaxed);
     Reset
 }
+
+/// A 50-message MCAP log of one JSON channel `a`, message `k` being `message(k)` at log time
+/// `k` µs, in chunks of 512 bytes, written to `path` (its bytes returned).
+pub fn small_mcap(
+    path: &std::path::Path,
+    compression: Option<mcap::Compression>,
+    summary: bool,
+    message: &dyn Fn(u64) -> String,
+) -> Vec<u8> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .compression(compression)
+        .chunk_size(Some(512))
+        .emit_summary_records(summary)
+        .emit_chunk_indexes(summary)
+        .emit_statistics(summary)
+        .emit_summary_offsets(summary)
+        .create(file)
+        .unwrap();
+    let a = w.add_channel(0, "a", "json", &std::collections::BTreeMap::new()).unwrap();
+    for k in 0..50u64 {
+        let h =
+            mcap::records::MessageHeader { channel_id: a, sequence: 0, log_time: k * 1000, publish_time: 0 };
+        w.write_to_known_channel(&h, message(k).as_bytes()).unwrap();
+    }
+    w.finish().unwrap();
+    std::fs::read(path).unwrap()
+}

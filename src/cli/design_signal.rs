@@ -178,7 +178,8 @@ impl Args {
             Kind::Multisine => Excitation::Multisine {
                 lines: lines::Lines::parse(
                     self.lines.as_deref().ok_or_else(|| Error::usage("a multisine needs --lines"))?,
-                )?,
+                )
+                .map_err(|e| e.with_field("lines"))?,
                 line_set: match self.line_set {
                     LineSetChoice::Full => LineSet::Full,
                     LineSetChoice::Odd => LineSet::Odd,

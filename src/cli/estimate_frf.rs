@@ -247,7 +247,7 @@ impl Args {
                     (None, Some(first)) => sample_rate_from_time(first, read)?,
                     (None, None) => return Err(Error::usage("no experiment file")),
                 };
-                Excitation::from_lines(fs, n, &lines::Lines::parse(list)?)
+                Excitation::from_lines(fs, n, &lines::Lines::parse(list).map_err(|e| e.with_field("lines"))?)
             }
         }
     }

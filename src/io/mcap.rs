@@ -326,8 +326,8 @@ fn string_fail(why: String, offset: u64) -> Fail {
     Fail::Mcap(mcap::McapError::Io(std::io::Error::new(std::io::ErrorKind::InvalidData, why)), offset)
 }
 
-/// Whether the records of the summary section (from the footer's `summary_start` to the
-/// footer) hold only strings that fit their records: the mcap crate's summary reader parses
+/// Whether the records of the summary section (from the footer's `summary_start` to the end
+/// of the file) hold only strings that fit their records: the mcap crate's summary reader parses
 /// them before the scan pass has seen them. `false` sends the file to the streamed reader,
 /// whose scan refuses the record with its offset.
 fn summary_strings_fit(file: &mut File, size: u64) -> bool {
@@ -340,11 +340,13 @@ fn summary_strings_fit(file: &mut File, size: u64) -> bool {
     {
         return true;
     }
+    // the summary reader reads records from `summary_start` to the end of the file (footer
+    // and all), each within the file: walked the same way
     let start = u64::from_le_bytes(tail[9..17].try_into().unwrap());
-    if start < 8 || start >= size - FOOTER {
+    if start == 0 || start >= size {
         return true;
     }
-    let mut left = size - FOOTER - start;
+    let mut left = size - start;
     let mut r = BufReader::new(&mut *file);
     if r.seek(SeekFrom::Start(start)).is_err() {
         return true;
@@ -433,6 +435,25 @@ fn scan(path: &Path, skip_crc: bool, on: &mut OnRecord<'_>) -> std::result::Resu
     Ok(input.finish_hex()?)
 }
 
+/// Every record of an uncompressed chunk's `records` lies within them.
+fn records_fit(records: &[u8]) -> std::result::Result<(), String> {
+    let mut at = 0usize;
+    while at < records.len() {
+        let left = records.len() - at;
+        let head = records.get(at..at + 9).ok_or("the chunk ends in the middle of a record header")?;
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap());
+        if len > (left - 9) as u64 {
+            return Err(format!(
+                "a record (opcode 0x{:02x}) in a chunk claims {len} bytes, more than the chunk's {} left",
+                head[0],
+                left - 9
+            ));
+        }
+        at += 9 + len as usize;
+    }
+    Ok(())
+}
+
 /// The records inside the chunk whose body is `body`, decompressed, its CRC checked unless
 /// `skip_crc` (or the writer stored none); `on` gets (opcode, body) of each. A record may
 /// claim at most `limit` bytes.
@@ -447,7 +468,15 @@ fn chunk_records(
         return Err(string_fail(why, 0));
     }
     let crc = match mcap::read::parse_record(op::CHUNK, body) {
-        Ok(Record::Chunk { header, .. }) => header.uncompressed_crc,
+        Ok(Record::Chunk { header, data }) => {
+            // uncompressed records are walked here first: the mcap crate subtracts a record's
+            // claimed length from what is left of the chunk without checking it (found by
+            // the fuzzer: an overflow panic with debug assertions, wrapped lengths without)
+            if header.compression.is_empty() {
+                records_fit(&data).map_err(|why| string_fail(why, 0))?;
+            }
+            header.uncompressed_crc
+        }
         Ok(_) => 0,
         Err(e) => return Err(Fail::Mcap(e, 0)),
     };
@@ -1127,30 +1156,9 @@ mod tests {
         assert_eq!(field_time(&v, "missing"), None);
     }
 
-    /// A small log (50 samples, chunks of 512 bytes) with and without summary, compressed as given.
+    /// A 50-message log of channel `a` ({"x": 1000 + k}), chunks of 512 bytes.
     fn small(path: &Path, compression: Option<mcap::Compression>, summary: bool) -> Vec<u8> {
-        let file = std::io::BufWriter::new(File::create(path).unwrap());
-        let mut w = mcap::WriteOptions::new()
-            .compression(compression)
-            .chunk_size(Some(512))
-            .emit_summary_records(summary)
-            .emit_chunk_indexes(summary)
-            .emit_statistics(summary)
-            .emit_summary_offsets(summary)
-            .create(file)
-            .unwrap();
-        let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
-        for k in 0..50u64 {
-            let h = mcap::records::MessageHeader {
-                channel_id: a,
-                sequence: 0,
-                log_time: k * 1000,
-                publish_time: 0,
-            };
-            w.write_to_known_channel(&h, format!("{{\"x\": {}}}", 1000 + k).as_bytes()).unwrap();
-        }
-        w.finish().unwrap();
-        std::fs::read(path).unwrap()
+        crate::testutil::small_mcap(path, compression, summary, &|k| format!("{{\"x\": {}}}", 1000 + k))
     }
 
     /// Open `path` and read every column; the error text, or `None` when it reads.
@@ -1200,6 +1208,28 @@ mod tests {
                 assert!(err.starts_with("s.mcap") || err.contains("s.mcap:"), "{err}");
                 assert!(err.contains("claims 4294967280 bytes, more than the record's"), "{err}");
             }
+        }
+    }
+
+    #[test]
+    fn records_longer_than_their_uncompressed_chunk_are_refused() {
+        // found by the fuzzer: the mcap crate subtracted such a length from the chunk's
+        // remaining bytes unchecked (overflow panic with debug assertions, else a wrapped
+        // count that read past the chunk)
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("u.mcap");
+        let mut bytes = small(&path, None, false);
+        let chunk = (8..bytes.len())
+            .find(|&k| bytes[k] == op::CHUNK && bytes[k + 9 + 28..k + 9 + 32] == [0; 4])
+            .unwrap();
+        let first = chunk + 9 + 40; // header fields, the empty compression string, records length
+        let inner = u64::from_le_bytes(bytes[first + 1..first + 9].try_into().unwrap());
+        bytes[first + 1..first + 9].copy_from_slice(&(inner + 5000).to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        for skip_crc in [false, true] {
+            let err = read_all(&path, &McapOptions { skip_crc, ..Default::default() }).expect("refused");
+            assert!(err.starts_with("u.mcap") || err.contains("u.mcap:"), "{err}");
+            assert!(err.contains("in a chunk claims") && err.contains("more than the chunk's"), "{err}");
         }
     }
 

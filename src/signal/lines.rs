@@ -141,10 +141,12 @@ pub fn parse_list(text: &str) -> Result<Vec<f64>> {
         if c < a {
             return Err(Error::usage(format!("range '{item}' ends before it starts")));
         }
-        let count = ((c - a) / b + 1e-9).floor() as usize + 1;
-        if count > 10_000_000 {
-            return Err(Error::usage(format!("range '{item}' has too many values")));
+        // the count as a float first: `1:15e77` saturated the cast and wrapped to no values
+        let steps = ((c - a) / b + 1e-9).floor();
+        if steps.is_nan() || steps >= 10_000_000.0 {
+            return Err(Error::usage(format!("range '{item}' has too many values (at most 10000000)")));
         }
+        let count = steps as usize + 1;
         out.extend((0..count).map(|i| a + i as f64 * b));
     }
     Ok(out)
@@ -326,6 +328,12 @@ mod tests {
         assert!(parse_list("1,,3").is_err());
         assert!(parse_list("a:2").is_err());
         assert!(parse_list("5:1").is_err());
+        // found by the fuzzer: a count beyond usize wrapped to an empty range
+        for huge in ["1:15e77", "-1e308:1e308", "0:1e-300:1"] {
+            let e = parse_list(huge).unwrap_err().to_string();
+            assert!(e.contains("too many values"), "{huge}: {e}");
+        }
+        assert_eq!(parse_list("0:1:9999999").unwrap().len(), 10_000_000);
     }
 
     #[test]

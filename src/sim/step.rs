@@ -71,10 +71,12 @@ pub fn step(req: &StepRequest, model: &StateSpace) -> Result<StepOutput> {
             (model.c2d(1.0 / fs, Method::Zoh).map_err(|e| e.context(&req.source))?, fs)
         }
     };
-    let count = (t_end * fs).round() as usize + 1;
+    // the count as a float first: a huge `t_end·fs` saturates the cast (and `+ 1` would wrap)
+    let samples = (t_end * fs).round() + 1.0;
+    let count = if samples <= MAX_STEP_SAMPLES as f64 { samples as usize } else { usize::MAX };
     if count > MAX_STEP_SAMPLES {
         return Err(Error::usage(format!(
-            "{count} samples ({t_end} s at {fs} Hz) exceed the limit of {MAX_STEP_SAMPLES}: shorten the response"
+            "{samples:e} samples ({t_end:e} s at {fs:e} Hz) exceed the limit of {MAX_STEP_SAMPLES}: shorten the response"
         ))
         .with_field("t_end"));
     }

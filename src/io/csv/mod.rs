@@ -145,7 +145,8 @@ impl CsvSource {
         let last = &tail[start..=end];
         let t1 = t_of(last)?;
         let rows = (t1 - t0) * fs;
-        (rows >= 0.0 && (rows - rows.round()).abs() < 1e-3).then(|| rows.round() as usize + 1)
+        // beyond 2^53 rows the stamps cannot be uniform anyway: counted instead
+        ((0.0..9e15).contains(&rows) && (rows - rows.round()).abs() < 1e-3).then(|| rows.round() as usize + 1)
     }
 
     /// Open `path` and read its header. With `time_column`, a column named `t` is the time

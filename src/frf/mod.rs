@@ -20,7 +20,7 @@ pub use estimate::{
     EstimateReport, EstimateRequest, Estimator, Excitation, H1Request, LpmRequest, PeriodicMethod,
     PeriodicRequest, PlotRequest, estimate,
 };
-pub use model::{BodeOutput, BodeRequest, Frequencies, bode};
+pub use model::{BodeOutput, BodeRequest, Frequencies, MAX_POINTS, bode};
 use std::collections::BTreeMap;
 
 /// Circular confidence regions around each estimate.

@@ -6,3 +6,4 @@
 pub mod linalg;
 pub mod optim;
 pub mod phase;
+pub mod riccati;

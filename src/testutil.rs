@@ -89,6 +89,26 @@ pub fn cap_allocations(bytes: usize) -> impl Drop {
     Reset
 }
 
+/// An MCAP writer into `path`: `compression`, chunks of `chunk_size` bytes, and with
+/// `summary` the summary section with chunk indexes, statistics and offsets (else none: a
+/// reader must stream the file).
+pub fn mcap_writer(
+    path: &std::path::Path,
+    compression: Option<mcap::Compression>,
+    chunk_size: u64,
+    summary: bool,
+) -> mcap::Writer<std::io::BufWriter<std::fs::File>> {
+    mcap::WriteOptions::new()
+        .compression(compression)
+        .chunk_size(Some(chunk_size))
+        .emit_summary_records(summary)
+        .emit_chunk_indexes(summary)
+        .emit_statistics(summary)
+        .emit_summary_offsets(summary)
+        .create(std::io::BufWriter::new(std::fs::File::create(path).unwrap()))
+        .unwrap()
+}
+
 /// A 50-message MCAP log of one JSON channel `a`, message `k` being `message(k)` at log time
 /// `k` µs, in chunks of 512 bytes, written to `path` (its bytes returned).
 pub fn small_mcap(
@@ -97,16 +117,7 @@ pub fn small_mcap(
     summary: bool,
     message: &dyn Fn(u64) -> String,
 ) -> Vec<u8> {
-    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut w = mcap::WriteOptions::new()
-        .compression(compression)
-        .chunk_size(Some(512))
-        .emit_summary_records(summary)
-        .emit_chunk_indexes(summary)
-        .emit_statistics(summary)
-        .emit_summary_offsets(summary)
-        .create(file)
-        .unwrap();
+    let mut w = mcap_writer(path, compression, 512, summary);
     let a = w.add_channel(0, "a", "json", &std::collections::BTreeMap::new()).unwrap();
     for k in 0..50u64 {
         let h =

@@ -1047,16 +1047,7 @@ mod tests {
 
     /// A log of `n` samples at 100 Hz: topic `a` {x, nested {y}} and topic `b` {z} (+ a string).
     fn write(path: &Path, n: usize, summary: bool) {
-        let file = std::io::BufWriter::new(File::create(path).unwrap());
-        let mut w = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .chunk_size(Some(4096))
-            .emit_summary_records(summary)
-            .emit_chunk_indexes(summary)
-            .emit_statistics(summary)
-            .emit_summary_offsets(summary)
-            .create(file)
-            .unwrap();
+        let mut w = crate::testutil::mcap_writer(path, Some(mcap::Compression::Zstd), 4096, summary);
         let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
         let b = w.add_channel(0, "b", "json", &BTreeMap::new()).unwrap();
         for k in 0..n {
@@ -1177,6 +1168,18 @@ mod tests {
         run().err().map(|e| e.to_string())
     }
 
+    /// `path` is refused, CRCs checked or not, by an error naming it and holding `needles`.
+    fn refused_with_and_without_crcs(path: &Path, needles: &[&str]) {
+        let name = path.file_name().unwrap().to_string_lossy();
+        for skip_crc in [false, true] {
+            let err = read_all(path, &McapOptions { skip_crc, ..Default::default() }).expect("refused");
+            assert!(err.starts_with(&*name) || err.contains(&format!("{name}:")), "{err}");
+            for n in needles {
+                assert!(err.contains(n), "{err}");
+            }
+        }
+    }
+
     #[test]
     fn strings_longer_than_their_record_are_refused_before_the_crate_allocates_them() {
         // found by the fuzzer: a chunk's compression string claiming 4 GiB was allocated
@@ -1203,11 +1206,7 @@ mod tests {
             let at = first(opcode, from_end) + 9 + string_at;
             bytes[at..at + 4].copy_from_slice(&0xffff_fff0u32.to_le_bytes());
             std::fs::write(&path, &bytes).unwrap();
-            for skip_crc in [false, true] {
-                let err = read_all(&path, &McapOptions { skip_crc, ..Default::default() }).expect("refused");
-                assert!(err.starts_with("s.mcap") || err.contains("s.mcap:"), "{err}");
-                assert!(err.contains("claims 4294967280 bytes, more than the record's"), "{err}");
-            }
+            refused_with_and_without_crcs(&path, &["claims 4294967280 bytes, more than the record's"]);
         }
     }
 
@@ -1226,11 +1225,7 @@ mod tests {
         let inner = u64::from_le_bytes(bytes[first + 1..first + 9].try_into().unwrap());
         bytes[first + 1..first + 9].copy_from_slice(&(inner + 5000).to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
-        for skip_crc in [false, true] {
-            let err = read_all(&path, &McapOptions { skip_crc, ..Default::default() }).expect("refused");
-            assert!(err.starts_with("u.mcap") || err.contains("u.mcap:"), "{err}");
-            assert!(err.contains("in a chunk claims") && err.contains("more than the chunk's"), "{err}");
-        }
+        refused_with_and_without_crcs(&path, &["in a chunk claims", "more than the chunk's"]);
     }
 
     #[test]

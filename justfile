@@ -20,7 +20,7 @@ fixtures:
     rm -rf target/fixtures-demo
     cargo run --release -- demo --out target/fixtures-demo
     cp target/fixtures-demo/second-order/{plant.json,signal.json,experiment.csv.gz,true-frf.json,estimated-frf.json,fitted-model.json,realized-model.json} fixtures/second-order/
-    cp target/fixtures-demo/hydraulics/{plant.json,controller.json,signal-identity.json,signal-hadamard.json,true-frf.json,estimated-frf.json,fitted-model.json,decoupling.json,loopshape.json,loopshape-tuned.json,controller-slc.json,controller-slc-1khz.json,controller-slc-1khz.c,controller-slc-1khz.h,estimated-frf-identity.json,estimated-frf-hadamard.json,uncertainty.json,robust-check.json} fixtures/hydraulics/
+    cp target/fixtures-demo/hydraulics/{plant.json,controller.json,signal-identity.json,signal-hadamard.json,true-frf.json,estimated-frf.json,fitted-model.json,decoupling.json,loopshape.json,loopshape-tuned.json,loopshape-hinf.json,controller-slc.json,controller-slc-1khz.json,controller-slc-1khz.c,controller-slc-1khz.h,estimated-frf-identity.json,estimated-frf-hadamard.json,uncertainty.json,robust-check.json} fixtures/hydraulics/
     cp target/fixtures-demo/hydraulics/closed-loop-*.csv.gz target/fixtures-demo/hydraulics/plant-r*.json fixtures/hydraulics/
     for r in 0.60 2.10; do mkdir -p fixtures/hydraulics/r$r && cp target/fixtures-demo/hydraulics/r$r/{true-frf.json,estimated-frf-identity.json,estimated-frf-hadamard.json} fixtures/hydraulics/r$r/; done
     cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/

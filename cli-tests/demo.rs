@@ -61,10 +61,40 @@ fn demo_writes_everything_reproduces_the_fixtures_and_is_byte_identical_between_
         "Decoupling ranking",
         "σ_CMM",
         "Shafai: one c<sub>r</sub>",
+        "SLC vs H∞",
+        "<img src=\"hydraulics/loopshape-hinf-compare-t.svg\"",
+        "controller-hinf-1khz.c",
     ] {
         assert!(index.contains(key), "index.html lacks {key}");
     }
-    // the committed fixtures, within 1e-9 relative (see `rtol_of`): the regression check holds
+    // §5.4: both MIMO controllers stabilise the fitted model, and the exported H∞ controller's C
+    // code is its state space (the SLC one is a fixture, compared token by token below)
+    let ls: serde_json::Value =
+        serde_json::from_slice(&fs::read(t.path("d").join("hydraulics/loopshape-hinf.json")).unwrap())
+            .unwrap();
+    assert_eq!(ls["compared"][0]["controller"], "hydraulics/controller-slc.json");
+    for r in [&ls["time_domain"]["max_pole_abs"], &ls["compared"][0]["max_pole_abs"]] {
+        assert!(r.as_f64().unwrap() < 1.0, "{r}");
+    }
+    // (the C name is the sanitised file stem; the source includes the header by its file name)
+    for (f, to) in [
+        ("controller-hinf-1khz.json", "controller-hinf-1khz.json"),
+        ("controller-hinf-1khz.c", "controller_hinf_1khz.c"),
+        ("controller-hinf-1khz.h", "controller_hinf_1khz.h"),
+        ("controller-hinf-1khz.h", "controller-hinf-1khz.h"),
+    ] {
+        fs::copy(t.path("d").join("hydraulics").join(f), t.path(to)).unwrap();
+    }
+    let kx: serde_json::Value =
+        serde_json::from_slice(&fs::read(t.path("controller-hinf-1khz.json")).unwrap()).unwrap();
+    crate::support::c_controller_matches_its_state_space(
+        &mut t,
+        "controller_hinf_1khz",
+        &kx,
+        1500,
+        "demo H∞",
+    );
+    // the committed fixtures, within 1e-9 relative (see `tolerance_of`): the regression check holds
     // on another machine (another libm), while the byte comparison of two runs below is the
     // determinism test
     let fixtures = repo().join("fixtures");
@@ -132,17 +162,22 @@ fn files_under(roots: &[PathBuf]) -> Vec<PathBuf> {
 const RTOL: f64 = 1e-9;
 const ATOL: f64 = 1e-12;
 
-/// The relative tolerance of one fixture. Measured: drawing the demo's noise with another
-/// libm (the pure-Rust `libm` crate instead of glibc: 10 % of the normals change in the last
-/// bit) moves every output by less than 1e-10 relative, except the uncertainty model (1e-9: its
-/// weight is a fit to the radii) and the optimal decoupling (1e-4: Nelder–Mead stops on a
+/// The relative and absolute tolerance of one fixture. Measured: drawing the demo's noise with
+/// another libm (the pure-Rust `libm` crate instead of glibc: 10 % of the normals change in the
+/// last bit) moves every output by less than 1e-10 relative, except the uncertainty model (1e-9:
+/// its weight is a fit to the radii) and the optimal decoupling (1e-4: Nelder–Mead stops on a
 /// criterion that is flat to 1e-6 at its minimum). Those two get ten times their measured
-/// spread.
-fn rtol_of(rel: &Path) -> f64 {
+/// spread. The H∞ analysis: perturbing the fitted model by one ulp (five random perturbations)
+/// moves the central controller's analysis by up to 5e-9 relative and the near-zero
+/// interactions of its step responses on that model (≈ 8e-7) by up to 9e-11; it gets 20× and
+/// 10× that. (The H∞ controller's state space itself is no fixture: its entries move by 1e-3
+/// relative under the same perturbation — the realisation, not the transfer function.)
+fn tolerance_of(rel: &Path) -> (f64, f64) {
     match rel.file_name().and_then(|n| n.to_str()) {
-        Some("decoupling.json") => 1e-3,
-        Some("uncertainty.json") => 1e-8,
-        _ => RTOL,
+        Some("decoupling.json") => (1e-3, ATOL),
+        Some("uncertainty.json") => (1e-8, ATOL),
+        Some("loopshape-hinf.json") => (1e-7, 1e-9),
+        _ => (RTOL, ATOL),
     }
 }
 
@@ -150,10 +185,10 @@ fn rtol_of(rel: &Path) -> f64 {
 /// gzip-compressed or not, and the generated C) token by token with numbers within tolerance.
 fn agree(fixture: &Path, fresh: &Path) -> Result<(), String> {
     let name = fixture.to_string_lossy();
-    let rtol = rtol_of(fixture);
+    let (rtol, atol) = tolerance_of(fixture);
     if name.ends_with(".json") {
         let read = |p: &Path| serde_json::from_slice::<serde_json::Value>(&fs::read(p).unwrap()).unwrap();
-        let tol = Tolerances { rtol, atol: ATOL, mag_db: None, phase_deg: None };
+        let tol = Tolerances { rtol, atol, mag_db: None, phase_deg: None };
         let report = compare(&read(fixture), &read(fresh), &tol).map_err(|e| e.to_string())?;
         return match report.differences.first() {
             None if report.compared > 0 => Ok(()),
@@ -187,7 +222,7 @@ fn agree(fixture: &Path, fresh: &Path) -> Result<(), String> {
         match (x.parse::<f64>(), y.parse::<f64>()) {
             (Ok(u), Ok(v)) => {
                 numbers += 1;
-                if (u - v).abs() > ATOL + rtol * u.abs().max(v.abs()) {
+                if (u - v).abs() > atol + rtol * u.abs().max(v.abs()) {
                     return Err(format!("{x} vs {y}"));
                 }
             }

@@ -135,6 +135,7 @@ fn outputs_and_fixtures_match_their_schemas() {
     for (rel, name) in [
         ("hydraulics/loopshape.json", "loopshape@1.json"),
         ("hydraulics/loopshape-tuned.json", "loopshape@1.json"),
+        ("hydraulics/loopshape-hinf.json", "loopshape@1.json"),
         ("hydraulics/controller-slc.json", "controller@1.json"),
         ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
         ("variator/params.json", "variator-params@1.json"),

@@ -177,3 +177,82 @@ fn a_continuous_hinf_controller_exports_at_a_given_rate() {
     let kc = d.json("kc.json");
     crate::support::c_controller_matches_its_state_space(&mut t, "kc", &kc, 1000, "H∞ (Tustin at 200 Hz)");
 }
+
+#[test]
+fn compare_gives_every_controller_the_analysis_it_gets_alone() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/plant.json", "g.json");
+    t.fixture("hydraulics/controller-slc.json", "slc.json");
+    // the same SLC design exported as a discrete state space (FOH at 1 kHz, as the design says)
+    t.fixture("hydraulics/controller-slc-1khz.json", "slcx.json");
+    t.args(&["hinf", "g.json", "--ws", "tf(0.5, 43.98; 1, 0.04398)", "--wks", "0.05", "-o", "k.json"])
+        .success();
+    t.cmd("model bode g.json --fmin 0.1 --fmax 400 --points 60 -o g.frf.json").success();
+    let common = "--model g.json --step-time 1";
+    let d = t
+        .cmd(&format!(
+            "loopshape g.frf.json --controller k.json --compare slc.json --compare slcx.json {common} -o a.json --plot"
+        ))
+        .success();
+    assert!(d.stderr().contains("comparison of the controllers"), "{}", d.stderr());
+    assert!(d.path_exists("a-compare-t.svg") && d.path_exists("a-step.svg"));
+    let a = d.json("a.json");
+    valid(&schema("loopshape@1.json"), &a, "a loopshape analysis with --compare");
+    let b = t
+        .cmd(&format!("loopshape g.frf.json --controller slc.json {common} -o b.json"))
+        .success()
+        .json("b.json");
+    let c = t
+        .cmd(&format!("loopshape g.frf.json --controller k.json {common} -o c.json"))
+        .success()
+        .json("c.json");
+    // the design and each compared controller get exactly what they get when analysed alone
+    let cmp = &a["compared"][0];
+    assert_eq!(cmp["controller"], "slc.json");
+    for (x, y, what) in [
+        (&a["closed_loop"], &c["closed_loop"], "design: closed loop"),
+        (&a["loops"], &c["loops"], "design: loops"),
+        (&a["time_domain"]["metrics"], &c["time_domain"]["metrics"], "design: steps"),
+        (&cmp["closed_loop"], &b["closed_loop"], "compared: closed loop"),
+        (&cmp["loops"], &b["loops"], "compared: loops"),
+        (&cmp["step_metrics"], &b["time_domain"]["metrics"], "compared: steps"),
+        (&cmp["max_pole_abs"], &b["time_domain"]["max_pole_abs"], "compared: poles"),
+    ] {
+        assert_eq!(x, y, "{what}");
+    }
+    // its step responses are the ones of its own analysis, sample for sample
+    let (sa, sb) =
+        (crate::support::Csv::read(&t.path("a-step.csv")), crate::support::Csv::read(&t.path("b-step.csv")));
+    for (i, j) in [(1, 1), (1, 2), (2, 1), (2, 2)] {
+        assert_eq!(sa.col(&format!("slc.json: y{i}<-r{j}")), sb.col(&format!("design: y{i}<-r{j}")));
+    }
+    // one controller in two files (blocks evaluated by FOH, its exported state space): the same
+    // closed loop and steps to 1e-9
+    let (p0, p1) = (&a["compared"][0], &a["compared"][1]);
+    let close = |x: &serde_json::Value, y: &serde_json::Value, what: &str| {
+        let f = |v: &serde_json::Value| v.as_f64().map_or_else(|| crate::support::nums(v), |x| vec![x]);
+        let (u, v) = (f(x), f(y));
+        assert_eq!(u.len(), v.len(), "{what}");
+        for (p, q) in u.iter().zip(&v) {
+            assert!((p - q).abs() <= 1e-9 * p.abs().max(1.0), "{what}: {p} vs {q}");
+        }
+    };
+    for k in ["s", "t", "ks", "sg"] {
+        close(&p0["closed_loop"][0]["peaks"][k]["value"], &p1["closed_loop"][0]["peaks"][k]["value"], k);
+    }
+    for i in 0..2 {
+        for j in 0..2 {
+            for m in ["peak", "error_2norm", "error_inf", "final_value"] {
+                close(&p0["step_metrics"][i][j][m], &p1["step_metrics"][i][j][m], m);
+            }
+        }
+    }
+    assert!(a["time_domain"]["max_pole_abs"].as_f64().unwrap() < 1.0);
+    assert!(p0["max_pole_abs"].as_f64().unwrap() < 1.0);
+    // a controller for other channels: one line naming it, nothing written
+    t.write("other.json", std::fs::read_to_string(t.path("slc.json")).unwrap().replace("\"pp\"", "\"p1\""));
+    t.cmd(&format!(
+        "loopshape g.frf.json --controller k.json --compare other.json {common} -o e.json --plot"
+    ))
+    .fails(1, &["other.json", "the controller is for"], &["e.json", "e-step.csv", "e-compare-t.svg"]);
+}

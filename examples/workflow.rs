@@ -58,7 +58,7 @@ fn margins(frf: &Frf, name: &str, intervals: bool) -> Result<(Margins, Option<Ma
     if intervals {
         req.intervals = Some(IntervalRequest { samples: 400, level: 0.95, seed: 1 });
     }
-    let mut report = loopshape::analyse(&req, std::slice::from_ref(frf), &design, None, None)?;
+    let mut report = loopshape::analyse(&req, std::slice::from_ref(frf), &design, None, None, &[])?;
     let mut result = report.file.loops.swap_remove(0);
     Ok((result.per_frf.swap_remove(0), result.intervals.pop().flatten()))
 }

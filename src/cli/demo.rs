@@ -30,13 +30,16 @@ use std::path::{Path, PathBuf};
 ///                  experiment set at the ratios r_s = 0.60 and 2.10 (hydraulics/r0.60/,
 ///                  r2.10/: synthetic plants, the nominal one with a known static
 ///                  output-multiplicative perturbation), the uncertainty of the nominal model
-///                  across the three ratios and the robust check of the SLC design
+///                  across the three ratios and the robust check of the SLC design; an H∞
+///                  (S/KS/T mixed-sensitivity) controller on the fitted model, analysed beside
+///                  the SLC design on all three ratios (Figures 5.11, 5.13), and
+///                  both MIMO controllers exported to C
 ///   variator/      the §6.3–6.4 pushbelt variator: a nonlinear CMM simulation with a synthetic
 ///                  κ(r_s) and σ_CMM(r_s), an equilibrium record (100 steps), pressure
 ///                  multisine experiments at r_s = 0.5, 0.9, 1.0, 1.1, 1.5, 1.9, their FRFs
 ///                  from the forces, and variator-fit (κ curve, σ_CMM table, Shafai c_r)
 ///   index.html     every plot with its caption and the key numbers (margins, µ ranking,
-///                  σ_CMM table)
+///                  SLC vs H∞ side by side, σ_CMM table)
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -275,7 +278,8 @@ fn hydraulic_steps() -> Vec<(&'static str, String)> {
     steps
 }
 
-/// Chapters 4–5 on the estimated hydraulic FRFs: fit, decoupling, SLC design, uncertainty.
+/// Chapters 4–5 on the estimated hydraulic FRFs: fit, decoupling, SLC design, uncertainty, the
+/// H∞ design and the comparison of §5.4.
 fn hydraulic_design_steps() -> Vec<(&'static str, String)> {
     vec![
         (
@@ -335,8 +339,38 @@ fn hydraulic_design_steps() -> Vec<(&'static str, String)> {
              -o hydraulics/robust-check.json"
                 .into(),
         ),
+        (
+            "§5.3 H∞ MIMO controller on the fitted model: mixed sensitivity S/KS/T (W_S integral action, \
+             W_T for a 7 Hz bandwidth with 40 dB/decade roll-off), its criterion checked on the FRFs at the three ratios",
+            format!(
+                "hinf hydraulics/fitted-model.json --ws {HINF_WS} --wks {HINF_WKS} --wt {HINF_WT} \
+                 --frf hydraulics/estimated-frf.json --frf hydraulics/r0.60/estimated-frf-identity.json \
+                 --frf hydraulics/r2.10/estimated-frf-identity.json -o hydraulics/controller-hinf.json"
+            ),
+        ),
+        (
+            "§5.4 the H∞ controller beside the SLC design on the FRFs at the three ratios: \
+             margins, closed loop, |T_ij| on the fitted model (Figure 5.11), steps (Figure 5.13), robust stability",
+            "loopshape hydraulics/estimated-frf.json hydraulics/r0.60/estimated-frf-identity.json \
+             hydraulics/r2.10/estimated-frf-identity.json --controller hydraulics/controller-hinf.json \
+             --compare hydraulics/controller-slc.json \
+             --model hydraulics/fitted-model.json --uncertainty hydraulics/uncertainty.json --step-time 1.5 \
+             -o hydraulics/loopshape-hinf.json --plot"
+                .into(),
+        ),
+        (
+            "§4.5 the H∞ controller for the real-time target: its discrete state space and C source",
+            "loopshape export hydraulics/controller-hinf.json -o hydraulics/controller-hinf-1khz.json".into(),
+        ),
     ]
 }
+
+/// The demo's H∞ weights (§5.3): `W_S` an approximate integrator (0.5 at high frequency, 1000
+/// at DC), `W_KS` a constant, `W_T` two high-pass factors crossing 1 at 7 Hz.
+/// (Written without spaces: a demo step is split at whitespace.)
+const HINF_WS: &str = "tf(0.5,43.98;1,0.04398)";
+const HINF_WKS: &str = "0.05";
+const HINF_WT: &str = "tf(0.0227,0;0.00159,1)*tf(0.0227,0;0.00159,1)";
 
 /// Chapter 6 and appendix E: the variator experiments and models.
 fn variator_steps() -> Vec<(&'static str, String)> {
@@ -448,7 +482,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         ),
         (
             "hydraulics",
-            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates, fitted model, decoupling, SLC design (margins, closed loop, step matrix, tuning) and its exported discrete controller",
+            "§4.7: 2×2 hydraulic model under PI control, closed-loop experiments in 4 directions, true FRF, indirect and element-wise direct estimates, fitted model, decoupling, SLC design (margins, closed loop, step matrix, tuning), uncertainty, the H∞ design compared with it (§5.3–5.4) and both exported to C",
         ),
         (
             "variator",

@@ -1,5 +1,6 @@
 //! The demo's `index.html`: every plot with a one-line caption (the step that drew it) and the
-//! key numbers read back from the results (margins, µ ranking, γ and robust stability, σ_CMM table).
+//! key numbers read back from the results (margins, µ ranking, γ and robust stability, the
+//! controllers side by side, σ_CMM table).
 
 use serde_json::Value;
 use std::fmt::Write;
@@ -64,6 +65,62 @@ fn margins(root: &Path, rel: &str, loops: &str, title: &str, out: &mut String) {
         );
     }
     out.push_str("</table>\n");
+}
+
+/// §5.4: the controllers of a `--compare` analysis side by side — the comparison table, the H∞
+/// design's γ, the overlaid |T_ij| (Figure 5.11) and step (Figure 5.13) figures, the C sources.
+fn comparison(root: &Path, rel: &str, hinf: &str, out: &mut String) {
+    use frfkit::io::envelope::Envelope;
+    use frfkit::loopshape::file::LoopshapeFile;
+    let Ok(Envelope { body: f, .. }) = Envelope::<LoopshapeFile>::read(&root.join(rel)) else { return };
+    if f.compared.is_empty() {
+        return;
+    }
+    let (names, rows) = f.comparison();
+    let _ = writeln!(
+        out,
+        "<h3>SLC vs H∞ (§5.3–5.4): <code>{}</code></h3>\n<p>Every controller analysed on the same {} measured FRFs (three ratios), the fitted model and the uncertainty model.",
+        esc(rel),
+        f.frfs.len()
+    );
+    if let Some(d) = read(root, hinf).and_then(|v| v["description"].as_str().map(str::to_string)) {
+        let _ = write!(out, " <code>{}</code>: {}.", esc(hinf), esc(&d));
+    }
+    out.push_str("</p>\n<table><tr><th></th>");
+    for n in &names {
+        let _ = write!(out, "<th><code>{}</code></th>", esc(n));
+    }
+    out.push_str("</tr>\n");
+    for (label, cells) in &rows {
+        let _ = write!(out, "<tr><td style=\"text-align:left\">{}</td>", esc(label));
+        for c in cells {
+            let _ = write!(out, "<td>{}</td>", esc(c));
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n<div style=\"display:flex;gap:1em\">");
+    let stem = rel.trim_end_matches(".json");
+    for (fig, what) in [
+        ("-compare-t.svg", "|T_ij| on the fitted model (Figure 5.11)"),
+        ("-step.svg", "steps on the fitted model (Figure 5.13)"),
+    ] {
+        let src = format!("{stem}{fig}");
+        if root.join(&src).exists() {
+            let _ = write!(
+                out,
+                "<figure style=\"flex:1\"><img src=\"{0}\" alt=\"{0}\"><figcaption>{1}</figcaption></figure>",
+                esc(&src),
+                esc(what)
+            );
+        }
+    }
+    out.push_str("</div>\n<p>C sources for the real-time target:");
+    for c in ["hydraulics/controller-slc-1khz.c", "hydraulics/controller-hinf-1khz.c"] {
+        if root.join(c).exists() {
+            let _ = write!(out, " <a href=\"{0}\"><code>{0}</code></a>", esc(c));
+        }
+    }
+    out.push_str("</p>\n");
 }
 
 fn ranking(root: &Path, rel: &str, out: &mut String) {
@@ -167,6 +224,7 @@ pub fn page(root: &Path, captions: &[(PathBuf, String)]) -> String {
     );
     ranking(root, "hydraulics/decoupling.json", &mut out);
     uncertainty(root, &mut out);
+    comparison(root, "hydraulics/loopshape-hinf.json", "hydraulics/controller-hinf.json", &mut out);
     variator(root, "variator/variator.json", &mut out);
     out.push_str("<h2>Plots</h2>\n");
     let mut section = String::new();

@@ -11,8 +11,8 @@ use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
 use frfkit::loopshape::file::LoopshapeFile;
 use frfkit::loopshape::{
-    self, AnalyseRequest, Decoupling, DesignRequest, ExportRequest, IntervalRequest, TimeDomainRequest,
-    TuningRequest,
+    self, AnalyseRequest, Compared, Decoupling, DesignRequest, ExportRequest, IntervalRequest,
+    TimeDomainRequest, TuningRequest,
 };
 use frfkit::lti::{Method, StateSpace};
 use frfkit::stage::Notes;
@@ -95,6 +95,12 @@ pub struct AnalyseArgs {
     /// Controller (frfkit/controller@1, model@1 or discrete-controller@1; docs/cli.md "Controllers") instead of --loop/--decoupling/--close
     #[arg(long, value_name = "FILE", conflicts_with_all = ["loops", "decoupling", "close"])]
     pub controller: Option<PathBuf>,
+    /// Another controller (any kind, as --controller) to analyse beside this design on the same
+    /// FRFs, model and uncertainty (§5.4; repeatable): its margins, closed loop, steps and robust
+    /// check in the summary and the file, its steps overlaid in OUT-step.svg, and with --plot
+    /// OUT-compare-t.svg, the |T_ij| of all controllers on --model (Figure 5.11)
+    #[arg(long, value_name = "FILE")]
+    pub compare: Vec<PathBuf>,
     /// Sequential loop closing (§5.2.5): close this loop first (repeatable, in order, also as
     /// `--close 2 --then 1`); every later loop is analysed on the equivalent plant with the loops
     /// closed before it (eq. 5.13)
@@ -229,34 +235,14 @@ fn discretization(fs: Option<f64>, m: Method) -> Result<Option<(f64, Method)>> {
 fn build_design(a: &AnalyseArgs, frf: &Frf) -> Result<(Design, Notes)> {
     let m = method(a.discretize, a.prewarp)?;
     if let Some(p) = &a.controller {
-        let c = frfkit::loopshape::AnyController::read(p)?;
-        if c.inputs != frf.inputs || c.outputs != frf.outputs {
-            return Err(Error::data(format!(
-                "{}: the controller is for inputs {:?} and outputs {:?}, the FRFs have {:?} and {:?}",
-                p.display(),
-                c.inputs,
-                c.outputs,
-                frf.inputs,
-                frf.outputs
-            )));
-        }
-        let mut d = c.design;
-        match &mut d.full {
-            // a full continuous controller runs at --fs when given
-            Some(k) => {
-                if let (Some(fs), frfkit::lti::Domain::Continuous) = (a.fs, k.domain) {
-                    let (inputs, outputs) = (k.inputs.clone(), k.outputs.clone());
-                    *k = k.c2d(1.0 / fs, m).map_err(|e| e.context(p.display()))?;
-                    (k.inputs, k.outputs) = (inputs, outputs);
-                }
-            }
-            None => {
-                if a.fs.is_some() {
-                    d.discrete = discretization(a.fs, m)?;
-                }
-            }
-        }
-        d.skew = a.skew;
+        let d = frfkit::loopshape::AnyController::read(p)?.design_on(
+            &p.display().to_string(),
+            &frf.inputs,
+            &frf.outputs,
+            a.fs,
+            m,
+            a.skew,
+        )?;
         return Ok((d, Notes::new()));
     }
     let decoupling = a
@@ -352,12 +338,30 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> CliResult<()> {
     let model = a.model.as_deref().map(StateSpace::read).transpose()?;
     let unc = a.uncertainty.as_deref().map(uncertainty::Model::read).transpose()?;
     let unc_name = a.uncertainty.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    let m = method(a.discretize, a.prewarp)?;
+    let compared: Vec<Compared> = a
+        .compare
+        .iter()
+        .map(|p| {
+            let name = p.display().to_string();
+            let design = frfkit::loopshape::AnyController::read(p)?.design_on(
+                &name,
+                &frfs[0].inputs,
+                &frfs[0].outputs,
+                a.fs,
+                m,
+                a.skew,
+            )?;
+            Ok(Compared { name, design })
+        })
+        .collect::<Result<_>>()?;
     let rep = loopshape::analyse(
         &req,
         &frfs,
         &design,
         model.as_ref(),
         unc.as_ref().map(|u| (u, unc_name.as_str())),
+        &compared,
     )?;
     let stem = common::json_stem(&out);
     let mut set = OutputSet::new();
@@ -382,6 +386,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> CliResult<()> {
     let mut inputs: Vec<&Path> = a.frfs.iter().map(PathBuf::as_path).collect();
     inputs.extend(a.decoupling.as_deref());
     inputs.extend(a.controller.as_deref());
+    inputs.extend(a.compare.iter().map(PathBuf::as_path));
     inputs.extend(a.model.as_deref());
     inputs.extend(a.uncertainty.as_deref());
     let provenance = ctx.provenance(&inputs)?;

@@ -111,6 +111,49 @@ impl AnyController {
         }
     }
 
+    /// The design for a plant with these channels, evaluated at loop rate `fs` when given: a
+    /// design of loops is discretised by `method` at `fs`, a continuous full controller is mapped
+    /// to discrete time by `method` at `fs` (a discrete one keeps its own rate); `skew` is the
+    /// disk margins' skew. `name` names the file in errors.
+    ///
+    /// # Errors
+    /// A controller for other channels, a non-positive `fs`, and what the discretisation refuses.
+    pub fn design_on(
+        &self,
+        name: &str,
+        inputs: &[String],
+        outputs: &[String],
+        fs: Option<f64>,
+        method: crate::lti::Method,
+        skew: f64,
+    ) -> Result<Design> {
+        if self.inputs != inputs || self.outputs != outputs {
+            return Err(Error::data(format!(
+                "{name}: the controller is for inputs {:?} and outputs {:?}, the FRFs have {inputs:?} and {outputs:?}",
+                self.inputs, self.outputs
+            )));
+        }
+        let dt = match fs {
+            Some(fs) if fs > 0.0 && fs.is_finite() => Some(1.0 / fs),
+            Some(fs) => {
+                return Err(Error::usage(format!("--fs {fs} must be a positive loop rate")).with_field("fs"));
+            }
+            None => None,
+        };
+        let mut d = self.design.clone();
+        match (&mut d.full, dt) {
+            (Some(k), Some(dt)) if k.domain == Domain::Continuous => {
+                let (inputs, outputs) = (k.inputs.clone(), k.outputs.clone());
+                *k = k.c2d(dt, method).map_err(|e| e.context(name))?;
+                (k.inputs, k.outputs) = (inputs, outputs);
+            }
+            (None, Some(dt)) => d.discrete = Some((dt, method)),
+            _ => {}
+        }
+        d.skew = skew;
+        Ok(d)
+    }
+
     /// The whole controller `e → u` as one state-space model (see [`Design::state_space`]).
     ///
     /// # Errors

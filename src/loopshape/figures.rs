@@ -10,7 +10,12 @@ use crate::plot::time::{Panel, Trace, time_grid_svg};
 use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::Figure;
 
-pub(super) fn step_svg(variants: &[(String, StepMatrix)], dt: f64, outputs: &[String]) -> Result<String> {
+pub(super) fn step_svg(
+    title: &str,
+    variants: &[(String, StepMatrix)],
+    dt: f64,
+    outputs: &[String],
+) -> Result<String> {
     let n = variants[0].1.y.len();
     let mut panels = Vec::new();
     for (i, out) in outputs.iter().enumerate().take(n) {
@@ -22,7 +27,7 @@ pub(super) fn step_svg(variants: &[(String, StepMatrix)], dt: f64, outputs: &[St
             ));
         }
     }
-    time_grid_svg("Closed-loop step responses on the model (Figure 5.6)", 1.0 / dt, 0.0, (n, n), &panels)
+    time_grid_svg(title, 1.0 / dt, 0.0, (n, n), &panels)
 }
 
 fn curves<'a>(freqs: &[&'a [f64]], vals: &'a [Vec<f64>], labels: &'a [String]) -> Vec<Curve<'a>> {
@@ -91,6 +96,23 @@ pub(super) fn closed_loop_figures(
     closed: &[ClosedLoopAnalysis],
     outputs: &[String],
 ) -> Result<Vec<Figure>> {
+    let t =
+        t_grid_svg("Complementary sensitivity T = G K (I + G K)⁻¹ (Figure 5.11)", labels, closed, outputs)?;
+    let loci: Vec<Locus> =
+        closed.iter().zip(labels).map(|(c, label)| Locus { label, values: &c.det }).collect();
+    let notes: Vec<String> =
+        closed.iter().zip(labels).map(|(c, l)| format!("{l}: {}", c.nyquist.headline())).collect();
+    let det = nyquist_svg("Generalised Nyquist: det(I + L) around 0", "det(I + L)", &loci, 0.0, &notes)?;
+    Ok(vec![Figure::new("-t.svg", t), Figure::new("-det.svg", det)])
+}
+
+/// The `|T_ij|` grid, one curve per closed loop.
+pub(super) fn t_grid_svg(
+    title: &str,
+    labels: &[String],
+    closed: &[ClosedLoopAnalysis],
+    outputs: &[String],
+) -> Result<String> {
     let ny = outputs.len();
     let freqs: Vec<&[f64]> = closed.iter().map(|c| c.freq_hz.as_slice()).collect();
     let mut mags: Vec<Vec<Vec<f64>>> = Vec::new();
@@ -107,16 +129,5 @@ pub(super) fn closed_loop_figures(
     let panels: Vec<(String, Vec<Curve>)> = (0..ny * ny)
         .map(|k| (format!("|T| {} ← r{}", outputs[k / ny], k % ny + 1), curves(&freqs, &mags[k], labels)))
         .collect();
-    let t = semilogx_panels_svg(
-        "Complementary sensitivity T = G K (I + G K)⁻¹ (Figure 5.11)",
-        "Magnitude [dB]",
-        &panels,
-        ny,
-    )?;
-    let loci: Vec<Locus> =
-        closed.iter().zip(labels).map(|(c, label)| Locus { label, values: &c.det }).collect();
-    let notes: Vec<String> =
-        closed.iter().zip(labels).map(|(c, l)| format!("{l}: {}", c.nyquist.headline())).collect();
-    let det = nyquist_svg("Generalised Nyquist: det(I + L) around 0", "det(I + L)", &loci, 0.0, &notes)?;
-    Ok(vec![Figure::new("-t.svg", t), Figure::new("-det.svg", det)])
+    semilogx_panels_svg(title, "Magnitude [dB]", &panels, ny)
 }

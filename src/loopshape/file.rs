@@ -75,6 +75,34 @@ pub struct LoopshapeFile {
     /// With `--uncertainty`: robust stability of the design.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<crate::uncertainty::file::RobustCheck>,
+    /// With `--compare`: every other controller analysed on the same FRFs, model and
+    /// uncertainty (thesis §5.4).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub compared: Vec<ComparedResult>,
+}
+
+/// Another controller analysed beside the design (`--compare`, thesis §5.4): the analyses
+/// that do not depend on how the controller was built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComparedResult {
+    /// The controller file.
+    pub controller: String,
+    /// Its loops' margins: per loop of a design of loops (in its closing order), at the plant
+    /// inputs for a full controller.
+    pub loops: Vec<LoopResult>,
+    /// The full closed loop per FRF.
+    pub closed_loop: Vec<ClosedLoopResult>,
+    /// With a model: the step-response figures `[output][reference]` (the responses are in the
+    /// design's step CSV, labelled by the file name).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_metrics: Option<Vec<Vec<super::time::StepMetrics>>>,
+    /// With a model: the largest `|z|` of its closed loop's poles on it (`< 1`: stable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pole_abs: Option<f64>,
+    /// With an uncertainty model: its robust stability.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::uncertainty::file::RobustCheck>,
 }
 
 /// One loop: its controller, the margins per FRF and the worst case over them.
@@ -128,6 +156,10 @@ pub struct TimeDomainResult {
     pub csv: String,
     /// Figures per element `[output][reference]`.
     pub metrics: Vec<Vec<super::time::StepMetrics>>,
+    /// Largest `|z|` of the closed loop's poles on the model (`< 1`: stable; absent in files
+    /// written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pole_abs: Option<f64>,
     /// Eq. (5.15) with the given weights, when tuning.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<f64>,

@@ -18,6 +18,6 @@ pub mod time;
 pub use any::{AnyController, ControllerKind};
 pub use export::{ExportReport, ExportRequest, export};
 pub use stage::{
-    AnalyseReport, AnalyseRequest, Decoupling, DesignRequest, IntervalRequest, TimeDomainRequest,
+    AnalyseReport, AnalyseRequest, Compared, Decoupling, DesignRequest, IntervalRequest, TimeDomainRequest,
     TuningRequest, analyse, design,
 };

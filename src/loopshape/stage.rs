@@ -6,9 +6,10 @@
 //! builds the design from loops and a decoupling.
 
 use super::design::{ClosedLoopAnalysis, LoopAnalysis};
-use super::figures::{closed_loop_figures, loop_figures, step_svg};
+use super::figures::{closed_loop_figures, loop_figures, step_svg, t_grid_svg};
 use super::file::{
-    ClosedLoopResult, EvaluationKind, LoopResult, LoopshapeFile, TimeDomainResult, TuningResult,
+    ClosedLoopResult, ComparedResult, EvaluationKind, LoopResult, LoopshapeFile, TimeDomainResult,
+    TuningResult,
 };
 use super::time::{self, StepMatrix};
 use crate::control::Design;
@@ -201,6 +202,19 @@ impl AnalyseRequest {
     }
 }
 
+/// A controller to analyse beside the design (`--compare`, thesis §5.4): its name (file) and
+/// its design (any controller: [`super::AnyController::design_on`]).
+#[derive(Debug, Clone)]
+pub struct Compared {
+    /// The controller file.
+    pub name: String,
+    /// The controller.
+    pub design: Design,
+}
+
+/// Points of the comparison's `|T_ij|` grid on a model (log-spaced).
+const COMPARE_POINTS: usize = 400;
+
 /// What [`analyse`] found.
 #[derive(Debug, Clone)]
 pub struct AnalyseReport {
@@ -237,7 +251,9 @@ fn to_results(d: &Design, an: &[LoopAnalysis]) -> Vec<LoopResult> {
 
 /// Analyse `design` on `frfs` (the same channels; module doc). `model` is the nominal of the
 /// time domain; `uncertainty` an uncertainty model (and its name) to check robust stability
-/// against.
+/// against; `compared` other controllers analysed beside it (§5.4: margins, closed loop per
+/// FRF, steps on the model and robust stability of each, the `|T_ij|` grid of all of them on
+/// the model as in Figure 5.11, their steps overlaid as in Figure 5.13).
 ///
 /// # Errors
 /// FRFs of different channels, a structure that does not fit them, a line above the loop's
@@ -249,6 +265,7 @@ pub fn analyse(
     design: &Design,
     model: Option<&StateSpace>,
     uncertainty: Option<(&uncertainty::Model, &str)>,
+    compared: &[Compared],
 ) -> Result<AnalyseReport> {
     let names = &req.frf_names;
     let first = frfs.first().ok_or_else(|| Error::usage("no FRF to analyse"))?;
@@ -262,6 +279,9 @@ pub fn analyse(
     }
     for (f, p) in frfs.iter().zip(names) {
         design.check(f).map_err(|e| e.context(p))?;
+        for c in compared {
+            c.design.check(f).map_err(|e| e.context(format!("{}: {p}", c.name)))?;
+        }
     }
     let labels: Vec<String> = distinct_labels(names);
     let mut notes = Notes::new();
@@ -291,31 +311,27 @@ pub fn analyse(
     } else {
         Vec::new()
     };
-    let closed: Vec<ClosedLoopAnalysis> = frfs
-        .iter()
-        .zip(names)
-        .map(|(f, p)| {
-            design.closed_loop(f, req.plant_integrators, req.open_loop_unstable).map_err(|e| e.context(p))
-        })
-        .collect::<Result<_>>()?;
-    let closed_results: Vec<ClosedLoopResult> = closed
-        .iter()
-        .zip(names)
-        .map(|(c, p)| ClosedLoopResult {
-            frf: p.clone(),
-            nyquist: c.nyquist.clone(),
-            peaks: c.peaks.clone(),
-            t_peaks: c.t_elements.clone(),
-        })
-        .collect();
+    let closed = closed_loops(design, frfs, names, req)?;
+    let closed_results = closed_results_of(&closed, names);
     let mut figures = Vec::new();
     let mut saved = design.clone();
     let (mut time_domain, mut tuning, mut step_csv) = (None, None, None);
+    let mut compared_steps = Vec::new();
     if let (Some(td), Some(model)) = (&req.time_domain, model) {
-        let out = time_domain_analysis(td, design, model, frfs, &mut notes)?;
+        let own = match (&req.controller, compared.is_empty()) {
+            (Some(c), false) => file_name(c),
+            _ => "design".to_string(),
+        };
+        let out = time_domain_analysis(td, design, &own, model, frfs, compared, &mut notes)?;
         if req.plot {
-            figures.push(Figure::new("-step.svg", step_svg(&out.variants, out.dt, &out.outputs)?));
+            let title = if compared.is_empty() {
+                "Closed-loop step responses on the model (Figure 5.6)"
+            } else {
+                "Closed-loop step responses of the controllers on the model (Figures 5.6, 5.13)"
+            };
+            figures.push(Figure::new("-step.svg", step_svg(title, &out.variants, out.dt, &out.outputs)?));
         }
+        compared_steps = out.compared;
         step_csv = Some(step_table(&out.variants, out.dt));
         time_domain = Some(out.result);
         if let Some((t, tuned)) = out.tuning {
@@ -353,28 +369,23 @@ pub fn analyse(
         figures.extend(closed_loop_figures(&labels, &closed, &first.outputs)?);
     }
     let closed_loop_frfs = if req.closed_loop_frfs { closed_loop_frfs(&closed, frfs)? } else { Vec::new() };
-    let robust = match uncertainty {
-        Some((u, source)) => {
-            if u.inputs != first.inputs || u.outputs != first.outputs {
-                return Err(Error::data(format!(
-                    "{source}: the uncertainty model is for {:?} → {:?}, the FRFs {:?} → {:?}",
-                    u.inputs, u.outputs, first.inputs, first.outputs
-                )));
-            }
-            if let Some((dt, _)) = design.discrete
-                && let Some(bad) = u.freq_hz.iter().find(|&&f| f * dt > 0.5)
-            {
-                return Err(Error::usage(format!(
-                    "{source}: line {bad} Hz lies above the Nyquist frequency of the loop rate"
-                ))
-                .with_field("fs"));
-            }
-            let controller =
-                CheckedController { design, inputs: &first.inputs, outputs: &first.outputs, source: "" };
-            Some(uncertainty::check(u, source, controller)?)
-        }
-        None => None,
-    };
+    let robust = robust_check(design, uncertainty, first)?;
+    let mut compared_results = Vec::new();
+    for (k, c) in compared.iter().enumerate() {
+        let an = c.design.analyse_loops(frfs).map_err(|e| e.context(&c.name))?;
+        let closed = closed_loops(&c.design, frfs, names, req).map_err(|e| e.context(&c.name))?;
+        compared_results.push(ComparedResult {
+            controller: c.name.clone(),
+            loops: to_results(&c.design, &an),
+            closed_loop: closed_results_of(&closed, names),
+            step_metrics: compared_steps.get(k).map(|s| s.0.clone()),
+            max_pole_abs: compared_steps.get(k).map(|s| s.1),
+            robust: robust_check(&c.design, uncertainty, first).map_err(|e| e.context(&c.name))?,
+        });
+    }
+    if req.plot && !compared.is_empty() {
+        figures.push(comparison_figure(req, design, model, frfs, compared)?);
+    }
     let file = LoopshapeFile {
         frfs: names.clone(),
         decoupling: req.decoupling.clone(),
@@ -388,9 +399,110 @@ pub fn analyse(
         time_domain,
         tuning,
         robust,
+        compared: compared_results,
     };
     notes.extend(file.notes(&labels));
     Ok(AnalyseReport { file, saved, step_csv, closed_loop_frfs, figures, notes })
+}
+
+/// The full closed loop of `design` on every FRF.
+fn closed_loops(
+    design: &Design,
+    frfs: &[Frf],
+    names: &[String],
+    req: &AnalyseRequest,
+) -> Result<Vec<ClosedLoopAnalysis>> {
+    frfs.iter()
+        .zip(names)
+        .map(|(f, p)| {
+            design.closed_loop(f, req.plant_integrators, req.open_loop_unstable).map_err(|e| e.context(p))
+        })
+        .collect()
+}
+
+fn closed_results_of(closed: &[ClosedLoopAnalysis], names: &[String]) -> Vec<ClosedLoopResult> {
+    closed
+        .iter()
+        .zip(names)
+        .map(|(c, p)| ClosedLoopResult {
+            frf: p.clone(),
+            nyquist: c.nyquist.clone(),
+            peaks: c.peaks.clone(),
+            t_peaks: c.t_elements.clone(),
+        })
+        .collect()
+}
+
+/// Robust stability of `design` against the uncertainty model, if one is given.
+fn robust_check(
+    design: &Design,
+    uncertainty: Option<(&uncertainty::Model, &str)>,
+    first: &Frf,
+) -> Result<Option<crate::uncertainty::file::RobustCheck>> {
+    let Some((u, source)) = uncertainty else { return Ok(None) };
+    if u.inputs != first.inputs || u.outputs != first.outputs {
+        return Err(Error::data(format!(
+            "{source}: the uncertainty model is for {:?} → {:?}, the FRFs {:?} → {:?}",
+            u.inputs, u.outputs, first.inputs, first.outputs
+        )));
+    }
+    if let Some(dt) = design.sample_time()
+        && let Some(bad) = u.freq_hz.iter().find(|&&f| f * dt > 0.5)
+    {
+        return Err(Error::usage(format!(
+            "{source}: line {bad} Hz lies above the Nyquist frequency of the loop rate"
+        ))
+        .with_field("fs"));
+    }
+    let controller = CheckedController { design, inputs: &first.inputs, outputs: &first.outputs, source: "" };
+    Ok(Some(uncertainty::check(u, source, controller)?))
+}
+
+/// The `|T_ij|` grid of the design and every compared controller (Figure 5.11): on the model
+/// when there is one (log-spaced from half the lowest measured line to ten times the highest,
+/// below the Nyquist frequency of every sampled controller and of a discrete model), else on
+/// the first FRF.
+fn comparison_figure(
+    req: &AnalyseRequest,
+    design: &Design,
+    model: Option<&StateSpace>,
+    frfs: &[Frf],
+    compared: &[Compared],
+) -> Result<Figure> {
+    let (frf, on) = match model {
+        Some(m) => {
+            let lines = frfs.iter().flat_map(|f| f.freq_hz.iter().copied()).filter(|f| *f > 0.0);
+            let (lo, hi) = lines.fold((f64::INFINITY, 0.0f64), |(lo, hi), f| (lo.min(f), hi.max(f)));
+            let nyquist = [m.domain.dt(), design.sample_time()]
+                .into_iter()
+                .chain(compared.iter().map(|c| c.design.sample_time()))
+                .flatten()
+                .map(|dt| 0.45 / dt)
+                .fold(f64::INFINITY, f64::min);
+            let (lo, hi) = (lo / 2.0, (hi * 10.0).min(nyquist));
+            if !(lo > 0.0 && hi > lo) {
+                return Err(Error::data("the FRFs have no positive line to compare the controllers at"));
+            }
+            let n = COMPARE_POINTS;
+            let grid: Vec<f64> = (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect();
+            let name = req.time_domain.as_ref().map_or("the model".to_string(), |t| file_name(&t.source));
+            (Frf::from_model(m, &grid)?, format!("on {name}"))
+        }
+        None => (frfs[0].clone(), format!("on {}", file_name(&req.frf_names[0]))),
+    };
+    let own = req.controller.as_deref().map_or("design".to_string(), file_name);
+    let mut labels = vec![own];
+    let mut closed = vec![design.closed_loop(&frf, req.plant_integrators, req.open_loop_unstable)?];
+    for c in compared {
+        labels.push(file_name(&c.name));
+        closed.push(
+            c.design
+                .closed_loop(&frf, req.plant_integrators, req.open_loop_unstable)
+                .map_err(|e| e.context(&c.name))?,
+        );
+    }
+    let title = format!("Complementary sensitivity T of the controllers {on} (Figure 5.11)");
+    Ok(Figure::new("-compare-t.svg", t_grid_svg(&title, &labels, &closed, &frf.outputs)?))
 }
 
 /// What the time domain gave.
@@ -400,13 +512,17 @@ struct TimeDomain {
     dt: f64,
     outputs: Vec<String>,
     tuning: Option<(TuningResult, Design)>,
+    /// The step figures and the closed loop's largest `|z|` of every compared controller.
+    compared: Vec<(Vec<Vec<time::StepMetrics>>, f64)>,
 }
 
 fn time_domain_analysis(
     td: &TimeDomainRequest,
     design: &Design,
+    own: &str,
     model: &StateSpace,
     frfs: &[Frf],
+    compared: &[Compared],
     notes: &mut Notes,
 ) -> Result<TimeDomain> {
     let first = &frfs[0];
@@ -425,6 +541,12 @@ fn time_domain_analysis(
     let Domain::Discrete { dt } = plant.domain else { unreachable!("discrete_plant") };
     let m = design.discrete.map_or(td.method, |(_, m)| m);
     let cl = time::design_loop(design, &plant, m)?;
+    let compared_cl: Vec<StateSpace> = compared
+        .iter()
+        .map(|c| time::design_loop(&c.design, &plant, m).map_err(|e| e.context(&c.name)))
+        .collect::<Result<_>>()?;
+    // one horizon for all: the slowest closed loop settles within it
+    let horizon = compared_cl.iter().map(StateSpace::response_horizon).fold(cl.response_horizon(), f64::max);
     let samples = match td.step_time {
         Some(t) if t > 0.0 && t.is_finite() => (t / dt).round().max(2.0) as usize,
         Some(t) => {
@@ -432,7 +554,7 @@ fn time_domain_analysis(
                 Error::usage(format!("the step length {t} s must be positive")).with_field("step_time")
             );
         }
-        None => ((cl.response_horizon().min(30.0)) / dt).round().max(2.0) as usize,
+        None => ((horizon.min(30.0)) / dt).round().max(2.0) as usize,
     };
     if samples > crate::sim::MAX_STEP_SAMPLES {
         return Err(Error::usage(format!(
@@ -442,7 +564,8 @@ fn time_domain_analysis(
         ))
         .with_field("step_time"));
     }
-    let growth = cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let spectral_radius = |cl: &StateSpace| cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let growth = spectral_radius(&cl);
     let samples = if growth >= 1.0 {
         notes.warn(format!(
             "the closed loop on {} is unstable (|z| = {growth:.4}): the step responses diverge; shown until they grow by e^10",
@@ -453,7 +576,13 @@ fn time_domain_analysis(
         samples
     };
     let nominal = time::step_matrix(&cl, samples)?;
-    let mut variants: Vec<(String, StepMatrix)> = vec![("design".into(), nominal.clone())];
+    let mut variants: Vec<(String, StepMatrix)> = vec![(own.into(), nominal.clone())];
+    let mut compared_metrics = Vec::new();
+    for (c, cl) in compared.iter().zip(&compared_cl) {
+        let step = time::step_matrix(cl, samples)?;
+        compared_metrics.push((step.metrics.clone(), spectral_radius(cl)));
+        variants.push((file_name(&c.name), step));
+    }
     if let Some((i, factors)) = &td.step_gains {
         let i = *i;
         if !((1..=design.loops.len()).contains(&i) && design.loops[i - 1].is_some()) {
@@ -501,9 +630,17 @@ fn time_domain_analysis(
         samples,
         csv: td.csv_name.clone(),
         metrics: nominal.metrics.clone(),
+        max_pole_abs: Some(growth),
         cost,
     };
-    Ok(TimeDomain { result, variants, dt, outputs: plant.outputs.clone(), tuning })
+    Ok(TimeDomain {
+        result,
+        variants,
+        dt,
+        outputs: plant.outputs.clone(),
+        tuning,
+        compared: compared_metrics,
+    })
 }
 
 /// Penalty (relative violations summed) and messages for margins below `min_pm` or ‖S‖∞ above

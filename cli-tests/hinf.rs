@@ -64,6 +64,42 @@ fn bad_setups_name_the_assumption_and_write_nothing() {
     );
     // no weight at all
     t.args(&["hinf", "g.json", "-o", "k.json"]).fails(2, &["at least one"], &["k.json"]);
+    // a plant whose unstable mode (s = +1) its output does not see, or its input does not reach
+    let plant = |a: &str, b: &str, c: &str| {
+        format!(
+            r#"{{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"],
+             "state_space": {{"a": {a}, "b": {b}, "c": {c}, "d": [[0.0]]}}}}"#
+        )
+    };
+    t.write("undetectable.json", plant("[[-1.0, 0.0], [0.0, 1.0]]", "[[1.0], [1.0]]", "[[1.0, 0.0]]"));
+    t.write("unreachable.json", plant("[[-1.0, 0.0], [0.0, 1.0]]", "[[1.0], [0.0]]", "[[1.0, 1.0]]"));
+    for (file, what) in
+        [("undetectable.json", "outputs do not see"), ("unreachable.json", "inputs do not reach")]
+    {
+        for problem in ["mixsyn", "four-block"] {
+            let args: Vec<&str> = match problem {
+                "mixsyn" => vec!["hinf", file, "--ws", WS, "--wks", "1", "-o", "k.json"],
+                _ => vec!["hinf", file, "--problem", "four-block", "--wy", "1", "--wu", "1", "-o", "k.json"],
+            };
+            t.args(&args).fails(1, &[file, what, "unstable mode"], &["k.json"]);
+        }
+    }
+    // a plant with more outputs than inputs: S cannot be small in every output direction
+    t.write(
+        "tall.json",
+        r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y1", "y2"],
+         "state_space": {"a": [[-1.0, 0.0], [0.0, -2.0]], "b": [[1.0], [1.0]], "c": [[1.0, 0.0], [0.0, 1.0]], "d": [[0.0], [0.0]]}}"#,
+    );
+    let d = t.args(&["hinf", "tall.json", "--ws", WS, "--wks", "1", "-o", "k.json"]).fails(
+        2,
+        &["tall.json", "2 outputs and 1 input", "γ ≥ ", "four-block"],
+        &["k.json"],
+    );
+    assert_eq!(d.stderr().lines().count(), 1, "{}", d.stderr());
+    // weighting S on as many outputs as there are inputs works, and so does the four-block problem
+    t.args(&["hinf", "tall.json", "--ws", WS, "--ws", "0", "--wks", "1", "-o", "k.json"]).success();
+    t.args(&["hinf", "tall.json", "--problem", "four-block", "--wy", "1", "--wu", "0.1", "-o", "k4.json"])
+        .success();
 }
 
 /// The thesis' 2×2 hydraulics (discrete, 1 kHz) with a full H∞ controller: every stage that

@@ -130,7 +130,9 @@ fn has_axis_mode(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<bool> {
     Ok(false)
 }
 
-fn unstabilisable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<bool> {
+/// Whether `(A, B)` has an eigenvalue in the closed right half plane that `B` does not reach
+/// (the PBH test: `[A − λI, B]` loses rank).
+pub(crate) fn unstabilisable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<bool> {
     let n = a.nrows();
     for l in crate::numerics::linalg::eigenvalues(a, "the assumption check")? {
         if l.re < -1e-10 * a.amax().max(1.0) {

@@ -118,6 +118,48 @@ fn diag(w: &Weights, n: usize, what: &str) -> Result<StateSpace> {
     out.ok_or_else(|| Error::usage(format!("{what}: no channels")))
 }
 
+/// The plant itself must be stabilisable from its inputs and detectable from its outputs: no
+/// weight can mend an unstable mode the loop cannot reach or see.
+fn check_plant(g: &StateSpace) -> Result<()> {
+    if g.n_states() == 0 {
+        return Ok(());
+    }
+    if super::hinf::unstabilisable(&g.a, &g.b)? {
+        return Err(Error::data(
+            "the plant has an unstable mode its inputs do not reach: no controller stabilises it (a non-minimal realisation? refit with a lower order or a minimal realisation)",
+        ));
+    }
+    if super::hinf::unstabilisable(&g.a.transpose(), &g.c.transpose())? {
+        return Err(Error::data(
+            "the plant has an unstable mode its outputs do not see: no controller stabilises it (measure an output that sees it, or refit with a minimal realisation)",
+        ));
+    }
+    Ok(())
+}
+
+/// A plant with more outputs than inputs cannot make `S` small in every output direction:
+/// `GK` has rank ≤ `nu < ny`, so `S = (I + GK)⁻¹` has an eigenvalue 1 at every frequency and
+/// `‖W_S S‖∞ ≥ max_ω min_i |w_i(jω)|` for a diagonal `W_S` on every output (Skogestad &
+/// Postlethwaite §6.10: a tall plant cannot control all its outputs independently).
+fn check_tall(ws: &StateSpace, ny: usize, nu: usize) -> Result<()> {
+    if ny <= nu {
+        return Ok(());
+    }
+    let mut bound: f64 = 0.0;
+    for k in 0..=60 {
+        let w = 10f64.powf(-3.0 + k as f64 * 0.1);
+        let v = ws.eval_at(crate::C64::new(0.0, w))?;
+        bound = bound.max((0..ny).map(|i| v[(i, i)].norm()).fold(f64::INFINITY, f64::min));
+    }
+    if bound > 0.0 {
+        return Err(Error::usage(format!(
+            "mixed sensitivity: the plant has {ny} outputs and {nu} input(s), so S has a direction with |S| = 1 at every frequency and γ ≥ {bound:.4} with the weight on S on every output; weight S on at most {nu} output(s) (0 for the others), design on a square subplant, or use --problem four-block"
+        ))
+        .with_field("ws"));
+    }
+    Ok(())
+}
+
 fn weights(w: &Option<Weights>, n: usize, what: &str) -> Result<Option<StateSpace>> {
     w.as_ref().map(|w| diag(w, n, what)).transpose()
 }
@@ -175,12 +217,17 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
         Domain::Discrete { .. } => model.d2c(method)?,
     };
     let (ny, nu) = (g.n_outputs(), g.n_inputs());
+    check_plant(&g)?;
     let mut notes = Notes::new();
     let (k, gamma, lower, achieved) = match &req.problem {
         Problem::MixedSensitivity { s, ks, t } => {
+            let ws = weights(s, ny, "the weight on S")?;
+            if let Some(w) = &ws {
+                check_tall(w, ny, nu)?;
+            }
             let p = mixed_sensitivity(
                 &g,
-                weights(s, ny, "the weight on S")?.as_ref(),
+                ws.as_ref(),
                 weights(ks, nu, "the weight on KS")?.as_ref(),
                 weights(t, ny, "the weight on T")?.as_ref(),
             )?;

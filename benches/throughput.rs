@@ -82,7 +82,7 @@ fn experiment(dir: &Path) -> (std::path::PathBuf, f64) {
     let cols: Vec<&[f64]> = refs.iter().chain(&out.u).chain(&out.y).map(Vec::as_slice).collect();
     let t = Instant::now();
     let mut set = OutputSet::new();
-    write_experiment(&mut set, &path, FS, 0.0, &names, &cols).unwrap();
+    write_experiment(&mut set, &path, FS, 0.0, &names, &cols, frfkit::io::csv::DEFAULT_GZIP_LEVEL).unwrap();
     set.commit().unwrap();
     (path, t.elapsed().as_secs_f64())
 }

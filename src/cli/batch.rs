@@ -122,7 +122,12 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         .num_threads(a.jobs.map_or(0, usize::from))
         .build()
         .map_err(|e| Error::usage(format!("--jobs: {e}")))?;
-    let parent = super::Inherited { verbose: ctx.verbose, strict: ctx.strict, read: ctx.read.clone() };
+    let parent = super::Inherited {
+        verbose: ctx.verbose,
+        strict: ctx.strict,
+        read: ctx.read.clone(),
+        gzip_level: Some(ctx.gzip_level),
+    };
     let bar = ctx.progress(jobs.len() as u64, "jobs");
     let results: Vec<super::Outcome> = pool.install(|| {
         jobs.par_iter()

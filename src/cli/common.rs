@@ -20,6 +20,8 @@ pub struct Context {
     pub read: frfkit::io::experiment::ReadOptions,
     /// `--json`: a run summary goes to stdout (see [`Context::summary_json`]).
     pub json: bool,
+    /// `--gzip-level`: compression of `.csv.gz` outputs.
+    pub gzip_level: u32,
     /// A job of `batch`: report lines join the job's messages (printed in file order), since
     /// jobs running in parallel cannot share stdout.
     pub job: bool,
@@ -43,6 +45,7 @@ impl Context {
             strict: false,
             read: Default::default(),
             json: false,
+            gzip_level: frfkit::io::csv::DEFAULT_GZIP_LEVEL,
             job: false,
             record: Default::default(),
             warnings: std::cell::RefCell::new((0, None)),

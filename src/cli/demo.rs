@@ -441,6 +441,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         0.0,
         &["r".into()],
         &[&step],
+        ctx.gzip_level,
     )?;
     // the synthetic thrust-ratio curve the variator is simulated with (exact table)
     let truth = KappaFile {

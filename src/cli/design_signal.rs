@@ -252,7 +252,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     for (e, path) in csv_paths.iter().enumerate() {
         let data = sig.experiment(e);
         let cols: Vec<&[f64]> = data.iter().map(Vec::as_slice).collect();
-        write_experiment(&mut set, path, spec.fs_hz, 0.0, &names, &cols)?;
+        write_experiment(&mut set, path, spec.fs_hz, 0.0, &names, &cols, ctx.gzip_level)?;
     }
     common::write_json(&mut set, &common::with_suffix(&a.out, ".json"), &file)?;
     if a.plot {

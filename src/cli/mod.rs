@@ -86,6 +86,10 @@ struct RunFlags {
     /// Column names of header-less CSV files, in order, e.g. `t,u,y` (with --no-header)
     #[arg(long, global = true, value_name = "NAMES", requires = "no_header")]
     csv_columns: Option<String>,
+    /// Compression level of .csv.gz outputs, 0 (store) to 9 (smallest; several times slower
+    /// than the default 6 for a few per cent)
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=9))]
+    gzip_level: Option<u32>,
     /// Print a JSON summary of the run on stdout (frfkit/run@1: ok, exit code, error kind and
     /// message, files written, warnings, key values) — for scripts; outputs must be files
     #[arg(long, global = true)]
@@ -145,6 +149,8 @@ struct Inherited {
     verbose: bool,
     strict: bool,
     read: frfkit::io::experiment::ReadOptions,
+    /// `--gzip-level` of the parent run (`None`: the default).
+    gzip_level: Option<u32>,
 }
 
 /// What a job run by [`dispatch_collect`] did.
@@ -183,6 +189,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.job = true;
     ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
     ctx.read.mcap_skip_crc = parent.read.mcap_skip_crc || cli.run.mcap_no_crc;
+    ctx.gzip_level = cli.run.gzip_level.or(parent.gzip_level).unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     ctx.read.csv = match csv_dialect(&cli.run) {
         Ok(Some(d)) => d,
         Ok(None) => parent.read.csv.clone(),
@@ -287,6 +294,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
     ctx.strict = cli.run.strict;
     ctx.read.mcap_time = cli.run.mcap_time.clone();
     ctx.read.mcap_skip_crc = cli.run.mcap_no_crc;
+    ctx.gzip_level = cli.run.gzip_level.unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     let dialect = csv_dialect(&cli.run);
     if let Ok(Some(d)) = &dialect {
         ctx.read.csv = d.clone();

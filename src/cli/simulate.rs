@@ -194,7 +194,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     let out = sim::run(&a.request(&plant, signal)?, &plant, controller.as_ref(), &reference)?;
     let mut set = OutputSet::new();
     let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
-    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols)?;
+    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols, ctx.gzip_level)?;
     let mut inputs: Vec<&Path> = vec![plant_path];
     inputs.extend(a.controller.as_deref());
     inputs.push(reference_path);

@@ -132,7 +132,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     ctx.notes(&out.notes);
     let mut set = OutputSet::new();
     let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
-    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols)?;
+    write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols, ctx.gzip_level)?;
     if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }

@@ -505,7 +505,13 @@ fn csv_error(file: &str, e: csv::Error) -> Error {
     }
 }
 
-/// Stage an experiment CSV with a `t` column (`t0 + n/fs`) followed by `columns`.
+/// Compression level of `.csv.gz` outputs unless the run says otherwise (zlib's default: within
+/// a few per cent of level 9's size at a fraction of its time).
+pub const DEFAULT_GZIP_LEVEL: u32 = 6;
+
+/// Stage an experiment CSV with a `t` column (`t0 + n/fs`) followed by `columns`; a `.gz`
+/// path is gzip-compressed at `gzip_level` (0–9, see [`DEFAULT_GZIP_LEVEL`]), the rows reaching
+/// the encoder in 64 KiB blocks.
 ///
 /// # Errors
 /// A non-finite sample, or a file that cannot be staged.
@@ -519,8 +525,13 @@ pub fn write_experiment(
     t0: f64,
     names: &[String],
     columns: &[&[f64]],
+    gzip_level: u32,
 ) -> Result<()> {
     assert_eq!(names.len(), columns.len());
+    if gzip_level > 9 {
+        return Err(Error::usage(format!("gzip level {gzip_level}: give 0 (store) to 9 (smallest)"))
+            .with_field("gzip_level"));
+    }
     let len = columns.first().map_or(0, |c| c.len());
     assert!(columns.iter().all(|c| c.len() == len), "columns of equal length");
     if let Some(bad) = names.iter().find(|n| n.contains(',') || n.contains('"') || n.as_str() == TIME) {
@@ -534,9 +545,11 @@ pub fn write_experiment(
     let gz = path.extension().is_some_and(|e| e == "gz");
     set.write(path, |w| {
         if gz {
-            let mut enc = GzEncoder::new(w, Compression::new(9));
-            write_rows(&mut enc, fs_hz, t0, names, columns, len)?;
-            enc.finish()?;
+            // the encoder deflates per call: feed it blocks, not one call per number
+            let mut buf =
+                std::io::BufWriter::with_capacity(1 << 16, GzEncoder::new(w, Compression::new(gzip_level)));
+            write_rows(&mut buf, fs_hz, t0, names, columns, len)?;
+            buf.into_inner().map_err(|e| e.into_error())?.finish()?;
             Ok(())
         } else {
             write_rows(w, fs_hz, t0, names, columns, len)
@@ -552,26 +565,135 @@ fn write_rows(
     columns: &[&[f64]],
     len: usize,
 ) -> std::io::Result<()> {
-    write!(w, "{TIME}")?;
+    let mut line = String::from(TIME);
     for n in names {
-        write!(w, ",{n}")?;
+        line.push(',');
+        line.push_str(n);
     }
-    writeln!(w)?;
+    line.push('\n');
+    w.write_all(line.as_bytes())?;
+    let mut digits = ryu::Buffer::new();
     for i in 0..len {
+        line.clear();
         // i/fs in one division keeps decimal-looking times short (e.g. 12.345)
         let t = if t0 == 0.0 { i as f64 / fs_hz } else { t0 + i as f64 / fs_hz };
-        write!(w, "{t}")?;
+        push_f64(&mut line, &mut digits, t);
         for c in columns {
-            write!(w, ",{}", c[i])?;
+            line.push(',');
+            push_f64(&mut line, &mut digits, c[i]);
         }
-        writeln!(w)?;
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
     }
     Ok(())
+}
+
+/// Append `x` (finite) exactly as `format!("{x}")` writes it — the shortest decimal that reads
+/// back as `x`, without an exponent — through Ryū (Adams 2018, the `ryu` crate; several times
+/// faster than `core::fmt`) where the two provably agree: Ryū's `1.0` is `{}`'s `1`, and where
+/// Ryū uses an exponent `{}` itself is used. The two differ only on an exact tie between two
+/// shortest candidates (Ryū rounds to even, `{}` upwards: −1703434273168019.25 → …19.2 vs
+/// …19.3), i.e. when the exact binary value of `x` has one significant decimal digit more than
+/// the shortest form; then `{}` writes it too ([`exact_digits`]).
+pub fn push_f64(out: &mut String, digits: &mut ryu::Buffer, x: f64) {
+    let s = digits.format_finite(x);
+    let shortest =
+        s.bytes().skip_while(|b| matches!(b, b'-' | b'0' | b'.')).filter(u8::is_ascii_digit).count();
+    if s.contains('e') || exact_digits(x) == Some(shortest + 1) {
+        use std::fmt::Write as _;
+        let _ = write!(out, "{x}");
+    } else {
+        out.push_str(s.strip_suffix(".0").unwrap_or(s));
+    }
+}
+
+/// Significant decimal digits of the exact value of `x` (`None`: more than 38). `x = m·2^e`
+/// with `m` odd: for `e < 0` the exact decimal is `m·5^(−e)·10^e`, whose digits are those of the
+/// odd integer `m·5^(−e)`; for `e ≥ 0` those of `m·2^e` without its trailing zeros.
+pub fn exact_digits(x: f64) -> Option<usize> {
+    const LOG2_5: f64 = 2.321_928_094_887_362;
+    let bits = x.abs().to_bits();
+    let (biased, frac) = ((bits >> 52) as i32, bits & ((1u64 << 52) - 1));
+    let (mut m, mut e) = if biased == 0 { (frac, -1074) } else { (frac | 1u64 << 52, biased - 1075) };
+    if m == 0 {
+        return Some(1);
+    }
+    let tz = m.trailing_zeros();
+    m >>= tz;
+    e += tz as i32;
+    let mut v = u128::from(m);
+    if e >= 0 {
+        if e > 127 - 53 {
+            return None;
+        }
+        v <<= e;
+        while v % 10 == 0 {
+            v /= 10;
+        }
+    } else {
+        // m·5^k needs about bits(m) + 2.32·k bits: beyond u128 it has more than 38 digits
+        if f64::from(64 - m.leading_zeros()) + f64::from(-e) * LOG2_5 > 129.0 {
+            return None;
+        }
+        for _ in 0..-e {
+            v = v.checked_mul(5)?;
+        }
+    }
+    Some(v.ilog10() as usize + 1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn push_f64_writes_what_display_writes() {
+        use rand_core::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut digits = ryu::Buffer::new();
+        let mut check = |x: f64| {
+            let mut s = String::new();
+            push_f64(&mut s, &mut digits, x);
+            assert_eq!(s, format!("{x}"), "{:e}", x);
+        };
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            15.0,
+            0.1,
+            0.001,
+            1e-5,
+            1e-6,
+            1e-7,
+            1.5e16,
+            1e17,
+            1e22,
+            1e23,
+            123456.789,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            7.0960790684693995,
+            0.30000000000000004,
+        ] {
+            check(x);
+        }
+        for _ in 0..200_000 {
+            // every bit pattern of a finite double, and decimal-looking numbers
+            let bits = f64::from_bits(rng.next_u64());
+            if bits.is_finite() {
+                check(bits);
+            }
+            let k = rng.next_u64();
+            check((k % 2_000_001) as f64 / 1000.0 - 1000.0);
+            check((k % 1_000_000) as f64 * 1e-3 / 1000.0);
+            // ADC counts scaled by a power of two: exact ties of the shortest form happen here
+            check((k % 65_536) as f64 * 2f64.powi(-17) + (k >> 40) as f64);
+            check(((k % 65_536) as f64 - 32_768.0) * 2f64.powi(-(10 + (k >> 60) as i32)));
+        }
+    }
     use crate::io::experiment::{read_experiment, read_table};
 
     #[test]
@@ -624,7 +746,7 @@ mod tests {
         for name in ["h.csv", "h.csv.gz"] {
             let p = d.path().join(name);
             let mut set = OutputSet::new();
-            write_experiment(&mut set, &p, 100.0, 0.0, &["x".into()], &[&x]).unwrap();
+            write_experiment(&mut set, &p, 100.0, 0.0, &["x".into()], &[&x], DEFAULT_GZIP_LEVEL).unwrap();
             set.commit().unwrap();
             let mut src = CsvSource::open(&p, true).unwrap();
             let mut n = 0;
@@ -744,7 +866,16 @@ mod tests {
         for name in ["x.csv", "x.csv.gz"] {
             let p = dir.path().join(name);
             let mut set = OutputSet::new();
-            write_experiment(&mut set, &p, 1000.0, 0.0, &["a".into(), "b".into()], &[&a, &b]).unwrap();
+            write_experiment(
+                &mut set,
+                &p,
+                1000.0,
+                0.0,
+                &["a".into(), "b".into()],
+                &[&a, &b],
+                DEFAULT_GZIP_LEVEL,
+            )
+            .unwrap();
             set.commit().unwrap();
             let e = read_experiment(&p, None).unwrap();
             assert_eq!(e.fs_hz, 1000.0);
@@ -761,7 +892,7 @@ mod tests {
         let p = dir.path().join("late.csv");
         let x = vec![0.5; 200_000];
         let mut set = OutputSet::new();
-        write_experiment(&mut set, &p, 1000.0, 12345.678, &["x".into()], &[&x]).unwrap();
+        write_experiment(&mut set, &p, 1000.0, 12345.678, &["x".into()], &[&x], DEFAULT_GZIP_LEVEL).unwrap();
         set.commit().unwrap();
         let e = read_experiment(&p, None).unwrap();
         assert_eq!(e.fs_hz, 1000.0);
@@ -935,7 +1066,7 @@ mod properties {
             let dir = tempfile::tempdir().unwrap();
             let p = dir.path().join(if gz { "p.csv.gz" } else { "p.csv" });
             let mut set = OutputSet::new();
-            write_experiment(&mut set, &p, fs, 0.0, &["a".into(), "b".into()], &[&a, &b]).unwrap();
+            write_experiment(&mut set, &p, fs, 0.0, &["a".into(), "b".into()], &[&a, &b], DEFAULT_GZIP_LEVEL).unwrap();
             set.commit().unwrap();
             let e = read_experiment(&p, None).unwrap();
             prop_assert!(same_bits(e.column("a").unwrap(), &a));

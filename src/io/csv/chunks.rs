@@ -29,51 +29,74 @@ pub(super) struct Parsed {
     pub values: Vec<f64>,
 }
 
-/// Parse a chunk of whole lines starting at line `first_line`.
+/// Parse a chunk of whole lines starting at line `first_line`: one `memchr2` pass over the
+/// chunk finds separators and line ends together.
 fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> {
-    let file = layout.file.as_str();
     let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
-    let mut ends = Vec::with_capacity(layout.nfields);
-    for (this, line) in (first_line..).zip(data.split(|&b| b == b'\n')) {
-        let line = line.strip_suffix(b"\r").unwrap_or(line);
-        if line.trim_ascii().is_empty() {
+    // separator positions of the current line, relative to its start
+    let mut ends: Vec<usize> = Vec::with_capacity(layout.nfields);
+    let (mut start, mut this) = (0usize, first_line);
+    for pos in memchr::memchr2_iter(layout.separator, b'\n', data).chain(std::iter::once(data.len())) {
+        if pos < data.len() && data[pos] == layout.separator {
+            ends.push(pos - start);
             continue;
         }
-        ends.clear();
-        ends.extend(memchr::memchr_iter(layout.separator, line));
+        let mut line = &data[start..pos];
+        if let Some(l) = line.strip_suffix(b"\r") {
+            line = l;
+        }
         ends.push(line.len());
-        // a separator ending the line (or several) leaves empty fields: not columns
-        while ends.len() > layout.nfields
-            && line[ends[ends.len() - 2] + 1..ends[ends.len() - 1]].trim_ascii().is_empty()
-        {
-            ends.pop();
-        }
-        let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
-        if ends.len() != layout.nfields {
-            let other = [b',', b';', b'\t'].into_iter().find(|&b| b != layout.separator && line.contains(&b));
-            let hint = match other {
-                Some(b) if ends.len() == 1 => format!(
-                    " (fields separated by '{}'? say so)",
-                    if b == b'\t' { "\\t".to_string() } else { (b as char).to_string() }
-                ),
-                _ => " (truncated file?)".to_string(),
-            };
-            let e = Error::data(format!(
-                "{file}: line {this} has {} fields but the header has {}{hint}",
-                ends.len(),
-                layout.nfields
-            ));
-            return Err(if other.is_some() && ends.len() == 1 { e.with_field("csv_separator") } else { e });
-        }
-        if let Some(ti) = layout.time {
-            out.times.push(number(file, this, TIME, field(ti), layout.decimal_comma)?);
-        }
-        for (f, name) in &layout.wanted {
-            out.values.push(number(file, this, name, field(*f), layout.decimal_comma)?);
-        }
-        out.lines.push(this);
+        parse_line(layout, this, line, &mut ends, &mut out)?;
+        ends.clear();
+        start = pos + 1;
+        this += 1;
     }
     Ok(out)
+}
+
+/// One line with its field ends (separator positions, then the line's length).
+fn parse_line(
+    layout: &Layout,
+    this: u64,
+    line: &[u8],
+    ends: &mut Vec<usize>,
+    out: &mut Parsed,
+) -> Result<()> {
+    let file = layout.file.as_str();
+    if line.trim_ascii().is_empty() {
+        return Ok(());
+    }
+    // a separator ending the line (or several) leaves empty fields: not columns
+    while ends.len() > layout.nfields
+        && line[ends[ends.len() - 2] + 1..ends[ends.len() - 1]].trim_ascii().is_empty()
+    {
+        ends.pop();
+    }
+    let field = |i: usize| &line[if i == 0 { 0 } else { ends[i - 1] + 1 }..ends[i]];
+    if ends.len() != layout.nfields {
+        let other = [b',', b';', b'\t'].into_iter().find(|&b| b != layout.separator && line.contains(&b));
+        let hint = match other {
+            Some(b) if ends.len() == 1 => format!(
+                " (fields separated by '{}'? say so)",
+                if b == b'\t' { "\\t".to_string() } else { (b as char).to_string() }
+            ),
+            _ => " (truncated file?)".to_string(),
+        };
+        let e = Error::data(format!(
+            "{file}: line {this} has {} fields but the header has {}{hint}",
+            ends.len(),
+            layout.nfields
+        ));
+        return Err(if other.is_some() && ends.len() == 1 { e.with_field("csv_separator") } else { e });
+    }
+    if let Some(ti) = layout.time {
+        out.times.push(number(file, this, TIME, field(ti), layout.decimal_comma)?);
+    }
+    for (f, name) in &layout.wanted {
+        out.values.push(number(file, this, name, field(*f), layout.decimal_comma)?);
+    }
+    out.lines.push(this);
+    Ok(())
 }
 
 /// Stream the data of `input` (after `pending`, the bytes read past the header) through
@@ -98,17 +121,24 @@ pub(super) fn stream_chunks(
         let (chunk_tx, chunk_rx) = std::sync::mpsc::sync_channel::<(usize, u64, Vec<u8>)>(2 * workers);
         let chunk_rx = std::sync::Arc::new(std::sync::Mutex::new(chunk_rx));
         let (done_tx, done_rx) = std::sync::mpsc::sync_channel::<(usize, Result<Parsed>)>(2 * workers);
+        // parsed chunks' buffers go back to the reader: no fresh allocation (and page faults)
+        // and no copy per chunk
+        let (free_tx, free_rx) = std::sync::mpsc::channel::<Vec<u8>>();
         let reader = scope.spawn(move || -> Result<()> {
             let mut carry = pending;
             let mut line: u64 = 1; // the header
             let mut index = 0;
             let mut eof = false;
             while !eof {
-                let mut chunk = vec![0u8; CHUNK];
-                let mut filled = 0;
-                while filled < CHUNK {
+                let mut data = free_rx.try_recv().unwrap_or_default();
+                data.clear();
+                data.extend_from_slice(&carry);
+                let start = data.len();
+                data.resize(start + CHUNK, 0);
+                let mut filled = start;
+                while filled < data.len() {
                     let n = input
-                        .read(&mut chunk[filled..])
+                        .read(&mut data[filled..])
                         .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
                     if n == 0 {
                         eof = true;
@@ -116,11 +146,11 @@ pub(super) fn stream_chunks(
                     }
                     filled += n;
                 }
-                chunk.truncate(filled);
-                let mut data = std::mem::take(&mut carry);
-                data.extend_from_slice(&chunk);
+                data.truncate(filled);
                 let cut = if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
-                carry = data.split_off(cut);
+                carry.clear();
+                carry.extend_from_slice(&data[cut..]);
+                data.truncate(cut);
                 let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
                 if carry.len() > super::MAX_LINE_BYTES {
                     return Err(super::long_line(file, line + lines_here + 1));
@@ -140,11 +170,14 @@ pub(super) fn stream_chunks(
         for _ in 0..workers {
             let rx = std::sync::Arc::clone(&chunk_rx);
             let tx = done_tx.clone();
+            let free = free_tx.clone();
             pool.push(scope.spawn(move || {
                 loop {
                     let job = rx.lock().expect("no worker panics while holding the lock").recv();
                     let Ok((index, first_line, data)) = job else { break };
-                    if tx.send((index, parse_chunk(layout, first_line, &data))).is_err() {
+                    let parsed = parse_chunk(layout, first_line, &data);
+                    let _ = free.send(data); // the reader may have finished: then it is dropped
+                    if tx.send((index, parsed)).is_err() {
                         break;
                     }
                 }
@@ -154,6 +187,7 @@ pub(super) fn stream_chunks(
         // the reader's send fails instead of blocking on a full channel for ever
         drop(chunk_rx);
         drop(done_tx);
+        drop(free_tx);
         let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
             std::collections::BTreeMap::new();
         let mut next = 0;

@@ -736,6 +736,70 @@ mod tests {
         for bad in ["", "-", ".", "1e", "1.2.3", "abc", "1,5"] {
             assert_eq!(parse_number(bad.as_bytes()), bad.parse::<f64>().ok(), "{bad:?}");
         }
+        // the fallback (fast-float2) accepts and rounds exactly what str::parse does
+        let odd = [
+            "12345678901234567890123",
+            "-0.000000000000000000000000012345678901234567",
+            "1.",
+            ".5",
+            "-.5e3",
+            "+.5",
+            "1e+400",
+            "1e-400",
+            "5e-324",
+            "2.4703282292062328e-324",
+            "1e",
+            "1e+",
+            "e5",
+            "1ee5",
+            "--1",
+            "+-1",
+            "inf",
+            "-inf",
+            "+inf",
+            "Infinity",
+            "INF",
+            "nan",
+            "NaN",
+            "-nan",
+            "infinit",
+            "0x10",
+            "1_000",
+            " 1",
+            "1 ",
+            "1.7976931348623159e308",
+            "9007199254740993",
+            "90071992547409931",
+            "123456789012345678901",
+            "1.00000000000000011102230246251565404236316680908203125",
+            "0.1e-0000000000000000000000001",
+            "1e00000000000000000000000000000000002",
+            "\u{663}",
+        ];
+        for c in odd {
+            let (ours, std) = (parse_number(c.as_bytes()), c.parse::<f64>().ok());
+            assert_eq!(
+                ours.map(|v| (v.is_nan(), if v.is_nan() { 0 } else { v.to_bits() })),
+                std.map(|v| (v.is_nan(), if v.is_nan() { 0 } else { v.to_bits() })),
+                "{c:?}"
+            );
+        }
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..100_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let v = f64::from_bits(state);
+            if v.is_finite() {
+                for s in [format!("{v}"), format!("{v:e}"), format!("{v:.20e}")] {
+                    assert_eq!(
+                        parse_number(s.as_bytes()).map(f64::to_bits),
+                        s.parse::<f64>().ok().map(f64::to_bits),
+                        "{s}"
+                    );
+                }
+            }
+        }
         assert!(parse_number(b"inf").unwrap().is_infinite() && parse_number(b"NaN").unwrap().is_nan());
     }
 

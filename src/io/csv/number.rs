@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 /// significant digits forming a mantissa `m < 2^53` and a decimal exponent `|e| ≤ 22`, the
 /// result `m·10^e` (or `m/10^−e`) is one correctly rounded operation on exact operands
 /// (Clinger 1990, "How to read floating point numbers accurately", the fast path); anything
-/// else (17-digit mantissas, `inf`, `nan`, other syntax) goes to `str::parse`, which is also
+/// else (17-digit mantissas, `inf`, `nan`, other syntax) goes to `fast-float2`, which is also
 /// correctly rounded. Either way the result is the nearest double, so shortest round-trip
 /// files read back bit-exactly.
 pub fn parse_number(field: &[u8]) -> Option<f64> {
@@ -15,7 +15,10 @@ pub fn parse_number(field: &[u8]) -> Option<f64> {
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17,
         1e18, 1e19, 1e20, 1e21, 1e22,
     ];
-    let fallback = || std::str::from_utf8(field).ok()?.parse::<f64>().ok();
+    // beyond the exact fast path (more than 15–16 digits, large exponents): the Eisel–Lemire
+    // algorithm of `fast-float2` on the bytes (correctly rounded, as `str::parse`, without the
+    // UTF-8 check; a unit test holds its grammar to `str::parse`'s)
+    let fallback = || fast_float2::parse::<f64, _>(field).ok();
     let len = field.len();
     let mut i = 0;
     let neg = match field.first() {

@@ -89,6 +89,42 @@ struct Loop<'a> {
     cubic: &'a [f64],
 }
 
+/// The buffers of one simulation step (sized for one loop).
+struct Work {
+    xp: DVector<f64>,
+    xp1: DVector<f64>,
+    txp: DVector<f64>,
+    xc: DVector<f64>,
+    xc1: DVector<f64>,
+    txc: DVector<f64>,
+    u: DVector<f64>,
+    tu: DVector<f64>,
+    y: DVector<f64>,
+    ty: DVector<f64>,
+    e: DVector<f64>,
+}
+
+impl Work {
+    fn new(lp: &Loop) -> Work {
+        let (np, nc) = (lp.p.n_states(), lp.c.map_or(0, |c| c.n_states()));
+        let (nu, ny) = (lp.p.n_inputs(), lp.p.n_outputs());
+        let z = DVector::zeros;
+        Work {
+            xp: z(np),
+            xp1: z(np),
+            txp: z(np),
+            xc: z(nc),
+            xc1: z(nc),
+            txc: z(nc),
+            u: z(nu),
+            tu: z(nu),
+            y: z(ny),
+            ty: z(ny),
+            e: z(ny),
+        }
+    }
+}
+
 impl Loop<'_> {
     fn n(&self) -> usize {
         self.p.n_states() + self.c.map_or(0, |c| c.n_states())
@@ -97,43 +133,63 @@ impl Loop<'_> {
     /// One sample: from state `z`, reference deviation `w` and output noise `v`, return the
     /// plant input `u` and the true plant output `y`, and advance `z`.
     fn step(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+        let mut ws = Work::new(self);
+        self.step_in(z, w, v, &mut ws);
+        (ws.u, ws.y)
+    }
+
+    /// [`Loop::step`] without allocating: `u` and `y` are left in `ws` (the same arithmetic in
+    /// the same order, so the same bits).
+    fn step_in(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>, ws: &mut Work) {
         let np = self.p.n_states();
-        let xp = z.rows(0, np).into_owned();
         let p = self.p;
-        let bend = |mut y: DVector<f64>| {
-            for (yi, c) in y.iter_mut().zip(self.cubic) {
+        ws.xp.copy_from(&z.rows(0, np));
+        // y ← C·x (+ D·u), then the cubic bend
+        let out = |ws: &mut Work, with_d: bool| {
+            ws.y.gemv(1.0, &p.c, &ws.xp, 0.0);
+            if with_d {
+                ws.ty.gemv(1.0, &p.d, &ws.u, 0.0);
+                ws.y += &ws.ty;
+            }
+            for (yi, c) in ws.y.iter_mut().zip(self.cubic) {
                 *yi += c * *yi * *yi * *yi;
             }
-            y
+        };
+        let error = |ws: &mut Work| {
+            // e = w − (y + v)
+            for i in 0..ws.e.len() {
+                ws.e[i] = w[i] - (ws.y[i] + v[i]);
+            }
         };
         match self.c {
             None => {
-                let u = w.clone();
-                let y = bend(&p.c * &xp + &p.d * &u);
-                let xp1 = &p.a * &xp + &p.b * &u;
-                z.rows_mut(0, np).copy_from(&xp1);
-                (u, y)
+                ws.u.copy_from(w);
+                out(ws, true);
             }
             Some(c) => {
-                let xc = z.rows(np, c.n_states()).into_owned();
-                let (u, y, e);
+                ws.xc.copy_from(&z.rows(np, c.n_states()));
                 if p.has_feedthrough() {
                     // controller strictly proper (checked): u first, then y
-                    u = &c.c * &xc;
-                    y = bend(&p.c * &xp + &p.d * &u);
-                    e = w - (&y + v);
+                    ws.u.gemv(1.0, &c.c, &ws.xc, 0.0);
+                    out(ws, true);
+                    error(ws);
                 } else {
-                    y = bend(&p.c * &xp);
-                    e = w - (&y + v);
-                    u = &c.c * &xc + &c.d * &e;
+                    out(ws, false);
+                    error(ws);
+                    ws.u.gemv(1.0, &c.c, &ws.xc, 0.0);
+                    ws.tu.gemv(1.0, &c.d, &ws.e, 0.0);
+                    ws.u += &ws.tu;
                 }
-                let xp1 = &p.a * &xp + &p.b * &u;
-                let xc1 = &c.a * &xc + &c.b * &e;
-                z.rows_mut(0, np).copy_from(&xp1);
-                z.rows_mut(np, c.n_states()).copy_from(&xc1);
-                (u, y)
+                ws.xc1.gemv(1.0, &c.a, &ws.xc, 0.0);
+                ws.txc.gemv(1.0, &c.b, &ws.e, 0.0);
+                ws.xc1 += &ws.txc;
+                z.rows_mut(np, c.n_states()).copy_from(&ws.xc1);
             }
         }
+        ws.xp1.gemv(1.0, &p.a, &ws.xp, 0.0);
+        ws.txp.gemv(1.0, &p.b, &ws.u, 0.0);
+        ws.xp1 += &ws.txp;
+        z.rows_mut(0, np).copy_from(&ws.xp1);
     }
 
     /// The linear loop's state-transition matrix `M` (`z⁺ = M z` for zero inputs; the
@@ -280,12 +336,18 @@ pub fn simulate(
     let mut u_log = vec![Vec::with_capacity(len); nu];
     let mut y_log = vec![Vec::with_capacity(len); ny];
     let mut v = DVector::zeros(ny);
+    let mut ws = Work::new(&lp);
+    let mut w = DVector::zeros(nw);
     for n in 0..len {
         for (i, rng) in out_noise.iter_mut().enumerate() {
             let s = cfg.output_noise_std[i];
             v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
         }
-        let (u, y) = lp.step(&mut z, &w_at(n), &v);
+        for ((wi, r), o) in w.iter_mut().zip(reference).zip(offset.iter()) {
+            *wi = r[n] - o;
+        }
+        lp.step_in(&mut z, &w, &v, &mut ws);
+        let (u, y) = (&ws.u, &ws.y);
         for i in 0..nu {
             let s = cfg.input_noise_std[i];
             let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };

@@ -81,6 +81,12 @@ pub struct LoopshapeFile {
     pub compared: Vec<ComparedResult>,
 }
 
+/// How the design is named beside `--compare` controllers (tables, figures, step CSV columns):
+/// its controller file's name, or `design` when it was given as loops.
+pub fn compared_label(controller: Option<&str>) -> String {
+    controller.map_or("design".to_string(), crate::io::names::file_name)
+}
+
 /// Another controller analysed beside the design (`--compare`, thesis §5.4): the analyses
 /// that do not depend on how the controller was built.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

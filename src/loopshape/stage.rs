@@ -318,9 +318,10 @@ pub fn analyse(
     let (mut time_domain, mut tuning, mut step_csv) = (None, None, None);
     let mut compared_steps = Vec::new();
     if let (Some(td), Some(model)) = (&req.time_domain, model) {
-        let own = match (&req.controller, compared.is_empty()) {
-            (Some(c), false) => file_name(c),
-            _ => "design".to_string(),
+        let own = if compared.is_empty() {
+            "design".to_string()
+        } else {
+            super::file::compared_label(req.controller.as_deref())
         };
         let out = time_domain_analysis(td, design, &own, model, frfs, compared, &mut notes)?;
         if req.plot {
@@ -483,15 +484,13 @@ fn comparison_figure(
             if !(lo > 0.0 && hi > lo) {
                 return Err(Error::data("the FRFs have no positive line to compare the controllers at"));
             }
-            let n = COMPARE_POINTS;
-            let grid: Vec<f64> = (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect();
+            let grid = crate::frf::log_grid(lo, hi, COMPARE_POINTS)?;
             let name = req.time_domain.as_ref().map_or("the model".to_string(), |t| file_name(&t.source));
             (Frf::from_model(m, &grid)?, format!("on {name}"))
         }
         None => (frfs[0].clone(), format!("on {}", file_name(&req.frf_names[0]))),
     };
-    let own = req.controller.as_deref().map_or("design".to_string(), file_name);
-    let mut labels = vec![own];
+    let mut labels = vec![super::file::compared_label(req.controller.as_deref())];
     let mut closed = vec![design.closed_loop(&frf, req.plant_integrators, req.open_loop_unstable)?];
     for c in compared {
         labels.push(file_name(&c.name));

@@ -111,8 +111,7 @@ impl LoopshapeFile {
             radius: Option<f64>,
             robust: Option<&'a crate::uncertainty::file::RobustCheck>,
         }
-        let own = self.controller.as_deref().map_or("design".to_string(), crate::io::names::file_name);
-        let mut names = vec![own];
+        let mut names = vec![super::file::compared_label(self.controller.as_deref())];
         let mut cols = vec![Col {
             loops: &self.loops,
             closed: &self.closed_loop,

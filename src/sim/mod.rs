@@ -130,17 +130,9 @@ impl Loop<'_> {
         self.p.n_states() + self.c.map_or(0, |c| c.n_states())
     }
 
-    /// One sample: from state `z`, reference deviation `w` and output noise `v`, return the
-    /// plant input `u` and the true plant output `y`, and advance `z`.
-    fn step(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
-        let mut ws = Work::new(self);
-        self.step_in(z, w, v, &mut ws);
-        (ws.u, ws.y)
-    }
-
-    /// [`Loop::step`] without allocating: `u` and `y` are left in `ws` (the same arithmetic in
-    /// the same order, so the same bits).
-    fn step_in(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>, ws: &mut Work) {
+    /// One sample: from state `z`, reference deviation `w` and output noise `v`, leave the
+    /// plant input `u` and the true plant output `y` in `ws` and advance `z`, without allocating.
+    fn step(&self, z: &mut DVector<f64>, w: &DVector<f64>, v: &DVector<f64>, ws: &mut Work) {
         let np = self.p.n_states();
         let p = self.p;
         ws.xp.copy_from(&z.rows(0, np));
@@ -199,10 +191,11 @@ impl Loop<'_> {
         let n = self.n();
         let (w0, v0) = (DVector::zeros(nw), DVector::zeros(nv));
         let mut m = DMatrix::zeros(n, n);
+        let mut ws = Work::new(&linear);
         for j in 0..n {
             let mut z = DVector::zeros(n);
             z[j] = 1.0;
-            linear.step(&mut z, &w0, &v0);
+            linear.step(&mut z, &w0, &v0, &mut ws);
             m.set_column(j, &z);
         }
         m
@@ -295,7 +288,13 @@ pub fn simulate(
     }
     // Deviation of the reference from the operating point it is expressed around.
     let offset = if controller.is_some() { &cfg.y_offset } else { &cfg.u_offset };
-    let w_at = |n: usize| DVector::from_fn(nw, |i, _| reference[i][n] - offset[i]);
+    let set_w = |w: &mut DVector<f64>, n: usize| {
+        for ((wi, r), o) in w.iter_mut().zip(reference).zip(offset.iter()) {
+            *wi = r[n] - o;
+        }
+    };
+    let mut ws = Work::new(&lp);
+    let mut w = DVector::zeros(nw);
 
     let mut z = DVector::zeros(lp.n());
     if let Start::Periodic { period } = cfg.start {
@@ -320,7 +319,8 @@ pub fn simulate(
         let v0 = DVector::zeros(ny);
         let mut zn = DVector::zeros(lp.n());
         for n in 0..period {
-            lp.step(&mut zn, &w_at(n), &v0);
+            set_w(&mut w, n);
+            lp.step(&mut zn, &w, &v0, &mut ws);
         }
         let mn = matrix_power(&m, period);
         let lhs = DMatrix::identity(lp.n(), lp.n()) - mn;
@@ -336,17 +336,13 @@ pub fn simulate(
     let mut u_log = vec![Vec::with_capacity(len); nu];
     let mut y_log = vec![Vec::with_capacity(len); ny];
     let mut v = DVector::zeros(ny);
-    let mut ws = Work::new(&lp);
-    let mut w = DVector::zeros(nw);
     for n in 0..len {
         for (i, rng) in out_noise.iter_mut().enumerate() {
             let s = cfg.output_noise_std[i];
             v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
         }
-        for ((wi, r), o) in w.iter_mut().zip(reference).zip(offset.iter()) {
-            *wi = r[n] - o;
-        }
-        lp.step_in(&mut z, &w, &v, &mut ws);
+        set_w(&mut w, n);
+        lp.step(&mut z, &w, &v, &mut ws);
         let (u, y) = (&ws.u, &ws.y);
         for i in 0..nu {
             let s = cfg.input_noise_std[i];

@@ -784,6 +784,19 @@ mod tests {
                 "{c:?}"
             );
         }
+        // hostile lengths: 200 000 digits (with a compensating exponent) and a huge exponent
+        for c in [
+            format!("1{}e-200000", "0".repeat(200_000)),
+            format!("0.{}1", "0".repeat(200_000)),
+            "1e99999999999999999999".into(),
+        ] {
+            assert_eq!(
+                parse_number(c.as_bytes()).map(f64::to_bits),
+                c.parse::<f64>().ok().map(f64::to_bits),
+                "{} chars",
+                c.len()
+            );
+        }
         let mut state = 0x2545_f491_4f6c_dd1du64;
         for _ in 0..100_000 {
             state ^= state << 13;

@@ -874,3 +874,46 @@ fn weak_input_mask_flags_exactly_the_bins_without_input_power() {
     t.cmd("estimate-frf gapx.csv --fs 50 --period-samples 500 --lines 0.1:0.1:5 --inputs u --outputs y --weak-input 1e9 -o x.json")
         .fails(2, &["weak-input threshold must lie in", "(--weak-input)"], &["x.json"]);
 }
+
+#[test]
+fn a_compressed_record_gives_the_estimate_of_the_plain_one_whatever_its_length() {
+    // the noise bins need the record's periods before the first is complete: a plain CSV gives
+    // them by its last time stamp, a .csv.gz is read once with the design's periods as a guess,
+    // and a record of another length (a guess that fails) is read again with the true count —
+    // either way the same numbers as the plain file
+    let mut t = open_loop_setup(6, "--noise 0.002 --seed 5");
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let rows_per_period = (lines.len() - 1) / 6;
+    let gz = |t: &mut Test, name: &str, body: &str| {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut e, body.as_bytes()).unwrap();
+        t.write(name, e.finish().unwrap());
+    };
+    for (keep, what) in [(6, "the design's 6 periods"), (5, "5 periods"), (4, "4 periods")] {
+        let body = lines[..1 + keep * rows_per_period].join("\n") + "\n";
+        t.write("plain.csv", body.clone());
+        gz(&mut t, "packed.csv.gz", &body);
+        // without a time column the plain file cannot be measured without reading it either
+        let no_t: String = body.lines().map(|l| l.split_once(',').unwrap().1.to_string() + "\n").collect();
+        gz(&mut t, "no-t.csv.gz", &no_t);
+        let base = "--signal sig.json --inputs u --outputs y --method direct --noise-bins 2";
+        let want =
+            t.cmd(&format!("estimate-frf plain.csv {base} -o plain.json")).success().json("plain.json");
+        for (file, extra) in [("packed.csv.gz", ""), ("no-t.csv.gz", " --fs 50")] {
+            let got =
+                t.cmd(&format!("estimate-frf {file} {base}{extra} -o got.json")).success().json("got.json");
+            for key in ["re", "im", "std", "dof"] {
+                assert_eq!(got[key], want[key], "{file}, {what}: {key}");
+            }
+        }
+    }
+    // a record that is not a whole number of periods is still refused, naming the file
+    let body = lines[..1 + 4 * rows_per_period + 7].join("\n") + "\n";
+    gz(&mut t, "odd.csv.gz", &body);
+    t.cmd("estimate-frf odd.csv.gz --signal sig.json --inputs u --outputs y --noise-bins 2 -o x.json").fails(
+        1,
+        &["odd.csv.gz", "not a whole number of periods"],
+        &["x.json"],
+    );
+}

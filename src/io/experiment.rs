@@ -50,6 +50,20 @@ pub trait ExperimentSource {
     /// A file that cannot be read to the end.
     fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize>;
 
+    /// The number of data rows where the source knows it without reading the record (the last
+    /// time stamp of a plain CSV, an index), else `None`; a `Some` equals what
+    /// [`ExperimentSource::count_rows`] returns.
+    fn rows_without_reading(&mut self, _columns: &[usize], _fs_hz: Option<f64>) -> Option<usize> {
+        None
+    }
+
+    /// Start again from the first row: the next [`ExperimentSource::stream`] reads the whole
+    /// record once more (a second pass, e.g. when a guessed row count proved wrong).
+    ///
+    /// # Errors
+    /// A file that can no longer be opened or whose header changed.
+    fn restart(&mut self) -> Result<()>;
+
     /// The sample rate the first time stamps give (`1/(t₁ − t₀)`, snapped to 10 significant
     /// digits where that is within 1e-9), without reading the record; `None` where the source
     /// cannot tell (no time column, fewer than two rows in reach). [`ExperimentSource::stream`]

@@ -1032,6 +1032,13 @@ impl ExperimentSource for McapSource {
         let (wanted, _) = self.prepare(columns)?;
         Ok(self.channel_samples(wanted[0]).times.len())
     }
+    fn rows_without_reading(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Option<usize> {
+        // the samples are held once read: counting them reads nothing more
+        self.count_rows(columns, fs_hz).ok()
+    }
+    fn restart(&mut self) -> Result<()> {
+        Ok(()) // `stream` replays the samples held
+    }
     fn sha256_hex(&mut self) -> Result<String> {
         if self.sha256.is_none() {
             self.sha256 = Some(super::sha256_file(&self.path)?);

@@ -38,6 +38,9 @@ pub struct Excitation {
     pub zipper_owners: Option<Vec<Option<usize>>>,
     /// Where it came from (a signal file), for messages.
     pub source: String,
+    /// Periods a record of the design holds (the signal file's `periods`): a guess of a
+    /// record's length that is checked as it is read, never trusted (`None`: unknown).
+    pub periods: Option<usize>,
 }
 
 impl Excitation {
@@ -53,6 +56,7 @@ impl Excitation {
             detection: s.detection_lines.k.clone(),
             zipper_owners: owners,
             source: source.into(),
+            periods: Some(s.periods),
         }
     }
 
@@ -73,6 +77,7 @@ impl Excitation {
             detection: Vec::new(),
             zipper_owners: None,
             source: String::new(),
+            periods: None,
         })
     }
 }

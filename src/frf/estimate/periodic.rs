@@ -221,53 +221,79 @@ fn collect(
     // the lines, then the non-excited bins next to them (one-period noise, transient check)
     let aux_bins = noise_candidates(ex, ks, 2 * p.noise_bins, p.noise_lines.as_deref())?;
     let all_bins: Vec<usize> = ks.iter().chain(&aux_bins).copied().collect();
-    let mut collector = PeriodCollector::new(n, &all_bins, idx.len(), p.transient_periods, noise_bins);
     let hint = "; with one period per record give --transient-periods 0 (the noise then comes from the non-excited bins)";
+    // the noise bins weight each period by its position in the record, so the number of
+    // periods is needed before the first is complete: known without reading (a plain CSV's last
+    // time stamp, an index), else guessed from the design's periods and checked as the record
+    // is read — a wrong guess costs a second pass with the count the first one gave (a
+    // compressed record is read once when the guess holds, not counted first)
+    let fs_run = Some(fs.unwrap_or(ex.grid.fs_hz));
+    let mut rows_known: Option<(usize, bool)> = None; // (rows, exact)
     if noise_bins > 0 {
-        // the noise bins weight each period by its position in the record: count first
-        let rows = src.count_rows(&idx, Some(fs.unwrap_or(ex.grid.fs_hz)))?;
-        if rows % n != 0 {
-            return Err(Error::data(format!(
-                "{name}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
-                rows / n,
-                rows % n
-            )));
+        rows_known = match src.rows_without_reading(&idx, fs_run) {
+            Some(rows) => Some((rows, true)),
+            None => match ex.periods.filter(|&periods| periods > p.transient_periods) {
+                Some(periods) => periods.checked_mul(n).map(|rows| (rows, false)),
+                None => None,
+            },
+        };
+        if rows_known.is_none() {
+            rows_known = Some((src.count_rows(&idx, fs_run)?, true));
         }
-        let kept = (rows / n).saturating_sub(p.transient_periods);
-        if kept < 1 {
-            return Err(Error::data(format!(
-                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
-                rows / n,
-                p.transient_periods,
-                if rows / n == 1 { hint } else { "" }
-            ))
-            .with_field("transient_periods"));
-        }
-        collector.set_kept_periods(kept);
     }
-    let mut extra_collector =
-        (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), p.transient_periods, 0));
     // the operating-point columns ride along after the estimator's columns
     let mut all_idx = idx.clone();
     for c in &p.op_mean {
         all_idx.push(src.column_index(c)?);
     }
     let skip_rows = p.transient_periods * n;
-    let (mut row_no, mut op_sums) = (0usize, vec![0.0; p.op_mean.len()]);
-    let timing = src.stream(&all_idx, Some(fs.unwrap_or(ex.grid.fs_hz)), &mut |row| {
-        let (signals, op_values) = row.split_at(idx.len());
-        collector.push(signals);
-        if let Some(x) = extra_collector.as_mut() {
-            x.push(signals);
-        }
-        if row_no >= skip_rows {
-            for (s, v) in op_sums.iter_mut().zip(op_values) {
-                *s += v;
+    let (collector, extra_collector, timing, row_no, op_sums) = loop {
+        let mut collector = PeriodCollector::new(n, &all_bins, idx.len(), p.transient_periods, noise_bins);
+        if let Some((rows, _)) = rows_known {
+            if rows % n != 0 {
+                return Err(Error::data(format!(
+                    "{name}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
+                    rows / n,
+                    rows % n
+                )));
             }
+            let kept = (rows / n).saturating_sub(p.transient_periods);
+            if kept < 1 {
+                return Err(Error::data(format!(
+                    "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
+                    rows / n,
+                    p.transient_periods,
+                    if rows / n == 1 { hint } else { "" }
+                ))
+                .with_field("transient_periods"));
+            }
+            collector.set_kept_periods(kept);
         }
-        row_no += 1;
-        Ok(())
-    })?;
+        let mut extra_collector =
+            (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), p.transient_periods, 0));
+        let (mut row_no, mut op_sums) = (0usize, vec![0.0; p.op_mean.len()]);
+        let timing = src.stream(&all_idx, fs_run, &mut |row| {
+            let (signals, op_values) = row.split_at(idx.len());
+            collector.push(signals);
+            if let Some(x) = extra_collector.as_mut() {
+                x.push(signals);
+            }
+            if row_no >= skip_rows {
+                for (s, v) in op_sums.iter_mut().zip(op_values) {
+                    *s += v;
+                }
+            }
+            row_no += 1;
+            Ok(())
+        })?;
+        match rows_known {
+            Some((guess, false)) if guess != row_no => {
+                src.restart()?;
+                rows_known = Some((row_no, true));
+            }
+            _ => break (collector, extra_collector, timing, row_no, op_sums),
+        }
+    };
     if ((timing.fs_hz - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-6 {
         return Err(Error::data(format!(
             "{name}: sampled at {} Hz but the excitation is at {} Hz",

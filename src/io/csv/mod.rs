@@ -344,8 +344,21 @@ impl ExperimentSource for CsvSource {
         &self.path
     }
 
-    fn count_rows(&mut self, _columns: &[usize], fs_hz: Option<f64>) -> Result<usize> {
-        if let Some(rows) = fs_hz.and_then(|fs| self.rows_from_time(fs)) {
+    fn rows_without_reading(&mut self, _columns: &[usize], fs_hz: Option<f64>) -> Option<usize> {
+        fs_hz.and_then(|fs| self.rows_from_time(fs))
+    }
+
+    fn restart(&mut self) -> Result<()> {
+        let again = CsvSource::open_with(&self.path, self.time.is_some(), &self.dialect)?;
+        if again.header != self.header {
+            return Err(Error::data(format!("{}: the header changed while the file was read", self.file)));
+        }
+        *self = again;
+        Ok(())
+    }
+
+    fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize> {
+        if let Some(rows) = self.rows_without_reading(columns, fs_hz) {
             return Ok(rows);
         }
         // non-empty lines after the header, on a second handle

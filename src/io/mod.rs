@@ -24,6 +24,7 @@ pub mod mcap;
 pub mod model_file;
 pub mod names;
 pub mod output;
+pub(crate) mod pipeline;
 pub mod signal_file;
 
 pub use output::{OutputSet, abandon_outputs, begin_run, is_stdio, note_input};

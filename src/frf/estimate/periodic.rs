@@ -228,17 +228,14 @@ fn collect(
     // is read — a wrong guess costs a second pass with the count the first one gave (a
     // compressed record is read once when the guess holds, not counted first)
     let fs_run = Some(fs.unwrap_or(ex.grid.fs_hz));
-    let mut rows_known: Option<(usize, bool)> = None; // (rows, exact)
+    let mut rows_known: Option<usize> = None;
     if noise_bins > 0 {
-        rows_known = match src.rows_without_reading(&idx, fs_run) {
-            Some(rows) => Some((rows, true)),
-            None => match ex.periods.filter(|&periods| periods > p.transient_periods) {
-                Some(periods) => periods.checked_mul(n).map(|rows| (rows, false)),
-                None => None,
-            },
-        };
+        rows_known = src.rows_without_reading(&idx, fs_run).or_else(|| {
+            let periods = ex.periods.filter(|&periods| periods > p.transient_periods)?;
+            periods.checked_mul(n)
+        });
         if rows_known.is_none() {
-            rows_known = Some((src.count_rows(&idx, fs_run)?, true));
+            rows_known = Some(src.count_rows(&idx, fs_run)?);
         }
     }
     // the operating-point columns ride along after the estimator's columns
@@ -247,27 +244,11 @@ fn collect(
         all_idx.push(src.column_index(c)?);
     }
     let skip_rows = p.transient_periods * n;
+    let mut second_pass = false;
     let (collector, extra_collector, timing, row_no, op_sums) = loop {
         let mut collector = PeriodCollector::new(n, &all_bins, idx.len(), p.transient_periods, noise_bins);
-        if let Some((rows, _)) = rows_known {
-            if rows % n != 0 {
-                return Err(Error::data(format!(
-                    "{name}: {rows} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
-                    rows / n,
-                    rows % n
-                )));
-            }
-            let kept = (rows / n).saturating_sub(p.transient_periods);
-            if kept < 1 {
-                return Err(Error::data(format!(
-                    "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
-                    rows / n,
-                    p.transient_periods,
-                    if rows / n == 1 { hint } else { "" }
-                ))
-                .with_field("transient_periods"));
-            }
-            collector.set_kept_periods(kept);
+        if let Some(rows) = rows_known {
+            collector.set_kept_periods((rows / n).saturating_sub(p.transient_periods).max(1));
         }
         let mut extra_collector =
             (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), p.transient_periods, 0));
@@ -286,10 +267,29 @@ fn collect(
             row_no += 1;
             Ok(())
         })?;
+        // the record's length as read (after the stream: a dropped sample or a timing error
+        // is named as such, not as a length); without noise bins the collector checks it
+        if rows_known.is_some() && row_no % n != 0 {
+            return Err(Error::data(format!(
+                "{name}: {row_no} rows are not a whole number of periods of {n} samples ({} periods and {} samples); trim the record or check the period",
+                row_no / n,
+                row_no % n
+            )));
+        }
+        if rows_known.is_some() && row_no / n <= p.transient_periods {
+            return Err(Error::data(format!(
+                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
+                row_no / n,
+                p.transient_periods,
+                if row_no / n == 1 { hint } else { "" }
+            ))
+            .with_field("transient_periods"));
+        }
         match rows_known {
-            Some((guess, false)) if guess != row_no => {
+            Some(guess) if guess != row_no && !second_pass => {
                 src.restart()?;
-                rows_known = Some((row_no, true));
+                rows_known = Some(row_no);
+                second_pass = true;
             }
             _ => break (collector, extra_collector, timing, row_no, op_sums),
         }

@@ -102,112 +102,63 @@ fn parse_line(
 /// Stream the data of `input` (after `pending`, the bytes read past the header) through
 /// `sink`, one parsed chunk at a time in file order. A sink error stops the reading.
 ///
-/// A pipeline of threads: one reads chunks of whole lines, up to four parse them, and the
-/// calling thread hands the parsed rows to `sink` in file order while the next chunks are read
-/// and parsed; channels of twice the worker count bound the memory. (Not rayon: the sink is
-/// the caller's, not `Send`, and must run beside the parsing; a fork–join batch measured 1.4×
-/// slower on a 10⁶-row file, and blocking a pool worker on a result could deadlock a
-/// one-thread pool.)
+/// Through [`crate::io::pipeline::ordered`]: one thread reads chunks of whole lines, up to four
+/// parse them, and the calling thread hands the parsed rows to `sink` in file order while the
+/// next chunks are read and parsed.
 pub(super) fn stream_chunks(
     input: &mut (dyn Read + Send),
     pending: Vec<u8>,
     layout: &Layout,
     sink: &mut dyn FnMut(&Parsed) -> Result<()>,
 ) -> Result<()> {
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, 4);
     let file = layout.file.as_str();
-    // reader → workers (parse chunks of whole lines) → this thread (in order: the sink)
-    std::thread::scope(|scope| -> Result<()> {
-        let (chunk_tx, chunk_rx) = std::sync::mpsc::sync_channel::<(usize, u64, Vec<u8>)>(2 * workers);
-        let chunk_rx = std::sync::Arc::new(std::sync::Mutex::new(chunk_rx));
-        let (done_tx, done_rx) = std::sync::mpsc::sync_channel::<(usize, Result<Parsed>)>(2 * workers);
-        // parsed chunks' buffers go back to the reader: no fresh allocation (and page faults)
-        // and no copy per chunk
-        let (free_tx, free_rx) = std::sync::mpsc::channel::<Vec<u8>>();
-        let reader = scope.spawn(move || -> Result<()> {
-            let mut carry = pending;
-            let mut line: u64 = 1; // the header
-            let mut index = 0;
-            let mut eof = false;
-            while !eof {
-                let mut data = free_rx.try_recv().unwrap_or_default();
-                data.clear();
-                data.extend_from_slice(&carry);
-                let start = data.len();
-                data.resize(start + CHUNK, 0);
-                let mut filled = start;
-                while filled < data.len() {
-                    let n = input
-                        .read(&mut data[filled..])
-                        .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
-                    if n == 0 {
-                        eof = true;
-                        break;
-                    }
-                    filled += n;
+    // parsed chunks' buffers go back to the reader: no fresh allocation (and page faults) and
+    // no copy per chunk
+    let (free_tx, free_rx) = std::sync::mpsc::channel::<Vec<u8>>();
+    let read = move |send: &mut dyn FnMut((u64, Vec<u8>)) -> bool| -> Result<()> {
+        let mut carry = pending;
+        let mut line: u64 = 1; // the header
+        let mut eof = false;
+        while !eof {
+            let mut data = free_rx.try_recv().unwrap_or_default();
+            data.clear();
+            data.extend_from_slice(&carry);
+            let start = data.len();
+            data.resize(start + CHUNK, 0);
+            let mut filled = start;
+            while filled < data.len() {
+                let n = input
+                    .read(&mut data[filled..])
+                    .map_err(|e| Error::data(format!("{file}: cannot read: {e}")))?;
+                if n == 0 {
+                    eof = true;
+                    break;
                 }
-                data.truncate(filled);
-                let cut = if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
-                carry.clear();
-                carry.extend_from_slice(&data[cut..]);
-                data.truncate(cut);
-                let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
-                if carry.len() > super::MAX_LINE_BYTES {
-                    return Err(super::long_line(file, line + lines_here + 1));
-                }
-                if data.is_empty() {
-                    continue;
-                }
-                if chunk_tx.send((index, line + 1, data)).is_err() {
-                    return Ok(()); // the consumer stopped (an error downstream)
-                }
-                index += 1;
-                line += lines_here;
+                filled += n;
             }
-            Ok(())
-        });
-        let mut pool = Vec::new();
-        for _ in 0..workers {
-            let rx = std::sync::Arc::clone(&chunk_rx);
-            let tx = done_tx.clone();
-            let free = free_tx.clone();
-            pool.push(scope.spawn(move || {
-                loop {
-                    let job = rx.lock().expect("no worker panics while holding the lock").recv();
-                    let Ok((index, first_line, data)) = job else { break };
-                    let parsed = parse_chunk(layout, first_line, &data);
-                    let _ = free.send(data); // the reader may have finished: then it is dropped
-                    if tx.send((index, parsed)).is_err() {
-                        break;
-                    }
-                }
-            }));
-        }
-        // only the workers hold the chunk receiver: once they stop (the consumer stopped early),
-        // the reader's send fails instead of blocking on a full channel for ever
-        drop(chunk_rx);
-        drop(done_tx);
-        drop(free_tx);
-        let mut waiting: std::collections::BTreeMap<usize, Result<Parsed>> =
-            std::collections::BTreeMap::new();
-        let mut next = 0;
-        let mut outcome = Ok(());
-        'consume: for (index, parsed) in done_rx.iter() {
-            waiting.insert(index, parsed);
-            while let Some(parsed) = waiting.remove(&next) {
-                next += 1;
-                if let Err(e) = parsed.and_then(|p| sink(&p)) {
-                    outcome = Err(e);
-                    break 'consume;
-                }
+            data.truncate(filled);
+            let cut = if eof { data.len() } else { memchr::memrchr(b'\n', &data).map_or(0, |i| i + 1) };
+            carry.clear();
+            carry.extend_from_slice(&data[cut..]);
+            data.truncate(cut);
+            let lines_here = memchr::memchr_iter(b'\n', &data).count() as u64;
+            if carry.len() > super::MAX_LINE_BYTES {
+                return Err(super::long_line(file, line + lines_here + 1));
             }
+            if data.is_empty() {
+                continue;
+            }
+            if !send((line + 1, data)) {
+                return Ok(()); // the consumer stopped (an error downstream)
+            }
+            line += lines_here;
         }
-        drop(done_rx); // unblocks workers and reader if we stopped early
-        for w in pool {
-            let _ = w.join();
-        }
-        let read =
-            reader.join().unwrap_or_else(|_| Err(Error::data(format!("{file}: reader thread failed"))));
-        outcome.and(read)
-    })
+        Ok(())
+    };
+    let parse = |(first_line, data): (u64, Vec<u8>)| {
+        let parsed = parse_chunk(layout, first_line, &data);
+        let _ = free_tx.send(data); // the reader may have finished: then it is dropped
+        parsed
+    };
+    crate::io::pipeline::ordered(file, read, parse, &mut |p| sink(&p))
 }

@@ -13,28 +13,37 @@
 //! `{secs, nsecs}` (ROS 1). The time field is not a column.
 //!
 //! **Sample clock.** Each channel that a run reads must be uniformly sampled — every step
-//! within ±1 % of the channel's median step, else the error says whether a sample was dropped
-//! (a step ≥ 1.5×), duplicated (≤ 0.5×) or the timing is irregular — and the channels read
-//! together must share the sample period (1e-6 relative), the number of samples and the start
-//! time within 1 % of a period: then row `k` holds every channel's `k`-th message. Channels a
-//! run does not read are not checked (a log may hold channels at other rates).
+//! within ±1 % of the channel's median step (of its first 1024 steps), else the error
+//! says whether a sample was dropped (a step ≥ 1.5×), duplicated (≤ 0.5×) or the timing is
+//! irregular — and the channels read together must start within 1 % of a period and end with
+//! the same number of samples and mean period (1e-6 relative): then row `k` holds every
+//! channel's `k`-th message. Channels a run does not read are not checked (a log may hold
+//! channels at other rates).
 //!
-//! **Reading.** When the file has a summary with chunk indexes (what the official writers
-//! produce), reads are indexed: the summary lists the channels, the first message of each
-//! gives its fields, and a run decodes only the chunks that hold the channels it reads.
-//! Without one (an unfinished recording, a writer without summary), the file is streamed once
-//! — memory scales with a chunk plus the numeric columns, not the file. Chunks may be
-//! uncompressed, zstd or lz4.
+//! **Reading.** Streamed, as CSV is: each run is one pass over the file in order; the chunks
+//! that may hold the channels it reads are decompressed, checked and decoded on worker threads
+//! (`io::pipeline`) and rows are handed on as soon as every channel has its message, so
+//! memory is a few chunks whatever the record length (for channels that interleave, as
+//! recorders write them). When the file has a summary with chunk indexes (what the official
+//! writers produce), the summary lists the channels and their message counts, the first
+//! message of each gives its fields, and only the chunks that hold the channels a run reads
+//! are decompressed. Without one (an unfinished recording, a writer without summary), a first
+//! pass at open finds the channels, their fields and message counts. Chunks may be
+//! uncompressed, zstd or lz4. Messages are read by `mcap::fields` without a value tree where they
+//! have the common shape, by `serde_json` otherwise.
 //!
-//! **Integrity.** Every file is first checked in one pass, which also gives its SHA-256: the
+//! **Integrity.** Each pass checks the file as it reads it, which also gives its SHA-256: the
 //! magic at both ends, every record length within the file size (a chunk's records within
 //! the larger of the file size and [`DECOMPRESSED_RECORD_LIMIT`], so no length a file claims
-//! is allocated beyond what the input justifies), the CRC of every chunk and of the data and
-//! summary sections where the writer stored one (a CRC of 0 means none). A damaged chunk is
-//! refused naming its byte offset and the channels it holds; a truncated or corrupt file
-//! naming the offset where its last complete record ends (and, streamed, the last good
+//! is allocated beyond what the input justifies), the CRC of every chunk it decompresses and
+//! of the data and summary sections where the writer stored one (a CRC of 0 means none). A
+//! damaged chunk is refused naming its byte offset and the channels it holds (a data-section
+//! CRC failure is traced to its chunk); a truncated or corrupt file naming the offset where its
+//! last complete record ends (and, at the first pass of a file without summary, the last good
 //! message). `--mcap-no-crc` ([`McapOptions::skip_crc`]) skips the CRCs only, to read what is
 //! left of a log known to be damaged.
+
+mod fields;
 
 use super::experiment::{ExperimentSource, Timing};
 use crate::error::{Error, Result};
@@ -43,10 +52,11 @@ use mcap::sans_io::{
     LinearReadEvent, LinearReader, LinearReaderOptions, SummaryReadEvent, SummaryReader, SummaryReaderOptions,
 };
 use serde_json::Value;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// How an MCAP log is read, beyond what the file says.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -58,7 +68,7 @@ pub struct McapOptions {
     pub skip_crc: bool,
 }
 
-/// An MCAP log: its channels, and their samples once read.
+/// An MCAP log: its channels, read by streaming passes.
 pub struct McapSource {
     path: PathBuf,
     time_field: Option<String>,
@@ -73,16 +83,17 @@ pub struct McapSource {
     owner: Vec<usize>,
     /// Channels skipped for their encoding: (topic, encoding).
     skipped: Vec<(String, String)>,
-    /// The summary of an indexed file (`None`: the file was streamed at open).
+    /// The summary of an indexed file (`None`: the file is streamed record by record).
     summary: Option<Box<mcap::Summary>>,
-    /// Each channel's samples once read: all of them at open for a streamed file, on demand
-    /// through the index otherwise.
-    samples: Vec<Option<Samples>>,
-    /// The last set of channels checked for a common clock, and its period in ns.
-    clock: Option<(Vec<usize>, f64)>,
-    sha256: Option<String>,
+    /// Messages of each channel where known without decoding them (the first pass over a file
+    /// without a summary, an indexed file's statistics, or a count made once).
+    counts: Vec<Option<usize>>,
+    /// SHA-256 of the file, from the first pass that read it whole.
+    sha256: std::sync::OnceLock<String>,
     /// Chunks decompressed by indexed reads (a test looks).
-    chunks_read: std::cell::Cell<usize>,
+    chunks_read: AtomicUsize,
+    /// The most messages a stream held at once, waiting for the other channels' (a test looks).
+    peak_queued: AtomicUsize,
 }
 
 /// A JSON channel and its fields.
@@ -92,14 +103,8 @@ struct ChannelInfo {
     /// Column names `topic.a.b` and the keys leading to each.
     fields: Vec<String>,
     paths: Vec<Vec<String>>,
-}
-
-/// One channel's samples.
-struct Samples {
-    /// Time stamps in ns (log time or the time field).
-    times: Vec<i64>,
-    /// One vector per field of the channel.
-    values: Vec<Vec<f64>>,
+    /// The same keys, for reading messages without a value tree.
+    reader: fields::Fields,
 }
 
 /// The numeric leaves under `v`: (column name, path of keys), skipping the time field `skip`.
@@ -141,6 +146,10 @@ fn field_time(v: &Value, field: &str) -> Option<i64> {
     sec.checked_mul(1_000_000_000)?.checked_add(nsec)
 }
 
+/// An error in a message whose number in its channel is not known where it is found (a worker
+/// decodes one chunk): worded once the number is known.
+type Word = Box<dyn FnOnce(usize) -> Error + Send>;
+
 /// Parses messages into a channel's samples.
 struct Decoder<'a> {
     path: &'a Path,
@@ -149,50 +158,91 @@ struct Decoder<'a> {
 
 impl Decoder<'_> {
     /// One message of `topic` parsed, and its time in ns.
-    fn message(&self, topic: &str, data: &[u8], log_time: u64, n: usize) -> Result<(Value, i64)> {
-        let p = self.path.display();
-        let v: Value = serde_json::from_slice(data)
-            .map_err(|e| Error::data(format!("{p}: channel '{topic}', message {n}: invalid JSON: {e}")))?;
+    fn parse(&self, topic: &str, data: &[u8], log_time: u64) -> std::result::Result<(Value, i64), Word> {
+        // the file and topic are formatted only for an error
+        let named = || (self.path.display().to_string(), topic.to_string());
+        let v: Value = match serde_json::from_slice(data) {
+            Ok(v) => v,
+            Err(e) => {
+                let ((p, topic), e) = (named(), e.to_string());
+                return Err(Box::new(move |n| {
+                    Error::data(format!("{p}: channel '{topic}', message {n}: invalid JSON: {e}"))
+                }));
+            }
+        };
         let time = match self.time_field {
-            None => i64::try_from(log_time).map_err(|_| {
-                Error::data(format!("{p}: channel '{topic}', message {n}: log time {log_time} ns out of range"))
-            })?,
-            Some(f) => field_time(&v, f).ok_or_else(|| {
-                Error::data(format!(
-                    "{p}: channel '{topic}', message {n}: no time field '{f}' (a number in seconds or {{sec, nanosec}})"
-                ))
+            None => self.log_time(topic, log_time)?,
+            Some(f) => field_time(&v, f).ok_or_else(|| -> Word {
+                let ((p, topic), f) = (named(), f.to_string());
+                Box::new(move |n| {
+                    Error::data(format!(
+                        "{p}: channel '{topic}', message {n}: no time field '{f}' (a number in seconds or {{sec, nanosec}})"
+                    ))
+                })
             })?,
         };
         Ok((v, time))
     }
 
+    /// The log time in ns as a time stamp.
+    fn log_time(&self, topic: &str, log_time: u64) -> std::result::Result<i64, Word> {
+        i64::try_from(log_time).map_err(|_| -> Word {
+            let (p, topic) = (self.path.display().to_string(), topic.to_string());
+            Box::new(move |n| {
+                Error::data(format!(
+                    "{p}: channel '{topic}', message {n}: log time {log_time} ns out of range"
+                ))
+            })
+        })
+    }
+
     /// The channel `id`/`topic` with the fields of its first message `data`.
     fn channel(&self, id: u16, topic: &str, data: &[u8], log_time: u64) -> Result<ChannelInfo> {
-        let (v, _) = self.message(topic, data, log_time, 1)?;
+        let (v, _) = self.parse(topic, data, log_time).map_err(|word| word(1))?;
         let skip = self.time_field.map(|f| format!("{topic}.{f}"));
         let mut leaves = Vec::new();
         flatten(topic, &mut Vec::new(), &v, skip.as_deref(), &mut leaves);
-        let (fields, paths) = leaves.into_iter().unzip();
-        Ok(ChannelInfo { id, topic: topic.to_string(), fields, paths })
+        let (fields, paths): (Vec<String>, Vec<Vec<String>>) = leaves.into_iter().unzip();
+        let reader = fields::Fields::new(&paths);
+        Ok(ChannelInfo { id, topic: topic.to_string(), fields, paths, reader })
     }
 
-    /// Append one message of channel `c` to `s`.
-    fn push(&self, c: &ChannelInfo, s: &mut Samples, data: &[u8], log_time: u64) -> Result<()> {
-        let row = s.times.len() + 1;
-        let (v, time) = self.message(&c.topic, data, log_time, row)?;
-        for ((f, path), col) in c.fields.iter().zip(&c.paths).zip(s.values.iter_mut()) {
-            let p = self.path.display();
-            let leaf = path.iter().try_fold(&v, |x, k| x.get(k)).ok_or_else(|| {
-                Error::data(format!("{p}: channel '{}', message {row}: no field '{f}'", c.topic))
-            })?;
-            // JSON numbers are finite; null (a NaN written by some loggers) or text is refused
-            let x = leaf.as_f64().ok_or_else(|| {
-                Error::data(format!("{p}: column '{f}', row {row}: {leaf} is not a number"))
-            })?;
-            col.push(x);
+    /// Append the fields of one message of channel `c` to `values`; its time in ns.
+    fn decode(
+        &self,
+        c: &ChannelInfo,
+        data: &[u8],
+        log_time: u64,
+        values: &mut Vec<f64>,
+    ) -> std::result::Result<i64, Word> {
+        // the common shape without a value tree; anything else (and every error) by serde_json
+        if self.time_field.is_none() && c.reader.read(data, values).is_some() {
+            return self.log_time(&c.topic, log_time);
         }
-        s.times.push(time);
-        Ok(())
+        let (v, time) = self.parse(&c.topic, data, log_time)?;
+        let before = values.len();
+        for (f, path) in c.fields.iter().zip(&c.paths) {
+            let p = self.path.display().to_string();
+            let Some(leaf) = path.iter().try_fold(&v, |x, k| x.get(k)) else {
+                values.truncate(before);
+                let (f, topic) = (f.clone(), c.topic.clone());
+                return Err(Box::new(move |n| {
+                    Error::data(format!("{p}: channel '{topic}', message {n}: no field '{f}'"))
+                }));
+            };
+            // JSON numbers are finite; null (a NaN written by some loggers) or text is refused
+            match leaf.as_f64() {
+                Some(x) => values.push(x),
+                None => {
+                    values.truncate(before);
+                    let (f, leaf) = (f.clone(), leaf.to_string());
+                    return Err(Box::new(move |n| {
+                        Error::data(format!("{p}: column '{f}', row {n}: {leaf} is not a number"))
+                    }));
+                }
+            }
+        }
+        Ok(time)
     }
 }
 
@@ -493,8 +543,22 @@ fn chunk_records(
     drive(&mut reader, &mut input, 0, &mut |_, opcode, data| on(opcode, data))
 }
 
-/// The message record `body`: (channel id, log time, data).
+/// Why the chunk whose body is `body` cannot be read (decompression, record lengths, CRC
+/// unless `skip_crc`), or `None` for a sound one.
+fn chunk_damage(body: &[u8], limit: usize, skip_crc: bool) -> Option<Fail> {
+    chunk_records(body, limit, skip_crc, &mut |_, _| Ok(())).err()
+}
+
+/// The message record `body`: (channel id, log time, data). Read by hand — channel id (u16),
+/// sequence (u32), log time and publish time (u64), then the data, little-endian (MCAP spec,
+/// Message) — as the mcap crate's parser costs more than decoding the message; a body shorter
+/// than its fixed fields goes to the crate for its error.
 fn message_of(body: &[u8]) -> std::result::Result<(u16, u64, std::borrow::Cow<'_, [u8]>), Fail> {
+    if body.len() >= 22 {
+        let id = u16::from_le_bytes([body[0], body[1]]);
+        let log_time = u64::from_le_bytes(body[6..14].try_into().expect("8 bytes"));
+        return Ok((id, log_time, std::borrow::Cow::Borrowed(&body[22..])));
+    }
     match mcap::read::parse_record(op::MESSAGE, body) {
         Ok(Record::Message { header, data }) => Ok((header.channel_id, header.log_time, data)),
         Ok(_) => unreachable!("parsed as a message"),
@@ -563,35 +627,15 @@ impl McapSource {
             owner: Vec::new(),
             skipped: Vec::new(),
             summary: None,
-            samples: Vec::new(),
-            clock: None,
-            sha256: None,
-            chunks_read: Default::default(),
+            counts: Vec::new(),
+            sha256: std::sync::OnceLock::new(),
+            chunks_read: AtomicUsize::new(0),
+            peak_queued: AtomicUsize::new(0),
         };
         match read_summary(&mut file) {
+            // the file's structure (magic, lengths, the data and summary CRCs), hash and the
+            // chunks a run reads are checked by each pass over it
             Some(summary) => {
-                // the whole file checked (magic, lengths, every chunk's CRC, the data and
-                // summary CRCs) and hashed in one pass; later only the chunks a run needs are
-                // decoded
-                let (limit, skip_crc) = (record_limit(size, true), src.skip_crc);
-                let topic = |id: &u16| {
-                    summary.channels.get(id).map_or_else(|| format!("id {id}"), |c| c.topic.clone())
-                };
-                let sha = scan(path, skip_crc, &mut |offset, opcode, body| {
-                    if opcode != op::CHUNK || skip_crc {
-                        return Ok(());
-                    }
-                    let mut seen = BTreeSet::new();
-                    chunk_records(body, limit, false, &mut |opcode, body| {
-                        if opcode == op::MESSAGE {
-                            seen.insert(message_of(body)?.0);
-                        }
-                        Ok(())
-                    })
-                    .map_err(|f| chunk_error(path, offset, f, seen.iter().map(topic).collect()))
-                })
-                .map_err(|f| src.failed(f, ""))?;
-                src.sha256 = Some(sha);
                 src.open_indexed(file, summary)?;
             }
             None => src.open_streamed()?,
@@ -624,6 +668,28 @@ impl McapSource {
         }
     }
 
+    /// The first chunk of the file that fails decompression or its CRC (a pass that
+    /// decompresses every chunk), named with the channels it holds.
+    fn damaged_chunk(&self, summary: &mcap::Summary) -> Option<Fail> {
+        let (path, limit) = (&self.path, record_limit(self.size, true));
+        let topic =
+            |id: &u16| summary.channels.get(id).map_or_else(|| format!("id {id}"), |c| c.topic.clone());
+        scan(path, true, &mut |offset, opcode, body| {
+            if opcode != op::CHUNK {
+                return Ok(());
+            }
+            let mut seen = BTreeSet::new();
+            chunk_records(body, limit, false, &mut |opcode, body| {
+                if opcode == op::MESSAGE {
+                    seen.insert(message_of(body)?.0);
+                }
+                Ok(())
+            })
+            .map_err(|f| chunk_error(path, offset, f, seen.iter().map(topic).collect()))
+        })
+        .err()
+    }
+
     /// The channels skipped for their encoding, each as "channel 'T' has message encoding 'E'".
     fn skipped(&self) -> Vec<String> {
         self.skipped.iter().map(|(t, e)| format!("channel '{t}' has message encoding '{e}'")).collect()
@@ -633,7 +699,8 @@ impl McapSource {
         Decoder { path: &self.path, time_field: self.time_field.as_deref() }
     }
 
-    /// The fields of every JSON channel from its first message, through the summary.
+    /// The fields of every JSON channel from its first message, through the summary; message
+    /// counts from its statistics where it has them.
     fn open_indexed(&mut self, mut file: File, summary: mcap::Summary) -> Result<()> {
         let mut ids: Vec<u16> = summary.channels.keys().copied().collect();
         ids.sort_unstable();
@@ -652,17 +719,25 @@ impl McapSource {
                 self.channels.push(info);
             }
         }
-        self.samples = self.channels.iter().map(|_| None).collect();
+        let stats = summary.stats.as_ref();
+        self.counts = self
+            .channels
+            .iter()
+            .map(|c| {
+                stats.and_then(|s| s.channel_message_counts.get(&c.id)).and_then(|&n| usize::try_from(n).ok())
+            })
+            .collect();
         self.summary = Some(Box::new(summary));
         Ok(())
     }
 
-    /// Stream the whole file once, keeping every JSON channel's samples.
+    /// A file without a summary: one pass over it (checked, hashed, chunks decompressed) finds
+    /// the channels, the fields of each JSON channel's first message and the messages per channel.
     fn open_streamed(&mut self) -> Result<()> {
         let mut stream = Stream {
             decoder: Decoder { path: &self.path, time_field: self.time_field.as_deref() },
             known: BTreeMap::new(),
-            loaded: Vec::new(),
+            found: Vec::new(),
             skipped: Vec::new(),
             count: 0,
             last_time: None,
@@ -681,62 +756,16 @@ impl McapSource {
             stream.count,
             stream.last_time.map_or("none".to_string(), |t| format!("log time {t} ns"))
         );
-        let Stream { mut loaded, skipped, .. } = stream;
-        self.sha256 = Some(result.map_err(|f| self.failed(f, &progress))?);
+        let Stream { mut found, skipped, .. } = stream;
+        let _ = self.sha256.set(result.map_err(|f| self.failed(f, &progress))?);
         self.skipped = skipped;
-        loaded.retain(|(_, info, _)| !info.fields.is_empty());
-        loaded.sort_by_key(|(id, _, _)| *id);
-        for (_, info, s) in loaded {
+        found.retain(|(_, info, _)| !info.fields.is_empty());
+        found.sort_by_key(|(id, _, _)| *id);
+        for (_, info, n) in found {
             self.channels.push(info);
-            self.samples.push(Some(s));
+            self.counts.push(Some(n));
         }
         Ok(())
-    }
-
-    /// Make sure the channels holding `columns` are read (through the index for those not read
-    /// yet) and share one clock; returns those channels (ascending) and the period in ns. The
-    /// check runs once per set of channels (`count_rows` then `stream` read and check once).
-    fn prepare(&mut self, columns: &[usize]) -> Result<(Vec<usize>, f64)> {
-        let wanted = self.channels_of(columns);
-        let missing: Vec<usize> = wanted.iter().copied().filter(|&k| self.samples[k].is_none()).collect();
-        if !missing.is_empty() {
-            for (k, s) in missing.iter().zip(self.read_indexed(&missing)?) {
-                self.samples[*k] = Some(s);
-            }
-        }
-        if let Some((w, dt)) = &self.clock
-            && *w == wanted
-        {
-            return Ok((wanted, *dt));
-        }
-        let dt = self.common_clock(&wanted)?;
-        self.clock = Some((wanted.clone(), dt));
-        Ok((wanted, dt))
-    }
-
-    /// The samples of channels `wanted` (indices into `channels`), read through the index.
-    fn read_indexed(&self, wanted: &[usize]) -> Result<Vec<Samples>> {
-        let Some(summary) = &self.summary else {
-            unreachable!("a streamed file holds every channel's samples from the start")
-        };
-        let mut file = File::open(&self.path).map_err(|e| Error::io(&self.path, "read", &e))?;
-        let mut out: Vec<Samples> = wanted
-            .iter()
-            .map(|&k| Samples { times: Vec::new(), values: vec![Vec::new(); self.channels[k].fields.len()] })
-            .collect();
-        let ids: BTreeSet<u16> = wanted.iter().map(|&k| self.channels[k].id).collect();
-        let decoder = self.decoder();
-        indexed_messages(self, &mut file, summary, &ids, &mut |id, data, log_time| {
-            let j = wanted.iter().position(|&k| self.channels[k].id == id).expect("filtered by channel");
-            decoder.push(&self.channels[wanted[j]], &mut out[j], data, log_time)?;
-            Ok(true)
-        })?;
-        Ok(out)
-    }
-
-    /// The samples of channel `k` (read by [`McapSource::prepare`]).
-    fn channel_samples(&self, k: usize) -> &Samples {
-        self.samples[k].as_ref().expect("prepared")
     }
 
     /// The channels (ascending) holding `columns`; the first channel for none.
@@ -750,67 +779,400 @@ impl McapSource {
         wanted
     }
 
-    /// Sample period (ns) of one channel, after the uniformity check (module doc).
-    fn period(&self, k: usize, s: &Samples) -> Result<f64> {
-        let p = self.path.display();
-        let topic = &self.channels[k].topic;
-        let t = &s.times;
-        if t.len() < 2 {
-            return Err(Error::data(format!("{p}: channel '{topic}' has fewer than two messages")));
-        }
-        let d: Vec<i128> = t.windows(2).map(|w| w[1] as i128 - w[0] as i128).collect();
-        let mut sorted = d.clone();
-        sorted.sort_unstable();
-        let med = sorted[sorted.len() / 2] as f64;
-        if med <= 0.0 {
-            return Err(Error::data(format!("{p}: channel '{topic}': time stamps do not increase")));
-        }
-        for (k, dk) in d.into_iter().enumerate() {
-            let r = dk as f64 / med;
-            if (r - 1.0).abs() > 0.01 {
-                let at = t[k] as f64 * 1e-9;
-                let what = if r >= 1.5 {
-                    format!("{} sample(s) dropped", (r - 1.0).round())
-                } else if r <= 0.5 {
-                    "a duplicated sample".to_string()
-                } else {
-                    format!("non-uniform timing (step {:.4} of the median {:.6} s)", r, med * 1e-9)
-                };
-                return Err(Error::data(format!(
-                    "{p}: channel '{topic}', after message {} (t = {at} s): {what}",
-                    k + 1
-                )));
-            }
-        }
-        Ok((t[t.len() - 1] as i128 - t[0] as i128) as f64 / (t.len() - 1) as f64)
+    /// One pass over the messages of channels `wanted` (indices into `channels`): the file is
+    /// read once in order (checked and hashed as it goes), the chunks that may hold a wanted
+    /// channel (by the index when there is one) are decompressed, checked and decoded on worker
+    /// threads, and `consume` gets each chunk's [`Batch`] in file order. With `count_only` the
+    /// messages are counted, not decoded.
+    fn pass(
+        &self,
+        wanted: &[usize],
+        count_only: bool,
+        consume: &mut dyn FnMut(Batch) -> Result<()>,
+    ) -> Result<()> {
+        let ids: Vec<u16> = wanted.iter().map(|&k| self.channels[k].id).collect();
+        let work = |job: Job| self.decode_job(job, wanted, &ids, count_only);
+        let what = self.path.display().to_string();
+        let index = match &self.summary {
+            Some(summary) => Some(self.wanted_chunks(summary, &ids.iter().copied().collect())?),
+            None => None,
+        };
+        super::pipeline::ordered(&what, |send| self.records(index, send), work, consume)
     }
 
-    /// Check that the channels `wanted` (read) share one clock; its period in ns.
-    fn common_clock(&self, wanted: &[usize]) -> Result<f64> {
-        let p = self.path.display();
-        let (k0, first) = (wanted[0], self.channel_samples(wanted[0]));
-        let dt = self.period(k0, first)?;
-        for &k in &wanted[1..] {
-            let c = self.channel_samples(k);
-            let d = self.period(k, c)?;
-            if ((d - dt) / dt).abs() > 1e-6 || c.times.len() != first.times.len() {
+    /// The chunks of the index that may hold channels `ids`: start offset → (length, the
+    /// channels the index says they hold); every one must lie within the file.
+    fn wanted_chunks(
+        &self,
+        summary: &mcap::Summary,
+        ids: &BTreeSet<u16>,
+    ) -> Result<BTreeMap<u64, (u64, Vec<u16>)>> {
+        let mut out = BTreeMap::new();
+        for c in index_of(summary, ids) {
+            let (start, len) = (c.chunk_start_offset, c.chunk_length);
+            let inside = start.checked_add(len).is_some_and(|end| end <= self.size);
+            if len < 9 || !inside {
                 return Err(Error::data(format!(
-                    "{p}: channel '{}' ({} samples every {} s) does not share the clock of '{}' ({} samples every {} s)",
-                    self.channels[k].topic,
-                    c.times.len(),
-                    d * 1e-9,
-                    self.channels[k0].topic,
-                    first.times.len(),
-                    dt * 1e-9
+                    "{}: corrupt MCAP: the chunk index points to {len} bytes at byte {start}, outside the file ({} bytes)",
+                    self.path.display(),
+                    self.size
                 )));
             }
-            let off = (c.times[0] as f64 - first.times[0] as f64).abs();
+            out.insert(start, (len, c.message_index_offsets.keys().copied().collect()));
+        }
+        Ok(out)
+    }
+
+    /// Every record of the file in order, as jobs: the chunks in `index` (every chunk without
+    /// one), and without an index the messages between chunks in jobs of up to 1 MiB. The
+    /// file's hash is kept; a chunk the index names but the file does not hold is refused.
+    fn records(
+        &self,
+        mut index: Option<BTreeMap<u64, (u64, Vec<u16>)>>,
+        send: &mut dyn FnMut(Job) -> bool,
+    ) -> Result<()> {
+        const LOOSE: usize = 1 << 20;
+        let (mut loose, mut bytes, mut stopped) = (Vec::new(), 0usize, false);
+        let result = scan(&self.path, self.skip_crc, &mut |offset, opcode, body| {
+            let chunk = match (&mut index, opcode) {
+                (_, op::CHUNK) => true,
+                (None, op::MESSAGE) => {
+                    loose.push(body.to_vec());
+                    bytes += body.len();
+                    false
+                }
+                _ => false,
+            };
+            if (chunk || bytes > LOOSE) && !loose.is_empty() {
+                stopped = !send(Job::Loose(std::mem::take(&mut loose)));
+                bytes = 0;
+            }
+            let held = match &mut index {
+                None => Some(Vec::new()),
+                Some(ix) => match ix.get(&offset) {
+                    Some((len, _)) if *len == body.len() as u64 + 9 => {
+                        ix.remove(&offset).map(|(_, held)| held)
+                    }
+                    _ => None,
+                },
+            };
+            if let Some(held) = held.filter(|_| chunk && !stopped) {
+                self.chunks_read.fetch_add(1, Ordering::Relaxed);
+                stopped = !send(Job::Chunk { offset, data: body.to_vec(), held });
+            }
+            if stopped { Err(Fail::Other(Error::data("stopped"))) } else { Ok(()) }
+        });
+        if stopped {
+            return Ok(()); // the consumer stopped: its error is the one reported
+        }
+        match result {
+            Ok(sha) => {
+                let _ = self.sha256.set(sha);
+            }
+            // damaged: every chunk checked to name the one that is (the data section's CRC
+            // covers them all)
+            Err(f) => {
+                let named = self.summary.as_ref().and_then(|s| self.damaged_chunk(s));
+                return Err(self.failed(named.unwrap_or(f), ""));
+            }
+        }
+        if let Some((start, (len, _))) = index.and_then(|ix| ix.into_iter().next()) {
+            return Err(Error::data(format!(
+                "{}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes",
+                self.path.display()
+            )));
+        }
+        if !loose.is_empty() {
+            send(Job::Loose(loose));
+        }
+        Ok(())
+    }
+
+    /// Decompress, check and decode one job (on a worker thread).
+    fn decode_job(&self, job: Job, wanted: &[usize], ids: &[u16], count_only: bool) -> Result<Batch> {
+        let mut batch = Batch {
+            times: vec![Vec::new(); wanted.len()],
+            values: vec![Vec::new(); wanted.len()],
+            counts: vec![0; wanted.len()],
+            late: None,
+        };
+        let decoder = self.decoder();
+        let mut seen = BTreeSet::new();
+        let mut on = |opcode: u8, body: &[u8]| -> std::result::Result<(), Fail> {
+            if opcode != op::MESSAGE {
+                return Ok(());
+            }
+            let (id, log_time, data) = message_of(body)?;
+            seen.insert(id);
+            let Some(j) = ids.iter().position(|&i| i == id) else { return Ok(()) };
+            batch.counts[j] += 1;
+            if count_only {
+                return Ok(());
+            }
+            match decoder.decode(&self.channels[wanted[j]], &data, log_time, &mut batch.values[j]) {
+                Ok(t) => {
+                    batch.times[j].push(t);
+                    Ok(())
+                }
+                Err(word) => {
+                    batch.late = Some((j, batch.counts[j] - 1, word));
+                    Err(Fail::Other(Error::data("a message could not be decoded")))
+                }
+            }
+        };
+        let walked = match &job {
+            Job::Chunk { data, .. } => {
+                chunk_records(&data[..], record_limit(self.size, true), self.skip_crc, &mut on)
+            }
+            Job::Loose(messages) => messages.iter().try_for_each(|m| on(op::MESSAGE, m)),
+        };
+        let walked = match (&job, walked) {
+            // a message refused in a damaged chunk: the damage is the error
+            (Job::Chunk { data, .. }, Err(f)) if batch.late.is_some() => {
+                match chunk_damage(&data[..], record_limit(self.size, true), self.skip_crc) {
+                    Some(damage) => Err(damage),
+                    None => Err(f),
+                }
+            }
+            (_, walked) => walked,
+        };
+        if let Err(f) = walked {
+            if let (Fail::Other(_), Some(_)) = (&f, &batch.late) {
+                return Ok(batch); // the consumer words the error with the message's number
+            }
+            let f = match job {
+                Job::Chunk { offset, held, .. } => {
+                    let topic = |id: &u16| {
+                        self.summary
+                            .as_ref()
+                            .and_then(|s| s.channels.get(id).map(|c| c.topic.clone()))
+                            .or_else(|| self.channels.iter().find(|c| c.id == *id).map(|c| c.topic.clone()))
+                            .unwrap_or_else(|| format!("id {id}"))
+                    };
+                    let held: BTreeSet<u16> = held.into_iter().chain(seen.iter().copied()).collect();
+                    chunk_error(&self.path, offset, f, held.iter().map(topic).collect())
+                }
+                Job::Loose(_) => f,
+            };
+            return Err(self.failed(f, ""));
+        }
+        Ok(batch)
+    }
+}
+
+/// The chunk index entries that may hold one of channels `ids`, in file order.
+fn index_of<'s>(summary: &'s mcap::Summary, ids: &BTreeSet<u16>) -> Vec<&'s mcap::records::ChunkIndex> {
+    let mut chunks: Vec<&mcap::records::ChunkIndex> = summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| {
+            c.message_index_offsets.is_empty() || c.message_index_offsets.keys().any(|id| ids.contains(id))
+        })
+        .collect();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    chunks
+}
+
+/// Work for a decoding thread.
+enum Job {
+    /// A chunk record's body at byte `offset`, which the index says holds channels `held`.
+    Chunk { offset: u64, data: Vec<u8>, held: Vec<u16> },
+    /// Message records outside chunks (bodies).
+    Loose(Vec<Vec<u8>>),
+}
+
+/// The wanted channels' messages of one job, by position in the wanted list.
+struct Batch {
+    /// Time stamps (ns) per channel.
+    times: Vec<Vec<i64>>,
+    /// Field values per channel, message after message.
+    values: Vec<Vec<f64>>,
+    /// Messages per channel (decoded or, counting only, seen).
+    counts: Vec<usize>,
+    /// A message that could not be decoded: (channel, its index in this batch, the error);
+    /// the messages before it are in the batch.
+    late: Option<(usize, usize, Word)>,
+}
+
+/// Steps of a channel's first messages that set its median step (module doc).
+const CLOCK_HEAD: usize = 1024;
+
+/// One channel of a stream: its messages waiting to become rows, and its clock check.
+struct Lane {
+    topic: String,
+    width: usize,
+    times: VecDeque<i64>,
+    values: VecDeque<f64>,
+    /// Messages received so far.
+    received: usize,
+    /// The first messages' times until the median step is known.
+    head: Vec<i64>,
+    /// Median step in ns, once known (every queued message is checked then).
+    median: Option<f64>,
+    first: i64,
+    last: i64,
+}
+
+impl Lane {
+    /// Check the step from the previous message (index `k` of the steps) against the median.
+    fn check(&self, p: &str, k: usize, prev: i64, t: i64, med: f64) -> Result<()> {
+        let r = (t as i128 - prev as i128) as f64 / med;
+        if (r - 1.0).abs() > 0.01 {
+            let at = prev as f64 * 1e-9;
+            let what = if r >= 1.5 {
+                format!("{} sample(s) dropped", (r - 1.0).round())
+            } else if r <= 0.5 {
+                "a duplicated sample".to_string()
+            } else {
+                format!("non-uniform timing (step {:.4} of the median {:.6} s)", r, med * 1e-9)
+            };
+            return Err(Error::data(format!(
+                "{p}: channel '{}', after message {} (t = {at} s): {what}",
+                self.topic,
+                k + 1
+            )));
+        }
+        Ok(())
+    }
+
+    /// Set the median step from the first messages and check their steps.
+    fn start_clock(&mut self, p: &str) -> Result<()> {
+        let t = &self.head;
+        if t.len() < 2 {
+            return Err(Error::data(format!("{p}: channel '{}' has fewer than two messages", self.topic)));
+        }
+        let mut d: Vec<i128> = t.windows(2).map(|w| w[1] as i128 - w[0] as i128).collect();
+        d.sort_unstable();
+        let med = d[d.len() / 2] as f64;
+        if med <= 0.0 {
+            return Err(Error::data(format!("{p}: channel '{}': time stamps do not increase", self.topic)));
+        }
+        for (k, w) in t.windows(2).enumerate() {
+            self.check(p, k, w[0], w[1], med)?;
+        }
+        self.median = Some(med);
+        self.head = Vec::new();
+        Ok(())
+    }
+
+    /// Take one message (time `t`, its fields `values`).
+    fn push(&mut self, p: &str, t: i64, values: &[f64]) -> Result<()> {
+        if self.received == 0 {
+            self.first = t;
+        }
+        match self.median {
+            Some(med) => self.check(p, self.received - 1, self.last, t, med)?,
+            None => self.head.push(t),
+        }
+        self.received += 1;
+        self.last = t;
+        self.times.push_back(t);
+        self.values.extend(values);
+        if self.median.is_none() && self.head.len() > CLOCK_HEAD {
+            self.start_clock(p)?;
+        }
+        Ok(())
+    }
+
+    /// Mean sample period in ns (after the clock started).
+    fn period(&self) -> f64 {
+        (self.last as i128 - self.first as i128) as f64 / (self.received - 1) as f64
+    }
+}
+
+/// Rows from the channels' messages as their chunks arrive: row `k` holds every channel's
+/// `k`-th message, handed on once every channel has it and its clock is checked.
+struct Merge<'a> {
+    path: String,
+    lanes: Vec<Lane>,
+    /// (lane, field) of each requested column.
+    at: Vec<(usize, usize)>,
+    row: Vec<f64>,
+    rows: usize,
+    peak: usize,
+    sink: &'a mut dyn FnMut(&[f64]) -> Result<()>,
+}
+
+impl Merge<'_> {
+    fn add(&mut self, batch: Batch) -> Result<()> {
+        for (j, (times, values)) in batch.times.iter().zip(&batch.values).enumerate() {
+            let w = self.lanes[j].width;
+            for (i, &t) in times.iter().enumerate() {
+                self.lanes[j].push(&self.path, t, &values[i * w..(i + 1) * w])?;
+            }
+        }
+        if let Some((j, local, word)) = batch.late {
+            // the messages before it in the batch were taken: it is the channel's next one
+            debug_assert_eq!(batch.times[j].len(), local);
+            return Err(word(self.lanes[j].received + 1));
+        }
+        self.peak = self.peak.max(self.lanes.iter().map(|l| l.times.len()).sum());
+        self.emit()
+    }
+
+    /// Hand on every row all channels have.
+    fn emit(&mut self) -> Result<()> {
+        if self.lanes.iter().any(|l| l.median.is_none()) {
+            return Ok(());
+        }
+        while self.lanes.iter().all(|l| !l.times.is_empty()) {
+            if self.rows == 0 {
+                self.check_start()?;
+            }
+            for (r, &(j, f)) in self.row.iter_mut().zip(&self.at) {
+                *r = self.lanes[j].values[f];
+            }
+            for l in &mut self.lanes {
+                l.times.pop_front();
+                l.values.drain(..l.width);
+            }
+            self.rows += 1;
+            (self.sink)(&self.row)?;
+        }
+        Ok(())
+    }
+
+    /// The channels start together (within 1 % of the first one's period).
+    fn check_start(&self) -> Result<()> {
+        let first = &self.lanes[0];
+        let dt = first.median.unwrap_or(0.0);
+        for l in &self.lanes[1..] {
+            let off = (l.first as f64 - first.first as f64).abs();
             if off > 0.01 * dt {
                 return Err(Error::data(format!(
-                    "{p}: channel '{}' starts {} s after '{}': not aligned within 1 % of the sample period",
-                    self.channels[k].topic,
+                    "{}: channel '{}' starts {} s after '{}': not aligned within 1 % of the sample period",
+                    self.path,
+                    l.topic,
                     off * 1e-9,
-                    self.channels[k0].topic
+                    first.topic
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The rest of the rows, and the channels' common clock checked; the period in ns.
+    fn finish(&mut self) -> Result<f64> {
+        for l in &mut self.lanes {
+            if l.median.is_none() {
+                l.start_clock(&self.path)?;
+            }
+        }
+        self.emit()?;
+        let first = &self.lanes[0];
+        let dt = first.period();
+        for l in &self.lanes[1..] {
+            let d = l.period();
+            if ((d - dt) / dt).abs() > 1e-6 || l.received != first.received {
+                return Err(Error::data(format!(
+                    "{}: channel '{}' ({} samples every {} s) does not share the clock of '{}' ({} samples every {} s)",
+                    self.path,
+                    l.topic,
+                    l.received,
+                    d * 1e-9,
+                    first.topic,
+                    first.received,
+                    dt * 1e-9
                 )));
             }
         }
@@ -854,14 +1216,7 @@ fn indexed_messages(
     visit: &mut Visit<'_>,
 ) -> Result<()> {
     let (path, p) = (&src.path, src.path.display());
-    let mut chunks: Vec<&mcap::records::ChunkIndex> = summary
-        .chunk_indexes
-        .iter()
-        .filter(|c| {
-            c.message_index_offsets.is_empty() || c.message_index_offsets.keys().any(|id| ids.contains(id))
-        })
-        .collect();
-    chunks.sort_by_key(|c| c.chunk_start_offset);
+    let chunks = index_of(summary, ids);
     let limit = record_limit(src.size, true);
     let topic = |id: &u16| summary.channels.get(id).map_or_else(|| format!("id {id}"), |c| c.topic.clone());
     let mut buf = Vec::new();
@@ -882,7 +1237,7 @@ fn indexed_messages(
                 "{p}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes"
             )));
         }
-        src.chunks_read.set(src.chunks_read.get() + 1);
+        src.chunks_read.fetch_add(1, Ordering::Relaxed);
         let (mut more, mut seen) = (true, BTreeSet::new());
         chunk_records(&buf[9..], limit, src.skip_crc, &mut |opcode, body| {
             if opcode == op::MESSAGE {
@@ -895,6 +1250,11 @@ fn indexed_messages(
             Ok(())
         })
         .map_err(|f| {
+            // a message refused in a damaged chunk: the damage is the error
+            let f = match f {
+                Fail::Other(_) => chunk_damage(&buf[9..], limit, src.skip_crc).unwrap_or(f),
+                f => f,
+            };
             let held: BTreeSet<u16> =
                 c.message_index_offsets.keys().copied().chain(seen.iter().copied()).collect();
             chunk_error(path, start, f, held.iter().map(topic).collect())
@@ -907,13 +1267,14 @@ fn indexed_messages(
     Ok(())
 }
 
-/// The state of a streamed read: channels as their records come, and the samples of the
-/// JSON ones.
+/// The first pass over a file without a summary: channels as their records come, the fields
+/// of each JSON channel's first message, and the messages of every channel.
 struct Stream<'a> {
     decoder: Decoder<'a>,
     /// Channel id → (topic, message encoding).
     known: BTreeMap<u16, (String, String)>,
-    loaded: Vec<(u16, ChannelInfo, Samples)>,
+    /// JSON channels with a message: (id, fields, messages).
+    found: Vec<(u16, ChannelInfo, usize)>,
     skipped: Vec<(String, String)>,
     count: usize,
     last_time: Option<u64>,
@@ -953,18 +1314,13 @@ impl Stream<'_> {
                     }
                     return Ok(());
                 }
-                let k = match self.loaded.iter().position(|(c, _, _)| *c == id) {
-                    Some(k) => k,
+                match self.found.iter_mut().find(|(c, _, _)| *c == id) {
+                    Some((_, _, n)) => *n += 1,
                     None => {
                         let info = self.decoder.channel(id, topic, &data, log_time)?;
-                        let samples =
-                            Samples { times: Vec::new(), values: vec![Vec::new(); info.fields.len()] };
-                        self.loaded.push((id, info, samples));
-                        self.loaded.len() - 1
+                        self.found.push((id, info, 1));
                     }
-                };
-                let (_, info, samples) = &mut self.loaded[k];
-                self.decoder.push(info, samples, &data, log_time)?;
+                }
                 Ok(())
             }
             _ => Ok(()),
@@ -995,17 +1351,8 @@ impl ExperimentSource for McapSource {
         fs_hz: Option<f64>,
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
-        let (wanted, dt) = self.prepare(columns)?;
-        let fs = 1e9 / dt;
-        if let Some(f) = fs_hz
-            && ((f - fs) / f).abs() > 1e-6
-        {
-            return Err(Error::data(format!(
-                "{}: sampled at {fs} Hz (time stamps), not {f} Hz",
-                self.path.display()
-            )));
-        }
-        // (channel position in `wanted`, field index) of every requested column
+        let wanted = self.channels_of(columns);
+        // (position in `wanted`, field index) of every requested column
         let at: Vec<(usize, usize)> = columns
             .iter()
             .map(|&c| {
@@ -1015,35 +1362,63 @@ impl ExperimentSource for McapSource {
                 (j, f)
             })
             .collect();
-        let samples: Vec<&Samples> = wanted.iter().map(|&k| self.channel_samples(k)).collect();
-        let rows = samples[0].times.len();
-        let mut row = vec![0.0; columns.len()];
-        for k in 0..rows {
-            for (r, &(j, f)) in row.iter_mut().zip(&at) {
-                *r = samples[j].values[f][k];
-            }
-            sink(&row)?;
+        let lanes = wanted
+            .iter()
+            .map(|&k| Lane {
+                topic: self.channels[k].topic.clone(),
+                width: self.channels[k].fields.len(),
+                times: VecDeque::new(),
+                values: VecDeque::new(),
+                received: 0,
+                head: Vec::new(),
+                median: None,
+                first: 0,
+                last: 0,
+            })
+            .collect();
+        let path = self.path.display().to_string();
+        let mut merge = Merge { path, lanes, row: vec![0.0; at.len()], at, rows: 0, peak: 0, sink };
+        self.pass(&wanted, false, &mut |batch| merge.add(batch))?;
+        let dt = merge.finish()?;
+        self.peak_queued.fetch_max(merge.peak, Ordering::Relaxed);
+        let fs = 1e9 / dt;
+        if let Some(f) = fs_hz
+            && ((f - fs) / f).abs() > 1e-6
+        {
+            return Err(Error::data(format!(
+                "{}: sampled at {fs} Hz (time stamps), not {f} Hz",
+                self.path.display()
+            )));
         }
-        Ok(Timing { rows, fs_hz: fs, t0: samples[0].times[0] as f64 * 1e-9 })
+        let (rows, t0) = (merge.rows, merge.lanes[0].first as f64 * 1e-9);
+        self.counts[wanted[0]] = Some(rows);
+        Ok(Timing { rows, fs_hz: fs, t0 })
     }
-    fn count_rows(&mut self, columns: &[usize], _fs_hz: Option<f64>) -> Result<usize> {
-        // read and check now (a dropped sample is named as such, not as a row count); `stream`
-        // then reuses both
-        let (wanted, _) = self.prepare(columns)?;
-        Ok(self.channel_samples(wanted[0]).times.len())
+    fn rows_without_reading(&mut self, columns: &[usize], _fs_hz: Option<f64>) -> Option<usize> {
+        self.counts[self.channels_of(columns)[0]]
     }
-    fn rows_without_reading(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Option<usize> {
-        // the samples are held once read: counting them reads nothing more
-        self.count_rows(columns, fs_hz).ok()
+    fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize> {
+        if let Some(n) = self.rows_without_reading(columns, fs_hz) {
+            return Ok(n);
+        }
+        // the messages of the first channel read, counted (decompressed, not decoded)
+        let k = self.channels_of(columns)[0];
+        let mut n = 0;
+        self.pass(&[k], true, &mut |batch| {
+            n += batch.counts[0];
+            Ok(())
+        })?;
+        self.counts[k] = Some(n);
+        Ok(n)
     }
     fn restart(&mut self) -> Result<()> {
-        Ok(()) // `stream` replays the samples held
+        Ok(()) // every stream is a pass of its own
     }
     fn sha256_hex(&mut self) -> Result<String> {
-        if self.sha256.is_none() {
-            self.sha256 = Some(super::sha256_file(&self.path)?);
+        if self.sha256.get().is_none() {
+            let _ = self.sha256.set(super::sha256_file(&self.path)?);
         }
-        Ok(self.sha256.clone().unwrap_or_default())
+        Ok(self.sha256.get().cloned().unwrap_or_default())
     }
 }
 
@@ -1094,8 +1469,8 @@ mod tests {
         write(&streamed, 500, false);
         let mut i = McapSource::open(&indexed).unwrap();
         let mut s = McapSource::open(&streamed).unwrap();
-        assert!(i.summary.is_some() && i.samples.iter().all(Option::is_none), "indexed: read on demand");
-        assert!(s.summary.is_none() && s.samples.iter().all(Option::is_some), "streamed: read at open");
+        assert!(i.summary.is_some() && i.counts == [Some(500); 2], "indexed: counts from the statistics");
+        assert!(s.summary.is_none() && s.counts == [Some(500); 2], "streamed: counted by the first pass");
         assert_eq!(i.names(), ["a.nested.y", "a.x", "b.z"], "fields sorted by name");
         assert_eq!(i.names(), s.names());
         let (ri, ti) = rows(&mut i, &["b.z", "a.nested.y"]);
@@ -1133,12 +1508,72 @@ mod tests {
         let chunks = w.finish().unwrap().chunk_indexes.len();
         assert!(chunks > 10, "{chunks} chunks");
         let mut src = McapSource::open(&path).unwrap();
-        let opened = src.chunks_read.get();
+        let opened = src.chunks_read.load(Ordering::Relaxed);
         assert_eq!(opened, 2, "one chunk per channel for the field names");
         let (r, t) = rows(&mut src, &["b.v"]);
         assert_eq!((r.len(), r[999][0], t.fs_hz), (1000, 999.0, 1e6));
-        let read = src.chunks_read.get() - opened;
+        let read = src.chunks_read.load(Ordering::Relaxed) - opened;
         assert!(read <= chunks / 2 + 1, "{read} of {chunks} chunks read for one of two channels");
+    }
+
+    #[test]
+    fn a_stream_holds_a_few_chunks_of_messages_not_the_record() {
+        // 20 000 samples of two interleaved channels in 4 KiB chunks: the rows are handed on
+        // as the chunks arrive, so at most the clock's head and a few chunks wait — the same
+        // bound for 2 000 and 20 000 samples; the rows equal the samples written
+        let dir = tempfile::tempdir().unwrap();
+        for (n, summary) in [(2_000, true), (20_000, true), (20_000, false)] {
+            let path = dir.path().join(format!("long-{n}-{summary}.mcap"));
+            write(&path, n, summary);
+            let mut src = McapSource::open(&path).unwrap();
+            let (r, t) = rows(&mut src, &["a.x", "b.z", "a.nested.y"]);
+            assert_eq!(t.rows, n);
+            for k in [0, 1, n / 2, n - 1] {
+                let x = (k as f64 * 0.1).sin();
+                assert_eq!(r[k], vec![x, -x, k as f64], "row {k}");
+            }
+            let peak = src.peak_queued.load(Ordering::Relaxed);
+            assert!(peak <= 2 * (CLOCK_HEAD + 1) + 400, "{n} samples: {peak} messages held at once");
+        }
+        // a log whose channels follow one another (every `a`, then every `b`) holds the first
+        // channel until the second arrives: memory then grows with the record (module doc)
+        let path = dir.path().join("split.mcap");
+        let file = std::io::BufWriter::new(File::create(&path).unwrap());
+        let mut w = mcap::WriteOptions::new().chunk_size(Some(2048)).create(file).unwrap();
+        let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
+        let b = w.add_channel(0, "b", "json", &BTreeMap::new()).unwrap();
+        for id in [a, b] {
+            for k in 0..5000u64 {
+                let h = mcap::records::MessageHeader {
+                    channel_id: id,
+                    sequence: 0,
+                    log_time: k * 1000,
+                    publish_time: 0,
+                };
+                w.write_to_known_channel(&h, format!("{{\"v\": {k}}}").as_bytes()).unwrap();
+            }
+        }
+        w.finish().unwrap();
+        drop(w);
+        let mut src = McapSource::open(&path).unwrap();
+        let (r, _) = rows(&mut src, &["a.v", "b.v"]);
+        assert_eq!((r.len(), &r[4999]), (5000, &vec![4999.0, 4999.0]));
+        assert!(src.peak_queued.load(Ordering::Relaxed) >= 5000);
+    }
+
+    #[test]
+    fn messages_read_by_hand_as_the_crate_reads_them() {
+        for len in [0usize, 5, 21, 22, 23, 200] {
+            let body: Vec<u8> = (0..len).map(|i| (i * 37 + 11) as u8).collect();
+            let crate_says = match mcap::read::parse_record(op::MESSAGE, &body) {
+                Ok(Record::Message { header, data }) => {
+                    Some((header.channel_id, header.log_time, data.to_vec()))
+                }
+                _ => None,
+            };
+            let ours = message_of(&body).ok().map(|(id, t, d)| (id, t, d.to_vec()));
+            assert_eq!(ours, crate_says, "a body of {len} bytes");
+        }
     }
 
     #[test]

@@ -45,6 +45,13 @@ bench:
     python3 -c "import pandas, numpy" 2>/dev/null || python3 -m pip install --quiet pandas numpy || true
     cargo bench --bench throughput
 
+# frfkit against pandas + numpy on thesis-sized data (2x2 closed loop, 2 x 10^6 rows as CSV,
+# .csv.gz and MCAP), paired runs, median times, peak memory and frfkit/peer ratios printed
+bench-peers pairs="5":
+    python3 -c "import pandas, numpy" 2>/dev/null || python3 -m pip install --quiet pandas numpy
+    cargo build --release --bins --examples
+    python3 benches/bench_peers.py --pairs {{pairs}}
+
 # Margins from sparse lines: frfkit against python-control's stability_margins on the same lines
 bench-margins:
     python3 -c "import control, scipy" 2>/dev/null || python3 -m pip install --quiet control scipy

@@ -283,6 +283,49 @@ mod tests {
     }
 
     #[test]
+    fn mutated_messages_are_read_only_when_serde_json_reads_them_the_same() {
+        // byte flips, insertions and deletions of well-formed messages: whenever the walk reads
+        // one, serde_json reads the same numbers from it; otherwise nothing is appended
+        let want = paths(&["x", "n.y"]);
+        let f = Fields::new(&want);
+        let base = [
+            r#"{"x": 1.25, "n": {"y": -3e-2, "s": "ok"}, "b": [1], "t": true}"#,
+            r#"{"n":{"y":10},"x":-0.5,"z":null}"#,
+            r#" {"x" : 7 , "n" : { "y" : 2.5E+3 } , "f" : false } "#,
+        ];
+        let alphabet = b"{}[]\":,.-+eE0123456789 \tntrufals\\x";
+        let mut rng = crate::rng::SeededRng::new(5, crate::rng::Stream::Study(91));
+        let (mut read, mut tried) = (0, 0);
+        for _ in 0..60_000 {
+            let mut m = base[rng.below(base.len() as u64) as usize].as_bytes().to_vec();
+            for _ in 0..1 + rng.below(3) {
+                let at = rng.below(m.len() as u64) as usize;
+                let c = alphabet[rng.below(alphabet.len() as u64) as usize];
+                match rng.below(3) {
+                    0 => m[at] = c,
+                    1 => m.insert(at, c),
+                    _ => {
+                        m.remove(at);
+                    }
+                }
+            }
+            tried += 1;
+            let mut out = Vec::new();
+            let Some(()) = f.read(&m, &mut out) else {
+                assert!(out.is_empty());
+                continue;
+            };
+            read += 1;
+            let text = std::str::from_utf8(&m).unwrap();
+            let s =
+                by_serde(text, &want).unwrap_or_else(|| panic!("read {text:?}, which serde_json refuses"));
+            assert_eq!((out[0].to_bits(), out[1].to_bits()), (s[0].to_bits(), s[1].to_bits()), "{text:?}");
+        }
+        // the first base holds an array (always left to serde_json); of the others ~7 % survive
+        assert!(read > tried / 40, "{read} of {tried} mutants read: the walk is exercised");
+    }
+
+    #[test]
     fn random_numbers_convert_bit_for_bit_as_serde_json_converts_them() {
         let f = Fields::new(&paths(&["a", "b"]));
         let mut rng = crate::rng::SeededRng::new(11, crate::rng::Stream::Study(90));

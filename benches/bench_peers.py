@@ -1,0 +1,137 @@
+"""frfkit against its Python peers, paired, on thesis-sized data (`just bench-peers`).
+
+    python3 benches/bench_peers.py [--pairs 5] [--dir target/bench-peers] [--frfkit target/release/frfkit]
+
+Generates (once, kept in --dir) the 2×2 closed-loop experiment of the benchmarks — 1000 s at
+1 kHz, 100 periods of 10 s, two excitation directions, seeded noise — as plain CSV, .csv.gz
+and MCAP (zstd, JSON channels). Then, for each format, runs `frfkit estimate-frf` (indirect)
+and the pandas + numpy peer (benches/peers.py) in turn, A B A B …, and prints per case the
+median wall and CPU seconds, the peak memory of each and the median of the pair-by-pair
+ratios frfkit/peer (below 1: frfkit faster). Before timing, the two estimates are compared
+(largest relative difference over all elements and lines). Whole processes are timed, Python's
+start-up and imports included; the peer also prints its time after imports (`compute`).
+Nothing here asserts a time: the machine is noisy, the ratios are what to quote.
+"""
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+
+def run(cmd, **kw):
+    """Run `cmd`; (wall s, cpu s, peak MiB, stdout)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed:\n{p.stderr}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    # ru_maxrss of children is the largest so far, not this one's: measured separately below
+    return wall, cpu, p.stdout
+
+
+def peak_mib(cmd):
+    """Peak RSS of one run of `cmd` (GNU time), or NaN."""
+    try:
+        p = subprocess.run(["/usr/bin/time", "-f", "%M"] + cmd, capture_output=True, text=True)
+        return int(p.stderr.strip().splitlines()[-1]) / 1024
+    except (OSError, ValueError, IndexError):
+        return float("nan")
+
+
+def generate(fk, d):
+    sig = os.path.join(d, "sig.json")
+    if not os.path.exists(sig):
+        run([fk, "design-signal", "--fs", "1000", "--period-s", "10", "--periods", "100",
+             "--lines", "0.1:0.1:1.5,2:15", "--profile", "prop-f", "--channels", "2",
+             "--directions", "identity", "--names", "pp_ref,ps_ref", "--offset", "7,15",
+             "-o", os.path.join(d, "sig"), "-q"])
+    plant = os.path.join(ROOT, "fixtures", "hydraulics", "plant.json")
+    controller = os.path.join(ROOT, "fixtures", "hydraulics", "controller.json")
+    for e in (1, 2):
+        base = os.path.join(d, f"exp{e}")
+        if not os.path.exists(base + ".csv"):
+            run([fk, "simulate", "--plant", plant, "--controller", controller,
+                 "--reference", os.path.join(d, f"sig-d{e}.csv"), "--signal", sig,
+                 "--noise", "0.01", "--seed", str(e), "-o", base + ".csv", "-q"])
+        if not os.path.exists(base + ".csv.gz"):
+            run([fk, "simulate", "--plant", plant, "--controller", controller,
+                 "--reference", os.path.join(d, f"sig-d{e}.csv"), "--signal", sig,
+                 "--noise", "0.01", "--seed", str(e), "-o", base + ".csv.gz", "-q"])
+        if not os.path.exists(base + ".mcap"):
+            ex = os.path.join(ROOT, "target", "release", "examples", "csv_to_mcap")
+            run([ex, base + ".csv", base + ".mcap"])
+    return sig
+
+
+def max_rel_diff(a_path, peer_out):
+    a = json.load(open(a_path))
+    b = json.load(open(peer_out))
+    worst = 0.0
+    for o in range(len(a["re"])):
+        for i in range(len(a["re"][o])):
+            for l in range(len(a["re"][o][i])):
+                ga = complex(a["re"][o][i][l], a["im"][o][i][l])
+                gb = complex(b["re"][l][o][i], b["im"][l][o][i])
+                worst = max(worst, abs(ga - gb) / abs(gb))
+    return worst
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pairs", type=int, default=5)
+    ap.add_argument("--dir", default=os.path.join(ROOT, "target", "bench-peers"))
+    ap.add_argument("--frfkit", default=os.path.join(ROOT, "target", "release", "frfkit"))
+    a = ap.parse_args()
+    os.makedirs(a.dir, exist_ok=True)
+    fk, d = a.frfkit, a.dir
+    sig = generate(fk, d)
+    print(f"frfkit vs pandas {__import__('pandas').__version__} + numpy {__import__('numpy').__version__}, "
+          f"{a.pairs} pairs, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')}")
+    print(f"{'case':<34} {'frfkit wall':>11} {'cpu':>6} {'MiB':>5} | {'peer wall':>9} {'cpu':>6} "
+          f"{'compute':>7} {'MiB':>5} | {'wall ratio':>10} {'cpu ratio':>9} | max rel diff")
+    for ext, cols in (("csv", None), ("csv.gz", None), ("mcap", "mcap")):
+        files = [os.path.join(d, f"exp{e}.{ext}") for e in (1, 2)]
+        names = (["valves.up,valves.us", "sensors.pp,sensors.ps", "rig.pp_ref,rig.ps_ref"] if cols
+                 else ["up,us", "pp,ps", "pp_ref,ps_ref"])
+        out = os.path.join(d, f"frfkit-{ext}.json")
+        ours = [fk, "estimate-frf", *files, "--signal", sig, "--inputs", names[0],
+                "--outputs", names[1], "--references", names[2], "-q", "-o", out]
+        peer_out = os.path.join(d, f"peer-{ext}.json")
+        if ext == "mcap":
+            # the peer reads the same data as CSV (pandas has no MCAP reader)
+            pfiles = [os.path.join(d, f"exp{e}.csv") for e in (1, 2)]
+            label = "2x2 indirect, MCAP (peer: the CSV)"
+        else:
+            pfiles = files
+            label = f"2x2 indirect, 2 x 1e6 rows .{ext}"
+        peer = [sys.executable, os.path.join(HERE, "peers.py"), sig, *pfiles,
+                "--inputs", "up,us", "--outputs", "pp,ps", "--out", peer_out]
+        run(ours)
+        run(peer)
+        diff = max_rel_diff(out, peer_out)
+        rows = []
+        for _ in range(a.pairs):
+            wa, ca, _ = run(ours)
+            wb, cb, text = run(peer)
+            compute = float(text.split("compute_s=")[1].split()[0])
+            rows.append((wa, ca, wb, cb, compute))
+        med = lambda k: statistics.median(r[k] for r in rows)
+        ratio_w = statistics.median(r[0] / r[2] for r in rows)
+        ratio_c = statistics.median(r[1] / r[3] for r in rows)
+        print(f"{label:<34} {med(0):>10.3f}s {med(1):>6.2f} {peak_mib(ours):>5.0f} | {med(2):>8.3f}s "
+              f"{med(3):>6.2f} {med(4):>7.3f} {peak_mib(peer):>5.0f} | {ratio_w:>10.2f} {ratio_c:>9.2f} | {diff:.1e}")
+
+
+if __name__ == "__main__":
+    main()

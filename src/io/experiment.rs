@@ -50,9 +50,9 @@ pub trait ExperimentSource {
     /// A file that cannot be read to the end.
     fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize>;
 
-    /// The number of data rows where the source knows it without reading the record (the last
-    /// time stamp of a plain CSV, an index), else `None`; a `Some` equals what
-    /// [`ExperimentSource::count_rows`] returns.
+    /// The number of data rows where the source can tell without reading the record (the last
+    /// time stamp of a plain CSV, an MCAP summary's statistics), else `None`. What the file
+    /// says, not a count: a caller that relies on it checks it against the rows streamed.
     fn rows_without_reading(&mut self, _columns: &[usize], _fs_hz: Option<f64>) -> Option<usize> {
         None
     }

@@ -88,6 +88,9 @@ pub struct McapSource {
     /// Messages of each channel where known without decoding them (the first pass over a file
     /// without a summary, an indexed file's statistics, or a count made once).
     counts: Vec<Option<usize>>,
+    /// Messages of each channel by the summary's statistics: what the file says, checked by
+    /// the run that relies on it (a hint, not a count).
+    stated: Vec<Option<usize>>,
     /// SHA-256 of the file, from the first pass that read it whole.
     sha256: std::sync::OnceLock<String>,
     /// Chunks decompressed by indexed reads (a test looks).
@@ -628,6 +631,7 @@ impl McapSource {
             skipped: Vec::new(),
             summary: None,
             counts: Vec::new(),
+            stated: Vec::new(),
             sha256: std::sync::OnceLock::new(),
             chunks_read: AtomicUsize::new(0),
             peak_queued: AtomicUsize::new(0),
@@ -720,7 +724,8 @@ impl McapSource {
             }
         }
         let stats = summary.stats.as_ref();
-        self.counts = self
+        self.counts = vec![None; self.channels.len()];
+        self.stated = self
             .channels
             .iter()
             .map(|c| {
@@ -764,6 +769,7 @@ impl McapSource {
         for (_, info, n) in found {
             self.channels.push(info);
             self.counts.push(Some(n));
+            self.stated.push(Some(n));
         }
         Ok(())
     }
@@ -1395,14 +1401,16 @@ impl ExperimentSource for McapSource {
         Ok(Timing { rows, fs_hz: fs, t0 })
     }
     fn rows_without_reading(&mut self, columns: &[usize], _fs_hz: Option<f64>) -> Option<usize> {
-        self.counts[self.channels_of(columns)[0]]
+        let k = self.channels_of(columns)[0];
+        self.counts[k].or(self.stated[k])
     }
-    fn count_rows(&mut self, columns: &[usize], fs_hz: Option<f64>) -> Result<usize> {
-        if let Some(n) = self.rows_without_reading(columns, fs_hz) {
+    fn count_rows(&mut self, columns: &[usize], _fs_hz: Option<f64>) -> Result<usize> {
+        // the messages of the first channel read, counted (decompressed, not decoded) unless
+        // a pass counted them already; the statistics are not taken as a count
+        let k = self.channels_of(columns)[0];
+        if let Some(n) = self.counts[k] {
             return Ok(n);
         }
-        // the messages of the first channel read, counted (decompressed, not decoded)
-        let k = self.channels_of(columns)[0];
         let mut n = 0;
         self.pass(&[k], true, &mut |batch| {
             n += batch.counts[0];
@@ -1469,7 +1477,8 @@ mod tests {
         write(&streamed, 500, false);
         let mut i = McapSource::open(&indexed).unwrap();
         let mut s = McapSource::open(&streamed).unwrap();
-        assert!(i.summary.is_some() && i.counts == [Some(500); 2], "indexed: counts from the statistics");
+        assert!(i.summary.is_some() && i.stated == [Some(500); 2], "indexed: counts from the statistics");
+        assert_eq!(i.counts, [None; 2], "indexed: the statistics are a hint, not a count");
         assert!(s.summary.is_none() && s.counts == [Some(500); 2], "streamed: counted by the first pass");
         assert_eq!(i.names(), ["a.nested.y", "a.x", "b.z"], "fields sorted by name");
         assert_eq!(i.names(), s.names());
@@ -1485,17 +1494,15 @@ mod tests {
         assert_eq!(s.sha256_hex().unwrap(), super::super::sha256_file(&streamed).unwrap());
     }
 
-    #[test]
-    fn indexed_reads_decompress_only_the_chunks_of_the_channels_read() {
-        // every message of `a`, then every message of `b`: chunks hold one channel each
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("split.mcap");
-        let file = std::io::BufWriter::new(File::create(&path).unwrap());
+    /// A log of channels `a` and `b` ({v}, 1 kHz, `n` messages each) written one after the
+    /// other — every `a`, then every `b` — in 2 KiB chunks (one channel each); its chunk count.
+    fn write_split(path: &Path, n: u64) -> usize {
+        let file = std::io::BufWriter::new(File::create(path).unwrap());
         let mut w = mcap::WriteOptions::new().chunk_size(Some(2048)).create(file).unwrap();
         let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
         let b = w.add_channel(0, "b", "json", &BTreeMap::new()).unwrap();
         for id in [a, b] {
-            for k in 0..1000u64 {
+            for k in 0..n {
                 let h = mcap::records::MessageHeader {
                     channel_id: id,
                     sequence: 0,
@@ -1505,7 +1512,15 @@ mod tests {
                 w.write_to_known_channel(&h, format!("{{\"v\": {k}}}").as_bytes()).unwrap();
             }
         }
-        let chunks = w.finish().unwrap().chunk_indexes.len();
+        w.finish().unwrap().chunk_indexes.len()
+    }
+
+    #[test]
+    fn indexed_reads_decompress_only_the_chunks_of_the_channels_read() {
+        // every message of `a`, then every message of `b`: chunks hold one channel each
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("split.mcap");
+        let chunks = write_split(&path, 1000);
         assert!(chunks > 10, "{chunks} chunks");
         let mut src = McapSource::open(&path).unwrap();
         let opened = src.chunks_read.load(Ordering::Relaxed);
@@ -1538,23 +1553,7 @@ mod tests {
         // a log whose channels follow one another (every `a`, then every `b`) holds the first
         // channel until the second arrives: memory then grows with the record (module doc)
         let path = dir.path().join("split.mcap");
-        let file = std::io::BufWriter::new(File::create(&path).unwrap());
-        let mut w = mcap::WriteOptions::new().chunk_size(Some(2048)).create(file).unwrap();
-        let a = w.add_channel(0, "a", "json", &BTreeMap::new()).unwrap();
-        let b = w.add_channel(0, "b", "json", &BTreeMap::new()).unwrap();
-        for id in [a, b] {
-            for k in 0..5000u64 {
-                let h = mcap::records::MessageHeader {
-                    channel_id: id,
-                    sequence: 0,
-                    log_time: k * 1000,
-                    publish_time: 0,
-                };
-                w.write_to_known_channel(&h, format!("{{\"v\": {k}}}").as_bytes()).unwrap();
-            }
-        }
-        w.finish().unwrap();
-        drop(w);
+        write_split(&path, 5000);
         let mut src = McapSource::open(&path).unwrap();
         let (r, _) = rows(&mut src, &["a.v", "b.v"]);
         assert_eq!((r.len(), &r[4999]), (5000, &vec![4999.0, 4999.0]));

@@ -6,8 +6,10 @@ Generates (once, kept in --dir) the 2×2 closed-loop experiment of the benchmark
 1 kHz, 100 periods of 10 s, two excitation directions, seeded noise — as plain CSV, .csv.gz
 and MCAP (zstd, JSON channels). Then, for each format, runs `frfkit estimate-frf` (indirect)
 and the pandas + numpy peer (benches/peers.py) in turn, A B A B …, and prints per case the
-median wall and CPU seconds, the peak memory of each and the median of the pair-by-pair
-ratios frfkit/peer (below 1: frfkit faster). Before timing, the two estimates are compared
+median wall and CPU seconds, the peak memory of each and the medians of the pair-by-pair
+ratios frfkit/peer (below 1: frfkit faster): whole process to whole process (wall, CPU), and
+frfkit's whole process to the peer's time after imports ("vs compute", what issue 21's ⅓
+floor is stated against). Before timing, the two estimates are compared
 (largest relative difference over all elements and lines). Whole processes are timed, Python's
 start-up and imports included; the peer also prints its time after imports (`compute`).
 Nothing here asserts a time: the machine is noisy, the ratios are what to quote.
@@ -99,10 +101,11 @@ def main():
     print(f"frfkit vs pandas {__import__('pandas').__version__} + numpy {__import__('numpy').__version__}, "
           f"{a.pairs} pairs, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')}")
     print(f"{'case':<34} {'frfkit wall':>11} {'cpu':>6} {'MiB':>5} | {'peer wall':>9} {'cpu':>6} "
-          f"{'compute':>7} {'MiB':>5} | {'wall ratio':>10} {'cpu ratio':>9} | max rel diff")
-    for ext, cols in (("csv", None), ("csv.gz", None), ("mcap", "mcap")):
+          f"{'compute':>7} {'MiB':>5} | {'wall ratio':>10} {'cpu ratio':>9} {'vs compute':>10} | max rel diff")
+    cases = []
+    for ext in ("csv", "csv.gz", "mcap"):
         files = [os.path.join(d, f"exp{e}.{ext}") for e in (1, 2)]
-        names = (["valves.up,valves.us", "sensors.pp,sensors.ps", "rig.pp_ref,rig.ps_ref"] if cols
+        names = (["valves.up,valves.us", "sensors.pp,sensors.ps", "rig.pp_ref,rig.ps_ref"] if ext == "mcap"
                  else ["up,us", "pp,ps", "pp_ref,ps_ref"])
         out = os.path.join(d, f"frfkit-{ext}.json")
         ours = [fk, "estimate-frf", *files, "--signal", sig, "--inputs", names[0],
@@ -117,6 +120,15 @@ def main():
             label = f"2x2 indirect, 2 x 1e6 rows .{ext}"
         peer = [sys.executable, os.path.join(HERE, "peers.py"), sig, *pfiles,
                 "--inputs", "up,us", "--outputs", "pp,ps", "--out", peer_out]
+        cases.append((label, ours, out, peer, peer_out))
+    # SISO: one file, G = Y/U at the lines (direct)
+    out, peer_out = os.path.join(d, "frfkit-siso.json"), os.path.join(d, "peer-siso.json")
+    cases.append(("SISO direct, 1e6 rows .csv",
+                  [fk, "estimate-frf", os.path.join(d, "exp1.csv"), "--signal", sig, "--inputs", "up",
+                   "--outputs", "pp", "--method", "direct", "-q", "-o", out], out,
+                  [sys.executable, os.path.join(HERE, "peers.py"), sig, os.path.join(d, "exp1.csv"),
+                   "--inputs", "up", "--outputs", "pp", "--out", peer_out], peer_out))
+    for label, ours, out, peer, peer_out in cases:
         run(ours)
         run(peer)
         diff = max_rel_diff(out, peer_out)
@@ -129,8 +141,10 @@ def main():
         med = lambda k: statistics.median(r[k] for r in rows)
         ratio_w = statistics.median(r[0] / r[2] for r in rows)
         ratio_c = statistics.median(r[1] / r[3] for r in rows)
+        ratio_k = statistics.median(r[0] / r[4] for r in rows)
         print(f"{label:<34} {med(0):>10.3f}s {med(1):>6.2f} {peak_mib(ours):>5.0f} | {med(2):>8.3f}s "
-              f"{med(3):>6.2f} {med(4):>7.3f} {peak_mib(peer):>5.0f} | {ratio_w:>10.2f} {ratio_c:>9.2f} | {diff:.1e}")
+              f"{med(3):>6.2f} {med(4):>7.3f} {peak_mib(peer):>5.0f} | {ratio_w:>10.2f} {ratio_c:>9.2f} "
+              f"{ratio_k:>10.2f} | {diff:.1e}")
 
 
 if __name__ == "__main__":

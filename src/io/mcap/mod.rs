@@ -878,7 +878,13 @@ impl McapSource {
             // damaged: every chunk checked to name the one that is (the data section's CRC
             // covers them all)
             Err(f) => {
-                let named = self.summary.as_ref().and_then(|s| self.damaged_chunk(s));
+                // (not when CRCs are skipped: then the failure is not a CRC's, and no chunk is
+                // blamed for a CRC the user asked not to check)
+                let named = if self.skip_crc {
+                    None
+                } else {
+                    self.summary.as_ref().and_then(|s| self.damaged_chunk(s))
+                };
                 return Err(self.failed(named.unwrap_or(f), ""));
             }
         }

@@ -543,7 +543,12 @@ fn chunk_records(
     prefix[0] = op::CHUNK;
     prefix[1..].copy_from_slice(&(body.len() as u64).to_le_bytes());
     let mut input = (&prefix[..]).chain(body);
-    drive(&mut reader, &mut input, 0, &mut |_, opcode, data| on(opcode, data))
+    match drive(&mut reader, &mut input, 0, &mut |_, opcode, data| on(opcode, data)) {
+        // a record refused by `on` (a message that does not decode) inside a damaged chunk:
+        // the damage is the error (the CRC is checked only at the chunk's end)
+        Err(Fail::Other(e)) => Err(chunk_damage(body, limit, skip_crc).unwrap_or(Fail::Other(e))),
+        walked => walked,
+    }
 }
 
 /// Why the chunk whose body is `body` cannot be read (decompression, record lengths, CRC
@@ -840,31 +845,30 @@ impl McapSource {
         const LOOSE: usize = 1 << 20;
         let (mut loose, mut bytes, mut stopped) = (Vec::new(), 0usize, false);
         let result = scan(&self.path, self.skip_crc, &mut |offset, opcode, body| {
-            let chunk = match (&mut index, opcode) {
-                (_, op::CHUNK) => true,
-                (None, op::MESSAGE) => {
-                    loose.push(body.to_vec());
-                    bytes += body.len();
-                    false
+            if opcode == op::MESSAGE && index.is_none() {
+                loose.push(body.to_vec());
+                bytes += body.len();
+                if bytes > LOOSE {
+                    stopped = !send(Job::Loose(std::mem::take(&mut loose)));
+                    bytes = 0;
                 }
-                _ => false,
-            };
-            if (chunk || bytes > LOOSE) && !loose.is_empty() {
-                stopped = !send(Job::Loose(std::mem::take(&mut loose)));
-                bytes = 0;
-            }
-            let held = match &mut index {
-                None => Some(Vec::new()),
-                Some(ix) => match ix.get(&offset) {
-                    Some((len, _)) if *len == body.len() as u64 + 9 => {
-                        ix.remove(&offset).map(|(_, held)| held)
-                    }
-                    _ => None,
-                },
-            };
-            if let Some(held) = held.filter(|_| chunk && !stopped) {
-                self.chunks_read.fetch_add(1, Ordering::Relaxed);
-                stopped = !send(Job::Chunk { offset, data: body.to_vec(), held });
+            } else if opcode == op::CHUNK {
+                if !loose.is_empty() {
+                    stopped = !send(Job::Loose(std::mem::take(&mut loose)));
+                    bytes = 0;
+                }
+                // only a chunk record at the offset and of the length the index names
+                let held = match &mut index {
+                    None => Some(Vec::new()),
+                    Some(ix) => match ix.get(&offset) {
+                        Some((len, _)) if *len == body.len() as u64 + 9 => ix.remove(&offset).map(|(_, h)| h),
+                        _ => None,
+                    },
+                };
+                if let Some(held) = held.filter(|_| !stopped) {
+                    self.chunks_read.fetch_add(1, Ordering::Relaxed);
+                    stopped = !send(Job::Chunk { offset, data: body.to_vec(), held });
+                }
             }
             if stopped { Err(Fail::Other(Error::data("stopped"))) } else { Ok(()) }
         });
@@ -937,16 +941,6 @@ impl McapSource {
                 chunk_records(&data[..], record_limit(self.size, true), self.skip_crc, &mut on)
             }
             Job::Loose(messages) => messages.iter().try_for_each(|m| on(op::MESSAGE, m)),
-        };
-        let walked = match (&job, walked) {
-            // a message refused in a damaged chunk: the damage is the error
-            (Job::Chunk { data, .. }, Err(f)) if batch.late.is_some() => {
-                match chunk_damage(&data[..], record_limit(self.size, true), self.skip_crc) {
-                    Some(damage) => Err(damage),
-                    None => Err(f),
-                }
-            }
-            (_, walked) => walked,
         };
         if let Err(f) = walked {
             if let (Fail::Other(_), Some(_)) = (&f, &batch.late) {
@@ -1262,11 +1256,6 @@ fn indexed_messages(
             Ok(())
         })
         .map_err(|f| {
-            // a message refused in a damaged chunk: the damage is the error
-            let f = match f {
-                Fail::Other(_) => chunk_damage(&buf[9..], limit, src.skip_crc).unwrap_or(f),
-                f => f,
-            };
             let held: BTreeSet<u16> =
                 c.message_index_offsets.keys().copied().chain(seen.iter().copied()).collect();
             chunk_error(path, start, f, held.iter().map(topic).collect())

@@ -193,56 +193,114 @@ pub struct LinearFit {
     pub condition: f64,
 }
 
-/// Least squares `min ‖A x − b‖₂`: columns scaled to unit norm, Householder QR, then the SVD
-/// of `R` with a relative rank tolerance `1e-13`, so that a rank-deficient basis (coincident
-/// poles) still gives the minimum-norm solution. Returns `x` and the condition number of the
-/// scaled matrix (Golub & Van Loan, *Matrix Computations*, 4th ed., §5.3 and §5.5).
+/// The factorisation behind [`lstsq`]: `k·A·D⁻¹ = Q·R` (Householder) and `R = U_R·S·V_Rᵀ`,
+/// with `k` a power of two bringing the largest entry near 1 (exact; the column norms cannot
+/// overflow) and `D` the column norms of `k·A` (Golub & Van Loan, *Matrix Computations*, 4th
+/// ed., §5.3 and §5.5). Singular values below `1e-13·σ₁` count as zero, so that a
+/// rank-deficient basis (coincident poles) still gives the minimum-norm solution.
+pub struct Factor {
+    /// The power of two `k`.
+    k: f64,
+    /// Column norms `D` of `k·A` (1 for a zero column).
+    scale: Vec<f64>,
+    /// The Householder QR of `k·A·D⁻¹` (`Q` applied, never formed, when solving).
+    qr: nalgebra::linalg::QR<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    /// SVD of `R` (n × n).
+    svd: crate::numerics::linalg::Svd<f64>,
+    /// Singular values above the rank tolerance.
+    rank: usize,
+}
+
+impl Factor {
+    /// Factor `a` (columns ≥ 1, finite entries).
+    ///
+    /// # Panics
+    /// If `a` has a non-finite entry or no column (the callers check both).
+    pub fn new(mut a: DMatrix<f64>, top_b: f64) -> Factor {
+        let n = a.ncols();
+        assert!(n > 0, "a least-squares matrix has a column");
+        let top = a.iter().fold(top_b.abs(), |m, v| m.max(v.abs()));
+        let k = if top > 0.0 && top.is_finite() { 2f64.powi(-(top.log2().round() as i32)) } else { 1.0 };
+        if k != 1.0 {
+            a *= k;
+        }
+        let scale: Vec<f64> = (0..n)
+            .map(|j| {
+                let s = a.column(j).norm();
+                if s > 0.0 { s } else { 1.0 }
+            })
+            .collect();
+        for (j, s) in scale.iter().enumerate() {
+            a.column_mut(j).unscale_mut(*s);
+        }
+        let qr = a.qr();
+        let svd = svd_real(&qr.r()).expect("finite least-squares matrix");
+        let tol = 1e-13 * svd.s[0];
+        let rank = svd.s.iter().filter(|&&s| s > tol).count();
+        Factor { k, scale, qr, svd, rank }
+    }
+
+    /// `x = A⁺ b` (minimum norm in the scaled variables).
+    pub fn solve(&self, b: &DVector<f64>) -> DVector<f64> {
+        let mut qtb = if self.k != 1.0 { b * self.k } else { b.clone() };
+        self.qr.q_tr_mul(&mut qtb);
+        let utb = self.svd.u.tr_mul(&qtb.rows(0, self.svd.u.nrows()));
+        let mut y = DVector::zeros(self.scale.len());
+        for (k, &s) in self.svd.s.iter().enumerate().take(self.rank) {
+            y += self.svd.vt.row(k).transpose() * (utb[k] / s);
+        }
+        for (j, s) in self.scale.iter().enumerate() {
+            y[j] /= s;
+        }
+        y
+    }
+
+    /// 2-norm condition number of the scaled matrix `k·A·D⁻¹`.
+    pub fn condition(&self) -> f64 {
+        let smin = self.svd.s.last().copied().unwrap_or(0.0);
+        if smin > 0.0 { self.svd.s[0] / smin } else { f64::INFINITY }
+    }
+
+    /// The derivative of the least-squares residual `r = b − A·A⁺b` along the columns of
+    /// `v = ∂A·x` and `w = ∂Aᵀ·r` (one column per direction):
+    /// `∂r = −(P⊥·∂A·x + (A⁺)ᵀ·∂Aᵀ·r)`, `P⊥ = I − A·A⁺` (Golub & Pereyra, SIAM J. Numer. Anal.
+    /// 10(2), 1973, eq. 4.1; the second term is the one Kaufman's approximation drops). With
+    /// `k·A·D⁻¹ = Q·U_R·S·V_Rᵀ` (rank `r`): `P⊥ v = v − Q U_R U_Rᵀ Qᵀ v` and
+    /// `(A⁺)ᵀ w = k·Q·U_R·S⁻¹·V_Rᵀ·D⁻¹ w`.
+    pub fn residual_derivative(&self, v: &DMatrix<f64>, w: &DMatrix<f64>) -> DMatrix<f64> {
+        let (r, n) = (self.rank, self.svd.u.nrows());
+        let ur = self.svd.u.columns(0, r);
+        let mut qtv = v.clone();
+        self.qr.q_tr_mul(&mut qtv);
+        let mut alpha = ur.tr_mul(&qtv.rows(0, n));
+        let mut dw = w.clone();
+        for (j, s) in self.scale.iter().enumerate() {
+            dw.row_mut(j).unscale_mut(*s);
+        }
+        let vw = self.svd.vt.rows(0, r) * dw;
+        for (i, &s) in self.svd.s.iter().enumerate().take(r) {
+            for c in 0..alpha.ncols() {
+                alpha[(i, c)] -= self.k * vw[(i, c)] / s;
+            }
+        }
+        let mut out = self.qr.q() * (ur * alpha);
+        out -= v;
+        out
+    }
+}
+
+/// Least squares `min ‖A x − b‖₂` through [`Factor`]: `x` and the condition number of the
+/// scaled matrix.
 ///
 /// # Panics
 /// If `a` has a non-finite entry or no column (the callers check both).
-pub fn lstsq(mut a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
-    let n = a.ncols();
-    if n == 0 {
+pub fn lstsq(a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
+    if a.ncols() == 0 {
         return (DVector::zeros(0), 1.0);
     }
-    // scale A and b together by a power of two (exact) so the largest entry is near 1: the
-    // column norms below cannot overflow whatever the magnitudes, and x is unchanged
-    let top = a.iter().chain(b.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
-    let b = if top > 0.0 && top.is_finite() {
-        let k = 2f64.powi(-(top.log2().round() as i32));
-        a *= k;
-        b * k
-    } else {
-        b.clone()
-    };
-    let b = &b;
-    let scale: Vec<f64> = (0..n)
-        .map(|j| {
-            let s = a.column(j).norm();
-            if s > 0.0 { s } else { 1.0 }
-        })
-        .collect();
-    for (j, s) in scale.iter().enumerate() {
-        a.column_mut(j).unscale_mut(*s);
-    }
-    let qr = a.qr();
-    let qtb = qr.q().tr_mul(b);
-    let svd = svd_real(&qr.r()).expect("finite least-squares matrix");
-    let smax = svd.s[0];
-    let smin = *svd.s.last().expect("n > 0");
-    let tol = 1e-13 * smax;
-    let utb = svd.u.tr_mul(&qtb);
-    let mut y = DVector::zeros(n);
-    for (k, &s) in svd.s.iter().enumerate() {
-        if s > tol {
-            y += svd.vt.row(k).transpose() * (utb[k] / s);
-        }
-    }
-    for (j, s) in scale.iter().enumerate() {
-        y[j] /= s;
-    }
-    let cond = if smin > 0.0 { smax / smin } else { f64::INFINITY };
-    (y, cond)
+    let top_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let f = Factor::new(a, top_b);
+    (f.solve(b), f.condition())
 }
 
 /// An orthonormal basis of the null space of `g` (columns), from its full SVD; the identity
@@ -289,22 +347,49 @@ fn weighted_system(poles: &PoleSet, data: ElementData, with_d: bool) -> (DMatrix
     (a, b)
 }
 
+/// One element's residue problem solved, with what its derivative needs.
+pub(super) struct Solved {
+    /// Weighted basis `A` (2L × n, plus the constant column when `ρ = 0`).
+    pub a: DMatrix<f64>,
+    /// Null-space basis `Z` of the moment constraints (`ρ ≥ 2`), else `None` (`Z = I`).
+    pub z: Option<DMatrix<f64>>,
+    /// The factorisation of `A·Z`.
+    pub factor: Factor,
+    /// The coefficients `c = Z·y` (order `n`, then `d` when `ρ = 0`).
+    pub coef: DVector<f64>,
+    /// The weighted residual `b − A·c`.
+    pub residual: DVector<f64>,
+}
+
+/// Solve one element's residue problem (see [`fit_element`]).
+pub(super) fn solve_element(poles: &PoleSet, rho: usize, data: ElementData) -> Solved {
+    let with_d = rho == 0;
+    let (a, b) = weighted_system(poles, data, with_d);
+    let z = (rho >= 2).then(|| null_space(&poles.moment_constraints(rho)));
+    let az = match &z {
+        Some(z) => &a * z,
+        None => a.clone(),
+    };
+    let top_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let factor = Factor::new(az.clone(), top_b);
+    let y = factor.solve(&b);
+    let residual = &b - &az * &y;
+    let coef = match &z {
+        Some(z) => z * &y,
+        None => y,
+    };
+    Solved { a, z, factor, coef, residual }
+}
+
 /// The residue step: with the poles fixed, the weighted least-squares coefficients of one
 /// element under the relative-degree constraints (solved in the constraints' null space).
 pub fn fit_element(poles: &PoleSet, rho: usize, data: ElementData) -> LinearFit {
-    let n = poles.order();
-    let with_d = rho == 0;
-    let (a, b) = weighted_system(poles, data, with_d);
-    let z = if rho >= 2 { null_space(&poles.moment_constraints(rho)) } else { DMatrix::identity(n, n) };
-    let az = if with_d { a } else { &a * &z };
-    let (y, condition) = lstsq(az.clone(), &b);
-    let residual: Vec<f64> = (&b - &az * &y).iter().copied().collect();
-    let mut coef =
-        if with_d { y.iter().copied().collect::<Vec<f64>>() } else { (&z * &y).iter().copied().collect() };
-    if !with_d {
+    let Solved { factor, coef, residual, .. } = solve_element(poles, rho, data);
+    let mut coef: Vec<f64> = coef.iter().copied().collect();
+    if rho != 0 {
         coef.push(0.0);
     }
-    LinearFit { coef, residual, condition }
+    LinearFit { coef, residual: residual.iter().copied().collect(), condition: factor.condition() }
 }
 
 /// One Sanathanan–Koerner step in the partial-fraction basis (the pole identification of
@@ -334,7 +419,8 @@ pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (Pole
             }
         }
         let qr = full.qr();
-        let qtb = qr.q().tr_mul(&b);
+        let mut qtb = b;
+        qr.q_tr_mul(&mut qtb);
         let r = qr.r();
         let k = r.nrows().min(me + n);
         if k > me {

@@ -7,7 +7,8 @@
 //! `V(θ) = Σ_e Σ_l |w_el (H_e(p_l) − Ĥ_e(p_l; θ))|²` is then a function of the pole
 //! parameters `θ` alone, minimised by Levenberg–Marquardt with the gain-ratio damping update
 //! of Nielsen (Madsen, Nielsen & Tingleff, *Methods for non-linear least squares problems*,
-//! DTU 2004, Algorithm 3.16) and a central-difference Jacobian. With weights `1/σ` this is the
+//! DTU 2004, Algorithm 3.16) and the analytic variable-projection Jacobian ([`jacobian`]:
+//! both Golub–Pereyra terms, checked against central differences in the tests). With weights `1/σ` this is the
 //! (Gaussian) maximum-likelihood estimator of Pintelon & Schoukens, *System Identification: A
 //! Frequency Domain Approach*, 2nd ed. 2012, §9.4 (noise on the output only).
 //!
@@ -18,8 +19,9 @@
 //! `q = sinh θ`, `ζ = tanh θ₂` and `ρ = e^{θ₁}`. A pair stays a pair (it cannot split into two
 //! real poles during the refinement); the pole structure is the one the SK stage found.
 
-use super::basis::{ElementData, PoleSet, fit_element};
+use super::basis::{ElementData, PoleSet, Solved, fit_element, solve_element};
 use crate::C64;
+use crate::numerics::linalg::svd_real;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -44,6 +46,20 @@ pub struct Parametrisation {
     pub stable: bool,
     /// Number of real poles (the rest are pairs).
     pub n_real: usize,
+}
+
+/// What one parameter `θ_k` moves: the first basis column of its pole (two columns for a
+/// pair), the pole and `∂q/∂θ_k`.
+#[derive(Debug, Clone, Copy)]
+pub struct Move {
+    /// First basis column of the pole.
+    pub col: usize,
+    /// A complex pair (columns `col`, `col + 1`).
+    pub pair: bool,
+    /// The pole (Im > 0 for a pair).
+    pub q: C64,
+    /// `∂q/∂θ_k`.
+    pub dq: C64,
 }
 
 impl Parametrisation {
@@ -74,6 +90,44 @@ impl Parametrisation {
             }
         }
         t
+    }
+
+    /// How every parameter moves the poles: `∂q/∂θ_k` of the pole it belongs to (the pole
+    /// with Im > 0 of a pair), in the order of `θ`.
+    pub fn moves(&self, t: &[f64]) -> Vec<Move> {
+        let poles = self.poles(t);
+        let (re, pa) = t.split_at(self.n_real);
+        let mut out = Vec::with_capacity(t.len());
+        for (i, (&x, &q)) in re.iter().zip(&poles.real).enumerate() {
+            let dq = match (self.discrete, self.stable) {
+                (false, true) => q,
+                (true, true) => (1.0 - MARGIN) * (1.0 - x.tanh().powi(2)),
+                (_, false) => x.cosh(),
+            };
+            out.push(Move { col: i, pair: false, q: C64::new(q, 0.0), dq: C64::new(dq, 0.0) });
+        }
+        for (j, (c, &q)) in pa.chunks(2).zip(&poles.pairs).enumerate() {
+            let col = self.n_real + 2 * j;
+            let (d0, d1) = if self.discrete {
+                let (s0, s1) = (logistic(c[0]), logistic(c[1]));
+                let drho = if self.stable { (1.0 - MARGIN) * s0 * (1.0 - s0) } else { q.norm() };
+                (q / q.norm() * drho, C64::new(0.0, PI * s1 * (1.0 - s1)) * q)
+            } else {
+                let wn = c[0].exp();
+                let (zeta, dzeta) = if self.stable {
+                    let s1 = logistic(c[1]);
+                    (MARGIN + (1.0 - MARGIN) * s1, (1.0 - MARGIN) * s1 * (1.0 - s1))
+                } else {
+                    (c[1].tanh(), 1.0 - c[1].tanh().powi(2))
+                };
+                let root = (1.0 - zeta * zeta).max(0.0).sqrt();
+                let dim = if root > 0.0 { -zeta / root } else { 0.0 };
+                (q, C64::new(-wn, wn * dim) * dzeta)
+            };
+            out.push(Move { col, pair: true, q, dq: d0 });
+            out.push(Move { col, pair: true, q, dq: d1 });
+        }
+        out
     }
 
     /// The pole set of `θ`.
@@ -107,9 +161,21 @@ impl Parametrisation {
 
 /// The stacked weighted residual of all elements for the poles of `θ`.
 pub fn residual(par: &Parametrisation, t: &[f64], rho: usize, elements: &[ElementData]) -> DVector<f64> {
+    evaluate(par, t, rho, elements).0
+}
+
+/// The residual and every element's solved residue problem (what [`jacobian_at`] needs).
+fn evaluate(
+    par: &Parametrisation,
+    t: &[f64],
+    rho: usize,
+    elements: &[ElementData],
+) -> (DVector<f64>, Vec<Solved>) {
     let poles = par.poles(t);
-    let parts: Vec<Vec<f64>> = elements.iter().map(|e| fit_element(&poles, rho, *e).residual).collect();
-    DVector::from_iterator(parts.iter().map(Vec::len).sum(), parts.into_iter().flatten())
+    let solved: Vec<Solved> = elements.iter().map(|e| solve_element(&poles, rho, *e)).collect();
+    let rows = solved.iter().map(|s| s.residual.len()).sum();
+    let r = DVector::from_iterator(rows, solved.iter().flat_map(|s| s.residual.iter().copied()));
+    (r, solved)
 }
 
 /// Outcome of the refinement.
@@ -125,8 +191,9 @@ pub struct Refined {
     pub iterations: usize,
 }
 
-/// Central-difference Jacobian of [`residual`] with respect to `θ`.
-pub fn jacobian(
+/// Central-difference Jacobian of [`residual`] with respect to `θ` (the check of
+/// [`jacobian`]).
+pub fn jacobian_differences(
     par: &Parametrisation,
     t: &[f64],
     rho: usize,
@@ -147,6 +214,136 @@ pub fn jacobian(
     j
 }
 
+/// The Jacobian of [`residual`] with respect to `θ`, analytic: for every element the
+/// variable-projection derivative `∂r = −(P⊥·∂M·y + (M⁺)ᵀ·∂Mᵀ·r)` of `r = b − M·M⁺b`,
+/// `M = A·Z` ([`super::basis::Factor::residual_derivative`]; Golub & Pereyra 1973, eq. 4.1).
+///
+/// `∂A` has one (real pole) or two (pair) non-zero columns per parameter: `∂φ/∂q = 1/(p − q)²`,
+/// for a pair `∂φ₁ = a²·∂q + b²·∂q̄`, `∂φ₂ = j(a²·∂q − b²·∂q̄)` with `a = 1/(p − q)`,
+/// `b = 1/(p − q̄)`, chained with `∂q/∂θ` of the parametrisation ([`Parametrisation::moves`]).
+/// For `ρ ≥ 2` the coefficients live in the null space of the moment constraints `G(θ)c = 0`;
+/// the residual depends on that space only, so any smooth basis of it gives the same
+/// derivative, and the one through `Z` with `∂Z = −G⁺·∂G·Z` (the derivative of
+/// `(I − G⁺G)·Z`, `G` of full row rank) keeps the formula closed:
+/// `∂M·y = ∂A·c − A·G⁺·∂G·c` and `∂Mᵀr = Zᵀ(∂Aᵀr − ∂Gᵀ·G⁺ᵀAᵀr)` with `c = Z·y`.
+pub fn jacobian(
+    par: &Parametrisation,
+    t: &[f64],
+    rho: usize,
+    elements: &[ElementData],
+    rows: usize,
+) -> DMatrix<f64> {
+    let (r, solved) = evaluate(par, t, rho, elements);
+    debug_assert_eq!(r.len(), rows);
+    jacobian_at(par, t, rho, elements, &solved)
+}
+
+/// [`jacobian`] from the solved residue problems at `θ`.
+fn jacobian_at(
+    par: &Parametrisation,
+    t: &[f64],
+    rho: usize,
+    elements: &[ElementData],
+    solved: &[Solved],
+) -> DMatrix<f64> {
+    let poles = par.poles(t);
+    let moves = par.moves(t);
+    let np = t.len();
+    let rows = solved.iter().map(|s| s.residual.len()).sum();
+    let mut j = DMatrix::zeros(rows, np);
+    let mut at = 0;
+    for (data, s) in elements.iter().zip(solved) {
+        let block = element_jacobian(&poles, &moves, rho, *data, s);
+        j.view_mut((at, 0), (block.nrows(), np)).copy_from(&block);
+        at += block.nrows();
+    }
+    j
+}
+
+/// One element's block of [`jacobian`].
+fn element_jacobian(
+    poles: &PoleSet,
+    moves: &[Move],
+    rho: usize,
+    data: ElementData,
+    s: &Solved,
+) -> DMatrix<f64> {
+    let l = data.points.len();
+    let np = moves.len();
+    let ncol = s.a.ncols();
+    let (c, r) = (&s.coef, &s.residual);
+    // the moment constraints' pseudo-inverse and G⁺ᵀAᵀr (ρ ≥ 2)
+    let constraints = s.z.as_ref().map(|_| {
+        let g = poles.moment_constraints(rho);
+        let pinv = pseudo_inverse(&g);
+        let h = pinv.tr_mul(&s.a.tr_mul(r));
+        (pinv, h)
+    });
+    let m = s.z.as_ref().map_or(ncol, |z| z.ncols());
+    let mut v = DMatrix::zeros(2 * l, np);
+    let mut w = DMatrix::zeros(m, np);
+    let mut datr = DVector::zeros(ncol);
+    for (k, mv) in moves.iter().enumerate() {
+        let (dq, dqc) = (mv.dq, mv.dq.conj());
+        datr.fill(0.0);
+        // ∂A·c into column k of v, ∂Aᵀr at the moved columns
+        for (i, (&p, &wt)) in data.points.iter().zip(data.weights).enumerate() {
+            if mv.pair {
+                let (a, b) = (1.0 / (p - mv.q), 1.0 / (p - mv.q.conj()));
+                let (ta, tb) = (a * a * dq, b * b * dqc);
+                let (d1, d2) = ((ta + tb) * wt, C64::new(0.0, 1.0) * (ta - tb) * wt);
+                v[(i, k)] = d1.re * c[mv.col] + d2.re * c[mv.col + 1];
+                v[(l + i, k)] = d1.im * c[mv.col] + d2.im * c[mv.col + 1];
+                datr[mv.col] += d1.re * r[i] + d1.im * r[l + i];
+                datr[mv.col + 1] += d2.re * r[i] + d2.im * r[l + i];
+            } else {
+                let a = 1.0 / (p - mv.q);
+                let d = a * a * dq * wt;
+                v[(i, k)] = d.re * c[mv.col];
+                v[(l + i, k)] = d.im * c[mv.col];
+                datr[mv.col] += d.re * r[i] + d.im * r[l + i];
+            }
+        }
+        match (&s.z, &constraints) {
+            (Some(z), Some((pinv, h))) => {
+                // ∂G (rows m = 0 … ρ−2): ∂(q^m) = m·q^{m−1}·∂q at the moved columns
+                let rows = rho - 1;
+                let mut dgc = DVector::zeros(rows);
+                for mm in 1..rows {
+                    let dqm = mv.q.powi(mm as i32 - 1) * (mm as f64) * dq;
+                    let (g0, g1) = if mv.pair { (2.0 * dqm.re, -2.0 * dqm.im) } else { (dqm.re, 0.0) };
+                    dgc[mm] = g0 * c[mv.col] + if mv.pair { g1 * c[mv.col + 1] } else { 0.0 };
+                    datr[mv.col] -= g0 * h[mm];
+                    if mv.pair {
+                        datr[mv.col + 1] -= g1 * h[mm];
+                    }
+                }
+                let adz = &s.a * (pinv * dgc);
+                for i in 0..2 * l {
+                    v[(i, k)] -= adz[i];
+                }
+                w.set_column(k, &z.tr_mul(&datr));
+            }
+            _ => w.set_column(k, &datr),
+        }
+    }
+    s.factor.residual_derivative(&v, &w)
+}
+
+/// Moore–Penrose pseudo-inverse of a (small) matrix from its SVD, singular values below
+/// `1e-13·σ₁` dropped.
+fn pseudo_inverse(g: &DMatrix<f64>) -> DMatrix<f64> {
+    let svd = svd_real(g).expect("finite constraint matrix");
+    let smax = svd.s.first().copied().unwrap_or(0.0);
+    let mut out = DMatrix::zeros(g.ncols(), g.nrows());
+    for (k, &sk) in svd.s.iter().enumerate() {
+        if sk > 1e-13 * smax {
+            out += svd.vt.row(k).transpose() * svd.u.column(k).transpose() / sk;
+        }
+    }
+    out
+}
+
 /// Minimise the variable-projection cost from `start` (at most `max_iter` accepted steps).
 pub fn refine(
     par: &Parametrisation,
@@ -156,14 +353,15 @@ pub fn refine(
     max_iter: usize,
 ) -> Refined {
     let mut t = start.to_vec();
-    let mut r = residual(par, &t, rho, elements);
+    let (mut r, solved) = evaluate(par, &t, rho, elements);
     let cost_start = r.norm_squared();
     let mut cost = cost_start;
     let np = t.len();
     if np == 0 || max_iter == 0 || cost == 0.0 {
         return Refined { theta: t, cost_start, cost, iterations: 0 };
     }
-    let mut jac = jacobian(par, &t, rho, elements, r.len());
+    let mut jac = jacobian_at(par, &t, rho, elements, &solved);
+    drop(solved);
     let mut a = jac.tr_mul(&jac);
     let mut g = jac.tr_mul(&r);
     let mut mu = 1e-3 * a.diagonal().max();
@@ -190,7 +388,7 @@ pub fn refine(
             break;
         }
         let tn: Vec<f64> = t.iter().zip(h.iter()).map(|(x, d)| x + d).collect();
-        let rn = residual(par, &tn, rho, elements);
+        let (rn, solved) = evaluate(par, &tn, rho, elements);
         let cn = rn.norm_squared();
         let mut damped = h.clone();
         for i in 0..np {
@@ -209,7 +407,7 @@ pub fn refine(
             if rel < 1e-13 {
                 break;
             }
-            jac = jacobian(par, &t, rho, elements, r.len());
+            jac = jacobian_at(par, &t, rho, elements, &solved);
             a = jac.tr_mul(&jac);
             g = jac.tr_mul(&r);
         } else {
@@ -309,5 +507,86 @@ mod tests {
         assert!((got.real[0] - truth.real[0]).abs() < 1e-8, "{got:?}");
         assert!((got.pairs[0] - truth.pairs[0]).norm() < 1e-8, "{got:?}");
         assert!(out.cost < 1e-20 && out.cost < out.cost_start);
+    }
+
+    /// Noisy data of a 2-element model with a real pole and two pairs (continuous: `s/ω₀` on
+    /// the imaginary axis; discrete: `z` on the unit circle), the true poles perturbed so the
+    /// residual is far from zero and both Golub–Pereyra terms matter.
+    fn jacobian_case(discrete: bool) -> (Vec<C64>, Vec<Vec<C64>>, Vec<f64>, PoleSet) {
+        let points: Vec<C64> = if discrete {
+            (1..80).map(|k| C64::from_polar(1.0, 0.039 * k as f64)).collect()
+        } else {
+            (1..80).map(|k| C64::new(0.0, 0.03 * k as f64)).collect()
+        };
+        let truth = if discrete {
+            PoleSet { real: vec![0.7], pairs: vec![C64::from_polar(0.95, 0.4), C64::from_polar(0.9, 1.7)] }
+        } else {
+            PoleSet { real: vec![-0.4], pairs: vec![C64::new(-0.1, 0.8), C64::new(-0.3, 1.9)] }
+        };
+        let mut seed = 0x2545f491u64;
+        let mut noise = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let all = truth.all();
+        let values: Vec<Vec<C64>> = (0..2)
+            .map(|e| {
+                points
+                    .iter()
+                    .map(|&p| {
+                        let h: C64 = all
+                            .iter()
+                            .enumerate()
+                            .map(|(k, &q)| C64::new(1.0 + (e + k) as f64 * 0.3, 0.0) / (p - q))
+                            .product::<C64>()
+                            .sqrt()
+                            + all.iter().map(|&q| 1.0 / (p - q)).sum::<C64>() * (e as f64 + 1.0);
+                        h + C64::new(noise(), noise()) * 0.05
+                    })
+                    .collect()
+            })
+            .collect();
+        let weights: Vec<f64> = (0..points.len()).map(|k| 0.5 + (k % 7) as f64 * 0.2).collect();
+        let start = if discrete {
+            PoleSet { real: vec![0.6], pairs: vec![C64::from_polar(0.93, 0.45), C64::from_polar(0.85, 1.6)] }
+        } else {
+            PoleSet { real: vec![-0.5], pairs: vec![C64::new(-0.15, 0.75), C64::new(-0.25, 2.0)] }
+        };
+        (points, values, weights, start)
+    }
+
+    #[test]
+    fn analytic_jacobian_equals_the_differences() {
+        // every parametrisation and relative degree 0 … 3: the Golub–Pereyra derivative
+        // (both terms, and the null-space derivative for ρ ≥ 2) against central differences,
+        // whose own error is O(h²) ≈ 1e-10 of the entries
+        for discrete in [false, true] {
+            let (points, values, weights, start) = jacobian_case(discrete);
+            let data: Vec<ElementData> = values
+                .iter()
+                .map(|v| ElementData { points: &points, values: v, weights: &weights })
+                .collect();
+            for stable in [true, false] {
+                let par = Parametrisation { discrete, stable, n_real: 1 };
+                let t = par.to_theta(&start);
+                for rho in 0..4 {
+                    let rows = 2 * points.len() * data.len();
+                    let r = residual(&par, &t, rho, &data);
+                    assert!(r.norm() > 0.1, "the residual is not small: {}", r.norm());
+                    let ja = jacobian(&par, &t, rho, &data, rows);
+                    let jd = jacobian_differences(&par, &t, rho, &data, rows);
+                    let scale = jd.amax();
+                    let err = (&ja - &jd).amax();
+                    assert!(
+                        err <= 1e-7 * scale,
+                        "discrete {discrete} stable {stable} ρ {rho}: |J − J_fd| = {err:.2e} of {scale:.2e}"
+                    );
+                    // (mutation-checked: dropping the second Golub–Pereyra term, the ∂G·c or
+                    // the ∂Gᵀ term each fails this by 1e-2 … 0.3 of the scale)
+                }
+            }
+        }
     }
 }

@@ -5,7 +5,10 @@
 Generates (once, kept in --dir) the 2×2 closed-loop experiment of the benchmarks — 1000 s at
 1 kHz, 100 periods of 10 s, two excitation directions, seeded noise — as plain CSV, .csv.gz
 and MCAP (zstd, JSON channels). Then, for each format, runs `frfkit estimate-frf` (indirect)
-and the pandas + numpy peer (benches/peers.py) in turn, A B A B …, and prints per case the
+and the pandas + numpy peer (benches/peers.py) in turn, A B A B …, and `frfkit fit` (order 8,
+2000 lines) against vector fitting + scipy.optimize.least_squares (benches/fit_peer.py, where
+scipy is installed; the difference column is then that of the cost and the poles). `--only
+fit` (or `csv`, `siso`...) runs the cases whose label contains that word. Prints per case the
 median wall and CPU seconds, the peak memory of each and the medians of the pair-by-pair
 ratios frfkit/peer (below 1: frfkit faster): whole process to whole process (wall, CPU), and
 frfkit's whole process to the peer's time after imports ("vs compute", what issue 21's ⅓
@@ -89,16 +92,37 @@ def max_rel_diff(a_path, peer_out):
     return worst
 
 
+def fit_diff(a_path, peer_out):
+    """Largest relative difference of the cost V and of the poles (sorted by magnitude)."""
+    fit = json.load(open(a_path))["fit"]
+    peer = json.load(open(peer_out))
+    ours = sorted((complex(p["re"], p["im"]) for p in fit["poles"]
+                   if p["im"] >= 0), key=abs)
+    theirs = sorted((complex(r, i) for r, i in zip(peer["poles_re"], peer["poles_im"])), key=abs)
+    if len(ours) != len(theirs):
+        return float("inf")
+    worst = abs(fit["cost"] - peer["cost"]) / peer["cost"]
+    for x, y in zip(ours, theirs):
+        worst = max(worst, abs(x - y) / abs(y))
+    return worst
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=5)
+    ap.add_argument("--only", default="", help="run only the cases whose label contains this")
     ap.add_argument("--dir", default=os.path.join(ROOT, "target", "bench-peers"))
     ap.add_argument("--frfkit", default=os.path.join(ROOT, "target", "release", "frfkit"))
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     fk, d = a.frfkit, a.dir
-    sig = generate(fk, d)
-    print(f"frfkit vs pandas {__import__('pandas').__version__} + numpy {__import__('numpy').__version__}, "
+    sig = generate(fk, d) if a.only in ("", "csv", "gz", "mcap", "siso", "2x2") else None
+    try:
+        scipy_version = f" + scipy {__import__('scipy').__version__}"
+    except ImportError:
+        scipy_version = ""
+    print(f"frfkit vs pandas {__import__('pandas').__version__} + numpy {__import__('numpy').__version__}"
+          f"{scipy_version}, "
           f"{a.pairs} pairs, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')}")
     print(f"{'case':<34} {'frfkit wall':>11} {'cpu':>6} {'MiB':>5} | {'peer wall':>9} {'cpu':>6} "
           f"{'compute':>7} {'MiB':>5} | {'wall ratio':>10} {'cpu ratio':>9} {'vs compute':>10} | max rel diff")
@@ -128,10 +152,26 @@ def main():
                    "--outputs", "pp", "--method", "direct", "-q", "-o", out], out,
                   [sys.executable, os.path.join(HERE, "peers.py"), sig, os.path.join(d, "exp1.csv"),
                    "--inputs", "up", "--outputs", "pp", "--out", peer_out], peer_out))
+    # fit: order 8, 2000 lines, against vector fitting + scipy.optimize.least_squares
+    frf8 = os.path.join(d, "fit-order8.frf.json")
+    if not os.path.exists(frf8):
+        run([sys.executable, os.path.join(HERE, "fit_peer.py"), "--make", frf8])
+    out, peer_out = os.path.join(d, "frfkit-fit.json"), os.path.join(d, "peer-fit.json")
+    fit_case = ("fit order 8, 2000 lines (VF+scipy)",
+                [fk, "fit", frf8, "--order", "8", "-q", "-o", out], out,
+                [sys.executable, os.path.join(HERE, "fit_peer.py"), frf8, "--order", "8", "--out", peer_out],
+                peer_out)
+    try:
+        import scipy  # noqa: F401
+        cases.append(fit_case)
+    except ImportError:
+        print("fit: not run (scipy is not installed; `just bench-peers` installs it)")
     for label, ours, out, peer, peer_out in cases:
+        if a.only not in label.lower():
+            continue
         run(ours)
         run(peer)
-        diff = max_rel_diff(out, peer_out)
+        diff = fit_diff(out, peer_out) if ours[1] == "fit" else max_rel_diff(out, peer_out)
         rows = []
         for _ in range(a.pairs):
             wa, ca, _ = run(ours)

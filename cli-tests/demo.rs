@@ -274,9 +274,9 @@ fn the_fixture_comparison_finds_a_relative_change_of_1e_8_and_passes_1e_16() {
     let json = repo().join("fixtures/second-order/fitted-model.json");
     let doc = fs::read_to_string(&json).unwrap();
     let changed = dir.path().join("fitted-model.json");
-    let cost = "\"cost\": 29.051376053893687";
+    let cost = "\"cost\": 29.051376053893684";
     assert!(doc.contains(cost));
-    fs::write(&changed, doc.replacen(cost, "\"cost\": 29.051376353893687", 1)).unwrap();
+    fs::write(&changed, doc.replacen(cost, "\"cost\": 29.051376353893684", 1)).unwrap();
     assert!(agree(&json, &changed).unwrap_err().contains("cost"));
 }
 

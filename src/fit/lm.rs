@@ -8,9 +8,10 @@
 //! parameters `θ` alone, minimised by Levenberg–Marquardt with the gain-ratio damping update
 //! of Nielsen (Madsen, Nielsen & Tingleff, *Methods for non-linear least squares problems*,
 //! DTU 2004, Algorithm 3.16) and the analytic variable-projection Jacobian ([`jacobian`]:
-//! both Golub–Pereyra terms, checked against central differences in the tests). With weights `1/σ` this is the
-//! (Gaussian) maximum-likelihood estimator of Pintelon & Schoukens, *System Identification: A
-//! Frequency Domain Approach*, 2nd ed. 2012, §9.4 (noise on the output only).
+//! both Golub–Pereyra terms, checked against central differences in the tests). With
+//! weights `1/σ` this is the (Gaussian) maximum-likelihood estimator of Pintelon & Schoukens,
+//! *System Identification: A Frequency Domain Approach*, 2nd ed. 2012, §9.4 (noise on the
+//! output only).
 //!
 //! The poles are parametrised so that they stay in the stable region when asked:
 //! continuous (scaled) real poles `q = −e^θ`, pairs by `ω_n = e^{θ₁}` and damping
@@ -364,7 +365,9 @@ pub fn refine(
     drop(solved);
     let mut a = jac.tr_mul(&jac);
     let mut g = jac.tr_mul(&r);
-    let mut mu = 1e-3 * a.diagonal().max();
+    // Marquardt's scaling: the damping is μ·diag(JᵀJ), so μ is dimensionless and starts at
+    // τ = 1e-3 (Madsen, Nielsen & Tingleff 2004, §3.2, with D = diag(JᵀJ))
+    let mut mu = 1e-3;
     let mut nu = 2.0;
     let mut iterations = 0;
     let mut tries = 0;

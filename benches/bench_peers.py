@@ -7,7 +7,11 @@ Generates (once, kept in --dir) the 2×2 closed-loop experiment of the benchmark
 and MCAP (zstd, JSON channels). Then, for each format, runs `frfkit estimate-frf` (indirect)
 and the pandas + numpy peer (benches/peers.py) in turn, A B A B …, and `frfkit fit` (order 8,
 2000 lines) against vector fitting + scipy.optimize.least_squares (benches/fit_peer.py, where
-scipy is installed; the difference column is then that of the cost and the poles). `--only
+scipy is installed; the difference column is then that of the cost and the poles), and the
+Welch H1 estimate of a 4·10⁶-sample random record against pandas + scipy.signal.csd
+(benches/welch_peer.py), and `loopshape`'s margins of a loop on the fit's 2000 lines against
+python-control's stability_margins (benches/margins_peer.py --loop; difference: the critical
+phase margin, relative — noisy lines, interpolated differently). `--only
 fit` (or `csv`, `siso`...) runs the cases whose label contains that word. Prints per case the
 median wall and CPU seconds, the peak memory of each and the medians of the pair-by-pair
 ratios frfkit/peer (below 1: frfkit faster): whole process to whole process (wall, CPU), and
@@ -107,6 +111,29 @@ def fit_diff(a_path, peer_out):
     return worst
 
 
+def welch_diff(a_path, peer_out):
+    """Largest relative difference of H1 at the lines both report (frfkit leaves out DC and
+    Nyquist)."""
+    a = json.load(open(a_path))
+    b = json.load(open(peer_out))
+    theirs = {f: complex(r, i) for f, r, i in zip(b["freq_hz"], b["re"], b["im"])}
+    worst, seen = 0.0, 0
+    for l, f in enumerate(a["freq_hz"]):
+        if f in theirs:
+            g = complex(a["re"][0][0][l], a["im"][0][0][l])
+            worst = max(worst, abs(g - theirs[f]) / abs(theirs[f]))
+            seen += 1
+    return worst if seen == len(a["freq_hz"]) else float("inf")
+
+
+def margin_diff(a_path, peer_out):
+    """Relative difference of the critical phase margin (noisy lines: the two interpolate
+    differently; the accuracy comparison is `just bench-margins`)."""
+    ours = json.load(open(a_path))["loops"][0]["per_frf"][0]["phase_margin"]["phase_margin_deg"]
+    theirs = json.load(open(peer_out))["phase_margin_deg"]
+    return abs(ours - theirs) / abs(theirs)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=5)
@@ -124,7 +151,7 @@ def main():
     print(f"frfkit vs pandas {__import__('pandas').__version__} + numpy {__import__('numpy').__version__}"
           f"{scipy_version}, "
           f"{a.pairs} pairs, {os.cpu_count()} cores, {time.strftime('%Y-%m-%d %H:%M')}")
-    print(f"{'case':<34} {'frfkit wall':>11} {'cpu':>6} {'MiB':>5} | {'peer wall':>9} {'cpu':>6} "
+    print(f"{'case':<38} {'frfkit wall':>11} {'cpu':>6} {'MiB':>5} | {'peer wall':>9} {'cpu':>6} "
           f"{'compute':>7} {'MiB':>5} | {'wall ratio':>10} {'cpu ratio':>9} {'vs compute':>10} | max rel diff")
     cases = []
     for ext in ("csv", "csv.gz", "mcap"):
@@ -161,17 +188,45 @@ def main():
                 [fk, "fit", frf8, "--order", "8", "-q", "-o", out], out,
                 [sys.executable, os.path.join(HERE, "fit_peer.py"), frf8, "--order", "8", "--out", peer_out],
                 peer_out)
+    # Welch H1 on a 4·10⁶-sample random record, against pandas + scipy.signal.csd / welch
+    rec = os.path.join(d, "random-4e6.csv")
+    out, peer_out = os.path.join(d, "frfkit-welch.json"), os.path.join(d, "peer-welch.json")
+    welch_case = ("Welch H1, 4e6 samples .csv (scipy)",
+                  [fk, "estimate-frf", rec, "--inputs", "u", "--outputs", "y", "--method", "h1",
+                   "--segment-samples", "4096", "-q", "-o", out], out,
+                  [sys.executable, os.path.join(HERE, "welch_peer.py"), rec, "--segment", "4096",
+                   "--out", peer_out], peer_out)
     try:
         import scipy  # noqa: F401
         cases.append(fit_case)
+        try:
+            import control  # noqa: F401
+            out, peer_out = os.path.join(d, "frfkit-margins.json"), os.path.join(d, "peer-margins.json")
+            cases.append(("margins, 2000 lines (python-control)",
+                          [fk, "loopshape", frf8, "--loop", "1=0.3 * pi(0.25)", "-q", "-o", out], out,
+                          [sys.executable, os.path.join(HERE, "margins_peer.py"), "--loop", frf8, "0.3",
+                           "0.25", "--out", peer_out], peer_out))
+        except ImportError:
+            print("margins: not run (python-control is not installed; `just bench-peers` installs it)")
+        if a.only in ("", "welch", "h1"):
+            if not os.path.exists(rec):
+                run([sys.executable, os.path.join(HERE, "welch_peer.py"), "--make", rec])
+            cases.append(welch_case)
     except ImportError:
-        print("fit: not run (scipy is not installed; `just bench-peers` installs it)")
+        print("fit, Welch: not run (scipy is not installed; `just bench-peers` installs it)")
     for label, ours, out, peer, peer_out in cases:
         if a.only not in label.lower():
             continue
         run(ours)
         run(peer)
-        diff = fit_diff(out, peer_out) if ours[1] == "fit" else max_rel_diff(out, peer_out)
+        if ours[1] == "fit":
+            diff = fit_diff(out, peer_out)
+        elif ours[1] == "loopshape":
+            diff = margin_diff(out, peer_out)
+        elif "h1" in ours:
+            diff = welch_diff(out, peer_out)
+        else:
+            diff = max_rel_diff(out, peer_out)
         rows = []
         for _ in range(a.pairs):
             wa, ca, _ = run(ours)
@@ -182,7 +237,7 @@ def main():
         ratio_w = statistics.median(r[0] / r[2] for r in rows)
         ratio_c = statistics.median(r[1] / r[3] for r in rows)
         ratio_k = statistics.median(r[0] / r[4] for r in rows)
-        print(f"{label:<34} {med(0):>10.3f}s {med(1):>6.2f} {peak_mib(ours):>5.0f} | {med(2):>8.3f}s "
+        print(f"{label:<38} {med(0):>10.3f}s {med(1):>6.2f} {peak_mib(ours):>5.0f} | {med(2):>8.3f}s "
               f"{med(3):>6.2f} {med(4):>7.3f} {peak_mib(peer):>5.0f} | {ratio_w:>10.2f} {ratio_c:>9.2f} "
               f"{ratio_k:>10.2f} | {diff:.1e}")
 

@@ -6,10 +6,16 @@ with a cubic spline, smooth=True) and prints the median and worst absolute error
 critical phase margin (smallest |PM|) and gain margin (nearest 0 dB) of both tools per grid.
 
     python3 benches/margins_peer.py OUT.json      (just bench-margins)
+
+With `--loop FRF.json GAIN F_I [--out peer.json]` it is instead the timed peer of `frfkit
+loopshape FRF.json --loop 1="GAIN * pi(F_I)"` (benches/bench_peers.py): the loop
+L = P·GAIN·(s/ω_i + 1)/s on the FRF's lines, python-control's stability_margins of its FRD,
+`compute_s=` after imports and the critical phase margin and its frequency with --out.
 """
 import json
 import math
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -59,5 +65,25 @@ def main(path):
         print(f"| {g} | {r['n']} | {mw(r['fk_pm'])} | {mw(r['pc_pm'])} | {mw(r['fk_gm'])} | {mw(r['pc_gm'])} | {r['cov']}/{r['n']} |")
 
 
+def timed_loop(frf_path, gain, f_i, out):
+    t0 = time.perf_counter()
+    d = json.load(open(frf_path))
+    f = np.array(d["freq_hz"])
+    p = np.array(d["re"][0][0]) + 1j * np.array(d["im"][0][0])
+    s = 2j * np.pi * f
+    loop = p * gain * (s / (2 * np.pi * f_i) + 1) / s
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gm, pm, _sm, _wpc, wgc, _wms = control.stability_margins(control.frd(loop, 2 * np.pi * f))
+    compute = time.perf_counter() - t0
+    print(f"compute_s={compute:.6f} pm={pm!r} f_gc={wgc / (2 * np.pi)!r}")
+    if out:
+        json.dump({"phase_margin_deg": pm, "f_hz": wgc / (2 * np.pi)}, open(out, "w"))
+
+
 if __name__ == "__main__":
-    main(sys.argv[1])
+    if sys.argv[1] == "--loop":
+        timed_loop(sys.argv[2], float(sys.argv[3]), float(sys.argv[4]),
+                   sys.argv[6] if len(sys.argv) > 6 and sys.argv[5] == "--out" else None)
+    else:
+        main(sys.argv[1])

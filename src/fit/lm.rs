@@ -199,9 +199,8 @@ pub fn jacobian_differences(
     t: &[f64],
     rho: usize,
     elements: &[ElementData],
-    rows: usize,
 ) -> DMatrix<f64> {
-    let mut j = DMatrix::zeros(rows, t.len());
+    let mut j = DMatrix::zeros(residual(par, t, rho, elements).len(), t.len());
     let mut tp = t.to_vec();
     for i in 0..t.len() {
         let h = 1e-6 * t[i].abs().max(1.0);
@@ -227,15 +226,8 @@ pub fn jacobian_differences(
 /// derivative, and the one through `Z` with `∂Z = −G⁺·∂G·Z` (the derivative of
 /// `(I − G⁺G)·Z`, `G` of full row rank) keeps the formula closed:
 /// `∂M·y = ∂A·c − A·G⁺·∂G·c` and `∂Mᵀr = Zᵀ(∂Aᵀr − ∂Gᵀ·G⁺ᵀAᵀr)` with `c = Z·y`.
-pub fn jacobian(
-    par: &Parametrisation,
-    t: &[f64],
-    rho: usize,
-    elements: &[ElementData],
-    rows: usize,
-) -> DMatrix<f64> {
-    let (r, solved) = evaluate(par, t, rho, elements);
-    debug_assert_eq!(r.len(), rows);
+pub fn jacobian(par: &Parametrisation, t: &[f64], rho: usize, elements: &[ElementData]) -> DMatrix<f64> {
+    let (_, solved) = evaluate(par, t, rho, elements);
     jacobian_at(par, t, rho, elements, &solved)
 }
 
@@ -575,11 +567,10 @@ mod tests {
                 let par = Parametrisation { discrete, stable, n_real: 1 };
                 let t = par.to_theta(&start);
                 for rho in 0..4 {
-                    let rows = 2 * points.len() * data.len();
                     let r = residual(&par, &t, rho, &data);
                     assert!(r.norm() > 0.1, "the residual is not small: {}", r.norm());
-                    let ja = jacobian(&par, &t, rho, &data, rows);
-                    let jd = jacobian_differences(&par, &t, rho, &data, rows);
+                    let ja = jacobian(&par, &t, rho, &data);
+                    let jd = jacobian_differences(&par, &t, rho, &data);
                     let scale = jd.amax();
                     let err = (&ja - &jd).amax();
                     assert!(

@@ -49,8 +49,7 @@ pub(super) fn report(
     // covariance of θ from the variable-projection Jacobian at the optimum,
     // Cov θ = s²(JᵀJ)⁻¹ with s² = V/ν (Golub & Pereyra 1973, §6; Pintelon & Schoukens §9.4)
     let theta_cov = {
-        let rows = 2 * nl * ny * nu;
-        let j = lm::jacobian(&par, theta, rho, elements, rows);
+        let j = lm::jacobian(&par, theta, rho, elements);
         (j.tr_mul(&j)).try_inverse().filter(|_| dof > 0).map(|m| m * (cost / dof as f64))
     };
     let mode_std = |k: usize| -> Option<(f64, f64)> {

@@ -1785,4 +1785,84 @@ mod tests {
         }
         assert!(refused > 800, "{read} read, {refused} refused");
     }
+
+    /// Edit the summary-section records of an MCAP file in place (`edit(opcode, body)`), then
+    /// clear the footer's summary CRC (zero: "not stored", which a reader must accept).
+    fn patch_summary(bytes: &mut [u8], edit: &mut dyn FnMut(u8, &mut [u8])) {
+        let footer = bytes.len() - 8 - 29;
+        assert_eq!(bytes[footer], op::FOOTER);
+        let word = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap()) as usize;
+        let start = word(bytes, footer + 9);
+        let end = match word(bytes, footer + 17) {
+            0 => footer,
+            o => o,
+        };
+        let mut at = start;
+        while at < end {
+            let (opcode, len) = (bytes[at], word(bytes, at + 1));
+            edit(opcode, &mut bytes[at + 9..at + 9 + len]);
+            at += 9 + len;
+        }
+        bytes[footer + 25..footer + 29].fill(0);
+    }
+
+    #[test]
+    fn summary_statistics_that_lie_do_not_change_the_rows() {
+        // the statistics give a hint of the length (rows_without_reading); a summary whose
+        // counts are wrong, too few or too many, still streams every message of the file
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.mcap");
+        write(&path, 500, true);
+        let truth = rows(&mut McapSource::open(&path).unwrap(), &["a.x", "b.z"]);
+        let clean = std::fs::read(&path).unwrap();
+        for lie in [400u64, 700] {
+            let mut bytes = clean.clone();
+            let mut patched = 0;
+            patch_summary(&mut bytes, &mut |opcode, body| {
+                if opcode == op::STATISTICS {
+                    body[0..8].copy_from_slice(&(2 * lie).to_le_bytes());
+                    let map = u32::from_le_bytes(body[42..46].try_into().unwrap()) as usize;
+                    for entry in body[46..46 + map].chunks_mut(10) {
+                        entry[2..10].copy_from_slice(&lie.to_le_bytes());
+                        patched += 1;
+                    }
+                }
+            });
+            assert_eq!(patched, 2, "both channels' counts planted");
+            std::fs::write(&path, &bytes).unwrap();
+            let mut src = McapSource::open(&path).unwrap();
+            assert_eq!(src.stated, [Some(lie as usize); 2], "the planted counts are what the file states");
+            assert_eq!(rows(&mut src, &["a.x", "b.z"]), truth, "stated {lie}: every row read");
+            assert_eq!(src.count_rows(&[0], None).unwrap(), 500);
+        }
+    }
+
+    #[test]
+    fn a_chunk_index_entry_that_misses_its_chunk_is_an_error() {
+        // a chunk index entry pointing one byte past its chunk, or at the data end record:
+        // the pass refuses the file naming the byte, it does not skip or misread the chunk
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.mcap");
+        write(&path, 500, true);
+        let clean = std::fs::read(&path).unwrap();
+        for shift in [1u64, 9] {
+            let mut bytes = clean.clone();
+            let mut first = true;
+            patch_summary(&mut bytes, &mut |opcode, body| {
+                if opcode == op::CHUNK_INDEX && std::mem::take(&mut first) {
+                    let at = u64::from_le_bytes(body[16..24].try_into().unwrap());
+                    body[16..24].copy_from_slice(&(at + shift).to_le_bytes());
+                }
+            });
+            assert!(!first, "a chunk index planted");
+            std::fs::write(&path, &bytes).unwrap();
+            let outcome = std::panic::catch_unwind(|| {
+                let mut src = McapSource::open(&path)?;
+                let idx = [src.column_index("a.x").unwrap()];
+                src.stream(&idx, None, &mut |_| Ok(()))
+            });
+            let err = outcome.expect("no panic").expect_err("refused").to_string();
+            assert!(err.contains("c.mcap") && err.contains("does not start a chunk"), "{err}");
+        }
+    }
 }

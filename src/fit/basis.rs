@@ -235,7 +235,7 @@ impl Factor {
         }
         let qr = a.qr();
         let svd = svd_real(&qr.r()).expect("finite least-squares matrix");
-        let tol = 1e-13 * svd.s[0];
+        let tol = 1e-13 * svd.s.first().copied().unwrap_or(0.0);
         let rank = svd.s.iter().filter(|&&s| s > tol).count();
         Factor { k, scale, qr, svd, rank }
     }
@@ -258,7 +258,7 @@ impl Factor {
     /// 2-norm condition number of the scaled matrix `k·A·D⁻¹`.
     pub fn condition(&self) -> f64 {
         let smin = self.svd.s.last().copied().unwrap_or(0.0);
-        if smin > 0.0 { self.svd.s[0] / smin } else { f64::INFINITY }
+        if smin > 0.0 { self.svd.s.first().copied().unwrap_or(0.0) / smin } else { f64::INFINITY }
     }
 
     /// The derivative of the least-squares residual `r = b − A·A⁺b` along the columns of

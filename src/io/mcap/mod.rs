@@ -893,10 +893,7 @@ impl McapSource {
             }
         }
         if let Some((start, (len, _))) = index.and_then(|ix| ix.into_iter().next()) {
-            return Err(Error::data(format!(
-                "{}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes",
-                self.path.display()
-            )));
+            return Err(not_a_chunk(&self.path, start, len));
         }
         if !loose.is_empty() {
             send(Job::Loose(loose));
@@ -1189,6 +1186,14 @@ impl Merge<'_> {
 /// Receives (channel id, message data, log time); returns `false` to stop.
 type Visit<'a> = dyn FnMut(u16, &[u8], u64) -> Result<bool> + 'a;
 
+/// The error for a chunk index entry that points at no chunk (of its stated length).
+fn not_a_chunk(path: &Path, start: u64, len: u64) -> Error {
+    Error::data(format!(
+        "{}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes",
+        path.display()
+    ))
+}
+
 /// The error for a chunk at byte `offset` that cannot be read, naming the channels it holds.
 fn chunk_error(path: &Path, offset: u64, f: Fail, topics: Vec<String>) -> Fail {
     match f {
@@ -1239,9 +1244,7 @@ fn indexed_messages(
         file.seek(std::io::SeekFrom::Start(start)).map_err(|e| Error::io(path, "read", &e))?;
         file.read_exact(&mut buf).map_err(|e| Error::io(path, "read", &e))?;
         if buf[0] != op::CHUNK || u64::from_le_bytes(buf[1..9].try_into().expect("8 bytes")) != len - 9 {
-            return Err(Error::data(format!(
-                "{p}: corrupt MCAP: the chunk index points to byte {start}, which does not start a chunk of {len} bytes"
-            )));
+            return Err(not_a_chunk(path, start, len));
         }
         src.chunks_read.fetch_add(1, Ordering::Relaxed);
         let (mut more, mut seen) = (true, BTreeSet::new());

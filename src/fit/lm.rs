@@ -504,9 +504,11 @@ mod tests {
         assert!(out.cost < 1e-20 && out.cost < out.cost_start);
     }
 
-    /// Noisy data of a 2-element model with a real pole and two pairs (continuous: `s/ω₀` on
-    /// the imaginary axis; discrete: `z` on the unit circle), the true poles perturbed so the
-    /// residual is far from zero and both Golub–Pereyra terms matter.
+    /// Two elements of data no model of the order fits: a partial-fraction sum over a real
+    /// pole and two pairs plus a non-rational part (the square root of a product of the same
+    /// factors) and noise (continuous: `s/ω₀` on the imaginary axis; discrete: `z` on the
+    /// unit circle), with starting poles off the sum's, so the residual is far from zero and
+    /// both Golub–Pereyra terms matter.
     fn jacobian_case(discrete: bool) -> (Vec<C64>, Vec<Vec<C64>>, Vec<f64>, PoleSet) {
         let points: Vec<C64> = if discrete {
             (1..80).map(|k| C64::from_polar(1.0, 0.039 * k as f64)).collect()

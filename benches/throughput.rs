@@ -5,6 +5,9 @@
 //! (`VmHWM` from /proc/self/status, Linux) belongs to that case alone. Timings are printed,
 //! never asserted: machines here are noisy.
 
+#[path = "../examples/support/mcap_log.rs"]
+mod mcap_log;
+
 use frfkit::C64;
 use frfkit::control::Design;
 use frfkit::control::controller::Controller;
@@ -125,7 +128,7 @@ fn case(name: &str, dir: &Path) -> (String, f64, f64, f64) {
             let e = read_experiment(&dir.join("exp.csv"), None).unwrap();
             let mut bytes = 0.0;
             for (name, summary) in [("exp.mcap", true), ("exp-nosummary.mcap", false)] {
-                bytes += write_mcap(&e, &dir.join(name), summary) as f64;
+                bytes += mcap_log::write_mcap(&e, &dir.join(name), summary, 1) as f64;
             }
             ("write 2 MCAP logs of 1e6 × 3 channels × 2 fields (zstd)".into(), 2.0 * SAMPLES as f64, bytes)
         }
@@ -660,41 +663,6 @@ fn estimate_cmd(dir: &Path) -> std::process::Command {
         "thesis-frf.json",
     ]);
     c
-}
-
-/// Write experiment `e` (pp_ref, ps_ref, up, us, pp, ps) as topics rig, valves, sensors.
-fn write_mcap(e: &frfkit::io::experiment::Experiment, path: &Path, summary: bool) -> u64 {
-    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .emit_summary_records(summary)
-        .emit_chunk_indexes(summary)
-        .emit_statistics(summary)
-        .emit_summary_offsets(summary)
-        .create(file)
-        .unwrap();
-    let topics = [("rig", ["pp_ref", "ps_ref"]), ("valves", ["up", "us"]), ("sensors", ["pp", "ps"])];
-    let ids: Vec<u16> = topics
-        .iter()
-        .map(|(t, _)| w.add_channel(0, t, "json", &std::collections::BTreeMap::new()).unwrap())
-        .collect();
-    let cols: Vec<[&[f64]; 2]> = topics.iter().map(|(_, f)| f.map(|c| e.column(c).unwrap())).collect();
-    for k in 0..e.len() {
-        let t = (k as u64) * 1_000_000;
-        for ((id, (_, f)), c) in ids.iter().zip(&topics).zip(&cols) {
-            let h = mcap::records::MessageHeader {
-                channel_id: *id,
-                sequence: k as u32,
-                log_time: t,
-                publish_time: t,
-            };
-            let msg = format!("{{\"{}\": {}, \"{}\": {}}}", f[0], c[0][k], f[1], c[1][k]);
-            w.write_to_known_channel(&h, msg.as_bytes()).unwrap();
-        }
-    }
-    w.finish().unwrap();
-    drop(w);
-    std::fs::metadata(path).unwrap().len()
 }
 
 fn run_timed(mut cmd: std::process::Command) -> f64 {

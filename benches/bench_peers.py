@@ -19,6 +19,9 @@ frfkit's whole process to the peer's time after imports ("vs compute", what issu
 floor is stated against). Before timing, the two estimates are compared
 (largest relative difference over all elements and lines). Whole processes are timed, Python's
 start-up and imports included; the peer also prints its time after imports (`compute`).
+Last, the floor (`--only floor` alone): examples/csv_floor.rs times each step any reader of
+the same files must take (hash, inflate or zstd, splitting and exact parsing), one thread,
+data in memory — what no implementation on this machine can go under.
 Nothing here asserts a time: the machine is noisy, the ratios are what to quote.
 """
 
@@ -143,7 +146,7 @@ def main():
     a = ap.parse_args()
     os.makedirs(a.dir, exist_ok=True)
     fk, d = a.frfkit, a.dir
-    sig = generate(fk, d) if a.only in ("", "csv", "gz", "mcap", "siso", "2x2") else None
+    sig = generate(fk, d) if a.only in ("", "csv", "gz", "mcap", "siso", "2x2", "floor") else None
     try:
         scipy_version = f" + scipy {__import__('scipy').__version__}"
     except ImportError:
@@ -240,6 +243,16 @@ def main():
         print(f"{label:<38} {med(0):>10.3f}s {med(1):>6.2f} {peak_mib(ours):>5.0f} | {med(2):>8.3f}s "
               f"{med(3):>6.2f} {med(4):>7.3f} {peak_mib(peer):>5.0f} | {ratio_w:>10.2f} {ratio_c:>9.2f} "
               f"{ratio_k:>10.2f} | {diff:.1e}")
+    # the floor: each unavoidable step of reading the same files timed alone (examples/csv_floor.rs)
+    if a.only in ("", "floor"):
+        floor = os.path.join(ROOT, "target", "release", "examples", "csv_floor")
+        if not os.path.exists(floor):
+            print("floor: not run (cargo build --release --examples builds it)")
+            return
+        for ext in ("csv", "csv.gz", "mcap"):
+            print(f"\nfloor of the 2x2 case's .{ext} files (single thread, data in memory, best of 3):")
+            sys.stdout.flush()
+            subprocess.run([floor, *[os.path.join(d, f"exp{e}.{ext}") for e in (1, 2)]], check=True)
 
 
 if __name__ == "__main__":

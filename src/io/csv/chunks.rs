@@ -10,6 +10,7 @@ use std::io::Read;
 const CHUNK: usize = 1 << 20;
 
 /// What the workers need to know about the file.
+#[derive(Clone, Debug)]
 pub(super) struct Layout {
     pub file: String,
     pub nfields: usize,
@@ -29,29 +30,150 @@ pub(super) struct Parsed {
     pub values: Vec<f64>,
 }
 
-/// Parse a chunk of whole lines starting at line `first_line`: one `memchr2` pass over the
-/// chunk finds separators and line ends together.
+/// Parse a chunk of whole lines starting at line `first_line`. Each line first goes through
+/// [`Rows::fast`], which splits and parses in one scan; a line it does not take (quotes,
+/// blanks, a decimal comma, a wrong field count, anything odd) is split with `memchr` and
+/// parsed by [`parse_line`], which also words every error.
 fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> {
+    parse_chunk_with(layout, first_line, data, Rows::new(layout))
+}
+
+/// [`parse_chunk`], with the fast path `rows` or (`None`) without it.
+fn parse_chunk_with(layout: &Layout, first_line: u64, data: &[u8], mut rows: Option<Rows>) -> Result<Parsed> {
     let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
     // separator positions of the current line, relative to its start
     let mut ends: Vec<usize> = Vec::with_capacity(layout.nfields);
     let (mut start, mut this) = (0usize, first_line);
-    for pos in memchr::memchr2_iter(layout.separator, b'\n', data).chain(std::iter::once(data.len())) {
-        if pos < data.len() && data[pos] == layout.separator {
-            ends.push(pos - start);
+    while start < data.len() {
+        if let Some(rows) = rows.as_mut()
+            && let Some(next) = rows.fast(data, start)
+        {
+            rows.push(this, &mut out);
+            start = next;
+            this += 1;
             continue;
         }
-        let mut line = &data[start..pos];
+        let end = memchr::memchr(b'\n', &data[start..]).map_or(data.len(), |i| start + i);
+        let mut line = &data[start..end];
         if let Some(l) = line.strip_suffix(b"\r") {
             line = l;
         }
+        ends.clear();
+        ends.extend(memchr::memchr_iter(layout.separator, line));
         ends.push(line.len());
         parse_line(layout, this, line, &mut ends, &mut out)?;
-        ends.clear();
-        start = pos + 1;
+        start = end + 1;
         this += 1;
     }
     Ok(out)
+}
+
+/// The rows' fast path: one left-to-right scan of a line that finds each field's end as the end
+/// of its number (`fast_float2::parse_partial`) and parses it on the way, so the bytes are read
+/// once. It takes a line only when every field is where [`parse_line`] would find it and reads
+/// the same: each
+/// wanted field a number running exactly from one separator to the next (no blanks, quotes or
+/// decimal comma), the others skipped to their separator, exactly `nfields` fields, the line
+/// ending in `\n`, `\r\n` or the data. Its values are correctly rounded, as
+/// [`super::parse_number`]'s of the same bytes are, so the two agree bit for bit; whatever it
+/// does not take, [`parse_line`] reads or refuses.
+struct Rows {
+    separator: u8,
+    /// Per column: where its value goes in `slots` (`usize::MAX`: not read).
+    role: Vec<usize>,
+    /// The line's values: the wanted columns in request order, then the time.
+    slots: Vec<f64>,
+    time: bool,
+}
+
+impl Rows {
+    /// `None` (every line through [`parse_line`]) with a decimal comma, when a column is
+    /// asked for twice, or when no column is read (then a blank line could pass for a row).
+    fn new(layout: &Layout) -> Option<Rows> {
+        if layout.decimal_comma || layout.nfields == 0 || (layout.wanted.is_empty() && layout.time.is_none())
+        {
+            return None;
+        }
+        let mut role = vec![usize::MAX; layout.nfields];
+        let wanted = layout.wanted.iter().map(|(f, _)| *f);
+        for (slot, col) in wanted.chain(layout.time).enumerate() {
+            match role.get_mut(col) {
+                Some(r) if *r == usize::MAX => *r = slot,
+                _ => return None,
+            }
+        }
+        let slots = vec![0.0; layout.wanted.len() + usize::from(layout.time.is_some())];
+        Some(Rows { separator: layout.separator, role, slots, time: layout.time.is_some() })
+    }
+
+    /// The line at `data[start..]` read into `slots`; returns where the next line starts, or
+    /// `None` to leave the line to [`parse_line`] (nothing kept from it).
+    #[inline]
+    fn fast(&mut self, data: &[u8], start: usize) -> Option<usize> {
+        let (sep, last) = (self.separator, self.role.len() - 1);
+        let mut i = start;
+        for (col, &slot) in self.role.iter().enumerate() {
+            // `end`: where this field stops
+            let end = if slot == usize::MAX {
+                field_end(data, i, sep)
+            } else {
+                // the number and where it ends (fast-float2: Eisel–Lemire, correctly rounded);
+                // the value `parse_number` gives the same bytes, as both are exact
+                let (v, n) = fast_float2::parse_partial::<f64, _>(&data[i..]).ok()?;
+                if !v.is_finite() {
+                    return None;
+                }
+                self.slots[slot] = v;
+                i + n
+            };
+            if col < last {
+                if data.get(end) != Some(&sep) {
+                    return None;
+                }
+                i = end + 1;
+            } else {
+                return match &data[end..] {
+                    [] => Some(end),
+                    [b'\n', ..] => Some(end + 1),
+                    [b'\r', b'\n', ..] => Some(end + 2),
+                    [b'\r'] => Some(end + 1),
+                    _ => None,
+                };
+            }
+        }
+        None
+    }
+
+    /// Hand the line just read to `out`, as [`parse_line`] does.
+    #[inline]
+    fn push(&self, line: u64, out: &mut Parsed) {
+        let n = self.slots.len() - usize::from(self.time);
+        if self.time {
+            out.times.push(self.slots[n]);
+        }
+        out.values.extend_from_slice(&self.slots[..n]);
+        out.lines.push(line);
+    }
+}
+
+/// The first `sep` or `\n` at or after `data[i]` (or the data's end), eight bytes at a time:
+/// a byte equal to `b` is a zero byte of `v ^ b·0x01…01`, and the lowest byte flagged by
+/// `(x − 0x01…01) & !x & 0x80…80` is the first zero byte (the flags above it may be wrong,
+/// the lowest is not; Mycroft's test, as in Anderson's "Bit Twiddling Hacks").
+#[inline]
+fn field_end(data: &[u8], mut i: usize, sep: u8) -> usize {
+    const ONES: u64 = 0x0101_0101_0101_0101;
+    const HIGH: u64 = 0x8080_8080_8080_8080;
+    let zero = |x: u64| x.wrapping_sub(ONES) & !x & HIGH;
+    while i + 8 <= data.len() {
+        let v = u64::from_le_bytes(data[i..i + 8].try_into().expect("8 bytes"));
+        let hit = zero(v ^ (ONES * u64::from(sep))) | zero(v ^ (ONES * u64::from(b'\n')));
+        if hit != 0 {
+            return i + (hit.trailing_zeros() / 8) as usize;
+        }
+        i += 8;
+    }
+    data[i..].iter().position(|&b| b == sep || b == b'\n').map_or(data.len(), |k| i + k)
 }
 
 /// One line with its field ends (separator positions, then the line's length).
@@ -161,4 +283,141 @@ pub(super) fn stream_chunks(
         parsed
     };
     crate::io::pipeline::ordered(file, read, parse, &mut |p| sink(&p))
+}
+
+/// The fast path against the general one (the general path's own truth: the readers' tests
+/// and the number parser's property tests against `str::parse`).
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One field's text: numbers in every form, and everything the fast path must leave alone.
+    fn field() -> impl Strategy<Value = String> {
+        let number = any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite());
+        prop_oneof![
+            16 => number.clone().prop_map(|v| format!("{v}")),
+            8 => number.clone().prop_map(|v| format!("{v:e}")),
+            4 => (number, 0usize..22).prop_map(|(v, d)| format!("{v:.d$}")),
+            8 => (-1_000_000i64..1_000_000, 0u32..8).prop_map(|(m, k)| format!("{}", m as f64 / 10f64.powi(k as i32))),
+            1 => "[-+0-9.eE]{0,6}",
+            1 => prop_oneof![
+                Just(String::new()), Just(" 1.5".into()), Just("2 ".into()), Just("\"3\"".into()),
+                Just("nan".into()), Just("inf".into()), Just("-inf".into()), Just("1e999".into()),
+                Just("1e".into()), Just("-".into()), Just(".".into()), Just("1,5".into()), Just("x".into()),
+                Just("12345678901234567890123".into()), Just("1e-999".into()), Just("0x10".into()),
+                Just("1\r2".into()), Just("3\r".into()),
+            ],
+        ]
+    }
+
+    /// A chunk's text: lines of about `nfields` fields, with `\n`, `\r\n`, blank lines, trailing
+    /// separators and a last line with or without its end.
+    fn chunk(nfields: usize, sep: char) -> impl Strategy<Value = String> {
+        let line = (proptest::collection::vec(field(), nfields.saturating_sub(1)..nfields + 2), 0u8..10);
+        (proptest::collection::vec(line, 0..8), any::<bool>()).prop_map(move |(lines, end)| {
+            let mut s = String::new();
+            for (fields, how) in lines {
+                s.push_str(&fields.join(&sep.to_string()));
+                s.push_str(match how {
+                    0 => "\r\n",
+                    1 => "",
+                    2 => "\n\n",
+                    3 => ",\n",
+                    _ => "\n",
+                });
+                if how == 1 {
+                    s.push('\n');
+                    s.push_str("  \n");
+                }
+            }
+            if !end {
+                while s.ends_with('\n') || s.ends_with('\r') {
+                    s.pop();
+                }
+            }
+            s
+        })
+    }
+
+    fn layout() -> impl Strategy<Value = (Layout, char)> {
+        (1usize..6, any::<bool>(), any::<u64>(), prop_oneof![Just(','), Just(';')], any::<bool>()).prop_map(
+            |(nfields, time, pick, sep, comma)| {
+                // wanted: a seeded choice of columns in a seeded order (maybe none, maybe the time)
+                let mut cols: Vec<usize> = (0..nfields).collect();
+                let mut r = pick;
+                for i in (1..cols.len()).rev() {
+                    cols.swap(i, (r % (i as u64 + 1)) as usize);
+                    r /= i as u64 + 1;
+                }
+                let take = (pick >> 40) as usize % (nfields + 1);
+                let time = time.then_some(pick as usize % nfields);
+                let wanted = cols[..take].iter().map(|&c| (c, format!("c{c}"))).collect();
+                let layout = Layout {
+                    file: "f.csv".into(),
+                    nfields,
+                    separator: sep as u8,
+                    decimal_comma: comma && sep == ';',
+                    time,
+                    wanted,
+                };
+                (layout, sep)
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 10000, failure_persistence: None, ..ProptestConfig::default() })]
+
+        /// With and without the fast path a chunk gives the same rows, bit for bit, or the same
+        /// error.
+        #[test]
+        fn the_fast_path_reads_what_the_general_path_reads(
+            (layout, text) in layout().prop_flat_map(|(l, sep)| { let n = l.nfields; (Just(l), chunk(n, sep)) })
+        ) {
+            let fast = parse_chunk_with(&layout, 2, text.as_bytes(), Rows::new(&layout));
+            let general = parse_chunk_with(&layout, 2, text.as_bytes(), None);
+            match (fast, general) {
+                (Ok(a), Ok(b)) => {
+                    prop_assert_eq!(&a.lines, &b.lines);
+                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    prop_assert_eq!(bits(&a.times), bits(&b.times));
+                    prop_assert_eq!(bits(&a.values), bits(&b.values));
+                }
+                (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => prop_assert!(false, "fast {:?} vs general {:?}", a.map(|p| p.lines), b.map(|p| p.lines)),
+            }
+        }
+    }
+
+    /// The fast path takes the lines it is for (else the test above compares the general path
+    /// with itself): plain numbers, skipped columns, `\r\n`, a last line without its end.
+    #[test]
+    fn the_fast_path_takes_plain_lines() {
+        let layout = Layout {
+            file: "f.csv".into(),
+            nfields: 4,
+            separator: b',',
+            decimal_comma: false,
+            time: Some(0),
+            wanted: vec![(3, "d".into()), (1, "b".into())],
+        };
+        let mut rows = Rows::new(&layout).unwrap();
+        let data = b"0,1.5,skipped text,-2e-3\r\n0.001,0.30000000000000004,x,7\n0.002,1,,2";
+        let mut out = Parsed { lines: vec![], times: vec![], values: vec![] };
+        let mut at = 0;
+        for line in 2..5 {
+            at = rows.fast(data, at).expect("taken");
+            rows.push(line, &mut out);
+        }
+        assert_eq!(at, data.len());
+        assert_eq!(out.times, [0.0, 0.001, 0.002]);
+        assert_eq!(out.values, [-2e-3, 1.5, 7.0, 0.30000000000000004, 2.0, 1.0]);
+        for odd in [&b"0, 1,2,3\n"[..], b"0,1,2\n", b"0,1,2,3,\n", b"0,\"1\",2,3\n", b"0,1,2,nan\n", b"\n"] {
+            assert_eq!(rows.fast(odd, 0), None, "{}", String::from_utf8_lossy(odd));
+        }
+        assert_eq!(field_end(b"abcdefghij,k", 0, b','), 10);
+        assert_eq!(field_end(b"abcdefgh\nij,k", 2, b','), 8);
+        assert_eq!(field_end(b"abc", 0, b','), 3);
+    }
 }

@@ -48,7 +48,8 @@ bench:
 # frfkit against pandas + numpy on thesis-sized data (2x2 closed loop, 2 x 10^6 rows as CSV,
 # .csv.gz and MCAP), fit against vector fitting + scipy least_squares (order 8, 2000 lines),
 # Welch H1 against scipy.signal.csd and margins against python-control, paired runs, median times, peak memory and frfkit/peer ratios printed
-# (`just bench-peers 5 fit` runs the cases whose label contains "fit")
+# and the floor of reading the same files (examples/csv_floor.rs); `just bench-peers 5 fit` runs the cases whose
+# label contains "fit", `just bench-peers 5 floor` the floor alone
 bench-peers pairs="5" only="":
     python3 -c "import pandas, numpy, scipy, control" 2>/dev/null || python3 -m pip install --quiet pandas numpy scipy control
     cargo build --release --bins --examples

@@ -298,6 +298,7 @@ fn help_lists_only_subcommands_that_exist() {
         "uncertainty",
         "variator-fit",
         "compare",
+        "convert",
         "batch",
         "demo",
         "Exit codes",

@@ -6,6 +6,7 @@ mod support;
 
 mod batch;
 mod compare;
+mod convert;
 mod decouple;
 mod demo;
 mod design_signal;

@@ -6,6 +6,7 @@ mod batch;
 mod common;
 mod compare;
 mod completions;
+mod convert;
 mod decouple;
 mod demo;
 mod demo_index;
@@ -45,7 +46,8 @@ Exit codes:
 /// models, decouple finds static compensators, loopshape designs and analyses controllers on
 /// measured FRFs (and exports them), uncertainty builds uncertainty models and checks robust
 /// stability, variator-fit fits the CMM and Shafai pushbelt-variator models, compare checks
-/// two result files against each other with tolerances (CI regression), and batch runs a
+/// two result files against each other with tolerances (CI regression), convert turns FRFs
+/// into CSV tables and back (analysers' exports read directly), and batch runs a
 /// stage over many files in parallel. Run `frfkit demo` to see everything on the embedded fixture data.
 #[derive(Parser, Debug)]
 #[command(name = "frfkit", version, after_help = EXIT_CODES, propagate_version = true)]
@@ -110,6 +112,7 @@ enum Command {
     Uncertainty(uncertainty::Args),
     VariatorFit(variator_fit::Args),
     Compare(compare::Args),
+    Convert(convert::Args),
     Batch(batch::Args),
     Completions(completions::CompletionsArgs),
     Man(completions::ManArgs),
@@ -131,6 +134,7 @@ fn run(command: Command, ctx: &common::Context) -> CliResult<()> {
         Command::Uncertainty(a) => uncertainty::run(a, ctx),
         Command::VariatorFit(a) => variator_fit::run(a, ctx),
         Command::Compare(a) => compare::run(a, ctx),
+        Command::Convert(a) => convert::run(a, ctx),
         Command::Batch(a) => batch::run(a, ctx),
         Command::Completions(a) => completions::completions(a, ctx),
         Command::Man(a) => completions::man(a, ctx),

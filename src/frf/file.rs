@@ -79,14 +79,35 @@ impl Frf {
         Ok(frf)
     }
 
-    /// Read an FRF file (`-`: standard input); errors name the file.
+    /// Read an FRF file (`-`: standard input): `frfkit/frf@1` JSON, or an FRF table when the
+    /// name ends in `.csv` ([`crate::io::frf_table`]); errors name the file.
     ///
     /// # Errors
-    /// When the file cannot be read, is not `frfkit/frf@1`, or describes no valid FRF.
+    /// When the file cannot be read, is neither `frfkit/frf@1` nor a valid table, or
+    /// describes no valid FRF.
     pub fn read(path: &Path) -> Result<Frf> {
-        let f = Envelope::<FrfFile>::read(path)?;
-        Frf::from_file(&f.body).map_err(|e| e.context(path.display()))
+        let f = if is_table(path) {
+            let bytes = crate::io::read_bytes(path)?;
+            crate::io::frf_table::read_table(&path.display().to_string(), &bytes)?
+        } else {
+            Envelope::<FrfFile>::read(path)?.body
+        };
+        Frf::from_file(&f).map_err(|e| e.context(path.display()))
     }
+
+    /// The FRF as a CSV table ([`crate::io::frf_table`]): `freq_hz`, then `re`, `im` (and `std`,
+    /// `coherence` where present) per element, shortest round-trip digits.
+    ///
+    /// # Errors
+    /// A name that cannot be a table column (see [`crate::io::frf_table::write_table`]).
+    pub fn to_table(&self) -> Result<String> {
+        crate::io::frf_table::write_table(&self.to_file())
+    }
+}
+
+/// Whether `path` names an FRF table (`.csv`, any case) rather than `frfkit/frf@1` JSON.
+pub fn is_table(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"))
 }
 
 /// The input level of a file, checked for shape.

@@ -18,6 +18,7 @@ pub mod csv;
 pub mod envelope;
 pub mod experiment;
 pub mod frf_file;
+pub mod frf_table;
 pub mod json;
 pub mod layout;
 pub mod mcap;

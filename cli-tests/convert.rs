@@ -1,0 +1,100 @@
+//! `frfkit convert` and FRF tables (CSV) wherever an FRF is read: JSON → table → JSON gives the
+//! same doubles, an analyser's magnitude/phase table reads as its complex values, a fit on the
+//! table equals the fit on the JSON, and a bad table is refused naming file, line and column
+//! with nothing written.
+
+use crate::support::Test;
+
+/// Every number of a nested JSON array, in order.
+fn nums(v: &serde_json::Value) -> Vec<f64> {
+    match v {
+        serde_json::Value::Array(a) => a.iter().flat_map(nums).collect(),
+        x => vec![x.as_f64().expect("a number")],
+    }
+}
+
+#[test]
+fn a_table_round_trips_and_every_stage_reads_it() {
+    let mut t = Test::new();
+    t.fixture("second-order/estimated-frf.json", "g.json");
+    t.fixture("hydraulics/estimated-frf.json", "h.json");
+    let d = t.cmd("convert h.json -o h.csv").success();
+    let csv = String::from_utf8(d.bytes("h.csv")).unwrap();
+    assert!(csv.starts_with("freq_hz,pp/up.re,pp/up.im,pp/up.std,pp/us.re,"), "{}", &csv[..80]);
+    let d = t.cmd("convert h.csv -o back.json --plot back.svg").success();
+    let (a, b) = (d.json("h.json"), d.json("back.json"));
+    for key in ["freq_hz", "re", "im", "std"] {
+        let bits = |v: &serde_json::Value| nums(&v[key]).iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b), "{key} bit for bit");
+    }
+    assert_eq!((&a["inputs"], &a["outputs"]), (&b["inputs"], &b["outputs"]));
+    assert!(b.get("dof").is_none() && b.get("confidence").is_none(), "a table carries no dof or discs");
+    let svg = String::from_utf8(d.bytes("back.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("from up to pp"), "a Bode grid");
+    // the coherence of the second-order estimate survives too, and fit reads the table directly
+    t.cmd("convert g.json -o g.csv").success();
+    let d = t.cmd("fit g.csv --order 2 -o from-csv.json").success();
+    let d2 = t.cmd("fit g.json --order 2 -o from-json.json").success();
+    let (x, y) = (d.json("from-csv.json"), d2.json("from-json.json"));
+    assert_eq!(x["state_space"], y["state_space"], "the same model from the table and the JSON");
+    let back = t.cmd("convert g.csv -o g2.json").success().json("g2.json");
+    let g = d.json("g.json");
+    assert_eq!(nums(&g["coherence"]), nums(&back["coherence"]));
+}
+
+#[test]
+fn an_analysers_magnitude_and_phase_table_reads_as_its_complex_values() {
+    let mut t = Test::new();
+    t.fixture("second-order/estimated-frf.json", "g.json");
+    let g = t.json("g.json");
+    let (f, re, im) = (nums(&g["freq_hz"]), nums(&g["re"]), nums(&g["im"]));
+    let mut table = String::from("freq_hz,y/u.mag_db,y/u.phase_deg\n");
+    for k in 0..f.len() {
+        let z = (re[k], im[k]);
+        table.push_str(&format!(
+            "{},{},{}\n",
+            f[k],
+            20.0 * z.0.hypot(z.1).log10(),
+            z.1.atan2(z.0).to_degrees()
+        ));
+    }
+    t.write("analyser.csv", table);
+    let d = t.cmd("convert analyser.csv -o p.json").success();
+    let p = d.json("p.json");
+    let (pr, pi) = (nums(&p["re"]), nums(&p["im"]));
+    for k in 0..f.len() {
+        let err = (pr[k] - re[k]).hypot(pi[k] - im[k]) / re[k].hypot(im[k]);
+        assert!(err < 1e-13, "line {k}: {err}");
+    }
+}
+
+#[test]
+fn a_bad_table_is_refused_naming_file_line_and_column_and_nothing_is_written() {
+    let mut t = Test::new();
+    t.write("old.json", "keep me");
+    t.write("bad.csv", "freq_hz,y/u.re,y/u.im\n1,1,1\n2,1,oops\n");
+    t.cmd("convert bad.csv -o old.json --plot p.svg").fails(
+        1,
+        &["bad.csv: line 3, column 'y/u.im': 'oops' is not a finite number"],
+        &["p.svg"],
+    );
+    assert_eq!(t.bytes("old.json"), b"keep me", "the previous output is untouched");
+    t.write("part.csv", "freq_hz,y/u.re,y/u.im,y/v.re\n1,1,1,1\n");
+    t.cmd("convert part.csv -o x.json").fails(
+        1,
+        &["part.csv", "y/v needs either y/v.re and y/v.im"],
+        &["x.json"],
+    );
+    t.write("name.csv", "f,y/u.re,y/u.im\n1,1,1\n");
+    t.cmd("fit name.csv --order 1 -o m.json").fails(
+        1,
+        &["name.csv", "the first column must be 'freq_hz'"],
+        &["m.json"],
+    );
+    t.write("trunc.csv", "freq_hz,y/u.re,y/u.im\n1,1,1\n2,1");
+    t.cmd("convert trunc.csv -o y.csv").fails(
+        1,
+        &["trunc.csv: line 3 has 2 fields but the header has 3"],
+        &["y.csv"],
+    );
+}

@@ -1,0 +1,59 @@
+//! `frfkit convert`: an FRF from one file form to the other — `frfkit/frf@1` JSON and the CSV
+//! FRF table (library `frfkit::io::frf_table`) — with its Bode plot.
+
+use super::common::{self, Context};
+use super::error::CliResult;
+use frfkit::frf::Frf;
+use frfkit::frf::is_table;
+use frfkit::io::OutputSet;
+use frfkit::plot::bode::{Series, Style, bode_svg};
+use std::path::PathBuf;
+
+/// Convert an FRF between frfkit/frf@1 JSON and a CSV table, and draw it.
+///
+/// The table: a header, then one line per frequency — freq_hz, then per element the columns
+/// OUTPUT/INPUT.re and OUTPUT/INPUT.im (and .std, .coherence where the FRF has them). Reading
+/// also takes a magnitude (.mag, or .mag_db = 20·log10|G|) with a phase (.phase_deg or
+/// .phase_rad) instead of .re/.im, as analysers and spreadsheets export them. A file is a table
+/// when its name ends in .csv, else JSON. Tables keep response, std and coherence; degrees of
+/// freedom, confidence discs, input levels and the operating point stay in the JSON. Every
+/// command that reads an FRF (fit, decouple, loopshape, uncertainty, ...) also reads a table
+/// directly. See docs/formats.md.
+///
+/// Examples:
+///   frfkit convert analyser.csv -o g.json --plot g.svg
+///   frfkit convert fixtures/hydraulics/estimated-frf.json -o g.csv
+#[derive(clap::Parser, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// The FRF to convert (frfkit/frf@1 JSON, or a .csv table)
+    #[arg(value_name = "FRF")]
+    pub input: PathBuf,
+    /// Where to write it (.csv: a table; else frfkit/frf@1 JSON)
+    #[arg(short, long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Also draw its Bode plot, with confidence discs where it has them (SVG)
+    #[arg(long, value_name = "SVG")]
+    pub plot: Option<PathBuf>,
+}
+
+pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
+    let frf = Frf::read(&a.input)?;
+    let mut set = OutputSet::new();
+    if is_table(&a.out) {
+        set.write_bytes(&a.out, frf.to_table()?.as_bytes())?;
+    } else {
+        common::write_json(&mut set, &a.out, &frf.to_envelope(ctx.provenance(&[a.input.as_path()])?))?;
+    }
+    if let Some(p) = &a.plot {
+        let label = common::file_name(&a.input);
+        let svg =
+            bode_svg(&format!("FRF {label}"), &[Series { label: &label, frf: &frf, style: Style::Markers }])?;
+        set.write_bytes(p, svg.as_bytes())?;
+    }
+    ctx.value("outputs", frf.outputs.len());
+    ctx.value("inputs", frf.inputs.len());
+    ctx.value("lines", frf.freq_hz.len());
+    common::commit(ctx, set)?;
+    Ok(())
+}

@@ -1,0 +1,488 @@
+//! FRF tables in CSV: how analysers, spreadsheets and MATLAB `frd` users exchange measured
+//! FRFs. One line per frequency; the first column `freq_hz`, then per element of the ny × nu
+//! response columns named `OUTPUT/INPUT.PART`:
+//!
+//! - the response as `re` and `im`, or as a magnitude (`mag`, linear, or `mag_db`,
+//!   `20·log10|G|`) with a phase (`phase_deg` or `phase_rad`): `G = |G|·e^{jφ}`;
+//! - optionally `std` (the complex standard deviation `sqrt(E|Ĝ − G|²)`) and `coherence`, each
+//!   for every element or none.
+//!
+//! Outputs and inputs are taken in the order their columns first appear; every output/input
+//! pair must be there. The name is split at its last `.` (the part) and then at its last `/`,
+//! so an output name may hold `/` and `.`, an input name may hold `.` but not `/`.
+//! [`write_table`] writes `re`/`im` (and `std`, `coherence` where the FRF has them) with the
+//! shortest round-trip digits, so a table read back gives the same doubles. Degrees of freedom,
+//! confidence discs, input levels and the operating point are not columns: they stay in the
+//! JSON (`frfkit/frf@1`). Documented in docs/formats.md.
+
+use super::csv::{parse_number, push_f64};
+use super::frf_file::FrfFile;
+use crate::error::{Error, Result};
+use std::collections::HashMap;
+
+/// The frequency column's name.
+pub const FREQ: &str = "freq_hz";
+
+/// The parts a column can be.
+const PARTS: [&str; 8] = ["re", "im", "mag", "mag_db", "phase_deg", "phase_rad", "std", "coherence"];
+
+/// Where an element's response is: the columns of `re` and `im`, or of a magnitude and a phase.
+#[derive(Clone, Copy)]
+enum Form {
+    Cartesian(usize, usize),
+    Polar(Magnitude, Phase),
+}
+
+/// A magnitude column: linear or in dB.
+#[derive(Clone, Copy)]
+enum Magnitude {
+    Linear(usize),
+    Db(usize),
+}
+
+/// A phase column: degrees or radians.
+#[derive(Clone, Copy)]
+enum Phase {
+    Deg(usize),
+    Rad(usize),
+}
+
+/// Which column holds each part of one element.
+#[derive(Default, Clone)]
+struct Element {
+    part: [Option<usize>; 8],
+}
+
+impl Element {
+    fn get(&self, name: &str) -> Option<usize> {
+        PARTS.iter().position(|p| *p == name).and_then(|k| self.part[k])
+    }
+}
+
+/// The CSV text of the FRF table of `f` (see the module doc). A name that would not read back
+/// the same is refused: empty, with blanks at either end, holding `,`, `"`, a line break, or
+/// (an input) `/`.
+///
+/// # Errors
+/// Such a name, or arrays of another shape than the names and frequencies say.
+pub fn write_table(f: &FrfFile) -> Result<String> {
+    for (what, names) in [("output", &f.outputs), ("input", &f.inputs)] {
+        for n in names {
+            let bad = n.is_empty()
+                || n.trim() != n
+                || n.contains([',', '"', '\n', '\r'])
+                || (what == "input" && n.contains('/'));
+            if bad {
+                return Err(Error::usage(format!(
+                    "{what} name '{n}' cannot be a table column (an FRF table's names are OUTPUT/INPUT.PART: \
+                     no blanks at either end, no ',', '\"' or line break, and no '/' in an input name); rename it"
+                )));
+            }
+        }
+    }
+    let (ny, nu, nf) = (f.outputs.len(), f.inputs.len(), f.freq_hz.len());
+    let shaped = |a: &Vec<Vec<Vec<f64>>>| {
+        a.len() == ny && a.iter().all(|r| r.len() == nu && r.iter().all(|c| c.len() == nf))
+    };
+    let extras: Vec<(&str, &Vec<Vec<Vec<f64>>>)> =
+        [("std", f.std.as_ref()), ("coherence", f.coherence.as_ref())]
+            .into_iter()
+            .filter_map(|(n, a)| a.map(|a| (n, a)))
+            .collect();
+    if !shaped(&f.re) || !shaped(&f.im) || extras.iter().any(|(_, a)| !shaped(a)) {
+        return Err(Error::data("the FRF's arrays do not have the shape its names and frequencies give"));
+    }
+    let mut out = String::from(FREQ);
+    for o in &f.outputs {
+        for i in &f.inputs {
+            for part in ["re", "im"].into_iter().chain(extras.iter().map(|(n, _)| *n)) {
+                out.push_str(&format!(",{o}/{i}.{part}"));
+            }
+        }
+    }
+    out.push('\n');
+    let mut digits = ryu::Buffer::new();
+    for k in 0..nf {
+        push_f64(&mut out, &mut digits, f.freq_hz[k]);
+        for o in 0..ny {
+            for i in 0..nu {
+                for a in [&f.re, &f.im].into_iter().chain(extras.iter().map(|(_, a)| *a)) {
+                    out.push(',');
+                    push_f64(&mut out, &mut digits, a[o][i][k]);
+                }
+            }
+        }
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// The FRF in the table `bytes` (read from `file`, which the errors name with line and
+/// column).
+///
+/// # Errors
+/// A first column other than `freq_hz`, a column name that is not `OUTPUT/INPUT.PART`, a part
+/// given twice, an element without a whole response or missing, `std` or `coherence` for some
+/// elements only, a line with another field count, a field that is not a finite number, a
+/// negative magnitude, frequencies not increasing, or no data line.
+pub fn read_table(file: &str, bytes: &[u8]) -> Result<FrfFile> {
+    let mut reader = ::csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes);
+    let mut records = reader.byte_records();
+    let header = match records.next() {
+        Some(Ok(h)) => h,
+        Some(Err(e)) => return Err(Error::data(format!("{file}: cannot read the header: {e}"))),
+        None => {
+            return Err(Error::data(format!(
+                "{file}: empty file (an FRF table starts with a header: {FREQ},OUTPUT/INPUT.re,...)"
+            )));
+        }
+    };
+    let names: Vec<String> = header.iter().map(|h| String::from_utf8_lossy(h).trim().to_string()).collect();
+    if names.first().map(String::as_str) != Some(FREQ) {
+        return Err(Error::data(format!(
+            "{file}: the first column must be '{FREQ}' (frequencies in Hz), found '{}'",
+            crate::io::names::clip(names.first().map_or("", String::as_str))
+        )));
+    }
+    // names and elements by hash: a header of many columns is read in linear time
+    let (mut outputs, mut inputs) = (Vec::<String>::new(), Vec::<String>::new());
+    let (mut output_at, mut input_at) = (HashMap::<String, usize>::new(), HashMap::<String, usize>::new());
+    let mut elements: Vec<((usize, usize), Element)> = Vec::new();
+    let mut element_at = HashMap::<(usize, usize), usize>::new();
+    for (col, name) in names.iter().enumerate().skip(1) {
+        let bad = |why: &str| {
+            Error::data(format!(
+                "{file}: column {} '{}': {why} (columns are OUTPUT/INPUT.PART, PART one of {})",
+                col + 1,
+                crate::io::names::clip(name),
+                PARTS.join(", ")
+            ))
+        };
+        let (element, part) = name.rsplit_once('.').ok_or_else(|| bad("no .PART"))?;
+        let k = PARTS.iter().position(|p| *p == part).ok_or_else(|| bad("unknown part"))?;
+        let (o, i) = element
+            .rsplit_once('/')
+            .filter(|(o, i)| !o.is_empty() && !i.is_empty())
+            .ok_or_else(|| bad("no OUTPUT/INPUT"))?;
+        let index = |list: &mut Vec<String>, at: &mut HashMap<String, usize>, n: &str| {
+            *at.entry(n.to_string()).or_insert_with(|| {
+                list.push(n.to_string());
+                list.len() - 1
+            })
+        };
+        let key = (index(&mut outputs, &mut output_at, o), index(&mut inputs, &mut input_at, i));
+        let at = *element_at.entry(key).or_insert_with(|| {
+            elements.push((key, Element::default()));
+            elements.len() - 1
+        });
+        let slot = &mut elements[at].1.part[k];
+        if slot.is_some() {
+            return Err(bad("given twice"));
+        }
+        *slot = Some(col);
+    }
+    if elements.is_empty() {
+        return Err(Error::data(format!(
+            "{file}: no response columns after '{FREQ}' (OUTPUT/INPUT.re, OUTPUT/INPUT.im, ...)"
+        )));
+    }
+    // every pair there, found missing within as many steps as there are elements (a header
+    // naming n outputs and n inputs in 2n columns is not walked over its n² pairs), every
+    // element whole, the same optional parts everywhere
+    let (ny, nu) = (outputs.len(), inputs.len());
+    if ny.checked_mul(nu) != Some(elements.len()) {
+        let missing =
+            (0..ny).flat_map(|o| (0..nu).map(move |i| (o, i))).find(|k| !element_at.contains_key(k));
+        if let Some((o, i)) = missing {
+            return Err(Error::data(format!(
+                "{file}: no columns for {}/{} (every output/input pair needs its response)",
+                outputs[o], inputs[i]
+            )));
+        }
+    }
+    // each element's response: re and im, or one magnitude with one phase
+    let mut forms = Vec::with_capacity(elements.len());
+    for ((o, i), e) in &elements {
+        let (mag, mag_db, deg, rad) = (e.get("mag"), e.get("mag_db"), e.get("phase_deg"), e.get("phase_rad"));
+        let form = match (e.get("re"), e.get("im")) {
+            (Some(r), Some(m)) if [mag, mag_db, deg, rad].iter().all(Option::is_none) => {
+                Some(Form::Cartesian(r, m))
+            }
+            (None, None) => {
+                let m = match (mag, mag_db) {
+                    (Some(c), None) => Some(Magnitude::Linear(c)),
+                    (None, Some(c)) => Some(Magnitude::Db(c)),
+                    _ => None,
+                };
+                let p = match (deg, rad) {
+                    (Some(c), None) => Some(Phase::Deg(c)),
+                    (None, Some(c)) => Some(Phase::Rad(c)),
+                    _ => None,
+                };
+                m.zip(p).map(|(m, p)| Form::Polar(m, p))
+            }
+            _ => None,
+        };
+        let key = format!("{}/{}", outputs[*o], inputs[*i]);
+        forms.push(form.ok_or_else(|| {
+            Error::data(format!(
+                "{file}: {key} needs either {key}.re and {key}.im, or one magnitude ({key}.mag or {key}.mag_db) and one phase ({key}.phase_deg or {key}.phase_rad)"
+            ))
+        })?);
+    }
+    for part in ["std", "coherence"] {
+        let n = elements.iter().filter(|(_, e)| e.get(part).is_some()).count();
+        if n != 0 && n != elements.len() {
+            return Err(Error::data(format!(
+                "{file}: '{part}' columns for {n} of {} elements: give them for every element or none",
+                elements.len()
+            )));
+        }
+    }
+    let blank = || vec![vec![Vec::<f64>::new(); nu]; ny];
+    let (mut re, mut im) = (blank(), blank());
+    let has_std = elements[0].1.get("std").is_some();
+    let has_coh = elements[0].1.get("coherence").is_some();
+    let (mut std, mut coh) = (blank(), blank());
+    let mut freq = Vec::new();
+    let mut line = 1u64;
+    for rec in records {
+        line += 1;
+        let rec = rec.map_err(|e| Error::data(format!("{file}: line {line}: {e}")))?;
+        if rec.len() == 1 && rec[0].trim_ascii().is_empty() {
+            continue; // a blank line
+        }
+        if rec.len() != names.len() {
+            return Err(Error::data(format!(
+                "{file}: line {line} has {} fields but the header has {} (truncated file?)",
+                rec.len(),
+                names.len()
+            )));
+        }
+        let value = |col: usize| -> Result<f64> {
+            let text = rec[col].trim_ascii();
+            match parse_number(text) {
+                Some(v) if v.is_finite() => Ok(v),
+                _ => Err(Error::data(format!(
+                    "{file}: line {line}, column '{}': '{}' is not a finite number",
+                    crate::io::names::clip(&names[col]),
+                    crate::io::names::clip(&String::from_utf8_lossy(text))
+                ))),
+            }
+        };
+        let f = value(0)?;
+        if f < 0.0 || freq.last().is_some_and(|&p| f <= p) {
+            return Err(Error::data(format!(
+                "{file}: line {line}: {FREQ} {f} is not above the previous line's (frequencies must increase, from 0 up)"
+            )));
+        }
+        freq.push(f);
+        for (((o, i), e), form) in elements.iter().zip(&forms) {
+            let g = match *form {
+                Form::Cartesian(r, m) => num_complex::Complex64::new(value(r)?, value(m)?),
+                Form::Polar(m, p) => {
+                    let mag = match m {
+                        Magnitude::Linear(c) => {
+                            let v = value(c)?;
+                            if v < 0.0 {
+                                return Err(Error::data(format!(
+                                    "{file}: line {line}, column '{}': a magnitude below zero",
+                                    crate::io::names::clip(&names[c])
+                                )));
+                            }
+                            v
+                        }
+                        Magnitude::Db(c) => 10f64.powf(value(c)? / 20.0),
+                    };
+                    let phase = match p {
+                        Phase::Deg(c) => value(c)?.to_radians(),
+                        Phase::Rad(c) => value(c)?,
+                    };
+                    num_complex::Complex64::from_polar(mag, phase)
+                }
+            };
+            re[*o][*i].push(g.re);
+            im[*o][*i].push(g.im);
+            if let Some(c) = e.get("std") {
+                let s = value(c)?;
+                if s < 0.0 {
+                    return Err(Error::data(format!(
+                        "{file}: line {line}, column '{}': a std below zero",
+                        names[c]
+                    )));
+                }
+                std[*o][*i].push(s);
+            }
+            if let Some(c) = e.get("coherence") {
+                coh[*o][*i].push(value(c)?);
+            }
+        }
+    }
+    if freq.is_empty() {
+        return Err(Error::data(format!("{file}: no data lines after the header")));
+    }
+    Ok(FrfFile {
+        inputs,
+        outputs,
+        freq_hz: freq,
+        re,
+        im,
+        std: has_std.then_some(std),
+        coherence: has_coh.then_some(coh),
+        dof: None,
+        confidence: None,
+        input_level: None,
+        operating_point: Default::default(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube(ny: usize, nu: usize, nf: usize, f: impl Fn(usize, usize, usize) -> f64) -> Vec<Vec<Vec<f64>>> {
+        (0..ny).map(|o| (0..nu).map(|i| (0..nf).map(|k| f(o, i, k)).collect()).collect()).collect()
+    }
+
+    fn sample(std: bool, coherence: bool) -> FrfFile {
+        // doubles whose shortest forms have 17 digits, subnormal-free but odd
+        let odd = |o: usize, i: usize, k: usize| {
+            ((o * 7 + i * 3 + k) as f64 + 0.1).sqrt() * (-1f64).powi(k as i32) / 3.0
+        };
+        FrfFile {
+            inputs: vec!["u.1".into(), "us".into(), "w".into()],
+            outputs: vec!["sensors/pp".into(), "ps".into()],
+            freq_hz: (0..5).map(|k| 0.1 * k as f64 + 1.0 / 3.0).collect(),
+            re: cube(2, 3, 5, odd),
+            im: cube(2, 3, 5, |o, i, k| odd(i, o, k) * 1e-7),
+            std: std.then(|| cube(2, 3, 5, |o, i, k| odd(o, i, k).abs() * 1e-3)),
+            coherence: coherence.then(|| cube(2, 3, 5, |o, i, k| 1.0 / (1.0 + (o + i + k) as f64))),
+            dof: None,
+            confidence: None,
+            input_level: None,
+            operating_point: Default::default(),
+        }
+    }
+
+    #[test]
+    fn tables_round_trip_bit_for_bit() {
+        for (std, coherence) in [(false, false), (true, false), (false, true), (true, true)] {
+            let f = sample(std, coherence);
+            let text = write_table(&f).unwrap();
+            let first = text.lines().next().unwrap();
+            assert!(first.starts_with("freq_hz,sensors/pp/u.1.re,sensors/pp/u.1.im,"), "{first}");
+            let back = read_table("t.csv", text.as_bytes()).unwrap();
+            assert_eq!(back, f, "std {std}, coherence {coherence}");
+        }
+    }
+
+    #[test]
+    fn magnitude_and_phase_read_as_the_complex_value() {
+        // exact cases: 20 dB is 10, 0° and 90°, 180° in radians; then any value written both ways
+        let text = "freq_hz,y/u.mag_db,y/u.phase_deg,y/v.mag,y/v.phase_rad\n\
+                    1,20,0,2,3.141592653589793\n\
+                    2,0,90,0.5,0\n";
+        let f = read_table("p.csv", text.as_bytes()).unwrap();
+        assert_eq!(f.re[0][0], [10.0, 6.123233995736766e-17]);
+        assert_eq!(f.im[0][0], [0.0, 1.0]);
+        assert_eq!(f.re[0][1], [-2.0, 0.5]);
+        assert!((f.im[0][1][0] - 2.0 * std::f64::consts::PI.sin()).abs() < 1e-300);
+        let g = sample(false, false);
+        let mut polar = String::from("freq_hz");
+        for o in &g.outputs {
+            for i in &g.inputs {
+                polar.push_str(&format!(",{o}/{i}.mag_db,{o}/{i}.phase_deg"));
+            }
+        }
+        polar.push('\n');
+        for k in 0..g.freq_hz.len() {
+            polar.push_str(&format!("{}", g.freq_hz[k]));
+            for o in 0..2 {
+                for i in 0..3 {
+                    let (re, im) = (g.re[o][i][k], g.im[o][i][k]);
+                    polar.push_str(&format!(
+                        ",{},{}",
+                        20.0 * re.hypot(im).log10(),
+                        im.atan2(re).to_degrees()
+                    ));
+                }
+            }
+            polar.push('\n');
+        }
+        let p = read_table("p.csv", polar.as_bytes()).unwrap();
+        for o in 0..2 {
+            for i in 0..3 {
+                for k in 0..5 {
+                    let (a, b) = ((p.re[o][i][k], p.im[o][i][k]), (g.re[o][i][k], g.im[o][i][k]));
+                    let err = (a.0 - b.0).hypot(a.1 - b.1) / b.0.hypot(b.1);
+                    assert!(err < 1e-14, "{o} {i} {k}: {a:?} vs {b:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_tables_are_refused_naming_file_line_and_column() {
+        let cases: &[(&str, &str)] = &[
+            ("", "empty file"),
+            ("f,y/u.re,y/u.im\n1,1,1\n", "the first column must be 'freq_hz'"),
+            ("freq_hz\n1\n", "no response columns"),
+            ("freq_hz,y/u.real,y/u.im\n1,1,1\n", "column 2 'y/u.real': unknown part"),
+            ("freq_hz,yu.re,yu.im\n1,1,1\n", "column 2 'yu.re': no OUTPUT/INPUT"),
+            ("freq_hz,y/u,y/u.im\n1,1,1\n", "column 2 'y/u': no .PART"),
+            ("freq_hz,y/u.re,y/u.re,y/u.im\n1,1,1,1\n", "column 3 'y/u.re': given twice"),
+            ("freq_hz,y/u.re\n1,1\n", "y/u needs either y/u.re and y/u.im"),
+            ("freq_hz,y/u.re,y/u.im,y/u.mag\n1,1,1,1\n", "y/u needs either"),
+            ("freq_hz,y/u.mag,y/u.mag_db,y/u.phase_deg\n1,1,1,1\n", "y/u needs either"),
+            ("freq_hz,y/u.re,y/u.im,z/v.re,z/v.im\n1,1,1,1,1\n", "no columns for y/v"),
+            (
+                "freq_hz,y/u.re,y/u.im,y/u.std,y/v.re,y/v.im\n1,1,1,1,1,1\n",
+                "'std' columns for 1 of 2 elements",
+            ),
+            ("freq_hz,y/u.re,y/u.im\n1,1,1\n2,1\n", "line 3 has 2 fields but the header has 3"),
+            (
+                "freq_hz,y/u.re,y/u.im\n1,1,1\n2,1,nan\n",
+                "line 3, column 'y/u.im': 'nan' is not a finite number",
+            ),
+            ("freq_hz,y/u.re,y/u.im\n1,1,x\n", "line 2, column 'y/u.im': 'x' is not a finite number"),
+            ("freq_hz,y/u.re,y/u.im\n2,1,1\n1,1,1\n", "line 3: freq_hz 1 is not above"),
+            ("freq_hz,y/u.re,y/u.im\n-1,1,1\n", "line 2: freq_hz -1 is not above"),
+            ("freq_hz,y/u.mag,y/u.phase_deg\n1,-1,0\n", "line 2, column 'y/u.mag': a magnitude below zero"),
+            ("freq_hz,y/u.re,y/u.im,y/u.std\n1,1,1,-1\n", "line 2, column 'y/u.std': a std below zero"),
+            ("freq_hz,y/u.re,y/u.im\n", "no data lines"),
+        ];
+        for (text, want) in cases {
+            let e = read_table("bad.csv", text.as_bytes()).unwrap_err().to_string();
+            assert!(e.starts_with("bad.csv") && e.contains(want), "{text:?}: {e}");
+            assert!(!e.contains('\n'), "one line: {e}");
+        }
+        // names that would not read back are refused when writing
+        for (o, i) in [("y", "a/b"), (" y", "u"), ("y,1", "u"), ("y", ""), ("y\"", "u")] {
+            let mut f = sample(false, false);
+            f.outputs[0] = o.into();
+            f.inputs[0] = i.into();
+            assert!(write_table(&f).unwrap_err().to_string().contains("rename it"), "{o:?} {i:?}");
+        }
+    }
+
+    #[test]
+    fn a_header_of_many_distinct_pairs_is_refused_without_a_quadratic_grid() {
+        // 200 000 columns naming 100 000 outputs and 100 000 inputs: 10¹⁰ pairs if allocated
+        let mut text = String::from(FREQ);
+        for k in 0..100_000 {
+            text.push_str(&format!(",o{k}/i{k}.re,o{k}/i{k}.im"));
+        }
+        text.push('\n');
+        let e = read_table("wide.csv", text.as_bytes()).unwrap_err().to_string();
+        assert!(e.contains("no columns for o0/i1"), "{}", &e[..e.len().min(200)]);
+    }
+
+    #[test]
+    fn blank_lines_and_crlf_are_read() {
+        let f = read_table("c.csv", b"freq_hz,y/u.re,y/u.im\r\n1,2,3\r\n\r\n2,4,5\r\n").unwrap();
+        assert_eq!(
+            (f.freq_hz, f.re, f.im),
+            (vec![1.0, 2.0], vec![vec![vec![2.0, 4.0]]], vec![vec![vec![3.0, 5.0]]])
+        );
+    }
+}

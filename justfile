@@ -26,6 +26,8 @@ fixtures:
     cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/
     python3 -c "import mcap, zstandard, lz4" 2>/dev/null || python3 -m pip install --quiet mcap zstandard lz4
     python3 fixtures/mcap/write_fixture.py
+    python3 -c "import scipy" 2>/dev/null || python3 -m pip install --quiet scipy
+    python3 fixtures/mat/write_fixture.py
     du -ch fixtures | tail -1
 
 # Regenerate the demo and compare every committed JSON fixture with it (frfkit compare, exact)
@@ -34,6 +36,13 @@ regress:
     rm -rf target/regress
     ./target/release/frfkit demo --out target/regress
     for f in fixtures/*/*.json; do rel="${f#fixtures/}"; ./target/release/frfkit compare "$f" "target/regress/$rel" --rtol 0 --show 5 || exit 1; done
+
+# The .mat export read back by scipy.io.loadmat, equal to the JSON (issue 22); the test suite holds
+# the export's bytes to scipy.io.savemat's (fixtures/mat/frf-scipy.mat)
+mat-check:
+    python3 -c "import scipy" 2>/dev/null || python3 -m pip install --quiet scipy
+    cargo build --release
+    for f in fixtures/second-order/estimated-frf.json fixtures/hydraulics/estimated-frf.json; do ./target/release/frfkit convert "$f" -o target/check.mat -q && python3 fixtures/mat/check_loadmat.py "$f" target/check.mat || exit 1; done
 
 # Man pages (frfkit.1 and one per subcommand) into target/man
 man:

@@ -98,3 +98,27 @@ fn a_bad_table_is_refused_naming_file_line_and_column_and_nothing_is_written() {
         &["y.csv"],
     );
 }
+
+#[test]
+fn a_mat_export_holds_the_frf_in_matlabs_layout_and_is_not_read_back() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/estimated-frf.json", "h.json");
+    let d = t.cmd("convert h.json -o h.mat").success();
+    let mat = d.bytes("h.mat");
+    assert!(mat.starts_with(b"MATLAB 5.0 MAT-file, written by frfkit"), "the level-5 header");
+    assert_eq!(&mat[124..128], &[0, 1, b'I', b'M'], "version 0x0100, little endian");
+    // the response's real part, column-major after its tag: G[0][0][0], G[1][0][0], G[0][1][0], ...
+    let h = d.json("h.json");
+    let want: Vec<u8> = (0..2)
+        .flat_map(|i| (0..2).map(move |o| (o, i)))
+        .flat_map(|(o, i)| h["re"][o][i][0].as_f64().unwrap().to_le_bytes())
+        .collect();
+    assert!(
+        mat.windows(want.len()).any(|w| w == want.as_slice()),
+        "the first line's real parts, column-major"
+    );
+    // a second run writes the same bytes (no date in the header)
+    let again = t.cmd("convert h.json -o h2.mat").success().bytes("h2.mat");
+    assert_eq!(mat, again);
+    t.cmd("fit h.mat --order 2 -o m.json").fails(2, &["h.mat: a .mat FRF is an export"], &["m.json"]);
+}

@@ -1,5 +1,6 @@
-//! `frfkit convert`: an FRF from one file form to the other — `frfkit/frf@1` JSON and the CSV
-//! FRF table (library `frfkit::io::frf_table`) — with its Bode plot.
+//! `frfkit convert`: an FRF from one file form to another — `frfkit/frf@1` JSON and the CSV
+//! FRF table (library `frfkit::io::frf_table`), or out to a MATLAB MAT-file (`frfkit::io::mat`)
+//! — with its Bode plot.
 
 use super::common::{self, Context};
 use super::error::CliResult;
@@ -9,13 +10,15 @@ use frfkit::io::OutputSet;
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use std::path::PathBuf;
 
-/// Convert an FRF between frfkit/frf@1 JSON and a CSV table, and draw it.
+/// Convert an FRF between frfkit/frf@1 JSON and a CSV table, export it to MATLAB, draw it.
 ///
 /// The table: a header, then one line per frequency — freq_hz, then per element the columns
 /// OUTPUT/INPUT.re and OUTPUT/INPUT.im (and .std, .coherence where the FRF has them). Reading
 /// also takes a magnitude (.mag, or .mag_db = 20·log10|G|) with a phase (.phase_deg or
 /// .phase_rad) instead of .re/.im, as analysers and spreadsheets export them. A file is a table
-/// when its name ends in .csv, else JSON. Tables keep response, std and coherence; degrees of
+/// when its name ends in .csv, else JSON; an output ending in .mat is a MATLAB MAT-file
+/// (level 5: response ny×nu×nf complex, freq_hz, std, coherence, inputs, outputs), for
+///   load g.mat; G = frd(response, freq_hz, 'FrequencyUnit', 'Hz', 'InputName', inputs, 'OutputName', outputs) Tables keep response, std and coherence; degrees of
 /// freedom, confidence discs, input levels and the operating point stay in the JSON. Every
 /// command that reads an FRF (fit, decouple, loopshape, uncertainty, ...) also reads a table
 /// directly. See docs/formats.md.
@@ -23,13 +26,14 @@ use std::path::PathBuf;
 /// Examples:
 ///   frfkit convert analyser.csv -o g.json --plot g.svg
 ///   frfkit convert fixtures/hydraulics/estimated-frf.json -o g.csv
+///   frfkit convert g.json -o g.mat
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
     /// The FRF to convert (frfkit/frf@1 JSON, or a .csv table)
     #[arg(value_name = "FRF")]
     pub input: PathBuf,
-    /// Where to write it (.csv: a table; else frfkit/frf@1 JSON)
+    /// Where to write it (.csv: a table; .mat: a MATLAB MAT-file; else frfkit/frf@1 JSON)
     #[arg(short, long, value_name = "FILE")]
     pub out: PathBuf,
     /// Also draw its Bode plot, with confidence discs where it has them (SVG)
@@ -42,6 +46,8 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     let mut set = OutputSet::new();
     if is_table(&a.out) {
         set.write_bytes(&a.out, frf.to_table()?.as_bytes())?;
+    } else if a.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("mat")) {
+        set.write_bytes(&a.out, &frf.to_mat()?)?;
     } else {
         common::write_json(&mut set, &a.out, &frf.to_envelope(ctx.provenance(&[a.input.as_path()])?))?;
     }

@@ -86,6 +86,12 @@ impl Frf {
     /// When the file cannot be read, is neither `frfkit/frf@1` nor a valid table, or
     /// describes no valid FRF.
     pub fn read(path: &Path) -> Result<Frf> {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mat")) {
+            return Err(Error::usage(format!(
+                "{}: a .mat FRF is an export (frfkit convert G.json -o G.mat), not read back: give frfkit/frf@1 JSON or a .csv table",
+                path.display()
+            )));
+        }
         let f = if is_table(path) {
             let bytes = crate::io::read_bytes(path)?;
             crate::io::frf_table::read_table(&path.display().to_string(), &bytes)?
@@ -102,6 +108,17 @@ impl Frf {
     /// A name that cannot be a table column (see [`crate::io::frf_table::write_table`]).
     pub fn to_table(&self) -> Result<String> {
         crate::io::frf_table::write_table(&self.to_file())
+    }
+}
+
+impl Frf {
+    /// The FRF as a MATLAB MAT-file (level 5; [`crate::io::mat::write_frf_mat`]): `response`,
+    /// `freq_hz`, `std`, `coherence`, `inputs`, `outputs`, for `frd` in one line.
+    ///
+    /// # Errors
+    /// Names that are not ASCII, or an FRF too large for the format.
+    pub fn to_mat(&self) -> Result<Vec<u8>> {
+        crate::io::mat::write_frf_mat(&self.to_file())
     }
 }
 

@@ -21,6 +21,7 @@ pub mod frf_file;
 pub mod frf_table;
 pub mod json;
 pub mod layout;
+pub mod mat;
 pub mod mcap;
 pub mod model_file;
 pub mod names;

@@ -1,0 +1,203 @@
+//! MATLAB MAT-files, level 5 (what MATLAB's `save -v7` writes without compression and
+//! `load` / `scipy.io.loadmat` read): the FRF export.
+//!
+//! The format (MathWorks, "MAT-File Format", level 5): a 128-byte header — 116 bytes of text,
+//! 8 bytes of subsystem offset, the version `0x0100` and the endian mark `IM` (little
+//! endian here) — then one `miMATRIX` data element per variable. An element is a tag (`u32`
+//! type, `u32` byte count) and its data padded to 8 bytes; data of at most 4 bytes go in the
+//! "small data element" form (type and count in one `u32`, the data in the tag's second half).
+//! A matrix holds its array flags (class, and `0x0800` for complex), its dimensions (`i32`), its
+//! name, then the real part and, if complex, the imaginary part, column-major. Character data
+//! are `miUTF8`; a cell array holds one unnamed matrix per cell. The choices where the format
+//! leaves some (element forms, padding, a cell of names as a column) are those of
+//! `scipy.io.savemat(..., do_compression=False, oned_as="column")`, and a test holds the bytes
+//! after the header to that writer's output.
+
+use super::frf_file::FrfFile;
+use crate::error::{Error, Result};
+
+const MI_INT8: u32 = 1;
+const MI_INT32: u32 = 5;
+const MI_UINT32: u32 = 6;
+const MI_DOUBLE: u32 = 9;
+const MI_MATRIX: u32 = 14;
+const MI_UTF8: u32 = 16;
+const MX_CELL: u32 = 1;
+const MX_CHAR: u32 = 4;
+const MX_DOUBLE: u32 = 6;
+const COMPLEX: u32 = 0x0800;
+
+/// One data element: the small form for at most 4 bytes, else tag + data + padding.
+fn element(out: &mut Vec<u8>, kind: u32, data: &[u8]) {
+    if data.len() <= 4 {
+        out.extend_from_slice(&(kind | ((data.len() as u32) << 16)).to_le_bytes());
+        out.extend_from_slice(data);
+        out.resize(out.len() + 4 - data.len(), 0);
+    } else {
+        out.extend_from_slice(&kind.to_le_bytes());
+        out.extend_from_slice(&(data.len() as u32).to_le_bytes());
+        out.extend_from_slice(data);
+        out.resize(out.len().next_multiple_of(8), 0);
+    }
+}
+
+/// A matrix element whose contents `body` writes after the flags, dimensions and name.
+fn matrix(
+    out: &mut Vec<u8>,
+    class: u32,
+    flags: u32,
+    dims: &[usize],
+    var: &str,
+    body: impl FnOnce(&mut Vec<u8>),
+) {
+    let mut m = Vec::new();
+    element(&mut m, MI_UINT32, &[(class | flags).to_le_bytes(), 0u32.to_le_bytes()].concat());
+    let d: Vec<u8> = dims.iter().flat_map(|&n| (n as i32).to_le_bytes()).collect();
+    element(&mut m, MI_INT32, &d);
+    element(&mut m, MI_INT8, var.as_bytes());
+    body(&mut m);
+    out.extend_from_slice(&MI_MATRIX.to_le_bytes());
+    out.extend_from_slice(&(m.len() as u32).to_le_bytes());
+    out.extend_from_slice(&m);
+}
+
+fn doubles(v: impl Iterator<Item = f64>) -> Vec<u8> {
+    v.flat_map(f64::to_le_bytes).collect()
+}
+
+/// A real or complex double array of `dims`, column-major values from `at`.
+fn double_array(out: &mut Vec<u8>, var: &str, dims: &[usize], re: &[f64], im: Option<&[f64]>) {
+    let flags = if im.is_some() { COMPLEX } else { 0 };
+    matrix(out, MX_DOUBLE, flags, dims, var, |m| {
+        element(m, MI_DOUBLE, &doubles(re.iter().copied()));
+        if let Some(im) = im {
+            element(m, MI_DOUBLE, &doubles(im.iter().copied()));
+        }
+    });
+}
+
+/// A column cell array of character rows.
+fn names(out: &mut Vec<u8>, var: &str, list: &[String]) {
+    matrix(out, MX_CELL, 0, &[list.len(), 1], var, |m| {
+        for s in list {
+            matrix(m, MX_CHAR, 0, &[1, s.len()], "", |c| element(c, MI_UTF8, s.as_bytes()));
+        }
+    });
+}
+
+/// `[output][input][frequency]` nested arrays in MATLAB's column-major order of an
+/// ny × nu × nf array (`o` fastest, then `i`, then `k`).
+fn column_major(a: &[Vec<Vec<f64>>], ny: usize, nu: usize, nf: usize) -> Vec<f64> {
+    let mut out = Vec::with_capacity(ny * nu * nf);
+    for k in 0..nf {
+        for i in 0..nu {
+            for row in a.iter().take(ny) {
+                out.push(row[i][k]);
+            }
+        }
+    }
+    out
+}
+
+/// The 128-byte header: text padded with blanks, no subsystem data, version 0x0100, `IM`.
+fn header(text: &str) -> Vec<u8> {
+    let mut h = text.as_bytes()[..text.len().min(116)].to_vec();
+    h.resize(116, b' ');
+    h.extend_from_slice(&[0; 8]);
+    h.extend_from_slice(&0x0100u16.to_le_bytes());
+    h.extend_from_slice(b"IM");
+    h
+}
+
+/// The FRF as a MAT-file: `response` (ny × nu × nf complex, as MATLAB's `frd` takes it),
+/// `freq_hz` (nf × 1), `std` and `coherence` (ny × nu × nf, where present), and the names as
+/// cell columns `inputs`, `outputs`. In MATLAB:
+/// `load g.mat; G = frd(response, freq_hz, 'FrequencyUnit', 'Hz', 'InputName', inputs, 'OutputName', outputs)`.
+/// The header names frfkit and no date, so the file is deterministic.
+///
+/// # Errors
+/// Names that are not ASCII (MATLAB char data are UTF-16 in memory; kept to ASCII here), or
+/// arrays of another shape than the names and frequencies give, or sizes beyond the format's
+/// 32-bit counts.
+pub fn write_frf_mat(f: &FrfFile) -> Result<Vec<u8>> {
+    let (ny, nu, nf) = (f.outputs.len(), f.inputs.len(), f.freq_hz.len());
+    if let Some(n) = f.inputs.iter().chain(&f.outputs).find(|n| !n.is_ascii()) {
+        return Err(Error::usage(format!(
+            "name '{n}' is not ASCII: a .mat export takes ASCII names; rename it"
+        )));
+    }
+    let shaped = |a: &Vec<Vec<Vec<f64>>>| {
+        a.len() == ny && a.iter().all(|r| r.len() == nu && r.iter().all(|c| c.len() == nf))
+    };
+    let extras = [f.std.as_ref(), f.coherence.as_ref()];
+    if !shaped(&f.re) || !shaped(&f.im) || extras.iter().flatten().any(|a| !shaped(a)) {
+        return Err(Error::data("the FRF's arrays do not have the shape its names and frequencies give"));
+    }
+    // each matrix's byte count is a u32: 2 parts × 8 bytes × ny·nu·nf must fit
+    if (ny * nu * nf).checked_mul(16).is_none_or(|b| b > u32::MAX as usize / 2) {
+        return Err(Error::usage("the FRF is too large for a level-5 MAT-file (4 GiB per variable)"));
+    }
+    let mut out = header(&format!("MATLAB 5.0 MAT-file, written by frfkit {}", env!("CARGO_PKG_VERSION")));
+    let dims = [ny, nu, nf];
+    let (re, im) = (column_major(&f.re, ny, nu, nf), column_major(&f.im, ny, nu, nf));
+    double_array(&mut out, "response", &dims, &re, Some(&im));
+    double_array(&mut out, "freq_hz", &[nf, 1], &f.freq_hz, None);
+    if let Some(s) = &f.std {
+        double_array(&mut out, "std", &dims, &column_major(s, ny, nu, nf), None);
+    }
+    if let Some(c) = &f.coherence {
+        double_array(&mut out, "coherence", &dims, &column_major(c, ny, nu, nf), None);
+    }
+    names(&mut out, "inputs", &f.inputs);
+    names(&mut out, "outputs", &f.outputs);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The FRF of fixtures/mat/write_fixture.py, by the same IEEE operations.
+    fn reference() -> FrfFile {
+        let (ny, nu, nf) = (2, 3, 4);
+        let cube = |f: &dyn Fn(usize, usize, usize) -> f64| -> Vec<Vec<Vec<f64>>> {
+            (0..ny).map(|o| (0..nu).map(|i| (0..nf).map(|k| f(o, i, k)).collect()).collect()).collect()
+        };
+        FrfFile {
+            inputs: vec!["up".into(), "valves.us".into(), "w".into()],
+            outputs: vec!["sensors.pp".into(), "ps".into()],
+            freq_hz: (0..nf).map(|k| (k + 1) as f64 * 0.1).collect(),
+            re: cube(&|o, i, k| (1 + o + 2 * i + 4 * k) as f64 / 3.0),
+            im: cube(&|_, _, k| -((k + 1) as f64) / 7.0),
+            std: Some(cube(&|o, i, k| 0.01 * (o + i + k + 1) as f64)),
+            coherence: Some(cube(&|o, i, k| 1.0 / (o + i + k + 1) as f64)),
+            dof: None,
+            confidence: None,
+            input_level: None,
+            operating_point: Default::default(),
+        }
+    }
+
+    #[test]
+    fn the_frf_export_equals_scipys_savemat_byte_for_byte() {
+        let ours = write_frf_mat(&reference()).unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mat/frf-scipy.mat");
+        let scipy = std::fs::read(path).unwrap();
+        assert_eq!(&ours[..4], b"MATL");
+        assert_eq!(&ours[124..128], &scipy[124..128], "version and endian mark");
+        assert_eq!(ours.len(), scipy.len());
+        let first = ours.iter().zip(&scipy).skip(128).position(|(a, b)| a != b);
+        assert_eq!(first, None, "first differing byte after the header (offset from 128)");
+        assert!(!ours[..116].windows(4).any(|w| w == b"2026"), "no date: the file is deterministic");
+    }
+
+    #[test]
+    fn names_that_are_not_ascii_and_wrong_shapes_are_refused() {
+        let mut f = reference();
+        f.inputs[0] = "Δp".into();
+        assert!(write_frf_mat(&f).unwrap_err().to_string().contains("rename it"));
+        let mut f = reference();
+        f.re[1][2].pop();
+        assert!(write_frf_mat(&f).unwrap_err().to_string().contains("shape"));
+    }
+}

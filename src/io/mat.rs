@@ -65,7 +65,7 @@ fn doubles(v: impl Iterator<Item = f64>) -> Vec<u8> {
     v.flat_map(f64::to_le_bytes).collect()
 }
 
-/// A real or complex double array of `dims`, column-major values from `at`.
+/// A real (or, with `im`, complex) double array of `dims`, its values column-major.
 fn double_array(out: &mut Vec<u8>, var: &str, dims: &[usize], re: &[f64], im: Option<&[f64]>) {
     let flags = if im.is_some() { COMPLEX } else { 0 };
     matrix(out, MX_DOUBLE, flags, dims, var, |m| {

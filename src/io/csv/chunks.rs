@@ -71,10 +71,9 @@ fn parse_chunk_with(layout: &Layout, first_line: u64, data: &[u8], mut rows: Opt
 /// The rows' fast path: one left-to-right scan of a line that finds each field's end as the end
 /// of its number (`fast_float2::parse_partial`) and parses it on the way, so the bytes are read
 /// once. It takes a line only when every field is where [`parse_line`] would find it and reads
-/// the same: each
-/// wanted field a number running exactly from one separator to the next (no blanks, quotes or
-/// decimal comma), the others skipped to their separator, exactly `nfields` fields, the line
-/// ending in `\n`, `\r\n` or the data. Its values are correctly rounded, as
+/// the same: each wanted field a number running exactly from one separator to the next (no
+/// blanks, quotes or decimal comma), the others skipped to their separator, exactly `nfields`
+/// fields, the line ending in `\n`, `\r\n` or the data. Its values are correctly rounded, as
 /// [`super::parse_number`]'s of the same bytes are, so the two agree bit for bit; whatever it
 /// does not take, [`parse_line`] reads or refuses.
 struct Rows {

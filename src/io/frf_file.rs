@@ -47,6 +47,27 @@ impl Body for FrfFile {
     const SCHEMA: &'static str = FRF_SCHEMA;
 }
 
+impl FrfFile {
+    /// `re`, `im` and, where present, `std` and `coherence` are `outputs × inputs × freq_hz`
+    /// in shape (the writers of other forms check this before indexing).
+    ///
+    /// # Errors
+    /// Any of them of another shape.
+    pub fn check_shape(&self) -> crate::error::Result<()> {
+        let (ny, nu, nf) = (self.outputs.len(), self.inputs.len(), self.freq_hz.len());
+        let shaped = |a: &Vec<Vec<Vec<f64>>>| {
+            a.len() == ny && a.iter().all(|r| r.len() == nu && r.iter().all(|c| c.len() == nf))
+        };
+        let extras = [self.std.as_ref(), self.coherence.as_ref()];
+        if !shaped(&self.re) || !shaped(&self.im) || extras.iter().flatten().any(|a| !shaped(a)) {
+            return Err(crate::error::Error::data(
+                "the FRF's arrays do not have the shape its names and frequencies give",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Excitation level per input and line: `basis` (`strongest`: power relative to the input's
 /// strongest bin; `snr`: the input's signal-to-noise ratio), `level_db` and `weak`
 /// `[input][frequency]`, and the `threshold_db` below which a line is weak.

@@ -81,17 +81,12 @@ pub fn write_table(f: &FrfFile) -> Result<String> {
         }
     }
     let (ny, nu, nf) = (f.outputs.len(), f.inputs.len(), f.freq_hz.len());
-    let shaped = |a: &Vec<Vec<Vec<f64>>>| {
-        a.len() == ny && a.iter().all(|r| r.len() == nu && r.iter().all(|c| c.len() == nf))
-    };
+    f.check_shape()?;
     let extras: Vec<(&str, &Vec<Vec<Vec<f64>>>)> =
         [("std", f.std.as_ref()), ("coherence", f.coherence.as_ref())]
             .into_iter()
             .filter_map(|(n, a)| a.map(|a| (n, a)))
             .collect();
-    if !shaped(&f.re) || !shaped(&f.im) || extras.iter().any(|(_, a)| !shaped(a)) {
-        return Err(Error::data("the FRF's arrays do not have the shape its names and frequencies give"));
-    }
     let mut out = String::from(FREQ);
     for o in &f.outputs {
         for i in &f.inputs {

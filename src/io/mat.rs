@@ -126,13 +126,7 @@ pub fn write_frf_mat(f: &FrfFile) -> Result<Vec<u8>> {
             "name '{n}' is not ASCII: a .mat export takes ASCII names; rename it"
         )));
     }
-    let shaped = |a: &Vec<Vec<Vec<f64>>>| {
-        a.len() == ny && a.iter().all(|r| r.len() == nu && r.iter().all(|c| c.len() == nf))
-    };
-    let extras = [f.std.as_ref(), f.coherence.as_ref()];
-    if !shaped(&f.re) || !shaped(&f.im) || extras.iter().flatten().any(|a| !shaped(a)) {
-        return Err(Error::data("the FRF's arrays do not have the shape its names and frequencies give"));
-    }
+    f.check_shape()?;
     // each matrix's byte count is a u32: 2 parts × 8 bytes × ny·nu·nf must fit
     if (ny * nu * nf).checked_mul(16).is_none_or(|b| b > u32::MAX as usize / 2) {
         return Err(Error::usage("the FRF is too large for a level-5 MAT-file (4 GiB per variable)"));

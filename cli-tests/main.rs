@@ -21,6 +21,7 @@ mod mcap;
 mod model;
 mod pipes;
 mod realize;
+mod rig_formats;
 mod simulate;
 mod uncertainty;
 mod variator;

@@ -79,6 +79,15 @@ pub fn mcap(data: &[u8]) -> bool {
     read_experiment(&path, &options, None).map_err(|e| check_error(&path, &e)).is_ok()
 }
 
+/// MATLAB MAT-file experiments (timed by `t`).
+pub fn mat(data: &[u8]) -> bool {
+    crate::io::begin_run();
+    let path = scratch("f.mat");
+    std::fs::write(&path, data).expect("scratch file");
+    let options = crate::io::experiment::ReadOptions::default();
+    read_experiment(&path, &options, None).map_err(|e| check_error(&path, &e)).is_ok()
+}
+
 /// Every JSON file format frfkit reads: FRF, model (TF/SS), controller, signal, uncertainty
 /// model, variator parameters, κ curve, decoupling, and `compare`'s strict parse.
 pub fn json(data: &[u8]) -> bool {
@@ -136,8 +145,13 @@ mod tests {
         // no single allocation above 1 GiB: a reader that believes a hostile length aborts
         let _cap = crate::testutil::cap_allocations(1 << 30);
         type Target = fn(&[u8]) -> bool;
-        let targets: [(&str, Target); 4] =
-            [("csv", super::csv), ("mcap", super::mcap), ("json", super::json), ("expr", super::expr)];
+        let targets: [(&str, Target); 5] = [
+            ("csv", super::csv),
+            ("mcap", super::mcap),
+            ("mat", super::mat),
+            ("json", super::json),
+            ("expr", super::expr),
+        ];
         for (name, target) in targets {
             let (mut n, mut accepted) = (0, 0);
             for dir in ["corpus", "regressions"] {

@@ -76,6 +76,9 @@ struct RunFlags {
     /// sections (to read what is left of a log known to be damaged; checked by default)
     #[arg(long, global = true)]
     mcap_no_crc: bool,
+    /// MATLAB .mat experiment files: the variable holding the time vector (default `t`)
+    #[arg(long, global = true, value_name = "NAME")]
+    mat_time: Option<String>,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
     #[arg(long, global = true, value_name = "CHAR")]
     csv_separator: Option<String>,
@@ -192,6 +195,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.strict = parent.strict || cli.run.strict;
     ctx.job = true;
     ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
+    ctx.read.mat_time = cli.run.mat_time.clone().or_else(|| parent.read.mat_time.clone());
     ctx.read.mcap_skip_crc = parent.read.mcap_skip_crc || cli.run.mcap_no_crc;
     ctx.gzip_level = cli.run.gzip_level.or(parent.gzip_level).unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     ctx.read.csv = match csv_dialect(&cli.run) {
@@ -297,6 +301,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
     let mut ctx = common::Context::new(&args, !cli.run.quiet);
     ctx.strict = cli.run.strict;
     ctx.read.mcap_time = cli.run.mcap_time.clone();
+    ctx.read.mat_time = cli.run.mat_time.clone();
     ctx.read.mcap_skip_crc = cli.run.mcap_no_crc;
     ctx.gzip_level = cli.run.gzip_level.unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     let dialect = csv_dialect(&cli.run);

@@ -1,6 +1,6 @@
 //! Experiment data behind one interface: an [`ExperimentSource`] streams rows of named signal
 //! columns and reports the sample rate, whatever the file format. CSV (plain or gzip) is
-//! implemented in [`super::csv`]; further formats (MCAP) plug in at [`open_experiment`]
+//! implemented in [`super::csv`], MCAP in [`super::mcap`], MAT-files in [`super::mat`]; formats plug in at [`open_experiment`]
 //! without touching the estimators, which consume rows through the trait only.
 
 use super::csv::CsvSource;
@@ -101,6 +101,94 @@ pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -
     ))
 }
 
+/// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
+/// relative (so `t` printed in decimal gives `fs = 50`, not `50.00000000000001`).
+pub(crate) fn snap_rate(raw: f64) -> f64 {
+    let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
+    if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
+}
+
+/// Uniform-sampling check of a time column as rows stream past, and the sample rate it gives.
+/// The caller counts `rows` (with or without a time column) after each row's
+/// [`Clock::tick`].
+#[derive(Debug, Default)]
+pub(crate) struct Clock {
+    /// Rows seen so far.
+    pub(crate) rows: usize,
+    /// The first time stamp.
+    pub(crate) t0: f64,
+    last: f64,
+    dt: f64,
+}
+
+impl Clock {
+    /// Check the time stamp `t` of row `rows`: time must increase, and every stamp must lie
+    /// within 1e-6 of an interval of where a uniform clock puts it. The interval is refined
+    /// from the longest span at every power-of-two row. The error is the reason, without
+    /// the place (the caller names the file, line or sample, and column).
+    pub(crate) fn tick(&mut self, t: f64) -> std::result::Result<(), String> {
+        match self.rows {
+            0 => self.t0 = t,
+            1 => {
+                self.dt = t - self.t0;
+                if self.dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return Err(format!("time does not increase ({} s, then {t} s)", self.t0));
+                }
+            }
+            i => {
+                let expect = self.t0 + i as f64 * self.dt;
+                if (t - expect).abs() > 1e-6 * self.dt {
+                    return Err(format!(
+                        "sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s)",
+                        self.dt
+                    ));
+                }
+                if i.is_power_of_two() {
+                    self.dt = (t - self.t0) / i as f64;
+                }
+            }
+        }
+        self.last = t;
+        Ok(())
+    }
+
+    /// The sample rate once every row is in: from the time column (named `time`, if the file
+    /// `has_time`), checked against `given` (the user's, or the signal's) within 1e-6, or
+    /// `given` alone without a time column.
+    ///
+    /// # Errors
+    /// No rows; one row or no time column without a given rate; a time column whose rate is
+    /// not the given one.
+    pub(crate) fn rate(&self, file: &str, time: &str, has_time: bool, given: Option<f64>) -> Result<f64> {
+        let rows = self.rows;
+        if rows == 0 {
+            return Err(Error::data(format!("{file}: no data rows after the header")));
+        }
+        match (has_time, given) {
+            (true, given) if rows >= 2 => {
+                let fs_t = snap_rate((rows - 1) as f64 / (self.last - self.t0));
+                if let Some(fs) = given
+                    && ((fs - fs_t) / fs).abs() > 1e-6
+                {
+                    return Err(Error::data(format!(
+                        "{file}: column '{time}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (the given sample rate, or the signal's)"
+                    ))
+                    .with_field("fs"));
+                }
+                Ok(given.unwrap_or(fs_t))
+            }
+            (_, Some(fs)) => Ok(fs),
+            (true, None) => {
+                Err(Error::data(format!("{file}: one sample cannot give a sample rate; give it"))
+                    .with_field("fs"))
+            }
+            (false, None) => {
+                Err(Error::data(format!("{file}: no '{time}' column; give the sample rate")).with_field("fs"))
+            }
+        }
+    }
+}
+
 /// How experiment files are read, beyond what the file says.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ReadOptions {
@@ -110,9 +198,11 @@ pub struct ReadOptions {
     pub mcap_skip_crc: bool,
     /// CSV: separator, decimal comma, column names of a header-less file.
     pub csv: super::csv::CsvDialect,
+    /// MAT-files: the time vector's variable name (default `t`; see [`super::mat::MatSource`]).
+    pub mat_time: Option<String>,
 }
 
-/// Open an experiment file by its extension: `.csv`, `.csv.gz` or `.mcap`.
+/// Open an experiment file by its extension: `.csv`, `.csv.gz`, `.mcap` or `.mat`.
 ///
 /// # Errors
 /// An unknown extension, or a file that cannot be opened or whose header is invalid.
@@ -136,9 +226,11 @@ pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dy
                 skip_crc: options.mcap_skip_crc,
             },
         )?))
+    } else if name.ends_with(".mat") {
+        Ok(Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?))
     } else {
         Err(Error::usage(format!(
-            "{}: unknown experiment format (expected .csv, .csv.gz or .mcap)",
+            "{}: unknown experiment format (expected .csv, .csv.gz, .mcap or .mat)",
             path.display()
         )))
     }

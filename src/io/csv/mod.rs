@@ -15,7 +15,7 @@ mod number;
 pub use number::parse_number;
 
 use super::OutputSet;
-use super::experiment::{ExperimentSource, Timing};
+use super::experiment::{Clock, ExperimentSource, Timing, snap_rate};
 use crate::error::{Error, Result};
 use chunks::{Layout, stream_chunks};
 use flate2::Compression;
@@ -292,53 +292,6 @@ fn numeric_header(header: &[String], dialect: &CsvDialect) -> bool {
         && header.iter().all(|h| number::parse_field(h.as_bytes(), dialect.decimal_comma).is_some())
 }
 
-/// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
-/// relative (so `t` printed in decimal gives `fs = 50`, not `50.00000000000001`).
-fn snap_rate(raw: f64) -> f64 {
-    let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
-    if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
-}
-
-/// Uniform-sampling check of the time column, as rows stream past.
-struct Clock {
-    rows: usize,
-    t0: f64,
-    last: f64,
-    dt: f64,
-}
-
-impl Clock {
-    fn tick(&mut self, file: &str, line: u64, t: f64) -> Result<()> {
-        match self.rows {
-            0 => self.t0 = t,
-            1 => {
-                self.dt = t - self.t0;
-                if self.dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                    return Err(Error::data(format!(
-                        "{file}: line {line}, column '{TIME}': time does not increase ({} s, then {t} s)",
-                        self.t0
-                    )));
-                }
-            }
-            i => {
-                let expect = self.t0 + i as f64 * self.dt;
-                if (t - expect).abs() > 1e-6 * self.dt {
-                    return Err(Error::data(format!(
-                        "{file}: line {line}, column '{TIME}': sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s)",
-                        self.dt
-                    )));
-                }
-                if i.is_power_of_two() {
-                    // refine the interval from the longest span seen so far
-                    self.dt = (t - self.t0) / i as f64;
-                }
-            }
-        }
-        self.last = t;
-        Ok(())
-    }
-}
-
 impl ExperimentSource for CsvSource {
     fn path(&self) -> &Path {
         &self.path
@@ -463,49 +416,23 @@ impl ExperimentSource for CsvSource {
             wanted: columns.iter().map(|&c| (self.fields[c], self.names[c].clone())).collect(),
         };
         let ncols = columns.len();
-        let mut clock = Clock { rows: 0, t0: 0.0, last: 0.0, dt: 0.0 };
+        let mut clock = Clock::default();
         let pending = std::mem::take(&mut self.pending);
         let file = layout.file.as_str();
         stream_chunks(self.input.as_mut(), pending, &layout, &mut |p| {
             for r in 0..p.lines.len() {
                 if layout.time.is_some() {
-                    clock.tick(file, p.lines[r], p.times[r])?;
+                    clock.tick(p.times[r]).map_err(|why| {
+                        Error::data(format!("{file}: line {}, column '{TIME}': {why}", p.lines[r]))
+                    })?;
                 }
                 clock.rows += 1;
                 sink(&p.values[r * ncols..(r + 1) * ncols])?;
             }
             Ok(())
         })?;
-        let rows = clock.rows;
-        if rows == 0 {
-            return Err(Error::data(format!("{file}: no data rows after the header")));
-        }
-        let fs = match (self.time, fs_hz) {
-            (Some(_), given) if rows >= 2 => {
-                let fs_t = snap_rate((rows - 1) as f64 / (clock.last - clock.t0));
-                if let Some(fs) = given
-                    && ((fs - fs_t) / fs).abs() > 1e-6
-                {
-                    return Err(Error::data(format!(
-                        "{file}: column '{TIME}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (the given sample rate, or the signal's)"
-                    ))
-                    .with_field("fs"));
-                }
-                given.unwrap_or(fs_t)
-            }
-            (Some(_), Some(fs)) => fs,
-            (Some(_), None) => {
-                return Err(Error::data(format!("{file}: one sample cannot give a sample rate; give it"))
-                    .with_field("fs"));
-            }
-            (None, Some(fs)) => fs,
-            (None, None) => {
-                return Err(
-                    Error::data(format!("{file}: no '{TIME}' column; give the sample rate")).with_field("fs")
-                );
-            }
-        };
-        Ok(Timing { rows, fs_hz: fs, t0: clock.t0 })
+        let fs = clock.rate(file, TIME, self.time.is_some(), fs_hz)?;
+        Ok(Timing { rows: clock.rows, fs_hz: fs, t0: clock.t0 })
     }
 }
 

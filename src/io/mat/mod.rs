@@ -1,5 +1,6 @@
 //! MATLAB MAT-files, level 5 (what MATLAB's `save -v7` writes without compression and
-//! `load` / `scipy.io.loadmat` read): the FRF export.
+//! `load` / `scipy.io.loadmat` read): the FRF export, and experiments read from MAT-files
+//! ([`MatSource`], in `read`).
 //!
 //! The format (MathWorks, "MAT-File Format", level 5): a 128-byte header — 116 bytes of text,
 //! 8 bytes of subsystem offset, the version `0x0100` and the endian mark `IM` (little
@@ -12,6 +13,10 @@
 //! leaves some (element forms, padding, a cell of names as a column) are those of
 //! `scipy.io.savemat(..., do_compression=False, oned_as="column")`, and a test holds the bytes
 //! after the header to that writer's output.
+
+mod read;
+
+pub use read::MatSource;
 
 use super::frf_file::FrfFile;
 use crate::error::{Error, Result};

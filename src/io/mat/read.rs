@@ -1,0 +1,888 @@
+//! Experiments from MATLAB MAT-files, level 5 (`save -v7`, compressed, and `save -v6`,
+//! uncompressed; `scipy.io.savemat` writes both), streamed column by column.
+//!
+//! Which variables are signals: the numeric arrays (double, single, the integer classes,
+//! logical; real, not sparse) with two dimensions. A vector (`N × 1` or `1 × N`) is one column
+//! named as the variable; an `N × k` matrix (samples in rows, as `iddata` and `lsim` take
+//! them) gives the columns `name.1` … `name.k`, numbered as MATLAB numbers them. The record
+//! length `N` is that of the time vector (the variable `t`, or the one named by
+//! [`MatSource::open`]'s `time`), or without one the longest signal. Every other variable —
+//! scalars, text, cells, structs, complex or sparse arrays, arrays of another length — is left
+//! out, and asking for one by name says why.
+//!
+//! The format (MathWorks, "MAT-File Format", level 5; see [`super`]): after the 128-byte
+//! header, one data element per variable: an `miMATRIX` element, or an `miCOMPRESSED` element
+//! holding one zlib stream of an `miMATRIX` element. A matrix's array flags, dimensions, name
+//! and the tag of its real part come first, then the values, column-major, in the element
+//! type they were stored as (MATLAB stores a double array as `miUINT8` when its values allow
+//! it, so values are converted by their stored type, not their class).
+//!
+//! Streaming: opening reads every element's header (inflating only the first bytes of a
+//! compressed one) and checks that each element lies within the file. [`ExperimentSource::
+//! stream`] then reads each wanted column through a reader of its own, positioned at the
+//! column's first value (a compressed variable is inflated from its start by each of its
+//! columns' readers), in blocks of [`BLOCK`] values: memory does not grow with the record.
+//! Each zlib stream is read to its end, so its Adler-32 checksum is checked. MAT-files carry
+//! no other checksum.
+
+use super::super::experiment::{Clock, ExperimentSource, Timing, no_column, snap_rate};
+use crate::error::{Error, Result};
+use flate2::read::ZlibDecoder;
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+const MI_MATRIX: u32 = 14;
+const MI_COMPRESSED: u32 = 15;
+const MX_SPARSE: u32 = 5;
+const COMPLEX: u32 = 0x0800;
+/// Values read per column and block while streaming.
+const BLOCK: usize = 8192;
+/// Longest variable name read (MATLAB allows 63 characters).
+const MAX_NAME: u32 = 4096;
+/// Most dimensions read from a header.
+const MAX_DIMS: u32 = 64;
+/// Most variables a file may hold (a loop limit against hostile files).
+const MAX_VARIABLES: usize = 1 << 20;
+
+/// How one stored number reads: its size and conversion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stored {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+    I64,
+    U64,
+}
+
+impl Stored {
+    /// The element types of numeric data (`miINT8` = 1 … `miUINT64` = 13).
+    fn of(kind: u32) -> Option<Stored> {
+        Some(match kind {
+            1 => Stored::I8,
+            2 => Stored::U8,
+            3 => Stored::I16,
+            4 => Stored::U16,
+            5 => Stored::I32,
+            6 => Stored::U32,
+            7 => Stored::F32,
+            9 => Stored::F64,
+            12 => Stored::I64,
+            13 => Stored::U64,
+            _ => return None,
+        })
+    }
+    fn size(self) -> usize {
+        match self {
+            Stored::I8 | Stored::U8 => 1,
+            Stored::I16 | Stored::U16 => 2,
+            Stored::I32 | Stored::U32 | Stored::F32 => 4,
+            Stored::F64 | Stored::I64 | Stored::U64 => 8,
+        }
+    }
+    /// The value of the little-endian bytes `b` (of [`Stored::size`] bytes).
+    fn value(self, b: &[u8]) -> f64 {
+        let a2 = || [b[0], b[1]];
+        let a4 = || [b[0], b[1], b[2], b[3]];
+        let a8 = || [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]];
+        match self {
+            Stored::I8 => f64::from(b[0] as i8),
+            Stored::U8 => f64::from(b[0]),
+            Stored::I16 => f64::from(i16::from_le_bytes(a2())),
+            Stored::U16 => f64::from(u16::from_le_bytes(a2())),
+            Stored::I32 => f64::from(i32::from_le_bytes(a4())),
+            Stored::U32 => f64::from(u32::from_le_bytes(a4())),
+            Stored::F32 => f64::from(f32::from_le_bytes(a4())),
+            Stored::F64 => f64::from_le_bytes(a8()),
+            // beyond 2^53 the nearest double, as MATLAB's double() gives
+            Stored::I64 => i64::from_le_bytes(a8()) as f64,
+            Stored::U64 => u64::from_le_bytes(a8()) as f64,
+        }
+    }
+}
+
+/// One numeric two-dimensional variable: where its values are and their shape.
+#[derive(Debug, Clone)]
+struct Var {
+    name: String,
+    /// Offset in the file of the element's data (after its 8-byte tag), and their length.
+    start: u64,
+    len: u64,
+    compressed: bool,
+    /// Offset of the first value within the (inflated) element data.
+    values_at: u64,
+    stored: Stored,
+    rows: usize,
+    cols: usize,
+}
+
+impl Var {
+    /// Samples per column: the length of a vector, the rows of a matrix.
+    fn samples(&self) -> usize {
+        if self.rows == 1 || self.cols == 1 { self.rows * self.cols } else { self.rows }
+    }
+    fn is_vector(&self) -> bool {
+        self.rows == 1 || self.cols == 1
+    }
+}
+
+/// A MAT-file's signals as an experiment (module doc).
+#[derive(Debug)]
+pub struct MatSource {
+    path: PathBuf,
+    file: String,
+    vars: Vec<Var>,
+    /// Column names, and each column's variable and column within it.
+    names: Vec<String>,
+    columns: Vec<(usize, usize)>,
+    /// The time vector's variable, and its name.
+    time: Option<usize>,
+    time_name: String,
+    rows: usize,
+    /// Variables left out, and why (for the error when one is asked for).
+    skipped: Vec<(String, String)>,
+}
+
+/// An element's tag: its type, byte count and size on disk (4 for the small form, else 8).
+fn tag(r: &mut impl Read) -> std::io::Result<(u32, u32, u64)> {
+    let mut b = [0u8; 4];
+    r.read_exact(&mut b)?;
+    let first = u32::from_le_bytes(b);
+    if first >> 16 != 0 {
+        // small data element: type and count in one word, data in the next four bytes
+        return Ok((first & 0xffff, first >> 16, 4));
+    }
+    r.read_exact(&mut b)?;
+    Ok((first, u32::from_le_bytes(b), 8))
+}
+
+/// The bytes of a sub-element whose tag was just read (`n` bytes, at most `max`), its padding
+/// consumed: to 4 bytes in the small form, else to 8. Returns the bytes and how many were
+/// read in all.
+fn sub_data(
+    r: &mut impl Read,
+    n: u32,
+    tag_len: u64,
+    max: u32,
+    what: &str,
+) -> std::result::Result<(Vec<u8>, u64), String> {
+    if n > max || (tag_len == 4 && n > 4) {
+        return Err(format!("{what} of {n} bytes (at most {} are read)", if tag_len == 4 { 4 } else { max }));
+    }
+    let padded = if tag_len == 4 { 4 } else { (n as usize).next_multiple_of(8) };
+    let mut b = vec![0u8; padded];
+    r.read_exact(&mut b).map_err(|e| format!("{what}: {e}"))?;
+    b.truncate(n as usize);
+    Ok((b, padded as u64))
+}
+
+/// What a matrix element's header says: the variable, or why it is not a signal.
+enum Header {
+    Signal { name: String, values_at: u64, stored: Stored, rows: usize, cols: usize },
+    Other { name: String, why: String },
+}
+
+/// Read a matrix element's header from `r` (positioned after the element's tag, `len` bytes
+/// of element data).
+fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, String> {
+    let io = |e: std::io::Error| format!("the variable's header is cut short ({e})");
+    let (kind, n, tl) = tag(r).map_err(io)?;
+    if kind != 6 || n != 8 {
+        return Err(format!("array flags of type {kind} and {n} bytes (expected miUINT32, 8 bytes)"));
+    }
+    let tl_flags = tl;
+    let (flags, used_flags) = sub_data(r, n, tl, 8, "array flags")?;
+    let flags = u32::from_le_bytes([flags[0], flags[1], flags[2], flags[3]]);
+    let class = flags & 0xff;
+    let (kind, n, tl) = tag(r).map_err(io)?;
+    if kind != 5 || n % 4 != 0 || n < 8 {
+        return Err(format!("dimensions of type {kind} and {n} bytes (expected miINT32, at least 2)"));
+    }
+    let tl_dims = tl;
+    let (d, used_dims) = sub_data(r, n, tl, MAX_DIMS * 4, "dimensions")?;
+    let dims: Vec<i64> =
+        d.chunks_exact(4).map(|c| i64::from(i32::from_le_bytes([c[0], c[1], c[2], c[3]]))).collect();
+    let (kind, n, tl) = tag(r).map_err(io)?;
+    if kind != 1 {
+        return Err(format!("a name of type {kind} (expected miINT8)"));
+    }
+    let (name, used_name) = sub_data(r, n, tl, MAX_NAME, "a name")?;
+    let name = String::from_utf8_lossy(&name).into_owned();
+    let used = tl_flags + used_flags + tl_dims + used_dims + tl + used_name;
+    let other = |why: &str| Ok(Header::Other { name: name.clone(), why: why.to_string() });
+    if dims.iter().any(|&d| d < 0) {
+        return Err(format!("variable '{name}': negative dimensions {dims:?}"));
+    }
+    if class == MX_SPARSE {
+        return other("a sparse array");
+    }
+    if !(6..=15).contains(&class) {
+        return other(match class {
+            1 => "a cell array",
+            2 => "a struct",
+            3 | 16 | 17 => "an object",
+            4 => "text",
+            _ => "not a numeric array",
+        });
+    }
+    if flags & COMPLEX != 0 {
+        return other("complex");
+    }
+    if dims.len() != 2 {
+        return other(&format!("{}-dimensional", dims.len()));
+    }
+    let (rows, cols) = (dims[0] as u64, dims[1] as u64);
+    let count =
+        rows.checked_mul(cols).ok_or_else(|| format!("variable '{name}': dimensions {rows} × {cols}"))?;
+    if count == 0 {
+        return other("empty");
+    }
+    let (kind, n, tl) = tag(r).map_err(io)?;
+    let Some(stored) = Stored::of(kind) else {
+        return Err(format!("variable '{name}': values of element type {kind}"));
+    };
+    if u64::from(n) != count * stored.size() as u64 {
+        return Err(format!(
+            "variable '{name}': {n} bytes of values for {rows} × {cols} elements of {} bytes",
+            stored.size()
+        ));
+    }
+    let values_at = used + tl;
+    if values_at + u64::from(n) > len {
+        return Err(format!("variable '{name}': its values run past the end of its element"));
+    }
+    if count == 1 {
+        return other("a scalar");
+    }
+    Ok(Header::Signal { name, values_at, stored, rows: rows as usize, cols: cols as usize })
+}
+
+impl MatSource {
+    /// Open `path` and read the headers of its variables; `time` names the time vector
+    /// (default `t`).
+    ///
+    /// # Errors
+    /// A file that cannot be read, is not a level-5 MAT-file (v4, v7.3/HDF5: the error says
+    /// how to save it), is big-endian, or whose elements are truncated or malformed; a file
+    /// without signals.
+    pub fn open(path: &Path, time: Option<&str>) -> Result<MatSource> {
+        let file = path.display().to_string();
+        super::super::note_input(path);
+        let bad = |why: String| Error::data(format!("{file}: {why}"));
+        let mut f = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
+        let size = f.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
+        let mut head = [0u8; 128];
+        if size < 128 || f.read_exact(&mut head).is_err() {
+            return Err(bad("not a MATLAB MAT-file (shorter than the 128-byte header)".into()));
+        }
+        let text = String::from_utf8_lossy(&head[..116]);
+        let version = &head[124..126];
+        if &head[126..128] == b"MI" {
+            return Err(bad(
+                "a big-endian MAT-file is not read; save it on a little-endian machine (x86, ARM) with save(file, '-v7')"
+                    .into(),
+            ));
+        }
+        if &head[126..128] != b"IM" || !text.starts_with("MATLAB") {
+            return Err(bad(
+                "not a level-5 MAT-file (a v4 file, or not a MAT-file at all); in MATLAB save it with save(file, '-v7')"
+                    .into(),
+            ));
+        }
+        if version == [0x00, 0x02] || text.starts_with("MATLAB 7.3") {
+            return Err(bad(
+                "a MATLAB v7.3 MAT-file (HDF5) is not read; in MATLAB save it with save(file, '-v7')".into(),
+            ));
+        }
+        if version != [0x00, 0x01] {
+            return Err(bad(format!("MAT-file version {version:02x?} (expected 0x0100)")));
+        }
+        let mut vars = Vec::new();
+        let mut skipped = Vec::new();
+        let mut at = 128u64;
+        let mut element = 0usize;
+        while at < size {
+            element += 1;
+            if element > MAX_VARIABLES {
+                return Err(bad(format!("more than {MAX_VARIABLES} variables")));
+            }
+            let where_ = |why: String| bad(format!("element {element} at byte {at}: {why}"));
+            f.seek(SeekFrom::Start(at)).map_err(|e| Error::io(path, "read", &e))?;
+            if size - at < 8 {
+                return Err(where_("truncated (a tag needs 8 bytes)".into()));
+            }
+            let mut t = [0u8; 8];
+            f.read_exact(&mut t).map_err(|e| Error::io(path, "read", &e))?;
+            let kind = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
+            let len = u64::from(u32::from_le_bytes([t[4], t[5], t[6], t[7]]));
+            let start = at + 8;
+            if len > size - start {
+                return Err(where_(format!(
+                    "truncated or corrupt: {len} bytes of data claimed, {} left in the file",
+                    size - start
+                )));
+            }
+            let header = match kind {
+                MI_MATRIX => matrix_header(&mut BufReader::new((&mut f).take(len)), len),
+                MI_COMPRESSED => {
+                    let mut z = ZlibDecoder::new(BufReader::new((&mut f).take(len)));
+                    match tag(&mut z) {
+                        Ok((MI_MATRIX, inner, 8)) => matrix_header(&mut z, u64::from(inner)),
+                        Ok((k, ..)) => Err(format!("a compressed element of type {k} (expected miMATRIX)")),
+                        Err(e) => Err(format!("cannot inflate: {e}")),
+                    }
+                }
+                _ => Ok(Header::Other { name: String::new(), why: format!("element type {kind}") }),
+            }
+            .map_err(where_)?;
+            match header {
+                Header::Signal { name, values_at, stored, rows, cols } => vars.push(Var {
+                    name,
+                    start,
+                    len,
+                    compressed: kind == MI_COMPRESSED,
+                    values_at,
+                    stored,
+                    rows,
+                    cols,
+                }),
+                Header::Other { name, why } if !name.is_empty() => skipped.push((name, why)),
+                Header::Other { .. } => {}
+            }
+            at = start + len;
+            if kind == MI_MATRIX {
+                at = at.next_multiple_of(8).min(size);
+            }
+        }
+        let time_name = time.unwrap_or(super::super::csv::TIME).to_string();
+        let time = vars.iter().position(|v| v.name == time_name);
+        if let Some(i) = time
+            && !vars[i].is_vector()
+        {
+            return Err(bad(format!(
+                "the time variable '{time_name}' is a {} × {} matrix (expected a vector)",
+                vars[i].rows, vars[i].cols
+            )));
+        }
+        let rows = match time {
+            Some(i) => vars[i].samples(),
+            None => vars.iter().map(Var::samples).max().unwrap_or(0),
+        };
+        let mut names = Vec::new();
+        let mut columns = Vec::new();
+        for (i, v) in vars.iter().enumerate() {
+            if Some(i) == time {
+                continue;
+            }
+            if v.samples() != rows {
+                let why = if !v.is_vector() && v.cols == rows {
+                    format!(
+                        "{} × {}: signals are the columns of an N × k matrix; save its transpose",
+                        v.rows, v.cols
+                    )
+                } else {
+                    format!("{} samples, the record {rows}", v.samples())
+                };
+                skipped.push((v.name.clone(), why));
+                continue;
+            }
+            if v.is_vector() {
+                names.push(v.name.clone());
+                columns.push((i, 0));
+            } else {
+                for j in 0..v.cols {
+                    names.push(format!("{}.{}", v.name, j + 1));
+                    columns.push((i, j));
+                }
+            }
+        }
+        if names.is_empty() {
+            let list = if skipped.is_empty() {
+                String::from("none")
+            } else {
+                skipped.iter().map(|(n, why)| format!("'{n}' ({why})")).collect::<Vec<_>>().join(", ")
+            };
+            return Err(bad(format!(
+                "no signals: no numeric vector or N × k matrix besides the time (variables: {list})"
+            )));
+        }
+        Ok(MatSource { path: path.to_path_buf(), file, vars, names, columns, time, time_name, rows, skipped })
+    }
+
+    /// A reader of column `j` of variable `v`, at its first value.
+    fn column_reader(&self, v: usize, j: usize) -> Result<Column> {
+        let var = &self.vars[v];
+        let mut f = File::open(&self.path).map_err(|e| Error::io(&self.path, "read", &e))?;
+        f.seek(SeekFrom::Start(var.start)).map_err(|e| Error::io(&self.path, "read", &e))?;
+        let raw = BufReader::with_capacity(1 << 16, f.take(var.len));
+        let mut inner: Box<dyn Read> = if var.compressed {
+            // the inflated stream holds the matrix's own 8-byte tag first
+            let mut z = ZlibDecoder::new(raw);
+            std::io::copy(&mut (&mut z).take(8), &mut std::io::sink()).map_err(|e| self.cut(v, &e))?;
+            Box::new(BufReader::with_capacity(1 << 16, z))
+        } else {
+            Box::new(raw)
+        };
+        let skip = var.values_at + (j * var.samples() * var.stored.size()) as u64;
+        let skipped =
+            std::io::copy(&mut (&mut inner).take(skip), &mut std::io::sink()).map_err(|e| self.cut(v, &e))?;
+        if skipped != skip {
+            return Err(self.cut(v, &std::io::Error::from(std::io::ErrorKind::UnexpectedEof)));
+        }
+        Ok(Column { inner, stored: var.stored, bytes: Vec::new() })
+    }
+
+    fn cut(&self, v: usize, e: &std::io::Error) -> Error {
+        Error::data(format!(
+            "{}: variable '{}': cannot read its values ({e}): the file is truncated or corrupt",
+            self.file, self.vars[v].name
+        ))
+    }
+}
+
+/// A column's values, read in blocks.
+struct Column {
+    inner: Box<dyn Read>,
+    stored: Stored,
+    bytes: Vec<u8>,
+}
+
+impl Column {
+    /// The next `n` values into `out`.
+    fn read(&mut self, n: usize, out: &mut Vec<f64>) -> std::io::Result<()> {
+        let size = self.stored.size();
+        self.bytes.resize(n * size, 0);
+        self.inner.read_exact(&mut self.bytes)?;
+        out.clear();
+        out.extend(self.bytes.chunks_exact(size).map(|b| self.stored.value(b)));
+        Ok(())
+    }
+    /// Read the rest of the element (padding, and a compressed stream's checksum).
+    fn finish(&mut self) -> std::io::Result<()> {
+        std::io::copy(&mut self.inner, &mut std::io::sink()).map(|_| ())
+    }
+}
+
+impl ExperimentSource for MatSource {
+    fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    fn column_index(&self, name: &str) -> Result<usize> {
+        if let Some(i) = self.names.iter().position(|n| n == name) {
+            return Ok(i);
+        }
+        let note = match self.skipped.iter().find(|(n, _)| n == name) {
+            Some((_, why)) => format!("; '{name}' is not a signal: {why}"),
+            None if self.time.is_some_and(|t| self.vars[t].name == name) => {
+                format!("; '{name}' is the time vector")
+            }
+            None if self.vars.iter().any(|v| !v.is_vector() && v.name == name) => {
+                format!("; '{name}' is a matrix: name its columns as '{name}.1' …")
+            }
+            None => String::new(),
+        };
+        Err(no_column(&self.path, name, &self.names, &note))
+    }
+
+    fn stream(
+        &mut self,
+        columns: &[usize],
+        fs_hz: Option<f64>,
+        sink: &mut dyn FnMut(&[f64]) -> Result<()>,
+    ) -> Result<Timing> {
+        if let Some(fs) = fs_hz
+            && !(fs.is_finite() && fs > 0.0)
+        {
+            return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
+        }
+        let mut readers = Vec::with_capacity(columns.len() + 1);
+        for &c in columns {
+            let (v, j) = self.columns[c];
+            readers.push((c, self.column_reader(v, j)?));
+        }
+        let mut time = match self.time {
+            Some(t) => Some(self.column_reader(t, 0)?),
+            None => None,
+        };
+        let mut clock = Clock::default();
+        let mut blocks: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK); readers.len()];
+        let mut times = Vec::with_capacity(BLOCK);
+        let mut row = vec![0.0; readers.len()];
+        let mut done = 0usize;
+        while done < self.rows {
+            let n = BLOCK.min(self.rows - done);
+            for ((c, r), block) in readers.iter_mut().zip(&mut blocks) {
+                let v = self.columns[*c].0;
+                r.read(n, block).map_err(|e| self.cut(v, &e))?;
+            }
+            if let Some(r) = time.as_mut() {
+                r.read(n, &mut times).map_err(|e| self.cut(self.time.unwrap_or(0), &e))?;
+            }
+            for k in 0..n {
+                let sample = done + k + 1;
+                if time.is_some() {
+                    let t = times[k];
+                    let at = |why: String| {
+                        Error::data(format!(
+                            "{}: variable '{}', sample {sample}: {why}",
+                            self.file, self.time_name
+                        ))
+                    };
+                    if !t.is_finite() {
+                        return Err(at(format!("time {t} is not a finite number")));
+                    }
+                    clock.tick(t).map_err(at)?;
+                }
+                clock.rows += 1;
+                for (slot, ((c, _), block)) in row.iter_mut().zip(readers.iter().zip(&blocks)) {
+                    let x = block[k];
+                    if !x.is_finite() {
+                        return Err(Error::data(format!(
+                            "{}: variable '{}', sample {sample}: {x} is not a finite number",
+                            self.file, self.names[*c]
+                        )));
+                    }
+                    *slot = x;
+                }
+                sink(&row)?;
+            }
+            done += n;
+        }
+        // read each variable to the end of its element through its last column read (an
+        // inflated stream's Adler-32 is checked there)
+        for i in 0..readers.len() {
+            let (v, j) = self.columns[readers[i].0];
+            let later = readers.iter().any(|(c, _)| self.columns[*c].0 == v && self.columns[*c].1 > j);
+            let first = readers.iter().position(|(c, _)| self.columns[*c] == (v, j)) == Some(i);
+            if !later && first {
+                readers[i].1.finish().map_err(|e| self.cut(v, &e))?;
+            }
+        }
+        if let (Some(r), Some(t)) = (time.as_mut(), self.time) {
+            r.finish().map_err(|e| self.cut(t, &e))?;
+        }
+        Ok(Timing {
+            rows: clock.rows,
+            fs_hz: clock.rate(&self.file, &self.time_name, self.time.is_some(), fs_hz)?,
+            t0: clock.t0,
+        })
+    }
+
+    fn count_rows(&mut self, _columns: &[usize], _fs_hz: Option<f64>) -> Result<usize> {
+        Ok(self.rows)
+    }
+
+    fn rows_without_reading(&mut self, _columns: &[usize], _fs_hz: Option<f64>) -> Option<usize> {
+        Some(self.rows)
+    }
+
+    fn restart(&mut self) -> Result<()> {
+        Ok(()) // every stream opens its own readers at the first value
+    }
+
+    fn sample_rate_hint(&mut self) -> Option<f64> {
+        let mut r = self.column_reader(self.time?, 0).ok()?;
+        let mut two = Vec::new();
+        r.read(2, &mut two).ok()?;
+        let fs = snap_rate(1.0 / (two[1] - two[0]));
+        (fs.is_finite() && fs > 0.0).then_some(fs)
+    }
+
+    fn sha256_hex(&mut self) -> Result<String> {
+        super::super::sha256_file(&self.path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{MX_DOUBLE, element, header, matrix};
+    use super::*;
+    use crate::io::experiment::collect;
+
+    fn repo(p: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+    }
+
+    /// A numeric variable whose values are stored as element type `kind` (`bytes`, little endian).
+    fn var(out: &mut Vec<u8>, name: &str, class: u32, dims: &[usize], kind: u32, bytes: &[u8]) {
+        matrix(out, class, 0, dims, name, |m| element(m, kind, bytes));
+    }
+
+    fn f64s(v: &[f64]) -> Vec<u8> {
+        v.iter().flat_map(|x| x.to_le_bytes()).collect()
+    }
+
+    /// `body` wrapped as an `miCOMPRESSED` element.
+    fn compressed(body: &[u8]) -> Vec<u8> {
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+        std::io::Write::write_all(&mut z, body).unwrap();
+        let z = z.finish().unwrap();
+        let mut out = MI_COMPRESSED.to_le_bytes().to_vec();
+        out.extend_from_slice(&(z.len() as u32).to_le_bytes());
+        out.extend_from_slice(&z);
+        out
+    }
+
+    fn file(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    }
+
+    fn open_err(p: &Path) -> String {
+        match MatSource::open(p, None) {
+            Ok(mut s) => {
+                let all: Vec<usize> = (0..s.names().len()).collect();
+                s.stream(&all, Some(1.0), &mut |_| Ok(())).unwrap_err().to_string()
+            }
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn scipys_files_read_as_the_csv_they_were_written_from() {
+        let csv = collect(
+            Box::new(
+                crate::io::csv::CsvSource::open(&repo("fixtures/second-order/experiment.csv.gz"), true)
+                    .unwrap(),
+            ),
+            None,
+        )
+        .unwrap();
+        for name in ["fixtures/mat/second-order-v7.mat", "fixtures/mat/second-order-v6.mat"] {
+            let m = collect(Box::new(MatSource::open(&repo(name), None).unwrap()), None).unwrap();
+            assert_eq!(m.names, ["r1", "u", "y", "uy.1", "uy.2", "y_row", "r1_single", "u_counts"], "{name}");
+            assert_eq!((m.len(), m.fs_hz, m.t0), (2000, csv.fs_hz, 0.0), "{name}");
+            let head = |c: &str| csv.column(c).unwrap()[..2000].to_vec();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for (col, want) in
+                [("r1", "r1"), ("u", "u"), ("y", "y"), ("uy.1", "u"), ("uy.2", "y"), ("y_row", "y")]
+            {
+                assert_eq!(bits(m.column(col).unwrap()), bits(&head(want)), "{name} {col}");
+            }
+            let single: Vec<f64> = head("r1").iter().map(|&x| f64::from(x as f32)).collect();
+            assert_eq!(bits(m.column("r1_single").unwrap()), bits(&single), "{name}");
+            let counts: Vec<f64> = head("u").iter().map(|&x| (1000.0 * x).round()).collect();
+            assert_eq!(m.column("u_counts").unwrap(), counts.as_slice(), "{name}");
+        }
+    }
+
+    #[test]
+    fn every_stored_type_converts_and_small_elements_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut b = header("MATLAB 5.0 MAT-file, test");
+        // MATLAB stores a double array as the smallest type that holds its values
+        var(&mut b, "a", MX_DOUBLE, &[3, 1], 2, &[0, 7, 255]);
+        var(&mut b, "b", MX_DOUBLE, &[3, 1], 1, &[0x80, 0xff, 0x7f]);
+        var(&mut b, "c", MX_DOUBLE, &[1, 3], 3, &[0x00, 0x80, 0xff, 0xff, 0x01, 0x00]);
+        var(&mut b, "d", 11, &[3, 1], 4, &[0xff, 0xff, 0, 0, 2, 0]);
+        var(
+            &mut b,
+            "e",
+            12,
+            &[3, 1],
+            5,
+            &[i32::MIN.to_le_bytes(), (-1i32).to_le_bytes(), 5i32.to_le_bytes()].concat(),
+        );
+        var(
+            &mut b,
+            "f",
+            13,
+            &[3, 1],
+            6,
+            &[u32::MAX.to_le_bytes(), 0u32.to_le_bytes(), 9u32.to_le_bytes()].concat(),
+        );
+        var(
+            &mut b,
+            "g",
+            7,
+            &[3, 1],
+            7,
+            &[0.1f32.to_le_bytes(), (-2.5f32).to_le_bytes(), 1e30f32.to_le_bytes()].concat(),
+        );
+        var(
+            &mut b,
+            "h",
+            14,
+            &[3, 1],
+            12,
+            &[i64::MIN.to_le_bytes(), (1i64 << 53).to_le_bytes(), (-3i64).to_le_bytes()].concat(),
+        );
+        var(
+            &mut b,
+            "i",
+            15,
+            &[3, 1],
+            13,
+            &[u64::MAX.to_le_bytes(), 1u64.to_le_bytes(), 0u64.to_le_bytes()].concat(),
+        );
+        // two values in the small form (a tag word and four bytes of data)
+        let mut small = header("MATLAB 5.0 MAT-file, test");
+        var(&mut small, "p", MX_DOUBLE, &[2, 1], 2, &[3, 4]);
+        var(&mut small, "q", MX_DOUBLE, &[1, 2], 3, &[0xfe, 0xff, 0x05, 0x00]);
+        let want: [(&str, [f64; 3]); 9] = [
+            ("a", [0.0, 7.0, 255.0]),
+            ("b", [-128.0, -1.0, 127.0]),
+            ("c", [-32768.0, -1.0, 1.0]),
+            ("d", [65535.0, 0.0, 2.0]),
+            ("e", [-2147483648.0, -1.0, 5.0]),
+            ("f", [4294967295.0, 0.0, 9.0]),
+            ("g", [f64::from(0.1f32), -2.5, f64::from(1e30f32)]),
+            ("h", [-9223372036854775808.0, 9007199254740992.0, -3.0]),
+            ("i", [18446744073709551615.0, 1.0, 0.0]),
+        ];
+        for (name, bytes, packed) in [("plain.mat", b.clone(), false), ("packed.mat", b, true)] {
+            let bytes = if packed {
+                // every variable compressed on its own, as save -v7 does
+                let mut out = bytes[..128].to_vec();
+                let mut at = 128;
+                while at < bytes.len() {
+                    let len = u32::from_le_bytes(bytes[at + 4..at + 8].try_into().unwrap()) as usize;
+                    out.extend(compressed(&bytes[at..at + 8 + len]));
+                    at += 8 + len;
+                }
+                out
+            } else {
+                bytes
+            };
+            let m =
+                collect(Box::new(MatSource::open(&file(dir.path(), name, &bytes), None).unwrap()), Some(2.0))
+                    .unwrap();
+            assert_eq!(m.fs_hz, 2.0);
+            for (col, v) in &want {
+                assert_eq!(m.column(col).unwrap(), v, "{name} {col}");
+            }
+        }
+        let m =
+            collect(Box::new(MatSource::open(&file(dir.path(), "s.mat", &small), None).unwrap()), Some(1.0))
+                .unwrap();
+        assert_eq!((m.column("p").unwrap(), m.column("q").unwrap()), (&[3.0, 4.0][..], &[-2.0, 5.0][..]));
+    }
+
+    #[test]
+    fn time_vectors_give_the_rate_and_are_checked() {
+        let dir = tempfile::tempdir().unwrap();
+        let make = |t: &[f64], time_name: &str| {
+            let mut b = header("MATLAB 5.0 MAT-file, test");
+            var(&mut b, time_name, MX_DOUBLE, &[t.len(), 1], 9, &f64s(t));
+            var(&mut b, "u", MX_DOUBLE, &[t.len(), 1], 9, &f64s(&vec![1.0; t.len()]));
+            b
+        };
+        let p = file(dir.path(), "ok.mat", &make(&[10.0, 10.02, 10.04, 10.06], "time"));
+        let m = collect(Box::new(MatSource::open(&p, Some("time")).unwrap()), None).unwrap();
+        assert_eq!((m.fs_hz, m.t0, m.names.clone()), (50.0, 10.0, vec!["u".to_string()]));
+        assert_eq!(MatSource::open(&p, Some("time")).unwrap().sample_rate_hint(), Some(50.0));
+        // named t by default: without it the file has no time vector, and wants a rate
+        let e = collect(Box::new(MatSource::open(&p, None).unwrap()), None).unwrap_err().to_string();
+        assert!(e.contains("ok.mat: no 't' column; give the sample rate"), "{e}");
+        let p = file(dir.path(), "gap.mat", &make(&[0.0, 0.1, 0.2, 0.35, 0.4], "t"));
+        assert!(
+            open_err(&p).contains("gap.mat: variable 't', sample 4: sampling is not uniform"),
+            "{}",
+            open_err(&p)
+        );
+        let p = file(dir.path(), "back.mat", &make(&[0.0, 0.0, 0.2], "t"));
+        assert!(
+            open_err(&p).contains("back.mat: variable 't', sample 2: time does not increase"),
+            "{}",
+            open_err(&p)
+        );
+        let p = file(dir.path(), "tnan.mat", &make(&[0.0, f64::NAN, 0.2], "t"));
+        assert!(open_err(&p).contains("tnan.mat: variable 't', sample 2: time NaN is not a finite number"));
+        let p = file(dir.path(), "rate.mat", &make(&[0.0, 0.1, 0.2], "t"));
+        let e = open_err(&p);
+        assert!(e.contains("rate.mat: column 't' gives a sample rate of 10 Hz but 1 Hz is expected"), "{e}");
+        // NaN in a signal, named by variable and sample
+        let mut b = header("MATLAB 5.0 MAT-file, test");
+        var(&mut b, "u", MX_DOUBLE, &[3, 2], 9, &f64s(&[1.0, 2.0, 3.0, 4.0, f64::NAN, 6.0]));
+        let e = open_err(&file(dir.path(), "nan.mat", &b));
+        assert!(e.contains("nan.mat: variable 'u.2', sample 2: NaN is not a finite number"), "{e}");
+    }
+
+    #[test]
+    fn other_versions_and_damaged_files_get_one_line_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut good = header("MATLAB 5.0 MAT-file, test");
+        var(&mut good, "u", MX_DOUBLE, &[4, 1], 9, &f64s(&[1.0, 2.0, 3.0, 4.0]));
+        let mut v73 = header("MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: ... HDF5 schema 1.00 .");
+        v73[124..126].copy_from_slice(&0x0200u16.to_le_bytes());
+        v73.resize(512, 0);
+        v73.extend_from_slice(b"\x89HDF\r\n\x1a\n");
+        let mut be = good.clone();
+        be[126..128].copy_from_slice(b"MI");
+        let v4 = {
+            let mut b = vec![0u8; 20];
+            b[4..8].copy_from_slice(&4u32.to_le_bytes());
+            b.extend(f64s(&[1.0; 30]));
+            b
+        };
+        let mut huge_name = header("MATLAB 5.0 MAT-file, test");
+        matrix(&mut huge_name, MX_DOUBLE, 0, &[2, 1], "long_name", |m| element(m, 9, &f64s(&[1.0, 2.0])));
+        // the name's tag (after the element tag, the flags and the dimensions) claims 1 GiB
+        huge_name[128 + 8 + 16 + 16 + 4..128 + 8 + 16 + 16 + 8].copy_from_slice(&(1u32 << 30).to_le_bytes());
+        let mut packed = good[..128].to_vec();
+        packed.extend(compressed(&good[128..]));
+        // the zlib trailer's Adler-32 damaged, after 64 KiB of padding beyond the values (so
+        // that only reading the element to its end meets it)
+        let mut padded = good[128..].to_vec();
+        let len = u32::from_le_bytes(padded[4..8].try_into().unwrap()) + 65536;
+        padded[4..8].copy_from_slice(&len.to_le_bytes());
+        padded.resize(padded.len() + 65536, 0);
+        let mut bad_sum = good[..128].to_vec();
+        bad_sum.extend(compressed(&padded));
+        let n = bad_sum.len();
+        bad_sum[n - 1] ^= 0x55;
+        let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+            (
+                "v73.mat",
+                v73,
+                "a MATLAB v7.3 MAT-file (HDF5) is not read; in MATLAB save it with save(file, '-v7')",
+            ),
+            ("be.mat", be, "a big-endian MAT-file is not read"),
+            ("v4.mat", v4, "not a level-5 MAT-file (a v4 file, or not a MAT-file at all)"),
+            ("short.mat", good[..100].to_vec(), "not a MATLAB MAT-file (shorter than the 128-byte header)"),
+            (
+                "cut.mat",
+                good[..good.len() - 9].to_vec(),
+                "element 1 at byte 128: truncated or corrupt: 80 bytes of data claimed, 71 left",
+            ),
+            (
+                "cut-tag.mat",
+                [&good[..], &[14, 0, 0]].concat(),
+                "element 2 at byte 216: truncated (a tag needs 8 bytes)",
+            ),
+            (
+                "name.mat",
+                huge_name,
+                "element 1 at byte 128: a name of 1073741824 bytes (at most 4096 are read)",
+            ),
+            ("cut-z.mat", [&packed[..packed.len() - 20], &[0; 0]].concat(), "truncated or corrupt"),
+            ("sum.mat", bad_sum, "variable 'u': cannot read its values"),
+            (
+                "none.mat",
+                header("MATLAB 5.0 MAT-file, test"),
+                "no signals: no numeric vector or N × k matrix besides the time (variables: none)",
+            ),
+        ];
+        for (name, bytes, want) in cases {
+            let e = open_err(&file(dir.path(), name, &bytes));
+            assert!(e.contains(&format!("{name}: ")) && e.contains(want), "{name}: {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+        // the compressed file reads, so the checksum case is the checksum's
+        let m =
+            collect(Box::new(MatSource::open(&file(dir.path(), "p.mat", &packed), None).unwrap()), Some(1.0))
+                .unwrap();
+        assert_eq!(m.column("u").unwrap(), [1.0, 2.0, 3.0, 4.0]);
+    }
+}

@@ -43,7 +43,7 @@ regress:
 mat-check:
     python3 -c "import scipy" 2>/dev/null || python3 -m pip install --quiet scipy
     cargo build --release
-    for f in fixtures/second-order/estimated-frf.json fixtures/hydraulics/estimated-frf.json; do ./target/release/frfkit convert "$f" -o target/check.mat -q && python3 fixtures/mat/check_loadmat.py "$f" target/check.mat || exit 1; done
+    for f in fixtures/second-order/estimated-frf.json fixtures/hydraulics/estimated-frf.json fixtures/hydraulics/fitted-model.json fixtures/second-order/fitted-model.json; do ./target/release/frfkit convert "$f" -o target/check.mat -q && python3 fixtures/mat/check_loadmat.py "$f" target/check.mat || exit 1; done
 
 # Man pages (frfkit.1 and one per subcommand) into target/man
 man:

@@ -122,3 +122,43 @@ fn a_mat_export_holds_the_frf_in_matlabs_layout_and_is_not_read_back() {
     assert_eq!(mat, again);
     t.cmd("fit h.mat --order 2 -o m.json").fails(2, &["h.mat: a .mat FRF is an export"], &["m.json"]);
 }
+
+#[test]
+fn a_model_exports_to_a_mat_file_for_ss() {
+    let mut t = Test::new();
+    t.fixture("hydraulics/fitted-model.json", "m.json");
+    t.fixture("second-order/plant.json", "g.json");
+    let d = t.cmd("convert m.json -o m.mat").success();
+    assert_eq!(
+        t.cmd("convert m.json -o m2.mat").success().bytes("m2.mat"),
+        d.bytes("m.mat"),
+        "deterministic"
+    );
+    // read back by frfkit's own MAT reader: the 2 × 2 matrices are two-sample "signals" whose
+    // columns are the matrices' columns (column-major), Ts a scalar it leaves out
+    let m = frfkit::io::experiment::collect(
+        Box::new(frfkit::io::mat::MatSource::open(&t.path("m.mat"), None).unwrap()),
+        Some(1.0),
+    )
+    .unwrap();
+    let json = d.json("m.json");
+    for (var, key) in [("A", "a"), ("B", "b"), ("C", "c"), ("D", "d")] {
+        for j in 0..2 {
+            let col: Vec<f64> = (0..2).map(|r| json["state_space"][key][r][j].as_f64().unwrap()).collect();
+            assert_eq!(m.column(&format!("{var}.{}", j + 1)).unwrap(), col.as_slice(), "{var}");
+        }
+    }
+    let ts = 1e-3f64.to_le_bytes();
+    assert!(d.bytes("m.mat").windows(8).any(|w| w == ts), "Ts = dt");
+    // a transfer function is realised; continuous: Ts = 0
+    t.cmd("convert g.json -o g.mat").success();
+    let g = frfkit::io::experiment::collect(
+        Box::new(frfkit::io::mat::MatSource::open(&t.path("g.mat"), None).unwrap()),
+        Some(1.0),
+    )
+    .unwrap();
+    // companion form of 1/(s² + 5s + 100): A = [−5 −100; 1 0]
+    assert_eq!((g.column("A.1").unwrap(), g.column("A.2").unwrap()), (&[-5.0, 1.0][..], &[-100.0, 0.0][..]));
+    t.cmd("convert g.json -o g2.json").fails(2, &["a model converts to a MATLAB MAT-file"], &["g2.json"]);
+    t.cmd("convert g.json -o g3.mat --plot g.svg").fails(2, &["--plot draws FRFs"], &["g3.mat", "g.svg"]);
+}

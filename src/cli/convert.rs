@@ -4,13 +4,18 @@
 
 use super::common::{self, Context};
 use super::error::CliResult;
+use frfkit::Error;
 use frfkit::frf::Frf;
 use frfkit::frf::is_table;
 use frfkit::io::OutputSet;
+use frfkit::io::envelope::schema_of;
+use frfkit::io::model_file::MODEL_SCHEMA;
+use frfkit::lti::StateSpace;
 use frfkit::plot::bode::{Series, Style, bode_svg};
 use std::path::PathBuf;
 
-/// Convert an FRF between frfkit/frf@1 JSON and a CSV table, export it to MATLAB, draw it.
+/// Convert an FRF between frfkit/frf@1 JSON and a CSV table, export it or a model to MATLAB,
+/// draw it.
 ///
 /// The table: a header, then one line per frequency — freq_hz, then per element the columns
 /// OUTPUT/INPUT.re and OUTPUT/INPUT.im (and .std, .coherence where the FRF has them). Reading
@@ -21,16 +26,21 @@ use std::path::PathBuf;
 ///   load g.mat; G = frd(response, freq_hz, 'FrequencyUnit', 'Hz', 'InputName', inputs, 'OutputName', outputs) Tables keep response, std and coherence; degrees of
 /// freedom, confidence discs, input levels and the operating point stay in the JSON. Every
 /// command that reads an FRF (fit, decouple, loopshape, uncertainty, ...) also reads a table
-/// directly. See docs/formats.md.
+/// directly. A model (frfkit/model@1; a transfer function is realised) converts to a MAT-file
+/// with A, B, C, D, Ts (0: continuous) and the names, for
+///   load m.mat; sys = ss(A, B, C, D, Ts, 'InputName', inputs, 'OutputName', outputs)
+/// See docs/formats.md.
 ///
 /// Examples:
 ///   frfkit convert analyser.csv -o g.json --plot g.svg
 ///   frfkit convert fixtures/hydraulics/estimated-frf.json -o g.csv
 ///   frfkit convert g.json -o g.mat
+///   frfkit convert fixtures/hydraulics/fitted-model.json -o plant.mat
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// The FRF to convert (frfkit/frf@1 JSON, or a .csv table)
+    /// The FRF to convert (frfkit/frf@1 JSON, or a .csv table), or a model (frfkit/model@1) to
+    /// export to .mat
     #[arg(value_name = "FRF")]
     pub input: PathBuf,
     /// Where to write it (.csv: a table; .mat: a MATLAB MAT-file; else frfkit/frf@1 JSON)
@@ -42,6 +52,9 @@ pub struct Args {
 }
 
 pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
+    if is_model(&a.input)? {
+        return model_to_mat(&a, ctx);
+    }
     let frf = Frf::read(&a.input)?;
     let mut set = OutputSet::new();
     if is_table(&a.out) {
@@ -60,6 +73,37 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     ctx.value("outputs", frf.outputs.len());
     ctx.value("inputs", frf.inputs.len());
     ctx.value("lines", frf.freq_hz.len());
+    common::commit(ctx, set)?;
+    Ok(())
+}
+
+/// Whether `path` is a `frfkit/model@1` file (by its schema tag).
+fn is_model(path: &std::path::Path) -> CliResult<bool> {
+    if is_table(path) {
+        return Ok(false);
+    }
+    let bytes = frfkit::io::read_bytes(path)?;
+    Ok(schema_of(&bytes).as_deref() == Some(MODEL_SCHEMA))
+}
+
+/// A model out to a MAT-file for `ss` (transfer functions realised as state space).
+fn model_to_mat(a: &Args, ctx: &Context) -> CliResult<()> {
+    if !a.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("mat")) {
+        return Err(Error::usage(format!(
+            "{}: a model converts to a MATLAB MAT-file (-o FILE.mat); for its FRF use frfkit model bode",
+            a.input.display()
+        ))
+        .into());
+    }
+    if a.plot.is_some() {
+        return Err(
+            Error::usage("--plot draws FRFs; for a model's Bode plot use frfkit model bode --plot").into()
+        );
+    }
+    let ss = StateSpace::read(&a.input)?;
+    let mut set = OutputSet::new();
+    set.write_bytes(&a.out, &ss.to_mat().map_err(|e| e.context(a.input.display()))?)?;
+    ctx.value("states", ss.a.nrows());
     common::commit(ctx, set)?;
     Ok(())
 }

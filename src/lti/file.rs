@@ -91,6 +91,20 @@ impl StateSpace {
         StateSpaceFile { a: to_rows(&self.a), b: to_rows(&self.b), c: to_rows(&self.c), d: to_rows(&self.d) }
     }
 
+    /// The model as a MATLAB MAT-file (`A`, `B`, `C`, `D`, `Ts`, names; see
+    /// [`crate::io::mat::write_state_space_mat`]), for `ss(A, B, C, D, Ts)`.
+    ///
+    /// # Errors
+    /// Names that are not ASCII.
+    pub fn to_mat(&self) -> Result<Vec<u8>> {
+        crate::io::mat::write_state_space_mat(
+            &self.matrices_file(),
+            self.domain.dt(),
+            &self.inputs,
+            &self.outputs,
+        )
+    }
+
     /// The file form of the model, with an optional description.
     pub fn to_file(&self, description: Option<String>) -> ModelFile {
         ModelFile {

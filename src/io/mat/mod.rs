@@ -19,6 +19,7 @@ mod read;
 pub use read::MatSource;
 
 use super::frf_file::FrfFile;
+use super::model_file::StateSpaceFile;
 use crate::error::{Error, Result};
 
 const MI_INT8: u32 = 1;
@@ -126,11 +127,7 @@ fn header(text: &str) -> Vec<u8> {
 /// 32-bit counts.
 pub fn write_frf_mat(f: &FrfFile) -> Result<Vec<u8>> {
     let (ny, nu, nf) = (f.outputs.len(), f.inputs.len(), f.freq_hz.len());
-    if let Some(n) = f.inputs.iter().chain(&f.outputs).find(|n| !n.is_ascii()) {
-        return Err(Error::usage(format!(
-            "name '{n}' is not ASCII: a .mat export takes ASCII names; rename it"
-        )));
-    }
+    check_ascii(f.inputs.iter().chain(&f.outputs))?;
     f.check_shape()?;
     // each matrix's byte count is a u32: 2 parts × 8 bytes × ny·nu·nf must fit
     if (ny * nu * nf).checked_mul(16).is_none_or(|b| b > u32::MAX as usize / 2) {
@@ -150,6 +147,57 @@ pub fn write_frf_mat(f: &FrfFile) -> Result<Vec<u8>> {
     names(&mut out, "inputs", &f.inputs);
     names(&mut out, "outputs", &f.outputs);
     Ok(out)
+}
+
+/// A state-space model as a MAT-file: `A` (n × n), `B` (n × nu), `C` (ny × n), `D` (ny × nu),
+/// `Ts` (the sample time in seconds; 0 for a continuous model, as MATLAB's `ss` takes it) and
+/// the names as cell columns `inputs`, `outputs`. In MATLAB:
+/// `load m.mat; sys = ss(A, B, C, D, Ts, 'InputName', inputs, 'OutputName', outputs)`.
+/// Deterministic, as [`write_frf_mat`].
+///
+/// # Errors
+/// Names that are not ASCII, matrices whose shapes do not agree with each other and the names,
+/// or sizes beyond the format's 32-bit counts.
+pub fn write_state_space_mat(
+    ss: &StateSpaceFile,
+    dt: Option<f64>,
+    inputs: &[String],
+    outputs: &[String],
+) -> Result<Vec<u8>> {
+    check_ascii(inputs.iter().chain(outputs))?;
+    let (n, nu, ny) = (ss.a.len(), inputs.len(), outputs.len());
+    let shaped =
+        |m: &[Vec<f64>], rows: usize, cols: usize| m.len() == rows && m.iter().all(|r| r.len() == cols);
+    if !(shaped(&ss.a, n, n) && shaped(&ss.b, n, nu) && shaped(&ss.c, ny, n) && shaped(&ss.d, ny, nu)) {
+        return Err(Error::data(format!(
+            "the state space must be A {n}×{n}, B {n}×{nu}, C {ny}×{n}, D {ny}×{nu} (states, inputs, outputs)"
+        )));
+    }
+    if (n.max(nu).max(ny)).pow(2).checked_mul(8).is_none_or(|b| b > u32::MAX as usize / 2) {
+        return Err(Error::usage("the model is too large for a level-5 MAT-file (4 GiB per variable)"));
+    }
+    let mut out = header(&format!("MATLAB 5.0 MAT-file, written by frfkit {}", env!("CARGO_PKG_VERSION")));
+    for (var, m, rows, cols) in
+        [("A", &ss.a, n, n), ("B", &ss.b, n, nu), ("C", &ss.c, ny, n), ("D", &ss.d, ny, nu)]
+    {
+        let values: Vec<f64> = (0..cols).flat_map(|j| m.iter().map(move |r| r[j])).collect();
+        debug_assert_eq!(values.len(), rows * cols);
+        double_array(&mut out, var, &[rows, cols], &values, None);
+    }
+    double_array(&mut out, "Ts", &[1, 1], &[dt.unwrap_or(0.0)], None);
+    names(&mut out, "inputs", inputs);
+    names(&mut out, "outputs", outputs);
+    Ok(out)
+}
+
+/// Names must be ASCII (MATLAB char data are UTF-16 in memory; kept to ASCII here).
+fn check_ascii<'a>(mut names: impl Iterator<Item = &'a String>) -> Result<()> {
+    match names.find(|n| !n.is_ascii()) {
+        Some(n) => {
+            Err(Error::usage(format!("name '{n}' is not ASCII: a .mat export takes ASCII names; rename it")))
+        }
+        None => Ok(()),
+    }
 }
 
 #[cfg(test)]
@@ -198,5 +246,26 @@ mod tests {
         let mut f = reference();
         f.re[1][2].pop();
         assert!(write_frf_mat(&f).unwrap_err().to_string().contains("shape"));
+    }
+
+    #[test]
+    fn the_state_space_export_equals_scipys_savemat_byte_for_byte() {
+        // fixtures/mat/write_fixture.py writes the same model: 3 states, 2 inputs, 1 output
+        let ss = StateSpaceFile {
+            a: (0..3).map(|r| (0..3).map(|c| (r as f64 - 2.0 * c as f64) / 9.0).collect()).collect(),
+            b: (0..3).map(|r| (0..2).map(|c| (1 + r + 3 * c) as f64 / 7.0).collect()).collect(),
+            c: vec![vec![0.5, -0.25, 0.125]],
+            d: vec![vec![0.0, 1e-3]],
+        };
+        let (inputs, outputs) = (vec!["up".to_string(), "us".to_string()], vec!["pp".to_string()]);
+        let ours = write_state_space_mat(&ss, Some(1e-3), &inputs, &outputs).unwrap();
+        let scipy = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mat/ss-scipy.mat")).unwrap();
+        assert_eq!(ours.len(), scipy.len());
+        let first = ours.iter().zip(&scipy).skip(128).position(|(a, b)| a != b);
+        assert_eq!(first, None, "first differing byte after the header (offset from 128)");
+        let mut bad = ss.clone();
+        bad.c[0].pop();
+        let e = write_state_space_mat(&bad, None, &inputs, &outputs).unwrap_err().to_string();
+        assert!(e.contains("A 3×3, B 3×2, C 1×3, D 1×2"), "{e}");
     }
 }

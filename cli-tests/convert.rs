@@ -162,3 +162,26 @@ fn a_model_exports_to_a_mat_file_for_ss() {
     t.cmd("convert g.json -o g2.json").fails(2, &["a model converts to a MATLAB MAT-file"], &["g2.json"]);
     t.cmd("convert g.json -o g3.mat --plot g.svg").fails(2, &["--plot draws FRFs"], &["g3.mat", "g.svg"]);
 }
+
+#[test]
+fn universal_files_from_pyuff_read_wherever_an_frf_is_read() {
+    // fixtures/uff: pyuff wrote a 2 × 2 FRF as datasets 58 (ASCII and binary 58b)
+    let mut t = Test::new();
+    for name in ["frf-uneven.uff", "frf-binary.uff"] {
+        t.fixture(&format!("uff/{name}"), name);
+        let d = t.cmd(&format!("convert {name} -o g.json --plot g.svg")).success();
+        let g = d.json("g.json");
+        assert_eq!(g["outputs"], serde_json::json!(["101+Z", "102-Y"]), "{name}");
+        assert_eq!(g["inputs"], serde_json::json!(["1+Z", "2+X"]), "{name}");
+        assert!(d.bytes("g.svg").starts_with(b"<svg"), "{name}");
+        // fit reads the universal file itself, as it reads the converted JSON
+        let a = t.cmd(&format!("fit {name} --order 2 -o a.json")).success().json("a.json");
+        let b = t.cmd("fit g.json --order 2 -o b.json").success().json("b.json");
+        assert_eq!(a["state_space"], b["state_space"], "{name}");
+    }
+    t.write("x.json", "previous output");
+    let text = t.bytes("frf-uneven.uff");
+    t.write("cut.uff", &text[..text.len() - 300]);
+    t.cmd("fit cut.uff --order 2 -o x.json").fails(1, &["cut.uff: line", "truncated"], &[]);
+    assert_eq!(t.bytes("x.json"), b"previous output");
+}

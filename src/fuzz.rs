@@ -88,6 +88,26 @@ pub fn mat(data: &[u8]) -> bool {
     read_experiment(&path, &options, None).map_err(|e| check_error(&path, &e)).is_ok()
 }
 
+/// Universal files of FRFs (dataset 58, ASCII and binary) and FRF tables, as `Frf::read`
+/// reads them. The first byte selects: bit 0 a CSV table, else a universal file.
+pub fn frf_text(data: &[u8]) -> bool {
+    let Some((&sel, body)) = data.split_first() else { return false };
+    let parsed = if sel & 1 == 1 {
+        crate::io::frf_table::read_table("f.csv", body)
+    } else {
+        crate::io::uff::read_uff("f.uff", body)
+    };
+    match parsed.and_then(|f| crate::frf::Frf::from_file(&f)) {
+        Ok(_) => true,
+        Err(e) => {
+            let text = e.to_string();
+            // (the FRF's own checks do not name the file: `Frf::read` adds it)
+            assert!(!text.contains('\n'), "error of more than one line: {text:?}");
+            false
+        }
+    }
+}
+
 /// Every JSON file format frfkit reads: FRF, model (TF/SS), controller, signal, uncertainty
 /// model, variator parameters, κ curve, decoupling, and `compare`'s strict parse.
 pub fn json(data: &[u8]) -> bool {
@@ -145,10 +165,11 @@ mod tests {
         // no single allocation above 1 GiB: a reader that believes a hostile length aborts
         let _cap = crate::testutil::cap_allocations(1 << 30);
         type Target = fn(&[u8]) -> bool;
-        let targets: [(&str, Target); 5] = [
+        let targets: [(&str, Target); 6] = [
             ("csv", super::csv),
             ("mcap", super::mcap),
             ("mat", super::mat),
+            ("frf-text", super::frf_text),
             ("json", super::json),
             ("expr", super::expr),
         ];
@@ -265,6 +286,16 @@ mod tests {
         ];
         for (k, e) in exprs.iter().enumerate() {
             put("expr", &format!("seed-{k}"), e.as_bytes());
+        }
+        // FRF text forms: pyuff's universal files, and a table of each FRF fixture
+        for name in ["frf-uneven", "frf-even", "frf-single", "frf-binary"] {
+            let bytes = std::fs::read(root.join("fixtures/uff").join(format!("{name}.uff"))).unwrap();
+            put("frf-text", name, &sel(0, &bytes));
+        }
+        for rel in ["second-order/estimated-frf.json", "hydraulics/estimated-frf.json"] {
+            let frf = crate::frf::Frf::read(&root.join("fixtures").join(rel)).unwrap();
+            let name = format!("table-{}", rel.split('/').next().unwrap());
+            put("frf-text", &name, &sel(1, frf.to_table().unwrap().as_bytes()));
         }
     }
 

@@ -21,7 +21,8 @@ use std::path::PathBuf;
 /// OUTPUT/INPUT.re and OUTPUT/INPUT.im (and .std, .coherence where the FRF has them). Reading
 /// also takes a magnitude (.mag, or .mag_db = 20·log10|G|) with a phase (.phase_deg or
 /// .phase_rad) instead of .re/.im, as analysers and spreadsheets export them. A file is a table
-/// when its name ends in .csv, else JSON; an output ending in .mat is a MATLAB MAT-file
+/// when its name ends in .csv, a universal file of datasets 58 (UFF, from modal analysers;
+/// read only) when it ends in .uff or .unv, else JSON; an output ending in .mat is a MATLAB MAT-file
 /// (level 5: response ny×nu×nf complex, freq_hz, std, coherence, inputs, outputs), for
 ///   load g.mat; G = frd(response, freq_hz, 'FrequencyUnit', 'Hz', 'InputName', inputs, 'OutputName', outputs) Tables keep response, std and coherence; degrees of
 /// freedom, confidence discs, input levels and the operating point stay in the JSON. Every
@@ -33,14 +34,15 @@ use std::path::PathBuf;
 ///
 /// Examples:
 ///   frfkit convert analyser.csv -o g.json --plot g.svg
+///   frfkit convert modal-test.uff -o g.json
 ///   frfkit convert fixtures/hydraulics/estimated-frf.json -o g.csv
 ///   frfkit convert g.json -o g.mat
 ///   frfkit convert fixtures/hydraulics/fitted-model.json -o plant.mat
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// The FRF to convert (frfkit/frf@1 JSON, or a .csv table), or a model (frfkit/model@1) to
-    /// export to .mat
+    /// The FRF to convert (frfkit/frf@1 JSON, a .csv table, or a .uff/.unv universal file), or
+    /// a model (frfkit/model@1) to export to .mat
     #[arg(value_name = "FRF")]
     pub input: PathBuf,
     /// Where to write it (.csv: a table; .mat: a MATLAB MAT-file; else frfkit/frf@1 JSON)

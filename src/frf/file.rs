@@ -79,8 +79,9 @@ impl Frf {
         Ok(frf)
     }
 
-    /// Read an FRF file (`-`: standard input): `frfkit/frf@1` JSON, or an FRF table when the
-    /// name ends in `.csv` ([`crate::io::frf_table`]); errors name the file.
+    /// Read an FRF file (`-`: standard input): `frfkit/frf@1` JSON, an FRF table when the
+    /// name ends in `.csv` ([`crate::io::frf_table`]), or the datasets 58 of a universal file
+    /// when it ends in `.uff` or `.unv` ([`crate::io::uff`]); errors name the file.
     ///
     /// # Errors
     /// When the file cannot be read, is neither `frfkit/frf@1` nor a valid table, or
@@ -95,6 +96,9 @@ impl Frf {
         let f = if is_table(path) {
             let bytes = crate::io::read_bytes(path)?;
             crate::io::frf_table::read_table(&path.display().to_string(), &bytes)?
+        } else if is_universal_file(path) {
+            let bytes = crate::io::read_bytes(path)?;
+            crate::io::uff::read_uff(&path.display().to_string(), &bytes)?
         } else {
             Envelope::<FrfFile>::read(path)?.body
         };
@@ -125,6 +129,11 @@ impl Frf {
 /// Whether `path` names an FRF table (`.csv`, any case) rather than `frfkit/frf@1` JSON.
 pub fn is_table(path: &Path) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"))
+}
+
+/// Whether `path` names a universal file (`.uff`, `.unv`, any case) of datasets 58.
+pub fn is_universal_file(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("uff") || e.eq_ignore_ascii_case("unv"))
 }
 
 /// The input level of a file, checked for shape.

@@ -20,7 +20,7 @@ pub use estimate::{
     EstimateReport, EstimateRequest, Estimator, Excitation, H1Request, LpmRequest, PeriodicMethod,
     PeriodicRequest, PlotRequest, estimate,
 };
-pub use file::is_table;
+pub use file::{is_table, is_universal_file};
 pub use model::{BodeOutput, BodeRequest, Frequencies, MAX_POINTS, bode};
 use std::collections::BTreeMap;
 

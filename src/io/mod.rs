@@ -28,6 +28,7 @@ pub mod names;
 pub mod output;
 pub(crate) mod pipeline;
 pub mod signal_file;
+pub mod uff;
 
 pub use output::{OutputSet, abandon_outputs, begin_run, is_stdio, note_input};
 

@@ -31,6 +31,8 @@ fixtures:
     python3 fixtures/mat/write_experiment.py
     python3 -c "import pyuff" 2>/dev/null || python3 -m pip install --quiet pyuff
     python3 fixtures/uff/write_fixture.py
+    python3 -c "import asammdf" 2>/dev/null || python3 -m pip install --quiet asammdf
+    python3 fixtures/mdf/write_fixture.py
     du -ch fixtures | tail -1
 
 # Regenerate the demo and compare every committed JSON fixture with it (frfkit compare, exact)

@@ -46,6 +46,20 @@ fn mat_files_written_by_scipy_give_the_csvs_frf() {
 }
 
 #[test]
+fn an_mdf4_recording_exported_by_asammdf_gives_the_csvs_frf() {
+    // fixtures/mdf/write_fixture.py: asammdf wrote the first 2000 rows as MDF4 and exported the
+    // file to a v7 MAT-file (DGM0_timestamps, DG0_u, DG0_y), the route docs/from-your-rig.md gives
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,DG0_u,DG0_y");
+    let est =
+        "estimate-frf exp.csv --signal sig.json --inputs DG0_u --outputs DG0_y --method direct -o a.json";
+    let a = strip_provenance(t.cmd(est).success().json("a.json"));
+    t.fixture("mdf/second-order-asammdf.mat", "rec.mat");
+    let line = "estimate-frf rec.mat --mat-time DGM0_timestamps --signal sig.json --inputs DG0_u --outputs DG0_y --method direct -o b.json";
+    assert_eq!(a, strip_provenance(t.cmd(line).success().json("b.json")));
+}
+
+#[test]
 fn mat_files_it_cannot_read_are_refused_in_one_line_and_nothing_is_written() {
     let mut t = Test::new();
     t.fixture("second-order/signal.json", "sig.json");

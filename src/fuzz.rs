@@ -196,6 +196,61 @@ mod tests {
         }
     }
 
+    /// Seeded mutations of the MAT-file and universal-file seeds (bytes replaced, inserted,
+    /// removed, the file cut): no panic, one-line errors naming the file, bounded allocations.
+    /// A stable-toolchain stand-in for a fuzzing run of the two newest readers.
+    #[test]
+    fn seeded_mutations_of_mat_and_universal_files_never_panic() {
+        use crate::rng::{SeededRng, Stream};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus");
+        let _cap = crate::testutil::cap_allocations(1 << 30);
+        let dir = tempfile::tempdir().unwrap();
+        let mut rng = SeededRng::new(22, Stream::Study(22));
+        let mut pick = |n: usize| rng.below(n as u64) as usize;
+        let (mut refused, mut runs) = (0, 0);
+        for (target, seed) in
+            [("mat", "scipy-v7"), ("mat", "scipy-v6"), ("frf-text", "frf-uneven"), ("frf-text", "frf-binary")]
+        {
+            let original = std::fs::read(root.join(target).join(seed)).unwrap();
+            for round in 0..600 {
+                let mut b = original.clone();
+                for _ in 0..1 + pick(4) {
+                    let at = pick(b.len());
+                    match pick(4) {
+                        0 => b[at] = pick(256) as u8,
+                        1 => b.insert(at, pick(256) as u8),
+                        2 => {
+                            b.remove(at);
+                        }
+                        _ => b[at] ^= 1 << pick(8),
+                    }
+                }
+                if round % 10 == 0 {
+                    b.truncate(pick(b.len() + 1));
+                }
+                runs += 1;
+                let ok = match target {
+                    "mat" => {
+                        let path = dir.path().join("m.mat");
+                        std::fs::write(&path, &b).unwrap();
+                        let r = std::panic::catch_unwind(|| {
+                            super::read_experiment(&path, &Default::default(), None)
+                                .map_err(|e| super::check_error(&path, &e))
+                                .is_ok()
+                        });
+                        r.unwrap_or_else(|_| panic!("{seed} round {round}: the MAT reader panicked"))
+                    }
+                    _ => std::panic::catch_unwind(|| super::frf_text(&b)).unwrap_or_else(|_| {
+                        panic!("{seed} round {round}: the universal-file reader panicked")
+                    }),
+                };
+                refused += usize::from(!ok);
+            }
+        }
+        // most mutations must be refused (the readers check), some read (values changed)
+        assert!(refused > runs / 4 && refused < runs, "{refused} of {runs} refused");
+    }
+
     /// Write the seed corpus `fuzz/corpus/<target>/` from the fixtures (deterministic; run by
     /// `just fuzz-seeds`, the result is committed).
     #[test]

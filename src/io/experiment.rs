@@ -108,6 +108,19 @@ pub(crate) fn snap_rate(raw: f64) -> f64 {
     if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
 }
 
+/// A sample rate given by the user must be a positive number of Hz.
+///
+/// # Errors
+/// A rate that is not finite and positive (a usage error).
+pub(crate) fn check_rate(fs_hz: Option<f64>) -> Result<()> {
+    match fs_hz {
+        Some(fs) if !(fs.is_finite() && fs > 0.0) => {
+            Err(Error::usage(format!("sample rate {fs} Hz must be positive")))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Uniform-sampling check of a time column as rows stream past, and the sample rate it gives.
 /// The caller counts `rows` (with or without a time column) after each row's
 /// [`Clock::tick`].

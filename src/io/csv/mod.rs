@@ -15,7 +15,7 @@ mod number;
 pub use number::parse_number;
 
 use super::OutputSet;
-use super::experiment::{Clock, ExperimentSource, Timing, snap_rate};
+use super::experiment::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
 use crate::error::{Error, Result};
 use chunks::{Layout, stream_chunks};
 use flate2::Compression;
@@ -402,11 +402,7 @@ impl ExperimentSource for CsvSource {
         fs_hz: Option<f64>,
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
-        if let Some(fs) = fs_hz
-            && !(fs.is_finite() && fs > 0.0)
-        {
-            return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
-        }
+        check_rate(fs_hz)?;
         let layout = Layout {
             file: self.file.clone(),
             nfields: self.header.len(),

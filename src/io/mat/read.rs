@@ -25,17 +25,17 @@
 //! Each zlib stream is read to its end, so its Adler-32 checksum is checked. MAT-files carry
 //! no other checksum.
 
-use super::super::experiment::{Clock, ExperimentSource, Timing, no_column, snap_rate};
+use super::super::experiment::{Clock, ExperimentSource, Timing, check_rate, no_column, snap_rate};
 use crate::error::{Error, Result};
 use flate2::read::ZlibDecoder;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
-const MI_MATRIX: u32 = 14;
+use super::{COMPLEX, MI_INT8, MI_INT32, MI_MATRIX, MI_UINT32};
+
 const MI_COMPRESSED: u32 = 15;
 const MX_SPARSE: u32 = 5;
-const COMPLEX: u32 = 0x0800;
 /// Values read per column and block while streaming.
 const BLOCK: usize = 8192;
 /// Longest variable name read (MATLAB allows 63 characters).
@@ -192,7 +192,7 @@ enum Header {
 fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, String> {
     let io = |e: std::io::Error| format!("the variable's header is cut short ({e})");
     let (kind, n, tl) = tag(r).map_err(io)?;
-    if kind != 6 || n != 8 {
+    if kind != MI_UINT32 || n != 8 {
         return Err(format!("array flags of type {kind} and {n} bytes (expected miUINT32, 8 bytes)"));
     }
     let tl_flags = tl;
@@ -200,7 +200,7 @@ fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, Str
     let flags = u32::from_le_bytes([flags[0], flags[1], flags[2], flags[3]]);
     let class = flags & 0xff;
     let (kind, n, tl) = tag(r).map_err(io)?;
-    if kind != 5 || n % 4 != 0 || n < 8 {
+    if kind != MI_INT32 || n % 4 != 0 || n < 8 {
         return Err(format!("dimensions of type {kind} and {n} bytes (expected miINT32, at least 2)"));
     }
     let tl_dims = tl;
@@ -208,7 +208,7 @@ fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, Str
     let dims: Vec<i64> =
         d.chunks_exact(4).map(|c| i64::from(i32::from_le_bytes([c[0], c[1], c[2], c[3]]))).collect();
     let (kind, n, tl) = tag(r).map_err(io)?;
-    if kind != 1 {
+    if kind != MI_INT8 {
         return Err(format!("a name of type {kind} (expected miINT8)"));
     }
     let (name, used_name) = sub_data(r, n, tl, MAX_NAME, "a name")?;
@@ -500,11 +500,7 @@ impl ExperimentSource for MatSource {
         fs_hz: Option<f64>,
         sink: &mut dyn FnMut(&[f64]) -> Result<()>,
     ) -> Result<Timing> {
-        if let Some(fs) = fs_hz
-            && !(fs.is_finite() && fs > 0.0)
-        {
-            return Err(Error::usage(format!("sample rate {fs} Hz must be positive")));
-        }
+        check_rate(fs_hz)?;
         let mut readers = Vec::with_capacity(columns.len() + 1);
         for &c in columns {
             let (v, j) = self.columns[c];

@@ -305,15 +305,16 @@ fn dataset_58(
         }
         let size = if single { 4 } else { 8 };
         let n = want.checked_mul(size).ok_or_else(|| at(l6 + 1, format!("{points} points")))?;
-        let data = lines.bytes.get(lines.pos..lines.pos + n).ok_or_else(|| {
-            at(
-                start + 12,
-                format!(
-                    "{n} bytes of binary data expected, {} left (truncated file?)",
-                    lines.bytes.len() - lines.pos
-                ),
-            )
-        })?;
+        let data =
+            lines.pos.checked_add(n).and_then(|end| lines.bytes.get(lines.pos..end)).ok_or_else(|| {
+                at(
+                    start + 12,
+                    format!(
+                        "{n} bytes of binary data expected, {} left (truncated file?)",
+                        lines.bytes.len() - lines.pos
+                    ),
+                )
+            })?;
         lines.pos += n;
         values.reserve_exact(want);
         for c in data.chunks_exact(size) {

@@ -401,6 +401,24 @@ impl MatSource {
                 }
             }
         }
+        let mut seen = std::collections::HashSet::new();
+        if let Some(twice) =
+            names.iter().chain(time.map(|t| &vars[t].name)).find(|n| !seen.insert(n.as_str()))
+        {
+            return Err(bad(format!(
+                "the column '{}' appears twice (a variable saved twice?)",
+                super::super::names::clip(twice)
+            )));
+        }
+        let mut seen = std::collections::HashSet::new();
+        if let Some(twice) =
+            names.iter().chain(time.map(|t| &vars[t].name)).find(|n| !seen.insert(n.as_str()))
+        {
+            return Err(bad(format!(
+                "the column '{}' appears twice (a variable saved twice?)",
+                super::super::names::clip(twice)
+            )));
+        }
         if names.is_empty() {
             let list = if skipped.is_empty() {
                 String::from("none")
@@ -869,6 +887,7 @@ mod tests {
                 header("MATLAB 5.0 MAT-file, test"),
                 "no signals: no numeric vector or N × k matrix besides the time (variables: none)",
             ),
+            ("twice.mat", [&good[..], &good[128..]].concat(), "the column 'u' appears twice"),
         ];
         for (name, bytes, want) in cases {
             let e = open_err(&file(dir.path(), name, &bytes));

@@ -477,7 +477,14 @@ impl Column {
         self.bytes.resize(n * size, 0);
         self.inner.read_exact(&mut self.bytes)?;
         out.clear();
-        out.extend(self.bytes.chunks_exact(size).map(|b| self.stored.value(b)));
+        if self.stored == Stored::F64 {
+            // the common case, decoded without a per-value dispatch
+            out.extend(
+                self.bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+            );
+        } else {
+            out.extend(self.bytes.chunks_exact(size).map(|b| self.stored.value(b)));
+        }
         Ok(())
     }
     /// Read the rest of the element (padding, and a compressed stream's checksum).

@@ -55,8 +55,27 @@ fn an_mdf4_recording_exported_by_asammdf_gives_the_csvs_frf() {
         "estimate-frf exp.csv --signal sig.json --inputs DG0_u --outputs DG0_y --method direct -o a.json";
     let a = strip_provenance(t.cmd(est).success().json("a.json"));
     t.fixture("mdf/second-order-asammdf.mat", "rec.mat");
-    let line = "estimate-frf rec.mat --mat-time DGM0_timestamps --signal sig.json --inputs DG0_u --outputs DG0_y --method direct -o b.json";
+    let line = "estimate-frf rec.mat --time-column DGM0_timestamps --signal sig.json --inputs DG0_u --outputs DG0_y --method direct -o b.json";
     assert_eq!(a, strip_provenance(t.cmd(line).success().json("b.json")));
+}
+
+#[test]
+fn a_csv_timed_by_another_column_reads_with_time_column() {
+    // asammdf's CSV export names the time column `timestamps`
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let est = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method direct -o a.json";
+    let a = strip_provenance(t.cmd(est).success().json("a.json"));
+    let text = String::from_utf8(t.bytes("exp.csv")).unwrap().replacen("t,r1,u,y", "timestamps,r1,u,y", 1);
+    t.write("ts.csv", &text);
+    let line = "estimate-frf ts.csv --time-column timestamps --signal sig.json --inputs u --outputs y --method direct -o b.json";
+    assert_eq!(a, strip_provenance(t.cmd(line).success().json("b.json")));
+    // the time column is not a signal, and its errors name it
+    t.cmd("estimate-frf ts.csv --time-column timestamps --signal sig.json --inputs timestamps --outputs y -o c.json")
+        .fails(1, &["no column 'timestamps'"], &["c.json"]);
+    t.write("bad.csv", text.replacen("\n0.04,", "\n0.05,", 1));
+    t.cmd("estimate-frf bad.csv --time-column timestamps --signal sig.json --inputs u --outputs y -o c.json")
+        .fails(1, &["bad.csv: line 4, column 'timestamps': sampling is not uniform"], &["c.json"]);
 }
 
 #[test]
@@ -86,7 +105,7 @@ fn mat_files_it_cannot_read_are_refused_in_one_line_and_nothing_is_written() {
     let v7 = t.bytes("e.mat");
     t.write("cut.mat", &v7[..v7.len() / 2]);
     t.cmd(&est("cut.mat", "u")).fails(1, &["cut.mat: element", "truncated or corrupt"], &[]);
-    t.cmd("estimate-frf e.mat --signal sig.json --inputs u --outputs y --mat-time r1 -o x.json").fails(
+    t.cmd("estimate-frf e.mat --signal sig.json --inputs u --outputs y --time-column r1 -o x.json").fails(
         1,
         &["e.mat: variable 'r1', sample 3: sampling is not uniform"],
         &[],
@@ -156,7 +175,7 @@ fn a_mat_record_larger_than_the_memory_cap_streams() {
         let d = t
             .memory_limit_mb(256)
             .cmd(&format!(
-                "estimate-frf {name} --mat-time times --signal sig.json --inputs input --outputs output --method direct -o g.json"
+                "estimate-frf {name} --time-column times --signal sig.json --inputs input --outputs output --method direct -o g.json"
             ))
             .success();
         let g = d.json("g.json");

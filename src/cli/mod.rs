@@ -76,9 +76,10 @@ struct RunFlags {
     /// sections (to read what is left of a log known to be damaged; checked by default)
     #[arg(long, global = true)]
     mcap_no_crc: bool,
-    /// MATLAB .mat experiment files: the variable holding the time vector (default `t`)
+    /// CSV and MATLAB .mat experiment files: the time column or variable, when it is not `t`
+    /// (e.g. `time`, `timestamps`)
     #[arg(long, global = true, value_name = "NAME")]
-    mat_time: Option<String>,
+    time_column: Option<String>,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
     #[arg(long, global = true, value_name = "CHAR")]
     csv_separator: Option<String>,
@@ -195,7 +196,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.strict = parent.strict || cli.run.strict;
     ctx.job = true;
     ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
-    ctx.read.mat_time = cli.run.mat_time.clone().or_else(|| parent.read.mat_time.clone());
+    ctx.read.mat_time = cli.run.time_column.clone().or_else(|| parent.read.mat_time.clone());
     ctx.read.mcap_skip_crc = parent.read.mcap_skip_crc || cli.run.mcap_no_crc;
     ctx.gzip_level = cli.run.gzip_level.or(parent.gzip_level).unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     ctx.read.csv = match csv_dialect(&cli.run) {
@@ -215,7 +216,11 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
 /// e.g. `… (--noise-bins)`, found among the options of the subcommand `args` names.
 /// The CSV dialect of the run's flags (`None`: none given).
 fn csv_dialect(run: &RunFlags) -> frfkit::Result<Option<frfkit::io::csv::CsvDialect>> {
-    if run.csv_separator.is_none() && !run.decimal_comma && run.csv_columns.is_none() {
+    if run.csv_separator.is_none()
+        && !run.decimal_comma
+        && run.csv_columns.is_none()
+        && run.time_column.is_none()
+    {
         return Ok(None);
     }
     let separator = match run.csv_separator.as_deref() {
@@ -227,7 +232,12 @@ fn csv_dialect(run: &RunFlags) -> frfkit::Result<Option<frfkit::io::csv::CsvDial
         }
     };
     let columns = run.csv_columns.as_deref().map(|c| c.split(',').map(|n| n.trim().to_string()).collect());
-    Ok(Some(frfkit::io::csv::CsvDialect { separator, decimal_comma: run.decimal_comma, columns }))
+    Ok(Some(frfkit::io::csv::CsvDialect {
+        separator,
+        decimal_comma: run.decimal_comma,
+        columns,
+        time: run.time_column.clone(),
+    }))
 }
 
 fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
@@ -301,7 +311,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
     let mut ctx = common::Context::new(&args, !cli.run.quiet);
     ctx.strict = cli.run.strict;
     ctx.read.mcap_time = cli.run.mcap_time.clone();
-    ctx.read.mat_time = cli.run.mat_time.clone();
+    ctx.read.mat_time = cli.run.time_column.clone();
     ctx.read.mcap_skip_crc = cli.run.mcap_no_crc;
     ctx.gzip_level = cli.run.gzip_level.unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     let dialect = csv_dialect(&cli.run);

@@ -1,7 +1,6 @@
 //! The data rows of an experiment CSV: read in chunks of whole lines, parsed in parallel, handed
 //! on in file order ([`stream_chunks`]).
 
-use super::TIME;
 use super::number::number;
 use crate::error::{Error, Result};
 use std::io::Read;
@@ -17,6 +16,8 @@ pub(super) struct Layout {
     pub separator: u8,
     pub decimal_comma: bool,
     pub time: Option<usize>,
+    /// The time column's name (for messages).
+    pub time_name: String,
     pub wanted: Vec<(usize, String)>,
 }
 
@@ -211,7 +212,7 @@ fn parse_line(
         return Err(if other.is_some() && ends.len() == 1 { e.with_field("csv_separator") } else { e });
     }
     if let Some(ti) = layout.time {
-        out.times.push(number(file, this, TIME, field(ti), layout.decimal_comma)?);
+        out.times.push(number(file, this, &layout.time_name, field(ti), layout.decimal_comma)?);
     }
     for (f, name) in &layout.wanted {
         out.values.push(number(file, this, name, field(*f), layout.decimal_comma)?);
@@ -358,6 +359,7 @@ mod tests {
                     separator: sep as u8,
                     decimal_comma: comma && sep == ';',
                     time,
+                    time_name: "t".into(),
                     wanted,
                 };
                 (layout, sep)
@@ -399,6 +401,7 @@ mod tests {
             separator: b',',
             decimal_comma: false,
             time: Some(0),
+            time_name: "t".into(),
             wanted: vec![(3, "d".into()), (1, "b".into())],
         };
         let mut rows = Rows::new(&layout).unwrap();

@@ -55,11 +55,20 @@ pub struct CsvDialect {
     /// The file has no header line: these are its column names, in order (`t` among them
     /// is the time axis as usual).
     pub columns: Option<Vec<String>>,
+    /// The time column's name, when it is not `t` (`time`, `timestamps`, ...).
+    pub time: Option<String>,
 }
 
 impl Default for CsvDialect {
     fn default() -> Self {
-        CsvDialect { separator: b',', decimal_comma: false, columns: None }
+        CsvDialect { separator: b',', decimal_comma: false, columns: None, time: None }
+    }
+}
+
+impl CsvDialect {
+    /// The time column's name: [`CsvDialect::time`], or `t`.
+    pub fn time_name(&self) -> &str {
+        self.time.as_deref().unwrap_or(TIME)
     }
 }
 
@@ -253,11 +262,11 @@ impl CsvSource {
                 ))));
             }
         }
-        let time = if time_column { header.iter().position(|h| h == TIME) } else { None };
+        let time = if time_column { header.iter().position(|h| h == dialect.time_name()) } else { None };
         let (names, fields): (Vec<String>, Vec<usize>) =
             header.iter().enumerate().filter(|(i, _)| Some(*i) != time).map(|(i, h)| (h.clone(), i)).unzip();
         if names.is_empty() {
-            return Err(Error::data(format!("{file}: no signal columns besides '{TIME}'")));
+            return Err(Error::data(format!("{file}: no signal columns besides '{}'", dialect.time_name())));
         }
         Ok(CsvSource {
             path: path.to_path_buf(),
@@ -409,6 +418,7 @@ impl ExperimentSource for CsvSource {
             separator: self.dialect.separator,
             decimal_comma: self.dialect.decimal_comma,
             time: self.time,
+            time_name: self.dialect.time_name().to_string(),
             wanted: columns.iter().map(|&c| (self.fields[c], self.names[c].clone())).collect(),
         };
         let ncols = columns.len();
@@ -419,7 +429,10 @@ impl ExperimentSource for CsvSource {
             for r in 0..p.lines.len() {
                 if layout.time.is_some() {
                     clock.tick(p.times[r]).map_err(|why| {
-                        Error::data(format!("{file}: line {}, column '{TIME}': {why}", p.lines[r]))
+                        Error::data(format!(
+                            "{file}: line {}, column '{}': {why}",
+                            p.lines[r], layout.time_name
+                        ))
                     })?;
                 }
                 clock.rows += 1;
@@ -427,7 +440,7 @@ impl ExperimentSource for CsvSource {
             }
             Ok(())
         })?;
-        let fs = clock.rate(file, TIME, self.time.is_some(), fs_hz)?;
+        let fs = clock.rate(file, self.dialect.time_name(), self.time.is_some(), fs_hz)?;
         Ok(Timing { rows: clock.rows, fs_hz: fs, t0: clock.t0 })
     }
 }
@@ -815,6 +828,7 @@ mod tests {
                 separator: sep,
                 decimal_comma: comma,
                 columns: columns.map(|c| c.iter().map(|s| s.to_string()).collect()),
+                time: None,
             },
             ..ReadOptions::default()
         };

@@ -410,15 +410,6 @@ impl MatSource {
                 super::super::names::clip(twice)
             )));
         }
-        let mut seen = std::collections::HashSet::new();
-        if let Some(twice) =
-            names.iter().chain(time.map(|t| &vars[t].name)).find(|n| !seen.insert(n.as_str()))
-        {
-            return Err(bad(format!(
-                "the column '{}' appears twice (a variable saved twice?)",
-                super::super::names::clip(twice)
-            )));
-        }
         if names.is_empty() {
             let list = if skipped.is_empty() {
                 String::from("none")

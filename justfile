@@ -26,6 +26,8 @@ fixtures:
     cp target/fixtures-demo/variator/{params.json,kappa-true.json,signal.json,variator.json} target/fixtures-demo/variator/frf-rs*.json fixtures/variator/
     python3 -c "import mcap, zstandard, lz4" 2>/dev/null || python3 -m pip install --quiet mcap zstandard lz4
     python3 fixtures/mcap/write_fixture.py
+    python3 -c "import mcap_ros2, mcap_protobuf, google.protobuf" 2>/dev/null || python3 -m pip install --quiet mcap-ros2-support mcap-protobuf-support protobuf
+    python3 fixtures/mcap/write_ros2_protobuf.py
     python3 -c "import scipy" 2>/dev/null || python3 -m pip install --quiet scipy
     python3 fixtures/mat/write_fixture.py
     python3 fixtures/mat/write_experiment.py

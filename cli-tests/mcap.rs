@@ -154,7 +154,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
         (Damage::Drop, "1 sample(s) dropped"),
         (Damage::Duplicate, "a duplicated sample"),
         (Damage::Jitter, "non-uniform timing"),
-        (Damage::Protobuf, "channel 'sensors' has message encoding 'protobuf'"),
+        (Damage::Protobuf, "channel 'sensors' is not read: message encoding 'protobuf'"),
         (Damage::Offset, "not aligned within 1 % of the sample period"),
     ] {
         write_mcap(&csv, &t.path("bad.mcap"), Some(mcap::Compression::Zstd), damage);
@@ -173,7 +173,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
             "extra.mcap",
             "no column 'camera.y'",
             "status.temp",
-            "channel 'camera' has message encoding 'protobuf'",
+            "channel 'camera' is not read: message encoding 'protobuf'",
         ],
         &["x.json"],
     );

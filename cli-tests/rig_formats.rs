@@ -191,3 +191,185 @@ fn a_mat_record_larger_than_the_memory_cap_streams() {
         std::fs::remove_file(t.path(name)).unwrap();
     }
 }
+
+#[test]
+fn mcap_logs_of_ros2_and_protobuf_messages_by_the_official_writers_give_the_csvs_frf() {
+    // fixtures/mcap/write_ros2_protobuf.py: mcap-ros2-support and mcap-protobuf-support wrote the
+    // first 2000 rows as sensor_msgs/JointState, std_msgs/Float64MultiArray, a custom ROS 2
+    // message and a Protobuf message (declared y before u, with google.protobuf.Timestamp)
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let est = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method direct -o a.json";
+    let a = strip_provenance(t.cmd(est).success().json("a.json"));
+    t.fixture("mcap/second-order-ros2.mcap", "ros2.mcap");
+    t.fixture("mcap/second-order-protobuf.mcap", "pb.mcap");
+    for (file, u, y, time) in [
+        ("ros2.mcap", "/plant.u", "/plant.y", ""),
+        ("ros2.mcap", "/joint_states.position.0", "/joint_states.position.1", ""),
+        ("ros2.mcap", "/plant.pair.value.0", "/plant.pair.value.1", " --mcap-time header.stamp"),
+        ("ros2.mcap", "/joint_states.position.0", "/plant.y", " --mcap-time header.stamp"),
+        ("pb.mcap", "plant.u", "plant.y", ""),
+        ("pb.mcap", "plant.pair.0", "plant.pair.1", " --mcap-time stamp"),
+    ] {
+        let line = format!(
+            "estimate-frf {file}{time} --signal sig.json --inputs {u} --outputs {y} --method direct -o b.json"
+        );
+        let b = strip_provenance(t.cmd(&line).success().json("b.json"));
+        let b = b.replace(&format!("\"{u}\""), "\"u\"").replace(&format!("\"{y}\""), "\"y\"");
+        assert_eq!(a, b, "{file} {u} {y}{time}");
+    }
+    // the reference as a Float64MultiArray: the same values as the CSV's r1
+    let r = "estimate-frf exp.csv --signal sig.json --inputs r1 --outputs y --method direct -o r.json";
+    let r = strip_provenance(t.cmd(r).success().json("r.json"));
+    let line = "estimate-frf ros2.mcap --signal sig.json --inputs /reference.data.0 --outputs /plant.y --method direct -o s.json";
+    let s = strip_provenance(t.cmd(line).success().json("s.json"));
+    assert_eq!(r, s.replace("\"/reference.data.0\"", "\"r1\"").replace("\"/plant.y\"", "\"y\""));
+    // the columns, in schema order (bool, string and enum fields are not columns; the time
+    // field is not one when it times the samples)
+    let listed = t.cmd(
+        "estimate-frf pb.mcap --mcap-time stamp --signal sig.json --inputs x --outputs plant.y -o x.json",
+    );
+    listed.fails(
+        1,
+        &["no column 'x' (columns: plant.y, plant.u, plant.pair.0, plant.pair.1, plant.inner.r1, plant.count)"],
+        &["x.json"],
+    );
+}
+
+/// An MCAP log of one channel `topic` with message `encoding` and the schema `schema` (name,
+/// encoding, data), holding `messages` at 50 Hz.
+fn write_log(path: &std::path::Path, encoding: &str, schema: (&str, &str, &[u8]), messages: &[Vec<u8>]) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new().create(file).unwrap();
+    let sid = w.add_schema(schema.0, schema.1, schema.2).unwrap();
+    let cid = w.add_channel(sid, "rig", encoding, &std::collections::BTreeMap::new()).unwrap();
+    for (k, m) in messages.iter().enumerate() {
+        let ns = k as u64 * 20_000_000;
+        let h = mcap::records::MessageHeader {
+            channel_id: cid,
+            sequence: k as u32,
+            log_time: ns,
+            publish_time: ns,
+        };
+        w.write_to_known_channel(&h, m).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// A CDR message (little-endian header) of the float64 fields `values`.
+fn cdr(values: &[f64]) -> Vec<u8> {
+    let mut b = vec![0, 1, 0, 0];
+    for v in values {
+        b.extend(v.to_le_bytes());
+    }
+    b
+}
+
+#[test]
+fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_channel() {
+    let mut t = Test::new();
+    t.fixture("second-order/signal.json", "sig.json");
+    let run = |t: &mut Test, file: &str, needles: &[&str]| {
+        let line = format!("estimate-frf {file} --signal sig.json --inputs rig.u --outputs rig.y -o x.json");
+        let mut all = vec![file];
+        all.extend_from_slice(needles);
+        t.cmd(&line).fails(1, &all, &["x.json"]);
+    };
+    let good: Vec<Vec<u8>> = (0..100).map(|k| cdr(&[k as f64, 0.5 * k as f64])).collect();
+    let plant = "float64 u\nfloat64 y\n";
+    // a type used but not defined (the recorder left out a dependency)
+    let text = "std_msgs/Header header\nfloat64 u\nfloat64 y\n";
+    write_log(&t.path("undefined.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", text.as_bytes()), &good);
+    run(
+        &mut t,
+        "undefined.mcap",
+        &["channel 'rig' is not read", "uses the type 'std_msgs/Header'", "does not define it"],
+    );
+    // an IDL schema, a wstring, a recursive type, a definition that does not parse
+    write_log(&t.path("idl.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2idl", b"module rig_msgs {};"), &good);
+    run(&mut t, "idl.mcap", &["channel 'rig' is not read", "schema encoding 'ros2idl'"]);
+    let text = "wstring label\nfloat64 u\nfloat64 y\n";
+    write_log(&t.path("wide.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", text.as_bytes()), &good);
+    run(&mut t, "wide.mcap", &["channel 'rig' is not read", "'label' is a wstring"]);
+    let text =
+        format!("float64 u\nfloat64 y\nLoop next\n{}\nMSG: rig_msgs/Loop\nLoop again\n", "=".repeat(80));
+    write_log(&t.path("loop.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", text.as_bytes()), &good);
+    run(&mut t, "loop.mcap", &["channel 'rig' is not read", "contains itself"]);
+    write_log(
+        &t.path("syntax.mcap"),
+        "cdr",
+        ("rig_msgs/msg/Plant", "ros2msg", b"float64[3 u\nfloat64 y\n"),
+        &good,
+    );
+    run(&mut t, "syntax.mcap", &["channel 'rig' is not read", "line 1: unclosed '['"]);
+    // messages that do not hold what the schema says: cut short, a count beyond the message,
+    // a changing sequence length, XCDR2, NaN
+    let mut cut = good.clone();
+    cut[40].truncate(9);
+    write_log(&t.path("cut.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", plant.as_bytes()), &cut);
+    run(
+        &mut t,
+        "cut.mcap",
+        &["channel 'rig', message 41: truncated: 8 bytes needed at byte 4 of a 9-byte message"],
+    );
+    let seq = "float64[] v\n";
+    // a float64 sequence: its count, 4 bytes of padding to align the values to 8
+    let sequence = |v: &[f64]| [&[0, 1, 0, 0, v.len() as u8, 0, 0, 0, 0, 0, 0, 0][..], &cdr(v)[4..]].concat();
+    let mut long: Vec<Vec<u8>> = (0..100).map(|k| sequence(&[k as f64, 0.5 * k as f64])).collect();
+    long[7] = sequence(&[1.0, 2.0, 3.0]);
+    write_log(&t.path("len.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", seq.as_bytes()), &long);
+    let line = "estimate-frf len.mcap --signal sig.json --inputs rig.v.0 --outputs rig.v.1 -o x.json";
+    t.cmd(line).fails(
+        1,
+        &["len.mcap", "channel 'rig', message 8", "3 elements, the first message had 2"],
+        &["x.json"],
+    );
+    long[7] = sequence(&[1.0, 2.0]);
+    long[7][4] = 0xff;
+    long[7][7] = 0x7f;
+    write_log(&t.path("count.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", seq.as_bytes()), &long);
+    let line = "estimate-frf count.mcap --signal sig.json --inputs rig.v.0 --outputs rig.v.1 -o x.json";
+    t.cmd(line).fails(
+        1,
+        &["count.mcap", "message 8", "claims 2130706687 elements, beyond the message"],
+        &["x.json"],
+    );
+    let mut xcdr2 = good.clone();
+    xcdr2[3][1] = 7;
+    write_log(&t.path("xcdr2.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", plant.as_bytes()), &xcdr2);
+    run(&mut t, "xcdr2.mcap", &["message 4", "encapsulation 00 07", "XCDR2"]);
+    let mut nan = good.clone();
+    nan[60] = cdr(&[1.0, f64::NAN]);
+    write_log(&t.path("nan.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", plant.as_bytes()), &nan);
+    run(&mut t, "nan.mcap", &["column 'rig.y', row 61: NaN is not finite"]);
+    // Protobuf: a schema without the message, one that is not a FileDescriptorSet, a damaged message
+    let summary = mcap::Summary::read(
+        &std::fs::read(crate::support::repo().join("fixtures/mcap/second-order-protobuf.mcap")).unwrap(),
+    )
+    .unwrap()
+    .unwrap();
+    let set = summary.schemas.values().next().unwrap().data.to_vec();
+    write_log(&t.path("missing.mcap"), "protobuf", ("frfkit.test.Plant", "protobuf", &set), &good);
+    run(
+        &mut t,
+        "missing.mcap",
+        &[
+            "channel 'rig' is not read",
+            "does not define the message 'frfkit.test.Plant'",
+            "frfkit.test.PlantSample",
+        ],
+    );
+    write_log(
+        &t.path("notset.mcap"),
+        "protobuf",
+        ("frfkit.test.PlantSample", "protobuf", b"\x0a\x05hello"),
+        &good,
+    );
+    run(&mut t, "notset.mcap", &["channel 'rig' is not read", "not a valid protobuf FileDescriptorSet"]);
+    let mut msgs: Vec<Vec<u8>> =
+        (0..100).map(|k| [&[0x21][..], &(k as f64).to_le_bytes()].concat()).collect();
+    msgs[5].truncate(4);
+    write_log(&t.path("pbcut.mcap"), "protobuf", ("frfkit.test.PlantSample", "protobuf", &set), &msgs);
+    let line = "estimate-frf pbcut.mcap --signal sig.json --inputs rig.y --outputs rig.u -o x.json";
+    t.cmd(line).fails(1, &["pbcut.mcap", "channel 'rig', message 6: not a valid message"], &["x.json"]);
+}

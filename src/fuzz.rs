@@ -196,9 +196,9 @@ mod tests {
         }
     }
 
-    /// Seeded mutations of the MAT-file and universal-file seeds (bytes replaced, inserted,
-    /// removed, the file cut): no panic, one-line errors naming the file, bounded allocations.
-    /// A stable-toolchain stand-in for a fuzzing run of the two newest readers.
+    /// Seeded mutations of the MAT-file, universal-file and ROS 2 / Protobuf MCAP seeds (bytes
+    /// replaced, inserted, removed, the file cut): no panic, one-line errors naming the file,
+    /// bounded allocations. A stable-toolchain stand-in for a fuzzing run of the newest readers.
     #[test]
     fn seeded_mutations_of_mat_and_universal_files_never_panic() {
         use crate::rng::{SeededRng, Stream};
@@ -208,10 +208,16 @@ mod tests {
         let mut rng = SeededRng::new(22, Stream::Study(22));
         let mut pick = |n: usize| rng.below(n as u64) as usize;
         let (mut refused, mut runs) = (0, 0);
-        for (target, seed) in
-            [("mat", "scipy-v7"), ("mat", "scipy-v6"), ("frf-text", "frf-uneven"), ("frf-text", "frf-binary")]
-        {
+        for (target, seed) in [
+            ("mat", "scipy-v7"),
+            ("mat", "scipy-v6"),
+            ("frf-text", "frf-uneven"),
+            ("frf-text", "frf-binary"),
+            ("mcap", "ros2"),
+            ("mcap", "protobuf"),
+        ] {
             let original = std::fs::read(root.join(target).join(seed)).unwrap();
+            let refused_before = refused;
             for round in 0..600 {
                 let mut b = original.clone();
                 for _ in 0..1 + pick(4) {
@@ -240,12 +246,18 @@ mod tests {
                         });
                         r.unwrap_or_else(|_| panic!("{seed} round {round}: the MAT reader panicked"))
                     }
+                    "mcap" => std::panic::catch_unwind(|| super::mcap(&b))
+                        .unwrap_or_else(|_| panic!("{seed} round {round}: the MCAP reader panicked")),
                     _ => std::panic::catch_unwind(|| super::frf_text(&b)).unwrap_or_else(|_| {
                         panic!("{seed} round {round}: the universal-file reader panicked")
                     }),
                 };
                 refused += usize::from(!ok);
             }
+            // each seed's mutations reach its checks: some are refused, some read
+            let by_seed = refused - refused_before;
+            eprintln!("{target}/{seed}: {by_seed} of 600 mutations refused");
+            assert!(by_seed > 30 && by_seed < 600, "{target}/{seed}: {by_seed} of 600 refused");
         }
         // most mutations must be refused (the readers check), some read (values changed)
         assert!(refused > runs / 4 && refused < runs, "{refused} of {runs} refused");
@@ -309,6 +321,14 @@ mod tests {
             }
         }
         put("mcap", "zstd-no-crc", &sel(1, &small_mcap(&path, Some(mcap::Compression::Zstd), true)));
+        // ROS 2 and Protobuf messages (the official writers' fixtures, cut short), uncompressed
+        // and read without CRCs so that mutations reach the message decoders
+        for (name, fixture) in
+            [("ros2", "second-order-ros2.mcap"), ("protobuf", "second-order-protobuf.mcap")]
+        {
+            crate::testutil::rewrite_mcap_fixture(fixture, &path, 60, None, true);
+            put("mcap", name, &sel(1, &std::fs::read(&path).unwrap()));
+        }
         // JSON: every fixture file format, the small files whole
         let mut files: Vec<_> = ["second-order", "hydraulics", "variator"]
             .iter()

@@ -127,3 +127,44 @@ pub fn small_mcap(
     w.finish().unwrap();
     std::fs::read(path).unwrap()
 }
+
+/// The repository root (fixtures are under it).
+pub fn repo() -> &'static std::path::Path {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The first `messages` messages of the MCAP fixture `fixtures/mcap/<name>` (schemas and
+/// channels as they are) written again to `to`, with `compression` and with or without a summary.
+pub fn rewrite_mcap_fixture(
+    name: &str,
+    to: &std::path::Path,
+    messages: usize,
+    compression: Option<mcap::Compression>,
+    summary: bool,
+) {
+    let bytes = std::fs::read(repo().join("fixtures/mcap").join(name)).unwrap();
+    let mut w = mcap_writer(to, compression, 8192, summary);
+    let mut ids = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap().take(messages) {
+        let m = m.unwrap();
+        let id = *ids.entry(m.channel.id).or_insert_with(|| {
+            let s = m.channel.schema.as_ref().unwrap();
+            let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+            w.add_channel(
+                sid,
+                &m.channel.topic,
+                &m.channel.message_encoding,
+                &std::collections::BTreeMap::new(),
+            )
+            .unwrap()
+        });
+        let h = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: m.sequence,
+            log_time: m.log_time,
+            publish_time: m.publish_time,
+        };
+        w.write_to_known_channel(&h, &m.data).unwrap();
+    }
+    w.finish().unwrap();
+}

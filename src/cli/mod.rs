@@ -69,7 +69,7 @@ struct RunFlags {
     #[arg(long, global = true)]
     strict: bool,
     /// MCAP experiment logs: take time stamps from this field of every message (seconds, or
-    /// {sec, nanosec}) instead of the log time, e.g. `stamp` or `header.stamp`
+    /// {sec, nanosec} / {seconds, nanos}) instead of the log time, e.g. `stamp` or `header.stamp`
     #[arg(long, global = true, value_name = "FIELD")]
     mcap_time: Option<String>,
     /// MCAP experiment logs: do not check the CRCs of chunks and of the data and summary

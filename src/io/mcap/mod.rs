@@ -1,15 +1,19 @@
 //! MCAP experiment logs ([mcap.dev](https://mcap.dev/spec)) behind the same
 //! [`ExperimentSource`] interface as CSV.
 //!
-//! **Columns.** Channels with the `json` message encoding are read: every numeric leaf of a
+//! **Columns.** Channels of three message encodings are read. `json`: every numeric leaf of a
 //! message becomes a column named `topic.field` (nested objects add `.sub`; strings, booleans
-//! and arrays are ignored), e.g. `rig.u` or `sensors.y.value`. Channels with another encoding
-//! are skipped (a camera or protobuf channel in the same log does not stop a run); asking for a
-//! column that is not there names them.
+//! and arrays are ignored), e.g. `rig.u` or `sensors.y.value`. `cdr` with a `ros2msg` schema
+//! (ROS 2, module `ros2`) and `protobuf` with a FileDescriptorSet schema (module `protobuf`):
+//! the numbers of a message in schema order, with array elements `.0`, `.1`, … (module
+//! `leaves`), e.g. `/joint_states.position.1`. Channels frfkit cannot read (another encoding, a
+//! schema it cannot use) are skipped with the reason (a camera channel in the same log does not
+//! stop a run); asking for a column that is not there names them and why.
 //!
 //! **Time.** Samples are timed by the message log time (ns), or by a field of every message
 //! ([`McapSource::open_with`]`(path, Some("stamp"))`, `--mcap-time stamp` on the command line):
-//! a number in seconds, or an object `{sec, nanosec}` (ROS 2) / `{sec, nsec}` (Foxglove) /
+//! a number in seconds, or an object `{sec, nanosec}` (ROS 2) / `{seconds, nanos}` (Protobuf's
+//! Timestamp) / `{sec, nsec}` (Foxglove) /
 //! `{secs, nsecs}` (ROS 1). The time field is not a column.
 //!
 //! **Sample clock.** Each channel that a run reads must be uniformly sampled — every step
@@ -44,9 +48,13 @@
 //! left of a log known to be damaged.
 
 mod fields;
+mod leaves;
+mod protobuf;
+mod ros2;
 
 use super::experiment::{ExperimentSource, Timing};
 use crate::error::{Error, Result};
+use leaves::Leaves;
 use mcap::records::{Record, op};
 use mcap::sans_io::{
     LinearReadEvent, LinearReader, LinearReaderOptions, SummaryReadEvent, SummaryReader, SummaryReaderOptions,
@@ -81,7 +89,7 @@ pub struct McapSource {
     /// Every column, in channel order, and the channel (index into `channels`) it belongs to.
     names: Vec<String>,
     owner: Vec<usize>,
-    /// Channels skipped for their encoding: (topic, encoding).
+    /// Channels skipped for their encoding or schema: (topic, why).
     skipped: Vec<(String, String)>,
     /// The summary of an indexed file (`None`: the file is streamed record by record).
     summary: Option<Box<mcap::Summary>>,
@@ -99,16 +107,52 @@ pub struct McapSource {
     peak_queued: AtomicUsize,
 }
 
-/// A JSON channel and its fields.
+/// A channel with numeric fields, and how its messages are decoded.
 struct ChannelInfo {
     id: u16,
     topic: String,
-    /// Column names `topic.a.b` and the keys leading to each.
+    /// Column names `topic.a.b`, in the order a message's values are decoded.
     fields: Vec<String>,
-    paths: Vec<Vec<String>>,
-    /// The same keys, for reading messages without a value tree.
-    reader: fields::Fields,
+    codec: Codec,
 }
+
+/// How a channel's messages are decoded.
+enum Codec {
+    /// JSON: the keys leading to each field, and the same keys for reading messages without a
+    /// value tree.
+    Json {
+        paths: Vec<Vec<String>>,
+        reader: fields::Fields,
+    },
+    /// CDR by a `ros2msg` schema, or Protobuf by its FileDescriptorSet; with the sequence
+    /// lengths of the first message, which every message must repeat (module `leaves`).
+    Ros2 {
+        plan: ros2::Plan,
+        lens: Vec<u32>,
+    },
+    Protobuf {
+        plan: protobuf::Plan,
+        lens: Vec<u32>,
+    },
+}
+
+/// A schema as the file stores it.
+#[derive(Clone, Copy)]
+struct SchemaRef<'a> {
+    name: &'a str,
+    encoding: &'a str,
+    data: &'a [u8],
+}
+
+/// A schema-driven codec compiled, before its first message names the columns.
+enum Compiled {
+    Json,
+    Ros2(ros2::Plan),
+    Protobuf(protobuf::Plan),
+}
+
+/// The message encodings frfkit decodes, for the reason a channel is skipped.
+const READS: &str = "frfkit reads json, cdr with ros2msg schemas, and protobuf";
 
 /// The numeric leaves under `v`: (column name, path of keys), skipping the time field `skip`.
 fn flatten(
@@ -199,15 +243,87 @@ impl Decoder<'_> {
         })
     }
 
-    /// The channel `id`/`topic` with the fields of its first message `data`.
-    fn channel(&self, id: u16, topic: &str, data: &[u8], log_time: u64) -> Result<ChannelInfo> {
-        let (v, _) = self.parse(topic, data, log_time).map_err(|word| word(1))?;
-        let skip = self.time_field.map(|f| format!("{topic}.{f}"));
-        let mut leaves = Vec::new();
-        flatten(topic, &mut Vec::new(), &v, skip.as_deref(), &mut leaves);
-        let (fields, paths): (Vec<String>, Vec<Vec<String>>) = leaves.into_iter().unzip();
-        let reader = fields::Fields::new(&paths);
-        Ok(ChannelInfo { id, topic: topic.to_string(), fields, paths, reader })
+    /// How a channel of message `encoding` with `schema` is decoded, or why it is not.
+    fn compile(
+        &self,
+        encoding: &str,
+        schema: Option<SchemaRef<'_>>,
+    ) -> std::result::Result<Compiled, String> {
+        let time = self.time_field;
+        match (encoding, schema) {
+            ("json", _) => Ok(Compiled::Json),
+            ("cdr" | "protobuf", None) => Err(format!("message encoding '{encoding}' without a schema")),
+            ("cdr", Some(s)) if s.encoding == "ros2msg" => {
+                ros2::Plan::compile(s.name, s.data, time).map(Compiled::Ros2)
+            }
+            ("cdr", Some(s)) => Err(format!(
+                "message encoding 'cdr' with schema encoding '{}' ({READS}; a ros2idl schema can be converted with ros2 bag convert)",
+                s.encoding
+            )),
+            ("protobuf", Some(s)) if s.encoding == "protobuf" => {
+                protobuf::Plan::compile(s.name, s.data, time).map(Compiled::Protobuf)
+            }
+            ("protobuf", Some(s)) => {
+                Err(format!("message encoding 'protobuf' with schema encoding '{}' ({READS})", s.encoding))
+            }
+            (e, _) => Err(format!("message encoding '{e}' ({READS})")),
+        }
+    }
+
+    /// The channel `id`/`topic` decoded by `compiled`, with the fields of its first message `data`.
+    ///
+    /// # Errors
+    /// A first message that its codec cannot decode.
+    fn channel(
+        &self,
+        id: u16,
+        topic: &str,
+        compiled: Compiled,
+        data: &[u8],
+        log_time: u64,
+    ) -> Result<ChannelInfo> {
+        let schema_driven = |walk: &dyn Fn(&mut Leaves<'_>) -> std::result::Result<(), String>| {
+            let mut values = Vec::new();
+            let mut leaves = Leaves::new(&mut values, true);
+            let walked = walk(&mut leaves).and_then(|()| self.stamped(&leaves));
+            walked.map_err(|why| self.message_error(topic, &why)(1))?;
+            let (names, lens) = leaves.names();
+            Ok::<_, Error>((names.iter().map(|n| format!("{topic}.{n}")).collect::<Vec<_>>(), lens))
+        };
+        let (fields, codec) = match compiled {
+            Compiled::Json => {
+                let (v, _) = self.parse(topic, data, log_time).map_err(|word| word(1))?;
+                let skip = self.time_field.map(|f| format!("{topic}.{f}"));
+                let mut leaves = Vec::new();
+                flatten(topic, &mut Vec::new(), &v, skip.as_deref(), &mut leaves);
+                let (fields, paths): (Vec<String>, Vec<Vec<String>>) = leaves.into_iter().unzip();
+                let reader = fields::Fields::new(&paths);
+                (fields, Codec::Json { paths, reader })
+            }
+            Compiled::Ros2(plan) => {
+                let (fields, lens) = schema_driven(&|l| plan.walk(data, l))?;
+                (fields, Codec::Ros2 { plan, lens })
+            }
+            Compiled::Protobuf(plan) => {
+                let (fields, lens) = schema_driven(&|l| plan.walk(data, l))?;
+                (fields, Codec::Protobuf { plan, lens })
+            }
+        };
+        Ok(ChannelInfo { id, topic: topic.to_string(), fields, codec })
+    }
+
+    /// A schema-driven message walked: its time field found when one is asked for.
+    fn stamped(&self, leaves: &Leaves<'_>) -> std::result::Result<(), String> {
+        match (self.time_field, leaves.time_ns) {
+            (Some(f), None) => Err(format!("no time field '{f}'")),
+            _ => Ok(()),
+        }
+    }
+
+    /// The error `why` of a message of `topic`, worded once its number is known.
+    fn message_error(&self, topic: &str, why: &str) -> Word {
+        let (p, topic, why) = (self.path.display().to_string(), topic.to_string(), why.to_string());
+        Box::new(move |n| Error::data(format!("{p}: channel '{topic}', message {n}: {why}")))
     }
 
     /// Append the fields of one message of channel `c` to `values`; its time in ns.
@@ -218,13 +334,22 @@ impl Decoder<'_> {
         log_time: u64,
         values: &mut Vec<f64>,
     ) -> std::result::Result<i64, Word> {
+        let (paths, reader) = match &c.codec {
+            Codec::Json { paths, reader } => (paths, reader),
+            Codec::Ros2 { plan, lens } => {
+                return self.decode_walk(c, lens, values, log_time, &|l| plan.walk(data, l));
+            }
+            Codec::Protobuf { plan, lens } => {
+                return self.decode_walk(c, lens, values, log_time, &|l| plan.walk(data, l));
+            }
+        };
         // the common shape without a value tree; anything else (and every error) by serde_json
-        if self.time_field.is_none() && c.reader.read(data, values).is_some() {
+        if self.time_field.is_none() && reader.read(data, values).is_some() {
             return self.log_time(&c.topic, log_time);
         }
         let (v, time) = self.parse(&c.topic, data, log_time)?;
         let before = values.len();
-        for (f, path) in c.fields.iter().zip(&c.paths) {
+        for (f, path) in c.fields.iter().zip(paths) {
             let p = self.path.display().to_string();
             let Some(leaf) = path.iter().try_fold(&v, |x, k| x.get(k)) else {
                 values.truncate(before);
@@ -246,6 +371,38 @@ impl Decoder<'_> {
             }
         }
         Ok(time)
+    }
+
+    /// One message of a schema-driven channel `c` (first message's sequence lengths `lens`)
+    /// decoded by `walk`: its values appended to `values` (all finite), its time in ns.
+    fn decode_walk(
+        &self,
+        c: &ChannelInfo,
+        lens: &[u32],
+        values: &mut Vec<f64>,
+        log_time: u64,
+        walk: &dyn Fn(&mut Leaves<'_>) -> std::result::Result<(), String>,
+    ) -> std::result::Result<i64, Word> {
+        let before = values.len();
+        let mut leaves = Leaves::new(values, false);
+        let walked =
+            walk(&mut leaves).and_then(|()| leaves.same_shape(lens)).and_then(|()| self.stamped(&leaves));
+        let time = leaves.time_ns;
+        if let Err(why) = walked {
+            values.truncate(before);
+            return Err(self.message_error(&c.topic, &why));
+        }
+        if let Some(k) = values[before..].iter().position(|x| !x.is_finite()) {
+            let (p, f, x) = (self.path.display().to_string(), c.fields[k].clone(), values[before + k]);
+            values.truncate(before);
+            return Err(Box::new(move |n| {
+                Error::data(format!("{p}: column '{f}', row {n}: {x} is not finite"))
+            }));
+        }
+        match time {
+            Some(t) => Ok(t),
+            None => self.log_time(&c.topic, log_time),
+        }
     }
 }
 
@@ -654,7 +811,7 @@ impl McapSource {
             return Err(Error::data(if skipped.is_empty() {
                 format!("{p}: no channel with numeric fields")
             } else {
-                format!("{p}: no json channel ({}; frfkit reads json channels)", skipped.join(", "))
+                format!("{p}: no channel frfkit can read ({})", skipped.join("; "))
             }));
         }
         for (k, c) in src.channels.iter().enumerate() {
@@ -699,9 +856,9 @@ impl McapSource {
         .err()
     }
 
-    /// The channels skipped for their encoding, each as "channel 'T' has message encoding 'E'".
+    /// The channels skipped for their encoding or schema, each as "channel 'T' is not read: why".
     fn skipped(&self) -> Vec<String> {
-        self.skipped.iter().map(|(t, e)| format!("channel '{t}' has message encoding '{e}'")).collect()
+        self.skipped.iter().map(|(t, why)| format!("channel '{t}' is not read: {why}")).collect()
     }
 
     fn decoder(&self) -> Decoder<'_> {
@@ -715,13 +872,24 @@ impl McapSource {
         ids.sort_unstable();
         for id in ids {
             let ch = &summary.channels[&id];
-            if ch.message_encoding != "json" {
-                self.skipped.push((ch.topic.clone(), ch.message_encoding.clone()));
-                continue;
-            }
+            let schema = ch.schema.as_deref().map(|s| SchemaRef {
+                name: &s.name,
+                encoding: &s.encoding,
+                data: &s.data,
+            });
+            let compiled = match self.decoder().compile(&ch.message_encoding, schema) {
+                Ok(c) => c,
+                Err(why) => {
+                    self.skipped.push((ch.topic.clone(), why));
+                    continue;
+                }
+            };
+            let mut compiled = Some(compiled);
             let mut first = None;
             indexed_messages(self, &mut file, &summary, &BTreeSet::from([id]), &mut |_, data, log_time| {
-                first = Some(self.decoder().channel(id, &ch.topic, data, log_time)?);
+                if let Some(c) = compiled.take() {
+                    first = Some(self.decoder().channel(id, &ch.topic, c, data, log_time)?);
+                }
                 Ok(false)
             })?;
             if let Some(info) = first.filter(|c| !c.fields.is_empty()) {
@@ -747,8 +915,10 @@ impl McapSource {
         let mut stream = Stream {
             decoder: Decoder { path: &self.path, time_field: self.time_field.as_deref() },
             known: BTreeMap::new(),
+            schemas: BTreeMap::new(),
             found: Vec::new(),
             skipped: Vec::new(),
+            rejected: BTreeSet::new(),
             count: 0,
             last_time: None,
         };
@@ -1275,18 +1445,22 @@ fn indexed_messages(
 /// of each JSON channel's first message, and the messages of every channel.
 struct Stream<'a> {
     decoder: Decoder<'a>,
-    /// Channel id → (topic, message encoding).
-    known: BTreeMap<u16, (String, String)>,
-    /// JSON channels with a message: (id, fields, messages).
+    /// Channel id → (topic, message encoding, schema id).
+    known: BTreeMap<u16, (String, String, u16)>,
+    /// Schema id → (name, encoding, data).
+    schemas: BTreeMap<u16, (String, String, Vec<u8>)>,
+    /// Channels with a message that are read: (id, fields, messages).
     found: Vec<(u16, ChannelInfo, usize)>,
+    /// Channels that are not read: (topic, why), and their ids.
     skipped: Vec<(String, String)>,
+    rejected: BTreeSet<u16>,
     count: usize,
     last_time: Option<u64>,
 }
 
 impl Stream<'_> {
     fn topic(&self, id: u16) -> String {
-        self.known.get(&id).map_or_else(|| format!("id {id}"), |(t, _)| t.clone())
+        self.known.get(&id).map_or_else(|| format!("id {id}"), |(t, _, _)| t.clone())
     }
 
     /// One record of the file or of a chunk; `seen` collects the channels of messages.
@@ -1294,16 +1468,24 @@ impl Stream<'_> {
         match opcode {
             op::CHANNEL => match mcap::read::parse_record(op::CHANNEL, body) {
                 Ok(Record::Channel(c)) => {
-                    self.known.insert(c.id, (c.topic, c.message_encoding));
+                    self.known.insert(c.id, (c.topic, c.message_encoding, c.schema_id));
                     Ok(())
                 }
                 Ok(_) => unreachable!("parsed as a channel"),
                 Err(e) => Err(Fail::Mcap(e, 0)),
             },
+            op::SCHEMA => match mcap::read::parse_record(op::SCHEMA, body) {
+                Ok(Record::Schema { header, data }) => {
+                    self.schemas.insert(header.id, (header.name, header.encoding, data.into_owned()));
+                    Ok(())
+                }
+                Ok(_) => unreachable!("parsed as a schema"),
+                Err(e) => Err(Fail::Mcap(e, 0)),
+            },
             op::MESSAGE => {
                 let (id, log_time, data) = message_of(body)?;
                 seen.insert(id);
-                let Some((topic, encoding)) = self.known.get(&id) else {
+                let Some((topic, encoding, schema_id)) = self.known.get(&id) else {
                     return Err(Fail::Other(Error::data(format!(
                         "{}: corrupt MCAP: message {} refers to channel id {id}, which no channel record defines before it",
                         self.decoder.path.display(),
@@ -1312,17 +1494,28 @@ impl Stream<'_> {
                 };
                 self.count += 1;
                 self.last_time = Some(log_time);
-                if encoding != "json" {
-                    if !self.skipped.iter().any(|(t, _)| t == topic) {
-                        self.skipped.push((topic.clone(), encoding.clone()));
-                    }
+                if self.rejected.contains(&id) {
                     return Ok(());
                 }
                 match self.found.iter_mut().find(|(c, _, _)| *c == id) {
                     Some((_, _, n)) => *n += 1,
                     None => {
-                        let info = self.decoder.channel(id, topic, &data, log_time)?;
-                        self.found.push((id, info, 1));
+                        // schema id 0: none (MCAP spec)
+                        let schema = self
+                            .schemas
+                            .get(schema_id)
+                            .filter(|_| *schema_id != 0)
+                            .map(|(name, encoding, data)| SchemaRef { name, encoding, data });
+                        match self.decoder.compile(encoding, schema) {
+                            Ok(compiled) => {
+                                let info = self.decoder.channel(id, topic, compiled, &data, log_time)?;
+                                self.found.push((id, info, 1));
+                            }
+                            Err(why) => {
+                                self.skipped.push((topic.clone(), why));
+                                self.rejected.insert(id);
+                            }
+                        }
                     }
                 }
                 Ok(())
@@ -1341,11 +1534,7 @@ impl ExperimentSource for McapSource {
     }
     fn column_index(&self, name: &str) -> Result<usize> {
         self.names.iter().position(|n| n == name).ok_or_else(|| {
-            let skipped: String = self
-                .skipped()
-                .iter()
-                .map(|s| format!("; {s} (not read: frfkit reads json channels)"))
-                .collect();
+            let skipped: String = self.skipped().iter().map(|s| format!("; {s}")).collect();
             super::experiment::no_column(&self.path, name, &self.names, &skipped)
         })
     }
@@ -1465,6 +1654,66 @@ mod tests {
             })
             .unwrap();
         (out, timing)
+    }
+
+    /// The fixture `name` rewritten without a summary (read by the first pass at open).
+    fn without_summary(name: &str, to: &Path) {
+        crate::testutil::rewrite_mcap_fixture(name, to, usize::MAX, Some(mcap::Compression::Lz4), false);
+    }
+
+    #[test]
+    fn ros2_and_protobuf_messages_read_every_field_as_the_writers_wrote_it() {
+        // fixtures/mcap/write_ros2_protobuf.py: count = k - 1000, gain = 0.5, pair = [u, y],
+        // stamps = log time = t, the Float64MultiArray's layout {dim [{size 1, stride 1}], 0}
+        let dir = tempfile::tempdir().unwrap();
+        let streamed = dir.path().join("s.mcap");
+        without_summary("second-order-ros2.mcap", &streamed);
+        for path in [crate::testutil::repo().join("fixtures/mcap/second-order-ros2.mcap"), streamed] {
+            let mut src = McapSource::open(&path).unwrap();
+            let names = [
+                "/plant.u",
+                "/plant.y",
+                "/plant.pair.value.0",
+                "/plant.pair.value.1",
+                "/plant.gain",
+                "/plant.count",
+                "/plant.header.stamp.sec",
+                "/plant.header.stamp.nanosec",
+                "/joint_states.position.0",
+                "/joint_states.position.1",
+                "/reference.layout.dim.0.size",
+                "/reference.layout.dim.0.stride",
+                "/reference.layout.data_offset",
+                "/reference.data.0",
+            ];
+            let (rows, timing) = rows(&mut src, &names);
+            assert_eq!(rows.len(), 2000);
+            assert_eq!(timing.fs_hz, 50.0);
+            for (k, r) in rows.iter().enumerate() {
+                assert_eq!((r[2], r[3], r[8], r[9]), (r[0], r[1], r[0], r[1]), "row {k}");
+                assert_eq!((r[4], r[5]), (0.5, k as f64 - 1000.0));
+                let ns = (k as f64 * 0.02 * 1e9).round();
+                assert_eq!(r[6] * 1e9 + r[7], ns, "row {k}");
+                assert_eq!((r[10], r[11], r[12]), (1.0, 1.0, 0.0));
+            }
+            assert_ne!(rows[1][13], 0.0);
+        }
+        let pb = crate::testutil::repo().join("fixtures/mcap/second-order-protobuf.mcap");
+        let streamed = dir.path().join("p.mcap");
+        without_summary("second-order-protobuf.mcap", &streamed);
+        let ros2 = McapSource::open(&crate::testutil::repo().join("fixtures/mcap/second-order-ros2.mcap"));
+        let (reference, _) = rows(&mut ros2.unwrap(), &["/plant.u", "/plant.y", "/reference.data.0"]);
+        for path in [pb, streamed] {
+            let mut src = McapSource::open_with(&path, Some("stamp")).unwrap();
+            let names =
+                ["plant.u", "plant.y", "plant.pair.0", "plant.pair.1", "plant.inner.r1", "plant.count"];
+            let (rows, timing) = rows(&mut src, &names);
+            assert_eq!((rows.len(), timing.fs_hz), (2000, 50.0));
+            for (k, (r, q)) in rows.iter().zip(&reference).enumerate() {
+                assert_eq!((r[0], r[1], r[2], r[3], r[4]), (q[0], q[1], q[0], q[1], q[2]), "row {k}");
+                assert_eq!(r[5], k as f64 - 1000.0); // sint32 (zigzag)
+            }
+        }
     }
 
     #[test]

@@ -77,7 +77,7 @@ bench-margins:
     cargo run --release --example margin_accuracy -- target/margin-cases.json
     python3 benches/margins_peer.py target/margin-cases.json
 
-# Fuzz every reader target (csv, mcap, mat, frf-text, json, expr) for SECONDS each with libFuzzer (cargo fuzz on
+# Fuzz every reader target (csv, mcap, mat, mdf, frf-text, json, expr) for SECONDS each with libFuzzer (cargo fuzz on
 # the nightly toolchain, or stable with RUSTC_BOOTSTRAP). New inputs collect in target/fuzz-corpus;
 # a crash is saved under fuzz/artifacts/TARGET: copy it to fuzz/regressions/TARGET/ (replayed by
 # `cargo test`), fix, and rerun. Memory per run is capped at 2 GiB, each input at 10 s.
@@ -85,7 +85,7 @@ fuzz seconds="60":
     command -v cargo-fuzz >/dev/null || cargo install --locked cargo-fuzz
     if rustup toolchain list | grep -q '^nightly'; then tc=+nightly; else tc=; export RUSTC_BOOTSTRAP=1; fi; \
     cargo $tc fuzz build -O --debug-assertions && \
-    for t in csv mcap mat frf-text json expr; do \
+    for t in csv mcap mat mdf frf-text json expr; do \
         mkdir -p target/fuzz-corpus/$t fuzz/artifacts/$t; \
         TMPDIR=${TMPDIR:-/dev/shm} fuzz/target/$(rustc -vV | sed -n 's/^host: //p')/release/$t target/fuzz-corpus/$t fuzz/corpus/$t \
             -max_total_time={{seconds}} -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 -artifact_prefix=fuzz/artifacts/$t/ || exit 1; \

@@ -1,6 +1,7 @@
-//! Rig data as it comes (issue 22): experiments from MATLAB MAT-files (and, as they land,
-//! the other recorder formats) give the FRF the same experiment gives as CSV, refuse what
-//! they cannot read in one line, and stream records larger than the memory a run may use.
+//! Rig data as it comes (issue 22): experiments from MATLAB MAT-files, ASAM MDF4 recordings and
+//! MCAP logs of ROS 2 and Protobuf messages give the FRF the same experiment gives as CSV,
+//! refuse what they cannot read in one line, and stream records larger than the memory a run
+//! may use.
 
 use crate::support::Test;
 use std::io::{Read, Write};
@@ -372,4 +373,258 @@ fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_
     write_log(&t.path("pbcut.mcap"), "protobuf", ("frfkit.test.PlantSample", "protobuf", &set), &msgs);
     let line = "estimate-frf pbcut.mcap --signal sig.json --inputs rig.y --outputs rig.u -o x.json";
     t.cmd(line).fails(1, &["pbcut.mcap", "channel 'rig', message 6: not a valid message"], &["x.json"]);
+}
+
+#[test]
+fn mdf4_recordings_written_by_asammdf_give_the_csvs_frf() {
+    // fixtures/mdf/write_fixture.py: asammdf wrote the first 2000 rows as MDF 4.10, plain (a DT
+    // block), deflated and transposed-deflated (DZ blocks), and across channel groups
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let est = |t: &mut Test, file: &str, u: &str, y: &str| {
+        let line = format!(
+            "estimate-frf {file} --signal sig.json --inputs {u} --outputs {y} --method direct -o b.json"
+        );
+        strip_provenance(t.cmd(&line).success().json("b.json"))
+            .replace(&format!("\"{u}\""), "\"u\"")
+            .replace(&format!("\"{y}\""), "\"y\"")
+    };
+    let a = est(&mut t, "exp.csv", "u", "y");
+    let r = est(&mut t, "exp.csv", "r1", "y");
+    for name in ["second-order", "second-order-deflate", "second-order-transposed", "second-order-groups"] {
+        t.fixture(&format!("mdf/{name}.mf4"), &format!("{name}.mf4"));
+        assert_eq!(a, est(&mut t, &format!("{name}.mf4"), "u", "y"), "{name}");
+        // r1 is in another channel group of the groups file: read on the shared clock
+        assert_eq!(r, est(&mut t, &format!("{name}.mf4"), "r1", "y"), "{name} r1");
+    }
+    // a slower raster is not on the clock of the others
+    t.cmd("estimate-frf second-order-groups.mf4 --signal sig.json --inputs u --outputs slow -o x.json")
+        .fails(
+            1,
+            &[
+                "second-order-groups.mf4",
+                "'DG2' (200 samples) do not share a clock; read their signals in separate runs",
+            ],
+            &["x.json"],
+        );
+    // the master channel is the time, not a column
+    t.cmd("estimate-frf second-order.mf4 --signal sig.json --inputs time --outputs y -o x.json").fails(
+        1,
+        &["second-order.mf4", "no column 'time'", "'time' is a master (time) channel"],
+        &["x.json"],
+    );
+}
+
+/// A minimal MDF 4.10 writer for the tests: one data group holding channel groups of float64
+/// channels (a float64 time master first), sorted (one group) or unsorted (several, with
+/// 1-byte record ids), records from `rows(k, group)`, streamed to the file.
+fn write_mdf(path: &std::path::Path, n: usize, groups: &[&[&str]], rows: &dyn Fn(usize, usize) -> Vec<f64>) {
+    fn block(b: &mut Vec<u8>, id: &[u8; 4], links: &[u64], data: &[u8]) -> u64 {
+        let at = b.len() as u64;
+        let len = 24 + 8 * links.len() + data.len();
+        b.extend(id);
+        b.extend(0u32.to_le_bytes());
+        b.extend((len as u64).to_le_bytes());
+        b.extend((links.len() as u64).to_le_bytes());
+        for l in links {
+            b.extend(l.to_le_bytes());
+        }
+        b.extend(data);
+        while !b.len().is_multiple_of(8) {
+            b.push(0);
+        }
+        at
+    }
+    let mut b = Vec::new();
+    b.extend(b"MDF     4.10    frfkit  ");
+    b.extend([0u8; 4]);
+    b.extend(410u16.to_le_bytes());
+    b.extend([0u8; 34]);
+    let hd = block(&mut b, b"##HD", &[0; 6], &[0u8; 32]);
+    let unsorted = groups.len() > 1;
+    let mut cg_next = 0;
+    let mut record = 0;
+    for (g, names) in groups.iter().enumerate().rev() {
+        let mut cn_next = 0;
+        for (k, name) in names.iter().enumerate().rev() {
+            let tx = block(&mut b, b"##TX", &[], format!("{name}\0").as_bytes());
+            let mut data = vec![if k == 0 { 2 } else { 0 }, u8::from(k == 0), 4, 0];
+            data.extend((8 * k as u32).to_le_bytes());
+            data.extend(64u32.to_le_bytes());
+            data.extend([0u8; 64]);
+            cn_next = block(&mut b, b"##CN", &[cn_next, 0, tx, 0, 0, 0, 0, 0], &data);
+        }
+        let mut data = Vec::new();
+        data.extend((g as u64 + 1).to_le_bytes());
+        data.extend((n as u64).to_le_bytes());
+        data.extend([0u8; 8]);
+        data.extend((8 * names.len() as u32).to_le_bytes());
+        data.extend(0u32.to_le_bytes());
+        cg_next = block(&mut b, b"##CG", &[cg_next, cn_next, 0, 0, 0, 0], &data);
+        record += 8 * names.len() + usize::from(unsorted);
+    }
+    let dg = b.len() as u64;
+    let dt = dg + 64;
+    block(&mut b, b"##DG", &[0, cg_next, dt, 0], &[u8::from(unsorted), 0, 0, 0, 0, 0, 0, 0]);
+    b[hd as usize + 24..hd as usize + 32].copy_from_slice(&dg.to_le_bytes());
+    b.extend(b"##DT");
+    b.extend(0u32.to_le_bytes());
+    b.extend((24 + (n * record) as u64).to_le_bytes());
+    b.extend(0u64.to_le_bytes());
+    let mut f = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path).unwrap());
+    f.write_all(&b).unwrap();
+    for k in 0..n {
+        for g in 0..groups.len() {
+            if unsorted {
+                f.write_all(&[g as u8 + 1]).unwrap();
+            }
+            for v in rows(k, g) {
+                f.write_all(&v.to_le_bytes()).unwrap();
+            }
+        }
+    }
+    f.flush().unwrap();
+}
+
+#[test]
+fn an_unsorted_mdf4_file_reads_its_channel_groups_on_their_shared_clock() {
+    // the first 2000 rows in one unsorted data group: {time, u} and {time, r1, y} records
+    // interleaved, each led by its record id
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let text = std::fs::read_to_string(t.path("exp.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let pick = |k: usize, g: usize| {
+        if g == 0 { vec![rows[k][0], rows[k][2]] } else { vec![rows[k][0], rows[k][1], rows[k][3]] }
+    };
+    write_mdf(&t.path("rec.mf4"), 2000, &[&["time", "u"], &["time", "r1", "y"]], &pick);
+    let est = "estimate-frf exp.csv --signal sig.json --inputs u --outputs y --method direct -o a.json";
+    let a = strip_provenance(t.cmd(est).success().json("a.json"));
+    let est = "estimate-frf rec.mf4 --signal sig.json --inputs u --outputs y --method direct -o b.json";
+    assert_eq!(a, strip_provenance(t.cmd(est).success().json("b.json")));
+    // a record id that no channel group has, and time stamps that differ between the groups
+    let mut bytes = std::fs::read(t.path("rec.mf4")).unwrap();
+    let data = bytes.len() - 2000 * (1 + 16 + 1 + 24);
+    bytes[data + 100 * 42] = 9;
+    t.write("badid.mf4", &bytes);
+    t.cmd("estimate-frf badid.mf4 --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["badid.mf4", "a record of id 9, which no channel group of the data group has"],
+        &["x.json"],
+    );
+    let shifted = |k: usize, g: usize| {
+        let mut v = pick(k, g);
+        v[0] += if g == 1 && k >= 50 { 0.001 } else { 0.0 };
+        v
+    };
+    write_mdf(&t.path("shift.mf4"), 2000, &[&["time", "u"], &["time", "r1", "y"]], &shifted);
+    t.cmd("estimate-frf shift.mf4 --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["shift.mf4", "channel 'time', sample 51", "do not share a clock"],
+        &["x.json"],
+    );
+}
+
+#[test]
+fn mdf4_files_it_cannot_read_are_refused_in_one_line_and_nothing_is_written() {
+    let mut t = Test::new();
+    t.fixture("second-order/signal.json", "sig.json");
+    t.fixture("mdf/second-order.mf4", "good.mf4");
+    t.fixture("mdf/second-order-deflate.mf4", "dz.mf4");
+    t.fixture("mdf/second-order-conversions.mf4", "conv.mf4");
+    let good = std::fs::read(t.path("good.mf4")).unwrap();
+    let find =
+        |b: &[u8], id: &[u8]| (0..b.len() - 4).step_by(8).filter(|&i| &b[i..i + 4] == id).collect::<Vec<_>>();
+    let mut cases: Vec<(&str, Vec<u8>, &str)> = Vec::new();
+    cases.push(("cut.mf4", good[..good.len() / 2].to_vec(), "outside the file"));
+    cases.push(("short.mf4", good[..40].to_vec(), "shorter than its 64-byte identification"));
+    let mut v3 = good.clone();
+    v3[8..16].copy_from_slice(b"3.30    ");
+    v3[28..30].copy_from_slice(&330u16.to_le_bytes());
+    cases.push(("v3.mf4", v3, "MDF version 330 (MDF 3); frfkit reads MDF 4: convert it with asammdf"));
+    let mut unfinished = good.clone();
+    unfinished[..8].copy_from_slice(b"UnFinMF ");
+    cases.push(("unfinished.mf4", unfinished, "unfinalised MDF file"));
+    let mut other = good.clone();
+    other[..3].copy_from_slice(b"PK\x03");
+    cases.push(("zip.mf4", other, "not an MDF file"));
+    // the DT block claims more than the file holds
+    let dt = find(&good, b"##DT")[0];
+    let mut long = good.clone();
+    long[dt + 8..dt + 16].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    cases.push(("long.mf4", long, "claims 1099511627776 bytes, beyond the file"));
+    // the channel group states more records than its data hold
+    let cg = find(&good, b"##CG")[0];
+    let mut more = good.clone();
+    more[cg + 24 + 48 + 8..cg + 24 + 48 + 16].copy_from_slice(&2001u64.to_le_bytes());
+    cases.push(("more.mf4", more, "states 2001 records of 32 bytes, but its data hold 2000 (truncated?)"));
+    // the last channel links back to the first: a cycle
+    let cns = find(&good, b"##CN");
+    let mut cycle = good.clone();
+    let last = *cns.last().unwrap();
+    cycle[last + 24..last + 32].copy_from_slice(&(cns[0] as u64).to_le_bytes());
+    cases.push(("cycle.mf4", cycle, "links back to byte"));
+    // a link to a block of the wrong kind
+    let mut wrong = good.clone();
+    wrong[last + 24 + 16..last + 24 + 24].copy_from_slice(&(cg as u64).to_le_bytes());
+    cases.push(("wrong.mf4", wrong, "is '##CG', where ##TX or ##MD is expected"));
+    // a damaged deflate stream
+    let dz_file = std::fs::read(t.path("dz.mf4")).unwrap();
+    let dz = find(&dz_file, b"##DZ")[0];
+    let mut bad = dz_file.clone();
+    bad[dz + 48 + 5000] ^= 0x55;
+    cases.push(("baddz.mf4", bad, "does not inflate"));
+    let mut zip = dz_file.clone();
+    zip[dz + 24 + 2] = 7;
+    cases.push(("zip7.mf4", zip, "zip type 7"));
+    for (name, bytes, needle) in &cases {
+        t.write(name, bytes);
+        let line = format!("estimate-frf {name} --signal sig.json --inputs u --outputs y -o x.json");
+        t.cmd(&line).fails(1, &[name, needle], &["x.json"]);
+    }
+    // a conversion it does not apply: the channel is not a signal, and says so
+    let conv = std::fs::read(t.path("conv.mf4")).unwrap();
+    let mut alg = conv.clone();
+    for cc in find(&conv, b"##CC") {
+        let links = u64::from_le_bytes(conv[cc + 16..cc + 24].try_into().unwrap()) as usize;
+        if conv[cc + 24 + 8 * links] == 2 {
+            alg[cc + 24 + 8 * links] = 3;
+        }
+    }
+    t.write("alg.mf4", &alg);
+    t.cmd("estimate-frf alg.mf4 --signal sig.json --inputs u --outputs y_rational -o x.json").fails(
+        1,
+        &["alg.mf4", "channel 'y_rational' is not a signal: its conversion is an algebraic formula"],
+        &["x.json"],
+    );
+}
+
+#[test]
+fn an_mdf4_record_larger_than_the_memory_cap_streams() {
+    // as the MAT-file test: 1.6·10⁷ records of time, u, y (384 MB of values) under a 256 MiB
+    // address-space cap; y = 0.5 u + 0.25 u(k − 1), so G(f) = 0.5 + 0.25 e^{−j2πf/fs} exactly
+    let mut t = Test::new();
+    t.cmd("design-signal --fs 1000 --period-s 1 --periods 1 --lines 1:1:100 -o sig").success();
+    let period: Vec<f64> = crate::support::Csv::read(&t.path("sig.csv")).col("r1").to_vec();
+    let p = period.len();
+    let n = 16_000 * p;
+    let rows = |k: usize, _g: usize| {
+        vec![k as f64 / 1000.0, period[k % p], 0.5 * period[k % p] + 0.25 * period[(k + p - 1) % p]]
+    };
+    write_mdf(&t.path("big.mf4"), n, &[&["time", "input", "output"]], &rows);
+    let d = t
+        .memory_limit_mb(256)
+        .cmd("estimate-frf big.mf4 --signal sig.json --inputs input --outputs output --method direct -o g.json")
+        .success();
+    let g = d.json("g.json");
+    let f = crate::support::nums(&g["freq_hz"]);
+    let (re, im) = (crate::support::nums(&g["re"][0][0]), crate::support::nums(&g["im"][0][0]));
+    assert_eq!(f.len(), 100);
+    for k in 0..f.len() {
+        let w = -2.0 * std::f64::consts::PI * f[k] / 1000.0;
+        let (want_re, want_im) = (0.5 + 0.25 * w.cos(), 0.25 * w.sin());
+        let err = ((re[k] - want_re).powi(2) + (im[k] - want_im).powi(2)).sqrt();
+        assert!(err < 1e-12, "line {k}: {} {} vs {want_re} {want_im}", re[k], im[k]);
+    }
 }

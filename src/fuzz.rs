@@ -88,6 +88,15 @@ pub fn mat(data: &[u8]) -> bool {
     read_experiment(&path, &options, None).map_err(|e| check_error(&path, &e)).is_ok()
 }
 
+/// ASAM MDF 4 experiments (timed by their master channels).
+pub fn mdf(data: &[u8]) -> bool {
+    crate::io::begin_run();
+    let path = scratch("f.mf4");
+    std::fs::write(&path, data).expect("scratch file");
+    let options = crate::io::experiment::ReadOptions::default();
+    read_experiment(&path, &options, None).map_err(|e| check_error(&path, &e)).is_ok()
+}
+
 /// Universal files of FRFs (dataset 58, ASCII and binary) and FRF tables, as `Frf::read`
 /// reads them. The first byte selects: bit 0 a CSV table, else a universal file.
 pub fn frf_text(data: &[u8]) -> bool {
@@ -165,10 +174,11 @@ mod tests {
         // no single allocation above 1 GiB: a reader that believes a hostile length aborts
         let _cap = crate::testutil::cap_allocations(1 << 30);
         type Target = fn(&[u8]) -> bool;
-        let targets: [(&str, Target); 6] = [
+        let targets: [(&str, Target); 7] = [
             ("csv", super::csv),
             ("mcap", super::mcap),
             ("mat", super::mat),
+            ("mdf", super::mdf),
             ("frf-text", super::frf_text),
             ("json", super::json),
             ("expr", super::expr),
@@ -200,7 +210,7 @@ mod tests {
     /// replaced, inserted, removed, the file cut): no panic, one-line errors naming the file,
     /// bounded allocations. A stable-toolchain stand-in for a fuzzing run of the newest readers.
     #[test]
-    fn seeded_mutations_of_mat_and_universal_files_never_panic() {
+    fn seeded_mutations_of_the_newer_readers_seeds_never_panic() {
         use crate::rng::{SeededRng, Stream};
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus");
         let _cap = crate::testutil::cap_allocations(1 << 30);
@@ -215,6 +225,9 @@ mod tests {
             ("frf-text", "frf-binary"),
             ("mcap", "ros2"),
             ("mcap", "protobuf"),
+            ("mdf", "asammdf-plain"),
+            ("mdf", "asammdf-transposed"),
+            ("mdf", "asammdf-groups"),
         ] {
             let original = std::fs::read(root.join(target).join(seed)).unwrap();
             let refused_before = refused;
@@ -246,6 +259,8 @@ mod tests {
                         });
                         r.unwrap_or_else(|_| panic!("{seed} round {round}: the MAT reader panicked"))
                     }
+                    "mdf" => std::panic::catch_unwind(|| super::mdf(&b))
+                        .unwrap_or_else(|_| panic!("{seed} round {round}: the MDF reader panicked")),
                     "mcap" => std::panic::catch_unwind(|| super::mcap(&b))
                         .unwrap_or_else(|_| panic!("{seed} round {round}: the MCAP reader panicked")),
                     _ => std::panic::catch_unwind(|| super::frf_text(&b)).unwrap_or_else(|_| {

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 /// Run a subcommand once per file, in parallel.
 ///
 /// The command after `--` is a template: `{}` is the file, `{stem}` the file without its
-/// extension (.csv, .csv.gz, .mcap, .mat, .json), `{name}` the file name without it and `{dir}` its
+/// extension (.csv, .csv.gz, .mcap, .mat, .mf4, .json), `{name}` the file name without it and `{dir}` its
 /// directory. Jobs are independent: each writes its own outputs atomically; a failed job does
 /// not stop the others. Messages are printed per job in file order; when a job fails, the run
 /// prints one error line naming the first failing job (in file order), exits with its code, and
@@ -37,7 +37,7 @@ pub struct Args {
 /// `{}`, `{stem}`, `{name}`, `{dir}` of `file`.
 fn fill(template: &[String], file: &Path) -> Vec<String> {
     let full = file.display().to_string();
-    let stem = [".csv.gz", ".csv", ".mcap", ".mat", ".json", ".txt"]
+    let stem = [".csv.gz", ".csv", ".mcap", ".mat", ".mf4", ".json", ".txt"]
         .iter()
         .find_map(|e| full.strip_suffix(e))
         .unwrap_or(&full)

@@ -70,7 +70,7 @@ pub enum NoiseChoice {
 #[derive(clap::Parser, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
-    /// Experiment files (.csv, .csv.gz, .mcap, .mat), one per excitation direction
+    /// Experiment files (.csv, .csv.gz, .mcap, .mat, .mf4), one per excitation direction
     #[arg(value_name = "EXPERIMENT", required = true)]
     pub experiments: Vec<PathBuf>,
     /// Signal JSON of the excitation (lines, period, sample rate)

@@ -241,9 +241,11 @@ pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dy
         )?))
     } else if name.ends_with(".mat") {
         Ok(Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?))
+    } else if name.ends_with(".mf4") || name.ends_with(".MF4") {
+        Ok(Box::new(super::mdf::MdfSource::open(path)?))
     } else {
         Err(Error::usage(format!(
-            "{}: unknown experiment format (expected .csv, .csv.gz, .mcap or .mat)",
+            "{}: unknown experiment format (expected .csv, .csv.gz, .mcap, .mat or .mf4)",
             path.display()
         )))
     }

@@ -23,6 +23,7 @@ pub mod json;
 pub mod layout;
 pub mod mat;
 pub mod mcap;
+pub mod mdf;
 pub mod model_file;
 pub mod names;
 pub mod output;

@@ -391,7 +391,13 @@ fn mdf4_recordings_written_by_asammdf_give_the_csvs_frf() {
     };
     let a = est(&mut t, "exp.csv", "u", "y");
     let r = est(&mut t, "exp.csv", "r1", "y");
-    for name in ["second-order", "second-order-deflate", "second-order-transposed", "second-order-groups"] {
+    for name in [
+        "second-order",
+        "second-order-deflate",
+        "second-order-transposed",
+        "second-order-fragmented",
+        "second-order-groups",
+    ] {
         t.fixture(&format!("mdf/{name}.mf4"), &format!("{name}.mf4"));
         assert_eq!(a, est(&mut t, &format!("{name}.mf4"), "u", "y"), "{name}");
         // r1 is in another channel group of the groups file: read on the shared clock

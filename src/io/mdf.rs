@@ -1081,7 +1081,12 @@ mod tests {
     fn the_plain_and_compressed_fixtures_hold_the_same_records() {
         let (plain, _) =
             all_rows(&mut MdfSource::open(&fixture("second-order.mf4")).unwrap(), &["r1", "u", "y"]);
-        for name in ["second-order-deflate.mf4", "second-order-transposed.mf4", "second-order-groups.mf4"] {
+        for name in [
+            "second-order-deflate.mf4",
+            "second-order-transposed.mf4",
+            "second-order-fragmented.mf4",
+            "second-order-groups.mf4",
+        ] {
             let (rows, timing) = all_rows(&mut MdfSource::open(&fixture(name)).unwrap(), &["r1", "u", "y"]);
             assert_eq!(rows, plain, "{name}");
             assert_eq!(timing.fs_hz, 50.0);

@@ -37,6 +37,11 @@
 //!   `group.name` for each, the group named by its acquisition name, else `DG<i>` (0-based, as
 //!   asammdf counts).
 //!
+//! Written here rather than taken from a crate: `mdf4-rs` 0.3.3 (the newest that builds with this
+//! toolchain; 0.6 needs Rust 1.97) reads the fixtures' values correctly but loads the whole file
+//! into memory before it reads a channel, so a record larger than memory cannot be read, and it
+//! inflates DZ blocks only behind a feature (evaluated for issue 22).
+//!
 //! Refused in one line, naming the file and what to do: MDF 3 files and unfinalised files (a
 //! recorder that did not close the file), column-oriented storage (`##DV`/`##DI`), and any
 //! truncated or inconsistent block. MDF has no checksum of its data; every length it states is
@@ -51,6 +56,9 @@ use std::path::{Path, PathBuf};
 
 /// The largest `##DZ` block inflated (recorders and asammdf write blocks of at most 4 MiB).
 pub const MAX_DZ_BYTES: u64 = 64 << 20;
+
+/// Links a block may have (a data list of a 64 GiB recording in 4 MiB blocks has 16 384).
+const MAX_LINKS: u64 = 1 << 20;
 
 /// Bytes of a name or unit read from a `##TX` block.
 const MAX_TEXT: u64 = 4096;
@@ -256,7 +264,7 @@ impl Blocks<'_> {
                 self.size
             )));
         }
-        if links > (length - 24) / 8 {
+        if links > (length - 24) / 8 || links > MAX_LINKS {
             return Err(self.corrupt(format!(
                 "block {} at byte {offset} claims {links} links in {length} bytes",
                 String::from_utf8_lossy(&id)
@@ -492,12 +500,14 @@ impl MdfSource {
                         g.label, g.cycles
                     )));
                 }
-                if id_bytes == 0 && g.cycles.checked_mul(record).is_none_or(|n| n > stored) {
+                // an unsorted group's records take their id bytes too: at most this many fit
+                let each = record + u64::from(id_bytes);
+                if g.cycles.checked_mul(each).is_none_or(|n| n > stored) {
                     return Err(Error::data(format!(
                         "{file}: channel group '{}' states {} records of {record} bytes, but its data hold {} (truncated?)",
                         g.label,
                         g.cycles,
-                        stored / record.max(1)
+                        stored / each.max(1)
                     )));
                 }
                 let cns = blocks.list(cg.link(1), &[b"##CN"], 0, 72)?;

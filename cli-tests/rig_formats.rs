@@ -509,6 +509,20 @@ fn an_unsorted_mdf4_file_reads_its_channel_groups_on_their_shared_clock() {
     let a = strip_provenance(t.cmd(est).success().json("a.json"));
     let est = "estimate-frf rec.mf4 --signal sig.json --inputs u --outputs y --method direct -o b.json";
     assert_eq!(a, strip_provenance(t.cmd(est).success().json("b.json")));
+    // a name in two channel groups is named by its group in both
+    let both = |k: usize, g: usize| {
+        if g == 0 { vec![rows[k][0], rows[k][2], rows[k][3]] } else { vec![rows[k][0], rows[k][1]] }
+    };
+    write_mdf(&t.path("same.mf4"), 2000, &[&["time", "u", "y"], &["time", "u"]], &both);
+    t.cmd("estimate-frf same.mf4 --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["same.mf4", "no column 'u' (columns: DG0.CG0.u, y, DG0.CG1.u)"],
+        &["x.json"],
+    );
+    let est =
+        "estimate-frf same.mf4 --signal sig.json --inputs DG0.CG0.u --outputs y --method direct -o c.json";
+    let c = strip_provenance(t.cmd(est).success().json("c.json"));
+    assert_eq!(a, c.replace("\"DG0.CG0.u\"", "\"u\""));
     // a record id that no channel group has, and time stamps that differ between the groups
     let mut bytes = std::fs::read(t.path("rec.mf4")).unwrap();
     let data = bytes.len() - 2000 * (1 + 16 + 1 + 24);

@@ -35,7 +35,7 @@
 //!   of a period), else the error names both groups.
 //! - **Names.** A column is the channel's name; a name found in more than one group is
 //!   `group.name` for each, the group named by its acquisition name, else `DG<i>` (0-based, as
-//!   asammdf counts).
+//!   asammdf counts), or `DG<i>.CG<j>` in an unsorted data group of several channel groups.
 //!
 //! Written here rather than taken from a crate: `mdf4-rs` 0.3.3 (the newest that builds with this
 //! toolchain; 0.6 needs Rust 1.97) reads the fixtures' values correctly but loads the whole file
@@ -473,7 +473,11 @@ impl MdfSource {
                     continue; // variable-length signal data of another group's channel
                 }
                 let acq = blocks.text(cg.link(2))?;
-                let label = if acq.is_empty() { format!("DG{i}") } else { acq };
+                let label = match (acq.is_empty(), cgs.len()) {
+                    (false, _) => acq,
+                    (true, 1) => format!("DG{i}"),
+                    (true, _) => format!("DG{i}.CG{j}"),
+                };
                 let mut g = Group {
                     label,
                     fragments: fragments.clone(),
@@ -527,12 +531,17 @@ impl MdfSource {
         // names: plain, or group.name where a name is in more than one group
         let mut names = Vec::new();
         let mut columns = Vec::new();
+        // the groups each name is in (a name twice in one group is read as it is)
+        let mut groups_of: std::collections::BTreeMap<&str, BTreeSet<usize>> =
+            std::collections::BTreeMap::new();
+        for (gi, g) in groups.iter().enumerate() {
+            for c in &g.channels {
+                groups_of.entry(c.name.as_str()).or_default().insert(gi);
+            }
+        }
         for (gi, g) in groups.iter().enumerate() {
             for (ci, c) in g.channels.iter().enumerate() {
-                let shared = groups
-                    .iter()
-                    .enumerate()
-                    .any(|(gj, h)| gj != gi && h.channels.iter().any(|d| d.name == c.name));
+                let shared = groups_of[c.name.as_str()].len() > 1;
                 names.push(if shared { format!("{}.{}", g.label, c.name) } else { c.name.clone() });
                 columns.push((gi, ci));
             }

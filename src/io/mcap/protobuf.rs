@@ -162,6 +162,29 @@ fn plan(
     Ok(nodes)
 }
 
+/// The elements of repeated field `f` of `msg`, each read by `each` at `f.0`, `f.1`, … (when
+/// there are at most [`MAX_ARRAY_COLUMNS`]); the length recorded for the shape check.
+fn elements(
+    msg: &DynamicMessage,
+    f: &FieldDescriptor,
+    leaves: &mut Leaves<'_>,
+    each: &mut dyn FnMut(&Value, &mut Leaves<'_>) -> Result<(), String>,
+) -> Result<(), String> {
+    let v = msg.get_field(f);
+    let list = v.as_list().unwrap_or(&[]);
+    leaves.lens.push(list.len().min(MAX_ARRAY_COLUMNS + 1) as u32);
+    if list.len() <= MAX_ARRAY_COLUMNS {
+        leaves.enter(|| f.name().to_string());
+        for (i, x) in list.iter().enumerate() {
+            leaves.enter(|| i.to_string());
+            each(x, leaves)?;
+            leaves.leave();
+        }
+        leaves.leave();
+    }
+    Ok(())
+}
+
 fn walk(msg: &DynamicMessage, nodes: &[Node], leaves: &mut Leaves<'_>) -> Result<(), String> {
     for node in nodes {
         match node {
@@ -170,20 +193,7 @@ fn walk(msg: &DynamicMessage, nodes: &[Node], leaves: &mut Leaves<'_>) -> Result
                 leaves.push(number(&msg.get_field(f)).unwrap_or(0.0))?;
                 leaves.leave();
             }
-            Node::Numbers(f) => {
-                let v = msg.get_field(f);
-                let list = v.as_list().unwrap_or(&[]);
-                leaves.lens.push(list.len().min(MAX_ARRAY_COLUMNS + 1) as u32);
-                if list.len() <= MAX_ARRAY_COLUMNS {
-                    leaves.enter(|| f.name().to_string());
-                    for (i, x) in list.iter().enumerate() {
-                        leaves.enter(|| i.to_string());
-                        leaves.push(number(x).unwrap_or(0.0))?;
-                        leaves.leave();
-                    }
-                    leaves.leave();
-                }
-            }
+            Node::Numbers(f) => elements(msg, f, leaves, &mut |x, l| l.push(number(x).unwrap_or(0.0)))?,
             Node::Message(f, sub) => {
                 let v = msg.get_field(f);
                 let Some(m) = v.as_message() else { continue };
@@ -192,20 +202,7 @@ fn walk(msg: &DynamicMessage, nodes: &[Node], leaves: &mut Leaves<'_>) -> Result
                 leaves.leave();
             }
             Node::Messages(f, sub) => {
-                let v = msg.get_field(f);
-                let list = v.as_list().unwrap_or(&[]);
-                leaves.lens.push(list.len().min(MAX_ARRAY_COLUMNS + 1) as u32);
-                if list.len() <= MAX_ARRAY_COLUMNS {
-                    leaves.enter(|| f.name().to_string());
-                    for (i, x) in list.iter().enumerate() {
-                        leaves.enter(|| i.to_string());
-                        if let Some(m) = x.as_message() {
-                            walk(m, sub, leaves)?;
-                        }
-                        leaves.leave();
-                    }
-                    leaves.leave();
-                }
+                elements(msg, f, leaves, &mut |x, l| x.as_message().map_or(Ok(()), |m| walk(m, sub, l)))?;
             }
             Node::Time(f) => {
                 let v = msg.get_field(f);

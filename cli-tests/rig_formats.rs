@@ -492,6 +492,43 @@ fn write_mdf(path: &std::path::Path, n: usize, groups: &[&[&str]], rows: &dyn Fn
     f.flush().unwrap();
 }
 
+/// The file `bytes` of [`write_mdf`] with its one DT block split into a DL list of DT blocks
+/// of `part` bytes each (the last shorter): records then cross the blocks' ends.
+fn split_into_list(bytes: &[u8], part: usize) -> Vec<u8> {
+    let dt = (0..bytes.len() - 4).step_by(8).rfind(|&i| &bytes[i..i + 4] == b"##DT").unwrap();
+    let data = &bytes[dt + 24..];
+    let m = data.len().div_ceil(part);
+    let dl_len = 24 + 8 * (1 + m) + 8 + 8 * m;
+    let mut out = bytes[..dt].to_vec();
+    let mut at = (dt + dl_len).next_multiple_of(8);
+    let mut links = vec![0u64];
+    let mut offsets = Vec::new();
+    for (k, chunk) in data.chunks(part).enumerate() {
+        links.push(at as u64);
+        offsets.push((k * part) as u64);
+        at = (at + 24 + chunk.len()).next_multiple_of(8);
+    }
+    out.extend(b"##DL");
+    out.extend(0u32.to_le_bytes());
+    out.extend((dl_len as u64).to_le_bytes());
+    out.extend((links.len() as u64).to_le_bytes());
+    links.iter().for_each(|l| out.extend(l.to_le_bytes()));
+    out.extend([0u8; 4]);
+    out.extend((m as u32).to_le_bytes());
+    offsets.iter().for_each(|o| out.extend(o.to_le_bytes()));
+    for chunk in data.chunks(part) {
+        while !out.len().is_multiple_of(8) {
+            out.push(0);
+        }
+        out.extend(b"##DT");
+        out.extend(0u32.to_le_bytes());
+        out.extend(((24 + chunk.len()) as u64).to_le_bytes());
+        out.extend(0u64.to_le_bytes());
+        out.extend(chunk);
+    }
+    out
+}
+
 #[test]
 fn an_unsorted_mdf4_file_reads_its_channel_groups_on_their_shared_clock() {
     // the first 2000 rows in one unsorted data group: {time, u} and {time, r1, y} records
@@ -509,6 +546,11 @@ fn an_unsorted_mdf4_file_reads_its_channel_groups_on_their_shared_clock() {
     let a = strip_provenance(t.cmd(est).success().json("a.json"));
     let est = "estimate-frf rec.mf4 --signal sig.json --inputs u --outputs y --method direct -o b.json";
     assert_eq!(a, strip_provenance(t.cmd(est).success().json("b.json")));
+    // the same records in a DL list of DT blocks of 1000 bytes: records cross the blocks' ends
+    let listed = split_into_list(&std::fs::read(t.path("rec.mf4")).unwrap(), 1000);
+    t.write("listed.mf4", &listed);
+    let est = "estimate-frf listed.mf4 --signal sig.json --inputs u --outputs y --method direct -o l.json";
+    assert_eq!(a, strip_provenance(t.cmd(est).success().json("l.json")));
     // a name in two channel groups is named by its group in both
     let both = |k: usize, g: usize| {
         if g == 0 { vec![rows[k][0], rows[k][2], rows[k][3]] } else { vec![rows[k][0], rows[k][1]] }
@@ -579,6 +621,10 @@ fn mdf4_files_it_cannot_read_are_refused_in_one_line_and_nothing_is_written() {
     let mut more = good.clone();
     more[cg + 24 + 48 + 8..cg + 24 + 48 + 16].copy_from_slice(&2001u64.to_le_bytes());
     cases.push(("more.mf4", more, "states 2001 records of 32 bytes, but its data hold 2000 (truncated?)"));
+    // a record size no recorder writes (it would be allocated)
+    let mut huge = good.clone();
+    huge[cg + 24 + 48 + 24..cg + 24 + 48 + 28].copy_from_slice(&u32::MAX.to_le_bytes());
+    cases.push(("huge.mf4", huge, "states records of 4294967295 bytes"));
     // the last channel links back to the first: a cycle
     let cns = find(&good, b"##CN");
     let mut cycle = good.clone();

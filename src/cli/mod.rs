@@ -77,7 +77,8 @@ struct RunFlags {
     #[arg(long, global = true)]
     mcap_no_crc: bool,
     /// CSV and MATLAB .mat experiment files: the time column or variable, when it is not `t`
-    /// (e.g. `time`, `timestamps`)
+    /// (e.g. `time`, `timestamps`; MDF4 files are timed by their master channels, MCAP logs by
+    /// --mcap-time)
     #[arg(long, global = true, value_name = "NAME")]
     time_column: Option<String>,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)

@@ -57,6 +57,9 @@ use std::path::{Path, PathBuf};
 /// The largest `##DZ` block inflated (recorders and asammdf write blocks of at most 4 MiB).
 pub const MAX_DZ_BYTES: u64 = 64 << 20;
 
+/// The largest record a channel group may state (recorders write records of bytes to kilobytes).
+const MAX_RECORD: u64 = 1 << 24;
+
 /// Links a block may have (a data list of a 64 GiB recording in 4 MiB blocks has 16 384).
 const MAX_LINKS: u64 = 1 << 20;
 
@@ -498,6 +501,12 @@ impl MdfSource {
                         Fragment::Zipped { inflated, .. } => *inflated,
                     })
                     .sum();
+                if record > MAX_RECORD {
+                    return Err(blocks.corrupt(format!(
+                        "channel group '{}' states records of {record} bytes (frfkit reads records of up to {MAX_RECORD})",
+                        g.label
+                    )));
+                }
                 if g.cycles > 0 && record == 0 {
                     return Err(blocks.corrupt(format!(
                         "channel group '{}' states {} records of 0 bytes",

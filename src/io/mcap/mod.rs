@@ -257,7 +257,7 @@ impl Decoder<'_> {
                 ros2::Plan::compile(s.name, s.data, time).map(Compiled::Ros2)
             }
             ("cdr", Some(s)) => Err(format!(
-                "message encoding 'cdr' with schema encoding '{}' ({READS}; a ros2idl schema can be converted with ros2 bag convert)",
+                "message encoding 'cdr' with schema encoding '{}' ({READS}: .msg definitions, not IDL)",
                 s.encoding
             )),
             ("protobuf", Some(s)) if s.encoding == "protobuf" => {

@@ -248,7 +248,9 @@ impl Plan {
                         names.contains(&f.name.as_str()) && f.arr == Arr::One && matches!(f.ty, Ty::Prim(_))
                     })
                 };
-                return if has(&leaves::SECONDS) && has(&leaves::NANOSECONDS) {
+                // read field by field at every message: a stamp of plain numbers only
+                let plain = self.types[ty].iter().all(|f| f.arr == Arr::One && matches!(f.ty, Ty::Prim(_)));
+                return if plain && has(&leaves::SECONDS) && has(&leaves::NANOSECONDS) {
                     Ok(())
                 } else {
                     Err(wrong())

@@ -79,7 +79,8 @@ pub trait ExperimentSource {
     /// A file that cannot be read to the end.
     fn sha256_hex(&mut self) -> Result<String>;
 
-    /// Index of column `name`, or an error naming the file and the columns it has.
+    /// Index of column `name`, or an error naming the file and the columns it has (and
+    /// [`ExperimentSource::missing_note`]).
     ///
     /// # Errors
     /// A column the file does not have (the error lists those it has).
@@ -87,7 +88,13 @@ pub trait ExperimentSource {
         self.names()
             .iter()
             .position(|n| n == name)
-            .ok_or_else(|| no_column(self.path(), name, self.names(), ""))
+            .ok_or_else(|| no_column(self.path(), name, self.names(), &self.missing_note(name)))
+    }
+
+    /// What the file holds under `name` that is not a column, as `"; ..."` for the error of
+    /// [`ExperimentSource::column_index`] (a skipped channel and why, the time vector), or empty.
+    fn missing_note(&self, _name: &str) -> String {
+        String::new()
     }
 }
 

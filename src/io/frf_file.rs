@@ -48,6 +48,30 @@ impl Body for FrfFile {
 }
 
 impl FrfFile {
+    /// A response alone (`re`, `im` as `outputs × inputs × freq_hz`): no std, coherence,
+    /// confidence, excitation level or operating point — an FRF measured elsewhere.
+    pub fn response(
+        inputs: Vec<String>,
+        outputs: Vec<String>,
+        freq_hz: Vec<f64>,
+        re: Vec<Vec<Vec<f64>>>,
+        im: Vec<Vec<Vec<f64>>>,
+    ) -> FrfFile {
+        FrfFile {
+            inputs,
+            outputs,
+            freq_hz,
+            re,
+            im,
+            std: None,
+            coherence: None,
+            dof: None,
+            confidence: None,
+            input_level: None,
+            operating_point: BTreeMap::new(),
+        }
+    }
+
     /// `re`, `im` and, where present, `std` and `coherence` are `outputs × inputs × freq_hz`
     /// in shape (the writers of other forms check this before indexing).
     ///

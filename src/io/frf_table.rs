@@ -317,17 +317,9 @@ pub fn read_table(file: &str, bytes: &[u8]) -> Result<FrfFile> {
         return Err(Error::data(format!("{file}: no data lines after the header")));
     }
     Ok(FrfFile {
-        inputs,
-        outputs,
-        freq_hz: freq,
-        re,
-        im,
         std: has_std.then_some(std),
         coherence: has_coh.then_some(coh),
-        dof: None,
-        confidence: None,
-        input_level: None,
-        operating_point: Default::default(),
+        ..FrfFile::response(inputs, outputs, freq, re, im)
     })
 }
 
@@ -345,17 +337,15 @@ mod tests {
             ((o * 7 + i * 3 + k) as f64 + 0.1).sqrt() * (-1f64).powi(k as i32) / 3.0
         };
         FrfFile {
-            inputs: vec!["u.1".into(), "us".into(), "w".into()],
-            outputs: vec!["sensors/pp".into(), "ps".into()],
-            freq_hz: (0..5).map(|k| 0.1 * k as f64 + 1.0 / 3.0).collect(),
-            re: cube(2, 3, 5, odd),
-            im: cube(2, 3, 5, |o, i, k| odd(i, o, k) * 1e-7),
             std: std.then(|| cube(2, 3, 5, |o, i, k| odd(o, i, k).abs() * 1e-3)),
             coherence: coherence.then(|| cube(2, 3, 5, |o, i, k| 1.0 / (1.0 + (o + i + k) as f64))),
-            dof: None,
-            confidence: None,
-            input_level: None,
-            operating_point: Default::default(),
+            ..FrfFile::response(
+                vec!["u.1".into(), "us".into(), "w".into()],
+                vec!["sensors/pp".into(), "ps".into()],
+                (0..5).map(|k| 0.1 * k as f64 + 1.0 / 3.0).collect(),
+                cube(2, 3, 5, odd),
+                cube(2, 3, 5, |o, i, k| odd(i, o, k) * 1e-7),
+            )
         }
     }
 

@@ -47,7 +47,7 @@
 //! truncated or inconsistent block. MDF has no checksum of its data; every length it states is
 //! checked against the others and against the file.
 
-use super::experiment::{Clock, ExperimentSource, Timing, check_rate, no_column};
+use super::experiment::{Clock, ExperimentSource, Timing, check_rate};
 use crate::error::{Error, Result};
 use std::collections::BTreeSet;
 use std::fs::File;
@@ -863,18 +863,14 @@ impl ExperimentSource for MdfSource {
         &self.names
     }
 
-    fn column_index(&self, name: &str) -> Result<usize> {
-        if let Some(i) = self.names.iter().position(|n| n == name) {
-            return Ok(i);
-        }
-        let note = match self.skipped.iter().find(|(n, _)| n == name) {
+    fn missing_note(&self, name: &str) -> String {
+        match self.skipped.iter().find(|(n, _)| n == name) {
             Some((_, why)) => format!("; channel '{name}' is not a signal: {why}"),
             None if self.groups.iter().any(|g| g.master.as_ref().is_some_and(|m| m.name == name)) => {
                 format!("; '{name}' is a master (time) channel")
             }
             None => String::new(),
-        };
-        Err(no_column(&self.path, name, &self.names, &note))
+        }
     }
 
     fn stream(

@@ -483,19 +483,7 @@ fn assemble(file: &str, functions: Vec<Function>) -> Result<FrfFile> {
     let cube = |part: fn(&Function) -> &Vec<f64>| -> Vec<Vec<Vec<f64>>> {
         (0..ny).map(|o| (0..nu).map(|i| part(&functions[at[&(o, i)]]).clone()).collect()).collect()
     };
-    Ok(FrfFile {
-        inputs,
-        outputs,
-        freq_hz: freq,
-        re: cube(|f| &f.re),
-        im: cube(|f| &f.im),
-        std: None,
-        coherence: None,
-        dof: None,
-        confidence: None,
-        input_level: None,
-        operating_point: Default::default(),
-    })
+    Ok(FrfFile::response(inputs, outputs, freq, cube(|f| &f.re), cube(|f| &f.im)))
 }
 
 #[cfg(test)]

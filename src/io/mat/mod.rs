@@ -211,17 +211,15 @@ mod tests {
             (0..ny).map(|o| (0..nu).map(|i| (0..nf).map(|k| f(o, i, k)).collect()).collect()).collect()
         };
         FrfFile {
-            inputs: vec!["up".into(), "valves.us".into(), "w".into()],
-            outputs: vec!["sensors.pp".into(), "ps".into()],
-            freq_hz: (0..nf).map(|k| (k + 1) as f64 * 0.1).collect(),
-            re: cube(&|o, i, k| (1 + o + 2 * i + 4 * k) as f64 / 3.0),
-            im: cube(&|_, _, k| -((k + 1) as f64) / 7.0),
             std: Some(cube(&|o, i, k| 0.01 * (o + i + k + 1) as f64)),
             coherence: Some(cube(&|o, i, k| 1.0 / (o + i + k + 1) as f64)),
-            dof: None,
-            confidence: None,
-            input_level: None,
-            operating_point: Default::default(),
+            ..FrfFile::response(
+                vec!["up".into(), "valves.us".into(), "w".into()],
+                vec!["sensors.pp".into(), "ps".into()],
+                (0..nf).map(|k| (k + 1) as f64 * 0.1).collect(),
+                cube(&|o, i, k| (1 + o + 2 * i + 4 * k) as f64 / 3.0),
+                cube(&|_, _, k| -((k + 1) as f64) / 7.0),
+            )
         }
     }
 

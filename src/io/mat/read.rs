@@ -25,7 +25,7 @@
 //! Each zlib stream is read to its end, so its Adler-32 checksum is checked. MAT-files carry
 //! no other checksum.
 
-use super::super::experiment::{Clock, ExperimentSource, Timing, check_rate, no_column, snap_rate};
+use super::super::experiment::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
 use crate::error::{Error, Result};
 use flate2::read::ZlibDecoder;
 use std::fs::File;
@@ -493,11 +493,8 @@ impl ExperimentSource for MatSource {
         &self.names
     }
 
-    fn column_index(&self, name: &str) -> Result<usize> {
-        if let Some(i) = self.names.iter().position(|n| n == name) {
-            return Ok(i);
-        }
-        let note = match self.skipped.iter().find(|(n, _)| n == name) {
+    fn missing_note(&self, name: &str) -> String {
+        match self.skipped.iter().find(|(n, _)| n == name) {
             Some((_, why)) => format!("; '{name}' is not a signal: {why}"),
             None if self.time.is_some_and(|t| self.vars[t].name == name) => {
                 format!("; '{name}' is the time vector")
@@ -506,8 +503,7 @@ impl ExperimentSource for MatSource {
                 format!("; '{name}' is a matrix: name its columns as '{name}.1' …")
             }
             None => String::new(),
-        };
-        Err(no_column(&self.path, name, &self.names, &note))
+        }
     }
 
     fn stream(

@@ -185,12 +185,10 @@ fn field_time(v: &Value, field: &str) -> Option<i64> {
         x = x.get(part)?;
     }
     if let Some(s) = x.as_f64().filter(|_| x.is_number()) {
-        let ns = (s * 1e9).round();
-        return (ns.is_finite() && ns.abs() < 9.2e18).then_some(ns as i64);
+        return leaves::seconds_ns(s);
     }
-    let sec = x.get("sec").or_else(|| x.get("secs"))?.as_i64()?;
-    let nsec = x.get("nanosec").or_else(|| x.get("nsec")).or_else(|| x.get("nsecs"))?.as_i64()?;
-    sec.checked_mul(1_000_000_000)?.checked_add(nsec)
+    let part = |names: &[&str]| names.iter().find_map(|n| x.get(n)).and_then(Value::as_i64);
+    leaves::stamp_ns(part(&leaves::SECONDS)?, part(&leaves::NANOSECONDS)?)
 }
 
 /// An error in a message whose number in its channel is not known where it is found (a worker
@@ -1532,11 +1530,8 @@ impl ExperimentSource for McapSource {
     fn names(&self) -> &[String] {
         &self.names
     }
-    fn column_index(&self, name: &str) -> Result<usize> {
-        self.names.iter().position(|n| n == name).ok_or_else(|| {
-            let skipped: String = self.skipped().iter().map(|s| format!("; {s}")).collect();
-            super::experiment::no_column(&self.path, name, &self.names, &skipped)
-        })
+    fn missing_note(&self, _name: &str) -> String {
+        self.skipped().iter().map(|s| format!("; {s}")).collect()
     }
     fn stream(
         &mut self,

@@ -91,6 +91,12 @@ fuzz seconds="60":
             -max_total_time={{seconds}} -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 -artifact_prefix=fuzz/artifacts/$t/ || exit 1; \
     done
 
+# The fit's never-panic property (issue 36) over CASES random lightly damped structures with
+# noise, orders 2-40, relative degrees 0-2 and 100-2000 lines (the test command runs 24 cases
+# of 100-600 lines)
+fit-proptest cases="500":
+    PROPTEST_CASES={{cases}} cargo test --release --lib fit::tests::never_panics -- --nocapture
+
 # Rewrite the committed seed corpus fuzz/corpus from the fixtures (the MAT-file seeds are
 # scipy's, written by `just fixtures`)
 fuzz-seeds:

@@ -205,3 +205,82 @@ fn values_frequencies_and_weights_out_of_range_are_refused_not_a_panic() {
     t.cmd("fit edge.json --order 2 -o x.json").success();
     t.cmd("fit edge.json --order 2 --weighting uniform --weight 0:1=1e50 -o x2.json").success();
 }
+
+/// A measured-like accelerance table (issue 36): one force, three outputs, modes 5.3, 7.1 and
+/// 8.7 Hz (ζ 0.8–1.5 %), 267 lines 2–15 Hz, each output `0.1·s²·Σ φ_k/(s² + 2ζωs + ω²)`, with
+/// complex noise of `noise` times the mean magnitude (a fixed pseudo-random sequence).
+fn accelerance_table(noise: f64) -> String {
+    let modes = [(5.3, 0.012), (7.1, 0.008), (8.7, 0.015)];
+    let phi = [[0.9, 0.3, 0.28], [0.72, -0.45, -0.35], [0.27, 0.35, -0.7]];
+    let freq: Vec<f64> = (0..267).map(|k| 2.0 + 13.0 * k as f64 / 266.0).collect();
+    let h = |o: usize, f: f64| -> C64 {
+        let s = C64::new(0.0, std::f64::consts::TAU * f);
+        let sum: C64 = modes
+            .iter()
+            .zip(&phi[o])
+            .map(|(&(fk, z), &p)| {
+                let w = std::f64::consts::TAU * fk;
+                p * s * s / (s * s + 2.0 * z * w * s + w * w)
+            })
+            .sum();
+        0.1 * sum
+    };
+    let mean = freq.iter().flat_map(|&f| (0..3).map(move |o| h(o, f).norm())).sum::<f64>() / (3.0 * 267.0);
+    // a Weyl sequence through a Box–Muller transform: deterministic, no RNG crate needed
+    let mut k = 0u64;
+    let mut gauss = || {
+        k += 1;
+        let u1 = ((k as f64 * 0.618_033_988_749_894_9) % 1.0).max(1e-12);
+        let u2 = (k as f64 * 0.414_213_562_373_095) % 1.0;
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let mut out =
+        String::from("freq_hz,a0/force.re,a0/force.im,a1/force.re,a1/force.im,a2/force.re,a2/force.im\n");
+    for &f in &freq {
+        out.push_str(&f.to_string());
+        for o in 0..3 {
+            let v = h(o, f) + C64::new(gauss(), gauss()) * (noise * mean);
+            out.push_str(&format!(",{},{}", v.re, v.im));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn a_measured_structure_never_panics_and_gets_a_verdict_and_model_zeros() {
+    // issue 36: orders 12–24 with the default relative degree panicked ("SVD of a matrix with a
+    // non-finite entry", exit 70), order 24+ indexed out of range, and the zeros of high
+    // orders were listed at exactly 0 + 0j
+    let mut t = Test::new();
+    t.write("acc.csv", accelerance_table(0.01));
+    for (order, rho) in [(6, 2), (12, 1), (16, 2), (24, 1), (24, 0), (30, 0), (30, 2)] {
+        let d = t
+            .cmd(&format!("fit acc.csv --order {order} --relative-degree {rho} -o m{order}-{rho}.json"))
+            .run();
+        assert_eq!(d.out.status.code(), Some(0), "order {order}, ρ {rho}: {}", d.stderr());
+        let m = d.json(&format!("m{order}-{rho}.json"));
+        valid(&schema("model@1.json"), &m, "fitted model");
+        assert!(m["fit"]["verdict"]["grade"].is_string(), "{}", m["fit"]);
+        for e in m["fit"]["elements"].as_array().unwrap() {
+            let exact_zero =
+                e["zeros"].as_array().unwrap().iter().filter(|z| z["re"] == 0.0 && z["im"] == 0.0).count();
+            assert_eq!(exact_zero, 0, "order {order}: {}", e["zeros"]);
+        }
+    }
+    // the default relative degree (1) is wrong for an accelerance: graded, with a suggestion
+    let d = t.cmd("fit acc.csv --order 6 -o wrong.json").success();
+    let v = &d.json("wrong.json")["fit"]["verdict"];
+    assert_ne!(v["grade"], "good", "{v}");
+    assert_eq!(v["suggestion"]["relative_degree"], 0, "{v}");
+    assert!(d.stderr().contains("relative degree 0 fits better"), "{}", d.stderr());
+    // at relative degree 0 the three modes come back
+    let d = t.cmd("fit acc.csv --order 6 --relative-degree 0 -o right.json").success();
+    let m = d.json("right.json");
+    let mut f: Vec<f64> =
+        m["fit"]["modes"].as_array().unwrap().iter().map(|m| m["f_hz"].as_f64().unwrap()).collect();
+    f.sort_by(f64::total_cmp);
+    for (g, w) in f.iter().zip([5.3, 7.1, 8.7]) {
+        assert!((g - w).abs() < 2e-3 * w, "{f:?}");
+    }
+}

@@ -16,6 +16,7 @@
 //! constraint `Σ_k r_k q_k^m = 0` for `m = 0 … ρ−2` on the coefficients.
 
 use crate::C64;
+use crate::error::{Error, Result};
 use crate::lti::Domain;
 use crate::numerics::linalg::svd_real;
 use nalgebra::{DMatrix, DVector};
@@ -212,13 +213,21 @@ pub struct Factor {
 }
 
 impl Factor {
-    /// Factor `a` (columns ≥ 1, finite entries).
+    /// Factor `a` (columns ≥ 1).
     ///
-    /// # Panics
-    /// If `a` has a non-finite entry or no column (the callers check both).
-    pub fn new(mut a: DMatrix<f64>, top_b: f64) -> Factor {
+    /// # Errors
+    /// `a` has no column or a non-finite entry (a basis function overflows: a pole on or next
+    /// to a line, or a pole at infinity), or the SVD does not converge.
+    pub fn new(mut a: DMatrix<f64>, top_b: f64) -> Result<Factor> {
         let n = a.ncols();
-        assert!(n > 0, "a least-squares matrix has a column");
+        if n == 0 {
+            return Err(Error::numerical("a least-squares problem without unknowns"));
+        }
+        if !top_b.is_finite() || a.iter().any(|v| !v.is_finite()) {
+            return Err(Error::numerical(
+                "a basis function overflows at a line (a pole on the frequency axis or at infinity)",
+            ));
+        }
         let top = a.iter().fold(top_b.abs(), |m, v| m.max(v.abs()));
         let k = if top > 0.0 && top.is_finite() { 2f64.powi(-(top.log2().round() as i32)) } else { 1.0 };
         if k != 1.0 {
@@ -234,10 +243,10 @@ impl Factor {
             a.column_mut(j).unscale_mut(*s);
         }
         let qr = a.qr();
-        let svd = svd_real(&qr.r()).expect("finite least-squares matrix");
+        let svd = svd_real(&qr.r())?;
         let tol = 1e-13 * svd.s.first().copied().unwrap_or(0.0);
         let rank = svd.s.iter().filter(|&&s| s > tol).count();
-        Factor { k, scale, qr, svd, rank }
+        Ok(Factor { k, scale, qr, svd, rank })
     }
 
     /// `x = A⁺ b` (minimum norm in the scaled variables).
@@ -292,35 +301,41 @@ impl Factor {
 /// Least squares `min ‖A x − b‖₂` through [`Factor`]: `x` and the condition number of the
 /// scaled matrix.
 ///
-/// # Panics
-/// If `a` has a non-finite entry or no column (the callers check both).
-pub fn lstsq(a: DMatrix<f64>, b: &DVector<f64>) -> (DVector<f64>, f64) {
+/// # Errors
+/// A non-finite entry in `a` or `b` (see [`Factor::new`]).
+pub fn lstsq(a: DMatrix<f64>, b: &DVector<f64>) -> Result<(DVector<f64>, f64)> {
     if a.ncols() == 0 {
-        return (DVector::zeros(0), 1.0);
+        return Ok((DVector::zeros(0), 1.0));
+    }
+    if b.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical("a least-squares right-hand side has a non-finite entry"));
     }
     let top_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let f = Factor::new(a, top_b);
-    (f.solve(b), f.condition())
+    let f = Factor::new(a, top_b)?;
+    Ok((f.solve(b), f.condition()))
 }
 
-/// An orthonormal basis of the null space of `g` (columns), from its full SVD; the identity
-/// when `g` has no rows.
+/// An orthonormal basis `Z` of the null space of `g` (columns) and the Moore–Penrose
+/// pseudo-inverse `G⁺` (singular values below `1e-13·σ₁` dropped), from one full SVD; the
+/// identity and an empty `G⁺` when `g` has no rows.
 ///
-/// # Panics
-/// If `g` has a non-finite entry.
-pub fn null_space(g: &DMatrix<f64>) -> DMatrix<f64> {
+/// # Errors
+/// A non-finite entry in `g` (a pole at infinity).
+pub fn null_space(g: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
     let n = g.ncols();
     if g.nrows() == 0 {
-        return DMatrix::identity(n, n);
+        return Ok((DMatrix::identity(n, n), DMatrix::zeros(n, 0)));
     }
-    let svd = svd_real(g).expect("finite constraint matrix");
+    let svd = svd_real(g)?;
     let smax = svd.s.first().copied().unwrap_or(0.0);
     let rank = svd.s.iter().filter(|&&s| s > 1e-13 * smax).count();
-    let cols: Vec<DVector<f64>> = (rank..n).map(|k| svd.vt.row(k).transpose()).collect();
-    if cols.is_empty() {
-        return DMatrix::zeros(n, 0);
+    let mut pinv = DMatrix::zeros(n, g.nrows());
+    for k in 0..rank {
+        pinv += svd.vt.row(k).transpose() * svd.u.column(k).transpose() / svd.s[k];
     }
-    DMatrix::from_columns(&cols)
+    let cols: Vec<DVector<f64>> = (rank..n).map(|k| svd.vt.row(k).transpose()).collect();
+    let z = if cols.is_empty() { DMatrix::zeros(n, 0) } else { DMatrix::from_columns(&cols) };
+    Ok((z, pinv))
 }
 
 /// Real-stacked weighted basis matrix `[Re(wΦ); Im(wΦ)]` (2L × n, plus a constant column
@@ -351,8 +366,9 @@ fn weighted_system(poles: &PoleSet, data: ElementData, with_d: bool) -> (DMatrix
 pub(super) struct Solved {
     /// Weighted basis `A` (2L × n, plus the constant column when `ρ = 0`).
     pub a: DMatrix<f64>,
-    /// Null-space basis `Z` of the moment constraints (`ρ ≥ 2`), else `None` (`Z = I`).
-    pub z: Option<DMatrix<f64>>,
+    /// Null-space basis `Z` of the moment constraints `G` and their pseudo-inverse `G⁺`
+    /// (`ρ ≥ 2`), else `None` (`Z = I`).
+    pub z: Option<(DMatrix<f64>, DMatrix<f64>)>,
     /// The factorisation of `A·Z`.
     pub factor: Factor,
     /// The coefficients `c = Z·y` (order `n`, then `d` when `ρ = 0`).
@@ -362,34 +378,37 @@ pub(super) struct Solved {
 }
 
 /// Solve one element's residue problem (see [`fit_element`]).
-pub(super) fn solve_element(poles: &PoleSet, rho: usize, data: ElementData) -> Solved {
+pub(super) fn solve_element(poles: &PoleSet, rho: usize, data: ElementData) -> Result<Solved> {
     let with_d = rho == 0;
     let (a, b) = weighted_system(poles, data, with_d);
-    let z = (rho >= 2).then(|| null_space(&poles.moment_constraints(rho)));
+    let z = if rho >= 2 { Some(null_space(&poles.moment_constraints(rho))?) } else { None };
     let az = match &z {
-        Some(z) => &a * z,
+        Some((z, _)) => &a * z,
         None => a.clone(),
     };
     let top_b = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let factor = Factor::new(az.clone(), top_b);
+    let factor = Factor::new(az.clone(), top_b)?;
     let y = factor.solve(&b);
     let residual = &b - &az * &y;
     let coef = match &z {
-        Some(z) => z * &y,
+        Some((z, _)) => z * &y,
         None => y,
     };
-    Solved { a, z, factor, coef, residual }
+    Ok(Solved { a, z, factor, coef, residual })
 }
 
 /// The residue step: with the poles fixed, the weighted least-squares coefficients of one
 /// element under the relative-degree constraints (solved in the constraints' null space).
-pub fn fit_element(poles: &PoleSet, rho: usize, data: ElementData) -> LinearFit {
-    let Solved { factor, coef, residual, .. } = solve_element(poles, rho, data);
+///
+/// # Errors
+/// A basis function that overflows at a line (see [`Factor::new`]).
+pub fn fit_element(poles: &PoleSet, rho: usize, data: ElementData) -> Result<LinearFit> {
+    let Solved { factor, coef, residual, .. } = solve_element(poles, rho, data)?;
     let mut coef: Vec<f64> = coef.iter().copied().collect();
     if rho != 0 {
         coef.push(0.0);
     }
-    LinearFit { coef, residual: residual.iter().copied().collect(), condition: factor.condition() }
+    Ok(LinearFit { coef, residual: residual.iter().copied().collect(), condition: factor.condition() })
 }
 
 /// One Sanathanan–Koerner step in the partial-fraction basis (the pole identification of
@@ -399,7 +418,11 @@ pub fn fit_element(poles: &PoleSet, rho: usize, data: ElementData) -> LinearFit 
 /// fast implementation of the vector fitting method", IEEE MWCL 18(6), 2008), and return the
 /// zeros of `σ = 1 + Σ c̃_k φ_k` (the next poles), `max_l |σ(p_l) − 1|` (the convergence
 /// measure) and the condition number of the stacked system.
-pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (PoleSet, f64, f64) {
+///
+/// # Errors
+/// A basis function that overflows at a line (see [`Factor::new`]), or a relocation whose
+/// eigenvalues do not converge.
+pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> Result<(PoleSet, f64, f64)> {
     let n = poles.order();
     let me = n + usize::from(with_d);
     let mut rows: Vec<DMatrix<f64>> = Vec::new();
@@ -435,14 +458,14 @@ pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (Pole
         a.view_mut((at, 0), (m.nrows(), n)).copy_from(m);
         at += m.nrows();
     }
-    let (ct, cond) = lstsq(a, &DVector::from_vec(rhs));
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical(
+            "a basis function overflows at a line (a pole on the frequency axis or at infinity)",
+        ));
+    }
+    let (ct, cond) = lstsq(a, &DVector::from_vec(rhs))?;
     let (sa, sb) = poles.sigma_realisation();
-    let Ok(relocated) =
-        crate::numerics::linalg::eigenvalues(&(sa - sb * ct.transpose()), "the pole relocation")
-    else {
-        // no convergence (never seen): keep the poles, report the step as not converged
-        return (poles.clone(), f64::NAN, cond);
-    };
+    let relocated = crate::numerics::linalg::eigenvalues(&(sa - sb * ct.transpose()), "the pole relocation")?;
     let next = PoleSet::from_eigenvalues(&relocated);
     let mut dev: f64 = 0.0;
     let mut phi = Vec::with_capacity(n);
@@ -453,7 +476,7 @@ pub fn sk_step(poles: &PoleSet, with_d: bool, elements: &[ElementData]) -> (Pole
             dev = dev.max(s.norm());
         }
     }
-    (next, dev, cond)
+    Ok((next, dev, cond))
 }
 
 #[cfg(test)]
@@ -487,7 +510,7 @@ mod tests {
     fn moment_constraints_give_relative_degree() {
         // with Σ r q^0 = 0 the sum Σ r/(p − q) decays as p^-2
         let poles = PoleSet { real: vec![-1.0, -4.0], pairs: vec![C64::new(-1.0, 3.0)] };
-        let z = null_space(&poles.moment_constraints(2));
+        let (z, _) = null_space(&poles.moment_constraints(2)).unwrap();
         assert_eq!(z.ncols(), 3);
         let coef: Vec<f64> = (&z * DVector::from_vec(vec![1.0, -2.0, 0.5])).iter().copied().collect();
         let mut phi = Vec::new();
@@ -513,7 +536,7 @@ mod tests {
     fn lstsq_handles_rank_deficiency() {
         let a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
         let b = DVector::from_vec(vec![2.0, 4.0, 6.0]);
-        let (x, cond) = lstsq(a, &b);
+        let (x, cond) = lstsq(a, &b).unwrap();
         assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
         assert!(cond > 1e12);
     }

@@ -45,6 +45,9 @@ pub(super) struct Problem<'a> {
     pub values: Vec<Vec<C64>>,
     /// Per element: the weights.
     weights: Vec<Vec<f64>>,
+    /// Per element: the band factors over the element's rms magnitude (an absolute error of
+    /// every element brought to one scale): the weights of the second start.
+    normalised: Vec<Vec<f64>>,
 }
 
 impl<'a> Problem<'a> {
@@ -126,6 +129,7 @@ impl<'a> Problem<'a> {
             .collect();
         let mut values: Vec<Vec<C64>> = Vec::with_capacity(ny * nu);
         let mut weights: Vec<Vec<f64>> = Vec::with_capacity(ny * nu);
+        let mut normalised: Vec<Vec<f64>> = Vec::with_capacity(ny * nu);
         let h_max = used
             .iter()
             .flat_map(|&l| (0..ny).flat_map(move |o| (0..nu).map(move |i| (o, i, l))))
@@ -159,6 +163,14 @@ impl<'a> Problem<'a> {
                     };
                     w.push(base * band_factor[l]);
                 }
+                // rms by a scaled sum (no overflow for |H| up to the fit's range)
+                let top = h.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let rms = if top > 0.0 {
+                    top * (h.iter().map(|v| (v.norm() / top).powi(2)).sum::<f64>() / nl as f64).sqrt()
+                } else {
+                    1.0
+                };
+                normalised.push(used.iter().map(|&l| band_factor[l] / rms).collect());
                 values.push(h);
                 weights.push(w);
             }
@@ -180,6 +192,7 @@ impl<'a> Problem<'a> {
             points,
             values,
             weights,
+            normalised,
         })
     }
 
@@ -191,16 +204,33 @@ impl<'a> Problem<'a> {
             .map(|(v, w)| ElementData { points: &self.points, values: v, weights: w })
             .collect()
     }
+
+    /// The elements' data with the weights of the second start: every element's absolute error
+    /// over its rms magnitude.
+    pub fn normalised_elements(&self) -> Vec<ElementData<'_>> {
+        self.values
+            .iter()
+            .zip(&self.normalised)
+            .map(|(v, w)| ElementData { points: &self.points, values: v, weights: w })
+            .collect()
+    }
 }
 
-/// The weighted cost `V` of the best residues for `poles`.
+/// The weighted cost `V` of the best residues for `poles` (infinite where a basis function
+/// overflows at a line).
 pub(super) fn cost_of(p: &PoleSet, rho: usize, elements: &[ElementData]) -> f64 {
-    elements.iter().map(|e| fit_element(p, rho, *e).residual.iter().map(|r| r * r).sum::<f64>()).sum()
+    elements
+        .iter()
+        .map(|e| match fit_element(p, rho, *e) {
+            Ok(f) => f.residual.iter().map(|r| r * r).sum::<f64>(),
+            Err(_) => f64::INFINITY,
+        })
+        .sum()
 }
 
 /// What stages 1–2 found.
 pub(super) struct Sk {
-    /// The poles (sorted, stabilised when asked).
+    /// The poles (sorted, stabilised when asked): of the iterates, the one of least cost.
     pub poles: PoleSet,
     /// Largest condition number of the SK systems.
     pub condition: f64,
@@ -208,50 +238,90 @@ pub(super) struct Sk {
     pub iterations: usize,
     /// `max|σ − 1| < 1e-10` reached.
     pub converged: bool,
-    /// The cost `V` after SK.
+    /// The cost `V` of `poles`.
     pub cost: f64,
 }
 
-/// Levy (first pass) and SK iterations in the partial-fraction basis.
+/// Levy (first pass) and SK iterations in the partial-fraction basis, from the starting poles
+/// spread over the band. The cost `V` (with `cost_elements`' weights) of every iterate is
+/// evaluated and the least-cost one kept: with noisy data the SK iterates need not converge,
+/// and the last one need not be the best (Gustavsen, IEEE Trans. Power Delivery 21(3), 2006,
+/// §II; Pintelon & Schoukens 2012, §9.8). An iteration that fails (a relocated pole on a line,
+/// lost to infinity) ends the iterations with the best iterate so far; a failing first step is
+/// an error.
 pub(super) fn sanathanan_koerner(
     problem: &Problem,
     elements: &[ElementData],
+    cost_elements: &[ElementData],
     warnings: &mut Vec<String>,
 ) -> Result<Sk> {
     let (n, rho, opts) = (problem.n, problem.rho, problem.opts);
     let mut poles = starting_poles(n, problem.w_lo, problem.w_hi, opts.domain, problem.scale);
+    let mut best = (cost_of(&poles, rho, cost_elements), poles.clone(), 0usize);
     let mut condition_sk: f64 = 0.0;
     let mut sk_iterations = 0;
     let mut sk_converged = false;
     let mut reflected = 0;
+    let mut stopped = None;
     for _ in 0..opts.sk_iterations.max(1) {
-        let (mut next, dev, cond) = sk_step(&poles, rho == 0, elements);
+        let step = sk_step(&poles, rho == 0, elements).and_then(|(next, dev, cond)| {
+            if next.order() == n {
+                Ok((next, dev, cond))
+            } else {
+                Err(Error::numerical(format!("the relocation lost poles ({} of {n} left)", next.order())))
+            }
+        });
+        let (mut next, dev, cond) = match step {
+            Ok(s) => s,
+            Err(e) if sk_iterations == 0 => {
+                return Err(Error::numerical(format!(
+                    "order {n}: the first Sanathanan–Koerner step failed ({}); the data do not support order {n}",
+                    e.message()
+                )));
+            }
+            Err(e) => {
+                stopped = Some(e);
+                break;
+            }
+        };
         condition_sk = condition_sk.max(cond);
         sk_iterations += 1;
-        if next.order() != n {
-            return Err(Error::numerical(format!(
-                "SK iteration {sk_iterations} lost poles ({} of {n}); the data do not support order {n}",
-                next.order()
-            )));
-        }
         reflected = if opts.stable { next.stabilize(opts.domain) } else { 0 };
         poles = next;
+        let cost = cost_of(&poles, rho, cost_elements);
+        if cost < best.0 {
+            best = (cost, poles.clone(), sk_iterations);
+        }
         if dev < 1e-10 {
             sk_converged = true;
             break;
         }
     }
-    if !sk_converged {
+    if let Some(e) = stopped {
         warnings.push(format!(
-            "SK iterations did not converge in {sk_iterations} steps; the LM refinement starts from the last poles"
+            "SK iteration {} failed ({}); the LM refinement starts from iteration {}'s poles",
+            sk_iterations + 1,
+            e.message(),
+            best.2
+        ));
+    } else if !sk_converged {
+        warnings.push(format!(
+            "SK iterations did not converge in {sk_iterations} steps; the LM refinement starts from the poles of least cost (iteration {})",
+            best.2
         ));
     }
-    if reflected > 0 {
+    if reflected > 0 && best.2 == sk_iterations {
         warnings.push(format!(
             "{reflected} unstable pole(s) were reflected into the stable region in the last SK iteration"
         ));
     }
-    let cost = cost_of(&poles, rho, elements);
+    if !best.0.is_finite() {
+        return Err(Error::numerical(format!(
+            "order {n}: no Sanathanan–Koerner iterate has finite cost (every one has a pole on a line); \
+             the data do not support order {n}"
+        )));
+    }
+    let (cost, poles, _) = best;
     Ok(Sk { poles, condition: condition_sk, iterations: sk_iterations, converged: sk_converged, cost })
 }
 

@@ -14,7 +14,7 @@
 //! output only).
 //!
 //! The poles are parametrised so that they stay in the stable region when asked:
-//! continuous (scaled) real poles `q = −e^θ`, pairs by `ω_n = e^{θ₁}` and damping
+//! continuous (scaled) real poles `q = −(e^θ + ε)`, pairs by `ω_n = e^{θ₁} + ε` and damping
 //! `ζ = ε + (1 − ε)/(1 + e^{−θ₂}) ∈ (ε, 1)`; discrete real poles `q = (1 − ε) tanh θ`, pairs
 //! `ρ = (1 − ε)/(1 + e^{−θ₁})`, `arg q = π/(1 + e^{−θ₂})`, with the margin `ε = 1e-12`. Without the constraint,
 //! `q = sinh θ`, `ζ = tanh θ₂` and `ρ = e^{θ₁}`. A pair stays a pair (it cannot split into two
@@ -22,7 +22,7 @@
 
 use super::basis::{ElementData, PoleSet, Solved, fit_element, solve_element};
 use crate::C64;
-use crate::numerics::linalg::svd_real;
+use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
@@ -69,7 +69,7 @@ impl Parametrisation {
         let mut t = Vec::with_capacity(poles.order());
         for &q in &poles.real {
             t.push(match (self.discrete, self.stable) {
-                (false, true) => (-q).max(1e-300).ln(),
+                (false, true) => (-q - MARGIN).max(1e-300).ln(),
                 (true, true) => (q / (1.0 - MARGIN)).clamp(-1.0 + 1e-15, 1.0 - 1e-15).atanh(),
                 (_, false) => q.asinh(),
             });
@@ -82,7 +82,7 @@ impl Parametrisation {
             } else {
                 let wn = q.norm();
                 let zeta = -q.re / wn;
-                t.push(wn.ln());
+                t.push((wn - MARGIN).max(1e-300).ln());
                 t.push(if self.stable {
                     logit((zeta - MARGIN) / (1.0 - MARGIN))
                 } else {
@@ -101,7 +101,7 @@ impl Parametrisation {
         let mut out = Vec::with_capacity(t.len());
         for (i, (&x, &q)) in re.iter().zip(&poles.real).enumerate() {
             let dq = match (self.discrete, self.stable) {
-                (false, true) => q,
+                (false, true) => -x.exp(),
                 (true, true) => (1.0 - MARGIN) * (1.0 - x.tanh().powi(2)),
                 (_, false) => x.cosh(),
             };
@@ -114,7 +114,7 @@ impl Parametrisation {
                 let drho = if self.stable { (1.0 - MARGIN) * s0 * (1.0 - s0) } else { q.norm() };
                 (q / q.norm() * drho, C64::new(0.0, PI * s1 * (1.0 - s1)) * q)
             } else {
-                let wn = c[0].exp();
+                let wn = c[0].exp() + MARGIN;
                 let (zeta, dzeta) = if self.stable {
                     let s1 = logistic(c[1]);
                     (MARGIN + (1.0 - MARGIN) * s1, (1.0 - MARGIN) * s1 * (1.0 - s1))
@@ -123,7 +123,8 @@ impl Parametrisation {
                 };
                 let root = (1.0 - zeta * zeta).max(0.0).sqrt();
                 let dim = if root > 0.0 { -zeta / root } else { 0.0 };
-                (q, C64::new(-wn, wn * dim) * dzeta)
+                // ∂q/∂θ₁ = q·e^{θ₁}/ω_n
+                (q * (c[0].exp() / wn), C64::new(-wn, wn * dim) * dzeta)
             };
             out.push(Move { col, pair: true, q, dq: d0 });
             out.push(Move { col, pair: true, q, dq: d1 });
@@ -137,7 +138,7 @@ impl Parametrisation {
         let real = re
             .iter()
             .map(|&x| match (self.discrete, self.stable) {
-                (false, true) => -x.exp(),
+                (false, true) => -(x.exp() + MARGIN),
                 (true, true) => (1.0 - MARGIN) * x.tanh(),
                 (_, false) => x.sinh(),
             })
@@ -149,7 +150,7 @@ impl Parametrisation {
                     let rho = if self.stable { (1.0 - MARGIN) * logistic(c[0]) } else { c[0].exp() };
                     C64::from_polar(rho, PI * logistic(c[1]))
                 } else {
-                    let wn = c[0].exp();
+                    let wn = c[0].exp() + MARGIN;
                     let zeta =
                         if self.stable { MARGIN + (1.0 - MARGIN) * logistic(c[1]) } else { c[1].tanh() };
                     C64::new(-zeta * wn, wn * (1.0 - zeta * zeta).max(0.0).sqrt())
@@ -161,8 +162,16 @@ impl Parametrisation {
 }
 
 /// The stacked weighted residual of all elements for the poles of `θ`.
-pub fn residual(par: &Parametrisation, t: &[f64], rho: usize, elements: &[ElementData]) -> DVector<f64> {
-    evaluate(par, t, rho, elements).0
+///
+/// # Errors
+/// A pole of `θ` whose basis function overflows at a line.
+pub fn residual(
+    par: &Parametrisation,
+    t: &[f64],
+    rho: usize,
+    elements: &[ElementData],
+) -> Result<DVector<f64>> {
+    Ok(evaluate(par, t, rho, elements)?.0)
 }
 
 /// The residual and every element's solved residue problem (what [`jacobian_at`] needs).
@@ -171,12 +180,13 @@ fn evaluate(
     t: &[f64],
     rho: usize,
     elements: &[ElementData],
-) -> (DVector<f64>, Vec<Solved>) {
+) -> Result<(DVector<f64>, Vec<Solved>)> {
     let poles = par.poles(t);
-    let solved: Vec<Solved> = elements.iter().map(|e| solve_element(&poles, rho, *e)).collect();
+    let solved: Vec<Solved> =
+        elements.iter().map(|e| solve_element(&poles, rho, *e)).collect::<Result<_>>()?;
     let rows = solved.iter().map(|s| s.residual.len()).sum();
     let r = DVector::from_iterator(rows, solved.iter().flat_map(|s| s.residual.iter().copied()));
-    (r, solved)
+    Ok((r, solved))
 }
 
 /// Outcome of the refinement.
@@ -194,24 +204,27 @@ pub struct Refined {
 
 /// Central-difference Jacobian of [`residual`] with respect to `θ` (the check of
 /// [`jacobian`]).
+///
+/// # Errors
+/// As [`residual`], at `θ` or a neighbour.
 pub fn jacobian_differences(
     par: &Parametrisation,
     t: &[f64],
     rho: usize,
     elements: &[ElementData],
-) -> DMatrix<f64> {
-    let mut j = DMatrix::zeros(residual(par, t, rho, elements).len(), t.len());
+) -> Result<DMatrix<f64>> {
+    let mut j = DMatrix::zeros(residual(par, t, rho, elements)?.len(), t.len());
     let mut tp = t.to_vec();
     for i in 0..t.len() {
         let h = 1e-6 * t[i].abs().max(1.0);
         tp[i] = t[i] + h;
-        let rp = residual(par, &tp, rho, elements);
+        let rp = residual(par, &tp, rho, elements)?;
         tp[i] = t[i] - h;
-        let rm = residual(par, &tp, rho, elements);
+        let rm = residual(par, &tp, rho, elements)?;
         tp[i] = t[i];
         j.set_column(i, &((rp - rm) / (2.0 * h)));
     }
-    j
+    Ok(j)
 }
 
 /// The Jacobian of [`residual`] with respect to `θ`, analytic: for every element the
@@ -226,9 +239,17 @@ pub fn jacobian_differences(
 /// derivative, and the one through `Z` with `∂Z = −G⁺·∂G·Z` (the derivative of
 /// `(I − G⁺G)·Z`, `G` of full row rank) keeps the formula closed:
 /// `∂M·y = ∂A·c − A·G⁺·∂G·c` and `∂Mᵀr = Zᵀ(∂Aᵀr − ∂Gᵀ·G⁺ᵀAᵀr)` with `c = Z·y`.
-pub fn jacobian(par: &Parametrisation, t: &[f64], rho: usize, elements: &[ElementData]) -> DMatrix<f64> {
-    let (_, solved) = evaluate(par, t, rho, elements);
-    jacobian_at(par, t, rho, elements, &solved)
+///
+/// # Errors
+/// As [`residual`].
+pub fn jacobian(
+    par: &Parametrisation,
+    t: &[f64],
+    rho: usize,
+    elements: &[ElementData],
+) -> Result<DMatrix<f64>> {
+    let (_, solved) = evaluate(par, t, rho, elements)?;
+    Ok(jacobian_at(par, t, rho, elements, &solved))
 }
 
 /// [`jacobian`] from the solved residue problems at `θ`.
@@ -239,14 +260,13 @@ fn jacobian_at(
     elements: &[ElementData],
     solved: &[Solved],
 ) -> DMatrix<f64> {
-    let poles = par.poles(t);
     let moves = par.moves(t);
     let np = t.len();
     let rows = solved.iter().map(|s| s.residual.len()).sum();
     let mut j = DMatrix::zeros(rows, np);
     let mut at = 0;
     for (data, s) in elements.iter().zip(solved) {
-        let block = element_jacobian(&poles, &moves, rho, *data, s);
+        let block = element_jacobian(&moves, rho, *data, s);
         j.view_mut((at, 0), (block.nrows(), np)).copy_from(&block);
         at += block.nrows();
     }
@@ -254,25 +274,14 @@ fn jacobian_at(
 }
 
 /// One element's block of [`jacobian`].
-fn element_jacobian(
-    poles: &PoleSet,
-    moves: &[Move],
-    rho: usize,
-    data: ElementData,
-    s: &Solved,
-) -> DMatrix<f64> {
+fn element_jacobian(moves: &[Move], rho: usize, data: ElementData, s: &Solved) -> DMatrix<f64> {
     let l = data.points.len();
     let np = moves.len();
     let ncol = s.a.ncols();
     let (c, r) = (&s.coef, &s.residual);
     // the moment constraints' pseudo-inverse and G⁺ᵀAᵀr (ρ ≥ 2)
-    let constraints = s.z.as_ref().map(|_| {
-        let g = poles.moment_constraints(rho);
-        let pinv = pseudo_inverse(&g);
-        let h = pinv.tr_mul(&s.a.tr_mul(r));
-        (pinv, h)
-    });
-    let m = s.z.as_ref().map_or(ncol, |z| z.ncols());
+    let constraints = s.z.as_ref().map(|(z, pinv)| (z, pinv, pinv.tr_mul(&s.a.tr_mul(r))));
+    let m = s.z.as_ref().map_or(ncol, |(z, _)| z.ncols());
     let mut v = DMatrix::zeros(2 * l, np);
     let mut w = DMatrix::zeros(m, np);
     let mut datr = DVector::zeros(ncol);
@@ -297,8 +306,8 @@ fn element_jacobian(
                 datr[mv.col] += d.re * r[i] + d.im * r[l + i];
             }
         }
-        match (&s.z, &constraints) {
-            (Some(z), Some((pinv, h))) => {
+        match &constraints {
+            Some((z, pinv, h)) => {
                 // ∂G (rows m = 0 … ρ−2): ∂(q^m) = m·q^{m−1}·∂q at the moved columns
                 let rows = rho - 1;
                 let mut dgc = DVector::zeros(rows);
@@ -311,7 +320,7 @@ fn element_jacobian(
                         datr[mv.col + 1] -= g1 * h[mm];
                     }
                 }
-                let adz = &s.a * (pinv * dgc);
+                let adz = &s.a * (*pinv * dgc);
                 for i in 0..2 * l {
                     v[(i, k)] -= adz[i];
                 }
@@ -323,20 +332,6 @@ fn element_jacobian(
     s.factor.residual_derivative(&v, &w)
 }
 
-/// Moore–Penrose pseudo-inverse of a (small) matrix from its SVD, singular values below
-/// `1e-13·σ₁` dropped.
-fn pseudo_inverse(g: &DMatrix<f64>) -> DMatrix<f64> {
-    let svd = svd_real(g).expect("finite constraint matrix");
-    let smax = svd.s.first().copied().unwrap_or(0.0);
-    let mut out = DMatrix::zeros(g.ncols(), g.nrows());
-    for (k, &sk) in svd.s.iter().enumerate() {
-        if sk > 1e-13 * smax {
-            out += svd.vt.row(k).transpose() * svd.u.column(k).transpose() / sk;
-        }
-    }
-    out
-}
-
 /// Minimise the variable-projection cost from `start` (at most `max_iter` accepted steps).
 pub fn refine(
     par: &Parametrisation,
@@ -346,7 +341,9 @@ pub fn refine(
     max_iter: usize,
 ) -> Refined {
     let mut t = start.to_vec();
-    let (mut r, solved) = evaluate(par, &t, rho, elements);
+    let Ok((mut r, solved)) = evaluate(par, &t, rho, elements) else {
+        return Refined { theta: t, cost_start: f64::INFINITY, cost: f64::INFINITY, iterations: 0 };
+    };
     let cost_start = r.norm_squared();
     let mut cost = cost_start;
     let np = t.len();
@@ -383,7 +380,12 @@ pub fn refine(
             break;
         }
         let tn: Vec<f64> = t.iter().zip(h.iter()).map(|(x, d)| x + d).collect();
-        let (rn, solved) = evaluate(par, &tn, rho, elements);
+        // a step whose poles make a basis function overflow at a line is rejected like one that
+        // raises the cost
+        let (rn, solved) = match evaluate(par, &tn, rho, elements) {
+            Ok(e) => e,
+            Err(_) => (DVector::from_element(1, f64::INFINITY), Vec::new()),
+        };
         let cn = rn.norm_squared();
         let mut damped = h.clone();
         for i in 0..np {
@@ -436,12 +438,15 @@ pub(super) struct Polished {
 
 /// Stage 3 of the fit: Levenberg–Marquardt on the variable-projection cost from the SK poles,
 /// kept only when it lowers the cost.
+///
+/// # Errors
+/// The residue problem of the kept poles fails (a basis function overflowing at a line).
 pub(super) fn polish(
     problem: &super::init::Problem,
     elements: &[ElementData],
     sk: &super::init::Sk,
     warnings: &mut Vec<String>,
-) -> Polished {
+) -> Result<Polished> {
     let (opts, rho) = (problem.opts, problem.rho);
     let par = Parametrisation {
         discrete: matches!(opts.domain, crate::lti::Domain::Discrete { .. }),
@@ -452,7 +457,19 @@ pub(super) fn polish(
     let theta = if refined.cost <= sk.cost { refined.theta.clone() } else { par.to_theta(&sk.poles) };
     // the pole order stays that of θ (sorted after SK), so modes and parameters correspond
     let poles = par.poles(&theta);
-    let fits: Vec<super::basis::LinearFit> = elements.iter().map(|e| fit_element(&poles, rho, *e)).collect();
+    let fits: Vec<super::basis::LinearFit> = elements
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            fit_element(&poles, rho, *e).map_err(|err| {
+                let (o, i) = (k / problem.nu, k % problem.nu);
+                err.context(format!(
+                    "order {}, element {} ← {}",
+                    problem.n, problem.frf.outputs[o], problem.frf.inputs[i]
+                ))
+            })
+        })
+        .collect::<Result<_>>()?;
     let cost: f64 = fits.iter().map(|f| f.residual.iter().map(|r| r * r).sum::<f64>()).sum();
     let condition_residues = fits.iter().map(|f| f.condition).fold(0.0, f64::max);
     if condition_residues > 1e12 {
@@ -461,7 +478,7 @@ pub(super) fn polish(
              poles nearly coincide; lower the order"
         ));
     }
-    Polished { par, theta, poles, fits, cost, condition_residues, iterations: refined.iterations }
+    Ok(Polished { par, theta, poles, fits, cost, condition_residues, iterations: refined.iterations })
 }
 
 #[cfg(test)]
@@ -569,10 +586,10 @@ mod tests {
                 let par = Parametrisation { discrete, stable, n_real: 1 };
                 let t = par.to_theta(&start);
                 for rho in 0..4 {
-                    let r = residual(&par, &t, rho, &data);
+                    let r = residual(&par, &t, rho, &data).unwrap();
                     assert!(r.norm() > 0.1, "the residual is not small: {}", r.norm());
-                    let ja = jacobian(&par, &t, rho, &data);
-                    let jd = jacobian_differences(&par, &t, rho, &data);
+                    let ja = jacobian(&par, &t, rho, &data).unwrap();
+                    let jd = jacobian_differences(&par, &t, rho, &data).unwrap();
                     let scale = jd.amax();
                     let err = (&ja - &jd).amax();
                     assert!(

@@ -210,6 +210,75 @@ pub struct ModeTest {
     pub residue_singular_values: Vec<f64>,
 }
 
+/// How well a fitted model follows the data, in three grades.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Grade {
+    /// The model follows the data to the noise (with `std`) or to a few per cent.
+    Good,
+    /// Visible model error.
+    Fair,
+    /// The model does not follow the data: the fit failed at this order or relative degree.
+    Poor,
+}
+
+/// Thresholds of [`FitVerdict`]: `2V/ν` over its error-free value with `std` weighting
+/// (good ≤ 2, poor > 10), and the median relative error `|Ĥ − H|/|H|` otherwise (good ≤ 5 %,
+/// poor > 20 %). The median, not the rms: at the antiresonances of a lightly damped structure
+/// the data are mostly noise, so even the true system has a large rms relative error there.
+pub const VERDICT_THRESHOLDS: [(f64, f64); 2] = [(2.0, 10.0), (0.05, 0.2)];
+
+/// The fit's verdict: the grade, the number it is read from and its thresholds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitVerdict {
+    /// `good`, `fair` or `poor`.
+    pub grade: Grade,
+    /// What `value` is: `normalised-cost-ratio` (`2V/ν` over its error-free value; std
+    /// weighting) or `median-relative-error` (every other weighting).
+    pub criterion: String,
+    /// The number graded.
+    pub value: f64,
+    /// At or below: good.
+    pub good_below: f64,
+    /// Above: poor.
+    pub poor_above: f64,
+    /// The median over elements and fitted lines of `|Ĥ − H|/|H|`.
+    pub median_rel: f64,
+    /// When the grade is not good: the order and relative degree that did best among those
+    /// tried (the order + 2 and + 4, and relative degree 0), if one did better.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub suggestion: Option<OrderSuggestion>,
+}
+
+/// An order and relative degree that fit better (see [`FitVerdict::suggestion`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrderSuggestion {
+    /// The order.
+    pub order: usize,
+    /// The relative degree.
+    pub relative_degree: usize,
+    /// Its verdict's value (same criterion).
+    pub value: f64,
+    /// Its grade.
+    pub grade: Grade,
+}
+
+impl FitVerdict {
+    /// Grade `value` by the criterion's thresholds ([`VERDICT_THRESHOLDS`]).
+    pub fn grade_of(std_weighted: bool, value: f64) -> Grade {
+        let (good, poor) = VERDICT_THRESHOLDS[usize::from(!std_weighted)];
+        if value <= good {
+            Grade::Good
+        } else if value <= poor || value.is_nan() {
+            Grade::Fair
+        } else {
+            Grade::Poor
+        }
+    }
+}
+
 /// How a model was fitted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum FitMethod {
@@ -271,6 +340,10 @@ pub struct FitReport {
     pub modes: Vec<ModeTest>,
     /// Per-element fit quality and zeros, `[output][input]` order.
     pub elements: Vec<ElementFit>,
+    /// The verdict: good, fair or poor, with an order suggestion when not good (absent in
+    /// files written before it was added).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<FitVerdict>,
     /// Warnings (also printed by the CLI).
     pub warnings: Vec<String>,
 }
@@ -359,11 +432,95 @@ pub fn residual(frf: &Frf, model: &StateSpace) -> Result<Frf> {
 /// a discrete model, std weighting without (or with zero) std, an FRF that is zero at every
 /// fitted line, SK losing poles, and a realisation that fails.
 pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
+    let mut fit = fit_once(frf, opts)?;
+    let Some(verdict) = fit.report.verdict.as_mut() else { return Ok(fit) };
+    if verdict.grade == Grade::Good {
+        return Ok(fit);
+    }
+    // an order suggestion: the simplest of the neighbouring structures with the best grade
+    // (or, at an equal grade, a value at most half the fit's)
+    let (n, rho) = (opts.order, opts.relative_degree);
+    let mut candidates = Vec::new();
+    for order in [n, n + 2, n + 4] {
+        for r in [rho, 0] {
+            if (order, r) != (n, rho) && !candidates.contains(&(order, r)) {
+                candidates.push((order, r));
+            }
+        }
+    }
+    let std_weighted = fit.report.weighting == Weighting::Std;
+    let mut best: Option<OrderSuggestion> = None;
+    for (order, relative_degree) in candidates {
+        let trial = FitOptions { order, relative_degree, ..opts.clone() };
+        let Ok(other) = fit_once(frf, &trial) else { continue };
+        let Some(v) = other.report.verdict else { continue };
+        let beats = |s: &OrderSuggestion| {
+            (v.grade as u8) < (s.grade as u8) || (v.grade == s.grade && v.value <= 0.5 * s.value)
+        };
+        let current =
+            OrderSuggestion { order: n, relative_degree: rho, value: verdict.value, grade: verdict.grade };
+        if beats(best.as_ref().unwrap_or(&current)) {
+            best = Some(OrderSuggestion {
+                order,
+                relative_degree,
+                value: v.value,
+                grade: FitVerdict::grade_of(std_weighted, v.value),
+            });
+        }
+    }
+    if let Some(s) = &best {
+        fit.report.warnings.push(format!(
+            "order {} with relative degree {} fits better ({}: {} {:.4}, against {:.4})",
+            s.order,
+            s.relative_degree,
+            match s.grade {
+                Grade::Good => "good",
+                Grade::Fair => "fair",
+                Grade::Poor => "poor",
+            },
+            verdict.criterion,
+            s.value,
+            verdict.value
+        ));
+    }
+    verdict.suggestion = best;
+    Ok(fit)
+}
+
+/// [`fit_frf`] at one order and relative degree, without the order suggestion.
+fn fit_once(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
     let problem = init::Problem::new(frf, opts)?;
     let elements = problem.elements();
     let mut warnings = Vec::new();
-    let sk = init::sanathanan_koerner(&problem, &elements, &mut warnings)?;
-    let refined = lm::polish(&problem, &elements, &sk, &mut warnings);
+    let mut sk = init::sanathanan_koerner(&problem, &elements, &elements, &mut warnings)?;
+    let mut refined = lm::polish(&problem, &elements, &sk, &mut warnings)?;
+    // Second start. With noisy data and a relative or 1/σ weighting, the SK iterates can wander
+    // (noisy lines of small magnitude, antiresonances, dominate the linearised problem) and the
+    // refinement then ends in a poor local minimum. SK with every element's absolute error
+    // (resonances dominate, where the noise is relatively small) finds the modes; the
+    // refinement from its poles, of the same cost V, is kept when it ends lower
+    // (Pintelon & Schoukens 2012, §9.8: the starting values decide which minimum is found).
+    if !sk.converged && problem.weighting != Weighting::Uniform {
+        let normalised = problem.normalised_elements();
+        let mut second_warnings = Vec::new();
+        let second = init::sanathanan_koerner(&problem, &normalised, &elements, &mut second_warnings)
+            .and_then(|sk2| Ok((lm::polish(&problem, &elements, &sk2, &mut second_warnings)?, sk2)));
+        if let Ok((refined2, sk2)) = second
+            && refined2.cost < refined.cost
+        {
+            second_warnings.retain(|w| !w.starts_with("SK iterations did not converge"));
+            second_warnings.push(format!(
+                "the SK iterations in the {} weighting did not converge; the model starts from SK poles \
+                 fitted to every element's absolute error instead (cost V {:.4e} against {:.4e})",
+                problem.weighting.name(),
+                refined2.cost,
+                refined.cost
+            ));
+            warnings = second_warnings;
+            sk = sk2;
+            refined = refined2;
+        }
+    }
     let realised = realise::realise(&problem, &refined)?;
     report::report(&problem, &elements, &sk, &refined, realised, warnings)
 }

@@ -11,12 +11,13 @@ use nalgebra::DMatrix;
 
 /// The realised model with the modes it came from.
 pub(super) struct Realised {
-    /// One pole per real pole and per pair (upper half plane), unscaled.
+    /// One pole per real pole and per pair (upper half plane), unscaled: the real poles first.
     pub mode_pole: Vec<C64>,
+    /// How many of `mode_pole` are real poles (the rest are pairs, even where a pair's
+    /// imaginary part has become 0: a double real pole).
+    pub n_real: usize,
     /// The residue matrix of each mode.
     pub residues: Vec<DMatrix<C64>>,
-    /// The feed-through.
-    pub d: DMatrix<f64>,
     /// The minimal realisation.
     pub model: StateSpace,
     /// The transfer function of a SISO fit.
@@ -43,10 +44,11 @@ pub(super) fn realise(problem: &Problem, p: &Polished) -> Result<Realised> {
         .collect();
     let d = DMatrix::from_fn(ny, nu, |o, i| fits[o * nu + i].coef[n]);
 
-    let model = gilbert(&mode_pole, &residues, &d, opts.rank_tol, opts.domain, problem.frf)?;
+    let n_real = poles.real.len();
+    let model = gilbert(&mode_pole, n_real, &residues, &d, opts.rank_tol, opts.domain, problem.frf)?;
     let transfer_function =
-        (ny == 1 && nu == 1).then(|| siso_rational(&mode_pole, &residues, d[(0, 0)], n, rho));
-    Ok(Realised { mode_pole, residues, d, model, transfer_function })
+        (ny == 1 && nu == 1).then(|| siso_rational(&mode_pole, n_real, &residues, d[(0, 0)], n, rho));
+    Ok(Realised { mode_pole, n_real, residues, model, transfer_function })
 }
 
 /// `U_r, σ_r, V_rᴴ` of the singular values above `tol·σ₁` (largest first) of a residue matrix.
@@ -65,9 +67,10 @@ pub(super) fn singular_values(m: &DMatrix<C64>) -> Result<Vec<f64>> {
 /// `R = U Σ Vᴴ` truncated to the singular values above `tol·σ₁`, a real pole contributes
 /// `ẋ = q x + Σ^{½}Vᵀu`, `y = UΣ^{½}x`; a pair the real form of the complex states,
 /// `A = [[αI, −βI], [βI, αI]]`, `B = [Re B_c; Im B_c]`, `C = [2 Re C_c, −2 Im C_c]` with
-/// `B_c = Σ^{½}Vᴴ`, `C_c = UΣ^{½}`.
+/// `B_c = Σ^{½}Vᴴ`, `C_c = UΣ^{½}`. The first `n_real` poles are real, the rest pairs.
 pub(super) fn gilbert(
     poles: &[C64],
+    n_real: usize,
     residues: &[DMatrix<C64>],
     d: &DMatrix<f64>,
     tol: f64,
@@ -76,8 +79,8 @@ pub(super) fn gilbert(
 ) -> Result<StateSpace> {
     let (ny, nu) = (d.nrows(), d.ncols());
     let mut blocks: Vec<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> = Vec::new();
-    for (q, r) in poles.iter().zip(residues) {
-        if q.im == 0.0 {
+    for (k, (q, r)) in poles.iter().zip(residues).enumerate() {
+        if k < n_real {
             // a real pole has a real residue matrix: real SVD factors
             let svd = crate::numerics::linalg::svd_real(&r.map(|v| v.re))?;
             let smax = svd.s.first().copied().unwrap_or(0.0);
@@ -127,23 +130,32 @@ pub(super) fn gilbert(
     StateSpace::new(a, b, c, d.clone(), domain, frf.inputs.clone(), frf.outputs.clone())
 }
 
-/// Numerator of element `(o, i)`: `Σ_k r_k Π_{l≠k}(p − q_l) + d·Π(p − q_l)` over all poles
+/// Every pole of the modes, conjugates included: `q` for a real pole (the first `n_real`),
+/// `q, q̄` for a pair.
+pub(super) fn all_poles(mode_pole: &[C64], n_real: usize) -> Vec<C64> {
+    mode_pole
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &q)| if k < n_real { vec![q] } else { vec![q, q.conj()] })
+        .collect()
+}
+
+/// Numerator of a SISO fit: `Σ_k r_k Π_{l≠k}(p − q_l) + d·Π(p − q_l)` over all poles
 /// (conjugates included), real coefficients of degree `n − ρ` (higher ones are zero by the
 /// constraints and dropped).
-pub(super) fn numerator(
+fn numerator(
     poles: &[C64],
+    n_real: usize,
     residues: &[DMatrix<C64>],
     d: f64,
-    o: usize,
-    i: usize,
     n: usize,
     rho: usize,
 ) -> Vec<f64> {
     let mut terms: Vec<(C64, C64)> = Vec::new(); // (pole, residue)
-    for (q, r) in poles.iter().zip(residues) {
-        terms.push((*q, r[(o, i)]));
-        if q.im > 0.0 {
-            terms.push((q.conj(), r[(o, i)].conj()));
+    for (k, (q, r)) in poles.iter().zip(residues).enumerate() {
+        terms.push((*q, r[(0, 0)]));
+        if k >= n_real {
+            terms.push((q.conj(), r[(0, 0)].conj()));
         }
     }
     let all: Vec<C64> = terms.iter().map(|t| t.0).collect();
@@ -157,16 +169,15 @@ pub(super) fn numerator(
     num[num.len() - keep..].iter().map(|c| c.re).collect()
 }
 
-pub(super) fn siso_rational(
+fn siso_rational(
     poles: &[C64],
+    n_real: usize,
     residues: &[DMatrix<C64>],
     d: f64,
     n: usize,
     rho: usize,
 ) -> Rational {
-    let all: Vec<C64> =
-        poles.iter().flat_map(|&q| if q.im > 0.0 { vec![q, q.conj()] } else { vec![q] }).collect();
-    let den: Vec<f64> = poly::from_roots(&all).iter().map(|c| c.re).collect();
-    let num = numerator(poles, residues, d, 0, 0, n, rho);
+    let den: Vec<f64> = poly::from_roots(&all_poles(poles, n_real)).iter().map(|c| c.re).collect();
+    let num = numerator(poles, n_real, residues, d, n, rho);
     Rational { num, den }
 }

@@ -5,14 +5,14 @@
 use super::basis::ElementData;
 use super::init::{Problem, Sk, cost_of};
 use super::lm::{self, Polished};
-use super::realise::{Realised, numerator, singular_values};
+use super::realise::{Realised, all_poles, singular_values};
 use super::{
-    Complex, ElementFit, Fit, FitMethod, FitReport, ModeTest, Weighting, ZERO_AT_INFINITY, element_errors,
-    pole_info,
+    Complex, ElementFit, Fit, FitMethod, FitReport, FitVerdict, Grade, ModeTest, Weighting, ZERO_AT_INFINITY,
+    element_errors, pole_info,
 };
 use crate::C64;
 use crate::error::Result;
-use crate::lti::{Domain, poly};
+use crate::lti::Domain;
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 use std::f64::consts::TAU;
 
@@ -30,7 +30,7 @@ pub(super) fn report(
     let values = &problem.values;
     let Polished { par, theta, poles, cost, condition_residues, .. } = polished;
     let (par, theta, poles, cost, condition_residues) = (*par, theta, poles, *cost, *condition_residues);
-    let Realised { mode_pole, residues, model, transfer_function, d } = realised;
+    let Realised { mode_pole, n_real, residues, model, transfer_function, .. } = realised;
     let n_modes = mode_pole.len();
     let cost_of = |p: &crate::fit::basis::PoleSet| cost_of(p, rho, elements);
     let dof = 2 * nl * ny * nu - n_params; // > 0, checked above
@@ -49,8 +49,11 @@ pub(super) fn report(
     // covariance of θ from the variable-projection Jacobian at the optimum,
     // Cov θ = s²(JᵀJ)⁻¹ with s² = V/ν (Golub & Pereyra 1973, §6; Pintelon & Schoukens §9.4)
     let theta_cov = {
-        let j = lm::jacobian(&par, theta, rho, elements);
-        (j.tr_mul(&j)).try_inverse().filter(|_| dof > 0).map(|m| m * (cost / dof as f64))
+        lm::jacobian(&par, theta, rho, elements)
+            .ok()
+            .and_then(|j| j.tr_mul(&j).try_inverse())
+            .filter(|_| dof > 0)
+            .map(|m| m * (cost / dof as f64))
     };
     let mode_std = |k: usize| -> Option<(f64, f64)> {
         let cov = theta_cov.as_ref()?;
@@ -177,15 +180,21 @@ pub(super) fn report(
     // per-element errors of the realised model over the fitted lines, and zeros
     let response = model.frequency_response(freq)?;
     let mut element_fits = Vec::with_capacity(ny * nu);
+    let mut relative: Vec<f64> = Vec::with_capacity(nl * ny * nu);
     for o in 0..ny {
         for i in 0..nu {
             let m: Vec<C64> = response.iter().map(|g| g[(o, i)]).collect();
+            relative.extend(
+                m.iter()
+                    .zip(&values[o * nu + i])
+                    .filter(|(_, h)| h.norm() > 0.0)
+                    .map(|(g, h)| (g - h).norm() / h.norm()),
+            );
             let (rms_rel, max_rel, rms_db, max_db, rms_deg, max_deg) =
                 element_errors(&m, &values[o * nu + i]);
-            let num = numerator(&mode_pole, &residues, d[(o, i)], o, i, n, rho);
-            let zeros = poly::roots(&num)
+            let zeros = model
+                .element_zeros(o, i, scale, ZERO_AT_INFINITY)?
                 .into_iter()
-                .filter(|z| z.norm() <= ZERO_AT_INFINITY * scale)
                 .map(|z| Complex { re: z.re, im: z.im })
                 .collect();
             element_fits.push(ElementFit {
@@ -201,8 +210,11 @@ pub(super) fn report(
             });
         }
     }
-    let all_poles: Vec<C64> =
-        mode_pole.iter().flat_map(|&q| if q.im > 0.0 { vec![q, q.conj()] } else { vec![q] }).collect();
+    let all_poles = all_poles(&mode_pole, n_real);
+    let verdict = verdict(weighting, normalised_cost, expected_normalised_cost, &mut relative);
+    if verdict.grade != Grade::Good {
+        warnings.push(verdict_warning(&verdict));
+    }
     let report = FitReport {
         method: FitMethod::SkLm,
         order: n,
@@ -227,7 +239,62 @@ pub(super) fn report(
         poles: all_poles.iter().map(|&q| pole_info(q, opts.domain)).collect(),
         modes,
         elements: element_fits,
+        verdict: Some(verdict),
         warnings,
     };
     Ok(Fit { model, transfer_function, report })
+}
+
+/// The verdict of a fit ([`FitVerdict`]): `2V/ν` over its error-free value with std weighting,
+/// else the median relative error (`relative` is reordered).
+pub(super) fn verdict(
+    weighting: Weighting,
+    normalised_cost: f64,
+    expected: Option<f64>,
+    relative: &mut [f64],
+) -> FitVerdict {
+    let median_rel = if relative.is_empty() {
+        0.0
+    } else {
+        let mid = relative.len() / 2;
+        let (_, m, _) = relative.select_nth_unstable_by(mid, f64::total_cmp);
+        *m
+    };
+    let std_weighted = weighting == Weighting::Std;
+    let (criterion, value) = if std_weighted {
+        ("normalised-cost-ratio", normalised_cost / expected.unwrap_or(1.0))
+    } else {
+        ("median-relative-error", median_rel)
+    };
+    let (good_below, poor_above) = super::VERDICT_THRESHOLDS[usize::from(!std_weighted)];
+    FitVerdict {
+        grade: FitVerdict::grade_of(std_weighted, value),
+        criterion: criterion.to_string(),
+        value,
+        good_below,
+        poor_above,
+        median_rel,
+        suggestion: None,
+    }
+}
+
+/// The warning of a verdict that is not good.
+pub(super) fn verdict_warning(v: &FitVerdict) -> String {
+    let what = if v.criterion == "normalised-cost-ratio" {
+        format!(
+            "2V/ν is {:.3} times its error-free value (good ≤ {}, poor > {})",
+            v.value, v.good_below, v.poor_above
+        )
+    } else {
+        format!(
+            "the median relative error is {:.1} % (good ≤ {} %, poor > {} %)",
+            100.0 * v.value,
+            100.0 * v.good_below,
+            100.0 * v.poor_above
+        )
+    };
+    match v.grade {
+        Grade::Poor => format!("the fit failed: the model does not follow the data; {what}"),
+        _ => format!("the model error is visible: {what}"),
+    }
 }

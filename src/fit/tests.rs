@@ -254,3 +254,213 @@ fn noisy_mimo_estimate_suggests_and_gives_the_minimal_realisation() {
         assert!((g - w).abs() < 1e-4, "{g} vs {w}");
     }
 }
+
+/// A lightly damped structure, one force in, three outputs: `H_o(s) = k_o·Π(s − z)/D(s)` with the
+/// modes `(f, ζ)` as `D`'s roots and every output's own zeros (conjugate pairs given by one
+/// member) — poles and zeros known exactly.
+fn structure(freq: &[f64], modes: &[(f64, f64)], zeros: &[Vec<C64>], gains: &[f64]) -> Frf {
+    let poles: Vec<C64> = modes
+        .iter()
+        .flat_map(|&(f, z)| {
+            let w = std::f64::consts::TAU * f;
+            let q = C64::new(-z * w, w * (1.0 - z * z).sqrt());
+            [q, q.conj()]
+        })
+        .collect();
+    let mut resp = Vec::new();
+    for (zo, k) in zeros.iter().zip(gains) {
+        let all: Vec<C64> =
+            zo.iter().flat_map(|&z| if z.im != 0.0 { vec![z, z.conj()] } else { vec![z] }).collect();
+        for &f in freq {
+            let s = C64::new(0.0, std::f64::consts::TAU * f);
+            let num: C64 = all.iter().map(|z| s - z).product();
+            let den: C64 = poles.iter().map(|q| s - q).product();
+            resp.push(k * num / den);
+        }
+    }
+    Frf::new(default_names("force", 1), default_names("a", zeros.len()), freq.to_vec(), resp).unwrap()
+}
+
+fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64).collect()
+}
+
+/// Sorted for comparison: by imaginary part, then real part; the upper half plane only.
+fn upper(z: &[C64]) -> Vec<C64> {
+    let mut v: Vec<C64> = z.iter().copied().filter(|z| z.im >= 0.0).collect();
+    v.sort_by(|a, b| a.im.total_cmp(&b.im).then(a.re.total_cmp(&b.re)));
+    v
+}
+
+#[test]
+fn structural_zeros_come_from_the_model_and_equal_the_analytic_ones() {
+    // three modes 5.3, 7.1, 8.7 Hz (ζ 0.8–1.5 %), outputs with antiresonances between them
+    // (relative degree 0: three pairs of zeros; relative degree 2: two pairs), 267 lines 2–15 Hz
+    let freq = linspace(2.0, 15.0, 267);
+    let modes = [(5.3, 0.012), (7.1, 0.008), (8.7, 0.015)];
+    let w = |f: f64, z: f64| {
+        let w = std::f64::consts::TAU * f;
+        C64::new(-z * w, w * (1.0 - z * z).sqrt())
+    };
+    for (rho, zeros) in [
+        (
+            0,
+            vec![
+                vec![w(6.2, 0.01), w(8.0, 0.02), w(12.0, 0.03)],
+                vec![w(3.0, 0.05), w(6.5, 0.01), w(9.5, 0.02)],
+            ],
+        ),
+        (2, vec![vec![w(6.2, 0.01), w(8.0, 0.02)], vec![C64::new(-20.0, 0.0), C64::new(35.0, 0.0)]]),
+    ] {
+        let frf = structure(&freq, &modes, &zeros, &[0.1, -0.07]);
+        let mut opts = FitOptions::new(6, Domain::Continuous);
+        opts.relative_degree = rho;
+        let fit = fit_frf(&frf, &opts).unwrap();
+        let verdict = fit.report.verdict.as_ref().unwrap();
+        assert_eq!(verdict.grade, Grade::Good, "{verdict:?}");
+        assert!(verdict.median_rel < 1e-9, "{verdict:?}");
+        for (e, want) in fit.report.elements.iter().zip(&zeros) {
+            let got: Vec<C64> = e.zeros.iter().map(|z| C64::new(z.re, z.im)).collect();
+            let want: Vec<C64> =
+                want.iter().flat_map(|&z| if z.im != 0.0 { vec![z, z.conj()] } else { vec![z] }).collect();
+            assert_eq!(got.len(), want.len(), "ρ = {rho}: {got:?} vs {want:?}");
+            for (g, t) in upper(&got).iter().zip(&upper(&want)) {
+                assert!((g - t).norm() < 1e-8 * t.norm(), "ρ = {rho}: zero {g} vs {t}");
+            }
+        }
+    }
+}
+
+#[test]
+fn an_accelerance_with_a_double_zero_at_dc_reports_it_at_dc() {
+    // H = s²·Σ r_k/(s² + 2ζωs + ω²): two zeros at s = 0 (a double root: perturbed by ~√ε·ω₀),
+    // the others at the antiresonances, here computed from the numerator in rad/s
+    let freq = linspace(2.0, 15.0, 300);
+    let zeros =
+        vec![vec![C64::new(0.0, 0.0), C64::new(0.0, 0.0), C64::new(-0.2, 40.0), C64::new(-0.1, 60.0)]];
+    let frf = structure(&freq, &[(5.3, 0.012), (7.1, 0.008), (8.7, 0.015)], &zeros, &[0.1]);
+    let mut opts = FitOptions::new(6, Domain::Continuous);
+    opts.relative_degree = 0;
+    let fit = fit_frf(&frf, &opts).unwrap();
+    let z = &fit.report.elements[0].zeros;
+    assert_eq!(z.len(), 6, "{z:?}");
+    let scale = fit.report.frequency_scale_rad_s.unwrap();
+    let near_dc = z.iter().filter(|z| z.re.hypot(z.im) < 1e-6 * scale).count();
+    assert_eq!(near_dc, 2, "{z:?}");
+    let rest: Vec<C64> = z.iter().map(|z| C64::new(z.re, z.im)).filter(|z| z.norm() > 1.0).collect();
+    for (g, t) in upper(&rest).iter().zip(&upper(&[C64::new(-0.2, 40.0), C64::new(-0.1, 60.0)])) {
+        assert!((g - t).norm() < 1e-8 * t.norm(), "{g} vs {t}");
+    }
+}
+
+/// `H` plus complex Gaussian noise of `level` times the mean magnitude, seeded.
+fn with_noise(frf: &Frf, level: f64, seed: u64) -> Frf {
+    let mut rng = crate::rng::SeededRng::new(seed, crate::rng::Stream::Study(36));
+    let mean = frf.response.iter().map(|h| h.norm()).sum::<f64>() / frf.response.len() as f64;
+    let mut out = frf.clone();
+    for h in &mut out.response {
+        *h += C64::new(rng.normal(), rng.normal()) * (level * mean);
+    }
+    out
+}
+
+#[test]
+fn a_noisy_accelerance_fits_at_the_right_structure_and_the_wrong_one_is_graded_with_a_suggestion() {
+    // the measured-structure case of issue 36: 3 outputs, lightly damped modes, 1 % noise, no
+    // std. At relative degree 0 the relative-weighting SK iterations wander (the antiresonances
+    // are noise); the second start finds the modes. At the default relative degree 1 (wrong for
+    // an accelerance) the verdict says so and suggests relative degree 0.
+    let freq = linspace(2.0, 15.0, 267);
+    let w = |f: f64, z: f64| {
+        let w = std::f64::consts::TAU * f;
+        C64::new(-z * w, w * (1.0 - z * z).sqrt())
+    };
+    let dc = C64::new(0.0, 0.0);
+    let zeros = vec![
+        vec![dc, dc, w(6.2, 0.01), w(9.5, 0.02)],
+        vec![dc, dc, w(4.0, 0.03), w(7.9, 0.01)],
+        vec![dc, dc, w(6.0, 0.02), w(8.0, 0.02)],
+    ];
+    let modes = [(5.3, 0.012), (7.1, 0.008), (8.7, 0.015)];
+    let truth = structure(&freq, &modes, &zeros, &[0.1, 0.06, -0.08]);
+    let data = with_noise(&truth, 0.01, 7);
+    let mut opts = FitOptions::new(6, Domain::Continuous);
+    opts.relative_degree = 0;
+    let fit = fit_frf(&data, &opts).unwrap();
+    let mut got: Vec<(f64, f64)> = fit.report.modes.iter().map(|m| (m.f_hz, m.zeta)).collect();
+    got.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for ((f, z), (ft, zt)) in got.iter().zip(&modes) {
+        assert!((f - ft).abs() < 2e-3 * ft && (z - zt).abs() < 0.15 * zt, "{got:?}");
+    }
+    assert_ne!(fit.report.verdict.as_ref().unwrap().grade, Grade::Poor, "{:?}", fit.report.verdict);
+    opts.relative_degree = 1;
+    let wrong = fit_frf(&data, &opts).unwrap();
+    let v = wrong.report.verdict.as_ref().unwrap();
+    assert_ne!(v.grade, Grade::Good, "{v:?}");
+    let s = v.suggestion.as_ref().expect("a suggestion");
+    assert_eq!(s.relative_degree, 0, "{v:?}");
+    assert!(wrong.report.warnings.iter().any(|w| w.contains("fits better")), "{:?}", wrong.report.warnings);
+}
+
+mod never_panics {
+    //! Property: `fit_frf` on random lightly damped structures with noise, any order 2–40 and
+    //! relative degree 0–2, returns a model or an error — never a panic — and every model it
+    //! returns is finite and stable. The test command runs 24 cases of 100–600 lines;
+    //! `PROPTEST_CASES=N` runs N cases of 100–2000 lines (`just fit-proptest`).
+    use super::*;
+    use proptest::prelude::*;
+
+    fn long() -> Option<u32> {
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok())
+    }
+    fn cases() -> u32 {
+        long().unwrap_or(24)
+    }
+    fn max_lines() -> usize {
+        if long().is_some() { 2001 } else { 600 }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+        #[test]
+        fn random_structures_orders_and_line_sets(
+            modes in proptest::collection::vec((0.0f64..1.0, 0.001f64..0.2), 1..6),
+            outputs in 1usize..4,
+            lines in 100usize..max_lines(),
+            order in 2usize..41,
+            rho in 0usize..3,
+            noise in prop_oneof![Just(0.0), 1e-4f64..0.1],
+            seed in 0u64..1000,
+            log_spaced in any::<bool>(),
+        ) {
+            let (lo, hi) = (2.0f64, 15.0f64);
+            let freq: Vec<f64> = if log_spaced {
+                (0..lines).map(|k| lo * (hi / lo).powf(k as f64 / (lines - 1) as f64)).collect()
+            } else {
+                linspace(lo, hi, lines)
+            };
+            let modes: Vec<(f64, f64)> = modes.iter().map(|&(u, z)| (lo * (hi / lo).powf(u), z)).collect();
+            let mut rng = crate::rng::SeededRng::new(seed, crate::rng::Stream::Study(37));
+            let zeros: Vec<Vec<C64>> = (0..outputs)
+                .map(|_| {
+                    (0..modes.len().saturating_sub(1))
+                        .map(|_| {
+                            let w = std::f64::consts::TAU * (lo * (hi / lo).powf(rng.uniform()));
+                            C64::new(-0.02 * w, w)
+                        })
+                        .collect()
+                })
+                .collect();
+            let gains: Vec<f64> = (0..outputs).map(|_| rng.normal()).collect();
+            let truth = structure(&freq, &modes, &zeros, &gains);
+            let data = if noise > 0.0 { with_noise(&truth, noise, seed) } else { truth };
+            let mut opts = FitOptions::new(order, Domain::Continuous);
+            opts.relative_degree = rho;
+            if let Ok(fit) = fit_frf(&data, &opts) {
+                prop_assert!(fit.model.a.iter().chain(fit.model.b.iter()).chain(fit.model.c.iter()).all(|v| v.is_finite()));
+                prop_assert!(fit.model.is_stable(), "{:?}", fit.model.poles());
+                prop_assert!(fit.report.verdict.is_some());
+            }
+        }
+    }
+}

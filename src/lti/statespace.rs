@@ -103,6 +103,77 @@ impl StateSpace {
         Ok(self.c.map(|v| C64::new(v, 0.0)) * x + d)
     }
 
+    /// The finite zeros of element `(o, i)`, `g_oi(p) = c_o(pI − A)⁻¹b_i + d_oi`, by the SISO
+    /// case of the reduction of Emami-Naeini & Van Dooren ("Computation of zeros of linear
+    /// multivariable systems", Automatica 18(4), 1982, §3): in the scaled variable `p/σ`
+    /// (`σ` a frequency scale — a continuous model's band edge in rad/s, 1 for a discrete
+    /// model — that brings the poles near the unit circle), while the feed-through is zero (at
+    /// most `1e-8` of `‖b‖‖c‖`), a Householder reflection `H` with `Hb = βe_n` turns the system
+    /// pencil `[[A − λI, b], [c, d]]` into one whose determinant is `±β` times that of the
+    /// order-`n − 1` system `(A₁₁, a₁₂, c₁, c₂)`; once the feed-through is not zero the zeros
+    /// are the eigenvalues of `A − b·c/d`. This removes the infinite zeros exactly, where
+    /// eigenvalues of the whole pencil would leave them perturbed to `ε^{-1/k}` (a chain of `k`
+    /// infinite zeros). Zeros beyond `limit` (scaled units) are numerically at infinity and
+    /// left out. A pole the element does not see (a zero residue) appears as a zero that
+    /// cancels it, as in the numerator polynomial.
+    ///
+    /// # Errors
+    /// An element out of range, or an eigenvalue iteration that does not converge.
+    pub fn element_zeros(&self, o: usize, i: usize, sigma: f64, limit: f64) -> Result<Vec<C64>> {
+        if o >= self.n_outputs() || i >= self.n_inputs() {
+            return Err(Error::usage(format!(
+                "element {o}, {i} of a {}×{} model",
+                self.n_outputs(),
+                self.n_inputs()
+            )));
+        }
+        let mut a = &self.a / sigma;
+        let mut b = self.b.column(i).into_owned();
+        let mut c = self.c.row(o).transpose() / sigma;
+        let mut d = self.d[(o, i)];
+        loop {
+            let n = a.nrows();
+            let (nb, nc) = (b.norm(), c.norm());
+            if n == 0 || nb == 0.0 || nc == 0.0 {
+                // no state the element sees: no finite zero
+                return Ok(Vec::new());
+            }
+            if d.abs() > 1e-8 * nb * nc * a.norm().max(1.0) {
+                let m = &a - &b * c.transpose() / d;
+                let mut zeros: Vec<C64> =
+                    crate::numerics::linalg::eigenvalues(&m, "the zeros' reduced system")?
+                        .into_iter()
+                        .filter(|z| z.norm() <= limit)
+                        .map(|z| z * sigma)
+                        .collect();
+                zeros.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+                return Ok(zeros);
+            }
+            // Householder H = I − 2vvᵀ/vᵀv with Hb = βe_n
+            let beta = -b[n - 1].signum() * nb;
+            let mut v = b.clone();
+            v[n - 1] -= beta;
+            let vv = v.norm_squared();
+            if vv > 0.0 {
+                let w = &v * (2.0 / vv);
+                // A ← H A H, c ← H c
+                let av = &a * &v;
+                a -= &av * w.transpose();
+                let va = a.tr_mul(&v);
+                a -= &w * va.transpose();
+                let cv = c.dot(&v);
+                c -= &w * cv;
+            }
+            let a11 = a.view((0, 0), (n - 1, n - 1)).into_owned();
+            let a12 = a.view((0, n - 1), (n - 1, 1)).column(0).into_owned();
+            let c1 = c.rows(0, n - 1).into_owned();
+            d = c[n - 1];
+            a = a11;
+            b = a12;
+            c = c1;
+        }
+    }
+
     /// Frequency response at each frequency (Hz): `s = j2πf` or `z = e^{j2πf·dt}`.
     ///
     /// # Errors

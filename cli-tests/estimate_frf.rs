@@ -917,3 +917,75 @@ fn a_compressed_record_gives_the_estimate_of_the_plain_one_whatever_its_length()
         &["x.json"],
     );
 }
+
+#[test]
+fn one_period_transient_removal_needs_non_excited_bins_near_the_lines_and_says_what_it_did() {
+    // issue 36: one period from rest of G = 10/(s + 10), 1 Hz lines. A full grid (every bin
+    // 1–59 of 120 excited) has its non-excited bins only above the band, so removing the
+    // transient would extrapolate a polynomial tens of bins to the lines (it gave 8–13 % errors
+    // with std/|G| ≈ 1e-3 and a summary saying "indirect method"): refused, and the
+    // steady-state warning recommends more periods instead. An odd and a random-odd design
+    // have empty bins between the lines: the transient is removed to the noise.
+    let mut t = Test::new();
+    t.write(
+        "g.json",
+        r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"], "transfer_function": {"num": [10], "den": [1, 10]}}"#,
+    );
+    for (stem, lines) in
+        [("full", "bins:1:59"), ("odd", "bins:1:2:59"), ("rodd", "bins:1:2:59 --line-set random-odd")]
+    {
+        t.cmd(&format!("design-signal --fs 240 --period-samples 240 --periods 1 --lines {lines} -o {stem}"))
+            .success();
+        t.cmd(&format!(
+            "simulate --plant g.json --reference {stem}.csv --signal {stem}.json --start zero --noise 1e-5 --seed 4 --true-frf {stem}-true.json -o {stem}-exp.csv"
+        ))
+        .success();
+    }
+    let base =
+        |stem: &str| format!("estimate-frf {stem}-exp.csv --signal {stem}.json --inputs u --outputs y");
+    for extra in ["--method lpm", "--transient-periods 0 --transient-degree 1"] {
+        t.cmd(&format!("{} {extra} -o est.json", base("full"))).fails(
+            1,
+            &[
+                "full-exp.csv",
+                "the transient cannot be removed at",
+                "no non-excited bins near them",
+                "two or more periods",
+            ],
+            &["est.json"],
+        );
+    }
+    let d = t.cmd(&format!("{} --transient-periods 0 -o plain.json", base("full"))).success();
+    assert!(d.stderr().contains("not in steady state; measure two or more periods"), "{}", d.stderr());
+    assert!(!d.stderr().contains("--transient-degree"), "{}", d.stderr());
+    for stem in ["odd", "rodd"] {
+        let truth = element(&t.json(&format!("{stem}-true.json")), 0, 0);
+        let d = t.cmd(&format!("{} --transient-periods 0 -o plain.json", base(stem))).success();
+        assert!(
+            d.stderr().contains("not in steady state; remove the transient (--transient-degree 1)"),
+            "{}",
+            d.stderr()
+        );
+        let plain = element(&d.json("plain.json"), 0, 0);
+        let worst_plain =
+            plain.iter().zip(&truth).map(|(g, t)| (g - t).norm() / t.norm()).fold(0.0, f64::max);
+        assert!(worst_plain > 0.05, "{stem}: the transient biases the plain estimate: {worst_plain}");
+        let d = t.cmd(&format!("{} --method lpm -o lpm.json", base(stem))).success();
+        let err = d.stderr();
+        assert!(err.contains("with the transient removed at every line (a degree-2 polynomial"), "{err}");
+        assert!(
+            err.contains("1 line(s) at the edge of the band have non-excited bins on one side only"),
+            "{err}"
+        );
+        assert!(!err.contains("remove the transient (--transient-degree 1)"), "{err}");
+        let j = d.json("lpm.json");
+        let (g, std) = (element(&j, 0, 0), nums(&j["std"][0][0]));
+        let mut rel: Vec<f64> = g.iter().zip(&truth).map(|(g, t)| (g - t).norm() / t.norm()).collect();
+        // away from the band edge the error is within the reported std
+        for (l, ((g, tr), s)) in g.iter().zip(&truth).zip(&std).enumerate().skip(1) {
+            assert!((g - tr).norm() < 3.0 * s, "{stem}: line {l}: error {} vs std {s}", (g - tr).norm());
+        }
+        rel.sort_by(f64::total_cmp);
+        assert!(rel[rel.len() / 2] < 1e-3, "{stem}: median relative error {}", rel[rel.len() / 2]);
+    }
+}

@@ -117,6 +117,37 @@ fn noise_candidates(
     Ok(out)
 }
 
+/// Whether the transient can be removed by a polynomial of `degree` from the noise bins of `e`
+/// (every line's variance inflation at most [`periodic::MAX_TRANSIENT_INFLATION`]): the number
+/// of lines whose bins lie on one side only (the polynomial extrapolated by a bin or two, at a
+/// band edge), or why not, naming the lines.
+fn transient_removable(e: &PeriodSpectra, degree: usize, freq: &[f64]) -> std::result::Result<usize, String> {
+    let Some(geometry) = e.transient_geometry(degree) else {
+        return Err(format!(
+            "a transient polynomial of degree {degree} needs more than {} noise bins per line; {} were collected (raise the noise bins or lower the degree)",
+            degree + 1,
+            e.noise_bins()
+        ));
+    };
+    let bad: Vec<usize> = (0..geometry.len())
+        .filter(|&l| geometry[l].0.is_nan() || geometry[l].0 > periodic::MAX_TRANSIENT_INFLATION)
+        .collect();
+    if let (Some(&first), Some(&last)) = (bad.first(), bad.last()) {
+        let worst = bad.iter().map(|&l| geometry[l].0).fold(0.0, f64::max);
+        return Err(format!(
+            "the transient cannot be removed at {} of {} lines ({}–{} Hz): the design leaves no non-excited bins near them, \
+             so a degree-{degree} polynomial would be extrapolated to them (variance inflation up to {worst:.3e}, at most {} allowed); \
+             measure two or more periods and discard the first, or excite a design with non-excited bins between the lines (odd or random-odd)",
+            bad.len(),
+            geometry.len(),
+            show(freq[first]),
+            show(freq[last]),
+            periodic::MAX_TRANSIENT_INFLATION
+        ));
+    }
+    Ok(geometry.iter().filter(|g| g.1).count())
+}
+
 /// The transient check of one record (module doc of [`crate::frf::periodic`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct TransientCheck {
@@ -556,8 +587,18 @@ pub(super) fn estimate(
                         names[k], t.ratio
                     )
                 };
-                if t.failed() {
-                    notes.warn(format!("{msg}: the record is not in steady state; remove the transient (--transient-degree 1) or measure more periods"));
+                if t.failed() && p.transient_degree.is_none() {
+                    // recommend the removal only where the design supports it
+                    let advice = match transient_removable(&got.spectra, 1, &freq) {
+                        Ok(_) => "remove the transient (--transient-degree 1) or measure more periods".to_string(),
+                        Err(_) => "measure two or more periods and discard the first (the design leaves no non-excited bins near the lines to remove a transient from)".to_string(),
+                    };
+                    notes.warn(format!("{msg}: the record is not in steady state; {advice}"));
+                } else if t.failed() {
+                    notes.info(format!(
+                        "{msg}: removed at every line (transient degree {})",
+                        p.transient_degree.unwrap_or(0)
+                    ));
                 } else {
                     notes.info(msg);
                 }
@@ -599,6 +640,15 @@ pub(super) fn estimate(
     if let Some(deg) = p.transient_degree {
         if p.noise != NoiseEstimate::Bins {
             return Err(Error::usage("transient removal needs the noise bins").with_field("transient_degree"));
+        }
+        for (e, n) in exps.iter().zip(&names) {
+            match transient_removable(e, deg, &freq) {
+                Ok(0) => {}
+                Ok(k) => notes.warn(format!(
+                    "{n}: {k} line(s) at the edge of the band have non-excited bins on one side only: their transient is extrapolated by a degree-{deg} polynomial (less accurate there)"
+                )),
+                Err(why) => return Err(Error::data(why).context(n).with_field("transient_degree")),
+            }
         }
         exps = exps
             .iter()
@@ -828,8 +878,15 @@ pub(super) fn estimate(
         .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
         .fold(0.0, f64::max);
     let max_condition = est.condition.iter().cloned().fold(0.0, f64::max);
+    let removal = match p.transient_degree {
+        Some(d) => format!(
+            " with the transient removed at every line (a degree-{d} polynomial over the {} non-excited bins next to it: the local polynomial method on periodic data)",
+            exps.first().map_or(0, |e| e.noise_bins())
+        ),
+        None => String::new(),
+    };
     notes.info(format!(
-        "{name} method: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
+        "{name} method{removal}: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
         freq_kept.len(),
         show(freq_kept[0]),
         show(*freq_kept.last().expect("at least one line")),

@@ -322,6 +322,26 @@ impl PeriodSpectra {
         })
     }
 
+    /// Per line, the variance inflation `h = e₀ᵀ(AᵀA)⁻¹e₀` of a transient polynomial of
+    /// `degree` fitted to its noise bins (see [`PeriodSpectra::with_transient_removed`]) —
+    /// small (≈ `(degree + 1)/m`) when the bins surround the line, large when the polynomial
+    /// is extrapolated to a line far from its bins — and whether the bins lie on one side of
+    /// the line only. `None` without noise bins, or with too few for the degree.
+    pub fn transient_geometry(&self, degree: usize) -> Option<Vec<(f64, bool)>> {
+        let noise = self.noise.as_ref()?;
+        let m = noise.m;
+        if m <= degree + 1 {
+            return None;
+        }
+        (0..self.lines)
+            .map(|l| {
+                let off = &noise.offsets[l * m..(l + 1) * m];
+                let one_sided = off.iter().all(|&o| o > 0.0) || off.iter().all(|&o| o < 0.0);
+                PolyFit::new(off, degree).ok().map(|f| (f.h, one_sided))
+            })
+            .collect()
+    }
+
     /// Transient check of a one-period record: per line and channel `ch`, a polynomial of
     /// degree 1 in the offset is fitted to the noise bins; a transient (leakage) term is smooth
     /// in frequency and shows up as explained energy, noise does not. Returns
@@ -352,6 +372,13 @@ impl PeriodSpectra {
         (r > 0.0).then(|| ((e / d1) / (r / d2), d1, d2, r / d2))
     }
 }
+
+/// The largest variance inflation `h` of the transient polynomial at a line
+/// ([`PeriodSpectra::transient_geometry`]) at which the transient is removed: beyond it the
+/// polynomial is extrapolated from bins far from the line (`h` of a degree-1 fit is 0.68 for the
+/// first line of an odd multisine, 0.87 for the last line of a full grid, 9.1 ten bins inside a
+/// full grid, 216 sixty bins inside), so the design cannot support the removal there.
+pub const MAX_TRANSIENT_INFLATION: f64 = 4.0;
 
 /// Least-squares polynomial in the bin offset through `m` complex values.
 struct PolyFit {

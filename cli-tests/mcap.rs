@@ -162,8 +162,52 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
             .fails(1, &["bad.mcap", needle], &["x.json"]);
     }
     // the stamped log by its arrival times, and without a stamp field
+    // (issue 36: the error names the option that helps)
     t.cmd("estimate-frf stamped.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
-        .fails(1, &["stamped.mcap", "channel 'rig'", "non-uniform timing"], &["x.json"]);
+        .fails(
+            1,
+            &[
+                "stamped.mcap",
+                "channel 'rig'",
+                "non-uniform timing",
+                "timed by the log time",
+                "(--mcap-time FIELD;",
+            ],
+            &["x.json"],
+        );
+    // the stamps give the rate without --fs (the lines and period given without a signal file):
+    // the same FRF as with the signal file
+    let d = t
+        .cmd("estimate-frf stamped.mcap --mcap-time stamp --period-samples 500 --lines 0.1:0.1:5 --inputs rig.u --outputs sensors.y.value -o s.json")
+        .success();
+    let (mut a, mut b) = (d.json("a.json"), d.json("s.json"));
+    strip_provenance(&mut a);
+    strip_provenance(&mut b);
+    assert_eq!(a["re"], b["re"]);
+    assert_eq!(a["std"], b["std"]);
+    // a jitter beyond the tolerance is accepted with a larger one, or with the given rate as the clock
+    t.cmd("estimate-frf bad.mcap --time-tolerance 0.2 --signal sig.json --inputs rig.u --outputs sensors.y.value -o w.json")
+        .fails(1, &["not aligned within 1 % of the sample period"], &["w.json"]);
+    write_mcap(&csv, &t.path("jitter.mcap"), Some(mcap::Compression::Zstd), Damage::Jitter);
+    t.cmd("estimate-frf jitter.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o w.json")
+        .fails(
+            1,
+            &[
+                "jitter.mcap",
+                "non-uniform timing",
+                "tolerance 0.01",
+                "(--mcap-time FIELD; or --time-tolerance, or --fs-clock with --fs)",
+            ],
+            &["w.json"],
+        );
+    for extra in ["--time-tolerance 0.2", "--fs-clock --fs 50"] {
+        let d = t
+            .cmd(&format!("estimate-frf jitter.mcap {extra} --signal sig.json --inputs rig.u --outputs sensors.y.value -o w.json"))
+            .success();
+        let mut w = d.json("w.json");
+        strip_provenance(&mut w);
+        assert_eq!(a["re"], w["re"], "{extra}");
+    }
     t.cmd("estimate-frf zstd.mcap --mcap-time stamp --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(1, &["zstd.mcap", "channel 'rig', message 1: no time field 'stamp'"], &["x.json"]);
     // a column of the skipped camera channel is named as such

@@ -694,3 +694,64 @@ fn an_mdf4_record_larger_than_the_memory_cap_streams() {
         assert!(err < 1e-12, "line {k}: {} {} vs {want_re} {want_im}", re[k], im[k]);
     }
 }
+
+#[test]
+fn recorder_jitter_in_time_stamps_is_read_within_the_tolerance_and_the_errors_name_the_options() {
+    // issue 36: a calibration tool's MDF4 file whose 1 ms master channel jitters by 10 ns was
+    // refused ("sampling is not uniform", tolerance 1e-6 of a step) and no option helped.
+    // Stamps within 1 % of a step (the default, as MCAP's) read as a uniform record: the same
+    // FRF as the exact stamps, for CSV time columns and MDF4 master channels (asammdf wrote
+    // the jittered files); a 10 % jitter is refused and the error names --time-tolerance and
+    // --fs-clock
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let est = |t: &mut Test, file: &str, extra: &str| {
+        let line = format!(
+            "estimate-frf {file} --signal sig.json --inputs u --outputs y --method direct {extra} -o b.json"
+        );
+        strip_provenance(t.cmd(&line).success().json("b.json"))
+    };
+    let exact = est(&mut t, "exp.csv", "");
+    // the CSV's time column jittered by the fixtures' wobble: ±1e-5 and ±1e-1 of the 20 ms step
+    let text = t.read_string("exp.csv");
+    for (rel, name) in [(1e-5, "jit.csv"), (1e-1, "jit2.csv")] {
+        let mut out = String::from("t,r1,u,y\n");
+        for (k, line) in text.lines().skip(1).enumerate() {
+            let (tk, rest) = line.split_once(',').unwrap();
+            let tk: f64 = tk.parse().unwrap();
+            out.push_str(&format!("{},{rest}\n", tk + (k as f64 * 1.7).sin() * rel * 0.02));
+        }
+        t.write(name, out);
+    }
+    t.fixture("mdf/second-order-jitter.mf4", "jit.mf4");
+    t.fixture("mdf/second-order-jitter-10pct.mf4", "jit2.mf4");
+    for file in ["jit.csv", "jit.mf4"] {
+        assert_eq!(exact, est(&mut t, file, ""), "{file}");
+        // the rate from the whole record's stamps, without --fs or a signal file
+        let line = format!(
+            "estimate-frf {file} --period-samples 500 --lines 0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20 --inputs u --outputs y --method direct -o r.json"
+        );
+        let r = t.cmd(&line).success().json("r.json");
+        assert_eq!(r["re"], serde_json::from_str::<serde_json::Value>(&exact).unwrap()["re"], "{file}");
+    }
+    for (file, place) in [("jit2.csv", "line 4, column 't'"), ("jit2.mf4", "channel 'time', sample 3")] {
+        let line = format!("estimate-frf {file} --signal sig.json --inputs u --outputs y -o x.json");
+        t.cmd(&line).fails(
+            1,
+            &[file, place, "sampling is not uniform", "(--time-tolerance, or --fs-clock with --fs)"],
+            &["x.json"],
+        );
+        assert_eq!(exact, est(&mut t, file, "--time-tolerance 0.2"), "{file}");
+        assert_eq!(exact, est(&mut t, file, "--fs-clock --fs 50"), "{file}");
+        let line = format!(
+            "estimate-frf {file} --period-samples 500 --lines 1 --fs-clock --inputs u --outputs y -o x.json"
+        );
+        t.cmd(&line).fails(
+            2,
+            &[file, "the given sample rate is to be the clock, but none is given", "(--fs)"],
+            &["x.json"],
+        );
+    }
+    t.cmd("estimate-frf jit.csv --time-tolerance 0.7 --signal sig.json --inputs u --outputs y -o x.json")
+        .fails(2, &["tolerance 0.7 must lie between 0 and 0.5", "(--time-tolerance"], &["x.json"]);
+}

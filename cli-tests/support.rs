@@ -79,6 +79,10 @@ impl Test {
         self.tmp.path().join(name)
     }
 
+    /// The text of file `name` in the test directory.
+    pub fn read_string(&self, name: &str) -> String {
+        fs::read_to_string(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
     /// A JSON file of the test directory.
     pub fn json(&self, name: &str) -> serde_json::Value {
         let text = fs::read_to_string(self.path(name)).unwrap_or_else(|e| panic!("{name}: {e}"));

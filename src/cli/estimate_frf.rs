@@ -244,7 +244,12 @@ impl Args {
                 };
                 let fs = match (self.fs, self.experiments.first()) {
                     (Some(fs), _) => fs,
-                    (None, Some(first)) => sample_rate_from_time(first, read)?,
+                    (None, Some(first)) => {
+                        let mut names = common::names(&self.outputs);
+                        names.extend(self.inputs.as_deref().map(common::names).unwrap_or_default());
+                        names.extend(self.references.as_deref().map(common::names).unwrap_or_default());
+                        sample_rate_from_time(first, read, &names)?
+                    }
                     (None, None) => return Err(Error::usage("no experiment file")),
                 };
                 Excitation::from_lines(fs, n, &lines::Lines::parse(list).map_err(|e| e.with_field("lines"))?)

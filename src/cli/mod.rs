@@ -81,6 +81,15 @@ struct RunFlags {
     /// --mcap-time)
     #[arg(long, global = true, value_name = "NAME")]
     time_column: Option<String>,
+    /// Time stamps of experiment files (CSV/MAT time columns, MDF4 master channels, MCAP
+    /// steps): the largest deviation from a uniform clock accepted, as a fraction of the sample
+    /// interval (default 0.01: recorder jitter of nanoseconds to microseconds passes)
+    #[arg(long, global = true, value_name = "REL")]
+    time_tolerance: Option<f64>,
+    /// Take --fs as the clock of experiment files: samples are uniform at that rate whatever
+    /// their time stamps say (for a master channel with more jitter than --time-tolerance)
+    #[arg(long, global = true)]
+    fs_clock: bool,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
     #[arg(long, global = true, value_name = "CHAR")]
     csv_separator: Option<String>,
@@ -199,6 +208,10 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.read.mcap_time = cli.run.mcap_time.clone().or_else(|| parent.read.mcap_time.clone());
     ctx.read.mat_time = cli.run.time_column.clone().or_else(|| parent.read.mat_time.clone());
     ctx.read.mcap_skip_crc = parent.read.mcap_skip_crc || cli.run.mcap_no_crc;
+    ctx.read.clock = frfkit::io::experiment::ClockPolicy {
+        tolerance: cli.run.time_tolerance.unwrap_or(parent.read.clock.tolerance),
+        given_rate: parent.read.clock.given_rate || cli.run.fs_clock,
+    };
     ctx.gzip_level = cli.run.gzip_level.or(parent.gzip_level).unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     ctx.read.csv = match csv_dialect(&cli.run) {
         Ok(Some(d)) => d,
@@ -261,6 +274,18 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
         .find(|arg| arg.get_id() == field)
         .and_then(|arg| arg.get_long());
     match flag {
+        // the two options that help with time stamps that are not uniform
+        Some("time-tolerance") => Failure::Lib(
+            Error::new(e.kind(), format!("{e} (--time-tolerance, or --fs-clock with --fs)"))
+                .with_field(field),
+        ),
+        Some("mcap-time") if e.message().contains("timed by the log time") => Failure::Lib(
+            Error::new(
+                e.kind(),
+                format!("{e} (--mcap-time FIELD; or --time-tolerance, or --fs-clock with --fs)"),
+            )
+            .with_field(field),
+        ),
         Some(long) => Failure::Lib(Error::new(e.kind(), format!("{e} (--{long})")).with_field(field)),
         None => f,
     }
@@ -314,6 +339,10 @@ pub fn main(args: Vec<OsString>) -> i32 {
     ctx.read.mcap_time = cli.run.mcap_time.clone();
     ctx.read.mat_time = cli.run.time_column.clone();
     ctx.read.mcap_skip_crc = cli.run.mcap_no_crc;
+    ctx.read.clock = frfkit::io::experiment::ClockPolicy {
+        tolerance: cli.run.time_tolerance.unwrap_or(frfkit::io::experiment::DEFAULT_JITTER),
+        given_rate: cli.run.fs_clock,
+    };
     ctx.gzip_level = cli.run.gzip_level.unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     let dialect = csv_dialect(&cli.run);
     if let Ok(Some(d)) = &dialect {

@@ -72,6 +72,15 @@ pub trait ExperimentSource {
         None
     }
 
+    /// Whether the rows carry time stamps (by default: whether the first ones give a rate).
+    fn has_time_stamps(&mut self) -> bool {
+        self.sample_rate_hint().is_some()
+    }
+
+    /// Check the time stamps by `policy` from the next [`ExperimentSource::stream`] on (the
+    /// default, for sources without time stamps, ignores it).
+    fn set_clock(&mut self, _policy: ClockPolicy) {}
+
     /// Lowercase hex SHA-256 of the file's bytes, computed as they were read (the rest of the
     /// file is read first if a stream stopped early).
     ///
@@ -128,6 +137,62 @@ pub(crate) fn check_rate(fs_hz: Option<f64>) -> Result<()> {
     }
 }
 
+/// How strictly a time column must follow a uniform clock ([`ReadOptions::clock`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClockPolicy {
+    /// Largest deviation of a time stamp from where a uniform clock puts it, relative to the
+    /// sample interval (default [`DEFAULT_JITTER`]: recorders stamp samples with jitter of
+    /// nanoseconds to microseconds on millisecond intervals).
+    pub tolerance: f64,
+    /// The samples are uniform at the given sample rate whatever the time stamps say: the
+    /// stamps are not checked and the rate is the given one (a master channel with more
+    /// jitter than the tolerance, a clock that drifts).
+    pub given_rate: bool,
+}
+
+/// Default [`ClockPolicy::tolerance`]: 1 % of the sample interval, as MCAP's step check.
+pub const DEFAULT_JITTER: f64 = 0.01;
+
+impl Default for ClockPolicy {
+    fn default() -> Self {
+        ClockPolicy { tolerance: DEFAULT_JITTER, given_rate: false }
+    }
+}
+
+impl ClockPolicy {
+    /// A tolerance must lie in (0, 0.5) of a step.
+    ///
+    /// # Errors
+    /// A tolerance outside that range (a usage error about `time_tolerance`).
+    pub fn check(&self) -> Result<()> {
+        if !(self.tolerance > 0.0 && self.tolerance < 0.5) {
+            return Err(Error::usage(format!(
+                "the time-stamp tolerance {} must lie between 0 and 0.5 of a sample interval",
+                self.tolerance
+            ))
+            .with_field("time_tolerance"));
+        }
+        Ok(())
+    }
+}
+
+/// Why a time stamp was refused by [`Clock::tick`], and the request field that relaxes it.
+pub(crate) struct ClockFault {
+    why: String,
+    field: Option<&'static str>,
+}
+
+impl ClockFault {
+    /// The error, placed by `place` (which names the file, line or sample, and column).
+    pub(crate) fn at(self, place: impl FnOnce(String) -> Error) -> Error {
+        let e = place(self.why);
+        match self.field {
+            Some(f) => e.with_field(f),
+            None => e,
+        }
+    }
+}
+
 /// Uniform-sampling check of a time column as rows stream past, and the sample rate it gives.
 /// The caller counts `rows` (with or without a time column) after each row's
 /// [`Clock::tick`].
@@ -139,32 +204,64 @@ pub(crate) struct Clock {
     pub(crate) t0: f64,
     last: f64,
     dt: f64,
+    /// The row whose stamp gave `dt` (1, then powers of two).
+    dt_row: usize,
+    policy: ClockPolicy,
 }
 
 impl Clock {
+    /// A clock checked by `policy`.
+    pub(crate) fn new(policy: ClockPolicy) -> Clock {
+        Clock { policy, ..Clock::default() }
+    }
+
     /// Check the time stamp `t` of row `rows`: time must increase, and every stamp must lie
-    /// within 1e-6 of an interval of where a uniform clock puts it. The interval is refined
-    /// from the longest span at every power-of-two row. The error is the reason, without
-    /// the place (the caller names the file, line or sample, and column).
-    pub(crate) fn tick(&mut self, t: f64) -> std::result::Result<(), String> {
+    /// where a uniform clock puts it, up to the policy's tolerance `τ` (a fraction of the
+    /// interval) of jitter. The clock is `t₀ + i·Δ`, `Δ` from the span to row `r` (1, then
+    /// every power of two), so it is known to `2τΔ/r` and the position of row `i` to
+    /// `τΔ(2 + 2i/r)` (both ends of the span and the stamp may each be off by `τΔ`): the check
+    /// is of the position (no drift), not of each step. With
+    /// [`ClockPolicy::given_rate`] nothing is checked. The error is the reason, without the
+    /// place (the caller names the file, line or sample, and column).
+    pub(crate) fn tick(&mut self, t: f64) -> std::result::Result<(), ClockFault> {
+        if self.policy.given_rate {
+            if self.rows == 0 {
+                self.t0 = t;
+            }
+            self.last = t;
+            return Ok(());
+        }
         match self.rows {
             0 => self.t0 = t,
             1 => {
                 self.dt = t - self.t0;
+                self.dt_row = 1;
                 if self.dt.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                    return Err(format!("time does not increase ({} s, then {t} s)", self.t0));
+                    return Err(ClockFault {
+                        why: format!("time does not increase ({} s, then {t} s)", self.t0),
+                        field: None,
+                    });
                 }
             }
             i => {
                 let expect = self.t0 + i as f64 * self.dt;
-                if (t - expect).abs() > 1e-6 * self.dt {
-                    return Err(format!(
-                        "sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s)",
-                        self.dt
-                    ));
+                let tol = self.policy.tolerance;
+                let allowed = tol * self.dt * (2.0 + 2.0 * i as f64 / self.dt_row as f64);
+                if (t - expect).abs() > allowed {
+                    return Err(ClockFault {
+                        why: format!(
+                            "sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s: {:.3e} of a step off, jitter of {} accepted; \
+                             accept more jitter, or take the given sample rate as the clock)",
+                            self.dt,
+                            (t - expect).abs() / self.dt,
+                            tol
+                        ),
+                        field: Some("time_tolerance"),
+                    });
                 }
                 if i.is_power_of_two() {
                     self.dt = (t - self.t0) / i as f64;
+                    self.dt_row = i;
                 }
             }
         }
@@ -184,11 +281,19 @@ impl Clock {
         if rows == 0 {
             return Err(Error::data(format!("{file}: no data rows after the header")));
         }
+        if self.policy.given_rate {
+            return given.ok_or_else(|| {
+                Error::usage(format!("{file}: the given sample rate is to be the clock, but none is given"))
+                    .with_field("fs")
+            });
+        }
         match (has_time, given) {
             (true, given) if rows >= 2 => {
                 let fs_t = snap_rate((rows - 1) as f64 / (self.last - self.t0));
+                // the end stamps may each be off by the tolerance: the span by twice that
+                let slack = (1e-6f64).max(2.0 * self.policy.tolerance / (rows - 1) as f64);
                 if let Some(fs) = given
-                    && ((fs - fs_t) / fs).abs() > 1e-6
+                    && ((fs - fs_t) / fs).abs() > slack
                 {
                     return Err(Error::data(format!(
                         "{file}: column '{time}' gives a sample rate of {fs_t} Hz but {fs} Hz is expected (the given sample rate, or the signal's)"
@@ -220,6 +325,8 @@ pub struct ReadOptions {
     pub csv: super::csv::CsvDialect,
     /// MAT-files: the time vector's variable name (default `t`; see [`super::mat::MatSource`]).
     pub mat_time: Option<String>,
+    /// How strictly time stamps must follow a uniform clock (every format).
+    pub clock: ClockPolicy,
 }
 
 /// Open an experiment file by its extension: `.csv`, `.csv.gz`, `.mcap` or `.mat`.
@@ -235,40 +342,59 @@ pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
 /// # Errors
 /// An unknown extension, or a file that cannot be opened or whose header is invalid.
 pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dyn ExperimentSource>> {
+    options.clock.check()?;
     let name = path.to_string_lossy();
-    if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
-        Ok(Box::new(CsvSource::open_with(path, true, &options.csv)?))
-    } else if name.ends_with(".mcap") {
-        Ok(Box::new(super::mcap::McapSource::open_with_options(
-            path,
-            &super::mcap::McapOptions {
-                time_field: options.mcap_time.clone(),
-                skip_crc: options.mcap_skip_crc,
-            },
-        )?))
-    } else if name.ends_with(".mat") {
-        Ok(Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?))
-    } else if name.ends_with(".mf4") || name.ends_with(".MF4") {
-        Ok(Box::new(super::mdf::MdfSource::open(path)?))
-    } else {
-        Err(Error::usage(format!(
-            "{}: unknown experiment format (expected .csv, .csv.gz, .mcap, .mat or .mf4)",
-            path.display()
-        )))
-    }
+    let mut src: Box<dyn ExperimentSource> =
+        if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
+            Box::new(CsvSource::open_with(path, true, &options.csv)?)
+        } else if name.ends_with(".mcap") {
+            Box::new(super::mcap::McapSource::open_with_options(
+                path,
+                &super::mcap::McapOptions {
+                    time_field: options.mcap_time.clone(),
+                    skip_crc: options.mcap_skip_crc,
+                },
+            )?)
+        } else if name.ends_with(".mat") {
+            Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?)
+        } else if name.ends_with(".mf4") || name.ends_with(".MF4") {
+            Box::new(super::mdf::MdfSource::open(path)?)
+        } else {
+            return Err(Error::usage(format!(
+                "{}: unknown experiment format (expected .csv, .csv.gz, .mcap, .mat or .mf4)",
+                path.display()
+            )));
+        };
+    src.set_clock(options.clock);
+    Ok(src)
 }
 
-/// The sample rate from the time column of the experiment file `path` (see
-/// [`ExperimentSource::sample_rate_hint`]).
+/// The sample rate from the time stamps of the experiment file `path`: over the whole record
+/// (one pass that reads the time stamps and the signal `columns`, so that an MCAP log's
+/// channels are timed), so that jitter within the tolerance of [`ReadOptions::clock`] does not
+/// bias it as the first two stamps alone would.
 ///
 /// # Errors
-/// A file that cannot be opened, or one whose first time stamps do not give a rate (no time
-/// column, one row).
-pub fn sample_rate_from_time(path: &Path, options: &ReadOptions) -> Result<f64> {
-    open_experiment_with(path, options)?.sample_rate_hint().ok_or_else(|| {
-        Error::usage(format!("{}: no time column to take the sample rate from; give it", path.display()))
-            .with_field("fs")
-    })
+/// A file that cannot be opened or read, a column it lacks, time stamps that are not uniform,
+/// or none (no time column, one row, or the given rate as the clock).
+pub fn sample_rate_from_time(path: &Path, options: &ReadOptions, columns: &[String]) -> Result<f64> {
+    let mut src = open_experiment_with(path, options)?;
+    if options.clock.given_rate {
+        return Err(Error::usage(format!(
+            "{}: the given sample rate is to be the clock, but none is given",
+            path.display()
+        ))
+        .with_field("fs"));
+    }
+    if !src.has_time_stamps() {
+        return Err(Error::usage(format!(
+            "{}: no time column to take the sample rate from; give it",
+            path.display()
+        ))
+        .with_field("fs"));
+    }
+    let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
+    Ok(src.stream(&idx, None, &mut |_| Ok(()))?.fs_hz)
 }
 
 /// The signals of one experiment held in memory, column by column.

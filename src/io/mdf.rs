@@ -219,6 +219,7 @@ pub struct MdfSource {
     columns: Vec<(usize, usize)>,
     /// Channels that are not signals: (name, why).
     skipped: Vec<(String, String)>,
+    clock: super::experiment::ClockPolicy,
 }
 
 /// Reads blocks of one file, every offset and length checked against its size.
@@ -562,7 +563,15 @@ impl MdfSource {
                 if why.is_empty() { String::new() } else { format!(" ({})", why.join("; ")) }
             )));
         }
-        Ok(MdfSource { path: path.to_path_buf(), file, groups, names, columns, skipped })
+        Ok(MdfSource {
+            path: path.to_path_buf(),
+            file,
+            groups,
+            names,
+            columns,
+            skipped,
+            clock: super::experiment::ClockPolicy::default(),
+        })
     }
 
     /// The groups (ascending) holding `columns`; the first group for none.
@@ -855,6 +864,9 @@ fn untranspose(b: &[u8], cols: usize) -> Vec<u8> {
 }
 
 impl ExperimentSource for MdfSource {
+    fn set_clock(&mut self, policy: super::experiment::ClockPolicy) {
+        self.clock = policy;
+    }
     fn path(&self) -> &Path {
         &self.path
     }
@@ -892,7 +904,7 @@ impl ExperimentSource for MdfSource {
         let timed = groups.iter().all(|&g| self.groups[g].master.is_some());
         let lead = &self.groups[groups[0]];
         let time_name = lead.master.as_ref().map_or("t", |m| m.name.as_str()).to_string();
-        let mut clock = Clock::default();
+        let mut clock = Clock::new(self.clock);
         let mut row = vec![0.0; columns.len()];
         let slot: Vec<(usize, usize)> = columns
             .iter()
@@ -926,7 +938,7 @@ impl ExperimentSource for MdfSource {
                     }
                     match t0 {
                         None => {
-                            clock.tick(t).map_err(at)?;
+                            clock.tick(t).map_err(|f| f.at(at))?;
                             t0 = Some(t);
                         }
                         Some(lead_t) => {

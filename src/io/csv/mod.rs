@@ -93,6 +93,7 @@ pub struct CsvSource {
     names: Vec<String>,
     fields: Vec<usize>,
     dialect: CsvDialect,
+    clock: super::experiment::ClockPolicy,
 }
 
 /// A reader that feeds every byte it passes on to a SHA-256 hasher (the provenance hash of
@@ -279,6 +280,7 @@ impl CsvSource {
             names,
             fields,
             dialect: dialect.clone(),
+            clock: super::experiment::ClockPolicy::default(),
         })
     }
 
@@ -302,6 +304,9 @@ fn numeric_header(header: &[String], dialect: &CsvDialect) -> bool {
 }
 
 impl ExperimentSource for CsvSource {
+    fn set_clock(&mut self, policy: super::experiment::ClockPolicy) {
+        self.clock = policy;
+    }
     fn path(&self) -> &Path {
         &self.path
     }
@@ -311,10 +316,11 @@ impl ExperimentSource for CsvSource {
     }
 
     fn restart(&mut self) -> Result<()> {
-        let again = CsvSource::open_with(&self.path, self.time.is_some(), &self.dialect)?;
+        let mut again = CsvSource::open_with(&self.path, self.time.is_some(), &self.dialect)?;
         if again.header != self.header {
             return Err(Error::data(format!("{}: the header changed while the file was read", self.file)));
         }
+        again.clock = self.clock;
         *self = again;
         Ok(())
     }
@@ -422,17 +428,19 @@ impl ExperimentSource for CsvSource {
             wanted: columns.iter().map(|&c| (self.fields[c], self.names[c].clone())).collect(),
         };
         let ncols = columns.len();
-        let mut clock = Clock::default();
+        let mut clock = Clock::new(self.clock);
         let pending = std::mem::take(&mut self.pending);
         let file = layout.file.as_str();
         stream_chunks(self.input.as_mut(), pending, &layout, &mut |p| {
             for r in 0..p.lines.len() {
                 if layout.time.is_some() {
-                    clock.tick(p.times[r]).map_err(|why| {
-                        Error::data(format!(
-                            "{file}: line {}, column '{}': {why}",
-                            p.lines[r], layout.time_name
-                        ))
+                    clock.tick(p.times[r]).map_err(|fault| {
+                        fault.at(|why| {
+                            Error::data(format!(
+                                "{file}: line {}, column '{}': {why}",
+                                p.lines[r], layout.time_name
+                            ))
+                        })
                     })?;
                 }
                 clock.rows += 1;

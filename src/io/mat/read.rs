@@ -146,6 +146,7 @@ pub struct MatSource {
     rows: usize,
     /// Variables left out, and why (for the error when one is asked for).
     skipped: Vec<(String, String)>,
+    clock: crate::io::experiment::ClockPolicy,
 }
 
 /// An element's tag: its type, byte count and size on disk (4 for the small form, else 8).
@@ -420,7 +421,18 @@ impl MatSource {
                 "no signals: no numeric vector or N × k matrix besides the time (variables: {list})"
             )));
         }
-        Ok(MatSource { path: path.to_path_buf(), file, vars, names, columns, time, time_name, rows, skipped })
+        Ok(MatSource {
+            path: path.to_path_buf(),
+            file,
+            vars,
+            names,
+            columns,
+            time,
+            time_name,
+            rows,
+            skipped,
+            clock: crate::io::experiment::ClockPolicy::default(),
+        })
     }
 
     /// A reader of column `j` of variable `v`, at its first value.
@@ -485,6 +497,9 @@ impl Column {
 }
 
 impl ExperimentSource for MatSource {
+    fn set_clock(&mut self, policy: crate::io::experiment::ClockPolicy) {
+        self.clock = policy;
+    }
     fn path(&self) -> &Path {
         &self.path
     }
@@ -522,7 +537,7 @@ impl ExperimentSource for MatSource {
             Some(t) => Some(self.column_reader(t, 0)?),
             None => None,
         };
-        let mut clock = Clock::default();
+        let mut clock = Clock::new(self.clock);
         let mut blocks: Vec<Vec<f64>> = vec![Vec::with_capacity(BLOCK); readers.len()];
         let mut times = Vec::with_capacity(BLOCK);
         let mut row = vec![0.0; readers.len()];
@@ -549,7 +564,7 @@ impl ExperimentSource for MatSource {
                     if !t.is_finite() {
                         return Err(at(format!("time {t} is not a finite number")));
                     }
-                    clock.tick(t).map_err(at)?;
+                    clock.tick(t).map_err(|f| f.at(at))?;
                 }
                 clock.rows += 1;
                 for (slot, ((c, _), block)) in row.iter_mut().zip(readers.iter().zip(&blocks)) {

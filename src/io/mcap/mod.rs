@@ -80,6 +80,8 @@ pub struct McapOptions {
 pub struct McapSource {
     path: PathBuf,
     time_field: Option<String>,
+    /// The step tolerance and whether the given rate is the clock.
+    clock: super::experiment::ClockPolicy,
     /// Chunk, data- and summary-section CRCs not checked (the user asked).
     skip_crc: bool,
     /// File size in bytes (bounds every length the file claims).
@@ -783,6 +785,7 @@ impl McapSource {
         let mut src = McapSource {
             path: path.to_path_buf(),
             time_field: options.time_field.clone(),
+            clock: super::experiment::ClockPolicy::default(),
             skip_crc: options.skip_crc,
             size,
             channels: Vec::new(),
@@ -1171,6 +1174,10 @@ const CLOCK_HEAD: usize = 1024;
 /// One channel of a stream: its messages waiting to become rows, and its clock check.
 struct Lane {
     topic: String,
+    /// Largest step deviation from the median, relative (infinite: the given rate is the clock).
+    tolerance: f64,
+    /// Timed by the log time (the error then says that a stamp in the messages may do better).
+    by_log_time: bool,
     width: usize,
     times: VecDeque<i64>,
     values: VecDeque<f64>,
@@ -1188,7 +1195,7 @@ impl Lane {
     /// Check the step from the previous message (index `k` of the steps) against the median.
     fn check(&self, p: &str, k: usize, prev: i64, t: i64, med: f64) -> Result<()> {
         let r = (t as i128 - prev as i128) as f64 / med;
-        if (r - 1.0).abs() > 0.01 {
+        if (r - 1.0).abs() > self.tolerance {
             let at = prev as f64 * 1e-9;
             let what = if r >= 1.5 {
                 format!("{} sample(s) dropped", (r - 1.0).round())
@@ -1197,11 +1204,21 @@ impl Lane {
             } else {
                 format!("non-uniform timing (step {:.4} of the median {:.6} s)", r, med * 1e-9)
             };
+            let (hint, field) = if self.by_log_time {
+                (
+                    "; timed by the log time (when the recorder received each message): a time stamp in the messages may be uniform (time by that field)",
+                    "mcap_time",
+                )
+            } else {
+                ("; accept more jitter, or take the given sample rate as the clock", "time_tolerance")
+            };
             return Err(Error::data(format!(
-                "{p}: channel '{}', after message {} (t = {at} s): {what}",
+                "{p}: channel '{}', after message {} (t = {at} s): {what} (tolerance {} of the median step){hint}",
                 self.topic,
-                k + 1
-            )));
+                k + 1,
+                self.tolerance
+            ))
+            .with_field(field));
         }
         Ok(())
     }
@@ -1533,6 +1550,13 @@ impl ExperimentSource for McapSource {
     fn missing_note(&self, _name: &str) -> String {
         self.skipped().iter().map(|s| format!("; {s}")).collect()
     }
+    fn set_clock(&mut self, policy: super::experiment::ClockPolicy) {
+        self.clock = policy;
+    }
+    fn has_time_stamps(&mut self) -> bool {
+        // every message has a log time (or the time field, checked at open)
+        true
+    }
     fn stream(
         &mut self,
         columns: &[usize],
@@ -1554,6 +1578,8 @@ impl ExperimentSource for McapSource {
             .iter()
             .map(|&k| Lane {
                 topic: self.channels[k].topic.clone(),
+                tolerance: if self.clock.given_rate { f64::INFINITY } else { self.clock.tolerance },
+                by_log_time: self.time_field.is_none(),
                 width: self.channels[k].fields.len(),
                 times: VecDeque::new(),
                 values: VecDeque::new(),
@@ -1569,16 +1595,28 @@ impl ExperimentSource for McapSource {
         self.pass(&wanted, false, &mut |batch| merge.add(batch))?;
         let dt = merge.finish()?;
         self.peak_queued.fetch_max(merge.peak, Ordering::Relaxed);
-        let fs = 1e9 / dt;
+        let (rows, t0) = (merge.rows, merge.lanes[0].first as f64 * 1e-9);
+        let fs = match (self.clock.given_rate, fs_hz) {
+            (true, Some(f)) => f,
+            (true, None) => {
+                return Err(Error::usage(format!(
+                    "{}: the given sample rate is to be the clock, but none is given",
+                    self.path.display()
+                ))
+                .with_field("fs"));
+            }
+            (false, _) => 1e9 / dt,
+        };
+        // the end stamps may each be off by the tolerance: the mean period by twice that
+        let slack = (1e-6f64).max(2.0 * self.clock.tolerance / rows.saturating_sub(1).max(1) as f64);
         if let Some(f) = fs_hz
-            && ((f - fs) / f).abs() > 1e-6
+            && ((f - fs) / f).abs() > slack
         {
             return Err(Error::data(format!(
                 "{}: sampled at {fs} Hz (time stamps), not {f} Hz",
                 self.path.display()
             )));
         }
-        let (rows, t0) = (merge.rows, merge.lanes[0].first as f64 * 1e-9);
         self.counts[wanted[0]] = Some(rows);
         Ok(Timing { rows, fs_hz: fs, t0 })
     }

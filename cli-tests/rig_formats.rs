@@ -755,3 +755,62 @@ fn recorder_jitter_in_time_stamps_is_read_within_the_tolerance_and_the_errors_na
     t.cmd("estimate-frf jit.csv --time-tolerance 0.7 --signal sig.json --inputs u --outputs y -o x.json")
         .fails(2, &["tolerance 0.7 must lie between 0 and 0.5", "(--time-tolerance"], &["x.json"]);
 }
+
+#[test]
+fn matlab_layouts_as_rigs_write_them_and_text_files_by_any_name() {
+    // issue 36: signals stored as the rows of a k × N matrix were refused ("no column
+    // 'Acceleration.1'"), 3-D arrays dropped without a word, and a .dat/.txt text file needed
+    // renaming. Now the rows are read as the signals (with a note), a 3-D array is refused
+    // saying what to do, .dat and .txt read as text (a .dat that starts as an MDF file as
+    // MDF), and --format names the format of any other name
+    let mut t = Test::new();
+    csv_head(&mut t, 2000, "t,r1,u,y");
+    let est = |t: &mut Test, file: &str, u: &str, y: &str, extra: &str| {
+        let line = format!(
+            "estimate-frf {file} --signal sig.json --inputs {u} --outputs {y} --method direct {extra} -o b.json"
+        );
+        let d = t.cmd(&line).success();
+        let text = strip_provenance(d.json("b.json"))
+            .replace(&format!("\"{u}\""), "\"u\"")
+            .replace(&format!("\"{y}\""), "\"y\"");
+        (text, d.stderr())
+    };
+    let (a, _) = est(&mut t, "exp.csv", "u", "y", "");
+    t.fixture("mat/second-order-v7.mat", "rows.mat");
+    let (b, err) = est(&mut t, "rows.mat", "yu_rows.2", "yu_rows.1", "");
+    assert_eq!(a, b);
+    assert!(err.contains("rows.mat: variable 'yu_rows' is 2 × 2000: its rows are read as the signals 'yu_rows.1' … 'yu_rows.2'"), "{err}");
+    t.cmd("estimate-frf rows.mat --signal sig.json --inputs uy3 --outputs y -o x.json").fails(
+        1,
+        &[
+            "rows.mat: no column 'uy3'",
+            "'uy3' is not a signal: a 3-dimensional array (2000 × 1 × 2)",
+            "reshape it to N × k",
+        ],
+        &["x.json"],
+    );
+    let csv = t.read_string("exp.csv");
+    for name in ["exp.dat", "exp.txt"] {
+        t.write(name, &csv);
+        assert_eq!(a, est(&mut t, name, "u", "y", "").0, "{name}");
+    }
+    t.write("exp.log", &csv);
+    t.cmd("estimate-frf exp.log --signal sig.json --inputs u --outputs y -o x.json").fails(
+        2,
+        &["exp.log: unknown experiment format", "(--format)"],
+        &["x.json"],
+    );
+    assert_eq!(a, est(&mut t, "exp.log", "u", "y", "--format csv").0);
+    // an MDF recorder's .dat: read as MDF (an MDF 4 file here; MDF 3 is refused saying how to convert)
+    t.fixture("mdf/second-order.mf4", "rec.dat");
+    assert_eq!(a, est(&mut t, "rec.dat", "u", "y", "").0);
+    let mut mdf3 = std::fs::read(t.path("rec.dat")).unwrap();
+    mdf3[8..12].copy_from_slice(b"3.30");
+    mdf3[28..30].copy_from_slice(&330u16.to_le_bytes());
+    t.write("old.dat", &mdf3);
+    t.cmd("estimate-frf old.dat --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["old.dat", "MDF 3", "convert it with asammdf"],
+        &["x.json"],
+    );
+}

@@ -90,6 +90,11 @@ struct RunFlags {
     /// their time stamps say (for a master channel with more jitter than --time-tolerance)
     #[arg(long, global = true)]
     fs_clock: bool,
+    /// The format of experiment files, whatever their names say (default: by the extension —
+    /// .csv, .csv.gz, .txt and .dat text, .mcap, .mat, .mf4; a .dat starting as an MDF file is
+    /// MDF)
+    #[arg(long, global = true, value_enum, value_name = "FORMAT")]
+    format: Option<ExperimentFormatArg>,
     /// CSV experiment files: the field separator (`;`, `tab`, ...; default `,`)
     #[arg(long, global = true, value_name = "CHAR")]
     csv_separator: Option<String>,
@@ -110,6 +115,31 @@ struct RunFlags {
     /// message, files written, warnings, key values) — for scripts; outputs must be files
     #[arg(long, global = true)]
     json: bool,
+}
+
+/// `--format`: the experiment formats.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ExperimentFormatArg {
+    /// Delimited text (plain or .gz)
+    Csv,
+    /// MCAP log
+    Mcap,
+    /// MATLAB level-5 MAT-file
+    Mat,
+    /// ASAM MDF4
+    Mf4,
+}
+
+impl From<ExperimentFormatArg> for frfkit::io::experiment::ExperimentFormat {
+    fn from(f: ExperimentFormatArg) -> Self {
+        use frfkit::io::experiment::ExperimentFormat as F;
+        match f {
+            ExperimentFormatArg::Csv => F::Csv,
+            ExperimentFormatArg::Mcap => F::Mcap,
+            ExperimentFormatArg::Mat => F::Mat,
+            ExperimentFormatArg::Mf4 => F::Mdf,
+        }
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -212,6 +242,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
         tolerance: cli.run.time_tolerance.unwrap_or(parent.read.clock.tolerance),
         given_rate: parent.read.clock.given_rate || cli.run.fs_clock,
     };
+    ctx.read.format = cli.run.format.map(Into::into).or(parent.read.format);
     ctx.gzip_level = cli.run.gzip_level.or(parent.gzip_level).unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     ctx.read.csv = match csv_dialect(&cli.run) {
         Ok(Some(d)) => d,
@@ -343,6 +374,7 @@ pub fn main(args: Vec<OsString>) -> i32 {
         tolerance: cli.run.time_tolerance.unwrap_or(frfkit::io::experiment::DEFAULT_JITTER),
         given_rate: cli.run.fs_clock,
     };
+    ctx.read.format = cli.run.format.map(Into::into);
     ctx.gzip_level = cli.run.gzip_level.unwrap_or(frfkit::io::csv::DEFAULT_GZIP_LEVEL);
     let dialect = csv_dialect(&cli.run);
     if let Ok(Some(d)) = &dialect {

@@ -72,6 +72,12 @@ pub trait ExperimentSource {
         None
     }
 
+    /// How the file is read where that is not its format's usual layout (a MAT-file matrix
+    /// whose rows are the signals), as summary lines for the user.
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Whether the rows carry time stamps (by default: whether the first ones give a rate).
     fn has_time_stamps(&mut self) -> bool {
         self.sample_rate_hint().is_some()
@@ -327,9 +333,52 @@ pub struct ReadOptions {
     pub mat_time: Option<String>,
     /// How strictly time stamps must follow a uniform clock (every format).
     pub clock: ClockPolicy,
+    /// The format, whatever the file name says (`None`: by the extension, see
+    /// [`open_experiment_with`]).
+    pub format: Option<ExperimentFormat>,
 }
 
-/// Open an experiment file by its extension: `.csv`, `.csv.gz`, `.mcap` or `.mat`.
+/// The formats an experiment file can be read in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExperimentFormat {
+    /// Delimited text (plain or gzip-compressed).
+    Csv,
+    /// An MCAP log.
+    Mcap,
+    /// A MATLAB level-5 MAT-file.
+    Mat,
+    /// An ASAM MDF4 file.
+    Mdf,
+}
+
+impl ExperimentFormat {
+    /// The format of `path` by its extension: `.csv`, `.csv.gz`, `.txt`, `.dat` (text, unless
+    /// the file starts as an MDF file does: MDF 3 recorders write `.dat`), `.mcap`, `.mat`,
+    /// `.mf4`; `None` for another.
+    pub fn of_path(path: &Path) -> Option<ExperimentFormat> {
+        let name = path.to_string_lossy().to_ascii_lowercase();
+        let ends = |e: &str| name.ends_with(e);
+        if ends(".csv") || ends(".csv.gz") || ends(".txt") || ends(".txt.gz") {
+            Some(ExperimentFormat::Csv)
+        } else if ends(".dat") {
+            let mut head = [0u8; 8];
+            let mdf = std::fs::File::open(path)
+                .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+                .is_ok_and(|()| &head[..3] == b"MDF");
+            Some(if mdf { ExperimentFormat::Mdf } else { ExperimentFormat::Csv })
+        } else if ends(".mcap") {
+            Some(ExperimentFormat::Mcap)
+        } else if ends(".mat") {
+            Some(ExperimentFormat::Mat)
+        } else if ends(".mf4") {
+            Some(ExperimentFormat::Mdf)
+        } else {
+            None
+        }
+    }
+}
+
+/// Open an experiment file by its extension (see [`ExperimentFormat::of_path`]).
 ///
 /// # Errors
 /// An unknown extension, or a file that cannot be opened or whose header is invalid.
@@ -343,28 +392,25 @@ pub fn open_experiment(path: &Path) -> Result<Box<dyn ExperimentSource>> {
 /// An unknown extension, or a file that cannot be opened or whose header is invalid.
 pub fn open_experiment_with(path: &Path, options: &ReadOptions) -> Result<Box<dyn ExperimentSource>> {
     options.clock.check()?;
-    let name = path.to_string_lossy();
-    let mut src: Box<dyn ExperimentSource> =
-        if name.ends_with(".csv") || name.ends_with(".csv.gz") || name.ends_with(".txt") {
-            Box::new(CsvSource::open_with(path, true, &options.csv)?)
-        } else if name.ends_with(".mcap") {
-            Box::new(super::mcap::McapSource::open_with_options(
-                path,
-                &super::mcap::McapOptions {
-                    time_field: options.mcap_time.clone(),
-                    skip_crc: options.mcap_skip_crc,
-                },
-            )?)
-        } else if name.ends_with(".mat") {
-            Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?)
-        } else if name.ends_with(".mf4") || name.ends_with(".MF4") {
-            Box::new(super::mdf::MdfSource::open(path)?)
-        } else {
-            return Err(Error::usage(format!(
-                "{}: unknown experiment format (expected .csv, .csv.gz, .mcap, .mat or .mf4)",
-                path.display()
-            )));
-        };
+    let Some(format) = options.format.or_else(|| ExperimentFormat::of_path(path)) else {
+        return Err(Error::usage(format!(
+            "{}: unknown experiment format (expected .csv, .csv.gz, .txt, .dat, .mcap, .mat or .mf4, or name the format)",
+            path.display()
+        ))
+        .with_field("format"));
+    };
+    let mut src: Box<dyn ExperimentSource> = match format {
+        ExperimentFormat::Csv => Box::new(CsvSource::open_with(path, true, &options.csv)?),
+        ExperimentFormat::Mcap => Box::new(super::mcap::McapSource::open_with_options(
+            path,
+            &super::mcap::McapOptions {
+                time_field: options.mcap_time.clone(),
+                skip_crc: options.mcap_skip_crc,
+            },
+        )?),
+        ExperimentFormat::Mat => Box::new(super::mat::MatSource::open(path, options.mat_time.as_deref())?),
+        ExperimentFormat::Mdf => Box::new(super::mdf::MdfSource::open(path)?),
+    };
     src.set_clock(options.clock);
     Ok(src)
 }

@@ -347,11 +347,20 @@ pub fn estimate(
     if sources.is_empty() {
         return Err(Error::usage("no experiment to estimate from"));
     }
-    match &req.estimator {
+    let mut notes = Notes::new();
+    for src in sources.iter() {
+        for n in src.notes() {
+            notes.info(n);
+        }
+    }
+    let mut report = match &req.estimator {
         Estimator::Periodic(p) => periodic::estimate(req, p, sources, progress),
         Estimator::H1(h) => random::h1(req, h, sources),
         Estimator::Lpm(l) => random::lpm(req, l, sources),
-    }
+    }?;
+    notes.extend(std::mem::take(&mut report.notes));
+    report.notes = notes;
+    Ok(report)
 }
 
 /// The FRF of an estimate with its std and discs.

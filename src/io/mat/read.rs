@@ -119,12 +119,31 @@ struct Var {
     stored: Stored,
     rows: usize,
     cols: usize,
+    /// A `k × N` matrix whose signals are its rows (as many rigs save them), read by rows.
+    by_rows: bool,
 }
 
 impl Var {
-    /// Samples per column: the length of a vector, the rows of a matrix.
+    /// Samples per signal: the length of a vector, the rows of a matrix (the columns of one
+    /// read by rows).
     fn samples(&self) -> usize {
-        if self.rows == 1 || self.cols == 1 { self.rows * self.cols } else { self.rows }
+        if self.rows == 1 || self.cols == 1 {
+            self.rows * self.cols
+        } else if self.by_rows {
+            self.cols
+        } else {
+            self.rows
+        }
+    }
+    /// Signals: 1 for a vector, the columns of a matrix (the rows of one read by rows).
+    fn signals(&self) -> usize {
+        if self.is_vector() {
+            1
+        } else if self.by_rows {
+            self.rows
+        } else {
+            self.cols
+        }
     }
     fn is_vector(&self) -> bool {
         self.rows == 1 || self.cols == 1
@@ -146,6 +165,8 @@ pub struct MatSource {
     rows: usize,
     /// Variables left out, and why (for the error when one is asked for).
     skipped: Vec<(String, String)>,
+    /// How the file was read where it is not the usual layout (matrices read by rows).
+    notes: Vec<String>,
     clock: crate::io::experiment::ClockPolicy,
 }
 
@@ -235,7 +256,12 @@ fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, Str
         return other("complex");
     }
     if dims.len() != 2 {
-        return other(&format!("{}-dimensional", dims.len()));
+        let shape: Vec<String> = dims.iter().map(i64::to_string).collect();
+        return other(&format!(
+            "a {}-dimensional array ({}): signals are vectors or N × k matrices; reshape it to N × k",
+            dims.len(),
+            shape.join(" × ")
+        ));
     }
     let (rows, cols) = (dims[0] as u64, dims[1] as u64);
     let count =
@@ -351,6 +377,7 @@ impl MatSource {
                     stored,
                     rows,
                     cols,
+                    by_rows: false,
                 }),
                 Header::Other { name, why } if !name.is_empty() => skipped.push((name, why)),
                 Header::Other { .. } => {}
@@ -370,8 +397,23 @@ impl MatSource {
                 vars[i].rows, vars[i].cols
             )));
         }
-        let rows = match time {
-            Some(i) => vars[i].samples(),
+        // k × N matrices whose signals are their rows (more samples than signals, or as many
+        // as the time vector has): read by rows, with a note
+        let time_len = time.map(|i| vars[i].samples());
+        let mut notes = Vec::new();
+        for (i, v) in vars.iter_mut().enumerate() {
+            let by_rows =
+                Some(i) != time && !v.is_vector() && v.cols > v.rows && time_len.is_none_or(|n| n == v.cols);
+            if by_rows {
+                v.by_rows = true;
+                notes.push(format!(
+                    "{}: variable '{}' is {} × {}: its rows are read as the signals '{}.1' … '{}.{}' ({} samples each)",
+                    file, v.name, v.rows, v.cols, v.name, v.name, v.rows, v.cols
+                ));
+            }
+        }
+        let rows = match time_len {
+            Some(n) => n,
             None => vars.iter().map(Var::samples).max().unwrap_or(0),
         };
         let mut names = Vec::new();
@@ -381,13 +423,13 @@ impl MatSource {
                 continue;
             }
             if v.samples() != rows {
-                let why = if !v.is_vector() && v.cols == rows {
+                let why = if v.is_vector() {
+                    format!("{} samples, the record {rows}", v.samples())
+                } else {
                     format!(
-                        "{} × {}: signals are the columns of an N × k matrix; save its transpose",
+                        "a {} × {} matrix, neither of whose sides is the record's {rows} samples",
                         v.rows, v.cols
                     )
-                } else {
-                    format!("{} samples, the record {rows}", v.samples())
                 };
                 skipped.push((v.name.clone(), why));
                 continue;
@@ -396,7 +438,7 @@ impl MatSource {
                 names.push(v.name.clone());
                 columns.push((i, 0));
             } else {
-                for j in 0..v.cols {
+                for j in 0..v.signals() {
                     names.push(format!("{}.{}", v.name, j + 1));
                     columns.push((i, j));
                 }
@@ -431,6 +473,7 @@ impl MatSource {
             time_name,
             rows,
             skipped,
+            notes,
             clock: crate::io::experiment::ClockPolicy::default(),
         })
     }
@@ -449,13 +492,16 @@ impl MatSource {
         } else {
             Box::new(raw)
         };
-        let skip = var.values_at + (j * var.samples() * var.stored.size()) as u64;
+        // column j starts after j columns; row j of a matrix read by rows after j values, and
+        // its values are `rows` apart
+        let (first, stride) = if var.by_rows { (j, var.rows) } else { (j * var.samples(), 1) };
+        let skip = var.values_at + (first * var.stored.size()) as u64;
         let skipped =
             std::io::copy(&mut (&mut inner).take(skip), &mut std::io::sink()).map_err(|e| self.cut(v, &e))?;
         if skipped != skip {
             return Err(self.cut(v, &std::io::Error::from(std::io::ErrorKind::UnexpectedEof)));
         }
-        Ok(Column { inner, stored: var.stored, bytes: Vec::new() })
+        Ok(Column { inner, stored: var.stored, bytes: Vec::new(), stride, started: false })
     }
 
     fn cut(&self, v: usize, e: &std::io::Error) -> Error {
@@ -466,20 +512,37 @@ impl MatSource {
     }
 }
 
-/// A column's values, read in blocks.
+/// A column's values, read in blocks (every `stride`-th stored value: a row of a matrix read
+/// by rows).
 struct Column {
     inner: Box<dyn Read>,
     stored: Stored,
     bytes: Vec<u8>,
+    stride: usize,
+    /// A block was read (the next starts `stride − 1` values on).
+    started: bool,
 }
 
 impl Column {
     /// The next `n` values into `out`.
     fn read(&mut self, n: usize, out: &mut Vec<f64>) -> std::io::Result<()> {
         let size = self.stored.size();
+        out.clear();
+        if self.stride > 1 {
+            if n == 0 {
+                return Ok(());
+            }
+            // the other rows' values between this row's: skipped, reading no further than
+            // this row's last value
+            let gap = if self.started { (self.stride - 1) * size } else { 0 };
+            self.bytes.resize(gap + ((n - 1) * self.stride + 1) * size, 0);
+            self.inner.read_exact(&mut self.bytes)?;
+            self.started = true;
+            out.extend(self.bytes[gap..].chunks(size).step_by(self.stride).map(|b| self.stored.value(b)));
+            return Ok(());
+        }
         self.bytes.resize(n * size, 0);
         self.inner.read_exact(&mut self.bytes)?;
-        out.clear();
         if self.stored == Stored::F64 {
             // the common case, decoded without a per-value dispatch
             out.extend(
@@ -499,6 +562,9 @@ impl Column {
 impl ExperimentSource for MatSource {
     fn set_clock(&mut self, policy: crate::io::experiment::ClockPolicy) {
         self.clock = policy;
+    }
+    fn notes(&self) -> Vec<String> {
+        self.notes.clone()
     }
     fn path(&self) -> &Path {
         &self.path
@@ -683,14 +749,33 @@ mod tests {
         )
         .unwrap();
         for name in ["fixtures/mat/second-order-v7.mat", "fixtures/mat/second-order-v6.mat"] {
-            let m = collect(Box::new(MatSource::open(&repo(name), None).unwrap()), None).unwrap();
-            assert_eq!(m.names, ["r1", "u", "y", "uy.1", "uy.2", "y_row", "r1_single", "u_counts"], "{name}");
+            let src = MatSource::open(&repo(name), None).unwrap();
+            // a 2 × 2000 matrix: its rows are the signals (a note says so); a 3-D array is refused
+            assert_eq!(src.notes().len(), 1, "{name}");
+            assert!(
+                src.notes()[0].contains("variable 'yu_rows' is 2 × 2000: its rows are read as the signals")
+            );
+            let e = src.column_index("uy3").unwrap_err().to_string();
+            assert!(e.contains("'uy3' is not a signal: a 3-dimensional array (2000 × 1 × 2)"), "{e}");
+            let m = collect(Box::new(src), None).unwrap();
+            assert_eq!(
+                m.names,
+                ["r1", "u", "y", "uy.1", "uy.2", "y_row", "r1_single", "u_counts", "yu_rows.1", "yu_rows.2"],
+                "{name}"
+            );
             assert_eq!((m.len(), m.fs_hz, m.t0), (2000, csv.fs_hz, 0.0), "{name}");
             let head = |c: &str| csv.column(c).unwrap()[..2000].to_vec();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            for (col, want) in
-                [("r1", "r1"), ("u", "u"), ("y", "y"), ("uy.1", "u"), ("uy.2", "y"), ("y_row", "y")]
-            {
+            for (col, want) in [
+                ("r1", "r1"),
+                ("u", "u"),
+                ("y", "y"),
+                ("uy.1", "u"),
+                ("uy.2", "y"),
+                ("y_row", "y"),
+                ("yu_rows.1", "y"),
+                ("yu_rows.2", "u"),
+            ] {
                 assert_eq!(bits(m.column(col).unwrap()), bits(&head(want)), "{name} {col}");
             }
             let single: Vec<f64> = head("r1").iter().map(|&x| f64::from(x as f32)).collect();

@@ -989,3 +989,49 @@ fn one_period_transient_removal_needs_non_excited_bins_near_the_lines_and_says_w
         assert!(rel[rel.len() / 2] < 1e-3, "{stem}: median relative error {}", rel[rel.len() / 2]);
     }
 }
+
+#[test]
+fn indirect_estimate_takes_one_reference_one_input_and_three_outputs() {
+    // issue 36: a shaker test (one reference, one measured force, three responses) was refused
+    // with "3 outputs, 1 inputs, 1 references". The loop: the §3.9.1 plant under K = 2 + 4/s;
+    // the extra responses y2 = 2y and y3 = y − 0.5u have G₂ = 2G and G₃ = G − 0.5
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json");
+    t.write(
+        "k.json",
+        r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["e"], "outputs": ["u"], "transfer_function": {"num": [2, 4], "den": [1, 0]}}"#,
+    );
+    t.cmd(&format!("design-signal --fs 50 --period-s 10 --periods 2 --lines {SO_LINES} -o sig")).success();
+    t.cmd("simulate --plant g.json --controller k.json --reference sig.csv --signal sig.json --start periodic --true-frf true.json -o cl.csv")
+        .success();
+    let csv = t.read_string("cl.csv");
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (iu, iy) = (col("u"), col("y"));
+    let mut out = format!("{},y2,y3\n", head.join(","));
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        out.push_str(&format!("{l},{},{}\n", 2.0 * v[iy], v[iy] - 0.5 * v[iu]));
+    }
+    t.write("shaker.csv", out);
+    let d = t
+        .cmd("estimate-frf shaker.csv --signal sig.json --method indirect --inputs u --outputs y,y2,y3 --references r1 --transient-periods 0 -o g3.json")
+        .success();
+    let j = d.json("g3.json");
+    let truth = element(&d.json("true.json"), 0, 0);
+    let freq = nums(&j["freq_hz"]);
+    assert_eq!(freq.len(), truth.len());
+    for (o, map) in [
+        (0, Box::new(|g: C64| g) as Box<dyn Fn(C64) -> C64>),
+        (1, Box::new(|g| 2.0 * g)),
+        (2, Box::new(|g| g - 0.5)),
+    ] {
+        for (got, g) in element(&j, o, 0).iter().zip(&truth) {
+            let want = map(*g);
+            assert!((got - want).norm() < 1e-9 * want.norm().max(1e-3), "output {o}: {got} vs {want}");
+        }
+    }
+    t.cmd("estimate-frf shaker.csv --signal sig.json --method indirect --inputs u --outputs y --references r1,y2 --transient-periods 0 -o x.json")
+        .fails(2, &["as many references as plant inputs", "1 inputs, 2 references"], &["x.json"]);
+}

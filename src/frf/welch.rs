@@ -178,17 +178,17 @@ pub struct H1 {
 }
 
 /// H1 estimate from cross-spectra of channels `[y (ny), u (nu), r (nr)]`. With `nr = 0` the
-/// direct `G = S_yu S_uu⁻¹`; with references (nr = nu = ny) the indirect `G = S_yr S_ur⁻¹`.
+/// direct `G = S_yu S_uu⁻¹`; with references (nr = nu, any ny) the indirect `G = S_yr S_ur⁻¹`.
 ///
 /// # Errors
 /// A singular excitation cross-spectrum at a bin (no excitation there).
 pub fn h1(cs: &CrossSpectra, ny: usize, nu: usize, nr: usize, p: f64) -> Result<H1> {
     let nx = if nr > 0 { nr } else { nu };
     let x0 = if nr > 0 { ny + nu } else { ny };
-    if nr > 0 && !(nr == nu && nu == ny) {
-        return Err(Error::usage(
-            "the indirect H1 estimate needs a square loop (as many references as inputs and outputs)",
-        ));
+    if nr > 0 && nr != nu {
+        return Err(Error::usage(format!(
+            "the indirect H1 estimate needs as many references as plant inputs (G = S_yr·S_ur⁻¹ with S_ur square): {nu} inputs, {nr} references"
+        )));
     }
     if cs.n_eff <= nx as f64 {
         return Err(Error::data(format!(

@@ -231,10 +231,12 @@ pub fn estimate(
         Method::Indirect => {
             need_field(nu > 0, "the indirect method needs the plant inputs", "inputs")?;
             need_field(nr > 0, "the indirect method needs the references", "references")?;
+            // G = T·CS⁻¹ needs CS (inputs × references) square; the outputs may be any number
+            // (a shaker test: one reference, one measured force, many responses)
             need(
-                ny == nu && nr == ny,
+                nu == nr,
                 &format!(
-                    "the indirect method needs a square loop: {ny} outputs, {nu} inputs, {nr} references"
+                    "the indirect method needs as many references as plant inputs (G = T·CS⁻¹ with CS square): {nu} inputs, {nr} references"
                 ),
             )?;
             (r0, nr, "reference")

@@ -600,3 +600,55 @@ fn robust_method_on_one_period_realisations_separates_noise_and_nonlinear_varian
         "noise variance with cubic {noise:.3e} vs without {noise_lin:.3e}"
     );
 }
+
+#[test]
+fn indirect_estimate_of_a_single_input_loop_with_three_outputs_is_exact() {
+    // issue 36: a shaker test — one reference, one measured (fed-back) input, three responses —
+    // was refused as "not a square loop"; G = T·CS⁻¹ needs only CS square. The loop: the
+    // §3.9.1 plant (ZOH, 50 Hz) under the discrete PI-like controller u = 0.5(r − y) + x,
+    // x⁺ = x + 0.02(r − y); two more outputs from u through known filters, all in periodic
+    // steady state: G = [G₁; G₂; G₃] within 1e-9 of the truth at every line
+    let g1 = second_order();
+    let dt = crate::lti::Domain::Discrete { dt: 0.02 };
+    let c = crate::testutil::scalar(1.0, 0.02, 1.0, 0.5, dt);
+    let g2 = crate::testutil::scalar(0.9, 1.0, 0.3, 0.0, dt);
+    let g3 = crate::testutil::scalar(-0.5, 2.0, 1.0, 0.1, dt);
+    let n = 500;
+    let ks: Vec<usize> = vec![1, 2, 3, 5, 7, 9, 13, 19, 25, 30, 50, 100, 200];
+    let s = multisine(n, &ks);
+    let r: Vec<f64> = (0..3 * n).map(|i| s[i % n]).collect();
+    let mut cfg = SimConfig::noise_free(1, 1);
+    cfg.start = Start::Periodic { period: n };
+    let out = simulate(&g1, Some(&c), &[r.clone()], &cfg).unwrap();
+    let u = &out.u[0];
+    let y2 = simulate(&g2, None, &[u.clone()], &cfg).unwrap().y[0].clone();
+    let y3 = simulate(&g3, None, &[u.clone()], &cfg).unwrap().y[0].clone();
+    let spec = collect(&[&out.y[0], &y2, &y3, u, &r], n, &ks, 1);
+    let ch = Channels { ny: 3, nu: 1, nr: 1 };
+    let est = estimate(&[spec], ch, &Method::Indirect, &names(&ks, 0.1), &Options::default()).unwrap();
+    assert_eq!(est.g.value[0].shape(), (3, 1));
+    for (l, &k) in ks.iter().enumerate() {
+        let z = dt.point(k as f64 * 0.1);
+        for (o, m) in [&g1, &g2, &g3].iter().enumerate() {
+            let truth = m.eval_at(z).unwrap()[(0, 0)];
+            let got = est.g.value[l][(o, 0)];
+            assert!((got - truth).norm() < 1e-9 * truth.norm(), "line {k}, output {o}: {got} vs {truth}");
+        }
+        // T is the loop's reference → output responses (3 × 1), CS the reference → input
+        let cs = est.cs.as_ref().unwrap().value[l][(0, 0)];
+        let (gz, cz) = (g1.eval_at(z).unwrap()[(0, 0)], c.eval_at(z).unwrap()[(0, 0)]);
+        let want = cz / (1.0 + gz * cz);
+        assert!((cs - want).norm() < 1e-9 * want.norm(), "CS at line {k}");
+    }
+    // the inputs and references must still match in number
+    let spec = collect(&[&out.y[0], u, &r, &r], n, &ks, 1);
+    let e = estimate(
+        &[spec],
+        Channels { ny: 1, nu: 1, nr: 2 },
+        &Method::Indirect,
+        &names(&ks, 0.1),
+        &Options::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("as many references as plant inputs"), "{e}");
+}

@@ -619,10 +619,10 @@ fn indirect_estimate_of_a_single_input_loop_with_three_outputs_is_exact() {
     let r: Vec<f64> = (0..3 * n).map(|i| s[i % n]).collect();
     let mut cfg = SimConfig::noise_free(1, 1);
     cfg.start = Start::Periodic { period: n };
-    let out = simulate(&g1, Some(&c), &[r.clone()], &cfg).unwrap();
+    let out = simulate(&g1, Some(&c), std::slice::from_ref(&r), &cfg).unwrap();
     let u = &out.u[0];
-    let y2 = simulate(&g2, None, &[u.clone()], &cfg).unwrap().y[0].clone();
-    let y3 = simulate(&g3, None, &[u.clone()], &cfg).unwrap().y[0].clone();
+    let y2 = simulate(&g2, None, std::slice::from_ref(u), &cfg).unwrap().y[0].clone();
+    let y3 = simulate(&g3, None, std::slice::from_ref(u), &cfg).unwrap().y[0].clone();
     let spec = collect(&[&out.y[0], &y2, &y3, u, &r], n, &ks, 1);
     let ch = Channels { ny: 3, nu: 1, nr: 1 };
     let est = estimate(&[spec], ch, &Method::Indirect, &names(&ks, 0.1), &Options::default()).unwrap();

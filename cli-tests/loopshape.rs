@@ -345,3 +345,41 @@ fn step_matrix_and_gain_tuning_on_the_model() {
     assert!(k["loops"][0]["expr"].as_str().unwrap().contains(" * 5e3"), "{}", k["loops"][0]["expr"]);
     t.cmd("loopshape est.json --loop 1=int --tune-gains 1,1 -o x.json").fails(2, &["--model"], &["x.json"]);
 }
+
+#[test]
+fn a_crossing_exactly_at_a_line_and_a_disk_reaching_the_origin() {
+    // issue 36: a loop whose phase is exactly −180° at one of its lines got "no phase
+    // crossover in the data" (gain margin absent, i.e. infinite); L = 1/s's disk margin printed
+    // its zero lower gain as "-6000.00 dB". L = 4/(s(s + 1)(s + 2)): −180° at ω = √2 where
+    // |L| = 2/3 (GM = 1.5); the line there holds L exactly real
+    let w0 = 2f64.sqrt();
+    let f0 = w0 / std::f64::consts::TAU;
+    let mut rows = String::from("freq_hz,y/u.re,y/u.im\n");
+    for k in -20i32..=20 {
+        let f = f0 * 10f64.powf(k as f64 / 10.0);
+        let s = frfkit::C64::new(0.0, std::f64::consts::TAU * f);
+        let mut l = 4.0 / (s * (s + 1.0) * (s + 2.0));
+        if k == 0 {
+            l = frfkit::C64::new(-2.0 / 3.0, 0.0);
+        }
+        rows.push_str(&format!("{f},{},{}\n", l.re, l.im));
+    }
+    let mut t = Test::new();
+    t.write("l.csv", rows);
+    let d = t.cmd("loopshape l.csv --loop 1=tf(1;1) -o m.json").success();
+    let m = d.json("m.json");
+    let gm = &m["loops"][0]["per_frf"][0]["gain_margin"];
+    assert!((gm["gain_margin"].as_f64().unwrap() - 1.5).abs() < 1e-12, "{gm}");
+    assert!((gm["f_hz"].as_f64().unwrap() - f0).abs() < 1e-12 * f0, "{gm}");
+    assert!(!d.stderr().contains("no phase crossover"), "{}", d.stderr());
+    let mut rows = String::from("freq_hz,y/u.re,y/u.im\n");
+    for k in 0..50 {
+        let f = 0.01 * 10f64.powf(k as f64 / 12.25);
+        let g = frfkit::C64::new(0.0, std::f64::consts::TAU * f).inv();
+        rows.push_str(&format!("{f},{},{}\n", g.re, g.im));
+    }
+    t.write("int.csv", rows);
+    let d = t.cmd("loopshape int.csv --loop 1=tf(1;1) -o i.json").success();
+    assert!(d.stderr().contains("gain 0 (−∞ dB) … ∞"), "{}", d.stderr());
+    assert_eq!(d.json("i.json")["loops"][0]["per_frf"][0]["disk"]["gain_lower"], 0.0);
+}

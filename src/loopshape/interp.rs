@@ -278,12 +278,26 @@ impl Sub {
         (v, self.phase[j] + (v / self.l[j]).arg())
     }
 
-    /// Roots of `g(value, phase) − target` over the sub-points: `(x, L, phase)` at each.
-    pub(crate) fn roots(&self, g: impl Fn(C64, f64) -> f64) -> Vec<(f64, C64, f64)> {
+    /// Roots of `g(value, phase) − target` over the sub-points: `(x, L, phase)` at each. A
+    /// sub-point where `g` is exactly 0 (a crossing, or a tangent, exactly at a line) is a root
+    /// there, counted once: in the sub-interval it starts, and the interval's last point only
+    /// when `include_end` (the last interval of the data), so neighbouring intervals never both
+    /// report a line.
+    pub(crate) fn roots(&self, g: impl Fn(C64, f64) -> f64, include_end: bool) -> Vec<(f64, C64, f64)> {
         let mut out = Vec::new();
         for j in 0..SUBPOINTS {
             let (ga, gb) = (g(self.l[j], self.phase[j]), g(self.l[j + 1], self.phase[j + 1]));
-            if (ga >= 0.0) == (gb >= 0.0) {
+            if ga == 0.0 {
+                out.push((self.x[j], self.l[j], self.phase[j]));
+                continue;
+            }
+            if gb == 0.0 {
+                if j + 1 == SUBPOINTS && include_end {
+                    out.push((self.x[j + 1], self.l[j + 1], self.phase[j + 1]));
+                }
+                continue;
+            }
+            if (ga > 0.0) == (gb > 0.0) {
                 continue;
             }
             // Illinois regula falsi: bracketing, superlinear

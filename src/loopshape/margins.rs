@@ -190,7 +190,8 @@ fn disk_from_peak(p: Peak, sigma: f64) -> DiskMargin {
     let alpha = if p.value > 0.0 { 1.0 / p.value } else { f64::MAX };
     // the real-axis ends of the disk: δ = ∓α
     let end = |d: f64| (1.0 + d * (1.0 - sigma) / 2.0) / (1.0 - d * (1.0 + sigma) / 2.0);
-    let gain_lower = end(-alpha).max(0.0);
+    // within rounding of the origin (α(1 − σ)/2 = 1) the lower gain is 0: any reduction holds
+    let gain_lower = if 1.0 - alpha * (1.0 - sigma) / 2.0 <= 1e-12 { 0.0 } else { end(-alpha).max(0.0) };
     let upper_den = 1.0 - alpha * (1.0 + sigma) / 2.0;
     // within rounding of the boundary (α(1 + σ)/2 = 1) the disk is a half-plane: unbounded
     let gain_upper = (upper_den > 1e-12).then(|| end(alpha));
@@ -341,7 +342,11 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         let hides = |v: &[f64], near: &dyn Fn(f64) -> bool| {
             [k, k + 1].into_iter().any(|i| extremum(v, i) && near(v[i]))
         };
-        let gain_here = (a >= 0.0) != (b >= 0.0) || hides(&lines.lnmag, &|m| m.abs() < HIDDEN_LN_GAIN);
+        let last = k + 2 == n;
+        let gain_here = (a >= 0.0) != (b >= 0.0)
+            || a == 0.0
+            || b == 0.0
+            || hides(&lines.lnmag, &|m| m.abs() < HIDDEN_LN_GAIN);
         let phase_here = phase_targets(pa.min(pb), pa.max(pb)).next().is_some()
             || hides(&lines.phase, &|p| phase_targets(p - HIDDEN_PHASE, p + HIDDEN_PHASE).next().is_some());
         let peak_here = hides(&s_lines, &|v| v > 0.5 * s_top)
@@ -371,8 +376,8 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         }
         if gain_here {
             let g = |v: C64, _: f64| 0.5 * v.norm_sqr().max(1e-300).ln();
-            let roots = prim.roots(g);
-            let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g) };
+            let roots = prim.roots(g, last);
+            let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
             for (x, v, ph) in roots {
                 let pm = wrap_deg(180.0 + ph.to_degrees());
                 let err = match nearest(alt_roots.clone(), x) {
@@ -395,8 +400,8 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             let hi = prim.phase.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             for target in phase_targets(lo, hi) {
                 let g = |_: C64, ph: f64| ph - target;
-                let roots = prim.roots(g);
-                let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g) };
+                let roots = prim.roots(g, last);
+                let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
                 for (x, v, _) in roots {
                     let lm = v.norm();
                     let gm_db = -db(lm);
@@ -731,5 +736,147 @@ mod tests {
         let v: Vec<C64> = f.iter().map(|&f| l(C64::new(0.0, TAU * f))).collect();
         let m = margins(&f, &v).unwrap();
         assert!(m.warnings.iter().any(|w| w.contains("widely spaced")), "{:?}", m.warnings);
+    }
+}
+
+#[cfg(test)]
+mod at_a_line {
+    //! Issue 36: a crossing exactly at a measured line (phase exactly −180°, |L| exactly 1), at
+    //! the first or last line, and a tangent — the margins equal those of the same loop on
+    //! lines moved by ±1e-9 Hz.
+    use super::*;
+    use proptest::prelude::*;
+    use std::f64::consts::{PI, TAU};
+
+    /// `L = k·e^{−jωτ}/(jω(1 + jωT))`.
+    fn l_of(k: f64, tau: f64, t: f64) -> impl Fn(f64) -> C64 {
+        move |f: f64| {
+            let s = C64::new(0.0, TAU * f);
+            k * (-s * tau).exp() / (s * (1.0 + s * t))
+        }
+    }
+
+    /// The frequency in `[lo, hi]` where `h` changes sign (bisection).
+    fn root(h: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+        for _ in 0..200 {
+            let m = (lo * hi).sqrt();
+            if (h(m) > 0.0) == (h(lo) > 0.0) { lo = m } else { hi = m }
+        }
+        (lo * hi).sqrt()
+    }
+
+    /// 60 log-spaced lines over three decades with line `at` exactly at `f0`.
+    fn grid_through(f0: f64, at: usize) -> Vec<f64> {
+        let r = 10f64.powf(3.0 / 59.0);
+        (0..60).map(|i| if i == at { f0 } else { f0 * r.powi(i as i32 - at as i32) }).collect()
+    }
+
+    /// The loop's phase crossover, with the lines through it and the value there made exactly
+    /// real (phase exactly ±180°).
+    fn phase_crossover_on_a_line(k: f64, tau: f64, t: f64, at: usize) -> (Vec<f64>, Vec<C64>) {
+        let l = l_of(k, tau, t);
+        // phase −π/2 − ωτ − atan(ωT) falls monotonically through −π
+        let ph = |f: f64| -PI / 2.0 - TAU * f * tau - (TAU * f * t).atan() + PI;
+        let f0 = root(ph, 1e-6, 1e6);
+        let f = grid_through(f0, at);
+        let mut v: Vec<C64> = f.iter().map(|&x| l(x)).collect();
+        v[at] = C64::new(v[at].re, 0.0);
+        (f, v)
+    }
+
+    fn same(a: &Margins, b: &Margins) {
+        let gm = |m: &Margins| m.gain_margin.as_ref().map(|g| (g.f_hz, g.gain_margin));
+        let pm = |m: &Margins| m.phase_margin.as_ref().map(|g| (g.f_hz, g.phase_margin_deg));
+        match (gm(a), gm(b)) {
+            (Some(x), Some(y)) => {
+                assert!((x.0 - y.0).abs() < 1e-6 * y.0 && (x.1 - y.1).abs() < 1e-6 * y.1, "{x:?} vs {y:?}")
+            }
+            (x, y) => assert_eq!(x.is_some(), y.is_some(), "gain margin {x:?} vs {y:?}"),
+        }
+        match (pm(a), pm(b)) {
+            (Some(x), Some(y)) => {
+                assert!((x.0 - y.0).abs() < 1e-6 * y.0 && (x.1 - y.1).abs() < 1e-6, "{x:?} vs {y:?}")
+            }
+            (x, y) => assert_eq!(x.is_some(), y.is_some(), "phase margin {x:?} vs {y:?}"),
+        }
+        assert_eq!(
+            a.gain_crossings.len(),
+            b.gain_crossings.len(),
+            "{:?} vs {:?}",
+            a.gain_crossings,
+            b.gain_crossings
+        );
+        assert_eq!(
+            a.phase_crossings.len(),
+            b.phase_crossings.len(),
+            "{:?} vs {:?}",
+            a.phase_crossings,
+            b.phase_crossings
+        );
+    }
+
+    #[test]
+    fn a_phase_crossover_exactly_at_a_line_is_found_once() {
+        // |L| at the crossover, the exact gain margin's inverse
+        for at in [0, 1, 30, 58, 59] {
+            let (f, v) = phase_crossover_on_a_line(2.0, 0.05, 0.2, at);
+            let m = margins(&f, &v).unwrap();
+            let gm = m.gain_margin.clone().unwrap_or_else(|| panic!("line {at}: no gain margin: {m:?}"));
+            assert!((gm.f_hz - f[at]).abs() < 1e-12 * f[at], "line {at}: {gm:?}");
+            assert!((gm.gain_margin - 1.0 / v[at].norm()).abs() < 1e-12 * gm.gain_margin, "{gm:?}");
+            let there = m.phase_crossings.iter().filter(|p| (p.f_hz - f[at]).abs() < 1e-6 * f[at]).count();
+            assert_eq!(there, 1, "line {at}: {:?}", m.phase_crossings);
+        }
+    }
+
+    #[test]
+    fn a_gain_crossover_exactly_at_a_line_is_found_once() {
+        let l = l_of(1.0, 0.02, 0.1);
+        let fc = root(|f| l(f).norm() - 1.0, 1e-6, 1e6);
+        for at in [0, 30, 59] {
+            let f = grid_through(fc, at);
+            let mut v: Vec<C64> = f.iter().map(|&x| l(x)).collect();
+            let m = v[at].norm();
+            v[at] /= m;
+            let m = margins(&f, &v).unwrap();
+            assert_eq!(m.gain_crossings.len(), 1, "line {at}: {:?}", m.gain_crossings);
+            let pm = m.phase_margin.unwrap();
+            assert!((pm.f_hz - f[at]).abs() < 1e-9 * f[at], "line {at}: {pm:?}");
+            let want = 180.0 + v[at].arg().to_degrees();
+            assert!((pm.phase_margin_deg - want).abs() < 1e-9, "{pm:?} vs {want}");
+        }
+    }
+
+    #[test]
+    fn a_tangent_to_minus_180_is_reported_once() {
+        // the phase touches −180° at one line from above without crossing: one phase crossover,
+        // there
+        let f = crate::frf::log_grid(0.1, 10.0, 41).unwrap();
+        let v: Vec<C64> = (0..41)
+            .map(|k| {
+                let d = (k as f64 - 20.0) / 20.0;
+                let v = C64::from_polar(0.5, -PI + 0.8 * d * d);
+                if k == 20 { C64::new(-0.5, 0.0) } else { v }
+            })
+            .collect();
+        let m = margins(&f, &v).unwrap();
+        assert_eq!(m.phase_crossings.len(), 1, "{:?}", m.phase_crossings);
+        assert!((m.phase_crossings[0].f_hz - f[20]).abs() < 1e-12 * f[20], "{:?}", m.phase_crossings);
+        assert!((m.gain_margin.unwrap().gain_margin - 2.0).abs() < 1e-12);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
+        #[test]
+        fn margins_do_not_change_when_the_lines_move_by_a_nanohertz(
+            k in 0.3f64..5.0, tau in 0.0f64..0.2, t in 0.05f64..1.0, at in 0usize..60,
+            shift in prop_oneof![Just(-1e-9), Just(1e-9)],
+        ) {
+            let (f, v) = phase_crossover_on_a_line(k, tau, t, at);
+            let moved: Vec<f64> = f.iter().map(|x| x + shift).collect();
+            let a = margins(&f, &v).unwrap();
+            let b = margins(&moved, &v).unwrap();
+            same(&a, &b);
+        }
     }
 }

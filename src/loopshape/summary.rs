@@ -343,13 +343,16 @@ fn loop_table(n: &mut Notes, r: &LoopResult, labels: &[String], prefix: &str) {
     let disk = r.per_frf.iter().zip(labels).min_by(|a, b| a.0.disk.alpha.total_cmp(&b.0.disk.alpha));
     if let Some((m, l)) = disk {
         let upper = m.disk.gain_upper.map_or("∞".to_string(), |g| format!("{:.2} dB", 20.0 * g.log10()));
+        // a zero lower gain (the disk reaches the origin: any gain reduction is tolerated) is 0,
+        // −∞ dB, not the logarithm of a floor
+        let lower = if m.disk.gain_lower > 0.0 {
+            format!("{:.2} dB", 20.0 * m.disk.gain_lower.log10())
+        } else {
+            "0 (−∞ dB)".to_string()
+        };
         n.info(format!(
-            "  disk    α = {:.3} (σ = {}): gain {:.2} dB … {upper}, phase ±{:.1}°  @ {:.3} Hz  ({l})",
-            m.disk.alpha,
-            m.disk.skew,
-            20.0 * m.disk.gain_lower.max(1e-300).log10(),
-            m.disk.phase_deg,
-            m.disk.f_hz
+            "  disk    α = {:.3} (σ = {}): gain {lower} … {upper}, phase ±{:.1}°  @ {:.3} Hz  ({l})",
+            m.disk.alpha, m.disk.skew, m.disk.phase_deg, m.disk.f_hz
         ));
     }
     for (iv, l) in r.intervals.iter().zip(labels) {

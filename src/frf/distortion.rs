@@ -15,11 +15,15 @@
 //!   bins are tested against the even ones (odd distortion above noise + even distortion),
 //!   and even distortion cannot be told from noise.
 //!
-//! A level is *significant* when its power over the noise (or over the even bins) exceeds the
-//! 0.1 % point of noise alone (log-normal approximation of the pooled F ratio,
-//! [`log_f_critical`]). The verdict: no significant distortion → linear; a significant one
-//! whose excess power lies more than `threshold_db` below the output's power at the excited
-//! lines → linear enough; otherwise the larger of the two dominates.
+//! A band's level is *significant* when its power over the noise (or over the even bins)
+//! exceeds the 0.1 % point of noise alone (log-normal approximation of the pooled F ratio,
+//! [`log_f_critical`]); the odd and even levels reported are the highest significant band
+//! levels. The verdict: no significant distortion → linear; a significant one whose excess
+//! power lies more than `threshold_db` below the output's power at the excited lines → linear
+//! enough; otherwise the kind with the higher per-bin level in more of the bands that hold
+//! both dominates (ties: the higher band level). Comparing per band, not over all bins, keeps
+//! the counts and frequency spread of the bins out of it: a random-odd design has several even
+//! bins per odd detection line, and distortion levels fall with frequency.
 
 use crate::frf::confidence::log_f_critical;
 
@@ -101,6 +105,9 @@ pub struct Summary {
     pub reason: String,
 }
 
+/// A band's significant odd and even excess (dB), and its per-bin odd and even powers.
+type BandExcess = (Option<f64>, Option<f64>, Option<(f64, f64)>);
+
 /// Mean of `f` over the bins of `kind` in `set`, with their count.
 fn mean_of(set: &[&Bin], kind: BinKind, f: impl Fn(&Bin) -> f64) -> (Option<f64>, usize) {
     let v: Vec<f64> = set.iter().filter(|b| b.kind == kind).map(|b| f(b)).collect();
@@ -165,8 +172,6 @@ pub fn summarise(bins: &[Bin], noise_dof: f64, threshold_db: f64) -> Summary {
     let all: Vec<&Bin> = bins.iter().collect();
     let (p_exc, _) = mean_of(&all, BinKind::Excited, |b| b.power);
     let p_exc = p_exc.unwrap_or(0.0).max(f64::MIN_POSITIVE);
-    let (p_odd, n_odd) = mean_of(&all, BinKind::Odd, |b| b.power);
-    let (p_even, n_even) = mean_of(&all, BinKind::Even, |b| b.power);
     let db = |x: f64| 10.0 * x.max(1e-300).log10();
     // excess of a level over its reference, when significant
     let excess = |p: Option<f64>, n: usize, reference: Option<f64>, d2: f64| -> Option<f64> {
@@ -176,16 +181,44 @@ pub fn summarise(bins: &[Bin], noise_dof: f64, threshold_db: f64) -> Summary {
         }
         (p / r > log_f_critical(n as f64, d2)).then(|| db((p - r) / p_exc))
     };
-    let (odd_db, even_db) = if one_period {
-        (excess(p_odd, n_odd, p_even, n_even as f64), None)
-    } else {
-        let (n_o, _) = mean_of(&all, BinKind::Odd, |b| b.noise.unwrap_or(0.0));
-        let (n_e, _) = mean_of(&all, BinKind::Even, |b| b.noise.unwrap_or(0.0));
-        (
-            excess(p_odd, n_odd, n_o, n_odd as f64 * noise_dof),
-            excess(p_even, n_even, n_e, n_even as f64 * noise_dof),
-        )
-    };
+    // per band, per-bin levels: odd and even bins are compared where they lie side by side, so
+    // their counts and how they spread over the bands (a random-odd design has several even
+    // bins per odd detection line, and the levels fall with frequency) do not decide the verdict
+    let per_band: Vec<BandExcess> = ranges
+        .iter()
+        .map(|&(lo, hi, _)| {
+            let set: Vec<&Bin> = bins.iter().filter(|b| (lo..=hi).contains(&b.k)).collect();
+            let (p_odd, n_odd) = mean_of(&set, BinKind::Odd, |b| b.power);
+            let (p_even, n_even) = mean_of(&set, BinKind::Even, |b| b.power);
+            let (o, e) = if one_period {
+                (excess(p_odd, n_odd, p_even, n_even as f64), None)
+            } else {
+                let (n_o, _) = mean_of(&set, BinKind::Odd, |b| b.noise.unwrap_or(0.0));
+                let (n_e, _) = mean_of(&set, BinKind::Even, |b| b.noise.unwrap_or(0.0));
+                (
+                    excess(p_odd, n_odd, n_o, n_odd as f64 * noise_dof),
+                    excess(p_even, n_even, n_e, n_even as f64 * noise_dof),
+                )
+            };
+            (o, e, p_odd.zip(p_even))
+        })
+        .collect();
+    let top =
+        |v: &mut dyn Iterator<Item = f64>| v.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+    let odd_db = top(&mut per_band.iter().filter_map(|b| b.0));
+    let even_db = top(&mut per_band.iter().filter_map(|b| b.1));
+    // which dominates: the kind of the higher per-bin level in more of the bands that hold both
+    // (at least one significant), else the higher band level
+    let (mut odd_wins, mut even_wins) = (0, 0);
+    for (o, e, levels) in &per_band {
+        if let (Some((po, pe)), true) = (levels, o.is_some() || e.is_some()) {
+            if po > pe {
+                odd_wins += 1;
+            } else if pe > po {
+                even_wins += 1;
+            }
+        }
+    }
     let against = if one_period {
         "the even bins (one period: even distortion is not separable from noise)"
     } else {
@@ -195,7 +228,7 @@ pub fn summarise(bins: &[Bin], noise_dof: f64, threshold_db: f64) -> Summary {
         (None, None) => (Verdict::Linear, format!("odd and even levels are within {against}")),
         _ => {
             let (worst, what) = match (odd_db, even_db) {
-                (Some(o), Some(e)) if e > o => (e, "even"),
+                (Some(o), Some(e)) if even_wins > odd_wins || (even_wins == odd_wins && e > o) => (e, "even"),
                 (Some(o), _) => (o, "odd"),
                 (None, Some(e)) => (e, "even"),
                 (None, None) => unreachable!("matched above"),
@@ -253,6 +286,46 @@ mod tests {
                 Bin { k, kind, power: z.0 * z.0 + z.1 * z.1, noise: (periods > 1).then_some(est) }
             })
             .collect()
+    }
+
+    #[test]
+    fn the_verdict_compares_per_bin_levels_band_by_band_not_totals() {
+        // issue 36: 3.5× more even than odd bins, the odd level per bin higher in every band
+        // that holds both, yet the even bins' mean over all bins higher (their share of the
+        // loud low band is larger): odd dominates
+        let odd_k = |k: usize| k == 3 || (k >= 22 && k % 6 == 5);
+        let bins: Vec<Bin> = (1..=99)
+            .map(|k| {
+                let kind = if k % 2 == 0 {
+                    BinKind::Even
+                } else if odd_k(k) {
+                    BinKind::Odd
+                } else {
+                    BinKind::Excited
+                };
+                let power = match (kind, k) {
+                    (BinKind::Excited, _) => 1.0,
+                    (BinKind::Odd, k) if k <= 5 => 1e-3,
+                    (BinKind::Even, k) if k <= 5 => 9e-4,
+                    (BinKind::Even, k) if k <= 21 => 4e-4,
+                    (BinKind::Odd, _) => 1e-8,
+                    (BinKind::Even, _) => 0.9e-8,
+                };
+                Bin { k, kind, power, noise: Some(1e-12) }
+            })
+            .collect();
+        let mean = |kind: BinKind| {
+            let v: Vec<f64> = bins.iter().filter(|b| b.kind == kind).map(|b| b.power).collect();
+            (v.iter().sum::<f64>() / v.len() as f64, v.len())
+        };
+        let ((odd_mean, n_odd), (even_mean, n_even)) = (mean(BinKind::Odd), mean(BinKind::Even));
+        assert!(
+            even_mean > odd_mean && n_even > 3 * n_odd,
+            "the totals favour even: {even_mean} vs {odd_mean}"
+        );
+        let s = summarise(&bins, 7.0, -60.0);
+        assert_eq!(s.verdict, Verdict::OddDominates, "{}", s.reason);
+        assert!((s.odd_db.unwrap() + 30.0).abs() < 1e-6, "{:?}", s.odd_db);
     }
 
     #[test]

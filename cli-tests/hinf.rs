@@ -292,3 +292,40 @@ fn compare_gives_every_controller_the_analysis_it_gets_alone() {
     ))
     .fails(1, &["other.json", "the controller is for"], &["e.json", "e-step.csv", "e-compare-t.svg"]);
 }
+
+#[test]
+fn the_gamma_bracket_says_only_what_was_proved_and_a_reduced_controller_carries_its_hankel_values() {
+    // issue 36: with --gamma-range LO:HI above the optimum (γ_opt ≈ 1.366) the info line claimed
+    // γ_opt in (LO, …]; the lower end is what a failed γ proved (here the D₁₁ floor, 0)
+    let mut t = Test::new();
+    t.write("g.json", PLANT);
+    let d = t
+        .args(&["hinf", "g.json", "--ws", WS, "--wks", "1", "--gamma-range", "2:3", "-o", "k.json"])
+        .success();
+    let line = d.stderr().lines().find(|l| l.contains("γ_opt in")).unwrap().to_string();
+    let lower: f64 = line.split("γ_opt in (").nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(lower < 1.3659, "{line}");
+    // --order: the reduced controller's file holds the Hankel values and the bound, and its
+    // error against the full controller lies between σ_{r+1} and 2Σσ
+    t.args(&["hinf", "g.json", "--ws", WS, "--wks", "1", "-o", "full.json"]).success();
+    let d = t.args(&["hinf", "g.json", "--ws", WS, "--wks", "1", "--order", "2", "-o", "k2.json"]).success();
+    let k2 = d.json("k2.json");
+    valid(&schema("model@1.json"), &k2, "reduced controller");
+    let red = &k2["reduction"];
+    assert_eq!(red["method"], "balanced-truncation");
+    assert_eq!(red["states"], 2);
+    let hsv: Vec<f64> =
+        red["hankel_singular_values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let n = red["states_before"].as_u64().unwrap() as usize;
+    assert_eq!(hsv.len(), n);
+    let bound = red["bound"].as_f64().unwrap();
+    assert!((bound - 2.0 * hsv[2..].iter().sum::<f64>()).abs() <= 1e-12 * bound);
+    let (full, k2) =
+        (StateSpace::read(&t.path("full.json")).unwrap(), StateSpace::read(&t.path("k2.json")).unwrap());
+    let err = frfkit::lti::norms::hinf_norm(&full.minus(&k2).unwrap()).unwrap().value;
+    assert!(
+        err >= hsv[2] * (1.0 - 1e-6) && err <= bound * (1.0 + 1e-6),
+        "{err} not in [{}, {bound}]",
+        hsv[2]
+    );
+}

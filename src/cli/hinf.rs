@@ -155,7 +155,17 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     common::write_json(
         &mut set,
         &a.out,
-        &Envelope::new(out.controller.to_file(Some(description)), Some(ctx.provenance(&inputs)?)),
+        &Envelope::new(
+            {
+                let mut file = out.controller.to_file(Some(description));
+                file.reduction =
+                    out.reduction.as_ref().map(serde_json::to_value).transpose().map_err(|e| {
+                        frfkit::Error::numerical(format!("the reduction block does not serialise: {e}"))
+                    })?;
+                file
+            },
+            Some(ctx.provenance(&inputs)?),
+        ),
     )?;
     common::commit(ctx, set)?;
     Ok(())

@@ -421,7 +421,13 @@ mod never_panics {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig {
+            cases: cases(),
+            failure_persistence: None,
+            // the test command's run is the same every time; the long run draws new cases
+            rng_seed: if long().is_some() { proptest::test_runner::RngSeed::Random } else { proptest::test_runner::RngSeed::Fixed(36) },
+            ..ProptestConfig::default()
+        })]
         #[test]
         fn random_structures_orders_and_line_sets(
             modes in proptest::collection::vec((0.0f64..1.0, 0.001f64..0.2), 1..6),

@@ -51,6 +51,10 @@ pub struct ModelFile {
     /// Diagnostics of `realize` (`fit::kung::RealizationReport`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realization: Option<serde_json::Value>,
+    /// How the model was reduced, when it was (`lti::reduce::ReductionFile`: the method, the
+    /// orders, the Hankel singular values and the error bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction: Option<serde_json::Value>,
 }
 
 impl Body for ModelFile {

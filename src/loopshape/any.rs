@@ -91,6 +91,7 @@ impl AnyController {
                     description: None,
                     fit: None,
                     realization: None,
+                    reduction: None,
                 };
                 let k = Model::from_file(&m).and_then(|m| m.to_state_space()).map_err(at)?;
                 if k.domain != (Domain::Discrete { dt: f.dt }) {

@@ -120,6 +120,7 @@ impl StateSpace {
             transfer_function: None,
             fit: None,
             realization: None,
+            reduction: None,
         }
     }
 }

@@ -1,15 +1,51 @@
 //! Model reduction by balanced truncation, square-root method (Moore 1981; Laub, Heath,
-//! Paige & Ward 1987; Zhou, Doyle & Glover, *Robust and Optimal Control*, §7.2): with the
-//! Gramians `AP + PAᵀ + BBᵀ = 0`, `AᵀQ + QA + CᵀC = 0` factored as `P = L_c L_cᵀ`,
-//! `Q = L_o L_oᵀ` and the SVD `L_oᵀ L_c = W Σ Vᵀ`, the balancing projection of order r is
-//! `T = L_c V_r Σ_r^{−1/2}`, `T⁻ = Σ_r^{−1/2} W_rᵀ L_oᵀ`, and `G_r = (T⁻AT, T⁻B, CT, D)`.
-//! The Hankel singular values are `Σ`; the error obeys `σ_{r+1} ≤ ‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ`
-//! (Glover 1984; Enns 1984). Discrete models use the discrete Gramians (the same bound holds).
+//! Paige & Ward 1987; Tombs & Postlethwaite, "Truncated balanced realization of a stable
+//! non-minimal state-space system", Int. J. Control 46(4), 1987; Zhou, Doyle & Glover,
+//! *Robust and Optimal Control*, §7.2): the Gramians `AP + PAᵀ + BBᵀ = 0`,
+//! `AᵀQ + QA + CᵀC = 0` are never formed — their factors `P = L_c L_cᵀ`, `Q = L_o L_oᵀ` come
+//! straight from Hammarling's method ([`crate::numerics::lyapunov::lyap_factor`]), so Hankel
+//! values far below the largest keep their relative accuracy (an H∞ controller with a pole at
+//! −6·10⁴ rad/s beside poles near −10 has Gramians spanning many decades). With the SVD
+//! `L_oᵀ L_c = W Σ Vᵀ` the balancing projection of order r is `T = L_c V_r Σ_r^{−1/2}`,
+//! `T⁻ = Σ_r^{−1/2} W_rᵀ L_oᵀ`, and `G_r = (T⁻AT, T⁻B, CT, D)`. The Hankel singular values are
+//! `Σ`; the error obeys `σ_{r+1} ≤ ‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ` (Glover 1984; Enns 1984).
+//! Discrete models: the Gramians of `(A, B, C)` are those of the continuous system
+//! `A_c = (A + I)⁻¹(A − I)`, `B_c = √2(A + I)⁻¹B`, `C_c = √2·C(A + I)⁻¹` (the bilinear map
+//! preserves them), so the same factors serve; the same bound holds.
 
 use super::{Domain, StateSpace};
 use crate::error::{Error, Result};
-use crate::numerics::lyapunov::{dlyap, lyap};
+use crate::numerics::lyapunov::lyap_factor;
 use nalgebra::DMatrix;
+
+/// The `reduction` block of a reduced model's file (`frfkit/model@1`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionFile {
+    /// `balanced-truncation` (square root, Hammarling factors of the Gramians).
+    pub method: String,
+    /// States before.
+    pub states_before: usize,
+    /// States kept.
+    pub states: usize,
+    /// All Hankel singular values of the model before, largest first.
+    pub hankel_singular_values: Vec<f64>,
+    /// `2 Σ_{i>r} σᵢ`: the bound on `‖G − G_r‖∞` (its lower bound is `σ_{r+1}`).
+    pub bound: f64,
+}
+
+impl Reduction {
+    /// The file block of this reduction.
+    pub fn to_file(&self) -> ReductionFile {
+        ReductionFile {
+            method: "balanced-truncation".to_string(),
+            states_before: self.hankel.len(),
+            states: self.model.n_states(),
+            hankel_singular_values: self.hankel.clone(),
+            bound: self.bound,
+        }
+    }
+}
 
 /// A reduced model and what was dropped.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,10 +58,21 @@ pub struct Reduction {
     pub bound: f64,
 }
 
-fn sqrt_factor(p: &DMatrix<f64>) -> DMatrix<f64> {
-    let e = p.clone().symmetric_eigen();
-    let d = DMatrix::from_diagonal(&e.eigenvalues.map(|v| v.max(0.0).sqrt()));
-    &e.eigenvectors * d
+/// Factors `(L_c, L_o)` of the Gramians (module doc).
+fn gramian_factors(sys: &StateSpace) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let (a, b, c) = match sys.domain {
+        Domain::Continuous => (sys.a.clone(), sys.b.clone(), sys.c.clone()),
+        Domain::Discrete { .. } => {
+            let n = sys.n_states();
+            let eye = DMatrix::<f64>::identity(n, n);
+            let inv = (&sys.a + &eye).try_inverse().ok_or_else(|| {
+                Error::numerical("balanced truncation: the discrete model has a pole at z = −1")
+            })?;
+            let s2 = std::f64::consts::SQRT_2;
+            (&inv * (&sys.a - &eye), &inv * &sys.b * s2, &sys.c * &inv * s2)
+        }
+    };
+    Ok((lyap_factor(&a, &b)?, lyap_factor(&a.transpose(), &c.transpose())?))
 }
 
 /// Balanced truncation of a stable model to `order` states.
@@ -48,34 +95,24 @@ pub fn balanced_truncation(sys: &StateSpace, order: usize) -> Result<Reduction> 
             "balanced truncation needs a stable model (an H∞ controller may be unstable: reduce its stable part, or keep its full order)",
         ));
     }
-    let (bb, cc) = (&sys.b * sys.b.transpose(), sys.c.transpose() * &sys.c);
-    let (p, q) = match sys.domain {
-        Domain::Continuous => (lyap(&sys.a, &bb)?, lyap(&sys.a.transpose(), &cc)?),
-        Domain::Discrete { .. } => (dlyap(&sys.a, &bb)?, dlyap(&sys.a.transpose(), &cc)?),
-    };
-    let (lc, lo) = (sqrt_factor(&p), sqrt_factor(&q));
-    let svd = (lo.transpose() * &lc).svd(true, true);
-    let (Some(w), Some(vt)) = (svd.u, svd.v_t) else {
-        return Err(Error::numerical("balanced truncation: the SVD did not return its vectors"));
-    };
-    let mut idx: Vec<usize> = (0..n).collect();
-    let s = svd.singular_values;
-    idx.sort_by(|&i, &j| s[j].total_cmp(&s[i]));
-    let hankel: Vec<f64> = idx.iter().map(|&i| s[i]).collect();
+    let (lc, lo) = gramian_factors(sys)?;
+    // L_oᵀL_c is 2n × 2n of rank ≤ n (the factors are [Re, Im] of complex n × n ones): its n
+    // largest singular values are the Hankel values
+    let svd = crate::numerics::linalg::svd_real(&(lo.transpose() * &lc))?;
+    let (w, vt) = (svd.u, svd.vt);
+    let hankel: Vec<f64> = svd.s[..n].to_vec();
     if order > 0 && hankel[order - 1] <= 1e-14 * hankel[0] {
         return Err(Error::data(format!(
             "balanced truncation: order {order} keeps a state with Hankel singular value {:e} (uncontrollable or unobservable): choose a lower order",
             hankel[order - 1]
         )));
     }
-    let t = DMatrix::from_fn(n, order, |i, j| {
-        let k = idx[j];
-        (&lc * vt.row(k).transpose())[i] / s[k].sqrt()
-    });
-    let ti = DMatrix::from_fn(order, n, |i, j| {
-        let k = idx[i];
-        (w.column(k).transpose() * lo.transpose())[j] / s[k].sqrt()
-    });
+    let scale = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        order,
+        hankel[..order].iter().map(|s| s.sqrt().recip()),
+    ));
+    let t = &lc * vt.rows(0, order).transpose() * &scale;
+    let ti = &scale * w.columns(0, order).transpose() * lo.transpose();
     let model = StateSpace::new(
         &ti * &sys.a * &t,
         &ti * &sys.b,
@@ -163,5 +200,100 @@ mod tests {
         s2.b[(0, 0)] = 0.0;
         assert!(balanced_truncation(&s2, 2).unwrap_err().to_string().contains("Hankel"));
         assert!(balanced_truncation(&s2, 1).is_ok());
+    }
+
+    /// A diagonal system `Σ bᵢcᵢ/(s + aᵢ)` (continuous) or `/(z − aᵢ)` (discrete), one channel
+    /// per state, in the coordinates of a random similarity transform of condition ~`cond`:
+    /// its Hankel values are `|bᵢcᵢ|/(2aᵢ)` resp. `|bᵢcᵢ|/(1 − aᵢ²)` whatever the coordinates.
+    fn diagonal_in_disguise(a: &[f64], hsv: &[f64], domain: Domain, cond: f64, seed: u64) -> StateSpace {
+        let n = a.len();
+        let mut rng = SeededRng::new(seed, Stream::Study(36));
+        let gain = |i: usize| match domain {
+            Domain::Continuous => (2.0 * a[i] * hsv[i]).sqrt(),
+            Domain::Discrete { .. } => ((1.0 - a[i] * a[i]) * hsv[i]).sqrt(),
+        };
+        let pole = |i: usize| if matches!(domain, Domain::Continuous) { -a[i] } else { a[i] };
+        let q = crate::numerics::linalg::svd_real(&DMatrix::from_fn(n, n, |_, _| rng.normal())).unwrap();
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+            n,
+            (0..n).map(|i| cond.powf(i as f64 / (n - 1).max(1) as f64)),
+        ));
+        let t = &q.u * d * &q.vt;
+        let ti = t.clone().try_inverse().unwrap();
+        let a_d = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(n, (0..n).map(pole)));
+        let b = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(n, (0..n).map(gain)));
+        StateSpace::new(
+            &t * a_d * &ti,
+            &t * &b,
+            &b * &ti,
+            DMatrix::zeros(n, n),
+            domain,
+            default_names("u", n),
+            default_names("y", n),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn hankel_values_of_ill_conditioned_models_are_exact_to_1e_8() {
+        // issue 36: the Gramians' square roots from eigen-decompositions left the smallest
+        // Hankel value 1 % off; time constants from 1 to 1/(6·10⁴) s (a fast H∞ pole), Hankel
+        // values over six decades, coordinates of condition 10³
+        let hsv = [1.0, 0.1, 1e-3, 1e-5, 1e-6];
+        for (a, domain) in [
+            (vec![1.0, 3.0, 10.0, 300.0, 6e4], Domain::Continuous),
+            (vec![0.5, 0.9, 0.99, -0.7, 0.999], Domain::Discrete { dt: 1e-3 }),
+        ] {
+            let sys = diagonal_in_disguise(&a, &hsv, domain, 1e3, 5);
+            let red = balanced_truncation(&sys, 3).unwrap();
+            let mut want = hsv.to_vec();
+            want.sort_by(|x, y| y.total_cmp(x));
+            for (g, w) in red.hankel.iter().zip(&want) {
+                assert!((g - w).abs() < 1e-8 * w, "{domain:?}: {g} vs {w} ({:?})", red.hankel);
+            }
+            let err = hinf_norm(&sys.minus(&red.model).unwrap()).unwrap().value;
+            assert!(
+                err >= want[3] * (1.0 - 1e-6) && err <= red.bound * (1.0 + 1e-6),
+                "{err} vs [{}, {}]",
+                want[3],
+                red.bound
+            );
+        }
+    }
+
+    #[test]
+    fn a_near_optimal_hinf_like_controller_keeps_its_bound() {
+        // a controller with one fast pole at −6·10⁴ rad/s beside lightly damped slow ones, non-normal:
+        // every truncation within [σ_{r+1}, 2Σσ]
+        let mut rng = SeededRng::new(11, Stream::Study(37));
+        let n = 8;
+        let mut a = DMatrix::from_fn(n, n, |i, j| if j > i { rng.normal() * 5.0 } else { 0.0 });
+        let diag = [-6e4, -12.0, -0.5, -3.0, -40.0, -1.0, -200.0, -8.0];
+        for i in 0..n {
+            a[(i, i)] = diag[i];
+        }
+        a[(2, 3)] = 30.0;
+        a[(3, 2)] = -30.0;
+        a[(3, 3)] = -0.5;
+        let sys = StateSpace::new(
+            a,
+            DMatrix::from_fn(n, 2, |_, _| rng.normal()),
+            DMatrix::from_fn(2, n, |_, _| rng.normal() * 100.0),
+            DMatrix::zeros(2, 2),
+            Domain::Continuous,
+            default_names("e", 2),
+            default_names("u", 2),
+        )
+        .unwrap();
+        for r in 1..n {
+            let red = balanced_truncation(&sys, r).unwrap();
+            let err = hinf_norm(&sys.minus(&red.model).unwrap()).unwrap().value;
+            assert!(
+                err >= red.hankel[r] * (1.0 - 1e-6) && err <= red.bound * (1.0 + 1e-6),
+                "r = {r}: {err} not in [{}, {}]",
+                red.hankel[r],
+                red.bound
+            );
+        }
     }
 }

@@ -181,3 +181,120 @@ mod tests {
         assert!(lyap(&a, &q).is_err());
     }
 }
+
+/// A real factor `L` (n × 2n) of the solution of the continuous Lyapunov equation
+/// `AP + PAᵀ + BBᵀ = 0`, `P = LLᵀ`, computed without forming `P` — Hammarling's method
+/// (S. J. Hammarling, "Numerical solution of the stable, non-negative definite Lyapunov
+/// equation", IMA J. Numer. Anal. 2(3), 1982; SLICOT SB03OD): with the complex Schur form
+/// `A = Z T Zᴴ` (`T` upper triangular), the factor `U` of `T P̃ + P̃ Tᴴ + RRᴴ = 0`,
+/// `R = ZᴴB`, is found column by column from the last: with `T = [[T₁, s], [0, λ]]`, the last
+/// row `ρᵀ` of `R` and its other rows `R₁`,
+/// `τ = ‖ρ‖/√(−2 Re λ)`, `(T₁ + λ̄I)·u·τ̄ = −s|τ|² − R₁ρ̄`, and the leading block solves the same
+/// equation with `R₁ − u ρᵀ/τ`. Then `P = (ZU)(ZU)ᴴ`, and since `P` is real,
+/// `L = [Re ZU, Im ZU]`. Small Hankel values keep their relative accuracy, where a square root
+/// of a computed `P` loses everything below `ε·‖P‖`.
+///
+/// # Errors
+/// A non-square or non-finite `A`, `B` of another row count, an `A` that is not stable
+/// (`Re λ ≥ 0`), or a Schur iteration that does not converge.
+pub fn lyap_factor(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    use crate::C64;
+    let n = a.nrows();
+    if a.ncols() != n || b.nrows() != n {
+        return Err(Error::usage(format!(
+            "Lyapunov factor: A must be n×n and B n×m (A {}×{}, B {}×{})",
+            a.nrows(),
+            a.ncols(),
+            b.nrows(),
+            b.ncols()
+        )));
+    }
+    if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+        return Err(Error::numerical("Lyapunov factor: a matrix has a non-finite entry"));
+    }
+    if n == 0 {
+        return Ok(DMatrix::zeros(0, 0));
+    }
+    let ac = a.map(|v| C64::new(v, 0.0));
+    let schur = nalgebra::linalg::Schur::try_new(ac, f64::EPSILON, 100 * n.max(10))
+        .ok_or_else(|| Error::numerical("Lyapunov factor: the Schur iteration did not converge"))?;
+    let (z, t) = schur.unpack();
+    let mut r: DMatrix<C64> = z.adjoint() * b.map(|v| C64::new(v, 0.0));
+    let mut u = DMatrix::<C64>::zeros(n, n);
+    for k in (0..n).rev() {
+        let lambda = t[(k, k)];
+        if lambda.re >= 0.0 {
+            return Err(Error::numerical(format!(
+                "Lyapunov factor: A is not stable (an eigenvalue {lambda} with Re ≥ 0)"
+            )));
+        }
+        let rho: Vec<C64> = r.row(k).iter().copied().collect();
+        let rho_norm = rho.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        let tau = rho_norm / (-2.0 * lambda.re).sqrt();
+        u[(k, k)] = C64::new(tau, 0.0);
+        if k == 0 || tau == 0.0 {
+            continue; // ρ = 0: u = 0 and R₁ stays
+        }
+        // right-hand side −s|τ|² − R₁ρ̄ over rows 0..k, then back substitution with T₁ + λ̄I
+        let mut x: Vec<C64> = (0..k)
+            .map(|i| {
+                let r1_rho: C64 = (0..rho.len()).map(|j| r[(i, j)] * rho[j].conj()).sum();
+                -t[(i, k)] * (tau * tau) - r1_rho
+            })
+            .collect();
+        for i in (0..k).rev() {
+            let mut acc = x[i];
+            for j in i + 1..k {
+                acc -= t[(i, j)] * x[j];
+            }
+            x[i] = acc / (t[(i, i)] + lambda.conj());
+        }
+        // u = x/τ̄ (τ is real and positive), and R₁ ← R₁ − u ρᵀ/τ
+        for i in 0..k {
+            let ui = x[i] / tau;
+            u[(i, k)] = ui;
+            for (j, rj) in rho.iter().enumerate() {
+                r[(i, j)] -= ui * *rj / tau;
+            }
+        }
+    }
+    let zu = z * u;
+    let mut l = DMatrix::zeros(n, 2 * n);
+    for i in 0..n {
+        for j in 0..n {
+            l[(i, j)] = zu[(i, j)].re;
+            l[(i, n + j)] = zu[(i, j)].im;
+        }
+    }
+    Ok(l)
+}
+
+#[cfg(test)]
+mod factor_tests {
+    use super::*;
+    use crate::rng::{SeededRng, Stream};
+
+    #[test]
+    fn the_factor_solves_the_equation_and_matches_the_direct_solution() {
+        let mut rng = SeededRng::new(3, Stream::Study(36));
+        for (n, m) in [(1, 1), (4, 2), (9, 3), (20, 1)] {
+            let a0 = DMatrix::from_fn(n, n, |_, _| rng.normal());
+            let shift = crate::numerics::linalg::eigenvalues(&a0, "t")
+                .unwrap()
+                .iter()
+                .map(|e| e.re)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let a = a0 - DMatrix::identity(n, n) * (shift + 0.3);
+            let b = DMatrix::from_fn(n, m, |_, _| rng.normal());
+            let l = lyap_factor(&a, &b).unwrap();
+            let p = &l * l.transpose();
+            let res = &a * &p + &p * a.transpose() + &b * b.transpose();
+            assert!(res.norm() < 1e-12 * p.norm() * a.norm(), "n = {n}: residual {}", res.norm());
+            let direct = lyap(&a, &(&b * b.transpose())).unwrap();
+            assert!((&p - &direct).norm() < 1e-10 * direct.norm(), "n = {n}");
+        }
+        // unstable: refused
+        let a = DMatrix::from_row_slice(2, 2, &[0.1, 1.0, 0.0, -1.0]);
+        assert!(lyap_factor(&a, &DMatrix::identity(2, 1)).is_err());
+    }
+}

@@ -457,6 +457,9 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
     }
     let s = normalise(p, req.n_meas, req.n_con)?;
     let floor = d11_floor(&s);
+    // the largest γ shown infeasible (or the D₁₁ floor, a proven lower bound): the bracket
+    // reports only what was proved, not the lower end of a given search range
+    let mut proved = floor;
     let (mut lo, mut hi, mut best) = match req.gamma_range {
         Some((a, b)) => {
             if !(a.is_finite() && b.is_finite() && a > 0.0 && b >= a) {
@@ -477,6 +480,7 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
                     found = Some(b);
                     break;
                 }
+                proved = proved.max(g);
                 g *= 4.0;
             }
             let Some(best) = found else {
@@ -484,7 +488,7 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
                     "H∞: no stabilising controller with γ up to {g:e} — check the weights (an unstable weight, or one whose poles the controller cannot move)"
                 )));
             };
-            (floor, g, best)
+            (proved, g, best)
         }
     };
     if lo >= hi {
@@ -499,7 +503,10 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
                 hi = mid;
                 best = b;
             }
-            None => lo = mid,
+            None => {
+                lo = mid;
+                proved = proved.max(mid);
+            }
         }
     }
     let (controller, achieved, c) = best;
@@ -509,7 +516,7 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
     Ok(HinfSolution {
         controller,
         gamma: hi,
-        gamma_lower: lo,
+        gamma_lower: proved.min(hi),
         achieved,
         steps,
         conditioning: c.cond,

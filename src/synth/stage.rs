@@ -84,8 +84,8 @@ pub struct SynthReport {
     pub gamma_lower: f64,
     /// ‖T_zw‖∞ achieved by the full-order controller (H∞), or its margin ε (loop shaping).
     pub achieved: f64,
-    /// Hankel singular values of the controller when it was reduced.
-    pub hankel: Option<Vec<f64>>,
+    /// How the controller was reduced, when it was (Hankel singular values, bound).
+    pub reduction: Option<crate::lti::reduce::ReductionFile>,
     /// The design criterion on each measured FRF given: `(peak, frequency of the peak in Hz)`
     /// of `σ̄` of the weighted closed loop at the lines (mixed sensitivity, four-block).
     pub on_frfs: Vec<(f64, f64)>,
@@ -257,7 +257,7 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
             (s.controller, s.gamma, 1.0 / s.eps_max, s.eps)
         }
     };
-    let (k, hankel) = match req.order {
+    let (k, reduction) = match req.order {
         Some(r) if r < k.n_states() => {
             let red = balanced_truncation(&k, r)?;
             notes.info(format!(
@@ -265,7 +265,8 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
                 k.n_states(),
                 red.bound
             ));
-            (red.model, Some(red.hankel))
+            let file = red.to_file();
+            (red.model, Some(file))
         }
         _ => (k, None),
     };
@@ -294,7 +295,7 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
         }
         on_frfs.push((peak, f));
     }
-    Ok(SynthReport { controller, gamma, gamma_lower: lower, achieved, hankel, on_frfs, notes })
+    Ok(SynthReport { controller, gamma, gamma_lower: lower, achieved, reduction, on_frfs, notes })
 }
 
 /// A weight as a model (identity when absent), built once for all lines.

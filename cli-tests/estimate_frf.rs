@@ -1035,3 +1035,84 @@ fn indirect_estimate_takes_one_reference_one_input_and_three_outputs() {
     t.cmd("estimate-frf shaker.csv --signal sig.json --method indirect --inputs u --outputs y --references r1,y2 --transient-periods 0 -o x.json")
         .fails(2, &["as many references as plant inputs", "1 inputs, 2 references"], &["x.json"]);
 }
+
+#[test]
+fn lines_auto_finds_the_excited_lines_and_the_detection_lines_from_the_record() {
+    // issue 36: without a design file the user typed a 4 kB --lines bins:… list (and the
+    // report's detection lines stayed empty); --lines auto finds the lines in the reference's
+    // spectrum: the same FRF and report as with the signal file, for random-odd, odd, full-grid
+    // and log-spaced designs
+    let mut t = Test::new();
+    t.write(
+        "g.json",
+        r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"], "transfer_function": {"num": [10], "den": [1, 10]}}"#,
+    );
+    for (stem, lines) in [
+        ("rodd", "bins:1:2:59 --line-set random-odd"),
+        ("odd", "bins:1:2:59"),
+        ("full", "bins:1:100"),
+        ("log", "0.1:0.1:0.5,0.7:0.2:1.9,2.5,3:10,14,20"),
+    ] {
+        t.cmd(&format!("design-signal --fs 240 --period-samples 2400 --periods 3 --lines {lines} -o {stem}"))
+            .success();
+        t.cmd(&format!("simulate --plant g.json --reference {stem}.csv --signal {stem}.json --start periodic --noise 1e-3 --seed 3 -o {stem}-e.csv"))
+            .success();
+        let with = t
+            .cmd(&format!("estimate-frf {stem}-e.csv --signal {stem}.json --inputs u --outputs y --references r1 --report r1.json -o a.json"))
+            .success();
+        let auto = t
+            .cmd(&format!("estimate-frf {stem}-e.csv --period-samples 2400 --lines auto --inputs u --outputs y --references r1 --report r2.json -o b.json"))
+            .success();
+        let (a, b) = (with.json("a.json"), auto.json("b.json"));
+        assert_eq!(a["freq_hz"], b["freq_hz"], "{stem}");
+        assert_eq!(a["re"], b["re"], "{stem}");
+        assert_eq!(a["std"], b["std"], "{stem}");
+        let (ra, rb) = (with.json("r1.json"), auto.json("r2.json"));
+        assert_eq!(ra["experiments"][0]["detection_hz"], rb["experiments"][0]["detection_hz"], "{stem}");
+        if stem == "rodd" {
+            assert!(!rb["experiments"][0]["detection_hz"].as_array().unwrap().is_empty());
+        }
+    }
+    // random excitation: no lines stand out
+    t.cmd("design-signal --kind prms --fs 240 --period-samples 2400 --clock-samples 1 --seed 5 -o noise")
+        .success();
+    t.cmd("simulate --plant g.json --reference noise.csv -o n.csv").success();
+    t.cmd("estimate-frf n.csv --period-samples 2400 --lines auto --transient-periods 0 --inputs u --outputs y -o x.json")
+        .fails(1, &["n.csv: column 'u'", "no excited lines stand out", "use H1 or LPM"], &["x.json"]);
+}
+
+#[test]
+fn h1_with_an_operating_point_needs_the_detrend() {
+    // issue 36: H1 had no detrending, so the mean of an operating point leaked through the
+    // window into the first bin (340 disc radii off here); --detrend mean or linear removes it
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "g.json")
+        .cmd("design-signal --kind prms --fs 50 --period-samples 50000 --clock-samples 1 --seed 5 -o noise")
+        .success();
+    t.cmd("simulate --plant g.json --reference noise.csv --noise 0.003 --seed 8 -o clean.csv").success();
+    let text = t.read_string("clean.csv");
+    let mut lines = text.lines();
+    let head = lines.next().unwrap();
+    assert_eq!(head, "t,r1,u,y");
+    let mut out = format!("{head}\n");
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        out.push_str(&format!("{},{},{},{}\n", v[0], v[1], v[2] + 3.0, v[3] + 50.0));
+    }
+    t.write("op.csv", out);
+    let first_bin = |t: &mut Test, detrend: &str| {
+        let j = t
+            .cmd(&format!("estimate-frf op.csv --method h1 --inputs u --outputs y --segment-samples 1000 --detrend {detrend} -o h.json"))
+            .success()
+            .json("h.json");
+        let f = nums(&j["freq_hz"]);
+        let r = nums(&j["confidence"]["radius"][0][0]);
+        let g = element(&j, 0, 0);
+        (g[0] - second_order_zoh(f[0], 0.02)).norm() / r[0]
+    };
+    assert!(first_bin(&mut t, "none") > 10.0);
+    for d in ["mean", "linear"] {
+        let e = first_bin(&mut t, d);
+        assert!(e < 2.0, "--detrend {d}: first bin {e} radii off");
+    }
+}

@@ -130,6 +130,46 @@ impl PeriodDft {
     }
 }
 
+/// What is removed from each segment before it is windowed (as `scipy.signal.csd`'s `detrend`):
+/// a constant operating point or a drift would otherwise leak through the window into the
+/// lowest bins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Detrend {
+    /// Nothing.
+    #[default]
+    None,
+    /// The segment's mean.
+    Mean,
+    /// The segment's least-squares straight line.
+    Linear,
+}
+
+impl Detrend {
+    /// Remove the trend from `x` in place.
+    pub fn apply(self, x: &mut [f64]) {
+        let l = x.len();
+        if l == 0 || self == Detrend::None {
+            return;
+        }
+        let mean = x.iter().sum::<f64>() / l as f64;
+        let slope = if self == Detrend::Linear && l > 1 {
+            // centred abscissa t = n − (l − 1)/2: the slope decouples from the mean
+            let c = (l - 1) as f64 / 2.0;
+            let (num, den) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (n, &v)| {
+                let t = n as f64 - c;
+                (a + t * v, b + t * t)
+            });
+            num / den
+        } else {
+            0.0
+        };
+        let c = (l - 1) as f64 / 2.0;
+        for (n, v) in x.iter_mut().enumerate() {
+            *v -= mean + slope * (n as f64 - c);
+        }
+    }
+}
+
 /// Spectral windows of §3.3.2, in their periodic (DFT-even) form `w(n)`, `n = 0..L−1`, as
 /// used for spectral estimation (Harris 1978, "On the use of windows for harmonic analysis
 /// with the discrete Fourier transform", Proc. IEEE 66(1)).

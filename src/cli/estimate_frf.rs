@@ -197,6 +197,10 @@ pub struct Args {
     /// H1: Daniell smoothing over 2M+1 neighbouring bins
     #[arg(long, value_name = "M", default_value_t = 0)]
     pub daniell: usize,
+    /// H1: remove each segment's mean or straight line before the window (an operating point
+    /// or a drift otherwise leaks into the lowest bins), as scipy.signal.csd's detrend
+    #[arg(long, value_enum, value_name = "TREND", default_value = "none")]
+    pub detrend: DetrendChoice,
     /// H1 / LPM: frequency band F1:F2 of the estimate in Hz (default: every bin below fs/2)
     #[arg(long, value_name = "F1:F2")]
     pub band: Option<String>,
@@ -224,6 +228,17 @@ pub struct Args {
     pub lpm_out: Option<PathBuf>,
 }
 
+/// `--detrend`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DetrendChoice {
+    /// Nothing removed
+    None,
+    /// Each segment's mean
+    Mean,
+    /// Each segment's least-squares line
+    Linear,
+}
+
 impl Args {
     /// The excitation of the periodic methods: from --signal or from --fs, --period-samples and
     /// --lines.
@@ -242,6 +257,9 @@ impl Args {
                         "give --signal, or --period-samples and --lines (and --fs without a time column)",
                     ));
                 };
+                if list.trim() == "auto" {
+                    return self.lines_from_record(n, read);
+                }
                 let fs = match (self.fs, self.experiments.first()) {
                     (Some(fs), _) => fs,
                     (None, Some(first)) => {
@@ -255,6 +273,23 @@ impl Args {
                 Excitation::from_lines(fs, n, &lines::Lines::parse(list).map_err(|e| e.with_field("lines"))?)
             }
         }
+    }
+
+    /// `--lines auto`: the excited lines from the first record's reference (else its first
+    /// plant input) spectrum ([`frfkit::frf::detect`]).
+    fn lines_from_record(&self, n: usize, read: &ReadOptions) -> Result<Excitation> {
+        let first = self.experiments.first().ok_or_else(|| Error::usage("no experiment file"))?;
+        let refs = self.references.as_deref().map(common::names).unwrap_or_default();
+        let inputs = self.inputs.as_deref().map(common::names).unwrap_or_default();
+        let column = refs.first().or(inputs.first()).ok_or_else(|| {
+            Error::usage(
+                "--lines auto finds the lines in a reference or input column: give --references or --inputs",
+            )
+        })?;
+        let mut src = open_experiment_with(first, read)?;
+        let transient = self.transient_periods_arg.unwrap_or(usize::from(self.method != MethodChoice::Lpm));
+        let (ex, _gap) = frfkit::frf::detect::from_record(src.as_mut(), column, self.fs, n, transient)?;
+        Ok(ex)
     }
 
     /// `--exclude-harmonics F0[:n]`.
@@ -289,6 +324,13 @@ impl Args {
             ));
         }
         let band = self.band.as_deref().map(|b| common::band("--band", b)).transpose()?;
+        if self.detrend != DetrendChoice::None
+            && !matches!(self.method, MethodChoice::H1 | MethodChoice::H1Indirect)
+        {
+            return Err(Error::usage(
+                "--detrend applies to H1's segments (periodic methods use whole periods: the mean is bin 0, never a line)",
+            ));
+        }
         match self.method {
             MethodChoice::H1 | MethodChoice::H1Indirect => {
                 let l = self
@@ -306,6 +348,11 @@ impl Args {
                     window: Window::parse(&self.window)?,
                     daniell: self.daniell,
                     band,
+                    detrend: match self.detrend {
+                        DetrendChoice::None => frfkit::spectral::Detrend::None,
+                        DetrendChoice::Mean => frfkit::spectral::Detrend::Mean,
+                        DetrendChoice::Linear => frfkit::spectral::Detrend::Linear,
+                    },
                 }));
             }
             MethodChoice::Lpm if !periodic_data => {

@@ -16,6 +16,7 @@ pub mod welch;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::lti::StateSpace;
+pub use estimate::detect;
 pub use estimate::{
     EstimateReport, EstimateRequest, Estimator, Excitation, H1Request, LpmRequest, PeriodicMethod,
     PeriodicRequest, PlotRequest, estimate,

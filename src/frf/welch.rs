@@ -28,6 +28,7 @@ pub struct WelchCollector {
     l: usize,
     hop: usize,
     window: Vec<f64>,
+    detrend: crate::spectral::Detrend,
     bins: Vec<usize>,
     buf: Vec<Vec<f64>>,
     fft: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
@@ -70,6 +71,7 @@ impl WelchCollector {
             l,
             hop,
             window: window.samples(l),
+            detrend: crate::spectral::Detrend::None,
             bins: bins.to_vec(),
             buf: vec![Vec::with_capacity(l); channels],
             input: fft.make_input_vec(),
@@ -79,6 +81,12 @@ impl WelchCollector {
             acc: vec![DMatrix::zeros(channels, channels); bins.len()],
             segments: 0,
         })
+    }
+
+    /// Remove `detrend` from every segment before it is windowed.
+    pub fn with_detrend(mut self, detrend: crate::spectral::Detrend) -> Self {
+        self.detrend = detrend;
+        self
     }
 
     /// Add one row (one value per channel).
@@ -91,8 +99,10 @@ impl WelchCollector {
         }
         if self.buf[0].len() == self.l {
             for (ch, b) in self.buf.iter().enumerate() {
-                for ((x, &v), &w) in self.input.iter_mut().zip(b).zip(&self.window) {
-                    *x = v * w;
+                self.input.copy_from_slice(b);
+                self.detrend.apply(&mut self.input);
+                for (x, &w) in self.input.iter_mut().zip(&self.window) {
+                    *x *= w;
                 }
                 self.fft
                     .process_with_scratch(&mut self.input, &mut self.spectra[ch], &mut self.scratch)

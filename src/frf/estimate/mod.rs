@@ -7,6 +7,7 @@
 //! Sources are [`ExperimentSource`]s (CSV, gzip'd CSV or MCAP files, opened by the caller), read
 //! once each, in constant memory for the periodic and H1 estimators.
 
+pub mod detect;
 mod measurement;
 mod periodic;
 mod random;
@@ -199,6 +200,8 @@ pub struct H1Request {
     pub daniell: usize,
     /// Band of the estimate in Hz (default: every bin below fs/2).
     pub band: Option<(f64, f64)>,
+    /// What each segment loses before it is windowed (a mean operating point, a drift).
+    pub detrend: crate::spectral::Detrend,
 }
 
 /// The local polynomial method on one random record (Pintelon et al. 2010).

@@ -68,7 +68,8 @@ pub(super) fn h1(
     let l = h.segment_samples;
     crate::limits::check_samples("a segment", l, "segment_samples")?;
     let all_bins: Vec<usize> = (1..l.div_ceil(2)).collect();
-    let mut collector = WelchCollector::new(l, h.overlap, h.window, &all_bins, idx.len())?;
+    let mut collector =
+        WelchCollector::new(l, h.overlap, h.window, &all_bins, idx.len())?.with_detrend(h.detrend);
     let timing = src.stream(&idx, req.fs_hz, &mut |row| {
         collector.push(row);
         Ok(())

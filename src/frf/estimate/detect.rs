@@ -97,7 +97,7 @@ pub fn from_record(
     })?;
     src.restart()?;
     let path = src.path().display().to_string();
-    if row % n != 0 {
+    if !row.is_multiple_of(n) {
         return Err(Error::data(format!(
             "{path}: {row} samples are not a whole number of periods of {n} samples ({} periods and {} samples)",
             row / n,
@@ -115,11 +115,11 @@ pub fn from_record(
     let (k, gap) = excited_bins(&sum).map_err(|e| e.context(format!("{path}: column '{column}'")))?;
     let grid = Grid { fs_hz: timing.fs_hz, samples_per_period: n };
     let odd = k.iter().all(|k| k % 2 == 1);
-    let detection = if odd {
-        let (lo, hi) = (k[0], *k.last().expect("at least one line"));
-        (lo..=hi).filter(|j| j % 2 == 1 && k.binary_search(j).is_err()).collect()
-    } else {
-        Vec::new()
+    let detection = match (odd, k.first(), k.last()) {
+        (true, Some(&lo), Some(&hi)) => {
+            (lo..=hi).filter(|j| j % 2 == 1 && k.binary_search(j).is_err()).collect()
+        }
+        _ => Vec::new(),
     };
     Ok((
         Excitation {

@@ -185,3 +185,63 @@ fn universal_files_from_pyuff_read_wherever_an_frf_is_read() {
     t.cmd("fit cut.uff --order 2 -o x.json").fails(1, &["cut.uff: line", "truncated"], &[]);
     assert_eq!(t.bytes("x.json"), b"previous output");
 }
+
+/// Per `<g fill="rgb(…)">` group of an SVG, its colour and the circles in it.
+fn marker_groups(svg: &str) -> Vec<(String, usize)> {
+    svg.split("<g fill=\"")
+        .skip(1)
+        .map(|g| {
+            let colour = g.split('"').next().unwrap().to_string();
+            let body = g.split("</g>").next().unwrap();
+            (colour, body.matches("<circle").count())
+        })
+        .filter(|(_, n)| *n > 0)
+        .collect()
+}
+
+#[test]
+fn weak_input_lines_are_the_grey_markers_and_frequency_axes_under_a_decade_are_labelled() {
+    // issue 36: the strong lines were drawn grey and the weak ones coloured (with no weak line
+    // every point was grey); axes spanning less than a decade got one label or none
+    let (n, lo, hi) = (120usize, 5.2, 9.0);
+    let f: Vec<f64> = (0..n).map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64).collect();
+    let weak: Vec<bool> = f.iter().map(|x| (x - 7.1).abs() < 0.2 || *x > 8.8).collect();
+    let n_weak = weak.iter().filter(|w| **w).count();
+    let h: Vec<frfkit::C64> = f
+        .iter()
+        .map(|&x| {
+            let s = frfkit::C64::new(0.0, std::f64::consts::TAU * x);
+            let w = std::f64::consts::TAU * 7.1;
+            0.3 * s * s / (s * s + 0.02 * w * s + w * w)
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "schema": "frfkit/frf@1", "inputs": ["force"], "outputs": ["a"], "freq_hz": f,
+        "re": [[h.iter().map(|v| v.re).collect::<Vec<_>>()]], "im": [[h.iter().map(|v| v.im).collect::<Vec<_>>()]],
+        "input_level": {"basis": "strongest", "threshold_db": -40.0,
+            "level_db": [weak.iter().map(|w| if *w { -60.0 } else { -5.0 }).collect::<Vec<_>>()], "weak": [weak]},
+    });
+    let mut t = Test::new();
+    t.write("w.json", serde_json::to_string(&doc).unwrap());
+    let d = t.cmd("convert w.json -o w2.json --plot w.svg").success();
+    let svg = String::from_utf8(d.bytes("w.svg")).unwrap();
+    let groups = marker_groups(&svg);
+    let grey: Vec<usize> = groups.iter().filter(|g| g.0 == "rgb(185,185,185)").map(|g| g.1).collect();
+    let coloured: Vec<usize> = groups.iter().filter(|g| g.0 != "rgb(185,185,185)").map(|g| g.1).collect();
+    // magnitude and phase panels: the weak lines grey, the strong ones coloured (a legend
+    // swatch may add one)
+    assert_eq!(grey.len(), 2, "{groups:?}");
+    assert!(grey.iter().all(|&c| c == n_weak || c == n_weak + 1), "{groups:?}");
+    assert!(coloured.iter().all(|&c| c >= n - n_weak), "{groups:?}");
+    // 5.2 … 9 Hz: at least three frequency labels (6, 7, 8 at least)
+    for label in [">\n6\n<", ">\n7\n<", ">\n8\n<"] {
+        assert!(svg.contains(label), "no {label:?} tick label");
+    }
+    // without weak lines no point is grey
+    let mut strong = doc.clone();
+    strong["input_level"]["weak"] = serde_json::json!([vec![false; n]]);
+    t.write("s.json", serde_json::to_string(&strong).unwrap());
+    let d = t.cmd("convert s.json -o s2.json --plot s.svg").success();
+    let svg = String::from_utf8(d.bytes("s.svg")).unwrap();
+    assert!(marker_groups(&svg).iter().all(|g| g.0 != "rgb(185,185,185)"), "{:?}", marker_groups(&svg));
+}

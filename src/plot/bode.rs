@@ -2,7 +2,7 @@
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
 use super::layer::{Axis, Layers, Swatch, canvas};
-use super::{color, draw_err, log_tick_in, padded_range, tick, tick_in};
+use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use plotters::prelude::*;
@@ -194,9 +194,11 @@ fn confidence_bars(
     (mag_bars, ph_bars)
 }
 
-/// Shift every phase curve after the first by a multiple of 360° onto the first one's branch
-/// (compared at the first curve's line nearest to the curve's own first line), so that a model
-/// drawn over its data is not 360° away from them.
+/// Shift every phase curve after the first by a multiple of 360° onto the first one's branch:
+/// the multiple that is the median of the differences at every line of the first curve inside
+/// the other's frequency range (the other's nearest point in log frequency), so that a model
+/// drawn over its data is not 360° away from them even where a few noisy lines — at low
+/// frequency, where the unwrapping starts — are.
 fn align_branches(freqs: &[&[f64]], ph: &mut [Vec<f64>]) {
     let Some((f0, rest)) = freqs.split_first() else { return };
     let Some(p0) = ph.first().cloned() else { return };
@@ -204,13 +206,30 @@ fn align_branches(freqs: &[&[f64]], ph: &mut [Vec<f64>]) {
         return;
     }
     for (f, p) in rest.iter().zip(ph.iter_mut().skip(1)) {
-        let (Some(&fa), Some(&pa)) = (f.first(), p.first()) else { continue };
-        let near = f0
+        let (Some(&lo), Some(&hi)) = (f.first(), f.last()) else { continue };
+        let nearest = |x: f64| -> usize {
+            let k = f.partition_point(|v| *v < x).min(f.len() - 1);
+            if k > 0 && (x.ln() - f[k - 1].ln()).abs() < (f[k].ln() - x.ln()).abs() { k - 1 } else { k }
+        };
+        let mut turns: Vec<f64> = f0
             .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - fa).abs().total_cmp(&(b.1 - fa).abs()))
-            .map_or(0, |(k, _)| k);
-        let shift = 360.0 * ((p0[near] - pa) / 360.0).round();
+            .zip(&p0)
+            .filter(|(x, v)| **x >= lo && **x <= hi && **x > 0.0 && v.is_finite())
+            .map(|(x, v)| ((v - p[nearest(*x)]) / 360.0).round())
+            .collect();
+        if turns.is_empty() {
+            // no overlap: the line of the first curve nearest to this one's start
+            let fa = lo;
+            let near = f0.iter().enumerate().min_by(|a, b| (a.1 - fa).abs().total_cmp(&(b.1 - fa).abs()));
+            if let (Some((k, _)), Some(&pa)) = (near, p.first()) {
+                turns.push(((p0[k] - pa) / 360.0).round());
+            }
+        }
+        if turns.is_empty() {
+            continue;
+        }
+        turns.sort_by(f64::total_cmp);
+        let shift = 360.0 * turns[turns.len() / 2];
         if shift != 0.0 {
             p.iter_mut().for_each(|v| *v += shift);
         }
@@ -277,9 +296,9 @@ fn panel<DB: DrawingBackend>(
     if !caption.is_empty() {
         b.caption(caption, ("sans-serif", 15));
     }
-    let mut chart = b.build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi).map_err(draw_err)?;
+    let mut chart = b.build_cartesian_2d(log_axis(flo, fhi), ylo..yhi).map_err(draw_err)?;
     let ytick = tick_in((ylo, yhi));
-    let xtick = log_tick_in((flo, fhi));
+    let xtick = tick;
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_desc)
         .y_labels(6)
@@ -312,12 +331,13 @@ fn panel<DB: DrawingBackend>(
         }
         let weak: Vec<bool> = (0..f.len()).map(|l| s.frf.weak(common.column, l)).collect();
         any_weak |= weak.iter().any(|w| *w);
-        let pts = |keep: bool| -> Vec<(f64, f64)> {
+        // the points whose input is weak (`true`) or strong (`false`)
+        let pts = |weak_ones: bool| -> Vec<(f64, f64)> {
             f.iter()
                 .copied()
                 .zip(v.iter().copied())
                 .zip(&weak)
-                .filter(|(_, w)| **w != keep)
+                .filter(|(_, w)| **w == weak_ones)
                 .map(|(p, _)| p)
                 .collect()
         };
@@ -381,9 +401,9 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
                     .caption(format!("from {} to {}", frf.inputs[i], frf.outputs[o]), ("sans-serif", 15))
                     .x_label_area_size(34)
                     .y_label_area_size(50)
-                    .build_cartesian_2d((flo..fhi).log_scale(), 0.0..1.05)
+                    .build_cartesian_2d(log_axis(flo, fhi), 0.0..1.05)
                     .map_err(draw_err)?;
-                let xtick = log_tick_in((flo, fhi));
+                let xtick = tick;
                 chart
                     .configure_mesh()
                     .x_desc("Frequency [Hz]")
@@ -416,6 +436,20 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn noisy_low_frequency_lines_do_not_put_the_model_on_another_branch() {
+        // issue 36: the data's first two lines are noise whose unwrapping put the data 360°
+        // below where the model starts; the median over the band keeps the model on the branch
+        // of most lines
+        let data_f = [1.0, 1.2, 2.0, 3.0, 5.0, 8.0];
+        let data = vec![-400.0, -420.0, -60.0, -80.0, -120.0, -170.0];
+        let model_f: Vec<f64> = (0..100).map(|k| 10f64.powf(k as f64 / 99.0)).collect();
+        let model: Vec<f64> = model_f.iter().map(|f| -20.0 * f).collect();
+        let mut ph = vec![data, model.clone()];
+        align_branches(&[&data_f, &model_f], &mut ph);
+        assert_eq!(ph[1], model, "the model stays where most lines are");
+    }
 
     #[test]
     fn a_model_curve_is_drawn_on_its_datas_phase_branch() {

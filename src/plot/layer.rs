@@ -351,6 +351,20 @@ impl Layer {
         color: RGBColor,
         anchor: &str,
     ) {
+        // the text's box counts as drawn, densely (a grid every 2 px), so that a legend is
+        // never placed over it (the Nyquist plot's verdict)
+        let w = text_width(text, size);
+        let x0 = match anchor {
+            "middle" => px - w / 2.0,
+            "end" => px - w,
+            _ => px,
+        };
+        let (nx, ny) = ((w / 2.0).ceil() as usize, (size / 2.0).ceil() as usize);
+        for i in 0..=nx {
+            for j in 0..=ny {
+                self.occupied.push((x0 + 2.0 * i as f64, py - size + 2.0 * j as f64));
+            }
+        }
         let _ = writeln!(
             self.body,
             "<text x=\"{px:.2}\" y=\"{py:.2}\" text-anchor=\"{anchor}\" font-family=\"sans-serif\" \

@@ -4,7 +4,7 @@
 //! margins labelled.
 
 use super::layer::{Axis, Layers, Swatch, canvas};
-use super::{color, draw_err, log_tick_in, padded_range, tick_in};
+use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
 use crate::C64;
 use crate::error::{Error, Result};
 use plotters::prelude::*;
@@ -52,9 +52,9 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             .margin(8)
             .x_label_area_size(22)
             .y_label_area_size(60)
-            .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
+            .build_cartesian_2d(log_axis(flo, fhi), ylo..yhi)
             .map_err(draw_err)?;
-        let (xt, yt) = (log_tick_in((flo, fhi)), tick_in((ylo, yhi)));
+        let (xt, yt) = (tick, tick_in((ylo, yhi)));
         mag.configure_mesh()
             .y_desc("|L| [dB]")
             .x_label_formatter(&xt)
@@ -77,7 +77,7 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             .margin(8)
             .x_label_area_size(34)
             .y_label_area_size(60)
-            .build_cartesian_2d((flo..fhi).log_scale(), plo..phi)
+            .build_cartesian_2d(log_axis(flo, fhi), plo..phi)
             .map_err(draw_err)?;
         let pt = tick_in((plo, phi));
         ph.configure_mesh()

@@ -60,18 +60,68 @@ pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
     move |v: &f64| if v.abs() <= eps { "0".into() } else { tick(v) }
 }
 
-/// Tick labeller for a log axis spanning `(lo, hi)`: over more than a factor 3 only the
-/// mantissas 1, 2 and 5 are labelled (plotters puts a tick at every 0.1, 0.2, … 0.9, whose labels
-/// run into each other near the top of each decade); the grid lines stay.
-pub(crate) fn log_tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
-    let sparse = hi > 3.0 * lo;
-    move |v: &f64| {
-        if !sparse || *v <= 0.0 {
-            return tick(v);
-        }
-        let m = v / 10f64.powf(v.log10().floor());
-        if [1.0, 2.0, 5.0, 10.0].iter().any(|k| (m - k).abs() < 1e-6 * k) { tick(v) } else { String::new() }
+/// The labelled ticks of a log axis over `(lo, hi)`: the densest of the mantissa sets
+/// {1, 2, …, 9}, {1, 2, 5}, {1} per decade that puts at most 10 labels in the range; when that
+/// leaves fewer than 3 (a span under about a factor 3), evenly spaced "nice" ticks (steps of
+/// 1, 2 or 5 × 10ᵏ, at least 3 of them).
+pub(crate) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
     }
+    let within = |v: f64| v >= lo * (1.0 - 1e-12) && v <= hi * (1.0 + 1e-12);
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    for set in [&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0][..], &[1.0, 2.0, 5.0], &[1.0]] {
+        let ticks: Vec<f64> = (d0..=d1)
+            .flat_map(|d| set.iter().map(move |m| m * 10f64.powi(d)))
+            .filter(|v| within(*v))
+            .collect();
+        if ticks.len() <= 10 {
+            if ticks.len() >= 3 {
+                return ticks;
+            }
+            break;
+        }
+    }
+    // evenly spaced nice ticks
+    let mut step = nice_step((hi - lo) / 4.0);
+    loop {
+        let first = (lo / step).ceil() as i64;
+        let last = (hi / step).floor() as i64;
+        if last - first + 1 >= 3 || step < (hi - lo) * 1e-6 {
+            return (first..=last).map(|k| k as f64 * step).filter(|v| *v > 0.0).collect();
+        }
+        step = nice_step(step / 2.0);
+    }
+}
+
+/// The largest of 1, 2, 5 × 10ᵏ not above `x`.
+fn nice_step(x: f64) -> f64 {
+    let e = 10f64.powf(x.log10().floor());
+    let m = x / e;
+    e * if m >= 5.0 {
+        5.0
+    } else if m >= 2.0 {
+        2.0
+    } else {
+        1.0
+    }
+}
+
+/// A log frequency axis over `(lo, hi)` whose labelled ticks are [`log_ticks`] and whose grid
+/// also has every mantissa 1…9 of each decade (plotters' own log axis labels only its powers of
+/// ten and integer mantissas: one label, or none, on a span under a decade).
+pub(crate) fn log_axis(
+    lo: f64,
+    hi: f64,
+) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
+    use plotters::prelude::{BindKeyPoints, IntoLogRange};
+    let bold = log_ticks(lo, hi);
+    let (d0, d1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let light: Vec<f64> = (d0..=d1)
+        .flat_map(|d| (1..=9).map(move |m| m as f64 * 10f64.powi(d)))
+        .filter(|v| *v >= lo && *v <= hi)
+        .collect();
+    (lo..hi).log_scale().with_key_points(bold).with_light_points(light)
 }
 
 /// A padded `(lo, hi)` range covering `values` (finite ones, clamped to ±1e100 so that a
@@ -141,15 +191,22 @@ mod tests {
 
 #[cfg(test)]
 mod tick_tests {
-    use super::log_tick_in;
+    use super::log_ticks;
 
     #[test]
-    fn log_axes_label_one_two_five_per_decade() {
-        let wide = log_tick_in((0.05, 30.0));
-        let labelled: Vec<String> =
-            [0.1, 0.2, 0.3, 0.5, 0.7, 0.9, 1.0, 2.0, 4.0, 5.0, 20.0].iter().map(&wide).collect();
-        assert_eq!(labelled, ["0.1", "0.2", "", "0.5", "", "", "1", "2", "", "5", "20"]);
-        let narrow = log_tick_in((0.4, 1.0));
-        assert_eq!(narrow(&0.7), "0.7");
+    fn log_axes_get_three_or_more_labels_over_any_span() {
+        assert_eq!(log_ticks(0.05, 30.0), [0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0]);
+        assert_eq!(log_ticks(0.01, 1000.0), [0.01, 0.1, 1.0, 10.0, 100.0, 1000.0]);
+        // under a decade (issue 36: one label or none)
+        assert_eq!(log_ticks(2.0, 15.0), [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
+        assert_eq!(log_ticks(3.0, 15.0), [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
+        for (lo, hi) in [(5.0, 9.0), (5.2, 5.8), (0.4, 1.0), (1e-3, 1.1e-3), (47.0, 53.0), (1e5, 3e5)] {
+            let t = log_ticks(lo, hi);
+            assert!(t.len() >= 3 && t.len() <= 10, "({lo}, {hi}): {t:?}");
+            assert!(
+                t.iter().all(|v| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12)),
+                "({lo}, {hi}): {t:?}"
+            );
+        }
     }
 }

@@ -387,4 +387,31 @@ mod tests {
         );
         assert!(svg.contains("N = -2"));
     }
+
+    #[test]
+    fn the_legend_never_covers_the_verdict() {
+        // issue 36: the legend took the top-left corner, where the verdict is written; a small
+        // locus leaves every corner empty but for the verdict's
+        let f: Vec<f64> = (0..400).map(|i| 10f64.powf(-2.0 + 3.0 * i as f64 / 399.0)).collect();
+        let l: Vec<C64> = f.iter().map(|&f| 0.5 / C64::new(1.0, TAU * f)).collect();
+        let notes =
+            vec!["generalised Nyquist: N = 0, P = 0, Z = 0: stable".to_string(), "second line".to_string()];
+        let svg = nyquist_svg("test", "L", &[Locus { label: "a loop", values: &l }], -1.0, &notes).unwrap();
+        let attr = |tag: &str, k: &str| -> f64 {
+            tag.split(&format!(" {k}=\"")).nth(1).unwrap().split('"').next().unwrap().parse().unwrap()
+        };
+        let rect = svg
+            .split("<rect")
+            .find(|r| r.contains("fill=\"white\" fill-opacity=\"0.9\""))
+            .expect("legend box");
+        let (x, y, w, h) = (attr(rect, "x"), attr(rect, "y"), attr(rect, "width"), attr(rect, "height"));
+        for n in &notes {
+            let at = svg.find(&format!(">{n}</text>")).unwrap();
+            let tag = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let (tx, ty) = (attr(tag, "x"), attr(tag, "y"));
+            let tw = crate::plot::layer::text_width(n, 13.0);
+            let overlaps = tx < x + w && tx + tw > x && ty - 13.0 < y + h && ty > y;
+            assert!(!overlaps, "legend ({x}, {y}, {w}, {h}) covers '{n}' at ({tx}, {ty})");
+        }
+    }
 }

@@ -4,7 +4,7 @@
 //! so leakage or unexcited-bin power would show at once.
 
 use super::layer::{Axis, Layers, Swatch, canvas};
-use super::{color, draw_err, envelope, padded_range, tick, tick_in};
+use super::{color, draw_err, envelope, log_axis, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use crate::spectral::dft;
 use plotters::prelude::*;
@@ -113,7 +113,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             )
             .x_label_area_size(34)
             .y_label_area_size(60)
-            .build_cartesian_2d((flo..fhi).log_scale(), (floor - 5.0)..(top + 10.0))
+            .build_cartesian_2d(log_axis(flo, fhi), (floor - 5.0)..(top + 10.0))
             .map_err(draw_err)?;
         let dbtick = tick_in((floor - 5.0, top + 10.0));
         chart
@@ -198,7 +198,7 @@ pub fn distortion_svg(title: &str, panels: &[DistortionPanel]) -> Result<String>
                 .caption(&p.caption, ("sans-serif", 14))
                 .x_label_area_size(34)
                 .y_label_area_size(60)
-                .build_cartesian_2d((flo..fhi).log_scale(), ylo..yhi)
+                .build_cartesian_2d(log_axis(flo, fhi), ylo..yhi)
                 .map_err(draw_err)?;
             let dbtick = tick_in((ylo, yhi));
             chart

@@ -1,7 +1,7 @@
 //! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
 
 use super::layer::{Axis, Layers, Swatch, canvas};
-use super::{color, draw_err, log_tick_in, padded_range, tick_in};
+use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
@@ -98,10 +98,10 @@ pub fn semilogx_panels_svg(
                 .caption(caption, ("sans-serif", 14))
                 .x_label_area_size(34)
                 .y_label_area_size(58)
-                .build_cartesian_2d((xlo..xhi).log_scale(), ylo..yhi)
+                .build_cartesian_2d(log_axis(xlo, xhi), ylo..yhi)
                 .map_err(draw_err)?;
             let ytick = tick_in((ylo, yhi));
-            let xtick = log_tick_in((xlo, xhi));
+            let xtick = tick;
             chart
                 .configure_mesh()
                 .x_desc("Frequency [Hz]")

@@ -262,6 +262,32 @@ fn t_mag(l: C64) -> f64 {
     (l / (1.0 + l)).norm()
 }
 
+/// Most crossings with a grid-error warning each; more are one band warning.
+pub const MAX_CROSSING_NOTES: usize = 3;
+
+/// The warnings for crossings the line spacing leaves uncertain: one each up to
+/// [`MAX_CROSSING_NOTES`], else one for the band they fill (noisy lines crossing 0 dB or −180°
+/// again and again: a noise band, not crossovers).
+fn uncertain_notes(list: &[(f64, f64)], what: &str, crossings: &str, unit: &str, warnings: &mut Vec<String>) {
+    let prec = if unit == "°" { 2 } else { 3 };
+    if list.len() <= MAX_CROSSING_NOTES {
+        for (f, err) in list {
+            warnings.push(format!(
+                "the {what} at {f:.4} Hz is uncertain by ~{err:.prec$}{unit} from the line spacing alone"
+            ));
+        }
+        return;
+    }
+    let lo = list.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
+    let hi = list.iter().map(|c| c.0).fold(0.0, f64::max);
+    let worst = list.iter().map(|c| c.1).fold(0.0, f64::max);
+    warnings.push(format!(
+        "{} {crossings} between {lo:.4} Hz and {hi:.4} Hz are uncertain from the line spacing (up to ~{worst:.prec$}{unit}): \
+         noisy lines crossing again and again — a noise band, not crossovers (smooth or average the FRF there)",
+        list.len()
+    ));
+}
+
 /// The root of the alternate interpolant nearest to `x`: its `(x, L, phase)`.
 fn nearest(roots: Vec<(f64, C64, f64)>, x: f64) -> Option<(f64, C64, f64)> {
     roots.into_iter().min_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()))
@@ -320,6 +346,10 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
     }
     let lines = Lines::new(freq_hz, l);
     let mut warnings = Vec::new();
+    // crossings the line spacing leaves uncertain: (frequency, grid error), reported one by one
+    // or, many of them, as one band (noisy lines crossing 0 dB or −180° again and again)
+    let mut uncertain_pm: Vec<(f64, f64)> = Vec::new();
+    let mut uncertain_gm: Vec<(f64, f64)> = Vec::new();
     let spacing_note = |k: usize, what: &str, warnings: &mut Vec<String>| {
         if freq_hz[k + 1] / freq_hz[k] > WIDE_SPACING {
             warnings.push(format!(
@@ -391,10 +421,7 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
                 extra.push((x.exp(), v));
                 spacing_note(k, "gain crossover", &mut warnings);
                 if err > GRID_ERROR_DEG {
-                    warnings.push(format!(
-                        "the phase margin at {:.4} Hz is uncertain by ~{err:.2}° from the line spacing alone",
-                        x.exp()
-                    ));
+                    uncertain_pm.push((x.exp(), err));
                 }
             }
         }
@@ -421,10 +448,7 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
                     extra.push((x.exp(), v));
                     spacing_note(k, "phase crossover", &mut warnings);
                     if err > GRID_ERROR_DB {
-                        warnings.push(format!(
-                            "the gain margin at {:.4} Hz is uncertain by ~{err:.3} dB from the line spacing alone",
-                            x.exp()
-                        ));
+                        uncertain_gm.push((x.exp(), err));
                     }
                 }
             }
@@ -445,6 +469,17 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             }
         }
     }
+    uncertain_notes(&uncertain_pm, "phase margin", "gain crossings", "°", &mut warnings);
+    uncertain_notes(&uncertain_gm, "gain margin", "phase crossings", " dB", &mut warnings);
+    // the same note for many intervals (widely spaced lines) once, with the count
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for w in warnings.drain(..) {
+        match seen.iter_mut().find(|(s, _)| *s == w) {
+            Some(e) => e.1 += 1,
+            None => seen.push((w, 1)),
+        }
+    }
+    warnings = seen.into_iter().map(|(w, n)| if n > 1 { format!("{w} ({n}×)") } else { w }).collect();
     gc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
     pc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
     if lines.lnmag[0] < 0.0 {
@@ -856,6 +891,30 @@ mod at_a_line {
         assert_eq!(m.phase_crossings.len(), 1, "{:?}", m.phase_crossings);
         assert!((m.phase_crossings[0].f_hz - f[20]).abs() < 1e-12 * f[20], "{:?}", m.phase_crossings);
         assert!((m.gain_margin.unwrap().gain_margin - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn noise_made_crossings_are_one_band_warning() {
+        // issue 36: a noisy loop whose |L| hovers around 1 over a band got one grid-error warning
+        // per crossing (~150); now the band is one warning
+        let f = crate::frf::log_grid(0.1, 100.0, 2000).unwrap();
+        let mut rng = crate::rng::SeededRng::new(7, crate::rng::Stream::Study(40));
+        let v: Vec<C64> = f
+            .iter()
+            .map(|&x| {
+                let mag = if (5.0..20.0).contains(&x) { 1.0 + 0.3 * rng.normal() } else { 2.0 / x.sqrt() };
+                C64::from_polar(mag.abs(), -std::f64::consts::FRAC_PI_2 - 0.8 * rng.uniform())
+            })
+            .collect();
+        let m = margins(&f, &v).unwrap();
+        assert!(m.gain_crossings.len() > 10, "{}", m.gain_crossings.len());
+        let notes: Vec<&String> = m
+            .warnings
+            .iter()
+            .filter(|w| w.contains("phase margin") || w.contains("gain crossings"))
+            .collect();
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(notes[0].contains("a noise band, not crossovers"), "{notes:?}");
     }
 
     proptest! {

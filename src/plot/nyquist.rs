@@ -116,8 +116,24 @@ fn plane_svg(title: &str, loci: &[Locus], plane: &Plane) -> Result<String> {
         return Err(Error::numerical("a Nyquist locus has a non-finite value"));
     }
     let map = |z: C64| if plane.nyquist { compress(z) } else { z };
-    let drawn: Vec<Vec<(f64, f64)>> =
-        loci.iter().map(|l| l.values.iter().map(|&v| map(v)).map(|z| (z.re, z.im)).collect()).collect();
+    // a locus of more than MAX_LOCUS_POINTS lines (10⁵ noisy lines of a long record) is drawn
+    // through every k-th of them: the file stays under a megabyte, and the cloud the noise
+    // draws looks the same
+    let drawn: Vec<Vec<(f64, f64)>> = loci
+        .iter()
+        .map(|l| {
+            let step = l.values.len().div_ceil(MAX_LOCUS_POINTS).max(1);
+            let mut pts: Vec<(f64, f64)> =
+                l.values.iter().step_by(step).map(|&v| map(v)).map(|z| (z.re, z.im)).collect();
+            if let Some(&last) = l.values.last()
+                && (l.values.len() - 1) % step != 0
+            {
+                let z = map(last);
+                pts.push((z.re, z.im));
+            }
+            pts
+        })
+        .collect();
     let point = plane.point.unwrap_or(0.0);
     // the box: centred on the origin for a Nyquist plot (the unit circle and −1 in view),
     // around the data (and discs) otherwise
@@ -261,7 +277,12 @@ fn compressed_ticks(layer: &mut Layer, lim: f64) {
     }
 }
 
-/// `count` points spread by arc length along `pts` with the direction of travel there.
+/// Most points of a locus drawn (more are thinned to every k-th line).
+pub const MAX_LOCUS_POINTS: usize = 20_000;
+
+/// `count` points spread by arc length along `pts` with the direction of travel there: the
+/// chord over ±2 % of the length around each point, so that on a noisy locus the arrows follow
+/// the curve, not the last step of noise.
 fn arrows(pts: &[(f64, f64)], count: usize) -> Vec<((f64, f64), (f64, f64))> {
     if pts.len() < 2 {
         return Vec::new();
@@ -285,9 +306,30 @@ fn arrows(pts: &[(f64, f64)], count: usize) -> Vec<((f64, f64), (f64, f64))> {
         let t = ((target - acc) / seg[k]).clamp(0.0, 1.0);
         let (a, b) = (pts[k], pts[k + 1]);
         let at = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-        out.push((at, ((b.0 - a.0) / seg[k], (b.1 - a.1) / seg[k])));
+        let (p, q) = (
+            point_at(pts, &seg, (target - 0.02 * total).max(0.0)),
+            point_at(pts, &seg, (target + 0.02 * total).min(total)),
+        );
+        let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+        let len = dx.hypot(dy);
+        let dir = if len > 0.0 { (dx / len, dy / len) } else { ((b.0 - a.0) / seg[k], (b.1 - a.1) / seg[k]) };
+        out.push((at, dir));
     }
     out
+}
+
+/// The point at arc length `s` along `pts` (`seg`: the segments' lengths).
+fn point_at(pts: &[(f64, f64)], seg: &[f64], s: f64) -> (f64, f64) {
+    let mut acc = 0.0;
+    for (k, &l) in seg.iter().enumerate() {
+        if acc + l >= s && l > 0.0 {
+            let t = ((s - acc) / l).clamp(0.0, 1.0);
+            let (a, b) = (pts[k], pts[k + 1]);
+            return (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+        }
+        acc += l;
+    }
+    pts[pts.len() - 1]
 }
 
 /// A filled arrowhead at `at` pointing along the unit vector `dir`, of length `size`.
@@ -412,6 +454,30 @@ mod tests {
             let tw = crate::plot::layer::text_width(n, 13.0);
             let overlaps = tx < x + w && tx + tw > x && ty - 13.0 < y + h && ty > y;
             assert!(!overlaps, "legend ({x}, {y}, {w}, {h}) covers '{n}' at ({tx}, {ty})");
+        }
+    }
+
+    #[test]
+    fn a_dense_noisy_locus_stays_under_a_megabyte_and_its_arrows_follow_the_curve() {
+        // issue 36: 10⁵ noisy lines gave a 1.24 MB SVG whose arrows followed the noise (half
+        // pointed backwards)
+        let n = 100_000;
+        let mut rng = crate::rng::SeededRng::new(4, crate::rng::Stream::Study(39));
+        let l: Vec<C64> = (0..n)
+            .map(|k| {
+                let th = -std::f64::consts::PI * k as f64 / n as f64;
+                C64::from_polar(0.8, th) + C64::new(rng.normal(), rng.normal()) * 0.02
+            })
+            .collect();
+        let svg = nyquist_svg("dense", "L", &[Locus { label: "L", values: &l }], -1.0, &[]).unwrap();
+        assert!(svg.len() < 1_000_000, "{} bytes", svg.len());
+        // the arrows: along the clockwise half circle, each within 30° of the true tangent
+        let pts: Vec<(f64, f64)> = l.iter().map(|z| (z.re, z.im)).collect();
+        for (at, dir) in arrows(&pts, 4) {
+            let th = at.1.atan2(at.0);
+            let tangent = (th.sin(), -th.cos());
+            let cos = dir.0 * tangent.0 + dir.1 * tangent.1;
+            assert!(cos > 30f64.to_radians().cos(), "arrow at {at:?} points {dir:?}");
         }
     }
 }

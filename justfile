@@ -91,6 +91,14 @@ fuzz seconds="60":
             -max_total_time={{seconds}} -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 -artifact_prefix=fuzz/artifacts/$t/ || exit 1; \
     done
 
+# Public measurement data against another tool (issue 36): pyuff's measured free-beam
+# accelerances (MIT; not redistributed here: give the data/ directory of a checkout of
+# github.com/ladisk/pyuff) fitted by frfkit and by pyEMA's LSCF; runs cli-tests/real_data.rs
+real-data dir:
+    python3 -c "import pyEMA" 2>/dev/null || python3 -m pip install --quiet pyEMA
+    python3 benches/real_data.py {{dir}} target/real-data
+    cargo test --release --test cli real_data -- --ignored
+
 # The fit's never-panic property (issue 36) over CASES random lightly damped structures with
 # noise, orders 2-40, relative degrees 0-2 and 100-2000 lines (the test command runs 24 cases
 # of 100-600 lines)

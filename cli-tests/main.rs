@@ -20,6 +20,7 @@ mod loopshape;
 mod mcap;
 mod model;
 mod pipes;
+mod real_data;
 mod realize;
 mod rig_formats;
 mod simulate;

@@ -182,7 +182,19 @@ fn figure(title: &str, frf: &Frf, fitted: &Fit, opts: &FitOptions) -> Result<Str
         Domain::Continuous => fmax * 1.25,
     };
     let lo = fmin / 1.25;
-    let grid = if hi > lo { log_grid(lo, hi, 600)? } else { frf.freq_hz.clone() };
+    // the dense grid, the data's lines and every mode's natural frequency (with its half-power
+    // points): a lightly damped peak narrower than the grid's spacing is drawn at its height
+    let mut grid = if hi > lo { log_grid(lo, hi, 600)? } else { frf.freq_hz.clone() };
+    grid.extend(frf.freq_hz.iter().copied().filter(|&f| f > 0.0));
+    for m in &fitted.report.modes {
+        for f in [m.f_hz * (1.0 - m.zeta), m.f_hz, m.f_hz * (1.0 + m.zeta)] {
+            if f > lo && f < hi && f.is_finite() {
+                grid.push(f);
+            }
+        }
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
     let dense = Frf::from_model(model, &grid)?;
     let mut r = residual(frf, model)?;
     // weak-input lines are drawn grey and kept out of the residual panel's range too

@@ -177,8 +177,9 @@ pub struct ElementFit {
     pub rms_deg: f64,
     /// Largest absolute phase error in degrees.
     pub max_deg: f64,
-    /// Finite zeros of this element (roots of its numerator; continuous: s-plane, discrete:
-    /// z-plane); zeros beyond [`ZERO_AT_INFINITY`] are omitted.
+    /// Finite zeros of this element of the realised model (the reduction of its system
+    /// pencil, [`StateSpace::element_zeros`]; continuous: s-plane, discrete: z-plane); zeros
+    /// beyond [`ZERO_AT_INFINITY`] are omitted.
     pub zeros: Vec<Complex>,
 }
 

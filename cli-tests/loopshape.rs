@@ -383,3 +383,43 @@ fn a_crossing_exactly_at_a_line_and_a_disk_reaching_the_origin() {
     assert!(d.stderr().contains("gain 0 (−∞ dB) … ∞"), "{}", d.stderr());
     assert_eq!(d.json("i.json")["loops"][0]["per_frf"][0]["disk"]["gain_lower"], 0.0);
 }
+
+#[test]
+fn a_dense_noisy_loop_gets_a_few_warnings_and_plots_under_a_megabyte() {
+    // issue 36: on a noisy 10⁵-line loop the Nyquist SVG was 1.24 MB with arrows along the
+    // noise, and loopshape printed ~150 spurious gain-crossing warnings (and one per line pair
+    // for the det(I + L) phase): now a noise band is one warning, and every figure stays under
+    // a megabyte
+    let n = 100_000;
+    let mut rows = String::with_capacity(n * 60);
+    rows.push_str("freq_hz,y/u.re,y/u.im\n");
+    let mut seed = 12345u64;
+    let mut gauss = || {
+        // xorshift + Box–Muller: deterministic, no RNG crate
+        let mut u = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            ((seed >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        let (a, b) = (u(), u());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    };
+    for k in 0..n {
+        let f = 0.1 * 1000f64.powf(k as f64 / (n - 1) as f64);
+        let s = frfkit::C64::new(0.0, std::f64::consts::TAU * f);
+        let l = 20.0 / (s * (1.0 + s / 30.0)) * frfkit::C64::new(1.0 + 0.3 * gauss(), 0.3 * gauss());
+        rows.push_str(&format!("{f},{},{}\n", l.re, l.im));
+    }
+    let mut t = Test::new();
+    t.write("dense.csv", rows);
+    let d = t.cmd("loopshape dense.csv --loop 1=tf(1;1) -o l.json --plot").success();
+    let err = d.stderr();
+    let warnings = err.lines().filter(|l| l.contains("warning")).count();
+    assert!(warnings <= 10, "{warnings} warnings:\n{err}");
+    assert!(err.contains("a noise band, not crossovers"), "{err}");
+    for svg in ["l-loop1.svg", "l-loop1-nyquist.svg", "l-det.svg", "l-loop1-st.svg", "l-t.svg"] {
+        let size = d.bytes(svg).len();
+        assert!(size < 1_000_000, "{svg}: {size} bytes");
+    }
+}

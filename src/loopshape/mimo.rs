@@ -144,18 +144,30 @@ pub fn generalized_nyquist(
     let mut warnings = Vec::new();
     let mut reasons: Vec<&str> = Vec::new();
     let ph = crate::numerics::phase::unwrapped_phase_deg(det);
-    for k in 1..ph.len() {
-        let step = (ph[k] - ph[k - 1]).abs();
-        if step > MAX_PHASE_STEP_DEG {
-            if !reasons.contains(&"the grid is too coarse to count encirclements") {
-                reasons.push("the grid is too coarse to count encirclements");
-            }
+    let coarse: Vec<(usize, f64)> = (1..ph.len())
+        .map(|k| (k, (ph[k] - ph[k - 1]).abs()))
+        .filter(|&(_, step)| step > MAX_PHASE_STEP_DEG)
+        .collect();
+    if !coarse.is_empty() {
+        reasons.push("the grid is too coarse to count encirclements");
+    }
+    if coarse.len() <= 3 {
+        for &(k, step) in &coarse {
             warnings.push(format!(
                 "the phase of det(I + L) turns by {step:.0}° between {} Hz and {} Hz: the grid is too coarse to count encirclements reliably",
                 freq_hz[k - 1],
                 freq_hz[k]
             ));
         }
+    } else {
+        // noisy lines: one warning for all of them
+        let worst = coarse.iter().map(|c| c.1).fold(0.0, f64::max);
+        warnings.push(format!(
+            "the phase of det(I + L) turns by more than {MAX_PHASE_STEP_DEG}° between neighbouring lines at {} places from {} Hz to {} Hz (up to {worst:.0}°): the grid is too coarse, or the lines too noisy, to count encirclements reliably",
+            coarse.len(),
+            freq_hz[coarse[0].0 - 1],
+            freq_hz[coarse[coarse.len() - 1].0]
+        ));
     }
     let m = integrators as f64;
     // φ(0⁺) ∈ {−m·180/2 + k·180}, φ(end) ∈ {k·180}: nearest to the measured ends

@@ -9,6 +9,9 @@ use crate::C64;
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
+/// Most crossings of a loop marked one by one (more: only the critical ones).
+const MAX_MARKED: usize = 40;
+
 /// One loop gain at its lines.
 #[derive(Debug, Clone)]
 pub struct LoopCurve<'a> {
@@ -100,7 +103,14 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             lm.line(pts(&mags[k]), col, 2.0, 1.0, "");
             lp.line(pts(&phs[k]), col, 2.0, 1.0, "");
             entries.push((c.label.to_string(), Swatch::Line(col, 2.0)));
+            // many crossings (noisy lines crossing 0 dB or −180° again and again: a noise band,
+            // which the analysis warns of) are not marked one by one: only the critical one
+            let marks = |n: usize, critical: Option<usize>, j: usize| n <= MAX_MARKED || critical == Some(j);
+            let ng = c.gain_crossings.len();
             for (j, &(f, pm)) in c.gain_crossings.iter().enumerate() {
+                if !marks(ng, c.critical.0, j) {
+                    continue;
+                }
                 // the phase at the crossover on the plotted branch: the −180° line nearest to it
                 // plus the margin
                 let p = phase_at(c.freq_hz, &phs[k], f);
@@ -112,7 +122,11 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
                     lp.text((f, 0.5 * (base + p)), (6.0, 4.0), &label, 11.0, col, "start");
                 }
             }
+            let np = c.phase_crossings.len();
             for (j, &(f, gm)) in c.phase_crossings.iter().enumerate() {
+                if !marks(np, c.critical.1, j) {
+                    continue;
+                }
                 lp.line([(f, plo), (f, phi)], col, 1.0, 0.35, "4 3");
                 lm.line([(f, -gm), (f, 0.0)], col, 3.0, 1.0, "");
                 if k == 0 && c.critical.1 == Some(j) {

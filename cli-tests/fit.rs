@@ -188,7 +188,7 @@ fn values_frequencies_and_weights_out_of_range_are_refused_not_a_panic() {
     });
     t.cmd("fit big.json --order 2 -o x.json").fails(
         1,
-        &["big.json: u → y at 0.4 Hz: |H| = 1e308", "rescale the signals"],
+        &["big.json: the response at y ← u at 0.4 Hz is (1e308, ", "beyond the FRF range"],
         &["x.json"],
     );
     t.cmd("fit far.json --order 2 -o x.json").fails(1, &["far.json: line 23 lies at 1e300 Hz"], &["x.json"]);

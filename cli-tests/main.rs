@@ -11,6 +11,7 @@ mod decouple;
 mod demo;
 mod design_signal;
 mod estimate_frf;
+mod extremes;
 mod fit;
 mod formats;
 mod hinf;

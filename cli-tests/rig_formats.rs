@@ -342,7 +342,7 @@ fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_
     let mut nan = good.clone();
     nan[60] = cdr(&[1.0, f64::NAN]);
     write_log(&t.path("nan.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2msg", plant.as_bytes()), &nan);
-    run(&mut t, "nan.mcap", &["column 'rig.y', row 61: NaN is not finite"]);
+    run(&mut t, "nan.mcap", &["column 'rig.y', row 61: NaN is not a finite number"]);
     // Protobuf: a schema without the message, one that is not a FileDescriptorSet, a damaged message
     let summary = mcap::Summary::read(
         &std::fs::read(crate::support::repo().join("fixtures/mcap/second-order-protobuf.mcap")).unwrap(),

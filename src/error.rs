@@ -122,6 +122,26 @@ fn one_line(text: String) -> String {
         .collect()
 }
 
+/// A number for a message: its shortest round-trip form, in exponent notation outside
+/// 1e-4 ≤ |x| < 1e15 (Rust's `{}` would print 1e-300 with 300 zeros).
+pub fn show_number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e15).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A measured number for a message to `digits` decimals, in exponent notation (`digits`
+/// significant) outside 1e-3 ≤ |x| < 1e6, so a ratio of 3e53 does not print 54 digits.
+pub fn show_rounded(x: f64, digits: usize) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.digits$e}")
+    }
+}
+
 impl PartialEq for Error {
     /// Errors are equal when kind, message and field are (the source is a detail of the cause).
     fn eq(&self, other: &Self) -> bool {
@@ -144,6 +164,20 @@ impl std::error::Error for Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_in_messages_are_short_and_exact() {
+        assert_eq!(show_number(1e-300), "1e-300");
+        assert_eq!(show_number(-2.5e17), "-2.5e17");
+        assert_eq!(show_number(0.1), "0.1");
+        assert_eq!(show_number(123456.75), "123456.75");
+        assert_eq!(show_number(0.0), "0");
+        assert_eq!(show_rounded(3.080371422617096e53, 3), "3.080e53");
+        assert_eq!(show_rounded(1.14064, 3), "1.141");
+        for x in [1e-300, 3.0e-5, 1e15, 1.2345678901234567e200] {
+            assert_eq!(show_number(x).parse::<f64>().unwrap(), x);
+        }
+    }
 
     #[test]
     fn io_errors_keep_their_cause_and_context_keeps_everything() {

@@ -8,6 +8,8 @@
 //! | frequency points of a model's grid | [`crate::frf::MAX_POINTS`] = 10⁷ | |
 //! | lines of a CSV experiment | [`crate::io::csv::MAX_LINE_BYTES`] = 1 MiB | |
 //! | a record inside an MCAP chunk | the file size, at least [`crate::io::mcap::DECOMPRESSED_RECORD_LIMIT`] = 64 MiB | |
+//! | magnitude of an experiment's sample | [`SAMPLE_MAX`] = 10⁶⁰ | fourth powers of a record's DFT (variances of variances, coherences) stay finite for any record of [`MAX_SAMPLES`] |
+//! | peak magnitude of an experiment's channel (unless it is all zero) | [`SAMPLE_MIN_PEAK`] = 10⁻⁶⁰ | the same, towards underflow |
 
 use crate::error::{Error, Result};
 
@@ -38,6 +40,63 @@ pub fn product_samples(what: &str, a: usize, b: usize, field: &'static str) -> R
     Ok(n)
 }
 
+/// The largest magnitude a sample of an experiment may have: 10⁶⁰. A record's DFT is at most
+/// `N·10⁶⁰ ≤ 1.4·10⁶⁸` ([`MAX_SAMPLES`]), so its fourth powers stay below 10²⁷⁴ — no overflow
+/// in any spectrum, variance or coherence. A larger sample is an overflow or a corrupt value
+/// (one flipped exponent bit), refused where it is read.
+pub const SAMPLE_MAX: f64 = 1e60;
+
+/// The smallest peak magnitude a channel of an experiment may have (unless it is all zero):
+/// 10⁻⁶⁰, so that the fourth powers of its spectrum stay above the subnormal range.
+pub const SAMPLE_MIN_PEAK: f64 = 1e-60;
+
+/// Why a sample cannot be used: not a finite number, or beyond ±[`SAMPLE_MAX`]. The text
+/// follows "file: column 'c', row r: " in the readers' errors.
+pub fn sample_fault(x: f64) -> Option<String> {
+    if !x.is_finite() {
+        Some(format!("{x} is not a finite number"))
+    } else if x.abs() > SAMPLE_MAX {
+        Some(format!("{x:e} is beyond the sample range ±{SAMPLE_MAX:e} (an overflow, or a corrupt value?)"))
+    } else {
+        None
+    }
+}
+
+/// The largest magnitude of each channel of a stream, and where it was, to refuse a channel
+/// whose peak lies below [`SAMPLE_MIN_PEAK`] (its spectra would underflow).
+#[derive(Debug, Clone, Default)]
+pub struct Peaks {
+    peak: Vec<f64>,
+}
+
+impl Peaks {
+    /// Track `channels` channels.
+    pub fn new(channels: usize) -> Self {
+        Peaks { peak: vec![0.0; channels] }
+    }
+
+    /// Take one row.
+    #[inline]
+    pub fn push(&mut self, row: &[f64]) {
+        for (p, v) in self.peak.iter_mut().zip(row) {
+            *p = p.max(v.abs());
+        }
+    }
+
+    /// The first channel (index and peak) that is not all zero but peaks below
+    /// [`SAMPLE_MIN_PEAK`].
+    pub fn too_small(&self) -> Option<(usize, f64)> {
+        self.peak.iter().position(|&p| p > 0.0 && p < SAMPLE_MIN_PEAK).map(|c| (c, self.peak[c]))
+    }
+
+    /// The error for a channel `column` of `file` that peaks at `peak` below the range.
+    pub fn error(file: &str, column: &str, peak: f64) -> Error {
+        Error::data(format!(
+            "{file}: column '{column}' peaks at {peak:e}, below the sample range (peaks of at least {SAMPLE_MIN_PEAK:e}): scale the signal (a unit error?)"
+        ))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -52,5 +111,20 @@ mod tests {
         );
         assert_eq!(product_samples("a record", 1 << 20, 128, "periods").unwrap(), MAX_SAMPLES);
         assert!(product_samples("a record", usize::MAX, 3, "periods").is_err());
+    }
+
+    #[test]
+    fn samples_beyond_the_range_and_channels_below_it_are_named() {
+        assert_eq!(sample_fault(1e60), None);
+        assert_eq!(sample_fault(-1e-300), None);
+        assert_eq!(sample_fault(f64::NAN).unwrap(), "NaN is not a finite number");
+        let why = sample_fault(-1.5e158).unwrap();
+        assert!(why.starts_with("-1.5e158 is beyond the sample range ±1e60"), "{why}");
+        let mut p = Peaks::new(3);
+        p.push(&[0.0, 1e-70, 1.0]);
+        p.push(&[0.0, -2e-61, 1e-300]);
+        assert_eq!(p.too_small(), Some((1, 2e-61)));
+        p.push(&[0.0, 1e-60, 0.0]);
+        assert_eq!(p.too_small(), None);
     }
 }

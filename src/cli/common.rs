@@ -329,7 +329,7 @@ pub fn svg_beside(path: &Path) -> PathBuf {
 
 /// Stage a JSON document.
 pub fn write_json<T: Serialize>(set: &mut OutputSet, path: &Path, value: &T) -> Result<()> {
-    let text = json::to_pretty_string(value)?;
+    let text = json::to_pretty_string(value).map_err(|e| e.context(path.display()))?;
     set.write_bytes(path, text.as_bytes())
 }
 

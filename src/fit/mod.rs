@@ -471,7 +471,7 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
     }
     if let Some(s) = &best {
         fit.report.warnings.push(format!(
-            "order {} with relative degree {} fits better ({}: {} {:.4}, against {:.4})",
+            "order {} with relative degree {} fits better ({}: {} {}, against {})",
             s.order,
             s.relative_degree,
             match s.grade {
@@ -480,8 +480,8 @@ pub fn fit_frf(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
                 Grade::Poor => "poor",
             },
             verdict.criterion,
-            s.value,
-            verdict.value
+            crate::error::show_rounded(s.value, 4),
+            crate::error::show_rounded(verdict.value, 4)
         ));
     }
     verdict.suggestion = best;

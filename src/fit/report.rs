@@ -282,8 +282,10 @@ pub(super) fn verdict(
 pub(super) fn verdict_warning(v: &FitVerdict) -> String {
     let what = if v.criterion == "normalised-cost-ratio" {
         format!(
-            "2V/ν is {:.3} times its error-free value (good ≤ {}, poor > {})",
-            v.value, v.good_below, v.poor_above
+            "2V/ν is {} times its error-free value (good ≤ {}, poor > {})",
+            crate::error::show_rounded(v.value, 3),
+            v.good_below,
+            v.poor_above
         )
     } else {
         format!(

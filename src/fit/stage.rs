@@ -253,14 +253,14 @@ fn unfitted(freq: &[f64], band_weights: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
 pub fn summary(r: &FitReport) -> Notes {
     let mut out = Notes::new();
     out.info(format!(
-        "fit: order {}, {} states, {} lines {}–{} Hz, {} weighting: 2V/ν = {:.4} (ν = {}{}), SK {} iterations{}, LM {} steps",
+        "fit: order {}, {} states, {} lines {}–{} Hz, {} weighting: 2V/ν = {} (ν = {}{}), SK {} iterations{}, LM {} steps",
         r.order,
         r.states,
         r.lines,
-        r.freq_range_hz[0],
-        r.freq_range_hz[1],
+        crate::error::show_number(r.freq_range_hz[0]),
+        crate::error::show_number(r.freq_range_hz[1]),
         r.weighting.name(),
-        r.normalised_cost,
+        crate::error::show_rounded(r.normalised_cost, 4),
         r.dof,
         r.expected_normalised_cost.map_or(String::new(), |e| format!("; ≈ {e:.3} for a model without error")),
         r.sk_iterations,

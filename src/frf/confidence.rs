@@ -39,15 +39,48 @@ pub fn log_f_critical(d1: f64, d2: f64) -> f64 {
 /// Welch–Satterthwaite effective degrees of freedom of `Σ c_e` where each term `c_e` is a
 /// variance estimate with `ν_e` degrees of freedom: `(Σ c_e)² / Σ (c_e²/ν_e)` (Satterthwaite
 /// 1946). Terms that are zero do not count; all zero gives the smallest `ν_e`.
+///
+/// The terms are scaled by a power of two near the largest (exact: the result is bit for bit
+/// the unscaled formula's wherever that does not overflow), so variances up to `f64::MAX` do
+/// not overflow in their squares.
 pub fn satterthwaite(terms: &[(f64, f64)]) -> f64 {
-    let total: f64 = terms.iter().map(|t| t.0).sum();
-    let denom: f64 = terms.iter().filter(|t| t.0 > 0.0).map(|t| t.0 * t.0 / t.1).sum();
+    let largest = terms.iter().map(|t| t.0).fold(0.0, f64::max);
+    let s = pow2_scale(largest);
+    let total: f64 = terms.iter().map(|t| t.0 * s).sum();
+    let denom: f64 = terms.iter().filter(|t| t.0 > 0.0).map(|t| (t.0 * s) * (t.0 * s) / t.1).sum();
     if denom > 0.0 { total * total / denom } else { terms.iter().map(|t| t.1).fold(f64::INFINITY, f64::min) }
+}
+
+/// `2^−e` for the binary exponent `e` of `x` (1 for zero, subnormal or non-finite `x`): a factor
+/// that brings `x` into [1, 2) exactly ([2, 4) above 2¹⁰²³, where `2^−e` is not normal).
+pub(crate) fn pow2_scale(x: f64) -> f64 {
+    let e = ((x.to_bits() >> 52) & 0x7ff).min(2045) as i64;
+    if x.is_finite() && e > 0 { f64::from_bits(((2046 - e) as u64) << 52) } else { 1.0 }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn satterthwaite_is_exact_under_scaling_and_survives_huge_variances() {
+        let terms = [(0.3, 4.0), (1.7, 9.0), (0.0, 2.0), (2.2, 5.0)];
+        let plain = {
+            let total: f64 = terms.iter().map(|t| t.0).sum();
+            let d: f64 = terms.iter().filter(|t| t.0 > 0.0).map(|t| t.0 * t.0 / t.1).sum();
+            total * total / d
+        };
+        assert_eq!(satterthwaite(&terms), plain);
+        for k in [-1000, -300, 300, 1020] {
+            let f = 2f64.powi(k);
+            let scaled: Vec<(f64, f64)> = terms.iter().map(|t| (t.0 * f, t.1)).collect();
+            assert_eq!(satterthwaite(&scaled), plain, "2^{k}");
+        }
+        for x in [1.0, 1.5, 3.0, 1e300, 1e-300, f64::MAX] {
+            let y = x * pow2_scale(x);
+            assert!((1.0..4.0).contains(&y), "{x}: {y}");
+        }
+    }
     use crate::rng::{SeededRng, Stream};
 
     #[test]

@@ -191,8 +191,15 @@ mod properties {
     use super::*;
     use proptest::prelude::*;
 
+    /// Every finite f64 by bit pattern, brought into the FRF range ±[`crate::frf::FRF_MAX`] by
+    /// powers of two (subnormals, −0 and the range's ends included).
     fn finite() -> impl Strategy<Value = f64> {
-        any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite())
+        any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite()).prop_map(|mut v| {
+            while v.abs() > crate::frf::FRF_MAX {
+                v *= 2f64.powi(-600);
+            }
+            v
+        })
     }
 
     proptest! {

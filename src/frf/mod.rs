@@ -103,6 +103,11 @@ fn clamp_db(x: f64) -> f64 {
     if x > 0.0 { (10.0 * x.log10()).clamp(-300.0, 300.0) } else { -300.0 }
 }
 
+/// The largest magnitude of a response part or std an FRF may hold: 10¹⁵⁰, so that its squares
+/// (powers, |1 + L|², disc radii) stay finite in every stage. A larger value is an overflow
+/// (documented in docs/formats.md).
+pub const FRF_MAX: f64 = 1e150;
+
 /// A (measured or modelled) frequency response, indexed `[output][input][frequency]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
@@ -218,8 +223,19 @@ impl Frf {
                 if v.len() != len {
                     return Err(Error::data(format!("{name} has {} values, expected {len}", v.len())));
                 }
-                if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                    return Err(Error::data(format!("{name} must be finite and non-negative")));
+                if let Some(k) = v.iter().position(|x| !x.is_finite() || *x < 0.0) {
+                    return Err(Error::data(format!(
+                        "{name} must be finite and non-negative, found {} at {}",
+                        crate::error::show_number(v[k]),
+                        self.place(k)
+                    )));
+                }
+                if let Some(k) = v.iter().position(|x| *x > FRF_MAX) {
+                    return Err(Error::data(format!(
+                        "{name} {} at {} is beyond the FRF range (at most {FRF_MAX:e}): an overflow?",
+                        crate::error::show_number(v[k]),
+                        self.place(k)
+                    )));
                 }
             }
         }
@@ -259,10 +275,34 @@ impl Frf {
                 self.freq_hz[w + 1]
             )));
         }
-        if self.response.iter().any(|c| !c.re.is_finite() || !c.im.is_finite()) {
-            return Err(Error::data("the response has a non-finite value"));
+        if let Some(k) = self.response.iter().position(|c| !c.re.is_finite() || !c.im.is_finite()) {
+            return Err(Error::data(format!(
+                "the response at {} is not finite ({})",
+                self.place(k),
+                self.response[k]
+            )));
+        }
+        if let Some(k) = self.response.iter().position(|c| c.re.abs().max(c.im.abs()) > FRF_MAX) {
+            let c = self.response[k];
+            return Err(Error::data(format!(
+                "the response at {} is ({}, {}), beyond the FRF range (parts of at most {FRF_MAX:e}): an overflow?",
+                self.place(k),
+                crate::error::show_number(c.re),
+                crate::error::show_number(c.im)
+            )));
         }
         Ok(())
+    }
+
+    /// Where the flat index `k` of a `[output][input][frequency]` array lies, for messages:
+    /// `y ← u at 0.7 Hz`.
+    fn place(&self, k: usize) -> String {
+        let (nu, nf) = (self.inputs.len().max(1), self.freq_hz.len().max(1));
+        let (o, i, f) = (k / (nu * nf), (k / nf) % nu, k % nf);
+        match (self.outputs.get(o), self.inputs.get(i), self.freq_hz.get(f)) {
+            (Some(y), Some(u), Some(hz)) => format!("{y} ← {u} at {} Hz", crate::error::show_number(*hz)),
+            _ => format!("value #{}", k + 1),
+        }
     }
 
     /// Build from one `ny × nu` matrix per frequency.

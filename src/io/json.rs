@@ -16,7 +16,9 @@ use serde_json::Value;
 pub fn to_pretty_string<T: Serialize>(value: &T) -> Result<String> {
     let v = serde_json::to_value(value).map_err(|e| Error::numerical(format!("cannot serialize: {e}")))?;
     if has_null(&v) {
-        return Err(Error::numerical("refusing to write a non-finite number (NaN or infinity) to JSON"));
+        return Err(Error::numerical(
+            "refusing to write a non-finite number (NaN or infinity, an overflow in the computation) to JSON",
+        ));
     }
     let mut out = String::new();
     write_value(&mut out, &v, 0);

@@ -963,9 +963,9 @@ impl ExperimentSource for MdfSource {
                         self.file, self.names[c]
                     ))
                 })?;
-                if !v.is_finite() {
+                if let Some(why) = crate::limits::sample_fault(v) {
                     return Err(Error::data(format!(
-                        "{}: channel '{}', sample {sample}: {v} is not a finite number",
+                        "{}: channel '{}', sample {sample}: {why}",
                         self.file, self.names[c]
                     )));
                 }

@@ -99,7 +99,7 @@ pub fn show(x: f64) -> String {
     }
     let s = format!("{:.12e}", x);
     let v: f64 = s.parse().unwrap_or(x);
-    format!("{v}")
+    crate::error::show_number(v)
 }
 
 /// Parse a MATLAB-like list of numbers: comma-separated items, each a number `a`, a range

@@ -284,8 +284,10 @@ fn collect(
         let mut extra_collector =
             (!extra.is_empty()).then(|| PeriodCollector::new(n, extra, idx.len(), p.transient_periods, 0));
         let (mut row_no, mut op_sums) = (0usize, vec![0.0; p.op_mean.len()]);
+        let mut peaks = crate::limits::Peaks::new(idx.len());
         let timing = src.stream(&all_idx, fs_run, &mut |row| {
             let (signals, op_values) = row.split_at(idx.len());
+            peaks.push(signals);
             collector.push(signals);
             if let Some(x) = extra_collector.as_mut() {
                 x.push(signals);
@@ -298,6 +300,9 @@ fn collect(
             row_no += 1;
             Ok(())
         })?;
+        if let Some((c, peak)) = peaks.too_small() {
+            return Err(crate::limits::Peaks::error(&name, &src.names()[idx[c]], peak));
+        }
         // the record's length as read (after the stream: a dropped sample or a timing error
         // is named as such, not as a length); without noise bins the collector checks it
         if rows_known.is_some() && row_no % n != 0 {

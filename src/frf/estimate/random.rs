@@ -70,10 +70,15 @@ pub(super) fn h1(
     let all_bins: Vec<usize> = (1..l.div_ceil(2)).collect();
     let mut collector =
         WelchCollector::new(l, h.overlap, h.window, &all_bins, idx.len())?.with_detrend(h.detrend);
+    let mut peaks = crate::limits::Peaks::new(idx.len());
     let timing = src.stream(&idx, req.fs_hz, &mut |row| {
+        peaks.push(row);
         collector.push(row);
         Ok(())
     })?;
+    if let Some((c, peak)) = peaks.too_small() {
+        return Err(crate::limits::Peaks::error(&name, &columns[c], peak));
+    }
     let fs = timing.fs_hz;
     let cs = collector.finish(h.daniell).map_err(|e| e.context(&name))?;
     // keep the bins inside the band (and strictly between 0 and fs/2)
@@ -155,12 +160,17 @@ pub(super) fn lpm(
     let idx: Vec<usize> = columns.iter().map(|c| src.column_index(c)).collect::<Result<_>>()?;
     // the whole record of the selected columns is needed for its DFT
     let mut record: Vec<Vec<f64>> = vec![Vec::new(); idx.len()];
+    let mut peaks = crate::limits::Peaks::new(idx.len());
     let timing = src.stream(&idx, req.fs_hz, &mut |row| {
+        peaks.push(row);
         for (c, v) in record.iter_mut().zip(row) {
             c.push(*v);
         }
         Ok(())
     })?;
+    if let Some((c, peak)) = peaks.too_small() {
+        return Err(crate::limits::Peaks::error(&name, &columns[c], peak));
+    }
     let sha = src.sha256_hex()?;
     let (n, fs) = (timing.rows, timing.fs_hz);
     let spectra: Vec<Vec<C64>> = record.iter().map(|c| dft(c)).collect();

@@ -120,7 +120,7 @@ impl Rows {
                 // the number and where it ends (fast-float2: Eisel–Lemire, correctly rounded);
                 // the value `parse_number` gives the same bytes, as both are exact
                 let (v, n) = fast_float2::parse_partial::<f64, _>(&data[i..]).ok()?;
-                if !v.is_finite() {
+                if crate::limits::sample_fault(v).is_some() {
                     return None;
                 }
                 self.slots[slot] = v;

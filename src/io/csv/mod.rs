@@ -1052,6 +1052,17 @@ mod properties {
         any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite())
     }
 
+    /// Every finite f64 by bit pattern, brought into the sample range ±[`crate::limits::SAMPLE_MAX`]
+    /// by powers of two (subnormals, −0 and the range's ends included).
+    fn in_range() -> impl Strategy<Value = f64> {
+        finite().prop_map(|mut v| {
+            while v.abs() > crate::limits::SAMPLE_MAX {
+                v *= 2f64.powi(-300);
+            }
+            v
+        })
+    }
+
     /// A number's bits as written by `{}` and read back.
     fn same_bits(a: &[f64], b: &[f64]) -> bool {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
@@ -1092,12 +1103,12 @@ mod properties {
         /// with the rate and the row count the writer used.
         #[test]
         fn experiments_round_trip_bit_for_bit(
-            a in proptest::collection::vec(finite(), 2..300),
+            a in proptest::collection::vec(in_range(), 2..300),
             seed in any::<u64>(),
             fs in prop_oneof![Just(1000.0), Just(610.35), Just(48000.0), Just(0.5)],
             gz in any::<bool>(),
         ) {
-            let b: Vec<f64> = a.iter().map(|x| f64::from_bits(x.to_bits() ^ seed) ).map(|x| if x.is_finite() { x } else { 0.0 }).collect();
+            let b: Vec<f64> = a.iter().map(|x| f64::from_bits(x.to_bits() ^ seed) ).map(|x| if crate::limits::sample_fault(x).is_none() { x } else { 0.0 }).collect();
             let dir = tempfile::tempdir().unwrap();
             let p = dir.path().join(if gz { "p.csv.gz" } else { "p.csv" });
             let mut set = OutputSet::new();

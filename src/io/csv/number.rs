@@ -142,11 +142,17 @@ pub(super) fn parse_field(field: &[u8], decimal_comma: bool) -> Option<f64> {
 pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_comma: bool) -> Result<f64> {
     let f = clean(field);
     match parse_field(f, decimal_comma) {
-        Some(v) if v.is_finite() => Ok(v),
-        Some(_) => Err(Error::data(format!(
-            "{file}: line {line}, column '{column}': {} is not a finite number",
-            crate::io::names::clip(&String::from_utf8_lossy(f))
-        ))),
+        Some(v) => match crate::limits::sample_fault(v) {
+            None => Ok(v),
+            Some(_) if v.is_finite() => Err(Error::data(format!(
+                "{file}: line {line}, column '{column}': {}",
+                crate::limits::sample_fault(v).unwrap_or_default()
+            ))),
+            Some(_) => Err(Error::data(format!(
+                "{file}: line {line}, column '{column}': {} is not a finite number",
+                crate::io::names::clip(&String::from_utf8_lossy(f))
+            ))),
+        },
         None => {
             let (hint, field) = if f.contains(&b';') || f.contains(&b'\t') {
                 (" (fields separated by ';' or a tab? say so)", Some("csv_separator"))

@@ -635,9 +635,9 @@ impl ExperimentSource for MatSource {
                 clock.rows += 1;
                 for (slot, ((c, _), block)) in row.iter_mut().zip(readers.iter().zip(&blocks)) {
                     let x = block[k];
-                    if !x.is_finite() {
+                    if let Some(why) = crate::limits::sample_fault(x) {
                         return Err(Error::data(format!(
-                            "{}: variable '{}', sample {sample}: {x} is not a finite number",
+                            "{}: variable '{}', sample {sample}: {why}",
                             self.file, self.names[*c]
                         )));
                     }

@@ -392,12 +392,11 @@ impl Decoder<'_> {
             values.truncate(before);
             return Err(self.message_error(&c.topic, &why));
         }
-        if let Some(k) = values[before..].iter().position(|x| !x.is_finite()) {
+        if let Some(k) = values[before..].iter().position(|x| crate::limits::sample_fault(*x).is_some()) {
             let (p, f, x) = (self.path.display().to_string(), c.fields[k].clone(), values[before + k]);
             values.truncate(before);
-            return Err(Box::new(move |n| {
-                Error::data(format!("{p}: column '{f}', row {n}: {x} is not finite"))
-            }));
+            let why = crate::limits::sample_fault(x).unwrap_or_default();
+            return Err(Box::new(move |n| Error::data(format!("{p}: column '{f}', row {n}: {why}"))));
         }
         match time {
             Some(t) => Ok(t),

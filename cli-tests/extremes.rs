@@ -1,0 +1,236 @@
+//! Extreme values through every stage that reads numbers (issue 37): any finite value gives
+//! the right answer or a one-line data error naming the file (and, for a sample, its column
+//! and line) — never a panic, never a silent zero.
+//!
+//! A seeded family: `FRFKIT_EXTREME_CASES` cases (default 12 in the test command; `just
+//! extremes` runs 400). Each case either scales the channels of a periodic record by powers of
+//! two spread over 2^±230, across the sample range 1e±60 (the truth: the FRF scales by exactly 2^(k_y − k_u), std with it, the
+//! coherence not at all) or puts one sample of ±10^(−300…300) anywhere in it (the truth: a
+//! finite estimate whose std is positive everywhere, or the sample named).
+
+use crate::support::Test;
+use std::io::Read;
+
+/// The first 5 000 rows (ten periods of 500 samples) of the second-order experiment.
+fn record() -> (Vec<String>, Vec<[f64; 4]>) {
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(
+        std::fs::File::open(crate::support::repo().join("fixtures/second-order/experiment.csv.gz")).unwrap(),
+    )
+    .read_to_string(&mut text)
+    .unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .take(5000)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect();
+    (header, rows)
+}
+
+fn write_csv(t: &mut Test, name: &str, header: &[String], rows: &[[f64; 4]]) {
+    let mut s = header.join(",");
+    s.push('\n');
+    for r in rows {
+        s.push_str(&format!("{},{},{},{}\n", r[0], r[1], r[2], r[3]));
+    }
+    t.write(name, s);
+}
+
+/// xorshift64*: a deterministic stream without an RNG crate.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+const METHODS: [&str; 4] = [
+    "--signal sig.json --method indirect --references r1",
+    "--signal sig.json --method direct",
+    "--signal sig.json --method lpm",
+    "--method h1 --segment-samples 500",
+];
+
+fn arr(v: &serde_json::Value, key: &str) -> Vec<f64> {
+    let mut out = Vec::new();
+    fn walk(v: &serde_json::Value, out: &mut Vec<f64>) {
+        match v {
+            serde_json::Value::Array(a) => a.iter().for_each(|x| walk(x, out)),
+            serde_json::Value::Number(n) => out.push(n.as_f64().unwrap()),
+            _ => {}
+        }
+    }
+    walk(&v[key], &mut out);
+    out
+}
+
+/// The error of a run that failed: one line, short, naming the file.
+fn check_error(err: &str, what: &str) {
+    let line = err.trim_end();
+    assert_eq!(line.lines().count(), 1, "{what}: more than one line:\n{err}");
+    assert!(line.starts_with("frfkit: error: "), "{what}: {err}");
+    assert!(line.contains("x.csv"), "{what}: the error does not name the file: {err}");
+    assert!(line.chars().count() < 240, "{what}: {} characters: {err}", line.chars().count());
+    assert!(!line.contains("internal error"), "{what}: {err}");
+}
+
+#[test]
+fn any_finite_sample_gives_the_right_estimate_or_names_the_sample() {
+    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
+    let (header, rows) = record();
+    let mut t = Test::new();
+    t.fixture("second-order/signal.json", "sig.json");
+    write_csv(&mut t, "x.csv", &header, &rows);
+    let base: Vec<serde_json::Value> = METHODS
+        .iter()
+        .map(|m| {
+            t.cmd(&format!("estimate-frf x.csv {m} --inputs u --outputs y -o b.json")).success();
+            t.json("b.json")
+        })
+        .collect();
+    let mut rng = Rng(0x37_37_37_37);
+    let (mut scaled_ok, mut outliers_ok, mut refused) = (0, 0, 0);
+    for case in 0..cases {
+        let mut rows = rows.clone();
+        let scaling = case % 2 == 0;
+        let mut k = [0i32; 3]; // r1, u, y
+        let mut outlier = None;
+        if scaling {
+            for kc in k.iter_mut() {
+                *kc = rng.below(461) as i32 - 230;
+            }
+            for r in rows.iter_mut() {
+                for c in 0..3 {
+                    r[c + 1] *= 2f64.powi(k[c]);
+                }
+            }
+        } else {
+            let row = rng.below(rows.len() as u64) as usize;
+            let col = 1 + rng.below(3) as usize;
+            let v = 10f64.powf(600.0 * rng.uniform() - 300.0) * if rng.below(2) == 0 { 1.0 } else { -1.0 };
+            rows[row][col] = v;
+            outlier = Some((row, col, v));
+        }
+        write_csv(&mut t, "x.csv", &header, &rows);
+        for (m, method) in METHODS.iter().enumerate() {
+            let what = format!("case {case} ({method}): scales 2^{k:?}, outlier {outlier:?}");
+            let d = t.cmd(&format!("estimate-frf x.csv {method} --inputs u --outputs y -o s.json")).run();
+            let err = d.stderr();
+            if !d.out.status.success() {
+                check_error(&err, &what);
+                assert_eq!(d.out.status.code(), Some(1), "{what}: {err}");
+                // a refused sample is named by its line and column
+                if let Some((row, col, v)) = outlier.filter(|o| o.2.abs() > 1e60) {
+                    let place = format!("line {}, column '{}'", row + 2, header[col]);
+                    assert!(err.contains(&place) || !err.contains("sample range"), "{what}: {err}");
+                    let _ = v;
+                }
+                refused += 1;
+                continue;
+            }
+            let s = t.json("s.json");
+            let (re, im, sd) = (arr(&s, "re"), arr(&s, "im"), arr(&s, "std"));
+            assert!(re.iter().chain(&im).chain(&sd).all(|x| x.is_finite()), "{what}");
+            if scaling {
+                // the exact truth: powers of two commute with rounding (direct, indirect, H1);
+                // LPM's least squares mixes columns of different scales, so to rounding
+                let f = 2f64.powi(k[2] - k[1]);
+                let (b_re, b_im, b_sd) = (arr(&base[m], "re"), arr(&base[m], "im"), arr(&base[m], "std"));
+                let lpm = method.contains("lpm");
+                for j in 0..re.len() {
+                    let (want, got) = ((b_re[j] * f, b_im[j] * f), (re[j], im[j]));
+                    let err = ((want.0 - got.0).powi(2) + (want.1 - got.1).powi(2)).sqrt();
+                    let mag = (want.0.powi(2) + want.1.powi(2)).sqrt();
+                    if lpm {
+                        assert!(
+                            err <= 1e-9 * mag + 1e-9 * b_sd[j] * f,
+                            "{what}: line {j}: {got:?} vs {want:?}"
+                        );
+                    } else {
+                        assert_eq!(got, want, "{what}: line {j}");
+                        assert_eq!(sd[j], b_sd[j] * f, "{what}: std at line {j}");
+                    }
+                }
+                if !lpm && s.get("coherence").is_some_and(|c| !c.is_null()) {
+                    assert_eq!(arr(&s, "coherence"), arr(&base[m], "coherence"), "{what}");
+                }
+                scaled_ok += 1;
+            } else {
+                // no silent zero: a record with noise has a positive std at every line
+                assert!(sd.iter().all(|&x| x > 0.0), "{what}: a zero std");
+                outliers_ok += 1;
+            }
+        }
+    }
+    // the family exercised both outcomes
+    if cases >= 12 {
+        assert!(scaled_ok > 0 && outliers_ok > 0 && refused > 0, "{scaled_ok} {outliers_ok} {refused}");
+    }
+}
+
+#[test]
+fn one_flipped_exponent_bit_is_named_not_turned_into_zero() {
+    // issue 37: one sample between 1e80 and 1e156 made the periodic estimators fail an
+    // assertion (exit 70); one of 1e158 or more gave exit 0 with std = 0 and coherence 1
+    let (header, rows) = record();
+    let mut t = Test::new();
+    t.fixture("second-order/signal.json", "sig.json");
+    for v in [1e80, 1e156, 1e158, -1e300] {
+        let mut rows = rows.clone();
+        rows[3000][2] = v;
+        write_csv(&mut t, "x.csv", &header, &rows);
+        t.cmd("estimate-frf x.csv --signal sig.json --inputs u --outputs y -o s.json").fails(
+            1,
+            &["x.csv: line 3002, column 'u': ", "is beyond the sample range ±1e60"],
+            &["s.json"],
+        );
+    }
+    // a channel whose peak underflows the range is named, not "singular"
+    let mut rows = rows.clone();
+    for r in rows.iter_mut() {
+        r[3] *= 1e-70;
+    }
+    write_csv(&mut t, "x.csv", &header, &rows);
+    t.cmd("estimate-frf x.csv --signal sig.json --inputs u --outputs y -o s.json").fails(
+        1,
+        &["x.csv: column 'y' peaks at ", "below the sample range"],
+        &["s.json"],
+    );
+}
+
+#[test]
+fn frf_values_beyond_the_range_are_named_in_every_stage() {
+    // an FRF value of 1e300 gave "refusing to write a non-finite number" naming no file; a
+    // value of 1e40 in fit printed a 54-digit ratio
+    let mut t = Test::new();
+    t.fixture("second-order/estimated-frf.json", "g.json");
+    let mut g = t.json("g.json");
+    g["re"][0][0][5] = serde_json::json!(1e300);
+    t.write("big.json", serde_json::to_string(&g).unwrap());
+    for cmd in ["loopshape big.json --loop 1=tf(1;1) -o l.json", "fit big.json --order 2 -o m.json"] {
+        t.cmd(cmd).fails(
+            1,
+            &["big.json: the response at y ← u at 0.7 Hz is (1e300, ", "beyond the FRF range"],
+            &["l.json", "m.json"],
+        );
+    }
+    g["re"][0][0][5] = serde_json::json!(1e40);
+    t.write("spike.json", serde_json::to_string(&g).unwrap());
+    let d = t.cmd("fit spike.json --order 2 -o m.json").run();
+    let err = d.stderr();
+    assert!(err.lines().all(|l| l.chars().count() < 300), "{err}");
+    assert!(!err.contains("internal error"), "{err}");
+}

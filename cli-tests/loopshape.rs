@@ -423,3 +423,68 @@ fn a_dense_noisy_loop_gets_a_few_warnings_and_plots_under_a_megabyte() {
         assert!(size < 1_000_000, "{svg}: {size} bytes");
     }
 }
+
+/// Closed-loop poles in the right half plane of plant `g` (D = 0) under `u = K·(r − y)`:
+/// the eigenvalues of `[[A − B·D_k·C, B·C_k], [−B_k·C, A_k]]` — the truth of the Nyquist count.
+fn closed_loop_rhp(g: &frfkit::lti::StateSpace, k: &frfkit::lti::StateSpace) -> usize {
+    let (n, m) = (g.n_states(), k.n_states());
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n + m, n + m);
+    a.view_mut((0, 0), (n, n)).copy_from(&(&g.a - &g.b * &k.d * &g.c));
+    a.view_mut((0, n), (n, m)).copy_from(&(&g.b * &k.c));
+    a.view_mut((n, 0), (m, n)).copy_from(&(-&k.b * &g.c));
+    a.view_mut((n, n), (m, m)).copy_from(&k.a);
+    a.complex_eigenvalues().iter().filter(|z| z.re > 1e-9).count()
+}
+
+#[test]
+fn the_nyquist_count_includes_the_controllers_unstable_poles() {
+    // issue 37: a controller with a right-half-plane pole got "stable (P = 0, Z = 0)" — its own
+    // poles were never counted — while the closed loop on the model has a pole at |z| = 1.0049.
+    // Stable/unstable plant × stable/unstable controller, with the closed-loop eigenvalues
+    // through the models as the truth; the unstable plant (s − 1)/((s − 2)(s + 1)) has its RHP
+    // pole between the RHP zeros at 1 and ∞, so no stable controller stabilises it (parity
+    // interlacing, Youla et al. 1974) and the H∞ controller `hinf` returns for it is unstable
+    use frfkit::control::Controller;
+    use frfkit::lti::StateSpace;
+    let mut t = Test::new();
+    t.fixture("second-order/plant.json", "so.json");
+    t.write(
+        "pis.json",
+        r#"{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"],
+            "transfer_function": {"num": [1, -1], "den": [1, -1, -2]}}"#,
+    );
+    t.cmd("model bode so.json --fmin 1e-4 --fmax 1e4 --points 3000 -o so.frf.json").success();
+    t.cmd("model bode pis.json --fmin 1e-5 --fmax 1e5 --points 4000 -o pis.frf.json").success();
+    t.args(&["hinf", "pis.json", "--ws", "tf(0.1;1,0.01)", "--wks", "0.1", "-o", "khinf.json"]).success();
+    let khinf = StateSpace::read(&t.path("khinf.json")).unwrap();
+    assert!(khinf.poles().iter().filter(|p| p.re > 0.0).count() >= 1, "{:?}", khinf.poles());
+    let mut seen = [[false; 2]; 2];
+    for (plant, p_plant, ctrl) in [
+        ("so", 0, "1=tf(1e-3;1,-5)"),
+        ("so", 0, "1=tf(1e-3;1,5)"),
+        ("so", 0, "1=20 * tf(1;1,-2)"),
+        ("pis", 1, "khinf.json"),
+        ("pis", 1, "1=-3 * lp1(5)"),
+        ("pis", 1, "1=tf(-3;1,-4)"),
+    ] {
+        let g = StateSpace::read(&t.path(&format!("{plant}.json"))).unwrap();
+        let (k, flag) = match ctrl.strip_prefix("1=") {
+            Some(expr) => (Controller::parse(expr).unwrap().state_space().unwrap(), format!("--loop {ctrl}")),
+            None => (khinf.clone(), format!("--controller {ctrl}")),
+        };
+        let p_ctrl = k.poles().iter().filter(|p| p.re > 1e-9).count();
+        let truth = closed_loop_rhp(&g, &k);
+        let d = t
+            .args(&["loopshape", &format!("{plant}.frf.json"), "--open-loop-unstable", &p_plant.to_string()])
+            .args(&flag.split_once(' ').map(|(a, b)| vec![a, b]).unwrap())
+            .args(&["-o", "l.json"])
+            .success();
+        let ny = &d.json("l.json")["closed_loop"][0]["nyquist"];
+        let what = format!("{plant} with {ctrl}: {ny}\n{}", d.stderr());
+        assert_eq!(ny["open_loop_unstable"], p_plant + p_ctrl, "{what}");
+        assert_eq!(ny["closed_loop_unstable"], truth, "{what}");
+        assert_eq!(ny["stable"], truth == 0, "{what}");
+        seen[p_plant][usize::from(p_ctrl > 0)] = true;
+    }
+    assert!(seen.iter().flatten().all(|&s| s), "{seen:?}");
+}

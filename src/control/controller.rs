@@ -183,6 +183,18 @@ fn factors(expr: &str) -> Result<Vec<&str>> {
 }
 
 impl Controller {
+    /// Open-loop unstable poles: roots of the denominator with a positive real part (beyond
+    /// 1e-9 of their magnitude, so the integrators at `s = 0` do not count). They add to the
+    /// plant's in the Nyquist count: `P = P_plant + P_controller`.
+    pub fn unstable_poles(&self) -> usize {
+        let den = &self.tf.den;
+        let lead = den.iter().rev().take_while(|&&v| v == 0.0).count();
+        crate::lti::poly::roots(&den[..den.len() - lead])
+            .iter()
+            .filter(|p| p.re > 1e-9 * p.norm().max(1e-300))
+            .count()
+    }
+
     /// Poles at `s = 0` (trailing zero coefficients of the denominator).
     pub fn integrators(&self) -> usize {
         self.tf.den.iter().rev().take_while(|&&v| v == 0.0).count()

@@ -83,6 +83,23 @@ impl MimoController {
         Ok(self.tu.map(|v| C64::new(v, 0.0)) * d * self.ty.map(|v| C64::new(v, 0.0)))
     }
 
+    /// Open-loop unstable poles of the controller (`Re s > 0`, or `|z| > 1` for a discrete full
+    /// controller; integrators excluded), summed over the loops: the controller's part of the
+    /// Nyquist count's `P`.
+    pub fn unstable_poles(&self) -> usize {
+        if let Some(k) = &self.full {
+            return k
+                .poles()
+                .iter()
+                .filter(|p| match k.domain {
+                    Domain::Continuous => p.re > 1e-9 * p.norm().max(1.0),
+                    Domain::Discrete { .. } => p.norm() > 1.0 + 1e-9,
+                })
+                .count();
+        }
+        self.loops.iter().flatten().map(|(c, _)| c.unstable_poles()).sum()
+    }
+
     /// Poles at `s = 0` summed over the loops' controllers (trailing zero coefficients of the
     /// denominators): the `m` of `det(I + L) ~ c/sᵐ` when `G(0)`, `T_u` and `T_y` are regular.
     pub fn integrators(&self) -> usize {

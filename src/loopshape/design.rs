@@ -411,12 +411,13 @@ impl Design {
     ) -> Result<Vec<Vec<Option<NyquistVerdict>>>> {
         let siso = self.tu.nrows() == 1 && self.ty.ncols() == 1 && self.loops.len() <= 1;
         let mut out: Vec<Vec<Option<NyquistVerdict>>> = Vec::new();
-        let full_integrators =
-            self.full.as_ref().map(|_| self.controller().map(|c| c.integrators())).transpose()?;
+        let full = self.full.as_ref().map(|_| self.controller()).transpose()?;
         for an in analyses {
-            let own = match full_integrators {
-                Some(m) => m,
-                None => self.loops[an.index].as_ref().map_or(0, |c| c.integrators()),
+            let (own, own_unstable) = match &full {
+                Some(k) => (k.integrators(), k.unstable_poles()),
+                None => {
+                    self.loops[an.index].as_ref().map_or((0, 0), |c| (c.integrators(), c.unstable_poles()))
+                }
             };
             if self.full.is_some() && !siso {
                 // the other inputs are closed through the full K: P of that loop is unknown
@@ -446,7 +447,8 @@ impl Design {
                         })
                     })
                 };
-                per.push(match (m, p) {
+                // the loop's own controller poles come on top of what the loop sees
+                per.push(match (m, p.map(|p| p + own_unstable)) {
                     (Some(m), Some(p)) => {
                         let one_plus: Vec<C64> = l.iter().map(|v| 1.0 + v).collect();
                         Some(mimo::generalized_nyquist(f, &one_plus, m, p)?)
@@ -492,8 +494,13 @@ impl Design {
             ks_m.push(cl.ks);
             sg_m.push(cl.sg);
         }
-        let nyquist =
-            mimo::generalized_nyquist(&freq, &det, mc.integrators() + plant_integrators, open_loop_unstable)?;
+        // P = P_plant + P_controller: an unstable controller's poles are open-loop poles of L
+        let nyquist = mimo::generalized_nyquist(
+            &freq,
+            &det,
+            mc.integrators() + plant_integrators,
+            open_loop_unstable + mc.unstable_poles(),
+        )?;
         let t_elements = (0..ny)
             .map(|o| {
                 (0..ny)

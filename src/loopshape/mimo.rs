@@ -288,7 +288,8 @@ mod tests {
         let g = p.frequency_response(freq).unwrap();
         let det: Vec<C64> =
             g.iter().zip(freq).map(|(g, &f)| closed_loop(g, &mc.at(f).unwrap()).unwrap().det).collect();
-        generalized_nyquist(freq, &det, mc.integrators(), unstable).unwrap()
+        // P = P_plant + P_controller, as `Design::closed_loop` counts it
+        generalized_nyquist(freq, &det, mc.integrators(), unstable + mc.unstable_poles()).unwrap()
     }
 
     /// A random 2×2 plant of order 4 with poles `poles`.
@@ -320,9 +321,14 @@ mod tests {
         let mut r = SeededRng::new(8, Stream::Study(61));
         let freq = log_grid(1e-3, 1e4, 3000).unwrap();
         let (mut stable_seen, mut unstable_seen) = (0, 0);
-        for case in 0..40 {
-            // stable plants (P = 0) and plants with one or two unstable poles
+        // [plant unstable][controller unstable]: cases that reached the comparison
+        let mut combos = [[0usize; 2]; 2];
+        for case in 0..72 {
+            // stable plants (P = 0) and plants with one or two unstable poles; in every other
+            // triple of cases the first loop's controller has an unstable pole (issue 37: it was
+            // never counted)
             let unstable = case % 3;
+            let unstable_controller = (case / 3) % 2 == 1;
             let mut poles = vec![-1.0, -3.0, -7.0, -12.0];
             for p in poles.iter_mut().take(unstable) {
                 *p = -*p * 0.5;
@@ -335,12 +341,16 @@ mod tests {
                 (r.normal() * 2.0).exp() * r.normal().signum(),
                 (r.normal() * 2.0).exp() * r.normal().signum(),
             ];
-            let exprs: Vec<String> = gain
+            let mut exprs: Vec<String> = gain
                 .iter()
                 .map(|g| {
                     if case % 2 == 0 { format!("{g} * pi(0.1) * lp1(30)") } else { format!("{g} * lp1(50)") }
                 })
                 .collect();
+            if unstable_controller {
+                let a = 0.2 + 2.0 * r.uniform();
+                exprs[0] = format!("{} * tf({a};1,-{a})", exprs[0]);
+            }
             let ctrls: Vec<Controller> = exprs.iter().map(|e| Controller::parse(e).unwrap()).collect();
             let ss: Vec<StateSpace> = ctrls.iter().map(|c| c.state_space().unwrap()).collect();
             let z = rhp(&closed_loop_a(&p, &ss, &tu, &ty));
@@ -351,11 +361,13 @@ mod tests {
             )
             .unwrap();
             assert_eq!(mc.integrators(), if case % 2 == 0 { 2 } else { 0 });
+            assert_eq!(mc.unstable_poles(), usize::from(unstable_controller));
             let v = verdict(&p, &mc, &freq, unstable);
             if v.warnings.iter().any(|w| w.contains("coarse") || w.contains("marginal")) {
                 continue;
             }
             assert_eq!(v.closed_loop_unstable, z, "case {case}: {v:?}, exprs {exprs:?}");
+            combos[usize::from(unstable > 0)][usize::from(unstable_controller)] += 1;
             if z == 0 {
                 stable_seen += 1;
             } else {
@@ -363,6 +375,7 @@ mod tests {
             }
         }
         assert!(stable_seen >= 5 && unstable_seen >= 5, "{stable_seen} stable, {unstable_seen} unstable");
+        assert!(combos.iter().flatten().all(|&n| n >= 4), "{combos:?}");
     }
 
     #[test]

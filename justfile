@@ -72,6 +72,19 @@ bench-peers pairs="5" only="":
     python3 benches/bench_peers.py --pairs {{pairs}} --only "{{only}}"
 
 # Margins from sparse lines: frfkit against python-control's stability_margins on the same lines
+# Large state-space models: model bode on 500 and 1500 states beside python-control (with slycot
+# when it installs), paired; docs/benchmarks.md
+bench-large states="500,1500" pairs="2":
+    python3 -c "import control, numpy" 2>/dev/null || python3 -m pip install --quiet control numpy
+    python3 -c "import slycot" 2>/dev/null || python3 -m pip install --quiet slycot || true
+    cargo build --release --bins
+    python3 benches/large_models.py --states {{states}} --pairs {{pairs}}
+
+# The extreme-value family at length: 400 seeded cases of channels scaled over 2^-230..2^230 or
+# one sample of +-1e-300..1e300 through every periodic and H1 estimator (12 in the test command)
+extremes cases="400":
+    FRFKIT_EXTREME_CASES={{cases}} cargo test --release --test cli extremes::
+
 bench-margins:
     python3 -c "import control, scipy" 2>/dev/null || python3 -m pip install --quiet control scipy
     cargo run --release --example margin_accuracy -- target/margin-cases.json

@@ -8,6 +8,7 @@
 mod connect;
 mod discretize;
 mod file;
+pub mod freqresp;
 pub mod norms;
 pub mod poly;
 pub mod reduce;

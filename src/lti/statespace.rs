@@ -178,8 +178,22 @@ impl StateSpace {
     ///
     /// # Errors
     /// A pole at one of the frequencies.
+    ///
+    /// Through the Hessenberg form, O(n³) once and O(n²) per point, points in parallel
+    /// ([`super::freqresp::FrequencyEvaluator`], SLICOT TB05AD's approach); one point alone
+    /// goes through [`StateSpace::eval_at`].
     pub fn frequency_response(&self, freq_hz: &[f64]) -> Result<Vec<DMatrix<C64>>> {
-        freq_hz.iter().map(|&f| self.eval_at(self.domain.point(f))).collect()
+        if freq_hz.len() <= 1 || self.n_states() <= 2 {
+            return freq_hz.iter().map(|&f| self.eval_at(self.domain.point(f))).collect();
+        }
+        let points: Vec<C64> = freq_hz.iter().map(|&f| self.domain.point(f)).collect();
+        super::freqresp::FrequencyEvaluator::new(self).at_all(&points)
+    }
+
+    /// `G(p)` by a dense LU of `pI − A` (the reference of the Hessenberg evaluation's tests).
+    #[cfg(test)]
+    pub(crate) fn eval_dense(&self, p: C64) -> Result<DMatrix<C64>> {
+        self.eval_at(p)
     }
 
     /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane); NaN where the

@@ -20,6 +20,7 @@ mod internal;
 mod loopshape;
 mod mcap;
 mod model;
+mod outputs;
 mod pipes;
 mod real_data;
 mod realize;

@@ -324,13 +324,22 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
 
 /// On SIGINT, SIGTERM or SIGHUP: remove the temporary and backup files of every output set
 /// (the files in place stay as they were: a commit in progress finishes or restores first),
-/// then exit with 128 + the signal number, as a shell reports it.
+/// then exit with 128 + the signal number, as a shell reports it — or 0 when the signal waited
+/// for a commit that put the whole set in place (the exit code says what is on disk).
 fn remove_temporaries_on_interrupt() {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
+            let during_commit = frfkit::io::committing();
             frfkit::io::abandon_outputs();
+            if during_commit && frfkit::io::committed() {
+                // the signal came while the set was committed: it waited, and the set is in place
+                eprintln!(
+                    "frfkit: interrupted after the outputs were written: they are this run's complete set"
+                );
+                std::process::exit(0);
+            }
             std::process::exit(128 + sig);
         }
     });

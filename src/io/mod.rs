@@ -31,7 +31,7 @@ pub(crate) mod pipeline;
 pub mod signal_file;
 pub mod uff;
 
-pub use output::{OutputSet, abandon_outputs, begin_run, is_stdio, note_input};
+pub use output::{OutputSet, abandon_outputs, begin_run, committed, committing, is_stdio, note_input};
 
 use crate::error::{Error, Result};
 use sha2::{Digest, Sha256};

@@ -15,8 +15,22 @@
 //!
 //! **Interrupted runs.** Temporary and backup names are `.NAME.frfkit-tmp-PID-SERIAL` and
 //! `.NAME.frfkit-bak-PID-SERIAL`. Every live one is registered; [`abandon_outputs`] (called by
-//! the CLI on SIGINT, SIGTERM and SIGHUP) removes them. After SIGKILL or a power loss the next
-//! run writing into the same directory removes those of processes that no longer exist.
+//! the CLI on SIGINT, SIGTERM and SIGHUP) removes them — it waits for a commit in progress,
+//! and reports whether that commit put the set in place ([`committed`]). Before the first
+//! rename a commit writes a journal `.frfkit-journal-PID-SERIAL` into every directory of the
+//! set (each lists the whole set); it is removed once every file is in place. After SIGKILL or a
+//! power loss the next run writing into one of those directories finds the journal of a dead
+//! process and rolls the set back — every replaced file restored from its backup, every new one
+//! removed — and then removes the leftovers of dead processes.
+//!
+//! **Concurrent runs.** A commit holds an advisory lock (`flock`) on every directory of the set
+//! (the directory itself, so nothing is left behind), taken in sorted order: a second run
+//! committing into the same directory waits until the first set is complete, so the files in
+//! place are always one run's set.
+//!
+//! **Devices.** An existing target that is not a regular file (`/dev/null`, a character device,
+//! a FIFO, `/dev/stdout`) is written directly at commit, never replaced. A path that ends in
+//! `/` names a directory and is refused as a file output.
 
 use crate::error::{Error, Result};
 use std::cell::RefCell;
@@ -36,6 +50,24 @@ static LIVE: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 
 /// Directories already cleaned of stale temporary files.
 static CLEANED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// A commit of this process put its set in place (read by the interrupt handler).
+static COMMITTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// A commit of this process is under way (from its locks to its clean-up).
+static IN_COMMIT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether a commit is under way now: read by an interrupt handler *before* it waits in
+/// [`abandon_outputs`], so that [`committed`] then tells whether that commit put its set in
+/// place.
+pub fn committing() -> bool {
+    IN_COMMIT.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// Whether the last commit of this process put its whole set in place.
+pub fn committed() -> bool {
+    COMMITTED.load(std::sync::atomic::Ordering::SeqCst)
+}
 
 /// Start a run on this thread: forget the inputs of the previous one.
 pub fn begin_run() {
@@ -86,6 +118,8 @@ struct Staged {
 pub struct OutputSet {
     staged: Vec<Staged>,
     stdout: Option<Vec<u8>>,
+    /// Targets that are devices or FIFOs, written directly at commit: path and bytes.
+    direct: Vec<(PathBuf, Vec<u8>)>,
 }
 
 /// A unique name beside `dest`: `.NAME.frfkit-KIND-PID-SERIAL`.
@@ -105,6 +139,28 @@ fn clean_stale(dir: &Path) {
     if !CLEANED.lock().unwrap_or_else(std::sync::PoisonError::into_inner).insert(dir.to_path_buf()) {
         return;
     }
+    // a dead process's journal: roll its set back (under the directory's lock, taken only
+    // then: a run that fails before its commit leaves the directory as it was)
+    let dead_journals: Vec<PathBuf> = fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.strip_prefix(".frfkit-journal-")
+                .and_then(|r| r.split('-').next())
+                .and_then(|p| p.parse::<u32>().ok())
+                .is_some_and(|pid| pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists())
+        })
+        .map(|e| e.path())
+        .collect();
+    if !dead_journals.is_empty() {
+        let lock = lock_dir(dir).ok();
+        for j in &dead_journals {
+            roll_back(j);
+        }
+        drop(lock);
+    }
     let Ok(entries) = fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -122,10 +178,88 @@ fn clean_stale(dir: &Path) {
     }
 }
 
+/// One entry of a commit's journal: where the file goes, its backup (`None`: it is new) and
+/// the staged file.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct JournalEntry {
+    dest: PathBuf,
+    backup: Option<PathBuf>,
+    tmp: PathBuf,
+}
+
+/// Roll back the set of the journal at `path` (a process that died during its commit): every
+/// replaced file back from its backup, every new file that was moved into place removed, the
+/// staged files removed; then the journal. Idempotent (another directory's copy of the journal
+/// may have done it already).
+fn roll_back(path: &Path) {
+    let Ok(text) = fs::read_to_string(path) else { return };
+    // a journal cut short was written before any rename: nothing moved, only leftovers remain
+    if let Ok(entries) = serde_json::from_str::<Vec<JournalEntry>>(&text) {
+        for e in &entries {
+            match &e.backup {
+                Some(b) if fs::symlink_metadata(b).is_ok() => {
+                    let _ = fs::rename(b, &e.dest);
+                }
+                Some(_) => {}
+                // new: it was moved into place when its staged file is gone
+                None if fs::symlink_metadata(&e.tmp).is_err() => {
+                    let _ = fs::remove_file(&e.dest);
+                }
+                None => {}
+            }
+            let _ = fs::remove_file(&e.tmp);
+        }
+        // the other directories' copies of this journal are done with
+        let name = path.file_name().unwrap_or_default();
+        for e in &entries {
+            if let Some(dir) = e.dest.parent() {
+                let _ = fs::remove_file(dir.join(name));
+            }
+        }
+    }
+    let _ = fs::remove_file(path);
+}
+
+/// Take the advisory lock (`flock`) of the directory `dir` itself — no lock file is left
+/// behind; waits while another process holds it.
+fn lock_dir(dir: &Path) -> Result<File> {
+    let f = File::open(dir).map_err(|e| Error::io(dir, "open the directory to lock it", &e))?;
+    f.lock().map_err(|e| Error::io(dir, "lock", &e))?;
+    Ok(f)
+}
+
+/// The test-only pause in a commit (`FRFKIT_TEST_COMMIT_PAUSE=K`): after `K` renames, create
+/// `.frfkit-test-paused` in `dir` and wait (up to 60 s) for `.frfkit-test-resume` there, so
+/// that a test can deliver a signal or start a second run at that point without timing.
+fn test_pause(moved: usize, dir: &Path) {
+    let Some(k) = std::env::var("FRFKIT_TEST_COMMIT_PAUSE").ok().and_then(|v| v.parse::<usize>().ok()) else {
+        return;
+    };
+    if k != moved {
+        return;
+    }
+    let _ = fs::write(dir.join(".frfkit-test-paused"), std::process::id().to_string());
+    for _ in 0..6000 {
+        if dir.join(".frfkit-test-resume").exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
+/// Whether `path` exists and is neither a regular file nor a directory (a device, a FIFO, a
+/// socket: written directly, never replaced).
+fn is_special(path: &Path) -> bool {
+    fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
 /// Where a file written to `path` goes: the canonical directory and the name, the target of
 /// a symlink (written through).
 fn destination(path: &Path) -> Result<PathBuf> {
     let p = path.display();
+    if path.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(Error::usage(format!("{p}: ends in '/', a directory name, not a file name")));
+    }
     let meta = fs::symlink_metadata(path);
     let resolved = match &meta {
         Ok(m) if m.file_type().is_symlink() => fs::canonicalize(path).map_err(|_| {
@@ -174,6 +308,12 @@ impl OutputSet {
             self.stdout = Some(buf);
             return Ok(());
         }
+        if !path.as_os_str().as_encoded_bytes().ends_with(b"/") && is_special(path) {
+            let mut buf = Vec::new();
+            fill(&mut buf).map_err(|e| Error::io(path, "write", &e))?;
+            self.direct.push((path.to_path_buf(), buf));
+            return Ok(());
+        }
         let dest = destination(path)?;
         if let Some(s) = self.staged.iter().find(|s| s.dest == dest) {
             let also = if s.path == path { String::new() } else { format!(" (as {})", s.path.display()) };
@@ -220,6 +360,7 @@ impl OutputSet {
     /// Paths staged so far, in order (`-` last when standard output is written).
     pub fn paths(&self) -> Vec<PathBuf> {
         let mut out: Vec<PathBuf> = self.staged.iter().map(|s| s.path.clone()).collect();
+        out.extend(self.direct.iter().map(|d| d.0.clone()));
         if self.stdout.is_some() {
             out.push(PathBuf::from("-"));
         }
@@ -239,7 +380,14 @@ impl OutputSet {
             Some(bytes) => Some((open_stdout()?, bytes)),
             None => None,
         };
+        // the directories of the set, locked in sorted order (no deadlock between two runs);
+        // waiting for another run's commit can still be interrupted
+        let dirs: BTreeSet<PathBuf> =
+            staged.iter().filter_map(|s| s.dest.parent().map(Path::to_path_buf)).collect();
+        let locks = dirs.iter().map(|d| lock_dir(d)).collect::<Result<Vec<File>>>()?;
         let mut guard = live(); // an interrupt waits until the set is in place or restored
+        COMMITTED.store(false, std::sync::atomic::Ordering::SeqCst);
+        IN_COMMIT.store(true, std::sync::atomic::Ordering::SeqCst);
         let mut backups: Vec<Option<PathBuf>> = Vec::with_capacity(staged.len());
         let mut failure = None;
         for s in &staged {
@@ -257,6 +405,31 @@ impl OutputSet {
                 backups.push(None);
             }
         }
+        // the journal, in every directory of the set, before the first rename
+        let mut journals = Vec::new();
+        if failure.is_none() && !staged.is_empty() {
+            let entries: Vec<JournalEntry> = staged
+                .iter()
+                .zip(&backups)
+                .map(|(s, b)| JournalEntry { dest: s.dest.clone(), backup: b.clone(), tmp: s.tmp.clone() })
+                .collect();
+            let text = serde_json::to_string(&entries).unwrap_or_default();
+            let name = sibling(Path::new("x"), "journal");
+            let name =
+                name.file_name().unwrap_or_default().to_string_lossy().replacen(".x.frfkit-", ".frfkit-", 1);
+            for d in &dirs {
+                let j = d.join(&name);
+                let written = File::create(&j).and_then(|mut f| {
+                    f.write_all(text.as_bytes())?;
+                    f.sync_all()
+                });
+                journals.push(j.clone());
+                if let Err(e) = written {
+                    failure = Some(Error::io(&j, "write the commit journal", &e));
+                    break;
+                }
+            }
+        }
         let mut moved = 0;
         if failure.is_none() {
             for s in &staged {
@@ -265,6 +438,9 @@ impl OutputSet {
                     break;
                 }
                 moved += 1;
+                if let Some(d) = s.dest.parent() {
+                    test_pause(moved, d);
+                }
             }
         }
         if failure.is_some() {
@@ -275,6 +451,10 @@ impl OutputSet {
                 };
             }
         }
+        // the set is in place (or restored): the journals go first, then the backups
+        for j in &journals {
+            let _ = fs::remove_file(j);
+        }
         for s in &staged {
             let _ = fs::remove_file(&s.tmp);
             guard.remove(&s.tmp);
@@ -283,11 +463,24 @@ impl OutputSet {
             let _ = fs::remove_file(b);
             guard.remove(b);
         }
+        drop(locks);
+        if failure.is_none() {
+            COMMITTED.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+        IN_COMMIT.store(false, std::sync::atomic::Ordering::SeqCst);
         drop(guard);
         if let Some(e) = failure {
             return Err(e);
         }
         let mut done: Vec<PathBuf> = staged.into_iter().map(|s| s.path).collect();
+        for (path, bytes) in std::mem::take(&mut self.direct) {
+            fs::OpenOptions::new()
+                .write(true)
+                .open(&path)
+                .and_then(|mut f| f.write_all(&bytes).and_then(|()| f.flush()))
+                .map_err(|e| Error::io(&path, "write", &e))?;
+            done.push(path);
+        }
         if let Some((mut out, bytes)) = stdout {
             out.write_all(&bytes)
                 .and_then(|()| out.flush())

@@ -91,10 +91,16 @@ fn a_bad_table_is_refused_naming_file_line_and_column_and_nothing_is_written() {
         &["name.csv", "the first column must be 'freq_hz'"],
         &["m.json"],
     );
+    t.write("short.csv", "freq_hz,y/u.re,y/u.im\n1,1,1\n2,1\n");
+    t.cmd("convert short.csv -o y.csv").fails(
+        1,
+        &["short.csv: line 3 has 2 fields but the header has 3"],
+        &["y.csv"],
+    );
     t.write("trunc.csv", "freq_hz,y/u.re,y/u.im\n1,1,1\n2,1");
     t.cmd("convert trunc.csv -o y.csv").fails(
         1,
-        &["trunc.csv: line 3 has 2 fields but the header has 3"],
+        &["trunc.csv: line 3 does not end with a line break: a truncated file?"],
         &["y.csv"],
     );
 }

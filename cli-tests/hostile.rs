@@ -293,3 +293,70 @@ fn a_newline_inside_an_option_value_stays_one_error_line() {
         &["s.json"],
     );
 }
+
+#[test]
+fn readers_are_strict_where_the_format_allows() {
+    // issue 37: a binary UFF 58b with 1–4 bytes deleted from its data block read with exit 0
+    // and values like 7.8e174 (the block's end was not checked exactly); an MDF time master
+    // with a bit count of 0 was taken as absent and the timing check skipped; an FRF table cut
+    // inside a value (21 of 23 lines lost) was accepted
+    let mut t = Test::new();
+    t.fixture("uff/frf-binary.uff", "b.uff");
+    t.write("x.json", "previous output");
+    let bytes = t.bytes("b.uff");
+    let data = bytes.windows(7).position(|w| w == b"    58b").unwrap();
+    // the data block starts after the 58b line and its 11 header lines
+    let mut start = data;
+    for _ in 0..12 {
+        start += bytes[start..].iter().position(|&b| b == b'\n').unwrap() + 1;
+    }
+    for cut in 1..=4 {
+        for at in [start, start + 100, start + 333, start + 600] {
+            let mut b = bytes.clone();
+            b.drain(at..at + cut);
+            t.write("cut.uff", &b);
+            t.cmd("fit cut.uff --order 2 -o x.json").fails(
+                1,
+                &["cut.uff: line", "are not followed by '-1'"],
+                &[],
+            );
+        }
+    }
+    assert_eq!(t.bytes("x.json"), b"previous output");
+    // an FRF table cut inside a value
+    t.fixture("second-order/estimated-frf.json", "g.json");
+    t.cmd("convert g.json -o g.csv").success();
+    let table = t.read_string("g.csv");
+    let cut = table.len() - table.lines().last().unwrap().len() / 2 - 1;
+    t.write("cut.csv", &table[..cut]);
+    let lines = table[..cut].lines().count();
+    t.cmd("fit cut.csv --order 2 -o x.json").fails(
+        1,
+        &[&format!("cut.csv: line {lines} does not end with a line break: a truncated file?")],
+        &[],
+    );
+    // an MDF time master of 0 bits
+    t.fixture("second-order/signal.json", "sig.json");
+    t.fixture("mdf/second-order.mf4", "m.mf4");
+    let mut m = t.bytes("m.mf4");
+    let mut patched = 0;
+    let mut i = 0;
+    while let Some(p) = m[i..].windows(4).position(|w| w == b"##CN") {
+        let at = i + p;
+        let links = u64::from_le_bytes(m[at + 16..at + 24].try_into().unwrap()) as usize;
+        let data = at + 24 + 8 * links;
+        if m[data] == 2 {
+            m[data + 8..data + 12].copy_from_slice(&0u32.to_le_bytes());
+            patched += 1;
+        }
+        i = at + 4;
+    }
+    assert_eq!(patched, 1, "one master channel");
+    t.write("m0.mf4", &m);
+    t.cmd("estimate-frf m0.mf4 --signal sig.json --inputs u --outputs y -o x.json").fails(
+        1,
+        &["m0.mf4", "its time master channel 'time' cannot be read (a float of 0 bits"],
+        &[],
+    );
+    t.cmd("estimate-frf m.mf4 --signal sig.json --inputs u --outputs y -o y.json").success();
+}

@@ -121,6 +121,13 @@ pub fn write_table(f: &FrfFile) -> Result<String> {
 /// elements only, a line with another field count, a field that is not a finite number, a
 /// negative magnitude, frequencies not increasing, or no data line.
 pub fn read_table(file: &str, bytes: &[u8]) -> Result<FrfFile> {
+    // a table cut inside a value still parses: its last line must end with a line break
+    if !bytes.is_empty() && !bytes.ends_with(b"\n") {
+        let line = memchr::memchr_iter(b'\n', bytes).count() + 1;
+        return Err(Error::data(format!(
+            "{file}: line {line} does not end with a line break: a truncated file? (an FRF table ends with a newline)"
+        )));
+    }
     let mut reader = ::csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(bytes);
     let mut records = reader.byte_records();
     let header = match records.next() {

@@ -530,6 +530,14 @@ impl MdfSource {
                     match channel(&mut blocks, cn, &name, &g)? {
                         Ok((ch, true)) => g.master = Some(ch),
                         Ok((ch, false)) => g.channels.push(ch),
+                        // a time master that cannot be read (e.g. 0 bits) is not "no master":
+                        // the record's timing could not be checked
+                        Err(why) if cn.u8(0) == 2 && cn.u8(1) == 1 => {
+                            return Err(Error::data(format!(
+                                "{file}: channel group '{}': its time master channel '{name}' cannot be read ({why}): the record's timing cannot be checked",
+                                g.label
+                            )));
+                        }
                         Err(why) => skipped.push((name, why)),
                     }
                 }

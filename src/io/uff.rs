@@ -329,14 +329,16 @@ fn dataset_58(
             }
             values.push(v);
         }
-        // the data end where the closing delimiter starts (after an optional line break)
+        // the data end exactly where the closing delimiter `    -1` (I6, as pyuff writes it right
+        // after the bytes) starts, or after one line break: a block a few bytes short would
+        // otherwise eat into the delimiter's blanks and still pass
         if lines.bytes.get(lines.pos) == Some(&b'\n') {
             lines.pos += 1;
         } else if lines.bytes.get(lines.pos..lines.pos + 2) == Some(b"\r\n") {
             lines.pos += 2;
         }
         match lines.next() {
-            Some(l) if is_delimiter(l) => {}
+            Some(l) if l.trim_ascii_end() == b"    -1" => {}
             _ => {
                 return Err(at(
                     start + 12,

@@ -103,6 +103,9 @@ fn a_signal_during_the_commit_waits_and_the_exit_code_says_the_set_is_in_place()
         wait_for(&t.path(".frfkit-test-paused"));
         let pid = child.id().to_string();
         assert!(Command::new("kill").args([&format!("-{sig}"), &pid]).status().unwrap().success());
+        // slack for the interrupt thread to take the signal before the commit resumes (the
+        // outcome does not depend on it: only which thread says so)
+        std::thread::sleep(Duration::from_millis(50));
         std::fs::write(t.path(".frfkit-test-resume"), "").unwrap();
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

@@ -332,17 +332,30 @@ fn remove_temporaries_on_interrupt() {
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             let during_commit = frfkit::io::committing();
+            if during_commit {
+                SIGNAL_IN_COMMIT.store(true, std::sync::atomic::Ordering::SeqCst);
+            }
             frfkit::io::abandon_outputs();
             if during_commit && frfkit::io::committed() {
                 // the signal came while the set was committed: it waited, and the set is in place
-                eprintln!(
-                    "frfkit: interrupted after the outputs were written: they are this run's complete set"
-                );
+                tell_interrupted_after_commit();
                 std::process::exit(0);
             }
             std::process::exit(128 + sig);
         }
     });
+}
+
+/// A signal arrived while an output set was being committed.
+static SIGNAL_IN_COMMIT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Say once (the interrupt thread or the main thread, whichever ends first) that a signal
+/// waited for the commit and the set is in place.
+fn tell_interrupted_after_commit() {
+    static TOLD: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    if !TOLD.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        eprintln!("frfkit: interrupted after the outputs were written: they are this run's complete set");
+    }
 }
 
 /// Run the command line `args` (program name first); returns the exit code.
@@ -408,6 +421,10 @@ pub fn main(args: Vec<OsString>) -> i32 {
             e.exit_code()
         }
     };
+    if SIGNAL_IN_COMMIT.load(std::sync::atomic::Ordering::SeqCst) && frfkit::io::committed() {
+        // the run got to its end before the interrupt thread: the same word, once
+        tell_interrupted_after_commit();
+    }
     if ctx.json && common::print_stdout(&ctx.summary_json(&result, code)).is_err() {
         return code; // stdout closed: nothing more to say
     }

@@ -171,7 +171,7 @@ mod tests {
                 [0.0, 0.01, 0.3, 1.0, 7.0, 100.0, 1e4].iter().map(|&w| C64::new(0.0, w)).collect();
             let all = ev.at_all(&pts).unwrap();
             for (k, &pt) in pts.iter().enumerate() {
-                let want = ss.eval_dense(pt).unwrap();
+                let want = ss.eval_at(pt).unwrap(); // a dense LU of pI − A
                 let err = (&all[k] - &want).norm() / want.norm().max(1e-300);
                 assert!(err < 1e-12, "n = {n} at {pt}: {err:e}");
             }

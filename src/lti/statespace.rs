@@ -190,12 +190,6 @@ impl StateSpace {
         super::freqresp::FrequencyEvaluator::new(self).at_all(&points)
     }
 
-    /// `G(p)` by a dense LU of `pI − A` (the reference of the Hessenberg evaluation's tests).
-    #[cfg(test)]
-    pub(crate) fn eval_dense(&self, p: C64) -> Result<DMatrix<C64>> {
-        self.eval_at(p)
-    }
-
     /// Eigenvalues of `A` (continuous: in the s-plane; discrete: in the z-plane); NaN where the
     /// eigenvalue iteration does not converge (see
     /// [`StateSpace::try_poles`] for the error).

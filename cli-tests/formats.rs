@@ -137,7 +137,7 @@ fn outputs_and_fixtures_match_their_schemas() {
         ("hydraulics/loopshape-tuned.json", "loopshape@1.json"),
         ("hydraulics/loopshape-hinf.json", "loopshape@1.json"),
         ("hydraulics/controller-slc.json", "controller@1.json"),
-        ("hydraulics/controller-slc-1khz.json", "discrete-controller@1.json"),
+        ("hydraulics/controller-slc-1khz.json", "discrete-controller@2.json"),
         ("variator/params.json", "variator-params@1.json"),
         ("variator/kappa-true.json", "kappa@1.json"),
         ("hydraulics/uncertainty.json", "uncertainty@1.json"),

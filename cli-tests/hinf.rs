@@ -186,7 +186,7 @@ fn a_full_hinf_controller_is_analysed_and_simulated_like_any_other() {
     // exported to C: the compiled code equals the controller's state space to 1e-9
     let d = t.cmd("loopshape export k.json -o kx.json").success();
     let kx = d.json("kx.json");
-    valid(&schema("discrete-controller@1.json"), &kx, "exported H∞ controller");
+    valid(&schema("discrete-controller@2.json"), &kx, "exported H∞ controller");
     crate::support::c_controller_matches_its_state_space(&mut t, "kx", &kx, 2000, "H∞ (discrete)");
     // the JSON's state space is the controller itself
     let back = frfkit::loopshape::AnyController::read(&t.path("kx.json")).unwrap().design.full.unwrap();

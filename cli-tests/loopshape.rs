@@ -185,7 +185,7 @@ fn exported_c_controller_matches_the_state_space_simulation() {
     for method in ["foh", "zoh", "tustin"] {
         let d = t.args(&["loopshape", "export", "k.json", "--discretize", method, "-o", "kd.json"]).success();
         let kd = d.json("kd.json");
-        valid(&schema("discrete-controller@1.json"), &kd, "discrete controller");
+        valid(&schema("discrete-controller@2.json"), &kd, "discrete controller");
         assert!(d.path_exists("kd.c") && d.path_exists("kd.h"));
         // the C code on a unit step of each error input, 3000 samples, against the JSON's
         // state space
@@ -280,7 +280,7 @@ fn mimo_closed_loop_verdict_follows_the_closed_loop_poles() {
         let design = cf.to_design().unwrap();
         let plant = frfkit::lti::StateSpace::read(&t.path("plant.json")).unwrap();
         let cl = frfkit::loopshape::time::design_loop(&design, &plant, frfkit::lti::Method::Foh).unwrap();
-        let rhp = cl.poles().iter().filter(|p| p.norm() > 1.0).count() as i64;
+        let rhp = cl.dense().expect("short delays").poles().iter().filter(|p| p.norm() > 1.0).count() as i64;
         assert_eq!(v["closed_loop_unstable"].as_i64().unwrap(), rhp, "{v}");
         assert_eq!(rhp == 0, stable);
         for svg in ["l-t.svg", "l-det.svg", "l-step.svg"] {

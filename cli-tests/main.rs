@@ -8,6 +8,7 @@ mod batch;
 mod compare;
 mod convert;
 mod decouple;
+mod delays;
 mod demo;
 mod design_signal;
 mod estimate_frf;

@@ -300,8 +300,10 @@ pub fn inv2(m: &Matrix2<C64>) -> Matrix2<C64> {
 
 /// Compile the exported C controller `NAME.c` / `NAME.h` in `t`'s directory with a test driver
 /// (needs a C compiler: `$CC` or `cc`), run a unit step on each error input for `steps`
-/// samples, and check its outputs against the state space of the exported document `doc`
-/// (`frfkit/discrete-controller@1`) to 1e-9 of the largest output.
+/// samples, and check its outputs against the exported document `doc`
+/// (`frfkit/discrete-controller@2`: the rational state space `e → c`, each `c_i` delayed by
+/// `output_delays[i]` samples, then `T_u`, or nothing for a full controller) simulated here, to
+/// 1e-9 of the largest output.
 pub fn c_controller_matches_its_state_space(
     t: &mut Test,
     name: &str,
@@ -362,16 +364,33 @@ return 0;
         doc["state_space"][k].as_array().unwrap().iter().map(crate::support::nums).collect()
     };
     let (a, b, c, dd) = (m("a"), m("b"), m("c"), m("d"));
-    let (n, ny, nu) = (a.len(), dd[0].len(), dd.len());
+    let (n, ny, nc) = (a.len(), dd[0].len(), dd.len());
+    let delays: Vec<usize> =
+        doc["output_delays"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
+    assert_eq!(delays.len(), nc);
+    let loops = !doc["loops"].as_array().unwrap().is_empty();
+    let tu: Vec<Vec<f64>> = if loops {
+        doc["tu"].as_array().unwrap().iter().map(crate::support::nums).collect()
+    } else {
+        (0..nc).map(|i| (0..nc).map(|j| if i == j { 1.0 } else { 0.0 }).collect()).collect()
+    };
+    let nu = tu.len();
     for j in 0..ny {
         let mut x = vec![0.0; n];
         let mut scale: f64 = 0.0;
         let mut worst: f64 = 0.0;
+        let mut history: Vec<Vec<f64>> = vec![Vec::new(); nc];
         for k in 0..steps {
             let e: Vec<f64> = (0..ny).map(|i| if i == j { 1.0 } else { 0.0 }).collect();
-            for i in 0..nu {
-                let u = (0..n).map(|s| c[i][s] * x[s]).sum::<f64>()
+            for i in 0..nc {
+                let ci = (0..n).map(|s| c[i][s] * x[s]).sum::<f64>()
                     + (0..ny).map(|s| dd[i][s] * e[s]).sum::<f64>();
+                history[i].push(ci);
+            }
+            let w: Vec<f64> =
+                (0..nc).map(|i| if k >= delays[i] { history[i][k - delays[i]] } else { 0.0 }).collect();
+            for i in 0..nu {
+                let u = (0..nc).map(|s| tu[i][s] * w[s]).sum::<f64>();
                 scale = scale.max(u.abs());
                 worst = worst.max((u - c_out[j * steps + k][i]).abs());
             }

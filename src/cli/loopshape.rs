@@ -92,7 +92,7 @@ pub struct AnalyseArgs {
     /// A loop and its controller: I=EXPR (repeatable)
     #[arg(long = "loop", value_name = "I=EXPR", required_unless_present = "controller")]
     pub loops: Vec<String>,
-    /// Controller (frfkit/controller@1, model@1 or discrete-controller@1; docs/cli.md "Controllers") instead of --loop/--decoupling/--close
+    /// Controller (frfkit/controller@1, model@1 or discrete-controller@2; docs/cli.md "Controllers") instead of --loop/--decoupling/--close
     #[arg(long, value_name = "FILE", conflicts_with_all = ["loops", "decoupling", "close"])]
     pub controller: Option<PathBuf>,
     /// Another controller (any kind, as --controller) to analyse beside this design on the same
@@ -174,7 +174,7 @@ pub struct AnalyseArgs {
 
 /// Export a controller file as a discrete controller for a real-time target.
 ///
-/// Writes OUT (frfkit/discrete-controller@1: per loop the discrete state space and second-order
+/// Writes OUT (frfkit/discrete-controller@2: per loop the discrete state space and second-order
 /// sections [b0, b1, b2, 1, a1, a2], the whole MIMO controller e → u as one state-space model)
 /// and beside it OUT.c and OUT.h: a dependency-free C99 implementation (transposed direct form II
 /// sections between the static T_y and T_u) with NAME_reset(state) and NAME_step(state, e, u),
@@ -185,7 +185,7 @@ pub struct AnalyseArgs {
 #[derive(clap::Args, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct ExportArgs {
-    /// Controller (frfkit/controller@1, or a full controller: model@1 / discrete-controller@1)
+    /// Controller (frfkit/controller@1, or a full controller: model@1 / discrete-controller@2)
     #[arg(value_name = "CONTROLLER")]
     pub controller: PathBuf,
     /// Loop rate in Hz (default: the file's discretisation)
@@ -200,7 +200,7 @@ pub struct ExportArgs {
     /// C identifier prefix (default: the output's file stem, sanitised)
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
-    /// Discrete controller to write (frfkit/discrete-controller@1); OUT.c and OUT.h beside
+    /// Discrete controller to write (frfkit/discrete-controller@2); OUT.c and OUT.h beside
     #[arg(short, long, value_name = "FILE")]
     pub out: PathBuf,
 }

@@ -49,7 +49,7 @@ pub struct Args {
     /// Plant model (frfkit/model@1)
     #[arg(value_name = "FILE", long, required_unless_present = "variator", conflicts_with = "variator")]
     pub plant: Option<PathBuf>,
-    /// Controller closing the loop u = C(r − y_meas): frfkit/model@1, controller@1 or discrete-controller@1
+    /// Controller closing the loop u = C(r − y_meas): frfkit/model@1, controller@1 or discrete-controller@2
     #[arg(value_name = "FILE", long)]
     pub controller: Option<PathBuf>,
     /// Reference CSV (e.g. from design-signal)
@@ -187,7 +187,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     let controller = a
         .controller
         .as_deref()
-        .map(|p| frfkit::loopshape::AnyController::read(p)?.state_space().map_err(|e| e.context(p.display())))
+        .map(|p| frfkit::loopshape::AnyController::read(p)?.delayed().map_err(|e| e.context(p.display())))
         .transpose()?;
     let reference = read_experiment_with(reference_path, a.fs, &ctx.read)?;
     let signal = a.signal.as_deref().map(signal_info).transpose()?;

@@ -112,7 +112,7 @@ pub struct CheckArgs {
     /// Uncertainty model (frfkit/uncertainty@1)
     #[arg(value_name = "UNCERTAINTY")]
     pub uncertainty: PathBuf,
-    /// Controller (frfkit/controller@1, model@1 or discrete-controller@1)
+    /// Controller (frfkit/controller@1, model@1 or discrete-controller@2)
     #[arg(long, value_name = "FILE")]
     pub controller: PathBuf,
     /// Also write the check (frfkit/robust-check@1)

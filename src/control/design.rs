@@ -8,7 +8,7 @@ use super::{Controller, Evaluation, MimoController};
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
-use crate::lti::{Domain, Method, StateSpace};
+use crate::lti::{DelayedSs, Domain, Method, StateSpace};
 use nalgebra::DMatrix;
 
 /// The structure and controllers of a design.
@@ -96,27 +96,30 @@ impl Design {
         }
     }
 
-    /// The whole controller `e → u` as one state-space model: the full K, or
-    /// `T_u · blockdiag(C_i) · T_y` of the loops' realisations (open loops are zero),
-    /// continuous, or discretised as the design says.
+    /// The whole controller `e → u` with its delays kept as delays: the full K, or
+    /// `T_u · blockdiag(z^{−k_i} C_i) · T_y` of the loops' realisations (open loops are zero),
+    /// continuous, or discretised as the design says ([`DelayedSs`]).
     ///
     /// # Errors
-    /// A loop with a delay (no finite realisation in continuous time: give the design a loop
-    /// rate), or a realisation or discretisation that fails.
-    pub fn state_space(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<StateSpace> {
+    /// A loop with a delay in a continuous design (give the design a loop rate), a delay that is
+    /// not a whole number of samples, or a realisation or discretisation that fails.
+    pub fn delayed(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<DelayedSs> {
         if let Some(k) = &self.full {
             let mut k = k.clone();
             (k.inputs, k.outputs) = (inputs, outputs);
-            return Ok(k);
+            return Ok(DelayedSs::from_state_space(k));
         }
         let domain = match self.discrete {
             Some((dt, _)) => Domain::Discrete { dt },
             None => Domain::Continuous,
         };
-        let mut diag: Option<StateSpace> = None;
+        if self.loops.iter().all(Option::is_none) {
+            return Err(Error::usage("the design has no loops"));
+        }
+        let mut parts = Vec::with_capacity(self.loops.len());
         for (i, c) in self.loops.iter().enumerate() {
-            let s = match c {
-                None => StateSpace::gain(DMatrix::zeros(1, 1), domain),
+            parts.push(match c {
+                None => None,
                 Some(c) if c.delay_s != 0.0 && self.discrete.is_none() => {
                     return Err(Error::usage(format!(
                         "loop {}: a delay has no continuous state-space model (give the design a loop rate)",
@@ -125,29 +128,26 @@ impl Design {
                 }
                 Some(c) => {
                     let s = c.state_space()?;
-                    match self.discrete {
-                        None => s,
-                        Some((dt, m)) => {
-                            let k = c.delay_samples(dt, i)?;
-                            let mut d = s.c2d(dt, m)?;
-                            for _ in 0..k {
-                                d = d.then(&unit_delay(dt))?;
-                            }
-                            d
-                        }
-                    }
+                    Some(match self.discrete {
+                        None => (s, 0),
+                        Some((dt, m)) => (s.c2d(dt, m)?, c.delay_samples(dt, i)?),
+                    })
                 }
-            };
-            diag = Some(match diag {
-                None => s,
-                Some(acc) => acc.append(&s)?,
             });
         }
-        let diag = diag.ok_or_else(|| Error::usage("the design has no loops"))?;
-        let k = StateSpace::gain(self.ty.clone(), domain)
-            .then(&diag)?
-            .then(&StateSpace::gain(self.tu.clone(), domain))?;
-        StateSpace::new(k.a, k.b, k.c, k.d, domain, inputs, outputs)
+        let loops: Vec<(Option<&StateSpace>, usize)> =
+            parts.iter().map(|p| p.as_ref().map_or((None, 0), |(s, d)| (Some(s), *d))).collect();
+        DelayedSs::of_loops(&loops, &self.ty, &self.tu, domain, inputs, outputs)
+    }
+
+    /// The whole controller `e → u` as one state-space model ([`Design::delayed`] with the
+    /// delays realised as shift registers, up to [`crate::lti::delayed::DENSE_DELAY_LIMIT`]
+    /// samples).
+    ///
+    /// # Errors
+    /// As [`Design::delayed`], and longer delays.
+    pub fn state_space(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<StateSpace> {
+        self.delayed(inputs, outputs)?.to_dense()
     }
 
     /// The loops in analysis order: the closing order, then the other loops with controllers.
@@ -251,19 +251,6 @@ impl Design {
             .map(|(c, &k)| c.as_ref().map(|c| c.scaled(k)).transpose())
             .collect::<Result<_>>()?;
         Ok(Design { loops, ..self.clone() })
-    }
-}
-
-/// `z⁻¹` (one sample of delay) as a state-space model.
-fn unit_delay(dt: f64) -> StateSpace {
-    StateSpace {
-        a: DMatrix::zeros(1, 1),
-        b: DMatrix::from_element(1, 1, 1.0),
-        c: DMatrix::from_element(1, 1, 1.0),
-        d: DMatrix::zeros(1, 1),
-        domain: Domain::Discrete { dt },
-        inputs: vec!["u1".into()],
-        outputs: vec!["y1".into()],
     }
 }
 

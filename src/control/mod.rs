@@ -8,6 +8,7 @@ pub mod controller;
 mod design;
 pub mod file;
 pub mod mimo;
+pub mod nyquist;
 
 pub use controller::{Controller, Evaluation};
 pub use design::Design;

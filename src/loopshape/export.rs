@@ -1,12 +1,13 @@
-//! The discrete controller for a real-time target: `u = T_u · diag(C_i(z)) · T_y · e`, each
-//! `C_i` discretised (ZOH, FOH or Tustin, [`crate::lti::StateSpace::c2d`]) and written as
+//! The discrete controller for a real-time target: `u = T_u · diag(z^{−k_i} C_i(z)) · T_y · e`,
+//! each `C_i` discretised (ZOH, FOH or Tustin, [`crate::lti::StateSpace::c2d`]) and written as
 //!
-//! * a state-space model (the delay `z^{−k}` as a shift register of `k` states after the rational
-//!   part), which [`DiscreteController::state_space`] assembles into one MIMO model, and
+//! * a state-space model of its rational part, which [`DiscreteController::delayed`] assembles
+//!   into one MIMO model with the delays `z^{−k_i}` kept as delays (a ring buffer of `k_i`
+//!   samples after the rational part, [`crate::lti::DelayedSs`]), and
 //! * second-order sections `(b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)` in cascade, run in
 //!   transposed direct form II by the generated C code (Oppenheim & Schafer 2010, §6.5; section
 //!   pairing after MATLAB's `zp2sos`: zero pairs go to the nearest pole pair, poles nearest the
-//!   unit circle first).
+//!   unit circle first), followed by the loop's ring buffer.
 //!
 //! The sections come from the poles `eig(A)` and the zeros of the numerator
 //! `det(zI − A + BC) − det(zI − A) + D·det(zI − A)` (since `det(zI − A + BC) = det(zI − A)·(1 +
@@ -18,7 +19,7 @@ use super::file::DiscreteControllerFile;
 use crate::C64;
 use crate::control::Design;
 use crate::error::{Error, Result};
-use crate::lti::{Domain, Method, StateSpace, default_names, poly};
+use crate::lti::{DelayedSs, Domain, Method, StateSpace, poly};
 use crate::stage::Notes;
 use nalgebra::DMatrix;
 
@@ -29,11 +30,11 @@ pub struct DiscreteLoop {
     pub index: usize,
     /// The expression it came from.
     pub expr: String,
-    /// SISO discrete model including the delay.
+    /// SISO discrete model of the rational part (the delay is separate).
     pub model: StateSpace,
     /// Delay in samples.
     pub delay_samples: usize,
-    /// Sections `[b0, b1, b2, 1, a1, a2]` whose product (times nothing else) is `C_i(z)`.
+    /// Sections `[b0, b1, b2, 1, a1, a2]` whose product is the rational part of `C_i(z)`.
     pub sections: Vec<[f64; 6]>,
 }
 
@@ -194,21 +195,11 @@ impl DiscreteController {
                 let delay = c.delay_samples(dt, i)?;
                 let rational = c.state_space()?.c2d(dt, method)?;
                 let (zeros, poles, gain) = zpk(&rational);
-                let mut poles = poles;
-                let mut sec = sections(gain, zeros, std::mem::take(&mut poles))?;
-                // z^{−k}: sections with both poles at the origin
-                for chunk in 0..delay.div_ceil(2) {
-                    let two = delay - 2 * chunk >= 2;
-                    sec.push(if two {
-                        [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]
-                    } else {
-                        [0.0, 1.0, 0.0, 1.0, 0.0, 0.0]
-                    });
-                }
+                let sec = sections(gain, zeros, poles)?;
                 Ok(Some(DiscreteLoop {
                     index: i,
                     expr: c.expr.clone(),
-                    model: with_delay(&rational, delay)?,
+                    model: rational,
                     delay_samples: delay,
                     sections: sec,
                 }))
@@ -217,33 +208,18 @@ impl DiscreteController {
         Ok(DiscreteController { dt, method, loops, tu: design.tu.clone(), ty: design.ty.clone() })
     }
 
-    /// The MIMO model `e → u`: `T_u · blockdiag(C_i) · T_y`.
+    /// The MIMO controller `e → u`: the rational part `blockdiag(C_i) · T_y` (open loops are
+    /// zero), each loop's delay kept as a delay, then `T_u` ([`DelayedSs`]).
     ///
     /// # Errors
     /// Names that do not fit the controller's channels.
-    pub fn state_space(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<StateSpace> {
-        let n = self.loops.len();
-        let nk: usize = self.loops.iter().flatten().map(|l| l.model.n_states()).sum();
-        let (mut a, mut b, mut c, mut d) =
-            (DMatrix::zeros(nk, nk), DMatrix::zeros(nk, n), DMatrix::zeros(n, nk), DMatrix::zeros(n, n));
-        let mut o = 0;
-        for l in self.loops.iter().flatten() {
-            let (m, i) = (l.model.n_states(), l.index);
-            a.view_mut((o, o), (m, m)).copy_from(&l.model.a);
-            b.view_mut((o, i), (m, 1)).copy_from(&l.model.b);
-            c.view_mut((i, o), (1, m)).copy_from(&l.model.c);
-            d[(i, i)] = l.model.d[(0, 0)];
-            o += m;
-        }
-        StateSpace::new(
-            a,
-            b * &self.ty,
-            &self.tu * c,
-            &self.tu * d * &self.ty,
-            Domain::Discrete { dt: self.dt },
-            inputs,
-            outputs,
-        )
+    pub fn delayed(&self, inputs: Vec<String>, outputs: Vec<String>) -> Result<DelayedSs> {
+        let loops: Vec<(Option<&StateSpace>, usize)> = self
+            .loops
+            .iter()
+            .map(|l| l.as_ref().map_or((None, 0), |l| (Some(&l.model), l.delay_samples)))
+            .collect();
+        DelayedSs::of_loops(&loops, &self.ty, &self.tu, Domain::Discrete { dt: self.dt }, inputs, outputs)
     }
 
     /// A dependency-free C99 implementation `(header, source)` with functions `NAME_reset` and
@@ -257,10 +233,11 @@ impl DiscreteController {
         let (nu, n) = (self.tu.nrows(), self.loops.len());
         let ny = self.ty.ncols();
         let nsec: usize = self.loops.iter().flatten().map(|l| l.sections.len()).sum::<usize>().max(1);
+        let ndelay: usize = self.loops.iter().flatten().map(|l| l.delay_samples).sum::<usize>().max(1);
         let up = name.to_ascii_uppercase();
         let g = |v: f64| format!("{v:.16e}");
         let header = format!(
-            "/* {header_file}: discrete controller generated by frfkit {ver}.\n * u = T_u * diag(C_i(z)) * T_y * e, sample time {dt} s ({method}).\n */\n#ifndef {up}_H\n#define {up}_H\n\n#define {up}_NY {ny} /* controller inputs e (plant outputs) */\n#define {up}_NU {nu} /* controller outputs u (plant inputs) */\n#define {up}_NSEC {nsec}\n#define {up}_DT {dtv}\n\ntypedef struct {{\n    double w[{up}_NSEC][2];\n}} {name}_state;\n\nvoid {name}_reset({name}_state *s);\nvoid {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU]);\n\n#endif\n",
+            "/* {header_file}: discrete controller generated by frfkit {ver}.\n * u = T_u * diag(z^-k_i C_i(z)) * T_y * e, sample time {dt} s ({method}).\n */\n#ifndef {up}_H\n#define {up}_H\n\n#define {up}_NY {ny} /* controller inputs e (plant outputs) */\n#define {up}_NU {nu} /* controller outputs u (plant inputs) */\n#define {up}_NSEC {nsec}\n#define {up}_NDELAY {ndelay} /* ring-buffer samples of the loops' delays */\n#define {up}_DT {dtv}\n\ntypedef struct {{\n    double w[{up}_NSEC][2];\n    double d[{up}_NDELAY];\n    int p[{n}];\n}} {name}_state;\n\nvoid {name}_reset({name}_state *s);\nvoid {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU]);\n\n#endif\n",
             ver = env!("CARGO_PKG_VERSION"),
             dt = self.dt,
             method = self.method.name(),
@@ -301,40 +278,24 @@ impl DiscreteController {
                 .join(",\n")
         );
         let list = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+        let delay: Vec<usize> =
+            self.loops.iter().map(|l| l.as_ref().map_or(0, |l| l.delay_samples)).collect();
+        let offset: Vec<usize> = delay.iter().scan(0, |o, d| Some(std::mem::replace(o, *o + d))).collect();
         src += &format!(
-            "static const int FIRST[{n}] = {{{}}};\nstatic const int COUNT[{n}] = {{{}}};\n\n",
+            "static const int FIRST[{n}] = {{{}}};\nstatic const int COUNT[{n}] = {{{}}};\n/* each loop's delay: a ring buffer of DLEN samples at DOFF in the state */\nstatic const long DOFF[{n}] = {{{}}};\nstatic const long DLEN[{n}] = {{{}}};\n\n",
             list(&first),
-            list(&count)
+            list(&count),
+            list(&offset),
+            list(&delay)
         );
         src += &format!(
-            "void {name}_reset({name}_state *s)\n{{\n    int k;\n    for (k = 0; k < {up}_NSEC; ++k) {{\n        s->w[k][0] = 0.0;\n        s->w[k][1] = 0.0;\n    }}\n}}\n\n"
+            "void {name}_reset({name}_state *s)\n{{\n    long k;\n    for (k = 0; k < {up}_NSEC; ++k) {{\n        s->w[k][0] = 0.0;\n        s->w[k][1] = 0.0;\n    }}\n    for (k = 0; k < {up}_NDELAY; ++k) {{\n        s->d[k] = 0.0;\n    }}\n    for (k = 0; k < {n}; ++k) {{\n        s->p[k] = 0;\n    }}\n}}\n\n"
         );
         src += &format!(
-            "void {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU])\n{{\n    double c[{n}];\n    int i, j, k;\n    for (i = 0; i < {n}; ++i) {{\n        double x = 0.0;\n        for (j = 0; j < {up}_NY; ++j) {{\n            x += TY[i][j] * e[j];\n        }}\n        if (COUNT[i] == 0) {{\n            x = 0.0; /* open loop */\n        }}\n        for (k = FIRST[i]; k < FIRST[i] + COUNT[i]; ++k) {{\n            const double *q = SOS[k];\n            double y = q[0] * x + s->w[k][0];\n            s->w[k][0] = q[1] * x - q[4] * y + s->w[k][1];\n            s->w[k][1] = q[2] * x - q[5] * y;\n            x = y;\n        }}\n        c[i] = x;\n    }}\n    for (j = 0; j < {up}_NU; ++j) {{\n        double v = 0.0;\n        for (i = 0; i < {n}; ++i) {{\n            v += TU[j][i] * c[i];\n        }}\n        u[j] = v;\n    }}\n}}\n"
+            "void {name}_step({name}_state *s, const double e[{up}_NY], double u[{up}_NU])\n{{\n    double c[{n}];\n    int i, j, k;\n    for (i = 0; i < {n}; ++i) {{\n        double x = 0.0;\n        for (j = 0; j < {up}_NY; ++j) {{\n            x += TY[i][j] * e[j];\n        }}\n        if (COUNT[i] == 0) {{\n            x = 0.0; /* open loop */\n        }}\n        for (k = FIRST[i]; k < FIRST[i] + COUNT[i]; ++k) {{\n            const double *q = SOS[k];\n            double y = q[0] * x + s->w[k][0];\n            s->w[k][0] = q[1] * x - q[4] * y + s->w[k][1];\n            s->w[k][1] = q[2] * x - q[5] * y;\n            x = y;\n        }}\n        if (DLEN[i] > 0) {{\n            double *r = s->d + DOFF[i];\n            double out = r[s->p[i]];\n            r[s->p[i]] = x;\n            s->p[i] = (int)((s->p[i] + 1) % DLEN[i]);\n            x = out;\n        }}\n        c[i] = x;\n    }}\n    for (j = 0; j < {up}_NU; ++j) {{\n        double v = 0.0;\n        for (i = 0; i < {n}; ++i) {{\n            v += TU[j][i] * c[i];\n        }}\n        u[j] = v;\n    }}\n}}\n"
         );
         Ok((header, src))
     }
-}
-
-/// `model` followed by `k` unit delays (a shift register on its output).
-fn with_delay(model: &StateSpace, k: usize) -> Result<StateSpace> {
-    if k == 0 {
-        return Ok(model.clone());
-    }
-    let n = model.n_states();
-    let mut a = DMatrix::zeros(n + k, n + k);
-    let mut b = DMatrix::zeros(n + k, 1);
-    let mut c = DMatrix::zeros(1, n + k);
-    a.view_mut((0, 0), (n, n)).copy_from(&model.a);
-    b.view_mut((0, 0), (n, 1)).copy_from(&model.b);
-    // d1⁺ = C x + D e, d_{j+1}⁺ = d_j, u = d_k
-    a.view_mut((n, 0), (1, n)).copy_from(&model.c);
-    b[(n, 0)] = model.d[(0, 0)];
-    for j in 1..k {
-        a[(n + j, n + j - 1)] = 1.0;
-    }
-    c[(0, n + k - 1)] = 1.0;
-    StateSpace::new(a, b, c, DMatrix::zeros(1, 1), model.domain, default_names("e", 1), default_names("u", 1))
 }
 
 /// What to export.
@@ -355,7 +316,7 @@ pub struct ExportRequest {
 /// The exported controller.
 #[derive(Debug, Clone)]
 pub struct ExportReport {
-    /// The body of `frfkit/discrete-controller@1`.
+    /// The body of `frfkit/discrete-controller@2`.
     pub file: DiscreteControllerFile,
     /// The C header.
     pub header: String,
@@ -385,6 +346,18 @@ pub fn export(req: &ExportRequest, controller: &AnyController, name: &str) -> Re
         return export_full(req, &k, name);
     }
     let design = &controller.design;
+    // an exported controller runs at its own rate
+    if controller.kind == super::any::ControllerKind::Exported
+        && let Some((dt, _)) = design.discrete
+        && ((dt - req.dt) / dt).abs() > 1e-9
+    {
+        return Err(Error::usage(format!(
+            "{name}: the controller runs at {} Hz, not at the requested {} Hz (export its controller@1 file at that rate)",
+            1.0 / dt,
+            1.0 / req.dt
+        ))
+        .with_field("fs"));
+    }
     let dc = DiscreteController::new(design, req.dt, req.method).map_err(|e| e.context(name))?;
     let (header, source) = dc.c_source(&req.c_name, &req.header_file)?;
     let file = DiscreteControllerFile::new(
@@ -402,6 +375,10 @@ pub fn export(req: &ExportRequest, controller: &AnyController, name: &str) -> Re
         file.loops.iter().map(|l| l.sections.len()).sum::<usize>(),
         file.state_space.a.len()
     ));
+    let delays: usize = file.loops.iter().map(|l| l.delay_samples).sum();
+    if delays > 0 {
+        notes.info(format!("delays kept as delays: {delays} sample(s) in ring buffers"));
+    }
     Ok(ExportReport { file, header, source, notes })
 }
 
@@ -471,10 +448,10 @@ pub fn full_c_source(k: &StateSpace, name: &str, header_file: &str) -> Result<(S
     Ok((header, src))
 }
 
-/// The export of a full controller `k` (`e → u`, from a model@1 or discrete-controller@1
+/// The export of a full controller `k` (`e → u`, from a model@1 or discrete-controller@2
 /// file; `inputs` its error names, `outputs` the plant inputs): discretised at `req.dt` by
 /// `req.method` when continuous (a discrete one must already run at `req.dt`), the whole state
-/// space in `frfkit/discrete-controller@1` (no loops, empty `T_u`/`T_y`) and its C source.
+/// space in `frfkit/discrete-controller@2` (no loops, empty `T_u`/`T_y`) and its C source.
 ///
 /// # Errors
 /// A discrete controller at another rate, a discretisation that fails, a bad C name.
@@ -506,6 +483,7 @@ pub fn export_full(req: &ExportRequest, k: &StateSpace, name: &str) -> Result<Ex
         ty: Vec::new(),
         loops: Vec::new(),
         state_space: kd.matrices_file(),
+        output_delays: Some(vec![0; nu]),
         c_files: req.c_files.clone(),
     };
     let mut notes = Notes::new();
@@ -561,8 +539,10 @@ mod tests {
                 for f in lines {
                     let z = C64::from_polar(1.0, TAU * f * 1e-3);
                     let want = ev.at(c, f).unwrap();
-                    let sos = sections_at(&l.sections, z);
-                    let ss = l.model.eval_at(z).unwrap()[(0, 0)];
+                    // the delay is a ring buffer after the rational part
+                    let dz = z.powi(-(l.delay_samples as i32));
+                    let sos = sections_at(&l.sections, z) * dz;
+                    let ss = l.model.eval_at(z).unwrap()[(0, 0)] * dz;
                     assert!((sos - want).norm() < 1e-10 * scale, "{e} {method:?} {f} Hz: {sos} vs {want}");
                     assert!((ss - want).norm() < 1e-11 * scale, "{e} {method:?} {f} Hz (ss)");
                 }

@@ -1,5 +1,5 @@
 //! The result formats of loop shaping: the analysis (`frfkit/loopshape@1`) and the exported
-//! discrete controller (`frfkit/discrete-controller@1`); the editable controller
+//! discrete controller (`frfkit/discrete-controller@2`); the editable controller
 //! (`frfkit/controller@1`) is [`crate::control::file`].
 
 use crate::control::file::DiscretizationSpec;
@@ -202,7 +202,11 @@ pub struct TuningResult {
 }
 
 /// Schema tag of the exported discrete controller.
-pub const DISCRETE_CONTROLLER_SCHEMA: &str = "frfkit/discrete-controller@1";
+pub const DISCRETE_CONTROLLER_SCHEMA: &str = "frfkit/discrete-controller@2";
+
+/// Schema tag of the first version (delays as shift registers inside `state_space` and
+/// `sections`), still read.
+pub const DISCRETE_CONTROLLER_SCHEMA_V1: &str = "frfkit/discrete-controller@1";
 
 /// One loop of an exported discrete controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -212,15 +216,17 @@ pub struct DiscreteLoopFile {
     pub index: usize,
     /// The continuous expression.
     pub expr: String,
-    /// Delay in samples (inside `sections` and `state_space`).
+    /// Delay in samples, after the rational part (in version 1: inside `sections` and
+    /// `state_space`).
     pub delay_samples: usize,
-    /// Cascade of sections `[b0, b1, b2, a0, a1, a2]` (`a0 = 1`), transposed direct form II.
+    /// Cascade of sections `[b0, b1, b2, a0, a1, a2]` (`a0 = 1`), transposed direct form II:
+    /// the rational part.
     pub sections: Vec<[f64; 6]>,
-    /// The loop's SISO discrete model `e_i → c_i`.
+    /// The loop's SISO discrete model of the rational part.
     pub state_space: StateSpaceFile,
 }
 
-/// The body of `frfkit/discrete-controller@1`: the controller for a real-time target.
+/// The body of `frfkit/discrete-controller@2`: the controller for a real-time target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DiscreteControllerFile {
@@ -238,8 +244,14 @@ pub struct DiscreteControllerFile {
     pub ty: Vec<Vec<f64>>,
     /// The loops with a controller.
     pub loops: Vec<DiscreteLoopFile>,
-    /// The whole MIMO controller `e → u` as one discrete model.
+    /// The rational part of the whole controller, `e → c`: `blockdiag(C_i)·T_y` for a design of
+    /// loops (one output per loop), the controller itself for a full one (version 1: the whole
+    /// controller `e → u` with the delays as states).
     pub state_space: StateSpaceFile,
+    /// The delay of each output `c` in samples (absent in version 1); then `u = T_u·w` for a
+    /// design of loops, `u = w` for a full controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub output_delays: Option<Vec<usize>>,
     /// The C files written beside.
     pub c_files: Vec<String>,
 }
@@ -249,14 +261,14 @@ impl DiscreteControllerFile {
     ///
     /// # Errors
     /// A whole-controller state space that cannot be formed (see
-    /// [`super::export::DiscreteController::state_space`]).
+    /// [`super::export::DiscreteController::delayed`]).
     pub fn new(
         dc: &super::export::DiscreteController,
         inputs: Vec<String>,
         outputs: Vec<String>,
         c_files: Vec<String>,
     ) -> Result<DiscreteControllerFile> {
-        let whole = dc.state_space(inputs.clone(), outputs.clone())?;
+        let whole = dc.delayed(inputs.clone(), outputs.clone())?;
         Ok(DiscreteControllerFile {
             discretization: DiscretizationSpec::from_method(dc.dt, dc.method),
             dt: dc.dt,
@@ -276,7 +288,8 @@ impl DiscreteControllerFile {
                     state_space: l.model.matrices_file(),
                 })
                 .collect(),
-            state_space: whole.matrices_file(),
+            state_space: whole.rational.matrices_file(),
+            output_delays: Some(whole.delays),
             c_files,
         })
     }
@@ -288,4 +301,14 @@ impl Body for LoopshapeFile {
 
 impl Body for DiscreteControllerFile {
     const SCHEMA: &'static str = DISCRETE_CONTROLLER_SCHEMA;
+}
+
+/// A `frfkit/discrete-controller@1` file, read as [`DiscreteControllerFile`] (no
+/// `output_delays`; delays inside the state spaces and sections).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct DiscreteControllerFileV1(pub DiscreteControllerFile);
+
+impl Body for DiscreteControllerFileV1 {
+    const SCHEMA: &'static str = DISCRETE_CONTROLLER_SCHEMA_V1;
 }

@@ -6,23 +6,11 @@
 //! `S = (I + L)⁻¹` (r → e), `T = L S` (r → y), `K S` (r → u) and `S G` (input disturbance → y)
 //! (Skogestad & Postlethwaite 2005, §3.2).
 //!
-//! **Generalised Nyquist** (Skogestad & Postlethwaite 2005, Theorem 4.9; Maciejowski 1989,
-//! §2.8): the closed loop has `Z = P − N` poles in the right half plane, where `P` is the number
-//! of open-loop unstable poles of `L` (not counting those on the axis) and `N` the number of
-//! anticlockwise encirclements of the origin by `det(I + L)` along the Nyquist contour, indented
-//! to the right around `m` poles at `s = 0` (`z = 1`). Only `0 < f_min … f_max` is measured; with
-//! `φ` the phase of `det(I + L)` unwrapped along the lines, the contour's phase change is
-//! `2·(φ(∞) − φ(0⁺)) − m·π` (the lower half mirrors the upper one for a real system; the
-//! indentation turns `c/sᵐ` by `−mπ`), so `N = (φ(∞) − φ(0⁺))/π − m/2`. The ends are where
-//! `det(I + L)` is real: `φ(0⁺) ≡ −m·π/2 (mod π)` and `φ(∞)` (or `φ` at the Nyquist frequency of
-//! a sampled loop) `≡ 0 (mod π)`; each is taken as the allowed value nearest the measured end
-//! phase, with a warning when the measured phase is far from it (the data do not reach the ends)
-//! or when the phase jumps by more than 60° between lines (too coarse to count encirclements).
+//! Stability by the generalised Nyquist count: [`crate::control::nyquist`].
 
 use crate::C64;
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 /// The closed-loop matrices at one line.
 #[derive(Debug, Clone)]
@@ -57,176 +45,9 @@ pub fn closed_loop(g: &DMatrix<C64>, k: &DMatrix<C64>) -> Result<ClosedLoop> {
     Ok(ClosedLoop { s, t, ks, sg, det })
 }
 
-/// What the generalised Nyquist criterion says.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NyquistVerdict {
-    /// `P`: open-loop poles in the right half plane (given).
-    pub open_loop_unstable: usize,
-    /// `m`: open-loop poles at `s = 0` (indented).
-    pub integrators: usize,
-    /// `N`: anticlockwise encirclements of the origin by `det(I + L)`.
-    pub encirclements: i64,
-    /// `Z = P − N`: closed-loop poles in the right half plane.
-    pub closed_loop_unstable: i64,
-    /// `Z == 0` and the verdict is conclusive.
-    pub stable: bool,
-    /// The verdict: stable, unstable, or inconclusive (with [`NyquistVerdict::reason`]).
-    pub verdict: Verdict,
-    /// Why the verdict is inconclusive (absent otherwise).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-    /// `min |det(I + L)|` over the lines (how close the locus comes to the origin).
-    pub min_abs_det: f64,
-    /// Frequency of that minimum.
-    pub min_abs_det_f_hz: f64,
-    /// Coarse grid, ends not reached, a near pass of the origin.
-    pub warnings: Vec<String>,
-}
-
-/// What the Nyquist count says about the closed loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Verdict {
-    /// `Z = 0` from data that reach both ends and a grid fine enough to count.
-    Stable,
-    /// `Z > 0` from such data.
-    Unstable,
-    /// The count cannot be trusted: a negative `Z` (the data contradict `P` or `m`), ends not
-    /// reached, or a grid too coarse to count encirclements.
-    Inconclusive,
-}
-
-impl NyquistVerdict {
-    /// One line: the verdict with `N`, `P`, `m` and `Z`.
-    pub fn headline(&self) -> String {
-        let counts = format!(
-            "N = {}, P = {}, m = {}, Z = {}",
-            self.encirclements, self.open_loop_unstable, self.integrators, self.closed_loop_unstable
-        );
-        match self.verdict {
-            Verdict::Stable => format!("stable ({counts})"),
-            Verdict::Unstable => {
-                format!("UNSTABLE, {} closed-loop pole(s) in the RHP ({counts})", self.closed_loop_unstable)
-            }
-            Verdict::Inconclusive => format!(
-                "inconclusive: {} ({counts})",
-                self.reason.as_deref().unwrap_or("the count cannot be trusted")
-            ),
-        }
-    }
-}
-
-/// Largest phase step of `det(I + L)` between adjacent lines before the count is called unreliable.
-pub const MAX_PHASE_STEP_DEG: f64 = 60.0;
-/// Largest distance of a measured end phase from the value where `det(I + L)` is real.
-pub const MAX_END_GAP_DEG: f64 = 30.0;
-
-/// The generalised Nyquist verdict from `det(I + L)` at increasing positive `freq_hz` (module doc).
-///
-/// # Errors
-/// Fewer than 2 lines, or non-positive frequencies.
-///
-/// # Panics
-/// If `det` has fewer values than `freq_hz`.
-pub fn generalized_nyquist(
-    freq_hz: &[f64],
-    det: &[C64],
-    integrators: usize,
-    open_loop_unstable: usize,
-) -> Result<NyquistVerdict> {
-    if freq_hz.len() < 2 || det.len() != freq_hz.len() {
-        return Err(Error::usage("the Nyquist count needs det(I + L) at two or more lines"));
-    }
-    if freq_hz.iter().any(|f| f.is_nan() || *f <= 0.0) {
-        return Err(Error::usage("the Nyquist count needs positive frequencies"));
-    }
-    let mut warnings = Vec::new();
-    let mut reasons: Vec<&str> = Vec::new();
-    let ph = crate::numerics::phase::unwrapped_phase_deg(det);
-    let coarse: Vec<(usize, f64)> = (1..ph.len())
-        .map(|k| (k, (ph[k] - ph[k - 1]).abs()))
-        .filter(|&(_, step)| step > MAX_PHASE_STEP_DEG)
-        .collect();
-    if !coarse.is_empty() {
-        reasons.push("the grid is too coarse to count encirclements");
-    }
-    if coarse.len() <= 3 {
-        for &(k, step) in &coarse {
-            warnings.push(format!(
-                "the phase of det(I + L) turns by {step:.0}° between {} Hz and {} Hz: the grid is too coarse to count encirclements reliably",
-                freq_hz[k - 1],
-                freq_hz[k]
-            ));
-        }
-    } else {
-        // noisy lines: one warning for all of them
-        let worst = coarse.iter().map(|c| c.1).fold(0.0, f64::max);
-        warnings.push(format!(
-            "the phase of det(I + L) turns by more than {MAX_PHASE_STEP_DEG}° between neighbouring lines at {} places from {} Hz to {} Hz (up to {worst:.0}°): the grid is too coarse, or the lines too noisy, to count encirclements reliably",
-            coarse.len(),
-            freq_hz[coarse[0].0 - 1],
-            freq_hz[coarse[coarse.len() - 1].0]
-        ));
-    }
-    let m = integrators as f64;
-    // φ(0⁺) ∈ {−m·180/2 + k·180}, φ(end) ∈ {k·180}: nearest to the measured ends
-    let lo = ph[0];
-    let k0 = ((lo + m * 90.0) / 180.0).round();
-    let phi0 = k0 * 180.0 - m * 90.0;
-    let hi = *ph.last().expect("two lines");
-    let k1 = (hi / 180.0).round();
-    let phi1 = k1 * 180.0;
-    if (lo - phi0).abs() > MAX_END_GAP_DEG {
-        reasons.push("the data do not reach low enough");
-        warnings.push(format!(
-            "at the lowest line ({} Hz) det(I + L) has phase {lo:.0}°, {:.0}° from its low-frequency limit (m = {integrators} integrators): the data may not reach low enough",
-            freq_hz[0],
-            (lo - phi0).abs()
-        ));
-    }
-    if (hi - phi1).abs() > MAX_END_GAP_DEG {
-        reasons.push("the data do not reach high enough");
-        warnings.push(format!(
-            "at the highest line ({} Hz) det(I + L) has phase {hi:.0}°, {:.0}° from real: encirclements above the band cannot be excluded",
-            freq_hz[freq_hz.len() - 1],
-            (hi - phi1).abs()
-        ));
-    }
-    // N = (φ(∞) − φ(0⁺))/π − m/2 = k1 − k0 (the m/2 is inside φ0)
-    let n_enc = (k1 - k0) as i64;
-    let z = open_loop_unstable as i64 - n_enc;
-    if z < 0 {
-        reasons.insert(0, "Z < 0: the data contradict the open-loop RHP poles P or the integrators m given");
-        warnings.push(format!(
-            "Z = P − N = {z} < 0 is impossible: the data contradict P = {open_loop_unstable} or m = {integrators} (e.g. plant integrators not declared)"
-        ));
-    }
-    let (kmin, dmin) =
-        det.iter().map(|d| d.norm()).enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).expect("two lines");
-    if dmin < 0.05 {
-        warnings.push(format!(
-            "det(I + L) passes within {dmin:.3} of the origin at {} Hz: the verdict is marginal",
-            freq_hz[kmin]
-        ));
-    }
-    Ok(NyquistVerdict {
-        open_loop_unstable,
-        integrators,
-        encirclements: n_enc,
-        closed_loop_unstable: z,
-        stable: z == 0 && reasons.is_empty(),
-        verdict: match (reasons.is_empty(), z) {
-            (false, _) => Verdict::Inconclusive,
-            (true, 0) => Verdict::Stable,
-            (true, _) => Verdict::Unstable,
-        },
-        reason: (!reasons.is_empty()).then(|| reasons.join("; ")),
-        min_abs_det: dmin,
-        min_abs_det_f_hz: freq_hz[kmin],
-        warnings,
-    })
-}
+pub use crate::control::nyquist::{
+    MAX_END_GAP_DEG, MAX_PHASE_STEP_DEG, NyquistVerdict, Verdict, generalized_nyquist,
+};
 
 #[cfg(test)]
 mod tests {

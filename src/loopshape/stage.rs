@@ -380,7 +380,7 @@ pub fn analyse(
             loops: to_results(&c.design, &an),
             closed_loop: closed_results_of(&closed, names),
             step_metrics: compared_steps.get(k).map(|s| s.0.clone()),
-            max_pole_abs: compared_steps.get(k).map(|s| s.1),
+            max_pole_abs: compared_steps.get(k).and_then(|s| s.1),
             robust: robust_check(&c.design, uncertainty, first).map_err(|e| e.context(&c.name))?,
         });
     }
@@ -512,7 +512,7 @@ struct TimeDomain {
     outputs: Vec<String>,
     tuning: Option<(TuningResult, Design)>,
     /// The step figures and the closed loop's largest `|z|` of every compared controller.
-    compared: Vec<(Vec<Vec<time::StepMetrics>>, f64)>,
+    compared: Vec<(Vec<Vec<time::StepMetrics>>, Option<f64>)>,
 }
 
 fn time_domain_analysis(
@@ -540,12 +540,13 @@ fn time_domain_analysis(
     let Domain::Discrete { dt } = plant.domain else { unreachable!("discrete_plant") };
     let m = design.discrete.map_or(td.method, |(_, m)| m);
     let cl = time::design_loop(design, &plant, m)?;
-    let compared_cl: Vec<StateSpace> = compared
+    let compared_cl: Vec<time::TimeLoop> = compared
         .iter()
         .map(|c| time::design_loop(&c.design, &plant, m).map_err(|e| e.context(&c.name)))
         .collect::<Result<_>>()?;
     // one horizon for all: the slowest closed loop settles within it
-    let horizon = compared_cl.iter().map(StateSpace::response_horizon).fold(cl.response_horizon(), f64::max);
+    let horizon =
+        compared_cl.iter().map(time::TimeLoop::response_horizon).fold(cl.response_horizon(), f64::max);
     let samples = match td.step_time {
         Some(t) if t > 0.0 && t.is_finite() => (t / dt).round().max(2.0) as usize,
         Some(t) => {
@@ -563,23 +564,50 @@ fn time_domain_analysis(
         ))
         .with_field("step_time"));
     }
-    let spectral_radius = |cl: &StateSpace| cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
-    let growth = spectral_radius(&cl);
-    let samples = if growth >= 1.0 {
-        notes.warn(format!(
-            "the closed loop on {} is unstable (|z| = {growth:.4}): the step responses diverge; shown until they grow by e^10",
-            file_name(&td.source)
-        ));
-        samples.min((10.0 / growth.ln().max(1e-9)).ceil().max(2.0) as usize)
-    } else {
-        samples
+    // the largest pole magnitude while the loop is one state-space model; with long delays the
+    // Nyquist count on the unit circle says whether it is stable (no magnitude)
+    let radius = |cl: &time::TimeLoop| -> Result<Option<f64>> {
+        Ok(match cl.stability()? {
+            time::LoopStability::Poles(r) => Some(r),
+            time::LoopStability::Nyquist(_) => None,
+        })
     };
-    let nominal = time::step_matrix(&cl, samples)?;
+    let stability = cl.stability()?;
+    let growth = match &stability {
+        time::LoopStability::Poles(r) => Some(*r),
+        time::LoopStability::Nyquist(v) => {
+            notes.info(format!(
+                "the closed loop on {} has delays too long to realise as states: {} by the Nyquist count on the unit circle",
+                file_name(&td.source),
+                v.headline()
+            ));
+            None
+        }
+    };
+    let samples = match (growth, &stability) {
+        (Some(g), _) if g >= 1.0 => {
+            notes.warn(format!(
+                "the closed loop on {} is unstable (|z| = {g:.4}): the step responses diverge; shown until they grow by e^10",
+                file_name(&td.source)
+            ));
+            samples.min((10.0 / g.ln().max(1e-9)).ceil().max(2.0) as usize)
+        }
+        (None, time::LoopStability::Nyquist(v)) if !v.stable => {
+            notes.warn(format!(
+                "the closed loop on {} is not shown stable ({}): the step responses are cut where they pass 1e10",
+                file_name(&td.source),
+                v.headline()
+            ));
+            samples
+        }
+        _ => samples,
+    };
+    let nominal = cl.step_matrix(samples)?;
     let mut variants: Vec<(String, StepMatrix)> = vec![(own.into(), nominal.clone())];
     let mut compared_metrics = Vec::new();
     for (c, cl) in compared.iter().zip(&compared_cl) {
-        let step = time::step_matrix(cl, samples)?;
-        compared_metrics.push((step.metrics.clone(), spectral_radius(cl)));
+        let step = cl.step_matrix(samples)?;
+        compared_metrics.push((step.metrics.clone(), radius(cl)?));
         variants.push((file_name(&c.name), step));
     }
     if let Some((i, factors)) = &td.step_gains {
@@ -591,7 +619,7 @@ fn time_domain_analysis(
             let mut g = vec![1.0; design.loops.len()];
             g[i - 1] = k;
             let cl = time::design_loop(&design.scaled(&g)?, &plant, m)?;
-            variants.push((format!("C{i} ×{k}"), time::step_matrix(&cl, samples)?));
+            variants.push((format!("C{i} ×{k}"), cl.step_matrix(samples)?));
         }
     }
     let mut cost = None;
@@ -605,7 +633,7 @@ fn time_domain_analysis(
         let tuned = design.scaled(&tuned_gains.gains)?;
         let tuned_an = tuned.analyse_loops(frfs)?;
         let (_, violations) = violation(&tuned_an, t.min_pm_deg, t.max_ms_db);
-        let tuned_step = time::step_matrix(&time::design_loop(&tuned, &plant, m)?, samples)?;
+        let tuned_step = time::design_loop(&tuned, &plant, m)?.step_matrix(samples)?;
         variants.push(("tuned (eq. 5.15)".into(), tuned_step.clone()));
         let result = TuningResult {
             weights: t.weights.clone(),
@@ -629,7 +657,7 @@ fn time_domain_analysis(
         samples,
         csv: td.csv_name.clone(),
         metrics: nominal.metrics.clone(),
-        max_pole_abs: Some(growth),
+        max_pole_abs: growth,
         cost,
     };
     Ok(TimeDomain {

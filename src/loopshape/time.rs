@@ -9,9 +9,10 @@
 use super::export::DiscreteController;
 use crate::control::Design;
 use crate::error::{Error, Result};
-use crate::lti::{Domain, Method, StateSpace};
+use crate::lti::delayed::DENSE_DELAY_LIMIT;
+use crate::lti::{DelayedRun, DelayedSs, Domain, Method, StateSpace};
 use crate::numerics::optim::nelder_mead;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// The closed loop `r → y` of `plant` (`ny × nu`) and `ctrl` (`nu × ny`), both discrete with the
@@ -204,11 +205,161 @@ pub fn discrete_plant(model: &StateSpace, dt: Option<f64>) -> Result<StateSpace>
     }
 }
 
+/// The closed loop `r → y` of a discrete plant and a controller whose delays stay delays: one
+/// state-space model while the delays are short ([`DENSE_DELAY_LIMIT`] samples; the shift
+/// register realised, eigenvalues available), else the plant and the controller stepped side by
+/// side with ring buffers, stability from the Nyquist count on the unit circle
+/// ([`crate::control::nyquist::discrete_loop_verdict`]).
+#[derive(Debug, Clone)]
+pub struct TimeLoop {
+    plant: StateSpace,
+    ctrl: DelayedSs,
+    dense: Option<StateSpace>,
+}
+
+/// Where [`TimeLoop::stability`] gets its answer.
+#[derive(Debug, Clone)]
+pub enum LoopStability {
+    /// The largest closed-loop pole magnitude.
+    Poles(f64),
+    /// The Nyquist count (delays too long to realise).
+    Nyquist(crate::control::nyquist::NyquistVerdict),
+}
+
+impl LoopStability {
+    /// `true` unless shown stable.
+    pub fn unstable(&self) -> bool {
+        match self {
+            LoopStability::Poles(r) => *r >= 1.0,
+            LoopStability::Nyquist(v) => !v.stable,
+        }
+    }
+}
+
+impl TimeLoop {
+    /// Close the loop `u = K(r − y)`.
+    ///
+    /// # Errors
+    /// As [`closed_loop`].
+    pub fn new(plant: &StateSpace, ctrl: DelayedSs) -> Result<TimeLoop> {
+        let dense = if ctrl.total_delay() <= DENSE_DELAY_LIMIT {
+            Some(closed_loop(plant, &ctrl.to_dense()?)?)
+        } else {
+            // the checks of closed_loop on the rational part (no delays): rates, channels,
+            // and the algebraic loop through the undelayed feed-through
+            let mut undelayed = ctrl.clone();
+            undelayed.delays.iter_mut().for_each(|d| *d = 0);
+            let mut r = undelayed.rational.clone();
+            for (i, &d) in ctrl.delays.iter().enumerate() {
+                if d > 0 {
+                    r.d.row_mut(i).fill(0.0);
+                }
+            }
+            undelayed.rational = r;
+            closed_loop(plant, &undelayed.to_dense()?)?;
+            None
+        };
+        Ok(TimeLoop { plant: plant.clone(), ctrl, dense })
+    }
+
+    /// The single state-space model, while the delays are short.
+    pub fn dense(&self) -> Option<&StateSpace> {
+        self.dense.as_ref()
+    }
+
+    /// Sample time.
+    pub fn dt(&self) -> f64 {
+        self.plant.domain.dt().unwrap_or(0.0)
+    }
+
+    /// Closed-loop stability: the largest pole magnitude, or the Nyquist count.
+    ///
+    /// # Errors
+    /// Poles that cannot be computed, a count that cannot be made.
+    pub fn stability(&self) -> Result<LoopStability> {
+        match &self.dense {
+            Some(cl) => {
+                Ok(LoopStability::Poles(cl.try_poles()?.iter().map(|p| p.norm()).fold(0.0, f64::max)))
+            }
+            None => Ok(LoopStability::Nyquist(crate::control::nyquist::discrete_loop_verdict(
+                &self.plant,
+                &self.ctrl,
+            )?)),
+        }
+    }
+
+    /// A horizon over which the step responses settle (s): the closed loop's own, or with long
+    /// delays the plant's and the controller's horizons plus ten times the longest delay.
+    pub fn response_horizon(&self) -> f64 {
+        match &self.dense {
+            Some(cl) => cl.response_horizon(),
+            None => {
+                let d = self.ctrl.delays.iter().copied().max().unwrap_or(0) as f64 * self.dt();
+                self.plant.response_horizon() + self.ctrl.rational.response_horizon() + 10.0 * d
+            }
+        }
+    }
+
+    /// The step-response matrix over `samples` samples (an unstable loop with long delays is
+    /// cut where a response passes 1e10).
+    ///
+    /// # Errors
+    /// Fewer than 2 samples.
+    pub fn step_matrix(&self, samples: usize) -> Result<StepMatrix> {
+        if let Some(cl) = &self.dense {
+            return step_matrix(cl, samples);
+        }
+        if samples < 2 {
+            return Err(Error::usage("the step response needs two or more samples"));
+        }
+        let (p, k) = (&self.plant, &self.ctrl);
+        let (ny, nu) = (p.n_outputs(), p.n_inputs());
+        let kff = k.feedthrough();
+        let n = (DMatrix::<f64>::identity(nu, nu) + &kff * &p.d)
+            .try_inverse()
+            .ok_or_else(|| Error::numerical("I + D_k D_p is singular: the algebraic loop has no solution"))?;
+        let mut y = vec![vec![Vec::with_capacity(samples); ny]; ny];
+        let mut kept = samples;
+        #[allow(clippy::needless_range_loop)] // j indexes the reference and the columns of y
+        for j in 0..ny {
+            let mut run = DelayedRun::new(k);
+            let mut xp = DVector::zeros(p.n_states());
+            let (mut u0, mut e) = (DVector::zeros(nu), DVector::zeros(ny));
+            let r = DVector::from_fn(ny, |i, _| if i == j { 1.0 } else { 0.0 });
+            for step in 0..kept {
+                // u = N (u₀ + K_ff (r − C_p x_p)), u₀ the output for e = 0
+                run.output(k, &DVector::zeros(ny), &mut u0);
+                let yx = &p.c * &xp;
+                let u = &n * (&u0 + &kff * (&r - &yx));
+                let yk = yx + &p.d * &u;
+                e.copy_from(&(&r - &yk));
+                if yk.iter().any(|v| v.is_nan() || v.abs() > 1e10) {
+                    kept = step.max(2);
+                    break;
+                }
+                for i in 0..ny {
+                    y[i][j].push(yk[i]);
+                }
+                run.advance(k, &e);
+                xp = &p.a * &xp + &p.b * &u;
+            }
+        }
+        for row in &mut y {
+            for col in row.iter_mut() {
+                col.truncate(kept);
+            }
+        }
+        let dt = self.dt();
+        let metrics = (0..ny).map(|i| (0..ny).map(|j| metrics(&y[i][j], dt, i == j)).collect()).collect();
+        Ok(StepMatrix { dt, y, metrics })
+    }
+}
+
 /// The closed loop of `design` (controllers discretised by `method`) on the discrete `plant`.
 ///
 /// # Errors
 /// A continuous plant, a controller that cannot be discretised, or an algebraic loop.
-pub fn design_loop(design: &Design, plant: &StateSpace, method: Method) -> Result<StateSpace> {
+pub fn design_loop(design: &Design, plant: &StateSpace, method: Method) -> Result<TimeLoop> {
     let Domain::Discrete { dt } = plant.domain else {
         return Err(Error::usage("the plant must be discrete"));
     };
@@ -221,11 +372,11 @@ pub fn design_loop(design: &Design, plant: &StateSpace, method: Method) -> Resul
                 Domain::Continuous => k.c2d(dt, method)?,
                 Domain::Discrete { .. } => k.clone(),
             };
-            StateSpace { inputs: names.0, outputs: names.1, ..k }
+            DelayedSs::from_state_space(StateSpace { inputs: names.0, outputs: names.1, ..k })
         }
-        None => DiscreteController::new(design, dt, method)?.state_space(names.0, names.1)?,
+        None => DiscreteController::new(design, dt, method)?.delayed(names.0, names.1)?,
     };
-    closed_loop(plant, &k)
+    TimeLoop::new(plant, k)
 }
 
 /// Result of [`tune_gains`].
@@ -271,10 +422,10 @@ pub fn tune_gains(
         }
         let d = design.scaled(&g)?;
         let cl = design_loop(&d, plant, method)?;
-        if cl.poles().iter().any(|p| p.norm() >= 1.0) {
+        if cl.stability()?.unstable() {
             return Ok((f64::INFINITY, f64::INFINITY));
         }
-        let j = tuning_cost(&step_matrix(&cl, samples)?, weights);
+        let j = tuning_cost(&cl.step_matrix(samples)?, weights);
         Ok((j, penalty(&d)?))
     };
     let x0 = vec![0.0; free.len()];
@@ -398,5 +549,39 @@ mod tests {
         .unwrap();
         assert!((2.0 * t.gains[0] - 3.0).abs() < 0.05, "{}", 2.0 * t.gains[0]);
         assert!(tune_gains(&design, &plant, Method::Zoh, &[1.0, 2.0], 200, &|_| Ok(0.0)).is_err());
+    }
+
+    #[test]
+    fn long_delay_steps_and_stability_match_the_shift_register() {
+        // ring buffers (300 samples, beyond the dense limit) against the realised shift
+        // register: the same step matrix and the same stability verdict, stable and unstable
+        let dt = 0.001;
+        let plant = crate::testutil::hydraulics();
+        for gain in [0.5, 60.0] {
+            let r = scalar(0.0, 0.0, 0.0, gain, Domain::Discrete { dt });
+            let mut r2 = r.append(&r).unwrap();
+            r2.inputs = crate::lti::default_names("e", 2);
+            let k =
+                DelayedSs::new(r2, vec![300, 0], DMatrix::identity(2, 2), crate::lti::default_names("u", 2))
+                    .unwrap();
+            let long = TimeLoop::new(&plant, k.clone()).unwrap();
+            assert!(long.dense().is_none());
+            let cl = closed_loop(&plant, &k.realise().unwrap()).unwrap();
+            let radius = cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+            let LoopStability::Nyquist(v) = long.stability().unwrap() else { panic!("a Nyquist verdict") };
+            assert_eq!(v.stable, radius < 1.0, "gain {gain}: |z| = {radius}, {}", v.headline());
+            let n = if radius < 1.0 { 900 } else { 400 };
+            let (a, b) = (long.step_matrix(n).unwrap(), step_matrix(&cl, n).unwrap());
+            for i in 0..2 {
+                for j in 0..2 {
+                    let m = a.y[i][j].len();
+                    assert!(m >= 2 && m <= n);
+                    let scale = b.y[i][j][..m].iter().fold(1e-300f64, |s, v| s.max(v.abs()));
+                    for (p, q) in a.y[i][j].iter().zip(&b.y[i][j]) {
+                        assert!((p - q).abs() <= 1e-10 * scale, "gain {gain} y{i}r{j}: {p} vs {q}");
+                    }
+                }
+            }
+        }
     }
 }

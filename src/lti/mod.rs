@@ -6,6 +6,7 @@
 //! converted to state space ([`TransferFunction::to_state_space`]) for simulation.
 
 mod connect;
+pub mod delayed;
 mod discretize;
 mod file;
 pub mod freqresp;
@@ -16,6 +17,7 @@ mod statespace;
 mod transfer_function;
 
 pub use connect::Blocks;
+pub use delayed::{DelayedRun, DelayedSs};
 pub use discretize::{Method, MethodKind, logm};
 pub use file::Model;
 pub use statespace::StateSpace;

@@ -17,7 +17,8 @@ pub use stage::{SignalInfo, SimReport, SimRequest, StartAt, run};
 pub use step::{MAX_STEP_SAMPLES, StepOutput, StepRequest, step};
 
 use crate::error::{Error, Result};
-use crate::lti::{Domain, StateSpace};
+use crate::lti::delayed::DENSE_DELAY_LIMIT;
+use crate::lti::{DelayedRun, DelayedSs, Domain, StateSpace};
 use crate::rng::{SeededRng, Stream};
 use nalgebra::{DMatrix, DVector};
 
@@ -251,23 +252,7 @@ pub fn simulate(
         )));
     }
     let len = reference.first().map_or(0, |r| r.len());
-    for (name, v, want) in [
-        ("output noise", &cfg.output_noise_std, ny),
-        ("input noise", &cfg.input_noise_std, nu),
-        ("input offset", &cfg.u_offset, nu),
-        ("output offset", &cfg.y_offset, ny),
-        ("output nonlinearity", &cfg.output_cubic, ny),
-    ] {
-        if v.len() != want {
-            return Err(Error::usage(format!("{name}: {} values for {want} channels", v.len())));
-        }
-        if v.iter().any(|x| !x.is_finite()) {
-            return Err(Error::usage(format!("{name} must be finite")));
-        }
-    }
-    if cfg.output_noise_std.iter().chain(&cfg.input_noise_std).any(|&s| s < 0.0) {
-        return Err(Error::usage("noise standard deviations must be non-negative"));
-    }
+    check_config(cfg, nu, ny)?;
     let nonlinear = cfg.output_cubic.iter().any(|&c| c != 0.0);
     if nonlinear && matches!(cfg.start, Start::Periodic { .. }) {
         return Err(Error::usage(
@@ -303,17 +288,7 @@ pub fn simulate(
                 "a periodic start needs a period of 1..={len} samples, not {period}"
             )));
         }
-        for (i, r) in reference.iter().enumerate() {
-            let scale = r.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
-            if let Some(n) = (period..len).find(|&n| (r[n] - r[n - period]).abs() > 1e-9 * scale) {
-                return Err(Error::data(format!(
-                    "reference channel {} is not periodic with {period} samples: sample {} differs from sample {}",
-                    i + 1,
-                    n + 1,
-                    n - period + 1
-                )));
-            }
-        }
+        check_periodic(reference, period)?;
         // z0 = M^N z0 + z_N(0)  ⇒  z0 = (I − M^N)⁻¹ z_N(0), with z_N(0) the state after one
         // noise-free period from rest.
         let v0 = DVector::zeros(ny);
@@ -344,6 +319,194 @@ pub fn simulate(
         set_w(&mut w, n);
         lp.step(&mut z, &w, &v, &mut ws);
         let (u, y) = (&ws.u, &ws.y);
+        for i in 0..nu {
+            let s = cfg.input_noise_std[i];
+            let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };
+            u_log[i].push(cfg.u_offset[i] + u[i] + nz);
+        }
+        for i in 0..ny {
+            y_log[i].push(cfg.y_offset[i] + y[i] + v[i]);
+        }
+    }
+    if u_log.iter().chain(&y_log).flatten().any(|x| !x.is_finite()) {
+        return Err(Error::numerical("the simulation diverged (non-finite values)"));
+    }
+    Ok(SimOutput { u: u_log, y: y_log })
+}
+
+/// Noise, offset and nonlinearity arrays of one value per channel, finite, noise ≥ 0.
+fn check_config(cfg: &SimConfig, nu: usize, ny: usize) -> Result<()> {
+    for (name, v, want) in [
+        ("output noise", &cfg.output_noise_std, ny),
+        ("input noise", &cfg.input_noise_std, nu),
+        ("input offset", &cfg.u_offset, nu),
+        ("output offset", &cfg.y_offset, ny),
+        ("output nonlinearity", &cfg.output_cubic, ny),
+    ] {
+        if v.len() != want {
+            return Err(Error::usage(format!("{name}: {} values for {want} channels", v.len())));
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(Error::usage(format!("{name} must be finite")));
+        }
+    }
+    if cfg.output_noise_std.iter().chain(&cfg.input_noise_std).any(|&s| s < 0.0) {
+        return Err(Error::usage("noise standard deviations must be non-negative"));
+    }
+    Ok(())
+}
+
+/// Every reference channel repeats with `period` samples.
+fn check_periodic(reference: &[Vec<f64>], period: usize) -> Result<()> {
+    let len = reference.first().map_or(0, |r| r.len());
+    for (i, r) in reference.iter().enumerate() {
+        let scale = r.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(f64::MIN_POSITIVE);
+        if let Some(n) = (period..len).find(|&n| (r[n] - r[n - period]).abs() > 1e-9 * scale) {
+            return Err(Error::data(format!(
+                "reference channel {} is not periodic with {period} samples: sample {} differs from sample {}",
+                i + 1,
+                n + 1,
+                n - period + 1
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Periods run at most to reach the periodic steady state of a loop with long delays.
+pub const MAX_SETTLING_PERIODS: usize = 2000;
+
+/// [`simulate`] with a controller whose delays are kept as delays: while they are short
+/// ([`DENSE_DELAY_LIMIT`] samples) the shift-register realisation goes through [`simulate`];
+/// longer ones run as ring buffers, the loop shown stable by the Nyquist count on the unit
+/// circle ([`crate::control::nyquist::discrete_loop_verdict`]), and a periodic start found by
+/// running noise-free periods from rest until the state (plant, controller, buffers) repeats to
+/// 1e-13 of its size (at most [`MAX_SETTLING_PERIODS`]).
+///
+/// # Errors
+/// As [`simulate`]; a loop with long delays that is not shown stable, or that does not settle.
+pub fn simulate_delayed(
+    plant: &StateSpace,
+    controller: Option<&DelayedSs>,
+    reference: &[Vec<f64>],
+    cfg: &SimConfig,
+) -> Result<SimOutput> {
+    let k = match controller {
+        Some(k) if k.total_delay() > DENSE_DELAY_LIMIT => k,
+        Some(k) => return simulate(plant, Some(&k.to_dense()?), reference, cfg),
+        None => return simulate(plant, None, reference, cfg),
+    };
+    let (nu, ny) = (plant.n_inputs(), plant.n_outputs());
+    let Domain::Discrete { dt } = plant.domain else {
+        return Err(Error::usage("simulate needs a discrete plant (discretise it first)"));
+    };
+    match k.domain() {
+        Domain::Discrete { dt: dc } if ((dc - dt) / dt).abs() <= 1e-9 => {}
+        _ => return Err(Error::usage("plant and controller sample times differ")),
+    }
+    if k.n_inputs() != ny || k.n_outputs() != nu {
+        return Err(Error::data(format!(
+            "the controller maps {} inputs to {} outputs, but the plant has {ny} outputs and {nu} inputs",
+            k.n_inputs(),
+            k.n_outputs()
+        )));
+    }
+    if plant.has_feedthrough() && k.has_feedthrough() {
+        return Err(Error::numerical(
+            "algebraic loop: plant and controller both have direct feed-through (D ≠ 0); one of them must be strictly proper",
+        ));
+    }
+    if reference.len() != ny {
+        return Err(Error::data(format!(
+            "{} reference channels given but the closed loop needs {ny} (one per plant output)",
+            reference.len()
+        )));
+    }
+    if cfg.output_cubic.iter().any(|&c| c != 0.0) {
+        return Err(Error::usage("an output nonlinearity is simulated with delays of at most 256 samples"));
+    }
+    check_config(cfg, nu, ny)?;
+    let v = crate::control::nyquist::discrete_loop_verdict(plant, k)?;
+    if !v.stable {
+        return Err(Error::numerical(format!("the closed loop is not shown stable: {}", v.headline())));
+    }
+    let len = reference.first().map_or(0, |r| r.len());
+    let mut run = DelayedRun::new(k);
+    let mut xp = DVector::zeros(plant.n_states());
+    let (mut u, mut y, mut e, mut w) =
+        (DVector::zeros(nu), DVector::zeros(ny), DVector::zeros(ny), DVector::zeros(ny));
+    let zero = DVector::zeros(ny);
+    let feed = plant.has_feedthrough();
+    let step = |xp: &mut DVector<f64>,
+                run: &mut DelayedRun,
+                w: &DVector<f64>,
+                v: &DVector<f64>,
+                u: &mut DVector<f64>,
+                y: &mut DVector<f64>,
+                e: &mut DVector<f64>| {
+        if feed {
+            run.output(k, &zero, u);
+            y.gemv(1.0, &plant.c, xp, 0.0);
+            y.gemv(1.0, &plant.d, u, 1.0);
+            e.copy_from(&(w - (&*y + v)));
+        } else {
+            y.gemv(1.0, &plant.c, xp, 0.0);
+            e.copy_from(&(w - (&*y + v)));
+            run.output(k, e, u);
+        }
+        run.advance(k, e);
+        *xp = &plant.a * &*xp + &plant.b * &*u;
+    };
+    let set_w = |w: &mut DVector<f64>, n: usize| {
+        for ((wi, r), o) in w.iter_mut().zip(reference).zip(&cfg.y_offset) {
+            *wi = r[n] - o;
+        }
+    };
+    if let Start::Periodic { period } = cfg.start {
+        if period == 0 || period > len {
+            return Err(Error::usage(format!(
+                "a periodic start needs a period of 1..={len} samples, not {period}"
+            )));
+        }
+        check_periodic(reference, period)?;
+        let snapshot = |xp: &DVector<f64>, run: &DelayedRun| -> Vec<f64> {
+            xp.iter().copied().chain(run.state_vector()).collect()
+        };
+        let mut settled = false;
+        for _ in 0..MAX_SETTLING_PERIODS {
+            let before = snapshot(&xp, &run);
+            for n in 0..period {
+                set_w(&mut w, n);
+                step(&mut xp, &mut run, &w, &zero, &mut u, &mut y, &mut e);
+            }
+            let after = snapshot(&xp, &run);
+            let size = after.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let change = after.iter().zip(&before).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            if change <= 1e-13 * size || size == 0.0 {
+                settled = true;
+                break;
+            }
+        }
+        if !settled {
+            return Err(Error::numerical(format!(
+                "no periodic steady state within {MAX_SETTLING_PERIODS} periods: the loop settles too slowly; start from rest"
+            )));
+        }
+    }
+    let mut out_noise: Vec<SeededRng> =
+        (0..ny).map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32))).collect();
+    let mut in_noise: Vec<SeededRng> =
+        (0..nu).map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32))).collect();
+    let mut u_log = vec![Vec::with_capacity(len); nu];
+    let mut y_log = vec![Vec::with_capacity(len); ny];
+    let mut v = DVector::zeros(ny);
+    for n in 0..len {
+        for (i, rng) in out_noise.iter_mut().enumerate() {
+            let s = cfg.output_noise_std[i];
+            v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
+        }
+        set_w(&mut w, n);
+        step(&mut xp, &mut run, &w, &v, &mut u, &mut y, &mut e);
         for i in 0..nu {
             let s = cfg.input_noise_std[i];
             let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };
@@ -584,5 +747,67 @@ mod tests {
         let hot = pi_controller(-0.5, -50.0); // wrong sign, large gain
         let e = simulate(&g, Some(&hot), &r, &SimConfig::noise_free(2, 2)).unwrap_err();
         assert!(e.to_string().contains("unstable"), "{e}");
+    }
+
+    #[test]
+    fn long_delays_in_ring_buffers_simulate_as_their_shift_register() {
+        // a 2×2 plant and a controller with 300 + 40 samples of delay (beyond the dense
+        // limit): the ring-buffer loop against the shift-register realisation through
+        // `simulate`, from rest and from the periodic steady state
+        use crate::lti::DelayedSs;
+        let dt = 0.001;
+        let plant = crate::testutil::hydraulics();
+        let r = StateSpace::new(
+            DMatrix::from_row_slice(2, 2, &[0.9, 0.0, 0.0, 0.8]),
+            DMatrix::from_row_slice(2, 2, &[0.05, 0.0, 0.0, 0.04]),
+            DMatrix::from_row_slice(2, 2, &[0.3, 0.1, -0.1, 0.2]),
+            DMatrix::from_row_slice(2, 2, &[0.02, 0.0, 0.0, 0.01]),
+            Domain::Discrete { dt },
+            default_names("e", 2),
+            default_names("c", 2),
+        )
+        .unwrap();
+        let k0 = DelayedSs::new(
+            r,
+            vec![300, 40],
+            DMatrix::from_row_slice(2, 2, &[1.0, 0.2, -0.1, 1.0]),
+            default_names("u", 2),
+        )
+        .unwrap();
+        let period = 200;
+        let refs: Vec<Vec<f64>> = (0..2)
+            .map(|i| (0..1200).map(|n| ((n % period) as f64 * 0.1 * (i + 1) as f64).sin()).collect())
+            .collect();
+        let mut stable = 0;
+        for scale in [1.0, 0.05, 0.002] {
+            let k = k0.map_rational(|r| Ok(r.scaled(scale))).unwrap();
+            let dense = k.realise().unwrap();
+            assert!(k.to_dense().is_err());
+            for start in [Start::Zero, Start::Periodic { period }] {
+                let mut cfg = SimConfig::noise_free(2, 2);
+                cfg.start = start;
+                cfg.output_noise_std = vec![1e-3, 2e-3];
+                let (a, b) = (
+                    simulate_delayed(&plant, Some(&k), &refs, &cfg),
+                    simulate(&plant, Some(&dense), &refs, &cfg),
+                );
+                // stability from the Nyquist count and from the eigenvalues agree
+                assert_eq!(a.is_ok(), b.is_ok(), "scale {scale}: {a:?} vs {b:?}");
+                let (Ok(a), Ok(b)) = (a, b) else { continue };
+                stable += 1;
+                for (x, y) in a.u.iter().chain(&a.y).zip(b.u.iter().chain(&b.y)) {
+                    let m = y.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+                    for (p, q) in x.iter().zip(y) {
+                        assert!((p - q).abs() <= 1e-11 * m, "{start:?}: {p} vs {q}");
+                    }
+                }
+            }
+        }
+        assert!((2..6).contains(&stable), "{stable} stable cases");
+        let k = k0;
+        // a loop that the count shows unstable is refused
+        let hot = k.map_rational(|r| Ok(r.scaled(400.0))).unwrap();
+        let e = simulate_delayed(&plant, Some(&hot), &refs, &SimConfig::noise_free(2, 2)).unwrap_err();
+        assert!(e.to_string().contains("not shown stable"), "{e}");
     }
 }

@@ -2,11 +2,11 @@
 //! reference's rate, simulates the experiment ([`super::simulate`]), and returns the logged
 //! columns, the plant's exact FRF at the excited lines and the figures.
 
-use super::{SimConfig, Start, simulate};
+use super::{SimConfig, Start, simulate_delayed};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::io::experiment::Experiment;
-use crate::lti::StateSpace;
+use crate::lti::{DelayedSs, StateSpace};
 use crate::plot::bode::{Series, Style, bode_svg};
 use crate::plot::time::{Panel, Trace, time_series_svg};
 use crate::stage::Notes;
@@ -81,12 +81,12 @@ pub struct SimReport {
 ///
 /// # Errors
 /// A signal at another rate, a periodic start or a true FRF without the signal, duplicate
-/// column names, and what [`simulate`] refuses (wrong channel counts, algebraic loops,
+/// column names, and what [`super::simulate_delayed`] refuses (wrong channel counts, algebraic loops,
 /// unstable periodic start).
 pub fn run(
     req: &SimRequest,
     plant: &StateSpace,
-    controller: Option<&StateSpace>,
+    controller: Option<&DelayedSs>,
     reference: &Experiment,
 ) -> Result<SimReport> {
     if let Some(s) = &req.signal
@@ -99,8 +99,9 @@ pub fn run(
     }
     let dt = 1.0 / reference.fs_hz;
     let plant = plant.c2d_zoh(dt).map_err(|e| e.context(&req.plant_source))?;
-    let ctrl =
-        controller.map(|c| c.c2d_zoh(dt).map_err(|e| e.context(&req.controller_source))).transpose()?;
+    let ctrl = controller
+        .map(|c| c.map_rational(|r| r.c2d_zoh(dt)).map_err(|e| e.context(&req.controller_source)))
+        .transpose()?;
     let mut cfg = req.config.clone();
     if req.start == StartAt::Periodic {
         let s = req.signal.as_ref().ok_or_else(|| {
@@ -109,7 +110,7 @@ pub fn run(
         cfg.start = Start::Periodic { period: s.samples_per_period };
     }
     let loop_kind = if ctrl.is_some() { "closed loop" } else { "open loop" };
-    let out = simulate(&plant, ctrl.as_ref(), &reference.columns, &cfg)
+    let out = simulate_delayed(&plant, ctrl.as_ref(), &reference.columns, &cfg)
         .map_err(|e| e.context(format!("{} ({loop_kind})", req.reference_source)))?;
     let names: Vec<String> =
         reference.names.iter().chain(&plant.inputs).chain(&plant.outputs).cloned().collect();

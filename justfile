@@ -74,6 +74,12 @@ bench-peers pairs="5" only="":
 # Margins from sparse lines: frfkit against python-control's stability_margins on the same lines
 # Large state-space models: model bode on 500 and 1500 states beside python-control (with slycot
 # when it installs), paired; docs/benchmarks.md
+bench-hinf states="50,100,200" pairs="2":
+    python3 -c "import control, numpy" 2>/dev/null || python3 -m pip install --quiet control numpy
+    python3 -c "import slycot" 2>/dev/null || python3 -m pip install --quiet slycot || true
+    cargo build --release --bins
+    python3 benches/hinf_large.py --states {{states}} --pairs {{pairs}}
+
 bench-large states="500,1500" pairs="2":
     python3 -c "import control, numpy" 2>/dev/null || python3 -m pip install --quiet control numpy
     python3 -c "import slycot" 2>/dev/null || python3 -m pip install --quiet slycot || true

@@ -21,6 +21,7 @@
 //! `tr(C P Cᵀ + DDᵀ)` with `APAᵀ − P + BBᵀ = 0` (discrete) (Zhou, Doyle & Glover §4.4).
 
 use super::{Domain, StateSpace};
+use super::freqresp::FrequencyEvaluator;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::numerics::linalg::sigma_max;
@@ -44,17 +45,20 @@ pub struct Peak {
     pub f_hz: f64,
 }
 
-fn sv(sys: &StateSpace, w: f64) -> f64 {
+/// `σ̄(G(jω))` through the Hessenberg form (O(n²) per point, [`FrequencyEvaluator`]).
+fn sv(ev: &FrequencyEvaluator, d: &DMatrix<f64>, w: f64) -> f64 {
     if w.is_infinite() {
-        return sigma_max(&sys.d.map(|v| C64::new(v, 0.0)));
+        return sigma_max(&d.map(|v| C64::new(v, 0.0)));
     }
-    sys.eval_at(C64::new(0.0, w)).map(|g| sigma_max(&g)).unwrap_or(f64::INFINITY)
+    ev.at(C64::new(0.0, w)).map(|g| sigma_max(&g)).unwrap_or(f64::INFINITY)
 }
 
 /// L∞ norm of a continuous model without poles on the imaginary axis: `(value, ω rad/s)`.
 fn linf_continuous(sys: &StateSpace) -> Result<(f64, f64)> {
     let n = sys.n_states();
-    let mut best = (sv(sys, f64::INFINITY), f64::INFINITY);
+    let ev = FrequencyEvaluator::new(sys);
+    let sv = |w: f64| sv(&ev, &sys.d, w);
+    let mut best = (sv(f64::INFINITY), f64::INFINITY);
     if n == 0 || sys.n_inputs() == 0 || sys.n_outputs() == 0 {
         return Ok(best);
     }
@@ -65,7 +69,7 @@ fn linf_continuous(sys: &StateSpace) -> Result<(f64, f64)> {
         candidates.push(p.im.abs());
     }
     for &w in &candidates {
-        let v = sv(sys, w);
+        let v = sv(w);
         if v.is_infinite() {
             return Err(Error::numerical(format!("the model has a pole on the imaginary axis at {w} rad/s")));
         }
@@ -104,7 +108,7 @@ fn linf_continuous(sys: &StateSpace) -> Result<(f64, f64)> {
         mids.extend_from_slice(&ws);
         let mut improved = false;
         for w in mids {
-            let v = sv(sys, w);
+            let v = sv(w);
             if v > best.0 * (1.0 + HINF_TOLERANCE) {
                 best = (v, w);
                 improved = true;
@@ -120,20 +124,20 @@ fn linf_continuous(sys: &StateSpace) -> Result<(f64, f64)> {
         let r = (5f64.sqrt() - 1.0) / 2.0;
         let mut x1 = hi - r * (hi - lo);
         let mut x2 = lo + r * (hi - lo);
-        let (mut f1, mut f2) = (sv(sys, x1.exp()), sv(sys, x2.exp()));
+        let (mut f1, mut f2) = (sv(x1.exp()), sv(x2.exp()));
         for _ in 0..80 {
             if f1 > f2 {
                 hi = x2;
                 x2 = x1;
                 f2 = f1;
                 x1 = hi - r * (hi - lo);
-                f1 = sv(sys, x1.exp());
+                f1 = sv(x1.exp());
             } else {
                 lo = x1;
                 x1 = x2;
                 f1 = f2;
                 x2 = lo + r * (hi - lo);
-                f2 = sv(sys, x2.exp());
+                f2 = sv(x2.exp());
             }
         }
         for (f, x) in [(f1, x1), (f2, x2)] {

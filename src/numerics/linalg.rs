@@ -140,10 +140,11 @@ fn largest_eigenvalue_hermitian3(a: &DMatrix<C64>) -> f64 {
     q + 2.0 * p * (r.acos() / 3.0).cos()
 }
 
-/// Eigenvalues of a real square matrix: nalgebra's real Schur decomposition (Francis
-/// double-shift QR after Hessenberg reduction; Golub & Van Loan, *Matrix Computations*, 4th ed.,
-/// §7.5) with an iteration limit of `100·n` sweeps, and, where that does not converge, faer's
-/// (which adds exceptional shifts). nalgebra alone has no limit and never returns on matrices
+/// Eigenvalues of a real square matrix: below [`FAER_FROM`] nalgebra's real Schur
+/// decomposition (Francis double-shift QR after Hessenberg reduction; Golub & Van Loan, *Matrix
+/// Computations*, 4th ed., §7.5) with an iteration limit of `100·n` sweeps, and, where that does
+/// not converge or from [`FAER_FROM`] on, faer's (blocked Hessenberg reduction and multishift QR
+/// with aggressive early deflation, which adds exceptional shifts). nalgebra alone has no limit and never returns on matrices
 /// such as the companion of `s⁴ + 1`; this path is tested on the companions of `sᵏ ± 1`,
 /// permutations and defective blocks. The order is the decomposition's (deterministic).
 ///
@@ -160,7 +161,9 @@ pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
     if m.iter().any(|v| !v.is_finite()) {
         return Err(Error::numerical(format!("{what}: the matrix has a non-finite entry")));
     }
-    if let Some(schur) = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10)) {
+    if m.nrows() < FAER_FROM
+        && let Some(schur) = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10))
+    {
         return Ok(schur.complex_eigenvalues().iter().copied().collect());
     }
     let f = faer::Mat::<f64>::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
@@ -168,6 +171,36 @@ pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
         Error::numerical(format!("{what}: the eigenvalue iteration did not converge ({e:?})"))
     })?;
     Ok(ev.iter().map(|z| C64::new(z.re, z.im)).collect())
+}
+
+/// Matrices from this order on go to faer's blocked LU and eigenvalue routines (below it
+/// nalgebra's unblocked ones are as fast and keep small results as they were).
+pub const FAER_FROM: usize = 64;
+
+/// `(A⁻¹, ln|det A|)` by LU with partial pivoting (faer's blocked factorisation from
+/// [`FAER_FROM`] on, nalgebra's below), or `None` for a singular or non-finite result.
+pub fn inverse_and_log_det(a: &DMatrix<f64>) -> Option<(DMatrix<f64>, f64)> {
+    let n = a.nrows();
+    if n != a.ncols() {
+        return None;
+    }
+    let (inv, log_det) = if n >= FAER_FROM {
+        use faer::linalg::solvers::DenseSolveCore;
+        let f = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+        let lu = f.partial_piv_lu();
+        let u = lu.U();
+        let log_det: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
+        if !log_det.is_finite() {
+            return None;
+        }
+        let inv = lu.inverse();
+        (DMatrix::from_fn(n, n, |i, j| inv[(i, j)]), log_det)
+    } else {
+        let lu = a.clone().lu();
+        let log_det: f64 = (0..n).map(|i| lu.u()[(i, i)].abs().ln()).sum();
+        (lu.try_inverse()?, log_det)
+    };
+    (inv.iter().all(|v| v.is_finite()) && log_det.is_finite()).then_some((inv, log_det))
 }
 
 /// Spectral radius.
@@ -280,5 +313,37 @@ mod tests {
                 assert!((sigma_max(&m) - want).abs() < 1e-12 * want, "n = {n}, seed {seed}");
             }
         }
+    }
+
+    #[test]
+    fn the_blocked_paths_agree_with_the_analytic_inverse_and_spectrum() {
+        // from FAER_FROM on: an orthogonal similarity Q·diag(blocks)·Qᵀ of known 2×2 rotations
+        // and scalings (eigenvalues r(cos φ ± j sin φ), determinant Π r²), and its inverse
+        for n in [FAER_FROM - 2, FAER_FROM, 2 * FAER_FROM] {
+            let (q, _) = nalgebra::linalg::QR::new(DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0 + if i == j { 0.5 } else { 0.0 })).unpack();
+            let mut d = DMatrix::<f64>::zeros(n, n);
+            let mut want = Vec::new();
+            let mut log_det = 0.0;
+            for k in 0..n / 2 {
+                let (r, phi) = (0.5 + k as f64 / n as f64, 0.1 + 3.0 * k as f64 / n as f64);
+                d[(2 * k, 2 * k)] = r * phi.cos();
+                d[(2 * k, 2 * k + 1)] = -r * phi.sin();
+                d[(2 * k + 1, 2 * k)] = r * phi.sin();
+                d[(2 * k + 1, 2 * k + 1)] = r * phi.cos();
+                want.push(C64::from_polar(r, phi));
+                want.push(C64::from_polar(r, -phi));
+                log_det += 2.0 * r.ln();
+            }
+            let a = &q * &d * q.transpose();
+            let (inv, ld) = inverse_and_log_det(&a).unwrap();
+            assert!((&a * &inv - DMatrix::<f64>::identity(n, n)).amax() < 1e-12, "n = {n}");
+            assert!((ld - log_det).abs() < 1e-11 * n as f64, "n = {n}: {ld} vs {log_det}");
+            let ev = eigenvalues(&a, "test").unwrap();
+            for w in &want {
+                let best = ev.iter().map(|e| (e - w).norm()).fold(f64::INFINITY, f64::min);
+                assert!(best < 1e-12, "n = {n}: {w} missing ({best:e})");
+            }
+        }
+        assert!(inverse_and_log_det(&DMatrix::<f64>::zeros(70, 70)).is_none());
     }
 }

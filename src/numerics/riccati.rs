@@ -157,12 +157,11 @@ pub fn ric(h: &DMatrix<f64>, what: &str) -> Result<RicSolution> {
             return Err(axis());
         }
         iterations += 1;
-        let lu = z.clone().lu();
-        let det = lu.determinant();
-        let inv = lu.try_inverse().filter(|i| i.iter().all(|v| v.is_finite())).ok_or_else(axis)?;
-        // determinant scaling only while far from convergence (it slows the final quadratic
-        // phase)
-        let c = if det.is_finite() && det != 0.0 { det.abs().powf(1.0 / n2 as f64) } else { 1.0 };
+        let (inv, log_det) = crate::numerics::linalg::inverse_and_log_det(&z).ok_or_else(axis)?;
+        // determinant scaling |det Z|^{1/2n} (Byers 1987), from the LU's log-determinant (no
+        // overflow), only while far from convergence (it slows the final quadratic phase)
+        let c = (log_det / n2 as f64).exp();
+        let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
         let next = (&z / c + inv * c) * 0.5;
         let change = (&next - &z).norm() / next.norm();
         z = next;
@@ -170,7 +169,7 @@ pub fn ric(h: &DMatrix<f64>, what: &str) -> Result<RicSolution> {
             break;
         }
         if change < 1e-2 && iterations > 1 {
-            let inv = z.clone().lu().try_inverse().ok_or_else(axis)?;
+            let (inv, _) = crate::numerics::linalg::inverse_and_log_det(&z).ok_or_else(axis)?;
             let next = (&z + inv) * 0.5;
             let change = (&next - &z).norm() / next.norm();
             z = next;

@@ -81,6 +81,28 @@ fn csv_lines_without_breaks_and_huge_fields_are_refused_short_in_bounded_memory(
 }
 
 #[test]
+fn hinf_refuses_a_plant_beyond_its_order_limit_before_any_work() {
+    // 1001 states (a diagonal A): refused in the request check, not after minutes of Riccati
+    let mut t = Test::new();
+    let n = 1001;
+    let row = |i: usize| {
+        format!("[{}]", (0..n).map(|j| if i == j { "-1" } else { "0" }).collect::<Vec<_>>().join(","))
+    };
+    let a = (0..n).map(row).collect::<Vec<_>>().join(",");
+    let col = (0..n).map(|_| "[1]").collect::<Vec<_>>().join(",");
+    let c = (0..n).map(|_| "1").collect::<Vec<_>>().join(",");
+    t.write(
+        "big.json",
+        format!(r#"{{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"], "state_space": {{"a": [{a}], "b": [{col}], "c": [[{c}]], "d": [[0]]}}}}"#),
+    );
+    t.cmd("hinf big.json --ws tf(0.5,1;1,0.01) --wks 0.1 -o k.json").fails(
+        2,
+        &["big.json", "1001 states", "limit of 1000"],
+        &["k.json"],
+    );
+}
+
+#[test]
 fn unbounded_numbers_are_usage_errors_before_any_work() {
     let mut t = Test::new();
     experiment(&mut t);
@@ -100,6 +122,10 @@ fn unbounded_numbers_are_usage_errors_before_any_work() {
         // counts beyond usize: refused, not wrapped to nothing (found by fuzzing)
         ("model step plant.json --t-end 1e300 --fs 1e10 -o x.json".into(), "--t-end"),
         ("design-signal --fs 50 --period-s 10 --lines 1:15e77 -o s2".into(), "--lines"),
+        // margin intervals and the degree of a weight or controller: refused before the work
+        ("loopshape est.json --fs 1000 --loop 1=6e3*pi(0.63) --intervals 10000000 -o x.json".into(), "--intervals"),
+        (format!("hinf m.json --ws {} --wks 0.1 -o x.json", ["lp1(10)"; 201].join("*")), "degree beyond the limit of 200"),
+        (format!("loopshape est.json --loop 1={} -o x.json", ["lp1(10)"; 201].join("*")), "degree beyond the limit of 200"),
     ];
     for (line, flag) in &cases {
         t.memory_limit_mb(1024).cmd(line).fails(2, &[flag], &["x.json", "s2.json"]);

@@ -21,6 +21,9 @@ use crate::error::{Error, Result};
 use crate::lti::{Domain, Method, Rational, StateSpace, TransferFunction};
 use std::f64::consts::TAU;
 
+/// Largest numerator or denominator degree of a controller or weight expression.
+pub const MAX_DEGREE: usize = 200;
+
 /// A parsed controller: a rational part and a delay.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
@@ -216,7 +219,8 @@ impl Controller {
         Ok(k.round() as usize)
     }
 
-    /// Parse a product of blocks (module doc).
+    /// Parse a product of blocks (module doc); numerator and denominator degrees at most
+    /// [`MAX_DEGREE`].
     ///
     /// # Errors
     /// Invalid syntax, an unknown block, a block with the wrong number of arguments or a
@@ -225,6 +229,16 @@ impl Controller {
         let (mut num, mut den, mut delay) = (vec![1.0], vec![1.0], 0.0);
         for f in factors(expr)? {
             let (n, d, t) = block(f)?;
+            // checked before the product is formed: the cost grows with the degree (a weight
+            // of degree 3 000 took 153 s in hinf)
+            if num.len() + n.len() > MAX_DEGREE + 2 || den.len() + d.len() > MAX_DEGREE + 2 {
+                let e = expr.trim();
+                let shown: String = e.chars().take(60).collect();
+                let more = if e.chars().count() > 60 { "…" } else { "" };
+                return Err(Error::usage(format!(
+                    "controller '{shown}{more}': a degree beyond the limit of {MAX_DEGREE}"
+                )));
+            }
             num = poly_mul(&num, &n);
             den = poly_mul(&den, &d);
             delay += t;

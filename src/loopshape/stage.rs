@@ -125,13 +125,17 @@ pub fn design(req: &DesignRequest, frf: &Frf) -> Result<(Design, Notes)> {
 /// Margin intervals from the FRFs' std.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntervalRequest {
-    /// Samples of each FRF's confidence region.
+    /// Samples of each FRF's confidence region (at most [`MAX_INTERVAL_SAMPLES`]).
     pub samples: usize,
     /// Two-sided level.
     pub level: f64,
     /// Seed of the sampling.
     pub seed: u64,
 }
+
+/// Largest number of confidence-region samples per FRF for margin intervals (each is a full
+/// margin analysis of every line), checked before any work.
+pub const MAX_INTERVAL_SAMPLES: usize = 100_000;
 
 /// Gain tuning by eq. (5.15).
 #[derive(Debug, Clone, PartialEq)]
@@ -267,6 +271,15 @@ pub fn analyse(
     uncertainty: Option<(&uncertainty::Model, &str)>,
     compared: &[Compared],
 ) -> Result<AnalyseReport> {
+    if let Some(iv) = &req.intervals
+        && iv.samples > MAX_INTERVAL_SAMPLES
+    {
+        return Err(Error::usage(format!(
+            "{} samples of each FRF's confidence region are beyond the limit of {MAX_INTERVAL_SAMPLES}",
+            iv.samples
+        ))
+        .with_field("intervals"));
+    }
     let names = &req.frf_names;
     let first = frfs.first().ok_or_else(|| Error::usage("no FRF to analyse"))?;
     for (f, p) in frfs.iter().zip(names).skip(1) {

@@ -20,8 +20,8 @@
 //! H2: `‖G‖₂² = tr(C P Cᵀ)` with `AP + PAᵀ + BBᵀ = 0` (continuous, D = 0) or
 //! `tr(C P Cᵀ + DDᵀ)` with `APAᵀ − P + BBᵀ = 0` (discrete) (Zhou, Doyle & Glover §4.4).
 
-use super::{Domain, StateSpace};
 use super::freqresp::FrequencyEvaluator;
+use super::{Domain, StateSpace};
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::numerics::linalg::sigma_max;

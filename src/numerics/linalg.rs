@@ -162,7 +162,8 @@ pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
         return Err(Error::numerical(format!("{what}: the matrix has a non-finite entry")));
     }
     if m.nrows() < FAER_FROM
-        && let Some(schur) = nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10))
+        && let Some(schur) =
+            nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10))
     {
         return Ok(schur.complex_eigenvalues().iter().copied().collect());
     }
@@ -320,7 +321,10 @@ mod tests {
         // from FAER_FROM on: an orthogonal similarity Q·diag(blocks)·Qᵀ of known 2×2 rotations
         // and scalings (eigenvalues r(cos φ ± j sin φ), determinant Π r²), and its inverse
         for n in [FAER_FROM - 2, FAER_FROM, 2 * FAER_FROM] {
-            let (q, _) = nalgebra::linalg::QR::new(DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0 + if i == j { 0.5 } else { 0.0 })).unpack();
+            let (q, _) = nalgebra::linalg::QR::new(DMatrix::from_fn(n, n, |i, j| {
+                ((i * 7 + j * 13) % 17) as f64 - 8.0 + if i == j { 0.5 } else { 0.0 }
+            }))
+            .unpack();
             let mut d = DMatrix::<f64>::zeros(n, n);
             let mut want = Vec::new();
             let mut log_det = 0.0;

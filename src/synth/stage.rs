@@ -120,7 +120,17 @@ fn diag(w: &Weights, n: usize, what: &str) -> Result<StateSpace> {
 
 /// The plant itself must be stabilisable from its inputs and detectable from its outputs: no
 /// weight can mend an unstable mode the loop cannot reach or see.
+/// Largest plant order `hinf` takes (its Riccati equations are `2n × 2n` with the weights'
+/// states added; 200 states take ~10 s): checked before any work.
+pub const MAX_PLANT_STATES: usize = 1000;
+
 fn check_plant(g: &StateSpace) -> Result<()> {
+    if g.n_states() > MAX_PLANT_STATES {
+        return Err(Error::usage(format!(
+            "a plant of {} states is beyond the limit of {MAX_PLANT_STATES} for H∞ synthesis: reduce it first (model reduction, or a lower fit order)",
+            g.n_states()
+        )));
+    }
     if g.n_states() == 0 {
         return Ok(());
     }

@@ -5,6 +5,7 @@
 use super::controller::{Controller, Evaluation};
 use crate::C64;
 use crate::error::{Error, Result};
+use crate::lti::freqresp::FrequencyEvaluator;
 use crate::lti::{Domain, StateSpace};
 use nalgebra::DMatrix;
 
@@ -19,6 +20,8 @@ pub struct MimoController {
     pub ty: DMatrix<f64>,
     /// A full LTI controller `e → u` (`nu × ny`) that replaces the structure (`loops` empty).
     pub full: Option<StateSpace>,
+    /// The full controller in Hessenberg form (O(n²) per line instead of an LU).
+    evaluator: Option<FrequencyEvaluator>,
 }
 
 impl MimoController {
@@ -29,6 +32,7 @@ impl MimoController {
             loops: Vec::new(),
             tu: DMatrix::zeros(nu, 0),
             ty: DMatrix::zeros(0, ny),
+            evaluator: Some(FrequencyEvaluator::new(&k)),
             full: Some(k),
         }
     }
@@ -52,7 +56,7 @@ impl MimoController {
                 ty.ncols()
             )));
         }
-        Ok(MimoController { loops, tu, ty, full: None })
+        Ok(MimoController { loops, tu, ty, full: None, evaluator: None })
     }
 
     /// `diag(C_i)` at `f_hz`.
@@ -74,9 +78,9 @@ impl MimoController {
     /// # Errors
     /// A loop controller that cannot be evaluated at `f_hz`.
     pub fn at(&self, f_hz: f64) -> Result<DMatrix<C64>> {
-        if let Some(k) = &self.full {
-            return k
-                .eval_at(k.domain.point(f_hz))
+        if let (Some(k), Some(ev)) = (&self.full, &self.evaluator) {
+            return ev
+                .at(k.domain.point(f_hz))
                 .map_err(|e| e.context(format!("the controller at {f_hz} Hz")));
         }
         let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.diagonal_at(f_hz)?));

@@ -282,8 +282,14 @@ pub fn realize(
     if data.iter().any(|g| g.nrows() != q || g.ncols() != p) {
         return Err(Error::data("every response sample must be a q × p matrix of the same size"));
     }
-    if data.iter().any(|g| g.iter().any(|v| !v.is_finite())) {
-        return Err(Error::data("the response has a non-finite value"));
+    if let Some((k, i)) =
+        data.iter().enumerate().find_map(|(k, g)| g.iter().position(|v| !v.is_finite()).map(|i| (k, i)))
+    {
+        return Err(Error::data(format!(
+            "response sample {k}, output {} ← input {}: not a finite number",
+            i % q + 1,
+            i / q + 1
+        )));
     }
     if rows == 0 || cols == 0 {
         return Err(Error::usage("the Hankel matrix needs at least one block row and column"));

@@ -300,12 +300,24 @@ pub fn estimate(
                 None,
             ))
         } else if smax < floor {
+            let below = -20.0 * (smax / mean_power.sqrt()).log10();
             Some((
-                format!(
-                    "line {}: no {what} excitation (|X| = {smax:.3e}, {:.0} dB below the excitation's mean power per bin: a line the signal does not excite?)",
-                    line_names[l],
-                    -20.0 * (smax / mean_power.sqrt()).log10()
-                ),
+                if below.is_finite() {
+                    format!(
+                        "line {}: no {what} excitation (|X| = {smax:.3e}, {below:.0} dB below the excitation's mean power per bin: a line the signal does not excite?)",
+                        line_names[l]
+                    )
+                } else if mean_power.is_finite() {
+                    format!(
+                        "line {}: no {what} excitation at all (|X| = 0: a line the signal does not excite?)",
+                        line_names[l]
+                    )
+                } else {
+                    format!(
+                        "line {}: the {what} power overflows (mean power per bin beyond 1e308)",
+                        line_names[l]
+                    )
+                },
                 None,
             ))
         } else if kappa > opts.max_condition {

@@ -29,6 +29,8 @@ pub struct Design {
     /// A full LTI controller `e → u` (`nu × ny`, negative feedback `u = K(r − y)`); then
     /// `loops` is empty and `T_u`, `T_y` have no columns / rows.
     pub full: Option<StateSpace>,
+    /// Names of the FRFs it is analysed on, for messages (empty: `FRF 1`, `FRF 2`, …).
+    pub frf_names: Vec<String>,
 }
 
 impl Design {
@@ -70,7 +72,7 @@ impl Design {
         if !skew.is_finite() {
             return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
         }
-        Ok(Design { loops, tu, ty, discrete, close, skew, full: None })
+        Ok(Design { loops, tu, ty, discrete, close, skew, full: None, frf_names: Vec::new() })
     }
 
     /// A design of one full LTI controller `e → u` (its own domain: a discrete K is evaluated
@@ -85,7 +87,13 @@ impl Design {
             close: Vec::new(),
             skew,
             full: Some(k),
+            frf_names: Vec::new(),
         }
+    }
+
+    /// How messages name FRF `k` (0-based) of an analysis: its file, or `FRF k+1`.
+    pub fn frf_label(&self, k: usize) -> String {
+        self.frf_names.get(k).cloned().unwrap_or_else(|| format!("FRF {}", k + 1))
     }
 
     /// The controller's sample time, if it runs discrete.

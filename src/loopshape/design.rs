@@ -229,11 +229,11 @@ impl Design {
         let mut gains = Vec::new();
         let mut per = Vec::new();
         for (k, frf) in frfs.iter().enumerate() {
-            self.check(frf).map_err(|e| e.context(format!("FRF {}", k + 1)))?;
+            self.check(frf).map_err(|e| e.context(self.frf_label(k)))?;
             let (f, l) = self.loop_gain(frf, mc, i, &closed)?;
             per.push(
                 margins::margins_with_skew(&f, &l, self.skew)
-                    .map_err(|e| e.context(format!("FRF {} loop {}", k + 1, i + 1)))?,
+                    .map_err(|e| e.context(format!("{} loop {}", self.frf_label(k), i + 1)))?,
             );
             gains.push((f, l));
         }
@@ -274,7 +274,7 @@ impl Design {
                 let ones = vec![C64::new(1.0, 0.0); others.len()];
                 let (mut gains, mut per) = (Vec::new(), Vec::new());
                 for (n, frf) in frfs.iter().enumerate() {
-                    self.check(frf).map_err(|e| e.context(format!("FRF {}", n + 1)))?;
+                    self.check(frf).map_err(|e| e.context(self.frf_label(n)))?;
                     let (ny, nu, _) = frf.shape();
                     let (mut f, mut v) = (Vec::new(), Vec::new());
                     for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
@@ -292,7 +292,7 @@ impl Design {
                     }
                     per.push(
                         margins::margins_with_skew(&f, &v, self.skew)
-                            .map_err(|e| e.context(format!("FRF {} plant input {}", n + 1, i + 1)))?,
+                            .map_err(|e| e.context(format!("{} plant input {}", self.frf_label(n), i + 1)))?,
                     );
                     gains.push((f, v));
                 }

@@ -125,7 +125,7 @@ pub fn design(req: &DesignRequest, frf: &Frf) -> Result<(Design, Notes)> {
 /// Margin intervals from the FRFs' std.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntervalRequest {
-    /// Samples of each FRF's confidence region (at most [`MAX_INTERVAL_SAMPLES`]).
+    /// Samples of each FRF's confidence region (at most 100 000, `MAX_INTERVAL_SAMPLES`).
     pub samples: usize,
     /// Two-sided level.
     pub level: f64,
@@ -281,6 +281,8 @@ pub fn analyse(
         .with_field("intervals"));
     }
     let names = &req.frf_names;
+    // messages name the FRFs by their files
+    let design = &Design { frf_names: names.clone(), ..design.clone() };
     let first = frfs.first().ok_or_else(|| Error::usage("no FRF to analyse"))?;
     for (f, p) in frfs.iter().zip(names).skip(1) {
         if f.inputs != first.inputs || f.outputs != first.outputs {

@@ -109,6 +109,8 @@ fuzz seconds="60":
         TMPDIR=${TMPDIR:-/dev/shm} fuzz/target/$(rustc -vV | sed -n 's/^host: //p')/release/$t target/fuzz-corpus/$t fuzz/corpus/$t \
             -max_total_time={{seconds}} -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 -artifact_prefix=fuzz/artifacts/$t/ || exit 1; \
     done
+    # the extreme-value family (issue 37): 400 seeded cases through every estimator
+    FRFKIT_EXTREME_CASES=400 cargo test --release --test cli extremes::
 
 # Public measurement data against another tool (issue 36): pyuff's measured free-beam
 # accelerances (MIT; not redistributed here: give the data/ directory of a checkout of

@@ -255,9 +255,9 @@ fn off_grid_line_names_the_line_and_nearest_valid_ones() {
     Test::new().cmd("design-signal --fs 1000 --period-s 10 --lines 0.1,0.15 -o s").fails(
         2,
         &[
-            "line 0.15 Hz is not on the frequency grid",
-            "nearest valid lines: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
-            "given by bin: 'bins:1,2'",
+            "line 0.15 Hz is off the grid k·0.1 Hz",
+            "nearest: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
+            "(or give 'bins:1,2')",
         ],
         &["s.json", "s.csv"],
     );
@@ -329,7 +329,7 @@ fn a_failed_run_keeps_the_previous_good_output() {
     let json = good.bytes("s.json");
     let csv = good.bytes("s.csv");
     t.cmd("design-signal --fs 100 --period-s 1 --lines 1:5,0.5 -o s");
-    t.fails(2, &["0.5 Hz is not on the frequency grid"], &[]);
+    t.fails(2, &["0.5 Hz is off the grid"], &[]);
     assert_eq!(std::fs::read(t.path("s.json")).unwrap(), json);
     assert_eq!(std::fs::read(t.path("s.csv")).unwrap(), csv);
 }
@@ -366,8 +366,8 @@ fn direction_matrix_and_sweep_band_problems() {
     t.cmd("design-signal --kind swept-sine --fs 100 --period-s 4 --band 0.7:10 -o s").fails(
         2,
         &[
-            "swept-sine start frequency must be k·f0 with f0 = 2·fs/N = 0.5 Hz",
-            "nearest valid lines: bin 1 = 0.5 Hz, bin 2 = 1 Hz",
+            "swept-sine start 0.7 Hz is not a multiple of f0 = 2·fs/N = 0.5 Hz (fs = 100 Hz, N = 400)",
+            "nearest: 0.5 Hz, 1 Hz",
         ],
         &["s.json"],
     );

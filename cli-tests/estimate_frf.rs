@@ -226,9 +226,9 @@ fn without_signal_json_the_excitation_comes_from_flags() {
     .fails(
         2,
         &[
-            "line 0.15 Hz is not on the frequency grid",
-            "nearest valid lines: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
-            "given by bin: 'bins:1,2'",
+            "line 0.15 Hz is off the grid k·0.1 Hz",
+            "nearest: bin 1 = 0.1 Hz, bin 2 = 0.2 Hz",
+            "(or give 'bins:1,2')",
         ],
         &["e.json"],
     );
@@ -265,7 +265,7 @@ fn nan_row_names_file_line_and_column() {
 fn too_few_periods_and_partial_periods_are_rejected() {
     let mut t = open_loop_setup(1, "");
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y -o e.json")
-        .fails(1, &["exp.csv: 1 period(s) of 500 samples, but 1 transient period(s) are discarded and none remains; with one period per record give --transient-periods 0"], &["e.json"]);
+        .fails(1, &["exp.csv: 1 period(s) of 500 samples and 1 transient period(s) to discard: none remains; with one period, discard none", "(--transient-periods)"], &["e.json"]);
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --transient-periods 0 --noise-estimate periods -o e.json")
         .fails(1, &["exp.csv: 1 period of 500 samples after 0 transient period(s): the spread over periods needs at least 2"], &["e.json"]);
     let mut t = open_loop_setup(2, "");
@@ -949,8 +949,8 @@ fn one_period_transient_removal_needs_non_excited_bins_near_the_lines_and_says_w
             &[
                 "full-exp.csv",
                 "the transient cannot be removed at",
-                "no non-excited bins near them",
-                "two or more periods",
+                "no non-excited bins near them (variance ×",
+                "measure more periods, discard one",
             ],
             &["est.json"],
         );

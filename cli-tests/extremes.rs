@@ -234,3 +234,200 @@ fn frf_values_beyond_the_range_are_named_in_every_stage() {
     assert!(err.lines().all(|l| l.chars().count() < 300), "{err}");
     assert!(!err.contains("internal error"), "{err}");
 }
+
+/// Scale every number of an FRF file that carries the response's units (re, im, std, the
+/// confidence radii) by `f`.
+fn scale_frf(g: &serde_json::Value, f: f64) -> serde_json::Value {
+    fn walk(v: &mut serde_json::Value, f: f64) {
+        match v {
+            serde_json::Value::Array(a) => a.iter_mut().for_each(|x| walk(x, f)),
+            serde_json::Value::Number(n) => *v = serde_json::json!(n.as_f64().unwrap() * f),
+            _ => {}
+        }
+    }
+    let mut g = g.clone();
+    for key in ["re", "im", "std"] {
+        walk(&mut g[key], f);
+    }
+    walk(&mut g["confidence"]["radius"], f);
+    g
+}
+
+/// Every key of `a` equal in `b` (numbers bit for bit), except those under a key in `skip`.
+fn same(a: &serde_json::Value, b: &serde_json::Value, skip: &[&str], at: &str) {
+    match (a, b) {
+        (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+            for (k, v) in x.iter().filter(|(k, _)| !skip.contains(&k.as_str())) {
+                same(v, &y[k], skip, &format!("{at}.{k}"));
+            }
+        }
+        (serde_json::Value::Array(x), serde_json::Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}");
+            for (j, (u, v)) in x.iter().zip(y).enumerate() {
+                same(u, v, skip, &format!("{at}[{j}]"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+/// γ and the proved lower end of the bracket of a `hinf` run (description and stderr).
+fn gamma_of(k: &serde_json::Value, stderr: &str) -> (f64, f64) {
+    let desc = k["description"].as_str().unwrap();
+    let gamma: f64 = desc.split("γ = ").nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    let lower: f64 = stderr.split("γ_opt in (").nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    (gamma, lower)
+}
+
+#[test]
+fn frd_and_model_stages_scale_exactly_over_their_range_or_name_the_value() {
+    // issue 37 item 1 beyond the estimators: an FRF (and its model) scaled by 2^k anywhere in
+    // the FRF range ±1e150 gives the same answers in the response's units: the fit's model
+    // scales by exactly 2^k inside the fit's documented range (1e-50…1e50, else refused naming
+    // the file), the loop of G·2^k with C·2^-k is the same loop bit for bit (KS and SG scale
+    // by 2^∓k), relative uncertainty is unchanged and additive scales by 2^k, and H∞ with the
+    // plant and W_KS scaled alike is the same problem (γ unchanged); one value of
+    // ±10^(−300…300) in the FRF gives a finite answer or a one-line error naming the file.
+    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(12)
+        .div_ceil(2);
+    let mut t = Test::new();
+    t.fixture("second-order/estimated-frf.json", "g.json");
+    t.fixture("second-order/fitted-model.json", "m.json");
+    let g = t.json("g.json");
+    let mut m = t.json("m.json");
+    m.as_object_mut().unwrap().remove("transfer_function");
+    let (big, small_std) = {
+        let (re, im, sd) = (arr(&g, "re"), arr(&g, "im"), arr(&g, "std"));
+        let big = re.iter().zip(&im).map(|(a, b)| a.hypot(*b)).fold(0.0, f64::max);
+        (big, sd.iter().copied().fold(f64::INFINITY, f64::min))
+    };
+    let ws = "tf(0.6666666666666666, 10; 1, 0.001)";
+    let plant = |f: f64| {
+        format!(
+            r#"{{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"],
+             "transfer_function": {{"num": [{:e}], "den": [0.025, 1.0025, 10.1, 1]}}}}"#,
+            200.0 * f
+        )
+    };
+    let lp = |c: f64| format!("1=tf({c:e};1)*pi(0.3)");
+    // the unscaled answers
+    t.cmd("fit g.json --order 2 -o f0.json").success();
+    t.args(&["loopshape", "g.json", "--loop", &lp(0.5), "-o", "l0.json"]).success();
+    for s in ["output-multiplicative", "additive"] {
+        t.cmd(&format!("uncertainty g.json --nominal m.json --structure {s} --order 2 -o u0-{s}.json"))
+            .success();
+    }
+    t.write("p0.json", plant(1.0));
+    let d = t
+        .args(&["hinf", "p0.json", "--ws", ws, "--wks", "1", "--tolerance", "1e-6", "-o", "k0.json"])
+        .success();
+    let (gamma0, lower0) = gamma_of(&d.json("k0.json"), &d.stderr());
+    let (f0, l0) = (t.json("f0.json"), t.json("l0.json"));
+    let mut rng = Rng(0x37_0f_2d_01);
+    for case in 0..cases {
+        let k = rng.below(981) as i32 - 490;
+        let f = 2f64.powi(k);
+        let what = format!("case {case}: scale 2^{k}");
+        t.write("g.json", serde_json::to_string(&scale_frf(&g, f)).unwrap());
+        let mut mk = m.clone();
+        for key in ["c", "d"] {
+            let scaled: Vec<Vec<f64>> = mk["state_space"][key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() * f).collect())
+                .collect();
+            mk["state_space"][key] = serde_json::json!(scaled);
+        }
+        t.write("mk.json", serde_json::to_string(&mk).unwrap());
+        // fit: exact inside its range, refused outside
+        let inside = big * f <= 1e50 && small_std * f >= 1e-50;
+        let d = t.cmd("fit g.json --order 2 -o f.json").run();
+        if inside {
+            assert!(d.out.status.success(), "{what}: {}", d.stderr());
+            let fk = t.json("f.json");
+            let (num0, num) = (arr(&f0["transfer_function"], "num"), arr(&fk["transfer_function"], "num"));
+            assert_eq!(num, num0.iter().map(|x| x * f).collect::<Vec<_>>(), "{what}: numerator");
+            assert_eq!(fk["transfer_function"]["den"], f0["transfer_function"]["den"], "{what}");
+            assert_eq!(fk["fit"]["cost"], f0["fit"]["cost"], "{what}");
+        } else {
+            assert_eq!(d.out.status.code(), Some(1), "{what}: {}", d.stderr());
+            let err = d.stderr();
+            assert!(err.contains("g.json: ") && err.contains("the fit takes"), "{what}: {err}");
+        }
+        // loopshape: the same loop
+        t.args(&["loopshape", "g.json", "--loop", &lp(0.5 / f), "-o", "l.json"]).success();
+        let lk = t.json("l.json");
+        same(&l0["loops"], &lk["loops"], &["controller"], &what);
+        same(&l0["closed_loop"], &lk["closed_loop"], &["ks", "sg"], &what);
+        for (key, s) in [("ks", 1.0 / f), ("sg", f)] {
+            let (a, b) =
+                (&l0["closed_loop"][0]["peaks"][key]["value"], &lk["closed_loop"][0]["peaks"][key]["value"]);
+            assert_eq!(b.as_f64().unwrap(), a.as_f64().unwrap() * s, "{what}: {key}");
+        }
+        // uncertainty: relative unchanged, additive scaled
+        for (s, scale) in [("output-multiplicative", 1.0), ("additive", f)] {
+            t.cmd(&format!("uncertainty g.json --nominal mk.json --structure {s} --order 2 -o u.json"))
+                .success();
+            let (a, b) = (arr(&t.json(&format!("u0-{s}.json")), "radius"), arr(&t.json("u.json"), "radius"));
+            for (x, y) in a.iter().zip(&b) {
+                assert!(
+                    (y - x * scale).abs() <= 1e-12 * x * scale,
+                    "{what}: {s} radius {y} vs {}",
+                    x * scale
+                );
+            }
+        }
+        // hinf: the same problem, γ to the bisection's tolerance, brackets that overlap
+        t.write("p.json", plant(f));
+        let d = t
+            .args(&[
+                "hinf",
+                "p.json",
+                "--ws",
+                ws,
+                "--wks",
+                &format!("{f:e}"),
+                "--tolerance",
+                "1e-6",
+                "-o",
+                "k.json",
+            ])
+            .success();
+        let (gamma, lower) = gamma_of(&d.json("k.json"), &d.stderr());
+        assert!((gamma - gamma0).abs() <= 1e-5 * gamma0, "{what}: γ {gamma} vs {gamma0}");
+        assert!(lower < gamma0 * (1.0 + 1e-6) && lower0 < gamma * (1.0 + 1e-6), "{what}: brackets");
+        // one value anywhere in ±10^(−300…300): a finite answer or a one-line error naming it
+        let mut spiked = g.clone();
+        let (line, part) = (rng.below(23) as usize, if rng.below(2) == 0 { "re" } else { "im" });
+        let v = 10f64.powf(600.0 * rng.uniform() - 300.0) * if rng.below(2) == 0 { 1.0 } else { -1.0 };
+        spiked[part][0][0][line] = serde_json::json!(v);
+        t.write("s.json", serde_json::to_string(&spiked).unwrap());
+        for cmd in [
+            "fit s.json --order 2 -o sf.json".to_string(),
+            format!("loopshape s.json --loop {} -o sl.json", lp(0.5)),
+            "uncertainty s.json --nominal m.json --structure output-multiplicative --order 2 -o su.json"
+                .to_string(),
+        ] {
+            let d = t.cmd(&cmd).run();
+            let what = format!("{what}: {part}[{line}] = {v:e}: {cmd}");
+            if d.out.status.success() {
+                let out = cmd.split("-o ").nth(1).unwrap();
+                // JSON has no NaN or infinity: a file that parses holds finite numbers only
+                let text = std::fs::read_to_string(t.path(out)).unwrap();
+                assert!(serde_json::from_str::<serde_json::Value>(&text).is_ok(), "{what}");
+            } else {
+                let err = d.stderr();
+                assert_eq!(d.out.status.code(), Some(1), "{what}: {err}");
+                assert_eq!(err.trim_end().lines().count(), 1, "{what}: {err}");
+                assert!(err.contains("s.json"), "{what}: {err}");
+                if v.abs() > 1e150 {
+                    assert!(err.contains("beyond the FRF range"), "{what}: {err}");
+                }
+            }
+        }
+    }
+}

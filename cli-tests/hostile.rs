@@ -30,7 +30,7 @@ fn mcap_lengths_beyond_the_file_are_refused_in_bounded_memory() {
         t.write("h.mcap", &bytes);
         t.memory_limit_mb(256)
             .cmd("estimate-frf h.mcap --signal sig.json --inputs a.u --outputs a.y -o x.json")
-            .fails(1, &["h.mcap: truncated or corrupt MCAP", "more than the file can hold"], &[]);
+            .fails(1, &["h.mcap: truncated or corrupt MCAP", "more than the file holds"], &[]);
     }
     assert_eq!(t.bytes("x.json"), b"previous output");
 }

@@ -153,7 +153,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     for (damage, needle) in [
         (Damage::Drop, "1 sample(s) dropped"),
         (Damage::Duplicate, "a duplicated sample"),
-        (Damage::Jitter, "non-uniform timing"),
+        (Damage::Jitter, "uneven step: "),
         (Damage::Protobuf, "channel 'sensors' is not read: message encoding 'protobuf'"),
         (Damage::Offset, "not aligned within 1 % of the sample period"),
     ] {
@@ -166,13 +166,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     t.cmd("estimate-frf stamped.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(
             1,
-            &[
-                "stamped.mcap",
-                "channel 'rig'",
-                "non-uniform timing",
-                "timed by the log time",
-                "(--mcap-time FIELD;",
-            ],
+            &["stamped.mcap", "channel 'rig'", "uneven step: ", "(log time ", "(--mcap-time, "],
             &["x.json"],
         );
     // the stamps give the rate without --fs (the lines and period given without a signal file):
@@ -192,12 +186,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     t.cmd("estimate-frf jitter.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o w.json")
         .fails(
             1,
-            &[
-                "jitter.mcap",
-                "non-uniform timing",
-                "tolerance 0.01",
-                "(--mcap-time FIELD; or --time-tolerance, or --fs-clock with --fs)",
-            ],
+            &["jitter.mcap", "uneven step: ", "(±0.01)", "(--mcap-time, --time-tolerance, --fs-clock)"],
             &["w.json"],
         );
     for extra in ["--time-tolerance 0.2", "--fs-clock --fs 50"] {
@@ -213,12 +202,7 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
     // a column of the skipped camera channel is named as such
     t.cmd("estimate-frf extra.mcap --signal sig.json --inputs rig.u --outputs camera.y -o x.json").fails(
         1,
-        &[
-            "extra.mcap",
-            "no column 'camera.y'",
-            "status.temp",
-            "channel 'camera' is not read: message encoding 'protobuf'",
-        ],
+        &["extra.mcap", "no column 'camera.y'", "channel 'camera' is not read: message encoding 'protobuf'"],
         &["x.json"],
     );
     // the 10x slower status channel is checked when it is read with the others
@@ -231,18 +215,12 @@ fn mcap_gives_the_same_frf_as_the_csv_and_refuses_damaged_logs() {
         .cmd("estimate-frf cut.mcap --signal sig.json --inputs rig.u --outputs sensors.y.value -o x.json")
         .fails(
             1,
-            &[
-                "cut.mcap",
-                "truncated or corrupt MCAP after",
-                "good message(s) (last: log time",
-                "last complete record ends at byte",
-            ],
+            &["cut.mcap", "good message(s), the last at log time", "truncated or corrupt MCAP after byte "],
             &["x.json"],
         )
         .stderr();
     // the reported offset is a record boundary before the cut
-    let offset: usize =
-        err.split("ends at byte ").nth(1).unwrap().split(')').next().unwrap().parse().unwrap();
+    let offset: usize = err.split("after byte ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
     assert!(offset > 8 && offset <= cut, "offset {offset} of a file cut at {cut}");
     // one changed digit of a sample (in a kept period) in an uncompressed chunk: refused by its CRC, naming the
     // chunk's offset and channels; read as it is only when asked (the FRF then differs)

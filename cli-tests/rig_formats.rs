@@ -284,7 +284,7 @@ fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_
     run(
         &mut t,
         "undefined.mcap",
-        &["channel 'rig' is not read", "uses the type 'std_msgs/Header'", "does not define it"],
+        &["channel 'rig' is not read", "has the type 'std_msgs/Header', which the schema does not define"],
     );
     // an IDL schema, a wstring, a recursive type, a definition that does not parse
     write_log(&t.path("idl.mcap"), "cdr", ("rig_msgs/msg/Plant", "ros2idl", b"module rig_msgs {};"), &good);
@@ -322,7 +322,7 @@ fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_
     let line = "estimate-frf len.mcap --signal sig.json --inputs rig.v.0 --outputs rig.v.1 -o x.json";
     t.cmd(line).fails(
         1,
-        &["len.mcap", "channel 'rig', message 8", "3 elements, the first message had 2"],
+        &["len.mcap", "channel 'rig', message 8", "numeric array 1 has 3 elements, 2 in the first message"],
         &["x.json"],
     );
     long[7] = sequence(&[1.0, 2.0]);
@@ -356,7 +356,7 @@ fn ros2_and_protobuf_channels_it_cannot_read_are_refused_in_one_line_naming_the_
         "missing.mcap",
         &[
             "channel 'rig' is not read",
-            "does not define the message 'frfkit.test.Plant'",
+            "defines no message 'frfkit.test.Plant', only ",
             "frfkit.test.PlantSample",
         ],
     );
@@ -738,7 +738,7 @@ fn recorder_jitter_in_time_stamps_is_read_within_the_tolerance_and_the_errors_na
         let line = format!("estimate-frf {file} --signal sig.json --inputs u --outputs y -o x.json");
         t.cmd(&line).fails(
             1,
-            &[file, place, "sampling is not uniform", "(--time-tolerance, or --fs-clock with --fs)"],
+            &[file, place, "sampling is not uniform", "(--time-tolerance, --fs-clock)"],
             &["x.json"],
         );
         assert_eq!(exact, est(&mut t, file, "--time-tolerance 0.2"), "{file}");
@@ -785,7 +785,7 @@ fn matlab_layouts_as_rigs_write_them_and_text_files_by_any_name() {
         &[
             "rows.mat: no column 'uy3'",
             "'uy3' is not a signal: a 3-dimensional array (2000 × 1 × 2)",
-            "reshape it to N × k",
+            "reshape it to a vector or an N × k matrix",
         ],
         &["x.json"],
     );

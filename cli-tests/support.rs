@@ -124,6 +124,11 @@ impl Test {
             .spawn()
             .expect("binary runs");
         let out = wait_bounded(child, &self.args);
+        // every error line of every run, expected or not, passes the message audit
+        for line in String::from_utf8_lossy(&out.stderr).lines().filter(|l| l.starts_with("frfkit: error: "))
+        {
+            audit_message(line);
+        }
         self.args.clear();
         Done { out, dir: self.tmp.path().to_path_buf(), _tmp: Rc::clone(&self.tmp) }
     }
@@ -146,6 +151,7 @@ impl Test {
         assert_eq!(d.out.status.code(), Some(code), "exit code; stderr:\n{err}");
         assert_eq!(err.trim_end().lines().count(), 1, "one-line error expected:\n{err}");
         assert!(err.starts_with("frfkit: error: "), "{err}");
+        audit_message(err.trim_end());
         for n in needles {
             assert!(err.contains(n), "stderr lacks {n:?}:\n{err}");
         }
@@ -155,6 +161,34 @@ impl Test {
         assert_eq!(before, listing(self.tmp.path()), "a failed run changed the directory");
         d
     }
+}
+
+/// Issue 37 item 7, checked on every expected failure: an error line stays under 200
+/// characters and prints numbers in shortest round-trip or exponent form: no number with more
+/// than 17 significant digits and a fraction or trailing zeros (fixed notation of 1e40), none
+/// with ten or more zeros after the point (fixed notation of 1e-300). Integers up to u64 pass.
+#[track_caller]
+pub fn audit_message(line: &str) {
+    let n = line.chars().count();
+    let bad_number =
+        line.split(|c: char| !(c.is_ascii_digit() || c == '.')).map(|t| t.trim_matches('.')).find(|t| {
+            let significant = t.replace('.', "");
+            let significant = significant.trim_start_matches('0');
+            let fixed_small = t.contains(".0000000000");
+            let fixed_large = significant.len() > 17
+                && (t.contains('.') || significant.len() > 20 || significant.ends_with("000"));
+            fixed_small || fixed_large
+        });
+    if let Ok(log) = std::env::var("FRFKIT_AUDIT_LOG") {
+        if n >= 200 || bad_number.is_some() {
+            use std::io::Write;
+            let mut f = fs::OpenOptions::new().create(true).append(true).open(log).unwrap();
+            writeln!(f, "{n}\t{line}").unwrap();
+        }
+        return;
+    }
+    assert!(n < 200, "error line of {n} characters:\n{line}");
+    assert!(bad_number.is_none(), "{bad_number:?} in fixed notation:\n{line}");
 }
 
 /// The output of `child`, killed (and the test failed) after [`HANG`].

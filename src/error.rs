@@ -132,6 +132,16 @@ pub fn show_number(x: f64) -> String {
     }
 }
 
+/// A number for a message to 13 significant digits, trailing zeros removed (so `0.1 + 0.2`
+/// shows as `0.3`), in [`show_number`]'s form; files always carry the exact value.
+pub fn show_short(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let v: f64 = format!("{x:.12e}").parse().unwrap_or(x);
+    show_number(v)
+}
+
 /// A measured number for a message to `digits` decimals, in exponent notation (`digits`
 /// significant) outside 1e-3 ≤ |x| < 1e6, so a ratio of 3e53 does not print 54 digits.
 pub fn show_rounded(x: f64, digits: usize) -> String {

@@ -141,14 +141,14 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     bar.finish_and_clear();
     let mut first_error = None;
     let mut failed = 0;
-    for ((file, job), args) in a.files.iter().zip(results).zip(&jobs) {
+    for (file, job) in a.files.iter().zip(results) {
         for m in job.messages {
             ctx.say(format!("{}: {m}", file.display()));
         }
         ctx.add_outputs(job.outputs);
         if let Err(e) = job.result {
             failed += 1;
-            first_error.get_or_insert((e, args.join(" ")));
+            first_error.get_or_insert(e);
         }
     }
     match first_error {
@@ -157,9 +157,7 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
             Ok(())
         }
         // like every failed run: one error line (the jobs that succeeded have written their files)
-        Some((e, line)) => Err(e.context(format!(
-            "batch: {failed} of {} job(s) failed, the others wrote their outputs; the first: '{line}'",
-            a.files.len()
-        ))),
+        // the job is named by its error (which names its file); the others wrote their outputs
+        Some(e) => Err(e.context(format!("batch: {failed} of {} job(s) failed; the first", a.files.len()))),
     }
 }

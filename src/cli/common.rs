@@ -340,7 +340,7 @@ pub fn commit(ctx: &Context, set: OutputSet) -> CliResult<Vec<PathBuf>> {
     if ctx.strict && count > 0 {
         drop(set); // nothing is written
         return Err(Failure::Strict(format!(
-            "--strict: {count} warning(s), nothing written; the first: {}",
+            "--strict: {count} warning(s), nothing written: {}",
             first.unwrap_or_default()
         )));
     }

@@ -302,20 +302,17 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
     let flag = cmd
         .get_arguments()
         .chain(root.get_arguments())
-        .find(|arg| arg.get_id() == field)
+        // a request field, or the flag holding its raw value (`transient_periods_arg`)
+        .find(|arg| arg.get_id() == field || arg.get_id().as_str().strip_suffix("_arg") == Some(field))
         .and_then(|arg| arg.get_long());
     match flag {
         // the two options that help with time stamps that are not uniform
         Some("time-tolerance") => Failure::Lib(
-            Error::new(e.kind(), format!("{e} (--time-tolerance, or --fs-clock with --fs)"))
-                .with_field(field),
+            Error::new(e.kind(), format!("{e} (--time-tolerance, --fs-clock)")).with_field(field),
         ),
-        Some("mcap-time") if e.message().contains("timed by the log time") => Failure::Lib(
-            Error::new(
-                e.kind(),
-                format!("{e} (--mcap-time FIELD; or --time-tolerance, or --fs-clock with --fs)"),
-            )
-            .with_field(field),
+        Some("mcap-time") if e.message().contains("(log time ") => Failure::Lib(
+            Error::new(e.kind(), format!("{e} (--mcap-time, --time-tolerance, --fs-clock)"))
+                .with_field(field),
         ),
         Some(long) => Failure::Lib(Error::new(e.kind(), format!("{e} (--{long})")).with_field(field)),
         None => f,

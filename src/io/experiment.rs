@@ -113,14 +113,20 @@ pub trait ExperimentSource {
     }
 }
 
-/// The error for a column `name` that `path` lacks, listing the columns it has (and `note`).
+/// The error for a column `name` that `path` lacks, listing the columns it has, or `note`.
+/// With a note (the name is in the file, but not as a signal) the list is left out: the note
+/// says what the name is.
 pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -> Error {
-    Error::data(format!(
-        "{}: no column '{}' (columns: {}){note}",
-        path.display(),
-        super::names::clip(name),
-        super::names::clip_list(names)
-    ))
+    if note.is_empty() {
+        Error::data(format!(
+            "{}: no column '{}' (columns: {})",
+            path.display(),
+            super::names::clip(name),
+            super::names::clip_list(names)
+        ))
+    } else {
+        Error::data(format!("{}: no column '{}'{note}", path.display(), super::names::clip(name)))
+    }
 }
 
 /// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
@@ -256,11 +262,9 @@ impl Clock {
                 if (t - expect).abs() > allowed {
                     return Err(ClockFault {
                         why: format!(
-                            "sampling is not uniform (t = {t} s, expected {expect} s for a uniform interval of {} s: {:.3e} of a step off, jitter of {} accepted; \
-                             accept more jitter, or take the given sample rate as the clock)",
-                            self.dt,
-                            (t - expect).abs() / self.dt,
-                            tol
+                            "sampling is not uniform: t = {} s is {} of a step off the uniform clock (±{tol})",
+                            crate::error::show_number(t),
+                            crate::error::show_rounded((t - expect).abs() / self.dt, 3),
                         ),
                         field: Some("time_tolerance"),
                     });

@@ -15,10 +15,10 @@ use serde_json::Value;
 /// A value that cannot be serialized, or a non-finite number.
 pub fn to_pretty_string<T: Serialize>(value: &T) -> Result<String> {
     let v = serde_json::to_value(value).map_err(|e| Error::numerical(format!("cannot serialize: {e}")))?;
-    if has_null(&v) {
-        return Err(Error::numerical(
-            "refusing to write a non-finite number (NaN or infinity, an overflow in the computation) to JSON",
-        ));
+    if let Some(at) = first_null(&v) {
+        return Err(Error::numerical(format!(
+            "refusing to write a non-finite number (NaN or infinity: an overflow in the computation) as '{at}'"
+        )));
     }
     let mut out = String::new();
     write_value(&mut out, &v, 0);
@@ -26,12 +26,21 @@ pub fn to_pretty_string<T: Serialize>(value: &T) -> Result<String> {
     Ok(out)
 }
 
-fn has_null(v: &Value) -> bool {
+/// `head` then `rest` as a path: `a` + `b` = `a.b`, `a` + `[0]` = `a[0]`.
+fn join(head: &str, rest: &str) -> String {
+    if rest.is_empty() || rest.starts_with('[') { format!("{head}{rest}") } else { format!("{head}.{rest}") }
+}
+
+/// Where the first `null` (a non-finite number serde_json turned into one) is:
+/// `closed_loop[0].peaks.ks.value`.
+fn first_null(v: &Value) -> Option<String> {
     match v {
-        Value::Null => true,
-        Value::Array(a) => a.iter().any(has_null),
-        Value::Object(o) => o.values().any(has_null),
-        _ => false,
+        Value::Null => Some(String::new()),
+        Value::Array(a) => {
+            a.iter().enumerate().find_map(|(k, x)| first_null(x).map(|p| join(&format!("[{k}]"), &p)))
+        }
+        Value::Object(o) => o.iter().find_map(|(k, x)| first_null(x).map(|p| join(k, &p))),
+        _ => None,
     }
 }
 

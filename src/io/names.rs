@@ -50,16 +50,27 @@ pub fn clip(text: &str) -> String {
     }
 }
 
-/// A list of names for an error line: all of them when there are few, else the first 16 and
-/// how many more (each name clipped).
+/// A list of names for an error line: all of them when they are short, else those that fit
+/// in [`LISTED_CHARS`] characters and how many more (each name clipped; the first always shown).
 pub fn clip_list(names: &[String]) -> String {
-    const SHOWN: usize = 16;
-    let head: Vec<String> = names.iter().take(SHOWN).map(|n| clip(n)).collect();
-    match names.len().saturating_sub(SHOWN) {
+    let mut head: Vec<String> = Vec::new();
+    let mut used = 0;
+    for n in names {
+        let c = clip(n);
+        used += c.chars().count() + 2;
+        if !head.is_empty() && used > LISTED_CHARS {
+            break;
+        }
+        head.push(c);
+    }
+    match names.len() - head.len() {
         0 => head.join(", "),
         more => format!("{}, … ({more} more)", head.join(", ")),
     }
 }
+
+/// The most characters a list of names takes in an error line.
+pub const LISTED_CHARS: usize = 80;
 
 #[cfg(test)]
 mod tests {

@@ -214,7 +214,7 @@ impl Rational {
     /// `R(jω)`.
     pub fn eval(&self, w: f64) -> C64 {
         let s = C64::new(0.0, w / self.w0);
-        horner(&self.num, s) / horner(&self.den, s)
+        crate::numerics::complex::div(horner(&self.num, s), horner(&self.den, s))
     }
 }
 
@@ -265,7 +265,7 @@ impl Sub {
         let mut phase: Vec<f64> = Vec::with_capacity(SUBPOINTS + 1);
         phase.push(lines.phase[k]);
         for j in 1..SUBPOINTS {
-            phase.push(phase[j - 1] + (l[j] / l[j - 1]).arg());
+            phase.push(phase[j - 1] + crate::numerics::complex::arg_ratio(l[j], l[j - 1]));
         }
         // the ends are the lines themselves, so neighbouring intervals agree there
         phase.push(lines.phase[k + 1]);
@@ -275,7 +275,7 @@ impl Sub {
     /// The interpolant at `x = ln f` inside sub-interval `j`, with its continued phase.
     fn at(&self, j: usize, x: f64) -> (C64, f64) {
         let v = self.local.eval(x.exp());
-        (v, self.phase[j] + (v / self.l[j]).arg())
+        (v, self.phase[j] + crate::numerics::complex::arg_ratio(v, self.l[j]))
     }
 
     /// Roots of `g(value, phase) − target` over the sub-points: `(x, L, phase)` at each. A

@@ -176,7 +176,7 @@ pub struct DiskMargin {
 
 /// `|S + (σ − 1)/2|` of loop gain `l`: the disk margin's peak function.
 fn disk_fn(l: C64, sigma: f64) -> f64 {
-    (1.0 / (1.0 + l) + (sigma - 1.0) / 2.0).norm()
+    (crate::numerics::complex::div(C64::new(1.0, 0.0), 1.0 + l) + (sigma - 1.0) / 2.0).norm()
 }
 
 /// The disk margin of skew `sigma` from `L` at the lines (no interpolation; [`margins`] refines it).
@@ -259,7 +259,7 @@ fn s_mag(l: C64) -> f64 {
 
 /// `|T| = |L/(1 + L)|`.
 fn t_mag(l: C64) -> f64 {
-    (l / (1.0 + l)).norm()
+    crate::numerics::complex::div(l, 1.0 + l).norm()
 }
 
 /// Most crossings with a grid-error warning each; more are one band warning.
@@ -398,7 +398,10 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
             let apart = p.l.iter().zip(&a.l).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
             if apart <= AGREEMENT * scale { (p, a) } else { (Sub::new(&lines, k, Order::Quadratic), p) }
         };
-        let turn = (prim.phase[SUBPOINTS - 1] + (prim.l[SUBPOINTS] / prim.l[SUBPOINTS - 1]).arg() - pb).abs();
+        let turn = (prim.phase[SUBPOINTS - 1]
+            + crate::numerics::complex::arg_ratio(prim.l[SUBPOINTS], prim.l[SUBPOINTS - 1])
+            - pb)
+            .abs();
         if turn > std::f64::consts::FRAC_PI_2 {
             warnings.push(format!(
                 "between {} Hz and {} Hz the interpolated phase turns {:.0}° otherwise than the lines: the grid is too coarse there",

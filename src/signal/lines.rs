@@ -46,22 +46,20 @@ impl Grid {
                 [lo, lo + 1].into_iter().filter(|&k| k >= 1 && k <= self.max_harmonic()).collect();
             // every value printed in its shortest round-trip form, so that two different values
             // never print alike
-            let near: Vec<String> =
-                valid.iter().map(|&k| format!("bin {k} = {} Hz", self.freq_hz(k))).collect();
+            let near: Vec<String> = valid
+                .iter()
+                .map(|&k| format!("bin {k} = {} Hz", crate::error::show_number(self.freq_hz(k))))
+                .collect();
             let near = if near.is_empty() { "none".to_string() } else { near.join(", ") };
             let bins: Vec<String> = valid.iter().map(|k| k.to_string()).collect();
             let at = format!("{x:.6}").trim_end_matches('0').trim_end_matches('.').to_string();
             return Err(Error::usage(format!(
-                "line {f_hz} Hz is not on the frequency grid k·fs/N = k·{} Hz (fs = {} Hz, N = {}): it falls at \
-                 bin {at}; nearest valid lines: {near}{}",
-                self.resolution_hz(),
-                self.fs_hz,
+                "line {} Hz is off the grid k·{} Hz (fs = {} Hz, N = {}): it falls at bin {at}; nearest: {near}{}",
+                crate::error::show_number(f_hz),
+                show(self.resolution_hz()),
+                show(self.fs_hz),
                 self.samples_per_period,
-                if bins.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (lines can also be given by bin: 'bins:{}')", bins.join(","))
-                }
+                if bins.is_empty() { String::new() } else { format!(" (or give 'bins:{}')", bins.join(",")) }
             )));
         }
         let k = k as usize;
@@ -91,15 +89,10 @@ impl Grid {
     }
 }
 
-/// Display a frequency compactly (12 significant digits, trailing zeros removed) so that
+/// Display a frequency compactly (13 significant digits, trailing zeros removed) so that
 /// `0.1 + 0.2` shows as `0.3` in messages; files always carry the exact value.
 pub fn show(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    let s = format!("{:.12e}", x);
-    let v: f64 = s.parse().unwrap_or(x);
-    crate::error::show_number(v)
+    crate::error::show_short(x)
 }
 
 /// Parse a MATLAB-like list of numbers: comma-separated items, each a number `a`, a range

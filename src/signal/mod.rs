@@ -448,11 +448,19 @@ fn broadband_waveform(exc: &Excitation, grid: &Grid, seed: u64) -> Result<(Vec<f
             let half = Grid { fs_hz: grid.fs_hz, samples_per_period: n / 2 };
             let k_of = |f: f64, what: &str| {
                 half.harmonic(f).map_err(|e| {
-                    Error::usage(format!(
-                        "swept-sine {what} frequency must be k·f0 with f0 = 2·fs/N = {} Hz: {}",
-                        show(half.resolution_hz()),
-                        e.message()
-                    ))
+                    let x = f / half.resolution_hz();
+                    if f.is_finite() && x >= 1.0 && 2.0 * x.ceil() < half.samples_per_period as f64 {
+                        Error::usage(format!(
+                            "swept-sine {what} {} Hz is not a multiple of f0 = 2·fs/N = {} Hz (fs = {} Hz, N = {n}); nearest: {} Hz, {} Hz",
+                            crate::error::show_number(f),
+                            show(half.resolution_hz()),
+                            show(grid.fs_hz),
+                            show(half.freq_hz(x.floor() as usize)),
+                            show(half.freq_hz(x.ceil() as usize)),
+                        ))
+                    } else {
+                        Error::usage(format!("swept-sine {what}: {}", e.message()))
+                    }
                 })
             };
             let k1 = k_of(f_start_hz, "start")?;

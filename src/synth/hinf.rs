@@ -153,13 +153,20 @@ pub(crate) fn unstabilisable(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<bool>
     Ok(false)
 }
 
-fn normalise(p: &StateSpace, n_meas: usize, n_con: usize) -> Result<Normalised> {
+/// Controls and measurements that leave a performance channel each way.
+fn check_channels(p: &StateSpace, n_meas: usize, n_con: usize) -> Result<()> {
     let (np, nm) = (p.n_outputs(), p.n_inputs());
     if n_meas == 0 || n_con == 0 || n_meas >= np || n_con >= nm {
         return Err(Error::usage(format!(
             "H∞: the plant has {nm} inputs and {np} outputs; {n_con} control(s) and {n_meas} measurement(s) leave no performance channel"
         )));
     }
+    Ok(())
+}
+
+fn normalise(p: &StateSpace, n_meas: usize, n_con: usize) -> Result<Normalised> {
+    check_channels(p, n_meas, n_con)?;
+    let (np, nm) = (p.n_outputs(), p.n_inputs());
     let (p1, p2, m1, m2) = (np - n_meas, n_meas, nm - n_con, n_con);
     let n = p.n_states();
     let crate::lti::Blocks { b1, b2, c1, c2, d11, d12, d21, d22 } = p.blocks(p2, m2);
@@ -295,15 +302,28 @@ fn psd(x: &DMatrix<f64>, scale: f64) -> bool {
     e.iter().all(|&v| v >= -1e-9 * big.max(scale).max(1e-300))
 }
 
+/// Why a γ gave no controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Miss {
+    /// The existence conditions fail: γ < γ_opt, proved.
+    Infeasible,
+    /// A numerical step failed: not proved either way.
+    Undetermined,
+}
+
 /// The central controller at γ for the normalised plant (D12 = [0; I], D21 = [0 I], D22 = 0),
-/// or `None` when γ is infeasible.
-fn central(s: &Normalised, gamma: f64, domain: Domain) -> Option<Central> {
+/// or why not: [`Miss::Infeasible`] when the conditions of ZDG Theorem 17.1 fail (γ at or below
+/// the D11 floor, X∞ or Y∞ not positive semidefinite, ρ(X∞Y∞) ≥ γ²), [`Miss::Undetermined`]
+/// when a step is numerically undecided (a Riccati solve that fails or is ill-determined next
+/// to γ_opt, a singular matrix): that γ is not proved infeasible.
+fn central(s: &Normalised, gamma: f64, domain: Domain) -> std::result::Result<Central, Miss> {
+    use Miss::{Infeasible, Undetermined};
     let (p1, m1) = s.d11.shape();
     let (m2, p2) = (s.b2.ncols(), s.c2.nrows());
     let n = s.a.nrows();
     let g2 = gamma * gamma;
     if gamma <= d11_floor(s) * (1.0 + 1e-12) {
-        return None;
+        return Err(Infeasible);
     }
     let d12 = {
         let mut m = zeros(p1, m2);
@@ -335,8 +355,8 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> Option<Central> {
     for i in 0..p1 {
         rt[(i, i)] -= g2;
     }
-    let ri = r.clone().try_inverse()?;
-    let rti = rt.clone().try_inverse()?;
+    let ri = r.clone().try_inverse().ok_or(Undetermined)?;
+    let rti = rt.clone().try_inverse().ok_or(Undetermined)?;
     let (x, cx, y, cy) = if n == 0 {
         (zeros(0, 0), 1.0, zeros(0, 0), 1.0)
     } else {
@@ -348,7 +368,7 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> Option<Central> {
         h.view_mut((n, 0), (n, n))
             .copy_from(&(-(s.c1.transpose() * (eye(p1) - &d1d * &ri * d1d.transpose()) * &s.c1)));
         h.view_mut((n, n), (n, n)).copy_from(&(-ax.transpose()));
-        let xs = ric(&h, "H∞ X").ok()?;
+        let xs = ric(&h, "H∞ X").map_err(|_| Undetermined)?;
         let ay = s.a.transpose() - c.transpose() * &rti * &dd1 * s.b1.transpose();
         let mut j = zeros(2 * n, 2 * n);
         j.view_mut((0, 0), (n, n)).copy_from(&ay);
@@ -356,22 +376,26 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> Option<Central> {
         j.view_mut((n, 0), (n, n))
             .copy_from(&(-(&s.b1 * (eye(m1) - dd1.transpose() * &rti * &dd1) * s.b1.transpose())));
         j.view_mut((n, n), (n, n)).copy_from(&(-ay.transpose()));
-        let ys = ric(&j, "H∞ Y").ok()?;
+        let ys = ric(&j, "H∞ Y").map_err(|_| Undetermined)?;
         (xs.x, xs.condition, ys.x, ys.condition)
     };
     let a_norm = s.a.norm().max(1e-300);
     if n > 0 && (!psd(&x, s.c1.norm_squared() / a_norm) || !psd(&y, s.b1.norm_squared() / a_norm)) {
-        return None;
+        return Err(Infeasible);
     }
     let coupling = if n == 0 {
         0.0
     } else {
         let xy = &x * &y;
-        crate::numerics::linalg::eigenvalues(&xy, "ρ(XY)").ok()?.iter().map(|e| e.norm()).fold(0.0, f64::max)
+        crate::numerics::linalg::eigenvalues(&xy, "ρ(XY)")
+            .map_err(|_| Undetermined)?
+            .iter()
+            .map(|e| e.norm())
+            .fold(0.0, f64::max)
             / g2
     };
     if coupling >= 1.0 - 1e-12 {
-        return None;
+        return Err(Infeasible);
     }
     // F = −R⁻¹[D1•ᵀC1 + BᵀX],  L = −[B1 D•1ᵀ + Y Cᵀ] R̃⁻¹
     let f = -(&ri * (d1d.transpose() * &s.c1 + b.transpose() * &x));
@@ -386,22 +410,22 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> Option<Central> {
     let d1121 = s.d11.view((q1, 0), (m2, q2)).into_owned();
     let d1122 = s.d11.view((q1, q2), (m2, p2)).into_owned();
     let inv_or_id = |m: DMatrix<f64>| if m.is_empty() { Some(m) } else { m.try_inverse() };
-    let w1 = inv_or_id(eye(q1) * g2 - &d1111 * d1111.transpose())?; // (γ²I − D1111 D1111ᵀ)⁻¹
-    let w2 = inv_or_id(eye(q2) * g2 - d1111.transpose() * &d1111)?; // (γ²I − D1111ᵀ D1111)⁻¹
+    let w1 = inv_or_id(eye(q1) * g2 - &d1111 * d1111.transpose()).ok_or(Undetermined)?; // (γ²I − D1111 D1111ᵀ)⁻¹
+    let w2 = inv_or_id(eye(q2) * g2 - d1111.transpose() * &d1111).ok_or(Undetermined)?; // (γ²I − D1111ᵀ D1111)⁻¹
     let dh11 = -(&d1121 * d1111.transpose() * &w1 * &d1112) - &d1122;
-    let dh12 = (eye(m2) - &d1121 * &w2 * d1121.transpose()).cholesky()?.l();
-    let dh21 = (eye(p2) - d1112.transpose() * &w1 * &d1112).cholesky()?.l().transpose();
-    let z = if n == 0 { zeros(0, 0) } else { (eye(n) - &y * &x / g2).try_inverse()? };
+    let dh12 = (eye(m2) - &d1121 * &w2 * d1121.transpose()).cholesky().ok_or(Undetermined)?.l();
+    let dh21 = (eye(p2) - d1112.transpose() * &w1 * &d1112).cholesky().ok_or(Undetermined)?.l().transpose();
+    let z = if n == 0 { zeros(0, 0) } else { (eye(n) - &y * &x / g2).try_inverse().ok_or(Undetermined)? };
     let bh2 = &z * (&s.b2 + &l12) * &dh12;
     let ch2 = -(&dh21 * (&s.c2 + &f12));
-    let dh12i = dh12.clone().try_inverse()?;
-    let dh21i = dh21.clone().try_inverse()?;
+    let dh12i = dh12.clone().try_inverse().ok_or(Undetermined)?;
+    let dh21i = dh21.clone().try_inverse().ok_or(Undetermined)?;
     let bh1 = -(&z * &l2) + &bh2 * &dh12i * &dh11;
     let ch1 = &f2 + &dh11 * &dh21i * &ch2;
     let ah = &s.a + &b * &f + &bh1 * &dh21i * &ch2;
-    let k =
-        StateSpace::new(ah, bh1, ch1, dh11, domain, default_names("y", p2), default_names("u", m2)).ok()?;
-    Some(Central { k, cond: (cx, cy), coupling })
+    let k = StateSpace::new(ah, bh1, ch1, dh11, domain, default_names("y", p2), default_names("u", m2))
+        .map_err(|_| Undetermined)?;
+    Ok(Central { k, cond: (cx, cy), coupling })
 }
 
 /// Undo the normalisation: `K = R_u K̃ R_y`, then remove D22: `K = K₀(I + D22 K₀)⁻¹`.
@@ -427,17 +451,156 @@ fn denormalise(s: &Normalised, k: &StateSpace) -> Result<StateSpace> {
     )
 }
 
-/// The central controller at a given γ, or `None` if γ is not feasible (no stabilising,
-/// positive semidefinite X∞ / Y∞ with ρ(X∞Y∞) < γ², or a closed loop that is unstable or
-/// misses γ by more than 1e-6 relative), with the closed loop's H∞ norm.
-fn attempt(p: &StateSpace, s: &Normalised, gamma: f64) -> Option<(StateSpace, f64, Central)> {
+/// The central controller at a given γ with the closed loop's H∞ norm, or why not ([`Miss`]:
+/// infeasible as [`central`] proves it; undetermined for a failed numerical step, or a closed
+/// loop that is unstable or misses γ by more than 1e-6 relative).
+fn attempt(
+    p: &StateSpace,
+    s: &Normalised,
+    gamma: f64,
+) -> std::result::Result<(StateSpace, f64, Central), Miss> {
     let c = central(s, gamma, p.domain)?;
-    let k = denormalise(s, &c.k).ok()?;
-    let cl = p.lft(&k).ok()?;
-    let achieved = crate::lti::norms::hinf_norm(&cl).ok()?.value;
-    // a controller whose closed loop misses γ (numerical trouble next to γ_opt) counts as
-    // infeasible
-    (achieved <= gamma * (1.0 + 1e-6)).then_some((k, achieved, c))
+    let k = denormalise(s, &c.k).map_err(|_| Miss::Undetermined)?;
+    let cl = p.lft(&k).map_err(|_| Miss::Undetermined)?;
+    let achieved = crate::lti::norms::hinf_norm(&cl).map_err(|_| Miss::Undetermined)?.value;
+    // a controller whose closed loop misses γ (numerical trouble next to γ_opt) is no proof
+    if achieved <= gamma * (1.0 + 1e-6) { Ok((k, achieved, c)) } else { Err(Miss::Undetermined) }
+}
+
+/// Powers of two that balance the generalised plant without changing the problem: a state
+/// similarity `x = T x̃`, controls `u = D_u ũ` and measurements `ỹ = D_y y` (the closed loop
+/// `F_l(P, K)` from w to z is the same for `K = D_u K̃ D_y`; w and z keep their units, so γ
+/// does not move). Osborne's iteration (Osborne 1960; Parlett & Reinsch 1969, as in LAPACK's
+/// `gebal` and SLICOT's TB01ID for `[A B; C 0]`) on the states, each control's column of
+/// `D₁₂` and each measurement's row of `D₂₁` brought to norm ~1 (the loop shifting's
+/// normalisation, done here in powers of two): a state is scaled while its row and column
+/// norms differ by more than 4, a control or measurement while its norm lies outside ½…2, at
+/// most [`MAX_BALANCE_SWEEPS`] sweeps. Powers of two make every scaling exact; a plant already
+/// balanced is used bit for bit as it is. Without it, a plant gain of 2¹⁰⁰ (weights scaled
+/// alike, the same problem) was "not stabilisable", 2⁻¹⁰⁰ had "no stabilising controller".
+#[derive(Debug, Clone)]
+struct Balance {
+    t: Vec<f64>,
+    du: Vec<f64>,
+    dy: Vec<f64>,
+}
+
+/// Most sweeps of the balancing iteration.
+const MAX_BALANCE_SWEEPS: usize = 100;
+
+/// The power of two nearest to `x` (> 0, finite), as a factor.
+fn pow2(x: f64) -> f64 {
+    2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
+}
+
+impl Balance {
+    fn of(p: &StateSpace, n_meas: usize, n_con: usize) -> Balance {
+        let (n, np, nm) = (p.n_states(), p.n_outputs(), p.n_inputs());
+        let (p1, m1) = (np - n_meas, nm - n_con);
+        let mut b = Balance { t: vec![1.0; n], du: vec![1.0; n_con], dy: vec![1.0; n_meas] };
+        // the scaled entries: rows (states, z, y) × columns (states, w, u)
+        let row = |b: &Balance, i: usize| {
+            if i < n {
+                1.0 / b.t[i]
+            } else if i < n + p1 {
+                1.0
+            } else {
+                b.dy[i - n - p1]
+            }
+        };
+        let col = |b: &Balance, j: usize| {
+            if j < n {
+                b.t[j]
+            } else if j < n + m1 {
+                1.0
+            } else {
+                b.du[j - n - m1]
+            }
+        };
+        let entry = |i: usize, j: usize| match (i < n, j < n) {
+            (true, true) => p.a[(i, j)],
+            (true, false) => p.b[(i, j - n)],
+            (false, true) => p.c[(i - n, j)],
+            (false, false) => p.d[(i - n, j - n)],
+        };
+        let finite = |x: f64| x.is_finite() && x > 0.0;
+        for _ in 0..MAX_BALANCE_SWEEPS {
+            let mut changed = false;
+            for k in 0..n {
+                // Osborne: the state's off-diagonal column and row norms equalised
+                let (mut c, mut r) = (0.0f64, 0.0f64);
+                for i in 0..n + np {
+                    if i != k {
+                        c = c.hypot(entry(i, k) * row(&b, i) * col(&b, k));
+                    }
+                }
+                for j in 0..n + nm {
+                    if j != k {
+                        r = r.hypot(entry(k, j) * row(&b, k) * col(&b, j));
+                    }
+                }
+                if finite(c) && finite(r) && (c / r > 4.0 || r / c > 4.0) {
+                    b.t[k] *= pow2((r / c).sqrt());
+                    changed = true;
+                }
+            }
+            for u in 0..n_con {
+                // to norm 1 on the performance outputs (D₁₂'s column, which the loop shifting
+                // needs of full rank), else on everything
+                let j = n + m1 + u;
+                let norm = |rows: std::ops::Range<usize>| {
+                    rows.fold(0.0f64, |c, i| c.hypot(entry(i, j) * row(&b, i) * col(&b, j)))
+                };
+                let c = Some(norm(n..n + p1)).filter(|&c| c > 0.0).unwrap_or_else(|| norm(0..n + np));
+                if finite(c) && !(0.5..=2.0).contains(&c) {
+                    b.du[u] /= pow2(c);
+                    changed = true;
+                }
+            }
+            for y in 0..n_meas {
+                // to norm 1 from the exogenous inputs (D₂₁'s row), else from everything
+                let i = n + p1 + y;
+                let norm = |cols: std::ops::Range<usize>| {
+                    cols.fold(0.0f64, |r, j| r.hypot(entry(i, j) * row(&b, i) * col(&b, j)))
+                };
+                let r = Some(norm(n..n + m1)).filter(|&r| r > 0.0).unwrap_or_else(|| norm(0..n + nm));
+                if finite(r) && !(0.5..=2.0).contains(&r) {
+                    b.dy[y] /= pow2(r);
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        b
+    }
+
+    fn is_identity(&self) -> bool {
+        self.t.iter().chain(&self.du).chain(&self.dy).all(|&x| x == 1.0)
+    }
+
+    /// The balanced plant: `Ã = T⁻¹AT`, `B̃ = T⁻¹B·diag(I, D_u)`, `C̃ = diag(I, D_y)·C·T`, ...
+    fn plant(&self, p: &StateSpace, n_meas: usize, n_con: usize) -> Result<StateSpace> {
+        let (n, np, nm) = (p.n_states(), p.n_outputs(), p.n_inputs());
+        let (p1, m1) = (np - n_meas, nm - n_con);
+        let cu = |j: usize| if j < m1 { 1.0 } else { self.du[j - m1] };
+        let ry = |i: usize| if i < p1 { 1.0 } else { self.dy[i - p1] };
+        let a = DMatrix::from_fn(n, n, |i, j| p.a[(i, j)] / self.t[i] * self.t[j]);
+        let bm = DMatrix::from_fn(n, nm, |i, j| p.b[(i, j)] / self.t[i] * cu(j));
+        let c = DMatrix::from_fn(np, n, |i, j| ry(i) * p.c[(i, j)] * self.t[j]);
+        let d = DMatrix::from_fn(np, nm, |i, j| ry(i) * p.d[(i, j)] * cu(j));
+        StateSpace::new(a, bm, c, d, p.domain, p.inputs.clone(), p.outputs.clone())
+    }
+
+    /// The controller of the original plant: `K = D_u K̃ D_y`.
+    fn controller(&self, k: &StateSpace) -> Result<StateSpace> {
+        let (n_con, n_meas) = (k.n_outputs(), k.n_inputs());
+        let b = DMatrix::from_fn(k.n_states(), n_meas, |i, j| k.b[(i, j)] * self.dy[j]);
+        let c = DMatrix::from_fn(n_con, k.n_states(), |i, j| self.du[i] * k.c[(i, j)]);
+        let d = DMatrix::from_fn(n_con, n_meas, |i, j| self.du[i] * k.d[(i, j)] * self.dy[j]);
+        StateSpace::new(k.a.clone(), b, c, d, k.domain, k.inputs.clone(), k.outputs.clone())
+    }
 }
 
 /// Solve the standard H∞ problem for a continuous generalised plant by bisection on γ.
@@ -455,6 +618,22 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
     if !(req.tolerance > 0.0 && req.tolerance < 1.0) {
         return Err(Error::usage(format!("H∞: the γ tolerance must lie in (0, 1), got {}", req.tolerance)));
     }
+    check_channels(p, req.n_meas, req.n_con)?;
+    let balance = Balance::of(p, req.n_meas, req.n_con);
+    if !balance.is_identity() {
+        let scaled = balance.plant(p, req.n_meas, req.n_con)?;
+        let mut sol = solve(&scaled, req)?;
+        let (inputs, outputs) = (sol.controller.inputs.clone(), sol.controller.outputs.clone());
+        sol.controller = balance.controller(&sol.controller)?;
+        sol.controller.inputs = inputs;
+        sol.controller.outputs = outputs;
+        return Ok(sol);
+    }
+    solve(p, req)
+}
+
+/// [`hinfsyn`] on a balanced plant.
+fn solve(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
     let s = normalise(p, req.n_meas, req.n_con)?;
     let floor = d11_floor(&s);
     // the largest γ shown infeasible (or the D₁₁ floor, a proven lower bound): the bracket
@@ -465,7 +644,7 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
             if !(a.is_finite() && b.is_finite() && a > 0.0 && b >= a) {
                 return Err(Error::usage(format!("H∞: γ range [{a}, {b}] must be positive and ordered")));
             }
-            let Some(best) = attempt(p, &s, b) else {
+            let Ok(best) = attempt(p, &s, b) else {
                 return Err(Error::data(format!(
                     "H∞: γ = {b} (the top of the range) is not achievable — raise the upper bound of the range or relax the weights"
                 )));
@@ -476,11 +655,14 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
             let mut g = (2.0 * floor).max(1.0);
             let mut found = None;
             for _ in 0..60 {
-                if let Some(b) = attempt(p, &s, g) {
-                    found = Some(b);
-                    break;
+                match attempt(p, &s, g) {
+                    Ok(b) => {
+                        found = Some(b);
+                        break;
+                    }
+                    Err(Miss::Infeasible) => proved = proved.max(g),
+                    Err(Miss::Undetermined) => {}
                 }
-                proved = proved.max(g);
                 g *= 4.0;
             }
             let Some(best) = found else {
@@ -499,13 +681,17 @@ pub fn hinfsyn(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
         steps += 1;
         let mid = if lo > 0.0 && hi / lo > 4.0 { (lo * hi).sqrt() } else { 0.5 * (lo + hi) };
         match attempt(p, &s, mid) {
-            Some(b) => {
+            Ok(b) => {
                 hi = mid;
                 best = b;
             }
-            None => {
+            // the search goes on above an undecided γ, but the bracket's lower end is only
+            // what was proved infeasible
+            Err(miss) => {
                 lo = mid;
-                proved = proved.max(mid);
+                if miss == Miss::Infeasible {
+                    proved = proved.max(mid);
+                }
             }
         }
     }

@@ -163,7 +163,8 @@ fn check_tall(ws: &StateSpace, ny: usize, nu: usize) -> Result<()> {
     }
     if bound > 0.0 {
         return Err(Error::usage(format!(
-            "mixed sensitivity: the plant has {ny} outputs and {nu} input(s), so S has a direction with |S| = 1 at every frequency and γ ≥ {bound:.4} with the weight on S on every output; weight S on at most {nu} output(s) (0 for the others), design on a square subplant, or use --problem four-block"
+            "mixed sensitivity with {ny} outputs and {nu} input(s): |S| = 1 in a direction at all frequencies, so γ ≥ {}: weight S on ≤ {nu} output(s), or use four-block",
+            crate::error::show_rounded(bound, 4)
         ))
         .with_field("ws"));
     }

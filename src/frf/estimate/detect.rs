@@ -60,7 +60,7 @@ pub fn excited_bins(x: &[f64]) -> Result<(Vec<usize>, f64)> {
     }
     if sorted.len() < 2 || gap < MIN_GAP_DB {
         return Err(Error::data(format!(
-            "no excited lines stand out of the excitation's spectrum (the largest gap between bin levels is {gap:.1} dB, {MIN_GAP_DB} dB needed): a random or swept excitation? give the lines, or use H1 or LPM"
+            "no excited lines stand out of the spectrum (largest gap between bin levels {gap:.1} dB, {MIN_GAP_DB} dB needed): random or swept? give the lines, or use H1 or LPM"
         )));
     }
     let threshold = sorted[at + 1];

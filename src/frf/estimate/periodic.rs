@@ -135,13 +135,14 @@ fn transient_removable(e: &PeriodSpectra, degree: usize, freq: &[f64]) -> std::r
     if let (Some(&first), Some(&last)) = (bad.first(), bad.last()) {
         let worst = bad.iter().map(|&l| geometry[l].0).fold(0.0, f64::max);
         return Err(format!(
-            "the transient cannot be removed at {} of {} lines ({}–{} Hz): the design leaves no non-excited bins near them, \
-             so a degree-{degree} polynomial would be extrapolated to them (variance inflation up to {worst:.3e}, at most {} allowed); \
-             measure two or more periods and discard the first, or excite a design with non-excited bins between the lines (odd or random-odd)",
+            // the design leaves no non-excited bins near them, so the polynomial would be
+            // extrapolated to them: more periods (one discarded), or an odd design
+            "the transient cannot be removed at {} of {} lines ({}–{} Hz): no non-excited bins near them (variance ×{} > {}): measure more periods, discard one",
             bad.len(),
             geometry.len(),
             show(freq[first]),
             show(freq[last]),
+            if worst < 1e3 { format!("{worst:.1}") } else { format!("{worst:.1e}") },
             periodic::MAX_TRANSIENT_INFLATION
         ));
     }
@@ -252,7 +253,7 @@ fn collect(
     // the lines, then the non-excited bins next to them (one-period noise, transient check)
     let aux_bins = noise_candidates(ex, ks, 2 * p.noise_bins, p.noise_lines.as_deref())?;
     let all_bins: Vec<usize> = ks.iter().chain(&aux_bins).copied().collect();
-    let hint = "; with one period per record give --transient-periods 0 (the noise then comes from the non-excited bins)";
+    let hint = "; with one period, discard none (the noise is then taken between the lines)";
     // the noise bins weight each period by its position in the record, so the number of
     // periods is needed before the first is complete: known without reading (a plain CSV's last
     // time stamp, an index), else guessed from the design's periods and checked as the record
@@ -314,7 +315,7 @@ fn collect(
         }
         if rows_known.is_some() && row_no / n <= p.transient_periods {
             return Err(Error::data(format!(
-                "{name}: {} period(s) of {n} samples, but {} transient period(s) are discarded and none remains{}",
+                "{name}: {} period(s) of {n} samples and {} transient period(s) to discard: none remains{}",
                 row_no / n,
                 p.transient_periods,
                 if row_no / n == 1 { hint } else { "" }
@@ -713,7 +714,7 @@ pub(super) fn estimate(
     }
     if method == PeriodicMethod::Direct && est.closed_loop == Some(true) {
         notes.warn(
-            "closed-loop data (CS varies over frequency): the direct method treats the measured input as noise-free although it carries fed-back noise, which biases it at low SNR; the indirect method uses the references",
+            "closed-loop data (CS varies over frequency): the noise fed back into the input biases the direct method at low SNR, not the indirect one",
         );
     }
     if let Some(r) = est.cross_input_ratio.filter(|r| *r > 1e-6) {

@@ -130,7 +130,7 @@ impl PeriodCollector {
         }
         if self.seen < self.skip + 1 {
             return Err(Error::data(format!(
-                "{} period(s) of {} samples, but {} transient period(s) are discarded and none remains",
+                "{} period(s) of {} samples and {} transient period(s) to discard: none remains",
                 self.seen, self.n, self.skip
             )));
         }

@@ -406,7 +406,7 @@ fn record_length_and_period_count_are_checked() {
         c.push(&[1.0]);
     }
     let e = c.finish().unwrap_err().to_string();
-    assert!(e.contains("1 transient period(s) are discarded and none remains"), "{e}");
+    assert!(e.contains("1 transient period(s) to discard: none remains"), "{e}");
 }
 
 #[test]

@@ -1015,8 +1015,11 @@ mod tests {
         );
         let src = CsvSource::open(&p, true).unwrap();
         let e = src.column_index("nope").unwrap_err().to_string();
-        assert!(e.contains("no column 'nope' (columns: c0, c1,") && e.contains("… (65520 more)"), "{e}");
-        assert!(e.len() < 300, "{e}");
+        // the names that fit in the line, and how many more: together every column
+        let listed = e.split("(columns: ").nth(1).unwrap().split(", …").next().unwrap().split(", ").count();
+        assert!(e.contains("no column 'nope' (columns: c0, c1,"), "{e}");
+        assert!(e.contains(&format!("… ({} more)", names.len() - listed)), "{e}");
+        assert!(e.len() < 200 + dir.path().as_os_str().len(), "{e}");
     }
 
     #[test]

@@ -258,7 +258,7 @@ fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, Str
     if dims.len() != 2 {
         let shape: Vec<String> = dims.iter().map(i64::to_string).collect();
         return other(&format!(
-            "a {}-dimensional array ({}): signals are vectors or N × k matrices; reshape it to N × k",
+            "a {}-dimensional array ({}): reshape it to a vector or an N × k matrix",
             dims.len(),
             shape.join(" × ")
         ));

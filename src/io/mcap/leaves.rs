@@ -104,7 +104,7 @@ impl<'a> Leaves<'a> {
             self.lens.iter().zip(first).position(|(a, b)| a != b).unwrap_or(first.len().min(self.lens.len()));
         let (this, then) = (self.lens.get(k), first.get(k));
         Err(format!(
-            "its arrays differ in length from the first message's (array {} of those holding numbers: {} elements, the first message had {}); frfkit reads arrays of a fixed length as columns",
+            "numeric array {} has {} elements, {} in the first message (arrays are read as columns: their lengths must stay fixed)",
             k + 1,
             this.map_or("none".to_string(), u32::to_string),
             then.map_or("none".to_string(), u32::to_string)

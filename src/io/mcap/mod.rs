@@ -257,7 +257,7 @@ impl Decoder<'_> {
                 ros2::Plan::compile(s.name, s.data, time).map(Compiled::Ros2)
             }
             ("cdr", Some(s)) => Err(format!(
-                "message encoding 'cdr' with schema encoding '{}' ({READS}: .msg definitions, not IDL)",
+                "schema encoding '{}': frfkit reads cdr with ros2msg (.msg) schemas, not IDL",
                 s.encoding
             )),
             ("protobuf", Some(s)) if s.encoding == "protobuf" => {
@@ -420,9 +420,9 @@ fn describe(e: &mcap::McapError) -> String {
     use mcap::McapError as E;
     match e {
         E::RecordTooLarge { opcode, len } => {
-            format!("a record (opcode 0x{opcode:02x}) claims {len} bytes, more than the file can hold")
+            format!("a record (opcode 0x{opcode:02x}) claims {len} bytes, more than the file holds")
         }
-        E::ChunkTooLarge(len) => format!("a chunk claims {len} bytes, more than the file can hold"),
+        E::ChunkTooLarge(len) => format!("a chunk claims {len} bytes, more than the file holds"),
         E::BadMagic => "not an MCAP file (the magic bytes at its start or end are wrong)".to_string(),
         E::UnexpectedEof => "the file ends in the middle of a record".to_string(),
         E::Io(io) if io.kind() == std::io::ErrorKind::InvalidData => io.to_string(),
@@ -811,7 +811,10 @@ impl McapSource {
             return Err(Error::data(if skipped.is_empty() {
                 format!("{p}: no channel with numeric fields")
             } else {
-                format!("{p}: no channel frfkit can read ({})", skipped.join("; "))
+                match skipped.as_slice() {
+                    [one] => format!("{p}: {one}"),
+                    all => format!("{p}: no channel frfkit can read; {}", all.join("; ")),
+                }
             }));
         }
         for (k, c) in src.channels.iter().enumerate() {
@@ -822,12 +825,12 @@ impl McapSource {
     }
 
     /// The error for a pass that stopped: a file that is not MCAP is named with the offset
-    /// where its last complete record ends (and `progress`, what was read before).
+    /// where its last complete record ends ("after byte N") (and `progress`, what was read before).
     fn failed(&self, f: Fail, progress: &str) -> Error {
         match f {
             Fail::Other(e) => e,
             Fail::Mcap(e, offset) => Error::data(format!(
-                "{}: truncated or corrupt MCAP{progress}: {} (last complete record ends at byte {offset})",
+                "{}: truncated or corrupt MCAP after byte {offset}{progress}: {}",
                 self.path.display(),
                 describe(&e)
             )),
@@ -932,9 +935,9 @@ impl McapSource {
                 .map_err(|f| chunk_error(path, offset, f, seen.iter().map(|id| stream.topic(*id)).collect()))
         });
         let progress = format!(
-            " after {} good message(s) (last: {})",
+            " ({} good message(s){})",
             stream.count,
-            stream.last_time.map_or("none".to_string(), |t| format!("log time {t} ns"))
+            stream.last_time.map_or(String::new(), |t| format!(", the last at log time {t} ns"))
         );
         let Stream { mut found, skipped, .. } = stream;
         let _ = self.sha256.set(result.map_err(|f| self.failed(f, &progress))?);
@@ -1195,26 +1198,24 @@ impl Lane {
     fn check(&self, p: &str, k: usize, prev: i64, t: i64, med: f64) -> Result<()> {
         let r = (t as i128 - prev as i128) as f64 / med;
         if (r - 1.0).abs() > self.tolerance {
-            let at = prev as f64 * 1e-9;
+            let at = crate::error::show_short(prev as f64 * 1e-9);
             let what = if r >= 1.5 {
                 format!("{} sample(s) dropped", (r - 1.0).round())
             } else if r <= 0.5 {
                 "a duplicated sample".to_string()
             } else {
-                format!("non-uniform timing (step {:.4} of the median {:.6} s)", r, med * 1e-9)
+                "uneven step".to_string()
             };
-            let (hint, field) = if self.by_log_time {
-                (
-                    "; timed by the log time (when the recorder received each message): a time stamp in the messages may be uniform (time by that field)",
-                    "mcap_time",
-                )
-            } else {
-                ("; accept more jitter, or take the given sample rate as the clock", "time_tolerance")
-            };
+            // timed by the log time (when the recorder received each message), a time stamp in
+            // the messages may be uniform: the CLI then names --mcap-time
+            let (clock, field) =
+                if self.by_log_time { ("log time", "mcap_time") } else { ("t =", "time_tolerance") };
             return Err(Error::data(format!(
-                "{p}: channel '{}', after message {} (t = {at} s): {what} (tolerance {} of the median step){hint}",
+                "{p}: channel '{}', after message {} ({clock} {at} s): {what}: {:.4} of the median step {} s (±{})",
                 self.topic,
                 k + 1,
+                r,
+                crate::error::show_short(med * 1e-9),
                 self.tolerance
             ))
             .with_field(field));
@@ -1546,8 +1547,13 @@ impl ExperimentSource for McapSource {
     fn names(&self) -> &[String] {
         &self.names
     }
-    fn missing_note(&self, _name: &str) -> String {
-        self.skipped().iter().map(|s| format!("; {s}")).collect()
+    /// The skipped channel the name is in (`camera.y` of channel `camera`) and why.
+    fn missing_note(&self, name: &str) -> String {
+        self.skipped
+            .iter()
+            .filter(|(t, _)| name == t || name.strip_prefix(t.as_str()).is_some_and(|r| r.starts_with('.')))
+            .map(|(t, why)| format!("; channel '{t}' is not read: {why}"))
+            .collect()
     }
     fn set_clock(&mut self, policy: super::experiment::ClockPolicy) {
         self.clock = policy;
@@ -1959,8 +1965,7 @@ mod tests {
             std::fs::write(&path, &bytes).unwrap();
             let err = read_all(&path, &McapOptions::default()).expect("refused");
             assert!(
-                err.contains("x.mcap: truncated or corrupt MCAP")
-                    && err.contains("more than the file can hold"),
+                err.contains("x.mcap: truncated or corrupt MCAP") && err.contains("more than the file holds"),
                 "{err}"
             );
         }
@@ -1970,7 +1975,7 @@ mod tests {
         bytes[at + 1..at + 9].copy_from_slice(&(1u64 << 40).to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let err = read_all(&path, &McapOptions::default()).expect("refused");
-        assert!(err.contains("more than the file can hold"), "{err}");
+        assert!(err.contains("more than the file holds"), "{err}");
     }
 
     #[test]

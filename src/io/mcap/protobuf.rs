@@ -80,11 +80,12 @@ impl Plan {
         let pool = DescriptorPool::decode(data)
             .map_err(|e| format!("schema '{name}' is not a valid protobuf FileDescriptorSet: {e}"))?;
         let desc = pool.get_message_by_name(name).ok_or_else(|| {
-            let held: Vec<String> = pool.all_messages().take(8).map(|m| m.full_name().to_string()).collect();
-            format!(
-                "the schema's FileDescriptorSet does not define the message '{name}' (it defines {}); record with a writer that stores the message's file and its imports",
-                if held.is_empty() { "none".to_string() } else { held.join(", ") }
-            )
+            let held: Vec<String> = pool.all_messages().map(|m| m.full_name().to_string()).collect();
+            if held.is_empty() {
+                format!("the schema defines no messages, not '{name}' (record with its .proto and imports)")
+            } else {
+                format!("the schema defines no message '{name}', only {}", crate::io::names::clip_list(&held))
+            }
         })?;
         let path: Option<Vec<&str>> = time.map(|t| t.split('.').collect());
         let mut count = 0;

@@ -202,7 +202,7 @@ impl Plan {
                     };
                     let k = index.get(full.as_str()).copied().ok_or_else(|| {
                         format!(
-                            "schema '{name}' uses the type '{full}' (field '{field}') but does not define it; record with a writer that stores the definitions of every type used (ros2 bag record does)"
+                            "field '{field}' has the type '{full}', which the schema does not define; record with ros2 bag (it stores every definition)"
                         )
                     })?;
                     Ty::Msg(k)
@@ -660,13 +660,18 @@ uint32 nanosec
         let mut leaves = Leaves::new(&mut out, false);
         plan.walk(&message(true, 300, 1), &mut leaves).unwrap();
         assert_eq!(leaves.lens, [257, 1]);
-        assert!(leaves.same_shape(&[257, 2]).unwrap_err().contains("1 elements, the first message had 2"));
+        assert!(
+            leaves
+                .same_shape(&[257, 2])
+                .unwrap_err()
+                .contains("numeric array 2 has 1 elements, 2 in the first message")
+        );
     }
 
     #[test]
     fn definitions_it_cannot_use_are_refused_with_the_reason() {
         for (text, needle) in [
-            ("float64 x\nPart p\n", "uses the type 'demo/Part' (field 'p') but does not define it"),
+            ("float64 x\nPart p\n", "field 'p' has the type 'demo/Part', which the schema does not define"),
             ("float64 x\n======\nfloat64 y\n", "not followed by 'MSG: package/Type'"),
             ("float64[2 x\n", "line 1: unclosed '['"),
             ("float64[<=k] x\n", "bad bound"),

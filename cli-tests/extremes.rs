@@ -431,3 +431,49 @@ fn frd_and_model_stages_scale_exactly_over_their_range_or_name_the_value() {
         }
     }
 }
+
+#[test]
+fn decoupling_is_scale_exact_and_a_simulation_never_writes_what_cannot_be_read() {
+    // the RGA and ALIGN of a 2×2 FRF scaled by 2^±400 overflowed ('refusing to write a
+    // non-finite number' at rga_im); a plant gain of 1e200 wrote samples of 1e182 that the
+    // next stage refused as beyond the sample range
+    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(12)
+        .div_ceil(3);
+    let mut t = Test::new();
+    t.fixture("hydraulics/estimated-frf.json", "h.json");
+    let h = t.json("h.json");
+    t.cmd("decouple h.json -o d0.json").success();
+    let d0 = t.json("d0.json");
+    t.cmd("design-signal --fs 50 --period-s 10 --periods 3 --lines 0.1:0.1:5 -o r").success();
+    let mut rng = Rng(0x37_de_c0);
+    for case in 0..cases {
+        let k = rng.below(801) as i32 - 400;
+        t.write("h.json", serde_json::to_string(&scale_frf(&h, 2f64.powi(k))).unwrap());
+        t.cmd("decouple h.json -o d.json").success();
+        same(&d0["ranking"], &t.json("d.json")["ranking"], &[], &format!("case {case}: 2^{k}"));
+        let gain = 10f64.powf(600.0 * rng.uniform() - 300.0);
+        t.write(
+            "p.json",
+            format!(
+                r#"{{"schema": "frfkit/model@1", "domain": "continuous", "inputs": ["u"], "outputs": ["y"],
+                 "transfer_function": {{"num": [{gain:e}], "den": [1, 1]}}}}"#
+            ),
+        );
+        let d = t
+            .cmd("simulate --plant p.json --reference r.csv --signal r.json --noise 1e-3 --seed 1 -o e.csv")
+            .run();
+        let what = format!("case {case}: gain {gain:e}");
+        if d.out.status.success() {
+            // what was written is read: the FRF of the gain (or the sample named)
+            t.cmd("estimate-frf e.csv --signal r.json --inputs u --outputs y -o g.json").success();
+        } else {
+            let err = d.stderr();
+            assert_eq!(d.out.status.code(), Some(1), "{what}: {err}");
+            assert!(err.contains("p.json (open loop): the simulated 'y' reaches "), "{what}: {err}");
+            assert!(gain > 1e50, "{what}: refused at a gain inside the range: {err}");
+        }
+    }
+}

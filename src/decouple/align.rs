@@ -30,7 +30,11 @@ pub fn align(z: &DMatrix<C64>) -> Result<DMatrix<f64>> {
     if z.ncols() != n || n == 0 {
         return Err(Error::usage("ALIGN needs a square matrix"));
     }
-    let m = DMatrix::from_fn(n, 2 * n, |i, j| if j < n { z[(i, j)].re } else { z[(i, j - n)].im });
+    // K(sZ) ≈ D gives K = K's: Z is scaled by the power of two s nearest 1/max|z| first, so
+    // ZZᵀ neither overflows nor underflows for any finite Z (and the result is scale-exact)
+    let top = z.iter().map(|v| v.re.abs().max(v.im.abs())).fold(0.0, f64::max);
+    let s = if top.is_normal() { 2f64.powi(-(top.log2().round() as i32)) } else { 1.0 };
+    let m = DMatrix::from_fn(n, 2 * n, |i, j| s * if j < n { z[(i, j)].re } else { z[(i, j - n)].im });
     let mmt = &m * m.transpose();
     let inv = mmt
         .clone()
@@ -46,7 +50,7 @@ pub fn align(z: &DMatrix<C64>) -> Result<DMatrix<f64>> {
         let theta = 0.5 * (2.0 * b).atan2(a - c) + std::f64::consts::FRAC_PI_2;
         let (cs, sn) = (theta.cos(), theta.sin());
         for col in 0..n {
-            k[(i, col)] = cs * pinv[(i, col)] + sn * pinv[(n + i, col)];
+            k[(i, col)] = s * (cs * pinv[(i, col)] + sn * pinv[(n + i, col)]);
         }
     }
     Ok(k)

@@ -60,6 +60,19 @@ pub fn one_way(e: &DMatrix<C64>) -> f64 {
 /// # Errors
 /// A singular `G`.
 pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
+    // RGA(D₁GD₂) = RGA(G) for diagonal D₁, D₂ (Skogestad & Postlethwaite §3.4): rows, then
+    // columns, scaled by the power of two nearest their largest entry, so G of any finite size
+    // inverts without overflow (and a scaling of G by powers of two changes nothing)
+    let mut g = g.clone();
+    let pow2 = |m: f64| if m.is_normal() { 2f64.powi(-(m.log2().round() as i32)) } else { 1.0 };
+    for mut r in g.row_iter_mut() {
+        let f = pow2(r.iter().map(|v| v.re.abs().max(v.im.abs())).fold(0.0, f64::max));
+        r.iter_mut().for_each(|v| *v *= f);
+    }
+    for mut c in g.column_iter_mut() {
+        let f = pow2(c.iter().map(|v| v.re.abs().max(v.im.abs())).fold(0.0, f64::max));
+        c.iter_mut().for_each(|v| *v *= f);
+    }
     let inv = g.clone().try_inverse().ok_or_else(|| Error::numerical("G is singular: no RGA"))?;
     Ok(g.component_mul(&inv.transpose()))
 }

@@ -81,7 +81,8 @@ pub struct SimReport {
 ///
 /// # Errors
 /// A signal at another rate, a periodic start or a true FRF without the signal, duplicate
-/// column names, and what [`super::simulate_delayed`] refuses (wrong channel counts, algebraic loops,
+/// column names, a simulated sample beyond the sample range ±[`crate::limits::SAMPLE_MAX`]
+/// (or not finite), and what [`super::simulate_delayed`] refuses (wrong channel counts, algebraic loops,
 /// unstable periodic start).
 pub fn run(
     req: &SimRequest,
@@ -114,6 +115,20 @@ pub fn run(
         .map_err(|e| e.context(format!("{} ({loop_kind})", req.reference_source)))?;
     let names: Vec<String> =
         reference.names.iter().chain(&plant.inputs).chain(&plant.outputs).cloned().collect();
+    // the experiment written must be one frfkit reads: every sample finite and inside the
+    // sample range (a diverging closed loop, or a plant gain of 1e200, is named here, not as
+    // an unreadable file in the next stage)
+    for (name, column) in names[reference.names.len()..].iter().zip(out.u.iter().chain(&out.y)) {
+        if let Some(k) = column.iter().position(|&v| crate::limits::sample_fault(v).is_some()) {
+            return Err(Error::data(format!(
+                "{} ({loop_kind}): the simulated '{name}' reaches {:e} at t = {} s, beyond the sample range ±{:e}",
+                req.plant_source,
+                column[k],
+                crate::error::show_short(reference.t0 + k as f64 / reference.fs_hz),
+                crate::limits::SAMPLE_MAX
+            )));
+        }
+    }
     if let Some((_, n)) = names.iter().enumerate().find(|(i, n)| names[..*i].contains(n)) {
         return Err(Error::usage(format!(
             "column name '{n}' would appear twice in the experiment: rename the reference columns or the model's signals"

@@ -161,6 +161,8 @@ pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
     if m.iter().any(|v| !v.is_finite()) {
         return Err(Error::numerical(format!("{what}: the matrix has a non-finite entry")));
     }
+    let balanced = balance(m);
+    let m = balanced.as_ref().unwrap_or(m);
     if m.nrows() < FAER_FROM
         && let Some(schur) =
             nalgebra::linalg::Schur::try_new(m.clone(), f64::EPSILON, 100 * m.nrows().max(10))
@@ -172,6 +174,49 @@ pub fn eigenvalues(m: &DMatrix<f64>, what: &str) -> Result<Vec<C64>> {
         Error::numerical(format!("{what}: the eigenvalue iteration did not converge ({e:?})"))
     })?;
     Ok(ev.iter().map(|z| C64::new(z.re, z.im)).collect())
+}
+
+/// `D⁻¹MD` for the diagonal `D` of powers of two that equalises each row's and column's
+/// off-diagonal norms (Osborne 1960; Parlett & Reinsch 1969, as LAPACK's `gebal` before every
+/// eigenvalue problem): the same eigenvalues, computed to `ε‖D⁻¹MD‖` instead of `ε‖M‖`.
+/// `None` (use `M` as it is) when no row and column differ by more than 2¹⁶: well-scaled
+/// matrices keep their results bit for bit. Closed loops of plants and controllers of very
+/// different scales (2^±300) need it. At most 100 sweeps.
+fn balance(m: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = m.nrows();
+    let norms = |a: &DMatrix<f64>, k: usize| {
+        let c = (0..n).filter(|&i| i != k).fold(0.0f64, |s, i| s.hypot(a[(i, k)]));
+        let r = (0..n).filter(|&j| j != k).fold(0.0f64, |s, j| s.hypot(a[(k, j)]));
+        (c, r)
+    };
+    let needed = (0..n).any(|k| {
+        let (c, r) = norms(m, k);
+        c > 0.0 && r > 0.0 && (c / r > 65536.0 || r / c > 65536.0)
+    });
+    if !needed {
+        return None;
+    }
+    let mut a = m.clone();
+    for _ in 0..100 {
+        let mut changed = false;
+        for k in 0..n {
+            let (c, r) = norms(&a, k);
+            if !(c > 0.0 && r > 0.0 && c.is_finite() && r.is_finite()) || (c / r <= 4.0 && r / c <= 4.0) {
+                continue;
+            }
+            // x_k scaled by f: column k times f, row k divided by f
+            let f = 2f64.powi(((r / c).log2() / 2.0).round() as i32);
+            for i in 0..n {
+                a[(i, k)] *= f;
+                a[(k, i)] /= f;
+            }
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    Some(a)
 }
 
 /// Matrices from this order on go to faer's blocked LU and eigenvalue routines (below it
@@ -314,6 +359,27 @@ mod tests {
                 assert!((sigma_max(&m) - want).abs() < 1e-12 * want, "n = {n}, seed {seed}");
             }
         }
+    }
+
+    #[test]
+    fn badly_scaled_similar_matrices_keep_their_eigenvalues() {
+        // the truth: D⁻¹AD has A's eigenvalues; with D = diag(2^300, 1, 2^-300) the plain Schur
+        // iteration errs by ε·2^600 without the balancing
+        let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.5, 0.3, -2.0, 1.0, 0.2, -0.4, -3.0]);
+        let want = {
+            let mut e = eigenvalues(&a, "A").unwrap();
+            e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+            e
+        };
+        let d = [2f64.powi(300), 1.0, 2f64.powi(-300)];
+        let scaled = DMatrix::from_fn(3, 3, |i, j| a[(i, j)] / d[i] * d[j]);
+        let mut got = eigenvalues(&scaled, "D⁻¹AD").unwrap();
+        got.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() <= 1e-12 * w.norm(), "{g} vs {w}");
+        }
+        // a well-scaled matrix is not touched
+        assert!(balance(&a).is_none());
     }
 
     #[test]

@@ -302,6 +302,18 @@ fn psd(x: &DMatrix<f64>, scale: f64) -> bool {
     e.iter().all(|&v| v >= -1e-9 * big.max(scale).max(1e-300))
 }
 
+/// Why a Riccati solve at γ failed: a Hamiltonian with an eigenvalue on the imaginary axis
+/// (within 1e-8 of its norm) is outside dom(Ric), which above γ_opt it never is under the
+/// assumptions checked before the search (ZDG Theorem 17.1, Lemma 13.2): γ is infeasible.
+/// Otherwise (an ill-determined X∞ next to γ_opt) the solve is undecided.
+fn on_axis(h: &DMatrix<f64>) -> Miss {
+    let tol = 1e-8 * h.norm();
+    match crate::numerics::linalg::eigenvalues(h, "the H∞ Hamiltonian") {
+        Ok(e) if e.iter().any(|l| l.re.abs() <= tol) => Miss::Infeasible,
+        _ => Miss::Undetermined,
+    }
+}
+
 /// Why a γ gave no controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Miss {
@@ -368,7 +380,7 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> std::result::Result<Ce
         h.view_mut((n, 0), (n, n))
             .copy_from(&(-(s.c1.transpose() * (eye(p1) - &d1d * &ri * d1d.transpose()) * &s.c1)));
         h.view_mut((n, n), (n, n)).copy_from(&(-ax.transpose()));
-        let xs = ric(&h, "H∞ X").map_err(|_| Undetermined)?;
+        let xs = ric(&h, "H∞ X").map_err(|_| on_axis(&h))?;
         let ay = s.a.transpose() - c.transpose() * &rti * &dd1 * s.b1.transpose();
         let mut j = zeros(2 * n, 2 * n);
         j.view_mut((0, 0), (n, n)).copy_from(&ay);
@@ -376,7 +388,7 @@ fn central(s: &Normalised, gamma: f64, domain: Domain) -> std::result::Result<Ce
         j.view_mut((n, 0), (n, n))
             .copy_from(&(-(&s.b1 * (eye(m1) - dd1.transpose() * &rti * &dd1) * s.b1.transpose())));
         j.view_mut((n, n), (n, n)).copy_from(&(-ay.transpose()));
-        let ys = ric(&j, "H∞ Y").map_err(|_| Undetermined)?;
+        let ys = ric(&j, "H∞ Y").map_err(|_| on_axis(&j))?;
         (xs.x, xs.condition, ys.x, ys.condition)
     };
     let a_norm = s.a.norm().max(1e-300);

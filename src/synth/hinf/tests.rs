@@ -33,10 +33,54 @@ fn skogestad_postlethwaite_example_2_11_has_gamma_1_37() {
     // problem 2026-12-18) gives γ = 1.3659252693690367
     let slicot = 1.3659252693690367;
     assert!(((s.gamma - slicot) / slicot).abs() <= 1e-5, "γ = {} vs SB10AD {slicot}", s.gamma);
+    // the bracket's lower end is a proof: below SLICOT's optimum (to its tolerance)
+    assert!(s.gamma_lower < slicot * (1.0 + 1e-6) && s.gamma_lower > 1.3, "γ_lower = {}", s.gamma_lower);
     let cl = p.lft(&s.controller).unwrap();
     assert!(cl.is_stable());
     assert!(s.achieved <= s.gamma * (1.0 + 1e-6), "{} > {}", s.achieved, s.gamma);
     assert_eq!(s.controller.n_states(), p.n_states());
+}
+
+#[test]
+fn the_balanced_problem_is_the_same_problem_at_any_scale() {
+    // G·2^k with W_KS = 2^k is the same problem (u = 2^k ũ): γ within the bisection's
+    // tolerance, the controller of the unscaled one scaled by 2^-k, over 2^±300 (the closed
+    // loop checked on the unbalanced plant: plain eigenvalues of entries 2^±600 would not
+    // be accurate); without the
+    // balancing 2^100 was "not stabilisable" and 2^-100 had no stabilising controller
+    let w1 = tf("tf(0.6666666666666666, 10; 1, 0.001)");
+    let base = {
+        let w2 = StateSpace::gain(DMatrix::identity(1, 1), Domain::Continuous);
+        let p = mixed_sensitivity(&sp_plant(), Some(&w1), Some(&w2), None).unwrap();
+        hinfsyn(&p, &request(1, 1, 1e-6)).unwrap()
+    };
+    for k in [-300, -100, -20, 20, 100, 300] {
+        let f = 2f64.powi(k);
+        let mut g = sp_plant();
+        g.c *= f;
+        let w2 = StateSpace::gain(DMatrix::from_element(1, 1, f), Domain::Continuous);
+        let p = mixed_sensitivity(&g, Some(&w1), Some(&w2), None).unwrap();
+        let s = hinfsyn(&p, &request(1, 1, 1e-6)).unwrap();
+        assert!(
+            ((s.gamma - base.gamma) / base.gamma).abs() <= 1e-5,
+            "2^{k}: γ {} vs {}",
+            s.gamma,
+            base.gamma
+        );
+        assert!(s.gamma_lower < base.gamma && base.gamma_lower < s.gamma, "2^{k}: brackets");
+        let cl = p.lft(&s.controller).unwrap();
+        assert!(cl.is_stable(), "2^{k}");
+        let achieved = hinf_norm(&cl).unwrap().value;
+        assert!(achieved <= s.gamma * (1.0 + 1e-6), "2^{k}: {achieved} > {}", s.gamma);
+        // K·2^k responds as the unscaled controller
+        for w in [0.01, 1.0, 100.0] {
+            let (a, b) = (
+                s.controller.eval_at(crate::C64::new(0.0, w)).unwrap()[(0, 0)] * f,
+                base.controller.eval_at(crate::C64::new(0.0, w)).unwrap()[(0, 0)],
+            );
+            assert!((a - b).norm() <= 1e-3 * b.norm(), "2^{k} at {w} rad/s: {a} vs {b}");
+        }
+    }
 }
 
 #[test]

@@ -477,3 +477,52 @@ fn decoupling_is_scale_exact_and_a_simulation_never_writes_what_cannot_be_read()
         }
     }
 }
+
+#[test]
+fn the_variator_fit_and_compare_take_any_finite_value() {
+    // the remaining stages that read FRF values: one value of ±10^(−300…300) in a measured
+    // variator FRF (or in one of two FRFs compared) gives an answer or a one-line data error
+    // naming the file — never a panic or a non-finite number written
+    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(12)
+        .div_ceil(3);
+    let mut t = Test::new();
+    t.fixture("variator/frf-rs1.0.json", "g.json");
+    t.fixture("variator/params.json", "params.json");
+    t.fixture("variator/kappa-true.json", "kappa.json");
+    let g = t.json("g.json");
+    let n = arr(&g, "re").len();
+    let mut rng = Rng(0x37_fa_11);
+    for case in 0..cases {
+        let mut s = g.clone();
+        let flat = rng.below(n as u64) as usize;
+        let v = 10f64.powf(600.0 * rng.uniform() - 300.0) * if rng.below(2) == 0 { 1.0 } else { -1.0 };
+        // the flat index into [output][input][frequency]
+        let (nu, nf) = (s["re"][0].as_array().unwrap().len(), s["re"][0][0].as_array().unwrap().len());
+        let (o, i, l) = (flat / (nu * nf), flat / nf % nu, flat % nf);
+        s["re"][o][i][l] = serde_json::json!(v);
+        t.write("s.json", serde_json::to_string(&s).unwrap());
+        for cmd in
+            ["variator-fit s.json --params params.json --kappa kappa.json -o v.json", "compare g.json s.json"]
+        {
+            let what = format!("case {case}: re[{o}][{i}][{l}] = {v:e}: {cmd}");
+            let d = t.cmd(cmd).run();
+            let err = d.stderr();
+            assert!(!err.contains("panicked") && !err.contains("internal error"), "{what}: {err}");
+            match d.out.status.code() {
+                Some(0) if cmd.starts_with("variator") => {
+                    let text = std::fs::read_to_string(t.path("v.json")).unwrap();
+                    assert!(serde_json::from_str::<serde_json::Value>(&text).is_ok(), "{what}");
+                }
+                Some(0) => {}
+                Some(1) => {
+                    let line = err.lines().find(|l| l.starts_with("frfkit: error: ")).unwrap_or("");
+                    assert!(line.contains("s.json"), "{what}: {err}");
+                }
+                c => panic!("{what}: exit {c:?}: {err}"),
+            }
+        }
+    }
+}

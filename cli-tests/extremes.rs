@@ -57,6 +57,15 @@ impl Rng {
     }
 }
 
+/// The family's size: `FRFKIT_EXTREME_CASES` (default 12) shared out over `parts` tests.
+fn cases(parts: usize) -> usize {
+    std::env::var("FRFKIT_EXTREME_CASES")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .unwrap_or(12)
+        .div_ceil(parts)
+}
+
 const METHODS: [&str; 4] = [
     "--signal sig.json --method indirect --references r1",
     "--signal sig.json --method direct",
@@ -89,7 +98,7 @@ fn check_error(err: &str, what: &str) {
 
 #[test]
 fn any_finite_sample_gives_the_right_estimate_or_names_the_sample() {
-    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(12);
+    let cases = cases(1);
     let (header, rows) = record();
     let mut t = Test::new();
     t.fixture("second-order/signal.json", "sig.json");
@@ -288,11 +297,7 @@ fn frd_and_model_stages_scale_exactly_over_their_range_or_name_the_value() {
     // by 2^∓k), relative uncertainty is unchanged and additive scales by 2^k, and H∞ with the
     // plant and W_KS scaled alike is the same problem (γ unchanged); one value of
     // ±10^(−300…300) in the FRF gives a finite answer or a one-line error naming the file.
-    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .unwrap_or(12)
-        .div_ceil(2);
+    let cases = cases(2);
     let mut t = Test::new();
     t.fixture("second-order/estimated-frf.json", "g.json");
     t.fixture("second-order/fitted-model.json", "m.json");
@@ -437,11 +442,7 @@ fn decoupling_is_scale_exact_and_a_simulation_never_writes_what_cannot_be_read()
     // the RGA and ALIGN of a 2×2 FRF scaled by 2^±400 overflowed ('refusing to write a
     // non-finite number' at rga_im); a plant gain of 1e200 wrote samples of 1e182 that the
     // next stage refused as beyond the sample range
-    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .unwrap_or(12)
-        .div_ceil(3);
+    let cases = cases(3);
     let mut t = Test::new();
     t.fixture("hydraulics/estimated-frf.json", "h.json");
     let h = t.json("h.json");
@@ -483,11 +484,7 @@ fn the_variator_fit_and_compare_take_any_finite_value() {
     // the remaining stages that read FRF values: one value of ±10^(−300…300) in a measured
     // variator FRF (or in one of two FRFs compared) gives an answer or a one-line data error
     // naming the file — never a panic or a non-finite number written
-    let cases: usize = std::env::var("FRFKIT_EXTREME_CASES")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .unwrap_or(12)
-        .div_ceil(3);
+    let cases = cases(3);
     let mut t = Test::new();
     t.fixture("variator/frf-rs1.0.json", "g.json");
     t.fixture("variator/params.json", "params.json");

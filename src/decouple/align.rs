@@ -33,7 +33,7 @@ pub fn align(z: &DMatrix<C64>) -> Result<DMatrix<f64>> {
     // K(sZ) ≈ D gives K = K's: Z is scaled by the power of two s nearest 1/max|z| first, so
     // ZZᵀ neither overflows nor underflows for any finite Z (and the result is scale-exact)
     let top = z.iter().map(|v| v.re.abs().max(v.im.abs())).fold(0.0, f64::max);
-    let s = if top.is_normal() { 2f64.powi(-(top.log2().round() as i32)) } else { 1.0 };
+    let s = 1.0 / crate::numerics::pow2_near(top);
     let m = DMatrix::from_fn(n, 2 * n, |i, j| s * if j < n { z[(i, j)].re } else { z[(i, j - n)].im });
     let mmt = &m * m.transpose();
     let inv = mmt

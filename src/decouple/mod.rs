@@ -64,7 +64,7 @@ pub fn rga(g: &DMatrix<C64>) -> Result<DMatrix<C64>> {
     // columns, scaled by the power of two nearest their largest entry, so G of any finite size
     // inverts without overflow (and a scaling of G by powers of two changes nothing)
     let mut g = g.clone();
-    let pow2 = |m: f64| if m.is_normal() { 2f64.powi(-(m.log2().round() as i32)) } else { 1.0 };
+    let pow2 = |m: f64| 1.0 / crate::numerics::pow2_near(m);
     for mut r in g.row_iter_mut() {
         let f = pow2(r.iter().map(|v| v.re.abs().max(v.im.abs())).fold(0.0, f64::max));
         r.iter_mut().for_each(|v| *v *= f);

@@ -5,6 +5,12 @@
 //! through each other.
 
 pub mod complex;
+
+/// The power of two nearest to `x` (positive, normal; otherwise 1), exponent clamped to ±1000:
+/// the factor of an exact scaling (multiplying by it commutes with rounding).
+pub fn pow2_near(x: f64) -> f64 {
+    if x.is_normal() && x > 0.0 { 2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32) } else { 1.0 }
+}
 pub mod linalg;
 pub mod lyapunov;
 pub mod optim;

@@ -500,10 +500,7 @@ struct Balance {
 /// Most sweeps of the balancing iteration.
 const MAX_BALANCE_SWEEPS: usize = 100;
 
-/// The power of two nearest to `x` (> 0, finite), as a factor.
-fn pow2(x: f64) -> f64 {
-    2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
-}
+use crate::numerics::pow2_near as pow2;
 
 impl Balance {
     fn of(p: &StateSpace, n_meas: usize, n_con: usize) -> Balance {
@@ -556,28 +553,22 @@ impl Balance {
                     changed = true;
                 }
             }
-            for u in 0..n_con {
-                // to norm 1 on the performance outputs (D₁₂'s column, which the loop shifting
-                // needs of full rank), else on everything
-                let j = n + m1 + u;
-                let norm = |rows: std::ops::Range<usize>| {
-                    rows.fold(0.0f64, |c, i| c.hypot(entry(i, j) * row(&b, i) * col(&b, j)))
+            // each control to norm 1 on the performance outputs (D₁₂'s column, which the loop
+            // shifting needs of full rank), each measurement from the exogenous inputs (D₂₁'s
+            // row); else on everything
+            for (column, k) in (0..n_con).map(|u| (true, u)).chain((0..n_meas).map(|y| (false, y))) {
+                let at = if column { n + m1 + k } else { n + p1 + k };
+                let norm = |range: std::ops::Range<usize>| {
+                    range.fold(0.0f64, |s, x| {
+                        let (i, j) = if column { (x, at) } else { (at, x) };
+                        s.hypot(entry(i, j) * row(&b, i) * col(&b, j))
+                    })
                 };
-                let c = Some(norm(n..n + p1)).filter(|&c| c > 0.0).unwrap_or_else(|| norm(0..n + np));
-                if finite(c) && !(0.5..=2.0).contains(&c) {
-                    b.du[u] /= pow2(c);
-                    changed = true;
-                }
-            }
-            for y in 0..n_meas {
-                // to norm 1 from the exogenous inputs (D₂₁'s row), else from everything
-                let i = n + p1 + y;
-                let norm = |cols: std::ops::Range<usize>| {
-                    cols.fold(0.0f64, |r, j| r.hypot(entry(i, j) * row(&b, i) * col(&b, j)))
-                };
-                let r = Some(norm(n..n + m1)).filter(|&r| r > 0.0).unwrap_or_else(|| norm(0..n + nm));
-                if finite(r) && !(0.5..=2.0).contains(&r) {
-                    b.dy[y] /= pow2(r);
+                let (first, all) = if column { (n..n + p1, 0..n + np) } else { (n..n + m1, 0..n + nm) };
+                let v = Some(norm(first)).filter(|&v| v > 0.0).unwrap_or_else(|| norm(all));
+                if finite(v) && !(0.5..=2.0).contains(&v) {
+                    let d = if column { &mut b.du[k] } else { &mut b.dy[k] };
+                    *d /= pow2(v);
                     changed = true;
                 }
             }

@@ -14,6 +14,7 @@ fn demo_writes_everything_reproduces_the_fixtures_and_is_byte_identical_between_
     let done = t.success();
     // --json lists every file the demo wrote (its steps' outputs too), ending with index.html
     let run: serde_json::Value = serde_json::from_slice(&done.out.stdout).unwrap();
+    crate::values::check_demo(&run["values"]);
     let outputs = run["outputs"].as_array().unwrap();
     assert!(outputs.len() > 150, "{} outputs", outputs.len());
     assert!(outputs.last().unwrap().as_str().unwrap().ends_with("d/index.html"), "{outputs:?}");

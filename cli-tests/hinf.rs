@@ -15,18 +15,36 @@ fn mixed_sensitivity_of_skogestad_postlethwaite_example_2_11() {
     let mut t = Test::new();
     t.write("g.json", PLANT);
     let d = t
-        .args(&["hinf", "g.json", "--ws", WS, "--wks", "1", "--tolerance", "1e-6", "-o", "k.json"])
+        .args(&["hinf", "g.json", "--ws", WS, "--wks", "1", "--tolerance", "1e-6", "-o", "k.json", "--json"])
         .success();
     let k = d.json("k.json");
     valid(&schema("model@1.json"), &k, "hinf controller");
-    assert!(d.stderr().contains("γ_opt in"), "{}", d.stderr());
+    let run: serde_json::Value = serde_json::from_slice(&d.out.stdout).unwrap();
+    crate::values::check("hinf", &run["values"]);
     // the controller file read back: ‖[W_S S; KS]‖∞ from the frequency responses ≤ γ and
-    // γ ≈ 1.36593 (SLICOT SB10AD: 1.3659253)
+    // γ ≈ 1.36593 (SLICOT SB10AD: 1.3659253); γ is a number in the file's synthesis block and
+    // in --json's values, the bisection bracket holds SLICOT's γ_opt
     let kss = StateSpace::read(&t.path("k.json")).unwrap();
     let gss = StateSpace::read(&t.path("g.json")).unwrap();
-    let desc = k["description"].as_str().unwrap();
-    let gamma: f64 = desc.split("γ = ").nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
-    assert!(((gamma - 1.3659252693690367) / 1.3659252693690367).abs() <= 1e-5, "{desc}");
+    let syn = &k["synthesis"];
+    let gamma = syn["gamma"].as_f64().unwrap();
+    assert_eq!(run["values"]["gamma"].as_f64(), Some(gamma));
+    assert_eq!(syn["problem"], "mixed-sensitivity");
+    let [lo, hi] = [0, 1].map(|i| syn["gamma_bracket"][i].as_f64().unwrap());
+    assert_eq!(hi, gamma);
+    assert_eq!(run["values"]["gamma_lower"].as_f64(), Some(lo));
+    const SLICOT: f64 = 1.3659252693690367;
+    assert!(lo <= SLICOT * (1.0 + 1e-7) && SLICOT <= hi * (1.0 + 1e-7), "[{lo}, {hi}] vs {SLICOT}");
+    // (the bracket's lower end is the largest γ *proved* infeasible: wider than the tolerance
+    // where the bisection's midpoints near γ_opt were undetermined)
+    assert!(lo < hi && (hi - lo) <= 1e-3 * hi, "[{lo}, {hi}]");
+    assert!(((gamma - SLICOT) / SLICOT).abs() <= 1e-5, "{syn}");
+    assert_eq!(syn["order"].as_u64(), Some(kss.n_states() as u64));
+    assert_eq!(syn["full_order"], syn["order"]);
+    let achieved = syn["achieved"].as_f64().unwrap();
+    // ‖T_zw‖∞ is computed to its own relative accuracy (1e-6): a controller at γ reaches γ
+    assert!(achieved <= gamma * (1.0 + 1e-6) && achieved > lo * (1.0 - 1e-9), "{syn}");
+    assert!(syn.get("truncation_bound").is_none());
     let mut peak: f64 = 0.0;
     for i in 0..=4000 {
         let s = C64::new(0.0, 10f64.powf(-3.0 + 6.0 * i as f64 / 4000.0));
@@ -189,7 +207,7 @@ fn a_full_hinf_controller_is_analysed_and_simulated_like_any_other() {
     valid(&schema("discrete-controller@2.json"), &kx, "exported H∞ controller");
     crate::support::c_controller_matches_its_state_space(&mut t, "kx", &kx, 2000, "H∞ (discrete)");
     // the JSON's state space is the controller itself
-    let back = frfkit::loopshape::AnyController::read(&t.path("kx.json")).unwrap().design.full.unwrap();
+    let back = frfkit::control::AnyController::read(&t.path("kx.json")).unwrap().design.full.unwrap();
     for hz in [0.3, 7.0, 120.0] {
         let z = k.domain.point(hz);
         let (a, b) = (k.eval_at(z).unwrap(), back.eval_at(z).unwrap());
@@ -320,6 +338,9 @@ fn the_gamma_bracket_says_only_what_was_proved_and_a_reduced_controller_carries_
     assert_eq!(hsv.len(), n);
     let bound = red["bound"].as_f64().unwrap();
     assert!((bound - 2.0 * hsv[2..].iter().sum::<f64>()).abs() <= 1e-12 * bound);
+    let syn = &k2["synthesis"];
+    assert_eq!((syn["order"].as_u64(), syn["full_order"].as_u64()), (Some(2), Some(n as u64)));
+    assert_eq!(syn["truncation_bound"].as_f64(), Some(bound));
     let (full, k2) =
         (StateSpace::read(&t.path("full.json")).unwrap(), StateSpace::read(&t.path("k2.json")).unwrap());
     let err = frfkit::lti::norms::hinf_norm(&full.minus(&k2).unwrap()).unwrap().value;

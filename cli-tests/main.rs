@@ -28,4 +28,5 @@ mod realize;
 mod rig_formats;
 mod simulate;
 mod uncertainty;
+mod values;
 mod variator;

@@ -52,6 +52,18 @@ pub struct Report {
 }
 
 impl Report {
+    /// The headline numbers (docs/cli.md, `compare`): `compared`, `differences` and
+    /// `worst_ratio` (absent when the documents differ in structure: it is infinite then).
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        v.insert("compared".into(), self.compared.into());
+        v.insert("differences".into(), self.differences.len().into());
+        if self.worst_ratio.is_finite() {
+            v.insert("worst_ratio".into(), self.worst_ratio.into());
+        }
+        v
+    }
+
     fn number(&mut self, path: &str, a: f64, b: f64, t: &Tolerances) {
         self.compared += 1;
         let allowed = t.atol + t.rtol * a.abs().max(b.abs());

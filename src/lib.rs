@@ -40,16 +40,20 @@
 //! | `model bode` / `model step` | [`frf::bode`] / [`sim::step`] | [`frf::BodeRequest`] / [`sim::StepRequest`] + [`lti::StateSpace`] |
 //! | `decouple` | [`decouple::decouple`] | [`decouple::DecoupleRequest`] + FRFs → [`decouple::DecoupleReport`] (`frfkit/decoupling@1`) |
 //! | `loopshape` | [`loopshape::design()`] then [`loopshape::analyse`] | [`loopshape::DesignRequest`] → [`control::Design`]; [`loopshape::AnalyseRequest`] + FRFs → [`loopshape::AnalyseReport`] (`frfkit/loopshape@1`) |
-//! | `loopshape export` | [`loopshape::export()`] | [`loopshape::ExportRequest`] + [`loopshape::AnyController`] → [`loopshape::ExportReport`] |
+//! | `loopshape export` | [`loopshape::export()`] | [`loopshape::ExportRequest`] + [`control::AnyController`] → [`loopshape::ExportReport`] |
+//! | `hinf` | [`synth::synthesize_on`] | [`synth::SynthRequest`] + [`lti::StateSpace`] (+ FRFs) → [`synth::SynthReport`] (`frfkit/model@1` with a [`synth::SynthesisFile`] block) |
 //! | `uncertainty` | [`uncertainty::build`] / [`uncertainty::check`] | [`uncertainty::BuildRequest`] + FRFs → [`uncertainty::BuildReport`] (`frfkit/uncertainty@1`) |
 //! | `variator-fit` | [`variator::kappa_from_equilibrium`], [`variator::fit_models`] | [`variator::VariatorFitRequest`] + FRFs → [`variator::VariatorFitReport`] |
 //! | `compare` | [`compare::compare`] | two documents + [`compare::Tolerances`] → [`compare::Report`] |
 //!
 //! Reports carry their summary as [`stage::Notes`] (information and warnings, never printed
-//! here) and their SVG figures as strings; long stages report progress through a
+//! here), their headline numbers as [`stage::Values`] (`values()`, what `--json` prints) and
+//! their SVG figures as strings; long stages report progress through a
 //! [`stage::Progress`] callback. Errors are [`Error`] with an [`ErrorKind`] and, where one
 //! applies, the request field at fault ([`Error::field`]). [`io`] sits at the bottom: the
-//! envelope, the file formats, CSV/MCAP readers and atomic output; it imports no domain module.
+//! envelope, the file formats, the experiment readers (CSV, MCAP, MDF4, MAT, UFF) and atomic
+//! output; it imports no domain module. The library compiles without the command-line crates
+//! (`default-features = false`: the `cli` feature gates them).
 //! The example `examples/workflow.rs` runs estimate → fit → loopshape in one process.
 //!
 //! Equation numbers `(3.28)` etc. refer to the MSc thesis that defines the workflow: J. Elfring,

@@ -89,3 +89,48 @@ pub struct ProgressStep<'a> {
 
 /// A progress callback that ignores every report.
 pub fn no_progress(_: ProgressStep<'_>) {}
+
+/// The headline numbers of a stage, by name (`values` of the `--json` run summary; each
+/// stage's names are listed in docs/cli.md). Keys are `.`-separated paths, e.g. `y1.peak`.
+pub type Values = std::collections::BTreeMap<String, serde_json::Value>;
+
+/// Per column of a time series: its largest magnitude (`NAME.peak`), its root mean square
+/// (`NAME.rms`) and its last sample (`NAME.final`), with the sample count (`samples`).
+pub fn series_values(names: &[String], columns: &[Vec<f64>]) -> Values {
+    let mut v = Values::new();
+    v.insert("samples".into(), columns.first().map_or(0, Vec::len).into());
+    for (name, c) in names.iter().zip(columns) {
+        let peak = c.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        // scaled by the peak, so that samples up to f64::MAX square without overflow
+        let rms = if peak > 0.0 && !c.is_empty() {
+            peak * (c.iter().map(|x| (x / peak).powi(2)).sum::<f64>() / c.len() as f64).sqrt()
+        } else {
+            0.0
+        };
+        v.insert(format!("{name}.peak"), peak.into());
+        v.insert(format!("{name}.rms"), rms.into());
+        if let Some(&last) = c.last() {
+            v.insert(format!("{name}.final"), last.into());
+        }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_values_of_a_sine_are_its_amplitude_and_amplitude_over_root_two() {
+        // one whole period of A sin: peak A (at a sample), rms A/√2 exactly in the limit; with
+        // 400 samples per period the sampled rms equals A/√2 to rounding (Σ sin² = N/2)
+        let a = 1e300;
+        let n = 400;
+        let c: Vec<f64> = (0..n).map(|i| a * (std::f64::consts::TAU * i as f64 / n as f64).sin()).collect();
+        let v = series_values(&["y".into()], &[c]);
+        assert_eq!(v["samples"], 400);
+        assert!((v["y.peak"].as_f64().unwrap() / a - 1.0).abs() < 1e-15);
+        assert!((v["y.rms"].as_f64().unwrap() / (a / 2f64.sqrt()) - 1.0).abs() < 1e-13);
+        assert!(v["y.final"].as_f64().unwrap() < 0.0);
+    }
+}

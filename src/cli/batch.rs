@@ -151,6 +151,8 @@ pub fn run(mut a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
             first_error.get_or_insert(e);
         }
     }
+    ctx.value("jobs", a.files.len());
+    ctx.value("failed", failed);
     match first_error {
         None => {
             ctx.say(format!("batch: {} job(s) done", a.files.len()));

@@ -125,6 +125,16 @@ impl Context {
         self.record.borrow_mut().values.insert(name.to_string(), value.into());
     }
 
+    /// Record a stage's headline numbers ([`frfkit::stage::Values`]) for the `--json` summary.
+    pub fn values(&self, values: frfkit::stage::Values) {
+        self.record.borrow_mut().values.extend(values);
+    }
+
+    /// The recorded values, removed (a demo step's, recorded by the demo under the step).
+    pub fn take_values(&self) -> frfkit::stage::Values {
+        std::mem::take(&mut self.record.borrow_mut().values)
+    }
+
     /// Print a report line on stdout (`compare`); with `--json` it goes into the summary's
     /// `report` instead, so that stdout holds one JSON document.
     pub fn report(&self, line: impl AsRef<str>) {

@@ -54,12 +54,7 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let t = Tolerances { rtol: a.rtol, atol: a.atol, mag_db: a.mag_db, phase_deg: a.phase_deg };
     let r =
         compare(&va, &vb, &t).map_err(|e| e.context(format!("{} vs {}", a.a.display(), a.b.display())))?;
-    ctx.value("compared", r.compared);
-    ctx.value("differences", r.differences.len());
-    // infinite when the documents differ in structure: absent then
-    if r.worst_ratio.is_finite() {
-        ctx.value("worst_ratio", r.worst_ratio);
-    }
+    ctx.values(r.values());
     if r.differences.is_empty() {
         ctx.report(format!(
             "{} and {} agree: {} values, worst {:.3} of the tolerance",

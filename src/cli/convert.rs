@@ -72,9 +72,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
             bode_svg(&format!("FRF {label}"), &[Series { label: &label, frf: &frf, style: Style::Markers }])?;
         set.write_bytes(p, svg.as_bytes())?;
     }
-    ctx.value("outputs", frf.outputs.len());
-    ctx.value("inputs", frf.inputs.len());
-    ctx.value("lines", frf.freq_hz.len());
+    ctx.values(frf.values());
     common::commit(ctx, set)?;
     Ok(())
 }
@@ -105,7 +103,7 @@ fn model_to_mat(a: &Args, ctx: &Context) -> CliResult<()> {
     let ss = StateSpace::read(&a.input)?;
     let mut set = OutputSet::new();
     set.write_bytes(&a.out, &ss.to_mat().map_err(|e| e.context(a.input.display()))?)?;
-    ctx.value("states", ss.a.nrows());
+    ctx.values(ss.values());
     common::commit(ctx, set)?;
     Ok(())
 }

@@ -169,10 +169,7 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
     common::write_json(&mut set, &a.out, &Envelope::new(rep.file.clone(), Some(ctx.provenance(&inputs)?)))?;
     common::write_figures(&mut set, &common::json_stem(&a.out), &rep.figures)?;
     ctx.notes(&rep.notes);
-    for r in &rep.file.ranking {
-        ctx.value(&format!("criterion.{}", r.method), r.criterion);
-    }
-    ctx.value("written", rep.file.method.name());
+    ctx.values(rep.values());
     common::commit(ctx, set)?;
     Ok(())
 }

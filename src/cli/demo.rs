@@ -458,10 +458,14 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
     let steps = steps();
     let bar = ctx.progress(steps.len() as u64, "steps");
     let mut captions: Vec<(PathBuf, String)> = Vec::new();
-    for (what, args) in &steps {
+    for (k, (what, args)) in steps.iter().enumerate() {
         bar.set_message(*what);
         let step = super::dispatch(args, false);
         step.result.map_err(|e| e.context(format!("demo step '{what}'")))?;
+        ctx.value(
+            &format!("{:02} {}", k + 1, stage_name(args)),
+            serde_json::Value::Object(step.values.into_iter().collect()),
+        );
         // the plots a step wrote get its description (the first step wins for a plot drawn twice)
         for p in step.outputs.iter().filter(|p| p.extension().is_some_and(|x| x == "svg")) {
             captions.push((p.clone(), what.to_string()));
@@ -498,4 +502,19 @@ pub fn run(a: Args, ctx: &Context) -> crate::cli::error::CliResult<()> {
         root.join("index.html").display()
     ));
     Ok(())
+}
+
+/// The stage a step runs, as docs/cli.md names it (`model step`, `loopshape export`,
+/// `uncertainty check`, or the subcommand).
+fn stage_name(args: &[String]) -> String {
+    match (args.first().map(String::as_str), args.get(1).map(String::as_str)) {
+        (
+            Some(c @ ("model" | "loopshape" | "uncertainty")),
+            Some(s @ ("step" | "bode" | "discretize" | "d2c" | "export" | "check")),
+        ) => {
+            format!("{c} {s}")
+        }
+        (Some(c), _) => c.to_string(),
+        (None, _) => String::new(),
+    }
 }

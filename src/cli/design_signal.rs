@@ -259,6 +259,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
         set.write_bytes(&common::with_suffix(&a.out, ".svg"), sig.figure()?.as_bytes())?;
     }
     ctx.notes(&sig.notes());
+    ctx.values(sig.values());
     common::commit(ctx, set)?;
     Ok(())
 }

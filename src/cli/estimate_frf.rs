@@ -555,13 +555,7 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
         set.write_bytes(&common::with_suffix(stem, ".svg"), svg.as_bytes())?;
     }
     ctx.notes(&rep.notes);
-    if matches!(req.estimator, Estimator::Periodic(_)) {
-        ctx.value("method", rep.method);
-        ctx.value("lines", rep.lines);
-        ctx.value("experiments", rep.experiments);
-        ctx.value("max_relative_std", rep.max_relative_std.unwrap_or_default());
-        ctx.value("max_condition", rep.max_condition.unwrap_or_default());
-    }
+    ctx.values(rep.values());
     common::commit(ctx, set)?;
     Ok(())
 }

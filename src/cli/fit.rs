@@ -161,12 +161,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     if let Some(svg) = &out.figure {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
-    let r = &out.fit.report;
-    ctx.value("order", r.order);
-    ctx.value("states", r.states);
-    ctx.value("stable", r.stable);
-    ctx.value("cost", r.cost);
-    ctx.value("normalised_cost", r.normalised_cost);
+    ctx.values(out.values());
     ctx.notes(&out.notes());
     common::commit(ctx, set)?;
     Ok(())

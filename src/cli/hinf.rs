@@ -149,6 +149,8 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
         out.gamma,
         out.achieved
     );
+    let synthesis = out.synthesis_file(&req.problem, req.tolerance, &names);
+    ctx.values(synthesis.values());
     let mut inputs: Vec<&Path> = vec![&a.model];
     inputs.extend(a.frf.iter().map(PathBuf::as_path));
     let mut set = OutputSet::new();
@@ -162,6 +164,9 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
                     out.reduction.as_ref().map(serde_json::to_value).transpose().map_err(|e| {
                         frfkit::Error::numerical(format!("the reduction block does not serialise: {e}"))
                     })?;
+                file.synthesis = Some(serde_json::to_value(&synthesis).map_err(|e| {
+                    frfkit::Error::numerical(format!("the synthesis block does not serialise: {e}"))
+                })?);
                 file
             },
             Some(ctx.provenance(&inputs)?),

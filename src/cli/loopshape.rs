@@ -9,7 +9,6 @@ use frfkit::decouple::file::DecouplingFile;
 use frfkit::frf::Frf;
 use frfkit::io::OutputSet;
 use frfkit::io::envelope::Envelope;
-use frfkit::loopshape::file::LoopshapeFile;
 use frfkit::loopshape::{
     self, AnalyseRequest, Compared, Decoupling, DesignRequest, ExportRequest, IntervalRequest,
     TimeDomainRequest, TuningRequest,
@@ -235,7 +234,7 @@ fn discretization(fs: Option<f64>, m: Method) -> Result<Option<(f64, Method)>> {
 fn build_design(a: &AnalyseArgs, frf: &Frf) -> Result<(Design, Notes)> {
     let m = method(a.discretize, a.prewarp)?;
     if let Some(p) = &a.controller {
-        let d = frfkit::loopshape::AnyController::read(p)?.design_on(
+        let d = frfkit::control::AnyController::read(p)?.design_on(
             &p.display().to_string(),
             &frf.inputs,
             &frf.outputs,
@@ -344,7 +343,7 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> CliResult<()> {
         .iter()
         .map(|p| {
             let name = p.display().to_string();
-            let design = frfkit::loopshape::AnyController::read(p)?.design_on(
+            let design = frfkit::control::AnyController::read(p)?.design_on(
                 &name,
                 &frfs[0].inputs,
                 &frfs[0].outputs,
@@ -402,34 +401,13 @@ fn analyse(mut a: AnalyseArgs, ctx: &Context) -> CliResult<()> {
     }
     common::write_json(&mut set, &out, &Envelope::new(rep.file.clone(), Some(provenance)))?;
     ctx.notes(&rep.notes);
-    record_values(ctx, &rep.file);
+    ctx.values(rep.values());
     common::commit(ctx, set)?;
     Ok(())
 }
 
-/// The key numbers of an analysis for `--json`: per loop (and tuned loop) the worst margins, and
-/// the robust check.
-fn record_values(ctx: &Context, f: &LoopshapeFile) {
-    let tuned = f.tuning.iter().flat_map(|t| t.loops.iter().map(|r| ("tuned_", r)));
-    for (prefix, r) in f.loops.iter().map(|r| ("", r)).chain(tuned) {
-        let w = &r.worst;
-        let key = format!("{prefix}loop{}", r.index);
-        if let Some(g) = &w.gain_margin {
-            ctx.value(&format!("{key}.gm_db"), g.value.gain_margin_db);
-        }
-        if let Some(p) = &w.phase_margin {
-            ctx.value(&format!("{key}.pm_deg"), p.value.phase_margin_deg);
-        }
-        ctx.value(&format!("{key}.ms_db"), w.ms.value.db);
-        ctx.value(&format!("{key}.mt_db"), w.mt.value.db);
-    }
-    if let Some(r) = &f.robust {
-        super::uncertainty::record_check(ctx, r);
-    }
-}
-
 fn export(a: ExportArgs, ctx: &Context) -> CliResult<()> {
-    let f = frfkit::loopshape::AnyController::read(&a.controller)?;
+    let f = frfkit::control::AnyController::read(&a.controller)?;
     let (file_dt, file_m) = match (&f.design.full, f.design.discrete) {
         (Some(k), _) => (k.domain.dt(), None),
         (None, Some((dt, m))) => (Some(dt), Some(m)),
@@ -467,6 +445,7 @@ fn export(a: ExportArgs, ctx: &Context) -> CliResult<()> {
         c_files: vec![common::file_name(&cp), common::file_name(&hp)],
     };
     let rep = loopshape::export(&req, &f, &a.controller.display().to_string())?;
+    ctx.values(rep.values());
     let mut set = OutputSet::new();
     set.write_bytes(&hp, rep.header.as_bytes())?;
     set.write_bytes(&cp, rep.source.as_bytes())?;

@@ -208,6 +208,8 @@ struct Outcome {
     messages: Vec<String>,
     /// The files it wrote.
     outputs: Vec<std::path::PathBuf>,
+    /// The values it recorded for `--json`.
+    values: frfkit::stage::Values,
 }
 
 /// Run one subcommand given its arguments (without the program name) and return its result
@@ -229,6 +231,7 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
                 .into()),
                 messages: Vec::new(),
                 outputs: Vec::new(),
+                values: Default::default(),
             };
         }
     };
@@ -247,14 +250,21 @@ fn dispatch_collect(args: &[String], parent: &Inherited) -> Outcome {
     ctx.read.csv = match csv_dialect(&cli.run) {
         Ok(Some(d)) => d,
         Ok(None) => parent.read.csv.clone(),
-        Err(e) => return Outcome { result: Err(Failure::Lib(e)), messages: Vec::new(), outputs: Vec::new() },
+        Err(e) => {
+            return Outcome {
+                result: Err(Failure::Lib(e)),
+                messages: Vec::new(),
+                outputs: Vec::new(),
+                values: Default::default(),
+            };
+        }
     };
     let result = error::catch(|| {
         error::panic_if_asked(args);
         run(cli.command, &ctx)
     })
     .map_err(|e| with_flag_hint(e, &argv));
-    Outcome { result, messages: ctx.take_messages(), outputs: ctx.outputs() }
+    Outcome { result, messages: ctx.take_messages(), outputs: ctx.outputs(), values: ctx.take_values() }
 }
 
 /// A library error about a request field gets the option that sets it on this command line,
@@ -325,13 +335,25 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
 /// for a commit that put the whole set in place (the exit code says what is on disk).
 fn remove_temporaries_on_interrupt() {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    // In the handler itself, at delivery: whether the signal came during a commit. The thread
+    // below may run only after the commit has ended (a loaded machine), and must still know.
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        // SAFETY: the action only loads and stores atomics, which is async-signal-safe.
+        let _ = unsafe {
+            signal_hook::low_level::register(sig, || {
+                if frfkit::io::committing() {
+                    SIGNAL_IN_COMMIT.store(true, std::sync::atomic::Ordering::SeqCst);
+                }
+            })
+        };
+    }
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
-            let during_commit = frfkit::io::committing();
-            if during_commit {
+            if frfkit::io::committing() {
                 SIGNAL_IN_COMMIT.store(true, std::sync::atomic::Ordering::SeqCst);
             }
+            let during_commit = SIGNAL_IN_COMMIT.load(std::sync::atomic::Ordering::SeqCst);
             frfkit::io::abandon_outputs();
             if during_commit && frfkit::io::committed() {
                 // the signal came while the set was committed: it waited, and the set is in place

@@ -187,6 +187,7 @@ fn bode(a: BodeArgs, ctx: &Context) -> CliResult<()> {
     };
     let req = BodeRequest { frequencies, plot: a.plot, source: a.model.display().to_string() };
     let out = frf::bode(&req, &model)?;
+    ctx.values(out.frf.values());
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &out.frf.to_envelope(ctx.provenance(&inputs)?))?;
     if let Some(svg) = &out.figure {
@@ -203,6 +204,7 @@ fn write_model(
     description: String,
     input: &Path,
 ) -> CliResult<()> {
+    ctx.values(model.values());
     let file = Envelope::new(model.to_file(Some(description)), Some(ctx.provenance(&[input])?));
     let mut set = OutputSet::new();
     common::write_json(&mut set, out, &file)?;
@@ -245,6 +247,7 @@ fn step(a: StepArgs, ctx: &Context) -> CliResult<()> {
     let req =
         StepRequest { t_end: a.t_end, fs_hz: a.fs, plot: a.plot, source: a.model.display().to_string() };
     let out = sim::step(&req, &model)?;
+    ctx.values(frfkit::stage::series_values(&out.names, &out.columns));
     let mut set = OutputSet::new();
     let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
     write_experiment(&mut set, &a.out, out.fs_hz, 0.0, &out.names, &cols, ctx.gzip_level)?;

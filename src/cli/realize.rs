@@ -111,6 +111,7 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
     let names: Vec<String> = a.experiments.iter().map(|p| p.display().to_string()).collect();
     let out = fit::realization(&req, &experiments, &names)?;
     ctx.notes(&out.notes(&req.inputs));
+    ctx.values(out.values());
     let inputs: Vec<&Path> = a.experiments.iter().map(PathBuf::as_path).collect();
     let mut set = OutputSet::new();
     common::write_json(&mut set, &a.out, &Envelope::new(out.to_file(), Some(ctx.provenance(&inputs)?)))?;

@@ -187,7 +187,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     let controller = a
         .controller
         .as_deref()
-        .map(|p| frfkit::loopshape::AnyController::read(p)?.delayed().map_err(|e| e.context(p.display())))
+        .map(|p| frfkit::control::AnyController::read(p)?.delayed().map_err(|e| e.context(p.display())))
         .transpose()?;
     let reference = read_experiment_with(reference_path, a.fs, &ctx.read)?;
     let signal = a.signal.as_deref().map(signal_info).transpose()?;
@@ -209,6 +209,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
         set.write_bytes(&common::svg_beside(&a.out), svg.as_bytes())?;
     }
     ctx.notes(&out.notes);
+    ctx.values(frfkit::stage::series_values(&out.names, &out.columns));
     common::commit(ctx, set)?;
     Ok(())
 }

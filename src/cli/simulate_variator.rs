@@ -130,6 +130,7 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     bar.finish_and_clear();
     let out = out?;
     ctx.notes(&out.notes);
+    ctx.values(frfkit::stage::series_values(&out.names, &out.columns));
     let mut set = OutputSet::new();
     let cols: Vec<&[f64]> = out.columns.iter().map(Vec::as_slice).collect();
     write_experiment(&mut set, &a.out, out.fs_hz, out.t0, &out.names, &cols, ctx.gzip_level)?;

@@ -175,13 +175,14 @@ fn build(mut a: BuildArgs, ctx: &Context) -> CliResult<()> {
     common::write_json(&mut files, &out, &Envelope::new(rep.model.clone(), Some(ctx.provenance(&inputs)?)))?;
     common::write_figures(&mut files, &common::json_stem(&out), &rep.figures)?;
     ctx.notes(&rep.notes);
+    ctx.values(rep.values());
     common::commit(ctx, files)?;
     Ok(())
 }
 
 fn check(a: CheckArgs, ctx: &Context) -> CliResult<()> {
     let model = Model::read(&a.uncertainty)?;
-    let cf = frfkit::loopshape::AnyController::read(&a.controller)?;
+    let cf = frfkit::control::AnyController::read(&a.controller)?;
     let source = a.controller.display().to_string();
     let controller =
         CheckedController { design: &cf.design, inputs: &cf.inputs, outputs: &cf.outputs, source: &source };
@@ -200,20 +201,5 @@ fn check(a: CheckArgs, ctx: &Context) -> CliResult<()> {
 /// Print a robust-stability check and record its numbers.
 fn say_check(ctx: &Context, c: &RobustCheck) {
     ctx.notes(&c.notes());
-    record_check(ctx, c);
-}
-
-/// Record a robust-stability check's numbers for `--json` (also for `loopshape --uncertainty`).
-pub fn record_check(ctx: &Context, c: &RobustCheck) {
-    for (what, p) in
-        [("radius at the lines", &c.lines), ("static bound", &c.static_bound), ("rational weight", &c.weight)]
-    {
-        let key = what.replace(' ', "_");
-        ctx.value(&format!("{key}.peak"), p.peak);
-        ctx.value(&format!("{key}.f_hz"), p.f_hz);
-        if let Some(m) = p.margin {
-            ctx.value(&format!("{key}.margin"), m);
-        }
-        ctx.value(&format!("{key}.robustly_stable"), p.robustly_stable);
-    }
+    ctx.values(c.values());
 }

@@ -211,11 +211,7 @@ pub fn run(mut a: Args, ctx: &Context) -> CliResult<()> {
     common::write_json(&mut set, &a.out, &Envelope::new(rep.file.clone(), Some(ctx.provenance(&inputs)?)))?;
     common::write_figures(&mut set, &common::json_stem(&a.out), &rep.figures)?;
     ctx.notes(&rep.notes);
-    for p in &rep.file.cmm.points {
-        ctx.value(&format!("sigma_cmm.rs={}", p.rs), p.value);
-    }
-    ctx.value("shafai.cr", rep.file.shafai.cr);
-    ctx.value("shafai.worst_rs", rep.file.shafai.worst_rs);
+    ctx.values(rep.values());
     common::commit(ctx, set)?;
     Ok(())
 }

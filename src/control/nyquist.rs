@@ -350,7 +350,7 @@ mod tests {
             if v.verdict == Verdict::Inconclusive {
                 continue;
             }
-            let cl = crate::loopshape::time::closed_loop(&plant, &k.to_dense().unwrap()).unwrap();
+            let cl = plant.feedback(&k.to_dense().unwrap()).unwrap();
             let outside = cl.poles().iter().filter(|q| q.norm() > 1.0 + 1e-9).count() as i64;
             // a closed-loop pole at z = 1 (integrators) is not outside
             assert_eq!(v.closed_loop_unstable, outside, "seed {seed}: {v:?}");

@@ -77,6 +77,19 @@ pub struct DecoupleReport {
     pub notes: Notes,
 }
 
+impl DecoupleReport {
+    /// The headline numbers (docs/cli.md, `decouple`): the criterion of every ranked method
+    /// (`criterion.{METHOD}`) and the method written (`written`).
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        for r in &self.file.ranking {
+            v.insert(format!("criterion.{}", r.method), r.criterion.into());
+        }
+        v.insert("written".into(), self.file.method.name().into());
+        v
+    }
+}
+
 /// Static decoupling of `frfs`, the same square plant at several operating points (§5.2; the
 /// numerics are [`compare`]).
 ///

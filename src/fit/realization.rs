@@ -54,6 +54,27 @@ impl RealizationOutput {
         self.realization.to_file(Some(description))
     }
 
+    /// The headline numbers (docs/cli.md, `realize`): `order`, `samples`, `hankel_block_rows`,
+    /// `hankel_block_cols`, `runs` (total), the leading and the first dropped singular value
+    /// (`sigma_first`, `sigma_next`, when there is one) and the model's `stable`.
+    pub fn values(&self) -> crate::stage::Values {
+        let r = &self.realization.report;
+        let mut v = crate::stage::Values::new();
+        v.insert("order".into(), r.order.into());
+        v.insert("samples".into(), self.samples.into());
+        v.insert("hankel_block_rows".into(), r.hankel_block_rows.into());
+        v.insert("hankel_block_cols".into(), r.hankel_block_cols.into());
+        v.insert("runs".into(), r.runs.iter().sum::<usize>().into());
+        if let Some(&s) = r.singular_values.first() {
+            v.insert("sigma_first".into(), s.into());
+        }
+        if let Some(&s) = r.singular_values.get(r.order) {
+            v.insert("sigma_next".into(), s.into());
+        }
+        v.insert("stable".into(), self.realization.model.is_stable().into());
+        v
+    }
+
     /// The summary: responses, runs, Hankel size, order and the leading singular values.
     pub fn notes(&self, inputs: &[String]) -> Notes {
         let rep = &self.realization.report;

@@ -63,6 +63,33 @@ impl FitOutput {
         self.fit.to_file(Some(self.description.clone()))
     }
 
+    /// The headline numbers (docs/cli.md, `fit`): `order`, `states`, `stable`, `lines`,
+    /// `cost`, `normalised_cost` (and `expected_normalised_cost` where known), the worst
+    /// residual over elements and lines (`max_rel`, `max_db`, `max_deg`), the verdict's
+    /// `grade`, and `skipped_weak`.
+    pub fn values(&self) -> crate::stage::Values {
+        let r = &self.fit.report;
+        let mut v = crate::stage::Values::new();
+        v.insert("order".into(), r.order.into());
+        v.insert("states".into(), r.states.into());
+        v.insert("stable".into(), r.stable.into());
+        v.insert("lines".into(), r.lines.into());
+        v.insert("cost".into(), r.cost.into());
+        v.insert("normalised_cost".into(), r.normalised_cost.into());
+        if let Some(e) = r.expected_normalised_cost {
+            v.insert("expected_normalised_cost".into(), e.into());
+        }
+        let worst = |f: fn(&super::ElementFit) -> f64| r.elements.iter().map(f).fold(0.0, f64::max);
+        v.insert("max_rel".into(), worst(|e| e.max_rel).into());
+        v.insert("max_db".into(), worst(|e| e.max_db).into());
+        v.insert("max_deg".into(), worst(|e| e.max_deg).into());
+        if let Some(verdict) = &r.verdict {
+            v.insert("grade".into(), serde_json::to_value(verdict.grade).unwrap_or_default());
+        }
+        v.insert("skipped_weak".into(), self.skipped_weak.into());
+        v
+    }
+
     /// The summary: the fit's figures of merit, every mode, every element, then the warnings.
     pub fn notes(&self) -> Notes {
         let mut n = summary(&self.fit.report);

@@ -161,6 +161,35 @@ impl Frf {
         Ok(frf)
     }
 
+    /// Largest `σ/|G|` over lines and elements (a zero response counts as the smallest
+    /// positive number), or `None` without a std.
+    pub fn max_relative_std(&self) -> Option<f64> {
+        let std = self.std.as_ref()?;
+        Some(
+            std.iter()
+                .zip(&self.response)
+                .map(|(s, v)| s / v.norm().max(f64::MIN_POSITIVE))
+                .fold(0.0, f64::max),
+        )
+    }
+
+    /// The headline numbers of an FRF file (docs/cli.md): `outputs`, `inputs`, `lines`,
+    /// `f_min_hz`/`f_max_hz`, and `max_relative_std` when it has a std.
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        v.insert("outputs".into(), self.outputs.len().into());
+        v.insert("inputs".into(), self.inputs.len().into());
+        v.insert("lines".into(), self.freq_hz.len().into());
+        if let (Some(lo), Some(hi)) = (self.freq_hz.first(), self.freq_hz.last()) {
+            v.insert("f_min_hz".into(), (*lo).into());
+            v.insert("f_max_hz".into(), (*hi).into());
+        }
+        if let Some(w) = self.max_relative_std() {
+            v.insert("max_relative_std".into(), w.into());
+        }
+        v
+    }
+
     /// Shape `(ny, nu, nf)`.
     pub fn shape(&self) -> (usize, usize, usize) {
         (self.outputs.len(), self.inputs.len(), self.freq_hz.len())

@@ -55,6 +55,11 @@ pub struct ModelFile {
     /// orders, the Hankel singular values and the error bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reduction: Option<serde_json::Value>,
+    /// How a controller was synthesised (`hinf`: `synth::SynthesisFile` — the problem, γ and
+    /// its bracket, the achieved norm, the orders, the truncation bound, the criterion on
+    /// measured FRFs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub synthesis: Option<serde_json::Value>,
 }
 
 impl Body for ModelFile {

@@ -7,9 +7,10 @@
 //! with loops closed before it, `L_i = G_eq C_i` with `G_eq` from [`super::slc`].
 
 use super::margins::{self, Margins, WorstCase};
-use super::mimo::{self, NyquistVerdict};
 use super::slc;
 use crate::C64;
+use crate::control::closed_loop;
+use crate::control::nyquist::{self, NyquistVerdict};
 use crate::control::{Design, MimoController};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
@@ -442,7 +443,7 @@ impl Design {
                         set.push(a.index);
                         set.sort_unstable();
                         (set == before).then(|| v[k].as_ref()).flatten().and_then(|v: &NyquistVerdict| {
-                            (v.verdict != mimo::Verdict::Inconclusive)
+                            (v.verdict != nyquist::Verdict::Inconclusive)
                                 .then(|| v.closed_loop_unstable.max(0) as usize)
                         })
                     })
@@ -451,7 +452,7 @@ impl Design {
                 per.push(match (m, p.map(|p| p + own_unstable)) {
                     (Some(m), Some(p)) => {
                         let one_plus: Vec<C64> = l.iter().map(|v| 1.0 + v).collect();
-                        Some(mimo::generalized_nyquist(f, &one_plus, m, p)?)
+                        Some(nyquist::generalized_nyquist(f, &one_plus, m, p)?)
                     }
                     _ => None,
                 });
@@ -482,7 +483,7 @@ impl Design {
         for l in (0..frf.freq_hz.len()).filter(|&l| frf.freq_hz[l] > 0.0) {
             let f = frf.freq_hz[l];
             let g = DMatrix::from_fn(ny, nu, |o, j| frf.at(o, j, l));
-            let cl = mimo::closed_loop(&g, &mc.at(f)?).map_err(|e| e.context(format!("{f} Hz")))?;
+            let cl = closed_loop(&g, &mc.at(f)?).map_err(|e| e.context(format!("{f} Hz")))?;
             s_v.push(sigma_max(&cl.s));
             t_v.push(sigma_max(&cl.t));
             ks_v.push(sigma_max(&cl.ks));
@@ -495,7 +496,7 @@ impl Design {
             sg_m.push(cl.sg);
         }
         // P = P_plant + P_controller: an unstable controller's poles are open-loop poles of L
-        let nyquist = mimo::generalized_nyquist(
+        let nyquist = nyquist::generalized_nyquist(
             &freq,
             &det,
             mc.integrators() + plant_integrators,

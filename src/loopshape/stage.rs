@@ -207,7 +207,7 @@ impl AnalyseRequest {
 }
 
 /// A controller to analyse beside the design (`--compare`, thesis §5.4): its name (file) and
-/// its design (any controller: [`super::AnyController::design_on`]).
+/// its design (any controller: [`crate::control::AnyController::design_on`]).
 #[derive(Debug, Clone)]
 pub struct Compared {
     /// The controller file.
@@ -235,6 +235,33 @@ pub struct AnalyseReport {
     pub figures: Vec<Figure>,
     /// The summary, in the order of Tables 4.1/5.1, with warnings.
     pub notes: Notes,
+}
+
+impl AnalyseReport {
+    /// The headline numbers (docs/cli.md, `loopshape`): per loop (and `tuned_loop{N}` after a
+    /// gain tuning) the worst margins over the FRFs — `loop{N}.gm_db`, `loop{N}.pm_deg` (when a
+    /// crossing exists), `loop{N}.ms_db`, `loop{N}.mt_db` — and the robust check's values.
+    pub fn values(&self) -> crate::stage::Values {
+        let f = &self.file;
+        let mut v = crate::stage::Values::new();
+        let tuned = f.tuning.iter().flat_map(|t| t.loops.iter().map(|r| ("tuned_", r)));
+        for (prefix, r) in f.loops.iter().map(|r| ("", r)).chain(tuned) {
+            let w = &r.worst;
+            let key = format!("{prefix}loop{}", r.index);
+            if let Some(g) = &w.gain_margin {
+                v.insert(format!("{key}.gm_db"), g.value.gain_margin_db.into());
+            }
+            if let Some(p) = &w.phase_margin {
+                v.insert(format!("{key}.pm_deg"), p.value.phase_margin_deg.into());
+            }
+            v.insert(format!("{key}.ms_db"), w.ms.value.db.into());
+            v.insert(format!("{key}.mt_db"), w.mt.value.db.into());
+        }
+        if let Some(r) = &f.robust {
+            v.extend(r.values());
+        }
+        v
+    }
 }
 
 fn to_results(d: &Design, an: &[LoopAnalysis]) -> Vec<LoopResult> {

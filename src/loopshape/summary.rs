@@ -1,8 +1,8 @@
 //! The summary of a loop-shaping analysis, in the order of Tables 4.1/5.1.
 
 use super::file::{ClosedLoopResult, LoopResult, LoopshapeFile};
-use super::mimo::Verdict;
 use super::time::StepMetrics;
+use crate::control::nyquist::Verdict;
 use crate::stage::Notes;
 
 impl LoopshapeFile {

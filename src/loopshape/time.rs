@@ -2,80 +2,16 @@
 //! `r → y` of a discrete plant and a discrete controller, its step-response matrix with rise
 //! time, overshoot and interaction per element, and the gain tuning of eq. (5.15).
 //!
-//! With `e = r − y`, `u = C_k x_k + D_k e` and `y = C_p x_p + D_p u`, the loop equation
-//! `u = N(C_k x_k + D_k r − D_k C_p x_p)` with `N = (I + D_k D_p)⁻¹` gives one state-space model
-//! in `[x_p; x_k]`.
+//! The loop itself is [`StateSpace::feedback`].
 
-use super::export::DiscreteController;
 use crate::control::Design;
+use crate::control::DiscreteController;
 use crate::error::{Error, Result};
 use crate::lti::delayed::DENSE_DELAY_LIMIT;
 use crate::lti::{DelayedRun, DelayedSs, Domain, Method, StateSpace};
 use crate::numerics::optim::nelder_mead;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-
-/// The closed loop `r → y` of `plant` (`ny × nu`) and `ctrl` (`nu × ny`), both discrete with the
-/// same sample time.
-///
-/// # Errors
-/// A continuous plant or controller, sample times that differ, channels that do not fit, an
-/// algebraic loop without solution.
-pub fn closed_loop(plant: &StateSpace, ctrl: &StateSpace) -> Result<StateSpace> {
-    let (Domain::Discrete { dt }, Domain::Discrete { dt: dk }) = (plant.domain, ctrl.domain) else {
-        return Err(Error::usage("the closed loop needs a discrete plant and controller"));
-    };
-    if ((dt - dk) / dt).abs() > 1e-9 {
-        return Err(Error::usage(format!(
-            "plant sample time {dt} s and controller sample time {dk} s differ"
-        )));
-    }
-    let (ny, nu) = (plant.n_outputs(), plant.n_inputs());
-    if ctrl.n_inputs() != ny || ctrl.n_outputs() != nu {
-        return Err(Error::data(format!(
-            "the controller maps {} signals to {}, the plant has {ny} outputs and {nu} inputs",
-            ctrl.n_inputs(),
-            ctrl.n_outputs()
-        )));
-    }
-    let (np, nk) = (plant.n_states(), ctrl.n_states());
-    let n = (DMatrix::<f64>::identity(nu, nu) + &ctrl.d * &plant.d)
-        .try_inverse()
-        .ok_or_else(|| Error::numerical("I + D_k D_p is singular: the algebraic loop has no solution"))?;
-    // u = Ux·[x_p; x_k] + Ur·r
-    let mut ux = DMatrix::zeros(nu, np + nk);
-    ux.view_mut((0, 0), (nu, np)).copy_from(&(-&n * &ctrl.d * &plant.c));
-    ux.view_mut((0, np), (nu, nk)).copy_from(&(&n * &ctrl.c));
-    let ur = &n * &ctrl.d;
-    // y = Yx x + Yr r
-    let mut yx = DMatrix::zeros(ny, np + nk);
-    yx.view_mut((0, 0), (ny, np)).copy_from(&plant.c);
-    let yx = yx + &plant.d * &ux;
-    let yr = &plant.d * &ur;
-    let mut a = DMatrix::zeros(np + nk, np + nk);
-    let mut b = DMatrix::zeros(np + nk, ny);
-    // x_p⁺ = A_p x_p + B_p u
-    let mut top = &plant.b * &ux;
-    let mut v = top.view_mut((0, 0), (np, np));
-    v += &plant.a;
-    a.view_mut((0, 0), (np, np + nk)).copy_from(&top);
-    b.view_mut((0, 0), (np, ny)).copy_from(&(&plant.b * &ur));
-    // x_k⁺ = A_k x_k + B_k (r − y)
-    let mut bot = -&ctrl.b * &yx;
-    let mut v = bot.view_mut((0, np), (nk, nk));
-    v += &ctrl.a;
-    a.view_mut((np, 0), (nk, np + nk)).copy_from(&bot);
-    b.view_mut((np, 0), (nk, ny)).copy_from(&(&ctrl.b * (DMatrix::identity(ny, ny) - &yr)));
-    StateSpace::new(
-        a,
-        b,
-        yx,
-        yr,
-        plant.domain,
-        plant.outputs.iter().map(|o| format!("r_{o}")).collect(),
-        plant.outputs.clone(),
-    )
-}
 
 /// Step-response figures of one element `y_i` for a unit step on `r_j`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -240,12 +176,15 @@ impl TimeLoop {
     /// Close the loop `u = K(r − y)`.
     ///
     /// # Errors
-    /// As [`closed_loop`].
+    /// A continuous plant; as [`StateSpace::feedback`].
     pub fn new(plant: &StateSpace, ctrl: DelayedSs) -> Result<TimeLoop> {
+        if !matches!(plant.domain, Domain::Discrete { .. }) {
+            return Err(Error::usage("the time-domain loop needs a discrete plant and controller"));
+        }
         let dense = if ctrl.total_delay() <= DENSE_DELAY_LIMIT {
-            Some(closed_loop(plant, &ctrl.to_dense()?)?)
+            Some(plant.feedback(&ctrl.to_dense()?)?)
         } else {
-            // the checks of closed_loop on the rational part (no delays): rates, channels,
+            // the checks of the feedback on the rational part (no delays): rates, channels,
             // and the algebraic loop through the undelayed feed-through
             let mut undelayed = ctrl.clone();
             undelayed.delays.iter_mut().for_each(|d| *d = 0);
@@ -256,7 +195,7 @@ impl TimeLoop {
                 }
             }
             undelayed.rational = r;
-            closed_loop(plant, &undelayed.to_dense()?)?;
+            plant.feedback(&undelayed.to_dense()?)?;
             None
         };
         Ok(TimeLoop { plant: plant.clone(), ctrl, dense })
@@ -474,7 +413,7 @@ mod tests {
         let (a, b, k) = (0.95, 0.1, 2.0);
         let plant = scalar(a, b, 1.0, 0.0, Domain::Discrete { dt });
         let ctrl = scalar(0.0, 0.0, 0.0, k, Domain::Discrete { dt });
-        let cl = closed_loop(&plant, &ctrl).unwrap();
+        let cl = plant.feedback(&ctrl).unwrap();
         let m = step_matrix(&cl, 400).unwrap();
         let p = a - b * k;
         for (n, y) in m.y[0][0].iter().enumerate() {
@@ -496,7 +435,7 @@ mod tests {
         // crate::sim's sample-by-sample loop (a separate implementation)
         let plant = crate::testutil::hydraulics();
         let ctrl = crate::testutil::hydraulic_pi();
-        let m = step_matrix(&closed_loop(&plant, &ctrl).unwrap(), 600).unwrap();
+        let m = step_matrix(&plant.feedback(&ctrl).unwrap(), 600).unwrap();
         for j in 0..2 {
             let r: Vec<Vec<f64>> = (0..2).map(|k| vec![if k == j { 1.0 } else { 0.0 }; 600]).collect();
             let out = crate::sim::simulate(&plant, Some(&ctrl), &r, &crate::sim::SimConfig::noise_free(2, 2))
@@ -516,7 +455,7 @@ mod tests {
         let dt = 0.01;
         let plant = scalar(0.5, 0.0, 0.0, 2.0, Domain::Discrete { dt });
         let ctrl = scalar(0.0, 0.0, 0.0, 3.0, Domain::Discrete { dt });
-        let m = step_matrix(&closed_loop(&plant, &ctrl).unwrap(), 3).unwrap();
+        let m = step_matrix(&plant.feedback(&ctrl).unwrap(), 3).unwrap();
         assert!((m.y[0][0][0] - 6.0 / 7.0).abs() < 1e-15);
     }
 
@@ -566,7 +505,7 @@ mod tests {
                     .unwrap();
             let long = TimeLoop::new(&plant, k.clone()).unwrap();
             assert!(long.dense().is_none());
-            let cl = closed_loop(&plant, &k.realise().unwrap()).unwrap();
+            let cl = plant.feedback(&k.realise().unwrap()).unwrap();
             let radius = cl.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
             let LoopStability::Nyquist(v) = long.stability().unwrap() else { panic!("a Nyquist verdict") };
             assert_eq!(v.stable, radius < 1.0, "gain {gain}: |z| = {radius}, {}", v.headline());

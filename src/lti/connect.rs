@@ -59,6 +59,65 @@ pub struct Blocks {
 }
 
 impl StateSpace {
+    /// The negative-feedback loop `r → y` of this plant (`ny × nu`) and the controller `ctrl`
+    /// (`nu × ny`): `e = r − y`, `u = C_k x_k + D_k e`, `y = C_p x_p + D_p u`; the loop equation
+    /// `u = N(C_k x_k + D_k r − D_k C_p x_p)` with `N = (I + D_k D_p)⁻¹` gives one model in the
+    /// state `[x_p; x_k]` (python-control's `feedback(G·K)` seen from `r`, with `u` and `e`
+    /// eliminated; Skogestad & Postlethwaite 2005, §3.2). Its inputs are named `r_<output>`.
+    ///
+    /// # Errors
+    /// Domains or sample times that differ, channels that do not fit, an algebraic loop without
+    /// solution.
+    pub fn feedback(&self, ctrl: &StateSpace) -> Result<StateSpace> {
+        let plant = self;
+        let domain = same_domain(plant, ctrl, "the closed loop of plant and controller")?;
+        let (ny, nu) = (plant.n_outputs(), plant.n_inputs());
+        if ctrl.n_inputs() != ny || ctrl.n_outputs() != nu {
+            return Err(Error::data(format!(
+                "the controller maps {} signals to {}, the plant has {ny} outputs and {nu} inputs",
+                ctrl.n_inputs(),
+                ctrl.n_outputs()
+            )));
+        }
+        let (np, nk) = (plant.n_states(), ctrl.n_states());
+        let n = (DMatrix::<f64>::identity(nu, nu) + &ctrl.d * &plant.d)
+            .try_inverse()
+            .ok_or_else(|| Error::numerical("I + D_k D_p is singular: the algebraic loop has no solution"))?;
+        // u = Ux·[x_p; x_k] + Ur·r
+        let mut ux = DMatrix::zeros(nu, np + nk);
+        ux.view_mut((0, 0), (nu, np)).copy_from(&(-&n * &ctrl.d * &plant.c));
+        ux.view_mut((0, np), (nu, nk)).copy_from(&(&n * &ctrl.c));
+        let ur = &n * &ctrl.d;
+        // y = Yx x + Yr r
+        let mut yx = DMatrix::zeros(ny, np + nk);
+        yx.view_mut((0, 0), (ny, np)).copy_from(&plant.c);
+        let yx = yx + &plant.d * &ux;
+        let yr = &plant.d * &ur;
+        let mut a = DMatrix::zeros(np + nk, np + nk);
+        let mut b = DMatrix::zeros(np + nk, ny);
+        // x_p⁺ = A_p x_p + B_p u
+        let mut top = &plant.b * &ux;
+        let mut v = top.view_mut((0, 0), (np, np));
+        v += &plant.a;
+        a.view_mut((0, 0), (np, np + nk)).copy_from(&top);
+        b.view_mut((0, 0), (np, ny)).copy_from(&(&plant.b * &ur));
+        // x_k⁺ = A_k x_k + B_k (r − y)
+        let mut bot = -&ctrl.b * &yx;
+        let mut v = bot.view_mut((0, np), (nk, nk));
+        v += &ctrl.a;
+        a.view_mut((np, 0), (nk, np + nk)).copy_from(&bot);
+        b.view_mut((np, 0), (nk, ny)).copy_from(&(&ctrl.b * (DMatrix::identity(ny, ny) - &yr)));
+        StateSpace::new(
+            a,
+            b,
+            yx,
+            yr,
+            domain,
+            plant.outputs.iter().map(|o| format!("r_{o}")).collect(),
+            plant.outputs.clone(),
+        )
+    }
+
     /// The blocks of `[z; y] = P [w; u]` with `y` the last `p2` outputs and `u` the last `m2`
     /// inputs (`p2`, `m2` at most the channel counts).
     pub fn blocks(&self, p2: usize, m2: usize) -> Blocks {

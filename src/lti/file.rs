@@ -121,6 +121,7 @@ impl StateSpace {
             fit: None,
             realization: None,
             reduction: None,
+            synthesis: None,
         }
     }
 }

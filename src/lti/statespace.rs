@@ -206,6 +206,39 @@ impl StateSpace {
         crate::numerics::linalg::eigenvalues(&self.a, "the state matrix A")
     }
 
+    /// The headline numbers of a model file (docs/cli.md): `states`, `inputs`, `outputs`,
+    /// `dt` (discrete), `stable` (when the poles converge) and the largest pole magnitude
+    /// (discrete, `max_pole_abs`) or real part (continuous, `max_pole_re`).
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        v.insert("states".into(), self.n_states().into());
+        v.insert("inputs".into(), self.n_inputs().into());
+        v.insert("outputs".into(), self.n_outputs().into());
+        if let Domain::Discrete { dt } = self.domain {
+            v.insert("dt".into(), dt.into());
+        }
+        if let Ok(poles) = self.try_poles() {
+            let stable = match self.domain {
+                Domain::Continuous => {
+                    let m = poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
+                    if m.is_finite() {
+                        v.insert("max_pole_re".into(), m.into());
+                    }
+                    poles.iter().all(|p| p.re < 0.0)
+                }
+                Domain::Discrete { .. } => {
+                    let m = poles.iter().map(|p| p.norm()).fold(f64::NEG_INFINITY, f64::max);
+                    if m.is_finite() {
+                        v.insert("max_pole_abs".into(), m.into());
+                    }
+                    poles.iter().all(|p| p.norm() < 1.0)
+                }
+            };
+            v.insert("stable".into(), stable.into());
+        }
+        v
+    }
+
     /// Asymptotically stable: all poles in the open left half-plane (continuous) or strictly
     /// inside the unit circle (discrete).
     pub fn is_stable(&self) -> bool {

@@ -392,7 +392,7 @@ mod tests {
         // contour encircles −1 twice clockwise (N = −2, Z = 2); a ±5 clip would hide both
         let f: Vec<f64> = (0..2000).map(|i| 10f64.powf(-3.0 + 5.0 * i as f64 / 1999.0)).collect();
         let l: Vec<C64> = f.iter().map(|&f| 100.0 / (C64::new(1.0, TAU * f)).powi(3)).collect();
-        let verdict = crate::loopshape::mimo::generalized_nyquist(
+        let verdict = crate::control::nyquist::generalized_nyquist(
             &f,
             &l.iter().map(|v| 1.0 + v).collect::<Vec<_>>(),
             0,

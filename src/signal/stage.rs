@@ -131,6 +131,39 @@ impl Signal {
         n
     }
 
+    /// The headline numbers (docs/cli.md, `design-signal`): `samples_per_period`, `periods`,
+    /// `lines` (listed), `detection_lines`, `experiments`, `f_min_hz`/`f_max_hz`, the direction
+    /// matrix's condition number (`directions_condition`, when finite), and per channel its
+    /// `peak`, `rms`, `crest_factor` and in-band `crest_factor_effective` (eq. 3.24).
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        let g = self.grid();
+        v.insert("samples_per_period".into(), g.samples_per_period.into());
+        v.insert("periods".into(), self.spec.periods.into());
+        v.insert("lines".into(), self.harmonics.len().into());
+        v.insert("detection_lines".into(), self.detection.len().into());
+        v.insert("experiments".into(), self.n_experiments().into());
+        if let (Some(&lo), Some(&hi)) = (self.harmonics.first(), self.harmonics.last()) {
+            v.insert("f_min_hz".into(), g.freq_hz(lo).into());
+            v.insert("f_max_hz".into(), g.freq_hz(hi).into());
+        }
+        if self.directions_condition.is_finite() {
+            v.insert("directions_condition".into(), self.directions_condition.into());
+        }
+        for c in &self.channels {
+            let m = &c.metrics;
+            for (k, x) in [
+                ("peak", m.peak),
+                ("rms", m.rms),
+                ("crest_factor", m.crest_factor),
+                ("crest_factor_effective", m.crest_factor_effective),
+            ] {
+                v.insert(format!("{}.{k}", c.name), x.into());
+            }
+        }
+        v
+    }
+
     /// One period of every distinct base waveform and its amplitude spectrum (direction
     /// designs share one waveform: it is drawn once, as the base signal).
     ///

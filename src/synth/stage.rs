@@ -7,11 +7,12 @@
 //! closed loop has the same H∞ norm as the continuous design, with the weights' frequencies
 //! warped by `f_c = tan(πf·dt)/(π·dt)` (none at the prewarp frequency).
 
+use super::file::{OnFrfFile, SynthesisFile};
 use super::hinf::{HinfRequest, hinfsyn};
 use super::ncf::ncfsyn;
 use super::plant::{four_block, mixed_sensitivity};
 use crate::C64;
-use crate::control::Controller;
+use crate::control::{Controller, closed_loop};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::lti::reduce::balanced_truncation;
@@ -89,8 +90,41 @@ pub struct SynthReport {
     /// The design criterion on each measured FRF given: `(peak, frequency of the peak in Hz)`
     /// of `σ̄` of the weighted closed loop at the lines (mixed sensitivity, four-block).
     pub on_frfs: Vec<(f64, f64)>,
+    /// Bisection steps of the γ iteration (0 for loop shaping).
+    pub steps: usize,
+    /// States of the controller before any reduction.
+    pub full_order: usize,
     /// What a user wants to read.
     pub notes: Notes,
+}
+
+impl SynthReport {
+    /// The `synthesis` block of the controller file; `frf_names` name [`SynthReport::on_frfs`]
+    /// in order.
+    pub fn synthesis_file(&self, problem: &Problem, tolerance: f64, frf_names: &[String]) -> SynthesisFile {
+        let problem = match problem {
+            Problem::MixedSensitivity { .. } => "mixed-sensitivity",
+            Problem::FourBlock { .. } => "four-block",
+            Problem::LoopShaping { .. } => "loop-shaping",
+        };
+        SynthesisFile {
+            problem: problem.to_string(),
+            gamma: self.gamma,
+            gamma_bracket: [self.gamma_lower, self.gamma],
+            achieved: self.achieved,
+            tolerance,
+            steps: self.steps,
+            full_order: self.full_order,
+            order: self.controller.n_states(),
+            truncation_bound: self.reduction.as_ref().map(|r| r.bound),
+            on_frfs: self
+                .on_frfs
+                .iter()
+                .zip(frf_names)
+                .map(|(&(peak, f_hz), n)| OnFrfFile { frf: n.clone(), peak, f_hz })
+                .collect(),
+        }
+    }
 }
 
 fn diag(w: &Weights, n: usize, what: &str) -> Result<StateSpace> {
@@ -185,7 +219,7 @@ fn solve(
     label: &str,
     norm: &str,
     notes: &mut Notes,
-) -> Result<(StateSpace, f64, f64, f64)> {
+) -> Result<(StateSpace, f64, f64, f64, usize)> {
     let h = hinfsyn(
         p,
         &HinfRequest { n_meas: ny, n_con: nu, gamma_range: req.gamma_range, tolerance: req.tolerance },
@@ -199,7 +233,7 @@ fn solve(
         h.steps,
         h.controller.n_states()
     ));
-    Ok((h.controller, h.gamma, h.gamma_lower, h.achieved))
+    Ok((h.controller, h.gamma, h.gamma_lower, h.achieved, h.steps))
 }
 
 /// Design the controller for `model` (the nominal plant, ny × nu).
@@ -230,7 +264,7 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
     let (ny, nu) = (g.n_outputs(), g.n_inputs());
     check_plant(&g)?;
     let mut notes = Notes::new();
-    let (k, gamma, lower, achieved) = match &req.problem {
+    let (k, gamma, lower, achieved, steps) = match &req.problem {
         Problem::MixedSensitivity { s, ks, t } => {
             let ws = weights(s, ny, "the weight on S")?;
             if let Some(w) = &ws {
@@ -265,9 +299,10 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
             if s.eps_max < 0.25 {
                 notes.warn(format!("ε_max = {:.3} < 0.25: the loop shape is not robustly achievable — flatten the shape around crossover", s.eps_max));
             }
-            (s.controller, s.gamma, 1.0 / s.eps_max, s.eps)
+            (s.controller, s.gamma, 1.0 / s.eps_max, s.eps, 0)
         }
     };
+    let full_order = k.n_states();
     let (k, reduction) = match req.order {
         Some(r) if r < k.n_states() => {
             let red = balanced_truncation(&k, r)?;
@@ -306,7 +341,17 @@ pub fn synthesize_on(req: &SynthRequest, model: &StateSpace, frfs: &[(&Frf, &str
         }
         on_frfs.push((peak, f));
     }
-    Ok(SynthReport { controller, gamma, gamma_lower: lower, achieved, reduction, on_frfs, notes })
+    Ok(SynthReport {
+        controller,
+        gamma,
+        gamma_lower: lower,
+        achieved,
+        reduction,
+        on_frfs,
+        steps,
+        full_order,
+        notes,
+    })
 }
 
 /// A weight as a model (identity when absent), built once for all lines.
@@ -373,33 +418,31 @@ fn criterion_on_frf(req: &SynthRequest, model: &StateSpace, k: &StateSpace, frf:
         let g = DMatrix::from_fn(ny, nu, |o, j| frf.at(o, j, l));
         let kk = k.eval_at(k.domain.point(f))?;
         let s = warp(f)?;
+        let cl = closed_loop(&g, &kk).map_err(|e| e.context(format!("{f} Hz")))?;
         let value = match &req.problem {
             Problem::MixedSensitivity { s: ws, ks, t } => {
-                let sens = (DMatrix::<C64>::identity(ny, ny) + &g * &kk)
-                    .try_inverse()
-                    .ok_or_else(|| Error::numerical(format!("I + GK is singular at {f} Hz")))?;
                 let mut m = DMatrix::<C64>::zeros(0, ny);
                 if ws.is_some() {
-                    m = block2(&m, &(models[0].eval_at(s)? * &sens));
+                    m = block2(&m, &(models[0].eval_at(s)? * &cl.s));
                 }
                 if ks.is_some() {
-                    m = block2(&m, &(models[1].eval_at(s)? * &kk * &sens));
+                    m = block2(&m, &(models[1].eval_at(s)? * &cl.ks));
                 }
                 if t.is_some() {
-                    m = block2(&m, &(models[2].eval_at(s)? * &g * &kk * &sens));
+                    m = block2(&m, &(models[2].eval_at(s)? * &cl.t));
                 }
                 sigma_max(&m)
             }
             Problem::FourBlock { .. } => {
-                // [G; I](I + KG)⁻¹[K, I]
-                let inv = (DMatrix::<C64>::identity(nu, nu) + &kk * &g)
-                    .try_inverse()
-                    .ok_or_else(|| Error::numerical(format!("I + KG is singular at {f} Hz")))?;
-                let left = block2(&(models[0].eval_at(s)? * &g), &models[1].eval_at(s)?);
-                let mut right = DMatrix::<C64>::zeros(nu, ny + nu);
-                right.view_mut((0, 0), (nu, ny)).copy_from(&(&kk * models[2].eval_at(s)?));
-                right.view_mut((0, ny), (nu, nu)).copy_from(&models[3].eval_at(s)?);
-                sigma_max(&(left * inv * right))
+                // [W_y; W_u]·[G; I](I + KG)⁻¹[K, I]·diag(V₁, V₂) = [W_y T V₁, W_y SG V₂; W_u KS V₁, W_u S_I V₂]
+                let (wy, wu) = (models[0].eval_at(s)?, models[1].eval_at(s)?);
+                let (v1, v2) = (models[2].eval_at(s)?, models[3].eval_at(s)?);
+                let mut m = DMatrix::<C64>::zeros(ny + nu, ny + nu);
+                m.view_mut((0, 0), (ny, ny)).copy_from(&(&wy * &cl.t * &v1));
+                m.view_mut((0, ny), (ny, nu)).copy_from(&(&wy * &cl.sg * &v2));
+                m.view_mut((ny, 0), (nu, ny)).copy_from(&(&wu * &cl.ks * &v1));
+                m.view_mut((ny, ny), (nu, nu)).copy_from(&(&wu * &cl.si * &v2));
+                sigma_max(&m)
             }
             Problem::LoopShaping { .. } => unreachable!("refused above"),
         };

@@ -31,6 +31,7 @@ pub use file::Model;
 pub use stage::{BuildReport, BuildRequest, CheckedController, Nominal, build, check};
 
 use crate::C64;
+use crate::control::closed_loop;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::numerics::linalg::sigma_max;
@@ -261,7 +262,7 @@ pub struct RobustPeak {
 /// `k[l]` (`nu × ny`) and weight magnitudes `w[l]`.
 ///
 /// # Errors
-/// A singular closed loop at a line, or a non-square plant for a multiplicative structure.
+/// A singular closed loop at a line, or a controller whose shape does not fit the plant.
 pub fn robust_peak(
     structure: Structure,
     freq: &[f64],
@@ -271,22 +272,12 @@ pub fn robust_peak(
 ) -> Result<RobustPeak> {
     let mut best = (f64::NEG_INFINITY, 0.0);
     for l in 0..freq.len() {
-        let (g, kk) = (&nominal[l], &k[l]);
-        let ny = g.nrows();
-        let nu = g.ncols();
+        let cl = closed_loop(&nominal[l], &k[l]).map_err(|e| e.context(format!("{} Hz", freq[l])))?;
         let m = match structure {
-            Structure::Additive => kk * inverse(&(DMatrix::identity(ny, ny) + g * kk), "I + G K")?,
-            Structure::OutputMultiplicative => {
-                let l0 = g * kk;
-                &l0 * inverse(&(DMatrix::identity(ny, ny) + &l0), "I + G K")?
-            }
-            Structure::InverseOutputMultiplicative => {
-                inverse(&(DMatrix::identity(ny, ny) + g * kk), "I + G K")?
-            }
-            Structure::InputMultiplicative => {
-                let li = kk * g;
-                &li * inverse(&(DMatrix::identity(nu, nu) + &li), "I + K G")?
-            }
+            Structure::Additive => cl.ks,
+            Structure::OutputMultiplicative => cl.t,
+            Structure::InverseOutputMultiplicative => cl.s,
+            Structure::InputMultiplicative => cl.ti,
         };
         let v = w[l] * sigma_max(&m);
         if v > best.0 {

@@ -317,7 +317,47 @@ pub fn check(model: &Model, source: &str, controller: CheckedController) -> Resu
     robust_check(model, &controller.design.controller()?, source)
 }
 
+impl BuildReport {
+    /// The headline numbers (docs/cli.md, `uncertainty`): `frfs` (members of the set), `lines`,
+    /// the largest radius and its line (`max_radius`, `max_radius_f_hz`), `static_bound`, and the
+    /// rational overbound's `weight_order` and `weight_max_excess_db`.
+    pub fn values(&self) -> crate::stage::Values {
+        let m = &self.model;
+        let mut v = crate::stage::Values::new();
+        v.insert("frfs".into(), m.set.len().into());
+        v.insert("lines".into(), m.freq_hz.len().into());
+        if let Some((l, r)) = m.radius.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+            v.insert("max_radius".into(), (*r).into());
+            v.insert("max_radius_f_hz".into(), m.freq_hz[l].into());
+        }
+        v.insert("static_bound".into(), m.static_bound.into());
+        v.insert("weight_order".into(), m.weight.order.into());
+        v.insert("weight_max_excess_db".into(), m.weight.max_excess_db.into());
+        v
+    }
+}
+
 impl RobustCheck {
+    /// The headline numbers of the check (docs/cli.md, `uncertainty check`): per test
+    /// (`radius_at_the_lines`, `static_bound`, `rational_weight`) its `peak`, `f_hz`, `margin`
+    /// (when defined) and `robustly_stable`.
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        for (key, p) in [
+            ("radius_at_the_lines", &self.lines),
+            ("static_bound", &self.static_bound),
+            ("rational_weight", &self.weight),
+        ] {
+            v.insert(format!("{key}.peak"), p.peak.into());
+            v.insert(format!("{key}.f_hz"), p.f_hz.into());
+            if let Some(m) = p.margin {
+                v.insert(format!("{key}.margin"), m.into());
+            }
+            v.insert(format!("{key}.robustly_stable"), p.robustly_stable.into());
+        }
+        v
+    }
+
     /// The three tests, one line each.
     pub fn notes(&self) -> Notes {
         let mut n = Notes::new();

@@ -202,6 +202,20 @@ pub struct VariatorFitReport {
     pub notes: Notes,
 }
 
+impl VariatorFitReport {
+    /// The headline numbers (docs/cli.md, `variator-fit`): σ_CMM per operating point
+    /// (`sigma_cmm.rs={RS}`), the Shafai `shafai.cr` and its worst point `shafai.worst_rs`.
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        for p in &self.file.cmm.points {
+            v.insert(format!("sigma_cmm.rs={}", p.rs), p.value.into());
+        }
+        v.insert("shafai.cr".into(), self.file.shafai.cr.into());
+        v.insert("shafai.worst_rs".into(), self.file.shafai.worst_rs.into());
+        v
+    }
+}
+
 /// Fit the CMM's σ per operating point and one Shafai c_r for all of them to `frfs` (each with
 /// its operating point), with the parameters `params` and the curve `kappa`.
 ///

@@ -321,8 +321,44 @@ pub struct EstimateReport {
     pub max_relative_std: Option<f64>,
     /// Largest condition number of the excitation matrix.
     pub max_condition: Option<f64>,
+    /// Fewest periods kept in any record (periodic methods).
+    pub periods: Option<usize>,
     /// The summary, with warnings.
     pub notes: Notes,
+}
+
+impl EstimateReport {
+    /// The headline numbers (docs/cli.md, `estimate-frf`): `method`, `lines`, `experiments`,
+    /// `f_min_hz`/`f_max_hz`, `periods`, `max_relative_std` (largest std/|G| over lines and
+    /// elements, when the estimate has a std), `max_condition`, and with a measurement report
+    /// the distortion verdict of every output of every record (`distortion.FILE.CHANNEL`).
+    pub fn values(&self) -> crate::stage::Values {
+        let mut v = crate::stage::Values::new();
+        v.insert("method".into(), self.method.into());
+        v.insert("lines".into(), self.lines.into());
+        v.insert("experiments".into(), self.experiments.into());
+        if let (Some(lo), Some(hi)) = (self.g.freq_hz.first(), self.g.freq_hz.last()) {
+            v.insert("f_min_hz".into(), (*lo).into());
+            v.insert("f_max_hz".into(), (*hi).into());
+        }
+        if let Some(p) = self.periods {
+            v.insert("periods".into(), p.into());
+        }
+        let worst = self.max_relative_std.or_else(|| self.g.max_relative_std());
+        if let Some(w) = worst {
+            v.insert("max_relative_std".into(), w.into());
+        }
+        if let Some(c) = self.max_condition {
+            v.insert("max_condition".into(), c.into());
+        }
+        for e in self.report.iter().flat_map(|r| &r.experiments) {
+            for d in &e.distortion {
+                let verdict = serde_json::to_value(d.verdict).unwrap_or_default();
+                v.insert(format!("distortion.{}.{}", e.file, d.channel), verdict);
+            }
+        }
+        v
+    }
 }
 
 /// Estimate the FRF from `sources` (one per excitation direction, or one record) as `req` says

@@ -916,6 +916,7 @@ pub(super) fn estimate(
         experiments: exps.len(),
         max_relative_std: Some(worst),
         max_condition: Some(max_condition),
+        periods: exps.iter().map(|e| e.periods).min(),
         notes,
     })
 }

@@ -140,6 +140,7 @@ pub(super) fn h1(
         experiments: 1,
         max_relative_std: None,
         max_condition: None,
+        periods: None,
         notes,
     })
 }
@@ -250,6 +251,7 @@ pub(super) fn lpm(
         experiments: 1,
         max_relative_std: None,
         max_condition: None,
+        periods: None,
         notes,
     })
 }

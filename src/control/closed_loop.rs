@@ -1,12 +1,14 @@
-//! The full MIMO loop on measured FRFs with the controller `K = T_u · diag(C_1 … C_n) · T_y`
-//! ([`crate::control::MimoController`]): the closed-loop matrices per line and stability by the
-//! generalised Nyquist criterion.
+//! The closed loop at one line, once for every stage: the controller `K` (`nu × ny`) on the
+//! plant `G` (`ny × nu`, measured or modelled) in negative feedback.
 //!
 //! With `u = K e`, `e = r − y`, `y = G u` and `L = G K` (loop broken at the plant output):
-//! `S = (I + L)⁻¹` (r → e), `T = L S` (r → y), `K S` (r → u) and `S G` (input disturbance → y)
-//! (Skogestad & Postlethwaite 2005, §3.2).
+//! `S = (I + L)⁻¹` (r → e), `T = L S` (r → y), `K S` (r → u) and `S G` (input disturbance → y);
+//! at the plant input `T_I = K S G` and `S_I = (I + K G)⁻¹ = I − T_I` (Skogestad &
+//! Postlethwaite 2005, §3.2; the push-through rule `K(I + GK)⁻¹ = (I + KG)⁻¹K`). One inverse
+//! of `I + G K` gives all of them. Loop shaping (`loopshape`), the H∞ criterion on FRFs
+//! (`synth`) and the robust-stability tests (`uncertainty`) take them from here.
 //!
-//! Stability by the generalised Nyquist count: [`crate::control::nyquist`].
+//! Stability by the generalised Nyquist count of `det(I + L)`: [`super::nyquist`].
 
 use crate::C64;
 use crate::error::{Error, Result};
@@ -23,6 +25,10 @@ pub struct ClosedLoop {
     pub ks: DMatrix<C64>,
     /// `S G`.
     pub sg: DMatrix<C64>,
+    /// `T_I = K S G`, the complementary sensitivity at the plant input.
+    pub ti: DMatrix<C64>,
+    /// `S_I = (I + K G)⁻¹ = I − T_I`, the sensitivity at the plant input.
+    pub si: DMatrix<C64>,
     /// `det(I + G K)`.
     pub det: C64,
 }
@@ -30,9 +36,16 @@ pub struct ClosedLoop {
 /// The closed loop of `g` (`ny × nu`) and `k` (`nu × ny`) at one line.
 ///
 /// # Errors
-/// A singular `I + G K` (a closed-loop pole on the axis).
+/// Shapes that do not fit, or a singular `I + G K` (a closed-loop pole on the axis).
 pub fn closed_loop(g: &DMatrix<C64>, k: &DMatrix<C64>) -> Result<ClosedLoop> {
-    let ny = g.nrows();
+    let (ny, nu) = g.shape();
+    if k.shape() != (nu, ny) {
+        return Err(Error::data(format!(
+            "a {}×{} controller does not close the loop of a {ny}×{nu} plant",
+            k.nrows(),
+            k.ncols()
+        )));
+    }
     let l = g * k;
     let m = DMatrix::<C64>::identity(ny, ny) + &l;
     let det = m.clone().lu().determinant();
@@ -42,16 +55,15 @@ pub fn closed_loop(g: &DMatrix<C64>, k: &DMatrix<C64>) -> Result<ClosedLoop> {
     let t = &l * &s;
     let ks = k * &s;
     let sg = &s * g;
-    Ok(ClosedLoop { s, t, ks, sg, det })
+    let ti = k * &sg;
+    let si = DMatrix::<C64>::identity(nu, nu) - &ti;
+    Ok(ClosedLoop { s, t, ks, sg, ti, si, det })
 }
-
-pub use crate::control::nyquist::{
-    MAX_END_GAP_DEG, MAX_PHASE_STEP_DEG, NyquistVerdict, Verdict, generalized_nyquist,
-};
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::nyquist::{NyquistVerdict, Verdict, generalized_nyquist};
     use crate::control::{Controller, Evaluation, MimoController};
     use crate::frf::log_grid;
     use crate::lti::{Domain, StateSpace, default_names};
@@ -282,7 +294,14 @@ mod tests {
         assert!((&cl.s + &cl.t - &i2).norm() < 1e-12);
         // S G = G S_I with S_I = (I + K G)⁻¹
         let si = (DMatrix::<C64>::identity(3, 3) + &k * &g).try_inverse().unwrap();
-        assert!((&cl.sg - &g * si).norm() < 1e-12);
+        assert!((&cl.sg - &g * &si).norm() < 1e-12);
         assert!((cl.det - (i2 + &g * &k).determinant()).norm() < 1e-12);
+        // the input side from the direct inverse: S_I, T_I = K G (I + K G)⁻¹, S_I + T_I = I,
+        // and K S = S_I K (push-through)
+        assert!((&cl.si - &si).norm() < 1e-12);
+        assert!((&cl.ti - &k * &g * &si).norm() < 1e-12);
+        assert!((&cl.ks - &si * &k).norm() < 1e-12);
+        // a controller of the wrong shape is refused, not multiplied
+        assert!(closed_loop(&g, &g).unwrap_err().to_string().contains("does not close the loop"));
     }
 }

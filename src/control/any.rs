@@ -7,9 +7,9 @@
 //! A model@1 controller maps the errors `e = r − y` (one input per plant output, named as the
 //! plant outputs or `e_<output>`) to the plant inputs (its outputs), for negative feedback.
 
-use super::file::DiscreteControllerFile;
+use super::discrete_file::DiscreteControllerFile;
+use super::{ControllerFile, Design};
 use crate::C64;
-use crate::control::{ControllerFile, Design};
 use crate::error::{Error, Result};
 use crate::io::envelope::{Envelope, schema_of};
 use crate::io::model_file::ModelFile;
@@ -83,11 +83,15 @@ impl AnyController {
                 })
             }
             Some(
-                v @ (super::file::DISCRETE_CONTROLLER_SCHEMA | super::file::DISCRETE_CONTROLLER_SCHEMA_V1),
+                v @ (super::discrete_file::DISCRETE_CONTROLLER_SCHEMA
+                | super::discrete_file::DISCRETE_CONTROLLER_SCHEMA_V1),
             ) => {
-                let v1 = v == super::file::DISCRETE_CONTROLLER_SCHEMA_V1;
+                let v1 = v == super::discrete_file::DISCRETE_CONTROLLER_SCHEMA_V1;
                 let f = if v1 {
-                    Envelope::<super::file::DiscreteControllerFileV1>::parse(&bytes).map_err(at)?.body.0
+                    Envelope::<super::discrete_file::DiscreteControllerFileV1>::parse(&bytes)
+                        .map_err(at)?
+                        .body
+                        .0
                 } else {
                     Envelope::<DiscreteControllerFile>::parse(&bytes).map_err(at)?.body
                 };
@@ -191,6 +195,7 @@ fn matrices(f: &StateSpaceFile, dt: f64, what: &str) -> Result<StateSpace> {
         fit: None,
         realization: None,
         reduction: None,
+        synthesis: None,
     };
     Model::from_file(&m).and_then(|m| m.to_state_space()).map_err(|e| e.context(what))
 }
@@ -278,7 +283,7 @@ fn exported_design(f: &DiscreteControllerFile, v1: bool) -> Result<Design> {
         loops[l.index - 1] = Some(c);
     }
     let design = Design::new(loops, tu, ty, Some((dt, method)), vec![], 0.0)?;
-    let dc = super::export::DiscreteController::new(&design, dt, method)?;
+    let dc = super::discrete::DiscreteController::new(&design, dt, method)?;
     for l in &f.loops {
         let at = |what: &str| format!("loop {} ('{}'): {what}", l.index, l.expr);
         let r = dc.loops[l.index - 1].as_ref().expect("a loop with a controller");
@@ -297,7 +302,7 @@ fn exported_design(f: &DiscreteControllerFile, v1: bool) -> Result<Design> {
         let sec = |s: &[[f64; 6]]| -> Vec<DMatrix<C64>> {
             lines
                 .iter()
-                .map(|&fh| DMatrix::from_element(1, 1, super::export::sections_at(s, z(fh))))
+                .map(|&fh| DMatrix::from_element(1, 1, super::discrete::sections_at(s, z(fh))))
                 .collect()
         };
         let want = delay(sec(&r.sections));

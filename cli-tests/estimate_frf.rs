@@ -303,7 +303,7 @@ fn method_needs_its_signals() {
         &["e.json"],
     );
     t.cmd("estimate-frf exp.csv --signal sig.json --outputs y --inputs u --method controller -o e.json")
-        .fails(2, &["--method controller needs --controller"], &["e.json"]);
+        .fails(2, &["the known-controller method needs the controller (--controller)"], &["e.json"]);
 }
 
 #[test]
@@ -373,7 +373,7 @@ fn report_shows_odd_distortion_at_odd_detection_lines_only_for_a_cubic_plant() {
     let svg = String::from_utf8(t.bytes("d.svg")).unwrap();
     assert!(svg.contains("linear enough") && svg.contains("odd non-excited"), "distortion plot");
     t.cmd("estimate-frf nl.csv --signal sig.json --inputs u --outputs y --distortion-plot d.svg -o x.json")
-        .fails(2, &["--distortion-plot is drawn from the report"], &["x.json"]);
+        .fails(2, &["the distortion plot is drawn from the report (--distortion-plot)"], &["x.json"]);
     eprintln!(
         "detection/noise medians: linear odd {lin_odd:.2} even {lin_even:.2}; cubic odd {nl_odd:.1} even {nl_even:.2}"
     );
@@ -411,7 +411,7 @@ fn convergence_and_normality_outputs() {
     assert!((snr[0] - mean.norm() / sd).abs() < 1e-9 * snr[0]);
     t.cmd("estimate-frf exp.csv --signal sig.json --inputs u --outputs y --normality -o x.json").fails(
         2,
-        &["--normality writes its results into --report FILE"],
+        &["the normality tests are part of the report (--normality)"],
         &["x.json"],
     );
 }

@@ -1,7 +1,10 @@
 //! Typed errors. Every error renders as one line that names what was wrong and where (file,
 //! line, column, value), in the vocabulary of the data and of the library's request types — never
 //! of a command line. An error about one request parameter names that parameter's field
-//! ([`Error::field`], e.g. `"noise_bins"`), so a front end can point at its own option for it.
+//! ([`Error::field`], e.g. `"noise_bins"`), so a front end can point at its own option for it;
+//! a message (or a stage's note) that mentions another field writes it as `{field}` (e.g. "remove
+//! the transient ({transient_degree} 1)"), which a front end puts in its own words
+//! ([`Error::map_message`]; the CLI writes the option, `--transient-degree`).
 //! [`ErrorKind`] says what kind of failure it is; an operating-system error keeps its cause
 //! ([`std::error::Error::source`]).
 
@@ -105,6 +108,12 @@ impl Error {
     /// The operating-system error kind behind an [`ErrorKind::Io`] error.
     pub fn io_kind(&self) -> Option<std::io::ErrorKind> {
         self.source.as_ref().map(|s| s.kind())
+    }
+    /// The same error with its message rewritten by `f` (kind, field and source kept): how a
+    /// caller puts its own names for the request fields a message names as `{field}`.
+    #[must_use]
+    pub fn map_message(self, f: impl FnOnce(&str) -> String) -> Self {
+        Error { message: one_line(f(&self.message)), ..self }
     }
     /// Prefix the message with a context such as a file name (`"fixtures/a.json: ..."`).
     pub fn context(self, prefix: impl fmt::Display) -> Self {

@@ -97,10 +97,14 @@ impl Context {
 
     /// Queue a stage's notes: summary lines as they are, warnings as `frfkit: warning: …`.
     pub fn notes(&self, notes: &frfkit::stage::Notes) {
+        // the program name stands first in the command line the flags are looked up in
+        let args: Vec<&str> =
+            std::iter::once("frfkit").chain(self.command.iter().map(String::as_str)).collect();
         for n in &notes.0 {
+            let text = super::with_flags(n.text(), &args);
             match n {
-                frfkit::stage::Note::Info(s) => self.say(s),
-                frfkit::stage::Note::Warning(s) => self.say(format!("frfkit: warning: {s}")),
+                frfkit::stage::Note::Info(_) => self.say(text),
+                frfkit::stage::Note::Warning(_) => self.say(format!("frfkit: warning: {text}")),
             }
         }
     }

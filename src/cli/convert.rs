@@ -68,8 +68,10 @@ pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
     }
     if let Some(p) = &a.plot {
         let label = common::file_name(&a.input);
-        let svg =
-            bode_svg(&format!("FRF {label}"), &[Series { label: &label, frf: &frf, style: Style::Markers }])?;
+        let svg = bode_svg(
+            &format!("FRF {label}"),
+            &[Series { label: &label, data: frf.plot_data(), style: Style::Markers }],
+        )?;
         set.write_bytes(p, svg.as_bytes())?;
     }
     ctx.values(frf.values());

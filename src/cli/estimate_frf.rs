@@ -372,8 +372,6 @@ impl Args {
     fn periodic(&self, read: &ReadOptions) -> Result<PeriodicRequest> {
         let lpm = self.method == MethodChoice::Lpm;
         if lpm {
-            // periodic excitation: the LPM removes the transient at each line (Pintelon et al.
-            // 2011) inside the periodic estimator, with the LPM degree
             if self.noise_estimate != NoiseChoice::Bins {
                 return Err(Error::usage("--method lpm with periodic excitation uses --noise-estimate bins"));
             }
@@ -398,18 +396,6 @@ impl Args {
             .as_ref()
             .map(|p| Ok::<_, Error>((StateSpace::read(p)?, p.display().to_string())))
             .transpose()?;
-        if self.method == MethodChoice::Controller && controller.is_none() {
-            return Err(Error::usage("--method controller needs --controller"));
-        }
-        if self.method != MethodChoice::Controller && controller.is_some() {
-            return Err(Error::usage("--controller applies to --method controller only"));
-        }
-        if self.normality && self.report.is_none() {
-            return Err(Error::usage("--normality writes its results into --report FILE"));
-        }
-        if self.distortion_plot.is_some() && self.report.is_none() {
-            return Err(Error::usage("--distortion-plot is drawn from the report: give --report FILE too"));
-        }
         let excitation = self.excitation(read)?;
         let noise_lines = self
             .noise_lines
@@ -417,7 +403,7 @@ impl Args {
             .map(|t| lines::Lines::parse(t)?.harmonics(&excitation.grid))
             .transpose()
             .map_err(|e| e.context("--noise-lines"))?;
-        Ok(PeriodicRequest {
+        let req = PeriodicRequest {
             excitation,
             noise_lines,
             method: match self.method {
@@ -428,7 +414,7 @@ impl Args {
                 _ => PeriodicMethod::Auto,
             },
             controller,
-            transient_periods: self.transient_periods_arg.unwrap_or(if lpm { 0 } else { 1 }),
+            transient_periods: self.transient_periods_arg.unwrap_or(1),
             noise: match self.noise_estimate {
                 NoiseChoice::Bins => NoiseEstimate::Bins,
                 NoiseChoice::Periods => NoiseEstimate::Periods,
@@ -439,11 +425,7 @@ impl Args {
             max_condition: self.max_condition,
             drop_singular: self.drop_singular,
             exact_discs: self.confidence_method == ConfidenceChoice::Exact,
-            transient_degree: if lpm {
-                Some(self.transient_degree.unwrap_or(self.lpm_degree))
-            } else {
-                self.transient_degree
-            },
+            transient_degree: self.transient_degree,
             zipper: self.zipper,
             realisations: self.realisations,
             report: self.report.is_some(),
@@ -453,6 +435,14 @@ impl Args {
             distortion_plot: self.distortion_plot.is_some(),
             convergence: self.convergence.is_some(),
             op_mean: self.op_mean.as_deref().map(common::names).unwrap_or_default(),
+        };
+        Ok(if lpm {
+            // periodic excitation: the LPM removes the transient at each line (Pintelon et al.
+            // 2011) inside the periodic estimator, with the LPM degree
+            let r = req.with_lpm(self.transient_degree.unwrap_or(self.lpm_degree));
+            PeriodicRequest { transient_periods: self.transient_periods_arg.unwrap_or(0), ..r }
+        } else {
+            req
         })
     }
 

@@ -167,6 +167,7 @@ fn run(command: Command, ctx: &common::Context) -> CliResult<()> {
     frfkit::io::begin_run(); // outputs may not replace what this run reads
     match command {
         Command::DesignSignal(a) => design_signal::run(a, ctx),
+        Command::Simulate(a) if a.variator.is_some() => simulate_variator::run(a, ctx),
         Command::Simulate(a) => simulate::run(a, ctx),
         Command::EstimateFrf(a) => estimate_frf::run(*a, ctx),
         Command::Fit(a) => fit::run(a, ctx),
@@ -295,12 +296,16 @@ fn csv_dialect(run: &RunFlags) -> frfkit::Result<Option<frfkit::io::csv::CsvDial
     }))
 }
 
-fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
-    let Failure::Lib(e) = &f else { return f };
-    let Some(field) = e.field() else { return f };
+/// Request fields whose option has another name.
+const FIELD_ALIASES: [(&str, &str); 1] = [("noise", "noise_estimate")];
+
+/// The long option that sets the request field `field` on the command line `args` (program
+/// name first): among the subcommand's own options, then the global ones.
+fn flag_for(args: &[impl AsRef<std::ffi::OsStr>], field: &str) -> Option<String> {
+    let field = FIELD_ALIASES.iter().find(|(f, _)| *f == field).map_or(field, |(_, id)| *id);
     let mut cmd = Cli::command();
     for a in args.iter().skip(1) {
-        let a = a.to_string_lossy();
+        let a = a.as_ref().to_string_lossy();
         match cmd.find_subcommand(a.as_ref()) {
             Some(sub) => cmd = sub.clone(),
             None if !a.starts_with('-') => break,
@@ -308,14 +313,48 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
         }
     }
     let root = Cli::command();
-    // the subcommand's own flags, then the global ones (declared on the root)
-    let flag = cmd
-        .get_arguments()
+    cmd.get_arguments()
         .chain(root.get_arguments())
         // a request field, or the flag holding its raw value (`transient_periods_arg`)
         .find(|arg| arg.get_id() == field || arg.get_id().as_str().strip_suffix("_arg") == Some(field))
-        .and_then(|arg| arg.get_long());
-    match flag {
+        .and_then(|arg| arg.get_long())
+        .map(str::to_string)
+}
+
+/// A library text with the request fields it names as `{field}` put as the options that set
+/// them (`{transient_degree}` → `--transient-degree`); braces that name no option of this
+/// command stay as they are (`{name}` in a batch pattern).
+pub(crate) fn with_flags(text: &str, args: &[impl AsRef<std::ffi::OsStr>]) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let after = &rest[open + 1..];
+        let field = after.find('}').map(|close| &after[..close]);
+        match field {
+            Some(f) if !f.is_empty() && f.bytes().all(|b| b.is_ascii_lowercase() || b == b'_') => {
+                match flag_for(args, f) {
+                    Some(l) => out.push_str(&format!("--{l}")),
+                    None => out.push_str(&format!("{{{f}}}")),
+                }
+                rest = &after[f.len() + 1..];
+            }
+            _ => {
+                out.push('{');
+                rest = after;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
+    let Failure::Lib(e) = &f else { return f };
+    let e = e.clone().map_message(|m| with_flags(m, args));
+    let Some(field) = e.field() else { return Failure::Lib(e) };
+    let flag = flag_for(args, field);
+    match flag.as_deref() {
         // the two options that help with time stamps that are not uniform
         Some("time-tolerance") => Failure::Lib(
             Error::new(e.kind(), format!("{e} (--time-tolerance, --fs-clock)")).with_field(field),
@@ -325,7 +364,7 @@ fn with_flag_hint(f: Failure, args: &[OsString]) -> Failure {
                 .with_field(field),
         ),
         Some(long) => Failure::Lib(Error::new(e.kind(), format!("{e} (--{long})")).with_field(field)),
-        None => f,
+        None => Failure::Lib(e),
     }
 }
 

@@ -177,9 +177,6 @@ pub fn signal_info(path: &Path) -> Result<SignalInfo> {
 }
 
 pub fn run(a: Args, ctx: &Context) -> CliResult<()> {
-    if a.variator.is_some() {
-        return super::simulate_variator::run(a, ctx);
-    }
     let (Some(plant_path), Some(reference_path)) = (&a.plant, &a.reference) else {
         return Err(Error::usage("simulate needs --plant and --reference (or --variator)").into());
     };

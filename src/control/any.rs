@@ -131,7 +131,7 @@ impl AnyController {
         let dt = match fs {
             Some(fs) if fs > 0.0 && fs.is_finite() => Some(1.0 / fs),
             Some(fs) => {
-                return Err(Error::usage(format!("--fs {fs} must be a positive loop rate")).with_field("fs"));
+                return Err(Error::usage(format!("the loop rate {fs} Hz must be positive")).with_field("fs"));
             }
             None => None,
         };

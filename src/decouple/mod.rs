@@ -10,6 +10,7 @@
 //!   `G`), and [`optimal`] (eq. 5.6).
 
 pub mod align;
+mod figures;
 pub mod file;
 pub mod mu;
 mod stage;

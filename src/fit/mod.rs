@@ -37,6 +37,7 @@
 //! `rank_tol·σ₁` are dropped (a model-reduction choice reported in the file).
 
 pub mod basis;
+mod figures;
 mod init;
 pub mod kung;
 pub mod lm;

@@ -190,6 +190,19 @@ impl Frf {
         v
     }
 
+    /// The response as plain arrays for a figure ([`crate::plot::bode::Response`]): values,
+    /// confidence radii and the weak-input mask.
+    pub fn plot_data(&self) -> crate::plot::bode::Response<'_> {
+        crate::plot::bode::Response {
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            freq_hz: &self.freq_hz,
+            values: &self.response,
+            radius: self.confidence.as_ref().map(|c| c.radius.as_slice()),
+            weak: self.input_level.as_ref().map(|l| l.weak.as_slice()),
+        }
+    }
+
     /// Shape `(ny, nu, nf)`.
     pub fn shape(&self) -> (usize, usize, usize) {
         (self.outputs.len(), self.inputs.len(), self.freq_hz.len())

@@ -82,7 +82,7 @@ pub fn bode(req: &BodeRequest, model: &StateSpace) -> Result<BodeOutput> {
             Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
         Some(bode_svg(
             &format!("Frequency response of {name}"),
-            &[Series { label: "model", frf: &frf, style: Style::Line }],
+            &[Series { label: "model", data: frf.plot_data(), style: Style::Line }],
         )?)
     } else {
         None

@@ -29,6 +29,7 @@ pub mod names;
 pub mod output;
 pub(crate) mod pipeline;
 pub mod signal_file;
+pub mod source;
 pub mod uff;
 
 pub use output::{OutputSet, abandon_outputs, begin_run, committed, committing, is_stdio, note_input};

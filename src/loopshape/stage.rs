@@ -575,7 +575,7 @@ fn time_domain_analysis(
     }
     if design.full.is_some() && (td.tuning.is_some() || td.step_gains.is_some()) {
         return Err(Error::usage(
-            "gain tuning and --step-gains scale the loops of a design; a full controller has none",
+            "gain tuning and {step_gains} scale the loops of a design; a full controller has none",
         ));
     }
     let plant = time::discrete_plant(model, design.sample_time()).map_err(|e| e.context(&td.source))?;

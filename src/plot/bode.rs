@@ -1,10 +1,11 @@
 //! Bode grids: for an ny × nu FRF, a magnitude panel above a phase panel for every element,
 //! columns by input, several FRFs overlaid (measured data as markers, models as lines).
 
+use super::HouseStyle;
 use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
+use crate::C64;
 use crate::error::{Error, Result};
-use crate::frf::Frf;
 use plotters::prelude::*;
 
 /// Error bars `(low, high)`, one per frequency.
@@ -19,13 +20,45 @@ pub enum Style {
     Line,
 }
 
-/// One FRF in a Bode plot.
+/// A frequency response as plain arrays (`crate::frf::Frf::plot_data` gives one), indexed
+/// `[output][input][frequency]` like every response in frfkit.
+#[derive(Debug, Clone, Copy)]
+pub struct Response<'a> {
+    /// Input names (the columns of the grid).
+    pub inputs: &'a [String],
+    /// Output names (the rows).
+    pub outputs: &'a [String],
+    /// Frequencies in Hz.
+    pub freq_hz: &'a [f64],
+    /// Values, flat `[output][input][frequency]`.
+    pub values: &'a [C64],
+    /// Confidence-disc radii, same layout, drawn as error bars or a band.
+    pub radius: Option<&'a [f64]>,
+    /// Weak-input lines, flat `[input][frequency]`, drawn hollow.
+    pub weak: Option<&'a [bool]>,
+}
+
+impl Response<'_> {
+    fn range(&self, o: usize, i: usize) -> std::ops::Range<usize> {
+        let nf = self.freq_hz.len();
+        let start = (o * self.inputs.len() + i) * nf;
+        start..start + nf
+    }
+    fn element(&self, o: usize, i: usize) -> &[C64] {
+        &self.values[self.range(o, i)]
+    }
+    fn weak(&self, i: usize, l: usize) -> bool {
+        self.weak.is_some_and(|w| w[i * self.freq_hz.len() + l])
+    }
+}
+
+/// One response in a Bode plot.
 #[derive(Debug, Clone, Copy)]
 pub struct Series<'a> {
     /// Legend text.
     pub label: &'a str,
     /// The data.
-    pub frf: &'a Frf,
+    pub data: Response<'a>,
     /// Drawing style.
     pub style: Style,
 }
@@ -65,17 +98,23 @@ pub fn bode_with_residual_svg(
 const UNFITTED: RGBColor = RGBColor(120, 120, 120);
 
 fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f64, f64)]) -> Result<String> {
-    let first = series.first().ok_or_else(|| Error::usage("nothing to plot"))?.frf;
-    let (ny, nu, _) = first.shape();
-    if series.iter().chain(residual).any(|s| s.frf.inputs.len() != nu || s.frf.outputs.len() != ny) {
+    let first = series.first().ok_or_else(|| Error::usage("nothing to plot"))?.data;
+    let (ny, nu) = (first.outputs.len(), first.inputs.len());
+    if series.iter().chain(residual).any(|s| {
+        s.data.inputs.len() != nu
+            || s.data.outputs.len() != ny
+            || s.data.values.len() != ny * nu * s.data.freq_hz.len()
+            || s.data.radius.is_some_and(|r| r.len() != s.data.values.len())
+            || s.data.weak.is_some_and(|w| w.len() != nu * s.data.freq_hz.len())
+    }) {
         return Err(Error::usage("all FRFs in one Bode plot need the same inputs and outputs"));
     }
     let fmin = series
         .iter()
-        .flat_map(|s| s.frf.freq_hz.iter().copied())
+        .flat_map(|s| s.data.freq_hz.iter().copied())
         .filter(|f| *f > 0.0)
         .fold(f64::INFINITY, f64::min);
-    let fmax = series.iter().flat_map(|s| s.frf.freq_hz.iter().copied()).fold(0.0, f64::max);
+    let fmax = series.iter().flat_map(|s| s.data.freq_hz.iter().copied()).fold(0.0, f64::max);
     if !(fmin.is_finite() && fmax > 0.0) {
         return Err(Error::usage("a Bode plot needs positive frequencies"));
     }
@@ -87,7 +126,7 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
     {
         let root = canvas(&mut buf, cell_w * nu as u32, (mag_h + ph_h + res_h) * ny as u32, title, 20)?;
         let rows = root.split_evenly((ny, 1));
-        let has_weak = series.iter().any(|s| s.frf.input_level.as_ref().is_some_and(|l| l.weak_count() > 0));
+        let has_weak = series.iter().any(|s| s.data.weak.is_some_and(|w| w.iter().any(|&x| x)));
         let shade: Vec<(f64, f64)> =
             unfitted.iter().map(|&(a, b)| (a.max(flo), b.min(fhi))).filter(|(a, b)| a < b).collect();
         for (o, row) in rows.iter().enumerate() {
@@ -99,13 +138,13 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
             for i in 0..nu {
                 let mag: Vec<Vec<f64>> = series
                     .iter()
-                    .map(|s| s.frf.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
+                    .map(|s| s.data.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
                     .collect();
                 let mut ph: Vec<Vec<f64>> = series
                     .iter()
-                    .map(|s| crate::numerics::phase::unwrapped_phase_deg(s.frf.element(o, i)))
+                    .map(|s| crate::numerics::phase::unwrapped_phase_deg(s.data.element(o, i)))
                     .collect();
-                let freqs: Vec<&[f64]> = series.iter().map(|s| s.frf.freq_hz.as_slice()).collect();
+                let freqs: Vec<&[f64]> = series.iter().map(|s| s.data.freq_hz).collect();
                 align_branches(&freqs, &mut ph);
                 let (mag_bars, ph_bars) = confidence_bars(series, o, i, &ph);
                 let first_panel = o == 0 && i == 0;
@@ -132,7 +171,7 @@ fn bode_grid(title: &str, series: &[Series], residual: &[Series], unfitted: &[(f
                 if !residual.is_empty() {
                     let res: Vec<Vec<f64>> = residual
                         .iter()
-                        .map(|s| s.frf.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
+                        .map(|s| s.data.element(o, i).iter().map(|c| 20.0 * c.norm().log10()).collect())
                         .collect();
                     let none: Vec<Option<Bars>> = vec![None; residual.len()];
                     panel(
@@ -162,15 +201,13 @@ fn confidence_bars(
 ) -> (Vec<Option<Bars>>, Vec<Option<Bars>>) {
     let (mut mag_bars, mut ph_bars) = (Vec::new(), Vec::new());
     for (k, s) in series.iter().enumerate() {
-        let Some(conf) = &s.frf.confidence else {
+        let Some(all) = s.data.radius else {
             mag_bars.push(None);
             ph_bars.push(None);
             continue;
         };
-        let nf = s.frf.freq_hz.len();
-        let start = (o * s.frf.inputs.len() + i) * nf;
-        let radius = &conf.radius[start..start + nf];
-        let g = s.frf.element(o, i);
+        let radius = &all[s.data.range(o, i)];
+        let g = s.data.element(o, i);
         mag_bars.push(Some(
             g.iter()
                 .zip(radius)
@@ -279,7 +316,7 @@ fn panel<DB: DrawingBackend>(
 ) -> Result<()> {
     let (flo, fhi) = (common.flo, common.fhi);
     // the axis range follows the lines with enough input (weak ones may be wild), unless all are weak
-    let strong = |k: usize, l: usize| !series[k].frf.weak(common.column, l);
+    let strong = |k: usize, l: usize| !series[k].data.weak(common.column, l);
     let any_strong = (0..series.len()).any(|k| (0..values[k].len()).any(|l| strong(k, l)));
     let keep = |k: usize, l: usize| !any_strong || strong(k, l);
     let kept_values = values
@@ -300,12 +337,7 @@ fn panel<DB: DrawingBackend>(
     let ytick = tick_in((ylo, yhi));
     let xtick = tick;
     let mut mesh = chart.configure_mesh();
-    mesh.y_desc(y_desc)
-        .y_labels(6)
-        .x_label_formatter(&xtick)
-        .y_label_formatter(&ytick)
-        .label_style(("sans-serif", 12))
-        .light_line_style(RGBColor(240, 240, 240));
+    mesh.y_desc(y_desc).y_labels(6).house_style(&xtick, &ytick);
     if let Some(x) = x_desc {
         mesh.x_desc(x);
     }
@@ -318,7 +350,7 @@ fn panel<DB: DrawingBackend>(
     let mut any_weak = false;
     for (k, (s, v)) in series.iter().zip(values).enumerate() {
         let c = color(k);
-        let f = &s.frf.freq_hz;
+        let f = &s.data.freq_hz;
         let n = f.iter().filter(|f| **f > 0.0).count();
         let dense = n > DENSE;
         if let Some(b) = &bars[k] {
@@ -329,7 +361,7 @@ fn panel<DB: DrawingBackend>(
                 layer.bars(f.iter().zip(b).map(|(&f, &(lo, hi))| (f, lo, hi)), c, 2.0);
             }
         }
-        let weak: Vec<bool> = (0..f.len()).map(|l| s.frf.weak(common.column, l)).collect();
+        let weak: Vec<bool> = (0..f.len()).map(|l| s.data.weak(common.column, l)).collect();
         any_weak |= weak.iter().any(|w| *w);
         // the points whose input is weak (`true`) or strong (`false`)
         let pts = |weak_ones: bool| -> Vec<(f64, f64)> {
@@ -379,10 +411,12 @@ fn panel<DB: DrawingBackend>(
 /// against log frequency, markers at the lines.
 ///
 /// # Errors
-/// An FRF without coherence, or without positive frequencies.
-pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
-    let coh = frf.coherence.as_ref().ok_or_else(|| Error::usage("the FRF carries no coherence"))?;
-    let (ny, nu, nf) = frf.shape();
+/// A coherence of another length than the response, or no positive frequencies.
+pub fn coherence_svg(title: &str, frf: Response, coh: &[f64]) -> Result<String> {
+    let (ny, nu, nf) = (frf.outputs.len(), frf.inputs.len(), frf.freq_hz.len());
+    if coh.len() != ny * nu * nf {
+        return Err(Error::usage("the coherence does not match the response's shape"));
+    }
     let fmin = frf.freq_hz.iter().copied().filter(|f| *f > 0.0).fold(f64::INFINITY, f64::min);
     let fmax = frf.freq_hz.iter().copied().fold(0.0, f64::max);
     if !fmin.is_finite() {
@@ -408,10 +442,7 @@ pub fn coherence_svg(title: &str, frf: &Frf) -> Result<String> {
                     .configure_mesh()
                     .x_desc("Frequency [Hz]")
                     .y_desc("Coherence [-]")
-                    .x_label_formatter(&xtick)
-                    .y_label_formatter(&tick)
-                    .label_style(("sans-serif", 12))
-                    .light_line_style(RGBColor(240, 240, 240))
+                    .house_style(&xtick, &tick)
                     .draw()
                     .map_err(draw_err)?;
                 let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(0.0, 1.05))?;
@@ -477,7 +508,7 @@ mod tests {
 
     #[test]
     fn draws_a_grid_with_labels() {
-        let frf = Frf::new(
+        let frf = Owned::new(
             vec!["u1".into(), "u2".into()],
             vec!["y1".into(), "y2".into()],
             vec![0.1, 1.0, 10.0],
@@ -487,13 +518,40 @@ mod tests {
         let svg = bode_svg(
             "test",
             &[
-                Series { label: "a", frf: &frf, style: Style::Markers },
-                Series { label: "b", frf: &frf, style: Style::Line },
+                Series { label: "a", data: frf.data(), style: Style::Markers },
+                Series { label: "b", data: frf.data(), style: Style::Line },
             ],
         )
         .unwrap();
         assert!(svg.starts_with("<svg") && svg.contains("from u2 to y1") && svg.contains("Phase [deg]"));
         assert!(svg.matches("<circle").count() >= 12);
+    }
+}
+
+/// A response owning its arrays, for the tests.
+#[cfg(test)]
+struct Owned {
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+    freq: Vec<f64>,
+    values: Vec<C64>,
+    radius: Option<Vec<f64>>,
+}
+
+#[cfg(test)]
+impl Owned {
+    fn new(inputs: Vec<String>, outputs: Vec<String>, freq: Vec<f64>, values: Vec<C64>) -> Result<Owned> {
+        Ok(Owned { inputs, outputs, freq, values, radius: None })
+    }
+    fn data(&self) -> Response<'_> {
+        Response {
+            inputs: &self.inputs,
+            outputs: &self.outputs,
+            freq_hz: &self.freq,
+            values: &self.values,
+            radius: self.radius.as_deref(),
+            weak: None,
+        }
     }
 }
 
@@ -511,9 +569,10 @@ mod dense_tests {
             .iter()
             .map(|&f| C64::new(1.0, 0.0) / C64::new(1.0, f) * (1.0 + 0.1 * (f * 7.0).sin()))
             .collect();
-        let mut frf = Frf::new(vec!["u".into()], vec!["y".into()], f, g).unwrap();
-        frf.confidence = Some(crate::frf::Confidence { p: 0.95, radius: vec![0.05; nf] });
-        let svg = bode_svg("dense", &[Series { label: "h1", frf: &frf, style: Style::Markers }]).unwrap();
+        let mut frf = Owned::new(vec!["u".into()], vec!["y".into()], f, g).unwrap();
+        frf.radius = Some(vec![0.05; nf]);
+        let svg =
+            bode_svg("dense", &[Series { label: "h1", data: frf.data(), style: Style::Markers }]).unwrap();
         assert!(!svg.contains("<circle"), "dense data drawn as markers");
         assert!(svg.contains("<polygon") && svg.contains("<polyline"));
         assert!(svg.len() < 250_000, "{} bytes", svg.len());
@@ -521,10 +580,11 @@ mod dense_tests {
 
     #[test]
     fn long_titles_are_wrapped_not_clipped() {
-        let frf = Frf::new(vec!["u".into()], vec!["y".into()], vec![1.0, 2.0], vec![C64::new(1.0, 0.0); 2])
+        let frf = Owned::new(vec!["u".into()], vec!["y".into()], vec![1.0, 2.0], vec![C64::new(1.0, 0.0); 2])
             .unwrap();
         let title = "a very long title ".repeat(8);
-        let svg = bode_svg(title.trim(), &[Series { label: "a", frf: &frf, style: Style::Markers }]).unwrap();
+        let svg = bode_svg(title.trim(), &[Series { label: "a", data: frf.data(), style: Style::Markers }])
+            .unwrap();
         // every word is in the document, on three lines of at most 55 characters (≈ 580 px)
         assert_eq!(svg.matches("title").count(), 8);
         let lines: Vec<&str> = svg.split("</text>").filter(|t| t.contains("title")).collect();

@@ -3,6 +3,7 @@
 //! the phase, at every phase crossover the gain-margin bar from `|L|` to 0 dB, the critical
 //! margins labelled.
 
+use super::HouseStyle;
 use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
 use crate::C64;
@@ -58,14 +59,7 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
             .build_cartesian_2d(log_axis(flo, fhi), ylo..yhi)
             .map_err(draw_err)?;
         let (xt, yt) = (tick, tick_in((ylo, yhi)));
-        mag.configure_mesh()
-            .y_desc("|L| [dB]")
-            .x_label_formatter(&xt)
-            .y_label_formatter(&yt)
-            .label_style(("sans-serif", 12))
-            .light_line_style(RGBColor(240, 240, 240))
-            .draw()
-            .map_err(draw_err)?;
+        mag.configure_mesh().y_desc("|L| [dB]").house_style(&xt, &yt).draw().map_err(draw_err)?;
         let grey = RGBColor(120, 120, 120);
         let mut lm = layers.open(&mut mag, Axis::Log(flo, fhi), Axis::Lin(ylo, yhi))?;
         lm.line([(flo, 0.0), (fhi, 0.0)], grey, 1.0, 0.9, "");
@@ -86,10 +80,7 @@ pub fn loop_bode_svg(title: &str, loops: &[LoopCurve]) -> Result<String> {
         ph.configure_mesh()
             .y_desc("∠L [deg]")
             .x_desc("Frequency [Hz]")
-            .x_label_formatter(&xt)
-            .y_label_formatter(&pt)
-            .label_style(("sans-serif", 12))
-            .light_line_style(RGBColor(240, 240, 240))
+            .house_style(&xt, &pt)
             .draw()
             .map_err(draw_err)?;
         let mut lp = layers.open(&mut ph, Axis::Log(flo, fhi), Axis::Lin(plo, phi))?;

@@ -43,6 +43,27 @@ pub fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
+/// Grid lines of every panel.
+pub(crate) const GRID: RGBColor = RGBColor(240, 240, 240);
+
+/// The one mesh style of every figure: tick labels by the given formatters in 12-px
+/// sans-serif, and a light grid (axis descriptions and label counts stay the caller's).
+pub(crate) trait HouseStyle<'b> {
+    /// Apply the style.
+    fn house_style(&mut self, x: &'b dyn Fn(&f64) -> String, y: &'b dyn Fn(&f64) -> String) -> &mut Self;
+}
+
+impl<'a, 'b, X, Y, DB> HouseStyle<'b> for plotters::chart::MeshStyle<'a, 'b, X, Y, DB>
+where
+    X: plotters::coord::ranged1d::Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: plotters::coord::ranged1d::Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    DB: plotters::prelude::DrawingBackend,
+{
+    fn house_style(&mut self, x: &'b dyn Fn(&f64) -> String, y: &'b dyn Fn(&f64) -> String) -> &mut Self {
+        self.x_label_formatter(x).y_label_formatter(y).label_style(("sans-serif", 12)).light_line_style(GRID)
+    }
+}
+
 pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> Error {
     Error::new(ErrorKind::Io, format!("cannot draw plot: {e}"))
 }

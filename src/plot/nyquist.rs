@@ -175,7 +175,7 @@ fn plane_svg(title: &str, loci: &[Locus], plane: &Plane) -> Result<String> {
             mesh.x_desc(format!("Re {what}"))
                 .x_label_formatter(&xt)
                 .y_label_formatter(&yt)
-                .light_line_style(RGBColor(240, 240, 240));
+                .light_line_style(super::GRID);
         }
         mesh.y_desc(format!("Im {what}")).label_style(("sans-serif", 11)).draw().map_err(draw_err)?;
         let mut layer = layers.open(&mut chart, Axis::Lin(x0, x1), Axis::Lin(y0, y1))?;

@@ -3,6 +3,7 @@
 //! axis. Listed lines are drawn as stems with markers; every other bin as a small grey dot,
 //! so leakage or unexcited-bin power would show at once.
 
+use super::HouseStyle;
 use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, envelope, log_axis, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
@@ -87,10 +88,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .x_desc("Time [s]")
             .y_desc("Amplitude")
             .y_labels(6)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&ytick)
-            .label_style(("sans-serif", 12))
-            .light_line_style(RGBColor(240, 240, 240))
+            .house_style(&tick, &ytick)
             .draw()
             .map_err(draw_err)?;
         let mut layer = layers.open(&mut chart, Axis::Lin(0.0, t[n - 1]), Axis::Lin(ylo, yhi))?;
@@ -121,10 +119,7 @@ pub fn signal_svg(title: &str, fs_hz: f64, channels: &[Channel]) -> Result<Strin
             .x_desc("Frequency [Hz]")
             .y_desc("Amplitude [dB]")
             .y_labels(8)
-            .x_label_formatter(&tick)
-            .y_label_formatter(&dbtick)
-            .label_style(("sans-serif", 12))
-            .light_line_style(RGBColor(240, 240, 240))
+            .house_style(&tick, &dbtick)
             .draw()
             .map_err(draw_err)?;
         let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(floor - 5.0, top + 10.0))?;
@@ -206,10 +201,7 @@ pub fn distortion_svg(title: &str, panels: &[DistortionPanel]) -> Result<String>
                 .x_desc("Frequency [Hz]")
                 .y_desc("Amplitude [dB]")
                 .y_labels(8)
-                .x_label_formatter(&tick)
-                .y_label_formatter(&dbtick)
-                .label_style(("sans-serif", 12))
-                .light_line_style(RGBColor(240, 240, 240))
+                .house_style(&tick, &dbtick)
                 .draw()
                 .map_err(draw_err)?;
             let mut layer = layers.open(&mut chart, Axis::Log(flo, fhi), Axis::Lin(ylo, yhi))?;

@@ -1,5 +1,6 @@
 //! Stacked time-series panels sharing the time axis.
 
+use super::HouseStyle;
 use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, envelope, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
@@ -103,12 +104,7 @@ fn draw_panel<DB: DrawingBackend>(
     let mut chart = b.build_cartesian_2d(tlo..thi, ylo..yhi).map_err(draw_err)?;
     let ytick = tick_in((ylo, yhi));
     let mut mesh = chart.configure_mesh();
-    mesh.y_desc(p.y_desc.as_str())
-        .y_labels(5)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&ytick)
-        .label_style(("sans-serif", 12))
-        .light_line_style(RGBColor(240, 240, 240));
+    mesh.y_desc(p.y_desc.as_str()).y_labels(5).house_style(&tick, &ytick);
     if time_label {
         mesh.x_desc("Time [s]");
     }

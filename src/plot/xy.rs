@@ -1,5 +1,6 @@
 //! A plain x–y line plot (e.g. the convergence curves of Figure 4.3).
 
+use super::HouseStyle;
 use super::layer::{Axis, Layers, Swatch, canvas};
 use super::{color, draw_err, log_axis, padded_range, tick, tick_in};
 use crate::error::{Error, Result};
@@ -42,10 +43,7 @@ pub fn line_svg(title: &str, x_desc: &str, y_desc: &str, curves: &[Curve]) -> Re
             .configure_mesh()
             .x_desc(x_desc)
             .y_desc(y_desc)
-            .x_label_formatter(&xtick)
-            .y_label_formatter(&ytick)
-            .label_style(("sans-serif", 12))
-            .light_line_style(RGBColor(240, 240, 240))
+            .house_style(&xtick, &ytick)
             .draw()
             .map_err(draw_err)?;
         let mut layer = layers.open(&mut chart, Axis::Lin(xlo, xhi), Axis::Lin(ylo, yhi))?;
@@ -106,10 +104,7 @@ pub fn semilogx_panels_svg(
                 .configure_mesh()
                 .x_desc("Frequency [Hz]")
                 .y_desc(y_desc)
-                .x_label_formatter(&xtick)
-                .y_label_formatter(&ytick)
-                .label_style(("sans-serif", 12))
-                .light_line_style(RGBColor(240, 240, 240))
+                .house_style(&xtick, &ytick)
                 .draw()
                 .map_err(draw_err)?;
             let mut layer = layers.open(&mut chart, Axis::Log(xlo, xhi), Axis::Lin(ylo, yhi))?;
@@ -180,10 +175,7 @@ pub fn panels_svg(title: &str, panels: &[XyPanel], cols: usize) -> Result<String
                 .configure_mesh()
                 .x_desc(p.x_desc.as_str())
                 .y_desc(p.y_desc.as_str())
-                .x_label_formatter(&xt)
-                .y_label_formatter(&yt)
-                .label_style(("sans-serif", 12))
-                .light_line_style(RGBColor(240, 240, 240))
+                .house_style(&xt, &yt)
                 .draw()
                 .map_err(draw_err)?;
             let mut layer = layers.open(&mut chart, Axis::Lin(xlo, xhi), Axis::Lin(ylo, yhi))?;

@@ -10,6 +10,7 @@
 //! models by ZOH first). A loop in which plant and controller both have direct feed-through
 //! is algebraic and rejected.
 
+mod figures;
 mod stage;
 mod step;
 

@@ -2,13 +2,13 @@
 //! reference's rate, simulates the experiment ([`super::simulate`]), and returns the logged
 //! columns, the plant's exact FRF at the excited lines and the figures.
 
+use super::figures::figure;
 use super::{SimConfig, Start, simulate_delayed};
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 use crate::io::experiment::Experiment;
 use crate::lti::{DelayedSs, StateSpace};
 use crate::plot::bode::{Series, Style, bode_svg};
-use crate::plot::time::{Panel, Trace, time_series_svg};
 use crate::stage::Notes;
 
 /// The excitation the reference came from (its `frfkit/signal@1` file).
@@ -154,7 +154,7 @@ pub fn run(
             .map(|frf| {
                 bode_svg(
                     &format!("True plant FRF ({})", req.plant_source),
-                    &[Series { label: "plant", frf, style: Style::Markers }],
+                    &[Series { label: "plant", data: frf.plot_data(), style: Style::Markers }],
                 )
             })
             .transpose()?;
@@ -182,33 +182,4 @@ pub fn run(
         true_frf_figure,
         notes,
     })
-}
-
-fn figure(
-    req: &SimRequest,
-    plant: &StateSpace,
-    reference: &Experiment,
-    out: &super::SimOutput,
-    closed: bool,
-) -> Result<String> {
-    // closed loop: each set-point with its measured output; open loop: each reference with the
-    // logged input it drives; then the remaining signals one panel each
-    let mut panels: Vec<Panel> = Vec::new();
-    let (paired_names, paired) = if closed { (&plant.outputs, &out.y) } else { (&plant.inputs, &out.u) };
-    for (i, (n, v)) in paired_names.iter().zip(paired).enumerate() {
-        panels.push(Panel {
-            y_desc: n.clone(),
-            traces: vec![
-                Trace { label: &reference.names[i], values: &reference.columns[i] },
-                Trace { label: n, values: v },
-            ],
-        });
-    }
-    let (rest_names, rest) = if closed { (&plant.inputs, &out.u) } else { (&plant.outputs, &out.y) };
-    for (n, v) in rest_names.iter().zip(rest) {
-        panels.push(Panel { y_desc: n.clone(), traces: vec![Trace { label: n, values: v }] });
-    }
-    let title =
-        format!("{} simulation of {}", if closed { "Closed-loop" } else { "Open-loop" }, req.plant_source);
-    time_series_svg(&title, reference.fs_hz, reference.t0, &panels)
 }

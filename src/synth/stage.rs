@@ -401,7 +401,7 @@ fn criterion_on_frf(req: &SynthRequest, model: &StateSpace, k: &StateSpace, frf:
         Problem::FourBlock { .. } => ([ny, nu, ny, nu], ["W_y", "W_u", "V_1", "V_2"]),
         Problem::LoopShaping { .. } => {
             return Err(Error::usage(
-                "the Glover–McFarlane margin is defined on the shaped plant: analyse the controller on the FRFs with loopshape --controller",
+                "the Glover–McFarlane margin is defined on the shaped plant, not on measured FRFs: analyse the controller on them in a loop analysis",
             ));
         }
     };

@@ -23,6 +23,7 @@
 //! (1 for additive, `σ̄(G_n⁻¹)` or `σ̄(G_p⁻¹)` for the multiplicative forms).
 
 pub mod circle;
+mod figures;
 pub mod file;
 mod stage;
 pub mod weight;

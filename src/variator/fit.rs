@@ -212,7 +212,7 @@ impl PointData {
     pub fn element(&self, el: (usize, usize), names: &Naming) -> Result<&[C64]> {
         self.h[el.0][el.1].as_deref().ok_or_else(|| {
             Error::data(format!(
-                "the FRF at r_s = {} has no element {} → {}, the one fitted (--element)",
+                "the FRF at r_s = {} has no element {} → {}, the one fitted ({{element}})",
                 self.op.rs,
                 [&names.fp, &names.fs][el.1],
                 [&names.xs, &names.rs][el.0]
@@ -265,7 +265,7 @@ pub fn point_data(frf: &Frf, names: &Naming, kappa: &KappaCurve, p: &Params) -> 
     let outs = [find(&frf.outputs, &names.xs), find(&frf.outputs, &names.rs)];
     if ins.iter().all(Option::is_none) || outs.iter().all(Option::is_none) {
         return Err(Error::data(format!(
-            "the FRF has none of the inputs '{}', '{}' or none of the outputs '{}', '{}' (it has inputs {} and outputs {}; --names renames them)",
+            "the FRF has none of the inputs '{}', '{}' or none of the outputs '{}', '{}' (it has inputs {} and outputs {}; {{names}} renames them)",
             names.fp,
             names.fs,
             names.xs,

@@ -7,6 +7,7 @@
 
 pub mod equilibrium;
 mod experiment;
+mod figures;
 pub mod file;
 pub mod fit;
 pub mod geometry;

@@ -2,7 +2,7 @@
 //! curves (eq. 4.4) of a periodic estimate.
 
 use super::PeriodicRequest;
-use super::periodic::TransientCheck;
+use super::transient::TransientCheck;
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::distortion::{Bin, BinKind, Verdict, summarise};
@@ -27,7 +27,7 @@ pub(super) struct Collected {
     /// Operating-point columns: name, mean over the used rows, number of rows.
     pub op_means: Vec<(String, f64, f64)>,
     /// Steady-state check (None when there is nothing to compare).
-    pub transient: Option<super::periodic::TransientCheck>,
+    pub transient: Option<TransientCheck>,
 }
 
 /// The report: per experiment and signal, amplitude, spread and SNR at the lines, and the

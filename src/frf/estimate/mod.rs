@@ -11,6 +11,7 @@ pub mod detect;
 mod measurement;
 mod periodic;
 mod random;
+mod transient;
 
 use super::periodic::{Estimated, NoiseEstimate};
 use super::report::{ConvergenceFile, LpmFile, ReportFile};
@@ -182,6 +183,98 @@ impl PeriodicRequest {
             convergence: false,
             op_mean: Vec::new(),
         }
+    }
+
+    /// The local polynomial method on periodic data (Pintelon, Schoukens, Vandersteen &
+    /// Barbé 2011): the transient removed at every line by a polynomial of `degree` over the
+    /// non-excited bins, so that no period need be discarded and the noise comes from the bins.
+    #[must_use]
+    pub fn with_lpm(mut self, degree: usize) -> Self {
+        self.transient_degree = Some(degree);
+        self.transient_periods = 0;
+        self.noise = NoiseEstimate::Bins;
+        self
+    }
+
+    /// Check the request on its own, before any record is read (`n_records` records): every
+    /// number in its range, and the options that need or exclude each other (the normality
+    /// tests and the distortion plot need the report; the known controller goes with its method
+    /// only; a zippered excitation is one record, without report, convergence, realisations or
+    /// exact discs; transient removal takes the noise from the bins; realisations divide the
+    /// records and estimate neither T nor CS).
+    ///
+    /// # Errors
+    /// The first violation, naming its field.
+    pub fn validate(&self, req: &EstimateRequest, n_records: usize) -> Result<()> {
+        let p = self;
+        let field = |msg: String, f: &'static str| Err(Error::usage(msg).with_field(f));
+        if !(p.max_condition.is_finite() && p.max_condition >= 1.0) {
+            return field("the largest condition number must be at least 1".into(), "max_condition");
+        }
+        if p.noise_bins == 0 {
+            return field("at least one noise bin is needed".into(), "noise_bins");
+        }
+        if p.normality && !p.report {
+            return field("the normality tests are part of the report".into(), "normality");
+        }
+        let ex = &p.excitation;
+        if let Some(fs) = req.fs_hz
+            && ((fs - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-9
+        {
+            return field(
+                format!("a sample rate of {fs} Hz contradicts {} (fs_hz = {} Hz)", ex.source, ex.grid.fs_hz),
+                "fs",
+            );
+        }
+        match (p.method, &p.controller) {
+            (PeriodicMethod::Controller, None) => {
+                return field("the known-controller method needs the controller".into(), "controller");
+            }
+            (m, Some(_)) if m != PeriodicMethod::Controller => {
+                return field(
+                    "a controller applies to the known-controller method only".into(),
+                    "controller",
+                );
+            }
+            _ => {}
+        }
+        if p.detect_harmonic == 0 || p.detect_harmonic > 1000 {
+            return field(
+                format!("the detection harmonic {} must lie in 1…1000", p.detect_harmonic),
+                "detect_harmonic",
+            );
+        }
+        if !p.distortion_threshold_db.is_finite() {
+            return field("the distortion threshold must be finite".into(), "distortion_threshold");
+        }
+        if p.distortion_plot && !p.report {
+            return field("the distortion plot is drawn from the report".into(), "distortion_plot");
+        }
+        if p.zipper
+            && (p.method == PeriodicMethod::Controller
+                || p.report
+                || p.realisations > 1
+                || p.convergence
+                || p.exact_discs)
+        {
+            return field(
+                "zippered excitation works with the direct, indirect and element-wise methods, without the report, convergence, realisations or exact discs".into(),
+                "zipper",
+            );
+        }
+        if p.zipper && n_records != 1 {
+            return field("a zippered excitation is one experiment".into(), "zipper");
+        }
+        if p.transient_degree.is_some() && p.noise != NoiseEstimate::Bins {
+            return field("transient removal needs the noise bins".into(), "transient_degree");
+        }
+        if p.realisations == 0 {
+            return field("at least one realisation".into(), "realisations");
+        }
+        if p.realisations > 1 && (req.t || req.cs) {
+            return field("T and CS are not estimated by the robust method".into(), "realisations");
+        }
+        Ok(())
     }
 }
 
@@ -436,7 +529,7 @@ pub(super) fn mark_weak(g: &mut Frf, level: InputLevel, notes: &mut Notes) {
             crate::frf::LevelBasis::Snr => format!("input SNR below {} dB", level.threshold_db),
         };
         notes.warn(format!(
-            "{n} of {} (input, line) pairs have too weak an input ({what}; {}): marked in weak_input, drawn grey, skipped by fit (--weak-input sets the threshold)",
+            "{n} of {} (input, line) pairs have too weak an input ({what}; {}): marked in weak_input, drawn grey, skipped by fit ({{weak_input}} sets the threshold)",
             g.inputs.len() * nf,
             per.join(", ")
         ));
@@ -446,13 +539,18 @@ pub(super) fn mark_weak(g: &mut Frf, level: InputLevel, notes: &mut Notes) {
 
 /// The plots of an estimate `g` by `method`.
 fn plots(req: &EstimateRequest, g: &Frf, method: &str) -> Result<(Option<String>, Option<String>)> {
-    let coherence =
-        req.plot_coherence.then(|| coherence_svg(&format!("Coherence ({method} method)"), g)).transpose()?;
+    let coherence = req
+        .plot_coherence
+        .then(|| {
+            let coh = g.coherence.as_deref().ok_or_else(|| Error::usage("the FRF carries no coherence"))?;
+            coherence_svg(&format!("Coherence ({method} method)"), g.plot_data(), coh)
+        })
+        .transpose()?;
     let bode = match &req.plot {
         Some(p) => {
-            let mut series = vec![Series { label: &p.label, frf: g, style: Style::Markers }];
+            let mut series = vec![Series { label: &p.label, data: g.plot_data(), style: Style::Markers }];
             for (name, f) in &p.overlays {
-                series.push(Series { label: name, frf: f, style: Style::Line });
+                series.push(Series { label: name, data: f.plot_data(), style: Style::Line });
             }
             let title = format!("FRF estimate ({method} method), {:.0} % confidence", 100.0 * req.confidence);
             Some(bode_svg(&title, &series)?)

@@ -3,6 +3,7 @@
 //! the exact discs of appendix C.3, the operating point, the measurement report.
 
 use super::measurement::{self, Collected};
+use super::transient::{TransientCheck, transient_check, transient_removable};
 use super::{
     EstimateReport, EstimateRequest, Excitation, PeriodicMethod, PeriodicRequest, WEAK_SNR_DB, mark_weak,
     plots, to_frf,
@@ -10,10 +11,9 @@ use super::{
 use crate::C64;
 use crate::error::{Error, Result};
 use crate::frf::InputLevel;
-use crate::frf::confidence::log_f_critical;
 use crate::frf::exact::{RelativeNoise, radius};
 use crate::frf::periodic::{self, Channels, Method, NoiseEstimate, Options, PeriodCollector, PeriodSpectra};
-use crate::frf::report::{RobustReport, Role};
+use crate::frf::report::{ReportFile, RobustReport, Role};
 use crate::frf::{Frf, flatten_matrices};
 use crate::io::experiment::ExperimentSource;
 use crate::io::layout::nest;
@@ -115,120 +115,6 @@ fn noise_candidates(
     out.sort_unstable();
     out.dedup();
     Ok(out)
-}
-
-/// Whether the transient can be removed by a polynomial of `degree` from the noise bins of `e`
-/// (every line's variance inflation at most [`periodic::MAX_TRANSIENT_INFLATION`]): the number
-/// of lines whose bins lie on one side only (the polynomial extrapolated by a bin or two, at a
-/// band edge), or why not, naming the lines.
-fn transient_removable(e: &PeriodSpectra, degree: usize, freq: &[f64]) -> std::result::Result<usize, String> {
-    let Some(geometry) = e.transient_geometry(degree) else {
-        return Err(format!(
-            "a transient polynomial of degree {degree} needs more than {} noise bins per line; {} were collected (raise the noise bins or lower the degree)",
-            degree + 1,
-            e.noise_bins()
-        ));
-    };
-    let bad: Vec<usize> = (0..geometry.len())
-        .filter(|&l| geometry[l].0.is_nan() || geometry[l].0 > periodic::MAX_TRANSIENT_INFLATION)
-        .collect();
-    if let (Some(&first), Some(&last)) = (bad.first(), bad.last()) {
-        let worst = bad.iter().map(|&l| geometry[l].0).fold(0.0, f64::max);
-        return Err(format!(
-            // the design leaves no non-excited bins near them, so the polynomial would be
-            // extrapolated to them: more periods (one discarded), or an odd design
-            "the transient cannot be removed at {} of {} lines ({}–{} Hz): no non-excited bins near them (variance ×{} > {}): measure more periods, discard one",
-            bad.len(),
-            geometry.len(),
-            show(freq[first]),
-            show(freq[last]),
-            if worst < 1e3 { format!("{worst:.1}") } else { format!("{worst:.1e}") },
-            periodic::MAX_TRANSIENT_INFLATION
-        ));
-    }
-    Ok(geometry.iter().filter(|g| g.1).count())
-}
-
-/// The transient check of one record (module doc of [`crate::frf::periodic`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct TransientCheck {
-    /// Two or more periods: the first kept period's power at the non-excited bins over the
-    /// later periods' mean (1 in steady state). One period: the pooled F of a smooth
-    /// (transient) component in the noise bins (1 in steady state).
-    pub ratio: f64,
-    /// The ratio that noise alone exceeds with probability ≈ 0.001.
-    pub critical: f64,
-    /// The transient's power per non-excited bin over the mean power at the lines, in dB.
-    pub relative_db: f64,
-    /// Which of the two checks.
-    pub one_period: bool,
-    /// The channel with the largest ratio.
-    pub channel: usize,
-}
-
-impl TransientCheck {
-    /// Level in dB: the ratio (two or more periods) or the transient's energy over the noise
-    /// (one period).
-    pub fn level_db(&self) -> f64 {
-        if self.one_period { 10.0 * (self.ratio - 1.0).max(1e-12).log10() } else { 10.0 * self.ratio.log10() }
-    }
-    /// Clearly not in steady state: beyond the noise's 0.1 % point, 3 dB, and a leakage
-    /// above −100 dB of the lines' power (below that no estimate is biased beyond 1e-5).
-    pub fn failed(&self) -> bool {
-        self.ratio > self.critical && self.ratio > 2.0 && self.relative_db > -100.0
-    }
-}
-
-/// The transient check over the channels (see [`TransientCheck`]).
-fn transient_check(lines: &PeriodSpectra, aux: &PeriodSpectra) -> Option<TransientCheck> {
-    let mut worst: Option<TransientCheck> = None;
-    let db = |x: f64| 10.0 * x.max(1e-300).log10();
-    for ch in 0..lines.channels {
-        let line_power = (0..lines.lines)
-            .map(|l| {
-                (0..lines.periods).map(|k| lines.get(ch, k, l).norm_sqr()).sum::<f64>() / lines.periods as f64
-            })
-            .sum::<f64>()
-            / lines.lines.max(1) as f64;
-        if line_power <= 0.0 {
-            continue;
-        }
-        let c = if lines.periods == 1 {
-            let (f, d1, d2, noise) = lines.smooth_leakage(ch)?;
-            TransientCheck {
-                ratio: f,
-                critical: log_f_critical(d1, d2),
-                relative_db: db((f - 1.0) * noise / line_power),
-                one_period: true,
-                channel: ch,
-            }
-        } else {
-            if aux.lines == 0 {
-                return None;
-            }
-            let p = aux.periods;
-            let rest: Vec<f64> = (0..aux.lines)
-                .map(|j| (1..p).map(|k| aux.get(ch, k, j).norm_sqr()).sum::<f64>() / (p - 1) as f64)
-                .collect();
-            let first: f64 = (0..aux.lines).map(|j| aux.get(ch, 0, j).norm_sqr()).sum();
-            let total: f64 = rest.iter().sum();
-            if total <= 0.0 {
-                continue;
-            }
-            let m_eff = total * total / rest.iter().map(|v| v * v).sum::<f64>();
-            TransientCheck {
-                ratio: first / total,
-                critical: log_f_critical(m_eff, m_eff * (p - 1) as f64),
-                relative_db: db((first - total) / aux.lines as f64 / line_power),
-                one_period: false,
-                channel: ch,
-            }
-        };
-        if worst.is_none_or(|w| c.ratio / c.critical > w.ratio / w.critical) {
-            worst = Some(c);
-        }
-    }
-    worst
 }
 
 /// Stream one record into period spectra of `columns` at the lines `ks` (and the report's
@@ -344,7 +230,7 @@ fn collect(
     if spectra.periods == 1 {
         if p.noise == NoiseEstimate::Periods {
             return Err(Error::data(format!(
-                "{name}: 1 period of {n} samples after {} transient period(s): the spread over periods needs at least 2 (--noise-estimate bins takes the noise from the non-excited bins)",
+                "{name}: 1 period of {n} samples after {} transient period(s): the spread over periods needs at least 2; take the noise from the non-excited bins",
                 p.transient_periods
             ))
             .with_field("noise"));
@@ -431,39 +317,141 @@ fn nest_matrices(m: &[DMatrix<f64>]) -> Vec<Vec<Vec<f64>>> {
     nest(&flatten_matrices(m, rows, cols), rows, cols, m.len())
 }
 
+/// The periodic estimate as named steps: the request checked ([`PeriodicRequest::validate`]),
+/// the lines, method and columns fixed ([`plan`]), every record streamed into period spectra
+/// ([`collect_records`]), zipper groups and transient removal ([`prepare_noise`]), the
+/// estimate at the lines with its confidence ([`estimate_lines`]), the FRFs ([`frfs`]) and the
+/// measurement report ([`measurement_report`]).
 pub(super) fn estimate(
     req: &EstimateRequest,
     p: &PeriodicRequest,
     sources: &mut [Box<dyn ExperimentSource>],
     progress: &Progress<'_>,
 ) -> Result<EstimateReport> {
-    if !(p.max_condition.is_finite() && p.max_condition >= 1.0) {
-        return Err(
-            Error::usage("the largest condition number must be at least 1").with_field("max_condition")
-        );
-    }
-    if p.noise_bins == 0 {
-        return Err(Error::usage("at least one noise bin is needed").with_field("noise_bins"));
-    }
-    if p.normality && !p.report {
-        return Err(Error::usage("the normality tests are part of the report").with_field("normality"));
-    }
-    let ex = &p.excitation;
-    if let Some(fs) = req.fs_hz
-        && ((fs - ex.grid.fs_hz) / ex.grid.fs_hz).abs() > 1e-9
-    {
-        return Err(Error::usage(format!(
-            "a sample rate of {fs} Hz contradicts {} (fs_hz = {} Hz)",
-            ex.source, ex.grid.fs_hz
-        ))
-        .with_field("fs"));
-    }
+    p.validate(req, sources.len())?;
     let mut notes = Notes::new();
+    let mut plan = plan(req, p, sources, &mut notes)?;
+    let mut recs = collect_records(req, p, &plan, sources, progress, &mut notes)?;
+    prepare_noise(p, &mut plan, &mut recs, &mut notes)?;
+    let (est, robust) = estimate_lines(req, p, &plan, &recs)?;
+    estimate_notes(&plan, &est, &mut notes);
+    let freq_kept: Vec<f64> = est.kept.iter().map(|&l| plan.freq[l]).collect();
+    let (mut g, t, cs) = frfs(req, p, &plan, &recs, &est, &freq_kept)?;
+    mark_excitation(req, p, &plan, &recs, &est, &mut g, &mut notes);
+    let name = method_name(plan.method);
+    let (plot, coherence_plot) = plots(req, &g, name)?;
+    if let Some((r, _)) = &robust {
+        robust_note(p, r, &mut notes);
+    }
+    let (report, distortion_plot) =
+        measurement_report(p, &plan, &recs, &est, robust.as_ref().map(|(r, _)| r), &freq_kept, &mut notes)?;
+    let convergence = p
+        .convergence
+        .then(|| measurement::convergence(&recs.names, &recs.exps, &plan.roles()))
+        .transpose()?;
+    let worst = est
+        .g
+        .std
+        .iter()
+        .zip(&est.g.value)
+        .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max);
+    let max_condition = est.condition.iter().cloned().fold(0.0, f64::max);
+    let removal = match p.transient_degree {
+        Some(d) => format!(
+            " with the transient removed at every line (a degree-{d} polynomial over the {} non-excited bins next to it: the local polynomial method on periodic data)",
+            recs.exps.first().map_or(0, |e| e.noise_bins())
+        ),
+        None => String::new(),
+    };
+    notes.info(format!(
+        "{name} method{removal}: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
+        freq_kept.len(),
+        show(freq_kept[0]),
+        show(*freq_kept.last().expect("at least one line")),
+        recs.exps.len(),
+        worst,
+        max_condition
+    ));
+    Ok(EstimateReport {
+        g,
+        t,
+        cs,
+        report,
+        convergence,
+        lpm: None,
+        plot,
+        coherence_plot,
+        distortion_plot,
+        sha256: recs.hashes,
+        method: name,
+        lines: freq_kept.len(),
+        experiments: recs.exps.len(),
+        max_relative_std: Some(worst),
+        max_condition: Some(max_condition),
+        periods: recs.exps.iter().map(|e| e.periods).min(),
+        notes,
+    })
+}
+
+/// What the request and the records' columns fix before any sample is read.
+struct Plan {
+    /// Harmonics of the lines (after the exclusions).
+    ks: Vec<usize>,
+    /// Line frequencies in Hz (zipper groups: their mean, after [`prepare_noise`]).
+    freq: Vec<f64>,
+    /// Lines as named in messages.
+    line_names: Vec<String>,
+    /// The method, `Auto` resolved.
+    method: PeriodicMethod,
+    /// The estimator of [`crate::frf::periodic`].
+    lib_method: Method,
+    /// Output, input and reference columns.
+    outputs: Vec<String>,
+    inputs: Vec<String>,
+    references: Vec<String>,
+    /// Whether the inputs and the references are read.
+    use_inputs: bool,
+    use_refs: bool,
+    /// Every column read, in that order.
+    columns: Vec<String>,
+    /// The report's bins beside the lines.
+    extra: Vec<usize>,
+}
+
+impl Plan {
+    fn channels(&self) -> Channels {
+        Channels {
+            ny: self.outputs.len(),
+            nu: if self.use_inputs { self.inputs.len() } else { 0 },
+            nr: if self.use_refs { self.references.len() } else { 0 },
+        }
+    }
+    fn roles(&self) -> Vec<(String, Role)> {
+        self.outputs
+            .iter()
+            .map(|n| (n.clone(), Role::Output))
+            .chain(self.inputs.iter().filter(|_| self.use_inputs).map(|n| (n.clone(), Role::Input)))
+            .chain(self.references.iter().filter(|_| self.use_refs).map(|n| (n.clone(), Role::Reference)))
+            .collect()
+    }
+}
+
+/// The `plan` step: lines after the exclusions, the references (the signal's channels when
+/// every record has them), the method (`Auto`: indirect with references and inputs, else
+/// direct), the known controller's response at the lines, the columns and the report's bins.
+fn plan(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    sources: &[Box<dyn ExperimentSource>],
+    notes: &mut Notes,
+) -> Result<Plan> {
+    let ex = &p.excitation;
     let (ks, dropped_by_user) = exclusions(p)?;
     for k in &dropped_by_user {
         notes.info(format!("excluded line {} Hz", show(ex.grid.freq_hz(*k))));
     }
-    let (outputs, inputs) = (&req.outputs, &req.inputs);
+    let (outputs, inputs) = (req.outputs.clone(), req.inputs.clone());
     let references = match &req.references {
         Some(r) => r.clone(),
         None => {
@@ -478,8 +466,8 @@ pub(super) fn estimate(
         PeriodicMethod::Auto => PeriodicMethod::Direct,
         m => m,
     };
-    let mut freq: Vec<f64> = ks.iter().map(|&k| ex.grid.freq_hz(k)).collect();
-    let mut line_names: Vec<String> = freq.iter().map(|f| format!("{} Hz", show(*f))).collect();
+    let freq: Vec<f64> = ks.iter().map(|&k| ex.grid.freq_hz(k)).collect();
+    let line_names: Vec<String> = freq.iter().map(|f| format!("{} Hz", show(*f))).collect();
     let lib_method = match method {
         PeriodicMethod::Controller => {
             let (c, name) = p.controller.as_ref().ok_or_else(|| {
@@ -488,17 +476,9 @@ pub(super) fn estimate(
             let c = c.c2d_zoh(1.0 / ex.grid.fs_hz).map_err(|e| e.context(name))?;
             Method::Controller(c.frequency_response(&freq).map_err(|e| e.context(name))?)
         }
-        _ => {
-            if p.controller.is_some() {
-                return Err(Error::usage("a controller applies to the known-controller method only")
-                    .with_field("controller"));
-            }
-            match method {
-                PeriodicMethod::Direct => Method::Direct,
-                PeriodicMethod::Indirect => Method::Indirect,
-                _ => Method::DirectElementwise,
-            }
-        }
+        PeriodicMethod::Direct => Method::Direct,
+        PeriodicMethod::Indirect => Method::Indirect,
+        _ => Method::DirectElementwise,
     };
     let use_inputs = method != PeriodicMethod::Controller;
     // references are read whenever available: the direct methods use them to tell closed-loop
@@ -519,20 +499,6 @@ pub(super) fn estimate(
     }
     // bins the report looks at besides the lines: non-excited bins up to the highest line and
     // the detection lines of an odd / random-odd design
-    if p.detect_harmonic == 0 || p.detect_harmonic > 1000 {
-        return Err(Error::usage(format!("the detection harmonic {} must lie in 1…1000", p.detect_harmonic))
-            .with_field("detect_harmonic"));
-    }
-    if !p.distortion_threshold_db.is_finite() {
-        return Err(
-            Error::usage("the distortion threshold must be finite").with_field("distortion_threshold")
-        );
-    }
-    if p.distortion_plot && !p.report {
-        return Err(
-            Error::usage("the distortion plot is drawn from the report").with_field("distortion_plot")
-        );
-    }
     let extra: Vec<usize> = if p.report {
         let n = ex.grid.samples_per_period;
         let k_max = ex.harmonics.iter().copied().max().unwrap_or(0);
@@ -542,113 +508,162 @@ pub(super) fn estimate(
     } else {
         Vec::new()
     };
-    if p.zipper
-        && (method == PeriodicMethod::Controller
-            || p.report
-            || p.realisations > 1
-            || p.convergence
-            || p.exact_discs)
-    {
-        return Err(Error::usage(
-            "zippered excitation works with the direct, indirect and element-wise methods, without the report, convergence, realisations or exact discs",
-        )
-        .with_field("zipper"));
-    }
-    if p.zipper && sources.len() != 1 {
-        return Err(Error::usage("a zippered excitation is one experiment").with_field("zipper"));
-    }
-    let (mut exps, mut hashes, mut extras, mut op_means) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut transients = Vec::new();
+    Ok(Plan {
+        ks,
+        freq,
+        line_names,
+        method,
+        lib_method,
+        outputs,
+        inputs,
+        references,
+        use_inputs,
+        use_refs,
+        columns,
+        extra,
+    })
+}
+
+/// What the records gave.
+struct Records {
+    /// The files, as named in messages.
+    names: Vec<String>,
+    /// Period spectra at the lines, per record.
+    exps: Vec<PeriodSpectra>,
+    /// SHA-256 per record.
+    hashes: Vec<String>,
+    /// The report's bins, per record (with a report).
+    extras: Vec<Option<PeriodSpectra>>,
+    /// Operating-point means `(key, mean, weight)` over the records.
+    op_means: Vec<(String, f64, f64)>,
+    /// The steady-state check per record.
+    transients: Vec<Option<TransientCheck>>,
+}
+
+/// The `collect` step: every record streamed into period spectra, with its hash, operating
+/// point and steady-state check (and its note).
+fn collect_records(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    plan: &Plan,
+    sources: &mut [Box<dyn ExperimentSource>],
+    progress: &Progress<'_>,
+    notes: &mut Notes,
+) -> Result<Records> {
+    let ex = &p.excitation;
     let names: Vec<String> = sources.iter().map(|s| s.path().display().to_string()).collect();
+    let mut recs = Records {
+        names: names.clone(),
+        exps: Vec::new(),
+        hashes: Vec::new(),
+        extras: Vec::new(),
+        op_means: Vec::new(),
+        transients: Vec::new(),
+    };
     let total = sources.len() as u64;
     for (k, src) in sources.iter_mut().enumerate() {
         progress(ProgressStep { done: k as u64, total, item: &names[k] });
-        let got = collect(src.as_mut(), &columns, ex, &ks, &extra, p, req.fs_hz)?;
-        hashes.push(got.sha256);
-        if op_means.is_empty() {
-            op_means = got.op_means;
+        let got = collect(src.as_mut(), &plan.columns, ex, &plan.ks, &plan.extra, p, req.fs_hz)?;
+        recs.hashes.push(got.sha256);
+        if recs.op_means.is_empty() {
+            recs.op_means = got.op_means;
         } else {
-            for (acc, (_, m, w)) in op_means.iter_mut().zip(got.op_means) {
+            for (acc, (_, m, w)) in recs.op_means.iter_mut().zip(got.op_means) {
                 acc.1 = (acc.1 * acc.2 + m * w) / (acc.2 + w);
                 acc.2 += w;
             }
         }
-        extras.push(got.extra);
-        transients.push(got.transient);
+        recs.extras.push(got.extra);
+        recs.transients.push(got.transient);
         if let Some(t) = got.transient {
-            let what = &columns[t.channel];
-            if t.one_period {
-                let msg = if t.ratio > 1.0 {
-                    format!(
-                        "{}: one period — a smooth (transient) component in the non-excited bins next to the lines of '{what}' at {:.1} dB relative to the noise, {:.0} dB relative to the lines (F = {:.2}, noise alone stays below {:.2})",
-                        names[k],
-                        t.level_db(),
-                        t.relative_db,
-                        t.ratio,
-                        t.critical
-                    )
-                } else {
-                    format!(
-                        "{}: one period — no smooth (transient) component above the noise in the non-excited bins next to the lines of '{what}' (F = {:.2} ≤ 1)",
-                        names[k], t.ratio
-                    )
-                };
-                if t.failed() && p.transient_degree.is_none() {
-                    // recommend the removal only where the design supports it
-                    let advice = match transient_removable(&got.spectra, 1, &freq) {
-                        Ok(_) => "remove the transient (--transient-degree 1) or measure more periods".to_string(),
-                        Err(_) => "measure two or more periods and discard the first (the design leaves no non-excited bins near the lines to remove a transient from)".to_string(),
-                    };
-                    notes.warn(format!("{msg}: the record is not in steady state; {advice}"));
-                } else if t.failed() {
-                    notes.info(format!(
-                        "{msg}: removed at every line (transient degree {})",
-                        p.transient_degree.unwrap_or(0)
-                    ));
-                } else {
-                    notes.info(msg);
-                }
-            } else {
-                let excess = if t.ratio > 1.0 {
-                    format!("its excess {:.0} dB relative to the lines", t.relative_db)
-                } else {
-                    "no excess".to_string()
-                };
-                let msg = format!(
-                    "{}: the first kept period's level at the non-excited bins of '{what}' is {:+.1} dB relative to the later periods' (steady state: 0 dB; noise alone stays below {:+.1} dB), {excess}",
-                    names[k],
-                    t.level_db(),
-                    10.0 * t.critical.log10(),
-                );
-                if t.failed() {
-                    notes.warn(format!("{msg}: the record is not in steady state at its start; discard more transient periods (--transient-periods) or remove the transient (--transient-degree 1)"));
-                } else {
-                    notes.info(msg);
-                }
-            }
+            transient_note(p, &t, &plan.columns[t.channel], &names[k], &got.spectra, &plan.freq, notes);
         }
         let spectra = got.spectra;
         notes.info(format!(
             "{}: {} period(s) of {} samples after {} transient period(s)",
             names[k], spectra.periods, ex.grid.samples_per_period, p.transient_periods
         ));
-        exps.push(spectra);
+        recs.exps.push(spectra);
     }
     progress(ProgressStep { done: total, total, item: "" });
-    // zippered excitation: regroup the lines of the one experiment into virtual experiments
+    Ok(recs)
+}
+
+/// The note (or warning) of one record's steady-state check on channel `what`.
+fn transient_note(
+    p: &PeriodicRequest,
+    t: &TransientCheck,
+    what: &str,
+    name: &str,
+    spectra: &PeriodSpectra,
+    freq: &[f64],
+    notes: &mut Notes,
+) {
+    if t.one_period {
+        let msg = if t.ratio > 1.0 {
+            format!(
+                "{}: one period — a smooth (transient) component in the non-excited bins next to the lines of '{what}' at {:.1} dB relative to the noise, {:.0} dB relative to the lines (F = {:.2}, noise alone stays below {:.2})",
+                name,
+                t.level_db(),
+                t.relative_db,
+                t.ratio,
+                t.critical
+            )
+        } else {
+            format!(
+                "{}: one period — no smooth (transient) component above the noise in the non-excited bins next to the lines of '{what}' (F = {:.2} ≤ 1)",
+                name, t.ratio
+            )
+        };
+        if t.failed() && p.transient_degree.is_none() {
+            // recommend the removal only where the design supports it
+            let advice = match transient_removable(spectra, 1, freq) {
+                Ok(_) => "remove the transient ({transient_degree} 1) or measure more periods".to_string(),
+                Err(_) => "measure two or more periods and discard the first (the design leaves no non-excited bins near the lines to remove a transient from)".to_string(),
+            };
+            notes.warn(format!("{msg}: the record is not in steady state; {advice}"));
+        } else if t.failed() {
+            notes.info(format!(
+                "{msg}: removed at every line (transient degree {})",
+                p.transient_degree.unwrap_or(0)
+            ));
+        } else {
+            notes.info(msg);
+        }
+    } else {
+        let excess = if t.ratio > 1.0 {
+            format!("its excess {:.0} dB relative to the lines", t.relative_db)
+        } else {
+            "no excess".to_string()
+        };
+        let msg = format!(
+            "{}: the first kept period's level at the non-excited bins of '{what}' is {:+.1} dB relative to the later periods' (steady state: 0 dB; noise alone stays below {:+.1} dB), {excess}",
+            name,
+            t.level_db(),
+            10.0 * t.critical.log10(),
+        );
+        if t.failed() {
+            notes.warn(format!("{msg}: the record is not in steady state at its start; discard more transient periods ({{transient_periods}}) or remove the transient ({{transient_degree}} 1)"));
+        } else {
+            notes.info(msg);
+        }
+    }
+}
+
+/// The `noise` step: a zippered record regrouped into virtual experiments of one line per
+/// input, and the transient removed at every line by a local polynomial over the noise bins.
+fn prepare_noise(p: &PeriodicRequest, plan: &mut Plan, recs: &mut Records, notes: &mut Notes) -> Result<()> {
     if p.zipper {
-        let (n_in, groups) = zipper_groups(ex, &ks)?;
-        exps = periodic::zipper_regroup(&exps[0], &groups)?;
-        freq = groups.iter().map(|g| g.iter().map(|&l| freq[l]).sum::<f64>() / g.len() as f64).collect();
-        line_names = freq.iter().map(|f| format!("{} Hz (zipper group)", show(*f))).collect();
+        let (n_in, groups) = zipper_groups(&p.excitation, &plan.ks)?;
+        recs.exps = periodic::zipper_regroup(&recs.exps[0], &groups)?;
+        plan.freq =
+            groups.iter().map(|g| g.iter().map(|&l| plan.freq[l]).sum::<f64>() / g.len() as f64).collect();
+        plan.line_names = plan.freq.iter().map(|f| format!("{} Hz (zipper group)", show(*f))).collect();
         notes.info(format!("zipper: {} groups of {n_in} interleaved lines", groups.len()));
     }
     if let Some(deg) = p.transient_degree {
-        if p.noise != NoiseEstimate::Bins {
-            return Err(Error::usage("transient removal needs the noise bins").with_field("transient_degree"));
-        }
-        for (e, n) in exps.iter().zip(&names) {
-            match transient_removable(e, deg, &freq) {
+        for (e, n) in recs.exps.iter().zip(&recs.names) {
+            match transient_removable(e, deg, &plan.freq) {
                 Ok(0) => {}
                 Ok(k) => notes.warn(format!(
                     "{n}: {k} line(s) at the edge of the band have non-excited bins on one side only: their transient is extrapolated by a degree-{deg} polynomial (less accurate there)"
@@ -656,23 +671,36 @@ pub(super) fn estimate(
                 Err(why) => return Err(Error::data(why).context(n).with_field("transient_degree")),
             }
         }
-        exps = exps
+        recs.exps = recs
+            .exps
             .iter()
-            .zip(&names)
+            .zip(&recs.names)
             .map(|(e, n)| e.with_transient_removed(deg).map_err(|err| err.context(n)))
             .collect::<Result<_>>()?;
     }
-    let ch = Channels {
-        ny: outputs.len(),
-        nu: if use_inputs { inputs.len() } else { 0 },
-        nr: if use_refs { references.len() } else { 0 },
-    };
-    let opts = Options {
+    Ok(())
+}
+
+/// The estimator options of the request.
+fn options(req: &EstimateRequest, p: &PeriodicRequest) -> Options {
+    Options {
         noise: p.noise,
         confidence: req.confidence,
         max_condition: p.max_condition,
         drop_singular: p.drop_singular,
-    };
+    }
+}
+
+/// The `estimate` and `confidence` steps: the estimate at the lines (the robust method over
+/// realisations when asked for, with its first realisation's estimate), then the exact discs
+/// of appendix C.3 when asked for.
+fn estimate_lines(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    plan: &Plan,
+    recs: &Records,
+) -> Result<(periodic::Estimate, Option<(periodic::Robust, periodic::Estimate)>)> {
+    let (ch, opts, exps) = (plan.channels(), options(req, p), &recs.exps);
     let robust = if p.realisations > 1 {
         let m = p.realisations;
         if exps.len() % m != 0 {
@@ -682,19 +710,12 @@ pub(super) fn estimate(
             ))
             .with_field("realisations"));
         }
-        if req.t || req.cs {
-            return Err(
-                Error::usage("T and CS are not estimated by the robust method").with_field("realisations")
-            );
-        }
         let per = exps.len() / m;
         let parts = exps
             .chunks(per)
-            .map(|group| periodic::estimate(group, ch, &lib_method, &line_names, &opts))
+            .map(|group| periodic::estimate(group, ch, &plan.lib_method, &plan.line_names, &opts))
             .collect::<Result<Vec<_>>>()?;
         Some((periodic::robust(&parts, req.confidence)?, parts.into_iter().next().expect("two or more")))
-    } else if p.realisations == 0 {
-        return Err(Error::usage("at least one realisation").with_field("realisations"));
     } else {
         None
     };
@@ -702,17 +723,22 @@ pub(super) fn estimate(
         Some((r, first)) => {
             periodic::Estimate { g: r.bla.clone(), t: None, cs: None, coherence: None, ..first.clone() }
         }
-        None => periodic::estimate(&exps, ch, &lib_method, &line_names, &opts)?,
+        None => periodic::estimate(exps, ch, &plan.lib_method, &plan.line_names, &opts)?,
     };
     let est = if p.exact_discs {
-        exact_radii(est, &exps, ch, &lib_method, opts.noise, req.confidence, robust.is_some())?
+        exact_radii(est, exps, ch, &plan.lib_method, opts.noise, req.confidence, robust.is_some())?
     } else {
         est
     };
+    Ok((est, robust))
+}
+
+/// Warnings about what the estimate dropped and about a method biased on these data.
+fn estimate_notes(plan: &Plan, est: &periodic::Estimate, notes: &mut Notes) {
     for (_, why) in &est.dropped {
         notes.warn(format!("dropped {why}"));
     }
-    if method == PeriodicMethod::Direct && est.closed_loop == Some(true) {
+    if plan.method == PeriodicMethod::Direct && est.closed_loop == Some(true) {
         notes.warn(
             "closed-loop data (CS varies over frequency): the noise fed back into the input biases the direct method at low SNR, not the indirect one",
         );
@@ -723,20 +749,32 @@ pub(super) fn estimate(
             100.0 * r
         ));
     }
-    let freq_kept: Vec<f64> = est.kept.iter().map(|&l| freq[l]).collect();
+}
+
+/// The plant FRF, and T and CS when asked for, at the kept lines, with the operating point (given
+/// values and the records' means) and the noise's degrees of freedom.
+fn frfs(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    plan: &Plan,
+    recs: &Records,
+    est: &periodic::Estimate,
+    freq_kept: &[f64],
+) -> Result<(Frf, Option<Frf>, Option<Frf>)> {
     let mut op = req.op.clone();
-    for (k, m, _) in op_means {
-        if op.iter().any(|(o, _)| *o == k) {
+    for (k, m, _) in &recs.op_means {
+        if op.iter().any(|(o, _)| o == k) {
             return Err(Error::usage(format!(
                 "operating-point key '{k}' is given both as a value and as a mean"
             ))
             .with_field("op_mean"));
         }
-        op.push((k, m));
+        op.push((k.clone(), *m));
     }
-    let noise_dof = exps
+    let noise_dof = recs
+        .exps
         .iter()
-        .map(|e| match opts.noise {
+        .map(|e| match p.noise {
             NoiseEstimate::Bins => e.noise_dof(),
             NoiseEstimate::Periods => (e.periods - 1) as f64,
         })
@@ -746,8 +784,10 @@ pub(super) fn estimate(
         frf.operating_point.extend(op.iter().cloned());
         frf
     };
-    let g_inputs = if use_inputs { inputs.clone() } else { crate::lti::default_names("u", outputs.len()) };
-    let mut g = finish(to_frf(&est.g, &g_inputs, outputs, &freq_kept, req.confidence)?);
+    let (outputs, inputs, references) = (&plan.outputs, &plan.inputs, &plan.references);
+    let g_inputs =
+        if plan.use_inputs { inputs.clone() } else { crate::lti::default_names("u", outputs.len()) };
+    let mut g = finish(to_frf(&est.g, &g_inputs, outputs, freq_kept, req.confidence)?);
     if let Some(coh) = &est.coherence
         && g.inputs.len() == coh[0].ncols()
     {
@@ -758,7 +798,7 @@ pub(super) fn estimate(
             .t
             .as_ref()
             .ok_or_else(|| Error::usage("T needs the indirect or controller method").with_field("t_out"))?;
-        Some(finish(to_frf(t, &references, outputs, &freq_kept, req.confidence)?))
+        Some(finish(to_frf(t, references, outputs, freq_kept, req.confidence)?))
     } else {
         None
     };
@@ -767,22 +807,36 @@ pub(super) fn estimate(
             .cs
             .as_ref()
             .ok_or_else(|| Error::usage("CS needs the indirect method").with_field("cs_out"))?;
-        Some(finish(to_frf(cs, &references, inputs, &freq_kept, req.confidence)?))
+        Some(finish(to_frf(cs, references, inputs, freq_kept, req.confidence)?))
     } else {
         None
     };
-    // the excitation's SNR at each kept line: the plant inputs, or the references (controller
-    // method), summed over the experiments
-    let (x0, nx) = if use_inputs { (ch.ny, ch.nu) } else { (ch.ny + ch.nu, ch.nr) };
+    Ok((g, t, cs))
+}
+
+/// The excitation's SNR at each kept line — the plant inputs, or the references (controller
+/// method), summed over the experiments — marking the weak lines of `g`.
+fn mark_excitation(
+    req: &EstimateRequest,
+    p: &PeriodicRequest,
+    plan: &Plan,
+    recs: &Records,
+    est: &periodic::Estimate,
+    g: &mut Frf,
+    notes: &mut Notes,
+) {
+    let ch = plan.channels();
+    let noise_kind = p.noise;
+    let (x0, nx) = if plan.use_inputs { (ch.ny, ch.nu) } else { (ch.ny + ch.nu, ch.nr) };
     let (mut power, mut noise) = (vec![Vec::new(); nx], vec![Vec::new(); nx]);
     for &l in &est.kept {
         for j in 0..nx {
             let (mut pw, mut nv) = (0.0, 0.0);
-            for e in &exps {
+            for e in &recs.exps {
                 pw += e.mean(x0 + j, l).norm_sqr();
-                let cov_ok = opts.noise == NoiseEstimate::Periods && e.periods >= 2 || e.noise_bins() > 0;
+                let cov_ok = noise_kind == NoiseEstimate::Periods && e.periods >= 2 || e.noise_bins() > 0;
                 if cov_ok {
-                    nv += periodic::mean_covariance(e, l, x0 + j, 1, opts.noise).0[(0, 0)].re.max(0.0);
+                    nv += periodic::mean_covariance(e, l, x0 + j, 1, noise_kind).0[(0, 0)].re.max(0.0);
                 }
             }
             power[j].push(pw);
@@ -790,133 +844,97 @@ pub(super) fn estimate(
         }
     }
     if g.inputs.len() == nx {
-        mark_weak(
-            &mut g,
-            InputLevel::snr(&power, &noise, req.weak_input_db.unwrap_or(WEAK_SNR_DB)),
-            &mut notes,
-        );
+        mark_weak(g, InputLevel::snr(&power, &noise, req.weak_input_db.unwrap_or(WEAK_SNR_DB)), notes);
     }
-    let name = method_name(method);
-    let (plot, coherence_plot) = plots(req, &g, name)?;
-    let roles: Vec<(String, Role)> = outputs
+}
+
+/// The robust method's summary: the nonlinear-distortion std over the noise std of the BLA.
+fn robust_note(p: &PeriodicRequest, r: &periodic::Robust, notes: &mut Notes) {
+    let mut ratio: Vec<f64> = r
+        .nonlinear_std
         .iter()
-        .map(|n| (n.clone(), Role::Output))
-        .chain(inputs.iter().filter(|_| use_inputs).map(|n| (n.clone(), Role::Input)))
-        .chain(references.iter().filter(|_| use_refs).map(|n| (n.clone(), Role::Reference)))
+        .zip(&r.noise_std)
+        .flat_map(|(nl, n)| nl.iter().zip(n.iter()).map(|(a, b)| a / b).collect::<Vec<_>>())
         .collect();
-    if let Some((r, _)) = &robust {
-        let ratio: Vec<f64> = r
-            .nonlinear_std
-            .iter()
-            .zip(&r.noise_std)
-            .flat_map(|(nl, n)| nl.iter().zip(n.iter()).map(|(a, b)| a / b).collect::<Vec<_>>())
-            .collect();
-        let mut sorted = ratio.clone();
-        sorted.sort_by(f64::total_cmp);
-        notes.info(format!(
-            "robust method: {} realisations; nonlinear-distortion std / noise std of the BLA: median {:.2}, max {:.2}",
-            p.realisations,
-            sorted[sorted.len() / 2],
-            sorted[sorted.len() - 1]
-        ));
+    ratio.sort_by(f64::total_cmp);
+    notes.info(format!(
+        "robust method: {} realisations; nonlinear-distortion std / noise std of the BLA: median {:.2}, max {:.2}",
+        p.realisations,
+        ratio[ratio.len() / 2],
+        ratio[ratio.len() - 1]
+    ));
+}
+
+/// The `report` step: the measurement report (with the normality tests and the robust
+/// method's stds when asked for) and the nonlinear-distortion plot.
+fn measurement_report(
+    p: &PeriodicRequest,
+    plan: &Plan,
+    recs: &Records,
+    est: &periodic::Estimate,
+    robust: Option<&periodic::Robust>,
+    freq_kept: &[f64],
+    notes: &mut Notes,
+) -> Result<(Option<ReportFile>, Option<String>)> {
+    if !p.report {
+        return Ok((None, None));
     }
-    let mut distortion_plot = None;
-    let report = if p.report {
-        let normality = if p.normality {
-            let nr = measurement::normality(&exps, ch, &lib_method, &est.kept, &freq, 0.05)?;
-            notes.info(format!(
-                "normality (Lilliefors, α = 0.05): rejected in {} of {} (line, element) cases",
-                nr.rejected, nr.tested
-            ));
-            Some(nr)
-        } else {
-            None
-        };
-        let (mut rep, panels) = measurement::report(
-            p,
-            &names,
-            (&ks, &freq),
-            &exps,
-            (&extras, &extra),
-            &roles,
-            &transients,
-            normality,
-        );
-        for e in &rep.experiments {
-            for d in &e.distortion {
-                notes.info(format!(
-                    "{}: '{}' {} — {}",
-                    e.file,
-                    d.channel,
-                    measurement::verdict_text(d.verdict),
-                    d.reason
-                ));
-            }
-        }
-        if p.distortion_plot {
-            if panels.is_empty() {
-                return Err(Error::usage(
-                    "the distortion plot needs an odd or random-odd design (every excited line odd) and outputs",
-                )
-                .with_field("distortion_plot"));
-            }
-            distortion_plot = Some(crate::plot::spectrum::distortion_svg(
-                "Nonlinear distortion: output at the excited, odd and even bins",
-                &panels,
-            )?);
-        }
-        rep.robust = robust.as_ref().map(|(r, _)| RobustReport {
-            realisations: p.realisations,
-            freq_hz: freq_kept.clone(),
-            noise_std: nest_matrices(&r.noise_std),
-            nonlinear_std: nest_matrices(&r.nonlinear_std),
-        });
-        Some(rep)
+    let normality = if p.normality {
+        let nr = measurement::normality(
+            &recs.exps,
+            plan.channels(),
+            &plan.lib_method,
+            &est.kept,
+            &plan.freq,
+            0.05,
+        )?;
+        notes.info(format!(
+            "normality (Lilliefors, α = 0.05): rejected in {} of {} (line, element) cases",
+            nr.rejected, nr.tested
+        ));
+        Some(nr)
     } else {
         None
     };
-    let convergence = p.convergence.then(|| measurement::convergence(&names, &exps, &roles)).transpose()?;
-    let worst = est
-        .g
-        .std
-        .iter()
-        .zip(&est.g.value)
-        .map(|(s, v)| s.max() / v.norm().max(f64::MIN_POSITIVE))
-        .fold(0.0, f64::max);
-    let max_condition = est.condition.iter().cloned().fold(0.0, f64::max);
-    let removal = match p.transient_degree {
-        Some(d) => format!(
-            " with the transient removed at every line (a degree-{d} polynomial over the {} non-excited bins next to it: the local polynomial method on periodic data)",
-            exps.first().map_or(0, |e| e.noise_bins())
-        ),
-        None => String::new(),
-    };
-    notes.info(format!(
-        "{name} method{removal}: {} line(s) from {} to {} Hz, {} experiment(s); largest std/|G| {:.2e}; largest excitation condition number {:.3e}",
-        freq_kept.len(),
-        show(freq_kept[0]),
-        show(*freq_kept.last().expect("at least one line")),
-        exps.len(),
-        worst,
-        max_condition
-    ));
-    Ok(EstimateReport {
-        g,
-        t,
-        cs,
-        report,
-        convergence,
-        lpm: None,
-        plot,
-        coherence_plot,
-        distortion_plot,
-        sha256: hashes,
-        method: name,
-        lines: freq_kept.len(),
-        experiments: exps.len(),
-        max_relative_std: Some(worst),
-        max_condition: Some(max_condition),
-        periods: exps.iter().map(|e| e.periods).min(),
-        notes,
-    })
+    let (mut rep, panels) = measurement::report(
+        p,
+        &recs.names,
+        (&plan.ks, &plan.freq),
+        &recs.exps,
+        (&recs.extras, &plan.extra),
+        &plan.roles(),
+        &recs.transients,
+        normality,
+    );
+    for e in &rep.experiments {
+        for d in &e.distortion {
+            notes.info(format!(
+                "{}: '{}' {} — {}",
+                e.file,
+                d.channel,
+                measurement::verdict_text(d.verdict),
+                d.reason
+            ));
+        }
+    }
+    let mut distortion_plot = None;
+    if p.distortion_plot {
+        if panels.is_empty() {
+            return Err(Error::usage(
+                "the distortion plot needs an odd or random-odd design (every excited line odd) and outputs",
+            )
+            .with_field("distortion_plot"));
+        }
+        distortion_plot = Some(crate::plot::spectrum::distortion_svg(
+            "Nonlinear distortion: output at the excited, odd and even bins",
+            &panels,
+        )?);
+    }
+    rep.robust = robust.map(|r| RobustReport {
+        realisations: p.realisations,
+        freq_hz: freq_kept.to_vec(),
+        noise_std: nest_matrices(&r.noise_std),
+        nonlinear_std: nest_matrices(&r.nonlinear_std),
+    });
+    Ok((Some(rep), distortion_plot))
 }

@@ -48,13 +48,13 @@
 //!   `a_d(n)·e^{−j2πdn/(PN)}` at the end gives both bins `kP ± d` for every line.
 
 mod collector;
-mod estimate;
+mod estimators;
 mod robust;
 #[cfg(test)]
 mod tests;
 
 pub use collector::PeriodCollector;
-pub use estimate::{estimate, mean_covariance, per_period};
+pub use estimators::{estimate, mean_covariance, per_period};
 pub use robust::{Robust, robust, zipper_regroup};
 
 use crate::C64;

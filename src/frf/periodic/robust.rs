@@ -1,7 +1,7 @@
 //! The robust method over random-phase realisations, and the regrouping of a zippered
 //! experiment's lines (module doc of [`super`]).
 
-use super::estimate::{empty, push};
+use super::estimators::{empty, push};
 use super::{Estimate, Estimated, PeriodSpectra};
 use crate::C64;
 use crate::error::{Error, Result};

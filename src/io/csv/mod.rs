@@ -15,7 +15,7 @@ mod number;
 pub use number::parse_number;
 
 use super::OutputSet;
-use super::experiment::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
+use super::source::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
 use crate::error::{Error, Result};
 use chunks::{Layout, stream_chunks};
 use flate2::Compression;
@@ -93,7 +93,7 @@ pub struct CsvSource {
     names: Vec<String>,
     fields: Vec<usize>,
     dialect: CsvDialect,
-    clock: super::experiment::ClockPolicy,
+    clock: super::source::ClockPolicy,
 }
 
 /// A reader that feeds every byte it passes on to a SHA-256 hasher (the provenance hash of
@@ -280,7 +280,7 @@ impl CsvSource {
             names,
             fields,
             dialect: dialect.clone(),
-            clock: super::experiment::ClockPolicy::default(),
+            clock: super::source::ClockPolicy::default(),
         })
     }
 
@@ -304,7 +304,7 @@ fn numeric_header(header: &[String], dialect: &CsvDialect) -> bool {
 }
 
 impl ExperimentSource for CsvSource {
-    fn set_clock(&mut self, policy: super::experiment::ClockPolicy) {
+    fn set_clock(&mut self, policy: super::source::ClockPolicy) {
         self.clock = policy;
     }
     fn path(&self) -> &Path {
@@ -380,7 +380,7 @@ impl ExperimentSource for CsvSource {
         self.names.iter().position(|n| n == name).ok_or_else(|| {
             let one = self.header.len() == 1 && self.header[0].contains([';', '\t']);
             if one {
-                super::experiment::no_column(
+                super::source::no_column(
                     &self.path,
                     name,
                     &self.names,
@@ -388,7 +388,7 @@ impl ExperimentSource for CsvSource {
                 )
                 .with_field("csv_separator")
             } else if self.header_is_numbers() {
-                super::experiment::no_column(
+                super::source::no_column(
                     &self.path,
                     name,
                     &self.names,
@@ -396,7 +396,7 @@ impl ExperimentSource for CsvSource {
                 )
                 .with_field("csv_columns")
             } else {
-                super::experiment::no_column(&self.path, name, &self.names, "")
+                super::source::no_column(&self.path, name, &self.names, "")
             }
         })
     }

@@ -25,7 +25,7 @@
 //! Each zlib stream is read to its end, so its Adler-32 checksum is checked. MAT-files carry
 //! no other checksum.
 
-use super::super::experiment::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
+use super::super::source::{Clock, ExperimentSource, Timing, check_rate, snap_rate};
 use crate::error::{Error, Result};
 use flate2::read::ZlibDecoder;
 use std::fs::File;
@@ -167,7 +167,7 @@ pub struct MatSource {
     skipped: Vec<(String, String)>,
     /// How the file was read where it is not the usual layout (matrices read by rows).
     notes: Vec<String>,
-    clock: crate::io::experiment::ClockPolicy,
+    clock: crate::io::source::ClockPolicy,
 }
 
 /// An element's tag: its type, byte count and size on disk (4 for the small form, else 8).
@@ -474,7 +474,7 @@ impl MatSource {
             rows,
             skipped,
             notes,
-            clock: crate::io::experiment::ClockPolicy::default(),
+            clock: crate::io::source::ClockPolicy::default(),
         })
     }
 
@@ -560,7 +560,7 @@ impl Column {
 }
 
 impl ExperimentSource for MatSource {
-    fn set_clock(&mut self, policy: crate::io::experiment::ClockPolicy) {
+    fn set_clock(&mut self, policy: crate::io::source::ClockPolicy) {
         self.clock = policy;
     }
     fn notes(&self) -> Vec<String> {

@@ -2,7 +2,6 @@
 
 use super::align::Compensators;
 use super::file::DecouplingFile;
-use super::stage::DecoupleRequest;
 use super::{PlantSet, from_rows};
 use crate::error::Result;
 use crate::frf::Frf;
@@ -12,12 +11,12 @@ use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::Figure;
 
 pub(super) fn figures(
-    req: &DecoupleRequest,
+    names: &[String],
     set: &PlantSet,
     file: &DecouplingFile,
     decoupled: &[Frf],
 ) -> Result<Vec<Figure>> {
-    let labels: Vec<String> = distinct_labels(&req.names);
+    let labels: Vec<String> = distinct_labels(names);
     let mut out = Vec::new();
     // µ(E(ω)) per FRF for each method (Figure 5.2 a–e), the plant without decoupling first
     let mut mus: Vec<(String, Vec<Vec<f64>>)> =

@@ -173,7 +173,7 @@ pub fn decouple(
         frfs: per_frf,
         sensitivity,
     };
-    let figures = if req.plot { figures(req, &set, &file, &decoupled)? } else { Vec::new() };
+    let figures = if req.plot { figures(&req.names, &set, &file, &decoupled)? } else { Vec::new() };
     let notes = notes(req, &file, best);
     Ok(DecoupleReport { file, decoupled, figures, notes })
 }

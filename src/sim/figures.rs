@@ -1,13 +1,12 @@
 //! The figures of the stage: the simulated time series.
 
-use super::stage::SimRequest;
 use crate::error::Result;
 use crate::io::experiment::Experiment;
 use crate::lti::StateSpace;
 use crate::plot::time::{Panel, Trace, time_series_svg};
 
 pub(super) fn figure(
-    req: &SimRequest,
+    plant_source: &str,
     plant: &StateSpace,
     reference: &Experiment,
     out: &super::SimOutput,
@@ -31,6 +30,6 @@ pub(super) fn figure(
         panels.push(Panel { y_desc: n.clone(), traces: vec![Trace { label: n, values: v }] });
     }
     let title =
-        format!("{} simulation of {}", if closed { "Closed-loop" } else { "Open-loop" }, req.plant_source);
+        format!("{} simulation of {}", if closed { "Closed-loop" } else { "Open-loop" }, plant_source);
     time_series_svg(&title, reference.fs_hz, reference.t0, &panels)
 }

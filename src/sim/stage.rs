@@ -148,7 +148,7 @@ pub fn run(
     };
     let (figure, true_frf_figure) = if req.plot {
         let closed = ctrl.is_some();
-        let f = figure(req, &plant, reference, &out, closed)?;
+        let f = figure(&req.plant_source, &plant, reference, &out, closed)?;
         let t = true_frf
             .as_ref()
             .map(|frf| {

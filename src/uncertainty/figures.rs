@@ -1,7 +1,6 @@
 //! The figures of the stage: the radius and its bounds (Figure 4.15) and the set with its discs around the nominal (Figure 3.12).
 
 use super::file::Model;
-use super::stage::BuildRequest;
 use super::{Structure, weight};
 use crate::C64;
 use crate::error::{Error, Result};
@@ -13,7 +12,7 @@ use crate::stage::Figure;
 use nalgebra::DMatrix;
 
 pub(super) fn figures(
-    req: &BuildRequest,
+    discs: Option<&[f64]>,
     f: &Model,
     set: &[Frf],
     nominal: &[DMatrix<C64>],
@@ -45,7 +44,7 @@ pub(super) fn figures(
     )?;
     out.push(Figure::new("-radius.svg", svg));
     // Nyquist with discs (element-wise additive radii around the nominal element)
-    let lines: Vec<usize> = match &req.discs {
+    let lines: Vec<usize> = match discs {
         Some(hz) => hz
             .iter()
             .map(|&hz| {

@@ -164,7 +164,7 @@ pub fn build(req: &BuildRequest, set: &[Frf]) -> Result<BuildReport> {
         static_bound,
         weight: fit,
     };
-    let figures = if req.plot { figures(req, &model, set, &nominal)? } else { Vec::new() };
+    let figures = if req.plot { figures(req.discs.as_deref(), &model, set, &nominal)? } else { Vec::new() };
     notes.extend(model.notes());
     Ok(BuildReport { model, figures, notes })
 }

@@ -3,7 +3,6 @@
 use super::Params;
 use super::file::VariatorFile;
 use super::fit::{self, Kind, Naming, PointData, PointFit};
-use super::stage::VariatorFitRequest;
 use crate::error::Result;
 use crate::frf::{Frf, log_grid};
 use crate::plot::bode::{Series, Style, bode_svg};
@@ -11,14 +10,13 @@ use crate::plot::xy::{Curve, XyPanel, panels_svg};
 use crate::stage::Figure;
 
 pub(super) fn figures(
-    req: &VariatorFitRequest,
+    (names, shafai_mass): (&Naming, f64),
     params: &Params,
     file: &VariatorFile,
     points: &[PointData],
     cmm: &[PointFit],
     cr: f64,
 ) -> Result<Vec<Figure>> {
-    let names = &req.names;
     let mut out = Vec::new();
     let c = &file.kappa.body.curve;
     let ln_rs: Vec<f64> = c.rs.iter().map(|r| r.ln()).collect();
@@ -127,7 +125,7 @@ pub(super) fn figures(
         let sub = (outs.as_slice(), ins.as_slice());
         let m = &as_frf(d, names, sub)?;
         let c = model_frf(params, d, (Kind::Cmm, f.value), &freq, names, sub)?;
-        let s = model_frf(params, d, (Kind::Shafai { mass_kg: req.shafai_mass }, cr), &freq, names, sub)?;
+        let s = model_frf(params, d, (Kind::Shafai { mass_kg: shafai_mass }, cr), &freq, names, sub)?;
         let (lc, ls) = (format!("CMM, σ = {:.4e}", f.value), format!("Shafai, c_r = {cr:.3e}"));
         let svg = bode_svg(
             &format!("Variator at r_s = {:.3}: measured and predicted (Figures 6.6, 6.8–6.10, E.1)", d.op.rs),

@@ -313,7 +313,11 @@ pub fn fit(
         ));
     }
     notes.info(format!("Shafai: one c_r = {cr:.4e} N·s/m for all points; worst fit at r_s = {worst:.3}"));
-    let figures = if req.plot { figures(req, params, &file, &points, &cmm, cr)? } else { Vec::new() };
+    let figures = if req.plot {
+        figures((&req.names, req.shafai_mass), params, &file, &points, &cmm, cr)?
+    } else {
+        Vec::new()
+    };
     Ok(VariatorFitReport { file, figures, notes })
 }
 

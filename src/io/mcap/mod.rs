@@ -64,8 +64,8 @@ use mcap::sans_io::{
     LinearReadEvent, LinearReader, LinearReaderOptions, SummaryReadEvent, SummaryReader, SummaryReaderOptions,
 };
 use merge::*;
-use scan::*;
 pub use scan::DECOMPRESSED_RECORD_LIMIT;
+use scan::*;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fs::File;

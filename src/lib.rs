@@ -56,6 +56,14 @@
 //! (`default-features = false`: the `cli` feature gates them).
 //! The example `examples/workflow.rs` runs estimate → fit → loopshape in one process.
 //!
+//! Layers, bottom up (no module imports one above it, and no two import each other):
+//! [`numerics`] and [`rng`]; [`io`] (formats and readers, `open_experiment` in a registry above
+//! the readers); [`plot`], which draws curves, bands and loci from plain arrays and knows no
+//! domain type; [`lti`] (models, block algebra, feedback); [`control`] (the one controller
+//! notion, [`control::AnyController`], and the one per-line closed loop,
+//! [`control::closed_loop()`], with the Nyquist count); then the stages. Each stage keeps its
+//! figures in `<module>/figures.rs`, taking plain parameters rather than the stage's request.
+//!
 //! Equation numbers `(3.28)` etc. refer to the MSc thesis that defines the workflow: J. Elfring,
 //! *System Identification and Multivariable Control of a Hydraulically Actuated Pushbelt CVT*,
 //! MSc thesis, Eindhoven University of Technology, Department of Mechanical Engineering,

@@ -16,6 +16,7 @@ pub mod mu;
 mod stage;
 
 use crate::C64;
+use crate::control::closed_loop::closed_loop;
 use crate::error::{Error, Result};
 use crate::frf::Frf;
 pub use crate::numerics::linalg::from_rows;
@@ -695,15 +696,13 @@ pub fn sensitivities(
     c: &DMatrix<C64>,
     t: &Compensators,
 ) -> Result<(DMatrix<C64>, DMatrix<C64>)> {
-    let n = g.nrows();
     let tu = t.tu.map(|v| C64::new(v, 0.0));
     let ty = t.ty.map(|v| C64::new(v, 0.0));
-    let eye = DMatrix::<C64>::identity(n, n);
-    let inv = |m: DMatrix<C64>, what: &str| {
-        m.try_inverse().ok_or_else(|| Error::numerical(format!("I + {what} is singular")))
-    };
-    let sd = inv(&eye + &ty * g * &tu * c, "G_d C")?;
-    let s = inv(&eye + g * &tu * c * &ty, "G T_u C T_y")?;
+    let singular = |what: &str| Error::numerical(format!("I + {what} is singular"));
+    // the one closed loop (control::closed_loop): of G_d = T_y G T_u with C, and of G with
+    // the whole controller T_u C T_y
+    let sd = closed_loop(&(&ty * g * &tu), c).map_err(|_| singular("G_d C"))?.s;
+    let s = closed_loop(g, &(&tu * c * &ty)).map_err(|_| singular("G T_u C T_y"))?.s;
     Ok((sd, s))
 }
 

@@ -1,11 +1,13 @@
 //! The figures of the stage: the fit: data, model and residual Bode grid (with the unfitted bands shaded).
 
+use super::kung::Realization;
 use super::{Fit, FitOptions, residual};
 use crate::C64;
 use crate::error::Result;
 use crate::frf::{Frf, log_grid};
 use crate::lti::Domain;
 use crate::plot::bode::{Series, Style, bode_with_residual_svg};
+use crate::plot::xy::{Curve, line_svg};
 
 /// Bode overlay of the data (markers) and the model on a dense log grid (line), with a residual
 /// panel: `|H − Ĥ|` at the lines (markers) against the data's σ (line, when present).
@@ -82,6 +84,25 @@ fn unfitted(freq: &[f64], band_weights: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
         spans.push((lo, hi));
     }
     spans
+}
+
+/// `log10 σ_i` of the Hankel matrix with a line between the kept and the dropped ones.
+pub(super) fn hankel(r: &Realization) -> Result<String> {
+    let rep = &r.report;
+    let x: Vec<f64> = (1..=rep.singular_values.len()).map(|i| i as f64).collect();
+    let floor = rep.singular_values[0] * 1e-16;
+    let y: Vec<f64> = rep.singular_values.iter().map(|s| s.max(floor).log10()).collect();
+    let (lo, hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    let cut = [rep.order as f64 + 0.5; 2];
+    line_svg(
+        &format!("Hankel singular values (M = {} run(s) per input)", rep.runs.iter().min().unwrap_or(&0)),
+        "index i",
+        "log10 σ_i",
+        &[
+            Curve { label: "σ_i", x: &x, y: &y },
+            Curve { label: &format!("order {}", rep.order), x: &cut, y: &[lo, hi] },
+        ],
+    )
 }
 
 #[cfg(test)]

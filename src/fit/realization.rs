@@ -6,7 +6,6 @@ use super::kung::{self, OrderRule, Realization, Response, ResponseRecord};
 use crate::error::{Error, Result};
 use crate::io::experiment::Experiment;
 use crate::io::model_file::ModelFile;
-use crate::plot::xy::{Curve, line_svg};
 use crate::stage::Notes;
 use nalgebra::DMatrix;
 
@@ -172,7 +171,7 @@ pub fn realization(
     )
     .map_err(|e| e.context(format!("{} experiment(s) of {len} samples", records.len())))?;
     realization.report.runs = per_input.iter().map(Vec::len).collect();
-    let figure = req.plot.then(|| figure(&realization)).transpose()?;
+    let figure = req.plot.then(|| super::figures::hankel(&realization)).transpose()?;
     Ok(RealizationOutput { realization, fs_hz: fs, samples: len, figure })
 }
 
@@ -183,23 +182,4 @@ fn unit_response(req: &RealizationRequest, e: &Experiment, name: &str) -> Result
     }
     kung::extract_response(&pick(e, &req.inputs)?, &pick(e, &req.outputs)?, req.pretrigger, req.response)
         .map_err(|err| err.context(name))
-}
-
-/// `log10 σ_i` of the Hankel matrix with a line between the kept and the dropped ones.
-fn figure(r: &Realization) -> Result<String> {
-    let rep = &r.report;
-    let x: Vec<f64> = (1..=rep.singular_values.len()).map(|i| i as f64).collect();
-    let floor = rep.singular_values[0] * 1e-16;
-    let y: Vec<f64> = rep.singular_values.iter().map(|s| s.max(floor).log10()).collect();
-    let (lo, hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
-    let cut = [rep.order as f64 + 0.5; 2];
-    line_svg(
-        &format!("Hankel singular values (M = {} run(s) per input)", rep.runs.iter().min().unwrap_or(&0)),
-        "index i",
-        "log10 σ_i",
-        &[
-            Curve { label: "σ_i", x: &x, y: &y },
-            Curve { label: &format!("order {}", rep.order), x: &cut, y: &[lo, hi] },
-        ],
-    )
 }

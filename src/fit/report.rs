@@ -25,14 +25,10 @@ pub(super) fn report(
     realised: Realised,
     mut warnings: Vec<String>,
 ) -> Result<Fit> {
-    let Problem { frf, opts, ny, nu, n, rho, weighting, nl, n_params, scale, w_hi, .. } = *problem;
+    let Problem { frf, opts, ny, nu, n, rho, weighting, nl, n_params, scale, .. } = *problem;
     let freq = &problem.freq;
-    let values = &problem.values;
-    let Polished { par, theta, poles, cost, condition_residues, .. } = polished;
-    let (par, theta, poles, cost, condition_residues) = (*par, theta, poles, *cost, *condition_residues);
+    let cost = polished.cost;
     let Realised { mode_pole, n_real, residues, model, transfer_function, .. } = realised;
-    let n_modes = mode_pole.len();
-    let cost_of = |p: &crate::fit::basis::PoleSet| cost_of(p, rho, elements);
     let dof = 2 * nl * ny * nu - n_params; // > 0, checked above
     let normalised_cost = 2.0 * cost / dof as f64;
     // with σ estimated from ν_c complex degrees of freedom, |e|²/σ̂² ~ F(2, 2ν_c) whose mean
@@ -45,54 +41,115 @@ pub(super) fn report(
         (Weighting::Std, None) => Some(1.0),
         _ => None,
     };
-
-    // covariance of θ from the variable-projection Jacobian at the optimum,
-    // Cov θ = s²(JᵀJ)⁻¹ with s² = V/ν (Golub & Pereyra 1973, §6; Pintelon & Schoukens §9.4)
-    let theta_cov = {
-        lm::jacobian(&par, theta, rho, elements)
-            .ok()
-            .and_then(|j| j.tr_mul(&j).try_inverse())
-            .filter(|_| dof > 0)
-            .map(|m| m * (cost / dof as f64))
+    let modes = mode_tests(problem, elements, polished, &mode_pole, &residues, dof, &mut warnings)?;
+    if let Some(note) = rank_note(&modes, polished.poles.real.len(), opts.rank_tol, model.n_states()) {
+        warnings.push(note);
+    }
+    let (element_fits, mut relative) = element_fits(problem, &model)?;
+    let all_poles = all_poles(&mode_pole, n_real);
+    let verdict = verdict(weighting, normalised_cost, expected_normalised_cost, &mut relative);
+    if verdict.grade != Grade::Good {
+        warnings.push(verdict_warning(&verdict));
+    }
+    let report = FitReport {
+        method: FitMethod::SkLm,
+        order: n,
+        relative_degree: rho,
+        states: model.n_states(),
+        weighting,
+        stable: opts.stable,
+        lines: nl,
+        freq_range_hz: [freq[0], freq[nl - 1]],
+        frequency_scale_rad_s: matches!(opts.domain, Domain::Continuous).then_some(scale),
+        sk_iterations: sk.iterations,
+        sk_converged: sk.converged,
+        lm_iterations: polished.iterations,
+        cost_sk: sk.cost,
+        cost,
+        dof,
+        normalised_cost,
+        expected_normalised_cost,
+        // a singular system reports the largest finite number rather than JSON-less infinity
+        condition_sk: sk.condition.min(f64::MAX),
+        condition_residues: polished.condition_residues.min(f64::MAX),
+        poles: all_poles.iter().map(|&q| pole_info(q, opts.domain)).collect(),
+        modes,
+        elements: element_fits,
+        verdict: Some(verdict),
+        warnings,
     };
-    let mode_std = |k: usize| -> Option<(f64, f64)> {
-        let cov = theta_cov.as_ref()?;
-        let idx: Vec<usize> = if k < poles.real.len() {
-            vec![k]
-        } else {
-            vec![par.n_real + 2 * (k - poles.real.len()), par.n_real + 2 * (k - poles.real.len()) + 1]
-        };
-        let info_at = |t: &[f64]| {
-            let p = par.poles(t);
-            let q = if k < p.real.len() { C64::new(p.real[k], 0.0) } else { p.pairs[k - p.real.len()] };
-            let q = if matches!(opts.domain, Domain::Continuous) { q * scale } else { q };
-            let i = pole_info(q, opts.domain);
-            (i.f_hz, i.zeta)
-        };
-        // gradient of (f, ζ) by central differences over this mode's parameters
-        let mut grad = Vec::with_capacity(idx.len());
-        for &i in &idx {
-            let h = 1e-6 * theta[i].abs().max(1.0);
-            let (mut tp, mut tm) = (theta.clone(), theta.clone());
-            tp[i] += h;
-            tm[i] -= h;
-            let (a, b) = (info_at(&tp), info_at(&tm));
-            grad.push(((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h)));
-        }
-        let (mut vf, mut vz) = (0.0, 0.0);
-        for (a, &i) in idx.iter().enumerate() {
-            for (b, &j) in idx.iter().enumerate() {
-                vf += grad[a].0 * cov[(i, j)] * grad[b].0;
-                vz += grad[a].1 * cov[(i, j)] * grad[b].1;
-            }
-        }
-        Some((vf.max(0.0).sqrt(), vz.max(0.0).sqrt()))
-    };
+    Ok(Fit { model, transfer_function, report })
+}
 
-    // mode significance: the F-test of the model with one mode removed
+/// Covariance of θ from the variable-projection Jacobian at the optimum, `Cov θ = s²(JᵀJ)⁻¹`
+/// with `s² = V/ν` (Golub & Pereyra 1973, §6; Pintelon & Schoukens §9.4).
+fn theta_covariance(
+    polished: &Polished,
+    rho: usize,
+    elements: &[ElementData],
+    dof: usize,
+) -> Option<nalgebra::DMatrix<f64>> {
+    lm::jacobian(&polished.par, &polished.theta, rho, elements)
+        .ok()
+        .and_then(|j| j.tr_mul(&j).try_inverse())
+        .filter(|_| dof > 0)
+        .map(|m| m * (polished.cost / dof as f64))
+}
+
+/// Standard deviations of mode `k`'s frequency (Hz) and damping: the covariance of θ carried
+/// through the gradient of `(f, ζ)`, taken by central differences over the mode's parameters.
+fn mode_std(problem: &Problem, polished: &Polished, cov: &nalgebra::DMatrix<f64>, k: usize) -> (f64, f64) {
+    let Polished { par, theta, poles, .. } = polished;
+    let idx: Vec<usize> = if k < poles.real.len() {
+        vec![k]
+    } else {
+        vec![par.n_real + 2 * (k - poles.real.len()), par.n_real + 2 * (k - poles.real.len()) + 1]
+    };
+    let domain = problem.opts.domain;
+    let info_at = |t: &[f64]| {
+        let p = par.poles(t);
+        let q = if k < p.real.len() { C64::new(p.real[k], 0.0) } else { p.pairs[k - p.real.len()] };
+        let q = if matches!(domain, Domain::Continuous) { q * problem.scale } else { q };
+        let i = pole_info(q, domain);
+        (i.f_hz, i.zeta)
+    };
+    let mut grad = Vec::with_capacity(idx.len());
+    for &i in &idx {
+        let h = 1e-6 * theta[i].abs().max(1.0);
+        let (mut tp, mut tm) = (theta.clone(), theta.clone());
+        tp[i] += h;
+        tm[i] -= h;
+        let (a, b) = (info_at(&tp), info_at(&tm));
+        grad.push(((a.0 - b.0) / (2.0 * h), (a.1 - b.1) / (2.0 * h)));
+    }
+    let (mut vf, mut vz) = (0.0, 0.0);
+    for (a, &i) in idx.iter().enumerate() {
+        for (b, &j) in idx.iter().enumerate() {
+            vf += grad[a].0 * cov[(i, j)] * grad[b].0;
+            vz += grad[a].1 * cov[(i, j)] * grad[b].1;
+        }
+    }
+    (vf.max(0.0).sqrt(), vz.max(0.0).sqrt())
+}
+
+/// Every mode's significance (the F-test of the model with the mode removed), the std of its
+/// frequency and damping, and the warnings about insignificant, poorly determined or boundary
+/// modes.
+fn mode_tests(
+    problem: &Problem,
+    elements: &[ElementData],
+    polished: &Polished,
+    mode_pole: &[C64],
+    residues: &[nalgebra::DMatrix<C64>],
+    dof: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<ModeTest>> {
+    let Problem { opts, ny, nu, rho, w_hi, .. } = *problem;
+    let (poles, cost) = (&polished.poles, polished.cost);
+    let theta_cov = theta_covariance(polished, rho, elements, dof);
     let fdist_dof = dof.max(1) as f64;
-    let mut modes = Vec::with_capacity(n_modes);
-    for k in 0..n_modes {
+    let mut modes = Vec::with_capacity(mode_pole.len());
+    for k in 0..mode_pole.len() {
         let is_pair = k >= poles.real.len();
         let mut reduced = poles.clone();
         if is_pair {
@@ -106,7 +163,7 @@ pub(super) fn report(
         let (f_statistic, p_value) = if reduced.order() < rho || reduced.order() == 0 && rho > 0 {
             (None, None)
         } else {
-            let reduced_cost = cost_of(&reduced);
+            let reduced_cost = cost_of(&reduced, rho, elements);
             let kappa = (removed_order + ny * nu * removed_order) as f64;
             // capped so that a noise-free fit (V → 0) still writes a number
             let f = (((reduced_cost - cost).max(0.0) / kappa) / (cost.max(f64::MIN_POSITIVE) / fdist_dof))
@@ -122,10 +179,8 @@ pub(super) fn report(
                 info.f_hz, info.zeta, f, p
             ));
         }
-        let (f_hz_std, zeta_std) = match mode_std(k) {
-            Some((a, b)) => (Some(a), Some(b)),
-            None => (None, None),
-        };
+        let std = theta_cov.as_ref().map(|cov| mode_std(problem, polished, cov, k));
+        let (f_hz_std, zeta_std) = (std.map(|s| s.0), std.map(|s| s.1));
         if let Some(sd) = f_hz_std.filter(|&sd| sd > 0.5 * info.f_hz) {
             warnings.push(format!(
                 "the mode at {:.4} Hz is poorly determined (std of its frequency {sd:.3} Hz): the order is probably too high",
@@ -152,9 +207,12 @@ pub(super) fn report(
             residue_singular_values: sv,
         });
     }
+    Ok(modes)
+}
 
-    // nearly rank-deficient residue matrices (noise keeps them full rank): say which tolerance
-    // would give the smaller realisation
+/// Nearly rank-deficient residue matrices (noise keeps them full rank): which tolerance would
+/// give the smaller realisation. `n_real` modes come first, the rest are pairs.
+fn rank_note(modes: &[ModeTest], n_real: usize, rank_tol: f64, states: usize) -> Option<String> {
     let ratios: Vec<(usize, Vec<f64>)> = modes
         .iter()
         .enumerate()
@@ -164,21 +222,25 @@ pub(super) fn report(
             (k, sv.iter().map(|s| if s1 > 0.0 { s / s1 } else { 0.0 }).collect())
         })
         .collect();
-    let small = ratios.iter().flat_map(|(_, r)| r.iter().copied()).filter(|&r| r > opts.rank_tol && r < 1e-2);
-    if let Some(largest_small) = small.reduce(f64::max) {
-        let tol = 10f64.powf((2.0 * largest_small).log10().ceil());
-        let states: usize = ratios
-            .iter()
-            .map(|(k, r)| r.iter().filter(|&&x| x > tol).count() * if *k >= poles.real.len() { 2 } else { 1 })
-            .sum();
-        warnings.push(format!(
-            "the realisation has {} states, but residue matrices are nearly of lower rank (σ_i/σ_1 ≤ {largest_small:.1e}): \
-             a rank tolerance of {tol:e} gives {states} states",
-            model.n_states()
-        ));
-    }
-    // per-element errors of the realised model over the fitted lines, and zeros
-    let response = model.frequency_response(freq)?;
+    let small = ratios.iter().flat_map(|(_, r)| r.iter().copied()).filter(|&r| r > rank_tol && r < 1e-2);
+    let largest_small = small.reduce(f64::max)?;
+    let tol = 10f64.powf((2.0 * largest_small).log10().ceil());
+    let fewer: usize = ratios
+        .iter()
+        .map(|(k, r)| r.iter().filter(|&&x| x > tol).count() * if *k >= n_real { 2 } else { 1 })
+        .sum();
+    Some(format!(
+        "the realisation has {states} states, but residue matrices are nearly of lower rank (σ_i/σ_1 ≤ {largest_small:.1e}): \
+         a rank tolerance of {tol:e} gives {fewer} states"
+    ))
+}
+
+/// Per-element errors of the realised model over the fitted lines, and its zeros; with the
+/// relative error of every line (for the verdict).
+fn element_fits(problem: &Problem, model: &crate::lti::StateSpace) -> Result<(Vec<ElementFit>, Vec<f64>)> {
+    let Problem { frf, ny, nu, nl, scale, .. } = *problem;
+    let values = &problem.values;
+    let response = model.frequency_response(&problem.freq)?;
     let mut element_fits = Vec::with_capacity(ny * nu);
     let mut relative: Vec<f64> = Vec::with_capacity(nl * ny * nu);
     for o in 0..ny {
@@ -210,39 +272,7 @@ pub(super) fn report(
             });
         }
     }
-    let all_poles = all_poles(&mode_pole, n_real);
-    let verdict = verdict(weighting, normalised_cost, expected_normalised_cost, &mut relative);
-    if verdict.grade != Grade::Good {
-        warnings.push(verdict_warning(&verdict));
-    }
-    let report = FitReport {
-        method: FitMethod::SkLm,
-        order: n,
-        relative_degree: rho,
-        states: model.n_states(),
-        weighting,
-        stable: opts.stable,
-        lines: nl,
-        freq_range_hz: [freq[0], freq[nl - 1]],
-        frequency_scale_rad_s: matches!(opts.domain, Domain::Continuous).then_some(scale),
-        sk_iterations: sk.iterations,
-        sk_converged: sk.converged,
-        lm_iterations: polished.iterations,
-        cost_sk: sk.cost,
-        cost,
-        dof,
-        normalised_cost,
-        expected_normalised_cost,
-        // a singular system reports the largest finite number rather than JSON-less infinity
-        condition_sk: sk.condition.min(f64::MAX),
-        condition_residues: condition_residues.min(f64::MAX),
-        poles: all_poles.iter().map(|&q| pole_info(q, opts.domain)).collect(),
-        modes,
-        elements: element_fits,
-        verdict: Some(verdict),
-        warnings,
-    };
-    Ok(Fit { model, transfer_function, report })
+    Ok((element_fits, relative))
 }
 
 /// The verdict of a fit ([`FitVerdict`]): `2V/ν` over its error-free value with std weighting,

@@ -5,6 +5,7 @@ pub mod confidence;
 pub mod distortion;
 mod estimate;
 pub mod exact;
+pub mod figures;
 mod file;
 pub mod lpm;
 mod model;

@@ -4,8 +4,6 @@
 use super::{Frf, log_grid};
 use crate::error::{Error, Result};
 use crate::lti::{Domain, StateSpace};
-use crate::plot::bode::{Series, Style, bode_svg};
-use std::path::Path;
 
 /// Where to evaluate a model.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,15 +75,6 @@ pub fn bode(req: &BodeRequest, model: &StateSpace) -> Result<BodeOutput> {
         )));
     }
     let frf = Frf::from_model(model, &freq).map_err(|e| e.context(&req.source))?;
-    let figure = if req.plot {
-        let name =
-            Path::new(&req.source).file_name().map_or(req.source.clone(), |n| n.to_string_lossy().into());
-        Some(bode_svg(
-            &format!("Frequency response of {name}"),
-            &[Series { label: "model", data: frf.plot_data(), style: Style::Line }],
-        )?)
-    } else {
-        None
-    };
+    let figure = req.plot.then(|| super::figures::model(&frf, &req.source)).transpose()?;
     Ok(BodeOutput { frf, figure })
 }

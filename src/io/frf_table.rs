@@ -140,73 +140,212 @@ pub fn read_table(file: &str, bytes: &[u8]) -> Result<FrfFile> {
         }
     };
     let names: Vec<String> = header.iter().map(|h| String::from_utf8_lossy(h).trim().to_string()).collect();
-    if names.first().map(String::as_str) != Some(FREQ) {
-        return Err(Error::data(format!(
-            "{file}: the first column must be '{FREQ}' (frequencies in Hz), found '{}'",
-            crate::io::names::clip(names.first().map_or("", String::as_str))
-        )));
-    }
-    // names and elements by hash: a header of many columns is read in linear time
-    let (mut outputs, mut inputs) = (Vec::<String>::new(), Vec::<String>::new());
-    let (mut output_at, mut input_at) = (HashMap::<String, usize>::new(), HashMap::<String, usize>::new());
-    let mut elements: Vec<((usize, usize), Element)> = Vec::new();
-    let mut element_at = HashMap::<(usize, usize), usize>::new();
-    for (col, name) in names.iter().enumerate().skip(1) {
-        let bad = |why: &str| {
-            Error::data(format!(
-                "{file}: column {} '{}': {why} (columns are OUTPUT/INPUT.PART, PART one of {})",
-                col + 1,
-                crate::io::names::clip(name),
-                PARTS.join(", ")
-            ))
-        };
-        let (element, part) = name.rsplit_once('.').ok_or_else(|| bad("no .PART"))?;
-        let k = PARTS.iter().position(|p| *p == part).ok_or_else(|| bad("unknown part"))?;
-        let (o, i) = element
-            .rsplit_once('/')
-            .filter(|(o, i)| !o.is_empty() && !i.is_empty())
-            .ok_or_else(|| bad("no OUTPUT/INPUT"))?;
-        let index = |list: &mut Vec<String>, at: &mut HashMap<String, usize>, n: &str| {
-            *at.entry(n.to_string()).or_insert_with(|| {
-                list.push(n.to_string());
-                list.len() - 1
-            })
-        };
-        let key = (index(&mut outputs, &mut output_at, o), index(&mut inputs, &mut input_at, i));
-        let at = *element_at.entry(key).or_insert_with(|| {
-            elements.push((key, Element::default()));
-            elements.len() - 1
-        });
-        let slot = &mut elements[at].1.part[k];
-        if slot.is_some() {
-            return Err(bad("given twice"));
+    let cols = Columns::of(file, &names)?;
+    let (ny, nu) = (cols.outputs.len(), cols.inputs.len());
+    let blank = || vec![vec![Vec::<f64>::new(); nu]; ny];
+    let (mut re, mut im) = (blank(), blank());
+    let has_std = cols.elements[0].1.get("std").is_some();
+    let has_coh = cols.elements[0].1.get("coherence").is_some();
+    let (mut std, mut coh) = (blank(), blank());
+    let mut freq = Vec::new();
+    let mut line = 1u64;
+    for rec in records {
+        line += 1;
+        let rec = rec.map_err(|e| Error::data(format!("{file}: line {line}: {e}")))?;
+        if rec.len() == 1 && rec[0].trim_ascii().is_empty() {
+            continue; // a blank line
         }
-        *slot = Some(col);
-    }
-    if elements.is_empty() {
-        return Err(Error::data(format!(
-            "{file}: no response columns after '{FREQ}' (OUTPUT/INPUT.re, OUTPUT/INPUT.im, ...)"
-        )));
-    }
-    // every pair there, found missing within as many steps as there are elements (a header
-    // naming n outputs and n inputs in 2n columns is not walked over its n² pairs), every
-    // element whole, the same optional parts everywhere
-    let (ny, nu) = (outputs.len(), inputs.len());
-    if ny.checked_mul(nu) != Some(elements.len()) {
-        let missing =
-            (0..ny).flat_map(|o| (0..nu).map(move |i| (o, i))).find(|k| !element_at.contains_key(k));
-        if let Some((o, i)) = missing {
+        if rec.len() != names.len() {
             return Err(Error::data(format!(
-                "{file}: no columns for {}/{} (every output/input pair needs its response)",
-                outputs[o], inputs[i]
+                "{file}: line {line} has {} fields but the header has {} (truncated file?)",
+                rec.len(),
+                names.len()
             )));
         }
+        let at = |col: usize, why: &str| {
+            Error::data(format!(
+                "{file}: line {line}, column '{}': {why}",
+                crate::io::names::clip(&names[col])
+            ))
+        };
+        let value = |col: usize| -> Result<f64> {
+            let text = rec[col].trim_ascii();
+            match parse_number(text) {
+                Some(v) if v.is_finite() => Ok(v),
+                _ => Err(at(
+                    col,
+                    &format!(
+                        "'{}' is not a finite number",
+                        crate::io::names::clip(&String::from_utf8_lossy(text))
+                    ),
+                )),
+            }
+        };
+        let f = value(0)?;
+        if f < 0.0 || freq.last().is_some_and(|&p| f <= p) {
+            return Err(Error::data(format!(
+                "{file}: line {line}: {FREQ} {f} is not above the previous line's (frequencies must increase, from 0 up)"
+            )));
+        }
+        freq.push(f);
+        for (((o, i), e), form) in cols.elements.iter().zip(&cols.forms) {
+            let g = form.value(&value, &at)?;
+            re[*o][*i].push(g.re);
+            im[*o][*i].push(g.im);
+            if let Some(c) = e.get("std") {
+                let s = value(c)?;
+                if s < 0.0 {
+                    return Err(at(c, "a std below zero"));
+                }
+                std[*o][*i].push(s);
+            }
+            if let Some(c) = e.get("coherence") {
+                coh[*o][*i].push(value(c)?);
+            }
+        }
     }
-    // each element's response: re and im, or one magnitude with one phase
-    let mut forms = Vec::with_capacity(elements.len());
-    for ((o, i), e) in &elements {
-        let (mag, mag_db, deg, rad) = (e.get("mag"), e.get("mag_db"), e.get("phase_deg"), e.get("phase_rad"));
-        let form = match (e.get("re"), e.get("im")) {
+    if freq.is_empty() {
+        return Err(Error::data(format!("{file}: no data lines after the header")));
+    }
+    Ok(FrfFile {
+        std: has_std.then_some(std),
+        coherence: has_coh.then_some(coh),
+        ..FrfFile::response(cols.inputs, cols.outputs, freq, re, im)
+    })
+}
+
+impl Form {
+    /// The response of one line: `value(col)` reads a column, `at(col, why)` names it in an error.
+    fn value(
+        &self,
+        value: &dyn Fn(usize) -> Result<f64>,
+        at: &dyn Fn(usize, &str) -> Error,
+    ) -> Result<num_complex::Complex64> {
+        Ok(match *self {
+            Form::Cartesian(r, m) => num_complex::Complex64::new(value(r)?, value(m)?),
+            Form::Polar(m, p) => {
+                let mag = match m {
+                    Magnitude::Linear(c) => {
+                        let v = value(c)?;
+                        if v < 0.0 {
+                            return Err(at(c, "a magnitude below zero"));
+                        }
+                        v
+                    }
+                    Magnitude::Db(c) => 10f64.powf(value(c)? / 20.0),
+                };
+                let phase = match p {
+                    Phase::Deg(c) => value(c)?.to_radians(),
+                    Phase::Rad(c) => value(c)?,
+                };
+                num_complex::Complex64::from_polar(mag, phase)
+            }
+        })
+    }
+}
+
+/// The header's meaning: outputs and inputs in order of first appearance, each element's
+/// columns and the form of its response.
+struct Columns {
+    outputs: Vec<String>,
+    inputs: Vec<String>,
+    elements: Vec<((usize, usize), Element)>,
+    forms: Vec<Form>,
+}
+
+impl Columns {
+    fn of(file: &str, names: &[String]) -> Result<Self> {
+        if names.first().map(String::as_str) != Some(FREQ) {
+            return Err(Error::data(format!(
+                "{file}: the first column must be '{FREQ}' (frequencies in Hz), found '{}'",
+                crate::io::names::clip(names.first().map_or("", String::as_str))
+            )));
+        }
+        // names and elements by hash: a header of many columns is read in linear time
+        let (mut outputs, mut inputs) = (Vec::<String>::new(), Vec::<String>::new());
+        let (mut output_at, mut input_at) =
+            (HashMap::<String, usize>::new(), HashMap::<String, usize>::new());
+        let mut elements: Vec<((usize, usize), Element)> = Vec::new();
+        let mut element_at = HashMap::<(usize, usize), usize>::new();
+        for (col, name) in names.iter().enumerate().skip(1) {
+            let bad = |why: &str| {
+                Error::data(format!(
+                    "{file}: column {} '{}': {why} (columns are OUTPUT/INPUT.PART, PART one of {})",
+                    col + 1,
+                    crate::io::names::clip(name),
+                    PARTS.join(", ")
+                ))
+            };
+            let (element, part) = name.rsplit_once('.').ok_or_else(|| bad("no .PART"))?;
+            let k = PARTS.iter().position(|p| *p == part).ok_or_else(|| bad("unknown part"))?;
+            let (o, i) = element
+                .rsplit_once('/')
+                .filter(|(o, i)| !o.is_empty() && !i.is_empty())
+                .ok_or_else(|| bad("no OUTPUT/INPUT"))?;
+            let index = |list: &mut Vec<String>, at: &mut HashMap<String, usize>, n: &str| {
+                *at.entry(n.to_string()).or_insert_with(|| {
+                    list.push(n.to_string());
+                    list.len() - 1
+                })
+            };
+            let key = (index(&mut outputs, &mut output_at, o), index(&mut inputs, &mut input_at, i));
+            let at = *element_at.entry(key).or_insert_with(|| {
+                elements.push((key, Element::default()));
+                elements.len() - 1
+            });
+            let slot = &mut elements[at].1.part[k];
+            if slot.is_some() {
+                return Err(bad("given twice"));
+            }
+            *slot = Some(col);
+        }
+        if elements.is_empty() {
+            return Err(Error::data(format!(
+                "{file}: no response columns after '{FREQ}' (OUTPUT/INPUT.re, OUTPUT/INPUT.im, ...)"
+            )));
+        }
+        // every pair there, found missing within as many steps as there are elements (a header
+        // naming n outputs and n inputs in 2n columns is not walked over its n² pairs), every
+        // element whole, the same optional parts everywhere
+        let (ny, nu) = (outputs.len(), inputs.len());
+        if ny.checked_mul(nu) != Some(elements.len()) {
+            let missing =
+                (0..ny).flat_map(|o| (0..nu).map(move |i| (o, i))).find(|k| !element_at.contains_key(k));
+            if let Some((o, i)) = missing {
+                return Err(Error::data(format!(
+                    "{file}: no columns for {}/{} (every output/input pair needs its response)",
+                    outputs[o], inputs[i]
+                )));
+            }
+        }
+        let mut forms = Vec::with_capacity(elements.len());
+        for ((o, i), e) in &elements {
+            let key = format!("{}/{}", outputs[*o], inputs[*i]);
+            forms.push(e.form().ok_or_else(|| {
+                Error::data(format!(
+                    "{file}: {key} needs either {key}.re and {key}.im, or one magnitude ({key}.mag or {key}.mag_db) and one phase ({key}.phase_deg or {key}.phase_rad)"
+                ))
+            })?);
+        }
+        for part in ["std", "coherence"] {
+            let n = elements.iter().filter(|(_, e)| e.get(part).is_some()).count();
+            if n != 0 && n != elements.len() {
+                return Err(Error::data(format!(
+                    "{file}: '{part}' columns for {n} of {} elements: give them for every element or none",
+                    elements.len()
+                )));
+            }
+        }
+        Ok(Columns { outputs, inputs, elements, forms })
+    }
+}
+
+impl Element {
+    /// The element's response: re and im, or one magnitude with one phase.
+    fn form(&self) -> Option<Form> {
+        let (mag, mag_db, deg, rad) =
+            (self.get("mag"), self.get("mag_db"), self.get("phase_deg"), self.get("phase_rad"));
+        match (self.get("re"), self.get("im")) {
             (Some(r), Some(m)) if [mag, mag_db, deg, rad].iter().all(Option::is_none) => {
                 Some(Form::Cartesian(r, m))
             }
@@ -224,110 +363,8 @@ pub fn read_table(file: &str, bytes: &[u8]) -> Result<FrfFile> {
                 m.zip(p).map(|(m, p)| Form::Polar(m, p))
             }
             _ => None,
-        };
-        let key = format!("{}/{}", outputs[*o], inputs[*i]);
-        forms.push(form.ok_or_else(|| {
-            Error::data(format!(
-                "{file}: {key} needs either {key}.re and {key}.im, or one magnitude ({key}.mag or {key}.mag_db) and one phase ({key}.phase_deg or {key}.phase_rad)"
-            ))
-        })?);
-    }
-    for part in ["std", "coherence"] {
-        let n = elements.iter().filter(|(_, e)| e.get(part).is_some()).count();
-        if n != 0 && n != elements.len() {
-            return Err(Error::data(format!(
-                "{file}: '{part}' columns for {n} of {} elements: give them for every element or none",
-                elements.len()
-            )));
         }
     }
-    let blank = || vec![vec![Vec::<f64>::new(); nu]; ny];
-    let (mut re, mut im) = (blank(), blank());
-    let has_std = elements[0].1.get("std").is_some();
-    let has_coh = elements[0].1.get("coherence").is_some();
-    let (mut std, mut coh) = (blank(), blank());
-    let mut freq = Vec::new();
-    let mut line = 1u64;
-    for rec in records {
-        line += 1;
-        let rec = rec.map_err(|e| Error::data(format!("{file}: line {line}: {e}")))?;
-        if rec.len() == 1 && rec[0].trim_ascii().is_empty() {
-            continue; // a blank line
-        }
-        if rec.len() != names.len() {
-            return Err(Error::data(format!(
-                "{file}: line {line} has {} fields but the header has {} (truncated file?)",
-                rec.len(),
-                names.len()
-            )));
-        }
-        let value = |col: usize| -> Result<f64> {
-            let text = rec[col].trim_ascii();
-            match parse_number(text) {
-                Some(v) if v.is_finite() => Ok(v),
-                _ => Err(Error::data(format!(
-                    "{file}: line {line}, column '{}': '{}' is not a finite number",
-                    crate::io::names::clip(&names[col]),
-                    crate::io::names::clip(&String::from_utf8_lossy(text))
-                ))),
-            }
-        };
-        let f = value(0)?;
-        if f < 0.0 || freq.last().is_some_and(|&p| f <= p) {
-            return Err(Error::data(format!(
-                "{file}: line {line}: {FREQ} {f} is not above the previous line's (frequencies must increase, from 0 up)"
-            )));
-        }
-        freq.push(f);
-        for (((o, i), e), form) in elements.iter().zip(&forms) {
-            let g = match *form {
-                Form::Cartesian(r, m) => num_complex::Complex64::new(value(r)?, value(m)?),
-                Form::Polar(m, p) => {
-                    let mag = match m {
-                        Magnitude::Linear(c) => {
-                            let v = value(c)?;
-                            if v < 0.0 {
-                                return Err(Error::data(format!(
-                                    "{file}: line {line}, column '{}': a magnitude below zero",
-                                    crate::io::names::clip(&names[c])
-                                )));
-                            }
-                            v
-                        }
-                        Magnitude::Db(c) => 10f64.powf(value(c)? / 20.0),
-                    };
-                    let phase = match p {
-                        Phase::Deg(c) => value(c)?.to_radians(),
-                        Phase::Rad(c) => value(c)?,
-                    };
-                    num_complex::Complex64::from_polar(mag, phase)
-                }
-            };
-            re[*o][*i].push(g.re);
-            im[*o][*i].push(g.im);
-            if let Some(c) = e.get("std") {
-                let s = value(c)?;
-                if s < 0.0 {
-                    return Err(Error::data(format!(
-                        "{file}: line {line}, column '{}': a std below zero",
-                        names[c]
-                    )));
-                }
-                std[*o][*i].push(s);
-            }
-            if let Some(c) = e.get("coherence") {
-                coh[*o][*i].push(value(c)?);
-            }
-        }
-    }
-    if freq.is_empty() {
-        return Err(Error::data(format!("{file}: no data lines after the header")));
-    }
-    Ok(FrfFile {
-        std: has_std.then_some(std),
-        coherence: has_coh.then_some(coh),
-        ..FrfFile::response(inputs, outputs, freq, re, im)
-    })
 }
 
 #[cfg(test)]

@@ -189,23 +189,43 @@ pub fn read_uff(file: &str, bytes: &[u8]) -> Result<FrfFile> {
     assemble(file, functions)
 }
 
-/// Dataset 58 after its number line (at line `start`).
-fn dataset_58(
-    file: &str,
-    lines: &mut Lines,
-    number_line: &[u8],
-    binary: bool,
+/// Where a dataset 58 is: errors name the file, the line and the dataset's first line.
+#[derive(Clone, Copy)]
+struct Place<'a> {
+    file: &'a str,
     start: usize,
-) -> Result<Function> {
-    let at = |line: usize, why: String| {
-        Error::data(format!("{file}: line {line} (dataset 58 from line {start}): {why}"))
-    };
+}
+
+impl Place<'_> {
+    fn at(self, line: usize, why: String) -> Error {
+        Error::data(format!("{}: line {line} (dataset 58 from line {}): {why}", self.file, self.start))
+    }
+}
+
+/// What records 6–8 of a dataset 58 say about its data.
+struct Header58 {
+    output: String,
+    input: String,
+    /// Single precision (ordinate type 5) or double (6).
+    single: bool,
+    /// Even abscissa spacing: (re, im) pairs; else (f, re, im) triples.
+    even: bool,
+    points: usize,
+    min: Option<f64>,
+    inc: Option<f64>,
+    /// Numbers the data block holds.
+    want: usize,
+}
+
+/// The 11 header records of a dataset 58, checked: an FRF (function type 4) over frequency in
+/// Hz with complex ordinates.
+fn header_58(place: Place, lines: &mut Lines) -> Result<Header58> {
     let mut header = Vec::with_capacity(11);
     for _ in 0..11 {
         match lines.next() {
             Some(l) if !is_delimiter(l) => header.push(l),
             _ => {
-                return Err(at(
+                return Err(place.at(
                     lines.line,
                     "the dataset ends inside its 11 header records (truncated file?)".into(),
                 ));
@@ -213,12 +233,12 @@ fn dataset_58(
         }
     }
     let (r6, r7, r8) = (header[5], header[6], header[7]);
-    let l6 = start + 6;
+    let l6 = place.start + 6;
     let ints = |line: &[u8], cols: &[(usize, usize)], n: usize, what: &str| -> Result<Vec<i64>> {
         cols.iter()
             .map(|&(s, w)| integer(field(line, s, w)))
             .collect::<Option<Vec<_>>>()
-            .ok_or_else(|| at(n, format!("record {what} does not hold its integers at their columns")))
+            .ok_or_else(|| place.at(n, format!("record {what} does not hold its integers at their columns")))
     };
     let func_type = ints(r6, &[(0, 5)], l6, "6")?[0];
     if func_type != 4 {
@@ -232,7 +252,7 @@ fn dataset_58(
             9 => "power spectral density",
             _ => "not an FRF",
         };
-        return Err(at(
+        return Err(place.at(
             l6,
             format!("function type {func_type} ({kind}); frfkit reads frequency response functions (type 4)"),
         ));
@@ -242,7 +262,7 @@ fn dataset_58(
     let output = dof_name(rsp_name, nodes[0], nodes[1]);
     let input = dof_name(ref_name, nodes[2], nodes[3]);
     let (Some(output), Some(input)) = (output, input) else {
-        return Err(at(l6, format!("directions {} and {} (expected −6 … 6)", nodes[1], nodes[3])));
+        return Err(place.at(l6, format!("directions {} and {} (expected −6 … 6)", nodes[1], nodes[3])));
     };
     let r7v = ints(r7, &[(0, 10), (10, 10), (20, 10)], l6 + 1, "7")?;
     let (ord_type, points, even) = (r7v[0], r7v[1], r7v[2]);
@@ -251,20 +271,22 @@ fn dataset_58(
         5 => true,
         6 => false,
         2 | 4 => {
-            return Err(at(
+            return Err(place.at(
                 l6 + 1,
                 format!("ordinate data type {ord_type} is real; an FRF is complex (type 5 or 6)"),
             ));
         }
-        _ => return Err(at(l6 + 1, format!("ordinate data type {ord_type} (expected 5 or 6, complex)"))),
+        _ => {
+            return Err(place.at(l6 + 1, format!("ordinate data type {ord_type} (expected 5 or 6, complex)")));
+        }
     };
     let even = match even {
         1 => true,
         0 => false,
-        _ => return Err(at(l6 + 1, format!("abscissa spacing {even} (expected 0 or 1)"))),
+        _ => return Err(place.at(l6 + 1, format!("abscissa spacing {even} (expected 0 or 1)"))),
     };
     if points < 1 {
-        return Err(at(l6 + 1, format!("{points} points")));
+        return Err(place.at(l6 + 1, format!("{points} points")));
     }
     let points = points as usize;
     let abscissa = integer(field(r8, 0, 10));
@@ -274,7 +296,7 @@ fn dataset_58(
             Some(19) => "rpm",
             _ => "order",
         };
-        return Err(at(
+        return Err(place.at(
             l6 + 2,
             format!(
                 "the abscissa is {what} (specific data type {}); an FRF is over frequency (18)",
@@ -284,141 +306,167 @@ fn dataset_58(
     }
     let units = field(r8, 47, 21).to_ascii_lowercase();
     if units.contains("rad") {
-        return Err(at(l6 + 2, format!("the abscissa is in '{units}'; frfkit reads frequencies in Hz")));
+        return Err(place.at(l6 + 2, format!("the abscissa is in '{units}'; frfkit reads frequencies in Hz")));
     }
     let per = if even { 2 } else { 3 };
-    let want = points.checked_mul(per).ok_or_else(|| at(l6 + 1, format!("{points} points")))?;
-    let mut values: Vec<f64> = Vec::new();
-    if binary {
-        let nums: Vec<i64> = number_line[7..]
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty())
-            .map(|w| std::str::from_utf8(w).ok().and_then(integer))
-            .collect::<Option<Vec<_>>>()
-            .unwrap_or_default();
-        let (order, format) = (nums.first().copied(), nums.get(1).copied());
-        if format != Some(2) || !matches!(order, Some(1 | 2)) {
-            return Err(at(
-                start,
-                format!("58b byte order {order:?} and format {format:?} (expected 1 or 2, and 2: IEEE 754)"),
-            ));
-        }
-        let size = if single { 4 } else { 8 };
-        let n = want.checked_mul(size).ok_or_else(|| at(l6 + 1, format!("{points} points")))?;
-        let data =
-            lines.pos.checked_add(n).and_then(|end| lines.bytes.get(lines.pos..end)).ok_or_else(|| {
-                at(
-                    start + 12,
-                    format!(
-                        "{n} bytes of binary data expected, {} left (truncated file?)",
-                        lines.bytes.len() - lines.pos
-                    ),
-                )
-            })?;
-        lines.pos += n;
-        values.reserve_exact(want);
-        for c in data.chunks_exact(size) {
-            let v = match (size, order) {
-                (4, Some(1)) => f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])),
-                (4, _) => f64::from(f32::from_be_bytes([c[0], c[1], c[2], c[3]])),
-                (_, Some(1)) => f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]),
-                _ => f64::from_be_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]),
-            };
-            if !v.is_finite() {
-                return Err(at(start + 12, format!("value {} of the binary data is {v}", values.len() + 1)));
-            }
-            values.push(v);
-        }
-        // the data end exactly where the closing delimiter `    -1` (I6, as pyuff writes it right
-        // after the bytes) starts, or after one line break: a block a few bytes short would
-        // otherwise eat into the delimiter's blanks and still pass
-        if lines.bytes.get(lines.pos) == Some(&b'\n') {
-            lines.pos += 1;
-        } else if lines.bytes.get(lines.pos..lines.pos + 2) == Some(b"\r\n") {
-            lines.pos += 2;
-        }
-        match lines.next() {
-            Some(l) if l.trim_ascii_end() == b"    -1" => {}
-            _ => {
-                return Err(at(
-                    start + 12,
-                    format!(
-                        "the binary data of {points} points ({n} bytes) are not followed by '-1': the header's counts do not match the data"
-                    ),
-                ));
-            }
-        }
-    } else {
-        // fixed columns of each ordinate format
-        let widths: &[usize] = match (single, even) {
-            (true, _) => &[13; 6],
-            (false, true) => &[20; 4],
-            (false, false) => &[13, 20, 20],
+    let want = points.checked_mul(per).ok_or_else(|| place.at(l6 + 1, format!("{points} points")))?;
+    Ok(Header58 { output, input, single, even, points, min, inc, want })
+}
+
+/// The data block of a binary dataset 58b: exactly `want` IEEE numbers in the byte order of
+/// the number line, then the closing delimiter.
+fn binary_values_58(place: Place, lines: &mut Lines, number_line: &[u8], h: &Header58) -> Result<Vec<f64>> {
+    let (start, want, points) = (place.start, h.want, h.points);
+    let nums: Vec<i64> = number_line[7..]
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|w| !w.is_empty())
+        .map(|w| std::str::from_utf8(w).ok().and_then(integer))
+        .collect::<Option<Vec<_>>>()
+        .unwrap_or_default();
+    let (order, format) = (nums.first().copied(), nums.get(1).copied());
+    if format != Some(2) || !matches!(order, Some(1 | 2)) {
+        return Err(place.at(
+            start,
+            format!("58b byte order {order:?} and format {format:?} (expected 1 or 2, and 2: IEEE 754)"),
+        ));
+    }
+    let size = if h.single { 4 } else { 8 };
+    let n = want.checked_mul(size).ok_or_else(|| place.at(start + 7, format!("{points} points")))?;
+    let data = lines.pos.checked_add(n).and_then(|end| lines.bytes.get(lines.pos..end)).ok_or_else(|| {
+        place.at(
+            start + 12,
+            format!(
+                "{n} bytes of binary data expected, {} left (truncated file?)",
+                lines.bytes.len() - lines.pos
+            ),
+        )
+    })?;
+    lines.pos += n;
+    let mut values = Vec::with_capacity(want);
+    for c in data.chunks_exact(size) {
+        let v = match (size, order) {
+            (4, Some(1)) => f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+            (4, _) => f64::from(f32::from_be_bytes([c[0], c[1], c[2], c[3]])),
+            (_, Some(1)) => f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]),
+            _ => f64::from_be_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]),
         };
-        loop {
-            let Some(l) = lines.next() else {
-                return Err(at(
-                    lines.line,
-                    format!(
-                        "the dataset has no closing '-1' after {} of {want} values (truncated file?)",
-                        values.len()
-                    ),
-                ));
-            };
-            if is_delimiter(l) {
-                break;
-            }
-            let n = lines.line;
-            let before = values.len();
-            let mut s = 0;
-            for &w in widths {
-                if s >= l.len() {
-                    break;
-                }
-                match number(field(l, s, w)) {
-                    Some(v) => values.push(v),
-                    None => {
-                        values.truncate(before);
-                        break;
-                    }
-                }
-                s += w;
-            }
-            if values.len() == before || s < l.trim_ascii_end().len() {
-                // not at the columns: numbers separated by blanks
-                values.truncate(before);
-                for w in l.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()) {
-                    let text = String::from_utf8_lossy(w);
-                    let cut = lines.pos >= lines.bytes.len() && !lines.bytes.ends_with(b"\n");
-                    let v = number(&text).ok_or_else(|| {
-                        let hint = if cut { " (the file ends inside this line: truncated?)" } else { "" };
-                        at(n, format!("'{}' is not a finite number{hint}", super::names::clip(&text)))
-                    })?;
-                    values.push(v);
-                }
-            }
-            if values.len() > want {
-                return Err(at(n, format!("more values than the {points} points of record 7 hold ({want})")));
-            }
+        if !v.is_finite() {
+            return Err(place.at(start + 12, format!("value {} of the binary data is {v}", values.len() + 1)));
         }
-        if values.len() != want {
-            return Err(at(
+        values.push(v);
+    }
+    // the data end exactly where the closing delimiter `    -1` (I6, as pyuff writes it right
+    // after the bytes) starts, or after one line break: a block a few bytes short would
+    // otherwise eat into the delimiter's blanks and still pass
+    if lines.bytes.get(lines.pos) == Some(&b'\n') {
+        lines.pos += 1;
+    } else if lines.bytes.get(lines.pos..lines.pos + 2) == Some(b"\r\n") {
+        lines.pos += 2;
+    }
+    match lines.next() {
+        Some(l) if l.trim_ascii_end() == b"    -1" => Ok(values),
+        _ => Err(place.at(
+            start + 12,
+            format!(
+                "the binary data of {points} points ({n} bytes) are not followed by '-1': the header's counts do not match the data"
+            ),
+        )),
+    }
+}
+
+/// The data lines of an ASCII dataset 58 up to its closing delimiter: numbers at the format's
+/// fixed columns, or separated by blanks; exactly `want` of them.
+fn ascii_values_58(place: Place, lines: &mut Lines, h: &Header58) -> Result<Vec<f64>> {
+    let (want, points) = (h.want, h.points);
+    // fixed columns of each ordinate format
+    let widths: &[usize] = match (h.single, h.even) {
+        (true, _) => &[13; 6],
+        (false, true) => &[20; 4],
+        (false, false) => &[13, 20, 20],
+    };
+    let mut values: Vec<f64> = Vec::new();
+    loop {
+        let Some(l) = lines.next() else {
+            return Err(place.at(
                 lines.line,
                 format!(
-                    "{} values for the {points} points of record 7 ({want} expected; truncated?)",
+                    "the dataset has no closing '-1' after {} of {want} values (truncated file?)",
                     values.len()
                 ),
             ));
+        };
+        if is_delimiter(l) {
+            break;
+        }
+        let n = lines.line;
+        let before = values.len();
+        let mut s = 0;
+        for &w in widths {
+            if s >= l.len() {
+                break;
+            }
+            match number(field(l, s, w)) {
+                Some(v) => values.push(v),
+                None => {
+                    values.truncate(before);
+                    break;
+                }
+            }
+            s += w;
+        }
+        if values.len() == before || s < l.trim_ascii_end().len() {
+            // not at the columns: numbers separated by blanks
+            values.truncate(before);
+            for w in l.split(|b| b.is_ascii_whitespace()).filter(|w| !w.is_empty()) {
+                let text = String::from_utf8_lossy(w);
+                let cut = lines.pos >= lines.bytes.len() && !lines.bytes.ends_with(b"\n");
+                let v = number(&text).ok_or_else(|| {
+                    let hint = if cut { " (the file ends inside this line: truncated?)" } else { "" };
+                    place.at(n, format!("'{}' is not a finite number{hint}", super::names::clip(&text)))
+                })?;
+                values.push(v);
+            }
+        }
+        if values.len() > want {
+            return Err(
+                place.at(n, format!("more values than the {points} points of record 7 hold ({want})"))
+            );
         }
     }
+    if values.len() != want {
+        return Err(place.at(
+            lines.line,
+            format!(
+                "{} values for the {points} points of record 7 ({want} expected; truncated?)",
+                values.len()
+            ),
+        ));
+    }
+    Ok(values)
+}
+
+/// Dataset 58 after its number line (at line `start`).
+fn dataset_58(
+    file: &str,
+    lines: &mut Lines,
+    number_line: &[u8],
+    binary: bool,
+    start: usize,
+) -> Result<Function> {
+    let place = Place { file, start };
+    let h = header_58(place, lines)?;
+    let values = if binary {
+        binary_values_58(place, lines, number_line, &h)?
+    } else {
+        ascii_values_58(place, lines, &h)?
+    };
+    let points = h.points;
     let (mut freq, mut re, mut im) =
         (Vec::with_capacity(points), Vec::with_capacity(points), Vec::with_capacity(points));
-    if even {
-        let (Some(min), Some(inc)) = (min, inc) else {
-            return Err(at(
-                l6 + 1,
-                "record 7 lacks the abscissa minimum and increment of even spacing".into(),
-            ));
+    if h.even {
+        let (Some(min), Some(inc)) = (h.min, h.inc) else {
+            return Err(place
+                .at(start + 7, "record 7 lacks the abscissa minimum and increment of even spacing".into()));
         };
         for (k, v) in values.chunks_exact(2).enumerate() {
             freq.push(min + k as f64 * inc);
@@ -432,7 +480,7 @@ fn dataset_58(
             im.push(v[2]);
         }
     }
-    Ok(Function { line: start, output, input, freq, re, im })
+    Ok(Function { line: start, output: h.output, input: h.input, freq, re, im })
 }
 
 /// The datasets as one FRF: outputs and inputs in order of first appearance.

@@ -328,161 +328,28 @@ fn phase_targets(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
 /// Only in this crate's unit tests, on an internal inconsistency (a disk margin beyond the
 /// classical margins); elsewhere that is a warning.
 pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margins> {
-    if !skew.is_finite() {
-        return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
-    }
+    check_lines(freq_hz, l, skew)?;
     let n = freq_hz.len();
-    if n < 2 || l.len() != n {
-        return Err(Error::usage("margins need the loop gain at two or more lines"));
-    }
-    if freq_hz.iter().any(|f| !f.is_finite() || *f <= 0.0) {
-        return Err(Error::usage("margins need positive frequencies (drop the DC line)"));
-    }
-    if freq_hz.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(Error::usage("margins need increasing frequencies"));
-    }
-    if l.iter().any(|v| !v.is_finite()) {
-        return Err(Error::numerical("the loop gain is not finite at every line"));
-    }
-    let lines = Lines::new(freq_hz, l);
-    let mut warnings = Vec::new();
-    // crossings the line spacing leaves uncertain: (frequency, grid error), reported one by one
-    // or, many of them, as one band (noisy lines crossing 0 dB or −180° again and again)
-    let mut uncertain_pm: Vec<(f64, f64)> = Vec::new();
-    let mut uncertain_gm: Vec<(f64, f64)> = Vec::new();
-    let spacing_note = |k: usize, what: &str, warnings: &mut Vec<String>| {
-        if freq_hz[k + 1] / freq_hz[k] > WIDE_SPACING {
-            warnings.push(format!(
-                "the {what} between {} Hz and {} Hz lies between widely spaced lines (more than {WIDE_SPACING}× apart): interpolated",
-                freq_hz[k],
-                freq_hz[k + 1]
-            ));
-        }
-    };
-    let (mut gc, mut pc) = (Vec::new(), Vec::new());
-    // the points the peaks (‖S‖∞, ‖T‖∞, disk) are taken over besides the lines
-    let mut extra: Vec<(f64, C64)> = Vec::new();
-    let s_lines: Vec<f64> = l.iter().map(|&v| s_mag(v)).collect();
-    let t_lines: Vec<f64> = l.iter().map(|&v| t_mag(v)).collect();
-    let d_lines: Vec<f64> = l.iter().map(|&v| disk_fn(v, skew)).collect();
-    let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-    let (s_top, t_top, d_top) = (top(&s_lines), top(&t_lines), top(&d_lines));
+    let mut scan = Scan::new(freq_hz, l, skew);
     for k in 0..n - 1 {
-        let (a, b) = (lines.lnmag[k], lines.lnmag[k + 1]);
-        let (pa, pb) = (lines.phase[k], lines.phase[k + 1]);
-        // a line that is a local extremum of v and satisfies `near` may hide a pair of crossings
-        // (or a peak) in an adjacent interval
-        let hides = |v: &[f64], near: &dyn Fn(f64) -> bool| {
-            [k, k + 1].into_iter().any(|i| extremum(v, i) && near(v[i]))
-        };
-        let last = k + 2 == n;
-        let gain_here = (a >= 0.0) != (b >= 0.0)
-            || a == 0.0
-            || b == 0.0
-            || hides(&lines.lnmag, &|m| m.abs() < HIDDEN_LN_GAIN);
-        let phase_here = phase_targets(pa.min(pb), pa.max(pb)).next().is_some()
-            || hides(&lines.phase, &|p| phase_targets(p - HIDDEN_PHASE, p + HIDDEN_PHASE).next().is_some());
-        let peak_here = hides(&s_lines, &|v| v > 0.5 * s_top)
-            || hides(&t_lines, &|v| v > 0.5 * t_top)
-            || hides(&d_lines, &|v| v > 0.5 * d_top);
-        if !(gain_here || phase_here || peak_here) {
-            continue;
-        }
-        // the rational interpolants where the lines agree with a low-order rational function
-        // locally (primary and alternate within AGREEMENT); elsewhere (noisy lines, where exact
-        // interpolation swings between them) the smooth quadratic, checked against the primary
-        let (prim, alt) = {
-            let p = Sub::new(&lines, k, Order::Primary);
-            let a = Sub::new(&lines, k, Order::Alternate);
-            let scale = l[k].norm().max(l[k + 1].norm());
-            let apart = p.l.iter().zip(&a.l).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
-            if apart <= AGREEMENT * scale { (p, a) } else { (Sub::new(&lines, k, Order::Quadratic), p) }
-        };
-        let turn = (prim.phase[SUBPOINTS - 1]
-            + crate::numerics::complex::arg_ratio(prim.l[SUBPOINTS], prim.l[SUBPOINTS - 1])
-            - pb)
-            .abs();
-        if turn > std::f64::consts::FRAC_PI_2 {
-            warnings.push(format!(
-                "between {} Hz and {} Hz the interpolated phase turns {:.0}° otherwise than the lines: the grid is too coarse there",
-                freq_hz[k],
-                freq_hz[k + 1],
-                turn.to_degrees()
-            ));
-        }
-        if gain_here {
-            let g = |v: C64, _: f64| 0.5 * v.norm_sqr().max(1e-300).ln();
-            let roots = prim.roots(g, last);
-            let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
-            for (x, v, ph) in roots {
-                let pm = wrap_deg(180.0 + ph.to_degrees());
-                let err = match nearest(alt_roots.clone(), x) {
-                    Some((_, _, pha)) => wrap_deg(180.0 + pha.to_degrees() - pm).abs(),
-                    None => (pb - pa).abs().to_degrees(),
-                };
-                gc.push(GainCrossing { f_hz: x.exp(), phase_margin_deg: pm, grid_error_deg: err });
-                extra.push((x.exp(), v));
-                spacing_note(k, "gain crossover", &mut warnings);
-                if err > GRID_ERROR_DEG {
-                    uncertain_pm.push((x.exp(), err));
-                }
-            }
-        }
-        if phase_here {
-            let lo = prim.phase.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = prim.phase.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            for target in phase_targets(lo, hi) {
-                let g = |_: C64, ph: f64| ph - target;
-                let roots = prim.roots(g, last);
-                let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
-                for (x, v, _) in roots {
-                    let lm = v.norm();
-                    let gm_db = -db(lm);
-                    let err = match nearest(alt_roots.clone(), x) {
-                        Some((_, va, _)) => (-db(va.norm()) - gm_db).abs(),
-                        None => (a - b).abs() * 20.0 / std::f64::consts::LN_10,
-                    };
-                    pc.push(PhaseCrossing {
-                        f_hz: x.exp(),
-                        gain_margin: 1.0 / lm,
-                        gain_margin_db: gm_db,
-                        grid_error_db: err,
-                    });
-                    extra.push((x.exp(), v));
-                    spacing_note(k, "phase crossover", &mut warnings);
-                    if err > GRID_ERROR_DB {
-                        uncertain_gm.push((x.exp(), err));
-                    }
-                }
-            }
-        }
-        if peak_here {
-            for h in [&s_mag as &dyn Fn(C64) -> f64, &t_mag, &|v: C64| disk_fn(v, skew)] {
-                // a peak between lines counts only where both interpolants see it alike (within
-                // a tenth of its rise above the lines): on noisy lines the interpolants swing
-                // between them, each its own way; there the parabola in ln f through the lines
-                // (below) stands
-                let (vp, xp) = prim.peak(h);
-                let (va, xa) = alt.peak(h);
-                let rise = vp.max(va) - h(l[k]).max(h(l[k + 1]));
-                if rise > 0.0 && (vp - va).abs() <= 0.1 * rise {
-                    let (x, local) = if vp <= va { (xp, &prim.local) } else { (xa, &alt.local) };
-                    extra.push((x.exp(), local.eval(x.exp())));
-                }
-            }
-        }
+        scan.interval(k);
     }
+    let Scan {
+        lines,
+        mut warnings,
+        uncertain_pm,
+        uncertain_gm,
+        mut gc,
+        mut pc,
+        extra,
+        s_lines,
+        t_lines,
+        d_lines,
+        ..
+    } = scan;
     uncertain_notes(&uncertain_pm, "phase margin", "gain crossings", "°", &mut warnings);
     uncertain_notes(&uncertain_gm, "gain margin", "phase crossings", " dB", &mut warnings);
-    // the same note for many intervals (widely spaced lines) once, with the count
-    let mut seen: Vec<(String, usize)> = Vec::new();
-    for w in warnings.drain(..) {
-        match seen.iter_mut().find(|(s, _)| *s == w) {
-            Some(e) => e.1 += 1,
-            None => seen.push((w, 1)),
-        }
-    }
-    warnings = seen.into_iter().map(|(w, n)| if n > 1 { format!("{w} ({n}×)") } else { w }).collect();
+    let mut warnings = counted_once(warnings);
     gc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
     pc.sort_by(|a, b| a.f_hz.total_cmp(&b.f_hz));
     if lines.lnmag[0] < 0.0 {
@@ -556,6 +423,225 @@ pub fn margins_with_skew(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<Margin
         return Ok(m);
     }
     Ok(m)
+}
+
+/// The request checks of [`margins_with_skew`].
+fn check_lines(freq_hz: &[f64], l: &[C64], skew: f64) -> Result<()> {
+    if !skew.is_finite() {
+        return Err(Error::usage(format!("disk-margin skew {skew} must be finite")));
+    }
+    let n = freq_hz.len();
+    if n < 2 || l.len() != n {
+        return Err(Error::usage("margins need the loop gain at two or more lines"));
+    }
+    if freq_hz.iter().any(|f| !f.is_finite() || *f <= 0.0) {
+        return Err(Error::usage("margins need positive frequencies (drop the DC line)"));
+    }
+    if freq_hz.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(Error::usage("margins need increasing frequencies"));
+    }
+    if l.iter().any(|v| !v.is_finite()) {
+        return Err(Error::numerical("the loop gain is not finite at every line"));
+    }
+    Ok(())
+}
+
+/// The same note for many intervals (widely spaced lines) once, with the count.
+fn counted_once(warnings: Vec<String>) -> Vec<String> {
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for w in warnings {
+        match seen.iter_mut().find(|(s, _)| *s == w) {
+            Some(e) => e.1 += 1,
+            None => seen.push((w, 1)),
+        }
+    }
+    seen.into_iter().map(|(w, n)| if n > 1 { format!("{w} ({n}×)") } else { w }).collect()
+}
+
+/// The crossings and between-line peak points found interval by interval.
+struct Scan<'a> {
+    freq_hz: &'a [f64],
+    l: &'a [C64],
+    skew: f64,
+    lines: Lines<'a>,
+    warnings: Vec<String>,
+    // crossings the line spacing leaves uncertain: (frequency, grid error), reported one by one
+    // or, many of them, as one band (noisy lines crossing 0 dB or −180° again and again)
+    uncertain_pm: Vec<(f64, f64)>,
+    uncertain_gm: Vec<(f64, f64)>,
+    gc: Vec<GainCrossing>,
+    pc: Vec<PhaseCrossing>,
+    // the points the peaks (‖S‖∞, ‖T‖∞, disk) are taken over besides the lines
+    extra: Vec<(f64, C64)>,
+    s_lines: Vec<f64>,
+    t_lines: Vec<f64>,
+    d_lines: Vec<f64>,
+    tops: [f64; 3],
+}
+
+impl<'a> Scan<'a> {
+    fn new(freq_hz: &'a [f64], l: &'a [C64], skew: f64) -> Self {
+        let s_lines: Vec<f64> = l.iter().map(|&v| s_mag(v)).collect();
+        let t_lines: Vec<f64> = l.iter().map(|&v| t_mag(v)).collect();
+        let d_lines: Vec<f64> = l.iter().map(|&v| disk_fn(v, skew)).collect();
+        let top = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let tops = [top(&s_lines), top(&t_lines), top(&d_lines)];
+        Scan {
+            freq_hz,
+            l,
+            skew,
+            lines: Lines::new(freq_hz, l),
+            warnings: Vec::new(),
+            uncertain_pm: Vec::new(),
+            uncertain_gm: Vec::new(),
+            gc: Vec::new(),
+            pc: Vec::new(),
+            extra: Vec::new(),
+            s_lines,
+            t_lines,
+            d_lines,
+            tops,
+        }
+    }
+
+    fn spacing_note(&mut self, k: usize, what: &str) {
+        let f = self.freq_hz;
+        if f[k + 1] / f[k] > WIDE_SPACING {
+            self.warnings.push(format!(
+                "the {what} between {} Hz and {} Hz lies between widely spaced lines (more than {WIDE_SPACING}× apart): interpolated",
+                f[k],
+                f[k + 1]
+            ));
+        }
+    }
+
+    /// The interval between lines `k` and `k + 1`: its crossings and peaks, where the lines
+    /// show or may hide one.
+    fn interval(&mut self, k: usize) {
+        let (n, lines) = (self.freq_hz.len(), &self.lines);
+        let (a, b) = (lines.lnmag[k], lines.lnmag[k + 1]);
+        let (pa, pb) = (lines.phase[k], lines.phase[k + 1]);
+        // a line that is a local extremum of v and satisfies `near` may hide a pair of crossings
+        // (or a peak) in an adjacent interval
+        let hides = |v: &[f64], near: &dyn Fn(f64) -> bool| {
+            [k, k + 1].into_iter().any(|i| extremum(v, i) && near(v[i]))
+        };
+        let last = k + 2 == n;
+        let gain_here = (a >= 0.0) != (b >= 0.0)
+            || a == 0.0
+            || b == 0.0
+            || hides(&lines.lnmag, &|m| m.abs() < HIDDEN_LN_GAIN);
+        let phase_here = phase_targets(pa.min(pb), pa.max(pb)).next().is_some()
+            || hides(&lines.phase, &|p| phase_targets(p - HIDDEN_PHASE, p + HIDDEN_PHASE).next().is_some());
+        let [s_top, t_top, d_top] = self.tops;
+        let peak_here = hides(&self.s_lines, &|v| v > 0.5 * s_top)
+            || hides(&self.t_lines, &|v| v > 0.5 * t_top)
+            || hides(&self.d_lines, &|v| v > 0.5 * d_top);
+        if !(gain_here || phase_here || peak_here) {
+            return;
+        }
+        // the rational interpolants where the lines agree with a low-order rational function
+        // locally (primary and alternate within AGREEMENT); elsewhere (noisy lines, where exact
+        // interpolation swings between them) the smooth quadratic, checked against the primary
+        let (prim, alt) = {
+            let p = Sub::new(lines, k, Order::Primary);
+            let a = Sub::new(lines, k, Order::Alternate);
+            let scale = self.l[k].norm().max(self.l[k + 1].norm());
+            let apart = p.l.iter().zip(&a.l).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+            if apart <= AGREEMENT * scale { (p, a) } else { (Sub::new(lines, k, Order::Quadratic), p) }
+        };
+        let turn = (prim.phase[SUBPOINTS - 1]
+            + crate::numerics::complex::arg_ratio(prim.l[SUBPOINTS], prim.l[SUBPOINTS - 1])
+            - pb)
+            .abs();
+        if turn > std::f64::consts::FRAC_PI_2 {
+            self.warnings.push(format!(
+                "between {} Hz and {} Hz the interpolated phase turns {:.0}° otherwise than the lines: the grid is too coarse there",
+                self.freq_hz[k],
+                self.freq_hz[k + 1],
+                turn.to_degrees()
+            ));
+        }
+        if gain_here {
+            self.gain_crossings(k, &prim, &alt, last, (pb - pa).abs().to_degrees());
+        }
+        if phase_here {
+            self.phase_crossings(k, &prim, &alt, last, (a - b).abs() * 20.0 / std::f64::consts::LN_10);
+        }
+        if peak_here {
+            self.peaks(k, &prim, &alt);
+        }
+    }
+
+    /// Gain crossings in interval `k`; `fallback` is the grid error where the alternate
+    /// interpolant has no crossing near (the phase change across the interval).
+    fn gain_crossings(&mut self, k: usize, prim: &Sub, alt: &Sub, last: bool, fallback: f64) {
+        let g = |v: C64, _: f64| 0.5 * v.norm_sqr().max(1e-300).ln();
+        let roots = prim.roots(g, last);
+        let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
+        for (x, v, ph) in roots {
+            let pm = wrap_deg(180.0 + ph.to_degrees());
+            let err = match nearest(alt_roots.clone(), x) {
+                Some((_, _, pha)) => wrap_deg(180.0 + pha.to_degrees() - pm).abs(),
+                None => fallback,
+            };
+            self.gc.push(GainCrossing { f_hz: x.exp(), phase_margin_deg: pm, grid_error_deg: err });
+            self.extra.push((x.exp(), v));
+            self.spacing_note(k, "gain crossover");
+            if err > GRID_ERROR_DEG {
+                self.uncertain_pm.push((x.exp(), err));
+            }
+        }
+    }
+
+    /// Phase crossings (every −180° + k·360°) in interval `k`; `fallback` is the grid error
+    /// without an alternate crossing near (the gain change across the interval, dB).
+    fn phase_crossings(&mut self, k: usize, prim: &Sub, alt: &Sub, last: bool, fallback: f64) {
+        let lo = prim.phase.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = prim.phase.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        for target in phase_targets(lo, hi) {
+            let g = |_: C64, ph: f64| ph - target;
+            let roots = prim.roots(g, last);
+            let alt_roots = if roots.is_empty() { Vec::new() } else { alt.roots(g, last) };
+            for (x, v, _) in roots {
+                let lm = v.norm();
+                let gm_db = -db(lm);
+                let err = match nearest(alt_roots.clone(), x) {
+                    Some((_, va, _)) => (-db(va.norm()) - gm_db).abs(),
+                    None => fallback,
+                };
+                self.pc.push(PhaseCrossing {
+                    f_hz: x.exp(),
+                    gain_margin: 1.0 / lm,
+                    gain_margin_db: gm_db,
+                    grid_error_db: err,
+                });
+                self.extra.push((x.exp(), v));
+                self.spacing_note(k, "phase crossover");
+                if err > GRID_ERROR_DB {
+                    self.uncertain_gm.push((x.exp(), err));
+                }
+            }
+        }
+    }
+
+    /// Peaks of |S|, |T| and the disk function between lines `k` and `k + 1`.
+    fn peaks(&mut self, k: usize, prim: &Sub, alt: &Sub) {
+        let (l, skew) = (self.l, self.skew);
+        for h in [&s_mag as &dyn Fn(C64) -> f64, &t_mag, &|v: C64| disk_fn(v, skew)] {
+            // a peak between lines counts only where both interpolants see it alike (within
+            // a tenth of its rise above the lines): on noisy lines the interpolants swing
+            // between them, each its own way; there the parabola in ln f through the lines
+            // (below) stands
+            let (vp, xp) = prim.peak(h);
+            let (va, xa) = alt.peak(h);
+            let rise = vp.max(va) - h(l[k]).max(h(l[k + 1]));
+            if rise > 0.0 && (vp - va).abs() <= 0.1 * rise {
+                let (x, local) = if vp <= va { (xp, &prim.local) } else { (xa, &alt.local) };
+                self.extra.push((x.exp(), local.eval(x.exp())));
+            }
+        }
+    }
 }
 
 /// A worst value and the index of the FRF where it occurs.

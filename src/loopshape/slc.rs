@@ -33,11 +33,11 @@ pub fn equivalent_plant(
     let sub = |r: &[usize], k: &[usize]| DMatrix::from_fn(r.len(), k.len(), |i, j| g[(r[i], k[j])]);
     let (goo, goc, gco, gcc) = (sub(open, open), sub(open, closed), sub(closed, open), sub(closed, closed));
     let cc = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(c));
-    let m = DMatrix::<C64>::identity(closed.len(), closed.len()) + &gcc * &cc;
-    let inv = m.try_inverse().ok_or_else(|| {
+    // C_c (I + G_cc C_c)⁻¹ is K S of the closed part's own loop (control::closed_loop)
+    let part = crate::control::closed_loop(&gcc, &cc).map_err(|_| {
         Error::numerical("I + G_cc C_c is singular: the closed loops have a pole on the axis")
     })?;
-    Ok(goo - goc * cc * inv * gco)
+    Ok(goo - goc * part.ks * gco)
 }
 
 #[cfg(test)]

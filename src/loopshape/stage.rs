@@ -298,33 +298,11 @@ pub fn analyse(
     uncertainty: Option<(&uncertainty::Model, &str)>,
     compared: &[Compared],
 ) -> Result<AnalyseReport> {
-    if let Some(iv) = &req.intervals
-        && iv.samples > MAX_INTERVAL_SAMPLES
-    {
-        return Err(Error::usage(format!(
-            "{} samples of each FRF's confidence region are beyond the limit of {MAX_INTERVAL_SAMPLES}",
-            iv.samples
-        ))
-        .with_field("intervals"));
-    }
     let names = &req.frf_names;
     // messages name the FRFs by their files
     let design = &Design { frf_names: names.clone(), ..design.clone() };
-    let first = frfs.first().ok_or_else(|| Error::usage("no FRF to analyse"))?;
-    for (f, p) in frfs.iter().zip(names).skip(1) {
-        if f.inputs != first.inputs || f.outputs != first.outputs {
-            return Err(Error::data(format!(
-                "{p}: channels {:?} → {:?}, but {} has {:?} → {:?}",
-                f.inputs, f.outputs, names[0], first.inputs, first.outputs
-            )));
-        }
-    }
-    for (f, p) in frfs.iter().zip(names) {
-        design.check(f).map_err(|e| e.context(p))?;
-        for c in compared {
-            c.design.check(f).map_err(|e| e.context(format!("{}: {p}", c.name)))?;
-        }
-    }
+    check_request(req, frfs, design, compared)?;
+    let first = &frfs[0];
     let labels: Vec<String> = distinct_labels(names);
     let mut notes = Notes::new();
     if design.full.is_some() {
@@ -383,49 +361,12 @@ pub fn analyse(
         }
     }
     if req.plot {
-        let verdicts = design.loop_verdicts(&analyses, req.plant_integrators, req.open_loop_unstable)?;
-        for ((an, r), v) in analyses.iter().zip(&loops).zip(&verdicts) {
-            let i = r.index;
-            let plant = match (
-                design.full.is_some(),
-                an.closed_before.is_empty(),
-                req.decoupling.is_some() || req.controller.is_some(),
-            ) {
-                (true, true, _) => format!("(KG)_{i}{i}"),
-                (true, false, _) => {
-                    format!("KG at plant input {i}, inputs {:?} closed through K", r.closed_before)
-                }
-                (false, false, _) => format!("G_eq (loops {:?} closed)·C{i}", r.closed_before),
-                (false, true, true) => format!("(T_y·G·T_u)_{i}{i}·C{i}"),
-                (false, true, false) => format!("G_{i}{i}·C{i}"),
-            };
-            let notes: Vec<String> = labels
-                .iter()
-                .zip(v)
-                .map(|(l, v)| match v {
-                    Some(v) => format!("{l}: {}", v.headline()),
-                    None => format!("{l}: P of this loop unknown (MIMO plant with RHP poles or integrators): see det(I + L)"),
-                })
-                .collect();
-            figures.extend(loop_figures(i, &plant, &labels, an, &notes)?);
-        }
+        figures.extend(loop_plots(req, design, &analyses, &loops, &labels)?);
         figures.extend(closed_loop_figures(&labels, &closed, &first.outputs)?);
     }
     let closed_loop_frfs = if req.closed_loop_frfs { closed_loop_frfs(&closed, frfs)? } else { Vec::new() };
     let robust = robust_check(design, uncertainty, first)?;
-    let mut compared_results = Vec::new();
-    for (k, c) in compared.iter().enumerate() {
-        let an = c.design.analyse_loops(frfs).map_err(|e| e.context(&c.name))?;
-        let closed = closed_loops(&c.design, frfs, names, req).map_err(|e| e.context(&c.name))?;
-        compared_results.push(ComparedResult {
-            controller: c.name.clone(),
-            loops: to_results(&c.design, &an),
-            closed_loop: closed_results_of(&closed, names),
-            step_metrics: compared_steps.get(k).map(|s| s.0.clone()),
-            max_pole_abs: compared_steps.get(k).and_then(|s| s.1),
-            robust: robust_check(&c.design, uncertainty, first).map_err(|e| e.context(&c.name))?,
-        });
-    }
+    let compared_results = compared_results(req, frfs, compared, &compared_steps, uncertainty)?;
     if req.plot && !compared.is_empty() {
         figures.push(comparison_figure(req, design, model, frfs, compared)?);
     }
@@ -446,6 +387,104 @@ pub fn analyse(
     };
     notes.extend(file.notes(&labels));
     Ok(AnalyseReport { file, saved, step_csv, closed_loop_frfs, figures, notes })
+}
+
+/// The request checks of [`analyse`]: the interval limit, FRFs of the same channels, the
+/// design (and every compared design) fitting each FRF.
+fn check_request(req: &AnalyseRequest, frfs: &[Frf], design: &Design, compared: &[Compared]) -> Result<()> {
+    if let Some(iv) = &req.intervals
+        && iv.samples > MAX_INTERVAL_SAMPLES
+    {
+        return Err(Error::usage(format!(
+            "{} samples of each FRF's confidence region are beyond the limit of {MAX_INTERVAL_SAMPLES}",
+            iv.samples
+        ))
+        .with_field("intervals"));
+    }
+    let names = &req.frf_names;
+    let first = frfs.first().ok_or_else(|| Error::usage("no FRF to analyse"))?;
+    for (f, p) in frfs.iter().zip(names).skip(1) {
+        if f.inputs != first.inputs || f.outputs != first.outputs {
+            return Err(Error::data(format!(
+                "{p}: channels {:?} → {:?}, but {} has {:?} → {:?}",
+                f.inputs, f.outputs, names[0], first.inputs, first.outputs
+            )));
+        }
+    }
+    for (f, p) in frfs.iter().zip(names) {
+        design.check(f).map_err(|e| e.context(p))?;
+        for c in compared {
+            c.design.check(f).map_err(|e| e.context(format!("{}: {p}", c.name)))?;
+        }
+    }
+    Ok(())
+}
+
+/// Every loop's Bode, Nyquist and margin figures, titled by what the loop is and noted with
+/// its Nyquist verdict per FRF.
+fn loop_plots(
+    req: &AnalyseRequest,
+    design: &Design,
+    analyses: &[LoopAnalysis],
+    loops: &[LoopResult],
+    labels: &[String],
+) -> Result<Vec<Figure>> {
+    let verdicts = design.loop_verdicts(analyses, req.plant_integrators, req.open_loop_unstable)?;
+    let mut figures = Vec::new();
+    for ((an, r), v) in analyses.iter().zip(loops).zip(&verdicts) {
+        let i = r.index;
+        let plant = match (
+            design.full.is_some(),
+            an.closed_before.is_empty(),
+            req.decoupling.is_some() || req.controller.is_some(),
+        ) {
+            (true, true, _) => format!("(KG)_{i}{i}"),
+            (true, false, _) => {
+                format!("KG at plant input {i}, inputs {:?} closed through K", r.closed_before)
+            }
+            (false, false, _) => format!("G_eq (loops {:?} closed)·C{i}", r.closed_before),
+            (false, true, true) => format!("(T_y·G·T_u)_{i}{i}·C{i}"),
+            (false, true, false) => format!("G_{i}{i}·C{i}"),
+        };
+        let notes: Vec<String> = labels
+            .iter()
+            .zip(v)
+            .map(|(l, v)| match v {
+                Some(v) => format!("{l}: {}", v.headline()),
+                None => format!(
+                    "{l}: P of this loop unknown (MIMO plant with RHP poles or integrators): see det(I + L)"
+                ),
+            })
+            .collect();
+        figures.extend(loop_figures(i, &plant, labels, an, &notes)?);
+    }
+    Ok(figures)
+}
+
+/// The margins, closed loop, steps and robust stability of every compared controller.
+fn compared_results(
+    req: &AnalyseRequest,
+    frfs: &[Frf],
+    compared: &[Compared],
+    compared_steps: &[(Vec<Vec<time::StepMetrics>>, Option<f64>)],
+    uncertainty: Option<(&uncertainty::Model, &str)>,
+) -> Result<Vec<ComparedResult>> {
+    let names = &req.frf_names;
+    let first = &frfs[0];
+    let mut out = Vec::new();
+    for (k, c) in compared.iter().enumerate() {
+        let an = c.design.analyse_loops(frfs).map_err(|e| e.context(&c.name))?;
+        let closed = closed_loops(&c.design, frfs, names, req).map_err(|e| e.context(&c.name))?;
+        out.push(ComparedResult {
+            controller: c.name.clone(),
+            loops: to_results(&c.design, &an),
+            closed_loop: closed_results_of(&closed, names),
+            step_metrics: compared_steps.get(k).map(|s| s.0.clone()),
+            max_pole_abs: compared_steps.get(k).and_then(|s| s.1),
+            robust: robust_check(&c.design, uncertainty, first).map_err(|e| e.context(&c.name))?,
+        });
+    }
+    Ok(out)
 }
 
 /// The full closed loop of `design` on every FRF.
@@ -579,7 +618,9 @@ fn time_domain_analysis(
         ));
     }
     let plant = time::discrete_plant(model, design.sample_time()).map_err(|e| e.context(&td.source))?;
-    let Domain::Discrete { dt } = plant.domain else { unreachable!("discrete_plant") };
+    let Domain::Discrete { dt } = plant.domain else {
+        return Err(Error::numerical(format!("{}: the discretised plant is not discrete", td.source)));
+    };
     let m = design.discrete.map_or(td.method, |(_, m)| m);
     let cl = time::design_loop(design, &plant, m)?;
     let compared_cl: Vec<time::TimeLoop> = compared
@@ -589,23 +630,7 @@ fn time_domain_analysis(
     // one horizon for all: the slowest closed loop settles within it
     let horizon =
         compared_cl.iter().map(time::TimeLoop::response_horizon).fold(cl.response_horizon(), f64::max);
-    let samples = match td.step_time {
-        Some(t) if t > 0.0 && t.is_finite() => (t / dt).round().max(2.0) as usize,
-        Some(t) => {
-            return Err(
-                Error::usage(format!("the step length {t} s must be positive")).with_field("step_time")
-            );
-        }
-        None => ((horizon.min(30.0)) / dt).round().max(2.0) as usize,
-    };
-    if samples > crate::sim::MAX_STEP_SAMPLES {
-        return Err(Error::usage(format!(
-            "a step response of {} s at dt = {dt} s is {samples} samples, beyond the limit of {}: shorten it",
-            td.step_time.unwrap_or(0.0),
-            crate::sim::MAX_STEP_SAMPLES
-        ))
-        .with_field("step_time"));
-    }
+    let samples = step_samples(td, dt, horizon)?;
     // the largest pole magnitude while the loop is one state-space model; with long delays the
     // Nyquist count on the unit circle says whether it is stable (no magnitude)
     let radius = |cl: &time::TimeLoop| -> Result<Option<f64>> {
@@ -614,36 +639,7 @@ fn time_domain_analysis(
             time::LoopStability::Nyquist(_) => None,
         })
     };
-    let stability = cl.stability()?;
-    let growth = match &stability {
-        time::LoopStability::Poles(r) => Some(*r),
-        time::LoopStability::Nyquist(v) => {
-            notes.info(format!(
-                "the closed loop on {} has delays too long to realise as states: {} by the Nyquist count on the unit circle",
-                file_name(&td.source),
-                v.headline()
-            ));
-            None
-        }
-    };
-    let samples = match (growth, &stability) {
-        (Some(g), _) if g >= 1.0 => {
-            notes.warn(format!(
-                "the closed loop on {} is unstable (|z| = {g:.4}): the step responses diverge; shown until they grow by e^10",
-                file_name(&td.source)
-            ));
-            samples.min((10.0 / g.ln().max(1e-9)).ceil().max(2.0) as usize)
-        }
-        (None, time::LoopStability::Nyquist(v)) if !v.stable => {
-            notes.warn(format!(
-                "the closed loop on {} is not shown stable ({}): the step responses are cut where they pass 1e10",
-                file_name(&td.source),
-                v.headline()
-            ));
-            samples
-        }
-        _ => samples,
-    };
+    let (growth, samples) = stability_cut(&cl, &td.source, samples, notes)?;
     let nominal = cl.step_matrix(samples)?;
     let mut variants: Vec<(String, StepMatrix)> = vec![(own.into(), nominal.clone())];
     let mut compared_metrics = Vec::new();
@@ -664,32 +660,11 @@ fn time_domain_analysis(
             variants.push((format!("C{i} ×{k}"), cl.step_matrix(samples)?));
         }
     }
-    let mut cost = None;
-    let mut tuning = None;
+    let (mut cost, mut tuning) = (None, None);
     if let Some(t) = &td.tuning {
-        let penalty = |d: &Design| -> Result<f64> {
-            Ok(violation(&d.analyse_loops(frfs)?, t.min_pm_deg, t.max_ms_db).0)
-        };
-        let tuned_gains = time::tune_gains(design, &plant, m, &t.weights, samples, &penalty)?;
-        cost = Some(tuned_gains.cost_start);
-        let tuned = design.scaled(&tuned_gains.gains)?;
-        let tuned_an = tuned.analyse_loops(frfs)?;
-        let (_, violations) = violation(&tuned_an, t.min_pm_deg, t.max_ms_db);
-        let tuned_step = time::design_loop(&tuned, &plant, m)?.step_matrix(samples)?;
-        variants.push(("tuned (eq. 5.15)".into(), tuned_step.clone()));
-        let result = TuningResult {
-            weights: t.weights.clone(),
-            min_pm_deg: t.min_pm_deg,
-            max_ms_db: t.max_ms_db,
-            gains: tuned_gains.gains.clone(),
-            controllers: tuned.loops.iter().map(|c| c.as_ref().map(|c| c.expr.clone())).collect(),
-            cost_start: tuned_gains.cost_start,
-            cost: tuned_gains.cost,
-            evaluations: tuned_gains.evaluations,
-            metrics: tuned_step.metrics.clone(),
-            loops: to_results(&tuned, &tuned_an),
-            violations,
-        };
+        let (result, tuned, tuned_step) = tune_on_model(t, design, &plant, m, samples, frfs)?;
+        cost = Some(result.cost_start);
+        variants.push(("tuned (eq. 5.15)".into(), tuned_step));
         tuning = Some((result, tuned));
     }
     let result = TimeDomainResult {
@@ -710,6 +685,104 @@ fn time_domain_analysis(
         tuning,
         compared: compared_metrics,
     })
+}
+
+/// Samples of the step responses: `step_time`, else the slowest loop's settling `horizon`
+/// (at most 30 s), within the simulation limit.
+fn step_samples(td: &TimeDomainRequest, dt: f64, horizon: f64) -> Result<usize> {
+    let samples = match td.step_time {
+        Some(t) if t > 0.0 && t.is_finite() => (t / dt).round().max(2.0) as usize,
+        Some(t) => {
+            return Err(
+                Error::usage(format!("the step length {t} s must be positive")).with_field("step_time")
+            );
+        }
+        None => ((horizon.min(30.0)) / dt).round().max(2.0) as usize,
+    };
+    if samples > crate::sim::MAX_STEP_SAMPLES {
+        return Err(Error::usage(format!(
+            "a step response of {} s at dt = {dt} s is {samples} samples, beyond the limit of {}: shorten it",
+            td.step_time.unwrap_or(0.0),
+            crate::sim::MAX_STEP_SAMPLES
+        ))
+        .with_field("step_time"));
+    }
+    Ok(samples)
+}
+
+/// The closed loop's largest `|z|` (none with delays too long to realise, where the Nyquist
+/// count on the unit circle decides) and the step length: an unstable loop's steps end where
+/// they have grown by e^10.
+fn stability_cut(
+    cl: &time::TimeLoop,
+    source: &str,
+    samples: usize,
+    notes: &mut Notes,
+) -> Result<(Option<f64>, usize)> {
+    let stability = cl.stability()?;
+    let growth = match &stability {
+        time::LoopStability::Poles(r) => Some(*r),
+        time::LoopStability::Nyquist(v) => {
+            notes.info(format!(
+                "the closed loop on {} has delays too long to realise as states: {} by the Nyquist count on the unit circle",
+                file_name(source),
+                v.headline()
+            ));
+            None
+        }
+    };
+    let samples = match (growth, &stability) {
+        (Some(g), _) if g >= 1.0 => {
+            notes.warn(format!(
+                "the closed loop on {} is unstable (|z| = {g:.4}): the step responses diverge; shown until they grow by e^10",
+                file_name(source)
+            ));
+            samples.min((10.0 / g.ln().max(1e-9)).ceil().max(2.0) as usize)
+        }
+        (None, time::LoopStability::Nyquist(v)) if !v.stable => {
+            notes.warn(format!(
+                "the closed loop on {} is not shown stable ({}): the step responses are cut where they pass 1e10",
+                file_name(source),
+                v.headline()
+            ));
+            samples
+        }
+        _ => samples,
+    };
+    Ok((growth, samples))
+}
+
+/// The loop gains tuned on the model (eq. 5.15) under the margin constraints on the FRFs: the
+/// result, the tuned design and its steps.
+fn tune_on_model(
+    t: &TuningRequest,
+    design: &Design,
+    plant: &StateSpace,
+    m: Method,
+    samples: usize,
+    frfs: &[Frf],
+) -> Result<(TuningResult, Design, StepMatrix)> {
+    let penalty =
+        |d: &Design| -> Result<f64> { Ok(violation(&d.analyse_loops(frfs)?, t.min_pm_deg, t.max_ms_db).0) };
+    let tuned_gains = time::tune_gains(design, plant, m, &t.weights, samples, &penalty)?;
+    let tuned = design.scaled(&tuned_gains.gains)?;
+    let tuned_an = tuned.analyse_loops(frfs)?;
+    let (_, violations) = violation(&tuned_an, t.min_pm_deg, t.max_ms_db);
+    let tuned_step = time::design_loop(&tuned, plant, m)?.step_matrix(samples)?;
+    let result = TuningResult {
+        weights: t.weights.clone(),
+        min_pm_deg: t.min_pm_deg,
+        max_ms_db: t.max_ms_db,
+        gains: tuned_gains.gains.clone(),
+        controllers: tuned.loops.iter().map(|c| c.as_ref().map(|c| c.expr.clone())).collect(),
+        cost_start: tuned_gains.cost_start,
+        cost: tuned_gains.cost,
+        evaluations: tuned_gains.evaluations,
+        metrics: tuned_step.metrics.clone(),
+        loops: to_results(&tuned, &tuned_an),
+        violations,
+    };
+    Ok((result, tuned, tuned_step))
 }
 
 /// Penalty (relative violations summed) and messages for margins below `min_pm` or ‖S‖∞ above

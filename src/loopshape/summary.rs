@@ -104,13 +104,6 @@ impl LoopshapeFile {
     /// FRFs, the generalised Nyquist count, per loop the worst PM, GM and `‖S‖∞`, with a model
     /// the step figures, with an uncertainty model the robust-stability peak.
     pub fn comparison(&self) -> (Vec<String>, Vec<(String, Vec<String>)>) {
-        struct Col<'a> {
-            loops: &'a [LoopResult],
-            closed: &'a [ClosedLoopResult],
-            steps: Option<&'a Vec<Vec<StepMetrics>>>,
-            radius: Option<f64>,
-            robust: Option<&'a crate::uncertainty::file::RobustCheck>,
-        }
         let mut names = vec![super::file::compared_label(self.controller.as_deref())];
         let mut cols = vec![Col {
             loops: &self.loops,
@@ -129,153 +122,181 @@ impl LoopshapeFile {
                 robust: c.robust.as_ref(),
             });
         }
-        let mut rows: Vec<(String, Vec<String>)> = Vec::new();
-        let worst = |c: &Col, f: &dyn Fn(&ClosedLoopResult) -> (f64, f64)| {
-            let (db, at) =
-                c.closed.iter().map(f).fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
-            format!("{db:.2} dB @ {at:.2} Hz")
-        };
-        for (label, pick) in [
-            (
-                "worst σ̄(S)",
-                (|r: &ClosedLoopResult| (r.peaks.s.db, r.peaks.s.f_hz))
-                    as fn(&ClosedLoopResult) -> (f64, f64),
-            ),
-            ("worst σ̄(T)", |r| (r.peaks.t.db, r.peaks.t.f_hz)),
-            ("worst σ̄(KS)", |r| (r.peaks.ks.db, r.peaks.ks.f_hz)),
-        ] {
-            rows.push((label.into(), cols.iter().map(|c| worst(c, &pick)).collect()));
-        }
         let n = self.closed_loop.first().map_or(0, |c| c.t_peaks.len());
-        for i in 0..n {
-            for j in (0..n).filter(|&j| j != i) {
-                rows.push((
-                    format!("worst |T_{}{}|", i + 1, j + 1),
-                    cols.iter()
-                        .map(|c| worst(c, &|r: &ClosedLoopResult| (r.t_peaks[i][j].db, r.t_peaks[i][j].f_hz)))
-                        .collect(),
-                ));
-            }
+        let mut rows = closed_loop_rows(&cols, n);
+        rows.extend(loop_rows(&cols));
+        rows.extend(model_rows(&cols));
+        (names, rows)
+    }
+}
+
+/// One controller's column of the comparison.
+struct Col<'a> {
+    loops: &'a [LoopResult],
+    closed: &'a [ClosedLoopResult],
+    steps: Option<&'a Vec<Vec<StepMetrics>>>,
+    radius: Option<f64>,
+    robust: Option<&'a crate::uncertainty::file::RobustCheck>,
+}
+
+type Rows = Vec<(String, Vec<String>)>;
+
+/// Worst-case peaks of σ̄(S), σ̄(T), σ̄(KS) and the off-diagonal `|T_ij|` over the FRFs (`n`
+/// outputs), and the generalised Nyquist count.
+fn closed_loop_rows(cols: &[Col], n: usize) -> Rows {
+    let mut rows: Rows = Vec::new();
+    let worst = |c: &Col, f: &dyn Fn(&ClosedLoopResult) -> (f64, f64)| {
+        let (db, at) =
+            c.closed.iter().map(f).fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+        format!("{db:.2} dB @ {at:.2} Hz")
+    };
+    for (label, pick) in [
+        (
+            "worst σ̄(S)",
+            (|r: &ClosedLoopResult| (r.peaks.s.db, r.peaks.s.f_hz)) as fn(&ClosedLoopResult) -> (f64, f64),
+        ),
+        ("worst σ̄(T)", |r| (r.peaks.t.db, r.peaks.t.f_hz)),
+        ("worst σ̄(KS)", |r| (r.peaks.ks.db, r.peaks.ks.f_hz)),
+    ] {
+        rows.push((label.into(), cols.iter().map(|c| worst(c, &pick)).collect()));
+    }
+    for i in 0..n {
+        for j in (0..n).filter(|&j| j != i) {
+            rows.push((
+                format!("worst |T_{}{}|", i + 1, j + 1),
+                cols.iter()
+                    .map(|c| worst(c, &|r: &ClosedLoopResult| (r.t_peaks[i][j].db, r.t_peaks[i][j].f_hz)))
+                    .collect(),
+            ));
         }
+    }
+    rows.push((
+        "generalised Nyquist".into(),
+        cols.iter()
+            .map(|c| {
+                let count = |v: Verdict| c.closed.iter().filter(|r| r.nyquist.verdict == v).count();
+                let (s, u, i) =
+                    (count(Verdict::Stable), count(Verdict::Unstable), count(Verdict::Inconclusive));
+                let mut parts = vec![format!("{s} stable")];
+                if u > 0 {
+                    parts.push(format!("{u} UNSTABLE"));
+                }
+                if i > 0 {
+                    parts.push(format!("{i} inconclusive"));
+                }
+                parts.join(", ")
+            })
+            .collect(),
+    ));
+    rows
+}
+
+/// Per loop the worst PM, GM and `‖S‖∞`. Loops by index: loop i of a design of loops closes
+/// (T_y·G·T_u)_ii, of a full controller it is broken at plant input i.
+fn loop_rows(cols: &[Col]) -> Rows {
+    let mut indices: Vec<usize> = cols.iter().flat_map(|c| c.loops.iter().map(|r| r.index)).collect();
+    indices.sort_unstable();
+    indices.dedup();
+    type Cell = fn(&LoopResult) -> String;
+    let per_loop: [(&str, Cell); 3] = [
+        ("worst PM", |r| {
+            r.worst.phase_margin.as_ref().map_or("—".into(), |p| {
+                format!("{:.1}° @ {:.2} Hz", p.value.phase_margin_deg, p.value.f_hz)
+            })
+        }),
+        ("worst GM", |r| {
+            r.worst.gain_margin.as_ref().map_or("none in the band".into(), |g| {
+                format!("{:.2} dB @ {:.2} Hz", g.value.gain_margin_db, g.value.f_hz)
+            })
+        }),
+        ("worst ‖S‖∞", |r| format!("{:.2} dB @ {:.2} Hz", r.worst.ms.value.db, r.worst.ms.value.f_hz)),
+    ];
+    let mut rows: Rows = Vec::new();
+    for i in indices {
+        for (what, f) in per_loop {
+            let cells = cols
+                .iter()
+                .map(|c| c.loops.iter().find(|r| r.index == i).map_or("—".to_string(), f))
+                .collect();
+            rows.push((format!("loop {i}: {what}"), cells));
+        }
+    }
+    rows
+}
+
+/// With a model, the closed loop's largest pole and the step figures; with an uncertainty
+/// model, the robust-stability peak.
+fn model_rows(cols: &[Col]) -> Rows {
+    let mut rows: Rows = Vec::new();
+    if cols.iter().any(|c| c.radius.is_some()) {
         rows.push((
-            "generalised Nyquist".into(),
+            "closed loop on the model".into(),
             cols.iter()
                 .map(|c| {
-                    let count = |v: Verdict| c.closed.iter().filter(|r| r.nyquist.verdict == v).count();
-                    let (s, u, i) =
-                        (count(Verdict::Stable), count(Verdict::Unstable), count(Verdict::Inconclusive));
-                    let mut parts = vec![format!("{s} stable")];
-                    if u > 0 {
-                        parts.push(format!("{u} UNSTABLE"));
-                    }
-                    if i > 0 {
-                        parts.push(format!("{i} inconclusive"));
-                    }
-                    parts.join(", ")
+                    c.radius.map_or("—".to_string(), |r| {
+                        format!("{} (max |z| = {r:.6})", if r < 1.0 { "stable" } else { "UNSTABLE" })
+                    })
                 })
                 .collect(),
         ));
-        // loops by index: loop i of a design of loops closes (T_y·G·T_u)_ii, of a full controller
-        // it is broken at plant input i
-        let mut indices: Vec<usize> = cols.iter().flat_map(|c| c.loops.iter().map(|r| r.index)).collect();
-        indices.sort_unstable();
-        indices.dedup();
-        type Cell = fn(&LoopResult) -> String;
-        let per_loop: [(&str, Cell); 3] = [
-            ("worst PM", |r| {
-                r.worst.phase_margin.as_ref().map_or("—".into(), |p| {
-                    format!("{:.1}° @ {:.2} Hz", p.value.phase_margin_deg, p.value.f_hz)
-                })
-            }),
-            ("worst GM", |r| {
-                r.worst.gain_margin.as_ref().map_or("none in the band".into(), |g| {
-                    format!("{:.2} dB @ {:.2} Hz", g.value.gain_margin_db, g.value.f_hz)
-                })
-            }),
-            ("worst ‖S‖∞", |r| {
-                format!("{:.2} dB @ {:.2} Hz", r.worst.ms.value.db, r.worst.ms.value.f_hz)
-            }),
-        ];
-        for i in indices {
-            for (what, f) in per_loop {
-                let cells = cols
-                    .iter()
-                    .map(|c| c.loops.iter().find(|r| r.index == i).map_or("—".to_string(), f))
-                    .collect();
-                rows.push((format!("loop {i}: {what}"), cells));
-            }
-        }
-        if cols.iter().any(|c| c.radius.is_some()) {
-            rows.push((
-                "closed loop on the model".into(),
-                cols.iter()
-                    .map(|c| {
-                        c.radius.map_or("—".to_string(), |r| {
-                            format!("{} (max |z| = {r:.6})", if r < 1.0 { "stable" } else { "UNSTABLE" })
-                        })
-                    })
-                    .collect(),
-            ));
-        }
-        if cols.iter().any(|c| c.steps.is_some()) {
-            let n = cols.iter().find_map(|c| c.steps.map(Vec::len)).unwrap_or(0);
-            for i in 0..n {
-                for j in 0..n {
-                    let cell = |c: &Col, f: &dyn Fn(&StepMetrics) -> String| {
-                        c.steps.and_then(|m| m.get(i)).and_then(|r| r.get(j)).map_or("—".to_string(), f)
-                    };
-                    if i == j {
-                        rows.push((
-                            format!("step y{0}←r{0}: rise / overshoot", i + 1),
-                            cols.iter()
-                                .map(|c| {
-                                    cell(c, &|e| {
-                                        format!(
-                                            "{} / {}",
-                                            e.rise_time_s.map_or("—".into(), |t| format!("{t:.3} s")),
-                                            e.overshoot_pct.map_or("—".into(), |o| format!("{o:.1} %"))
-                                        )
-                                    })
-                                })
-                                .collect(),
-                        ));
-                    } else {
-                        rows.push((
-                            format!("step y{}←r{}: peak interaction", i + 1, j + 1),
-                            cols.iter()
-                                .map(|c| {
-                                    cell(c, &|e| {
-                                        if e.peak.abs() < 1e-3 {
-                                            format!("{:.2e}", e.peak)
-                                        } else {
-                                            format!("{:.4}", e.peak)
-                                        }
-                                    })
-                                })
-                                .collect(),
-                        ));
-                    }
-                }
-            }
-        }
-        if cols.iter().any(|c| c.robust.is_some()) {
-            rows.push((
-                "robust: peak with the weight".into(),
-                cols.iter()
-                    .map(|c| {
-                        c.robust.map_or("—".to_string(), |r| {
-                            format!(
-                                "{:.3}{}",
-                                r.weight.peak,
-                                if r.weight.robustly_stable { " (stable)" } else { " (NOT robust)" }
-                            )
-                        })
-                    })
-                    .collect(),
-            ));
-        }
-        (names, rows)
     }
+    let n = cols.iter().find_map(|c| c.steps.map(Vec::len)).unwrap_or(0);
+    for i in 0..n {
+        for j in 0..n {
+            let cell = |c: &Col, f: &dyn Fn(&StepMetrics) -> String| {
+                c.steps.and_then(|m| m.get(i)).and_then(|r| r.get(j)).map_or("—".to_string(), f)
+            };
+            let (label, cells) = if i == j {
+                (
+                    format!("step y{0}←r{0}: rise / overshoot", i + 1),
+                    cols.iter()
+                        .map(|c| {
+                            cell(c, &|e| {
+                                format!(
+                                    "{} / {}",
+                                    e.rise_time_s.map_or("—".into(), |t| format!("{t:.3} s")),
+                                    e.overshoot_pct.map_or("—".into(), |o| format!("{o:.1} %"))
+                                )
+                            })
+                        })
+                        .collect(),
+                )
+            } else {
+                (
+                    format!("step y{}←r{}: peak interaction", i + 1, j + 1),
+                    cols.iter()
+                        .map(|c| {
+                            cell(c, &|e| {
+                                if e.peak.abs() < 1e-3 {
+                                    format!("{:.2e}", e.peak)
+                                } else {
+                                    format!("{:.4}", e.peak)
+                                }
+                            })
+                        })
+                        .collect(),
+                )
+            };
+            rows.push((label, cells));
+        }
+    }
+    if cols.iter().any(|c| c.robust.is_some()) {
+        rows.push((
+            "robust: peak with the weight".into(),
+            cols.iter()
+                .map(|c| {
+                    c.robust.map_or("—".to_string(), |r| {
+                        format!(
+                            "{:.3}{}",
+                            r.weight.peak,
+                            if r.weight.robustly_stable { " (stable)" } else { " (NOT robust)" }
+                        )
+                    })
+                })
+                .collect(),
+        ));
+    }
+    rows
 }
 
 fn step_lines(n: &mut Notes, m: &[Vec<StepMetrics>]) {

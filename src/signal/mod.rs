@@ -7,6 +7,7 @@
 //! experiment set and the quality metrics of [`metrics`]. [`Signal::experiment`] expands one
 //! experiment to its full length with operating-point offsets added.
 
+mod figures;
 mod file;
 pub mod lines;
 pub mod metrics;
@@ -265,6 +266,47 @@ pub fn hadamard(n: usize) -> Result<DMatrix<f64>> {
 /// different counts, a direction matrix that does not fit, lines off the grid, a kind whose
 /// parameters are invalid.
 pub fn design(spec: &SignalSpec) -> Result<Signal> {
+    check_spec(spec)?;
+    let n = spec.samples_per_period;
+    let mut warnings = Vec::new();
+    let (directions, directions_condition) = directions_of(spec, &mut warnings)?;
+    let grid = Grid { fs_hz: spec.fs_hz, samples_per_period: n };
+    let (harmonics, detection, mut channels) = match &spec.excitation {
+        Excitation::Multisine { .. } => multisine_channels(spec, &grid)?,
+        other => {
+            let (waveform, band) = broadband_waveform(other, &grid, spec.seed)?;
+            let harmonics = band_lines(&waveform, &grid, band)?;
+            let chans = spec
+                .names
+                .iter()
+                .zip(&spec.offsets)
+                .map(|(name, &offset)| ChannelDesign {
+                    name: name.clone(),
+                    offset,
+                    amplitude: Vec::new(),
+                    phase_rad: Vec::new(),
+                    waveform: waveform.clone(),
+                    metrics: Metrics::default(), // computed after scaling
+                    crest: None,
+                })
+                .collect();
+            (harmonics, Vec::new(), chans)
+        }
+    };
+    scale_to_peak(spec, &directions, &harmonics, &mut channels)?;
+    Ok(Signal {
+        spec: spec.clone(),
+        harmonics,
+        detection,
+        channels,
+        directions,
+        directions_condition,
+        warnings,
+    })
+}
+
+/// The request checks of [`design`].
+fn check_spec(spec: &SignalSpec) -> Result<()> {
     let n = spec.samples_per_period;
     let nch = spec.names.len();
     if !(spec.fs_hz.is_finite() && spec.fs_hz > 0.0) {
@@ -289,7 +331,13 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
     if !(spec.peak.is_finite() && spec.peak > 0.0) {
         return Err(Error::usage("the peak amplitude must be positive"));
     }
-    let mut warnings = Vec::new();
+    Ok(())
+}
+
+/// The direction matrix (one experiment per column; a zipper is one column of ones) and its
+/// condition number, with a warning when it cannot identify every input column.
+fn directions_of(spec: &SignalSpec, warnings: &mut Vec<String>) -> Result<(DMatrix<f64>, f64)> {
+    let nch = spec.names.len();
     let directions = match &spec.layout {
         Layout::Directions(d) => {
             if d.nrows() != nch {
@@ -314,86 +362,86 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
     let smax = sv.iter().copied().fold(0.0, f64::max);
     let smin = if sv.len() < nch { 0.0 } else { sv.iter().copied().fold(f64::INFINITY, f64::min) };
     let rank = sv.iter().filter(|&&s| s > 1e-12 * smax).count();
-    let directions_condition = if rank < nch || smin == 0.0 { f64::INFINITY } else { smax / smin };
+    let condition = if rank < nch || smin == 0.0 { f64::INFINITY } else { smax / smin };
     if matches!(spec.layout, Layout::Directions(_)) && rank < nch {
         warnings.push(format!(
             "the direction matrix has rank {rank} < {nch} channels: these experiments cannot identify every input column"
         ));
     }
-    let grid = Grid { fs_hz: spec.fs_hz, samples_per_period: n };
+    Ok((directions, condition))
+}
 
-    let (harmonics, detection, mut channels) = match &spec.excitation {
-        Excitation::Multisine { lines, line_set, phases, profile, crest_iterations } => {
-            let requested = lines.harmonics(&grid)?;
-            let (excited, detection) = lines::apply_line_set(&requested, *line_set, spec.seed)?;
-            let freqs: Vec<f64> = excited.iter().map(|&k| grid.freq_hz(k)).collect();
-            let rel = profile.amplitudes(&freqs)?;
-            let owner = |i: usize| match spec.layout {
-                Layout::Zipper => i % nch,
-                Layout::Directions(_) => usize::MAX,
-            };
-            let random = multisine::random_phases(excited.len(), spec.seed);
-            let chans = (0..nch)
-                .map(|c| {
-                    let mine: Vec<usize> = (0..excited.len())
-                        .filter(|&i| owner(i) == usize::MAX || owner(i) == c)
-                        .collect();
-                    if mine.is_empty() {
-                        return Err(Error::usage(format!(
-                            "channel {} gets no line of its own: zippering needs at least as many lines as channels",
-                            spec.names[c]
-                        )));
-                    }
-                    let ks: Vec<usize> = mine.iter().map(|&i| excited[i]).collect();
-                    let amp: Vec<f64> = mine.iter().map(|&i| rel[i]).collect();
-                    let mut ph: Vec<f64> = match phases {
-                        Phases::Schroeder => multisine::schroeder_phases_for(&amp),
-                        Phases::Random => mine.iter().map(|&i| random[i]).collect(),
-                    };
-                    let crest = (*crest_iterations > 0).then(|| {
-                        let (p, rep) = multisine::minimize_crest(n, &ks, &amp, &ph, *crest_iterations);
-                        ph = p;
-                        rep
-                    });
-                    let waveform = multisine::synthesize(n, &ks, &amp, &ph);
-                    let mut amplitude = vec![0.0; excited.len()];
-                    let mut phase_rad = vec![0.0; excited.len()];
-                    for (j, &i) in mine.iter().enumerate() {
-                        amplitude[i] = amp[j];
-                        phase_rad[i] = ph[j];
-                    }
-                    Ok(ChannelDesign {
-                        name: spec.names[c].clone(),
-                        offset: spec.offsets[c],
-                        amplitude,
-                        phase_rad,
-                        waveform,
-                        metrics: Metrics::default(), // computed after scaling
-                        crest,
-                    })
-                })
-                .collect::<Result<Vec<_>>>()?;
-            (excited, detection, chans)
-        }
-        other => {
-            let (waveform, band) = broadband_waveform(other, &grid, spec.seed)?;
-            let harmonics = band_lines(&waveform, &grid, band)?;
-            let chans = (0..nch)
-                .map(|c| ChannelDesign {
-                    name: spec.names[c].clone(),
-                    offset: spec.offsets[c],
-                    amplitude: Vec::new(),
-                    phase_rad: Vec::new(),
-                    waveform: waveform.clone(),
-                    metrics: Metrics::default(), // computed after scaling
-                    crest: None,
-                })
-                .collect();
-            (harmonics, Vec::new(), chans)
-        }
+/// The multisine of every channel at unit scale: the excited lines (after the line set), the
+/// detection lines, and each channel's lines (all, or its own share of a zipper), phases and
+/// waveform.
+fn multisine_channels(
+    spec: &SignalSpec,
+    grid: &Grid,
+) -> Result<(Vec<usize>, Vec<DetectionLine>, Vec<ChannelDesign>)> {
+    let Excitation::Multisine { lines, line_set, phases, profile, crest_iterations } = &spec.excitation
+    else {
+        return Err(Error::usage("not a multisine"));
     };
+    let (n, nch) = (spec.samples_per_period, spec.names.len());
+    let requested = lines.harmonics(grid)?;
+    let (excited, detection) = lines::apply_line_set(&requested, *line_set, spec.seed)?;
+    let freqs: Vec<f64> = excited.iter().map(|&k| grid.freq_hz(k)).collect();
+    let rel = profile.amplitudes(&freqs)?;
+    let owner = |i: usize| match spec.layout {
+        Layout::Zipper => i % nch,
+        Layout::Directions(_) => usize::MAX,
+    };
+    let random = multisine::random_phases(excited.len(), spec.seed);
+    let chans = (0..nch)
+        .map(|c| {
+            let mine: Vec<usize> =
+                (0..excited.len()).filter(|&i| owner(i) == usize::MAX || owner(i) == c).collect();
+            if mine.is_empty() {
+                return Err(Error::usage(format!(
+                    "channel {} gets no line of its own: zippering needs at least as many lines as channels",
+                    spec.names[c]
+                )));
+            }
+            let ks: Vec<usize> = mine.iter().map(|&i| excited[i]).collect();
+            let amp: Vec<f64> = mine.iter().map(|&i| rel[i]).collect();
+            let mut ph: Vec<f64> = match phases {
+                Phases::Schroeder => multisine::schroeder_phases_for(&amp),
+                Phases::Random => mine.iter().map(|&i| random[i]).collect(),
+            };
+            let crest = (*crest_iterations > 0).then(|| {
+                let (p, rep) = multisine::minimize_crest(n, &ks, &amp, &ph, *crest_iterations);
+                ph = p;
+                rep
+            });
+            let waveform = multisine::synthesize(n, &ks, &amp, &ph);
+            let mut amplitude = vec![0.0; excited.len()];
+            let mut phase_rad = vec![0.0; excited.len()];
+            for (j, &i) in mine.iter().enumerate() {
+                amplitude[i] = amp[j];
+                phase_rad[i] = ph[j];
+            }
+            Ok(ChannelDesign {
+                name: spec.names[c].clone(),
+                offset: spec.offsets[c],
+                amplitude,
+                phase_rad,
+                waveform,
+                metrics: Metrics::default(), // computed after scaling
+                crest,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((excited, detection, chans))
+}
 
-    // Scale so that the largest |d_ce · s_c(n)| equals the requested peak.
+/// Scale every channel so that the largest `|d_ce · s_c(n)|` equals the requested peak, and
+/// describe each at its lines (a broadband waveform from its DFT) with its metrics.
+fn scale_to_peak(
+    spec: &SignalSpec,
+    directions: &DMatrix<f64>,
+    harmonics: &[usize],
+    channels: &mut [ChannelDesign],
+) -> Result<()> {
     let mut largest = 0.0f64;
     for (c, ch) in channels.iter().enumerate() {
         let p = ch.waveform.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -404,8 +452,8 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
         return Err(Error::usage("the designed signal is identically zero"));
     }
     let scale = spec.peak / largest;
-    let root_n = (n as f64).sqrt();
-    for ch in &mut channels {
+    let root_n = (spec.samples_per_period as f64).sqrt();
+    for ch in channels {
         ch.waveform.iter_mut().for_each(|v| *v *= scale);
         if ch.amplitude.is_empty() {
             // broadband kinds: describe the waveform at the listed lines from its DFT
@@ -419,16 +467,7 @@ pub fn design(spec: &SignalSpec) -> Result<Signal> {
             harmonics.iter().zip(&ch.amplitude).filter(|(_, a)| **a > 0.0).map(|(k, _)| *k).collect();
         ch.metrics = metrics::metrics(&ch.waveform, &own);
     }
-
-    Ok(Signal {
-        spec: spec.clone(),
-        harmonics,
-        detection,
-        channels,
-        directions,
-        directions_condition,
-        warnings,
-    })
+    Ok(())
 }
 
 /// A frequency band `(lo, hi)` in Hz, if restricted.

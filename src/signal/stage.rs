@@ -5,10 +5,9 @@
 
 use super::lines::show;
 use super::profile::Profile;
-use super::{ChannelDesign, Excitation, Signal};
+use super::{Excitation, Signal};
 use crate::error::{Error, Result};
 use crate::io::experiment::read_table;
-use crate::plot::spectrum::{Channel, signal_svg};
 use crate::stage::Notes;
 use std::path::Path;
 
@@ -170,36 +169,6 @@ impl Signal {
     /// # Errors
     /// When the plot cannot be drawn.
     pub fn figure(&self) -> Result<String> {
-        let mut picked: Vec<(&ChannelDesign, Vec<usize>)> = Vec::new();
-        for c in &self.channels {
-            if !picked.iter().any(|(k, _)| k.waveform == c.waveform) {
-                let own = self
-                    .harmonics
-                    .iter()
-                    .zip(&c.amplitude)
-                    .filter(|(_, a)| **a > 0.0)
-                    .map(|(k, _)| *k)
-                    .collect();
-                picked.push((c, own));
-            }
-        }
-        let shared = picked.len() == 1 && self.channels.len() > 1;
-        let chans: Vec<Channel> = picked
-            .iter()
-            .map(|(c, l)| Channel {
-                label: if shared { "base signal s(t)" } else { &c.name },
-                period: &c.waveform,
-                lines: l,
-            })
-            .collect();
-        let spec = &self.spec;
-        let title = format!(
-            "{} · fs = {} Hz · N = {} · {} lines",
-            spec.excitation.kind_name(),
-            show(spec.fs_hz),
-            spec.samples_per_period,
-            self.harmonics.len()
-        );
-        signal_svg(&title, spec.fs_hz, &chans)
+        super::figures::signal(self)
     }
 }

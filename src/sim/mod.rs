@@ -305,21 +305,41 @@ pub fn simulate(
         })?;
     }
 
+    logged_run(cfg, len, nu, ny, |n, v, u, y| {
+        set_w(&mut w, n);
+        lp.step(&mut z, &w, v, &mut ws);
+        u.copy_from(&ws.u);
+        y.copy_from(&ws.y);
+    })
+}
+
+/// The logged run of both loops: `len` samples, the seeded output noise `v` entering the loop
+/// at the plant output and the input noise added to the logged `u`, offsets added to both.
+/// `step(n, v, u, y)` advances the loop by sample `n` with output noise `v` and writes the
+/// plant's input and output.
+///
+/// # Errors
+/// A run that diverges (non-finite values).
+fn logged_run(
+    cfg: &SimConfig,
+    len: usize,
+    nu: usize,
+    ny: usize,
+    mut step: impl FnMut(usize, &DVector<f64>, &mut DVector<f64>, &mut DVector<f64>),
+) -> Result<SimOutput> {
     let mut out_noise: Vec<SeededRng> =
         (0..ny).map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32))).collect();
     let mut in_noise: Vec<SeededRng> =
         (0..nu).map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32))).collect();
     let mut u_log = vec![Vec::with_capacity(len); nu];
     let mut y_log = vec![Vec::with_capacity(len); ny];
-    let mut v = DVector::zeros(ny);
+    let (mut v, mut u, mut y) = (DVector::zeros(ny), DVector::zeros(nu), DVector::zeros(ny));
     for n in 0..len {
         for (i, rng) in out_noise.iter_mut().enumerate() {
             let s = cfg.output_noise_std[i];
             v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
         }
-        set_w(&mut w, n);
-        lp.step(&mut z, &w, &v, &mut ws);
-        let (u, y) = (&ws.u, &ws.y);
+        step(n, &v, &mut u, &mut y);
         for i in 0..nu {
             let s = cfg.input_noise_std[i];
             let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };
@@ -494,33 +514,10 @@ pub fn simulate_delayed(
             )));
         }
     }
-    let mut out_noise: Vec<SeededRng> =
-        (0..ny).map(|i| SeededRng::new(cfg.seed, Stream::OutputNoise(i as u32))).collect();
-    let mut in_noise: Vec<SeededRng> =
-        (0..nu).map(|i| SeededRng::new(cfg.seed, Stream::InputNoise(i as u32))).collect();
-    let mut u_log = vec![Vec::with_capacity(len); nu];
-    let mut y_log = vec![Vec::with_capacity(len); ny];
-    let mut v = DVector::zeros(ny);
-    for n in 0..len {
-        for (i, rng) in out_noise.iter_mut().enumerate() {
-            let s = cfg.output_noise_std[i];
-            v[i] = if s > 0.0 { s * rng.normal() } else { 0.0 };
-        }
+    logged_run(cfg, len, nu, ny, |n, v, u, y| {
         set_w(&mut w, n);
-        step(&mut xp, &mut run, &w, &v, &mut u, &mut y, &mut e);
-        for i in 0..nu {
-            let s = cfg.input_noise_std[i];
-            let nz = if s > 0.0 { s * in_noise[i].normal() } else { 0.0 };
-            u_log[i].push(cfg.u_offset[i] + u[i] + nz);
-        }
-        for i in 0..ny {
-            y_log[i].push(cfg.y_offset[i] + y[i] + v[i]);
-        }
-    }
-    if u_log.iter().chain(&y_log).flatten().any(|x| !x.is_finite()) {
-        return Err(Error::numerical("the simulation diverged (non-finite values)"));
-    }
-    Ok(SimOutput { u: u_log, y: y_log })
+        step(&mut xp, &mut run, &w, v, u, y, &mut e);
+    })
 }
 
 /// `m^k` by repeated squaring.

@@ -7,7 +7,6 @@ use super::kappa::KappaCurve;
 use super::simulate::{Cmm, Record, SigmaCurve, stepped_primary_pressure};
 use crate::error::{Error, Result};
 use crate::io::experiment::Experiment;
-use crate::plot::time::{Panel, Trace, time_series_svg};
 use crate::stage::{Notes, Progress, ProgressStep};
 
 /// Which pressure of the operating point is given (the other is solved for the equilibrium).
@@ -177,21 +176,9 @@ pub fn simulate_experiment(
     if req.noise.iter().any(|&s| s != 0.0) {
         rec.add_noise(&req.noise, req.seed);
     }
-    let figure = req.plot.then(|| figure(req, &rec, fs_hz, t0)).transpose()?;
+    let figure =
+        req.plot.then(|| super::figures::simulation(&req.params_source, &rec, fs_hz, t0)).transpose()?;
     let names = ref_names.into_iter().chain(Record::NAMES.iter().map(|s| s.to_string())).collect();
     let columns = ref_cols.into_iter().chain(rec.columns().iter().map(|c| c.to_vec())).collect();
     Ok(VariatorSimReport { names, columns, fs_hz, t0, figure, notes })
-}
-
-fn figure(req: &VariatorSimRequest, rec: &Record, fs_hz: f64, t0: f64) -> Result<String> {
-    let cols = rec.columns();
-    let panels: Vec<Panel> = [(0, "pp [Pa]"), (1, "ps [Pa]"), (6, "xs [m]"), (7, "rs [-]")]
-        .iter()
-        .map(|&(i, desc)| Panel {
-            y_desc: desc.to_string(),
-            traces: vec![Trace { label: Record::NAMES[i], values: cols[i] }],
-        })
-        .collect();
-    let title = format!("CMM variator simulation ({})", req.params_source);
-    time_series_svg(&title, fs_hz, t0, &panels)
 }

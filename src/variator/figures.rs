@@ -3,9 +3,11 @@
 use super::Params;
 use super::file::VariatorFile;
 use super::fit::{self, Kind, Naming, PointData, PointFit};
+use super::simulate::Record;
 use crate::error::Result;
 use crate::frf::{Frf, log_grid};
 use crate::plot::bode::{Series, Style, bode_svg};
+use crate::plot::time::{Panel, Trace, time_series_svg};
 use crate::plot::xy::{Curve, XyPanel, panels_svg};
 use crate::stage::Figure;
 
@@ -198,4 +200,18 @@ fn as_frf(d: &PointData, names: &Naming, (outs, ins): (&[usize], &[usize])) -> R
             .collect()
     });
     Ok(f)
+}
+
+/// The simulated pressures, position and ratio of a CMM run with the parameters of `params_source`.
+pub(super) fn simulation(params_source: &str, rec: &Record, fs_hz: f64, t0: f64) -> Result<String> {
+    let cols = rec.columns();
+    let panels: Vec<Panel> = [(0, "pp [Pa]"), (1, "ps [Pa]"), (6, "xs [m]"), (7, "rs [-]")]
+        .iter()
+        .map(|&(i, desc)| Panel {
+            y_desc: desc.to_string(),
+            traces: vec![Trace { label: Record::NAMES[i], values: cols[i] }],
+        })
+        .collect();
+    let title = format!("CMM variator simulation ({})", params_source);
+    time_series_svg(&title, fs_hz, t0, &panels)
 }

@@ -20,7 +20,6 @@ use crate::error::{Error, Result};
 use crate::io::experiment::ExperimentSource;
 use crate::io::signal_file::SignalFile;
 use crate::lti::StateSpace;
-use crate::plot::bode::{Series, Style, bode_svg, coherence_svg};
 use crate::signal::lines::{Grid, Lines};
 use crate::spectral::Window;
 use crate::stage::{Notes, Progress};
@@ -539,22 +538,9 @@ pub(super) fn mark_weak(g: &mut Frf, level: InputLevel, notes: &mut Notes) {
 
 /// The plots of an estimate `g` by `method`.
 fn plots(req: &EstimateRequest, g: &Frf, method: &str) -> Result<(Option<String>, Option<String>)> {
-    let coherence = req
-        .plot_coherence
-        .then(|| {
-            let coh = g.coherence.as_deref().ok_or_else(|| Error::usage("the FRF carries no coherence"))?;
-            coherence_svg(&format!("Coherence ({method} method)"), g.plot_data(), coh)
-        })
-        .transpose()?;
+    let coherence = req.plot_coherence.then(|| super::figures::coherence(g, method)).transpose()?;
     let bode = match &req.plot {
-        Some(p) => {
-            let mut series = vec![Series { label: &p.label, data: g.plot_data(), style: Style::Markers }];
-            for (name, f) in &p.overlays {
-                series.push(Series { label: name, data: f.plot_data(), style: Style::Line });
-            }
-            let title = format!("FRF estimate ({method} method), {:.0} % confidence", 100.0 * req.confidence);
-            Some(bode_svg(&title, &series)?)
-        }
+        Some(p) => Some(super::figures::estimate(g, &p.label, &p.overlays, method, req.confidence)?),
         None => None,
     };
     Ok((bode, coherence))

@@ -180,6 +180,303 @@ pub(super) fn empty() -> Estimated {
     Estimated { value: Vec::new(), std: Vec::new(), dof: Vec::new(), radius: Vec::new() }
 }
 
+/// The channels the method inverts at every line: the plant inputs (direct methods) or the
+/// references (indirect and controller methods).
+struct Excitation {
+    first: usize,
+    dim: usize,
+    what: &'static str,
+}
+
+/// The request checks: experiments of the same channels and lines, the noise bins where asked.
+fn check_experiments(exps: &[PeriodSpectra], ch: Channels, lines: usize, opts: &Options) -> Result<()> {
+    if exps.is_empty() {
+        return Err(Error::usage("no experiment given"));
+    }
+    if exps.iter().any(|e| e.channels != ch.ny + ch.nu + ch.nr || e.lines != lines) {
+        return Err(Error::usage("every experiment needs the same channels and lines"));
+    }
+    if opts.noise == NoiseEstimate::Bins && exps.iter().any(|e| e.noise_bins() == 0) {
+        return Err(Error::usage(
+            "the noise-bin estimate needs the bins collected (PeriodCollector with noise bins, P ≥ 2)",
+        ));
+    }
+    Ok(())
+}
+
+/// The method's excitation, after checking it has the signals and experiments it needs.
+fn excitation_of(method: &Method, ch: Channels, ne: usize, lines: usize) -> Result<Excitation> {
+    let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
+    let (u0, r0) = (ny, ny + nu);
+    let need = |ok: bool, what: &str| if ok { Ok(()) } else { Err(Error::usage(what.to_string())) };
+    let need_field =
+        |ok: bool, what: &str, field: &'static str| need(ok, what).map_err(|e| e.with_field(field));
+    let inputs = Excitation { first: u0, dim: nu, what: "plant input" };
+    let references = Excitation { first: r0, dim: nr, what: "reference" };
+    let exc = match method {
+        Method::Direct => {
+            need_field(nu > 0, "the direct method needs the plant inputs", "inputs")?;
+            inputs
+        }
+        Method::DirectElementwise => {
+            need_field(nu > 0, "the element-wise direct method needs the plant inputs", "inputs")?;
+            need(
+                ne == nu,
+                &format!("the element-wise direct method needs one experiment per input ({nu}), not {ne}"),
+            )?;
+            inputs
+        }
+        Method::Indirect => {
+            need_field(nu > 0, "the indirect method needs the plant inputs", "inputs")?;
+            need_field(nr > 0, "the indirect method needs the references", "references")?;
+            // G = T·CS⁻¹ needs CS (inputs × references) square; the outputs may be any number
+            // (a shaker test: one reference, one measured force, many responses)
+            need(
+                nu == nr,
+                &format!(
+                    "the indirect method needs as many references as plant inputs (G = T·CS⁻¹ with CS square): {nu} inputs, {nr} references"
+                ),
+            )?;
+            references
+        }
+        Method::Controller(c) => {
+            need_field(nr > 0, "the controller method needs the references", "references")?;
+            need(
+                nr == ny && c.len() == lines,
+                "the controller method needs one reference per output and the controller at every line",
+            )?;
+            need(
+                c.iter().all(|m| m.nrows() == m.ncols() && m.nrows() == ny),
+                "the controller must be square (ny × ny) for eq. (3.39)",
+            )?;
+            references
+        }
+    };
+    if ne < exc.dim {
+        return Err(Error::usage(format!(
+            "{ne} experiment(s) cannot identify {} {} direction(s): give one experiment per direction",
+            exc.dim, exc.what
+        )));
+    }
+    Ok(exc)
+}
+
+/// The levels a line's excitation is judged against: the strongest line's largest singular
+/// value and the excitation's mean power per bin.
+struct Levels {
+    scale: f64,
+    mean_power: f64,
+    floor: f64,
+}
+
+impl Levels {
+    fn of(exps: &[PeriodSpectra], exc: &Excitation, lines: usize) -> Self {
+        let scale = (0..lines).map(|l| condition(&means(exps, exc.first, exc.dim, l)).1).fold(0.0, f64::max);
+        // the absolute floor: an excitation line 120 dB below the excitation's mean power per bin
+        // is numerically zero (an excited line of a multisine of F lines in N bins lies N/(2F) ≥ 1
+        // above it; a line the design leaves out lies at rounding level, ~1e-30)
+        let mean_power = exps
+            .iter()
+            .flat_map(|e| (exc.first..exc.first + exc.dim).filter_map(|c| e.mean_square(c)))
+            .fold(0.0, f64::max);
+        Levels { scale, mean_power, floor: (1e-12 * mean_power).sqrt() }
+    }
+
+    /// Why line `name` cannot be estimated (and the request field behind it), if it cannot: no
+    /// excitation, an overflowing one, or a condition number beyond `max_condition`.
+    fn singular(
+        &self,
+        what: &str,
+        (kappa, smax): (f64, f64),
+        name: &str,
+        max_condition: f64,
+    ) -> Option<(String, Option<&'static str>)> {
+        if smax <= 1e-12 * self.scale {
+            Some((
+                format!(
+                    "line {name}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
+                    smax / self.scale
+                ),
+                None,
+            ))
+        } else if smax < self.floor {
+            let below = -20.0 * (smax / self.mean_power.sqrt()).log10();
+            Some((
+                if below.is_finite() {
+                    format!(
+                        "line {name}: no {what} excitation (|X| = {smax:.3e}, {below:.0} dB below the excitation's mean power per bin: a line the signal does not excite?)"
+                    )
+                } else if self.mean_power.is_finite() {
+                    format!(
+                        "line {name}: no {what} excitation at all (|X| = 0: a line the signal does not excite?)"
+                    )
+                } else {
+                    format!("line {name}: the {what} power overflows (mean power per bin beyond 1e308)")
+                },
+                None,
+            ))
+        } else if kappa > max_condition {
+            Some((
+                format!(
+                    "line {name}: the {what} excitation matrix is singular (condition number {kappa:.3e} > the largest allowed, {max_condition:.1e})"
+                ),
+                Some("max_condition"),
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+/// Condition number and largest singular value of the excitation `x` the method inverts (its
+/// diagonal for the element-wise method).
+fn excitation_condition(method: &Method, x: &DMatrix<C64>, nu: usize) -> (f64, f64) {
+    match method {
+        Method::DirectElementwise => {
+            let d = DMatrix::from_fn(nu, nu, |i, j| if i == j { x[(i, j)] } else { C64::new(0.0, 0.0) });
+            condition(&d)
+        }
+        _ => condition(x),
+    }
+}
+
+/// One line `l` (excitation means `x`): the method's estimate and its uncertainty pushed into
+/// `out`, or the reason the line is dropped (a singular `CS` with `drop_singular`).
+#[allow(clippy::too_many_arguments)]
+fn estimate_line(
+    exps: &[PeriodSpectra],
+    ch: Channels,
+    method: &Method,
+    l: usize,
+    name: &str,
+    x: &DMatrix<C64>,
+    opts: &Options,
+    out: &mut Estimate,
+) -> Result<Option<String>> {
+    let (ny, nu) = (ch.ny, ch.nu);
+    let (u0, r0) = (ny, ny + nu);
+    let p = opts.confidence;
+    let ybar = means(exps, 0, ny, l);
+    let what = if matches!(method, Method::Direct | Method::DirectElementwise) {
+        "plant input"
+    } else {
+        "reference"
+    };
+    let xp = pinv(x)
+        .ok_or_else(|| Error::numerical(format!("line {name}: cannot invert the {what} excitation")))?;
+    let cov = |v0: usize, nv: usize, m: &DMatrix<C64>, x0: usize| -> Vec<MeanCov> {
+        exps.iter().map(|e| residual_cov(e, l, v0, nv, m, x0, opts.noise)).collect()
+    };
+    match method {
+        Method::Direct => {
+            let g = &ybar * &xp;
+            let s = cov(0, ny, &g, u0);
+            let prop = propagate(None, &s, &xp, p);
+            push(&mut out.g, g, prop);
+        }
+        Method::DirectElementwise => {
+            let g = DMatrix::from_fn(ny, nu, |i, j| ybar[(i, j)] / x[(j, j)]);
+            let mut std = DMatrix::zeros(ny, nu);
+            let mut dof = DMatrix::zeros(ny, nu);
+            let mut radius = DMatrix::zeros(ny, nu);
+            for j in 0..nu {
+                let m = DMatrix::from_fn(ny, 1, |i, _| g[(i, j)]);
+                // residual y_i − G_ij u_j, channel x = u_j alone
+                let s = residual_cov(&exps[j], l, 0, ny, &m, u0 + j, opts.noise);
+                for i in 0..ny {
+                    let var = s.cov[(i, i)].re.max(0.0) / x[(j, j)].norm_sqr();
+                    std[(i, j)] = var.sqrt();
+                    dof[(i, j)] = s.dof;
+                    radius[(i, j)] = var.sqrt() * radius_factor(p, s.dof);
+                }
+            }
+            push(&mut out.g, g, (std, dof, radius));
+        }
+        Method::Indirect => {
+            let ubar = means(exps, u0, nu, l);
+            let t = &ybar * &xp;
+            let cs = &ubar * &xp;
+            let (kcs, _) = condition(&cs);
+            if kcs > opts.max_condition {
+                let reason =
+                    format!("line {name}: CS is singular (condition number {kcs:.3e}), G = T·CS⁻¹ undefined");
+                if opts.drop_singular {
+                    return Ok(Some(reason));
+                }
+                return Err(Error::numerical(reason));
+            }
+            let cs_inv = cs
+                .clone()
+                .try_inverse()
+                .ok_or_else(|| Error::numerical(format!("line {name}: CS is singular")))?;
+            let g = &t * &cs_inv;
+            let pt = propagate(None, &cov(0, ny, &t, r0), &xp, p);
+            let pcs = propagate(None, &cov(u0, nu, &cs, r0), &xp, p);
+            let pg = propagate(None, &cov(0, ny, &g, u0), &(&xp * &cs_inv), p);
+            push(out.t.as_mut().expect("indirect has T"), t, pt);
+            push(out.cs.as_mut().expect("indirect has CS"), cs, pcs);
+            push(&mut out.g, g, pg);
+        }
+        Method::Controller(c) => {
+            let t = &ybar * &xp;
+            let eye = DMatrix::<C64>::identity(ny, ny);
+            let imt_inv = (&eye - &t)
+                .try_inverse()
+                .ok_or_else(|| Error::numerical(format!("line {name}: I − T is singular")))?;
+            let c_inv = c[l]
+                .clone()
+                .try_inverse()
+                .ok_or_else(|| Error::numerical(format!("line {name}: the controller is singular")))?;
+            let g = &t * &imt_inv * &c_inv;
+            let s = cov(0, ny, &t, r0);
+            let pt = propagate(None, &s, &xp, p);
+            // δG = (I − T)⁻¹ δT (I − T)⁻¹ C⁻¹ with δT = δW R̄⁺
+            let pg = propagate(Some(&imt_inv), &s, &(&xp * &imt_inv * &c_inv), p);
+            push(out.t.as_mut().expect("controller method has T"), t, pt);
+            push(&mut out.g, g, pg);
+        }
+    }
+    Ok(None)
+}
+
+/// Periodic coherence `|ȳ_i|² / mean_p |y_i,p|²` of output `i` in experiment `e` at line `l`.
+fn coherence_at(exps: &[PeriodSpectra], ny: usize, l: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(ny, exps.len(), |i, e| {
+        let m = exps[e].mean(i, l).norm_sqr();
+        let power = (0..exps[e].periods).map(|k| exps[e].get(i, k, l).norm_sqr()).sum::<f64>()
+            / exps[e].periods as f64;
+        if power > 0.0 { (m / power).min(1.0) } else { 0.0 }
+    })
+}
+
+/// With plant inputs and references measured: whether `CS = Ū·R̄⁺` varies over the kept lines.
+fn closed_loop_varies(exps: &[PeriodSpectra], ch: Channels, kept: &[usize]) -> Option<bool> {
+    let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
+    let (u0, r0) = (ny, ny + nu);
+    if nu == 0 || nr == 0 || exps.len() < nr {
+        return None;
+    }
+    let cs: Vec<DMatrix<C64>> = kept
+        .iter()
+        .filter_map(|&l| pinv(&means(exps, r0, nr, l)).map(|rp| means(exps, u0, nu, l) * rp))
+        .collect();
+    Some(cs.iter().any(|m| (m - &cs[0]).norm() > 1e-6 * cs[0].norm()))
+}
+
+/// The largest cross input `|Ū_ij| / |Ū_jj|` (i ≠ j) over the kept lines.
+fn cross_input_ratio(exps: &[PeriodSpectra], ch: Channels, kept: &[usize]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for &l in kept {
+        let x = means(exps, ch.ny, ch.nu, l);
+        for j in 0..ch.nu {
+            for i in (0..ch.nu).filter(|&i| i != j) {
+                worst = worst.max(x[(i, j)].norm() / x[(j, j)].norm());
+            }
+        }
+    }
+    worst
+}
+
 /// Estimate the FRF from the period spectra of `exps` (all with the same [`Channels`] and
 /// lines). `line_names[l]` names line `l` in messages (e.g. `"2.5 Hz"`).
 ///
@@ -197,262 +494,53 @@ pub fn estimate(
     line_names: &[String],
     opts: &Options,
 ) -> Result<Estimate> {
-    let ne = exps.len();
     let lines = line_names.len();
-    if ne == 0 {
-        return Err(Error::usage("no experiment given"));
-    }
-    if exps.iter().any(|e| e.channels != ch.ny + ch.nu + ch.nr || e.lines != lines) {
-        return Err(Error::usage("every experiment needs the same channels and lines"));
-    }
-    if opts.noise == NoiseEstimate::Bins && exps.iter().any(|e| e.noise_bins() == 0) {
-        return Err(Error::usage(
-            "the noise-bin estimate needs the bins collected (PeriodCollector with noise bins, P ≥ 2)",
-        ));
-    }
-    let (ny, nu, nr) = (ch.ny, ch.nu, ch.nr);
-    let (u0, r0) = (ny, ny + nu);
-    let need = |ok: bool, what: &str| if ok { Ok(()) } else { Err(Error::usage(what.to_string())) };
-    let need_field =
-        |ok: bool, what: &str, field: &'static str| need(ok, what).map_err(|e| e.with_field(field));
-    let (excitation, xdim, what) = match method {
-        Method::Direct => {
-            need_field(nu > 0, "the direct method needs the plant inputs", "inputs")?;
-            (u0, nu, "plant input")
-        }
-        Method::DirectElementwise => {
-            need_field(nu > 0, "the element-wise direct method needs the plant inputs", "inputs")?;
-            need(
-                ne == nu,
-                &format!("the element-wise direct method needs one experiment per input ({nu}), not {ne}"),
-            )?;
-            (u0, nu, "plant input")
-        }
-        Method::Indirect => {
-            need_field(nu > 0, "the indirect method needs the plant inputs", "inputs")?;
-            need_field(nr > 0, "the indirect method needs the references", "references")?;
-            // G = T·CS⁻¹ needs CS (inputs × references) square; the outputs may be any number
-            // (a shaker test: one reference, one measured force, many responses)
-            need(
-                nu == nr,
-                &format!(
-                    "the indirect method needs as many references as plant inputs (G = T·CS⁻¹ with CS square): {nu} inputs, {nr} references"
-                ),
-            )?;
-            (r0, nr, "reference")
-        }
-        Method::Controller(c) => {
-            need_field(nr > 0, "the controller method needs the references", "references")?;
-            need(
-                nr == ny && c.len() == lines,
-                "the controller method needs one reference per output and the controller at every line",
-            )?;
-            need(
-                c.iter().all(|m| m.nrows() == m.ncols() && m.nrows() == ny),
-                "the controller must be square (ny × ny) for eq. (3.39)",
-            )?;
-            (r0, nr, "reference")
-        }
-    };
-    if ne < xdim {
-        return Err(Error::usage(format!(
-            "{ne} experiment(s) cannot identify {xdim} {what} direction(s): give one experiment per direction"
-        )));
-    }
-    let p = opts.confidence;
-    let scale = (0..lines).map(|l| condition(&means(exps, excitation, xdim, l)).1).fold(0.0, f64::max);
-    // the absolute floor: an excitation line 120 dB below the excitation's mean power per bin
-    // is numerically zero (an excited line of a multisine of F lines in N bins lies N/(2F) ≥ 1
-    // above it; a line the design leaves out lies at rounding level, ~1e-30)
-    let mean_power = exps
-        .iter()
-        .flat_map(|e| (excitation..excitation + xdim).filter_map(|c| e.mean_square(c)))
-        .fold(0.0, f64::max);
-    let floor = (1e-12 * mean_power).sqrt();
+    check_experiments(exps, ch, lines, opts)?;
+    let ne = exps.len();
+    let exc = excitation_of(method, ch, ne, lines)?;
+    let levels = Levels::of(exps, &exc, lines);
     let mut out = Estimate {
         kept: Vec::new(),
         g: empty(),
         t: matches!(method, Method::Indirect | Method::Controller(_)).then(empty),
         cs: matches!(method, Method::Indirect).then(empty),
-        coherence: (ne == xdim).then(Vec::new),
+        coherence: (ne == exc.dim).then(Vec::new),
         condition: Vec::new(),
         dof: exps.iter().map(|e| (e.periods - 1) as f64).fold(f64::INFINITY, f64::min),
         dropped: Vec::new(),
         closed_loop: None,
         cross_input_ratio: None,
     };
-    for l in 0..lines {
-        let x = means(exps, excitation, xdim, l);
-        let (kappa, smax) = match method {
-            Method::DirectElementwise => {
-                let d = DMatrix::from_fn(nu, nu, |i, j| if i == j { x[(i, j)] } else { C64::new(0.0, 0.0) });
-                condition(&d)
-            }
-            _ => condition(&x),
-        };
-        let singular = if smax <= 1e-12 * scale {
-            Some((
-                format!(
-                    "line {}: no {what} excitation (|X| = {smax:.3e}, {:.1e} of the strongest line)",
-                    line_names[l],
-                    smax / scale
-                ),
-                None,
-            ))
-        } else if smax < floor {
-            let below = -20.0 * (smax / mean_power.sqrt()).log10();
-            Some((
-                if below.is_finite() {
-                    format!(
-                        "line {}: no {what} excitation (|X| = {smax:.3e}, {below:.0} dB below the excitation's mean power per bin: a line the signal does not excite?)",
-                        line_names[l]
-                    )
-                } else if mean_power.is_finite() {
-                    format!(
-                        "line {}: no {what} excitation at all (|X| = 0: a line the signal does not excite?)",
-                        line_names[l]
-                    )
-                } else {
-                    format!(
-                        "line {}: the {what} power overflows (mean power per bin beyond 1e308)",
-                        line_names[l]
-                    )
-                },
-                None,
-            ))
-        } else if kappa > opts.max_condition {
-            Some((
-                format!(
-                    "line {}: the {what} excitation matrix is singular (condition number {kappa:.3e} > the largest allowed, {:.1e})",
-                    line_names[l], opts.max_condition
-                ),
-                Some("max_condition"),
-            ))
-        } else {
-            None
-        };
-        if let Some((reason, field)) = singular {
+    for (l, name) in line_names.iter().enumerate() {
+        let x = means(exps, exc.first, exc.dim, l);
+        let cond = excitation_condition(method, &x, ch.nu);
+        if let Some((reason, field)) = levels.singular(exc.what, cond, name, opts.max_condition) {
             if opts.drop_singular {
                 out.dropped.push((l, reason));
                 continue;
             }
             let e = Error::numerical(reason);
-            return Err(field.map_or(e.clone(), |f| e.with_field(f)));
+            return Err(match field {
+                Some(f) => e.with_field(f),
+                None => e,
+            });
         }
-        let ybar = means(exps, 0, ny, l);
-        let xp = pinv(&x).ok_or_else(|| {
-            Error::numerical(format!("line {}: cannot invert the {what} excitation", line_names[l]))
-        })?;
-        let cov = |v0: usize, nv: usize, m: &DMatrix<C64>, x0: usize| -> Vec<MeanCov> {
-            exps.iter().map(|e| residual_cov(e, l, v0, nv, m, x0, opts.noise)).collect()
-        };
-        match method {
-            Method::Direct => {
-                let g = &ybar * &xp;
-                let s = cov(0, ny, &g, u0);
-                let prop = propagate(None, &s, &xp, p);
-                push(&mut out.g, g, prop);
-            }
-            Method::DirectElementwise => {
-                let g = DMatrix::from_fn(ny, nu, |i, j| ybar[(i, j)] / x[(j, j)]);
-                let mut std = DMatrix::zeros(ny, nu);
-                let mut dof = DMatrix::zeros(ny, nu);
-                let mut radius = DMatrix::zeros(ny, nu);
-                for j in 0..nu {
-                    let e = &exps[j];
-                    let m = DMatrix::from_fn(ny, 1, |i, _| g[(i, j)]);
-                    // residual y_i − G_ij u_j, channel x = u_j alone
-                    let s = residual_cov(e, l, 0, ny, &m, u0 + j, opts.noise);
-                    for i in 0..ny {
-                        let var = s.cov[(i, i)].re.max(0.0) / x[(j, j)].norm_sqr();
-                        let nu_e = s.dof;
-                        std[(i, j)] = var.sqrt();
-                        dof[(i, j)] = nu_e;
-                        radius[(i, j)] = var.sqrt() * radius_factor(p, nu_e);
-                    }
-                }
-                push(&mut out.g, g, (std, dof, radius));
-            }
-            Method::Indirect => {
-                let ubar = means(exps, u0, nu, l);
-                let t = &ybar * &xp;
-                let cs = &ubar * &xp;
-                let (kcs, _) = condition(&cs);
-                if kcs > opts.max_condition {
-                    let reason = format!(
-                        "line {}: CS is singular (condition number {kcs:.3e}), G = T·CS⁻¹ undefined",
-                        line_names[l]
-                    );
-                    if opts.drop_singular {
-                        out.dropped.push((l, reason));
-                        continue;
-                    }
-                    return Err(Error::numerical(reason));
-                }
-                let cs_inv = cs
-                    .clone()
-                    .try_inverse()
-                    .ok_or_else(|| Error::numerical(format!("line {}: CS is singular", line_names[l])))?;
-                let g = &t * &cs_inv;
-                let pt = propagate(None, &cov(0, ny, &t, r0), &xp, p);
-                let pcs = propagate(None, &cov(u0, nu, &cs, r0), &xp, p);
-                let pg = propagate(None, &cov(0, ny, &g, u0), &(&xp * &cs_inv), p);
-                push(out.t.as_mut().expect("indirect has T"), t, pt);
-                push(out.cs.as_mut().expect("indirect has CS"), cs, pcs);
-                push(&mut out.g, g, pg);
-            }
-            Method::Controller(c) => {
-                let t = &ybar * &xp;
-                let eye = DMatrix::<C64>::identity(ny, ny);
-                let imt_inv = (&eye - &t)
-                    .try_inverse()
-                    .ok_or_else(|| Error::numerical(format!("line {}: I − T is singular", line_names[l])))?;
-                let c_inv = c[l].clone().try_inverse().ok_or_else(|| {
-                    Error::numerical(format!("line {}: the controller is singular", line_names[l]))
-                })?;
-                let g = &t * &imt_inv * &c_inv;
-                let s = cov(0, ny, &t, r0);
-                let pt = propagate(None, &s, &xp, p);
-                // δG = (I − T)⁻¹ δT (I − T)⁻¹ C⁻¹ with δT = δW R̄⁺
-                let pg = propagate(Some(&imt_inv), &s, &(&xp * &imt_inv * &c_inv), p);
-                push(out.t.as_mut().expect("controller method has T"), t, pt);
-                push(&mut out.g, g, pg);
-            }
+        if let Some(reason) = estimate_line(exps, ch, method, l, name, &x, opts, &mut out)? {
+            out.dropped.push((l, reason));
+            continue;
         }
         if let Some(coh) = out.coherence.as_mut() {
-            coh.push(DMatrix::from_fn(ny, ne, |i, e| {
-                let m = exps[e].mean(i, l).norm_sqr();
-                let power = (0..exps[e].periods).map(|k| exps[e].get(i, k, l).norm_sqr()).sum::<f64>()
-                    / exps[e].periods as f64;
-                if power > 0.0 { (m / power).min(1.0) } else { 0.0 }
-            }));
+            coh.push(coherence_at(exps, ch.ny, l));
         }
-        out.condition.push(kappa);
+        out.condition.push(cond.0);
         out.kept.push(l);
     }
     if out.kept.is_empty() {
         return Err(Error::numerical("every line is singular: nothing to estimate"));
     }
-    if nu > 0 && nr > 0 && ne >= nr {
-        let cs: Vec<DMatrix<C64>> = out
-            .kept
-            .iter()
-            .filter_map(|&l| pinv(&means(exps, r0, nr, l)).map(|rp| means(exps, u0, nu, l) * rp))
-            .collect();
-        let varies = cs.iter().any(|m| (m - &cs[0]).norm() > 1e-6 * cs[0].norm());
-        out.closed_loop = Some(varies);
-    }
+    out.closed_loop = closed_loop_varies(exps, ch, &out.kept);
     if matches!(method, Method::DirectElementwise) {
-        let mut worst: f64 = 0.0;
-        for &l in &out.kept {
-            let x = means(exps, u0, nu, l);
-            for j in 0..nu {
-                for i in (0..nu).filter(|&i| i != j) {
-                    worst = worst.max(x[(i, j)].norm() / x[(j, j)].norm());
-                }
-            }
-        }
-        out.cross_input_ratio = Some(worst);
+        out.cross_input_ratio = Some(cross_input_ratio(exps, ch, &out.kept));
     }
     Ok(out)
 }

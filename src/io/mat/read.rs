@@ -289,6 +289,149 @@ fn matrix_header(r: &mut impl Read, len: u64) -> std::result::Result<Header, Str
     Ok(Header::Signal { name, values_at, stored, rows: rows as usize, cols: cols as usize })
 }
 
+/// The 128-byte header: a little-endian level-5 MAT-file (v4, v7.3 and big-endian files are
+/// refused with how to save them).
+fn check_head(f: &mut File, size: u64) -> std::result::Result<(), String> {
+    let mut head = [0u8; 128];
+    if size < 128 || f.read_exact(&mut head).is_err() {
+        return Err("not a MATLAB MAT-file (shorter than the 128-byte header)".into());
+    }
+    let text = String::from_utf8_lossy(&head[..116]);
+    let version = &head[124..126];
+    if &head[126..128] == b"MI" {
+        return Err(
+            "a big-endian MAT-file is not read; save it on a little-endian machine (x86, ARM) with save(file, '-v7')"
+                .into(),
+        );
+    }
+    if &head[126..128] != b"IM" || !text.starts_with("MATLAB") {
+        return Err(
+            "not a level-5 MAT-file (a v4 file, or not a MAT-file at all); in MATLAB save it with save(file, '-v7')"
+                .into(),
+        );
+    }
+    if version == [0x00, 0x02] || text.starts_with("MATLAB 7.3") {
+        return Err(
+            "a MATLAB v7.3 MAT-file (HDF5) is not read; in MATLAB save it with save(file, '-v7')".into()
+        );
+    }
+    if version != [0x00, 0x01] {
+        return Err(format!("MAT-file version {version:02x?} (expected 0x0100)"));
+    }
+    Ok(())
+}
+
+/// Named variables that are not signals, with the reason.
+type Skipped = Vec<(String, String)>;
+
+/// The variables after the header, element by element (at most [`MAX_VARIABLES`]): the signals,
+/// and the named variables that are not signals with the reason.
+fn scan_variables(
+    path: &Path,
+    f: &mut File,
+    size: u64,
+    bad: &dyn Fn(String) -> Error,
+) -> Result<(Vec<Var>, Skipped)> {
+    let mut vars = Vec::new();
+    let mut skipped = Vec::new();
+    let mut at = 128u64;
+    let mut element = 0usize;
+    while at < size {
+        element += 1;
+        if element > MAX_VARIABLES {
+            return Err(bad(format!("more than {MAX_VARIABLES} variables")));
+        }
+        let where_ = |why: String| bad(format!("element {element} at byte {at}: {why}"));
+        f.seek(SeekFrom::Start(at)).map_err(|e| Error::io(path, "read", &e))?;
+        if size - at < 8 {
+            return Err(where_("truncated (a tag needs 8 bytes)".into()));
+        }
+        let mut t = [0u8; 8];
+        f.read_exact(&mut t).map_err(|e| Error::io(path, "read", &e))?;
+        let kind = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
+        let len = u64::from(u32::from_le_bytes([t[4], t[5], t[6], t[7]]));
+        let start = at + 8;
+        if len > size - start {
+            return Err(where_(format!(
+                "truncated or corrupt: {len} bytes of data claimed, {} left in the file",
+                size - start
+            )));
+        }
+        let header = match kind {
+            MI_MATRIX => matrix_header(&mut BufReader::new((&mut *f).take(len)), len),
+            MI_COMPRESSED => {
+                let mut z = ZlibDecoder::new(BufReader::new((&mut *f).take(len)));
+                match tag(&mut z) {
+                    Ok((MI_MATRIX, inner, 8)) => matrix_header(&mut z, u64::from(inner)),
+                    Ok((k, ..)) => Err(format!("a compressed element of type {k} (expected miMATRIX)")),
+                    Err(e) => Err(format!("cannot inflate: {e}")),
+                }
+            }
+            _ => Ok(Header::Other { name: String::new(), why: format!("element type {kind}") }),
+        }
+        .map_err(where_)?;
+        match header {
+            Header::Signal { name, values_at, stored, rows, cols } => vars.push(Var {
+                name,
+                start,
+                len,
+                compressed: kind == MI_COMPRESSED,
+                values_at,
+                stored,
+                rows,
+                cols,
+                by_rows: false,
+            }),
+            Header::Other { name, why } if !name.is_empty() => skipped.push((name, why)),
+            Header::Other { .. } => {}
+        }
+        at = start + len;
+        if kind == MI_MATRIX {
+            at = at.next_multiple_of(8).min(size);
+        }
+    }
+    Ok((vars, skipped))
+}
+
+/// The signal names and their (variable, column) of every variable but the time with the
+/// record's `rows` samples; the others go to `skipped` with the reason.
+fn signal_columns(
+    vars: &[Var],
+    time: Option<usize>,
+    rows: usize,
+    skipped: &mut Skipped,
+) -> (Vec<String>, Vec<(usize, usize)>) {
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    for (i, v) in vars.iter().enumerate() {
+        if Some(i) == time {
+            continue;
+        }
+        if v.samples() != rows {
+            let why = if v.is_vector() {
+                format!("{} samples, the record {rows}", v.samples())
+            } else {
+                format!(
+                    "a {} × {} matrix, neither of whose sides is the record's {rows} samples",
+                    v.rows, v.cols
+                )
+            };
+            skipped.push((v.name.clone(), why));
+            continue;
+        }
+        if v.is_vector() {
+            names.push(v.name.clone());
+            columns.push((i, 0));
+        } else {
+            for j in 0..v.signals() {
+                names.push(format!("{}.{}", v.name, j + 1));
+                columns.push((i, j));
+            }
+        }
+    }
+    (names, columns)
+}
+
 impl MatSource {
     /// Open `path` and read the headers of its variables; `time` names the time vector
     /// (default `t`).
@@ -303,90 +446,8 @@ impl MatSource {
         let bad = |why: String| Error::data(format!("{file}: {why}"));
         let mut f = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
         let size = f.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
-        let mut head = [0u8; 128];
-        if size < 128 || f.read_exact(&mut head).is_err() {
-            return Err(bad("not a MATLAB MAT-file (shorter than the 128-byte header)".into()));
-        }
-        let text = String::from_utf8_lossy(&head[..116]);
-        let version = &head[124..126];
-        if &head[126..128] == b"MI" {
-            return Err(bad(
-                "a big-endian MAT-file is not read; save it on a little-endian machine (x86, ARM) with save(file, '-v7')"
-                    .into(),
-            ));
-        }
-        if &head[126..128] != b"IM" || !text.starts_with("MATLAB") {
-            return Err(bad(
-                "not a level-5 MAT-file (a v4 file, or not a MAT-file at all); in MATLAB save it with save(file, '-v7')"
-                    .into(),
-            ));
-        }
-        if version == [0x00, 0x02] || text.starts_with("MATLAB 7.3") {
-            return Err(bad(
-                "a MATLAB v7.3 MAT-file (HDF5) is not read; in MATLAB save it with save(file, '-v7')".into(),
-            ));
-        }
-        if version != [0x00, 0x01] {
-            return Err(bad(format!("MAT-file version {version:02x?} (expected 0x0100)")));
-        }
-        let mut vars = Vec::new();
-        let mut skipped = Vec::new();
-        let mut at = 128u64;
-        let mut element = 0usize;
-        while at < size {
-            element += 1;
-            if element > MAX_VARIABLES {
-                return Err(bad(format!("more than {MAX_VARIABLES} variables")));
-            }
-            let where_ = |why: String| bad(format!("element {element} at byte {at}: {why}"));
-            f.seek(SeekFrom::Start(at)).map_err(|e| Error::io(path, "read", &e))?;
-            if size - at < 8 {
-                return Err(where_("truncated (a tag needs 8 bytes)".into()));
-            }
-            let mut t = [0u8; 8];
-            f.read_exact(&mut t).map_err(|e| Error::io(path, "read", &e))?;
-            let kind = u32::from_le_bytes([t[0], t[1], t[2], t[3]]);
-            let len = u64::from(u32::from_le_bytes([t[4], t[5], t[6], t[7]]));
-            let start = at + 8;
-            if len > size - start {
-                return Err(where_(format!(
-                    "truncated or corrupt: {len} bytes of data claimed, {} left in the file",
-                    size - start
-                )));
-            }
-            let header = match kind {
-                MI_MATRIX => matrix_header(&mut BufReader::new((&mut f).take(len)), len),
-                MI_COMPRESSED => {
-                    let mut z = ZlibDecoder::new(BufReader::new((&mut f).take(len)));
-                    match tag(&mut z) {
-                        Ok((MI_MATRIX, inner, 8)) => matrix_header(&mut z, u64::from(inner)),
-                        Ok((k, ..)) => Err(format!("a compressed element of type {k} (expected miMATRIX)")),
-                        Err(e) => Err(format!("cannot inflate: {e}")),
-                    }
-                }
-                _ => Ok(Header::Other { name: String::new(), why: format!("element type {kind}") }),
-            }
-            .map_err(where_)?;
-            match header {
-                Header::Signal { name, values_at, stored, rows, cols } => vars.push(Var {
-                    name,
-                    start,
-                    len,
-                    compressed: kind == MI_COMPRESSED,
-                    values_at,
-                    stored,
-                    rows,
-                    cols,
-                    by_rows: false,
-                }),
-                Header::Other { name, why } if !name.is_empty() => skipped.push((name, why)),
-                Header::Other { .. } => {}
-            }
-            at = start + len;
-            if kind == MI_MATRIX {
-                at = at.next_multiple_of(8).min(size);
-            }
-        }
+        check_head(&mut f, size).map_err(bad)?;
+        let (mut vars, mut skipped) = scan_variables(path, &mut f, size, &bad)?;
         let time_name = time.unwrap_or(super::super::csv::TIME).to_string();
         let time = vars.iter().position(|v| v.name == time_name);
         if let Some(i) = time
@@ -416,34 +477,7 @@ impl MatSource {
             Some(n) => n,
             None => vars.iter().map(Var::samples).max().unwrap_or(0),
         };
-        let mut names = Vec::new();
-        let mut columns = Vec::new();
-        for (i, v) in vars.iter().enumerate() {
-            if Some(i) == time {
-                continue;
-            }
-            if v.samples() != rows {
-                let why = if v.is_vector() {
-                    format!("{} samples, the record {rows}", v.samples())
-                } else {
-                    format!(
-                        "a {} × {} matrix, neither of whose sides is the record's {rows} samples",
-                        v.rows, v.cols
-                    )
-                };
-                skipped.push((v.name.clone(), why));
-                continue;
-            }
-            if v.is_vector() {
-                names.push(v.name.clone());
-                columns.push((i, 0));
-            } else {
-                for j in 0..v.signals() {
-                    names.push(format!("{}.{}", v.name, j + 1));
-                    columns.push((i, j));
-                }
-            }
-        }
+        let (names, columns) = signal_columns(&vars, time, rows, &mut skipped);
         let mut seen = std::collections::HashSet::new();
         if let Some(twice) =
             names.iter().chain(time.map(|t| &vars[t].name)).find(|n| !seen.insert(n.as_str()))

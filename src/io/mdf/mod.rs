@@ -75,6 +75,163 @@ pub struct MdfSource {
     clock: super::source::ClockPolicy,
 }
 
+/// The 64-byte identification: a finalised MDF 4 file (MDF 3 and unfinalised files are
+/// refused with what to do).
+fn check_identification(f: &mut BufReader<File>, size: u64) -> std::result::Result<(), String> {
+    let mut id = [0u8; 64];
+    if size < 64 || f.read_exact(&mut id).is_err() {
+        return Err("not an MDF file (shorter than its 64-byte identification)".into());
+    }
+    let unfinalised = "unfinalised MDF file (the recorder did not close it); finalise it with the recorder's tool or asammdf, MDF(file).save(...)";
+    if &id[..7] == b"UnFinMF" {
+        return Err(unfinalised.into());
+    }
+    if &id[..3] != b"MDF" {
+        return Err("not an MDF file (no 'MDF' identification)".into());
+    }
+    let version = u16::from_le_bytes([id[28], id[29]]);
+    if version < 400 {
+        return Err(format!(
+            "MDF version {version} (MDF 3); frfkit reads MDF 4: convert it with asammdf, MDF(file).convert('4.10').save(...)"
+        ));
+    }
+    if &id[..8] != b"MDF     " || u16::from_le_bytes([id[60], id[61]]) != 0 {
+        return Err(unfinalised.into());
+    }
+    Ok(())
+}
+
+/// Data group `i`: its channel groups with readable channels go to `groups`, channels that
+/// cannot be read to `skipped` with the reason.
+fn data_group(
+    blocks: &mut Blocks<'_>,
+    i: usize,
+    dg: &Block,
+    groups: &mut Vec<Group>,
+    skipped: &mut Vec<(String, String)>,
+) -> Result<()> {
+    let id_bytes = dg.u8(0);
+    if ![0, 1, 2, 4, 8].contains(&id_bytes) {
+        return Err(blocks.corrupt(format!("data group {i} has record ids of {id_bytes} bytes")));
+    }
+    let cgs = blocks.list(dg.link(1), &[b"##CG"], 0, 32)?;
+    let mut fragments = Vec::new();
+    blocks.fragments(dg.link(2), &mut fragments)?;
+    let sizes: Vec<(u64, Option<usize>)> = cgs
+        .iter()
+        .map(|cg| {
+            let vlsd = cg.u16(16) & 1 == 1;
+            (cg.u64(0), (!vlsd).then(|| cg.u32(24) as usize + cg.u32(28) as usize))
+        })
+        .collect();
+    if cgs.len() > 1 && id_bytes == 0 {
+        return Err(
+            blocks.corrupt(format!("data group {i} holds {} channel groups without record ids", cgs.len()))
+        );
+    }
+    for (j, cg) in cgs.iter().enumerate() {
+        if cg.u16(16) & 1 == 1 {
+            continue; // variable-length signal data of another group's channel
+        }
+        let acq = blocks.text(cg.link(2))?;
+        let label = match (acq.is_empty(), cgs.len()) {
+            (false, _) => acq,
+            (true, 1) => format!("DG{i}"),
+            (true, _) => format!("DG{i}.CG{j}"),
+        };
+        let mut g = Group {
+            label,
+            fragments: fragments.clone(),
+            id_bytes,
+            record_id: cg.u64(0),
+            others: sizes.iter().enumerate().filter(|(k, _)| *k != j).map(|(_, s)| *s).collect(),
+            data_bytes: cg.u32(24) as usize,
+            inval_bytes: cg.u32(28) as usize,
+            cycles: cg.u64(8),
+            master: None,
+            channels: Vec::new(),
+        };
+        check_record_count(blocks, &g, &fragments)?;
+        let cns = blocks.list(cg.link(1), &[b"##CN"], 0, 72)?;
+        for cn in &cns {
+            let name = blocks.text(cn.link(2))?;
+            match channel(blocks, cn, &name, &g)? {
+                Ok((ch, true)) => g.master = Some(ch),
+                Ok((ch, false)) => g.channels.push(ch),
+                // a time master that cannot be read (e.g. 0 bits) is not "no master":
+                // the record's timing could not be checked
+                Err(why) if cn.u8(0) == 2 && cn.u8(1) == 1 => {
+                    return Err(Error::data(format!(
+                        "{}: channel group '{}': its time master channel '{name}' cannot be read ({why}): the record's timing cannot be checked",
+                        blocks.file, g.label
+                    )));
+                }
+                Err(why) => skipped.push((name, why)),
+            }
+        }
+        if !g.channels.is_empty() {
+            groups.push(g);
+        }
+    }
+    Ok(())
+}
+
+/// A channel group's record size within limits, and its record count within what its data hold.
+fn check_record_count(blocks: &Blocks<'_>, g: &Group, fragments: &[Fragment]) -> Result<()> {
+    let record = (g.data_bytes + g.inval_bytes) as u64;
+    let stored: u64 = fragments
+        .iter()
+        .map(|f| match f {
+            Fragment::Plain { len, .. } => *len,
+            Fragment::Zipped { inflated, .. } => *inflated,
+        })
+        .sum();
+    if record > MAX_RECORD {
+        return Err(blocks.corrupt(format!(
+            "channel group '{}' states records of {record} bytes (frfkit reads records of up to {MAX_RECORD})",
+            g.label
+        )));
+    }
+    if g.cycles > 0 && record == 0 {
+        return Err(
+            blocks.corrupt(format!("channel group '{}' states {} records of 0 bytes", g.label, g.cycles))
+        );
+    }
+    // an unsorted group's records take their id bytes too: at most this many fit
+    let each = record + u64::from(g.id_bytes);
+    if g.cycles.checked_mul(each).is_none_or(|n| n > stored) {
+        return Err(Error::data(format!(
+            "{}: channel group '{}' states {} records of {record} bytes, but its data hold {} (truncated?)",
+            blocks.file,
+            g.label,
+            g.cycles,
+            stored / each.max(1)
+        )));
+    }
+    Ok(())
+}
+
+/// Column names: plain, or `group.name` where a name is in more than one group (a name twice
+/// in one group is read as it is); with the (group, channel) of each.
+fn column_names(groups: &[Group]) -> (Vec<String>, Vec<(usize, usize)>) {
+    let mut names = Vec::new();
+    let mut columns = Vec::new();
+    let mut groups_of: std::collections::BTreeMap<&str, BTreeSet<usize>> = std::collections::BTreeMap::new();
+    for (gi, g) in groups.iter().enumerate() {
+        for c in &g.channels {
+            groups_of.entry(c.name.as_str()).or_default().insert(gi);
+        }
+    }
+    for (gi, g) in groups.iter().enumerate() {
+        for (ci, c) in g.channels.iter().enumerate() {
+            let shared = groups_of[c.name.as_str()].len() > 1;
+            names.push(if shared { format!("{}.{}", g.label, c.name) } else { c.name.clone() });
+            columns.push((gi, ci));
+        }
+    }
+    (names, columns)
+}
+
 impl MdfSource {
     /// Open `path`: read its block graph (module doc).
     ///
@@ -87,149 +244,16 @@ impl MdfSource {
         let f = File::open(path).map_err(|e| Error::io(path, "read", &e))?;
         let size = f.metadata().map_err(|e| Error::io(path, "read", &e))?.len();
         let mut f = BufReader::with_capacity(64 << 10, f);
-        let mut id = [0u8; 64];
-        if size < 64 || f.read_exact(&mut id).is_err() {
-            return Err(Error::data(format!(
-                "{file}: not an MDF file (shorter than its 64-byte identification)"
-            )));
-        }
-        if &id[..7] == b"UnFinMF" {
-            return Err(Error::data(format!(
-                "{file}: unfinalised MDF file (the recorder did not close it); finalise it with the recorder's tool or asammdf, MDF(file).save(...)"
-            )));
-        }
-        if &id[..3] != b"MDF" {
-            return Err(Error::data(format!("{file}: not an MDF file (no 'MDF' identification)")));
-        }
-        let version = u16::from_le_bytes([id[28], id[29]]);
-        if version < 400 {
-            return Err(Error::data(format!(
-                "{file}: MDF version {version} (MDF 3); frfkit reads MDF 4: convert it with asammdf, MDF(file).convert('4.10').save(...)"
-            )));
-        }
-        if &id[..8] != b"MDF     " || u16::from_le_bytes([id[60], id[61]]) != 0 {
-            return Err(Error::data(format!(
-                "{file}: unfinalised MDF file (the recorder did not close it); finalise it with the recorder's tool or asammdf, MDF(file).save(...)"
-            )));
-        }
+        check_identification(&mut f, size).map_err(|why| Error::data(format!("{file}: {why}")))?;
         let mut blocks = Blocks { f, size, file: &file, read: 0 };
         let hd = blocks.block(64, &[b"##HD"], 0)?;
         let dgs = blocks.list(hd.link(0), &[b"##DG"], 0, 8)?;
         let mut groups = Vec::new();
         let mut skipped = Vec::new();
         for (i, dg) in dgs.iter().enumerate() {
-            let id_bytes = dg.u8(0);
-            if ![0, 1, 2, 4, 8].contains(&id_bytes) {
-                return Err(blocks.corrupt(format!("data group {i} has record ids of {id_bytes} bytes")));
-            }
-            let cgs = blocks.list(dg.link(1), &[b"##CG"], 0, 32)?;
-            let mut fragments = Vec::new();
-            blocks.fragments(dg.link(2), &mut fragments)?;
-            let sizes: Vec<(u64, Option<usize>)> = cgs
-                .iter()
-                .map(|cg| {
-                    let vlsd = cg.u16(16) & 1 == 1;
-                    (cg.u64(0), (!vlsd).then(|| cg.u32(24) as usize + cg.u32(28) as usize))
-                })
-                .collect();
-            if cgs.len() > 1 && id_bytes == 0 {
-                return Err(blocks.corrupt(format!(
-                    "data group {i} holds {} channel groups without record ids",
-                    cgs.len()
-                )));
-            }
-            for (j, cg) in cgs.iter().enumerate() {
-                if cg.u16(16) & 1 == 1 {
-                    continue; // variable-length signal data of another group's channel
-                }
-                let acq = blocks.text(cg.link(2))?;
-                let label = match (acq.is_empty(), cgs.len()) {
-                    (false, _) => acq,
-                    (true, 1) => format!("DG{i}"),
-                    (true, _) => format!("DG{i}.CG{j}"),
-                };
-                let mut g = Group {
-                    label,
-                    fragments: fragments.clone(),
-                    id_bytes,
-                    record_id: cg.u64(0),
-                    others: sizes.iter().enumerate().filter(|(k, _)| *k != j).map(|(_, s)| *s).collect(),
-                    data_bytes: cg.u32(24) as usize,
-                    inval_bytes: cg.u32(28) as usize,
-                    cycles: cg.u64(8),
-                    master: None,
-                    channels: Vec::new(),
-                };
-                let record = (g.data_bytes + g.inval_bytes) as u64;
-                let stored: u64 = fragments
-                    .iter()
-                    .map(|f| match f {
-                        Fragment::Plain { len, .. } => *len,
-                        Fragment::Zipped { inflated, .. } => *inflated,
-                    })
-                    .sum();
-                if record > MAX_RECORD {
-                    return Err(blocks.corrupt(format!(
-                        "channel group '{}' states records of {record} bytes (frfkit reads records of up to {MAX_RECORD})",
-                        g.label
-                    )));
-                }
-                if g.cycles > 0 && record == 0 {
-                    return Err(blocks.corrupt(format!(
-                        "channel group '{}' states {} records of 0 bytes",
-                        g.label, g.cycles
-                    )));
-                }
-                // an unsorted group's records take their id bytes too: at most this many fit
-                let each = record + u64::from(id_bytes);
-                if g.cycles.checked_mul(each).is_none_or(|n| n > stored) {
-                    return Err(Error::data(format!(
-                        "{file}: channel group '{}' states {} records of {record} bytes, but its data hold {} (truncated?)",
-                        g.label,
-                        g.cycles,
-                        stored / each.max(1)
-                    )));
-                }
-                let cns = blocks.list(cg.link(1), &[b"##CN"], 0, 72)?;
-                for cn in &cns {
-                    let name = blocks.text(cn.link(2))?;
-                    match channel(&mut blocks, cn, &name, &g)? {
-                        Ok((ch, true)) => g.master = Some(ch),
-                        Ok((ch, false)) => g.channels.push(ch),
-                        // a time master that cannot be read (e.g. 0 bits) is not "no master":
-                        // the record's timing could not be checked
-                        Err(why) if cn.u8(0) == 2 && cn.u8(1) == 1 => {
-                            return Err(Error::data(format!(
-                                "{file}: channel group '{}': its time master channel '{name}' cannot be read ({why}): the record's timing cannot be checked",
-                                g.label
-                            )));
-                        }
-                        Err(why) => skipped.push((name, why)),
-                    }
-                }
-                if !g.channels.is_empty() {
-                    groups.push(g);
-                }
-            }
+            data_group(&mut blocks, i, dg, &mut groups, &mut skipped)?;
         }
-        // names: plain, or group.name where a name is in more than one group
-        let mut names = Vec::new();
-        let mut columns = Vec::new();
-        // the groups each name is in (a name twice in one group is read as it is)
-        let mut groups_of: std::collections::BTreeMap<&str, BTreeSet<usize>> =
-            std::collections::BTreeMap::new();
-        for (gi, g) in groups.iter().enumerate() {
-            for c in &g.channels {
-                groups_of.entry(c.name.as_str()).or_default().insert(gi);
-            }
-        }
-        for (gi, g) in groups.iter().enumerate() {
-            for (ci, c) in g.channels.iter().enumerate() {
-                let shared = groups_of[c.name.as_str()].len() > 1;
-                names.push(if shared { format!("{}.{}", g.label, c.name) } else { c.name.clone() });
-                columns.push((gi, ci));
-            }
-        }
+        let (names, columns) = column_names(&groups);
         if names.is_empty() {
             let why: Vec<String> = skipped.iter().take(4).map(|(n, w)| format!("'{n}': {w}")).collect();
             return Err(Error::data(format!(

@@ -6,7 +6,7 @@ use super::{PlantSet, from_rows};
 use crate::error::Result;
 use crate::frf::Frf;
 use crate::io::names::{distinct_labels, file_name};
-use crate::plot::bode::{Series, Style, bode_svg};
+use crate::plot::bode::{Style, bode_svg};
 use crate::plot::xy::{Curve, semilogx_panels_svg};
 use crate::stage::Figure;
 
@@ -37,11 +37,7 @@ pub(super) fn figures(
         "-mu.svg",
         semilogx_panels_svg("µ-interaction µ(E(ω)) per method", "µ(E)", &panels, 2)?,
     ));
-    let series: Vec<Series> = decoupled
-        .iter()
-        .zip(&labels)
-        .map(|(d, l)| Series { label: l, data: d.plot_data(), style: Style::Line })
-        .collect();
+    let series = crate::frf::figures::labelled(decoupled, &labels, Style::Line);
     out.push(Figure::new(
         "-decoupled.svg",
         bode_svg(&format!("Decoupled plants ({})", file.method), &series)?,

@@ -6,6 +6,12 @@ use crate::error::{Error, Result};
 use crate::plot::bode::{Series, Style, bode_svg, coherence_svg};
 use std::path::Path;
 
+/// One Bode series per FRF, labelled in order (the FRFs of several operating points or methods
+/// on one figure).
+pub fn labelled<'a>(frfs: &'a [Frf], labels: &'a [String], style: Style) -> Vec<Series<'a>> {
+    frfs.iter().zip(labels).map(|(f, l)| Series { label: l, data: f.plot_data(), style }).collect()
+}
+
 /// The Bode plot of the estimate `g` (markers, labelled `label`) by `method` at confidence
 /// `confidence`, with `overlays` (e.g. the true system) as lines.
 ///

@@ -98,11 +98,7 @@ pub(super) fn figures(
         .zip(cmm)
         .map(|(d, f)| model_frf(params, d, (Kind::Cmm, f.value), &freq, names, (&[0, 1], &[0, 1])))
         .collect::<Result<_>>()?;
-    let series: Vec<Series> = preds
-        .iter()
-        .zip(&labels)
-        .map(|(f, l)| Series { label: l, data: f.plot_data(), style: Style::Line })
-        .collect();
+    let series = crate::frf::figures::labelled(&preds, &labels, Style::Line);
     out.push(Figure::new(
         "-poles.svg",
         bode_svg("Linearised CMM models with the fitted σ_CMM (cf. Figure 6.4)", &series)?,
@@ -111,11 +107,7 @@ pub(super) fn figures(
     let (outs, ins) = common_elements(points);
     let measured: Vec<Frf> = points.iter().map(|d| as_frf(d, names, (&outs, &ins))).collect::<Result<_>>()?;
     let op_labels: Vec<String> = points.iter().map(|d| format!("r_s = {:.3}", d.op.rs)).collect();
-    let series: Vec<Series> = measured
-        .iter()
-        .zip(&op_labels)
-        .map(|(f, l)| Series { label: l, data: f.plot_data(), style: Style::Markers })
-        .collect();
+    let series = crate::frf::figures::labelled(&measured, &op_labels, Style::Markers);
     out.push(Figure::new(
         "-measured.svg",
         bode_svg("Measured variator FRFs at every operating point (cf. Figure 6.11)", &series)?,

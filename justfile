@@ -124,10 +124,10 @@ real-data dir:
 # noise, orders 2-40, relative degrees 0-2 and 100-2000 lines (the test command runs 24 cases
 # of 100-600 lines)
 fit-proptest cases="500":
-    PROPTEST_CASES={{cases}} cargo test --release --lib fit::tests::never_panics -- --nocapture
+    PROPTEST_CASES={{cases}} cargo test --release --test unit fit::tests::never_panics -- --nocapture
 
 # Rewrite the committed seed corpus fuzz/corpus from the fixtures (the MAT-file seeds are
 # scipy's, written by `just fixtures`)
 fuzz-seeds:
     rm -rf fuzz/corpus/csv fuzz/corpus/mcap fuzz/corpus/json fuzz/corpus/expr fuzz/corpus/frf-text
-    cargo test --release --lib write_seed_corpus -- --ignored
+    cargo test --release --test unit write_seed_corpus -- --ignored

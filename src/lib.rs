@@ -93,8 +93,6 @@ pub mod sim;
 pub mod spectral;
 pub mod stage;
 pub mod synth;
-#[cfg(test)]
-mod testutil;
 pub mod uncertainty;
 pub mod variator;
 

@@ -97,34 +97,13 @@ impl Peaks {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn sizes_beyond_the_limit_are_refused_naming_what_and_the_limit() {
-        assert!(check_samples("a period", MAX_SAMPLES, "period_samples").is_ok());
-        let e = check_samples("a period", MAX_SAMPLES + 1, "period_samples").unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "a period of 134217729 samples exceeds the limit of 134217728 samples (2^27) per channel"
-        );
-        assert_eq!(product_samples("a record", 1 << 20, 128, "periods").unwrap(), MAX_SAMPLES);
-        assert!(product_samples("a record", usize::MAX, 3, "periods").is_err());
-    }
-
-    #[test]
-    fn samples_beyond_the_range_and_channels_below_it_are_named() {
-        assert_eq!(sample_fault(1e60), None);
-        assert_eq!(sample_fault(-1e-300), None);
-        assert_eq!(sample_fault(f64::NAN).unwrap(), "NaN is not a finite number");
-        let why = sample_fault(-1.5e158).unwrap();
-        assert!(why.starts_with("-1.5e158 is beyond the sample range ±1e60"), "{why}");
-        let mut p = Peaks::new(3);
-        p.push(&[0.0, 1e-70, 1.0]);
-        p.push(&[0.0, -2e-61, 1e-300]);
-        assert_eq!(p.too_small(), Some((1, 2e-61)));
-        p.push(&[0.0, 1e-60, 0.0]);
-        assert_eq!(p.too_small(), None);
-    }
+/// Whether a failed internal-consistency check panics instead of adding the warning "internal
+/// inconsistency (please report)": `FRFKIT_STRICT=1` in the environment. The repository's
+/// `.cargo/config.toml` sets it for every `cargo test` and `cargo run`, so the tests fail where
+/// a user would only be warned (the unit tests run against the library as it is released, not
+/// a `cfg(test)` build of it).
+#[doc(hidden)]
+pub fn strict() -> bool {
+    static STRICT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *STRICT.get_or_init(|| std::env::var_os("FRFKIT_STRICT").is_some_and(|v| v == "1"))
 }

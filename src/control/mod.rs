@@ -12,7 +12,8 @@
 pub mod any;
 pub mod closed_loop;
 pub mod controller;
-mod design;
+#[doc(hidden)]
+pub mod design;
 pub mod discrete;
 pub mod discrete_file;
 pub mod file;

@@ -103,7 +103,8 @@ pub struct PlantSet {
 
 /// µ and one-way interaction of `T_y G T_u` for 2 × 2, without allocation: with `G_d = T_y G T_u`,
 /// `E₁₂ = G_d,12/G_d,22`, `E₂₁ = G_d,21/G_d,11`; `None` when a decoupled diagonal element is 0.
-fn interaction_2x2(g: &Matrix2<C64>, tu: &Matrix2<f64>, ty: &Matrix2<f64>) -> Option<(f64, f64)> {
+#[doc(hidden)]
+pub fn interaction_2x2(g: &Matrix2<C64>, tu: &Matrix2<f64>, ty: &Matrix2<f64>) -> Option<(f64, f64)> {
     let (m4, o2) = interaction_2x2_powers(g, tu, ty)?;
     Some((m4.sqrt().sqrt(), o2.sqrt()))
 }
@@ -286,7 +287,8 @@ pub fn select(set: &PlantSet, method: AlignMethod, lines: &[usize], weight: &[f6
 }
 
 /// Unit vector of `ℝⁿ` from `n − 1` hyperspherical angles.
-fn unit_vector(angles: &[f64]) -> Vec<f64> {
+#[doc(hidden)]
+pub fn unit_vector(angles: &[f64]) -> Vec<f64> {
     let n = angles.len() + 1;
     let mut v = vec![1.0; n];
     for (k, &a) in angles.iter().enumerate() {
@@ -301,7 +303,8 @@ fn unit_vector(angles: &[f64]) -> Vec<f64> {
 }
 
 /// Angles of a unit vector (inverse of [`unit_vector`]).
-fn angles_of(v: &[f64]) -> Vec<f64> {
+#[doc(hidden)]
+pub fn angles_of(v: &[f64]) -> Vec<f64> {
     let n = v.len();
     (0..n - 1)
         .map(|k| {
@@ -813,6 +816,3 @@ pub fn s11_relative_error(
         })
         .collect()
 }
-
-#[cfg(test)]
-mod tests;

@@ -66,7 +66,7 @@ pub(super) fn figure(title: &str, frf: &Frf, fitted: &Fit, opts: &FitOptions) ->
 /// The frequency intervals (Hz) of the runs of lines a fit gives weight 0, for shading: each run
 /// from the geometric mean with the fitted line below it to that with the fitted line above (open
 /// at the ends), so a line at a band edge is visibly in or out.
-fn unfitted(freq: &[f64], band_weights: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+pub fn unfitted(freq: &[f64], band_weights: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
     let out_of_fit = |f: f64| band_weights.iter().any(|&(lo, hi, w)| w == 0.0 && f >= lo && f <= hi);
     let mut spans = Vec::new();
     let mut k = 0;
@@ -103,22 +103,4 @@ pub(super) fn hankel(r: &Realization) -> Result<String> {
             Curve { label: &format!("order {}", rep.order), x: &cut, y: &[lo, hi] },
         ],
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::unfitted;
-
-    #[test]
-    fn the_unfitted_shading_splits_between_lines() {
-        let f = [0.1, 0.2, 0.4, 0.8, 1.6];
-        // --band 0.2:0.8 as fit() turns it into weights
-        let w = [(0.0, 0.2 * (1.0 - 1e-12), 0.0), (0.8 * (1.0 + 1e-12), f64::INFINITY, 0.0)];
-        let s = unfitted(&f, &w);
-        assert_eq!(s.len(), 2);
-        assert_eq!(s[0].0, 0.0);
-        assert!((s[0].1 - (0.02f64).sqrt()).abs() < 1e-15);
-        assert!((s[1].0 - (1.28f64).sqrt()).abs() < 1e-15 && s[1].1 == f64::INFINITY);
-        assert!(unfitted(&f, &[]).is_empty());
-    }
 }

@@ -37,7 +37,8 @@
 //! `rank_tol·σ₁` are dropped (a model-reduction choice reported in the file).
 
 pub mod basis;
-mod figures;
+#[doc(hidden)]
+pub mod figures;
 mod init;
 pub mod kung;
 pub mod lm;
@@ -526,6 +527,3 @@ fn fit_once(frf: &Frf, opts: &FitOptions) -> Result<Fit> {
     let realised = realise::realise(&problem, &refined)?;
     report::report(&problem, &elements, &sk, &refined, realised, warnings)
 }
-
-#[cfg(test)]
-mod tests;

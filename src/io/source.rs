@@ -131,7 +131,8 @@ pub(crate) fn no_column(path: &Path, name: &str, names: &[String], note: &str) -
 
 /// Snap a rate computed from printed times to 10 significant digits when that is within 1e-9
 /// relative (so `t` printed in decimal gives `fs = 50`, not `50.00000000000001`).
-pub(crate) fn snap_rate(raw: f64) -> f64 {
+#[doc(hidden)]
+pub fn snap_rate(raw: f64) -> f64 {
     let snapped: f64 = format!("{raw:.9e}").parse().unwrap_or(raw);
     if ((snapped - raw) / raw).abs() < 1e-9 { snapped } else { raw }
 }
@@ -140,7 +141,8 @@ pub(crate) fn snap_rate(raw: f64) -> f64 {
 ///
 /// # Errors
 /// A rate that is not finite and positive (a usage error).
-pub(crate) fn check_rate(fs_hz: Option<f64>) -> Result<()> {
+#[doc(hidden)]
+pub fn check_rate(fs_hz: Option<f64>) -> Result<()> {
     match fs_hz {
         Some(fs) if !(fs.is_finite() && fs > 0.0) => {
             Err(Error::usage(format!("sample rate {fs} Hz must be positive")))
@@ -209,7 +211,8 @@ impl ClockFault {
 /// The caller counts `rows` (with or without a time column) after each row's
 /// [`Clock::tick`].
 #[derive(Debug, Default)]
-pub(crate) struct Clock {
+#[doc(hidden)]
+pub struct Clock {
     /// Rows seen so far.
     pub(crate) rows: usize,
     /// The first time stamp.

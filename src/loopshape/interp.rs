@@ -122,7 +122,8 @@ pub enum Order {
 
 /// `p` consecutive line indices around interval `[k, k + 1]`: as symmetric as the band allows;
 /// for odd `p` the extra line on the side nearer the interval (in `ln f`).
-fn window(n: usize, k: usize, p: usize, x: &[f64]) -> Vec<usize> {
+#[doc(hidden)]
+pub fn window(n: usize, k: usize, p: usize, x: &[f64]) -> Vec<usize> {
     let p = p.min(n);
     let mut lo = k as isize - (p as isize - 2) / 2;
     if p % 2 == 1 && p >= 3 {
@@ -252,7 +253,8 @@ fn lagrange(pts: &[(f64, f64)], x: f64) -> f64 {
 
 /// One interval's interpolant on its sub-points: `ln f`, `L`, and the phase continued from the
 /// line's unwrapped phase.
-pub(crate) struct Sub {
+#[doc(hidden)]
+pub struct Sub {
     pub(crate) x: Vec<f64>,
     pub(crate) l: Vec<C64>,
     pub(crate) phase: Vec<f64>,
@@ -365,49 +367,12 @@ impl Sub {
 
 /// The vertex `(x, y)` of the parabola through three points when it is a maximum strictly
 /// between the outer two.
-pub(crate) fn parabola_vertex([x0, x1, x2]: [f64; 3], [y0, y1, y2]: [f64; 3]) -> Option<(f64, f64)> {
+#[doc(hidden)]
+pub fn parabola_vertex([x0, x1, x2]: [f64; 3], [y0, y1, y2]: [f64; 3]) -> Option<(f64, f64)> {
     let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
     let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
     let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
     let xv = -b / (2.0 * a);
     let c = y0 - a * x0 * x0 - b * x0;
     (a < 0.0 && xv > x0 && xv < x2).then_some((xv, a * xv * xv + b * xv + c))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::f64::consts::TAU;
-
-    #[test]
-    fn the_rational_interpolant_is_exact_for_loops_of_its_degree() {
-        // degree 3 (integrator, two lags) through three lines, degree 4 (a resonance and two
-        // integrators' worth of phase) through four: exact to rounding anywhere in between
-        let l3 = |s: C64| 10.0 / (s * (s + 1.0) * (s + 5.0));
-        let l4 = |s: C64| 40.0 * (s + 2.0) / (s * (s + 0.5) * (s * s + 0.4 * s + 16.0));
-        for (l, p) in [(&l3 as &dyn Fn(C64) -> C64, 3usize), (&l4, 4)] {
-            let f = [0.1, 0.25, 0.6, 1.5][..p].to_vec();
-            let v: Vec<C64> = f.iter().map(|&f| l(C64::new(0.0, TAU * f))).collect();
-            let pts: Vec<(f64, C64)> = f.iter().zip(&v).map(|(&f, &v)| (TAU * f, v)).collect();
-            let r = Rational::through(&pts, TAU * 0.4).unwrap();
-            for fq in [0.12, 0.3, 0.45, 0.59] {
-                let truth = l(C64::new(0.0, TAU * fq));
-                let e = (r.eval(TAU * fq) - truth).norm() / truth.norm();
-                assert!(e < 1e-9, "p = {p}, f = {fq}: relative error {e:e}");
-            }
-        }
-    }
-
-    #[test]
-    fn windows_stay_in_the_band_and_around_the_interval() {
-        let x: Vec<f64> = (0..10).map(|i| i as f64).collect();
-        assert_eq!(window(10, 0, 4, &x), vec![0, 1, 2, 3]);
-        assert_eq!(window(10, 4, 4, &x), vec![3, 4, 5, 6]);
-        assert_eq!(window(10, 8, 4, &x), vec![6, 7, 8, 9]);
-        assert_eq!(window(10, 0, 3, &x), vec![0, 1, 2]);
-        assert_eq!(window(10, 8, 3, &x), vec![7, 8, 9]);
-        let w = window(10, 4, 3, &x);
-        assert!(w == vec![3, 4, 5] || w == vec![4, 5, 6]);
-        assert_eq!(window(2, 0, 4, &x), vec![0, 1]);
-    }
 }

@@ -12,7 +12,8 @@ pub mod interp;
 pub mod margins;
 pub mod slc;
 mod stage;
-mod summary;
+#[doc(hidden)]
+pub mod summary;
 pub mod time;
 
 pub use export::{ExportReport, ExportRequest, export};

@@ -5,16 +5,21 @@
 //! As in python-control, the two representations are separate types; a transfer function is
 //! converted to state space ([`TransferFunction::to_state_space`]) for simulation.
 
-mod connect;
+#[doc(hidden)]
+pub mod connect;
 pub mod delayed;
-mod discretize;
-mod file;
+#[doc(hidden)]
+pub mod discretize;
+#[doc(hidden)]
+pub mod file;
 pub mod freqresp;
 pub mod norms;
 pub mod poly;
 pub mod reduce;
-mod statespace;
-mod transfer_function;
+#[doc(hidden)]
+pub mod statespace;
+#[doc(hidden)]
+pub mod transfer_function;
 
 pub use connect::Blocks;
 pub use delayed::{DelayedRun, DelayedSs};

@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 
 /// How one axis maps a value to the unit interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Axis {
+pub enum Axis {
     /// Linear over `(lo, hi)`.
     Lin(f64, f64),
     /// Logarithmic over `(lo, hi)`, both positive.
@@ -50,7 +50,7 @@ impl Axis {
 /// A chart's plotting area in pixels with the float map of its coordinates: the same affine
 /// (or log-affine) map plotters uses, before plotters rounds it to whole pixels.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Frame {
+pub struct Frame {
     x: Axis,
     y: Axis,
     /// Pixel of the x range's ends.
@@ -73,7 +73,7 @@ impl Frame {
     }
 
     /// Pixel position of `(x, y)`.
-    pub(crate) fn map(&self, x: f64, y: f64) -> (f64, f64) {
+    pub fn map(&self, x: f64, y: f64) -> (f64, f64) {
         (
             self.px.0 + (self.px.1 - self.px.0) * self.x.unit(x),
             self.py.0 + (self.py.1 - self.py.0) * self.y.unit(y),
@@ -98,7 +98,7 @@ impl Frame {
 
 /// A legend swatch.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Swatch {
+pub enum Swatch {
     /// A line of this colour and width.
     Line(RGBColor, f64),
     /// A filled marker.
@@ -119,13 +119,13 @@ pub(crate) fn escape(s: &str) -> String {
 
 /// The width of `text` at font size `size` px, estimated (≈ 0.56 em per character for the
 /// sans-serif faces renderers use; exact metrics would need a font library).
-pub(crate) fn text_width(text: &str, size: f64) -> f64 {
+pub fn text_width(text: &str, size: f64) -> f64 {
     0.56 * size * text.chars().count() as f64
 }
 
 /// What one chart draws in float precision (module doc).
 #[derive(Debug)]
-pub(crate) struct Layer {
+pub struct Layer {
     id: usize,
     frame: Frame,
     body: String,
@@ -135,7 +135,7 @@ pub(crate) struct Layer {
 
 /// Decimate pixel points to the pixel grid (module doc): consecutive points in one pixel
 /// column keep their first, lowest, highest and last, in their order.
-pub(crate) fn decimate(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+pub fn decimate(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
     let mut out: Vec<(f64, f64)> = Vec::with_capacity(pts.len().min(4096));
     let mut k = 0;
     while k < pts.len() {
@@ -170,7 +170,7 @@ pub(crate) fn decimate(pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
 
 impl Layer {
     /// The chart's frame.
-    pub(crate) fn frame(&self) -> &Frame {
+    pub fn frame(&self) -> &Frame {
         &self.frame
     }
 
@@ -215,7 +215,7 @@ impl Layer {
 
     /// A line through `pts` (data coordinates), decimated to the pixel grid; `opacity` in
     /// (0, 1], `dash` an SVG dash array or empty.
-    pub(crate) fn line(
+    pub fn line(
         &mut self,
         pts: impl IntoIterator<Item = (f64, f64)>,
         color: RGBColor,
@@ -377,7 +377,7 @@ impl Layer {
 
     /// The legend box of `entries`, in the corner of the plotting area that covers the fewest
     /// drawn pixels (matplotlib's `loc="best"` idea). Nothing is drawn for no entry.
-    pub(crate) fn legend(&mut self, entries: &[(String, Swatch)]) {
+    pub fn legend(&mut self, entries: &[(String, Swatch)]) {
         if entries.is_empty() {
             return;
         }
@@ -447,7 +447,7 @@ impl Layer {
 
 /// The layers of one SVG document (module doc).
 #[derive(Debug, Default)]
-pub(crate) struct Layers {
+pub struct Layers {
     done: Vec<(usize, String)>,
     next: usize,
 }
@@ -462,7 +462,7 @@ impl Layers {
     ///
     /// # Errors
     /// A drawing backend error.
-    pub(crate) fn open<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
+    pub fn open<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
         &mut self,
         chart: &mut ChartContext<'_, DB, CT>,
         x: Axis,
@@ -479,7 +479,7 @@ impl Layers {
     }
 
     /// Finish `layer`.
-    pub(crate) fn close(&mut self, layer: Layer) {
+    pub fn close(&mut self, layer: Layer) {
         let (l, t, r, b) = layer.frame.rect();
         let body = format!(
             "<clipPath id=\"frfkit-clip{id}\"><rect x=\"{l:.2}\" y=\"{t:.2}\" width=\"{:.2}\" height=\"{:.2}\"/></clipPath>\n\
@@ -496,7 +496,7 @@ impl Layers {
     ///
     /// # Errors
     /// An anchor not found (an internal error: the layer was opened on another document).
-    pub(crate) fn splice(self, mut svg: String) -> Result<String> {
+    pub fn splice(self, mut svg: String) -> Result<String> {
         for (id, body) in self.done {
             // plotters writes `<text …>\n{content}\n</text>`
             let tag = anchor_text(id);
@@ -526,7 +526,7 @@ pub(crate) fn title_height(title: &str, width: u32, size: u32) -> u32 {
 ///
 /// # Errors
 /// A drawing backend error.
-pub(crate) fn canvas<'a>(
+pub fn canvas<'a>(
     buf: &'a mut String,
     width: u32,
     body: u32,
@@ -561,7 +561,7 @@ pub(crate) fn titled<DB: DrawingBackend>(
 
 /// `text` broken at spaces into lines of at most `width` characters (a longer word gets a line
 /// of its own).
-pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     let mut cur = String::new();
     for word in text.split(' ') {
@@ -577,64 +577,4 @@ pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
         lines.push(cur);
     }
     lines
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn decimation_keeps_each_columns_extremes_in_order() {
-        // 10 000 points over 100 px: at most 4 per column, the spike survives
-        let pts: Vec<(f64, f64)> =
-            (0..10_000).map(|i| (i as f64 / 100.0, if i == 4321 { 50.0 } else { (i % 7) as f64 })).collect();
-        let d = decimate(&pts);
-        assert!(d.len() <= 400, "{}", d.len());
-        assert!(d.contains(&(43.21, 50.0)));
-        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
-        // a sparse curve is kept whole
-        let sparse: Vec<(f64, f64)> = (0..50).map(|i| (3.0 * i as f64, i as f64)).collect();
-        assert_eq!(decimate(&sparse), sparse);
-    }
-
-    #[test]
-    fn titles_wrap_at_spaces() {
-        assert_eq!(wrap("a bb ccc dddd", 6), ["a bb", "ccc", "dddd"]);
-        assert_eq!(wrap("short", 40), ["short"]);
-    }
-
-    #[test]
-    fn layers_replace_their_anchor_with_clipped_float_elements() {
-        let mut buf = String::new();
-        let mut layers = Layers::default();
-        {
-            let root = SVGBackend::with_string(&mut buf, (300, 200)).into_drawing_area();
-            root.fill(&WHITE).unwrap();
-            let mut chart = ChartBuilder::on(&root)
-                .margin(5)
-                .x_label_area_size(20)
-                .y_label_area_size(20)
-                .build_cartesian_2d((1.0..100.0).log_scale(), -1.0..1.0)
-                .unwrap();
-            chart.configure_mesh().draw().unwrap();
-            let mut l = layers.open(&mut chart, Axis::Log(1.0, 100.0), Axis::Lin(-1.0, 1.0)).unwrap();
-            // the float map agrees with plotters' own within its rounding
-            for (x, y) in [(1.0, -1.0), (10.0, 0.3), (100.0, 1.0), (3.7, -0.55)] {
-                let p = l.frame().map(x, y);
-                let q = chart.plotting_area().map_coordinate(&(x, y));
-                assert!(
-                    (p.0 - f64::from(q.0)).abs() <= 1.0 && (p.1 - f64::from(q.1)).abs() <= 1.0,
-                    "{p:?} {q:?}"
-                );
-            }
-            l.line([(1.0, 0.0), (10.0, 0.5), (100.0, -0.5)], RGBColor(0, 0, 0), 2.0, 1.0, "");
-            l.legend(&[("a & b".into(), Swatch::Line(RGBColor(0, 0, 0), 2.0))]);
-            layers.close(l);
-            root.present().unwrap();
-        }
-        let svg = layers.splice(buf).unwrap();
-        assert!(!svg.contains("frfkitlayer"));
-        assert!(svg.contains("clip-path=\"url(#frfkit-clip0)\"") && svg.contains("a &amp; b"));
-        assert!(svg.contains("<polyline") && svg.contains('.'));
-    }
 }

@@ -16,7 +16,8 @@
 //! canvas width.
 
 pub mod bode;
-pub(crate) mod layer;
+#[doc(hidden)]
+pub mod layer;
 pub mod loop_bode;
 pub mod nyquist;
 pub mod spectrum;
@@ -48,7 +49,8 @@ pub(crate) const GRID: RGBColor = RGBColor(240, 240, 240);
 
 /// The one mesh style of every figure: tick labels by the given formatters in 12-px
 /// sans-serif, and a light grid (axis descriptions and label counts stay the caller's).
-pub(crate) trait HouseStyle<'b> {
+#[doc(hidden)]
+pub trait HouseStyle<'b> {
     /// Apply the style.
     fn house_style(&mut self, x: &'b dyn Fn(&f64) -> String, y: &'b dyn Fn(&f64) -> String) -> &mut Self;
 }
@@ -64,19 +66,22 @@ where
     }
 }
 
-pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> Error {
+#[doc(hidden)]
+pub fn draw_err<E: std::fmt::Display>(e: E) -> Error {
     Error::new(ErrorKind::Io, format!("cannot draw plot: {e}"))
 }
 
 /// Tick label without a trailing `.0` and without float noise (`0.30000000000000004` → `0.3`).
-pub(crate) fn tick(v: &f64) -> String {
+#[doc(hidden)]
+pub fn tick(v: &f64) -> String {
     let r = format!("{:.6e}", v).parse::<f64>().unwrap_or(*v);
     if r == 0.0 { "0".into() } else { format!("{r}") }
 }
 
 /// Tick labeller for an axis spanning `(lo, hi)`: like [`tick`], and a tick within 1e-9 of
 /// the span from zero (e.g. `-3.5e-18`, rounding in the tick positions) reads `0`.
-pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
+#[doc(hidden)]
+pub fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
     let eps = 1e-9 * (hi - lo).abs();
     move |v: &f64| if v.abs() <= eps { "0".into() } else { tick(v) }
 }
@@ -85,7 +90,8 @@ pub(crate) fn tick_in((lo, hi): (f64, f64)) -> impl Fn(&f64) -> String {
 /// {1, 2, …, 9}, {1, 2, 5}, {1} per decade that puts at most 10 labels in the range; when that
 /// leaves fewer than 3 (a span under about a factor 3), evenly spaced "nice" ticks (steps of
 /// 1, 2 or 5 × 10ᵏ, at least 3 of them).
-pub(crate) fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+#[doc(hidden)]
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
         return Vec::new();
     }
@@ -131,7 +137,8 @@ fn nice_step(x: f64) -> f64 {
 /// A log frequency axis over `(lo, hi)` whose labelled ticks are [`log_ticks`] and whose grid
 /// also has every mantissa 1…9 of each decade (plotters' own log axis labels only its powers of
 /// ten and integer mantissas: one label, or none, on a span under a decade).
-pub(crate) fn log_axis(
+#[doc(hidden)]
+pub fn log_axis(
     lo: f64,
     hi: f64,
 ) -> plotters::coord::combinators::WithKeyPoints<plotters::coord::combinators::LogCoord<f64>> {
@@ -147,7 +154,8 @@ pub(crate) fn log_axis(
 
 /// A padded `(lo, hi)` range covering `values` (finite ones, clamped to ±1e100 so that a
 /// diverging response still gives a finite span), never empty.
-pub(crate) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+#[doc(hidden)]
+pub fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()).map(|v| v.clamp(-1e100, 1e100)) {
         lo = lo.min(v);
@@ -167,7 +175,8 @@ pub(crate) fn padded_range(values: impl Iterator<Item = f64>, pad: f64) -> (f64,
 
 /// Reduce `(x, y)` to at most about `2·buckets` points by keeping each bucket's minimum and
 /// maximum in their original order, so peaks survive decimation.
-pub(crate) fn envelope(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+#[doc(hidden)]
+pub fn envelope(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
     let n = x.len().min(y.len());
     if n <= 2 * buckets {
         return x.iter().copied().zip(y.iter().copied()).take(n).collect();
@@ -191,43 +200,4 @@ pub(crate) fn envelope(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> 
         }
     }
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn envelope_keeps_extremes() {
-        let x: Vec<f64> = (0..10_000).map(|i| i as f64).collect();
-        let mut y = vec![0.0; 10_000];
-        y[1234] = 5.0;
-        y[8000] = -3.0;
-        let e = envelope(&x, &y, 100);
-        assert!(e.len() <= 200);
-        assert!(e.contains(&(1234.0, 5.0)) && e.contains(&(8000.0, -3.0)));
-        assert!(e.windows(2).all(|w| w[0].0 < w[1].0));
-    }
-}
-
-#[cfg(test)]
-mod tick_tests {
-    use super::log_ticks;
-
-    #[test]
-    fn log_axes_get_three_or_more_labels_over_any_span() {
-        assert_eq!(log_ticks(0.05, 30.0), [0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0]);
-        assert_eq!(log_ticks(0.01, 1000.0), [0.01, 0.1, 1.0, 10.0, 100.0, 1000.0]);
-        // under a decade (issue 36: one label or none)
-        assert_eq!(log_ticks(2.0, 15.0), [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
-        assert_eq!(log_ticks(3.0, 15.0), [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]);
-        for (lo, hi) in [(5.0, 9.0), (5.2, 5.8), (0.4, 1.0), (1e-3, 1.1e-3), (47.0, 53.0), (1e5, 3e5)] {
-            let t = log_ticks(lo, hi);
-            assert!(t.len() >= 3 && t.len() <= 10, "({lo}, {hi}): {t:?}");
-            assert!(
-                t.iter().all(|v| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12)),
-                "({lo}, {hi}): {t:?}"
-            );
-        }
-    }
 }

@@ -95,20 +95,3 @@ fn interpolate(points: &[(f64, f64)], f: f64) -> Result<f64> {
     let (f1, a1) = points[i];
     Ok(a0 + (a1 - a0) * (f - f0) / (f1 - f0))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn profiles() {
-        let f = [1.0, 2.0, 2.5, 10.0];
-        assert_eq!(Profile::parse("gain:2=3").unwrap().amplitudes(&f).unwrap(), vec![1.0, 1.0, 3.0, 3.0]);
-        assert_eq!(Profile::PropF.amplitudes(&f).unwrap(), f.to_vec());
-        let t = Profile::Table(vec![(0.0, 1.0), (4.0, 3.0), (10.0, 3.0)]);
-        assert_eq!(t.amplitudes(&f).unwrap(), vec![1.5, 2.0, 2.25, 3.0]);
-        assert!(t.amplitudes(&[11.0]).is_err());
-        assert!(Profile::parse("ramp").is_err());
-        assert!(Profile::parse("gain:2=-1").is_err());
-    }
-}

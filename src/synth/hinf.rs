@@ -597,7 +597,8 @@ impl Balance {
     }
 
     /// The controller of the original plant: `K = D_u K̃ D_y`.
-    fn controller(&self, k: &StateSpace) -> Result<StateSpace> {
+    #[doc(hidden)]
+    pub fn controller(&self, k: &StateSpace) -> Result<StateSpace> {
         let (n_con, n_meas) = (k.n_outputs(), k.n_inputs());
         let b = DMatrix::from_fn(k.n_states(), n_meas, |i, j| k.b[(i, j)] * self.dy[j]);
         let c = DMatrix::from_fn(n_con, k.n_states(), |i, j| self.du[i] * k.c[(i, j)]);
@@ -712,6 +713,3 @@ fn solve(p: &StateSpace, req: &HinfRequest) -> Result<HinfSolution> {
         coupling: c.coupling,
     })
 }
-
-#[cfg(test)]
-mod tests;

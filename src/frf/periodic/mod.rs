@@ -50,8 +50,6 @@
 mod collector;
 mod estimators;
 mod robust;
-#[cfg(test)]
-mod tests;
 
 pub use collector::PeriodCollector;
 pub use estimators::{estimate, mean_covariance, per_period};

@@ -10,7 +10,7 @@ const CHUNK: usize = 1 << 20;
 
 /// What the workers need to know about the file.
 #[derive(Clone, Debug)]
-pub(super) struct Layout {
+pub struct Layout {
     pub file: String,
     pub nfields: usize,
     pub separator: u8,
@@ -22,7 +22,7 @@ pub(super) struct Layout {
 }
 
 /// The parsed rows of one chunk.
-pub(super) struct Parsed {
+pub struct Parsed {
     /// Line number of each row.
     pub lines: Vec<u64>,
     /// Time of each row (empty without a time column).
@@ -40,7 +40,12 @@ fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> 
 }
 
 /// [`parse_chunk`], with the fast path `rows` or (`None`) without it.
-fn parse_chunk_with(layout: &Layout, first_line: u64, data: &[u8], mut rows: Option<Rows>) -> Result<Parsed> {
+pub fn parse_chunk_with(
+    layout: &Layout,
+    first_line: u64,
+    data: &[u8],
+    mut rows: Option<Rows>,
+) -> Result<Parsed> {
     let mut out = Parsed { lines: Vec::new(), times: Vec::new(), values: Vec::with_capacity(data.len() / 8) };
     // separator positions of the current line, relative to its start
     let mut ends: Vec<usize> = Vec::with_capacity(layout.nfields);
@@ -77,7 +82,7 @@ fn parse_chunk_with(layout: &Layout, first_line: u64, data: &[u8], mut rows: Opt
 /// fields, the line ending in `\n`, `\r\n` or the data. Its values are correctly rounded, as
 /// [`super::parse_number`]'s of the same bytes are, so the two agree bit for bit; whatever it
 /// does not take, [`parse_line`] reads or refuses.
-struct Rows {
+pub struct Rows {
     separator: u8,
     /// Per column: where its value goes in `slots` (`usize::MAX`: not read).
     role: Vec<usize>,
@@ -89,7 +94,7 @@ struct Rows {
 impl Rows {
     /// `None` (every line through [`parse_line`]) with a decimal comma, when a column is
     /// asked for twice, or when no column is read (then a blank line could pass for a row).
-    fn new(layout: &Layout) -> Option<Rows> {
+    pub fn new(layout: &Layout) -> Option<Rows> {
         if layout.decimal_comma || layout.nfields == 0 || (layout.wanted.is_empty() && layout.time.is_none())
         {
             return None;
@@ -109,7 +114,7 @@ impl Rows {
     /// The line at `data[start..]` read into `slots`; returns where the next line starts, or
     /// `None` to leave the line to [`parse_line`] (nothing kept from it).
     #[inline]
-    fn fast(&mut self, data: &[u8], start: usize) -> Option<usize> {
+    pub fn fast(&mut self, data: &[u8], start: usize) -> Option<usize> {
         let (sep, last) = (self.separator, self.role.len() - 1);
         let mut i = start;
         for (col, &slot) in self.role.iter().enumerate() {
@@ -146,7 +151,7 @@ impl Rows {
 
     /// Hand the line just read to `out`, as [`parse_line`] does.
     #[inline]
-    fn push(&self, line: u64, out: &mut Parsed) {
+    pub fn push(&self, line: u64, out: &mut Parsed) {
         let n = self.slots.len() - usize::from(self.time);
         if self.time {
             out.times.push(self.slots[n]);
@@ -161,7 +166,7 @@ impl Rows {
 /// `(x − 0x01…01) & !x & 0x80…80` is the first zero byte (the flags above it may be wrong,
 /// the lowest is not; Mycroft's test, as in Anderson's "Bit Twiddling Hacks").
 #[inline]
-fn field_end(data: &[u8], mut i: usize, sep: u8) -> usize {
+pub fn field_end(data: &[u8], mut i: usize, sep: u8) -> usize {
     const ONES: u64 = 0x0101_0101_0101_0101;
     const HIGH: u64 = 0x8080_8080_8080_8080;
     let zero = |x: u64| x.wrapping_sub(ONES) & !x & HIGH;
@@ -227,7 +232,7 @@ fn parse_line(
 /// Through [`crate::io::pipeline::ordered`]: one thread reads chunks of whole lines, up to four
 /// parse them, and the calling thread hands the parsed rows to `sink` in file order while the
 /// next chunks are read and parsed.
-pub(super) fn stream_chunks(
+pub fn stream_chunks(
     input: &mut (dyn Read + Send),
     pending: Vec<u8>,
     layout: &Layout,
@@ -283,143 +288,4 @@ pub(super) fn stream_chunks(
         parsed
     };
     crate::io::pipeline::ordered(file, read, parse, &mut |p| sink(&p))
-}
-
-/// The fast path against the general one (the general path's own truth: the readers' tests
-/// and the number parser's property tests against `str::parse`).
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    /// One field's text: numbers in every form, and everything the fast path must leave alone.
-    fn field() -> impl Strategy<Value = String> {
-        let number = any::<u64>().prop_map(f64::from_bits).prop_filter("finite", |v| v.is_finite());
-        prop_oneof![
-            16 => number.clone().prop_map(|v| format!("{v}")),
-            8 => number.clone().prop_map(|v| format!("{v:e}")),
-            4 => (number, 0usize..22).prop_map(|(v, d)| format!("{v:.d$}")),
-            8 => (-1_000_000i64..1_000_000, 0u32..8).prop_map(|(m, k)| format!("{}", m as f64 / 10f64.powi(k as i32))),
-            1 => "[-+0-9.eE]{0,6}",
-            1 => prop_oneof![
-                Just(String::new()), Just(" 1.5".into()), Just("2 ".into()), Just("\"3\"".into()),
-                Just("nan".into()), Just("inf".into()), Just("-inf".into()), Just("1e999".into()),
-                Just("1e".into()), Just("-".into()), Just(".".into()), Just("1,5".into()), Just("x".into()),
-                Just("12345678901234567890123".into()), Just("1e-999".into()), Just("0x10".into()),
-                Just("1\r2".into()), Just("3\r".into()),
-            ],
-        ]
-    }
-
-    /// A chunk's text: lines of about `nfields` fields, with `\n`, `\r\n`, blank lines, trailing
-    /// separators and a last line with or without its end.
-    fn chunk(nfields: usize, sep: char) -> impl Strategy<Value = String> {
-        let line = (proptest::collection::vec(field(), nfields.saturating_sub(1)..nfields + 2), 0u8..10);
-        (proptest::collection::vec(line, 0..8), any::<bool>()).prop_map(move |(lines, end)| {
-            let mut s = String::new();
-            for (fields, how) in lines {
-                s.push_str(&fields.join(&sep.to_string()));
-                s.push_str(match how {
-                    0 => "\r\n",
-                    1 => "",
-                    2 => "\n\n",
-                    3 => ",\n",
-                    _ => "\n",
-                });
-                if how == 1 {
-                    s.push('\n');
-                    s.push_str("  \n");
-                }
-            }
-            if !end {
-                while s.ends_with('\n') || s.ends_with('\r') {
-                    s.pop();
-                }
-            }
-            s
-        })
-    }
-
-    fn layout() -> impl Strategy<Value = (Layout, char)> {
-        (1usize..6, any::<bool>(), any::<u64>(), prop_oneof![Just(','), Just(';')], any::<bool>()).prop_map(
-            |(nfields, time, pick, sep, comma)| {
-                // wanted: a seeded choice of columns in a seeded order (maybe none, maybe the time)
-                let mut cols: Vec<usize> = (0..nfields).collect();
-                let mut r = pick;
-                for i in (1..cols.len()).rev() {
-                    cols.swap(i, (r % (i as u64 + 1)) as usize);
-                    r /= i as u64 + 1;
-                }
-                let take = (pick >> 40) as usize % (nfields + 1);
-                let time = time.then_some(pick as usize % nfields);
-                let wanted = cols[..take].iter().map(|&c| (c, format!("c{c}"))).collect();
-                let layout = Layout {
-                    file: "f.csv".into(),
-                    nfields,
-                    separator: sep as u8,
-                    decimal_comma: comma && sep == ';',
-                    time,
-                    time_name: "t".into(),
-                    wanted,
-                };
-                (layout, sep)
-            },
-        )
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig { cases: 10000, failure_persistence: None, ..ProptestConfig::default() })]
-
-        /// With and without the fast path a chunk gives the same rows, bit for bit, or the same
-        /// error.
-        #[test]
-        fn the_fast_path_reads_what_the_general_path_reads(
-            (layout, text) in layout().prop_flat_map(|(l, sep)| { let n = l.nfields; (Just(l), chunk(n, sep)) })
-        ) {
-            let fast = parse_chunk_with(&layout, 2, text.as_bytes(), Rows::new(&layout));
-            let general = parse_chunk_with(&layout, 2, text.as_bytes(), None);
-            match (fast, general) {
-                (Ok(a), Ok(b)) => {
-                    prop_assert_eq!(&a.lines, &b.lines);
-                    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                    prop_assert_eq!(bits(&a.times), bits(&b.times));
-                    prop_assert_eq!(bits(&a.values), bits(&b.values));
-                }
-                (Err(a), Err(b)) => prop_assert_eq!(a.to_string(), b.to_string()),
-                (a, b) => prop_assert!(false, "fast {:?} vs general {:?}", a.map(|p| p.lines), b.map(|p| p.lines)),
-            }
-        }
-    }
-
-    /// The fast path takes the lines it is for (else the test above compares the general path
-    /// with itself): plain numbers, skipped columns, `\r\n`, a last line without its end.
-    #[test]
-    fn the_fast_path_takes_plain_lines() {
-        let layout = Layout {
-            file: "f.csv".into(),
-            nfields: 4,
-            separator: b',',
-            decimal_comma: false,
-            time: Some(0),
-            time_name: "t".into(),
-            wanted: vec![(3, "d".into()), (1, "b".into())],
-        };
-        let mut rows = Rows::new(&layout).unwrap();
-        let data = b"0,1.5,skipped text,-2e-3\r\n0.001,0.30000000000000004,x,7\n0.002,1,,2";
-        let mut out = Parsed { lines: vec![], times: vec![], values: vec![] };
-        let mut at = 0;
-        for line in 2..5 {
-            at = rows.fast(data, at).expect("taken");
-            rows.push(line, &mut out);
-        }
-        assert_eq!(at, data.len());
-        assert_eq!(out.times, [0.0, 0.001, 0.002]);
-        assert_eq!(out.values, [-2e-3, 1.5, 7.0, 0.30000000000000004, 2.0, 1.0]);
-        for odd in [&b"0, 1,2,3\n"[..], b"0,1,2\n", b"0,1,2,3,\n", b"0,\"1\",2,3\n", b"0,1,2,nan\n", b"\n"] {
-            assert_eq!(rows.fast(odd, 0), None, "{}", String::from_utf8_lossy(odd));
-        }
-        assert_eq!(field_end(b"abcdefghij,k", 0, b','), 10);
-        assert_eq!(field_end(b"abcdefgh\nij,k", 2, b','), 8);
-        assert_eq!(field_end(b"abc", 0, b','), 3);
-    }
 }

@@ -109,7 +109,7 @@ fn digit_run(field: &[u8], i: &mut usize, m: &mut u64) {
 }
 
 /// Trim blanks and one pair of surrounding double quotes.
-pub(super) fn clean(field: &[u8]) -> &[u8] {
+pub fn clean(field: &[u8]) -> &[u8] {
     let mut f = field.trim_ascii();
     if f.len() >= 2 && f[0] == b'"' && f[f.len() - 1] == b'"' {
         f = f[1..f.len() - 1].trim_ascii();
@@ -119,7 +119,7 @@ pub(super) fn clean(field: &[u8]) -> &[u8] {
 
 /// [`parse_number`] of a field written with a decimal comma (`1,5`) when `decimal_comma`: the
 /// comma read as the point (in a stack buffer for fields of up to 64 bytes).
-pub(super) fn parse_field(field: &[u8], decimal_comma: bool) -> Option<f64> {
+pub fn parse_field(field: &[u8], decimal_comma: bool) -> Option<f64> {
     if !decimal_comma || !field.contains(&b',') {
         return parse_number(field);
     }
@@ -139,7 +139,7 @@ pub(super) fn parse_field(field: &[u8], decimal_comma: bool) -> Option<f64> {
 
 /// The number in `field` (blanks and one pair of quotes trimmed), or the error naming the
 /// file, line and column.
-pub(super) fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_comma: bool) -> Result<f64> {
+pub fn number(file: &str, line: u64, column: &str, field: &[u8], decimal_comma: bool) -> Result<f64> {
     let f = clean(field);
     match parse_field(f, decimal_comma) {
         Some(v) => match crate::limits::sample_fault(v) {

@@ -14,7 +14,8 @@
 //! `scipy.io.savemat(..., do_compression=False, oned_as="column")`, and a test holds the bytes
 //! after the header to that writer's output.
 
-mod read;
+#[doc(hidden)]
+pub mod read;
 
 pub use read::MatSource;
 
@@ -22,19 +23,26 @@ use super::frf_file::FrfFile;
 use super::model_file::StateSpaceFile;
 use crate::error::{Error, Result};
 
-const MI_INT8: u32 = 1;
-const MI_INT32: u32 = 5;
-const MI_UINT32: u32 = 6;
+#[doc(hidden)]
+pub const MI_INT8: u32 = 1;
+#[doc(hidden)]
+pub const MI_INT32: u32 = 5;
+#[doc(hidden)]
+pub const MI_UINT32: u32 = 6;
 const MI_DOUBLE: u32 = 9;
-const MI_MATRIX: u32 = 14;
+#[doc(hidden)]
+pub const MI_MATRIX: u32 = 14;
 const MI_UTF8: u32 = 16;
 const MX_CELL: u32 = 1;
 const MX_CHAR: u32 = 4;
-const MX_DOUBLE: u32 = 6;
-const COMPLEX: u32 = 0x0800;
+#[doc(hidden)]
+pub const MX_DOUBLE: u32 = 6;
+#[doc(hidden)]
+pub const COMPLEX: u32 = 0x0800;
 
 /// One data element: the small form for at most 4 bytes, else tag + data + padding.
-fn element(out: &mut Vec<u8>, kind: u32, data: &[u8]) {
+#[doc(hidden)]
+pub fn element(out: &mut Vec<u8>, kind: u32, data: &[u8]) {
     if data.len() <= 4 {
         out.extend_from_slice(&(kind | ((data.len() as u32) << 16)).to_le_bytes());
         out.extend_from_slice(data);
@@ -48,7 +56,8 @@ fn element(out: &mut Vec<u8>, kind: u32, data: &[u8]) {
 }
 
 /// A matrix element whose contents `body` writes after the flags, dimensions and name.
-fn matrix(
+#[doc(hidden)]
+pub fn matrix(
     out: &mut Vec<u8>,
     class: u32,
     flags: u32,
@@ -106,7 +115,8 @@ fn column_major(a: &[Vec<Vec<f64>>], ny: usize, nu: usize, nf: usize) -> Vec<f64
 }
 
 /// The 128-byte header: text padded with blanks, no subsystem data, version 0x0100, `IM`.
-fn header(text: &str) -> Vec<u8> {
+#[doc(hidden)]
+pub fn header(text: &str) -> Vec<u8> {
     let mut h = text.as_bytes()[..text.len().min(116)].to_vec();
     h.resize(116, b' ');
     h.extend_from_slice(&[0; 8]);
@@ -197,73 +207,5 @@ fn check_ascii<'a>(mut names: impl Iterator<Item = &'a String>) -> Result<()> {
             Err(Error::usage(format!("name '{n}' is not ASCII: a .mat export takes ASCII names; rename it")))
         }
         None => Ok(()),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The FRF of fixtures/mat/write_fixture.py, by the same IEEE operations.
-    fn reference() -> FrfFile {
-        let (ny, nu, nf) = (2, 3, 4);
-        let cube = |f: &dyn Fn(usize, usize, usize) -> f64| -> Vec<Vec<Vec<f64>>> {
-            (0..ny).map(|o| (0..nu).map(|i| (0..nf).map(|k| f(o, i, k)).collect()).collect()).collect()
-        };
-        FrfFile {
-            std: Some(cube(&|o, i, k| 0.01 * (o + i + k + 1) as f64)),
-            coherence: Some(cube(&|o, i, k| 1.0 / (o + i + k + 1) as f64)),
-            ..FrfFile::response(
-                vec!["up".into(), "valves.us".into(), "w".into()],
-                vec!["sensors.pp".into(), "ps".into()],
-                (0..nf).map(|k| (k + 1) as f64 * 0.1).collect(),
-                cube(&|o, i, k| (1 + o + 2 * i + 4 * k) as f64 / 3.0),
-                cube(&|_, _, k| -((k + 1) as f64) / 7.0),
-            )
-        }
-    }
-
-    #[test]
-    fn the_frf_export_equals_scipys_savemat_byte_for_byte() {
-        let ours = write_frf_mat(&reference()).unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mat/frf-scipy.mat");
-        let scipy = std::fs::read(path).unwrap();
-        assert_eq!(&ours[..4], b"MATL");
-        assert_eq!(&ours[124..128], &scipy[124..128], "version and endian mark");
-        assert_eq!(ours.len(), scipy.len());
-        let first = ours.iter().zip(&scipy).skip(128).position(|(a, b)| a != b);
-        assert_eq!(first, None, "first differing byte after the header (offset from 128)");
-        assert!(!ours[..116].windows(4).any(|w| w == b"2026"), "no date: the file is deterministic");
-    }
-
-    #[test]
-    fn names_that_are_not_ascii_and_wrong_shapes_are_refused() {
-        let mut f = reference();
-        f.inputs[0] = "Δp".into();
-        assert!(write_frf_mat(&f).unwrap_err().to_string().contains("rename it"));
-        let mut f = reference();
-        f.re[1][2].pop();
-        assert!(write_frf_mat(&f).unwrap_err().to_string().contains("shape"));
-    }
-
-    #[test]
-    fn the_state_space_export_equals_scipys_savemat_byte_for_byte() {
-        // fixtures/mat/write_fixture.py writes the same model: 3 states, 2 inputs, 1 output
-        let ss = StateSpaceFile {
-            a: (0..3).map(|r| (0..3).map(|c| (r as f64 - 2.0 * c as f64) / 9.0).collect()).collect(),
-            b: (0..3).map(|r| (0..2).map(|c| (1 + r + 3 * c) as f64 / 7.0).collect()).collect(),
-            c: vec![vec![0.5, -0.25, 0.125]],
-            d: vec![vec![0.0, 1e-3]],
-        };
-        let (inputs, outputs) = (vec!["up".to_string(), "us".to_string()], vec!["pp".to_string()]);
-        let ours = write_state_space_mat(&ss, Some(1e-3), &inputs, &outputs).unwrap();
-        let scipy = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mat/ss-scipy.mat")).unwrap();
-        assert_eq!(ours.len(), scipy.len());
-        let first = ours.iter().zip(&scipy).skip(128).position(|(a, b)| a != b);
-        assert_eq!(first, None, "first differing byte after the header (offset from 128)");
-        let mut bad = ss.clone();
-        bad.c[0].pop();
-        let e = write_state_space_mat(&bad, None, &inputs, &outputs).unwrap_err().to_string();
-        assert!(e.contains("A 3×3, B 3×2, C 1×3, D 1×2"), "{e}");
     }
 }

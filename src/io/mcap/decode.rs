@@ -76,7 +76,7 @@ pub(super) fn flatten(
 }
 
 /// The time stamp in ns held by the field at dotted path `field` of message `v`.
-pub(super) fn field_time(v: &Value, field: &str) -> Option<i64> {
+pub fn field_time(v: &Value, field: &str) -> Option<i64> {
     let mut x = v;
     for part in field.split('.') {
         x = x.get(part)?;

@@ -11,13 +11,13 @@
 
 /// Elements an array or sequence may have for its numbers to be columns. A longer one (an image,
 /// a point cloud, a waveform) is not a signal of a sample: it is read past and gives no columns.
-pub(super) const MAX_ARRAY_COLUMNS: usize = 256;
+pub const MAX_ARRAY_COLUMNS: usize = 256;
 
 /// Numeric leaves a channel may have: a message with more is refused as not a sample of signals.
 pub(super) const MAX_LEAVES: usize = 4096;
 
 /// Message nesting the decoders follow (a schema nested deeper is refused).
-pub(super) const MAX_DEPTH: usize = 32;
+pub const MAX_DEPTH: usize = 32;
 
 /// Field names of the seconds and nanoseconds of a time stamp: ROS 2 `builtin_interfaces/Time`
 /// (`sec`, `nanosec`), ROS 1 (`secs`, `nsecs`), Foxglove (`sec`, `nsec`), and Protobuf's
@@ -37,23 +37,23 @@ pub(super) fn seconds_ns(s: f64) -> Option<i64> {
 }
 
 /// The numeric leaves of one message, as a decoder walks it.
-pub(super) struct Leaves<'a> {
+pub struct Leaves<'a> {
     /// Values, appended in schema order.
     pub(super) out: &'a mut Vec<f64>,
     /// Where this message's leaves start in `out`.
     start: usize,
     /// The length of every sequence that holds numbers, in the order met.
-    pub(super) lens: Vec<u32>,
+    pub lens: Vec<u32>,
     /// Leaf names, collected for the first message only: the path of field names and indices.
     names: Option<Vec<String>>,
     path: Vec<String>,
     /// The time stamp, when the decoder found the time field.
-    pub(super) time_ns: Option<i64>,
+    pub time_ns: Option<i64>,
 }
 
 impl<'a> Leaves<'a> {
     /// A collector appending to `out`; names collected when `named`.
-    pub(super) fn new(out: &'a mut Vec<f64>, named: bool) -> Leaves<'a> {
+    pub fn new(out: &'a mut Vec<f64>, named: bool) -> Leaves<'a> {
         let start = out.len();
         Leaves { out, start, lens: Vec::new(), names: named.then(Vec::new), path: Vec::new(), time_ns: None }
     }
@@ -88,7 +88,7 @@ impl<'a> Leaves<'a> {
     }
 
     /// The leaves' names (those of a collector made `named`), relative to the message.
-    pub(super) fn names(self) -> (Vec<String>, Vec<u32>) {
+    pub fn names(self) -> (Vec<String>, Vec<u32>) {
         (self.names.unwrap_or_default(), self.lens)
     }
 
@@ -96,7 +96,7 @@ impl<'a> Leaves<'a> {
     ///
     /// # Errors
     /// A sequence of another length, worded with the first difference.
-    pub(super) fn same_shape(&self, first: &[u32]) -> Result<(), String> {
+    pub fn same_shape(&self, first: &[u32]) -> Result<(), String> {
         if self.lens == first {
             return Ok(());
         }

@@ -42,7 +42,7 @@ pub(super) struct Batch {
 }
 
 /// Steps of a channel's first messages that set its median step (module doc).
-pub(super) const CLOCK_HEAD: usize = 1024;
+pub const CLOCK_HEAD: usize = 1024;
 
 /// One channel of a stream: its messages waiting to become rows, and its clock check.
 pub(super) struct Lane {

@@ -30,7 +30,7 @@ pub(super) fn describe(e: &mcap::McapError) -> String {
 }
 
 /// Why a pass over the file stopped.
-pub(super) enum Fail {
+pub enum Fail {
     /// The file is not valid MCAP (the reader's error and the offset where the last complete
     /// record ends).
     Mcap(mcap::McapError, u64),
@@ -316,7 +316,7 @@ pub(super) fn chunk_damage(body: &[u8], limit: usize, skip_crc: bool) -> Option<
 /// sequence (u32), log time and publish time (u64), then the data, little-endian (MCAP spec,
 /// Message) — as the mcap crate's parser costs more than decoding the message; a body shorter
 /// than its fixed fields goes to the crate for its error.
-pub(super) fn message_of(body: &[u8]) -> std::result::Result<(u16, u64, std::borrow::Cow<'_, [u8]>), Fail> {
+pub fn message_of(body: &[u8]) -> std::result::Result<(u16, u64, std::borrow::Cow<'_, [u8]>), Fail> {
     if body.len() >= 22 {
         let id = u16::from_le_bytes([body[0], body[1]]);
         let log_time = u64::from_le_bytes(body[6..14].try_into().expect("8 bytes"));

@@ -39,14 +39,14 @@ impl Block {
     pub(super) fn f64(&self, at: usize) -> f64 {
         f64::from_bits(self.u64(at))
     }
-    pub(super) fn name(&self) -> String {
+    pub fn name(&self) -> String {
         String::from_utf8_lossy(&self.id).into_owned()
     }
 }
 
 /// A channel conversion to physical values.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Conv {
+pub enum Conv {
     Identity,
     /// `P1 + P2·x`.
     Linear(f64, f64),
@@ -67,7 +67,7 @@ impl Conv {
 
 /// Where a channel's raw value is in a record.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Raw {
+pub enum Raw {
     /// An integer of `bits` bits at `byte`·8 + `bit`, signed or not, big-endian or not.
     Int { byte: usize, bit: u32, bits: u32, signed: bool, big: bool },
     /// An IEEE float of 4 or 8 bytes.
@@ -78,18 +78,18 @@ pub(super) enum Raw {
 
 /// A channel read as numbers.
 #[derive(Debug, Clone)]
-pub(super) struct Channel {
-    pub(super) name: String,
-    pub(super) raw: Raw,
-    pub(super) conv: Conv,
+pub struct Channel {
+    pub name: String,
+    pub raw: Raw,
+    pub conv: Conv,
     /// Its invalidation bit (bit position in the invalidation bytes), if it has one.
-    pub(super) inval: Option<u32>,
+    pub inval: Option<u32>,
 }
 
 impl Channel {
     /// The physical value in `record` (data bytes then invalidation bytes) number `index`;
     /// `None` when the invalidation bit marks it invalid.
-    pub(super) fn value(&self, record: &[u8], data_bytes: usize, index: u64) -> Option<f64> {
+    pub fn value(&self, record: &[u8], data_bytes: usize, index: u64) -> Option<f64> {
         if let Some(bit) = self.inval {
             let at = data_bytes + (bit / 8) as usize;
             if record.get(at).is_some_and(|b| b >> (bit % 8) & 1 == 1) {

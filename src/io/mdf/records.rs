@@ -152,7 +152,7 @@ impl<'a> Records<'a> {
 
 /// Bytes stored transposed in rows of `cols` (`dz_zip_type` 1) back in record order: the first
 /// `rows·cols` bytes were written column by column, the rest as they are.
-pub(super) fn untranspose(b: &[u8], cols: usize) -> Vec<u8> {
+pub fn untranspose(b: &[u8], cols: usize) -> Vec<u8> {
     let rows = b.len() / cols;
     let mut out = vec![0u8; b.len()];
     for c in 0..cols {

@@ -1,19 +1,19 @@
 //! Fixture models for the unit tests, parsed exactly as the CLI parses the committed files.
 
-use crate::io::envelope::Envelope;
-use crate::io::model_file::ModelFile;
-use crate::lti::StateSpace;
+pub(crate) use frfkit::io::envelope::Envelope;
+pub(crate) use frfkit::io::model_file::ModelFile;
+pub(crate) use frfkit::lti::StateSpace;
 
 /// A model file's text as a state-space model.
 pub fn fixture(text: &str) -> StateSpace {
     let f = Envelope::<ModelFile>::parse(text.as_bytes()).unwrap().body;
-    crate::lti::Model::from_file(&f).unwrap().to_state_space().unwrap()
+    frfkit::lti::Model::from_file(&f).unwrap().to_state_space().unwrap()
 }
 
 /// An FRF file's text as an FRF.
-pub fn frf_fixture(text: &str) -> crate::frf::Frf {
-    let f = Envelope::<crate::io::frf_file::FrfFile>::parse(text.as_bytes()).unwrap().body;
-    crate::frf::Frf::from_file(&f).unwrap()
+pub fn frf_fixture(text: &str) -> frfkit::frf::Frf {
+    let f = Envelope::<frfkit::io::frf_file::FrfFile>::parse(text.as_bytes()).unwrap().body;
+    frfkit::frf::Frf::from_file(&f).unwrap()
 }
 
 /// The §3.9.1 plant G(s) = 1/(s² + 5s + 100), ZOH at 50 Hz.
@@ -37,8 +37,8 @@ pub fn second_order_at(dt: f64) -> StateSpace {
 }
 
 /// The scalar model `x⁺ = a x + b u` (or `ẋ = …`), `y = c x + d u`, named `u1` → `y1`.
-pub fn scalar(a: f64, b: f64, c: f64, d: f64, domain: crate::lti::Domain) -> StateSpace {
-    use crate::lti::default_names;
+pub fn scalar(a: f64, b: f64, c: f64, d: f64, domain: frfkit::lti::Domain) -> StateSpace {
+    use frfkit::lti::default_names;
     use nalgebra::DMatrix;
     let m = |v: f64| DMatrix::from_element(1, 1, v);
     StateSpace::new(m(a), m(b), m(c), m(d), domain, default_names("u", 1), default_names("y", 1)).unwrap()

@@ -13,7 +13,7 @@ pub(crate) use frfkit::variator::transient::{self, OperatingPoint};
 
 mod tests {
     use super::*;
-    use crate::variator::simulate::{Cmm, SigmaCurve};
+    use frfkit::variator::simulate::{Cmm, SigmaCurve};
     use crate::variator::{example, geometry, test_curve};
 
     /// σ_CMM(r_s) of the demo: flat at low ratios, rising to 0.013 at r_s = 1.9.

@@ -12,7 +12,7 @@ mod tests {
     use super::*;
     use crate::C64;
     use crate::variator::example;
-    use crate::variator::fit::fit_parameter;
+    use frfkit::variator::fit::fit_parameter;
     use crate::variator::transient::{self, OperatingPoint};
     use std::f64::consts::{PI, TAU};
 

@@ -13,8 +13,8 @@ pub(crate) use frfkit::variator::transient::{self, OperatingPoint};
 
 mod tests {
     use super::*;
-    use frfkit::variator::simulate::{Cmm, SigmaCurve};
     use crate::variator::{example, geometry, test_curve};
+    use frfkit::variator::simulate::{Cmm, SigmaCurve};
 
     /// σ_CMM(r_s) of the demo: flat at low ratios, rising to 0.013 at r_s = 1.9.
     pub(crate) fn sigma_truth() -> SigmaCurve {

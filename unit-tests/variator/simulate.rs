@@ -12,8 +12,8 @@ mod tests {
     use super::*;
     use crate::C64;
     use crate::variator::example;
-    use frfkit::variator::fit::fit_parameter;
     use crate::variator::transient::{self, OperatingPoint};
+    use frfkit::variator::fit::fit_parameter;
     use std::f64::consts::{PI, TAU};
 
     struct Run {

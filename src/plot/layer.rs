@@ -522,7 +522,7 @@ pub(crate) fn title_height(title: &str, width: u32, size: u32) -> u32 {
 }
 
 /// A white SVG canvas `width` px wide writing into `buf`: `title` wrapped at the top
-/// ([`titled`]) and `body` px below it, which is the area returned.
+/// (`titled`) and `body` px below it, which is the area returned.
 ///
 /// # Errors
 /// A drawing backend error.

@@ -39,7 +39,7 @@ fn parse_chunk(layout: &Layout, first_line: u64, data: &[u8]) -> Result<Parsed> 
     parse_chunk_with(layout, first_line, data, Rows::new(layout))
 }
 
-/// [`parse_chunk`], with the fast path `rows` or (`None`) without it.
+/// `parse_chunk`, with the fast path `rows` or (`None`) without it.
 pub fn parse_chunk_with(
     layout: &Layout,
     first_line: u64,
@@ -76,12 +76,12 @@ pub fn parse_chunk_with(
 
 /// The rows' fast path: one left-to-right scan of a line that finds each field's end as the end
 /// of its number (`fast_float2::parse_partial`) and parses it on the way, so the bytes are read
-/// once. It takes a line only when every field is where [`parse_line`] would find it and reads
+/// once. It takes a line only when every field is where `parse_line` would find it and reads
 /// the same: each wanted field a number running exactly from one separator to the next (no
 /// blanks, quotes or decimal comma), the others skipped to their separator, exactly `nfields`
 /// fields, the line ending in `\n`, `\r\n` or the data. Its values are correctly rounded, as
 /// [`super::parse_number`]'s of the same bytes are, so the two agree bit for bit; whatever it
-/// does not take, [`parse_line`] reads or refuses.
+/// does not take, `parse_line` reads or refuses.
 pub struct Rows {
     separator: u8,
     /// Per column: where its value goes in `slots` (`usize::MAX`: not read).
@@ -229,7 +229,7 @@ fn parse_line(
 /// Stream the data of `input` (after `pending`, the bytes read past the header) through
 /// `sink`, one parsed chunk at a time in file order. A sink error stops the reading.
 ///
-/// Through [`crate::io::pipeline::ordered`]: one thread reads chunks of whole lines, up to four
+/// Through `crate::io::pipeline::ordered`: one thread reads chunks of whole lines, up to four
 /// parse them, and the calling thread hands the parsed rows to `sink` in file order while the
 /// next chunks are read and parsed.
 pub fn stream_chunks(

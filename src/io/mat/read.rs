@@ -21,7 +21,7 @@
 //! compressed one) and checks that each element lies within the file. [`ExperimentSource::
 //! stream`] then reads each wanted column through a reader of its own, positioned at the
 //! column's first value (a compressed variable is inflated from its start by each of its
-//! columns' readers), in blocks of [`BLOCK`] values: memory does not grow with the record.
+//! columns' readers), in blocks of `BLOCK` values: memory does not grow with the record.
 //! Each zlib stream is read to its end, so its Adler-32 checksum is checked. MAT-files carry
 //! no other checksum.
 

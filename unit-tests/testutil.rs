@@ -168,3 +168,19 @@ pub fn rewrite_mcap_fixture(
     }
     w.finish().unwrap();
 }
+
+/// Every row of the named columns of `src`, streamed, with the source's timing.
+pub fn stream_rows(
+    src: &mut dyn frfkit::io::source::ExperimentSource,
+    names: &[&str],
+) -> (Vec<Vec<f64>>, frfkit::io::source::Timing) {
+    let idx: Vec<usize> = names.iter().map(|n| src.column_index(n).unwrap()).collect();
+    let mut out = Vec::new();
+    let timing = src
+        .stream(&idx, None, &mut |r| {
+            out.push(r.to_vec());
+            Ok(())
+        })
+        .unwrap();
+    (out, timing)
+}

@@ -20,15 +20,7 @@ mod tests {
     }
 
     fn all_rows(src: &mut MdfSource, names: &[&str]) -> (Vec<Vec<f64>>, Timing) {
-        let idx: Vec<usize> = names.iter().map(|n| src.column_index(n).unwrap()).collect();
-        let mut out = Vec::new();
-        let timing = src
-            .stream(&idx, None, &mut |r| {
-                out.push(r.to_vec());
-                Ok(())
-            })
-            .unwrap();
-        (out, timing)
+        crate::testutil::stream_rows(src, names)
     }
 
     #[test]

@@ -50,15 +50,7 @@ mod tests {
     }
 
     fn rows(src: &mut McapSource, names: &[&str]) -> (Vec<Vec<f64>>, Timing) {
-        let idx: Vec<usize> = names.iter().map(|n| src.column_index(n).unwrap()).collect();
-        let mut out = Vec::new();
-        let timing = src
-            .stream(&idx, None, &mut |r| {
-                out.push(r.to_vec());
-                Ok(())
-            })
-            .unwrap();
-        (out, timing)
+        crate::testutil::stream_rows(src, names)
     }
 
     /// The fixture `name` rewritten without a summary (read by the first pass at open).
